@@ -1,0 +1,35 @@
+"""pmp_schema: a Passive Motion Paradigm body schema for any URDF robot, with DARWIN's cognitive layers.
+
+The heavy layers (concepts, actions, world, reasoning, viz) are imported on first use, so that
+``import pmp_schema`` stays cheap and a client of the body schema does not pay for MuJoCo.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+from pmp_schema import errors
+
+__version__ = "0.1.0"
+
+_LAZY_MODULES = ("robots", "network", "concepts", "actions", "world", "reasoning", "viz", "fields")
+_LAZY_NAMES = {"BodySchema": "pmp_schema.schema", "Rollout": "pmp_schema.network.rollout"}
+
+if TYPE_CHECKING:
+    from pmp_schema import actions, concepts, network, reasoning, robots, viz, world
+    from pmp_schema.network import fields
+    from pmp_schema.network.rollout import Rollout
+    from pmp_schema.schema import BodySchema
+
+__all__ = ["BodySchema", "Rollout", "errors", *_LAZY_MODULES]
+
+
+def __getattr__(name: str) -> Any:
+    if name == "fields":
+        return importlib.import_module("pmp_schema.network.fields")
+    if name in _LAZY_MODULES:
+        return importlib.import_module(f"pmp_schema.{name}")
+    if name in _LAZY_NAMES:
+        return getattr(importlib.import_module(_LAZY_NAMES[name]), name)
+    raise AttributeError(f"module 'pmp_schema' has no attribute {name!r}")

@@ -1,0 +1,82 @@
+"""Exception types of pmp_schema; every one names the value that was wrong."""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Iterable
+
+
+class PmpError(Exception):
+    """Base class of every error raised by pmp_schema."""
+
+
+class UnknownFrameError(PmpError, KeyError):
+    """A frame (effector, link) name that the body does not have."""
+
+    def __init__(self, name: str, known: Iterable[str]) -> None:
+        self.name = name
+        self.closest = difflib.get_close_matches(name, list(known), n=3, cutoff=0.3)
+        hint = f"; closest: {', '.join(self.closest)}" if self.closest else ""
+        super().__init__(f"unknown frame {name!r}{hint}")
+
+    def __str__(self) -> str:  # KeyError would quote the message again
+        return str(self.args[0])
+
+
+class UnknownJointError(PmpError, KeyError):
+    """A joint or joint-group name that the body does not have."""
+
+    def __init__(self, name: str, known: Iterable[str]) -> None:
+        self.name = name
+        self.closest = difflib.get_close_matches(name, list(known), n=3, cutoff=0.3)
+        hint = f"; closest: {', '.join(self.closest)}" if self.closest else ""
+        super().__init__(f"unknown joint or group {name!r}{hint}")
+
+    def __str__(self) -> str:
+        return str(self.args[0])
+
+
+class UnknownRobotError(PmpError, KeyError):
+    """A robot name that example-robot-data does not ship."""
+
+    def __init__(self, name: str, known: Iterable[str]) -> None:
+        self.name = name
+        self.closest = difflib.get_close_matches(name, list(known), n=3, cutoff=0.3)
+        hint = f"; closest: {', '.join(self.closest)}" if self.closest else ""
+        super().__init__(f"unknown robot {name!r}{hint}")
+
+    def __str__(self) -> str:
+        return str(self.args[0])
+
+
+class InvalidTargetError(PmpError, ValueError):
+    """A goal (target point, path, orientation) that is not finite or has the wrong shape."""
+
+
+class InvalidConfigurationError(PmpError, ValueError):
+    """A joint configuration of the wrong size, not finite, or outside the joint limits."""
+
+
+class InvalidParameterError(PmpError, ValueError):
+    """A parameter (duration, stiffness, radius, ...) outside its documented range."""
+
+
+class RobotLoadError(PmpError):
+    """A URDF or its meshes could not be found or parsed."""
+
+
+class CorruptStateError(PmpError):
+    """A saved learnt state that is truncated, corrupt or of an unknown format."""
+
+
+class UnknownObjectError(PmpError, KeyError):
+    """An object name that the world, the working memory or a map does not know."""
+
+    def __init__(self, name: str, known: Iterable[str]) -> None:
+        self.name = name
+        self.closest = difflib.get_close_matches(name, list(known), n=3, cutoff=0.3)
+        hint = f"; closest: {', '.join(self.closest)}" if self.closest else ""
+        super().__init__(f"unknown object {name!r}{hint}")
+
+    def __str__(self) -> str:
+        return str(self.args[0])
