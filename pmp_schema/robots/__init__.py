@@ -1,0 +1,7 @@
+"""Bodies: loaders for the iCub, any example-robot-data robot and any URDF; tools attached to effectors."""
+
+from pmp_schema.robots.body import Body
+from pmp_schema.robots.example_robots import available_robots, example_robot, icub, robots_dir
+from pmp_schema.robots.urdf_loader import from_urdf
+
+__all__ = ["Body", "available_robots", "example_robot", "from_urdf", "icub", "robots_dir"]

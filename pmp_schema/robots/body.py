@@ -1,0 +1,162 @@
+"""A robot's body: its Pinocchio model, joint groups, limits and effector frames."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from pmp_schema.errors import InvalidConfigurationError, UnknownFrameError, UnknownJointError
+
+
+@dataclass
+class Body:
+    """A kinematic body with named joint groups and effector frames.
+
+    The model holds only the joints that move (locked joints are baked into it), every one with
+    ``nq == nv == 1``, so that ``q`` indexes joints one to one.
+
+    Attributes:
+        name: a label for messages and pictures.
+        model: the Pinocchio model (locked joints removed).
+        visual_loader: builds the visual geometry on first use of :attr:`visual_model` (meshes are
+            slow to load and only pictures need them); ``None`` for a body without visuals.
+        groups: joint group name -> joint names, in model order (e.g. "waist", "right_arm").
+        effectors: frame names offered as end effectors.
+        home: the default posture (rad or m per joint), inside the limits.
+    """
+
+    name: str
+    model: pin.Model
+    visual_loader: Callable[[], pin.GeometryModel] | None = field(default=None, repr=False)
+    groups: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    effectors: tuple[str, ...] = ()
+    home: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        bad = [self.model.names[j] for j in range(1, self.model.njoints) if self.model.joints[j].nq != 1]
+        if bad or self.model.nq != self.model.nv:
+            raise InvalidConfigurationError(
+                f"body {self.name!r}: joints {bad} are not 1-DoF (nq != nv); lock them when loading"
+            )
+        self.data = self.model.createData()
+        self._visual_model: pin.GeometryModel | None = None
+        self.joint_names: tuple[str, ...] = tuple(self.model.names[1:])
+        self.lower = np.array(self.model.lowerPositionLimit, dtype=float)
+        self.upper = np.array(self.model.upperPositionLimit, dtype=float)
+        unbounded = ~(np.isfinite(self.lower) & np.isfinite(self.upper)) | (self.upper <= self.lower)
+        if np.any(unbounded):
+            names = [n for n, u in zip(self.joint_names, unbounded, strict=True) if u]
+            raise InvalidConfigurationError(f"body {self.name!r}: joints {names} have no finite limits")
+        for group, joints in self.groups.items():
+            for joint in joints:
+                if joint not in self.joint_names:
+                    raise UnknownJointError(f"{group}/{joint}", self.joint_names)
+        for frame in self.effectors:
+            self.frame_id(frame)
+        if self.home is None:
+            self.home = np.clip(pin.neutral(self.model), self.lower, self.upper)
+            outside = pin.neutral(self.model) != self.home
+            self.home[outside] = 0.5 * (self.lower + self.upper)[outside]
+        self.home = np.asarray(self.home, dtype=float)
+        self.check_configuration(self.home)
+
+    @property
+    def visual_model(self) -> pin.GeometryModel | None:
+        """Visual geometry (meshes), loaded on first use; ``None`` for a body without visuals."""
+        if self._visual_model is None and self.visual_loader is not None:
+            self._visual_model = self.visual_loader()
+        return self._visual_model
+
+    @property
+    def nq(self) -> int:
+        """Number of joints that move."""
+        return int(self.model.nq)
+
+    def neutral(self) -> np.ndarray:
+        """The default posture (a copy), inside the joint limits."""
+        assert self.home is not None
+        return self.home.copy()
+
+    def frame_id(self, frame: str) -> int:
+        """Pinocchio frame index of ``frame``.
+
+        Raises:
+            UnknownFrameError: the body has no frame of that name (the message names the closest).
+        """
+        if not isinstance(frame, str) or not self.model.existFrame(frame):
+            raise UnknownFrameError(str(frame), [f.name for f in self.model.frames])
+        return int(self.model.getFrameId(frame))
+
+    def joint_indices(self, joints: Sequence[str]) -> np.ndarray:
+        """Indices in ``q`` of the named joints."""
+        out = []
+        for joint in joints:
+            if joint not in self.joint_names:
+                raise UnknownJointError(joint, self.joint_names)
+            out.append(self.joint_names.index(joint))
+        return np.array(out, dtype=int)
+
+    def check_configuration(self, q: object, *, tol: float = 1e-9) -> np.ndarray:
+        """Validate a joint configuration and return it as a float array.
+
+        Raises:
+            InvalidConfigurationError: wrong size, not finite, or outside the joint limits.
+        """
+        arr = np.asarray(q, dtype=float)
+        if arr.shape != (self.nq,):
+            raise InvalidConfigurationError(f"q must have shape ({self.nq},), got {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise InvalidConfigurationError(f"q must be finite, got {arr}")
+        low = arr < self.lower - tol
+        high = arr > self.upper + tol
+        if np.any(low | high):
+            i = int(np.flatnonzero(low | high)[0])
+            raise InvalidConfigurationError(
+                f"q[{i}] ({self.joint_names[i]}) = {arr[i]:.6g} is outside its limits "
+                f"[{self.lower[i]:.6g}, {self.upper[i]:.6g}]"
+            )
+        return arr
+
+    def frame_position(self, q: object, frame: str) -> np.ndarray:
+        """Position of ``frame`` in the root frame at configuration ``q`` (m)."""
+        fid = self.frame_id(frame)
+        arr = self.check_configuration(q)
+        pin.framesForwardKinematics(self.model, self.data, arr)
+        return np.array(self.data.oMf[fid].translation)
+
+    def frame_placement(self, q: object, frame: str) -> pin.SE3:
+        """Placement (rotation and position) of ``frame`` in the root frame at ``q``."""
+        fid = self.frame_id(frame)
+        arr = self.check_configuration(q)
+        pin.framesForwardKinematics(self.model, self.data, arr)
+        return pin.SE3(self.data.oMf[fid])
+
+    def random_configuration(self, rng: np.random.Generator, *, joints: Sequence[str] | None = None) -> np.ndarray:
+        """A configuration uniform inside the limits on ``joints`` (all if None), home elsewhere."""
+        q = self.neutral()
+        idx = np.arange(self.nq) if joints is None else self.joint_indices(joints)
+        q[idx] = rng.uniform(self.lower[idx], self.upper[idx])
+        return q
+
+    def group_joints(self, groups: Sequence[str]) -> tuple[str, ...]:
+        """Joint names of the given groups, in model order."""
+        names: set[str] = set()
+        for g in groups:
+            if g not in self.groups:
+                raise UnknownJointError(g, self.groups)
+            names.update(self.groups[g])
+        return tuple(n for n in self.joint_names if n in names)
+
+    def with_groups(self, groups: Mapping[str, Sequence[str]]) -> Body:
+        """A copy of this body with other joint groups (same model)."""
+        return Body(
+            self.name, self.model, self.visual_loader, {k: tuple(v) for k, v in groups.items()},
+            self.effectors, self.neutral(),
+        )
+
+    def __repr__(self) -> str:
+        groups = ", ".join(f"{k}({len(v)})" for k, v in self.groups.items())
+        return f"Body({self.name!r}, nq={self.nq}, groups=[{groups}], effectors={list(self.effectors)})"
