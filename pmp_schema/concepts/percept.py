@@ -21,6 +21,7 @@ class Percept:
             line of sight (rad, in [0, pi/2]).
         position: object centre in the robot's root frame (m), where known.
         name: the world's name for the object, where known (never used by the concept network).
+
     """
 
     color: tuple[float, float, float] | None = None
@@ -49,7 +50,9 @@ class Percept:
             object.__setattr__(self, "position", tuple(float(v) for v in p))
 
 
-def size_from_extents(extents: tuple[float, float, float], *, orientation: float = 0.0) -> tuple[float, float, float]:
+def size_from_extents(
+    extents: tuple[float, float, float], *, orientation: float = 0.0
+) -> tuple[float, float, float]:
     """Size descriptor (S1, S2, S3) from an object's three extents (m).
 
     Args:
@@ -58,6 +61,7 @@ def size_from_extents(extents: tuple[float, float, float], *, orientation: float
 
     Returns:
         (S1, S2, S3) as documented on :class:`Percept`.
+
     """
     e = np.sort(np.asarray(extents, dtype=float))[::-1]
     if e.shape != (3,) or not np.all(np.isfinite(e)) or np.any(e <= 0):

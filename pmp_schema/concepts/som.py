@@ -1,0 +1,148 @@
+"""A growing self-organising map: one property-specific map of layer 1 (colour, shape, size or word).
+
+Learning follows the paper's two steps: the winner is the neuron whose sensory weights are nearest the
+stimulus, and the winner's weights move towards the stimulus (Hebbian adaptation). The map grows a new
+neuron when its best neuron codes the stimulus too weakly. Bottom-up activity is the Gaussian kernel of
+S_prop, scaled so that a neuron whose weights equal the stimulus has activity 1.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pmp_schema.errors import InvalidParameterError
+
+
+@dataclass(frozen=True)
+class Learnt:
+    """What one learning step did to a map.
+
+    Attributes:
+        neuron: index of the neuron that now codes the stimulus.
+        grew: True when that neuron was grown for this stimulus.
+        activity: its bottom-up activity before learning, in [0, 1] (0 for a grown neuron).
+
+    """
+
+    neuron: int
+    grew: bool
+    activity: float
+
+
+class GrowingSOM:
+    """One growing, property-specific self-organising map.
+
+    Neurons also carry the map's topology (the competitive Hebbian rule of growing maps): a grown neuron
+    is linked to the two nearest neurons already in the map. The links are used to report the small
+    world of the learnt graph, not by the activity dynamics.
+
+    Args:
+        name: the map's name ("color", "shape", "size", "word").
+        dim: length of the sensory vectors.
+        sigma: width of the Gaussian kernel, in the units of the sensory vector.
+        grow_below: a stimulus whose best neuron's activity is below this (in (0, 1)) grows a neuron.
+        learning_rate: fraction of the distance the winner moves towards the stimulus, in (0, 1].
+
+    """
+
+    def __init__(
+        self, name: str, dim: int, *, sigma: float, grow_below: float = 0.7, learning_rate: float = 0.3
+    ) -> None:
+        if dim < 1:
+            raise InvalidParameterError(f"dim must be >= 1, got {dim!r}")
+        if not (np.isfinite(sigma) and sigma > 0):
+            raise InvalidParameterError(f"sigma must be > 0, got {sigma!r}")
+        if not 0 < grow_below < 1:
+            raise InvalidParameterError(f"grow_below must be in (0, 1), got {grow_below!r}")
+        if not 0 < learning_rate <= 1:
+            raise InvalidParameterError(f"learning_rate must be in (0, 1], got {learning_rate!r}")
+        self.name = name
+        self.dim = int(dim)
+        self.sigma = float(sigma)
+        self.grow_below = float(grow_below)
+        self.learning_rate = float(learning_rate)
+        self._weights = np.zeros((0, self.dim))
+        self.labels: list[str | None] = []
+        self.edges: set[tuple[int, int]] = set()
+
+    @property
+    def size(self) -> int:
+        """Number of neurons."""
+        return self._weights.shape[0]
+
+    @property
+    def weights(self) -> np.ndarray:
+        """Sensory weights, shape (size, dim); a read-only view."""
+        view = self._weights.view()
+        view.flags.writeable = False
+        return view
+
+    def _check(self, stimulus: np.ndarray) -> np.ndarray:
+        s = np.asarray(stimulus, dtype=float)
+        if s.shape != (self.dim,) or not np.all(np.isfinite(s)):
+            raise InvalidParameterError(
+                f"{self.name} stimulus must be {self.dim} finite values, got {stimulus!r}"
+            )
+        return s
+
+    def activity(self, stimulus: np.ndarray) -> np.ndarray:
+        """Bottom-up activity of every neuron: exp(-|s_i - S|^2 / (2 sigma^2)), in [0, 1].
+
+        The paper's kernel carries a 1/sqrt(2 pi sigma) factor; it is dropped so that activities of maps
+        with different widths are comparable and a perfect match is 1.
+        """
+        s = self._check(stimulus)
+        d2 = np.sum((self._weights - s) ** 2, axis=1)
+        return np.exp(-d2 / (2.0 * self.sigma**2))
+
+    def winner(self, stimulus: np.ndarray) -> tuple[int | None, float]:
+        """Nearest neuron and its activity; (None, 0.0) for an empty map."""
+        if self.size == 0:
+            self._check(stimulus)
+            return None, 0.0
+        a = self.activity(stimulus)
+        i = int(np.argmax(a))
+        return i, float(a[i])
+
+    def learn(self, stimulus: np.ndarray, *, label: str | None = None) -> Learnt:
+        """One learning step: adapt the winner, or grow a neuron if nothing codes the stimulus well enough.
+
+        Args:
+            stimulus: the sensory vector.
+            label: a name for a grown neuron (the word map labels its neurons with their words).
+
+        Returns:
+            the :class:`Learnt` neuron.
+
+        """
+        s = self._check(stimulus)
+        i, a = self.winner(s)
+        if i is None or a < self.grow_below:
+            return Learnt(neuron=self.grow(s, label=label), grew=True, activity=0.0 if i is None else a)
+        self._weights[i] += self.learning_rate * (s - self._weights[i])
+        if label is not None and self.labels[i] is None:
+            self.labels[i] = label
+        return Learnt(neuron=i, grew=False, activity=a)
+
+    def grow(self, stimulus: np.ndarray, *, label: str | None = None) -> int:
+        """Add a neuron whose sensory weights are the stimulus; link it to its two nearest neighbours."""
+        s = self._check(stimulus)
+        new = self.size
+        if new:
+            d2 = np.sum((self._weights - s) ** 2, axis=1)
+            for j in np.argsort(d2, kind="stable")[:2]:
+                self.edges.add((int(j), new))
+        self._weights = np.vstack([self._weights, s[None, :]])
+        self.labels.append(label)
+        return new
+
+    def restore(self, weights: np.ndarray, labels: list[str | None], edges: list[tuple[int, int]]) -> None:
+        """Replace the map's learnt state (used when loading a saved network)."""
+        w = np.asarray(weights, dtype=float).reshape(-1, self.dim)
+        if len(labels) != w.shape[0]:
+            raise InvalidParameterError(f"{self.name}: {len(labels)} labels for {w.shape[0]} neurons")
+        self._weights = w.copy()
+        self.labels = list(labels)
+        self.edges = {(int(a), int(b)) for a, b in edges}
