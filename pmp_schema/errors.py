@@ -80,3 +80,16 @@ class UnknownObjectError(PmpError, KeyError):
 
     def __str__(self) -> str:
         return str(self.args[0])
+
+
+class UnknownEffectorError(PmpError, KeyError):
+    """An effector name that the world (or another client of effector names) does not have."""
+
+    def __init__(self, name: str, known: Iterable[str]) -> None:
+        self.name = name
+        self.closest = difflib.get_close_matches(name, list(known), n=3, cutoff=0.3)
+        hint = f"; closest: {', '.join(self.closest)}" if self.closest else ""
+        super().__init__(f"unknown effector {name!r}{hint}")
+
+    def __str__(self) -> str:
+        return str(self.args[0])

@@ -1,0 +1,312 @@
+"""The tabletop world: a MuJoCo scene of objects and force-limited effectors, in the robot's root frame."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from pmp_schema.concepts.percept import Percept
+from pmp_schema.errors import InvalidParameterError, UnknownEffectorError, UnknownObjectError
+from pmp_schema.world import grasp as _grasp
+from pmp_schema.world import state as _state
+from pmp_schema.world.catalog import ObjectSpec
+from pmp_schema.world.effector import EffectorDrive, MoveResult, as_path, check_duration, sample_path
+from pmp_schema.world.layout import check_layout, default_parks
+from pmp_schema.world.perception import percept_of
+from pmp_schema.world.scene import AXES, EFFECTOR_PREFIX, OBJECT_PREFIX, Table, build_mjcf, weld_name
+from pmp_schema.world.state import WorldSnapshot
+
+
+class Tabletop:
+    """A table with objects on it and one force-limited effector per schema effector, in MuJoCo.
+
+    Every position is in the robot's root frame (m): for the iCub, x points backward (in front of the
+    robot is negative x), y to its right, z up. Effectors start parked above the table.
+
+    Args:
+        objects: the objects (from :func:`catalog`); unique names, on the table, not overlapping.
+        seed: seeds the perception noise; the physics itself is deterministic.
+        effectors: effector name -> radius of its contact sphere (m).
+        table_height: z of the table's top (m); -0.13 puts resting objects where the iCub's hands reach.
+        table_x: (x_min, x_max) of the top (m).
+        table_y: (y_min, y_max) of the top (m).
+        drive: the effectors' servo (force limit, stiffness, damping, mass).
+        parks: effector name -> parking position (m); default: spread above the table's near edge.
+        viewpoint: the observer's eye for the percepts' orientation (m).
+        perception_noise: standard deviation of the Gaussian noise on perceived positions (m).
+        timestep: physics step (s).
+
+    Raises:
+        InvalidParameterError: a duplicate name, an object off the table or overlapping another,
+            a non-positive radius, or any parameter out of range.
+
+    """
+
+    def __init__(
+        self,
+        objects: Sequence[ObjectSpec] = (),
+        *,
+        seed: int = 0,
+        effectors: Mapping[str, float] | None = None,
+        table_height: float = -0.13,
+        table_x: tuple[float, float] = (-0.50, -0.10),
+        table_y: tuple[float, float] = (-0.40, 0.40),
+        drive: EffectorDrive | None = None,
+        parks: Mapping[str, Sequence[float]] | None = None,
+        viewpoint: Sequence[float] = (0.0, 0.0, 0.30),
+        perception_noise: float = 0.0,
+        timestep: float = 0.002,
+    ) -> None:
+        self._init_args = dict(objects=tuple(objects), seed=seed, effectors=effectors,
+                               table_height=table_height, table_x=table_x, table_y=table_y, drive=drive,
+                               parks=parks, viewpoint=viewpoint, perception_noise=perception_noise,
+                               timestep=timestep)
+        self.table = Table(height=float(table_height), x_range=tuple(table_x), y_range=tuple(table_y))
+        self.drive = drive if drive is not None else EffectorDrive()
+        effectors = {"r_hand": 0.02, "l_hand": 0.02} if effectors is None else dict(effectors)
+        specs = tuple(objects)
+        check_layout(specs, effectors, self.table)
+        self._specs = {s.name: s for s in specs}
+        self._radii = {n: float(r) for n, r in effectors.items()}
+        self._parks = default_parks(self._radii, self.table, specs, parks)
+        self.viewpoint = np.asarray(viewpoint, dtype=float)
+        self.perception_noise = check_duration(perception_noise, what="perception_noise", allow_zero=True)
+        self.timestep = check_duration(timestep, what="timestep")
+        self._rng = np.random.default_rng(seed)
+        self.xml = build_mjcf(specs, self._radii, table=self.table, drive=self.drive, timestep=self.timestep)
+        self.model = mujoco.MjModel.from_xml_string(self.xml)
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self._body = {n: m.body(OBJECT_PREFIX + n).id for n in self._specs}
+        self._eff_body = {n: m.body(EFFECTOR_PREFIX + n).id for n in self._radii}
+        self._eff_geom = {n: m.geom(EFFECTOR_PREFIX + n).id for n in self._radii}
+        self._qadr = {n: np.array([m.jnt_qposadr[m.joint(f"{EFFECTOR_PREFIX}{n}/{a}").id] for a in AXES])
+                      for n in self._radii}
+        self._pos_act = {n: np.array([m.actuator(f"{EFFECTOR_PREFIX}{n}/{a}").id for a in AXES])
+                         for n in self._radii}
+        self._vel_act = {n: np.array([m.actuator(f"{EFFECTOR_PREFIX}{n}/{a}/velocity").id for a in AXES])
+                         for n in self._radii}
+        self._weld = {(e, o): m.equality(weld_name(e, o)).id for e in self._radii for o in self._specs}
+        self._geom_object = {g: n for n, b in self._body.items()
+                             for g in range(m.body_geomadr[b], m.body_geomadr[b] + m.body_geomnum[b])}
+        for n, park in self._parks.items():
+            self.data.qpos[self._qadr[n]] = park
+            self.data.ctrl[self._pos_act[n]] = park
+        mujoco.mj_forward(m, self.data)
+        self.settle(0.2)
+
+    # ----------------------------------------------------------------------------------- names
+    @property
+    def objects(self) -> tuple[str, ...]:
+        """The objects' names, in the order given."""
+        return tuple(self._specs)
+
+    @property
+    def effectors(self) -> tuple[str, ...]:
+        """The effectors' names, in the order given."""
+        return tuple(self._radii)
+
+    @property
+    def time(self) -> float:
+        """Simulated time since the world was built (s)."""
+        return float(self.data.time)
+
+    def spec(self, name: str) -> ObjectSpec:
+        """Return the catalog description of one object."""
+        return self._specs[self._object(name)]
+
+    def _object(self, name: str) -> str:
+        if name not in self._specs:
+            raise UnknownObjectError(str(name), self._specs)
+        return name
+
+    def _effector(self, name: str) -> str:
+        if name not in self._radii:
+            raise UnknownEffectorError(str(name), self._radii)
+        return name
+
+    # ------------------------------------------------------------------------------- sensing
+    def object_position(self, name: str) -> np.ndarray:
+        """Return the true centre of an object (m, (3,), root frame)."""
+        return self.data.xpos[self._body[self._object(name)]].copy()
+
+    def object_velocity(self, name: str) -> np.ndarray:
+        """Linear velocity of an object's centre (m/s, (3,), root frame)."""
+        vel = np.zeros(6)
+        mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_BODY,
+                                 self._body[self._object(name)], vel, 0)
+        return vel[3:].copy()
+
+    def effector_position(self, name: str) -> np.ndarray:
+        """Centre of an effector's contact sphere (m, (3,), root frame)."""
+        return self.data.qpos[self._qadr[self._effector(name)]].copy()
+
+    def site_position(self, name: str) -> np.ndarray:
+        """Position of a named site (m, (3,)): ``"<face>/screw"`` (screw tip), ``"<body>/hole"`` (hole mouth).
+
+        Raises:
+            UnknownObjectError: no such site.
+
+        """
+        sites = [self.model.site(i).name for i in range(self.model.nsite)]
+        if name not in sites:
+            raise UnknownObjectError(str(name), sites)
+        return self.data.site_xpos[self.model.site(name).id].copy()
+
+    def perceive(self) -> dict[str, Percept]:
+        """Every object's percept: catalog colour and shape, size as seen from the viewpoint, position.
+
+        Returns:
+            Object name -> :class:`Percept`; positions carry ``perception_noise`` (m) if it is set.
+
+        """
+        out = {}
+        for name, spec in self._specs.items():
+            b = self._body[name]
+            pos = self.data.xpos[b].copy()
+            if self.perception_noise > 0:
+                pos = pos + self._rng.normal(0.0, self.perception_noise, 3)
+            out[name] = percept_of(spec, self.data.xmat[b].reshape(3, 3), pos, viewpoint=self.viewpoint)
+        return out
+
+    # ------------------------------------------------------------------------------- acting
+    def move_effector(self, name: str, path: Any, *, duration: float, hold: float = 0.0) -> MoveResult:
+        """Drive an effector's servo target along a path; the force-limited effector follows as it can.
+
+        Args:
+            name: the effector.
+            path: (N, 3) waypoints (m), evenly spaced in time, the first reached at once (from wherever
+                the effector is, by its servo); or one point (3,), reached on a straight line.
+            duration: time from the first waypoint to the last (s), > 0.
+            hold: time to keep the last target afterwards (s), >= 0; an object pushed against
+                resistance keeps moving until the servo's force balances it.
+
+        Returns:
+            A :class:`MoveResult` (displacements measured over the move and the hold).
+
+        Raises:
+            UnknownEffectorError, InvalidTargetError, InvalidParameterError: a bad name, path or duration.
+
+        """
+        self._effector(name)
+        waypoints = as_path(path, start=self.data.ctrl[self._pos_act[name]])
+        duration = check_duration(duration)
+        hold = check_duration(hold, what="hold", allow_zero=True)
+        targets, velocities = sample_path(waypoints, duration=duration, timestep=self.timestep)
+        start = {n: self.object_position(n) for n in self._specs}
+        touched: set[str] = set()
+        peak = {"error": 0.0, "force": 0.0}
+        for k in range(targets.shape[0]):
+            self._drive(name, targets[k], velocities[k])
+            self._step(name, touched, peak)
+        self._drive(name, targets[-1], np.zeros(3))
+        for _ in range(round(hold / self.timestep)):
+            self._step(name, touched, peak)
+        return MoveResult(
+            final_position=tuple(self.effector_position(name).tolist()),
+            target=tuple(targets[-1].tolist()),
+            max_tracking_error=peak["error"],
+            max_contact_force=peak["force"],
+            touched=tuple(n for n in self._specs if n in touched),
+            displacements={n: tuple((self.object_position(n) - p).tolist()) for n, p in start.items()},
+        )
+
+    def _drive(self, name: str, target: np.ndarray, velocity: np.ndarray) -> None:
+        self.data.ctrl[self._pos_act[name]] = target
+        self.data.ctrl[self._vel_act[name]] = velocity
+
+    def _step(self, name: str, touched: set[str], peak: dict[str, float]) -> None:
+        mujoco.mj_step(self.model, self.data)
+        err = float(np.linalg.norm(self.data.qpos[self._qadr[name]] - self.data.ctrl[self._pos_act[name]]))
+        peak["error"] = max(peak["error"], err)
+        geom, force, wrench = self._eff_geom[name], 0.0, np.zeros(6)
+        for i in range(self.data.ncon):
+            c = self.data.contact[i]
+            if geom in (c.geom1, c.geom2):
+                mujoco.mj_contactForce(self.model, self.data, i, wrench)
+                force += abs(float(wrench[0]))
+                other = c.geom2 if c.geom1 == geom else c.geom1
+                if other in self._geom_object:
+                    touched.add(self._geom_object[other])
+        peak["force"] = max(peak["force"], force)
+
+    def park_effector(self, name: str, *, duration: float = 1.0) -> MoveResult:
+        """Lift an effector straight up to its parking height, then move it to its parking spot.
+
+        Going up first keeps a hand that has just pushed something from dragging it sideways. A grasped
+        object is carried along; :meth:`release` it first to leave it on the table.
+        """
+        self._effector(name)
+        here = self.data.ctrl[self._pos_act[name]].copy()
+        park = self._parks[name]
+        above = np.array([here[0], here[1], max(park[2], here[2])])
+        return self.move_effector(name, np.vstack([here, above, park]), duration=check_duration(duration))
+
+    def grasp(self, effector: str, obj: str, *, tolerance: float = _grasp.TOUCH_TOLERANCE) -> bool:
+        """Weld an object to an effector in their current relative pose, if the effector touches it.
+
+        Args:
+            effector: the effector.
+            obj: the object.
+            tolerance: largest gap (m) that still counts as touching.
+
+        Returns:
+            Whether the weld engaged (``False``: the effector does not touch the object; nothing changed).
+
+        Raises:
+            InvalidParameterError: the effector already holds another object.
+
+        """
+        self._effector(effector)
+        self._object(obj)
+        held = self.holding(effector)
+        if held is not None and held != obj:
+            raise InvalidParameterError(f"effector {effector!r} already holds {held!r}; release it first")
+        if held == obj:
+            return True
+        mujoco.mj_forward(self.model, self.data)
+        if _grasp.gap(self.model, self.data, self._eff_geom[effector], self._body[obj]) > tolerance:
+            return False
+        eq = self._weld[(effector, obj)]
+        _grasp.set_weld_pose(self.model, self.data, eq)
+        self.data.eq_active[eq] = 1
+        return True
+
+    def release(self, effector: str) -> str | None:
+        """Open an effector's grasp; returns the name of the object it held, or ``None``."""
+        held = self.holding(self._effector(effector))
+        if held is not None:
+            self.data.eq_active[self._weld[(effector, held)]] = 0
+        return held
+
+    def holding(self, effector: str) -> str | None:
+        """Return the object an effector holds, or ``None``."""
+        self._effector(effector)
+        active = self.data.eq_active
+        return next((o for (e, o), eq in self._weld.items() if e == effector and active[eq]), None)
+
+    def settle(self, seconds: float = 1.0) -> float:
+        """Let the scene run with every effector holding still; returns the fastest object's speed (m/s)."""
+        for n in self._radii:
+            self.data.ctrl[self._vel_act[n]] = 0.0
+        for _ in range(round(check_duration(seconds, what="seconds", allow_zero=True) / self.timestep)):
+            mujoco.mj_step(self.model, self.data)
+        return max((float(np.linalg.norm(self.object_velocity(n))) for n in self._specs), default=0.0)
+
+    # ------------------------------------------------------------------------------- state
+    def snapshot(self) -> WorldSnapshot:
+        """Copy the physical state exactly (positions, velocities, servo targets, grasps, warm start)."""
+        return _state.take(self.model, self.data, self._rng)
+
+    def restore(self, snap: WorldSnapshot) -> None:
+        """Put the world back exactly in a snapshot's state (a snapshot of this world or of a copy of it)."""
+        _state.put(self.model, self.data, self._rng, snap)
+
+    def copy(self) -> Tabletop:
+        """Build an independent world in exactly this world's state (e.g. for imagining an action)."""
+        twin = Tabletop(**self._init_args)
+        twin.restore(self.snapshot())
+        return twin
