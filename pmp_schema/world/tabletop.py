@@ -205,6 +205,9 @@ class Tabletop:
         self._drive(name, targets[-1], np.zeros(3))
         for _ in range(round(hold / self.timestep)):
             self._step(name, touched, peak)
+        # After mj_step the body poses lag the integrated state by one step; bring them up to date so
+        # that what is read here equals what a restored snapshot reports. Forward does not alter the state.
+        mujoco.mj_forward(self.model, self.data)
         return MoveResult(
             final_position=tuple(self.effector_position(name).tolist()),
             target=tuple(targets[-1].tolist()),
@@ -220,17 +223,20 @@ class Tabletop:
 
     def _step(self, name: str, touched: set[str], peak: dict[str, float]) -> None:
         mujoco.mj_step(self.model, self.data)
-        err = float(np.linalg.norm(self.data.qpos[self._qadr[name]] - self.data.ctrl[self._pos_act[name]]))
-        peak["error"] = max(peak["error"], err)
-        geom, force, wrench = self._eff_geom[name], 0.0, np.zeros(6)
-        for i in range(self.data.ncon):
-            c = self.data.contact[i]
-            if geom in (c.geom1, c.geom2):
-                mujoco.mj_contactForce(self.model, self.data, i, wrench)
-                force += abs(float(wrench[0]))
-                other = c.geom2 if c.geom1 == geom else c.geom1
-                if other in self._geom_object:
-                    touched.add(self._geom_object[other])
+        d = self.data
+        err = d.qpos[self._qadr[name]] - d.ctrl[self._pos_act[name]]
+        peak["error"] = max(peak["error"], float(np.sqrt(err @ err)))
+        if d.ncon == 0:
+            return
+        geom = self._eff_geom[name]
+        pairs = d.contact.geom
+        force, wrench = 0.0, np.zeros(6)
+        for i in np.flatnonzero((pairs[:, 0] == geom) | (pairs[:, 1] == geom)):
+            mujoco.mj_contactForce(self.model, d, int(i), wrench)
+            force += abs(float(wrench[0]))
+            other = int(pairs[i, 1] if pairs[i, 0] == geom else pairs[i, 0])
+            if other in self._geom_object:
+                touched.add(self._geom_object[other])
         peak["force"] = max(peak["force"], force)
 
     def park_effector(self, name: str, *, duration: float = 1.0) -> MoveResult:
@@ -294,6 +300,7 @@ class Tabletop:
             self.data.ctrl[self._vel_act[n]] = 0.0
         for _ in range(round(check_duration(seconds, what="seconds", allow_zero=True) / self.timestep)):
             mujoco.mj_step(self.model, self.data)
+        mujoco.mj_forward(self.model, self.data)
         return max((float(np.linalg.norm(self.object_velocity(n))) for n in self._specs), default=0.0)
 
     # ------------------------------------------------------------------------------- state
