@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+import mujoco
 import numpy as np
 
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError
@@ -98,13 +100,30 @@ def as_path(path: Any, *, start: np.ndarray) -> np.ndarray:
     return arr
 
 
-def check_duration(duration: Any, *, what: str = "duration", allow_zero: bool = False) -> float:
+def check_duration(duration: Any, *, what: str = "duration", allow_zero: bool = False,
+                   unit: str = "seconds") -> float:
     """Return a duration (s) as a float, or raise an error naming it unless finite and > 0 (or >= 0)."""
     ok = isinstance(duration, int | float) and not isinstance(duration, bool) and math.isfinite(duration)
     if not ok or duration < 0 or (duration == 0 and not allow_zero):
         bound = ">= 0" if allow_zero else "> 0"
-        raise InvalidParameterError(f"{what} must be a finite number of seconds {bound}, got {duration!r}")
+        raise InvalidParameterError(f"{what} must be a finite number of {unit} {bound}, got {duration!r}")
     return float(duration)
+
+
+def effector_contacts(model: mujoco.MjModel, data: mujoco.MjData, geom: int,
+                      geom_object: Mapping[int, str], touched: set[str]) -> float:
+    """Return the total normal force on an effector's geom (N); add the objects it touches to ``touched``."""
+    if data.ncon == 0:
+        return 0.0
+    pairs = data.contact.geom
+    force, wrench = 0.0, np.zeros(6)
+    for i in np.flatnonzero((pairs[:, 0] == geom) | (pairs[:, 1] == geom)):
+        mujoco.mj_contactForce(model, data, int(i), wrench)
+        force += abs(float(wrench[0]))
+        other = int(pairs[i, 1] if pairs[i, 0] == geom else pairs[i, 0])
+        if other in geom_object:
+            touched.add(geom_object[other])
+    return force
 
 
 def sample_path(waypoints: np.ndarray, *, duration: float, timestep: float) -> tuple[np.ndarray, np.ndarray]:

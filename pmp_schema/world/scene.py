@@ -32,14 +32,18 @@ class Table:
     thickness: float = 0.03
 
     def __post_init__(self) -> None:
-        if not math.isfinite(self.height):
+        if not (isinstance(self.height, int | float) and math.isfinite(self.height)):
             raise InvalidParameterError(f"table height must be finite (m), got {self.height!r}")
         for label, rng in (("table x range", self.x_range), ("table y range", self.y_range)):
-            r = np.asarray(rng, dtype=float)
+            try:
+                r = np.asarray(rng, dtype=float)
+            except (TypeError, ValueError):
+                r = np.full(3, np.nan)
             if r.shape != (2,) or not np.all(np.isfinite(r)) or r[1] <= r[0]:
                 raise InvalidParameterError(f"{label} must be (min, max) with min < max (m), got {rng!r}")
         if not (math.isfinite(self.thickness) and self.thickness > 0):
             raise InvalidParameterError(f"table thickness must be positive (m), got {self.thickness!r}")
+        object.__setattr__(self, "height", float(self.height))
         object.__setattr__(self, "x_range", tuple(float(v) for v in self.x_range))
         object.__setattr__(self, "y_range", tuple(float(v) for v in self.y_range))
 

@@ -13,7 +13,14 @@ from pmp_schema.errors import InvalidParameterError, UnknownEffectorError, Unkno
 from pmp_schema.world import grasp as _grasp
 from pmp_schema.world import state as _state
 from pmp_schema.world.catalog import ObjectSpec
-from pmp_schema.world.effector import EffectorDrive, MoveResult, as_path, check_duration, sample_path
+from pmp_schema.world.effector import (
+    EffectorDrive,
+    MoveResult,
+    as_path,
+    check_duration,
+    effector_contacts,
+    sample_path,
+)
 from pmp_schema.world.layout import check_layout, default_parks
 from pmp_schema.world.perception import percept_of
 from pmp_schema.world.scene import AXES, EFFECTOR_PREFIX, OBJECT_PREFIX, Table, build_mjcf, weld_name
@@ -64,7 +71,7 @@ class Tabletop:
                                table_height=table_height, table_x=table_x, table_y=table_y, drive=drive,
                                parks=parks, viewpoint=viewpoint, perception_noise=perception_noise,
                                timestep=timestep)
-        self.table = Table(height=float(table_height), x_range=tuple(table_x), y_range=tuple(table_y))
+        self.table = Table(height=table_height, x_range=table_x, y_range=table_y)
         self.drive = drive if drive is not None else EffectorDrive()
         effectors = {"r_hand": 0.02, "l_hand": 0.02} if effectors is None else dict(effectors)
         specs = tuple(objects)
@@ -72,8 +79,11 @@ class Tabletop:
         self._specs = {s.name: s for s in specs}
         self._radii = {n: float(r) for n, r in effectors.items()}
         self._parks = default_parks(self._radii, self.table, specs, parks)
-        self.viewpoint = np.asarray(viewpoint, dtype=float)
-        self.perception_noise = check_duration(perception_noise, what="perception_noise", allow_zero=True)
+        self.viewpoint = np.array(viewpoint, dtype=float)
+        if self.viewpoint.shape != (3,) or not np.all(np.isfinite(self.viewpoint)):
+            raise InvalidParameterError(f"viewpoint must be a finite 3-vector (m), got {viewpoint!r}")
+        self.perception_noise = check_duration(perception_noise, what="perception_noise", allow_zero=True,
+                                               unit="metres")
         self.timestep = check_duration(timestep, what="timestep")
         self._rng = np.random.default_rng(seed)
         self.xml = build_mjcf(specs, self._radii, table=self.table, drive=self.drive, timestep=self.timestep)
@@ -178,8 +188,10 @@ class Tabletop:
 
         Args:
             name: the effector.
-            path: (N, 3) waypoints (m), evenly spaced in time, the first reached at once (from wherever
-                the effector is, by its servo); or one point (3,), reached on a straight line.
+            path: (N, 3) waypoints (m), evenly spaced in time; or one point (3,), reached on a straight
+                line from the current target. The first waypoint is the servo's target at once: if it is
+                far from the effector, the effector rushes there at full force, through whatever is in
+                the way, so start paths at :meth:`effector_position` (or move there first).
             duration: time from the first waypoint to the last (s), > 0.
             hold: time to keep the last target afterwards (s), >= 0; an object pushed against
                 resistance keeps moving until the servo's force balances it.
@@ -223,20 +235,9 @@ class Tabletop:
 
     def _step(self, name: str, touched: set[str], peak: dict[str, float]) -> None:
         mujoco.mj_step(self.model, self.data)
-        d = self.data
-        err = d.qpos[self._qadr[name]] - d.ctrl[self._pos_act[name]]
+        err = self.data.qpos[self._qadr[name]] - self.data.ctrl[self._pos_act[name]]
         peak["error"] = max(peak["error"], float(np.sqrt(err @ err)))
-        if d.ncon == 0:
-            return
-        geom = self._eff_geom[name]
-        pairs = d.contact.geom
-        force, wrench = 0.0, np.zeros(6)
-        for i in np.flatnonzero((pairs[:, 0] == geom) | (pairs[:, 1] == geom)):
-            mujoco.mj_contactForce(self.model, d, int(i), wrench)
-            force += abs(float(wrench[0]))
-            other = int(pairs[i, 1] if pairs[i, 0] == geom else pairs[i, 0])
-            if other in self._geom_object:
-                touched.add(self._geom_object[other])
+        force = effector_contacts(self.model, self.data, self._eff_geom[name], self._geom_object, touched)
         peak["force"] = max(peak["force"], force)
 
     def park_effector(self, name: str, *, duration: float = 1.0) -> MoveResult:
@@ -261,13 +262,15 @@ class Tabletop:
 
         Returns:
             Whether the weld engaged (``False``: the effector does not touch the object; nothing changed).
+            An engaged weld carries light objects; the servo's force limit cannot lift the 5 kg box.
 
         Raises:
-            InvalidParameterError: the effector already holds another object.
+            InvalidParameterError: the effector already holds another object, or a bad tolerance.
 
         """
         self._effector(effector)
         self._object(obj)
+        check_duration(tolerance, what="grasp tolerance", allow_zero=True, unit="metres")
         held = self.holding(effector)
         if held is not None and held != obj:
             raise InvalidParameterError(f"effector {effector!r} already holds {held!r}; release it first")
