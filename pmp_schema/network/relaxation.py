@@ -1,0 +1,248 @@
+"""Relaxation of the network: the TBG-gated elastic flow, integrated as the stiff ODE it is.
+
+The flow of the paper's Eq. 3, for all effectors at once, with intrinsic torques tau_int:
+
+    q_dot = A (Gamma(t) J^T F + tau_int),    F = K (x_T - x).
+
+Each interval of the TBG grid is one linearly implicit Euler step: the elastic force is taken at
+the end of the step, F = K (e - J dq), which gives
+
+    dq = A (G J^T F + h tau_int),    (K^-1 + G J A J^T) F = e - h J A tau_int,
+
+with G the exact integral of Gamma over the interval (:meth:`TimeBaseGenerator.gains`) and h the
+interval. It is a damped least-squares step whose damping shrinks as the movement proceeds and a
+Gauss-Newton step at the last interval (G infinite), so the terminal attractor's singularity does no
+harm and few steps suffice. A joint that would leave its range is stopped at its limit and its
+admittance set to zero for the rest of the step, so the other joints take over (JointRange).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from scipy.linalg import lapack
+
+from pmp_schema.errors import InvalidParameterError
+from pmp_schema.network.assembly import Network
+from pmp_schema.network.fields import FieldContext, Goal, PointAttractor, TorqueField
+from pmp_schema.network.links import Stiffness
+from pmp_schema.network.rollout import Rollout
+from pmp_schema.network.tbg import TimeBaseGenerator
+
+_LWA = pin.LOCAL_WORLD_ALIGNED
+_GN_DAMPING = 1e-8  # m^2 per unit admittance
+_posv = lapack.dposv
+
+
+@dataclass(frozen=True)
+class RelaxationSettings:
+    """How one relaxation integrates the flow.
+
+    Attributes:
+        steps: intervals of the TBG grid (the rollout has steps + 1 samples).
+        ratio: 0 for samples uniform in time; in (0, 1) for the geometric grid of
+            :meth:`TimeBaseGenerator.geometric_grid` (each interval leaves ``ratio`` of the error).
+        stiffness: the effectors' stiffness (normalised: straight, bell-shaped movements).
+        alpha: TBG alpha (1: terminal attractor).
+        terminal_iterations: extra Gauss-Newton relaxations at t = T, folded into the last sample,
+            while the residual is above ``tolerance`` (the terminal attractor holding on).
+        tolerance: residual (m) below which a target counts as reached.
+        limit_passes: how often a step is re-solved after stopping joints at their limits.
+    """
+
+    steps: int = 10
+    ratio: float = 0.0
+    stiffness: Stiffness = Stiffness()
+    alpha: float = 1.0
+    terminal_iterations: int = 6
+    tolerance: float = 1e-3
+    limit_passes: int = 4
+
+    def __post_init__(self) -> None:
+        if int(self.steps) != self.steps or self.steps < 1:
+            raise InvalidParameterError(f"steps must be a positive integer, got {self.steps!r}")
+        if not (self.ratio == 0 or 0 < self.ratio < 1):
+            raise InvalidParameterError(f"ratio must be 0 or in (0, 1), got {self.ratio!r}")
+        if not np.isfinite(self.tolerance) or self.tolerance <= 0:
+            raise InvalidParameterError(f"tolerance must be > 0 m, got {self.tolerance!r}")
+
+
+@functools.lru_cache(maxsize=64)
+def _grid(duration: float, alpha: float, steps: int, ratio: float) -> tuple[np.ndarray, tuple[float, ...]]:
+    tbg = TimeBaseGenerator(duration, alpha)
+    times = tbg.grid(steps) if ratio == 0 else tbg.geometric_grid(steps, ratio=ratio)
+    return times, tuple(tbg.gains_at(times).tolist())
+
+
+def _step_matrix(jaj: np.ndarray, gain: float, st: Stiffness) -> np.ndarray:
+    """M / G = J A J^T + K^-1 / G (SPD for every stiffness kind), in place of ``jaj``."""
+    diag = jaj.reshape(-1)[:: len(jaj) + 1]
+    if not math.isfinite(gain):  # the last TBG interval: a Gauss-Newton step, kept well posed
+        diag += _GN_DAMPING
+    elif st.normalised:
+        jaj *= 1.0 + 1.0 / (st.k * gain)
+        diag += st.mu / (st.k * gain)
+    else:
+        diag += 1.0 / (st.k * gain)
+    return jaj
+
+
+def _solve(m: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    _, sol, info = _posv(m, rhs)
+    return sol if info == 0 else np.linalg.lstsq(m, rhs, rcond=None)[0]
+
+
+def relax(
+    network: Network,
+    goals: Sequence[Goal],
+    q0: np.ndarray,
+    *,
+    duration: float = 1.0,
+    fields: Sequence[TorqueField] = (),
+    settings: RelaxationSettings | None = None,
+) -> Rollout:
+    """Relax the network from q0 under the goals and torque fields; return the four trajectories.
+
+    Args:
+        network: the assembled network; every goal's effector must be one of its effector units.
+        goals: one goal per effector of the network.
+        q0: start configuration (rad), inside the model's joint limits.
+        duration: movement time T (s).
+        fields: torque fields superposed on the goals.
+        settings: integration settings.
+
+    Returns:
+        The rollout; ``reached`` is False (not an error) when a target stays out of reach.
+    """
+    st = settings or RelaxationSettings()
+    times, gains = _grid(float(duration), float(st.alpha), int(st.steps), float(st.ratio))
+    steps_h = np.diff(times).tolist()
+    model, data = network.model, network.data
+    effs = network.effectors
+    goal_of = {g.effector: g for g in goals}
+    a = network.admittance_full
+    fids = network.frame_ids.tolist()
+    m, nq, n_s = len(effs), model.nq, len(times)
+    lower, upper, mid, half = network.lower, network.upper, network.mid, network.half
+    q = np.array(q0, dtype=float)
+    qs = np.empty((n_s, nq))
+    tau_ints = np.zeros((n_s, nq))
+    xs = np.empty((n_s, 3 * m))
+    ts = np.empty((n_s, 3 * m))
+    fields = [f for f in fields if not f.is_null]
+    fixed = all(isinstance(g, PointAttractor) for g in goals)
+    fixed_target = np.concatenate([goal_of[e].position(0.0) for e in effs]) if fixed else None
+    tol2 = (0.5 * st.tolerance) ** 2
+
+    def kinematics(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        pin.computeJointJacobians(model, data, q)
+        if m == 1:
+            return (pin.updateFramePlacement(model, data, fids[0]).translation,
+                    pin.getFrameJacobian(model, data, fids[0], _LWA)[:3])
+        x = np.concatenate([pin.updateFramePlacement(model, data, f).translation for f in fids])
+        return x, np.vstack([pin.getFrameJacobian(model, data, f, _LWA)[:3] for f in fids])
+
+    ctx = FieldContext(q, 0.0, model, data, lower, upper, network.columns)
+
+    def intrinsic(q: np.ndarray, t: float) -> np.ndarray:
+        if not fields:
+            return np.zeros(nq)
+        ctx.q, ctx.t = q, t
+        tau = fields[0].torque(ctx)
+        for f in fields[1:]:
+            tau = tau + f.torque(ctx)
+        return tau
+
+    def targets(t: float) -> np.ndarray:
+        if fixed_target is not None:
+            return fixed_target
+        return np.concatenate([goal_of[e].position(t) for e in effs])
+
+    def step(q: np.ndarray, jac: np.ndarray, err: np.ndarray, v: np.ndarray, gain: float) -> tuple:
+        """Linearly implicit step, dq = A (G J^T F) + v with v = h A tau_int; joints stop at limits.
+
+        Returns the new configuration and G F, F being the elastic force at the end of the step.
+        """
+        ja = jac * a
+        force_g = _solve(_step_matrix(ja @ jac.T, gain, st.stiffness), err - jac @ v)
+        new = ja.T @ force_g
+        new += v
+        new += q
+        if not (np.abs(new - mid) > half).any():
+            return new, force_g
+        # JointRange: a joint that would leave its range stops at the limit with admittance 0,
+        # and the step is solved again for the others.
+        free = network.moving.copy()
+        dq = new - q
+        for _ in range(st.limit_passes):
+            out = free & (np.abs(new - mid) > half)
+            if not out.any():
+                break
+            dq[out] = np.clip(new[out], lower[out], upper[out]) - q[out]
+            free &= ~out
+            if not free.any():
+                break
+            ja = jac * np.where(free, a, 0.0)
+            vf = np.where(free, v, 0.0)
+            rhs = err - jac @ (np.where(free, 0.0, dq) + vf)
+            force_g = _solve(_step_matrix(ja @ jac.T, gain, st.stiffness), rhs)
+            dq = np.where(free, ja.T @ force_g + vf, dq)
+            new = q + dq
+        return np.clip(new, lower, upper), force_g  # clip: rounding only, the passes keep the range
+
+    def elastic_force(jac: np.ndarray, err: np.ndarray) -> np.ndarray:
+        """The force node at a sample, F = K (x_T - x) (N)."""
+        if not st.stiffness.normalised:
+            return st.stiffness.k * err
+        jaj = (jac * a) @ jac.T
+        jaj.reshape(-1)[:: 3 * m + 1] += st.stiffness.mu
+        return st.stiffness.k * _solve(jaj, err)
+
+    # Per sample: the displacement nodes (q, x), the force nodes (F, and tau = J^T F + tau_int).
+    # F at a sample after the first is the implicit step's force at the end of its interval,
+    # the force that moved the joints; at the first and last samples it is K (x_T - x).
+    forces = np.empty((n_s, 3 * m))
+    jacs = np.empty((n_s, 3 * m, nq))
+    x, jac = kinematics(q)
+    force = elastic_force(jac, targets(0.0) - x)
+    for n in range(n_s):
+        qs[n], xs[n] = q, x
+        ts[n] = targets(times[n])
+        tau_ints[n] = tau_int = intrinsic(q, times[n])
+        forces[n], jacs[n] = force, jac
+        if n == st.steps:
+            break
+        gain = gains[n]
+        q, force_g = step(q, jac, targets(times[n + 1]) - x, (steps_h[n] * a) * tau_int, gain)
+        force = force_g / gain
+        x, jac = kinematics(q)
+
+    # The terminal attractor holds the effectors at t = T: a few more Gauss-Newton relaxations while
+    # the residual is above half the tolerance, folded into the last sample (sub-mm motion).
+    zero = np.zeros(nq)
+    err = ts[-1] - x
+    for _ in range(st.terminal_iterations):
+        if (err @ err < tol2) if m == 1 else (np.max(np.sum(err.reshape(m, 3) ** 2, axis=1)) < tol2):
+            break
+        q, _ = step(q, jac, err, zero, np.inf)
+        x, jac = kinematics(q)
+        err = ts[-1] - x
+        qs[-1], xs[-1], jacs[-1] = q, x, jac
+        tau_ints[-1] = intrinsic(q, duration)
+    forces[-1] = elastic_force(jac, err)
+    taus = tau_ints + np.einsum("nij,ni->nj", jacs, forces) * network.moving
+
+    final = np.sqrt(np.sum(err.reshape(m, 3) ** 2, axis=1)).tolist()
+    errors = dict(zip(effs, final, strict=True))
+    sl = {e: slice(3 * i, 3 * i + 3) for i, e in enumerate(effs)}
+    return Rollout(
+        t=times, q=qs, x={e: xs[:, s_] for e, s_ in sl.items()}, tau=taus, tau_intrinsic=tau_ints,
+        force={e: forces[:, s_] for e, s_ in sl.items()}, target={e: ts[:, s_] for e, s_ in sl.items()},
+        error=errors, reached=all(v < st.tolerance for v in errors.values()), q_final=q.copy(),
+        joint_names=network.joint_names, tolerance=st.tolerance,
+    )

@@ -1,0 +1,69 @@
+"""The result of one relaxation: four trajectories and a verdict on feasibility."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Rollout:
+    """One relaxation of the body schema: inverse model (q, tau) and forward model (x, force) at once.
+
+    All arrays share their first axis, the samples at times ``t``.
+
+    Attributes:
+        t: sample times (s), from 0 to the movement's duration.
+        q: joint angles (samples x body joints, rad or m), the joint units' displacement nodes.
+        x: effector -> positions (samples x 3, m), the effector units' displacement nodes.
+        tau: joint torques (samples x body joints, N m): J^T F plus the intrinsic torques.
+        tau_intrinsic: the intrinsic fields' share of ``tau`` (posture, joint range, obstacles on links).
+        force: effector -> force (samples x 3, N), the effector units' force nodes.
+        target: effector -> attractor position (samples x 3, m) that pulled it at each sample.
+        error: effector -> final distance to its final target (m).
+        reached: every effector ended within the tolerance of its target.
+        q_final: the last joint configuration.
+        joint_names: names of the columns of ``q`` and ``tau``.
+        attempts: how many relaxations with different admittance settings were needed.
+        tolerance: the residual (m) below which a target counts as reached.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    x: dict[str, np.ndarray]
+    tau: np.ndarray
+    tau_intrinsic: np.ndarray
+    force: dict[str, np.ndarray]
+    target: dict[str, np.ndarray]
+    error: dict[str, float]
+    reached: bool
+    q_final: np.ndarray
+    joint_names: tuple[str, ...]
+    attempts: int = 1
+    tolerance: float = 1e-3
+
+    @property
+    def duration(self) -> float:
+        """Movement time (s)."""
+        return float(self.t[-1])
+
+    @property
+    def effectors(self) -> tuple[str, ...]:
+        """The effectors the rollout moved."""
+        return tuple(self.x)
+
+    @property
+    def residual(self) -> float:
+        """The largest final error over the effectors (m)."""
+        return max(self.error.values())
+
+    def speed(self, effector: str) -> np.ndarray:
+        """Effector speed between samples (m/s), one value per interval."""
+        return np.linalg.norm(np.diff(self.x[effector], axis=0), axis=1) / np.diff(self.t)
+
+    def summary(self) -> str:
+        """One line: verdict, residual per effector and duration."""
+        verdict = "reached" if self.reached else "NOT reached"
+        errs = ", ".join(f"{e}: {1000 * v:.3f} mm" for e, v in self.error.items())
+        return f"{verdict} in {self.duration:.2f} s ({errs}; {len(self.t)} samples)"

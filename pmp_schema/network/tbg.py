@@ -1,0 +1,101 @@
+"""The Time Base Generator: the terminal-attractor gain that makes a movement take exactly its duration."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pmp_schema.errors import InvalidParameterError
+
+
+@dataclass(frozen=True)
+class TimeBaseGenerator:
+    """Gamma(t) = xi_dot / (alpha - xi), with xi the minimum-jerk profile over the duration.
+
+    With ``alpha = 1`` Gamma diverges at ``t = duration``: a terminal attractor, so that the relaxation
+    reaches its equilibrium at ``duration`` and not asymptotically. The relaxation works on a grid of
+    ``steps`` intervals and uses the exact integral of Gamma over each one (:meth:`gains`), which stays
+    finite except on the last interval, where it is infinite and the step is a Gauss-Newton step.
+
+    Attributes:
+        duration: movement time T (s), > 0.
+        alpha: 1 for a terminal attractor; > 1 leaves a residual of (alpha - 1) / alpha of the way.
+    """
+
+    duration: float = 1.0
+    alpha: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not np.isfinite(self.duration) or self.duration <= 0:
+            raise InvalidParameterError(f"duration must be a positive number of seconds, got {self.duration!r}")
+        if not np.isfinite(self.alpha) or self.alpha < 1:
+            raise InvalidParameterError(f"alpha must be >= 1, got {self.alpha!r}")
+
+    def xi(self, t: np.ndarray | float) -> np.ndarray:
+        """Minimum-jerk profile xi(t) in [0, 1]."""
+        s = np.clip(np.asarray(t, dtype=float) / self.duration, 0.0, 1.0)
+        return s**3 * (10.0 - 15.0 * s + 6.0 * s**2)
+
+    def xi_dot(self, t: np.ndarray | float) -> np.ndarray:
+        """Time derivative of xi (1/s)."""
+        s = np.clip(np.asarray(t, dtype=float) / self.duration, 0.0, 1.0)
+        return 30.0 * s**2 * (1.0 - s) ** 2 / self.duration
+
+    def gamma(self, t: np.ndarray | float) -> np.ndarray:
+        """Gamma(t) (1/s); infinite at t = duration when alpha = 1."""
+        xi = self.xi(t)
+        with np.errstate(divide="ignore"):
+            return np.where(self.alpha - xi > 0, self.xi_dot(t) / np.maximum(self.alpha - xi, 0.0), np.inf)
+
+    def grid(self, steps: int) -> np.ndarray:
+        """Sample times 0 = t_0 < ... < t_steps = duration (s)."""
+        if int(steps) != steps or steps < 1:
+            raise InvalidParameterError(f"steps must be a positive integer, got {steps!r}")
+        return np.linspace(0.0, self.duration, int(steps) + 1)
+
+    def time_of(self, xi: np.ndarray) -> np.ndarray:
+        """Inverse of the profile: the times (s) at which xi takes the given values in [0, 1]."""
+        xi = np.asarray(xi, dtype=float)
+        if np.any(xi < 0) or np.any(xi > 1):
+            raise InvalidParameterError(f"xi must lie in [0, 1], got {xi}")
+        lo, hi = np.zeros_like(xi), np.full_like(xi, self.duration)
+        for _ in range(60):  # bisection: xi is monotonic, 60 halvings reach machine precision
+            mid = 0.5 * (lo + hi)
+            below = self.xi(mid) < xi
+            lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
+        return 0.5 * (lo + hi)
+
+    def geometric_grid(self, steps: int, *, ratio: float) -> np.ndarray:
+        """Sample times at which the remaining fraction of the movement, 1 - xi, shrinks by ``ratio``.
+
+        Each interval then removes the same share of the remaining error, and the last (Gauss-Newton)
+        interval is short, which is what a stiff terminal attractor needs. The times still follow
+        the TBG: t_n = xi^-1(1 - ratio^n), and t_steps = duration.
+        """
+        if int(steps) != steps or steps < 1:
+            raise InvalidParameterError(f"steps must be a positive integer, got {steps!r}")
+        if not 0 < ratio < 1:
+            raise InvalidParameterError(f"ratio must lie in (0, 1), got {ratio!r}")
+        xi = 1.0 - ratio ** np.arange(int(steps) + 1, dtype=float)
+        xi[-1] = 1.0
+        t = self.time_of(xi)
+        t[0], t[-1] = 0.0, self.duration
+        return t
+
+    def gains_at(self, times: np.ndarray) -> np.ndarray:
+        """Step gains G_n = (xi_{n+1} - xi_n) / (alpha - xi_{n+1}) over the intervals of ``times``."""
+        xi = self.xi(times)
+        with np.errstate(divide="ignore"):
+            return np.where(self.alpha - xi[1:] > 0, np.diff(xi) / (self.alpha - xi[1:]), np.inf)
+
+    def gains(self, steps: int) -> np.ndarray:
+        """Step gains G_n = (xi_{n+1} - xi_n) / (alpha - xi_{n+1}), n = 0 .. steps - 1.
+
+        ``G_n`` is what a linearly implicit Euler step multiplies the elastic flow by; with a
+        normalised stiffness it moves the error exactly along the minimum-jerk profile,
+        e_{n+1} = e_n (alpha - xi_{n+1}) / (alpha - xi_n).
+        """
+        xi = self.xi(self.grid(steps))
+        with np.errstate(divide="ignore"):
+            return np.where(self.alpha - xi[1:] > 0, np.diff(xi) / (self.alpha - xi[1:]), np.inf)

@@ -1,0 +1,201 @@
+"""BodySchema: a body's PMP network, assembled on the fly for the effectors a task needs."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from pmp_schema.errors import InvalidParameterError, InvalidTargetError, UnknownFrameError
+from pmp_schema.network import assemble
+from pmp_schema.network.fields import JointRange, PointAttractor, Posture, TorqueField, VirtualTrajectory, as_point
+from pmp_schema.network.links import Stiffness
+from pmp_schema.network.relaxation import RelaxationSettings, relax
+from pmp_schema.network.rollout import Rollout
+from pmp_schema.robots.body import Body
+
+#: Covert (fast, for feasibility and reasoning) and overt (faithful bell-shaped movement) settings.
+COVERT = RelaxationSettings(steps=10)
+OVERT = RelaxationSettings(steps=100)
+
+
+class BodySchema:
+    """The body schema of a body: reach, follow and forward-simulate with the PMP network.
+
+    Args:
+        body: the body.
+        effectors: the effector frames that goals may couple to (default: the body's effectors).
+        admittance: joint group -> admittance (rad/s per N m); default 1 for every group.
+        posture_stiffness: null-space pull towards the body's home posture (N m/rad); 0 disables it.
+
+    Raises:
+        UnknownFrameError: an effector is not a frame of the body.
+    """
+
+    def __init__(
+        self,
+        body: Body,
+        effectors: Sequence[str] | None = None,
+        *,
+        admittance: Mapping[str, float] | None = None,
+        posture_stiffness: float = 0.5,
+    ) -> None:
+        self.body = body
+        self._effectors = tuple(effectors if effectors is not None else body.effectors)
+        for e in self._effectors:
+            body.frame_id(e)
+        self._admittance = dict(admittance or {})
+        if not np.isfinite(posture_stiffness) or posture_stiffness < 0:
+            raise InvalidParameterError(f"posture_stiffness must be >= 0, got {posture_stiffness!r}")
+        self.posture_stiffness = float(posture_stiffness)
+        self._networks: dict[tuple[str, ...], Any] = {}
+        self._default_fields: list[TorqueField] = [JointRange()]
+        if self.posture_stiffness > 0:
+            self._default_fields.append(Posture(body.neutral(), stiffness=self.posture_stiffness))
+        self.network = self.network_for(self._effectors)
+
+    @property
+    def effectors(self) -> tuple[str, ...]:
+        """The effectors goals may couple to."""
+        return self._effectors
+
+    def network_for(self, effectors: Sequence[str]):  # noqa: ANN201 (Network, imported lazily above)
+        """The network coupling just these effectors (assembled once, then cached)."""
+        key = tuple(effectors)
+        for e in key:
+            if e not in self._effectors:
+                raise UnknownFrameError(e, self._effectors)
+        if key not in self._networks:
+            groups = {k: v for k, v in self.body.groups.items()}
+            adm = {k: v for k, v in self._admittance.items()}
+            net = assemble(self.body.model, key, groups=groups, admittance=None)
+            unknown = [k for k in adm if k not in net.joint_units and k not in groups]
+            if unknown:
+                raise InvalidParameterError(f"admittance names unknown joint groups {unknown}")
+            self._networks[key] = assemble(
+                self.body.model, key, groups=groups, admittance={k: v for k, v in adm.items() if k in net.joint_units}
+            )
+        return self._networks[key]
+
+    def forward(self, q: object) -> dict[str, np.ndarray]:
+        """Every effector's position at q (m): the forward model without motion."""
+        arr = self.body.check_configuration(q)
+        model, data = self.body.model, self.body.data
+        pin.framesForwardKinematics(model, data, arr)
+        return {e: np.array(data.oMf[self.body.frame_id(e)].translation) for e in self._effectors}
+
+    def _start(self, q0: object | None) -> np.ndarray:
+        return self.body.neutral() if q0 is None else self.body.check_configuration(q0)
+
+    def _fields(self, fields: Sequence[TorqueField]) -> list[TorqueField]:
+        if not fields:
+            return self._default_fields
+        for f in fields:
+            if not isinstance(f, TorqueField):
+                raise InvalidParameterError(f"fields must be torque fields, got {f!r}")
+        out = list(fields)
+        out += [d for d in self._default_fields if not any(isinstance(f, type(d)) for f in out)]
+        return out
+
+    def _checked_targets(self, targets: Mapping[str, object], what: str) -> dict[str, object]:
+        if not isinstance(targets, Mapping) or not targets:
+            raise InvalidTargetError(f"{what} must be a non-empty mapping effector -> goal, got {targets!r}")
+        for e in targets:
+            if e not in self._effectors:
+                raise UnknownFrameError(str(e), [*self._effectors, *(f.name for f in self.body.model.frames)])
+        return dict(targets)
+
+    def reach(
+        self,
+        targets: Mapping[str, object],
+        q0: object | None = None,
+        duration: float = 1.0,
+        fields: Sequence[TorqueField] = (),
+        *,
+        settings: RelaxationSettings | None = None,
+        retries: int = 2,
+    ) -> Rollout:
+        """Reach point targets with one or several effectors at once.
+
+        Args:
+            targets: effector -> target position in the root frame (m).
+            q0: start configuration (default: the body's home posture).
+            duration: movement time T (s); the rollout ends at T.
+            fields: torque fields superposed on the goals (posture and joint range are added unless
+                given).
+            settings: integration settings; default :data:`COVERT` (few steps, fast).
+            retries: relaxations with other settings (a mid-range posture pull, a finer grid) when a
+                target is missed; every one starts at q0, so the rollout stays one movement.
+
+        Returns:
+            The rollout; ``reached=False`` with the residual when a target is out of reach.
+        """
+        goals = [PointAttractor(e, as_point(p, what=f"target of {e!r}")) for e, p in self._checked_targets(
+            targets, "targets").items()]
+        return self._relax(goals, q0, duration, fields, settings or COVERT, retries)
+
+    def follow(
+        self,
+        paths: Mapping[str, np.ndarray | Callable[[float], object]],
+        q0: object | None = None,
+        duration: float = 2.0,
+        fields: Sequence[TorqueField] = (),
+        *,
+        settings: RelaxationSettings | None = None,
+    ) -> Rollout:
+        """Follow moving attractors: each effector is pulled along its path over ``duration``.
+
+        Args:
+            paths: effector -> an (N, 3) array of points (m), traversed at uniform speed, or a function
+                of time t in [0, duration] (s) returning a position (m).
+            q0: start configuration (default: the body's home posture).
+            duration: time to traverse the paths (s).
+            fields: torque fields superposed on the goals.
+            settings: integration settings; default one sample per 10 ms, a stiff tracking spring.
+        """
+        checked = self._checked_targets(paths, "paths")
+        goals = [VirtualTrajectory(e, p, duration) for e, p in checked.items()]
+        steps = max(10, int(round(duration / 0.01)))
+        st = settings or RelaxationSettings(steps=steps, stiffness=Stiffness(k=1.0), alpha=1.0)
+        return self._relax(goals, q0, duration, fields, st, retries=0, moving=True)
+
+    def _relax(
+        self, goals: list[Any], q0: object | None, duration: float, fields: Sequence[TorqueField],
+        settings: RelaxationSettings, retries: int, *, moving: bool = False,
+    ) -> Rollout:
+        if not np.isfinite(duration) or duration <= 0:
+            raise InvalidParameterError(f"duration must be a positive number of seconds, got {duration!r}")
+        start = self._start(q0)
+        net = self.network_for([g.effector for g in goals])
+        all_fields = self._fields(fields)
+        body = self.body
+        if moving:
+            settings = RelaxationSettings(
+                steps=settings.steps, stiffness=settings.stiffness, alpha=np.inf if False else settings.alpha,
+                terminal_iterations=settings.terminal_iterations, tolerance=settings.tolerance,
+            )
+        best = relax(net, goals, start, duration=duration,
+                     fields=all_fields, settings=settings)
+        plans = [
+            (settings, [f for f in all_fields if not isinstance(f, Posture)] + [Posture(None, stiffness=1.0)]),
+            (RelaxationSettings(steps=4 * settings.steps, stiffness=Stiffness(k=1.0, normalised=False),
+                                tolerance=settings.tolerance), all_fields),
+        ]
+        attempts = 1
+        for st, fl in plans[:retries]:
+            if best.reached:
+                break
+            attempts += 1
+            r = relax(net, goals, start, duration=duration, fields=fl, settings=st)
+            if r.residual < best.residual:
+                best = r
+        if attempts > 1:
+            from dataclasses import replace
+
+            best = replace(best, attempts=attempts)
+        return best
+
+    def __repr__(self) -> str:
+        return f"BodySchema({self.body.name!r}, effectors={list(self._effectors)})"
