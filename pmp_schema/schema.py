@@ -158,12 +158,12 @@ class BodySchema:
         checked = self._checked_targets(paths, "paths")
         goals = [VirtualTrajectory(e, p, duration) for e, p in checked.items()]
         steps = max(10, int(round(duration / 0.01)))
-        st = settings or RelaxationSettings(steps=steps, stiffness=Stiffness(k=1.0), alpha=1.0)
-        return self._relax(goals, q0, duration, fields, st, retries=0, moving=True)
+        st = settings or RelaxationSettings(steps=steps, tracking_rate=500.0)
+        return self._relax(goals, q0, duration, fields, st, retries=0)
 
     def _relax(
         self, goals: list[Any], q0: object | None, duration: float, fields: Sequence[TorqueField],
-        settings: RelaxationSettings, retries: int, *, moving: bool = False,
+        settings: RelaxationSettings, retries: int,
     ) -> Rollout:
         if not np.isfinite(duration) or duration <= 0:
             raise InvalidParameterError(f"duration must be a positive number of seconds, got {duration!r}")
@@ -171,11 +171,6 @@ class BodySchema:
         net = self.network_for([g.effector for g in goals])
         all_fields = self._fields(fields)
         body = self.body
-        if moving:
-            settings = RelaxationSettings(
-                steps=settings.steps, stiffness=settings.stiffness, alpha=np.inf if False else settings.alpha,
-                terminal_iterations=settings.terminal_iterations, tolerance=settings.tolerance,
-            )
         best = relax(net, goals, start, duration=duration,
                      fields=all_fields, settings=settings)
         plans = [

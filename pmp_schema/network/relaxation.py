@@ -47,6 +47,8 @@ class RelaxationSettings:
         steps: intervals of the TBG grid (the rollout has steps + 1 samples).
         ratio: 0 for samples uniform in time; in (0, 1) for the geometric grid of
             :meth:`TimeBaseGenerator.geometric_grid` (each interval leaves ``ratio`` of the error).
+        tracking_rate: 0 to gate the goals by the TBG (reaching); > 0 (1/s) for a constant gate
+            Gamma, the right one for a moving attractor whose path sets the timing itself.
         stiffness: the effectors' stiffness (normalised: straight, bell-shaped movements).
         alpha: TBG alpha (1: terminal attractor).
         terminal_iterations: extra Gauss-Newton relaxations at t = T, folded into the last sample,
@@ -57,6 +59,7 @@ class RelaxationSettings:
 
     steps: int = 10
     ratio: float = 0.0
+    tracking_rate: float = 0.0
     stiffness: Stiffness = Stiffness()
     alpha: float = 1.0
     terminal_iterations: int = 6
@@ -68,6 +71,8 @@ class RelaxationSettings:
             raise InvalidParameterError(f"steps must be a positive integer, got {self.steps!r}")
         if not (self.ratio == 0 or 0 < self.ratio < 1):
             raise InvalidParameterError(f"ratio must be 0 or in (0, 1), got {self.ratio!r}")
+        if not np.isfinite(self.tracking_rate) or self.tracking_rate < 0:
+            raise InvalidParameterError(f"tracking_rate must be >= 0 (1/s), got {self.tracking_rate!r}")
         if not np.isfinite(self.tolerance) or self.tolerance <= 0:
             raise InvalidParameterError(f"tolerance must be > 0 m, got {self.tolerance!r}")
 
@@ -121,6 +126,8 @@ def relax(
     """
     st = settings or RelaxationSettings()
     times, gains = _grid(float(duration), float(st.alpha), int(st.steps), float(st.ratio))
+    if st.tracking_rate > 0:  # a moving attractor: a constant gate instead of the terminal TBG
+        gains = tuple((st.tracking_rate * np.diff(times)).tolist())
     steps_h = np.diff(times).tolist()
     model, data = network.model, network.data
     effs = network.effectors
