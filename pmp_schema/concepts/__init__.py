@@ -1,5 +1,20 @@
 """The concept small world: encoders, growing SOMs, hubs, dynamics and saliency (numpy only)."""
 
+from pmp_schema.concepts import encoders
+from pmp_schema.concepts.dynamics import Dynamics
+from pmp_schema.concepts.network import ConceptNetwork, Taught
 from pmp_schema.concepts.percept import Percept, size_from_extents
+from pmp_schema.concepts.state import MAPS, History, State, Verdict
 
-__all__ = ["Percept", "size_from_extents"]
+__all__ = [
+    "MAPS",
+    "ConceptNetwork",
+    "Dynamics",
+    "History",
+    "Percept",
+    "State",
+    "Taught",
+    "Verdict",
+    "encoders",
+    "size_from_extents",
+]

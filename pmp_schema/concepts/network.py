@@ -1,0 +1,325 @@
+"""ConceptNetwork: the colour-word-shape-size small world with its provincial and connector hubs.
+
+Teaching binds, through the provincial hub, each property winner to the word that names it (dual dyads:
+colour-word, shape-word, size-word). The teacher's words follow the paper's order size-colour-shape
+("small red cube"); with two words the first names the colour and the second the shape, and the shape
+word also names the size when no size word is said (a "stick" is a shape and a size).
+
+Every property winner also gets a provincial relay neuron bound to it alone; the connector hub binds
+relays, never words, so that object neurons do not depend on names and the action layer can learn
+objects it has never heard named. Each taught object gets two connector neurons: an *object* neuron
+(colour, shape, size relays) and a *shape-level* neuron (shape and size relays only). A connector
+neuron's bottom-up activity is the mean of its relays' activities, i.e. the mean over its bound maps of
+the Gaussian match of the stimulus, so a blue cube of the red cube's shape and size activates the cube's
+shape-level neuron at about 1.0 (above the 0.86 the pushing network uses) and the red cube's object
+neuron at about 2/3; colour alone never carries an object neuron past 1/3.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from pmp_schema.concepts import saliency as _saliency
+from pmp_schema.concepts.dynamics import Dynamics, relax
+from pmp_schema.concepts.encoders import (
+    SHAPE_BITS,
+    WORD_DIM,
+    encode_color,
+    encode_phrase,
+    encode_shape,
+    encode_size,
+)
+from pmp_schema.concepts.hubs import Hub, preferential_attachment
+from pmp_schema.concepts.percept import Percept
+from pmp_schema.concepts.som import GrowingSOM
+from pmp_schema.concepts.state import ACTIVE, MAPS, State, Verdict
+from pmp_schema.errors import InvalidParameterError
+
+if TYPE_CHECKING:
+    from pmp_schema.concepts.smallworld import SmallWorld
+
+_ROLE_RANK = {"size": 0, "color": 1, "shape": 2}
+
+
+@dataclass(frozen=True)
+class Taught:
+    """What one teaching episode learnt.
+
+    Attributes:
+        neurons: per property map, the neuron that codes the percept's property.
+        words: per word, the word-map neuron that codes it.
+        object: the connector-hub (object) neuron of the percept.
+        grew: the maps that grew a neuron in this episode.
+
+    """
+
+    neurons: dict[str, int]
+    words: dict[str, int]
+    object: int
+    grew: tuple[str, ...]
+
+
+def word_roles(n_words: int, present: set[str]) -> list[tuple[str, ...]]:
+    """Which property maps each word of an n-word phrase names (size-colour-shape order)."""
+    if n_words == 3:
+        return [("size",), ("color",), ("shape",)]
+    if n_words == 2:
+        return [("color",), ("shape", "size")]
+    if present <= {"color"}:
+        return [("color",)]
+    if present == {"size"}:
+        return [("size",)]
+    return [("shape", "size")]
+
+
+class ConceptNetwork:
+    """Growing property maps, a provincial hub, a connector hub, and their dynamics (Eqs. 1-2).
+
+    Args:
+        seed: seed of the random draws (which free hub neuron a binding takes).
+        dynamics: integration settings of Eqs. 1-2.
+        threshold: saliency from which a map is salient: it learns and grows, and it is a mismatch.
+        b_rest: bifurcation parameter when nothing is salient (endogenous simulation).
+        b_imagine: bifurcation parameter of :meth:`imagine` (top-down).
+
+    """
+
+    def __init__(
+        self,
+        seed: int = 0,
+        *,
+        dynamics: Dynamics | None = None,
+        threshold: float = 0.3,
+        b_rest: float = 0.9,
+        b_imagine: float = 0.9,
+    ) -> None:
+        for name, v in (("threshold", threshold), ("b_rest", b_rest), ("b_imagine", b_imagine)):
+            if not (isinstance(v, int | float) and 0.0 <= v <= 1.0):
+                raise InvalidParameterError(f"{name} must be in [0, 1], got {v!r}")
+        self.seed = int(seed)
+        self.dynamics = dynamics or Dynamics()
+        self.threshold = float(threshold)
+        self.b_rest = float(b_rest)
+        self.b_imagine = float(b_imagine)
+        self.b = self.b_rest
+        self.rng = np.random.default_rng(self.seed)
+        grow = 1.0 - self.threshold
+        self.maps = {
+            "color": GrowingSOM("color", 3, sigma=0.25, grow_below=grow),
+            "shape": GrowingSOM("shape", SHAPE_BITS, sigma=1.0, grow_below=grow),
+            "size": GrowingSOM("size", 3, sigma=0.35, grow_below=grow),
+            # Words come from the keyboard: a narrow kernel makes every different word its own neuron.
+            "word": GrowingSOM("word", WORD_DIM, sigma=0.02, grow_below=grow),
+        }
+        self.provincial = Hub("hub", "provincial", rng=self.rng)
+        self.connector = Hub("connector", "connector", rng=self.rng)
+
+    # -- sensory layer -------------------------------------------------------------------------------
+    def _stimuli(self, percept: Percept | None) -> dict[str, np.ndarray]:
+        if percept is None:
+            return {}
+        if not isinstance(percept, Percept):
+            raise InvalidParameterError(f"expected a Percept, got {percept!r}")
+        out = {}
+        if percept.color is not None:
+            out["color"] = encode_color(percept.color)
+        if percept.shape is not None:
+            out["shape"] = encode_shape(percept.shape)
+        if percept.size is not None:
+            out["size"] = encode_size(percept.size)
+        return out
+
+    def _sensory(self, percept: Percept | None, words: object) -> dict[str, np.ndarray]:
+        sensory = {m: self.maps[m].activity(v) for m, v in self._stimuli(percept).items()}
+        if words is not None:
+            phrase = encode_phrase(words)  # type: ignore[arg-type]
+            per_word = [self.maps["word"].activity(v) for v in phrase.vectors]
+            # Words arrive in sequence; the map's activity is the superposition of their activities.
+            sensory["word"] = np.max(per_word, axis=0)
+        return sensory
+
+    # -- dynamics ------------------------------------------------------------------------------------
+    def _run(self, sensory: dict[str, np.ndarray], *, b: float) -> State:
+        sizes = {m: s.size for m, s in self.maps.items()}
+        r = relax(sizes, sensory, self.provincial, self.connector, b=b, dynamics=self.dynamics)
+        sal = _saliency.state_saliency(sensory, r.h, self.provincial)
+        activity = {**r.x, "hub": r.h}
+        winners = {
+            m: int(np.argmax(a)) if a.size and a.max() >= ACTIVE else None for m, a in activity.items()
+        }
+        g = float(sum(sal.values()))
+        state = State(
+            activity=activity,
+            winners={m: winners[m] for m in MAPS},
+            saliency=sal,
+            global_saliency=g,
+            b=_saliency.bifurcation(g, rest=self.b_rest),
+            sensed=frozenset(sensory),
+            connector=r.c,
+            word_labels=tuple(self.maps["word"].labels),
+            history=r.history,
+        )
+        self.b = state.b
+        return state
+
+    def perceive(
+        self, percept: Percept, words: object = None, *, b: float = 0.0, learn: bool = True
+    ) -> State:
+        """Bottom-up perception of a percept, with the teacher's words if any.
+
+        Args:
+            percept: what the sensory layer sees (a partial cue leaves properties ``None``).
+            words: the teacher's phrase of one to three words, or None.
+            b: bifurcation parameter during the relaxation (0: the senses alone drive sensed maps).
+            learn: when True, a map whose stimulus is novel (saliency over the threshold) grows a neuron.
+
+        Returns:
+            the :class:`State` before any growth it triggered.
+
+        """
+        sensory = self._sensory(percept, words)
+        state = self._run(sensory, b=b)
+        if learn:
+            for m, v in self._stimuli(percept).items():
+                novelty = 1.0 - sensory[m].max(initial=0.0)
+                if state.saliency[m] >= self.threshold and novelty >= self.threshold:
+                    self.maps[m].learn(v)
+            if words is not None:
+                for w, v in zip(encode_phrase(words).words, encode_phrase(words).vectors, strict=True):
+                    if self.maps["word"].winner(v)[1] < self.maps["word"].grow_below:
+                        self.maps["word"].learn(v, label=w)
+        return state
+
+    def imagine(self, words: object, *, b: float | None = None) -> State:
+        """Top-down simulation from words alone (no object in front of the robot).
+
+        Args:
+            words: a phrase of one to three words.
+            b: bifurcation parameter; defaults to ``b_imagine`` (near 1).
+
+        """
+        if words is None:
+            raise InvalidParameterError("imagine needs words, got None")
+        return self._run(self._sensory(None, words), b=self.b_imagine if b is None else float(b))
+
+    def compare(self, expected: State, observed: State) -> Verdict:
+        """Resonance or mismatch of an anticipation with an observation, per map (see saliency.compare)."""
+        return _saliency.compare(expected, observed, threshold=self.threshold)
+
+    # -- learning ------------------------------------------------------------------------------------
+    def teach(self, percept: Percept, words: object) -> Taught:
+        """Present a percept with the teacher's words in one temporal window, and learn both.
+
+        Map winners adapt or grow; each word and the properties it names, co-active in the window, are
+        connected through a provincial-hub neuron (dual dyad); the object gets connector neurons.
+        """
+        if words is None:
+            raise InvalidParameterError("teach needs the teacher's words, got None; see learn_object")
+        return self._learn(percept, words)
+
+    def learn_object(self, percept: Percept, words: object = None) -> int:
+        """Learn a percept (and its words, if given) and return its connector-hub (object) neuron."""
+        return self._learn(percept, words).object
+
+    def _learn(self, percept: Percept, words: object) -> Taught:
+        stimuli = self._stimuli(percept)
+        if not stimuli:
+            raise InvalidParameterError(f"a percept to learn needs colour, shape or size, got {percept!r}")
+        phrase = encode_phrase(words) if words is not None else None
+        neurons, grew = {}, []
+        for m, v in stimuli.items():
+            step = self.maps[m].learn(v)
+            neurons[m] = step.neuron
+            if step.grew:
+                grew.append(m)
+        hubs = [self.provincial, self.connector]
+        province = preferential_attachment("map", hubs, self.rng)
+        said: dict[str, int] = {}
+        if phrase is not None:
+            for w, v, roles in zip(
+                phrase.words, phrase.vectors, word_roles(len(phrase.words), set(neurons)), strict=True
+            ):
+                step = self.maps["word"].learn(v, label=w)
+                said[w] = step.neuron
+                if step.grew and "word" not in grew:
+                    grew.append("word")
+                for m in roles:
+                    if m in neurons:
+                        province.bind([(m, neurons[m]), ("word", step.neuron)])
+        relays = {m: province.bind([(m, i)]) for m, i in neurons.items()}
+        top = preferential_attachment("provincial", hubs, self.rng)
+        obj = top.bind([(province.name, k) for k in relays.values()])
+        shape_level = [(province.name, relays[m]) for m in ("shape", "size") if m in relays]
+        if "shape" in relays:
+            top.bind(shape_level)
+        return Taught(neurons=neurons, words=said, object=obj, grew=tuple(grew))
+
+    # -- readouts ------------------------------------------------------------------------------------
+    def recall_words(self, state: State) -> list[str]:
+        """Return the words the network would use for a state, in size-colour-shape order."""
+        named = _saliency._named(self.provincial, "word")
+        labels = self.maps["word"].labels
+        active = [j for j in state.active("word") if j < len(labels) and labels[j] is not None]
+
+        def rank(j: int) -> int:
+            maps = named.get(j, {})
+            return max((_ROLE_RANK[m] for m in maps), default=3)
+
+        return [str(labels[j]) for j in sorted(active, key=rank)]
+
+    def object_activity(self, percept: Percept) -> dict[int, float]:
+        """Bottom-up activity in [0, 1] of every connector-hub neuron for a percept.
+
+        A connector neuron's activity is the mean, over the property maps it binds, of the Gaussian match
+        of the percept's property with the neuron that coded it (a missing property counts 0). This is
+        the fixed point of Eqs. 1-2 for the relays at b = 0, computed directly because it is cheap.
+        """
+        sensory = {m: self.maps[m].activity(v) for m, v in self._stimuli(percept).items()}
+        h = self.provincial.bottom_up(sensory)
+        wc = self.connector.matrix(self.provincial.name, self.provincial.capacity)
+        deg = self.connector.degree
+        c = np.divide(wc @ h, deg, out=np.zeros(self.connector.capacity), where=deg > 0)
+        return {int(o): float(c[o]) for o in sorted(self.connector.members)}
+
+    def object_neuron(self, percept: Percept) -> int | None:
+        """Return the winning connector-hub neuron for a percept, or None below ``dynamics.recognise``.
+
+        Ties go to the neuron that binds more maps (the object over its shape-level neuron).
+        """
+        act = self.object_activity(percept)
+        if not act:
+            return None
+        deg = self.connector.degree
+        best = max(act, key=lambda o: (round(act[o], 9), deg[o], -o))
+        return best if act[best] >= self.dynamics.recognise else None
+
+    def small_world(self) -> SmallWorld:
+        """Clustering, characteristic path length and sigma of the learnt graph (see smallworld)."""
+        from pmp_schema.concepts.smallworld import small_world
+
+        return small_world(self)
+
+    def save(self, path: str | Path) -> None:
+        """Write the learnt state atomically (see persistence)."""
+        from pmp_schema.concepts.persistence import save
+
+        save(self, Path(path))
+
+    @classmethod
+    def load(cls, path: str | Path) -> ConceptNetwork:
+        """Read a state written by :meth:`save`; raises CorruptStateError on a damaged file."""
+        from pmp_schema.concepts.persistence import load
+
+        return load(Path(path))
+
+    @property
+    def neurons(self) -> dict[str, int]:
+        """Number of neurons per layer-1 map and bound neurons per hub."""
+        out = {m: s.size for m, s in self.maps.items()}
+        out["hub"] = len(self.provincial.members)
+        out["connector"] = len(self.connector.members)
+        return out

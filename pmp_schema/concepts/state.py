@@ -1,0 +1,86 @@
+"""Result types of the concept network: the activity of every map after a perception or an imagination."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+PROPERTY_MAPS = ("color", "shape", "size")
+"""Layer-1 maps fed by the sensory layer."""
+
+MAPS = ("color", "shape", "size", "word", "hub")
+"""Every map whose activity and saliency a :class:`State` reports ("hub" is the provincial hub)."""
+
+ACTIVE = 0.6
+"""A neuron whose activity reaches this is active (a winner, a recalled word)."""
+
+
+@dataclass(frozen=True)
+class History:
+    """Activity over time during one relaxation of Eqs. 1-2 (for the retro-activation plot).
+
+    Attributes:
+        t: sample times (in units of the map time constant), shape (T,).
+        activity: per map, shape (T, neurons of that map), including "connector".
+        b: the bifurcation parameter at each sample, shape (T,).
+
+    """
+
+    t: np.ndarray
+    activity: dict[str, np.ndarray]
+    b: np.ndarray
+
+
+@dataclass(frozen=True)
+class State:
+    """The network after relaxing on one input.
+
+    Attributes:
+        activity: per map in :data:`MAPS`, the final activity of every neuron, in [0, 1].
+        winners: per map, the most active neuron if it is active (>= :data:`ACTIVE`), else None.
+        saliency: per map, in [0, 1]: the largest mismatch between the map's sensory drive and what the
+            provincial hub anticipates for it, or the novelty of its stimulus (1 - best activity).
+        global_saliency: the sum of the local saliencies.
+        b: the bifurcation parameter the network adopts after this input: the higher the global
+            saliency, the lower b (attend to the world rather than simulate).
+        sensed: the maps that had a sensory stream (the others were completed top-down).
+        connector: connector-hub (object) neuron activities.
+        word_labels: the word of every word-map neuron.
+        history: activity over time.
+
+    """
+
+    activity: dict[str, np.ndarray]
+    winners: dict[str, int | None]
+    saliency: dict[str, float]
+    global_saliency: float
+    b: float
+    sensed: frozenset[str]
+    connector: np.ndarray
+    word_labels: tuple[str | None, ...] = ()
+    history: History | None = field(default=None, compare=False, repr=False)
+
+    def active(self, name: str) -> list[int]:
+        """Return the indices of the active neurons of a map, most active first."""
+        a = self.activity[name]
+        idx = np.flatnonzero(a >= ACTIVE)
+        return [int(i) for i in idx[np.argsort(-a[idx], kind="stable")]]
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """Outcome of comparing an anticipation with an observation.
+
+    Attributes:
+        saliency: per map in :data:`MAPS`, the largest disagreement between the two states, in [0, 1].
+        global_saliency: the sum of the local saliencies.
+        resonant: True when no map disagrees (every saliency under the threshold).
+        mismatched: the maps whose saliency reaches the threshold, in :data:`MAPS` order.
+
+    """
+
+    saliency: dict[str, float]
+    global_saliency: float
+    resonant: bool
+    mismatched: tuple[str, ...]
