@@ -42,6 +42,7 @@ def save(cn: ConceptNetwork, path: Path) -> None:
     Args:
         cn: the network.
         path: target file (conventionally ``*.npz``); its directory must exist.
+
     """
     meta = {
         "format": FORMAT,
@@ -91,6 +92,7 @@ def load(path: Path) -> ConceptNetwork:
         FileNotFoundError: if there is no file at ``path``.
         CorruptStateError: if the file is truncated, corrupt, of another format or version, or fails
             its checksum.
+
     """
     path = Path(path)
     if not path.exists():
