@@ -17,7 +17,6 @@ neuron at about 2/3; colour alone never carries an object neuron past 1/3.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -37,43 +36,13 @@ from pmp_schema.concepts.hubs import Hub, preferential_attachment
 from pmp_schema.concepts.percept import Percept
 from pmp_schema.concepts.som import GrowingSOM
 from pmp_schema.concepts.state import ACTIVE, MAPS, State, Verdict
+from pmp_schema.concepts.teaching import Taught, word_roles
 from pmp_schema.errors import InvalidParameterError
 
 if TYPE_CHECKING:
     from pmp_schema.concepts.smallworld import SmallWorld
 
 _ROLE_RANK = {"size": 0, "color": 1, "shape": 2}
-
-
-@dataclass(frozen=True)
-class Taught:
-    """What one teaching episode learnt.
-
-    Attributes:
-        neurons: per property map, the neuron that codes the percept's property.
-        words: per word, the word-map neuron that codes it.
-        object: the connector-hub (object) neuron of the percept.
-        grew: the maps that grew a neuron in this episode.
-
-    """
-
-    neurons: dict[str, int]
-    words: dict[str, int]
-    object: int
-    grew: tuple[str, ...]
-
-
-def word_roles(n_words: int, present: set[str]) -> list[tuple[str, ...]]:
-    """Which property maps each word of an n-word phrase names (size-colour-shape order)."""
-    if n_words == 3:
-        return [("size",), ("color",), ("shape",)]
-    if n_words == 2:
-        return [("color",), ("shape", "size")]
-    if present <= {"color"}:
-        return [("color",)]
-    if present == {"size"}:
-        return [("size",)]
-    return [("shape", "size")]
 
 
 class ConceptNetwork:
