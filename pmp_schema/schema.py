@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -10,15 +11,30 @@ import pinocchio as pin
 
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError, UnknownFrameError
 from pmp_schema.network import assemble
-from pmp_schema.network.fields import JointRange, PointAttractor, Posture, TorqueField, VirtualTrajectory, as_point
+from pmp_schema.network.fields import (
+    JointRange,
+    PointAttractor,
+    Posture,
+    TorqueField,
+    VirtualTrajectory,
+    as_point,
+)
 from pmp_schema.network.links import Stiffness
 from pmp_schema.network.relaxation import RelaxationSettings, relax
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.robots.body import Body
 
 #: Covert (fast, for feasibility and reasoning) and overt (faithful bell-shaped movement) settings.
-COVERT = RelaxationSettings(steps=10)
-OVERT = RelaxationSettings(steps=100)
+COVERT = RelaxationSettings(steps=3)
+OVERT = RelaxationSettings(steps=100, fade_intrinsic=True)
+_MODES = {"covert": COVERT, "overt": OVERT}
+#: Fallback relaxations when a covert one misses its target: a finer grid with a pull to mid-range
+#: (away from the joint limits, where a far reach from the home posture stalls), then the
+#: isotropic spring, whose curved path goes round what blocks the straight one.
+_RETRIES = (
+    (RelaxationSettings(steps=10), 1.0),
+    (RelaxationSettings(steps=30, stiffness=Stiffness(k=10.0, normalised=False)), 1.0),
+)
 
 
 class BodySchema:
@@ -32,6 +48,7 @@ class BodySchema:
 
     Raises:
         UnknownFrameError: an effector is not a frame of the body.
+
     """
 
     def __init__(
@@ -114,6 +131,7 @@ class BodySchema:
         duration: float = 1.0,
         fields: Sequence[TorqueField] = (),
         *,
+        mode: str = "covert",
         settings: RelaxationSettings | None = None,
         retries: int = 2,
     ) -> Rollout:
@@ -125,16 +143,22 @@ class BodySchema:
             duration: movement time T (s); the rollout ends at T.
             fields: torque fields superposed on the goals (posture and joint range are added unless
                 given).
-            settings: integration settings; default :data:`COVERT` (few steps, fast).
+            mode: "covert" (default): a few TBG steps, fast, for feasibility and reasoning; "overt":
+                100 samples of the straight, bell-shaped minimum-jerk movement, for execution and
+                pictures. Both end at ``duration`` and reach the same targets.
+            settings: integration settings, overriding ``mode``.
             retries: relaxations with other settings (a mid-range posture pull, a finer grid) when a
                 target is missed; every one starts at q0, so the rollout stays one movement.
 
         Returns:
             The rollout; ``reached=False`` with the residual when a target is out of reach.
+
         """
         goals = [PointAttractor(e, as_point(p, what=f"target of {e!r}")) for e, p in self._checked_targets(
             targets, "targets").items()]
-        return self._relax(goals, q0, duration, fields, settings or COVERT, retries)
+        if mode not in _MODES:
+            raise InvalidParameterError(f"mode must be 'covert' or 'overt', got {mode!r}")
+        return self._relax(goals, q0, duration, fields, settings or _MODES[mode], retries)
 
     def follow(
         self,
@@ -154,6 +178,7 @@ class BodySchema:
             duration: time to traverse the paths (s).
             fields: torque fields superposed on the goals.
             settings: integration settings; default one sample per 10 ms, a stiff tracking spring.
+
         """
         checked = self._checked_targets(paths, "paths")
         goals = [VirtualTrajectory(e, p, duration) for e, p in checked.items()]
@@ -170,25 +195,18 @@ class BodySchema:
         start = self._start(q0)
         net = self.network_for([g.effector for g in goals])
         all_fields = self._fields(fields)
-        body = self.body
-        best = relax(net, goals, start, duration=duration,
-                     fields=all_fields, settings=settings)
-        plans = [
-            (settings, [f for f in all_fields if not isinstance(f, Posture)] + [Posture(None, stiffness=1.0)]),
-            (RelaxationSettings(steps=4 * settings.steps, stiffness=Stiffness(k=1.0, normalised=False),
-                                tolerance=settings.tolerance), all_fields),
-        ]
+        best = relax(net, goals, start, duration=duration, fields=all_fields, settings=settings)
         attempts = 1
-        for st, fl in plans[:retries]:
+        for base, pull in _RETRIES[:retries]:
             if best.reached:
                 break
             attempts += 1
+            st = replace(base, tolerance=settings.tolerance, steps=max(base.steps, settings.steps))
+            fl = [f for f in all_fields if not isinstance(f, Posture)] + [Posture(None, stiffness=pull)]
             r = relax(net, goals, start, duration=duration, fields=fl, settings=st)
             if r.residual < best.residual:
                 best = r
         if attempts > 1:
-            from dataclasses import replace
-
             best = replace(best, attempts=attempts)
         return best
 

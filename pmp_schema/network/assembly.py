@@ -38,6 +38,7 @@ class Network:
         assignment_nodes: one per joint unit shared by more than one chain.
         admittance: joint unit name -> admittance.
         columns: indices of the joints the network moves (the union of its joint units).
+
     """
 
     def __init__(
@@ -122,7 +123,9 @@ class Network:
         lines = [f"PMP network: {len(self.effector_units)} effector units, {len(self.joint_units)} joint units"]
         lines += ["  " + u.describe() for u in (*self.effector_units.values(), *self.joint_units.values())]
         lines += [f"  stiffness K in {e!r}: displacement error -> force" for e in self.effector_units]
-        lines += [f"  admittance A = {self.admittance[u].a:g} in {u!r}: torque -> joint velocity" for u in self.joint_units]
+        lines += [
+            f"  admittance A = {self.admittance[u].a:g} in {u!r}: torque -> joint velocity" for u in self.joint_units
+        ]
         lines += ["  " + link.describe() for link in self.links]
         lines += ["  " + n.describe() for n in (*self.sum_nodes, *self.assignment_nodes)]
         lines += [f"  chain {e!r}: " + " -> ".join(units) for e, units in self.chains.items()]
@@ -159,6 +162,7 @@ def assemble(
     Raises:
         UnknownFrameError: an effector is not a frame of the model.
         UnknownJointError: a group or admittance names something unknown.
+
     """
     if not effectors or len(set(effectors)) != len(effectors):
         raise InvalidParameterError(f"effectors must be distinct frame names, got {list(effectors)!r}")

@@ -42,6 +42,7 @@ class FieldContext:
         lower: joint lower limits (rad).
         upper: joint upper limits (rad).
         columns: indices of the joints the network moves.
+
     """
 
     __slots__ = ("columns", "data", "lower", "model", "q", "t", "upper")
@@ -74,6 +75,7 @@ class PointAttractor:
     Attributes:
         effector: the effector frame.
         target: target position in the root frame (m).
+
     """
 
     effector: str
@@ -96,6 +98,7 @@ class VirtualTrajectory:
         path: an (N, 3) array of points (m) traversed at uniform speed over ``duration``, or a
             function of time t (s) returning a 3-vector (m).
         duration: time over which an array path is traversed (s).
+
     """
 
     effector: str
@@ -138,6 +141,7 @@ class Posture(TorqueField):
     Attributes:
         q_ref: reference posture (rad), one value per body joint; ``None`` means mid-range.
         stiffness: N m/rad, >= 0.
+
     """
 
     q_ref: np.ndarray | None = None
@@ -158,7 +162,7 @@ class Posture(TorqueField):
         return self.stiffness == 0
 
     def torque(self, ctx: FieldContext) -> np.ndarray:
-        """tau = stiffness (q_ref - q) (N m)."""
+        """Tau = stiffness (q_ref - q) (N m)."""
         ref = 0.5 * (ctx.lower + ctx.upper) if self.q_ref is None else self.q_ref
         if ref.shape != ctx.q.shape:
             raise InvalidParameterError(f"posture q_ref must have shape {ctx.q.shape}, got {ref.shape}")
@@ -177,6 +181,7 @@ class JointRange(TorqueField):
     Attributes:
         margin: width of the barrier zone next to each limit (rad), >= 0.
         stiffness: barrier gain (N m/rad), >= 0.
+
     """
 
     margin: float = 0.0

@@ -55,6 +55,7 @@ class Stiffness:
         k: gain (1/s-free for the normalised kind, N/m for the isotropic one), > 0.
         normalised: which kind.
         mu: regularisation of the normalised kind (m^2 per unit admittance), >= 0.
+
     """
 
     k: float = 1.0
@@ -81,6 +82,7 @@ class Admittance:
     Attributes:
         a: admittance of every joint of the unit, > 0. Ratios between units shape the synergy (a
             stiffer waist moves less than the arms).
+
     """
 
     a: float = 1.0

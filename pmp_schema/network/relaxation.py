@@ -49,17 +49,22 @@ class RelaxationSettings:
             :meth:`TimeBaseGenerator.geometric_grid` (each interval leaves ``ratio`` of the error).
         tracking_rate: 0 to gate the goals by the TBG (reaching); > 0 (1/s) for a constant gate
             Gamma, the right one for a moving attractor whose path sets the timing itself.
+        fade_intrinsic: scale the torque fields by 1 - xi(t), so that they hand over to the goal as
+            the movement ends: the null-space posture pull otherwise keeps the joints, and through
+            the chain's curvature the effector, moving until the last sample.
         stiffness: the effectors' stiffness (normalised: straight, bell-shaped movements).
         alpha: TBG alpha (1: terminal attractor).
         terminal_iterations: extra Gauss-Newton relaxations at t = T, folded into the last sample,
             while the residual is above ``tolerance`` (the terminal attractor holding on).
         tolerance: residual (m) below which a target counts as reached.
         limit_passes: how often a step is re-solved after stopping joints at their limits.
+
     """
 
     steps: int = 10
     ratio: float = 0.0
     tracking_rate: float = 0.0
+    fade_intrinsic: bool = False
     stiffness: Stiffness = Stiffness()
     alpha: float = 1.0
     terminal_iterations: int = 6
@@ -123,9 +128,13 @@ def relax(
 
     Returns:
         The rollout; ``reached`` is False (not an error) when a target stays out of reach.
+
     """
     st = settings or RelaxationSettings()
     times, gains = _grid(float(duration), float(st.alpha), int(st.steps), float(st.ratio))
+    fades = [1.0] * len(times)
+    if st.fade_intrinsic:
+        fades = (1.0 - TimeBaseGenerator(duration, st.alpha).xi(times)).tolist()
     if st.tracking_rate > 0:  # a moving attractor: a constant gate instead of the terminal TBG
         gains = tuple((st.tracking_rate * np.diff(times)).tolist())
     steps_h = np.diff(times).tolist()
@@ -225,7 +234,7 @@ def relax(
         if n == st.steps:
             break
         gain = gains[n]
-        q, force_g = step(q, jac, targets(times[n + 1]) - x, (steps_h[n] * a) * tau_int, gain)
+        q, force_g = step(q, jac, targets(times[n + 1]) - x, (steps_h[n] * fades[n]) * a * tau_int, gain)
         force = force_g / gain
         x, jac = kinematics(q)
 

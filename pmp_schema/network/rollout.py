@@ -27,6 +27,7 @@ class Rollout:
         joint_names: names of the columns of ``q`` and ``tau``.
         attempts: how many relaxations with different admittance settings were needed.
         tolerance: the residual (m) below which a target counts as reached.
+
     """
 
     t: np.ndarray

@@ -21,6 +21,7 @@ class TimeBaseGenerator:
     Attributes:
         duration: movement time T (s), > 0.
         alpha: 1 for a terminal attractor; > 1 leaves a residual of (alpha - 1) / alpha of the way.
+
     """
 
     duration: float = 1.0
@@ -45,7 +46,7 @@ class TimeBaseGenerator:
     def gamma(self, t: np.ndarray | float) -> np.ndarray:
         """Gamma(t) (1/s); infinite at t = duration when alpha = 1."""
         xi = self.xi(t)
-        with np.errstate(divide="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore"):
             return np.where(self.alpha - xi > 0, self.xi_dot(t) / np.maximum(self.alpha - xi, 0.0), np.inf)
 
     def grid(self, steps: int) -> np.ndarray:

@@ -26,6 +26,7 @@ class WorkUnit:
         frame_id: for an effector unit, the Pinocchio frame index; -1 for a joint unit.
         displacement: the displacement node's current value (m for an effector, rad for joints).
         force: the force node's current value (N for an effector, N m for joints).
+
     """
 
     name: str

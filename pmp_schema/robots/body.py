@@ -26,6 +26,7 @@ class Body:
         groups: joint group name -> joint names, in model order (e.g. "waist", "right_arm").
         effectors: frame names offered as end effectors.
         home: the default posture (rad or m per joint), inside the limits.
+
     """
 
     name: str
@@ -85,6 +86,7 @@ class Body:
 
         Raises:
             UnknownFrameError: the body has no frame of that name (the message names the closest).
+
         """
         if not isinstance(frame, str) or not self.model.existFrame(frame):
             raise UnknownFrameError(str(frame), [f.name for f in self.model.frames])
@@ -104,6 +106,7 @@ class Body:
 
         Raises:
             InvalidConfigurationError: wrong size, not finite, or outside the joint limits.
+
         """
         arr = np.asarray(q, dtype=float)
         if arr.shape != (self.nq,):

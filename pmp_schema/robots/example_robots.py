@@ -20,6 +20,7 @@ def robots_dir() -> Path:
 
     Raises:
         RobotLoadError: example-robot-data is not installed or holds no robots directory.
+
     """
     try:
         dist = importlib.metadata.distribution("example-robot-data")
@@ -100,6 +101,7 @@ def icub(upper_body: bool = True) -> Body:
         A body with groups ``waist``, ``left_arm``, ``right_arm`` (and ``left_leg``, ``right_leg``,
         ``neck`` for the whole body) and effectors ``l_hand``, ``r_hand``. Root frame as the URDF
         defines it: x backward, y to the robot's right, z up (in front of the robot is x < 0).
+
     """
     groups = {
         "waist": ("torso_pitch", "torso_roll", "torso_yaw"),
@@ -131,6 +133,7 @@ def example_robot(name: str) -> Body:
 
     Raises:
         UnknownRobotError: no such robot in example-robot-data (the message names the closest).
+
     """
     if name == "icub":
         return icub()

@@ -48,6 +48,7 @@ def from_urdf(
         RobotLoadError: the file is missing or not a valid URDF.
         UnknownJointError: a group, lock or home names a joint the URDF lacks.
         InvalidConfigurationError: a joint that cannot be described by one coordinate is not locked.
+
     """
     urdf = Path(path)
     if not urdf.is_file():
