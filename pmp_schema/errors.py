@@ -93,3 +93,11 @@ class UnknownEffectorError(PmpError, KeyError):
 
     def __str__(self) -> str:
         return str(self.args[0])
+
+
+class BrowserError(PmpError):
+    """A headless browser (Chromium) that is missing, fails or times out while rendering a page."""
+
+
+class NoExperienceError(PmpError, LookupError):
+    """An object that a learnt network has no experience of (e.g. never pushed, nor anything like it)."""
