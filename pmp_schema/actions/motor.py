@@ -1,0 +1,173 @@
+"""Overt action: one effector of the body schema driving the same-named effector of the world.
+
+Every movement is first relaxed in the body schema; the world's force-limited effector is then driven
+along the rollout's effector path, so what happens on the table is what the body schema planned.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from pmp_schema.errors import UnknownEffectorError
+from pmp_schema.network.rollout import Rollout
+from pmp_schema.schema import OVERT, BodySchema
+from pmp_schema.world import MoveResult, Tabletop
+
+#: Speed of transit movements between pushes (m/s) and their shortest duration (s).
+TRANSIT_SPEED = 0.25
+MIN_DURATION = 0.4
+
+
+@dataclass(frozen=True)
+class ActorState:
+    """Where an actor's body and the world's servo target were, to go back to with the world's snapshot."""
+
+    q: np.ndarray
+    target: np.ndarray
+    synced: bool
+
+
+class Actor:
+    """Couples one effector of a body schema to the world's effector of the same name.
+
+    Args:
+        world: the tabletop.
+        schema: the body schema; ``effector`` must be one of its effectors.
+        effector: the effector (a hand, or a tool tip) that acts.
+        q0: the body's configuration at the start (default: its home posture).
+        clearance: height above the tallest object at which the effector travels between pushes (m).
+
+    Raises:
+        UnknownEffectorError: the effector is not in the schema or not in the world.
+
+    """
+
+    def __init__(
+        self,
+        world: Tabletop,
+        schema: BodySchema,
+        effector: str,
+        *,
+        q0: np.ndarray | None = None,
+        clearance: float = 0.05,
+    ) -> None:
+        check_effector(world, schema, effector)
+        self.world, self.schema, self.effector = world, schema, effector
+        self.q = schema.body.neutral() if q0 is None else np.array(q0, dtype=float)
+        self._target = world.effector_position(effector)
+        self._synced = False
+        tallest = max((world.spec(n).extents[2] for n in world.objects), default=0.0)
+        self.transit_height = world.table.height + tallest + clearance
+        self.rollouts: list[Rollout] = []
+
+    @property
+    def hand(self) -> np.ndarray:
+        """The effector's position in the body schema (m); after any move, also the world's servo target."""
+        return self.schema.forward(self.q)[self.effector]
+
+    def state(self) -> ActorState:
+        """The actor's state, to :meth:`restore` together with a world snapshot taken at the same time."""
+        return ActorState(self.q.copy(), self._target.copy(), self._synced)
+
+    def restore(self, state: ActorState) -> None:
+        """Go back to a state from :meth:`state` (restore the world's snapshot of the same moment too)."""
+        self.q, self._target, self._synced = state.q.copy(), state.target.copy(), state.synced
+
+    def can_reach(self, point: np.ndarray) -> bool:
+        """Whether the body schema reaches a point from the current posture (covert, nothing moves)."""
+        return bool(self.schema.reach({self.effector: np.asarray(point, float)}, q0=self.q).reached)
+
+    def reach(self, point: np.ndarray, *, duration: float | None = None) -> bool:
+        """Reach a point overtly: relax the body schema, then drive the world's effector along its path.
+
+        Returns:
+            Whether the body schema reached the point; if not, nothing moved.
+
+        """
+        point = np.asarray(point, dtype=float)
+        if duration is None:
+            duration = max(MIN_DURATION, float(np.linalg.norm(point - self.hand)) / TRANSIT_SPEED)
+        r = self.schema.reach({self.effector: point}, q0=self.q, duration=duration, settings=OVERT)
+        if not r.reached:
+            return False
+        self._drive(r, duration=duration, hold=0.0)
+        return True
+
+    def follow(self, path: np.ndarray, *, duration: float, hold: float = 0.0) -> MoveResult:
+        """Follow a path (N, 3) (m) as a moving attractor of the body schema, and do it in the world."""
+        r = self.schema.follow({self.effector: np.asarray(path, dtype=float)}, q0=self.q, duration=duration)
+        return self._drive(r, duration=duration, hold=hold)
+
+    def approach(self, point: np.ndarray) -> bool:
+        """Go to a point next to the table by way of the transit height: up, across, down.
+
+        Returns:
+            False when the body schema cannot reach the point (checked before anything moves).
+
+        """
+        point = np.asarray(point, dtype=float)
+        above = np.array([point[0], point[1], max(point[2], self.transit_height)])
+        if not (self.can_reach(point) and self.can_reach(above)):
+            return False
+        here = self.hand
+        if here[2] < self.transit_height - 1e-3:
+            lift = np.array([here[0], here[1], self.transit_height])
+            if not self.reach(lift):
+                return False
+        return self.reach(above) and self.reach(point)
+
+    def _drive(self, rollout: Rollout, *, duration: float, hold: float) -> MoveResult:
+        path = rollout.x[self.effector]
+        if not self._synced:
+            self._bring_to(path[0])
+        result = self.world.move_effector(self.effector, path, duration=duration, hold=hold)
+        self._target = np.asarray(result.target)
+        self.q = rollout.q_final
+        self.rollouts.append(rollout)
+        return result
+
+    def _bring_to(self, point: np.ndarray) -> None:
+        # The world's effector starts parked away from the body's hand: join them above the table first.
+        up = max(self._target[2], point[2], self.transit_height)
+        path = np.array([self._target, [*self._target[:2], up], [*point[:2], up], point])
+        length = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
+        self.world.move_effector(self.effector, path, duration=max(MIN_DURATION, length / TRANSIT_SPEED))
+        self._target = np.asarray(point, dtype=float)
+        self._synced = True
+
+
+def check_effector(world: Tabletop, schema: BodySchema, effector: str) -> None:
+    """Raise UnknownEffectorError unless both the schema and the world have the effector."""
+    for known in (schema.effectors, world.effectors):
+        if effector not in known:
+            raise UnknownEffectorError(str(effector), known)
+
+
+def contact_offset(world: Tabletop, name: str, u: np.ndarray, *, radius: float) -> float:
+    """Distance from an object's centre at which an effector moving along ``u`` first touches it (m).
+
+    A sphere or an upright cylinder offers its radius in every direction; a box offers the support
+    distance of its footprint (at its catalog yaw) along ``u``.
+    """
+    spec = world.spec(name)
+    if spec.shape in ("sphere", "cylinder"):
+        return spec.extents[0] / 2 + radius
+    c, s = np.cos(spec.yaw), np.sin(spec.yaw)
+    local = np.array([c * u[0] + s * u[1], -s * u[0] + c * u[1]])
+    return float(abs(local[0]) * spec.extents[0] / 2 + abs(local[1]) * spec.extents[1] / 2) + radius
+
+
+def settle(world: Tabletop, *, speed: float = 0.002, step: float = 0.25, longest: float = 4.0) -> None:
+    """Let the world run until every object is slower than ``speed`` (m/s), at most ``longest`` (s)."""
+    waited = 0.0
+    while waited < longest and world.settle(step) > speed:
+        waited += step
+
+
+def path_length(path: Sequence[Sequence[float]]) -> float:
+    """Length of a polyline (m)."""
+    p = np.asarray(path, dtype=float)
+    return float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum()) if len(p) > 1 else 0.0

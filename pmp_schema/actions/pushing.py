@@ -1,0 +1,266 @@
+"""PushingNetwork: learning how objects move when pushed, and pushing them to a goal (Figs. 7-9, Eqs. 4-5)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pmp_schema.actions import directions
+from pmp_schema.actions.action_hub import ActionHub
+from pmp_schema.actions.motor import Actor, check_effector
+from pmp_schema.actions.planning import PushPlan, as_point, plan_push
+from pmp_schema.actions.pushing_som import PushingSOM
+from pmp_schema.actions.results import Exploration, PushOutcome, PushRound
+from pmp_schema.actions.strokes import StrokeSettings, contact_path, stroke, unit_stroke
+from pmp_schema.concepts import ConceptNetwork, Percept
+from pmp_schema.errors import InvalidParameterError, InvalidTargetError, NoExperienceError
+from pmp_schema.schema import BodySchema
+from pmp_schema.world import Tabletop
+
+
+class PushingNetwork:
+    """The push sub-network: a growing pushing SOM fed by the object connector hub, and 8 direction neurons.
+
+    Args:
+        concepts: the concept network whose connector hub codes the objects.
+        hub: the action connector hub that learns "push" (and "reach") affordances while exploring;
+            a fresh one if None.
+        contradiction: relative difference between predicted and observed displacement that counts as
+            a contradiction (and grows the SOM).
+        floor: absolute difference below which the two never contradict (m), for barely movable objects.
+        strokes: how each push stroke is carried out in the world.
+
+    """
+
+    def __init__(
+        self,
+        concepts: ConceptNetwork,
+        *,
+        hub: ActionHub | None = None,
+        contradiction: float = 0.2,
+        floor: float = 0.005,
+        strokes: StrokeSettings | None = None,
+    ) -> None:
+        if not 0 < contradiction < 1 or not floor >= 0:
+            raise InvalidParameterError(f"contradiction must be in (0, 1) and floor >= 0, got "
+                                        f"{contradiction!r}, {floor!r}")
+        self.concepts = concepts
+        self.hub = hub if hub is not None else ActionHub(concepts)
+        self.som = PushingSOM()
+        self.contradiction = float(contradiction)
+        self.floor = float(floor)
+        self.strokes = strokes or StrokeSettings()
+
+    # -- recall ----------------------------------------------------------------------------------------
+    def activation(self, percept: Percept) -> np.ndarray:
+        """A_i of every pushing neuron for a perceived object (sums to 1, or all zeros)."""
+        return self.som.activation(self.concepts.object_activity(percept))
+
+    def neuron(self, percept: Percept) -> int | None:
+        """The pushing neuron that codes a perceived object, or None (never pushed, nor anything like it)."""
+        return self.som.winner(self.concepts.object_activity(percept))
+
+    def mobility(self, percept: Percept) -> float | None:
+        """P = sum A_i P_i: the predicted displacement per unit force (m per unit push), or None."""
+        return self.som.mobility(self.concepts.object_activity(percept))
+
+    def contradicts(self, predicted: float | None, observed: float) -> bool:
+        """Whether an observed displacement (m) contradicts the predicted one (no prediction always does)."""
+        if predicted is None:
+            return True
+        return abs(observed - predicted) > max(self.contradiction * predicted, self.floor)
+
+    def plan(self, percept: Percept, start: object, goal: object, *, step: float = 0.2,
+             tolerance: float = 0.01) -> PushPlan:
+        """Plan a push by the loop of Eqs. 4-5 until the predicted object is within ``tolerance`` of the goal.
+
+        Args:
+            percept: the object as perceived.
+            start: the object's position, (x, y) or (x, y, z) (m); z defaults to the percept's height.
+            goal: where it should go, (x, y) or (x, y, z) (m).
+            step: fraction of a unit force per iteration.
+            tolerance: stopping distance (m).
+
+        Raises:
+            NoExperienceError: no pushing neuron is active for the object.
+            InvalidTargetError: start or goal not 2 or 3 finite numbers.
+
+        """
+        p = self.mobility(percept)
+        if p is None:
+            raise NoExperienceError(f"no pushing experience of an object like {percept!r}; explore it first")
+        z = percept.position[2] if percept.position is not None else 0.0
+        return plan_push(p, as_point(start, z=z, what="start"), as_point(goal, z=z, what="goal"),
+                         step=step, tolerance=tolerance)
+
+    # -- learning by exploration ------------------------------------------------------------------------
+    def explore(
+        self,
+        world: Tabletop,
+        schema: BodySchema,
+        obj: str,
+        effector: str = "r_hand",
+        *,
+        pushes: int = 3,
+        q0: np.ndarray | None = None,
+    ) -> Exploration:
+        """Learn an object's mobility: reach it, then push it ``pushes`` unit forces in each of 8 directions.
+
+        The object's connector-hub activity is what it is for the whole exploration. Before the first
+        push the network predicts the displacement from what it has learnt; the pushing SOM grows a
+        neuron, linked from every connector neuron above 0.86, only when an observed displacement
+        contradicts the prediction (or there is none). Otherwise each displacement is averaged into the
+        P_i of the coding neuron. Between directions, and when the next push would carry the object
+        off the table or out of reach, the object is put back where the exploration began (the world
+        goes back to its snapshot, as if the experimenter re-placed it); at the end the world is back in
+        that state too.
+
+        Raises:
+            UnknownObjectError, UnknownEffectorError: a bad name (nothing moved).
+            InvalidParameterError: ``pushes`` < 1.
+
+        """
+        world.spec(obj)
+        check_effector(world, schema, effector)
+        if pushes < 1:
+            raise InvalidParameterError(f"pushes must be >= 1, got {pushes!r}")
+        percept = world.perceive()[obj]
+        if self.concepts.object_neuron(percept) is None:
+            self.concepts.learn_object(percept)
+        hub = self.concepts.object_activity(percept)
+        predicted = self.som.mobility(hub)
+        neuron = self.som.winner(hub)
+        actor = Actor(world, schema, effector, q0=q0)
+        home = (world.snapshot(), actor.state())
+
+        def recentre() -> None:
+            world.restore(home[0])
+            actor.restore(home[1])
+
+        seen: dict[int, list[float]] = {}
+        skipped: list[tuple[int, int]] = []
+        grew_at: int | None = None
+        recentred, count, guess = 0, 0, predicted
+        for k, angle in enumerate(directions.PREFERRED):
+            u = directions.unit(float(angle))
+            if k > 0:
+                recentre()
+                recentred += 1
+            seen[k] = []
+            for n in range(pushes):
+                s = unit_stroke(actor, obj, u, self.strokes)
+                if s is None and n > 0:
+                    recentre()
+                    recentred += 1
+                    s = unit_stroke(actor, obj, u, self.strokes)
+                self.hub.experience(percept, "reach", success=s is not None)
+                if s is None:
+                    skipped.extend((k, m) for m in range(n, pushes))
+                    break
+                d = s.displacement
+                self.hub.experience(percept, "push", success=d > self.floor / 2)
+                if self.contradicts(guess, d):
+                    neuron = self.som.grow(hub, d)
+                    if grew_at is None:
+                        grew_at = count
+                else:
+                    assert neuron is not None
+                    self.som.neurons[neuron].add(d)
+                guess = self.som.mobility(hub)
+                seen[k].append(d)
+                count += 1
+                if n + 1 < pushes and not _fits(world, obj, s.after + u * d):
+                    recentre()
+                    recentred += 1
+        recentre()
+        if neuron is None:
+            raise NoExperienceError(f"no push of {obj!r} could be made with {effector!r}: nothing reachable")
+        return Exploration(
+            object=obj, effector=effector, neuron=neuron, predicted=predicted, grew_at=grew_at,
+            displacements={k: tuple(v) for k, v in seen.items()}, skipped=tuple(skipped),
+            recentred=recentred, mobility=float(self.som.mobility(hub) or 0.0),
+        )
+
+    # -- goal-directed pushing ---------------------------------------------------------------------------
+    def push(
+        self,
+        world: Tabletop,
+        schema: BodySchema,
+        obj: str,
+        goal: object,
+        effector: str = "r_hand",
+        *,
+        tolerance: float = 0.01,
+        max_rounds: int = 30,
+        units_per_round: float = 1.0,
+        q0: np.ndarray | None = None,
+    ) -> PushOutcome:
+        """Push an object to a goal on the table, in closed loop with perception.
+
+        Each round perceives the object, plans by Eqs. 4-5 from where it is, drives the effector along the
+        first ``units_per_round`` unit forces of the virtual trajectory (a moving attractor of the body
+        schema, executed in the world), lets the object come to rest and perceives it again; rounds
+        repeat until it is within ``tolerance`` of the goal. One unit force per round keeps every stroke
+        within the experience the mobility was learnt from (a heavy box's response is far from linear
+        in the attempted movement).
+
+        Args:
+            world: the tabletop.
+            schema: the body schema.
+            obj: the object's name.
+            goal: (x, y) or (x, y, z) on the table (m).
+            effector: the effector that pushes (a hand or a tool tip).
+            tolerance: distance to the goal that counts as arrived (m).
+            max_rounds: bound on the rounds.
+            units_per_round: unit forces of the virtual trajectory executed per round, > 0.
+            q0: the body's configuration at the start.
+
+        Raises:
+            UnknownObjectError, UnknownEffectorError: a bad name.
+            InvalidTargetError: a goal that is not a point on the table where the object fits.
+            NoExperienceError: the object has never been pushed, nor anything like it.
+            Nothing moves when any of these is raised.
+
+        """
+        world.spec(obj)
+        check_effector(world, schema, effector)
+        if not units_per_round > 0 or max_rounds < 1 or not tolerance > 0:
+            raise InvalidParameterError(f"need units_per_round > 0, max_rounds >= 1, tolerance > 0, got "
+                                        f"{units_per_round!r}, {max_rounds!r}, {tolerance!r}")
+        percept = world.perceive()[obj]
+        target = as_point(goal, z=percept.position[2], what="goal")
+        if not _fits(world, obj, target):
+            raise InvalidTargetError(f"goal {np.round(target[:2], 3).tolist()} is off the table for {obj!r}")
+        if self.mobility(percept) is None:
+            raise NoExperienceError(f"no pushing experience of {obj!r} nor of anything like it; explore it first")
+        actor = Actor(world, schema, effector, q0=q0)
+        here = np.asarray(percept.position)
+        positions, rounds, reason = [here], [], "rounds"
+        for _ in range(max_rounds):
+            if np.linalg.norm((target - here)[:2]) <= tolerance:
+                reason = "arrived"
+                break
+            plan = self.plan(percept, here, target, tolerance=tolerance)
+            k = int(np.searchsorted(plan.units(), units_per_round + 1e-9))
+            virtual = plan.virtual_trajectory[:k]
+            u = directions.unit(directions.decode(plan.direction_activity[0]))
+            s = stroke(actor, obj, contact_path(actor, obj, virtual, u, self.strokes), self.strokes)
+            if s is None:
+                reason = "unreachable"
+                break
+            rounds.append(PushRound(plan=plan, executed=k, stroke=s, predicted=plan.predicted_path[k - 1]))
+            here = s.after
+            positions.append(here)
+        else:
+            if np.linalg.norm((target - here)[:2]) <= tolerance:
+                reason = "arrived"
+        return PushOutcome(object=obj, effector=effector, goal=target, positions=np.array(positions),
+                           rounds=tuple(rounds), tolerance=float(tolerance), reason=reason,
+                           rollouts=tuple(actor.rollouts))
+
+
+def _fits(world: Tabletop, obj: str, centre: np.ndarray) -> bool:
+    """Whether an object centred at ``centre`` (m) lies wholly on the table (its footprint's circumcircle)."""
+    ext = world.spec(obj).extents
+    half = 0.5 * float(np.hypot(ext[0], ext[1]))
+    (x0, x1), (y0, y1) = world.table.x_range, world.table.y_range
+    return bool(x0 + half <= centre[0] <= x1 - half and y0 + half <= centre[1] <= y1 - half)

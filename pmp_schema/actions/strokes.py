@@ -1,0 +1,99 @@
+"""One push stroke in the world: approach behind the object, drive the effector along a path, back off."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pmp_schema.actions.motor import Actor, contact_offset, path_length, settle
+from pmp_schema.actions.planning import UNIT_PUSH
+from pmp_schema.world import MoveResult
+
+
+@dataclass(frozen=True)
+class StrokeSettings:
+    """How a push stroke is carried out.
+
+    Attributes:
+        gap: the effector starts this far from the object's surface (m).
+        speed: effector speed along the stroke (m/s); a unit stroke (gap + 5 cm) takes 1 s at 0.08.
+        hold: time the last target is held, so a heavy object gets the servo's full force (s).
+        effector_radius: radius of the world effector's contact sphere (m).
+        back_off: time to back off along the stroke afterwards (s).
+
+    """
+
+    gap: float = 0.03
+    speed: float = 0.08
+    hold: float = 0.5
+    effector_radius: float = 0.02
+    back_off: float = 0.5
+
+
+@dataclass(frozen=True)
+class Stroke:
+    """What one stroke did.
+
+    Attributes:
+        before: the object's perceived position before (m, (3,)).
+        after: its perceived position once it came to rest (m, (3,)).
+        move: the world's report of the pushing movement itself.
+        units: attempted effector movement past the contact (unit forces).
+
+    """
+
+    before: np.ndarray
+    after: np.ndarray
+    move: MoveResult
+    units: float
+
+    @property
+    def displacement(self) -> float:
+        """Distance the object moved on the table (m)."""
+        return float(np.linalg.norm((self.after - self.before)[:2]))
+
+
+def stroke_start(actor: Actor, name: str, centre: np.ndarray, u: np.ndarray, settings: StrokeSettings) -> np.ndarray:
+    """The approach point: behind the object along ``u``, ``gap`` from its surface, at its centre's height."""
+    offset = contact_offset(actor.world, name, u, radius=settings.effector_radius)
+    return np.asarray(centre, dtype=float) - u * (offset + settings.gap)
+
+
+def contact_path(actor: Actor, name: str, virtual: np.ndarray, u: np.ndarray,
+                 settings: StrokeSettings) -> np.ndarray:
+    """The effector's path for a virtual trajectory of the point of contact: the approach point, then VT.
+
+    The virtual trajectory starts at the object's centre (Eq. 4); the effector's centre runs behind it by
+    the contact offset along the initial direction ``u``.
+    """
+    offset = contact_offset(actor.world, name, u, radius=settings.effector_radius)
+    start = stroke_start(actor, name, virtual[0], u, settings)
+    return np.vstack([start, np.asarray(virtual, dtype=float) - u * offset])
+
+
+def stroke(actor: Actor, name: str, path: np.ndarray, settings: StrokeSettings) -> Stroke | None:
+    """Push an object with the effector along ``path`` (its first point: the approach point), then back off.
+
+    Returns:
+        The stroke, or None if the body schema cannot reach the approach point (nothing moved).
+
+    """
+    world = actor.world
+    before = np.asarray(world.perceive()[name].position)
+    if not actor.approach(path[0]):
+        return None
+    length = path_length(path)
+    move = actor.follow(path, duration=max(length / settings.speed, 0.1), hold=settings.hold)
+    back = np.array([path[-1], path[0]])
+    actor.follow(back, duration=settings.back_off)
+    settle(world)
+    after = np.asarray(world.perceive()[name].position)
+    return Stroke(before=before, after=after, move=move, units=max(0.0, length - settings.gap) / UNIT_PUSH)
+
+
+def unit_stroke(actor: Actor, name: str, u: np.ndarray, settings: StrokeSettings) -> Stroke | None:
+    """One unit force along ``u``: from the approach point, ``gap`` to the contact and 5 cm past it."""
+    centre = np.asarray(actor.world.perceive()[name].position)
+    start = stroke_start(actor, name, centre, u, settings)
+    return stroke(actor, name, np.array([start, start + u * (settings.gap + UNIT_PUSH)]), settings)
