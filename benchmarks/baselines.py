@@ -96,6 +96,7 @@ class PinkPosition:
         self.reduced = model
         self.frames = list(frames)
         self.tasks = [FrameTask(f, position_cost=1.0, orientation_cost=orientation_cost) for f in frames]
+        self.with_orientation = orientation_cost > 0
         self.limits = [ConfigurationLimit(model)]
         self.locked = locked
         self.joints = joints
@@ -113,12 +114,48 @@ class PinkPosition:
         res = np.inf
         for _ in range(self.max_iter):
             res = max(np.linalg.norm(t.compute_error(conf)[:3]) for t in self.tasks)
-            if res < self.tol and all(
-                t.orientation_cost == 0 or np.linalg.norm(t.compute_error(conf)[3:]) < np.deg2rad(3) for t in self.tasks
-            ):
+            if res < self.tol and (not self.with_orientation or all(
+                np.linalg.norm(t.compute_error(conf)[3:]) < np.deg2rad(3) for t in self.tasks
+            )):
                 break
             v = pink.solve_ik(conf, self.tasks, self.dt, solver="daqp", limits=self.limits, damping=1e-12)
             v[~mask] = 0.0
             conf.integrate_inplace(v, self.dt)
         res = max(np.linalg.norm(t.compute_error(conf)[:3]) for t in self.tasks)
         return conf.q.copy(), float(res)
+
+
+class NaiveExplicitPmp:
+    """The PMP flow integrated the naive way: explicit Euler, 1 ms steps, isotropic stiffness, TBG gate.
+
+    This is how the public DARWIN code relaxed the network (alpha slightly above 1, T = 1 s, about
+    1000 iterations); it is the baseline the body schema's implicit relaxation improves on.
+    """
+
+    name = "naive PMP"
+
+    def __init__(self, model: pin.Model, frames: Sequence[str], joints: np.ndarray, *, dt: float = 1e-3,
+                 duration: float = 1.0, stiffness: float = 300.0, alpha: float = 1.01, tol: float = 1e-3) -> None:
+        self.model, self.data = model, model.createData()
+        self.fids = [model.getFrameId(f) for f in frames]
+        self.joints, self.tol = joints, tol
+        self.lo, self.hi = model.lowerPositionLimit[joints], model.upperPositionLimit[joints]
+        t = np.arange(0.0, duration, dt)
+        s = t / duration
+        xi = s**3 * (10 - 15 * s + 6 * s**2)
+        xi_dot = 30 * s**2 * (1 - s) ** 2 / duration
+        self.gate = (dt * stiffness * xi_dot / (alpha - xi)).tolist()
+
+    def solve(self, q0: np.ndarray, targets: np.ndarray) -> tuple[np.ndarray, float]:
+        """Integrate q_dot = Gamma(t) J^T K (x_T - x) from q0; return (q, largest residual in m)."""
+        q = q0.copy()
+        m = len(self.fids)
+        target = targets.reshape(-1)
+        for g in self.gate:
+            pin.computeJointJacobians(self.model, self.data, q)
+            x = np.concatenate([pin.updateFramePlacement(self.model, self.data, f).translation for f in self.fids])
+            jac = np.vstack([pin.getFrameJacobian(self.model, self.data, f, LWA)[:3, self.joints] for f in self.fids])
+            q[self.joints] = np.clip(q[self.joints] + g * (jac.T @ (target - x)), self.lo, self.hi)
+        pin.framesForwardKinematics(self.model, self.data, q)
+        res = max(np.linalg.norm(targets[i] - self.data.oMf[f].translation) for i, f in enumerate(self.fids))
+        return q, float(res)

@@ -63,6 +63,13 @@ class TorqueField:
         """True when the field adds no torque anywhere (the relaxation then skips it)."""
         return False
 
+    def linear(self, ctx: FieldContext) -> tuple[np.ndarray, np.ndarray] | None:
+        """(b, k) when the torque is b - k * q with constant b and diagonal k, else None.
+
+        The relaxation sums linear fields once per run instead of calling them at every sample.
+        """
+        return None
+
     def torque(self, ctx: FieldContext) -> np.ndarray:
         """Torque on every body joint (N m), shape (nq,)."""
         raise NotImplementedError

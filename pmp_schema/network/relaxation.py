@@ -83,10 +83,17 @@ class RelaxationSettings:
 
 
 @functools.lru_cache(maxsize=64)
-def _grid(duration: float, alpha: float, steps: int, ratio: float) -> tuple[np.ndarray, tuple[float, ...]]:
-    tbg = TimeBaseGenerator(duration, alpha)
-    times = tbg.grid(steps) if ratio == 0 else tbg.geometric_grid(steps, ratio=ratio)
-    return times, tuple(tbg.gains_at(times).tolist())
+def _schedule(duration: float, st: RelaxationSettings) -> tuple[np.ndarray, list[float], list[float]]:
+    """Sample times, step gains G_n, and the intrinsic fields' step h_n (faded if asked) of a grid."""
+    tbg = TimeBaseGenerator(duration, st.alpha)
+    times = tbg.grid(st.steps) if st.ratio == 0 else tbg.geometric_grid(st.steps, ratio=st.ratio)
+    h = np.diff(times)
+    if st.tracking_rate > 0:  # a moving attractor: a constant gate instead of the terminal TBG
+        gains = (st.tracking_rate * h).tolist()
+    else:
+        gains = tbg.gains_at(times).tolist()
+    fade = 1.0 - tbg.xi(times[:-1]) if st.fade_intrinsic else np.ones(len(h))
+    return times, gains, (h * fade).tolist()
 
 
 def _step_matrix(jaj: np.ndarray, gain: float, st: Stiffness) -> np.ndarray:
@@ -131,13 +138,7 @@ def relax(
 
     """
     st = settings or RelaxationSettings()
-    times, gains = _grid(float(duration), float(st.alpha), int(st.steps), float(st.ratio))
-    fades = [1.0] * len(times)
-    if st.fade_intrinsic:
-        fades = (1.0 - TimeBaseGenerator(duration, st.alpha).xi(times)).tolist()
-    if st.tracking_rate > 0:  # a moving attractor: a constant gate instead of the terminal TBG
-        gains = tuple((st.tracking_rate * np.diff(times)).tolist())
-    steps_h = np.diff(times).tolist()
+    times, gains, hfade = _schedule(float(duration), st)
     model, data = network.model, network.data
     effs = network.effectors
     goal_of = {g.effector: g for g in goals}
@@ -149,11 +150,13 @@ def relax(
     qs = np.empty((n_s, nq))
     tau_ints = np.zeros((n_s, nq))
     xs = np.empty((n_s, 3 * m))
-    ts = np.empty((n_s, 3 * m))
     fields = [f for f in fields if not f.is_null]
     fixed = all(isinstance(g, PointAttractor) for g in goals)
-    fixed_target = np.concatenate([goal_of[e].position(0.0) for e in effs]) if fixed else None
-    tol2 = (0.5 * st.tolerance) ** 2
+    if fixed:
+        ts = np.broadcast_to(np.concatenate([goal_of[e].position(0.0) for e in effs]), (n_s, 3 * m))
+    else:
+        ts = np.array([np.concatenate([goal_of[e].position(t) for e in effs]) for t in times.tolist()])
+    tol2 = (0.9 * st.tolerance) ** 2
 
     def kinematics(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         pin.computeJointJacobians(model, data, q)
@@ -164,20 +167,23 @@ def relax(
         return x, np.vstack([pin.getFrameJacobian(model, data, f, _LWA)[:3] for f in fids])
 
     ctx = FieldContext(q, 0.0, model, data, lower, upper, network.columns)
+    # Fields linear in q (posture) are summed once: tau = b - k q; the others are called per sample.
+    lin_b, lin_k = np.zeros(nq), np.zeros(nq)
+    nonlinear = []
+    for f in fields:
+        lin = f.linear(ctx)
+        if lin is None:
+            nonlinear.append(f)
+        else:
+            lin_b, lin_k = lin_b + lin[0], lin_k + lin[1]
 
     def intrinsic(q: np.ndarray, t: float) -> np.ndarray:
-        if not fields:
-            return np.zeros(nq)
-        ctx.q, ctx.t = q, t
-        tau = fields[0].torque(ctx)
-        for f in fields[1:]:
-            tau = tau + f.torque(ctx)
+        tau = lin_b - lin_k * q
+        if nonlinear:
+            ctx.q, ctx.t = q, t
+            for f in nonlinear:
+                tau = tau + f.torque(ctx)
         return tau
-
-    def targets(t: float) -> np.ndarray:
-        if fixed_target is not None:
-            return fixed_target
-        return np.concatenate([goal_of[e].position(t) for e in effs])
 
     def step(q: np.ndarray, jac: np.ndarray, err: np.ndarray, v: np.ndarray, gain: float) -> tuple:
         """Linearly implicit step, dq = A (G J^T F) + v with v = h A tau_int; joints stop at limits.
@@ -225,21 +231,20 @@ def relax(
     forces = np.empty((n_s, 3 * m))
     jacs = np.empty((n_s, 3 * m, nq))
     x, jac = kinematics(q)
-    force = elastic_force(jac, targets(0.0) - x)
+    force = elastic_force(jac, ts[0] - x)
+    tlist = times.tolist()
     for n in range(n_s):
-        qs[n], xs[n] = q, x
-        ts[n] = targets(times[n])
-        tau_ints[n] = tau_int = intrinsic(q, times[n])
-        forces[n], jacs[n] = force, jac
+        qs[n], xs[n], forces[n], jacs[n] = q, x, force, jac
+        tau_ints[n] = tau_int = intrinsic(q, tlist[n])
         if n == st.steps:
             break
         gain = gains[n]
-        q, force_g = step(q, jac, targets(times[n + 1]) - x, (steps_h[n] * fades[n]) * a * tau_int, gain)
+        q, force_g = step(q, jac, ts[n + 1] - x, (hfade[n] * a) * tau_int, gain)
         force = force_g / gain
         x, jac = kinematics(q)
 
     # The terminal attractor holds the effectors at t = T: a few more Gauss-Newton relaxations while
-    # the residual is above half the tolerance, folded into the last sample (sub-mm motion).
+    # the residual is above 0.9 of the tolerance, folded into the last sample (sub-mm motion).
     zero = np.zeros(nq)
     err = ts[-1] - x
     for _ in range(st.terminal_iterations):

@@ -1,0 +1,101 @@
+"""Reaching: the body schema's covert relaxation against named IK baselines, on the same targets.
+
+Targets are reachable by construction (q uniform inside the limits, target = the effector's
+position there); every solve starts from the body's home posture. Success = final error < 1 mm with
+every joint inside its limits at every sample (the baselines clip to the limits, so only the error
+decides for them). Run:  python benchmarks/bench_reach.py [--n 1000] [--cases icub_arm,icub_bimanual,panda,ur5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+from baselines import DampedLeastSquares, NaiveExplicitPmp, PinkPosition, ScipyLeastSquares
+
+import pmp_schema as pmp
+
+CASES = {
+    "icub_arm": ("icub", ["r_hand"], ["waist", "right_arm"]),
+    "icub_bimanual": ("icub", ["r_hand", "l_hand"], ["waist", "left_arm", "right_arm"]),
+    "panda": ("panda", ["panda_hand_tcp"], ["arm"]),
+    "ur5": ("ur5", ["tool0"], ["arm"]),
+}
+
+
+def _stats(name: str, ok: list[bool], times: list[float]) -> dict:
+    t = np.array(times) * 1e3
+    return {"name": name, "success": float(np.mean(ok)), "median": float(np.median(t)), "p95": float(np.percentile(t, 95))}
+
+
+def run_case(case: str, n: int, *, seed: int = 0, naive_n: int = 200) -> list[dict]:
+    """Solve n targets with the body schema and every baseline; return one stats row per solver."""
+    robot, effectors, groups = CASES[case]
+    body = pmp.robots.example_robot(robot)
+    schema = pmp.BodySchema(body, effectors=effectors)
+    joints = body.joint_indices(body.group_joints(groups))
+    rng = np.random.default_rng(seed)
+    targets = []
+    for _ in range(n):
+        x = schema.forward(body.random_configuration(rng, joints=body.group_joints(groups)))
+        targets.append(np.array([x[e] for e in effectors]))
+    q0 = body.neutral()
+    rows = []
+
+    ok, times, attempts = [], [], []
+    for tgt in targets:
+        t0 = time.perf_counter()
+        r = schema.reach(dict(zip(effectors, tgt, strict=True)), q0=q0)
+        times.append(time.perf_counter() - t0)
+        inside = bool(np.all(r.q >= body.lower - 1e-12) and np.all(r.q <= body.upper + 1e-12))
+        ok.append(r.reached and inside and abs(r.t[-1] - 1.0) < 1e-12)
+        attempts.append(r.attempts)
+    row = _stats("PMP body schema", ok, times)
+    row["retried"] = float(np.mean(np.array(attempts) > 1))
+    rows.append(row)
+
+    solvers = [DampedLeastSquares(body.model, effectors, joints), ScipyLeastSquares(body.model, effectors, joints)]
+    try:
+        solvers.append(PinkPosition(body.model, effectors, joints))
+    except ImportError:
+        print("  (pink not installed: pip install '.[bench]')")
+    for solver in solvers:
+        ok, times = [], []
+        for tgt in targets:
+            t0 = time.perf_counter()
+            _, res = solver.solve(q0, tgt)
+            times.append(time.perf_counter() - t0)
+            ok.append(res < 1e-3)
+        rows.append(_stats(solver.name, ok, times))
+    naive = NaiveExplicitPmp(body.model, effectors, joints)
+    ok, times = [], []
+    for tgt in targets[:naive_n]:
+        t0 = time.perf_counter()
+        _, res = naive.solve(q0, tgt)
+        times.append(time.perf_counter() - t0)
+        ok.append(res < 1e-3)
+    rows.append(_stats(f"{naive.name} ({min(naive_n, n)} targets)", ok, times))
+    return rows
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=1000)
+    parser.add_argument("--cases", default=",".join(CASES))
+    parser.add_argument("--naive", type=int, default=200, help="targets for the slow naive baseline")
+    args = parser.parse_args()
+    for case in args.cases.split(","):
+        rows = run_case(case, args.n, naive_n=args.naive)
+        pmp_row = rows[0]
+        print(f"\n{case} ({CASES[case][0]}, effectors {CASES[case][1]}, {args.n} targets)")
+        print(f"  {'solver':<28} {'success':>8} {'median ms':>10} {'p95 ms':>8} {'median ratio PMP/solver':>24}")
+        for row in rows:
+            ratio = pmp_row["median"] / row["median"]
+            extra = f"  (retried {100 * row['retried']:.1f} %)" if "retried" in row else ""
+            print(f"  {row['name']:<28} {100 * row['success']:>7.1f}% {row['median']:>10.3f} {row['p95']:>8.3f}"
+                  f" {ratio:>24.2f}{extra}")
+
+
+if __name__ == "__main__":
+    main()
