@@ -1,0 +1,122 @@
+"""Overt execution of a chosen plan in the world: the same body schema, now driving the world's effectors."""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from pmp_schema.actions import Actor
+from pmp_schema.reasoning import insertion
+from pmp_schema.reasoning.outcome import RealAction
+from pmp_schema.schema import BodySchema
+
+#: Speed of the carrying hand (m/s) and the shortest movement (s).
+SPEED = 0.15
+MIN_DURATION = 0.5
+#: Time the inserting hand keeps pressing the screw home (s).
+INSERT_HOLD = 0.2
+
+
+class Executor:
+    """Executes real actions and keeps the log and the wall time they take.
+
+    Args:
+        world: the tabletop.
+        schema: the body schema.
+
+    """
+
+    def __init__(self, world: Any, schema: BodySchema) -> None:
+        self.world, self.schema = world, schema
+        self.actions: list[RealAction] = []
+        self.seconds = 0.0
+
+    def _log(self, kind: str, effector: str, goal: str, commanded: np.ndarray, ok: bool = True) -> None:
+        self.actions.append(RealAction(kind=kind, effector=effector, goal=goal, commanded=np.asarray(commanded),
+                                       final_position=self.world.effector_position(effector), ok=ok))
+
+    def _move(self, actor: Actor, kind: str, goal: str, target: np.ndarray, *, hold: float = 0.0) -> bool:
+        here = actor.hand
+        duration = max(MIN_DURATION, float(np.linalg.norm(target - here)) / SPEED)
+        actor.follow(insertion.min_jerk(here, target), duration=duration, hold=hold)
+        r = actor.rollouts[-1]
+        ok = bool(r.reached)
+        self._log(kind, actor.effector, goal, r.x[actor.effector], ok)
+        return ok
+
+    def push(self, pushing: Any, obj: str, goal_xy: np.ndarray, effector: str, q0: np.ndarray) -> bool:
+        """Push an object to a goal with the pushing network, then lift the hand clear of it.
+
+        Returns:
+            Whether the object arrived within the pushing network's tolerance.
+
+        """
+        t0 = time.perf_counter()
+        try:
+            out = pushing.push(self.world, self.schema, obj, goal_xy, effector=effector, q0=q0)
+            path = np.vstack([r.x[effector] for r in out.rollouts]) if out.rollouts else np.zeros((0, 3))
+            self._log("push", effector, f"{obj} to ({goal_xy[0]:+.3f}, {goal_xy[1]:+.3f})", path, out.arrived)
+            # Straight up first, so that the hand leaves the pushed object where it is.
+            move = self.world.park_effector(effector)
+            self._log("retract", effector, "park", np.array([move.target]))
+            return bool(out.arrived)
+        finally:
+            self.seconds += time.perf_counter() - t0
+
+    def assemble(self, part: str, into: str, effector: str, q0: np.ndarray, *, tallest: float) -> float:
+        """Pick the part up, carry it over to the hole, slide its screw in, let go and lift the hand.
+
+        The targets are recomputed from what the world shows now (the perceived part, the fixing sites)
+        and, once the part is held, from the measured hand-to-screw offset.
+
+        Returns:
+            The final distance between the screw's tip and the hole (m); inf if the grasp failed.
+
+        """
+        t0 = time.perf_counter()
+        try:
+            w = self.world
+            actor = Actor(w, self.schema, effector, q0=q0)
+            centre = np.asarray(w.perceive()[part].position)
+            ext = tuple(w.spec(part).extents)
+            plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=w.site_position(f"{part}/screw"),
+                                       hole=w.site_position(f"{into}/hole"), tallest=tallest)
+            self._move(actor, "reach", f"above {part}", plan.above)
+            self._move(actor, "reach", f"{part}", plan.grasp)
+            held = w.grasp(effector, part)
+            self._log("grasp", effector, part, np.array([w.effector_position(effector)]), held)
+            if not held:
+                return float("inf")
+            offset = w.site_position(f"{part}/screw") - w.effector_position(effector)
+            plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=w.site_position(f"{part}/screw"),
+                                       hole=w.site_position(f"{into}/hole"), tallest=tallest, offset=offset,
+                                       grasp=w.effector_position(effector))
+            self._move(actor, "carry", f"{part} up", plan.lift)
+            self._move(actor, "carry", f"{part} over {into}", plan.over)
+            self._move(actor, "carry", f"{part} down next to {into}", plan.pre)
+            self._move(actor, "insert", f"{part} into {into}", plan.insert, hold=INSERT_HOLD)
+            w.release(effector)
+            self._log("release", effector, part, np.array([w.effector_position(effector)]))
+            self._move(actor, "retract", "up", actor.hand + [0.0, 0.0, insertion.APPROACH])
+            w.settle(0.5)
+            return float(np.linalg.norm(w.site_position(f"{part}/screw") - w.site_position(f"{into}/hole")))
+        finally:
+            self.seconds += time.perf_counter() - t0
+
+    def reach_block(self, goal: object, va: Any, q0: np.ndarray, *, grasp: bool) -> bool:
+        """Execute a simulated reach (or grasp) along the targets of its covert rollouts."""
+        t0 = time.perf_counter()
+        try:
+            actor = Actor(self.world, self.schema, va.effector, q0=q0)
+            ok = True
+            for r in va.rollouts:
+                ok = self._move(actor, "reach", va.goal, r.target[va.effector][-1]) and ok
+            if grasp:
+                held = self.world.grasp(va.effector, va.goal)
+                self._log("grasp", va.effector, va.goal, np.array([self.world.effector_position(va.effector)]), held)
+                ok = ok and held
+            return ok
+        finally:
+            self.seconds += time.perf_counter() - t0
