@@ -18,7 +18,7 @@ _LAZY_NAMES = {"BodySchema": "pmp_schema.schema", "Rollout": "pmp_schema.network
 
 if TYPE_CHECKING:
     from pmp_schema import actions, concepts, network, reasoning, robots, viz, world  # noqa: F401
-    from pmp_schema.network import fields  # noqa: F401
+    from pmp_schema import fields  # noqa: F401
     from pmp_schema.network.rollout import Rollout
     from pmp_schema.schema import BodySchema
 
@@ -26,8 +26,6 @@ __all__ = ["BodySchema", "Rollout", "errors", *_LAZY_MODULES]
 
 
 def __getattr__(name: str) -> Any:
-    if name == "fields":
-        return importlib.import_module("pmp_schema.network.fields")
     if name in _LAZY_MODULES:
         return importlib.import_module(f"pmp_schema.{name}")
     if name in _LAZY_NAMES:

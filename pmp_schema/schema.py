@@ -20,9 +20,11 @@ from pmp_schema.network.fields import (
     as_point,
 )
 from pmp_schema.network.links import Stiffness
+from pmp_schema.network.orientation import Orientation
 from pmp_schema.network.relaxation import RelaxationSettings, relax
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.robots.body import Body
+from pmp_schema.robots.tools import Tool, attach
 
 #: Covert (fast, for feasibility and reasoning) and overt (faithful bell-shaped movement) settings.
 COVERT = RelaxationSettings(steps=3)
@@ -68,6 +70,7 @@ class BodySchema:
             raise InvalidParameterError(f"posture_stiffness must be >= 0, got {posture_stiffness!r}")
         self.posture_stiffness = float(posture_stiffness)
         self._networks: dict[tuple[str, ...], Any] = {}
+        self._bare: dict[str, Body] = {}
         self._default_fields: list[TorqueField] = [JointRange()]
         if self.posture_stiffness > 0:
             self._default_fields.append(Posture(body.neutral(), stiffness=self.posture_stiffness))
@@ -96,6 +99,35 @@ class BodySchema:
             )
         return self._networks[key]
 
+    def attach_tool(self, effector: str, item: Tool, *, grip: pin.SE3 | None = None) -> str:
+        """Extend the body with a tool held at ``effector``; goals can then couple to its tip.
+
+        Re-assembles the network: the tip becomes an effector whose Jacobian link includes the
+        tool's offset (it is a frame carried by the hand's joint).
+
+        Returns:
+            The tip effector's name, ``<effector>_<tool>_tip``.
+        """
+        if effector not in self._effectors:
+            raise UnknownFrameError(effector, self._effectors)
+        body, tip = attach(self.body, effector, item, grip=grip)
+        self._bare.setdefault(tip, self.body)
+        self._rebuild(body, (*self._effectors, tip))
+        return tip
+
+    def detach_tool(self, tip: str) -> None:
+        """Remove a tool attached with :meth:`attach_tool`, restoring the body as it was before it."""
+        if tip not in self._bare:
+            raise UnknownFrameError(tip, list(self._bare))
+        body = self._bare.pop(tip)
+        self._rebuild(body, tuple(e for e in self._effectors if body.model.existFrame(e)))
+
+    def _rebuild(self, body: Body, effectors: tuple[str, ...]) -> None:
+        self.body = body
+        self._effectors = effectors
+        self._networks = {}
+        self.network = self.network_for(self._effectors)
+
     def forward(self, q: object) -> dict[str, np.ndarray]:
         """Every effector's position at q (m): the forward model without motion."""
         arr = self.body.check_configuration(q)
@@ -106,13 +138,15 @@ class BodySchema:
     def _start(self, q0: object | None) -> np.ndarray:
         return self.body.neutral() if q0 is None else self.body.check_configuration(q0)
 
-    def _fields(self, fields: Sequence[TorqueField]) -> list[TorqueField]:
+    def _fields(self, fields: Sequence[object]) -> list[TorqueField]:
         if not fields:
             return self._default_fields
         for f in fields:
-            if not isinstance(f, TorqueField):
-                raise InvalidParameterError(f"fields must be torque fields, got {f!r}")
-        out = list(fields)
+            if not isinstance(f, TorqueField | Orientation):
+                raise InvalidParameterError(f"fields must be force fields (pmp.fields), got {f!r}")
+            if isinstance(f, Orientation) and f.effector not in self._effectors:
+                raise UnknownFrameError(f.effector, self._effectors)
+        out = [f for f in fields if isinstance(f, TorqueField)]
         out += [d for d in self._default_fields if not any(isinstance(f, type(d)) for f in out)]
         return out
 
@@ -195,6 +229,7 @@ class BodySchema:
         start = self._start(q0)
         net = self.network_for([g.effector for g in goals])
         all_fields = self._fields(fields)
+        goals = goals + [f for f in fields if isinstance(f, Orientation)]
         best = relax(net, goals, start, duration=duration, fields=all_fields, settings=settings)
         attempts = 1
         for base, pull in _RETRIES[:retries]:

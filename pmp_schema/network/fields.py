@@ -42,17 +42,17 @@ class FieldContext:
         lower: joint lower limits (rad).
         upper: joint upper limits (rad).
         columns: indices of the joints the network moves.
-
+        effectors: the network's effector frames.
     """
 
-    __slots__ = ("columns", "data", "lower", "model", "q", "t", "upper")
+    __slots__ = ("columns", "data", "effectors", "lower", "model", "q", "t", "upper")
 
     def __init__(
         self, q: np.ndarray, t: float, model: object, data: object, lower: np.ndarray, upper: np.ndarray,
-        columns: np.ndarray,
+        columns: np.ndarray, effectors: tuple[str, ...] = (),
     ) -> None:
         self.q, self.t, self.model, self.data = q, t, model, data
-        self.lower, self.upper, self.columns = lower, upper, columns
+        self.lower, self.upper, self.columns, self.effectors = lower, upper, columns, effectors
 
 
 class TorqueField:

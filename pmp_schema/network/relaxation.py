@@ -31,6 +31,8 @@ from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.assembly import Network
 from pmp_schema.network.fields import FieldContext, Goal, PointAttractor, TorqueField
 from pmp_schema.network.links import Stiffness
+from pmp_schema.network.obstacles import Obstacle
+from pmp_schema.network.orientation import Orientation
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.network.tbg import TimeBaseGenerator
 
@@ -141,7 +143,8 @@ def relax(
     times, gains, hfade = _schedule(float(duration), st)
     model, data = network.model, network.data
     effs = network.effectors
-    goal_of = {g.effector: g for g in goals}
+    orients = [g for g in goals if isinstance(g, Orientation)]
+    goal_of = {g.effector: g for g in goals if not isinstance(g, Orientation)}
     a = network.admittance_full
     fids = network.frame_ids.tolist()
     m, nq, n_s = len(effs), model.nq, len(times)
@@ -151,22 +154,45 @@ def relax(
     tau_ints = np.zeros((n_s, nq))
     xs = np.empty((n_s, 3 * m))
     fields = [f for f in fields if not f.is_null]
-    fixed = all(isinstance(g, PointAttractor) for g in goals)
+    obstacles = [f for f in fields if isinstance(f, Obstacle)]
+    fixed = all(isinstance(g, PointAttractor) for g in goal_of.values())
     if fixed:
         ts = np.broadcast_to(np.concatenate([goal_of[e].position(0.0) for e in effs]), (n_s, 3 * m))
     else:
         ts = np.array([np.concatenate([goal_of[e].position(t) for e in effs]) for t in times.tolist()])
     tol2 = (0.9 * st.tolerance) ** 2
+    # Orientation goals add rows to the task: the angular Jacobian, weighted by their length.
+    o_fids = [int(model.getFrameId(o.effector)) for o in orients]
+    o_len = np.repeat([o.length for o in orients], 3)
+    guarded = sorted({f for ob in obstacles for f in ob.guarded(effs)})
+    g_fids = {f: int(model.getFrameId(f)) for f in guarded}
+    rot_errs = np.zeros((n_s, 3 * len(orients)))
+    rows = 3 * m + 3 * len(orients)
 
     def kinematics(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         pin.computeJointJacobians(model, data, q)
-        if m == 1:
+        if m == 1 and not orients and not guarded:
             return (pin.updateFramePlacement(model, data, fids[0]).translation,
                     pin.getFrameJacobian(model, data, fids[0], _LWA)[:3])
         x = np.concatenate([pin.updateFramePlacement(model, data, f).translation for f in fids])
-        return x, np.vstack([pin.getFrameJacobian(model, data, f, _LWA)[:3] for f in fids])
+        jac = [pin.getFrameJacobian(model, data, f, _LWA)[:3] for f in fids]
+        if orients:
+            jac += [o.length * pin.getFrameJacobian(model, data, f, _LWA)[3:] for o, f in zip(orients, o_fids,
+                                                                                          strict=True)]
+        for f in g_fids.values():
+            pin.updateFramePlacement(model, data, f)
+        return x, np.vstack(jac)
 
-    ctx = FieldContext(q, 0.0, model, data, lower, upper, network.columns)
+    def rot_error(q: np.ndarray) -> np.ndarray:
+        """Orientation rows of the task error: length x rotation error (m)."""
+        return o_len * np.concatenate([o.error(data.oMf[f].rotation) for o, f in zip(orients, o_fids, strict=True)])
+
+    def task_error(k: int, x: np.ndarray, q: np.ndarray) -> np.ndarray:
+        if not orients:
+            return ts[k] - x
+        return np.concatenate([ts[k] - x, rot_error(q)])
+
+    ctx = FieldContext(q, 0.0, model, data, lower, upper, network.columns, effs)
     # Fields linear in q (posture) are summed once: tau = b - k q; the others are called per sample.
     lin_b, lin_k = np.zeros(nq), np.zeros(nq)
     nonlinear = []
@@ -185,22 +211,55 @@ def relax(
                 tau = tau + f.torque(ctx)
         return tau
 
+    def contacts(q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """Constraint rows for guarded points that the step would bring inside an obstacle."""
+        rows_c, rhs_c = [], []
+        for ob in obstacles:
+            for frame in ob.guarded(effs):
+                fid = g_fids[frame]
+                jp = pin.getFrameJacobian(model, data, fid, _LWA)[:3]
+                p = data.oMf[fid].translation
+                d, n = ob.clearance(p + jp @ dq)
+                if d < 0:
+                    d0, n0 = ob.clearance(p)
+                    rows_c.append(n0 @ jp)
+                    rhs_c.append(max(-d0, 0.0))  # stop on the clearance surface (or push back onto it)
+        return (np.array(rows_c), np.array(rhs_c)) if rows_c else None
+
+    def solve(jac: np.ndarray, err: np.ndarray, av: np.ndarray, v: np.ndarray, fixed: np.ndarray | None,
+              gain: float, hard: tuple[np.ndarray, np.ndarray] | None) -> tuple[np.ndarray, np.ndarray]:
+        """dq = A (J^T G F + C^T G R) + v + fixed for admittance ``av``: task rows J, hard rows C."""
+        shift = v if fixed is None else v + fixed
+        ja = jac * av
+        if hard is None:
+            force_g = _solve(_step_matrix(ja @ jac.T, gain, st.stiffness), err - jac @ shift)
+            dq = ja.T @ force_g
+        else:
+            full = np.vstack([jac, hard[0]])
+            jfa = full * av
+            mat = jfa @ full.T
+            _step_matrix(mat[: len(jac), : len(jac)], gain, st.stiffness)
+            mat.reshape(-1)[len(jac) * (len(full) + 1) :: len(full) + 1] += _GN_DAMPING
+            sol = _solve(mat, np.concatenate([err, hard[1]]) - full @ shift)
+            force_g, dq = sol[: len(jac)], jfa.T @ sol
+        dq += shift
+        return dq, force_g
+
     def step(q: np.ndarray, jac: np.ndarray, err: np.ndarray, v: np.ndarray, gain: float) -> tuple:
         """Linearly implicit step, dq = A (G J^T F) + v with v = h A tau_int; joints stop at limits.
 
         Returns the new configuration and G F, F being the elastic force at the end of the step.
         """
-        ja = jac * a
-        force_g = _solve(_step_matrix(ja @ jac.T, gain, st.stiffness), err - jac @ v)
-        new = ja.T @ force_g
-        new += v
-        new += q
+        dq, force_g = solve(jac, err, a, v, None, gain, None)
+        hard = contacts(q, dq) if obstacles else None
+        if hard is not None:
+            dq, force_g = solve(jac, err, a, v, None, gain, hard)
+        new = dq + q
         if not (np.abs(new - mid) > half).any():
             return new, force_g
         # JointRange: a joint that would leave its range stops at the limit with admittance 0,
         # and the step is solved again for the others.
         free = network.moving.copy()
-        dq = new - q
         for _ in range(st.limit_passes):
             out = free & (np.abs(new - mid) > half)
             if not out.any():
@@ -209,11 +268,8 @@ def relax(
             free &= ~out
             if not free.any():
                 break
-            ja = jac * np.where(free, a, 0.0)
-            vf = np.where(free, v, 0.0)
-            rhs = err - jac @ (np.where(free, 0.0, dq) + vf)
-            force_g = _solve(_step_matrix(ja @ jac.T, gain, st.stiffness), rhs)
-            dq = np.where(free, ja.T @ force_g + vf, dq)
+            fixed = np.where(free, 0.0, dq)
+            dq, force_g = solve(jac, err, np.where(free, a, 0.0), np.where(free, v, 0.0), fixed, gain, hard)
             new = q + dq
         return np.clip(new, lower, upper), force_g  # clip: rounding only, the passes keep the range
 
@@ -222,48 +278,66 @@ def relax(
         if not st.stiffness.normalised:
             return st.stiffness.k * err
         jaj = (jac * a) @ jac.T
-        jaj.reshape(-1)[:: 3 * m + 1] += st.stiffness.mu
+        jaj.reshape(-1)[:: len(jaj) + 1] += st.stiffness.mu
         return st.stiffness.k * _solve(jaj, err)
 
     # Per sample: the displacement nodes (q, x), the force nodes (F, and tau = J^T F + tau_int).
     # F at a sample after the first is the implicit step's force at the end of its interval,
     # the force that moved the joints; at the first and last samples it is K (x_T - x).
-    forces = np.empty((n_s, 3 * m))
-    jacs = np.empty((n_s, 3 * m, nq))
+    forces = np.empty((n_s, rows))
+    jacs = np.empty((n_s, rows, nq))
     x, jac = kinematics(q)
-    force = elastic_force(jac, ts[0] - x)
+    force = elastic_force(jac, task_error(0, x, q))
     tlist = times.tolist()
     for n in range(n_s):
         qs[n], xs[n], forces[n], jacs[n] = q, x, force, jac
+        if orients:
+            rot_errs[n] = rot_error(q)
         tau_ints[n] = tau_int = intrinsic(q, tlist[n])
         if n == st.steps:
             break
         gain = gains[n]
-        q, force_g = step(q, jac, ts[n + 1] - x, (hfade[n] * a) * tau_int, gain)
+        q, force_g = step(q, jac, task_error(n + 1, x, q), (hfade[n] * a) * tau_int, gain)
         force = force_g / gain
         x, jac = kinematics(q)
 
     # The terminal attractor holds the effectors at t = T: a few more Gauss-Newton relaxations while
     # the residual is above 0.9 of the tolerance, folded into the last sample (sub-mm motion).
     zero = np.zeros(nq)
-    err = ts[-1] - x
+    o_tol2 = [(0.9 * o.tolerance) ** 2 for o in orients]
+
+    def settled(err: np.ndarray) -> bool:
+        if m == 1 and not orients:
+            return bool(err @ err < tol2)
+        pos = np.max(np.sum(err[: 3 * m].reshape(m, 3) ** 2, axis=1)) < tol2
+        rot = (err[3 * m :] / o_len).reshape(-1, 3)
+        return bool(pos and all(r @ r < t for r, t in zip(rot, o_tol2, strict=True)))
+
+    err = task_error(n_s - 1, x, q)
     for _ in range(st.terminal_iterations):
-        if (err @ err < tol2) if m == 1 else (np.max(np.sum(err.reshape(m, 3) ** 2, axis=1)) < tol2):
+        if settled(err):
             break
         q, _ = step(q, jac, err, zero, np.inf)
         x, jac = kinematics(q)
-        err = ts[-1] - x
+        err = task_error(n_s - 1, x, q)
         qs[-1], xs[-1], jacs[-1] = q, x, jac
+        if orients:
+            rot_errs[-1] = rot_error(q)
         tau_ints[-1] = intrinsic(q, duration)
     forces[-1] = elastic_force(jac, err)
     taus = tau_ints + np.einsum("nij,ni->nj", jacs, forces) * network.moving
 
-    final = np.sqrt(np.sum(err.reshape(m, 3) ** 2, axis=1)).tolist()
+    final = np.sqrt(np.sum(err[: 3 * m].reshape(m, 3) ** 2, axis=1)).tolist()
     errors = dict(zip(effs, final, strict=True))
     sl = {e: slice(3 * i, 3 * i + 3) for i, e in enumerate(effs)}
+    angle = {o.effector: float(np.linalg.norm(err[3 * m + 3 * i : 3 * m + 3 * i + 3]) / o.length)
+             for i, o in enumerate(orients)}
+    reached = all(v < st.tolerance for v in errors.values()) and all(
+        angle[o.effector] < o.tolerance for o in orients)
+    moment = {o.effector: forces[:, 3 * m + 3 * i : 3 * m + 3 * i + 3] * o.length for i, o in enumerate(orients)}
     return Rollout(
         t=times, q=qs, x={e: xs[:, s_] for e, s_ in sl.items()}, tau=taus, tau_intrinsic=tau_ints,
         force={e: forces[:, s_] for e, s_ in sl.items()}, target={e: ts[:, s_] for e, s_ in sl.items()},
-        error=errors, reached=all(v < st.tolerance for v in errors.values()), q_final=q.copy(),
-        joint_names=network.joint_names, tolerance=st.tolerance,
+        error=errors, reached=reached, q_final=q.copy(),
+        joint_names=network.joint_names, tolerance=st.tolerance, angle_error=angle, moment=moment,
     )

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -43,6 +43,8 @@ class Rollout:
     joint_names: tuple[str, ...]
     attempts: int = 1
     tolerance: float = 1e-3
+    angle_error: dict[str, float] = field(default_factory=dict)
+    moment: dict[str, np.ndarray] = field(default_factory=dict)
 
     @property
     def duration(self) -> float:

@@ -35,6 +35,7 @@ class Body:
     groups: dict[str, tuple[str, ...]] = field(default_factory=dict)
     effectors: tuple[str, ...] = ()
     home: np.ndarray | None = None
+    grips: dict[str, pin.SE3] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         bad = [self.model.names[j] for j in range(1, self.model.njoints) if self.model.joints[j].nq != 1]
@@ -157,7 +158,7 @@ class Body:
         """A copy of this body with other joint groups (same model)."""
         return Body(
             self.name, self.model, self.visual_loader, {k: tuple(v) for k, v in groups.items()},
-            self.effectors, self.neutral(),
+            self.effectors, self.neutral(), grips=dict(self.grips),
         )
 
     def __repr__(self) -> str:

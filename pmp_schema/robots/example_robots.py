@@ -116,7 +116,12 @@ def icub(upper_body: bool = True) -> Body:
         groups |= {"left_leg": tuple(f"l_{j}" for j in _ICUB_LEG), "right_leg": tuple(f"r_{j}" for j in _ICUB_LEG),
                    "neck": ("neck_pitch", "neck_roll", "neck_yaw")}
     spec = _Spec("icub_description/robots/icub.urdf", groups, ("r_hand", "l_hand"), locked, _ICUB_HOME)
-    return _load("icub", spec)
+    body = _load("icub", spec)
+    # A tool is held in the palm, the "<hand>_dh_frame" of the URDF, 6 cm beyond the wrist.
+    for hand in ("r_hand", "l_hand"):
+        palm = body.model.frames[body.frame_id(f"{hand}_dh_frame")].placement
+        body.grips[hand] = body.model.frames[body.frame_id(hand)].placement.actInv(palm)
+    return body
 
 
 def available_robots() -> list[str]:

@@ -1,0 +1,95 @@
+"""Task constraints superposed at run time: obstacles, wrist pose."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import pmp_schema as pmp
+from pmp_schema.errors import InvalidParameterError, InvalidTargetError, UnknownFrameError
+
+
+@pytest.fixture(scope="module")
+def arm(icub) -> pmp.BodySchema:
+    return pmp.BodySchema(icub, effectors=["r_hand"])
+
+
+@pytest.mark.parametrize("mode", ["covert", "overt"])
+@pytest.mark.parametrize("offset", [(-0.15, 0.05, -0.10), (-0.10, -0.12, 0.0), (-0.05, 0.10, -0.15)])
+def test_sphere_on_the_straight_path_is_avoided_and_the_target_still_reached(icub, arm, mode, offset) -> None:
+    start = arm.forward(icub.neutral())["r_hand"]
+    target = start + np.array(offset)
+    sphere = pmp.fields.Obstacle.sphere((start + target) / 2, 0.03, margin=0.01)
+    free = arm.reach({"r_hand": target}, mode="overt")
+    assert min(sphere.clearance(p)[0] for p in free.x["r_hand"]) < 0  # without it, the path goes through
+    r = arm.reach({"r_hand": target}, fields=[sphere], mode=mode)
+    assert r.reached and r.error["r_hand"] < 1e-3
+    centre = sphere.centre
+    dist = np.linalg.norm(r.x["r_hand"] - centre, axis=1)
+    assert np.all(dist >= 0.03 + 0.01 - 1e-4)
+
+
+def test_box_and_capsule_keep_their_clearance(icub, arm) -> None:
+    start = arm.forward(icub.neutral())["r_hand"]
+    target = start + np.array([-0.12, 0.0, -0.12])
+    mid = (start + target) / 2
+    for ob in (pmp.fields.Obstacle.box(mid, (0.02, 0.06, 0.02), margin=0.01),
+               pmp.fields.Obstacle.capsule(mid - [0, 0.05, 0], mid + [0, 0.05, 0], 0.02, margin=0.01)):
+        r = arm.reach({"r_hand": target}, fields=[ob], mode="overt")
+        assert r.reached
+        assert min(ob.clearance(p)[0] for p in r.x["r_hand"]) >= -1e-4
+
+
+def test_obstacle_guarding_a_link_bends_the_body(icub, arm) -> None:
+    start = arm.forward(icub.neutral())["r_hand"]
+    target = start + np.array([-0.1, 0.05, -0.1])
+    elbow = icub.frame_position(icub.neutral(), "r_forearm")
+    ob = pmp.fields.Obstacle.sphere(elbow + np.array([-0.03, 0.0, -0.05]), 0.03, margin=0.005,
+                                    effectors=(), links=("r_forearm",))
+    r = arm.reach({"r_hand": target}, fields=[ob], mode="overt")
+    assert r.reached
+    data = icub.model.createData()
+    for q in r.q:
+        pin.framesForwardKinematics(icub.model, data, q)
+        assert ob.clearance(data.oMf[icub.frame_id("r_forearm")].translation)[0] >= -1e-4
+
+
+def test_full_wrist_pose_on_random_reachable_poses(icub, arm) -> None:
+    rng = np.random.default_rng(11)
+    n, ok = 100, 0
+    for _ in range(n):
+        q = icub.random_configuration(rng, joints=icub.group_joints(["waist", "right_arm"]))
+        pose = icub.frame_placement(q, "r_hand")
+        r = arm.reach({"r_hand": pose.translation}, fields=[pmp.fields.Orientation("r_hand", rotation=pose.rotation)])
+        final = icub.frame_placement(r.q_final, "r_hand")
+        angle = np.linalg.norm(pin.log3(pose.rotation @ final.rotation.T))
+        good = r.error["r_hand"] < 1e-3 and angle < np.deg2rad(3)
+        assert good == r.reached  # the verdict is honest about both position and orientation
+        ok += good
+    assert ok / n >= 0.95
+
+
+def test_palm_down_axis_goal(icub, arm) -> None:
+    start = arm.forward(icub.neutral())["r_hand"]
+    palm_down = pmp.fields.Orientation("r_hand", axis=(0, 1, 0), direction=(0, 0, -1))
+    r = arm.reach({"r_hand": start + np.array([-0.1, 0.0, -0.1])}, fields=[palm_down])
+    assert r.reached
+    axis = icub.frame_placement(r.q_final, "r_hand").rotation @ np.array([0, 1, 0])
+    assert np.degrees(np.arccos(np.clip(axis @ [0, 0, -1], -1, 1))) < 3.0
+    assert r.moment["r_hand"].shape == (len(r.t), 3)
+
+
+def test_bad_constraints() -> None:
+    with pytest.raises(InvalidParameterError):
+        pmp.fields.Obstacle.sphere((0, 0, 0), -0.1)
+    with pytest.raises(InvalidTargetError):
+        pmp.fields.Obstacle.sphere((0, np.nan, 0), 0.1)
+    with pytest.raises(InvalidTargetError):
+        pmp.fields.Orientation("r_hand", rotation=np.ones((3, 3)))
+    with pytest.raises(InvalidTargetError):
+        pmp.fields.Orientation("r_hand", axis=(0, 0, 0), direction=(0, 0, 1))
+
+
+def test_orientation_of_an_unknown_effector(arm) -> None:
+    with pytest.raises(UnknownFrameError):
+        arm.reach({"r_hand": [-0.2, 0.1, 0.0]}, fields=[pmp.fields.Orientation("l_hand", axis=(0, 1, 0),
+                                                                               direction=(0, 0, 1))])
