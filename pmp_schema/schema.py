@@ -107,6 +107,7 @@ class BodySchema:
 
         Returns:
             The tip effector's name, ``<effector>_<tool>_tip``.
+
         """
         if effector not in self._effectors:
             raise UnknownFrameError(effector, self._effectors)

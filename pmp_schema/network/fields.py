@@ -43,6 +43,7 @@ class FieldContext:
         upper: joint upper limits (rad).
         columns: indices of the joints the network moves.
         effectors: the network's effector frames.
+
     """
 
     __slots__ = ("columns", "data", "effectors", "lower", "model", "q", "t", "upper")

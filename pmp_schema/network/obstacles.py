@@ -41,6 +41,7 @@ class Obstacle(TorqueField):
         links: further frames it repels (their origins), so that the body bends round it.
         stiffness: repulsion at the clearance surface (N), falling linearly to 0 at ``influence``.
         influence: width of the repulsive zone outside the clearance surface (m).
+
     """
 
     centre: np.ndarray = field(default_factory=lambda: np.zeros(3))

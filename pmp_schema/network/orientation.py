@@ -29,6 +29,7 @@ class Orientation:
         direction: the root-frame direction (3-vector) the axis must point along.
         length: weight of the rotation error (m/rad), > 0.
         tolerance: final angle error (rad) below which the pose counts as reached.
+
     """
 
     effector: str

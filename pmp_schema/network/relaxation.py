@@ -228,7 +228,7 @@ def relax(
 
     def solve(jac: np.ndarray, err: np.ndarray, av: np.ndarray, v: np.ndarray, fixed: np.ndarray | None,
               gain: float, hard: tuple[np.ndarray, np.ndarray] | None) -> tuple[np.ndarray, np.ndarray]:
-        """dq = A (J^T G F + C^T G R) + v + fixed for admittance ``av``: task rows J, hard rows C."""
+        """Dq = A (J^T G F + C^T G R) + v + fixed for admittance ``av``: task rows J, hard rows C."""
         shift = v if fixed is None else v + fixed
         ja = jac * av
         if hard is None:

@@ -22,6 +22,7 @@ class Tool:
         urdf: its description.
         tip: placement of the tip frame in the grip frame.
         visuals: the tool's visual geometry, placed in the grip frame.
+
     """
 
     name: str
@@ -46,6 +47,7 @@ def tool(name: str) -> Tool:
 
     Raises:
         RobotLoadError: no such tool, or its URDF lacks the grip or tip frame.
+
     """
     path = Path(str(resources.files("pmp_schema") / "urdf" / "tools" / f"{name}.urdf"))
     if not path.is_file():
@@ -81,6 +83,7 @@ def attach(body: Body, effector: str, item: Tool, *, grip: pin.SE3 | None = None
     Returns:
         The new body and the name of the tip frame (``<effector>_<tool>_tip``), which is one of its
         effectors. The tip's Jacobian includes the tool's offset, being that of a frame on the hand.
+
     """
     fid = body.frame_id(effector)
     tip_name = f"{effector}_{item.name}_tip"
