@@ -9,8 +9,9 @@ from pmp_schema.reasoning.insertion import RUN_UP, min_jerk, waypoints
 
 
 def test_moving_an_object_moves_its_sites_and_nothing_else():
-    im = ImaginedWorld(positions={"body": np.array([-0.3, -0.3, -0.1]), "face": np.array([-0.25, 0.1, -0.12])},
-                       sites={"body/hole": np.array([-0.3, -0.33, -0.12]), "face/screw": np.array([-0.25, 0.15, -0.12])})
+    positions = {"body": np.array([-0.3, -0.3, -0.1]), "face": np.array([-0.25, 0.1, -0.12])}
+    sites = {"body/hole": np.array([-0.3, -0.33, -0.12]), "face/screw": np.array([-0.25, 0.15, -0.12])}
+    im = ImaginedWorld(positions=positions, sites=sites)
     after = im.moved("body", (-0.3, -0.1))
     np.testing.assert_allclose(after.position("body"), [-0.3, -0.1, -0.1])
     np.testing.assert_allclose(after.site("body/hole"), [-0.3, -0.13, -0.12])
