@@ -7,11 +7,19 @@
 Imports network, robots and world only.
 """
 
-from pmp_schema.viz import browser
-from pmp_schema.viz.figures import RolloutFigure, plot_paths, plot_rollout
-from pmp_schema.viz.markers import MARKER_KINDS, Marker
-from pmp_schema.viz.meshcat_page import animate
-from pmp_schema.viz.timeline import sequence_starts
+import warnings
+
+with warnings.catch_warnings():
+    # meshcat 0.3.2 imports its server (unused: pages are written without one), which imports
+    # pyzmq's deprecated ioloop; importing it here first keeps that warning out of every client.
+    warnings.simplefilter("ignore", DeprecationWarning)
+    import meshcat  # noqa: F401
+
+from pmp_schema.viz import browser  # noqa: E402
+from pmp_schema.viz.figures import RolloutFigure, plot_paths, plot_rollout  # noqa: E402
+from pmp_schema.viz.markers import MARKER_KINDS, Marker  # noqa: E402
+from pmp_schema.viz.meshcat_page import animate  # noqa: E402
+from pmp_schema.viz.timeline import sequence_starts  # noqa: E402
 
 __all__ = ["MARKER_KINDS", "Marker", "RolloutFigure", "animate", "browser", "plot_paths", "plot_rollout",
            "sequence_starts"]

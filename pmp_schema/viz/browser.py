@@ -31,7 +31,7 @@ def find_chromium() -> Path:
     if env:
         if Path(env).is_file():
             return Path(env)
-        raise BrowserError(f"PMP_CHROMIUM={env!r} is not a file")
+        raise BrowserError(f"chromium not found: PMP_CHROMIUM={env!r} is not a file")
     if Path("/usr/bin/chromium").is_file():
         return Path("/usr/bin/chromium")
     for name in _CANDIDATES:

@@ -101,8 +101,8 @@ def _frame_workspace(vis: meshcat.Visualizer, points: np.ndarray, *, front: np.n
     centre = 0.5 * (lo + hi)
     radius = max(0.25, 0.5 * float(np.linalg.norm(hi - lo)))
     side = np.array([-front[1], front[0], 0.0])
-    view = front + 0.5 * side + np.array([0.0, 0.0, 0.8])
-    offset = view / np.linalg.norm(view) * 1.1 * radius / np.tan(_CAMERA_FOV / 2)
+    view = front + 0.5 * side + np.array([0.0, 0.0, 0.65])
+    offset = view / np.linalg.norm(view) * 1.3 * radius / np.tan(_CAMERA_FOV / 2)
     # Orbit controls turn about the world origin, so the scene moves to put the workspace there.
     shift = np.eye(4)
     shift[:3, 3] = -centre
@@ -215,7 +215,8 @@ def animate(
                         for p in poser.poses(q, moving_only=True).values()])
     if len(origins):
         points.append(origins)
-    floor = float(np.min(origins[:, 2])) - 0.08 if len(origins) else float(np.vstack(points)[:, 2].min())
+    lowest = [p[2, 3] for p in poser.poses(rest).values()] or [float(np.vstack(points)[:, 2].min())]
+    floor = float(min(lowest)) - 0.05
     _frame_workspace(vis, np.vstack(points), front=_front(rollouts), floor=floor)
     _extend_clips(anim, segs[-1].end * fps)
     vis.set_animation(anim, play=True, repetitions=1)
