@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from pmp_schema.actions import Actor
+from pmp_schema.network.rollout import Rollout
 from pmp_schema.reasoning import insertion
 from pmp_schema.reasoning.outcome import RealAction
 from pmp_schema.schema import BodySchema
@@ -33,9 +34,11 @@ class Executor:
         self.actions: list[RealAction] = []
         self.seconds = 0.0
 
-    def _log(self, kind: str, effector: str, goal: str, commanded: np.ndarray, ok: bool = True) -> None:
+    def _log(self, kind: str, effector: str, goal: str, commanded: np.ndarray, ok: bool = True,
+             rollouts: tuple[Rollout, ...] = ()) -> None:
         self.actions.append(RealAction(kind=kind, effector=effector, goal=goal, commanded=np.asarray(commanded),
-                                       final_position=self.world.effector_position(effector), ok=ok))
+                                       final_position=self.world.effector_position(effector), ok=ok,
+                                       rollouts=rollouts))
 
     def _move(self, actor: Actor, kind: str, goal: str, target: np.ndarray, *, hold: float = 0.0) -> bool:
         here = actor.hand
@@ -43,7 +46,7 @@ class Executor:
         actor.follow(insertion.min_jerk(here, target), duration=duration, hold=hold)
         r = actor.rollouts[-1]
         ok = bool(r.reached)
-        self._log(kind, actor.effector, goal, r.x[actor.effector], ok)
+        self._log(kind, actor.effector, goal, r.x[actor.effector], ok, (r,))
         return ok
 
     def push(self, pushing: Any, obj: str, goal_xy: np.ndarray, effector: str, q0: np.ndarray) -> bool:
@@ -57,7 +60,8 @@ class Executor:
         try:
             out = pushing.push(self.world, self.schema, obj, goal_xy, effector=effector, q0=q0)
             path = np.vstack([r.x[effector] for r in out.rollouts]) if out.rollouts else np.zeros((0, 3))
-            self._log("push", effector, f"{obj} to ({goal_xy[0]:+.3f}, {goal_xy[1]:+.3f})", path, out.arrived)
+            self._log("push", effector, f"{obj} to ({goal_xy[0]:+.3f}, {goal_xy[1]:+.3f})", path, out.arrived,
+                      tuple(out.rollouts))
             # Straight up first, so that the hand leaves the pushed object where it is.
             move = self.world.park_effector(effector)
             self._log("retract", effector, "park", np.array([move.target]))

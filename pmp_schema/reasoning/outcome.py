@@ -61,6 +61,7 @@ class RealAction:
         commanded: the path sent to the effector (m, (N, 3)).
         final_position: where the effector ended (m, (3,)).
         ok: whether the world did what was intended (a grasp engaged, a push moved the object, ...).
+        rollouts: the overt body-schema rollouts that drove it (for animation).
 
     """
 
@@ -70,6 +71,7 @@ class RealAction:
     commanded: np.ndarray
     final_position: np.ndarray
     ok: bool = True
+    rollouts: tuple[Rollout, ...] = ()
 
 
 @dataclass(frozen=True)

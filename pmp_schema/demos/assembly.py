@@ -1,0 +1,64 @@
+"""The assembly of the paper's Fig. 10: the robot finds out by simulation that it must push the body first."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from pmp_schema.actions import PushingNetwork
+from pmp_schema.concepts import ConceptNetwork
+from pmp_schema.reasoning import Agent, Assemble
+from pmp_schema.robots import icub
+from pmp_schema.schema import BodySchema
+from pmp_schema.viz import animate
+from pmp_schema.viz.assembly_figures import plot_assembly
+from pmp_schema.world import Tabletop, catalog
+
+#: The Fig. 10 layout: the face within the right hand's reach, the body on the left, out of it (m).
+FACE = (-0.25, 0.15)
+BODY = (-0.28, -0.28)
+
+
+def run(out_dir: Path, *, seed: int = 0) -> list[str]:
+    """Explore the body by pushing it, then let the agent assemble the face into the body; draw it all.
+
+    Args:
+        out_dir: directory for the page and the figure (created if missing).
+        seed: seed of the concept network and of the world.
+
+    Returns:
+        Human-readable lines: what the agent simulated, chose and did, and what thinking cost.
+
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    body = icub()
+    schema = BodySchema(body, effectors=["r_hand", "l_hand"])
+    concepts = ConceptNetwork(seed=seed)
+    pushing = PushingNetwork(concepts)
+    t0 = time.perf_counter()
+    ex = pushing.explore(Tabletop(objects=[catalog("body", position=(-0.28, -0.12))], seed=seed), schema, "body",
+                         effector="l_hand")
+    lines = [f"explored pushing the body with the left hand: {ex.mobility * 100:.1f} cm per unit push "
+             f"({time.perf_counter() - t0:.1f} s)"]
+    world = Tabletop(objects=[catalog("face", position=FACE), catalog("body", position=BODY)], seed=seed)
+    start = {n: world.object_position(n) for n in world.objects}
+    agent = Agent(schema, concepts, pushing, world)
+    outcome = agent.achieve(Assemble("face", into="body"))
+    lines += ["working memory:", *(f"  {s}" for s in agent.memory.describe())] if agent.memory else []
+    lines += outcome.summary()
+    ratio = outcome.execution_time / max(outcome.simulation_time, 1e-9)
+    lines.append(f"simulating cost {ratio:.0f}x less wall time than executing")
+    end = {n: world.object_position(n) for n in world.objects}
+    fig = plot_assembly(outcome, out / "assembly_paths.png", start=start, end=end,
+                        title="Fig. 10: virtual actions 1-6 and the real ones")
+    virtual = [r for va in outcome.virtual_actions for r in va.rollouts]
+    real = [r for a in outcome.real_actions for r in a.rollouts]
+    page = out / "assembly.html"
+    animate(body, virtual + real, path=page, world=world, ghost=range(len(virtual)),
+            title="assembly: virtual actions (ghosted), then the real ones")
+    d = np.linalg.norm(world.site_position("face/screw") - world.site_position("body/hole"))
+    lines += [f"screw tip to hole in the world: {1000 * d:.1f} mm", f"figure: {fig}", f"page: {page}"]
+    return lines
