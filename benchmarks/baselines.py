@@ -149,7 +149,6 @@ class NaiveExplicitPmp:
     def solve(self, q0: np.ndarray, targets: np.ndarray) -> tuple[np.ndarray, float]:
         """Integrate q_dot = Gamma(t) J^T K (x_T - x) from q0; return (q, largest residual in m)."""
         q = q0.copy()
-        m = len(self.fids)
         target = targets.reshape(-1)
         for g in self.gate:
             pin.computeJointJacobians(self.model, self.data, q)

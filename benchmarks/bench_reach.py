@@ -26,7 +26,8 @@ CASES = {
 
 def _stats(name: str, ok: list[bool], times: list[float]) -> dict:
     t = np.array(times) * 1e3
-    return {"name": name, "success": float(np.mean(ok)), "median": float(np.median(t)), "p95": float(np.percentile(t, 95))}
+    return {"name": name, "success": float(np.mean(ok)), "median": float(np.median(t)),
+            "p95": float(np.percentile(t, 95))}
 
 
 def run_case(case: str, n: int, *, seed: int = 0, naive_n: int = 200) -> list[dict]:

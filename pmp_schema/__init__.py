@@ -17,8 +17,7 @@ _LAZY_MODULES = ("robots", "network", "concepts", "actions", "world", "reasoning
 _LAZY_NAMES = {"BodySchema": "pmp_schema.schema", "Rollout": "pmp_schema.network.rollout"}
 
 if TYPE_CHECKING:
-    from pmp_schema import actions, concepts, network, reasoning, robots, viz, world  # noqa: F401
-    from pmp_schema import fields  # noqa: F401
+    from pmp_schema import actions, concepts, fields, network, reasoning, robots, viz, world  # noqa: F401
     from pmp_schema.network.rollout import Rollout
     from pmp_schema.schema import BodySchema
 
