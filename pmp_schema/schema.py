@@ -46,7 +46,8 @@ class BodySchema:
         body: the body.
         effectors: the effector frames that goals may couple to (default: the body's effectors).
         admittance: joint group -> admittance (rad/s per N m); default 1 for every group.
-        posture_stiffness: null-space pull towards the body's home posture (N m/rad); 0 disables it.
+        posture_stiffness: null-space pull towards the posture a movement starts from (N m/rad): it
+            keeps the redundant joints where they were instead of letting them drift; 0 disables it.
 
     Raises:
         UnknownFrameError: an effector is not a frame of the body.
@@ -72,8 +73,6 @@ class BodySchema:
         self._networks: dict[tuple[str, ...], Any] = {}
         self._bare: dict[str, Body] = {}
         self._default_fields: list[TorqueField] = [JointRange()]
-        if self.posture_stiffness > 0:
-            self._default_fields.append(Posture(body.neutral(), stiffness=self.posture_stiffness))
         self.network = self.network_for(self._effectors)
 
     @property
@@ -139,16 +138,19 @@ class BodySchema:
     def _start(self, q0: object | None) -> np.ndarray:
         return self.body.neutral() if q0 is None else self.body.check_configuration(q0)
 
-    def _fields(self, fields: Sequence[object]) -> list[TorqueField]:
+    def _fields(self, fields: Sequence[object], start: np.ndarray) -> list[TorqueField]:
+        defaults = list(self._default_fields)
+        if self.posture_stiffness > 0:
+            defaults.append(Posture(start, stiffness=self.posture_stiffness))
         if not fields:
-            return self._default_fields
+            return defaults
         for f in fields:
             if not isinstance(f, TorqueField | Orientation):
                 raise InvalidParameterError(f"fields must be force fields (pmp.fields), got {f!r}")
             if isinstance(f, Orientation) and f.effector not in self._effectors:
                 raise UnknownFrameError(f.effector, self._effectors)
         out = [f for f in fields if isinstance(f, TorqueField)]
-        out += [d for d in self._default_fields if not any(isinstance(f, type(d)) for f in out)]
+        out += [d for d in defaults if not any(isinstance(f, type(d)) for f in out)]
         return out
 
     def _checked_targets(self, targets: Mapping[str, object], what: str) -> dict[str, object]:
@@ -229,7 +231,7 @@ class BodySchema:
             raise InvalidParameterError(f"duration must be a positive number of seconds, got {duration!r}")
         start = self._start(q0)
         net = self.network_for([g.effector for g in goals])
-        all_fields = self._fields(fields)
+        all_fields = self._fields(fields, start)
         goals = goals + [f for f in fields if isinstance(f, Orientation)]
         best = relax(net, goals, start, duration=duration, fields=all_fields, settings=settings)
         attempts = 1
