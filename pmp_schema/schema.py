@@ -27,7 +27,7 @@ from pmp_schema.robots.body import Body
 from pmp_schema.robots.tools import Tool, attach
 
 #: Covert (fast, for feasibility and reasoning) and overt (faithful bell-shaped movement) settings.
-COVERT = RelaxationSettings(steps=3)
+COVERT = RelaxationSettings(steps=3, nonlinearity=0.5)
 OVERT = RelaxationSettings(steps=100, fade_intrinsic=True)
 _MODES = {"covert": COVERT, "overt": OVERT}
 #: Fallback relaxations when a covert one misses its target: a finer grid with a pull to mid-range

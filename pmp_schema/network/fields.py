@@ -170,11 +170,16 @@ class Posture(TorqueField):
         return self.stiffness == 0
 
     def torque(self, ctx: FieldContext) -> np.ndarray:
-        """Tau = stiffness (q_ref - q) (N m)."""
+        """The pull stiffness (q_ref - q) (N m)."""
+        b, k = self.linear(ctx)
+        return b - k * ctx.q
+
+    def linear(self, ctx: FieldContext) -> tuple[np.ndarray, np.ndarray]:
+        """The posture pull is linear: b = stiffness q_ref, k = stiffness."""
         ref = 0.5 * (ctx.lower + ctx.upper) if self.q_ref is None else self.q_ref
         if ref.shape != ctx.q.shape:
             raise InvalidParameterError(f"posture q_ref must have shape {ctx.q.shape}, got {ref.shape}")
-        return self.stiffness * (ref - ctx.q)
+        return self.stiffness * ref, np.full(ref.shape, self.stiffness)
 
 
 @dataclass(frozen=True)

@@ -19,26 +19,24 @@ admittance set to zero for the rest of the step, so the other joints take over (
 from __future__ import annotations
 
 import functools
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg import lapack
 
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.assembly import Network
 from pmp_schema.network.fields import FieldContext, Goal, PointAttractor, TorqueField
+from pmp_schema.network.implicit_step import limited_step, solve_spd, solve_step
 from pmp_schema.network.links import Stiffness
 from pmp_schema.network.obstacles import Obstacle
 from pmp_schema.network.orientation import Orientation
+from pmp_schema.network.point_relaxation import relax_points
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.network.tbg import TimeBaseGenerator
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
-_GN_DAMPING = 1e-8  # m^2 per unit admittance
-_posv = lapack.dposv
 
 
 @dataclass(frozen=True)
@@ -60,6 +58,9 @@ class RelaxationSettings:
             while the residual is above ``tolerance`` (the terminal attractor holding on).
         tolerance: residual (m) below which a target counts as reached.
         limit_passes: how often a step is re-solved after stopping joints at their limits.
+        nonlinearity: step control (point goals): an interval whose outcome misses its own linear
+            prediction by more than this fraction of the predicted motion is halved; 0 disables it.
+        max_splits: at most this many halvings per relaxation.
 
     """
 
@@ -72,6 +73,8 @@ class RelaxationSettings:
     terminal_iterations: int = 6
     tolerance: float = 1e-3
     limit_passes: int = 4
+    nonlinearity: float = 0.0
+    max_splits: int = 12
 
     def __post_init__(self) -> None:
         if int(self.steps) != self.steps or self.steps < 1:
@@ -98,22 +101,19 @@ def _schedule(duration: float, st: RelaxationSettings) -> tuple[np.ndarray, list
     return times, gains, (h * fade).tolist()
 
 
-def _step_matrix(jaj: np.ndarray, gain: float, st: Stiffness) -> np.ndarray:
-    """M / G = J A J^T + K^-1 / G (SPD for every stiffness kind), in place of ``jaj``."""
-    diag = jaj.reshape(-1)[:: len(jaj) + 1]
-    if not math.isfinite(gain):  # the last TBG interval: a Gauss-Newton step, kept well posed
-        diag += _GN_DAMPING
-    elif st.normalised:
-        jaj *= 1.0 + 1.0 / (st.k * gain)
-        diag += st.mu / (st.k * gain)
-    else:
-        diag += 1.0 / (st.k * gain)
-    return jaj
-
-
-def _solve(m: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-    _, sol, info = _posv(m, rhs)
-    return sol if info == 0 else np.linalg.lstsq(m, rhs, rcond=None)[0]
+def _linear_fields(network: Network, fields: Sequence[TorqueField], q0: np.ndarray) -> tuple | None:
+    """(b, k) of tau = b - k q summed over the fields, or None if one of them is not linear in q."""
+    ctx = FieldContext(np.asarray(q0, dtype=float), 0.0, network.model, network.data, network.lower,
+                       network.upper, network.columns, network.effectors)
+    b, k = np.zeros(network.model.nq), np.zeros(network.model.nq)
+    for f in fields:
+        if f.is_null:
+            continue
+        lin = f.linear(ctx)
+        if lin is None:
+            return None
+        b, k = b + lin[0], k + lin[1]
+    return b, k
 
 
 def relax(
@@ -141,6 +141,12 @@ def relax(
     """
     st = settings or RelaxationSettings()
     times, gains, hfade = _schedule(float(duration), st)
+    if all(type(g) is PointAttractor for g in goals):
+        lin = _linear_fields(network, fields, q0)
+        if lin is not None:  # the common case: the lean relaxation
+            target = np.concatenate([g.target for g in sorted(goals, key=lambda g: network.effectors.index(
+                g.effector))])
+            return relax_points(network, target, np.array(q0, dtype=float), times=times, lin=lin, st=st)
     model, data = network.model, network.data
     effs = network.effectors
     orients = [g for g in goals if isinstance(g, Orientation)]
@@ -148,7 +154,7 @@ def relax(
     a = network.admittance_full
     fids = network.frame_ids.tolist()
     m, nq, n_s = len(effs), model.nq, len(times)
-    lower, upper, mid, half = network.lower, network.upper, network.mid, network.half
+    lower, upper = network.lower, network.upper
     q = np.array(q0, dtype=float)
     qs = np.empty((n_s, nq))
     tau_ints = np.zeros((n_s, nq))
@@ -226,52 +232,13 @@ def relax(
                     rhs_c.append(max(-d0, 0.0))  # stop on the clearance surface (or push back onto it)
         return (np.array(rows_c), np.array(rhs_c)) if rows_c else None
 
-    def solve(jac: np.ndarray, err: np.ndarray, av: np.ndarray, v: np.ndarray, fixed: np.ndarray | None,
-              gain: float, hard: tuple[np.ndarray, np.ndarray] | None) -> tuple[np.ndarray, np.ndarray]:
-        """Dq = A (J^T G F + C^T G R) + v + fixed for admittance ``av``: task rows J, hard rows C."""
-        shift = v if fixed is None else v + fixed
-        ja = jac * av
-        if hard is None:
-            force_g = _solve(_step_matrix(ja @ jac.T, gain, st.stiffness), err - jac @ shift)
-            dq = ja.T @ force_g
-        else:
-            full = np.vstack([jac, hard[0]])
-            jfa = full * av
-            mat = jfa @ full.T
-            _step_matrix(mat[: len(jac), : len(jac)], gain, st.stiffness)
-            mat.reshape(-1)[len(jac) * (len(full) + 1) :: len(full) + 1] += _GN_DAMPING
-            sol = _solve(mat, np.concatenate([err, hard[1]]) - full @ shift)
-            force_g, dq = sol[: len(jac)], jfa.T @ sol
-        dq += shift
-        return dq, force_g
-
     def step(q: np.ndarray, jac: np.ndarray, err: np.ndarray, v: np.ndarray, gain: float) -> tuple:
-        """Linearly implicit step, dq = A (G J^T F) + v with v = h A tau_int; joints stop at limits.
-
-        Returns the new configuration and G F, F being the elastic force at the end of the step.
-        """
-        dq, force_g = solve(jac, err, a, v, None, gain, None)
-        hard = contacts(q, dq) if obstacles else None
-        if hard is not None:
-            dq, force_g = solve(jac, err, a, v, None, gain, hard)
-        new = dq + q
-        if not (np.abs(new - mid) > half).any():
-            return new, force_g
-        # JointRange: a joint that would leave its range stops at the limit with admittance 0,
-        # and the step is solved again for the others.
-        free = network.moving.copy()
-        for _ in range(st.limit_passes):
-            out = free & (np.abs(new - mid) > half)
-            if not out.any():
-                break
-            dq[out] = np.clip(new[out], lower[out], upper[out]) - q[out]
-            free &= ~out
-            if not free.any():
-                break
-            fixed = np.where(free, 0.0, dq)
-            dq, force_g = solve(jac, err, np.where(free, a, 0.0), np.where(free, v, 0.0), fixed, gain, hard)
-            new = q + dq
-        return np.clip(new, lower, upper), force_g  # clip: rounding only, the passes keep the range
+        """Linearly implicit step; obstacle contacts become hard rows, joints stop at their limits."""
+        hard = None
+        if obstacles:
+            dq, _ = solve_step(jac, err, a, v, None, gain, st.stiffness)
+            hard = contacts(q, dq)
+        return limited_step(q, jac, err, v, gain, network, st.stiffness, passes=st.limit_passes, hard=hard)
 
     def elastic_force(jac: np.ndarray, err: np.ndarray) -> np.ndarray:
         """The force node at a sample, F = K (x_T - x) (N)."""
@@ -279,7 +246,7 @@ def relax(
             return st.stiffness.k * err
         jaj = (jac * a) @ jac.T
         jaj.reshape(-1)[:: len(jaj) + 1] += st.stiffness.mu
-        return st.stiffness.k * _solve(jaj, err)
+        return st.stiffness.k * solve_spd(jaj, err)
 
     # Per sample: the displacement nodes (q, x), the force nodes (F, and tau = J^T F + tau_int).
     # F at a sample after the first is the implicit step's force at the end of its interval,

@@ -1,0 +1,207 @@
+"""The lean relaxation for the common case: fixed point targets and intrinsic fields linear in q.
+
+The same linearly implicit TBG steps as :func:`pmp_schema.network.relaxation.relax`, written with as
+few array operations per step as the math allows, because a covert reach is what reasoning does
+thousands of times. The terminal attractor's hold at t = T reuses one Cholesky factor of the last
+step matrix (chord iterations: forward kinematics only, no new Jacobian), since near the equilibrium
+the Jacobian no longer changes measurably.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pinocchio as pin
+from scipy.linalg import lapack
+
+from pmp_schema.network.assembly import Network
+from pmp_schema.network.implicit_step import GN_DAMPING, limited_step, solve_spd
+from pmp_schema.network.rollout import Rollout
+
+if TYPE_CHECKING:
+    from pmp_schema.network.relaxation import RelaxationSettings
+
+_LWA = pin.LOCAL_WORLD_ALIGNED
+_posv, _potrf, _potrs = lapack.dposv, lapack.dpotrf, lapack.dpotrs
+
+
+def _xi(t: float, duration: float) -> float:
+    s = min(max(t / duration, 0.0), 1.0)
+    return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+
+
+def relax_points(
+    network: Network,
+    target: np.ndarray,
+    q0: np.ndarray,
+    *,
+    times: np.ndarray,
+    lin: tuple[np.ndarray, np.ndarray],
+    st: RelaxationSettings,
+) -> Rollout:
+    """Relax towards fixed targets (stacked, 3 per effector, m) with torque tau = b - k q.
+
+    Step control: an interval whose outcome departs from the step's own linear prediction by more
+    than ``st.nonlinearity`` of the predicted motion is halved (in time) and taken again, so a
+    movement through a strongly curved part of the workspace gets more samples, an easy one none.
+    The samples stay on the TBG's clock: the rollout still ends at the duration.
+
+    Args:
+        network: the assembled network.
+        target: stacked target positions of the network's effectors (m).
+        q0: start configuration (rad).
+        times: the planned sample times (s), from 0 to the duration.
+        lin: (b, k) of the summed linear torque fields.
+        st: the relaxation settings.
+    """
+    model, data = network.model, network.data
+    fids = network.frame_ids.tolist()
+    m, nq = len(fids), model.nq
+    a, moving = network.admittance_full, network.moving
+    mid, half = network.mid, network.half
+    lin_b, lin_k = lin
+    stiff = st.stiffness
+    eye = network.eye
+    duration, alpha = float(times[-1]), st.alpha
+    planned = times.tolist()
+    single = m == 1
+    fid0 = fids[0]
+
+    def kinematics(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        pin.computeJointJacobians(model, data, q)
+        if single:
+            return pin.updateFramePlacement(model, data, fid0).translation, pin.getFrameJacobian(
+                model, data, fid0, _LWA)[:3]
+        return (np.concatenate([pin.updateFramePlacement(model, data, f).translation for f in fids]),
+                np.vstack([pin.getFrameJacobian(model, data, f, _LWA)[:3] for f in fids]))
+
+    q = np.array(q0, dtype=float)
+    x, jac = kinematics(q)
+    ts_, qs, xs, jacs, taus_i, forces = [0.0], [q], [x], [jac], [], [None]
+    t, k, splits = 0.0, 1, 0
+    t_next = planned[1]
+    while True:
+        tau = lin_b - lin_k * q
+        if len(taus_i) < len(qs):
+            taus_i.append(tau)
+        xi0, xi1 = _xi(t, duration), _xi(t_next, duration)
+        gain = (xi1 - xi0) / (alpha - xi1) if alpha > xi1 else math.inf
+        kg = stiff.k * gain
+        h = (t_next - t) * ((1.0 - xi0) if st.fade_intrinsic else 1.0)
+        v = (h * a) * tau
+        ja = jac * a
+        mat = ja @ jac.T
+        if math.isinf(gain):
+            mat += GN_DAMPING * eye
+        elif stiff.normalised:
+            mat *= 1.0 + 1.0 / kg
+            mat += (stiff.mu / kg) * eye
+        else:
+            mat += (1.0 / kg) * eye
+        err = target - x
+        _, force_g, info = _posv(mat, err - jac @ v)
+        new = ja.T @ force_g
+        new += v
+        new += q
+        if info or (np.abs(new - mid) > half).any():
+            first = None if info else (new, force_g)
+            new, force_g = limited_step(q, jac, err, v, gain, network, stiff, passes=st.limit_passes, first=first)
+        x_new, jac_new = kinematics(new)
+        predicted = jac @ (new - q)
+        miss = x_new - x - predicted
+        if (st.nonlinearity > 0 and splits < st.max_splits
+                and miss @ miss > st.nonlinearity**2 * (predicted @ predicted) + 1e-8):
+            t_next = 0.5 * (t + t_next)  # too curved for one step: take half the interval
+            splits += 1
+            continue
+        q, x, jac, t = new, x_new, jac_new, t_next
+        ts_.append(t)
+        qs.append(q)
+        xs.append(x)
+        jacs.append(jac)
+        forces.append(force_g / gain)
+        if t >= duration:
+            break
+        while planned[k] <= t:
+            k += 1
+        t_next = planned[k]
+    taus_i.append(lin_b - lin_k * q)
+    times = np.array(ts_)
+    qs, xs, jacs, taus_i = np.array(qs), np.array(xs), np.array(jacs), np.array(taus_i)
+    forces = np.array([np.zeros(3 * m)] + forces[1:])
+    n_s = len(times)
+
+    # The terminal attractor's hold: chord iterations (the factor of the last step matrix, fresh
+    # positions) while they converge fast; a full Gauss-Newton step with a new Jacobian otherwise.
+    err = target - x
+    tol2 = (0.9 * st.tolerance) ** 2
+    moved, chol = False, None
+    for _ in range(st.terminal_iterations):
+        e2 = err @ err
+        if _settled(err, m, tol2):
+            break
+        moved = True
+        if chol is None:
+            ja = jac * a
+            mat = ja @ jac.T
+            mat += GN_DAMPING * eye
+            chol, info = _potrf(mat, lower=True)
+            if info:
+                chol = None
+        new = None if chol is None else q + ja.T @ _potrs(chol, err, lower=True)[0]
+        if new is not None and not (np.abs(new - mid) > half).any():
+            pin.forwardKinematics(model, data, new)
+            x_new = np.concatenate([pin.updateFramePlacement(model, data, f).translation for f in fids])
+            err_new = target - x_new
+            if err_new @ err_new < 0.25 * e2:  # converging: keep the chord
+                q, x, err = new, x_new, err_new
+                continue
+
+        x, jac = kinematics(q)
+        q, _ = limited_step(q, jac, target - x, np.zeros(nq), math.inf, network, stiff, passes=st.limit_passes)
+        x, jac = kinematics(q)
+        err, chol = target - x, None
+    if moved:
+        x, jac = kinematics(q)
+        qs[-1], xs[-1], jacs[-1] = q, x, jac
+        taus_i[-1] = lin_b - lin_k * q
+
+    # The force nodes of the first and last samples, F = K (x_T - x).
+    for end in (0, n_s - 1):
+        e_end = target - xs[end]
+        if stiff.normalised:
+            jaj = (jacs[end] * a) @ jacs[end].T
+            jaj += stiff.mu * eye
+            forces[end] = stiff.k * solve_spd(jaj, e_end)
+        else:
+            forces[end] = stiff.k * e_end
+    taus = taus_i + np.einsum("nij,ni->nj", jacs, forces) * moving
+    return _rollout(network, times, qs, xs, taus, taus_i, forces, target, st.tolerance)
+
+
+def _settled(err: np.ndarray, m: int, tol2: float) -> bool:
+    if m == 1:
+        return bool(err @ err < tol2)
+    return bool(np.max(np.sum(err.reshape(m, 3) ** 2, axis=1)) < tol2)
+
+
+def _rollout(network: Network, times: np.ndarray, qs: np.ndarray, xs: np.ndarray, taus: np.ndarray,
+             taus_i: np.ndarray, forces: np.ndarray, target: np.ndarray, tolerance: float) -> Rollout:
+    effs = network.effectors
+    ts = np.empty_like(xs)
+    ts[:] = target
+    res = target - xs[-1]
+    if len(effs) == 1:
+        (e,) = effs
+        err = math.sqrt(res @ res)
+        return Rollout(times, qs, {e: xs}, taus, taus_i, {e: forces}, {e: ts}, {e: err}, err < tolerance,
+                       qs[-1].copy(), network.joint_names, 1, tolerance)
+    errors = {e: math.sqrt(res[3 * i : 3 * i + 3] @ res[3 * i : 3 * i + 3]) for i, e in enumerate(effs)}
+    sl = {e: slice(3 * i, 3 * i + 3) for i, e in enumerate(effs)}
+    return Rollout(
+        times, qs, {e: xs[:, s] for e, s in sl.items()}, taus, taus_i, {e: forces[:, s] for e, s in sl.items()},
+        {e: ts[:, s] for e, s in sl.items()}, errors, all(v < tolerance for v in errors.values()), qs[-1].copy(),
+        network.joint_names, 1, tolerance,
+    )
