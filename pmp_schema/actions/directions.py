@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -46,3 +47,43 @@ def decode(a: np.ndarray) -> float:
     """The direction (rad) that a population activity codes: the angle of its population vector."""
     v = np.asarray(a, dtype=float) @ _UNITS
     return math.atan2(v[1], v[0])
+
+
+def leg(
+    a: np.ndarray,
+    remaining: np.ndarray,
+    *,
+    tolerance: float,
+    keep: int | None = None,
+    allowed: Sequence[int] | None = None,
+) -> tuple[int, float]:
+    """The next leg of a push along preferred directions only: its direction neuron and length (m).
+
+    The rest of the way is split between the two ``allowed`` preferred directions that bracket it. A leg
+    under way (``keep``) goes on to the end of its share, so that the path does not zig-zag; a new leg
+    takes the most active allowed neuron's direction first, unless its share is under ``tolerance``
+    (m), and then its neighbour's.
+    """
+    r = np.asarray(remaining, dtype=float)[:2]
+    usable = list(range(N_DIRECTIONS)) if allowed is None else list(allowed)
+    if keep is not None and keep in usable:
+        share = _shares(keep, _neighbour(keep, r, usable), r)
+        if share[0] > 1e-9 and share[1] >= -1e-9:
+            return keep, float(share[0])
+    i = max(usable, key=lambda k: a[k])
+    j = _neighbour(i, r, usable)
+    share = _shares(i, j, r)
+    if share[0] > tolerance or share[1] <= 0:
+        return i, float(max(share[0], 0.0))
+    return j, float(share[1])
+
+
+def _neighbour(i: int, r: np.ndarray, usable: Sequence[int]) -> int:
+    """The usable direction neuron nearest to i on r's side of it."""
+    side = 1 if _UNITS[i, 0] * r[1] - _UNITS[i, 1] * r[0] >= 0 else -1
+    return min((k for k in usable if k != i), key=lambda k: (side * (k - i)) % N_DIRECTIONS)
+
+
+def _shares(i: int, j: int, r: np.ndarray) -> np.ndarray:
+    """Lengths (m) of ``r`` along preferred directions i and j."""
+    return np.linalg.solve(np.stack([_UNITS[i], _UNITS[j]], axis=1), r)

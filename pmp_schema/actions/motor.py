@@ -28,6 +28,7 @@ class ActorState:
     q: np.ndarray
     target: np.ndarray
     synced: bool
+    along: np.ndarray | None
 
 
 class Actor:
@@ -62,6 +63,8 @@ class Actor:
         tallest = max((world.spec(n).extents[2] for n in world.objects), default=0.0)
         self.transit_height = world.table.height + tallest + clearance
         self.rollouts: list[Rollout] = []
+        #: Direction of the last stroke (unit (3,)), or None after a transit.
+        self.along: np.ndarray | None = None
 
     @property
     def hand(self) -> np.ndarray:
@@ -70,11 +73,12 @@ class Actor:
 
     def state(self) -> ActorState:
         """The actor's state, to :meth:`restore` together with a world snapshot taken at the same time."""
-        return ActorState(self.q.copy(), self._target.copy(), self._synced)
+        return ActorState(self.q.copy(), self._target.copy(), self._synced, self.along)
 
     def restore(self, state: ActorState) -> None:
         """Go back to a state from :meth:`state` (restore the world's snapshot of the same moment too)."""
         self.q, self._target, self._synced = state.q.copy(), state.target.copy(), state.synced
+        self.along = state.along
 
     def can_reach(self, point: np.ndarray) -> bool:
         """Whether the body schema reaches a point from the current posture (covert, nothing moves)."""
@@ -101,17 +105,26 @@ class Actor:
         r = self.schema.follow({self.effector: np.asarray(path, dtype=float)}, q0=self.q, duration=duration)
         return self._drive(r, duration=duration, hold=hold)
 
-    def approach(self, point: np.ndarray) -> bool:
+    def approach(self, point: np.ndarray, *, along: np.ndarray | None = None) -> bool:
         """Go to a point next to the table by way of the transit height: up, across, down.
+
+        When the last stroke went along the same direction ``along`` and the point lies ahead on its
+        line (the object was pushed on along it), the effector goes there straight instead.
 
         Returns:
             False when the body schema cannot reach the point (checked before anything moves).
 
         """
         point = np.asarray(point, dtype=float)
+        if along is not None and self.along is not None and float(along @ self.along) > 0.999:
+            ahead = point - self.hand
+            lateral = ahead - (ahead @ along) * along
+            if ahead @ along > -1e-3 and float(np.linalg.norm(lateral)) < 5e-3:
+                return self.reach(point)
         above = np.array([point[0], point[1], max(point[2], self.transit_height)])
         if not (self.can_reach(point) and self.can_reach(above)):
             return False
+        self.along = None
         here = self.hand
         if here[2] < self.transit_height - 1e-3:
             lift = np.array([here[0], here[1], self.transit_height])

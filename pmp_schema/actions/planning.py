@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -87,6 +88,8 @@ def plan_push(
     *,
     step: float = 0.2,
     tolerance: float = 0.01,
+    preferred: bool = False,
+    allowed: Sequence[int] | None = None,
     max_iterations: int = 2000,
 ) -> PushPlan:
     """Iterate steps (b)-(e) of the paper: direction, mobility, virtual target, predicted object position.
@@ -95,7 +98,10 @@ def plan_push(
     (Eq. 4, ``step * UNIT_PUSH`` m) and the object is predicted to advance by ``step * P`` (Eq. 5), so
     a mobile ball needs a short virtual trajectory and a heavy box one longer than the object's path.
     The last iteration is shortened so as not to carry the prediction past the goal. The direction is
-    decoded from the distributed activity of the 8 direction neurons.
+    decoded from the distributed activity of the 8 direction neurons; with ``preferred`` the object is
+    instead pushed along the preferred direction of the winning neuron, and then along its neighbour
+    once the rest of the way lies along that one (the goal reached in at most two legs, each along a
+    direction pushed during exploration, which a box's flat faces need).
 
     Args:
         mobility: P (m per unit push), > 0.
@@ -103,6 +109,8 @@ def plan_push(
         goal: the goal (3,) (m); its height is ignored (pushing happens on the table plane).
         step: fraction of a unit force per iteration, in (0, 1].
         tolerance: stop when the predicted object is this close to the goal (m), > 0.
+        preferred: push along the 8 preferred directions only (see above).
+        allowed: with ``preferred``, the direction neurons that may be used (default: all 8).
         max_iterations: bound on the loop.
 
     Raises:
@@ -119,10 +127,16 @@ def plan_push(
     vt = x.copy()
     target = np.array([goal[0], goal[1], x[2]])
     xs, vts, acts = [x.copy()], [vt.copy()], []
+    current: int | None = None
     while np.linalg.norm(target[:2] - x[:2]) > tolerance and len(acts) < max_iterations:
         a = directions.activity(directions.heading(target - x))
-        u = directions.unit(directions.decode(a))
-        remaining = float(np.linalg.norm(target[:2] - x[:2]))
+        if preferred:
+            current, remaining = directions.leg(a, target - x, tolerance=tolerance, keep=current,
+                                                allowed=allowed)
+            u = directions.unit(float(directions.PREFERRED[current]))
+        else:
+            u = directions.unit(directions.decode(a))
+            remaining = float(np.linalg.norm(target[:2] - x[:2]))
         f = min(step, remaining / mobility)
         vt = vt + f * UNIT_PUSH * u  # Eq. 4
         x = x + f * mobility * u  # Eq. 5

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from pmp_schema.actions import directions
@@ -70,7 +72,8 @@ class PushingNetwork:
         return abs(observed - predicted) > max(self.contradiction * predicted, self.floor)
 
     def plan(self, percept: Percept, start: object, goal: object, *, step: float = 0.2,
-             tolerance: float = 0.01) -> PushPlan:
+             tolerance: float = 0.01, preferred: bool = False,
+             allowed: Sequence[int] | None = None) -> PushPlan:
         """Plan a push by the loop of Eqs. 4-5 until the predicted object is within ``tolerance`` of the goal.
 
         Args:
@@ -79,6 +82,8 @@ class PushingNetwork:
             goal: where it should go, (x, y) or (x, y, z) (m).
             step: fraction of a unit force per iteration.
             tolerance: stopping distance (m).
+            preferred: push along the 8 preferred directions only (see :func:`plan_push`).
+            allowed: with ``preferred``, the direction neurons that may be used.
 
         Raises:
             NoExperienceError: no pushing neuron is active for the object.
@@ -90,7 +95,7 @@ class PushingNetwork:
             raise NoExperienceError(f"no pushing experience of an object like {percept!r}; explore it first")
         z = percept.position[2] if percept.position is not None else 0.0
         return plan_push(p, as_point(start, z=z, what="start"), as_point(goal, z=z, what="goal"),
-                         step=step, tolerance=tolerance)
+                         step=step, tolerance=tolerance, preferred=preferred, allowed=allowed)
 
     # -- learning by exploration ------------------------------------------------------------------------
     def explore(
@@ -190,14 +195,17 @@ class PushingNetwork:
         effector: str = "r_hand",
         *,
         tolerance: float = 0.01,
-        max_rounds: int = 30,
+        max_rounds: int = 40,
         units_per_round: float = 1.0,
         q0: np.ndarray | None = None,
     ) -> PushOutcome:
         """Push an object to a goal on the table, in closed loop with perception.
 
-        Each round perceives the object, plans by Eqs. 4-5 from where it is, drives the effector along the
-        first ``units_per_round`` unit forces of the virtual trajectory (a moving attractor of the body
+        Each round perceives the object, plans by Eqs. 4-5 from where it is (along the preferred
+        directions, and for a flat-sided object only those normal to its faces: a point contact pushing
+        a box obliquely or on a corner slides off it),
+        drives the effector along the first leg of the virtual trajectory, at most ``units_per_round``
+        unit forces (a moving attractor of the body
         schema, executed in the world), lets the object come to rest and perceives it again; rounds
         repeat until it is within ``tolerance`` of the goal. One unit force per round keeps every stroke
         within the experience the mobility was learnt from (a heavy box's response is far from linear
@@ -239,10 +247,10 @@ class PushingNetwork:
             if np.linalg.norm((target - here)[:2]) <= tolerance:
                 reason = "arrived"
                 break
-            plan = self.plan(percept, here, target, tolerance=tolerance)
-            k = int(np.searchsorted(plan.units(), units_per_round + 1e-9))
-            virtual = plan.virtual_trajectory[:k]
-            u = directions.unit(directions.decode(plan.direction_activity[0]))
+            plan = self.plan(percept, here, target, tolerance=tolerance, preferred=True,
+                             allowed=_faces(world, obj))
+            virtual, u = _first_stroke(plan, units_per_round)
+            k = len(virtual)
             s = stroke(actor, obj, contact_path(actor, obj, virtual, u, self.strokes), self.strokes)
             if s is None:
                 reason = "unreachable"
@@ -256,6 +264,27 @@ class PushingNetwork:
         return PushOutcome(object=obj, effector=effector, goal=target, positions=np.array(positions),
                            rounds=tuple(rounds), tolerance=float(tolerance), reason=reason,
                            rollouts=tuple(actor.rollouts))
+
+
+def _first_stroke(plan: PushPlan, units: float) -> tuple[np.ndarray, np.ndarray]:
+    """The rows of a plan's virtual trajectory for one stroke: one direction, at most ``units`` unit forces."""
+    vt = plan.virtual_trajectory
+    steps = np.diff(vt, axis=0)
+    u = steps[0] / np.linalg.norm(steps[0])
+    same = np.flatnonzero(steps @ u < np.linalg.norm(steps, axis=1) * (1 - 1e-6))
+    end = int(same[0]) + 1 if same.size else len(vt)
+    end = min(end, int(np.searchsorted(plan.units(), units + 1e-9)))
+    return vt[:end], u
+
+
+def _faces(world: Tabletop, obj: str) -> list[int] | None:
+    """Direction neurons normal to a flat-sided object's faces (at its catalog yaw); None: any direction."""
+    spec = world.spec(obj)
+    if spec.shape in ("sphere", "cylinder"):
+        return None
+    off = (directions.PREFERRED - spec.yaw) % (np.pi / 2)
+    normal = [k for k in range(directions.N_DIRECTIONS) if min(off[k], np.pi / 2 - off[k]) < np.radians(1)]
+    return normal if len(normal) >= 3 else None
 
 
 def _fits(world: Tabletop, obj: str, centre: np.ndarray) -> bool:

@@ -81,12 +81,15 @@ def stroke(actor: Actor, name: str, path: np.ndarray, settings: StrokeSettings) 
     """
     world = actor.world
     before = np.asarray(world.perceive()[name].position)
-    if not actor.approach(path[0]):
+    u = path[-1] - path[0]
+    u = u / max(float(np.linalg.norm(u)), 1e-12)
+    if not actor.approach(path[0], along=u):
         return None
     length = path_length(path)
     move = actor.follow(path, duration=max(length / settings.speed, 0.1), hold=settings.hold)
     back = np.array([path[-1], path[0]])
     actor.follow(back, duration=settings.back_off)
+    actor.along = u
     settle(world)
     after = np.asarray(world.perceive()[name].position)
     return Stroke(before=before, after=after, move=move, units=max(0.0, length - settings.gap) / UNIT_PUSH)
