@@ -3,7 +3,8 @@
 Targets are reachable by construction (q uniform inside the limits, target = the effector's
 position there); every solve starts from the body's home posture. Success = final error < 1 mm with
 every joint inside its limits at every sample (the baselines clip to the limits, so only the error
-decides for them). Run:  python benchmarks/bench_reach.py [--n 1000] [--cases icub_arm,icub_bimanual,panda,ur5]
+decides for them). Run:
+    python benchmarks/bench_reach.py [--n 1000] [--cases icub_arm,icub_bimanual,panda,ur5,icub_pose]
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ import argparse
 import time
 
 import numpy as np
+import pinocchio as pin
 from baselines import DampedLeastSquares, NaiveExplicitPmp, PinkPosition, ScipyLeastSquares
 
 import pmp_schema as pmp
@@ -80,22 +82,70 @@ def run_case(case: str, n: int, *, seed: int = 0, naive_n: int = 200) -> list[di
     return rows
 
 
+def run_pose_case(n: int, *, seed: int = 1) -> list[dict]:
+    """Full wrist poses of the iCub's right hand (position and rotation): PMP against pink."""
+    body = pmp.robots.icub()
+    schema = pmp.BodySchema(body, effectors=["r_hand"])
+    groups = ["waist", "right_arm"]
+    joints = body.joint_indices(body.group_joints(groups))
+    rng = np.random.default_rng(seed)
+    poses = [body.frame_placement(body.random_configuration(rng, joints=body.group_joints(groups)), "r_hand")
+             for _ in range(n)]
+    q0 = body.neutral()
+
+    def good(q: np.ndarray, pose: pin.SE3) -> bool:
+        final = body.frame_placement(q, "r_hand")
+        angle = np.linalg.norm(pin.log3(pose.rotation @ final.rotation.T))
+        return bool(np.linalg.norm(final.translation - pose.translation) < 1e-3 and angle < np.deg2rad(3))
+
+    rows = []
+    ok, times = [], []
+    for pose in poses:
+        t0 = time.perf_counter()
+        r = schema.reach({"r_hand": pose.translation}, q0=q0,
+                         fields=[pmp.fields.Orientation("r_hand", rotation=pose.rotation)])
+        times.append(time.perf_counter() - t0)
+        inside = bool(np.all(r.q >= body.lower - 1e-12) and np.all(r.q <= body.upper + 1e-12))
+        ok.append(good(r.q_final, pose) and inside)
+    rows.append(_stats("PMP body schema", ok, times))
+    try:
+        solver = PinkPosition(body.model, ["r_hand"], joints, orientation_cost=0.1)
+    except ImportError:
+        return rows
+    ok, times = [], []
+    for pose in poses:
+        t0 = time.perf_counter()
+        q, _ = solver.solve(q0, [pose])
+        times.append(time.perf_counter() - t0)
+        ok.append(good(q, pose))
+    rows.append(_stats("pink (orientation cost)", ok, times))
+    return rows
+
+
+def _print(title: str, rows: list[dict]) -> None:
+    pmp_row = rows[0]
+    print(f"\n{title}")
+    print(f"  {'solver':<28} {'success':>8} {'median ms':>10} {'p95 ms':>8} {'median ratio PMP/solver':>24}")
+    for row in rows:
+        ratio = pmp_row["median"] / row["median"]
+        extra = f"  (retried {100 * row['retried']:.1f} %)" if "retried" in row else ""
+        print(f"  {row['name']:<28} {100 * row['success']:>7.1f}% {row['median']:>10.3f} {row['p95']:>8.3f}"
+              f" {ratio:>24.2f}{extra}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=1000)
-    parser.add_argument("--cases", default=",".join(CASES))
+    parser.add_argument("--cases", default=",".join([*CASES, "icub_pose"]))
     parser.add_argument("--naive", type=int, default=200, help="targets for the slow naive baseline")
     args = parser.parse_args()
     for case in args.cases.split(","):
+        if case == "icub_pose":
+            _print(f"icub_pose (r_hand position and rotation, {args.n} poses; success: 1 mm and 3 deg)",
+                   run_pose_case(args.n))
+            continue
         rows = run_case(case, args.n, naive_n=args.naive)
-        pmp_row = rows[0]
-        print(f"\n{case} ({CASES[case][0]}, effectors {CASES[case][1]}, {args.n} targets)")
-        print(f"  {'solver':<28} {'success':>8} {'median ms':>10} {'p95 ms':>8} {'median ratio PMP/solver':>24}")
-        for row in rows:
-            ratio = pmp_row["median"] / row["median"]
-            extra = f"  (retried {100 * row['retried']:.1f} %)" if "retried" in row else ""
-            print(f"  {row['name']:<28} {100 * row['success']:>7.1f}% {row['median']:>10.3f} {row['p95']:>8.3f}"
-                  f" {ratio:>24.2f}{extra}")
+        _print(f"{case} ({CASES[case][0]}, effectors {CASES[case][1]}, {args.n} targets)", rows)
 
 
 if __name__ == "__main__":
