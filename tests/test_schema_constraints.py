@@ -93,3 +93,21 @@ def test_orientation_of_an_unknown_effector(arm) -> None:
     with pytest.raises(UnknownFrameError):
         arm.reach({"r_hand": [-0.2, 0.1, 0.0]}, fields=[pmp.fields.Orientation("l_hand", axis=(0, 1, 0),
                                                                                direction=(0, 0, 1))])
+
+
+def test_joint_velocity_bounds_hold_at_every_interval(icub, arm) -> None:
+    start = arm.forward(icub.neutral())["r_hand"]
+    target = start + np.array([-0.12, 0.08, -0.12])
+    free = arm.reach({"r_hand": target}, mode="overt")
+    fastest = np.max(np.abs(np.diff(free.q, axis=0)) / np.diff(free.t)[:, None])
+    bound = 0.5 * fastest
+    r = arm.reach({"r_hand": target}, fields=[pmp.fields.JointVelocity(bound)], mode="overt", duration=1.0)
+    speeds = np.abs(np.diff(r.q, axis=0)) / np.diff(r.t)[:, None]
+    assert speeds.max() <= bound * (1 + 1e-9)
+    assert r.t[-1] == pytest.approx(1.0)
+    slow = arm.reach({"r_hand": target}, fields=[pmp.fields.JointVelocity(bound)], mode="overt", duration=3.0)
+    assert slow.reached  # given time, the bounded movement gets there
+    roomy = arm.reach({"r_hand": target}, fields=[pmp.fields.JointVelocity(10 * fastest)], mode="overt")
+    assert roomy.reached and roomy.error["r_hand"] < 1e-3
+    with pytest.raises(InvalidParameterError):
+        pmp.fields.JointVelocity(-1.0)

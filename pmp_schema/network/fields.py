@@ -220,4 +220,38 @@ class JointRange(TorqueField):
         return self.stiffness * (low - high)
 
 
+@dataclass(frozen=True)
+class JointVelocity(TorqueField):
+    """Joint velocity bounds, as an admittance limit (the paper's "joint power" constraint).
+
+    Adds no torque: in the relaxation, a step that would move some joint faster than its bound has
+    the network's admittance lowered for that step, uniformly, so the motion keeps its direction
+    and every joint stays within its bound. A movement that the bounds make too slow for its
+    duration ends short of its target, with ``reached=False``; the terminal hold at t = T, which
+    moves in no time, is off when this field is present.
+
+    Attributes:
+        limit: largest joint speed (rad/s), one value for all joints or one per body joint, > 0.
+    """
+
+    limit: float | np.ndarray = 1.0
+
+    def __post_init__(self) -> None:
+        lim = np.asarray(self.limit, dtype=float)
+        if lim.ndim > 1 or not np.all(np.isfinite(lim)) or np.any(lim <= 0):
+            raise InvalidParameterError(f"joint velocity limit must be > 0 rad/s, got {self.limit!r}")
+        object.__setattr__(self, "limit", lim)
+
+    def torque(self, ctx: FieldContext) -> np.ndarray:
+        """No torque: the bound acts on the admittance."""
+        return np.zeros_like(ctx.q)
+
+    def bound(self, nq: int) -> np.ndarray:
+        """The bound of every body joint (rad/s)."""
+        lim = np.broadcast_to(self.limit, (nq,)) if self.limit.ndim == 0 or self.limit.size == nq else None
+        if lim is None:
+            raise InvalidParameterError(f"joint velocity limit needs 1 or {nq} values, got {self.limit.size}")
+        return np.array(lim, dtype=float)
+
+
 Goal = PointAttractor | VirtualTrajectory

@@ -27,7 +27,7 @@ import pinocchio as pin
 
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.assembly import Network
-from pmp_schema.network.fields import FieldContext, Goal, PointAttractor, TorqueField
+from pmp_schema.network.fields import FieldContext, Goal, JointVelocity, PointAttractor, TorqueField
 from pmp_schema.network.implicit_step import limited_step, solve_spd, solve_step
 from pmp_schema.network.links import Stiffness
 from pmp_schema.network.obstacles import Obstacle
@@ -161,6 +161,8 @@ def relax(
     xs = np.empty((n_s, 3 * m))
     fields = [f for f in fields if not f.is_null]
     obstacles = [f for f in fields if isinstance(f, Obstacle)]
+    bounds = [f.bound(model.nq) for f in fields if isinstance(f, JointVelocity)]
+    vmax = np.min(bounds, axis=0) if bounds else None
     fixed = all(isinstance(g, PointAttractor) for g in goal_of.values())
     if fixed:
         ts = np.broadcast_to(np.concatenate([goal_of[e].position(0.0) for e in effs]), (n_s, 3 * m))
@@ -264,7 +266,12 @@ def relax(
         if n == st.steps:
             break
         gain = gains[n]
-        q, force_g = step(q, jac, task_error(n + 1, x, q), (hfade[n] * a) * tau_int, gain)
+        new, force_g = step(q, jac, task_error(n + 1, x, q), (hfade[n] * a) * tau_int, gain)
+        if vmax is not None:  # JointVelocity: the admittance drops for a step that is too fast
+            ratio = float(np.max(np.abs(new - q) / (vmax * (times[n + 1] - times[n]))))
+            if ratio > 1.0:
+                new = q + (new - q) / ratio
+        q = new
         force = force_g / gain
         x, jac = kinematics(q)
 
@@ -281,7 +288,7 @@ def relax(
         return bool(pos and all(r @ r < t for r, t in zip(rot, o_tol2, strict=True)))
 
     err = task_error(n_s - 1, x, q)
-    for _ in range(st.terminal_iterations):
+    for _ in range(st.terminal_iterations if vmax is None else 0):
         if settled(err):
             break
         q, _ = step(q, jac, err, zero, np.inf)
