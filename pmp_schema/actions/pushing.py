@@ -242,7 +242,7 @@ class PushingNetwork:
             raise NoExperienceError(f"no pushing experience of {obj!r} nor of anything like it; explore it first")
         actor = Actor(world, schema, effector, q0=q0)
         here = np.asarray(percept.position)
-        positions, rounds, reason = [here], [], "rounds"
+        positions, rounds, reason, ends = [here], [], "rounds", []
         for _ in range(max_rounds):
             if np.linalg.norm((target - here)[:2]) <= tolerance:
                 reason = "arrived"
@@ -258,12 +258,13 @@ class PushingNetwork:
             rounds.append(PushRound(plan=plan, executed=k, stroke=s, predicted=plan.predicted_path[k - 1]))
             here = s.after
             positions.append(here)
+            ends.append(len(actor.rollouts))
         else:
             if np.linalg.norm((target - here)[:2]) <= tolerance:
                 reason = "arrived"
         return PushOutcome(object=obj, effector=effector, goal=target, positions=np.array(positions),
                            rounds=tuple(rounds), tolerance=float(tolerance), reason=reason,
-                           rollouts=tuple(actor.rollouts))
+                           rollouts=tuple(actor.rollouts), round_ends=tuple(ends))
 
 
 def _first_stroke(plan: PushPlan, units: float) -> tuple[np.ndarray, np.ndarray]:

@@ -93,6 +93,7 @@ class PushOutcome:
         reason: "arrived", "rounds" (the bound on rounds was used up) or "unreachable" (the body schema
             could not reach the next approach point).
         rollouts: every body-schema rollout driven in the world, in order (for animation).
+        round_ends: for each round, how many of ``rollouts`` had been driven when it ended.
 
     """
 
@@ -104,6 +105,7 @@ class PushOutcome:
     tolerance: float
     reason: str
     rollouts: tuple[Rollout, ...] = field(repr=False, default=())
+    round_ends: tuple[int, ...] = ()
 
     @property
     def final_error(self) -> float:
