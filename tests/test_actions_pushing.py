@@ -110,9 +110,15 @@ def test_the_end_effector_does_not_matter(schema):
     assert e.skipped == ()
     pr, pl = right.mobility(percept("cube")), left.mobility(percept("cube", position=START_L))
     assert abs(pr - pl) <= 0.2 * pr
-    # the stick, when the body schema can attach one
-    if not hasattr(schema, "attach_tool"):
-        pytest.skip("the body schema has no attach_tool yet: stick not compared")
+    # the stick: a tip effector carried by the right hand, pushing with the same world effector size
+    with_stick = pmp.BodySchema(pmp.robots.icub(), effectors=["r_hand"])
+    tip = with_stick.attach_tool("r_hand", pmp.robots.tool("stick"))
+    world = pmp.world.Tabletop([pmp.world.catalog("cube", position=START_R)], effectors={tip: 0.02})
+    stick = PushingNetwork(ConceptNetwork(seed=0))
+    e = stick.explore(world, with_stick, "cube", tip)
+    assert e.skipped == ()
+    ps = stick.mobility(percept("cube"))
+    assert abs(ps - pr) <= 0.2 * pr and abs(ps - pl) <= 0.2 * pr
 
 
 def test_affordances_after_exploration(learnt):

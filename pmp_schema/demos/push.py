@@ -48,9 +48,10 @@ def run(out_dir: Path, *, seed: int = 0) -> list[str]:
                      f"in {plans[kind].iterations} iterations; pushed 13 cm in the world: {o.n_rounds} rounds, "
                      f"{100 * o.final_error:.1f} cm from the goal ({o.reason})")
     fig = plot_push_plans(plans, out / "push_fig9.png", title="Goal-directed pushing (Fig. 9)")
-    world_fig = plot_push_plans(plans, out / "push_world.png",
+    world_fig = plot_push_plans({k: o.rounds[0].plan for k, o in outcomes.items() if o.rounds},
+                                out / "push_world.png",
                                 executed={k: o.positions for k, o in outcomes.items()},
-                                title="Plans and the objects' paths in the world")
+                                title="First-round plans (face-normal legs) and the objects' paths in the world")
     page = _page(schema, net, out / "icub_push_cube.html", target, seed=seed)
     lines += [f"  wrote {fig}", f"  wrote {world_fig}", f"  wrote {page}"]
     return lines
