@@ -21,8 +21,9 @@ from pmp_schema.network.fields import (
 )
 from pmp_schema.network.links import Stiffness
 from pmp_schema.network.orientation import Orientation
-from pmp_schema.network.relaxation import RelaxationSettings, relax
+from pmp_schema.network.relaxation import relax
 from pmp_schema.network.rollout import Rollout
+from pmp_schema.network.settings import RelaxationSettings
 from pmp_schema.robots.body import Body
 from pmp_schema.robots.tools import Tool, attach
 

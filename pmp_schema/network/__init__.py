@@ -9,8 +9,9 @@ from pmp_schema.network.fields import JointRange, PointAttractor, Posture, Torqu
 from pmp_schema.network.links import Admittance, JacobianLink, Stiffness
 from pmp_schema.network.obstacles import Obstacle
 from pmp_schema.network.orientation import Orientation
-from pmp_schema.network.relaxation import RelaxationSettings, relax
+from pmp_schema.network.relaxation import relax
 from pmp_schema.network.rollout import Rollout
+from pmp_schema.network.settings import RelaxationSettings
 from pmp_schema.network.tbg import TimeBaseGenerator
 from pmp_schema.network.work_unit import UnitKind, WorkUnit
 

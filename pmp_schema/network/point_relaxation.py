@@ -21,7 +21,7 @@ from pmp_schema.network.implicit_step import GN_DAMPING, limited_step, solve_spd
 from pmp_schema.network.rollout import Rollout
 
 if TYPE_CHECKING:
-    from pmp_schema.network.relaxation import RelaxationSettings
+    from pmp_schema.network.settings import RelaxationSettings
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
 _posv, _potrf, _potrs = lapack.dposv, lapack.dpotrf, lapack.dpotrs

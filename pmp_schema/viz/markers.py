@@ -11,6 +11,7 @@ import meshcat.geometry as mg
 import numpy as np
 
 from pmp_schema.errors import InvalidParameterError
+from pmp_schema.validation import finite_vector
 
 if TYPE_CHECKING:
     from pmp_schema.world import ObjectSpec, Tabletop
@@ -51,11 +52,11 @@ class Marker:
     def __post_init__(self) -> None:
         if self.kind not in MARKER_KINDS:
             raise InvalidParameterError(f"unknown marker kind {self.kind!r}; known: {', '.join(MARKER_KINDS)}")
-        centre = _vector(self.centre, 3, "marker centre")
+        centre = finite_vector(self.centre, 3, "marker centre")
         object.__setattr__(self, "centre", tuple(centre))
-        object.__setattr__(self, "color", tuple(_vector(self.color, 3, "marker color")))
-        object.__setattr__(self, "extents", tuple(_vector(self.extents, 3, "marker extents")))
-        axis = _vector(self.axis, 3, "marker axis")
+        object.__setattr__(self, "color", tuple(finite_vector(self.color, 3, "marker color")))
+        object.__setattr__(self, "extents", tuple(finite_vector(self.extents, 3, "marker extents")))
+        axis = finite_vector(self.axis, 3, "marker axis")
         if np.linalg.norm(axis) == 0:
             raise InvalidParameterError("marker axis must not be zero")
         object.__setattr__(self, "axis", tuple(axis / np.linalg.norm(axis)))
@@ -67,16 +68,6 @@ class Marker:
             raise InvalidParameterError(f"a {self.kind} marker needs a length >= 0 (m), got {self.length!r}")
         if not 0.0 <= self.opacity <= 1.0:
             raise InvalidParameterError(f"marker opacity must be in [0, 1], got {self.opacity!r}")
-
-
-def _vector(value: object, n: int, what: str) -> np.ndarray:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidParameterError(f"{what} must be {n} finite numbers, got {value!r}") from None
-    if arr.shape != (n,) or not np.all(np.isfinite(arr)):
-        raise InvalidParameterError(f"{what} must be {n} finite numbers, got {value!r}")
-    return arr
 
 
 def material(color: Sequence[float], opacity: float = 1.0) -> mg.MeshLambertMaterial:

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from pmp_schema.errors import InvalidParameterError
+from pmp_schema.validation import finite_vector
 
 #: Height of the body's hole and of the face's screw above the table (m): equal, so that the face,
 #: lying on the table, can be slid (pushed or carried) screw-first into the hole.
@@ -53,7 +54,7 @@ class ObjectSpec:
             raise InvalidParameterError(f"object name must be non-empty, without '/', got {self.name!r}")
         if self.kind not in KINDS:
             raise InvalidParameterError(f"unknown object kind {self.kind!r}; known: {', '.join(KINDS)}")
-        ext = _finite(self.extents, 3, "extents")
+        ext = finite_vector(self.extents, 3, "extents")
         if np.any(ext <= 0):
             raise InvalidParameterError(f"extents must be positive lengths (m), got {self.extents!r}")
         if self.kind == "ball" and not np.allclose(ext, ext[0]):
@@ -62,13 +63,13 @@ class ObjectSpec:
             raise InvalidParameterError(f"a cylinder's x and y extents must be equal, got {self.extents!r}")
         if not (isinstance(self.mass, int | float) and math.isfinite(self.mass) and self.mass > 0):
             raise InvalidParameterError(f"mass must be a positive number of kg, got {self.mass!r}")
-        fr = _finite(self.friction, 3, "friction")
+        fr = finite_vector(self.friction, 3, "friction")
         if np.any(fr < 0):
             raise InvalidParameterError(f"friction coefficients must be >= 0, got {self.friction!r}")
-        col = _finite(self.color, 3, "color")
+        col = finite_vector(self.color, 3, "color")
         if np.any(col < 0) or np.any(col > 1):
             raise InvalidParameterError(f"color must be an RGB triad in [0, 1], got {self.color!r}")
-        pos = _finite(self.position, 2, "position")
+        pos = finite_vector(self.position, 2, "position")
         if not (isinstance(self.yaw, int | float) and math.isfinite(self.yaw)):
             raise InvalidParameterError(f"yaw must be a finite angle (rad), got {self.yaw!r}")
         if self.condim not in (1, 3, 4, 6):
@@ -84,16 +85,6 @@ class ObjectSpec:
     def half_height(self) -> float:
         """Height of the centre above the surface the object rests on (m)."""
         return self.extents[2] / 2.0
-
-
-def _finite(value: Any, n: int, what: str) -> np.ndarray:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidParameterError(f"{what} must be {n} finite numbers, got {value!r}") from None
-    if arr.shape != (n,) or not np.all(np.isfinite(arr)):
-        raise InvalidParameterError(f"{what} must be {n} finite numbers, got {value!r}")
-    return arr
 
 
 # Defaults per kind. Masses follow the paper's objects: light toys, and a box with a bottle of water.
