@@ -54,6 +54,28 @@ def test_learnt_mobility_orders_ball_cube_box_and_matches_the_world(learnt):
     assert len({net.neuron(percept(kind)) for kind in KINDS}) == 3
 
 
+def test_learnt_mobility_predicts_fresh_pushes_elsewhere_on_the_table(learnt, schema):
+    """Held out: pushes the network never saw, from another place, in directions between its neurons'."""
+    from pmp_schema.actions.motor import Actor
+    from pmp_schema.actions.strokes import StrokeSettings, unit_stroke
+
+    net, _ = learnt
+    for kind in ("ball", "cube"):
+        world = tabletop(kind, position=(-0.27, 0.19))
+        predicted = net.mobility(world.perceive()[kind])
+        actor = Actor(world, schema, "r_hand")
+        observed = []
+        for angle in (0.4, 2.0, 3.6):
+            start = world.snapshot(), actor.state()
+            s = unit_stroke(actor, kind, np.array([np.cos(angle), np.sin(angle), 0.0]), StrokeSettings())
+            if s is not None:
+                observed.append(float(np.linalg.norm((s.after - s.before)[:2])))
+            world.restore(start[0])
+            actor.restore(start[1])
+        assert len(observed) >= 2
+        assert abs(predicted - np.mean(observed)) <= 0.2 * np.mean(observed), (kind, predicted, observed)
+
+
 def test_virtual_trajectories_as_in_fig_9(learnt):
     net, _ = learnt
     plans = {}
