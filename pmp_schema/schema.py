@@ -35,8 +35,9 @@ _MODES = {"covert": COVERT, "overt": OVERT}
 #: (away from the joint limits, where a far reach from the home posture stalls), then the
 #: isotropic spring, whose curved path goes round what blocks the straight one.
 _RETRIES = (
-    (RelaxationSettings(steps=10), 1.0),
-    (RelaxationSettings(steps=30, stiffness=Stiffness(k=10.0, normalised=False)), 1.0),
+    (RelaxationSettings(steps=10), "mid", 1.0),
+    (RelaxationSettings(steps=30, stiffness=Stiffness(k=10.0, normalised=False)), "mid", 1.0),
+    (OVERT, "start", 0.5),
 )
 
 
@@ -171,7 +172,7 @@ class BodySchema:
         *,
         mode: str = "covert",
         settings: RelaxationSettings | None = None,
-        retries: int = 2,
+        retries: int = 3,
     ) -> Rollout:
         """Reach point targets with one or several effectors at once.
 
@@ -185,8 +186,9 @@ class BodySchema:
                 100 samples of the straight, bell-shaped minimum-jerk movement, for execution and
                 pictures. Both end at ``duration`` and reach the same targets.
             settings: integration settings, overriding ``mode``.
-            retries: relaxations with other settings (a mid-range posture pull, a finer grid) when a
-                target is missed; every one starts at q0, so the rollout stays one movement.
+            retries: up to 3 relaxations with other settings when a target is missed: a finer grid
+                with a pull to mid-range, the isotropic spring, the overt grid; every one starts at
+                q0, so the rollout stays one movement, and the closest one is returned.
 
         Returns:
             The rollout; ``reached=False`` with the residual when a target is out of reach.
@@ -236,12 +238,13 @@ class BodySchema:
         goals = goals + [f for f in fields if isinstance(f, Orientation)]
         best = relax(net, goals, start, duration=duration, fields=all_fields, settings=settings)
         attempts = 1
-        for base, pull in _RETRIES[:retries]:
+        for base, reference, pull in _RETRIES[:retries]:
             if best.reached:
                 break
             attempts += 1
             st = replace(base, tolerance=settings.tolerance, steps=max(base.steps, settings.steps))
-            fl = [f for f in all_fields if not isinstance(f, Posture)] + [Posture(None, stiffness=pull)]
+            posture = Posture(None if reference == "mid" else start, stiffness=pull)
+            fl = [f for f in all_fields if not isinstance(f, Posture)] + [posture]
             r = relax(net, goals, start, duration=duration, fields=fl, settings=st)
             if r.residual < best.residual:
                 best = r
