@@ -2,9 +2,7 @@
 
 The same linearly implicit TBG steps as :func:`pmp_schema.network.relaxation.relax`, written with as
 few array operations per step as the math allows, because a covert reach is what reasoning does
-thousands of times. The terminal attractor's hold at t = T reuses one Cholesky factor of the last
-step matrix (chord iterations: forward kinematics only, no new Jacobian), since near the equilibrium
-the Jacobian no longer changes measurably.
+thousands of times. The step's small dense algebra is compiled (:mod:`pmp_schema.network.kernels`).
 """
 
 from __future__ import annotations
@@ -14,17 +12,16 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg import lapack
 
 from pmp_schema.network.assembly import Network
-from pmp_schema.network.implicit_step import GN_DAMPING, limited_step, solve_spd
+from pmp_schema.network.implicit_step import GN_DAMPING, limited_step
+from pmp_schema.network.kernels import elastic_force, implicit_step, joint_torques, misprediction
 from pmp_schema.network.rollout import Rollout
 
 if TYPE_CHECKING:
     from pmp_schema.network.settings import RelaxationSettings
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
-_posv, _potrf, _potrs = lapack.dposv, lapack.dpotrf, lapack.dpotrs
 
 
 def _xi(t: float, duration: float) -> float:
@@ -60,10 +57,9 @@ def relax_points(
     fids = network.frame_ids.tolist()
     m, nq = len(fids), model.nq
     a, moving = network.admittance_full, network.moving
-    mid, half = network.mid, network.half
+    lower, upper = network.lower, network.upper
     lin_b, lin_k = lin
     stiff = st.stiffness
-    eye = network.eye
     duration, alpha = float(times[-1]), st.alpha
     planned = times.tolist()
     single = m == 1
@@ -91,31 +87,23 @@ def relax_points(
         kg = stiff.k * gain
         h = (t_next - t) * ((1.0 - xi0) if st.fade_intrinsic else 1.0)
         v = (h * a) * tau
-        ja = jac * a
-        mat = ja @ jac.T
         if math.isinf(gain):
-            mat += GN_DAMPING * eye
+            c1, c2 = 1.0, GN_DAMPING
         elif stiff.normalised:
-            mat *= 1.0 + 1.0 / kg
-            mat += (stiff.mu / kg) * eye
+            c1, c2 = 1.0 + 1.0 / kg, stiff.mu / kg
         else:
-            mat += (1.0 / kg) * eye
+            c1, c2 = 1.0, 1.0 / kg
         err = target - x
-        _, force_g, info = _posv(mat, err - jac @ v)
-        new = ja.T @ force_g
-        new += v
-        new += q
-        if info or (np.abs(new - mid) > half).any():
-            first = None if info else (new, force_g)
-            new, force_g = limited_step(q, jac, err, v, gain, network, stiff, passes=st.limit_passes, first=first)
+        new, force_g, ok = implicit_step(jac, a, c1, c2, err, v, q, lower, upper, st.limit_passes)
+        if not ok:  # a singular step matrix: the general step's least squares
+            new, force_g = limited_step(q, jac, err, v, gain, network, stiff, passes=st.limit_passes)
         x_new, jac_new = kinematics(new)
-        predicted = jac @ (new - q)
-        miss = x_new - x - predicted
-        if (st.nonlinearity > 0 and splits < st.max_splits
-                and miss @ miss > st.nonlinearity**2 * (predicted @ predicted) + 1e-8):
-            t_next = 0.5 * (t + t_next)  # too curved for one step: take half the interval
-            splits += 1
-            continue
+        if st.nonlinearity > 0 and splits < st.max_splits:
+            miss2, pred2 = misprediction(x_new, x, jac, new - q)
+            if miss2 > st.nonlinearity**2 * pred2 + 1e-8:
+                t_next = 0.5 * (t + t_next)  # too curved for one step: take half the interval
+                splits += 1
+                continue
         q, x, jac, t = new, x_new, jac_new, t_next
         ts_.append(t)
         qs.append(q)
@@ -133,51 +121,29 @@ def relax_points(
     forces = np.array([np.zeros(3 * m)] + forces[1:])
     n_s = len(times)
 
-    # The terminal attractor's hold: chord iterations (the factor of the last step matrix, fresh
-    # positions) while they converge fast; a full Gauss-Newton step with a new Jacobian otherwise.
+    # The terminal attractor's hold at t = T: Gauss-Newton steps (the gate is infinite) while the
+    # residual is above 0.9 of the tolerance, folded into the last sample (sub-millimetre motion).
     err = target - x
     tol2 = (0.9 * st.tolerance) ** 2
-    moved, chol = False, None
+    zero, moved = np.zeros(nq), False
     for _ in range(st.terminal_iterations):
-        e2 = err @ err
         if _settled(err, m, tol2):
             break
-        moved = True
-        if chol is None:
-            ja = jac * a
-            mat = ja @ jac.T
-            mat += GN_DAMPING * eye
-            chol, info = _potrf(mat, lower=True)
-            if info:
-                chol = None
-        new = None if chol is None else q + ja.T @ _potrs(chol, err, lower=True)[0]
-        if new is not None and not (np.abs(new - mid) > half).any():
-            pin.forwardKinematics(model, data, new)
-            x_new = np.concatenate([pin.updateFramePlacement(model, data, f).translation for f in fids])
-            err_new = target - x_new
-            if err_new @ err_new < 0.25 * e2:  # converging: keep the chord
-                q, x, err = new, x_new, err_new
-                continue
-
+        new, _, ok = implicit_step(jac, a, 1.0, GN_DAMPING, err, zero, q, lower, upper, st.limit_passes)
+        if not ok:
+            new, _ = limited_step(q, jac, err, zero, math.inf, network, stiff, passes=st.limit_passes)
+        q, moved = new, True
         x, jac = kinematics(q)
-        q, _ = limited_step(q, jac, target - x, np.zeros(nq), math.inf, network, stiff, passes=st.limit_passes)
-        x, jac = kinematics(q)
-        err, chol = target - x, None
+        err = target - x
     if moved:
-        x, jac = kinematics(q)
         qs[-1], xs[-1], jacs[-1] = q, x, jac
         taus_i[-1] = lin_b - lin_k * q
 
     # The force nodes of the first and last samples, F = K (x_T - x).
     for end in (0, n_s - 1):
         e_end = target - xs[end]
-        if stiff.normalised:
-            jaj = (jacs[end] * a) @ jacs[end].T
-            jaj += stiff.mu * eye
-            forces[end] = stiff.k * solve_spd(jaj, e_end)
-        else:
-            forces[end] = stiff.k * e_end
-    taus = taus_i + np.einsum("nij,ni->nj", jacs, forces) * moving
+        forces[end] = elastic_force(jacs[end], a, e_end, stiff.k, stiff.mu) if stiff.normalised else stiff.k * e_end
+    taus = joint_torques(jacs, forces, taus_i, moving)
     return _rollout(network, times, qs, xs, taus, taus_i, forces, target, st.tolerance)
 
 
