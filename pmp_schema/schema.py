@@ -10,7 +10,7 @@ import numpy as np
 import pinocchio as pin
 
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError, UnknownFrameError
-from pmp_schema.network import assemble
+from pmp_schema.network import Network, assemble
 from pmp_schema.network.fields import (
     JointRange,
     PointAttractor,
@@ -69,6 +69,9 @@ class BodySchema:
         for e in self._effectors:
             body.frame_id(e)
         self._admittance = dict(admittance or {})
+        unknown = [g for g in self._admittance if g not in body.groups]
+        if unknown:
+            raise InvalidParameterError(f"admittance names unknown joint groups {unknown}; groups: {list(body.groups)}")
         if not np.isfinite(posture_stiffness) or posture_stiffness < 0:
             raise InvalidParameterError(f"posture_stiffness must be >= 0, got {posture_stiffness!r}")
         self.posture_stiffness = float(posture_stiffness)
@@ -82,22 +85,18 @@ class BodySchema:
         """The effectors goals may couple to."""
         return self._effectors
 
-    def network_for(self, effectors: Sequence[str]):  # noqa: ANN201 (Network, imported lazily above)
+    def network_for(self, effectors: Sequence[str]) -> Network:
         """The network coupling just these effectors (assembled once, then cached)."""
         key = tuple(effectors)
         for e in key:
             if e not in self._effectors:
                 raise UnknownFrameError(e, self._effectors)
         if key not in self._networks:
-            groups = {k: v for k, v in self.body.groups.items()}
-            adm = {k: v for k, v in self._admittance.items()}
-            net = assemble(self.body.model, key, groups=groups, admittance=None)
-            unknown = [k for k in adm if k not in net.joint_units and k not in groups]
-            if unknown:
-                raise InvalidParameterError(f"admittance names unknown joint groups {unknown}")
-            self._networks[key] = assemble(
-                self.body.model, key, groups=groups, admittance={k: v for k, v in adm.items() if k in net.joint_units}
-            )
+            net = assemble(self.body.model, key, groups=self.body.groups)
+            # an admittance for a group outside this network's chains does not apply to it
+            adm = {u: a for u, a in self._admittance.items() if u in net.joint_units}
+            self._networks[key] = assemble(self.body.model, key, groups=self.body.groups, admittance=adm) if adm \
+                else net
         return self._networks[key]
 
     def attach_tool(self, effector: str, item: Tool, *, grip: pin.SE3 | None = None) -> str:

@@ -185,3 +185,17 @@ def test_reach_is_the_forward_model_of_its_own_motor_commands(seed: int) -> None
         np.testing.assert_allclose(r.x["r_hand"][i], schema.forward(r.q[i])["r_hand"], atol=1e-12)
     left = body.joint_indices(body.groups["left_arm"])
     np.testing.assert_array_equal(r.q[:, left], np.broadcast_to(body.neutral()[left], (len(r.t), len(left))))
+
+
+def test_a_stiffer_waist_moves_less_for_the_same_reach(icub) -> None:
+    target = {"r_hand": np.array([-0.32, 0.12, -0.05])}
+    waist = icub.joint_indices(icub.groups["waist"])
+    moves = {}
+    for a in (1.0, 0.1):
+        schema = pmp.BodySchema(icub, effectors=["r_hand"], admittance={"waist": a})
+        r = schema.reach(target)
+        assert r.reached
+        moves[a] = np.linalg.norm(r.q_final[waist] - r.q[0, waist])
+    assert moves[0.1] < 0.5 * moves[1.0]
+    with pytest.raises(InvalidParameterError, match="wst"):
+        pmp.BodySchema(icub, admittance={"wst": 0.1})
