@@ -187,15 +187,17 @@ def test_reach_is_the_forward_model_of_its_own_motor_commands(seed: int) -> None
     np.testing.assert_array_equal(r.q[:, left], np.broadcast_to(body.neutral()[left], (len(r.t), len(left))))
 
 
-def test_a_stiffer_waist_moves_less_for_the_same_reach(icub) -> None:
-    target = {"r_hand": np.array([-0.32, 0.12, -0.05])}
+def test_a_stiffer_waist_moves_less_for_the_same_reaches(icub) -> None:
     waist = icub.joint_indices(icub.groups["waist"])
+    start = pmp.BodySchema(icub, effectors=["r_hand"]).forward(icub.neutral())["r_hand"]
+    rng = np.random.default_rng(0)
+    offsets = [0.04 * v / np.linalg.norm(v) for v in rng.normal(size=(10, 3))]
     moves = {}
     for a in (1.0, 0.1):
         schema = pmp.BodySchema(icub, effectors=["r_hand"], admittance={"waist": a})
-        r = schema.reach(target)
-        assert r.reached
-        moves[a] = np.linalg.norm(r.q_final[waist] - r.q[0, waist])
-    assert moves[0.1] < 0.5 * moves[1.0]
+        rollouts = [schema.reach({"r_hand": start + d}) for d in offsets]
+        assert all(r.reached for r in rollouts)
+        moves[a] = np.array([np.linalg.norm(r.q_final[waist] - r.q[0, waist]) for r in rollouts])
+    assert np.all(moves[0.1] <= moves[1.0] + 1e-9) and moves[0.1].mean() < 0.75 * moves[1.0].mean()
     with pytest.raises(InvalidParameterError, match="wst"):
         pmp.BodySchema(icub, admittance={"wst": 0.1})
