@@ -11,3 +11,25 @@ def icub() -> pmp.robots.Body:
 @pytest.fixture(scope="session")
 def icub_schema(icub: pmp.robots.Body) -> pmp.BodySchema:
     return pmp.BodySchema(icub, effectors=["r_hand", "l_hand"])
+
+
+def assert_links_match_finite_differences(body: pmp.robots.Body, net, rng, *, samples: int = 5) -> None:
+    """Every Jacobian link of ``net`` equals central differences of Pinocchio's FK, to 1e-6."""
+    import numpy as np
+    import pinocchio as pin
+
+    model, data = body.model, body.model.createData()
+    eps = 1e-6
+    for _ in range(samples):
+        q = body.random_configuration(rng)
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        for link in net.links:
+            jac = link.jacobian(model, data)
+            frame = link.effector.name
+            fd = np.empty_like(jac)
+            for c, i in enumerate(link.joints.indices):
+                dq = np.zeros(model.nq)
+                dq[i] = eps
+                fd[:, c] = (body.frame_position(q + dq, frame) - body.frame_position(q - dq, frame)) / (2 * eps)
+            np.testing.assert_allclose(jac, fd, atol=1e-6)

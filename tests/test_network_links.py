@@ -1,39 +1,18 @@
 """Jacobian links against central finite differences of Pinocchio's forward kinematics."""
 
 import numpy as np
-import pinocchio as pin
 import pytest
+from conftest import assert_links_match_finite_differences
 
 import pmp_schema as pmp
 from pmp_schema.network import assemble
-
-
-def _positions(model: pin.Model, data: pin.Data, q: np.ndarray, fid: int) -> np.ndarray:
-    pin.framesForwardKinematics(model, data, q)
-    return data.oMf[fid].translation.copy()
 
 
 @pytest.mark.parametrize("robot", ["icub", "panda", "ur5", "talos"])
 def test_every_jacobian_link_matches_finite_differences(robot: str) -> None:
     body = pmp.robots.example_robot(robot)
     net = assemble(body.model, list(body.effectors), groups=body.groups)
-    model, data = body.model, body.model.createData()
-    rng = np.random.default_rng(3)
-    eps = 1e-6
-    for _ in range(5):
-        q = body.random_configuration(rng)
-        pin.computeJointJacobians(model, data, q)
-        pin.updateFramePlacements(model, data)
-        for link in net.links:
-            jac = link.jacobian(model, data)
-            fd = np.empty_like(jac)
-            for c, i in enumerate(link.joints.indices):
-                dq = np.zeros(model.nq)
-                dq[i] = eps
-                hi = _positions(model, model.createData(), q + dq, link.effector.frame_id)
-                lo = _positions(model, model.createData(), q - dq, link.effector.frame_id)
-                fd[:, c] = (hi - lo) / (2 * eps)
-            np.testing.assert_allclose(jac, fd, atol=1e-6)
+    assert_links_match_finite_differences(body, net, np.random.default_rng(3))
 
 
 def test_network_text_names_units_links_and_branching_nodes(icub_schema) -> None:

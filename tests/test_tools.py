@@ -1,8 +1,8 @@
 """Tools extend the schema: the stick's tip Jacobian, and reaches that need the stick."""
 
 import numpy as np
-import pinocchio as pin
 import pytest
+from conftest import assert_links_match_finite_differences
 
 import pmp_schema as pmp
 from pmp_schema.errors import RobotLoadError, UnknownFrameError
@@ -24,20 +24,8 @@ def test_tip_jacobian_includes_the_tool_offset(schema) -> None:
     tip = schema.attach_tool("r_hand", pmp.robots.tool("stick"))
     body = schema.body
     net = schema.network_for([tip])
-    model, data = body.model, body.model.createData()
-    rng = np.random.default_rng(4)
-    for _ in range(5):
-        q = body.random_configuration(rng)
-        pin.computeJointJacobians(model, data, q)
-        pin.updateFramePlacements(model, data)
-        for link in net.links:
-            jac = link.jacobian(model, data)
-            fd = np.empty_like(jac)
-            for c, i in enumerate(link.joints.indices):
-                dq = np.zeros(model.nq)
-                dq[i] = 1e-6
-                fd[:, c] = (body.frame_position(q + dq, tip) - body.frame_position(q - dq, tip)) / 2e-6
-            np.testing.assert_allclose(jac, fd, atol=1e-6)
+    assert_links_match_finite_differences(body, net, np.random.default_rng(4))
+    for q in (body.neutral(), body.random_configuration(np.random.default_rng(5))):
         hand = body.frame_position(q, "r_hand")
         assert np.linalg.norm(body.frame_position(q, tip) - hand) > 0.3  # palm offset plus the stick
 
