@@ -44,6 +44,8 @@ def run(out_dir: Path, *, seed: int = 0) -> list[str]:
     lines = [f"explored pushing the body with the left hand: {ex.mobility * 100:.1f} cm per unit push "
              f"({time.perf_counter() - t0:.1f} s)"]
     world = Tabletop(objects=[catalog("face", position=FACE), catalog("body", position=BODY)], seed=seed)
+    for name, percept in world.perceive().items():  # a naming game first, so that memory names what it sees
+        concepts.teach(percept, name)
     start = {n: world.object_position(n) for n in world.objects}
     agent = Agent(schema, concepts, pushing, world)
     outcome = agent.achieve(Assemble("face", into="body"))
