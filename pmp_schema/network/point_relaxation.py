@@ -70,8 +70,11 @@ def relax_points(
         if single:
             return pin.updateFramePlacement(model, data, fid0).translation, pin.getFrameJacobian(
                 model, data, fid0, _LWA)[:3]
-        return (np.concatenate([pin.updateFramePlacement(model, data, f).translation for f in fids]),
-                np.vstack([pin.getFrameJacobian(model, data, f, _LWA)[:3] for f in fids]))
+        x, jac = np.empty(3 * m), np.empty((3 * m, nq))
+        for i, f in enumerate(fids):
+            x[3 * i : 3 * i + 3] = pin.updateFramePlacement(model, data, f).translation
+            jac[3 * i : 3 * i + 3] = pin.getFrameJacobian(model, data, f, _LWA)[:3]
+        return x, jac
 
     q = np.array(q0, dtype=float)
     x, jac = kinematics(q)
@@ -150,7 +153,7 @@ def relax_points(
 def _settled(err: np.ndarray, m: int, tol2: float) -> bool:
     if m == 1:
         return bool(err @ err < tol2)
-    return bool(np.max(np.sum(err.reshape(m, 3) ** 2, axis=1)) < tol2)
+    return all(err[3 * i : 3 * i + 3] @ err[3 * i : 3 * i + 3] < tol2 for i in range(m))
 
 
 def _rollout(network: Network, times: np.ndarray, qs: np.ndarray, xs: np.ndarray, taus: np.ndarray,
