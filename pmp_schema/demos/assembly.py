@@ -48,8 +48,8 @@ def run(out_dir: Path, *, seed: int = 0) -> list[str]:
         concepts.teach(percept, name)
     start = {n: world.object_position(n) for n in world.objects}
     agent = Agent(schema, concepts, pushing, world)
+    lines += ["working memory (first look):", *(f"  {s}" for s in agent.observe().describe())]
     outcome = agent.achieve(Assemble("face", into="body"))
-    lines += ["working memory:", *(f"  {s}" for s in agent.memory.describe())] if agent.memory else []
     lines += outcome.summary()
     ratio = outcome.execution_time / max(outcome.simulation_time, 1e-9)
     lines.append(f"simulating cost {ratio:.0f}x less wall time than executing")
