@@ -86,6 +86,16 @@ def implicit_step(
 
 
 @njit(cache=True)
+def implicit_point_step(
+    jac: np.ndarray, a: np.ndarray, c1: float, c2: float, target: np.ndarray, x: np.ndarray, lin_b: np.ndarray,
+    lin_k: np.ndarray, h: float, q: np.ndarray, lower: np.ndarray, upper: np.ndarray, passes: int,
+) -> tuple[np.ndarray, np.ndarray, bool]:  # pragma: no cover
+    """:func:`implicit_step` towards fixed targets with the linear intrinsic torque tau = b - k q."""
+    v = h * a * (lin_b - lin_k * q)
+    return implicit_step(jac, a, c1, c2, target - x, v, q, lower, upper, passes)
+
+
+@njit(cache=True)
 def misprediction(x_new: np.ndarray, x: np.ndarray, jac: np.ndarray, dq: np.ndarray) -> tuple[float, float]:
     """Squared miss of the step's own linear prediction, and the squared predicted motion (m^2)."""  # noqa: D401
     predicted = jac @ dq  # pragma: no cover

@@ -15,7 +15,7 @@ import pinocchio as pin
 
 from pmp_schema.network.assembly import Network
 from pmp_schema.network.implicit_step import GN_DAMPING, limited_step
-from pmp_schema.network.kernels import elastic_force, implicit_step, joint_torques, misprediction
+from pmp_schema.network.kernels import elastic_force, implicit_point_step, implicit_step, joint_torques, misprediction
 from pmp_schema.network.rollout import Rollout
 
 if TYPE_CHECKING:
@@ -78,36 +78,36 @@ def relax_points(
 
     q = np.array(q0, dtype=float)
     x, jac = kinematics(q)
-    ts_, qs, xs, jacs, taus_i, forces = [0.0], [q], [x], [jac], [], [None]
+    ts_, qs, xs, jacs, forces = [0.0], [q], [x], [jac], [None]
     t, k, splits = 0.0, 1, 0
     t_next = planned[1]
+    xi0 = 0.0
+    check = st.nonlinearity > 0
+    nl2 = st.nonlinearity**2
     while True:
-        tau = lin_b - lin_k * q
-        if len(taus_i) < len(qs):
-            taus_i.append(tau)
-        xi0, xi1 = _xi(t, duration), _xi(t_next, duration)
+        xi1 = _xi(t_next, duration)
         gain = (xi1 - xi0) / (alpha - xi1) if alpha > xi1 else math.inf
         kg = stiff.k * gain
         h = (t_next - t) * ((1.0 - xi0) if st.fade_intrinsic else 1.0)
-        v = (h * a) * tau
         if math.isinf(gain):
             c1, c2 = 1.0, GN_DAMPING
         elif stiff.normalised:
             c1, c2 = 1.0 + 1.0 / kg, stiff.mu / kg
         else:
             c1, c2 = 1.0, 1.0 / kg
-        err = target - x
-        new, force_g, ok = implicit_step(jac, a, c1, c2, err, v, q, lower, upper, st.limit_passes)
+        new, force_g, ok = implicit_point_step(jac, a, c1, c2, target, x, lin_b, lin_k, h, q, lower, upper,
+                                               st.limit_passes)
         if not ok:  # a singular step matrix: the general step's least squares
-            new, force_g = limited_step(q, jac, err, v, gain, network, stiff, passes=st.limit_passes)
+            v = (h * a) * (lin_b - lin_k * q)
+            new, force_g = limited_step(q, jac, target - x, v, gain, network, stiff, passes=st.limit_passes)
         x_new, jac_new = kinematics(new)
-        if st.nonlinearity > 0 and splits < st.max_splits:
+        if check and splits < st.max_splits:
             miss2, pred2 = misprediction(x_new, x, jac, new - q)
-            if miss2 > st.nonlinearity**2 * pred2 + 1e-8:
+            if miss2 > nl2 * pred2 + 1e-8:
                 t_next = 0.5 * (t + t_next)  # too curved for one step: take half the interval
                 splits += 1
                 continue
-        q, x, jac, t = new, x_new, jac_new, t_next
+        q, x, jac, t, xi0 = new, x_new, jac_new, t_next, xi1
         ts_.append(t)
         qs.append(q)
         xs.append(x)
@@ -118,9 +118,9 @@ def relax_points(
         while planned[k] <= t:
             k += 1
         t_next = planned[k]
-    taus_i.append(lin_b - lin_k * q)
     times = np.array(ts_)
-    qs, xs, jacs, taus_i = np.array(qs), np.array(xs), np.array(jacs), np.array(taus_i)
+    qs, xs, jacs = np.array(qs), np.array(xs), np.array(jacs)
+    taus_i = lin_b - lin_k * qs
     forces = np.array([np.zeros(3 * m)] + forces[1:])
     n_s = len(times)
 
