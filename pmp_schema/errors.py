@@ -10,43 +10,54 @@ class PmpError(Exception):
     """Base class of every error raised by pmp_schema."""
 
 
-class UnknownFrameError(PmpError, KeyError):
-    """A frame (effector, link) name that the body does not have."""
+class UnknownNameError(PmpError, KeyError):
+    """A name that is not known; the message names the closest known ones.
+
+    Attributes:
+        name: the unknown name.
+        closest: up to three known names that look like it.
+    """
+
+    kind = "name"
 
     def __init__(self, name: str, known: Iterable[str]) -> None:
         self.name = name
         self.closest = difflib.get_close_matches(name, list(known), n=3, cutoff=0.3)
         hint = f"; closest: {', '.join(self.closest)}" if self.closest else ""
-        super().__init__(f"unknown frame {name!r}{hint}")
+        super().__init__(f"unknown {self.kind} {name!r}{hint}")
 
     def __str__(self) -> str:  # KeyError would quote the message again
         return str(self.args[0])
 
 
-class UnknownJointError(PmpError, KeyError):
+class UnknownFrameError(UnknownNameError):
+    """A frame (effector, link) name that the body does not have."""
+
+    kind = "frame"
+
+
+class UnknownJointError(UnknownNameError):
     """A joint or joint-group name that the body does not have."""
 
-    def __init__(self, name: str, known: Iterable[str]) -> None:
-        self.name = name
-        self.closest = difflib.get_close_matches(name, list(known), n=3, cutoff=0.3)
-        hint = f"; closest: {', '.join(self.closest)}" if self.closest else ""
-        super().__init__(f"unknown joint or group {name!r}{hint}")
-
-    def __str__(self) -> str:
-        return str(self.args[0])
+    kind = "joint or group"
 
 
-class UnknownRobotError(PmpError, KeyError):
+class UnknownRobotError(UnknownNameError):
     """A robot name that example-robot-data does not ship."""
 
-    def __init__(self, name: str, known: Iterable[str]) -> None:
-        self.name = name
-        self.closest = difflib.get_close_matches(name, list(known), n=3, cutoff=0.3)
-        hint = f"; closest: {', '.join(self.closest)}" if self.closest else ""
-        super().__init__(f"unknown robot {name!r}{hint}")
+    kind = "robot"
 
-    def __str__(self) -> str:
-        return str(self.args[0])
+
+class UnknownObjectError(UnknownNameError):
+    """An object name that the world, the working memory or a map does not know."""
+
+    kind = "object"
+
+
+class UnknownEffectorError(UnknownNameError):
+    """An effector name that the world (or another client of effector names) does not have."""
+
+    kind = "effector"
 
 
 class InvalidTargetError(PmpError, ValueError):
@@ -67,32 +78,6 @@ class RobotLoadError(PmpError):
 
 class CorruptStateError(PmpError):
     """A saved learnt state that is truncated, corrupt or of an unknown format."""
-
-
-class UnknownObjectError(PmpError, KeyError):
-    """An object name that the world, the working memory or a map does not know."""
-
-    def __init__(self, name: str, known: Iterable[str]) -> None:
-        self.name = name
-        self.closest = difflib.get_close_matches(name, list(known), n=3, cutoff=0.3)
-        hint = f"; closest: {', '.join(self.closest)}" if self.closest else ""
-        super().__init__(f"unknown object {name!r}{hint}")
-
-    def __str__(self) -> str:
-        return str(self.args[0])
-
-
-class UnknownEffectorError(PmpError, KeyError):
-    """An effector name that the world (or another client of effector names) does not have."""
-
-    def __init__(self, name: str, known: Iterable[str]) -> None:
-        self.name = name
-        self.closest = difflib.get_close_matches(name, list(known), n=3, cutoff=0.3)
-        hint = f"; closest: {', '.join(self.closest)}" if self.closest else ""
-        super().__init__(f"unknown effector {name!r}{hint}")
-
-    def __str__(self) -> str:
-        return str(self.args[0])
 
 
 class BrowserError(PmpError):
