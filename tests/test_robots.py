@@ -115,3 +115,28 @@ def test_random_configurations_stay_inside_the_limits(seed: int) -> None:
     body = pmp.robots.example_robot("panda")
     q = body.random_configuration(np.random.default_rng(seed))
     assert np.all(q >= body.lower) and np.all(q <= body.upper)
+
+
+def test_every_listed_robot_loads_or_says_why() -> None:
+    loaded = 0
+    for name in pmp.robots.available_robots():
+        try:
+            body = pmp.robots.example_robot(name)
+        except RobotLoadError as exc:
+            assert name in str(exc)
+            continue
+        assert body.nq >= 1 and body.effectors
+        loaded += 1
+    assert loaded >= 30
+
+
+@pytest.mark.parametrize("name", ["xarm", "z1"])
+def test_a_generic_example_robot_reaches(name: str) -> None:
+    body = pmp.robots.example_robot(name)
+    schema = pmp.BodySchema(body, effectors=[body.effectors[0]])
+    rng = np.random.default_rng(2)
+    ok = 0
+    for _ in range(30):
+        target = schema.forward(body.random_configuration(rng))[body.effectors[0]]
+        ok += schema.reach({body.effectors[0]: target}).reached
+    assert ok >= 27

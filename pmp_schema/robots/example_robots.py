@@ -7,6 +7,9 @@ import importlib.metadata
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+import pinocchio as pin
+
 from pmp_schema.errors import RobotLoadError, UnknownRobotError
 from pmp_schema.robots.body import Body
 from pmp_schema.robots.urdf_loader import from_urdf
@@ -70,6 +73,20 @@ _SPECS: dict[str, _Spec] = {
         ("tool0", "ee_link"),
         home={"shoulder_lift_joint": -1.2, "elbow_joint": 1.2},
     ),
+    **{ur: _Spec(
+        f"ur_description/urdf/{ur}_robot.urdf",
+        {"arm": ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
+                 "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")},
+        ("tool0", "ee_link"),
+        home={"shoulder_lift_joint": -1.2, "elbow_joint": 1.2},
+    ) for ur in ("ur3", "ur10")},
+    "ur": _Spec(
+        "ur_description/urdf/ur5_robot.urdf",
+        {"arm": ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
+                 "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")},
+        ("tool0", "ee_link"),
+        home={"shoulder_lift_joint": -1.2, "elbow_joint": 1.2},
+    ),
     "talos": _Spec(
         "talos_data/robots/talos_reduced.urdf",
         {"torso": ("torso_1_joint", "torso_2_joint"), "left_arm": _arm("arm_left_", 7, "_joint"),
@@ -124,28 +141,65 @@ def icub(upper_body: bool = True) -> Body:
     return body
 
 
+def _folders() -> dict[str, Path]:
+    """Robot name -> its folder in example-robot-data (``<name>_description`` or ``<name>_data``)."""
+    out = {}
+    for p in robots_dir().iterdir():
+        if p.is_dir() and any(p.glob("**/*.urdf")):
+            out[p.name.removesuffix("_description").removesuffix("_data")] = p
+    return out
+
+
+def _find_urdf(name: str) -> Path | None:
+    folder = _folders().get(name)
+    if folder is None:
+        return None
+    urdfs = sorted(folder.glob("**/*.urdf"), key=lambda p: (p.stem != name, name not in p.stem, len(p.stem), p.name))
+    return urdfs[0] if urdfs else None
+
+
+def _movable(path: Path) -> tuple[list[str], list[str]]:
+    """The joints of a URDF a body can move as one bounded coordinate, and the others (wheels, free)."""
+    try:
+        model = pin.buildModelFromUrdf(str(path))
+    except (RuntimeError, ValueError) as exc:
+        raise RobotLoadError(f"cannot parse URDF {str(path)!r}: {exc}") from exc
+    keep, lock = [], []
+    for j in range(1, model.njoints):
+        jm, name = model.joints[j], model.names[j]
+        bounded = jm.nq == 1 and np.isfinite(model.lowerPositionLimit[jm.idx_q]) and np.isfinite(
+            model.upperPositionLimit[jm.idx_q]) and model.upperPositionLimit[jm.idx_q] > model.lowerPositionLimit[
+            jm.idx_q]
+        (keep if bounded else lock).append(name)
+    return keep, lock
+
+
 def available_robots() -> list[str]:
-    """Names accepted by :func:`example_robot`: the curated ones and every ``<name>_description``."""
-    found = {p.name.removesuffix("_description") for p in robots_dir().iterdir() if p.is_dir()}
-    return sorted(found | set(_SPECS) | {"icub"})
+    """Names accepted by :func:`example_robot`: the curated ones and every robot folder with a URDF."""
+    return sorted(set(_folders()) | set(_SPECS) | {"icub"})
 
 
 def example_robot(name: str) -> Body:
     """Any robot that example-robot-data ships, by name ("panda", "ur5", "talos", "icub", ...).
 
-    Curated robots get named groups, locked grippers/legs and a home posture; any other
-    ``<name>_description`` is loaded from its URDF of the same name with one group of all joints.
+    Curated robots get named groups, locked grippers/legs and a home posture. Any other robot is
+    loaded from the URDF of its folder (the one named after it where there is one) with one group of
+    all its joints; joints that cannot be moved as one bounded coordinate (continuous joints, wheels)
+    are locked at 0, and the effector is the last frame of the tree.
 
     Raises:
         UnknownRobotError: no such robot in example-robot-data (the message names the closest).
+        RobotLoadError: the robot has no joint a body schema could move.
 
     """
     if name == "icub":
         return icub()
     if name in _SPECS:
         return _load(name, _SPECS[name])
-    folder = robots_dir() / f"{name}_description"
-    candidates = sorted(folder.glob(f"**/{name}.urdf")) if folder.is_dir() else []
-    if not candidates:
+    urdf = _find_urdf(name)
+    if urdf is None:
         raise UnknownRobotError(name, available_robots())
-    return _load(name, _Spec(str(candidates[0].relative_to(robots_dir())), {}, ()))
+    keep, lock = _movable(urdf)
+    if not keep:
+        raise RobotLoadError(f"robot {name!r} has no bounded joint to move (locked would be: {lock})")
+    return _load(name, _Spec(str(urdf.relative_to(robots_dir())), {"chain": tuple(keep)}, (), tuple(lock)))
