@@ -9,16 +9,41 @@ import numpy as np
 
 from pmp_schema.actions import PushingNetwork
 from pmp_schema.concepts import ConceptNetwork
+from pmp_schema.network.rollout import Rollout
 from pmp_schema.reasoning import Agent, Assemble
+from pmp_schema.reasoning.outcome import Outcome
 from pmp_schema.robots import icub
 from pmp_schema.schema import BodySchema
-from pmp_schema.viz import animate
+from pmp_schema.viz import animate, sequence_starts
 from pmp_schema.viz.assembly_figures import plot_assembly
 from pmp_schema.world import Tabletop, catalog
 
 #: The Fig. 10 layout: the face within the right hand's reach, the body on the left, out of it (m).
 FACE = (-0.25, 0.15)
 BODY = (-0.28, -0.28)
+
+
+def _object_tracks(outcome: Outcome, virtual: list[Rollout], start: dict[str, np.ndarray]) -> dict:
+    """Objects on the page's clock: still during the virtual actions, then where each real action left them."""
+    real = [r for a in outcome.real_actions for r in a.rollouts]
+    starts = sequence_starts(virtual + real)
+    times, tracks = [0.0], {n: [p] for n, p in start.items()}
+    i = len(virtual)
+    if i < len(starts) and starts[i] > 0:
+        times.append(starts[i])
+        for n in tracks:
+            tracks[n].append(start[n])
+    for a in outcome.real_actions:
+        if not a.rollouts or not a.objects:
+            continue
+        i += len(a.rollouts)
+        t_end = starts[i - 1] + a.rollouts[-1].duration
+        if t_end <= times[-1]:
+            continue
+        times.append(t_end)
+        for n in tracks:
+            tracks[n].append(a.objects[n])
+    return {n: (np.array(times), np.array(p)) for n, p in tracks.items()}
 
 
 def run(out_dir: Path, *, seed: int = 0) -> list[str]:
@@ -60,6 +85,7 @@ def run(out_dir: Path, *, seed: int = 0) -> list[str]:
     real = [r for a in outcome.real_actions for r in a.rollouts]
     page = out / "assembly.html"
     animate(body, virtual + real, path=page, world=world, ghost=range(len(virtual)),
+            object_tracks=_object_tracks(outcome, virtual, start),
             title="assembly: virtual actions (ghosted), then the real ones")
     d = np.linalg.norm(world.site_position("face/screw") - world.site_position("body/hole"))
     lines += [f"screw tip to hole in the world: {1000 * d:.1f} mm", f"figure: {fig}", f"page: {page}"]

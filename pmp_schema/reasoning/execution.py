@@ -36,9 +36,10 @@ class Executor:
 
     def _log(self, kind: str, effector: str, goal: str, commanded: np.ndarray, ok: bool = True,
              rollouts: tuple[Rollout, ...] = ()) -> None:
+        objects = {n: self.world.object_position(n) for n in self.world.objects}
         self.actions.append(RealAction(kind=kind, effector=effector, goal=goal, commanded=np.asarray(commanded),
                                        final_position=self.world.effector_position(effector), ok=ok,
-                                       rollouts=rollouts))
+                                       rollouts=rollouts, objects=objects))
 
     def _move(self, actor: Actor, kind: str, goal: str, target: np.ndarray, *, hold: float = 0.0) -> bool:
         here = actor.hand

@@ -62,6 +62,7 @@ class RealAction:
         final_position: where the effector ended (m, (3,)).
         ok: whether the world did what was intended (a grasp engaged, a push moved the object, ...).
         rollouts: the overt body-schema rollouts that drove it (for animation).
+        objects: every object's perceived position once the action was done (m, (3,)).
 
     """
 
@@ -72,6 +73,7 @@ class RealAction:
     final_position: np.ndarray
     ok: bool = True
     rollouts: tuple[Rollout, ...] = ()
+    objects: dict[str, np.ndarray] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
