@@ -36,6 +36,16 @@ def step_matrix(jaj: np.ndarray, gain: float, st: Stiffness) -> np.ndarray:
     return jaj
 
 
+def step_coefficients(gain: float, st: Stiffness) -> tuple[float, float]:
+    """(c1, c2) of the step matrix c1 J A J^T + c2 I for the interval's gate G (see :func:`step_matrix`)."""
+    if not math.isfinite(gain):
+        return 1.0, GN_DAMPING
+    kg = st.k * gain
+    if st.normalised:
+        return 1.0 + 1.0 / kg, st.mu / kg
+    return 1.0, 1.0 / kg
+
+
 def solve_spd(m: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     """Solve an SPD system by Cholesky; least squares if it is numerically singular."""
     _, sol, info = _posv(m, rhs)

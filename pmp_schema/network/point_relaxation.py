@@ -14,7 +14,7 @@ import numpy as np
 import pinocchio as pin
 
 from pmp_schema.network.assembly import Network
-from pmp_schema.network.implicit_step import GN_DAMPING, limited_step
+from pmp_schema.network.implicit_step import GN_DAMPING, limited_step, step_coefficients
 from pmp_schema.network.kernels import elastic_force, implicit_point_step, implicit_step, joint_torques, misprediction
 from pmp_schema.network.rollout import Rollout
 
@@ -87,14 +87,8 @@ def relax_points(
     while True:
         xi1 = _xi(t_next, duration)
         gain = (xi1 - xi0) / (alpha - xi1) if alpha > xi1 else math.inf
-        kg = stiff.k * gain
         h = (t_next - t) * ((1.0 - xi0) if st.fade_intrinsic else 1.0)
-        if math.isinf(gain):
-            c1, c2 = 1.0, GN_DAMPING
-        elif stiff.normalised:
-            c1, c2 = 1.0 + 1.0 / kg, stiff.mu / kg
-        else:
-            c1, c2 = 1.0, 1.0 / kg
+        c1, c2 = step_coefficients(gain, stiff)
         new, force_g, ok = implicit_point_step(jac, a, c1, c2, target, x, lin_b, lin_k, h, q, lower, upper,
                                                st.limit_passes)
         if not ok:  # a singular step matrix: the general step's least squares

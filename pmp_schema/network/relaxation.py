@@ -25,7 +25,8 @@ import pinocchio as pin
 
 from pmp_schema.network.assembly import Network
 from pmp_schema.network.fields import FieldContext, Goal, JointVelocity, PointAttractor, TorqueField
-from pmp_schema.network.implicit_step import limited_step, solve_spd, solve_step
+from pmp_schema.network.implicit_step import limited_step, solve_spd, solve_step, step_coefficients
+from pmp_schema.network.kernels import implicit_step
 from pmp_schema.network.obstacles import Obstacle
 from pmp_schema.network.orientation import Orientation
 from pmp_schema.network.point_relaxation import relax_points
@@ -174,6 +175,11 @@ def relax(
         if obstacles:
             dq, _ = solve_step(jac, err, a, v, None, gain, st.stiffness)
             hard = contacts(q, dq)
+        if hard is None:  # the compiled step, as in the lean relaxation
+            c1, c2 = step_coefficients(gain, st.stiffness)
+            new, force_g, ok = implicit_step(jac, a, c1, c2, err, v, q, lower, upper, st.limit_passes)
+            if ok:
+                return new, force_g
         return limited_step(q, jac, err, v, gain, network, st.stiffness, passes=st.limit_passes, hard=hard)
 
     def elastic_force(jac: np.ndarray, err: np.ndarray) -> np.ndarray:
