@@ -1,6 +1,7 @@
 """The body schema network: work units, links, branching nodes, force fields, TBG, relaxation.
 
-Knows nothing of robots' names, concepts, worlds or pictures: numpy and Pinocchio only.
+Knows nothing of robots' names, concepts, worlds or pictures: numpy, Pinocchio, scipy's LAPACK and numba
+(compiled kernels of the lean relaxation) only.
 """
 
 from pmp_schema.network.assembly import LinkContribution, Network, assemble
