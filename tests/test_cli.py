@@ -49,3 +49,11 @@ def test_bad_arguments_give_one_line_and_exit_code_2(tmp_path: Path, args) -> No
     assert p.returncode == 2
     lines = [line for line in p.stderr.splitlines() if line.strip()]
     assert len(lines) == 1 and "error" in lines[0] and "Traceback" not in p.stderr
+
+
+def test_demo_runs_a_scenario_and_writes_its_figures(tmp_path: Path) -> None:
+    p = _run("demo", "naming", "--out", str(tmp_path), cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    assert "[1/1] naming" in p.stdout and "partial cue" in p.stdout.lower()
+    pngs = list((tmp_path / "naming").glob("*.png"))
+    assert len(pngs) >= 5 and all(f.stat().st_size > 10_000 for f in pngs)
