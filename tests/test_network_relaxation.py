@@ -57,3 +57,13 @@ def test_step_control_adds_samples_only_where_the_flow_is_curved(arm) -> None:
         assert np.all(np.diff(r.t) > 0) and r.t[-1] == pytest.approx(1.0)
         grown += len(r.t) > 4
     assert grown > 0
+
+
+def test_goals_must_pull_every_effector_once(arm) -> None:
+    body, _ = arm
+    schema = pmp.BodySchema(body, effectors=["r_hand", "l_hand"])
+    net = schema.network_for(["r_hand", "l_hand"])
+    from pmp_schema.errors import InvalidTargetError
+
+    with pytest.raises(InvalidTargetError, match="l_hand"):
+        relax(net, [PointAttractor("r_hand", [-0.3, 0.1, 0.0])], body.neutral())

@@ -23,6 +23,7 @@ from collections.abc import Sequence
 import numpy as np
 import pinocchio as pin
 
+from pmp_schema.errors import InvalidTargetError
 from pmp_schema.network.assembly import Network
 from pmp_schema.network.fields import FieldContext, Goal, JointVelocity, PointAttractor, TorqueField
 from pmp_schema.network.implicit_step import limited_step, solve_spd, solve_step, step_coefficients
@@ -73,8 +74,18 @@ def relax(
     Returns:
         The rollout; ``reached`` is False (not an error) when a target stays out of reach.
 
+    Raises:
+        InvalidTargetError: the position goals do not pull each of the network's effectors once.
+
+    Point goals with intrinsic fields linear in q (the common case) take the lean, compiled path of
+    :func:`~pmp_schema.network.point_relaxation.relax_points`, with step control; the same steps.
+
     """
     st = settings or RelaxationSettings()
+    positions = [g.effector for g in goals if not isinstance(g, Orientation)]
+    if sorted(positions) != sorted(network.effectors):
+        raise InvalidTargetError(f"goals must pull every effector of the network once: {list(network.effectors)}, "
+                                 f"got {positions}")
     times, gains, hfade = schedule(float(duration), st)
     if all(type(g) is PointAttractor for g in goals):
         lin = _linear_fields(network, fields, q0)
