@@ -67,3 +67,16 @@ def test_goals_must_pull_every_effector_once(arm) -> None:
 
     with pytest.raises(InvalidTargetError, match="l_hand"):
         relax(net, [PointAttractor("r_hand", [-0.3, 0.1, 0.0])], body.neutral())
+
+
+def test_deep_step_control_never_takes_an_empty_interval(arm) -> None:
+    body, _ = arm
+    schema = pmp.BodySchema(body, effectors=["r_hand", "l_hand"])
+    net = schema.network_for(["r_hand", "l_hand"])
+    st_ = RelaxationSettings(steps=10, nonlinearity=0.05, max_splits=200)
+    rng = np.random.default_rng(7)
+    for _ in range(10):
+        target = schema.forward(body.random_configuration(rng))
+        r = relax(net, [PointAttractor(e, p) for e, p in target.items()], body.neutral(),
+                  fields=[Posture(None, stiffness=0.2)], settings=st_)
+        assert np.all(np.diff(r.t) >= 1e-4 * 0.999) and np.all(np.isfinite(r.q)) and r.t[-1] == pytest.approx(1.0)

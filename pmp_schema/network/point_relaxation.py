@@ -95,7 +95,7 @@ def relax_points(
             v = (h * a) * (lin_b - lin_k * q)
             new, force_g = limited_step(q, jac, target - x, v, gain, network, stiff, passes=st.limit_passes)
         x_new, jac_new = kinematics(new)
-        if check and splits < st.max_splits:
+        if check and splits < st.max_splits and t_next - t > 1e-4 * duration:
             miss2, pred2 = misprediction(x_new, x, jac, new - q)
             if miss2 > nl2 * pred2 + 1e-8:
                 t_next = 0.5 * (t + t_next)  # too curved for one step: take half the interval
