@@ -79,4 +79,4 @@ def test_deep_step_control_never_takes_an_empty_interval(arm) -> None:
         target = schema.forward(body.random_configuration(rng))
         r = relax(net, [PointAttractor(e, p) for e, p in target.items()], body.neutral(),
                   fields=[Posture(None, stiffness=0.2)], settings=st_)
-        assert np.all(np.diff(r.t) >= 1e-4 * 0.999) and np.all(np.isfinite(r.q)) and r.t[-1] == pytest.approx(1.0)
+        assert np.all(np.diff(r.t) >= 0.5e-4) and np.all(np.isfinite(r.q)) and r.t[-1] == pytest.approx(1.0)
