@@ -8,6 +8,20 @@ def icub() -> pmp.robots.Body:
     return pmp.robots.icub()
 
 
+@pytest.fixture(scope="module")
+def learnt(icub_schema: pmp.BodySchema):
+    """A concept network and a pushing network that has explored the body with the left hand (Fig. 8)."""
+    from pmp_schema.actions import PushingNetwork
+    from pmp_schema.concepts import ConceptNetwork
+    from pmp_schema.world import Tabletop, catalog
+
+    concepts = ConceptNetwork(seed=0)
+    pushing = PushingNetwork(concepts)
+    pushing.explore(Tabletop(objects=[catalog("body", position=(-0.28, -0.12))]), icub_schema, "body",
+                    effector="l_hand")
+    return concepts, pushing
+
+
 @pytest.fixture(scope="session")
 def icub_schema(icub: pmp.robots.Body) -> pmp.BodySchema:
     return pmp.BodySchema(icub, effectors=["r_hand", "l_hand"])

@@ -4,8 +4,6 @@ import numpy as np
 import pytest
 
 import pmp_schema as pmp
-from pmp_schema.actions import PushingNetwork
-from pmp_schema.concepts import ConceptNetwork
 from pmp_schema.reasoning import ASSEMBLED, Agent, Assemble, Grasp, Reach, WorkingMemory
 from pmp_schema.world import Tabletop, catalog
 
@@ -17,16 +15,6 @@ BODY_OUT = (-0.46, -0.36)  # beyond both arms
 
 def world(body_xy, face_xy=FACE):
     return Tabletop(objects=[catalog("face", position=face_xy), catalog("body", position=body_xy)])
-
-
-@pytest.fixture(scope="module")
-def learnt(icub_schema):
-    """A concept network and a pushing network that has explored the body with the left hand (Fig. 8)."""
-    concepts = ConceptNetwork(seed=0)
-    pushing = PushingNetwork(concepts)
-    pushing.explore(Tabletop(objects=[catalog("body", position=(-0.28, -0.12))]), icub_schema, "body",
-                    effector="l_hand")
-    return concepts, pushing
 
 
 @pytest.fixture(scope="module")

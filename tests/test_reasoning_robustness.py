@@ -3,21 +3,10 @@
 import numpy as np
 import pytest
 
-from pmp_schema.actions import PushingNetwork
-from pmp_schema.concepts import ConceptNetwork
 from pmp_schema.reasoning import Agent, Assemble
 from pmp_schema.world import Tabletop, catalog
 
 pytestmark = pytest.mark.slow
-
-
-@pytest.fixture(scope="module")
-def learnt(icub_schema):
-    concepts = ConceptNetwork(seed=0)
-    pushing = PushingNetwork(concepts)
-    pushing.explore(Tabletop(objects=[catalog("body", position=(-0.28, -0.12))]), icub_schema, "body",
-                    effector="l_hand")
-    return concepts, pushing
 
 
 def layouts(seed, face_box, body_box, n=20):

@@ -60,33 +60,24 @@ _ICUB_HOME = {
     **{f"{s}_elbow": 0.9 for s in "lr"},
 }
 
+def _ur(model: str) -> _Spec:
+    """A Universal Robots arm ("ur3", "ur5", "ur10"): six joints, effector tool0, elbow up."""
+    return _Spec(
+        f"ur_description/urdf/{model}_robot.urdf",
+        {"arm": ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
+                 "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")},
+        ("tool0", "ee_link"),
+        home={"shoulder_lift_joint": -1.2, "elbow_joint": 1.2},
+    )
+
+
 _SPECS: dict[str, _Spec] = {
     "panda": _Spec(
         "panda_description/urdf/panda.urdf", {"arm": _arm("panda_joint", 7)}, ("panda_hand_tcp", "panda_hand"),
         locked=("panda_finger_joint1", "panda_finger_joint2"),
         home={"panda_joint4": -1.5, "panda_joint6": 1.5},
     ),
-    "ur5": _Spec(
-        "ur_description/urdf/ur5_robot.urdf",
-        {"arm": ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
-                 "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")},
-        ("tool0", "ee_link"),
-        home={"shoulder_lift_joint": -1.2, "elbow_joint": 1.2},
-    ),
-    **{ur: _Spec(
-        f"ur_description/urdf/{ur}_robot.urdf",
-        {"arm": ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
-                 "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")},
-        ("tool0", "ee_link"),
-        home={"shoulder_lift_joint": -1.2, "elbow_joint": 1.2},
-    ) for ur in ("ur3", "ur10")},
-    "ur": _Spec(
-        "ur_description/urdf/ur5_robot.urdf",
-        {"arm": ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
-                 "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")},
-        ("tool0", "ee_link"),
-        home={"shoulder_lift_joint": -1.2, "elbow_joint": 1.2},
-    ),
+    **{name: _ur(model) for name, model in (("ur", "ur5"), ("ur3", "ur3"), ("ur5", "ur5"), ("ur10", "ur10"))},
     "talos": _Spec(
         "talos_data/robots/talos_reduced.urdf",
         {"torso": ("torso_1_joint", "torso_2_joint"), "left_arm": _arm("arm_left_", 7, "_joint"),
