@@ -67,15 +67,12 @@ class Network:
         a = np.zeros(model.nq)
         for name, unit in joint_units.items():
             a[unit.indices] = admittance[name].a
-        self.admittance_vector = a[self.columns]
         # Joints outside the network keep admittance 0: they never move, and the relaxation keeps
         # every Jacobian column, which saves slicing at every step.
         self.admittance_full = a
         self.moving = a > 0
         self.lower = np.array(model.lowerPositionLimit, dtype=float)
         self.upper = np.array(model.upperPositionLimit, dtype=float)
-        self.mid, self.half = 0.5 * (self.upper + self.lower), 0.5 * (self.upper - self.lower)
-        self.eye = np.eye(3 * len(effector_units))
         self.joint_names = tuple(model.names[1:])
         self.frame_ids = np.array([u.frame_id for u in effector_units.values()], dtype=int)
 
