@@ -4,20 +4,26 @@ Goals: :class:`PointAttractor`, :class:`VirtualTrajectory`, :class:`Orientation`
 :class:`Posture`, :class:`JointRange`, :class:`JointVelocity`. Extrinsic constraints:
 :class:`Obstacle` (sphere, capsule, box).
 They superpose: pass any mix in ``fields=`` of :meth:`BodySchema.reach` and :meth:`BodySchema.follow`.
+A field of your own subclasses :class:`Contribution` (or :class:`TorqueField` for a joint torque) and
+says in ``bind`` what it supplies (:class:`Supply`): see ``examples/custom_field.py``.
 """
 
-from pmp_schema.network.fields import (
+from pmp_schema.network.contributions import (
+    Contribution,
+    FieldContext,
     JointRange,
     JointVelocity,
+    Obstacle,
+    Orientation,
     PointAttractor,
     Posture,
+    Supply,
+    Task,
     TorqueField,
     VirtualTrajectory,
 )
-from pmp_schema.network.obstacles import Obstacle
-from pmp_schema.network.orientation import Orientation
 
 __all__ = [
-    "JointRange", "JointVelocity", "Obstacle", "Orientation", "PointAttractor", "Posture", "TorqueField",
-    "VirtualTrajectory",
+    "Contribution", "FieldContext", "JointRange", "JointVelocity", "Obstacle", "Orientation", "PointAttractor",
+    "Posture", "Supply", "Task", "TorqueField", "VirtualTrajectory",
 ]

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -11,34 +11,77 @@ import pinocchio as pin
 
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError, UnknownFrameError
 from pmp_schema.network import Network, assemble
-from pmp_schema.network.fields import (
+from pmp_schema.network.contributions import (
+    Contribution,
     JointRange,
     PointAttractor,
     Posture,
-    TorqueField,
     VirtualTrajectory,
     as_point,
 )
+from pmp_schema.network.engine import relax
 from pmp_schema.network.links import Stiffness
-from pmp_schema.network.orientation import Orientation
-from pmp_schema.network.relaxation import relax
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.network.settings import RelaxationSettings
 from pmp_schema.robots.body import Body
 from pmp_schema.robots.tools import Tool, attach
 
+PAPER_STIFFNESS = 10.0  # N/m
 #: Covert (fast, for feasibility and reasoning) and overt (faithful bell-shaped movement) settings.
 COVERT = RelaxationSettings(steps=3, nonlinearity=0.5)
 OVERT = RelaxationSettings(steps=100, fade_intrinsic=True)
-_MODES = {"covert": COVERT, "overt": OVERT}
+#: The paper's Eq. 3 literally: a constant isotropic stiffness (N/m), the TBG gate, 1 ms steps that
+#: are halved where the gate grows fast (the flow, not the step, decides the path), and at t = T the
+#: equilibrium that the diverging gate drives the flow to (the terminal hold).
+PAPER = RelaxationSettings(steps=1000, stiffness=Stiffness(k=PAPER_STIFFNESS, normalised=False),
+                           gate_integral=True, max_gain=0.05, max_splits=5000)
+_MODES = {"covert": COVERT, "overt": OVERT, "paper": PAPER}
+#: The joint range of paper mode: a smooth barrier torque only, as in the DARWIN code.
+PAPER_RANGE = JointRange(margin=0.1, stiffness=20.0, hard=False)
+
+
+@dataclass(frozen=True)
+class Retry:
+    """A fallback relaxation when a target is missed: what it changes, nothing else."""
+
+    what: str
+    steps: int
+    posture: str  # "mid" (pull to mid-range) or "start" (pull to the start posture)
+    pull: float  # N m/rad
+    stiffness: Stiffness | None = None
+    fade_intrinsic: bool | None = None
+
+    def settings(self, st: RelaxationSettings) -> RelaxationSettings:
+        """The caller's settings with just this retry's changes."""
+        changes: dict[str, Any] = {"steps": max(st.steps, self.steps)}
+        if self.stiffness is not None:
+            changes["stiffness"] = self.stiffness
+        if self.fade_intrinsic is not None:
+            changes["fade_intrinsic"] = self.fade_intrinsic
+        return replace(st, **changes)
+
+
 #: Fallback relaxations when a covert one misses its target: a finer grid with a pull to mid-range
 #: (away from the joint limits, where a far reach from the home posture stalls), then the
-#: isotropic spring, whose curved path goes round what blocks the straight one.
-_RETRIES = (
-    (RelaxationSettings(steps=10), "mid", 1.0),
-    (RelaxationSettings(steps=30, stiffness=Stiffness(k=10.0, normalised=False)), "mid", 1.0),
-    (OVERT, "start", 0.5),
+#: isotropic spring, whose curved path goes round what blocks the straight one, then the overt grid.
+RETRIES = (
+    Retry("a finer grid (>= 10 steps) with a pull to mid-range (1 N m/rad)", 10, "mid", 1.0),
+    Retry("the isotropic spring (k = 10 N/m, >= 30 steps) with a pull to mid-range (1 N m/rad)", 30, "mid", 1.0,
+          stiffness=Stiffness(k=10.0, normalised=False)),
+    Retry("the overt grid (>= 100 steps, intrinsic fields faded) with a pull to the start (0.5 N m/rad)", 100,
+          "start", 0.5, fade_intrinsic=True),
 )
+
+
+MAX_FOLLOW_SAMPLES = 200_000  # 10 ms samples: about half an hour of movement
+
+
+def _duration(value: object) -> float:
+    """A movement time (s): a finite positive number."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating) \
+            or not np.isfinite(value) or value <= 0:
+        raise InvalidParameterError(f"duration must be a positive number of seconds, got {value!r}")
+    return float(value)
 
 
 class BodySchema:
@@ -77,7 +120,6 @@ class BodySchema:
         self.posture_stiffness = float(posture_stiffness)
         self._networks: dict[tuple[str, ...], Any] = {}
         self._bare: dict[str, Body] = {}
-        self._default_fields: list[TorqueField] = [JointRange()]
         self.network = self.network_for(self._effectors)
 
     @property
@@ -139,20 +181,21 @@ class BodySchema:
     def _start(self, q0: object | None) -> np.ndarray:
         return self.body.neutral() if q0 is None else self.body.check_configuration(q0)
 
-    def _fields(self, fields: Sequence[object], start: np.ndarray) -> list[TorqueField]:
-        defaults = list(self._default_fields)
-        if self.posture_stiffness > 0:
-            defaults.append(Posture(start, stiffness=self.posture_stiffness))
-        if not fields:
-            return defaults
+    def _fields(self, fields: Sequence[object], start: np.ndarray, mode: str) -> list[Contribution]:
+        """The caller's fields, and the defaults of the mode whose kind the caller did not give."""
+        if isinstance(fields, Contribution) or not isinstance(fields, Sequence | tuple | list):
+            raise InvalidParameterError(f"fields must be a sequence of force fields (pmp.fields), got {fields!r}")
         for f in fields:
-            if not isinstance(f, TorqueField | Orientation):
+            if not isinstance(f, Contribution):
                 raise InvalidParameterError(f"fields must be force fields (pmp.fields), got {f!r}")
-            if isinstance(f, Orientation) and f.effector not in self._effectors:
-                raise UnknownFrameError(f.effector, self._effectors)
-        out = [f for f in fields if isinstance(f, TorqueField)]
-        out += [d for d in defaults if not any(isinstance(f, type(d)) for f in out)]
-        return out
+        if mode == "paper":
+            defaults: list[Contribution] = [PAPER_RANGE]
+        else:
+            defaults = [JointRange()]
+            if self.posture_stiffness > 0:
+                defaults.append(Posture(start, stiffness=self.posture_stiffness))
+        out = list(fields)
+        return out + [d for d in defaults if not any(type(f) is type(d) for f in out)]
 
     def _checked_targets(self, targets: Mapping[str, object], what: str) -> dict[str, object]:
         if not isinstance(targets, Mapping) or not targets:
@@ -167,11 +210,12 @@ class BodySchema:
         targets: Mapping[str, object],
         q0: object | None = None,
         duration: float = 1.0,
-        fields: Sequence[TorqueField] = (),
+        fields: Sequence[Contribution] = (),
         *,
         mode: str = "covert",
         settings: RelaxationSettings | None = None,
-        retries: int = 3,
+        retries: int | None = None,
+        engine: str = "default",
     ) -> Rollout:
         """Reach point targets with one or several effectors at once.
 
@@ -179,15 +223,18 @@ class BodySchema:
             targets: effector -> target position in the root frame (m).
             q0: start configuration (default: the body's home posture).
             duration: movement time T (s); the rollout ends at T.
-            fields: torque fields superposed on the goals (posture and joint range are added unless
-                given).
+            fields: force fields superposed on the goals (the mode's joint range and posture pull are
+                added unless a field of the same kind is given).
             mode: "covert" (default): a few TBG steps, fast, for feasibility and reasoning; "overt":
-                100 samples of the straight, bell-shaped minimum-jerk movement, for execution and
-                pictures. Both end at ``duration`` and reach the same targets.
-            settings: integration settings, overriding ``mode``.
-            retries: up to 3 relaxations with other settings when a target is missed: a finer grid
-                with a pull to mid-range, the isotropic spring, the overt grid; every one starts at
-                q0, so the rollout stays one movement, and the closest one is returned.
+                100 samples of the straight, bell-shaped minimum-jerk movement (normalised stiffness),
+                for execution and pictures; "paper": the paper's Eq. 3 literally, a constant isotropic
+                stiffness of ``PAPER_STIFFNESS`` N/m, 1000 TBG steps, the joint range as a smooth barrier
+                and no posture pull (curved paths, an early speed peak; checked against an ODE solver).
+            settings: integration settings, overriding the mode's.
+            retries: how many fallback relaxations (at most 3, :data:`RETRIES`) to run when a target is
+                missed; each starts at q0, changes only what it names (``r.changed``), and the closest
+                rollout is returned. Default 3, and 0 in paper mode (a retry is no longer Eq. 3).
+            engine: "default", or "reference" to walk the graph node by node (slow; for checking).
 
         Returns:
             The rollout; ``reached=False`` with the residual when a target is out of reach.
@@ -196,17 +243,22 @@ class BodySchema:
         goals = [PointAttractor(e, as_point(p, what=f"target of {e!r}")) for e, p in self._checked_targets(
             targets, "targets").items()]
         if mode not in _MODES:
-            raise InvalidParameterError(f"mode must be 'covert' or 'overt', got {mode!r}")
-        return self._relax(goals, q0, duration, fields, settings or _MODES[mode], retries)
+            raise InvalidParameterError(f"mode must be one of {sorted(_MODES)}, got {mode!r}")
+        n = (0 if mode == "paper" else len(RETRIES)) if retries is None else retries
+        if isinstance(n, bool) or not isinstance(n, int | np.integer) or not 0 <= n <= len(RETRIES):
+            raise InvalidParameterError(f"retries must be an integer in [0, {len(RETRIES)}], got {retries!r}")
+        return self._relax(goals, q0, duration, fields, settings or _MODES[mode], retries=int(n), mode=mode,
+                           engine=engine)
 
     def follow(
         self,
         paths: Mapping[str, np.ndarray | Callable[[float], object]],
         q0: object | None = None,
         duration: float = 2.0,
-        fields: Sequence[TorqueField] = (),
+        fields: Sequence[Contribution] = (),
         *,
         settings: RelaxationSettings | None = None,
+        engine: str = "default",
     ) -> Rollout:
         """Follow moving attractors: each effector is pulled along its path over ``duration``.
 
@@ -215,41 +267,44 @@ class BodySchema:
                 of time t in [0, duration] (s) returning a position (m).
             q0: start configuration (default: the body's home posture).
             duration: time to traverse the paths (s).
-            fields: torque fields superposed on the goals.
+            fields: force fields superposed on the goals.
             settings: integration settings; default one sample per 10 ms, a stiff tracking spring.
+            engine: "default", or "reference" to walk the graph node by node (slow; for checking).
 
         """
         checked = self._checked_targets(paths, "paths")
+        duration = _duration(duration)
         goals = [VirtualTrajectory(e, p, duration) for e, p in checked.items()]
         steps = max(10, int(round(duration / 0.01)))
+        if settings is None and steps > MAX_FOLLOW_SAMPLES:
+            raise InvalidParameterError(f"follow over {duration!r} s would take {steps} samples; at most "
+                                        f"{MAX_FOLLOW_SAMPLES} (pass settings with fewer steps)")
         st = settings or RelaxationSettings(steps=steps, tracking_rate=500.0)
-        return self._relax(goals, q0, duration, fields, st, retries=0)
+        return self._relax(goals, q0, duration, fields, st, retries=0, mode="follow", engine=engine)
 
     def _relax(
-        self, goals: list[Any], q0: object | None, duration: float, fields: Sequence[TorqueField],
-        settings: RelaxationSettings, retries: int,
+        self, goals: list[Any], q0: object | None, duration: float, fields: Sequence[Contribution],
+        settings: RelaxationSettings, *, retries: int, mode: str, engine: str,
     ) -> Rollout:
-        if not np.isfinite(duration) or duration <= 0:
-            raise InvalidParameterError(f"duration must be a positive number of seconds, got {duration!r}")
+        duration = _duration(duration)
+        if not isinstance(settings, RelaxationSettings):
+            raise InvalidParameterError(f"settings must be RelaxationSettings, got {settings!r}")
         start = self._start(q0)
         net = self.network_for([g.effector for g in goals])
-        all_fields = self._fields(fields, start)
-        goals = goals + [f for f in fields if isinstance(f, Orientation)]
-        best = relax(net, goals, start, duration=duration, fields=all_fields, settings=settings)
+        all_fields = self._fields(fields, start, mode)
+        best = relax(net, goals, start, duration=duration, fields=all_fields, settings=settings, engine=engine)
         attempts = 1
-        for base, reference, pull in _RETRIES[:retries]:
+        for retry in RETRIES[:retries]:
             if best.reached:
                 break
             attempts += 1
-            st = replace(base, tolerance=settings.tolerance, steps=max(base.steps, settings.steps))
-            posture = Posture(None if reference == "mid" else start, stiffness=pull)
-            fl = [f for f in all_fields if not isinstance(f, Posture)] + [posture]
-            r = relax(net, goals, start, duration=duration, fields=fl, settings=st)
+            posture = Posture(None if retry.posture == "mid" else start, stiffness=retry.pull)
+            fl = [f for f in all_fields if type(f) is not Posture] + [posture]
+            r = relax(net, goals, start, duration=duration, fields=fl, settings=retry.settings(settings),
+                      engine=engine)
             if r.residual < best.residual:
-                best = r
-        if attempts > 1:
-            best = replace(best, attempts=attempts)
-        return best
+                best = replace(r, changed=(retry.what,))
+        return replace(best, attempts=attempts) if attempts > 1 else best
 
     def __repr__(self) -> str:
         return f"BodySchema({self.body.name!r}, effectors={list(self._effectors)})"

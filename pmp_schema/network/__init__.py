@@ -1,24 +1,35 @@
-"""The body schema network: work units, links, branching nodes, force fields, TBG, relaxation.
+"""The body schema network: work units, links, branching nodes, contributions, TBG, relaxation engine.
 
-Knows nothing of robots' names, concepts, worlds or pictures: numpy, Pinocchio, scipy's LAPACK and numba
-(compiled kernels of the lean relaxation) only.
+Knows nothing of robots' names, concepts, worlds or pictures: numpy, Pinocchio and numba (compiled
+kernels of the engine) only.
 """
 
 from pmp_schema.network.assembly import LinkContribution, Network, assemble
 from pmp_schema.network.branching import AssignmentNode, SumNode
-from pmp_schema.network.fields import JointRange, PointAttractor, Posture, TorqueField, VirtualTrajectory
+from pmp_schema.network.contributions import (
+    Contribution,
+    FieldContext,
+    JointRange,
+    JointVelocity,
+    Obstacle,
+    Orientation,
+    PointAttractor,
+    Posture,
+    Supply,
+    Task,
+    TorqueField,
+    VirtualTrajectory,
+)
+from pmp_schema.network.engine import relax
 from pmp_schema.network.links import Admittance, JacobianLink, Stiffness
-from pmp_schema.network.obstacles import Obstacle
-from pmp_schema.network.orientation import Orientation
-from pmp_schema.network.relaxation import relax
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.network.settings import RelaxationSettings
-from pmp_schema.network.tbg import TimeBaseGenerator
+from pmp_schema.network.tbg import Gate, TimeBaseGenerator
 from pmp_schema.network.work_unit import UnitKind, WorkUnit
 
 __all__ = [
-    "Admittance", "AssignmentNode", "JacobianLink", "JointRange", "LinkContribution", "Network", "Obstacle",
-    "Orientation", "PointAttractor",
-    "Posture", "RelaxationSettings", "Rollout", "Stiffness", "SumNode", "TimeBaseGenerator", "TorqueField",
+    "Admittance", "AssignmentNode", "Contribution", "FieldContext", "Gate", "JacobianLink", "JointRange",
+    "JointVelocity", "LinkContribution", "Network", "Obstacle", "Orientation", "PointAttractor", "Posture",
+    "RelaxationSettings", "Rollout", "Stiffness", "SumNode", "Supply", "Task", "TimeBaseGenerator", "TorqueField",
     "UnitKind", "VirtualTrajectory", "WorkUnit", "assemble", "relax",
 ]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -12,6 +13,21 @@ from pmp_schema.errors import InvalidParameterError, UnknownFrameError, UnknownJ
 from pmp_schema.network.branching import AssignmentNode, SumNode
 from pmp_schema.network.links import Admittance, JacobianLink
 from pmp_schema.network.work_unit import UnitKind, WorkUnit
+
+_local = threading.local()
+
+
+def thread_data(model: pin.Model) -> pin.Data:
+    """One Pinocchio data per model and thread: concurrent relaxations never share one."""
+    cache = getattr(_local, "data", None)
+    if cache is None:
+        cache = _local.data = {}
+    entry = cache.get(id(model))
+    if entry is None or entry[0] is not model:
+        if len(cache) > 16:  # bodies re-created with tools: keep the cache small
+            cache.clear()
+        entry = cache[id(model)] = (model, model.createData())
+    return entry[1]
 
 
 @dataclass(frozen=True)
@@ -50,7 +66,6 @@ class Network:
         admittance: dict[str, Admittance],
     ) -> None:
         self.model = model
-        self.data = model.createData()
         self.effector_units = effector_units
         self.joint_units = joint_units
         self.chains = chains
@@ -77,17 +92,23 @@ class Network:
         self.frame_ids = np.array([u.frame_id for u in effector_units.values()], dtype=int)
 
     @property
+    def data(self) -> pin.Data:
+        """This thread's Pinocchio data of the model."""
+        return thread_data(self.model)
+
+    @property
     def effectors(self) -> tuple[str, ...]:
         """Effector names, in the order of the stacked force vector."""
         return tuple(self.effector_units)
 
     def contributions(self, q: np.ndarray, forces: Mapping[str, np.ndarray]) -> list[LinkContribution]:
         """Each Jacobian link's J and J^T F at configuration q for the given effector forces (N)."""
-        pin.computeJointJacobians(self.model, self.data, q)
-        pin.updateFramePlacements(self.model, self.data)
+        data = self.data
+        pin.computeJointJacobians(self.model, data, q)
+        pin.updateFramePlacements(self.model, data)
         out = []
         for link in self.links:
-            jac = link.jacobian(self.model, self.data)
+            jac = link.jacobian(self.model, data)
             force = np.asarray(forces[link.effector.name], dtype=float)
             out.append(LinkContribution(link.effector.name, link.joints.name, jac, link.torque(jac, force)))
         return out

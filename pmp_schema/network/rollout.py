@@ -25,8 +25,13 @@ class Rollout:
         reached: every effector ended within the tolerance of its target.
         q_final: the last joint configuration.
         joint_names: names of the columns of ``q`` and ``tau``.
-        attempts: how many relaxations with different admittance settings were needed.
+        attempts: how many relaxations were run (the first one and the retries).
         tolerance: the residual (m) below which a target counts as reached.
+        angle_error: effector -> final angle to its orientation goal (rad), for orientation goals.
+        moment: effector -> virtual moment of its orientation goal (samples x 3, N m).
+        gate: the TBG gate Gamma(t) at each sample (1/s); infinite at t = T for a terminal attractor.
+        changed: what the returned relaxation changed against the caller's settings (empty for the
+            first relaxation; e.g. a retry's finer grid, pull to mid-range or isotropic spring).
 
     """
 
@@ -45,6 +50,8 @@ class Rollout:
     tolerance: float = 1e-3
     angle_error: dict[str, float] = field(default_factory=dict)
     moment: dict[str, np.ndarray] = field(default_factory=dict)
+    gate: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    changed: tuple[str, ...] = ()
 
     @property
     def duration(self) -> float:

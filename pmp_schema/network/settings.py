@@ -1,4 +1,4 @@
-"""How a relaxation integrates the flow: its settings and the TBG schedule they give."""
+"""How a relaxation integrates the flow: its settings, the grid and the gate they give."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import numpy as np
 
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.links import Stiffness
-from pmp_schema.network.tbg import TimeBaseGenerator
+from pmp_schema.network.tbg import Gate, TimeBaseGenerator
 
 
 @dataclass(frozen=True)
@@ -17,7 +17,7 @@ class RelaxationSettings:
     """How one relaxation integrates the flow.
 
     Attributes:
-        steps: intervals of the TBG grid (the rollout has steps + 1 samples).
+        steps: intervals of the planned TBG grid (the rollout has at least steps + 1 samples).
         ratio: 0 for samples uniform in time; in (0, 1) for the geometric grid of
             :meth:`TimeBaseGenerator.geometric_grid` (each interval leaves ``ratio`` of the error).
         tracking_rate: 0 to gate the goals by the TBG (reaching); > 0 (1/s) for a constant gate
@@ -31,9 +31,15 @@ class RelaxationSettings:
             while the residual is above ``tolerance`` (the terminal attractor holding on).
         tolerance: residual (m) below which a target counts as reached.
         limit_passes: how often a step is re-solved after stopping joints at their limits.
-        nonlinearity: step control (point goals): an interval whose outcome misses its own linear
-            prediction by more than this fraction of the predicted motion is halved; 0 disables it.
+        nonlinearity: step control: an interval whose outcome misses its own linear prediction by
+            more than this fraction of the predicted motion is halved; 0 disables it.
         max_splits: at most this many halvings per relaxation.
+        gate_integral: step gains are the plain integral of the TBG gate (the implicit Euler step of
+            Eq. 3, first order, for fine grids: ``mode="paper"``) instead of dxi / (alpha - xi1) (with
+            which a normalised spring follows the minimum-jerk profile exactly on any grid).
+        max_gain: accuracy control: an interval whose gate integral G exceeds this is halved (down to
+            1e-4 of the duration), so that the flow, not the step, decides the path near t = T where
+            the gate diverges; 0 disables it. The halvings count against ``max_splits``.
 
     """
 
@@ -48,27 +54,52 @@ class RelaxationSettings:
     limit_passes: int = 4
     nonlinearity: float = 0.0
     max_splits: int = 12
+    gate_integral: bool = False
+    max_gain: float = 0.0
 
     def __post_init__(self) -> None:
-        if int(self.steps) != self.steps or self.steps < 1:
-            raise InvalidParameterError(f"steps must be a positive integer, got {self.steps!r}")
+        for name in ("steps", "terminal_iterations", "limit_passes", "max_splits"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < (name == "steps"):
+                raise InvalidParameterError(f"{name} must be an integer >= {int(name == 'steps')}, got {value!r}")
+        if self.steps > 1_000_000:
+            raise InvalidParameterError(f"steps must be at most 1000000, got {self.steps!r}")
+        for name in ("ratio", "tracking_rate", "alpha", "tolerance", "nonlinearity", "max_gain"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer) \
+                    or not np.isfinite(value):
+                raise InvalidParameterError(f"{name} must be a finite number, got {value!r}")
         if not (self.ratio == 0 or 0 < self.ratio < 1):
             raise InvalidParameterError(f"ratio must be 0 or in (0, 1), got {self.ratio!r}")
-        if not np.isfinite(self.tracking_rate) or self.tracking_rate < 0:
+        if self.tracking_rate < 0:
             raise InvalidParameterError(f"tracking_rate must be >= 0 (1/s), got {self.tracking_rate!r}")
-        if not np.isfinite(self.tolerance) or self.tolerance <= 0:
+        if self.tolerance <= 0:
             raise InvalidParameterError(f"tolerance must be > 0 m, got {self.tolerance!r}")
+        if self.alpha < 1:
+            raise InvalidParameterError(f"alpha must be >= 1, got {self.alpha!r}")
+        if self.nonlinearity < 0 or self.max_gain < 0:
+            raise InvalidParameterError(f"nonlinearity and max_gain must be >= 0, got {self.nonlinearity!r}, "
+                                        f"{self.max_gain!r}")
+        if not isinstance(self.stiffness, Stiffness):
+            raise InvalidParameterError(f"stiffness must be a pmp.network.Stiffness, got {self.stiffness!r}")
+
+    def gate(self, duration: float) -> Gate:
+        """The gate of the goals over a movement of ``duration`` (s)."""
+        return _gate(float(duration), self.alpha, self.tracking_rate, bool(self.gate_integral))
+
+    def grid(self, duration: float) -> np.ndarray:
+        """The planned sample times (s), from 0 to ``duration``."""
+        return _grid(float(duration), self.steps, self.ratio)
 
 
 @functools.lru_cache(maxsize=64)
-def schedule(duration: float, st: RelaxationSettings) -> tuple[np.ndarray, list[float], list[float]]:
-    """Sample times, step gains G_n, and the intrinsic fields' step h_n (faded if asked) of a grid."""
-    tbg = TimeBaseGenerator(duration, st.alpha)
-    times = tbg.grid(st.steps) if st.ratio == 0 else tbg.geometric_grid(st.steps, ratio=st.ratio)
-    h = np.diff(times)
-    if st.tracking_rate > 0:  # a moving attractor: a constant gate instead of the terminal TBG
-        gains = (st.tracking_rate * h).tolist()
-    else:
-        gains = tbg.gains_at(times).tolist()
-    fade = 1.0 - tbg.xi(times[:-1]) if st.fade_intrinsic else np.ones(len(h))
-    return times, gains, (h * fade).tolist()
+def _gate(duration: float, alpha: float, rate: float, integral: bool) -> Gate:
+    return Gate(duration, alpha, rate, integral)
+
+
+@functools.lru_cache(maxsize=64)
+def _grid(duration: float, steps: int, ratio: float) -> np.ndarray:
+    tbg = TimeBaseGenerator(duration)
+    times = tbg.grid(steps) if ratio == 0 else tbg.geometric_grid(steps, ratio=ratio)
+    times.setflags(write=False)
+    return times

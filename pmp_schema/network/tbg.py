@@ -2,11 +2,22 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from pmp_schema.errors import InvalidParameterError
+
+
+def _profile(s: float | np.ndarray) -> float | np.ndarray:
+    """The minimum-jerk profile xi(s) = 10 s^3 - 15 s^4 + 6 s^5 of the normalised time s in [0, 1]."""
+    return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+
+
+def _profile_rate(s: float | np.ndarray) -> float | np.ndarray:
+    """The rate of the profile, d xi / d s = 30 s^2 (1 - s)^2."""
+    return 30.0 * s * s * (1.0 - s) ** 2
 
 
 @dataclass(frozen=True)
@@ -35,13 +46,11 @@ class TimeBaseGenerator:
 
     def xi(self, t: np.ndarray | float) -> np.ndarray:
         """Minimum-jerk profile xi(t) in [0, 1]."""
-        s = np.clip(np.asarray(t, dtype=float) / self.duration, 0.0, 1.0)
-        return s**3 * (10.0 - 15.0 * s + 6.0 * s**2)
+        return _profile(np.clip(np.asarray(t, dtype=float) / self.duration, 0.0, 1.0))
 
     def xi_dot(self, t: np.ndarray | float) -> np.ndarray:
         """Time derivative of xi (1/s)."""
-        s = np.clip(np.asarray(t, dtype=float) / self.duration, 0.0, 1.0)
-        return 30.0 * s**2 * (1.0 - s) ** 2 / self.duration
+        return _profile_rate(np.clip(np.asarray(t, dtype=float) / self.duration, 0.0, 1.0)) / self.duration
 
     def gamma(self, t: np.ndarray | float) -> np.ndarray:
         """Gamma(t) (1/s); infinite at t = duration when alpha = 1."""
@@ -100,3 +109,70 @@ class TimeBaseGenerator:
         xi = self.xi(self.grid(steps))
         with np.errstate(divide="ignore"):
             return np.where(self.alpha - xi[1:] > 0, np.diff(xi) / (self.alpha - xi[1:]), np.inf)
+
+
+@dataclass(frozen=True)
+class Gate:
+    """The gate Gamma(t) of the goals' elastic pull during one relaxation, and its step gains.
+
+    Either the TBG's terminal attractor (``rate == 0``), or a constant gate Gamma = ``rate`` (1/s),
+    the right one for a moving attractor whose path sets the timing itself. Scalar arithmetic: it is
+    called once per step.
+
+    Attributes:
+        duration: movement time T (s).
+        alpha: TBG alpha (1: terminal attractor).
+        rate: 0 for the TBG, else the constant gate (1/s).
+        integral: the step gain is the plain integral of the gate, ln((alpha - xi0) / (alpha - xi1)),
+            the implicit Euler step of Eq. 3 in the TBG's own time (first order: for fine grids);
+            otherwise dxi / (alpha - xi1), with which a normalised spring follows the minimum-jerk
+            profile exactly on any grid.
+
+    """
+
+    duration: float
+    alpha: float = 1.0
+    rate: float = 0.0
+    integral: bool = False
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_gains", {})  # the planned grid's gains, computed once per gate
+
+    def xi(self, t: float) -> float:
+        """The TBG's minimum-jerk profile at t (s)."""
+        return float(_profile(min(max(t / self.duration, 0.0), 1.0)))
+
+    def gain(self, t0: float, t1: float) -> float:
+        """The gain G of the implicit step over [t0, t1]: dxi / (alpha - xi1), or the gate's integral.
+
+        With the TBG, ``G`` moves the error of a normalised spring exactly along the minimum-jerk
+        profile, e1 = e0 (alpha - xi1) / (alpha - xi0); it is infinite on the interval that ends at T
+        when alpha = 1 (a Gauss-Newton step).
+        """
+        cached = self._gains.get((t0, t1))
+        if cached is not None:
+            return cached
+        if self.rate > 0:
+            gain = self.rate * (t1 - t0)
+        else:
+            xi0, xi1 = self.xi(t0), self.xi(t1)
+            if self.alpha <= xi1:
+                gain = math.inf
+            elif self.integral:
+                gain = math.log((self.alpha - xi0) / (self.alpha - xi1))
+            else:
+                gain = (xi1 - xi0) / (self.alpha - xi1)
+        if len(self._gains) < 4096:
+            self._gains[(t0, t1)] = gain
+        return gain
+
+    def values(self, times: np.ndarray) -> np.ndarray:
+        """Gamma at the given times (1/s); infinite at t = T for a terminal attractor."""
+        if self.rate > 0:
+            return np.full(len(times), self.rate)
+        out = []
+        for t in times.tolist():
+            s = min(max(t / self.duration, 0.0), 1.0)
+            xi = _profile(s)
+            out.append(_profile_rate(s) / self.duration / (self.alpha - xi) if self.alpha > xi else math.inf)
+        return np.array(out)

@@ -7,11 +7,12 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from pmp_schema.errors import InvalidParameterError, InvalidTargetError
+from pmp_schema.errors import InvalidParameterError, InvalidTargetError, UnknownFrameError
+from pmp_schema.network.contributions.base import Contribution, FieldContext, Supply, Task
 
 
 @dataclass(frozen=True)
-class Orientation:
+class Orientation(Contribution):
     """An orientation goal for one effector, superposed on its position goal.
 
     Either a full target rotation, or a single axis of the effector frame that must point along a
@@ -59,6 +60,18 @@ class Orientation:
             raise InvalidParameterError(f"orientation length must be > 0 m/rad, got {self.length!r}")
         if not np.isfinite(self.tolerance) or self.tolerance <= 0:
             raise InvalidParameterError(f"orientation tolerance must be > 0 rad, got {self.tolerance!r}")
+
+    def bind(self, ctx: FieldContext) -> Supply:
+        """Three angular rows of the effector's Jacobian, weighted by ``length``."""
+        if ctx.effectors and self.effector not in ctx.effectors:
+            raise UnknownFrameError(self.effector, ctx.effectors)
+
+        def error(t: float, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+            return self.error(rotation)
+
+        task = Task(self.effector, ctx.frame_id(self.effector), angular=True, weight=self.length, error=error,
+                    tolerance=self.tolerance)
+        return Supply(tasks=(task,))
 
     def error(self, rotation: np.ndarray) -> np.ndarray:
         """Rotation error (rad) in the root frame: the rotation vector that takes the frame to the goal."""

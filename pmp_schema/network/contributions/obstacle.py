@@ -6,12 +6,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-import pinocchio as pin
 
 from pmp_schema.errors import InvalidParameterError
-from pmp_schema.network.fields import FieldContext, TorqueField, as_point
-
-_LWA = pin.LOCAL_WORLD_ALIGNED
+from pmp_schema.network.contributions.base import FieldContext, Supply, TorqueField
+from pmp_schema.network.contributions.goals import as_point
 
 
 def _positive(value: float, what: str, *, zero_ok: bool = False) -> float:
@@ -121,15 +119,36 @@ class Obstacle(TorqueField):
         """The frames this obstacle keeps out, given the network's effectors."""
         return (*(effectors if self.effectors is None else self.effectors), *self.links)
 
-    def torque(self, ctx: FieldContext) -> np.ndarray:
+    def bind(self, ctx: FieldContext) -> Supply:
+        """The repulsion (a torque at every sample) and the hard contacts of the guarded frames."""
+        frames = tuple(ctx.frame_id(f) for f in self.guarded(ctx.effectors))
+
+        def torque(c: FieldContext) -> np.ndarray:
+            return self._repulsion(c, frames)
+
+        def contacts(c: FieldContext, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+            return self._contacts(c, frames, dq)
+
+        return Supply(torque=torque if self.stiffness > 0 else None, contacts=contacts, frames=frames)
+
+    def _repulsion(self, ctx: FieldContext, frames: tuple[int, ...]) -> np.ndarray:
         """Repulsive torque J_p^T F_rep (N m) summed over the guarded points within the influence zone."""
-        model, data = ctx.model, ctx.data
         tau = np.zeros_like(ctx.q)
-        for frame in self.guarded(ctx.effectors):
-            fid = model.getFrameId(frame)
-            p = data.oMf[fid].translation
-            d, n = self.clearance(p)
+        for fid in frames:
+            d, n = self.clearance(ctx.position(fid))
             if d < self.influence:
                 force = self.stiffness * min(1.0, (self.influence - d) / self.influence) * n
-                tau += pin.getFrameJacobian(model, data, fid, _LWA)[:3].T @ force
+                tau += ctx.jacobian(fid)[:3].T @ force
         return tau
+
+    def _contacts(self, ctx: FieldContext, frames: tuple[int, ...], dq: np.ndarray) -> tuple | None:
+        """Rows n^T J_p for the guarded points that the step dq would bring inside the clearance surface."""
+        rows, rhs = [], []
+        for fid in frames:
+            jp = ctx.jacobian(fid)[:3]
+            p = ctx.position(fid)
+            if self.clearance(p + jp @ dq)[0] < 0:
+                d0, n0 = self.clearance(p)
+                rows.append(n0 @ jp)
+                rhs.append(max(-d0, 0.0))  # stop on the clearance surface (or push back onto it)
+        return (np.array(rows), np.array(rhs)) if rows else None

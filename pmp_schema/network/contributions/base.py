@@ -1,0 +1,158 @@
+"""The contribution protocol: what a goal, field or constraint supplies to a relaxation.
+
+Every goal, force field and constraint of the body schema is a :class:`Contribution`. Before a
+relaxation the engine binds each one to the network (:meth:`Contribution.bind`) and gets back a
+:class:`Supply`: some task rows (an elastic pull on an effector frame, timed by the TBG), a joint
+torque (linear in q, or called at every sample), hard rows (obstacle contacts), and admittance limits
+(joint range stops, joint speed). The engine folds the supplies; it never asks what class a
+contribution is, so a new field is one new class anywhere, with a ``bind`` method.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from pmp_schema.errors import UnknownFrameError
+
+
+class FieldContext:
+    """What a field may read at one sample (one object per relaxation, updated per sample).
+
+    Attributes:
+        q: the configuration (rad).
+        t: time (s).
+        model: the Pinocchio model; ``data`` holds the joint Jacobians at ``q`` and the placements
+            of every frame the supplies named in ``frames``.
+        data: the Pinocchio data of this relaxation (one per relaxation and thread).
+        lower: joint lower limits (rad).
+        upper: joint upper limits (rad).
+        columns: indices of the joints the network moves.
+        effectors: the network's effector frames.
+
+    """
+
+    __slots__ = ("columns", "data", "effectors", "lower", "model", "q", "t", "upper")
+
+    def __init__(
+        self, q: np.ndarray, t: float, model: pin.Model, data: pin.Data, lower: np.ndarray, upper: np.ndarray,
+        columns: np.ndarray, effectors: tuple[str, ...] = (),
+    ) -> None:
+        self.q, self.t, self.model, self.data = q, t, model, data
+        self.lower, self.upper, self.columns, self.effectors = lower, upper, columns, effectors
+
+    def frame_id(self, name: str) -> int:
+        """The Pinocchio index of a frame, or :class:`UnknownFrameError` naming the closest frames."""
+        if not self.model.existFrame(name):
+            raise UnknownFrameError(name, [f.name for f in self.model.frames])
+        return int(self.model.getFrameId(name))
+
+    def position(self, frame: int) -> np.ndarray:
+        """Position of a frame named in the supply's ``frames`` (m), at the current sample."""
+        return self.data.oMf[frame].translation
+
+    def jacobian(self, frame: int) -> np.ndarray:
+        """The 6 x nq frame Jacobian (LOCAL_WORLD_ALIGNED: linear rows, then angular) at the current sample."""
+        return pin.getFrameJacobian(self.model, self.data, frame, pin.LOCAL_WORLD_ALIGNED)
+
+
+@dataclass(frozen=True)
+class Task:
+    """Three task rows on one frame: an elastic pull through its position or angular Jacobian.
+
+    Attributes:
+        effector: the effector (an effector unit of the network) the rows belong to.
+        frame: its Pinocchio frame index.
+        angular: rows from the angular part of the frame Jacobian (a wrist pose) instead of the linear.
+        weight: scale of the rows and of their error (m per unit error; 1 for positions, the lever
+            length in m/rad for an orientation).
+        target: a fixed target position (m): the common case, evaluated without calling Python code.
+        error: otherwise, ``error(t, position, rotation)`` -> the unweighted error (m or rad) at time t.
+        reference: for a position task, ``reference(t)`` -> the attractor position (m), recorded in
+            the rollout's ``target``.
+        tolerance: final error (m or rad) below which the task counts as done; None for the
+            relaxation's tolerance.
+
+    """
+
+    effector: str
+    frame: int
+    angular: bool = False
+    weight: float = 1.0
+    target: np.ndarray | None = None
+    error: Callable[[float, np.ndarray, np.ndarray], np.ndarray] | None = None
+    reference: Callable[[float], np.ndarray] | None = None
+    tolerance: float | None = None
+
+
+Contacts = Callable[[FieldContext, np.ndarray], tuple[np.ndarray, np.ndarray] | None]
+
+
+@dataclass(frozen=True)
+class Supply:
+    """What one contribution supplies to a relaxation (all parts optional).
+
+    Attributes:
+        tasks: task rows (goals).
+        linear: (b, k) of an intrinsic torque tau = b - k q (N m), folded into the step.
+        torque: an intrinsic torque called at every sample, ``torque(ctx)`` -> (nq,) (N m).
+        contacts: hard rows, ``contacts(ctx, dq)`` -> (C, d) for the points a step dq would bring
+            where they must not go: the step then moves C dq = d exactly (m).
+        frames: frames whose placements ``torque`` and ``contacts`` read from ``ctx.data``.
+        stops: joints stop at their limits (with admittance 0 for the rest of the step).
+        speed: the largest joint speeds (rad/s, one per joint): a step that is faster has the
+            network's admittance lowered uniformly; it also turns off the terminal hold, which
+            moves in no time.
+
+    """
+
+    tasks: tuple[Task, ...] = ()
+    linear: tuple[np.ndarray, np.ndarray] | None = None
+    torque: Callable[[FieldContext], np.ndarray] | None = None
+    contacts: Contacts | None = None
+    frames: tuple[int, ...] = ()
+    stops: bool = False
+    speed: np.ndarray | None = None
+
+
+class Contribution:
+    """Base of every goal, force field and constraint of the body schema."""
+
+    def bind(self, ctx: FieldContext) -> Supply:
+        """What this contribution supplies to a relaxation of the network that ``ctx`` describes.
+
+        Called once per relaxation, with ``ctx.q`` the start configuration. Names (frames, joints)
+        are checked here, so that a bad one is a clear error before anything is computed.
+        """
+        raise NotImplementedError(f"{type(self).__name__} must define bind()")
+
+
+class TorqueField(Contribution):
+    """Base of the fields that add a joint torque (N m) at the current posture.
+
+    A subclass defines :meth:`torque` (called at every sample) and, if its torque is linear in q,
+    :meth:`linear` (then summed once per relaxation instead).
+    """
+
+    @property
+    def is_null(self) -> bool:
+        """True when the field adds no torque anywhere (the relaxation then skips it)."""
+        return False
+
+    def linear(self, ctx: FieldContext) -> tuple[np.ndarray, np.ndarray] | None:
+        """(b, k) when the torque is b - k * q with constant b and diagonal k, else None."""
+        return None
+
+    def torque(self, ctx: FieldContext) -> np.ndarray:
+        """Torque on every body joint (N m), shape (nq,)."""
+        raise NotImplementedError(f"{type(self).__name__} must define torque()")
+
+    def bind(self, ctx: FieldContext) -> Supply:
+        """A linear torque if the field declares one, else a torque called at every sample."""
+        if self.is_null:
+            return Supply()
+        lin = self.linear(ctx)
+        return Supply(linear=lin) if lin is not None else Supply(torque=self.torque)

@@ -1,0 +1,106 @@
+"""Goals: the elastic pulls on effectors that a relaxation integrates (point and moving attractors).
+
+A goal supplies task rows: an effector's position Jacobian and its distance to the attractor, which
+the effector unit's stiffness turns into a force, timed by the Time Base Generator.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pmp_schema.errors import InvalidParameterError, InvalidTargetError
+from pmp_schema.network.contributions.base import Contribution, FieldContext, Supply, Task
+
+
+def as_point(value: object, *, what: str) -> np.ndarray:
+    """A finite 3-vector, or :class:`InvalidTargetError` naming ``what`` and the bad value."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidTargetError(f"{what} must be a 3-vector (m), got {value!r}") from exc
+    if arr.shape != (3,):
+        raise InvalidTargetError(f"{what} must be a 3-vector (m), got shape {arr.shape}: {value!r}")
+    if not np.all(np.isfinite(arr)):
+        raise InvalidTargetError(f"{what} must be finite, got {arr.tolist()}")
+    return arr
+
+
+@dataclass(frozen=True)
+class PointAttractor(Contribution):
+    """A fixed target for one effector: the reaching goal.
+
+    Attributes:
+        effector: the effector frame.
+        target: target position in the root frame (m).
+
+    """
+
+    effector: str
+    target: np.ndarray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "target", as_point(self.target, what=f"target of {self.effector!r}"))
+
+    def position(self, t: float) -> np.ndarray:
+        """The attractor's position at time t (m): fixed."""
+        return self.target
+
+    def bind(self, ctx: FieldContext) -> Supply:
+        """Three position rows towards a fixed target."""
+        return Supply(tasks=(Task(self.effector, ctx.frame_id(self.effector), target=self.target),))
+
+
+@dataclass(frozen=True)
+class VirtualTrajectory(Contribution):
+    """A moving attractor (an "attracting wave"): the effector is pulled along a path.
+
+    Attributes:
+        effector: the effector frame.
+        path: an (N, 3) array of points (m) traversed at uniform speed over ``duration``, or a
+            function of time t (s) returning a 3-vector (m).
+        duration: time over which an array path is traversed (s).
+
+    """
+
+    effector: str
+    path: np.ndarray | Callable[[float], object]
+    duration: float = 1.0
+    _points: np.ndarray = field(init=False, repr=False, default_factory=lambda: np.zeros((0, 3)))
+
+    def __post_init__(self) -> None:
+        if not np.isfinite(self.duration) or self.duration <= 0:
+            raise InvalidParameterError(f"duration must be > 0 s, got {self.duration!r}")
+        if callable(self.path):
+            as_point(self.path(0.0), what=f"path of {self.effector!r} at t=0")
+            return
+        try:
+            pts = np.asarray(self.path, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise InvalidTargetError(f"path of {self.effector!r} must be an (N, 3) array, got {self.path!r}") from exc
+        if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 2:
+            raise InvalidTargetError(f"path of {self.effector!r} must be an (N >= 2, 3) array, got shape {pts.shape}")
+        if not np.all(np.isfinite(pts)):
+            raise InvalidTargetError(f"path of {self.effector!r} must be finite")
+        object.__setattr__(self, "_points", pts)
+
+    def position(self, t: float) -> np.ndarray:
+        """The attractor's position at time t (m)."""
+        if callable(self.path):
+            return as_point(self.path(float(t)), what=f"path of {self.effector!r} at t={t:.4g}")
+        s = np.clip(t / self.duration, 0.0, 1.0) * (len(self._points) - 1)
+        i = min(int(s), len(self._points) - 2)
+        return self._points[i] + (s - i) * (self._points[i + 1] - self._points[i])
+
+    def bind(self, ctx: FieldContext) -> Supply:
+        """Three position rows towards the attractor's position at each sample."""
+        def error(t: float, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+            return self.position(t) - position
+
+        task = Task(self.effector, ctx.frame_id(self.effector), error=error, reference=self.position)
+        return Supply(tasks=(task,))
+
+
+Goal = PointAttractor | VirtualTrajectory

@@ -1,0 +1,136 @@
+"""The relaxation engine: the TBG-gated elastic flow of the network, integrated as the stiff ODE it is.
+
+The flow of the paper's Eq. 3, for all effectors at once, with intrinsic torques tau_int:
+
+    q_dot = A (Gamma(t) J^T F + tau_int),    F = K (x_T - x).
+
+Every goal, field and constraint is a contribution (:mod:`pmp_schema.network.contributions`); the
+engine alone owns the step (:mod:`~pmp_schema.network.engine.step`), the step control, the joint
+range stops, the terminal hold, the sampling and the rollout. Each TBG interval is one linearly
+implicit Euler step; an interval whose outcome misses its own linear prediction by more than
+``nonlinearity`` is halved; at t = T the terminal attractor holds on with Gauss-Newton steps.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from pmp_schema.errors import InvalidParameterError
+from pmp_schema.network.assembly import Network
+from pmp_schema.network.contributions.base import Contribution
+from pmp_schema.network.engine import kernels
+from pmp_schema.network.engine.plan import Plan
+from pmp_schema.network.engine.reference import GraphSolver
+from pmp_schema.network.engine.sampling import Samples, build_rollout
+from pmp_schema.network.engine.step import GN_DAMPING, CompiledSolver, Solver, coefficients, step
+from pmp_schema.network.rollout import Rollout
+from pmp_schema.network.settings import RelaxationSettings
+
+_COMPILED = CompiledSolver()
+ENGINES = ("default", "reference")
+
+
+def relax(
+    network: Network,
+    goals: Sequence[Contribution],
+    q0: np.ndarray,
+    *,
+    duration: float = 1.0,
+    fields: Sequence[Contribution] = (),
+    settings: RelaxationSettings | None = None,
+    engine: str = "default",
+) -> Rollout:
+    """Relax the network from q0 under the goals and fields; return the four trajectories.
+
+    Args:
+        network: the assembled network; the goals must pull each of its effectors once.
+        goals: goals (point attractors, moving attractors, orientations).
+        q0: start configuration (rad), inside the model's joint limits.
+        duration: movement time T (s).
+        fields: fields and constraints superposed on the goals.
+        settings: integration settings.
+        engine: "default" (compiled arrays) or "reference" (the step walked through the graph, node
+            by node; slow on purpose, the check of the default).
+
+    Returns:
+        The rollout; ``reached`` is False (not an error) when a target stays out of reach.
+
+    Raises:
+        InvalidTargetError: the position goals do not pull each of the network's effectors once.
+
+    """
+    st = settings or RelaxationSettings()
+    if engine not in ENGINES:
+        raise InvalidParameterError(f"engine must be one of {ENGINES}, got {engine!r}")
+    q = np.array(q0, dtype=float)
+    plan = Plan(network, [*goals, *fields], q)
+    solver = _COMPILED if engine == "default" else GraphSolver(network)
+    samples = _integrate(plan, solver, q, float(duration), st)
+    return build_rollout(plan, solver, samples, st)
+
+
+def _integrate(plan: Plan, solver: Solver, q: np.ndarray, duration: float, st: RelaxationSettings) -> Samples:
+    """The movement from q over the planned grid, with step control; then the terminal hold."""
+    gate, planned = st.gate(duration), st.grid(duration).tolist()
+    pose = plan.pose(q)
+    out = Samples([0.0], [q], [pose], [None], [plan.nonlinear(q, 0.0)])
+    t, k, splits = 0.0, 1, 0
+    t_next = planned[1]
+    check, nl2 = st.nonlinearity > 0, st.nonlinearity**2
+    restore = plan.reads_data or solver.reads_data
+    while True:
+        gain = gate.gain(t, t_next)
+        splittable = splits < st.max_splits and t_next - t > 1e-4 * duration
+        if st.max_gain and gain > st.max_gain and splittable:
+            t_next = 0.5 * (t + t_next)  # the gate grows fast here: a shorter step follows the flow
+            splits += 1
+            continue
+        c1, c2 = coefficients(gain, st.stiffness)
+        h = (t_next - t) * ((1.0 - gate.xi(t)) if st.fade_intrinsic else 1.0)
+        err = plan.error(t_next, pose)
+        new, force_g = step(plan, solver, q, pose, err, h, out.tau_extra[-1], c1, c2, passes=st.limit_passes)
+        if plan.speed is not None:  # the admittance drops for a step that is too fast
+            ratio = float(np.max(np.abs(new - q) / (plan.speed * (t_next - t))))
+            if ratio > 1.0:
+                new = q + (new - q) / ratio
+        pose_new = plan.pose(new)
+        if check and splittable:
+            miss2, pred2 = kernels.misprediction(err, plan.error(t_next, pose_new), pose.jac, new - q)
+            if miss2 > nl2 * pred2 + 1e-8:
+                t_next = 0.5 * (t + t_next)  # too curved for one step: take half the interval
+                splits += 1
+                if restore:  # the fields read the data at q again
+                    plan.pose(q)
+                continue
+        q, pose, t = new, pose_new, t_next
+        out.append(t, q, pose, force_g[: plan.rows] / gain, plan.nonlinear(q, t))
+        if t >= duration:
+            break
+        while planned[k] <= t:
+            k += 1
+        t_next = planned[k]
+    if plan.speed is None:
+        _hold(plan, solver, out, duration, st)
+    return out
+
+
+def _hold(plan: Plan, solver: Solver, out: Samples, duration: float, st: RelaxationSettings) -> None:
+    """The terminal attractor's hold at t = T, folded into the last sample.
+
+    Gauss-Newton steps while the residual is above 0.9 of the tolerance (sub-millimetre motion).
+    """
+    q, pose = out.q[-1], out.pose[-1]
+    moved = False
+    for _ in range(st.terminal_iterations):
+        err = plan.error(duration, pose)
+        if plan.settled(err, st.tolerance):
+            break
+        q, _ = step(plan, solver, q, pose, err, 0.0, plan.zero, 1.0, GN_DAMPING, passes=st.limit_passes)
+        pose, moved = plan.pose(q), True
+    if moved:
+        out.q[-1], out.pose[-1], out.tau_extra[-1] = q, pose, plan.nonlinear(q, duration)
+
+
+__all__ = ["ENGINES", "relax"]

@@ -1,0 +1,153 @@
+"""Compiled kernels of the engine: the implicit step's linear solve, forces and torques of a rollout.
+
+A covert reach is a handful of steps on 3 x n matrices, where numpy's per-call overhead, not the
+arithmetic, sets the cost; compiling the step's small dense algebra (numba, cached on disk after the
+first use) leaves Pinocchio's kinematics as the main cost of a step. The reference interpreter
+(:mod:`pmp_schema.network.engine.reference`) computes the same step by walking the network's graph;
+the tests check that both give the same rollouts.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def _cholesky_solve(m: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, bool]:  # pragma: no cover
+    n = m.shape[0]
+    low = np.zeros((n, n))
+    for i in range(n):
+        for j in range(i + 1):
+            s = m[i, j]
+            for k in range(j):
+                s -= low[i, k] * low[j, k]
+            if i == j:
+                if s <= 0.0:
+                    return rhs, False
+                low[i, i] = np.sqrt(s)
+            else:
+                low[i, j] = s / low[j, j]
+    y = np.empty(n)
+    for i in range(n):
+        s = rhs[i]
+        for k in range(i):
+            s -= low[i, k] * y[k]
+        y[i] = s / low[i, i]
+    x = np.empty(n)
+    for i in range(n - 1, -1, -1):
+        s = y[i]
+        for k in range(i + 1, n):
+            s -= low[k, i] * x[k]
+        x[i] = s / low[i, i]
+    return x, True
+
+
+@njit(cache=True)
+def solve_step(
+    jac: np.ndarray, av: np.ndarray, c1: float, c2: float, tasks: int, err: np.ndarray, shift: np.ndarray,
+    hard_damping: float,
+) -> tuple[np.ndarray, np.ndarray, bool]:  # pragma: no cover
+    """One linear solve of the implicit step: dq = A J^T (G F) + shift.
+
+    The first ``tasks`` rows of ``jac`` are task rows, whose block of the step matrix is
+    c1 J A J^T + c2 I; the others are hard rows (contacts) with a tiny ``hard_damping``.
+
+    Returns:
+        dq, G F (one value per row), and False if the step matrix was not positive definite.
+    """
+    r = jac.shape[0]
+    ja = jac * av
+    m = ja @ jac.T
+    for i in range(tasks):
+        for j in range(tasks):
+            m[i, j] *= c1
+        m[i, i] += c2
+    for i in range(tasks, r):
+        m[i, i] += hard_damping
+    force_g, ok = _cholesky_solve(m, err - jac @ shift)
+    if not ok:
+        return shift.copy(), np.zeros(r), False
+    return ja.T @ force_g + shift, force_g, True
+
+
+@njit(cache=True)
+def limited_step(
+    jac: np.ndarray, a: np.ndarray, c1: float, c2: float, tasks: int, err: np.ndarray, h: float, lin_b: np.ndarray,
+    lin_k: np.ndarray, tau: np.ndarray, q: np.ndarray, lower: np.ndarray, upper: np.ndarray, passes: int,
+    stops: bool, hard_damping: float,
+) -> tuple[np.ndarray, np.ndarray, bool]:  # pragma: no cover
+    """The implicit step from q, with joints that stop at their limits (see ``step.py``).
+
+    The intrinsic share of the motion is v = h A (b - k q + tau): the linear fields and the others.
+
+    A joint that would leave its range stops at the limit with admittance 0 for the rest of the
+    step, and the step is solved again for the others, up to ``passes`` times.
+
+    Returns:
+        The new configuration, G F, and False if a step matrix was not positive definite.
+    """
+    n = q.shape[0]
+    av = a.copy()
+    shift = h * a * (lin_b - lin_k * q + tau)
+    dq, force_g, ok = solve_step(jac, av, c1, c2, tasks, err, shift, hard_damping)
+    if not ok:
+        return q.copy(), force_g, False
+    new = q + dq
+    if not stops:
+        return new, force_g, True
+    for _ in range(passes):
+        out = False
+        for i in range(n):
+            if av[i] > 0.0 and (new[i] < lower[i] or new[i] > upper[i]):
+                out = True
+                shift[i] = min(max(new[i], lower[i]), upper[i]) - q[i]  # stopped at the limit
+                av[i] = 0.0
+        if not out:
+            return new, force_g, True
+        free = False
+        for i in range(n):
+            free = free or av[i] > 0.0
+        if not free:
+            return q + shift, force_g, True
+        dq, force_g, ok = solve_step(jac, av, c1, c2, tasks, err, shift, hard_damping)
+        if not ok:
+            return q.copy(), force_g, False
+        new = q + dq
+    for i in range(n):  # rounding only: the passes keep every joint in range
+        new[i] = min(max(new[i], lower[i]), upper[i])
+    return new, force_g, True
+
+
+@njit(cache=True)
+def misprediction(err0: np.ndarray, err1: np.ndarray, jac: np.ndarray, dq: np.ndarray) -> tuple[float, float]:
+    """Squared miss of a step's own linear prediction, and the squared predicted motion (m^2).
+
+    ``err0`` and ``err1`` are the task errors towards the same attractor before and after the step:
+    the step predicted that the error would fall by J dq.
+    """
+    predicted = jac @ dq  # pragma: no cover
+    miss = err0 - err1 - predicted  # pragma: no cover
+    return float(miss @ miss), float(predicted @ predicted)  # pragma: no cover
+
+
+@njit(cache=True)
+def elastic_force(jac: np.ndarray, a: np.ndarray, err: np.ndarray, k: float, mu: float) -> np.ndarray:
+    """The force node F = K (x_T - x) of the normalised stiffness K = k (J A J^T + mu I)^-1 (N)."""
+    m = (jac * a) @ jac.T  # pragma: no cover
+    for i in range(m.shape[0]):  # pragma: no cover
+        m[i, i] += mu
+    f, _ = _cholesky_solve(m, err)  # pragma: no cover
+    return k * f  # pragma: no cover
+
+
+@njit(cache=True)
+def joint_torques(jacs: np.ndarray, forces: np.ndarray, intrinsic: np.ndarray, moving: np.ndarray) -> np.ndarray:
+    """The joint force nodes of every sample: tau = J^T F + tau_int on the moving joints (N m)."""
+    out = intrinsic.copy()  # pragma: no cover
+    for s in range(jacs.shape[0]):  # pragma: no cover
+        tf = jacs[s].T @ forces[s]
+        for i in range(out.shape[1]):
+            if moving[i]:
+                out[s, i] += tf[i]
+    return out  # pragma: no cover

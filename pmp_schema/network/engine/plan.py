@@ -1,0 +1,178 @@
+"""A network compiled for one relaxation: the arrays and index maps that the engine steps.
+
+The graph's parts become arrays: the joint units' columns and admittance links give the admittance
+vector A (zero outside every unit: those joints are locked), the effector units and the goals' task
+rows give the stacked task Jacobian (each effector's rows are its Jacobian links side by side; the
+columns of joints outside its chain are zero by the kinematics), and the sum and assignment nodes
+are what J^T F and J dq do to shared columns: J^T of the stacked rows adds every effector's torque
+on a shared joint unit (sum node), and J dq gives every chain the shared unit's motion (assignment).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+
+from pmp_schema.errors import InvalidParameterError, InvalidTargetError
+from pmp_schema.network.assembly import Network, thread_data
+from pmp_schema.network.contributions.base import Contribution, FieldContext, Supply, Task
+
+_LWA = pin.LOCAL_WORLD_ALIGNED
+
+
+class Pose(NamedTuple):
+    """The displacement nodes of the task at one configuration: positions, stacked rows, rotations."""
+
+    x: np.ndarray  # 3 per task: the task frame's position (m)
+    jac: np.ndarray  # rows x nq: the weighted task rows
+    rotations: tuple[np.ndarray, ...] | None  # per task, only when some task reads it
+
+
+class Plan:
+    """What the engine steps: the network's arrays and the contributions' folded supplies.
+
+    Attributes:
+        network: the network it was compiled from.
+        tasks: position tasks in the network's effector order, then angular tasks.
+        rows: number of task rows (3 per task).
+        a: admittance of every body joint (rad/s per N m), 0 outside the network.
+        moving: joints with a positive admittance.
+        target: the stacked fixed targets (m) when every task has one, else None.
+        lin_b, lin_k: the summed linear intrinsic torque tau = b - k q (N m).
+        stops: joints stop at their limits.
+        speed: joint speed bounds (rad/s) or None.
+        ctx: the field context of this relaxation (its data holds the last evaluated sample).
+
+    """
+
+    def __init__(self, network: Network, contributions: Sequence[Contribution], q0: np.ndarray) -> None:
+        model = network.model
+        self.network, self.model = network, model
+        self.data = thread_data(model)
+        self.a, self.moving = network.admittance_full, network.moving
+        self.lower, self.upper = network.lower, network.upper
+        self.ctx = FieldContext(q0, 0.0, model, self.data, self.lower, self.upper, network.columns,
+                                network.effectors)
+        supplies = []
+        for c in contributions:
+            if not isinstance(c, Contribution):
+                raise InvalidParameterError(f"goals and fields must be contributions (pmp.fields), got {c!r}")
+            supplies.append(c.bind(self.ctx))
+        self.tasks = self._order([t for s in supplies for t in s.tasks])
+        self.rows = 3 * len(self.tasks)
+        self._fold(supplies)
+
+    def _order(self, tasks: list[Task]) -> tuple[Task, ...]:
+        effs = self.network.effectors
+        positions = [t for t in tasks if not t.angular]
+        if sorted(t.effector for t in positions) != sorted(effs):
+            raise InvalidTargetError(f"goals must pull every effector of the network once: {list(effs)}, "
+                                     f"got {[t.effector for t in positions]}")
+        angular = [t for t in tasks if t.angular]
+        for t in angular:
+            if t.effector not in effs:
+                raise InvalidTargetError(f"an orientation goal of {t.effector!r} needs its position goal too")
+        positions.sort(key=lambda t: effs.index(t.effector))
+        return (*positions, *angular)
+
+    def _fold(self, supplies: list[Supply]) -> None:
+        nq = self.model.nq
+        linear = [s.linear for s in supplies if s.linear is not None]
+        self.lin_b = sum((b for b, _ in linear[1:]), linear[0][0]) if linear else np.zeros(nq)
+        self.lin_k = sum((k for _, k in linear[1:]), linear[0][1]) if linear else np.zeros(nq)
+        self.torques = tuple(s.torque for s in supplies if s.torque is not None)
+        self.contacts = tuple(s.contacts for s in supplies if s.contacts is not None)
+        self.stops = any(s.stops for s in supplies)
+        speeds = [s.speed for s in supplies if s.speed is not None]
+        self.speed = np.min(speeds, axis=0) if speeds else None
+        extra = {f for s in supplies for f in s.frames}
+        self.extra_frames = tuple(sorted(extra - {t.frame for t in self.tasks})) if extra else ()
+        self.spec = tuple((t.frame, t.angular, t.weight) for t in self.tasks)
+        targets = [t.target for t in self.tasks if t.target is not None]
+        fixed = len(targets) == len(self.tasks)
+        self.target = (targets[0] if len(targets) == 1 else np.concatenate(targets)) if fixed else None
+        self.single = len(self.tasks) == 1 and fixed and not self.extra_frames
+        self.reads_data = bool(self.torques or self.contacts)
+        self.zero = np.zeros(nq)
+
+    def pose(self, q: np.ndarray) -> Pose:
+        """Kinematics at q: the task frames' positions and rows (and the placements fields read)."""
+        model, data = self.model, self.data
+        pin.computeJointJacobians(model, data, q)
+        if self.single:
+            f = self.spec[0][0]
+            return Pose(pin.updateFramePlacement(model, data, f).translation,
+                        pin.getFrameJacobian(model, data, f, _LWA)[:3], None)
+        x, jac = np.empty(self.rows), np.empty((self.rows, model.nq))
+        rots = []
+        for i, (f, angular, weight) in enumerate(self.spec):
+            placement = pin.updateFramePlacement(model, data, f)
+            full = pin.getFrameJacobian(model, data, f, _LWA)
+            x[3 * i : 3 * i + 3] = placement.translation
+            if angular:
+                jac[3 * i : 3 * i + 3] = weight * full[3:]
+            else:
+                jac[3 * i : 3 * i + 3] = full[:3]
+            rots.append(placement.rotation)
+        for f in self.extra_frames:
+            pin.updateFramePlacement(model, data, f)
+        return Pose(x, jac, None if self.target is not None else tuple(rots))
+
+    def error(self, t: float, pose: Pose) -> np.ndarray:
+        """The task error towards the attractors at time t (m; weighted rad for angular rows)."""
+        if self.target is not None:
+            return self.target - pose.x
+        err = np.empty(self.rows)
+        for i, task in enumerate(self.tasks):
+            s = slice(3 * i, 3 * i + 3)
+            if task.target is not None:
+                err[s] = task.target - pose.x[s]
+            else:
+                err[s] = task.weight * np.asarray(task.error(t, pose.x[s], pose.rotations[i]), dtype=float)
+        return err
+
+    def attractor(self, task: Task, t: float, position: np.ndarray) -> np.ndarray:
+        """Where a position task's attractor is at time t (m)."""
+        if task.target is not None:
+            return task.target
+        if task.reference is not None:
+            return np.asarray(task.reference(t), dtype=float)
+        return position + np.asarray(task.error(t, position, np.eye(3)), dtype=float)
+
+    def nonlinear(self, q: np.ndarray, t: float) -> np.ndarray:
+        """The intrinsic torque of the fields that are not linear in q, at (q, t) (N m).
+
+        The data must hold the kinematics at q. The linear fields' share, b - k q, is the plan's.
+        """
+        if not self.torques:
+            return self.zero
+        self.ctx.q, self.ctx.t = q, t
+        tau = self.zero
+        for torque in self.torques:
+            tau = tau + torque(self.ctx)
+        return tau
+
+    def hard_rows(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """Contact rows (C, d) for a step dq from q, or None; the data must hold the kinematics at q."""
+        self.ctx.q = q
+        found = [rows for contacts in self.contacts if (rows := contacts(self.ctx, dq)) is not None]
+        if not found:
+            return None
+        return np.vstack([c for c, _ in found]), np.concatenate([d for _, d in found])
+
+    def residuals(self, err: np.ndarray, tolerance: float) -> list[tuple[Task, float, float]]:
+        """Per task: its final error (m or rad) and its tolerance."""
+        out = []
+        for i, task in enumerate(self.tasks):
+            e = err[3 * i : 3 * i + 3]
+            out.append((task, float(np.sqrt(e @ e)) / task.weight, task.tolerance or tolerance))
+        return out
+
+    def settled(self, err: np.ndarray, tolerance: float) -> bool:
+        """Every task within 0.9 of its tolerance (the terminal hold stops there)."""
+        if self.single:
+            return bool(err @ err < (0.9 * tolerance) ** 2)
+        return all(v < 0.9 * tol for _, v, tol in self.residuals(err, tolerance))

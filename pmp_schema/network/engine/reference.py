@@ -1,0 +1,156 @@
+"""The reference interpreter: the implicit step computed by walking the network's graph, node by node.
+
+Slow on purpose, and plain Python: where the compiled engine multiplies stacked arrays, this walks
+the Fig. 5b graph. A force on an effector unit's force node goes down its Jacobian links (J^T, each
+link evaluated by Pinocchio on its joint unit's columns), the sum node adds what several effectors
+load onto a shared joint unit, the joint unit's admittance turns torque into motion, the assignment
+node gives that motion to every chain through the unit, and the Jacobian links carry it up to each
+effector's displacement node. The step's compliance J A J^T is assembled column by column from such
+walks of unit forces; the tests check that the engine and this interpreter agree to 1e-9.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pmp_schema.network.assembly import Network
+from pmp_schema.network.engine.plan import Plan, Pose
+
+Hard = tuple[np.ndarray, np.ndarray] | None
+
+
+class GraphSolver:
+    """Solves the implicit step by walking the network (see the module docstring)."""
+
+    reads_data = True  # its Jacobian links are evaluated from the data at q
+
+    def __init__(self, network: Network) -> None:
+        self.net = network
+        self.sum_of = {n.unit.name: n for n in network.sum_nodes}
+        self.assign_of = {n.unit.name: n for n in network.assignment_nodes}
+
+    # -- the walks -------------------------------------------------------------------------------
+    def _blocks(self, plan: Plan, hard: Hard) -> list[tuple[str | None, dict[str, np.ndarray]]]:
+        """Per group of 3 task rows (and per hard row): its effector and the J of each of its links."""
+        net, model, data = self.net, plan.model, plan.data
+        blocks = []
+        for task in plan.tasks:
+            rows = slice(3, 6) if task.angular else slice(0, 3)
+            links = {link.joints.name: task.weight * link.jacobian(model, data, rows=rows)
+                     for link in net.links if link.effector.name == task.effector}
+            blocks.append((task.effector, links))
+        if hard is not None:  # a contact row is not an effector unit: it loads every joint unit directly
+            for row in hard[0]:
+                blocks.append((None, {u: row[None, unit.indices] for u, unit in net.joint_units.items()}))
+        return blocks
+
+    def _torque(self, blocks: list, force: np.ndarray) -> dict[str, np.ndarray]:
+        """Force nodes -> J^T links -> sum nodes: the torque on every joint unit (N m)."""
+        by_unit: dict[str, dict[str, np.ndarray]] = {u: {} for u in self.net.joint_units}
+        direct = {u: np.zeros(unit.dim) for u, unit in self.net.joint_units.items()}
+        i = 0
+        for effector, links in blocks:
+            n = next(iter(links.values())).shape[0]
+            f = force[i : i + n]
+            i += n
+            for u, jac in links.items():
+                if effector is None:
+                    direct[u] += jac.T @ f
+                else:
+                    by_unit[u][effector] = by_unit[u].get(effector, 0.0) + jac.T @ f
+        out = {}
+        for u, contribs in by_unit.items():
+            node = self.sum_of.get(u)
+            total = node.combine(contribs) if node is not None else sum(contribs.values(), np.zeros(len(direct[u])))
+            out[u] = total + direct[u]
+        return out
+
+    def _motion(self, torque: dict[str, np.ndarray], av: np.ndarray) -> dict[str, np.ndarray]:
+        """Joint units' admittance links: torque -> joint motion (rad)."""
+        return {u: av[self.net.joint_units[u].indices] * tau for u, tau in torque.items()}
+
+    def _displacement(self, blocks: list, motion: dict[str, np.ndarray]) -> np.ndarray:
+        """Assignment nodes -> J links -> displacement nodes: each row's motion (m)."""
+        views: dict[str | None, dict[str, np.ndarray]] = {}
+        for u, dq in motion.items():
+            node = self.assign_of.get(u)
+            if node is not None:
+                for e, view in node.assign(dq).items():
+                    views.setdefault(e, {})[u] = view
+            else:
+                for e in self.net.chains:
+                    if u in self.net.chains[e]:
+                        views.setdefault(e, {})[u] = dq
+        out = []
+        for effector, links in blocks:
+            mine = views.get(effector, {}) if effector is not None else motion
+            n = next(iter(links.values())).shape[0]
+            out.append(sum((jac @ mine[u] for u, jac in links.items() if u in mine), np.zeros(n)))
+        return np.concatenate(out)
+
+    def _joint_vector(self, motion: dict[str, np.ndarray], nq: int) -> np.ndarray:
+        dq = np.zeros(nq)
+        for u, m in motion.items():
+            dq[self.net.joint_units[u].indices] = m
+        return dq
+
+    def _per_unit(self, vector: np.ndarray) -> dict[str, np.ndarray]:
+        return {u: vector[unit.indices].copy() for u, unit in self.net.joint_units.items()}
+
+    # -- the solver protocol ----------------------------------------------------------------------
+    def _solve(self, plan: Plan, av: np.ndarray, c1: float, c2: float, err: np.ndarray, shift: np.ndarray,
+               hard: Hard) -> tuple[np.ndarray, np.ndarray]:
+        """One linear solve of the implicit step: dq = A J^T (G F) + shift, and G F."""
+        from pmp_schema.network.engine.step import CONTACT_DAMPING
+
+        blocks = self._blocks(plan, hard)
+        r = plan.rows + (0 if hard is None else len(hard[1]))
+        compliance = np.empty((r, r))
+        for i in range(r):  # one walk per unit force: the compliance J A J^T, column by column
+            unit_force = np.zeros(r)
+            unit_force[i] = 1.0
+            compliance[:, i] = self._displacement(blocks, self._motion(self._torque(blocks, unit_force), av))
+        t = plan.rows
+        compliance[:t, :t] *= c1
+        compliance[np.arange(t), np.arange(t)] += c2
+        compliance[np.arange(t, r), np.arange(t, r)] += CONTACT_DAMPING
+        rhs = err if hard is None else np.concatenate([err, hard[1]])
+        rhs = rhs - self._displacement(blocks, self._per_unit(shift))
+        force_g = np.linalg.solve(compliance, rhs)
+        dq = self._joint_vector(self._motion(self._torque(blocks, force_g), av), plan.model.nq) + shift
+        return dq, force_g
+
+    def step(self, plan: Plan, pose: Pose, q: np.ndarray, err: np.ndarray, h: float, tau: np.ndarray, c1: float,
+             c2: float, hard: Hard, *, passes: int, stops: bool) -> tuple[np.ndarray, np.ndarray]:
+        """See :class:`pmp_schema.network.engine.step.Solver`: the joint range stops in plain Python."""
+        av = plan.a.copy()
+        shift = self._joint_vector(self._motion(self._per_unit(h * (plan.lin_b - plan.lin_k * q + tau)), av),
+                                   plan.model.nq)
+        dq, force_g = self._solve(plan, av, c1, c2, err, shift, hard)
+        new = q + dq
+        if not stops:
+            return new, force_g
+        for _ in range(passes):
+            out = (av > 0) & ((new < plan.lower) | (new > plan.upper))
+            if not out.any():
+                return new, force_g
+            shift[out] = np.clip(new[out], plan.lower[out], plan.upper[out]) - q[out]  # stopped at the limit
+            av[out] = 0.0
+            if not (av > 0).any():
+                return q + shift, force_g
+            dq, force_g = self._solve(plan, av, c1, c2, err, shift, hard)
+            new = q + dq
+        return np.clip(new, plan.lower, plan.upper), force_g
+
+    def torques(self, plan: Plan, jacs: np.ndarray, forces: np.ndarray, intrinsic: np.ndarray) -> np.ndarray:
+        """Every sample's joint force nodes, walked down the links from the effector forces (N m)."""
+        out = intrinsic.copy()
+        for n in range(len(jacs)):
+            blocks = []
+            for i, task in enumerate(plan.tasks):
+                rows = jacs[n][3 * i : 3 * i + 3]
+                blocks.append((task.effector, {link.joints.name: rows[:, link.joints.indices]
+                                               for link in self.net.links if link.effector.name == task.effector}))
+            for u, tau in self._torque(blocks, forces[n]).items():
+                out[n, self.net.joint_units[u].indices] += tau
+        return out

@@ -1,0 +1,102 @@
+"""The samples of a relaxation, and the rollout built from them (the four trajectories and a verdict)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pmp_schema.network.engine import kernels
+from pmp_schema.network.engine.plan import Plan, Pose
+from pmp_schema.network.rollout import Rollout
+from pmp_schema.network.settings import RelaxationSettings
+
+
+@dataclass
+class Samples:
+    """The displacement and force nodes recorded at each sample of a relaxation.
+
+    ``tau_extra[n]`` is the torque of the fields that are not linear in q (N m);
+    ``force[n]`` is the implicit step's force at the end of interval n - 1 (N), the force that moved
+    the joints; the first and last samples get K (x_T - x) when the rollout is built.
+    """
+
+    t: list[float]
+    q: list[np.ndarray]
+    pose: list[Pose]
+    force: list[np.ndarray | None]
+    tau_extra: list[np.ndarray]
+
+    def append(self, t: float, q: np.ndarray, pose: Pose, force: np.ndarray, tau_extra: np.ndarray) -> None:
+        """One more sample."""
+        self.t.append(t)
+        self.q.append(q)
+        self.pose.append(pose)
+        self.force.append(force)
+        self.tau_extra.append(tau_extra)
+
+
+def elastic_force(plan: Plan, pose: Pose, err: np.ndarray, st: RelaxationSettings) -> np.ndarray:
+    """The effector force nodes F = K (x_T - x) (N; weighted for angular rows)."""
+    stiff = st.stiffness
+    if not stiff.normalised:
+        return stiff.k * err
+    return kernels.elastic_force(pose.jac, plan.a, err, stiff.k, stiff.mu)
+
+
+def build_rollout(plan: Plan, solver: object, s: Samples, st: RelaxationSettings) -> Rollout:
+    """The rollout of the samples; the work units' nodes hold its final values afterwards."""
+    times = np.array(s.t)
+    n_s = len(times)
+    qs = np.array(s.q)
+    xs = np.array([p.x for p in s.pose])
+    jacs = np.array([p.jac for p in s.pose])
+    taus_i = plan.lin_b - plan.lin_k * qs
+    if plan.torques:
+        taus_i += np.array(s.tau_extra)
+    forces = np.empty((n_s, plan.rows))
+    for n in range(1, n_s - 1):
+        forces[n] = s.force[n]
+    err_end = plan.error(float(times[-1]), s.pose[-1])
+    forces[0] = elastic_force(plan, s.pose[0], plan.error(0.0, s.pose[0]), st)
+    forces[-1] = elastic_force(plan, s.pose[-1], err_end, st)
+    taus = solver.torques(plan, jacs, forces, taus_i)
+
+    x, force, target, error, angle, moment = {}, {}, {}, {}, {}, {}
+    residuals = plan.residuals(err_end, st.tolerance)
+    for i, (task, value, _) in enumerate(residuals):
+        rows = slice(3 * i, 3 * i + 3)
+        if task.angular:
+            angle[task.effector] = value
+            moment[task.effector] = forces[:, rows] * task.weight
+            continue
+        x[task.effector] = xs[:, rows]
+        force[task.effector] = forces[:, rows]
+        if task.target is None:
+            target[task.effector] = np.array([plan.attractor(task, t, p) for t, p in zip(s.t, xs[:, rows],
+                                                                                        strict=True)])
+        else:
+            target[task.effector] = np.empty((n_s, 3))
+            target[task.effector][:] = task.target
+        error[task.effector] = value
+    reached = all(v < tol for _, v, tol in residuals)
+    rollout = Rollout(
+        t=times, q=qs, x=x, tau=taus, tau_intrinsic=taus_i, force=force, target=target, error=error,
+        reached=bool(reached), q_final=qs[-1].copy(), joint_names=plan.network.joint_names, tolerance=st.tolerance,
+        angle_error=angle, moment=moment, gate=st.gate(float(times[-1])).values(times),
+    )
+    _record(plan, rollout)
+    return rollout
+
+
+def _record(plan: Plan, r: Rollout) -> None:
+    """The work units' displacement and force nodes take the rollout's final values (views of it)."""
+    net = plan.network
+    for name, unit in net.effector_units.items():
+        unit.displacement, unit.force = r.x[name][-1], r.force[name][-1]
+    tau = r.tau[-1]
+    for unit in net.joint_units.values():
+        unit.displacement, unit.force = r.q_final[unit.indices], tau[unit.indices]
+
+
+__all__ = ["Samples", "build_rollout", "elastic_force"]

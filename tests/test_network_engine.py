@@ -1,0 +1,243 @@
+"""The relaxation engine: compiled plan against the graph-walking reference, step control, gate, retries."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import pmp_schema as pmp
+from pmp_schema.errors import InvalidParameterError, InvalidTargetError
+from pmp_schema.network import (
+    JointRange,
+    Obstacle,
+    PointAttractor,
+    Posture,
+    RelaxationSettings,
+    TimeBaseGenerator,
+    relax,
+)
+from pmp_schema.network.engine.engine import _integrate as integrate
+from pmp_schema.network.engine.plan import Plan
+from pmp_schema.network.engine.reference import GraphSolver
+from pmp_schema.network.engine.sampling import build_rollout
+from pmp_schema.network.engine.step import CompiledSolver
+from pmp_schema.schema import COVERT, OVERT, RETRIES
+
+ROBOTS = {
+    "icub": (lambda: pmp.robots.icub(), ["r_hand", "l_hand"]),
+    "talos": (lambda: pmp.robots.example_robot("talos"), ["gripper_left_base_link", "gripper_right_base_link"]),
+    "panda": (lambda: pmp.robots.example_robot("panda"), ["panda_hand_tcp"]),
+}
+
+
+@pytest.fixture(scope="module")
+def schemas():
+    out = {}
+    for name, (make, effectors) in ROBOTS.items():
+        body = make()
+        out[name] = (body, pmp.BodySchema(body, effectors=effectors))
+    return out
+
+
+def _hard_case(body, schema, rng):
+    """A start next to the joint limits, a far target, and a sphere on the straight path."""
+    q0 = body.random_configuration(rng)
+    q0 = np.where(rng.random(len(q0)) < 0.5, body.lower + 0.02 * (body.upper - body.lower), q0)
+    start = schema.forward(q0)
+    target = schema.forward(body.random_configuration(rng))
+    e = schema.effectors[0]
+    centre = 0.5 * (start[e] + target[e])
+    return q0, target, Obstacle.sphere(centre, 0.03)
+
+
+class _Shadow:
+    """Takes every step with both solvers from the same state and records how far they differ."""
+
+    reads_data = True
+
+    def __init__(self, network) -> None:
+        self.compiled, self.reference = CompiledSolver(), GraphSolver(network)
+        self.steps, self.worst_q, self.worst_force = 0, 0.0, 0.0
+
+    def step(self, *args, **kwargs):
+        new, force_g = self.compiled.step(*args, **kwargs)
+        new_r, force_r = self.reference.step(*args, **kwargs)
+        self.steps += 1
+        self.worst_q = max(self.worst_q, float(np.max(np.abs(new - new_r))))
+        self._force(force_g, force_r)
+        return new, force_g
+
+    def _force(self, f, ref) -> None:
+        scale = max(1.0, float(np.max(np.abs(ref))))
+        self.worst_force = max(self.worst_force, float(np.max(np.abs(f - ref))) / scale)
+
+    def torques(self, *args):
+        out, ref = self.compiled.torques(*args), self.reference.torques(*args)
+        self._force(out, ref)
+        return out
+
+
+@pytest.mark.parametrize("robot", list(ROBOTS))
+@settings(max_examples=4, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_every_step_of_the_engine_equals_the_graph_walk(schemas, robot: str, seed: int) -> None:
+    """From the same state, the compiled step and the plain-Python graph walk agree to 1e-9 rad."""
+    body, schema = schemas[robot]
+    q0, target, sphere = _hard_case(body, schema, np.random.default_rng(seed))
+    net = schema.network
+    goals = [PointAttractor(e, p) for e, p in target.items()]
+    fields = [sphere, JointRange(), Posture(q0, stiffness=0.5)]
+    for st_ in (COVERT, OVERT):
+        shadow = _Shadow(net)
+        plan = Plan(net, [*goals, *fields], q0)
+        build_rollout(plan, shadow, integrate(plan, shadow, q0.copy(), 1.0, st_), st_)
+        assert shadow.steps >= st_.steps
+        assert shadow.worst_q < 1e-9 and shadow.worst_force < 1e-9  # rad; N or N m relative to the largest
+
+
+@pytest.mark.parametrize("robot", ["icub", "panda"])
+@settings(max_examples=10, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_engine_equals_the_graph_walk_at_every_sample(schemas, robot: str, seed: int) -> None:
+    """Whole covert rollouts, joint limits and an obstacle active: the two engines agree at every sample.
+
+    Over the 100 steps of an overt movement that slides along the sphere with joints on their limits,
+    the round-off of the two summation orders grows to about 1e-6 rad (the path is that sensitive);
+    the step itself is compared from the same state at every sample above.
+    """
+    body, schema = schemas[robot]
+    rng = np.random.default_rng(seed)
+    q0 = body.random_configuration(rng)
+    target = schema.forward(body.random_configuration(rng))
+    e = schema.effectors[0]
+    sphere = Obstacle.sphere(0.5 * (schema.forward(q0)[e] + target[e]), 0.03)
+    fast = schema.reach(target, q0=q0, fields=[sphere])
+    slow = schema.reach(target, q0=q0, fields=[sphere], engine="reference")
+    np.testing.assert_allclose(fast.t, slow.t, atol=1e-12)
+    np.testing.assert_allclose(fast.q, slow.q, atol=1e-9)
+    np.testing.assert_allclose(fast.tau, slow.tau, atol=1e-7)
+    for eff in schema.effectors:
+        np.testing.assert_allclose(fast.x[eff], slow.x[eff], atol=1e-9)
+        np.testing.assert_allclose(fast.force[eff], slow.force[eff], atol=1e-7)
+    assert fast.reached == slow.reached and fast.attempts == slow.attempts
+
+
+def test_the_comparison_covers_joint_stops_and_contacts(schemas) -> None:
+    """The hard cases above do press joints on their limits and bring effectors onto the sphere."""
+    body, schema = schemas["icub"]
+    rng = np.random.default_rng(0)
+    at_limit = touching = 0
+    for _ in range(12):
+        q0, target, sphere = _hard_case(body, schema, rng)
+        r = schema.reach(target, q0=q0, fields=[sphere])
+        moved = np.abs(r.q - r.q[0]).max(axis=0) > 1e-6
+        at_limit += bool(np.any(moved & np.any((r.q <= body.lower + 1e-9) | (r.q >= body.upper - 1e-9), axis=0)))
+        d = min(sphere.clearance(p)[0] for e in schema.effectors for p in r.x[e])
+        touching += d < 1e-3
+    assert at_limit >= 3 and touching >= 3
+
+
+def test_follow_through_the_graph_walk_too(schemas) -> None:
+    body, schema = schemas["panda"]
+    start = schema.forward(body.neutral())["panda_hand_tcp"]
+    path = np.array([start, start + [0.05, -0.05, 0.0], start + [0.1, 0.0, -0.05]])
+    st_ = RelaxationSettings(steps=30, tracking_rate=100.0)
+    fast = schema.follow({"panda_hand_tcp": path}, duration=0.5, settings=st_)
+    slow = schema.follow({"panda_hand_tcp": path}, duration=0.5, settings=st_, engine="reference")
+    np.testing.assert_allclose(fast.q, slow.q, atol=1e-9)
+    np.testing.assert_allclose(fast.target["panda_hand_tcp"], slow.target["panda_hand_tcp"])
+
+
+def test_work_units_hold_the_final_values(schemas) -> None:
+    body, schema = schemas["icub"]
+    r = schema.reach({"r_hand": [-0.3, 0.12, -0.02], "l_hand": [-0.28, -0.16, 0.05]})
+    net = schema.network
+    for e, unit in net.effector_units.items():
+        np.testing.assert_array_equal(unit.displacement, r.x[e][-1])
+        np.testing.assert_array_equal(unit.force, r.force[e][-1])
+    for unit in net.joint_units.values():
+        np.testing.assert_array_equal(unit.displacement, r.q_final[unit.indices])
+        np.testing.assert_array_equal(unit.force, r.tau[-1, unit.indices])
+
+
+def test_gate_is_recorded_and_the_tracking_rate_honoured(schemas) -> None:
+    body, schema = schemas["icub"]
+    target = {"r_hand": [-0.3, 0.12, -0.02], "l_hand": [-0.28, -0.16, 0.05]}
+    tbg = schema.reach(target, settings=RelaxationSettings(steps=10))
+    np.testing.assert_allclose(tbg.gate[:-1], TimeBaseGenerator(1.0).gamma(tbg.t[:-1]))
+    assert tbg.gate[-1] == np.inf
+    slow = schema.reach(target, settings=RelaxationSettings(steps=10, tracking_rate=2.0, terminal_iterations=0),
+                        retries=0)
+    np.testing.assert_allclose(slow.gate, 2.0)
+    # a constant gate of 2/s over 1 s leaves about 1/(1 + 0.2)^10 = 16 % of the way: far from the target
+    assert slow.residual > 0.01 and tbg.residual < 1e-3
+
+
+def test_retries_keep_the_callers_settings_and_say_what_they_changed(schemas) -> None:
+    caller = RelaxationSettings(steps=3, alpha=1.5, tolerance=2e-3, nonlinearity=0.3, limit_passes=2)
+    for retry in RETRIES:
+        changed = retry.settings(caller)
+        assert (changed.alpha, changed.tolerance, changed.nonlinearity, changed.limit_passes) == (1.5, 2e-3, 0.3, 2)
+        assert changed.steps >= retry.steps
+    body, schema = schemas["icub"]
+    rng = np.random.default_rng(5)
+    retried = 0
+    for _ in range(40):
+        target = schema.forward(body.random_configuration(rng))
+        r = schema.reach(target, settings=caller)
+        np.testing.assert_allclose(r.gate[:-1], TimeBaseGenerator(1.0, 1.5).gamma(r.t[:-1]))
+        if r.attempts > 1 and r.changed:
+            retried += 1
+            assert r.changed[0] in {x.what for x in RETRIES}
+    assert retried > 0  # alpha = 1.5 leaves a third of the way: every reach needs its retries
+
+
+def test_step_control_adds_samples_only_where_the_flow_is_curved(schemas) -> None:
+    body, _ = schemas["icub"]
+    schema = pmp.BodySchema(body, effectors=["r_hand"])
+    start = schema.forward(body.neutral())["r_hand"]
+    easy = schema.reach({"r_hand": start + np.array([-0.01, 0.005, 0.0])})
+    assert len(easy.t) == 4  # the planned TBG grid, nothing added
+    rng = np.random.default_rng(3)
+    grown = 0
+    for _ in range(30):
+        target = schema.forward(body.random_configuration(rng, joints=body.group_joints(["waist", "right_arm"])))
+        r = schema.reach(target)
+        assert np.all(np.diff(r.t) > 0) and r.t[-1] == pytest.approx(1.0)
+        grown += len(r.t) > 4
+    assert grown > 0
+
+
+def test_step_control_acts_on_moving_attractors_too(schemas) -> None:
+    body, _ = schemas["icub"]
+    schema = pmp.BodySchema(body, effectors=["r_hand"])
+    start = schema.forward(body.neutral())["r_hand"]
+
+    def circle(t: float) -> np.ndarray:
+        return start + 0.08 * np.array([np.cos(4 * t) - 1, np.sin(4 * t), 0.0])
+
+    plain = schema.follow({"r_hand": circle}, duration=1.0, settings=RelaxationSettings(steps=10, tracking_rate=50))
+    ctrl = schema.follow({"r_hand": circle}, duration=1.0,
+                         settings=RelaxationSettings(steps=10, tracking_rate=50, nonlinearity=0.05))
+    assert len(ctrl.t) > len(plain.t) == 11
+
+
+def test_goals_must_pull_every_effector_once(schemas) -> None:
+    body, schema = schemas["icub"]
+    net = schema.network_for(["r_hand", "l_hand"])
+    with pytest.raises(InvalidTargetError, match="l_hand"):
+        relax(net, [PointAttractor("r_hand", [-0.3, 0.1, 0.0])], body.neutral())
+    with pytest.raises(InvalidParameterError, match="engine"):
+        schema.reach({"r_hand": [-0.3, 0.1, 0.0], "l_hand": [-0.3, -0.1, 0.0]}, engine="fast")
+
+
+def test_deep_step_control_never_takes_an_empty_interval(schemas) -> None:
+    body, schema = schemas["icub"]
+    net = schema.network_for(["r_hand", "l_hand"])
+    st_ = RelaxationSettings(steps=10, nonlinearity=0.05, max_splits=200)
+    rng = np.random.default_rng(7)
+    for _ in range(10):
+        target = schema.forward(body.random_configuration(rng))
+        r = relax(net, [PointAttractor(e, p) for e, p in target.items()], body.neutral(),
+                  fields=[Posture(None, stiffness=0.2)], settings=st_)
+        assert np.all(np.diff(r.t) >= 0.5e-4) and np.all(np.isfinite(r.q)) and r.t[-1] == pytest.approx(1.0)
