@@ -26,18 +26,19 @@ from pmp_schema.network.settings import RelaxationSettings
 from pmp_schema.robots.body import Body
 from pmp_schema.robots.tools import Tool, attach
 
-PAPER_STIFFNESS = 10.0  # N/m
+PAPER_STIFFNESS = 30.0  # N/m: the hand's speed peaks near 0.3 T, as the constant spring of Eq. 3 does
 #: Covert (fast, for feasibility and reasoning) and overt (faithful bell-shaped movement) settings.
 COVERT = RelaxationSettings(steps=3, nonlinearity=0.5)
 OVERT = RelaxationSettings(steps=100, fade_intrinsic=True)
-#: The paper's Eq. 3 literally: a constant isotropic stiffness (N/m), the TBG gate, 1 ms steps that
+#: The paper's Eq. 3 literally: a constant isotropic stiffness (N/m), the TBG gate, 0.5 ms steps that
 #: are halved where the gate grows fast (the flow, not the step, decides the path), and at t = T the
 #: equilibrium that the diverging gate drives the flow to (the terminal hold).
-PAPER = RelaxationSettings(steps=1000, stiffness=Stiffness(k=PAPER_STIFFNESS, normalised=False),
+PAPER = RelaxationSettings(steps=2000, stiffness=Stiffness(k=PAPER_STIFFNESS, normalised=False),
                            gate_integral=True, max_gain=0.05, max_splits=5000)
 _MODES = {"covert": COVERT, "overt": OVERT, "paper": PAPER}
-#: The joint range of paper mode: a smooth barrier torque only, as in the DARWIN code.
-PAPER_RANGE = JointRange(margin=0.1, stiffness=20.0, hard=False)
+#: The joint range of paper mode: a barrier torque within 0.1 rad of the limits, as in the DARWIN code
+#: (the stops at the limits stay as a guard; the barrier keeps the joints off them).
+PAPER_RANGE = JointRange(margin=0.1, stiffness=20.0)
 
 
 @dataclass(frozen=True)
@@ -228,7 +229,7 @@ class BodySchema:
             mode: "covert" (default): a few TBG steps, fast, for feasibility and reasoning; "overt":
                 100 samples of the straight, bell-shaped minimum-jerk movement (normalised stiffness),
                 for execution and pictures; "paper": the paper's Eq. 3 literally, a constant isotropic
-                stiffness of ``PAPER_STIFFNESS`` N/m, 1000 TBG steps, the joint range as a smooth barrier
+                stiffness of ``PAPER_STIFFNESS`` N/m, 2000 TBG steps, the joint range as a barrier torque
                 and no posture pull (curved paths, an early speed peak; checked against an ODE solver).
             settings: integration settings, overriding the mode's.
             retries: how many fallback relaxations (at most 3, :data:`RETRIES`) to run when a target is

@@ -47,7 +47,7 @@ def _hard_case(body, schema, rng):
     target = schema.forward(body.random_configuration(rng))
     e = schema.effectors[0]
     centre = 0.5 * (start[e] + target[e])
-    return q0, target, Obstacle.sphere(centre, 0.03)
+    return q0, target, Obstacle.sphere(centre, 0.05, stiffness=0.0)  # contacts only: the hand slides on it
 
 
 class _Shadow:
@@ -86,7 +86,8 @@ def test_every_step_of_the_engine_equals_the_graph_walk(schemas, robot: str, see
     q0, target, sphere = _hard_case(body, schema, np.random.default_rng(seed))
     net = schema.network
     goals = [PointAttractor(e, p) for e, p in target.items()]
-    fields = [sphere, JointRange(), Posture(q0, stiffness=0.5)]
+    repelling = Obstacle.sphere(sphere.centre + 0.06, 0.02)  # a repulsive field near the path too
+    fields = [sphere, repelling, JointRange(), Posture(q0, stiffness=0.5)]
     for st_ in (COVERT, OVERT):
         shadow = _Shadow(net)
         plan = Plan(net, [*goals, *fields], q0)
@@ -95,15 +96,17 @@ def test_every_step_of_the_engine_equals_the_graph_walk(schemas, robot: str, see
         assert shadow.worst_q < 1e-9 and shadow.worst_force < 1e-9  # rad; N or N m relative to the largest
 
 
-@pytest.mark.parametrize("robot", ["icub", "panda"])
-@settings(max_examples=10, deadline=None)
+@pytest.mark.parametrize("robot", list(ROBOTS))
+@settings(max_examples=8, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1))
 def test_engine_equals_the_graph_walk_at_every_sample(schemas, robot: str, seed: int) -> None:
-    """Whole covert rollouts, joint limits and an obstacle active: the two engines agree at every sample.
+    """Whole covert rollouts from random starts: the two engines agree at every sample.
 
-    Over the 100 steps of an overt movement that slides along the sphere with joints on their limits,
-    the round-off of the two summation orders grows to about 1e-6 rad (the path is that sensitive);
-    the step itself is compared from the same state at every sample above.
+    With joints on their limits, to 1e-9; with an obstacle's contacts too, to 1e-6: a contact row
+    outweighs the task rows by 1e6 (CONTACT_DAMPING), which multiplies the round-off of the two
+    summation orders as much. Over the 100 steps of an overt movement that slides along a sphere the
+    path itself is that sensitive; there the step is compared from the same state at every sample
+    (above), to 1e-9.
     """
     body, schema = schemas[robot]
     rng = np.random.default_rng(seed)
@@ -111,30 +114,43 @@ def test_engine_equals_the_graph_walk_at_every_sample(schemas, robot: str, seed:
     target = schema.forward(body.random_configuration(rng))
     e = schema.effectors[0]
     sphere = Obstacle.sphere(0.5 * (schema.forward(q0)[e] + target[e]), 0.03)
-    fast = schema.reach(target, q0=q0, fields=[sphere])
-    slow = schema.reach(target, q0=q0, fields=[sphere], engine="reference")
-    np.testing.assert_allclose(fast.t, slow.t, atol=1e-12)
-    np.testing.assert_allclose(fast.q, slow.q, atol=1e-9)
-    np.testing.assert_allclose(fast.tau, slow.tau, atol=1e-7)
-    for eff in schema.effectors:
-        np.testing.assert_allclose(fast.x[eff], slow.x[eff], atol=1e-9)
-        np.testing.assert_allclose(fast.force[eff], slow.force[eff], atol=1e-7)
-    assert fast.reached == slow.reached and fast.attempts == slow.attempts
+    for fields, tol in (((), 1e-9), ((sphere,), 1e-6)):
+        fast = schema.reach(target, q0=q0, fields=fields)
+        slow = schema.reach(target, q0=q0, fields=fields, engine="reference")
+        np.testing.assert_allclose(fast.t, slow.t, atol=1e-12)
+        np.testing.assert_allclose(fast.q, slow.q, rtol=0, atol=tol)
+        np.testing.assert_allclose(fast.tau, slow.tau, rtol=1e-7, atol=1e3 * tol)
+        for eff in schema.effectors:
+            np.testing.assert_allclose(fast.x[eff], slow.x[eff], rtol=0, atol=tol)
+            np.testing.assert_allclose(fast.force[eff], slow.force[eff], rtol=1e-7, atol=1e3 * tol)
+        assert fast.reached == slow.reached and fast.attempts == slow.attempts
 
 
-def test_the_comparison_covers_joint_stops_and_contacts(schemas) -> None:
-    """The hard cases above do press joints on their limits and bring effectors onto the sphere."""
+def test_the_comparison_covers_joint_stops_and_contacts(schemas, monkeypatch) -> None:
+    """The hard cases above do press joints on their limits and put contact rows into the steps."""
     body, schema = schemas["icub"]
+    contacts = []
+    original = Plan.hard_rows
+
+    def counted(self, q, dq):
+        rows = original(self, q, dq)
+        contacts.append(rows is not None)
+        return rows
+
+    monkeypatch.setattr(Plan, "hard_rows", counted)
     rng = np.random.default_rng(0)
-    at_limit = touching = 0
+    at_limit = with_contact = 0
     for _ in range(12):
         q0, target, sphere = _hard_case(body, schema, rng)
+        contacts.clear()
         r = schema.reach(target, q0=q0, fields=[sphere])
         moved = np.abs(r.q - r.q[0]).max(axis=0) > 1e-6
         at_limit += bool(np.any(moved & np.any((r.q <= body.lower + 1e-9) | (r.q >= body.upper - 1e-9), axis=0)))
-        d = min(sphere.clearance(p)[0] for e in schema.effectors for p in r.x[e])
-        touching += d < 1e-3
-    assert at_limit >= 3 and touching >= 3
+        with_contact += any(contacts)
+        clearance = min(sphere.clearance(p)[0] for e in schema.effectors for p in r.x[e][1:])
+        start = min(sphere.clearance(p)[0] for p in r.x[schema.effectors[0]][:1])
+        assert clearance > min(start, 0.0) - 1e-6  # no sample ends deeper inside than the start was
+    assert at_limit >= 3 and with_contact >= 3
 
 
 def test_follow_through_the_graph_walk_too(schemas) -> None:

@@ -21,7 +21,7 @@ from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.assembly import Network
 from pmp_schema.network.contributions.base import Contribution
 from pmp_schema.network.engine import kernels
-from pmp_schema.network.engine.plan import Plan
+from pmp_schema.network.engine.plan import Plan, Pose
 from pmp_schema.network.engine.reference import GraphSolver
 from pmp_schema.network.engine.sampling import Samples, build_rollout
 from pmp_schema.network.engine.step import GN_DAMPING, CompiledSolver, Solver, coefficients, step
@@ -29,6 +29,7 @@ from pmp_schema.network.rollout import Rollout
 from pmp_schema.network.settings import RelaxationSettings
 
 _COMPILED = CompiledSolver()
+CONTACT_TOLERANCE = 1e-6  # m: a step that ends deeper inside a contact than this is halved
 ENGINES = ("default", "reference")
 
 
@@ -96,14 +97,15 @@ def _integrate(plan: Plan, solver: Solver, q: np.ndarray, duration: float, st: R
             if ratio > 1.0:
                 new = q + (new - q) / ratio
         pose_new = plan.pose(new)
-        if check and splittable:
-            miss2, pred2 = kernels.misprediction(err, plan.error(t_next, pose_new), pose.jac, new - q)
-            if miss2 > nl2 * pred2 + 1e-8:
-                t_next = 0.5 * (t + t_next)  # too curved for one step: take half the interval
-                splits += 1
-                if restore:  # the fields read the data at q again
-                    plan.pose(q)
-                continue
+        if splittable and ((check and _curved(plan, err, pose, pose_new, new - q, t_next, nl2))
+                           or _breaks_contact(plan, new)):
+            t_next = 0.5 * (t + t_next)  # too curved for one step, or through a contact: half the interval
+            splits += 1
+            if restore:  # the fields read the data at q again
+                plan.pose(q)
+            continue
+        if _breaks_contact(plan, new):  # no more halving: press the points back onto their surfaces
+            new, pose_new = _onto_contacts(plan, solver, new, pose_new, t_next, st)
         q, pose, t = new, pose_new, t_next
         out.append(t, q, pose, force_g[: plan.rows] / gain, plan.nonlinear(q, t))
         if t >= duration:
@@ -114,6 +116,33 @@ def _integrate(plan: Plan, solver: Solver, q: np.ndarray, duration: float, st: R
     if plan.speed is None:
         _hold(plan, solver, out, duration, st)
     return out
+
+
+def _curved(plan: Plan, err: np.ndarray, pose: Pose, pose_new: Pose, dq: np.ndarray, t: float, nl2: float) -> bool:
+    """The step's outcome misses its own linear prediction by more than the nonlinearity allows."""
+    miss2, pred2 = kernels.misprediction(err, plan.error(t, pose_new), pose.jac, dq)
+    return miss2 > nl2 * pred2 + 1e-8
+
+
+def _breaks_contact(plan: Plan, q: np.ndarray) -> bool:
+    """A guarded point ended more than 1 um inside what it must keep out of (contacts are linear predictions)."""
+    if not plan.contacts:
+        return False
+    rows = plan.hard_rows(q, plan.zero)
+    return rows is not None and float(np.max(rows[1])) > CONTACT_TOLERANCE
+
+
+def _onto_contacts(plan: Plan, solver: Solver, q: np.ndarray, pose: Pose, t: float,
+                   st: RelaxationSettings) -> tuple[np.ndarray, Pose]:
+    """Gauss-Newton steps whose contact rows move the guarded points back onto their surfaces."""
+    for _ in range(3):
+        hard = plan.hard_rows(q, plan.zero)
+        if hard is None or float(np.max(hard[1])) <= CONTACT_TOLERANCE:
+            break
+        q, _ = solver.step(plan, pose, q, plan.error(t, pose), 0.0, plan.zero, 1.0, GN_DAMPING, hard,
+                           passes=st.limit_passes, stops=plan.stops)
+        pose = plan.pose(q)
+    return q, pose
 
 
 def _hold(plan: Plan, solver: Solver, out: Samples, duration: float, st: RelaxationSettings) -> None:
@@ -129,6 +158,8 @@ def _hold(plan: Plan, solver: Solver, out: Samples, duration: float, st: Relaxat
             break
         q, _ = step(plan, solver, q, pose, err, 0.0, plan.zero, 1.0, GN_DAMPING, passes=st.limit_passes)
         pose, moved = plan.pose(q), True
+        if _breaks_contact(plan, q):
+            q, pose = _onto_contacts(plan, solver, q, pose, duration, st)
     if moved:
         out.q[-1], out.pose[-1], out.tau_extra[-1] = q, pose, plan.nonlinear(q, duration)
 

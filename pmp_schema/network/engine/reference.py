@@ -113,7 +113,7 @@ class GraphSolver:
         t = plan.rows
         compliance[:t, :t] *= c1
         compliance[np.arange(t), np.arange(t)] += c2
-        compliance[np.arange(t, r), np.arange(t, r)] += CONTACT_DAMPING
+        compliance[np.arange(t, r), np.arange(t, r)] += CONTACT_DAMPING * c2
         rhs = err if hard is None else np.concatenate([err, hard[1]])
         rhs = rhs - self._displacement(blocks, self._per_unit(shift))
         force_g = np.linalg.solve(compliance, rhs)

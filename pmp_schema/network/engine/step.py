@@ -23,8 +23,9 @@ from pmp_schema.network.engine.plan import Plan, Pose
 from pmp_schema.network.links import Stiffness
 
 GN_DAMPING = 1e-6  # m^2 per unit admittance: keeps a Gauss-Newton step well posed at singularities
-#: m^2 per unit admittance on contact rows: a contact that duplicates a task direction (an effector
-#: pulled into the obstacle it rests on) stays well posed; it admits about 1e-6 of the contact's defect.
+#: Damping of contact rows relative to the task rows' c2: a contact that duplicates a task direction
+#: (an effector pulled into the plane it rests on) wins over the pull by this ratio, and the system
+#: stays well posed (its Schur complement is of the order of c2).
 CONTACT_DAMPING = 1e-6
 
 Hard = tuple[np.ndarray, np.ndarray] | None
@@ -72,7 +73,7 @@ class CompiledSolver:
              c2: float, hard: Hard, *, passes: int, stops: bool) -> tuple[np.ndarray, np.ndarray]:
         """See :class:`Solver`."""
         jac, e = (pose.jac, err) if hard is None else (np.vstack([pose.jac, hard[0]]), np.concatenate([err, hard[1]]))
-        damping = CONTACT_DAMPING
+        damping = CONTACT_DAMPING * c2
         for _ in range(4):
             new, force_g, ok = kernels.limited_step(jac, plan.a, c1, c2, plan.rows, e, h, plan.lin_b, plan.lin_k, tau,
                                                     q, plan.lower, plan.upper, passes, stops, damping)
