@@ -73,6 +73,14 @@ class ActionHub:
                 out[a] = max(out[a], x * w)
         return out
 
+    def tried(self, percept: Percept) -> frozenset[str]:
+        """The actions ever experienced on objects like this one (a link exists from an active neuron).
+
+        An action whose neuron is silent but that was never tried is an open question, which an
+        exploratory attempt can answer; one that was tried and failed is not afforded.
+        """
+        return frozenset(a for j in self._active(percept) for a in self.links.get(j, {}))
+
     def affords(self, percept: Percept, action: str, *, level: float = 0.5) -> bool:
         """Whether perceiving the object activates an action neuron above ``level``."""
         return self.affordances(percept)[self._check(action)] > level

@@ -2,24 +2,34 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
+from pmp_schema.actions.action_hub import ActionHub
 from pmp_schema.concepts import ConceptNetwork
 from pmp_schema.errors import InvalidParameterError, UnknownEffectorError
+from pmp_schema.reasoning import insertion
 from pmp_schema.reasoning.deliberation import Deliberation
 from pmp_schema.reasoning.execution import Executor
 from pmp_schema.reasoning.goals import Assemble, Goal, Grasp, Push, Reach
+from pmp_schema.reasoning.imagined_push import MAX_PUSH_UNITS
 from pmp_schema.reasoning.outcome import Outcome
+from pmp_schema.reasoning.plans import Considered, SearchResult, Step
+from pmp_schema.reasoning.search import Limits, PlanSearch
 from pmp_schema.reasoning.simulation import Simulator
 from pmp_schema.reasoning.working_memory import WorkingMemory
+from pmp_schema.robots.tools import Tool
 from pmp_schema.schema import BodySchema
 
 #: Largest screw-hole distance (m) that counts as assembled.
 ASSEMBLED = 0.01
-#: How many times the agent re-pushes when the world did not end up as imagined.
-REPUSHES = 2
+#: How many times the agent looks again after a push and plans the rest from what it sees.
+REPLANS = 2
+#: Bound on the rounds of a real push (one unit force each): the simulated bound, with room for corrections.
+PUSH_ROUNDS = MAX_PUSH_UNITS + 10
 
 
 class Agent:
@@ -30,8 +40,16 @@ class Agent:
         concepts: the concept network that recognises the objects.
         pushing: the pushing network (its forward/inverse model of pushing); ``None``: cannot push.
         world: the tabletop where real actions happen.
-        actions: the action hub whose neurons give the affordances; by default the pushing network's.
+        actions: the action hub whose neurons give the affordances; by default the pushing network's
+            (a fresh one without a pushing network). Exploratory grasps are learnt into it.
+        tools: tool name -> tool the agent may pick up (e.g. ``{"stick": pmp.robots.tool("stick")}``);
+            a hand can hold one when the world has an effector for its tip, ``"<hand>_<tool>_tip"``.
         q0: the body's configuration at the start (default: its home posture).
+        limits: bounds on the search (depth, simulations, imagined states).
+
+    Raises:
+        UnknownEffectorError: a schema effector the world does not have.
+        InvalidParameterError: a tool that is not a :class:`~pmp_schema.robots.tools.Tool`.
 
     """
 
@@ -43,14 +61,24 @@ class Agent:
         world: Any,
         *,
         actions: Any = None,
+        tools: Mapping[str, Tool] | None = None,
         q0: np.ndarray | None = None,
+        limits: Limits | None = None,
     ) -> None:
         self.schema, self.concepts, self.pushing, self.world = schema, concepts, pushing, world
-        self.actions = actions if actions is not None else getattr(pushing, "hub", None)
+        hub = actions if actions is not None else getattr(pushing, "hub", None)
+        self.actions = hub if hub is not None else ActionHub(concepts)
         self.q = schema.body.neutral() if q0 is None else np.array(q0, dtype=float)
         for e in schema.effectors:
             if e not in world.effectors:
                 raise UnknownEffectorError(e, world.effectors)
+        self.tools = dict(tools or {})
+        for name, item in self.tools.items():
+            if not isinstance(item, Tool):
+                raise InvalidParameterError(f"tool {name!r} must be a pmp.robots.Tool, got {item!r}")
+        self.limits = limits if limits is not None else Limits()
+        #: hand -> the tool it holds now, in the world.
+        self.held: dict[str, str] = {}
         self.memory: WorkingMemory | None = None
 
     def observe(self) -> WorkingMemory:
@@ -59,10 +87,12 @@ class Agent:
         return self.memory
 
     def achieve(self, goal: Goal) -> Outcome:
-        """Simulate candidate plans for a goal, and execute the first one the simulations say will work.
+        """Search the imagined actions for the cheapest plan that realises a goal, then execute it.
 
-        Nothing is executed unless a plan was found feasible in simulation; then the world is changed
-        only by the plan's real actions.
+        Nothing is executed unless a plan was found feasible in simulation (an exploratory grasp, to
+        learn an affordance the plan relies on, is the one exception, and is reported as such); then
+        the world is changed only by the plan's real actions. After each push the agent looks again
+        and plans the rest from what it sees.
 
         Args:
             goal: an :class:`Assemble`, :class:`Reach`, :class:`Grasp` or :class:`Push`.
@@ -78,7 +108,7 @@ class Agent:
         if not isinstance(goal, Assemble | Reach | Grasp | Push):
             raise InvalidParameterError(f"not a goal: {goal!r}")
         wm = self.observe()
-        sim = Simulator(self.schema)
+        sim = Simulator(self.schema, self.tools)
         think = Deliberation(sim, wm, self.world, self.pushing)
         run = Executor(self.world, self.schema)
         if isinstance(goal, Assemble):
@@ -86,42 +116,92 @@ class Agent:
         return self._simple(goal, wm, sim, think, run)
 
     # -- the assembly -------------------------------------------------------------------------------
+    def _hands(self) -> list[str]:
+        tips = {f"{h}_{t}_tip" for h, t in self.held.items()}
+        return [e for e in self.schema.effectors if e not in tips]
+
+    def _search(self, goal: Assemble, think: Deliberation) -> SearchResult:
+        hands = self._hands()
+        assemblers = [self._effector(goal.effector)] if goal.effector else hands
+        helpers = [self._effector(h) for h in goal.helpers] if goal.helpers is not None else hands
+        search = PlanSearch(think, goal, hands=helpers, assemblers=assemblers, tools=list(self.tools),
+                            world_effectors=self.world.effectors, q=self.q, limits=self.limits)
+        return search.run(think.memory.imagined(tools=self.held))
+
+    def _explore(self, step: Step, think: Deliberation, run: Executor) -> str | None:
+        """Try the grasp whose affordance is unknown, in the world, and learn from it; None if no hand can."""
+        part = think.memory[step.obj]
+        top = insertion.grasp_point(part.position, part.extents)
+        hands = [step.hand, *(h for h in self._hands() if h != step.hand and h not in self.held)]
+        for hand in hands:
+            if think.sim.chain(hand, (top + [0, 0, insertion.APPROACH], top), self.q).feasible:
+                ok = run.explore_grasp(step.obj, hand, self.q)
+                self.actions.experience(part.percept, "grasp", ok)
+                verdict = "it engaged: grasp learnt" if ok else "it did not engage: grasp not afforded"
+                return f"an exploratory grasp of {step.obj} with {hand}: {verdict}"
+        return None
+
     def _assemble(self, goal: Assemble, wm: WorkingMemory, sim: Simulator, think: Deliberation,
                   run: Executor) -> Outcome:
         for name in (goal.part, goal.into):
             wm[name]
-        arm = self._effector(goal.effector)
-        helpers = [self._effector(h) for h in (goal.helpers if goal.helpers is not None else wm.effectors)
-                   if h != arm]
-        found = think.plan_assembly(goal, arm, helpers, self.q)
-        if found.plan is None:
-            return self._outcome(goal, False, found.reason, think, (), sim, run)
-        steps = list(found.plan)
-        for helper, target in found.pushes:
-            wm.couple(helper, Push(goal.into, to=tuple(target), effector=helper))
-            run.push(self.pushing, goal.into, np.asarray(target), helper, self.q)
-            wm.release(helper)
-        # The world rarely ends up exactly as imagined: look again, and push again if the assembly is not
-        # feasible where the object really came to rest.
-        for _ in range(REPUSHES):
-            if not found.pushes:
-                break
-            wm2 = self.observe()
-            again = Deliberation(sim, wm2, self.world, self.pushing, log=think.log)
-            found = again.plan_assembly(goal, arm, [found.pushes[-1][0]], self.q, label="after pushing")
+        trace = _Trace()
+        replans, explored = 0, False
+        while True:
+            found = self._search(goal, think)
+            trace.add(found)
             if found.plan is None:
-                return self._outcome(goal, False, found.reason, think, steps, sim, run)
-            for helper, target in found.pushes:
-                steps.append(f"push {goal.into} again with {helper}")
-                run.push(self.pushing, goal.into, np.asarray(target), helper, self.q)
-        wm.couple(arm, goal)
+                after = "after acting, " if trace.steps else ""
+                none = "" if self.pushing is not None else "; no pushing network to change the world with"
+                return self._outcome(goal, False, after + found.reason() + none, think, sim, run, trace)
+            explore = next((s for s in found.plan if s.explore), None)
+            if explore is not None and not explored:
+                explored = True
+                note = self._explore(explore, think, run)
+                if note is None:
+                    return self._outcome(goal, False, f"the grasp of {goal.part} was never tried and no hand "
+                                         f"can reach it to try", think, sim, run, trace)
+                trace.explorations.append(note)
+                think = Deliberation(sim, self.observe(), self.world, self.pushing, log=think.log)
+                continue
+            for step in found.plan:
+                trace.steps.append(step)
+                if step.kind == "assemble":
+                    return self._finish(goal, step, think, sim, run, trace)
+                self._execute(step, run)
+                if step.kind == "push" and replans < REPLANS:
+                    # The world rarely ends up exactly as imagined: look again, and plan the rest from there.
+                    replans += 1
+                    think = Deliberation(sim, self.observe(), self.world, self.pushing, log=think.log)
+                    break
+
+    def _execute(self, step: Step, run: Executor) -> None:
+        wm = self.memory
+        assert wm is not None
+        if step.kind == "attach":
+            run.attach(step.hand, self.tools[step.tool])
+            self.held[step.hand] = step.tool
+            wm.couple(step.hand, f"holding the {step.tool}")
+        elif step.kind == "detach":
+            run.detach(step.hand, f"{step.hand}_{step.tool}_tip", step.tool)
+            del self.held[step.hand]
+            wm.release(step.hand)
+        else:
+            assert step.target is not None
+            run.push(self.pushing, step.obj, np.asarray(step.target), step.effector, self.q, max_rounds=PUSH_ROUNDS)
+
+    def _finish(self, goal: Assemble, step: Step, think: Deliberation, sim: Simulator, run: Executor,
+                trace: _Trace) -> Outcome:
+        wm = self.memory
+        assert wm is not None
+        wm.couple(step.hand, goal)
         tallest = self.world.table.height + max(wm[n].extents[2] for n in wm.objects)
-        distance = run.assemble(goal.part, goal.into, arm, self.q, tallest=tallest)
-        wm.release(arm)
+        distance = run.assemble(goal.part, goal.into, step.hand, self.q, tallest=tallest)
+        wm.release(step.hand)
         ok = distance <= ASSEMBLED
         reason = "" if ok else (f"the screw ended {1000 * distance:.1f} mm from the hole" if np.isfinite(distance)
                                 else f"the grasp of {goal.part} did not engage")
-        return self._outcome(goal, ok, reason, think, steps, sim, run, distance=distance)
+        return self._outcome(goal, ok, reason, think, sim, run, trace, distance=distance)
 
     # -- building blocks ----------------------------------------------------------------------------
     def _simple(self, goal: Reach | Grasp | Push, wm: WorkingMemory, sim: Simulator, think: Deliberation,
@@ -129,14 +209,14 @@ class Agent:
         eff = self._effector(goal.effector) if goal.effector else None
         va = think.building_block(goal, eff, self.q)
         if not va.feasible:
-            return self._outcome(goal, False, f"simulated {va.summary()}", think, (), sim, run)
+            return self._outcome(goal, False, f"simulated {va.summary()}", think, sim, run)
         if isinstance(goal, Push):
             ok = run.push(self.pushing, goal.part, np.asarray(goal.to), va.effector, self.q)
             reason = "" if ok else f"{goal.part} did not arrive within the pushing tolerance"
         else:
             ok = run.reach_block(goal, va, self.q, grasp=isinstance(goal, Grasp))
             reason = "" if ok else f"the real {va.kind} with {va.effector} did not succeed"
-        return self._outcome(goal, ok, reason, think, (f"{va.kind} {va.goal} with {va.effector}",), sim, run)
+        return self._outcome(goal, ok, reason, think, sim, run, plan=(f"{va.kind} {va.goal} with {va.effector}",))
 
     def _effector(self, name: str) -> str:
         if name not in self.schema.effectors:
@@ -144,8 +224,30 @@ class Agent:
         return name
 
     @staticmethod
-    def _outcome(goal: Goal, success: bool, reason: str, think: Deliberation, plan: Any, sim: Simulator,
-                 run: Executor, *, distance: float = float("nan")) -> Outcome:
+    def _outcome(goal: Goal, success: bool, reason: str, think: Deliberation, sim: Simulator, run: Executor,
+                 trace: _Trace | None = None, *, plan: tuple[str, ...] = (),
+                 distance: float = float("nan")) -> Outcome:
+        t = trace or _Trace()
+        steps = tuple(t.steps)
+        cost = sum(s.cost for s in steps) if steps and success else float("inf")
         return Outcome(goal=goal, success=success, reason=reason, virtual_actions=tuple(think.log),
-                       plan=tuple(plan), real_actions=tuple(run.actions), simulations=sim.count,
-                       simulation_time=sim.seconds, execution_time=run.seconds, distance=distance)
+                       plan=plan or tuple(s.describe() for s in steps), real_actions=tuple(run.actions),
+                       simulations=sim.count, simulation_time=sim.seconds, execution_time=run.seconds,
+                       distance=distance, steps=steps, cost=cost, considered=tuple(t.considered),
+                       explorations=tuple(t.explorations), expanded=t.expanded, limit=t.limit)
+
+
+@dataclass
+class _Trace:
+    """What the searches of one goal considered, and the steps executed so far."""
+
+    steps: list[Step] = field(default_factory=list)
+    considered: list[Considered] = field(default_factory=list)
+    explorations: list[str] = field(default_factory=list)
+    expanded: int = 0
+    limit: str = ""
+
+    def add(self, found: SearchResult) -> None:
+        self.considered += found.considered
+        self.expanded += found.expanded
+        self.limit = found.limit

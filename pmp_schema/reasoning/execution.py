@@ -11,6 +11,7 @@ from pmp_schema.actions import Actor
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.reasoning import insertion
 from pmp_schema.reasoning.outcome import RealAction
+from pmp_schema.robots.tools import Tool
 from pmp_schema.schema import BodySchema
 
 #: Speed of the carrying hand (m/s) and the shortest movement (s).
@@ -50,8 +51,17 @@ class Executor:
         self._log(kind, actor.effector, goal, r.x[actor.effector], ok, (r,))
         return ok
 
-    def push(self, pushing: Any, obj: str, goal_xy: np.ndarray, effector: str, q0: np.ndarray) -> bool:
+    def push(self, pushing: Any, obj: str, goal_xy: np.ndarray, effector: str, q0: np.ndarray, *,
+             max_rounds: int = 40) -> bool:
         """Push an object to a goal with the pushing network, then lift the hand clear of it.
+
+        Args:
+            pushing: the pushing network.
+            obj: the object.
+            goal_xy: its goal (m).
+            effector: the hand or tool tip that pushes.
+            q0: the body's configuration at the start.
+            max_rounds: bound on the rounds (one unit force each).
 
         Returns:
             Whether the object arrived within the pushing network's tolerance.
@@ -59,7 +69,7 @@ class Executor:
         """
         t0 = time.perf_counter()
         try:
-            out = pushing.push(self.world, self.schema, obj, goal_xy, effector=effector, q0=q0)
+            out = pushing.push(self.world, self.schema, obj, goal_xy, effector=effector, q0=q0, max_rounds=max_rounds)
             path = np.vstack([r.x[effector] for r in out.rollouts]) if out.rollouts else np.zeros((0, 3))
             self._log("push", effector, f"{obj} to ({goal_xy[0]:+.3f}, {goal_xy[1]:+.3f})", path, out.arrived,
                       tuple(out.rollouts))
@@ -67,6 +77,46 @@ class Executor:
             move = self.world.park_effector(effector)
             self._log("retract", effector, "park", np.array([move.target]))
             return bool(out.arrived)
+        finally:
+            self.seconds += time.perf_counter() - t0
+
+    def attach(self, hand: str, item: Tool) -> str:
+        """Pick a tool up: the body schema is re-wired, the tool's tip becomes an effector; returns its name."""
+        tip = self.schema.attach_tool(hand, item)
+        self._log("attach", hand, item.name, np.array([self.world.effector_position(hand)]))
+        return tip
+
+    def detach(self, hand: str, tip: str, tool: str) -> None:
+        """Put a tool down: its tip goes back to its parking spot and the body schema is the bare body again."""
+        t0 = time.perf_counter()
+        try:
+            move = self.world.park_effector(tip)
+            self._log("retract", tip, "park", np.array([move.target]))
+            self.schema.detach_tool(tip)
+            self._log("detach", hand, tool, np.array([self.world.effector_position(hand)]))
+        finally:
+            self.seconds += time.perf_counter() - t0
+
+    def explore_grasp(self, part: str, effector: str, q0: np.ndarray) -> bool:
+        """An exploratory grasp: come down on the part, close the hand, open it again and lift the hand.
+
+        Returns:
+            Whether the grasp engaged (what the action hub then learns).
+
+        """
+        t0 = time.perf_counter()
+        try:
+            w = self.world
+            actor = Actor(w, self.schema, effector, q0=q0)
+            top = insertion.grasp_point(np.asarray(w.perceive()[part].position), tuple(w.spec(part).extents))
+            ok = self._move(actor, "reach", f"above {part}", top + [0.0, 0.0, insertion.APPROACH])
+            ok = ok and self._move(actor, "reach", part, top)
+            held = ok and w.grasp(effector, part)
+            self._log("explore", effector, f"grasp {part}", np.array([w.effector_position(effector)]), held)
+            w.release(effector)
+            self._move(actor, "retract", "up", actor.hand + [0.0, 0.0, insertion.APPROACH])
+            w.settle(0.3)
+            return bool(held)
         finally:
             self.seconds += time.perf_counter() - t0
 

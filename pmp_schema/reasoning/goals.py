@@ -84,15 +84,16 @@ class Assemble:
     Attributes:
         part: the object with the screw (a MECCANO-like face).
         into: the object with the hole (a MECCANO-like body).
-        effector: the hand that carries the part (the paper's right hand).
-        helpers: the effectors that may change the world first (e.g. push ``into`` closer); ``None``
-            means every other effector of the body schema.
+        effector: the hand that must carry the part; ``None`` lets the search choose (in the paper's
+            Fig. 10 it chooses the right hand).
+        helpers: the hands that may change the world first (push an object, hold a tool); ``None``
+            means every hand of the body schema.
 
     """
 
     part: str
     into: str
-    effector: str = "r_hand"
+    effector: str | None = None
     helpers: Sequence[str] | None = None
 
     def __post_init__(self) -> None:

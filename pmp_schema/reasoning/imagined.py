@@ -19,6 +19,7 @@ class ImaginedWorld:
         sites: site name ("<object>/screw", "<object>/hole") -> position (m, (3,)); a site moves with
             its object.
         held: effector -> the object it holds in this imagined state.
+        tools: hand -> the name of the tool it holds in this imagined state.
         note: what produced this state ("perceived", "after pushing body", ...).
 
     """
@@ -26,6 +27,7 @@ class ImaginedWorld:
     positions: Mapping[str, np.ndarray]
     sites: Mapping[str, np.ndarray] = field(default_factory=dict)
     held: Mapping[str, str] = field(default_factory=dict)
+    tools: Mapping[str, str] = field(default_factory=dict)
     note: str = "perceived"
 
     def position(self, name: str) -> np.ndarray:
@@ -56,7 +58,7 @@ class ImaginedWorld:
         shift = new - old
         positions = {n: (new if n == name else np.array(p)) for n, p in self.positions.items()}
         sites = {s: (np.array(p) + shift if s.split("/")[0] == name else np.array(p)) for s, p in self.sites.items()}
-        return ImaginedWorld(positions=positions, sites=sites, held=dict(self.held),
+        return ImaginedWorld(positions=positions, sites=sites, held=dict(self.held), tools=dict(self.tools),
                              note=note if note is not None else f"after moving {name}")
 
     def holding(self, effector: str, name: str | None) -> ImaginedWorld:
@@ -64,7 +66,17 @@ class ImaginedWorld:
         held = {e: o for e, o in self.held.items() if e != effector}
         if name is not None:
             held[effector] = name
-        return ImaginedWorld(positions=dict(self.positions), sites=dict(self.sites), held=held, note=self.note)
+        return ImaginedWorld(positions=dict(self.positions), sites=dict(self.sites), held=held, tools=dict(self.tools),
+                             note=self.note)
+
+    def wielding(self, hand: str, tool: str | None) -> ImaginedWorld:
+        """The same world with a hand holding a tool (or none): the body schema re-wired in imagination."""
+        tools = {h: t for h, t in self.tools.items() if h != hand}
+        if tool is not None:
+            tools[hand] = tool
+        note = f"{hand} holds the {tool}" if tool is not None else f"{hand} put its tool down"
+        return ImaginedWorld(positions=dict(self.positions), sites=dict(self.sites), held=dict(self.held),
+                             tools=tools, note=note)
 
     def distance(self, a: str, b: str) -> float:
         """Horizontal distance between two objects' centres (m)."""

@@ -71,8 +71,9 @@ def waypoints(
 ) -> InsertionWaypoints:
     """The hand's waypoints for grasping a part and inserting its screw into a hole.
 
-    The screw points along the part's +y and the hole opens towards the body's -y, at the same
-    height above the table, so the part is put down on the hole's -y side and slid along +y.
+    The part is put down beside the hole, its screw pointing at it, and slid along the screw's axis
+    (the horizontal direction from the part's centre to the screw's tip; the catalog's face has it
+    along +y, or along -y when turned by 180 degrees).
 
     Args:
         part_centre: the part's centre (m).
@@ -89,7 +90,9 @@ def waypoints(
     g = grasp_point(part_centre, part_extents, hand_radius=hand_radius) if grasp is None else np.asarray(grasp)
     off = np.asarray(screw, dtype=float) - g if offset is None else np.asarray(offset, dtype=float)
     insert = np.asarray(hole, dtype=float) - off + [0.0, 0.0, SKIM]
-    pre = insert - [0.0, RUN_UP, 0.0]
+    axis = np.asarray(screw, dtype=float)[:2] - np.asarray(part_centre, dtype=float)[:2]
+    axis = axis / max(float(np.linalg.norm(axis)), 1e-9)
+    pre = insert - RUN_UP * np.array([axis[0], axis[1], 0.0])
     # The held part's bottom hangs below the hand by its height plus the hand's radius.
     carry_z = max(tallest + CLEARANCE + part_extents[2] + hand_radius, g[2] + APPROACH)
     return InsertionWaypoints(

@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.reasoning.imagined import ImaginedWorld
+
+if TYPE_CHECKING:
+    from pmp_schema.reasoning.plans import Considered, Step
 
 
 @dataclass(frozen=True)
@@ -27,6 +31,7 @@ class VirtualAction:
         predicted_path: for a push, the object's predicted path (m, (M, 3)); else empty.
         rollouts: the covert rollouts behind the action, in order.
         why: for an infeasible action, what made it so.
+        units: for a push, the unit forces it takes (the world pushes one per round).
 
     """
 
@@ -41,6 +46,7 @@ class VirtualAction:
     predicted_path: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     rollouts: tuple[Rollout, ...] = ()
     why: str = ""
+    units: float = 0.0
 
     def summary(self) -> str:
         """One line: goal, effector, verdict and residual."""
@@ -55,7 +61,8 @@ class RealAction:
     """One action executed in the world.
 
     Attributes:
-        kind: "reach", "grasp", "carry", "insert", "release", "push" or "retract".
+        kind: "reach", "grasp", "carry", "insert", "release", "push", "retract", "attach", "detach" or
+            "explore" (an exploratory grasp, to learn whether the object affords grasping).
         effector: the effector that acted.
         goal: what it aimed at, in words.
         commanded: the path sent to the effector (m, (N, 3)).
@@ -92,6 +99,13 @@ class Outcome:
         simulation_time: wall time spent simulating (s).
         execution_time: wall time spent executing in the world (s).
         distance: for an assembly, the final distance between the screw's tip and the hole (m).
+        steps: the chosen plan's steps, each with the virtual actions that simulated it.
+        cost: the chosen plan's simulated cost (action units: real actions, effort, residual); inf if none.
+        considered: every candidate plan the search judged, in order; a rejected one names the
+            simulation that rejected it.
+        explorations: the exploratory actions done in the world to learn an affordance, in words.
+        expanded: imagined states the searches expanded.
+        limit: the search limit that stopped a search without a plan ("" if none did).
 
     """
 
@@ -105,6 +119,12 @@ class Outcome:
     simulation_time: float
     execution_time: float
     distance: float = float("nan")
+    steps: tuple[Step, ...] = ()
+    cost: float = float("inf")
+    considered: tuple[Considered, ...] = ()
+    explorations: tuple[str, ...] = ()
+    expanded: int = 0
+    limit: str = ""
 
     @property
     def pushed(self) -> bool:
@@ -112,14 +132,20 @@ class Outcome:
         return any(v.kind == "push" for v in self.virtual_actions)
 
     def summary(self) -> list[str]:
-        """Human-readable lines: the virtual actions, the plan, the real actions and the verdict."""
+        """Human-readable lines: virtual actions, plans considered, the plan chosen, real actions, verdict."""
         lines = [f"{i + 1}. {v.summary()}" for i, v in enumerate(self.virtual_actions)]
-        lines += [f"plan: {' -> '.join(self.plan) if self.plan else 'none'}"]
+        if self.considered:
+            lines += ["plans considered:", *(f"  - {c.summary()}" for c in self.considered)]
+        lines += [f"explored: {e}" for e in self.explorations]
+        cost = f" (cost {self.cost:.2f})" if np.isfinite(self.cost) else ""
+        lines += [f"plan: {' -> '.join(self.plan) if self.plan else 'none'}{cost}"]
         lines += [f"executed: {', '.join(f'{a.kind} ({a.effector})' for a in self.real_actions) or 'nothing'}"]
         verdict = "SUCCESS" if self.success else f"FAILURE: {self.reason}"
         lines += [verdict]
         if np.isfinite(self.distance):
             lines += [f"screw-hole distance {1000 * self.distance:.1f} mm"]
+        stop = f", stopped by its {self.limit} limit" if self.limit else ""
+        lines += [f"search: {len(self.considered)} candidates judged, {self.expanded} imagined states expanded{stop}"]
         lines += [f"{self.simulations} simulated actions in {1000 * self.simulation_time:.1f} ms; "
                   f"execution {1000 * self.execution_time:.1f} ms"]
         return lines

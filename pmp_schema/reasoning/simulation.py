@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
 
 from pmp_schema.network.rollout import Rollout
+from pmp_schema.robots.tools import Tool
 from pmp_schema.schema import BodySchema
 
 
@@ -42,13 +43,49 @@ class Simulator:
 
     Args:
         schema: the body schema (the same network that executes overt actions).
+        tools: tool name -> tool, the tools the body may hold in imagination.
 
     """
 
-    def __init__(self, schema: BodySchema) -> None:
+    def __init__(self, schema: BodySchema, tools: Mapping[str, Tool] | None = None) -> None:
         self.schema = schema
+        self.tools = dict(tools or {})
         self.count = 0
         self.seconds = 0.0
+
+    @contextmanager
+    def wielding(self, held: Mapping[str, str]) -> Iterator[dict[str, str]]:
+        """Re-wire the body schema for the enclosed block: each hand in ``held`` holds its tool.
+
+        A tool the body already holds (attached for real) stays; the others are attached with
+        :meth:`BodySchema.attach_tool` and detached again on leaving the block.
+
+        Yields:
+            hand -> the tool tip's effector name.
+
+        """
+        tips: dict[str, str] = {}
+        added: list[str] = []
+        try:
+            with self.timing():
+                for hand, name in held.items():
+                    tip = f"{hand}_{name}_tip"
+                    if tip not in self.schema.effectors:
+                        tip = self.schema.attach_tool(hand, self.tools[name])
+                        added.append(tip)
+                    tips[hand] = tip
+            yield tips
+        finally:
+            with self.timing():
+                for tip in reversed(added):
+                    self.schema.detach_tool(tip)
+
+    def reach_each(self, effector: str, targets: Sequence[np.ndarray], q0: np.ndarray) -> list[Rollout]:
+        """Covert reaches of independent targets, each from ``q0``: the one place to batch them."""
+        with self.timing():
+            out = [self.schema.reach({effector: np.asarray(t, dtype=float)}, q0=q0, mode="covert") for t in targets]
+            self.count += len(out)
+            return out
 
     @contextmanager
     def timing(self) -> Iterator[None]:

@@ -29,6 +29,7 @@ class ObjectMemory:
         extents: full extents along its own axes (m), from the object's description.
         affordances: action -> activity of the action-hub neuron ("what can be done with it").
         sites: fixing-site name -> position (m, (3,)).
+        tried: the actions ever tried on objects like it (an untried one may be explored).
 
     """
 
@@ -40,6 +41,7 @@ class ObjectMemory:
     extents: tuple[float, float, float]
     affordances: Mapping[str, float]
     sites: Mapping[str, np.ndarray]
+    tried: frozenset[str] = frozenset()
 
     def affords(self, action: str, *, threshold: float = AFFORDED) -> bool:
         """Whether the action hub's neuron for ``action`` is active enough for this object."""
@@ -87,8 +89,10 @@ class WorkingMemory:
             if neuron is None:
                 neuron = concepts.learn_object(p)
             words = tuple(concepts.recall_words(concepts.perceive(p, learn=False)))
+            tried: frozenset[str] = frozenset()
             if actions is not None:
                 aff = dict(actions.affordances(p))
+                tried = frozenset(actions.tried(p))
             elif affordances is not None:
                 aff = dict(affordances(p))
             else:
@@ -99,7 +103,8 @@ class WorkingMemory:
             centre = np.asarray(p.position, dtype=float)
             own = {s: world.site_position(s) - true_centre + centre for s in sites if s.split("/")[0] == name}
             memories.append(ObjectMemory(name=name, percept=p, neuron=neuron, words=words, position=centre,
-                                         extents=tuple(world.spec(name).extents), affordances=aff, sites=own))
+                                         extents=tuple(world.spec(name).extents), affordances=aff, sites=own,
+                                         tried=tried))
         return cls(memories, effectors)
 
     # -- objects -------------------------------------------------------------------------------------
@@ -121,11 +126,17 @@ class WorkingMemory:
         """Action -> activity of the action hub for an object."""
         return dict(self[name].affordances)
 
-    def imagined(self) -> ImaginedWorld:
-        """The world as perceived, the starting point of every simulation."""
+    def imagined(self, *, tools: Mapping[str, str] | None = None) -> ImaginedWorld:
+        """The world as perceived, the starting point of every simulation.
+
+        Args:
+            tools: hand -> the tool it holds now.
+
+        """
         return ImaginedWorld(
             positions={n: o.position.copy() for n, o in self._objects.items()},
             sites={s: p.copy() for o in self._objects.values() for s, p in o.sites.items()},
+            tools=dict(tools or {}),
         )
 
     # -- effectors -----------------------------------------------------------------------------------

@@ -1,0 +1,249 @@
+"""Imagined pushes: where an object must go for the next action to work, and whether a push gets it there.
+
+The pushing network's forward model (Eqs. 4-5) predicts the object's path; the body schema, covertly,
+says whether the pushing effector (a hand or a tool's tip) can follow the virtual trajectory behind it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from pmp_schema.actions import directions
+from pmp_schema.actions.motor import contact_offset
+from pmp_schema.reasoning.imagined import ImaginedWorld
+from pmp_schema.reasoning.outcome import VirtualAction
+from pmp_schema.reasoning.simulation import Chain, tracking_error
+
+if TYPE_CHECKING:
+    from pmp_schema.reasoning.deliberation import Deliberation
+
+#: The far end of a probing push stays this far from every other object's centre (m): no collision.
+STANDOFF = 0.10
+#: How much further (m) an object is pushed than the first point that makes the next action feasible,
+#: so that the real push's error (about its 1 cm tolerance) does not undo the feasibility.
+MARGIN = 0.03
+#: Spacing (m) of the points probed along a predicted push path.
+PROBE_STEP = 0.03
+#: Largest tracking error (m) of a simulated push for the push to count as feasible.
+PUSH_TRACKING = 0.01
+#: Bound on one push's effort, in unit forces (the world pushes one per round).
+MAX_PUSH_UNITS = 20
+#: Clearance (m) above the tallest object of the pushing effector's transit.
+TRANSIT = 0.05
+_CLEAR = 0.005
+
+
+@dataclass(frozen=True)
+class PushGoal:
+    """Where a push should take an object, found by probing the next action along the predicted path.
+
+    Attributes:
+        target: the goal (x, y) of the object's centre (m), or None when no probed point made it feasible
+            or no push is needed (the next action is feasible where the object is).
+        residual: for a failure, the smallest residual (m) of the next action over the probed points;
+            0 when no push is needed.
+        path: the predicted path that was probed (m, (N, 3)).
+        probes: how many points were probed.
+
+    """
+
+    target: np.ndarray | None
+    residual: float
+    path: np.ndarray
+    probes: int
+
+
+def face_directions(world: Any, obj: str) -> list[int] | None:
+    """Direction neurons normal to a flat-sided object's faces, as the pushing network's closed loop uses."""
+    spec = world.spec(obj)
+    if spec.shape in ("sphere", "cylinder"):
+        return None
+    off = (directions.PREFERRED - spec.yaw) % (np.pi / 2)
+    normal = [k for k in range(directions.N_DIRECTIONS) if min(off[k], np.pi / 2 - off[k]) < np.radians(1)]
+    return normal if len(normal) >= 3 else None
+
+
+class ImaginedPush:
+    """Push goals and push simulations for a :class:`~pmp_schema.reasoning.deliberation.Deliberation`."""
+
+    def __init__(self, think: Deliberation) -> None:
+        self.think = think
+        self.sim, self.memory, self.world, self.pushing = think.sim, think.memory, think.world, think.pushing
+
+    def _plan(self, obj: str, start: np.ndarray, goal: np.ndarray):  # noqa: ANN202 (a PushPlan)
+        return self.sim.predict(self.pushing.plan, self.memory[obj].percept, start, np.asarray(goal)[:2],
+                                preferred=True, allowed=face_directions(self.world, obj))
+
+    def far_goal(self, obj: str, toward: np.ndarray, im: ImaginedWorld) -> np.ndarray:
+        """The farthest point towards ``toward`` the object can be pushed: on the table, clear of the others."""
+        start = im.position(obj)[:2]
+        d = np.asarray(toward, dtype=float)[:2] - start
+        u = d / max(float(np.linalg.norm(d)), 1e-9)
+        ts = np.arange(0.0, 0.8, 0.005)
+        pts = start + ts[:, None] * u
+        ext = self.world.spec(obj).extents
+        half = 0.5 * float(np.hypot(ext[0], ext[1])) + _CLEAR
+        (x0, x1), (y0, y1) = self.world.table.x_range, self.world.table.y_range
+        ok = (pts[:, 0] >= x0 + half) & (pts[:, 0] <= x1 - half) & (pts[:, 1] >= y0 + half) & (pts[:, 1] <= y1 - half)
+        ok[:int(np.argmax(ok))] = True  # an object near the edge may still be pushed inwards
+        for other in im.positions:
+            if other != obj:
+                ok &= np.linalg.norm(pts - im.position(other)[:2], axis=1) >= STANDOFF
+        bad = np.flatnonzero(~ok)
+        last = (int(bad[0]) - 1) if bad.size else len(ts) - 1
+        return pts[max(last, 0)]
+
+    def goal_for(self, obj: str, toward: np.ndarray, im: ImaginedWorld,
+                 feasible: Callable[[ImaginedWorld], Chain]) -> PushGoal:
+        """Where must ``obj`` be for ``feasible`` (the next action, simulated) to succeed, pushing it ``toward``.
+
+        The pushing network predicts the path to the farthest clear point; points along it are probed
+        (every :data:`PROBE_STEP`, then bisected) and the first feasible one plus :data:`MARGIN` is the goal.
+        """
+        start = im.position(obj)
+        pp = self._plan(obj, start, self.far_goal(obj, toward, im))
+        path = pp.predicted_path
+        arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path[:, :2], axis=0), axis=1))])
+        if arc[-1] < PROBE_STEP:
+            return PushGoal(None, float("inf"), path, 0)
+        marks = np.unique(np.minimum(np.searchsorted(arc, np.arange(PROBE_STEP, arc[-1] + PROBE_STEP, PROBE_STEP)),
+                                     len(path) - 1))
+        best, probes, lo, first = float("inf"), 0, 0, None
+        for k in marks:
+            c = feasible(im.moved(obj, path[k]))
+            probes += 1
+            if c.feasible:
+                first = int(k)
+                break
+            best, lo = min(best, c.residual), int(k)
+        if first is None:
+            return PushGoal(None, best, path, probes)
+        while first - lo > 1:
+            mid = (lo + first) // 2
+            probes += 1
+            if feasible(im.moved(obj, path[mid])).feasible:
+                first = mid
+            else:
+                lo = mid
+        k = min(int(np.searchsorted(arc, arc[first] + MARGIN)), len(path) - 1)
+        return PushGoal(path[k][:2].copy(), 0.0, path, probes)
+
+    # -- the push itself ----------------------------------------------------------------------------------
+    def _behind(self, obj: str, centre: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        radius, gap = self.pushing.strokes.effector_radius, self.pushing.strokes.gap
+        offset = contact_offset(self.world, obj, u, radius=radius)
+        start = np.asarray(centre, dtype=float) - u * (offset + gap)
+        above = np.array([start[0], start[1], max(start[2], self.think.tallest + TRANSIT)])
+        return start, above, offset
+
+    def simulate(self, effector: str, obj: str, target: np.ndarray, im: ImaginedWorld, q: np.ndarray,
+                 plan: str) -> tuple[VirtualAction, VirtualAction | None]:
+        """Imagine pushing ``obj`` to ``target`` with ``effector``: the reach behind it, then the push.
+
+        The push goes leg by leg (one direction each), as in the world: reach behind the object, coming
+        down from above, then follow the virtual trajectory behind it. It is feasible when every reach
+        succeeds, the effector tracks every leg within :data:`PUSH_TRACKING`, and the predicted object
+        arrives within :data:`MAX_PUSH_UNITS` unit forces.
+
+        Returns:
+            The reach (logged) and the push (logged), or None for the push when the reach failed.
+
+        """
+        start = im.position(obj)
+        pp = self._plan(obj, start, target)
+        vt, path = pp.virtual_trajectory, pp.predicted_path
+        if pp.iterations == 0:
+            vt, path = np.vstack([vt, vt]), np.vstack([path, path])
+        steps = np.diff(vt, axis=0)
+        units = pp.units()
+        legs = _legs(steps)
+        u0 = _unit(steps[legs[0][0]]) if pp.iterations else np.zeros(3)
+        first, above, _ = self._behind(obj, path[0], u0)
+        reach = self.sim.chain(effector, (above, first), q)
+        reach_va = self.think.record(VirtualAction(
+            "reach", effector, obj, reach.residual, reach.feasible, im, plan, reach.path(effector),
+            rollouts=reach.rollouts, why=self.think.why(reach, ("above the spot behind it", "the spot behind it"))))
+        if not reach.feasible:
+            return reach_va, None
+        rolls, err, hand, why = [], 0.0, [], ""
+        limit = int(np.searchsorted(units, MAX_PUSH_UNITS + 1e-9, side="right"))
+        for i, (c, d, u, new_leg) in enumerate(_rounds(steps, units, legs, limit)):
+            begin, top, offset = self._behind(obj, path[c], u)
+            if i == 0:
+                q_round = reach.q_final
+            else:
+                again = self.sim.chain(effector, (top, begin) if new_leg else (begin,), q)
+                if not again.feasible:
+                    err, why = again.residual, f"the hand cannot get behind {obj} for a later stroke"
+                    break
+                q_round = again.q_final
+            # Each round re-plans from where the object is: the stroke follows one unit of the virtual
+            # trajectory, restarted at the object's predicted centre.
+            stroke = np.vstack([begin, path[c] + (vt[c:d + 1] - vt[c]) - u * offset])
+            length = float(np.linalg.norm(np.diff(stroke, axis=0), axis=1).sum())
+            roll = self.sim.follow(effector, stroke, q_round, duration=max(length / self.pushing.strokes.speed, 0.5))
+            rolls.append(roll)
+            hand.append(roll.x[effector])
+            err = max(err, tracking_error(roll, effector))
+        end = path[min(limit, len(path)) - 1]
+        moved = float(np.linalg.norm((end - start)[:2]))
+        needed = float(np.linalg.norm(np.asarray(target)[:2] - start[:2]))
+        short = units[-1] > MAX_PUSH_UNITS + 1e-9 or not pp.converged
+        ok = bool(not why and not short and err <= PUSH_TRACKING)
+        if not why and short:
+            why = (f"the pushing network predicts {obj} moves {100 * moved:.1f} cm in {MAX_PUSH_UNITS} unit pushes, "
+                   f"{100 * (needed - moved):.1f} cm short of the goal")
+        elif not why and not ok:
+            why = f"the hand falls {1000 * err:.1f} mm behind the virtual trajectory"
+        after = im.moved(obj, end, note=f"after pushing {obj} with {effector}")
+        goal = f"{obj} to ({target[0]:+.3f}, {target[1]:+.3f})"
+        push_va = self.think.record(VirtualAction(
+            "push", effector, goal, err, ok, after, plan, np.vstack(hand) if hand else np.zeros((0, 3)),
+            predicted_path=path[:limit], rollouts=tuple(rolls), why=why, units=float(min(units[-1], MAX_PUSH_UNITS))))
+        return reach_va, push_va
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    n = float(np.linalg.norm(v))
+    return v / n if n > 0 else np.zeros(3)
+
+
+def _rounds(steps: np.ndarray, units: np.ndarray, legs: list[tuple[int, int]],
+            limit: int) -> list[tuple[int, int, np.ndarray, bool]]:
+    """The strokes to simulate: the first and the last unit-force round of each leg, as the world pushes.
+
+    Returns:
+        (first row, last row, direction, starts a leg) of each; rounds in between lie on the same line.
+
+    """
+    out = []
+    for a, b in legs:
+        b = min(b, limit - 1)
+        if a >= b:
+            break
+        marks = [a]
+        while marks[-1] < b:
+            nxt = int(np.searchsorted(units, units[marks[-1]] + 1.0 - 1e-9))
+            marks.append(min(max(nxt, marks[-1] + 1), b))
+        rounds = list(zip(marks[:-1], marks[1:], strict=True))
+        picked = rounds if len(rounds) <= 2 else [rounds[0], rounds[-1]]
+        u = _unit(steps[a])
+        out += [(c, d, u, k == 0) for k, (c, d) in enumerate(picked)]
+    return out
+
+
+def _legs(steps: np.ndarray) -> list[tuple[int, int]]:
+    """Runs of virtual-trajectory steps in one direction: (first row, last row) of each, rows of the VT."""
+    if len(steps) == 0:
+        return [(0, 0)]
+    legs, a = [], 0
+    for i in range(1, len(steps)):
+        if float(_unit(steps[i]) @ _unit(steps[a])) < 1 - 1e-6:
+            legs.append((a, i))
+            a = i
+    legs.append((a, len(steps)))
+    return legs

@@ -1,0 +1,244 @@
+"""The search over imagined actions: bounded best-first search for the cheapest plan that realises an assembly.
+
+Every state is an imagined world; every candidate action is expanded from working memory, gated by the
+object's affordances, and simulated (covert reaches of the body schema, the pushing network's predicted
+motion) before its state is kept. No hand has a role: which hand assembles, which pushes and with what
+comes out of the simulations and the costs.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pmp_schema.reasoning.deliberation import Deliberation
+from pmp_schema.reasoning.goals import Assemble
+from pmp_schema.reasoning.imagined import ImaginedWorld
+from pmp_schema.reasoning.imagined_push import PushGoal
+from pmp_schema.reasoning.plans import (
+    ACTION_COST,
+    ASSEMBLY_ACTIONS,
+    EXPLORATION_ACTIONS,
+    Considered,
+    SearchResult,
+    Step,
+    step_cost,
+)
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Bounds on one search.
+
+    Attributes:
+        depth: most steps in a plan.
+        simulations: most covert rollouts and predictions the search may run.
+        states: most imagined states it may expand.
+
+    """
+
+    depth: int = 4
+    simulations: int = 4000
+    states: int = 40
+
+
+@dataclass(order=True)
+class _Node:
+    priority: float
+    order: int
+    cost: float = field(compare=False)
+    world: ImaginedWorld = field(compare=False)
+    steps: tuple[Step, ...] = field(compare=False)
+    done: bool = field(compare=False, default=False)
+
+
+class PlanSearch:
+    """Best-first search (A*, with the assembly still to come as the heuristic) over imagined states.
+
+    Args:
+        think: the deliberation (simulator, working memory, pushing network, log of virtual actions).
+        goal: the assembly.
+        hands: the hands that may act (assemble, push, hold a tool).
+        assemblers: the hands that may carry the part (``goal.effector`` if given, else ``hands``).
+        tools: the tool names the agent may pick up; a hand may hold one when the world has an
+            effector for its tip.
+        world_effectors: the world's effectors.
+        q: the body's configuration at the start of every action.
+        limits: the bounds.
+
+    """
+
+    def __init__(self, think: Deliberation, goal: Assemble, *, hands: Sequence[str], assemblers: Sequence[str],
+                 tools: Sequence[str], world_effectors: Sequence[str], q: np.ndarray, limits: Limits) -> None:
+        self.think, self.goal, self.q, self.limits = think, goal, q, limits
+        self.hands, self.assemblers = tuple(hands), tuple(assemblers)
+        self.tools, self.world_effectors = tuple(tools), tuple(world_effectors)
+        self.considered: list[Considered] = []
+        self._probes: dict[tuple, PushGoal] = {}
+        self._counter = itertools.count()
+
+    # -- the loop -------------------------------------------------------------------------------------
+    def run(self, start: ImaginedWorld) -> SearchResult:
+        """Search from an imagined world; returns the cheapest plan found within the limits."""
+        sims0 = self.think.sim.count
+        frontier = [_Node(self._heuristic(start), next(self._counter), 0.0, start, ())]
+        expanded, limit = 0, ""
+        while frontier:
+            node = heapq.heappop(frontier)
+            if node.done:
+                return self._result(node.steps, node.cost, expanded, sims0, "")
+            if expanded >= self.limits.states:
+                limit = "states"
+                break
+            if self.think.sim.count - sims0 >= self.limits.simulations:
+                limit = "simulations"
+                break
+            expanded += 1
+            for child in self._expand(node):
+                heapq.heappush(frontier, child)
+        if not limit and any(len(c.steps) >= self.limits.depth and c.feasible for c in self.considered):
+            limit = "depth"
+        return self._result(None, float("inf"), expanded, sims0, limit)
+
+    def _result(self, plan: tuple[Step, ...] | None, cost: float, expanded: int, sims0: int,
+                limit: str) -> SearchResult:
+        return SearchResult(plan=plan, cost=cost, considered=tuple(self.considered), expanded=expanded,
+                            simulations=self.think.sim.count - sims0, limit=limit)
+
+    def _heuristic(self, world: ImaginedWorld) -> float:
+        # Still to come: the assembly, and putting down every tool held (never overestimates).
+        return ACTION_COST * (ASSEMBLY_ACTIONS + len(world.tools))
+
+    def _child(self, node: _Node, step: Step, world: ImaginedWorld, *, done: bool = False) -> _Node:
+        cost = node.cost + step.cost
+        self.considered.append(Considered((*node.steps, step), True, cost))
+        priority = cost + (0.0 if done else self._heuristic(world))
+        return _Node(priority, next(self._counter), cost, world, (*node.steps, step), done)
+
+    def _reject(self, node: _Node, step: Step, why: str, rejected_by=None) -> None:  # noqa: ANN001
+        self.considered.append(Considered((*node.steps, step), False, node.cost + step.cost, rejected_by, why))
+
+    def _label(self, node: _Node) -> str:
+        return " -> ".join(s.describe() for s in node.steps) or "default"
+
+    # -- expansion ------------------------------------------------------------------------------------
+    def _expand(self, node: _Node) -> list[_Node]:
+        children: list[_Node] = []
+        room = self.limits.depth - len(node.steps)
+        last = node.steps[-1].kind if node.steps else ""
+        with self.think.sim.wielding(node.world.tools) as tips:
+            if not node.world.tools:
+                children += self._assemblies(node)
+            if children:
+                return children  # the assembly is feasible here: changing the world first only adds cost
+            if room >= 2 + len(node.world.tools) and self.think.pushes is not None:
+                children += self._pushes(node, tips)
+        if last != "attach":
+            for hand, tool in node.world.tools.items():
+                step = Step("detach", hand, hand, tool=tool, cost=ACTION_COST)
+                children.append(self._child(node, step, node.world.wielding(hand, None)))
+        if room >= 4 and last not in ("detach", "attach"):
+            children += self._attachments(node)
+        return children
+
+    def _grasp_gate(self) -> tuple[bool, bool]:
+        """(may the part be grasped, must it be tried first): the action hub, or an untried affordance."""
+        part = self.think.memory[self.goal.part]
+        if part.affords("grasp"):
+            return True, False
+        return "grasp" not in part.tried, True
+
+    def _assemblies(self, node: _Node) -> list[_Node]:
+        allowed, explore = self._grasp_gate()
+        out = []
+        for hand in self.assemblers:
+            step = Step("assemble", hand, hand, obj=self.goal.part, into=self.goal.into, explore=explore)
+            if not allowed:
+                self._reject(node, step, f"{self.goal.part} does not afford grasp (an earlier grasp failed)")
+                continue
+            virtual = self.think.assembly(self.goal, hand, node.world, self.q, self._label(node))
+            actions = ASSEMBLY_ACTIONS + (EXPLORATION_ACTIONS if explore else 0)
+            step = Step("assemble", hand, hand, obj=self.goal.part, into=self.goal.into, explore=explore,
+                        virtual=virtual, cost=step_cost(actions, virtual))
+            if virtual[-1].feasible and virtual[-1].kind == "insert":
+                out.append(self._child(node, step, virtual[-1].world, done=True))
+            else:
+                self._reject(node, step, f"simulated {virtual[-1].summary()}", virtual[-1])
+        return out
+
+    def _pushers(self, node: _Node, tips: dict[str, str]) -> list[tuple[str, str]]:
+        """(hand, effector) pairs that may push: bare hands, and the tips of the tools held."""
+        bare = [(h, h) for h in self.hands if h not in node.world.tools and h not in node.world.held]
+        return bare + [(h, tips[h]) for h in node.world.tools]
+
+    def _probe(self, obj: str, toward: np.ndarray, hand: str, world: ImaginedWorld) -> PushGoal:
+        key = (obj, hand, tuple(np.round(toward, 3)),
+               tuple((n, *np.round(p, 4)) for n, p in sorted(world.positions.items())))
+        if key not in self._probes:
+            assert self.think.pushes is not None
+            self._probes[key] = self.think.pushes.goal_for(
+                obj, toward, world, lambda w: self.think.assembly_probe(self.goal, hand, w, self.q))
+        return self._probes[key]
+
+    def _pushes(self, node: _Node, tips: dict[str, str]) -> list[_Node]:
+        out, tried = [], []
+        im = node.world
+        home = self.think.sim.schema.forward(self.q)
+        for obj, other in ((self.goal.into, self.goal.part), (self.goal.part, self.goal.into)):
+            if not self.think.memory[obj].affords("push"):
+                continue
+            for assembler in self.assemblers:
+                here = self.think.assembly_probe(self.goal, assembler, im, self.q)
+                if here.feasible:
+                    continue  # the assembly is feasible where the objects are: no push is needed for it
+                if obj == self.goal.into and here.failed_at is not None and here.failed_at < 2:
+                    continue  # the hand cannot pick the part up: moving the other object cannot help
+                towards = [im.position(other)[:2]]
+                if np.linalg.norm(home[assembler][:2] - towards[0]) > 0.05:
+                    towards.append(home[assembler][:2])
+                for toward in towards:
+                    pg = self._probe(obj, toward, assembler, im)
+                    for hand, eff in self._pushers(node, tips):
+                        where = f"towards ({toward[0]:+.2f}, {toward[1]:+.2f})"
+                        if pg.target is None:
+                            step = Step("push", hand, eff, obj=obj, target=tuple(toward))
+                            self._reject(node, step, f"no point of the predicted path of {obj} {where} makes the "
+                                         f"assembly with {assembler} feasible (best residual "
+                                         f"{1000 * pg.residual:.1f} mm over {pg.probes} probes)")
+                            continue
+                        if any(o == obj and e == eff and np.linalg.norm(t - pg.target) < 0.01 for o, e, t in tried):
+                            continue
+                        tried.append((obj, eff, pg.target))
+                        out += self._push(node, hand, eff, obj, pg.target)
+        return out
+
+    def _push(self, node: _Node, hand: str, eff: str, obj: str, target: np.ndarray) -> list[_Node]:
+        assert self.think.pushes is not None
+        reach, push = self.think.pushes.simulate(eff, obj, target, node.world, self.q, self._label(node))
+        virtual = (reach,) if push is None else (reach, push)
+        units = push.units if push is not None else 0.0
+        step = Step("push", hand, eff, obj=obj, target=(float(target[0]), float(target[1])), virtual=virtual,
+                    cost=step_cost(max(1.0, float(np.ceil(units - 1e-6))), virtual))
+        if push is None or not push.feasible:
+            failed = virtual[-1]
+            self._reject(node, step, f"simulated {failed.summary()}", failed)
+            return []
+        return [self._child(node, step, push.world)]
+
+    def _attachments(self, node: _Node) -> list[_Node]:
+        out = []
+        for tool in self.tools:
+            if tool in node.world.tools.values():
+                continue
+            for hand in self.hands:
+                if hand in node.world.tools or hand in node.world.held:
+                    continue
+                if f"{hand}_{tool}_tip" not in self.world_effectors:
+                    continue
+                step = Step("attach", hand, hand, tool=tool, cost=ACTION_COST)
+                out.append(self._child(node, step, node.world.wielding(hand, tool)))
+        return out

@@ -1,0 +1,24 @@
+"""Layouts of the reasoning scenarios (m, robot root frame), shared by the reasoning tests."""
+
+from pmp_schema.world import Tabletop, catalog
+
+#: The Fig. 10 layout: the face beyond the left hand's reach, the body beyond the right hand's.
+FIG10_FACE = (-0.27, 0.31)
+FIG10_BODY = (-0.28, -0.28)
+#: Both within reach of the right hand.
+FACE_NEAR = (-0.25, 0.15)
+BODY_NEAR = (-0.27, -0.02)
+#: Effectors of a world where either hand may hold the stick: its tip is an effector too.
+WITH_STICK = {"r_hand": 0.02, "l_hand": 0.02, "r_hand_stick_tip": 0.02, "l_hand_stick_tip": 0.02}
+
+
+def world(face_xy, body_xy, *, yaw=0.0, effectors=None, **body):
+    """A table with the face and the body (both turned by ``yaw``); ``body`` overrides the body's fields."""
+    return Tabletop(objects=[catalog("face", position=face_xy, yaw=yaw), catalog("body", position=body_xy, yaw=yaw,
+                                                                               **body)],
+                    effectors=effectors)
+
+
+def kinds(outcome):
+    """(kind, effector, feasible) of every virtual action, in order."""
+    return [(v.kind, v.effector, v.feasible) for v in outcome.virtual_actions]
