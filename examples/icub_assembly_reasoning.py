@@ -1,18 +1,25 @@
-"""The iCub assembles a MECCANO-like face into a body after finding out, by simulation, that it must push first."""
+"""The iCub assembles a MECCANO-like face into a body after finding out, by simulation, what it must do first.
+
+    python examples/icub_assembly_reasoning.py --scenario fig10 --out out/assembly
+    python examples/icub_assembly_reasoning.py --scenario all
+"""
 
 import argparse
 from pathlib import Path
 
-from pmp_schema.demos.assembly import run
+from pmp_schema.demos.assembly import SCENARIOS, run
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", type=Path, default=Path("out/assembly"), help="directory for the page and figure")
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=Path("out/assembly"), help="directory for the pages and figures")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--scenario", choices=[*SCENARIOS, "all"], default="fig10")
     args = parser.parse_args()
-    for line in run(args.out, seed=args.seed):
-        print(line)
+    for name in SCENARIOS if args.scenario == "all" else [args.scenario]:
+        for line in run(args.out, seed=args.seed, scenario=name):
+            print(line)
+        print()
 
 
 if __name__ == "__main__":

@@ -1,41 +1,63 @@
-"""Robustness over random layouts: a push makes the assembly feasible, or no plan exists."""
+"""Robustness over random layouts: solvable ones are solved in the world, hopeless ones are never claimed."""
 
 import numpy as np
 import pytest
+from reasoning_scenarios import WITH_STICK, world
 
-from pmp_schema.reasoning import Agent, Assemble
-from pmp_schema.world import Tabletop, catalog
+import pmp_schema as pmp
+from pmp_schema.reasoning import ASSEMBLED, Agent, Assemble
 
 pytestmark = pytest.mark.slow
 
+#: Boxes (x range, y range) (m) of the face and the body, per family; chosen from the hands' reach.
+SOLVABLE = {
+    # Fig. 10: the face beyond the left hand, the body beyond the right hand but within the left's push.
+    "fig10": (((-0.30, -0.24), (0.29, 0.33)), ((-0.30, -0.26), (-0.30, -0.26)), 0.0, False),
+    # Its mirror image, both objects turned by 180 degrees.
+    "mirror": (((-0.30, -0.24), (-0.33, -0.29)), ((-0.30, -0.26), (0.26, 0.30)), np.pi, False),
+    # Both within reach: no push needed.
+    "direct": (((-0.30, -0.22), (0.05, 0.20)), ((-0.30, -0.24), (-0.10, 0.0)), 0.0, False),
+    # The body beyond both hands, within the stick's.
+    "stick": (((-0.28, -0.22), (0.10, 0.18)), ((-0.46, -0.44), (-0.27, -0.21)), 0.0, True),
+}
+#: Both objects beyond every hand (the stick cannot grasp the face, and the face does not afford push).
+HOPELESS = (((-0.48, -0.45), (0.33, 0.36)), ((-0.48, -0.45), (-0.36, -0.33)))
 
-def layouts(seed, face_box, body_box, n=20):
-    rng = np.random.default_rng(seed)
-    return [(tuple(rng.uniform(*face_box[i]) for i in range(2)), tuple(rng.uniform(*body_box[i]) for i in range(2)))
-            for _ in range(n)]
+
+def sample(rng, box):
+    return tuple(float(rng.uniform(*box[i])) for i in range(2))
 
 
-def run(schema, learnt, face, body):
-    w = Tabletop(objects=[catalog("face", position=face), catalog("body", position=body)])
-    out = Agent(schema, *learnt, w).achieve(Assemble("face", into="body"))
+def attempt(schema, learnt, face, body, *, yaw=0.0, stick=False):
+    w = world(face, body, yaw=yaw, effectors=WITH_STICK if stick else None)
+    tools = {"stick": pmp.robots.tool("stick")} if stick else None
+    before = w.snapshot()
+    out = Agent(schema, *learnt, w, tools=tools).achieve(Assemble("face", into="body"))
     d = float(np.linalg.norm(w.site_position("face/screw") - w.site_position("body/hole")))
-    return out, d
+    return out, d, w, before
 
 
-def test_when_a_push_makes_the_assembly_feasible_it_succeeds_in_the_world(icub_schema, learnt):
-    # Face within the right hand's reach; body on the left, out of it, within the left hand's reach.
-    cases = layouts(1, ((-0.30, -0.22), (0.10, 0.20)), ((-0.31, -0.24), (-0.31, -0.25)))
-    results = [run(icub_schema, learnt, f, b) for f, b in cases]
-    pushed = [out.pushed and out.virtual_actions[1].feasible is False for out, _ in results]
-    assert sum(pushed) >= 18  # the layouts do need the push
-    ok = [out.success and d < 0.01 for out, d in results]
-    assert sum(ok) >= 18, [(c, o.reason) for c, (o, _), k in zip(cases, results, ok, strict=True) if not k]
+def test_at_least_90_percent_of_40_solvable_layouts_are_solved_in_the_world(icub_schema, learnt):
+    rng = np.random.default_rng(12)
+    failures, solved = [], 0
+    for family, (face_box, body_box, yaw, stick) in SOLVABLE.items():
+        for _ in range(10):
+            face, body = sample(rng, face_box), sample(rng, body_box)
+            out, d, _, _ = attempt(icub_schema, learnt, face, body, yaw=yaw, stick=stick)
+            assert out.success == (d <= ASSEMBLED)  # success is what the world shows
+            if out.success:
+                solved += 1
+            else:
+                failures.append((family, face, body, out.reason[:300]))
+    print(f"solved {solved} of 40 solvable layouts")
+    assert solved >= 36, failures
 
 
-def test_when_no_plan_exists_it_never_claims_success(icub_schema, learnt):
-    # Body far on the left and far forward: beyond the left arm too.
-    cases = layouts(2, ((-0.30, -0.22), (0.10, 0.20)), ((-0.47, -0.43), (-0.37, -0.32)))
-    for face, body in cases:
-        out, d = run(icub_schema, learnt, face, body)
-        assert not out.success
-        assert out.real_actions == () and out.reason
+def test_no_success_is_claimed_on_20_hopeless_layouts(icub_schema, learnt):
+    rng = np.random.default_rng(13)
+    for k in range(20):
+        face, body = sample(rng, HOPELESS[0]), sample(rng, HOPELESS[1])
+        out, d, w, before = attempt(icub_schema, learnt, face, body, stick=k % 2 == 1)
+        assert not out.success and d > ASSEMBLED
+        assert out.real_actions == () and out.reason.startswith("no plan found")
+        np.testing.assert_array_equal(w.snapshot().state, before.state)

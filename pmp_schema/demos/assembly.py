@@ -1,26 +1,51 @@
-"""The assembly of the paper's Fig. 10: the robot finds out by simulation that it must push the body first."""
+"""The assembly of the paper's Fig. 10 and its variants: the robot finds out by simulation what it must do first."""
 
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from pmp_schema.actions import PushingNetwork
 from pmp_schema.concepts import ConceptNetwork
+from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.reasoning import Agent, Assemble
 from pmp_schema.reasoning.outcome import Outcome
-from pmp_schema.robots import icub
+from pmp_schema.robots import icub, tool
 from pmp_schema.schema import BodySchema
 from pmp_schema.viz import animate, sequence_starts
 from pmp_schema.viz.assembly_figures import plot_assembly
 from pmp_schema.world import Tabletop, catalog
 
-#: The Fig. 10 layout: the face within the right hand's reach, the body on the left, out of it (m).
-FACE = (-0.25, 0.15)
-BODY = (-0.28, -0.28)
+#: Effectors of a world where either hand may hold the stick: its tip is an effector too.
+_WITH_STICK = {"r_hand": 0.02, "l_hand": 0.02, "r_hand_stick_tip": 0.02, "l_hand_stick_tip": 0.02}
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A layout (m, root frame) and what the agent may use."""
+
+    face: tuple[float, float]
+    body: tuple[float, float]
+    title: str
+    yaw: float = 0.0
+    stick: bool = False
+    body_fields: dict = field(default_factory=dict)
+
+
+#: The scenarios: Fig. 10 (the face beyond the left hand, the body beyond the right), and its variants.
+SCENARIOS: dict[str, Scenario] = {
+    "fig10": Scenario((-0.27, 0.31), (-0.28, -0.28), "Fig. 10: push the body with the left hand, then assemble"),
+    "near": Scenario((-0.25, 0.15), (-0.27, -0.02), "everything in reach: no push"),
+    "mirror": Scenario((-0.27, -0.31), (-0.28, 0.28), "the mirror image of Fig. 10", yaw=np.pi),
+    "stick": Scenario((-0.25, 0.15), (-0.45, -0.25), "the body within reach of the stick only", stick=True),
+    "heavy": Scenario((-0.27, 0.31), (-0.28, -0.28), "a body too heavy to push far enough",
+                      body_fields={"mass": 2.0, "color": (1.0, 0.0, 0.0)}),
+    "unreachable": Scenario((-0.47, 0.36), (-0.47, -0.36), "both objects beyond every hand"),
+}
 
 
 def _object_tracks(outcome: Outcome, virtual: list[Rollout], start: dict[str, np.ndarray]) -> dict:
@@ -46,47 +71,67 @@ def _object_tracks(outcome: Outcome, virtual: list[Rollout], start: dict[str, np
     return {n: (np.array(times), np.array(p)) for n, p in tracks.items()}
 
 
-def run(out_dir: Path, *, seed: int = 0) -> list[str]:
+def _explored(schema: BodySchema, seed: int, body_fields: dict) -> tuple[ConceptNetwork, PushingNetwork, str]:
+    concepts = ConceptNetwork(seed=seed)
+    pushing = PushingNetwork(concepts)
+    t0 = time.perf_counter()
+    ex = pushing.explore(Tabletop(objects=[catalog("body", position=(-0.28, -0.12), **body_fields)], seed=seed),
+                         schema, "body", effector="l_hand")
+    return concepts, pushing, (f"explored pushing the body with the left hand: {ex.mobility * 100:.1f} cm per unit "
+                               f"push ({time.perf_counter() - t0:.1f} s)")
+
+
+def run(out_dir: Path, *, seed: int = 0, scenario: str = "fig10") -> list[str]:
     """Explore the body by pushing it, then let the agent assemble the face into the body; draw it all.
 
     Args:
         out_dir: directory for the page and the figure (created if missing).
         seed: seed of the concept network and of the world.
+        scenario: one of :data:`SCENARIOS`; Fig. 10 writes ``assembly.html`` and ``assembly_paths.png``,
+            the others ``assembly_<scenario>.html`` and ``.png``.
 
     Returns:
-        Human-readable lines: what the agent simulated, chose and did, and what thinking cost.
+        Human-readable lines: what the agent simulated, considered, chose and did, and what thinking cost.
+
+    Raises:
+        InvalidParameterError: an unknown scenario.
 
     """
+    if scenario not in SCENARIOS:
+        raise InvalidParameterError(f"unknown scenario {scenario!r}; known: {', '.join(SCENARIOS)}")
+    sc = SCENARIOS[scenario]
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     body = icub()
     schema = BodySchema(body, effectors=["r_hand", "l_hand"])
-    concepts = ConceptNetwork(seed=seed)
-    pushing = PushingNetwork(concepts)
-    t0 = time.perf_counter()
-    ex = pushing.explore(Tabletop(objects=[catalog("body", position=(-0.28, -0.12))], seed=seed), schema, "body",
-                         effector="l_hand")
-    lines = [f"explored pushing the body with the left hand: {ex.mobility * 100:.1f} cm per unit push "
-             f"({time.perf_counter() - t0:.1f} s)"]
-    world = Tabletop(objects=[catalog("face", position=FACE), catalog("body", position=BODY)], seed=seed)
+    concepts, pushing, explored = _explored(schema, seed, sc.body_fields)
+    lines = [f"scenario {scenario}: {sc.title}", explored]
+    world = Tabletop(objects=[catalog("face", position=sc.face, yaw=sc.yaw),
+                              catalog("body", position=sc.body, yaw=sc.yaw, **sc.body_fields)],
+                     effectors=_WITH_STICK if sc.stick else None, seed=seed)
     for name, percept in world.perceive().items():  # a naming game first, so that memory names what it sees
         concepts.teach(percept, name)
     start = {n: world.object_position(n) for n in world.objects}
-    agent = Agent(schema, concepts, pushing, world)
+    agent = Agent(schema, concepts, pushing, world, tools={"stick": tool("stick")} if sc.stick else None)
     lines += ["working memory (first look):", *(f"  {s}" for s in agent.observe().describe())]
     outcome = agent.achieve(Assemble("face", into="body"))
     lines += outcome.summary()
-    ratio = outcome.execution_time / max(outcome.simulation_time, 1e-9)
-    lines.append(f"simulating cost {ratio:.0f}x less wall time than executing")
+    if outcome.execution_time > 0:
+        lines.append(f"thinking took {outcome.simulation_time / outcome.execution_time:.2f}x the wall time of acting "
+                     f"in the simulated world, {outcome.simulation_time / max(outcome.world_time, 1e-9):.3f}x the "
+                     f"robot's time")
     end = {n: world.object_position(n) for n in world.objects}
-    fig = plot_assembly(outcome, out / "assembly_paths.png", start=start, end=end,
-                        title="Fig. 10: virtual actions 1-6 and the real ones")
-    virtual = [r for va in outcome.virtual_actions for r in va.rollouts]
+    stem = "assembly" if scenario == "fig10" else f"assembly_{scenario}"
+    fig = plot_assembly(outcome, out / (f"{stem}_paths.png" if scenario == "fig10" else f"{stem}.png"),
+                        start=start, end=end, title=f"{sc.title}: virtual actions and the real ones")
+    # The chosen plan's virtual actions, ghosted, then the real ones; without a plan, every virtual action.
+    chosen = [va for s in outcome.steps for va in s.virtual] if outcome.steps else list(outcome.virtual_actions)
+    virtual = [r for va in chosen for r in va.rollouts]
     real = [r for a in outcome.real_actions for r in a.rollouts]
-    page = out / "assembly.html"
+    page = out / f"{stem}.html"
     animate(body, virtual + real, path=page, world=world, ghost=range(len(virtual)),
             object_tracks=_object_tracks(outcome, virtual, start),
-            title="assembly: virtual actions (ghosted), then the real ones")
+            title=f"{sc.title}: the chosen plan imagined (ghosted), then done")
     d = np.linalg.norm(world.site_position("face/screw") - world.site_position("body/hole"))
     lines += [f"screw tip to hole in the world: {1000 * d:.1f} mm", f"figure: {fig}", f"page: {page}"]
     return lines

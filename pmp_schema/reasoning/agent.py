@@ -234,7 +234,8 @@ class Agent:
                        plan=plan or tuple(s.describe() for s in steps), real_actions=tuple(run.actions),
                        simulations=sim.count, simulation_time=sim.seconds, execution_time=run.seconds,
                        distance=distance, steps=steps, cost=cost, considered=tuple(t.considered),
-                       explorations=tuple(t.explorations), expanded=t.expanded, limit=t.limit)
+                       explorations=tuple(t.explorations), expanded=t.expanded, limit=t.limit,
+                       world_time=run.world_seconds)
 
 
 @dataclass

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
@@ -22,7 +24,7 @@ INSERT_HOLD = 0.2
 
 
 class Executor:
-    """Executes real actions and keeps the log and the wall time they take.
+    """Executes real actions and keeps the log, the wall time they take and the physical time they last.
 
     Args:
         world: the tabletop.
@@ -34,6 +36,17 @@ class Executor:
         self.world, self.schema = world, schema
         self.actions: list[RealAction] = []
         self.seconds = 0.0
+        self.world_seconds = 0.0
+
+    @contextmanager
+    def _timed(self) -> Iterator[None]:
+        """Add the enclosed block's wall time to :attr:`seconds`, its physical time to :attr:`world_seconds`."""
+        t0, w0 = time.perf_counter(), self.world.time
+        try:
+            yield
+        finally:
+            self.seconds += time.perf_counter() - t0
+            self.world_seconds += self.world.time - w0
 
     def _log(self, kind: str, effector: str, goal: str, commanded: np.ndarray, ok: bool = True,
              rollouts: tuple[Rollout, ...] = ()) -> None:
@@ -67,8 +80,7 @@ class Executor:
             Whether the object arrived within the pushing network's tolerance.
 
         """
-        t0 = time.perf_counter()
-        try:
+        with self._timed():
             out = pushing.push(self.world, self.schema, obj, goal_xy, effector=effector, q0=q0, max_rounds=max_rounds)
             path = np.vstack([r.x[effector] for r in out.rollouts]) if out.rollouts else np.zeros((0, 3))
             self._log("push", effector, f"{obj} to ({goal_xy[0]:+.3f}, {goal_xy[1]:+.3f})", path, out.arrived,
@@ -77,25 +89,21 @@ class Executor:
             move = self.world.park_effector(effector)
             self._log("retract", effector, "park", np.array([move.target]))
             return bool(out.arrived)
-        finally:
-            self.seconds += time.perf_counter() - t0
 
     def attach(self, hand: str, item: Tool) -> str:
         """Pick a tool up: the body schema is re-wired, the tool's tip becomes an effector; returns its name."""
-        tip = self.schema.attach_tool(hand, item)
-        self._log("attach", hand, item.name, np.array([self.world.effector_position(hand)]))
-        return tip
+        with self._timed():
+            tip = self.schema.attach_tool(hand, item)
+            self._log("attach", hand, item.name, np.array([self.world.effector_position(hand)]))
+            return tip
 
     def detach(self, hand: str, tip: str, tool: str) -> None:
         """Put a tool down: its tip goes back to its parking spot and the body schema is the bare body again."""
-        t0 = time.perf_counter()
-        try:
+        with self._timed():
             move = self.world.park_effector(tip)
             self._log("retract", tip, "park", np.array([move.target]))
             self.schema.detach_tool(tip)
             self._log("detach", hand, tool, np.array([self.world.effector_position(hand)]))
-        finally:
-            self.seconds += time.perf_counter() - t0
 
     def explore_grasp(self, part: str, effector: str, q0: np.ndarray) -> bool:
         """An exploratory grasp: come down on the part, close the hand, open it again and lift the hand.
@@ -104,8 +112,7 @@ class Executor:
             Whether the grasp engaged (what the action hub then learns).
 
         """
-        t0 = time.perf_counter()
-        try:
+        with self._timed():
             w = self.world
             actor = Actor(w, self.schema, effector, q0=q0)
             top = insertion.grasp_point(np.asarray(w.perceive()[part].position), tuple(w.spec(part).extents))
@@ -117,8 +124,6 @@ class Executor:
             self._move(actor, "retract", "up", actor.hand + [0.0, 0.0, insertion.APPROACH])
             w.settle(0.3)
             return bool(held)
-        finally:
-            self.seconds += time.perf_counter() - t0
 
     def assemble(self, part: str, into: str, effector: str, q0: np.ndarray, *, tallest: float) -> float:
         """Pick the part up, carry it over to the hole, slide its screw in, let go and lift the hand.
@@ -130,8 +135,7 @@ class Executor:
             The final distance between the screw's tip and the hole (m); inf if the grasp failed.
 
         """
-        t0 = time.perf_counter()
-        try:
+        with self._timed():
             w = self.world
             actor = Actor(w, self.schema, effector, q0=q0)
             centre = np.asarray(w.perceive()[part].position)
@@ -157,13 +161,10 @@ class Executor:
             self._move(actor, "retract", "up", actor.hand + [0.0, 0.0, insertion.APPROACH])
             w.settle(0.5)
             return float(np.linalg.norm(w.site_position(f"{part}/screw") - w.site_position(f"{into}/hole")))
-        finally:
-            self.seconds += time.perf_counter() - t0
 
     def reach_block(self, goal: object, va: Any, q0: np.ndarray, *, grasp: bool) -> bool:
         """Execute a simulated reach (or grasp) along the targets of its covert rollouts."""
-        t0 = time.perf_counter()
-        try:
+        with self._timed():
             actor = Actor(self.world, self.schema, va.effector, q0=q0)
             ok = True
             for r in va.rollouts:
@@ -173,5 +174,3 @@ class Executor:
                 self._log("grasp", va.effector, va.goal, np.array([self.world.effector_position(va.effector)]), held)
                 ok = ok and held
             return ok
-        finally:
-            self.seconds += time.perf_counter() - t0

@@ -106,6 +106,7 @@ class Outcome:
         explorations: the exploratory actions done in the world to learn an affordance, in words.
         expanded: imagined states the searches expanded.
         limit: the search limit that stopped a search without a plan ("" if none did).
+        world_time: physical time the real actions lasted in the world (s): the robot's time.
 
     """
 
@@ -125,6 +126,7 @@ class Outcome:
     explorations: tuple[str, ...] = ()
     expanded: int = 0
     limit: str = ""
+    world_time: float = 0.0
 
     @property
     def pushed(self) -> bool:
@@ -147,5 +149,5 @@ class Outcome:
         stop = f", stopped by its {self.limit} limit" if self.limit else ""
         lines += [f"search: {len(self.considered)} candidates judged, {self.expanded} imagined states expanded{stop}"]
         lines += [f"{self.simulations} simulated actions in {1000 * self.simulation_time:.1f} ms; "
-                  f"execution {1000 * self.execution_time:.1f} ms"]
+                  f"execution {1000 * self.execution_time:.1f} ms ({self.world_time:.1f} s of the robot's time)"]
         return lines

@@ -1,0 +1,58 @@
+"""Scenarios beyond Fig. 10: a body reachable only with the stick, and a body too heavy to push far enough."""
+
+import numpy as np
+import pytest
+from reasoning_scenarios import FACE_NEAR, FIG10_BODY, FIG10_FACE, WITH_STICK, world
+
+import pmp_schema as pmp
+from pmp_schema.actions import PushingNetwork
+from pmp_schema.concepts import ConceptNetwork
+from pmp_schema.reasoning import ASSEMBLED, Agent, Assemble
+from pmp_schema.reasoning.imagined_push import MAX_PUSH_UNITS
+from pmp_schema.world import Tabletop, catalog
+
+#: A body beyond both hands, and beyond pushing with them: within reach of the stick's tip.
+BODY_FAR = (-0.45, -0.25)
+#: A body as heavy as the servos can just slide (kg), red so the concept network tells it apart.
+HEAVY = dict(mass=2.0, color=(1.0, 0.0, 0.0))
+
+
+@pytest.fixture(scope="module")
+def heavy_learnt(icub_schema):
+    """Networks that have explored only the heavy body: it moves a few millimetres per unit push."""
+    concepts = ConceptNetwork(seed=0)
+    pushing = PushingNetwork(concepts)
+    pushing.explore(Tabletop(objects=[catalog("body", position=(-0.28, -0.12), **HEAVY)]), icub_schema, "body",
+                    effector="l_hand")
+    return concepts, pushing
+
+
+def test_the_stick_makes_a_body_beyond_both_hands_reachable(icub_schema, learnt):
+    bare = world(FACE_NEAR, BODY_FAR)
+    without = Agent(icub_schema, *learnt, bare).achieve(Assemble("face", into="body"))
+    assert not without.success and without.real_actions == ()  # the hands alone cannot do it
+    w = world(FACE_NEAR, BODY_FAR, effectors=WITH_STICK)
+    effectors = icub_schema.effectors
+    outcome = Agent(icub_schema, *learnt, w, tools={"stick": pmp.robots.tool("stick")}).achieve(
+        Assemble("face", into="body"))
+    assert outcome.success, outcome.summary()
+    assert [s.kind for s in outcome.steps] == ["attach", "push", "detach", "assemble"]
+    attach, push, detach, _ = outcome.steps
+    assert push.effector == f"{attach.hand}_stick_tip" and detach.hand == attach.hand
+    real = [a.kind for a in outcome.real_actions]
+    assert real.index("attach") < real.index("push") < real.index("detach") < real.index("insert")
+    assert [a.effector for a in outcome.real_actions if a.kind == "push"] == [push.effector]
+    d = np.linalg.norm(w.site_position("face/screw") - w.site_position("body/hole"))
+    assert d < ASSEMBLED
+    assert icub_schema.effectors == effectors  # the stick was put down: the bare body schema again
+
+
+def test_a_body_too_heavy_to_push_far_enough_is_an_honest_failure(icub_schema, heavy_learnt):
+    w = world(FIG10_FACE, FIG10_BODY, **HEAVY)
+    before = w.snapshot()
+    outcome = Agent(icub_schema, *heavy_learnt, w).achieve(Assemble("face", into="body"))
+    assert not outcome.success and outcome.real_actions == ()
+    pushes = [v for v in outcome.virtual_actions if v.kind == "push"]
+    assert pushes and not any(v.feasible for v in pushes)
+    assert f"in {MAX_PUSH_UNITS} unit pushes" in outcome.reason and "short of the goal" in outcome.reason
+    np.testing.assert_array_equal(w.snapshot().state, before.state)
