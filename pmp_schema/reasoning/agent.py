@@ -143,8 +143,9 @@ class Agent:
 
     def _assemble(self, goal: Assemble, wm: WorkingMemory, sim: Simulator, think: Deliberation,
                   run: Executor) -> Outcome:
-        for name in (goal.part, goal.into):
-            wm[name]
+        for name, site in ((goal.part, "screw"), (goal.into, "hole")):
+            if f"{name}/{site}" not in wm[name].sites:
+                raise InvalidParameterError(f"cannot assemble {goal.part!r} into {goal.into!r}: {name!r} has no {site}")
         trace = _Trace()
         replans, explored = 0, False
         while True:

@@ -80,6 +80,7 @@ class PlanSearch:
         self.considered: list[Considered] = []
         self._probes: dict[tuple, PushGoal] = {}
         self._counter = itertools.count()
+        self._cut = False
 
     # -- the loop -------------------------------------------------------------------------------------
     def run(self, start: ImaginedWorld) -> SearchResult:
@@ -100,7 +101,7 @@ class PlanSearch:
             expanded += 1
             for child in self._expand(node):
                 heapq.heappush(frontier, child)
-        if not limit and any(len(c.steps) >= self.limits.depth and c.feasible for c in self.considered):
+        if not limit and self._cut:
             limit = "depth"
         return self._result(None, float("inf"), expanded, sims0, limit)
 
@@ -135,8 +136,11 @@ class PlanSearch:
                 children += self._assemblies(node)
             if children:
                 return children  # the assembly is feasible here: changing the world first only adds cost
-            if room >= 2 + len(node.world.tools) and self.think.pushes is not None:
-                children += self._pushes(node, tips)
+            if self.think.pushes is not None:
+                if room >= 2 + len(node.world.tools):
+                    children += self._pushes(node, tips)
+                else:
+                    self._cut = True  # a push might have helped, but the plan would be too long
         if last != "attach":
             for hand, tool in node.world.tools.items():
                 step = Step("detach", hand, hand, tool=tool, cost=ACTION_COST)

@@ -1,0 +1,138 @@
+"""The pieces of the search: push goals found by probing, tools in imagination, limits, affordance gates."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from reasoning_scenarios import FIG10_BODY, FIG10_FACE, world
+
+import pmp_schema as pmp
+from pmp_schema.actions import ActionHub
+from pmp_schema.concepts import ConceptNetwork
+from pmp_schema.reasoning import Agent, Assemble, ImaginedWorld
+from pmp_schema.reasoning.deliberation import Deliberation
+from pmp_schema.reasoning.imagined_push import MARGIN, PROBE_STEP
+from pmp_schema.reasoning.insertion import RUN_UP, waypoints
+from pmp_schema.reasoning.search import Limits
+from pmp_schema.reasoning.simulation import Simulator
+
+
+@pytest.fixture(scope="module")
+def fig10_mind(icub_schema, learnt):
+    w = world(FIG10_FACE, FIG10_BODY)
+    agent = Agent(icub_schema, *learnt, w)
+    wm = agent.observe()
+    think = Deliberation(Simulator(icub_schema), wm, w, learnt[1])
+    return agent, think
+
+
+def test_push_goal_is_the_first_point_of_the_predicted_path_where_the_assembly_becomes_feasible(fig10_mind):
+    agent, think = fig10_mind
+    goal = Assemble("face", into="body")
+    im = think.memory.imagined()
+    feasible = lambda w: think.assembly_probe(goal, "r_hand", w, agent.q)  # noqa: E731
+    assert not feasible(im).feasible
+    pg = think.pushes.goal_for("body", im.position("face")[:2], im, feasible)
+    assert pg.target is not None and pg.probes >= 2
+    # Independent check on the predicted path: feasible at the goal, infeasible one probe step before
+    # the first feasible point (the goal is MARGIN beyond it).
+    assert feasible(im.moved("body", pg.target)).feasible
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pg.path[:, :2], axis=0), axis=1))])
+    k = int(np.argmin(np.linalg.norm(pg.path[:, :2] - pg.target, axis=1)))
+    early = int(np.searchsorted(arc, arc[k] - MARGIN - PROBE_STEP))
+    assert not feasible(im.moved("body", pg.path[early])).feasible
+    # The goal lies on the pushing network's predicted path, not at an offset from the face.
+    assert np.min(np.linalg.norm(pg.path[:, :2] - pg.target, axis=1)) < 1e-9
+
+
+def test_a_push_toward_nowhere_useful_is_rejected_with_the_best_residual(fig10_mind):
+    agent, think = fig10_mind
+    goal = Assemble("face", into="body")
+    im = think.memory.imagined()
+    # Pushed away from the face, the body never comes within the right hand's assembly.
+    pg = think.pushes.goal_for("body", np.array([-0.45, -0.35]), im,
+                               lambda w: think.assembly_probe(goal, "r_hand", w, agent.q))
+    assert pg.target is None and pg.residual > 0.01 and np.isfinite(pg.residual)
+
+
+def test_tools_are_attached_in_imagination_and_always_detached(icub_schema):
+    sim = Simulator(icub_schema, {"stick": pmp.robots.tool("stick")})
+    before = icub_schema.effectors
+    with pytest.raises(RuntimeError), sim.wielding({"l_hand": "stick"}) as tips:
+        assert tips == {"l_hand": "l_hand_stick_tip"} and "l_hand_stick_tip" in icub_schema.effectors
+        q = icub_schema.body.neutral()
+        hand, tip = icub_schema.forward(q)["l_hand"], icub_schema.forward(q)["l_hand_stick_tip"]
+        assert np.linalg.norm(tip - hand) > 0.3  # the tip is the stick's length beyond the hand
+        raise RuntimeError("an interrupted simulation")
+    assert icub_schema.effectors == before
+
+
+def test_reach_each_is_the_covert_reach_of_each_target(icub_schema):
+    sim = Simulator(icub_schema)
+    q = icub_schema.body.neutral()
+    targets = [np.array([-0.25, 0.15, -0.05]), np.array([-0.6, 0.4, 0.3])]
+    out = sim.reach_each("r_hand", targets, q)
+    assert sim.count == 2 and [r.reached for r in out] == [True, False]
+    for t, r in zip(targets, out, strict=True):
+        ref = icub_schema.reach({"r_hand": t}, q0=q, mode="covert")
+        np.testing.assert_allclose(r.q_final, ref.q_final)
+
+
+def test_the_search_reports_the_limit_that_stopped_it(icub_schema, learnt):
+    for limits, name in ((Limits(states=1), "states"), (Limits(simulations=3), "simulations"),
+                         (Limits(depth=1), "depth")):
+        w = world(FIG10_FACE, FIG10_BODY)
+        before = w.snapshot()
+        out = Agent(icub_schema, *learnt, w, limits=limits).achieve(Assemble("face", into="body"))
+        assert not out.success and out.real_actions == () and out.limit == name, out.summary()
+        assert f"stopped at its {name} limit" in out.reason
+        np.testing.assert_array_equal(w.snapshot().state, before.state)
+
+
+def test_a_grasp_tried_and_failed_is_not_afforded_and_an_untried_one_is_open(icub_schema, learnt):
+    concepts, pushing = learnt
+    w = world(FIG10_FACE, FIG10_BODY)
+    hub = ActionHub(concepts)
+    percept = w.perceive()["face"]
+    if concepts.object_neuron(percept) is None:
+        concepts.learn_object(percept)
+    assert "grasp" not in hub.tried(percept)
+    hub.experience(percept, "grasp", success=False)
+    assert "grasp" in hub.tried(percept) and not hub.affords(percept, "grasp")
+    out = Agent(icub_schema, concepts, pushing, w, actions=hub).achieve(Assemble("face", into="body"))
+    assert not out.success and out.real_actions == () and out.explorations == ()
+    assert "face does not afford grasp" in out.reason
+    with pytest.raises(pmp.errors.InvalidParameterError, match="screw"):
+        Agent(icub_schema, concepts, pushing, w).achieve(Assemble("body", into="face"))
+
+
+def test_affordances_are_learnt_from_the_connector_hub_not_from_names():
+    concepts = ConceptNetwork(seed=3)
+    hub = ActionHub(concepts)
+    red = pmp.concepts.Percept(color=(1, 0, 0), shape="cube", size=(0.05, 1.0, 0.0))
+    blue = pmp.concepts.Percept(color=(0, 0, 1), shape="sphere", size=(0.08, 1.0, 0.0))
+    concepts.learn_object(red)
+    concepts.learn_object(blue)
+    hub.experience(red, "grasp", success=True)
+    assert hub.tried(red) == frozenset({"grasp"}) and hub.tried(blue) == frozenset()
+
+
+@settings(max_examples=40, deadline=None)
+@given(dx=st.floats(-0.2, 0.2), dy=st.floats(-0.2, 0.2), yaw=st.sampled_from([0.0, np.pi]))
+def test_insertion_slides_along_the_screw_axis_whatever_way_it_points(dx, dy, yaw):
+    centre = np.array([-0.25 + dx, 0.1 + dy, -0.1225])
+    axis = np.array([0.0, 1.0 if yaw == 0.0 else -1.0, 0.0])
+    screw = centre + 0.05 * axis
+    hole = np.array([-0.3, -0.1, -0.1225])
+    wp = waypoints(part_centre=centre, part_extents=(0.06, 0.06, 0.015), screw=screw, hole=hole, tallest=-0.08)
+    np.testing.assert_allclose(wp.insert - wp.pre, RUN_UP * axis, atol=1e-12)
+    np.testing.assert_allclose(wp.insert + wp.offset, hole + [0, 0, 0.0015], atol=1e-12)
+
+
+@settings(max_examples=30, deadline=None)
+@given(x=st.floats(-0.4, -0.2), y=st.floats(-0.3, 0.3), hand=st.sampled_from(["r_hand", "l_hand"]))
+def test_an_imagined_tool_survives_imagined_moves_and_grasps(x, y, hand):
+    im = ImaginedWorld(positions={"body": np.array([-0.3, -0.3, -0.1])}, sites={"body/hole": np.zeros(3)})
+    held = im.wielding(hand, "stick").moved("body", (x, y)).holding(hand, "body")
+    assert held.tools == {hand: "stick"} and held.held == {hand: "body"}
+    assert im.tools == {} and held.wielding(hand, None).tools == {}
