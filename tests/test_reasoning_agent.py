@@ -5,7 +5,7 @@ import pytest
 from reasoning_scenarios import BODY_NEAR, FACE_NEAR, FIG10_BODY, FIG10_FACE, kinds, world
 
 import pmp_schema as pmp
-from pmp_schema.reasoning import ASSEMBLED, Agent, Assemble, Grasp, Reach, WorkingMemory
+from pmp_schema.reasoning import ASSEMBLED, Agent, Assemble, Grasp, Push, Reach, WorkingMemory
 
 
 @pytest.fixture(scope="module")
@@ -132,6 +132,16 @@ def test_building_blocks_reach_and_grasp(icub_schema, learnt):
     assert out.success and out.virtual_actions[0].feasible
     out = agent.achieve(Grasp("face", effector="r_hand"))
     assert out.success and w.holding("r_hand") == "face"
+
+
+def test_building_block_push_is_simulated_then_done(icub_schema, learnt):
+    w = world(FIG10_FACE, FIG10_BODY)
+    out = Agent(icub_schema, *learnt, w).achieve(Push("body", to=(-0.28, -0.18)))
+    assert out.success, out.summary()
+    push = next(v for v in out.virtual_actions if v.kind == "push")
+    assert push.feasible and push.effector == "l_hand"  # the right hand cannot get behind the body
+    np.testing.assert_allclose(push.predicted_path[-1][:2], (-0.28, -0.18), atol=0.011)
+    np.testing.assert_allclose(w.object_position("body")[:2], (-0.28, -0.18), atol=0.011)
 
 
 def test_bad_goals_name_what_is_wrong(icub_schema, learnt):

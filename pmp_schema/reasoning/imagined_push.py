@@ -14,6 +14,7 @@ import numpy as np
 
 from pmp_schema.actions import directions
 from pmp_schema.actions.motor import contact_offset
+from pmp_schema.actions.planning import PushPlan
 from pmp_schema.reasoning.imagined import ImaginedWorld
 from pmp_schema.reasoning.outcome import VirtualAction
 from pmp_schema.reasoning.simulation import Chain, tracking_error
@@ -27,7 +28,7 @@ STANDOFF = 0.10
 #: so that the real push's error (about its 1 cm tolerance) does not undo the feasibility.
 MARGIN = 0.03
 #: Spacing (m) of the points probed along a predicted push path.
-PROBE_STEP = 0.03
+PROBE_STEP = 0.05
 #: Largest tracking error (m) of a simulated push for the push to count as feasible.
 PUSH_TRACKING = 0.01
 #: Bound on one push's effort, in unit forces (the world pushes one per round).
@@ -74,7 +75,7 @@ class ImaginedPush:
         self.think = think
         self.sim, self.memory, self.world, self.pushing = think.sim, think.memory, think.world, think.pushing
 
-    def _plan(self, obj: str, start: np.ndarray, goal: np.ndarray):  # noqa: ANN202 (a PushPlan)
+    def _plan(self, obj: str, start: np.ndarray, goal: np.ndarray) -> PushPlan:
         return self.sim.predict(self.pushing.plan, self.memory[obj].percept, start, np.asarray(goal)[:2],
                                 preferred=True, allowed=face_directions(self.world, obj))
 

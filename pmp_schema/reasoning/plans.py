@@ -28,12 +28,13 @@ class Step:
         kind: "push", "assemble", "attach" or "detach".
         hand: the hand that acts (for a push with a tool: the hand that holds it).
         effector: the effector coupled to the goal (the hand, or a tool's tip for a push).
-        obj: the object acted on ("" for attach and detach).
+        obj: the object acted on: pushed, or the part assembled ("" for attach and detach).
         target: for a push, the object's goal (x, y) (m).
         tool: for attach and detach, the tool's name.
         explore: for an assembly, the part's grasp affordance is untried: try a grasp in the world first.
         virtual: the virtual actions that simulated the step.
         cost: the step's simulated cost (see :func:`step_cost`).
+        into: for an assembly, the object the part goes into.
 
     """
 

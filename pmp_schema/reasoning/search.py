@@ -19,6 +19,7 @@ from pmp_schema.reasoning.deliberation import Deliberation
 from pmp_schema.reasoning.goals import Assemble
 from pmp_schema.reasoning.imagined import ImaginedWorld
 from pmp_schema.reasoning.imagined_push import PushGoal
+from pmp_schema.reasoning.outcome import VirtualAction
 from pmp_schema.reasoning.plans import (
     ACTION_COST,
     ASSEMBLY_ACTIONS,
@@ -120,7 +121,7 @@ class PlanSearch:
         priority = cost + (0.0 if done else self._heuristic(world))
         return _Node(priority, next(self._counter), cost, world, (*node.steps, step), done)
 
-    def _reject(self, node: _Node, step: Step, why: str, rejected_by=None) -> None:  # noqa: ANN001
+    def _reject(self, node: _Node, step: Step, why: str, rejected_by: VirtualAction | None = None) -> None:
         self.considered.append(Considered((*node.steps, step), False, node.cost + step.cost, rejected_by, why))
 
     def _label(self, node: _Node) -> str:
@@ -175,7 +176,13 @@ class PlanSearch:
         return out
 
     def _pushers(self, node: _Node, tips: dict[str, str]) -> list[tuple[str, str]]:
-        """(hand, effector) pairs that may push: bare hands, and the tips of the tools held."""
+        """(hand, effector) pairs that may push: bare hands, and the tips of the tools held.
+
+        Right after picking a tool up only its tip pushes: a bare hand's push was judged before the pick-up.
+        """
+        if node.steps and node.steps[-1].kind == "attach":
+            hand = node.steps[-1].hand
+            return [(hand, tips[hand])]
         bare = [(h, h) for h in self.hands if h not in node.world.tools and h not in node.world.held]
         return bare + [(h, tips[h]) for h in node.world.tools]
 
