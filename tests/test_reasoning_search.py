@@ -89,6 +89,12 @@ def test_the_search_reports_the_limit_that_stopped_it(icub_schema, learnt):
         np.testing.assert_array_equal(w.snapshot().state, before.state)
 
 
+@pytest.mark.parametrize("bad", [dict(depth=0), dict(simulations=-1), dict(states=2.5), dict(depth=True)])
+def test_bad_limits_name_the_limit(bad):
+    with pytest.raises(pmp.errors.InvalidParameterError, match=next(iter(bad))):
+        Limits(**bad)
+
+
 def test_a_grasp_tried_and_failed_is_not_afforded_and_an_untried_one_is_open(icub_schema, learnt):
     concepts, pushing = learnt
     w = world(FIG10_FACE, FIG10_BODY)

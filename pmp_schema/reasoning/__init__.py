@@ -1,8 +1,10 @@
-"""Reasoning through embodied simulation: working memory, goals, and an agent that simulates before acting.
+"""Reasoning through embodied simulation: working memory, an imagined world, and a search over virtual actions.
 
-agent = Agent(schema, concepts, pushing, world)
+agent = Agent(schema, concepts, pushing, world, tools={"stick": pmp.robots.tool("stick")})
 outcome = agent.achieve(Assemble("face", into="body"))
-outcome.virtual_actions      # simulated: default plan, left reach, push, assembly in the imagined world
+outcome.considered           # every candidate plan simulated, a rejected one with the simulation that rejected it
+outcome.plan, outcome.cost   # the cheapest plan found (real actions, effort, residual) and its cost
+outcome.virtual_actions      # simulated: the default plan, reaches, pushes, the assembly in the imagined world
 outcome.real_actions         # executed, only once a plan was found feasible
 """
 
@@ -11,9 +13,12 @@ from pmp_schema.reasoning.goals import Assemble, Goal, Grasp, Push, Reach
 from pmp_schema.reasoning.imagined import ImaginedWorld
 from pmp_schema.reasoning.insertion import InsertionWaypoints
 from pmp_schema.reasoning.outcome import Outcome, RealAction, VirtualAction
+from pmp_schema.reasoning.plans import Considered, SearchResult, Step
+from pmp_schema.reasoning.search import Limits, PlanSearch
 from pmp_schema.reasoning.working_memory import ObjectMemory, WorkingMemory
 
 __all__ = [
-    "ASSEMBLED", "Agent", "Assemble", "Goal", "Grasp", "ImaginedWorld", "InsertionWaypoints", "ObjectMemory",
-    "Outcome", "Push", "Reach", "RealAction", "VirtualAction", "WorkingMemory",
+    "ASSEMBLED", "Agent", "Assemble", "Considered", "Goal", "Grasp", "ImaginedWorld", "InsertionWaypoints",
+    "Limits", "ObjectMemory", "Outcome", "PlanSearch", "Push", "Reach", "RealAction", "SearchResult", "Step",
+    "VirtualAction", "WorkingMemory",
 ]

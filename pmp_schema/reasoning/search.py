@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from pmp_schema.errors import InvalidParameterError
 from pmp_schema.reasoning.deliberation import Deliberation
 from pmp_schema.reasoning.goals import Assemble
 from pmp_schema.reasoning.imagined import ImaginedWorld
@@ -45,6 +46,12 @@ class Limits:
     depth: int = 4
     simulations: int = 4000
     states: int = 40
+
+    def __post_init__(self) -> None:
+        for name in ("depth", "simulations", "states"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise InvalidParameterError(f"search limit {name} must be a positive integer, got {v!r}")
 
 
 @dataclass(order=True)
