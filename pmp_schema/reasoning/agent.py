@@ -152,6 +152,7 @@ class Agent:
             found = self._search(goal, think)
             trace.add(found)
             if found.plan is None:
+                self._put_tools_down(run)
                 after = "after acting, " if trace.steps else ""
                 none = "" if self.pushing is not None else "; no pushing network to change the world with"
                 return self._outcome(goal, False, after + found.reason() + none, think, sim, run, trace)
@@ -175,6 +176,12 @@ class Agent:
                     replans += 1
                     think = Deliberation(sim, self.observe(), self.world, self.pushing, log=think.log)
                     break
+
+    def _put_tools_down(self, run: Executor) -> None:
+        """A plan given up half-way leaves no tool in a hand: the body schema is the bare body again."""
+        for hand, tool in list(self.held.items()):
+            run.detach(hand, f"{hand}_{tool}_tip", tool)
+            del self.held[hand]
 
     def _execute(self, step: Step, run: Executor) -> None:
         wm = self.memory

@@ -29,7 +29,7 @@ class Step:
         hand: the hand that acts (for a push with a tool: the hand that holds it).
         effector: the effector coupled to the goal (the hand, or a tool's tip for a push).
         obj: the object acted on: pushed, or the part assembled ("" for attach and detach).
-        target: for a push, the object's goal (x, y) (m).
+        target: for a push, the object's goal (x, y) (m); None for a push judged before any goal was found.
         tool: for attach and detach, the tool's name.
         explore: for an assembly, the part's grasp affordance is untried: try a grasp in the world first.
         virtual: the virtual actions that simulated the step.
@@ -52,7 +52,8 @@ class Step:
     def describe(self) -> str:
         """The step in words, e.g. "push body to (-0.270, -0.138) with l_hand"."""
         if self.kind == "push":
-            assert self.target is not None
+            if self.target is None:
+                return f"push {self.obj}"
             by = self.hand if self.effector == self.hand else f"the {self.effector.split('_')[-2]} in {self.hand}"
             return f"push {self.obj} to ({self.target[0]:+.3f}, {self.target[1]:+.3f}) with {by}"
         if self.kind == "assemble":

@@ -220,14 +220,15 @@ class PlanSearch:
                     towards.append(home[assembler][:2])
                 for toward in towards:
                     pg = self._probe(obj, toward, assembler, im)
-                    for hand, eff in self._pushers(node, tips):
+                    if pg.target is None:
+                        # Where the object would have to go does not depend on who pushes: judged once.
                         where = f"towards ({toward[0]:+.2f}, {toward[1]:+.2f})"
-                        if pg.target is None:
-                            step = Step("push", hand, eff, obj=obj, target=tuple(toward))
-                            self._reject(node, step, f"no point of the predicted path of {obj} {where} makes the "
-                                         f"assembly with {assembler} feasible (best residual "
-                                         f"{1000 * pg.residual:.1f} mm over {pg.probes} probes)")
-                            continue
+                        self._reject(node, Step("push", "", "", obj=obj),
+                                     f"no point of the predicted path of {obj} {where} makes the assembly with "
+                                     f"{assembler} feasible (best residual {1000 * pg.residual:.1f} mm over "
+                                     f"{pg.probes} probes)")
+                        continue
+                    for hand, eff in self._pushers(node, tips):
                         if any(o == obj and e == eff and np.linalg.norm(t - pg.target) < 0.01 for o, e, t in tried):
                             continue
                         tried.append((obj, eff, pg.target))
