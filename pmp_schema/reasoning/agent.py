@@ -120,12 +120,12 @@ class Agent:
         tips = {f"{h}_{t}_tip" for h, t in self.held.items()}
         return [e for e in self.schema.effectors if e not in tips]
 
-    def _search(self, goal: Assemble, think: Deliberation) -> SearchResult:
+    def _search(self, goal: Assemble, think: Deliberation, context: str) -> SearchResult:
         hands = self._hands()
         assemblers = [self._effector(goal.effector)] if goal.effector else hands
         helpers = [self._effector(h) for h in goal.helpers] if goal.helpers is not None else hands
         search = PlanSearch(think, goal, hands=helpers, assemblers=assemblers, tools=list(self.tools),
-                            world_effectors=self.world.effectors, q=self.q, limits=self.limits)
+                            world_effectors=self.world.effectors, q=self.q, limits=self.limits, context=context)
         return search.run(think.memory.imagined(tools=self.held))
 
     def _explore(self, step: Step, think: Deliberation, run: Executor) -> str | None:
@@ -147,9 +147,9 @@ class Agent:
             if f"{name}/{site}" not in wm[name].sites:
                 raise InvalidParameterError(f"cannot assemble {goal.part!r} into {goal.into!r}: {name!r} has no {site}")
         trace = _Trace()
-        replans, explored = 0, False
+        replans, explored, context = 0, False, "default"
         while True:
-            found = self._search(goal, think)
+            found = self._search(goal, think, context)
             trace.add(found)
             if found.plan is None:
                 self._put_tools_down(run)
@@ -165,6 +165,7 @@ class Agent:
                                          f"can reach it to try", think, sim, run, trace)
                 trace.explorations.append(note)
                 think = Deliberation(sim, self.observe(), self.world, self.pushing, log=think.log)
+                context = "after exploring"
                 continue
             for step in found.plan:
                 trace.steps.append(step)
@@ -175,6 +176,7 @@ class Agent:
                     # The world rarely ends up exactly as imagined: look again, and plan the rest from there.
                     replans += 1
                     think = Deliberation(sim, self.observe(), self.world, self.pushing, log=think.log)
+                    context = f"looking again after: {' -> '.join(s.describe() for s in trace.steps)}"
                     break
 
     def _put_tools_down(self, run: Executor) -> None:

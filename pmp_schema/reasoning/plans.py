@@ -81,6 +81,7 @@ class Considered:
         cost: its cost so far (action units).
         rejected_by: for an infeasible candidate, the virtual action that failed, if one was run.
         why: for an infeasible candidate, why, in words (names the simulation and its residual).
+        context: what the search that judged it started from ("default", "after pushing", ...).
 
     """
 
@@ -89,10 +90,11 @@ class Considered:
     cost: float
     rejected_by: VirtualAction | None = None
     why: str = ""
+    context: str = "default"
 
     def summary(self) -> str:
         """One line: the plan, and its cost or what rejected it."""
-        plan = " -> ".join(s.describe() for s in self.steps)
+        plan = f"[{self.context}] " + " -> ".join(s.describe() for s in self.steps)
         if self.feasible:
             return f"{plan}: feasible, cost {self.cost:.2f}"
         return f"{plan}: REJECTED, {self.why}"

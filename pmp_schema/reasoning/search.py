@@ -77,12 +77,15 @@ class PlanSearch:
         world_effectors: the world's effectors.
         q: the body's configuration at the start of every action.
         limits: the bounds.
+        context: what the search starts from, in words ("default" for the first look, "after pushing", ...);
+            it labels the candidates and the virtual actions.
 
     """
 
     def __init__(self, think: Deliberation, goal: Assemble, *, hands: Sequence[str], assemblers: Sequence[str],
-                 tools: Sequence[str], world_effectors: Sequence[str], q: np.ndarray, limits: Limits) -> None:
-        self.think, self.goal, self.q, self.limits = think, goal, q, limits
+                 tools: Sequence[str], world_effectors: Sequence[str], q: np.ndarray, limits: Limits,
+                 context: str = "default") -> None:
+        self.think, self.goal, self.q, self.limits, self.context = think, goal, q, limits, context
         self.hands, self.assemblers = tuple(hands), tuple(assemblers)
         self.tools, self.world_effectors = tuple(tools), tuple(world_effectors)
         self.considered: list[Considered] = []
@@ -124,15 +127,16 @@ class PlanSearch:
 
     def _child(self, node: _Node, step: Step, world: ImaginedWorld, *, done: bool = False) -> _Node:
         cost = node.cost + step.cost
-        self.considered.append(Considered((*node.steps, step), True, cost))
+        self.considered.append(Considered((*node.steps, step), True, cost, context=self.context))
         priority = cost + (0.0 if done else self._heuristic(world))
         return _Node(priority, next(self._counter), cost, world, (*node.steps, step), done)
 
     def _reject(self, node: _Node, step: Step, why: str, rejected_by: VirtualAction | None = None) -> None:
-        self.considered.append(Considered((*node.steps, step), False, node.cost + step.cost, rejected_by, why))
+        self.considered.append(Considered((*node.steps, step), False, node.cost + step.cost, rejected_by, why,
+                                          context=self.context))
 
     def _label(self, node: _Node) -> str:
-        return " -> ".join(s.describe() for s in node.steps) or "default"
+        return " -> ".join(s.describe() for s in node.steps) or self.context
 
     # -- expansion ------------------------------------------------------------------------------------
     def _expand(self, node: _Node) -> list[_Node]:
