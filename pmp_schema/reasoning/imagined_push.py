@@ -172,16 +172,23 @@ class ImaginedPush:
             return reach_va, None
         rolls, err, hand, why = [], 0.0, [], ""
         limit = int(np.searchsorted(units, MAX_PUSH_UNITS + 1e-9, side="right"))
-        for i, (c, d, u, new_leg) in enumerate(_rounds(steps, units, legs, limit)):
-            begin, top, offset = self._behind(obj, path[c], u)
+        rounds = _rounds(steps, units, legs, limit)
+        places = [self._behind(obj, path[c], u) for c, _, u, _ in rounds]
+        # A later stroke along the same line starts from its approach point, reached from the body's start
+        # posture: independent covert reaches, run as one batch.
+        same = [i for i, r in enumerate(rounds) if i > 0 and not r[3]]
+        batch = dict(zip(same, self.sim.reach_each(effector, [places[i][0] for i in same], q), strict=True))
+        for i, ((c, d, u, new_leg), (begin, top, offset)) in enumerate(zip(rounds, places, strict=True)):
             if i == 0:
                 q_round = reach.q_final
             else:
-                again = self.sim.chain(effector, (top, begin) if new_leg else (begin,), q)
-                if not again.feasible:
-                    err, why = again.residual, f"the hand cannot get behind {obj} for a later stroke"
+                again = self.sim.chain(effector, (top, begin), q) if new_leg else None
+                feasible = again.feasible if again is not None else batch[i].reached
+                if not feasible:
+                    err = again.residual if again is not None else batch[i].residual
+                    why = f"the hand cannot get behind {obj} for a later stroke"
                     break
-                q_round = again.q_final
+                q_round = again.q_final if again is not None else batch[i].q_final
             # Each round re-plans from where the object is: the stroke follows one unit of the virtual
             # trajectory, restarted at the object's predicted centre.
             stroke = np.vstack([begin, path[c] + (vt[c:d + 1] - vt[c]) - u * offset])
