@@ -15,6 +15,7 @@ import numpy as np
 from pmp_schema.actions import directions
 from pmp_schema.actions.motor import contact_offset
 from pmp_schema.actions.planning import PushPlan
+from pmp_schema.network.rollout import Rollout
 from pmp_schema.reasoning.imagined import ImaginedWorld
 from pmp_schema.reasoning.outcome import VirtualAction
 from pmp_schema.reasoning.simulation import Chain, tracking_error
@@ -145,10 +146,12 @@ class ImaginedPush:
                  plan: str) -> tuple[VirtualAction, VirtualAction | None]:
         """Imagine pushing ``obj`` to ``target`` with ``effector``: the reach behind it, then the push.
 
-        The push goes leg by leg (one direction each), as in the world: reach behind the object, coming
-        down from above, then follow the virtual trajectory behind it. It is feasible when every reach
-        succeeds, the effector tracks every leg within :data:`PUSH_TRACKING`, and the predicted object
-        arrives within :data:`MAX_PUSH_UNITS` unit forces.
+        The push goes as in the world: leg by leg (one direction each), one unit force per round, each
+        round reaching behind the object where it is predicted to be and following one unit of the
+        virtual trajectory from there. The first and the last round of each leg are simulated (those in
+        between lie on the same line). It is feasible when every reach succeeds, the effector tracks
+        every stroke within :data:`PUSH_TRACKING`, and the predicted object arrives within
+        :data:`MAX_PUSH_UNITS` unit forces.
 
         Returns:
             The reach (logged) and the push (logged), or None for the push when the reach failed.
@@ -170,33 +173,9 @@ class ImaginedPush:
             rollouts=reach.rollouts, why=self.think.why(reach, ("above the spot behind it", "the spot behind it"))))
         if not reach.feasible:
             return reach_va, None
-        rolls, err, hand, why = [], 0.0, [], ""
         limit = int(np.searchsorted(units, MAX_PUSH_UNITS + 1e-9, side="right"))
-        rounds = _rounds(steps, units, legs, limit)
-        places = [self._behind(obj, path[c], u) for c, _, u, _ in rounds]
-        # A later stroke along the same line starts from its approach point, reached from the body's start
-        # posture: independent covert reaches, run as one batch.
-        same = [i for i, r in enumerate(rounds) if i > 0 and not r[3]]
-        batch = dict(zip(same, self.sim.reach_each(effector, [places[i][0] for i in same], q), strict=True))
-        for i, ((c, d, u, new_leg), (begin, top, offset)) in enumerate(zip(rounds, places, strict=True)):
-            if i == 0:
-                q_round = reach.q_final
-            else:
-                again = self.sim.chain(effector, (top, begin), q) if new_leg else None
-                feasible = again.feasible if again is not None else batch[i].reached
-                if not feasible:
-                    err = again.residual if again is not None else batch[i].residual
-                    why = f"the hand cannot get behind {obj} for a later stroke"
-                    break
-                q_round = again.q_final if again is not None else batch[i].q_final
-            # Each round re-plans from where the object is: the stroke follows one unit of the virtual
-            # trajectory, restarted at the object's predicted centre.
-            stroke = np.vstack([begin, path[c] + (vt[c:d + 1] - vt[c]) - u * offset])
-            length = float(np.linalg.norm(np.diff(stroke, axis=0), axis=1).sum())
-            roll = self.sim.follow(effector, stroke, q_round, duration=max(length / self.pushing.strokes.speed, 0.5))
-            rolls.append(roll)
-            hand.append(roll.x[effector])
-            err = max(err, tracking_error(roll, effector))
+        rolls, err, why = self._strokes(effector, obj, vt, path, _rounds(steps, units, legs, limit), q, reach.q_final)
+        hand = [r.x[effector] for r in rolls]
         end = path[min(limit, len(path)) - 1]
         moved = float(np.linalg.norm((end - start)[:2]))
         needed = float(np.linalg.norm(np.asarray(target)[:2] - start[:2]))
@@ -213,6 +192,34 @@ class ImaginedPush:
             "push", effector, goal, err, ok, after, plan, np.vstack(hand) if hand else np.zeros((0, 3)),
             predicted_path=path[:limit], rollouts=tuple(rolls), why=why, units=float(min(units[-1], MAX_PUSH_UNITS))))
         return reach_va, push_va
+
+
+    def _strokes(self, effector: str, obj: str, vt: np.ndarray, path: np.ndarray,
+                 rounds: list[tuple[int, int, np.ndarray, bool]], q: np.ndarray,
+                 q_first: np.ndarray) -> tuple[list[Rollout], float, str]:
+        """Follow each simulated stroke behind the predicted object; (rollouts, worst tracking error, why not)."""
+        places = [self._behind(obj, path[c], u) for c, _, u, _ in rounds]
+        # A later stroke along the same line starts from its approach point, reached from the body's start
+        # posture: independent covert reaches, run as one batch.
+        same = [i for i, r in enumerate(rounds) if i > 0 and not r[3]]
+        batch = dict(zip(same, self.sim.reach_each(effector, [places[i][0] for i in same], q), strict=True))
+        rolls, err = [], 0.0
+        for i, ((c, d, u, new_leg), (begin, top, offset)) in enumerate(zip(rounds, places, strict=True)):
+            q_round = q_first
+            if i > 0:
+                again = self.sim.chain(effector, (top, begin), q) if new_leg else None
+                if not (again.feasible if again is not None else batch[i].reached):
+                    miss = again.residual if again is not None else batch[i].residual
+                    return rolls, max(err, miss), f"the hand cannot get behind {obj} for a later stroke"
+                q_round = again.q_final if again is not None else batch[i].q_final
+            # Each round re-plans from where the object is: the stroke follows one unit of the virtual
+            # trajectory, restarted at the object's predicted centre.
+            stroke = np.vstack([begin, path[c] + (vt[c:d + 1] - vt[c]) - u * offset])
+            length = float(np.linalg.norm(np.diff(stroke, axis=0), axis=1).sum())
+            roll = self.sim.follow(effector, stroke, q_round, duration=max(length / self.pushing.strokes.speed, 0.5))
+            rolls.append(roll)
+            err = max(err, tracking_error(roll, effector))
+        return rolls, err, ""
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
