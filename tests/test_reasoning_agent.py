@@ -5,19 +5,23 @@ import pytest
 from reasoning_scenarios import BODY_NEAR, FACE_NEAR, FIG10_BODY, FIG10_FACE, kinds, world
 
 import pmp_schema as pmp
+from pmp_schema.actions import ActionHub
 from pmp_schema.reasoning import ASSEMBLED, Agent, Assemble, Grasp, Push, Reach, WorkingMemory
 
 
 @pytest.fixture(scope="module")
 def fig10(icub_schema, learnt):
+    concepts, pushing = learnt
+    hub = ActionHub(concepts)  # a copy of what exploring the body taught, so that other tests do not learn here
+    hub.restore(pushing.hub.state())
     w = world(FIG10_FACE, FIG10_BODY)
-    before = learnt[1].hub.affordances(w.perceive()["face"])["grasp"]
-    outcome = Agent(icub_schema, *learnt, w).achieve(Assemble("face", into="body"))
-    return w, outcome, before
+    before = hub.affordances(w.perceive()["face"])["grasp"]
+    outcome = Agent(icub_schema, *learnt, w, actions=hub).achieve(Assemble("face", into="body"))
+    return w, outcome, before, hub
 
 
 def test_fig10_assembly_succeeds_in_the_world(fig10):
-    w, outcome, _ = fig10
+    w, outcome, _, _ = fig10
     assert outcome.success, outcome.summary()
     d = np.linalg.norm(w.site_position("face/screw") - w.site_position("body/hole"))
     assert d < ASSEMBLED
@@ -25,7 +29,7 @@ def test_fig10_assembly_succeeds_in_the_world(fig10):
 
 
 def test_fig10_virtual_actions_come_in_the_papers_order(fig10):
-    _, outcome, _ = fig10
+    _, outcome, _, _ = fig10
     seen = kinds(outcome)
     paper = [("grasp", "r_hand", True), ("insert", "r_hand", False),  # 1-2: the default plan fails
              ("reach", "l_hand", True),  # 3: the free left arm reaches the body
@@ -38,7 +42,7 @@ def test_fig10_virtual_actions_come_in_the_papers_order(fig10):
 
 
 def test_fig10_push_goal_comes_from_simulation(fig10):
-    _, outcome, _ = fig10
+    _, outcome, _, _ = fig10
     push = next(s for s in outcome.steps if s.kind == "push")
     va = push.virtual[-1]
     assert va.kind == "push" and va.feasible and len(va.predicted_path) > 1
@@ -51,7 +55,7 @@ def test_fig10_push_goal_comes_from_simulation(fig10):
 
 
 def test_fig10_executes_the_push_first_then_the_assembly(fig10):
-    w, outcome, _ = fig10
+    w, outcome, _, _ = fig10
     real = [(a.kind, a.effector) for a in outcome.real_actions if a.kind != "explore"]
     pushes = [i for i, r in enumerate(real) if r == ("push", "l_hand")]
     assert pushes and ("grasp", "r_hand") in real and ("insert", "r_hand") in real
@@ -60,8 +64,8 @@ def test_fig10_executes_the_push_first_then_the_assembly(fig10):
     assert outcome.plan[0].startswith("push body")
 
 
-def test_fig10_grasp_is_learnt_by_an_exploratory_grasp(fig10, learnt):
-    w, outcome, before = fig10
+def test_fig10_grasp_is_learnt_by_an_exploratory_grasp(fig10):
+    w, outcome, before, hub = fig10
     assert before < 0.5  # the hub did not afford grasping the face ...
     assert outcome.explorations and "exploratory grasp of face" in outcome.explorations[0]
     explore = [a for a in outcome.real_actions if a.kind == "explore"]
@@ -69,11 +73,11 @@ def test_fig10_grasp_is_learnt_by_an_exploratory_grasp(fig10, learnt):
     assert outcome.real_actions.index(explore[0]) < min(
         i for i, a in enumerate(outcome.real_actions) if a.kind == "push")
     percept = w.perceive()["face"]
-    assert learnt[1].hub.affordances(percept)["grasp"] >= 0.5  # ... until it tried
+    assert hub.affordances(percept)["grasp"] >= 0.5  # ... until it tried
 
 
 def test_the_outcome_explains_the_search(fig10):
-    _, outcome, _ = fig10
+    _, outcome, _, _ = fig10
     rejected = [c for c in outcome.considered if not c.feasible]
     assert rejected and all(c.why for c in rejected)
     assert any("insert face into body with r_hand: INFEASIBLE" in c.why for c in rejected)
