@@ -11,7 +11,7 @@ from pmp_schema.actions import ActionHub
 from pmp_schema.concepts import ConceptNetwork
 from pmp_schema.reasoning import Agent, Assemble, ImaginedWorld
 from pmp_schema.reasoning.deliberation import Deliberation
-from pmp_schema.reasoning.imagined_push import MARGIN, PROBE_STEP
+from pmp_schema.reasoning.imagined_push import MARGIN, PROBE_STEP, STANDOFF
 from pmp_schema.reasoning.insertion import RUN_UP, waypoints
 from pmp_schema.reasoning.search import Limits
 from pmp_schema.reasoning.simulation import Simulator
@@ -53,6 +53,31 @@ def test_a_push_toward_nowhere_useful_is_rejected_with_the_best_residual(fig10_m
     pg = think.pushes.goal_for("body", np.array([-0.45, -0.35]), im,
                                lambda w: think.assembly_probe(goal, "r_hand", w, agent.q))
     assert pg.target is None and pg.residual > 0.01 and np.isfinite(pg.residual)
+
+
+@settings(max_examples=40, deadline=None)
+@given(angle=st.floats(-np.pi, np.pi))
+def test_a_probing_push_stays_on_the_table_and_clear_of_the_other_objects(fig10_mind, angle):
+    _, think = fig10_mind
+    im = think.memory.imagined()
+    start = im.position("body")[:2]
+    end = think.pushes.far_goal("body", start + [np.cos(angle), np.sin(angle)], im)
+    half = 0.5 * np.hypot(0.06, 0.06)
+    (x0, x1), (y0, y1) = think.world.table.x_range, think.world.table.y_range
+    assert x0 + half <= end[0] <= x1 - half and y0 + half <= end[1] <= y1 - half
+    assert np.linalg.norm(end - im.position("face")[:2]) >= STANDOFF
+    # It is a point of the ray from the start towards the given direction.
+    d = end - start
+    assert np.linalg.norm(d) < 1e-9 or abs(d[0] * np.sin(angle) - d[1] * np.cos(angle)) < 1e-9
+
+
+def test_helpers_bound_who_may_change_the_world(icub_schema, learnt):
+    w = world(FIG10_FACE, FIG10_BODY)
+    out = Agent(icub_schema, *learnt, w).achieve(Assemble("face", into="body", helpers=("r_hand",)))
+    assert not out.success and out.real_actions == ()
+    assert not any(v.kind == "push" and v.effector == "l_hand" for v in out.virtual_actions)
+    with pytest.raises(pmp.errors.UnknownEffectorError):
+        Agent(icub_schema, *learnt, w).achieve(Assemble("face", into="body", helpers=("l_foot",)))
 
 
 def test_tools_are_attached_in_imagination_and_always_detached(icub_schema):
