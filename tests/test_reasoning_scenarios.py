@@ -56,3 +56,17 @@ def test_a_body_too_heavy_to_push_far_enough_is_an_honest_failure(icub_schema, h
     assert pushes and not any(v.feasible for v in pushes)
     assert f"in {MAX_PUSH_UNITS} unit pushes" in outcome.reason and "short of the goal" in outcome.reason
     np.testing.assert_array_equal(w.snapshot().state, before.state)
+
+
+def test_the_layout_nobody_scripted_is_solved_with_the_hands_swapped_and_the_stick(icub_schema, learnt):
+    # The part on the left, beyond the right hand; the body on the right, beyond the left hand and beyond
+    # pushing with either bare hand.
+    face, body = (-0.27, -0.31), (-0.42, 0.30)
+    hands_only = Agent(icub_schema, *learnt, world(face, body)).achieve(Assemble("face", into="body"))
+    assert not hands_only.success and hands_only.real_actions == ()
+    w = world(face, body, effectors=WITH_STICK)
+    out = Agent(icub_schema, *learnt, w, tools={"stick": pmp.robots.tool("stick")}).achieve(
+        Assemble("face", into="body"))
+    assert out.success, out.summary()
+    assert [(s.kind, s.hand) for s in out.steps] == [("attach", "r_hand"), ("push", "r_hand"), ("detach", "r_hand"),
+                                                      ("assemble", "l_hand")]
