@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
@@ -11,6 +13,7 @@ from pmp_schema.actions import Actor
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.reasoning import insertion
 from pmp_schema.reasoning.outcome import RealAction
+from pmp_schema.robots.tools import Tool
 from pmp_schema.schema import BodySchema
 
 #: Speed of the carrying hand (m/s) and the shortest movement (s).
@@ -21,7 +24,7 @@ INSERT_HOLD = 0.2
 
 
 class Executor:
-    """Executes real actions and keeps the log and the wall time they take.
+    """Executes real actions and keeps the log, the wall time they take and the physical time they last.
 
     Args:
         world: the tabletop.
@@ -33,6 +36,17 @@ class Executor:
         self.world, self.schema = world, schema
         self.actions: list[RealAction] = []
         self.seconds = 0.0
+        self.world_seconds = 0.0
+
+    @contextmanager
+    def _timed(self) -> Iterator[None]:
+        """Add the enclosed block's wall time to :attr:`seconds`, its physical time to :attr:`world_seconds`."""
+        t0, w0 = time.perf_counter(), self.world.time
+        try:
+            yield
+        finally:
+            self.seconds += time.perf_counter() - t0
+            self.world_seconds += self.world.time - w0
 
     def _log(self, kind: str, effector: str, goal: str, commanded: np.ndarray, ok: bool = True,
              rollouts: tuple[Rollout, ...] = ()) -> None:
@@ -50,16 +64,24 @@ class Executor:
         self._log(kind, actor.effector, goal, r.x[actor.effector], ok, (r,))
         return ok
 
-    def push(self, pushing: Any, obj: str, goal_xy: np.ndarray, effector: str, q0: np.ndarray) -> bool:
+    def push(self, pushing: Any, obj: str, goal_xy: np.ndarray, effector: str, q0: np.ndarray, *,
+             max_rounds: int = 40) -> bool:
         """Push an object to a goal with the pushing network, then lift the hand clear of it.
+
+        Args:
+            pushing: the pushing network.
+            obj: the object.
+            goal_xy: its goal (m).
+            effector: the hand or tool tip that pushes.
+            q0: the body's configuration at the start.
+            max_rounds: bound on the rounds (one unit force each).
 
         Returns:
             Whether the object arrived within the pushing network's tolerance.
 
         """
-        t0 = time.perf_counter()
-        try:
-            out = pushing.push(self.world, self.schema, obj, goal_xy, effector=effector, q0=q0)
+        with self._timed():
+            out = pushing.push(self.world, self.schema, obj, goal_xy, effector=effector, q0=q0, max_rounds=max_rounds)
             path = np.vstack([r.x[effector] for r in out.rollouts]) if out.rollouts else np.zeros((0, 3))
             self._log("push", effector, f"{obj} to ({goal_xy[0]:+.3f}, {goal_xy[1]:+.3f})", path, out.arrived,
                       tuple(out.rollouts))
@@ -67,8 +89,41 @@ class Executor:
             move = self.world.park_effector(effector)
             self._log("retract", effector, "park", np.array([move.target]))
             return bool(out.arrived)
-        finally:
-            self.seconds += time.perf_counter() - t0
+
+    def attach(self, hand: str, item: Tool) -> str:
+        """Pick a tool up: the body schema is re-wired, the tool's tip becomes an effector; returns its name."""
+        with self._timed():
+            tip = self.schema.attach_tool(hand, item)
+            self._log("attach", hand, item.name, np.array([self.world.effector_position(hand)]))
+            return tip
+
+    def detach(self, hand: str, tip: str, tool: str) -> None:
+        """Put a tool down: its tip goes back to its parking spot and the body schema is the bare body again."""
+        with self._timed():
+            move = self.world.park_effector(tip)
+            self._log("retract", tip, "park", np.array([move.target]))
+            self.schema.detach_tool(tip)
+            self._log("detach", hand, tool, np.array([self.world.effector_position(hand)]))
+
+    def explore_grasp(self, part: str, effector: str, q0: np.ndarray) -> bool:
+        """An exploratory grasp: come down on the part, close the hand, open it again and lift the hand.
+
+        Returns:
+            Whether the grasp engaged (what the action hub then learns).
+
+        """
+        with self._timed():
+            w = self.world
+            actor = Actor(w, self.schema, effector, q0=q0)
+            top = insertion.grasp_point(np.asarray(w.perceive()[part].position), tuple(w.spec(part).extents))
+            ok = self._move(actor, "reach", f"above {part}", top + [0.0, 0.0, insertion.APPROACH])
+            ok = ok and self._move(actor, "reach", part, top)
+            held = ok and w.grasp(effector, part)
+            self._log("explore", effector, f"grasp {part}", np.array([w.effector_position(effector)]), held)
+            w.release(effector)
+            self._move(actor, "retract", "up", actor.hand + [0.0, 0.0, insertion.APPROACH])
+            w.settle(0.3)
+            return bool(held)
 
     def assemble(self, part: str, into: str, effector: str, q0: np.ndarray, *, tallest: float) -> float:
         """Pick the part up, carry it over to the hole, slide its screw in, let go and lift the hand.
@@ -80,8 +135,7 @@ class Executor:
             The final distance between the screw's tip and the hole (m); inf if the grasp failed.
 
         """
-        t0 = time.perf_counter()
-        try:
+        with self._timed():
             w = self.world
             actor = Actor(w, self.schema, effector, q0=q0)
             centre = np.asarray(w.perceive()[part].position)
@@ -107,13 +161,10 @@ class Executor:
             self._move(actor, "retract", "up", actor.hand + [0.0, 0.0, insertion.APPROACH])
             w.settle(0.5)
             return float(np.linalg.norm(w.site_position(f"{part}/screw") - w.site_position(f"{into}/hole")))
-        finally:
-            self.seconds += time.perf_counter() - t0
 
     def reach_block(self, goal: object, va: Any, q0: np.ndarray, *, grasp: bool) -> bool:
         """Execute a simulated reach (or grasp) along the targets of its covert rollouts."""
-        t0 = time.perf_counter()
-        try:
+        with self._timed():
             actor = Actor(self.world, self.schema, va.effector, q0=q0)
             ok = True
             for r in va.rollouts:
@@ -123,5 +174,3 @@ class Executor:
                 self._log("grasp", va.effector, va.goal, np.array([self.world.effector_position(va.effector)]), held)
                 ok = ok and held
             return ok
-        finally:
-            self.seconds += time.perf_counter() - t0
