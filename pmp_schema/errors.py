@@ -20,11 +20,12 @@ class UnknownNameError(PmpError, KeyError):
 
     kind = "name"
 
-    def __init__(self, name: str, known: Iterable[str]) -> None:
-        self.name = name
-        self.closest = difflib.get_close_matches(name, list(known), n=3, cutoff=0.3)
+    def __init__(self, name: object, known: Iterable[object]) -> None:
+        # names of the wrong type (numbers, lists) still get a message, not difflib's TypeError
+        self.name = name if isinstance(name, str) else repr(name)
+        self.closest = difflib.get_close_matches(self.name, [str(k) for k in known], n=3, cutoff=0.3)
         hint = f"; closest: {', '.join(self.closest)}" if self.closest else ""
-        super().__init__(f"unknown {self.kind} {name!r}{hint}")
+        super().__init__(f"unknown {self.kind} {self.name!r}{hint}")
 
     def __str__(self) -> str:  # KeyError would quote the message again
         return str(self.args[0])
@@ -70,6 +71,18 @@ class InvalidConfigurationError(PmpError, ValueError):
 
 class InvalidParameterError(PmpError, ValueError):
     """A parameter (duration, stiffness, radius, ...) outside its documented range."""
+
+
+class InvalidTypeError(InvalidParameterError, TypeError):
+    """An argument of the wrong type (a string where a list of names goes, a number where a field goes)."""
+
+
+class LimitExceededError(InvalidParameterError):
+    """A size (samples, duration, physics steps) beyond the limit that keeps memory and time bounded."""
+
+
+class UndrivenEffectorError(PmpError, ValueError):
+    """An effector frame that no moving joint of the body drives: no goal could ever move it."""
 
 
 class RobotLoadError(PmpError):

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from pmp_schema import validation
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError, UnknownFrameError
 from pmp_schema.network import Network, assemble
 from pmp_schema.network.fields import (
@@ -53,6 +54,9 @@ class BodySchema:
 
     Raises:
         UnknownFrameError: an effector is not a frame of the body.
+        UndrivenEffectorError: an effector that no moving joint drives (e.g. on a locked chain).
+        InvalidConfigurationError: a body whose joints are all locked.
+        InvalidParameterError: an admittance or stiffness out of range (InvalidTypeError: wrong type).
 
     """
 
@@ -64,6 +68,8 @@ class BodySchema:
         admittance: Mapping[str, float] | None = None,
         posture_stiffness: float = 0.5,
     ) -> None:
+        effectors, admittance, posture_stiffness = validation.schema_arguments(
+            body, effectors, admittance, posture_stiffness)
         self.body = body
         self._effectors = tuple(effectors if effectors is not None else body.effectors)
         for e in self._effectors:
@@ -87,7 +93,7 @@ class BodySchema:
 
     def network_for(self, effectors: Sequence[str]) -> Network:
         """The network coupling just these effectors (assembled once, then cached)."""
-        key = tuple(effectors)
+        key = validation.names(effectors, "effectors")
         for e in key:
             if e not in self._effectors:
                 raise UnknownFrameError(e, self._effectors)
@@ -109,6 +115,7 @@ class BodySchema:
             The tip effector's name, ``<effector>_<tool>_tip``.
 
         """
+        validation.tool_arguments(effector, item, grip)
         if effector not in self._effectors:
             raise UnknownFrameError(effector, self._effectors)
         body, tip = attach(self.body, effector, item, grip=grip)
@@ -118,7 +125,7 @@ class BodySchema:
 
     def detach_tool(self, tip: str) -> None:
         """Remove a tool attached with :meth:`attach_tool`, restoring the body as it was before it."""
-        if tip not in self._bare:
+        if not isinstance(tip, str) or tip not in self._bare:
             raise UnknownFrameError(tip, list(self._bare))
         body = self._bare.pop(tip)
         self._rebuild(body, tuple(e for e in self._effectors if body.model.existFrame(e)))
@@ -131,7 +138,7 @@ class BodySchema:
 
     def forward(self, q: object) -> dict[str, np.ndarray]:
         """Every effector's position at q (m): the forward model without motion."""
-        arr = self.body.check_configuration(q)
+        arr = validation.configuration(self.body, q)
         model, data = self.body.model, self.body.data
         pin.framesForwardKinematics(model, data, arr)
         return {e: np.array(data.oMf[self.body.frame_id(e)].translation) for e in self._effectors}
@@ -158,7 +165,7 @@ class BodySchema:
         if not isinstance(targets, Mapping) or not targets:
             raise InvalidTargetError(f"{what} must be a non-empty mapping effector -> goal, got {targets!r}")
         for e in targets:
-            if e not in self._effectors:
+            if not isinstance(e, str) or e not in self._effectors:
                 raise UnknownFrameError(str(e), [*self._effectors, *(f.name for f in self.body.model.frames)])
         return dict(targets)
 
@@ -192,10 +199,18 @@ class BodySchema:
         Returns:
             The rollout; ``reached=False`` with the residual when a target is out of reach.
 
+        Raises:
+            InvalidTargetError: a target that is not a finite 3-vector; UnknownFrameError: an unknown
+                effector or obstacle frame; InvalidConfigurationError: a bad q0; InvalidParameterError
+                (LimitExceededError, InvalidTypeError): a duration, field, setting or retry count out of
+                range or of the wrong type, sizes beyond :data:`pmp_schema.validation.MAX_SAMPLES`.
+
         """
+        validation.relax_arguments(self, q0=q0, duration_s=duration, fields=fields, settings_=settings,
+                                   retries=retries)
         goals = [PointAttractor(e, as_point(p, what=f"target of {e!r}")) for e, p in self._checked_targets(
             targets, "targets").items()]
-        if mode not in _MODES:
+        if not isinstance(mode, str) or mode not in _MODES:
             raise InvalidParameterError(f"mode must be 'covert' or 'overt', got {mode!r}")
         return self._relax(goals, q0, duration, fields, settings or _MODES[mode], retries)
 
@@ -218,7 +233,13 @@ class BodySchema:
             fields: torque fields superposed on the goals.
             settings: integration settings; default one sample per 10 ms, a stiff tracking spring.
 
+        Raises:
+            As :meth:`reach`; LimitExceededError when the default grid would hold more than
+            :data:`pmp_schema.validation.MAX_SAMPLES` samples (duration over 1000 s).
+
         """
+        validation.relax_arguments(self, q0=q0, duration_s=duration, fields=fields, settings_=settings)
+        validation.follow_samples(duration, settings)
         checked = self._checked_targets(paths, "paths")
         goals = [VirtualTrajectory(e, p, duration) for e, p in checked.items()]
         steps = max(10, int(round(duration / 0.01)))

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pinocchio as pin
 
+from pmp_schema import validation
 from pmp_schema.errors import InvalidConfigurationError, RobotLoadError, UnknownJointError
 from pmp_schema.robots.body import Body
 
@@ -54,6 +55,7 @@ def from_urdf(
     if not urdf.is_file():
         raise RobotLoadError(f"URDF file {str(urdf)!r} does not exist")
     full = _build(urdf)
+    validation.joint_values(full, locked, home)
     names = list(full.names)[1:]
     lock_values = dict(locked) if isinstance(locked, Mapping) else {j: None for j in locked}
     for joint in lock_values:
