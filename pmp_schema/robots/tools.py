@@ -36,9 +36,22 @@ class Tool:
         return float(np.linalg.norm(self.tip.translation))
 
 
+def urdf_dir() -> Path:
+    """The descriptions the package ships: ``pmp_schema/urdf`` when installed, the checkout's ``urdf/`` otherwise.
+
+    The wheel maps the repository's top-level ``urdf/`` folder into the package (see setup.py); a
+    source checkout or an editable install reads the folder where it is.
+    """
+    installed = Path(str(resources.files("pmp_schema"))) / "urdf"
+    # an empty pmp_schema/urdf (left behind in a checkout by the move to the top level) does not count
+    if installed.is_dir() and any(installed.iterdir()):
+        return installed
+    return Path(__file__).resolve().parents[2] / "urdf"
+
+
 def available_tools() -> list[str]:
     """Names accepted by :func:`tool`."""
-    folder = resources.files("pmp_schema") / "urdf" / "tools"
+    folder = urdf_dir() / "tools"
     return sorted(p.name.removesuffix(".urdf") for p in folder.iterdir() if p.name.endswith(".urdf"))
 
 
@@ -49,7 +62,7 @@ def tool(name: str) -> Tool:
         RobotLoadError: no such tool, or its URDF lacks the grip or tip frame.
 
     """
-    path = Path(str(resources.files("pmp_schema") / "urdf" / "tools" / f"{name}.urdf"))
+    path = urdf_dir() / "tools" / f"{name}.urdf"
     if not path.is_file():
         raise RobotLoadError(f"unknown tool {name!r}; tools: {', '.join(available_tools())}")
     model = pin.buildModelFromUrdf(str(path))
