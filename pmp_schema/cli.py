@@ -1,14 +1,15 @@
-"""The ``pmp-schema`` command: reach with any robot, and run the paper's demos."""
+"""The ``pmp-schema`` command: reach with any robot, run the paper's demos, check a URDF."""
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from pmp_schema.errors import PmpError
+from pmp_schema.errors import InvalidParameterError, PmpError
 
 DEMOS = ("reach", "bimanual", "naming", "push", "assembly")
 
@@ -20,6 +21,13 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
 
 
+def _directory(text: str) -> Path:
+    """An --out value: "" would silently mean the current directory."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must name a directory, got ''")
+    return Path(text)
+
+
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="pmp-schema", description="Passive Motion Paradigm body schema and DARWIN demos.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -29,12 +37,34 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--target", type=float, nargs=3, required=True, metavar=("X", "Y", "Z"), help="target (m)")
     r.add_argument("--tool", choices=["stick"], default=None, help="hold a tool and reach with its tip")
     r.add_argument("--duration", type=float, default=1.0, help="movement time (s)")
-    r.add_argument("--out", type=Path, default=Path("out"), help="output directory")
+    r.add_argument("--out", type=_directory, default=Path("out"), help="output directory")
     d = sub.add_parser("demo", help="run the paper's scenarios, write pages and figures")
     d.add_argument("which", nargs="?", default="all", choices=[*DEMOS, "all"])
-    d.add_argument("--out", type=Path, default=Path("out"), help="output directory")
+    d.add_argument("--out", type=_directory, default=Path("out"), help="output directory")
     d.add_argument("--seed", type=int, default=0)
+    c = sub.add_parser("check", help="check a URDF: kinematics (Pinocchio vs yourdfpy, Jacobians), limits, meshes")
+    c.add_argument("urdf", type=Path, nargs="+", help="the URDF file(s)")
+    c.add_argument("--package-dir", type=Path, action="append", default=[], dest="package_dirs",
+                   help="a directory that resolves package:// paths (repeatable)")
+    c.add_argument("--effector", default=None, help="effector frame (default: the last frame of the tree)")
+    c.add_argument("--samples", type=int, default=20, help="random configurations compared")
+    c.add_argument("--skip-unloadable", action="store_true",
+                   help="report files that make no body (no moving joint, unparsable) without failing")
     return p
+
+
+def _output_directory(out: Path) -> Path:
+    """Create ``--out`` (before anything is computed) or say why it cannot be written to."""
+    for parent in (out, *out.parents):
+        if parent.exists() and not parent.is_dir():
+            raise InvalidParameterError(f"--out {str(out)!r}: {str(parent)!r} is a file, not a directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InvalidParameterError(f"--out {str(out)!r} cannot be created: {exc.strerror}") from None
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise InvalidParameterError(f"--out {str(out)!r} is not writable")
+    return out
 
 
 def _demo_runner(name: str, seed: int) -> Callable[[Path], list[str]]:
@@ -69,6 +99,24 @@ def _reach(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check(args: argparse.Namespace) -> int:
+    from pmp_schema.urdf_report import check_urdf
+
+    if args.samples < 1:
+        raise InvalidParameterError(f"--samples must be >= 1, got {args.samples}")
+    failed, skipped = [], []
+    for urdf in args.urdf:
+        report = check_urdf(urdf, package_dirs=args.package_dirs, effector=args.effector, samples=args.samples)
+        print("\n".join(report.lines()), end="\n\n" if len(args.urdf) > 1 else "\n", flush=True)
+        if not report.ok:
+            (skipped if args.skip_unloadable and not report.loads else failed).append(str(urdf))
+    if len(args.urdf) > 1:
+        passed = len(args.urdf) - len(failed) - len(skipped)
+        print(f"{passed} passed, {len(skipped)} make no body (skipped), {len(failed)} failed"
+              + (f": {', '.join(failed)}" if failed else ""))
+    return 1 if failed else 0
+
+
 def _demo(args: argparse.Namespace) -> int:
     names = DEMOS if args.which == "all" else (args.which,)
     for i, name in enumerate(names, 1):
@@ -84,6 +132,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``pmp-schema``; returns the exit code (2 for bad arguments or input)."""
     args = _parser().parse_args(argv)
     try:
+        if args.command == "check":
+            return _check(args)
+        _output_directory(args.out)
         return _reach(args) if args.command == "reach" else _demo(args)
     except PmpError as exc:
         print(f"pmp-schema: error: {exc}", file=sys.stderr)

@@ -1,5 +1,6 @@
 """The pmp-schema command, run as a user would: a subprocess."""
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -8,8 +9,10 @@ import pytest
 
 
 def _run(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    # this checkout's package, not whichever one is installed
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
     return subprocess.run([sys.executable, "-m", "pmp_schema.cli", *args], capture_output=True, text=True,
-                          cwd=cwd, timeout=300)
+                          cwd=cwd, timeout=300, env=env)
 
 
 def test_reach_prints_its_verdict_and_writes_page_and_figure(tmp_path: Path) -> None:
@@ -57,3 +60,17 @@ def test_demo_runs_a_scenario_and_writes_its_figures(tmp_path: Path) -> None:
     assert "[1/1] naming" in p.stdout and "partial cue" in p.stdout.lower()
     pngs = list((tmp_path / "naming").glob("*.png"))
     assert len(pngs) >= 5 and all(f.stat().st_size > 10_000 for f in pngs)
+
+
+@pytest.mark.parametrize("out", ["", "a_file", "a_file/sub", "ro/sub"])
+def test_a_bad_out_is_refused_before_anything_is_computed(tmp_path: Path, out: str) -> None:
+    (tmp_path / "a_file").write_text("not a directory")
+    (tmp_path / "ro").mkdir(mode=0o500)
+    if out.startswith("ro") and os.access(tmp_path / "ro", os.W_OK):
+        pytest.skip("this user writes anywhere (root): no unwritable directory to try")
+    for command in (("reach", "--target", "-0.3", "0.15", "-0.05"), ("demo", "naming")):
+        p = _run(*command, "--out", out, cwd=tmp_path)
+        lines = [line for line in p.stderr.splitlines() if line.strip()]
+        assert p.returncode == 2 and len(lines) == 1 and "--out" in lines[0], p.stderr
+        assert p.stdout == ""  # nothing was computed: no verdict, no progress line
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["a_file", "ro"]
