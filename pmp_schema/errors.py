@@ -89,6 +89,10 @@ class RobotLoadError(PmpError):
     """A URDF or its meshes could not be found or parsed."""
 
 
+class MissingPathError(PmpError, FileNotFoundError):
+    """A file to read, or the directory to write into, that does not exist."""
+
+
 class CorruptStateError(PmpError):
     """A saved learnt state that is truncated, corrupt or of an unknown format."""
 

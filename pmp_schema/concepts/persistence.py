@@ -3,7 +3,12 @@
 The file holds the sensory weights of every map as arrays and everything else (settings, labels, map
 topology, hub bindings, the random generator's state) as one JSON document, plus a SHA-256 checksum
 over all of it. It is written to a temporary file in the same directory and moved over the target with
-``os.replace``, so a crash mid-write leaves the previous file intact.
+``os.replace``, so a crash mid-write leaves the previous file intact; the target keeps its file mode,
+and the temporaries that a killed process left behind are removed by the next save.
+
+Loading trusts nothing: any failure to read becomes :class:`CorruptStateError`, and the content is
+validated after the checksum (a file can be edited and its checksum recomputed): finite weights and
+parameters, neuron indices in range, consistent sizes.
 """
 
 from __future__ import annotations
@@ -11,8 +16,9 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import math
 import os
-import tempfile
+import secrets
 import zipfile
 from pathlib import Path
 
@@ -20,10 +26,14 @@ import numpy as np
 
 from pmp_schema.concepts.dynamics import Dynamics
 from pmp_schema.concepts.network import ConceptNetwork
-from pmp_schema.errors import CorruptStateError
+from pmp_schema.errors import CorruptStateError, MissingPathError
 
 FORMAT = "pmp_schema.concepts.ConceptNetwork"
 VERSION = 1
+#: Largest uncompressed size of a state file (bytes): a damaged or hostile file cannot exhaust memory.
+MAX_BYTES = 1 << 30
+#: Largest hub pool (neurons) a loaded state may declare.
+MAX_NEURONS = 1_000_000
 
 
 def _checksum(meta: str, arrays: dict[str, np.ndarray]) -> str:
@@ -36,12 +46,35 @@ def _checksum(meta: str, arrays: dict[str, np.ndarray]) -> str:
     return digest.hexdigest()
 
 
+def _temporary(path: Path) -> Path:
+    """A fresh temporary next to ``path``, named with this process's id so that a later save knows its owner."""
+    return path.parent / f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp"
+
+
+def _remove_stale(path: Path) -> None:
+    """Delete temporaries of ``path`` whose writing process no longer runs (it was killed mid-save)."""
+    for tmp in path.parent.glob(f".{path.name}.*.tmp"):
+        pid = tmp.name.removeprefix(f".{path.name}.").split(".")[0]
+        if not pid.isdigit() or int(pid) == os.getpid():
+            continue
+        try:
+            os.kill(int(pid), 0)
+        except ProcessLookupError:
+            tmp.unlink(missing_ok=True)
+        except (PermissionError, OverflowError):  # alive under another user, or no valid pid at all
+            continue
+
+
 def save(cn: ConceptNetwork, path: Path) -> None:
     """Write a network's learnt state to ``path`` atomically.
 
     Args:
         cn: the network.
-        path: target file (conventionally ``*.npz``); its directory must exist.
+        path: target file (conventionally ``*.npz``); its directory must exist. An existing file
+            keeps its mode; a new one gets the usual mode (0666 less the umask).
+
+    Raises:
+        MissingPathError: the directory does not exist.
 
     """
     meta = {
@@ -73,15 +106,22 @@ def save(cn: ConceptNetwork, path: Path) -> None:
     arrays = {f"weights_{m}": np.asarray(s.weights, dtype=float) for m, s in cn.maps.items()}
     payload = {**arrays, "meta": np.array(text), "checksum": np.array(_checksum(text, arrays))}
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    if not path.parent.is_dir():
+        raise MissingPathError(f"cannot save the concept state to {str(path)!r}: no directory {str(path.parent)!r}")
+    _remove_stale(path)
+    mode = path.stat().st_mode & 0o7777 if path.is_file() else None
+    tmp = _temporary(path)
     try:
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)  # the umask applies, as to any new file
         with os.fdopen(fd, "wb") as f:
             np.savez(f, **payload)
             f.flush()
             os.fsync(f.fileno())
+        if mode is not None:
+            os.chmod(tmp, mode)
         os.replace(tmp, path)
     except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+        tmp.unlink(missing_ok=True)
         raise
 
 
@@ -89,30 +129,47 @@ def load(path: Path) -> ConceptNetwork:
     """Read a network saved by :func:`save`.
 
     Raises:
-        FileNotFoundError: if there is no file at ``path``.
-        CorruptStateError: if the file is truncated, corrupt, of another format or version, or fails
-            its checksum.
+        MissingPathError: if there is no file at ``path`` (also a FileNotFoundError).
+        CorruptStateError: if the file is truncated, corrupt, of another format or version, fails
+            its checksum, or holds content no saved network has (indices out of range, NaN).
 
     """
     path = Path(path)
     if not path.exists():
-        raise FileNotFoundError(f"no saved concept network at {str(path)!r}")
+        raise MissingPathError(f"no saved concept network at {str(path)!r}")
     try:
-        with np.load(path, allow_pickle=False) as z:
-            data = {k: z[k] for k in z.files}
-        text = str(data.pop("meta"))
-        checksum = str(data.pop("checksum"))
-        meta = json.loads(text)
-    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as e:
-        raise CorruptStateError(f"cannot read concept state {str(path)!r}: {e}") from e
+        data, text, checksum, meta = _read(path)
+    except CorruptStateError:
+        raise
+    except Exception as e:  # numpy's and zipfile's readers raise many kinds on damaged headers
+        raise CorruptStateError(f"cannot read concept state {str(path)!r}: {type(e).__name__}: {e}") from None
     if not isinstance(meta, dict) or meta.get("format") != FORMAT or meta.get("version") != VERSION:
         raise CorruptStateError(f"{str(path)!r} is not a version-{VERSION} concept state")
     if _checksum(text, data) != checksum:
         raise CorruptStateError(f"checksum mismatch in {str(path)!r}: the file was altered or damaged")
     try:
-        return _build(meta, data)
-    except (KeyError, TypeError, ValueError, IndexError) as e:
-        raise CorruptStateError(f"inconsistent concept state in {str(path)!r}: {e}") from e
+        for hub in ("provincial", "connector"):  # before the pools are allocated
+            _finite(meta[hub]["capacity"], f"hub {hub} capacity", 1, MAX_NEURONS)
+        cn = _build(meta, data)
+        _validate(cn)
+    except CorruptStateError as e:
+        raise CorruptStateError(f"inconsistent concept state in {str(path)!r}: {e}") from None
+    except Exception as e:  # a field of the wrong type or shape anywhere in the document
+        raise CorruptStateError(f"inconsistent concept state in {str(path)!r}: {type(e).__name__}: {e}") from None
+    return cn
+
+
+def _read(path: Path) -> tuple[dict[str, np.ndarray], str, str, dict]:
+    with zipfile.ZipFile(path) as zf:
+        size = sum(i.file_size for i in zf.infolist())
+    if size > MAX_BYTES:
+        raise CorruptStateError(f"{str(path)!r} would unpack to {size} bytes, over the limit of {MAX_BYTES}")
+    with np.load(path, allow_pickle=False) as z:
+        data = {k: z[k] for k in z.files}
+    text = str(data.pop("meta"))
+    checksum = str(data.pop("checksum"))
+    meta = json.loads(text)
+    return data, text, checksum, meta
 
 
 def _build(meta: dict, data: dict[str, np.ndarray]) -> ConceptNetwork:
@@ -133,3 +190,42 @@ def _build(meta: dict, data: dict[str, np.ndarray]) -> ConceptNetwork:
     cn.connector.restore(meta["connector"])
     cn.rng.bit_generator.state = meta["rng"]
     return cn
+
+
+def _finite(value: object, what: str, low: float, high: float) -> None:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value) \
+            or not low <= value <= high:
+        raise CorruptStateError(f"{what} = {value!r} is not a number in [{low:g}, {high:g}]")
+
+
+def _validate(cn: ConceptNetwork) -> None:
+    """Raise CorruptStateError unless the loaded network is one that :func:`save` could have written."""
+    _finite(cn.b, "b", 0.0, 1.0)
+    sizes = {}
+    for m, s in cn.maps.items():
+        w = s.weights
+        if w.ndim != 2 or not np.all(np.isfinite(w)):
+            raise CorruptStateError(f"map {m!r}: weights are not a finite matrix")
+        _finite(s.sigma, f"map {m!r} sigma", 1e-12, math.inf)
+        _finite(s.grow_below, f"map {m!r} grow_below", 1e-12, 1.0 - 1e-12)
+        _finite(s.learning_rate, f"map {m!r} learning_rate", 1e-12, 1.0)
+        n = w.shape[0]
+        for a, b in s.edges:
+            if not (0 <= a < n and 0 <= b < n) or a == b:
+                raise CorruptStateError(f"map {m!r}: edge ({a}, {b}) outside its {n} neurons")
+        if any(label is not None and not isinstance(label, str) for label in s.labels):
+            raise CorruptStateError(f"map {m!r}: labels must be strings or null")
+        sizes[m] = n
+    for hub, sources in ((cn.provincial, sizes), (cn.connector, {cn.provincial.name: cn.provincial.capacity})):
+        if not 1 <= hub.capacity <= MAX_NEURONS:
+            raise CorruptStateError(f"hub {hub.name!r}: capacity {hub.capacity} outside [1, {MAX_NEURONS}]")
+        listed = hub.state()["free"]
+        free = set(listed)
+        if len(free) != len(listed) or not all(0 <= k < hub.capacity for k in free) or free & set(hub.members):
+            raise CorruptStateError(f"hub {hub.name!r}: free neurons out of range, repeated or bound")
+        for k, members in hub.members.items():
+            if not 0 <= k < hub.capacity:
+                raise CorruptStateError(f"hub {hub.name!r}: neuron {k} outside its {hub.capacity}")
+            for source, i in members:
+                if source not in sources or not 0 <= i < sources[source]:
+                    raise CorruptStateError(f"hub {hub.name!r}: neuron {k} binds {source}[{i}], which does not exist")
