@@ -52,7 +52,7 @@ class ObjectSpec:
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name.strip() or "/" in self.name:
             raise InvalidParameterError(f"object name must be non-empty, without '/', got {self.name!r}")
-        if self.kind not in KINDS:
+        if not isinstance(self.kind, str) or self.kind not in KINDS:
             raise InvalidParameterError(f"unknown object kind {self.kind!r}; known: {', '.join(KINDS)}")
         ext = finite_vector(self.extents, 3, "extents")
         if np.any(ext <= 0):
@@ -61,7 +61,8 @@ class ObjectSpec:
             raise InvalidParameterError(f"a ball's extents must be equal, got {self.extents!r}")
         if self.kind == "cylinder" and not math.isclose(ext[0], ext[1]):
             raise InvalidParameterError(f"a cylinder's x and y extents must be equal, got {self.extents!r}")
-        if not (isinstance(self.mass, int | float) and math.isfinite(self.mass) and self.mass > 0):
+        if isinstance(self.mass, bool) or not (isinstance(self.mass, int | float) and math.isfinite(self.mass)
+                                                and self.mass > 0):
             raise InvalidParameterError(f"mass must be a positive number of kg, got {self.mass!r}")
         fr = finite_vector(self.friction, 3, "friction")
         if np.any(fr < 0):
@@ -70,9 +71,9 @@ class ObjectSpec:
         if np.any(col < 0) or np.any(col > 1):
             raise InvalidParameterError(f"color must be an RGB triad in [0, 1], got {self.color!r}")
         pos = finite_vector(self.position, 2, "position")
-        if not (isinstance(self.yaw, int | float) and math.isfinite(self.yaw)):
+        if isinstance(self.yaw, bool) or not (isinstance(self.yaw, int | float) and math.isfinite(self.yaw)):
             raise InvalidParameterError(f"yaw must be a finite angle (rad), got {self.yaw!r}")
-        if self.condim not in (1, 3, 4, 6):
+        if isinstance(self.condim, bool) or self.condim not in (1, 3, 4, 6):
             raise InvalidParameterError(f"condim must be 1, 3, 4 or 6, got {self.condim!r}")
         object.__setattr__(self, "extents", tuple(float(v) for v in ext))
         object.__setattr__(self, "friction", tuple(float(v) for v in fr))
@@ -141,7 +142,7 @@ def catalog(
         InvalidParameterError: an unknown kind or override, or a value out of its range.
 
     """
-    if kind not in _DEFAULTS:
+    if not isinstance(kind, str) or kind not in _DEFAULTS:
         raise InvalidParameterError(f"unknown object kind {kind!r}; known: {', '.join(KINDS)}")
     allowed = {f.name for f in dataclasses.fields(ObjectSpec)} - {"name", "kind", "color", "position"}
     unknown = sorted(set(overrides) - allowed)

@@ -10,7 +10,14 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from pmp_schema.errors import InvalidParameterError, InvalidTargetError
+from pmp_schema.errors import InvalidParameterError, InvalidTargetError, LimitExceededError
+
+#: Largest coordinate of a servo target (m): MuJoCo integrates a target at 1e11 m into NaN.
+WORKSPACE = 10.0
+#: Largest number of physics steps one call may run (1000 s at the default 2 ms step).
+MAX_STEPS = 500_000
+#: Largest physics step (s): the force-limited servo and the contacts are unstable above it.
+MAX_TIMESTEP = 0.01
 
 
 @dataclass(frozen=True)
@@ -95,9 +102,30 @@ def as_path(path: Any, *, start: np.ndarray) -> np.ndarray:
     if np.any(bad):
         i = int(np.argmax(bad))
         raise InvalidTargetError(f"effector path has a non-finite waypoint at index {i}: {arr[i].tolist()}")
+    far = np.max(np.abs(arr), axis=1) > WORKSPACE
+    if np.any(far):
+        i = int(np.argmax(far))
+        raise InvalidTargetError(f"effector path waypoint {i} {arr[i].tolist()} is beyond the world's "
+                                 f"{WORKSPACE:g} m limit on every coordinate")
     if arr.shape[0] == 1:
         arr = np.vstack([start, arr])
     return arr
+
+
+def check_steps(seconds: float, timestep: float, *, what: str = "duration") -> None:
+    """Refuse a simulated time that would take more than :data:`MAX_STEPS` physics steps."""
+    if seconds / timestep > MAX_STEPS:
+        raise LimitExceededError(f"{what} of {seconds:g} s is {seconds / timestep:.3g} physics steps of "
+                                 f"{timestep:g} s; the limit is {MAX_STEPS} steps ({MAX_STEPS * timestep:g} s)")
+
+
+def check_timestep(timestep: Any) -> float:
+    """A physics step (s) in (0, MAX_TIMESTEP]."""
+    dt = check_duration(timestep, what="timestep")
+    if dt > MAX_TIMESTEP:
+        raise LimitExceededError(f"timestep must be <= {MAX_TIMESTEP:g} s (the servo and the contacts are "
+                                 f"unstable above it), got {timestep!r}")
+    return dt
 
 
 def check_duration(duration: Any, *, what: str = "duration", allow_zero: bool = False,

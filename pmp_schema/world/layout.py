@@ -7,8 +7,9 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from pmp_schema.errors import InvalidParameterError
+from pmp_schema.errors import InvalidParameterError, InvalidTypeError
 from pmp_schema.world.catalog import SCREW_LENGTH, ObjectSpec
+from pmp_schema.world.effector import WORKSPACE, EffectorDrive
 from pmp_schema.world.scene import Table
 
 #: Clearance (m) of a parked effector above the tallest object.
@@ -24,12 +25,30 @@ def footprint(spec: ObjectSpec) -> tuple[np.ndarray, np.ndarray]:
     return centre - half, centre + half
 
 
+def check_arguments(objects: object, seed: object, effectors: object, drive: object) -> None:
+    """The types of :class:`Tabletop`'s arguments, before anything is built from them.
+
+    Raises:
+        InvalidTypeError: objects not a list of ObjectSpec, a seed that is not a non-negative integer,
+            effectors not a mapping name -> radius, or a drive that is not an EffectorDrive.
+
+    """
+    if isinstance(objects, str | bytes | ObjectSpec | Mapping) or not isinstance(objects, Sequence):
+        raise InvalidTypeError(f"objects must be a list of ObjectSpec (see world.catalog), got {objects!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise InvalidTypeError(f"seed must be a non-negative integer, got {seed!r}")
+    if effectors is not None and not isinstance(effectors, Mapping):
+        raise InvalidTypeError(f"effectors must be a mapping name -> contact radius (m), got {effectors!r}")
+    if drive is not None and not isinstance(drive, EffectorDrive):
+        raise InvalidTypeError(f"drive must be an EffectorDrive, got {drive!r}")
+
+
 def check_layout(objects: Sequence[ObjectSpec], effectors: Mapping[str, float], table: Table) -> None:
     """Raise a clear error for anything the world cannot be built from.
 
-    Objects need unique names, centres on the table and footprints that do not overlap (judged on
-    axis-aligned boxes around them, so rotated objects need some room); effectors need names and a
-    positive contact-sphere radius.
+    Objects need unique names, footprints wholly on the table (an overhanging object tips over the
+    edge) that do not overlap (judged on axis-aligned boxes around them, so rotated objects need some
+    room); effectors need names and a positive contact-sphere radius.
 
     Raises:
         InvalidParameterError: naming the offending object or effector.
@@ -48,6 +67,12 @@ def check_layout(objects: Sequence[ObjectSpec], effectors: Mapping[str, float], 
                 f"(x in {table.x_range}, y in {table.y_range})"
             )
     boxes = [footprint(s) for s in objects]
+    for spec, (low, high) in zip(objects, boxes, strict=True):
+        if not (table.contains(low, margin=-1e-9) and table.contains(high, margin=-1e-9)):  # rounding
+            raise InvalidParameterError(
+                f"object {spec.name!r} at {spec.position} overhangs the table's edge: its footprint spans "
+                f"x {low[0]:.3f}..{high[0]:.3f}, y {low[1]:.3f}..{high[1]:.3f} (table x in {table.x_range}, "
+                f"y in {table.y_range})")
     for i, a in enumerate(objects):
         for j in range(i + 1, len(objects)):
             if np.all(boxes[i][0] < boxes[j][1]) and np.all(boxes[j][0] < boxes[i][1]):
@@ -55,7 +80,7 @@ def check_layout(objects: Sequence[ObjectSpec], effectors: Mapping[str, float], 
     for name, radius in effectors.items():
         if not isinstance(name, str) or not name.strip() or "/" in name:
             raise InvalidParameterError(f"effector name must be a non-empty name without '/', got {name!r}")
-        if not (isinstance(radius, int | float) and math.isfinite(radius) and radius > 0):
+        if isinstance(radius, bool) or not (isinstance(radius, int | float) and math.isfinite(radius) and radius > 0):
             raise InvalidParameterError(f"effector {name!r} needs a contact radius > 0 (m), got {radius!r}")
 
 
@@ -87,9 +112,10 @@ def default_parks(
     for k, name in enumerate(effectors):
         if name in parks:
             p = np.asarray(parks[name], dtype=float)
-            if p.shape != (3,) or not np.all(np.isfinite(p)):
+            if p.shape != (3,) or not np.all(np.isfinite(p)) or np.any(np.abs(p) > WORKSPACE):
                 raise InvalidParameterError(
-                    f"parking position of {name!r} must be a finite 3-vector, got {parks[name]!r}"
+                    f"parking position of {name!r} must be a finite 3-vector within {WORKSPACE:g} m, "
+                    f"got {parks[name]!r}"
                 )
             out[name] = p
         else:

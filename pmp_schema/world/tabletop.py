@@ -10,6 +10,7 @@ import numpy as np
 
 from pmp_schema.concepts.percept import Percept
 from pmp_schema.errors import InvalidParameterError, UnknownEffectorError, UnknownObjectError
+from pmp_schema.validation import finite_vector
 from pmp_schema.world import grasp as _grasp
 from pmp_schema.world import state as _state
 from pmp_schema.world.catalog import ObjectSpec
@@ -18,10 +19,12 @@ from pmp_schema.world.effector import (
     MoveResult,
     as_path,
     check_duration,
+    check_steps,
+    check_timestep,
     effector_contacts,
     sample_path,
 )
-from pmp_schema.world.layout import check_layout, default_parks
+from pmp_schema.world.layout import check_arguments, check_layout, default_parks
 from pmp_schema.world.perception import percept_of
 from pmp_schema.world.scene import AXES, EFFECTOR_PREFIX, OBJECT_PREFIX, Table, build_mjcf, weld_name
 from pmp_schema.world.state import WorldSnapshot
@@ -67,6 +70,7 @@ class Tabletop:
         perception_noise: float = 0.0,
         timestep: float = 0.002,
     ) -> None:
+        check_arguments(objects, seed, effectors, drive)
         self._init_args = dict(objects=tuple(objects), seed=seed, effectors=effectors,
                                table_height=table_height, table_x=table_x, table_y=table_y, drive=drive,
                                parks=parks, viewpoint=viewpoint, perception_noise=perception_noise,
@@ -79,12 +83,10 @@ class Tabletop:
         self._specs = {s.name: s for s in specs}
         self._radii = {n: float(r) for n, r in effectors.items()}
         self._parks = default_parks(self._radii, self.table, specs, parks)
-        self.viewpoint = np.array(viewpoint, dtype=float)
-        if self.viewpoint.shape != (3,) or not np.all(np.isfinite(self.viewpoint)):
-            raise InvalidParameterError(f"viewpoint must be a finite 3-vector (m), got {viewpoint!r}")
+        self.viewpoint = finite_vector(viewpoint, 3, "viewpoint (m)")
         self.perception_noise = check_duration(perception_noise, what="perception_noise", allow_zero=True,
                                                unit="metres")
-        self.timestep = check_duration(timestep, what="timestep")
+        self.timestep = check_timestep(timestep)
         self._rng = np.random.default_rng(seed)
         self.xml = build_mjcf(specs, self._radii, table=self.table, drive=self.drive, timestep=self.timestep)
         self.model = mujoco.MjModel.from_xml_string(self.xml)
@@ -129,12 +131,12 @@ class Tabletop:
         return self._specs[self._object(name)]
 
     def _object(self, name: str) -> str:
-        if name not in self._specs:
+        if not isinstance(name, str) or name not in self._specs:
             raise UnknownObjectError(str(name), self._specs)
         return name
 
     def _effector(self, name: str) -> str:
-        if name not in self._radii:
+        if not isinstance(name, str) or name not in self._radii:
             raise UnknownEffectorError(str(name), self._radii)
         return name
 
@@ -162,7 +164,7 @@ class Tabletop:
 
         """
         sites = [self.model.site(i).name for i in range(self.model.nsite)]
-        if name not in sites:
+        if not isinstance(name, str) or name not in sites:
             raise UnknownObjectError(str(name), sites)
         return self.data.site_xpos[self.model.site(name).id].copy()
 
@@ -207,6 +209,7 @@ class Tabletop:
         waypoints = as_path(path, start=self.data.ctrl[self._pos_act[name]])
         duration = check_duration(duration)
         hold = check_duration(hold, what="hold", allow_zero=True)
+        check_steps(duration + hold, self.timestep, what="duration + hold")
         targets, velocities = sample_path(waypoints, duration=duration, timestep=self.timestep)
         start = {n: self.object_position(n) for n in self._specs}
         touched: set[str] = set()
@@ -301,7 +304,9 @@ class Tabletop:
         """Let the scene run with every effector holding still; returns the fastest object's speed (m/s)."""
         for n in self._radii:
             self.data.ctrl[self._vel_act[n]] = 0.0
-        for _ in range(round(check_duration(seconds, what="seconds", allow_zero=True) / self.timestep)):
+        seconds = check_duration(seconds, what="seconds", allow_zero=True)
+        check_steps(seconds, self.timestep, what="settle")
+        for _ in range(round(seconds / self.timestep)):
             mujoco.mj_step(self.model, self.data)
         mujoco.mj_forward(self.model, self.data)
         return max((float(np.linalg.norm(self.object_velocity(n))) for n in self._specs), default=0.0)
