@@ -6,6 +6,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from pmp_schema import validation
 from pmp_schema.actions import directions
 from pmp_schema.actions.action_hub import ActionHub
 from pmp_schema.actions.motor import Actor, check_effector
@@ -17,6 +18,10 @@ from pmp_schema.concepts import ConceptNetwork, Percept
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError, NoExperienceError
 from pmp_schema.schema import BodySchema
 from pmp_schema.world import Tabletop
+
+#: Bounds on ``explore(pushes=)`` and ``push(max_rounds=)``: each is a simulated movement of about a second.
+MAX_PUSHES = 100
+MAX_ROUNDS = 1_000
 
 
 class PushingNetwork:
@@ -121,13 +126,12 @@ class PushingNetwork:
 
         Raises:
             UnknownObjectError, UnknownEffectorError: a bad name (nothing moved).
-            InvalidParameterError: ``pushes`` < 1.
+            InvalidParameterError: ``pushes`` not an integer in [1, MAX_PUSHES].
 
         """
         world.spec(obj)
         check_effector(world, schema, effector)
-        if pushes < 1:
-            raise InvalidParameterError(f"pushes must be >= 1, got {pushes!r}")
+        validation.integer(pushes, "pushes", low=1, high=MAX_PUSHES)
         percept = world.perceive()[obj]
         if self.concepts.object_neuron(percept) is None:
             self.concepts.learn_object(percept)
@@ -231,9 +235,9 @@ class PushingNetwork:
         """
         world.spec(obj)
         check_effector(world, schema, effector)
-        if not units_per_round > 0 or max_rounds < 1 or not tolerance > 0:
-            raise InvalidParameterError(f"need units_per_round > 0, max_rounds >= 1, tolerance > 0, got "
-                                        f"{units_per_round!r}, {max_rounds!r}, {tolerance!r}")
+        validation.real(units_per_round, "units_per_round", low=0.0, open_low=True, high=MAX_PUSHES)
+        validation.integer(max_rounds, "max_rounds", low=1, high=MAX_ROUNDS)
+        validation.real(tolerance, "tolerance", low=0.0, open_low=True, unit="m")
         percept = world.perceive()[obj]
         target = as_point(goal, z=percept.position[2], what="goal")
         if not _fits(world, obj, target):

@@ -5,8 +5,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-import numpy as np
-
+from pmp_schema import validation
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError
 
 
@@ -14,6 +13,11 @@ def _name(value: object, what: str) -> str:
     if not isinstance(value, str) or not value.strip():
         raise InvalidParameterError(f"{what} must be an object's name, got {value!r}")
     return value
+
+
+def _effector(value: object) -> None:
+    if value is not None and (not isinstance(value, str) or not value.strip()):
+        raise InvalidParameterError(f"effector must be an effector's name or None, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -30,10 +34,10 @@ class Reach:
     effector: str | None = None
 
     def __post_init__(self) -> None:
+        _effector(self.effector)
         if not isinstance(self.target, str):
-            p = np.asarray(self.target, dtype=float)
-            if p.shape != (3,) or not np.all(np.isfinite(p)):
-                raise InvalidTargetError(f"a reach target must be a name or a finite (3,) point, got {self.target!r}")
+            p = validation.finite_vector(self.target, 3, "a reach target (a name, or a point in m)",
+                                         error=InvalidTargetError)
             object.__setattr__(self, "target", tuple(float(v) for v in p))
 
 
@@ -52,6 +56,7 @@ class Grasp:
 
     def __post_init__(self) -> None:
         _name(self.part, "the part to grasp")
+        _effector(self.effector)
 
 
 @dataclass(frozen=True)
@@ -71,9 +76,8 @@ class Push:
 
     def __post_init__(self) -> None:
         _name(self.part, "the part to push")
-        p = np.asarray(self.to, dtype=float)
-        if p.shape != (2,) or not np.all(np.isfinite(p)):
-            raise InvalidTargetError(f"a push goal must be a finite (x, y) point (m), got {self.to!r}")
+        _effector(self.effector)
+        p = validation.finite_vector(self.to, 2, "a push goal (x, y) (m)", error=InvalidTargetError)
         object.__setattr__(self, "to", (float(p[0]), float(p[1])))
 
 
@@ -100,8 +104,9 @@ class Assemble:
         _name(self.into, "the object to assemble into")
         if self.part == self.into:
             raise InvalidParameterError(f"cannot assemble {self.part!r} into itself")
-        if self.helpers is not None:
-            object.__setattr__(self, "helpers", tuple(self.helpers))
+        _name(self.effector, "the effector that carries the part")
+        if self.helpers is not None:  # a bare string would become one helper per letter
+            object.__setattr__(self, "helpers", validation.names(self.helpers, "helpers", allow_empty=True))
 
 
 #: Any goal :meth:`Agent.achieve` accepts.
