@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import math
 import numbers
+import os
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 
 import numpy as np
 
@@ -248,24 +250,6 @@ def torque_fields(body: object, effectors: Sequence[str], value: object) -> tupl
     return tuple(value)
 
 
-def goal_effectors(value: object, effectors: Sequence[str], what: str) -> dict[str, object]:
-    """A non-empty mapping effector -> goal whose keys are effectors of the schema.
-
-    Raises:
-        InvalidTargetError: not a non-empty mapping.
-        UnknownFrameError: a key that is not one of ``effectors``.
-
-    """
-    from pmp_schema.errors import InvalidTargetError
-
-    if not isinstance(value, Mapping) or not value:
-        raise InvalidTargetError(f"{what} must be a non-empty mapping effector -> goal, got {value!r}")
-    for e in value:
-        if not isinstance(e, str) or e not in effectors:
-            raise UnknownFrameError(e, effectors)
-    return dict(value)
-
-
 def relax_arguments(schema: object, *, q0: object, duration_s: object, fields: object, settings_: object,
                     retries: object = 0) -> None:
     """Every argument a reach or a follow shares, checked against the schema's body and effectors."""
@@ -299,20 +283,35 @@ def tool_arguments(effector: object, item: object, grip: object) -> None:
         raise InvalidTypeError(f"grip must be a pinocchio.SE3 placement or None, got {grip!r}")
 
 
-def joint_values(model: object, locked: object, home: object) -> None:
-    """The ``locked`` and ``home`` arguments of :func:`~pmp_schema.robots.from_urdf`, against the full model.
+def file_path(value: object, what: str) -> Path:
+    """A path given as a string or a PathLike (not a number, not empty)."""
+    if not isinstance(value, str | os.PathLike) or not str(value).strip():
+        raise InvalidTypeError(f"{what} path must be a file name, got {value!r}")
+    return Path(value)
+
+
+def loader_arguments(model: object, *, locked: object, home: object, effectors: object, groups: object) -> None:
+    """The arguments of :func:`~pmp_schema.robots.from_urdf`, against the full model.
 
     Args:
         model: the Pinocchio model of the whole URDF (nothing locked).
         locked: joint -> value (rad or m), or joint names.
         home: joint -> value, or None.
+        effectors: frame names.
+        groups: group name -> joint names, or None.
 
     Raises:
-        InvalidTypeError: a bare string, or values that are not numbers.
+        InvalidTypeError: a bare string where names go, or values that are not numbers.
         UnknownJointError: a name the URDF lacks.
         InvalidConfigurationError: a locked value that is not finite or outside the joint's limits.
 
     """
+    names(effectors, "effectors", allow_empty=True)
+    if groups is not None:
+        if not isinstance(groups, Mapping):
+            raise InvalidTypeError(f"groups must be a mapping group -> joint names, got {groups!r}")
+        for g, joints in groups.items():
+            names(joints, f"joints of group {g!r}")
     if isinstance(locked, Mapping):
         values = dict(locked)
         names(list(values), "locked", allow_empty=True)

@@ -13,6 +13,7 @@ from pmp_schema.errors import (
     InvalidTypeError,
     LimitExceededError,
     PmpError,
+    RobotLoadError,
     UndrivenEffectorError,
     UnknownFrameError,
     UnknownJointError,
@@ -196,7 +197,7 @@ def test_a_body_that_is_not_a_body_is_refused() -> None:
         pmp.BodySchema("icub")
 
 
-@pytest.mark.parametrize("name", [5, None, "pandaa"])
+@pytest.mark.parametrize("name", [5, None, "pandaa", ["panda"], {}])
 def test_robot_names_of_any_type_give_an_unknown_robot_error(name) -> None:
     with pytest.raises(UnknownRobotError):
         pmp.robots.example_robot(name)
@@ -206,3 +207,19 @@ def test_every_error_is_a_pmp_error() -> None:
     for error in (InvalidTypeError, LimitExceededError, UndrivenEffectorError):
         assert issubclass(error, PmpError)
     assert issubclass(InvalidTypeError, TypeError) and issubclass(InvalidTypeError, InvalidParameterError)
+
+
+@pytest.mark.parametrize(("call", "error"), [
+    (lambda path: pmp.robots.from_urdf(5), InvalidTypeError),
+    (lambda path: pmp.robots.from_urdf(""), InvalidTypeError),
+    (lambda path: pmp.robots.from_urdf(path, effectors="hand"), InvalidTypeError),
+    (lambda path: pmp.robots.from_urdf(path, groups={"arm": "j0"}), InvalidTypeError),
+    (lambda path: pmp.robots.from_urdf(path, groups=["j0"]), InvalidTypeError),
+    (lambda path: pmp.robots.from_urdf(path, home={"j0": "up"}), InvalidTypeError),
+    (lambda path: pmp.robots.from_urdf(path, home=[0.1]), InvalidTypeError),
+    (lambda path: pmp.robots.tool("../tools/stick"), RobotLoadError),
+    (lambda path: pmp.robots.tool(["stick"]), RobotLoadError),
+])
+def test_loader_arguments_are_checked(arm_path, call, error) -> None:
+    with pytest.raises(error):
+        call(arm_path)

@@ -183,6 +183,8 @@ def example_robot(name: str) -> Body:
         RobotLoadError: the robot has no joint a body schema could move.
 
     """
+    if not isinstance(name, str):
+        raise UnknownRobotError(name, available_robots())
     if name == "icub":
         return icub()
     if name in _SPECS:

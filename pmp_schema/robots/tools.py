@@ -62,6 +62,8 @@ def tool(name: str) -> Tool:
         RobotLoadError: no such tool, or its URDF lacks the grip or tip frame.
 
     """
+    if not isinstance(name, str) or name not in available_tools():
+        raise RobotLoadError(f"unknown tool {name!r}; tools: {', '.join(available_tools())}")
     path = urdf_dir() / "tools" / f"{name}.urdf"
     if not path.is_file():
         raise RobotLoadError(f"unknown tool {name!r}; tools: {', '.join(available_tools())}")

@@ -51,11 +51,11 @@ def from_urdf(
         InvalidConfigurationError: a joint that cannot be described by one coordinate is not locked.
 
     """
-    urdf = Path(path)
+    urdf = validation.file_path(path, "URDF")
     if not urdf.is_file():
         raise RobotLoadError(f"URDF file {str(urdf)!r} does not exist")
     full = _build(urdf)
-    validation.joint_values(full, locked, home)
+    validation.loader_arguments(full, locked=locked, home=home, effectors=effectors, groups=groups)
     names = list(full.names)[1:]
     lock_values = dict(locked) if isinstance(locked, Mapping) else {j: None for j in locked}
     for joint in lock_values:
