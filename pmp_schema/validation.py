@@ -7,11 +7,13 @@ reaches the relaxation engine or Pinocchio (whose native code does not check nam
 
 from __future__ import annotations
 
+import functools
 import math
 import numbers
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -37,6 +39,24 @@ MIN_DURATION = 1e-3
 MAX_ITERATIONS = 1_000
 #: Fallback relaxations :meth:`BodySchema.reach` knows.
 MAX_RETRIES = 3
+
+
+@functools.cache
+def _types() -> SimpleNamespace:
+    """The classes the body schema's checks test against, imported once on first use.
+
+    Importing them at module level would load the relaxation engine (numba) for every user of the
+    generic checks, the tabletop world among them.
+    """
+    from pmp_schema.network.fields import JointVelocity, Posture, TorqueField
+    from pmp_schema.network.obstacles import Obstacle
+    from pmp_schema.network.orientation import Orientation
+    from pmp_schema.network.settings import RelaxationSettings
+    from pmp_schema.robots.body import Body
+    from pmp_schema.robots.tools import Tool
+
+    return SimpleNamespace(JointVelocity=JointVelocity, Posture=Posture, TorqueField=TorqueField, Obstacle=Obstacle,
+                           Orientation=Orientation, RelaxationSettings=RelaxationSettings, Body=Body, Tool=Tool)
 
 
 def finite_vector(value: object, n: int, what: str, *, error: type[PmpError] = InvalidParameterError) -> np.ndarray:
@@ -121,8 +141,6 @@ def configuration(body: object, q: object, what: str = "q") -> np.ndarray:
         raise InvalidConfigurationError(f"{what} must be {body.nq} joint values, got {q!r}") from None
     if arr.shape != (body.nq,):
         raise InvalidConfigurationError(f"{what} must have shape ({body.nq},), got {arr.shape}: {q!r}")
-    if not np.all(np.isfinite(arr)):
-        raise InvalidConfigurationError(f"{what} must be finite, got {arr.tolist()}")
     try:
         return body.check_configuration(arr)
     except InvalidConfigurationError as exc:  # the body's message says "q"
@@ -174,9 +192,7 @@ def schema_arguments(
         InvalidParameterError: an admittance or stiffness out of range, or an unknown group.
 
     """
-    from pmp_schema.robots.body import Body
-
-    if not isinstance(body, Body):
+    if not isinstance(body, _types().Body):
         raise InvalidTypeError(f"body must be a pmp_schema.robots.Body, got {body!r}")
     effs = body.effectors if effectors is None else names(effectors, "effectors")
     if len(set(effs)) != len(effs):
@@ -204,11 +220,9 @@ def duration(value: object, what: str = "duration") -> float:
 
 def settings(value: object) -> object:
     """Relaxation settings whose sample and iteration counts stay within the limits (or None)."""
-    from pmp_schema.network.settings import RelaxationSettings
-
     if value is None:
         return None
-    if not isinstance(value, RelaxationSettings):
+    if not isinstance(value, _types().RelaxationSettings):
         raise InvalidTypeError(f"settings must be a RelaxationSettings, got {value!r}")
     integer(value.steps, "settings.steps", low=1, high=MAX_SAMPLES)
     for label in ("terminal_iterations", "limit_passes", "max_splits"):
@@ -228,34 +242,39 @@ def torque_fields(body: object, effectors: Sequence[str], value: object) -> tupl
         InvalidParameterError: a posture reference or a velocity bound of the wrong size.
 
     """
-    from pmp_schema.network.fields import JointVelocity, Posture, TorqueField
-    from pmp_schema.network.obstacles import Obstacle
-    from pmp_schema.network.orientation import Orientation
-
     if isinstance(value, str | bytes | Mapping) or not isinstance(value, Sequence):
         raise InvalidTypeError(f"fields must be a list of force fields (pmp.fields), got {value!r}")
+    t = _types()
     for f in value:
-        if not isinstance(f, TorqueField | Orientation):
+        if not isinstance(f, t.TorqueField | t.Orientation):
             raise InvalidTypeError(f"fields must be force fields (pmp.fields), got {f!r}")
-        if isinstance(f, Obstacle):
+        if isinstance(f, t.Obstacle):
             if f.effectors is not None:
                 frames(body.model, f.effectors, "obstacle effectors")
             frames(body.model, f.links, "obstacle links")
-        elif isinstance(f, Orientation) and f.effector not in effectors:
+        elif isinstance(f, t.Orientation) and f.effector not in effectors:
             raise UnknownFrameError(f.effector, effectors)
-        elif isinstance(f, Posture) and f.q_ref is not None and f.q_ref.shape != (body.nq,):
+        elif isinstance(f, t.Posture) and f.q_ref is not None and f.q_ref.shape != (body.nq,):
             raise InvalidParameterError(f"posture q_ref must have {body.nq} values, got {f.q_ref.shape}")
-        elif isinstance(f, JointVelocity) and f.limit.size not in (1, body.nq):
+        elif isinstance(f, t.JointVelocity) and f.limit.size not in (1, body.nq):
             raise InvalidParameterError(f"joint velocity limit needs 1 or {body.nq} values, got {f.limit.size}")
     return tuple(value)
+
+
+def _inside(body: object, q: object) -> bool:
+    """A fast yes for the common case: a float array of the right size, finite and inside the limits."""
+    if not (isinstance(q, np.ndarray) and q.dtype == float and q.shape == (body.nq,)):
+        return False
+    return bool(((q >= body.lower - 1e-9) & (q <= body.upper + 1e-9)).all())  # NaN compares False
 
 
 def relax_arguments(schema: object, *, q0: object, duration_s: object, fields: object, settings_: object,
                     retries: object = 0) -> None:
     """Every argument a reach or a follow shares, checked against the schema's body and effectors."""
     duration(duration_s)
-    if q0 is not None:
-        configuration(schema.body, q0, "q0")
+    body = schema.body
+    if q0 is not None and not _inside(body, q0):  # the full check only to name what is wrong
+        configuration(body, q0, "q0")
     torque_fields(schema.body, schema.effectors, fields)
     settings(settings_)
     integer(retries, "retries", low=0, high=MAX_RETRIES)
@@ -273,11 +292,9 @@ def tool_arguments(effector: object, item: object, grip: object) -> None:
     """The arguments of :meth:`BodySchema.attach_tool`: an effector name, a Tool, a placement or None."""
     import pinocchio as pin
 
-    from pmp_schema.robots.tools import Tool
-
     if not isinstance(effector, str):
         raise InvalidTypeError(f"effector must be a frame name, got {effector!r}")
-    if not isinstance(item, Tool):
+    if not isinstance(item, _types().Tool):
         raise InvalidTypeError(f"item must be a Tool (pmp.robots.tool(name)), got {item!r}")
     if grip is not None and not isinstance(grip, pin.SE3):
         raise InvalidTypeError(f"grip must be a pinocchio.SE3 placement or None, got {grip!r}")
