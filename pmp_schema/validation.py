@@ -49,6 +49,7 @@ def _types() -> SimpleNamespace:
     generic checks, the tabletop world among them.
     """
     from pmp_schema.network.fields import JointVelocity, Posture, TorqueField
+    from pmp_schema.network.links import Stiffness
     from pmp_schema.network.obstacles import Obstacle
     from pmp_schema.network.orientation import Orientation
     from pmp_schema.network.settings import RelaxationSettings
@@ -56,7 +57,8 @@ def _types() -> SimpleNamespace:
     from pmp_schema.robots.tools import Tool
 
     return SimpleNamespace(JointVelocity=JointVelocity, Posture=Posture, TorqueField=TorqueField, Obstacle=Obstacle,
-                           Orientation=Orientation, RelaxationSettings=RelaxationSettings, Body=Body, Tool=Tool)
+                           Orientation=Orientation, RelaxationSettings=RelaxationSettings, Body=Body, Tool=Tool,
+                           Stiffness=Stiffness)
 
 
 def finite_vector(value: object, n: int, what: str, *, error: type[PmpError] = InvalidParameterError) -> np.ndarray:
@@ -225,6 +227,10 @@ def settings(value: object) -> object:
     if not isinstance(value, _types().RelaxationSettings):
         raise InvalidTypeError(f"settings must be a RelaxationSettings, got {value!r}")
     integer(value.steps, "settings.steps", low=1, high=MAX_SAMPLES)
+    real(value.alpha, "settings.alpha", low=0.0, open_low=True)
+    real(value.nonlinearity, "settings.nonlinearity", low=0.0)
+    if not isinstance(value.stiffness, _types().Stiffness):
+        raise InvalidTypeError(f"settings.stiffness must be a Stiffness, got {value.stiffness!r}")
     for label in ("terminal_iterations", "limit_passes", "max_splits"):
         integer(getattr(value, label), f"settings.{label}", low=0, high=MAX_ITERATIONS)
     if value.steps + value.max_splits > MAX_SAMPLES:

@@ -126,6 +126,9 @@ def test_a_valid_locked_value_is_baked_into_the_body(arm_path) -> None:
     (dict(settings=5), InvalidTypeError),
     (dict(settings=RelaxationSettings(steps=10 * MAX_SAMPLES)), LimitExceededError),
     (dict(settings=RelaxationSettings(terminal_iterations=10**9)), LimitExceededError),
+    (dict(settings=RelaxationSettings(alpha=float("nan"))), InvalidParameterError),
+    (dict(settings=RelaxationSettings(stiffness=10.0)), InvalidTypeError),
+    (dict(settings=RelaxationSettings(nonlinearity=-1.0)), InvalidParameterError),
     (dict(mode=["covert"]), InvalidParameterError),
 ])
 def test_bad_reach_arguments_raise_a_pmp_error_naming_them(schema, kwargs, error) -> None:
