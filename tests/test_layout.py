@@ -6,6 +6,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 import pmp_schema as pmp
 from pmp_schema.robots.tools import urdf_dir
 
@@ -20,6 +22,7 @@ def test_the_stick_is_read_from_the_top_level_urdf_folder_in_a_checkout() -> Non
 
 
 def test_the_wheel_carries_the_urdf_folder_inside_the_package(tmp_path: Path) -> None:
+    pytest.importorskip("setuptools", reason="building the package's layout needs setuptools")
     src = tmp_path / "src"
     src.mkdir()
     for name in ("pyproject.toml", "setup.py", "README.md"):
