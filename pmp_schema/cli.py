@@ -112,7 +112,8 @@ def _check(args: argparse.Namespace) -> int:
             (skipped if args.skip_unloadable and not report.loads else failed).append(str(urdf))
     if len(args.urdf) > 1:
         passed = len(args.urdf) - len(failed) - len(skipped)
-        print(f"{passed} passed, {len(skipped)} make no body (skipped), {len(failed)} failed"
+        print(f"{passed} passed, {len(skipped)} make no body (skipped"
+              + (f": {', '.join(Path(f).name for f in skipped)}" if skipped else "") + f"), {len(failed)} failed"
               + (f": {', '.join(failed)}" if failed else ""))
     return 1 if failed else 0
 

@@ -100,6 +100,6 @@ def test_check_command_exit_codes(arm: Path, tmp_path: Path) -> None:
     p = _cli("check", str(broken), cwd=tmp_path)
     assert p.returncode == 1 and "not a body" in p.stdout and "Traceback" not in p.stderr
     p = _cli("check", "--skip-unloadable", str(arm), str(broken), cwd=tmp_path)
-    assert p.returncode == 0 and "1 passed, 1 make no body (skipped), 0 failed" in p.stdout
+    assert p.returncode == 0 and "1 passed, 1 make no body (skipped: broken.urdf), 0 failed" in p.stdout
     p = _cli("check", str(tmp_path / "missing.urdf"), cwd=tmp_path)
     assert p.returncode == 1 and "does not exist" in p.stdout
