@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import pmp_schema as pmp
 from pmp_schema.errors import (
@@ -9,6 +11,7 @@ from pmp_schema.errors import (
     InvalidTargetError,
     InvalidTypeError,
     LimitExceededError,
+    PmpError,
     UnknownEffectorError,
     UnknownObjectError,
 )
@@ -91,3 +94,60 @@ def test_names_of_any_type_give_unknown_name_errors(world) -> None:
     with pytest.raises(UnknownObjectError):
         world.site_position(3)
     assert isinstance(pmp.errors.UnknownObjectError(["x"], ["cube"]), KeyError)
+
+
+junk = st.one_of(st.none(), st.text(max_size=3), st.booleans(), st.dictionaries(st.text(max_size=2), st.integers()))
+any_float = st.floats(allow_nan=True, allow_infinity=True)
+
+
+def _pick(data, bad, name, good, wrong):
+    return data.draw(wrong if bad == name else good, label=name)
+
+
+@settings(max_examples=40, deadline=None)
+@given(data=st.data(), bad=st.sampled_from([None, None, None, "path", "duration", "hold", "name"]))
+def test_a_move_raises_a_pmp_error_for_a_bad_argument_and_leaves_a_finite_world_otherwise(data, bad) -> None:
+    world = Tabletop([catalog("cube", position=(-0.30, 0.0))])
+    here = world.effector_position("r_hand")
+    path = _pick(data, bad, "path", st.lists(st.tuples(*[st.floats(-0.3, 0.3)] * 3), min_size=1, max_size=4).map(
+        lambda offsets: here + np.array(offsets)), st.one_of(
+        st.lists(st.tuples(any_float, any_float, any_float), min_size=1, max_size=3).filter(
+            lambda p: not np.all(np.isfinite(p))), st.tuples(*[st.floats(11.0, 1e12)] * 3), junk))
+    kwargs = dict(duration=_pick(data, bad, "duration", st.floats(0.01, 0.3), st.one_of(
+                      st.sampled_from([0.0, -1.0, np.nan, 1e7]), junk)),
+                  hold=_pick(data, bad, "hold", st.floats(0.0, 0.2), st.one_of(st.sampled_from([-1.0, np.inf, 1e7]),
+                                                                              junk.filter(lambda v: v is not None))))
+    name = _pick(data, bad, "name", st.just("r_hand"), st.sampled_from(["l_foot", "", "R_HAND"]))
+    if bad is not None:
+        with pytest.raises(PmpError):
+            world.move_effector(name, path, **kwargs)
+        return
+    r = world.move_effector(name, path, **kwargs)
+    assert np.all(np.isfinite(r.final_position)) and np.isfinite(r.max_contact_force)
+    assert np.all(np.isfinite(world.data.qpos)) and np.all(np.isfinite(world.data.qvel))
+    assert world.object_position("cube")[2] > world.table.height  # nothing fell through the table
+
+
+@settings(max_examples=40, deadline=None)
+@given(data=st.data(), bad=st.sampled_from([None, None, None, "kind", "position", "mass", "seed", "timestep"]))
+def test_a_world_is_built_sound_or_refused_with_a_pmp_error(data, bad) -> None:
+    kind = _pick(data, bad, "kind", st.sampled_from(["cube", "ball", "heavy_box", "face", "body", "cylinder"]),
+                 st.one_of(st.sampled_from(["sphere", "Cube", ""]), junk))
+    position = _pick(data, bad, "position", st.tuples(st.floats(-0.40, -0.20), st.floats(-0.25, 0.25)),
+                     st.one_of(st.tuples(st.floats(-0.6, 0.0), st.floats(0.41, 2.0)),
+                               st.tuples(any_float, any_float).filter(lambda p: not np.all(np.isfinite(p))),
+                               junk.filter(lambda v: v is not None)))
+    mass = _pick(data, bad, "mass", st.floats(1e-2, 10.0), st.one_of(st.sampled_from([0.0, -1.0, np.nan, np.inf]),
+                                                                      junk))
+    seed = _pick(data, bad, "seed", st.integers(0, 5), st.one_of(st.integers(max_value=-1), st.floats(), junk))
+    timestep = _pick(data, bad, "timestep", st.floats(5e-4, 0.005), st.one_of(st.floats(0.0101, 1e3),
+                                                                               st.sampled_from([0.0, -1e-3]), junk))
+    if bad is not None:
+        with pytest.raises(PmpError):
+            Tabletop([catalog(kind, position=position, mass=mass)], seed=seed, timestep=timestep)
+        return
+    world = Tabletop([catalog(kind, position=position, mass=mass)], seed=seed, timestep=timestep)
+    name = world.objects[0]
+    world.settle(0.3)
+    assert world.object_position(name)[2] > world.table.height  # it stands on the table
+    assert np.all(np.isfinite(world.data.qpos))
