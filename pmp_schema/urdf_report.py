@@ -15,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 
 from pmp_schema import validation
-from pmp_schema.errors import PmpError
+from pmp_schema.errors import PmpError, UndrivenEffectorError
 from pmp_schema.kinematics_check import Comparison, compare_jacobians, compare_with_urdf, load_yourdfpy
 
 #: Agreement required between Pinocchio and yourdfpy (m and rad), and of Jacobians with differences.
@@ -105,9 +105,19 @@ def _describe(model: pin.Model, report: UrdfReport) -> None:
 
 
 def _deepest(body: object) -> str:
-    """The last frame of the tree that a moving joint carries (the last frame may be a sensor on the base)."""
-    frames = [f for f in body.model.frames if f.parentJoint > 0]
-    return frames[-1].name if frames else body.model.frames[body.model.nframes - 1].name
+    """The last frame of the tree that the joints move (the last frame may be a sensor on the base).
+
+    Raises:
+        UndrivenEffectorError: no frame moves (every one is fixed or on the axis of its joint).
+
+    """
+    for frame in reversed(body.model.frames):
+        try:
+            validation.driven(body, [frame.name])
+            return frame.name
+        except (UndrivenEffectorError, ValueError):  # ValueError: a name that two frames share
+            continue
+    raise UndrivenEffectorError(f"no frame of body {body.name!r} moves when its joints do")
 
 
 def _workspace_radius(body: object, effector: str, samples: int, seed: int) -> float:
@@ -167,12 +177,13 @@ def check_urdf(
     try:
         body = from_urdf(path, package_dirs=dirs, locked=report.locked)
         validation.driven(body, ())
+        deepest = None if effector else _deepest(body)
     except (PmpError, ValueError) as exc:  # Pinocchio's ValueError: two frames of one name and type
         report.failures.append(f"not a body: {exc}")
         return report
     report.loads = True
     try:
-        body = from_urdf(path, package_dirs=dirs, locked=report.locked, effectors=[effector or _deepest(body)])
+        body = from_urdf(path, package_dirs=dirs, locked=report.locked, effectors=[effector or deepest])
         report.effector = body.effectors[0]
         validation.driven(body, body.effectors)
     except PmpError as exc:

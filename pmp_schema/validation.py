@@ -164,22 +164,34 @@ def frames(model: object, frame_names: Sequence[str], what: str) -> None:
 
 
 def driven(body: object, effectors: Sequence[str]) -> None:
-    """Every effector is carried by a moving joint of ``body``.
+    """Every effector is moved by some joint of ``body``.
 
-    A frame whose parent is the universe (its chain locked, like the feet of the iCub's upper body)
-    has a zero Jacobian: a goal on it would pull without moving anything and its forces diverge.
+    A frame whose parent is the universe (its chain locked, like the feet of the iCub's upper body),
+    or one on the axis of the only joint that carries it, has a zero Jacobian: a goal on it would pull
+    without moving anything and its force would grow without bound (to 1e5 N and more).
 
     Raises:
         InvalidConfigurationError: the body has no moving joint at all.
-        UndrivenEffectorError: naming the effector no joint drives.
+        UndrivenEffectorError: naming the effector no joint moves.
 
     """
+    import pinocchio as pin
+
     if body.nq == 0:
         raise InvalidConfigurationError(f"body {body.name!r} has no moving joint (all are locked)")
+    model, data = body.model, body.model.createData()
+    rng = np.random.default_rng(0)
+    samples = [body.neutral(), *(body.random_configuration(rng) for _ in range(3))]
     for e in effectors:
-        if body.model.frames[body.frame_id(e)].parentJoint == 0:
+        fid = body.frame_id(e)
+        if model.frames[fid].parentJoint == 0:
             raise UndrivenEffectorError(
                 f"effector {e!r} of body {body.name!r} is moved by no joint (its chain is locked or fixed)")
+        if all(np.abs(pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)[:3]).max() < 1e-9
+               for q in samples):
+            raise UndrivenEffectorError(
+                f"effector {e!r} of body {body.name!r} does not move when its joints do (a zero Jacobian: it lies "
+                f"on the axis of the joint that carries it)")
 
 
 def schema_arguments(

@@ -70,6 +70,13 @@ def test_an_effector_no_joint_drives_is_refused_when_the_schema_is_built(icub) -
         pmp.BodySchema(icub, effectors=["r_hand", "r_foot"])
 
 
+def test_an_effector_on_the_axis_of_its_only_joint_is_refused(arm_path) -> None:
+    body = pmp.robots.from_urdf(arm_path, effectors=["hand", "l0"])  # l0's origin is on j0's axis
+    with pytest.raises(UndrivenEffectorError, match="'l0'.*zero Jacobian"):
+        pmp.BodySchema(body)
+    assert pmp.BodySchema(body, effectors=["hand", "l1"]).effectors == ("hand", "l1")
+
+
 def test_a_body_with_every_joint_locked_is_refused(arm_path) -> None:
     body = pmp.robots.from_urdf(arm_path, effectors=["hand"], locked=["j0", "j1", "j2"])
     with pytest.raises(InvalidConfigurationError, match="no moving joint"):
