@@ -182,16 +182,18 @@ def driven(body: object, effectors: Sequence[str]) -> None:
     model, data = body.model, body.model.createData()
     rng = np.random.default_rng(0)
     samples = [body.neutral(), *(body.random_configuration(rng) for _ in range(3))]
+    moving = [f.name for f in model.frames if f.parentJoint > 0 and f.type == pin.FrameType.BODY][-3:]
+    hint = f"; links the joints move include {', '.join(moving)}"
     for e in effectors:
         fid = body.frame_id(e)
         if model.frames[fid].parentJoint == 0:
             raise UndrivenEffectorError(
-                f"effector {e!r} of body {body.name!r} is moved by no joint (its chain is locked or fixed)")
+                f"effector {e!r} of body {body.name!r} is moved by no joint (its chain is locked or fixed){hint}")
         if all(np.abs(pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)[:3]).max() < 1e-9
                for q in samples):
             raise UndrivenEffectorError(
                 f"effector {e!r} of body {body.name!r} does not move when its joints do (a zero Jacobian: it lies "
-                f"on the axis of the joint that carries it)")
+                f"on the axis of the joint that carries it){hint}")
 
 
 def schema_arguments(
