@@ -33,7 +33,8 @@ from pmp_schema.errors import (
 MAX_SAMPLES = 100_000
 #: Largest movement time a reach or a follow accepts (s): a day.
 MAX_DURATION = 86_400.0
-#: Shortest movement time (s): below it the TBG's gains overflow double precision.
+#: Shortest movement time (s). The relaxation is scale-free down to about 1e-300 s, but no body moves
+#: in less than a millisecond, and at subnormal durations the TBG's grid divides by zero.
 MIN_DURATION = 1e-3
 #: Largest count of Gauss-Newton relaxations, limit passes or halvings per relaxation.
 MAX_ITERATIONS = 1_000
