@@ -235,7 +235,7 @@ class BodySchema:
 
         Raises:
             As :meth:`reach`; LimitExceededError when the default grid would hold more than
-            :data:`pmp_schema.validation.MAX_SAMPLES` samples (duration over 1000 s).
+            :data:`pmp_schema.validation.MAX_SAMPLES` samples (duration over 200 s).
 
         """
         validation.relax_arguments(self, q0=q0, duration_s=duration, fields=fields, settings_=settings)

@@ -28,9 +28,10 @@ from pmp_schema.errors import (
     UnknownJointError,
 )
 
-#: Largest number of samples one rollout may hold (one row of q, tau and every x and force each):
-#: about 14 MB for a 17-joint body, against the gigabytes an unbounded ``follow`` would allocate.
-MAX_SAMPLES = 100_000
+#: Largest number of samples one rollout may hold: a 200 s ``follow`` at its default 10 ms grid. For the
+#: 17-joint iCub that is about 10 MB of trajectories (480 bytes a sample for one hand) and, at the 0.6 ms
+#: a sample measured, some 12 s; an unbounded ``follow(duration=1e6)`` asked for 12.7 GiB.
+MAX_SAMPLES = 20_000
 #: Largest movement time a reach or a follow accepts (s): a day.
 MAX_DURATION = 86_400.0
 #: Shortest movement time (s). The relaxation is scale-free down to about 1e-300 s, but no body moves
