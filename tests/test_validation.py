@@ -170,6 +170,8 @@ def test_errors_are_the_python_types_a_user_expects(schema) -> None:
 def test_follow_refuses_a_grid_beyond_the_sample_limit_up_front(schema) -> None:
     path = np.array([[-0.30, 0.12, -0.02], [-0.28, 0.10, 0.0]])
     with pytest.raises(LimitExceededError, match=str(MAX_SAMPLES)):
+        schema.follow({"r_hand": path}, duration=1e3)
+    with pytest.raises(LimitExceededError, match="the limit"):
         schema.follow({"r_hand": path}, duration=1e6)
 
 
