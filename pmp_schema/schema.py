@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from pmp_schema import validation
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError, UnknownFrameError
 from pmp_schema.network import Network, assemble
 from pmp_schema.network.contributions import (
@@ -74,17 +75,6 @@ RETRIES = (
 )
 
 
-MAX_FOLLOW_SAMPLES = 200_000  # 10 ms samples: about half an hour of movement
-
-
-def _duration(value: object) -> float:
-    """A movement time (s): a finite positive number."""
-    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating) \
-            or not np.isfinite(value) or value <= 0:
-        raise InvalidParameterError(f"duration must be a positive number of seconds, got {value!r}")
-    return float(value)
-
-
 class BodySchema:
     """The body schema of a body: reach, follow and forward-simulate with the PMP network.
 
@@ -97,6 +87,9 @@ class BodySchema:
 
     Raises:
         UnknownFrameError: an effector is not a frame of the body.
+        UndrivenEffectorError: an effector that no moving joint drives (e.g. on a locked chain).
+        InvalidConfigurationError: a body whose joints are all locked.
+        InvalidParameterError: an admittance or stiffness out of range (InvalidTypeError: wrong type).
 
     """
 
@@ -108,6 +101,8 @@ class BodySchema:
         admittance: Mapping[str, float] | None = None,
         posture_stiffness: float = 0.5,
     ) -> None:
+        effectors, admittance, posture_stiffness = validation.schema_arguments(
+            body, effectors, admittance, posture_stiffness)
         self.body = body
         self._effectors = tuple(effectors if effectors is not None else body.effectors)
         for e in self._effectors:
@@ -130,7 +125,7 @@ class BodySchema:
 
     def network_for(self, effectors: Sequence[str]) -> Network:
         """The network coupling just these effectors (assembled once, then cached)."""
-        key = tuple(effectors)
+        key = validation.names(effectors, "effectors")
         for e in key:
             if e not in self._effectors:
                 raise UnknownFrameError(e, self._effectors)
@@ -152,6 +147,7 @@ class BodySchema:
             The tip effector's name, ``<effector>_<tool>_tip``.
 
         """
+        validation.tool_arguments(effector, item, grip)
         if effector not in self._effectors:
             raise UnknownFrameError(effector, self._effectors)
         body, tip = attach(self.body, effector, item, grip=grip)
@@ -161,7 +157,7 @@ class BodySchema:
 
     def detach_tool(self, tip: str) -> None:
         """Remove a tool attached with :meth:`attach_tool`, restoring the body as it was before it."""
-        if tip not in self._bare:
+        if not isinstance(tip, str) or tip not in self._bare:
             raise UnknownFrameError(tip, list(self._bare))
         body = self._bare.pop(tip)
         self._rebuild(body, tuple(e for e in self._effectors if body.model.existFrame(e)))
@@ -174,7 +170,7 @@ class BodySchema:
 
     def forward(self, q: object) -> dict[str, np.ndarray]:
         """Every effector's position at q (m): the forward model without motion."""
-        arr = self.body.check_configuration(q)
+        arr = validation.configuration(self.body, q)
         model, data = self.body.model, self.body.data
         pin.framesForwardKinematics(model, data, arr)
         return {e: np.array(data.oMf[self.body.frame_id(e)].translation) for e in self._effectors}
@@ -202,7 +198,7 @@ class BodySchema:
         if not isinstance(targets, Mapping) or not targets:
             raise InvalidTargetError(f"{what} must be a non-empty mapping effector -> goal, got {targets!r}")
         for e in targets:
-            if e not in self._effectors:
+            if not isinstance(e, str) or e not in self._effectors:
                 raise UnknownFrameError(str(e), [*self._effectors, *(f.name for f in self.body.model.frames)])
         return dict(targets)
 
@@ -240,14 +236,19 @@ class BodySchema:
         Returns:
             The rollout; ``reached=False`` with the residual when a target is out of reach.
 
+        Raises:
+            InvalidTargetError: a target that is not a finite 3-vector; UnknownFrameError: an unknown
+                effector or obstacle frame; InvalidConfigurationError: a bad q0; InvalidParameterError
+                (LimitExceededError, InvalidTypeError): a duration, field, setting or retry count out of
+                range or of the wrong type, sizes beyond :data:`pmp_schema.validation.MAX_SAMPLES`.
+
         """
-        goals = [PointAttractor(e, as_point(p, what=f"target of {e!r}")) for e, p in self._checked_targets(
-            targets, "targets").items()]
-        if mode not in _MODES:
+        if not isinstance(mode, str) or mode not in _MODES:
             raise InvalidParameterError(f"mode must be one of {sorted(_MODES)}, got {mode!r}")
         n = (0 if mode == "paper" else len(RETRIES)) if retries is None else retries
-        if isinstance(n, bool) or not isinstance(n, int | np.integer) or not 0 <= n <= len(RETRIES):
-            raise InvalidParameterError(f"retries must be an integer in [0, {len(RETRIES)}], got {retries!r}")
+        validation.relax_arguments(self, q0=q0, duration_s=duration, fields=fields, settings_=settings, retries=n)
+        goals = [PointAttractor(e, as_point(p, what=f"target of {e!r}")) for e, p in self._checked_targets(
+            targets, "targets").items()]
         return self._relax(goals, q0, duration, fields, settings or _MODES[mode], retries=int(n), mode=mode,
                            engine=engine)
 
@@ -272,14 +273,17 @@ class BodySchema:
             settings: integration settings; default one sample per 10 ms, a stiff tracking spring.
             engine: "default", or "reference" to walk the graph node by node (slow; for checking).
 
+        Raises:
+            As :meth:`reach`; LimitExceededError when the default grid would hold more than
+            :data:`pmp_schema.validation.MAX_SAMPLES` samples (duration over 200 s).
+
         """
+        validation.relax_arguments(self, q0=q0, duration_s=duration, fields=fields, settings_=settings)
+        validation.follow_samples(duration, settings)
         checked = self._checked_targets(paths, "paths")
-        duration = _duration(duration)
+        duration = validation.duration(duration)
         goals = [VirtualTrajectory(e, p, duration) for e, p in checked.items()]
         steps = max(10, int(round(duration / 0.01)))
-        if settings is None and steps > MAX_FOLLOW_SAMPLES:
-            raise InvalidParameterError(f"follow over {duration!r} s would take {steps} samples; at most "
-                                        f"{MAX_FOLLOW_SAMPLES} (pass settings with fewer steps)")
         st = settings or RelaxationSettings(steps=steps, tracking_rate=500.0)
         return self._relax(goals, q0, duration, fields, st, retries=0, mode="follow", engine=engine)
 
@@ -287,9 +291,7 @@ class BodySchema:
         self, goals: list[Any], q0: object | None, duration: float, fields: Sequence[Contribution],
         settings: RelaxationSettings, *, retries: int, mode: str, engine: str,
     ) -> Rollout:
-        duration = _duration(duration)
-        if not isinstance(settings, RelaxationSettings):
-            raise InvalidParameterError(f"settings must be RelaxationSettings, got {settings!r}")
+        duration = validation.duration(duration)
         start = self._start(q0)
         net = self.network_for([g.effector for g in goals])
         all_fields = self._fields(fields, start, mode)

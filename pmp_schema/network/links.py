@@ -44,12 +44,13 @@ class JacobianLink:
 class Stiffness:
     """Elastic causality in an effector unit: K turns the displacement error into a force.
 
-    Two kinds, both of the paper's elastic link:
-      * ``normalised=True``: K = k (J A J^T + mu I)^-1. The effector then moves along a straight line
-        with the minimum-jerk, bell-shaped speed of the TBG, whatever the posture; near a
-        singularity ``mu`` makes it a damped least-squares spring.
-      * ``normalised=False``: K = k I (N/m), the plain isotropic spring; the path is curved and the
-        speed peaks early.
+    Two kinds:
+      * ``normalised=False``: K = k I (N/m), the constant isotropic spring of the paper's Eq. 3
+        (``mode="paper"``); the path curves and the speed peaks early.
+      * ``normalised=True`` (covert and overt reaches): K = k (J A J^T + mu I)^-1, a departure from
+        the paper: the effector then moves along a straight line with the minimum-jerk, bell-shaped
+        speed of the TBG whatever the posture, and the effectors are coupled through one inverse;
+        near a singularity ``mu`` makes it a damped least-squares spring.
 
     Attributes:
         k: gain (1/s-free for the normalised kind, N/m for the isotropic one), > 0.
@@ -63,8 +64,8 @@ class Stiffness:
     mu: float = 1e-6
 
     def __post_init__(self) -> None:
-        if not np.isfinite(self.k) or self.k <= 0:
-            raise InvalidParameterError(f"stiffness k must be > 0, got {self.k!r}")
+        if not np.isfinite(self.k) or self.k < 1e-9:
+            raise InvalidParameterError(f"stiffness k must be >= 1e-9, got {self.k!r}")
         if not np.isfinite(self.mu) or self.mu < 0:
             raise InvalidParameterError(f"stiffness mu must be >= 0, got {self.mu!r}")
 

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pmp_schema.errors import InvalidParameterError
+from pmp_schema.errors import InvalidParameterError, InvalidTypeError
 from pmp_schema.network.links import Stiffness
 from pmp_schema.network.tbg import Gate, TimeBaseGenerator
 
@@ -60,19 +60,22 @@ class RelaxationSettings:
     def __post_init__(self) -> None:
         for name in ("steps", "terminal_iterations", "limit_passes", "max_splits"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < (name == "steps"):
+            if isinstance(value, bool) or not isinstance(value, int | np.integer):
+                raise InvalidTypeError(f"{name} must be an integer, got {value!r}")
+            if value < (name == "steps"):
                 raise InvalidParameterError(f"{name} must be an integer >= {int(name == 'steps')}, got {value!r}")
         if self.steps > 1_000_000:
             raise InvalidParameterError(f"steps must be at most 1000000, got {self.steps!r}")
         for name in ("ratio", "tracking_rate", "alpha", "tolerance", "nonlinearity", "max_gain"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer) \
-                    or not np.isfinite(value):
+            if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
+                raise InvalidTypeError(f"{name} must be a number, got {value!r}")
+            if not np.isfinite(value):
                 raise InvalidParameterError(f"{name} must be a finite number, got {value!r}")
         if not (self.ratio == 0 or 0 < self.ratio < 1):
             raise InvalidParameterError(f"ratio must be 0 or in (0, 1), got {self.ratio!r}")
-        if self.tracking_rate < 0:
-            raise InvalidParameterError(f"tracking_rate must be >= 0 (1/s), got {self.tracking_rate!r}")
+        if self.tracking_rate < 0 or 0 < self.tracking_rate < 1e-9:
+            raise InvalidParameterError(f"tracking_rate must be 0 (the TBG) or >= 1e-9 1/s, got {self.tracking_rate!r}")
         if self.tolerance <= 0:
             raise InvalidParameterError(f"tolerance must be > 0 m, got {self.tolerance!r}")
         if self.alpha < 1:
@@ -81,7 +84,7 @@ class RelaxationSettings:
             raise InvalidParameterError(f"nonlinearity and max_gain must be >= 0, got {self.nonlinearity!r}, "
                                         f"{self.max_gain!r}")
         if not isinstance(self.stiffness, Stiffness):
-            raise InvalidParameterError(f"stiffness must be a pmp.network.Stiffness, got {self.stiffness!r}")
+            raise InvalidTypeError(f"stiffness must be a pmp.network.Stiffness, got {self.stiffness!r}")
 
     def gate(self, duration: float) -> Gate:
         """The gate of the goals over a movement of ``duration`` (s)."""

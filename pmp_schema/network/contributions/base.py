@@ -46,7 +46,7 @@ class FieldContext:
 
     def frame_id(self, name: str) -> int:
         """The Pinocchio index of a frame, or :class:`UnknownFrameError` naming the closest frames."""
-        if not self.model.existFrame(name):
+        if not isinstance(name, str) or not self.model.existFrame(name):
             raise UnknownFrameError(name, [f.name for f in self.model.frames])
         return int(self.model.getFrameId(name))
 

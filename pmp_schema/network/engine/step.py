@@ -58,7 +58,7 @@ def coefficients(gain: float, stiffness: Stiffness) -> tuple[float, float]:
     """(c1, c2) of the step matrix c1 J A J^T + c2 I for the interval's gate integral G."""
     if not math.isfinite(gain):
         return 1.0, GN_DAMPING
-    kg = stiffness.k * gain
+    kg = max(stiffness.k * gain, 1e-200)  # a gate that has not opened yet: a step of (almost) no pull
     if stiffness.normalised:  # K^-1 = (J A J^T + mu I) / k
         return 1.0 + 1.0 / kg, stiffness.mu / kg
     return 1.0, 1.0 / kg  # K^-1 = I / k
