@@ -4,7 +4,9 @@ Targets are reachable by construction (q uniform inside the limits, target = the
 position there); every solve starts from the body's home posture. Success = final error < 1 mm with
 every joint inside its limits at every sample (the baselines clip to the limits, so only the error
 decides for them). Run:
-    python benchmarks/bench_reach.py [--n 1000] [--cases icub_arm,icub_bimanual,panda,ur5,icub_pose]
+    python benchmarks/bench_reach.py [--n 1000] [--cases icub_arm,icub_bimanual,panda,ur5,...,icub_pose]
+Cases: the iCub (one arm, both arms, wrist pose), panda, ur5 and every other curated arm of
+example-robot-data (kinova, z1, xarm, so_arm, tiago, g1, baxter and pr2, one arm and both arms).
 """
 
 from __future__ import annotations
@@ -23,6 +25,16 @@ CASES = {
     "icub_bimanual": ("icub", ["r_hand", "l_hand"], ["waist", "left_arm", "right_arm"]),
     "panda": ("panda", ["panda_hand_tcp"], ["arm"]),
     "ur5": ("ur5", ["tool0"], ["arm"]),
+    "kinova": ("kinova", ["j2s6s200_end_effector"], ["arm"]),
+    "z1": ("z1", ["gripperMover"], ["arm"]),
+    "xarm": ("xarm", ["link_eef"], ["arm"]),
+    "so_arm": ("so_arm", ["gripper_frame_link"], ["arm"]),
+    "tiago": ("tiago", ["hand_tool_link"], ["torso", "arm"]),
+    "g1_arm": ("g1", ["right_rubber_hand"], ["waist", "right_arm"]),
+    "baxter_arm": ("baxter", ["right_gripper"], ["right_arm"]),
+    "baxter_bimanual": ("baxter", ["left_gripper", "right_gripper"], ["left_arm", "right_arm"]),
+    "pr2_arm": ("pr2", ["r_gripper_tool_frame"], ["torso", "right_arm"]),
+    "pr2_bimanual": ("pr2", ["l_gripper_tool_frame", "r_gripper_tool_frame"], ["torso", "left_arm", "right_arm"]),
 }
 
 

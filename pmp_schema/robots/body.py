@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -9,6 +10,7 @@ import numpy as np
 import pinocchio as pin
 
 from pmp_schema.errors import InvalidConfigurationError, UnknownFrameError, UnknownJointError
+from pmp_schema.robots import discovery
 
 
 @dataclass
@@ -26,6 +28,12 @@ class Body:
         groups: joint group name -> joint names, in model order (e.g. "waist", "right_arm").
         effectors: frame names offered as end effectors.
         home: the default posture (rad or m per joint), inside the limits.
+        grips: effector -> placement of a held tool's grip frame in the effector frame.
+        continuous: joints that the URDF declares continuous and that move here as revolute joints
+            over a bounded range (see :mod:`pmp_schema.robots.continuous`); their limits are in
+            :attr:`lower` and :attr:`upper` like any other joint's.
+        locked: joint name -> why it is baked into the model at a fixed value ("finger", "head",
+            "wheel", "base", "no range", "requested").
 
     """
 
@@ -36,6 +44,8 @@ class Body:
     effectors: tuple[str, ...] = ()
     home: np.ndarray | None = None
     grips: dict[str, pin.SE3] = field(default_factory=dict)
+    continuous: tuple[str, ...] = ()
+    locked: dict[str, str] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         bad = [self.model.names[j] for j in range(1, self.model.njoints) if self.model.joints[j].nq != 1]
@@ -56,8 +66,12 @@ class Body:
             for joint in joints:
                 if joint not in self.joint_names:
                     raise UnknownJointError(f"{group}/{joint}", self.joint_names)
+        self._candidates: list[str] | None = None
         for frame in self.effectors:
             self.frame_id(frame)
+        for joint in self.continuous:
+            if joint not in self.joint_names:
+                raise UnknownJointError(f"continuous/{joint}", self.joint_names)
         if self.home is None:
             self.home = np.clip(pin.neutral(self.model), self.lower, self.upper)
             outside = pin.neutral(self.model) != self.home
@@ -90,8 +104,23 @@ class Body:
 
         """
         if not isinstance(frame, str) or not self.model.existFrame(frame):
-            raise UnknownFrameError(str(frame), [f.name for f in self.model.frames])
+            candidates = self.effector_candidates()
+            others = [f.name for f in self.model.frames[1:] if f.type != pin.FrameType.JOINT]
+            err = UnknownFrameError(str(frame), [*candidates, *others])
+            err.args = (f"{err.args[0]}; effector candidates: {', '.join(candidates[:6]) or 'none'}",)
+            raise err
         return int(self.model.getFrameId(frame))
+
+    def effector_candidates(self) -> list[str]:
+        """Frames that could serve as effectors, best first.
+
+        Leaf frames carried by a moving joint, ranked by the number of joints that move them, then
+        without sensor words (camera, imu, ...), then by effector words (tcp, tool, ee, gripper,
+        hand, ...); finger frames are left out.
+        """
+        if self._candidates is None:
+            self._candidates = discovery.effector_candidates(self.model)
+        return list(self._candidates)
 
     def joint_indices(self, joints: Sequence[str]) -> np.ndarray:
         """Indices in ``q`` of the named joints."""
@@ -156,11 +185,23 @@ class Body:
 
     def with_groups(self, groups: Mapping[str, Sequence[str]]) -> Body:
         """A copy of this body with other joint groups (same model)."""
-        return Body(
-            self.name, self.model, self.visual_loader, {k: tuple(v) for k, v in groups.items()},
-            self.effectors, self.neutral(), grips=dict(self.grips),
-        )
+        return dataclasses.replace(self, groups={k: tuple(v) for k, v in groups.items()}, home=self.neutral(),
+                                   grips=dict(self.grips), locked=dict(self.locked))
 
     def __repr__(self) -> str:
         groups = ", ".join(f"{k}({len(v)})" for k, v in self.groups.items())
-        return f"Body({self.name!r}, nq={self.nq}, groups=[{groups}], effectors={list(self.effectors)})"
+        text = f"Body({self.name!r}, nq={self.nq}, groups=[{groups}], effectors={list(self.effectors)}"
+        if self.continuous:
+            text += f", continuous={list(self.continuous)}"
+        if self.locked:
+            by_role: dict[str, list[str]] = {}
+            for joint, role in self.locked.items():
+                by_role.setdefault(role, []).append(joint)
+            shown = [f"{role}: {_names(joints)}" for role, joints in by_role.items()]
+            text += ", locked={" + "; ".join(shown) + "}"
+        return text + ")"
+
+
+def _names(joints: list[str], most: int = 4) -> str:
+    head = ", ".join(joints[:most])
+    return head if len(joints) <= most else f"{head}, ... ({len(joints)} joints)"

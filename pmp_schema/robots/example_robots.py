@@ -4,14 +4,11 @@ from __future__ import annotations
 
 import functools
 import importlib.metadata
-from dataclasses import dataclass, field
 from pathlib import Path
-
-import numpy as np
-import pinocchio as pin
 
 from pmp_schema.errors import RobotLoadError, UnknownRobotError
 from pmp_schema.robots.body import Body
+from pmp_schema.robots.specs import ICUB_ARM, ICUB_HOME, ICUB_LEG, SPECS, Spec
 from pmp_schema.robots.urdf_loader import from_urdf
 
 
@@ -39,58 +36,7 @@ def robots_dir() -> Path:
     raise RobotLoadError("example-robot-data is installed but has no share/example-robot-data/robots")
 
 
-@dataclass(frozen=True)
-class _Spec:
-    urdf: str
-    groups: dict[str, tuple[str, ...]]
-    effectors: tuple[str, ...]
-    locked: tuple[str, ...] = ()
-    home: dict[str, float] = field(default_factory=dict)
-
-
-def _arm(prefix: str, n: int, suffix: str = "") -> tuple[str, ...]:
-    return tuple(f"{prefix}{i}{suffix}" for i in range(1, n + 1))
-
-
-_ICUB_ARM = ("shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow", "wrist_prosup", "wrist_pitch", "wrist_yaw")
-_ICUB_LEG = ("hip_pitch", "hip_roll", "hip_yaw", "knee", "ankle_pitch", "ankle_roll")
-# Arms forward and elbows bent, the posture from which the paper's reaches start (Fig. 5c).
-_ICUB_HOME = {
-    **{f"{s}_shoulder_pitch": -0.5 for s in "lr"}, **{f"{s}_shoulder_roll": 0.4 for s in "lr"},
-    **{f"{s}_elbow": 0.9 for s in "lr"},
-}
-
-def _ur(model: str) -> _Spec:
-    """A Universal Robots arm ("ur3", "ur5", "ur10"): six joints, effector tool0, elbow up."""
-    return _Spec(
-        f"ur_description/urdf/{model}_robot.urdf",
-        {"arm": ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
-                 "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")},
-        ("tool0", "ee_link"),
-        home={"shoulder_lift_joint": -1.2, "elbow_joint": 1.2},
-    )
-
-
-_SPECS: dict[str, _Spec] = {
-    "panda": _Spec(
-        "panda_description/urdf/panda.urdf", {"arm": _arm("panda_joint", 7)}, ("panda_hand_tcp", "panda_hand"),
-        locked=("panda_finger_joint1", "panda_finger_joint2"),
-        home={"panda_joint4": -1.5, "panda_joint6": 1.5},
-    ),
-    **{name: _ur(model) for name, model in (("ur", "ur5"), ("ur3", "ur3"), ("ur5", "ur5"), ("ur10", "ur10"))},
-    "talos": _Spec(
-        "talos_data/robots/talos_reduced.urdf",
-        {"torso": ("torso_1_joint", "torso_2_joint"), "left_arm": _arm("arm_left_", 7, "_joint"),
-         "right_arm": _arm("arm_right_", 7, "_joint")},
-        ("gripper_left_base_link", "gripper_right_base_link"),
-        locked=(*_arm("leg_left_", 6, "_joint"), *_arm("leg_right_", 6, "_joint"),
-                "gripper_left_joint", "gripper_right_joint", "head_1_joint", "head_2_joint"),
-        home={"arm_left_4_joint": -1.0, "arm_right_4_joint": -1.0},
-    ),
-}
-
-
-def _load(name: str, spec: _Spec) -> Body:
+def _load(name: str, spec: Spec) -> Body:
     root = robots_dir()
     return from_urdf(
         root / spec.urdf, package_dirs=[root.parent.parent, root.parent], groups=spec.groups,
@@ -113,17 +59,17 @@ def icub(upper_body: bool = True) -> Body:
     """
     groups = {
         "waist": ("torso_pitch", "torso_roll", "torso_yaw"),
-        "left_arm": tuple(f"l_{j}" for j in _ICUB_ARM),
-        "right_arm": tuple(f"r_{j}" for j in _ICUB_ARM),
+        "left_arm": tuple(f"l_{j}" for j in ICUB_ARM),
+        "right_arm": tuple(f"r_{j}" for j in ICUB_ARM),
     }
-    legs_neck = (*(f"l_{j}" for j in _ICUB_LEG), *(f"r_{j}" for j in _ICUB_LEG), "neck_pitch", "neck_roll", "neck_yaw")
+    legs_neck = (*(f"l_{j}" for j in ICUB_LEG), *(f"r_{j}" for j in ICUB_LEG), "neck_pitch", "neck_roll", "neck_yaw")
     if upper_body:
         locked: tuple[str, ...] = legs_neck
     else:
         locked = ()
-        groups |= {"left_leg": tuple(f"l_{j}" for j in _ICUB_LEG), "right_leg": tuple(f"r_{j}" for j in _ICUB_LEG),
+        groups |= {"left_leg": tuple(f"l_{j}" for j in ICUB_LEG), "right_leg": tuple(f"r_{j}" for j in ICUB_LEG),
                    "neck": ("neck_pitch", "neck_roll", "neck_yaw")}
-    spec = _Spec("icub_description/robots/icub.urdf", groups, ("r_hand", "l_hand"), locked, _ICUB_HOME)
+    spec = Spec("icub_description/robots/icub.urdf", groups, ("r_hand", "l_hand"), locked, ICUB_HOME)
     body = _load("icub", spec)
     # A tool is held in the palm, the "<hand>_dh_frame" of the URDF, 6 cm beyond the wrist.
     for hand in ("r_hand", "l_hand"):
@@ -149,34 +95,18 @@ def _find_urdf(name: str) -> Path | None:
     return urdfs[0] if urdfs else None
 
 
-def _movable(path: Path) -> tuple[list[str], list[str]]:
-    """The joints of a URDF a body can move as one bounded coordinate, and the others (wheels, free)."""
-    try:
-        model = pin.buildModelFromUrdf(str(path))
-    except (RuntimeError, ValueError) as exc:
-        raise RobotLoadError(f"cannot parse URDF {str(path)!r}: {exc}") from exc
-    keep, lock = [], []
-    for j in range(1, model.njoints):
-        jm, name = model.joints[j], model.names[j]
-        bounded = jm.nq == 1 and np.isfinite(model.lowerPositionLimit[jm.idx_q]) and np.isfinite(
-            model.upperPositionLimit[jm.idx_q]) and model.upperPositionLimit[jm.idx_q] > model.lowerPositionLimit[
-            jm.idx_q]
-        (keep if bounded else lock).append(name)
-    return keep, lock
-
-
 def available_robots() -> list[str]:
     """Names accepted by :func:`example_robot`: the curated ones and every robot folder with a URDF."""
-    return sorted(set(_folders()) | set(_SPECS) | {"icub"})
+    return sorted(set(_folders()) | set(SPECS) | {"icub"})
 
 
 def example_robot(name: str) -> Body:
     """Any robot that example-robot-data ships, by name ("panda", "ur5", "talos", "icub", ...).
 
-    Curated robots get named groups, locked grippers/legs and a home posture. Any other robot is
-    loaded from the URDF of its folder (the one named after it where there is one) with one group of
-    all its joints; joints that cannot be moved as one bounded coordinate (continuous joints, wheels)
-    are locked at 0, and the effector is the last frame of the tree.
+    Curated robots (:data:`pmp_schema.robots.specs.SPECS` and the iCub) get named groups, effectors,
+    locked legs and a home posture. Any other robot is loaded from the URDF of its folder (the one
+    named after it where there is one) as :func:`from_urdf` finds it: fingers, heads, wheels and
+    floating bases locked, chains split at the branch points, an effector at the end of each.
 
     Raises:
         UnknownRobotError: no such robot in example-robot-data (the message names the closest).
@@ -185,12 +115,13 @@ def example_robot(name: str) -> Body:
     """
     if name == "icub":
         return icub()
-    if name in _SPECS:
-        return _load(name, _SPECS[name])
+    if name in SPECS:
+        return _load(name, SPECS[name])
     urdf = _find_urdf(name)
     if urdf is None:
         raise UnknownRobotError(name, available_robots())
-    keep, lock = _movable(urdf)
-    if not keep:
-        raise RobotLoadError(f"robot {name!r} has no bounded joint to move (locked would be: {lock})")
-    return _load(name, _Spec(str(urdf.relative_to(robots_dir())), {"chain": tuple(keep)}, (), tuple(lock)))
+    root = robots_dir()
+    body = from_urdf(urdf, package_dirs=[root.parent.parent, root.parent], name=name)
+    if body.nq == 0 or not body.effectors:
+        raise RobotLoadError(f"robot {name!r} has no joint a body schema could move (locked: {body.locked})")
+    return body

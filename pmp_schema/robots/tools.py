@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -107,6 +108,6 @@ def attach(body: Body, effector: str, item: Tool, *, grip: pin.SE3 | None = None
             geom.addGeometryObject(placed)
         return geom
 
-    new = Body(body.name, model, load_visuals, dict(body.groups), (*body.effectors, tip_name), body.neutral(),
-               grips=dict(body.grips))
+    new = dataclasses.replace(body, model=model, visual_loader=load_visuals, groups=dict(body.groups),
+                              effectors=(*body.effectors, tip_name), home=body.neutral(), grips=dict(body.grips))
     return new, tip_name

@@ -1,14 +1,17 @@
-"""Bodies from URDF files: any file, with joint groups and locked joints chosen by the caller."""
+"""Bodies from URDF files: any file, with joint groups, locked joints and effectors found or chosen."""
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Literal
 
 import pinocchio as pin
 
-from pmp_schema.errors import InvalidConfigurationError, RobotLoadError, UnknownJointError
+from pmp_schema.errors import InvalidConfigurationError, InvalidParameterError, RobotLoadError, UnknownJointError
+from pmp_schema.robots import discovery
 from pmp_schema.robots.body import Body
+from pmp_schema.robots.continuous import FULL_TURN, build_model, check_range
 
 
 def _build(urdf: Path) -> pin.Model:
@@ -18,28 +21,60 @@ def _build(urdf: Path) -> pin.Model:
         raise RobotLoadError(f"cannot parse URDF {str(urdf)!r}: {exc}") from exc
 
 
+def _locks(
+    full: pin.Model, locked: Mapping[str, float] | Sequence[str], grouped: set[str],
+) -> tuple[dict[str, float | None], dict[str, str]]:
+    """Joint -> lock value (None: 0, or mid-range) and joint -> why, the defaults first."""
+    names = list(full.names)[1:]
+    requested = dict(locked) if isinstance(locked, Mapping) else dict.fromkeys(locked)
+    for joint in requested:
+        if joint not in names:
+            raise UnknownJointError(joint, names)
+        if joint in grouped:
+            raise InvalidParameterError(f"joint {joint!r} is both locked and named in a group")
+    why = {j: role for j, role in discovery.default_locks(full).items() if j not in grouped}
+    values: dict[str, float | None] = dict.fromkeys(why)
+    values.update(requested)
+    why.update({j: "requested" for j in requested if j not in why})
+    unmovable = [j for j in grouped if discovery.joint_role(full, full.getJointId(j)) == "base"]
+    if unmovable:
+        raise InvalidConfigurationError(
+            f"joints {unmovable} have more than one coordinate (floating or planar); they cannot be in a group"
+        )
+    return values, why
+
+
 def from_urdf(
     path: str | Path,
     *,
     package_dirs: Sequence[str | Path] = (),
-    groups: Mapping[str, Sequence[str]] | None = None,
+    groups: Mapping[str, Sequence[str]] | Literal["auto"] = "auto",
     locked: Mapping[str, float] | Sequence[str] = (),
-    effectors: Sequence[str] = (),
+    effectors: Sequence[str] | Literal["auto"] = "auto",
     home: Mapping[str, float] | None = None,
     name: str | None = None,
+    continuous_range: tuple[float, float] = FULL_TURN,
 ) -> Body:
     """Load a body from a URDF file.
+
+    Fingers, grippers, heads and sensor mounts, wheels, floating or planar bases and joints without
+    a range are locked by default (at 0, or mid-range where 0 is outside their limits); a joint named
+    in ``groups`` moves all the same. ``repr(body)`` and ``body.locked`` say what was locked and why.
 
     Args:
         path: the URDF file.
         package_dirs: directories that resolve ``package://`` mesh paths (meshes load on first use).
-        groups: joint group name -> joint names. Without groups every moving joint forms one group
-            named "chain".
-        locked: joints fixed at a value (rad or m): a mapping, or names locked at 0 (or at mid-range
-            when 0 is outside their limits). Locked joints disappear from the body's ``q``.
-        effectors: frames offered as end effectors; default the last frame of the kinematic tree.
+        groups: joint group name -> joint names; "auto" splits the moving joints into chains at
+            the branch points of the tree (one group "chain" for a serial arm).
+        locked: joints to lock besides the default ones: a mapping to values (rad or m), or names
+            locked at 0 (or at mid-range when 0 is outside their limits). A mapping also sets the
+            value of a joint locked by default (an open gripper). Locked joints leave ``q``.
+        effectors: frames offered as end effectors; "auto" takes the best
+            :meth:`Body.effector_candidates` frame at each end of the moving tree.
         home: default posture of some joints (others at 0, or mid-range where 0 is outside the limits).
         name: a label; default the file's stem.
+        continuous_range: (lower, upper) over which continuous joints move as revolute joints (rad);
+            default one full turn centred on zero.
 
     Returns:
         The body, with the locked joints baked into its model.
@@ -47,60 +82,51 @@ def from_urdf(
     Raises:
         RobotLoadError: the file is missing or not a valid URDF.
         UnknownJointError: a group, lock or home names a joint the URDF lacks.
-        InvalidConfigurationError: a joint that cannot be described by one coordinate is not locked.
+        InvalidParameterError: a joint is both locked and in a group, or the range is not an interval.
+        InvalidConfigurationError: a group names a floating or planar joint.
 
     """
     urdf = Path(path)
     if not urdf.is_file():
         raise RobotLoadError(f"URDF file {str(urdf)!r} does not exist")
-    full = _build(urdf)
-    names = list(full.names)[1:]
-    lock_values = dict(locked) if isinstance(locked, Mapping) else {j: None for j in locked}
-    for joint in lock_values:
-        if joint not in names:
-            raise UnknownJointError(joint, names)
+    full, continuous = build_model(urdf, check_range(continuous_range))
+    grouped = {j for js in groups.values() for j in js} if groups != "auto" else set()
+    lock_values, why = _locks(full, locked, grouped)
     q_ref = pin.neutral(full)
     lock_ids = []
     for joint, value in lock_values.items():
         jid = full.getJointId(joint)
         jm = full.joints[jid]
-        lo, hi = full.lowerPositionLimit[jm.idx_q], full.upperPositionLimit[jm.idx_q]
-        if value is None:
-            value = 0.0 if lo <= 0.0 <= hi else 0.5 * (lo + hi)
         if jm.nq == 1:
-            q_ref[jm.idx_q] = float(value)
+            lo, hi = full.lowerPositionLimit[jm.idx_q], full.upperPositionLimit[jm.idx_q]
+            q_ref[jm.idx_q] = (0.0 if lo <= 0.0 <= hi else 0.5 * (lo + hi)) if value is None else float(value)
         lock_ids.append(jid)
-    unlocked_multi = [n for n in names if full.joints[full.getJointId(n)].nq != 1 and n not in lock_values]
-    if unlocked_multi:
-        raise InvalidConfigurationError(
-            f"joints {unlocked_multi} of {urdf.name} have more than one coordinate; pass them in locked="
-        )
-    model = pin.buildReducedModel(full, lock_ids, q_ref) if lock_ids else full
+    model = pin.buildReducedModel(full, sorted(lock_ids), q_ref) if lock_ids else full
     dirs = [str(Path(d)) for d in package_dirs]
 
     def load_visuals() -> pin.GeometryModel:
-        full_model = _build(urdf)
+        # The original file's model has the same joint and frame order as the bounded one.
         try:
-            geom = pin.buildGeomFromUrdf(full_model, str(urdf), pin.GeometryType.VISUAL, package_dirs=dirs)
+            geom = pin.buildGeomFromUrdf(_build(urdf), str(urdf), pin.GeometryType.VISUAL, package_dirs=dirs)
         except (RuntimeError, ValueError) as exc:
             raise RobotLoadError(f"cannot load the meshes of {str(urdf)!r}: {exc}") from exc
         if not lock_ids:
             return geom
-        _, reduced = pin.buildReducedModel(full_model, geom, lock_ids, q_ref)
+        _, reduced = pin.buildReducedModel(full, geom, sorted(lock_ids), q_ref)
         return reduced
 
     moving = list(model.names)[1:]
-    group_map = {k: tuple(v) for k, v in groups.items()} if groups else {"chain": tuple(moving)}
-    if not effectors:
-        effectors = (model.frames[model.nframes - 1].name,)
-    home_q = None
-    if home:
-        body0 = Body(name or urdf.stem, model, None, group_map, tuple(effectors))
-        home_q = body0.neutral()
-        for joint, value in home.items():
-            if joint not in moving:
-                raise UnknownJointError(joint, moving)
-            home_q[moving.index(joint)] = float(value)
-    return Body(name or urdf.stem, model, load_visuals, group_map, tuple(effectors), home_q)
-
-
+    group_map = {k: tuple(v) for k, v in groups.items()} if groups != "auto" else discovery.default_groups(model)
+    if effectors == "auto":
+        effectors = discovery.default_effectors(model) or tuple(discovery.effector_candidates(model)[:1])
+    label = name or urdf.stem
+    kept = tuple(j for j in continuous if j in moving)
+    body = Body(label, model, load_visuals, group_map, tuple(effectors), continuous=kept, locked=why)
+    if not home:
+        return body
+    home_q = body.neutral()
+    for joint, value in home.items():
+        if joint not in moving:
+            raise UnknownJointError(joint, moving)
+        home_q[moving.index(joint)] = float(value)
+    return Body(label, model, load_visuals, group_map, tuple(effectors), home_q, continuous=kept, locked=why)
