@@ -20,6 +20,13 @@ from baselines import DampedLeastSquares, NaiveExplicitPmp, PinkPosition, ScipyL
 
 import pmp_schema as pmp
 
+try:
+    from pink.exceptions import NotWithinConfigurationLimits
+
+    PINK_LIMIT_ERRORS: tuple[type[Exception], ...] = (NotWithinConfigurationLimits,)
+except ImportError:
+    PINK_LIMIT_ERRORS = ()
+
 CASES = {
     "icub_arm": ("icub", ["r_hand"], ["waist", "right_arm"]),
     "icub_bimanual": ("icub", ["r_hand", "l_hand"], ["waist", "left_arm", "right_arm"]),
@@ -79,7 +86,10 @@ def run_case(case: str, n: int, *, seed: int = 0, naive_n: int = 200) -> list[di
         ok, times = [], []
         for tgt in targets:
             t0 = time.perf_counter()
-            _, res = solver.solve(q0, tgt)
+            try:
+                _, res = solver.solve(q0, tgt)
+            except PINK_LIMIT_ERRORS:  # pink stops on a limit overshot by round-off: a miss
+                res = np.inf
             times.append(time.perf_counter() - t0)
             ok.append(res < 1e-3)
         rows.append(_stats(solver.name, ok, times))
