@@ -1,6 +1,7 @@
 """Bodies: loaders, groups, limits, and forward kinematics against yourdfpy's independent one."""
 
 import numpy as np
+import pinocchio as pin
 import pytest
 import yourdfpy
 from hypothesis import given, settings
@@ -130,13 +131,118 @@ def test_every_listed_robot_loads_or_says_why() -> None:
     assert loaded >= 30
 
 
-@pytest.mark.parametrize("name", ["xarm", "z1"])
-def test_a_generic_example_robot_reaches(name: str) -> None:
+# Curated robots: moving joints, groups (name -> size), effectors, joints that load from continuous ones.
+CURATED = {
+    "baxter": (14, {"left_arm": 7, "right_arm": 7}, ("left_gripper", "right_gripper"), ()),
+    "pr2": (15, {"torso": 1, "left_arm": 7, "right_arm": 7}, ("l_gripper_tool_frame", "r_gripper_tool_frame"),
+            ("l_forearm_roll_joint", "l_wrist_roll_joint", "r_forearm_roll_joint", "r_wrist_roll_joint")),
+    "kinova": (6, {"arm": 6}, ("j2s6s200_end_effector",),
+               ("j2s6s200_joint_1", "j2s6s200_joint_4", "j2s6s200_joint_6")),
+    "z1": (6, {"arm": 6}, ("gripperMover",), ()),
+    "xarm": (7, {"arm": 7}, ("link_eef",), ()),
+    "so_arm": (5, {"arm": 5}, ("gripper_frame_link",), ()),
+    "g1": (17, {"waist": 3, "left_arm": 7, "right_arm": 7}, ("left_rubber_hand", "right_rubber_hand"), ()),
+    "tiago": (8, {"torso": 1, "arm": 7}, ("hand_tool_link", "arm_tool_link"), ()),
+    "tiago_dual": (15, {"torso": 1, "left_arm": 7, "right_arm": 7}, ("hand_left_tool_link", "hand_right_tool_link"),
+                   ()),
+}
+
+
+@pytest.mark.parametrize("name", sorted(CURATED))
+def test_curated_robot_loads_and_its_effectors_move(name: str) -> None:
+    nq, groups, effectors, continuous = CURATED[name]
     body = pmp.robots.example_robot(name)
-    schema = pmp.BodySchema(body, effectors=[body.effectors[0]])
-    rng = np.random.default_rng(2)
+    assert body.nq == nq and body.model.nv == nq
+    assert {g: len(j) for g, j in body.groups.items()} == groups
+    assert body.effectors == effectors
+    assert sorted(body.continuous) == sorted(continuous)
+    assert body.effector_candidates()[0] in effectors
+    for joint in continuous:
+        i = body.joint_names.index(joint)
+        np.testing.assert_allclose([body.lower[i], body.upper[i]], [-np.pi, np.pi])
+    # every effector moves with its own joints: central differences of FK equal Pinocchio's Jacobian
+    q = body.random_configuration(np.random.default_rng(4))
+    pin.computeJointJacobians(body.model, body.data, q)
+    pin.updateFramePlacements(body.model, body.data)
+    eps = 1e-6
+    for effector in effectors:
+        jac = pin.getFrameJacobian(body.model, body.data, body.frame_id(effector), pin.LOCAL_WORLD_ALIGNED)[:3]
+        fd = np.empty((3, body.nq))
+        for i in range(body.nq):
+            dq = np.zeros(body.nq)
+            dq[i] = eps
+            lo, hi = np.clip(q - dq, body.lower, body.upper), np.clip(q + dq, body.lower, body.upper)
+            fd[:, i] = (body.frame_position(hi, effector) - body.frame_position(lo, effector)) / (hi[i] - lo[i])
+        np.testing.assert_allclose(fd, jac, atol=1e-6)
+        assert np.count_nonzero(np.linalg.norm(fd, axis=0) > 1e-3) >= 5
+
+
+@pytest.mark.parametrize(("name", "rel", "frame"), [
+    ("kinova", "kinova_description/robots/kinova.urdf", "j2s6s200_end_effector"),
+    ("pr2", "pr2_description/urdf/pr2.urdf", "r_gripper_tool_frame"),
+])
+def test_continuous_joints_turn_as_yourdfpy_turns_them(name: str, rel: str, frame: str) -> None:
+    body = pmp.robots.example_robot(name)
+    urdf = yourdfpy.URDF.load(str(example_robots.robots_dir() / rel), load_meshes=False,
+                              build_collision_scene_graph=False)
+    assert set(body.locked.values()) <= {"finger", "head"}  # locked at 0, inside their limits
+    rng = np.random.default_rng(8)
+    for _ in range(10):
+        q = body.random_configuration(rng)
+        cfg = {j: 0.0 for j in urdf.actuated_joint_names}
+        cfg.update({j: float(v) for j, v in zip(body.joint_names, q, strict=True)})
+        urdf.update_cfg(cfg)
+        ref = urdf.get_transform(frame_to=frame, frame_from=urdf.base_link)[:3, 3]
+        np.testing.assert_allclose(body.frame_position(q, frame), ref, atol=1e-9)
+
+
+def test_baxter_locks_head_and_fingers_and_names_its_grippers() -> None:
+    body = pmp.robots.example_robot("baxter")
+    assert body.locked["head_pan"] == "head"
+    assert [j for j, why in body.locked.items() if why == "finger"] == [
+        "l_gripper_l_finger_joint", "l_gripper_r_finger_joint", "r_gripper_l_finger_joint", "r_gripper_r_finger_joint"]
+    assert "head: head_pan" in repr(body)
+    with pytest.raises(UnknownFrameError) as info:
+        pmp.BodySchema(body, effectors=["left_grippr"])
+    assert info.value.closest[0] == "left_gripper" and "universe" not in str(info.value)
+
+
+def test_tiago_locks_its_wheels_and_hand() -> None:
+    body = pmp.robots.example_robot("tiago")
+    assert {body.locked[j] for j in ("wheel_left_joint", "wheel_right_joint")} == {"wheel"}
+    assert sum(why == "finger" for why in body.locked.values()) == 36
+    assert not body.continuous  # the wheels were the only continuous joints
+
+
+def _reach_rate(body: pmp.robots.Body, effectors: list[str], groups: list[str], n: int, seed: int) -> float:
+    schema = pmp.BodySchema(body, effectors=effectors)
+    joints = body.group_joints(groups)
+    rng = np.random.default_rng(seed)
     ok = 0
-    for _ in range(30):
-        target = schema.forward(body.random_configuration(rng))[body.effectors[0]]
-        ok += schema.reach({body.effectors[0]: target}).reached
-    assert ok >= 27
+    for _ in range(n):
+        x = schema.forward(body.random_configuration(rng, joints=joints))
+        r = schema.reach({e: x[e] for e in effectors})
+        assert np.all(r.q >= body.lower - 1e-12) and np.all(r.q <= body.upper + 1e-12)
+        ok += r.reached and max(r.error.values()) < 1e-3
+    return ok / n
+
+
+# so_arm has five joints: targets folded over its base leave the flow against the pan limit (bench: ~97 %).
+ARMS = {
+    "kinova": (["j2s6s200_end_effector"], ["arm"], 0.98), "z1": (["gripperMover"], ["arm"], 0.98),
+    "xarm": (["link_eef"], ["arm"], 0.98), "so_arm": (["gripper_frame_link"], ["arm"], 0.94),
+    "tiago": (["hand_tool_link"], ["torso", "arm"], 0.98),
+    "g1": (["right_rubber_hand"], ["waist", "right_arm"], 0.98),
+    "pr2": (["r_gripper_tool_frame"], ["torso", "right_arm"], 0.98),
+}
+
+
+@pytest.mark.parametrize("name", sorted(ARMS))
+def test_every_curated_arm_reaches_random_reachable_targets(name: str) -> None:
+    effectors, groups, rate = ARMS[name]
+    assert _reach_rate(pmp.robots.example_robot(name), effectors, groups, 150, seed=11) >= rate
+
+
+def test_baxter_reaches_with_both_arms_at_once() -> None:
+    body = pmp.robots.example_robot("baxter")
+    assert _reach_rate(body, ["left_gripper", "right_gripper"], ["left_arm", "right_arm"], 60, seed=12) >= 59 / 60

@@ -58,6 +58,13 @@ def _ur(model: str) -> Spec:
 _BAXTER_ARM = ("s0", "s1", "e0", "e1", "w0", "w1", "w2")
 _PR2_ARM = ("shoulder_pan", "shoulder_lift", "upper_arm_roll", "elbow_flex", "forearm_roll", "wrist_flex",
             "wrist_roll")
+def _baxter_home(**right: float) -> dict[str, float]:
+    """Both arms of Baxter in one posture, the left one mirrored (twist joints s0, e0, w0, w2 negated)."""
+    twist = {"s0", "e0", "w0", "w2"}
+    return {**{f"right_{j}": v for j, v in right.items()},
+            **{f"left_{j}": -v if j in twist else v for j, v in right.items()}}
+
+
 _G1_ARM = ("shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow", "wrist_roll", "wrist_pitch", "wrist_yaw")
 _G1_LEG = ("hip_pitch", "hip_roll", "hip_yaw", "knee", "ankle_pitch", "ankle_roll")
 
@@ -81,8 +88,7 @@ SPECS: dict[str, Spec] = {
         "baxter_description/urdf/baxter.urdf",
         {f"{side}_arm": tuple(f"{side}_{j}" for j in _BAXTER_ARM) for side in ("left", "right")},
         ("left_gripper", "right_gripper"),
-        home={**{f"{s}_s1": -0.55 for s in ("left", "right")}, **{f"{s}_e1": 1.2 for s in ("left", "right")},
-              **{f"{s}_w1": 0.6 for s in ("left", "right")}},
+        home=_baxter_home(s0=-0.3, s1=-0.4, e0=0.6, e1=1.5, w0=0.0, w1=0.4, w2=-1.1),
     ),
     "pr2": Spec(
         "pr2_description/urdf/pr2.urdf",
@@ -98,7 +104,7 @@ SPECS: dict[str, Spec] = {
     ),
     "z1": Spec(
         "z1_description/urdf/z1.urdf", {"arm": numbered("joint", 6)}, ("gripperMover",), locked=("jointGripper",),
-        home={"joint2": 1.2, "joint3": -1.2},
+        home={"joint2": 2.0, "joint3": -1.5},
     ),
     "xarm": Spec(
         "xarm_description/urdf/xarm7.urdf", {"arm": numbered("joint", 7)}, ("link_eef",), home={"joint4": 1.2},
@@ -114,12 +120,12 @@ SPECS: dict[str, Spec] = {
          **{f"{s}_arm": tuple(f"{s}_{j}_joint" for j in _G1_ARM) for s in ("left", "right")}},
         ("left_rubber_hand", "right_rubber_hand"),
         locked=tuple(f"{s}_{j}_joint" for s in ("left", "right") for j in _G1_LEG),
-        home={"left_elbow_joint": 1.0, "right_elbow_joint": 1.0},
+        home={f"{s}_{j}_joint": v for s in ("left", "right") for j, v in (("shoulder_pitch", 0.5), ("elbow", 1.2))},
     ),
     "tiago": Spec(
         "tiago_description/robots/tiago.urdf", {"torso": ("torso_lift_joint",), "arm": numbered("arm_", 7, "_joint")},
         ("hand_tool_link", "arm_tool_link"),
-        home={"torso_lift_joint": 0.15, "arm_1_joint": 0.5, "arm_4_joint": 1.5},
+        home={"torso_lift_joint": 0.15, "arm_1_joint": 1.4, "arm_2_joint": 0.3, "arm_4_joint": 1.0},
     ),
     "tiago_dual": Spec(
         "tiago_description/robots/tiago_dual.urdf",
