@@ -140,3 +140,24 @@ def test_unknown_effectors_name_the_candidates_not_universe(twin) -> None:
         pmp.BodySchema(body, effectors=["left_tpc"])
     assert "left_tcp" in info.value.closest and "universe" not in str(info.value)
     assert "effector candidates: left_tcp, right_tcp" in str(info.value)
+
+
+def test_camel_case_fingers_lock_but_a_hand_keeps_its_fingers(tmp_path) -> None:
+    lim = "lower='-1' upper='1' effort='1' velocity='1'"
+    arm = _urdf(tmp_path, "arm", ["base", "upper", "LFinger1Link"],
+                [_joint("ShoulderPitch", "revolute", "base", "upper", limit=lim),
+                 _joint("LFinger1", "revolute", "upper", "LFinger1Link", "0.2 0 0", lim)])
+    body = pmp.robots.from_urdf(arm)
+    assert body.locked == {"LFinger1": "finger"} and body.joint_names == ("ShoulderPitch",)
+    assert body.effectors == ("upper",)  # the link that carries the locked finger ends the chain
+    # a hand: every joint is a finger, so none is locked; a revolute joint without limits turns fully
+    hand = _urdf(tmp_path, "hand", ["palm", "finger_a", "finger_a_tip", "thumb", "thumb_tip"],
+                 [_joint("finger_a_joint", "revolute", "palm", "finger_a", "0.05 0 0", lim),
+                  _joint("finger_a_tip_joint", "fixed", "finger_a", "finger_a_tip", "0.04 0 0"),
+                  _joint("thumb_joint", "revolute", "palm", "thumb", "0 0.03 0"),
+                  _joint("thumb_tip_joint", "fixed", "thumb", "thumb_tip", "0.03 0 0")])
+    body = pmp.robots.from_urdf(hand)
+    assert body.locked == {} and body.continuous == ("thumb_joint",)
+    assert set(body.effectors) == {"finger_a_tip", "thumb_tip"}
+    i = body.joint_names.index("thumb_joint")
+    np.testing.assert_allclose([body.lower[i], body.upper[i]], [-math.pi, math.pi])

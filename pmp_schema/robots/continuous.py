@@ -40,12 +40,16 @@ def check_range(span: tuple[float, float]) -> tuple[float, float]:
 def bounded_urdf(urdf: Path, span: tuple[float, float]) -> tuple[str, tuple[str, ...]]:
     """The URDF text with every continuous joint rewritten as a revolute joint over ``span``.
 
+    A revolute joint without limits (no ``<limit>``, or one without ``lower`` and ``upper``, which
+    URDF would read as the empty range [0, 0]) is taken for a continuous one.
+
     Args:
         urdf: the URDF file.
         span: (lower, upper) of the rewritten joints (rad).
 
     Returns:
-        The rewritten text and the names of the joints that were continuous, in file order.
+        The rewritten text and the names of the joints that were continuous (or revolute
+        without limits), in file order.
 
     Raises:
         RobotLoadError: the file is not XML with a ``<robot>`` root.
@@ -59,10 +63,11 @@ def bounded_urdf(urdf: Path, span: tuple[float, float]) -> tuple[str, tuple[str,
         raise RobotLoadError(f"cannot parse URDF {str(urdf)!r}: the root element is <{root.tag}>, not <robot>")
     names = []
     for joint in root.iter("joint"):
-        if joint.get("type") != "continuous":
+        limit = joint.find("limit")
+        unbounded = limit is None or (limit.get("lower") is None and limit.get("upper") is None)
+        if joint.get("type") != "continuous" and not (joint.get("type") == "revolute" and unbounded):
             continue
         joint.set("type", "revolute")
-        limit = joint.find("limit")
         if limit is None:
             limit = ET.SubElement(joint, "limit")
         limit.set("lower", repr(span[0]))

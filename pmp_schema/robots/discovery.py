@@ -13,10 +13,10 @@ import re
 import numpy as np
 import pinocchio as pin
 
-FINGER = frozenset({"finger", "fingers", "gripper", "jaw", "thumb", "index", "middle", "ring", "little", "pinky",
-                    "knuckle", "claw", "hand"})
-HEAD = frozenset({"head", "neck", "eye", "eyes", "gaze", "camera", "laser", "lidar", "kinect"})
-WHEEL = frozenset({"wheel", "wheels", "caster", "castor", "suspension"})
+# "index", "middle", "ring" name fingers only next to "hand" or "finger", and those words say it already
+FINGER = frozenset({"finger", "fingers", "gripper", "jaw", "thumb", "knuckle", "claw", "hand"})
+HEAD = frozenset({"head", "neck", "eye", "eyes", "gaze", "camera", "laser", "lidar", "velodyne", "kinect"})
+WHEEL = frozenset({"wheel", "wheels", "caster", "castor", "suspension", "rotor", "propeller"})
 #: Effector names, best first.
 EFFECTOR_WORDS = ("tcp", "tool", "eef", "ee", "end", "effector", "gripper", "grasp", "hand", "palm", "wrist")
 #: Frames that carry a sensor or a part, not a place to reach with.
@@ -30,7 +30,7 @@ FINGER_FRAME = frozenset({"finger", "fingers", "fingertip", "fingertips", "jaw",
 
 def tokens(name: str) -> list[str]:
     """Lower-case words of a joint or frame name: split at non-letters, digits and camelCase."""
-    spaced = re.sub(r"([a-z])([A-Z])", r"\1 \2", name)
+    spaced = re.sub(r"([A-Z]+)([A-Z][a-z])", r"\1 \2", re.sub(r"([a-z])([A-Z])", r"\1 \2", name))
     return [w.lower() for w in re.findall(r"[A-Za-z]+", spaced)]
 
 
@@ -45,24 +45,38 @@ def joint_role(model: pin.Model, joint: int) -> str | None:
     jm = model.joints[joint]
     if jm.nq != 1 or jm.nv != 1:
         return "base"
-    lo, hi = model.lowerPositionLimit[jm.idx_q], model.upperPositionLimit[jm.idx_q]
-    if not (np.isfinite(lo) and np.isfinite(hi) and hi > lo):
-        return "no range"
     words = set(tokens(model.names[joint]))
     for role, vocabulary in (("finger", FINGER), ("wheel", WHEEL), ("head", HEAD)):
         if words & vocabulary:
             return role
+    lo, hi = model.lowerPositionLimit[jm.idx_q], model.upperPositionLimit[jm.idx_q]
+    if not (np.isfinite(lo) and np.isfinite(hi) and hi > lo):
+        return "no range"
     return None
 
 
 def default_locks(model: pin.Model) -> dict[str, str]:
-    """Joint name -> the role that locks it by default (see :func:`joint_role`), in model order."""
+    """Joint name -> the role that locks it by default (see :func:`joint_role`), in model order.
+
+    A robot that is all fingers (a hand) or all head keeps them: locks by name apply only while
+    some joint still moves.
+    """
     out = {}
     for j in range(1, model.njoints):
         role = joint_role(model, j)
         if role is not None:
             out[model.names[j]] = role
+    if len(out) == model.njoints - 1:
+        out = {name: role for name, role in out.items() if role in ("base", "no range") or not _has_range(model, name)}
     return out
+
+
+def _has_range(model: pin.Model, joint: str) -> bool:
+    jm = model.joints[model.getJointId(joint)]
+    if jm.nq != 1:
+        return False
+    lo, hi = model.lowerPositionLimit[jm.idx_q], model.upperPositionLimit[jm.idx_q]
+    return bool(np.isfinite(lo) and np.isfinite(hi) and hi > lo)
 
 
 def _chain_length(model: pin.Model, frame: pin.Frame) -> int:
@@ -86,8 +100,9 @@ def _candidate_frames(model: pin.Model) -> list[int]:
     leaves = [
         i for i, f in enumerate(model.frames)
         if f.type in kinds and i not in parents and f.parentJoint > 0 and counts[f.name] == 1
-        and not set(tokens(f.name)) & FINGER_FRAME
     ]
+    # a robot that is all fingers (a hand) reaches with its fingertips
+    leaves = [i for i in leaves if not set(tokens(model.frames[i].name)) & FINGER_FRAME] or leaves
     leaves.sort(key=lambda i: (-_chain_length(model, model.frames[i]), *_rank(model.frames[i].name),
                                len(model.frames[i].name), model.frames[i].name))
     return leaves
@@ -96,8 +111,10 @@ def _candidate_frames(model: pin.Model) -> list[int]:
 def effector_candidates(model: pin.Model) -> list[str]:
     """Leaf frames that move, best first: longest chain, then no sensor word, then effector words.
 
-    A leaf is a link or operational frame that no other frame hangs from; frames of fingers, frames
-    that no moving joint carries and names that several frames share are left out.
+    A leaf is a link or operational frame that no other frame hangs from, locked joints cut (a palm
+    whose fingers are locked is a leaf); frames of fingers (unless
+    there is nothing else), frames that no moving joint carries and names that several frames share
+    are left out.
     """
     return [model.frames[i].name for i in _candidate_frames(model)]
 
