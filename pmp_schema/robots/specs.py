@@ -58,11 +58,13 @@ def _ur(model: str) -> Spec:
 _BAXTER_ARM = ("s0", "s1", "e0", "e1", "w0", "w1", "w2")
 _PR2_ARM = ("shoulder_pan", "shoulder_lift", "upper_arm_roll", "elbow_flex", "forearm_roll", "wrist_flex",
             "wrist_roll")
-def _baxter_home(**right: float) -> dict[str, float]:
-    """Both arms of Baxter in one posture, the left one mirrored (twist joints s0, e0, w0, w2 negated)."""
-    twist = {"s0", "e0", "w0", "w2"}
-    return {**{f"right_{j}": v for j, v in right.items()},
-            **{f"left_{j}": -v if j in twist else v for j, v in right.items()}}
+def _mirrored(right: str, left: str, twist: set[str], **posture: float) -> dict[str, float]:
+    """Both arms in one posture, the left mirroring the right: its twist joints' angles negated.
+
+    ``right`` and ``left`` format a joint's short name into the arm's joint name ("right_{}").
+    """
+    return {**{right.format(j): v for j, v in posture.items()},
+            **{left.format(j): -v if j in twist else v for j, v in posture.items()}}
 
 
 _G1_ARM = ("shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow", "wrist_roll", "wrist_pitch", "wrist_yaw")
@@ -88,15 +90,18 @@ SPECS: dict[str, Spec] = {
         "baxter_description/urdf/baxter.urdf",
         {f"{side}_arm": tuple(f"{side}_{j}" for j in _BAXTER_ARM) for side in ("left", "right")},
         ("left_gripper", "right_gripper"),
-        home=_baxter_home(s0=-0.3, s1=-0.4, e0=0.6, e1=1.5, w0=0.0, w1=0.4, w2=-1.1),
+        home=_mirrored("right_{}", "left_{}", {"s0", "e0", "w0", "w2"},
+                       s0=-0.3, s1=-0.4, e0=0.6, e1=1.5, w0=0.0, w1=0.4, w2=-1.1),
     ),
     "pr2": Spec(
         "pr2_description/urdf/pr2.urdf",
         {"torso": ("torso_lift_joint",), "left_arm": tuple(f"l_{j}_joint" for j in _PR2_ARM),
          "right_arm": tuple(f"r_{j}_joint" for j in _PR2_ARM)},
         ("l_gripper_tool_frame", "r_gripper_tool_frame"),
-        home={"torso_lift_joint": 0.15, "l_elbow_flex_joint": -1.0, "r_elbow_flex_joint": -1.0,
-              "l_wrist_flex_joint": -0.5, "r_wrist_flex_joint": -0.5},
+        # elbows out and bent: the torso, shared by both arms, starts low to have room to rise
+        home={"torso_lift_joint": 0.05,
+              **_mirrored("r_{}_joint", "l_{}_joint", {"shoulder_pan", "upper_arm_roll", "forearm_roll", "wrist_roll"},
+                          shoulder_pan=-0.8, upper_arm_roll=-1.7, elbow_flex=-1.2, wrist_flex=-1.0)},
     ),
     "kinova": Spec(
         "kinova_description/robots/kinova.urdf", {"arm": numbered("j2s6s200_joint_", 6)}, ("j2s6s200_end_effector",),
@@ -104,7 +109,7 @@ SPECS: dict[str, Spec] = {
     ),
     "z1": Spec(
         "z1_description/urdf/z1.urdf", {"arm": numbered("joint", 6)}, ("gripperMover",), locked=("jointGripper",),
-        home={"joint2": 2.0, "joint3": -1.5},
+        home={"joint2": 2.2, "joint3": -1.4, "joint4": -0.5, "joint5": 0.8},
     ),
     "xarm": Spec(
         "xarm_description/urdf/xarm7.urdf", {"arm": numbered("joint", 7)}, ("link_eef",), home={"joint4": 1.2},
