@@ -132,6 +132,9 @@ def test_joints_named_in_groups_move_and_explicit_locks_add_to_the_defaults(twin
         pmp.robots.from_urdf(twin, groups={"head": ["head_pan"]}, locked=["head_pan"])
     with pytest.raises(pmp.errors.InvalidConfigurationError, match="base_joint"):
         pmp.robots.from_urdf(twin, groups={"base": ["base_joint"]})
+    for bad in [{"groups": None}, {"groups": "chains"}, {"effectors": "left_tcp"}, {"effectors": []}]:
+        with pytest.raises(InvalidParameterError, match=next(iter(bad))):
+            pmp.robots.from_urdf(twin, **bad)
 
 
 def test_unknown_effectors_name_the_candidates_not_universe(twin) -> None:

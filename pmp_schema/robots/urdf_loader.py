@@ -82,13 +82,18 @@ def from_urdf(
     Raises:
         RobotLoadError: the file is missing or not a valid URDF.
         UnknownJointError: a group, lock or home names a joint the URDF lacks.
-        InvalidParameterError: a joint is both locked and in a group, or the range is not an interval.
+        InvalidParameterError: groups or effectors of the wrong kind, a joint both locked and in a
+            group, or a continuous range that is not an interval.
         InvalidConfigurationError: a group names a floating or planar joint.
 
     """
     urdf = Path(path)
     if not urdf.is_file():
         raise RobotLoadError(f"URDF file {str(urdf)!r} does not exist")
+    if groups != "auto" and not isinstance(groups, Mapping):
+        raise InvalidParameterError(f"groups must be 'auto' or a mapping of group name to joint names, got {groups!r}")
+    if effectors != "auto" and (isinstance(effectors, str) or not effectors):
+        raise InvalidParameterError(f"effectors must be 'auto' or a non-empty list of frame names, got {effectors!r}")
     full, continuous = build_model(urdf, check_range(continuous_range))
     grouped = {j for js in groups.values() for j in js} if groups != "auto" else set()
     lock_values, why = _locks(full, locked, grouped)
