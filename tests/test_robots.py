@@ -246,3 +246,11 @@ def test_every_curated_arm_reaches_random_reachable_targets(name: str) -> None:
 def test_baxter_reaches_with_both_arms_at_once() -> None:
     body = pmp.robots.example_robot("baxter")
     assert _reach_rate(body, ["left_gripper", "right_gripper"], ["left_arm", "right_arm"], 60, seed=12) >= 59 / 60
+
+
+def test_a_urdf_whose_joint_and_link_share_a_name_says_why_it_cannot_lock_it() -> None:
+    # so100 names both a joint and a link "gripper": Pinocchio cannot reduce the model by that joint
+    path = example_robots.robots_dir() / "so_arm_description/urdf/so100.urdf"
+    with pytest.raises(RobotLoadError, match="cannot lock joints \\['gripper'\\]"):
+        pmp.robots.from_urdf(path)
+    assert pmp.robots.from_urdf(path, groups={"arm": ["shoulder_pan", "gripper"]}).nq == 6

@@ -106,7 +106,10 @@ def from_urdf(
             lo, hi = full.lowerPositionLimit[jm.idx_q], full.upperPositionLimit[jm.idx_q]
             q_ref[jm.idx_q] = (0.0 if lo <= 0.0 <= hi else 0.5 * (lo + hi)) if value is None else float(value)
         lock_ids.append(jid)
-    model = pin.buildReducedModel(full, sorted(lock_ids), q_ref) if lock_ids else full
+    try:
+        model = pin.buildReducedModel(full, sorted(lock_ids), q_ref) if lock_ids else full
+    except (RuntimeError, ValueError) as exc:
+        raise RobotLoadError(f"cannot lock joints {list(lock_values)} of {urdf.name}: {exc}") from exc
     dirs = [str(Path(d)) for d in package_dirs]
 
     def load_visuals() -> pin.GeometryModel:
