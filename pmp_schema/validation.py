@@ -212,7 +212,8 @@ def schema_arguments(
     effs = body.effectors if effectors is None else names(effectors, "effectors")
     if len(set(effs)) != len(effs):
         raise InvalidParameterError(f"effectors must be distinct, got {effs!r}")
-    frames(body.model, effs, "effectors")
+    for e in effs:
+        body.frame_id(e)  # an unknown name: the error lists the body's effector candidates
     driven(body, effs)
     if admittance is not None and not isinstance(admittance, Mapping):
         raise InvalidTypeError(f"admittance must be a mapping joint group -> rad/(s N m), got {admittance!r}")
