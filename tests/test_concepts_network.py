@@ -68,7 +68,10 @@ def test_words_alone_retroactivate_colour_and_shape_top_down(taught):
     h = s.history
     col = h.activity["color"][:, winners["yellow cylinder"]["color"]]
     word = h.activity["word"][:, winners["yellow cylinder"]["word"]]
-    assert col[1] < word[1] and col[-1] > 0.9 and np.all(np.diff(col) >= -1e-9)
+    assert col[1] < word[1] and np.all(np.diff(col) >= -1e-9)
+    # the fixed point of Eqs. 1-2 for one dyad: h = (1 + x) / 2 (mean of its inputs), x = b h
+    b = s.b_used
+    assert col[-1] == pytest.approx(b / (2 - b), abs=1e-3)
 
 
 def test_novel_composition_blue_cube_anticipated_and_resonates(taught):

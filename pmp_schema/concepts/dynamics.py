@@ -1,30 +1,36 @@
 """Activity dynamics of the concept small world: the paper's Eqs. 1-2 with the bifurcation parameter b.
 
-Provincial hub (Eq. 1)::
+Provincial hub, neuron k (Eq. 1)::
 
-    tau_hub dh/dt = -h + (1 - b) W_prop,hub x + b TopDown
+    tau_hub dh_k/dt = -h_k + (1 - b) sum_i W_prop,hub[k, i] x_i + b TopDown_k
 
-Property-specific maps (Eq. 2)::
+Property-specific maps, neuron i (Eq. 2)::
 
-    tau_prop dx/dt = -x + (1 - b) S_prop + b W_hub,prop h
+    tau_prop dx_i/dt = -x_i + (1 - b) S_prop,i + b sum_k W_hub,prop[i, k] h_k
 
-with S_prop the Gaussian kernel of the map (:meth:`GrowingSOM.activity`). Choices made where the paper
-leaves room, each for a reason:
+with h the provincial-hub activity, x the activity of the colour, shape, size and word maps, W_prop,hub
+the binary dual-dyad connectivity (W_hub,prop its transpose), S_prop the Gaussian kernel of the map
+(:meth:`GrowingSOM.activity`), TopDown the connector hub's feedback and b in [0, 1]. A map with no
+sensory stream now has S_prop = 0, so with b = 0 it stays silent and with b near 1 it is completed
+top-down: b acts on every map. Departures, each for a reason (rows in docs/fidelity.md):
 
-* Weights are binary, so hub drive is normalised: a hub neuron's feed-forward input is the *mean* of its
-  inputs, which keeps activities in [0, 1] however many inputs a neuron has.
-* Top-down into a map that senses completes and anticipates but never erases the senses: Eq. 2's
-  top-down term is max(S_prop, W h), so that with b near 1 a heard word stays heard.
-* A map that has no sensory stream in this window (no colour seen, no word heard) has nothing to mix
-  with, so it is driven by the hub alone (its effective b is 1). This is what lets a red colour alone
-  complete the word "red" with b = 0 everywhere else.
-* Top-down into a property map is the *max* over its hub neurons (a colour is evoked by any word that
-  names it); top-down into the word map is the *mean* (a word such as "cube" names a shape and a size,
-  and is evoked when both are present).
-* The connector hub's top-down into the provincial hub (Eq. 1's "TopDown") comes only from recognised
-  objects (connector neurons at or above ``recognise``) and never lowers the bottom-up evidence, so that
-  imagination completes an object without erasing what is there. A provincial neuron bound to one map
-  neuron only (a relay for the connector hub) passes down the connector's top-down alone.
+* Sum -> mean of a hub neuron's inputs: weights are binary and fan-in varies (1 to 3), so the mean keeps
+  activities in [0, 1] and makes a dyad half active when one of its two inputs is.
+* Where a map senses, (1 - b) S + b W h becomes (1 - b) S + b max(S, W h): top-down completes and
+  anticipates but never erases what is sensed. Literally, b = 0.9 would drive a seen red to 0.55 and
+  no percept would be recognised at the b that completes words.
+* The provincial hub keeps its whole bottom-up drive (Eq. 1's (1 - b) is dropped, and TopDown enters as
+  b max(TopDown - bottom-up, 0)): a dyad has no connector above it, so (1 - b) would only scale every
+  top-down completion down to nothing as b -> 1, the opposite of what b near 1 means.
+* Top-down into a property neuron is the max over its dyads (any word that names a colour evokes it);
+  into a word neuron the mean over its dyads (a word naming a shape and a size is evoked by both).
+* TopDown comes only from recognised objects (connector activity >= ``recognise``); a provincial
+  neuron bound to one map neuron (a relay for the connector hub) passes it down.
+
+Integration: explicit Euler with step dt, from rest (or from a previous state), stopping as soon as
+no activity changes by more than ``tol`` in one step (and after at least ``min_duration``), at most
+``duration / dt`` steps. With the defaults (dt = tau_hub: the hubs reach their drive in one step) a
+relaxation takes 15-40 steps.
 """
 
 from __future__ import annotations
@@ -33,9 +39,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
 
 from pmp_schema.concepts.hubs import Hub
+from pmp_schema.concepts.kernels import relax_kernel
 from pmp_schema.concepts.state import History
 from pmp_schema.errors import InvalidParameterError
 
@@ -48,18 +54,22 @@ class Dynamics:
         tau_map: time constant of the property-specific maps (time unit).
         tau_hub: time constant of the hubs (time units).
         dt: Euler step (time units).
-        duration: relaxation time (time units).
+        duration: longest relaxation (time units).
         record_every: keep one history sample every this many steps.
         recognise: connector-hub activity from which an object feeds back top-down, in (0, 1].
+        tol: stop once no activity changes by more than this in one step.
+        min_duration: shortest relaxation (time units).
 
     """
 
     tau_map: float = 1.0
     tau_hub: float = 0.5
-    dt: float = 0.2
-    duration: float = 20.0
-    record_every: int = 2
+    dt: float = 0.5
+    duration: float = 30.0
+    record_every: int = 1
     recognise: float = 0.86
+    tol: float = 1e-4
+    min_duration: float = 2.0
 
     def __post_init__(self) -> None:
         if not (self.tau_map > 0 and self.tau_hub > 0 and 0 < self.dt <= min(self.tau_map, self.tau_hub)):
@@ -68,6 +78,85 @@ class Dynamics:
             )
         if self.duration < self.dt or self.record_every < 1 or not 0 < self.recognise <= 1:
             raise InvalidParameterError(f"bad duration/record_every/recognise in {self!r}")
+        if not (self.tol > 0 and 0 <= self.min_duration <= self.duration):
+            raise InvalidParameterError(f"need tol > 0 and 0 <= min_duration <= duration in {self!r}")
+
+
+@dataclass(frozen=True)
+class Wiring:
+    """The learnt connectivity as flat CSR arrays (what the kernels step), for one version of the hubs.
+
+    Attributes:
+        offsets: per layer-1 map, (first, end) index of its neurons in the concatenated map vector.
+        is_word: per map neuron, whether it belongs to the word map.
+        dyad: per provincial neuron, whether it binds two or more inputs.
+        up, down: W_prop,hub (hub -> inputs) and its transpose, each (indptr, indices).
+        deg_h: inputs of every provincial neuron.
+        cup: connector -> provincial inputs.
+        deg_c: inputs of every connector neuron.
+        key: the versions it was built from.
+
+    """
+
+    offsets: dict[str, tuple[int, int]]
+    is_word: np.ndarray
+    dyad: np.ndarray
+    up: tuple[np.ndarray, np.ndarray]
+    down: tuple[np.ndarray, np.ndarray]
+    deg_h: np.ndarray
+    cup: tuple[np.ndarray, np.ndarray]
+    deg_c: np.ndarray
+    key: tuple
+
+    @property
+    def n_maps(self) -> int:
+        """Number of layer-1 neurons, all maps together."""
+        return int(self.is_word.shape[0])
+
+
+def _csr(rows: np.ndarray, cols: np.ndarray, n_rows: int) -> tuple[np.ndarray, np.ndarray]:
+    order = np.lexsort((cols, rows))
+    ptr = np.zeros(n_rows + 1, dtype=np.int64)
+    np.add.at(ptr, rows + 1, 1)
+    return np.cumsum(ptr), cols[order].astype(np.int64)
+
+
+def _edges(hub: Hub, offsets: Mapping[str, tuple[int, int]]) -> tuple[np.ndarray, np.ndarray]:
+    pairs = [hub.edges(source) for source in offsets]
+    rows = [r for r, _ in pairs]
+    cols = [c + start for (_, c), (start, _) in zip(pairs, offsets.values(), strict=True)]
+    return np.concatenate(rows), np.concatenate(cols)
+
+
+def wire(sizes: Mapping[str, int], provincial: Hub, connector: Hub, *, word_map: str = "word") -> Wiring:
+    """Compile the hubs' bindings into a :class:`Wiring` (O(connections))."""
+    offsets, start = {}, 0
+    for m, n in sizes.items():
+        offsets[m] = (start, start + int(n))
+        start += int(n)
+    is_word = np.zeros(start, dtype=np.bool_)
+    if word_map in offsets:
+        is_word[slice(*offsets[word_map])] = True
+    r, c = _edges(provincial, offsets)
+    nh, nc = provincial.capacity, connector.capacity
+    deg_h = provincial.degree.copy()
+    cr, cc = _edges(connector, {provincial.name: (0, nh)})
+    return Wiring(
+        offsets=offsets,
+        is_word=is_word,
+        dyad=deg_h >= 2,
+        up=_csr(r, c, nh),
+        down=_csr(c, r, start),
+        deg_h=deg_h,
+        cup=_csr(cr, cc, nc),
+        deg_c=connector.degree.copy(),
+        key=key(sizes, provincial, connector),
+    )
+
+
+def key(sizes: Mapping[str, int], provincial: Hub, connector: Hub) -> tuple:
+    """What a :class:`Wiring` depends on: map sizes and hub versions."""
+    return (tuple(sizes.items()), provincial.version, provincial.capacity, connector.version, connector.capacity)
 
 
 @dataclass(frozen=True)
@@ -75,113 +164,70 @@ class Relaxed:
     """Final activities of one relaxation.
 
     Attributes:
-        x: per layer-1 map, activity of every neuron.
+        x: all layer-1 activities, concatenated in the wiring's map order.
         h: provincial-hub activity, shape (capacity,).
         c: connector-hub activity, shape (capacity,).
+        top_down: the top-down drive W_hub,prop h into every layer-1 neuron at the end.
+        steps: Euler steps taken.
         history: activity over time.
 
     """
 
-    x: dict[str, np.ndarray]
+    x: np.ndarray
     h: np.ndarray
     c: np.ndarray
+    top_down: np.ndarray
+    steps: int
     history: History
 
-
-def _row_max(mt: sp.csr_matrix, v: np.ndarray) -> np.ndarray:
-    """Row-wise max of a binary CSR matrix times v (v broadcast over columns); 0 for empty rows.
-
-    Done on the CSR arrays directly: O(nnz), without building the product matrix.
-    """
-    out = np.zeros(mt.shape[0])
-    if mt.nnz == 0:
-        return out
-    starts = mt.indptr[:-1]
-    nonempty = np.diff(mt.indptr) > 0
-    out[nonempty] = np.maximum.reduceat(v[mt.indices], starts[nonempty])
-    return out
+    def maps(self, wiring: Wiring) -> dict[str, np.ndarray]:
+        """The layer-1 activities split per map."""
+        return {m: self.x[a:e] for m, (a, e) in wiring.offsets.items()}
 
 
 def relax(
-    sizes: Mapping[str, int],
-    sensory: Mapping[str, np.ndarray],
-    provincial: Hub,
-    connector: Hub,
+    wiring: Wiring,
+    s: np.ndarray,
+    sensed: np.ndarray,
     *,
     b: float,
     dynamics: Dynamics,
-    word_map: str = "word",
+    start: Relaxed | None = None,
 ) -> Relaxed:
-    """Integrate Eqs. 1-2 from rest.
+    """Integrate Eqs. 1-2 from rest, or onwards from ``start`` (a later phase of the same perception).
 
     Args:
-        sizes: number of neurons of every layer-1 map.
-        sensory: S_prop of each map that has a sensory stream now (maps left out are completed top-down).
-        provincial: the provincial hub.
-        connector: the connector hub.
+        wiring: the compiled connectivity.
+        s: S_prop of every layer-1 neuron (0 where its map senses nothing now).
+        sensed: per layer-1 neuron, whether its map has a sensory stream now.
         b: bifurcation parameter in [0, 1] (0: the senses alone; near 1: top-down imagination).
         dynamics: integration settings.
-        word_map: name of the map whose top-down is the mean over its hub neurons.
+        start: where to continue from; its history is continued too.
 
     Returns:
         the :class:`Relaxed` activities.
 
     """
-    if not 0.0 <= b <= 1.0:
+    if not (isinstance(b, int | float) and 0.0 <= b <= 1.0):
         raise InvalidParameterError(f"bifurcation parameter b must be in [0, 1], got {b!r}")
-    up = {m: provincial.matrix(m, n) for m, n in sizes.items()}
-    down = {m: w.T.tocsr() for m, w in up.items()}
-    deg = provincial.degree.copy()
-    dyad = deg >= 2
-    word_fan = down[word_map] @ dyad.astype(float) if word_map in down else None
-    wc = connector.matrix(provincial.name, provincial.capacity)
-    wc_t = wc.T.tocsr()
-    deg_c = connector.degree.copy()
-
-    x = {m: np.zeros(n) for m, n in sizes.items()}
-    h = np.zeros(provincial.capacity)
-    c = np.zeros(connector.capacity)
-    steps = int(round(dynamics.duration / dynamics.dt))
-    a_map, a_hub = dynamics.dt / dynamics.tau_map, dynamics.dt / dynamics.tau_hub
-    times: list[float] = []
-    rec: dict[str, list[np.ndarray]] = {m: [] for m in [*sizes, "hub", "connector"]}
-
-    for step in range(steps + 1):
-        if step % dynamics.record_every == 0:
-            times.append(step * dynamics.dt)
-            for m in sizes:
-                rec[m].append(x[m].copy())
-            rec["hub"].append(h.copy())
-            rec["connector"].append(c.copy())
-        if step == steps:
-            break
-        bu = np.zeros_like(h)
-        for m, w in up.items():
-            bu += w @ x[m]
-        bu = np.divide(bu, deg, out=np.zeros_like(bu), where=deg > 0)
-        c_drive = np.divide(wc @ h, deg_c, out=np.zeros_like(c), where=deg_c > 0)
-        if b > 0 and c.size:
-            gated = np.where(c >= dynamics.recognise, c, 0.0)
-            td_ph = _row_max(wc_t, gated) if gated.any() else np.zeros_like(h)
-        else:
-            td_ph = np.zeros_like(h)
-        descending = np.where(dyad, h, b * td_ph)
-        h = np.clip(h + a_hub * (-h + bu + b * np.maximum(td_ph - bu, 0.0)), 0.0, 1.0)
-        c = np.clip(c + a_hub * (-c + c_drive), 0.0, 1.0)
-        for m in sizes:
-            if m == word_map:
-                td = np.divide(down[m] @ (h * dyad), word_fan, out=np.zeros(sizes[m]), where=word_fan > 0)
-            else:
-                td = _row_max(down[m], descending)
-            if m in sensory:
-                target = (1.0 - b) * sensory[m] + b * np.maximum(sensory[m], td)
-            else:
-                target = td
-            x[m] = np.clip(x[m] + a_map * (-x[m] + target), 0.0, 1.0)
-
-    history = History(
-        t=np.asarray(times),
-        activity={m: np.asarray(v) for m, v in rec.items()},
-        b=np.full(len(times), float(b)),
+    d = dynamics
+    x = np.zeros(wiring.n_maps) if start is None else start.x.copy()
+    h = np.zeros(wiring.deg_h.shape[0]) if start is None else start.h.copy()
+    c = np.zeros(wiring.deg_c.shape[0]) if start is None else start.c.copy()
+    max_steps = int(round(d.duration / d.dt))
+    rows = max_steps // d.record_every + 2
+    rec = [np.empty((rows, v.shape[0])) for v in (x, h, c)]
+    steps, n, td = relax_kernel(
+        x, h, c, np.asarray(s, dtype=float), np.asarray(sensed, dtype=np.bool_), wiring.is_word, wiring.dyad,
+        *wiring.up, wiring.deg_h, *wiring.down, *wiring.cup, wiring.deg_c,
+        float(b), d.dt / d.tau_map, d.dt / d.tau_hub, d.recognise, max_steps,
+        int(round(d.min_duration / d.dt)), d.tol, d.record_every, *rec,
     )
-    return Relaxed(x=x, h=h, c=c, history=history)
+    t0 = 0.0 if start is None else float(start.history.t[-1]) + d.dt
+    t = t0 + d.dt * np.minimum(np.arange(n) * d.record_every, steps)
+    activity = {m: rec[0][:n, a:e] for m, (a, e) in wiring.offsets.items()}
+    activity["hub"], activity["connector"] = rec[1][:n], rec[2][:n]
+    history = History(t=t, activity=activity, b=np.full(n, float(b)))
+    if start is not None:
+        history = start.history.extend(history)
+    return Relaxed(x=x, h=h, c=c, top_down=td, steps=int(steps), history=history)

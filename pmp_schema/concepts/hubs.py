@@ -62,6 +62,7 @@ class Hub:
         self._csr: dict[str, sp.csr_matrix] = {}
         self._deg = np.zeros(self.capacity)
         self._connections = 0
+        self.version = 0
 
     @property
     def connections(self) -> int:
@@ -102,6 +103,7 @@ class Hub:
         return k
 
     def _attach(self, k: int, members: tuple[Member, ...]) -> None:
+        self.version += 1
         self.members[k] = members
         self.degree[k] = len(members)
         self._connections += len(members)
@@ -111,6 +113,11 @@ class Hub:
             rows.append(k)
             cols.append(int(i))
             self._csr.pop(source, None)
+
+    def edges(self, source: str) -> tuple[np.ndarray, np.ndarray]:
+        """The connections from ``source`` as (hub neuron, source neuron) index arrays."""
+        rows, cols = self._coo.get(source, ([], []))
+        return np.asarray(rows, dtype=np.int64), np.asarray(cols, dtype=np.int64)
 
     def matrix(self, source: str, n_source: int) -> sp.csr_matrix:
         """Binary connectivity from ``source`` into the hub, shape (capacity, n_source)."""
@@ -152,6 +159,7 @@ class Hub:
         self._csr.clear()
         self._deg = np.zeros(self.capacity)
         self._connections = 0
+        self.version += 1
         for k, members in state["members"]:  # type: ignore[union-attr]
             self._attach(int(k), tuple((str(s), int(i)) for s, i in members))
 

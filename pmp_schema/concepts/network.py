@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from pmp_schema.concepts import saliency as _saliency
-from pmp_schema.concepts.dynamics import Dynamics, relax
+from pmp_schema.concepts.dynamics import Dynamics, Wiring, key, relax, wire
 from pmp_schema.concepts.encoders import (
     SHAPE_BITS,
     WORD_DIM,
@@ -36,7 +36,7 @@ from pmp_schema.concepts.hubs import Hub, preferential_attachment
 from pmp_schema.concepts.percept import Percept
 from pmp_schema.concepts.som import GrowingSOM
 from pmp_schema.concepts.state import ACTIVE, MAPS, State, Verdict
-from pmp_schema.concepts.teaching import Taught, word_roles
+from pmp_schema.concepts.teaching import Taught, named_properties, word_roles
 from pmp_schema.errors import InvalidParameterError
 
 if TYPE_CHECKING:
@@ -52,8 +52,11 @@ class ConceptNetwork:
         seed: seed of the random draws (which free hub neuron a binding takes).
         dynamics: integration settings of Eqs. 1-2.
         threshold: saliency from which a map is salient: it learns and grows, and it is a mismatch.
-        b_rest: bifurcation parameter when nothing is salient (endogenous simulation).
+        b_rest: bifurcation parameter when nothing is salient (endogenous simulation); the default b
+            of :meth:`perceive`.
         b_imagine: bifurcation parameter of :meth:`imagine` (top-down).
+        b_explore: a perception whose global saliency asks for a b below this switches to
+            attention-driven exploration for the rest of the perception.
 
     """
 
@@ -63,10 +66,12 @@ class ConceptNetwork:
         *,
         dynamics: Dynamics | None = None,
         threshold: float = 0.3,
-        b_rest: float = 0.9,
+        b_rest: float = 0.85,
         b_imagine: float = 0.9,
+        b_explore: float = 0.5,
     ) -> None:
-        for name, v in (("threshold", threshold), ("b_rest", b_rest), ("b_imagine", b_imagine)):
+        checked = (("threshold", threshold), ("b_rest", b_rest), ("b_imagine", b_imagine), ("b_explore", b_explore))
+        for name, v in checked:
             if not (isinstance(v, int | float) and 0.0 <= v <= 1.0):
                 raise InvalidParameterError(f"{name} must be in [0, 1], got {v!r}")
         self.seed = int(seed)
@@ -74,7 +79,9 @@ class ConceptNetwork:
         self.threshold = float(threshold)
         self.b_rest = float(b_rest)
         self.b_imagine = float(b_imagine)
+        self.b_explore = float(b_explore)
         self.b = self.b_rest
+        self._wiring: Wiring | None = None
         self.rng = np.random.default_rng(self.seed)
         grow = 1.0 - self.threshold
         self.maps = {
@@ -112,38 +119,66 @@ class ConceptNetwork:
         return sensory
 
     # -- dynamics ------------------------------------------------------------------------------------
-    def _run(self, sensory: dict[str, np.ndarray], *, b: float) -> State:
+    def wiring(self) -> Wiring:
+        """The compiled connectivity of the current maps and hubs (rebuilt only after learning)."""
         sizes = {m: s.size for m, s in self.maps.items()}
-        r = relax(sizes, sensory, self.provincial, self.connector, b=b, dynamics=self.dynamics)
-        sal = _saliency.state_saliency(sensory, r.h, self.provincial)
-        activity = {**r.x, "hub": r.h}
-        winners = {
-            m: int(np.argmax(a)) if a.size and a.max() >= ACTIVE else None for m, a in activity.items()
-        }
+        if self._wiring is None or self._wiring.key != key(sizes, self.provincial, self.connector):
+            self._wiring = wire(sizes, self.provincial, self.connector)
+        return self._wiring
+
+    def _run(self, sensory: dict[str, np.ndarray], *, b: float) -> State:
+        """Relax at b; if the global saliency felt asks for a b under ``b_explore``, go on at that b."""
+        w = self.wiring()
+        s = np.zeros(w.n_maps)
+        mask = np.zeros(w.n_maps, dtype=np.bool_)
+        for m, v in sensory.items():
+            a, e = w.offsets[m]
+            s[a:e], mask[a:e] = v, True
+        sensed = frozenset(sensory)
+        r = relax(w, s, mask, b=b, dynamics=self.dynamics)
+        sal = _saliency.local_saliency(r, w, s, sensed)
         g = float(sum(sal.values()))
+        b_next = _saliency.bifurcation(g, rest=self.b_rest)
+        exploring = b_next < min(self.b_explore, b)
+        steps = r.steps
+        if exploring:
+            r = relax(w, s, mask, b=b_next, dynamics=self.dynamics, start=r)
+            steps += r.steps
+        activity = {**r.maps(w), "hub": r.h}
+        winners = {m: int(np.argmax(a)) if a.size and a.max() >= ACTIVE else None for m, a in activity.items()}
+        salient = sorted((m for m in MAPS if sal[m] >= self.threshold), key=lambda m: -sal[m])
         state = State(
             activity=activity,
             winners={m: winners[m] for m in MAPS},
             saliency=sal,
             global_saliency=g,
-            b=_saliency.bifurcation(g, rest=self.b_rest),
-            sensed=frozenset(sensory),
+            b=b_next,
+            b_used=float(b),
+            exploring=bool(exploring),
+            attention=tuple(salient) if exploring else (),
+            sensed=sensed,
             connector=r.c,
             word_labels=tuple(self.maps["word"].labels),
+            steps=steps,
             history=r.history,
         )
         self.b = state.b
         return state
 
     def perceive(
-        self, percept: Percept, words: object = None, *, b: float = 0.0, learn: bool = True
+        self, percept: Percept, words: object = None, *, b: float | None = None, learn: bool = True
     ) -> State:
-        """Bottom-up perception of a percept, with the teacher's words if any.
+        """Perception of a percept, with the teacher's words if any.
+
+        A relaxation that meets a contradiction or a novelty lowers b for the rest of the same perception
+        (see :class:`State`); the next perception starts again from the ``b`` given.
 
         Args:
             percept: what the sensory layer sees (a partial cue leaves properties ``None``).
             words: the teacher's phrase of one to three words, or None.
-            b: bifurcation parameter during the relaxation (0: the senses alone drive sensed maps).
+            b: bifurcation parameter the relaxation starts with; defaults to ``b_rest``. With b = 0 the
+                senses alone drive the maps (nothing is completed cross-modally); with b near 1 unsensed
+                maps are completed top-down (a seen red evokes the word "red").
             learn: when True, a map whose stimulus is novel (saliency over the threshold) grows a neuron.
 
         Returns:
@@ -151,7 +186,7 @@ class ConceptNetwork:
 
         """
         sensory = self._sensory(percept, words)
-        state = self._run(sensory, b=b)
+        state = self._run(sensory, b=self.b_rest if b is None else b)
         if learn:
             for m, v in self._stimuli(percept).items():
                 novelty = 1.0 - sensory[m].max(initial=0.0)
@@ -230,7 +265,7 @@ class ConceptNetwork:
     # -- readouts ------------------------------------------------------------------------------------
     def recall_words(self, state: State) -> list[str]:
         """Return the words the network would use for a state, in size-colour-shape order."""
-        named = _saliency._named(self.provincial, "word")
+        named = named_properties(self.provincial, "word")
         labels = self.maps["word"].labels
         active = [j for j in state.active("word") if j < len(labels) and labels[j] is not None]
 

@@ -52,6 +52,7 @@ def save(cn: ConceptNetwork, path: Path) -> None:
             "threshold": cn.threshold,
             "b_rest": cn.b_rest,
             "b_imagine": cn.b_imagine,
+            "b_explore": cn.b_explore,
             "b": cn.b,
             "dynamics": dataclasses.asdict(cn.dynamics),
         },
@@ -123,6 +124,7 @@ def _build(meta: dict, data: dict[str, np.ndarray]) -> ConceptNetwork:
         threshold=st["threshold"],
         b_rest=st["b_rest"],
         b_imagine=st["b_imagine"],
+        b_explore=st["b_explore"],
     )
     cn.b = float(st["b"])
     for m, s in cn.maps.items():

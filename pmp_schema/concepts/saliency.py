@@ -1,87 +1,66 @@
-"""Saliency: novelty, cross-modal contradictions, and mismatches of anticipation against observation.
+"""Saliency: the mismatch of top-down and bottom-up activity, felt by the dynamics, and its effect on b.
 
-Within one input, a map is salient when its stimulus is new (no neuron codes it: 1 - best activity) or
-when the teacher's words contradict the senses: a heard word anticipates, through its provincial-hub
-neurons, a colour, shape or size other than the one sensed. The provincial hub is salient when a heard
-word finds none of its bound properties in the senses, or when no hub neuron codes the input at all.
-Between two inputs (:func:`compare`), a map is salient where their activities disagree on a neuron that
-is active in at least one of them.
+Within one input (:func:`local_saliency`), a layer-1 map that senses is salient where its relaxed
+top-down drive W_hub,prop h and its bottom-up drive S_prop disagree on a neuron that either of them
+claims (a heard word whose dyads anticipate a shape that is not seen, a seen colour the word heard does
+not name), or where its stimulus is new (no neuron codes it: 1 - max S_prop). The provincial hub is
+salient where a neuron's relaxed activity departs from the drive its sensed inputs alone give it (the
+dual dyad of a seen sphere and a heard "container" is half driven bottom up, and fully active after the
+top-down loop), or when no hub neuron codes the input. Nothing here reads what a word names: only the
+relaxed activities and the binary connectivity the dynamics use. Between two inputs (:func:`compare`), a
+map is salient where their activities disagree on a neuron that is active in at least one of them.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-
 import numpy as np
 
-from pmp_schema.concepts.hubs import Hub
-from pmp_schema.concepts.state import ACTIVE, MAPS, PROPERTY_MAPS, State, Verdict
+from pmp_schema.concepts.dynamics import Relaxed, Wiring
+from pmp_schema.concepts.kernels import sensed_drive
+from pmp_schema.concepts.state import ACTIVE, MAPS, State, Verdict
 
 
-def _named(provincial: Hub, word_map: str) -> dict[int, dict[str, list[int]]]:
-    """For every word neuron bound in the hub: the neurons of each property map that it names."""
-    out: dict[int, dict[str, list[int]]] = {}
-    for members in provincial.members.values():
-        words = [i for s, i in members if s == word_map]
-        props = [(s, i) for s, i in members if s != word_map]
-        for j in words:
-            for s, i in props:
-                out.setdefault(j, {}).setdefault(s, []).append(i)
-    return out
+def _mismatch(bottom_up: np.ndarray, top_down: np.ndarray) -> float:
+    """Largest |bottom-up - top-down| over neurons that either claims (>= ACTIVE); 0 if none does."""
+    claimed = (bottom_up >= ACTIVE) | (top_down >= ACTIVE)
+    return float(np.max(np.abs(bottom_up - top_down)[claimed])) if claimed.any() else 0.0
 
 
-def state_saliency(
-    sensory: Mapping[str, np.ndarray], h: np.ndarray, provincial: Hub, *, word_map: str = "word"
-) -> dict[str, float]:
+def local_saliency(relaxed: Relaxed, wiring: Wiring, s: np.ndarray, sensed: frozenset[str]) -> dict[str, float]:
     """Local saliency of every map in :data:`MAPS`, each in [0, 1].
 
     Args:
-        sensory: S_prop of each map that had a sensory stream.
-        h: final provincial-hub activity.
-        provincial: the provincial hub (its bindings say what each word names).
-        word_map: name of the word map.
+        relaxed: the relaxation at the b it ran with.
+        wiring: the connectivity it ran on.
+        s: S_prop of every layer-1 neuron (0 where nothing is sensed).
+        sensed: the layer-1 maps that had a sensory stream.
 
     """
     sal = dict.fromkeys(MAPS, 0.0)
-    for m, s in sensory.items():
-        sal[m] = 1.0 - float(s.max()) if s.size else 1.0
-    named = _named(provincial, word_map)
-    heard = np.flatnonzero(sensory[word_map] >= ACTIVE) if word_map in sensory else np.array([], int)
-    hub_conflict = 0.0
-    for m in PROPERTY_MAPS:
-        if m not in sensory:
-            continue
-        s = sensory[m]
-        anticipated = np.zeros_like(s)
-        said = False
-        for j in heard:
-            for i in named.get(int(j), {}).get(m, []):
-                anticipated[i] = max(anticipated[i], float(sensory[word_map][j]))
-                said = True
-        claimed = (s >= ACTIVE) | (anticipated >= ACTIVE)
-        if said and claimed.any():
-            sal[m] = max(sal[m], float(np.max(np.abs(s - anticipated)[claimed])))
-    for j in heard:
-        found = [
-            max(float(sensory[m][i]) for i in idx) for m, idx in named.get(int(j), {}).items() if m in sensory
-        ]
-        if found:
-            # A word is the conjunction of the properties it names: it is missing if any of them is.
-            miss = 1.0 - min(found)
-            sal[word_map] = max(sal[word_map], miss)
-            hub_conflict = max(hub_conflict, miss)
-    bound = np.zeros(h.shape[0], dtype=bool)
-    bound[list(provincial.members)] = True
-    novelty = 1.0 - float(h[bound].max()) if bound.any() else 1.0
-    sal["hub"] = max(hub_conflict, novelty if sensory else 0.0)
+    mask = np.zeros(wiring.n_maps, dtype=np.bool_)
+    for m in sensed:
+        a, e = wiring.offsets[m]
+        mask[a:e] = True
+        drive = s[a:e]
+        novelty = 1.0 - float(drive.max()) if drive.size else 1.0
+        sal[m] = max(novelty, _mismatch(drive, relaxed.top_down[a:e]))
+    if sensed:
+        ff, count = sensed_drive(*wiring.up, s, mask)
+        bound = wiring.deg_h > 0
+        driven = count > 0
+        mismatch = _mismatch(ff[driven], relaxed.h[driven]) if driven.any() else 0.0
+        novelty = 1.0 - float(relaxed.h[bound].max()) if bound.any() else 1.0
+        sal["hub"] = max(mismatch, novelty)
     return sal
 
 
-def bifurcation(global_saliency: float, *, rest: float, scale: float = 1.0) -> float:
+def bifurcation(global_saliency: float, *, rest: float, scale: float = 2.0) -> float:
     """Return the bifurcation parameter after an input: b = rest * exp(-global saliency / scale).
 
     Greater global saliency, smaller b: the network switches from endogenous simulation to attending
-    to the world and learning.
+    to the world and learning. The scale (in units of saliency) is such that a familiar object seen
+    without its words (its dyads half driven: a global saliency of about 0.5) keeps b near rest, while
+    one contradicted map or more (global saliency >= 1.5) brings b under half of it.
     """
     return float(rest * np.exp(-global_saliency / scale))
 

@@ -31,6 +31,14 @@ class History:
     activity: dict[str, np.ndarray]
     b: np.ndarray
 
+    def extend(self, later: History) -> History:
+        """This history followed by a later one of the same maps (a later phase of one relaxation)."""
+        return History(
+            t=np.concatenate([self.t, later.t]),
+            activity={m: np.concatenate([a, later.activity[m]]) for m, a in self.activity.items()},
+            b=np.concatenate([self.b, later.b]),
+        )
+
 
 @dataclass(frozen=True)
 class State:
@@ -39,14 +47,19 @@ class State:
     Attributes:
         activity: per map in :data:`MAPS`, the final activity of every neuron, in [0, 1].
         winners: per map, the most active neuron if it is active (>= :data:`ACTIVE`), else None.
-        saliency: per map, in [0, 1]: the largest mismatch between the map's sensory drive and what the
-            provincial hub anticipates for it, or the novelty of its stimulus (1 - best activity).
+        saliency: per map, in [0, 1]: the largest mismatch between the map's relaxed top-down and
+            bottom-up activity, or the novelty of its stimulus (1 - best bottom-up activity).
         global_saliency: the sum of the local saliencies.
-        b: the bifurcation parameter the network adopts after this input: the higher the global
+        b: the bifurcation parameter this input's global saliency asks for next: the higher the global
             saliency, the lower b (attend to the world rather than simulate).
+        b_used: the bifurcation parameter the relaxation started with.
+        exploring: True when b fell below the exploration threshold: the network switched to
+            attention-driven exploration for the rest of this perception (Fig. 4).
+        attention: the maps it then attends to, most salient first (empty when not exploring).
         sensed: the maps that had a sensory stream (the others were completed top-down).
         connector: connector-hub (object) neuron activities.
         word_labels: the word of every word-map neuron.
+        steps: Euler steps of the relaxation (all phases).
         history: activity over time.
 
     """
@@ -56,9 +69,13 @@ class State:
     saliency: dict[str, float]
     global_saliency: float
     b: float
+    b_used: float
+    exploring: bool
+    attention: tuple[str, ...]
     sensed: frozenset[str]
     connector: np.ndarray
     word_labels: tuple[str | None, ...] = ()
+    steps: int = 0
     history: History | None = field(default=None, compare=False, repr=False)
 
     def active(self, name: str) -> list[int]:

@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from pmp_schema.concepts.hubs import Hub
 
 
 @dataclass(frozen=True)
@@ -34,3 +38,18 @@ def word_roles(n_words: int, present: set[str]) -> list[tuple[str, ...]]:
     if present == {"size"}:
         return [("size",)]
     return [("shape", "size")]
+
+
+def named_properties(provincial: Hub, word_map: str = "word") -> dict[int, dict[str, list[int]]]:
+    """For every word neuron bound in the provincial hub: the neurons of each property map it names.
+
+    A readout of what teaching bound (used to order recalled words), never used by the dynamics.
+    """
+    out: dict[int, dict[str, list[int]]] = {}
+    for members in provincial.members.values():
+        words = [i for s, i in members if s == word_map]
+        props = [(s, i) for s, i in members if s != word_map]
+        for j in words:
+            for s, i in props:
+                out.setdefault(j, {}).setdefault(s, []).append(i)
+    return out

@@ -1,0 +1,179 @@
+"""Compiled steps of Eqs. 1-2 over flat CSR arrays, so a relaxation never returns to Python.
+
+All layer-1 maps are one vector ``x`` (maps concatenated), the provincial hub is ``h`` and the connector
+hub ``c``. Connectivity is binary and given as CSR index arrays:
+
+* ``up`` (hub neuron -> its map inputs), ``down`` (map neuron -> its hub neurons) = W_prop,hub and its
+  transpose;
+* ``cup`` (connector neuron -> its provincial inputs) and ``cdown`` its transpose.
+
+One explicit Euler step integrates every map at once from the previous activities (a Jacobi sweep).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def _clip01(v: float) -> float:
+    return 0.0 if v < 0.0 else (1.0 if v > 1.0 else v)
+
+
+@njit(cache=True)
+def _top_down(x_n, down_ptr, down_idx, is_word, dyad, descending, h, td):
+    """Top-down drive of every map neuron: max over its hub neurons (mean over dyads for word neurons)."""
+    for i in range(x_n):
+        if is_word[i]:
+            s, n = 0.0, 0
+            for p in range(down_ptr[i], down_ptr[i + 1]):
+                k = down_idx[p]
+                if dyad[k]:
+                    s += h[k]
+                    n += 1
+            td[i] = s / n if n > 0 else 0.0
+        else:
+            m = 0.0
+            for p in range(down_ptr[i], down_ptr[i + 1]):
+                v = descending[down_idx[p]]
+                if v > m:
+                    m = v
+            td[i] = m
+
+
+@njit(cache=True)
+def relax_kernel(
+    x, h, c, s, sensed, is_word, dyad,
+    up_ptr, up_idx, deg_h, down_ptr, down_idx,
+    cup_ptr, cup_idx, deg_c,
+    b, a_map, a_hub, recognise, max_steps, min_steps, tol, record_every,
+    rec_x, rec_h, rec_c,
+):
+    """Integrate Eqs. 1-2 in place from (x, h, c) until the activities settle or ``max_steps`` pass.
+
+    Args:
+        x: layer-1 activities, all maps concatenated (modified in place).
+        h: provincial-hub activities (modified in place).
+        c: connector-hub activities (modified in place).
+        s: S_prop of every map neuron (0 where its map has no sensory stream).
+        sensed: whether each map neuron's map has a sensory stream now.
+        is_word: whether each map neuron belongs to the word map.
+        dyad: whether each provincial neuron binds two or more inputs.
+        up_ptr: CSR row pointers of W_prop,hub (hub neuron -> map inputs).
+        up_idx: CSR column indices of W_prop,hub.
+        deg_h: number of inputs of every provincial neuron.
+        down_ptr: CSR row pointers of W_hub,prop (map neuron -> hub neurons).
+        down_idx: CSR column indices of W_hub,prop.
+        cup_ptr: CSR row pointers of the connector hub's inputs (connector -> provincial neurons).
+        cup_idx: CSR column indices of the connector hub's inputs.
+        deg_c: number of inputs of every connector neuron.
+        b: bifurcation parameter.
+        a_map: dt / tau of the maps.
+        a_hub: dt / tau of the hubs.
+        recognise: connector activity from which an object feeds back top-down.
+        max_steps: most steps.
+        min_steps: fewest steps.
+        tol: the relaxation stops once no activity changes by more than this in one step.
+        record_every: keep one history row every this many steps (rows of rec_* are filled in order).
+        rec_x: history buffer of x, (max_steps // record_every + 2, len(x)).
+        rec_h: history buffer of h.
+        rec_c: history buffer of c.
+
+    Returns:
+        (steps taken, history rows written, final top-down drive of every map neuron).
+
+    """
+    nx, nh, nc = x.shape[0], h.shape[0], c.shape[0]
+    # Unbound neurons of a hub's pool have no input and stay at rest: step only the bound ones.
+    hub_live = np.flatnonzero(deg_h > 0)
+    conn_live = np.flatnonzero(deg_c > 0)
+    ff = np.zeros(nh)
+    td_ph = np.zeros(nh)
+    descending = np.zeros(nh)
+    td = np.zeros(nx)
+    cd = np.zeros(nc)
+    rows = 0
+    steps = 0
+    recorded = -1
+    for step in range(max_steps + 1):
+        if step % record_every == 0:
+            rec_x[rows, :] = x
+            rec_h[rows, :] = h
+            rec_c[rows, :] = c
+            rows += 1
+            recorded = step
+        # Eq. 1, bottom-up: mean activity of each hub neuron's inputs.
+        for k in hub_live:
+            acc = 0.0
+            for p in range(up_ptr[k], up_ptr[k + 1]):
+                acc += x[up_idx[p]]
+            ff[k] = acc / deg_h[k]
+        for j in conn_live:
+            acc = 0.0
+            for p in range(cup_ptr[j], cup_ptr[j + 1]):
+                acc += h[cup_idx[p]]
+            cd[j] = acc / deg_c[j]
+        # Eq. 1, top-down: the connector hub feeds back from recognised objects only, so it is pushed
+        # from the few recognised connector neurons rather than gathered over every connection.
+        td_ph[:] = 0.0
+        if b > 0.0:
+            for j in conn_live:
+                v = c[j]
+                if v >= recognise:
+                    for p in range(cup_ptr[j], cup_ptr[j + 1]):
+                        k = cup_idx[p]
+                        if v > td_ph[k]:
+                            td_ph[k] = v
+        for k in hub_live:
+            descending[k] = h[k] if dyad[k] else b * td_ph[k]
+        _top_down(nx, down_ptr, down_idx, is_word, dyad, descending, h, td)
+        if step == max_steps:
+            break
+        change = 0.0
+        for k in hub_live:
+            gap = td_ph[k] - ff[k]
+            new = _clip01(h[k] + a_hub * (-h[k] + ff[k] + b * (gap if gap > 0.0 else 0.0)))
+            change = max(change, abs(new - h[k]))
+            h[k] = new
+        for j in conn_live:
+            new = _clip01(c[j] + a_hub * (-c[j] + cd[j]))
+            change = max(change, abs(new - c[j]))
+            c[j] = new
+        # Eq. 2: senses where the map senses, top-down weighted by b.
+        for i in range(nx):
+            if sensed[i]:
+                gap = td[i] - s[i]
+                target = s[i] + b * (gap if gap > 0.0 else 0.0)
+            else:
+                target = b * td[i]
+            new = _clip01(x[i] + a_map * (-x[i] + target))
+            change = max(change, abs(new - x[i]))
+            x[i] = new
+        steps = step + 1
+        if steps >= min_steps and change < tol:
+            break
+    if recorded != steps:
+        rec_x[rows, :] = x
+        rec_h[rows, :] = h
+        rec_c[rows, :] = c
+        rows += 1
+    return steps, rows, td
+
+
+@njit(cache=True)
+def sensed_drive(up_ptr, up_idx, s, sensed):
+    """Per hub neuron: mean S of its inputs from sensed maps, and how many such inputs it has."""
+    nh = up_ptr.shape[0] - 1
+    out = np.zeros(nh)
+    count = np.zeros(nh, dtype=np.int64)
+    for k in range(nh):
+        acc = 0.0
+        for p in range(up_ptr[k], up_ptr[k + 1]):
+            i = up_idx[p]
+            if sensed[i]:
+                acc += s[i]
+                count[k] += 1
+        if count[k] > 0:
+            out[k] = acc / count[k]
+    return out, count
