@@ -20,6 +20,12 @@ def _sal(s: State) -> str:
     return ", ".join(f"{m} {v:.2f}" for m, v in s.saliency.items())
 
 
+def _loop(s: State) -> str:
+    """What the saliency loop did: the b the relaxation started with, the b asked for, what is attended."""
+    mode = f"exploring, attends to {', '.join(s.attention)}" if s.exploring else "simulating"
+    return f"b {s.b_used:.2f} -> {s.b:.2f}, {mode}"
+
+
 def run(out_dir: Path, *, seed: int = 0) -> list[str]:
     """Run every naming-game case, write its figures into ``out_dir`` and say what happened.
 
@@ -77,15 +83,18 @@ def run(out_dir: Path, *, seed: int = 0) -> list[str]:
     sphere = Percept(color=(0, 1, 0), shape="sphere", size=FIVE["white sphere"].size)
     s = cn.perceive(sphere, "green container", learn=False)
     plot_map_activity(
-        s, out / "contradiction_green_sphere.png", title="green sphere called 'green container'"
+        s, out / "contradiction_green_sphere.png", title=f"green sphere called 'green container': {_loop(s)}"
     )
-    lines.append(f"green sphere + 'green container': saliency {_sal(s)}; b -> {s.b:.2f}")
+    plot_retroactivation(
+        s, out / "contradiction_green_sphere_in_time.png", title=f"green sphere called 'green container': {_loop(s)}"
+    )
+    lines.append(f"green sphere + 'green container': saliency {_sal(s)}; {_loop(s)}")
 
     novel = Percept(color=(0.5, 0.2, 0.8), shape="torus", size=size_from_extents((0.4, 0.4, 0.05)))
     before = cn.neurons
     s = cn.perceive(novel, "purple torus")
-    plot_map_activity(s, out / "novel_object.png", title="novel object: purple torus")
-    lines.append(f"novel object: saliency {_sal(s)}; b -> {s.b:.2f}; grew {before} -> {cn.neurons}")
+    plot_map_activity(s, out / "novel_object.png", title=f"novel object, purple torus: {_loop(s)}")
+    lines.append(f"novel object: saliency {_sal(s)}; {_loop(s)}; grew {before} -> {cn.neurons}")
     cn.teach(novel, "purple torus")
     s = cn.perceive(novel, "purple torus", learn=False)
     lines.append(f"after teaching it: global saliency {s.global_saliency:.2f} (threshold {cn.threshold})")
