@@ -211,3 +211,75 @@ def test_pushing_to_random_goals_in_the_world(learnt, schema):
     print(f"within 2 cm of 20 random goals: {rates}")
     assert rates["cube"] >= 0.9
     assert rates["heavy_box"] >= 0.9
+
+
+NAMES = {"ball": "orange ball", "cube": "red cube", "heavy_box": "yellow box"}
+
+
+@pytest.fixture(scope="module")
+def named(learnt):
+    """The explored network, with the objects then named by the teacher (naming adds no object neuron)."""
+    net, explorations = learnt
+    before = dict(net.concepts.neurons)
+    for kind, words in NAMES.items():
+        net.concepts.teach(percept(kind), words)
+    assert net.concepts.neurons["connector"] == before["connector"]
+    return net, explorations
+
+
+def test_reverse_inference_names_the_object_from_one_observed_push(named):
+    """Figs. 7-9 backwards: each single push seen while exploring tells which object it was."""
+    net, explorations = named
+    hits, total = 0, 0
+    for kind, words in NAMES.items():
+        for d in (x for v in explorations[kind].displacements.values() for x in v):
+            ranked = net.identify(d)
+            assert sum(r.probability for r in ranked) == pytest.approx(1.0)
+            assert [r.probability for r in ranked] == sorted((r.probability for r in ranked), reverse=True)
+            hits += ranked[0].words == tuple(words.split())
+            total += 1
+    assert hits >= 0.9 * total, (hits, total)
+    for kind, words in NAMES.items():
+        best = net.identify(explorations[kind].mean)[0]
+        assert best.words == tuple(words.split()) and best.probability > 0.9
+
+
+def test_reverse_inference_among_objects_in_view_with_a_colour_never_seen(named):
+    net, explorations = named
+    green_cube = percept("cube", color=(0.0, 0.8, 0.2))  # green was never seen, nor named
+    ball, box = percept("ball"), percept("heavy_box")
+    in_view = [ball, green_cube, box]
+    best = net.identify(explorations["cube"].mean, among=in_view)[0]
+    assert best.words == ("cube",) and best.probability > 0.9
+    assert net.identify(explorations["ball"].mean, among=in_view)[0].words == ("orange", "ball")
+    assert net.identify(explorations["heavy_box"].mean, among=in_view)[0].words == ("yellow", "box")
+
+
+def test_reverse_inference_rejects_bad_input(named):
+    net, _ = named
+    for bad in (-0.01, float("nan"), "far"):
+        with pytest.raises(pmp.errors.InvalidParameterError):
+            net.identify(bad)
+    with pytest.raises(pmp.errors.NoExperienceError):
+        PushingNetwork(ConceptNetwork(seed=0)).identify(0.05)
+
+
+def test_eq4_as_printed_and_as_the_linear_response(learnt):
+    """VT += (1/P)(cos h, sin h) in unit pushes, against one unit push of effector per unit force."""
+    from pmp_schema.actions import UNIT_PUSH
+
+    net, _ = learnt
+    for kind in KINDS:
+        p = percept(kind)
+        start = np.asarray(p.position)
+        goal = start + [-0.15, 0.0, 0.0]
+        linear, paper = net.plan(p, start, goal), net.plan(p, start, goal, eq4="paper")
+        mobility = linear.mobility
+        np.testing.assert_allclose(paper.predicted_path, linear.predicted_path)  # Eq. 5 is the same
+        steps = np.linalg.norm(np.diff(paper.virtual_trajectory, axis=0), axis=1)
+        full = steps[:-1]  # the last iteration is shortened at the goal
+        np.testing.assert_allclose(full, 0.2 * UNIT_PUSH * UNIT_PUSH / mobility)
+        ratio = paper.virtual_length / linear.virtual_length
+        assert ratio == pytest.approx(UNIT_PUSH / mobility, rel=1e-6)
+    with pytest.raises(pmp.errors.InvalidParameterError, match="eq4"):
+        net.plan(percept("cube"), (-0.3, 0.15), (-0.4, 0.15), eq4="literal")

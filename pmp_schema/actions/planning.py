@@ -14,6 +14,9 @@ from pmp_schema.errors import InvalidParameterError, InvalidTargetError
 #: Attempted effector movement that counts as one unit force (m).
 UNIT_PUSH = 0.05
 
+#: Readings of Eq. 4 that :func:`plan_push` offers (see there).
+EQ4 = ("linear", "paper")
+
 
 @dataclass(frozen=True)
 class PushPlan:
@@ -28,6 +31,7 @@ class PushPlan:
         goal: the goal (3,) (m), at the start's height.
         converged: the predicted object ended within the tolerance of the goal.
         tolerance: the stopping distance (m).
+        eq4: the reading of Eq. 4 the plan used ("linear" or "paper").
 
     """
 
@@ -38,6 +42,7 @@ class PushPlan:
     goal: np.ndarray
     converged: bool
     tolerance: float
+    eq4: str = "linear"
 
     @property
     def iterations(self) -> int:
@@ -91,12 +96,22 @@ def plan_push(
     preferred: bool = False,
     allowed: Sequence[int] | None = None,
     max_iterations: int = 2000,
+    eq4: str = "linear",
 ) -> PushPlan:
     """Iterate steps (b)-(e) of the paper: direction, mobility, virtual target, predicted object position.
 
-    Each iteration applies ``step`` of a unit force: the virtual target advances by ``step`` unit pushes
-    (Eq. 4, ``step * UNIT_PUSH`` m) and the object is predicted to advance by ``step * P`` (Eq. 5), so
-    a mobile ball needs a short virtual trajectory and a heavy box one longer than the object's path.
+    Each iteration applies ``step`` of a unit force and the object is predicted to advance by
+    ``step * P`` along the heading h (Eq. 5, X += P (cos h, sin h)). Eq. 4 moves the virtual target:
+
+    * ``eq4="paper"``: VT += (1/P) (cos h, sin h) as printed, with lengths in unit pushes (P / UNIT_PUSH),
+      i.e. ``step * UNIT_PUSH**2 / P`` m per iteration. Under the linear response the mobility was
+      learnt from (the object moves P per UNIT_PUSH of effector), this moves the object only
+      ``step * UNIT_PUSH`` per iteration, not the ``step * P`` Eq. 5 predicts: the effort grows as 1/P,
+      not as the response asks (a heavy box's target runs 1/P**2, not 1/P, ahead of the box).
+    * ``eq4="linear"`` (default): VT += UNIT_PUSH (cos h, sin h) per unit force, the effector movement
+      that by definition of P moves the object P, so the virtual trajectory is what the body must do
+      for the predicted path of Eq. 5. Both give the paper's ordering: a ball's virtual trajectory
+      shorter than its path, a cube's about equal, a heavy box's well past the goal.
     The last iteration is shortened so as not to carry the prediction past the goal. The direction is
     decoded from the distributed activity of the 8 direction neurons; with ``preferred`` the object is
     instead pushed along the preferred direction of the winning neuron, and then along its neighbour
@@ -112,9 +127,10 @@ def plan_push(
         preferred: push along the 8 preferred directions only (see above).
         allowed: with ``preferred``, the direction neurons that may be used (default: all 8).
         max_iterations: bound on the loop.
+        eq4: "linear" or "paper", the reading of Eq. 4 (see above).
 
     Raises:
-        InvalidParameterError: a non-positive mobility, step or tolerance.
+        InvalidParameterError: a non-positive mobility, step or tolerance, or an unknown ``eq4``.
 
     """
     if not (math.isfinite(mobility) and mobility > 0):
@@ -123,6 +139,10 @@ def plan_push(
         raise InvalidParameterError(f"step must be a fraction of a unit force in (0, 1], got {step!r}")
     if not tolerance > 0:
         raise InvalidParameterError(f"tolerance must be a positive distance (m), got {tolerance!r}")
+    if eq4 not in EQ4:
+        raise InvalidParameterError(f"eq4 must be one of {EQ4}, got {eq4!r}")
+    # effector movement per unit force (m): constant, or 1/P with lengths in unit pushes
+    effort = UNIT_PUSH if eq4 == "linear" else UNIT_PUSH * UNIT_PUSH / mobility
     x = np.array(start, dtype=float)
     vt = x.copy()
     target = np.array([goal[0], goal[1], x[2]])
@@ -138,7 +158,7 @@ def plan_push(
             u = directions.unit(directions.decode(a))
             remaining = float(np.linalg.norm(target[:2] - x[:2]))
         f = min(step, remaining / mobility)
-        vt = vt + f * UNIT_PUSH * u  # Eq. 4
+        vt = vt + f * effort * u  # Eq. 4
         x = x + f * mobility * u  # Eq. 5
         xs.append(x.copy())
         vts.append(vt.copy())
@@ -151,4 +171,5 @@ def plan_push(
         goal=target,
         converged=bool(np.linalg.norm(target[:2] - x[:2]) <= tolerance),
         tolerance=float(tolerance),
+        eq4=eq4,
     )

@@ -8,6 +8,7 @@ import numpy as np
 
 from pmp_schema.actions import directions
 from pmp_schema.actions.action_hub import ActionHub
+from pmp_schema.actions.identify import Identity, identify
 from pmp_schema.actions.motor import Actor, check_effector
 from pmp_schema.actions.planning import PushPlan, as_point, plan_push
 from pmp_schema.actions.pushing_som import PushingSOM
@@ -71,9 +72,23 @@ class PushingNetwork:
             return True
         return abs(observed - predicted) > max(self.contradiction * predicted, self.floor)
 
+    def identify(self, displacement: float, among: Sequence[Percept] | None = None) -> list[Identity]:
+        """Reverse inference (Figs. 7-9 read backwards): which object moved this far per unit push?
+
+        Args:
+            displacement: observed displacement per unit push (m), >= 0.
+            among: the candidate objects as perceived (e.g. those in view); None: every object linked
+                to the pushing SOM by W.
+
+        Returns:
+            :class:`Identity` (words, probability), most probable first (see :mod:`identify`).
+
+        """
+        return identify(self, displacement, among)
+
     def plan(self, percept: Percept, start: object, goal: object, *, step: float = 0.2,
              tolerance: float = 0.01, preferred: bool = False,
-             allowed: Sequence[int] | None = None) -> PushPlan:
+             allowed: Sequence[int] | None = None, eq4: str = "linear") -> PushPlan:
         """Plan a push by the loop of Eqs. 4-5 until the predicted object is within ``tolerance`` of the goal.
 
         Args:
@@ -84,6 +99,7 @@ class PushingNetwork:
             tolerance: stopping distance (m).
             preferred: push along the 8 preferred directions only (see :func:`plan_push`).
             allowed: with ``preferred``, the direction neurons that may be used.
+            eq4: the reading of Eq. 4, "linear" or "paper" (see :func:`plan_push`).
 
         Raises:
             NoExperienceError: no pushing neuron is active for the object.
@@ -95,7 +111,7 @@ class PushingNetwork:
             raise NoExperienceError(f"no pushing experience of an object like {percept!r}; explore it first")
         z = percept.position[2] if percept.position is not None else 0.0
         return plan_push(p, as_point(start, z=z, what="start"), as_point(goal, z=z, what="goal"),
-                         step=step, tolerance=tolerance, preferred=preferred, allowed=allowed)
+                         step=step, tolerance=tolerance, preferred=preferred, allowed=allowed, eq4=eq4)
 
     # -- learning by exploration ------------------------------------------------------------------------
     def explore(

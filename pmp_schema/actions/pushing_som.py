@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
@@ -20,16 +21,26 @@ class PushingNeuron:
     Attributes:
         mobility: P_i, the average displacement of the objects it codes per unit force (m per unit push).
         pushes: how many unit pushes the average is over.
+        spread: sum of squared deviations of those pushes from their mean (m^2), Welford's running sum.
 
     """
 
     mobility: float
     pushes: int = 1
+    spread: float = 0.0
 
     def add(self, displacement: float) -> None:
-        """Fold one more observed displacement per unit push (m) into the running average."""
+        """Fold one more observed displacement per unit push (m) into the running mean and spread."""
+        d = float(displacement)
         self.pushes += 1
-        self.mobility += (float(displacement) - self.mobility) / self.pushes
+        old = self.mobility
+        self.mobility += (d - old) / self.pushes
+        self.spread += (d - old) * (d - self.mobility)
+
+    @property
+    def std(self) -> float | None:
+        """Standard deviation of the pushes it learnt from (m), or None under two pushes."""
+        return math.sqrt(self.spread / (self.pushes - 1)) if self.pushes > 1 else None
 
 
 @dataclass
@@ -105,14 +116,15 @@ class PushingSOM:
         """A JSON-ready copy of the map."""
         return {
             "threshold": self.threshold,
-            "neurons": [[n.mobility, n.pushes] for n in self.neurons],
+            "neurons": [[n.mobility, n.pushes, n.spread] for n in self.neurons],
             "links": {str(j): sorted(s) for j, s in self.links.items()},
         }
 
     @classmethod
     def from_state(cls, state: Mapping[str, object]) -> PushingSOM:
         """Rebuild a map from :meth:`state`; raises KeyError, TypeError or ValueError on a bad one."""
-        neurons = [PushingNeuron(float(m), int(k)) for m, k in state["neurons"]]  # type: ignore[union-attr]
+        neurons = [PushingNeuron(float(n[0]), int(n[1]), float(n[2]) if len(n) > 2 else 0.0)
+                   for n in state["neurons"]]  # type: ignore[union-attr]
         links = {int(j): {int(i) for i in s} for j, s in state["links"].items()}  # type: ignore[union-attr]
         if any(i < 0 or i >= len(neurons) for s in links.values() for i in s):
             raise ValueError("a link names a pushing neuron that does not exist")

@@ -275,6 +275,31 @@ class ConceptNetwork:
 
         return [str(labels[j]) for j in sorted(active, key=rank)]
 
+    def object_words(self, neuron: int) -> list[str]:
+        """The words that name a connector-hub (object) neuron, in size-colour-shape order.
+
+        A word names the object when, in every map where both the word and the object have neurons,
+        one of the word's neurons is the object's ("cube" names a cube of any colour, not a ball of a
+        cube's size). A neuron no word was taught with gets [].
+
+        Raises:
+            InvalidParameterError: ``neuron`` is not a bound connector-hub neuron.
+
+        """
+        if neuron not in self.connector.members:
+            raise InvalidParameterError(f"{neuron!r} is not a bound connector-hub neuron")
+        own: dict[str, set[int]] = {}
+        for _, relay in self.connector.members[neuron]:
+            for m, i in self.provincial.members[relay]:
+                own.setdefault(m, set()).add(i)
+        labels = self.maps["word"].labels
+        found = []
+        for j, maps in named_properties(self.provincial, "word").items():
+            shared = [m for m in maps if m in own]
+            if shared and all(own[m] & set(maps[m]) for m in shared) and labels[j] is not None:
+                found.append((max(_ROLE_RANK[m] for m in maps), str(labels[j])))
+        return [w for _, w in sorted(found)]
+
     def object_activity(self, percept: Percept) -> dict[int, float]:
         """Bottom-up activity in [0, 1] of every connector-hub neuron for a percept.
 
