@@ -30,7 +30,10 @@ top-down: b acts on every map. Departures, each for a reason (rows in docs/fidel
 Integration: explicit Euler with step dt, from rest (or from a previous state), stopping as soon as
 no activity changes by more than ``tol`` in one step (and after at least ``min_duration``), at most
 ``duration / dt`` steps. With the defaults (dt = tau_hub: the hubs reach their drive in one step) a
-relaxation takes 15-40 steps.
+relaxation takes 15-40 steps. Only neurons that can become active are stepped (sensory drive above
+:data:`EPS`, or bound to a hub neuron that is reached); connector neurons that cannot reach
+``recognise`` (and so never feed back) are set to their fixed point once, at the end, and their
+history is recorded as rest.
 """
 
 from __future__ import annotations
@@ -41,9 +44,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from pmp_schema.concepts.hubs import Hub
-from pmp_schema.concepts.kernels import relax_kernel
+from pmp_schema.concepts.kernels import connector_rest, live_sets, relax_kernel
 from pmp_schema.concepts.state import History
 from pmp_schema.errors import InvalidParameterError
+
+EPS = 1e-9
+"""Sensory drive below which a map neuron is not stepped (it stays at rest): far below every threshold."""
 
 
 @dataclass(frozen=True)
@@ -214,20 +220,29 @@ def relax(
     x = np.zeros(wiring.n_maps) if start is None else start.x.copy()
     h = np.zeros(wiring.deg_h.shape[0]) if start is None else start.h.copy()
     c = np.zeros(wiring.deg_c.shape[0]) if start is None else start.c.copy()
+    s = np.asarray(s, dtype=float)
+    live = live_sets(s, EPS, *wiring.up, *wiring.down, wiring.dyad, *wiring.cup, wiring.deg_c, d.recognise)
     max_steps = int(round(d.duration / d.dt))
     rows = max_steps // d.record_every + 2
-    rec = [np.empty((rows, v.shape[0])) for v in (x, h, c)]
+    rec = [np.empty((rows, idx.shape[0])) for idx in live]
     steps, n, td = relax_kernel(
-        x, h, c, np.asarray(s, dtype=float), np.asarray(sensed, dtype=np.bool_), wiring.is_word, wiring.dyad,
+        x, h, c, s, np.asarray(sensed, dtype=np.bool_), wiring.is_word, wiring.dyad, *live,
         *wiring.up, wiring.deg_h, *wiring.down, *wiring.cup, wiring.deg_c,
         float(b), d.dt / d.tau_map, d.dt / d.tau_hub, d.recognise, max_steps,
         int(round(d.min_duration / d.dt)), d.tol, d.record_every, *rec,
     )
+    stepped = np.zeros(c.shape[0], dtype=np.bool_)
+    stepped[live[2]] = True
+    connector_rest(c, h, *wiring.cup, wiring.deg_c, stepped)
     t0 = 0.0 if start is None else float(start.history.t[-1]) + d.dt
     t = t0 + d.dt * np.minimum(np.arange(n) * d.record_every, steps)
-    activity = {m: rec[0][:n, a:e] for m, (a, e) in wiring.offsets.items()}
-    activity["hub"], activity["connector"] = rec[1][:n], rec[2][:n]
-    history = History(t=t, activity=activity, b=np.full(n, float(b)))
+    recorded = {}
+    for m, (a, e) in wiring.offsets.items():
+        inside = (live[0] >= a) & (live[0] < e)
+        recorded[m] = (e - a, live[0][inside] - a, rec[0][:n, inside])
+    recorded["hub"] = (h.shape[0], live[1], rec[1][:n])
+    recorded["connector"] = (c.shape[0], live[2], rec[2][:n])
+    history = History(t=t, b=np.full(n, float(b)), recorded=recorded)
     if start is not None:
         history = start.history.extend(history)
     return Relaxed(x=x, h=h, c=c, top_down=td, steps=int(steps), history=history)

@@ -22,9 +22,9 @@ def _clip01(v: float) -> float:
 
 
 @njit(cache=True)
-def _top_down(x_n, down_ptr, down_idx, is_word, dyad, descending, h, td):
-    """Top-down drive of every map neuron: max over its hub neurons (mean over dyads for word neurons)."""
-    for i in range(x_n):
+def _top_down(map_live, down_ptr, down_idx, is_word, dyad, descending, h, td):
+    """Top-down drive of every live map neuron: max over its hub neurons (mean over dyads for words)."""
+    for i in map_live:
         if is_word[i]:
             s, n = 0.0, 0
             for p in range(down_ptr[i], down_ptr[i + 1]):
@@ -44,7 +44,7 @@ def _top_down(x_n, down_ptr, down_idx, is_word, dyad, descending, h, td):
 
 @njit(cache=True)
 def relax_kernel(
-    x, h, c, s, sensed, is_word, dyad,
+    x, h, c, s, sensed, is_word, dyad, map_live, hub_live, conn_live,
     up_ptr, up_idx, deg_h, down_ptr, down_idx,
     cup_ptr, cup_idx, deg_c,
     b, a_map, a_hub, recognise, max_steps, min_steps, tol, record_every,
@@ -60,6 +60,9 @@ def relax_kernel(
         sensed: whether each map neuron's map has a sensory stream now.
         is_word: whether each map neuron belongs to the word map.
         dyad: whether each provincial neuron binds two or more inputs.
+        map_live: the map neurons that can become active (see :func:`live_sets`); the others stay 0.
+        hub_live: the provincial neurons that can become active.
+        conn_live: the connector neurons that can reach ``recognise`` (stepped; see :func:`connector_rest`).
         up_ptr: CSR row pointers of W_prop,hub (hub neuron -> map inputs).
         up_idx: CSR column indices of W_prop,hub.
         deg_h: number of inputs of every provincial neuron.
@@ -76,18 +79,15 @@ def relax_kernel(
         min_steps: fewest steps.
         tol: the relaxation stops once no activity changes by more than this in one step.
         record_every: keep one history row every this many steps (rows of rec_* are filled in order).
-        rec_x: history buffer of x, (max_steps // record_every + 2, len(x)).
-        rec_h: history buffer of h.
-        rec_c: history buffer of c.
+        rec_x: history buffer of x[map_live], (max_steps // record_every + 2, len(map_live)).
+        rec_h: history buffer of h[hub_live].
+        rec_c: history buffer of c[conn_live].
 
     Returns:
         (steps taken, history rows written, final top-down drive of every map neuron).
 
     """
     nx, nh, nc = x.shape[0], h.shape[0], c.shape[0]
-    # Unbound neurons of a hub's pool have no input and stay at rest: step only the bound ones.
-    hub_live = np.flatnonzero(deg_h > 0)
-    conn_live = np.flatnonzero(deg_c > 0)
     ff = np.zeros(nh)
     td_ph = np.zeros(nh)
     descending = np.zeros(nh)
@@ -98,9 +98,9 @@ def relax_kernel(
     recorded = -1
     for step in range(max_steps + 1):
         if step % record_every == 0:
-            rec_x[rows, :] = x
-            rec_h[rows, :] = h
-            rec_c[rows, :] = c
+            rec_x[rows, :] = x[map_live]
+            rec_h[rows, :] = h[hub_live]
+            rec_c[rows, :] = c[conn_live]
             rows += 1
             recorded = step
         # Eq. 1, bottom-up: mean activity of each hub neuron's inputs.
@@ -116,7 +116,8 @@ def relax_kernel(
             cd[j] = acc / deg_c[j]
         # Eq. 1, top-down: the connector hub feeds back from recognised objects only, so it is pushed
         # from the few recognised connector neurons rather than gathered over every connection.
-        td_ph[:] = 0.0
+        for k in hub_live:
+            td_ph[k] = 0.0
         if b > 0.0:
             for j in conn_live:
                 v = c[j]
@@ -127,7 +128,7 @@ def relax_kernel(
                             td_ph[k] = v
         for k in hub_live:
             descending[k] = h[k] if dyad[k] else b * td_ph[k]
-        _top_down(nx, down_ptr, down_idx, is_word, dyad, descending, h, td)
+        _top_down(map_live, down_ptr, down_idx, is_word, dyad, descending, h, td)
         if step == max_steps:
             break
         change = 0.0
@@ -141,7 +142,7 @@ def relax_kernel(
             change = max(change, abs(new - c[j]))
             c[j] = new
         # Eq. 2: senses where the map senses, top-down weighted by b.
-        for i in range(nx):
+        for i in map_live:
             if sensed[i]:
                 gap = td[i] - s[i]
                 target = s[i] + b * (gap if gap > 0.0 else 0.0)
@@ -154,9 +155,9 @@ def relax_kernel(
         if steps >= min_steps and change < tol:
             break
     if recorded != steps:
-        rec_x[rows, :] = x
-        rec_h[rows, :] = h
-        rec_c[rows, :] = c
+        rec_x[rows, :] = x[map_live]
+        rec_h[rows, :] = h[hub_live]
+        rec_c[rows, :] = c[conn_live]
         rows += 1
     return steps, rows, td
 
@@ -177,3 +178,65 @@ def sensed_drive(up_ptr, up_idx, s, sensed):
         if count[k] > 0:
             out[k] = acc / count[k]
     return out, count
+
+
+@njit(cache=True)
+def live_sets(s, eps, up_ptr, up_idx, down_ptr, down_idx, dyad, cup_ptr, cup_idx, deg_c, recognise):
+    """The neurons a relaxation must step; every other one stays exactly at rest (or nearly, see eps).
+
+    A map neuron is live if its sensory drive exceeds ``eps`` or a live dyad binds it (top-down reaches
+    it); a provincial neuron is live if one of its inputs is. A connector neuron is stepped if enough of
+    its inputs are live for its mean to reach ``recognise`` (only those can feed back); the others are
+    set to their fixed point afterwards by :func:`connector_rest`.
+
+    Returns:
+        (map_live, hub_live, conn_live) sorted index arrays.
+
+    """
+    nx, nh, nc = s.shape[0], up_ptr.shape[0] - 1, cup_ptr.shape[0] - 1
+    map_on = np.zeros(nx, dtype=np.bool_)
+    hub_on = np.zeros(nh, dtype=np.bool_)
+    stack = np.empty(nx, dtype=np.int64)
+    top = 0
+    for i in range(nx):
+        if s[i] > eps:
+            map_on[i] = True
+            stack[top] = i
+            top += 1
+    while top > 0:
+        top -= 1
+        i = stack[top]
+        for p in range(down_ptr[i], down_ptr[i + 1]):
+            k = down_idx[p]
+            if hub_on[k]:
+                continue
+            hub_on[k] = True
+            if dyad[k]:
+                for q in range(up_ptr[k], up_ptr[k + 1]):
+                    j = up_idx[q]
+                    if not map_on[j]:
+                        map_on[j] = True
+                        stack[top] = j
+                        top += 1
+    conn = np.zeros(nc, dtype=np.bool_)
+    for j in range(nc):
+        if deg_c[j] == 0:
+            continue
+        n = 0
+        for p in range(cup_ptr[j], cup_ptr[j + 1]):
+            if hub_on[cup_idx[p]]:
+                n += 1
+        conn[j] = n >= recognise * deg_c[j] - 1e-9
+    return np.flatnonzero(map_on), np.flatnonzero(hub_on), np.flatnonzero(conn)
+
+
+@njit(cache=True)
+def connector_rest(c, h, cup_ptr, cup_idx, deg_c, stepped):
+    """Set every connector neuron that was not stepped to its fixed point, the mean of its inputs."""
+    for j in range(c.shape[0]):
+        if deg_c[j] == 0 or stepped[j]:
+            continue
+        acc = 0.0
+        for p in range(cup_ptr[j], cup_ptr[j + 1]):
+            acc += h[cup_idx[p]]
+        c[j] = acc / deg_c[j]

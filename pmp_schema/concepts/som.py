@@ -64,6 +64,7 @@ class GrowingSOM:
         self.grow_below = float(grow_below)
         self.learning_rate = float(learning_rate)
         self._weights = np.zeros((0, self.dim))
+        self._norms = np.zeros(0)
         self.labels: list[str | None] = []
         self.edges: set[tuple[int, int]] = set()
 
@@ -94,7 +95,8 @@ class GrowingSOM:
         with different widths are comparable and a perfect match is 1.
         """
         s = self._check(stimulus)
-        d2 = np.sum((self._weights - s) ** 2, axis=1)
+        # |w - s|^2 = |w|^2 - 2 w.s + |s|^2: one matrix-vector product, no (size, dim) temporary.
+        d2 = np.maximum(self._norms - 2.0 * (self._weights @ s) + s @ s, 0.0)
         return np.exp(-d2 / (2.0 * self.sigma**2))
 
     def winner(self, stimulus: np.ndarray) -> tuple[int | None, float]:
@@ -122,6 +124,7 @@ class GrowingSOM:
         if i is None or a < self.grow_below:
             return Learnt(neuron=self.grow(s, label=label), grew=True, activity=0.0 if i is None else a)
         self._weights[i] += self.learning_rate * (s - self._weights[i])
+        self._norms[i] = self._weights[i] @ self._weights[i]
         if label is not None and self.labels[i] is None:
             self.labels[i] = label
         return Learnt(neuron=i, grew=False, activity=a)
@@ -135,6 +138,7 @@ class GrowingSOM:
             for j in np.argsort(d2, kind="stable")[:2]:
                 self.edges.add((int(j), new))
         self._weights = np.vstack([self._weights, s[None, :]])
+        self._norms = np.append(self._norms, s @ s)
         self.labels.append(label)
         return new
 
@@ -144,5 +148,6 @@ class GrowingSOM:
         if len(labels) != w.shape[0]:
             raise InvalidParameterError(f"{self.name}: {len(labels)} labels for {w.shape[0]} neurons")
         self._weights = w.copy()
+        self._norms = np.einsum("ij,ij->i", w, w)
         self.labels = list(labels)
         self.edges = {(int(a), int(b)) for a, b in edges}

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -20,24 +21,39 @@ ACTIVE = 0.6
 class History:
     """Activity over time during one relaxation of Eqs. 1-2 (for the retro-activation plot).
 
+    Only the neurons the relaxation stepped are stored; the others were at rest throughout.
+
     Attributes:
         t: sample times (in units of the map time constant), shape (T,).
-        activity: per map, shape (T, neurons of that map), including "connector".
         b: the bifurcation parameter at each sample, shape (T,).
+        recorded: per map (and "hub", "connector"): (its number of neurons, the indices of the neurons
+            stored, their activity of shape (T, len(indices))).
 
     """
 
     t: np.ndarray
-    activity: dict[str, np.ndarray]
     b: np.ndarray
+    recorded: dict[str, tuple[int, np.ndarray, np.ndarray]]
+
+    @cached_property
+    def activity(self) -> dict[str, np.ndarray]:
+        """Per map, including "connector": activity of shape (T, neurons of that map)."""
+        out = {}
+        for m, (n, idx, samples) in self.recorded.items():
+            a = np.zeros((self.t.shape[0], n))
+            a[:, idx] = samples
+            out[m] = a
+        return out
 
     def extend(self, later: History) -> History:
-        """This history followed by a later one of the same maps (a later phase of one relaxation)."""
-        return History(
-            t=np.concatenate([self.t, later.t]),
-            activity={m: np.concatenate([a, later.activity[m]]) for m, a in self.activity.items()},
-            b=np.concatenate([self.b, later.b]),
-        )
+        """This history followed by a later one over the same neurons (a later phase of one relaxation)."""
+        rec = {}
+        for m, (n, idx, samples) in self.recorded.items():
+            n2, idx2, samples2 = later.recorded[m]
+            if n2 != n or not np.array_equal(idx, idx2):
+                raise ValueError(f"histories of {m!r} record different neurons")
+            rec[m] = (n, idx, np.concatenate([samples, samples2]))
+        return History(t=np.concatenate([self.t, later.t]), b=np.concatenate([self.b, later.b]), recorded=rec)
 
 
 @dataclass(frozen=True)
