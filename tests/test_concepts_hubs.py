@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from pmp_schema.concepts.hubs import Hub, preferential_attachment
+from pmp_schema.concepts.hubs import Hub, attachment_weights, preferential_attachment
 from pmp_schema.concepts.network import ConceptNetwork
 from pmp_schema.concepts.percept import Percept, size_from_extents
 from pmp_schema.errors import InvalidParameterError
@@ -51,11 +51,31 @@ def test_preferential_attachment_follows_the_fitness_gradient():
 
 def test_rich_get_richer_between_equally_fit_hubs():
     rng = np.random.default_rng(1)
-    a, b = hub(seed=1), hub(seed=2)
+    a, b = hub(capacity=64, seed=1), hub(capacity=64, seed=2)
     for i in range(30):
         a.bind([("c", i), ("w", i)])
     picks = [preferential_attachment("map", [a, b], rng) is a for _ in range(300)]
     assert np.mean(picks) > 0.9
+
+
+def test_fitness_changes_with_learning_so_the_chosen_hub_differs():
+    a, b = hub(capacity=16, seed=1), hub(capacity=16, seed=2)
+    b.bind([("c", 100), ("w", 100)])
+    chosen, fitness = [], []
+    for i in range(17):
+        w = attachment_weights("map", [a, b])
+        assert np.allclose(w, [a.fitness("map") * (1 + a.connections), b.fitness("map") * (1 + b.connections)])
+        chosen.append("ab"[int(np.argmax(w))])
+        fitness.append(a.fitness("map"))
+        if i < 16:
+            a.bind([("c", i), ("w", i)])
+    # b first (a is empty), then a (rich gets richer), then b again once a's pool is full
+    assert chosen[0] == "b" and "a" in chosen[1:10] and chosen[-1] == "b"
+    assert fitness == sorted(fitness, reverse=True) and fitness[-1] == pytest.approx(1 / 17)
+    a.bind([("c", 99), ("w", 99)])  # the full pool doubles: fitness recovers
+    assert a.capacity == 32 and a.fitness("map") == pytest.approx(16 / 33)
+    picks = [preferential_attachment("map", [a, b], np.random.default_rng(s)) is a for s in range(200)]
+    assert np.mean(picks) > 0.8  # 16/33 * 35 against 16/17 * 3
 
 
 def test_sparse_cost_grows_with_connections_not_neurons_squared():

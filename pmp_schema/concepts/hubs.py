@@ -4,7 +4,9 @@ The paper's three wiring rules live here:
 
 * **preferential attachment** with a fitness gradient: a lower layer attaches to the hub that is both fit
   for it (layer-1 maps prefer the provincial hub, provincial hubs the connector hub) and well connected
-  ("fit gets richer" times "rich gets richer");
+  ("fit gets richer" times "rich gets richer"). Fitness is the level's gradient times the share of
+  the hub's pool still free, so it changes with learning: a crowded hub (space and wiring are
+  scarce) loses new comers to a less connected one of the same level;
 * **temporal coincidence**: neurons of different maps that are co-active within one learning window are
   connected *through* a hub neuron, never directly to each other;
 * **dual-dyad connectivity**: winners i and j that activate hub neuron k get W_ik = W_jk = 1, and k is
@@ -75,6 +77,14 @@ class Hub:
         if self._deg.shape[0] != self.capacity:
             self._deg = np.concatenate([self._deg, np.zeros(self.capacity - self._deg.shape[0])])
         return self._deg
+
+    def fitness(self, level: str) -> float:
+        """Fitness of this hub for a neuron of ``level``: the gradient times the free share of its pool.
+
+        The share is (free + 1) / (capacity + 1): a full pool still grows (it doubles), so it is unfit,
+        never closed.
+        """
+        return FITNESS.get((level, self.level), 0.0) * (len(self._free) + 1) / (self.capacity + 1)
 
     def find(self, members: Sequence[Member]) -> int | None:
         """Return the neuron bound to exactly these inputs, if any."""
@@ -164,17 +174,22 @@ class Hub:
             self._attach(int(k), tuple((str(s), int(i)) for s, i in members))
 
 
+def attachment_weights(level: str, hubs: Sequence[Hub]) -> np.ndarray:
+    """Fitness-connectivity product of every hub for a neuron of ``level``: fitness * (1 + connections)."""
+    return np.array([h.fitness(level) * (1.0 + h.connections) for h in hubs])
+
+
 def preferential_attachment(level: str, hubs: Sequence[Hub], rng: np.random.Generator) -> Hub:
     """Choose the hub a neuron of ``level`` ("map" or "provincial") connects to.
 
     The probability of a hub is its fitness for that level times (1 + its number of connections), the
-    fitness-connectivity product of growing scale-free networks.
+    fitness-connectivity product of growing scale-free networks (see :func:`attachment_weights`).
 
     Raises:
         InvalidParameterError: if no hub is fit for the level.
 
     """
-    weights = np.array([FITNESS.get((level, h.level), 0.0) * (1.0 + h.connections) for h in hubs])
+    weights = attachment_weights(level, hubs)
     if weights.sum() <= 0:
         raise InvalidParameterError(f"no hub accepts connections from level {level!r}")
     return hubs[int(rng.choice(len(hubs), p=weights / weights.sum()))]
