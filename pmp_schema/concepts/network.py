@@ -36,14 +36,11 @@ from pmp_schema.concepts.hubs import Hub, preferential_attachment
 from pmp_schema.concepts.percept import Percept
 from pmp_schema.concepts.som import GrowingSOM
 from pmp_schema.concepts.state import ACTIVE, MAPS, State, Verdict
-from pmp_schema.concepts.teaching import Taught, named_properties, word_roles
+from pmp_schema.concepts.teaching import Taught, named_properties, ordered_words, word_roles
 from pmp_schema.errors import InvalidParameterError
 
 if TYPE_CHECKING:
     from pmp_schema.concepts.smallworld import SmallWorld
-
-_ROLE_RANK = {"size": 0, "color": 1, "shape": 2}
-
 
 class ConceptNetwork:
     """Growing property maps, a provincial hub, a connector hub, and their dynamics (Eqs. 1-2).
@@ -265,15 +262,7 @@ class ConceptNetwork:
     # -- readouts ------------------------------------------------------------------------------------
     def recall_words(self, state: State) -> list[str]:
         """Return the words the network would use for a state, in size-colour-shape order."""
-        named = named_properties(self.provincial, "word")
-        labels = self.maps["word"].labels
-        active = [j for j in state.active("word") if j < len(labels) and labels[j] is not None]
-
-        def rank(j: int) -> int:
-            maps = named.get(j, {})
-            return max((_ROLE_RANK[m] for m in maps), default=3)
-
-        return [str(labels[j]) for j in sorted(active, key=rank)]
+        return ordered_words(self.provincial, self.maps["word"].labels, state.active("word"))
 
     def object_words(self, neuron: int) -> list[str]:
         """The words that name a connector-hub (object) neuron, in size-colour-shape order.
@@ -292,13 +281,11 @@ class ConceptNetwork:
         for _, relay in self.connector.members[neuron]:
             for m, i in self.provincial.members[relay]:
                 own.setdefault(m, set()).add(i)
-        labels = self.maps["word"].labels
-        found = []
-        for j, maps in named_properties(self.provincial, "word").items():
-            shared = [m for m in maps if m in own]
-            if shared and all(own[m] & set(maps[m]) for m in shared) and labels[j] is not None:
-                found.append((max(_ROLE_RANK[m] for m in maps), str(labels[j])))
-        return [w for _, w in sorted(found)]
+        naming = [
+            j for j, maps in named_properties(self.provincial, "word").items()
+            if (shared := [m for m in maps if m in own]) and all(own[m] & set(maps[m]) for m in shared)
+        ]
+        return ordered_words(self.provincial, self.maps["word"].labels, naming)
 
     def object_activity(self, percept: Percept) -> dict[int, float]:
         """Bottom-up activity in [0, 1] of every connector-hub neuron for a percept.

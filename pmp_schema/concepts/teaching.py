@@ -53,3 +53,17 @@ def named_properties(provincial: Hub, word_map: str = "word") -> dict[int, dict[
             for s, i in props:
                 out.setdefault(j, {}).setdefault(s, []).append(i)
     return out
+
+
+_ROLE_RANK = {"size": 0, "color": 1, "shape": 2}
+
+
+def ordered_words(provincial: Hub, labels: list[str | None], neurons: list[int]) -> list[str]:
+    """The labelled words of some word neurons, in the teacher's size-colour-shape order."""
+    named = named_properties(provincial)
+
+    def rank(j: int) -> int:
+        return max((_ROLE_RANK[m] for m in named.get(j, {})), default=3)
+
+    usable = [j for j in neurons if j < len(labels) and labels[j] is not None]
+    return [str(labels[j]) for j in sorted(usable, key=rank)]
