@@ -134,7 +134,7 @@ class GrowingSOM:
         s = self._check(stimulus)
         new = self.size
         if new:
-            d2 = np.sum((self._weights - s) ** 2, axis=1)
+            d2 = self._norms - 2.0 * (self._weights @ s)  # |w - s|^2 - |s|^2: the same order
             for j in np.argsort(d2, kind="stable")[:2]:
                 self.edges.add((int(j), new))
         self._weights = np.vstack([self._weights, s[None, :]])
