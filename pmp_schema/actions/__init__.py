@@ -5,10 +5,12 @@ pushing.explore(world, schema, "cube", effector="r_hand")     # 3 unit pushes in
 pushing.mobility(world.perceive()["cube"])                    # P, m per unit push
 pushing.plan(percept, start, goal).virtual_trajectory         # Eqs. 4-5
 pushing.push(world, schema, "cube", goal, effector="r_hand")  # closed loop with re-perception
+pushing.identify(0.05)                                        # [(words, probability), ...]: W reversed
 """
 
 from pmp_schema.actions import directions
 from pmp_schema.actions.action_hub import ACTIONS, ActionHub
+from pmp_schema.actions.identify import Identity
 from pmp_schema.actions.motor import Actor
 from pmp_schema.actions.planning import UNIT_PUSH, PushPlan, plan_push
 from pmp_schema.actions.pushing import PushingNetwork
@@ -17,7 +19,7 @@ from pmp_schema.actions.results import Exploration, PushOutcome, PushRound
 from pmp_schema.actions.strokes import Stroke, StrokeSettings
 
 __all__ = [
-    "ACTIONS", "UNIT_PUSH", "X_THRESHOLD", "ActionHub", "Actor", "Exploration", "PushOutcome", "PushPlan",
-    "PushRound", "PushingNetwork", "PushingNeuron", "PushingSOM", "Stroke", "StrokeSettings",
+    "ACTIONS", "UNIT_PUSH", "X_THRESHOLD", "ActionHub", "Actor", "Exploration", "Identity", "PushOutcome",
+    "PushPlan", "PushRound", "PushingNetwork", "PushingNeuron", "PushingSOM", "Stroke", "StrokeSettings",
     "directions", "plan_push",
 ]

@@ -73,17 +73,7 @@ class PushingNetwork:
         return abs(observed - predicted) > max(self.contradiction * predicted, self.floor)
 
     def identify(self, displacement: float, among: Sequence[Percept] | None = None) -> list[Identity]:
-        """Reverse inference (Figs. 7-9 read backwards): which object moved this far per unit push?
-
-        Args:
-            displacement: observed displacement per unit push (m), >= 0.
-            among: the candidate objects as perceived (e.g. those in view); None: every object linked
-                to the pushing SOM by W.
-
-        Returns:
-            :class:`Identity` (words, probability), most probable first (see :mod:`identify`).
-
-        """
+        """Which object moved ``displacement`` m per unit push? Ranked (words, probability); see identify."""
         return identify(self, displacement, among)
 
     def plan(self, percept: Percept, start: object, goal: object, *, step: float = 0.2,
