@@ -124,7 +124,7 @@ def _build(meta: dict, data: dict[str, np.ndarray]) -> ConceptNetwork:
         threshold=st["threshold"],
         b_rest=st["b_rest"],
         b_imagine=st["b_imagine"],
-        b_explore=st["b_explore"],
+        b_explore=st.get("b_explore", 0.5),  # files written before b_explore existed
     )
     cn.b = float(st["b"])
     for m, s in cn.maps.items():
