@@ -5,7 +5,11 @@ activity changes by more than ``Dynamics.tol`` in a step (the steps are printed)
 dense weight matrix of the same neurons would cost for one spreading of activity per map and hub (five
 dense matrix-vector products, far fewer than a relaxation's steps); it is skipped where the dense matrix
 would not fit in memory. Times are medians over the probes, after one warm-up call (compilation).
-Run:  python benchmarks/bench_concepts.py [--sizes 10,100,1000,10000]
+The taught world is dense on purpose: 47 colour and 5 size neurons shared by all objects, so every
+percept reaches every object through colour and size similarity (about one in three probes at 1000
+objects is ambiguous enough to switch to exploration, a second relaxation phase).
+Run:  OPENBLAS_NUM_THREADS=1 python benchmarks/bench_concepts.py [--sizes 10,100,1000,10000]
+(one BLAS thread: on a shared machine a threaded matrix-vector product only adds contention).
 """
 
 from __future__ import annotations
