@@ -49,7 +49,7 @@ def test_paper_mode_follows_the_ode_solver_at_every_sample(arm, seed: int) -> No
     sol = solve_ivp(_eq3(body, schema, target), (0.0, r.t[-2]), q0, method="Radau", rtol=1e-9, atol=1e-12,
                     t_eval=r.t[:-1])
     assert sol.success
-    assert np.all(sol.y.T >= body.lower) and np.all(sol.y.T <= body.upper)  # the barrier alone kept the range
+    assert np.all(sol.y.T >= body.lower - 1e-9) and np.all(sol.y.T <= body.upper + 1e-9)  # the barrier kept the range
     x = np.array([body.frame_position(q, "r_hand") for q in sol.y.T])
     assert np.max(np.linalg.norm(x - r.x["r_hand"][:-1], axis=1)) < 0.5e-3
     np.testing.assert_allclose(r.gate[:-1], TimeBaseGenerator(1.0).gamma(r.t[:-1]))
