@@ -80,13 +80,16 @@ def run(out_dir: Path, *, seed: int = 0) -> list[str]:
     lines.append(f"simulating cost {ratio:.0f}x less wall time than executing")
     end = {n: world.object_position(n) for n in world.objects}
     fig = plot_assembly(outcome, out / "assembly_paths.png", start=start, end=end,
-                        title="Fig. 10: virtual actions 1-6 and the real ones")
+                        title=f"iCub: assembling the face into the body, {len(outcome.virtual_actions)} virtual "
+                              f"actions and {len(outcome.real_actions)} real ones (Fig. 10)")
     virtual = [r for va in outcome.virtual_actions for r in va.rollouts]
     real = [r for a in outcome.real_actions for r in a.rollouts]
     page = out / "assembly.html"
     animate(body, virtual + real, path=page, world=world, ghost=range(len(virtual)),
             object_tracks=_object_tracks(outcome, virtual, start),
-            title="assembly: virtual actions (ghosted), then the real ones")
+            title="iCub: assembling the face into the body, virtual actions (translucent), then real ones (Fig. 10)",
+            close_up=(world.site_position("body/hole"), 0.12),
+            close_up_caption="close-up of the insertion (bodies translucent)")
     d = np.linalg.norm(world.site_position("face/screw") - world.site_position("body/hole"))
     lines += [f"screw tip to hole in the world: {1000 * d:.1f} mm", f"figure: {fig}", f"page: {page}"]
     return lines

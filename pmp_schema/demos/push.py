@@ -47,11 +47,12 @@ def run(out_dir: Path, *, seed: int = 0) -> list[str]:
         lines.append(f"  plan to a goal 15 cm away: virtual trajectory {100 * plans[kind].virtual_length:.1f} cm "
                      f"in {plans[kind].iterations} iterations; pushed 13 cm in the world: {o.n_rounds} rounds, "
                      f"{100 * o.final_error:.1f} cm from the goal ({o.reason})")
-    fig = plot_push_plans(plans, out / "push_fig9.png", title="Goal-directed pushing (Fig. 9)")
+    fig = plot_push_plans(plans, out / "push_fig9.png",
+                          title="iCub: goal-directed pushing plans for three objects, same goal (Fig. 9)")
     world_fig = plot_push_plans({k: o.rounds[0].plan for k, o in outcomes.items() if o.rounds},
                                 out / "push_world.png",
                                 executed={k: o.positions for k, o in outcomes.items()},
-                                title="First-round plans (face-normal legs) and the objects' paths in the world")
+                                title="iCub: first-round push plans and the objects' paths in the world")
     page = _page(schema, net, out / "icub_push_cube.html", target, seed=seed)
     lines += [f"  wrote {fig}", f"  wrote {world_fig}", f"  wrote {page}"]
     return lines
@@ -66,7 +67,9 @@ def _page(schema: BodySchema, net: PushingNetwork, path: Path, goal: np.ndarray,
     pause = 0.1
     ends = np.cumsum(durations + pause) - pause
     times = [0.0, *(float(ends[k - 1]) for k in o.round_ends)]
-    marker = Marker("sphere", (*goal, o.positions[0][2]), radius=0.012, color=(0.1, 0.8, 0.2), label="goal")
+    marker = Marker("sphere", (*goal, o.positions[0][2]), radius=0.012, color=(0.1, 0.8, 0.2), opacity=0.9,
+                    label="goal of the push")
     animate(schema.body, list(o.rollouts), path=path, world=shown, markers=[marker], pause=pause,
-            object_tracks={"cube": (times, o.positions)}, title="iCub pushes a cube to a goal")
+            object_tracks={"cube": (times, o.positions)},
+            title="iCub: the right hand pushes the cube to a goal (Figs. 7-9)")
     return path

@@ -10,15 +10,22 @@ import numpy as np
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.robots import example_robot, tool
 from pmp_schema.schema import BodySchema
-from pmp_schema.viz import Marker, animate, plot_rollout
+from pmp_schema.viz import animate, plot_rollout
+
+#: How the figures and pages name the robots (their descriptions' names are lower case).
+DISPLAY_NAMES = {"icub": "iCub", "panda": "Panda", "ur5": "UR5", "ur10": "UR10", "talos": "TALOS"}
+
+
+def display_name(robot: str) -> str:
+    """A robot's name as a figure's title writes it."""
+    return DISPLAY_NAMES.get(robot, robot)
 
 
 def _write(schema: BodySchema, rollout: Rollout, out: Path, stem: str, title: str) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
-    markers = [Marker("sphere", rollout.target[e][-1], radius=0.015, color=(0.9, 0.8, 0.1)) for e in rollout.x]
     page = out / f"{stem}.html"
     figure = out / f"{stem}.png"
-    animate(schema.body, [rollout], path=page, markers=markers, title=title)
+    animate(schema.body, [rollout], path=page, title=title)
     plot_rollout(rollout, figure, title=title)
     return [page, figure]
 
@@ -34,10 +41,12 @@ def reach(
     """
     body = example_robot(robot)
     schema = BodySchema(body, effectors=[effector])
+    hand = effector
     if stick:
         effector = schema.attach_tool(effector, tool("stick"))
     r = schema.reach({effector: np.asarray(target, dtype=float)}, duration=duration, mode="overt")
-    files = _write(schema, r, Path(out_dir), f"{robot}_{effector}_reach", f"{robot}: {effector} reaches")
+    what = f"the {'stick held in the ' if stick else ''}{hand} reaches {np.round(target, 3).tolist()} m"
+    files = _write(schema, r, Path(out_dir), f"{robot}_{effector}_reach", f"{display_name(robot)}: {what}")
     return r, files
 
 
@@ -53,7 +62,8 @@ def run_bimanual(out_dir: Path) -> list[str]:
     schema = BodySchema(body, effectors=["r_hand", "l_hand"])
     targets = {"r_hand": np.array([-0.30, 0.12, -0.02]), "l_hand": np.array([-0.28, -0.16, 0.05])}
     r = schema.reach(targets, mode="overt")
-    files = _write(schema, r, Path(out_dir), "icub_bimanual_reach", "iCub bimanual reach (Fig. 5c-e)")
+    files = _write(schema, r, Path(out_dir), "icub_bimanual_reach",
+                   "iCub: both hands reach at once, sharing the waist (Fig. 5c-e)")
     waist = schema.network.joint_units["waist"].indices
     moved = np.degrees(np.abs(r.q_final[waist] - r.q[0, waist])).max()
     return [f"bimanual: {r.summary()}; waist moved up to {moved:.1f} deg", *(f"  wrote {f}" for f in files)]

@@ -70,25 +70,51 @@ def screenshot(
         FileNotFoundError: the page does not exist.
 
     """
-    page = Path(html_path).resolve()
-    if not page.is_file():
-        raise FileNotFoundError(f"page {str(page)!r} does not exist")
     out = Path(png_path).resolve()
     out.parent.mkdir(parents=True, exist_ok=True)
     out.unlink(missing_ok=True)
+    done = _run(html_path, [f"--window-size={int(size[0])},{int(size[1])}", f"--screenshot={out}"],
+                virtual_time_ms=virtual_time_ms, fragment=fragment, timeout=timeout)
+    if done.returncode != 0 or not out.is_file() or out.stat().st_size == 0:
+        tail = "\n".join((done.stderr or "").strip().splitlines()[-5:])
+        raise BrowserError(f"chromium failed to screenshot {Path(html_path).name} (exit {done.returncode}): {tail}")
+    return out
+
+
+def dom(html_path: str | Path, *, virtual_time_ms: int = 5000, fragment: str = "", timeout: float = 90.0) -> str:
+    """The page's document after its scripts ran (headless Chromium's ``--dump-dom``).
+
+    Args:
+        html_path: the page.
+        virtual_time_ms: virtual time the page gets before the dump (ms).
+        fragment: appended to the page's URL after "#".
+        timeout: wall-clock limit for the browser (s).
+
+    Raises:
+        BrowserError: Chromium is missing, exits with an error or times out.
+        FileNotFoundError: the page does not exist.
+
+    """
+    done = _run(html_path, ["--dump-dom"], virtual_time_ms=virtual_time_ms, fragment=fragment, timeout=timeout)
+    if done.returncode != 0 or not done.stdout:
+        tail = "\n".join((done.stderr or "").strip().splitlines()[-5:])
+        raise BrowserError(f"chromium failed to render {Path(html_path).name} (exit {done.returncode}): {tail}")
+    return done.stdout
+
+
+def _run(html_path: str | Path, extra: list[str], *, virtual_time_ms: int, fragment: str,
+         timeout: float) -> subprocess.CompletedProcess:
+    page = Path(html_path).resolve()
+    if not page.is_file():
+        raise FileNotFoundError(f"page {str(page)!r} does not exist")
     url = page.as_uri() + (f"#{fragment}" if fragment else "")
     with tempfile.TemporaryDirectory(prefix="pmp-chromium-") as profile:
         cmd = [str(find_chromium()), *_FLAGS, f"--user-data-dir={profile}",
-               f"--virtual-time-budget={int(virtual_time_ms)}", f"--window-size={int(size[0])},{int(size[1])}",
-               f"--screenshot={out}", url]
+               f"--virtual-time-budget={int(virtual_time_ms)}", *extra, url]
         try:
-            done = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, check=False,
+            return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, check=False,
                                   stdin=subprocess.DEVNULL)
         except subprocess.TimeoutExpired as exc:
             raise BrowserError(f"chromium did not finish rendering {page.name} within {timeout:.0f} s") from exc
         except OSError as exc:
             raise BrowserError(f"cannot run chromium ({cmd[0]}): {exc}") from exc
-    if done.returncode != 0 or not out.is_file() or out.stat().st_size == 0:
-        tail = "\n".join((done.stderr or "").strip().splitlines()[-5:])
-        raise BrowserError(f"chromium failed to screenshot {page.name} (exit {done.returncode}): {tail}")
-    return out

@@ -2,59 +2,23 @@
 
 ``meshcat.Visualizer()`` normally starts a ZMQ/websocket server process whose only part needed for a
 static page is its scene tree and ``get_scene`` answer. This window plays that part in-process, so a
-page is written without sockets, subprocesses or anything to shut down.
+page is written without sockets, subprocesses or anything to shut down. Its commands are stored once
+each, deflated; a ghost's meshes are copies made in the browser (:meth:`StaticWindow.clone`).
 """
 
 from __future__ import annotations
 
 import base64
 import importlib.resources
+import zlib
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import umsgpack
 
-_PAGE = """<!DOCTYPE html>
-<html>
-<head><meta charset="utf-8"><title>{title}</title></head>
-<body>
-<div id="meshcat-pane"></div>
-<script>
-{bundle}
-</script>
-<script>
-var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
-var pmpCommands = [{commands}];
-{seek_hook}
-</script>
-<style>
-body {{ margin: 0; }}
-#meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}
-</style>
-</body>
-</html>
-"""
-
-# Commands run in order; once all are in, "#t=1.5" in the URL pauses the animation at 1.5 s (screenshots,
-# links to a moment) and "#t=end" at its end. Without it the animation plays as meshcat does.
-_SEEK_HOOK = """
-(async function () {
-  for (const data of pmpCommands) {
-    const res = await fetch("data:application/octet-binary;base64," + data);
-    viewer.handle_command_bytearray(new Uint8Array(await res.arrayBuffer()));
-  }
-  const m = /[#&?]t=([0-9.]+|end)/.exec(window.location.hash + window.location.search);
-  if (m && viewer.animator.actions.length > 0) {
-    const a = viewer.animator;
-    const t = m[1] === "end" ? a.duration : parseFloat(m[1]);
-    a.pause();
-    a.seek(t);
-    a.display_progress(t);
-  }
-  window.pmpReady = true;
-  document.title = document.title + " [ready]";
-})();
-"""
+from pmp_schema.viz.page_scene import LegendEntry
+from pmp_schema.viz.page_template import page
 
 
 @dataclass
@@ -77,6 +41,20 @@ class StaticWindow:
     def __init__(self, title: str = "MeshCat") -> None:
         self.title = title
         self._root = _Node()
+        self._clones: list[tuple[str, str, float]] = []
+        #: Legend entries shown on the page.
+        self.legend: list[LegendEntry] = []
+        #: (meshcat path of a node, text) labels drawn next to the nodes.
+        self.labels: list[tuple[str, str]] = []
+        #: The page's clock at the animation's end (s).
+        self.duration = 0.0
+        #: An inset's camera {"position", "target"} in the camera's frame, and caption; or None.
+        self.inset: dict[str, Sequence[float]] | None = None
+        self.inset_caption = ""
+
+    def clone(self, source: str, target: str, opacity: float) -> None:
+        """Draw at ``target`` a copy of the object at ``source`` (its geometry shared), at ``opacity``."""
+        self._clones.append((source, target, float(opacity)))
 
     def _node(self, path: str) -> _Node:
         node = self._root
@@ -106,7 +84,7 @@ class StaticWindow:
         elif kind == "set_animation":
             node.animation = packed
 
-    def _commands(self) -> list[bytes]:
+    def _commands(self) -> tuple[list[bytes], int]:
         out: list[bytes] = []
         stack = [self._root]
         animations: list[bytes] = []
@@ -116,15 +94,18 @@ class StaticWindow:
             if node.animation is not None:
                 animations.append(node.animation)
             stack.extend(node.children.values())
-        # The animation binds to objects by path, so it must come after every object exists.
-        return out + animations
+        # The animation binds to objects by path, so it must come after every object (and clone) exists.
+        return out + animations, len(out)
 
     def get_scene(self) -> str:
         """The whole scene as one self-contained HTML page (the meshcat bundle inlined)."""
         bundle = importlib.resources.files("meshcat").joinpath("viewer/dist/main.min.js").read_text("utf-8")
-        commands = ",\n".join(f'"{base64.b64encode(c).decode("ascii")}"' for c in self._commands())
-        title = self.title.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
-        return _PAGE.format(title=title, bundle=bundle, commands=commands, seek_hook=_SEEK_HOOK)
+        commands, n_scene = self._commands()
+        data = {"commands": base64.b64encode(zlib.compress(b"".join(commands), 9)).decode("ascii"),
+                "sizes": [len(c) for c in commands], "n_scene": n_scene, "clones": self._clones,
+                "labels": self.labels, "inset": self.inset, "duration": self.duration}
+        return page(title=self.title, bundle=bundle, legend=self.legend, data=data,
+                    inset_caption=self.inset_caption if self.inset is not None else None)
 
     def close(self) -> None:
         """Nothing to close: no server was started."""

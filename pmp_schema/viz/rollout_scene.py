@@ -1,0 +1,206 @@
+"""Rollouts played one after the other on a meshcat visualizer: the body, its ghost, targets, paths and objects.
+
+The same drawing serves a static page (:func:`~pmp_schema.viz.animate`) and a live meshcat server
+(:class:`~pmp_schema.viz.Viewer`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Collection, Mapping, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import meshcat
+import meshcat.animation as ma
+import numpy as np
+
+from pmp_schema.errors import InvalidParameterError
+from pmp_schema.network.rollout import Rollout
+from pmp_schema.robots.body import Body
+from pmp_schema.viz import page_scene as ps
+from pmp_schema.viz import timeline
+from pmp_schema.viz.body_meshes import PartPoser, VisualPart, visual_parts
+from pmp_schema.viz.markers import Marker, world_markers
+
+if TYPE_CHECKING:
+    from pmp_schema.world import Tabletop
+
+_CAMERA_FOV = np.radians(75.0)  # meshcat's default camera, vertical
+_ASPECT = 4.0 / 3.0  # the view the framing is fitted to (width / height)
+ROBOT_LABEL = "executed movement (solid body)"
+GHOST_LABEL = "virtual action: simulated, not executed (translucent body)"
+
+
+@dataclass(frozen=True)
+class Framing:
+    """A camera looking at a region of the scene, in the scene's coordinates (m, z up).
+
+    Attributes:
+        centre: the point looked at.
+        position: the camera's position.
+
+    """
+
+    centre: np.ndarray
+    position: np.ndarray
+
+
+@dataclass(frozen=True)
+class DrawnScene:
+    """What :func:`draw` put on a visualizer.
+
+    Attributes:
+        animation: the keyframes (not yet sent).
+        key: legend entries and labels.
+        framing: the camera that frames the robot and the scene (before the scene is re-centred).
+        duration: the page's clock at the last rollout's end (s).
+
+    """
+
+    animation: ma.Animation
+    key: ps.SceneKey
+    framing: Framing
+    duration: float
+
+
+def fit_camera(points: np.ndarray, *, front: np.ndarray, margin: float = 1.12) -> Framing:
+    """A camera in front of, beside and above ``points`` (N x 3, m) that sees them all with ``margin``.
+
+    The box of the points is projected on the view plane and the distance fitted to the narrower of the
+    vertical field of view (75 deg) and the horizontal one at a 4:3 aspect.
+    """
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    centre = 0.5 * (lo + hi)
+    side = np.array([-front[1], front[0], 0.0])
+    view = front + 0.45 * side + np.array([0.0, 0.0, 0.5])
+    view /= np.linalg.norm(view)
+    up = np.array([0.0, 0.0, 1.0]) - view[2] * view
+    up /= np.linalg.norm(up)
+    right = np.cross(up, view)
+    rel = points - centre
+    half_w, half_h = np.abs(rel @ right).max(), np.abs(rel @ up).max()
+    depth = np.abs(rel @ view).max()
+    tan_v = np.tan(_CAMERA_FOV / 2)
+    distance = depth + margin * max(half_h / tan_v, half_w / (tan_v * _ASPECT), 0.2)
+    return Framing(centre, centre + view * distance)
+
+
+def place_camera(vis: meshcat.Visualizer, framing: Framing, *, floor: float) -> None:
+    """Move the scene so that the framed centre sits where meshcat's orbit controls turn, and the camera."""
+    shift = np.eye(4)
+    shift[:3, 3] = -framing.centre
+    vis.set_transform(shift)
+    # meshcat's grid is 20 m wide in 0.5 m squares: a fifth of it is a 4 m floor in 10 cm squares.
+    grid = np.diag([0.2, 0.2, 0.2, 1.0])
+    grid[2, 3] = floor - framing.centre[2]
+    vis["/Grid"].set_transform(grid)
+    vis["/Axes"].set_property("visible", False)
+    offset = framing.position - framing.centre
+    # The camera's parent is rotated +90 deg about x (meshcat's Y-up camera in a Z-up world).
+    vis["/Cameras/default/rotated/<object>"].set_property(
+        "position", [float(offset[0]), float(offset[2]), float(-offset[1])])
+
+
+def _front(rollouts: Sequence[Rollout]) -> np.ndarray:
+    ends = np.array([np.asarray(r.target[e])[-1] for r in rollouts for e in r.target])
+    xy = ends[:, :2].mean(axis=0) if len(ends) else np.zeros(2)
+    if np.linalg.norm(xy) < 1e-6:
+        xy = np.array([1.0, 0.0])
+    return np.array([*(xy / np.linalg.norm(xy)), 0.0])
+
+
+def _box_corners(part: VisualPart) -> np.ndarray:
+    corners = []
+    for piece in part.pieces:
+        g = piece.geometry
+        centre, half = (g.centre, g.half) if hasattr(g, "half") else (np.zeros(3), np.full(3, 0.05))
+        signs = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T
+        corners.append(centre + signs * half)
+    return np.vstack(corners)
+
+
+def _body_points(parts: Sequence[VisualPart], poser: PartPoser, configurations: Sequence[np.ndarray]) -> np.ndarray:
+    local = {p.name: _box_corners(p) for p in parts}
+    out = []
+    for q in configurations:
+        for name, pose in poser.poses(q).items():
+            out.append(local[name] @ pose[:3, :3].T + pose[:3, 3])
+    return np.vstack(out) if out else np.zeros((0, 3))
+
+
+def _draw_decorations(vis: meshcat.Visualizer, anim: ma.Animation, segs: Sequence[timeline.Segment],
+                      rollouts: Sequence[Rollout], key: ps.SceneKey, fps: float) -> None:
+    effectors = list(dict.fromkeys(e for r in rollouts for e in r.x))
+    for k, (seg, r) in enumerate(zip(segs, rollouts, strict=True)):
+        node = vis["rollouts"][str(seg.index)]
+        ps.draw_rollout(node, r, key, ghost=seg.ghost, effectors=effectors)
+        # Shown while the rollout plays (the last one to the end): one target at a time, not a crowd.
+        steps = [(0.0, seg.start == 0)]
+        if seg.start > 0:
+            steps.append((seg.start, True))
+        if k + 1 < len(segs):
+            steps.append((segs[k + 1].start, False))
+        node.set_property("visible", bool(steps[0][1]))
+        if len(steps) > 1:
+            ps.key_visible(anim, node, steps, fps)
+
+
+def draw(vis: meshcat.Visualizer, body: Body, rollouts: Sequence[Rollout], *, world: Tabletop | None = None,
+         markers: Sequence[Marker] = (), ghost: Collection[int] = (),
+         object_tracks: Mapping[str, tuple[Sequence[float], Sequence[Sequence[float]]]] | None = None,
+         fps: float = 30.0, pause: float = 0.5, ghost_drawer: ps.GhostDrawer | None = None) -> DrawnScene:
+    """Draw and keyframe rollouts played one after the other (see :func:`~pmp_schema.viz.animate`).
+
+    Args:
+        vis: the visualizer to draw on (its root: everything goes under it).
+        body: the body the rollouts moved.
+        rollouts: in playing order.
+        world: a tabletop whose table and objects are drawn at their current positions.
+        markers: extra shapes.
+        ghost: indices of the virtual actions.
+        object_tracks: label -> (page times (s), positions (N x 3, m)).
+        fps: keyframes per second.
+        pause: still time between rollouts (s).
+        ghost_drawer: draws the translucent copy of the body; by default, its own meshes at ``GHOST_OPACITY``.
+
+    Raises:
+        InvalidParameterError: no rollouts, a bad ghost index, fps or pause, or a malformed track.
+        UnknownObjectError: a track names neither a world object nor a marker label.
+
+    """
+    if not rollouts:
+        raise InvalidParameterError("animate needs at least one rollout")
+    if not (np.isfinite(fps) and fps > 0) or not (np.isfinite(pause) and pause >= 0):
+        raise InvalidParameterError(f"fps must be > 0 and pause >= 0 (s), got {fps!r} and {pause!r}")
+    segs = timeline.segments(body, rollouts, ghost=set(ghost), pause=pause)
+    anim = ma.Animation(default_framerate=fps)
+    key = ps.SceneKey()
+    parts = visual_parts(body)
+    poser = PartPoser(body, parts)
+    real = [s for s in segs if not s.ghost]
+    rest = (real or segs)[0].q[0]
+    ps.draw_body(vis["robot"], parts, opacity=1.0)
+    key.add(f"{body.name}: {ROBOT_LABEL}", parts[0].color if parts else (0.8, 0.8, 0.8), "solid")
+    keys = timeline.keyframes(segs, which="real", fps=fps, rest=rest)
+    for name, pose in poser.poses(keys[0][1]).items():
+        vis["robot"][ps.safe(name)].set_transform(pose)
+    ps.key_body(anim, vis["robot"], poser, keys, fps)
+    if len(real) < len(segs):
+        (ghost_drawer or (lambda v, p: ps.draw_body(v, p, opacity=ps.GHOST_OPACITY)))(vis["ghost"], parts)
+        key.add(GHOST_LABEL, parts[0].color if parts else (0.8, 0.8, 0.8), "ghost")
+        vis["ghost"].set_property("visible", False)
+        ps.key_body(anim, vis["ghost"], poser, timeline.keyframes(segs, which="ghost", fps=fps, rest=rest), fps)
+        ps.key_visible(anim, vis["ghost"], timeline.ghost_visibility(segs), fps)
+    _draw_decorations(vis, anim, segs, rollouts, key, fps)
+    shapes = world_markers(world) if world is not None else {}
+    shapes |= {m.label or f"marker {i}": m for i, m in enumerate(markers)}
+    ps.draw_shapes(vis["scene"], anim, ps.distinct_colors(shapes), object_tracks or {}, fps, key)
+    points = [np.asarray(r.x[e]) for r in rollouts for e in r.x]
+    points += [np.asarray(r.target[e])[-1:] for r in rollouts for e in r.target]
+    points += [np.array([m.centre]) for m in shapes.values()]
+    points.append(_body_points(parts, poser, [rest, *(s.q[-1] for s in segs)]))
+    framing = fit_camera(np.vstack(points), front=_front(rollouts))
+    lowest = [p[2, 3] for p in poser.poses(rest).values()] or [float(np.vstack(points)[:, 2].min())]
+    place_camera(vis, framing, floor=float(min(lowest)) - 0.05)
+    ps.extend_clips(anim, segs[-1].end * fps)
+    return DrawnScene(anim, key, framing, segs[-1].end)

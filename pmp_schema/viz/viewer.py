@@ -1,0 +1,150 @@
+"""A live view on meshcat's own server: show a body, play rollouts, show objects and maps, write a page.
+
+    viewer = pmp.viz.Viewer()           # starts meshcat's server; open viewer.url() in a browser
+    viewer.show(body)                   # the body at rest
+    viewer.play(body, [rollout])        # the page's animation, live
+    viewer.page("reach.html")           # the same scene as a self-contained page
+
+In Jupyter, a ``Viewer`` as a cell's last expression shows the view inline (meshcat's iframe).
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Collection, Mapping, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import meshcat
+import meshcat.animation as ma
+import meshcat.geometry as mg
+import numpy as np
+
+from pmp_schema.errors import InvalidParameterError
+from pmp_schema.network.rollout import Rollout
+from pmp_schema.robots.body import Body
+from pmp_schema.viz import page_scene, rollout_scene
+from pmp_schema.viz.body_meshes import PartPoser, visual_parts
+from pmp_schema.viz.markers import Marker, world_markers
+from pmp_schema.viz.meshcat_page import animate
+
+if TYPE_CHECKING:
+    import matplotlib.colors
+
+    from pmp_schema.world import Tabletop
+
+
+class Viewer:
+    """A meshcat visualizer on its own server (a subprocess; localhost, no network needed).
+
+    Args:
+        zmq_url: connect to a meshcat server already running there instead of starting one.
+
+    """
+
+    def __init__(self, *, zmq_url: str | None = None) -> None:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)
+            self.visualizer = meshcat.Visualizer(zmq_url=zmq_url)
+        self._last: dict[str, Any] | None = None
+
+    def url(self) -> str:
+        """The address a browser opens to see the view."""
+        return self.visualizer.url()
+
+    def clear(self) -> None:
+        """Remove everything drawn (the camera and the grid stay)."""
+        self.visualizer["pmp"].delete()
+
+    def show(self, body: Body, q: Sequence[float] | None = None) -> None:
+        """Draw ``body`` alone at configuration ``q`` (rad or m; its default posture if ``None``)."""
+        self.clear()
+        vis = self.visualizer["pmp"]["robot"]
+        parts = visual_parts(body)
+        page_scene.draw_body(vis, parts, opacity=1.0)
+        poses = PartPoser(body, parts).poses(body.neutral() if q is None else np.asarray(q, dtype=float))
+        for name, pose in poses.items():
+            vis[page_scene.safe(name)].set_transform(pose)
+
+    def play(self, body: Body, rollouts: Rollout | Sequence[Rollout], *, world: Tabletop | None = None,
+             markers: Sequence[Marker] = (), ghost: Collection[int] | None = None,
+             object_tracks: Mapping[str, tuple[Sequence[float], Sequence[Sequence[float]]]] | None = None,
+             fps: float = 30.0, pause: float = 0.5, title: str | None = None) -> page_scene.SceneKey:
+        """Draw and play rollouts one after the other, as :func:`~pmp_schema.viz.animate` writes them.
+
+        Returns:
+            What is shown: the legend's entries and the labelled objects.
+
+        Raises:
+            InvalidParameterError: as :func:`~pmp_schema.viz.animate`.
+
+        """
+        rollouts = [rollouts] if isinstance(rollouts, Rollout) else list(rollouts)
+        self.clear()
+        vis = self.visualizer["pmp"]
+        drawn = rollout_scene.draw(vis, body, rollouts, world=world, markers=markers, ghost=ghost or (),
+                                   object_tracks=object_tracks, fps=fps, pause=pause)
+        vis.set_animation(drawn.animation, play=True, repetitions=1)
+        self._last = dict(body=body, rollouts=rollouts, world=world, markers=markers, ghost=ghost,
+                          object_tracks=object_tracks, fps=fps, pause=pause, title=title)
+        return drawn.key
+
+    def show_world(self, world: Tabletop) -> None:
+        """Draw a tabletop's table and objects at their current positions (added to what is shown)."""
+        shapes = page_scene.distinct_colors(world_markers(world))
+        page_scene.draw_shapes(self.visualizer["pmp"]["scene"], ma.Animation(), shapes, {}, 30.0,
+                               page_scene.SceneKey())
+
+    def show_map(self, points: np.ndarray, values: np.ndarray, *, name: str = "map", cmap: str = "viridis",
+                 vmin: float | None = None, vmax: float | None = None,
+                 size: float = 0.01) -> matplotlib.colors.Normalize:
+        """Draw a map: points (N x 3, m) coloured by their values (N,), e.g. a reachability map's residuals.
+
+        Returns:
+            The normalisation of values to colours (its vmin and vmax), to label a colour bar.
+
+        Raises:
+            InvalidParameterError: shapes that do not match or non-finite points.
+
+        """
+        import matplotlib
+
+        p = np.asarray(points, dtype=float)
+        v = np.asarray(values, dtype=float)
+        if p.ndim != 2 or p.shape[1] != 3 or v.shape != (len(p),) or not np.all(np.isfinite(p)):
+            raise InvalidParameterError(f"a map needs finite points (N, 3) and values (N,), "
+                                        f"got {p.shape} and {v.shape}")
+        norm = matplotlib.colors.Normalize(vmin=np.nanmin(v) if vmin is None else vmin,
+                                           vmax=np.nanmax(v) if vmax is None else vmax)
+        colors = matplotlib.colormaps[cmap](norm(v))[:, :3]
+        self.visualizer["pmp"]["maps"][page_scene.safe(name)].set_object(
+            mg.PointCloud(p.T.astype(np.float32), colors.T.astype(np.float32), size=size))
+        return norm
+
+    def page(self, path: str | Path, **kwargs: Any) -> str:
+        """Write the last :meth:`play` as a self-contained page (keywords override its arguments).
+
+        Raises:
+            InvalidParameterError: nothing was played yet.
+
+        """
+        if self._last is None:
+            raise InvalidParameterError("nothing to write: call play() first")
+        args = {**self._last, **kwargs}
+        return animate(args.pop("body"), args.pop("rollouts"), path=path, **args)
+
+    def close(self) -> None:
+        """Stop the server this viewer started (a viewer connected to another server leaves it running)."""
+        proc = getattr(self.visualizer.window, "server_proc", None)
+        if proc is not None and proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+    def __enter__(self) -> Viewer:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def _repr_html_(self) -> str:
+        return self.visualizer.jupyter_cell()._repr_html_()
