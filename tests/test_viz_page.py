@@ -97,7 +97,7 @@ def test_meshes_are_indexed_with_vertex_normals_and_the_files_colours(page):
 
 
 def test_y_up_collada_is_turned_to_z_up(icub):
-    # The head sits above the chest and is taller than it is deep only once its Y-up file is turned.
+    # Turned, the thighs stand upright, the chest sits over the hips (x = 0) and the head on the chest.
     from pmp_schema.viz.body_meshes import PartPoser, visual_parts
 
     parts = {p.name: p for p in visual_parts(icub)}
@@ -107,9 +107,10 @@ def test_y_up_collada_is_turned_to_z_up(icub):
         v = np.vstack([piece.geometry.vertices_m() for piece in parts[name].pieces])
         return v @ poses[name][:3, :3].T + poses[name][:3, 3]
 
-    head, chest = world_vertices("head_0"), world_vertices("chest_0")
-    assert head[:, 2].min() > chest[:, 2].min() + 0.1
-    assert np.ptp(head[:, 2]) > 0.15 and head[:, 2].max() > chest[:, 2].max()
+    head, chest, thigh = world_vertices("head_0"), world_vertices("chest_0"), world_vertices("l_upper_leg_0")
+    assert np.ptp(thigh[:, 2]) > 1.5 * np.ptp(thigh[:, 0])
+    assert chest[:, 0].min() < 0.0 < chest[:, 0].max()
+    assert head[:, 2].min() > chest[:, 2].min() + 0.1 and head[:, 2].max() > chest[:, 2].max()
 
 
 def test_page_keys_the_body_the_target_and_the_camera(page, reach):
