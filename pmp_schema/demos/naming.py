@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from pmp_schema.concepts import ConceptNetwork, Percept, State, size_from_extents
-from pmp_schema.viz.concept_figures import plot_map_activity, plot_retroactivation
+from pmp_schema.viz import concept_figures
 
 FIVE = {
     "yellow cylinder": Percept(color=(1, 1, 0), shape="cylinder", size=size_from_extents((0.06, 0.06, 0.12))),
@@ -35,6 +35,13 @@ def run(out_dir: Path, *, seed: int = 0) -> list[str]:
     out.mkdir(parents=True, exist_ok=True)
     cn = ConceptNetwork(seed=seed)
     lines: list[str] = []
+    written: list[Path] = []
+
+    def plot_map_activity(state: State, path: Path, *, title: str) -> None:
+        written.append(concept_figures.plot_map_activity(state, path, title=title))
+
+    def plot_retroactivation(state: State, path: Path, *, title: str) -> None:
+        written.append(concept_figures.plot_retroactivation(state, path, title=title))
     for words, p in FIVE.items():
         t = cn.teach(p, words)
         s = cn.perceive(p, words, learn=False)
@@ -107,4 +114,4 @@ def run(out_dir: Path, *, seed: int = 0) -> list[str]:
         f"small world: clustering {sw.clustering:.3f} (random {sw.random_clustering:.3f}), path length "
         f"{sw.path_length:.2f} (random {sw.random_path_length:.2f}), sigma {sw.sigma:.2f}"
     )
-    return lines
+    return lines + [f"  wrote {p}" for p in written]

@@ -10,13 +10,16 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
 
 _EFFECTOR_COLOURS = {"r_hand": "tab:red", "l_hand": "tab:blue"}
 
 
 def plot_assembly(outcome: Any, path: str | Path, *, start: dict[str, np.ndarray] | None = None,
                   end: dict[str, np.ndarray] | None = None, title: str | None = None) -> Path:
-    """Top view (x, y) and side view (y, z) of every virtual action (dashed, numbered) and real one (yellow).
+    """Top view (x, y) and side view (y, z) of every virtual action (dashed, numbered) and real one (gold).
+
+    The key sits below both views, so that it hides no path.
 
     Args:
         outcome: an :class:`~pmp_schema.reasoning.Outcome` (its virtual and real actions are drawn).
@@ -29,43 +32,53 @@ def plot_assembly(outcome: Any, path: str | Path, *, start: dict[str, np.ndarray
         The path written.
 
     """
-    fig, (top, side) = plt.subplots(1, 2, figsize=(12, 5.5))
+    fig, (top, side) = plt.subplots(1, 2, figsize=(13, 6.2))
+    views = ((top, (1, 0)), (side, (1, 2)))
+    numbers: dict[tuple[int, int, int], list[str]] = {}
     for i, va in enumerate(outcome.virtual_actions):
         if len(va.path) == 0:
             continue
         c = _EFFECTOR_COLOURS.get(va.effector, "tab:gray")
-        style = "--" if va.feasible else ":"
-        for ax, (a, b) in ((top, (1, 0)), (side, (1, 2))):
-            ax.plot(va.path[:, a], va.path[:, b], style, color=c, lw=1.2, alpha=0.8)
-            ax.annotate(str(i + 1), (va.path[-1, a], va.path[-1, b]), fontsize=8, color=c)
+        for k, (ax, (a, b)) in enumerate(views):
+            ax.plot(va.path[:, a], va.path[:, b], "--" if va.feasible else ":", color=c, lw=1.2, alpha=0.8)
+            # Actions that end at the same place share one label ("5, 6") instead of overprinting.
+            numbers.setdefault((k, round(va.path[-1, a] / 0.01), round(va.path[-1, b] / 0.01)), []).append(str(i + 1))
         if len(va.predicted_path):
-            top.plot(va.predicted_path[:, 1], va.predicted_path[:, 0], "-", color="tab:purple", lw=2,
-                     label="predicted body path (pushing network)")
-    labelled = False
+            top.plot(va.predicted_path[:, 1], va.predicted_path[:, 0], "-.", color="tab:purple", lw=2.2, zorder=6,
+                     marker="o", ms=3)
+    for (k, ya, yb), labels in numbers.items():
+        views[k][0].annotate(", ".join(labels), (ya * 0.01, yb * 0.01), textcoords="offset points", xytext=(4, 4),
+                             fontsize=8, color="0.15", zorder=7)
     for act in outcome.real_actions:
         if len(act.commanded) < 2:
             continue
-        for ax, (a, b) in ((top, (1, 0)), (side, (1, 2))):
-            ax.plot(act.commanded[:, a], act.commanded[:, b], "-", color="gold", lw=2.5, alpha=0.9,
-                    label=None if labelled else "real actions")
-            labelled = True
+        for ax, (a, b) in views:
+            ax.plot(act.commanded[:, a], act.commanded[:, b], "-", color="gold", lw=3, alpha=0.75, zorder=2)
     for marks, face in ((start or {}, "none"), (end or {}, "k")):
         for name, p in marks.items():
-            top.scatter([p[1]], [p[0]], marker="s", s=120, facecolors=face, edgecolors="k")
-            top.annotate(name, (p[1], p[0]), textcoords="offset points", xytext=(6, 6), fontsize=8)
+            top.scatter([p[1]], [p[0]], marker="s", s=120, facecolors=face, edgecolors="k", zorder=8)
+            top.annotate(name, (p[1], p[0]), textcoords="offset points", xytext=(6, -12), fontsize=8)
     top.set_xlabel("y (m, robot's right)")
-    top.set_ylabel("x (m, in front of the robot is negative)")
+    top.set_ylabel("x (m; in front of the robot is negative)")
     top.invert_yaxis()
     top.set_aspect("equal", adjustable="datalim")
-    top.set_title("top view: virtual actions (dashed, numbered; dotted = infeasible) and real ones")
-    side.set_xlabel("y (m)")
-    side.set_ylabel("z (m)")
-    side.set_title("side view")
-    top.plot([], [], "--", color="tab:red", label="right hand (simulated)")
-    top.plot([], [], "--", color="tab:blue", label="left hand (simulated)")
-    top.legend(fontsize=7, loc="best")
+    top.set_title("top view (numbers: virtual actions, in the order simulated)", fontsize=10)
+    side.set_xlabel("y (m, robot's right)")
+    side.set_ylabel("z (m, up)")
+    side.set_title("side view", fontsize=10)
+    for ax in (top, side):
+        ax.grid(alpha=0.3)
+    handles = [Line2D([], [], ls="--", color="tab:red", label="right hand, simulated (feasible)"),
+               Line2D([], [], ls="--", color="tab:blue", label="left hand, simulated (feasible)"),
+               Line2D([], [], ls=":", color="0.3", label="simulated, infeasible"),
+               Line2D([], [], ls="-.", marker="o", ms=3, color="tab:purple", lw=2,
+                      label="predicted body path (pushing network)"),
+               Line2D([], [], color="gold", lw=3, label="real actions (commanded)"),
+               Line2D([], [], ls="", marker="s", mfc="none", mec="k", ms=9, label="object before acting"),
+               Line2D([], [], ls="", marker="s", mfc="k", mec="k", ms=9, label="object afterwards")]
+    fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=8, frameon=False)
     fig.suptitle(title or "assembly through embodied simulation")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=110)

@@ -1,7 +1,7 @@
 """Figures of the concept small world: map activity per case (Figs. 2 and 4) and retro-activation (Fig. 3).
 
 Each map is drawn as the paper draws it, a square grid of neurons in order of growth, coloured by
-activity; word neurons are labelled with their words.
+activity; every neuron carries its index, and word neurons their words.
 """
 
 from __future__ import annotations
@@ -40,21 +40,22 @@ def plot_map_activity(state: State, path: str | Path, *, title: str = "") -> Pat
         the path written.
 
     """
-    fig, axes = plt.subplots(1, len(MAPS), figsize=(3.0 * len(MAPS), 3.4))
+    fig, axes = plt.subplots(1, len(MAPS), figsize=(2.6 * len(MAPS) + 1.0, 3.2), layout="constrained")
     for ax, m in zip(axes, MAPS, strict=True):
         a = state.activity[m]
         g = _grid(a)
         im = ax.imshow(g, vmin=0.0, vmax=1.0, cmap="viridis")
         side = g.shape[0]
-        if m == "word":
-            for j, label in enumerate(state.word_labels[: a.size]):
-                if label:
-                    ax.text(j % side, j // side, label, ha="center", va="center", fontsize=6,
-                            color="white" if a[j] < ACTIVE else "black")
+        words = state.word_labels if m == "word" else ()
+        for j in range(a.size):
+            # Each neuron's index (and a word neuron's word), dark on bright cells.
+            text = f"{j}\n{words[j]}" if j < len(words) and words[j] else str(j)
+            ax.text(j % side, j // side, text, ha="center", va="center", fontsize=6 if side < 6 else 5,
+                    color="white" if a[j] < ACTIVE else "black")
         ax.set_title(f"{_TITLES[m]}\nsaliency {state.saliency[m]:.2f}", fontsize=9)
         ax.set_xticks([])
         ax.set_yticks([])
-    fig.colorbar(im, ax=axes, shrink=0.7, label="activity")
+    fig.colorbar(im, ax=axes, shrink=0.8, label="activity (0 to 1)")
     fig.suptitle(f"{title}  (global saliency {state.global_saliency:.2f}, b -> {state.b:.2f})", fontsize=10)
     out = Path(path)
     fig.savefig(out, dpi=110)
@@ -79,7 +80,7 @@ def plot_retroactivation(state: State, path: str | Path, *, title: str = "") -> 
     h = state.history
     if h is None:
         raise InvalidParameterError("this state has no history to plot")
-    fig, axes = plt.subplots(1, len(MAPS), figsize=(3.0 * len(MAPS), 2.8), sharey=True)
+    fig, axes = plt.subplots(1, len(MAPS), figsize=(3.0 * len(MAPS), 3.4), sharey=True, layout="constrained")
     for ax, m in zip(axes, MAPS, strict=True):
         act = h.activity[m]
         shown = np.flatnonzero(act.max(axis=0) >= 0.1) if act.size else []
@@ -87,13 +88,13 @@ def plot_retroactivation(state: State, path: str | Path, *, title: str = "") -> 
             label = state.word_labels[i] if m == "word" and i < len(state.word_labels) else f"#{i}"
             ax.plot(h.t, act[:, i], label=label)
         if len(shown):
-            ax.legend(fontsize=6, loc="lower right")
+            # Below the panel, so that it hides no curve.
+            ax.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.25), ncol=2, frameon=False)
         ax.set_title(_TITLES[m], fontsize=9)
-        ax.set_xlabel("time (tau)")
+        ax.set_xlabel("time (units of tau)")
         ax.set_ylim(-0.02, 1.02)
     axes[0].set_ylabel("activity")
     fig.suptitle(title or "retro-activation", fontsize=10)
-    fig.tight_layout()
     out = Path(path)
     fig.savefig(out, dpi=110)
     plt.close(fig)

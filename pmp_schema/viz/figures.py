@@ -63,14 +63,18 @@ def _plot_joints(a_q: Axes, a_tau: Axes, rollout: Rollout) -> None:
             still_labelled = True
         a_q.plot(t, q[:, j], **style)
         a_tau.plot(t, tau[:, j], **style)
-    a_q.legend(fontsize=6, ncol=2, frameon=False, loc="best")
+    # Outside the panel, so that no curve hides under it.
+    entries = int(np.sum(moved)) + int(still_labelled)
+    a_q.legend(fontsize=6, ncol=1 if entries <= 14 else 2, frameon=False, loc="upper left",
+               bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
 
 
 def plot_rollout(rollout: Rollout, path: str | Path, *, title: str | None = None, dpi: int = 110) -> RolloutFigure:
     """Draw a rollout's four trajectories against time, one panel each, to a PNG.
 
-    Panels: joint angles (rad), effector positions (m, with the attractor dashed thin), joint torques
-    (N m) and effector forces (N); x, y, z of a point are solid, dashed and dotted lines.
+    Panels: joint angles (rad), effector positions (m, with the attractor drawn thin), joint torques
+    (N m) and effector forces (N); x, y, z of a point are solid, dashed and dotted lines. Legends sit
+    beside the panels, so that they hide no curve.
 
     Args:
         rollout: the rollout to draw.
@@ -95,8 +99,9 @@ def plot_rollout(rollout: Rollout, path: str | Path, *, title: str | None = None
             a_x.plot(t, x[:, i], style, color=color, lw=1.5, label=f"{e} {axis}")
             a_x.plot(t, target[:, i], style, color=color, lw=0.6, alpha=0.6)
             a_f.plot(t, force[:, i], style, color=color, lw=1.5, label=f"{e} {axis}")
-    a_x.legend(fontsize=7, ncol=len(rollout.x), frameon=False)
-    a_f.legend(fontsize=7, ncol=len(rollout.x), frameon=False)
+    a_x.plot([], [], "-", color="0.4", lw=0.6, alpha=0.6, label="attractor (thin)")
+    for ax in (a_x, a_f):
+        ax.legend(fontsize=7, frameon=False, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     for ax, label, unit in ((a_q, "joint angles", "rad"), (a_x, "effector positions", "m"),
                             (a_tau, "joint torques", "N m"), (a_f, "effector forces", "N")):
         ax.set_title(label)
@@ -144,7 +149,7 @@ def plot_paths(
     labels = [f"rollout {k}" for k in range(len(rollouts))] if labels is None else list(labels)
     if len(labels) != len(rollouts):
         raise InvalidParameterError(f"{len(labels)} labels for {len(rollouts)} rollouts")
-    fig = Figure(figsize=(7, 6), layout="constrained")
+    fig = Figure(figsize=(9, 6), layout="constrained")
     ax = fig.add_subplot(projection="3d" if view == "3d" else None)
     dims = 3 if view == "3d" else 2
     for k, (r, label) in enumerate(zip(rollouts, labels, strict=True)):
@@ -154,18 +159,20 @@ def plot_paths(
             target = np.asarray(r.target[e])
             ax.plot(*np.asarray(x)[:, :dims].T, color=color, lw=0.8 if faint else 1.8,
                     alpha=0.45 if faint else 1.0, ls="--" if faint else "-", label=f"{label}: {e}")
-            ax.scatter(*target[-1, :dims], color=color, marker="x", s=50)
+            ax.scatter(*target[-1, :dims], color=color, marker="x", s=50, label=f"{label}: {e} target")
             if np.max(np.linalg.norm(target - target[-1], axis=1)) > 1e-3:
-                ax.plot(*target[:, :dims].T, color=color, lw=0.6, ls=":")
-    for marker in markers:
+                ax.plot(*target[:, :dims].T, color=color, lw=0.6, ls=":", label=f"{label}: {e} moving attractor")
+    for i, marker in enumerate(markers):
         c = np.asarray(marker.centre)
+        name = marker.label or f"obstacle {i + 1}"
         if view == "3d":
-            ax.scatter(*c, color=marker.color, s=200 * (marker.radius or max(marker.extents)) / 0.05, alpha=0.5)
+            ax.scatter(*c, color=marker.color, s=200 * (marker.radius or max(marker.extents)) / 0.05, alpha=0.5,
+                       label=name)
         elif marker.kind == "box":
             ex, ey, _ = marker.extents
-            ax.add_patch(Rectangle((c[0] - ex / 2, c[1] - ey / 2), ex, ey, color=marker.color, alpha=0.4))
+            ax.add_patch(Rectangle((c[0] - ex / 2, c[1] - ey / 2), ex, ey, color=marker.color, alpha=0.4, label=name))
         else:
-            ax.add_patch(Circle((c[0], c[1]), marker.radius, color=marker.color, alpha=0.4))
+            ax.add_patch(Circle((c[0], c[1]), marker.radius, color=marker.color, alpha=0.4, label=name))
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     if view == "3d":
@@ -174,5 +181,5 @@ def plot_paths(
         ax.set_aspect("equal", adjustable="datalim")
         ax.grid(alpha=0.3)
     ax.set_title(title if title is not None else "effector paths")
-    ax.legend(fontsize=7, frameon=False)
+    ax.legend(fontsize=7, frameon=False, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
     return _save(fig, path, dpi)

@@ -44,7 +44,7 @@ def plot_push_plans(
     if not plans:
         raise InvalidParameterError("plot_push_plans needs at least one plan")
     n = len(plans)
-    fig = Figure(figsize=(4.2 * n, 7.0))
+    fig = Figure(figsize=(4.4 * n, 8.0), layout="constrained")
     FigureCanvasAgg(fig)
     grid = fig.add_gridspec(2, n, height_ratios=(1, 2.2))
     labels = [f"{np.degrees(a):.0f}" for a in PREFERRED]
@@ -57,7 +57,7 @@ def plot_push_plans(
         top.set_xlabel("iteration")
         top.set_ylabel("direction neuron (deg)")
         top.set_title(f"{name}: P = {100 * plan.mobility:.1f} cm / unit push", fontsize=10)
-        fig.colorbar(im, ax=top, fraction=0.05, pad=0.02)
+        fig.colorbar(im, ax=top, fraction=0.05, pad=0.02, label="activity")
         ax = fig.add_subplot(grid[1, c])
         vt, xp = plan.virtual_trajectory, plan.predicted_path
         ax.plot(vt[:, 1], vt[:, 0], "o-", color="tab:green", ms=3, lw=1,
@@ -68,15 +68,15 @@ def plot_push_plans(
             real = np.asarray(executed[name])
             ax.plot(real[:, 1], real[:, 0], "s--", color="tab:blue", ms=4, lw=1, label="object in the world")
         ax.plot(vt[0, 1], vt[0, 0], "k^", ms=8, label="start")
-        ax.plot(plan.goal[1], plan.goal[0], "k*", ms=12, label="goal")
+        ax.plot(plan.goal[1], plan.goal[0], "k*", ms=12, label="goal", zorder=5)
         ax.set_xlabel("y (m, robot's right)")
         ax.set_ylabel("x (m, backward)")
         ax.set_aspect("equal", adjustable="datalim")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="best")
+        # Below the panel, so that it hides neither the paths nor the goal.
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, frameon=False)
     if title:
         fig.suptitle(title)
-    fig.tight_layout()
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=dpi)
