@@ -18,10 +18,10 @@ with warnings.catch_warnings():
 
 from pmp_schema.viz import browser  # noqa: E402
 from pmp_schema.viz.figures import RolloutFigure, plot_paths, plot_rollout  # noqa: E402
-from pmp_schema.viz.markers import MARKER_KINDS, Marker  # noqa: E402
+from pmp_schema.viz.markers import MARKER_KINDS, Marker, obstacle_marker  # noqa: E402
 from pmp_schema.viz.meshcat_page import animate  # noqa: E402
 from pmp_schema.viz.timeline import sequence_starts  # noqa: E402
 from pmp_schema.viz.viewer import Viewer  # noqa: E402
 
-__all__ = ["MARKER_KINDS", "Marker", "RolloutFigure", "Viewer", "animate", "browser", "plot_paths", "plot_rollout",
-           "sequence_starts"]
+__all__ = ["MARKER_KINDS", "Marker", "RolloutFigure", "Viewer", "animate", "browser", "obstacle_marker",
+           "plot_paths", "plot_rollout", "sequence_starts"]

@@ -14,6 +14,7 @@ from pmp_schema.errors import InvalidParameterError
 from pmp_schema.validation import finite_vector
 
 if TYPE_CHECKING:
+    from pmp_schema.network.obstacles import Obstacle
     from pmp_schema.world import ObjectSpec, Tabletop
 
 #: Marker kinds :class:`Marker` accepts.
@@ -68,6 +69,20 @@ class Marker:
             raise InvalidParameterError(f"a {self.kind} marker needs a length >= 0 (m), got {self.length!r}")
         if not 0.0 <= self.opacity <= 1.0:
             raise InvalidParameterError(f"marker opacity must be in [0, 1], got {self.opacity!r}")
+
+
+def obstacle_marker(obstacle: Obstacle, *, label: str = "obstacle", color: Sequence[float] = (0.55, 0.55, 0.6),
+                    opacity: float = 0.5) -> Marker:
+    """The marker of an obstacle field (:class:`~pmp_schema.fields.Obstacle`): its sphere, capsule or box (m)."""
+    c = np.asarray(obstacle.centre, dtype=float)
+    style = dict(color=color, opacity=opacity, label=label)
+    if obstacle.kind == "box":
+        return Marker("box", c, extents=tuple(2.0 * np.asarray(obstacle.half_extents)), **style)
+    if obstacle.kind == "capsule":
+        axis = np.asarray(obstacle.end, dtype=float) - c
+        return Marker("capsule", c + axis / 2, radius=obstacle.radius, length=float(np.linalg.norm(axis)),
+                      axis=axis if np.linalg.norm(axis) > 0 else (0, 0, 1), **style)
+    return Marker("sphere", c, radius=obstacle.radius, **style)
 
 
 def material(color: Sequence[float], opacity: float = 1.0) -> mg.MeshLambertMaterial:
