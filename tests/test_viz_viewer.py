@@ -96,3 +96,30 @@ def test_viewer_page_needs_a_play_first():
     v._last = None
     with pytest.raises(InvalidParameterError, match="play"):
         v.page("nowhere.html")
+
+
+def test_a_browser_on_the_viewers_server_sees_the_robot(viewer, tmp_path):
+    from PIL import Image
+
+    from pmp_schema.errors import BrowserError
+
+    try:
+        chromium = pmp.viz.browser.find_chromium()
+    except BrowserError as exc:
+        pytest.skip(str(exc))
+    import subprocess
+
+    def shot(name):
+        out = tmp_path / f"{name}.png"
+        subprocess.run([str(chromium), "--headless", "--no-sandbox", "--enable-unsafe-swiftshader", "--disable-gpu",
+                        f"--user-data-dir={tmp_path / name}", "--virtual-time-budget=6000", f"--screenshot={out}",
+                        "--window-size=640,480", viewer.url()], capture_output=True, timeout=120, check=True)
+        return np.asarray(Image.open(out).convert("RGB")).astype(int)
+
+    body = pmp.robots.icub()
+    viewer.show(body)
+    with_robot = shot("robot")
+    viewer.clear()
+    empty = shot("empty")
+    changed = float(np.mean(np.abs(with_robot - empty).max(axis=2) > 30))
+    assert changed > 0.02, f"the served view barely shows the robot ({changed:.4f} of the pixels)"

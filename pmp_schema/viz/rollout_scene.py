@@ -198,9 +198,11 @@ def draw(vis: meshcat.Visualizer, body: Body, rollouts: Sequence[Rollout], *, wo
     points = [np.asarray(r.x[e]) for r in rollouts for e in r.x]
     points += [np.asarray(r.target[e])[-1:] for r in rollouts for e in r.target]
     points += [np.array([m.centre]) for m in shapes.values()]
-    points.append(_body_points(parts, poser, [rest, *(s.q[-1] for s in segs)]))
+    resting = _body_points(parts, poser, [rest])
+    points += [resting, _body_points(parts, poser, [s.q[-1] for s in segs])]
     framing = fit_camera(np.vstack(points), front=_front(rollouts))
-    lowest = [p[2, 3] for p in poser.poses(rest).values()] or [float(np.vstack(points)[:, 2].min())]
-    place_camera(vis, framing, floor=float(min(lowest)) - 0.05)
+    # The floor under the body's lowest mesh at rest (an iCub's soles, an arm's base).
+    floor = float(resting[:, 2].min()) if len(resting) else float(np.vstack(points)[:, 2].min())
+    place_camera(vis, framing, floor=floor - 0.002)
     ps.extend_clips(anim, segs[-1].end * fps)
     return DrawnScene(anim, key, framing, segs[-1].end)
