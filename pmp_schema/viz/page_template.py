@@ -147,8 +147,6 @@ function pmpFrame(inset) {
     inset.controls.update();
   }
   const where = window.location.hash + window.location.search;
-  const hide = /[#&?]hide=([A-Za-z0-9_,]+)/.exec(where);
-  if (hide) for (const name of hide[1].split(",")) viewer.scene_tree.find(["meshcat", name]).object.visible = false;
   const m = /[#&?]t=([0-9.]+|end)/.exec(where);
   if (m && viewer.animator.actions.length > 0) {
     const a = viewer.animator;
@@ -157,6 +155,9 @@ function pmpFrame(inset) {
     a.seek(t);
     a.display_progress(t);
   }
+  // After the seek: the animation keys some nodes' visibility.
+  const hide = /[#&?]hide=([A-Za-z0-9_,]+)/.exec(where);
+  if (hide) for (const name of hide[1].split(",")) viewer.scene_tree.find(["meshcat", name]).object.visible = false;
   pmpFrame(inset);
   window.pmpReady = true;
   document.title = document.title + " [ready]";
