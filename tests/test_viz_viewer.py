@@ -76,7 +76,7 @@ def test_viewer_shows_a_body_plays_rollouts_and_writes_the_page(viewer, tmp_path
     assert sum(p.startswith("/meshcat/pmp/robot/") for p in shown) >= len(body.visual_model.geometryObjects)
     start = schema.forward(body.neutral())[e]
     r = schema.reach({e: start + np.array([0.05, 0.05, -0.05])}, mode="overt")
-    key = viewer.play(body, [r, r], ghost={0}, title="Panda reach")
+    key = viewer.play([r, r], ghost={0}, title="Panda reach")
     assert any("virtual action" in entry.label for entry in key.legend)
     html = viewer.page(tmp_path / "live.html")
     assert (tmp_path / "live.html").read_text(encoding="utf-8") == html
@@ -91,11 +91,12 @@ def test_viewer_shows_a_body_plays_rollouts_and_writes_the_page(viewer, tmp_path
         viewer.show_map(np.zeros((3, 2)), np.zeros(3))
 
 
-def test_viewer_page_needs_a_play_first():
-    v = pmp.viz.Viewer.__new__(pmp.viz.Viewer)
-    v._last = None
+def test_viewer_needs_a_body_to_play_and_a_play_to_write_a_page(viewer):
+    viewer._body = viewer._last = None
+    with pytest.raises(InvalidParameterError, match="play needs a body"):
+        viewer.play([])
     with pytest.raises(InvalidParameterError, match="play"):
-        v.page("nowhere.html")
+        viewer.page("nowhere.html")
 
 
 def test_a_browser_on_the_viewers_server_sees_the_robot(viewer, tmp_path):

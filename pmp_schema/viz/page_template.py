@@ -27,8 +27,8 @@ body {{ margin: 0; font-family: Helvetica, Arial, sans-serif; }}
 #pmp-title {{ left: 10px; top: 10px; max-width: 55vw; }}
 #pmp-title h1 {{ font-size: 17px; margin: 0 0 3px 0; }}
 #pmp-time {{ font-family: monospace; font-size: 13px; }}
-#pmp-legend {{ left: 10px; bottom: 10px; max-width: 45vw; }}
-#pmp-legend div {{ margin: 2px 0; white-space: nowrap; }}
+#pmp-legend {{ left: 10px; bottom: 10px; max-width: 45vw; font-size: 12px; }}
+#pmp-legend div {{ margin: 1px 0; white-space: nowrap; }}
 .pmp-swatch {{ display: inline-block; width: 18px; height: 11px; margin-right: 6px; vertical-align: middle;
   border: 1px solid #444; }}
 .pmp-swatch.line {{ height: 0; border-width: 2px 0 0 0; border-radius: 0; }}

@@ -2,7 +2,7 @@
 
     viewer = pmp.viz.Viewer()           # starts meshcat's server; open viewer.url() in a browser
     viewer.show(body)                   # the body at rest
-    viewer.play(body, [rollout])        # the page's animation, live
+    viewer.play(rollout)                # the page's animation, live, of the body shown
     viewer.page("reach.html")           # the same scene as a self-contained page
 
 In Jupyter, a ``Viewer`` as a cell's last expression shows the view inline (meshcat's iframe).
@@ -47,6 +47,7 @@ class Viewer:
             warnings.simplefilter("ignore", DeprecationWarning)
             self.visualizer = meshcat.Visualizer(zmq_url=zmq_url)
         self._last: dict[str, Any] | None = None
+        self._body: Body | None = None
 
     def url(self) -> str:
         """The address a browser opens to see the view."""
@@ -57,8 +58,12 @@ class Viewer:
         self.visualizer["pmp"].delete()
 
     def show(self, body: Body, q: Sequence[float] | None = None) -> None:
-        """Draw ``body`` alone at configuration ``q`` (rad or m; its default posture if ``None``)."""
+        """Draw ``body`` alone at configuration ``q`` (rad or m; its default posture if ``None``).
+
+        The body is the one :meth:`play` moves from then on.
+        """
         self.clear()
+        self._body = body
         vis = self.visualizer["pmp"]["robot"]
         parts = visual_parts(body)
         page_scene.draw_body(vis, parts, opacity=1.0)
@@ -66,19 +71,34 @@ class Viewer:
         for name, pose in poses.items():
             vis[page_scene.safe(name)].set_transform(pose)
 
-    def play(self, body: Body, rollouts: Rollout | Sequence[Rollout], *, world: Tabletop | None = None,
+    def play(self, rollouts: Rollout | Sequence[Rollout], *, body: Body | None = None, world: Tabletop | None = None,
              markers: Sequence[Marker] = (), ghost: Collection[int] | None = None,
              object_tracks: Mapping[str, tuple[Sequence[float], Sequence[Sequence[float]]]] | None = None,
              fps: float = 30.0, pause: float = 0.5, title: str | None = None) -> page_scene.SceneKey:
         """Draw and play rollouts one after the other, as :func:`~pmp_schema.viz.animate` writes them.
 
+        Args:
+            rollouts: one rollout or several, in playing order.
+            body: the body they moved; the one last shown if ``None`` (and it is shown from then on).
+            world: as :func:`~pmp_schema.viz.animate`; so are the other arguments.
+            markers: extra shapes.
+            ghost: indices of the virtual actions.
+            object_tracks: label -> (page times (s), positions (N x 3, m)).
+            fps: keyframes per second.
+            pause: still time between rollouts (s).
+            title: the title of the page :meth:`page` writes.
+
         Returns:
             What is shown: the legend's entries and the labelled objects.
 
         Raises:
-            InvalidParameterError: as :func:`~pmp_schema.viz.animate`.
+            InvalidParameterError: no body was given or shown, or as :func:`~pmp_schema.viz.animate`.
 
         """
+        body = body or self._body
+        if body is None:
+            raise InvalidParameterError("play needs a body: show(body) first or pass body=")
+        self._body = body
         rollouts = [rollouts] if isinstance(rollouts, Rollout) else list(rollouts)
         self.clear()
         vis = self.visualizer["pmp"]
