@@ -85,7 +85,7 @@ def plot_retroactivation(state: State, path: str | Path, *, title: str = "") -> 
         act = h.activity[m]
         shown = np.flatnonzero(act.max(axis=0) >= 0.1) if act.size else []
         for i in shown:
-            label = state.word_labels[i] if m == "word" and i < len(state.word_labels) else f"#{i}"
+            label = state.word_labels[i] if m == "word" and i < len(state.word_labels) else f"neuron {i}"
             ax.plot(h.t, act[:, i], label=label)
         if len(shown):
             # Below the panel, so that it hides no curve.
