@@ -52,12 +52,13 @@ def _check(fig: Figure) -> None:
             assert any(t.get_text() for t in ax.texts), f"map {ax.get_title()!r} has neither axis nor cell labels"
         elif not ax.images:
             assert xlabel and ylabel, f"{ax.get_title()!r} lacks axis labels"
-        legend = ax.get_legend()
-        if legend is not None:
-            box = legend.get_window_extent(renderer)
-            x, y = points[:, 0], points[:, 1]
-            inside = (x > box.x0) & (x < box.x1) & (y > box.y0) & (y < box.y1)
-            assert not inside.any(), f"the legend of {ax.get_title()!r} hides {int(inside.sum())} data points"
+    legends = [ax.get_legend() for ax in data_axes if ax.get_legend() is not None] + list(fig.legends)
+    for legend in legends:
+        box = legend.get_window_extent(renderer)
+        x, y = points[:, 0], points[:, 1]
+        inside = (x > box.x0) & (x < box.x1) & (y > box.y0) & (y < box.y1)
+        first = legend.get_texts()[0].get_text()
+        assert not inside.any(), f"a legend ({first!r}, ...) hides {int(inside.sum())} points"
 
 
 def test_rollout_and_path_figures(tmp_path, saved):
@@ -94,3 +95,33 @@ def test_concept_figures(tmp_path, saved):
         _check(fig)
     texts = [t.get_text() for ax in saved[0].axes for t in ax.texts]
     assert "0" in texts and any("red" in t for t in texts)
+
+
+def test_assembly_figure(tmp_path, saved):
+    from types import SimpleNamespace
+
+    from pmp_schema.viz.assembly_figures import plot_assembly
+
+    def line(a, b, n=10):
+        return np.linspace(a, b, n)
+
+    hole, face = np.array([-0.28, -0.14, -0.10]), np.array([-0.25, 0.15, -0.12])
+    virtual = [SimpleNamespace(effector="r_hand", feasible=True, path=line(face + [0, 0, 0.1], face),
+                               predicted_path=np.zeros((0, 3))),
+               SimpleNamespace(effector="r_hand", feasible=False, path=line(face, hole + [0, 0.13, 0]),
+                               predicted_path=np.zeros((0, 3))),
+               SimpleNamespace(effector="l_hand", feasible=True, path=line([-0.3, -0.35, -0.1], hole),
+                               predicted_path=line([-0.28, -0.28, -0.1], hole)),
+               SimpleNamespace(effector="r_hand", feasible=True, path=line(face, hole),
+                               predicted_path=np.zeros((0, 3)))]
+    real = [SimpleNamespace(commanded=va.path) for va in virtual if va.feasible]
+    outcome = SimpleNamespace(virtual_actions=virtual, real_actions=real)
+    plot_assembly(outcome, tmp_path / "a.png", start={"face": face, "body": hole + [0, -0.14, 0]},
+                  end={"face": hole, "body": hole}, title="assembly")
+    (fig,) = saved
+    _check(fig)
+    numbers = [t.get_text() for t in fig.axes[0].texts]
+    assert "2" in numbers and "1" in numbers
+    assert "4" in " ".join(numbers)  # actions 3 and 4 end at the hole: one label "3, 4"
+    keys = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert "object before acting" in keys and "predicted body path (pushing network)" in keys
