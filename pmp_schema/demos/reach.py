@@ -11,14 +11,7 @@ from pmp_schema.network.rollout import Rollout
 from pmp_schema.robots import example_robot, tool
 from pmp_schema.schema import BodySchema
 from pmp_schema.viz import animate, plot_rollout
-
-#: How the figures and pages name the robots (their descriptions' names are lower case).
-DISPLAY_NAMES = {"icub": "iCub", "panda": "Panda", "ur5": "UR5", "ur10": "UR10", "talos": "TALOS"}
-
-
-def display_name(robot: str) -> str:
-    """A robot's name as a figure's title writes it."""
-    return DISPLAY_NAMES.get(robot, robot)
+from pmp_schema.viz.page_scene import display_name
 
 
 def _write(schema: BodySchema, rollout: Rollout, out: Path, stem: str, title: str) -> list[Path]:

@@ -61,6 +61,15 @@ class SceneKey:
             self.legend.append(LegendEntry(label, tuple(float(c) for c in color[:3]), style))  # type: ignore[arg-type]
 
 
+#: How pages and figures name robots whose descriptions name them in lower case.
+DISPLAY_NAMES = {"icub": "iCub", "panda": "Panda", "ur5": "UR5", "ur10": "UR10", "talos": "TALOS"}
+
+
+def display_name(robot: str) -> str:
+    """A robot's name as a title writes it."""
+    return DISPLAY_NAMES.get(robot, robot)
+
+
 def safe(name: str) -> str:
     """A geometry or object name as one meshcat path element."""
     return name.replace("/", "_")

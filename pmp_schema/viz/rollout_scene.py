@@ -180,7 +180,7 @@ def draw(vis: meshcat.Visualizer, body: Body, rollouts: Sequence[Rollout], *, wo
     real = [s for s in segs if not s.ghost]
     rest = (real or segs)[0].q[0]
     ps.draw_body(vis["robot"], parts, opacity=1.0)
-    key.add(f"{body.name}: {ROBOT_LABEL}", parts[0].color if parts else (0.8, 0.8, 0.8), "solid")
+    key.add(f"{ps.display_name(body.name)}: {ROBOT_LABEL}", parts[0].color if parts else (0.8, 0.8, 0.8), "solid")
     keys = timeline.keyframes(segs, which="real", fps=fps, rest=rest)
     for name, pose in poser.poses(keys[0][1]).items():
         vis["robot"][ps.safe(name)].set_transform(pose)
@@ -193,7 +193,7 @@ def draw(vis: meshcat.Visualizer, body: Body, rollouts: Sequence[Rollout], *, wo
         ps.key_visible(anim, vis["ghost"], timeline.ghost_visibility(segs), fps)
     _draw_decorations(vis, anim, segs, rollouts, key, fps)
     shapes = world_markers(world) if world is not None else {}
-    shapes |= {m.label or f"marker {i}": m for i, m in enumerate(markers)}
+    shapes |= {m.label or f"marker {i + 1}": m for i, m in enumerate(markers)}
     ps.draw_shapes(vis["scene"], anim, ps.distinct_colors(shapes), object_tracks or {}, fps, key)
     points = [np.asarray(r.x[e]) for r in rollouts for e in r.x]
     points += [np.asarray(r.target[e])[-1:] for r in rollouts for e in r.target]
