@@ -3,9 +3,9 @@
     page = pmp.viz.animate(body, [rollout], path="reach.html", markers=[pmp.viz.Marker("sphere", c, radius=0.04)])
     pmp.viz.plot_rollout(rollout, "reach.png")
     pmp.viz.browser.screenshot("reach.html", "reach_shot.png", fragment="t=end")
-    viewer = pmp.viz.Viewer(); viewer.play(body, [rollout]); viewer.url()
+    viewer = pmp.viz.Viewer(); viewer.show(body); viewer.play(rollout); print(viewer.url())
 
-Imports network, robots and world only.
+Imports network, robots and world only (actions and concepts in the modules of their own figures).
 """
 
 import warnings
