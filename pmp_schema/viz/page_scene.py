@@ -125,7 +125,7 @@ def draw_rollout(vis: meshcat.Visualizer, rollout: Rollout, key: SceneKey, *, gh
         key.add(f"{e}: its path", path_color, "line")
         if np.max(np.linalg.norm(target - target[-1], axis=1)) > 1e-3:
             vis[f"{safe(e)}/virtual_trajectory"].set_object(polyline(target, _lighten(color, 0.7), width=3.0))
-            key.add("a hand's moving attractor (virtual trajectory; palest line)", _lighten(color, 0.7), "line")
+            key.add("an effector's moving attractor (virtual trajectory; palest line)", _lighten(color, 0.7), "line")
 
 
 def distinct_colors(shapes: Mapping[str, Marker]) -> dict[str, Marker]:
