@@ -122,16 +122,20 @@ def run(out_dir: Path, *, seed: int = 0, scenario: str = "fig10") -> list[str]:
                      f"robot's time")
     end = {n: world.object_position(n) for n in world.objects}
     stem = "assembly" if scenario == "fig10" else f"assembly_{scenario}"
-    fig = plot_assembly(outcome, out / (f"{stem}_paths.png" if scenario == "fig10" else f"{stem}.png"),
-                        start=start, end=end, title=f"{sc.title}: virtual actions and the real ones")
-    # The chosen plan's virtual actions, ghosted, then the real ones; without a plan, every virtual action.
     chosen = [va for s in outcome.steps for va in s.virtual] if outcome.steps else list(outcome.virtual_actions)
+    fig = plot_assembly(outcome, out / (f"{stem}_paths.png" if scenario == "fig10" else f"{stem}.png"),
+                        start=start, end=end,
+                        title=f"iCub: {sc.title}, {len(outcome.virtual_actions)} virtual actions and "
+                              f"{len(outcome.real_actions)} real ones")
+    # The chosen plan's virtual actions, ghosted, then the real ones; without a plan, every virtual action.
     virtual = [r for va in chosen for r in va.rollouts]
     real = [r for a in outcome.real_actions for r in a.rollouts]
     page = out / f"{stem}.html"
     animate(body, virtual + real, path=page, world=world, ghost=range(len(virtual)),
             object_tracks=_object_tracks(outcome, virtual, start),
-            title=f"{sc.title}: the chosen plan imagined (ghosted), then done")
+            title=f"iCub: {sc.title}, the chosen plan imagined (translucent), then done",
+            close_up=(world.site_position("body/hole"), 0.12),
+            close_up_caption="close-up of the insertion (bodies translucent)")
     d = np.linalg.norm(world.site_position("face/screw") - world.site_position("body/hole"))
     lines += [f"screw tip to hole in the world: {1000 * d:.1f} mm", f"figure: {fig}", f"page: {page}"]
     return lines
