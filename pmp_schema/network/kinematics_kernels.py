@@ -1,0 +1,169 @@
+"""Compiled forward kinematics and frame Jacobians over a kinematic program's arrays.
+
+Every function writes into arrays its caller allocated once, so that a compiled relaxation step can
+call them in its loop without returning to Python. The arrays are those of
+:class:`pmp_schema.network.kinematics.KinematicProgram` (``parents``, ``types``, ``axes``,
+``joint_rotation``, ``joint_translation``, ``idx_q``, ``idx_v``, ``frame_joint``, ``frame_rotation``,
+``frame_translation``); joint 0 is the root ("universe"), placed at the identity.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+#: Joint type codes of the program: the root, a revolute joint about ``axes[j]``, a prismatic one along it.
+FIXED, REVOLUTE, PRISMATIC = 0, 1, 2
+
+
+@njit(cache=True)
+def _mul33(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
+    # Explicit loops: for 3x3 blocks a BLAS call costs more than the product.
+    for i in range(3):
+        for k in range(3):
+            out[i, k] = a[i, 0] * b[0, k] + a[i, 1] * b[1, k] + a[i, 2] * b[2, k]
+
+
+@njit(cache=True)
+def _axis_rotation(axis: np.ndarray, angle: float, out: np.ndarray) -> None:
+    # Rodrigues' formula, as Pinocchio's revolute joints compute it: c I + s [a]x + (1 - c) a a^T.
+    c, s = np.cos(angle), np.sin(angle)
+    x, y, z = axis[0], axis[1], axis[2]
+    v = 1.0 - c
+    out[0, 0] = c + v * x * x
+    out[0, 1] = v * x * y - s * z
+    out[0, 2] = v * x * z + s * y
+    out[1, 0] = v * x * y + s * z
+    out[1, 1] = c + v * y * y
+    out[1, 2] = v * y * z - s * x
+    out[2, 0] = v * x * z - s * y
+    out[2, 1] = v * y * z + s * x
+    out[2, 2] = c + v * z * z
+
+
+@njit(cache=True)
+def joint_forward_kinematics(
+    parents: np.ndarray, types: np.ndarray, axes: np.ndarray, joint_rotation: np.ndarray,
+    joint_translation: np.ndarray, idx_q: np.ndarray, q: np.ndarray, rotation: np.ndarray, translation: np.ndarray,
+) -> None:
+    """Placements of every joint in the root frame at ``q``, as Pinocchio's ``forwardKinematics``.
+
+    Args:
+        parents: (njoints,) parent joint of each joint.
+        types: (njoints,) FIXED, REVOLUTE or PRISMATIC.
+        axes: (njoints, 3) unit joint axes in the joint frame.
+        joint_rotation: (njoints, 3, 3) joint placements' rotations in the parent joint.
+        joint_translation: (njoints, 3) joint placements' translations in the parent joint (m).
+        idx_q: (njoints,) index of each joint's coordinate in q.
+        q: configuration (rad or m per coordinate).
+        rotation: (njoints, 3, 3) output, the joints' orientations in the root frame.
+        translation: (njoints, 3) output, the joints' origins in the root frame (m).
+
+    """
+    n = parents.shape[0]
+    rel = np.empty((3, 3))
+    tmp = np.empty((3, 3))
+    rotation[0] = 0.0
+    for i in range(3):
+        rotation[0, i, i] = 1.0
+    translation[0] = 0.0
+    for j in range(1, n):
+        p = parents[j]
+        pr = rotation[p]
+        jt = joint_translation[j]
+        for i in range(3):
+            translation[j, i] = translation[p, i] + pr[i, 0] * jt[0] + pr[i, 1] * jt[1] + pr[i, 2] * jt[2]
+        t = types[j]
+        if t == REVOLUTE:
+            _mul33(pr, joint_rotation[j], tmp)
+            _axis_rotation(axes[j], q[idx_q[j]], rel)
+            _mul33(tmp, rel, rotation[j])
+        else:
+            _mul33(pr, joint_rotation[j], rotation[j])
+            if t == PRISMATIC:
+                d = q[idx_q[j]]
+                r = rotation[j]
+                a = axes[j]
+                for i in range(3):
+                    translation[j, i] += d * (r[i, 0] * a[0] + r[i, 1] * a[1] + r[i, 2] * a[2])
+
+
+@njit(cache=True)
+def frame_forward_kinematics(
+    frame_joint: np.ndarray, frame_rotation: np.ndarray, frame_translation: np.ndarray, frames: np.ndarray,
+    joint_rotation_world: np.ndarray, joint_translation_world: np.ndarray, rotation: np.ndarray,
+    translation: np.ndarray,
+) -> None:
+    """Placements of the given frames in the root frame, from the joints' placements.
+
+    Args:
+        frame_joint: (nframes,) the joint carrying each frame.
+        frame_rotation: (nframes, 3, 3) frame placements' rotations in their joint.
+        frame_translation: (nframes, 3) frame placements' translations in their joint (m).
+        frames: indices of the frames wanted (Pinocchio frame ids).
+        joint_rotation_world: output ``rotation`` of :func:`joint_forward_kinematics`.
+        joint_translation_world: output ``translation`` of :func:`joint_forward_kinematics` (m).
+        rotation: (len(frames), 3, 3) output.
+        translation: (len(frames), 3) output (m).
+
+    """
+    for k in range(frames.shape[0]):
+        f = frames[k]
+        j = frame_joint[f]
+        jr = joint_rotation_world[j]
+        ft = frame_translation[f]
+        _mul33(jr, frame_rotation[f], rotation[k])
+        for i in range(3):
+            translation[k, i] = joint_translation_world[j, i] + jr[i, 0] * ft[0] + jr[i, 1] * ft[1] + jr[i, 2] * ft[2]
+
+
+@njit(cache=True)
+def frame_jacobians(
+    parents: np.ndarray, types: np.ndarray, axes: np.ndarray, idx_v: np.ndarray, frame_joint: np.ndarray,
+    frames: np.ndarray, joint_rotation_world: np.ndarray, joint_translation_world: np.ndarray,
+    frame_translation_world: np.ndarray, jacobian: np.ndarray,
+) -> None:
+    """Frame Jacobians in LOCAL_WORLD_ALIGNED: rows 0-2 the frame origin's velocity, 3-5 the angular one.
+
+    Args:
+        parents: (njoints,) parent joint of each joint.
+        types: (njoints,) FIXED, REVOLUTE or PRISMATIC.
+        axes: (njoints, 3) unit joint axes in the joint frame.
+        idx_v: (njoints,) index of each joint's velocity coordinate (the Jacobian's column).
+        frame_joint: (nframes,) the joint carrying each frame.
+        frames: indices of the frames wanted (Pinocchio frame ids).
+        joint_rotation_world: output ``rotation`` of :func:`joint_forward_kinematics`.
+        joint_translation_world: output ``translation`` of :func:`joint_forward_kinematics` (m).
+        frame_translation_world: (len(frames), 3) frame origins, output of :func:`frame_forward_kinematics` (m).
+        jacobian: (len(frames), 6, nv) output, zero outside each frame's supporting joints (m/rad, 1).
+
+    """
+    for k in range(frames.shape[0]):
+        jac = jacobian[k]
+        jac[:] = 0.0
+        pf = frame_translation_world[k]
+        j = frame_joint[frames[k]]
+        while j > 0:
+            t = types[j]
+            if t != FIXED:
+                r = joint_rotation_world[j]
+                a = axes[j]
+                w0 = r[0, 0] * a[0] + r[0, 1] * a[1] + r[0, 2] * a[2]
+                w1 = r[1, 0] * a[0] + r[1, 1] * a[1] + r[1, 2] * a[2]
+                w2 = r[2, 0] * a[0] + r[2, 1] * a[1] + r[2, 2] * a[2]
+                c = idx_v[j]
+                if t == REVOLUTE:
+                    d0 = pf[0] - joint_translation_world[j, 0]
+                    d1 = pf[1] - joint_translation_world[j, 1]
+                    d2 = pf[2] - joint_translation_world[j, 2]
+                    jac[0, c] = w1 * d2 - w2 * d1
+                    jac[1, c] = w2 * d0 - w0 * d2
+                    jac[2, c] = w0 * d1 - w1 * d0
+                    jac[3, c] = w0
+                    jac[4, c] = w1
+                    jac[5, c] = w2
+                else:
+                    jac[0, c] = w0
+                    jac[1, c] = w1
+                    jac[2, c] = w2
+            j = parents[j]
