@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from pmp_schema.batch import Batch, reach_many
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError, UnknownFrameError
 from pmp_schema.network import Network, assemble
 from pmp_schema.network.fields import (
@@ -198,6 +199,11 @@ class BodySchema:
         if mode not in _MODES:
             raise InvalidParameterError(f"mode must be 'covert' or 'overt', got {mode!r}")
         return self._relax(goals, q0, duration, fields, settings or _MODES[mode], retries)
+
+    def reach_many(self, targets: object, q0: object | None = None, duration: float = 1.0,
+                   fields: Sequence[TorqueField] = (), *, mode: str = "covert", rollouts: bool = False) -> Batch:
+        """Reach N targets (an (N, 3) array, or effector -> (N, 3) arrays): see :func:`pmp_schema.batch.reach_many`."""
+        return reach_many(self, targets, q0, duration, fields, mode=mode, rollouts=rollouts)
 
     def follow(
         self,
