@@ -13,11 +13,11 @@ from pmp_schema import errors
 
 __version__ = "0.1.0"
 
-_LAZY_MODULES = ("robots", "network", "concepts", "actions", "world", "reasoning", "viz", "fields")
+_LAZY_MODULES = ("robots", "network", "concepts", "actions", "world", "reasoning", "viz", "fields", "maps")
 _LAZY_NAMES = {"BodySchema": "pmp_schema.schema", "Rollout": "pmp_schema.network.rollout"}
 
 if TYPE_CHECKING:
-    from pmp_schema import actions, concepts, fields, network, reasoning, robots, viz, world  # noqa: F401
+    from pmp_schema import actions, concepts, fields, maps, network, reasoning, robots, viz, world  # noqa: F401
     from pmp_schema.network.rollout import Rollout
     from pmp_schema.schema import BodySchema
 

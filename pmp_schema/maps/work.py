@@ -1,0 +1,100 @@
+"""One chunk of a map: covert reaches to grid points, and what each one says about the body there."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pmp_schema.batch import reach_many
+from pmp_schema.network.kinematics import compile_kinematics
+from pmp_schema.network.orientation import Orientation
+from pmp_schema.schema import BodySchema
+
+#: A movement counts as inside the limits down to this margin (fraction of a joint's range): rounding.
+MARGIN_TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True)
+class MapSpec:
+    """What every worker of one map does with a grid point p: effector e reaches p + offsets[e].
+
+    Attributes:
+        effectors: the effectors that reach together.
+        offsets: (E, 3) offset of each effector's target from the grid point (m).
+        rotations: (E, 3, 3) target orientations, or None for position only.
+        duration: movement time (s).
+        mode: "covert" or "overt".
+        q0: the start configuration of every reach (rad or m).
+
+    """
+
+    effectors: tuple[str, ...]
+    offsets: np.ndarray
+    rotations: np.ndarray | None
+    duration: float
+    mode: str
+    q0: np.ndarray
+
+
+@dataclass(frozen=True)
+class ChunkResult:
+    """Per grid point: reached, residual (m), manipulability (m^3) and joint-limit margin (fraction of range)."""
+
+    reached: np.ndarray
+    residual: np.ndarray
+    manipulability: np.ndarray
+    limit_margin: np.ndarray
+
+
+def manipulability(schema: BodySchema, effectors: tuple[str, ...], qs: np.ndarray) -> np.ndarray:
+    """Yoshikawa's index sqrt(det(J J^T)) of each effector's position Jacobian, the smallest over effectors.
+
+    Args:
+        schema: the body schema.
+        effectors: the effectors.
+        qs: (N, nq) configurations.
+
+    Returns:
+        (N,) manipulability (m^3 per rad^3 for revolute chains): 0 at a singular configuration.
+
+    """
+    prog = compile_kinematics(schema.body.model)
+    ws = prog.workspace(list(effectors))
+    out = np.empty(qs.shape[0])
+    for i, q in enumerate(qs):
+        prog.evaluate(q, ws)
+        jp = ws.jacobian[:, :3, :]
+        dets = np.linalg.det(jp @ jp.transpose(0, 2, 1))
+        out[i] = float(np.sqrt(max(0.0, float(dets.min()))))
+    return out
+
+
+def evaluate_chunk(schema: BodySchema, spec: MapSpec, points: np.ndarray) -> ChunkResult:
+    """Reach every point of a chunk from ``spec.q0``; joint limits must hold at every sample."""
+    targets = {e: points + spec.offsets[i] for i, e in enumerate(spec.effectors)}
+    fields = [] if spec.rotations is None else [
+        Orientation(e, rotation=spec.rotations[i]) for i, e in enumerate(spec.effectors)]
+    batch = reach_many(schema, targets, q0=spec.q0, duration=spec.duration, fields=fields, mode=spec.mode)
+    margin = batch.limit_margin
+    inside = np.isnan(margin) | (margin >= -MARGIN_TOLERANCE)
+    return ChunkResult(batch.reached & inside, batch.residual, manipulability(schema, spec.effectors, batch.q_final),
+                       margin)
+
+
+class MapWorker:
+    """A worker of a map in another process: builds its schema from the recipe once, then evaluates chunks.
+
+    Args:
+        recipe: how to build the schema (a :class:`~pmp_schema.maps.recipe.SchemaRecipe`).
+        spec: the map's spec.
+
+    """
+
+    def __init__(self, recipe: object, spec: MapSpec) -> None:
+        self.schema = recipe.build()  # type: ignore[attr-defined]
+        self.spec = spec
+
+    def evaluate(self, index: int, points: np.ndarray) -> tuple[int, ChunkResult]:
+        """The chunk's index and its result."""
+        return index, evaluate_chunk(self.schema, self.spec, points)

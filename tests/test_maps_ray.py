@@ -1,0 +1,40 @@
+"""The Ray backend gives the map of the local backend; without Ray the error names the install command."""
+
+import sys
+
+import numpy as np
+import pytest
+
+import pmp_schema as pmp
+from pmp_schema import maps
+
+
+@pytest.fixture(scope="module")
+def arm(icub) -> pmp.BodySchema:
+    return pmp.BodySchema(icub, effectors=["r_hand"])
+
+
+def test_missing_ray_names_the_install_command(arm, monkeypatch) -> None:
+    monkeypatch.setitem(sys.modules, "ray", None)  # import ray now raises ImportError
+    with pytest.raises(maps.MissingExtraError, match=r"pip install 'pmp_schema\[cluster\]'"):
+        maps.reachability(arm, "r_hand", bounds=[(0, 0), (0, 0), (0, 0)], backend="ray")
+
+
+def test_ray_with_two_workers_gives_the_local_map(icub) -> None:
+    ray = pytest.importorskip("ray", reason="Ray is not installed: pip install 'pmp_schema[cluster]'")
+    schema = pmp.BodySchema(icub, effectors=["r_hand"])
+    tip = schema.attach_tool("r_hand", pmp.robots.tool("stick"))  # the recipe carries the tool too
+    c = schema.forward(icub.neutral())[tip]
+    bounds = np.stack([c - 0.15, c + 0.15], axis=1)
+    local = maps.reachability(schema, tip, bounds=bounds, resolution=0.15)
+    assert not ray.is_initialized()
+    try:  # starts a local instance of 2 CPUs
+        remote = maps.reachability(schema, tip, bounds=bounds, resolution=0.15, backend="ray", workers=2,
+                                   chunk_size=4)
+    finally:
+        assert ray.cluster_resources()["CPU"] == 2
+        ray.shutdown()
+    assert local.reached.any()
+    for a in ("reached", "residual", "manipulability", "limit_margin"):
+        np.testing.assert_array_equal(getattr(remote, a), getattr(local, a))
+    assert "stick" in remote.meta["body"]
