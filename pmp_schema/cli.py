@@ -9,6 +9,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from pmp_schema.errors import PmpError
+from pmp_schema.maps import cli as map_cli
 
 DEMOS = ("reach", "bimanual", "naming", "push", "assembly")
 
@@ -34,6 +35,7 @@ def _parser() -> argparse.ArgumentParser:
     d.add_argument("which", nargs="?", default="all", choices=[*DEMOS, "all"])
     d.add_argument("--out", type=Path, default=Path("out"), help="output directory")
     d.add_argument("--seed", type=int, default=0)
+    map_cli.add_parser(sub)
     return p
 
 
@@ -84,6 +86,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``pmp-schema``; returns the exit code (2 for bad arguments or input)."""
     args = _parser().parse_args(argv)
     try:
+        if args.command == "map":
+            return map_cli.run(args)
         return _reach(args) if args.command == "reach" else _demo(args)
     except PmpError as exc:
         print(f"pmp-schema: error: {exc}", file=sys.stderr)
