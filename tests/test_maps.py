@@ -181,3 +181,9 @@ def test_bad_arguments_are_named(arm) -> None:
         maps.reachability(arm, "r_hand", workers=0)
     with pytest.raises(InvalidParameterError, match="pair"):
         maps.reachability(arm, "r_hand", separation=(0, 0.1, 0))
+
+
+def test_public_names_stay_functions_once_their_modules_load(small_map) -> None:
+    import pmp_schema.maps.mapping  # noqa: F401
+
+    assert callable(pmp.maps.reachability) and callable(maps.grid) and isinstance(maps.ReachabilityMap, type)

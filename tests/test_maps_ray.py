@@ -31,6 +31,9 @@ def test_ray_with_two_workers_gives_the_local_map(icub) -> None:
     try:  # starts a local instance of 2 CPUs
         remote = maps.reachability(schema, tip, bounds=bounds, resolution=0.15, backend="ray", workers=2,
                                    chunk_size=4)
+        # the actors are kept: the next map, of other settings, reuses them and must still agree
+        again = maps.reachability(schema, tip, bounds=bounds, resolution=0.3, duration=2.0, backend="ray",
+                                  workers=2, chunk_size=3)
     finally:
         assert ray.cluster_resources()["CPU"] == 2
         ray.shutdown()
@@ -38,3 +41,5 @@ def test_ray_with_two_workers_gives_the_local_map(icub) -> None:
     for a in ("reached", "residual", "manipulability", "limit_margin"):
         np.testing.assert_array_equal(getattr(remote, a), getattr(local, a))
     assert "stick" in remote.meta["body"]
+    local_again = maps.reachability(schema, tip, bounds=bounds, resolution=0.3, duration=2.0)
+    np.testing.assert_array_equal(again.residual, local_again.residual)

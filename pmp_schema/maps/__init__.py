@@ -14,15 +14,15 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 _NAMES = {
-    "MissingExtraError": "backends", "Grid": "grid", "grid": "grid", "reachability": "reachability",
+    "MissingExtraError": "backends", "Grid": "grids", "grid": "grids", "reachability": "mapping",
     "MapSlice": "reachability_map", "ReachabilityMap": "reachability_map", "SchemaRecipe": "recipe",
     "recipe_of": "recipe",
 }
 
 if TYPE_CHECKING:
     from pmp_schema.maps.backends import MissingExtraError
-    from pmp_schema.maps.grid import Grid, grid
-    from pmp_schema.maps.reachability import reachability
+    from pmp_schema.maps.grids import Grid, grid
+    from pmp_schema.maps.mapping import reachability
     from pmp_schema.maps.reachability_map import MapSlice, ReachabilityMap
     from pmp_schema.maps.recipe import SchemaRecipe, recipe_of
 

@@ -7,7 +7,9 @@ from the map's recipe once and keeps it (and its compiled kernels) for every chu
 
 from __future__ import annotations
 
+import atexit
 import multiprocessing
+import multiprocessing.pool
 import os
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -46,25 +48,48 @@ def run_serial(schema: BodySchema, spec: MapSpec, parts: Sequence[np.ndarray], p
 _worker: MapWorker | None = None
 
 
-def _init_process(recipe: SchemaRecipe, spec: MapSpec) -> None:
+def _init_process(recipe: SchemaRecipe) -> None:
     global _worker  # noqa: PLW0603 - one worker per process, built once by the pool's initializer
-    _worker = MapWorker(recipe, spec)
+    _worker = MapWorker(recipe)
 
 
-def _evaluate_in_process(job: tuple[int, np.ndarray]) -> tuple[int, ChunkResult]:
+def _evaluate_in_process(job: tuple[int, MapSpec, np.ndarray]) -> tuple[int, ChunkResult]:
     assert _worker is not None
     return _worker.evaluate(*job)
 
 
+#: Local process pools kept between maps, by recipe and size: each process built its schema once.
+_process_pools: dict[tuple[str, int], multiprocessing.pool.Pool] = {}
+
+
+def _process_pool(recipe: SchemaRecipe, workers: int) -> multiprocessing.pool.Pool:
+    key = (repr(recipe), workers)
+    if key not in _process_pools:
+        # spawned, so that nothing of this process (threads, Pinocchio objects) is shared
+        ctx = multiprocessing.get_context("spawn")
+        _process_pools[key] = ctx.Pool(workers, initializer=_init_process, initargs=(recipe,))
+    return _process_pools[key]
+
+
+def close_process_pools() -> None:
+    """Stop the worker processes kept for later maps (also done at exit)."""
+    while _process_pools:
+        _, pool = _process_pools.popitem()
+        pool.terminate()
+        pool.join()
+
+
+atexit.register(close_process_pools)
+
+
 def run_processes(recipe: SchemaRecipe, spec: MapSpec, parts: Sequence[np.ndarray], workers: int,
                   progress: Progress) -> list[ChunkResult]:
-    """Chunks spread over ``workers`` local processes (spawned, so nothing of this process is shared)."""
-    ctx = multiprocessing.get_context("spawn")
+    """Chunks spread over ``workers`` local processes, kept for the next map of the same recipe."""
     out: list[ChunkResult | None] = [None] * len(parts)
-    with ctx.Pool(workers, initializer=_init_process, initargs=(recipe, spec)) as pool:
-        for i, res in pool.imap_unordered(_evaluate_in_process, list(enumerate(parts))):
-            out[i] = res
-            progress(len(parts[i]))
+    pool = _process_pool(recipe, workers)
+    for i, res in pool.imap_unordered(_evaluate_in_process, [(i, spec, p) for i, p in enumerate(parts)]):
+        out[i] = res
+        progress(len(parts[i]))
     return out  # type: ignore[return-value]
 
 
@@ -89,34 +114,49 @@ def _start_ray(ray, address: str | None, workers: int | None) -> None:  # noqa: 
              runtime_env={"env_vars": {"PYTHONPATH": path}})
 
 
+#: Ray actors kept between maps, by recipe: each built its schema once.
+_actors: dict[str, list[object]] = {}
+
+
+def _pool(ray, recipe: SchemaRecipe, n: int) -> list[object]:  # noqa: ANN001
+    key = repr(recipe)
+    kept = _actors.get(key, [])
+    try:
+        ray.get([a.ready.remote() for a in kept])
+    except Exception:  # noqa: BLE001 - any failure of a probe means the actors are gone (e.g. ray.shutdown)
+        kept = []
+    if len(kept) < n:
+        actor = ray.remote(num_cpus=1)(MapWorker)
+        kept = kept + [actor.remote(recipe) for _ in range(n - len(kept))]
+    _actors[key] = kept
+    return kept[:n]
+
+
 def run_ray(recipe: SchemaRecipe, spec: MapSpec, parts: Sequence[np.ndarray], workers: int | None,
             address: str | None, progress: Progress) -> list[ChunkResult]:
     """Chunks spread over Ray actors, one per worker; ``address`` joins a cluster, else a local instance starts.
 
-    A Ray instance this starts keeps running for later maps; ``ray.shutdown()`` stops it.
+    A Ray instance this starts keeps running for later maps, and so do the actors (one schema
+    build per actor, not per map); ``ray.shutdown()`` stops both.
     """
     ray = _ray()
     _start_ray(ray, address, workers)
     n = workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
-    actor = ray.remote(num_cpus=1)(MapWorker)
-    actors = [actor.remote(recipe, spec) for _ in range(n)]
+    idle = list(_pool(ray, recipe, n))
     out: list[ChunkResult | None] = [None] * len(parts)
     pending: dict[object, object] = {}
     queue = list(enumerate(parts))
-    idle = list(actors)
     while queue or pending:
         while idle and queue:
-            a = idle.pop()
             i, p = queue.pop(0)
-            pending[a.evaluate.remote(i, p)] = a
+            a = idle.pop()
+            pending[a.evaluate.remote(i, spec, p)] = a
         done, _ = ray.wait(list(pending), num_returns=1)
         for ref in done:
             idle.append(pending.pop(ref))
             i, res = ray.get(ref)
             out[i] = res
             progress(len(parts[i]))
-    for a in actors:
-        ray.kill(a)
     return out  # type: ignore[return-value]
 
 

@@ -30,7 +30,7 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from pmp_schema import robots
-    from pmp_schema.maps.reachability import reachability
+    from pmp_schema.maps.mapping import reachability
     from pmp_schema.maps.recipe import SchemaRecipe
 
     bare = robots.icub() if args.robot == "icub" else robots.example_robot(args.robot)

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from pmp_schema.errors import CorruptStateError, InvalidParameterError
-from pmp_schema.maps.grid import Grid
+from pmp_schema.maps.grids import Grid
 
 if TYPE_CHECKING:
     from pmp_schema.robots.body import Body

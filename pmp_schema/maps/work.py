@@ -83,18 +83,22 @@ def evaluate_chunk(schema: BodySchema, spec: MapSpec, points: np.ndarray) -> Chu
 
 
 class MapWorker:
-    """A worker of a map in another process: builds its schema from the recipe once, then evaluates chunks.
+    """A worker of maps in another process: builds its schema from the recipe once, then evaluates chunks.
+
+    The schema (and its compiled kernels) is kept for every later chunk, of this map or the next.
 
     Args:
         recipe: how to build the schema (a :class:`~pmp_schema.maps.recipe.SchemaRecipe`).
-        spec: the map's spec.
 
     """
 
-    def __init__(self, recipe: object, spec: MapSpec) -> None:
+    def __init__(self, recipe: object) -> None:
         self.schema = recipe.build()  # type: ignore[attr-defined]
-        self.spec = spec
 
-    def evaluate(self, index: int, points: np.ndarray) -> tuple[int, ChunkResult]:
+    def ready(self) -> bool:
+        """True: the worker answers (a liveness probe for a pool of remote workers)."""
+        return True
+
+    def evaluate(self, index: int, spec: MapSpec, points: np.ndarray) -> tuple[int, ChunkResult]:
         """The chunk's index and its result."""
-        return index, evaluate_chunk(self.schema, self.spec, points)
+        return index, evaluate_chunk(self.schema, spec, points)

@@ -10,7 +10,7 @@ import numpy as np
 
 from pmp_schema.errors import InvalidParameterError, UnknownFrameError
 from pmp_schema.maps.backends import chunks, run_processes, run_ray, run_serial
-from pmp_schema.maps.grid import checked_resolution, grid, workspace_bounds
+from pmp_schema.maps.grids import checked_resolution, grid, workspace_bounds
 from pmp_schema.maps.reachability_map import ReachabilityMap
 from pmp_schema.maps.recipe import SchemaRecipe, recipe_of
 from pmp_schema.maps.work import MapSpec
