@@ -1,8 +1,11 @@
 """Reachability maps: every point agrees with an independent reach; files, slices, figures and pages."""
 
+import base64
+
 import numpy as np
 import pinocchio as pin
 import pytest
+import umsgpack
 
 import pmp_schema as pmp
 from pmp_schema import maps
@@ -143,6 +146,12 @@ def test_plot_and_page_are_written(arm, small_map, tmp_path) -> None:
     page = small_map.page(arm.body, tmp_path / "arm.html")
     html = page.read_text()
     assert "MeshCat" in html and f"{100 * small_map.reachable_fraction:.1f} %" in html
+    first = html.split("var pmpCommands = [", 1)[1].split(",", 1)[0].strip('"')
+    command = umsgpack.unpackb(base64.b64decode(first))
+    assert command["type"] == "set_object" and command["path"].endswith("reachability_map")
+    cloud = command["object"]["geometries"][0]["data"]["attributes"]["position"]
+    positions = np.frombuffer(cloud["array"].data, dtype=np.float32).reshape(-1, 3)
+    np.testing.assert_allclose(positions, small_map.points[small_map.reached], atol=1e-6)
     with pytest.raises(InvalidParameterError, match="effector"):
         small_map.page(pmp.robots.example_robot("ur5"), tmp_path / "ur5.html")
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import base64
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -14,6 +15,9 @@ from pmp_schema.robots.body import Body
 if TYPE_CHECKING:
     from pmp_schema.maps.reachability_map import ReachabilityMap
 
+#: Where the pages of :func:`pmp_schema.viz.animate` list their meshcat commands.
+_HOOK = "var pmpCommands = ["
+
 
 def _still(body: Body, q: np.ndarray, effectors: tuple[str, ...]) -> Rollout:
     """A rollout that holds the body at q: the page shows the body where every reach of the map starts."""
@@ -24,15 +28,29 @@ def _still(body: Body, q: np.ndarray, effectors: tuple[str, ...]) -> Rollout:
                    reached=True, q_final=q.copy(), joint_names=body.joint_names)
 
 
-def map_page(m: ReachabilityMap, body: Body, path: str | Path, *, max_points: int = 6000) -> Path:
+def _cloud_command(points: np.ndarray, colors: np.ndarray, size: float) -> str:
+    """A meshcat set_object command of one point cloud, packed as the page's command list holds them."""
+    import meshcat.commands as mc
+    import meshcat.geometry as mg
+    import umsgpack
+
+    cloud = mg.PointCloud(position=points.T.astype(np.float32), color=colors.T.astype(np.float32), size=size)
+    command = mc.SetObject(cloud, path="/meshcat/reachability_map").lower()
+    return base64.b64encode(umsgpack.packb(command)).decode("ascii")
+
+
+def map_page(m: ReachabilityMap, body: Body, path: str | Path, *, max_points: int = 200_000) -> Path:
     """Write a self-contained meshcat page: the body at the maps' start posture and the reached points.
 
-    Each reached grid point is a small cube coloured by manipulability (viridis: dark low, yellow
-    high); unreached points are not drawn. Beyond ``max_points`` reached points an evenly strided
-    subset is drawn, so that the page stays light.
+    The reached grid points are one point cloud coloured by manipulability (viridis: dark low,
+    yellow high); unreached points are not drawn. Beyond ``max_points`` reached points an evenly
+    strided subset is drawn, so that the page stays light.
 
     Returns:
         The path written.
+
+    Raises:
+        InvalidParameterError: the body lacks an effector of the map, or ``max_points`` < 1.
 
     """
     from matplotlib import colormaps
@@ -50,12 +68,17 @@ def map_page(m: ReachabilityMap, body: Body, path: str | Path, *, max_points: in
     value = m.manipulability[idx]
     span = float(value.max() - value.min()) if len(idx) else 0.0
     level = (value - value.min()) / span if span > 0 else np.full(len(idx), 0.5)
-    cmap = colormaps["viridis"]
-    side = 0.6 * m.grid.resolution
-    markers = [Marker("box", p, extents=(side, side, side), color=tuple(cmap(float(c))[:3]), opacity=1.0,
-                      label=f"map_{i}") for i, p, c in zip(idx, m.points[idx], level, strict=True)]
-    q = np.asarray(m.meta.get("q0", body.neutral()), dtype=float)
+    colors = colormaps["viridis"](level)[:, :3] if len(idx) else np.zeros((0, 3))
+    points = m.points
+    # two tiny corner markers make the page frame the whole grid, not only the body
+    corners = [Marker("sphere", c, radius=0.2 * m.grid.resolution, color=(0.5, 0.5, 0.5), label=f"map_corner_{i}")
+               for i, c in enumerate((points.min(axis=0), points.max(axis=0)))]
+    q = body.check_configuration(np.asarray(m.meta.get("q0", body.neutral()), dtype=float))
+    html = animate(body, [_still(body, q, m.effectors)], markers=corners,
+                   title=f"{m.summary()} (colour: manipulability)")
+    if _HOOK not in html:
+        raise InvalidParameterError("the meshcat page has no command list to add the map's point cloud to")
+    cloud = _cloud_command(points[idx], colors, 0.4 * m.grid.resolution)
     out = Path(path)
-    animate(body, [_still(body, body.check_configuration(q), m.effectors)], path=out, markers=markers,
-            title=f"{m.summary()} (colour: manipulability)")
+    out.write_text(html.replace(_HOOK, f'{_HOOK}"{cloud}",', 1), encoding="utf-8")
     return out

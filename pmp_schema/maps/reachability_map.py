@@ -112,7 +112,7 @@ class ReachabilityMap:
 
         return plot_map(self, path, heights=heights, quantity=quantity)
 
-    def page(self, body: Body, path: str | Path, *, max_points: int = 6000) -> Path:
+    def page(self, body: Body, path: str | Path, *, max_points: int = 200_000) -> Path:
         """Write a meshcat page of the reached points around ``body`` (see maps.page)."""
         from pmp_schema.maps.page import map_page
 
