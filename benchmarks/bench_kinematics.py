@@ -4,7 +4,7 @@ What one relaxation step needs: the effectors' positions and their LOCAL_WORLD_A
 Three ways, timed per configuration:
   - Pinocchio from Python: computeJointJacobians, updateFramePlacement, getFrameJacobian per effector
     (the call sequence of the relaxation and of the DLS baseline);
-  - the compiled program through its Python method (one Python call, three compiled kernels);
+  - the compiled program through its Python method (one Python call into the compiled kernels);
   - the compiled kernels called from a compiled loop (what a compiled relaxation step does).
 Run:
     python benchmarks/bench_kinematics.py [--n 20000] [--robots icub,panda,talos]
@@ -48,8 +48,7 @@ def run(robot: str, n: int, seed: int = 0) -> dict[str, float]:
     qs = np.array([body.random_configuration(rng) for _ in range(n)])
     prog = compile_kinematics(model)
     ws = prog.workspace(effectors)
-    arrays = (prog.parents, prog.types, prog.axes, prog.joint_rotation, prog.joint_translation, prog.idx_q,
-              prog.idx_v, prog.frame_joint, prog.frame_rotation, prog.frame_translation)
+    arrays = prog.arrays
     _compiled_loop(arrays, ws.frames, qs[:2], ws.joint_rotation, ws.joint_translation, ws.frame_rotation,
                    ws.frame_translation, ws.jacobian)
     prog.evaluate(qs[0], ws)

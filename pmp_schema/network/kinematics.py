@@ -22,9 +22,7 @@ from pmp_schema.network.kinematics_kernels import (
     FIXED,
     PRISMATIC,
     REVOLUTE,
-    frame_forward_kinematics,
-    frame_jacobians,
-    joint_forward_kinematics,
+    kinematics,
 )
 
 _AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
@@ -101,6 +99,16 @@ class KinematicProgram:
     frame_translation: np.ndarray
 
     @property
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        """The arrays the kernels take first, in the order of :func:`kinematics_kernels.kinematics`.
+
+        parents, types, axes, joint_rotation, joint_translation, idx_q, idx_v, frame_joint,
+        frame_rotation, frame_translation.
+        """
+        return (self.parents, self.types, self.axes, self.joint_rotation, self.joint_translation, self.idx_q,
+                self.idx_v, self.frame_joint, self.frame_rotation, self.frame_translation)
+
+    @property
     def njoints(self) -> int:
         """Number of joints, the root included."""
         return int(self.parents.shape[0])
@@ -143,13 +151,8 @@ class KinematicProgram:
             raise InvalidConfigurationError(f"q must have shape ({self.model.nq},), got {q.shape}")
         if not self.supported:
             return self._evaluate_pinocchio(q, ws, jacobians)
-        joint_forward_kinematics(self.parents, self.types, self.axes, self.joint_rotation, self.joint_translation,
-                                 self.idx_q, q, ws.joint_rotation, ws.joint_translation)
-        frame_forward_kinematics(self.frame_joint, self.frame_rotation, self.frame_translation, ws.frames,
-                                 ws.joint_rotation, ws.joint_translation, ws.frame_rotation, ws.frame_translation)
-        if jacobians:
-            frame_jacobians(self.parents, self.types, self.axes, self.idx_v, self.frame_joint, ws.frames,
-                            ws.joint_rotation, ws.joint_translation, ws.frame_translation, ws.jacobian)
+        kinematics(*self.arrays, ws.frames, q, ws.joint_rotation, ws.joint_translation, ws.frame_rotation,
+                   ws.frame_translation, ws.jacobian, jacobians)
         return ws
 
     def _evaluate_pinocchio(self, q: np.ndarray, ws: KinematicWorkspace, jacobians: bool) -> KinematicWorkspace:

@@ -167,3 +167,26 @@ def frame_jacobians(
                     jac[1, c] = w1
                     jac[2, c] = w2
             j = parents[j]
+
+
+@njit(cache=True)
+def kinematics(
+    parents: np.ndarray, types: np.ndarray, axes: np.ndarray, joint_rotation: np.ndarray,
+    joint_translation: np.ndarray, idx_q: np.ndarray, idx_v: np.ndarray, frame_joint: np.ndarray,
+    frame_rotation: np.ndarray, frame_translation: np.ndarray, frames: np.ndarray, q: np.ndarray,
+    out_joint_rotation: np.ndarray, out_joint_translation: np.ndarray, out_frame_rotation: np.ndarray,
+    out_frame_translation: np.ndarray, out_jacobian: np.ndarray, with_jacobians: bool,
+) -> None:
+    """The three kernels above in one call: joints, then the frames, then (optionally) their Jacobians.
+
+    The arguments are the program's arrays in the order of
+    :attr:`pmp_schema.network.kinematics.KinematicProgram.arrays`, the frames, q, then the outputs
+    of the three kernels (shapes as there) and whether to compute the Jacobians.
+    """
+    joint_forward_kinematics(parents, types, axes, joint_rotation, joint_translation, idx_q, q, out_joint_rotation,
+                             out_joint_translation)
+    frame_forward_kinematics(frame_joint, frame_rotation, frame_translation, frames, out_joint_rotation,
+                             out_joint_translation, out_frame_rotation, out_frame_translation)
+    if with_jacobians:
+        frame_jacobians(parents, types, axes, idx_v, frame_joint, frames, out_joint_rotation, out_joint_translation,
+                        out_frame_translation, out_jacobian)
