@@ -6,6 +6,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import umsgpack
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import pmp_schema as pmp
 from pmp_schema import maps
@@ -196,3 +198,17 @@ def test_public_names_stay_functions_once_their_modules_load(small_map) -> None:
     import pmp_schema.maps.mapping  # noqa: F401
 
     assert callable(pmp.maps.reachability) and callable(maps.grid) and isinstance(maps.ReachabilityMap, type)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(st.floats(-1, 1), st.floats(0, 0.5)), min_size=3, max_size=3), st.floats(0.05, 0.3))
+def test_grid_covers_its_box_at_its_resolution(box, resolution) -> None:
+    bounds = [(lo, lo + width) for lo, width in box]
+    g = maps.grid(bounds, resolution)
+    pts = g.points()
+    assert len(pts) == np.prod(g.shape)
+    lo, hi = np.array(bounds).T
+    assert np.all(pts >= lo - 1e-12) and np.all(pts <= hi + 1e-9)
+    assert np.all(hi - pts.max(axis=0) < resolution)  # the far side is covered to within one step
+    for axis in g.axes:
+        assert np.allclose(np.diff(axis), resolution)
