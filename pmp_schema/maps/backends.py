@@ -115,11 +115,12 @@ def _start_ray(ray, address: str | None, workers: int | None) -> None:  # noqa: 
 
 
 #: Ray actors kept between maps, by recipe: each built its schema once.
-_actors: dict[str, list[object]] = {}
+_actors: dict[tuple[str, str], list[object]] = {}
 
 
 def _pool(ray, recipe: SchemaRecipe, n: int) -> list[object]:  # noqa: ANN001
-    key = repr(recipe)
+    # the driver's node changes with every ray.init, so actors of a stopped instance are never probed
+    key = (ray.get_runtime_context().get_node_id(), repr(recipe))
     kept = _actors.get(key, [])
     try:
         ray.get([a.ready.remote() for a in kept])
