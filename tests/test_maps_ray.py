@@ -43,3 +43,16 @@ def test_ray_with_two_workers_gives_the_local_map(icub) -> None:
     assert "stick" in remote.meta["body"]
     local_again = maps.reachability(schema, tip, bounds=bounds, resolution=0.3, duration=2.0)
     np.testing.assert_array_equal(again.residual, local_again.residual)
+
+
+def test_a_new_ray_instance_gets_new_actors(arm) -> None:
+    ray = pytest.importorskip("ray", reason="Ray is not installed: pip install 'pmp_schema[cluster]'")
+    c = arm.forward(arm.body.neutral())["r_hand"]
+    bounds = np.stack([c - 0.1, c + 0.1], axis=1)
+    local = maps.reachability(arm, "r_hand", bounds=bounds, resolution=0.2)
+    for _ in range(2):  # the second instance must not wait on the first one's actors
+        try:
+            remote = maps.reachability(arm, "r_hand", bounds=bounds, resolution=0.2, backend="ray", workers=1)
+        finally:
+            ray.shutdown()
+        np.testing.assert_array_equal(remote.residual, local.residual)
