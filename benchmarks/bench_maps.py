@@ -50,7 +50,8 @@ def main() -> None:
     body = pmp.robots.icub()
     schema = pmp.BodySchema(body, effectors=["r_hand"])
     bounds, res = _grid_for(schema, args.points)
-    schema.reach({"r_hand": schema.forward(body.neutral())["r_hand"] + 0.01})  # compile once, outside the timing
+    # load every compiled kernel (retries of unreachable points included) outside the timing
+    pmp.maps.reachability(schema, "r_hand", bounds=bounds, resolution=0.3)
 
     serial, t_pmp = _timed_map(schema, bounds, res)
     points = serial.points
@@ -90,11 +91,15 @@ def main() -> None:
                 twice("ray, 2 actors", backend="ray", workers=2)
             finally:
                 ray.shutdown()
-    print(f"  {'backend':<20} {'first map s':>11} {'next map s':>10} {'points/s':>9} {'identical':>10}")
+    # the same serial map again: how much the machine's load drifted during the run
+    _, t_again = _timed_map(schema, bounds, res)
+    rows.append(("local, 1 process again", t_again, t_again, True))
+    print(f"  {'backend':<24} {'first map s':>11} {'next map s':>10} {'points/s':>9} {'identical':>10}")
     for name, t_first, t_next, same in rows:
-        print(f"  {name:<20} {t_first:>11.2f} {t_next:>10.2f} {n / t_next:>9.0f} {str(same):>10}")
-    print(f"  next map, 2 processes / 1 process: {t_pmp / rows[1][2]:.2f}x")
-    if len(rows) == 4:
+        print(f"  {name:<24} {t_first:>11.2f} {t_next:>10.2f} {n / t_next:>9.0f} {str(same):>10}")
+    print(f"  next map, 2 processes / 1 process: {t_pmp / rows[1][2]:.2f}x "
+          f"({t_again / rows[1][2]:.2f}x against the last serial map)")
+    if len(rows) == 5:
         print(f"  next map, 2 Ray actors / 1 Ray actor: {rows[2][2] / rows[3][2]:.2f}x")
 
 if __name__ == "__main__":
