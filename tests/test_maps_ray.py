@@ -45,6 +45,7 @@ def test_ray_with_two_workers_gives_the_local_map(icub) -> None:
     np.testing.assert_array_equal(again.residual, local_again.residual)
 
 
+@pytest.mark.slow
 def test_a_new_ray_instance_gets_new_actors(arm) -> None:
     ray = pytest.importorskip("ray", reason="Ray is not installed: pip install 'pmp_schema[cluster]'")
     c = arm.forward(arm.body.neutral())["r_hand"]
