@@ -5,7 +5,8 @@ Three ways, timed per configuration:
   - Pinocchio from Python: computeJointJacobians, updateFramePlacement, getFrameJacobian per effector
     (the call sequence of the relaxation and of the DLS baseline);
   - the compiled program through its Python method (one Python call into the compiled kernels);
-  - the compiled kernels called from a compiled loop (what a compiled relaxation step does).
+  - the three compiled kernels called from a compiled loop (what a compiled relaxation step does; calling
+    them one by one is faster there than through their one-call wrapper ``kinematics``).
 Run:
     python benchmarks/bench_kinematics.py [--n 20000] [--robots icub,panda,talos]
 """
@@ -27,11 +28,11 @@ LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 @njit(cache=True)
-def _compiled_loop(prog_arrays, frames, qs, jr, jt, fr, ft, jac) -> float:  # noqa: ANN001
-    parents, types, axes, jrot, jtrans, idx_q, idx_v, fjoint, frot, ftrans = prog_arrays
+def _compiled_loop(arrays, joints, frames, qs, jr, jt, fr, ft, jac) -> float:  # noqa: ANN001
+    parents, types, axes, jrot, jtrans, idx_q, idx_v, fjoint, frot, ftrans = arrays
     acc = 0.0
     for s in range(qs.shape[0]):
-        joint_forward_kinematics(parents, types, axes, jrot, jtrans, idx_q, qs[s], jr, jt)
+        joint_forward_kinematics(parents, types, axes, jrot, jtrans, idx_q, joints, qs[s], jr, jt)
         frame_forward_kinematics(fjoint, frot, ftrans, frames, jr, jt, fr, ft)
         frame_jacobians(parents, types, axes, idx_v, fjoint, frames, jr, jt, ft, jac)
         acc += ft[0, 0] + jac[0, 0, 0]
@@ -49,7 +50,7 @@ def run(robot: str, n: int, seed: int = 0) -> dict[str, float]:
     prog = compile_kinematics(model)
     ws = prog.workspace(effectors)
     arrays = prog.arrays
-    _compiled_loop(arrays, ws.frames, qs[:2], ws.joint_rotation, ws.joint_translation, ws.frame_rotation,
+    _compiled_loop(arrays, ws.joints, ws.frames, qs[:2], ws.joint_rotation, ws.joint_translation, ws.frame_rotation,
                    ws.frame_translation, ws.jacobian)
     prog.evaluate(qs[0], ws)
 
@@ -65,7 +66,7 @@ def run(robot: str, n: int, seed: int = 0) -> dict[str, float]:
         prog.evaluate(q, ws)
     t_method = time.perf_counter() - t0
     t0 = time.perf_counter()
-    _compiled_loop(arrays, ws.frames, qs, ws.joint_rotation, ws.joint_translation, ws.frame_rotation,
+    _compiled_loop(arrays, ws.joints, ws.frames, qs, ws.joint_rotation, ws.joint_translation, ws.frame_rotation,
                    ws.frame_translation, ws.jacobian)
     t_loop = time.perf_counter() - t0
     return {"pin": 1e6 * t_pin / n, "method": 1e6 * t_method / n, "loop": 1e6 * t_loop / n,

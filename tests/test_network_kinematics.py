@@ -122,3 +122,21 @@ def test_bad_input_is_named(icub) -> None:
         prog.workspace(["r_hnd"])
     with pytest.raises(InvalidConfigurationError, match=r"\(17,\)"):
         prog.evaluate(np.zeros(3), prog.workspace(["r_hand"]))
+
+
+@pytest.mark.parametrize(("name", "frame"), [("icub", "r_hand"), ("talos", "gripper_left_base_link"),
+                                             ("panda", "panda_hand_tcp")])
+def test_a_frame_places_only_its_supporting_joints(name: str, frame: str) -> None:
+    body = pmp.robots.example_robot(name)
+    model, data = body.model, body.model.createData()
+    prog = compile_kinematics(model)
+    ws = prog.workspace([frame])
+    fid = model.getFrameId(frame)
+    np.testing.assert_array_equal(ws.joints, list(model.supports[model.frames[fid].parentJoint])[1:])
+    for q in _configurations(body, seed=5):
+        prog.evaluate(q, ws)
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        np.testing.assert_allclose(ws.frame_rotation[0], data.oMf[fid].rotation, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(ws.frame_translation[0], data.oMf[fid].translation, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(ws.jacobian[0], pin.getFrameJacobian(model, data, fid, LWA), rtol=0, atol=1e-12)

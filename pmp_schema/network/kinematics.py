@@ -50,6 +50,8 @@ class KinematicWorkspace:
 
     Attributes:
         frames: Pinocchio frame ids, in the order of the frame arrays.
+        joints: the joints that carry those frames (their supports, ascending, root excluded): only
+            these are placed, the other rows of the joint arrays stay as allocated.
         joint_rotation: (njoints, 3, 3) joint orientations in the root frame.
         joint_translation: (njoints, 3) joint origins in the root frame (m).
         frame_rotation: (nframes, 3, 3) the frames' orientations.
@@ -59,6 +61,7 @@ class KinematicWorkspace:
     """
 
     frames: np.ndarray
+    joints: np.ndarray
     joint_rotation: np.ndarray
     joint_translation: np.ndarray
     frame_rotation: np.ndarray
@@ -131,8 +134,18 @@ class KinematicProgram:
         """Arrays for evaluating this program at the given frames (names or Pinocchio ids)."""
         ids = self.frame_ids(frames)
         n, m = self.njoints, len(ids)
-        return KinematicWorkspace(ids, np.zeros((n, 3, 3)), np.zeros((n, 3)), np.zeros((m, 3, 3)), np.zeros((m, 3)),
-                                  np.zeros((m, 6, self.model.nv)))
+        return KinematicWorkspace(ids, self.support(ids), np.zeros((n, 3, 3)), np.zeros((n, 3)), np.zeros((m, 3, 3)),
+                                  np.zeros((m, 3)), np.zeros((m, 6, self.model.nv)))
+
+    def support(self, frames: np.ndarray) -> np.ndarray:
+        """The joints between the root and the given frames (ids), ascending, the root excluded."""
+        joints: set[int] = set()
+        for f in frames:
+            j = int(self.frame_joint[f])
+            while j > 0 and j not in joints:
+                joints.add(j)
+                j = int(self.parents[j])
+        return np.array(sorted(joints), dtype=np.int64)
 
     def evaluate(self, q: np.ndarray, ws: KinematicWorkspace, *, jacobians: bool = True) -> KinematicWorkspace:
         """Forward kinematics of every joint and of the workspace's frames at q, and their Jacobians.
@@ -143,7 +156,7 @@ class KinematicProgram:
             jacobians: also compute the frame Jacobians.
 
         Returns:
-            ``ws``, filled.
+            ``ws``, filled (of the joints, only those carrying its frames).
 
         """
         q = np.ascontiguousarray(q, dtype=float)
@@ -151,7 +164,7 @@ class KinematicProgram:
             raise InvalidConfigurationError(f"q must have shape ({self.model.nq},), got {q.shape}")
         if not self.supported:
             return self._evaluate_pinocchio(q, ws, jacobians)
-        kinematics(*self.arrays, ws.frames, q, ws.joint_rotation, ws.joint_translation, ws.frame_rotation,
+        kinematics(*self.arrays, ws.joints, ws.frames, q, ws.joint_rotation, ws.joint_translation, ws.frame_rotation,
                    ws.frame_translation, ws.jacobian, jacobians)
         return ws
 

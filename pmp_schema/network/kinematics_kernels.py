@@ -44,9 +44,10 @@ def _axis_rotation(axis: np.ndarray, angle: float, out: np.ndarray) -> None:
 @njit(cache=True)
 def joint_forward_kinematics(
     parents: np.ndarray, types: np.ndarray, axes: np.ndarray, joint_rotation: np.ndarray,
-    joint_translation: np.ndarray, idx_q: np.ndarray, q: np.ndarray, rotation: np.ndarray, translation: np.ndarray,
+    joint_translation: np.ndarray, idx_q: np.ndarray, joints: np.ndarray, q: np.ndarray, rotation: np.ndarray,
+    translation: np.ndarray,
 ) -> None:
-    """Placements of every joint in the root frame at ``q``, as Pinocchio's ``forwardKinematics``.
+    """Placements of the given joints in the root frame at ``q``, as Pinocchio's ``forwardKinematics``.
 
     Args:
         parents: (njoints,) parent joint of each joint.
@@ -55,19 +56,21 @@ def joint_forward_kinematics(
         joint_rotation: (njoints, 3, 3) joint placements' rotations in the parent joint.
         joint_translation: (njoints, 3) joint placements' translations in the parent joint (m).
         idx_q: (njoints,) index of each joint's coordinate in q.
+        joints: the joints to place, ascending and closed under parents (e.g. the support of some
+            frames, or 1 .. njoints - 1 for all); the others' outputs are left as they were.
         q: configuration (rad or m per coordinate).
         rotation: (njoints, 3, 3) output, the joints' orientations in the root frame.
         translation: (njoints, 3) output, the joints' origins in the root frame (m).
 
     """
-    n = parents.shape[0]
     rel = np.empty((3, 3))
     tmp = np.empty((3, 3))
     rotation[0] = 0.0
     for i in range(3):
         rotation[0, i, i] = 1.0
     translation[0] = 0.0
-    for j in range(1, n):
+    for k in range(joints.shape[0]):
+        j = joints[k]
         p = parents[j]
         pr = rotation[p]
         jt = joint_translation[j]
@@ -80,12 +83,12 @@ def joint_forward_kinematics(
             _mul33(tmp, rel, rotation[j])
         else:
             _mul33(pr, joint_rotation[j], rotation[j])
-            if t == PRISMATIC:
-                d = q[idx_q[j]]
-                r = rotation[j]
-                a = axes[j]
-                for i in range(3):
-                    translation[j, i] += d * (r[i, 0] * a[0] + r[i, 1] * a[1] + r[i, 2] * a[2])
+        if t == PRISMATIC:
+            d = q[idx_q[j]]
+            r = rotation[j]
+            a = axes[j]
+            for i in range(3):
+                translation[j, i] += d * (r[i, 0] * a[0] + r[i, 1] * a[1] + r[i, 2] * a[2])
 
 
 @njit(cache=True)
@@ -173,18 +176,19 @@ def frame_jacobians(
 def kinematics(
     parents: np.ndarray, types: np.ndarray, axes: np.ndarray, joint_rotation: np.ndarray,
     joint_translation: np.ndarray, idx_q: np.ndarray, idx_v: np.ndarray, frame_joint: np.ndarray,
-    frame_rotation: np.ndarray, frame_translation: np.ndarray, frames: np.ndarray, q: np.ndarray,
+    frame_rotation: np.ndarray, frame_translation: np.ndarray, joints: np.ndarray, frames: np.ndarray, q: np.ndarray,
     out_joint_rotation: np.ndarray, out_joint_translation: np.ndarray, out_frame_rotation: np.ndarray,
     out_frame_translation: np.ndarray, out_jacobian: np.ndarray, with_jacobians: bool,
 ) -> None:
     """The three kernels above in one call: joints, then the frames, then (optionally) their Jacobians.
 
     The arguments are the program's arrays in the order of
-    :attr:`pmp_schema.network.kinematics.KinematicProgram.arrays`, the frames, q, then the outputs
+    :attr:`pmp_schema.network.kinematics.KinematicProgram.arrays`, the joints to place (those that
+    carry the frames: :attr:`~pmp_schema.network.kinematics.KinematicWorkspace.joints`), the frames, q, then the outputs
     of the three kernels (shapes as there) and whether to compute the Jacobians.
     """
-    joint_forward_kinematics(parents, types, axes, joint_rotation, joint_translation, idx_q, q, out_joint_rotation,
-                             out_joint_translation)
+    joint_forward_kinematics(parents, types, axes, joint_rotation, joint_translation, idx_q, joints, q,
+                             out_joint_rotation, out_joint_translation)
     frame_forward_kinematics(frame_joint, frame_rotation, frame_translation, frames, out_joint_rotation,
                              out_joint_translation, out_frame_rotation, out_frame_translation)
     if with_jacobians:
