@@ -10,6 +10,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from pmp_schema.errors import InvalidParameterError, PmpError
+from pmp_schema.maps import cli as map_cli
 
 DEMOS = ("reach", "bimanual", "naming", "push", "assembly")
 
@@ -50,6 +51,7 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--samples", type=int, default=20, help="random configurations compared")
     c.add_argument("--skip-unloadable", action="store_true",
                    help="report files that make no body (no moving joint, unparsable) without failing")
+    map_cli.add_parser(sub)
     return p
 
 
@@ -135,6 +137,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "check":
             return _check(args)
+        if args.command == "map":
+            return map_cli.run(args)
         _output_directory(args.out)
         return _reach(args) if args.command == "reach" else _demo(args)
     except PmpError as exc:

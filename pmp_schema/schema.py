@@ -10,6 +10,7 @@ import numpy as np
 import pinocchio as pin
 
 from pmp_schema import validation
+from pmp_schema.batch import Batch, reach_many
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError, UnknownFrameError
 from pmp_schema.network import Network, assemble
 from pmp_schema.network.contributions import (
@@ -31,11 +32,11 @@ PAPER_STIFFNESS = 30.0  # N/m: the hand's speed peaks near 0.3 T, as the constan
 #: Covert (fast, for feasibility and reasoning) and overt (faithful bell-shaped movement) settings.
 COVERT = RelaxationSettings(steps=3, nonlinearity=0.5)
 OVERT = RelaxationSettings(steps=100, fade_intrinsic=True)
-#: The paper's Eq. 3 literally: a constant isotropic stiffness (N/m), the TBG gate, 0.5 ms steps that
+#: The paper's Eq. 3 literally: a constant isotropic stiffness (N/m), the TBG gate, 0.25 ms steps that
 #: are halved where the gate grows fast (the flow, not the step, decides the path), and at t = T the
 #: equilibrium that the diverging gate drives the flow to (the terminal hold).
-PAPER = RelaxationSettings(steps=2000, stiffness=Stiffness(k=PAPER_STIFFNESS, normalised=False),
-                           gate_integral=True, max_gain=0.05, max_splits=5000)
+PAPER = RelaxationSettings(steps=4000, stiffness=Stiffness(k=PAPER_STIFFNESS, normalised=False),
+                           gate_integral=True, max_gain=0.05, max_splits=1000)
 _MODES = {"covert": COVERT, "overt": OVERT, "paper": PAPER}
 #: The joint range of paper mode: a barrier torque within 0.1 rad of the limits, as in the DARWIN code
 #: (the stops at the limits stay as a guard; the barrier keeps the joints off them).
@@ -225,7 +226,7 @@ class BodySchema:
             mode: "covert" (default): a few TBG steps, fast, for feasibility and reasoning; "overt":
                 100 samples of the straight, bell-shaped minimum-jerk movement (normalised stiffness),
                 for execution and pictures; "paper": the paper's Eq. 3 literally, a constant isotropic
-                stiffness of ``PAPER_STIFFNESS`` N/m, 2000 TBG steps, the joint range as a barrier torque
+                stiffness of ``PAPER_STIFFNESS`` N/m, 4000 TBG steps, the joint range as a barrier torque
                 and no posture pull (curved paths, an early speed peak; checked against an ODE solver).
             settings: integration settings, overriding the mode's.
             retries: how many fallback relaxations (at most 3, :data:`RETRIES`) to run when a target is
@@ -251,6 +252,11 @@ class BodySchema:
             targets, "targets").items()]
         return self._relax(goals, q0, duration, fields, settings or _MODES[mode], retries=int(n), mode=mode,
                            engine=engine)
+
+    def reach_many(self, targets: object, q0: object | None = None, duration: float = 1.0,
+                   fields: Sequence[Contribution] = (), *, mode: str = "covert", rollouts: bool = False) -> Batch:
+        """Reach N targets (an (N, 3) array, or effector -> (N, 3) arrays): see :func:`pmp_schema.batch.reach_many`."""
+        return reach_many(self, targets, q0, duration, fields, mode=mode, rollouts=rollouts)
 
     def follow(
         self,

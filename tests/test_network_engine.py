@@ -60,12 +60,10 @@ class _Shadow:
         self.steps, self.worst_q, self.worst_force = 0, 0.0, 0.0
 
     def step(self, *args, **kwargs):
-        new, force_g = self.compiled.step(*args, **kwargs)
-        new_r, force_r = self.reference.step(*args, **kwargs)
+        new, new_r = self.compiled.step(*args, **kwargs), self.reference.step(*args, **kwargs)
         self.steps += 1
         self.worst_q = max(self.worst_q, float(np.max(np.abs(new - new_r))))
-        self._force(force_g, force_r)
-        return new, force_g
+        return new
 
     def _force(self, f, ref) -> None:
         scale = max(1.0, float(np.max(np.abs(ref))))

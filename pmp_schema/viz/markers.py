@@ -14,7 +14,7 @@ from pmp_schema.errors import InvalidParameterError
 from pmp_schema.validation import finite_vector
 
 if TYPE_CHECKING:
-    from pmp_schema.network.obstacles import Obstacle
+    from pmp_schema.network.contributions import Obstacle
     from pmp_schema.world import ObjectSpec, Tabletop
 
 #: Marker kinds :class:`Marker` accepts.

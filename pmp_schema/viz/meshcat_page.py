@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import meshcat
+import meshcat.geometry as mg
 import numpy as np
 
 from pmp_schema.errors import InvalidParameterError
@@ -68,6 +69,7 @@ def animate(
     title: str | None = None,
     close_up: tuple[Sequence[float], float] | None = None,
     close_up_caption: str = "close-up",
+    clouds: Mapping[str, tuple[np.ndarray, np.ndarray, float]] | None = None,
 ) -> str:
     """Write a self-contained meshcat page that plays rollouts one after the other.
 
@@ -95,6 +97,8 @@ def animate(
         title: the page's title.
         close_up: (centre (m, root frame), radius (m)) of a region shown in an inset view, e.g. an insertion.
         close_up_caption: the inset's caption.
+        clouds: name -> (points (N x 3, m), colours (N x 3, RGB in [0, 1]), point size (m)): point
+            clouds drawn still, e.g. a reachability map.
 
     Returns:
         The page's HTML.
@@ -116,6 +120,9 @@ def animate(
     if close_up is not None:
         _inset(window, drawn.framing, close_up)
         window.inset_caption = close_up_caption
+    for name, (points, colors, size) in (clouds or {}).items():
+        vis["pmp"]["clouds"][page_scene.safe(name)].set_object(mg.PointCloud(
+            np.asarray(points, dtype=np.float32).T, np.asarray(colors, dtype=np.float32).T, size=float(size)))
     vis.set_animation(drawn.animation, play=True, repetitions=1)
     html = vis.static_html()
     if path is not None:

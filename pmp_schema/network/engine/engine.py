@@ -23,7 +23,7 @@ from pmp_schema.network.contributions.base import Contribution
 from pmp_schema.network.engine import kernels
 from pmp_schema.network.engine.plan import Plan, Pose
 from pmp_schema.network.engine.reference import GraphSolver
-from pmp_schema.network.engine.sampling import Samples, build_rollout
+from pmp_schema.network.engine.sampling import Samples, build_rollout, elastic_force
 from pmp_schema.network.engine.step import GN_DAMPING, CompiledSolver, Solver, coefficients, step
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.network.settings import RelaxationSettings
@@ -91,7 +91,7 @@ def _integrate(plan: Plan, solver: Solver, q: np.ndarray, duration: float, st: R
         c1, c2 = coefficients(gain, st.stiffness)
         h = (t_next - t) * ((1.0 - gate.xi(t)) if st.fade_intrinsic else 1.0)
         err = plan.error(t_next, pose)
-        new, force_g = step(plan, solver, q, pose, err, h, out.tau_extra[-1], c1, c2, passes=st.limit_passes)
+        new = step(plan, solver, q, pose, err, h, out.tau_extra[-1], c1, c2, passes=st.limit_passes)
         if plan.speed is not None:  # the admittance drops for a step that is too fast
             ratio = float(np.max(np.abs(new - q) / (plan.speed * (t_next - t))))
             if ratio > 1.0:
@@ -106,8 +106,11 @@ def _integrate(plan: Plan, solver: Solver, q: np.ndarray, duration: float, st: R
             continue
         if _breaks_contact(plan, new):  # no more halving: press the points back onto their surfaces
             new, pose_new = _onto_contacts(plan, solver, new, pose_new, t_next, st)
+        # the force node at the end of the interval, F = K (e - J dq): what the implicit step solved for,
+        # computed from the well-determined motion rather than from the solve's multipliers
+        force = elastic_force(plan, pose, err - pose.jac @ (new - q), st)
         q, pose, t = new, pose_new, t_next
-        out.append(t, q, pose, force_g[: plan.rows] / gain, plan.nonlinear(q, t))
+        out.append(t, q, pose, force, plan.nonlinear(q, t))
         if t >= duration:
             break
         while planned[k] <= t:
@@ -139,7 +142,7 @@ def _onto_contacts(plan: Plan, solver: Solver, q: np.ndarray, pose: Pose, t: flo
         hard = plan.hard_rows(q, plan.zero)
         if hard is None or float(np.max(hard[1])) <= CONTACT_TOLERANCE:
             break
-        q, _ = solver.step(plan, pose, q, plan.error(t, pose), 0.0, plan.zero, 1.0, GN_DAMPING, hard,
+        q = solver.step(plan, pose, q, plan.error(t, pose), 0.0, plan.zero, 1.0, GN_DAMPING, hard,
                            passes=st.limit_passes, stops=plan.stops)
         pose = plan.pose(q)
     return q, pose
@@ -156,7 +159,7 @@ def _hold(plan: Plan, solver: Solver, out: Samples, duration: float, st: Relaxat
         err = plan.error(duration, pose)
         if plan.settled(err, st.tolerance):
             break
-        q, _ = step(plan, solver, q, pose, err, 0.0, plan.zero, 1.0, GN_DAMPING, passes=st.limit_passes)
+        q = step(plan, solver, q, pose, err, 0.0, plan.zero, 1.0, GN_DAMPING, passes=st.limit_passes)
         pose, moved = plan.pose(q), True
         if _breaks_contact(plan, q):
             q, pose = _onto_contacts(plan, solver, q, pose, duration, st)

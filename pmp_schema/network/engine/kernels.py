@@ -76,7 +76,7 @@ def limited_step(
     jac: np.ndarray, a: np.ndarray, c1: float, c2: float, tasks: int, err: np.ndarray, h: float, lin_b: np.ndarray,
     lin_k: np.ndarray, tau: np.ndarray, q: np.ndarray, lower: np.ndarray, upper: np.ndarray, passes: int,
     stops: bool, hard_damping: float,
-) -> tuple[np.ndarray, np.ndarray, bool]:  # pragma: no cover
+) -> tuple[np.ndarray, bool]:  # pragma: no cover
     """The implicit step from q, with joints that stop at their limits (see ``step.py``).
 
     The intrinsic share of the motion is v = h A (b - k q + tau): the linear fields and the others.
@@ -85,17 +85,17 @@ def limited_step(
     step, and the step is solved again for the others, up to ``passes`` times.
 
     Returns:
-        The new configuration, G F, and False if a step matrix was not positive definite.
+        The new configuration, and False if a step matrix was not positive definite.
     """
     n = q.shape[0]
     av = a.copy()
     shift = h * a * (lin_b - lin_k * q + tau)
-    dq, force_g, ok = solve_step(jac, av, c1, c2, tasks, err, shift, hard_damping)
+    dq, _, ok = solve_step(jac, av, c1, c2, tasks, err, shift, hard_damping)
     if not ok:
-        return q.copy(), force_g, False
+        return q.copy(), False
     new = q + dq
     if not stops:
-        return new, force_g, True
+        return new, True
     for _ in range(passes):
         out = False
         for i in range(n):
@@ -104,19 +104,19 @@ def limited_step(
                 shift[i] = min(max(new[i], lower[i]), upper[i]) - q[i]  # stopped at the limit
                 av[i] = 0.0
         if not out:
-            return new, force_g, True
+            return new, True
         free = False
         for i in range(n):
             free = free or av[i] > 0.0
         if not free:
-            return q + shift, force_g, True
-        dq, force_g, ok = solve_step(jac, av, c1, c2, tasks, err, shift, hard_damping)
+            return q + shift, True
+        dq, _, ok = solve_step(jac, av, c1, c2, tasks, err, shift, hard_damping)
         if not ok:
-            return q.copy(), force_g, False
+            return q.copy(), False
         new = q + dq
     for i in range(n):  # rounding only: the passes keep every joint in range
         new[i] = min(max(new[i], lower[i]), upper[i])
-    return new, force_g, True
+    return new, True
 
 
 @njit(cache=True)

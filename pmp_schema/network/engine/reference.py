@@ -121,26 +121,26 @@ class GraphSolver:
         return dq, force_g
 
     def step(self, plan: Plan, pose: Pose, q: np.ndarray, err: np.ndarray, h: float, tau: np.ndarray, c1: float,
-             c2: float, hard: Hard, *, passes: int, stops: bool) -> tuple[np.ndarray, np.ndarray]:
+             c2: float, hard: Hard, *, passes: int, stops: bool) -> np.ndarray:
         """See :class:`pmp_schema.network.engine.step.Solver`: the joint range stops in plain Python."""
         av = plan.a.copy()
         shift = self._joint_vector(self._motion(self._per_unit(h * (plan.lin_b - plan.lin_k * q + tau)), av),
                                    plan.model.nq)
-        dq, force_g = self._solve(plan, av, c1, c2, err, shift, hard)
+        dq, _ = self._solve(plan, av, c1, c2, err, shift, hard)
         new = q + dq
         if not stops:
-            return new, force_g
+            return new
         for _ in range(passes):
             out = (av > 0) & ((new < plan.lower) | (new > plan.upper))
             if not out.any():
-                return new, force_g
+                return new
             shift[out] = np.clip(new[out], plan.lower[out], plan.upper[out]) - q[out]  # stopped at the limit
             av[out] = 0.0
             if not (av > 0).any():
-                return q + shift, force_g
-            dq, force_g = self._solve(plan, av, c1, c2, err, shift, hard)
+                return q + shift
+            dq, _ = self._solve(plan, av, c1, c2, err, shift, hard)
             new = q + dq
-        return np.clip(new, plan.lower, plan.upper), force_g
+        return np.clip(new, plan.lower, plan.upper)
 
     def torques(self, plan: Plan, jacs: np.ndarray, forces: np.ndarray, intrinsic: np.ndarray) -> np.ndarray:
         """Every sample's joint force nodes, walked down the links from the effector forces (N m)."""

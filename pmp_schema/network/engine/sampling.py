@@ -17,8 +17,8 @@ class Samples:
     """The displacement and force nodes recorded at each sample of a relaxation.
 
     ``tau_extra[n]`` is the torque of the fields that are not linear in q (N m);
-    ``force[n]`` is the implicit step's force at the end of interval n - 1 (N), the force that moved
-    the joints; the first and last samples get K (x_T - x) when the rollout is built.
+    ``force[n]`` is the implicit step's force at the end of interval n - 1, K (e - J dq) (N), the force
+    that moved the joints; the first and last samples get K (x_T - x) when the rollout is built.
     """
 
     t: list[float]

@@ -37,8 +37,8 @@ class Solver(Protocol):
     reads_data: bool  # the step reads the kinematics at q from the plan's data
 
     def step(self, plan: Plan, pose: Pose, q: np.ndarray, err: np.ndarray, h: float, tau: np.ndarray, c1: float,
-             c2: float, hard: Hard, *, passes: int, stops: bool) -> tuple[np.ndarray, np.ndarray]:
-        """The new configuration and G F (task rows, then hard rows).
+             c2: float, hard: Hard, *, passes: int, stops: bool) -> np.ndarray:
+        """The new configuration (rad).
 
         The intrinsic share of the motion is v = h A (b - k q + tau), with the plan's linear fields
         (b, k) and ``tau`` the others' torque (N m) over the interval h (s).
@@ -70,18 +70,18 @@ class CompiledSolver:
     reads_data = False
 
     def step(self, plan: Plan, pose: Pose, q: np.ndarray, err: np.ndarray, h: float, tau: np.ndarray, c1: float,
-             c2: float, hard: Hard, *, passes: int, stops: bool) -> tuple[np.ndarray, np.ndarray]:
+             c2: float, hard: Hard, *, passes: int, stops: bool) -> np.ndarray:
         """See :class:`Solver`."""
         jac, e = (pose.jac, err) if hard is None else (np.vstack([pose.jac, hard[0]]), np.concatenate([err, hard[1]]))
         damping = CONTACT_DAMPING * c2
         for _ in range(4):
-            new, force_g, ok = kernels.limited_step(jac, plan.a, c1, c2, plan.rows, e, h, plan.lin_b, plan.lin_k, tau,
+            new, ok = kernels.limited_step(jac, plan.a, c1, c2, plan.rows, e, h, plan.lin_b, plan.lin_k, tau,
                                                     q, plan.lower, plan.upper, passes, stops, damping)
             if ok:
-                return new, force_g
+                return new
             # numerically singular: a more damped (shorter) step in the same direction
             c2, damping = max(c2, GN_DAMPING) * 1e3, damping * 1e3
-        return q.copy(), np.zeros(len(e))
+        return q.copy()
 
     def torques(self, plan: Plan, jacs: np.ndarray, forces: np.ndarray, intrinsic: np.ndarray) -> np.ndarray:
         """See :class:`Solver`."""
@@ -89,10 +89,10 @@ class CompiledSolver:
 
 
 def step(plan: Plan, solver: Solver, q: np.ndarray, pose: Pose, err: np.ndarray, h: float, tau: np.ndarray,
-         c1: float, c2: float, *, passes: int) -> tuple[np.ndarray, np.ndarray]:
+         c1: float, c2: float, *, passes: int) -> np.ndarray:
     """One step: contacts that the free step would break become hard rows, then the step with stops."""
     hard = None
     if plan.contacts:
-        free, _ = solver.step(plan, pose, q, err, h, tau, c1, c2, None, passes=0, stops=False)
+        free = solver.step(plan, pose, q, err, h, tau, c1, c2, None, passes=0, stops=False)
         hard = plan.hard_rows(q, free - q)
     return solver.step(plan, pose, q, err, h, tau, c1, c2, hard, passes=passes, stops=plan.stops)
