@@ -9,9 +9,10 @@ import numpy as np
 
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.robots import example_robot, tool
-from pmp_schema.schema import BodySchema
+from pmp_schema.schema import PAPER_STIFFNESS, BodySchema
 from pmp_schema.viz import animate, plot_rollout
 from pmp_schema.viz.page_scene import display_name
+from pmp_schema.viz.stiffness_figure import plot_stiffness_modes
 
 
 def _write(schema: BodySchema, rollout: Rollout, out: Path, stem: str, title: str) -> list[Path]:
@@ -44,9 +45,17 @@ def reach(
 
 
 def run_reach(out_dir: Path) -> list[str]:
-    """The iCub's right hand reaches a point in front of it."""
-    r, files = reach(out_dir, (-0.30, 0.15, -0.05))
-    return [f"reach: r_hand {r.summary()}", *(f"  wrote {f}" for f in files)]
+    """The iCub's right hand reaches a point in front of it; the same reach in paper mode beside it."""
+    target = (-0.30, 0.15, -0.05)
+    r, files = reach(out_dir, target)
+    schema = BodySchema(example_robot("icub"), effectors=["r_hand"])
+    paper = schema.reach({"r_hand": np.asarray(target)}, mode="paper")
+    figure = plot_stiffness_modes({"overt (normalised K = k (J A J^T + mu I)^-1)": r,
+                                   f"paper (Eq. 3, K = {PAPER_STIFFNESS:g} N/m)": paper}, "r_hand",
+                                  Path(out_dir) / "icub_r_hand_stiffness_modes.png",
+                                  title="iCub: one reach, the paper's constant stiffness and the normalised one")
+    return [f"reach: r_hand {r.summary()}", f"paper mode: r_hand {paper.summary()}",
+            *(f"  wrote {f}" for f in [*files, figure])]
 
 
 def run_bimanual(out_dir: Path) -> list[str]:
