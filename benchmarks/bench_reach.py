@@ -51,7 +51,19 @@ def _stats(name: str, ok: list[bool], times: list[float]) -> dict:
             "p95": float(np.percentile(t, 95))}
 
 
-def run_case(case: str, n: int, *, seed: int = 0, naive_n: int = 200) -> list[dict]:
+def _paper_row(schema, body, effectors: list[str], targets: list[np.ndarray], q0: np.ndarray) -> dict:
+    """The paper's Eq. 3 literally (mode="paper": constant K, 4000 steps) on the first targets."""
+    ok, times = [], []
+    for tgt in targets:
+        t0 = time.perf_counter()
+        r = schema.reach(dict(zip(effectors, tgt, strict=True)), q0=q0, mode="paper")
+        times.append(time.perf_counter() - t0)
+        inside = bool(np.all(r.q >= body.lower - 1e-12) and np.all(r.q <= body.upper + 1e-12))
+        ok.append(r.reached and inside)
+    return _stats(f"PMP paper mode ({len(targets)} targets)", ok, times)
+
+
+def run_case(case: str, n: int, *, seed: int = 0, naive_n: int = 200, paper_n: int = 50) -> list[dict]:
     """Solve n targets with the body schema and every baseline; return one stats row per solver."""
     robot, effectors, groups = CASES[case]
     body = pmp.robots.example_robot(robot)
@@ -76,6 +88,8 @@ def run_case(case: str, n: int, *, seed: int = 0, naive_n: int = 200) -> list[di
     row = _stats("PMP body schema", ok, times)
     row["retried"] = float(np.mean(np.array(attempts) > 1))
     rows.append(row)
+    if paper_n:
+        rows.append(_paper_row(schema, body, effectors, targets[:paper_n], q0))
 
     solvers = [DampedLeastSquares(body.model, effectors, joints), ScipyLeastSquares(body.model, effectors, joints)]
     try:
@@ -160,13 +174,14 @@ def main() -> None:
     parser.add_argument("--n", type=int, default=1000)
     parser.add_argument("--cases", default=",".join([*CASES, "icub_pose"]))
     parser.add_argument("--naive", type=int, default=200, help="targets for the slow naive baseline")
+    parser.add_argument("--paper", type=int, default=50, help="targets for the slow paper mode (0: skip it)")
     args = parser.parse_args()
     for case in args.cases.split(","):
         if case == "icub_pose":
             _print(f"icub_pose (r_hand position and rotation, {args.n} poses; success: 1 mm and 3 deg)",
                    run_pose_case(args.n))
             continue
-        rows = run_case(case, args.n, naive_n=args.naive)
+        rows = run_case(case, args.n, naive_n=args.naive, paper_n=args.paper)
         _print(f"{case} ({CASES[case][0]}, effectors {CASES[case][1]}, {args.n} targets)", rows)
 
 
