@@ -65,3 +65,28 @@ def test_a_field_of_ones_own_works_with_reach_and_follow(icub) -> None:
     f = schema.follow({"r_hand": dip}, duration=1.0, fields=[AboveTable(table)])
     assert np.all(f.x["r_hand"][:, 2] >= table + 0.01 - 1e-6)
     assert f.x["r_hand"][-1, 0] < start[0] - 0.08  # and it still follows the path along x
+
+
+def test_forward_from_eight_threads_is_the_serial_forward(icub, icub_schema) -> None:
+    rng = np.random.default_rng(12)
+    qs = [icub.random_configuration(rng) for _ in range(400)]
+    serial = [icub_schema.forward(q) for q in qs]
+    results: list = [None] * len(qs)
+
+    def work(k: int) -> None:
+        for i in range(k, len(qs), 8):
+            results[i] = icub_schema.forward(qs[i])
+
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)
+    try:
+        threads = [threading.Thread(target=work, args=(k,)) for k in range(8)]
+        for th in threads:
+            th.start()
+        for th in threads:
+            th.join()
+    finally:
+        sys.setswitchinterval(interval)
+    for a, b in zip(serial, results, strict=True):
+        for e in a:
+            np.testing.assert_array_equal(a[e], b[e])

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import threading
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -13,21 +12,7 @@ from pmp_schema.errors import InvalidParameterError, UnknownFrameError, UnknownJ
 from pmp_schema.network.branching import AssignmentNode, SumNode
 from pmp_schema.network.links import Admittance, JacobianLink
 from pmp_schema.network.work_unit import UnitKind, WorkUnit
-
-_local = threading.local()
-
-
-def thread_data(model: pin.Model) -> pin.Data:
-    """One Pinocchio data per model and thread: concurrent relaxations never share one."""
-    cache = getattr(_local, "data", None)
-    if cache is None:
-        cache = _local.data = {}
-    entry = cache.get(id(model))
-    if entry is None or entry[0] is not model:
-        if len(cache) > 16:  # bodies re-created with tools: keep the cache small
-            cache.clear()
-        entry = cache[id(model)] = (model, model.createData())
-    return entry[1]
+from pmp_schema.pinocchio_data import thread_data
 
 
 @dataclass(frozen=True)

@@ -10,6 +10,7 @@ import numpy as np
 import pinocchio as pin
 
 from pmp_schema.errors import InvalidConfigurationError, UnknownFrameError, UnknownJointError
+from pmp_schema.pinocchio_data import thread_data
 from pmp_schema.robots import discovery
 
 
@@ -47,13 +48,17 @@ class Body:
     continuous: tuple[str, ...] = ()
     locked: dict[str, str] = field(default_factory=dict)
 
+    @property
+    def data(self) -> pin.Data:
+        """This thread's Pinocchio data of the model (forward kinematics from several threads never mix)."""
+        return thread_data(self.model)
+
     def __post_init__(self) -> None:
         bad = [self.model.names[j] for j in range(1, self.model.njoints) if self.model.joints[j].nq != 1]
         if bad or self.model.nq != self.model.nv:
             raise InvalidConfigurationError(
                 f"body {self.name!r}: joints {bad} are not 1-DoF (nq != nv); lock them when loading"
             )
-        self.data = self.model.createData()
         self._visual_model: pin.GeometryModel | None = None
         self.joint_names: tuple[str, ...] = tuple(self.model.names[1:])
         self.lower = np.array(self.model.lowerPositionLimit, dtype=float)

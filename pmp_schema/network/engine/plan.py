@@ -17,8 +17,9 @@ import numpy as np
 import pinocchio as pin
 
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError
-from pmp_schema.network.assembly import Network, thread_data
+from pmp_schema.network.assembly import Network
 from pmp_schema.network.contributions.base import Contribution, FieldContext, Supply, Task
+from pmp_schema.pinocchio_data import thread_data
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
 
