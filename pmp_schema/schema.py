@@ -55,8 +55,8 @@ class Retry:
     fade_intrinsic: bool | None = None
 
     def settings(self, st: RelaxationSettings) -> RelaxationSettings:
-        """The caller's settings with just this retry's changes."""
-        changes: dict[str, Any] = {"steps": max(st.steps, self.steps)}
+        """The caller's settings with just this retry's changes (a fixed finer grid: no step control)."""
+        changes: dict[str, Any] = {"steps": max(st.steps, self.steps), "nonlinearity": 0.0}
         if self.stiffness is not None:
             changes["stiffness"] = self.stiffness
         if self.fade_intrinsic is not None:
@@ -68,11 +68,11 @@ class Retry:
 #: (away from the joint limits, where a far reach from the home posture stalls), then the
 #: isotropic spring, whose curved path goes round what blocks the straight one, then the overt grid.
 RETRIES = (
-    Retry("a finer grid (>= 10 steps) with a pull to mid-range (1 N m/rad)", 10, "mid", 1.0),
-    Retry("the isotropic spring (k = 10 N/m, >= 30 steps) with a pull to mid-range (1 N m/rad)", 30, "mid", 1.0,
-          stiffness=Stiffness(k=10.0, normalised=False)),
-    Retry("the overt grid (>= 100 steps, intrinsic fields faded) with a pull to the start (0.5 N m/rad)", 100,
-          "start", 0.5, fade_intrinsic=True),
+    Retry("a fixed finer grid (>= 10 steps, no step control) with a pull to mid-range (1 N m/rad)", 10, "mid", 1.0),
+    Retry("the isotropic spring (k = 10 N/m, >= 30 fixed steps) with a pull to mid-range (1 N m/rad)", 30, "mid",
+          1.0, stiffness=Stiffness(k=10.0, normalised=False)),
+    Retry("the overt grid (>= 100 fixed steps, intrinsic fields faded) with a pull to the start (0.5 N m/rad)",
+          100, "start", 0.5, fade_intrinsic=True),
 )
 
 

@@ -194,8 +194,9 @@ def test_retries_keep_the_callers_settings_and_say_what_they_changed(schemas) ->
     caller = RelaxationSettings(steps=3, alpha=1.5, tolerance=2e-3, nonlinearity=0.3, limit_passes=2)
     for retry in RETRIES:
         changed = retry.settings(caller)
-        assert (changed.alpha, changed.tolerance, changed.nonlinearity, changed.limit_passes) == (1.5, 2e-3, 0.3, 2)
-        assert changed.steps >= retry.steps
+        assert (changed.alpha, changed.tolerance, changed.limit_passes, changed.ratio) == (1.5, 2e-3, 2, 0.0)
+        assert changed.steps >= retry.steps and changed.nonlinearity == 0.0  # a fixed finer grid, as it says
+        assert "fixed" in retry.what
     body, schema = schemas["icub"]
     rng = np.random.default_rng(5)
     retried = 0
