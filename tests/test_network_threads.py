@@ -1,11 +1,24 @@
 """Concurrent reaches on one schema give exactly the serial rollouts (one Pinocchio data per thread)."""
 
 import sys
-import threading
 
 import numpy as np
 
 import pmp_schema as pmp
+
+
+def _in_eight_threads(work) -> None:
+    """Run work(k) for k = 0..7 in eight threads that switch as often as the interpreter can."""
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)
+    try:
+        threads = [threading.Thread(target=work, args=(k,)) for k in range(8)]
+        for th in threads:
+            th.start()
+        for th in threads:
+            th.join()
+    finally:
+        sys.setswitchinterval(interval)
 
 
 def test_eight_threads_reach_as_one(icub, icub_schema) -> None:
@@ -19,16 +32,7 @@ def test_eight_threads_reach_as_one(icub, icub_schema) -> None:
         for i in range(k, len(targets), 8):
             results[i] = icub_schema.reach(targets[i], mode=modes[i])
 
-    interval = sys.getswitchinterval()
-    sys.setswitchinterval(1e-6)  # switch threads as often as the interpreter can
-    try:
-        threads = [threading.Thread(target=work, args=(k,)) for k in range(8)]
-        for th in threads:
-            th.start()
-        for th in threads:
-            th.join()
-    finally:
-        sys.setswitchinterval(interval)
+    _in_eight_threads(work)
     for a, b in zip(serial, results, strict=True):
         np.testing.assert_array_equal(a.q, b.q)
         for e in a.x:
@@ -77,16 +81,7 @@ def test_forward_from_eight_threads_is_the_serial_forward(icub, icub_schema) -> 
         for i in range(k, len(qs), 8):
             results[i] = icub_schema.forward(qs[i])
 
-    interval = sys.getswitchinterval()
-    sys.setswitchinterval(1e-6)
-    try:
-        threads = [threading.Thread(target=work, args=(k,)) for k in range(8)]
-        for th in threads:
-            th.start()
-        for th in threads:
-            th.join()
-    finally:
-        sys.setswitchinterval(interval)
+    _in_eight_threads(work)
     for a, b in zip(serial, results, strict=True):
         for e in a:
             np.testing.assert_array_equal(a[e], b[e])

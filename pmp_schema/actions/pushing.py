@@ -258,7 +258,7 @@ class PushingNetwork:
                 reason = "arrived"
                 break
             plan = self.plan(percept, here, target, tolerance=tolerance, preferred=True,
-                             allowed=_faces(world, obj))
+                             allowed=face_directions(world, obj))
             virtual, u = _first_stroke(plan, units_per_round)
             k = len(virtual)
             s = stroke(actor, obj, contact_path(actor, obj, virtual, u, self.strokes), self.strokes)
@@ -288,7 +288,7 @@ def _first_stroke(plan: PushPlan, units: float) -> tuple[np.ndarray, np.ndarray]
     return vt[:end], u
 
 
-def _faces(world: Tabletop, obj: str) -> list[int] | None:
+def face_directions(world: Tabletop, obj: str) -> list[int] | None:
     """Direction neurons normal to a flat-sided object's faces (at its catalog yaw); None: any direction."""
     spec = world.spec(obj)
     if spec.shape in ("sphere", "cylinder"):

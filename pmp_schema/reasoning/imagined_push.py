@@ -8,13 +8,13 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from pmp_schema.actions import directions
 from pmp_schema.actions.motor import contact_offset
 from pmp_schema.actions.planning import PushPlan
+from pmp_schema.actions.pushing import face_directions
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.reasoning.imagined import ImaginedWorld
 from pmp_schema.reasoning.outcome import VirtualAction
@@ -57,16 +57,6 @@ class PushGoal:
     residual: float
     path: np.ndarray
     probes: int
-
-
-def face_directions(world: Any, obj: str) -> list[int] | None:
-    """Direction neurons normal to a flat-sided object's faces, as the pushing network's closed loop uses."""
-    spec = world.spec(obj)
-    if spec.shape in ("sphere", "cylinder"):
-        return None
-    off = (directions.PREFERRED - spec.yaw) % (np.pi / 2)
-    normal = [k for k in range(directions.N_DIRECTIONS) if min(off[k], np.pi / 2 - off[k]) < np.radians(1)]
-    return normal if len(normal) >= 3 else None
 
 
 class ImaginedPush:
