@@ -1,6 +1,7 @@
 """Concurrent reaches on one schema give exactly the serial rollouts (one Pinocchio data per thread)."""
 
 import sys
+import threading
 
 import numpy as np
 

@@ -20,8 +20,9 @@ SOLVABLE = {
     # The body beyond both hands, within the stick's.
     "stick": (((-0.28, -0.22), (0.10, 0.18)), ((-0.46, -0.44), (-0.27, -0.21)), 0.0, True),
 }
-#: Both objects beyond every hand (the stick cannot grasp the face, and the face does not afford push).
-HOPELESS = (((-0.48, -0.45), (0.33, 0.36)), ((-0.48, -0.45), (-0.36, -0.33)))
+#: Both objects beyond every hand (the stick cannot grasp the face, and the face does not afford push),
+#: their footprints on the table (it ends at x = -0.5 m, y = +-0.4 m).
+HOPELESS = (((-0.465, -0.45), (0.33, 0.355)), ((-0.465, -0.45), (-0.355, -0.33)))
 
 
 def sample(rng, box):
