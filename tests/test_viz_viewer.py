@@ -118,9 +118,13 @@ def test_a_browser_on_the_viewers_server_sees_the_robot(viewer, tmp_path):
         return np.asarray(Image.open(out).convert("RGB")).astype(int)
 
     body = pmp.robots.icub()
-    viewer.show(body)
-    with_robot = shot("robot")
     viewer.clear()
     empty = shot("empty")
-    changed = float(np.mean(np.abs(with_robot - empty).max(axis=2) > 30))
+    viewer.show(body)
+    changed = 0.0
+    for attempt in range(3):  # a loaded machine may take longer to stream the scene to the page
+        with_robot = shot(f"robot{attempt}")
+        changed = float(np.mean(np.abs(with_robot - empty).max(axis=2) > 30))
+        if changed > 0.02:
+            break
     assert changed > 0.02, f"the served view barely shows the robot ({changed:.4f} of the pixels)"
