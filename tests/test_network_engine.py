@@ -1,5 +1,7 @@
 """The relaxation engine: compiled plan against the graph-walking reference, step control, gate, retries."""
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -17,7 +19,7 @@ from pmp_schema.network import (
     relax,
 )
 from pmp_schema.network.engine.engine import _integrate as integrate
-from pmp_schema.network.engine.plan import Plan
+from pmp_schema.network.engine.plan import MAX_PULL, Plan, pull_point
 from pmp_schema.network.engine.reference import GraphSolver
 from pmp_schema.network.engine.sampling import build_rollout
 from pmp_schema.network.engine.step import CompiledSolver
@@ -258,3 +260,30 @@ def test_deep_step_control_never_takes_an_empty_interval(schemas) -> None:
         r = relax(net, [PointAttractor(e, p) for e, p in target.items()], body.neutral(),
                   fields=[Posture(None, stiffness=0.2)], settings=st_)
         assert np.all(np.diff(r.t) >= 0.5e-4) and np.all(np.isfinite(r.q)) and r.t[-1] == pytest.approx(1.0)
+
+
+@settings(max_examples=200, deadline=None)
+@given(point=st.tuples(*[st.floats(-1.7e308, 1.7e308, allow_nan=False)] * 3).filter(
+    lambda p: math.isfinite(math.hypot(*p))))
+def test_a_far_attractor_pulls_from_max_pull_away_in_its_direction(point) -> None:
+    p = np.array(point)
+    pulled = pull_point(p)
+    norm = math.hypot(*p)
+    if norm <= MAX_PULL:
+        assert pulled is p
+        return
+    assert np.linalg.norm(pulled) == pytest.approx(MAX_PULL, rel=1e-12)
+    np.testing.assert_allclose(pulled / MAX_PULL, p / norm, atol=1e-12)  # same direction
+
+
+def test_a_far_target_moves_the_body_as_its_pull_point_does(schemas) -> None:
+    body, schema = schemas["icub"]
+    direction = np.array([-0.6, 0.0, 0.8])
+    near = {"r_hand": [-0.3, 0.12, -0.02], "l_hand": [-0.28, -0.16, 0.05]}
+    ref = schema.reach({**near, "r_hand": MAX_PULL * direction}, retries=0)
+    for far in (1e4, 1e150, 1e300):
+        r = schema.reach({**near, "r_hand": far * direction}, retries=0)
+        np.testing.assert_array_equal(r.q, ref.q)
+        true = math.hypot(*(far * direction - r.x["r_hand"][-1]))
+        assert r.error["r_hand"] == pytest.approx(true, rel=1e-12)  # the residual is the true distance
+        np.testing.assert_array_equal(r.target["r_hand"][-1], far * direction)

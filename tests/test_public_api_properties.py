@@ -4,6 +4,8 @@ A result is sound when it holds no NaN or inf, keeps every joint inside its limi
 and says ``reached`` exactly when every residual is within the tolerance.
 """
 
+import dataclasses
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -47,9 +49,20 @@ def configurations(body, *, good: bool):
         st.lists(st.floats(-1, 1), max_size=4), st.text(min_size=1, max_size=3))
 
 
+def assert_finite(r) -> None:
+    """Every array and number of the rollout is finite, but the gate at t = T of a terminal attractor (+inf)."""
+    for f in dataclasses.fields(r):
+        value = getattr(r, f.name)
+        for key, v in (value.items() if isinstance(value, dict) else [(None, value)]):
+            if f.name == "gate":  # documented: infinite at t = T for a terminal attractor, finite elsewhere
+                assert np.all(np.isfinite(v[:-1])) and np.all(v >= 0) and not np.isnan(v[-1]), v
+            elif isinstance(v, np.ndarray | float):
+                assert np.all(np.isfinite(v)), (f.name, key)
+
+
 def assert_sound(r, body) -> None:
     assert_within_limits(r, body)
-    assert all(np.isfinite(e) for e in r.error.values())
+    assert_finite(r)
     assert r.reached == all(e <= r.tolerance for e in r.error.values())
 
 
@@ -97,7 +110,7 @@ def test_follow_raises_a_pmp_error_for_a_bad_argument_and_is_sound_otherwise(sch
     if bad is None:
         r = schema.follow({effector: path}, **kwargs)
         assert_within_limits(r, icub)
-        assert all(np.isfinite(e) for e in r.error.values())
+        assert_finite(r)
     else:
         with pytest.raises(PmpError):
             schema.follow({effector: path}, **kwargs)
@@ -122,12 +135,19 @@ def test_forward_and_construction_with_any_input(icub, schema, data) -> None:
     assert set(s.effectors) <= {"r_hand", "l_hand", "r_elbow_1", "torso_1"}
 
 
-@pytest.mark.xfail(strict=False, reason="huge targets: the engine's residual overflows (being reworked)")
 @pytest.mark.parametrize("far", [1e200, 1e307])
 def test_a_huge_target_is_not_reached_with_a_finite_residual(schema, icub, far) -> None:
     r = schema.reach({"r_hand": [far, 0.0, 0.0]})
     assert not r.reached
     assert_sound(r, icub)
+    assert r.error["r_hand"] == pytest.approx(far, rel=1e-12)  # the true distance, not the limited pull
+
+
+def test_a_target_whose_distance_overflows_is_refused(schema) -> None:
+    with pytest.raises(InvalidTargetError, match="too far"):
+        schema.reach({"r_hand": [1.7e308, -1.7e308, 1.7e308]})
+    with pytest.raises(InvalidTargetError, match="too far"):
+        schema.follow({"r_hand": [[0.0, 0.0, 0.0], [1.7e308, 1.7e308, 0.0]]})
 
 
 @pytest.mark.parametrize(("make", "error"), [

@@ -3,6 +3,8 @@
 import numpy as np
 import pinocchio as pin
 import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
 
 import pmp_schema as pmp
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError, UnknownFrameError
@@ -26,6 +28,42 @@ def test_sphere_on_the_straight_path_is_avoided_and_the_target_still_reached(icu
     centre = sphere.centre
     dist = np.linalg.norm(r.x["r_hand"] - centre, axis=1)
     assert np.all(dist >= 0.03 + 0.01 - 1e-4)
+
+
+def _deepest(ob: pmp.fields.Obstacle, r: pmp.Rollout) -> float:
+    """The least clearance (m) of the rollout's effectors over every sample, the terminal hold's included."""
+    return min(ob.clearance(p)[0] for x in r.x.values() for p in x)
+
+
+@settings(max_examples=50, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 2**31 - 1), direction=st.tuples(*[st.floats(-1.0, 1.0)] * 3),
+       depth=st.floats(0.0, 0.9), radius=st.floats(0.01, 0.06), margin=st.floats(0.0, 0.02),
+       stiffness=st.sampled_from([0.0, 2.0]), mode=st.sampled_from(["covert", "overt"]))
+def test_a_target_inside_an_obstacle_is_not_reached_and_the_clearance_holds(
+        icub, arm, seed, direction, depth, radius, margin, stiffness, mode) -> None:
+    target = arm.forward(icub.random_configuration(np.random.default_rng(seed),
+                                                   joints=icub.group_joints(["waist", "right_arm"])))["r_hand"]
+    d = np.array(direction)
+    assume(np.linalg.norm(d) > 0.1)
+    # the centre lies within depth * (radius + margin - 2 mm) of the target: the target is >= 2 mm inside
+    centre = target + depth * (radius + margin - 0.002) * d / np.linalg.norm(d)
+    ob = pmp.fields.Obstacle.sphere(centre, radius, margin=margin, stiffness=stiffness)
+    assume(ob.clearance(arm.forward(icub.neutral())["r_hand"])[0] > 0)  # the hand starts outside
+    r = arm.reach({"r_hand": target}, fields=[ob], mode=mode)
+    inside = -ob.clearance(target)[0]
+    assert not r.reached
+    assert _deepest(ob, r) >= -1e-5  # m: contacts hold to 1 um, pressed back in at most three steps
+    assert r.error["r_hand"] >= inside - 1e-5 > r.tolerance  # the residual is the honest distance
+
+
+def test_the_last_step_does_not_press_the_hand_into_an_obstacle(icub, arm) -> None:
+    # found at random: the pull towards a target 5.6 cm inside used to slide the hand along the
+    # contact while it was pressed back onto the surface, and it ended 2.3 mm inside at t = T
+    target = np.array([-0.28795011560109746, 0.3820160181377894, 0.00378050044969758])
+    ob = pmp.fields.Obstacle.sphere([-0.29080645239454134, 0.3762304433823549, -0.002481450614498],
+                                    0.04866322990206341, margin=0.01642453212155845, stiffness=2.0)
+    r = arm.reach({"r_hand": target}, fields=[ob], mode="overt")
+    assert not r.reached and _deepest(ob, r) >= -1e-5
 
 
 def test_box_and_capsule_keep_their_clearance(icub, arm) -> None:

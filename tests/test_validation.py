@@ -83,7 +83,6 @@ def test_a_body_with_every_joint_locked_is_refused(arm_path) -> None:
         pmp.BodySchema(body)
 
 
-@pytest.mark.xfail(strict=False, reason="the relaxation kernels do not compile for a one-joint body yet")
 def test_a_one_joint_body_reaches_on_its_circle(tmp_path) -> None:
     path = tmp_path / "arm1.urdf"
     path.write_text(arm_urdf(1))

@@ -56,7 +56,8 @@ class FieldContext:
 
     def jacobian(self, frame: int) -> np.ndarray:
         """The 6 x nq frame Jacobian (LOCAL_WORLD_ALIGNED: linear rows, then angular) at the current sample."""
-        return pin.getFrameJacobian(self.model, self.data, frame, pin.LOCAL_WORLD_ALIGNED)
+        # reshaped: Pinocchio returns a one-joint model's Jacobian as a flat 6-vector
+        return pin.getFrameJacobian(self.model, self.data, frame, pin.LOCAL_WORLD_ALIGNED).reshape(6, self.model.nq)
 
 
 @dataclass(frozen=True)

@@ -6,6 +6,7 @@ the effector unit's stiffness turns into a force, timed by the Time Base Generat
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -25,7 +26,16 @@ def as_point(value: object, *, what: str) -> np.ndarray:
         raise InvalidTargetError(f"{what} must be a 3-vector (m), got shape {arr.shape}: {value!r}")
     if not np.all(np.isfinite(arr)):
         raise InvalidTargetError(f"{what} must be finite, got {arr.tolist()}")
+    _check_distance(arr[None], what=what)
     return arr
+
+
+def _check_distance(points: np.ndarray, *, what: str) -> None:
+    """Finite points whose distance from the root is finite too: else no residual could be."""
+    for p in points:
+        if not math.isfinite(math.hypot(*p)):
+            raise InvalidTargetError(f"{what} is too far: its distance from the root overflows a float, "
+                                     f"got {p.tolist()}")
 
 
 @dataclass(frozen=True)
@@ -84,6 +94,7 @@ class VirtualTrajectory(Contribution):
             raise InvalidTargetError(f"path of {self.effector!r} must be an (N >= 2, 3) array, got shape {pts.shape}")
         if not np.all(np.isfinite(pts)):
             raise InvalidTargetError(f"path of {self.effector!r} must be finite")
+        _check_distance(pts, what=f"path of {self.effector!r}")
         object.__setattr__(self, "_points", pts)
 
     def position(self, t: float) -> np.ndarray:

@@ -105,7 +105,7 @@ def _integrate(plan: Plan, solver: Solver, q: np.ndarray, duration: float, st: R
                 plan.pose(q)
             continue
         if _breaks_contact(plan, new):  # no more halving: press the points back onto their surfaces
-            new, pose_new = _onto_contacts(plan, solver, new, pose_new, t_next, st)
+            new, pose_new = _onto_contacts(plan, solver, new, pose_new, st)
         # the force node at the end of the interval, F = K (e - J dq): what the implicit step solved for,
         # computed from the well-determined motion rather than from the solve's multipliers
         force = elastic_force(plan, pose, err - pose.jac @ (new - q), st)
@@ -135,14 +135,20 @@ def _breaks_contact(plan: Plan, q: np.ndarray) -> bool:
     return rows is not None and float(np.max(rows[1])) > CONTACT_TOLERANCE
 
 
-def _onto_contacts(plan: Plan, solver: Solver, q: np.ndarray, pose: Pose, t: float,
+def _onto_contacts(plan: Plan, solver: Solver, q: np.ndarray, pose: Pose,
                    st: RelaxationSettings) -> tuple[np.ndarray, Pose]:
-    """Gauss-Newton steps whose contact rows move the guarded points back onto their surfaces."""
+    """Gauss-Newton steps whose contact rows move the guarded points back onto their surfaces.
+
+    The task rows hold still meanwhile (zero error): a pull towards a target inside the obstacle
+    would slide the points along the tangent of their contacts, and the curved surface lets them
+    sink deeper with every such step.
+    """
+    still = np.zeros(plan.rows)
     for _ in range(3):
         hard = plan.hard_rows(q, plan.zero)
         if hard is None or float(np.max(hard[1])) <= CONTACT_TOLERANCE:
             break
-        q = solver.step(plan, pose, q, plan.error(t, pose), 0.0, plan.zero, 1.0, GN_DAMPING, hard,
+        q = solver.step(plan, pose, q, still, 0.0, plan.zero, 1.0, GN_DAMPING, hard,
                            passes=st.limit_passes, stops=plan.stops)
         pose = plan.pose(q)
     return q, pose
@@ -162,7 +168,7 @@ def _hold(plan: Plan, solver: Solver, out: Samples, duration: float, st: Relaxat
         q = step(plan, solver, q, pose, err, 0.0, plan.zero, 1.0, GN_DAMPING, passes=st.limit_passes)
         pose, moved = plan.pose(q), True
         if _breaks_contact(plan, q):
-            q, pose = _onto_contacts(plan, solver, q, pose, duration, st)
+            q, pose = _onto_contacts(plan, solver, q, pose, st)
     if moved:
         out.q[-1], out.pose[-1], out.tau_extra[-1] = q, pose, plan.nonlinear(q, duration)
 

@@ -10,6 +10,7 @@ on a shared joint unit (sum node), and J dq gives every chain the shared unit's 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import NamedTuple
 
@@ -21,6 +22,26 @@ from pmp_schema.network.assembly import Network, thread_data
 from pmp_schema.network.contributions.base import Contribution, FieldContext, Supply, Task
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
+#: Farthest point an attractor pulls from (m). A target farther from the root pulls from the point this
+#: far in its direction: no body reaches a kilometre, so the pull's direction changes by less than
+#: reach / MAX_PULL rad, while the step's squares and forces stay finite for any finite target. The
+#: residual is still the distance to the target itself.
+MAX_PULL = 1e3
+
+
+def pull_point(point: np.ndarray) -> np.ndarray:
+    """Where an attractor at ``point`` (m) pulls from: itself, or MAX_PULL away from the root in its direction."""
+    scale = float(np.max(np.abs(point)))
+    if scale <= MAX_PULL / math.sqrt(3.0):  # inside the cube that the ball of MAX_PULL holds
+        return point
+    unit = point / scale  # scaled first: the norm of a huge point would overflow
+    norm = math.hypot(*unit)
+    return point if norm * scale <= MAX_PULL else unit * (MAX_PULL / norm)
+
+
+def _jacobian(model: pin.Model, data: pin.Data, frame: int) -> np.ndarray:
+    """The 6 x nq frame Jacobian; Pinocchio returns a one-joint model's as a flat 6-vector."""
+    return pin.getFrameJacobian(model, data, frame, _LWA).reshape(6, model.nq)
 
 
 class Pose(NamedTuple):
@@ -91,7 +112,8 @@ class Plan:
         extra = {f for s in supplies for f in s.frames}
         self.extra_frames = tuple(sorted(extra - {t.frame for t in self.tasks})) if extra else ()
         self.spec = tuple((t.frame, t.angular, t.weight) for t in self.tasks)
-        targets = [t.target for t in self.tasks if t.target is not None]
+        self.pulls = tuple(None if t.target is None else pull_point(t.target) for t in self.tasks)
+        targets = [p for p in self.pulls if p is not None]
         fixed = len(targets) == len(self.tasks)
         self.target = (targets[0] if len(targets) == 1 else np.concatenate(targets)) if fixed else None
         self.single = len(self.tasks) == 1 and fixed and not self.extra_frames
@@ -104,13 +126,12 @@ class Plan:
         pin.computeJointJacobians(model, data, q)
         if self.single:
             f = self.spec[0][0]
-            return Pose(pin.updateFramePlacement(model, data, f).translation,
-                        pin.getFrameJacobian(model, data, f, _LWA)[:3], None)
+            return Pose(pin.updateFramePlacement(model, data, f).translation, _jacobian(model, data, f)[:3], None)
         x, jac = np.empty(self.rows), np.empty((self.rows, model.nq))
         rots = []
         for i, (f, angular, weight) in enumerate(self.spec):
             placement = pin.updateFramePlacement(model, data, f)
-            full = pin.getFrameJacobian(model, data, f, _LWA)
+            full = _jacobian(model, data, f)
             x[3 * i : 3 * i + 3] = placement.translation
             if angular:
                 jac[3 * i : 3 * i + 3] = weight * full[3:]
@@ -125,6 +146,19 @@ class Plan:
         """The task error towards the attractors at time t (m; weighted rad for angular rows)."""
         if self.target is not None:
             return self.target - pose.x
+        err = np.empty(self.rows)
+        for i, task in enumerate(self.tasks):
+            s = slice(3 * i, 3 * i + 3)
+            if task.target is not None:
+                err[s] = self.pulls[i] - pose.x[s]
+            else:
+                err[s] = task.weight * np.asarray(task.error(t, pose.x[s], pose.rotations[i]), dtype=float)
+                if not task.angular and float(np.max(np.abs(err[s]))) > 0.5 * MAX_PULL:  # a far moving attractor
+                    err[s] = pull_point(pose.x[s] + err[s]) - pose.x[s]
+        return err
+
+    def true_error(self, t: float, pose: Pose) -> np.ndarray:
+        """The task error towards the attractors themselves, not the points far ones pull from (m; weighted rad)."""
         err = np.empty(self.rows)
         for i, task in enumerate(self.tasks):
             s = slice(3 * i, 3 * i + 3)
@@ -168,7 +202,7 @@ class Plan:
         out = []
         for i, task in enumerate(self.tasks):
             e = err[3 * i : 3 * i + 3]
-            out.append((task, float(np.sqrt(e @ e)) / task.weight, task.tolerance or tolerance))
+            out.append((task, math.hypot(*e) / task.weight, task.tolerance or tolerance))  # no overflow
         return out
 
     def settled(self, err: np.ndarray, tolerance: float) -> bool:

@@ -63,7 +63,7 @@ def build_rollout(plan: Plan, solver: object, s: Samples, st: RelaxationSettings
     taus = solver.torques(plan, jacs, forces, taus_i)
 
     x, force, target, error, angle, moment = {}, {}, {}, {}, {}, {}
-    residuals = plan.residuals(err_end, st.tolerance)
+    residuals = plan.residuals(plan.true_error(float(times[-1]), s.pose[-1]), st.tolerance)
     for i, (task, value, _) in enumerate(residuals):
         rows = slice(3 * i, 3 * i + 3)
         if task.angular:
