@@ -26,16 +26,16 @@ def as_point(value: object, *, what: str) -> np.ndarray:
         raise InvalidTargetError(f"{what} must be a 3-vector (m), got shape {arr.shape}: {value!r}")
     if not np.all(np.isfinite(arr)):
         raise InvalidTargetError(f"{what} must be finite, got {arr.tolist()}")
-    _check_distance(arr[None], what=what)
+    _check_distance(arr.reshape(1, 3), what=what)
     return arr
 
 
 def _check_distance(points: np.ndarray, *, what: str) -> None:
     """Finite points whose distance from the root is finite too: else no residual could be."""
-    for p in points:
+    for p in points.tolist():
         if not math.isfinite(math.hypot(*p)):
             raise InvalidTargetError(f"{what} is too far: its distance from the root overflows a float, "
-                                     f"got {p.tolist()}")
+                                     f"got {p}")
 
 
 @dataclass(frozen=True)

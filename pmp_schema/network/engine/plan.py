@@ -31,17 +31,12 @@ MAX_PULL = 1e3
 
 def pull_point(point: np.ndarray) -> np.ndarray:
     """Where an attractor at ``point`` (m) pulls from: itself, or MAX_PULL away from the root in its direction."""
-    scale = float(np.max(np.abs(point)))
+    scale = max(map(abs, point.tolist()))
     if scale <= MAX_PULL / math.sqrt(3.0):  # inside the cube that the ball of MAX_PULL holds
         return point
     unit = point / scale  # scaled first: the norm of a huge point would overflow
     norm = math.hypot(*unit)
     return point if norm * scale <= MAX_PULL else unit * (MAX_PULL / norm)
-
-
-def _jacobian(model: pin.Model, data: pin.Data, frame: int) -> np.ndarray:
-    """The 6 x nq frame Jacobian; Pinocchio returns a one-joint model's as a flat 6-vector."""
-    return pin.getFrameJacobian(model, data, frame, _LWA).reshape(6, model.nq)
 
 
 class Pose(NamedTuple):
@@ -112,13 +107,15 @@ class Plan:
         extra = {f for s in supplies for f in s.frames}
         self.extra_frames = tuple(sorted(extra - {t.frame for t in self.tasks})) if extra else ()
         self.spec = tuple((t.frame, t.angular, t.weight) for t in self.tasks)
-        self.pulls = tuple(None if t.target is None else pull_point(t.target) for t in self.tasks)
+        self.pulls = tuple([None if t.target is None else pull_point(t.target) for t in self.tasks])
         targets = [p for p in self.pulls if p is not None]
         fixed = len(targets) == len(self.tasks)
         self.target = (targets[0] if len(targets) == 1 else np.concatenate(targets)) if fixed else None
         self.single = len(self.tasks) == 1 and fixed and not self.extra_frames
         self.reads_data = bool(self.torques or self.contacts)
         self.zero = np.zeros(nq)
+        self.flat = nq == 1  # Pinocchio returns a one-joint model's Jacobian as a flat 6-vector
+        self.exact = fixed and all([p is t.target for p, t in zip(self.pulls, self.tasks, strict=True)])  # none far
 
     def pose(self, q: np.ndarray) -> Pose:
         """Kinematics at q: the task frames' positions and rows (and the placements fields read)."""
@@ -126,12 +123,16 @@ class Plan:
         pin.computeJointJacobians(model, data, q)
         if self.single:
             f = self.spec[0][0]
-            return Pose(pin.updateFramePlacement(model, data, f).translation, _jacobian(model, data, f)[:3], None)
+            x = pin.updateFramePlacement(model, data, f).translation
+            full = pin.getFrameJacobian(model, data, f, _LWA)
+            return Pose(x, (full[:, None] if self.flat else full)[:3], None)
         x, jac = np.empty(self.rows), np.empty((self.rows, model.nq))
         rots = []
         for i, (f, angular, weight) in enumerate(self.spec):
             placement = pin.updateFramePlacement(model, data, f)
-            full = _jacobian(model, data, f)
+            full = pin.getFrameJacobian(model, data, f, _LWA)
+            if self.flat:
+                full = full[:, None]
             x[3 * i : 3 * i + 3] = placement.translation
             if angular:
                 jac[3 * i : 3 * i + 3] = weight * full[3:]
@@ -159,6 +160,8 @@ class Plan:
 
     def true_error(self, t: float, pose: Pose) -> np.ndarray:
         """The task error towards the attractors themselves, not the points far ones pull from (m; weighted rad)."""
+        if self.exact:  # no attractor is that far
+            return self.error(t, pose)
         err = np.empty(self.rows)
         for i, task in enumerate(self.tasks):
             s = slice(3 * i, 3 * i + 3)
