@@ -89,6 +89,10 @@ def test_a_one_joint_body_reaches_on_its_circle(tmp_path) -> None:
     schema = pmp.BodySchema(pmp.robots.from_urdf(path, effectors=["hand"]))
     r = schema.reach({"hand": [0.3 * np.cos(1.0), 0.3 * np.sin(1.0), 0.0]})
     assert r.reached and abs(r.q_final[0] - 1.0) < 1e-2
+    # an obstacle behind the start: its contacts and repulsion read the frame Jacobian every step
+    behind = Obstacle.sphere([0.3, -0.07, 0.0], 0.02, margin=0.01)
+    r = schema.reach({"hand": [0.3 * np.cos(1.0), 0.3 * np.sin(1.0), 0.0]}, fields=[behind], mode="overt")
+    assert r.reached and abs(r.q_final[0] - 1.0) < 1e-2
 
 
 @pytest.mark.parametrize(("locked", "error", "match"), [
