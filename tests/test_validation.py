@@ -83,12 +83,15 @@ def test_a_body_with_every_joint_locked_is_refused(arm_path) -> None:
         pmp.BodySchema(body)
 
 
-@pytest.mark.xfail(strict=False, reason="the relaxation kernels do not compile for a one-joint body yet")
 def test_a_one_joint_body_reaches_on_its_circle(tmp_path) -> None:
     path = tmp_path / "arm1.urdf"
     path.write_text(arm_urdf(1))
     schema = pmp.BodySchema(pmp.robots.from_urdf(path, effectors=["hand"]))
     r = schema.reach({"hand": [0.3 * np.cos(1.0), 0.3 * np.sin(1.0), 0.0]})
+    assert r.reached and abs(r.q_final[0] - 1.0) < 1e-2
+    # an obstacle behind the start: its contacts and repulsion read the frame Jacobian every step
+    behind = Obstacle.sphere([0.3, -0.07, 0.0], 0.02, margin=0.01)
+    r = schema.reach({"hand": [0.3 * np.cos(1.0), 0.3 * np.sin(1.0), 0.0]}, fields=[behind], mode="overt")
     assert r.reached and abs(r.q_final[0] - 1.0) < 1e-2
 
 
