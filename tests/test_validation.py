@@ -93,6 +93,9 @@ def test_a_one_joint_body_reaches_on_its_circle(tmp_path) -> None:
     behind = Obstacle.sphere([0.3, -0.07, 0.0], 0.02, margin=0.01)
     r = schema.reach({"hand": [0.3 * np.cos(1.0), 0.3 * np.sin(1.0), 0.0]}, fields=[behind], mode="overt")
     assert r.reached and abs(r.q_final[0] - 1.0) < 1e-2
+    walked = schema.reach({"hand": [0.3 * np.cos(1.0), 0.3 * np.sin(1.0), 0.0]}, engine="reference")
+    np.testing.assert_allclose(walked.q, schema.reach({"hand": [0.3 * np.cos(1.0), 0.3 * np.sin(1.0), 0.0]}).q,
+                               atol=1e-9)
 
 
 @pytest.mark.parametrize(("locked", "error", "match"), [

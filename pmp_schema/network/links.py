@@ -28,8 +28,8 @@ class JacobianLink:
 
         ``data`` must hold the joint Jacobians (``pin.computeJointJacobians``) and frame placements.
         """
-        full = pin.getFrameJacobian(model, data, self.effector.frame_id, pin.LOCAL_WORLD_ALIGNED)
-        return full[rows][:, self.joints.indices]
+        full = pin.getFrameJacobian(model, data, self.effector.frame_id, pin.LOCAL_WORLD_ALIGNED).reshape(6, -1)
+        return full[rows][:, self.joints.indices]  # (Pinocchio gives a one-joint model's J as a flat 6-vector)
 
     def torque(self, jacobian: np.ndarray, force: np.ndarray) -> np.ndarray:
         """J^T F: the joint unit's share of the effector force (N m)."""
