@@ -23,7 +23,7 @@ from pmp_schema.network.contributions.base import Contribution
 from pmp_schema.network.engine import kernels
 from pmp_schema.network.engine.plan import Plan, Pose
 from pmp_schema.network.engine.reference import GraphSolver
-from pmp_schema.network.engine.sampling import Samples, build_rollout, elastic_force
+from pmp_schema.network.engine.sampling import Samples, build_rollout
 from pmp_schema.network.engine.step import GN_DAMPING, CompiledSolver, Solver, coefficients, step
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.network.settings import RelaxationSettings
@@ -77,6 +77,7 @@ def _integrate(plan: Plan, solver: Solver, q: np.ndarray, duration: float, st: R
     gate, planned = st.gate(duration), st.grid(duration).tolist()
     pose = plan.pose(q)
     out = Samples([0.0], [q], [pose], [None], [plan.nonlinear(q, 0.0)])
+    contacts = bool(plan.contacts)
     t, k, splits = 0.0, 1, 0
     t_next = planned[1]
     check, nl2 = st.nonlinearity > 0, st.nonlinearity**2
@@ -98,19 +99,16 @@ def _integrate(plan: Plan, solver: Solver, q: np.ndarray, duration: float, st: R
                 new = q + (new - q) / ratio
         pose_new = plan.pose(new)
         if splittable and ((check and _curved(plan, err, pose, pose_new, new - q, t_next, nl2))
-                           or _breaks_contact(plan, new)):
+                           or (contacts and _breaks_contact(plan, new))):
             t_next = 0.5 * (t + t_next)  # too curved for one step, or through a contact: half the interval
             splits += 1
             if restore:  # the fields read the data at q again
                 plan.pose(q)
             continue
-        if _breaks_contact(plan, new):  # no more halving: press the points back onto their surfaces
+        if contacts and _breaks_contact(plan, new):  # no more halving: press the points back onto their surfaces
             new, pose_new = _onto_contacts(plan, solver, new, pose_new, t_next, st)
-        # the force node at the end of the interval, F = K (e - J dq): what the implicit step solved for,
-        # computed from the well-determined motion rather than from the solve's multipliers
-        force = elastic_force(plan, pose, err - pose.jac @ (new - q), st)
         q, pose, t = new, pose_new, t_next
-        out.append(t, q, pose, force, plan.nonlinear(q, t))
+        out.append(t, q, pose, err, plan.nonlinear(q, t) if plan.torques else plan.zero)
         if t >= duration:
             break
         while planned[k] <= t:

@@ -132,13 +132,32 @@ def misprediction(err0: np.ndarray, err1: np.ndarray, jac: np.ndarray, dq: np.nd
 
 
 @njit(cache=True)
-def elastic_force(jac: np.ndarray, a: np.ndarray, err: np.ndarray, k: float, mu: float) -> np.ndarray:
-    """The force node F = K (x_T - x) of the normalised stiffness K = k (J A J^T + mu I)^-1 (N)."""
-    m = (jac * a) @ jac.T  # pragma: no cover
-    for i in range(m.shape[0]):  # pragma: no cover
-        m[i, i] += mu
-    f, _ = _cholesky_solve(m, err)  # pragma: no cover
-    return k * f  # pragma: no cover
+def elastic_forces(jacs: np.ndarray, a: np.ndarray, errs: np.ndarray, qs: np.ndarray, k: float,
+                   mu: float) -> np.ndarray:  # pragma: no cover
+    """The force nodes of every sample of a rollout (N; weighted for angular rows).
+
+    The first and last samples get F = K (x_T - x) from their own rows ``jacs[n]`` and errors
+    ``errs[n]``; sample n in between gets the force at the end of the interval that led to it,
+    K (e - J dq), with J the rows at its start, e = ``errs[n]`` the error that interval's step solved
+    for and dq = q_n - q_{n-1}. K is the normalised k (J A J^T + mu I)^-1, or k I when ``mu`` < 0.
+    """
+    n_s, rows = errs.shape
+    out = np.empty((n_s, rows))
+    for n in range(n_s):
+        if n == 0 or n == n_s - 1:
+            jac, e = jacs[n], errs[n].copy()
+        else:
+            jac = jacs[n - 1]
+            e = errs[n] - jac @ (qs[n] - qs[n - 1])
+        if mu < 0.0:
+            out[n] = k * e
+        else:
+            m = (jac * a) @ jac.T
+            for i in range(rows):
+                m[i, i] += mu
+            f, _ = _cholesky_solve(m, e)
+            out[n] = k * f
+    return out
 
 
 @njit(cache=True)

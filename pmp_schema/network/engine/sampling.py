@@ -16,32 +16,26 @@ from pmp_schema.network.settings import RelaxationSettings
 class Samples:
     """The displacement and force nodes recorded at each sample of a relaxation.
 
-    ``tau_extra[n]`` is the torque of the fields that are not linear in q (N m);
-    ``force[n]`` is the implicit step's force at the end of interval n - 1, K (e - J dq) (N), the force
-    that moved the joints; the first and last samples get K (x_T - x) when the rollout is built.
+    ``tau_extra[n]`` is the torque of the fields that are not linear in q (N m); ``err[n]`` is the
+    task error e that the step of interval n - 1 solved for (m): the force node at the end of that
+    interval, K (e - J dq), is what moved the joints, and is computed from it (and from the
+    well-determined motion dq rather than the solve's multipliers) when the rollout is built; the
+    first and last samples get K (x_T - x).
     """
 
     t: list[float]
     q: list[np.ndarray]
     pose: list[Pose]
-    force: list[np.ndarray | None]
+    err: list[np.ndarray | None]
     tau_extra: list[np.ndarray]
 
-    def append(self, t: float, q: np.ndarray, pose: Pose, force: np.ndarray, tau_extra: np.ndarray) -> None:
+    def append(self, t: float, q: np.ndarray, pose: Pose, err: np.ndarray, tau_extra: np.ndarray) -> None:
         """One more sample."""
         self.t.append(t)
         self.q.append(q)
         self.pose.append(pose)
-        self.force.append(force)
+        self.err.append(err)
         self.tau_extra.append(tau_extra)
-
-
-def elastic_force(plan: Plan, pose: Pose, err: np.ndarray, st: RelaxationSettings) -> np.ndarray:
-    """The effector force nodes F = K (x_T - x) (N; weighted for angular rows)."""
-    stiff = st.stiffness
-    if not stiff.normalised:
-        return stiff.k * err
-    return kernels.elastic_force(pose.jac, plan.a, err, stiff.k, stiff.mu)
 
 
 def build_rollout(plan: Plan, solver: object, s: Samples, st: RelaxationSettings) -> Rollout:
@@ -54,12 +48,14 @@ def build_rollout(plan: Plan, solver: object, s: Samples, st: RelaxationSettings
     taus_i = plan.lin_b - plan.lin_k * qs
     if plan.torques:
         taus_i += np.array(s.tau_extra)
-    forces = np.empty((n_s, plan.rows))
-    for n in range(1, n_s - 1):
-        forces[n] = s.force[n]
     err_end = plan.error(float(times[-1]), s.pose[-1])
-    forces[0] = elastic_force(plan, s.pose[0], plan.error(0.0, s.pose[0]), st)
-    forces[-1] = elastic_force(plan, s.pose[-1], err_end, st)
+    errs = np.empty((n_s, plan.rows))
+    errs[0] = plan.error(0.0, s.pose[0])
+    if n_s > 2:
+        errs[1:-1] = s.err[1:-1]
+    errs[-1] = err_end
+    stiff = st.stiffness
+    forces = kernels.elastic_forces(jacs, plan.a, errs, qs, stiff.k, stiff.mu if stiff.normalised else -1.0)
     taus = solver.torques(plan, jacs, forces, taus_i)
 
     x, force, target, error, angle, moment = {}, {}, {}, {}, {}, {}
@@ -99,4 +95,4 @@ def _record(plan: Plan, r: Rollout) -> None:
         unit.displacement, unit.force = r.q_final[unit.indices], tau[unit.indices]
 
 
-__all__ = ["Samples", "build_rollout", "elastic_force"]
+__all__ = ["Samples", "build_rollout"]
