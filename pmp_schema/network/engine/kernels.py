@@ -73,13 +73,14 @@ def solve_step(
 
 @njit(cache=True)
 def limited_step(
-    jac: np.ndarray, a: np.ndarray, c1: float, c2: float, tasks: int, err: np.ndarray, h: float, lin_b: np.ndarray,
-    lin_k: np.ndarray, tau: np.ndarray, q: np.ndarray, lower: np.ndarray, upper: np.ndarray, passes: int,
-    stops: bool, hard_damping: float,
+    jac: np.ndarray, joints: np.ndarray, c1: float, c2: float, tasks: int, err: np.ndarray, h: float,
+    tau: np.ndarray, q: np.ndarray, passes: int, stops: bool, hard_damping: float,
 ) -> tuple[np.ndarray, bool]:  # pragma: no cover
     """The implicit step from q, with joints that stop at their limits (see ``step.py``).
 
-    The intrinsic share of the motion is v = h A (b - k q + tau): the linear fields and the others.
+    ``joints`` stacks the per-joint rows A, b, k, lower and upper limits (one array: each argument
+    of a compiled call costs as much to pass as a small product costs to compute). The intrinsic
+    share of the motion is v = h A (b - k q + tau): the linear fields and the others.
 
     A joint that would leave its range stops at the limit with admittance 0 for the rest of the
     step, and the step is solved again for the others, up to ``passes`` times.
@@ -88,8 +89,9 @@ def limited_step(
         The new configuration, and False if a step matrix was not positive definite.
     """
     n = q.shape[0]
+    a, lower, upper = joints[0], joints[3], joints[4]
     av = a.copy()
-    shift = h * a * (lin_b - lin_k * q + tau)
+    shift = h * a * (joints[1] - joints[2] * q + tau)
     dq, _, ok = solve_step(jac, av, c1, c2, tasks, err, shift, hard_damping)
     if not ok:
         return q.copy(), False

@@ -42,6 +42,7 @@ class Plan:
         moving: joints with a positive admittance.
         target: the stacked fixed targets (m) when every task has one, else None.
         lin_b, lin_k: the summed linear intrinsic torque tau = b - k q (N m).
+        joints: (5, nq) rows a, lin_b, lin_k, lower, upper, for the compiled step.
         stops: joints stop at their limits.
         speed: joint speed bounds (rad/s) or None.
         ctx: the field context of this relaxation (its data holds the last evaluated sample).
@@ -67,6 +68,8 @@ class Plan:
 
     def _order(self, tasks: list[Task]) -> tuple[Task, ...]:
         effs = self.network.effectors
+        if len(tasks) == 1 and len(effs) == 1 and not tasks[0].angular and tasks[0].effector == effs[0]:
+            return (tasks[0],)  # the common case: one effector, one position goal
         positions = [t for t in tasks if not t.angular]
         if sorted(t.effector for t in positions) != sorted(effs):
             raise InvalidTargetError(f"goals must pull every effector of the network once: {list(effs)}, "
@@ -79,16 +82,30 @@ class Plan:
         return (*positions, *angular)
 
     def _fold(self, supplies: list[Supply]) -> None:
+        # one pass over the supplies: this runs once per relaxation, a covert one is a few steps
         nq = self.model.nq
-        linear = [s.linear for s in supplies if s.linear is not None]
-        self.lin_b = sum((b for b, _ in linear[1:]), linear[0][0]) if linear else np.zeros(nq)
-        self.lin_k = sum((k for _, k in linear[1:]), linear[0][1]) if linear else np.zeros(nq)
-        self.torques = tuple(s.torque for s in supplies if s.torque is not None)
-        self.contacts = tuple(s.contacts for s in supplies if s.contacts is not None)
-        self.stops = any(s.stops for s in supplies)
-        speeds = [s.speed for s in supplies if s.speed is not None]
+        lin_b = lin_k = None
+        torques, contacts, speeds, extra = [], [], [], set()
+        stops = False
+        for s in supplies:
+            if s.linear is not None:  # summed in the supplies' order
+                lin_b, lin_k = (s.linear[0], s.linear[1]) if lin_b is None else (lin_b + s.linear[0],
+                                                                                    lin_k + s.linear[1])
+            if s.torque is not None:
+                torques.append(s.torque)
+            if s.contacts is not None:
+                contacts.append(s.contacts)
+            if s.speed is not None:
+                speeds.append(s.speed)
+            if s.frames:
+                extra.update(s.frames)
+            stops = stops or s.stops
+        self.lin_b = np.zeros(nq) if lin_b is None else lin_b
+        self.lin_k = np.zeros(nq) if lin_k is None else lin_k
+        joints = self.joints = np.empty((5, nq))
+        joints[0], joints[1], joints[2], joints[3], joints[4] = self.a, self.lin_b, self.lin_k, self.lower, self.upper
+        self.torques, self.contacts, self.stops = tuple(torques), tuple(contacts), stops
         self.speed = np.min(speeds, axis=0) if speeds else None
-        extra = {f for s in supplies for f in s.frames}
         self.extra_frames = tuple(sorted(extra - {t.frame for t in self.tasks})) if extra else ()
         self.spec = tuple((t.frame, t.angular, t.weight) for t in self.tasks)
         targets = [t.target for t in self.tasks if t.target is not None]

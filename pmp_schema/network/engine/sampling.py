@@ -10,6 +10,9 @@ from pmp_schema.network.engine import kernels
 from pmp_schema.network.engine.plan import Plan, Pose
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.network.settings import RelaxationSettings
+from pmp_schema.network.tbg import Gate
+
+_GATE_VALUES: dict[tuple[Gate, bytes], np.ndarray] = {}
 
 
 @dataclass
@@ -79,10 +82,21 @@ def build_rollout(plan: Plan, solver: object, s: Samples, st: RelaxationSettings
     rollout = Rollout(
         t=times, q=qs, x=x, tau=taus, tau_intrinsic=taus_i, force=force, target=target, error=error,
         reached=bool(reached), q_final=qs[-1].copy(), joint_names=plan.network.joint_names, tolerance=st.tolerance,
-        angle_error=angle, moment=moment, gate=st.gate(float(times[-1])).values(times),
+        angle_error=angle, moment=moment, gate=_gate_values(st.gate(float(times[-1])), times),
     )
     _record(plan, rollout)
     return rollout
+
+
+def _gate_values(gate: Gate, times: np.ndarray) -> np.ndarray:
+    """Gamma at the sample times (1/s): most relaxations of a gate sample it on the same grid."""
+    key = (gate, times.tobytes())
+    values = _GATE_VALUES.get(key)
+    if values is None:
+        if len(_GATE_VALUES) > 256:
+            _GATE_VALUES.clear()
+        values = _GATE_VALUES[key] = gate.values(times)
+    return values.copy()
 
 
 def _record(plan: Plan, r: Rollout) -> None:

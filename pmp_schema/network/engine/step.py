@@ -75,8 +75,7 @@ class CompiledSolver:
         jac, e = (pose.jac, err) if hard is None else (np.vstack([pose.jac, hard[0]]), np.concatenate([err, hard[1]]))
         damping = CONTACT_DAMPING * c2
         for _ in range(4):
-            new, ok = kernels.limited_step(jac, plan.a, c1, c2, plan.rows, e, h, plan.lin_b, plan.lin_k, tau,
-                                                    q, plan.lower, plan.upper, passes, stops, damping)
+            new, ok = kernels.limited_step(jac, plan.joints, c1, c2, plan.rows, e, h, tau, q, passes, stops, damping)
             if ok:
                 return new
             # numerically singular: a more damped (shorter) step in the same direction
