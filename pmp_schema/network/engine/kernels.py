@@ -56,19 +56,41 @@ def solve_step(
     Returns:
         dq, G F (one value per row), and False if the step matrix was not positive definite.
     """
-    r = jac.shape[0]
-    ja = jac * av
-    m = ja @ jac.T
+    # explicit loops: for a few rows the BLAS calls (and the copies of Pinocchio's column-major
+    # Jacobians they need) cost more than the products
+    r, n = jac.shape
+    ja = np.empty((r, n))
+    for i in range(r):
+        for c in range(n):
+            ja[i, c] = jac[i, c] * av[c]
+    m = np.empty((r, r))
+    rhs = np.empty(r)
+    for i in range(r):
+        for j in range(i + 1):
+            s = 0.0
+            for c in range(n):
+                s += ja[i, c] * jac[j, c]
+            m[i, j] = s
+            m[j, i] = s
+        s = err[i]
+        for c in range(n):
+            s -= jac[i, c] * shift[c]
+        rhs[i] = s
     for i in range(tasks):
         for j in range(tasks):
             m[i, j] *= c1
         m[i, i] += c2
     for i in range(tasks, r):
         m[i, i] += hard_damping
-    force_g, ok = _cholesky_solve(m, err - jac @ shift)
+    force_g, ok = _cholesky_solve(m, rhs)
     if not ok:
         return shift.copy(), np.zeros(r), False
-    return ja.T @ force_g + shift, force_g, True
+    dq = shift.copy()
+    for i in range(r):
+        f = force_g[i]
+        for c in range(n):
+            dq[c] += ja[i, c] * f
+    return dq, force_g, True
 
 
 @njit(cache=True)
@@ -128,9 +150,15 @@ def misprediction(err0: np.ndarray, err1: np.ndarray, jac: np.ndarray, dq: np.nd
     ``err0`` and ``err1`` are the task errors towards the same attractor before and after the step:
     the step predicted that the error would fall by J dq.
     """
-    predicted = jac @ dq  # pragma: no cover
-    miss = err0 - err1 - predicted  # pragma: no cover
-    return float(miss @ miss), float(predicted @ predicted)  # pragma: no cover
+    miss2 = pred2 = 0.0  # pragma: no cover
+    for i in range(jac.shape[0]):  # pragma: no cover
+        p = 0.0
+        for c in range(jac.shape[1]):
+            p += jac[i, c] * dq[c]
+        d = err0[i] - err1[i] - p
+        miss2 += d * d
+        pred2 += p * p
+    return miss2, pred2  # pragma: no cover
 
 
 @njit(cache=True)
@@ -144,21 +172,33 @@ def elastic_forces(jacs: np.ndarray, a: np.ndarray, errs: np.ndarray, qs: np.nda
     for and dq = q_n - q_{n-1}. K is the normalised k (J A J^T + mu I)^-1, or k I when ``mu`` < 0.
     """
     n_s, rows = errs.shape
+    nq = qs.shape[1]
     out = np.empty((n_s, rows))
+    m = np.empty((rows, rows))
+    e = np.empty(rows)
     for n in range(n_s):
-        if n == 0 or n == n_s - 1:
-            jac, e = jacs[n], errs[n].copy()
-        else:
-            jac = jacs[n - 1]
-            e = errs[n] - jac @ (qs[n] - qs[n - 1])
+        at = 0 if n == 0 else (n if n == n_s - 1 else n - 1)
+        jac = jacs[at]
+        for i in range(rows):
+            v = errs[n, i]
+            if at != n:  # K (e - J dq) at the end of the interval that led to sample n
+                for c in range(nq):
+                    v -= jac[i, c] * (qs[n, c] - qs[n - 1, c])
+            e[i] = v
         if mu < 0.0:
-            out[n] = k * e
-        else:
-            m = (jac * a) @ jac.T
             for i in range(rows):
-                m[i, i] += mu
-            f, _ = _cholesky_solve(m, e)
-            out[n] = k * f
+                out[n, i] = k * e[i]
+            continue
+        for i in range(rows):
+            for j in range(i + 1):
+                v = 0.0
+                for c in range(nq):
+                    v += jac[i, c] * a[c] * jac[j, c]
+                m[i, j] = v + (mu if i == j else 0.0)
+                m[j, i] = m[i, j]
+        f, _ = _cholesky_solve(m, e)
+        for i in range(rows):
+            out[n, i] = k * f[i]
     return out
 
 
@@ -166,9 +206,12 @@ def elastic_forces(jacs: np.ndarray, a: np.ndarray, errs: np.ndarray, qs: np.nda
 def joint_torques(jacs: np.ndarray, forces: np.ndarray, intrinsic: np.ndarray, moving: np.ndarray) -> np.ndarray:
     """The joint force nodes of every sample: tau = J^T F + tau_int on the moving joints (N m)."""
     out = intrinsic.copy()  # pragma: no cover
+    rows, nq = jacs.shape[1], jacs.shape[2]  # pragma: no cover
     for s in range(jacs.shape[0]):  # pragma: no cover
-        tf = jacs[s].T @ forces[s]
-        for i in range(out.shape[1]):
-            if moving[i]:
-                out[s, i] += tf[i]
+        for c in range(nq):
+            if moving[c]:
+                v = 0.0
+                for i in range(rows):
+                    v += jacs[s, i, c] * forces[s, i]
+                out[s, c] += v
     return out  # pragma: no cover
