@@ -18,6 +18,9 @@ import pinocchio as pin
 
 from pmp_schema.errors import UnknownFrameError
 
+#: Frame name -> index per model: a name lookup walks every frame, and every relaxation binds its goals by name.
+_FRAME_IDS: dict[tuple[int, str], tuple[pin.Model, int]] = {}
+
 
 class FieldContext:
     """What a field may read at one sample (one object per relaxation, updated per sample).
@@ -46,9 +49,16 @@ class FieldContext:
 
     def frame_id(self, name: str) -> int:
         """The Pinocchio index of a frame, or :class:`UnknownFrameError` naming the closest frames."""
-        if not isinstance(name, str) or not self.model.existFrame(name):
+        key = (id(self.model), name) if isinstance(name, str) else None
+        hit = _FRAME_IDS.get(key) if key is not None else None
+        if hit is not None and hit[0] is self.model:  # a frame's index never changes once it exists
+            return hit[1]
+        if key is None or not self.model.existFrame(name):
             raise UnknownFrameError(name, [f.name for f in self.model.frames])
-        return int(self.model.getFrameId(name))
+        if len(_FRAME_IDS) > 1024:
+            _FRAME_IDS.clear()
+        index = _FRAME_IDS[key] = (self.model, int(self.model.getFrameId(name)))
+        return index[1]
 
     def position(self, frame: int) -> np.ndarray:
         """Position of a frame named in the supply's ``frames`` (m), at the current sample."""

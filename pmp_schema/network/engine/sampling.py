@@ -52,11 +52,7 @@ def build_rollout(plan: Plan, solver: object, s: Samples, st: RelaxationSettings
     if plan.torques:
         taus_i += np.array(s.tau_extra)
     err_end = plan.error(float(times[-1]), s.pose[-1])
-    errs = np.empty((n_s, plan.rows))
-    errs[0] = plan.error(0.0, s.pose[0])
-    if n_s > 2:
-        errs[1:-1] = s.err[1:-1]
-    errs[-1] = err_end
+    errs = np.array([plan.error(0.0, s.pose[0]), *s.err[1:-1], err_end])
     stiff = st.stiffness
     forces = kernels.elastic_forces(jacs, plan.a, errs, qs, stiff.k, stiff.mu if stiff.normalised else -1.0)
     taus = solver.torques(plan, jacs, forces, taus_i)
