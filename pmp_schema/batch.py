@@ -118,12 +118,22 @@ def limit_margin(q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> float:
         0 at a limit, 0.5 at mid-range, negative outside; NaN when no joint moved.
 
     """
-    moved = np.any(q != q[:1], axis=0)
-    if not np.any(moved):
-        return float("nan")
-    lo, hi = lower[moved], upper[moved]
-    qm = q[:, moved]
-    return float(np.min(np.minimum(qm - lo, hi - qm) / (hi - lo)))
+    return float(_margins(q.min(axis=0)[None], q.max(axis=0)[None], lower, upper)[0])
+
+
+def _margins(q_min: np.ndarray, q_max: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """:func:`limit_margin` of N movements from their joints' extremes over the samples, (N, nq) each.
+
+    The nearer limit's distance is smallest at a sample where the joint is at its lowest or its
+    highest, and rounding keeps that order, so the extremes give the same value as every sample.
+    """
+    moved = q_max != q_min
+    span = upper - lower
+    with np.errstate(divide="ignore", invalid="ignore"):
+        near = np.minimum((q_min - lower) / span, (upper - q_max) / span)
+    out = np.min(np.where(moved, near, np.inf), axis=1)
+    out[~moved.any(axis=1)] = np.nan
+    return out
 
 
 def reach_many(
@@ -152,24 +162,33 @@ def reach_many(
         The batch of verdicts, in the order of the targets.
 
     """
+    from pmp_schema.network.contributions.goals import PointAttractor
+    from pmp_schema.schema import _MODES, RETRIES
+
     checked = checked_targets(schema, targets)
     effectors = tuple(checked)
     n = next(iter(checked.values())).shape[0]
     starts = _starts(schema, q0, n)
-    lower, upper = schema.body.lower, schema.body.upper
+    nq = schema.body.nq
     reached = np.zeros(n, dtype=bool)
     error = {e: np.zeros(n) for e in effectors}
-    q_final = np.zeros((n, schema.body.nq))
+    q_final, q_min, q_max = np.zeros((n, nq)), np.zeros((n, nq)), np.zeros((n, nq))
     attempts = np.zeros(n, dtype=np.int64)
-    margin = np.zeros(n)
     kept: list[Rollout] = []
     for i in range(n):
-        r = schema.reach({e: checked[e][i] for e in effectors}, q0=starts[i], duration=duration, fields=fields,
-                         mode=mode)
+        if i == 0:  # the first reach checks the arguments every reach shares, as reach() does
+            r = schema.reach({e: checked[e][0] for e in effectors}, q0=starts[0], duration=duration, fields=fields,
+                             mode=mode)
+            retries = 0 if mode == "paper" else len(RETRIES)  # reach()'s default for the mode
+        else:  # the same relaxations as reach(), without checking the same arguments again
+            goals = [PointAttractor(e, checked[e][i]) for e in effectors]
+            r = schema._relax(goals, starts[i], duration, fields, _MODES[mode], retries=retries, mode=mode,
+                              engine="default")
         reached[i], q_final[i], attempts[i] = r.reached, r.q_final, r.attempts
-        margin[i] = limit_margin(r.q, lower, upper)
+        q_min[i], q_max[i] = r.q.min(axis=0), r.q.max(axis=0)
         for e in effectors:
             error[e][i] = r.error[e]
         if rollouts:
             kept.append(r)
+    margin = _margins(q_min, q_max, schema.body.lower, schema.body.upper)
     return Batch(effectors, checked, reached, error, q_final, attempts, margin, tuple(kept) if rollouts else None)

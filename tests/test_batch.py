@@ -68,6 +68,25 @@ def test_limit_margin_is_the_worst_sample_of_a_moving_joint() -> None:
     assert np.isnan(limit_margin(np.zeros((3, 3)), lower, upper))
 
 
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), samples=st.integers(1, 6))
+def test_limit_margin_from_the_extremes_equals_every_sample(seed: int, samples: int) -> None:
+    """The margin is computed from each joint's lowest and highest sample: the same value, to the bit."""
+    rng = np.random.default_rng(seed)
+    lower = rng.uniform(-3.0, 0.0, 5)
+    upper = lower + rng.uniform(0.1, 4.0, 5)
+    q = rng.uniform(lower - 0.2, upper + 0.2, (samples, 5))
+    still = rng.random(5) < 0.4  # joints that never move
+    q[:, still] = q[0, still]
+    moved = np.any(q != q[:1], axis=0)
+    if not moved.any():
+        assert np.isnan(limit_margin(q, lower, upper))
+        return
+    lo, hi, qm = lower[moved], upper[moved], q[:, moved]
+    every_sample = float(np.min(np.minimum(qm - lo, hi - qm) / (hi - lo)))
+    assert limit_margin(q, lower, upper) == every_sample
+
+
 def test_bad_targets_are_named(arm, icub_schema) -> None:
     with pytest.raises(InvalidTargetError, match=r"\(5, 2\)"):
         arm.reach_many(np.zeros((5, 2)))
