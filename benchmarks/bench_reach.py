@@ -45,10 +45,11 @@ CASES = {
 }
 
 
-def _stats(name: str, ok: list[bool], times: list[float]) -> dict:
+def _stats(name: str, ok: list[bool], times: list[float], cpu: float | None = None) -> dict:
+    """Success, median and p95 wall time (ms), and the mean process CPU time per solve (ms) if measured."""
     t = np.array(times) * 1e3
     return {"name": name, "success": float(np.mean(ok)), "median": float(np.median(t)),
-            "p95": float(np.percentile(t, 95))}
+            "p95": float(np.percentile(t, 95)), "cpu": None if cpu is None else 1e3 * cpu / len(times)}
 
 
 def run_case(case: str, n: int, *, seed: int = 0, naive_n: int = 200) -> list[dict]:
@@ -66,6 +67,7 @@ def run_case(case: str, n: int, *, seed: int = 0, naive_n: int = 200) -> list[di
     rows = []
 
     ok, times, attempts = [], [], []
+    cpu = time.process_time()  # CPU time as well: on a shared machine wall time counts the neighbours
     for tgt in targets:
         t0 = time.perf_counter()
         r = schema.reach(dict(zip(effectors, tgt, strict=True)), q0=q0)
@@ -73,7 +75,7 @@ def run_case(case: str, n: int, *, seed: int = 0, naive_n: int = 200) -> list[di
         inside = bool(np.all(r.q >= body.lower - 1e-12) and np.all(r.q <= body.upper + 1e-12))
         ok.append(r.reached and inside and abs(r.t[-1] - 1.0) < 1e-12)
         attempts.append(r.attempts)
-    row = _stats("PMP body schema", ok, times)
+    row = _stats("PMP body schema", ok, times, time.process_time() - cpu)
     row["retried"] = float(np.mean(np.array(attempts) > 1))
     rows.append(row)
 
@@ -84,6 +86,7 @@ def run_case(case: str, n: int, *, seed: int = 0, naive_n: int = 200) -> list[di
         print("  (pink not installed: pip install '.[bench]')")
     for solver in solvers:
         ok, times = [], []
+        cpu = time.process_time()
         for tgt in targets:
             t0 = time.perf_counter()
             try:
@@ -92,7 +95,7 @@ def run_case(case: str, n: int, *, seed: int = 0, naive_n: int = 200) -> list[di
                 res = np.inf
             times.append(time.perf_counter() - t0)
             ok.append(res < 1e-3)
-        rows.append(_stats(solver.name, ok, times))
+        rows.append(_stats(solver.name, ok, times, time.process_time() - cpu))
     naive = NaiveExplicitPmp(body.model, effectors, joints)
     ok, times = [], []
     for tgt in targets[:naive_n]:
@@ -147,12 +150,14 @@ def run_pose_case(n: int, *, seed: int = 1) -> list[dict]:
 def _print(title: str, rows: list[dict]) -> None:
     pmp_row = rows[0]
     print(f"\n{title}")
-    print(f"  {'solver':<28} {'success':>8} {'median ms':>10} {'p95 ms':>8} {'median ratio PMP/solver':>24}")
+    print(f"  {'solver':<28} {'success':>8} {'median ms':>10} {'p95 ms':>8} {'median ratio PMP/solver':>24}"
+          f" {'CPU ms':>7} {'CPU ratio':>9}")
     for row in rows:
         ratio = pmp_row["median"] / row["median"]
         extra = f"  (retried {100 * row['retried']:.1f} %)" if "retried" in row else ""
+        cpu = "" if row.get("cpu") is None else f" {row['cpu']:>7.3f} {pmp_row['cpu'] / row['cpu']:>9.2f}"
         print(f"  {row['name']:<28} {100 * row['success']:>7.1f}% {row['median']:>10.3f} {row['p95']:>8.3f}"
-              f" {ratio:>24.2f}{extra}")
+              f" {ratio:>24.2f}{cpu}{extra}")
 
 
 def main() -> None:
