@@ -16,15 +16,16 @@ from numba import njit
 FIXED, REVOLUTE, PRISMATIC = 0, 1, 2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _mul33(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
-    # Explicit loops: for 3x3 blocks a BLAS call costs more than the product.
+    # Explicit loops: for 3x3 blocks a BLAS call costs more than the product; inlined, as the call
+    # with its three array views cost as much again (0.3 of a 1 us evaluation of the iCub's arm).
     for i in range(3):
         for k in range(3):
             out[i, k] = a[i, 0] * b[0, k] + a[i, 1] * b[1, k] + a[i, 2] * b[2, k]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _axis_rotation(axis: np.ndarray, angle: float, out: np.ndarray) -> None:
     # Rodrigues' formula, as Pinocchio's revolute joints compute it: c I + s [a]x + (1 - c) a a^T.
     c, s = np.cos(angle), np.sin(angle)
