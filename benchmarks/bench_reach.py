@@ -67,6 +67,7 @@ def run_case(case: str, n: int, *, seed: int = 0, naive_n: int = 200) -> list[di
     rows = []
 
     ok, times, attempts = [], [], []
+    schema.reach(dict(zip(effectors, targets[0], strict=True)), q0=q0)  # loads the compiled kernels
     cpu = time.process_time()  # CPU time as well: on a shared machine wall time counts the neighbours
     for tgt in targets:
         t0 = time.perf_counter()
@@ -86,6 +87,10 @@ def run_case(case: str, n: int, *, seed: int = 0, naive_n: int = 200) -> list[di
         print("  (pink not installed: pip install '.[bench]')")
     for solver in solvers:
         ok, times = [], []
+        try:  # a first call that sets up caches is not timed, as for the body schema
+            solver.solve(q0, targets[0])
+        except PINK_LIMIT_ERRORS:
+            pass
         cpu = time.process_time()
         for tgt in targets:
             t0 = time.perf_counter()
