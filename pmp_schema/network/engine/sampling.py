@@ -10,38 +10,35 @@ from pmp_schema.network.engine import kernels
 from pmp_schema.network.engine.plan import Plan, Pose
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.network.settings import RelaxationSettings
+from pmp_schema.network.tbg import Gate
+
+_GATE_VALUES: dict[tuple[Gate, bytes], np.ndarray] = {}
 
 
 @dataclass
 class Samples:
     """The displacement and force nodes recorded at each sample of a relaxation.
 
-    ``tau_extra[n]`` is the torque of the fields that are not linear in q (N m);
-    ``force[n]`` is the implicit step's force at the end of interval n - 1, K (e - J dq) (N), the force
-    that moved the joints; the first and last samples get K (x_T - x) when the rollout is built.
+    ``tau_extra[n]`` is the torque of the fields that are not linear in q (N m); ``err[n]`` is the
+    task error e that the step of interval n - 1 solved for (m): the force node at the end of that
+    interval, K (e - J dq), is what moved the joints, and is computed from it (and from the
+    well-determined motion dq rather than the solve's multipliers) when the rollout is built; the
+    first and last samples get K (x_T - x).
     """
 
     t: list[float]
     q: list[np.ndarray]
     pose: list[Pose]
-    force: list[np.ndarray | None]
+    err: list[np.ndarray | None]
     tau_extra: list[np.ndarray]
 
-    def append(self, t: float, q: np.ndarray, pose: Pose, force: np.ndarray, tau_extra: np.ndarray) -> None:
+    def append(self, t: float, q: np.ndarray, pose: Pose, err: np.ndarray, tau_extra: np.ndarray) -> None:
         """One more sample."""
         self.t.append(t)
         self.q.append(q)
         self.pose.append(pose)
-        self.force.append(force)
+        self.err.append(err)
         self.tau_extra.append(tau_extra)
-
-
-def elastic_force(plan: Plan, pose: Pose, err: np.ndarray, st: RelaxationSettings) -> np.ndarray:
-    """The effector force nodes F = K (x_T - x) (N; weighted for angular rows)."""
-    stiff = st.stiffness
-    if not stiff.normalised:
-        return stiff.k * err
-    return kernels.elastic_force(pose.jac, plan.a, err, stiff.k, stiff.mu)
 
 
 def build_rollout(plan: Plan, solver: object, s: Samples, st: RelaxationSettings) -> Rollout:
@@ -54,12 +51,10 @@ def build_rollout(plan: Plan, solver: object, s: Samples, st: RelaxationSettings
     taus_i = plan.lin_b - plan.lin_k * qs
     if plan.torques:
         taus_i += np.array(s.tau_extra)
-    forces = np.empty((n_s, plan.rows))
-    for n in range(1, n_s - 1):
-        forces[n] = s.force[n]
     err_end = plan.error(float(times[-1]), s.pose[-1])
-    forces[0] = elastic_force(plan, s.pose[0], plan.error(0.0, s.pose[0]), st)
-    forces[-1] = elastic_force(plan, s.pose[-1], err_end, st)
+    errs = np.array([plan.error(0.0, s.pose[0]), *s.err[1:-1], err_end])
+    stiff = st.stiffness
+    forces = kernels.elastic_forces(jacs, plan.a, errs, qs, stiff.k, stiff.mu if stiff.normalised else -1.0)
     taus = solver.torques(plan, jacs, forces, taus_i)
 
     x, force, target, error, angle, moment = {}, {}, {}, {}, {}, {}
@@ -83,10 +78,21 @@ def build_rollout(plan: Plan, solver: object, s: Samples, st: RelaxationSettings
     rollout = Rollout(
         t=times, q=qs, x=x, tau=taus, tau_intrinsic=taus_i, force=force, target=target, error=error,
         reached=bool(reached), q_final=qs[-1].copy(), joint_names=plan.network.joint_names, tolerance=st.tolerance,
-        angle_error=angle, moment=moment, gate=st.gate(float(times[-1])).values(times),
+        angle_error=angle, moment=moment, gate=_gate_values(st.gate(float(times[-1])), times),
     )
     _record(plan, rollout)
     return rollout
+
+
+def _gate_values(gate: Gate, times: np.ndarray) -> np.ndarray:
+    """Gamma at the sample times (1/s): most relaxations of a gate sample it on the same grid."""
+    key = (gate, times.tobytes())
+    values = _GATE_VALUES.get(key)
+    if values is None:
+        if len(_GATE_VALUES) > 256:
+            _GATE_VALUES.clear()
+        values = _GATE_VALUES[key] = gate.values(times)
+    return values.copy()
 
 
 def _record(plan: Plan, r: Rollout) -> None:
@@ -99,4 +105,4 @@ def _record(plan: Plan, r: Rollout) -> None:
         unit.displacement, unit.force = r.q_final[unit.indices], tau[unit.indices]
 
 
-__all__ = ["Samples", "build_rollout", "elastic_force"]
+__all__ = ["Samples", "build_rollout"]
