@@ -19,7 +19,6 @@ from pmp_schema.network.contributions import (
     PointAttractor,
     Posture,
     VirtualTrajectory,
-    as_point,
 )
 from pmp_schema.network.engine import relax
 from pmp_schema.network.links import Stiffness
@@ -38,6 +37,7 @@ OVERT = RelaxationSettings(steps=100, fade_intrinsic=True)
 PAPER = RelaxationSettings(steps=4000, stiffness=Stiffness(k=PAPER_STIFFNESS, normalised=False),
                            gate_integral=True, max_gain=0.05, max_splits=1000)
 _MODES = {"covert": COVERT, "overt": OVERT, "paper": PAPER}
+_RANGE = JointRange()  # the default joint range: stops at the limits
 #: The joint range of paper mode: a barrier torque within 0.1 rad of the limits, as in the DARWIN code
 #: (the stops at the limits stay as a guard; the barrier keeps the joints off them).
 PAPER_RANGE = JointRange(margin=0.1, stiffness=20.0)
@@ -177,19 +177,15 @@ class BodySchema:
         return {e: np.array(data.oMf[self.body.frame_id(e)].translation) for e in self._effectors}
 
     def _start(self, q0: object | None) -> np.ndarray:
-        return self.body.neutral() if q0 is None else self.body.check_configuration(q0)
+        """The start configuration; the public entry points have checked q0 already."""
+        return self.body.neutral() if q0 is None else np.array(q0, dtype=float)
 
     def _fields(self, fields: Sequence[object], start: np.ndarray, mode: str) -> list[Contribution]:
-        """The caller's fields, and the defaults of the mode whose kind the caller did not give."""
-        if isinstance(fields, Contribution) or not isinstance(fields, Sequence | tuple | list):
-            raise InvalidParameterError(f"fields must be a sequence of force fields (pmp.fields), got {fields!r}")
-        for f in fields:
-            if not isinstance(f, Contribution):
-                raise InvalidParameterError(f"fields must be force fields (pmp.fields), got {f!r}")
+        """The caller's fields (checked by the entry points), and the mode's defaults of kinds not given."""
         if mode == "paper":
             defaults: list[Contribution] = [PAPER_RANGE]
         else:
-            defaults = [JointRange()]
+            defaults = [_RANGE]
             if self.posture_stiffness > 0:
                 defaults.append(Posture(start, stiffness=self.posture_stiffness))
         out = list(fields)
@@ -248,8 +244,7 @@ class BodySchema:
             raise InvalidParameterError(f"mode must be one of {sorted(_MODES)}, got {mode!r}")
         n = (0 if mode == "paper" else len(RETRIES)) if retries is None else retries
         validation.relax_arguments(self, q0=q0, duration_s=duration, fields=fields, settings_=settings, retries=n)
-        goals = [PointAttractor(e, as_point(p, what=f"target of {e!r}")) for e, p in self._checked_targets(
-            targets, "targets").items()]
+        goals = [PointAttractor(e, p) for e, p in self._checked_targets(targets, "targets").items()]
         return self._relax(goals, q0, duration, fields, settings or _MODES[mode], retries=int(n), mode=mode,
                            engine=engine)
 
