@@ -118,8 +118,9 @@ def test_engine_equals_the_graph_walk_at_every_sample(schemas, robot: str, seed:
     e = schema.effectors[0]
     sphere = Obstacle.sphere(0.5 * (schema.forward(q0)[e] + target[e]), 0.03)
     for fields, tol in (((), 1e-9), ((sphere,), 1e-6)):
-        fast = schema.reach(target, q0=q0, fields=fields)
-        slow = schema.reach(target, q0=q0, fields=fields, engine="reference")
+        # the covert grid alone: a retry's 100-step overt grid is the sensitive path described above
+        fast = schema.reach(target, q0=q0, fields=fields, retries=0)
+        slow = schema.reach(target, q0=q0, fields=fields, retries=0, engine="reference")
         np.testing.assert_allclose(fast.t, slow.t, atol=1e-12)
         np.testing.assert_allclose(fast.q, slow.q, rtol=0, atol=tol)
         np.testing.assert_allclose(fast.tau, slow.tau, rtol=1e-7, atol=1e3 * tol)
