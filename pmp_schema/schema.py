@@ -53,10 +53,13 @@ class Retry:
     pull: float  # N m/rad
     stiffness: Stiffness | None = None
     fade_intrinsic: bool | None = None
+    step_control: bool = True  # False: a fixed grid, the caller's step control off
 
     def settings(self, st: RelaxationSettings) -> RelaxationSettings:
-        """The caller's settings with just this retry's changes (a fixed finer grid: no step control)."""
-        changes: dict[str, Any] = {"steps": max(st.steps, self.steps), "nonlinearity": 0.0}
+        """The caller's settings with just this retry's changes."""
+        changes: dict[str, Any] = {"steps": max(st.steps, self.steps)}
+        if not self.step_control:
+            changes["nonlinearity"] = 0.0
         if self.stiffness is not None:
             changes["stiffness"] = self.stiffness
         if self.fade_intrinsic is not None:
@@ -68,11 +71,12 @@ class Retry:
 #: (away from the joint limits, where a far reach from the home posture stalls), then the
 #: isotropic spring, whose curved path goes round what blocks the straight one, then the overt grid.
 RETRIES = (
-    Retry("a fixed finer grid (>= 10 steps, no step control) with a pull to mid-range (1 N m/rad)", 10, "mid", 1.0),
-    Retry("the isotropic spring (k = 10 N/m, >= 30 fixed steps) with a pull to mid-range (1 N m/rad)", 30, "mid",
-          1.0, stiffness=Stiffness(k=10.0, normalised=False)),
-    Retry("the overt grid (>= 100 fixed steps, intrinsic fields faded) with a pull to the start (0.5 N m/rad)",
-          100, "start", 0.5, fade_intrinsic=True),
+    Retry("a fixed finer grid (>= 10 steps, no step control) with a pull to mid-range (1 N m/rad)", 10, "mid", 1.0,
+          step_control=False),
+    Retry("the isotropic spring (k = 10 N/m, >= 30 steps) with a pull to mid-range (1 N m/rad)", 30, "mid", 1.0,
+          stiffness=Stiffness(k=10.0, normalised=False)),
+    Retry("the overt grid (>= 100 steps, intrinsic fields faded) with a pull to the start (0.5 N m/rad)", 100,
+          "start", 0.5, fade_intrinsic=True),
 )
 
 

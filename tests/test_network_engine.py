@@ -198,8 +198,10 @@ def test_retries_keep_the_callers_settings_and_say_what_they_changed(schemas) ->
     for retry in RETRIES:
         changed = retry.settings(caller)
         assert (changed.alpha, changed.tolerance, changed.limit_passes, changed.ratio) == (1.5, 2e-3, 2, 0.0)
-        assert changed.steps >= retry.steps and changed.nonlinearity == 0.0  # a fixed finer grid, as it says
-        assert "fixed" in retry.what
+        assert changed.steps >= retry.steps
+        # step control kept, or off where the retry says it is a fixed grid
+        assert changed.nonlinearity == (0.3 if retry.step_control else 0.0)
+        assert ("fixed" in retry.what) != retry.step_control
     body, schema = schemas["icub"]
     rng = np.random.default_rng(5)
     retried = 0
