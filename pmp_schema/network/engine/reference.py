@@ -99,8 +99,8 @@ class GraphSolver:
 
     # -- the solver protocol ----------------------------------------------------------------------
     def _solve(self, plan: Plan, av: np.ndarray, c1: float, c2: float, err: np.ndarray, shift: np.ndarray,
-               hard: Hard) -> tuple[np.ndarray, np.ndarray]:
-        """One linear solve of the implicit step: dq = A J^T (G F) + shift, and G F."""
+               hard: Hard) -> np.ndarray:
+        """One linear solve of the implicit step: dq = A J^T (G F) + shift."""
         from pmp_schema.network.engine.step import CONTACT_DAMPING
 
         blocks = self._blocks(plan, hard)
@@ -117,8 +117,7 @@ class GraphSolver:
         rhs = err if hard is None else np.concatenate([err, hard[1]])
         rhs = rhs - self._displacement(blocks, self._per_unit(shift))
         force_g = np.linalg.solve(compliance, rhs)
-        dq = self._joint_vector(self._motion(self._torque(blocks, force_g), av), plan.model.nq) + shift
-        return dq, force_g
+        return self._joint_vector(self._motion(self._torque(blocks, force_g), av), plan.model.nq) + shift
 
     def step(self, plan: Plan, pose: Pose, q: np.ndarray, err: np.ndarray, h: float, tau: np.ndarray, c1: float,
              c2: float, hard: Hard, *, passes: int, stops: bool) -> np.ndarray:
@@ -126,7 +125,7 @@ class GraphSolver:
         av = plan.a.copy()
         shift = self._joint_vector(self._motion(self._per_unit(h * (plan.lin_b - plan.lin_k * q + tau)), av),
                                    plan.model.nq)
-        dq, _ = self._solve(plan, av, c1, c2, err, shift, hard)
+        dq = self._solve(plan, av, c1, c2, err, shift, hard)
         new = q + dq
         if not stops:
             return new
@@ -138,7 +137,7 @@ class GraphSolver:
             av[out] = 0.0
             if not (av > 0).any():
                 return q + shift
-            dq, _ = self._solve(plan, av, c1, c2, err, shift, hard)
+            dq = self._solve(plan, av, c1, c2, err, shift, hard)
             new = q + dq
         return np.clip(new, plan.lower, plan.upper)
 
