@@ -286,7 +286,7 @@ class BodySchema:
         validation.relax_arguments(self, q0=q0, duration_s=duration, fields=fields, settings_=settings)
         validation.follow_samples(duration, settings)
         checked = self._checked_targets(paths, "paths")
-        duration = validation.duration(duration)
+        duration = float(duration)  # checked with the other arguments above
         goals = [VirtualTrajectory(e, p, duration) for e, p in checked.items()]
         steps = max(10, int(round(duration / 0.01)))
         st = settings or RelaxationSettings(steps=steps, tracking_rate=500.0)
@@ -296,7 +296,7 @@ class BodySchema:
         self, goals: list[Any], q0: object | None, duration: float, fields: Sequence[Contribution],
         settings: RelaxationSettings, *, retries: int, mode: str, engine: str,
     ) -> Rollout:
-        duration = validation.duration(duration)
+        duration = float(duration)  # the public entry points have checked it
         start = self._start(q0)
         net = self.network_for([g.effector for g in goals])
         all_fields = self._fields(fields, start, mode)
