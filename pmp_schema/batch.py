@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from pmp_schema.errors import InvalidConfigurationError, InvalidTargetError, UnknownFrameError
+from pmp_schema import validation
+from pmp_schema.errors import InvalidConfigurationError, InvalidParameterError, InvalidTargetError, UnknownFrameError
+from pmp_schema.network.contributions.goals import PointAttractor
+from pmp_schema.network.engine import compiled
+from pmp_schema.network.engine.plan import MAX_PULL, Plan, pull_point
 from pmp_schema.network.rollout import Rollout
 
 if TYPE_CHECKING:
@@ -148,6 +153,13 @@ def reach_many(
 ) -> Batch:
     """Reach N targets, each from its own start, as N independent reaches of ``schema``.
 
+    Each row gets exactly the relaxations that :meth:`BodySchema.reach` would run (the same retries,
+    the same verdict, the same final configuration). When every relaxation is made of compiled
+    parts only (fixed targets under the joint range and the posture pull: no torque fields,
+    obstacles or speed bounds among ``fields``), the rows that share a start run in one compiled
+    call per retry, without returning to Python between reaches; otherwise, or when the rollouts
+    are asked for, the reaches run one by one.
+
     Args:
         schema: the body schema.
         targets: an (N, 3) array for a schema of one effector, or effector -> (N, 3) array, the
@@ -155,40 +167,127 @@ def reach_many(
         q0: start configuration, one (nq,) for every reach or (N, nq), one per reach (default: home).
         duration: movement time of each reach (s).
         fields: torque fields superposed on every reach.
-        mode: "covert" or "overt", as for :meth:`BodySchema.reach`.
+        mode: "covert", "overt" or "paper", as for :meth:`BodySchema.reach`.
         rollouts: keep every full rollout in the result.
 
     Returns:
         The batch of verdicts, in the order of the targets.
 
+    Raises:
+        As :meth:`BodySchema.reach`, and InvalidTargetError for targets of the wrong shape.
+
     """
-    from pmp_schema.network.contributions.goals import PointAttractor
     from pmp_schema.schema import _MODES, RETRIES
 
     checked = checked_targets(schema, targets)
-    effectors = tuple(checked)
     n = next(iter(checked.values())).shape[0]
     starts = _starts(schema, q0, n)
-    nq = schema.body.nq
-    reached = np.zeros(n, dtype=bool)
-    error = {e: np.zeros(n) for e in effectors}
-    q_final, q_min, q_max = np.zeros((n, nq)), np.zeros((n, nq)), np.zeros((n, nq))
-    attempts = np.zeros(n, dtype=np.int64)
-    kept: list[Rollout] = []
-    for i in range(n):
-        if i == 0:  # the first reach checks the arguments every reach shares, as reach() does
-            r = schema.reach({e: checked[e][0] for e in effectors}, q0=starts[0], duration=duration, fields=fields,
-                             mode=mode)
-            retries = 0 if mode == "paper" else len(RETRIES)  # reach()'s default for the mode
-        else:  # the same relaxations as reach(), without checking the same arguments again
-            goals = [PointAttractor(e, checked[e][i]) for e in effectors]
-            r = schema._relax(goals, starts[i], duration, fields, _MODES[mode], retries=retries, mode=mode,
-                              engine="default")
-        reached[i], q_final[i], attempts[i] = r.reached, r.q_final, r.attempts
-        q_min[i], q_max[i] = r.q.min(axis=0), r.q.max(axis=0)
-        for e in effectors:
-            error[e][i] = r.error[e]
-        if rollouts:
+    if not isinstance(mode, str) or mode not in _MODES:
+        raise InvalidParameterError(f"mode must be one of {sorted(_MODES)}, got {mode!r}")
+    retries = 0 if mode == "paper" else len(RETRIES)  # reach()'s default for the mode
+    validation.relax_arguments(schema, q0=starts[0], duration_s=duration, fields=fields, settings_=None,
+                               retries=retries)
+    run = _Run(schema, checked, starts, float(duration), fields, mode, retries)
+    if not rollouts:
+        batch = run.compiled()
+        if batch is not None:
+            return batch
+    return run.one_by_one(keep=rollouts)
+
+
+class _Run:
+    """The reaches of one call to :func:`reach_many`, their arguments checked."""
+
+    def __init__(self, schema: BodySchema, targets: dict[str, np.ndarray], starts: np.ndarray, duration: float,
+                 fields: Sequence[object], mode: str, retries: int) -> None:
+        self.schema, self.targets, self.starts, self.duration = schema, targets, starts, duration
+        self.fields, self.mode, self.retries = fields, mode, retries
+        self.effectors = tuple(targets)
+        self.n, nq = starts.shape[0], schema.body.nq
+        self.reached = np.zeros(self.n, dtype=bool)
+        self.error = {e: np.full(self.n, np.inf) for e in self.effectors}
+        self.residual = np.full(self.n, np.inf)
+        self.q_final, self.q_min, self.q_max = np.zeros((self.n, nq)), np.zeros((self.n, nq)), np.zeros((self.n, nq))
+        self.attempts = np.zeros(self.n, dtype=np.int64)
+
+    def _goals(self, i: int) -> list[PointAttractor]:
+        return [PointAttractor(e, self.targets[e][i]) for e in self.effectors]
+
+    def result(self, kept: list[Rollout] | None = None) -> Batch:
+        margin = _margins(self.q_min, self.q_max, self.schema.body.lower, self.schema.body.upper)
+        return Batch(self.effectors, self.targets, self.reached, {e: v.copy() for e, v in self.error.items()},
+                     self.q_final, self.attempts, margin, tuple(kept) if kept is not None else None)
+
+    def one_by_one(self, *, keep: bool) -> Batch:
+        """Each reach through :meth:`BodySchema._relax`, as :meth:`BodySchema.reach` runs it."""
+        from pmp_schema.schema import _MODES
+
+        kept: list[Rollout] = []
+        for i in range(self.n):
+            r = self.schema._relax(self._goals(i), self.starts[i], self.duration, self.fields, _MODES[self.mode],
+                                   retries=self.retries, mode=self.mode, engine="default")
+            self.reached[i], self.q_final[i], self.attempts[i] = r.reached, r.q_final, r.attempts
+            self.q_min[i], self.q_max[i] = r.q.min(axis=0), r.q.max(axis=0)
+            for e in self.effectors:
+                self.error[e][i] = r.error[e]
             kept.append(r)
-    margin = _margins(q_min, q_max, schema.body.lower, schema.body.upper)
-    return Batch(effectors, checked, reached, error, q_final, attempts, margin, tuple(kept) if rollouts else None)
+        return self.result(kept if keep else None)
+
+    def compiled(self) -> Batch | None:
+        """The reaches in compiled calls, one per start and relaxation; None if some part needs Python."""
+        unique, group = np.unique(self.starts, axis=0, return_inverse=True)
+        for g, start in enumerate(unique):
+            if not self._group(start, np.flatnonzero(group.ravel() == g)):
+                return None
+        return self.result()
+
+    def _group(self, start: np.ndarray, rows: np.ndarray) -> bool:
+        """The relaxations of the rows that start at ``start``, each retry on the rows not reached yet."""
+        from pmp_schema.schema import _MODES
+
+        net = self.schema.network_for(self.effectors)
+        pending = rows
+        for _, fields, st in self.schema.attempts(start, self.fields, _MODES[self.mode], retries=self.retries,
+                                                  mode=self.mode):
+            if pending.size == 0:
+                break
+            plan = Plan(net, [*self._goals(int(pending[0])), *fields], start)
+            cp = compiled.compile_plan(plan, st.tolerance)
+            if cp is None:
+                return False
+            order = [t.effector for t in plan.tasks]
+            pulls = np.concatenate([_pulls(self.targets[e][pending]) for e in order], axis=1)
+            grid, fpar, ipar = compiled.settings_arrays(st, self.duration)
+            ipar[compiled.I_STOPS] = plan.stops
+            q_final, x_final, q_min, q_max = compiled.relax_many(
+                cp.kin, cp.support, cp.frames, plan.joints, pulls, cp.tolerances,
+                np.ascontiguousarray(np.broadcast_to(start, (pending.size, start.size))), grid, fpar, ipar)
+            self._keep(pending, order, cp.tolerances, q_final, x_final, q_min, q_max)
+            pending = pending[~self.reached[pending]]
+        return True
+
+    def _keep(self, rows: np.ndarray, order: list[str], tolerances: np.ndarray, q_final: np.ndarray,
+              x_final: np.ndarray, q_min: np.ndarray, q_max: np.ndarray) -> None:
+        """Each row's relaxation replaces its best so far if it ends closer (as :meth:`BodySchema._relax`)."""
+        self.attempts[rows] += 1
+        for m, i in enumerate(rows.tolist()):
+            errors = [math.hypot(*(self.targets[e][i] - x_final[m, 3 * k: 3 * k + 3]).tolist())
+                      for k, e in enumerate(order)]
+            residual = max(errors)
+            if not residual < self.residual[i]:
+                continue
+            self.residual[i], self.q_final[i], self.q_min[i], self.q_max[i] = residual, q_final[m], q_min[m], q_max[m]
+            self.reached[i] = all(v < tol for v, tol in zip(errors, tolerances.tolist(), strict=True))
+            for e, v in zip(order, errors, strict=True):
+                self.error[e][i] = v
+
+
+def _pulls(points: np.ndarray) -> np.ndarray:
+    """Where attractors at the points (N, 3) pull from (m): see :func:`pmp_schema.network.engine.plan.pull_point`."""
+    far = np.flatnonzero(np.max(np.abs(points), axis=1) > MAX_PULL / math.sqrt(3.0))
+    if far.size == 0:
+        return points
+    out = points.copy()
+    for i in far.tolist():
+        out[i] = pull_point(points[i])
+    return out

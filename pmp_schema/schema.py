@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -299,20 +299,32 @@ class BodySchema:
         duration = float(duration)  # the public entry points have checked it
         start = self._start(q0)
         net = self.network_for([g.effector for g in goals])
-        all_fields = self._fields(fields, start, mode)
-        best = relax(net, goals, start, duration=duration, fields=all_fields, settings=settings, engine=engine)
-        attempts = 1
-        for retry in RETRIES[:retries]:
-            if best.reached:
+        best, attempts = None, 0
+        for changed, fl, st in self.attempts(start, fields, settings, retries=retries, mode=mode):
+            if best is not None and best.reached:
                 break
             attempts += 1
+            r = relax(net, goals, start, duration=duration, fields=fl, settings=st, engine=engine)
+            if best is None or r.residual < best.residual:
+                best = replace(r, changed=changed) if changed else r
+        return replace(best, attempts=attempts) if attempts > 1 else best
+
+    def attempts(
+        self, start: np.ndarray, fields: Sequence[Contribution], settings: RelaxationSettings, *, retries: int,
+        mode: str,
+    ) -> Iterator[tuple[tuple[str, ...], list[Contribution], RelaxationSettings]]:
+        """The relaxations a reach tries in turn until one reaches: what each changed, its fields and settings.
+
+        The first is the caller's; each of the first ``retries`` of :data:`RETRIES` then changes
+        only what it names. A reach stops at the first that reaches and keeps the closest. Lazy: a
+        reach that the first relaxation settles builds no retry.
+        """
+        all_fields = self._fields(fields, start, mode)
+        yield (), all_fields, settings
+        for retry in RETRIES[:retries]:
             posture = Posture(None if retry.posture == "mid" else start, stiffness=retry.pull)
             fl = [f for f in all_fields if type(f) is not Posture] + [posture]
-            r = relax(net, goals, start, duration=duration, fields=fl, settings=retry.settings(settings),
-                      engine=engine)
-            if r.residual < best.residual:
-                best = replace(r, changed=(retry.what,))
-        return replace(best, attempts=attempts) if attempts > 1 else best
+            yield (retry.what,), fl, retry.settings(settings)
 
     def __repr__(self) -> str:
         return f"BodySchema({self.body.name!r}, effectors={list(self._effectors)})"

@@ -91,7 +91,7 @@ def test_every_step_of_the_engine_equals_the_graph_walk(schemas, robot: str, see
     for st_ in (COVERT, OVERT):
         shadow = _Shadow(net)
         plan = Plan(net, [*goals, *fields], q0)
-        build_rollout(plan, shadow, integrate(plan, shadow, q0.copy(), 1.0, st_), st_)
+        build_rollout(plan, shadow, integrate(plan, shadow, q0.copy(), 1.0, st_).arrays(plan), st_)
         assert shadow.steps >= st_.steps
         assert shadow.worst_q < 1e-9 and shadow.worst_force < 1e-9  # rad; N or N m relative to the largest
 
@@ -105,7 +105,9 @@ def test_engine_equals_the_graph_walk_at_every_sample(schemas, robot: str, seed:
     (Talos's two 7-joint arms on a 2-joint torso give Gauss-Newton steps conditioned badly enough that
     whole rollouts drift apart by up to 1e-7 rad; its steps are compared from the same state above.)
 
-    With joints on their limits, to 1e-9; with an obstacle's contacts too, to 1e-6: a contact row
+    With joints on their limits, to 1e-8: without a field the default engine runs the whole loop in
+    compiled code with the compiled kinematics, equal to Pinocchio's to 1e-12, and a Gauss-Newton
+    step (damping 1e-6 m^2) amplifies that by up to 1e3. With an obstacle's contacts, to 1e-6: a contact row
     outweighs the task rows by 1e6 (CONTACT_DAMPING), which multiplies the round-off of the two
     summation orders as much. Over the 100 steps of an overt movement that slides along a sphere the
     path itself is that sensitive; there the step is compared from the same state at every sample
@@ -117,7 +119,7 @@ def test_engine_equals_the_graph_walk_at_every_sample(schemas, robot: str, seed:
     target = schema.forward(body.random_configuration(rng))
     e = schema.effectors[0]
     sphere = Obstacle.sphere(0.5 * (schema.forward(q0)[e] + target[e]), 0.03)
-    for fields, tol in (((), 1e-9), ((sphere,), 1e-6)):
+    for fields, tol in (((), 1e-8), ((sphere,), 1e-6)):
         # the covert grid alone: a retry's 100-step overt grid is the sensitive path described above
         fast = schema.reach(target, q0=q0, fields=fields, retries=0)
         slow = schema.reach(target, q0=q0, fields=fields, retries=0, engine="reference")

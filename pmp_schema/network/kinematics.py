@@ -187,6 +187,21 @@ class KinematicProgram:
         return ws
 
 
+_PROGRAMS: dict[int, tuple[pin.Model, KinematicProgram]] = {}
+
+
+def program_for(model: pin.Model) -> KinematicProgram:
+    """The model's program, compiled on first use and then kept (for the model's lifetime in the cache)."""
+    entry = _PROGRAMS.get(id(model))
+    if entry is None or entry[0] is not model:
+        if len(_PROGRAMS) >= 256:  # bodies come and go in long sessions: the cache must not grow for ever
+            _PROGRAMS.clear()
+        with warnings.catch_warnings():  # the engine falls back to its Python loop: no warning to the user
+            warnings.simplefilter("ignore", RuntimeWarning)
+            entry = _PROGRAMS[id(model)] = (model, compile_kinematics(model))
+    return entry[1]
+
+
 def compile_kinematics(model: pin.Model) -> KinematicProgram:
     """Read a Pinocchio model into the arrays of a :class:`KinematicProgram`.
 

@@ -6,15 +6,18 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from pmp_schema.errors import InvalidParameterError
 
 
+@njit(cache=True)
 def _profile(s: float | np.ndarray) -> float | np.ndarray:
     """The minimum-jerk profile xi(s) = 10 s^3 - 15 s^4 + 6 s^5 of the normalised time s in [0, 1]."""
     return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
 
 
+@njit(cache=True)
 def _profile_rate(s: float | np.ndarray) -> float | np.ndarray:
     """The rate of the profile, d xi / d s = 30 s^2 (1 - s)^2."""
     return 30.0 * s * s * (1.0 - s) ** 2
@@ -111,6 +114,20 @@ class TimeBaseGenerator:
             return np.where(self.alpha - xi[1:] > 0, np.diff(xi) / (self.alpha - xi[1:]), np.inf)
 
 
+@njit(cache=True)
+def gate_gain(t0: float, t1: float, duration: float, alpha: float, rate: float, integral: bool) -> float:
+    """The gain of the implicit step over [t0, t1] (s): see :meth:`Gate.gain` (compiled: the loops call it too)."""
+    if rate > 0:
+        return rate * (t1 - t0)
+    xi0 = _profile(min(max(t0 / duration, 0.0), 1.0))
+    xi1 = _profile(min(max(t1 / duration, 0.0), 1.0))
+    if alpha <= xi1:
+        return math.inf
+    if integral:
+        return math.log((alpha - xi0) / (alpha - xi1))
+    return (xi1 - xi0) / (alpha - xi1)
+
+
 @dataclass(frozen=True)
 class Gate:
     """The gate Gamma(t) of the goals' elastic pull during one relaxation, and its step gains.
@@ -152,16 +169,7 @@ class Gate:
         cached = self._gains.get((t0, t1))
         if cached is not None:
             return cached
-        if self.rate > 0:
-            gain = self.rate * (t1 - t0)
-        else:
-            xi0, xi1 = self.xi(t0), self.xi(t1)
-            if self.alpha <= xi1:
-                gain = math.inf
-            elif self.integral:
-                gain = math.log((self.alpha - xi0) / (self.alpha - xi1))
-            else:
-                gain = (xi1 - xi0) / (self.alpha - xi1)
+        gain = gate_gain(t0, t1, self.duration, self.alpha, self.rate, self.integral)
         if len(self._gains) < 4096:
             self._gains[(t0, t1)] = gain
         return gain

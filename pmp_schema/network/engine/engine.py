@@ -20,7 +20,7 @@ import numpy as np
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.assembly import Network
 from pmp_schema.network.contributions.base import Contribution
-from pmp_schema.network.engine import kernels
+from pmp_schema.network.engine import compiled, kernels
 from pmp_schema.network.engine.plan import Plan, Pose
 from pmp_schema.network.engine.reference import GraphSolver
 from pmp_schema.network.engine.sampling import Samples, build_rollout
@@ -68,7 +68,11 @@ def relax(
     q = np.array(q0, dtype=float)
     plan = Plan(network, [*goals, *fields], q)
     solver = _COMPILED if engine == "default" else GraphSolver(network)
-    samples = _integrate(plan, solver, q, float(duration), st)
+    cp = compiled.compile_plan(plan, st.tolerance) if engine == "default" else None
+    if cp is not None:  # no Python part in the loop: it runs whole in compiled code
+        samples = compiled.integrate(plan, cp, q, float(duration), st)
+    else:
+        samples = _integrate(plan, solver, q, float(duration), st).arrays(plan)
     return build_rollout(plan, solver, samples, st)
 
 

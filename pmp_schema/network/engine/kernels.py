@@ -143,6 +143,47 @@ def limited_step(
     return new, True
 
 
+#: m^2 per unit admittance: keeps a Gauss-Newton step (the interval that ends at T) well posed at singularities.
+GN_DAMPING = 1e-6
+#: Damping of contact rows relative to the task rows' c2: a contact that duplicates a task direction
+#: (an effector pulled into the plane it rests on) wins over the pull by this ratio, and the system
+#: stays well posed (its Schur complement is of the order of c2).
+CONTACT_DAMPING = 1e-6
+
+
+@njit(cache=True)
+def coefficients(gain: float, k: float, mu: float, normalised: bool) -> tuple[float, float]:  # pragma: no cover
+    """(c1, c2) of the step matrix c1 J A J^T + c2 I for the interval's gate integral G (``gain``).
+
+    K^-1 = (J A J^T + mu I) / k for the normalised stiffness, I / k for the isotropic one; the
+    interval that ends at T (G infinite) is a Gauss-Newton step.
+    """
+    if not np.isfinite(gain):
+        return 1.0, GN_DAMPING
+    kg = max(k * gain, 1e-200)  # a gate that has not opened yet: a step of (almost) no pull
+    if normalised:
+        return 1.0 + 1.0 / kg, mu / kg
+    return 1.0, 1.0 / kg
+
+
+@njit(cache=True)
+def robust_step(
+    jac: np.ndarray, joints: np.ndarray, c1: float, c2: float, tasks: int, err: np.ndarray, h: float,
+    tau: np.ndarray, q: np.ndarray, passes: int, stops: bool,
+) -> np.ndarray:  # pragma: no cover
+    """:func:`limited_step`, made more damped (a shorter step in the same direction) while singular.
+
+    Hard rows beyond the first ``tasks`` get ``CONTACT_DAMPING`` times the task rows' c2.
+    """
+    damping = CONTACT_DAMPING * c2
+    for _ in range(4):
+        new, ok = limited_step(jac, joints, c1, c2, tasks, err, h, tau, q, passes, stops, damping)
+        if ok:
+            return new
+        c2, damping = max(c2, GN_DAMPING) * 1e3, damping * 1e3
+    return q.copy()
+
+
 @njit(cache=True)
 def misprediction(err0: np.ndarray, err1: np.ndarray, jac: np.ndarray, dq: np.ndarray) -> tuple[float, float]:
     """Squared miss of a step's own linear prediction, and the squared predicted motion (m^2).

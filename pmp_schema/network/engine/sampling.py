@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -40,25 +41,47 @@ class Samples:
         self.err.append(err)
         self.tau_extra.append(tau_extra)
 
+    def arrays(self, plan: Plan) -> SampleArrays:
+        """The samples stacked into arrays."""
+        mid = np.array(self.err[1:-1]).reshape(-1, plan.rows)
+        errs = np.concatenate([np.zeros((1, plan.rows)), mid, np.zeros((1, plan.rows))])
+        return SampleArrays(np.array(self.t), np.array(self.q), np.array([p.x for p in self.pose]),
+                            np.array([p.jac for p in self.pose]), errs,
+                            np.array(self.tau_extra) if plan.torques else None, self.pose[0], self.pose[-1])
 
-def build_rollout(plan: Plan, solver: object, s: Samples, st: RelaxationSettings) -> Rollout:
+
+class SampleArrays(NamedTuple):
+    """The samples of a relaxation as arrays, one row per sample (see :class:`Samples`).
+
+    ``err`` rows 0 and -1 are not read: the first and last samples' forces are K (x_T - x) at their
+    own poses ``first`` and ``last``. ``tau_extra`` is None when no field is nonlinear.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    x: np.ndarray
+    jac: np.ndarray
+    err: np.ndarray
+    tau_extra: np.ndarray | None
+    first: Pose
+    last: Pose
+
+
+def build_rollout(plan: Plan, solver: object, s: SampleArrays, st: RelaxationSettings) -> Rollout:
     """The rollout of the samples; the work units' nodes hold its final values afterwards."""
-    times = np.array(s.t)
+    times, qs, xs, jacs = s.t, s.q, s.x, s.jac
     n_s = len(times)
-    qs = np.array(s.q)
-    xs = np.array([p.x for p in s.pose])
-    jacs = np.array([p.jac for p in s.pose])
     taus_i = plan.lin_b - plan.lin_k * qs
-    if plan.torques:
-        taus_i += np.array(s.tau_extra)
-    err_end = plan.error(float(times[-1]), s.pose[-1])
-    errs = np.array([plan.error(0.0, s.pose[0]), *s.err[1:-1], err_end])
+    if s.tau_extra is not None:
+        taus_i += s.tau_extra
+    errs = s.err.copy()
+    errs[0], errs[-1] = plan.error(0.0, s.first), plan.error(float(times[-1]), s.last)
     stiff = st.stiffness
     forces = kernels.elastic_forces(jacs, plan.a, errs, qs, stiff.k, stiff.mu if stiff.normalised else -1.0)
     taus = solver.torques(plan, jacs, forces, taus_i)
 
     x, force, target, error, angle, moment = {}, {}, {}, {}, {}, {}
-    residuals = plan.residuals(plan.true_error(float(times[-1]), s.pose[-1]), st.tolerance)
+    residuals = plan.residuals(plan.true_error(float(times[-1]), s.last), st.tolerance)
     for i, (task, value, _) in enumerate(residuals):
         rows = slice(3 * i, 3 * i + 3)
         if task.angular:
@@ -68,7 +91,7 @@ def build_rollout(plan: Plan, solver: object, s: Samples, st: RelaxationSettings
         x[task.effector] = xs[:, rows]
         force[task.effector] = forces[:, rows]
         if task.target is None:
-            target[task.effector] = np.array([plan.attractor(task, t, p) for t, p in zip(s.t, xs[:, rows],
+            target[task.effector] = np.array([plan.attractor(task, t, p) for t, p in zip(times.tolist(), xs[:, rows],
                                                                                         strict=True)])
         else:
             target[task.effector] = np.empty((n_s, 3))
@@ -105,4 +128,4 @@ def _record(plan: Plan, r: Rollout) -> None:
         unit.displacement, unit.force = r.q_final[unit.indices], tau[unit.indices]
 
 
-__all__ = ["Samples", "build_rollout"]
+__all__ = ["SampleArrays", "Samples", "build_rollout"]

@@ -13,20 +13,16 @@ through the graph by the reference interpreter.
 
 from __future__ import annotations
 
-import math
 from typing import Protocol
 
 import numpy as np
 
 from pmp_schema.network.engine import kernels
+from pmp_schema.network.engine.kernels import CONTACT_DAMPING, GN_DAMPING
 from pmp_schema.network.engine.plan import Plan, Pose
 from pmp_schema.network.links import Stiffness
 
-GN_DAMPING = 1e-6  # m^2 per unit admittance: keeps a Gauss-Newton step well posed at singularities
-#: Damping of contact rows relative to the task rows' c2: a contact that duplicates a task direction
-#: (an effector pulled into the plane it rests on) wins over the pull by this ratio, and the system
-#: stays well posed (its Schur complement is of the order of c2).
-CONTACT_DAMPING = 1e-6
+__all__ = ["CONTACT_DAMPING", "GN_DAMPING", "CompiledSolver", "Solver", "coefficients", "step"]
 
 Hard = tuple[np.ndarray, np.ndarray] | None
 
@@ -56,12 +52,7 @@ class Solver(Protocol):
 
 def coefficients(gain: float, stiffness: Stiffness) -> tuple[float, float]:
     """(c1, c2) of the step matrix c1 J A J^T + c2 I for the interval's gate integral G."""
-    if not math.isfinite(gain):
-        return 1.0, GN_DAMPING
-    kg = max(stiffness.k * gain, 1e-200)  # a gate that has not opened yet: a step of (almost) no pull
-    if stiffness.normalised:  # K^-1 = (J A J^T + mu I) / k
-        return 1.0 + 1.0 / kg, stiffness.mu / kg
-    return 1.0, 1.0 / kg  # K^-1 = I / k
+    return kernels.coefficients(gain, stiffness.k, stiffness.mu, stiffness.normalised)
 
 
 class CompiledSolver:
@@ -73,14 +64,7 @@ class CompiledSolver:
              c2: float, hard: Hard, *, passes: int, stops: bool) -> np.ndarray:
         """See :class:`Solver`."""
         jac, e = (pose.jac, err) if hard is None else (np.vstack([pose.jac, hard[0]]), np.concatenate([err, hard[1]]))
-        damping = CONTACT_DAMPING * c2
-        for _ in range(4):
-            new, ok = kernels.limited_step(jac, plan.joints, c1, c2, plan.rows, e, h, tau, q, passes, stops, damping)
-            if ok:
-                return new
-            # numerically singular: a more damped (shorter) step in the same direction
-            c2, damping = max(c2, GN_DAMPING) * 1e3, damping * 1e3
-        return q.copy()
+        return kernels.robust_step(jac, plan.joints, c1, c2, plan.rows, e, h, tau, q, passes, stops)
 
     def torques(self, plan: Plan, jacs: np.ndarray, forces: np.ndarray, intrinsic: np.ndarray) -> np.ndarray:
         """See :class:`Solver`."""

@@ -1,0 +1,121 @@
+"""The engine's compiled loop runs the same relaxation as its Python loop, decision for decision."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import pmp_schema as pmp
+from pmp_schema.network import (
+    JointRange,
+    JointVelocity,
+    Obstacle,
+    Orientation,
+    PointAttractor,
+    Posture,
+    VirtualTrajectory,
+)
+from pmp_schema.network.engine import compiled
+from pmp_schema.network.engine.engine import _integrate
+from pmp_schema.network.engine.plan import Plan
+from pmp_schema.network.engine.step import CompiledSolver
+from pmp_schema.schema import COVERT, OVERT, PAPER, PAPER_RANGE, RETRIES
+
+ROBOTS = {
+    "icub": (lambda: pmp.robots.icub(), ["r_hand", "l_hand"]),
+    "talos": (lambda: pmp.robots.example_robot("talos"), ["gripper_left_base_link", "gripper_right_base_link"]),
+    "ur5": (lambda: pmp.robots.example_robot("ur5"), ["tool0"]),
+}
+#: The covert and overt grids, every retry's settings, and the paper's gate and accuracy control.
+SETTINGS = [COVERT, OVERT, *(r.settings(COVERT) for r in RETRIES), PAPER.__class__(
+    steps=200, stiffness=PAPER.stiffness, gate_integral=True, max_gain=0.05, max_splits=200)]
+
+
+@pytest.fixture(scope="module")
+def schemas():
+    out = {}
+    for name, (make, effectors) in ROBOTS.items():
+        body = make()
+        out[name] = (body, pmp.BodySchema(body, effectors=effectors))
+    return out
+
+
+def _plan(body, schema, seed: int, near_limits: bool):
+    rng = np.random.default_rng(seed)
+    q0 = body.random_configuration(rng)
+    if near_limits:  # joints on their limits: the stops act in the first steps
+        q0 = np.where(rng.random(len(q0)) < 0.4, body.lower, q0)
+    target = schema.forward(body.random_configuration(rng))
+    goals = [PointAttractor(e, p) for e, p in target.items()]
+    return Plan(schema.network, [*goals, JointRange(), Posture(q0, stiffness=0.5)], q0), q0
+
+
+@pytest.mark.parametrize("robot", list(ROBOTS))
+@settings(max_examples=6, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), near_limits=st.booleans(), which=st.integers(0, len(SETTINGS) - 1))
+def test_compiled_loop_equals_the_python_loop(schemas, robot: str, seed: int, near_limits: bool, which: int) -> None:
+    """Same samples (times exactly: every halving decided alike), configurations within 1e-8 rad.
+
+    The two loops share the step kernel; the compiled loop's kinematics are the compiled program's,
+    equal to Pinocchio's to 1e-12, which a Gauss-Newton step (damping 1e-6 m^2) amplifies up to 1e3.
+    Over the 100 steps of the overt grid, once joints stop at their limits, the two summation
+    orders' round-off grows by about ten times per ten steps (measured: 1e-16 at step 60, 5e-7 at
+    step 100 on iCub), so there the bound is 1e-5 rad.
+    """
+    body, schema = schemas[robot]
+    st_ = SETTINGS[which]
+    plan, q0 = _plan(body, schema, seed, near_limits)
+    cp = compiled.compile_plan(plan, st_.tolerance)
+    assert cp is not None
+    fast = compiled.integrate(plan, cp, q0.copy(), 1.0, st_)
+    slow = _integrate(plan, CompiledSolver(), q0.copy(), 1.0, st_).arrays(plan)
+    np.testing.assert_array_equal(fast.t, slow.t)
+    tol = 1e-8 if st_.steps < 100 else 1e-5
+    np.testing.assert_allclose(fast.q, slow.q, rtol=0, atol=tol)
+    np.testing.assert_allclose(fast.x, slow.x, rtol=0, atol=tol)
+    np.testing.assert_allclose(fast.jac, slow.jac, rtol=0, atol=tol)
+    np.testing.assert_allclose(fast.err[1:-1], slow.err[1:-1], rtol=0, atol=tol)
+
+
+def test_the_comparison_halves_steps_and_stops_joints(schemas) -> None:
+    """The cases above do exercise the step control and the stops (else they would compare little)."""
+    body, schema = schemas["icub"]
+    halved = stopped = 0
+    for seed in range(20):
+        plan, q0 = _plan(body, schema, seed, near_limits=True)
+        s = compiled.integrate(plan, compiled.compile_plan(plan, 1e-3), q0.copy(), 1.0, COVERT)
+        halved += len(s.t) > COVERT.steps + 1
+        stopped += bool(np.any(np.isclose(s.q[1:], body.lower) & ~np.isclose(s.q[:1], body.lower)))
+    assert halved >= 3 and stopped >= 1
+
+
+def test_plans_with_python_parts_run_the_python_loop(schemas) -> None:
+    """Torque fields, contacts, speed bounds, moving attractors and wrist poses are not compiled."""
+    body, schema = schemas["ur5"]
+    q0 = body.neutral()
+    x = schema.forward(q0)["tool0"]
+    goal = PointAttractor("tool0", x + 0.1)
+    assert compiled.compile_plan(Plan(schema.network, [goal, JointRange()], q0), 1e-3) is not None
+    others = [Obstacle.sphere(x + 0.05, 0.02), JointVelocity(1.0), PAPER_RANGE,
+              Orientation("tool0", np.eye(3))]
+    for field in others:
+        assert compiled.compile_plan(Plan(schema.network, [goal, field], q0), 1e-3) is None, field
+    moving = VirtualTrajectory("tool0", np.array([x, x + 0.1]), 1.0)
+    assert compiled.compile_plan(Plan(schema.network, [moving], q0), 1e-3) is None
+
+
+def test_a_reach_through_the_compiled_loop_equals_the_python_loop(schemas, monkeypatch) -> None:
+    """Whole reaches, retries included, give the same verdicts either way."""
+    body, schema = schemas["icub"]
+    rng = np.random.default_rng(5)
+    targets = [schema.forward(body.random_configuration(rng)) for _ in range(30)]
+    targets += [{e: p + 0.3 for e, p in t.items()} for t in targets[:5]]  # some out of reach: retries run
+    fast = [schema.reach(t) for t in targets]
+    monkeypatch.setattr(compiled, "compile_plan", lambda plan, tolerance: None)
+    slow = [schema.reach(t) for t in targets]
+    assert [r.reached for r in fast] == [r.reached for r in slow]
+    assert [r.attempts for r in fast] == [r.attempts for r in slow]
+    assert sum(r.attempts > 1 for r in fast) >= 5
+    for a, b in zip(fast, slow, strict=True):
+        if a.reached:  # (a missed target's overt retry grid is sensitive to round-off)
+            np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-8)
