@@ -188,6 +188,7 @@ def reach_many(
     validation.relax_arguments(schema, q0=starts[0], duration_s=duration, fields=fields, settings_=None,
                                retries=retries)
     run = _Run(schema, checked, starts, float(duration), fields, mode, retries)
+    run.shared = q0 is None or np.ndim(q0) == 1  # one start for every row
     if not rollouts:
         batch = run.compiled()
         if batch is not None:
@@ -202,6 +203,7 @@ class _Run:
                  fields: Sequence[object], mode: str, retries: int) -> None:
         self.schema, self.targets, self.starts, self.duration = schema, targets, starts, duration
         self.fields, self.mode, self.retries = fields, mode, retries
+        self.shared = False  # every row starts from the same configuration
         self.effectors = tuple(targets)
         self.n, nq = starts.shape[0], schema.body.nq
         self.reached = np.zeros(self.n, dtype=bool)
@@ -235,9 +237,13 @@ class _Run:
 
     def compiled(self) -> Batch | None:
         """The reaches in compiled calls, one per start and relaxation; None if some part needs Python."""
-        unique, group = np.unique(self.starts, axis=0, return_inverse=True)
-        for g, start in enumerate(unique):
-            if not self._group(start, np.flatnonzero(group.ravel() == g)):
+        if self.shared:
+            groups = [(self.starts[0], np.arange(self.n))]
+        else:
+            unique, group = np.unique(self.starts, axis=0, return_inverse=True)
+            groups = [(start, np.flatnonzero(group.ravel() == g)) for g, start in enumerate(unique)]
+        for start, rows in groups:
+            if not self._group(start, rows):
                 return None
         return self.result()
 
@@ -256,30 +262,29 @@ class _Run:
             if cp is None:
                 return False
             order = [t.effector for t in plan.tasks]
+            targets = np.concatenate([self.targets[e][pending] for e in order], axis=1)
             pulls = np.concatenate([_pulls(self.targets[e][pending]) for e in order], axis=1)
             grid, fpar, ipar = compiled.settings_arrays(st, self.duration)
             ipar[compiled.I_STOPS] = plan.stops
-            q_final, x_final, q_min, q_max = compiled.relax_many(
-                cp.kin, cp.support, cp.frames, plan.joints, pulls, cp.tolerances,
+            q_final, errors, q_min, q_max = compiled.relax_many(
+                cp.kin, cp.support, cp.frames, plan.joints, pulls, targets, cp.tolerances,
                 np.ascontiguousarray(np.broadcast_to(start, (pending.size, start.size))), grid, fpar, ipar)
-            self._keep(pending, order, cp.tolerances, q_final, x_final, q_min, q_max)
+            self._keep(pending, order, cp.tolerances, q_final, errors, q_min, q_max)
             pending = pending[~self.reached[pending]]
         return True
 
     def _keep(self, rows: np.ndarray, order: list[str], tolerances: np.ndarray, q_final: np.ndarray,
-              x_final: np.ndarray, q_min: np.ndarray, q_max: np.ndarray) -> None:
+              errors: np.ndarray, q_min: np.ndarray, q_max: np.ndarray) -> None:
         """Each row's relaxation replaces its best so far if it ends closer (as :meth:`BodySchema._relax`)."""
         self.attempts[rows] += 1
-        for m, i in enumerate(rows.tolist()):
-            errors = [math.hypot(*(self.targets[e][i] - x_final[m, 3 * k: 3 * k + 3]).tolist())
-                      for k, e in enumerate(order)]
-            residual = max(errors)
-            if not residual < self.residual[i]:
-                continue
-            self.residual[i], self.q_final[i], self.q_min[i], self.q_max[i] = residual, q_final[m], q_min[m], q_max[m]
-            self.reached[i] = all(v < tol for v, tol in zip(errors, tolerances.tolist(), strict=True))
-            for e, v in zip(order, errors, strict=True):
-                self.error[e][i] = v
+        residual = errors.max(axis=1)
+        better = residual < self.residual[rows]
+        at, new = rows[better], better.nonzero()[0]
+        self.residual[at], self.q_final[at], self.q_min[at], self.q_max[at] = (residual[new], q_final[new],
+                                                                               q_min[new], q_max[new])
+        self.reached[at] = np.all(errors[new] < tolerances, axis=1)
+        for k, e in enumerate(order):
+            self.error[e][at] = errors[new, k]
 
 
 def _pulls(points: np.ndarray) -> np.ndarray:

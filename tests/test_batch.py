@@ -110,3 +110,50 @@ def test_any_finite_targets_give_one_row_each(arm, points) -> None:
     batch = arm.reach_many(np.array(points))
     assert batch.q_final.shape == (len(points), arm.body.nq)
     assert np.all(batch.error["r_hand"] >= 0) and np.all((batch.error["r_hand"] < 1e-3) == batch.reached)
+
+
+def test_compiled_batches_equal_looping_reach_in_every_mode_and_start(icub_schema, monkeypatch) -> None:
+    """Per-row starts, overt mode, a schema of two effectors: each row bit-equal to its own reach."""
+    from pmp_schema.network.engine import compiled
+
+    calls = []
+    original = compiled.relax_many
+    monkeypatch.setattr(compiled, "relax_many", lambda *a: calls.append(a[4].shape[0]) or original(*a))
+    targets = _targets(icub_schema, 8, seed=3, far=2)
+    body = icub_schema.body
+    rng = np.random.default_rng(4)
+    q0 = np.array([body.random_configuration(rng, joints=body.group_joints(["left_arm", "right_arm"]))
+                   for _ in range(4)])
+    q0 = np.concatenate([q0, q0])  # rows 4-7 start where rows 0-3 do: four starts, two rows each
+    for mode in ("covert", "overt"):
+        calls.clear()
+        batch = icub_schema.reach_many(targets, q0=q0, mode=mode)
+        assert calls and max(calls) == 2  # the rows of a start ran together, compiled
+        for i in range(8):
+            r = icub_schema.reach({e: targets[e][i] for e in targets}, q0=q0[i], mode=mode)
+            np.testing.assert_array_equal(batch.q_final[i], r.q_final)
+            assert batch.reached[i] == r.reached and batch.attempts[i] == r.attempts
+            for e in targets:
+                assert batch.error[e][i] == r.error[e]
+        assert not batch.reached[:2].any()
+
+
+def test_fields_with_python_parts_batch_one_by_one(arm) -> None:
+    """An obstacle's torque field is Python: the batch runs each reach through the Python loop, equal to reach."""
+    targets = _targets(arm, 6, seed=6)["r_hand"]
+    sphere = pmp.network.Obstacle.sphere(targets[0] + np.array([0.0, 0.05, 0.0]), 0.02)
+    batch = arm.reach_many(targets, fields=[sphere])
+    for i, t in enumerate(targets):
+        r = arm.reach({"r_hand": t}, fields=[sphere])
+        np.testing.assert_array_equal(batch.q_final[i], r.q_final)
+        assert batch.reached[i] == r.reached
+
+
+def test_far_targets_pull_from_the_same_point_as_reach(arm) -> None:
+    targets = np.array([[5e3, 1.0, 0.0], [0.2, -0.2, 1e9]])
+    batch = arm.reach_many(targets)
+    for i, t in enumerate(targets):
+        r = arm.reach({"r_hand": t})
+        np.testing.assert_array_equal(batch.q_final[i], r.q_final)
+        assert batch.error["r_hand"][i] == r.error["r_hand"] and np.isfinite(r.error["r_hand"])
+    assert not batch.reached.any()

@@ -25,23 +25,6 @@ def _mul33(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
             out[i, k] = a[i, 0] * b[0, k] + a[i, 1] * b[1, k] + a[i, 2] * b[2, k]
 
 
-@njit(cache=True, inline="always")
-def _axis_rotation(axis: np.ndarray, angle: float, out: np.ndarray) -> None:
-    # Rodrigues' formula, as Pinocchio's revolute joints compute it: c I + s [a]x + (1 - c) a a^T.
-    c, s = np.cos(angle), np.sin(angle)
-    x, y, z = axis[0], axis[1], axis[2]
-    v = 1.0 - c
-    out[0, 0] = c + v * x * x
-    out[0, 1] = v * x * y - s * z
-    out[0, 2] = v * x * z + s * y
-    out[1, 0] = v * x * y + s * z
-    out[1, 1] = c + v * y * y
-    out[1, 2] = v * y * z - s * x
-    out[2, 0] = v * x * z - s * y
-    out[2, 1] = v * y * z + s * x
-    out[2, 2] = c + v * z * z
-
-
 @njit(cache=True)
 def joint_forward_kinematics(
     parents: np.ndarray, types: np.ndarray, axes: np.ndarray, joint_rotation: np.ndarray,
@@ -64,32 +47,47 @@ def joint_forward_kinematics(
         translation: (njoints, 3) output, the joints' origins in the root frame (m).
 
     """
-    rel = np.empty((3, 3))
-    tmp = np.empty((3, 3))
-    rotation[0] = 0.0
+    # Element by element, without the views of the joints' 3x3 blocks: creating (and counting the
+    # references of) five views per joint cost as much as the arithmetic itself.
     for i in range(3):
-        rotation[0, i, i] = 1.0
-    translation[0] = 0.0
-    for k in range(joints.shape[0]):
-        j = joints[k]
+        for k in range(3):
+            rotation[0, i, k] = 1.0 if i == k else 0.0
+        translation[0, i] = 0.0
+    for m in range(joints.shape[0]):
+        j = joints[m]
         p = parents[j]
-        pr = rotation[p]
-        jt = joint_translation[j]
+        t0, t1, t2 = joint_translation[j, 0], joint_translation[j, 1], joint_translation[j, 2]
         for i in range(3):
-            translation[j, i] = translation[p, i] + pr[i, 0] * jt[0] + pr[i, 1] * jt[1] + pr[i, 2] * jt[2]
+            translation[j, i] = (translation[p, i] + rotation[p, i, 0] * t0 + rotation[p, i, 1] * t1
+                                 + rotation[p, i, 2] * t2)
         t = types[j]
         if t == REVOLUTE:
-            _mul33(pr, joint_rotation[j], tmp)
-            _axis_rotation(axes[j], q[idx_q[j]], rel)
-            _mul33(tmp, rel, rotation[j])
-        else:
-            _mul33(pr, joint_rotation[j], rotation[j])
+            # Rodrigues' formula, as Pinocchio's revolute joints compute it: c I + s [a]x + (1 - c) a a^T
+            c, s = np.cos(q[idx_q[j]]), np.sin(q[idx_q[j]])
+            x, y, z = axes[j, 0], axes[j, 1], axes[j, 2]
+            v = 1.0 - c
+            r00, r01, r02 = c + v * x * x, v * x * y - s * z, v * x * z + s * y
+            r10, r11, r12 = v * x * y + s * z, c + v * y * y, v * y * z - s * x
+            r20, r21, r22 = v * x * z - s * y, v * y * z + s * x, c + v * z * z
+            for i in range(3):  # (parent rotation . placement rotation) . joint rotation
+                p0, p1, p2 = rotation[p, i, 0], rotation[p, i, 1], rotation[p, i, 2]
+                m0 = p0 * joint_rotation[j, 0, 0] + p1 * joint_rotation[j, 1, 0] + p2 * joint_rotation[j, 2, 0]
+                m1 = p0 * joint_rotation[j, 0, 1] + p1 * joint_rotation[j, 1, 1] + p2 * joint_rotation[j, 2, 1]
+                m2 = p0 * joint_rotation[j, 0, 2] + p1 * joint_rotation[j, 1, 2] + p2 * joint_rotation[j, 2, 2]
+                rotation[j, i, 0] = m0 * r00 + m1 * r10 + m2 * r20
+                rotation[j, i, 1] = m0 * r01 + m1 * r11 + m2 * r21
+                rotation[j, i, 2] = m0 * r02 + m1 * r12 + m2 * r22
+            continue
+        for i in range(3):
+            p0, p1, p2 = rotation[p, i, 0], rotation[p, i, 1], rotation[p, i, 2]
+            for k in range(3):
+                rotation[j, i, k] = (p0 * joint_rotation[j, 0, k] + p1 * joint_rotation[j, 1, k]
+                                     + p2 * joint_rotation[j, 2, k])
         if t == PRISMATIC:
             d = q[idx_q[j]]
-            r = rotation[j]
-            a = axes[j]
             for i in range(3):
-                translation[j, i] += d * (r[i, 0] * a[0] + r[i, 1] * a[1] + r[i, 2] * a[2])
+                translation[j, i] += d * (rotation[j, i, 0] * axes[j, 0] + rotation[j, i, 1] * axes[j, 1]
+                                          + rotation[j, i, 2] * axes[j, 2])
 
 
 @njit(cache=True)

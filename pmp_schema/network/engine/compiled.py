@@ -4,7 +4,7 @@ The covert reaches that reasoning, reachability maps and batches run by the thou
 targets under the joint range and the posture pull: nothing in their loop needs Python. The task
 rows then come from the compiled kinematics (:mod:`pmp_schema.network.kinematics`), the gains
 from the TBG's kernel (:func:`pmp_schema.network.tbg.gate_gain`), the step from
-:func:`~pmp_schema.network.engine.kernels.robust_step`, and :func:`relax_arrays` runs the engine's
+:func:`~pmp_schema.network.engine.kernels.robust_step_into`, and :func:`relax_arrays` runs the engine's
 loop (:func:`pmp_schema.network.engine.engine._integrate`: the step control, the accuracy
 control, the stops and the terminal hold, decision for decision) without returning to Python
 between steps. Plans with Python parts (torque fields, contacts, moving attractors, wrist poses,
@@ -93,7 +93,8 @@ def relax_arrays(
     nj, nf = kin[0].shape[0], frames.shape[0]
     ws = (np.zeros((nj, 3, 3)), np.zeros((nj, 3)), np.zeros((nf, 3, 3)), np.zeros((nf, 3)), np.zeros((nf, 6, nq)))
     tau = np.zeros(nq)
-    x_new, jac_new, err_new = np.empty(rows), np.empty((rows, nq)), np.empty(rows)
+    x_new, jac_new, err_new, err = np.empty(rows), np.empty((rows, nq)), np.empty(rows), np.empty(rows)
+    new, dq, step_ws = np.empty(nq), np.empty(nq), kernels.workspace(rows, nq)
     q = q0.copy()
     _pose(kin, support, frames, q, ws, xs[0], jacs[0])
     ts[0], qs[0] = 0.0, q
@@ -106,17 +107,21 @@ def relax_arrays(
             continue
         c1, c2 = kernels.coefficients(gain, fpar[F_K], fpar[F_MU], ipar[I_NORMALISED] != 0)
         h = (t_next - t) * ((1.0 - _profile(min(max(t / duration, 0.0), 1.0))) if ipar[I_FADE] != 0 else 1.0)
-        err = target - xs[n - 1]
-        new = kernels.robust_step(jacs[n - 1], joints, c1, c2, rows, err, h, tau, q, passes, stops)
+        for i in range(rows):
+            err[i] = target[i] - xs[n - 1, i]
+        kernels.robust_step_into(jacs[n - 1], joints, c1, c2, rows, err, h, tau, q, passes, stops, step_ws, new)
         _pose(kin, support, frames, new, ws, x_new, jac_new)
         if splittable and nl2 > 0:
             for i in range(rows):
                 err_new[i] = target[i] - x_new[i]
-            miss2, pred2 = kernels.misprediction(err, err_new, jacs[n - 1], new - q)
+            for c in range(nq):
+                dq[c] = new[c] - q[c]
+            miss2, pred2 = kernels.misprediction(err, err_new, jacs[n - 1], dq)
             if miss2 > nl2 * pred2 + 1e-8:  # too curved for one step: half the interval
                 t_next, splits = 0.5 * (t + t_next), splits + 1
                 continue
-        q, t = new, t_next
+        t = t_next
+        q[:] = new
         ts[n], qs[n], xs[n], jacs[n], errs[n] = t, q, x_new, jac_new, err
         n += 1
         if t >= duration:
@@ -125,10 +130,13 @@ def relax_arrays(
             k += 1
         t_next = grid[k]
     for _ in range(ipar[I_TERMINAL]):  # the terminal attractor's hold, folded into the last sample
-        err = target - xs[n - 1]
+        for i in range(rows):
+            err[i] = target[i] - xs[n - 1, i]
         if _settled(err, tolerances):
             break
-        q = kernels.robust_step(jacs[n - 1], joints, 1.0, kernels.GN_DAMPING, rows, err, 0.0, tau, q, passes, stops)
+        kernels.robust_step_into(jacs[n - 1], joints, 1.0, kernels.GN_DAMPING, rows, err, 0.0, tau, q, passes, stops,
+                                 step_ws, new)
+        q[:] = new
         qs[n - 1] = q
         _pose(kin, support, frames, q, ws, xs[n - 1], jacs[n - 1])
     return n, ts, qs, xs, jacs, errs
@@ -136,28 +144,35 @@ def relax_arrays(
 
 @njit(cache=True)
 def relax_many(
-    kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarray, targets: np.ndarray,
+    kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarray, pulls: np.ndarray, targets: np.ndarray,
     tolerances: np.ndarray, starts: np.ndarray, grid: np.ndarray, fpar: np.ndarray, ipar: np.ndarray,
 ) -> tuple:  # pragma: no cover
-    """:func:`relax_arrays` for each row of ``targets`` (N, rows) from the start in the same row of ``starts``.
+    """:func:`relax_arrays` for each row of ``pulls`` (N, rows) from the start in the same row of ``starts``.
+
+    ``pulls`` are where the attractors pull from, ``targets`` the attractors themselves (they differ
+    for targets beyond :data:`~pmp_schema.network.engine.plan.MAX_PULL`).
 
     Returns:
-        (N, nq) final configurations, (N, rows) final task positions (m), and (N, nq) each
-        joint's lowest and highest value over the samples of the movement.
+        (N, nq) final configurations, (N, tasks) final distances to the targets (m), and (N, nq)
+        each joint's lowest and highest value over the samples of the movement.
     """
-    m, nq, rows = targets.shape[0], starts.shape[1], targets.shape[1]
-    q_final, x_final = np.empty((m, nq)), np.empty((m, rows))
+    m, nq, tasks = pulls.shape[0], starts.shape[1], tolerances.shape[0]
+    q_final, errors = np.empty((m, nq)), np.empty((m, tasks))
     q_min, q_max = np.empty((m, nq)), np.empty((m, nq))
     for i in range(m):
-        n, _, qs, xs, _, _ = relax_arrays(kin, support, frames, joints, targets[i], tolerances, starts[i], grid, fpar,
+        n, _, qs, xs, _, _ = relax_arrays(kin, support, frames, joints, pulls[i], tolerances, starts[i], grid, fpar,
                                           ipar)
-        q_final[i], x_final[i] = qs[n - 1], xs[n - 1]
+        q_final[i] = qs[n - 1]
+        for k in range(tasks):
+            r = 3 * k
+            errors[i, k] = kernels.distance(targets[i, r] - xs[n - 1, r], targets[i, r + 1] - xs[n - 1, r + 1],
+                                            targets[i, r + 2] - xs[n - 1, r + 2])
         for c in range(nq):
             lo = hi = qs[0, c]
             for s in range(1, n):
                 lo, hi = min(lo, qs[s, c]), max(hi, qs[s, c])
             q_min[i, c], q_max[i, c] = lo, hi
-    return q_final, x_final, q_min, q_max
+    return q_final, errors, q_min, q_max
 
 
 class CompiledPlan(NamedTuple):

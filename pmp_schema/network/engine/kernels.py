@@ -14,9 +14,10 @@ from numba import njit
 
 
 @njit(cache=True)
-def _cholesky_solve(m: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, bool]:  # pragma: no cover
+def _cholesky_solve(m: np.ndarray, rhs: np.ndarray, low: np.ndarray, y: np.ndarray,
+                    x: np.ndarray) -> bool:  # pragma: no cover
+    """Solve m x = rhs for a symmetric positive definite m, into x; False if m is not (``low``, ``y``: scratch)."""
     n = m.shape[0]
-    low = np.zeros((n, n))
     for i in range(n):
         for j in range(i + 1):
             s = m[i, j]
@@ -24,47 +25,54 @@ def _cholesky_solve(m: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, bool]: 
                 s -= low[i, k] * low[j, k]
             if i == j:
                 if s <= 0.0:
-                    return rhs, False
+                    return False
                 low[i, i] = np.sqrt(s)
             else:
                 low[i, j] = s / low[j, j]
-    y = np.empty(n)
     for i in range(n):
         s = rhs[i]
         for k in range(i):
             s -= low[i, k] * y[k]
         y[i] = s / low[i, i]
-    x = np.empty(n)
     for i in range(n - 1, -1, -1):
         s = y[i]
         for k in range(i + 1, n):
             s -= low[k, i] * x[k]
         x[i] = s / low[i, i]
-    return x, True
+    return True
+
+
+@njit(cache=True)
+def workspace(rows: int, n: int) -> tuple:  # pragma: no cover
+    """The scratch arrays of a step with ``rows`` rows on n joints (allocated once per relaxation).
+
+    ja (rows, n), the step matrix (rows, rows), its right-hand side, Cholesky factor and solution
+    (rows), then dq, the admittance, the shift and the new configuration (n).
+    """
+    return (np.empty((rows, n)), np.empty((rows, rows)), np.empty(rows), np.zeros((rows, rows)), np.empty(rows),
+            np.empty(rows), np.empty(n), np.empty(n), np.empty(n), np.empty(n))
 
 
 @njit(cache=True)
 def solve_step(
     jac: np.ndarray, av: np.ndarray, c1: float, c2: float, tasks: int, err: np.ndarray, shift: np.ndarray,
-    hard_damping: float,
-) -> tuple[np.ndarray, np.ndarray, bool]:  # pragma: no cover
-    """One linear solve of the implicit step: dq = A J^T (G F) + shift.
+    hard_damping: float, ws: tuple,
+) -> bool:  # pragma: no cover
+    """One linear solve of the implicit step: dq = A J^T (G F) + shift, into ``ws``'s dq.
 
     The first ``tasks`` rows of ``jac`` are task rows, whose block of the step matrix is
     c1 J A J^T + c2 I; the others are hard rows (contacts) with a tiny ``hard_damping``.
 
     Returns:
-        dq, G F (one value per row), and False if the step matrix was not positive definite.
+        False if the step matrix was not positive definite (dq is then the shift alone).
     """
-    # explicit loops: for a few rows the BLAS calls (and the copies of Pinocchio's column-major
-    # Jacobians they need) cost more than the products
+    # explicit loops into scratch arrays: for a few rows the BLAS calls (and the copies of
+    # Pinocchio's column-major Jacobians they need), and even allocating, cost more than the products
+    ja, m, rhs, low, y, force_g, dq = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[6]
     r, n = jac.shape
-    ja = np.empty((r, n))
     for i in range(r):
         for c in range(n):
             ja[i, c] = jac[i, c] * av[c]
-    m = np.empty((r, r))
-    rhs = np.empty(r)
     for i in range(r):
         for j in range(i + 1):
             s = 0.0
@@ -82,23 +90,23 @@ def solve_step(
         m[i, i] += c2
     for i in range(tasks, r):
         m[i, i] += hard_damping
-    force_g, ok = _cholesky_solve(m, rhs)
-    if not ok:
-        return shift.copy(), np.zeros(r), False
-    dq = shift.copy()
+    for c in range(n):
+        dq[c] = shift[c]
+    if not _cholesky_solve(m, rhs, low, y, force_g):
+        return False
     for i in range(r):
         f = force_g[i]
         for c in range(n):
             dq[c] += ja[i, c] * f
-    return dq, force_g, True
+    return True
 
 
 @njit(cache=True)
 def limited_step(
     jac: np.ndarray, joints: np.ndarray, c1: float, c2: float, tasks: int, err: np.ndarray, h: float,
-    tau: np.ndarray, q: np.ndarray, passes: int, stops: bool, hard_damping: float,
-) -> tuple[np.ndarray, bool]:  # pragma: no cover
-    """The implicit step from q, with joints that stop at their limits (see ``step.py``).
+    tau: np.ndarray, q: np.ndarray, passes: int, stops: bool, hard_damping: float, ws: tuple,
+) -> bool:  # pragma: no cover
+    """The implicit step from q, with joints that stop at their limits (see ``step.py``), into ``ws``'s new q.
 
     ``joints`` stacks the per-joint rows A, b, k, lower and upper limits (one array: each argument
     of a compiled call costs as much to pass as a small product costs to compute). The intrinsic
@@ -108,39 +116,52 @@ def limited_step(
     step, and the step is solved again for the others, up to ``passes`` times.
 
     Returns:
-        The new configuration, and False if a step matrix was not positive definite.
+        False if a step matrix was not positive definite.
     """
     n = q.shape[0]
-    a, lower, upper = joints[0], joints[3], joints[4]
-    av = a.copy()
-    shift = h * a * (joints[1] - joints[2] * q + tau)
-    dq, _, ok = solve_step(jac, av, c1, c2, tasks, err, shift, hard_damping)
-    if not ok:
-        return q.copy(), False
-    new = q + dq
+    dq, av, shift, new = ws[6], ws[7], ws[8], ws[9]
+    for i in range(n):
+        av[i] = joints[0, i]
+        shift[i] = (h * joints[0, i]) * ((joints[1, i] - joints[2, i] * q[i]) + tau[i])
+    if not solve_step(jac, av, c1, c2, tasks, err, shift, hard_damping, ws):
+        return False
+    for i in range(n):
+        new[i] = q[i] + dq[i]
     if not stops:
-        return new, True
+        return True
     for _ in range(passes):
         out = False
         for i in range(n):
-            if av[i] > 0.0 and (new[i] < lower[i] or new[i] > upper[i]):
+            if av[i] > 0.0 and (new[i] < joints[3, i] or new[i] > joints[4, i]):
                 out = True
-                shift[i] = min(max(new[i], lower[i]), upper[i]) - q[i]  # stopped at the limit
+                shift[i] = min(max(new[i], joints[3, i]), joints[4, i]) - q[i]  # stopped at the limit
                 av[i] = 0.0
         if not out:
-            return new, True
+            return True
         free = False
         for i in range(n):
             free = free or av[i] > 0.0
         if not free:
-            return q + shift, True
-        dq, _, ok = solve_step(jac, av, c1, c2, tasks, err, shift, hard_damping)
-        if not ok:
-            return q.copy(), False
-        new = q + dq
+            for i in range(n):
+                new[i] = q[i] + shift[i]
+            return True
+        if not solve_step(jac, av, c1, c2, tasks, err, shift, hard_damping, ws):
+            return False
+        for i in range(n):
+            new[i] = q[i] + dq[i]
     for i in range(n):  # rounding only: the passes keep every joint in range
-        new[i] = min(max(new[i], lower[i]), upper[i])
-    return new, True
+        new[i] = min(max(new[i], joints[3, i]), joints[4, i])
+    return True
+
+
+@njit(cache=True)
+def distance(e0: float, e1: float, e2: float) -> float:  # pragma: no cover
+    """The length of the 3-vector (e0, e1, e2), scaled first so that no square overflows (as hypot)."""
+    s = max(abs(e0), abs(e1), abs(e2))
+    if s == 0.0 or not np.isfinite(s):
+        return s
+    a, b, c = e0 / s, e1 / s, e2 / s
+    return s * np.sqrt(a * a + b * b + c * c)
 
 
 #: m^2 per unit admittance: keeps a Gauss-Newton step (the interval that ends at T) well posed at singularities.
@@ -167,21 +188,37 @@ def coefficients(gain: float, k: float, mu: float, normalised: bool) -> tuple[fl
 
 
 @njit(cache=True)
+def robust_step_into(
+    jac: np.ndarray, joints: np.ndarray, c1: float, c2: float, tasks: int, err: np.ndarray, h: float,
+    tau: np.ndarray, q: np.ndarray, passes: int, stops: bool, ws: tuple, out: np.ndarray,
+) -> None:  # pragma: no cover
+    """:func:`limited_step` into ``out``, made more damped (a shorter step in the same direction) while singular.
+
+    Hard rows beyond the first ``tasks`` get ``CONTACT_DAMPING`` times the task rows' c2; ``ws`` is
+    a :func:`workspace` for ``jac``'s shape. A step that stays singular leaves q where it was.
+    """
+    damping = CONTACT_DAMPING * c2
+    for _ in range(4):
+        if limited_step(jac, joints, c1, c2, tasks, err, h, tau, q, passes, stops, damping, ws):
+            new = ws[9]
+            for i in range(q.shape[0]):
+                out[i] = new[i]
+            return
+        c2, damping = max(c2, GN_DAMPING) * 1e3, damping * 1e3
+    for i in range(q.shape[0]):
+        out[i] = q[i]
+
+
+@njit(cache=True)
 def robust_step(
     jac: np.ndarray, joints: np.ndarray, c1: float, c2: float, tasks: int, err: np.ndarray, h: float,
     tau: np.ndarray, q: np.ndarray, passes: int, stops: bool,
 ) -> np.ndarray:  # pragma: no cover
-    """:func:`limited_step`, made more damped (a shorter step in the same direction) while singular.
-
-    Hard rows beyond the first ``tasks`` get ``CONTACT_DAMPING`` times the task rows' c2.
-    """
-    damping = CONTACT_DAMPING * c2
-    for _ in range(4):
-        new, ok = limited_step(jac, joints, c1, c2, tasks, err, h, tau, q, passes, stops, damping)
-        if ok:
-            return new
-        c2, damping = max(c2, GN_DAMPING) * 1e3, damping * 1e3
-    return q.copy()
+    """:func:`robust_step_into` a new array, with its own scratch: the step as the Python loop takes it."""
+    out = np.empty(q.shape[0])
+    robust_step_into(jac, joints, c1, c2, tasks, err, h, tau, q, passes, stops, workspace(jac.shape[0], q.shape[0]),
+                     out)
+    return out
 
 
 @njit(cache=True)
@@ -216,7 +253,7 @@ def elastic_forces(jacs: np.ndarray, a: np.ndarray, errs: np.ndarray, qs: np.nda
     nq = qs.shape[1]
     out = np.empty((n_s, rows))
     m = np.empty((rows, rows))
-    e = np.empty(rows)
+    e, f, y, low = np.empty(rows), np.empty(rows), np.empty(rows), np.zeros((rows, rows))
     for n in range(n_s):
         at = 0 if n == 0 else (n if n == n_s - 1 else n - 1)
         jac = jacs[at]
@@ -237,7 +274,8 @@ def elastic_forces(jacs: np.ndarray, a: np.ndarray, errs: np.ndarray, qs: np.nda
                     v += jac[i, c] * a[c] * jac[j, c]
                 m[i, j] = v + (mu if i == j else 0.0)
                 m[j, i] = m[i, j]
-        f, _ = _cholesky_solve(m, e)
+        if not _cholesky_solve(m, e, low, y, f):
+            f[:] = e  # singular (mu = 0 at a singularity): the error itself
         for i in range(rows):
             out[n, i] = k * f[i]
     return out

@@ -20,6 +20,7 @@ import pinocchio as pin
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError
 from pmp_schema.network.assembly import Network
 from pmp_schema.network.contributions.base import Contribution, FieldContext, Supply, Task
+from pmp_schema.network.engine import kernels
 from pmp_schema.pinocchio_data import thread_data
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
@@ -223,7 +224,8 @@ class Plan:
         out = []
         for i, task in enumerate(self.tasks):
             e = err[3 * i : 3 * i + 3]
-            out.append((task, math.hypot(*e) / task.weight, task.tolerance or tolerance))  # no overflow
+            value = kernels.distance(float(e[0]), float(e[1]), float(e[2])) / task.weight  # as the compiled loops
+            out.append((task, value, task.tolerance or tolerance))
         return out
 
     def settled(self, err: np.ndarray, tolerance: float) -> bool:
