@@ -1,5 +1,8 @@
 """Reaching: the body schema's covert relaxation against named IK baselines, on the same targets.
 
+The body schema runs one reach at a time (``reach``) and all the targets in one ``reach_many``
+call (batched: the same relaxations, each row's verdict equal to its reach's).
+
 Targets are reachable by construction (q uniform inside the limits, target = the effector's
 position there); every solve starts from the body's home posture. Success = final error < 1 mm with
 every joint inside its limits at every sample (the baselines clip to the limits, so only the error
@@ -52,6 +55,19 @@ def _stats(name: str, ok: list[bool], times: list[float], cpu: float | None = No
             "p95": float(np.percentile(t, 95)), "cpu": None if cpu is None else 1e3 * cpu / len(times)}
 
 
+def _batch_row(schema, effectors: list[str], targets: list[np.ndarray], q0: np.ndarray) -> dict:
+    """The same targets in one ``reach_many`` call: its wall and CPU time per reach (ms)."""
+    stacked = {e: np.array([t[k] for t in targets]) for k, e in enumerate(effectors)}
+    schema.reach_many({e: v[:2] for e, v in stacked.items()}, q0=q0)  # loads the compiled kernels
+    cpu, t0 = time.process_time(), time.perf_counter()
+    batch = schema.reach_many(stacked, q0=q0)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - cpu
+    inside = ~(batch.limit_margin < -1e-12)  # NaN (no joint moved) is inside
+    row = _stats("PMP batched (reach_many)", list(batch.reached & inside), [wall / len(batch)] * len(batch), cpu)
+    row["batched"] = True
+    return row
+
+
 def _paper_row(schema, body, effectors: list[str], targets: list[np.ndarray], q0: np.ndarray) -> dict:
     """The paper's Eq. 3 literally (mode="paper": constant K, 4000 steps) on the first targets."""
     ok, times = [], []
@@ -91,6 +107,7 @@ def run_case(case: str, n: int, *, seed: int = 0, naive_n: int = 200, paper_n: i
     row = _stats("PMP body schema", ok, times, time.process_time() - cpu)
     row["retried"] = float(np.mean(np.array(attempts) > 1))
     rows.append(row)
+    rows.append(_batch_row(schema, effectors, targets, q0))
     if paper_n:
         rows.append(_paper_row(schema, body, effectors, targets[:paper_n], q0))
 
@@ -177,6 +194,12 @@ def _print(title: str, rows: list[dict]) -> None:
         cpu = "" if row.get("cpu") is None else f" {row['cpu']:>7.3f} {pmp_row['cpu'] / row['cpu']:>9.2f}"
         print(f"  {row['name']:<28} {100 * row['success']:>7.1f}% {row['median']:>10.3f} {row['p95']:>8.3f}"
               f" {ratio:>24.2f}{cpu}{extra}")
+    batched = next((r for r in rows if r.get("batched")), None)
+    dls = next((r for r in rows if r["name"] == "DLS"), None)
+    if batched and dls:  # reaches per second per core: CPU time, as DLS's BLAS uses more than one core
+        print(f"  batched throughput: {1e3 / batched['cpu']:.0f} reaches/s per core = "
+              f"{dls['cpu'] / batched['cpu']:.1f}x sequential DLS ({1e3 / dls['cpu']:.0f}/s per core), "
+              f"{dls['median'] / batched['median']:.1f}x on wall time")
 
 
 def main() -> None:

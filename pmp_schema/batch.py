@@ -255,8 +255,6 @@ class _Run:
         pending = rows
         for _, fields, st in self.schema.attempts(start, self.fields, _MODES[self.mode], retries=self.retries,
                                                   mode=self.mode):
-            if pending.size == 0:
-                break
             plan = Plan(net, [*self._goals(int(pending[0])), *fields], start)
             cp = compiled.compile_plan(plan, st.tolerance)
             if cp is None:
@@ -271,6 +269,8 @@ class _Run:
                 np.ascontiguousarray(np.broadcast_to(start, (pending.size, start.size))), grid, fpar, ipar)
             self._keep(pending, order, cp.tolerances, q_final, errors, q_min, q_max)
             pending = pending[~self.reached[pending]]
+            if pending.size == 0:  # before the next retry is even built
+                break
         return True
 
     def _keep(self, rows: np.ndarray, order: list[str], tolerances: np.ndarray, q_final: np.ndarray,

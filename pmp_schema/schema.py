@@ -301,12 +301,12 @@ class BodySchema:
         net = self.network_for([g.effector for g in goals])
         best, attempts = None, 0
         for changed, fl, st in self.attempts(start, fields, settings, retries=retries, mode=mode):
-            if best is not None and best.reached:
-                break
             attempts += 1
             r = relax(net, goals, start, duration=duration, fields=fl, settings=st, engine=engine)
             if best is None or r.residual < best.residual:
                 best = replace(r, changed=changed) if changed else r
+            if best.reached:  # before the next retry is even built
+                break
         return replace(best, attempts=attempts) if attempts > 1 else best
 
     def attempts(

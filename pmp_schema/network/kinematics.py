@@ -196,9 +196,7 @@ def program_for(model: pin.Model) -> KinematicProgram:
     if entry is None or entry[0] is not model:
         if len(_PROGRAMS) >= 256:  # bodies come and go in long sessions: the cache must not grow for ever
             _PROGRAMS.clear()
-        with warnings.catch_warnings():  # the engine falls back to its Python loop: no warning to the user
-            warnings.simplefilter("ignore", RuntimeWarning)
-            entry = _PROGRAMS[id(model)] = (model, compile_kinematics(model))
+        entry = _PROGRAMS[id(model)] = (model, compile_kinematics(model))  # warns once if it falls back
     return entry[1]
 
 

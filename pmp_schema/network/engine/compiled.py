@@ -175,6 +175,10 @@ def relax_many(
     return q_final, errors, q_min, q_max
 
 
+#: (model id, task frames) -> (model, program arrays, support, frames, supported): once per model and task.
+_PARTS: dict[tuple[int, tuple[int, ...]], tuple] = {}
+
+
 class CompiledPlan(NamedTuple):
     """What :func:`relax_arrays` takes of a plan besides its ``joints`` and ``target``."""
 
@@ -195,12 +199,18 @@ def compile_plan(plan: Plan, tolerance: float) -> CompiledPlan | None:
     if (plan.target is None or plan.torques or plan.contacts or plan.speed is not None or plan.extra_frames
             or plan.model.nq != plan.model.nv):
         return None
-    program = program_for(plan.model)
-    if not program.supported:
+    key = (id(plan.model), tuple([t.frame for t in plan.tasks]))
+    found = _PARTS.get(key)
+    if found is None or found[0] is not plan.model:
+        program = program_for(plan.model)
+        frames = np.array(key[1], dtype=np.int64)
+        if len(_PARTS) >= 1024:
+            _PARTS.clear()
+        found = _PARTS[key] = (plan.model, program.arrays, program.support(frames), frames, program.supported)
+    if not found[4]:
         return None
-    frames = np.array([t.frame for t in plan.tasks], dtype=np.int64)
     tolerances = np.array([t.tolerance or tolerance for t in plan.tasks])
-    return CompiledPlan(program.arrays, program.support(frames), frames, tolerances)
+    return CompiledPlan(found[1], found[2], found[3], tolerances)
 
 
 def settings_arrays(st: RelaxationSettings, duration: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
