@@ -35,6 +35,7 @@ CASES = {
     "icub_bimanual": ("icub", ["r_hand", "l_hand"], ["waist", "left_arm", "right_arm"]),
     "panda": ("panda", ["panda_hand_tcp"], ["arm"]),
     "ur5": ("ur5", ["tool0"], ["arm"]),
+    "talos_arm": ("talos", ["gripper_right_base_link"], ["torso", "right_arm"]),
     "kinova": ("kinova", ["j2s6s200_end_effector"], ["arm"]),
     "z1": ("z1", ["gripperMover"], ["arm"]),
     "xarm": ("xarm", ["link_eef"], ["arm"]),

@@ -251,10 +251,9 @@ class _Run:
         """The relaxations of the rows that start at ``start``, each retry on the rows not reached yet."""
         from pmp_schema.schema import _MODES
 
-        net = self.schema.network_for(self.effectors)
         pending = rows
-        for _, fields, st in self.schema.attempts(start, self.fields, _MODES[self.mode], retries=self.retries,
-                                                  mode=self.mode):
+        for _, net, fields, st in self.schema.attempts(self.effectors, start, self.fields, _MODES[self.mode],
+                                                       retries=self.retries, mode=self.mode):
             plan = Plan(net, [*self._goals(int(pending[0])), *fields], start)
             cp = compiled.compile_plan(plan, st.tolerance)
             if cp is None:

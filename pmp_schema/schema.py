@@ -21,6 +21,7 @@ from pmp_schema.network.contributions import (
     VirtualTrajectory,
 )
 from pmp_schema.network.engine import relax
+from pmp_schema.network.engine.sampling import record
 from pmp_schema.network.links import Stiffness
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.network.settings import RelaxationSettings
@@ -54,6 +55,9 @@ class Retry:
     stiffness: Stiffness | None = None
     fade_intrinsic: bool | None = None
     step_control: bool = True  # False: a fixed grid, the caller's step control off
+    #: Scale of the admittance of the proximal joint units (the first unit of every chain of more
+    #: than one, e.g. a torso or a waist); a retry that would scale none is skipped.
+    proximal: float = 1.0
 
     def settings(self, st: RelaxationSettings) -> RelaxationSettings:
         """The caller's settings with just this retry's changes."""
@@ -69,7 +73,9 @@ class Retry:
 
 #: Fallback relaxations when a covert one misses its target: a finer grid with a pull to mid-range
 #: (away from the joint limits, where a far reach from the home posture stalls), then the
-#: isotropic spring, whose curved path goes round what blocks the straight one, then the overt grid.
+#: isotropic spring, whose curved path goes round what blocks the straight one, then the overt grid,
+#: then the overt grid with a stiffer torso: a waist that turns as fast as the arms drives both
+#: hands of a bimanual reach into joint limits that a slower one leaves the arms time to avoid.
 RETRIES = (
     Retry("a fixed finer grid (>= 10 steps, no step control) with a pull to mid-range (1 N m/rad)", 10, "mid", 1.0,
           step_control=False),
@@ -77,6 +83,8 @@ RETRIES = (
           stiffness=Stiffness(k=10.0, normalised=False)),
     Retry("the overt grid (>= 100 steps, intrinsic fields faded) with a pull to the start (0.5 N m/rad)", 100,
           "start", 0.5, fade_intrinsic=True),
+    Retry("the overt grid with the proximal joint units (a torso, a waist) at 0.1 of their admittance",
+          100, "start", 0.5, fade_intrinsic=True, proximal=0.1),
 )
 
 
@@ -119,7 +127,7 @@ class BodySchema:
         if not np.isfinite(posture_stiffness) or posture_stiffness < 0:
             raise InvalidParameterError(f"posture_stiffness must be >= 0, got {posture_stiffness!r}")
         self.posture_stiffness = float(posture_stiffness)
-        self._networks: dict[tuple[str, ...], Any] = {}
+        self._networks: dict[tuple[Any, ...], Any] = {}
         self._bare: dict[str, Body] = {}
         self.network = self.network_for(self._effectors)
 
@@ -229,9 +237,9 @@ class BodySchema:
                 stiffness of ``PAPER_STIFFNESS`` N/m, 4000 TBG steps, the joint range as a barrier torque
                 and no posture pull (curved paths, an early speed peak; checked against an ODE solver).
             settings: integration settings, overriding the mode's.
-            retries: how many fallback relaxations (at most 3, :data:`RETRIES`) to run when a target is
+            retries: how many fallback relaxations (at most 4, :data:`RETRIES`) to run when a target is
                 missed; each starts at q0, changes only what it names (``r.changed``), and the closest
-                rollout is returned. Default 3, and 0 in paper mode (a retry is no longer Eq. 3).
+                rollout is returned. Default all 4, and 0 in paper mode (a retry is no longer Eq. 3).
             engine: "default", or "reference" to walk the graph node by node (slow; for checking).
 
         Returns:
@@ -298,33 +306,51 @@ class BodySchema:
     ) -> Rollout:
         duration = float(duration)  # the public entry points have checked it
         start = self._start(q0)
-        net = self.network_for([g.effector for g in goals])
+        key = tuple([g.effector for g in goals])
         best, attempts = None, 0
-        for changed, fl, st in self.attempts(start, fields, settings, retries=retries, mode=mode):
+        for changed, net, fl, st in self.attempts(key, start, fields, settings, retries=retries, mode=mode):
             attempts += 1
             r = relax(net, goals, start, duration=duration, fields=fl, settings=st, engine=engine)
             if best is None or r.residual < best.residual:
                 best = replace(r, changed=changed) if changed else r
             if best.reached:  # before the next retry is even built
                 break
-        return replace(best, attempts=attempts) if attempts > 1 else best
+        if attempts > 1:  # the schema's network holds the rollout returned, whichever network ran it
+            best = replace(best, attempts=attempts)
+            record(self.network_for(key), best)
+        return best
 
     def attempts(
-        self, start: np.ndarray, fields: Sequence[Contribution], settings: RelaxationSettings, *, retries: int,
-        mode: str,
-    ) -> Iterator[tuple[tuple[str, ...], list[Contribution], RelaxationSettings]]:
-        """The relaxations a reach tries in turn until one reaches: what each changed, its fields and settings.
+        self, effectors: Sequence[str], start: np.ndarray, fields: Sequence[Contribution],
+        settings: RelaxationSettings, *, retries: int, mode: str,
+    ) -> Iterator[tuple[tuple[str, ...], Network, list[Contribution], RelaxationSettings]]:
+        """The relaxations a reach tries in turn until one reaches: what each changed, its network, fields, settings.
 
         The first is the caller's; each of the first ``retries`` of :data:`RETRIES` then changes
         only what it names. A reach stops at the first that reaches and keeps the closest. Lazy: a
         reach that the first relaxation settles builds no retry.
         """
+        net = self.network_for(effectors)
         all_fields = self._fields(fields, start, mode)
-        yield (), all_fields, settings
+        yield (), net, all_fields, settings
         for retry in RETRIES[:retries]:
+            scaled = net if retry.proximal == 1.0 else self._proximal_network(tuple(effectors), retry.proximal)
+            if scaled is None:
+                continue  # no proximal unit to scale: the retry would repeat another
             posture = Posture(None if retry.posture == "mid" else start, stiffness=retry.pull)
             fl = [f for f in all_fields if type(f) is not Posture] + [posture]
-            yield (retry.what,), fl, retry.settings(settings)
+            yield (retry.what,), scaled, fl, retry.settings(settings)
+
+    def _proximal_network(self, effectors: tuple[str, ...], scale: float) -> Network | None:
+        """The network of the effectors with its proximal units' admittance scaled, or None if it has none."""
+        key = ("proximal", scale, *effectors)
+        if key not in self._networks:
+            base = self.network_for(effectors)
+            proximal = {units[0] for units in base.chains.values() if len(units) > 1}
+            adm = {u: self._admittance.get(u, 1.0) * (scale if u in proximal else 1.0) for u in base.joint_units}
+            self._networks[key] = assemble(self.body.model, effectors, groups=self.body.groups,
+                                           admittance=adm) if proximal else None
+        return self._networks[key]
 
     def __repr__(self) -> str:
         return f"BodySchema({self.body.name!r}, effectors={list(self._effectors)})"

@@ -40,7 +40,7 @@ MIN_DURATION = 1e-3
 #: Largest count of Gauss-Newton relaxations, limit passes or halvings per relaxation.
 MAX_ITERATIONS = 1_000
 #: Fallback relaxations :meth:`BodySchema.reach` knows.
-MAX_RETRIES = 3
+MAX_RETRIES = 4
 
 
 @functools.cache

@@ -297,3 +297,56 @@ def test_a_far_target_moves_the_body_as_its_pull_point_does(schemas) -> None:
         true = math.hypot(*(far * direction - r.x["r_hand"][-1]))
         assert r.error["r_hand"] == pytest.approx(true, rel=1e-12)  # the residual is the true distance
         np.testing.assert_array_equal(r.target["r_hand"][-1], far * direction)
+
+
+def test_the_retry_count_bound_is_the_number_of_retries() -> None:
+    from pmp_schema.validation import MAX_RETRIES
+
+    assert MAX_RETRIES == len(RETRIES)
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), gain=st.floats(0.05, 20.0))
+def test_a_joint_that_stops_leaves_the_effector_step_unchanged(seed: int, gain: float) -> None:
+    """A joint stopped at its limit in mid-step: the others take over, the task moves as without the stop.
+
+    The stopped joint's pulled motion is part of the interval's step (else the effector overshoots
+    by (1 - 1/c1) J d, a jump in its speed profile).
+    """
+    from pmp_schema.network.engine import kernels
+    from pmp_schema.network.links import Stiffness
+
+    rng = np.random.default_rng(seed)
+    n = 7
+    jac, q = rng.normal(size=(3, n)), np.zeros(n)
+    err = rng.normal(size=3) * 0.1
+    c1, c2 = kernels.coefficients(gain, 1.0, Stiffness().mu, True)
+    joints = np.array([np.ones(n), np.zeros(n), np.zeros(n), np.full(n, -10.0), np.full(n, 10.0)])
+    free = kernels.robust_step(jac, joints, c1, c2, 3, err, 0.0, np.zeros(n), q, 4, True) - q
+    stop = int(np.argmax(np.abs(free)))
+    bound = 0.5 * free[stop]  # the joint reaches its limit half way through its free step
+    joints[3 if bound < 0 else 4, stop] = bound
+    limited = kernels.robust_step(jac, joints, c1, c2, 3, err, 0.0, np.zeros(n), q, 4, True) - q
+    assert limited[stop] == pytest.approx(bound, abs=1e-15)
+    # (the damping mu = 1e-6 m^2 weighs a little differently on fewer joints: 1e-5 of the step;
+    # without the stopped joint's share counted, the miss is (1 - 1/c1) J d, 5 to 95 % of J d here)
+    np.testing.assert_allclose(jac @ limited, jac @ free, rtol=0, atol=1e-5 * np.abs(jac @ free).max())
+
+
+def test_a_slower_waist_retry_reaches_what_the_others_miss(schemas) -> None:
+    """Both hands driven into the shoulders' limits by a fast waist: with 0.1 of its admittance they get there.
+
+    A body whose chains have one joint unit each (panda) has no proximal unit: the retry is skipped.
+    """
+    body, schema = schemas["icub"]
+    targets = {"r_hand": np.array([-0.3619, -0.0291, 0.3257]), "l_hand": np.array([-0.0151, -0.4557, 0.0886])}
+    without = schema.reach(targets, retries=3)
+    r = schema.reach(targets)
+    assert not without.reached and r.reached and r.attempts == 5
+    assert r.changed == (RETRIES[3].what,)
+    assert schema.network.effector_units["r_hand"].displacement == pytest.approx(r.x["r_hand"][-1])
+    slow = schema._proximal_network(("r_hand", "l_hand"), 0.1)
+    assert slow.admittance["waist"].a == pytest.approx(0.1) and slow.admittance["right_arm"].a == 1.0
+    _, panda = schemas["panda"]
+    far = panda.reach({"panda_hand_tcp": np.array([2.0, 0.0, 0.5])})
+    assert not far.reached and far.attempts == 4

@@ -47,10 +47,11 @@ def workspace(rows: int, n: int) -> tuple:  # pragma: no cover
     """The scratch arrays of a step with ``rows`` rows on n joints (allocated once per relaxation).
 
     ja (rows, n), the step matrix (rows, rows), its right-hand side, Cholesky factor and solution
-    (rows), then dq, the admittance, the shift and the new configuration (n).
+    (rows), then dq, the admittance, the shift and the new configuration (n), the intrinsic share of
+    the motion (n) and the error owed by the joints that are still free (rows).
     """
     return (np.empty((rows, n)), np.empty((rows, rows)), np.empty(rows), np.zeros((rows, rows)), np.empty(rows),
-            np.empty(rows), np.empty(n), np.empty(n), np.empty(n), np.empty(n))
+            np.empty(rows), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(rows))
 
 
 @njit(cache=True)
@@ -113,16 +114,20 @@ def limited_step(
     share of the motion is v = h A (b - k q + tau): the linear fields and the others.
 
     A joint that would leave its range stops at the limit with admittance 0 for the rest of the
-    step, and the step is solved again for the others, up to ``passes`` times.
+    step, and the step is solved again for the others, up to ``passes`` times. The motion d that
+    the pull gave a stopped joint is part of the interval's step, not added to it: the task rows ask
+    the others for e - J shift - (c1 - 1) J d, so that the effector moves as far along the TBG's
+    profile as without the stop (else it overshoots by (1 - 1/c1) J d: a jump in its speed).
 
     Returns:
         False if a step matrix was not positive definite.
     """
     n = q.shape[0]
-    dq, av, shift, new = ws[6], ws[7], ws[8], ws[9]
+    dq, av, shift, new, intrinsic, owed = ws[6], ws[7], ws[8], ws[9], ws[10], ws[11]
     for i in range(n):
         av[i] = joints[0, i]
         shift[i] = (h * joints[0, i]) * ((joints[1, i] - joints[2, i] * q[i]) + tau[i])
+        intrinsic[i] = shift[i]
     if not solve_step(jac, av, c1, c2, tasks, err, shift, hard_damping, ws):
         return False
     for i in range(n):
@@ -145,7 +150,15 @@ def limited_step(
             for i in range(n):
                 new[i] = q[i] + shift[i]
             return True
-        if not solve_step(jac, av, c1, c2, tasks, err, shift, hard_damping, ws):
+        for j in range(err.shape[0]):
+            owed[j] = err[j]
+        for j in range(tasks):
+            s = 0.0
+            for i in range(n):
+                if av[i] == 0.0 and joints[0, i] > 0.0:  # stopped in this step
+                    s += jac[j, i] * (shift[i] - intrinsic[i])
+            owed[j] -= (c1 - 1.0) * s
+        if not solve_step(jac, av, c1, c2, tasks, owed, shift, hard_damping, ws):
             return False
         for i in range(n):
             new[i] = q[i] + dq[i]

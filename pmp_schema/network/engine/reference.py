@@ -99,8 +99,11 @@ class GraphSolver:
 
     # -- the solver protocol ----------------------------------------------------------------------
     def _solve(self, plan: Plan, av: np.ndarray, c1: float, c2: float, err: np.ndarray, shift: np.ndarray,
-               hard: Hard) -> np.ndarray:
-        """One linear solve of the implicit step: dq = A J^T (G F) + shift."""
+               hard: Hard, owed: np.ndarray | None = None) -> np.ndarray:
+        """One linear solve of the implicit step: dq = A J^T (G F) + shift.
+
+        ``owed``: the stopped joints' (c1 - 1) d, whose displacement the task rows take off their error.
+        """
         from pmp_schema.network.engine.step import CONTACT_DAMPING
 
         blocks = self._blocks(plan, hard)
@@ -116,6 +119,8 @@ class GraphSolver:
         compliance[np.arange(t, r), np.arange(t, r)] += CONTACT_DAMPING * c2
         rhs = err if hard is None else np.concatenate([err, hard[1]])
         rhs = rhs - self._displacement(blocks, self._per_unit(shift))
+        if owed is not None:  # the stopped joints' pulled motion is part of the task rows' step
+            rhs[:t] -= self._displacement(blocks, self._per_unit(owed))[:t]
         force_g = np.linalg.solve(compliance, rhs)
         return self._joint_vector(self._motion(self._torque(blocks, force_g), av), plan.model.nq) + shift
 
@@ -125,6 +130,7 @@ class GraphSolver:
         av = plan.a.copy()
         shift = self._joint_vector(self._motion(self._per_unit(h * (plan.lin_b - plan.lin_k * q + tau)), av),
                                    plan.model.nq)
+        intrinsic = shift.copy()
         dq = self._solve(plan, av, c1, c2, err, shift, hard)
         new = q + dq
         if not stops:
@@ -137,7 +143,9 @@ class GraphSolver:
             av[out] = 0.0
             if not (av > 0).any():
                 return q + shift
-            dq = self._solve(plan, av, c1, c2, err, shift, hard)
+            stopped = (plan.a > 0) & (av == 0)
+            owed = np.where(stopped, (c1 - 1.0) * (shift - intrinsic), 0.0)
+            dq = self._solve(plan, av, c1, c2, err, shift, hard, owed)
             new = q + dq
         return np.clip(new, plan.lower, plan.upper)
 

@@ -7,6 +7,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from pmp_schema.network.assembly import Network
 from pmp_schema.network.engine import kernels
 from pmp_schema.network.engine.plan import Plan, Pose
 from pmp_schema.network.rollout import Rollout
@@ -103,7 +104,7 @@ def build_rollout(plan: Plan, solver: object, s: SampleArrays, st: RelaxationSet
         reached=bool(reached), q_final=qs[-1].copy(), joint_names=plan.network.joint_names, tolerance=st.tolerance,
         angle_error=angle, moment=moment, gate=_gate_values(st.gate(float(times[-1])), times),
     )
-    _record(plan, rollout)
+    record(plan.network, rollout)
     return rollout
 
 
@@ -118,9 +119,8 @@ def _gate_values(gate: Gate, times: np.ndarray) -> np.ndarray:
     return values.copy()
 
 
-def _record(plan: Plan, r: Rollout) -> None:
+def record(net: Network, r: Rollout) -> None:
     """The work units' displacement and force nodes take the rollout's final values (views of it)."""
-    net = plan.network
     for name, unit in net.effector_units.items():
         unit.displacement, unit.force = r.x[name][-1], r.force[name][-1]
     tau = r.tau[-1]
@@ -128,4 +128,4 @@ def _record(plan: Plan, r: Rollout) -> None:
         unit.displacement, unit.force = r.q_final[unit.indices], tau[unit.indices]
 
 
-__all__ = ["SampleArrays", "Samples", "build_rollout"]
+__all__ = ["SampleArrays", "Samples", "build_rollout", "record"]
