@@ -9,6 +9,11 @@ engine alone owns the step (:mod:`~pmp_schema.network.engine.step`), the step co
 range stops, the terminal hold, the sampling and the rollout. Each TBG interval is one linearly
 implicit Euler step; an interval whose outcome misses its own linear prediction by more than
 ``nonlinearity`` is halved; at t = T the terminal attractor holds on with Gauss-Newton steps.
+
+A plan made of compiled parts only (fixed targets under linear fields and the stops, on joints the
+compiled kinematics cover) runs this loop whole in compiled code
+(:mod:`~pmp_schema.network.engine.compiled`); the others run it here in Python, with the same
+step kernel. The tests run both on the same plans.
 """
 
 from __future__ import annotations
@@ -20,7 +25,7 @@ import numpy as np
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.assembly import Network
 from pmp_schema.network.contributions.base import Contribution
-from pmp_schema.network.engine import kernels
+from pmp_schema.network.engine import compiled, kernels
 from pmp_schema.network.engine.plan import Plan, Pose
 from pmp_schema.network.engine.reference import GraphSolver
 from pmp_schema.network.engine.sampling import Samples, build_rollout
@@ -68,7 +73,11 @@ def relax(
     q = np.array(q0, dtype=float)
     plan = Plan(network, [*goals, *fields], q)
     solver = _COMPILED if engine == "default" else GraphSolver(network)
-    samples = _integrate(plan, solver, q, float(duration), st)
+    cp = compiled.compile_plan(plan, st.tolerance) if engine == "default" else None
+    if cp is not None:  # no Python part in the loop: it runs whole in compiled code
+        samples = compiled.integrate(plan, cp, q, float(duration), st)
+    else:
+        samples = _integrate(plan, solver, q, float(duration), st).arrays(plan)
     return build_rollout(plan, solver, samples, st)
 
 
