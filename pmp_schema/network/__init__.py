@@ -24,12 +24,13 @@ from pmp_schema.network.engine import relax
 from pmp_schema.network.links import Admittance, JacobianLink, Stiffness
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.network.settings import RelaxationSettings
+from pmp_schema.network.shape import MovementShape, movement_shape, shape_of
 from pmp_schema.network.tbg import Gate, TimeBaseGenerator
 from pmp_schema.network.work_unit import UnitKind, WorkUnit
 
 __all__ = [
     "Admittance", "AssignmentNode", "Contribution", "FieldContext", "Gate", "JacobianLink", "JointRange",
-    "JointVelocity", "LinkContribution", "Network", "Obstacle", "Orientation", "PointAttractor", "Posture",
-    "RelaxationSettings", "Rollout", "Stiffness", "SumNode", "Supply", "Task", "TimeBaseGenerator", "TorqueField",
-    "UnitKind", "VirtualTrajectory", "WorkUnit", "assemble", "relax",
+    "JointVelocity", "LinkContribution", "MovementShape", "Network", "Obstacle", "Orientation", "PointAttractor",
+    "Posture", "RelaxationSettings", "Rollout", "Stiffness", "SumNode", "Supply", "Task", "TimeBaseGenerator",
+    "TorqueField", "UnitKind", "VirtualTrajectory", "WorkUnit", "assemble", "movement_shape", "relax", "shape_of",
 ]
