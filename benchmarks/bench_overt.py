@@ -12,6 +12,7 @@ all from this run:
     movement the speed misfits most; the chord).
 Run:
     python benchmarks/bench_overt.py [--n 300] [--cases icub_arm,panda] [--breakdown]
+        [--steps 100 --nonlinearity 0 --max-splits 12]  (another overt grid: the trade-off of shape and time)
 """
 
 from __future__ import annotations
@@ -19,12 +20,15 @@ from __future__ import annotations
 import argparse
 import time
 from collections import Counter
+from dataclasses import replace
 
 import numpy as np
 from baselines import DampedLeastSquares
 
 import pmp_schema as pmp
+from pmp_schema.network.settings import RelaxationSettings
 from pmp_schema.network.shape import MovementShape, minimum_jerk_speed, movement_shape
+from pmp_schema.schema import OVERT
 
 CASES = {
     "icub_arm": ("icub", "r_hand", ["waist", "right_arm"]),
@@ -67,18 +71,21 @@ def _why(r: pmp.Rollout, shape: MovementShape, body: pmp.robots.Body, effector: 
             ("chord", "< 0.1 m" if shape.chord < 0.1 else ">= 0.1 m")]
 
 
-def run_case(case: str, n: int, *, seed: int = 0) -> dict:
-    """Overt reaches and DLS solves of the same n targets: success, shape and timing."""
+def run_case(case: str, n: int, *, seed: int = 0, settings: RelaxationSettings | None = None) -> dict:
+    """Overt reaches and DLS solves of the same n targets: success, shape and timing.
+
+    ``settings`` replaces the overt mode's grid (default: ``pmp_schema.schema.OVERT``).
+    """
     robot, effector, groups = CASES[case]
     body = pmp.robots.example_robot(robot)
     schema = pmp.BodySchema(body, effectors=[effector])
     targets = _targets(schema, body, effector, groups, n, seed)
     q0 = body.neutral()
-    schema.reach({effector: targets[0]}, q0=q0, mode="overt")  # loads the compiled kernels
+    schema.reach({effector: targets[0]}, q0=q0, mode="overt", settings=settings)  # loads the compiled kernels
     reached, shaped, times, why, chords = [], [], [], Counter(), []
     for tgt in targets:
         t0 = time.perf_counter()
-        r = schema.reach({effector: tgt}, q0=q0, mode="overt")
+        r = schema.reach({effector: tgt}, q0=q0, mode="overt", settings=settings)
         times.append(time.perf_counter() - t0)
         inside = bool(np.all(r.q >= body.lower - 1e-12) and np.all(r.q <= body.upper + 1e-12))
         reached.append(r.reached and inside)
@@ -125,9 +132,15 @@ def main() -> None:
     parser.add_argument("--n", type=int, default=300)
     parser.add_argument("--cases", default=",".join(CASES))
     parser.add_argument("--breakdown", action="store_true", help="why the movements that fail the criterion fail")
+    parser.add_argument("--steps", type=int, default=OVERT.steps, help="TBG intervals of the overt grid")
+    parser.add_argument("--nonlinearity", type=float, default=OVERT.nonlinearity, help="step control (0: off)")
+    parser.add_argument("--max-splits", type=int, default=OVERT.max_splits, help="halvings allowed by step control")
     args = parser.parse_args()
+    settings = replace(OVERT, steps=args.steps, nonlinearity=args.nonlinearity, max_splits=args.max_splits)
+    print(f"overt grid: {settings.steps} steps, step control {settings.nonlinearity} (at most {settings.max_splits}"
+          f" halvings){'' if settings == OVERT else ' (not the default OVERT settings)'}")
     for case in args.cases.split(","):
-        _print(case, args.n, run_case(case, args.n), args.breakdown)
+        _print(case, args.n, run_case(case, args.n, settings=settings), args.breakdown)
 
 
 if __name__ == "__main__":
