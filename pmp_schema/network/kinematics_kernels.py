@@ -25,7 +25,9 @@ def _mul33(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
             out[i, k] = a[i, 0] * b[0, k] + a[i, 1] * b[1, k] + a[i, 2] * b[2, k]
 
 
-@njit(cache=True)
+# The three kernels are inlined into their callers (numba's IR inlining): a call that passes a dozen
+# arrays costs as much as placing the joints of an arm.
+@njit(cache=True, inline="always")
 def joint_forward_kinematics(
     parents: np.ndarray, types: np.ndarray, axes: np.ndarray, joint_rotation: np.ndarray,
     joint_translation: np.ndarray, idx_q: np.ndarray, joints: np.ndarray, q: np.ndarray, rotation: np.ndarray,
@@ -90,7 +92,7 @@ def joint_forward_kinematics(
                                           + rotation[j, i, 2] * axes[j, 2])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def frame_forward_kinematics(
     frame_joint: np.ndarray, frame_rotation: np.ndarray, frame_translation: np.ndarray, frames: np.ndarray,
     joint_rotation_world: np.ndarray, joint_translation_world: np.ndarray, rotation: np.ndarray,
@@ -119,7 +121,7 @@ def frame_forward_kinematics(
             translation[k, i] = joint_translation_world[j, i] + jr[i, 0] * ft[0] + jr[i, 1] * ft[1] + jr[i, 2] * ft[2]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def frame_jacobians(
     parents: np.ndarray, types: np.ndarray, axes: np.ndarray, idx_v: np.ndarray, frame_joint: np.ndarray,
     frames: np.ndarray, joint_rotation_world: np.ndarray, joint_translation_world: np.ndarray,

@@ -33,7 +33,7 @@ F_DURATION, F_ALPHA, F_RATE, F_K, F_MU, F_NONLINEARITY, F_MAX_GAIN = range(7)
 I_INTEGRAL, I_NORMALISED, I_FADE, I_PASSES, I_STOPS, I_MAX_SPLITS, I_TERMINAL = range(7)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _pose(kin: tuple, support: np.ndarray, frames: np.ndarray, q: np.ndarray, ws: tuple, x: np.ndarray,
           jac: np.ndarray) -> None:  # pragma: no cover
     """The task frames' positions and position rows at q, into x (rows,) and jac (rows, nq)."""

@@ -13,7 +13,9 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True)
+# The step's kernels are inlined into their callers (numba's IR inlining): passing the workspace's
+# dozen arrays from call to call cost as much as the step's arithmetic.
+@njit(cache=True, inline="always")
 def _cholesky_solve(m: np.ndarray, rhs: np.ndarray, low: np.ndarray, y: np.ndarray,
                     x: np.ndarray) -> bool:  # pragma: no cover
     """Solve m x = rhs for a symmetric positive definite m, into x; False if m is not (``low``, ``y``: scratch)."""
@@ -54,7 +56,7 @@ def workspace(rows: int, n: int) -> tuple:  # pragma: no cover
             np.empty(rows), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(rows))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def solve_step(
     jac: np.ndarray, av: np.ndarray, c1: float, c2: float, tasks: int, err: np.ndarray, shift: np.ndarray,
     hard_damping: float, ws: tuple,
@@ -102,7 +104,7 @@ def solve_step(
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def limited_step(
     jac: np.ndarray, joints: np.ndarray, c1: float, c2: float, tasks: int, err: np.ndarray, h: float,
     tau: np.ndarray, q: np.ndarray, passes: int, stops: bool, hard_damping: float, ws: tuple,
