@@ -261,8 +261,7 @@ class _Run:
             order = [t.effector for t in plan.tasks]
             targets = np.concatenate([self.targets[e][pending] for e in order], axis=1)
             pulls = np.concatenate([_pulls(self.targets[e][pending]) for e in order], axis=1)
-            grid, fpar, ipar = compiled.settings_arrays(st, self.duration)
-            ipar[compiled.I_STOPS] = plan.stops
+            grid, fpar, ipar = compiled.settings_arrays(st, self.duration, plan.stops)
             q_final, errors, q_min, q_max = compiled.relax_many(
                 cp.kin, cp.support, cp.frames, plan.joints, pulls, targets, cp.tolerances,
                 np.ascontiguousarray(np.broadcast_to(start, (pending.size, start.size))), grid, fpar, ipar)

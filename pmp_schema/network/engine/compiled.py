@@ -14,6 +14,7 @@ whose step is the same kernel; the tests run both loops on the same plans and co
 
 from __future__ import annotations
 
+import functools
 from typing import NamedTuple
 
 import numpy as np
@@ -213,19 +214,21 @@ def compile_plan(plan: Plan, tolerance: float) -> CompiledPlan | None:
     return CompiledPlan(found[1], found[2], found[3], tolerances)
 
 
-def settings_arrays(st: RelaxationSettings, duration: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The planned grid and the ``fpar`` and ``ipar`` of :func:`relax_arrays` for the settings."""
+@functools.lru_cache(maxsize=256)
+def settings_arrays(st: RelaxationSettings, duration: float, stops: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The planned grid and the ``fpar`` and ``ipar`` of :func:`relax_arrays` for the settings (read-only)."""
     k = st.stiffness
     fpar = np.array([duration, st.alpha, st.tracking_rate, k.k, k.mu, st.nonlinearity, st.max_gain])
-    ipar = np.array([st.gate_integral, k.normalised, st.fade_intrinsic, st.limit_passes, True, st.max_splits,
+    ipar = np.array([st.gate_integral, k.normalised, st.fade_intrinsic, st.limit_passes, stops, st.max_splits,
                      st.terminal_iterations], dtype=np.int64)
+    fpar.setflags(write=False)
+    ipar.setflags(write=False)
     return st.grid(duration), fpar, ipar
 
 
 def integrate(plan: Plan, cp: CompiledPlan, q: np.ndarray, duration: float, st: RelaxationSettings) -> SampleArrays:
     """The relaxation's samples from the compiled loop (see :func:`relax_arrays`)."""
-    grid, fpar, ipar = settings_arrays(st, duration)
-    ipar[I_STOPS] = plan.stops
+    grid, fpar, ipar = settings_arrays(st, duration, plan.stops)
     n, ts, qs, xs, jacs, errs = relax_arrays(cp.kin, cp.support, cp.frames, plan.joints, plan.target, cp.tolerances,
                                              q, grid, fpar, ipar)
     first, last = Pose(xs[0], jacs[0], None), Pose(xs[n - 1], jacs[n - 1], None)
