@@ -89,6 +89,25 @@ class RobotLoadError(PmpError):
     """A URDF or its meshes could not be found or parsed."""
 
 
+class MissingExtraError(PmpError, ImportError):
+    """An optional extra that a feature needs is not installed; the message names the install command.
+
+    Attributes:
+        extra: the extra's name in ``pyproject.toml`` (e.g. "cluster").
+        command: the command that installs it.
+    """
+
+    def __init__(self, feature: str, *, extra: str, module: str) -> None:
+        self.extra = extra
+        self.command = f"pip install 'pmp_schema[{extra}]'"
+        super().__init__(f"{feature} needs {module}, from the optional extra {extra!r}: {self.command} "
+                         f"(in a checkout: pip install '.[{extra}]')", name=module)
+
+
+class ClusterConnectionError(PmpError, ConnectionError):
+    """A cluster (e.g. a Ray head) that cannot be reached at the address given."""
+
+
 class MissingPathError(PmpError, FileNotFoundError):
     """A file to read, or the directory to write into, that does not exist."""
 

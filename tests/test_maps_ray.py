@@ -7,6 +7,7 @@ import pytest
 
 import pmp_schema as pmp
 from pmp_schema import maps
+from pmp_schema.errors import MissingExtraError
 
 
 @pytest.fixture(scope="module")
@@ -15,12 +16,17 @@ def arm(icub) -> pmp.BodySchema:
 
 
 def test_missing_ray_names_the_install_command(arm, monkeypatch) -> None:
-    monkeypatch.setitem(sys.modules, "ray", None)  # import ray now raises ImportError
-    with pytest.raises(maps.MissingExtraError, match=r"pip install 'pmp_schema\[cluster\]'"):
+    monkeypatch.setitem(sys.modules, "ray", None)  # import ray now raises ImportError, as when it is absent
+    with pytest.raises(MissingExtraError, match=r"pip install 'pmp_schema\[cluster\]'") as info:
         maps.reachability(arm, "r_hand", bounds=[(0, 0), (0, 0), (0, 0)], backend="ray")
+    assert isinstance(info.value, ImportError) and isinstance(info.value, pmp.errors.PmpError)
+    assert info.value.extra == "cluster" and info.value.name == "ray"
+    assert "pip install '.[cluster]'" in str(info.value)  # the README's form, in a checkout
+    # the local backend needs no extra
+    assert len(maps.reachability(arm, "r_hand", bounds=[(0, 0), (0, 0), (0, 0)])) == 1
 
 
-def test_ray_with_two_workers_gives_the_local_map(icub) -> None:
+def test_ray_with_one_then_two_workers_gives_the_local_map(icub) -> None:
     ray = pytest.importorskip("ray", reason="Ray is not installed: pip install 'pmp_schema[cluster]'")
     schema = pmp.BodySchema(icub, effectors=["r_hand"])
     tip = schema.attach_tool("r_hand", pmp.robots.tool("stick"))  # the recipe carries the tool too
@@ -28,14 +34,15 @@ def test_ray_with_two_workers_gives_the_local_map(icub) -> None:
     bounds = np.stack([c - 0.15, c + 0.15], axis=1)
     local = maps.reachability(schema, tip, bounds=bounds, resolution=0.15)
     assert not ray.is_initialized()
-    try:  # starts a local instance of 2 CPUs
-        remote = maps.reachability(schema, tip, bounds=bounds, resolution=0.15, backend="ray", workers=2,
+    try:  # starts a local instance of every CPU (2 or more): one actor now, two for the next map
+        remote = maps.reachability(schema, tip, bounds=bounds, resolution=0.15, backend="ray", workers=1,
                                    chunk_size=4)
-        # the actors are kept: the next map, of other settings, reuses them and must still agree
+        # an instance of 1 CPU would leave the next map's second actor waiting forever
+        assert ray.cluster_resources()["CPU"] >= 2
+        # the actor is kept: the next map, of other settings, reuses it beside a new one and must still agree
         again = maps.reachability(schema, tip, bounds=bounds, resolution=0.3, duration=2.0, backend="ray",
                                   workers=2, chunk_size=3)
     finally:
-        assert ray.cluster_resources()["CPU"] == 2
         ray.shutdown()
     assert local.reached.any()
     for a in ("reached", "residual", "manipulability", "limit_margin"):

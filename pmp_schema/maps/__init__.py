@@ -14,19 +14,18 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 _NAMES = {
-    "MissingExtraError": "backends", "Grid": "grids", "grid": "grids", "reachability": "mapping",
+    "Grid": "grids", "grid": "grids", "reachability": "mapping",
     "MapSlice": "reachability_map", "ReachabilityMap": "reachability_map", "SchemaRecipe": "recipe",
     "recipe_of": "recipe",
 }
 
 if TYPE_CHECKING:
-    from pmp_schema.maps.backends import MissingExtraError
     from pmp_schema.maps.grids import Grid, grid
     from pmp_schema.maps.mapping import reachability
     from pmp_schema.maps.reachability_map import MapSlice, ReachabilityMap
     from pmp_schema.maps.recipe import SchemaRecipe, recipe_of
 
-__all__ = ["Grid", "MapSlice", "MissingExtraError", "ReachabilityMap", "SchemaRecipe", "grid", "reachability",
+__all__ = ["Grid", "MapSlice", "ReachabilityMap", "SchemaRecipe", "grid", "reachability",
            "recipe_of"]
 
 

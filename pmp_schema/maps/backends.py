@@ -1,4 +1,4 @@
-"""Where a map's chunks are evaluated: in this process, in local worker processes, or on Ray actors.
+"""Where a map's chunks are evaluated: in this process or in local worker processes (Ray: ``ray_backend``).
 
 Every backend evaluates the same chunks with the same code and gathers them in grid order, so
 their maps are identical. Workers never receive Pinocchio objects: each one builds its schema
@@ -10,25 +10,17 @@ from __future__ import annotations
 import atexit
 import multiprocessing
 import multiprocessing.pool
-import os
 from collections.abc import Callable, Sequence
-from pathlib import Path
 
 import numpy as np
 
-import pmp_schema
-from pmp_schema.errors import InvalidParameterError, PmpError
+from pmp_schema.errors import InvalidParameterError
 from pmp_schema.maps.recipe import SchemaRecipe
 from pmp_schema.maps.work import ChunkResult, MapSpec, MapWorker, evaluate_chunk
 from pmp_schema.schema import BodySchema
 
 BACKENDS = ("local", "ray")
-INSTALL_CLUSTER = "pip install 'pmp_schema[cluster]'"
 Progress = Callable[[int], None]
-
-
-class MissingExtraError(PmpError, ImportError):
-    """An optional extra that a backend needs is not installed; the message names the install command."""
 
 
 def chunks(points: np.ndarray, size: int) -> list[np.ndarray]:
@@ -90,74 +82,6 @@ def run_processes(recipe: SchemaRecipe, spec: MapSpec, parts: Sequence[np.ndarra
     for i, res in pool.imap_unordered(_evaluate_in_process, [(i, spec, p) for i, p in enumerate(parts)]):
         out[i] = res
         progress(len(parts[i]))
-    return out  # type: ignore[return-value]
-
-
-def _ray():  # noqa: ANN202 - the ray module, imported only when asked for
-    try:
-        import ray
-    except ImportError as exc:
-        raise MissingExtraError(f"backend='ray' needs Ray, the optional extra 'cluster': {INSTALL_CLUSTER}") from exc
-    return ray
-
-
-def _start_ray(ray, address: str | None, workers: int | None) -> None:  # noqa: ANN001
-    if ray.is_initialized():
-        return
-    if address is not None:
-        ray.init(address=address, log_to_driver=False)
-        return
-    # A local instance's workers import this very copy of pmp_schema, wherever it was imported from.
-    package_root = str(Path(pmp_schema.__file__).resolve().parent.parent)
-    path = os.pathsep.join(p for p in (package_root, os.environ.get("PYTHONPATH")) if p)
-    ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False,
-             runtime_env={"env_vars": {"PYTHONPATH": path}})
-
-
-#: Ray actors kept between maps, by recipe: each built its schema once.
-_actors: dict[tuple[str, str], list[object]] = {}
-
-
-def _pool(ray, recipe: SchemaRecipe, n: int) -> list[object]:  # noqa: ANN001
-    # the driver's node changes with every ray.init, so actors of a stopped instance are never probed
-    key = (ray.get_runtime_context().get_node_id(), repr(recipe))
-    kept = _actors.get(key, [])
-    try:
-        ray.get([a.ready.remote() for a in kept])
-    except Exception:  # noqa: BLE001 - any failure of a probe means the actors are gone (e.g. ray.shutdown)
-        kept = []
-    if len(kept) < n:
-        actor = ray.remote(num_cpus=1)(MapWorker)
-        kept = kept + [actor.remote(recipe) for _ in range(n - len(kept))]
-    _actors[key] = kept
-    return kept[:n]
-
-
-def run_ray(recipe: SchemaRecipe, spec: MapSpec, parts: Sequence[np.ndarray], workers: int | None,
-            address: str | None, progress: Progress) -> list[ChunkResult]:
-    """Chunks spread over Ray actors, one per worker; ``address`` joins a cluster, else a local instance starts.
-
-    A Ray instance this starts keeps running for later maps, and so do the actors (one schema
-    build per actor, not per map); ``ray.shutdown()`` stops both.
-    """
-    ray = _ray()
-    _start_ray(ray, address, workers)
-    n = workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
-    idle = list(_pool(ray, recipe, n))
-    out: list[ChunkResult | None] = [None] * len(parts)
-    pending: dict[object, object] = {}
-    queue = list(enumerate(parts))
-    while queue or pending:
-        while idle and queue:
-            i, p = queue.pop(0)
-            a = idle.pop()
-            pending[a.evaluate.remote(i, spec, p)] = a
-        done, _ = ray.wait(list(pending), num_returns=1)
-        for ref in done:
-            idle.append(pending.pop(ref))
-            i, res = ray.get(ref)
-            out[i] = res
-            progress(len(parts[i]))
     return out  # type: ignore[return-value]
 
 

@@ -9,7 +9,7 @@ from collections.abc import Callable, Mapping, Sequence
 import numpy as np
 
 from pmp_schema.errors import InvalidParameterError, UnknownFrameError
-from pmp_schema.maps.backends import chunks, run_processes, run_ray, run_serial
+from pmp_schema.maps.backends import chunks, run_processes, run_serial
 from pmp_schema.maps.grids import checked_resolution, grid, workspace_bounds
 from pmp_schema.maps.reachability_map import ReachabilityMap
 from pmp_schema.maps.recipe import SchemaRecipe, recipe_of
@@ -139,6 +139,8 @@ def reachability(
     step, close = _progress(progress, len(points))
     try:
         if backend == "ray":
+            from pmp_schema.maps.ray_backend import run_ray
+
             results = run_ray(rebuilt, spec, parts, workers, address, step)  # type: ignore[arg-type]
         elif parallel:
             results = run_processes(rebuilt, spec, parts, int(workers), step)  # type: ignore[arg-type]
@@ -148,7 +150,8 @@ def reachability(
         close()
     meta = {"body": rebuilt.describe() if rebuilt is not None else schema.body.name, "duration": float(duration),
             "mode": mode, "orientation": None if rotations is None else rotations.tolist(), "backend": backend,
-            "workers": workers, "q0": start.tolist(), "seconds": time.perf_counter() - t0}
+            "workers": workers, "q0": start.tolist(), "seconds": time.perf_counter() - t0,
+            "cpu_seconds": sum(r.cpu_seconds for r in results)}
     return ReachabilityMap(g, effectors, offsets, *(np.concatenate([getattr(r, a) for r in results])
                                                     for a in ("reached", "residual", "manipulability",
                                                               "limit_margin")), meta)

@@ -54,7 +54,8 @@ class ReachabilityMap:
             configuration, the smallest over the effectors (m^3).
         limit_margin: (N,) smallest distance of a moving joint to its nearer limit over every sample,
             as a fraction of the joint's range (0.5 at mid-range, < 0 outside); NaN if nothing moved.
-        meta: how the map was made: body, duration, mode, orientation, backend, seconds.
+        meta: how the map was made: body, duration, mode, orientation, backend, seconds (wall time)
+            and cpu_seconds (processor time of the reaches, summed over the workers).
 
     """
 

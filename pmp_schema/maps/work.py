@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -39,12 +40,17 @@ class MapSpec:
 
 @dataclass(frozen=True)
 class ChunkResult:
-    """Per grid point: reached, residual (m), manipulability (m^3) and joint-limit margin (fraction of range)."""
+    """Per grid point: reached, residual (m), manipulability (m^3) and joint-limit margin (fraction of range).
+
+    ``cpu_seconds`` is the processor time the chunk took where it was evaluated (s): summed over a
+    map and set against its wall time, it tells how much of the workers' CPUs the map got.
+    """
 
     reached: np.ndarray
     residual: np.ndarray
     manipulability: np.ndarray
     limit_margin: np.ndarray
+    cpu_seconds: float = 0.0
 
 
 def manipulability(schema: BodySchema, effectors: tuple[str, ...], qs: np.ndarray) -> np.ndarray:
@@ -72,6 +78,7 @@ def manipulability(schema: BodySchema, effectors: tuple[str, ...], qs: np.ndarra
 
 def evaluate_chunk(schema: BodySchema, spec: MapSpec, points: np.ndarray) -> ChunkResult:
     """Reach every point of a chunk from ``spec.q0``; joint limits must hold at every sample."""
+    t0 = time.process_time()
     targets = {e: points + spec.offsets[i] for i, e in enumerate(spec.effectors)}
     fields = [] if spec.rotations is None else [
         Orientation(e, rotation=spec.rotations[i]) for i, e in enumerate(spec.effectors)]
@@ -79,7 +86,7 @@ def evaluate_chunk(schema: BodySchema, spec: MapSpec, points: np.ndarray) -> Chu
     margin = batch.limit_margin
     inside = np.isnan(margin) | (margin >= -MARGIN_TOLERANCE)
     return ChunkResult(batch.reached & inside, batch.residual, manipulability(schema, spec.effectors, batch.q_final),
-                       margin)
+                       margin, time.process_time() - t0)
 
 
 class MapWorker:

@@ -1,0 +1,135 @@
+"""The Ray backend of maps: chunks on Ray actors, each of which builds its schema once and keeps it.
+
+``ray.init()`` starts a local instance unless an address joins an existing cluster. An address is
+probed first, with a timeout: Ray itself retries an unreachable address for many minutes.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+import pmp_schema
+from pmp_schema.errors import ClusterConnectionError, InvalidParameterError, MissingExtraError
+from pmp_schema.maps.backends import Progress
+from pmp_schema.maps.recipe import SchemaRecipe
+from pmp_schema.maps.work import ChunkResult, MapSpec, MapWorker
+
+#: How long a cluster's address may take to accept a connection before it counts as unreachable (s).
+CONNECT_TIMEOUT = 5.0
+
+
+def _ray():  # noqa: ANN202 - the ray module, imported only when asked for
+    try:
+        import ray
+    except ImportError as exc:
+        raise MissingExtraError("backend='ray'", extra="cluster", module="ray") from exc
+    return ray
+
+
+def host_port(address: str) -> tuple[str, int] | None:
+    """Host and port of a ``host:port`` or ``ray://host:port`` address; None for ``auto`` (found by Ray).
+
+    Raises:
+        InvalidParameterError: any other form.
+
+    """
+    if address == "auto":
+        return None
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    if not (sep and host and port.isdigit() and 0 < int(port) < 65536):
+        raise InvalidParameterError(f"a Ray address is 'host:port', 'ray://host:port' or 'auto', got {address!r}")
+    return host.strip("[]"), int(port)
+
+
+def check_reachable(address: str, *, timeout: float = CONNECT_TIMEOUT) -> None:
+    """Raises ClusterConnectionError unless something accepts connections at ``address`` within ``timeout`` (s)."""
+    target = host_port(address)
+    if target is None:
+        return
+    try:
+        socket.create_connection(target, timeout=timeout).close()
+    except OSError as exc:
+        raise ClusterConnectionError(
+            f"no Ray cluster answers at {address!r} (within {timeout:g} s: {exc.strerror or exc}); start one "
+            "with `ray start --head` or check the address") from None
+
+
+def _cpus() -> int:
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
+def _start_ray(ray, address: str | None, workers: int | None) -> None:  # noqa: ANN001
+    if ray.is_initialized():
+        return
+    if address is not None:
+        check_reachable(address)
+        try:
+            ray.init(address=address, log_to_driver=False)
+        except ConnectionError as exc:
+            raise ClusterConnectionError(f"cannot join the Ray cluster at {address!r}: {exc}") from None
+        return
+    # A local instance's workers import this very copy of pmp_schema, wherever it was imported from.
+    package_root = str(Path(pmp_schema.__file__).resolve().parent.parent)
+    path = os.pathsep.join(p for p in (package_root, os.environ.get("PYTHONPATH")) if p)
+    # every CPU of the machine, and never fewer than asked for: a later map with more workers
+    # would otherwise wait forever for actors that the instance has no CPU for
+    ray.init(num_cpus=None if workers is None else max(workers, _cpus()), include_dashboard=False,
+             log_to_driver=False, runtime_env={"env_vars": {"PYTHONPATH": path}})
+
+
+#: Ray actors kept between maps, by recipe: each built its schema once.
+_actors: dict[tuple[str, str], list[object]] = {}
+
+
+def _pool(ray, recipe: SchemaRecipe, n: int) -> list[object]:  # noqa: ANN001
+    # the driver's node changes with every ray.init, so actors of a stopped instance are never probed
+    key = (ray.get_runtime_context().get_node_id(), repr(recipe))
+    kept = _actors.get(key, [])
+    try:
+        ray.get([a.ready.remote() for a in kept])
+    except Exception:  # noqa: BLE001 - any failure of a probe means the actors are gone (e.g. ray.shutdown)
+        kept = []
+    if len(kept) < n:
+        actor = ray.remote(num_cpus=1)(MapWorker)
+        kept = kept + [actor.remote(recipe) for _ in range(n - len(kept))]
+    _actors[key] = kept
+    return kept[:n]
+
+
+def run_ray(recipe: SchemaRecipe, spec: MapSpec, parts: Sequence[np.ndarray], workers: int | None,
+            address: str | None, progress: Progress) -> list[ChunkResult]:
+    """Chunks spread over Ray actors, one per worker; ``address`` joins a cluster, else a local instance starts.
+
+    A Ray instance this starts keeps running for later maps, and so do the actors (one schema
+    build per actor, not per map); ``ray.shutdown()`` stops both. An instance already initialised
+    in this process is used as it is.
+
+    Raises:
+        MissingExtraError: Ray is not installed.
+        ClusterConnectionError: nothing answers at ``address``.
+
+    """
+    ray = _ray()
+    _start_ray(ray, address, workers)
+    n = workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
+    idle = list(_pool(ray, recipe, n))
+    out: list[ChunkResult | None] = [None] * len(parts)
+    pending: dict[object, object] = {}
+    queue = list(enumerate(parts))
+    while queue or pending:
+        while idle and queue:
+            i, p = queue.pop(0)
+            a = idle.pop()
+            pending[a.evaluate.remote(i, spec, p)] = a
+        done, _ = ray.wait(list(pending), num_returns=1)
+        for ref in done:
+            idle.append(pending.pop(ref))
+            i, res = ray.get(ref)
+            out[i] = res
+            progress(len(parts[i]))
+    return out  # type: ignore[return-value]
