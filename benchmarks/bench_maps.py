@@ -8,12 +8,13 @@ posture. Printed, all from this run:
     the first map (workers start and build their schemas) and the next one (workers kept), with
     the speed-up of 2 workers over 1 (identical maps are checked, not assumed).
 Run:
-    python benchmarks/bench_maps.py [--points 4000] [--no-ray]
+    python benchmarks/bench_maps.py [--points 20000] [--no-ray]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import numpy as np
@@ -44,12 +45,14 @@ def _same(a: pmp.maps.ReachabilityMap, b: pmp.maps.ReachabilityMap) -> bool:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--points", type=int, default=4000, help="about this many grid points")
+    parser.add_argument("--points", type=int, default=20000, help="about this many grid points")
     parser.add_argument("--no-ray", action="store_true", help="skip the Ray backend")
     args = parser.parse_args()
     body = pmp.robots.icub()
     schema = pmp.BodySchema(body, effectors=["r_hand"])
     bounds, res = _grid_for(schema, args.points)
+    print(f"load average (1, 5, 15 min) at the start: {', '.join(f'{x:.2f}' for x in os.getloadavg())} "
+          f"on {os.cpu_count()} CPUs")
     # load every compiled kernel (retries of unreachable points included) outside the timing
     pmp.maps.reachability(schema, "r_hand", bounds=bounds, resolution=0.3)
 
@@ -70,37 +73,48 @@ def main() -> None:
     print(f"  verdicts agree on {100 * agree:.1f} % of the points; PMP only: {int(np.sum(serial.reached & ~dls_ok))}, "
           f"DLS only: {int(np.sum(dls_ok & ~serial.reached))}")
 
-    rows = [("local, 1 process", t_pmp, t_pmp, True)]
+    rows = [("local, 1 process", t_pmp, t_pmp, serial.meta["cpu_seconds"], True)]
 
     def twice(name: str, **kw) -> None:
         # the first map starts the workers (each builds its schema once); the second reuses them
         first, t_first = _timed_map(schema, bounds, res, **kw)
         second, t_second = _timed_map(schema, bounds, res, **kw)
-        rows.append((name, t_first, t_second, _same(first, serial) and _same(second, serial)))
+        same = _same(first, serial) and _same(second, serial)
+        rows.append((name, t_first, t_second, second.meta["cpu_seconds"], same))
 
     twice("local, 2 processes", workers=2)
+    ray = None
     if not args.no_ray:
         try:
             import ray
         except ImportError:
             print("  (Ray not installed: pip install '.[cluster]')")
         else:
-            ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
-            try:
+            try:  # the backend starts a local instance (every CPU of the machine) and keeps it for both rows
                 twice("ray, 1 actor", backend="ray", workers=1)
                 twice("ray, 2 actors", backend="ray", workers=2)
             finally:
                 ray.shutdown()
     # the same serial map again: how much the machine's load drifted during the run
-    _, t_again = _timed_map(schema, bounds, res)
-    rows.append(("local, 1 process again", t_again, t_again, True))
-    print(f"  {'backend':<24} {'first map s':>11} {'next map s':>10} {'points/s':>9} {'identical':>10}")
-    for name, t_first, t_next, same in rows:
-        print(f"  {name:<24} {t_first:>11.2f} {t_next:>10.2f} {n / t_next:>9.0f} {str(same):>10}")
+    again, t_again = _timed_map(schema, bounds, res)
+    rows.append(("local, 1 process again", t_again, t_again, again.meta["cpu_seconds"], True))
+    # CPUs used = the reaches' processor time over the map's wall time: what the workers got of the machine
+    print(f"  {'backend':<24} {'first map s':>11} {'next map s':>10} {'points/s':>9} {'CPUs used':>9} "
+          f"{'identical':>10}")
+    for name, t_first, t_next, cpu, same in rows:
+        print(f"  {name:<24} {t_first:>11.2f} {t_next:>10.2f} {n / t_next:>9.0f} {cpu / t_next:>9.2f} "
+              f"{str(same):>10}")
+    print(f"  local backend (1 process) / sequential DLS, reaches per second: {t_dls / t_pmp:.2f}x "
+          f"({t_dls / t_again:.2f}x with the last serial map)")
     print(f"  next map, 2 processes / 1 process: {t_pmp / rows[1][2]:.2f}x "
           f"({t_again / rows[1][2]:.2f}x against the last serial map)")
     if len(rows) == 5:
-        print(f"  next map, 2 Ray actors / 1 Ray actor: {rows[2][2] / rows[3][2]:.2f}x")
+        used = [r[3] / r[2] for r in rows[2:4]]
+        print(f"  next map, 2 Ray actors / 1 Ray actor: {rows[2][2] / rows[3][2]:.2f}x (target >= 1.7x); the actors "
+              f"got {used[1]:.2f} CPUs against {used[0]:.2f}, which bounds it at {used[1] / used[0]:.2f}x")
+    print(f"  load average (1, 5, 15 min) at the end: {', '.join(f'{x:.2f}' for x in os.getloadavg())} "
+          f"on {os.cpu_count()} CPUs")
+
 
 if __name__ == "__main__":
     main()
