@@ -1,6 +1,7 @@
 """`pmp-schema map`, run as a user would: a subprocess, a progress bar, a one-line summary and three files."""
 
 import os
+import socket
 import subprocess
 import sys
 from pathlib import Path
@@ -14,10 +15,10 @@ from pmp_schema.maps import ReachabilityMap
 ROOT = str(Path(pmp_schema.__file__).resolve().parent.parent)
 
 
-def _run(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+def _run(*args: str, cwd: Path, timeout: float = 300) -> subprocess.CompletedProcess:
     env = {**os.environ, "PYTHONPATH": ROOT}  # this copy of the package, not another one installed
     return subprocess.run([sys.executable, "-m", "pmp_schema.cli", "map", *args], capture_output=True, text=True,
-                          cwd=cwd, timeout=300, env=env)
+                          cwd=cwd, timeout=timeout, env=env)
 
 
 def test_map_writes_npz_figure_and_page_with_a_summary(tmp_path: Path) -> None:
@@ -50,7 +51,24 @@ def test_bimanual_and_tool_maps_from_the_command_line(tmp_path: Path) -> None:
     (("--effector", "r_hnd", "--bounds", "0", "0", "0", "0", "0", "0"), "r_hnd"),
     (("--resolution", "-1"), "resolution"),
     (("--robot", "icubb"), "icub"),
+    (("--workers", "0"), "argument --workers: must be a positive integer, got '0'"),
+    (("--workers", "-3"), "got '-3'"),
+    (("--workers", "two"), "got 'two'"),
+    (("--ray", "headnode"), "a Ray address is 'host:port', 'ray://host:port' or 'auto', got 'headnode'"),
 ])
 def test_bad_input_is_one_line_and_exit_code_2(tmp_path: Path, args, message) -> None:
     p = _run(*args, "--out", str(tmp_path), cwd=tmp_path)
     assert p.returncode == 2 and message in p.stderr and "Traceback" not in p.stderr
+
+
+def test_an_unreachable_ray_address_fails_at_once_naming_it(tmp_path: Path) -> None:
+    pytest.importorskip("ray", reason="Ray is not installed: pip install 'pmp_schema[cluster]'")
+    with socket.socket() as s:  # a port that nothing listens on once this socket is closed
+        s.bind(("127.0.0.1", 0))
+        address = f"127.0.0.1:{s.getsockname()[1]}"
+    # Ray alone retries an unreachable address for many minutes: the timeout fails a hang
+    p = _run("--bounds", "0", "0", "0", "0", "0", "0", "--ray", address, "--out", str(tmp_path), cwd=tmp_path,
+             timeout=120)
+    assert p.returncode == 2, p.stderr
+    assert f"no Ray cluster answers at '{address}'" in p.stderr and "ray start --head" in p.stderr
+    assert "Traceback" not in p.stderr and not list(tmp_path.iterdir())

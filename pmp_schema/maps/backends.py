@@ -85,9 +85,15 @@ def run_processes(recipe: SchemaRecipe, spec: MapSpec, parts: Sequence[np.ndarra
     return out  # type: ignore[return-value]
 
 
-def check_backend(backend: str, workers: int | None) -> None:
-    """Raises InvalidParameterError for an unknown backend or a worker count below 1."""
+def check_backend(backend: str, workers: int | None, address: str | None = None) -> None:
+    """Raises InvalidParameterError for an unknown backend, a worker count below 1 or a misplaced address."""
     if backend not in BACKENDS:
         raise InvalidParameterError(f"backend must be one of {BACKENDS}, got {backend!r}")
-    if workers is not None and (not isinstance(workers, int) or workers < 1):
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise InvalidParameterError(f"workers must be a positive integer or None, got {workers!r}")
+    if address is not None:
+        if backend != "ray":
+            raise InvalidParameterError(f"address={address!r} is a Ray cluster's: it needs backend='ray'")
+        from pmp_schema.maps.ray_backend import host_port
+
+        host_port(address)

@@ -6,6 +6,17 @@ import argparse
 from pathlib import Path
 
 
+def _workers(text: str) -> int:
+    """A --workers value: a positive number of processes or actors."""
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}")
+    return n
+
+
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """Add the ``map`` subcommand to the ``pmp-schema`` parser."""
     m = sub.add_parser("map", help="map where an effector (a pair, a tool's tip) reaches; write .npz, figure, page")
@@ -19,9 +30,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     m.add_argument("--separation", type=float, nargs=3, default=None, metavar=("DX", "DY", "DZ"),
                    help="bimanual: first target minus second (m); default 0 0.1 0")
     m.add_argument("--duration", type=float, default=1.0, help="movement time of each reach (s)")
-    m.add_argument("--workers", type=int, default=None, help="local worker processes (or Ray actors)")
+    m.add_argument("--workers", type=_workers, default=None, help="local worker processes (or Ray actors)")
     m.add_argument("--ray", nargs="?", const="local", default=None, metavar="ADDRESS",
-                   help="evaluate on Ray: a cluster address, or alone for a local instance")
+                   help="evaluate on Ray: a cluster address (host:port, ray://host:port, auto), or alone for "
+                        "a local instance")
     m.add_argument("--out", type=Path, default=Path("out"), help="output directory")
 
 

@@ -107,7 +107,8 @@ def reachability(
         q0: start configuration of every reach (default: home).
         duration: movement time of each reach (s).
         mode: "covert" or "overt".
-        address: a Ray cluster to join (``ray.init(address=...)``); default a local instance.
+        address: a Ray cluster to join (``host:port``, ``ray://host:port`` or ``auto``), probed
+            first with a timeout; default a local instance.
         recipe: how workers rebuild the schema; default inferred from the robot's name and tools.
         chunk_size: points per chunk sent to a worker.
         progress: show a progress bar (tqdm), or a function called with each chunk's point count.
@@ -119,7 +120,7 @@ def reachability(
     from pmp_schema.maps.backends import check_backend
 
     t0 = time.perf_counter()
-    check_backend(backend, workers)
+    check_backend(backend, workers, address)
     effectors = _effectors(schema, effector)
     offsets = _offsets(effectors, separation)
     rotations = _rotations(effectors, orientation)

@@ -1,13 +1,15 @@
 """The Ray backend of maps: chunks on Ray actors, each of which builds its schema once and keeps it.
 
 ``ray.init()`` starts a local instance unless an address joins an existing cluster. An address is
-probed first, with a timeout: Ray itself retries an unreachable address for many minutes.
+probed first, with a timeout: Ray itself retries an address where no head answers for many minutes.
 """
 
 from __future__ import annotations
 
 import os
 import socket
+import subprocess
+import sys
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -19,8 +21,10 @@ from pmp_schema.maps.backends import Progress
 from pmp_schema.maps.recipe import SchemaRecipe
 from pmp_schema.maps.work import ChunkResult, MapSpec, MapWorker
 
-#: How long a cluster's address may take to accept a connection before it counts as unreachable (s).
-CONNECT_TIMEOUT = 5.0
+#: How long joining a cluster may take before its address counts as unreachable (s).
+CONNECT_TIMEOUT = 60.0
+#: A driver that joins the cluster at argv[1] and leaves.
+_PROBE = "import sys, ray; ray.init(address=sys.argv[1], log_to_driver=False); ray.shutdown()"
 
 
 def _ray():  # noqa: ANN202 - the ray module, imported only when asked for
@@ -38,6 +42,9 @@ def host_port(address: str) -> tuple[str, int] | None:
         InvalidParameterError: any other form.
 
     """
+    if not isinstance(address, str):
+        raise InvalidParameterError(f"a Ray address is a string ('host:port', 'ray://host:port' or 'auto'), "
+                                    f"got {address!r}")
     if address == "auto":
         return None
     host, sep, port = address.removeprefix("ray://").rpartition(":")
@@ -47,16 +54,29 @@ def host_port(address: str) -> tuple[str, int] | None:
 
 
 def check_reachable(address: str, *, timeout: float = CONNECT_TIMEOUT) -> None:
-    """Raises ClusterConnectionError unless something accepts connections at ``address`` within ``timeout`` (s)."""
+    """Raises ClusterConnectionError unless a Ray driver joins the cluster at ``address`` within ``timeout`` (s).
+
+    A refused or unroutable address fails at once. Anything else that accepts connections there
+    (a proxy, another service) Ray would retry for many minutes, so a driver in a child process
+    tries to join, and is killed when the time is up.
+    """
     target = host_port(address)
-    if target is None:
-        return
+    if target is not None:
+        try:
+            socket.create_connection(target, timeout=min(timeout, 5.0)).close()
+        except OSError as exc:
+            raise ClusterConnectionError(f"no Ray cluster answers at {address!r} (nothing accepts connections: "
+                                         f"{exc.strerror or exc}); start one with `ray start --head` or check "
+                                         "the address") from None
     try:
-        socket.create_connection(target, timeout=timeout).close()
-    except OSError as exc:
-        raise ClusterConnectionError(
-            f"no Ray cluster answers at {address!r} (within {timeout:g} s: {exc.strerror or exc}); start one "
-            "with `ray start --head` or check the address") from None
+        subprocess.run([sys.executable, "-c", _PROBE, address], capture_output=True, text=True, timeout=timeout,
+                       check=True)
+    except subprocess.TimeoutExpired:
+        raise ClusterConnectionError(f"no Ray cluster answers at {address!r} (a Ray driver could not join it "
+                                     f"within {timeout:g} s); check the address and that a head runs there") from None
+    except subprocess.CalledProcessError as exc:
+        last = (exc.stderr.strip().splitlines() or ["no message"])[-1]
+        raise ClusterConnectionError(f"no Ray cluster answers at {address!r} (joining failed: {last})") from None
 
 
 def _cpus() -> int:
