@@ -25,7 +25,6 @@ from pmp_schema.errors import ClusterConnectionError, InvalidParameterError
 from pmp_schema.maps.ray_backend import check_reachable, host_port
 
 ROOT = str(Path(pmp.__file__).resolve().parent.parent)
-RAY = Path(sys.executable).with_name("ray")
 
 
 def _free_port() -> int:
@@ -82,8 +81,8 @@ def ray_head(cpus: int) -> Iterator[tuple[str, int]]:
     port = _free_port()
     temp = tempfile.mkdtemp(prefix="rayh", dir="/tmp")  # short: Ray's socket paths live in it
     ports = [str(_free_port()) for _ in range(2)]  # not the fixed defaults, which another instance may hold
-    cmd = [str(RAY), "start", "--head", "--block", "--num-cpus", str(cpus), "--port", str(port),
-           "--include-dashboard=false", "--disable-usage-stats", "--temp-dir", temp,
+    cmd = [sys.executable, "-m", "ray.scripts.scripts", "start", "--head", "--block", "--num-cpus", str(cpus),
+           "--port", str(port), "--include-dashboard=false", "--disable-usage-stats", "--temp-dir", temp,
            "--dashboard-agent-listen-port", ports[0], "--dashboard-agent-grpc-port", ports[1]]
     # the head's workers import this copy of the package
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (ROOT, os.environ.get("PYTHONPATH")) if p)}
@@ -102,6 +101,7 @@ def arm(icub) -> pmp.BodySchema:
     return pmp.BodySchema(icub, effectors=["r_hand"])
 
 
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="the head's processes are found in /proc")
 def test_a_map_on_a_running_head_equals_the_local_map(arm) -> None:
     ray = pytest.importorskip("ray", reason="Ray is not installed: pip install 'pmp_schema[cluster]'")
     c = arm.forward(arm.body.neutral())["r_hand"]
@@ -113,7 +113,7 @@ def test_a_map_on_a_running_head_equals_the_local_map(arm) -> None:
             remote = maps.reachability(arm, "r_hand", bounds=bounds, resolution=0.1, backend="ray",
                                        address=address, chunk_size=5)
             # joined the head, not a local instance of its own: the head's port and its 2 CPUs
-            assert ray.get_runtime_context().gcs_address.endswith(address.rsplit(":", 1)[1])
+            assert ray.get_runtime_context().gcs_address.rsplit(":", 1)[1] == address.rsplit(":", 1)[1]
             assert ray.cluster_resources()["CPU"] == 2
         finally:
             ray.shutdown()
