@@ -115,6 +115,10 @@ def test_a_map_on_a_running_head_equals_the_local_map(arm) -> None:
             # joined the head, not a local instance of its own: the head's port and its 2 CPUs
             assert ray.get_runtime_context().gcs_address.rsplit(":", 1)[1] == address.rsplit(":", 1)[1]
             assert ray.cluster_resources()["CPU"] == 2
+            # a third actor would never start on the head's 2 CPUs, nor would its chunks end
+            with pytest.raises(InvalidParameterError, match="workers=3 Ray actors need 3 CPUs; the cluster has 2"):
+                maps.reachability(arm, "r_hand", bounds=bounds, resolution=0.1, backend="ray", address=address,
+                                  workers=3)
         finally:
             ray.shutdown()
         assert _session_processes(session)  # the head ran until here

@@ -132,11 +132,16 @@ def run_ray(recipe: SchemaRecipe, spec: MapSpec, parts: Sequence[np.ndarray], wo
     Raises:
         MissingExtraError: Ray is not installed.
         ClusterConnectionError: nothing answers at ``address``.
+        InvalidParameterError: more workers than the cluster has CPUs.
 
     """
     ray = _ray()
     _start_ray(ray, address, workers)
-    n = workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
+    cpus = int(ray.cluster_resources().get("CPU", 0))
+    if workers is not None and workers > cpus:
+        # an actor takes one CPU: the ones beyond the cluster's would wait forever, and their chunks too
+        raise InvalidParameterError(f"workers={workers} Ray actors need {workers} CPUs; the cluster has {cpus}")
+    n = workers or max(1, cpus)
     idle = list(_pool(ray, recipe, n))
     out: list[ChunkResult | None] = [None] * len(parts)
     pending: dict[object, object] = {}
