@@ -72,3 +72,13 @@ def test_an_unreachable_ray_address_fails_at_once_naming_it(tmp_path: Path) -> N
     assert p.returncode == 2, p.stderr
     assert f"no Ray cluster answers at '{address}'" in p.stderr and "ray start --head" in p.stderr
     assert "Traceback" not in p.stderr and not list(tmp_path.iterdir())
+
+
+def test_ray_missing_is_one_line_naming_the_install_command(tmp_path: Path, monkeypatch, capsys) -> None:
+    from pmp_schema.cli import main
+
+    monkeypatch.setitem(sys.modules, "ray", None)  # import ray now raises ImportError, as when it is absent
+    code = main(["map", "--bounds", "0", "0", "0", "0", "0", "0", "--ray", "--out", str(tmp_path / "m")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1
+    assert "backend='ray' needs ray" in err and "pip install 'pmp_schema[cluster]'" in err

@@ -128,6 +128,7 @@ def test_a_map_on_a_running_head_equals_the_local_map(arm) -> None:
     np.testing.assert_allclose(remote.residual, local.residual, rtol=0, atol=1e-9)
     np.testing.assert_allclose(remote.limit_margin, local.limit_margin, rtol=0, atol=1e-9)
     assert remote.meta["backend"] == "ray" and remote.meta["cpu_seconds"] > 0
+    assert remote.meta["workers"] == 2  # workers=None: an actor on every CPU of the cluster
 
 
 @pytest.mark.parametrize(("address", "expected"), [

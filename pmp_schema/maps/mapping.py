@@ -133,16 +133,18 @@ def reachability(
     parallel = backend == "ray" or (workers or 1) > 1
     if chunk_size is not None and (not isinstance(chunk_size, int) or chunk_size < 1):
         raise InvalidParameterError(f"chunk_size must be a positive integer, got {chunk_size!r}")
+    rebuilt = recipe_of(schema, recipe) if parallel else recipe
+    if backend == "ray":  # joined or started before any progress is shown: its errors come first
+        from pmp_schema.maps import ray_backend
+
+        workers = ray_backend.connect(address, workers)
     # several chunks per worker keep them all busy to the end; small chunks keep the bar moving
     size = chunk_size or (max(1, min(256, math.ceil(len(points) / (4 * (workers or 2))))) if parallel else 256)
     parts = chunks(points, size)
-    rebuilt = recipe_of(schema, recipe) if parallel else recipe
     step, close = _progress(progress, len(points))
     try:
         if backend == "ray":
-            from pmp_schema.maps.ray_backend import run_ray
-
-            results = run_ray(rebuilt, spec, parts, workers, address, step)  # type: ignore[arg-type]
+            results = ray_backend.run_ray(rebuilt, spec, parts, int(workers), step)  # type: ignore[arg-type]
         elif parallel:
             results = run_processes(rebuilt, spec, parts, int(workers), step)  # type: ignore[arg-type]
         else:

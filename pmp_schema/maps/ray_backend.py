@@ -121,13 +121,15 @@ def _pool(ray, recipe: SchemaRecipe, n: int) -> list[object]:  # noqa: ANN001
     return kept[:n]
 
 
-def run_ray(recipe: SchemaRecipe, spec: MapSpec, parts: Sequence[np.ndarray], workers: int | None,
-            address: str | None, progress: Progress) -> list[ChunkResult]:
-    """Chunks spread over Ray actors, one per worker; ``address`` joins a cluster, else a local instance starts.
+def connect(address: str | None, workers: int | None) -> int:
+    """Join the cluster at ``address``, or start a local instance, unless Ray runs already; the actors to use.
 
     A Ray instance this starts keeps running for later maps, and so do the actors (one schema
     build per actor, not per map); ``ray.shutdown()`` stops both. An instance already initialised
     in this process is used as it is.
+
+    Returns:
+        ``workers``, or every CPU of the cluster if None.
 
     Raises:
         MissingExtraError: Ray is not installed.
@@ -141,8 +143,14 @@ def run_ray(recipe: SchemaRecipe, spec: MapSpec, parts: Sequence[np.ndarray], wo
     if workers is not None and workers > cpus:
         # an actor takes one CPU: the ones beyond the cluster's would wait forever, and their chunks too
         raise InvalidParameterError(f"workers={workers} Ray actors need {workers} CPUs; the cluster has {cpus}")
-    n = workers or max(1, cpus)
-    idle = list(_pool(ray, recipe, n))
+    return workers or max(1, cpus)
+
+
+def run_ray(recipe: SchemaRecipe, spec: MapSpec, parts: Sequence[np.ndarray], workers: int,
+            progress: Progress) -> list[ChunkResult]:
+    """Chunks spread over ``workers`` Ray actors of the instance that :func:`connect` joined or started."""
+    ray = _ray()
+    idle = list(_pool(ray, recipe, workers))
     out: list[ChunkResult | None] = [None] * len(parts)
     pending: dict[object, object] = {}
     queue = list(enumerate(parts))
