@@ -6,7 +6,9 @@ posture. Printed, all from this run:
     limits, success = residual < 1 mm) on the same points, their ratio, and how often they agree;
   - the map with 1 and 2 local worker processes, and with 1 and 2 Ray actors (if Ray is installed):
     the first map (workers start and build their schemas) and the next one (workers kept), with
-    the speed-up of 2 workers over 1 (identical maps are checked, not assumed).
+    the speed-up of 2 workers over 1 (identical maps are checked, not assumed);
+  - the CPUs each map got (its reaches' processor time over its wall time) and the load average:
+    on a shared machine they bound the speed-up that 2 workers can show.
 Run:
     python benchmarks/bench_maps.py [--points 20000] [--no-ray]
 """
