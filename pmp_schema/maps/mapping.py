@@ -9,7 +9,7 @@ from collections.abc import Callable, Mapping, Sequence
 import numpy as np
 
 from pmp_schema.errors import InvalidParameterError, UnknownFrameError
-from pmp_schema.maps.backends import chunks, run_processes, run_ray, run_serial
+from pmp_schema.maps.backends import chunks, run_processes, run_serial
 from pmp_schema.maps.grids import checked_resolution, grid, workspace_bounds
 from pmp_schema.maps.reachability_map import ReachabilityMap
 from pmp_schema.maps.recipe import SchemaRecipe, recipe_of
@@ -107,7 +107,8 @@ def reachability(
         q0: start configuration of every reach (default: home).
         duration: movement time of each reach (s).
         mode: "covert" or "overt".
-        address: a Ray cluster to join (``ray.init(address=...)``); default a local instance.
+        address: a Ray cluster to join (``host:port``, ``ray://host:port`` or ``auto``), probed
+            first with a timeout; default a local instance.
         recipe: how workers rebuild the schema; default inferred from the robot's name and tools.
         chunk_size: points per chunk sent to a worker.
         progress: show a progress bar (tqdm), or a function called with each chunk's point count.
@@ -119,7 +120,7 @@ def reachability(
     from pmp_schema.maps.backends import check_backend
 
     t0 = time.perf_counter()
-    check_backend(backend, workers)
+    check_backend(backend, workers, address)
     effectors = _effectors(schema, effector)
     offsets = _offsets(effectors, separation)
     rotations = _rotations(effectors, orientation)
@@ -132,14 +133,18 @@ def reachability(
     parallel = backend == "ray" or (workers or 1) > 1
     if chunk_size is not None and (not isinstance(chunk_size, int) or chunk_size < 1):
         raise InvalidParameterError(f"chunk_size must be a positive integer, got {chunk_size!r}")
+    rebuilt = recipe_of(schema, recipe) if parallel else recipe
+    if backend == "ray":  # joined or started before any progress is shown: its errors come first
+        from pmp_schema.maps import ray_backend
+
+        workers = ray_backend.connect(address, workers)
     # several chunks per worker keep them all busy to the end; small chunks keep the bar moving
     size = chunk_size or (max(1, min(256, math.ceil(len(points) / (4 * (workers or 2))))) if parallel else 256)
     parts = chunks(points, size)
-    rebuilt = recipe_of(schema, recipe) if parallel else recipe
     step, close = _progress(progress, len(points))
     try:
         if backend == "ray":
-            results = run_ray(rebuilt, spec, parts, workers, address, step)  # type: ignore[arg-type]
+            results = ray_backend.run_ray(rebuilt, spec, parts, int(workers), step)  # type: ignore[arg-type]
         elif parallel:
             results = run_processes(rebuilt, spec, parts, int(workers), step)  # type: ignore[arg-type]
         else:
@@ -148,7 +153,8 @@ def reachability(
         close()
     meta = {"body": rebuilt.describe() if rebuilt is not None else schema.body.name, "duration": float(duration),
             "mode": mode, "orientation": None if rotations is None else rotations.tolist(), "backend": backend,
-            "workers": workers, "q0": start.tolist(), "seconds": time.perf_counter() - t0}
+            "workers": workers, "q0": start.tolist(), "seconds": time.perf_counter() - t0,
+            "cpu_seconds": sum(r.cpu_seconds for r in results)}
     return ReachabilityMap(g, effectors, offsets, *(np.concatenate([getattr(r, a) for r in results])
                                                     for a in ("reached", "residual", "manipulability",
                                                               "limit_margin")), meta)
