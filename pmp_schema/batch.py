@@ -263,7 +263,7 @@ class _Run:
             pulls = np.concatenate([_pulls(self.targets[e][pending]) for e in order], axis=1)
             grid, fpar, ipar = compiled.settings_arrays(st, self.duration, plan.stops)
             q_final, errors, q_min, q_max = compiled.relax_many(
-                cp.kin, cp.support, cp.frames, plan.joints, pulls, targets, cp.tolerances,
+                cp.kin, cp.support, cp.frames, plan.joints, pulls, targets, cp.limits,
                 np.ascontiguousarray(np.broadcast_to(start, (pending.size, start.size))), grid, fpar, ipar)
             self._keep(pending, order, cp.tolerances, q_final, errors, q_min, q_max)
             pending = pending[~self.reached[pending]]

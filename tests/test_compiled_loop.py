@@ -17,8 +17,9 @@ from pmp_schema.network import (
 )
 from pmp_schema.network.engine import compiled
 from pmp_schema.network.engine.engine import _integrate
-from pmp_schema.network.engine.plan import Plan
+from pmp_schema.network.engine.plan import Plan, Pose
 from pmp_schema.network.engine.step import CompiledSolver
+from pmp_schema.network.kinematics import program_for
 from pmp_schema.schema import COVERT, OVERT, PAPER, PAPER_RANGE, RETRIES
 
 ROBOTS = {
@@ -40,27 +41,41 @@ def schemas():
     return out
 
 
-def _plan(body, schema, seed: int, near_limits: bool):
+def _contributions(body, schema, seed: int, near_limits: bool) -> list:
     rng = np.random.default_rng(seed)
     q0 = body.random_configuration(rng)
     if near_limits:  # joints on their limits: the stops act in the first steps
         q0 = np.where(rng.random(len(q0)) < 0.4, body.lower, q0)
     target = schema.forward(body.random_configuration(rng))
-    goals = [PointAttractor(e, p) for e, p in target.items()]
-    return Plan(schema.network, [*goals, JointRange(), Posture(q0, stiffness=0.5)], q0), q0
+    return [*(PointAttractor(e, p) for e, p in target.items()), JointRange(), Posture(q0, stiffness=0.5)]
+
+
+def _plan(body, schema, seed: int, near_limits: bool):
+    contributions = _contributions(body, schema, seed, near_limits)
+    q0 = contributions[-1].q_ref
+    return Plan(schema.network, contributions, q0), q0
+
+
+class _CompiledPosePlan(Plan):
+    """The Python loop's plan with the compiled loop's kinematics (the compiled program's, not Pinocchio's)."""
+
+    def pose(self, q: np.ndarray) -> Pose:
+        program = program_for(self.model)
+        ws = program.evaluate(q, program.workspace([t.frame for t in self.tasks]))
+        return Pose(ws.frame_translation.reshape(-1).copy(), ws.jacobian[:, :3, :].reshape(self.rows, -1).copy(),
+                    None)
 
 
 @pytest.mark.parametrize("robot", list(ROBOTS))
 @settings(max_examples=6, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), near_limits=st.booleans(), which=st.integers(0, len(SETTINGS) - 1))
 def test_compiled_loop_equals_the_python_loop(schemas, robot: str, seed: int, near_limits: bool, which: int) -> None:
-    """Same samples (times exactly: every halving decided alike), configurations within 1e-8 rad.
+    """Given the same kinematics, both loops take the same steps: every sample is bit-equal.
 
-    The two loops share the step kernel; the compiled loop's kinematics are the compiled program's,
-    equal to Pinocchio's to 1e-12, which a Gauss-Newton step (damping 1e-6 m^2) amplifies up to 1e3.
-    Over the 100 steps of the overt grid, once joints stop at their limits, the two summation
-    orders' round-off grows by about ten times per ten steps (measured: 1e-16 at step 60, 5e-7 at
-    step 100 on iCub), so there the bound is 1e-5 rad.
+    (The compiled kinematics equal Pinocchio's to 1e-12, ``test_network_kinematics.py``; with
+    Pinocchio's the Python loop drifts from the compiled one as the flow amplifies round-off: by
+    about ten times per ten steps once joints stop at their limits, and on ur5, whose joints turn
+    2 pi, to another branch of the movement.)
     """
     body, schema = schemas[robot]
     st_ = SETTINGS[which]
@@ -68,13 +83,26 @@ def test_compiled_loop_equals_the_python_loop(schemas, robot: str, seed: int, ne
     cp = compiled.compile_plan(plan, st_.tolerance)
     assert cp is not None
     fast = compiled.integrate(plan, cp, q0.copy(), 1.0, st_)
-    slow = _integrate(plan, CompiledSolver(), q0.copy(), 1.0, st_).arrays(plan)
+    goals_fields = _contributions(body, schema, seed, near_limits)
+    python_plan = _CompiledPosePlan(schema.network, goals_fields, q0)
+    slow = _integrate(python_plan, CompiledSolver(), q0.copy(), 1.0, st_).arrays(python_plan)
     np.testing.assert_array_equal(fast.t, slow.t)
-    tol = 1e-8 if st_.steps < 100 else 1e-5
-    np.testing.assert_allclose(fast.q, slow.q, rtol=0, atol=tol)
-    np.testing.assert_allclose(fast.x, slow.x, rtol=0, atol=tol)
-    np.testing.assert_allclose(fast.jac, slow.jac, rtol=0, atol=tol)
-    np.testing.assert_allclose(fast.err[1:-1], slow.err[1:-1], rtol=0, atol=tol)
+    np.testing.assert_array_equal(fast.q, slow.q)
+    np.testing.assert_array_equal(fast.x, slow.x)
+    np.testing.assert_array_equal(fast.jac, slow.jac)
+    np.testing.assert_array_equal(fast.err[1:-1], slow.err[1:-1])
+
+
+def test_with_pinocchio_the_python_loop_stays_close_on_the_covert_grid(schemas) -> None:
+    """The Python loop with Pinocchio's kinematics, as plans with Python parts run: within 1e-8 rad on covert grids."""
+    for robot in ROBOTS:
+        body, schema = schemas[robot]
+        for seed in range(5):
+            plan, q0 = _plan(body, schema, seed, near_limits=False)
+            fast = compiled.integrate(plan, compiled.compile_plan(plan, 1e-3), q0.copy(), 1.0, COVERT)
+            slow = _integrate(plan, CompiledSolver(), q0.copy(), 1.0, COVERT).arrays(plan)
+            np.testing.assert_array_equal(fast.t, slow.t)
+            np.testing.assert_allclose(fast.q, slow.q, rtol=0, atol=1e-8)
 
 
 def test_the_comparison_halves_steps_and_stops_joints(schemas) -> None:

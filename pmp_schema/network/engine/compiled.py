@@ -49,21 +49,9 @@ def _pose(kin: tuple, support: np.ndarray, frames: np.ndarray, q: np.ndarray, ws
 
 
 @njit(cache=True)
-def _settled(err: np.ndarray, tolerances: np.ndarray) -> bool:  # pragma: no cover
-    """Every task within 0.9 of its tolerance (as :meth:`Plan.settled`)."""
-    if tolerances.shape[0] == 1:
-        return err[0] * err[0] + err[1] * err[1] + err[2] * err[2] < (0.9 * tolerances[0]) ** 2
-    for i in range(tolerances.shape[0]):
-        e0, e1, e2 = err[3 * i], err[3 * i + 1], err[3 * i + 2]
-        if not np.sqrt(e0 * e0 + e1 * e1 + e2 * e2) < 0.9 * tolerances[i]:
-            return False
-    return True
-
-
-@njit(cache=True)
 def relax_arrays(
     kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarray, target: np.ndarray,
-    tolerances: np.ndarray, q0: np.ndarray, grid: np.ndarray, fpar: np.ndarray, ipar: np.ndarray,
+    limits: np.ndarray, q0: np.ndarray, grid: np.ndarray, fpar: np.ndarray, ipar: np.ndarray,
 ) -> tuple:  # pragma: no cover
     """One relaxation towards fixed targets; returns (samples, t, q, x, jac, err) of its samples.
 
@@ -73,7 +61,7 @@ def relax_arrays(
         frames: the task frames (Pinocchio ids).
         joints: (5, nq) the plan's admittance, linear torque b and k, lower and upper limits.
         target: (rows,) the stacked targets (m).
-        tolerances: per task, the residual below which it counts as reached (m).
+        limits: per task, the residual below which the terminal hold stops (m: :meth:`Plan.hold_limits`).
         q0: the start (rad or m).
         grid: the planned sample times (s).
         fpar: the float settings, indexed by the ``F_*`` constants.
@@ -133,7 +121,7 @@ def relax_arrays(
     for _ in range(ipar[I_TERMINAL]):  # the terminal attractor's hold, folded into the last sample
         for i in range(rows):
             err[i] = target[i] - xs[n - 1, i]
-        if _settled(err, tolerances):
+        if kernels.settled(err, limits):
             break
         kernels.robust_step_into(jacs[n - 1], joints, 1.0, kernels.GN_DAMPING, rows, err, 0.0, tau, q, passes, stops,
                                  step_ws, new)
@@ -146,7 +134,7 @@ def relax_arrays(
 @njit(cache=True)
 def relax_many(
     kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarray, pulls: np.ndarray, targets: np.ndarray,
-    tolerances: np.ndarray, starts: np.ndarray, grid: np.ndarray, fpar: np.ndarray, ipar: np.ndarray,
+    limits: np.ndarray, starts: np.ndarray, grid: np.ndarray, fpar: np.ndarray, ipar: np.ndarray,
 ) -> tuple:  # pragma: no cover
     """:func:`relax_arrays` for each row of ``pulls`` (N, rows) from the start in the same row of ``starts``.
 
@@ -157,11 +145,11 @@ def relax_many(
         (N, nq) final configurations, (N, tasks) final distances to the targets (m), and (N, nq)
         each joint's lowest and highest value over the samples of the movement.
     """
-    m, nq, tasks = pulls.shape[0], starts.shape[1], tolerances.shape[0]
+    m, nq, tasks = pulls.shape[0], starts.shape[1], limits.shape[0]
     q_final, errors = np.empty((m, nq)), np.empty((m, tasks))
     q_min, q_max = np.empty((m, nq)), np.empty((m, nq))
     for i in range(m):
-        n, _, qs, xs, _, _ = relax_arrays(kin, support, frames, joints, pulls[i], tolerances, starts[i], grid, fpar,
+        n, _, qs, xs, _, _ = relax_arrays(kin, support, frames, joints, pulls[i], limits, starts[i], grid, fpar,
                                           ipar)
         q_final[i] = qs[n - 1]
         for k in range(tasks):
@@ -186,7 +174,8 @@ class CompiledPlan(NamedTuple):
     kin: tuple[np.ndarray, ...]
     support: np.ndarray
     frames: np.ndarray
-    tolerances: np.ndarray
+    tolerances: np.ndarray  # per task, the residual below which it counts as reached (m)
+    limits: np.ndarray  # per task, the residual below which the terminal hold stops (m)
 
 
 def compile_plan(plan: Plan, tolerance: float) -> CompiledPlan | None:
@@ -211,7 +200,7 @@ def compile_plan(plan: Plan, tolerance: float) -> CompiledPlan | None:
     if not found[4]:
         return None
     tolerances = np.array([t.tolerance or tolerance for t in plan.tasks])
-    return CompiledPlan(found[1], found[2], found[3], tolerances)
+    return CompiledPlan(found[1], found[2], found[3], tolerances, plan.hold_limits(tolerance))
 
 
 @functools.lru_cache(maxsize=256)
@@ -229,7 +218,7 @@ def settings_arrays(st: RelaxationSettings, duration: float, stops: bool) -> tup
 def integrate(plan: Plan, cp: CompiledPlan, q: np.ndarray, duration: float, st: RelaxationSettings) -> SampleArrays:
     """The relaxation's samples from the compiled loop (see :func:`relax_arrays`)."""
     grid, fpar, ipar = settings_arrays(st, duration, plan.stops)
-    n, ts, qs, xs, jacs, errs = relax_arrays(cp.kin, cp.support, cp.frames, plan.joints, plan.target, cp.tolerances,
+    n, ts, qs, xs, jacs, errs = relax_arrays(cp.kin, cp.support, cp.frames, plan.joints, plan.target, cp.limits,
                                              q, grid, fpar, ipar)
     first, last = Pose(xs[0], jacs[0], None), Pose(xs[n - 1], jacs[n - 1], None)
     return SampleArrays(ts[:n], qs[:n], xs[:n], jacs[:n], errs[:n], None, first, last)

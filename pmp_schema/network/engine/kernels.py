@@ -179,6 +179,15 @@ def distance(e0: float, e1: float, e2: float) -> float:  # pragma: no cover
     return s * np.sqrt(a * a + b * b + c * c)
 
 
+@njit(cache=True)
+def settled(err: np.ndarray, limits: np.ndarray) -> bool:  # pragma: no cover
+    """Every task's three rows of ``err`` shorter than its limit (m; the terminal hold stops there)."""
+    for i in range(limits.shape[0]):
+        if not distance(err[3 * i], err[3 * i + 1], err[3 * i + 2]) < limits[i]:
+            return False
+    return True
+
+
 #: m^2 per unit admittance: keeps a Gauss-Newton step (the interval that ends at T) well posed at singularities.
 GN_DAMPING = 1e-6
 #: Damping of contact rows relative to the task rows' c2: a contact that duplicates a task direction

@@ -228,8 +228,10 @@ class Plan:
             out.append((task, value, task.tolerance or tolerance))
         return out
 
+    def hold_limits(self, tolerance: float) -> np.ndarray:
+        """Per task, the error below which the terminal hold stops: 0.9 of its tolerance (m; weighted rad)."""
+        return np.array([0.9 * (t.tolerance or tolerance) * t.weight for t in self.tasks])
+
     def settled(self, err: np.ndarray, tolerance: float) -> bool:
         """Every task within 0.9 of its tolerance (the terminal hold stops there)."""
-        if self.single:
-            return bool(err @ err < (0.9 * tolerance) ** 2)
-        return all(v < 0.9 * tol for _, v, tol in self.residuals(err, tolerance))
+        return kernels.settled(err, self.hold_limits(tolerance))
