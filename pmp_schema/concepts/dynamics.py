@@ -99,6 +99,8 @@ class Wiring:
         up, down: W_prop,hub (hub -> inputs) and its transpose, each (indptr, indices).
         deg_h: inputs of every provincial neuron.
         cup: connector -> provincial inputs.
+        cdown: its transpose (provincial neuron -> the connectors it feeds).
+        bounds: first neuron of every layer-1 map, then the end of the last.
         deg_c: inputs of every connector neuron.
         key: the versions it was built from.
 
@@ -111,6 +113,8 @@ class Wiring:
     down: tuple[np.ndarray, np.ndarray]
     deg_h: np.ndarray
     cup: tuple[np.ndarray, np.ndarray]
+    cdown: tuple[np.ndarray, np.ndarray]
+    bounds: np.ndarray
     deg_c: np.ndarray
     key: tuple
 
@@ -155,6 +159,8 @@ def wire(sizes: Mapping[str, int], provincial: Hub, connector: Hub, *, word_map:
         down=_csr(c, r, start),
         deg_h=deg_h,
         cup=_csr(cr, cc, nc),
+        cdown=_csr(cc, cr, nh),
+        bounds=np.array([a for a, _ in offsets.values()] + [start], dtype=np.int64),
         deg_c=connector.degree.copy(),
         key=key(sizes, provincial, connector),
     )
@@ -176,6 +182,7 @@ class Relaxed:
         top_down: the top-down drive W_hub,prop h into every layer-1 neuron at the end.
         steps: Euler steps taken.
         history: activity over time.
+        live: the (map, provincial, connector) neurons that were stepped, sorted index arrays.
 
     """
 
@@ -185,10 +192,16 @@ class Relaxed:
     top_down: np.ndarray
     steps: int
     history: History
+    live: tuple[np.ndarray, np.ndarray, np.ndarray]
 
     def maps(self, wiring: Wiring) -> dict[str, np.ndarray]:
         """The layer-1 activities split per map."""
         return {m: self.x[a:e] for m, (a, e) in wiring.offsets.items()}
+
+
+def reachable(wiring: Wiring, s: np.ndarray, *, dynamics: Dynamics) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The (map, provincial, connector) neurons a relaxation on drive ``s`` steps (see kernels.live_sets)."""
+    return live_sets(s, EPS, *wiring.up, *wiring.down, wiring.dyad, *wiring.cdown, wiring.deg_c, dynamics.recognise)
 
 
 def relax(
@@ -208,7 +221,8 @@ def relax(
         sensed: per layer-1 neuron, whether its map has a sensory stream now.
         b: bifurcation parameter in [0, 1] (0: the senses alone; near 1: top-down imagination).
         dynamics: integration settings.
-        start: where to continue from; its history is continued too.
+        start: where to continue from, on the same ``s``; its history is continued and its live
+            sets are stepped again.
 
     Returns:
         the :class:`Relaxed` activities.
@@ -217,11 +231,12 @@ def relax(
     if not (isinstance(b, int | float) and 0.0 <= b <= 1.0):
         raise InvalidParameterError(f"bifurcation parameter b must be in [0, 1], got {b!r}")
     d = dynamics
-    x = np.zeros(wiring.n_maps) if start is None else start.x.copy()
-    h = np.zeros(wiring.deg_h.shape[0]) if start is None else start.h.copy()
-    c = np.zeros(wiring.deg_c.shape[0]) if start is None else start.c.copy()
     s = np.asarray(s, dtype=float)
-    live = live_sets(s, EPS, *wiring.up, *wiring.down, wiring.dyad, *wiring.cup, wiring.deg_c, d.recognise)
+    if start is None:
+        x, h, c = np.zeros(wiring.n_maps), np.zeros(wiring.deg_h.shape[0]), np.zeros(wiring.deg_c.shape[0])
+        live = reachable(wiring, s, dynamics=d)
+    else:
+        x, h, c, live = start.x.copy(), start.h.copy(), start.c.copy(), start.live
     max_steps = int(round(d.duration / d.dt))
     rows = max_steps // d.record_every + 2
     rec = [np.empty((rows, idx.shape[0])) for idx in live]
@@ -233,16 +248,22 @@ def relax(
     )
     stepped = np.zeros(c.shape[0], dtype=np.bool_)
     stepped[live[2]] = True
-    connector_rest(c, h, *wiring.cup, wiring.deg_c, stepped)
+    connector_rest(c, h, *wiring.cdown, wiring.deg_c, stepped)
     t0 = 0.0 if start is None else float(start.history.t[-1]) + d.dt
     t = t0 + d.dt * np.minimum(np.arange(n) * d.record_every, steps)
-    recorded = {}
-    for m, (a, e) in wiring.offsets.items():
-        inside = (live[0] >= a) & (live[0] < e)
-        recorded[m] = (e - a, live[0][inside] - a, rec[0][:n, inside])
-    recorded["hub"] = (h.shape[0], live[1], rec[1][:n])
-    recorded["connector"] = (c.shape[0], live[2], rec[2][:n])
-    history = History(t=t, b=np.full(n, float(b)), recorded=recorded)
+    history = History(t=t, b=np.full(n, float(b)), recorded=_recorded(wiring, live, rec, n, h.shape[0], c.shape[0]))
     if start is not None:
         history = start.history.extend(history)
-    return Relaxed(x=x, h=h, c=c, top_down=td, steps=int(steps), history=history)
+    return Relaxed(x=x, h=h, c=c, top_down=td, steps=int(steps), history=history, live=live)
+
+
+def _recorded(wiring: Wiring, live: tuple, rec: list[np.ndarray], n: int, nh: int, nc: int) -> dict:
+    """The history buffers split per map (live map neurons are sorted, so each map is one slice)."""
+    cuts = np.searchsorted(live[0], wiring.bounds)
+    recorded = {}
+    for k, (m, (a, e)) in enumerate(wiring.offsets.items()):
+        lo, hi = cuts[k], cuts[k + 1]
+        recorded[m] = (e - a, live[0][lo:hi] - a, rec[0][:n, lo:hi])
+    recorded["hub"] = (nh, live[1], rec[1][:n])
+    recorded["connector"] = (nc, live[2], rec[2][:n])
+    return recorded

@@ -7,6 +7,9 @@ hub ``c``. Connectivity is binary and given as CSR index arrays:
   transpose;
 * ``cup`` (connector neuron -> its provincial inputs) and ``cdown`` its transpose.
 
+Every loop runs over the neurons a stimulus can reach (the live sets), not over every neuron taught,
+except plain sequential scans (zeroing, a maximum), whose cost per neuron is a few nanoseconds.
+
 One explicit Euler step integrates every map at once from the previous activities (a Jacobi sweep).
 """
 
@@ -40,6 +43,17 @@ def _top_down(map_live, down_ptr, down_idx, is_word, dyad, descending, h, td):
                 if v > m:
                     m = v
             td[i] = m
+
+
+@njit(cache=True)
+def _record(row, x, h, c, map_live, hub_live, conn_live, rec_x, rec_h, rec_c):
+    """One history row of the stepped neurons (loops: no temporary arrays inside the relaxation)."""
+    for n in range(map_live.shape[0]):
+        rec_x[row, n] = x[map_live[n]]
+    for n in range(hub_live.shape[0]):
+        rec_h[row, n] = h[hub_live[n]]
+    for n in range(conn_live.shape[0]):
+        rec_c[row, n] = c[conn_live[n]]
 
 
 @njit(cache=True)
@@ -98,9 +112,7 @@ def relax_kernel(
     recorded = -1
     for step in range(max_steps + 1):
         if step % record_every == 0:
-            rec_x[rows, :] = x[map_live]
-            rec_h[rows, :] = h[hub_live]
-            rec_c[rows, :] = c[conn_live]
+            _record(rows, x, h, c, map_live, hub_live, conn_live, rec_x, rec_h, rec_c)
             rows += 1
             recorded = step
         # Eq. 1, bottom-up: mean activity of each hub neuron's inputs.
@@ -155,45 +167,27 @@ def relax_kernel(
         if steps >= min_steps and change < tol:
             break
     if recorded != steps:
-        rec_x[rows, :] = x[map_live]
-        rec_h[rows, :] = h[hub_live]
-        rec_c[rows, :] = c[conn_live]
+        _record(rows, x, h, c, map_live, hub_live, conn_live, rec_x, rec_h, rec_c)
         rows += 1
     return steps, rows, td
 
 
 @njit(cache=True)
-def sensed_drive(up_ptr, up_idx, s, sensed):
-    """Per hub neuron: mean S of its inputs from sensed maps, and how many such inputs it has."""
-    nh = up_ptr.shape[0] - 1
-    out = np.zeros(nh)
-    count = np.zeros(nh, dtype=np.int64)
-    for k in range(nh):
-        acc = 0.0
-        for p in range(up_ptr[k], up_ptr[k + 1]):
-            i = up_idx[p]
-            if sensed[i]:
-                acc += s[i]
-                count[k] += 1
-        if count[k] > 0:
-            out[k] = acc / count[k]
-    return out, count
-
-
-@njit(cache=True)
-def live_sets(s, eps, up_ptr, up_idx, down_ptr, down_idx, dyad, cup_ptr, cup_idx, deg_c, recognise):
+def live_sets(s, eps, up_ptr, up_idx, down_ptr, down_idx, dyad, cdown_ptr, cdown_idx, deg_c, recognise):
     """The neurons a relaxation must step; every other one stays exactly at rest (or nearly, see eps).
 
     A map neuron is live if its sensory drive exceeds ``eps`` or a live dyad binds it (top-down reaches
     it); a provincial neuron is live if one of its inputs is. A connector neuron is stepped if enough of
     its inputs are live for its mean to reach ``recognise`` (only those can feed back); the others are
-    set to their fixed point afterwards by :func:`connector_rest`.
+    set to their fixed point afterwards by :func:`connector_rest`. The connectors are found from the
+    live provincial neurons (``cdown``, W_hub,connector transposed), so the cost grows with what the
+    stimulus reaches, not with how many objects were taught.
 
     Returns:
         (map_live, hub_live, conn_live) sorted index arrays.
 
     """
-    nx, nh, nc = s.shape[0], up_ptr.shape[0] - 1, cup_ptr.shape[0] - 1
+    nx, nh = s.shape[0], up_ptr.shape[0] - 1
     map_on = np.zeros(nx, dtype=np.bool_)
     hub_on = np.zeros(nh, dtype=np.bool_)
     stack = np.empty(nx, dtype=np.int64)
@@ -218,25 +212,110 @@ def live_sets(s, eps, up_ptr, up_idx, down_ptr, down_idx, dyad, cup_ptr, cup_idx
                         map_on[j] = True
                         stack[top] = j
                         top += 1
-    conn = np.zeros(nc, dtype=np.bool_)
-    for j in range(nc):
-        if deg_c[j] == 0:
-            continue
-        n = 0
-        for p in range(cup_ptr[j], cup_ptr[j + 1]):
-            if hub_on[cup_idx[p]]:
-                n += 1
-        conn[j] = n >= recognise * deg_c[j] - 1e-9
-    return np.flatnonzero(map_on), np.flatnonzero(hub_on), np.flatnonzero(conn)
+    hub_live = np.flatnonzero(hub_on)
+    count = np.zeros(deg_c.shape[0], dtype=np.int64)
+    touched = np.empty(cdown_idx.shape[0], dtype=np.int64)
+    n_touched = 0
+    for k in hub_live:
+        for p in range(cdown_ptr[k], cdown_ptr[k + 1]):
+            j = cdown_idx[p]
+            if count[j] == 0:
+                touched[n_touched] = j
+                n_touched += 1
+            count[j] += 1
+    conn = np.empty(n_touched, dtype=np.int64)
+    n_conn = 0
+    for n in range(n_touched):
+        j = touched[n]
+        if count[j] >= recognise * deg_c[j] - 1e-9:
+            conn[n_conn] = j
+            n_conn += 1
+    return np.flatnonzero(map_on), hub_live, np.sort(conn[:n_conn])
 
 
 @njit(cache=True)
-def connector_rest(c, h, cup_ptr, cup_idx, deg_c, stepped):
-    """Set every connector neuron that was not stepped to its fixed point, the mean of its inputs."""
+def connector_rest(c, h, cdown_ptr, cdown_idx, deg_c, stepped):
+    """Set every connector neuron that was not stepped to its fixed point, the mean of its inputs.
+
+    The sums are pushed from the provincial neurons that are active (``cdown``) in ascending order,
+    which is the order of each connector's inputs, so they equal the sums gathered input by input.
+    """
+    acc = np.zeros(c.shape[0])
+    for k in range(h.shape[0]):
+        v = h[k]
+        if v != 0.0:
+            for p in range(cdown_ptr[k], cdown_ptr[k + 1]):
+                acc[cdown_idx[p]] += v
     for j in range(c.shape[0]):
-        if deg_c[j] == 0 or stepped[j]:
+        if deg_c[j] != 0 and not stepped[j]:
+            c[j] = acc[j] / deg_c[j]
+
+
+@njit(cache=True)
+def saliency_terms(s, top_down, h, sensed, bounds, map_live, hub_live, up_ptr, up_idx, deg_h, active):
+    """The mismatches that make local saliency, visiting only neurons that can claim activity.
+
+    A map neuron claims when its bottom-up drive S or its top-down drive reaches ``active``; outside
+    the live set both are below :data:`~pmp_schema.concepts.dynamics.EPS` and 0, so only live neurons
+    are compared. A provincial neuron is compared when its relaxed activity or its drive from sensed
+    maps reaches ``active``, and only if a sensed map feeds it.
+
+    Args:
+        s: S_prop of every layer-1 neuron.
+        top_down: relaxed top-down drive of every layer-1 neuron.
+        h: relaxed provincial-hub activity.
+        sensed: whether each layer-1 neuron's map has a sensory stream.
+        bounds: first neuron of every layer-1 map, then the end of the last, shape (maps + 1,).
+        map_live: the stepped layer-1 neurons (sorted).
+        hub_live: the stepped provincial neurons.
+        up_ptr: CSR row pointers of W_prop,hub.
+        up_idx: CSR column indices of W_prop,hub.
+        deg_h: inputs of every provincial neuron.
+        active: activity from which a neuron claims (:data:`~pmp_schema.concepts.state.ACTIVE`).
+
+    Returns:
+        (per map: largest |S - top-down| over claimed neurons (0 if none), per map: largest S (-1 for
+        an empty map), hub: largest |sensed drive - h| over claimed neurons, hub: largest h over bound
+        neurons (-1 if none is bound)).
+
+    """
+    n_maps = bounds.shape[0] - 1
+    mismatch = np.zeros(n_maps)
+    peak = np.full(n_maps, -1.0)
+    for m in range(n_maps):
+        for i in range(bounds[m], bounds[m + 1]):
+            if s[i] > peak[m]:
+                peak[m] = s[i]
+    m = 0
+    for i in map_live:
+        while i >= bounds[m + 1]:
+            m += 1
+        if s[i] >= active or top_down[i] >= active:
+            d = abs(s[i] - top_down[i])
+            if d > mismatch[m]:
+                mismatch[m] = d
+    nh = h.shape[0]
+    on = np.zeros(nh, dtype=np.bool_)
+    for k in hub_live:
+        on[k] = True
+    hub_mismatch = 0.0
+    hub_peak = -1.0
+    for k in range(nh):
+        if deg_h[k] > 0 and h[k] > hub_peak:
+            hub_peak = h[k]
+        if not (on[k] or h[k] >= active):
             continue
-        acc = 0.0
-        for p in range(cup_ptr[j], cup_ptr[j + 1]):
-            acc += h[cup_idx[p]]
-        c[j] = acc / deg_c[j]
+        acc, n = 0.0, 0
+        for p in range(up_ptr[k], up_ptr[k + 1]):
+            i = up_idx[p]
+            if sensed[i]:
+                acc += s[i]
+                n += 1
+        if n == 0:
+            continue
+        ff = acc / n
+        if ff >= active or h[k] >= active:
+            d = abs(ff - h[k])
+            if d > hub_mismatch:
+                hub_mismatch = d
+    return mismatch, peak, hub_mismatch, hub_peak

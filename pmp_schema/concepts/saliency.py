@@ -16,14 +16,8 @@ from __future__ import annotations
 import numpy as np
 
 from pmp_schema.concepts.dynamics import Relaxed, Wiring
-from pmp_schema.concepts.kernels import sensed_drive
+from pmp_schema.concepts.kernels import saliency_terms
 from pmp_schema.concepts.state import ACTIVE, MAPS, State, Verdict
-
-
-def _mismatch(bottom_up: np.ndarray, top_down: np.ndarray) -> float:
-    """Largest |bottom-up - top-down| over neurons that either claims (>= ACTIVE); 0 if none does."""
-    claimed = (bottom_up >= ACTIVE) | (top_down >= ACTIVE)
-    return float(np.max(np.abs(bottom_up - top_down)[claimed])) if claimed.any() else 0.0
 
 
 def local_saliency(relaxed: Relaxed, wiring: Wiring, s: np.ndarray, sensed: frozenset[str]) -> dict[str, float]:
@@ -37,20 +31,20 @@ def local_saliency(relaxed: Relaxed, wiring: Wiring, s: np.ndarray, sensed: froz
 
     """
     sal = dict.fromkeys(MAPS, 0.0)
+    if not sensed:
+        return sal
     mask = np.zeros(wiring.n_maps, dtype=np.bool_)
     for m in sensed:
-        a, e = wiring.offsets[m]
-        mask[a:e] = True
-        drive = s[a:e]
-        novelty = 1.0 - float(drive.max()) if drive.size else 1.0
-        sal[m] = max(novelty, _mismatch(drive, relaxed.top_down[a:e]))
-    if sensed:
-        ff, count = sensed_drive(*wiring.up, s, mask)
-        bound = wiring.deg_h > 0
-        driven = count > 0
-        mismatch = _mismatch(ff[driven], relaxed.h[driven]) if driven.any() else 0.0
-        novelty = 1.0 - float(relaxed.h[bound].max()) if bound.any() else 1.0
-        sal["hub"] = max(mismatch, novelty)
+        mask[slice(*wiring.offsets[m])] = True
+    mismatch, peak, hub_mismatch, hub_peak = saliency_terms(
+        s, relaxed.top_down, relaxed.h, mask, wiring.bounds, relaxed.live[0], relaxed.live[1], *wiring.up,
+        wiring.deg_h, ACTIVE,
+    )
+    for k, m in enumerate(wiring.offsets):
+        if m in sensed:
+            novelty = 1.0 - float(peak[k]) if peak[k] >= 0.0 else 1.0
+            sal[m] = max(novelty, float(mismatch[k]))
+    sal["hub"] = max(float(hub_mismatch), 1.0 - float(hub_peak) if hub_peak >= 0.0 else 1.0)
     return sal
 
 

@@ -65,6 +65,7 @@ class GrowingSOM:
         self.learning_rate = float(learning_rate)
         self._weights = np.zeros((0, self.dim))
         self._norms = np.zeros(0)
+        self._codes: BinaryCodes | None = BinaryCodes(self.dim)
         self.labels: list[str | None] = []
         self.edges: set[tuple[int, int]] = set()
 
@@ -95,6 +96,8 @@ class GrowingSOM:
         with different widths are comparable and a perfect match is 1.
         """
         s = self._check(stimulus)
+        if self._codes is not None and (hamming := self._codes.distances(s)) is not None:
+            return self._codes.kernel(self.sigma)[hamming]
         # |w - s|^2 = |w|^2 - 2 w.s + |s|^2: one matrix-vector product, no (size, dim) temporary.
         d2 = np.maximum(self._norms - 2.0 * (self._weights @ s) + s @ s, 0.0)
         return np.exp(-d2 / (2.0 * self.sigma**2))
@@ -124,6 +127,8 @@ class GrowingSOM:
         if i is None or a < self.grow_below:
             return Learnt(neuron=self.grow(s, label=label), grew=True, activity=0.0 if i is None else a)
         self._weights[i] += self.learning_rate * (s - self._weights[i])
+        if self._codes is not None and not self._codes.replace(i, self._weights[i]):
+            self._codes = None  # a weight left {0, 1}: back to the general distance
         self._norms[i] = self._weights[i] @ self._weights[i]
         if label is not None and self.labels[i] is None:
             self.labels[i] = label
@@ -139,6 +144,8 @@ class GrowingSOM:
                 self.edges.add((int(j), new))
         self._weights = np.vstack([self._weights, s[None, :]])
         self._norms = np.append(self._norms, s @ s)
+        if self._codes is not None and not self._codes.append(s):
+            self._codes = None
         self.labels.append(label)
         return new
 
@@ -149,5 +156,61 @@ class GrowingSOM:
             raise InvalidParameterError(f"{self.name}: {len(labels)} labels for {w.shape[0]} neurons")
         self._weights = w.copy()
         self._norms = np.einsum("ij,ij->i", w, w)
+        self._codes = BinaryCodes(self.dim)
+        if not all(self._codes.append(row) for row in w):
+            self._codes = None
         self.labels = list(labels)
         self.edges = {(int(a), int(b)) for a, b in edges}
+
+
+class BinaryCodes:
+    """The map's weights packed as bits, while every weight is 0 or 1 (the 120-bit shape identifiers).
+
+    For binary weights w and a binary stimulus S, |w - S|^2 is the number of differing bits, an exact
+    integer either way, so a popcount over 64-bit words gives the same squared distance as the general
+    formula, in a fraction of the memory traffic; the kernel is then a lookup by that integer.
+    """
+
+    def __init__(self, dim: int) -> None:
+        self.dim = dim
+        self._words = -(-dim // 64)
+        self._bits = np.zeros((0, self._words), dtype=np.uint64)
+        self._table: tuple[float, np.ndarray] | None = None
+
+    @staticmethod
+    def binary(v: np.ndarray) -> bool:
+        """Whether every entry of ``v`` is exactly 0 or 1."""
+        return bool(np.all((v == 0.0) | (v == 1.0)))
+
+    def _pack(self, v: np.ndarray) -> np.ndarray:
+        packed = np.zeros(self._words * 8, dtype=np.uint8)
+        bytes_ = np.packbits(v.astype(np.uint8))
+        packed[: bytes_.shape[0]] = bytes_
+        return packed.view(np.uint64)
+
+    def append(self, v: np.ndarray) -> bool:
+        """Add one neuron's weights; False (and nothing added) if they are not binary."""
+        if not self.binary(v):
+            return False
+        self._bits = np.vstack([self._bits, self._pack(v)[None, :]])
+        return True
+
+    def replace(self, i: int, v: np.ndarray) -> bool:
+        """Replace neuron i's weights; False if they are no longer binary."""
+        if not self.binary(v):
+            return False
+        self._bits[i] = self._pack(v)
+        return True
+
+    def distances(self, s: np.ndarray) -> np.ndarray | None:
+        """Squared distance |w - S|^2 of every neuron as integers, or None if ``s`` is not binary."""
+        if not self.binary(s):
+            return None
+        return np.bitwise_count(self._bits ^ self._pack(s)).sum(axis=1, dtype=np.int64)
+
+    def kernel(self, sigma: float) -> np.ndarray:
+        """exp(-d / (2 sigma^2)) for every integer squared distance d in [0, dim]."""
+        if self._table is None or self._table[0] != sigma:
+            d2 = np.arange(self.dim + 1, dtype=float)
+            self._table = (sigma, np.exp(-d2 / (2.0 * sigma**2)))
+        return self._table[1]
