@@ -1,14 +1,20 @@
 """Concept small world: cost of perception as the learnt world grows, against a dense-matrix baseline.
 
-One ``perceive`` relaxes Eqs. 1-2 in a compiled kernel over the hubs' sparse connections, until no
-activity changes by more than ``Dynamics.tol`` in a step (the steps are printed). The baseline is what a
-dense weight matrix of the same neurons would cost for one spreading of activity per map and hub (five
-dense matrix-vector products, far fewer than a relaxation's steps); it is skipped where the dense matrix
-would not fit in memory. Times are medians over the probes, after one warm-up call (compilation).
+One ``perceive`` relaxes Eqs. 1-2 in a compiled kernel over the hubs' sparse connections: explicit Euler
+steps of ``Dynamics.dt``, stopping at the first step in which no activity changes by more than
+``Dynamics.tol`` (after at least ``min_duration``), at most ``duration / dt`` steps; the median number of
+steps (all phases of a perception) and the share of perceptions that switched to exploration are printed.
+Every loop visits only the neurons a stimulus reaches, and a map of binary codes (shape) is compared by
+popcount, so the cost grows with what a stimulus reaches rather than with what was taught.
+The baseline is what a dense weight matrix of the same neurons would cost for one spreading of activity
+per map and hub (five dense matrix-vector products, far fewer than a relaxation's steps); it is skipped
+where the dense matrix would not fit in memory. Times are CPU time (``time.process_time``: the machine
+may be shared) per call, medians over the probes, after one warm-up call (compilation).
 The taught world is dense on purpose: 47 colour and 5 size neurons shared by all objects, so every
 percept reaches every object through colour and size similarity (about one in three probes at 1000
 objects is ambiguous enough to switch to exploration, a second relaxation phase).
-Run:  OPENBLAS_NUM_THREADS=1 python benchmarks/bench_concepts.py [--sizes 10,100,1000,10000]
+Run (from the repository root):
+  OPENBLAS_NUM_THREADS=1 PYTHONPATH=. python benchmarks/bench_concepts.py [--sizes 10,100,1000,10000]
 (one BLAS thread: on a shared machine a threaded matrix-vector product only adds contention).
 """
 
@@ -42,20 +48,25 @@ def main() -> None:
             taught += 1
         probes = [_percept(i) for i in np.random.default_rng(0).integers(0, n, args.repeats)]
         cn.perceive(probes[0], learn=False)  # compile, build the wiring
-        times, steps = [], []
+        times, steps, exploring = [], [], 0
         for p in probes:
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             s = cn.perceive(p, learn=False)
-            times.append(time.perf_counter() - t0)
+            times.append(time.process_time() - t0)
             steps.append(s.steps)
+            exploring += s.exploring
         sparse_ms = float(np.median(times)) * 1e3
         neurons = sum(cn.neurons.values())
         dense_ms = _dense_ms(neurons, args.repeats) if neurons <= 8000 else float("nan")
-        rows.append((n, neurons, sparse_ms, dense_ms, float(np.median(steps))))
-    print(f"{'objects':>8} {'neurons':>8} {'steps':>6} {'perceive ms':>12} {'dense baseline ms':>18} "
-          f"{'ratio':>7} {'growth':>7}")
-    for n, neurons, s, d, k in rows:
-        print(f"{n:>8} {neurons:>8} {k:>6.0f} {s:>12.3f} {d:>18.3f} {s / d:>7.2f} {s / rows[0][2]:>7.2f}")
+        rows.append((n, neurons, sparse_ms, dense_ms, float(np.median(steps)), exploring / len(probes)))
+    d = cn.dynamics
+    print(f"relaxation: Euler dt = {d.dt}, stop when max |change| < {d.tol} per step after >= "
+          f"{round(d.min_duration / d.dt)} steps, at most {round(d.duration / d.dt)} steps per phase")
+    print(f"{'objects':>8} {'neurons':>8} {'steps':>6} {'explore':>8} {'perceive ms':>12} "
+          f"{'dense baseline ms':>18} {'ratio':>7} {'growth':>7}")
+    for n, neurons, s, dense, k, e in rows:
+        print(f"{n:>8} {neurons:>8} {k:>6.0f} {e:>8.0%} {s:>12.3f} {dense:>18.3f} {s / dense:>7.2f} "
+              f"{s / rows[0][2]:>7.2f}")
 
 
 def _dense_ms(neurons: int, repeats: int) -> float:
@@ -64,11 +75,11 @@ def _dense_ms(neurons: int, repeats: int) -> float:
     v = np.random.default_rng(2).random(neurons)
     times = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         for _ in range(5):  # one spreading per map and hub
             v = dense @ v
             v /= np.max(v)
-        times.append(time.perf_counter() - t0)
+        times.append(time.process_time() - t0)
     return float(np.median(times)) * 1e3
 
 

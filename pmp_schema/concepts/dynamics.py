@@ -44,7 +44,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pmp_schema.concepts.hubs import Hub
-from pmp_schema.concepts.kernels import connector_rest, live_sets, relax_kernel
+from pmp_schema.concepts.kernels import connector_rest, live_sets, pivots, relax_kernel
 from pmp_schema.concepts.state import History
 from pmp_schema.errors import InvalidParameterError
 
@@ -100,6 +100,8 @@ class Wiring:
         deg_h: inputs of every provincial neuron.
         cup: connector -> provincial inputs.
         cdown: its transpose (provincial neuron -> the connectors it feeds).
+        pivot: provincial neuron -> the connectors indexed under it (see kernels.pivots).
+        recognise: the ``Dynamics.recognise`` the pivots were chosen for.
         bounds: first neuron of every layer-1 map, then the end of the last.
         deg_c: inputs of every connector neuron.
         key: the versions it was built from.
@@ -114,6 +116,8 @@ class Wiring:
     deg_h: np.ndarray
     cup: tuple[np.ndarray, np.ndarray]
     cdown: tuple[np.ndarray, np.ndarray]
+    pivot: tuple[np.ndarray, np.ndarray]
+    recognise: float
     bounds: np.ndarray
     deg_c: np.ndarray
     key: tuple
@@ -138,7 +142,9 @@ def _edges(hub: Hub, offsets: Mapping[str, tuple[int, int]]) -> tuple[np.ndarray
     return np.concatenate(rows), np.concatenate(cols)
 
 
-def wire(sizes: Mapping[str, int], provincial: Hub, connector: Hub, *, word_map: str = "word") -> Wiring:
+def wire(
+    sizes: Mapping[str, int], provincial: Hub, connector: Hub, *, recognise: float, word_map: str = "word"
+) -> Wiring:
     """Compile the hubs' bindings into a :class:`Wiring` (O(connections))."""
     offsets, start = {}, 0
     for m, n in sizes.items():
@@ -151,6 +157,7 @@ def wire(sizes: Mapping[str, int], provincial: Hub, connector: Hub, *, word_map:
     nh, nc = provincial.capacity, connector.capacity
     deg_h = provincial.degree.copy()
     cr, cc = _edges(connector, {provincial.name: (0, nh)})
+    cup, cdown, deg_c = _csr(cr, cc, nc), _csr(cc, cr, nh), connector.degree.copy()
     return Wiring(
         offsets=offsets,
         is_word=is_word,
@@ -158,17 +165,22 @@ def wire(sizes: Mapping[str, int], provincial: Hub, connector: Hub, *, word_map:
         up=_csr(r, c, nh),
         down=_csr(c, r, start),
         deg_h=deg_h,
-        cup=_csr(cr, cc, nc),
-        cdown=_csr(cc, cr, nh),
+        cup=cup,
+        cdown=cdown,
+        pivot=pivots(*cup, deg_c, np.diff(cdown[0]), float(recognise)),
+        recognise=float(recognise),
         bounds=np.array([a for a, _ in offsets.values()] + [start], dtype=np.int64),
-        deg_c=connector.degree.copy(),
-        key=key(sizes, provincial, connector),
+        deg_c=deg_c,
+        key=key(sizes, provincial, connector, recognise),
     )
 
 
-def key(sizes: Mapping[str, int], provincial: Hub, connector: Hub) -> tuple:
-    """What a :class:`Wiring` depends on: map sizes and hub versions."""
-    return (tuple(sizes.items()), provincial.version, provincial.capacity, connector.version, connector.capacity)
+def key(sizes: Mapping[str, int], provincial: Hub, connector: Hub, recognise: float) -> tuple:
+    """What a :class:`Wiring` depends on: map sizes, hub versions and the recognition threshold."""
+    return (
+        tuple(sizes.items()), provincial.version, provincial.capacity, connector.version, connector.capacity,
+        float(recognise),
+    )
 
 
 @dataclass(frozen=True)
@@ -201,7 +213,13 @@ class Relaxed:
 
 def reachable(wiring: Wiring, s: np.ndarray, *, dynamics: Dynamics) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The (map, provincial, connector) neurons a relaxation on drive ``s`` steps (see kernels.live_sets)."""
-    return live_sets(s, EPS, *wiring.up, *wiring.down, wiring.dyad, *wiring.cdown, wiring.deg_c, dynamics.recognise)
+    if dynamics.recognise != wiring.recognise:
+        raise InvalidParameterError(
+            f"the wiring was built for recognise = {wiring.recognise}, not {dynamics.recognise}"
+        )
+    return live_sets(
+        s, EPS, *wiring.up, *wiring.down, wiring.dyad, *wiring.cup, *wiring.pivot, wiring.deg_c, dynamics.recognise
+    )
 
 
 def relax(

@@ -173,15 +173,16 @@ def relax_kernel(
 
 
 @njit(cache=True)
-def live_sets(s, eps, up_ptr, up_idx, down_ptr, down_idx, dyad, cdown_ptr, cdown_idx, deg_c, recognise):
+def live_sets(s, eps, up_ptr, up_idx, down_ptr, down_idx, dyad, cup_ptr, cup_idx, pivot_ptr, pivot_idx, deg_c,
+              recognise):
     """The neurons a relaxation must step; every other one stays exactly at rest (or nearly, see eps).
 
     A map neuron is live if its sensory drive exceeds ``eps`` or a live dyad binds it (top-down reaches
     it); a provincial neuron is live if one of its inputs is. A connector neuron is stepped if enough of
     its inputs are live for its mean to reach ``recognise`` (only those can feed back); the others are
-    set to their fixed point afterwards by :func:`connector_rest`. The connectors are found from the
-    live provincial neurons (``cdown``, W_hub,connector transposed), so the cost grows with what the
-    stimulus reaches, not with how many objects were taught.
+    set to their fixed point afterwards by :func:`connector_rest`. Candidates are found from the live
+    provincial neurons through ``pivot`` (see :func:`pivots`), so the cost grows with what the stimulus
+    reaches, not with how many objects share a colour or a size.
 
     Returns:
         (map_live, hub_live, conn_live) sorted index arrays.
@@ -213,23 +214,22 @@ def live_sets(s, eps, up_ptr, up_idx, down_ptr, down_idx, dyad, cdown_ptr, cdown
                         stack[top] = j
                         top += 1
     hub_live = np.flatnonzero(hub_on)
-    count = np.zeros(deg_c.shape[0], dtype=np.int64)
-    touched = np.empty(cdown_idx.shape[0], dtype=np.int64)
-    n_touched = 0
-    for k in hub_live:
-        for p in range(cdown_ptr[k], cdown_ptr[k + 1]):
-            j = cdown_idx[p]
-            if count[j] == 0:
-                touched[n_touched] = j
-                n_touched += 1
-            count[j] += 1
-    conn = np.empty(n_touched, dtype=np.int64)
+    seen = np.zeros(deg_c.shape[0], dtype=np.bool_)
+    conn = np.empty(pivot_idx.shape[0], dtype=np.int64)
     n_conn = 0
-    for n in range(n_touched):
-        j = touched[n]
-        if count[j] >= recognise * deg_c[j] - 1e-9:
-            conn[n_conn] = j
-            n_conn += 1
+    for k in hub_live:
+        for p in range(pivot_ptr[k], pivot_ptr[k + 1]):
+            j = pivot_idx[p]
+            if seen[j]:
+                continue
+            seen[j] = True
+            n = 0
+            for q in range(cup_ptr[j], cup_ptr[j + 1]):
+                if hub_on[cup_idx[q]]:
+                    n += 1
+            if n >= recognise * deg_c[j] - 1e-9:
+                conn[n_conn] = j
+                n_conn += 1
     return np.flatnonzero(map_on), hub_live, np.sort(conn[:n_conn])
 
 
@@ -319,3 +319,45 @@ def saliency_terms(s, top_down, h, sensed, bounds, map_live, hub_live, up_ptr, u
             if d > hub_mismatch:
                 hub_mismatch = d
     return mismatch, peak, hub_mismatch, hub_peak
+
+
+@njit(cache=True)
+def pivots(cup_ptr, cup_idx, deg_c, fanout, recognise):
+    """Index of the connectors under a few of their inputs, enough to find every recognisable one.
+
+    A connector of d inputs reaches ``recognise`` only if at least need = ceil(recognise d) of them are
+    active, so at least one of any d - need + 1 of its inputs is. Registering it under its d - need + 1
+    inputs that feed the fewest connectors (``fanout``) lets :func:`live_sets` find it from those alone.
+
+    Returns:
+        (ptr, idx): CSR from provincial neuron to the connectors registered under it.
+
+    """
+    nh, nc = fanout.shape[0], deg_c.shape[0]
+    rows = np.empty(cup_idx.shape[0], dtype=np.int64)
+    cols = np.empty(cup_idx.shape[0], dtype=np.int64)
+    n = 0
+    for j in range(nc):
+        d = cup_ptr[j + 1] - cup_ptr[j]
+        if d == 0:
+            continue
+        need = 1
+        while need < d and need < recognise * deg_c[j] - 1e-9:
+            need += 1
+        inputs = cup_idx[cup_ptr[j]:cup_ptr[j + 1]]
+        order = np.argsort(fanout[inputs] * (nh + 1) + inputs)
+        for q in range(d - need + 1):
+            rows[n] = inputs[order[q]]
+            cols[n] = j
+            n += 1
+    ptr = np.zeros(nh + 1, dtype=np.int64)
+    for q in range(n):
+        ptr[rows[q] + 1] += 1
+    for k in range(nh):
+        ptr[k + 1] += ptr[k]
+    idx = np.empty(n, dtype=np.int64)
+    fill = ptr[:-1].copy()
+    for q in range(n):
+        idx[fill[rows[q]]] = cols[q]
+        fill[rows[q]] += 1
+    return ptr, idx

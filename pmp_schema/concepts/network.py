@@ -119,8 +119,9 @@ class ConceptNetwork:
     def wiring(self) -> Wiring:
         """The compiled connectivity of the current maps and hubs (rebuilt only after learning)."""
         sizes = {m: s.size for m, s in self.maps.items()}
-        if self._wiring is None or self._wiring.key != key(sizes, self.provincial, self.connector):
-            self._wiring = wire(sizes, self.provincial, self.connector)
+        recognise = self.dynamics.recognise
+        if self._wiring is None or self._wiring.key != key(sizes, self.provincial, self.connector, recognise):
+            self._wiring = wire(sizes, self.provincial, self.connector, recognise=recognise)
         return self._wiring
 
     def _run(self, sensory: dict[str, np.ndarray], *, b: float) -> State:

@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from pmp_schema.errors import InvalidParameterError
 
@@ -96,8 +97,8 @@ class GrowingSOM:
         with different widths are comparable and a perfect match is 1.
         """
         s = self._check(stimulus)
-        if self._codes is not None and (hamming := self._codes.distances(s)) is not None:
-            return self._codes.kernel(self.sigma)[hamming]
+        if self._codes is not None and (a := self._codes.activity(s, self.sigma)) is not None:
+            return a
         # |w - s|^2 = |w|^2 - 2 w.s + |s|^2: one matrix-vector product, no (size, dim) temporary.
         d2 = np.maximum(self._norms - 2.0 * (self._weights @ s) + s @ s, 0.0)
         return np.exp(-d2 / (2.0 * self.sigma**2))
@@ -202,15 +203,31 @@ class BinaryCodes:
         self._bits[i] = self._pack(v)
         return True
 
-    def distances(self, s: np.ndarray) -> np.ndarray | None:
-        """Squared distance |w - S|^2 of every neuron as integers, or None if ``s`` is not binary."""
+    def activity(self, s: np.ndarray, sigma: float) -> np.ndarray | None:
+        """exp(-|w - S|^2 / (2 sigma^2)) of every neuron, or None if ``s`` is not binary."""
         if not self.binary(s):
             return None
-        return np.bitwise_count(self._bits ^ self._pack(s)).sum(axis=1, dtype=np.int64)
-
-    def kernel(self, sigma: float) -> np.ndarray:
-        """exp(-d / (2 sigma^2)) for every integer squared distance d in [0, dim]."""
         if self._table is None or self._table[0] != sigma:
             d2 = np.arange(self.dim + 1, dtype=float)
             self._table = (sigma, np.exp(-d2 / (2.0 * sigma**2)))
-        return self._table[1]
+        return hamming_kernel(self._bits, self._pack(s), self._table[1])
+
+
+@njit(cache=True)
+def _popcount(v):
+    v = v - ((v >> np.uint64(1)) & np.uint64(0x5555555555555555))
+    v = (v & np.uint64(0x3333333333333333)) + ((v >> np.uint64(2)) & np.uint64(0x3333333333333333))
+    v = (v + (v >> np.uint64(4))) & np.uint64(0x0F0F0F0F0F0F0F0F)
+    return (v * np.uint64(0x0101010101010101)) >> np.uint64(56)
+
+
+@njit(cache=True)
+def hamming_kernel(bits, code, table):
+    """table[number of bits in which each row of ``bits`` differs from ``code``]."""
+    out = np.empty(bits.shape[0])
+    for i in range(bits.shape[0]):
+        d = 0
+        for w in range(bits.shape[1]):
+            d += _popcount(bits[i, w] ^ code[w])
+        out[i] = table[d]
+    return out
