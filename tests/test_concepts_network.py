@@ -143,6 +143,30 @@ def test_size_maps_alone_tell_green_cube_from_green_stick():
     assert cn.object_neuron(cube) != cn.object_neuron(stick)
 
 
+def test_size_map_tells_magnitude_and_proportion_apart_on_its_s1_and_s2_axes():
+    """S1 and S2 are the two axes of the one size map: each difference alone gives its own winner."""
+    cn = ConceptNetwork(seed=5)
+    block = P(color=(0, 0, 1), shape="block", size=size_from_extents((0.08, 0.08, 0.08)))  # S1 8 cm, S2 1
+    tile = P(color=(0, 0, 1), shape="block", size=size_from_extents((0.08, 0.08, 0.02)))  # S1 8 cm, S2 1.6
+    big = P(color=(0, 0, 1), shape="block", size=size_from_extents((0.24, 0.24, 0.24)))  # S1 24 cm, S2 1
+    for p, words in ((block, "blue block"), (tile, "blue tile"), (big, "blue crate")):
+        cn.teach(p, words)
+    states = {w: cn.perceive(p, learn=False) for w, p in (("block", block), ("tile", tile), ("big", big))}
+    size = {w: s.winners["size"] for w, s in states.items()}
+    assert None not in size.values() and len(set(size.values())) == 3
+    axes = cn.maps["size"].weights
+    s1, s2 = 0, 1  # log2(S1 / 5 cm), log2(S2)
+    assert axes[size["block"], s1] == pytest.approx(axes[size["tile"], s1])  # same magnitude ...
+    assert abs(axes[size["block"], s2] - axes[size["tile"], s2]) > 0.5  # ... told apart by proportion
+    assert axes[size["block"], s2] == pytest.approx(axes[size["big"], s2])  # same proportion ...
+    assert abs(axes[size["block"], s1] - axes[size["big"], s1]) > 1.0  # ... told apart by magnitude
+    for other in ("tile", "big"):
+        v = cn.compare(states["block"], states[other])
+        assert [m for m in v.mismatched if m != "hub"] == ["size"], other
+    assert cn.recall_words(states["tile"]) == ["blue", "tile"]
+    assert cn.recall_words(states["big"]) == ["blue", "crate"]
+
+
 def test_object_neurons_for_the_action_layer():
     cn = ConceptNetwork(seed=0)
     red_cube = P(color=(1, 0, 0), shape="cube", size=CUBE_SIZE)
