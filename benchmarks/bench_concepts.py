@@ -10,9 +10,10 @@ The baseline is what a dense weight matrix of the same neurons would cost for on
 per map and hub (five dense matrix-vector products, far fewer than a relaxation's steps); it is skipped
 where the dense matrix would not fit in memory. Times are CPU time (``time.process_time``: the machine
 may be shared) per call, medians over the probes, after one warm-up call (compilation).
-The taught world is dense on purpose: 47 colour and 5 size neurons shared by all objects, so every
-percept reaches every object through colour and size similarity (about one in three probes at 1000
-objects is ambiguous enough to switch to exploration, a second relaxation phase).
+The taught world is dense on purpose: 46 colour, 4 magnitude (S1) and 5 proportion (S2) neurons shared
+by all objects, so every percept reaches every object through colour and size similarity (one probe in
+six to eight at 1000 objects and more is ambiguous enough in colour to switch to exploration, a second
+relaxation phase; the share is printed).
 Run (from the repository root):
   OPENBLAS_NUM_THREADS=1 PYTHONPATH=. python benchmarks/bench_concepts.py [--sizes 10,100,1000,10000]
 (one BLAS thread: on a shared machine a threaded matrix-vector product only adds contention).

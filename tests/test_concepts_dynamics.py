@@ -63,12 +63,9 @@ def test_relaxed_state_is_the_fixed_point_of_eqs_1_2(cn, b, case):
     dyad = deg >= 2
     desc = np.where(dyad, r.h, b * td_hub)
     is_word = w.is_word
-    td = np.where(
-        is_word,
-        np.divide((up * dyad[:, None]).T @ r.h, (up * dyad[:, None]).sum(axis=0),
-                  out=np.zeros(w.n_maps), where=(up * dyad[:, None]).sum(axis=0) > 0),
-        (up * desc[:, None]).max(axis=0),
-    )
+    bound = (up * dyad[:, None]) > 0  # (hub neuron, map neuron): a dyad binds it
+    least = np.where(bound, r.h[:, None], np.inf).min(axis=0)
+    td = np.where(is_word, np.where(bound.any(axis=0), least, 0.0), (up * desc[:, None]).max(axis=0))
     x_target = np.where(mask, s + b * np.maximum(td - s, 0), b * td)
     assert np.abs(r.x - np.clip(x_target, 0, 1)).max() < 2e-3
     assert np.abs(r.h - np.clip(h_target, 0, 1)).max() < 2e-3
@@ -105,13 +102,15 @@ def test_seen_colour_completes_its_word_only_with_top_down_weight(cn):
 def test_contradiction_is_felt_lowers_b_and_switches_to_exploration(cn):
     orange_bowl = P(color=(1, 0.5, 0), shape="bowl", size=HELD_OUT["black bowl"].size)
     s = cn.perceive(orange_bowl, "orange cone", learn=False)
-    # words and senses agree on colour, not on shape (and so not on size, which "cone" also names)
+    # words and senses agree on colour, not on shape (nor on proportion, which "cone" also names)
     for m in ("shape", "word", "hub"):
         assert s.saliency[m] >= cn.threshold, m
     assert s.saliency["color"] < cn.threshold
     assert s.global_saliency == pytest.approx(sum(s.saliency.values()))
     assert s.b_used == cn.b_rest and s.b < cn.b_explore and s.exploring
-    assert s.attention[0] in ("shape", "word", "size") and "color" not in s.attention
+    # the cone and the bowl have one magnitude (S1 15 and 16 cm) but not one proportion (S2 2.1 and 1.5)
+    assert s.saliency["magnitude"] < cn.threshold <= s.saliency["proportion"]
+    assert set(s.attention) == {"shape", "word", "proportion", "hub"}
     # the rest of the perception ran at the lowered b: the anticipated cone fades, the seen bowl stays
     hist = s.history
     assert hist.b[0] == cn.b_rest and hist.b[-1] == pytest.approx(s.b)
@@ -128,12 +127,12 @@ def test_cross_modal_contradiction_on_colour_alone(cn):
     black_cone = P(color=(0, 0, 0), shape="cone", size=HELD_OUT["orange cone"].size)
     s = cn.perceive(black_cone, "orange cone", learn=False)
     assert s.saliency["color"] >= cn.threshold and s.saliency["hub"] >= cn.threshold
-    assert s.saliency["shape"] < cn.threshold and s.saliency["size"] < cn.threshold
+    assert all(s.saliency[m] < cn.threshold for m in ("shape", "magnitude", "proportion"))
     assert s.exploring and "color" in s.attention
 
 
 def test_unknown_object_is_salient_and_attended_everywhere(cn):
     s = cn.perceive(P(color=(0.2, 0.8, 0.6), shape="helix", size=size_from_extents((0.3, 0.01, 0.01))),
                     learn=False)
-    assert all(s.saliency[m] >= cn.threshold for m in ("color", "shape", "size", "hub"))
-    assert s.exploring and set(s.attention) >= {"color", "shape", "size", "hub"}
+    assert all(s.saliency[m] >= cn.threshold for m in ("color", "shape", "magnitude", "proportion", "hub"))
+    assert s.exploring and set(s.attention) >= {"color", "shape", "magnitude", "proportion", "hub"}

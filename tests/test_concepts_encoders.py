@@ -7,9 +7,10 @@ from pmp_schema.concepts.encoders import (
     SHAPE_BITS,
     WORD_DIM,
     encode_color,
+    encode_magnitude,
     encode_phrase,
+    encode_proportion,
     encode_shape,
-    encode_size,
     encode_word,
 )
 from pmp_schema.concepts.percept import Percept, size_from_extents
@@ -65,20 +66,29 @@ def test_bad_colours_raise(bad):
 
 
 @settings(max_examples=50)
-@given(st.floats(0.01, 1.0), st.floats(0.01, 1.0), st.floats(0.01, 1.0))
-def test_size_code_is_orderly(a, b, c):
+@given(st.floats(0.01, 1.0), st.floats(0.01, 1.0), st.floats(0.01, 1.0), st.floats(0, np.pi / 2))
+def test_size_codes_are_orderly_and_ignore_orientation(a, b, c, turn):
     s = size_from_extents((a, b, c))
-    v = encode_size(s)
-    assert np.all(np.isfinite(v)) and v.shape == (3,)
-    assert s[1] >= 1.0
-    bigger = encode_size((2 * s[0], s[1], s[2]))
-    assert bigger[0] == pytest.approx(v[0] + 1.0)  # log2 magnitude: doubling adds one
+    m, p = encode_magnitude(s), encode_proportion(s)
+    assert m.shape == p.shape == (1,) and np.all(np.isfinite(m)) and p[0] >= 0.0  # S2 >= 1
+    assert encode_magnitude((2 * s[0], s[1], s[2]))[0] == pytest.approx(m[0] + 1.0)  # doubling adds one
+    assert encode_proportion((2 * s[0], s[1], s[2]))[0] == p[0]  # S2 does not see the magnitude
+    turned = size_from_extents((a, b, c), orientation=turn)
+    assert encode_magnitude(turned) == m and encode_proportion(turned) == p
 
 
 def test_stick_and_cube_differ_in_magnitude_and_proportion():
-    cube = encode_size(size_from_extents((0.05, 0.05, 0.05)))
-    stick = encode_size(size_from_extents((0.30, 0.02, 0.02)))
-    assert stick[0] - cube[0] > 2 and stick[1] - cube[1] > 3
+    cube = size_from_extents((0.05, 0.05, 0.05))
+    stick = size_from_extents((0.30, 0.02, 0.02))
+    assert encode_magnitude(stick)[0] - encode_magnitude(cube)[0] > 2
+    assert encode_proportion(stick)[0] - encode_proportion(cube)[0] > 3
+
+
+@pytest.mark.parametrize("bad", [(0.0, 1, 0), (0.05, 0, 0), (np.inf, 1, 0), (0.05, 1)])
+def test_bad_sizes_raise(bad):
+    for encode in (encode_magnitude, encode_proportion):
+        with pytest.raises(InvalidParameterError, match="size"):
+            encode(bad)
 
 
 def test_percept_rejects_nan_colour():

@@ -37,14 +37,28 @@ def fresh():
 
 def test_each_new_stimulus_gets_its_own_neuron_and_is_reactivated(taught):
     cn, winners = taught
-    for m in ("color", "shape", "size", "word", "hub"):
+    for m in ("color", "shape", "magnitude", "word", "hub"):
         ids = [w[m] for w in winners.values()]
         assert None not in ids and len(set(ids)) == 5, m
+    # S2 is the proportion alone: the cube, the sphere and the squat pyramid (S2 = 1, 1, 1.07) share it
+    prop = {words: w["proportion"] for words, w in winners.items()}
+    assert prop["green cube"] == prop["white sphere"] == prop["red pyramid"]
+    assert len({prop["green cube"], prop["yellow cylinder"], prop["blue container"]}) == 3
     assert cn.neurons["word"] == 10  # one neuron per word, not per phrase
     for words, p in FIVE.items():
         again = cn.perceive(p, learn=False)
         assert again.winners == winners[words]
         assert cn.recall_words(again) == words.split()
+
+
+def test_a_shared_proportion_does_not_evoke_the_other_objects_words(taught):
+    """The cube, the sphere and the pyramid share one S2 neuron; a word needs all it was taught with."""
+    cn, _ = taught
+    s = cn.perceive(FIVE["green cube"], learn=False)
+    word = dict(zip(s.word_labels, s.activity["word"], strict=True))
+    assert word["green"] >= 0.6 and word["cube"] >= 0.6
+    assert word["sphere"] < 0.1 and word["pyramid"] < 0.1
+    assert cn.recall_words(cn.imagine("white sphere")) == ["white", "sphere"]
 
 
 def test_partial_cue_red_colour_completes_the_word_red_and_no_shape(taught):
@@ -53,7 +67,7 @@ def test_partial_cue_red_colour_completes_the_word_red_and_no_shape(taught):
     assert s.winners["color"] == winners["red pyramid"]["color"]
     assert cn.recall_words(s) == ["red"]
     assert s.winners["shape"] is None and s.activity["shape"].max() < 0.1
-    assert s.activity["size"].max() < 0.1
+    assert s.activity["magnitude"].max() < 0.1 and s.activity["proportion"].max() < 0.1
     assert s.global_saliency < cn.threshold
 
 
@@ -113,19 +127,19 @@ def test_cross_modal_contradiction_green_sphere_called_green_container(taught):
 
 def test_novel_object_is_salient_everywhere_lowers_b_grows_and_is_learnt():
     cn = fresh()
-    novel = P(color=(0.5, 0.2, 0.8), shape="torus", size=size_from_extents((0.4, 0.4, 0.05)))
+    novel = P(color=(0.5, 0.2, 0.8), shape="rod", size=size_from_extents((0.4, 0.03, 0.03)))
     familiar = cn.perceive(FIVE["green cube"], learn=False)
     before = dict(cn.neurons)
-    s = cn.perceive(novel, "purple torus")
-    assert all(s.saliency[m] >= cn.threshold for m in ("color", "shape", "size", "word", "hub"))
+    s = cn.perceive(novel, "purple rod")
+    assert all(s.saliency[m] >= cn.threshold for m in ("color", "shape", "magnitude", "proportion", "word", "hub"))
     assert s.b < familiar.b / 2
     after = cn.neurons
-    assert all(after[m] == before[m] + 1 for m in ("color", "shape", "size"))
+    assert all(after[m] == before[m] + 1 for m in ("color", "shape", "magnitude", "proportion"))
     assert after["word"] == before["word"] + 2
-    cn.teach(novel, "purple torus")
-    again = cn.perceive(novel, "purple torus")
+    cn.teach(novel, "purple rod")
+    again = cn.perceive(novel, "purple rod")
     assert max(again.saliency.values()) < cn.threshold
-    assert cn.recall_words(cn.perceive(novel, learn=False)) == ["purple", "torus"]
+    assert cn.recall_words(cn.perceive(novel, learn=False)) == ["purple", "rod"]
 
 
 def test_size_maps_alone_tell_green_cube_from_green_stick():
@@ -136,35 +150,37 @@ def test_size_maps_alone_tell_green_cube_from_green_stick():
     cn.teach(stick, "green stick")
     a, b = cn.perceive(cube, learn=False), cn.perceive(stick, learn=False)
     assert a.winners["color"] == b.winners["color"] and a.winners["shape"] == b.winners["shape"]
-    assert a.winners["size"] != b.winners["size"]
+    assert a.winners["magnitude"] != b.winners["magnitude"] and a.winners["proportion"] != b.winners["proportion"]
     v = cn.compare(a, b)
-    assert [m for m in v.mismatched if m != "hub"] == ["size"]
+    assert [m for m in v.mismatched if m != "hub"] == ["magnitude", "proportion"]
     assert cn.recall_words(a) == ["green", "cube"] and cn.recall_words(b) == ["green", "stick"]
     assert cn.object_neuron(cube) != cn.object_neuron(stick)
 
 
-def test_size_map_tells_magnitude_and_proportion_apart_on_its_s1_and_s2_axes():
-    """S1 and S2 are the two axes of the one size map: each difference alone gives its own winner."""
+def test_s1_tells_magnitudes_apart_and_s2_proportions_in_perception_hubs_saliency_and_imagination():
     cn = ConceptNetwork(seed=5)
     block = P(color=(0, 0, 1), shape="block", size=size_from_extents((0.08, 0.08, 0.08)))  # S1 8 cm, S2 1
     tile = P(color=(0, 0, 1), shape="block", size=size_from_extents((0.08, 0.08, 0.02)))  # S1 8 cm, S2 1.6
-    big = P(color=(0, 0, 1), shape="block", size=size_from_extents((0.24, 0.24, 0.24)))  # S1 24 cm, S2 1
-    for p, words in ((block, "blue block"), (tile, "blue tile"), (big, "blue crate")):
+    crate = P(color=(0, 0, 1), shape="block", size=size_from_extents((0.24, 0.24, 0.24)))  # S1 24 cm, S2 1
+    objects = {"blue block": block, "blue tile": tile, "blue crate": crate}
+    for words, p in objects.items():
         cn.teach(p, words)
-    states = {w: cn.perceive(p, learn=False) for w, p in (("block", block), ("tile", tile), ("big", big))}
-    size = {w: s.winners["size"] for w, s in states.items()}
-    assert None not in size.values() and len(set(size.values())) == 3
-    axes = cn.maps["size"].weights
-    s1, s2 = 0, 1  # log2(S1 / 5 cm), log2(S2)
-    assert axes[size["block"], s1] == pytest.approx(axes[size["tile"], s1])  # same magnitude ...
-    assert abs(axes[size["block"], s2] - axes[size["tile"], s2]) > 0.5  # ... told apart by proportion
-    assert axes[size["block"], s2] == pytest.approx(axes[size["big"], s2])  # same proportion ...
-    assert abs(axes[size["block"], s1] - axes[size["big"], s1]) > 1.0  # ... told apart by magnitude
-    for other in ("tile", "big"):
-        v = cn.compare(states["block"], states[other])
-        assert [m for m in v.mismatched if m != "hub"] == ["size"], other
-    assert cn.recall_words(states["tile"]) == ["blue", "tile"]
-    assert cn.recall_words(states["big"]) == ["blue", "crate"]
+    seen = {w.split()[1]: cn.perceive(p, learn=False) for w, p in objects.items()}
+    win = {w: (s.winners["magnitude"], s.winners["proportion"]) for w, s in seen.items()}
+    assert None not in sum(win.values(), ())
+    assert win["block"][0] == win["tile"][0] and win["block"][1] != win["tile"][1]  # S2 alone tells them apart
+    assert win["block"][1] == win["crate"][1] and win["block"][0] != win["crate"][0]  # S1 alone
+    for other, differs in (("tile", "proportion"), ("crate", "magnitude")):
+        v = cn.compare(seen["block"], seen[other])
+        assert [m for m in v.mismatched if m != "hub"] == [differs], other
+        assert cn.recall_words(seen[other]) == ["blue", other]
+    assert len({cn.object_neuron(p) for p in objects.values()}) == 3  # the connector hub tells all three apart
+    # the block's words, heard against the tile, contradict the proportion and nothing else it senses
+    s = cn.perceive(tile, "blue block", learn=False)
+    assert s.saliency["proportion"] >= cn.threshold > max(s.saliency[m] for m in ("color", "shape", "magnitude"))
+    for words in objects:  # imagination completes both size maps with the taught neurons
+        imagined = cn.imagine(words)
+        assert (imagined.winners["magnitude"], imagined.winners["proportion"]) == win[words.split()[1]], words
 
 
 def test_object_neurons_for_the_action_layer():

@@ -143,7 +143,7 @@ def _free_bound(meta, data):
 
 
 def _sigma_text(meta, data):
-    meta["maps"]["size"]["sigma"] = "wide"
+    meta["maps"]["magnitude"]["sigma"] = "wide"
 
 
 @pytest.mark.parametrize("change", [_set_edge, _nan_sigma, _nan_weight, _bad_member, _huge_capacity, _labels,

@@ -8,7 +8,7 @@ Property-specific maps, neuron i (Eq. 2)::
 
     tau_prop dx_i/dt = -x_i + (1 - b) S_prop,i + b sum_k W_hub,prop[i, k] h_k
 
-with h the provincial-hub activity, x the activity of the colour, shape, size and word maps, W_prop,hub
+with h the provincial-hub activity, x the activity of the colour, shape, S1, S2 and word maps, W_prop,hub
 the binary dual-dyad connectivity (W_hub,prop its transpose), S_prop the Gaussian kernel of the map
 (:meth:`GrowingSOM.activity`), TopDown the connector hub's feedback and b in [0, 1]. A map with no
 sensory stream now has S_prop = 0, so with b = 0 it stays silent and with b near 1 it is completed
@@ -23,17 +23,21 @@ top-down: b acts on every map. Departures, each for a reason (rows in docs/fidel
   b max(TopDown - bottom-up, 0)): a dyad has no connector above it, so (1 - b) would only scale every
   top-down completion down to nothing as b -> 1, the opposite of what b near 1 means.
 * Top-down into a property neuron is the max over its dyads (any word that names a colour evokes it);
-  into a word neuron the mean over its dyads (a word naming a shape and a size is evoked by both).
+  into a word neuron the least of its dyads: a word names the conjunction of what it was taught with
+  (a shape, a magnitude and a proportion), so an object that shares one of them (every compact object
+  has S2 = 1) does not evoke it. With a sum or a mean a seen green cube evokes "sphere" and "pyramid"
+  at 0.4 and imagining at b = 0.95 explores instead of completing.
 * TopDown comes only from recognised objects (connector activity >= ``recognise``); a provincial
   neuron bound to one map neuron (a relay for the connector hub) passes it down.
 
 Integration: explicit Euler with step dt, from rest (or from a previous state), stopping as soon as
 no activity changes by more than ``tol`` in one step (and after at least ``min_duration``), at most
-``duration / dt`` steps. With the defaults (dt = tau_hub: the hubs reach their drive in one step) a
-relaxation takes 15-40 steps. Only neurons that can become active are stepped (sensory drive above
-:data:`EPS`, or bound to a hub neuron that is reached); connector neurons that cannot reach
-``recognise`` (and so never feed back) are set to their fixed point once, at the end, and their
-history is recorded as rest.
+``duration / dt`` steps per phase. With the defaults (dt = tau_hub: the hubs reach their drive in one
+step; tol = 1e-4, at least 4 and at most 60 steps) a relaxation takes 15-45 steps. Only neurons that
+can become active are stepped (sensory drive above :data:`EPS`, or bound to a hub neuron that is
+reached); connector neurons that cannot reach ``recognise`` (and so never feed back) are found from a
+few pivot inputs each and set to their fixed point once, at the end, and their history is recorded
+as rest.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The sensory layer's output: colour, shape, size and word vectors that feed the property-specific SOMs.
+"""The sensory layer's output: colour, shape, S1, S2 and word vectors that feed the property-specific SOMs.
 
 Each encoder turns one property of a :class:`~pmp_schema.concepts.percept.Percept` (or the teacher's words)
 into the fixed-length vector that the matching growing SOM compares with its neurons' sensory weights.
@@ -36,11 +36,9 @@ _WORD_RE = re.compile(r"^[a-z]+$")
 WORD_DIM = WORD_POSITIONS + 26
 """Length of a word vector: positional letter usage, then the word's letter histogram."""
 
-# Size code scales: S1 is coded on a log scale around a 5 cm object, S2 on a log scale, and S3 (which
-# depends on the observer, not on the object) with a small weight so that turning an object does not
-# make it a different size.
+# S1 is coded on a log scale around a 5 cm object, S2 on a log scale; S3 (the orientation) depends on
+# the observer, not on the object, and feeds neither map, so turning an object does not change it.
 _S1_REFERENCE = 0.05
-_S3_WEIGHT = 0.25
 
 
 def encode_color(rgb: tuple[float, float, float] | np.ndarray) -> np.ndarray:
@@ -85,27 +83,44 @@ def encode_shape(name: str) -> np.ndarray:
     return bits.astype(float)
 
 
-def encode_size(size: tuple[float, float, float] | np.ndarray) -> np.ndarray:
-    """Size vector from (S1 magnitude in m, S2 proportion, S3 orientation in rad).
+def _size(size: tuple[float, float, float] | np.ndarray) -> np.ndarray:
+    s = np.asarray(size, dtype=float)
+    if s.shape != (3,) or not np.all(np.isfinite(s)) or s[0] <= 0 or s[1] <= 0:
+        raise InvalidParameterError(f"size must be (S1 > 0, S2 > 0, S3) finite, got {size!r}")
+    return s
 
-    Magnitude and proportion are coded on log scales (log2(S1 / 5 cm), log2(S2)), so that a 6 cm and a
-    5 cm cube are close while a 30 cm stick is far; the orientation is scaled down because it belongs to
-    the observer, not to the object.
+
+def encode_magnitude(size: tuple[float, float, float] | np.ndarray) -> np.ndarray:
+    """Input of the S1 (magnitude) map: log2(S1 / 5 cm), so that a 6 cm and a 5 cm object are close.
 
     Args:
-        size: (S1 > 0, S2 > 0, S3), as built by :func:`~pmp_schema.concepts.percept.size_from_extents`.
+        size: (S1 > 0 in m, S2 > 0, S3 in rad), as built by
+            :func:`~pmp_schema.concepts.percept.size_from_extents`.
 
     Returns:
-        float array of shape (3,).
+        float array of shape (1,).
 
     Raises:
         InvalidParameterError: if the triple is not finite or S1 or S2 is not positive.
 
     """
-    s = np.asarray(size, dtype=float)
-    if s.shape != (3,) or not np.all(np.isfinite(s)) or s[0] <= 0 or s[1] <= 0:
-        raise InvalidParameterError(f"size must be (S1 > 0, S2 > 0, S3) finite, got {size!r}")
-    return np.array([np.log2(s[0] / _S1_REFERENCE), np.log2(s[1]), _S3_WEIGHT * s[2] / (np.pi / 2)])
+    return np.array([np.log2(_size(size)[0] / _S1_REFERENCE)])
+
+
+def encode_proportion(size: tuple[float, float, float] | np.ndarray) -> np.ndarray:
+    """Input of the S2 (proportion) map: log2(S2), 0 for a cube, about 3.9 for a 30 cm x 2 cm stick.
+
+    Args:
+        size: (S1 > 0 in m, S2 > 0, S3 in rad), as for :func:`encode_magnitude`.
+
+    Returns:
+        float array of shape (1,).
+
+    Raises:
+        InvalidParameterError: if the triple is not finite or S1 or S2 is not positive.
+
+    """
+    return np.array([np.log2(_size(size)[1])])
 
 
 def encode_word(word: str) -> np.ndarray:

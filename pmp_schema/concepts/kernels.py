@@ -26,16 +26,17 @@ def _clip01(v: float) -> float:
 
 @njit(cache=True)
 def _top_down(map_live, down_ptr, down_idx, is_word, dyad, descending, h, td):
-    """Top-down drive of every live map neuron: max over its hub neurons (mean over dyads for words)."""
+    """Top-down drive of every live map neuron: max over its hub neurons (the least of its dyads for words)."""
     for i in map_live:
         if is_word[i]:
-            s, n = 0.0, 0
+            m, n = 1.0, 0
             for p in range(down_ptr[i], down_ptr[i + 1]):
                 k = down_idx[p]
                 if dyad[k]:
-                    s += h[k]
+                    if h[k] < m:
+                        m = h[k]
                     n += 1
-            td[i] = s / n if n > 0 else 0.0
+            td[i] = m if n > 0 else 0.0
         else:
             m = 0.0
             for p in range(down_ptr[i], down_ptr[i + 1]):

@@ -1,18 +1,22 @@
 """ConceptNetwork: the colour-word-shape-size small world with its provincial and connector hubs.
 
-Teaching binds, through the provincial hub, each property winner to the word that names it (dual dyads:
-colour-word, shape-word, size-word). The teacher's words follow the paper's order size-colour-shape
-("small red cube"); with two words the first names the colour and the second the shape, and the shape
-word also names the size when no size word is said (a "stick" is a shape and a size).
+Size is two maps, as in the paper: S1 (magnitude, the largest extent) and S2 (proportion, the largest
+extent over the mean of the other two), so a flat tile and a cube of one largest extent differ in S2
+alone, a big and a small cube in S1 alone, and a green cube and a green stick in both. Teaching binds,
+through the provincial hub, each property winner to the word that names it (dual dyads: colour-word,
+shape-word, S1-word, S2-word). The teacher's words follow the paper's order size-colour-shape ("small
+red cube"), a size word naming both size maps; with two words the first names the colour and the
+second the shape, and the shape word also names the size when no size word is said (a "stick" is a
+shape and a size).
 
 Every property winner also gets a provincial relay neuron bound to it alone; the connector hub binds
 relays, never words, so that object neurons do not depend on names and the action layer can learn
 objects it has never heard named. Each taught object gets two connector neurons: an *object* neuron
-(colour, shape, size relays) and a *shape-level* neuron (shape and size relays only). A connector
+(colour, shape, S1, S2 relays) and a *shape-level* neuron (shape, S1 and S2 relays only). A connector
 neuron's bottom-up activity is the mean of its relays' activities, i.e. the mean over its bound maps of
 the Gaussian match of the stimulus, so a blue cube of the red cube's shape and size activates the cube's
 shape-level neuron at about 1.0 (above the 0.86 the pushing network uses) and the red cube's object
-neuron at about 2/3; colour alone never carries an object neuron past 1/3.
+neuron at about 3/4; colour alone never carries an object neuron past 1/4.
 """
 
 from __future__ import annotations
@@ -28,14 +32,15 @@ from pmp_schema.concepts.encoders import (
     SHAPE_BITS,
     WORD_DIM,
     encode_color,
+    encode_magnitude,
     encode_phrase,
+    encode_proportion,
     encode_shape,
-    encode_size,
 )
 from pmp_schema.concepts.hubs import Hub, preferential_attachment
 from pmp_schema.concepts.percept import Percept
 from pmp_schema.concepts.som import GrowingSOM
-from pmp_schema.concepts.state import ACTIVE, MAPS, State, Verdict
+from pmp_schema.concepts.state import ACTIVE, MAPS, SIZE_MAPS, State, Verdict
 from pmp_schema.concepts.teaching import Taught, named_properties, ordered_words, word_roles
 from pmp_schema.errors import InvalidParameterError
 
@@ -84,7 +89,8 @@ class ConceptNetwork:
         self.maps = {
             "color": GrowingSOM("color", 3, sigma=0.25, grow_below=grow),
             "shape": GrowingSOM("shape", SHAPE_BITS, sigma=1.0, grow_below=grow),
-            "size": GrowingSOM("size", 3, sigma=0.35, grow_below=grow),
+            "magnitude": GrowingSOM("magnitude", 1, sigma=0.25, grow_below=grow),
+            "proportion": GrowingSOM("proportion", 1, sigma=0.25, grow_below=grow),
             # Words come from the keyboard: a narrow kernel makes every different word its own neuron.
             "word": GrowingSOM("word", WORD_DIM, sigma=0.02, grow_below=grow),
         }
@@ -103,7 +109,8 @@ class ConceptNetwork:
         if percept.shape is not None:
             out["shape"] = encode_shape(percept.shape)
         if percept.size is not None:
-            out["size"] = encode_size(percept.size)
+            out["magnitude"] = encode_magnitude(percept.size)
+            out["proportion"] = encode_proportion(percept.size)
         return out
 
     def _sensory(self, percept: Percept | None, words: object) -> dict[str, np.ndarray]:
@@ -255,7 +262,7 @@ class ConceptNetwork:
         relays = {m: province.bind([(m, i)]) for m, i in neurons.items()}
         top = preferential_attachment("provincial", hubs, self.rng)
         obj = top.bind([(province.name, k) for k in relays.values()])
-        shape_level = [(province.name, relays[m]) for m in ("shape", "size") if m in relays]
+        shape_level = [(province.name, relays[m]) for m in ("shape", *SIZE_MAPS) if m in relays]
         if "shape" in relays:
             top.bind(shape_level)
         return Taught(neurons=neurons, words=said, object=obj, grew=tuple(grew))

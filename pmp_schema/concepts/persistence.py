@@ -29,7 +29,8 @@ from pmp_schema.concepts.network import ConceptNetwork
 from pmp_schema.errors import CorruptStateError, MissingPathError
 
 FORMAT = "pmp_schema.concepts.ConceptNetwork"
-VERSION = 1
+#: Version 2: size is two maps (magnitude, proportion); version-1 files had one size map.
+VERSION = 2
 #: Largest uncompressed size of a state file (bytes): a damaged or hostile file cannot exhaust memory.
 MAX_BYTES = 1 << 30
 #: Largest hub pool (neurons) a loaded state may declare.

@@ -48,13 +48,14 @@ def local_saliency(relaxed: Relaxed, wiring: Wiring, s: np.ndarray, sensed: froz
     return sal
 
 
-def bifurcation(global_saliency: float, *, rest: float, scale: float = 2.0) -> float:
+def bifurcation(global_saliency: float, *, rest: float, scale: float = 2.4) -> float:
     """Return the bifurcation parameter after an input: b = rest * exp(-global saliency / scale).
 
     Greater global saliency, smaller b: the network switches from endogenous simulation to attending
     to the world and learning. The scale (in units of saliency) is such that a familiar object seen
-    without its words (its dyads half driven: a global saliency of about 0.5) keeps b near rest, while
-    one contradicted map or more (global saliency >= 1.5) brings b under half of it.
+    without its words (each of its four property maps about 0.15 short of completion: a global
+    saliency of about 0.6) keeps b near rest, while one contradicted map or more (global saliency
+    >= 1.7) brings b under half of it. It is 0.4 per map summed (six, with the two size maps).
     """
     return float(rest * np.exp(-global_saliency / scale))
 

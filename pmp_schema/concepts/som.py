@@ -1,4 +1,4 @@
-"""A growing self-organising map: one property-specific map of layer 1 (colour, shape, size or word).
+"""A growing self-organising map: one property-specific map of layer 1 (colour, shape, S1, S2 or word).
 
 Learning follows the paper's two steps: the winner is the neuron whose sensory weights are nearest the
 stimulus, and the winner's weights move towards the stimulus (Hebbian adaptation). The map grows a new
@@ -40,7 +40,7 @@ class GrowingSOM:
     world of the learnt graph, not by the activity dynamics.
 
     Args:
-        name: the map's name ("color", "shape", "size", "word").
+        name: the map's name ("color", "shape", "magnitude", "proportion", "word").
         dim: length of the sensory vectors.
         sigma: width of the Gaussian kernel, in the units of the sensory vector.
         grow_below: a stimulus whose best neuron's activity is below this (in (0, 1)) grows a neuron.

@@ -7,10 +7,14 @@ from functools import cached_property
 
 import numpy as np
 
-PROPERTY_MAPS = ("color", "shape", "size")
+SIZE_MAPS = ("magnitude", "proportion")
+"""The paper's two size maps: S1, magnitude (the largest extent), and S2, proportion (the largest extent
+over the mean of the other two)."""
+
+PROPERTY_MAPS = ("color", "shape", *SIZE_MAPS)
 """Layer-1 maps fed by the sensory layer."""
 
-MAPS = ("color", "shape", "size", "word", "hub")
+MAPS = (*PROPERTY_MAPS, "word", "hub")
 """Every map whose activity and saliency a :class:`State` reports ("hub" is the provincial hub)."""
 
 ACTIVE = 0.6

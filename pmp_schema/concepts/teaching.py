@@ -5,6 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from pmp_schema.concepts.state import SIZE_MAPS
+
 if TYPE_CHECKING:
     from pmp_schema.concepts.hubs import Hub
 
@@ -28,16 +30,20 @@ class Taught:
 
 
 def word_roles(n_words: int, present: set[str]) -> list[tuple[str, ...]]:
-    """Which property maps each word of an n-word phrase names (size-colour-shape order)."""
+    """Which property maps each word of an n-word phrase names (size-colour-shape order).
+
+    A size word ("small") names both size maps, S1 and S2; with two words the shape word names the
+    shape and the size (a "stick" is a shape, a magnitude and a proportion).
+    """
     if n_words == 3:
-        return [("size",), ("color",), ("shape",)]
+        return [SIZE_MAPS, ("color",), ("shape",)]
     if n_words == 2:
-        return [("color",), ("shape", "size")]
+        return [("color",), ("shape", *SIZE_MAPS)]
     if present <= {"color"}:
         return [("color",)]
-    if present == {"size"}:
-        return [("size",)]
-    return [("shape", "size")]
+    if present <= set(SIZE_MAPS):
+        return [SIZE_MAPS]
+    return [("shape", *SIZE_MAPS)]
 
 
 def named_properties(provincial: Hub, word_map: str = "word") -> dict[int, dict[str, list[int]]]:
@@ -55,7 +61,7 @@ def named_properties(provincial: Hub, word_map: str = "word") -> dict[int, dict[
     return out
 
 
-_ROLE_RANK = {"size": 0, "color": 1, "shape": 2}
+_ROLE_RANK = {"magnitude": 0, "proportion": 0, "color": 1, "shape": 2}
 
 
 def ordered_words(provincial: Hub, labels: list[str | None], neurons: list[int]) -> list[str]:

@@ -18,7 +18,10 @@ import numpy as np  # noqa: E402
 from pmp_schema.concepts.state import ACTIVE, MAPS, State  # noqa: E402
 from pmp_schema.errors import InvalidParameterError  # noqa: E402
 
-_TITLES = {"color": "colour", "shape": "shape", "size": "size", "word": "word", "hub": "provincial hub"}
+_TITLES = {
+    "color": "colour", "shape": "shape", "magnitude": "size S1 (magnitude)", "proportion": "size S2 (proportion)",
+    "word": "word", "hub": "provincial hub",
+}
 
 
 def _grid(a: np.ndarray) -> np.ndarray:
