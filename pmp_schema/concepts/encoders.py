@@ -91,7 +91,7 @@ def _size(size: tuple[float, float, float] | np.ndarray) -> np.ndarray:
 
 
 def encode_magnitude(size: tuple[float, float, float] | np.ndarray) -> np.ndarray:
-    """Input of the S1 (magnitude) map: log2(S1 / 5 cm), so that a 6 cm and a 5 cm object are close.
+    """Input of the S1 (magnitude) map: log2(S1 / 5 cm): a 6 cm object is 0.26 from a 5 cm one, a 30 cm one 2.6.
 
     Args:
         size: (S1 > 0 in m, S2 > 0, S3 in rad), as built by

@@ -181,7 +181,8 @@ class ConceptNetwork:
         Args:
             percept: what the sensory layer sees (a partial cue leaves properties ``None``).
             words: the teacher's phrase of one to three words, or None.
-            b: bifurcation parameter the relaxation starts with; defaults to ``b_rest``. With b = 0 the
+            b: bifurcation parameter the relaxation starts with; defaults to ``b_rest`` (0.85 unless the
+                network was built with another). With b = 0 the
                 senses alone drive the maps (nothing is completed cross-modally); with b near 1 unsensed
                 maps are completed top-down (a seen red evokes the word "red").
             learn: when True, a map whose stimulus is novel (saliency over the threshold) grows a neuron.
@@ -208,7 +209,7 @@ class ConceptNetwork:
 
         Args:
             words: a phrase of one to three words.
-            b: bifurcation parameter; defaults to ``b_imagine`` (near 1).
+            b: bifurcation parameter; defaults to ``b_imagine`` (0.9 unless the network was built with another).
 
         """
         if words is None:
