@@ -14,10 +14,80 @@ map is salient where their activities disagree on a neuron that is active in at 
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from pmp_schema.concepts.dynamics import Relaxed, Wiring
-from pmp_schema.concepts.kernels import saliency_terms
 from pmp_schema.concepts.state import ACTIVE, MAPS, State, Verdict
+
+
+@njit(cache=True)
+def _terms(s, top_down, h, sensed, bounds, map_live, hub_live, up_ptr, up_idx, deg_h, active):
+    """The mismatches that make local saliency, visiting only neurons that can claim activity.
+
+    A map neuron claims when its bottom-up drive S or its top-down drive reaches ``active``; outside
+    the live set both are below :data:`~pmp_schema.concepts.dynamics.EPS` and 0, so only live neurons
+    are compared. A provincial neuron is compared when its relaxed activity or its drive from sensed
+    maps reaches ``active``, and only if a sensed map feeds it.
+
+    Args:
+        s: S_prop of every layer-1 neuron.
+        top_down: relaxed top-down drive of every layer-1 neuron.
+        h: relaxed provincial-hub activity.
+        sensed: whether each layer-1 neuron's map has a sensory stream.
+        bounds: first neuron of every layer-1 map, then the end of the last, shape (maps + 1,).
+        map_live: the stepped layer-1 neurons (sorted).
+        hub_live: the stepped provincial neurons.
+        up_ptr: CSR row pointers of W_prop,hub.
+        up_idx: CSR column indices of W_prop,hub.
+        deg_h: inputs of every provincial neuron.
+        active: activity from which a neuron claims (:data:`~pmp_schema.concepts.state.ACTIVE`).
+
+    Returns:
+        (per map: largest |S - top-down| over claimed neurons (0 if none), per map: largest S (-1 for
+        an empty map), hub: largest |sensed drive - h| over claimed neurons, hub: largest h over bound
+        neurons (-1 if none is bound)).
+
+    """
+    n_maps = bounds.shape[0] - 1
+    mismatch = np.zeros(n_maps)
+    peak = np.full(n_maps, -1.0)
+    for m in range(n_maps):
+        for i in range(bounds[m], bounds[m + 1]):
+            if s[i] > peak[m]:
+                peak[m] = s[i]
+    m = 0
+    for i in map_live:
+        while i >= bounds[m + 1]:
+            m += 1
+        if s[i] >= active or top_down[i] >= active:
+            d = abs(s[i] - top_down[i])
+            if d > mismatch[m]:
+                mismatch[m] = d
+    nh = h.shape[0]
+    on = np.zeros(nh, dtype=np.bool_)
+    for k in hub_live:
+        on[k] = True
+    hub_mismatch = 0.0
+    hub_peak = -1.0
+    for k in range(nh):
+        if deg_h[k] > 0 and h[k] > hub_peak:
+            hub_peak = h[k]
+        if not (on[k] or h[k] >= active):
+            continue
+        acc, n = 0.0, 0
+        for p in range(up_ptr[k], up_ptr[k + 1]):
+            i = up_idx[p]
+            if sensed[i]:
+                acc += s[i]
+                n += 1
+        if n == 0:
+            continue
+        ff = acc / n
+        if ff >= active or h[k] >= active:
+            d = abs(ff - h[k])
+            if d > hub_mismatch:
+                hub_mismatch = d
+    return mismatch, peak, hub_mismatch, hub_peak
 
 
 def local_saliency(relaxed: Relaxed, wiring: Wiring, s: np.ndarray, sensed: frozenset[str]) -> dict[str, float]:
@@ -36,7 +106,7 @@ def local_saliency(relaxed: Relaxed, wiring: Wiring, s: np.ndarray, sensed: froz
     mask = np.zeros(wiring.n_maps, dtype=np.bool_)
     for m in sensed:
         mask[slice(*wiring.offsets[m])] = True
-    mismatch, peak, hub_mismatch, hub_peak = saliency_terms(
+    mismatch, peak, hub_mismatch, hub_peak = _terms(
         s, relaxed.top_down, relaxed.h, mask, wiring.bounds, relaxed.live[0], relaxed.live[1], *wiring.up,
         wiring.deg_h, ACTIVE,
     )
