@@ -8,7 +8,7 @@ Property-specific maps, neuron i (Eq. 2)::
 
     tau_prop dx_i/dt = -x_i + (1 - b) S_prop,i + b sum_k W_hub,prop[i, k] h_k
 
-with h the provincial-hub activity, x the activity of the colour, shape, size and word maps, W_prop,hub
+with h the provincial-hub activity, x the activity of the colour, shape, S1, S2 and word maps, W_prop,hub
 the binary dual-dyad connectivity (W_hub,prop its transpose), S_prop the Gaussian kernel of the map
 (:meth:`GrowingSOM.activity`), TopDown the connector hub's feedback and b in [0, 1]. A map with no
 sensory stream now has S_prop = 0, so with b = 0 it stays silent and with b near 1 it is completed
@@ -23,17 +23,21 @@ top-down: b acts on every map. Departures, each for a reason (rows in docs/fidel
   b max(TopDown - bottom-up, 0)): a dyad has no connector above it, so (1 - b) would only scale every
   top-down completion down to nothing as b -> 1, the opposite of what b near 1 means.
 * Top-down into a property neuron is the max over its dyads (any word that names a colour evokes it);
-  into a word neuron the mean over its dyads (a word naming a shape and a size is evoked by both).
+  into a word neuron the least of its dyads: a word names the conjunction of what it was taught with
+  (a shape, a magnitude and a proportion), so an object that shares one of them (every compact object
+  has S2 = 1) does not evoke it. With a sum or a mean a seen green cube evokes "sphere" and "pyramid"
+  at 0.4 and imagining at b = 0.95 explores instead of completing.
 * TopDown comes only from recognised objects (connector activity >= ``recognise``); a provincial
   neuron bound to one map neuron (a relay for the connector hub) passes it down.
 
 Integration: explicit Euler with step dt, from rest (or from a previous state), stopping as soon as
 no activity changes by more than ``tol`` in one step (and after at least ``min_duration``), at most
-``duration / dt`` steps. With the defaults (dt = tau_hub: the hubs reach their drive in one step) a
-relaxation takes 15-40 steps. Only neurons that can become active are stepped (sensory drive above
-:data:`EPS`, or bound to a hub neuron that is reached); connector neurons that cannot reach
-``recognise`` (and so never feed back) are set to their fixed point once, at the end, and their
-history is recorded as rest.
+``duration / dt`` steps per phase. With the defaults (dt = tau_hub: the hubs reach their drive in one
+step; tol = 1e-4, at least 4 and at most 60 steps) a relaxation takes 15-45 steps. Only neurons that
+can become active are stepped (sensory drive above :data:`EPS`, or bound to a hub neuron that is
+reached); connector neurons that cannot reach ``recognise`` (and so never feed back) are found from a
+few pivot inputs each and set to their fixed point once, at the end, and their history is recorded
+as rest.
 """
 
 from __future__ import annotations
@@ -44,7 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pmp_schema.concepts.hubs import Hub
-from pmp_schema.concepts.kernels import connector_rest, live_sets, relax_kernel
+from pmp_schema.concepts.kernels import connector_rest, live_sets, pivots, relax_kernel
 from pmp_schema.concepts.state import History
 from pmp_schema.errors import InvalidParameterError
 
@@ -99,6 +103,10 @@ class Wiring:
         up, down: W_prop,hub (hub -> inputs) and its transpose, each (indptr, indices).
         deg_h: inputs of every provincial neuron.
         cup: connector -> provincial inputs.
+        cdown: its transpose (provincial neuron -> the connectors it feeds).
+        pivot: provincial neuron -> the connectors indexed under it (see kernels.pivots).
+        recognise: the ``Dynamics.recognise`` the pivots were chosen for.
+        bounds: first neuron of every layer-1 map, then the end of the last.
         deg_c: inputs of every connector neuron.
         key: the versions it was built from.
 
@@ -111,6 +119,10 @@ class Wiring:
     down: tuple[np.ndarray, np.ndarray]
     deg_h: np.ndarray
     cup: tuple[np.ndarray, np.ndarray]
+    cdown: tuple[np.ndarray, np.ndarray]
+    pivot: tuple[np.ndarray, np.ndarray]
+    recognise: float
+    bounds: np.ndarray
     deg_c: np.ndarray
     key: tuple
 
@@ -134,7 +146,9 @@ def _edges(hub: Hub, offsets: Mapping[str, tuple[int, int]]) -> tuple[np.ndarray
     return np.concatenate(rows), np.concatenate(cols)
 
 
-def wire(sizes: Mapping[str, int], provincial: Hub, connector: Hub, *, word_map: str = "word") -> Wiring:
+def wire(
+    sizes: Mapping[str, int], provincial: Hub, connector: Hub, *, recognise: float, word_map: str = "word"
+) -> Wiring:
     """Compile the hubs' bindings into a :class:`Wiring` (O(connections))."""
     offsets, start = {}, 0
     for m, n in sizes.items():
@@ -147,6 +161,7 @@ def wire(sizes: Mapping[str, int], provincial: Hub, connector: Hub, *, word_map:
     nh, nc = provincial.capacity, connector.capacity
     deg_h = provincial.degree.copy()
     cr, cc = _edges(connector, {provincial.name: (0, nh)})
+    cup, cdown, deg_c = _csr(cr, cc, nc), _csr(cc, cr, nh), connector.degree.copy()
     return Wiring(
         offsets=offsets,
         is_word=is_word,
@@ -154,15 +169,22 @@ def wire(sizes: Mapping[str, int], provincial: Hub, connector: Hub, *, word_map:
         up=_csr(r, c, nh),
         down=_csr(c, r, start),
         deg_h=deg_h,
-        cup=_csr(cr, cc, nc),
-        deg_c=connector.degree.copy(),
-        key=key(sizes, provincial, connector),
+        cup=cup,
+        cdown=cdown,
+        pivot=pivots(*cup, deg_c, np.diff(cdown[0]), float(recognise)),
+        recognise=float(recognise),
+        bounds=np.array([a for a, _ in offsets.values()] + [start], dtype=np.int64),
+        deg_c=deg_c,
+        key=key(sizes, provincial, connector, recognise),
     )
 
 
-def key(sizes: Mapping[str, int], provincial: Hub, connector: Hub) -> tuple:
-    """What a :class:`Wiring` depends on: map sizes and hub versions."""
-    return (tuple(sizes.items()), provincial.version, provincial.capacity, connector.version, connector.capacity)
+def key(sizes: Mapping[str, int], provincial: Hub, connector: Hub, recognise: float) -> tuple:
+    """What a :class:`Wiring` depends on: map sizes, hub versions and the recognition threshold."""
+    return (
+        tuple(sizes.items()), provincial.version, provincial.capacity, connector.version, connector.capacity,
+        float(recognise),
+    )
 
 
 @dataclass(frozen=True)
@@ -176,6 +198,7 @@ class Relaxed:
         top_down: the top-down drive W_hub,prop h into every layer-1 neuron at the end.
         steps: Euler steps taken.
         history: activity over time.
+        live: the (map, provincial, connector) neurons that were stepped, sorted index arrays.
 
     """
 
@@ -185,10 +208,22 @@ class Relaxed:
     top_down: np.ndarray
     steps: int
     history: History
+    live: tuple[np.ndarray, np.ndarray, np.ndarray]
 
     def maps(self, wiring: Wiring) -> dict[str, np.ndarray]:
         """The layer-1 activities split per map."""
         return {m: self.x[a:e] for m, (a, e) in wiring.offsets.items()}
+
+
+def reachable(wiring: Wiring, s: np.ndarray, *, dynamics: Dynamics) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The (map, provincial, connector) neurons a relaxation on drive ``s`` steps (see kernels.live_sets)."""
+    if dynamics.recognise != wiring.recognise:
+        raise InvalidParameterError(
+            f"the wiring was built for recognise = {wiring.recognise}, not {dynamics.recognise}"
+        )
+    return live_sets(
+        s, EPS, *wiring.up, *wiring.down, wiring.dyad, *wiring.cup, *wiring.pivot, wiring.deg_c, dynamics.recognise
+    )
 
 
 def relax(
@@ -208,7 +243,8 @@ def relax(
         sensed: per layer-1 neuron, whether its map has a sensory stream now.
         b: bifurcation parameter in [0, 1] (0: the senses alone; near 1: top-down imagination).
         dynamics: integration settings.
-        start: where to continue from; its history is continued too.
+        start: where to continue from, on the same ``s``; its history is continued and its live
+            sets are stepped again.
 
     Returns:
         the :class:`Relaxed` activities.
@@ -217,11 +253,12 @@ def relax(
     if not (isinstance(b, int | float) and 0.0 <= b <= 1.0):
         raise InvalidParameterError(f"bifurcation parameter b must be in [0, 1], got {b!r}")
     d = dynamics
-    x = np.zeros(wiring.n_maps) if start is None else start.x.copy()
-    h = np.zeros(wiring.deg_h.shape[0]) if start is None else start.h.copy()
-    c = np.zeros(wiring.deg_c.shape[0]) if start is None else start.c.copy()
     s = np.asarray(s, dtype=float)
-    live = live_sets(s, EPS, *wiring.up, *wiring.down, wiring.dyad, *wiring.cup, wiring.deg_c, d.recognise)
+    if start is None:
+        x, h, c = np.zeros(wiring.n_maps), np.zeros(wiring.deg_h.shape[0]), np.zeros(wiring.deg_c.shape[0])
+        live = reachable(wiring, s, dynamics=d)
+    else:
+        x, h, c, live = start.x.copy(), start.h.copy(), start.c.copy(), start.live
     max_steps = int(round(d.duration / d.dt))
     rows = max_steps // d.record_every + 2
     rec = [np.empty((rows, idx.shape[0])) for idx in live]
@@ -233,16 +270,22 @@ def relax(
     )
     stepped = np.zeros(c.shape[0], dtype=np.bool_)
     stepped[live[2]] = True
-    connector_rest(c, h, *wiring.cup, wiring.deg_c, stepped)
+    connector_rest(c, h, *wiring.cdown, wiring.deg_c, stepped)
     t0 = 0.0 if start is None else float(start.history.t[-1]) + d.dt
     t = t0 + d.dt * np.minimum(np.arange(n) * d.record_every, steps)
-    recorded = {}
-    for m, (a, e) in wiring.offsets.items():
-        inside = (live[0] >= a) & (live[0] < e)
-        recorded[m] = (e - a, live[0][inside] - a, rec[0][:n, inside])
-    recorded["hub"] = (h.shape[0], live[1], rec[1][:n])
-    recorded["connector"] = (c.shape[0], live[2], rec[2][:n])
-    history = History(t=t, b=np.full(n, float(b)), recorded=recorded)
+    history = History(t=t, b=np.full(n, float(b)), recorded=_recorded(wiring, live, rec, n, h.shape[0], c.shape[0]))
     if start is not None:
         history = start.history.extend(history)
-    return Relaxed(x=x, h=h, c=c, top_down=td, steps=int(steps), history=history)
+    return Relaxed(x=x, h=h, c=c, top_down=td, steps=int(steps), history=history, live=live)
+
+
+def _recorded(wiring: Wiring, live: tuple, rec: list[np.ndarray], n: int, nh: int, nc: int) -> dict:
+    """The history buffers split per map (live map neurons are sorted, so each map is one slice)."""
+    cuts = np.searchsorted(live[0], wiring.bounds)
+    recorded = {}
+    for k, (m, (a, e)) in enumerate(wiring.offsets.items()):
+        lo, hi = cuts[k], cuts[k + 1]
+        recorded[m] = (e - a, live[0][lo:hi] - a, rec[0][:n, lo:hi])
+    recorded["hub"] = (nh, live[1], rec[1][:n])
+    recorded["connector"] = (nc, live[2], rec[2][:n])
+    return recorded

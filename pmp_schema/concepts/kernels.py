@@ -7,6 +7,9 @@ hub ``c``. Connectivity is binary and given as CSR index arrays:
   transpose;
 * ``cup`` (connector neuron -> its provincial inputs) and ``cdown`` its transpose.
 
+Every loop runs over the neurons a stimulus can reach (the live sets), not over every neuron taught,
+except plain sequential scans (zeroing, a maximum), whose cost per neuron is a few nanoseconds.
+
 One explicit Euler step integrates every map at once from the previous activities (a Jacobi sweep).
 """
 
@@ -23,16 +26,17 @@ def _clip01(v: float) -> float:
 
 @njit(cache=True)
 def _top_down(map_live, down_ptr, down_idx, is_word, dyad, descending, h, td):
-    """Top-down drive of every live map neuron: max over its hub neurons (mean over dyads for words)."""
+    """Top-down drive of every live map neuron: max over its hub neurons (the least of its dyads for words)."""
     for i in map_live:
         if is_word[i]:
-            s, n = 0.0, 0
+            m, n = 1.0, 0
             for p in range(down_ptr[i], down_ptr[i + 1]):
                 k = down_idx[p]
                 if dyad[k]:
-                    s += h[k]
+                    if h[k] < m:
+                        m = h[k]
                     n += 1
-            td[i] = s / n if n > 0 else 0.0
+            td[i] = m if n > 0 else 0.0
         else:
             m = 0.0
             for p in range(down_ptr[i], down_ptr[i + 1]):
@@ -40,6 +44,17 @@ def _top_down(map_live, down_ptr, down_idx, is_word, dyad, descending, h, td):
                 if v > m:
                     m = v
             td[i] = m
+
+
+@njit(cache=True)
+def _record(row, x, h, c, map_live, hub_live, conn_live, rec_x, rec_h, rec_c):
+    """One history row of the stepped neurons (loops: no temporary arrays inside the relaxation)."""
+    for n in range(map_live.shape[0]):
+        rec_x[row, n] = x[map_live[n]]
+    for n in range(hub_live.shape[0]):
+        rec_h[row, n] = h[hub_live[n]]
+    for n in range(conn_live.shape[0]):
+        rec_c[row, n] = c[conn_live[n]]
 
 
 @njit(cache=True)
@@ -98,9 +113,7 @@ def relax_kernel(
     recorded = -1
     for step in range(max_steps + 1):
         if step % record_every == 0:
-            rec_x[rows, :] = x[map_live]
-            rec_h[rows, :] = h[hub_live]
-            rec_c[rows, :] = c[conn_live]
+            _record(rows, x, h, c, map_live, hub_live, conn_live, rec_x, rec_h, rec_c)
             rows += 1
             recorded = step
         # Eq. 1, bottom-up: mean activity of each hub neuron's inputs.
@@ -155,45 +168,28 @@ def relax_kernel(
         if steps >= min_steps and change < tol:
             break
     if recorded != steps:
-        rec_x[rows, :] = x[map_live]
-        rec_h[rows, :] = h[hub_live]
-        rec_c[rows, :] = c[conn_live]
+        _record(rows, x, h, c, map_live, hub_live, conn_live, rec_x, rec_h, rec_c)
         rows += 1
     return steps, rows, td
 
 
 @njit(cache=True)
-def sensed_drive(up_ptr, up_idx, s, sensed):
-    """Per hub neuron: mean S of its inputs from sensed maps, and how many such inputs it has."""
-    nh = up_ptr.shape[0] - 1
-    out = np.zeros(nh)
-    count = np.zeros(nh, dtype=np.int64)
-    for k in range(nh):
-        acc = 0.0
-        for p in range(up_ptr[k], up_ptr[k + 1]):
-            i = up_idx[p]
-            if sensed[i]:
-                acc += s[i]
-                count[k] += 1
-        if count[k] > 0:
-            out[k] = acc / count[k]
-    return out, count
-
-
-@njit(cache=True)
-def live_sets(s, eps, up_ptr, up_idx, down_ptr, down_idx, dyad, cup_ptr, cup_idx, deg_c, recognise):
+def live_sets(s, eps, up_ptr, up_idx, down_ptr, down_idx, dyad, cup_ptr, cup_idx, pivot_ptr, pivot_idx, deg_c,
+              recognise):
     """The neurons a relaxation must step; every other one stays exactly at rest (or nearly, see eps).
 
     A map neuron is live if its sensory drive exceeds ``eps`` or a live dyad binds it (top-down reaches
     it); a provincial neuron is live if one of its inputs is. A connector neuron is stepped if enough of
     its inputs are live for its mean to reach ``recognise`` (only those can feed back); the others are
-    set to their fixed point afterwards by :func:`connector_rest`.
+    set to their fixed point afterwards by :func:`connector_rest`. Candidates are found from the live
+    provincial neurons through ``pivot`` (see :func:`pivots`), so the cost grows with what the stimulus
+    reaches, not with how many objects share a colour or a size.
 
     Returns:
         (map_live, hub_live, conn_live) sorted index arrays.
 
     """
-    nx, nh, nc = s.shape[0], up_ptr.shape[0] - 1, cup_ptr.shape[0] - 1
+    nx, nh = s.shape[0], up_ptr.shape[0] - 1
     map_on = np.zeros(nx, dtype=np.bool_)
     hub_on = np.zeros(nh, dtype=np.bool_)
     stack = np.empty(nx, dtype=np.int64)
@@ -218,25 +214,81 @@ def live_sets(s, eps, up_ptr, up_idx, down_ptr, down_idx, dyad, cup_ptr, cup_idx
                         map_on[j] = True
                         stack[top] = j
                         top += 1
-    conn = np.zeros(nc, dtype=np.bool_)
-    for j in range(nc):
-        if deg_c[j] == 0:
-            continue
-        n = 0
-        for p in range(cup_ptr[j], cup_ptr[j + 1]):
-            if hub_on[cup_idx[p]]:
-                n += 1
-        conn[j] = n >= recognise * deg_c[j] - 1e-9
-    return np.flatnonzero(map_on), np.flatnonzero(hub_on), np.flatnonzero(conn)
+    hub_live = np.flatnonzero(hub_on)
+    seen = np.zeros(deg_c.shape[0], dtype=np.bool_)
+    conn = np.empty(pivot_idx.shape[0], dtype=np.int64)
+    n_conn = 0
+    for k in hub_live:
+        for p in range(pivot_ptr[k], pivot_ptr[k + 1]):
+            j = pivot_idx[p]
+            if seen[j]:
+                continue
+            seen[j] = True
+            n = 0
+            for q in range(cup_ptr[j], cup_ptr[j + 1]):
+                if hub_on[cup_idx[q]]:
+                    n += 1
+            if n >= recognise * deg_c[j] - 1e-9:
+                conn[n_conn] = j
+                n_conn += 1
+    return np.flatnonzero(map_on), hub_live, np.sort(conn[:n_conn])
 
 
 @njit(cache=True)
-def connector_rest(c, h, cup_ptr, cup_idx, deg_c, stepped):
-    """Set every connector neuron that was not stepped to its fixed point, the mean of its inputs."""
+def connector_rest(c, h, cdown_ptr, cdown_idx, deg_c, stepped):
+    """Set every connector neuron that was not stepped to its fixed point, the mean of its inputs.
+
+    The sums are pushed from the provincial neurons that are active (``cdown``) in ascending order,
+    which is the order of each connector's inputs, so they equal the sums gathered input by input.
+    """
+    acc = np.zeros(c.shape[0])
+    for k in range(h.shape[0]):
+        v = h[k]
+        if v != 0.0:
+            for p in range(cdown_ptr[k], cdown_ptr[k + 1]):
+                acc[cdown_idx[p]] += v
     for j in range(c.shape[0]):
-        if deg_c[j] == 0 or stepped[j]:
+        if deg_c[j] != 0 and not stepped[j]:
+            c[j] = acc[j] / deg_c[j]
+
+
+@njit(cache=True)
+def pivots(cup_ptr, cup_idx, deg_c, fanout, recognise):
+    """Index of the connectors under a few of their inputs, enough to find every recognisable one.
+
+    A connector of d inputs reaches ``recognise`` only if at least need = ceil(recognise d) of them are
+    active, so at least one of any d - need + 1 of its inputs is. Registering it under its d - need + 1
+    inputs that feed the fewest connectors (``fanout``) lets :func:`live_sets` find it from those alone.
+
+    Returns:
+        (ptr, idx): CSR from provincial neuron to the connectors registered under it.
+
+    """
+    nh, nc = fanout.shape[0], deg_c.shape[0]
+    rows = np.empty(cup_idx.shape[0], dtype=np.int64)
+    cols = np.empty(cup_idx.shape[0], dtype=np.int64)
+    n = 0
+    for j in range(nc):
+        d = cup_ptr[j + 1] - cup_ptr[j]
+        if d == 0:
             continue
-        acc = 0.0
-        for p in range(cup_ptr[j], cup_ptr[j + 1]):
-            acc += h[cup_idx[p]]
-        c[j] = acc / deg_c[j]
+        need = 1
+        while need < d and need < recognise * deg_c[j] - 1e-9:
+            need += 1
+        inputs = cup_idx[cup_ptr[j]:cup_ptr[j + 1]]
+        order = np.argsort(fanout[inputs] * (nh + 1) + inputs)
+        for q in range(d - need + 1):
+            rows[n] = inputs[order[q]]
+            cols[n] = j
+            n += 1
+    ptr = np.zeros(nh + 1, dtype=np.int64)
+    for q in range(n):
+        ptr[rows[q] + 1] += 1
+    for k in range(nh):
+        ptr[k + 1] += ptr[k]
+    idx = np.empty(n, dtype=np.int64)
+    fill = ptr[:-1].copy()
+    for q in range(n):
+        idx[fill[rows[q]]] = cols[q]
+        fill[rows[q]] += 1
+    return ptr, idx

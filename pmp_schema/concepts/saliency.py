@@ -14,16 +14,80 @@ map is salient where their activities disagree on a neuron that is active in at 
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from pmp_schema.concepts.dynamics import Relaxed, Wiring
-from pmp_schema.concepts.kernels import sensed_drive
 from pmp_schema.concepts.state import ACTIVE, MAPS, State, Verdict
 
 
-def _mismatch(bottom_up: np.ndarray, top_down: np.ndarray) -> float:
-    """Largest |bottom-up - top-down| over neurons that either claims (>= ACTIVE); 0 if none does."""
-    claimed = (bottom_up >= ACTIVE) | (top_down >= ACTIVE)
-    return float(np.max(np.abs(bottom_up - top_down)[claimed])) if claimed.any() else 0.0
+@njit(cache=True)
+def _terms(s, top_down, h, sensed, bounds, map_live, hub_live, up_ptr, up_idx, deg_h, active):
+    """The mismatches that make local saliency, visiting only neurons that can claim activity.
+
+    A map neuron claims when its bottom-up drive S or its top-down drive reaches ``active``; outside
+    the live set both are below :data:`~pmp_schema.concepts.dynamics.EPS` and 0, so only live neurons
+    are compared. A provincial neuron is compared when its relaxed activity or its drive from sensed
+    maps reaches ``active``, and only if a sensed map feeds it.
+
+    Args:
+        s: S_prop of every layer-1 neuron.
+        top_down: relaxed top-down drive of every layer-1 neuron.
+        h: relaxed provincial-hub activity.
+        sensed: whether each layer-1 neuron's map has a sensory stream.
+        bounds: first neuron of every layer-1 map, then the end of the last, shape (maps + 1,).
+        map_live: the stepped layer-1 neurons (sorted).
+        hub_live: the stepped provincial neurons.
+        up_ptr: CSR row pointers of W_prop,hub.
+        up_idx: CSR column indices of W_prop,hub.
+        deg_h: inputs of every provincial neuron.
+        active: activity from which a neuron claims (:data:`~pmp_schema.concepts.state.ACTIVE`).
+
+    Returns:
+        (per map: largest |S - top-down| over claimed neurons (0 if none), per map: largest S (-1 for
+        an empty map), hub: largest |sensed drive - h| over claimed neurons, hub: largest h over bound
+        neurons (-1 if none is bound)).
+
+    """
+    n_maps = bounds.shape[0] - 1
+    mismatch = np.zeros(n_maps)
+    peak = np.full(n_maps, -1.0)
+    for m in range(n_maps):
+        for i in range(bounds[m], bounds[m + 1]):
+            if s[i] > peak[m]:
+                peak[m] = s[i]
+    m = 0
+    for i in map_live:
+        while i >= bounds[m + 1]:
+            m += 1
+        if s[i] >= active or top_down[i] >= active:
+            d = abs(s[i] - top_down[i])
+            if d > mismatch[m]:
+                mismatch[m] = d
+    nh = h.shape[0]
+    on = np.zeros(nh, dtype=np.bool_)
+    for k in hub_live:
+        on[k] = True
+    hub_mismatch = 0.0
+    hub_peak = -1.0
+    for k in range(nh):
+        if deg_h[k] > 0 and h[k] > hub_peak:
+            hub_peak = h[k]
+        if not (on[k] or h[k] >= active):
+            continue
+        acc, n = 0.0, 0
+        for p in range(up_ptr[k], up_ptr[k + 1]):
+            i = up_idx[p]
+            if sensed[i]:
+                acc += s[i]
+                n += 1
+        if n == 0:
+            continue
+        ff = acc / n
+        if ff >= active or h[k] >= active:
+            d = abs(ff - h[k])
+            if d > hub_mismatch:
+                hub_mismatch = d
+    return mismatch, peak, hub_mismatch, hub_peak
 
 
 def local_saliency(relaxed: Relaxed, wiring: Wiring, s: np.ndarray, sensed: frozenset[str]) -> dict[str, float]:
@@ -37,30 +101,31 @@ def local_saliency(relaxed: Relaxed, wiring: Wiring, s: np.ndarray, sensed: froz
 
     """
     sal = dict.fromkeys(MAPS, 0.0)
+    if not sensed:
+        return sal
     mask = np.zeros(wiring.n_maps, dtype=np.bool_)
     for m in sensed:
-        a, e = wiring.offsets[m]
-        mask[a:e] = True
-        drive = s[a:e]
-        novelty = 1.0 - float(drive.max()) if drive.size else 1.0
-        sal[m] = max(novelty, _mismatch(drive, relaxed.top_down[a:e]))
-    if sensed:
-        ff, count = sensed_drive(*wiring.up, s, mask)
-        bound = wiring.deg_h > 0
-        driven = count > 0
-        mismatch = _mismatch(ff[driven], relaxed.h[driven]) if driven.any() else 0.0
-        novelty = 1.0 - float(relaxed.h[bound].max()) if bound.any() else 1.0
-        sal["hub"] = max(mismatch, novelty)
+        mask[slice(*wiring.offsets[m])] = True
+    mismatch, peak, hub_mismatch, hub_peak = _terms(
+        s, relaxed.top_down, relaxed.h, mask, wiring.bounds, relaxed.live[0], relaxed.live[1], *wiring.up,
+        wiring.deg_h, ACTIVE,
+    )
+    for k, m in enumerate(wiring.offsets):
+        if m in sensed:
+            novelty = 1.0 - float(peak[k]) if peak[k] >= 0.0 else 1.0
+            sal[m] = max(novelty, float(mismatch[k]))
+    sal["hub"] = max(float(hub_mismatch), 1.0 - float(hub_peak) if hub_peak >= 0.0 else 1.0)
     return sal
 
 
-def bifurcation(global_saliency: float, *, rest: float, scale: float = 2.0) -> float:
+def bifurcation(global_saliency: float, *, rest: float, scale: float = 2.4) -> float:
     """Return the bifurcation parameter after an input: b = rest * exp(-global saliency / scale).
 
     Greater global saliency, smaller b: the network switches from endogenous simulation to attending
     to the world and learning. The scale (in units of saliency) is such that a familiar object seen
-    without its words (its dyads half driven: a global saliency of about 0.5) keeps b near rest, while
-    one contradicted map or more (global saliency >= 1.5) brings b under half of it.
+    without its words (each of its four property maps about 0.15 short of completion: a global
+    saliency of about 0.6) keeps b near rest, while one contradicted map or more (global saliency
+    >= 1.7) brings b under half of it. It is 0.4 per map summed (six, with the two size maps).
     """
     return float(rest * np.exp(-global_saliency / scale))
 

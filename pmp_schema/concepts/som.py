@@ -1,4 +1,4 @@
-"""A growing self-organising map: one property-specific map of layer 1 (colour, shape, size or word).
+"""A growing self-organising map: one property-specific map of layer 1 (colour, shape, S1, S2 or word).
 
 Learning follows the paper's two steps: the winner is the neuron whose sensory weights are nearest the
 stimulus, and the winner's weights move towards the stimulus (Hebbian adaptation). The map grows a new
@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from pmp_schema.errors import InvalidParameterError
 
@@ -39,7 +40,7 @@ class GrowingSOM:
     world of the learnt graph, not by the activity dynamics.
 
     Args:
-        name: the map's name ("color", "shape", "size", "word").
+        name: the map's name ("color", "shape", "magnitude", "proportion", "word").
         dim: length of the sensory vectors.
         sigma: width of the Gaussian kernel, in the units of the sensory vector.
         grow_below: a stimulus whose best neuron's activity is below this (in (0, 1)) grows a neuron.
@@ -65,6 +66,7 @@ class GrowingSOM:
         self.learning_rate = float(learning_rate)
         self._weights = np.zeros((0, self.dim))
         self._norms = np.zeros(0)
+        self._codes: BinaryCodes | None = BinaryCodes(self.dim)
         self.labels: list[str | None] = []
         self.edges: set[tuple[int, int]] = set()
 
@@ -95,6 +97,8 @@ class GrowingSOM:
         with different widths are comparable and a perfect match is 1.
         """
         s = self._check(stimulus)
+        if self._codes is not None and (a := self._codes.activity(s, self.sigma)) is not None:
+            return a
         # |w - s|^2 = |w|^2 - 2 w.s + |s|^2: one matrix-vector product, no (size, dim) temporary.
         d2 = np.maximum(self._norms - 2.0 * (self._weights @ s) + s @ s, 0.0)
         return np.exp(-d2 / (2.0 * self.sigma**2))
@@ -124,6 +128,8 @@ class GrowingSOM:
         if i is None or a < self.grow_below:
             return Learnt(neuron=self.grow(s, label=label), grew=True, activity=0.0 if i is None else a)
         self._weights[i] += self.learning_rate * (s - self._weights[i])
+        if self._codes is not None and not self._codes.replace(i, self._weights[i]):
+            self._codes = None  # a weight left {0, 1}: back to the general distance
         self._norms[i] = self._weights[i] @ self._weights[i]
         if label is not None and self.labels[i] is None:
             self.labels[i] = label
@@ -139,6 +145,8 @@ class GrowingSOM:
                 self.edges.add((int(j), new))
         self._weights = np.vstack([self._weights, s[None, :]])
         self._norms = np.append(self._norms, s @ s)
+        if self._codes is not None and not self._codes.append(s):
+            self._codes = None
         self.labels.append(label)
         return new
 
@@ -149,5 +157,77 @@ class GrowingSOM:
             raise InvalidParameterError(f"{self.name}: {len(labels)} labels for {w.shape[0]} neurons")
         self._weights = w.copy()
         self._norms = np.einsum("ij,ij->i", w, w)
+        self._codes = BinaryCodes(self.dim)
+        if not all(self._codes.append(row) for row in w):
+            self._codes = None
         self.labels = list(labels)
         self.edges = {(int(a), int(b)) for a, b in edges}
+
+
+class BinaryCodes:
+    """The map's weights packed as bits, while every weight is 0 or 1 (the 120-bit shape identifiers).
+
+    For binary weights w and a binary stimulus S, |w - S|^2 is the number of differing bits, an exact
+    integer either way, so a popcount over 64-bit words gives the same squared distance as the general
+    formula, in a fraction of the memory traffic; the kernel is then a lookup by that integer.
+    """
+
+    def __init__(self, dim: int) -> None:
+        self.dim = dim
+        self._words = -(-dim // 64)
+        self._bits = np.zeros((0, self._words), dtype=np.uint64)
+        self._table: tuple[float, np.ndarray] | None = None
+
+    @staticmethod
+    def binary(v: np.ndarray) -> bool:
+        """Whether every entry of ``v`` is exactly 0 or 1."""
+        return bool(np.all((v == 0.0) | (v == 1.0)))
+
+    def _pack(self, v: np.ndarray) -> np.ndarray:
+        packed = np.zeros(self._words * 8, dtype=np.uint8)
+        bytes_ = np.packbits(v.astype(np.uint8))
+        packed[: bytes_.shape[0]] = bytes_
+        return packed.view(np.uint64)
+
+    def append(self, v: np.ndarray) -> bool:
+        """Add one neuron's weights; False (and nothing added) if they are not binary."""
+        if not self.binary(v):
+            return False
+        self._bits = np.vstack([self._bits, self._pack(v)[None, :]])
+        return True
+
+    def replace(self, i: int, v: np.ndarray) -> bool:
+        """Replace neuron i's weights; False if they are no longer binary."""
+        if not self.binary(v):
+            return False
+        self._bits[i] = self._pack(v)
+        return True
+
+    def activity(self, s: np.ndarray, sigma: float) -> np.ndarray | None:
+        """exp(-|w - S|^2 / (2 sigma^2)) of every neuron, or None if ``s`` is not binary."""
+        if not self.binary(s):
+            return None
+        if self._table is None or self._table[0] != sigma:
+            d2 = np.arange(self.dim + 1, dtype=float)
+            self._table = (sigma, np.exp(-d2 / (2.0 * sigma**2)))
+        return hamming_kernel(self._bits, self._pack(s), self._table[1])
+
+
+@njit(cache=True)
+def _popcount(v):
+    v = v - ((v >> np.uint64(1)) & np.uint64(0x5555555555555555))
+    v = (v & np.uint64(0x3333333333333333)) + ((v >> np.uint64(2)) & np.uint64(0x3333333333333333))
+    v = (v + (v >> np.uint64(4))) & np.uint64(0x0F0F0F0F0F0F0F0F)
+    return (v * np.uint64(0x0101010101010101)) >> np.uint64(56)
+
+
+@njit(cache=True)
+def hamming_kernel(bits, code, table):
+    """table[number of bits in which each row of ``bits`` differs from ``code``]."""
+    out = np.empty(bits.shape[0])
+    for i in range(bits.shape[0]):
+        d = 0
+        for w in range(bits.shape[1]):
+            d += _popcount(bits[i, w] ^ code[w])
+        out[i] = table[d]
+    return out
