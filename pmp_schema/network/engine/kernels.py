@@ -1,8 +1,9 @@
-"""Compiled kernels of the engine: the implicit step's linear solve, forces and torques of a rollout.
+"""Compiled kernels of the engine's step: the implicit step's linear solve with its joint stops, its control.
 
 A covert reach is a handful of steps on 3 x n matrices, where numpy's per-call overhead, not the
-arithmetic, sets the cost; compiling the step's small dense algebra (numba, cached on disk after the
-first use) leaves Pinocchio's kinematics as the main cost of a step. The reference interpreter
+arithmetic, sets the cost: the step's small dense algebra is compiled (numba, cached on disk after
+the first use), and both loops of the engine call it (:mod:`~pmp_schema.network.engine.compiled`
+and :mod:`~pmp_schema.network.engine.engine`). The reference interpreter
 (:mod:`pmp_schema.network.engine.reference`) computes the same step by walking the network's graph;
 the tests check that both give the same rollouts.
 """
@@ -16,7 +17,7 @@ from numba import njit
 # The step's kernels are inlined into their callers (numba's IR inlining): passing the workspace's
 # dozen arrays from call to call cost as much as the step's arithmetic.
 @njit(cache=True, inline="always")
-def _cholesky_solve(m: np.ndarray, rhs: np.ndarray, low: np.ndarray, y: np.ndarray,
+def cholesky_solve(m: np.ndarray, rhs: np.ndarray, low: np.ndarray, y: np.ndarray,
                     x: np.ndarray) -> bool:  # pragma: no cover
     """Solve m x = rhs for a symmetric positive definite m, into x; False if m is not (``low``, ``y``: scratch)."""
     n = m.shape[0]
@@ -95,7 +96,7 @@ def solve_step(
         m[i, i] += hard_damping
     for c in range(n):
         dq[c] = shift[c]
-    if not _cholesky_solve(m, rhs, low, y, force_g):
+    if not cholesky_solve(m, rhs, low, y, force_g):
         return False
     for i in range(r):
         f = force_g[i]
@@ -261,60 +262,3 @@ def misprediction(err0: np.ndarray, err1: np.ndarray, jac: np.ndarray, dq: np.nd
         miss2 += d * d
         pred2 += p * p
     return miss2, pred2  # pragma: no cover
-
-
-@njit(cache=True)
-def elastic_forces(jacs: np.ndarray, a: np.ndarray, errs: np.ndarray, qs: np.ndarray, k: float,
-                   mu: float) -> np.ndarray:  # pragma: no cover
-    """The force nodes of every sample of a rollout (N; weighted for angular rows).
-
-    The first and last samples get F = K (x_T - x) from their own rows ``jacs[n]`` and errors
-    ``errs[n]``; sample n in between gets the force at the end of the interval that led to it,
-    K (e - J dq), with J the rows at its start, e = ``errs[n]`` the error that interval's step solved
-    for and dq = q_n - q_{n-1}. K is the normalised k (J A J^T + mu I)^-1, or k I when ``mu`` < 0.
-    """
-    n_s, rows = errs.shape
-    nq = qs.shape[1]
-    out = np.empty((n_s, rows))
-    m = np.empty((rows, rows))
-    e, f, y, low = np.empty(rows), np.empty(rows), np.empty(rows), np.zeros((rows, rows))
-    for n in range(n_s):
-        at = 0 if n == 0 else (n if n == n_s - 1 else n - 1)
-        jac = jacs[at]
-        for i in range(rows):
-            v = errs[n, i]
-            if at != n:  # K (e - J dq) at the end of the interval that led to sample n
-                for c in range(nq):
-                    v -= jac[i, c] * (qs[n, c] - qs[n - 1, c])
-            e[i] = v
-        if mu < 0.0:
-            for i in range(rows):
-                out[n, i] = k * e[i]
-            continue
-        for i in range(rows):
-            for j in range(i + 1):
-                v = 0.0
-                for c in range(nq):
-                    v += jac[i, c] * a[c] * jac[j, c]
-                m[i, j] = v + (mu if i == j else 0.0)
-                m[j, i] = m[i, j]
-        if not _cholesky_solve(m, e, low, y, f):
-            f[:] = e  # singular (mu = 0 at a singularity): the error itself
-        for i in range(rows):
-            out[n, i] = k * f[i]
-    return out
-
-
-@njit(cache=True)
-def joint_torques(jacs: np.ndarray, forces: np.ndarray, intrinsic: np.ndarray, moving: np.ndarray) -> np.ndarray:
-    """The joint force nodes of every sample: tau = J^T F + tau_int on the moving joints (N m)."""
-    out = intrinsic.copy()  # pragma: no cover
-    rows, nq = jacs.shape[1], jacs.shape[2]  # pragma: no cover
-    for s in range(jacs.shape[0]):  # pragma: no cover
-        for c in range(nq):
-            if moving[c]:
-                v = 0.0
-                for i in range(rows):
-                    v += jacs[s, i, c] * forces[s, i]
-                out[s, c] += v
-    return out  # pragma: no cover

@@ -8,7 +8,7 @@ from typing import NamedTuple
 import numpy as np
 
 from pmp_schema.network.assembly import Network
-from pmp_schema.network.engine import kernels
+from pmp_schema.network.engine.forces import elastic_forces
 from pmp_schema.network.engine.plan import Plan, Pose
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.network.settings import RelaxationSettings
@@ -78,7 +78,7 @@ def build_rollout(plan: Plan, solver: object, s: SampleArrays, st: RelaxationSet
     errs = s.err.copy()
     errs[0], errs[-1] = plan.error(0.0, s.first), plan.error(float(times[-1]), s.last)
     stiff = st.stiffness
-    forces = kernels.elastic_forces(jacs, plan.a, errs, qs, stiff.k, stiff.mu if stiff.normalised else -1.0)
+    forces = elastic_forces(jacs, plan.a, errs, qs, stiff.k, stiff.mu if stiff.normalised else -1.0)
     taus = solver.torques(plan, jacs, forces, taus_i)
 
     x, force, target, error, angle, moment = {}, {}, {}, {}, {}, {}

@@ -18,6 +18,7 @@ from typing import Protocol
 import numpy as np
 
 from pmp_schema.network.engine import kernels
+from pmp_schema.network.engine.forces import joint_torques
 from pmp_schema.network.engine.kernels import CONTACT_DAMPING, GN_DAMPING
 from pmp_schema.network.engine.plan import Plan, Pose
 from pmp_schema.network.links import Stiffness
@@ -68,7 +69,7 @@ class CompiledSolver:
 
     def torques(self, plan: Plan, jacs: np.ndarray, forces: np.ndarray, intrinsic: np.ndarray) -> np.ndarray:
         """See :class:`Solver`."""
-        return kernels.joint_torques(jacs, forces, intrinsic, plan.moving)
+        return joint_torques(jacs, forces, intrinsic, plan.moving)
 
 
 def step(plan: Plan, solver: Solver, q: np.ndarray, pose: Pose, err: np.ndarray, h: float, tau: np.ndarray,

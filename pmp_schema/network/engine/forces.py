@@ -1,0 +1,69 @@
+"""Compiled kernels of a rollout's force nodes: the elastic forces at the effectors, the joint torques.
+
+They run once per relaxation, over all its samples, when the rollout is built
+(:func:`pmp_schema.network.engine.sampling.build_rollout`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from pmp_schema.network.engine.kernels import cholesky_solve
+
+
+@njit(cache=True)
+def elastic_forces(jacs: np.ndarray, a: np.ndarray, errs: np.ndarray, qs: np.ndarray, k: float,
+                   mu: float) -> np.ndarray:  # pragma: no cover
+    """The force nodes of every sample of a rollout (N; weighted for angular rows).
+
+    The first and last samples get F = K (x_T - x) from their own rows ``jacs[n]`` and errors
+    ``errs[n]``; sample n in between gets the force at the end of the interval that led to it,
+    K (e - J dq), with J the rows at its start, e = ``errs[n]`` the error that interval's step solved
+    for and dq = q_n - q_{n-1}. K is the normalised k (J A J^T + mu I)^-1, or k I when ``mu`` < 0.
+    """
+    n_s, rows = errs.shape
+    nq = qs.shape[1]
+    out = np.empty((n_s, rows))
+    m = np.empty((rows, rows))
+    e, f, y, low = np.empty(rows), np.empty(rows), np.empty(rows), np.zeros((rows, rows))
+    for n in range(n_s):
+        at = 0 if n == 0 else (n if n == n_s - 1 else n - 1)
+        jac = jacs[at]
+        for i in range(rows):
+            v = errs[n, i]
+            if at != n:  # K (e - J dq) at the end of the interval that led to sample n
+                for c in range(nq):
+                    v -= jac[i, c] * (qs[n, c] - qs[n - 1, c])
+            e[i] = v
+        if mu < 0.0:
+            for i in range(rows):
+                out[n, i] = k * e[i]
+            continue
+        for i in range(rows):
+            for j in range(i + 1):
+                v = 0.0
+                for c in range(nq):
+                    v += jac[i, c] * a[c] * jac[j, c]
+                m[i, j] = v + (mu if i == j else 0.0)
+                m[j, i] = m[i, j]
+        if not cholesky_solve(m, e, low, y, f):
+            f[:] = e  # singular (mu = 0 at a singularity): the error itself
+        for i in range(rows):
+            out[n, i] = k * f[i]
+    return out
+
+
+@njit(cache=True)
+def joint_torques(jacs: np.ndarray, forces: np.ndarray, intrinsic: np.ndarray, moving: np.ndarray) -> np.ndarray:
+    """The joint force nodes of every sample: tau = J^T F + tau_int on the moving joints (N m)."""
+    out = intrinsic.copy()  # pragma: no cover
+    rows, nq = jacs.shape[1], jacs.shape[2]  # pragma: no cover
+    for s in range(jacs.shape[0]):  # pragma: no cover
+        for c in range(nq):
+            if moving[c]:
+                v = 0.0
+                for i in range(rows):
+                    v += jacs[s, i, c] * forces[s, i]
+                out[s, c] += v
+    return out  # pragma: no cover
