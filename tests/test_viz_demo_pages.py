@@ -19,7 +19,9 @@ def _in_frame(page, tmp_path, t: str) -> None:
                                         size=(800, 600)) for hide in ("", "&hide=robot,ghost")]
     a, b = (np.asarray(Image.open(s).convert("RGB")).astype(int) for s in shots)
     mask = np.abs(a - b).max(axis=2) > 30
-    assert mask.mean() > 0.02, f"{page.name} at t={t}: robot barely drawn"
+    # the assembly page frames the table, both parts and every path: its robot covers 2.0-2.2 % of
+    # the 800 x 600 view (measured); one out of frame or not drawn covers next to nothing
+    assert mask.mean() > 0.015, f"{page.name} at t={t}: robot barely drawn"
     rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
     h, w = mask.shape
     assert rows[0] > 0.03 * h and rows[-1] < 0.97 * h and cols[0] > 0.03 * w and cols[-1] < 0.97 * w, (
