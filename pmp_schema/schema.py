@@ -54,6 +54,7 @@ class Retry:
     stiffness: Stiffness | None = None
     fade_intrinsic: bool | None = None
     step_control: bool = True  # False: a fixed grid, the caller's step control off
+    terminal_iterations: int | None = None  # Gauss-Newton relaxations at t = T, at most
 
     def settings(self, st: RelaxationSettings) -> RelaxationSettings:
         """The caller's settings with just this retry's changes."""
@@ -64,17 +65,24 @@ class Retry:
             changes["stiffness"] = self.stiffness
         if self.fade_intrinsic is not None:
             changes["fade_intrinsic"] = self.fade_intrinsic
+        if self.terminal_iterations is not None:
+            changes["terminal_iterations"] = max(st.terminal_iterations, self.terminal_iterations)
         return replace(st, **changes)
 
 
-#: Fallback relaxations when a covert one misses its target: a finer grid with a pull to mid-range
-#: (away from the joint limits, where a far reach from the home posture stalls), then the
-#: isotropic spring, whose curved path goes round what blocks the straight one, then the overt grid.
+#: Fallback relaxations when a covert one misses its target. A target beyond the range of an arm's
+#: base joint (behind a base that turns less than a full circle) is reached by folding the arm back
+#: over the base, on the other side of the straight-arm singularity; a movement along the straight
+#: line stalls against the base joint's limit instead. So first the caller's grid without step
+#: control, the terminal attractor holding on for longer: its Gauss-Newton steps at t = T are long
+#: enough to cross the singularity; then the paper's isotropic spring (Eq. 3), whose curved path
+#: goes round what blocks the straight one; then the overt grid.
 RETRIES = (
-    Retry("a fixed finer grid (>= 10 steps, no step control) with a pull to mid-range (1 N m/rad)", 10, "mid", 1.0,
-          step_control=False),
-    Retry("the isotropic spring (k = 10 N/m, >= 30 steps) with a pull to mid-range (1 N m/rad)", 30, "mid", 1.0,
-          stiffness=Stiffness(k=10.0, normalised=False)),
+    Retry("the caller's grid fixed (no step control), up to 50 Gauss-Newton relaxations at t = T, with a pull to "
+          "the start (0.5 N m/rad)", 3, "start", 0.5, step_control=False, terminal_iterations=50),
+    Retry(f"the paper's isotropic spring (k = {PAPER_STIFFNESS:g} N/m) on the overt grid (>= 100 steps), up to 50 "
+          "Gauss-Newton relaxations at t = T, with a pull to the start (1 N m/rad)", 100, "start", 1.0,
+          stiffness=Stiffness(k=PAPER_STIFFNESS, normalised=False), terminal_iterations=50),
     Retry("the overt grid (>= 100 steps, intrinsic fields faded) with a pull to the start (0.5 N m/rad)", 100,
           "start", 0.5, fade_intrinsic=True),
 )

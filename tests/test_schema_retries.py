@@ -1,0 +1,91 @@
+"""Retries on behaviour: an arm whose base turns less than a full circle reaches behind it by folding back.
+
+so_arm's shoulder_pan turns +-110 deg: a target further round than that is reached only by leaning
+the arm back over its base, bent the other way, across the straight-arm singularity. The first
+relaxation moves along the straight line, turns the pan into its limit and stalls there; the retries
+must find the folded posture, starting at the home posture and inside the limits at every sample.
+"""
+
+import numpy as np
+import pytest
+
+import pmp_schema as pmp
+
+EFFECTOR = "gripper_frame_link"
+PAN_LIMIT = np.deg2rad(110.0)
+
+
+@pytest.fixture(scope="module")
+def so_arm() -> tuple[pmp.robots.Body, pmp.BodySchema]:
+    body = pmp.robots.example_robot("so_arm")
+    return body, pmp.BodySchema(body, effectors=[EFFECTOR])
+
+
+def _pan_axis(body: pmp.robots.Body) -> np.ndarray:
+    """Where the pan axis (vertical) crosses the base plane (m), from the model's joint placement."""
+    return np.array(body.model.jointPlacements[body.model.getJointId("shoulder_pan")].translation)
+
+
+def _azimuth(body: pmp.robots.Body, x: np.ndarray) -> float:
+    """The angle (rad) by which the pan must turn the arm's plane to face x, 0 at the home posture.
+
+    The pan turns about -z in this URDF: a positive pan angle moves the effector towards -y.
+    """
+    d = x - _pan_axis(body)
+    return float(np.arctan2(-d[1], d[0]))
+
+
+def _folded_back_targets(body: pmp.robots.Body, schema: pmp.BodySchema, n: int, seed: int) -> list[np.ndarray]:
+    """Targets of postures leaning back and bent backwards: all further round than the pan's limit."""
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < n:
+        q = body.neutral()
+        q[:4] = [rng.uniform(-0.6, 0.6), rng.uniform(-1.7, -0.7), rng.uniform(-1.6, -0.6), rng.uniform(-1.6, 0.0)]
+        x = schema.forward(q)[EFFECTOR]
+        if abs(_azimuth(body, x)) > PAN_LIMIT + 0.1:
+            out.append(x)
+    return out
+
+
+def _inside(body: pmp.robots.Body, r: pmp.Rollout) -> bool:
+    return bool(np.all(r.q >= body.lower - 1e-12) and np.all(r.q <= body.upper + 1e-12))
+
+
+def test_the_joint_limits_are_what_makes_these_targets_hard(so_arm) -> None:
+    body, _ = so_arm
+    i = body.joint_indices(["shoulder_pan"])[0]
+    np.testing.assert_allclose([body.lower[i], body.upper[i]], [-PAN_LIMIT, PAN_LIMIT], atol=1e-4)
+
+
+def test_targets_behind_the_base_are_reached_by_folding_back_over_it(so_arm) -> None:
+    body, schema = so_arm
+    targets = _folded_back_targets(body, schema, 60, seed=3)
+    home = body.neutral()
+    first = reached = 0
+    for x in targets:
+        first += schema.reach({EFFECTOR: x}, retries=0).reached
+        r = schema.reach({EFFECTOR: x})
+        np.testing.assert_array_equal(r.q[0], home)
+        assert _inside(body, r) and r.t[-1] == pytest.approx(1.0)
+        if r.reached:
+            reached += 1
+            # the arm's plane faces away from the target: the effector is behind the pan axis, folded over
+            facing = -r.q_final[body.joint_indices(["shoulder_pan"])[0]]
+            turn = np.angle(np.exp(1j * (_azimuth(body, r.x[EFFECTOR][-1]) - facing)))
+            assert abs(turn) > np.pi / 2
+    assert first <= 0.5 * len(targets)  # the straight-line relaxation alone stalls on most of them
+    assert reached >= 0.8 * len(targets)
+
+
+@pytest.mark.parametrize("posture", [[-0.49, -1.27, -1.12, -1.34], [0.51, -1.49, -0.75, -1.33]])
+def test_a_target_folded_back_over_the_base_is_reached_from_home(so_arm, posture: list[float]) -> None:
+    body, schema = so_arm
+    q = body.neutral()
+    q[:4] = posture
+    x = schema.forward(q)[EFFECTOR]
+    assert abs(_azimuth(body, x)) > PAN_LIMIT  # out of the pan's reach: the arm must fold back
+    assert not schema.reach({EFFECTOR: x}, retries=0).reached  # the straight line stalls at the pan's limit
+    r = schema.reach({EFFECTOR: x})
+    assert r.reached and r.error[EFFECTOR] < 1e-3 and _inside(body, r)
+    assert r.changed and r.attempts > 1
