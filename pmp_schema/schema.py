@@ -70,21 +70,22 @@ class Retry:
         return replace(st, **changes)
 
 
-#: Fallback relaxations when a covert one misses its target. A target beyond the range of an arm's
-#: base joint (behind a base that turns less than a full circle) is reached by folding the arm back
-#: over the base, on the other side of the straight-arm singularity; a movement along the straight
-#: line stalls against the base joint's limit instead. So first the caller's grid without step
-#: control, the terminal attractor holding on for longer: its Gauss-Newton steps at t = T are long
-#: enough to cross the singularity; then the paper's isotropic spring (Eq. 3), whose curved path
-#: goes round what blocks the straight one; then the overt grid.
+#: Fallback relaxations when a covert one misses its target, each holding the terminal attractor on
+#: for longer (up to 50 Gauss-Newton relaxations at t = T instead of 6): a fixed finer grid with a
+#: pull to mid-range (away from the joint limits, where a far reach from the home posture stalls);
+#: then the paper's isotropic spring (Eq. 3), whose curved path goes round what blocks the straight
+#: one: it folds an arm whose base turns less than a full circle back over the base, across the
+#: straight-arm singularity, to a target behind it, where the straight line stalls against the base
+#: joint's limit; then a softer spring under a stiffer pull to mid-range, the posture leading.
 RETRIES = (
-    Retry("the caller's grid fixed (no step control), up to 50 Gauss-Newton relaxations at t = T, with a pull to "
-          "the start (0.5 N m/rad)", 3, "start", 0.5, step_control=False, terminal_iterations=50),
+    Retry("a fixed finer grid (>= 10 steps, no step control), up to 50 Gauss-Newton relaxations at t = T, with a "
+          "pull to mid-range (1 N m/rad)", 10, "mid", 1.0, step_control=False, terminal_iterations=50),
     Retry(f"the paper's isotropic spring (k = {PAPER_STIFFNESS:g} N/m) on the overt grid (>= 100 steps), up to 50 "
           "Gauss-Newton relaxations at t = T, with a pull to the start (1 N m/rad)", 100, "start", 1.0,
           stiffness=Stiffness(k=PAPER_STIFFNESS, normalised=False), terminal_iterations=50),
-    Retry("the overt grid (>= 100 steps, intrinsic fields faded) with a pull to the start (0.5 N m/rad)", 100,
-          "start", 0.5, fade_intrinsic=True),
+    Retry("a softer isotropic spring (k = 10 N/m, >= 100 steps), up to 50 Gauss-Newton relaxations at t = T, with "
+          "a stiffer pull to mid-range (3 N m/rad)", 100, "mid", 3.0, stiffness=Stiffness(k=10.0, normalised=False),
+          terminal_iterations=50),
 )
 
 

@@ -227,7 +227,8 @@ def _reach_rate(body: pmp.robots.Body, effectors: list[str], groups: list[str], 
     return ok / n
 
 
-# so_arm has five joints: targets folded over its base leave the flow against the pan limit (bench: ~97 %).
+# so_arm's pan turns +-110 deg: targets behind its base are reached by folding back over it (the
+# retries, test_schema_retries.py); some of the others need the gripper inside its own links (bench: ~97 %).
 ARMS = {
     "kinova": (["j2s6s200_end_effector"], ["arm"], 0.98), "z1": (["gripperMover"], ["arm"], 0.98),
     "xarm": (["link_eef"], ["arm"], 0.98), "so_arm": (["gripper_frame_link"], ["arm"], 0.94),
