@@ -6,10 +6,14 @@ relaxation moves along the straight line, turns the pan into its limit and stall
 must find the folded posture, starting at the home posture and inside the limits at every sample.
 """
 
+from dataclasses import fields
+
 import numpy as np
 import pytest
 
 import pmp_schema as pmp
+from pmp_schema.network import RelaxationSettings
+from pmp_schema.schema import RETRIES
 
 EFFECTOR = "gripper_frame_link"
 PAN_LIMIT = np.deg2rad(110.0)
@@ -89,3 +93,15 @@ def test_a_target_folded_back_over_the_base_is_reached_from_home(so_arm, posture
     r = schema.reach({EFFECTOR: x})
     assert r.reached and r.error[EFFECTOR] < 1e-3 and _inside(body, r)
     assert r.changed and r.attempts > 1
+
+
+def test_a_retry_holds_the_terminal_attractor_on_longer_and_changes_nothing_it_does_not_name() -> None:
+    named = {"steps", "terminal_iterations", "nonlinearity", "stiffness", "fade_intrinsic"}
+    for caller in (RelaxationSettings(steps=3, terminal_iterations=2), RelaxationSettings(terminal_iterations=80)):
+        for retry in RETRIES:
+            changed = retry.settings(caller)
+            # a caller's longer hold is kept; a shorter one is lengthened to the retry's
+            assert changed.terminal_iterations == max(caller.terminal_iterations, retry.terminal_iterations or 0)
+            for f in fields(RelaxationSettings):
+                if f.name not in named:
+                    assert getattr(changed, f.name) == getattr(caller, f.name), f.name
