@@ -252,8 +252,9 @@ class _Run:
         from pmp_schema.schema import _MODES
 
         pending = rows
-        for _, net, fields, st in self.schema.attempts(self.effectors, start, self.fields, _MODES[self.mode],
-                                                       retries=self.retries, mode=self.mode):
+        net = self.schema.network_for(self.effectors)
+        for _, fields, st in self.schema.attempts(start, self.fields, _MODES[self.mode], retries=self.retries,
+                                                  mode=self.mode):
             plan = Plan(net, [*self._goals(int(pending[0])), *fields], start)
             cp = compiled.compile_plan(plan, st.tolerance)
             if cp is None:

@@ -55,9 +55,7 @@ class Retry:
     stiffness: Stiffness | None = None
     fade_intrinsic: bool | None = None
     step_control: bool = True  # False: a fixed grid, the caller's step control off
-    #: Scale of the admittance of the proximal joint units (the first unit of every chain of more
-    #: than one, e.g. a torso or a waist); a retry that would scale none is skipped.
-    proximal: float = 1.0
+    terminal_iterations: int | None = None  # Gauss-Newton relaxations at t = T, at most
 
     def settings(self, st: RelaxationSettings) -> RelaxationSettings:
         """The caller's settings with just this retry's changes."""
@@ -68,23 +66,27 @@ class Retry:
             changes["stiffness"] = self.stiffness
         if self.fade_intrinsic is not None:
             changes["fade_intrinsic"] = self.fade_intrinsic
+        if self.terminal_iterations is not None:
+            changes["terminal_iterations"] = max(st.terminal_iterations, self.terminal_iterations)
         return replace(st, **changes)
 
 
-#: Fallback relaxations when a covert one misses its target: a finer grid with a pull to mid-range
-#: (away from the joint limits, where a far reach from the home posture stalls), then the
-#: isotropic spring, whose curved path goes round what blocks the straight one, then the overt grid,
-#: then the overt grid with a stiffer torso: a waist that turns as fast as the arms drives both
-#: hands of a bimanual reach into joint limits that a slower one leaves the arms time to avoid.
+#: Fallback relaxations when a covert one misses its target, each holding the terminal attractor on
+#: for longer (up to 50 Gauss-Newton relaxations at t = T instead of 6): a fixed finer grid with a
+#: pull to mid-range (away from the joint limits, where a far reach from the home posture stalls);
+#: then the paper's isotropic spring (Eq. 3), whose curved path goes round what blocks the straight
+#: one: it folds an arm whose base turns less than a full circle back over the base, across the
+#: straight-arm singularity, to a target behind it, where the straight line stalls against the base
+#: joint's limit; then a softer spring under a stiffer pull to mid-range, the posture leading.
 RETRIES = (
-    Retry("a fixed finer grid (>= 10 steps, no step control) with a pull to mid-range (1 N m/rad)", 10, "mid", 1.0,
-          step_control=False),
-    Retry("the isotropic spring (k = 10 N/m, >= 30 steps) with a pull to mid-range (1 N m/rad)", 30, "mid", 1.0,
-          stiffness=Stiffness(k=10.0, normalised=False)),
-    Retry("the overt grid (>= 100 steps, intrinsic fields faded) with a pull to the start (0.5 N m/rad)", 100,
-          "start", 0.5, fade_intrinsic=True),
-    Retry("the overt grid with the proximal joint units (a torso, a waist) at 0.1 of their admittance",
-          100, "start", 0.5, fade_intrinsic=True, proximal=0.1),
+    Retry("a fixed finer grid (>= 10 steps, no step control), up to 50 Gauss-Newton relaxations at t = T, with a "
+          "pull to mid-range (1 N m/rad)", 10, "mid", 1.0, step_control=False, terminal_iterations=50),
+    Retry(f"the paper's isotropic spring (k = {PAPER_STIFFNESS:g} N/m) on the overt grid (>= 100 steps), up to 50 "
+          "Gauss-Newton relaxations at t = T, with a pull to the start (1 N m/rad)", 100, "start", 1.0,
+          stiffness=Stiffness(k=PAPER_STIFFNESS, normalised=False), terminal_iterations=50),
+    Retry("a softer isotropic spring (k = 10 N/m, >= 100 steps), up to 50 Gauss-Newton relaxations at t = T, with "
+          "a stiffer pull to mid-range (3 N m/rad)", 100, "mid", 3.0, stiffness=Stiffness(k=10.0, normalised=False),
+          terminal_iterations=50),
 )
 
 
@@ -127,7 +129,7 @@ class BodySchema:
         if not np.isfinite(posture_stiffness) or posture_stiffness < 0:
             raise InvalidParameterError(f"posture_stiffness must be >= 0, got {posture_stiffness!r}")
         self.posture_stiffness = float(posture_stiffness)
-        self._networks: dict[tuple[Any, ...], Any] = {}
+        self._networks: dict[tuple[str, ...], Any] = {}
         self._bare: dict[str, Body] = {}
         self.network = self.network_for(self._effectors)
 
@@ -237,9 +239,9 @@ class BodySchema:
                 stiffness of ``PAPER_STIFFNESS`` N/m, 4000 TBG steps, the joint range as a barrier torque
                 and no posture pull (curved paths, an early speed peak; checked against an ODE solver).
             settings: integration settings, overriding the mode's.
-            retries: how many fallback relaxations (at most 4, :data:`RETRIES`) to run when a target is
+            retries: how many fallback relaxations (at most 3, :data:`RETRIES`) to run when a target is
                 missed; each starts at q0, changes only what it names (``r.changed``), and the closest
-                rollout is returned. Default all 4, and 0 in paper mode (a retry is no longer Eq. 3).
+                rollout is returned. Default all 3, and 0 in paper mode (a retry is no longer Eq. 3).
             engine: "default", or "reference" to walk the graph node by node (slow; for checking).
 
         Returns:
@@ -308,49 +310,35 @@ class BodySchema:
         start = self._start(q0)
         key = tuple([g.effector for g in goals])
         best, attempts = None, 0
-        for changed, net, fl, st in self.attempts(key, start, fields, settings, retries=retries, mode=mode):
+        net = self.network_for(key)
+        for changed, fl, st in self.attempts(start, fields, settings, retries=retries, mode=mode):
             attempts += 1
             r = relax(net, goals, start, duration=duration, fields=fl, settings=st, engine=engine)
             if best is None or r.residual < best.residual:
                 best = replace(r, changed=changed) if changed else r
             if best.reached:  # before the next retry is even built
                 break
-        if attempts > 1:  # the schema's network holds the rollout returned, whichever network ran it
+        if attempts > 1:  # the network's nodes hold the rollout returned, not the last one run
             best = replace(best, attempts=attempts)
-            record(self.network_for(key), best)
+            record(net, best)
         return best
 
     def attempts(
-        self, effectors: Sequence[str], start: np.ndarray, fields: Sequence[Contribution],
-        settings: RelaxationSettings, *, retries: int, mode: str,
-    ) -> Iterator[tuple[tuple[str, ...], Network, list[Contribution], RelaxationSettings]]:
-        """The relaxations a reach tries in turn until one reaches: what each changed, its network, fields, settings.
+        self, start: np.ndarray, fields: Sequence[Contribution], settings: RelaxationSettings, *, retries: int,
+        mode: str,
+    ) -> Iterator[tuple[tuple[str, ...], list[Contribution], RelaxationSettings]]:
+        """The relaxations a reach tries in turn until one reaches: what each changed, its fields and settings.
 
         The first is the caller's; each of the first ``retries`` of :data:`RETRIES` then changes
         only what it names. A reach stops at the first that reaches and keeps the closest. Lazy: a
         reach that the first relaxation settles builds no retry.
         """
-        net = self.network_for(effectors)
         all_fields = self._fields(fields, start, mode)
-        yield (), net, all_fields, settings
+        yield (), all_fields, settings
         for retry in RETRIES[:retries]:
-            scaled = net if retry.proximal == 1.0 else self._proximal_network(tuple(effectors), retry.proximal)
-            if scaled is None:
-                continue  # no proximal unit to scale: the retry would repeat another
             posture = Posture(None if retry.posture == "mid" else start, stiffness=retry.pull)
             fl = [f for f in all_fields if type(f) is not Posture] + [posture]
-            yield (retry.what,), scaled, fl, retry.settings(settings)
-
-    def _proximal_network(self, effectors: tuple[str, ...], scale: float) -> Network | None:
-        """The network of the effectors with its proximal units' admittance scaled, or None if it has none."""
-        key = ("proximal", scale, *effectors)
-        if key not in self._networks:
-            base = self.network_for(effectors)
-            proximal = {units[0] for units in base.chains.values() if len(units) > 1}
-            adm = {u: self._admittance.get(u, 1.0) * (scale if u in proximal else 1.0) for u in base.joint_units}
-            self._networks[key] = assemble(self.body.model, effectors, groups=self.body.groups,
-                                           admittance=adm) if proximal else None
-        return self._networks[key]
+            yield (retry.what,), fl, retry.settings(settings)
 
     def __repr__(self) -> str:
         return f"BodySchema({self.body.name!r}, effectors={list(self._effectors)})"

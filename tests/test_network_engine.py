@@ -333,20 +333,11 @@ def test_a_joint_that_stops_leaves_the_effector_step_unchanged(seed: int, gain: 
     np.testing.assert_allclose(jac @ limited, jac @ free, rtol=0, atol=1e-5 * np.abs(jac @ free).max())
 
 
-def test_a_slower_waist_retry_reaches_what_the_others_miss(schemas) -> None:
-    """Both hands driven into the shoulders' limits by a fast waist: with 0.1 of its admittance they get there.
-
-    A body whose chains have one joint unit each (panda) has no proximal unit: the retry is skipped.
-    """
-    body, schema = schemas["icub"]
-    targets = {"r_hand": np.array([-0.3619, -0.0291, 0.3257]), "l_hand": np.array([-0.0151, -0.4557, 0.0886])}
-    without = schema.reach(targets, retries=3)
-    r = schema.reach(targets)
-    assert not without.reached and r.reached and r.attempts == 5
-    assert r.changed == (RETRIES[3].what,)
-    assert schema.network.effector_units["r_hand"].displacement == pytest.approx(r.x["r_hand"][-1])
-    slow = schema._proximal_network(("r_hand", "l_hand"), 0.1)
-    assert slow.admittance["waist"].a == pytest.approx(0.1) and slow.admittance["right_arm"].a == 1.0
-    _, panda = schemas["panda"]
-    far = panda.reach({"panda_hand_tcp": np.array([2.0, 0.0, 0.5])})
-    assert not far.reached and far.attempts == 4
+def test_after_retries_the_network_holds_the_rollout_returned(schemas) -> None:
+    """The work units' nodes hold the closest relaxation's final values, not the last one run."""
+    _, schema = schemas["panda"]
+    r = schema.reach({"panda_hand_tcp": np.array([2.0, 0.0, 0.5])})  # out of reach: every retry runs
+    assert not r.reached and r.attempts == 1 + len(RETRIES)
+    unit = schema.network.effector_units["panda_hand_tcp"]
+    np.testing.assert_array_equal(unit.displacement, r.x["panda_hand_tcp"][-1])
+    np.testing.assert_array_equal(unit.force, r.force["panda_hand_tcp"][-1])
