@@ -11,6 +11,7 @@ import numpy as np
 
 from pmp_schema import validation
 from pmp_schema.errors import InvalidConfigurationError, InvalidParameterError, InvalidTargetError, UnknownFrameError
+from pmp_schema.modes import MODES, RETRIES
 from pmp_schema.network.contributions.goals import PointAttractor
 from pmp_schema.network.engine import compiled
 from pmp_schema.network.engine.plan import MAX_PULL, Plan, pull_point
@@ -177,13 +178,11 @@ def reach_many(
         As :meth:`BodySchema.reach`, and InvalidTargetError for targets of the wrong shape.
 
     """
-    from pmp_schema.schema import _MODES, RETRIES
-
     checked = checked_targets(schema, targets)
     n = next(iter(checked.values())).shape[0]
     starts = _starts(schema, q0, n)
-    if not isinstance(mode, str) or mode not in _MODES:
-        raise InvalidParameterError(f"mode must be one of {sorted(_MODES)}, got {mode!r}")
+    if not isinstance(mode, str) or mode not in MODES:
+        raise InvalidParameterError(f"mode must be one of {sorted(MODES)}, got {mode!r}")
     retries = 0 if mode == "paper" else len(RETRIES)  # reach()'s default for the mode
     validation.relax_arguments(schema, q0=starts[0], duration_s=duration, fields=fields, settings_=None,
                                retries=retries)
@@ -222,11 +221,9 @@ class _Run:
 
     def one_by_one(self, *, keep: bool) -> Batch:
         """Each reach through :meth:`BodySchema._relax`, as :meth:`BodySchema.reach` runs it."""
-        from pmp_schema.schema import _MODES
-
         kept: list[Rollout] = []
         for i in range(self.n):
-            r = self.schema._relax(self._goals(i), self.starts[i], self.duration, self.fields, _MODES[self.mode],
+            r = self.schema._relax(self._goals(i), self.starts[i], self.duration, self.fields, MODES[self.mode],
                                    retries=self.retries, mode=self.mode, engine="default")
             self.reached[i], self.q_final[i], self.attempts[i] = r.reached, r.q_final, r.attempts
             self.q_min[i], self.q_max[i] = r.q.min(axis=0), r.q.max(axis=0)
@@ -249,11 +246,9 @@ class _Run:
 
     def _group(self, start: np.ndarray, rows: np.ndarray) -> bool:
         """The relaxations of the rows that start at ``start``, each retry on the rows not reached yet."""
-        from pmp_schema.schema import _MODES
-
         pending = rows
         net = self.schema.network_for(self.effectors)
-        for _, fields, st in self.schema.attempts(start, self.fields, _MODES[self.mode], retries=self.retries,
+        for _, fields, st in self.schema.attempts(start, self.fields, MODES[self.mode], retries=self.retries,
                                                   mode=self.mode):
             plan = Plan(net, [*self._goals(int(pending[0])), *fields], start)
             cp = compiled.compile_plan(plan, st.tolerance)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -12,82 +12,30 @@ import pinocchio as pin
 from pmp_schema import validation
 from pmp_schema.batch import Batch, reach_many
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError, UnknownFrameError
+from pmp_schema.modes import (  # noqa: F401  (re-exported: the modes and retries are the schema's)
+    COVERT,
+    DEFAULT_RANGE,
+    MODES,
+    OVERT,
+    PAPER,
+    PAPER_RANGE,
+    PAPER_STIFFNESS,
+    RETRIES,
+    Retry,
+)
 from pmp_schema.network import Network, assemble
 from pmp_schema.network.contributions import (
     Contribution,
-    JointRange,
     PointAttractor,
     Posture,
     VirtualTrajectory,
 )
 from pmp_schema.network.engine import relax
 from pmp_schema.network.engine.sampling import record
-from pmp_schema.network.links import Stiffness
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.network.settings import RelaxationSettings
 from pmp_schema.robots.body import Body
 from pmp_schema.robots.tools import Tool, attach
-
-PAPER_STIFFNESS = 30.0  # N/m: the hand's speed peaks near 0.3 T, as the constant spring of Eq. 3 does
-#: Covert (fast, for feasibility and reasoning) and overt (faithful bell-shaped movement) settings.
-COVERT = RelaxationSettings(steps=3, nonlinearity=0.5)
-OVERT = RelaxationSettings(steps=100, fade_intrinsic=True)
-#: The paper's Eq. 3 literally: a constant isotropic stiffness (N/m), the TBG gate, 0.25 ms steps that
-#: are halved where the gate grows fast (the flow, not the step, decides the path), and at t = T the
-#: equilibrium that the diverging gate drives the flow to (the terminal hold).
-PAPER = RelaxationSettings(steps=4000, stiffness=Stiffness(k=PAPER_STIFFNESS, normalised=False),
-                           gate_integral=True, max_gain=0.05, max_splits=1000)
-_MODES = {"covert": COVERT, "overt": OVERT, "paper": PAPER}
-_RANGE = JointRange()  # the default joint range: stops at the limits
-#: The joint range of paper mode: a barrier torque within 0.1 rad of the limits, as in the DARWIN code
-#: (the stops at the limits stay as a guard; the barrier keeps the joints off them).
-PAPER_RANGE = JointRange(margin=0.1, stiffness=20.0)
-
-
-@dataclass(frozen=True)
-class Retry:
-    """A fallback relaxation when a target is missed: what it changes, nothing else."""
-
-    what: str
-    steps: int
-    posture: str  # "mid" (pull to mid-range) or "start" (pull to the start posture)
-    pull: float  # N m/rad
-    stiffness: Stiffness | None = None
-    fade_intrinsic: bool | None = None
-    step_control: bool = True  # False: a fixed grid, the caller's step control off
-    terminal_iterations: int | None = None  # Gauss-Newton relaxations at t = T, at most
-
-    def settings(self, st: RelaxationSettings) -> RelaxationSettings:
-        """The caller's settings with just this retry's changes."""
-        changes: dict[str, Any] = {"steps": max(st.steps, self.steps)}
-        if not self.step_control:
-            changes["nonlinearity"] = 0.0
-        if self.stiffness is not None:
-            changes["stiffness"] = self.stiffness
-        if self.fade_intrinsic is not None:
-            changes["fade_intrinsic"] = self.fade_intrinsic
-        if self.terminal_iterations is not None:
-            changes["terminal_iterations"] = max(st.terminal_iterations, self.terminal_iterations)
-        return replace(st, **changes)
-
-
-#: Fallback relaxations when a covert one misses its target, each holding the terminal attractor on
-#: for longer (up to 50 Gauss-Newton relaxations at t = T instead of 6): a fixed finer grid with a
-#: pull to mid-range (away from the joint limits, where a far reach from the home posture stalls);
-#: then the paper's isotropic spring (Eq. 3), whose curved path goes round what blocks the straight
-#: one: it folds an arm whose base turns less than a full circle back over the base, across the
-#: straight-arm singularity, to a target behind it, where the straight line stalls against the base
-#: joint's limit; then a softer spring under a stiffer pull to mid-range, the posture leading.
-RETRIES = (
-    Retry("a fixed finer grid (>= 10 steps, no step control), up to 50 Gauss-Newton relaxations at t = T, with a "
-          "pull to mid-range (1 N m/rad)", 10, "mid", 1.0, step_control=False, terminal_iterations=50),
-    Retry(f"the paper's isotropic spring (k = {PAPER_STIFFNESS:g} N/m) on the overt grid (>= 100 steps), up to 50 "
-          "Gauss-Newton relaxations at t = T, with a pull to the start (1 N m/rad)", 100, "start", 1.0,
-          stiffness=Stiffness(k=PAPER_STIFFNESS, normalised=False), terminal_iterations=50),
-    Retry("a softer isotropic spring (k = 10 N/m, >= 100 steps), up to 50 Gauss-Newton relaxations at t = T, with "
-          "a stiffer pull to mid-range (3 N m/rad)", 100, "mid", 3.0, stiffness=Stiffness(k=10.0, normalised=False),
-          terminal_iterations=50),
-)
 
 
 class BodySchema:
@@ -199,7 +147,7 @@ class BodySchema:
         if mode == "paper":
             defaults: list[Contribution] = [PAPER_RANGE]
         else:
-            defaults = [_RANGE]
+            defaults = [DEFAULT_RANGE]
             if self.posture_stiffness > 0:
                 defaults.append(Posture(start, stiffness=self.posture_stiffness))
         out = list(fields)
@@ -254,12 +202,12 @@ class BodySchema:
                 range or of the wrong type, sizes beyond :data:`pmp_schema.validation.MAX_SAMPLES`.
 
         """
-        if not isinstance(mode, str) or mode not in _MODES:
-            raise InvalidParameterError(f"mode must be one of {sorted(_MODES)}, got {mode!r}")
+        if not isinstance(mode, str) or mode not in MODES:
+            raise InvalidParameterError(f"mode must be one of {sorted(MODES)}, got {mode!r}")
         n = (0 if mode == "paper" else len(RETRIES)) if retries is None else retries
         validation.relax_arguments(self, q0=q0, duration_s=duration, fields=fields, settings_=settings, retries=n)
         goals = [PointAttractor(e, p) for e, p in self._checked_targets(targets, "targets").items()]
-        return self._relax(goals, q0, duration, fields, settings or _MODES[mode], retries=int(n), mode=mode,
+        return self._relax(goals, q0, duration, fields, settings or MODES[mode], retries=int(n), mode=mode,
                            engine=engine)
 
     def reach_many(self, targets: object, q0: object | None = None, duration: float = 1.0,

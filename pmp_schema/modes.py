@@ -1,0 +1,74 @@
+"""How a reach relaxes: its modes (covert, overt, paper) and the retries a missed covert reach falls back on."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Any
+
+from pmp_schema.network.contributions import JointRange
+from pmp_schema.network.links import Stiffness
+from pmp_schema.network.settings import RelaxationSettings
+
+PAPER_STIFFNESS = 30.0  # N/m: the hand's speed peaks near 0.3 T, as the constant spring of Eq. 3 does
+#: Covert (fast, for feasibility and reasoning) and overt (faithful bell-shaped movement) settings.
+COVERT = RelaxationSettings(steps=3, nonlinearity=0.5)
+OVERT = RelaxationSettings(steps=100, fade_intrinsic=True)
+#: The paper's Eq. 3 literally: a constant isotropic stiffness (N/m), the TBG gate, 0.25 ms steps that
+#: are halved where the gate grows fast (the flow, not the step, decides the path), and at t = T the
+#: equilibrium that the diverging gate drives the flow to (the terminal hold).
+PAPER = RelaxationSettings(steps=4000, stiffness=Stiffness(k=PAPER_STIFFNESS, normalised=False),
+                           gate_integral=True, max_gain=0.05, max_splits=1000)
+#: The joint range of paper mode: a barrier torque within 0.1 rad of the limits, as in the DARWIN code
+#: (the stops at the limits stay as a guard; the barrier keeps the joints off them).
+PAPER_RANGE = JointRange(margin=0.1, stiffness=20.0)
+
+
+@dataclass(frozen=True)
+class Retry:
+    """A fallback relaxation when a target is missed: what it changes, nothing else."""
+
+    what: str
+    steps: int
+    posture: str  # "mid" (pull to mid-range) or "start" (pull to the start posture)
+    pull: float  # N m/rad
+    stiffness: Stiffness | None = None
+    fade_intrinsic: bool | None = None
+    step_control: bool = True  # False: a fixed grid, the caller's step control off
+    terminal_iterations: int | None = None  # Gauss-Newton relaxations at t = T, at most
+
+    def settings(self, st: RelaxationSettings) -> RelaxationSettings:
+        """The caller's settings with just this retry's changes."""
+        changes: dict[str, Any] = {"steps": max(st.steps, self.steps)}
+        if not self.step_control:
+            changes["nonlinearity"] = 0.0
+        if self.stiffness is not None:
+            changes["stiffness"] = self.stiffness
+        if self.fade_intrinsic is not None:
+            changes["fade_intrinsic"] = self.fade_intrinsic
+        if self.terminal_iterations is not None:
+            changes["terminal_iterations"] = max(st.terminal_iterations, self.terminal_iterations)
+        return replace(st, **changes)
+
+
+#: Fallback relaxations when a covert one misses its target, each holding the terminal attractor on
+#: for longer (up to 50 Gauss-Newton relaxations at t = T instead of 6): a fixed finer grid with a
+#: pull to mid-range (away from the joint limits, where a far reach from the home posture stalls);
+#: then the paper's isotropic spring (Eq. 3), whose curved path goes round what blocks the straight
+#: one: it folds an arm whose base turns less than a full circle back over the base, across the
+#: straight-arm singularity, to a target behind it, where the straight line stalls against the base
+#: joint's limit; then a softer spring under a stiffer pull to mid-range, the posture leading.
+RETRIES = (
+    Retry("a fixed finer grid (>= 10 steps, no step control), up to 50 Gauss-Newton relaxations at t = T, with a "
+          "pull to mid-range (1 N m/rad)", 10, "mid", 1.0, step_control=False, terminal_iterations=50),
+    Retry(f"the paper's isotropic spring (k = {PAPER_STIFFNESS:g} N/m) on the overt grid (>= 100 steps), up to 50 "
+          "Gauss-Newton relaxations at t = T, with a pull to the start (1 N m/rad)", 100, "start", 1.0,
+          stiffness=Stiffness(k=PAPER_STIFFNESS, normalised=False), terminal_iterations=50),
+    Retry("a softer isotropic spring (k = 10 N/m, >= 100 steps), up to 50 Gauss-Newton relaxations at t = T, with "
+          "a stiffer pull to mid-range (3 N m/rad)", 100, "mid", 3.0, stiffness=Stiffness(k=10.0, normalised=False),
+          terminal_iterations=50),
+)
+
+MODES = {"covert": COVERT, "overt": OVERT, "paper": PAPER}
+DEFAULT_RANGE = JointRange()  # the default joint range: stops at the limits
+
+__all__ = ["COVERT", "DEFAULT_RANGE", "MODES", "OVERT", "PAPER", "PAPER_RANGE", "PAPER_STIFFNESS", "RETRIES", "Retry"]
