@@ -186,8 +186,8 @@ def reach_many(
     retries = 0 if mode == "paper" else len(RETRIES)  # reach()'s default for the mode
     validation.relax_arguments(schema, q0=starts[0], duration_s=duration, fields=fields, settings_=None,
                                retries=retries)
-    run = _Run(schema, checked, starts, float(duration), fields, mode, retries)
-    run.shared = q0 is None or np.ndim(q0) == 1  # one start for every row
+    run = _Run(schema, checked, starts, float(duration), fields, mode, retries,
+               shared=q0 is None or np.ndim(q0) == 1)
     if not rollouts:
         batch = run.compiled()
         if batch is not None:
@@ -199,10 +199,10 @@ class _Run:
     """The reaches of one call to :func:`reach_many`, their arguments checked."""
 
     def __init__(self, schema: BodySchema, targets: dict[str, np.ndarray], starts: np.ndarray, duration: float,
-                 fields: Sequence[object], mode: str, retries: int) -> None:
+                 fields: Sequence[object], mode: str, retries: int, *, shared: bool) -> None:
         self.schema, self.targets, self.starts, self.duration = schema, targets, starts, duration
         self.fields, self.mode, self.retries = fields, mode, retries
-        self.shared = False  # every row starts from the same configuration
+        self.shared = shared  # every row starts from the same configuration
         self.effectors = tuple(targets)
         self.n, nq = starts.shape[0], schema.body.nq
         self.reached = np.zeros(self.n, dtype=bool)

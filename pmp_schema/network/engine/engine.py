@@ -167,10 +167,10 @@ def _hold(plan: Plan, solver: Solver, out: Samples, duration: float, st: Relaxat
     Gauss-Newton steps while the residual is above 0.9 of the tolerance (sub-millimetre motion).
     """
     q, pose = out.q[-1], out.pose[-1]
-    moved = False
+    moved, limits = False, plan.hold_limits(st.tolerance)
     for _ in range(st.terminal_iterations):
         err = plan.error(duration, pose)
-        if plan.settled(err, st.tolerance):
+        if kernels.settled(err, limits):
             break
         q = step(plan, solver, q, pose, err, 0.0, plan.zero, 1.0, GN_DAMPING, passes=st.limit_passes)
         pose, moved = plan.pose(q), True

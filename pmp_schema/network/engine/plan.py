@@ -231,7 +231,3 @@ class Plan:
     def hold_limits(self, tolerance: float) -> np.ndarray:
         """Per task, the error below which the terminal hold stops: 0.9 of its tolerance (m; weighted rad)."""
         return np.array([0.9 * (t.tolerance or tolerance) * t.weight for t in self.tasks])
-
-    def settled(self, err: np.ndarray, tolerance: float) -> bool:
-        """Every task within 0.9 of its tolerance (the terminal hold stops there)."""
-        return kernels.settled(err, self.hold_limits(tolerance))
