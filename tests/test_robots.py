@@ -255,3 +255,15 @@ def test_a_urdf_whose_joint_and_link_share_a_name_says_why_it_cannot_lock_it() -
     with pytest.raises(RobotLoadError, match="cannot lock joints \\['gripper'\\]"):
         pmp.robots.from_urdf(path)
     assert pmp.robots.from_urdf(path, groups={"arm": ["shoulder_pan", "gripper"]}).nq == 6
+
+
+def test_collision_model_holds_every_collision_element_of_the_urdf():
+    import xml.etree.ElementTree as ET
+
+    body = pmp.robots.example_robot("ur5")
+    geom = body.collision_model
+    assert geom is body.collision_model  # loaded once
+    urdf = example_robots.robots_dir() / "ur_description" / "urdf" / "ur5_robot.urdf"
+    links = {link.get("name"): len(link.findall("collision")) for link in ET.parse(urdf).getroot().iter("link")}
+    assert geom.ngeoms == sum(links.values()) > 0
+    assert sorted({g.name.rsplit("_", 1)[0] for g in geom.geometryObjects}) == sorted(k for k, v in links.items() if v)

@@ -35,6 +35,8 @@ class Body:
             :attr:`lower` and :attr:`upper` like any other joint's.
         locked: joint name -> why it is baked into the model at a fixed value ("finger", "head",
             "wheel", "base", "no range", "requested").
+        collision_loader: builds the collision geometry (the URDF's collision elements) on first use
+            of :attr:`collision_model`; ``None`` for a body without a description to read them from.
 
     """
 
@@ -47,6 +49,7 @@ class Body:
     grips: dict[str, pin.SE3] = field(default_factory=dict)
     continuous: tuple[str, ...] = ()
     locked: dict[str, str] = field(default_factory=dict)
+    collision_loader: Callable[[], pin.GeometryModel] | None = field(default=None, repr=False)
 
     @property
     def data(self) -> pin.Data:
@@ -60,6 +63,7 @@ class Body:
                 f"body {self.name!r}: joints {bad} are not 1-DoF (nq != nv); lock them when loading"
             )
         self._visual_model: pin.GeometryModel | None = None
+        self._collision_model: pin.GeometryModel | None = None
         self.joint_names: tuple[str, ...] = tuple(self.model.names[1:])
         self.lower = np.array(self.model.lowerPositionLimit, dtype=float)
         self.upper = np.array(self.model.upperPositionLimit, dtype=float)
@@ -90,6 +94,13 @@ class Body:
         if self._visual_model is None and self.visual_loader is not None:
             self._visual_model = self.visual_loader()
         return self._visual_model
+
+    @property
+    def collision_model(self) -> pin.GeometryModel | None:
+        """Collision geometry (the URDF's collision elements), loaded on first use; ``None`` without a loader."""
+        if self._collision_model is None and self.collision_loader is not None:
+            self._collision_model = self.collision_loader()
+        return self._collision_model
 
     @property
     def nq(self) -> int:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Literal
 
@@ -121,16 +121,22 @@ def from_urdf(
         raise RobotLoadError(f"cannot lock joints {list(lock_values)} of {urdf.name}: {exc}") from exc
     dirs = [str(Path(d)) for d in package_dirs]
 
-    def load_visuals() -> pin.GeometryModel:
-        # The original file's model has the same joint and frame order as the bounded one.
-        try:
-            geom = pin.buildGeomFromUrdf(_build(urdf), str(urdf), pin.GeometryType.VISUAL, package_dirs=dirs)
-        except (RuntimeError, ValueError) as exc:
-            raise RobotLoadError(f"cannot load the meshes of {str(urdf)!r}: {exc}") from exc
-        if not lock_ids:
-            return geom
-        _, reduced = pin.buildReducedModel(full, geom, sorted(lock_ids), q_ref)
-        return reduced
+    def loader(kind: pin.GeometryType, what: str) -> Callable[[], pin.GeometryModel]:
+        def load() -> pin.GeometryModel:
+            # The original file's model has the same joint and frame order as the bounded one.
+            try:
+                geom = pin.buildGeomFromUrdf(_build(urdf), str(urdf), kind, package_dirs=dirs)
+            except (RuntimeError, ValueError) as exc:
+                raise RobotLoadError(f"cannot load the {what} of {str(urdf)!r}: {exc}") from exc
+            if not lock_ids:
+                return geom
+            _, reduced = pin.buildReducedModel(full, geom, sorted(lock_ids), q_ref)
+            return reduced
+
+        return load
+
+    load_visuals = loader(pin.GeometryType.VISUAL, "meshes")
+    load_collisions = loader(pin.GeometryType.COLLISION, "collision geometry")
 
     moving = list(model.names)[1:]
     group_map = {k: tuple(v) for k, v in groups.items()} if groups != "auto" else discovery.default_groups(model)
@@ -138,7 +144,8 @@ def from_urdf(
         effectors = discovery.default_effectors(model) or tuple(discovery.effector_candidates(model)[:1])
     label = name or urdf.stem
     kept = tuple(j for j in continuous if j in moving)
-    body = Body(label, model, load_visuals, group_map, tuple(effectors), continuous=kept, locked=why)
+    body = Body(label, model, load_visuals, group_map, tuple(effectors), continuous=kept, locked=why,
+                collision_loader=load_collisions)
     if not home:
         return body
     home_q = body.neutral()
@@ -146,4 +153,5 @@ def from_urdf(
         if joint not in moving:
             raise UnknownJointError(joint, moving)
         home_q[moving.index(joint)] = float(value)
-    return Body(label, model, load_visuals, group_map, tuple(effectors), home_q, continuous=kept, locked=why)
+    return Body(label, model, load_visuals, group_map, tuple(effectors), home_q, continuous=kept, locked=why,
+                collision_loader=load_collisions)
