@@ -169,11 +169,28 @@ def sample_path(waypoints: np.ndarray, *, duration: float, timestep: float) -> t
         (targets, velocities): each (S, 3), S = the number of steps (at least 1); targets in m, m/s.
 
     """
-    steps = max(1, round(duration / timestep))
-    n = waypoints.shape[0]
-    s = np.arange(1, steps + 1) / steps * (n - 1)
-    seg = np.minimum(s.astype(int), n - 2)
-    frac = (s - seg)[:, None]
-    targets = waypoints[seg] * (1 - frac) + waypoints[seg + 1] * frac
-    velocities = (waypoints[seg + 1] - waypoints[seg]) * ((n - 1) / duration)
-    return targets, velocities
+    return sample_trajectory(np.linspace(0.0, duration, waypoints.shape[0]), waypoints, timestep=timestep)
+
+
+def sample_trajectory(times: np.ndarray, values: np.ndarray, *, timestep: float) -> tuple[np.ndarray, np.ndarray]:
+    """A trajectory's values and velocities at every physics step, joining its samples by straight segments.
+
+    Args:
+        times: (N,) increasing sample times (s), N >= 2, from 0.
+        values: (N, D) samples (m, rad, ...).
+        timestep: physics step (s).
+
+    Returns:
+        (targets, velocities): each (S, D) at the steps' ends ``k / S * times[-1]``, k = 1..S, where
+        S = round(times[-1] / timestep) (at least 1); velocities are the segments' slopes.
+
+    """
+    times = np.asarray(times, dtype=float)
+    steps = max(1, round(float(times[-1]) / timestep))
+    n = times.shape[0]
+    at = np.arange(1, steps + 1) / steps * times[-1]
+    seg = np.clip(np.searchsorted(times, at, side="right") - 1, 0, n - 2)
+    span = times[seg + 1] - times[seg]
+    slope = (values[seg + 1] - values[seg]) / np.maximum(span, 1e-12)[:, None]
+    targets = values[seg] + slope * (at - times[seg])[:, None]
+    return targets, slope

@@ -8,8 +8,10 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from pmp_schema.errors import InvalidParameterError, InvalidTypeError
+from pmp_schema.robots.body import Body
 from pmp_schema.world.catalog import SCREW_LENGTH, ObjectSpec
 from pmp_schema.world.effector import WORKSPACE, EffectorDrive
+from pmp_schema.world.robot_model import JointServo
 from pmp_schema.world.scene import Table
 
 #: Clearance (m) of a parked effector above the tallest object.
@@ -41,6 +43,20 @@ def check_arguments(objects: object, seed: object, effectors: object, drive: obj
         raise InvalidTypeError(f"effectors must be a mapping name -> contact radius (m), got {effectors!r}")
     if drive is not None and not isinstance(drive, EffectorDrive):
         raise InvalidTypeError(f"drive must be an EffectorDrive, got {drive!r}")
+
+
+def check_robot(robot: object, servo: object) -> Body | None:
+    """The robot and its servo, checked before anything is built from them; returns the robot.
+
+    Raises:
+        InvalidTypeError: a robot that is not a Body, or a servo that is not a JointServo.
+
+    """
+    if robot is not None and not isinstance(robot, Body):
+        raise InvalidTypeError(f"robot must be a pmp.robots.Body (e.g. pmp.robots.icub()), got {robot!r}")
+    if servo is not None and not isinstance(servo, JointServo):
+        raise InvalidTypeError(f"servo must be a JointServo, got {servo!r}")
+    return robot
 
 
 def check_layout(objects: Sequence[ObjectSpec], effectors: Mapping[str, float], table: Table) -> None:

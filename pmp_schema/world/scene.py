@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
@@ -12,6 +13,9 @@ import numpy as np
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.world.catalog import FIXING_HEIGHT, SCREW_LENGTH, SCREW_RADIUS, ObjectSpec
 from pmp_schema.world.effector import EffectorDrive
+
+if TYPE_CHECKING:
+    from pmp_schema.world.robot_model import RobotMjcf
 
 
 @dataclass(frozen=True)
@@ -58,6 +62,9 @@ class Table:
 OBJECT_PREFIX = "object/"
 EFFECTOR_PREFIX = "effector/"
 AXES = ("x", "y", "z")
+#: Collision bits of the table and the objects: they collide with each other, the floating effectors
+#: (contype 1) and a robot's links (contype 2, which do not collide with one another).
+SCENE_BITS = 'contype="1" conaffinity="3"'
 
 
 def weld_name(effector: str, obj: str) -> str:
@@ -65,62 +72,63 @@ def weld_name(effector: str, obj: str) -> str:
     return f"grasp/{effector}/{obj}"
 
 
-def _f(values: Sequence[float] | float) -> str:
+def attr(values: Sequence[float] | float) -> str:
+    """A quoted MJCF attribute of numbers, at nine significant digits."""
     if isinstance(values, int | float):
         values = [values]
     return quoteattr(" ".join(f"{float(v):.9g}" for v in values))
 
 
 def _rgba(color: Sequence[float]) -> str:
-    return _f([*color, 1.0])
+    return attr([*color, 1.0])
 
 
 def _object_xml(spec: ObjectSpec, table: Table) -> str:
     ex, ey, ez = spec.extents
     z = table.height + spec.half_height
-    common = (f'friction={_f(spec.friction)} condim="{spec.condim}" priority="1" '
+    common = (f'friction={attr(spec.friction)} condim="{spec.condim}" priority="1" {SCENE_BITS} '
               f'rgba={_rgba(spec.color)}')
     name = quoteattr(spec.name)
     geoms: list[str] = []
     if spec.kind == "ball":
-        geoms.append(f'<geom name={name} type="sphere" size={_f(ex / 2)} mass={_f(spec.mass)} {common}/>')
+        geoms.append(f'<geom name={name} type="sphere" size={attr(ex / 2)} mass={attr(spec.mass)} {common}/>')
     elif spec.kind == "cylinder":
-        geoms.append(f'<geom name={name} type="cylinder" size={_f([ex / 2, ez / 2])} '
-                     f'mass={_f(spec.mass)} {common}/>')
+        geoms.append(f'<geom name={name} type="cylinder" size={attr([ex / 2, ez / 2])} '
+                     f'mass={attr(spec.mass)} {common}/>')
     else:
         plate_mass = spec.mass * (0.9 if spec.kind == "face" else 1.0)
-        geoms.append(f'<geom name={name} type="box" size={_f([ex / 2, ey / 2, ez / 2])} '
-                     f'mass={_f(plate_mass)} {common}/>')
+        geoms.append(f'<geom name={name} type="box" size={attr([ex / 2, ey / 2, ez / 2])} '
+                     f'mass={attr(plate_mass)} {common}/>')
     if spec.kind == "face":
         # The screw sticks out of the plate's +y side at the plate's mid-height.
         centre = [0.0, ey / 2 + SCREW_LENGTH / 2, FIXING_HEIGHT - ez / 2]
         geoms.append(f'<geom name={quoteattr(spec.name + "/screw")} type="cylinder" '
-                     f'size={_f([SCREW_RADIUS, SCREW_LENGTH / 2])} pos={_f(centre)} '
-                     f'zaxis="0 1 0" mass={_f(spec.mass * 0.1)} {common}/>')
+                     f'size={attr([SCREW_RADIUS, SCREW_LENGTH / 2])} pos={attr(centre)} '
+                     f'zaxis="0 1 0" mass={attr(spec.mass * 0.1)} {common}/>')
         tip = [0.0, ey / 2 + SCREW_LENGTH, FIXING_HEIGHT - ez / 2]
-        geoms.append(f'<site name={quoteattr(spec.name + "/screw")} pos={_f(tip)} size="0.003"/>')
+        geoms.append(f'<site name={quoteattr(spec.name + "/screw")} pos={attr(tip)} size="0.003"/>')
     elif spec.kind == "body":
         # The hole is a named site on the -y side (no bore geometry): assembled = screw tip at the hole.
         mouth = [0.0, -ey / 2, FIXING_HEIGHT - ez / 2]
-        geoms.append(f'<site name={quoteattr(spec.name + "/hole")} pos={_f(mouth)} size="0.004" '
+        geoms.append(f'<site name={quoteattr(spec.name + "/hole")} pos={attr(mouth)} size="0.004" '
                      f'rgba="0.1 0.1 0.1 1"/>')
     body = quoteattr(OBJECT_PREFIX + spec.name)
     inner = "\n      ".join(geoms)
-    return (f'    <body name={body} pos={_f([*spec.position, z])} euler={_f([0, 0, spec.yaw])}>\n'
+    return (f'    <body name={body} pos={attr([*spec.position, z])} euler={attr([0, 0, spec.yaw])}>\n'
             f'      <freejoint name={body}/>\n      {inner}\n    </body>')
 
 
 def _effector_xml(name: str, radius: float, drive: EffectorDrive) -> str:
     # The body sits at the origin so that the slide joints' positions are the sphere's root-frame position.
     joints = "\n      ".join(
-        f'<joint name={quoteattr(f"{EFFECTOR_PREFIX}{name}/{a}")} type="slide" axis={_f(np.eye(3)[i])} '
-        f'actuatorfrcrange={_f([-drive.force_limit, drive.force_limit])}/>'
+        f'<joint name={quoteattr(f"{EFFECTOR_PREFIX}{name}/{a}")} type="slide" axis={attr(np.eye(3)[i])} '
+        f'actuatorfrcrange={attr([-drive.force_limit, drive.force_limit])}/>'
         for i, a in enumerate(AXES)
     )
     return (f'    <body name={quoteattr(EFFECTOR_PREFIX + name)} gravcomp="1">\n'
             f'      {joints}\n'
-            f'      <geom name={quoteattr(EFFECTOR_PREFIX + name)} type="sphere" size={_f(radius)} '
-            f'mass={_f(drive.mass)} friction="0.3 0.005 0.0001" rgba="0.9 0.75 0.6 1"/>\n'
+            f'      <geom name={quoteattr(EFFECTOR_PREFIX + name)} type="sphere" size={attr(radius)} '
+            f'mass={attr(drive.mass)} friction="0.3 0.005 0.0001" rgba="0.9 0.75 0.6 1"/>\n'
             f'    </body>')
 
 
@@ -131,6 +139,7 @@ def build_mjcf(
     table: Table,
     drive: EffectorDrive,
     timestep: float = 0.002,
+    robot: RobotMjcf | None = None,
 ) -> str:
     """Write the scene's MJCF: table, free objects, force-limited effectors, one inactive weld per pair.
 
@@ -140,6 +149,8 @@ def build_mjcf(
         table: the table.
         drive: the effectors' servo parameters.
         timestep: physics time step (s).
+        robot: a robot's bodies, meshes and servos (from :func:`~pmp_schema.world.robot_model.robot_mjcf`);
+            its hands get a weld to every object, like the effectors.
 
     Returns:
         The MJCF document as a string.
@@ -154,24 +165,29 @@ def build_mjcf(
     # actuatorfrcrange clamps their sum, so the force limit holds for the whole servo effort.
     actuators = "\n".join(
         f'    <position name={quoteattr(f"{EFFECTOR_PREFIX}{n}/{a}")} '
-        f'joint={quoteattr(f"{EFFECTOR_PREFIX}{n}/{a}")} kp={_f(drive.stiffness)}/>\n'
+        f'joint={quoteattr(f"{EFFECTOR_PREFIX}{n}/{a}")} kp={attr(drive.stiffness)}/>\n'
         f'    <velocity name={quoteattr(f"{EFFECTOR_PREFIX}{n}/{a}/velocity")} '
-        f'joint={quoteattr(f"{EFFECTOR_PREFIX}{n}/{a}")} kv={_f(drive.damping)}/>'
+        f'joint={quoteattr(f"{EFFECTOR_PREFIX}{n}/{a}")} kv={attr(drive.damping)}/>'
         for n in effectors for a in AXES
     )
+    holders = {n: EFFECTOR_PREFIX + n for n in effectors} | (robot.hand_bodies if robot is not None else {})
     welds = "\n".join(
-        f'    <weld name={quoteattr(weld_name(n, s.name))} body1={quoteattr(EFFECTOR_PREFIX + n)} '
+        f'    <weld name={quoteattr(weld_name(n, s.name))} body1={quoteattr(b)} '
         f'body2={quoteattr(OBJECT_PREFIX + s.name)} active="false"/>'
-        for n in effectors for s in objects
+        for n, b in holders.items() for s in objects
     )
+    if robot is not None:
+        actuators = "\n".join(a for a in (actuators, robot.actuators) if a)
+        hands = "\n".join(h for h in (hands, robot.bodies) if h)
+    assets = f"  <asset>\n{robot.assets}\n  </asset>\n" if robot is not None and robot.assets else ""
     return f"""<mujoco model="pmp_tabletop">
-  <compiler angle="radian" autolimits="true"/>
-  <option timestep={_f(timestep)} integrator="implicitfast" cone="elliptic"/>
+  <compiler angle="radian" autolimits="true" balanceinertia="true" boundmass="1e-4" boundinertia="1e-8"/>
+  <option timestep={attr(timestep)} integrator="implicitfast" cone="elliptic"/>
   <visual><global offwidth="640" offheight="480"/></visual>
-  <worldbody>
+{assets}  <worldbody>
     <light pos="0 0 1.5" dir="0 0 -1" directional="true"/>
-    <geom name="table" type="box" pos={_f(table_centre)} size={_f(table_half)}
-          friction="0.1 0.001 0.00001" rgba="0.55 0.45 0.35 1"/>
+    <geom name="table" type="box" pos={attr(table_centre)} size={attr(table_half)}
+          friction="0.1 0.001 0.00001" {SCENE_BITS} rgba="0.55 0.45 0.35 1"/>
 {bodies}
 {hands}
   </worldbody>

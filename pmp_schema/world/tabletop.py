@@ -10,6 +10,8 @@ import numpy as np
 
 from pmp_schema.concepts.percept import Percept
 from pmp_schema.errors import InvalidParameterError, UnknownEffectorError, UnknownObjectError
+from pmp_schema.network.rollout import Rollout
+from pmp_schema.robots.body import Body
 from pmp_schema.validation import finite_vector
 from pmp_schema.world import grasp as _grasp
 from pmp_schema.world import state as _state
@@ -24,17 +26,21 @@ from pmp_schema.world.effector import (
     effector_contacts,
     sample_path,
 )
-from pmp_schema.world.layout import check_arguments, check_layout, default_parks
+from pmp_schema.world.execution import Execution, RobotDrive
+from pmp_schema.world.layout import check_arguments, check_layout, check_robot, default_parks
 from pmp_schema.world.perception import percept_of
+from pmp_schema.world.robot_model import JointServo, robot_mjcf
 from pmp_schema.world.scene import AXES, EFFECTOR_PREFIX, OBJECT_PREFIX, Table, build_mjcf, weld_name
 from pmp_schema.world.state import WorldSnapshot
 
 
 class Tabletop:
-    """A table with objects on it and one force-limited effector per schema effector, in MuJoCo.
+    """A table with objects on it, and the robot's body or one floating force-limited effector per hand, in MuJoCo.
 
     Every position is in the robot's root frame (m): for the iCub, x points backward (in front of the
-    robot is negative x), y to its right, z up. Effectors start parked above the table.
+    robot is negative x), y to its right, z up. Floating effectors start parked above the table. With
+    ``robot``, the body stands with its root frame at the world's origin, its effectors are its frames
+    and it moves by :meth:`execute` (see :mod:`pmp_schema.world.robot_model` for what is built).
 
     Args:
         objects: the objects (from :func:`catalog`); unique names, on the table, not overlapping.
@@ -48,10 +54,15 @@ class Tabletop:
         viewpoint: the observer's eye for the percepts' orientation (m).
         perception_noise: standard deviation of the Gaussian noise on perceived positions (m).
         timestep: physics step (s).
+        robot: the body that acts in the world (its Pinocchio model and collision geometry); ``None``
+            (the default) for floating effectors. With a robot, ``effectors`` defaults to none.
+        servo: the robot's joint servos (gains, force limits); see :class:`JointServo`.
+        q0: the robot's posture at the start (default its home posture).
 
     Raises:
         InvalidParameterError: a duplicate name, an object off the table or overlapping another,
             a non-positive radius, or any parameter out of range.
+        RobotLoadError: the robot has no collision geometry, or geometry MuJoCo cannot build.
 
     """
 
@@ -69,15 +80,21 @@ class Tabletop:
         viewpoint: Sequence[float] = (0.0, 0.0, 0.30),
         perception_noise: float = 0.0,
         timestep: float = 0.002,
+        robot: Body | None = None,
+        servo: JointServo | None = None,
+        q0: Sequence[float] | None = None,
     ) -> None:
         check_arguments(objects, seed, effectors, drive)
         self._init_args = dict(objects=tuple(objects), seed=seed, effectors=effectors,
                                table_height=table_height, table_x=table_x, table_y=table_y, drive=drive,
                                parks=parks, viewpoint=viewpoint, perception_noise=perception_noise,
-                               timestep=timestep)
+                               timestep=timestep, robot=robot, servo=servo, q0=q0)
         self.table = Table(height=table_height, x_range=table_x, y_range=table_y)
         self.drive = drive if drive is not None else EffectorDrive()
-        effectors = {"r_hand": 0.02, "l_hand": 0.02} if effectors is None else dict(effectors)
+        self.robot = check_robot(robot, servo)
+        if effectors is None:
+            effectors = {} if robot is not None else {"r_hand": 0.02, "l_hand": 0.02}
+        effectors = dict(effectors)
         specs = tuple(objects)
         check_layout(specs, effectors, self.table)
         self._specs = {s.name: s for s in specs}
@@ -88,7 +105,10 @@ class Tabletop:
                                                unit="metres")
         self.timestep = check_timestep(timestep)
         self._rng = np.random.default_rng(seed)
-        self.xml = build_mjcf(specs, self._radii, table=self.table, drive=self.drive, timestep=self.timestep)
+        self.servo = servo if servo is not None else JointServo()
+        parts = robot_mjcf(robot, self.servo) if robot is not None else None
+        self.xml = build_mjcf(specs, self._radii, table=self.table, drive=self.drive, timestep=self.timestep,
+                              robot=parts)
         self.model = mujoco.MjModel.from_xml_string(self.xml)
         self.data = mujoco.MjData(self.model)
         m = self.model
@@ -101,12 +121,15 @@ class Tabletop:
                          for n in self._radii}
         self._vel_act = {n: np.array([m.actuator(f"{EFFECTOR_PREFIX}{n}/{a}/velocity").id for a in AXES])
                          for n in self._radii}
-        self._weld = {(e, o): m.equality(weld_name(e, o)).id for e in self._radii for o in self._specs}
+        self._arm = RobotDrive(m, robot, parts) if robot is not None and parts is not None else None
+        self._weld = {(e, o): m.equality(weld_name(e, o)).id for e in self.effectors for o in self._specs}
         self._geom_object = {g: n for n, b in self._body.items()
                              for g in range(m.body_geomadr[b], m.body_geomadr[b] + m.body_geomnum[b])}
         for n, park in self._parks.items():
             self.data.qpos[self._qadr[n]] = park
             self.data.ctrl[self._pos_act[n]] = park
+        if self._arm is not None:
+            self._arm.hold(self.data, self._arm.body.check_configuration(robot.neutral() if q0 is None else q0))
         mujoco.mj_forward(m, self.data)
         self.settle(0.2)
 
@@ -118,8 +141,33 @@ class Tabletop:
 
     @property
     def effectors(self) -> tuple[str, ...]:
-        """The effectors' names, in the order given."""
-        return tuple(self._radii)
+        """The effectors' names: the floating ones in the order given, then the robot's."""
+        return tuple(self._radii) + (tuple(self._arm.sites) if self._arm is not None else ())
+
+    @property
+    def q(self) -> np.ndarray:
+        """The robot's joint angles now (rad or m, in its body's joint order).
+
+        Raises:
+            InvalidParameterError: the world has no robot.
+
+        """
+        return self.data.qpos[self._robot().qadr].copy()
+
+    @property
+    def q_command(self) -> np.ndarray:
+        """The robot's servo targets now (rad or m): where the next rollout starts."""
+        return self.data.ctrl[self._robot().pos_act].copy()
+
+    @property
+    def hand_links(self) -> dict[str, set[str]]:
+        """Robot effector -> the links (URDF frames) whose collision geometry moves with it."""
+        return {e: set(v) for e, v in self._robot().hand_links.items()}
+
+    def _robot(self) -> RobotDrive:
+        if self._arm is None:
+            raise InvalidParameterError("this world has floating effectors, no robot; build it with robot=body")
+        return self._arm
 
     @property
     def time(self) -> float:
@@ -136,8 +184,13 @@ class Tabletop:
         return name
 
     def _effector(self, name: str) -> str:
-        if not isinstance(name, str) or name not in self._radii:
-            raise UnknownEffectorError(str(name), self._radii)
+        if not isinstance(name, str) or name not in self.effectors:
+            raise UnknownEffectorError(str(name), self.effectors)
+        return name
+
+    def _floating(self, name: str) -> str:
+        if self._effector(name) not in self._radii:
+            raise InvalidParameterError(f"effector {name!r} belongs to the robot: move it with execute(rollout)")
         return name
 
     # ------------------------------------------------------------------------------- sensing
@@ -153,8 +206,10 @@ class Tabletop:
         return vel[3:].copy()
 
     def effector_position(self, name: str) -> np.ndarray:
-        """Centre of an effector's contact sphere (m, (3,), root frame)."""
-        return self.data.qpos[self._qadr[self._effector(name)]].copy()
+        """Centre of an effector's contact sphere, or the robot's effector frame (m, (3,), root frame)."""
+        if self._effector(name) not in self._radii:
+            return self.data.site_xpos[self._robot().sites[name]].copy()
+        return self.data.qpos[self._qadr[name]].copy()
 
     def site_position(self, name: str) -> np.ndarray:
         """Position of a named site (m, (3,)): ``"<face>/screw"`` (screw tip), ``"<body>/hole"`` (hole mouth).
@@ -202,10 +257,11 @@ class Tabletop:
             A :class:`MoveResult` (displacements measured over the move and the hold).
 
         Raises:
-            UnknownEffectorError, InvalidTargetError, InvalidParameterError: a bad name, path or duration.
+            UnknownEffectorError, InvalidTargetError, InvalidParameterError: a bad name, path or duration,
+                or a robot's effector (those move with :meth:`execute`).
 
         """
-        self._effector(name)
+        self._floating(name)
         waypoints = as_path(path, start=self.data.ctrl[self._pos_act[name]])
         duration = check_duration(duration)
         hold = check_duration(hold, what="hold", allow_zero=True)
@@ -247,9 +303,9 @@ class Tabletop:
         """Lift an effector straight up to its parking height, then move it to its parking spot.
 
         Going up first keeps a hand that has just pushed something from dragging it sideways. A grasped
-        object is carried along; :meth:`release` it first to leave it on the table.
+        object is carried along; :meth:`release` it first to leave it on the table. Floating effectors only.
         """
-        self._effector(name)
+        self._floating(name)
         here = self.data.ctrl[self._pos_act[name]].copy()
         park = self._parks[name]
         above = np.array([here[0], here[1], max(park[2], here[2])])
@@ -280,7 +336,8 @@ class Tabletop:
         if held == obj:
             return True
         mujoco.mj_forward(self.model, self.data)
-        if _grasp.gap(self.model, self.data, self._eff_geom[effector], self._body[obj]) > tolerance:
+        geoms = self._arm.hand_geoms[effector] if effector not in self._radii else [self._eff_geom[effector]]
+        if min(_grasp.gap(self.model, self.data, g, self._body[obj]) for g in geoms) > tolerance:
             return False
         eq = self._weld[(effector, obj)]
         _grasp.set_weld_pose(self.model, self.data, eq)
@@ -304,12 +361,33 @@ class Tabletop:
         """Let the scene run with every effector holding still; returns the fastest object's speed (m/s)."""
         for n in self._radii:
             self.data.ctrl[self._vel_act[n]] = 0.0
+        if self._arm is not None:
+            self.data.ctrl[self._arm.vel_act] = 0.0
         seconds = check_duration(seconds, what="seconds", allow_zero=True)
         check_steps(seconds, self.timestep, what="settle")
         for _ in range(round(seconds / self.timestep)):
             mujoco.mj_step(self.model, self.data)
         mujoco.mj_forward(self.model, self.data)
         return max((float(np.linalg.norm(self.object_velocity(n))) for n in self._specs), default=0.0)
+
+    def execute(self, rollout: Rollout, *, hold: float = 0.0) -> Execution:
+        """Track a rollout's q(t) with the robot's joint servos, then hold its last sample.
+
+        Args:
+            rollout: a rollout of this world's robot's body schema, starting at :attr:`q_command`.
+            hold: time to hold the last sample afterwards (s), >= 0.
+
+        Returns:
+            The :class:`Execution`: executed q(t), the hands' paths beside the imagined ones, the contacts
+            (which link touched what, when, how hard) and the tracking error.
+
+        Raises:
+            InvalidParameterError: no robot in this world, or a rollout of another body.
+            InvalidConfigurationError: the rollout starts away from the servos' targets.
+
+        """
+        return self._robot().execute(self.model, self.data, rollout, hold=hold, geom_object=self._geom_object,
+                                     bodies=self._body)
 
     # ------------------------------------------------------------------------------- state
     def snapshot(self) -> WorldSnapshot:

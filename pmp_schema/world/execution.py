@@ -1,0 +1,211 @@
+"""Overt execution by the robot's own body: joint servos track a rollout's q(t); what the body did and touched."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from pmp_schema.errors import InvalidConfigurationError, InvalidParameterError
+from pmp_schema.network.rollout import Rollout
+from pmp_schema.robots.body import Body
+from pmp_schema.world.effector import check_duration, check_steps, sample_trajectory
+from pmp_schema.world.robot_model import RobotMjcf, body_name, site_name
+
+#: Largest jump (rad or m, any joint) between the servos' current target and a rollout's first sample.
+START_TOLERANCE = 0.02
+
+
+@dataclass(frozen=True)
+class Contact:
+    """One link touching one thing during an execution.
+
+    Attributes:
+        link: the robot's link (URDF frame name) that touched.
+        other: what it touched: an object's name, or "table".
+        start: first time the two were in contact (s, from the execution's start).
+        end: last time (s).
+        peak_force: largest normal force between them at one step (N).
+
+    """
+
+    link: str
+    other: str
+    start: float
+    end: float
+    peak_force: float
+
+
+@dataclass(frozen=True)
+class Execution:
+    """What the robot's body did when it tracked a rollout.
+
+    Attributes:
+        t: times of the physics steps (s, from the execution's start; the hold comes last).
+        q: the executed joint angles (steps x joints, rad or m).
+        q_command: the servos' targets at those steps (the rollout's q(t), then its end held).
+        hands: effector -> its frame's executed path (steps x 3, m, root frame).
+        imagined: effector -> the rollout's path at the same times (steps x 3, m).
+        contacts: every link that touched the table or an object, in order of first touch.
+        tracking_error: largest joint error |q - q_command| over the execution (rad or m).
+        displacements: object name -> displacement of its centre over the execution (m, (3,) each).
+        target: the rollout's last position of its first effector (m).
+
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    q_command: np.ndarray
+    hands: dict[str, np.ndarray]
+    imagined: dict[str, np.ndarray]
+    contacts: tuple[Contact, ...]
+    tracking_error: float
+    displacements: dict[str, tuple[float, float, float]]
+    target: tuple[float, float, float]
+
+    def hand_deviation(self, effector: str) -> float:
+        """Largest distance between the executed and the imagined path of one effector (m)."""
+        return float(np.max(np.linalg.norm(self.hands[effector] - self.imagined[effector], axis=1)))
+
+    @property
+    def touched(self) -> tuple[str, ...]:
+        """Objects (not the table) that some link touched, in order of first touch."""
+        return tuple(dict.fromkeys(c.other for c in self.contacts if c.other != "table"))
+
+    def unexpected(self, links: Mapping[str, set[str]]) -> tuple[Contact, ...]:
+        """Contacts that imagination did not predict: any but the moving effectors' hands touching objects.
+
+        Args:
+            links: effector -> the links that carry it (:attr:`Tabletop.hand_links`); a hand touching the
+                object it pushes or grasps is what the action means, its touching the table or any other
+                link's contact is not.
+
+        """
+        hands = set().union(*(links.get(e, set()) for e in self.imagined))
+        return tuple(c for c in self.contacts if c.link not in hands or c.other == "table")
+
+
+class RobotDrive:
+    """The robot's joints, servos, hand sites and link geoms in one MuJoCo model; runs executions.
+
+    Args:
+        model: the compiled scene.
+        body: the body the scene was built from.
+        mjcf: the robot's share of the scene (its geoms' links and hands' bodies).
+
+    """
+
+    def __init__(self, model: mujoco.MjModel, body: Body, mjcf: RobotMjcf) -> None:
+        self.body = body
+        joints = [model.joint(body_name(n)).id for n in body.joint_names]
+        self.qadr = np.array([model.jnt_qposadr[j] for j in joints])
+        self.dofadr = np.array([model.jnt_dofadr[j] for j in joints])
+        self.pos_act = np.array([model.actuator(body_name(n)).id for n in body.joint_names])
+        self.vel_act = np.array([model.actuator(body_name(n) + "/velocity").id for n in body.joint_names])
+        self.sites = {e: model.site(site_name(e)).id for e in body.effectors}
+        self.geom_link = {model.geom(g).id: link for g, link in mjcf.links.items()}
+        self.hand_body = {e: model.body(b).id for e, b in mjcf.hand_bodies.items()}
+        #: effector -> the collision geoms of the link that carries it (what touches, grasps and pushes).
+        self.hand_geoms = {e: [g for g in self.geom_link if model.geom_bodyid[g] == b]
+                           for e, b in self.hand_body.items()}
+        #: effector -> the links (URDF frames) whose geometry moves with it.
+        self.hand_links = {e: {self.geom_link[g] for g in gs} for e, gs in self.hand_geoms.items()}
+
+    def hold(self, data: mujoco.MjData, q: np.ndarray) -> None:
+        """Put the robot at rest at ``q`` with its servos holding it there."""
+        data.qpos[self.qadr] = q
+        data.qvel[self.dofadr] = 0.0
+        data.ctrl[self.pos_act] = q
+        data.ctrl[self.vel_act] = 0.0
+
+    def check(self, rollout: Rollout, data: mujoco.MjData) -> None:
+        """Refuse a rollout of another body, or one that starts away from where the servos hold the body.
+
+        Raises:
+            InvalidParameterError: not a Rollout, or another body's joints.
+            InvalidConfigurationError: its first sample is more than :data:`START_TOLERANCE` from the
+                servos' targets (the servos would jump there at full force).
+
+        """
+        if not isinstance(rollout, Rollout):
+            raise InvalidParameterError(f"execute() needs a Rollout of the body schema, got {rollout!r}")
+        if tuple(rollout.joint_names) != self.body.joint_names:
+            raise InvalidParameterError(
+                f"the rollout moves joints {list(rollout.joint_names)[:4]}... of another body; this world's "
+                f"robot {self.body.name!r} has joints {list(self.body.joint_names)[:4]}...")
+        missing = [e for e in rollout.x if e not in self.sites]
+        if missing:
+            raise InvalidParameterError(f"the rollout moves effectors {missing} that robot {self.body.name!r} "
+                                        f"lacks; it has {list(self.sites)}")
+        jump = np.abs(rollout.q[0] - data.ctrl[self.pos_act])
+        if float(jump.max()) > START_TOLERANCE:
+            i = int(np.argmax(jump))
+            raise InvalidConfigurationError(
+                f"the rollout starts with {self.body.joint_names[i]} at {rollout.q[0][i]:.4f}, "
+                f"{jump[i]:.4f} from the servo's target {data.ctrl[self.pos_act][i]:.4f} (tolerance "
+                f"{START_TOLERANCE}); start it from world.q_command")
+
+    def execute(self, model: mujoco.MjModel, data: mujoco.MjData, rollout: Rollout, *, hold: float,
+                geom_object: Mapping[int, str], bodies: Mapping[str, int]) -> Execution:
+        """Track a rollout's q(t) with the servos, then hold its last sample for ``hold`` seconds."""
+        self.check(rollout, data)
+        hold = check_duration(hold, what="hold", allow_zero=True)
+        dt = float(model.opt.timestep)
+        check_steps(rollout.duration + hold, dt, what="rollout duration + hold")
+        targets, velocities = sample_trajectory(rollout.t, rollout.q, timestep=dt)
+        xs = {e: sample_trajectory(rollout.t, rollout.x[e], timestep=dt)[0] for e in rollout.x}
+        n_hold = round(hold / dt)
+        targets = np.vstack([targets, np.repeat(targets[-1:], n_hold, axis=0)])
+        velocities = np.vstack([velocities, np.zeros((n_hold, velocities.shape[1]))])
+        for e in xs:
+            xs[e] = np.vstack([xs[e], np.repeat(xs[e][-1:], n_hold, axis=0)])
+        start = {n: data.xpos[b].copy() for n, b in bodies.items()}
+        steps = targets.shape[0]
+        q = np.empty_like(targets)
+        hands = {e: np.empty((steps, 3)) for e in self.sites}
+        seen: dict[tuple[str, str], list[float]] = {}
+        t0 = float(data.time)
+        for k in range(steps):
+            data.ctrl[self.pos_act] = targets[k]
+            data.ctrl[self.vel_act] = velocities[k]
+            mujoco.mj_step(model, data)
+            # mj_step leaves the poses one step behind the state; the kinematics bring them up to date.
+            mujoco.mj_kinematics(model, data)
+            q[k] = data.qpos[self.qadr]
+            for e, s in self.sites.items():
+                hands[e][k] = data.site_xpos[s]
+            if data.ncon:
+                self._contacts(model, data, float(data.time) - t0, geom_object, seen)
+        data.ctrl[self.vel_act] = 0.0
+        mujoco.mj_forward(model, data)
+        contacts = tuple(Contact(link, other, *v) for (link, other), v in seen.items())
+        return Execution(
+            t=dt * np.arange(1, steps + 1), q=q, q_command=targets, hands=hands, imagined=xs, contacts=contacts,
+            tracking_error=float(np.max(np.abs(q - targets))),
+            displacements={n: tuple((data.xpos[b] - start[n]).tolist()) for n, b in bodies.items()},
+            target=tuple(np.asarray(rollout.x[next(iter(rollout.x))][-1], dtype=float).tolist()),
+        )
+
+    def _contacts(self, model: mujoco.MjModel, data: mujoco.MjData, t: float, geom_object: Mapping[int, str],
+                  seen: dict[tuple[str, str], list[float]]) -> None:
+        """Add this step's link contacts to ``seen``: (link, other) -> [start, end, peak force]."""
+        wrench = np.zeros(6)
+        pairs = data.contact.geom
+        force: dict[tuple[str, str], float] = {}
+        for i in range(data.ncon):
+            a, b = int(pairs[i, 0]), int(pairs[i, 1])
+            if a not in self.geom_link:
+                a, b = b, a
+            if a not in self.geom_link or b in self.geom_link:
+                continue
+            mujoco.mj_contactForce(model, data, i, wrench)
+            key = (self.geom_link[a], geom_object.get(b) or model.geom(b).name or "world")
+            force[key] = force.get(key, 0.0) + abs(float(wrench[0]))
+        for key, f in force.items():
+            if key in seen:
+                seen[key][1] = t
+                seen[key][2] = max(seen[key][2], f)
+            else:
+                seen[key] = [t, t, f]
