@@ -1,7 +1,8 @@
 """Overt action: one effector of the body schema driving the same-named effector of the world.
 
 Every movement is first relaxed in the body schema; the world's force-limited effector is then driven
-along the rollout's effector path, so what happens on the table is what the body schema planned.
+along the rollout's effector path, or, in a world with the robot's body, the body's joint servos track
+the rollout's q(t), so what happens on the table is what the body schema planned.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import numpy as np
 from pmp_schema.errors import UnknownEffectorError
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.schema import OVERT, BodySchema
-from pmp_schema.world import MoveResult, Tabletop
+from pmp_schema.world import Execution, MoveResult, Tabletop
 
 #: Speed of transit movements between pushes (m/s) and their shortest duration (s).
 TRANSIT_SPEED = 0.25
@@ -38,7 +39,8 @@ class Actor:
         world: the tabletop.
         schema: the body schema; ``effector`` must be one of its effectors.
         effector: the effector (a hand, or a tool tip) that acts.
-        q0: the body's configuration at the start (default: its home posture).
+        q0: the body's configuration at the start (default: its home posture, or where the world's
+            robot stands).
         clearance: height above the tallest object at which the effector travels between pushes (m).
 
     Raises:
@@ -57,9 +59,13 @@ class Actor:
     ) -> None:
         check_effector(world, schema, effector)
         self.world, self.schema, self.effector = world, schema, effector
-        self.q = schema.body.neutral() if q0 is None else np.array(q0, dtype=float)
+        self.embodied = world.robot is not None
+        if q0 is None:
+            q0 = world.q_command if self.embodied else schema.body.neutral()
+        self.q = np.array(q0, dtype=float)
         self._target = world.effector_position(effector)
-        self._synced = False
+        # The robot's hand is where its body is; a floating effector has to be brought there first.
+        self._synced = self.embodied
         tallest = max((world.spec(n).extents[2] for n in world.objects), default=0.0)
         self.transit_height = world.table.height + tallest + clearance
         self.rollouts: list[Rollout] = []
@@ -100,7 +106,7 @@ class Actor:
         self._drive(r, duration=duration, hold=0.0)
         return True
 
-    def follow(self, path: np.ndarray, *, duration: float, hold: float = 0.0) -> MoveResult:
+    def follow(self, path: np.ndarray, *, duration: float, hold: float = 0.0) -> MoveResult | Execution:
         """Follow a path (N, 3) (m) as a moving attractor of the body schema, and do it in the world."""
         r = self.schema.follow({self.effector: np.asarray(path, dtype=float)}, q0=self.q, duration=duration)
         return self._drive(r, duration=duration, hold=hold)
@@ -132,11 +138,14 @@ class Actor:
                 return False
         return self.reach(above) and self.reach(point)
 
-    def _drive(self, rollout: Rollout, *, duration: float, hold: float) -> MoveResult:
+    def _drive(self, rollout: Rollout, *, duration: float, hold: float) -> MoveResult | Execution:
         path = rollout.x[self.effector]
         if not self._synced:
             self._bring_to(path[0])
-        result = self.world.move_effector(self.effector, path, duration=duration, hold=hold)
+        if self.embodied:
+            result: MoveResult | Execution = self.world.execute(rollout, hold=hold)
+        else:
+            result = self.world.move_effector(self.effector, path, duration=duration, hold=hold)
         self._target = np.asarray(result.target)
         self.q = rollout.q_final
         self.rollouts.append(rollout)

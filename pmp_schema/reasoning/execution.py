@@ -1,4 +1,10 @@
-"""Overt execution of a chosen plan in the world: the same body schema, now driving the world's effectors."""
+"""Overt execution of a chosen plan in the world: the same body schema, now driving the world's effectors.
+
+In a world with the robot's own body (``Tabletop(objects, robot=body)``) every movement starts where the
+robot stands (its servos' targets, not the posture the plan was imagined from), a hand leaves what it
+pushed by lifting itself, and each execution's imagined and executed hand paths and contacts are kept in
+:attr:`Executor.executions`.
+"""
 
 from __future__ import annotations
 
@@ -37,6 +43,23 @@ class Executor:
         self.actions: list[RealAction] = []
         self.seconds = 0.0
         self.world_seconds = 0.0
+        self.embodied = getattr(world, "robot", None) is not None
+        #: (index of the real action it belongs to, what the robot's body did), in a world with a robot.
+        self.executions: list[tuple[int, Any]] = []
+        self._seen = world.execution_count if self.embodied else 0
+
+    def _start(self, q0: np.ndarray) -> np.ndarray:
+        """Where a movement starts: where the robot stands, in a world with the robot's body."""
+        return self.world.q_command if self.embodied else q0
+
+    def _lift(self, effector: str) -> None:
+        """Take a hand straight up from what it pushed: parking a floating effector, or the robot's own reach."""
+        if not self.embodied:
+            move = self.world.park_effector(effector)
+            self._log("retract", effector, "park", np.array([move.target]))
+            return
+        actor = Actor(self.world, self.schema, effector)
+        self._move(actor, "retract", "up", actor.hand + [0.0, 0.0, insertion.APPROACH])
 
     @contextmanager
     def _timed(self) -> Iterator[None]:
@@ -51,6 +74,11 @@ class Executor:
     def _log(self, kind: str, effector: str, goal: str, commanded: np.ndarray, ok: bool = True,
              rollouts: tuple[Rollout, ...] = ()) -> None:
         objects = {n: self.world.object_position(n) for n in self.world.objects}
+        if self.embodied:  # the executions since the last action are this action's
+            new = self.world.execution_count - self._seen
+            log = list(self.world.execution_log)
+            self.executions += [(len(self.actions), ex) for ex in log[len(log) - min(new, len(log)):]]
+            self._seen = self.world.execution_count
         self.actions.append(RealAction(kind=kind, effector=effector, goal=goal, commanded=np.asarray(commanded),
                                        final_position=self.world.effector_position(effector), ok=ok,
                                        rollouts=rollouts, objects=objects))
@@ -81,13 +109,13 @@ class Executor:
 
         """
         with self._timed():
-            out = pushing.push(self.world, self.schema, obj, goal_xy, effector=effector, q0=q0, max_rounds=max_rounds)
+            out = pushing.push(self.world, self.schema, obj, goal_xy, effector=effector, q0=self._start(q0),
+                               max_rounds=max_rounds)
             path = np.vstack([r.x[effector] for r in out.rollouts]) if out.rollouts else np.zeros((0, 3))
             self._log("push", effector, f"{obj} to ({goal_xy[0]:+.3f}, {goal_xy[1]:+.3f})", path, out.arrived,
                       tuple(out.rollouts))
             # Straight up first, so that the hand leaves the pushed object where it is.
-            move = self.world.park_effector(effector)
-            self._log("retract", effector, "park", np.array([move.target]))
+            self._lift(effector)
             return bool(out.arrived)
 
     def attach(self, hand: str, item: Tool) -> str:
@@ -114,7 +142,7 @@ class Executor:
         """
         with self._timed():
             w = self.world
-            actor = Actor(w, self.schema, effector, q0=q0)
+            actor = Actor(w, self.schema, effector, q0=self._start(q0))
             top = insertion.grasp_point(np.asarray(w.perceive()[part].position), tuple(w.spec(part).extents))
             ok = self._move(actor, "reach", f"above {part}", top + [0.0, 0.0, insertion.APPROACH])
             ok = ok and self._move(actor, "reach", part, top)
@@ -137,7 +165,7 @@ class Executor:
         """
         with self._timed():
             w = self.world
-            actor = Actor(w, self.schema, effector, q0=q0)
+            actor = Actor(w, self.schema, effector, q0=self._start(q0))
             centre = np.asarray(w.perceive()[part].position)
             ext = tuple(w.spec(part).extents)
             plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=w.site_position(f"{part}/screw"),
@@ -165,7 +193,7 @@ class Executor:
     def reach_block(self, goal: object, va: Any, q0: np.ndarray, *, grasp: bool) -> bool:
         """Execute a simulated reach (or grasp) along the targets of its covert rollouts."""
         with self._timed():
-            actor = Actor(self.world, self.schema, va.effector, q0=q0)
+            actor = Actor(self.world, self.schema, va.effector, q0=self._start(q0))
             ok = True
             for r in va.rollouts:
                 ok = self._move(actor, "reach", va.goal, r.target[va.effector][-1]) and ok

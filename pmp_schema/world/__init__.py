@@ -1,6 +1,7 @@
 """The physics where overt actions happen: a MuJoCo tabletop built in code from object descriptions.
 
-Imports mujoco, numpy and the :class:`~pmp_schema.concepts.percept.Percept` dataclass only.
+Imports mujoco, numpy, the :class:`~pmp_schema.concepts.percept.Percept` dataclass, and the body and
+rollout types for a world with the robot's own body (``Tabletop(objects, robot=body)``).
 
     world = Tabletop([catalog("cube", color=(1, 0, 0), position=(-0.28, 0.0))], seed=0)
     world.perceive()["cube"].position            # root frame (m); in front of the iCub is -x
@@ -17,11 +18,13 @@ balances the friction, which takes about half a second for the box (under 0.1 cm
 
 from pmp_schema.world.catalog import KINDS, ObjectSpec, catalog
 from pmp_schema.world.effector import EffectorDrive, MoveResult
+from pmp_schema.world.execution import Contact, Execution
+from pmp_schema.world.robot_model import JointServo
 from pmp_schema.world.scene import Table, build_mjcf
 from pmp_schema.world.state import WorldSnapshot
 from pmp_schema.world.tabletop import Tabletop
 
 __all__ = [
-    "KINDS", "EffectorDrive", "MoveResult", "ObjectSpec", "Table", "Tabletop", "WorldSnapshot",
-    "build_mjcf", "catalog",
+    "KINDS", "Contact", "EffectorDrive", "Execution", "JointServo", "MoveResult", "ObjectSpec", "Table", "Tabletop",
+    "WorldSnapshot", "build_mjcf", "catalog",
 ]

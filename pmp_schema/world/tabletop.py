@@ -10,7 +10,6 @@ import numpy as np
 
 from pmp_schema.concepts.percept import Percept
 from pmp_schema.errors import InvalidParameterError, UnknownEffectorError, UnknownObjectError
-from pmp_schema.network.rollout import Rollout
 from pmp_schema.robots.body import Body
 from pmp_schema.validation import finite_vector
 from pmp_schema.world import grasp as _grasp
@@ -19,22 +18,21 @@ from pmp_schema.world.catalog import ObjectSpec
 from pmp_schema.world.effector import (
     EffectorDrive,
     MoveResult,
-    as_path,
     check_duration,
     check_steps,
     check_timestep,
-    effector_contacts,
-    sample_path,
 )
-from pmp_schema.world.execution import Execution, RobotDrive
+from pmp_schema.world.embodied import Embodied
+from pmp_schema.world.execution import RobotDrive
+from pmp_schema.world.floating import FloatingDrive
 from pmp_schema.world.layout import check_arguments, check_layout, check_robot, default_parks
 from pmp_schema.world.perception import percept_of
 from pmp_schema.world.robot_model import JointServo, robot_mjcf
-from pmp_schema.world.scene import AXES, EFFECTOR_PREFIX, OBJECT_PREFIX, Table, build_mjcf, weld_name
+from pmp_schema.world.scene import OBJECT_PREFIX, Table, build_mjcf, weld_name
 from pmp_schema.world.state import WorldSnapshot
 
 
-class Tabletop:
+class Tabletop(Embodied):
     """A table with objects on it, and the robot's body or one floating force-limited effector per hand, in MuJoCo.
 
     Every position is in the robot's root frame (m): for the iCub, x points backward (in front of the
@@ -99,7 +97,7 @@ class Tabletop:
         check_layout(specs, effectors, self.table)
         self._specs = {s.name: s for s in specs}
         self._radii = {n: float(r) for n, r in effectors.items()}
-        self._parks = default_parks(self._radii, self.table, specs, parks)
+        parks = default_parks(self._radii, self.table, specs, parks)
         self.viewpoint = finite_vector(viewpoint, 3, "viewpoint (m)")
         self.perception_noise = check_duration(perception_noise, what="perception_noise", allow_zero=True,
                                                unit="metres")
@@ -113,21 +111,13 @@ class Tabletop:
         self.data = mujoco.MjData(self.model)
         m = self.model
         self._body = {n: m.body(OBJECT_PREFIX + n).id for n in self._specs}
-        self._eff_body = {n: m.body(EFFECTOR_PREFIX + n).id for n in self._radii}
-        self._eff_geom = {n: m.geom(EFFECTOR_PREFIX + n).id for n in self._radii}
-        self._qadr = {n: np.array([m.jnt_qposadr[m.joint(f"{EFFECTOR_PREFIX}{n}/{a}").id] for a in AXES])
-                      for n in self._radii}
-        self._pos_act = {n: np.array([m.actuator(f"{EFFECTOR_PREFIX}{n}/{a}").id for a in AXES])
-                         for n in self._radii}
-        self._vel_act = {n: np.array([m.actuator(f"{EFFECTOR_PREFIX}{n}/{a}/velocity").id for a in AXES])
-                         for n in self._radii}
+        self._hands = FloatingDrive(m, self._radii, parks)
         self._arm = RobotDrive(m, robot, parts) if robot is not None and parts is not None else None
+        self._start_log()
         self._weld = {(e, o): m.equality(weld_name(e, o)).id for e in self.effectors for o in self._specs}
         self._geom_object = {g: n for n, b in self._body.items()
                              for g in range(m.body_geomadr[b], m.body_geomadr[b] + m.body_geomnum[b])}
-        for n, park in self._parks.items():
-            self.data.qpos[self._qadr[n]] = park
-            self.data.ctrl[self._pos_act[n]] = park
+        self._hands.park_all(self.data)
         if self._arm is not None:
             self._arm.hold(self.data, self._arm.body.check_configuration(robot.neutral() if q0 is None else q0))
         mujoco.mj_forward(m, self.data)
@@ -143,31 +133,6 @@ class Tabletop:
     def effectors(self) -> tuple[str, ...]:
         """The effectors' names: the floating ones in the order given, then the robot's."""
         return tuple(self._radii) + (tuple(self._arm.sites) if self._arm is not None else ())
-
-    @property
-    def q(self) -> np.ndarray:
-        """The robot's joint angles now (rad or m, in its body's joint order).
-
-        Raises:
-            InvalidParameterError: the world has no robot.
-
-        """
-        return self.data.qpos[self._robot().qadr].copy()
-
-    @property
-    def q_command(self) -> np.ndarray:
-        """The robot's servo targets now (rad or m): where the next rollout starts."""
-        return self.data.ctrl[self._robot().pos_act].copy()
-
-    @property
-    def hand_links(self) -> dict[str, set[str]]:
-        """Robot effector -> the links (URDF frames) whose collision geometry moves with it."""
-        return {e: set(v) for e, v in self._robot().hand_links.items()}
-
-    def _robot(self) -> RobotDrive:
-        if self._arm is None:
-            raise InvalidParameterError("this world has floating effectors, no robot; build it with robot=body")
-        return self._arm
 
     @property
     def time(self) -> float:
@@ -209,7 +174,7 @@ class Tabletop:
         """Centre of an effector's contact sphere, or the robot's effector frame (m, (3,), root frame)."""
         if self._effector(name) not in self._radii:
             return self.data.site_xpos[self._robot().sites[name]].copy()
-        return self.data.qpos[self._qadr[name]].copy()
+        return self.data.qpos[self._hands.qadr[name]].copy()
 
     def site_position(self, name: str) -> np.ndarray:
         """Position of a named site (m, (3,)): ``"<face>/screw"`` (screw tip), ``"<body>/hole"`` (hole mouth).
@@ -261,43 +226,8 @@ class Tabletop:
                 or a robot's effector (those move with :meth:`execute`).
 
         """
-        self._floating(name)
-        waypoints = as_path(path, start=self.data.ctrl[self._pos_act[name]])
-        duration = check_duration(duration)
-        hold = check_duration(hold, what="hold", allow_zero=True)
-        check_steps(duration + hold, self.timestep, what="duration + hold")
-        targets, velocities = sample_path(waypoints, duration=duration, timestep=self.timestep)
-        start = {n: self.object_position(n) for n in self._specs}
-        touched: set[str] = set()
-        peak = {"error": 0.0, "force": 0.0}
-        for k in range(targets.shape[0]):
-            self._drive(name, targets[k], velocities[k])
-            self._step(name, touched, peak)
-        self._drive(name, targets[-1], np.zeros(3))
-        for _ in range(round(hold / self.timestep)):
-            self._step(name, touched, peak)
-        # After mj_step the body poses lag the integrated state by one step; bring them up to date so
-        # that what is read here equals what a restored snapshot reports. Forward does not alter the state.
-        mujoco.mj_forward(self.model, self.data)
-        return MoveResult(
-            final_position=tuple(self.effector_position(name).tolist()),
-            target=tuple(targets[-1].tolist()),
-            max_tracking_error=peak["error"],
-            max_contact_force=peak["force"],
-            touched=tuple(n for n in self._specs if n in touched),
-            displacements={n: tuple((self.object_position(n) - p).tolist()) for n, p in start.items()},
-        )
-
-    def _drive(self, name: str, target: np.ndarray, velocity: np.ndarray) -> None:
-        self.data.ctrl[self._pos_act[name]] = target
-        self.data.ctrl[self._vel_act[name]] = velocity
-
-    def _step(self, name: str, touched: set[str], peak: dict[str, float]) -> None:
-        mujoco.mj_step(self.model, self.data)
-        err = self.data.qpos[self._qadr[name]] - self.data.ctrl[self._pos_act[name]]
-        peak["error"] = max(peak["error"], float(np.sqrt(err @ err)))
-        force = effector_contacts(self.model, self.data, self._eff_geom[name], self._geom_object, touched)
-        peak["force"] = max(peak["force"], force)
+        return self._hands.move(self.model, self.data, self._floating(name), path, duration=duration, hold=hold,
+                                geom_object=self._geom_object, bodies=self._body)
 
     def park_effector(self, name: str, *, duration: float = 1.0) -> MoveResult:
         """Lift an effector straight up to its parking height, then move it to its parking spot.
@@ -305,11 +235,8 @@ class Tabletop:
         Going up first keeps a hand that has just pushed something from dragging it sideways. A grasped
         object is carried along; :meth:`release` it first to leave it on the table. Floating effectors only.
         """
-        self._floating(name)
-        here = self.data.ctrl[self._pos_act[name]].copy()
-        park = self._parks[name]
-        above = np.array([here[0], here[1], max(park[2], here[2])])
-        return self.move_effector(name, np.vstack([here, above, park]), duration=check_duration(duration))
+        path = self._hands.park_path(self.data, self._floating(name))
+        return self.move_effector(name, path, duration=check_duration(duration))
 
     def grasp(self, effector: str, obj: str, *, tolerance: float = _grasp.TOUCH_TOLERANCE) -> bool:
         """Weld an object to an effector in their current relative pose, if the effector touches it.
@@ -336,7 +263,7 @@ class Tabletop:
         if held == obj:
             return True
         mujoco.mj_forward(self.model, self.data)
-        geoms = self._arm.hand_geoms[effector] if effector not in self._radii else [self._eff_geom[effector]]
+        geoms = self._arm.hand_geoms[effector] if effector not in self._radii else [self._hands.geom[effector]]
         if min(_grasp.gap(self.model, self.data, g, self._body[obj]) for g in geoms) > tolerance:
             return False
         eq = self._weld[(effector, obj)]
@@ -359,8 +286,7 @@ class Tabletop:
 
     def settle(self, seconds: float = 1.0) -> float:
         """Let the scene run with every effector holding still; returns the fastest object's speed (m/s)."""
-        for n in self._radii:
-            self.data.ctrl[self._vel_act[n]] = 0.0
+        self._hands.rest(self.data)
         if self._arm is not None:
             self.data.ctrl[self._arm.vel_act] = 0.0
         seconds = check_duration(seconds, what="seconds", allow_zero=True)
@@ -369,25 +295,6 @@ class Tabletop:
             mujoco.mj_step(self.model, self.data)
         mujoco.mj_forward(self.model, self.data)
         return max((float(np.linalg.norm(self.object_velocity(n))) for n in self._specs), default=0.0)
-
-    def execute(self, rollout: Rollout, *, hold: float = 0.0) -> Execution:
-        """Track a rollout's q(t) with the robot's joint servos, then hold its last sample.
-
-        Args:
-            rollout: a rollout of this world's robot's body schema, starting at :attr:`q_command`.
-            hold: time to hold the last sample afterwards (s), >= 0.
-
-        Returns:
-            The :class:`Execution`: executed q(t), the hands' paths beside the imagined ones, the contacts
-            (which link touched what, when, how hard) and the tracking error.
-
-        Raises:
-            InvalidParameterError: no robot in this world, or a rollout of another body.
-            InvalidConfigurationError: the rollout starts away from the servos' targets.
-
-        """
-        return self._robot().execute(self.model, self.data, rollout, hold=hold, geom_object=self._geom_object,
-                                     bodies=self._body)
 
     # ------------------------------------------------------------------------------- state
     def snapshot(self) -> WorldSnapshot:

@@ -1,0 +1,77 @@
+"""What a world with the robot's own body adds to the tabletop: its posture, servo targets and executions."""
+
+from __future__ import annotations
+
+from collections import deque
+
+import mujoco
+import numpy as np
+
+from pmp_schema.errors import InvalidParameterError
+from pmp_schema.network.rollout import Rollout
+from pmp_schema.world.execution import Execution, RobotDrive
+
+#: How many of the robot's executions a world keeps (each holds its q(t) and hand paths).
+EXECUTION_LOG = 64
+
+
+class Embodied:
+    """The robot's part of :class:`~pmp_schema.world.Tabletop` (a mixin: the tabletop builds the model)."""
+
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    _arm: RobotDrive | None
+    _geom_object: dict[int, str]
+    _body: dict[str, int]
+
+    def _start_log(self) -> None:
+        #: The robot's last executions (at most :data:`EXECUTION_LOG`), and how many there were in all.
+        self.execution_log: deque[Execution] = deque(maxlen=EXECUTION_LOG)
+        self.execution_count = 0
+
+    @property
+    def q(self) -> np.ndarray:
+        """The robot's joint angles now (rad or m, in its body's joint order).
+
+        Raises:
+            InvalidParameterError: the world has no robot.
+
+        """
+        return self.data.qpos[self._robot().qadr].copy()
+
+    @property
+    def q_command(self) -> np.ndarray:
+        """The robot's servo targets now (rad or m): where the next rollout starts."""
+        return self.data.ctrl[self._robot().pos_act].copy()
+
+    @property
+    def hand_links(self) -> dict[str, set[str]]:
+        """Robot effector -> the links (URDF frames) whose collision geometry moves with it."""
+        return {e: set(v) for e, v in self._robot().hand_links.items()}
+
+    def _robot(self) -> RobotDrive:
+        if self._arm is None:
+            raise InvalidParameterError("this world has floating effectors, no robot; build it with robot=body")
+        return self._arm
+
+    def execute(self, rollout: Rollout, *, hold: float = 0.0) -> Execution:
+        """Track a rollout's q(t) with the robot's joint servos, then hold its last sample.
+
+        Args:
+            rollout: a rollout of this world's robot's body schema, starting at :attr:`q_command`.
+            hold: time to hold the last sample afterwards (s), >= 0.
+
+        Returns:
+            The :class:`Execution`: executed q(t), the hands' paths beside the imagined ones, the contacts
+            (which link touched what, when, how hard) and the tracking error.
+
+        Raises:
+            InvalidParameterError: no robot in this world, or a rollout of another body.
+            InvalidConfigurationError: the rollout starts away from the servos' targets.
+
+        """
+        out = self._robot().execute(self.model, self.data, rollout, hold=hold, geom_object=self._geom_object,
+                                    bodies=self._body)
+        self.execution_log.append(out)
+        self.execution_count += 1
+        return out
