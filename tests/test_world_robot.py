@@ -1,0 +1,168 @@
+"""The robot's own body in the MuJoCo world: its model, servos, execution of rollouts, contacts, grasps."""
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import pmp_schema as pmp
+from pmp_schema.errors import InvalidConfigurationError, InvalidParameterError, InvalidTypeError
+from pmp_schema.schema import OVERT
+from pmp_schema.world import Tabletop, catalog
+
+#: What a 1 s overt reach's tracking must achieve (stated in JointServo's docstring: about a milliradian).
+TRACKING = 5e-3  # rad, any joint, any step
+HAND_DEVIATION = 2e-3  # m, executed against imagined hand path
+
+
+@pytest.fixture(scope="module")
+def fingers_forward(icub):
+    """An orientation goal: the right hand's fingers pointing forward (-x), the palm level."""
+    axis = icub.grips["r_hand"].translation / np.linalg.norm(icub.grips["r_hand"].translation)
+    return pmp.fields.Orientation(effector="r_hand", axis=axis, direction=np.array([-1.0, 0.0, 0.0]))
+
+
+def reach(schema, world, effector, point, *, fields=(), duration=1.0):
+    return schema.reach({effector: np.asarray(point, float)}, q0=world.q_command, duration=duration,
+                        settings=OVERT, fields=list(fields))
+
+
+def test_model_matches_the_body_schema_inertias_and_kinematics(icub):
+    """MuJoCo's joint-space inertia and frames at random postures equal Pinocchio's (the armature added)."""
+    world = Tabletop([], robot=icub)
+    m, d = world.model, world.data
+    arm = world._arm
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        q = icub.random_configuration(rng)
+        d.qpos[arm.qadr] = q
+        mujoco.mj_forward(m, d)
+        full = np.zeros((m.nv, m.nv))
+        mujoco.mj_fullM(m, d, full)
+        mine = full[np.ix_(arm.dofadr, arm.dofadr)]
+        ref = pin.crba(icub.model, icub.model.createData(), q)
+        ref = np.triu(ref) + np.triu(ref, 1).T + world.servo.armature * np.eye(icub.nq)
+        np.testing.assert_allclose(mine, ref, atol=5e-8)  # MuJoCo bounds principal inertias at 1e-8 kg m^2
+        for e in icub.effectors:
+            np.testing.assert_allclose(d.site_xpos[arm.sites[e]], icub.frame_position(q, e), atol=1e-9)
+
+
+@settings(max_examples=4, deadline=None)
+@given(offset=st.tuples(*[st.floats(-0.05, 0.05)] * 3))
+def test_executed_q_tracks_an_overt_reach(icub, icub_schema, offset):
+    world = Tabletop([], robot=icub)
+    r = reach(icub_schema, world, "r_hand", world.effector_position("r_hand") + np.array(offset))
+    ex = world.execute(r, hold=0.3)
+    assert ex.q.shape == (round(1.3 / world.timestep), icub.nq)
+    assert ex.tracking_error < TRACKING
+    assert np.abs(ex.q[-1] - r.q_final).max() < 1e-3  # settled on the rollout's end after the hold
+    assert ex.hand_deviation("r_hand") < HAND_DEVIATION
+    # The executed hand path is the body schema's forward kinematics of the executed joint angles.
+    for k in range(0, len(ex.t), 97):
+        np.testing.assert_allclose(ex.hands["r_hand"][k], icub.frame_position(ex.q[k], "r_hand"), atol=1e-9)
+    assert ex.contacts == ()
+    np.testing.assert_allclose(world.q_command, r.q_final)
+
+
+def test_gravity_is_compensated(icub):
+    q0 = icub.neutral() + np.random.default_rng(1).uniform(-0.2, 0.2, icub.nq)  # clear of the table
+    world = Tabletop([], robot=icub, q0=np.clip(q0, icub.lower, icub.upper))
+    q = world.q
+    world.settle(1.0)
+    assert np.abs(world.q - q).max() < 1e-6
+
+
+def test_forearm_pressed_into_the_table_shows_up_in_the_contacts(icub, icub_schema, fingers_forward):
+    axis = fingers_forward.axis
+    hand_up = pmp.fields.Orientation(effector="r_hand", axis=axis, direction=np.array([0.0, 0.0, 1.0]))
+    low = (-0.25, 0.15, -0.06)
+    world = Tabletop([], robot=icub)
+    ex = world.execute(reach(icub_schema, world, "r_hand", low, fields=[hand_up]), hold=0.2)
+    forearm = [c for c in ex.contacts if (c.link, c.other) == ("r_forearm", "table")]
+    assert forearm and forearm[0].peak_force > 10.0 and 0.0 < forearm[0].start < forearm[0].end
+    assert forearm[0] in ex.unexpected(world.hand_links)
+    assert ex.tracking_error > 0.1  # the table stops the arm
+    # The same point with the fingers forward keeps the forearm above the table.
+    world = Tabletop([], robot=icub)
+    ex = world.execute(reach(icub_schema, world, "r_hand", low, fields=[fingers_forward]), hold=0.2)
+    assert ex.contacts == () and ex.tracking_error < TRACKING
+
+
+def test_the_hand_link_grasps_and_lifts_a_cube(icub, icub_schema, fingers_forward):
+    world = Tabletop([catalog("cube", position=(-0.30, 0.15))], robot=icub)
+    c = world.object_position("cube")
+    world.execute(reach(icub_schema, world, "r_hand", c + [0, 0, 0.10], fields=[fingers_forward]))
+    assert not world.grasp("r_hand", "cube")  # 5 cm of air between the hand and the cube
+    ex = world.execute(reach(icub_schema, world, "r_hand", c + [0, 0, 0.07], fields=[fingers_forward]), hold=0.2)
+    assert "cube" in ex.touched and {x.link for x in ex.contacts} == {"r_hand"}
+    assert world.grasp("r_hand", "cube")
+    world.execute(reach(icub_schema, world, "r_hand", c + [0, 0, 0.15], fields=[fingers_forward]), hold=0.2)
+    assert world.holding("r_hand") == "cube"
+    assert world.object_position("cube")[2] > c[2] + 0.06
+    assert world.release("r_hand") == "cube"
+    world.settle(0.5)
+    assert world.object_position("cube")[2] == pytest.approx(c[2], abs=2e-3)
+
+
+def test_the_hand_pushes_with_its_own_geometry(icub, icub_schema, fingers_forward):
+    world = Tabletop([catalog("cube", position=(-0.30, 0.15))], robot=icub)
+    c = world.object_position("cube")
+    behind = c + [0.13, 0.0, 0.045]  # the fingers reach 8 cm ahead of the hand's frame
+    world.execute(reach(icub_schema, world, "r_hand", behind + [0, 0, 0.06], fields=[fingers_forward]))
+    world.execute(reach(icub_schema, world, "r_hand", behind, fields=[fingers_forward]))
+    assert np.linalg.norm(world.object_position("cube") - c) < 1e-3
+    ex = world.execute(reach(icub_schema, world, "r_hand", behind - [0.12, 0, 0], fields=[fingers_forward],
+                             duration=1.5), hold=0.3)
+    moved = np.asarray(ex.displacements["cube"])
+    assert moved[0] < -0.02 and abs(moved[1]) < abs(moved[0])
+    assert "cube" in ex.touched
+
+
+def test_bad_rollouts_and_bad_use_raise(icub, icub_schema):
+    world = Tabletop([], robot=icub)
+    panda = pmp.BodySchema(pmp.robots.example_robot("panda"))
+    other = panda.reach({panda.effectors[0]: [0.4, 0.1, 0.5]}, duration=0.5, settings=OVERT)
+    with pytest.raises(InvalidParameterError, match="another body"):
+        world.execute(other)
+    away = icub_schema.reach({"r_hand": [-0.25, 0.15, 0.05]}, q0=icub.random_configuration(np.random.default_rng(0)),
+                             duration=0.5, settings=OVERT)
+    with pytest.raises(InvalidConfigurationError, match="q_command"):
+        world.execute(away)
+    with pytest.raises(InvalidParameterError, match="Rollout"):
+        world.execute("reach")
+    with pytest.raises(InvalidParameterError, match="execute"):
+        world.move_effector("r_hand", [-0.3, 0.1, 0.0], duration=1.0)
+    with pytest.raises(InvalidTypeError, match="robot must be"):
+        Tabletop([], robot="icub")
+    with pytest.raises(InvalidParameterError, match="no robot"):
+        Tabletop([]).execute(other)
+    assert world.time == pytest.approx(0.2)  # nothing ran
+
+
+def test_a_copy_executes_bit_identically(icub, icub_schema):
+    world = Tabletop([catalog("cube", position=(-0.30, 0.15))], robot=icub)
+    r = reach(icub_schema, world, "r_hand", world.effector_position("r_hand") + [-0.03, 0.0, -0.05])
+    twin = world.copy()
+    a, b = world.execute(r), twin.execute(r)
+    np.testing.assert_array_equal(a.q, b.q)
+    snap = world.snapshot()
+    c = world.execute(reach(icub_schema, world, "r_hand", world.effector_position("r_hand") + [0, 0, 0.03]))
+    world.restore(snap)
+    d = world.execute(reach(icub_schema, world, "r_hand", world.effector_position("r_hand") + [0, 0, 0.03]))
+    np.testing.assert_array_equal(c.q, d.q)
+
+
+@pytest.mark.parametrize("name", ["panda", "ur5", "talos", "kinova", "z1"])
+def test_any_body_loads_and_executes_an_overt_reach(name):
+    body = pmp.robots.example_robot(name)
+    world = Tabletop([], robot=body)
+    schema = pmp.BodySchema(body)
+    e = schema.effectors[0]
+    r = reach(schema, world, e, world.effector_position(e) + [0.03, -0.03, 0.03])
+    assert r.reached
+    ex = world.execute(r, hold=0.2)
+    assert ex.tracking_error < TRACKING
+    assert ex.hand_deviation(e) < HAND_DEVIATION
+    np.testing.assert_allclose(world.effector_position(e), r.x[e][-1], atol=1e-3)
