@@ -41,7 +41,7 @@ def test_model_matches_the_body_schema_inertias_and_kinematics(icub):
         mujoco.mj_forward(m, d)
         full = np.zeros((m.nv, m.nv))
         mujoco.mj_fullM(m, d, full)
-        mine = full[np.ix_(arm.dofadr, arm.dofadr)]
+        mine = full[arm.dofadr, arm.dofadr]
         ref = pin.crba(icub.model, icub.model.createData(), q)
         ref = np.triu(ref) + np.triu(ref, 1).T + world.servo.armature * np.eye(icub.nq)
         np.testing.assert_allclose(mine, ref, atol=5e-8)  # MuJoCo bounds principal inertias at 1e-8 kg m^2

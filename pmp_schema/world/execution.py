@@ -43,7 +43,8 @@ class Execution:
     """What the robot's body did when it tracked a rollout.
 
     Attributes:
-        t: times of the physics steps (s, from the execution's start; the hold comes last).
+        t: times of the recorded states (s, from the execution's start, one per physics step; the hold
+            comes last).
         q: the executed joint angles (steps x joints, rad or m).
         q_command: the servos' targets at those steps (the rollout's q(t), then its end held).
         hands: effector -> its frame's executed path (steps x 3, m, root frame).
@@ -87,6 +88,13 @@ class Execution:
         return tuple(c for c in self.contacts if c.link not in hands or c.other == "table")
 
 
+def _index(ids: list[int]) -> slice | np.ndarray:
+    """A slice where the ids are consecutive (reading and writing MuJoCo's arrays by a slice is cheaper)."""
+    if ids and ids == list(range(ids[0], ids[0] + len(ids))):
+        return slice(ids[0], ids[0] + len(ids))
+    return np.array(ids, dtype=int)
+
+
 class RobotDrive:
     """The robot's joints, servos, hand sites and link geoms in one MuJoCo model; runs executions.
 
@@ -100,12 +108,14 @@ class RobotDrive:
     def __init__(self, model: mujoco.MjModel, body: Body, mjcf: RobotMjcf) -> None:
         self.body = body
         joints = [model.joint(body_name(n)).id for n in body.joint_names]
-        self.qadr = np.array([model.jnt_qposadr[j] for j in joints])
-        self.dofadr = np.array([model.jnt_dofadr[j] for j in joints])
-        self.pos_act = np.array([model.actuator(body_name(n)).id for n in body.joint_names])
-        self.vel_act = np.array([model.actuator(body_name(n) + "/velocity").id for n in body.joint_names])
+        self.qadr = _index([model.jnt_qposadr[j] for j in joints])
+        self.dofadr = _index([model.jnt_dofadr[j] for j in joints])
+        self.pos_act = _index([model.actuator(body_name(n)).id for n in body.joint_names])
+        self.vel_act = _index([model.actuator(body_name(n) + "/velocity").id for n in body.joint_names])
         self.sites = {e: model.site(site_name(e)).id for e in body.effectors}
         self.geom_link = {model.geom(g).id: link for g, link in mjcf.links.items()}
+        self.is_link = np.zeros(model.ngeom, dtype=bool)
+        self.is_link[list(self.geom_link)] = True
         self.hand_body = {e: model.body(b).id for e, b in mjcf.hand_bodies.items()}
         #: effector -> the collision geoms of the link that carries it (what touches, grasps and pushes).
         self.hand_geoms = {e: [g for g in self.geom_link if model.geom_bodyid[g] == b]
@@ -163,27 +173,30 @@ class RobotDrive:
             xs[e] = np.vstack([xs[e], np.repeat(xs[e][-1:], n_hold, axis=0)])
         start = {n: data.xpos[b].copy() for n, b in bodies.items()}
         steps = targets.shape[0]
+        # Step k starts from the state at t_k = k dt, whose poses and contacts mj_step computes first:
+        # that state is what is recorded, beside the servos' target at t_k (the previous step's).
+        command = np.vstack([data.ctrl[self.pos_act][None, :], targets[:-1]])
+        xs = {e: np.vstack([rollout.x[e][:1], x[:-1]]) for e, x in xs.items()}
         q = np.empty_like(targets)
-        hands = {e: np.empty((steps, 3)) for e in self.sites}
+        sites = np.array(list(self.sites.values()), dtype=int)
+        paths = np.empty((steps, sites.size, 3))
         seen: dict[tuple[str, str], list[float]] = {}
-        t0 = float(data.time)
         for k in range(steps):
+            q[k] = data.qpos[self.qadr]
             data.ctrl[self.pos_act] = targets[k]
             data.ctrl[self.vel_act] = velocities[k]
             mujoco.mj_step(model, data)
-            # mj_step leaves the poses one step behind the state; the kinematics bring them up to date.
-            mujoco.mj_kinematics(model, data)
-            q[k] = data.qpos[self.qadr]
-            for e, s in self.sites.items():
-                hands[e][k] = data.site_xpos[s]
-            if data.ncon:
-                self._contacts(model, data, float(data.time) - t0, geom_object, seen)
+            paths[k] = data.site_xpos[sites]
+            # The robot never collides with itself: any contact of one of its geoms is with the scene.
+            if data.ncon and self.is_link[data.contact.geom].any():
+                self._contacts(model, data, k * dt, geom_object, seen)
+        hands = {e: paths[:, i] for i, e in enumerate(self.sites)}
         data.ctrl[self.vel_act] = 0.0
         mujoco.mj_forward(model, data)
         contacts = tuple(Contact(link, other, *v) for (link, other), v in seen.items())
         return Execution(
-            t=dt * np.arange(1, steps + 1), q=q, q_command=targets, hands=hands, imagined=xs, contacts=contacts,
-            tracking_error=float(np.max(np.abs(q - targets))),
+            t=dt * np.arange(steps), q=q, q_command=command, hands=hands, imagined=xs, contacts=contacts,
+            tracking_error=float(np.max(np.abs(q - command))),
             displacements={n: tuple((data.xpos[b] - start[n]).tolist()) for n, b in bodies.items()},
             target=tuple(np.asarray(rollout.x[next(iter(rollout.x))][-1], dtype=float).tolist()),
         )
@@ -191,15 +204,14 @@ class RobotDrive:
     def _contacts(self, model: mujoco.MjModel, data: mujoco.MjData, t: float, geom_object: Mapping[int, str],
                   seen: dict[tuple[str, str], list[float]]) -> None:
         """Add this step's link contacts to ``seen``: (link, other) -> [start, end, peak force]."""
-        wrench = np.zeros(6)
         pairs = data.contact.geom
+        rows = np.flatnonzero(self.is_link[pairs].any(axis=1))
+        wrench = np.zeros(6)
         force: dict[tuple[str, str], float] = {}
-        for i in range(data.ncon):
+        for i in rows.tolist():
             a, b = int(pairs[i, 0]), int(pairs[i, 1])
-            if a not in self.geom_link:
+            if b in self.geom_link:
                 a, b = b, a
-            if a not in self.geom_link or b in self.geom_link:
-                continue
             mujoco.mj_contactForce(model, data, i, wrench)
             key = (self.geom_link[a], geom_object.get(b) or model.geom(b).name or "world")
             force[key] = force.get(key, 0.0) + abs(float(wrench[0]))
