@@ -14,7 +14,7 @@ from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.reasoning import Agent, Assemble
 from pmp_schema.reasoning.outcome import Outcome
-from pmp_schema.robots import icub, tool
+from pmp_schema.robots import Body, icub, tool
 from pmp_schema.schema import BodySchema
 from pmp_schema.viz import animate, sequence_starts
 from pmp_schema.viz.assembly_figures import plot_assembly
@@ -71,17 +71,27 @@ def _object_tracks(outcome: Outcome, virtual: list[Rollout], start: dict[str, np
     return {n: (np.array(times), np.array(p)) for n, p in tracks.items()}
 
 
-def _explored(schema: BodySchema, seed: int, body_fields: dict) -> tuple[ConceptNetwork, PushingNetwork, str]:
+def _explored(schema: BodySchema, seed: int, body_fields: dict,
+              robot: Body | None) -> tuple[ConceptNetwork, PushingNetwork, str]:
     concepts = ConceptNetwork(seed=seed)
     pushing = PushingNetwork(concepts)
     t0 = time.perf_counter()
-    ex = pushing.explore(Tabletop(objects=[catalog("body", position=(-0.28, -0.12), **body_fields)], seed=seed),
-                         schema, "body", effector="l_hand")
+    ex = pushing.explore(Tabletop(objects=[catalog("body", position=(-0.28, -0.12), **body_fields)], seed=seed,
+                                  robot=robot), schema, "body", effector="l_hand")
     return concepts, pushing, (f"explored pushing the body with the left hand: {ex.mobility * 100:.1f} cm per unit "
                                f"push ({time.perf_counter() - t0:.1f} s)")
 
 
-def run(out_dir: Path, *, seed: int = 0, scenario: str = "fig10") -> list[str]:
+def _executed(world: Tabletop, real: list[Rollout], since: int) -> tuple[list[Rollout], list[str]]:
+    """The real rollouts as the robot's body executed them (where the world still has them), and a report."""
+    log = list(world.execution_log)[max(0, len(world.execution_log) - (world.execution_count - since)):]
+    done = {id(ex.rollout): ex for ex in log}
+    lines = [f"  {i + 1}. {done[id(r)].summary(world.hand_links)}" for i, r in enumerate(real) if id(r) in done]
+    return [done[id(r)].as_rollout() if id(r) in done else r for r in real], [
+        "the robot's body executed the real actions (imagined against executed hand paths, contacts):", *lines]
+
+
+def run(out_dir: Path, *, seed: int = 0, scenario: str = "fig10", robot: bool = False) -> list[str]:
     """Explore the body by pushing it, then let the agent assemble the face into the body; draw it all.
 
     Args:
@@ -89,6 +99,9 @@ def run(out_dir: Path, *, seed: int = 0, scenario: str = "fig10") -> list[str]:
         seed: seed of the concept network and of the world.
         scenario: one of :data:`SCENARIOS`; Fig. 10 writes ``assembly.html`` and ``assembly_paths.png``,
             the others ``assembly_<scenario>.html`` and ``.png``.
+        robot: act through the iCub's own body in the world (``Tabletop(objects, robot=body)``) instead
+            of floating hands; the page then plays the executed body, the imagined paths beside it,
+            and the lines report how far execution strayed from imagination.
 
     Returns:
         Human-readable lines: what the agent simulated, considered, chose and did, and what thinking cost.
@@ -104,16 +117,18 @@ def run(out_dir: Path, *, seed: int = 0, scenario: str = "fig10") -> list[str]:
     out.mkdir(parents=True, exist_ok=True)
     body = icub()
     schema = BodySchema(body, effectors=["r_hand", "l_hand"])
-    concepts, pushing, explored = _explored(schema, seed, sc.body_fields)
+    concepts, pushing, explored = _explored(schema, seed, sc.body_fields, body if robot else None)
     lines = [f"scenario {scenario}: {sc.title}", explored]
     world = Tabletop(objects=[catalog("face", position=sc.face, yaw=sc.yaw),
                               catalog("body", position=sc.body, yaw=sc.yaw, **sc.body_fields)],
-                     effectors=_WITH_STICK if sc.stick else None, seed=seed)
+                     effectors=_WITH_STICK if sc.stick and not robot else None, seed=seed,
+                     robot=body if robot else None)
     for name, percept in world.perceive().items():  # a naming game first, so that memory names what it sees
         concepts.teach(percept, name)
     start = {n: world.object_position(n) for n in world.objects}
     agent = Agent(schema, concepts, pushing, world, tools={"stick": tool("stick")} if sc.stick else None)
     lines += ["working memory (first look):", *(f"  {s}" for s in agent.observe().describe())]
+    since = world.execution_count if robot else 0
     outcome = agent.achieve(Assemble("face", into="body"))
     lines += outcome.summary()
     if outcome.execution_time > 0:
@@ -130,6 +145,9 @@ def run(out_dir: Path, *, seed: int = 0, scenario: str = "fig10") -> list[str]:
     # The chosen plan's virtual actions, ghosted, then the real ones; without a plan, every virtual action.
     virtual = [r for va in chosen for r in va.rollouts]
     real = [r for a in outcome.real_actions for r in a.rollouts]
+    if robot:
+        real, report = _executed(world, real, since)
+        lines += report
     page = out / f"{stem}.html"
     animate(body, virtual + real, path=page, world=world, ghost=range(len(virtual)),
             object_tracks=_object_tracks(outcome, virtual, start),

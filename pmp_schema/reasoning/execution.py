@@ -1,9 +1,9 @@
 """Overt execution of a chosen plan in the world: the same body schema, now driving the world's effectors.
 
 In a world with the robot's own body (``Tabletop(objects, robot=body)``) every movement starts where the
-robot stands (its servos' targets, not the posture the plan was imagined from), a hand leaves what it
-pushed by lifting itself, and each execution's imagined and executed hand paths and contacts are kept in
-:attr:`Executor.executions`.
+robot stands (its servos' targets, not the posture the plan was imagined from) and a hand leaves what it
+pushed by lifting itself; the world keeps each execution (``world.execution_log``: imagined against
+executed hand paths, the contacts).
 """
 
 from __future__ import annotations
@@ -44,9 +44,6 @@ class Executor:
         self.seconds = 0.0
         self.world_seconds = 0.0
         self.embodied = getattr(world, "robot", None) is not None
-        #: (index of the real action it belongs to, what the robot's body did), in a world with a robot.
-        self.executions: list[tuple[int, Any]] = []
-        self._seen = world.execution_count if self.embodied else 0
 
     def _start(self, q0: np.ndarray) -> np.ndarray:
         """Where a movement starts: where the robot stands, in a world with the robot's body."""
@@ -74,11 +71,6 @@ class Executor:
     def _log(self, kind: str, effector: str, goal: str, commanded: np.ndarray, ok: bool = True,
              rollouts: tuple[Rollout, ...] = ()) -> None:
         objects = {n: self.world.object_position(n) for n in self.world.objects}
-        if self.embodied:  # the executions since the last action are this action's
-            new = self.world.execution_count - self._seen
-            log = list(self.world.execution_log)
-            self.executions += [(len(self.actions), ex) for ex in log[len(log) - min(new, len(log)):]]
-            self._seen = self.world.execution_count
         self.actions.append(RealAction(kind=kind, effector=effector, goal=goal, commanded=np.asarray(commanded),
                                        final_position=self.world.effector_position(effector), ok=ok,
                                        rollouts=rollouts, objects=objects))

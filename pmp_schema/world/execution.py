@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -53,6 +54,7 @@ class Execution:
         tracking_error: largest joint error |q - q_command| over the execution (rad or m).
         displacements: object name -> displacement of its centre over the execution (m, (3,) each).
         target: the rollout's last position of its first effector (m).
+        rollout: the rollout that was executed.
 
     """
 
@@ -65,10 +67,34 @@ class Execution:
     tracking_error: float
     displacements: dict[str, tuple[float, float, float]]
     target: tuple[float, float, float]
+    rollout: Rollout
 
     def hand_deviation(self, effector: str) -> float:
         """Largest distance between the executed and the imagined path of one effector (m)."""
         return float(np.max(np.linalg.norm(self.hands[effector] - self.imagined[effector], axis=1)))
+
+    def as_rollout(self) -> Rollout:
+        """The execution as a rollout, for pictures: the executed q(t) and hand paths, the imagined paths as targets."""
+        n = len(self.t)
+        zeros = np.zeros((n, self.q.shape[1]))
+        return dataclasses.replace(
+            self.rollout, t=self.t.copy(), q=self.q.copy(), x={e: self.hands[e].copy() for e in self.imagined},
+            target={e: p.copy() for e, p in self.imagined.items()}, q_final=self.q[-1].copy(), tau=zeros,
+            tau_intrinsic=zeros.copy(), force={e: np.zeros((n, 3)) for e in self.imagined}, gate=np.zeros(n))
+
+    def summary(self, links: Mapping[str, set[str]]) -> str:
+        """One line: how far each moving effector strayed from its imagined path (mm), and any unforeseen contact.
+
+        Args:
+            links: effector -> the links that carry it (:attr:`Tabletop.hand_links`).
+
+        """
+        paths = ", ".join(f"{e} within {1000 * self.hand_deviation(e):.1f} mm of its imagined path"
+                          for e in self.imagined)
+        odd = [f"{c.link} on {c.other} at {c.start:.2f}-{c.end:.2f} s ({c.peak_force:.1f} N)"
+               for c in self.unexpected(links)]
+        return f"{paths}; joints within {self.tracking_error:.4f} rad" + (
+            f"; contacts imagination did not predict: {', '.join(odd)}" if odd else "")
 
     @property
     def touched(self) -> tuple[str, ...]:
@@ -199,6 +225,7 @@ class RobotDrive:
             tracking_error=float(np.max(np.abs(q - command))),
             displacements={n: tuple((data.xpos[b] - start[n]).tolist()) for n, b in bodies.items()},
             target=tuple(np.asarray(rollout.x[next(iter(rollout.x))][-1], dtype=float).tolist()),
+            rollout=rollout,
         )
 
     def _contacts(self, model: mujoco.MjModel, data: mujoco.MjData, t: float, geom_object: Mapping[int, str],
