@@ -69,6 +69,8 @@ class Actor:
         tallest = max((world.spec(n).extents[2] for n in world.objects), default=0.0)
         self.transit_height = world.table.height + tallest + clearance
         self.rollouts: list[Rollout] = []
+        #: Fields added to every movement of the actor (e.g. a wrist pose kept while carrying).
+        self.fields: list = []
         #: Direction of the last stroke (unit (3,)), or None after a transit.
         self.along: np.ndarray | None = None
 
@@ -108,7 +110,8 @@ class Actor:
 
     def follow(self, path: np.ndarray, *, duration: float, hold: float = 0.0) -> MoveResult | Execution:
         """Follow a path (N, 3) (m) as a moving attractor of the body schema, and do it in the world."""
-        r = self.schema.follow({self.effector: np.asarray(path, dtype=float)}, q0=self.q, duration=duration)
+        r = self.schema.follow({self.effector: np.asarray(path, dtype=float)}, q0=self.q, duration=duration,
+                               fields=self.fields)
         return self._drive(r, duration=duration, hold=hold)
 
     def approach(self, point: np.ndarray, *, along: np.ndarray | None = None) -> bool:

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from pmp_schema.actions import Actor
+from pmp_schema.network.contributions import Orientation
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.reasoning import insertion
 from pmp_schema.reasoning.outcome import RealAction
@@ -48,6 +49,10 @@ class Executor:
     def _start(self, q0: np.ndarray) -> np.ndarray:
         """Where a movement starts: where the robot stands, in a world with the robot's body."""
         return self.world.q_command if self.embodied else q0
+
+    def _hand(self, effector: str) -> float:
+        """The hand's reach below its frame (m): the floating effector's radius, or the robot's hand geometry."""
+        return self.world.hand_depth(effector) if self.embodied else insertion.HAND_RADIUS
 
     def _lift(self, effector: str) -> None:
         """Take a hand straight up from what it pushed: parking a floating effector, or the robot's own reach."""
@@ -135,7 +140,8 @@ class Executor:
         with self._timed():
             w = self.world
             actor = Actor(w, self.schema, effector, q0=self._start(q0))
-            top = insertion.grasp_point(np.asarray(w.perceive()[part].position), tuple(w.spec(part).extents))
+            top = insertion.grasp_point(np.asarray(w.perceive()[part].position), tuple(w.spec(part).extents),
+                                        hand_radius=self._hand(effector))
             ok = self._move(actor, "reach", f"above {part}", top + [0.0, 0.0, insertion.APPROACH])
             ok = ok and self._move(actor, "reach", part, top)
             held = ok and w.grasp(effector, part)
@@ -160,23 +166,33 @@ class Executor:
             actor = Actor(w, self.schema, effector, q0=self._start(q0))
             centre = np.asarray(w.perceive()[part].position)
             ext = tuple(w.spec(part).extents)
+            hand = self._hand(effector)
             plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=w.site_position(f"{part}/screw"),
-                                       hole=w.site_position(f"{into}/hole"), tallest=tallest)
+                                       hole=w.site_position(f"{into}/hole"), tallest=tallest, hand_radius=hand)
             self._move(actor, "reach", f"above {part}", plan.above)
             self._move(actor, "reach", f"{part}", plan.grasp)
             held = w.grasp(effector, part)
             self._log("grasp", effector, part, np.array([w.effector_position(effector)]), held)
             if not held:
                 return float("inf")
-            offset = w.site_position(f"{part}/screw") - w.effector_position(effector)
-            plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=w.site_position(f"{part}/screw"),
-                                       hole=w.site_position(f"{into}/hole"), tallest=tallest, offset=offset,
-                                       grasp=w.effector_position(effector))
-            self._move(actor, "carry", f"{part} up", plan.lift)
-            self._move(actor, "carry", f"{part} over {into}", plan.over)
-            self._move(actor, "carry", f"{part} down next to {into}", plan.pre)
-            self._move(actor, "insert", f"{part} into {into}", plan.insert, hold=INSERT_HOLD)
+            grasp = w.effector_position(effector)
+            if self.embodied:  # the wrist keeps its pose while carrying, so the part keeps its heading
+                rotation = self.schema.body.frame_placement(w.q, effector).rotation
+                actor.fields = [Orientation(effector=effector, rotation=rotation)]
+            moves = (("carry", f"{part} up", "lift"), ("carry", f"{part} over {into}", "over"),
+                     ("carry", f"{part} down next to {into}", "pre"), ("insert", f"{part} into {into}", "insert"))
+            for k, (kind, goal, where) in enumerate(moves):
+                # A floating effector carries the part without turning it: one measured offset serves every
+                # move. The robot's wrist may still turn it a little: measure again before each move.
+                if k == 0 or self.embodied:
+                    now = np.asarray(w.perceive()[part].position) if k else centre
+                    plan = insertion.waypoints(
+                        part_centre=now, part_extents=ext, screw=w.site_position(f"{part}/screw"),
+                        hole=w.site_position(f"{into}/hole"), tallest=tallest, grasp=grasp, hand_radius=hand,
+                        offset=w.site_position(f"{part}/screw") - w.effector_position(effector))
+                self._move(actor, kind, goal, getattr(plan, where), hold=INSERT_HOLD if kind == "insert" else 0.0)
             w.release(effector)
+            actor.fields = []
             self._log("release", effector, part, np.array([w.effector_position(effector)]))
             self._move(actor, "retract", "up", actor.hand + [0.0, 0.0, insertion.APPROACH])
             w.settle(0.5)

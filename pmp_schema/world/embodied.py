@@ -49,6 +49,19 @@ class Embodied:
         """Robot effector -> the links (URDF frames) whose collision geometry moves with it."""
         return {e: set(v) for e, v in self._robot().hand_links.items()}
 
+    def hand_depth(self, effector: str) -> float:
+        """How far the collision geometry of a robot effector's link reaches below the effector frame now (m).
+
+        What the hand's contact-sphere radius is to a floating effector: a hand that must touch a top
+        from above holds its frame this high over it (posture-dependent: measured at the current one).
+        """
+        arm = self._robot()
+        if effector not in arm.sites:
+            raise InvalidParameterError(f"{effector!r} is not an effector of the robot; it has {list(arm.sites)}")
+        m, d = self.model, self.data
+        low = [_lowest(m, d, g) for g in arm.hand_geoms[effector]]
+        return float(d.site_xpos[arm.sites[effector]][2] - min(low)) if low else 0.0
+
     def _robot(self) -> RobotDrive:
         if self._arm is None:
             raise InvalidParameterError("this world has floating effectors, no robot; build it with robot=body")
@@ -75,3 +88,14 @@ class Embodied:
         self.execution_log.append(out)
         self.execution_count += 1
         return out
+
+
+def _lowest(model: mujoco.MjModel, data: mujoco.MjData, geom: int) -> float:
+    """The lowest z of a geom now (m): its mesh's vertices, or its bounding box."""
+    rot, pos = data.geom_xmat[geom].reshape(3, 3), data.geom_xpos[geom]
+    mesh = int(model.geom_dataid[geom])
+    if model.geom_type[geom] == mujoco.mjtGeom.mjGEOM_MESH and mesh >= 0:
+        first, count = int(model.mesh_vertadr[mesh]), int(model.mesh_vertnum[mesh])
+        return float(np.min(model.mesh_vert[first:first + count] @ rot[2] + pos[2]))
+    half = model.geom_aabb[geom][3:]
+    return float(pos[2] - np.abs(rot[2]) @ half)

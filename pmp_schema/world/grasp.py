@@ -5,6 +5,13 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+#: Collision bits (contype, conaffinity) of an object that a robot's hand holds: it keeps colliding with
+#: the table, the other objects and floating effectors, not with the robot's links, whose contacts
+#: would fight the weld and turn the object in the hand.
+HELD_BITS = (4, 1)
+#: The objects' bits otherwise (see ``scene.SCENE_BITS``).
+FREE_BITS = (1, 3)
+
 #: Gap (m) under which an effector counts as touching an object; a resting contact in MuJoCo's soft
 #: contact model leaves a sub-millimetre gap or overlap, never exactly zero.
 TOUCH_TOLERANCE = 0.003
@@ -39,3 +46,10 @@ def set_weld_pose(model: mujoco.MjModel, data: mujoco.MjData, eq: int) -> None:
     model.eq_data[eq, 3:6] = relpos
     model.eq_data[eq, 6:10] = relquat
     model.eq_data[eq, 10] = 1.0
+
+
+def mark_held(model: mujoco.MjModel, body: int, held: bool) -> None:
+    """Set the collision bits of a body's geoms for being held by a robot's hand, or not."""
+    first, count = int(model.body_geomadr[body]), int(model.body_geomnum[body])
+    model.geom_contype[first:first + count], model.geom_conaffinity[first:first + count] = (
+        HELD_BITS if held else FREE_BITS)

@@ -269,6 +269,7 @@ class Tabletop(Embodied):
         eq = self._weld[(effector, obj)]
         _grasp.set_weld_pose(self.model, self.data, eq)
         self.data.eq_active[eq] = 1
+        self._sync_holds()
         return True
 
     def release(self, effector: str) -> str | None:
@@ -276,7 +277,15 @@ class Tabletop(Embodied):
         held = self.holding(self._effector(effector))
         if held is not None:
             self.data.eq_active[self._weld[(effector, held)]] = 0
+            self._sync_holds()
         return held
+
+    def _sync_holds(self) -> None:
+        """Objects in a robot's hand stop colliding with its links (see :data:`grasp.HELD_BITS`)."""
+        active = self.data.eq_active
+        held = {o for (e, o), eq in self._weld.items() if active[eq] and e not in self._radii}
+        for name, body in self._body.items():
+            _grasp.mark_held(self.model, body, name in held)
 
     def holding(self, effector: str) -> str | None:
         """Return the object an effector holds, or ``None``."""
@@ -304,6 +313,7 @@ class Tabletop(Embodied):
     def restore(self, snap: WorldSnapshot) -> None:
         """Put the world back exactly in a snapshot's state (a snapshot of this world or of a copy of it)."""
         _state.put(self.model, self.data, self._rng, snap)
+        self._sync_holds()
 
     def copy(self) -> Tabletop:
         """Build an independent world in exactly this world's state (e.g. for imagining an action)."""
