@@ -5,20 +5,36 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
-from pmp_schema import validation
+from pmp_schema import arguments
+from pmp_schema.attempts import attempts, closer, reached, relax_attempts
 from pmp_schema.errors import InvalidConfigurationError, InvalidParameterError, InvalidTargetError, UnknownFrameError
 from pmp_schema.modes import MODES, RETRIES
+from pmp_schema.network.assembly import Network
 from pmp_schema.network.contributions.goals import PointAttractor
 from pmp_schema.network.engine import compiled
 from pmp_schema.network.engine.plan import MAX_PULL, Plan, pull_point
 from pmp_schema.network.rollout import Rollout
+from pmp_schema.robots.body import Body
 
-if TYPE_CHECKING:
-    from pmp_schema.schema import BodySchema
+
+class SchemaParts(Protocol):
+    """What a batch reads of a :class:`pmp_schema.BodySchema` (this module is below it: the schema calls it)."""
+
+    body: Body
+    posture_stiffness: float
+
+    @property
+    def effectors(self) -> tuple[str, ...]:
+        """The effectors goals may couple to."""
+        ...
+
+    def network_for(self, effectors: Sequence[str]) -> Network:
+        """The network coupling just these effectors."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -62,7 +78,7 @@ class Batch:
                 f"median residual {1000 * float(np.median(self.residual)):.3f} mm")
 
 
-def checked_targets(schema: BodySchema, targets: object) -> dict[str, np.ndarray]:
+def checked_targets(schema: SchemaParts, targets: object) -> dict[str, np.ndarray]:
     """Targets as effector -> finite (N, 3) float arrays of one N, from an array or a mapping.
 
     Raises:
@@ -100,7 +116,7 @@ def checked_targets(schema: BodySchema, targets: object) -> dict[str, np.ndarray
     return out
 
 
-def _starts(schema: BodySchema, q0: object | None, n: int) -> np.ndarray:
+def _starts(schema: SchemaParts, q0: object | None, n: int) -> np.ndarray:
     body = schema.body
     if q0 is None:
         return np.tile(body.neutral(), (n, 1))
@@ -143,7 +159,7 @@ def _margins(q_min: np.ndarray, q_max: np.ndarray, lower: np.ndarray, upper: np.
 
 
 def reach_many(
-    schema: BodySchema,
+    schema: SchemaParts,
     targets: object,
     q0: object | None = None,
     duration: float = 1.0,
@@ -184,7 +200,7 @@ def reach_many(
     if not isinstance(mode, str) or mode not in MODES:
         raise InvalidParameterError(f"mode must be one of {sorted(MODES)}, got {mode!r}")
     retries = 0 if mode == "paper" else len(RETRIES)  # reach()'s default for the mode
-    validation.relax_arguments(schema, q0=starts[0], duration_s=duration, fields=fields, settings_=None,
+    arguments.relax_arguments(schema, q0=starts[0], duration_s=duration, fields=fields, settings_=None,
                                retries=retries)
     run = _Run(schema, checked, starts, float(duration), fields, mode, retries,
                shared=q0 is None or np.ndim(q0) == 1)
@@ -198,7 +214,7 @@ def reach_many(
 class _Run:
     """The reaches of one call to :func:`reach_many`, their arguments checked."""
 
-    def __init__(self, schema: BodySchema, targets: dict[str, np.ndarray], starts: np.ndarray, duration: float,
+    def __init__(self, schema: SchemaParts, targets: dict[str, np.ndarray], starts: np.ndarray, duration: float,
                  fields: Sequence[object], mode: str, retries: int, *, shared: bool) -> None:
         self.schema, self.targets, self.starts, self.duration = schema, targets, starts, duration
         self.fields, self.mode, self.retries = fields, mode, retries
@@ -220,11 +236,12 @@ class _Run:
                      self.q_final, self.attempts, margin, tuple(kept) if kept is not None else None)
 
     def one_by_one(self, *, keep: bool) -> Batch:
-        """Each reach through :meth:`BodySchema._relax`, as :meth:`BodySchema.reach` runs it."""
+        """Each reach through :func:`~pmp_schema.attempts.relax_attempts`, as :meth:`BodySchema.reach` runs it."""
         kept: list[Rollout] = []
+        net = self.schema.network_for(self.effectors)
         for i in range(self.n):
-            r = self.schema._relax(self._goals(i), self.starts[i], self.duration, self.fields, MODES[self.mode],
-                                   retries=self.retries, mode=self.mode, engine="default")
+            r = relax_attempts(net, self._goals(i), self.starts[i], self.duration, self.fields, MODES[self.mode],
+                               retries=self.retries, mode=self.mode, posture_stiffness=self.schema.posture_stiffness)
             self.reached[i], self.q_final[i], self.attempts[i] = r.reached, r.q_final, r.attempts
             self.q_min[i], self.q_max[i] = r.q.min(axis=0), r.q.max(axis=0)
             for e in self.effectors:
@@ -248,8 +265,8 @@ class _Run:
         """The relaxations of the rows that start at ``start``, each retry on the rows not reached yet."""
         pending = rows
         net = self.schema.network_for(self.effectors)
-        for _, fields, st in self.schema.attempts(start, self.fields, MODES[self.mode], retries=self.retries,
-                                                  mode=self.mode):
+        for _, fields, st in attempts(start, self.fields, MODES[self.mode], retries=self.retries, mode=self.mode,
+                                      posture_stiffness=self.schema.posture_stiffness):
             plan = Plan(net, [*self._goals(int(pending[0])), *fields], start)
             cp = compiled.compile_plan(plan, st.tolerance)
             if cp is None:
@@ -269,14 +286,14 @@ class _Run:
 
     def _keep(self, rows: np.ndarray, order: list[str], tolerances: np.ndarray, q_final: np.ndarray,
               errors: np.ndarray, q_min: np.ndarray, q_max: np.ndarray) -> None:
-        """Each row's relaxation replaces its best so far if it ends closer (as :meth:`BodySchema._relax`)."""
+        """Each row's relaxation replaces its best so far if it ends closer (as a reach does)."""
         self.attempts[rows] += 1
         residual = errors.max(axis=1)
-        better = residual < self.residual[rows]
+        better = closer(residual, self.residual[rows])
         at, new = rows[better], better.nonzero()[0]
         self.residual[at], self.q_final[at], self.q_min[at], self.q_max[at] = (residual[new], q_final[new],
                                                                                q_min[new], q_max[new])
-        self.reached[at] = np.all(errors[new] < tolerances, axis=1)
+        self.reached[at] = reached(errors[new], tolerances)
         for k, e in enumerate(order):
             self.error[e][at] = errors[new, k]
 

@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator, Mapping, Sequence
-from dataclasses import replace
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
-from pmp_schema import validation
+from pmp_schema import arguments, checks
+from pmp_schema.attempts import relax_attempts
 from pmp_schema.batch import Batch, reach_many
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError, UnknownFrameError
 from pmp_schema.modes import (  # noqa: F401  (re-exported: the modes and retries are the schema's)
@@ -27,13 +27,11 @@ from pmp_schema.network import Network, assemble
 from pmp_schema.network.contributions import (
     Contribution,
     PointAttractor,
-    Posture,
     VirtualTrajectory,
 )
-from pmp_schema.network.engine import relax
-from pmp_schema.network.engine.sampling import record
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.network.settings import RelaxationSettings
+from pmp_schema.robots import checks as body_checks
 from pmp_schema.robots.body import Body
 from pmp_schema.robots.tools import Tool, attach
 
@@ -64,7 +62,7 @@ class BodySchema:
         admittance: Mapping[str, float] | None = None,
         posture_stiffness: float = 0.5,
     ) -> None:
-        effectors, admittance, posture_stiffness = validation.schema_arguments(
+        effectors, admittance, posture_stiffness = arguments.schema_arguments(
             body, effectors, admittance, posture_stiffness)
         self.body = body
         self._effectors = tuple(effectors if effectors is not None else body.effectors)
@@ -88,7 +86,7 @@ class BodySchema:
 
     def network_for(self, effectors: Sequence[str]) -> Network:
         """The network coupling just these effectors (assembled once, then cached)."""
-        key = validation.names(effectors, "effectors")
+        key = checks.names(effectors, "effectors")
         for e in key:
             if e not in self._effectors:
                 raise UnknownFrameError(e, self._effectors)
@@ -110,7 +108,7 @@ class BodySchema:
             The tip effector's name, ``<effector>_<tool>_tip``.
 
         """
-        validation.tool_arguments(effector, item, grip)
+        body_checks.tool_arguments(effector, item, grip)
         if effector not in self._effectors:
             raise UnknownFrameError(effector, self._effectors)
         body, tip = attach(self.body, effector, item, grip=grip)
@@ -133,7 +131,7 @@ class BodySchema:
 
     def forward(self, q: object) -> dict[str, np.ndarray]:
         """Every effector's position at q (m): the forward model without motion."""
-        arr = validation.configuration(self.body, q)
+        arr = body_checks.configuration(self.body, q)
         model, data = self.body.model, self.body.data
         pin.framesForwardKinematics(model, data, arr)
         return {e: np.array(data.oMf[self.body.frame_id(e)].translation) for e in self._effectors}
@@ -141,17 +139,6 @@ class BodySchema:
     def _start(self, q0: object | None) -> np.ndarray:
         """The start configuration; the public entry points have checked q0 already."""
         return self.body.neutral() if q0 is None else np.array(q0, dtype=float)
-
-    def _fields(self, fields: Sequence[object], start: np.ndarray, mode: str) -> list[Contribution]:
-        """The caller's fields (checked by the entry points), and the mode's defaults of kinds not given."""
-        if mode == "paper":
-            defaults: list[Contribution] = [PAPER_RANGE]
-        else:
-            defaults = [DEFAULT_RANGE]
-            if self.posture_stiffness > 0:
-                defaults.append(Posture(start, stiffness=self.posture_stiffness))
-        out = list(fields)
-        return out + [d for d in defaults if not any(type(f) is type(d) for f in out)]
 
     def _checked_targets(self, targets: Mapping[str, object], what: str) -> dict[str, object]:
         if not isinstance(targets, Mapping) or not targets:
@@ -199,13 +186,13 @@ class BodySchema:
             InvalidTargetError: a target that is not a finite 3-vector; UnknownFrameError: an unknown
                 effector or obstacle frame; InvalidConfigurationError: a bad q0; InvalidParameterError
                 (LimitExceededError, InvalidTypeError): a duration, field, setting or retry count out of
-                range or of the wrong type, sizes beyond :data:`pmp_schema.validation.MAX_SAMPLES`.
+                range or of the wrong type, sizes beyond :data:`~pmp_schema.network.checks.MAX_SAMPLES`.
 
         """
         if not isinstance(mode, str) or mode not in MODES:
             raise InvalidParameterError(f"mode must be one of {sorted(MODES)}, got {mode!r}")
         n = (0 if mode == "paper" else len(RETRIES)) if retries is None else retries
-        validation.relax_arguments(self, q0=q0, duration_s=duration, fields=fields, settings_=settings, retries=n)
+        arguments.relax_arguments(self, q0=q0, duration_s=duration, fields=fields, settings_=settings, retries=n)
         goals = [PointAttractor(e, p) for e, p in self._checked_targets(targets, "targets").items()]
         return self._relax(goals, q0, duration, fields, settings or MODES[mode], retries=int(n), mode=mode,
                            engine=engine)
@@ -238,11 +225,11 @@ class BodySchema:
 
         Raises:
             As :meth:`reach`; LimitExceededError when the default grid would hold more than
-            :data:`pmp_schema.validation.MAX_SAMPLES` samples (duration over 200 s).
+            :data:`~pmp_schema.network.checks.MAX_SAMPLES` samples (duration over 200 s).
 
         """
-        validation.relax_arguments(self, q0=q0, duration_s=duration, fields=fields, settings_=settings)
-        validation.follow_samples(duration, settings)
+        arguments.relax_arguments(self, q0=q0, duration_s=duration, fields=fields, settings_=settings)
+        arguments.follow_samples(duration, settings)
         checked = self._checked_targets(paths, "paths")
         duration = float(duration)  # checked with the other arguments above
         goals = [VirtualTrajectory(e, p, duration) for e, p in checked.items()]
@@ -254,39 +241,9 @@ class BodySchema:
         self, goals: list[Any], q0: object | None, duration: float, fields: Sequence[Contribution],
         settings: RelaxationSettings, *, retries: int, mode: str, engine: str,
     ) -> Rollout:
-        duration = float(duration)  # the public entry points have checked it
-        start = self._start(q0)
-        key = tuple([g.effector for g in goals])
-        best, attempts = None, 0
-        net = self.network_for(key)
-        for changed, fl, st in self.attempts(start, fields, settings, retries=retries, mode=mode):
-            attempts += 1
-            r = relax(net, goals, start, duration=duration, fields=fl, settings=st, engine=engine)
-            if best is None or r.residual < best.residual:
-                best = replace(r, changed=changed) if changed else r
-            if best.reached:  # before the next retry is even built
-                break
-        if attempts > 1:  # the network's nodes hold the rollout returned, not the last one run
-            best = replace(best, attempts=attempts)
-            record(net, best)
-        return best
-
-    def attempts(
-        self, start: np.ndarray, fields: Sequence[Contribution], settings: RelaxationSettings, *, retries: int,
-        mode: str,
-    ) -> Iterator[tuple[tuple[str, ...], list[Contribution], RelaxationSettings]]:
-        """The relaxations a reach tries in turn until one reaches: what each changed, its fields and settings.
-
-        The first is the caller's; each of the first ``retries`` of :data:`RETRIES` then changes
-        only what it names. A reach stops at the first that reaches and keeps the closest. Lazy: a
-        reach that the first relaxation settles builds no retry.
-        """
-        all_fields = self._fields(fields, start, mode)
-        yield (), all_fields, settings
-        for retry in RETRIES[:retries]:
-            posture = Posture(None if retry.posture == "mid" else start, stiffness=retry.pull)
-            fl = [f for f in all_fields if type(f) is not Posture] + [posture]
-            yield (retry.what,), fl, retry.settings(settings)
+        net = self.network_for(tuple([g.effector for g in goals]))
+        return relax_attempts(net, goals, self._start(q0), float(duration), fields, settings, retries=retries,
+                              mode=mode, posture_stiffness=self.posture_stiffness, engine=engine)
 
     def __repr__(self) -> str:
         return f"BodySchema({self.body.name!r}, effectors={list(self._effectors)})"

@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from pmp_schema import validation
 from pmp_schema.errors import PmpError, UndrivenEffectorError
 from pmp_schema.kinematics_check import Comparison, compare_jacobians, compare_with_urdf, load_yourdfpy
+from pmp_schema.robots import checks as body_checks
 
 #: Agreement required between Pinocchio and yourdfpy (m and rad), and of Jacobians with differences.
 FK_TOLERANCE = 1e-6
@@ -113,7 +113,7 @@ def _deepest(body: object) -> str:
     """
     for frame in reversed(body.model.frames):
         try:
-            validation.driven(body, [frame.name])
+            body_checks.driven(body, [frame.name])
             return frame.name
         except (UndrivenEffectorError, ValueError):  # ValueError: a name that two frames share
             continue
@@ -176,7 +176,7 @@ def check_urdf(
     report.missing_meshes = sorted(set(report.missing_meshes))
     try:
         body = from_urdf(path, package_dirs=dirs, locked=report.locked)
-        validation.driven(body, ())
+        body_checks.driven(body, ())
         deepest = None if effector else _deepest(body)
     except (PmpError, ValueError) as exc:  # Pinocchio's ValueError: two frames of one name and type
         report.failures.append(f"not a body: {exc}")
@@ -185,7 +185,7 @@ def check_urdf(
     try:
         body = from_urdf(path, package_dirs=dirs, locked=report.locked, effectors=[effector or deepest])
         report.effector = body.effectors[0]
-        validation.driven(body, body.effectors)
+        body_checks.driven(body, body.effectors)
     except PmpError as exc:
         report.failures.append(str(exc))
         return report

@@ -300,7 +300,7 @@ def test_a_far_target_moves_the_body_as_its_pull_point_does(schemas) -> None:
 
 
 def test_the_retry_count_bound_is_the_number_of_retries() -> None:
-    from pmp_schema.validation import MAX_RETRIES
+    from pmp_schema.arguments import MAX_RETRIES
 
     assert MAX_RETRIES == len(RETRIES)
 

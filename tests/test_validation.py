@@ -20,8 +20,8 @@ from pmp_schema.errors import (
     UnknownRobotError,
 )
 from pmp_schema.fields import JointVelocity, Obstacle, Orientation, Posture
+from pmp_schema.network.checks import MAX_SAMPLES
 from pmp_schema.network.settings import RelaxationSettings
-from pmp_schema.validation import MAX_SAMPLES
 
 TARGET = {"r_hand": [-0.30, 0.12, -0.02]}
 

@@ -6,7 +6,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from pmp_schema import validation
+from pmp_schema import checks
 from pmp_schema.actions import directions
 from pmp_schema.actions.action_hub import ActionHub
 from pmp_schema.actions.identify import Identity, identify
@@ -137,7 +137,7 @@ class PushingNetwork:
         """
         world.spec(obj)
         check_effector(world, schema, effector)
-        validation.integer(pushes, "pushes", low=1, high=MAX_PUSHES)
+        checks.integer(pushes, "pushes", low=1, high=MAX_PUSHES)
         percept = world.perceive()[obj]
         if self.concepts.object_neuron(percept) is None:
             self.concepts.learn_object(percept)
@@ -241,9 +241,9 @@ class PushingNetwork:
         """
         world.spec(obj)
         check_effector(world, schema, effector)
-        validation.real(units_per_round, "units_per_round", low=0.0, open_low=True, high=MAX_PUSHES)
-        validation.integer(max_rounds, "max_rounds", low=1, high=MAX_ROUNDS)
-        validation.real(tolerance, "tolerance", low=0.0, open_low=True, unit="m")
+        checks.real(units_per_round, "units_per_round", low=0.0, open_low=True, high=MAX_PUSHES)
+        checks.integer(max_rounds, "max_rounds", low=1, high=MAX_ROUNDS)
+        checks.real(tolerance, "tolerance", low=0.0, open_low=True, unit="m")
         percept = world.perceive()[obj]
         target = as_point(goal, z=percept.position[2], what="goal")
         if not _fits(world, obj, target):

@@ -8,6 +8,7 @@ from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
+from pmp_schema.checks import finite_vector
 from pmp_schema.errors import InvalidParameterError, UnknownFrameError
 from pmp_schema.maps.backends import chunks, run_processes, run_serial
 from pmp_schema.maps.grids import checked_resolution, grid, workspace_bounds
@@ -15,7 +16,6 @@ from pmp_schema.maps.reachability_map import ReachabilityMap
 from pmp_schema.maps.recipe import SchemaRecipe, recipe_of
 from pmp_schema.maps.work import MapSpec
 from pmp_schema.schema import BodySchema
-from pmp_schema.validation import finite_vector
 
 #: Default separation of a pair of targets (m): hands 10 cm apart along the root's y axis.
 DEFAULT_SEPARATION = (0.0, 0.1, 0.0)

@@ -15,7 +15,6 @@ from pathlib import Path
 
 import numpy as np
 
-import pmp_schema
 from pmp_schema.errors import ClusterConnectionError, InvalidParameterError, MissingExtraError
 from pmp_schema.maps.backends import Progress
 from pmp_schema.maps.recipe import SchemaRecipe
@@ -94,7 +93,7 @@ def _start_ray(ray, address: str | None, workers: int | None) -> None:  # noqa: 
             raise ClusterConnectionError(f"cannot join the Ray cluster at {address!r}: {exc}") from None
         return
     # A local instance's workers import this very copy of pmp_schema, wherever it was imported from.
-    package_root = str(Path(pmp_schema.__file__).resolve().parent.parent)
+    package_root = str(Path(__file__).resolve().parents[2])  # the directory that holds pmp_schema/
     path = os.pathsep.join(p for p in (package_root, os.environ.get("PYTHONPATH")) if p)
     # every CPU of the machine, and never fewer than asked for: a later map with more workers
     # would otherwise wait forever for actors that the instance has no CPU for

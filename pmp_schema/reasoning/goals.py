@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from pmp_schema import validation
+from pmp_schema import checks
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError
 
 
@@ -36,7 +36,7 @@ class Reach:
     def __post_init__(self) -> None:
         _effector(self.effector)
         if not isinstance(self.target, str):
-            p = validation.finite_vector(self.target, 3, "a reach target (a name, or a point in m)",
+            p = checks.finite_vector(self.target, 3, "a reach target (a name, or a point in m)",
                                          error=InvalidTargetError)
             object.__setattr__(self, "target", tuple(float(v) for v in p))
 
@@ -77,7 +77,7 @@ class Push:
     def __post_init__(self) -> None:
         _name(self.part, "the part to push")
         _effector(self.effector)
-        p = validation.finite_vector(self.to, 2, "a push goal (x, y) (m)", error=InvalidTargetError)
+        p = checks.finite_vector(self.to, 2, "a push goal (x, y) (m)", error=InvalidTargetError)
         object.__setattr__(self, "to", (float(p[0]), float(p[1])))
 
 
@@ -107,7 +107,7 @@ class Assemble:
             raise InvalidParameterError(f"cannot assemble {self.part!r} into itself")
         _effector(self.effector)
         if self.helpers is not None:  # a bare string would become one helper per letter
-            object.__setattr__(self, "helpers", validation.names(self.helpers, "helpers", allow_empty=True))
+            object.__setattr__(self, "helpers", checks.names(self.helpers, "helpers", allow_empty=True))
 
 
 #: Any goal :meth:`Agent.achieve` accepts.

@@ -8,7 +8,7 @@ from typing import Literal
 
 import pinocchio as pin
 
-from pmp_schema import validation
+from pmp_schema import checks
 from pmp_schema.errors import (
     InvalidConfigurationError,
     InvalidParameterError,
@@ -16,6 +16,7 @@ from pmp_schema.errors import (
     RobotLoadError,
     UnknownJointError,
 )
+from pmp_schema.robots import checks as body_checks
 from pmp_schema.robots import discovery
 from pmp_schema.robots.body import Body
 from pmp_schema.robots.continuous import FULL_TURN, build_model, check_range
@@ -94,7 +95,7 @@ def from_urdf(
         InvalidConfigurationError: a group names a floating or planar joint.
 
     """
-    urdf = validation.file_path(path, "URDF")
+    urdf = checks.file_path(path, "URDF")
     if not urdf.is_file():
         raise RobotLoadError(f"URDF file {str(urdf)!r} does not exist")
     if groups != "auto" and not isinstance(groups, Mapping):
@@ -102,7 +103,7 @@ def from_urdf(
     if effectors != "auto" and (isinstance(effectors, str) or not effectors):
         raise InvalidTypeError(f"effectors must be 'auto' or a non-empty list of frame names, got {effectors!r}")
     full, continuous = build_model(urdf, check_range(continuous_range))
-    validation.loader_arguments(full, locked=locked, home=home, effectors=() if effectors == "auto" else effectors,
+    body_checks.loader_arguments(full, locked=locked, home=home, effectors=() if effectors == "auto" else effectors,
                                 groups=None if groups == "auto" else groups)
     grouped = {j for js in groups.values() for j in js} if groups != "auto" else set()
     lock_values, why = _locks(full, locked, grouped)

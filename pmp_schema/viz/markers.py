@@ -10,8 +10,8 @@ from typing import TYPE_CHECKING
 import meshcat.geometry as mg
 import numpy as np
 
+from pmp_schema.checks import finite_vector
 from pmp_schema.errors import InvalidParameterError
-from pmp_schema.validation import finite_vector
 
 if TYPE_CHECKING:
     from pmp_schema.network.contributions import Obstacle

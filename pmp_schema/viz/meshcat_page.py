@@ -10,10 +10,10 @@ import meshcat
 import meshcat.geometry as mg
 import numpy as np
 
+from pmp_schema.checks import finite_vector
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.robots.body import Body
-from pmp_schema.validation import finite_vector
 from pmp_schema.viz import page_scene, rollout_scene
 from pmp_schema.viz.body_meshes import VisualPart
 from pmp_schema.viz.markers import Marker

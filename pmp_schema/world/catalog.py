@@ -9,8 +9,8 @@ from typing import Any
 
 import numpy as np
 
+from pmp_schema.checks import finite_vector
 from pmp_schema.errors import InvalidParameterError
-from pmp_schema.validation import finite_vector
 
 #: Height of the body's hole and of the face's screw above the table (m): equal, so that the face,
 #: lying on the table, can be slid (pushed or carried) screw-first into the hole.

@@ -8,9 +8,9 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from pmp_schema.checks import finite_vector
 from pmp_schema.concepts.percept import Percept
 from pmp_schema.errors import InvalidParameterError, UnknownEffectorError, UnknownObjectError
-from pmp_schema.validation import finite_vector
 from pmp_schema.world import grasp as _grasp
 from pmp_schema.world import state as _state
 from pmp_schema.world.catalog import ObjectSpec
