@@ -4,15 +4,15 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from pmp_schema import validation
+from pmp_schema import poses, validation
 from pmp_schema.errors import InvalidConfigurationError, InvalidParameterError, InvalidTargetError, UnknownFrameError
 from pmp_schema.modes import MODES, RETRIES
-from pmp_schema.network.contributions.goals import PointAttractor
+from pmp_schema.network.contributions import Contribution, PointAttractor, Task
 from pmp_schema.network.engine import compiled
 from pmp_schema.network.engine.plan import MAX_PULL, Plan, pull_point
 from pmp_schema.network.rollout import Rollout
@@ -28,7 +28,8 @@ class Batch:
     Attributes:
         effectors: the effectors that reached, in the order of ``targets``.
         targets: effector -> (N, 3) target positions in the root frame (m).
-        reached: (N,) every effector ended within the tolerance of its target.
+        reached: (N,) every effector ended within the tolerance of its target (and of its pose's
+            rotation).
         error: effector -> (N,) final distance to its target (m).
         q_final: (N, nq) last joint configuration of each movement (rad or m).
         attempts: (N,) relaxations each reach needed (1 when the first one reached).
@@ -36,6 +37,8 @@ class Batch:
             sample of the movement, as a fraction of that joint's range: 0 at a limit, 0.5 at
             mid-range, negative if a sample left the limits; NaN when no joint moved.
         rollouts: the full rollouts, only when asked for.
+        rotations: effector -> (N, 3, 3) target rotations, for the effectors given poses.
+        angle_error: effector -> (N,) final angle to its target rotation (rad), for those effectors.
 
     """
 
@@ -47,6 +50,8 @@ class Batch:
     attempts: np.ndarray
     limit_margin: np.ndarray
     rollouts: tuple[Rollout, ...] | None = None
+    rotations: dict[str, np.ndarray] = field(default_factory=dict)
+    angle_error: dict[str, np.ndarray] = field(default_factory=dict)
 
     def __len__(self) -> int:
         return int(self.reached.shape[0])
@@ -57,17 +62,23 @@ class Batch:
         return np.max(np.stack([self.error[e] for e in self.effectors]), axis=0)
 
     def summary(self) -> str:
-        """One line: how many reached, and the median residual."""
+        """One line: how many reached, and the median residual (and angle error, for poses)."""
+        angle = (f", median angle error {1000 * float(np.median(np.max(list(self.angle_error.values()), axis=0))):.3f}"
+                 " mrad" if self.angle_error else "")
         return (f"{int(self.reached.sum())}/{len(self)} reached ({100 * self.reached.mean():.1f} %), "
-                f"median residual {1000 * float(np.median(self.residual)):.3f} mm")
+                f"median residual {1000 * float(np.median(self.residual)):.3f} mm{angle}")
 
 
-def checked_targets(schema: BodySchema, targets: object) -> dict[str, np.ndarray]:
-    """Targets as effector -> finite (N, 3) float arrays of one N, from an array or a mapping.
+def checked_targets(schema: BodySchema, targets: object) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """Targets as effector -> finite (N, 3) positions of one N, and effector -> (N, 3, 3) rotations for poses.
+
+    Each effector's targets are an (N, 3) array of points, an (N, 4, 4) array of poses or a list
+    of ``pin.SE3`` (:func:`pmp_schema.poses.arrays`); a bare one for a schema of one effector, else
+    a mapping effector -> such.
 
     Raises:
-        InvalidTargetError: wrong shape, not finite, empty, of unequal lengths, or a bare array
-            for a schema with several effectors.
+        InvalidTargetError: wrong shape, not finite, not a rotation, empty, of unequal lengths, or a
+            bare array for a schema with several effectors.
         UnknownFrameError: a key that is not an effector of the schema.
 
     """
@@ -81,23 +92,17 @@ def checked_targets(schema: BodySchema, targets: object) -> dict[str, np.ndarray
                                      f"{list(schema.effectors)}: pass a dict effector -> (N, 3) array")
         raw = {schema.effectors[0]: targets}
     out: dict[str, np.ndarray] = {}
+    rotations: dict[str, np.ndarray] = {}
     for e, value in raw.items():
         if e not in schema.effectors:
             raise UnknownFrameError(str(e), schema.effectors)
-        try:
-            arr = np.asarray(value, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise InvalidTargetError(f"targets of {e!r} must be an (N, 3) array of numbers, got {value!r}") from exc
-        if arr.ndim != 2 or arr.shape[1] != 3 or arr.shape[0] == 0:
-            raise InvalidTargetError(f"targets of {e!r} must have shape (N, 3) with N >= 1, got {arr.shape}")
-        if not np.all(np.isfinite(arr)):
-            row = int(np.flatnonzero(~np.all(np.isfinite(arr), axis=1))[0])
-            raise InvalidTargetError(f"targets of {e!r} must be finite; row {row} is {arr[row]}")
-        out[e] = arr
+        out[e], rot = poses.arrays(e, value)
+        if rot is not None:
+            rotations[e] = rot
     lengths = {e: a.shape[0] for e, a in out.items()}
     if len(set(lengths.values())) > 1:
         raise InvalidTargetError(f"every effector needs as many targets; got {lengths}")
-    return out
+    return out, rotations
 
 
 def _starts(schema: BodySchema, q0: object | None, n: int) -> np.ndarray:
@@ -163,8 +168,9 @@ def reach_many(
 
     Args:
         schema: the body schema.
-        targets: an (N, 3) array for a schema of one effector, or effector -> (N, 3) array, the
-            i-th rows reached together (m, root frame).
+        targets: for a schema of one effector an (N, 3) array of points (m, root frame), an
+            (N, 4, 4) array of poses or a list of N ``pin.SE3``; or effector -> such, the i-th rows
+            reached together. A pose adds a wrist goal on the rotation (``angle_error``).
         q0: start configuration, one (nq,) for every reach or (N, nq), one per reach (default: home).
         duration: movement time of each reach (s).
         fields: torque fields superposed on every reach.
@@ -178,7 +184,7 @@ def reach_many(
         As :meth:`BodySchema.reach`, and InvalidTargetError for targets of the wrong shape.
 
     """
-    checked = checked_targets(schema, targets)
+    checked, rotations = checked_targets(schema, targets)
     n = next(iter(checked.values())).shape[0]
     starts = _starts(schema, q0, n)
     if not isinstance(mode, str) or mode not in MODES:
@@ -186,7 +192,7 @@ def reach_many(
     retries = 0 if mode == "paper" else len(RETRIES)  # reach()'s default for the mode
     validation.relax_arguments(schema, q0=starts[0], duration_s=duration, fields=fields, settings_=None,
                                retries=retries)
-    run = _Run(schema, checked, starts, float(duration), fields, mode, retries,
+    run = _Run(schema, checked, rotations, starts, float(duration), fields, mode, retries,
                shared=q0 is None or np.ndim(q0) == 1)
     if not rollouts:
         batch = run.compiled()
@@ -198,26 +204,31 @@ def reach_many(
 class _Run:
     """The reaches of one call to :func:`reach_many`, their arguments checked."""
 
-    def __init__(self, schema: BodySchema, targets: dict[str, np.ndarray], starts: np.ndarray, duration: float,
-                 fields: Sequence[object], mode: str, retries: int, *, shared: bool) -> None:
+    def __init__(self, schema: BodySchema, targets: dict[str, np.ndarray], rotations: dict[str, np.ndarray],
+                 starts: np.ndarray, duration: float, fields: Sequence[object], mode: str, retries: int, *,
+                 shared: bool) -> None:
         self.schema, self.targets, self.starts, self.duration = schema, targets, starts, duration
+        self.rotations = rotations
         self.fields, self.mode, self.retries = fields, mode, retries
         self.shared = shared  # every row starts from the same configuration
         self.effectors = tuple(targets)
         self.n, nq = starts.shape[0], schema.body.nq
         self.reached = np.zeros(self.n, dtype=bool)
         self.error = {e: np.full(self.n, np.inf) for e in self.effectors}
+        self.angle_error = {e: np.full(self.n, np.inf) for e in rotations}
         self.residual = np.full(self.n, np.inf)
         self.q_final, self.q_min, self.q_max = np.zeros((self.n, nq)), np.zeros((self.n, nq)), np.zeros((self.n, nq))
         self.attempts = np.zeros(self.n, dtype=np.int64)
 
-    def _goals(self, i: int) -> list[PointAttractor]:
-        return [PointAttractor(e, self.targets[e][i]) for e in self.effectors]
+    def _goals(self, i: int) -> list[Contribution]:
+        out: list[Contribution] = [PointAttractor(e, self.targets[e][i]) for e in self.effectors]
+        return out + [poses.pose_orientation(e, r[i]) for e, r in self.rotations.items()]
 
     def result(self, kept: list[Rollout] | None = None) -> Batch:
         margin = _margins(self.q_min, self.q_max, self.schema.body.lower, self.schema.body.upper)
         return Batch(self.effectors, self.targets, self.reached, {e: v.copy() for e, v in self.error.items()},
-                     self.q_final, self.attempts, margin, tuple(kept) if kept is not None else None)
+                     self.q_final, self.attempts, margin, tuple(kept) if kept is not None else None,
+                     rotations=self.rotations, angle_error={e: v.copy() for e, v in self.angle_error.items()})
 
     def one_by_one(self, *, keep: bool) -> Batch:
         """Each reach through :meth:`BodySchema._relax`, as :meth:`BodySchema.reach` runs it."""
@@ -229,6 +240,8 @@ class _Run:
             self.q_min[i], self.q_max[i] = r.q.min(axis=0), r.q.max(axis=0)
             for e in self.effectors:
                 self.error[e][i] = r.error[e]
+            for e in self.rotations:
+                self.angle_error[e][i] = r.angle_error[e]
             kept.append(r)
         return self.result(kept if keep else None)
 
@@ -251,34 +264,43 @@ class _Run:
         for _, fields, st in self.schema.attempts(start, self.fields, MODES[self.mode], retries=self.retries,
                                                   mode=self.mode):
             plan = Plan(net, [*self._goals(int(pending[0])), *fields], start)
-            cp = compiled.compile_plan(plan, st.tolerance)
+            cp = compiled.compile_plan(plan, st.position_tolerance, st.angle_tolerance)
             if cp is None:
                 return False
-            order = [t.effector for t in plan.tasks]
-            targets = np.concatenate([self.targets[e][pending] for e in order], axis=1)
-            pulls = np.concatenate([_pulls(self.targets[e][pending]) for e in order], axis=1)
+            tasks = plan.tasks
+            zero = np.zeros((pending.size, 3))
+            targets = np.concatenate([zero if t.angular else self.targets[t.effector][pending] for t in tasks],
+                                     axis=1)
+            pulls = np.concatenate([zero if t.angular else _pulls(self.targets[t.effector][pending]) for t in tasks],
+                                   axis=1)
+            rotations = np.zeros((pending.size, len(tasks), 3, 3))
+            for k, t in enumerate(tasks):
+                if t.angular:
+                    rotations[:, k] = self.rotations[t.effector][pending]
             grid, fpar, ipar = compiled.settings_arrays(st, self.duration, plan.stops)
             q_final, errors, q_min, q_max = compiled.relax_many(
-                cp.kin, cp.support, cp.frames, plan.joints, pulls, targets, cp.limits,
-                np.ascontiguousarray(np.broadcast_to(start, (pending.size, start.size))), grid, fpar, ipar)
-            self._keep(pending, order, cp.tolerances, q_final, errors, q_min, q_max)
+                cp.kin, cp.support, cp.frames, plan.joints, (cp.goals[0], rotations, cp.goals[2]), pulls, targets,
+                cp.limits, np.ascontiguousarray(np.broadcast_to(start, (pending.size, start.size))), grid, fpar,
+                ipar)
+            self._keep(pending, tasks, cp.tolerances, q_final, errors, q_min, q_max)
             pending = pending[~self.reached[pending]]
             if pending.size == 0:  # before the next retry is even built
                 break
         return True
 
-    def _keep(self, rows: np.ndarray, order: list[str], tolerances: np.ndarray, q_final: np.ndarray,
+    def _keep(self, rows: np.ndarray, tasks: Sequence[Task], tolerances: np.ndarray, q_final: np.ndarray,
               errors: np.ndarray, q_min: np.ndarray, q_max: np.ndarray) -> None:
         """Each row's relaxation replaces its best so far if it ends closer (as :meth:`BodySchema._relax`)."""
         self.attempts[rows] += 1
-        residual = errors.max(axis=1)
+        positions = [k for k, t in enumerate(tasks) if not t.angular]
+        residual = errors[:, positions].max(axis=1)  # Rollout.residual: the distances
         better = residual < self.residual[rows]
         at, new = rows[better], better.nonzero()[0]
         self.residual[at], self.q_final[at], self.q_min[at], self.q_max[at] = (residual[new], q_final[new],
                                                                                q_min[new], q_max[new])
         self.reached[at] = np.all(errors[new] < tolerances, axis=1)
-        for k, e in enumerate(order):
-            self.error[e][at] = errors[new, k]
+        for k, t in enumerate(tasks):
+            (self.angle_error if t.angular else self.error)[t.effector][at] = errors[new, k]
 
 
 def _pulls(points: np.ndarray) -> np.ndarray:

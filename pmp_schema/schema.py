@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from pmp_schema import validation
+from pmp_schema import poses, validation
 from pmp_schema.batch import Batch, reach_many
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError, UnknownFrameError
 from pmp_schema.modes import (  # noqa: F401  (re-exported: the modes and retries are the schema's)
@@ -26,7 +26,6 @@ from pmp_schema.modes import (  # noqa: F401  (re-exported: the modes and retrie
 from pmp_schema.network import Network, assemble
 from pmp_schema.network.contributions import (
     Contribution,
-    PointAttractor,
     Posture,
     VirtualTrajectory,
 )
@@ -173,10 +172,13 @@ class BodySchema:
         retries: int | None = None,
         engine: str = "default",
     ) -> Rollout:
-        """Reach point targets with one or several effectors at once.
+        """Reach point or pose targets with one or several effectors at once.
 
         Args:
-            targets: effector -> target position in the root frame (m).
+            targets: effector -> its target in the root frame: a position (m), or a full pose (a
+                ``pin.SE3``, a ``(position, rotation)`` pair or a 4 x 4 homogeneous matrix), which
+                adds a wrist goal on the rotation (``angle_error`` in the rollout, reached within the
+                settings' ``angle_tolerance``; :mod:`pmp_schema.poses`).
             q0: start configuration (default: the body's home posture).
             duration: movement time T (s); the rollout ends at T.
             fields: force fields superposed on the goals (the mode's joint range and posture pull are
@@ -196,7 +198,8 @@ class BodySchema:
             The rollout; ``reached=False`` with the residual when a target is out of reach.
 
         Raises:
-            InvalidTargetError: a target that is not a finite 3-vector; UnknownFrameError: an unknown
+            InvalidTargetError: a target that is not a finite 3-vector or pose (a rotation that is not
+                orthonormal, a 4x4 whose last row is not 0 0 0 1); UnknownFrameError: an unknown
                 effector or obstacle frame; InvalidConfigurationError: a bad q0; InvalidParameterError
                 (LimitExceededError, InvalidTypeError): a duration, field, setting or retry count out of
                 range or of the wrong type, sizes beyond :data:`pmp_schema.validation.MAX_SAMPLES`.
@@ -206,13 +209,16 @@ class BodySchema:
             raise InvalidParameterError(f"mode must be one of {sorted(MODES)}, got {mode!r}")
         n = (0 if mode == "paper" else len(RETRIES)) if retries is None else retries
         validation.relax_arguments(self, q0=q0, duration_s=duration, fields=fields, settings_=settings, retries=n)
-        goals = [PointAttractor(e, p) for e, p in self._checked_targets(targets, "targets").items()]
+        goals = [g for e, v in self._checked_targets(targets, "targets").items() for g in poses.goals(e, v)]
         return self._relax(goals, q0, duration, fields, settings or MODES[mode], retries=int(n), mode=mode,
                            engine=engine)
 
     def reach_many(self, targets: object, q0: object | None = None, duration: float = 1.0,
                    fields: Sequence[Contribution] = (), *, mode: str = "covert", rollouts: bool = False) -> Batch:
-        """Reach N targets (an (N, 3) array, or effector -> (N, 3) arrays): see :func:`pmp_schema.batch.reach_many`."""
+        """Reach N targets or poses (an (N, 3) or (N, 4, 4) array, a list of SE3, or effector -> such).
+
+        See :func:`pmp_schema.batch.reach_many`.
+        """
         return reach_many(self, targets, q0, duration, fields, mode=mode, rollouts=rollouts)
 
     def follow(
@@ -256,7 +262,7 @@ class BodySchema:
     ) -> Rollout:
         duration = float(duration)  # the public entry points have checked it
         start = self._start(q0)
-        key = tuple([g.effector for g in goals])
+        key = tuple(dict.fromkeys([g.effector for g in goals]))  # a pose goal pulls its effector twice
         best, attempts = None, 0
         net = self.network_for(key)
         for changed, fl, st in self.attempts(start, fields, settings, retries=retries, mode=mode):

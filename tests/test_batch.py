@@ -118,7 +118,7 @@ def test_compiled_batches_equal_looping_reach_in_every_mode_and_start(icub_schem
 
     calls = []
     original = compiled.relax_many
-    monkeypatch.setattr(compiled, "relax_many", lambda *a: calls.append(a[4].shape[0]) or original(*a))
+    monkeypatch.setattr(compiled, "relax_many", lambda *a: calls.append(a[5].shape[0]) or original(*a))
     targets = _targets(icub_schema, 8, seed=3, far=2)
     body = icub_schema.body
     rng = np.random.default_rng(4)

@@ -1,6 +1,7 @@
 """The engine's compiled loop runs the same relaxation as its Python loop, decision for decision."""
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -41,17 +42,29 @@ def schemas():
     return out
 
 
-def _contributions(body, schema, seed: int, near_limits: bool) -> list:
+#: Wrist goals on every effector: none, the full rotation of a random pose, a random axis along a random direction.
+WRISTS = (None, "rotation", "axis")
+
+
+def _contributions(body, schema, seed: int, near_limits: bool, wrist: str | None = None) -> list:
     rng = np.random.default_rng(seed)
     q0 = body.random_configuration(rng)
     if near_limits:  # joints on their limits: the stops act in the first steps
         q0 = np.where(rng.random(len(q0)) < 0.4, body.lower, q0)
-    target = schema.forward(body.random_configuration(rng))
-    return [*(PointAttractor(e, p) for e, p in target.items()), JointRange(), Posture(q0, stiffness=0.5)]
+    q_goal = body.random_configuration(rng)
+    target = schema.forward(q_goal)
+    out = [PointAttractor(e, p) for e, p in target.items()]
+    pin.framesForwardKinematics(body.model, body.data, q_goal)
+    for e in target:
+        if wrist == "rotation":
+            out.append(Orientation(e, rotation=body.data.oMf[body.frame_id(e)].rotation.copy(), tolerance=None))
+        elif wrist == "axis":
+            out.append(Orientation(e, axis=rng.normal(size=3), direction=rng.normal(size=3), length=0.3))
+    return [*out, JointRange(), Posture(q0, stiffness=0.5)]
 
 
-def _plan(body, schema, seed: int, near_limits: bool):
-    contributions = _contributions(body, schema, seed, near_limits)
+def _plan(body, schema, seed: int, near_limits: bool, wrist: str | None = None):
+    contributions = _contributions(body, schema, seed, near_limits, wrist)
     q0 = contributions[-1].q_ref
     return Plan(schema.network, contributions, q0), q0
 
@@ -62,15 +75,18 @@ class _CompiledPosePlan(Plan):
     def pose(self, q: np.ndarray) -> Pose:
         program = program_for(self.model)
         ws = program.evaluate(q, program.workspace([t.frame for t in self.tasks]))
-        return Pose(ws.frame_translation.reshape(-1).copy(), ws.jacobian[:, :3, :].reshape(self.rows, -1).copy(),
-                    None)
+        rows = [t.weight * ws.jacobian[k, 3:] if t.angular else ws.jacobian[k, :3] for k, t in enumerate(self.tasks)]
+        rotations = None if self.target is not None else tuple(ws.frame_rotation.copy())
+        return Pose(ws.frame_translation.reshape(-1).copy(), np.vstack(rows), rotations)
 
 
 @pytest.mark.parametrize("robot", list(ROBOTS))
 @settings(max_examples=6, deadline=None)
-@given(seed=st.integers(0, 2**31 - 1), near_limits=st.booleans(), which=st.integers(0, len(SETTINGS) - 1))
-def test_compiled_loop_equals_the_python_loop(schemas, robot: str, seed: int, near_limits: bool, which: int) -> None:
-    """Given the same kinematics, both loops take the same steps: every sample is bit-equal.
+@given(seed=st.integers(0, 2**31 - 1), near_limits=st.booleans(), which=st.integers(0, len(SETTINGS) - 1),
+       wrist=st.sampled_from(WRISTS))
+def test_compiled_loop_equals_the_python_loop(schemas, robot: str, seed: int, near_limits: bool, which: int,
+                                              wrist: str | None) -> None:
+    """Given the same kinematics, both loops take the same steps: every sample is bit-equal, wrist goals included.
 
     (The compiled kinematics equal Pinocchio's to 1e-12, ``test_network_kinematics.py``; with
     Pinocchio's the Python loop drifts from the compiled one as the flow amplifies round-off: by
@@ -79,13 +95,15 @@ def test_compiled_loop_equals_the_python_loop(schemas, robot: str, seed: int, ne
     """
     body, schema = schemas[robot]
     st_ = SETTINGS[which]
-    plan, q0 = _plan(body, schema, seed, near_limits)
-    cp = compiled.compile_plan(plan, st_.tolerance)
+    plan, q0 = _plan(body, schema, seed, near_limits, wrist)
+    cp = compiled.compile_plan(plan, st_.position_tolerance, st_.angle_tolerance)
     assert cp is not None
     fast = compiled.integrate(plan, cp, q0.copy(), 1.0, st_)
-    goals_fields = _contributions(body, schema, seed, near_limits)
+    goals_fields = _contributions(body, schema, seed, near_limits, wrist)
     python_plan = _CompiledPosePlan(schema.network, goals_fields, q0)
     slow = _integrate(python_plan, CompiledSolver(), q0.copy(), 1.0, st_).arrays(python_plan)
+    if wrist is not None:  # the rollouts' verdicts read the last rotations of either loop
+        np.testing.assert_array_equal(np.array(fast.last.rotations), np.array(slow.last.rotations))
     np.testing.assert_array_equal(fast.t, slow.t)
     np.testing.assert_array_equal(fast.q, slow.q)
     np.testing.assert_array_equal(fast.x, slow.x)
@@ -118,14 +136,15 @@ def test_the_comparison_halves_steps_and_stops_joints(schemas) -> None:
 
 
 def test_plans_with_python_parts_run_the_python_loop(schemas) -> None:
-    """Torque fields, contacts, speed bounds, moving attractors and wrist poses are not compiled."""
+    """Torque fields, contacts, speed bounds and moving attractors are not compiled; fixed wrist goals are."""
     body, schema = schemas["ur5"]
     q0 = body.neutral()
     x = schema.forward(q0)["tool0"]
     goal = PointAttractor("tool0", x + 0.1)
     assert compiled.compile_plan(Plan(schema.network, [goal, JointRange()], q0), 1e-3) is not None
-    others = [Obstacle.sphere(x + 0.05, 0.02), JointVelocity(1.0), PAPER_RANGE,
-              Orientation("tool0", np.eye(3))]
+    for wrist in (Orientation("tool0", np.eye(3)), Orientation("tool0", axis=[0, 0, 1], direction=[0, 0, -1])):
+        assert compiled.compile_plan(Plan(schema.network, [goal, wrist, JointRange()], q0), 1e-3) is not None
+    others = [Obstacle.sphere(x + 0.05, 0.02), JointVelocity(1.0), PAPER_RANGE]
     for field in others:
         assert compiled.compile_plan(Plan(schema.network, [goal, field], q0), 1e-3) is None, field
     moving = VirtualTrajectory("tool0", np.array([x, x + 0.1]), 1.0)
@@ -139,7 +158,7 @@ def test_a_reach_through_the_compiled_loop_equals_the_python_loop(schemas, monke
     targets = [schema.forward(body.random_configuration(rng)) for _ in range(30)]
     targets += [{e: p + 0.3 for e, p in t.items()} for t in targets[:5]]  # some out of reach: retries run
     fast = [schema.reach(t) for t in targets]
-    monkeypatch.setattr(compiled, "compile_plan", lambda plan, tolerance: None)
+    monkeypatch.setattr(compiled, "compile_plan", lambda *args: None)
     slow = [schema.reach(t) for t in targets]
     assert [r.reached for r in fast] == [r.reached for r in slow]
     assert [r.attempts for r in fast] == [r.attempts for r in slow]
@@ -147,3 +166,25 @@ def test_a_reach_through_the_compiled_loop_equals_the_python_loop(schemas, monke
     for a, b in zip(fast, slow, strict=True):
         if a.reached:  # (a missed target's overt retry grid is sensitive to round-off)
             np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-8)
+
+
+def test_a_pose_reach_through_the_compiled_loop_equals_the_python_loop(schemas, monkeypatch) -> None:
+    """Whole pose reaches (SE3 goals, retries included) give the same verdicts and angle errors either way."""
+    body, schema = schemas["ur5"]
+    rng = np.random.default_rng(11)
+    fid = body.frame_id("tool0")
+    goals = []
+    for _ in range(12):
+        pin.framesForwardKinematics(body.model, body.data, body.random_configuration(rng))
+        goals.append({"tool0": body.data.oMf[fid].copy()})
+    one = pmp.BodySchema(body, effectors=["tool0"])
+    fast = [one.reach(g) for g in goals]
+    monkeypatch.setattr(compiled, "compile_plan", lambda *args: None)
+    slow = [one.reach(g) for g in goals]
+    assert [r.reached for r in fast] == [r.reached for r in slow]
+    assert [r.attempts for r in fast] == [r.attempts for r in slow]
+    assert sum(r.reached for r in fast) >= 9
+    for a, b in zip(fast, slow, strict=True):
+        if a.reached:
+            np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-8)
+            assert abs(a.angle_error["tool0"] - b.angle_error["tool0"]) < 1e-8

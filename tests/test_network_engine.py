@@ -200,7 +200,7 @@ def test_gate_is_recorded_and_the_tracking_rate_honoured(schemas) -> None:
 
 
 def test_retries_keep_the_callers_settings_and_say_what_they_changed(schemas) -> None:
-    caller = RelaxationSettings(steps=3, alpha=1.5, tolerance=2e-3, nonlinearity=0.3, limit_passes=2)
+    caller = RelaxationSettings(steps=3, alpha=1.5, position_tolerance=2e-3, nonlinearity=0.3, limit_passes=2)
     for retry in RETRIES:
         changed = retry.settings(caller)
         assert (changed.alpha, changed.tolerance, changed.limit_passes, changed.ratio) == (1.5, 2e-3, 2, 0.0)

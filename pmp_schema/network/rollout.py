@@ -27,7 +27,9 @@ class Rollout:
         joint_names: names of the columns of ``q`` and ``tau``.
         attempts: how many relaxations were run (the first one and the retries).
         tolerance: the residual (m) below which a target counts as reached.
-        angle_error: effector -> final angle to its orientation goal (rad), for orientation goals.
+        angle_tolerance: the angle (rad) below which a wrist goal without its own tolerance counts
+            as reached.
+        angle_error: effector -> final angle to its wrist goal (rad), for pose and orientation goals.
         moment: effector -> virtual moment of its orientation goal (samples x 3, N m).
         gate: the TBG gate Gamma(t) at each sample (1/s); infinite at t = T for a terminal attractor.
         changed: what the returned relaxation changed against the caller's settings (empty for the
@@ -48,6 +50,7 @@ class Rollout:
     joint_names: tuple[str, ...]
     attempts: int = 1
     tolerance: float = 1e-3
+    angle_tolerance: float = 1e-2
     angle_error: dict[str, float] = field(default_factory=dict)
     moment: dict[str, np.ndarray] = field(default_factory=dict)
     gate: np.ndarray = field(default_factory=lambda: np.zeros(0))
@@ -75,5 +78,7 @@ class Rollout:
     def summary(self) -> str:
         """One line: verdict, residual per effector and duration."""
         verdict = "reached" if self.reached else "NOT reached"
-        errs = ", ".join(f"{e}: {1000 * v:.3f} mm" for e, v in self.error.items())
+        errs = ", ".join(f"{e}: {1000 * v:.3f} mm" + (f" {1000 * self.angle_error[e]:.3f} mrad"
+                                                      if e in self.angle_error else "")
+                         for e, v in self.error.items())
         return f"{verdict} in {self.duration:.2f} s ({errs}; {len(self.t)} samples)"

@@ -28,8 +28,11 @@ class RelaxationSettings:
         stiffness: the effectors' stiffness (normalised: straight, bell-shaped movements).
         alpha: TBG alpha (1: terminal attractor).
         terminal_iterations: extra Gauss-Newton relaxations at t = T, folded into the last sample,
-            while the residual is above ``tolerance`` (the terminal attractor holding on).
-        tolerance: residual (m) below which a target counts as reached.
+            while a residual is above 0.9 of its tolerance (the terminal attractor holding on).
+        position_tolerance: distance (m) below which a position target counts as reached (read
+            also as ``tolerance``).
+        angle_tolerance: angle (rad) below which a wrist goal (a target rotation, or an axis
+            along a direction) counts as reached, when the goal does not set its own.
         limit_passes: how often a step is re-solved after stopping joints at their limits.
         nonlinearity: step control: an interval whose outcome misses its own linear prediction by
             more than this fraction of the predicted motion is halved; 0 disables it.
@@ -50,7 +53,8 @@ class RelaxationSettings:
     stiffness: Stiffness = Stiffness()
     alpha: float = 1.0
     terminal_iterations: int = 6
-    tolerance: float = 1e-3
+    position_tolerance: float = 1e-3
+    angle_tolerance: float = 1e-2
     limit_passes: int = 4
     nonlinearity: float = 0.0
     max_splits: int = 12
@@ -66,7 +70,8 @@ class RelaxationSettings:
                 raise InvalidParameterError(f"{name} must be an integer >= {int(name == 'steps')}, got {value!r}")
         if self.steps > 1_000_000:
             raise InvalidParameterError(f"steps must be at most 1000000, got {self.steps!r}")
-        for name in ("ratio", "tracking_rate", "alpha", "tolerance", "nonlinearity", "max_gain"):
+        for name in ("ratio", "tracking_rate", "alpha", "position_tolerance", "angle_tolerance", "nonlinearity",
+                     "max_gain"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
                 raise InvalidTypeError(f"{name} must be a number, got {value!r}")
@@ -76,8 +81,10 @@ class RelaxationSettings:
             raise InvalidParameterError(f"ratio must be 0 or in (0, 1), got {self.ratio!r}")
         if self.tracking_rate < 0 or 0 < self.tracking_rate < 1e-9:
             raise InvalidParameterError(f"tracking_rate must be 0 (the TBG) or >= 1e-9 1/s, got {self.tracking_rate!r}")
-        if self.tolerance <= 0:
-            raise InvalidParameterError(f"tolerance must be > 0 m, got {self.tolerance!r}")
+        if self.position_tolerance <= 0:
+            raise InvalidParameterError(f"position_tolerance must be > 0 m, got {self.position_tolerance!r}")
+        if self.angle_tolerance <= 0:
+            raise InvalidParameterError(f"angle_tolerance must be > 0 rad, got {self.angle_tolerance!r}")
         if self.alpha < 1:
             raise InvalidParameterError(f"alpha must be >= 1, got {self.alpha!r}")
         if self.nonlinearity < 0 or self.max_gain < 0:
@@ -85,6 +92,11 @@ class RelaxationSettings:
                                         f"{self.max_gain!r}")
         if not isinstance(self.stiffness, Stiffness):
             raise InvalidTypeError(f"stiffness must be a pmp.network.Stiffness, got {self.stiffness!r}")
+
+    @property
+    def tolerance(self) -> float:
+        """The position tolerance (m): ``position_tolerance``, by its earlier name."""
+        return self.position_tolerance
 
     def gate(self, duration: float) -> Gate:
         """The gate of the goals over a movement of ``duration`` (s)."""

@@ -17,6 +17,7 @@ import numpy as np
 import pinocchio as pin
 
 from pmp_schema.errors import UnknownFrameError
+from pmp_schema.network.rotations import POSITION
 
 #: Frame name -> index per model: a name lookup walks every frame, and every relaxation binds its goals by name.
 _FRAME_IDS: dict[tuple[int, str], tuple[pin.Model, int]] = {}
@@ -85,7 +86,12 @@ class Task:
         reference: for a position task, ``reference(t)`` -> the attractor position (m), recorded in
             the rollout's ``target``.
         tolerance: final error (m or rad) below which the task counts as done; None for the
-            relaxation's tolerance.
+            relaxation's (``position_tolerance`` or ``angle_tolerance``).
+        goal_kind: for an angular task with a fixed goal, :data:`~pmp_schema.network.rotations.ROTATION`
+            or :data:`~pmp_schema.network.rotations.AXIS` (its error is then computed without
+            calling Python code, by :func:`~pmp_schema.network.rotations.goal_error_into`); else
+            POSITION.
+        goal: the (3, 3) goal of that kind: the target rotation, or rows (axis, direction, 0).
 
     """
 
@@ -97,6 +103,8 @@ class Task:
     error: Callable[[float, np.ndarray, np.ndarray], np.ndarray] | None = None
     reference: Callable[[float], np.ndarray] | None = None
     tolerance: float | None = None
+    goal_kind: int = POSITION
+    goal: np.ndarray | None = None
 
 
 Contacts = Callable[[FieldContext, np.ndarray], tuple[np.ndarray, np.ndarray] | None]

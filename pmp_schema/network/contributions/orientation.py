@@ -5,10 +5,31 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError, UnknownFrameError
 from pmp_schema.network.contributions.base import Contribution, FieldContext, Supply, Task
+from pmp_schema.network.rotations import AXIS, ROTATION, goal_error
+
+
+def as_rotation(value: object, *, what: str) -> np.ndarray:
+    """A finite, orthonormal 3 x 3 rotation (det +1), or :class:`InvalidTargetError` naming ``what`` and the value."""
+    try:
+        r = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidTargetError(f"{what} must be a 3x3 rotation matrix, got {value!r}") from exc
+    if r.shape != (3, 3):
+        raise InvalidTargetError(f"{what} must be a 3x3 rotation matrix, got shape {r.shape}: {value!r}")
+    if not np.all(np.isfinite(r)):
+        raise InvalidTargetError(f"{what} must be finite, got {r.tolist()}")
+    gap = float(np.max(np.abs(r.T @ r - np.eye(3))))
+    if gap > ORTHONORMAL or np.linalg.det(r) < 0:
+        raise InvalidTargetError(f"{what} is not a rotation matrix (R^T R - I up to {gap:.2g}, det "
+                                 f"{np.linalg.det(r):.6g}): {r.tolist()}")
+    return r
+
+
+#: How far from orthonormal (largest entry of R^T R - I) a target rotation may be: float32 round-off.
+ORTHONORMAL = 1e-6
 
 
 @dataclass(frozen=True)
@@ -29,7 +50,8 @@ class Orientation(Contribution):
         axis: the frame's local axis (3-vector) to align, when ``rotation`` is None.
         direction: the root-frame direction (3-vector) the axis must point along.
         length: weight of the rotation error (m/rad), > 0.
-        tolerance: final angle error (rad) below which the pose counts as reached.
+        tolerance: final angle error (rad) below which the pose counts as reached; None for the
+            relaxation's ``angle_tolerance``.
 
     """
 
@@ -38,16 +60,11 @@ class Orientation(Contribution):
     axis: np.ndarray | None = None
     direction: np.ndarray | None = None
     length: float = 0.1
-    tolerance: float = np.deg2rad(3.0)
+    tolerance: float | None = np.deg2rad(3.0)
 
     def __post_init__(self) -> None:
         if self.rotation is not None:
-            r = np.asarray(self.rotation, dtype=float)
-            if r.shape != (3, 3) or not np.all(np.isfinite(r)):
-                raise InvalidTargetError(f"rotation of {self.effector!r} must be a finite 3x3 matrix, got {r.shape}")
-            if not np.allclose(r.T @ r, np.eye(3), atol=1e-6) or np.linalg.det(r) < 0:
-                raise InvalidTargetError(f"rotation of {self.effector!r} is not a rotation matrix")
-            object.__setattr__(self, "rotation", r)
+            object.__setattr__(self, "rotation", as_rotation(self.rotation, what=f"rotation of {self.effector!r}"))
         else:
             if self.axis is None or self.direction is None:
                 raise InvalidTargetError("an Orientation needs a rotation, or an axis and a direction")
@@ -58,8 +75,15 @@ class Orientation(Contribution):
                 object.__setattr__(self, name, v / np.linalg.norm(v))
         if not np.isfinite(self.length) or self.length <= 0:
             raise InvalidParameterError(f"orientation length must be > 0 m/rad, got {self.length!r}")
-        if not np.isfinite(self.tolerance) or self.tolerance <= 0:
+        if self.tolerance is not None and (not np.isfinite(self.tolerance) or self.tolerance <= 0):
             raise InvalidParameterError(f"orientation tolerance must be > 0 rad, got {self.tolerance!r}")
+        goal = self.rotation if self.rotation is not None else np.stack([self.axis, self.direction, np.zeros(3)])
+        object.__setattr__(self, "_goal", goal)
+
+    @property
+    def kind(self) -> int:
+        """ROTATION for a full target rotation, AXIS for an axis goal (:mod:`pmp_schema.network.rotations`)."""
+        return ROTATION if self.rotation is not None else AXIS
 
     def bind(self, ctx: FieldContext) -> Supply:
         """Three angular rows of the effector's Jacobian, weighted by ``length``."""
@@ -70,20 +94,9 @@ class Orientation(Contribution):
             return self.error(rotation)
 
         task = Task(self.effector, ctx.frame_id(self.effector), angular=True, weight=self.length, error=error,
-                    tolerance=self.tolerance)
+                    tolerance=self.tolerance, goal_kind=self.kind, goal=self._goal)
         return Supply(tasks=(task,))
 
     def error(self, rotation: np.ndarray) -> np.ndarray:
         """Rotation error (rad) in the root frame: the rotation vector that takes the frame to the goal."""
-        if self.rotation is not None:
-            return pin.log3(self.rotation @ rotation.T)
-        current = rotation @ self.axis
-        cross = np.cross(current, self.direction)
-        s, c = np.linalg.norm(cross), float(current @ self.direction)
-        if s < 1e-12:
-            if c > 0:
-                return np.zeros(3)
-            # opposite: any axis perpendicular to the current one
-            perp = np.cross(current, [1.0, 0.0, 0.0] if abs(current[0]) < 0.9 else [0.0, 1.0, 0.0])
-            return np.pi * perp / np.linalg.norm(perp)
-        return cross / s * np.arctan2(s, c)
+        return goal_error(self.kind, self._goal, np.asarray(rotation, dtype=float))

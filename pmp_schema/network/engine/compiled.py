@@ -7,9 +7,12 @@ from the TBG's kernel (:func:`pmp_schema.network.tbg.gate_gain`), the step from
 :func:`~pmp_schema.network.engine.kernels.robust_step_into`, and :func:`relax_arrays` runs the engine's
 loop (:func:`pmp_schema.network.engine.engine._integrate`: the step control, the accuracy
 control, the stops and the terminal hold, decision for decision) without returning to Python
-between steps. Plans with Python parts (torque fields, contacts, moving attractors, wrist poses,
-speed bounds) or joints the compiled kinematics do not cover run in the engine's Python loop,
-whose step is the same kernel; the tests run both loops on the same plans and compare them.
+between steps. Fixed wrist goals (a target rotation, an axis along a direction) are compiled too:
+their rows are the frames' angular Jacobians, their error the kernel of
+:mod:`pmp_schema.network.rotations` on the compiled frame rotations. Plans with Python parts
+(torque fields, contacts, moving attractors, speed bounds) or joints the compiled kinematics do
+not cover run in the engine's Python loop, whose step is the same kernel; the tests run both loops
+on the same plans and compare them.
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ from pmp_schema.network.engine.plan import Plan, Pose
 from pmp_schema.network.engine.sampling import SampleArrays
 from pmp_schema.network.kinematics import program_for
 from pmp_schema.network.kinematics_kernels import kinematics
+from pmp_schema.network.rotations import POSITION, goal_error_into
 from pmp_schema.network.settings import RelaxationSettings
 from pmp_schema.network.tbg import _profile, gate_gain
 
@@ -35,33 +39,61 @@ I_INTEGRAL, I_NORMALISED, I_FADE, I_PASSES, I_STOPS, I_MAX_SPLITS, I_TERMINAL = 
 
 
 @njit(cache=True, inline="always")
-def _pose(kin: tuple, support: np.ndarray, frames: np.ndarray, q: np.ndarray, ws: tuple, x: np.ndarray,
-          jac: np.ndarray) -> None:  # pragma: no cover
-    """The task frames' positions and position rows at q, into x (rows,) and jac (rows, nq)."""
+def _pose(kin: tuple, support: np.ndarray, frames: np.ndarray, weights: np.ndarray, kinds: np.ndarray,
+          q: np.ndarray, ws: tuple, x: np.ndarray, jac: np.ndarray, rot: np.ndarray) -> None:  # pragma: no cover
+    """The task frames' positions, rotations and rows at q, into x (rows,), rot (tasks, 3, 3), jac (rows, nq).
+
+    A position task's rows are its frame's position Jacobian, a wrist task's the angular one times
+    its weight (m/rad), as :meth:`Plan.pose` stacks them.
+    """
     jr, jt, fr, ft, fj = ws
     kinematics(kin[0], kin[1], kin[2], kin[3], kin[4], kin[5], kin[6], kin[7], kin[8], kin[9], support, frames, q,
                jr, jt, fr, ft, fj, True)
     for i in range(frames.shape[0]):
+        angular, w = kinds[i] != POSITION, weights[i]
         for r in range(3):
             x[3 * i + r] = ft[i, r]
-            for c in range(q.shape[0]):
-                jac[3 * i + r, c] = fj[i, r, c]
+            for c in range(3):
+                rot[i, r, c] = fr[i, r, c]
+            if angular:
+                for c in range(q.shape[0]):
+                    jac[3 * i + r, c] = w * fj[i, 3 + r, c]
+            else:
+                for c in range(q.shape[0]):
+                    jac[3 * i + r, c] = fj[i, r, c]
+
+
+@njit(cache=True, inline="always")
+def _error(kinds: np.ndarray, goals: np.ndarray, weights: np.ndarray, target: np.ndarray, x: np.ndarray,
+           rot: np.ndarray, e3: np.ndarray, err: np.ndarray) -> None:  # pragma: no cover
+    """The task error into err (rows,): target - x on position rows, weight times the rotation error on wrist rows."""
+    for i in range(kinds.shape[0]):
+        if kinds[i] == POSITION:
+            for r in range(3):
+                err[3 * i + r] = target[3 * i + r] - x[3 * i + r]
+        else:
+            goal_error_into(kinds[i], goals[i], rot[i], e3)
+            for r in range(3):
+                err[3 * i + r] = weights[i] * e3[r]
 
 
 @njit(cache=True)
 def relax_arrays(
-    kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarray, target: np.ndarray,
+    kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarray, goals: tuple, target: np.ndarray,
     limits: np.ndarray, q0: np.ndarray, grid: np.ndarray, fpar: np.ndarray, ipar: np.ndarray,
 ) -> tuple:  # pragma: no cover
-    """One relaxation towards fixed targets; returns (samples, t, q, x, jac, err) of its samples.
+    """One relaxation towards fixed goals; returns (samples, t, q, x, jac, err, rotations) of its samples.
 
     Args:
         kin: the kinematic program's arrays (:attr:`KinematicProgram.arrays`).
         support: the joints carrying the task frames.
-        frames: the task frames (Pinocchio ids).
+        frames: the task frames (Pinocchio ids), one per task.
         joints: (5, nq) the plan's admittance, linear torque b and k, lower and upper limits.
-        target: (rows,) the stacked targets (m).
-        limits: per task, the residual below which the terminal hold stops (m: :meth:`Plan.hold_limits`).
+        goals: (kinds, rotations, weights) per task: its goal kind (:mod:`pmp_schema.network.rotations`),
+            its (3, 3) wrist goal (unused for a position) and its weight (m/rad; 1 for a position).
+        target: (rows,) the stacked targets of the position tasks (m; the wrist rows unused).
+        limits: per task, the residual below which the terminal hold stops (m, weighted rad:
+            :meth:`Plan.hold_limits`).
         q0: the start (rad or m).
         grid: the planned sample times (s).
         fpar: the float settings, indexed by the ``F_*`` constants.
@@ -69,23 +101,25 @@ def relax_arrays(
 
     Returns:
         The number of samples n, then arrays whose first n rows hold the samples: times (s),
-        configurations, task positions, task rows, and the error each interval's step solved for
-        (row 0 unused). The terminal hold is folded into the last sample.
+        configurations, task positions, task rows, the error each interval's step solved for (row 0
+        unused) and the task frames' rotations. The terminal hold is folded into the last sample.
     """
-    nq, rows = q0.shape[0], target.shape[0]
+    kinds, rotations, weights = goals
+    nq, rows, nf = q0.shape[0], target.shape[0], frames.shape[0]
     duration, alpha, rate = fpar[F_DURATION], fpar[F_ALPHA], fpar[F_RATE]
     nl2, max_gain = fpar[F_NONLINEARITY] ** 2, fpar[F_MAX_GAIN]
     passes, stops, max_splits = ipar[I_PASSES], ipar[I_STOPS] != 0, ipar[I_MAX_SPLITS]
     cap = grid.shape[0] + max_splits
-    ts, qs, xs = np.empty(cap), np.empty((cap, nq)), np.empty((cap, rows))
+    ts, qs, xs, rs = np.empty(cap), np.empty((cap, nq)), np.empty((cap, rows)), np.empty((cap, nf, 3, 3))
     jacs, errs = np.empty((cap, rows, nq)), np.zeros((cap, rows))
-    nj, nf = kin[0].shape[0], frames.shape[0]
-    ws = (np.zeros((nj, 3, 3)), np.zeros((nj, 3)), np.zeros((nf, 3, 3)), np.zeros((nf, 3)), np.zeros((nf, 6, nq)))
-    tau = np.zeros(nq)
-    x_new, jac_new, err_new, err = np.empty(rows), np.empty((rows, nq)), np.empty(rows), np.empty(rows)
+    ws = (np.zeros((kin[0].shape[0], 3, 3)), np.zeros((kin[0].shape[0], 3)), np.zeros((nf, 3, 3)), np.zeros((nf, 3)),
+          np.zeros((nf, 6, nq)))
+    tau, e3 = np.zeros(nq), np.empty(3)
+    x_new, jac_new, r_new = np.empty(rows), np.empty((rows, nq)), np.empty((nf, 3, 3))
+    err_new, err = np.empty(rows), np.empty(rows)
     new, dq, step_ws = np.empty(nq), np.empty(nq), kernels.workspace(rows, nq)
     q = q0.copy()
-    _pose(kin, support, frames, q, ws, xs[0], jacs[0])
+    _pose(kin, support, frames, weights, kinds, q, ws, xs[0], jacs[0], rs[0])
     ts[0], qs[0] = 0.0, q
     n, t, k, splits, t_next = 1, 0.0, 1, 0, grid[1]
     while True:
@@ -96,13 +130,11 @@ def relax_arrays(
             continue
         c1, c2 = kernels.coefficients(gain, fpar[F_K], fpar[F_MU], ipar[I_NORMALISED] != 0)
         h = (t_next - t) * ((1.0 - _profile(min(max(t / duration, 0.0), 1.0))) if ipar[I_FADE] != 0 else 1.0)
-        for i in range(rows):
-            err[i] = target[i] - xs[n - 1, i]
+        _error(kinds, rotations, weights, target, xs[n - 1], rs[n - 1], e3, err)
         kernels.robust_step_into(jacs[n - 1], joints, c1, c2, rows, err, h, tau, q, passes, stops, step_ws, new)
-        _pose(kin, support, frames, new, ws, x_new, jac_new)
+        _pose(kin, support, frames, weights, kinds, new, ws, x_new, jac_new, r_new)
         if splittable and nl2 > 0:
-            for i in range(rows):
-                err_new[i] = target[i] - x_new[i]
+            _error(kinds, rotations, weights, target, x_new, r_new, e3, err_new)
             for c in range(nq):
                 dq[c] = new[c] - q[c]
             miss2, pred2 = kernels.misprediction(err, err_new, jacs[n - 1], dq)
@@ -111,7 +143,7 @@ def relax_arrays(
                 continue
         t = t_next
         q[:] = new
-        ts[n], qs[n], xs[n], jacs[n], errs[n] = t, q, x_new, jac_new, err
+        ts[n], qs[n], xs[n], jacs[n], errs[n], rs[n] = t, q, x_new, jac_new, err, r_new
         n += 1
         if t >= duration:
             break
@@ -119,43 +151,46 @@ def relax_arrays(
             k += 1
         t_next = grid[k]
     for _ in range(ipar[I_TERMINAL]):  # the terminal attractor's hold, folded into the last sample
-        for i in range(rows):
-            err[i] = target[i] - xs[n - 1, i]
+        _error(kinds, rotations, weights, target, xs[n - 1], rs[n - 1], e3, err)
         if kernels.settled(err, limits):
             break
         kernels.robust_step_into(jacs[n - 1], joints, 1.0, kernels.GN_DAMPING, rows, err, 0.0, tau, q, passes, stops,
                                  step_ws, new)
         q[:] = new
         qs[n - 1] = q
-        _pose(kin, support, frames, q, ws, xs[n - 1], jacs[n - 1])
-    return n, ts, qs, xs, jacs, errs
+        _pose(kin, support, frames, weights, kinds, q, ws, xs[n - 1], jacs[n - 1], rs[n - 1])
+    return n, ts, qs, xs, jacs, errs, rs
 
 
 @njit(cache=True)
 def relax_many(
-    kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarray, pulls: np.ndarray, targets: np.ndarray,
-    limits: np.ndarray, starts: np.ndarray, grid: np.ndarray, fpar: np.ndarray, ipar: np.ndarray,
+    kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarray, goals: tuple, pulls: np.ndarray,
+    targets: np.ndarray, limits: np.ndarray, starts: np.ndarray, grid: np.ndarray, fpar: np.ndarray,
+    ipar: np.ndarray,
 ) -> tuple:  # pragma: no cover
     """:func:`relax_arrays` for each row of ``pulls`` (N, rows) from the start in the same row of ``starts``.
 
     ``pulls`` are where the attractors pull from, ``targets`` the attractors themselves (they differ
-    for targets beyond :data:`~pmp_schema.network.engine.plan.MAX_PULL`).
+    for targets beyond :data:`~pmp_schema.network.engine.plan.MAX_PULL`). ``goals`` is (kinds,
+    rotations, weights) as for :func:`relax_arrays`, but with rotations (N, tasks, 3, 3), one row per
+    relaxation.
 
     Returns:
-        (N, nq) final configurations, (N, tasks) final distances to the targets (m), and (N, nq)
-        each joint's lowest and highest value over the samples of the movement.
+        (N, nq) final configurations, (N, tasks) final errors (m for a position, rad for a wrist
+        goal), and (N, nq) each joint's lowest and highest value over the samples of the movement.
     """
+    kinds, rotations, weights = goals
     m, nq, tasks = pulls.shape[0], starts.shape[1], limits.shape[0]
     q_final, errors = np.empty((m, nq)), np.empty((m, tasks))
     q_min, q_max = np.empty((m, nq)), np.empty((m, nq))
+    e3, err = np.empty(3), np.empty(pulls.shape[1])
     for i in range(m):
-        n, _, qs, xs, _, _ = relax_arrays(kin, support, frames, joints, pulls[i], limits, starts[i], grid, fpar,
-                                          ipar)
+        n, _, qs, xs, _, _, rs = relax_arrays(kin, support, frames, joints, (kinds, rotations[i], weights), pulls[i],
+                                              limits, starts[i], grid, fpar, ipar)
         q_final[i] = qs[n - 1]
-        for k in range(tasks):
-            r = 3 * k
-            errors[i, k] = kernels.distance(targets[i, r] - xs[n - 1, r], targets[i, r + 1] - xs[n - 1, r + 1],
-                                            targets[i, r + 2] - xs[n - 1, r + 2])
+        _error(kinds, rotations[i], weights, targets[i], xs[n - 1], rs[n - 1], e3, err)
+        for k in range(tasks):  # as Plan.residuals
+            errors[i, k] = kernels.distance(err[3 * k], err[3 * k + 1], err[3 * k + 2]) / weights[k]
         for c in range(nq):
             lo = hi = qs[0, c]
             for s in range(1, n):
@@ -169,24 +204,27 @@ _PARTS: dict[tuple[int, tuple[int, ...]], tuple] = {}
 
 
 class CompiledPlan(NamedTuple):
-    """What :func:`relax_arrays` takes of a plan besides its ``joints`` and ``target``."""
+    """What :func:`relax_arrays` takes of a plan besides its ``joints``."""
 
     kin: tuple[np.ndarray, ...]
     support: np.ndarray
     frames: np.ndarray
-    tolerances: np.ndarray  # per task, the residual below which it counts as reached (m)
-    limits: np.ndarray  # per task, the residual below which the terminal hold stops (m)
+    goals: tuple[np.ndarray, np.ndarray, np.ndarray]  # per task: goal kind, (3, 3) wrist goal, weight
+    target: np.ndarray  # the stacked pulls of the position tasks (m)
+    tolerances: np.ndarray  # per task, the error below which it counts as reached (m or rad)
+    limits: np.ndarray  # per task, the residual below which the terminal hold stops (m, weighted rad)
 
 
-def compile_plan(plan: Plan, tolerance: float) -> CompiledPlan | None:
+def compile_plan(plan: Plan, tolerance: float, angle_tolerance: float = 1e-2) -> CompiledPlan | None:
     """The plan's arrays for the compiled loop, or None if some part of it needs Python.
 
     Args:
         plan: the plan.
-        tolerance: the relaxation's tolerance (m), for tasks without their own.
+        tolerance: the relaxation's position tolerance (m), for position tasks without their own.
+        angle_tolerance: its angle tolerance (rad), for wrist tasks without their own.
 
     """
-    if (plan.target is None or plan.torques or plan.contacts or plan.speed is not None or plan.extra_frames
+    if (plan.goals is None or plan.torques or plan.contacts or plan.speed is not None or plan.extra_frames
             or plan.model.nq != plan.model.nv):
         return None
     key = (id(plan.model), tuple([t.frame for t in plan.tasks]))
@@ -199,8 +237,10 @@ def compile_plan(plan: Plan, tolerance: float) -> CompiledPlan | None:
         found = _PARTS[key] = (plan.model, program.arrays, program.support(frames), frames, program.supported)
     if not found[4]:
         return None
-    tolerances = np.array([t.tolerance or tolerance for t in plan.tasks])
-    return CompiledPlan(found[1], found[2], found[3], tolerances, plan.hold_limits(tolerance))
+    kinds, rotations, weights, target = plan.goals
+    tolerances = np.array(plan.tolerances(tolerance, angle_tolerance))
+    return CompiledPlan(found[1], found[2], found[3], (kinds, rotations, weights), target, tolerances,
+                        plan.hold_limits(tolerance, angle_tolerance))
 
 
 @functools.lru_cache(maxsize=256)
@@ -218,7 +258,8 @@ def settings_arrays(st: RelaxationSettings, duration: float, stops: bool) -> tup
 def integrate(plan: Plan, cp: CompiledPlan, q: np.ndarray, duration: float, st: RelaxationSettings) -> SampleArrays:
     """The relaxation's samples from the compiled loop (see :func:`relax_arrays`)."""
     grid, fpar, ipar = settings_arrays(st, duration, plan.stops)
-    n, ts, qs, xs, jacs, errs = relax_arrays(cp.kin, cp.support, cp.frames, plan.joints, plan.target, cp.limits,
-                                             q, grid, fpar, ipar)
-    first, last = Pose(xs[0], jacs[0], None), Pose(xs[n - 1], jacs[n - 1], None)
+    n, ts, qs, xs, jacs, errs, rs = relax_arrays(cp.kin, cp.support, cp.frames, plan.joints, cp.goals, cp.target,
+                                                 cp.limits, q, grid, fpar, ipar)
+    first = Pose(xs[0], jacs[0], None if plan.target is not None else tuple(rs[0]))
+    last = Pose(xs[n - 1], jacs[n - 1], None if plan.target is not None else tuple(rs[n - 1]))
     return SampleArrays(ts[:n], qs[:n], xs[:n], jacs[:n], errs[:n], None, first, last)

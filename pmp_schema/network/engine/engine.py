@@ -73,7 +73,7 @@ def relax(
     q = np.array(q0, dtype=float)
     plan = Plan(network, [*goals, *fields], q)
     solver = _COMPILED if engine == "default" else GraphSolver(network)
-    cp = compiled.compile_plan(plan, st.tolerance) if engine == "default" else None
+    cp = compiled.compile_plan(plan, st.position_tolerance, st.angle_tolerance) if engine == "default" else None
     if cp is not None:  # no Python part in the loop: it runs whole in compiled code
         samples = compiled.integrate(plan, cp, q, float(duration), st)
     else:
@@ -167,7 +167,7 @@ def _hold(plan: Plan, solver: Solver, out: Samples, duration: float, st: Relaxat
     Gauss-Newton steps while the residual is above 0.9 of the tolerance (sub-millimetre motion).
     """
     q, pose = out.q[-1], out.pose[-1]
-    moved, limits = False, plan.hold_limits(st.tolerance)
+    moved, limits = False, plan.hold_limits(st.position_tolerance, st.angle_tolerance)
     for _ in range(st.terminal_iterations):
         err = plan.error(duration, pose)
         if kernels.settled(err, limits):

@@ -59,6 +59,10 @@ class Plan:
         a: admittance of every body joint (rad/s per N m), 0 outside the network.
         moving: joints with a positive admittance.
         target: the stacked fixed targets (m) when every task has one, else None.
+        goals: when every task is a fixed position or a fixed wrist goal, the arrays of the
+            compiled loop: (kinds, goals, weights, target) with per task its goal kind
+            (:mod:`pmp_schema.network.rotations`), its (3, 3) wrist goal and its weight, and the
+            stacked pulls of the position tasks (m; zero on the angular rows); else None.
         lin_b, lin_k: the summed linear intrinsic torque tau = b - k q (N m).
         joints: (5, nq) rows a, lin_b, lin_k, lower, upper, for the compiled step.
         stops: joints stop at their limits.
@@ -134,7 +138,21 @@ class Plan:
         self.reads_data = bool(self.torques or self.contacts)
         self.zero = np.zeros(nq)
         self.flat = nq == 1  # Pinocchio returns a one-joint model's Jacobian as a flat 6-vector
+        self.goals = self._goal_arrays()
         self.exact = fixed and all([p is t.target for p, t in zip(self.pulls, self.tasks, strict=True)])  # none far
+
+    def _goal_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+        n = len(self.tasks)
+        kinds, goals, weights = np.zeros(n, dtype=np.int64), np.zeros((n, 3, 3)), np.ones(n)
+        target = np.zeros(self.rows)
+        for i, task in enumerate(self.tasks):
+            if task.angular and task.goal is not None:
+                kinds[i], goals[i], weights[i] = task.goal_kind, task.goal, task.weight
+            elif not task.angular and task.target is not None:
+                target[3 * i : 3 * i + 3] = self.pulls[i]
+            else:
+                return None
+        return kinds, goals, weights, target
 
     def pose(self, q: np.ndarray) -> Pose:
         """Kinematics at q: the task frames' positions and rows (and the placements fields read)."""
@@ -219,15 +237,20 @@ class Plan:
             return None
         return np.vstack([c for c, _ in found]), np.concatenate([d for _, d in found])
 
-    def residuals(self, err: np.ndarray, tolerance: float) -> list[tuple[Task, float, float]]:
-        """Per task: its final error (m or rad) and its tolerance."""
+    def tolerances(self, position: float, angle: float) -> list[float]:
+        """Per task, its own tolerance, else ``position`` (m) or ``angle`` (rad) for its kind."""
+        return [t.tolerance or (angle if t.angular else position) for t in self.tasks]
+
+    def residuals(self, err: np.ndarray, position: float, angle: float) -> list[tuple[Task, float, float]]:
+        """Per task: its final error (m or rad) and its tolerance (see :meth:`tolerances`)."""
         out = []
-        for i, task in enumerate(self.tasks):
+        for i, (task, tol) in enumerate(zip(self.tasks, self.tolerances(position, angle), strict=True)):
             e = err[3 * i : 3 * i + 3]
             value = kernels.distance(float(e[0]), float(e[1]), float(e[2])) / task.weight  # as the compiled loops
-            out.append((task, value, task.tolerance or tolerance))
+            out.append((task, value, tol))
         return out
 
-    def hold_limits(self, tolerance: float) -> np.ndarray:
+    def hold_limits(self, position: float, angle: float) -> np.ndarray:
         """Per task, the error below which the terminal hold stops: 0.9 of its tolerance (m; weighted rad)."""
-        return np.array([0.9 * (t.tolerance or tolerance) * t.weight for t in self.tasks])
+        return np.array([0.9 * tol * t.weight for t, tol in zip(self.tasks, self.tolerances(position, angle),
+                                                                strict=True)])

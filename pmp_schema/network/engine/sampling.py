@@ -82,7 +82,8 @@ def build_rollout(plan: Plan, solver: object, s: SampleArrays, st: RelaxationSet
     taus = solver.torques(plan, jacs, forces, taus_i)
 
     x, force, target, error, angle, moment = {}, {}, {}, {}, {}, {}
-    residuals = plan.residuals(plan.true_error(float(times[-1]), s.last), st.tolerance)
+    residuals = plan.residuals(plan.true_error(float(times[-1]), s.last), st.position_tolerance,
+                               st.angle_tolerance)
     for i, (task, value, _) in enumerate(residuals):
         rows = slice(3 * i, 3 * i + 3)
         if task.angular:
@@ -101,7 +102,8 @@ def build_rollout(plan: Plan, solver: object, s: SampleArrays, st: RelaxationSet
     reached = all(v < tol for _, v, tol in residuals)
     rollout = Rollout(
         t=times, q=qs, x=x, tau=taus, tau_intrinsic=taus_i, force=force, target=target, error=error,
-        reached=bool(reached), q_final=qs[-1].copy(), joint_names=plan.network.joint_names, tolerance=st.tolerance,
+        reached=bool(reached), q_final=qs[-1].copy(), joint_names=plan.network.joint_names,
+        tolerance=st.position_tolerance, angle_tolerance=st.angle_tolerance,
         angle_error=angle, moment=moment, gate=_gate_values(st.gate(float(times[-1])), times),
     )
     record(plan.network, rollout)

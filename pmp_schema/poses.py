@@ -1,0 +1,106 @@
+"""Pose goals: what a reach accepts for an effector (a point or a full pose) and the goals it makes of it.
+
+A full pose is a ``pin.SE3``, a ``(position, rotation)`` pair or a 4 x 4 homogeneous matrix; it
+becomes a point attractor on the effector's position and a wrist goal (:class:`Orientation`) on its
+rotation, whose three angular rows weigh a radian as :data:`POSE_LENGTH` metres, so that the
+effector's work unit carries a force and a moment through its 6-row Jacobian link.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from pmp_schema.errors import InvalidTargetError
+from pmp_schema.network.contributions import Contribution, Orientation, PointAttractor
+from pmp_schema.network.contributions.goals import as_point
+from pmp_schema.network.contributions.orientation import ORTHONORMAL, as_rotation
+
+#: Weight of a pose goal's rotation error (m/rad): a radian of it pulls as hard as this many metres.
+POSE_LENGTH = 0.1
+
+
+def split(effector: str, value: object) -> tuple[np.ndarray, np.ndarray | None]:
+    """(position (m), rotation or None) of one goal: a 3-vector, a ``pin.SE3``, a (position, rotation) pair or a 4x4.
+
+    Raises:
+        InvalidTargetError: anything else, a rotation that is not one, a value that is not finite.
+
+    """
+    what = f"target of {effector!r}"
+    if isinstance(value, pin.SE3):
+        return as_point(value.translation, what=what), as_rotation(value.rotation, what=f"rotation of {effector!r}")
+    if isinstance(value, tuple | list) and len(value) == 2 and np.ndim(value[1]) == 2:
+        return as_point(value[0], what=what), as_rotation(value[1], what=f"rotation of {effector!r}")
+    if np.ndim(value) == 2:
+        m = _homogeneous(np.asarray(value, dtype=float)[None], what)[0]
+        return as_point(m[:3, 3], what=what), as_rotation(m[:3, :3], what=f"rotation of {effector!r}")
+    return as_point(value, what=what), None
+
+
+def goals(effector: str, value: object) -> list[Contribution]:
+    """The goals of one effector's target: a point attractor, and a wrist goal for a full pose."""
+    position, rotation = split(effector, value)
+    if rotation is None:
+        return [PointAttractor(effector, position)]
+    return [PointAttractor(effector, position), pose_orientation(effector, rotation)]
+
+
+def pose_orientation(effector: str, rotation: np.ndarray) -> Orientation:
+    """The wrist goal of a pose: the target rotation, weighted by :data:`POSE_LENGTH`, the relaxation's tolerance."""
+    return Orientation(effector, rotation=rotation, length=POSE_LENGTH, tolerance=None)
+
+
+def arrays(effector: str, value: object) -> tuple[np.ndarray, np.ndarray | None]:
+    """(positions (N, 3), rotations (N, 3, 3) or None) of N goals of one effector.
+
+    Accepts an (N, 3) array of points, an (N, 4, 4) array of homogeneous poses, or a sequence of
+    ``pin.SE3``.
+
+    Raises:
+        InvalidTargetError: another shape, non-finite values, a rotation that is not one.
+
+    """
+    if isinstance(value, Sequence) and value and all(isinstance(v, pin.SE3) for v in value):
+        value = np.array([v.homogeneous for v in value])
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidTargetError(f"targets of {effector!r} must be an (N, 3) array of points, an (N, 4, 4) array "
+                                 f"of poses or a list of pin.SE3, got {value!r}") from exc
+    if arr.ndim == 3 and arr.shape[1:] == (4, 4) and arr.shape[0] > 0:
+        arr = _homogeneous(arr, f"targets of {effector!r}")
+        positions, rotations = np.ascontiguousarray(arr[:, :3, 3]), np.ascontiguousarray(arr[:, :3, :3])
+        _rotations(rotations, f"targets of {effector!r}")
+        return positions, rotations
+    if arr.ndim != 2 or arr.shape[1] != 3 or arr.shape[0] == 0:
+        raise InvalidTargetError(f"targets of {effector!r} must have shape (N, 3) or (N, 4, 4) with N >= 1, "
+                                 f"got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        row = int(np.flatnonzero(~np.all(np.isfinite(arr), axis=1))[0])
+        raise InvalidTargetError(f"targets of {effector!r} must be finite; row {row} is {arr[row]}")
+    return arr, None
+
+
+def _homogeneous(arr: np.ndarray, what: str) -> np.ndarray:
+    """(N, 4, 4) finite homogeneous matrices (last row 0 0 0 1), or InvalidTargetError naming the first bad one."""
+    if arr.shape[1:] != (4, 4):
+        raise InvalidTargetError(f"{what} must be a 4x4 homogeneous matrix, got shape {arr.shape[1:]}")
+    bad = ~np.all(np.isfinite(arr.reshape(len(arr), -1)), axis=1)
+    bad |= np.any(arr[:, 3] != np.array([0.0, 0.0, 0.0, 1.0]), axis=1)
+    if bad.any():
+        row = int(np.flatnonzero(bad)[0])
+        raise InvalidTargetError(f"{what} must be finite homogeneous matrices (last row 0 0 0 1); row {row} is "
+                                 f"{arr[row].tolist()}")
+    return arr
+
+
+def _rotations(rotations: np.ndarray, what: str) -> None:
+    """Every (3, 3) row a rotation (orthonormal, det +1), or InvalidTargetError naming the first that is not."""
+    gap = np.max(np.abs(np.einsum("nji,njk->nik", rotations, rotations) - np.eye(3)), axis=(1, 2))
+    bad = (gap > ORTHONORMAL) | (np.linalg.det(rotations) < 0)
+    if bad.any():
+        row = int(np.flatnonzero(bad)[0])
+        as_rotation(rotations[row], what=f"{what}, row {row}")
