@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from pmp_schema import arguments, checks
+from pmp_schema import arguments, checks, poses
 from pmp_schema.attempts import relax_attempts
 from pmp_schema.batch import Batch, reach_many
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError, UnknownFrameError
@@ -26,7 +26,6 @@ from pmp_schema.modes import (  # noqa: F401  (re-exported: the modes and retrie
 from pmp_schema.network import Network, assemble
 from pmp_schema.network.contributions import (
     Contribution,
-    PointAttractor,
     VirtualTrajectory,
 )
 from pmp_schema.network.rollout import Rollout
@@ -160,10 +159,13 @@ class BodySchema:
         retries: int | None = None,
         engine: str = "default",
     ) -> Rollout:
-        """Reach point targets with one or several effectors at once.
+        """Reach point or pose targets with one or several effectors at once.
 
         Args:
-            targets: effector -> target position in the root frame (m).
+            targets: effector -> its target in the root frame: a position (m), or a full pose (a
+                ``pin.SE3``, a ``(position, rotation)`` pair or a 4 x 4 homogeneous matrix), which
+                adds a wrist goal on the rotation (``angle_error`` in the rollout, reached within the
+                settings' ``angle_tolerance``; :mod:`pmp_schema.poses`).
             q0: start configuration (default: the body's home posture).
             duration: movement time T (s); the rollout ends at T.
             fields: force fields superposed on the goals (the mode's joint range and posture pull are
@@ -183,7 +185,8 @@ class BodySchema:
             The rollout; ``reached=False`` with the residual when a target is out of reach.
 
         Raises:
-            InvalidTargetError: a target that is not a finite 3-vector; UnknownFrameError: an unknown
+            InvalidTargetError: a target that is not a finite 3-vector or pose (a rotation that is not
+                orthonormal, a 4x4 whose last row is not 0 0 0 1); UnknownFrameError: an unknown
                 effector or obstacle frame; InvalidConfigurationError: a bad q0; InvalidParameterError
                 (LimitExceededError, InvalidTypeError): a duration, field, setting or retry count out of
                 range or of the wrong type, sizes beyond :data:`~pmp_schema.network.checks.MAX_SAMPLES`.
@@ -193,13 +196,16 @@ class BodySchema:
             raise InvalidParameterError(f"mode must be one of {sorted(MODES)}, got {mode!r}")
         n = (0 if mode == "paper" else len(RETRIES)) if retries is None else retries
         arguments.relax_arguments(self, q0=q0, duration_s=duration, fields=fields, settings_=settings, retries=n)
-        goals = [PointAttractor(e, p) for e, p in self._checked_targets(targets, "targets").items()]
+        goals = [g for e, v in self._checked_targets(targets, "targets").items() for g in poses.goals(e, v)]
         return self._relax(goals, q0, duration, fields, settings or MODES[mode], retries=int(n), mode=mode,
                            engine=engine)
 
     def reach_many(self, targets: object, q0: object | None = None, duration: float = 1.0,
                    fields: Sequence[Contribution] = (), *, mode: str = "covert", rollouts: bool = False) -> Batch:
-        """Reach N targets (an (N, 3) array, or effector -> (N, 3) arrays): see :func:`pmp_schema.batch.reach_many`."""
+        """Reach N targets or poses (an (N, 3) or (N, 4, 4) array, a list of SE3, or effector -> such).
+
+        See :func:`pmp_schema.batch.reach_many`.
+        """
         return reach_many(self, targets, q0, duration, fields, mode=mode, rollouts=rollouts)
 
     def follow(
@@ -241,7 +247,7 @@ class BodySchema:
         self, goals: list[Any], q0: object | None, duration: float, fields: Sequence[Contribution],
         settings: RelaxationSettings, *, retries: int, mode: str, engine: str,
     ) -> Rollout:
-        net = self.network_for(tuple([g.effector for g in goals]))
+        net = self.network_for(tuple(dict.fromkeys([g.effector for g in goals])))  # a pose pulls its effector twice
         return relax_attempts(net, goals, self._start(q0), float(duration), fields, settings, retries=retries,
                               mode=mode, posture_stiffness=self.posture_stiffness, engine=engine)
 

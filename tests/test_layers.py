@@ -20,7 +20,8 @@ ROOT = Path(__file__).resolve().parents[1] / "pmp_schema"
 #: Each layer, and the layers it may import besides itself. ``concepts`` knows nothing of bodies;
 #: ``network`` knows nothing of robots; the body schema's modules (``schema``) sit on both.
 BASE = {"errors", "checks", "pinocchio_data"}
-SCHEMA = {"schema", "batch", "attempts", "arguments", "modes", "fields", "kinematics_check", "urdf_report", "testing"}
+SCHEMA = {"schema", "batch", "attempts", "arguments", "modes", "poses", "fields", "kinematics_check", "urdf_report",
+          "testing"}
 LAYERS: dict[str, set[str]] = {
     "base": set(),
     "network": {"base"},
