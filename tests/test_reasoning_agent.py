@@ -6,7 +6,7 @@ from reasoning_scenarios import BODY_NEAR, FACE_NEAR, FIG10_BODY, FIG10_FACE, ki
 
 import pmp_schema as pmp
 from pmp_schema.actions import ActionHub
-from pmp_schema.reasoning import ASSEMBLED, Agent, Assemble, Grasp, Push, Reach, WorkingMemory
+from pmp_schema.reasoning import ASSEMBLED, Agent, Assemble, Grasp, Push, Reach, perceive
 
 
 @pytest.fixture(scope="module")
@@ -150,8 +150,8 @@ def test_building_block_push_is_simulated_then_done(icub_schema, learnt):
 
 def test_bad_goals_name_what_is_wrong(icub_schema, learnt):
     agent = Agent(icub_schema, *learnt, world(FACE_NEAR, BODY_NEAR))
-    with pytest.raises(pmp.errors.UnknownObjectError, match="bodx"):
-        agent.achieve(Assemble("face", into="bodx"))
+    out = agent.achieve(Assemble("face", into="bodx"))  # no object is called so, none resonates with it
+    assert not out.success and out.real_actions == () and "'bodx'" in out.reason and "resonates" in out.reason
     with pytest.raises(pmp.errors.UnknownEffectorError):
         agent.achieve(Assemble("face", into="body", effector="r_foot"))
     with pytest.raises(pmp.errors.InvalidParameterError):
@@ -163,13 +163,16 @@ def test_bad_goals_name_what_is_wrong(icub_schema, learnt):
 def test_working_memory_holds_objects_positions_affordances_and_effectors(icub_schema, learnt):
     concepts, pushing = learnt
     w = world(FACE_NEAR, BODY_NEAR)
-    wm = WorkingMemory.observe(w, concepts, icub_schema.effectors, actions=pushing.hub)
+    wm = perceive.observe(w, concepts, icub_schema.effectors, actions=pushing.hub)
     assert set(wm.objects) == {"face", "body"}
-    np.testing.assert_allclose(wm.position("body"), w.object_position("body"))
+    # resting on the table: the height from the table and the seen extent (MuJoCo's contact sinks 0.1 mm)
+    np.testing.assert_allclose(wm.position("body"), w.object_position("body"), atol=5e-4)
     assert wm["body"].affords("push") and not wm["face"].affords("push")
     assert "push" in wm["body"].tried and "push" not in wm["face"].tried
     assert wm["face"].neuron is not None
     assert set(wm["body"].sites) == {"body/hole"}
+    # estimated from the percept and the one seen example, within a millimetre of the world's site
+    np.testing.assert_allclose(wm["body"].sites["body/hole"], w.site_position("body/hole"), atol=1e-3)
     assert wm.free_effectors() == ("r_hand", "l_hand")
     wm.couple("l_hand", "a goal")
     assert wm.free_effectors() == ("r_hand",) and not wm.is_free("l_hand")

@@ -8,7 +8,7 @@ import pmp_schema as pmp
 from pmp_schema.actions import PushingNetwork
 from pmp_schema.concepts import ConceptNetwork
 from pmp_schema.reasoning import ASSEMBLED, Agent, Assemble
-from pmp_schema.reasoning.imagined_push import MAX_PUSH_UNITS
+from pmp_schema.reasoning.imagine_push import MAX_PUSH_UNITS
 from pmp_schema.world import Tabletop, catalog
 
 #: A body beyond both hands, and beyond pushing with them: within reach of the stick's tip.

@@ -10,11 +10,11 @@ import pmp_schema as pmp
 from pmp_schema.actions import ActionHub
 from pmp_schema.concepts import ConceptNetwork
 from pmp_schema.reasoning import Agent, Assemble, ImaginedWorld
-from pmp_schema.reasoning.deliberation import Deliberation
-from pmp_schema.reasoning.imagined_push import MARGIN, PROBE_STEP, STANDOFF
+from pmp_schema.reasoning.imagine import Simulator
+from pmp_schema.reasoning.imagine_push import MARGIN, PROBE_STEP, STANDOFF
 from pmp_schema.reasoning.insertion import RUN_UP, waypoints
 from pmp_schema.reasoning.search import Limits
-from pmp_schema.reasoning.simulation import Simulator
+from pmp_schema.reasoning.simulate import Deliberation
 
 
 @pytest.fixture(scope="module")

@@ -11,7 +11,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pmp_schema.errors import UnknownEffectorError
+from pmp_schema.actions import looking
+from pmp_schema.concepts import Percept
+from pmp_schema.errors import InvalidParameterError, UnknownEffectorError
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.schema import OVERT, BodySchema
 from pmp_schema.world import MoveResult, Tabletop
@@ -60,8 +62,7 @@ class Actor:
         self.q = schema.body.neutral() if q0 is None else np.array(q0, dtype=float)
         self._target = world.effector_position(effector)
         self._synced = False
-        tallest = max((world.spec(n).extents[2] for n in world.objects), default=0.0)
-        self.transit_height = world.table.height + tallest + clearance
+        self.transit_height = world.table.height + looking.tallest(world) + clearance
         self.rollouts: list[Rollout] = []
         #: Direction of the last stroke (unit (3,)), or None after a transit.
         self.along: np.ndarray | None = None
@@ -159,18 +160,25 @@ def check_effector(world: Tabletop, schema: BodySchema, effector: str) -> None:
             raise UnknownEffectorError(str(effector), known)
 
 
-def contact_offset(world: Tabletop, name: str, u: np.ndarray, *, radius: float) -> float:
+def contact_offset(percept: Percept, u: np.ndarray, *, radius: float) -> float:
     """Distance from an object's centre at which an effector moving along ``u`` first touches it (m).
 
     A sphere or an upright cylinder offers its radius in every direction; a box offers the support
-    distance of its footprint (at its catalog yaw) along ``u``.
+    distance of its footprint (at its seen heading) along ``u``. All from what was perceived.
+
+    Raises:
+        InvalidParameterError: a percept without extents (nothing says how big the object is).
+
     """
-    spec = world.spec(name)
-    if spec.shape in ("sphere", "cylinder"):
-        return spec.extents[0] / 2 + radius
-    c, s = np.cos(spec.yaw), np.sin(spec.yaw)
+    if percept.extents is None:
+        raise InvalidParameterError(f"the percept of {percept.name!r} has no extents: its size was not seen")
+    ext = percept.extents
+    if percept.shape in ("sphere", "cylinder"):
+        return ext[0] / 2 + radius
+    yaw = percept.yaw or 0.0
+    c, s = np.cos(yaw), np.sin(yaw)
     local = np.array([c * u[0] + s * u[1], -s * u[0] + c * u[1]])
-    return float(abs(local[0]) * spec.extents[0] / 2 + abs(local[1]) * spec.extents[1] / 2) + radius
+    return float(abs(local[0]) * ext[0] / 2 + abs(local[1]) * ext[1] / 2) + radius
 
 
 def settle(world: Tabletop, *, speed: float = 0.002, step: float = 0.25, longest: float = 4.0) -> None:

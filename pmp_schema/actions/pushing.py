@@ -10,8 +10,9 @@ from pmp_schema import validation
 from pmp_schema.actions import directions
 from pmp_schema.actions.action_hub import ActionHub
 from pmp_schema.actions.identify import Identity, identify
+from pmp_schema.actions.looking import look_at
 from pmp_schema.actions.motor import Actor, check_effector
-from pmp_schema.actions.planning import PushPlan, as_point, plan_push
+from pmp_schema.actions.planning import EQ4, PushPlan, as_point, plan_push
 from pmp_schema.actions.pushing_som import PushingSOM
 from pmp_schema.actions.results import Exploration, PushOutcome, PushRound
 from pmp_schema.actions.strokes import StrokeSettings, contact_path, stroke, unit_stroke
@@ -36,6 +37,11 @@ class PushingNetwork:
             a contradiction (and grows the SOM).
         floor: absolute difference below which the two never contradict (m), for barely movable objects.
         strokes: how each push stroke is carried out in the world.
+        eq4: the reading of Eq. 4 ("linear" or "paper", see :func:`plan_push`), chosen once for every
+            plan, real push and imagined push this network makes.
+        stop_beyond: a goal-directed push stops when a round's observed displacement differs from the
+            predicted one by more than this fraction of it (and by more than twice ``floor``): the
+            object is not what the network thought, and must be explored again.
 
     """
 
@@ -47,10 +53,17 @@ class PushingNetwork:
         contradiction: float = 0.2,
         floor: float = 0.005,
         strokes: StrokeSettings | None = None,
+        eq4: str = "linear",
+        stop_beyond: float = 0.5,
     ) -> None:
         if not 0 < contradiction < 1 or not floor >= 0:
             raise InvalidParameterError(f"contradiction must be in (0, 1) and floor >= 0, got "
                                         f"{contradiction!r}, {floor!r}")
+        if eq4 not in EQ4:
+            raise InvalidParameterError(f"eq4 must be one of {EQ4}, got {eq4!r}")
+        validation.real(stop_beyond, "stop_beyond", low=0.0, open_low=True)
+        self.eq4 = eq4
+        self.stop_beyond = float(stop_beyond)
         self.concepts = concepts
         self.hub = hub if hub is not None else ActionHub(concepts)
         self.som = PushingSOM()
@@ -77,13 +90,18 @@ class PushingNetwork:
             return True
         return abs(observed - predicted) > max(self.contradiction * predicted, self.floor)
 
+    def surprised(self, r: PushRound) -> bool:
+        """Whether a round of a goal-directed push contradicts its prediction beyond :attr:`stop_beyond`."""
+        predicted, observed = r.predicted_displacement, r.stroke.displacement
+        return abs(observed - predicted) > max(self.stop_beyond * predicted, 2 * self.floor)
+
     def identify(self, displacement: float, among: Sequence[Percept] | None = None) -> list[Identity]:
         """Which object moved ``displacement`` m per unit push? Ranked (words, probability); see identify."""
         return identify(self, displacement, among)
 
     def plan(self, percept: Percept, start: object, goal: object, *, step: float = 0.2,
              tolerance: float = 0.01, preferred: bool = False,
-             allowed: Sequence[int] | None = None, eq4: str = "linear") -> PushPlan:
+             allowed: Sequence[int] | None = None, eq4: str | None = None) -> PushPlan:
         """Plan a push by the loop of Eqs. 4-5 until the predicted object is within ``tolerance`` of the goal.
 
         Args:
@@ -94,7 +112,7 @@ class PushingNetwork:
             tolerance: stopping distance (m).
             preferred: push along the 8 preferred directions only (see :func:`plan_push`).
             allowed: with ``preferred``, the direction neurons that may be used.
-            eq4: the reading of Eq. 4, "linear" or "paper" (see :func:`plan_push`).
+            eq4: the reading of Eq. 4 for this plan alone (to compare them); None: the network's :attr:`eq4`.
 
         Raises:
             NoExperienceError: no pushing neuron is active for the object.
@@ -106,7 +124,8 @@ class PushingNetwork:
             raise NoExperienceError(f"no pushing experience of an object like {percept!r}; explore it first")
         z = percept.position[2] if percept.position is not None else 0.0
         return plan_push(p, as_point(start, z=z, what="start"), as_point(goal, z=z, what="goal"),
-                         step=step, tolerance=tolerance, preferred=preferred, allowed=allowed, eq4=eq4)
+                         step=step, tolerance=tolerance, preferred=preferred, allowed=allowed,
+                         eq4=self.eq4 if eq4 is None else eq4)
 
     # -- learning by exploration ------------------------------------------------------------------------
     def explore(
@@ -135,10 +154,9 @@ class PushingNetwork:
             InvalidParameterError: ``pushes`` not an integer in [1, MAX_PUSHES].
 
         """
-        world.spec(obj)
+        percept = look_at(world, obj)
         check_effector(world, schema, effector)
         validation.integer(pushes, "pushes", low=1, high=MAX_PUSHES)
-        percept = world.perceive()[obj]
         if self.concepts.object_neuron(percept) is None:
             self.concepts.learn_object(percept)
         hub = self.concepts.object_activity(percept)
@@ -183,7 +201,7 @@ class PushingNetwork:
                 guess = self.som.mobility(hub)
                 seen[k].append(d)
                 count += 1
-                if n + 1 < pushes and not _fits(world, obj, s.after + u * d):
+                if n + 1 < pushes and not _fits(world, percept, s.after + u * d):
                     recentre()
                     recentred += 1
         recentre()
@@ -239,14 +257,13 @@ class PushingNetwork:
             Nothing moves when any of these is raised.
 
         """
-        world.spec(obj)
+        percept = look_at(world, obj)
         check_effector(world, schema, effector)
         validation.real(units_per_round, "units_per_round", low=0.0, open_low=True, high=MAX_PUSHES)
         validation.integer(max_rounds, "max_rounds", low=1, high=MAX_ROUNDS)
         validation.real(tolerance, "tolerance", low=0.0, open_low=True, unit="m")
-        percept = world.perceive()[obj]
         target = as_point(goal, z=percept.position[2], what="goal")
-        if not _fits(world, obj, target):
+        if not _fits(world, percept, target):
             raise InvalidTargetError(f"goal {np.round(target[:2], 3).tolist()} is off the table for {obj!r}")
         if self.mobility(percept) is None:
             raise NoExperienceError(f"no pushing experience of {obj!r} nor of anything like it; explore it first")
@@ -258,7 +275,7 @@ class PushingNetwork:
                 reason = "arrived"
                 break
             plan = self.plan(percept, here, target, tolerance=tolerance, preferred=True,
-                             allowed=face_directions(world, obj))
+                             allowed=face_directions(percept))
             virtual, u = _first_stroke(plan, units_per_round)
             k = len(virtual)
             s = stroke(actor, obj, contact_path(actor, obj, virtual, u, self.strokes), self.strokes)
@@ -269,6 +286,9 @@ class PushingNetwork:
             here = s.after
             positions.append(here)
             ends.append(len(actor.rollouts))
+            if self.surprised(rounds[-1]):
+                reason = "contradiction"
+                break
         else:
             if np.linalg.norm((target - here)[:2]) <= tolerance:
                 reason = "arrived"
@@ -288,19 +308,18 @@ def _first_stroke(plan: PushPlan, units: float) -> tuple[np.ndarray, np.ndarray]
     return vt[:end], u
 
 
-def face_directions(world: Tabletop, obj: str) -> list[int] | None:
-    """Direction neurons normal to a flat-sided object's faces (at its catalog yaw); None: any direction."""
-    spec = world.spec(obj)
-    if spec.shape in ("sphere", "cylinder"):
+def face_directions(percept: Percept) -> list[int] | None:
+    """Direction neurons normal to a flat-sided object's faces (at its seen heading); None: any direction."""
+    if percept.shape in ("sphere", "cylinder"):
         return None
-    off = (directions.PREFERRED - spec.yaw) % (np.pi / 2)
+    off = (directions.PREFERRED - (percept.yaw or 0.0)) % (np.pi / 2)
     normal = [k for k in range(directions.N_DIRECTIONS) if min(off[k], np.pi / 2 - off[k]) < np.radians(1)]
     return normal if len(normal) >= 3 else None
 
 
-def _fits(world: Tabletop, obj: str, centre: np.ndarray) -> bool:
+def _fits(world: Tabletop, percept: Percept, centre: np.ndarray) -> bool:
     """Whether an object centred at ``centre`` (m) lies wholly on the table (its footprint's circumcircle)."""
-    ext = world.spec(obj).extents
+    ext = percept.extents or (0.0, 0.0, 0.0)
     half = 0.5 * float(np.hypot(ext[0], ext[1]))
     (x0, x1), (y0, y1) = world.table.x_range, world.table.y_range
     return bool(x0 + half <= centre[0] <= x1 - half and y0 + half <= centre[1] <= y1 - half)

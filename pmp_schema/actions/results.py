@@ -74,6 +74,11 @@ class PushRound:
     predicted: np.ndarray
 
     @property
+    def predicted_displacement(self) -> float:
+        """How far the plan predicted the object would move in this round (m)."""
+        return float(np.linalg.norm((self.predicted - self.stroke.before)[:2]))
+
+    @property
     def prediction_error(self) -> float:
         """Distance between the predicted and the perceived position after the round (m)."""
         return float(np.linalg.norm((self.stroke.after - self.predicted)[:2]))
@@ -90,8 +95,9 @@ class PushOutcome:
         positions: (rounds + 1, 3) perceived object positions, before the first round and after each (m).
         rounds: the rounds, in order.
         tolerance: the distance to the goal that counts as arrived (m).
-        reason: "arrived", "rounds" (the bound on rounds was used up) or "unreachable" (the body schema
-            could not reach the next approach point).
+        reason: "arrived", "rounds" (the bound on rounds was used up), "unreachable" (the body schema
+            could not reach the next approach point) or "contradiction" (the object moved unlike the
+            prediction, beyond the network's stopping bound: the push stopped, to explore it again).
         rollouts: every body-schema rollout driven in the world, in order (for animation).
         round_ends: for each round, how many of ``rollouts`` had been driven when it ended.
 

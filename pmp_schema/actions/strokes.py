@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pmp_schema.actions.looking import look_at
 from pmp_schema.actions.motor import Actor, contact_offset, path_length, settle
 from pmp_schema.actions.planning import UNIT_PUSH
 from pmp_schema.world import MoveResult
@@ -56,7 +57,7 @@ class Stroke:
 
 def stroke_start(actor: Actor, name: str, centre: np.ndarray, u: np.ndarray, settings: StrokeSettings) -> np.ndarray:
     """The approach point: behind the object along ``u``, ``gap`` from its surface, at its centre's height."""
-    offset = contact_offset(actor.world, name, u, radius=settings.effector_radius)
+    offset = contact_offset(look_at(actor.world, name), u, radius=settings.effector_radius)
     return np.asarray(centre, dtype=float) - u * (offset + settings.gap)
 
 
@@ -67,7 +68,7 @@ def contact_path(actor: Actor, name: str, virtual: np.ndarray, u: np.ndarray,
     The virtual trajectory starts at the object's centre (Eq. 4); the effector's centre runs behind it by
     the contact offset along the initial direction ``u``.
     """
-    offset = contact_offset(actor.world, name, u, radius=settings.effector_radius)
+    offset = contact_offset(look_at(actor.world, name), u, radius=settings.effector_radius)
     start = stroke_start(actor, name, virtual[0], u, settings)
     return np.vstack([start, np.asarray(virtual, dtype=float) - u * offset])
 
@@ -80,7 +81,7 @@ def stroke(actor: Actor, name: str, path: np.ndarray, settings: StrokeSettings) 
 
     """
     world = actor.world
-    before = np.asarray(world.perceive()[name].position)
+    before = np.asarray(look_at(world, name).position)
     u = path[-1] - path[0]
     u = u / max(float(np.linalg.norm(u)), 1e-12)
     if not actor.approach(path[0], along=u):
@@ -91,12 +92,12 @@ def stroke(actor: Actor, name: str, path: np.ndarray, settings: StrokeSettings) 
     actor.follow(back, duration=settings.back_off)
     actor.along = u
     settle(world)
-    after = np.asarray(world.perceive()[name].position)
+    after = np.asarray(look_at(world, name).position)
     return Stroke(before=before, after=after, move=move, units=max(0.0, length - settings.gap) / UNIT_PUSH)
 
 
 def unit_stroke(actor: Actor, name: str, u: np.ndarray, settings: StrokeSettings) -> Stroke | None:
     """One unit force along ``u``: from the approach point, ``gap`` to the contact and 5 cm past it."""
-    centre = np.asarray(actor.world.perceive()[name].position)
+    centre = np.asarray(look_at(actor.world, name).position)
     start = stroke_start(actor, name, centre, u, settings)
     return stroke(actor, name, np.array([start, start + u * (settings.gap + UNIT_PUSH)]), settings)

@@ -21,6 +21,9 @@ class Percept:
             line of sight (rad, in [0, pi/2]).
         position: object centre in the robot's root frame (m), where known.
         name: the world's name for the object, where known (never used by the concept network).
+        extents: full extents along the object's own x, y, z axes (m), where seen; z is vertical
+            when it rests. The concept network reads size, never extents.
+        yaw: the object's heading about the vertical (rad), where seen.
 
     """
 
@@ -29,6 +32,8 @@ class Percept:
     size: tuple[float, float, float] | None = None
     position: tuple[float, float, float] | None = None
     name: str | None = field(default=None, compare=False)
+    extents: tuple[float, float, float] | None = field(default=None, compare=False)
+    yaw: float | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
         if self.color is not None:
@@ -48,6 +53,15 @@ class Percept:
             if p.shape != (3,) or not np.all(np.isfinite(p)):
                 raise InvalidParameterError(f"position must be a finite 3-vector, got {self.position!r}")
             object.__setattr__(self, "position", tuple(float(v) for v in p))
+        if self.extents is not None:
+            e = np.asarray(self.extents, dtype=float)
+            if e.shape != (3,) or not np.all(np.isfinite(e)) or np.any(e <= 0):
+                raise InvalidParameterError(f"extents must be three positive lengths (m), got {self.extents!r}")
+            object.__setattr__(self, "extents", tuple(float(v) for v in e))
+        if self.yaw is not None:
+            if isinstance(self.yaw, bool) or not (isinstance(self.yaw, int | float) and np.isfinite(self.yaw)):
+                raise InvalidParameterError(f"yaw must be a finite angle (rad), got {self.yaw!r}")
+            object.__setattr__(self, "yaw", float(self.yaw))
 
 
 def size_from_extents(

@@ -6,16 +6,20 @@ outcome.considered           # every candidate plan simulated, a rejected one wi
 outcome.plan, outcome.cost   # the cheapest plan found (real actions, effort, residual) and its cost
 outcome.virtual_actions      # simulated: the default plan, reaches, pushes, the assembly in the imagined world
 outcome.real_actions         # executed, only once a plan was found feasible
+
+One goal goes down these modules once per look: perceive (percepts to working memory) -> memory ->
+search over imagine / simulate / imagine_push (the imagined world, covert assemblies and pushes) -> act
+(execution in the world) -> learn (compare what was predicted with what happened, explore), and
+agent.py is the loop over them. goals, outcome (plans and results) and insertion (geometry) are data.
 """
 
 from pmp_schema.reasoning.agent import ASSEMBLED, Agent
 from pmp_schema.reasoning.goals import Assemble, Goal, Grasp, Push, Reach
-from pmp_schema.reasoning.imagined import ImaginedWorld
+from pmp_schema.reasoning.imagine import ImaginedWorld
 from pmp_schema.reasoning.insertion import InsertionWaypoints
-from pmp_schema.reasoning.outcome import Outcome, RealAction, VirtualAction
-from pmp_schema.reasoning.plans import Considered, SearchResult, Step
+from pmp_schema.reasoning.memory import ObjectMemory, WorkingMemory
+from pmp_schema.reasoning.outcome import Considered, Outcome, RealAction, SearchResult, Step, VirtualAction
 from pmp_schema.reasoning.search import Limits, PlanSearch
-from pmp_schema.reasoning.working_memory import ObjectMemory, WorkingMemory
 
 __all__ = [
     "ASSEMBLED", "Agent", "Assemble", "Considered", "Goal", "Grasp", "ImaginedWorld", "InsertionWaypoints",

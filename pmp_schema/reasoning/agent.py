@@ -1,26 +1,32 @@
-"""The agent: finds out by embodied simulation whether a goal can be realised, and how, before acting."""
+"""The agent: finds out by embodied simulation whether a goal can be realised, and how, before acting.
+
+One look goes down the layers once: perceive (what the world's perception returns, into working memory,
+the goal's words resolved by resonance) -> search (imagined actions in an imagined world) -> act (the
+plan's real actions) -> learn (a push that contradicts its prediction is explored again); then the
+agent looks again and plans the rest from what it sees.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
 from pmp_schema.actions.action_hub import ActionHub
+from pmp_schema.actions.results import PushOutcome
 from pmp_schema.concepts import ConceptNetwork
 from pmp_schema.errors import InvalidParameterError, UnknownEffectorError
-from pmp_schema.reasoning import insertion
-from pmp_schema.reasoning.deliberation import Deliberation
-from pmp_schema.reasoning.execution import Executor
+from pmp_schema.reasoning import learn, perceive
+from pmp_schema.reasoning.act import Executor
 from pmp_schema.reasoning.goals import Assemble, Goal, Grasp, Push, Reach
-from pmp_schema.reasoning.imagined_push import MAX_PUSH_UNITS
-from pmp_schema.reasoning.outcome import Outcome
-from pmp_schema.reasoning.plans import Considered, SearchResult, Step
+from pmp_schema.reasoning.imagine import Simulator
+from pmp_schema.reasoning.imagine_push import MAX_PUSH_UNITS
+from pmp_schema.reasoning.memory import SiteKnowledge, WorkingMemory
+from pmp_schema.reasoning.outcome import Considered, Outcome, SearchResult, Step
 from pmp_schema.reasoning.search import Limits, PlanSearch
-from pmp_schema.reasoning.simulation import Simulator
-from pmp_schema.reasoning.working_memory import WorkingMemory
+from pmp_schema.reasoning.simulate import Deliberation
 from pmp_schema.robots.tools import Tool
 from pmp_schema.schema import BodySchema
 
@@ -30,6 +36,8 @@ ASSEMBLED = 0.01
 REPLANS = 2
 #: Bound on the rounds of a real push (one unit force each): the simulated bound, with room for corrections.
 PUSH_ROUNDS = MAX_PUSH_UNITS + 10
+#: How many times one goal may send the agent back to exploring an object whose push contradicted it.
+REEXPLORES = 2
 
 
 class Agent:
@@ -46,6 +54,9 @@ class Agent:
             a hand can hold one when the world has an effector for its tip, ``"<hand>_<tool>_tip"``.
         q0: the body's configuration at the start (default: its home posture).
         limits: bounds on the search (depth, simulations, imagined states).
+        sites: what the agent knows of fixing sites (learnt from one seen example per shape class; a
+            class it meets for the first time is learnt on the first look).
+        seed: seeds the agent's own draws (the noise with which a demonstration's sites are seen).
 
     Raises:
         UnknownEffectorError: a schema effector the world does not have.
@@ -64,6 +75,8 @@ class Agent:
         tools: Mapping[str, Tool] | None = None,
         q0: np.ndarray | None = None,
         limits: Limits | None = None,
+        sites: SiteKnowledge | None = None,
+        seed: int = 0,
     ) -> None:
         self.schema, self.concepts, self.pushing, self.world = schema, concepts, pushing, world
         hub = actions if actions is not None else getattr(pushing, "hub", None)
@@ -80,11 +93,32 @@ class Agent:
         #: hand -> the tool it holds now, in the world.
         self.held: dict[str, str] = {}
         self.memory: WorkingMemory | None = None
+        self.sites = sites if sites is not None else SiteKnowledge()
+        self.rng = np.random.default_rng(seed)
 
     def observe(self) -> WorkingMemory:
         """Look at the table and fill the working memory."""
-        self.memory = WorkingMemory.observe(self.world, self.concepts, self.schema.effectors, actions=self.actions)
+        self.memory = perceive.observe(self.world, self.concepts, self.schema.effectors, actions=self.actions,
+                                       sites=self.sites, rng=self.rng)
         return self.memory
+
+    def resolve(self, goal: Goal) -> tuple[Goal | None, str]:
+        """The goal with its words replaced by the perceived objects they resonate with; (None, why) if not one."""
+        percepts = {n: self.memory[n].percept for n in self.memory.objects} if self.memory else {}
+        fields = {"part": getattr(goal, "part", None), "into": getattr(goal, "into", None)}
+        if isinstance(goal, Reach) and isinstance(goal.target, str):
+            fields = {"target": goal.target}
+        named = {}
+        for f, words in fields.items():
+            if words is None:
+                continue
+            r = perceive.resolve(words, percepts, self.concepts)
+            if r.name is None:
+                return None, r.why
+            named[f] = r.name
+        if len(set(named.values())) < len(named):
+            return None, f"the words of {goal!r} resonate with one object twice: {named}"
+        return replace(goal, **named), ""
 
     def achieve(self, goal: Goal) -> Outcome:
         """Search the imagined actions for the cheapest plan that realises a goal, then execute it.
@@ -110,10 +144,13 @@ class Agent:
         wm = self.observe()
         sim = Simulator(self.schema, self.tools)
         think = Deliberation(sim, wm, self.world, self.pushing)
-        run = Executor(self.world, self.schema)
-        if isinstance(goal, Assemble):
-            return self._assemble(goal, wm, sim, think, run)
-        return self._simple(goal, wm, sim, think, run)
+        run = Executor(self.world, self.schema, sites=self.sites)
+        named, why = self.resolve(goal)
+        if named is None:
+            return self._outcome(goal, False, why, think, sim, run)
+        if isinstance(named, Assemble):
+            return self._assemble(named, wm, sim, think, run)
+        return self._simple(named, wm, sim, think, run)
 
     # -- the assembly -------------------------------------------------------------------------------
     def _hands(self) -> list[str]:
@@ -128,26 +165,13 @@ class Agent:
                             world_effectors=self.world.effectors, q=self.q, limits=self.limits, context=context)
         return search.run(think.memory.imagined(tools=self.held))
 
-    def _explore(self, step: Step, think: Deliberation, run: Executor) -> str | None:
-        """Try the grasp whose affordance is unknown, in the world, and learn from it; None if no hand can."""
-        part = think.memory[step.obj]
-        top = insertion.grasp_point(part.position, part.extents)
-        hands = [step.hand, *(h for h in self._hands() if h != step.hand and h not in self.held)]
-        for hand in hands:
-            if think.sim.chain(hand, (top + [0, 0, insertion.APPROACH], top), self.q).feasible:
-                ok = run.explore_grasp(step.obj, hand, self.q)
-                self.actions.experience(part.percept, "grasp", ok)
-                verdict = "it engaged: grasp learnt" if ok else "it did not engage: grasp not afforded"
-                return f"an exploratory grasp of {step.obj} with {hand}: {verdict}"
-        return None
-
     def _assemble(self, goal: Assemble, wm: WorkingMemory, sim: Simulator, think: Deliberation,
                   run: Executor) -> Outcome:
         for name, site in ((goal.part, "screw"), (goal.into, "hole")):
             if f"{name}/{site}" not in wm[name].sites:
                 raise InvalidParameterError(f"cannot assemble {goal.part!r} into {goal.into!r}: {name!r} has no {site}")
         trace = _Trace()
-        replans, explored, context = 0, False, "default"
+        replans, explored, relearnt, context = 0, False, 0, "default"
         while True:
             found = self._search(goal, think, context)
             trace.add(found)
@@ -159,7 +183,8 @@ class Agent:
             explore = next((s for s in found.plan if s.explore), None)
             if explore is not None and not explored:
                 explored = True
-                note = self._explore(explore, think, run)
+                hands = [explore.hand, *(h for h in self._hands() if h != explore.hand and h not in self.held)]
+                note = learn.explore_grasp(explore.obj, hands, think, run, self.actions, self.q)
                 if note is None:
                     return self._outcome(goal, False, f"the grasp of {goal.part} was never tried and no hand "
                                          f"can reach it to try", think, sim, run, trace)
@@ -171,7 +196,15 @@ class Agent:
                 trace.steps.append(step)
                 if step.kind == "assemble":
                     return self._finish(goal, step, think, sim, run, trace)
-                self._execute(step, run)
+                pushed = self._execute(step, run)
+                if pushed is not None and pushed.reason == "contradiction" and relearnt < REEXPLORES:
+                    # The object moved unlike the prediction: explore it again, then plan from what is seen.
+                    relearnt += 1
+                    trace.explorations.append(learn.explore_again(self.pushing, self.world, self.schema, step, pushed,
+                                                                  self.q))
+                    think = Deliberation(sim, self.observe(), self.world, self.pushing, log=think.log)
+                    context = f"after exploring {step.obj} again"
+                    break
                 if step.kind == "push" and replans < REPLANS:
                     # The world rarely ends up exactly as imagined: look again, and plan the rest from there.
                     replans += 1
@@ -185,7 +218,7 @@ class Agent:
             run.detach(hand, f"{hand}_{tool}_tip", tool)
             del self.held[hand]
 
-    def _execute(self, step: Step, run: Executor) -> None:
+    def _execute(self, step: Step, run: Executor) -> PushOutcome | None:
         wm = self.memory
         assert wm is not None
         if step.kind == "attach":
@@ -198,7 +231,9 @@ class Agent:
             wm.release(step.hand)
         else:
             assert step.target is not None
-            run.push(self.pushing, step.obj, np.asarray(step.target), step.effector, self.q, max_rounds=PUSH_ROUNDS)
+            return run.push(self.pushing, step.obj, np.asarray(step.target), step.effector, self.q,
+                            max_rounds=PUSH_ROUNDS)
+        return None
 
     def _finish(self, goal: Assemble, step: Step, think: Deliberation, sim: Simulator, run: Executor,
                 trace: _Trace) -> Outcome:
@@ -221,8 +256,9 @@ class Agent:
         if not va.feasible:
             return self._outcome(goal, False, f"simulated {va.summary()}", think, sim, run)
         if isinstance(goal, Push):
-            ok = run.push(self.pushing, goal.part, np.asarray(goal.to), va.effector, self.q)
-            reason = "" if ok else f"{goal.part} did not arrive within the pushing tolerance"
+            pushed = run.push(self.pushing, goal.part, np.asarray(goal.to), va.effector, self.q)
+            ok = pushed.arrived
+            reason = "" if ok else f"{goal.part} did not arrive within the pushing tolerance ({pushed.reason})"
         else:
             ok = run.reach_block(goal, va, self.q, grasp=isinstance(goal, Grasp))
             reason = "" if ok else f"the real {va.kind} with {va.effector} did not succeed"

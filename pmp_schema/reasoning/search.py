@@ -16,20 +16,20 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pmp_schema.errors import InvalidParameterError
-from pmp_schema.reasoning.deliberation import Deliberation
 from pmp_schema.reasoning.goals import Assemble
-from pmp_schema.reasoning.imagined import ImaginedWorld
-from pmp_schema.reasoning.imagined_push import PushGoal
-from pmp_schema.reasoning.outcome import VirtualAction
-from pmp_schema.reasoning.plans import (
+from pmp_schema.reasoning.imagine import ImaginedWorld
+from pmp_schema.reasoning.imagine_push import PushGoal
+from pmp_schema.reasoning.outcome import (
     ACTION_COST,
     ASSEMBLY_ACTIONS,
     EXPLORATION_ACTIONS,
     Considered,
     SearchResult,
     Step,
+    VirtualAction,
     step_cost,
 )
+from pmp_schema.reasoning.simulate import Deliberation
 
 
 @dataclass(frozen=True)

@@ -39,7 +39,7 @@ def line_of_sight_angle(spec: ObjectSpec, rotation: np.ndarray, position: np.nda
 
 def percept_of(spec: ObjectSpec, rotation: np.ndarray, position: np.ndarray, *,
                viewpoint: np.ndarray) -> Percept:
-    """Perceive one object: its catalog colour and shape, its size seen from ``viewpoint``, its position.
+    """Perceive one object: colour, shape, size seen from ``viewpoint``, position, extents and heading.
 
     Args:
         spec: the object's description.
@@ -55,4 +55,6 @@ def percept_of(spec: ObjectSpec, rotation: np.ndarray, position: np.ndarray, *,
         size=size_from_extents(spec.extents, orientation=angle),
         position=tuple(float(v) for v in position),
         name=spec.name,
+        extents=spec.extents,
+        yaw=math.atan2(float(rotation[1, 0]), float(rotation[0, 0])),
     )

@@ -1,16 +1,15 @@
-"""Working memory: what is on the table, where, what it affords, and which effectors are coupled to goals."""
+"""Memory: what is on the table, where, what it affords, which effectors are busy; and where sites are on objects."""
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from pmp_schema.concepts import ConceptNetwork, Percept
-from pmp_schema.errors import UnknownEffectorError, UnknownObjectError
-from pmp_schema.reasoning.imagined import ImaginedWorld
+from pmp_schema.concepts import Percept
+from pmp_schema.errors import InvalidParameterError, UnknownEffectorError, UnknownObjectError
+from pmp_schema.reasoning.imagine import ImaginedWorld
 
 #: Activity of an action-hub neuron from which an action counts as afforded.
 AFFORDED = 0.5
@@ -60,52 +59,6 @@ class WorkingMemory:
     def __init__(self, objects: Sequence[ObjectMemory], effectors: Sequence[str]) -> None:
         self._objects = {o.name: o for o in objects}
         self._coupled: dict[str, object | None] = {e: None for e in effectors}
-
-    @classmethod
-    def observe(
-        cls,
-        world: Any,
-        concepts: ConceptNetwork,
-        effectors: Sequence[str],
-        *,
-        actions: Any = None,
-        affordances: Any = None,
-    ) -> WorkingMemory:
-        """Look at the table: perceive every object, recognise it, and ask what it affords.
-
-        Args:
-            world: the tabletop (its percepts, object descriptions and fixing sites are read).
-            concepts: the concept network; an object it does not know yet is learnt (a new connector
-                neuron).
-            effectors: the body schema's effectors.
-            actions: the action hub; ``affordances(percept) -> {action: activity}``.
-            affordances: fallback ``percept -> {action: activity}`` used when there is no hub.
-
-        """
-        sites = _site_names(world)
-        memories = []
-        for name, p in world.perceive().items():
-            neuron = concepts.object_neuron(p)
-            if neuron is None:
-                neuron = concepts.learn_object(p)
-            words = tuple(concepts.recall_words(concepts.perceive(p, learn=False)))
-            tried: frozenset[str] = frozenset()
-            if actions is not None:
-                aff = dict(actions.affordances(p))
-                tried = frozenset(actions.tried(p))
-            elif affordances is not None:
-                aff = dict(affordances(p))
-            else:
-                aff = {}
-            # Sites are measured relative to the perceived centre, so that noise on the percept moves
-            # the site with the object rather than pulling them apart.
-            true_centre = world.object_position(name)
-            centre = np.asarray(p.position, dtype=float)
-            own = {s: world.site_position(s) - true_centre + centre for s in sites if s.split("/")[0] == name}
-            memories.append(ObjectMemory(name=name, percept=p, neuron=neuron, words=words, position=centre,
-                                         extents=tuple(world.spec(name).extents), affordances=aff, sites=own,
-                                         tried=tried))
-        return cls(memories, effectors)
 
     # -- objects -------------------------------------------------------------------------------------
     @property
@@ -181,13 +134,54 @@ class WorkingMemory:
         return lines
 
 
-def _site_names(world: Any) -> list[str]:
-    names = []
-    for n in world.objects:
-        for suffix in ("screw", "hole"):
-            try:
-                world.site_position(f"{n}/{suffix}")
-            except UnknownObjectError:
-                continue
-            names.append(f"{n}/{suffix}")
-    return names
+#: The fixing sites an object may have, by the names the world's demonstration gives them.
+SITE_KINDS = ("screw", "hole")
+
+
+@dataclass
+class SiteKnowledge:
+    """Where the fixing sites of each shape class are, learnt from one seen example of the class.
+
+    A site is kept in the object's own frame (its seen heading about the vertical) as a fraction of its
+    half extents, so that a hole seen at the middle of a body's -y side is expected at the middle of
+    the -y side of any body, wherever it lies, however it is turned and whatever its size.
+
+    Attributes:
+        offsets: shape class -> site kind -> offset from the centre in the object's frame, in half
+            extents (an empty mapping: the class was looked at and has no sites).
+
+    """
+
+    offsets: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+
+    def knows(self, shape: str | None) -> bool:
+        """Whether the class has been looked at (with or without sites)."""
+        return shape in self.offsets
+
+    def learn(self, percept: Percept, seen: Mapping[str, np.ndarray]) -> None:
+        """Learn a class's sites from one example: its percept and where its sites were seen (m).
+
+        Raises:
+            InvalidParameterError: a percept without shape, position, extents or heading.
+
+        """
+        centre, half, rot = _frame(percept)
+        self.offsets[str(percept.shape)] = {k: rot.T @ (np.asarray(p, dtype=float) - centre) / half
+                                            for k, p in seen.items()}
+
+    def estimate(self, percept: Percept) -> dict[str, np.ndarray]:
+        """Site kind -> where the site of a perceived object should be (m), from its class's example."""
+        own = self.offsets.get(str(percept.shape), {})
+        if not own:
+            return {}
+        centre, half, rot = _frame(percept)
+        return {k: centre + rot @ (f * half) for k, f in own.items()}
+
+
+def _frame(percept: Percept) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    if percept.position is None or percept.extents is None or percept.shape is None:
+        raise InvalidParameterError(f"a site needs a seen shape, position and extents, got {percept!r}")
+    yaw = percept.yaw or 0.0
+    c, s = np.cos(yaw), np.sin(yaw)
+    rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return np.asarray(percept.position, dtype=float), np.asarray(percept.extents, dtype=float) / 2, rot

@@ -16,12 +16,11 @@ from pmp_schema.actions.motor import contact_offset
 from pmp_schema.actions.planning import PushPlan
 from pmp_schema.actions.pushing import face_directions
 from pmp_schema.network.rollout import Rollout
-from pmp_schema.reasoning.imagined import ImaginedWorld
+from pmp_schema.reasoning.imagine import Chain, ImaginedWorld, tracking_error
 from pmp_schema.reasoning.outcome import VirtualAction
-from pmp_schema.reasoning.simulation import Chain, tracking_error
 
 if TYPE_CHECKING:
-    from pmp_schema.reasoning.deliberation import Deliberation
+    from pmp_schema.reasoning.simulate import Deliberation
 
 #: The far end of a probing push stays this far from every other object's centre (m): no collision.
 STANDOFF = 0.10
@@ -60,7 +59,7 @@ class PushGoal:
 
 
 class ImaginedPush:
-    """Push goals and push simulations for a :class:`~pmp_schema.reasoning.deliberation.Deliberation`."""
+    """Push goals and push simulations for a :class:`~pmp_schema.reasoning.simulate.Deliberation`."""
 
     def __init__(self, think: Deliberation) -> None:
         self.think = think
@@ -68,7 +67,7 @@ class ImaginedPush:
 
     def _plan(self, obj: str, start: np.ndarray, goal: np.ndarray) -> PushPlan:
         return self.sim.predict(self.pushing.plan, self.memory[obj].percept, start, np.asarray(goal)[:2],
-                                preferred=True, allowed=face_directions(self.world, obj))
+                                preferred=True, allowed=face_directions(self.memory[obj].percept))
 
     def far_goal(self, obj: str, toward: np.ndarray, im: ImaginedWorld) -> np.ndarray:
         """The farthest point towards ``toward`` the object can be pushed: on the table, clear of the others."""
@@ -77,7 +76,7 @@ class ImaginedPush:
         u = d / max(float(np.linalg.norm(d)), 1e-9)
         ts = np.arange(0.0, 0.8, 0.005)
         pts = start + ts[:, None] * u
-        ext = self.world.spec(obj).extents
+        ext = self.memory[obj].extents
         half = 0.5 * float(np.hypot(ext[0], ext[1])) + _CLEAR
         (x0, x1), (y0, y1) = self.world.table.x_range, self.world.table.y_range
         ok = (pts[:, 0] >= x0 + half) & (pts[:, 0] <= x1 - half) & (pts[:, 1] >= y0 + half) & (pts[:, 1] <= y1 - half)
@@ -127,7 +126,7 @@ class ImaginedPush:
     # -- the push itself ----------------------------------------------------------------------------------
     def _behind(self, obj: str, centre: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
         radius, gap = self.pushing.strokes.effector_radius, self.pushing.strokes.gap
-        offset = contact_offset(self.world, obj, u, radius=radius)
+        offset = contact_offset(self.memory[obj].percept, u, radius=radius)
         start = np.asarray(centre, dtype=float) - u * (offset + gap)
         above = np.array([start[0], start[1], max(start[2], self.think.tallest + TRANSIT)])
         return start, above, offset

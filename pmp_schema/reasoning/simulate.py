@@ -11,11 +11,10 @@ import numpy as np
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.reasoning import insertion
 from pmp_schema.reasoning.goals import Assemble, Grasp, Push, Reach
-from pmp_schema.reasoning.imagined import ImaginedWorld
-from pmp_schema.reasoning.imagined_push import ImaginedPush
+from pmp_schema.reasoning.imagine import Chain, ImaginedWorld, Simulator
+from pmp_schema.reasoning.imagine_push import ImaginedPush
+from pmp_schema.reasoning.memory import WorkingMemory
 from pmp_schema.reasoning.outcome import VirtualAction
-from pmp_schema.reasoning.simulation import Chain, Simulator
-from pmp_schema.reasoning.working_memory import WorkingMemory
 
 _PICK = ("above the part", "the grasp point")
 _CARRY = ("the lift", "above the hole's side", "the pre-insertion pose", "the insertion pose")

@@ -10,8 +10,11 @@ from typing import Any
 import numpy as np
 
 from pmp_schema.actions import Actor
+from pmp_schema.actions.looking import look, look_at
+from pmp_schema.actions.results import PushOutcome
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.reasoning import insertion
+from pmp_schema.reasoning.memory import SiteKnowledge
 from pmp_schema.reasoning.outcome import RealAction
 from pmp_schema.robots.tools import Tool
 from pmp_schema.schema import BodySchema
@@ -27,13 +30,15 @@ class Executor:
     """Executes real actions and keeps the log, the wall time they take and the physical time they last.
 
     Args:
-        world: the tabletop.
+        world: the tabletop; only its perception, its effectors and the robot's own hand positions are read.
         schema: the body schema.
+        sites: where the agent expects fixing sites on what it sees.
 
     """
 
-    def __init__(self, world: Any, schema: BodySchema) -> None:
+    def __init__(self, world: Any, schema: BodySchema, *, sites: SiteKnowledge | None = None) -> None:
         self.world, self.schema = world, schema
+        self.sites = sites if sites is not None else SiteKnowledge()
         self.actions: list[RealAction] = []
         self.seconds = 0.0
         self.world_seconds = 0.0
@@ -50,7 +55,7 @@ class Executor:
 
     def _log(self, kind: str, effector: str, goal: str, commanded: np.ndarray, ok: bool = True,
              rollouts: tuple[Rollout, ...] = ()) -> None:
-        objects = {n: self.world.object_position(n) for n in self.world.objects}
+        objects = {n: np.asarray(p.position) for n, p in look(self.world).items()}
         self.actions.append(RealAction(kind=kind, effector=effector, goal=goal, commanded=np.asarray(commanded),
                                        final_position=self.world.effector_position(effector), ok=ok,
                                        rollouts=rollouts, objects=objects))
@@ -65,7 +70,7 @@ class Executor:
         return ok
 
     def push(self, pushing: Any, obj: str, goal_xy: np.ndarray, effector: str, q0: np.ndarray, *,
-             max_rounds: int = 40) -> bool:
+             max_rounds: int = 40) -> PushOutcome:
         """Push an object to a goal with the pushing network, then lift the hand clear of it.
 
         Args:
@@ -77,7 +82,8 @@ class Executor:
             max_rounds: bound on the rounds (one unit force each).
 
         Returns:
-            Whether the object arrived within the pushing network's tolerance.
+            The pushing network's report (``arrived``; ``reason`` "contradiction" when the object moved
+            unlike the prediction and the push stopped).
 
         """
         with self._timed():
@@ -88,7 +94,7 @@ class Executor:
             # Straight up first, so that the hand leaves the pushed object where it is.
             move = self.world.park_effector(effector)
             self._log("retract", effector, "park", np.array([move.target]))
-            return bool(out.arrived)
+            return out
 
     def attach(self, hand: str, item: Tool) -> str:
         """Pick a tool up: the body schema is re-wired, the tool's tip becomes an effector; returns its name."""
@@ -115,7 +121,8 @@ class Executor:
         with self._timed():
             w = self.world
             actor = Actor(w, self.schema, effector, q0=q0)
-            top = insertion.grasp_point(np.asarray(w.perceive()[part].position), tuple(w.spec(part).extents))
+            seen = look_at(w, part)
+            top = insertion.grasp_point(np.asarray(seen.position), seen.extents)
             ok = self._move(actor, "reach", f"above {part}", top + [0.0, 0.0, insertion.APPROACH])
             ok = ok and self._move(actor, "reach", part, top)
             held = ok and w.grasp(effector, part)
@@ -128,30 +135,31 @@ class Executor:
     def assemble(self, part: str, into: str, effector: str, q0: np.ndarray, *, tallest: float) -> float:
         """Pick the part up, carry it over to the hole, slide its screw in, let go and lift the hand.
 
-        The targets are recomputed from what the world shows now (the perceived part, the fixing sites)
-        and, once the part is held, from the measured hand-to-screw offset.
+        The targets are recomputed from what the agent sees now (the part and the other object, and the
+        sites it expects on them) and, once the part is held, from the offset between the hand (which
+        the body feels) and where the screw was seen before the grasp.
 
         Returns:
-            The final distance between the screw's tip and the hole (m); inf if the grasp failed.
+            The final distance between the screw's tip and the hole (m) as the world measures it: the
+            experimenter's verdict on the outcome, never read by the reasoning; inf if the grasp failed.
 
         """
         with self._timed():
             w = self.world
             actor = Actor(w, self.schema, effector, q0=q0)
-            centre = np.asarray(w.perceive()[part].position)
-            ext = tuple(w.spec(part).extents)
-            plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=w.site_position(f"{part}/screw"),
-                                       hole=w.site_position(f"{into}/hole"), tallest=tallest)
+            seen = look(w)
+            centre, ext = np.asarray(seen[part].position), seen[part].extents
+            screw, hole = self.sites.estimate(seen[part])["screw"], self.sites.estimate(seen[into])["hole"]
+            plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=screw, hole=hole, tallest=tallest)
             self._move(actor, "reach", f"above {part}", plan.above)
             self._move(actor, "reach", f"{part}", plan.grasp)
             held = w.grasp(effector, part)
             self._log("grasp", effector, part, np.array([w.effector_position(effector)]), held)
             if not held:
                 return float("inf")
-            offset = w.site_position(f"{part}/screw") - w.effector_position(effector)
-            plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=w.site_position(f"{part}/screw"),
-                                       hole=w.site_position(f"{into}/hole"), tallest=tallest, offset=offset,
-                                       grasp=w.effector_position(effector))
+            hand = w.effector_position(effector)
+            plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=screw, hole=hole, tallest=tallest,
+                                       offset=screw - hand, grasp=hand)
             self._move(actor, "carry", f"{part} up", plan.lift)
             self._move(actor, "carry", f"{part} over {into}", plan.over)
             self._move(actor, "carry", f"{part} down next to {into}", plan.pre)
