@@ -12,11 +12,14 @@ BODY_NEAR = (-0.27, -0.02)
 WITH_STICK = {"r_hand": 0.02, "l_hand": 0.02, "r_hand_stick_tip": 0.02, "l_hand_stick_tip": 0.02}
 
 
-def world(face_xy, body_xy, *, yaw=0.0, effectors=None, **body):
-    """A table with the face and the body (both turned by ``yaw``); ``body`` overrides the body's fields."""
-    return Tabletop(objects=[catalog("face", position=face_xy, yaw=yaw), catalog("body", position=body_xy, yaw=yaw,
-                                                                               **body)],
-                    effectors=effectors)
+def world(face_xy, body_xy, *, yaw=0.0, effectors=None, noise=0.0, seed=0, others=(), face_colour=None, **body):
+    """A table with the face and the body (both turned by ``yaw``); ``body`` overrides the body's fields.
+
+    ``noise`` is the perception noise (m), ``others`` more objects on the table.
+    """
+    return Tabletop(objects=[catalog("face", position=face_xy, yaw=yaw, color=face_colour),
+                             catalog("body", position=body_xy, yaw=yaw, **body), *others],
+                    effectors=effectors, perception_noise=noise, seed=seed)
 
 
 def kinds(outcome):

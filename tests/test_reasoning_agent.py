@@ -151,7 +151,7 @@ def test_building_block_push_is_simulated_then_done(icub_schema, learnt):
 def test_bad_goals_name_what_is_wrong(icub_schema, learnt):
     agent = Agent(icub_schema, *learnt, world(FACE_NEAR, BODY_NEAR))
     out = agent.achieve(Assemble("face", into="bodx"))  # no object is called so, none resonates with it
-    assert not out.success and out.real_actions == () and "'bodx'" in out.reason and "resonates" in out.reason
+    assert not out.success and out.real_actions == () and "'bodx'" in out.reason and "never taught" in out.reason
     with pytest.raises(pmp.errors.UnknownEffectorError):
         agent.achieve(Assemble("face", into="body", effector="r_foot"))
     with pytest.raises(pmp.errors.InvalidParameterError):

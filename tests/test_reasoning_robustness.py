@@ -29,8 +29,8 @@ def sample(rng, box):
     return tuple(float(rng.uniform(*box[i])) for i in range(2))
 
 
-def attempt(schema, learnt, face, body, *, yaw=0.0, stick=False):
-    w = world(face, body, yaw=yaw, effectors=WITH_STICK if stick else None)
+def attempt(schema, learnt, face, body, *, yaw=0.0, stick=False, noise=0.0, seed=0):
+    w = world(face, body, yaw=yaw, effectors=WITH_STICK if stick else None, noise=noise, seed=seed)
     tools = {"stick": pmp.robots.tool("stick")} if stick else None
     before = w.snapshot()
     out = Agent(schema, *learnt, w, tools=tools).achieve(Assemble("face", into="body"))
@@ -51,6 +51,23 @@ def test_at_least_90_percent_of_40_solvable_layouts_are_solved_in_the_world(icub
             else:
                 failures.append((family, face, body, out.reason[:300]))
     print(f"solved {solved} of 40 solvable layouts")
+    assert solved >= 36, failures
+
+
+def test_with_5_mm_perception_noise_at_least_90_percent_of_40_solvable_layouts_are_solved(icub_schema, learnt):
+    """Perception only: positions seen with 5 mm of noise per axis, sites estimated from what is seen."""
+    rng = np.random.default_rng(21)
+    failures, solved = [], 0
+    for family, (face_box, body_box, yaw, stick) in SOLVABLE.items():
+        for k in range(10):
+            face, body = sample(rng, face_box), sample(rng, body_box)
+            out, d, _, _ = attempt(icub_schema, learnt, face, body, yaw=yaw, stick=stick, noise=0.005, seed=k)
+            assert out.success == (d <= ASSEMBLED)
+            if out.success:
+                solved += 1
+            else:
+                failures.append((family, face, body, out.reason[:300]))
+    print(f"solved {solved} of 40 solvable layouts with 5 mm perception noise")
     assert solved >= 36, failures
 
 

@@ -4,9 +4,14 @@ Forward, an object's connector-hub neurons activate pushing neurons through W an
 displacement per unit push, P = sum A_i P_i. Backwards, an observed displacement d activates each
 pushing neuron i by how well P_i explains it, and W reversed carries that activity to the connector
 neurons linked to i, whose words name the object. How well P_i explains d is the likelihood of d under
-a Gaussian around P_i whose width is the spread of the pushes neuron i learnt from (or, for a neuron
-that learnt from one push, the tolerance within which the network does not call an observation a
-contradiction, max(contradiction * P_i, floor)).
+a Gaussian around P_i whose width adds, in quadrature, the spread of the pushes neuron i learnt from
+(for a neuron of one push, the tolerance within which the network does not call an observation a
+contradiction, max(contradiction * P_i, floor)) and the observation's own noise, the same whichever
+object moved: a displacement is the difference of two perceived positions, and the servo and the
+contact make it scatter by about a tenth of itself. So a deterministic pusher's zero spread does not
+make the network certain, and a displacement halfway between two learnt mobilities is explained about
+equally by both. One more than :data:`UNKNOWN_WIDTHS` widths from every learnt mobility is explained by
+none of them: the answer is "unknown".
 """
 
 from __future__ import annotations
@@ -37,16 +42,33 @@ class Identity(NamedTuple):
     probability: float
 
 
-#: Narrowest width of a neuron's likelihood (m): below the resolution of the world's positions.
-MIN_WIDTH = 1e-4
+#: Observation noise of a displacement: this fraction of the displacement seen ...
+NOISE_FRACTION = 0.1
+#: ... and this much (m) besides: the difference of two averaged, noisy looks.
+OBSERVATION_NOISE = 0.002
+#: A displacement farther than this many widths from every learnt mobility is "unknown".
+UNKNOWN_WIDTHS = 3.0
+#: The words of the answer when no learnt mobility explains a displacement.
+UNKNOWN = ("unknown",)
 
 
-def likelihoods(net: PushingNetwork, displacement: float) -> np.ndarray:
-    """p(d | i) for every pushing neuron i, a Gaussian around P_i of the neuron's learnt width (per m)."""
+def widths(net: PushingNetwork, displacement: float) -> np.ndarray:
+    """The likelihood width of every pushing neuron for an observed displacement (m).
+
+    The object's own scatter (the learnt spread; for a neuron of one push, the contradiction tolerance)
+    and the observation's noise, which is the same whichever object moved, add in quadrature.
+    """
     p = np.array([n.mobility for n in net.som.neurons])
     tolerance = np.maximum(net.contradiction * p, net.floor)
     learnt = np.array([np.nan if n.std is None else n.std for n in net.som.neurons])
-    width = np.maximum(np.where(np.isnan(learnt), tolerance, learnt), MIN_WIDTH)
+    spread = np.where(np.isnan(learnt), tolerance, learnt)
+    return np.sqrt(spread**2 + OBSERVATION_NOISE**2 + (NOISE_FRACTION * displacement) ** 2)
+
+
+def likelihoods(net: PushingNetwork, displacement: float) -> np.ndarray:
+    """p(d | i) for every pushing neuron i, a Gaussian around P_i of the neuron's :func:`widths` (per m)."""
+    p = np.array([n.mobility for n in net.som.neurons])
+    width = widths(net, displacement)
     return np.exp(-0.5 * ((displacement - p) / width) ** 2) / (width * math.sqrt(2 * math.pi))
 
 
@@ -72,16 +94,21 @@ def identify(net: PushingNetwork, displacement: object, among: Sequence[Percept]
             connector neuron W links to a pushing neuron.
 
     Returns:
-        the candidates, most probable first; probabilities sum to 1 over those with any likelihood.
+        the candidates, most probable first; probabilities sum to 1 over those with any likelihood;
+        ``[Identity(UNKNOWN, 1.0)]`` when the displacement is more than :data:`UNKNOWN_WIDTHS` widths
+        from every learnt mobility (or no candidate explains it at all).
 
     Raises:
         InvalidParameterError: a negative or non-finite displacement, or a candidate that is not a Percept.
-        NoExperienceError: nothing has been pushed yet, or no candidate explains the displacement at all.
+        NoExperienceError: nothing has been pushed yet.
 
     """
     d = _check(displacement)
     if not len(net.som):
         raise NoExperienceError("the pushing SOM has no neuron yet: explore an object first")
+    mobilities = np.array([n.mobility for n in net.som.neurons])
+    if np.min(np.abs(d - mobilities) / widths(net, d)) > UNKNOWN_WIDTHS:
+        return [Identity(words=UNKNOWN, probability=1.0)]
     like = likelihoods(net, d)
     scores: dict[tuple[str, ...], float] = {}
     if among is not None:
@@ -105,6 +132,6 @@ def identify(net: PushingNetwork, displacement: object, among: Sequence[Percept]
                 scores[w] = scores.get(w, 0.0) + float(like[i]) / len(kept)
     total = sum(scores.values())
     if not total > 0:
-        raise NoExperienceError(f"no learnt mobility explains a displacement of {d:.4f} m per unit push")
+        return [Identity(words=UNKNOWN, probability=1.0)]
     ranked = sorted(scores.items(), key=lambda kv: -kv[1])
     return [Identity(words=w, probability=v / total) for w, v in ranked]

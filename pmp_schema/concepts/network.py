@@ -296,6 +296,18 @@ class ConceptNetwork:
         ]
         return ordered_words(self.provincial, self.maps["word"].labels, naming)
 
+    def named_maps(self, words: object) -> frozenset[str]:
+        """The property maps that the words of a phrase name (colour for "red", shape and size for "cube").
+
+        A readout of what teaching bound, for judging a goal on what its words say: "cube" says nothing
+        about colour. Words never taught name nothing.
+        """
+        labels = self.maps["word"].labels
+        said = set(encode_phrase(words).words)  # type: ignore[arg-type]
+        neurons = {j for j, w in enumerate(labels) if w in said}
+        named = named_properties(self.provincial, "word")
+        return frozenset(m for j in neurons for m in named.get(j, {}))
+
     def object_activity(self, percept: Percept) -> dict[int, float]:
         """Bottom-up activity in [0, 1] of every connector-hub neuron for a percept.
 

@@ -149,8 +149,10 @@ class Agent:
         if named is None:
             return self._outcome(goal, False, why, think, sim, run)
         if isinstance(named, Assemble):
-            return self._assemble(named, wm, sim, think, run)
-        return self._simple(named, wm, sim, think, run)
+            out = self._assemble(named, wm, sim, think, run)
+        else:
+            out = self._simple(named, wm, sim, think, run)
+        return replace(out, goal=goal)  # the goal as given, in words; the plan names what they resonated with
 
     # -- the assembly -------------------------------------------------------------------------------
     def _hands(self) -> list[str]:
@@ -200,8 +202,8 @@ class Agent:
                 if pushed is not None and pushed.reason == "contradiction" and relearnt < REEXPLORES:
                     # The object moved unlike the prediction: explore it again, then plan from what is seen.
                     relearnt += 1
-                    trace.explorations.append(learn.explore_again(self.pushing, self.world, self.schema, step, pushed,
-                                                                  self.q))
+                    trace.explorations.append(learn.explore_again(self.pushing, self.world, self.schema, step.obj,
+                                                                  step.effector, pushed, self.q))
                     think = Deliberation(sim, self.observe(), self.world, self.pushing, log=think.log)
                     context = f"after exploring {step.obj} again"
                     break
@@ -252,17 +254,25 @@ class Agent:
     def _simple(self, goal: Reach | Grasp | Push, wm: WorkingMemory, sim: Simulator, think: Deliberation,
                 run: Executor) -> Outcome:
         eff = self._effector(goal.effector) if goal.effector else None
-        va = think.building_block(goal, eff, self.q)
-        if not va.feasible:
-            return self._outcome(goal, False, f"simulated {va.summary()}", think, sim, run)
-        if isinstance(goal, Push):
+        trace = _Trace()
+        for attempt in range(REEXPLORES + 1):
+            va = think.building_block(goal, eff, self.q)
+            if not va.feasible:
+                return self._outcome(goal, False, f"simulated {va.summary()}", think, sim, run, trace)
+            plan = (f"{va.kind} {va.goal} with {va.effector}",)
+            if not isinstance(goal, Push):
+                ok = run.reach_block(goal, va, self.q, grasp=isinstance(goal, Grasp))
+                reason = "" if ok else f"the real {va.kind} with {va.effector} did not succeed"
+                return self._outcome(goal, ok, reason, think, sim, run, trace, plan=plan)
             pushed = run.push(self.pushing, goal.part, np.asarray(goal.to), va.effector, self.q)
-            ok = pushed.arrived
-            reason = "" if ok else f"{goal.part} did not arrive within the pushing tolerance ({pushed.reason})"
-        else:
-            ok = run.reach_block(goal, va, self.q, grasp=isinstance(goal, Grasp))
-            reason = "" if ok else f"the real {va.kind} with {va.effector} did not succeed"
-        return self._outcome(goal, ok, reason, think, sim, run, plan=(f"{va.kind} {va.goal} with {va.effector}",))
+            if pushed.reason != "contradiction" or attempt == REEXPLORES:
+                reason = "" if pushed.arrived else f"{goal.part} did not arrive within the pushing tolerance " \
+                                                   f"({pushed.reason})"
+                return self._outcome(goal, pushed.arrived, reason, think, sim, run, trace, plan=plan)
+            trace.explorations.append(learn.explore_again(self.pushing, self.world, self.schema, goal.part,
+                                                          va.effector, pushed, self.q))
+            think = Deliberation(sim, self.observe(), self.world, self.pushing, log=think.log)
+        raise AssertionError("unreachable")  # the loop returns on its last attempt
 
     def _effector(self, name: str) -> str:
         if name not in self.schema.effectors:

@@ -40,14 +40,16 @@ def explore_grasp(part: str, hands: Sequence[str], think: Deliberation, run: Exe
     return None
 
 
-def explore_again(pushing: Any, world: Any, schema: Any, step: Any, pushed: Any, q: np.ndarray) -> str:
+def explore_again(pushing: Any, world: Any, schema: Any, obj: str, effector: str, pushed: Any,
+                  q: np.ndarray) -> str:
     """A push contradicted its prediction: explore the object again (Fig. 7, back to step 1) and say what changed.
 
     Args:
         pushing: the pushing network (it grows a neuron on the contradiction, or refines one).
         world: the tabletop.
         schema: the body schema.
-        step: the plan's push step that was stopped.
+        obj: the object pushed.
+        effector: the effector that pushed it (and explores it now).
         pushed: the stopped push's report (its last round holds the contradiction).
         q: the body's configuration.
 
@@ -56,9 +58,9 @@ def explore_again(pushing: Any, world: Any, schema: Any, step: Any, pushed: Any,
 
     """
     last = pushed.rounds[-1]
-    before = pushing.mobility(look_at(world, step.obj))
-    exploration = pushing.explore(world, schema, step.obj, effector=step.effector, q0=q)
+    before = pushing.mobility(look_at(world, obj))
+    exploration = pushing.explore(world, schema, obj, effector=effector, q0=q)
     grew = "a new pushing neuron" if exploration.grew else "no new neuron"
-    return (f"pushing {step.obj} moved it {100 * last.stroke.displacement:.1f} cm where "
-            f"{100 * last.predicted_displacement:.1f} cm was predicted: explored again with {step.effector} "
+    return (f"pushing {obj} moved it {100 * last.stroke.displacement:.1f} cm where "
+            f"{100 * last.predicted_displacement:.1f} cm was predicted: explored again with {effector} "
             f"({grew}; mobility {100 * (before or 0.0):.2f} -> {100 * exploration.mobility:.2f} cm per unit push)")

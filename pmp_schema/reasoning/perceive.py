@@ -111,14 +111,18 @@ def resolve(words: str, percepts: Mapping[str, Percept], concepts: ConceptNetwor
 
     A name the world gives an object (e.g. "face") stands for it directly, as pointing at it would.
     Otherwise the words are imagined top down and compared map by map with each object's bottom-up
-    perception; exactly one resonant object is the answer; none, or more than one, is said so.
+    perception, on the property maps the words name (a goal that says "body" takes a body of any
+    colour); exactly one resonant object is the answer; none, or more than one, is said so.
     """
     if words in percepts:
         return Resolved(words, words, (words,), {words: 0.0})
+    maps = concepts.named_maps(words)
+    if not maps:
+        return Resolved(words, None, (), {}, f"the words {words!r} were never taught: nothing can resonate with them")
     imagined = concepts.imagine(words)
     verdicts = {n: concepts.compare(imagined, concepts.perceive(p, learn=False)) for n, p in percepts.items()}
     saliency = {n: v.global_saliency for n, v in verdicts.items()}
-    resonant = tuple(n for n, v in verdicts.items() if v.resonant)
+    resonant = tuple(n for n, v in verdicts.items() if not set(v.mismatched) & maps)
     if len(resonant) == 1:
         return Resolved(words, resonant[0], resonant, saliency)
     if resonant:
@@ -127,6 +131,6 @@ def resolve(words: str, percepts: Mapping[str, Percept], concepts: ConceptNetwor
     closest = min(verdicts, key=lambda n: verdicts[n].global_saliency, default=None)
     if closest is None:
         return Resolved(words, None, (), saliency, f"nothing is on the table to resonate with {words!r}")
-    off = ", ".join(verdicts[closest].mismatched)
+    off = ", ".join(m for m in verdicts[closest].mismatched if m in maps)
     return Resolved(words, None, (), saliency, f"nothing on the table resonates with {words!r} (closest: "
                     f"{closest}, mismatched in {off})")
