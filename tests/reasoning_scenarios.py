@@ -1,5 +1,7 @@
 """Layouts of the reasoning scenarios (m, robot root frame), shared by the reasoning tests."""
 
+from pmp_schema.actions import PushingNetwork, PushingSOM
+from pmp_schema.concepts import ConceptNetwork
 from pmp_schema.world import Tabletop, catalog
 
 #: The Fig. 10 layout: the face beyond the left hand's reach, the body beyond the right hand's.
@@ -25,3 +27,14 @@ def world(face_xy, body_xy, *, yaw=0.0, effectors=None, noise=0.0, seed=0, other
 def kinds(outcome):
     """(kind, effector, feasible) of every virtual action, in order."""
     return [(v.kind, v.effector, v.feasible) for v in outcome.virtual_actions]
+
+
+def copies(learnt, path, **network):
+    """Independent copies of the learnt concept and pushing networks (a test may teach or grow them)."""
+    concepts, pushing = learnt
+    concepts.save(path)
+    cn = ConceptNetwork.load(path)
+    net = PushingNetwork(cn, **network)
+    net.som = PushingSOM.from_state(pushing.som.state())
+    net.hub.restore(pushing.hub.state())
+    return cn, net

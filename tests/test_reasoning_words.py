@@ -2,10 +2,8 @@
 
 import numpy as np
 import pytest
-from reasoning_scenarios import BODY_NEAR, FACE_NEAR, world
+from reasoning_scenarios import BODY_NEAR, FACE_NEAR, copies, world
 
-from pmp_schema.actions import PushingNetwork, PushingSOM
-from pmp_schema.concepts import ConceptNetwork
 from pmp_schema.reasoning import ASSEMBLED, Agent, Assemble, Push, Reach
 from pmp_schema.world import Tabletop, catalog
 
@@ -20,13 +18,7 @@ def taught(learnt, tmp_path_factory):
 
     Green is never taught with a face, nor blue with a body: "green face" is a novel composition.
     """
-    concepts, pushing = learnt
-    path = tmp_path_factory.mktemp("words") / "concepts.json"
-    concepts.save(path)
-    cn = ConceptNetwork.load(path)
-    net = PushingNetwork(cn)
-    net.som = PushingSOM.from_state(pushing.som.state())
-    net.hub.restore(pushing.hub.state())
+    cn, net = copies(learnt, tmp_path_factory.mktemp("words") / "concepts.json")
     teacher = Tabletop(objects=[catalog("face", color=BLUE, position=FACE_NEAR),
                                 catalog("body", color=RED, position=BODY_NEAR),
                                 catalog("cube", color=GREEN, position=ASIDE)]).perceive()
