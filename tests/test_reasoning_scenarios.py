@@ -2,13 +2,13 @@
 
 import numpy as np
 import pytest
-from reasoning_scenarios import FACE_NEAR, FIG10_BODY, FIG10_FACE, WITH_STICK, world
+from reasoning_scenarios import FACE_NEAR, FIG10_BODY, FIG10_FACE, WITH_STICK, copies, world
 
 import pmp_schema as pmp
 from pmp_schema.actions import PushingNetwork
 from pmp_schema.concepts import ConceptNetwork
 from pmp_schema.reasoning import ASSEMBLED, Agent, Assemble
-from pmp_schema.reasoning.imagine_push import MAX_PUSH_UNITS
+from pmp_schema.reasoning.imagine_push import MAX_PUSH_UNITS, STANDOFF
 from pmp_schema.world import Tabletop, catalog
 
 #: A body beyond both hands, and beyond pushing with them: within reach of the stick's tip.
@@ -70,3 +70,22 @@ def test_the_layout_nobody_scripted_is_solved_with_the_hands_swapped_and_the_sti
     assert out.success, out.summary()
     assert [(s.kind, s.hand) for s in out.steps] == [("attach", "r_hand"), ("push", "r_hand"), ("detach", "r_hand"),
                                                       ("assemble", "l_hand")]
+
+
+def test_a_third_object_in_the_way_of_the_push_is_pushed_aside_first(icub_schema, learnt, tmp_path):
+    """Fig. 10 with a red block between the body and where it must go: any object may be pushed."""
+    concepts, pushing = copies(learnt, tmp_path / "concepts.json")  # the crate is learnt on sight
+    crate = (-0.28, -0.16)
+    w = world(FIG10_FACE, FIG10_BODY, others=[catalog("body", name="crate", color=(1.0, 0.0, 0.0), position=crate)])
+    out = Agent(icub_schema, concepts, pushing, w).achieve(Assemble("face", into="body"))
+    assert out.success, out.summary()
+    assert [(s.kind, s.obj) for s in out.steps] == [("push", "crate"), ("push", "body"), ("assemble", "face")]
+    moved = w.object_position("crate")[:2] - crate
+    body_push = out.steps[1]
+    # the crate left the way the body took: it is now farther from the body's path than the standoff
+    a, b = np.asarray(FIG10_BODY), np.asarray(body_push.target)
+    t = np.clip((w.object_position("crate")[:2] - a) @ (b - a) / ((b - a) @ (b - a)), 0, 1)
+    assert np.linalg.norm(w.object_position("crate")[:2] - (a + t * (b - a))) >= STANDOFF - 0.011
+    assert np.linalg.norm(moved) > 0.03
+    rejected = [c for c in out.considered if not c.feasible and c.steps[-1].obj == "body"]
+    assert rejected  # pushing the body alone was judged first, and found blocked

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pmp_schema.errors import InvalidParameterError
+from pmp_schema.reasoning import clearing
 from pmp_schema.reasoning.goals import Assemble
 from pmp_schema.reasoning.imagine import ImaginedWorld
 from pmp_schema.reasoning.imagine_push import PushGoal
@@ -225,6 +226,7 @@ class PlanSearch:
                 for toward in towards:
                     pg = self._probe(obj, toward, assembler, im)
                     if pg.target is None:
+                        out += self._clear(node, tips, obj, toward, tried)
                         # Where the object would have to go does not depend on who pushes: judged once.
                         where = f"towards ({toward[0]:+.2f}, {toward[1]:+.2f})"
                         self._reject(node, Step("push", "", "", obj=obj),
@@ -237,6 +239,25 @@ class PlanSearch:
                             continue
                         tried.append((obj, eff, pg.target))
                         out += self._push(node, hand, eff, obj, pg.target)
+        return out
+
+    def _clear(self, node: _Node, tips: dict[str, str], obj: str, toward: np.ndarray, tried: list) -> list[_Node]:
+        """Pushes that take a third object out of the way of pushing ``obj`` towards ``toward``."""
+        out = []
+        keep = (self.goal.part, self.goal.into, *(s.obj for s in node.steps if s.kind == "push"))
+        for blocker in clearing.blockers(obj, toward, node.world, keep):
+            memory = self.think.memory[blocker]
+            if not memory.affords("push"):
+                self._reject(node, Step("push", "", "", obj=blocker), f"{blocker} is in the way of pushing {obj} "
+                             f"and does not afford push")
+                continue
+            half = 0.5 * float(np.hypot(*memory.extents[:2]))
+            for target in clearing.aside(blocker, obj, toward, node.world, self.think.world.table, half):
+                for hand, eff in self._pushers(node, tips):
+                    if any(o == blocker and e == eff and np.linalg.norm(t - target) < 0.01 for o, e, t in tried):
+                        continue
+                    tried.append((blocker, eff, target))
+                    out += self._push(node, hand, eff, blocker, target)
         return out
 
     def _push(self, node: _Node, hand: str, eff: str, obj: str, target: np.ndarray) -> list[_Node]:
