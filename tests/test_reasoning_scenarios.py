@@ -31,6 +31,11 @@ def test_the_stick_makes_a_body_beyond_both_hands_reachable(icub_schema, learnt)
     bare = world(FACE_NEAR, BODY_FAR)
     without = Agent(icub_schema, *learnt, bare).achieve(Assemble("face", into="body"))
     assert not without.success and without.real_actions == ()  # the hands alone cannot do it
+    # a stick on a table that has no effector for its tip: said, not silently ignored
+    unheld = Agent(icub_schema, *learnt, bare, tools={"stick": pmp.robots.tool("stick")}).achieve(
+        Assemble("face", into="body"))
+    assert not unheld.success and unheld.real_actions == ()
+    assert "cannot hold the stick" in unheld.reason and "'l_hand_stick_tip'" in unheld.reason
     w = world(FACE_NEAR, BODY_FAR, effectors=WITH_STICK)
     effectors = icub_schema.effectors
     outcome = Agent(icub_schema, *learnt, w, tools={"stick": pmp.robots.tool("stick")}).achieve(

@@ -181,6 +181,7 @@ class Agent:
                 self._put_tools_down(run)
                 after = "after acting, " if trace.steps else ""
                 none = "" if self.pushing is not None else "; no pushing network to change the world with"
+                none += self._tools_note()
                 return self._outcome(goal, False, after + found.reason() + none, think, sim, run, trace)
             explore = next((s for s in found.plan if s.explore), None)
             if explore is not None and not explored:
@@ -213,6 +214,15 @@ class Agent:
                     think = Deliberation(sim, self.observe(), self.world, self.pushing, log=think.log)
                     context = f"looking again after: {' -> '.join(s.describe() for s in trace.steps)}"
                     break
+
+    def _tools_note(self) -> str:
+        """What a failure owes to the world: tools whose tip it has no effector for, so no hand may hold them."""
+        missing = [t for t in self.tools if not any(f"{h}_{t}_tip" in self.world.effectors for h in self._hands())]
+        if not missing:
+            return ""
+        tips = ", ".join(f"'{h}_{t}_tip': 0.02" for t in missing for h in self._hands())
+        return (f"; the world cannot hold the {', '.join(missing)}: it has no effector for a tip in any hand "
+                f"(build the Tabletop with effectors={{..., {tips}}})")
 
     def _put_tools_down(self, run: Executor) -> None:
         """A plan given up half-way leaves no tool in a hand: the body schema is the bare body again."""

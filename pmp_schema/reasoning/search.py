@@ -282,7 +282,7 @@ class PlanSearch:
                 if hand in node.world.tools or hand in node.world.held:
                     continue
                 if f"{hand}_{tool}_tip" not in self.world_effectors:
-                    continue
+                    continue  # the world has no effector for the tip; the agent's outcome says so
                 step = Step("attach", hand, hand, tool=tool, cost=ACTION_COST)
                 out.append(self._child(node, step, node.world.wielding(hand, tool)))
         return out
