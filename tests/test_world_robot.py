@@ -1,5 +1,7 @@
 """The robot's own body in the MuJoCo world: its model, servos, execution of rollouts, contacts, grasps."""
 
+import re
+
 import mujoco
 import numpy as np
 import pinocchio as pin
@@ -166,3 +168,53 @@ def test_any_body_loads_and_executes_an_overt_reach(name):
     assert ex.tracking_error < TRACKING
     assert ex.hand_deviation(e) < HAND_DEVIATION
     np.testing.assert_allclose(world.effector_position(e), r.x[e][-1], atol=1e-3)
+
+
+def test_hand_depth_and_held_objects_leave_the_robots_links_alone(icub, icub_schema, fingers_forward):
+    world = Tabletop([catalog("cube", position=(-0.30, 0.15))], robot=icub)
+    depth = world.hand_depth("r_hand")
+    assert 0.03 < depth < 0.09  # the iCub's hand reaches about 4 cm below its frame (DESIGN.md)
+    with pytest.raises(InvalidParameterError, match="no robot"):
+        Tabletop([]).hand_depth("r_hand")
+    c = world.object_position("cube")
+    world.execute(reach(icub_schema, world, "r_hand", c + [0, 0, 0.07], fields=[fingers_forward]), hold=0.2)
+    cube = world.model.body("object/cube").id
+    geom = world.model.body_geomadr[cube]
+    before = world.snapshot()
+    assert world.model.geom_contype[geom] == 1
+    assert world.grasp("r_hand", "cube")
+    assert (world.model.geom_contype[geom], world.model.geom_conaffinity[geom]) == (4, 1)
+    held = world.snapshot()
+    world.restore(before)
+    assert world.holding("r_hand") is None and world.model.geom_contype[geom] == 1
+    world.restore(held)
+    assert world.holding("r_hand") == "cube" and world.model.geom_contype[geom] == 4
+    world.release("r_hand")
+    assert (world.model.geom_contype[geom], world.model.geom_conaffinity[geom]) == (1, 3)
+
+
+def test_an_execution_as_a_rollout_and_on_a_page(icub, icub_schema, tmp_path):
+    from pmp_schema.viz import animate
+
+    world = Tabletop([], robot=icub)
+    r = reach(icub_schema, world, "r_hand", world.effector_position("r_hand") + [-0.04, 0.0, -0.04])
+    ex = world.execute(r, hold=0.1)
+    executed = ex.as_rollout()
+    np.testing.assert_array_equal(executed.q, ex.q)
+    np.testing.assert_array_equal(executed.x["r_hand"], ex.hands["r_hand"])
+    np.testing.assert_array_equal(executed.target["r_hand"], ex.imagined["r_hand"])
+    assert executed.t.shape[0] == executed.q.shape[0] == executed.tau.shape[0]
+    html = animate(icub, [r, executed], path=tmp_path / "executed.html", ghost=[0], world=world)
+    assert (tmp_path / "executed.html").stat().st_size > 10_000 and "meshcat" in html.lower()
+
+
+@pytest.mark.slow
+def test_the_agent_assembles_through_the_robots_body(tmp_path):
+    from pmp_schema.demos.assembly import run
+
+    text = "\n".join(run(tmp_path, scenario="near", robot=True))
+    assert "SUCCESS" in text
+    assert "the robot's body executed the real actions" in text
+    deviations = [float(m) for m in re.findall(r"within ([0-9.]+) mm of its imagined path", text)]
+    assert len(deviations) >= 8 and max(deviations) < 10.0
+    assert (tmp_path / "assembly_near.html").stat().st_size > 10_000
