@@ -138,6 +138,8 @@ def test_bad_rollouts_and_bad_use_raise(icub, icub_schema):
         world.move_effector("r_hand", [-0.3, 0.1, 0.0], duration=1.0)
     with pytest.raises(InvalidTypeError, match="robot must be"):
         Tabletop([], robot="icub")
+    with pytest.raises(InvalidParameterError, match="names of the robot"):
+        Tabletop([], robot=icub, effectors={"r_hand": 0.02})
     with pytest.raises(InvalidParameterError, match="no robot"):
         Tabletop([]).execute(other)
     assert world.time == pytest.approx(0.2)  # nothing ran

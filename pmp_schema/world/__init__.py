@@ -10,6 +10,14 @@ rollout types for a world with the robot's own body (``Tabletop(objects, robot=b
     r = world.move_effector("r_hand", [start, start - [0.08, 0, 0]], duration=1.0, hold=0.5)
     r.displacement("cube")                       # about 5 cm along -x
 
+With the robot's own body instead of the floating hands (its root frame is the world's):
+
+    body = pmp.robots.icub(); schema = pmp.BodySchema(body)
+    world = Tabletop([catalog("cube", position=(-0.28, 0.0))], robot=body)
+    r = schema.reach({"r_hand": [-0.25, 0.1, 0.0]}, q0=world.q_command, duration=1.0, settings=OVERT)
+    ex = world.execute(r, hold=0.2)   # .q (executed), .hands, .contacts, .tracking_error
+    ex.hand_deviation("r_hand")       # executed against imagined hand path (m)
+
 A unit push (3 cm approach, 5 cm attempted movement past the contact, 1 s, then a 0.5 s hold)
 moves the ball about 6.4 cm (8.3 cm if done in 0.5 s), the cube 5.0 cm and the 5 kg box 1.1 cm.
 The hold matters for heavy objects: a compliant effector keeps pressing until its servo force

@@ -45,17 +45,21 @@ def check_arguments(objects: object, seed: object, effectors: object, drive: obj
         raise InvalidTypeError(f"drive must be an EffectorDrive, got {drive!r}")
 
 
-def check_robot(robot: object, servo: object) -> Body | None:
+def check_robot(robot: object, servo: object, effectors: Mapping[str, float] | None) -> Body | None:
     """The robot and its servo, checked before anything is built from them; returns the robot.
 
     Raises:
         InvalidTypeError: a robot that is not a Body, or a servo that is not a JointServo.
+        InvalidParameterError: a floating effector named like one of the robot's effectors.
 
     """
     if robot is not None and not isinstance(robot, Body):
         raise InvalidTypeError(f"robot must be a pmp.robots.Body (e.g. pmp.robots.icub()), got {robot!r}")
     if servo is not None and not isinstance(servo, JointServo):
         raise InvalidTypeError(f"servo must be a JointServo, got {servo!r}")
+    clash = [e for e in (effectors or {}) if robot is not None and e in robot.effectors]
+    if clash:
+        raise InvalidParameterError(f"floating effectors {clash} have the names of the robot's own effectors")
     return robot
 
 

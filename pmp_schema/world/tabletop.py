@@ -89,7 +89,7 @@ class Tabletop(Embodied):
                                timestep=timestep, robot=robot, servo=servo, q0=q0)
         self.table = Table(height=table_height, x_range=table_x, y_range=table_y)
         self.drive = drive if drive is not None else EffectorDrive()
-        self.robot = check_robot(robot, servo)
+        self.robot = check_robot(robot, servo, effectors)
         if effectors is None:
             effectors = {} if robot is not None else {"r_hand": 0.02, "l_hand": 0.02}
         effectors = dict(effectors)
