@@ -195,9 +195,7 @@ def test_hand_depth_and_held_objects_leave_the_robots_links_alone(icub, icub_sch
     assert (world.model.geom_contype[geom], world.model.geom_conaffinity[geom]) == (1, 3)
 
 
-def test_an_execution_as_a_rollout_and_on_a_page(icub, icub_schema, tmp_path):
-    from pmp_schema.viz import animate
-
+def test_an_execution_as_a_rollout(icub, icub_schema):
     world = Tabletop([], robot=icub)
     r = reach(icub_schema, world, "r_hand", world.effector_position("r_hand") + [-0.04, 0.0, -0.04])
     ex = world.execute(r, hold=0.1)
@@ -206,8 +204,7 @@ def test_an_execution_as_a_rollout_and_on_a_page(icub, icub_schema, tmp_path):
     np.testing.assert_array_equal(executed.x["r_hand"], ex.hands["r_hand"])
     np.testing.assert_array_equal(executed.target["r_hand"], ex.imagined["r_hand"])
     assert executed.t.shape[0] == executed.q.shape[0] == executed.tau.shape[0]
-    html = animate(icub, [r, executed], path=tmp_path / "executed.html", ghost=[0], world=world)
-    assert (tmp_path / "executed.html").stat().st_size > 10_000 and "meshcat" in html.lower()
+    assert ex.rollout is r and executed.joint_names == r.joint_names
 
 
 @pytest.mark.slow
@@ -219,4 +216,5 @@ def test_the_agent_assembles_through_the_robots_body(tmp_path):
     assert "the robot's body executed the real actions" in text
     deviations = [float(m) for m in re.findall(r"within ([0-9.]+) mm of its imagined path", text)]
     assert len(deviations) >= 8 and max(deviations) < 10.0
+    # The page plays the executed body (from the world's states), the imagined paths beside it.
     assert (tmp_path / "assembly_near.html").stat().st_size > 10_000
