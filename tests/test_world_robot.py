@@ -1,5 +1,6 @@
 """The robot's own body in the MuJoCo world: its model, servos, execution of rollouts, contacts, grasps."""
 
+import dataclasses
 import re
 
 import mujoco
@@ -134,6 +135,15 @@ def test_bad_rollouts_and_bad_use_raise(icub, icub_schema):
         world.execute(away)
     with pytest.raises(InvalidParameterError, match="Rollout"):
         world.execute("reach")
+    mine = reach(icub_schema, world, "r_hand", world.effector_position("r_hand") + [0.0, 0.0, 0.02])
+    beyond = mine.q.copy()
+    beyond[-1, 0] = icub.upper[0] + 0.1
+    with pytest.raises(InvalidConfigurationError, match="outside its limits"):
+        world.execute(dataclasses.replace(mine, q=beyond))
+    with pytest.raises(InvalidParameterError, match="non-finite"):
+        world.execute(dataclasses.replace(mine, q=np.where(beyond > 1e3, 0, np.nan * beyond)))
+    with pytest.raises(InvalidParameterError, match="at least 2 samples"):
+        world.execute(dataclasses.replace(mine, t=mine.t[:1], q=mine.q[:1]))
     with pytest.raises(InvalidParameterError, match="execute"):
         world.move_effector("r_hand", [-0.3, 0.1, 0.0], duration=1.0)
     with pytest.raises(InvalidTypeError, match="robot must be"):

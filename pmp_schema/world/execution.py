@@ -160,9 +160,10 @@ class RobotDrive:
         """Refuse a rollout of another body, or one that starts away from where the servos hold the body.
 
         Raises:
-            InvalidParameterError: not a Rollout, or another body's joints.
-            InvalidConfigurationError: its first sample is more than :data:`START_TOLERANCE` from the
-                servos' targets (the servos would jump there at full force).
+            InvalidParameterError: not a Rollout, another body's joints, fewer than 2 samples, or
+                non-finite values.
+            InvalidConfigurationError: a sample outside the joint limits, or a first sample more than
+                :data:`START_TOLERANCE` from the servos' targets (the servos would jump there at full force).
 
         """
         if not isinstance(rollout, Rollout):
@@ -175,6 +176,18 @@ class RobotDrive:
         if missing:
             raise InvalidParameterError(f"the rollout moves effectors {missing} that robot {self.body.name!r} "
                                         f"lacks; it has {list(self.sites)}")
+        q, t = np.asarray(rollout.q, dtype=float), np.asarray(rollout.t, dtype=float)
+        if t.ndim != 1 or t.shape[0] < 2 or q.shape != (t.shape[0], self.body.nq) or not np.all(np.diff(t) >= 0):
+            raise InvalidParameterError(f"the rollout needs at least 2 samples at increasing times with one joint "
+                                        f"vector each, got t {t.shape} and q {q.shape}")
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(t))):
+            raise InvalidParameterError("the rollout has non-finite joint angles or times")
+        outside = (q < self.body.lower - 1e-9) | (q > self.body.upper + 1e-9)
+        if np.any(outside):
+            k, i = (int(v[0]) for v in np.nonzero(outside))
+            raise InvalidConfigurationError(
+                f"the rollout takes {self.body.joint_names[i]} to {q[k, i]:.4f} at sample {k}, outside its limits "
+                f"[{self.body.lower[i]:.4f}, {self.body.upper[i]:.4f}]")
         jump = np.abs(rollout.q[0] - data.ctrl[self.pos_act])
         if float(jump.max()) > START_TOLERANCE:
             i = int(np.argmax(jump))
