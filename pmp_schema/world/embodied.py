@@ -21,7 +21,6 @@ class Embodied:
     model: mujoco.MjModel
     data: mujoco.MjData
     _arm: RobotDrive | None
-    _geom_object: dict[int, str]
     _body: dict[str, int]
 
     def _start_log(self) -> None:
@@ -83,8 +82,7 @@ class Embodied:
             InvalidConfigurationError: the rollout starts away from the servos' targets.
 
         """
-        out = self._robot().execute(self.model, self.data, rollout, hold=hold, geom_object=self._geom_object,
-                                    bodies=self._body)
+        out = self._robot().execute(self.model, self.data, rollout, hold=hold, bodies=self._body)
         self.execution_log.append(out)
         self.execution_count += 1
         return out

@@ -14,6 +14,7 @@ from pmp_schema.network.rollout import Rollout
 from pmp_schema.robots.body import Body
 from pmp_schema.world.effector import check_duration, check_steps, sample_trajectory
 from pmp_schema.world.robot_model import RobotMjcf, body_name, site_name
+from pmp_schema.world.scene import OBJECT_PREFIX
 
 #: Largest jump (rad or m, any joint) between the servos' current target and a rollout's first sample.
 START_TOLERANCE = 0.02
@@ -28,7 +29,8 @@ class Contact:
         other: what it touched: an object's name, or "table".
         start: first time the two were in contact (s, from the execution's start).
         end: last time (s).
-        peak_force: largest normal force between them at one step (N).
+        peak_force: largest net contact force between them at one step (N; the sum over the link's
+            collision geoms of each one's net force, friction included).
 
     """
 
@@ -140,8 +142,13 @@ class RobotDrive:
         self.vel_act = _index([model.actuator(body_name(n) + "/velocity").id for n in body.joint_names])
         self.sites = {e: model.site(site_name(e)).id for e in body.effectors}
         self.geom_link = {model.geom(g).id: link for g, link in mjcf.links.items()}
-        self.is_link = np.zeros(model.ngeom, dtype=bool)
-        self.is_link[list(self.geom_link)] = True
+        # The contact sensors of the scene (one per robot geom and table or object), in model order.
+        contact = [i for i in range(model.nsensor) if model.sensor_type[i] == mujoco.mjtSensor.mjSENS_CONTACT]
+        self.sensors = _index([int(model.sensor_adr[i]) + k for i in contact for k in range(4)])
+        pairs = [(self.geom_link[int(model.sensor_objid[i])], _other(model, i)) for i in contact]
+        #: (link, other) of each touching pair, and which sensors add to each.
+        self.pairs = list(dict.fromkeys(pairs))
+        self.pair_of = np.array([self.pairs.index(p) for p in pairs], dtype=int)
         self.hand_body = {e: model.body(b).id for e, b in mjcf.hand_bodies.items()}
         #: effector -> the collision geoms of the link that carries it (what touches, grasps and pushes).
         self.hand_geoms = {e: [g for g in self.geom_link if model.geom_bodyid[g] == b]
@@ -197,7 +204,7 @@ class RobotDrive:
                 f"{START_TOLERANCE}); start it from world.q_command")
 
     def execute(self, model: mujoco.MjModel, data: mujoco.MjData, rollout: Rollout, *, hold: float,
-                geom_object: Mapping[int, str], bodies: Mapping[str, int]) -> Execution:
+                bodies: Mapping[str, int]) -> Execution:
         """Track a rollout's q(t) with the servos, then hold its last sample for ``hold`` seconds."""
         self.check(rollout, data)
         hold = check_duration(hold, what="hold", allow_zero=True)
@@ -217,22 +224,21 @@ class RobotDrive:
         command = np.vstack([data.ctrl[self.pos_act][None, :], targets[:-1]])
         xs = {e: np.vstack([rollout.x[e][:1], x[:-1]]) for e, x in xs.items()}
         q = np.empty_like(targets)
-        sites = np.array(list(self.sites.values()), dtype=int)
-        paths = np.empty((steps, sites.size, 3))
-        seen: dict[tuple[str, str], list[float]] = {}
+        order = sorted(self.sites, key=self.sites.__getitem__)
+        sites = _index(sorted(self.sites.values()))  # one slice when the hands' sites are consecutive
+        paths = np.empty((steps, len(order), 3))
+        sensed = np.empty((steps, 4 * self.pair_of.size))
         for k in range(steps):
             q[k] = data.qpos[self.qadr]
             data.ctrl[self.pos_act] = targets[k]
             data.ctrl[self.vel_act] = velocities[k]
             mujoco.mj_step(model, data)
             paths[k] = data.site_xpos[sites]
-            # The robot never collides with itself: any contact of one of its geoms is with the scene.
-            if data.ncon and self.is_link[data.contact.geom].any():
-                self._contacts(model, data, k * dt, geom_object, seen)
-        hands = {e: paths[:, i] for i, e in enumerate(self.sites)}
+            sensed[k] = data.sensordata[self.sensors]
+        hands = {e: paths[:, order.index(e)] for e in self.sites}
         data.ctrl[self.vel_act] = 0.0
         mujoco.mj_forward(model, data)
-        contacts = tuple(Contact(link, other, *v) for (link, other), v in seen.items())
+        contacts = self._contacts(sensed.reshape(steps, -1, 4), dt)
         return Execution(
             t=dt * np.arange(steps), q=q, q_command=command, hands=hands, imagined=xs, contacts=contacts,
             tracking_error=float(np.max(np.abs(q - command))),
@@ -241,23 +247,24 @@ class RobotDrive:
             rollout=rollout,
         )
 
-    def _contacts(self, model: mujoco.MjModel, data: mujoco.MjData, t: float, geom_object: Mapping[int, str],
-                  seen: dict[tuple[str, str], list[float]]) -> None:
-        """Add this step's link contacts to ``seen``: (link, other) -> [start, end, peak force]."""
-        pairs = data.contact.geom
-        rows = np.flatnonzero(self.is_link[pairs].any(axis=1))
-        wrench = np.zeros(6)
-        force: dict[tuple[str, str], float] = {}
-        for i in rows.tolist():
-            a, b = int(pairs[i, 0]), int(pairs[i, 1])
-            if b in self.geom_link:
-                a, b = b, a
-            mujoco.mj_contactForce(model, data, i, wrench)
-            key = (self.geom_link[a], geom_object.get(b) or model.geom(b).name or "world")
-            force[key] = force.get(key, 0.0) + abs(float(wrench[0]))
-        for key, f in force.items():
-            if key in seen:
-                seen[key][1] = t
-                seen[key][2] = max(seen[key][2], f)
-            else:
-                seen[key] = [t, t, f]
+    def _contacts(self, sensed: np.ndarray, dt: float) -> tuple[Contact, ...]:
+        """The link contacts of an execution from its contact sensors (steps x sensors x [found, force])."""
+        force = np.where(sensed[:, :, 0] > 0, np.linalg.norm(sensed[:, :, 1:], axis=2), 0.0)
+        touching = np.zeros((force.shape[0], len(self.pairs)), dtype=bool)
+        total = np.zeros((force.shape[0], len(self.pairs)))
+        np.logical_or.at(touching.T, self.pair_of, (sensed[:, :, 0] > 0).T)
+        np.add.at(total.T, self.pair_of, force.T)
+        out = []
+        for j in np.flatnonzero(touching.any(axis=0)):
+            steps = np.flatnonzero(touching[:, j])
+            out.append((int(steps[0]), Contact(*self.pairs[j], start=float(steps[0] * dt), end=float(steps[-1] * dt),
+                                               peak_force=float(total[:, j].max()))))
+        return tuple(c for _, c in sorted(out, key=lambda item: item[0]))
+
+
+def _other(model: mujoco.MjModel, sensor: int) -> str:
+    """What a contact sensor's second side is: "table", or the object's name."""
+    ref = int(model.sensor_refid[sensor])
+    if model.sensor_reftype[sensor] == mujoco.mjtObj.mjOBJ_BODY:
+        return model.body(ref).name.removeprefix(OBJECT_PREFIX)
+    return model.geom(ref).name

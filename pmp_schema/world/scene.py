@@ -176,9 +176,16 @@ def build_mjcf(
         f'body2={quoteattr(OBJECT_PREFIX + s.name)} active="false"/>'
         for n, b in holders.items() for s in objects
     )
+    sensors = ""
     if robot is not None:
         actuators = "\n".join(a for a in (actuators, robot.actuators) if a)
         hands = "\n".join(h for h in (hands, robot.bodies) if h)
+        # One contact sensor per robot geom and thing it may touch: MuJoCo finds the contacts and their
+        # net force in its own step, so that an execution reads them as one array per step.
+        targets = [("geom2", "table"), *(("body2", OBJECT_PREFIX + s.name) for s in objects)]
+        sensors = "\n".join(
+            f'    <contact geom1={quoteattr(g)} {kind}={quoteattr(target)} data="found force" reduce="netforce" '
+            f'num="1"/>' for g in robot.links for kind, target in targets)
     assets = f"  <asset>\n{robot.assets}\n  </asset>\n" if robot is not None and robot.assets else ""
     return f"""<mujoco model="pmp_tabletop">
   <compiler angle="radian" autolimits="true" balanceinertia="true" boundmass="1e-4" boundinertia="1e-8"/>
@@ -197,5 +204,8 @@ def build_mjcf(
   <equality>
 {welds}
   </equality>
+  <sensor>
+{sensors}
+  </sensor>
 </mujoco>
 """
