@@ -10,8 +10,7 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 from pmp_schema import errors
-
-__version__ = "0.1.0"
+from pmp_schema._version import __version__
 
 _LAZY_MODULES = ("robots", "network", "concepts", "actions", "world", "reasoning", "viz", "fields", "maps")
 _LAZY_NAMES = {"BodySchema": "pmp_schema.schema", "Rollout": "pmp_schema.network.rollout"}
@@ -21,7 +20,7 @@ if TYPE_CHECKING:
     from pmp_schema.network.rollout import Rollout
     from pmp_schema.schema import BodySchema
 
-__all__ = ["BodySchema", "Rollout", "errors", *_LAZY_MODULES]
+__all__ = ["BodySchema", "Rollout", "__version__", "errors", *_LAZY_MODULES]
 
 
 def __getattr__(name: str) -> Any:

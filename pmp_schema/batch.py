@@ -175,7 +175,8 @@ def reach_many(
         The batch of verdicts, in the order of the targets.
 
     Raises:
-        As :meth:`BodySchema.reach`, and InvalidTargetError for targets of the wrong shape.
+        PmpError: as :meth:`BodySchema.reach`.
+        InvalidTargetError: targets of the wrong shape.
 
     """
     checked = checked_targets(schema, targets)

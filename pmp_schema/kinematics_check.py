@@ -123,7 +123,7 @@ def compare_with_urdf(
         urdf: the URDF it was loaded from.
         samples: configurations drawn uniformly inside the joint limits.
         seed: seed of the draw.
-        locked: the values joints were locked at; by default those of :func:`from_urdf` (0, or
+        locked: the values joints were locked at; by default those of :func:`~pmp_schema.robots.from_urdf` (0, or
             mid-range where 0 is outside the limits).
 
     Returns:

@@ -237,8 +237,9 @@ class BodySchema:
             engine: "default", or "reference" to walk the graph node by node (slow; for checking).
 
         Raises:
-            As :meth:`reach`; LimitExceededError when the default grid would hold more than
-            :data:`pmp_schema.validation.MAX_SAMPLES` samples (duration over 200 s).
+            PmpError: as :meth:`reach`.
+            LimitExceededError: the default grid would hold more than
+                :data:`pmp_schema.validation.MAX_SAMPLES` samples (duration over 200 s).
 
         """
         validation.relax_arguments(self, q0=q0, duration_s=duration, fields=fields, settings_=settings)

@@ -235,8 +235,8 @@ class PushingNetwork:
         Raises:
             UnknownObjectError, UnknownEffectorError: a bad name.
             InvalidTargetError: a goal that is not a point on the table where the object fits.
-            NoExperienceError: the object has never been pushed, nor anything like it.
-            Nothing moves when any of these is raised.
+            NoExperienceError: the object has never been pushed, nor anything like it. Nothing moves
+                when any of these is raised.
 
         """
         world.spec(obj)

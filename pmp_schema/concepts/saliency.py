@@ -135,7 +135,10 @@ def _pad(a: np.ndarray, n: int) -> np.ndarray:
 
 
 def compare(expected: State, observed: State, *, threshold: float) -> Verdict:
-    """Check an anticipation (e.g. from :meth:`imagine`) against an observation (e.g. from :meth:`perceive`).
+    """Check an anticipation (e.g. from ``imagine``) against an observation (e.g. from ``perceive``).
+
+    The two states come from :meth:`~pmp_schema.concepts.network.ConceptNetwork.imagine` and
+    :meth:`~pmp_schema.concepts.network.ConceptNetwork.perceive`.
 
     A layer-1 map is compared only if the observation sensed it: a word the observer merely recalls is
     not evidence against the words of a goal, and a size that was not seen cannot contradict one. The

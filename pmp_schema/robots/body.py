@@ -32,7 +32,7 @@ class Body:
         grips: effector -> placement of a held tool's grip frame in the effector frame.
         continuous: joints that the URDF declares continuous and that move here as revolute joints
             over a bounded range (see :mod:`pmp_schema.robots.continuous`); their limits are in
-            :attr:`lower` and :attr:`upper` like any other joint's.
+            ``lower`` and ``upper`` like any other joint's.
         locked: joint name -> why it is baked into the model at a fixed value ("finger", "head",
             "wheel", "base", "no range", "requested").
         collision_loader: builds the collision geometry (the URDF's collision elements) on first use

@@ -5,7 +5,7 @@ targets under the joint range and the posture pull: nothing in their loop needs 
 rows then come from the compiled kinematics (:mod:`pmp_schema.network.kinematics`), the gains
 from the TBG's kernel (:func:`pmp_schema.network.tbg.gate_gain`), the step from
 :func:`~pmp_schema.network.engine.kernels.robust_step_into`, and :func:`relax_arrays` runs the engine's
-loop (:func:`pmp_schema.network.engine.engine._integrate`: the step control, the accuracy
+loop (``pmp_schema.network.engine.engine._integrate``: the step control, the accuracy
 control, the stops and the terminal hold, decision for decision) without returning to Python
 between steps. Plans with Python parts (torque fields, contacts, moving attractors, wrist poses,
 speed bounds) or joints the compiled kinematics do not cover run in the engine's Python loop,
@@ -56,7 +56,7 @@ def relax_arrays(
     """One relaxation towards fixed targets; returns (samples, t, q, x, jac, err) of its samples.
 
     Args:
-        kin: the kinematic program's arrays (:attr:`KinematicProgram.arrays`).
+        kin: the kinematic program's arrays (:attr:`~pmp_schema.network.kinematics.KinematicProgram.arrays`).
         support: the joints carrying the task frames.
         frames: the task frames (Pinocchio ids).
         joints: (5, nq) the plan's admittance, linear torque b and k, lower and upper limits.
