@@ -84,10 +84,9 @@ def _section(demo: str, page: Page, files: Files, printed: str) -> str:
     for f in ours:
         if f.src_uri.endswith(".html"):
             src = posixpath.relpath(f.url, base)
-            lines += [f'<iframe src="{src}" width="100%" height="520" loading="lazy" '
-                      f'title="{posixpath.basename(f.src_uri)}"></iframe>', "",
-                      f'[`{posixpath.basename(f.src_uri)}` on a page of its own]({posixpath.relpath(f.src_uri, "gallery")})',
-                      ""]
+            name = posixpath.basename(f.src_uri)
+            lines += [f'<iframe src="{src}" width="100%" height="520" loading="lazy" title="{name}"></iframe>', "",
+                      f'[`{name}` on a page of its own]({posixpath.relpath(f.src_uri, "gallery")})', ""]
     return "\n".join(lines)
 
 
@@ -96,7 +95,8 @@ def on_page_markdown(markdown: str, page: Page, config: MkDocsConfig, files: Fil
     if not PLACEHOLDER.search(markdown):
         return markdown
     if quick():
-        note = '!!! note "Built without the demos"\n    `PMP_DOCS_QUICK=1`: run `mkdocs build` without it to see them.\n'
+        note = ('!!! note "Built without the demos"\n'
+                '    `PMP_DOCS_QUICK=1`: run `mkdocs build` without it to see them.\n')
         return PLACEHOLDER.sub(note, markdown)
     _, printed = _demos(Path(config.config_file_path).parent)
     return PLACEHOLDER.sub(lambda m: _section(m.group(1), page, files, printed), markdown)

@@ -10,8 +10,8 @@ Property-specific maps, neuron i (Eq. 2)::
 
 with h the provincial-hub activity, x the activity of the colour, shape, S1, S2 and word maps, W_prop,hub
 the binary dual-dyad connectivity (W_hub,prop its transpose), S_prop the Gaussian kernel of the map
-(:meth:`~pmp_schema.concepts.som.GrowingSOM.activity`), TopDown the connector hub's feedback and b in [0, 1]. A map with no
-sensory stream now has S_prop = 0, so with b = 0 it stays silent and with b near 1 it is completed
+(:meth:`~pmp_schema.concepts.som.GrowingSOM.activity`), TopDown the connector hub's feedback and b in
+[0, 1]. A map with no sensory stream now has S_prop = 0, so with b = 0 it stays silent and with b near 1 it is completed
 top-down: b acts on every map. Departures, each for a reason (rows in docs/fidelity.md):
 
 * Sum -> mean of a hub neuron's inputs: weights are binary and fan-in varies (1 to 3), so the mean keeps
