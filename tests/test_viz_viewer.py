@@ -50,20 +50,21 @@ def viewer():
         yield v
 
 
-def _server_paths(viewer) -> set[str]:
-    """The paths of the objects the meshcat server holds (from its own page of the scene)."""
+def _server_commands(viewer) -> list[dict]:
+    """The commands the meshcat server holds, in its order (from its own page of the scene)."""
     import base64
     import re
 
     import umsgpack
 
     html = viewer.visualizer.static_html()
-    paths = set()
-    for blob in re.findall(r'"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)"', html):
-        command = umsgpack.unpackb(base64.b64decode(blob))
-        if command["type"] == "set_object":
-            paths.add(command["path"])
-    return paths
+    return [umsgpack.unpackb(base64.b64decode(blob))
+            for blob in re.findall(r'"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)"', html)]
+
+
+def _server_paths(viewer) -> set[str]:
+    """The paths of the objects the meshcat server holds."""
+    return {c["path"] for c in _server_commands(viewer) if c["type"] == "set_object"}
 
 
 def test_viewer_shows_a_body_plays_rollouts_and_writes_the_page(viewer, tmp_path):
@@ -128,3 +129,61 @@ def test_a_browser_on_the_viewers_server_sees_the_robot(viewer, tmp_path):
         if changed > 0.02:
             break
     assert changed > 0.02, f"the served view barely shows the robot ({changed:.4f} of the pixels)"
+
+
+def _view_height_share(viewer, body) -> float:
+    """The share of the view's height that the body's link frames span, seen from the served camera.
+
+    Pinhole projection with meshcat's default vertical field of view (75 deg), the camera looking at the
+    orbit target (the origin of the re-centred scene), z up; the body's frames from Pinocchio.
+    """
+    commands = _server_commands(viewer)
+    camera = [c for c in commands if c["type"] == "set_property" and c["property"] == "position"
+              and c["path"] == "/Cameras/default/rotated/<object>"]
+    assert camera, "the camera was never placed: meshcat's default view, the body small in its middle"
+    x3, y3, z3 = camera[-1]["value"]
+    eye = np.array([x3, -z3, y3])  # the camera's frame is three.js's y-up one
+    shift = [c for c in commands if c["type"] == "set_transform" and c["path"] == "/meshcat/pmp"]
+    offset = np.array(shift[-1]["matrix"]).reshape(4, 4).T[:3, 3] if shift else np.zeros(3)
+    points = np.array([body.frame_position(body.neutral(), f.name) for f in body.model.frames]) + offset
+    view = -eye / np.linalg.norm(eye)
+    up = np.array([0.0, 0.0, 1.0]) - view[2] * view
+    up /= np.linalg.norm(up)
+    rel = points - eye
+    slope = (rel @ up) / (rel @ view)
+    return float((slope.max() - slope.min()) / (2 * np.tan(np.radians(37.5))))
+
+
+def test_the_viewer_frames_the_body_as_a_page_does(viewer):
+    body = pmp.robots.icub()
+    viewer.show(body)
+    share = _view_height_share(viewer, body)
+    # A page of the same body spans about half the view's height (its meshes a little more than its frames).
+    assert 0.3 < share < 0.9, f"the body spans {share:.2f} of the view's height"
+    viewer.clear()
+    viewer.show(body, q=body.neutral())
+    assert _view_height_share(viewer, body) == pytest.approx(share)
+
+
+def test_playing_shows_the_pages_title_and_legend_over_the_view(viewer):
+    from PIL import Image
+
+    from pmp_schema.viz import hud
+
+    body = pmp.robots.example_robot("panda")
+    schema = pmp.BodySchema(body, effectors=[body.effectors[0]])
+    e = body.effectors[0]
+    r = schema.reach({e: schema.forward(body.neutral())[e] + np.array([0.05, 0.0, -0.05])}, mode="overt")
+    key = viewer.play([r, r], body=body, ghost={0}, title="Panda: a reach")
+    shown = _server_paths(viewer)
+    assert {f"{hud.HUD}/title", f"{hud.HUD}/legend"} <= shown
+    legend = np.asarray(hud.legend_image(key.legend).convert("RGB")).reshape(-1, 3).astype(int)
+    for entry in key.legend:  # every entry's swatch is drawn in its colour
+        rgb = np.round(255 * np.array(entry.color))
+        if entry.style != "ghost":
+            assert np.min(np.abs(legend - rgb).max(axis=1)) <= 2, entry.label
+    short, long = hud.title_image("Panda"), hud.title_image("Panda: a reach, and a much longer title")
+    assert long.width > short.width and long.height == short.height
+    assert isinstance(short, Image.Image)
+    viewer.clear()
+    assert not any(p.startswith(hud.HUD) for p in _server_paths(viewer))

@@ -80,13 +80,13 @@ def _section(demo: str, page: Page, files: Files, printed: str) -> str:
     for f in ours:
         name = posixpath.basename(f.src_uri)
         if f.src_uri.endswith(".png"):
-            lines += [f"![{name}]({posixpath.relpath(f.src_uri, 'gallery')})", "", f"*{name}*", ""]
+            lines += [f"![{name}]({f.src_uri})", "", f"*{name}*", ""]  # relative to gallery.md
     for f in ours:
         if f.src_uri.endswith(".html"):
             src = posixpath.relpath(f.url, base)
             name = posixpath.basename(f.src_uri)
             lines += [f'<iframe src="{src}" width="100%" height="520" loading="lazy" title="{name}"></iframe>', "",
-                      f'[`{name}` on a page of its own]({posixpath.relpath(f.src_uri, "gallery")})', ""]
+                      f"[`{name}` on a page of its own]({f.src_uri})", ""]
     return "\n".join(lines)
 
 

@@ -23,7 +23,12 @@ from pmp_schema.viz.static_window import StaticWindow
 if TYPE_CHECKING:
     from pmp_schema.world import Tabletop
 
-__all__ = ["GHOST_OPACITY", "animate"]
+__all__ = ["GHOST_OPACITY", "animate", "page_title"]
+
+
+def page_title(body: Body, rollouts: Sequence[Rollout], title: str | None = None) -> str:
+    """The title a page (and the live viewer playing the same rollouts) shows: ``title``, or the body's name."""
+    return title or f"{body.name}: {len(rollouts)} rollout(s)"
 
 
 def _cloned_ghost(window: StaticWindow, robot: meshcat.Visualizer) -> page_scene.GhostDrawer:
@@ -109,7 +114,7 @@ def animate(
 
     """
     rollouts = [rollouts] if isinstance(rollouts, Rollout) else list(rollouts)
-    window = StaticWindow(title or f"{body.name}: {len(rollouts)} rollout(s)")
+    window = StaticWindow(page_title(body, rollouts, title))
     vis = meshcat.Visualizer(window=window)
     drawn = rollout_scene.draw(vis, body, rollouts, world=world, markers=markers, ghost=ghost or (),
                                object_tracks=object_tracks, fps=fps, pause=pause,

@@ -101,9 +101,12 @@ def place_camera(vis: meshcat.Visualizer, framing: Framing, *, floor: float) -> 
         "position", [float(offset[0]), float(offset[2]), float(-offset[1])])
 
 
-def _front(rollouts: Sequence[Rollout]) -> np.ndarray:
-    ends = np.array([np.asarray(r.target[e])[-1] for r in rollouts for e in r.target])
-    xy = ends[:, :2].mean(axis=0) if len(ends) else np.zeros(2)
+def front_of(points: np.ndarray) -> np.ndarray:
+    """The horizontal direction the camera looks from: towards the mean of ``points`` (N x 3, m) seen from the root.
+
+    Targets (or, with none, the effectors at rest) lie in front of a robot: the camera stands on their side.
+    """
+    xy = points[:, :2].mean(axis=0) if len(points) else np.zeros(2)
     if np.linalg.norm(xy) < 1e-6:
         xy = np.array([1.0, 0.0])
     return np.array([*(xy / np.linalg.norm(xy)), 0.0])
@@ -143,6 +146,25 @@ def _draw_decorations(vis: meshcat.Visualizer, anim: ma.Animation, segs: Sequenc
         node.set_property("visible", bool(steps[0][1]))
         if len(steps) > 1:
             ps.key_visible(anim, node, steps, fps)
+
+
+def frame(vis: meshcat.Visualizer, parts: Sequence[VisualPart], poser: PartPoser, rest: np.ndarray, *,
+          points: Sequence[np.ndarray] = (), moved: Sequence[np.ndarray] = (), front: np.ndarray) -> Framing:
+    """Fit the camera to the body at rest (and at the ``moved`` configurations) and ``points`` (m), and place it.
+
+    The floor goes under the body's lowest mesh at rest (an iCub's soles, an arm's base). Pages and the
+    live viewer frame their scenes with this one function.
+
+    Returns:
+        The camera's framing, before the scene is re-centred on it.
+
+    """
+    resting = _body_points(parts, poser, [rest])
+    cloud = np.vstack([*points, resting, _body_points(parts, poser, list(moved))])
+    framing = fit_camera(cloud, front=front)
+    floor = float(resting[:, 2].min()) if len(resting) else float(cloud[:, 2].min())
+    place_camera(vis, framing, floor=floor - 0.002)
+    return framing
 
 
 def draw(vis: meshcat.Visualizer, body: Body, rollouts: Sequence[Rollout], *, world: Tabletop | None = None,
@@ -196,13 +218,9 @@ def draw(vis: meshcat.Visualizer, body: Body, rollouts: Sequence[Rollout], *, wo
     shapes |= {m.label or f"marker {i + 1}": m for i, m in enumerate(markers)}
     ps.draw_shapes(vis["scene"], anim, ps.distinct_colors(shapes), object_tracks or {}, fps, key)
     points = [np.asarray(r.x[e]) for r in rollouts for e in r.x]
-    points += [np.asarray(r.target[e])[-1:] for r in rollouts for e in r.target]
-    points += [np.array([m.centre]) for m in shapes.values()]
-    resting = _body_points(parts, poser, [rest])
-    points += [resting, _body_points(parts, poser, [s.q[-1] for s in segs])]
-    framing = fit_camera(np.vstack(points), front=_front(rollouts))
-    # The floor under the body's lowest mesh at rest (an iCub's soles, an arm's base).
-    floor = float(resting[:, 2].min()) if len(resting) else float(np.vstack(points)[:, 2].min())
-    place_camera(vis, framing, floor=floor - 0.002)
+    ends = [np.asarray(r.target[e])[-1:] for r in rollouts for e in r.target]
+    points += [*ends, *(np.array([m.centre]) for m in shapes.values())]
+    framing = frame(vis, parts, poser, rest, points=points, moved=[s.q[-1] for s in segs],
+                    front=front_of(np.vstack(ends) if ends else np.zeros((0, 3))))
     ps.extend_clips(anim, segs[-1].end * fps)
     return DrawnScene(anim, key, framing, segs[-1].end)

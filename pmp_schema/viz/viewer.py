@@ -23,10 +23,10 @@ import numpy as np
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.robots.body import Body
-from pmp_schema.viz import page_scene, rollout_scene
+from pmp_schema.viz import hud, page_scene, rollout_scene
 from pmp_schema.viz.body_meshes import PartPoser, visual_parts
 from pmp_schema.viz.markers import Marker, world_markers
-from pmp_schema.viz.meshcat_page import animate
+from pmp_schema.viz.meshcat_page import animate, page_title
 
 if TYPE_CHECKING:
     import matplotlib.colors
@@ -54,8 +54,9 @@ class Viewer:
         return self.visualizer.url()
 
     def clear(self) -> None:
-        """Remove everything drawn (the camera and the grid stay)."""
+        """Remove everything drawn, the title and the legend (the camera and the grid stay)."""
         self.visualizer["pmp"].delete()
+        hud.clear(self.visualizer)
 
     def show(self, body: Body, q: Sequence[float] | None = None) -> None:
         """Draw ``body`` alone at configuration ``q`` (rad or m; its default posture if ``None``).
@@ -67,9 +68,14 @@ class Viewer:
         vis = self.visualizer["pmp"]["robot"]
         parts = visual_parts(body)
         page_scene.draw_body(vis, parts, opacity=1.0)
-        poses = PartPoser(body, parts).poses(body.neutral() if q is None else np.asarray(q, dtype=float))
-        for name, pose in poses.items():
+        poser = PartPoser(body, parts)
+        rest = body.neutral() if q is None else body.check_configuration(q)
+        for name, pose in poser.poses(rest).items():
             vis[page_scene.safe(name)].set_transform(pose)
+        # Framed as a page frames it, from the side its effectors are on.
+        hands = np.array([body.frame_position(rest, e) for e in body.effectors]).reshape(-1, 3)
+        rollout_scene.frame(self.visualizer["pmp"], parts, poser, rest, points=[hands],
+                            front=rollout_scene.front_of(hands))
 
     def play(self, rollouts: Rollout | Sequence[Rollout], *, body: Body | None = None, world: Tabletop | None = None,
              markers: Sequence[Marker] = (), ghost: Collection[int] | None = None,
@@ -86,10 +92,10 @@ class Viewer:
             object_tracks: label -> (page times (s), positions (N x 3, m)).
             fps: keyframes per second.
             pause: still time between rollouts (s).
-            title: the title of the page :meth:`page` writes.
+            title: the title shown over the view and on the page :meth:`page` writes.
 
         Returns:
-            What is shown: the legend's entries and the labelled objects.
+            What is shown: the legend's entries (also shown over the view) and the labelled objects.
 
         Raises:
             InvalidParameterError: no body was given or shown, or as :func:`~pmp_schema.viz.animate`.
@@ -105,6 +111,7 @@ class Viewer:
         drawn = rollout_scene.draw(vis, body, rollouts, world=world, markers=markers, ghost=ghost or (),
                                    object_tracks=object_tracks, fps=fps, pause=pause)
         vis.set_animation(drawn.animation, play=True, repetitions=1)
+        hud.show(self.visualizer, title=page_title(body, rollouts, title), legend=drawn.key.legend)
         self._last = dict(body=body, rollouts=rollouts, world=world, markers=markers, ghost=ghost,
                           object_tracks=object_tracks, fps=fps, pause=pause, title=title)
         return drawn.key
