@@ -1,7 +1,5 @@
 site_name: pmp_schema
 site_description: A Passive Motion Paradigm body schema for any URDF robot, with DARWIN's concept, action and reasoning layers
-repo_url: https://github.com/pmp-schema/pmp_schema
-edit_uri: ""
 docs_dir: docs
 strict: true
 exclude_docs: |
