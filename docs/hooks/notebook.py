@@ -36,7 +36,9 @@ def _executed(source: Path, root: Path) -> Path:
     nb = nbformat.read(source, as_version=4)
     work = Path(tempfile.mkdtemp(prefix="pmp-docs-notebook-"))
     log.info(f"executing {source.name} in {work}")
-    os.environ["PYTHONPATH"] = os.pathsep.join([str(root), os.environ.get("PYTHONPATH", "")])
+    paths = os.environ.get("PYTHONPATH", "").split(os.pathsep)
+    if str(root) not in paths:  # the kernel (a subprocess) imports this checkout
+        os.environ["PYTHONPATH"] = os.pathsep.join([str(root), *paths])
     try:
         NotebookClient(nb, timeout=900, kernel_name="python3", resources={"metadata": {"path": str(work)}}).execute()
     except Exception as exc:  # any cell's failure fails the build, naming it
