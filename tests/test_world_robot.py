@@ -228,3 +228,33 @@ def test_the_agent_assembles_through_the_robots_body(tmp_path):
     assert len(deviations) >= 8 and max(deviations) < 10.0
     # The page plays the executed body (from the world's states), the imagined paths beside it.
     assert (tmp_path / "assembly_near.html").stat().st_size > 10_000
+
+
+def test_a_wielded_stick_pushes_and_an_unwielded_one_passes_through(icub):
+    stick = pmp.robots.tool("stick")
+    schema = pmp.BodySchema(icub, effectors=["r_hand", "l_hand"])
+    tip = schema.attach_tool("r_hand", stick)
+    moved = {}
+    for wielded in (False, True):
+        world = Tabletop([catalog("cube", position=(-0.40, 0.15))], robot=icub, tools=[stick])
+        assert tip in world.effectors
+        if wielded:
+            assert world.wield("r_hand", "stick") == tip
+        np.testing.assert_allclose(world.effector_position(tip), schema.forward(world.q)[tip], atol=1e-9)
+        c = world.object_position("cube")
+        start = c + [0.06, 0.0, 0.0]
+        for p in (start + [0, 0, 0.08], start, start - [0.08, 0, 0]):
+            ex = world.execute(reach(schema, world, tip, p), hold=0.3)
+        moved[wielded] = world.object_position("cube")[0] - c[0]
+        assert ("r_hand_stick", "cube") in {(x.link, x.other) for x in ex.contacts} or not wielded
+    assert abs(moved[False]) < 1e-3 and moved[True] < -0.02
+    world = Tabletop([], robot=icub, tools=[stick])
+    with pytest.raises(InvalidParameterError, match="no 'broom'"):
+        world.wield("r_hand", "broom")
+    world.wield("l_hand", "stick")
+    with pytest.raises(InvalidParameterError, match="already wields"):
+        world.wield("l_hand", "stick")
+    assert world.copy().wielded == {"l_hand": "stick"}
+    assert world.unwield("l_hand") == "stick" and world.unwield("l_hand") is None
+    with pytest.raises(InvalidParameterError, match="robot=body"):
+        Tabletop([], tools=[stick])

@@ -41,8 +41,9 @@ class Actor:
         world: the tabletop.
         schema: the body schema; ``effector`` must be one of its effectors.
         effector: the effector (a hand, or a tool tip) that acts.
-        q0: the body's configuration at the start (default: its home posture, or where the world's
-            robot stands).
+        q0: the body's configuration at the start (default: its home posture). In a world with the
+            robot's own body the actor starts where the robot stands (its servos' targets), whatever
+            ``q0`` says: a body cannot start anywhere else.
         clearance: height above the tallest object at which the effector travels between pushes (m).
 
     Raises:
@@ -62,8 +63,10 @@ class Actor:
         check_effector(world, schema, effector)
         self.world, self.schema, self.effector = world, schema, effector
         self.embodied = world.robot is not None
-        if q0 is None:
-            q0 = world.q_command if self.embodied else schema.body.neutral()
+        if self.embodied:
+            q0 = world.q_command
+        elif q0 is None:
+            q0 = schema.body.neutral()
         self.q = np.array(q0, dtype=float)
         self._target = world.effector_position(effector)
         # The robot's hand is where its body is; a floating effector has to be brought there first.

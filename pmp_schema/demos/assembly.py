@@ -122,7 +122,7 @@ def run(out_dir: Path, *, seed: int = 0, scenario: str = "fig10", robot: bool = 
     world = Tabletop(objects=[catalog("face", position=sc.face, yaw=sc.yaw),
                               catalog("body", position=sc.body, yaw=sc.yaw, **sc.body_fields)],
                      effectors=_WITH_STICK if sc.stick and not robot else None, seed=seed,
-                     robot=body if robot else None)
+                     robot=body if robot else None, tools=[tool("stick")] if sc.stick and robot else ())
     for name, percept in world.perceive().items():  # a naming game first, so that memory names what it sees
         concepts.teach(percept, name)
     start = {n: world.object_position(n) for n in world.objects}

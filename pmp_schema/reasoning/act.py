@@ -1,9 +1,10 @@
 """Overt execution of a chosen plan in the world: the same body schema, now driving the world's effectors.
 
 In a world with the robot's own body (``Tabletop(objects, robot=body)``) every movement starts where the
-robot stands (its servos' targets, not the posture the plan was imagined from) and a hand leaves what it
-pushed by lifting itself; the world keeps each execution (``world.execution_log``: imagined against
-executed hand paths, the contacts).
+robot stands (the actor's rule), a hand leaves what it pushed by lifting itself, grasps from as high as
+its geometry reaches below its frame and carries with its wrist held, and a tool taken up is wielded by
+the hand; the world keeps each execution (``world.execution_log``: imagined against executed hand
+paths, the contacts).
 """
 
 from __future__ import annotations
@@ -50,10 +51,6 @@ class Executor:
         self.seconds = 0.0
         self.world_seconds = 0.0
         self.embodied = getattr(world, "robot", None) is not None
-
-    def _start(self, q0: np.ndarray) -> np.ndarray:
-        """Where a movement starts: where the robot stands, in a world with the robot's body."""
-        return self.world.q_command if self.embodied else q0
 
     def _hand(self, effector: str) -> float:
         """The hand's reach below its frame (m): the floating effector's radius, or the robot's hand geometry."""
@@ -112,7 +109,7 @@ class Executor:
 
         """
         with self._timed():
-            out = pushing.push(self.world, self.schema, obj, goal_xy, effector=effector, q0=self._start(q0),
+            out = pushing.push(self.world, self.schema, obj, goal_xy, effector=effector, q0=q0,
                                max_rounds=max_rounds)
             path = np.vstack([r.x[effector] for r in out.rollouts]) if out.rollouts else np.zeros((0, 3))
             self._log("push", effector, f"{obj} to ({goal_xy[0]:+.3f}, {goal_xy[1]:+.3f})", path, out.arrived,
@@ -125,14 +122,19 @@ class Executor:
         """Pick a tool up: the body schema is re-wired, the tool's tip becomes an effector; returns its name."""
         with self._timed():
             tip = self.schema.attach_tool(hand, item)
+            if self.embodied:  # the robot's hand takes up the tool: its geometry acts in the world
+                self.world.wield(hand, item.name)
             self._log("attach", hand, item.name, np.array([self.world.effector_position(hand)]))
             return tip
 
     def detach(self, hand: str, tip: str, tool: str) -> None:
         """Put a tool down: its tip goes back to its parking spot and the body schema is the bare body again."""
         with self._timed():
-            move = self.world.park_effector(tip)
-            self._log("retract", tip, "park", np.array([move.target]))
+            if self.embodied:
+                self.world.unwield(hand)
+            else:
+                move = self.world.park_effector(tip)
+                self._log("retract", tip, "park", np.array([move.target]))
             self.schema.detach_tool(tip)
             self._log("detach", hand, tool, np.array([self.world.effector_position(hand)]))
 
@@ -145,7 +147,7 @@ class Executor:
         """
         with self._timed():
             w = self.world
-            actor = Actor(w, self.schema, effector, q0=self._start(q0))
+            actor = Actor(w, self.schema, effector, q0=q0)
             seen = look_at(w, part)
             top = insertion.grasp_point(np.asarray(seen.position), seen.extents, hand_radius=self._hand(effector))
             ok = self._move(actor, "reach", f"above {part}", top + [0.0, 0.0, insertion.APPROACH])
@@ -171,7 +173,7 @@ class Executor:
         """
         with self._timed():
             w = self.world
-            actor = Actor(w, self.schema, effector, q0=self._start(q0))
+            actor = Actor(w, self.schema, effector, q0=q0)
             seen = look(w)
             centre, ext = np.asarray(seen[part].position), seen[part].extents
             screw, hole = self.sites.estimate(seen[part])["screw"], self.sites.estimate(seen[into])["hole"]
@@ -213,7 +215,7 @@ class Executor:
     def reach_block(self, goal: object, va: Any, q0: np.ndarray, *, grasp: bool) -> bool:
         """Execute a simulated reach (or grasp) along the targets of its covert rollouts."""
         with self._timed():
-            actor = Actor(self.world, self.schema, va.effector, q0=self._start(q0))
+            actor = Actor(self.world, self.schema, va.effector, q0=q0)
             ok = True
             for r in va.rollouts:
                 ok = self._move(actor, "reach", va.goal, r.target[va.effector][-1]) and ok

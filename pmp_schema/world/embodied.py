@@ -10,6 +10,7 @@ import numpy as np
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.world.execution import Execution, RobotDrive
+from pmp_schema.world.robot_model import ROBOT_CONAFFINITY, ROBOT_CONTYPE, UNWIELDED_BITS
 
 #: How many of the robot's executions a world keeps (each holds its q(t) and hand paths).
 EXECUTION_LOG = 64
@@ -27,6 +28,8 @@ class Embodied:
         #: The robot's last executions (at most :data:`EXECUTION_LOG`), and how many there were in all.
         self.execution_log: deque[Execution] = deque(maxlen=EXECUTION_LOG)
         self.execution_count = 0
+        #: robot hand -> the tool it wields (a snapshot does not record it: restoring leaves it as it is).
+        self.wielded: dict[str, str] = {}
 
     @property
     def q(self) -> np.ndarray:
@@ -60,6 +63,36 @@ class Embodied:
         m, d = self.model, self.data
         low = [_lowest(m, d, g) for g in arm.hand_geoms[effector]]
         return float(d.site_xpos[arm.sites[effector]][2] - min(low)) if low else 0.0
+
+    def wield(self, hand: str, tool: str) -> str:
+        """Put a tool (one of the world's ``tools``) in a robot hand: its geometry collides from now on.
+
+        Returns:
+            The tip effector, ``<hand>_<tool>_tip`` (an effector of the world all along).
+
+        Raises:
+            InvalidParameterError: no such tool in that hand, or the hand already wields one.
+
+        """
+        arm = self._robot()
+        tip = f"{hand}_{tool}_tip"
+        if tip not in arm.tool_geoms:
+            raise InvalidParameterError(f"no {tool!r} in robot hand {hand!r}; tool tips: {list(arm.tool_geoms)}")
+        if hand in self.wielded:
+            raise InvalidParameterError(f"hand {hand!r} already wields the {self.wielded[hand]!r}")
+        self.model.geom_contype[arm.tool_geoms[tip]] = ROBOT_CONTYPE
+        self.model.geom_conaffinity[arm.tool_geoms[tip]] = ROBOT_CONAFFINITY
+        self.wielded[hand] = tool
+        return tip
+
+    def unwield(self, hand: str) -> str | None:
+        """Take a hand's tool away (its geometry collides with nothing again); returns the tool, or ``None``."""
+        arm = self._robot()
+        tool = self.wielded.pop(hand, None)
+        if tool is not None:
+            geoms = arm.tool_geoms[f"{hand}_{tool}_tip"]
+            self.model.geom_contype[geoms], self.model.geom_conaffinity[geoms] = UNWIELDED_BITS
+        return tool
 
     def _robot(self) -> RobotDrive:
         if self._arm is None:

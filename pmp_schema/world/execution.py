@@ -140,7 +140,7 @@ class RobotDrive:
         self.dofadr = _index([model.jnt_dofadr[j] for j in joints])
         self.pos_act = _index([model.actuator(body_name(n)).id for n in body.joint_names])
         self.vel_act = _index([model.actuator(body_name(n) + "/velocity").id for n in body.joint_names])
-        self.sites = {e: model.site(site_name(e)).id for e in body.effectors}
+        self.sites = {e: model.site(site_name(e)).id for e in mjcf.hand_bodies}
         self.geom_link = {model.geom(g).id: link for g, link in mjcf.links.items()}
         # The contact sensors of the scene (one per robot geom and table or object), in model order.
         contact = [i for i in range(model.nsensor) if model.sensor_type[i] == mujoco.mjtSensor.mjSENS_CONTACT]
@@ -153,6 +153,8 @@ class RobotDrive:
         #: effector -> the collision geoms of the link that carries it (what touches, grasps and pushes).
         self.hand_geoms = {e: [g for g in self.geom_link if model.geom_bodyid[g] == b]
                            for e, b in self.hand_body.items()}
+        #: tool tip effector -> the geoms of that tool in that hand (colliding only while it is wielded).
+        self.tool_geoms = {tip: [model.geom(g).id for g in gs] for tip, gs in mjcf.tools.items()}
         #: effector -> the links (URDF frames) whose geometry moves with it.
         self.hand_links = {e: {self.geom_link[g] for g in gs} for e, gs in self.hand_geoms.items()}
 

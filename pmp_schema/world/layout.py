@@ -9,6 +9,7 @@ import numpy as np
 
 from pmp_schema.errors import InvalidParameterError, InvalidTypeError
 from pmp_schema.robots.body import Body
+from pmp_schema.robots.tools import Tool
 from pmp_schema.world.catalog import SCREW_LENGTH, ObjectSpec
 from pmp_schema.world.effector import WORKSPACE, EffectorDrive
 from pmp_schema.world.robot_model import JointServo
@@ -45,18 +46,24 @@ def check_arguments(objects: object, seed: object, effectors: object, drive: obj
         raise InvalidTypeError(f"drive must be an EffectorDrive, got {drive!r}")
 
 
-def check_robot(robot: object, servo: object, effectors: Mapping[str, float] | None) -> Body | None:
+def check_robot(robot: object, servo: object, effectors: Mapping[str, float] | None,
+                tools: object = ()) -> Body | None:
     """The robot and its servo, checked before anything is built from them; returns the robot.
 
     Raises:
         InvalidTypeError: a robot that is not a Body, or a servo that is not a JointServo.
-        InvalidParameterError: a floating effector named like one of the robot's effectors.
+        InvalidParameterError: a floating effector named like one of the robot's effectors, or tools
+            that are not a list of Tool, or tools without a robot to hold them.
 
     """
     if robot is not None and not isinstance(robot, Body):
         raise InvalidTypeError(f"robot must be a pmp.robots.Body (e.g. pmp.robots.icub()), got {robot!r}")
     if servo is not None and not isinstance(servo, JointServo):
         raise InvalidTypeError(f"servo must be a JointServo, got {servo!r}")
+    if isinstance(tools, str | Tool) or not isinstance(tools, Sequence) or not all(isinstance(t, Tool) for t in tools):
+        raise InvalidParameterError(f"tools must be a list of pmp.robots.Tool, got {tools!r}")
+    if tools and robot is None:
+        raise InvalidParameterError("tools are held by the robot's hands: build the world with robot=body")
     clash = [e for e in (effectors or {}) if robot is not None and e in robot.effectors]
     if clash:
         raise InvalidParameterError(f"floating effectors {clash} have the names of the robot's own effectors")

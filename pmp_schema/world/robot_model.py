@@ -11,7 +11,8 @@ spheres, cylinders and capsules stay primitives. The robot's root frame is the w
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 from xml.sax.saxutils import quoteattr
 
 import coal
@@ -20,6 +21,7 @@ import pinocchio as pin
 
 from pmp_schema.errors import InvalidParameterError, RobotLoadError
 from pmp_schema.robots.body import Body
+from pmp_schema.robots.tools import Tool, attach
 from pmp_schema.world.scene import attr
 
 #: Name prefixes of the robot's MuJoCo bodies, joints, geoms, sites and actuators.
@@ -28,6 +30,9 @@ ROBOT_PREFIX = "robot/"
 #: schema's own fields keep the body clear of itself); table and objects collide with everything.
 ROBOT_CONTYPE, ROBOT_CONAFFINITY = 2, 1
 SCENE_CONTYPE, SCENE_CONAFFINITY = 1, 3
+#: Bits of a tool in a hand that does not wield it: they match nothing, but are not zero, which would
+#: make MuJoCo's compiler leave the geom out of collision detection for good.
+UNWIELDED_BITS = (8, 0)
 
 
 @dataclass(frozen=True)
@@ -84,6 +89,8 @@ class RobotMjcf:
         actuators: the ``<actuator>`` children: a position and a velocity servo per joint.
         links: MuJoCo geom name -> the link (URDF frame) it belongs to.
         hand_bodies: effector -> MuJoCo body that carries its frame (what a grasp welds to).
+        tools: tool tip effector (``<hand>_<tool>_tip``) -> the MuJoCo geoms of that tool in that hand,
+            built without collisions until the hand wields it.
 
     """
 
@@ -92,6 +99,7 @@ class RobotMjcf:
     actuators: str
     links: dict[str, str]
     hand_bodies: dict[str, str]
+    tools: dict[str, list[str]] = field(default_factory=dict)
 
 
 def body_name(joint: str) -> str:
@@ -123,17 +131,18 @@ def _axis(model: pin.Model, j: int) -> tuple[str, np.ndarray]:
     raise RobotLoadError(f"joint {model.names[j]!r} is neither revolute nor prismatic; MuJoCo cannot servo it")
 
 
-def _geom(obj: pin.GeometryObject, name: str, mesh: str) -> tuple[str, str]:
+def _geom(obj: pin.GeometryObject, name: str, mesh: str,
+          bits: tuple[int, int] = (ROBOT_CONTYPE, ROBOT_CONAFFINITY)) -> tuple[str, str]:
     """(asset, geom) MJCF of one collision object, or raise for a shape MuJoCo has no counterpart for."""
     g = obj.geometry
-    bits = f'contype="{ROBOT_CONTYPE}" conaffinity="{ROBOT_CONAFFINITY}" group="3" rgba="0.8 0.6 0.5 0.4"'
+    attrs = f'contype="{bits[0]}" conaffinity="{bits[1]}" group="3" rgba="0.8 0.6 0.5 0.4"'
     pose = _pose(obj.placement)
     if isinstance(g, coal.BVHModelBase | coal.ConvexBase):
         points = np.asarray(g.vertices() if isinstance(g, coal.BVHModelBase) else g.points(), dtype=float)
         if points.shape[0] < 4:
             raise RobotLoadError(f"collision mesh {obj.name!r} has {points.shape[0]} vertices; a hull needs 4")
         asset = f'<mesh name={quoteattr(mesh)} vertex={attr(points.ravel())}/>'
-        return asset, f'<geom name={quoteattr(name)} type="mesh" mesh={quoteattr(mesh)} {pose} {bits}/>'
+        return asset, f'<geom name={quoteattr(name)} type="mesh" mesh={quoteattr(mesh)} {pose} {attrs}/>'
     if isinstance(g, coal.Box):
         shape = f'type="box" size={attr(g.halfSide)}'
     elif isinstance(g, coal.Sphere):
@@ -144,11 +153,34 @@ def _geom(obj: pin.GeometryObject, name: str, mesh: str) -> tuple[str, str]:
         shape = f'type="capsule" size={attr([g.radius, g.halfLength])}'
     else:
         raise RobotLoadError(f"collision object {obj.name!r} is a {type(g).__name__}, which the world cannot build")
-    return "", f'<geom name={quoteattr(name)} {shape} {pose} {bits}/>'
+    return "", f'<geom name={quoteattr(name)} {shape} {pose} {attrs}/>'
 
 
-def robot_mjcf(body: Body, servo: JointServo) -> RobotMjcf:
+def _tool_parts(body: Body, tools: Sequence[Tool]) -> list[tuple[str, pin.Frame, list[pin.GeometryObject]]]:
+    """(tip, tip frame, the tool's shapes placed on the hand's joint) for every tool in every gripping hand."""
+    out = []
+    for hand in body.effectors:
+        if hand not in body.grips:
+            continue
+        for item in tools:
+            armed, tip = attach(body, hand, item)
+            frame = armed.model.frames[armed.frame_id(tip)]
+            joint_from_grip = frame.placement * item.tip.inverse()
+            shapes = []
+            for g in item.visuals:
+                placed = pin.GeometryObject(g)
+                placed.name = f"{hand}_{item.name}"
+                placed.placement = joint_from_grip * g.placement
+                shapes.append(placed)
+            out.append((tip, frame, shapes))
+    return out
+
+
+def robot_mjcf(body: Body, servo: JointServo, tools: Sequence[Tool] = ()) -> RobotMjcf:
     """The MJCF of a body, its collision geometry (:attr:`Body.collision_model`) and its joint servos.
+
+    Every hand with a grip (:attr:`Body.grips`) gets each tool's shapes (from its description) and a
+    site at its tip, the tool's geoms colliding with nothing until the hand wields it.
 
     Raises:
         RobotLoadError: the body has no collision geometry, or a joint or shape MuJoCo cannot build.
@@ -169,11 +201,22 @@ def robot_mjcf(body: Body, servo: JointServo) -> RobotMjcf:
         links[name] = link
     sites: dict[int, list[str]] = {}
     hands = {}
-    for frame in body.effectors:
-        f = model.frames[body.frame_id(frame)]
+    frames = [(e, model.frames[body.frame_id(e)]) for e in body.effectors]
+    held: dict[str, list[str]] = {}
+    for tip, frame, shapes in _tool_parts(body, tools):
+        frames.append((tip, frame))
+        held[tip] = []
+        for obj in shapes:
+            k = len(links)
+            name = f"{ROBOT_PREFIX}{obj.name}/{k}"
+            _, geom = _geom(obj, name, f"{ROBOT_PREFIX}mesh/{k}", bits=UNWIELDED_BITS)
+            geoms.setdefault(int(frame.parentJoint), []).append(geom)
+            links[name] = obj.name
+            held[tip].append(name)
+    for name, f in frames:
         sites.setdefault(int(f.parentJoint), []).append(
-            f'<site name={quoteattr(site_name(frame))} {_pose(f.placement)} size="0.005"/>')
-        hands[frame] = body_name(model.names[f.parentJoint]) if f.parentJoint > 0 else "world"
+            f'<site name={quoteattr(site_name(name))} {_pose(f.placement)} size="0.005"/>')
+        hands[name] = body_name(model.names[f.parentJoint]) if f.parentJoint > 0 else "world"
     kp, kv = servo.gains(body)
     limits = servo.force_limits(body)
     children: dict[int, list[int]] = {}
@@ -210,4 +253,4 @@ def robot_mjcf(body: Body, servo: JointServo) -> RobotMjcf:
         f'kv={attr(kv[i])}/>'
         for i, n in enumerate(body.joint_names))
     return RobotMjcf(assets="\n".join(f"    {a}" for a in assets), bodies=bodies, actuators=actuators,
-                     links=links, hand_bodies=hands)
+                     links=links, hand_bodies=hands, tools=held)

@@ -12,6 +12,7 @@ from pmp_schema.checks import finite_vector
 from pmp_schema.concepts.percept import Percept
 from pmp_schema.errors import InvalidParameterError, UnknownEffectorError, UnknownObjectError
 from pmp_schema.robots.body import Body
+from pmp_schema.robots.tools import Tool
 from pmp_schema.world import grasp as _grasp
 from pmp_schema.world import state as _state
 from pmp_schema.world.catalog import ObjectSpec
@@ -56,6 +57,8 @@ class Tabletop(Embodied):
             (the default) for floating effectors. With a robot, ``effectors`` defaults to none.
         servo: the robot's joint servos (gains, force limits); see :class:`JointServo`.
         q0: the robot's posture at the start (default its home posture).
+        tools: tools the robot's hands may wield (:meth:`wield`); each gripping hand has each tool's
+            tip as an effector (``<hand>_<tool>_tip``) and its geometry, colliding only while wielded.
 
     Raises:
         InvalidParameterError: a duplicate name, an object off the table or overlapping another,
@@ -81,15 +84,17 @@ class Tabletop(Embodied):
         robot: Body | None = None,
         servo: JointServo | None = None,
         q0: Sequence[float] | None = None,
+        tools: Sequence[Tool] = (),
     ) -> None:
         check_arguments(objects, seed, effectors, drive)
         self._init_args = dict(objects=tuple(objects), seed=seed, effectors=effectors,
                                table_height=table_height, table_x=table_x, table_y=table_y, drive=drive,
                                parks=parks, viewpoint=viewpoint, perception_noise=perception_noise,
-                               timestep=timestep, robot=robot, servo=servo, q0=q0)
+                               timestep=timestep, robot=robot, servo=servo, q0=q0,
+                               tools=tuple(tools))
         self.table = Table(height=table_height, x_range=table_x, y_range=table_y)
         self.drive = drive if drive is not None else EffectorDrive()
-        self.robot = check_robot(robot, servo, effectors)
+        self.robot = check_robot(robot, servo, effectors, tools)
         if effectors is None:
             effectors = {} if robot is not None else {"r_hand": 0.02, "l_hand": 0.02}
         effectors = dict(effectors)
@@ -104,7 +109,7 @@ class Tabletop(Embodied):
         self.timestep = check_timestep(timestep)
         self._rng = np.random.default_rng(seed)
         self.servo = servo if servo is not None else JointServo()
-        parts = robot_mjcf(robot, self.servo) if robot is not None else None
+        parts = robot_mjcf(robot, self.servo, tuple(tools)) if robot is not None else None
         self.xml = build_mjcf(specs, self._radii, table=self.table, drive=self.drive, timestep=self.timestep,
                               robot=parts)
         self.model = mujoco.MjModel.from_xml_string(self.xml)
@@ -319,4 +324,6 @@ class Tabletop(Embodied):
         """Build an independent world in exactly this world's state (e.g. for imagining an action)."""
         twin = Tabletop(**self._init_args)
         twin.restore(self.snapshot())
+        for hand, tool in self.wielded.items():
+            twin.wield(hand, tool)
         return twin
