@@ -151,6 +151,8 @@ class Executor:
             seen = look_at(w, part)
             top = insertion.grasp_point(np.asarray(seen.position), seen.extents, hand_radius=self._hand(effector))
             ok = self._move(actor, "reach", f"above {part}", top + [0.0, 0.0, insertion.APPROACH])
+            if self.embodied:  # the hand's reach below its frame, in the posture it comes down in
+                top = insertion.grasp_point(np.asarray(seen.position), seen.extents, hand_radius=self._hand(effector))
             ok = ok and self._move(actor, "reach", part, top)
             held = ok and w.grasp(effector, part)
             self._log("explore", effector, f"grasp {part}", np.array([w.effector_position(effector)]), held)
@@ -181,6 +183,10 @@ class Executor:
             plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=screw, hole=hole, tallest=tallest,
                                        hand_radius=radius)
             self._move(actor, "reach", f"above {part}", plan.above)
+            if self.embodied:  # the hand's reach below its frame, in the posture it comes down in
+                radius = self._hand(effector)
+                plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=screw, hole=hole,
+                                           tallest=tallest, hand_radius=radius)
             self._move(actor, "reach", f"{part}", plan.grasp)
             held = w.grasp(effector, part)
             self._log("grasp", effector, part, np.array([w.effector_position(effector)]), held)
@@ -196,10 +202,9 @@ class Executor:
             for k, (kind, goal, where) in enumerate(moves):
                 # A floating effector carries the part without turning it: the offset seen at the grasp
                 # serves every move. The robot's wrist may still turn it a little: look again before each.
-                if k and self.embodied:
-                    seen = look(w)
-                    centre = np.asarray(seen[part].position)
-                    screw, hole = self.sites.estimate(seen[part])["screw"], self.sites.estimate(seen[into])["hole"]
+                if k and self.embodied:  # the held part is seen again; the hole stays where it was seen
+                    held = look_at(w, part)
+                    centre, screw = np.asarray(held.position), self.sites.estimate(held)["screw"]
                     offset = screw - w.effector_position(effector)
                 if k == 0 or self.embodied:
                     plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=screw, hole=hole,
