@@ -8,6 +8,7 @@ position there); every solve starts from the body's home posture. Success = fina
 every joint inside its limits at every sample (the baselines clip to the limits, so only the error
 decides for them). Run:
     python benchmarks/bench_reach.py [--n 1000] [--cases icub_arm,icub_bimanual,panda,ur5,...,icub_pose]
+    python benchmarks/bench_reach.py --lean --n 500 --cases icub_arm,icub_bimanual   (reach / reach_many row)
 Cases: the iCub (one arm, both arms, wrist pose), panda, ur5 and every other curated arm of
 example-robot-data (kinova, z1, xarm, so_arm, tiago, g1, baxter and pr2, one arm and both arms).
 """
@@ -184,6 +185,45 @@ def run_pose_case(n: int, *, seed: int = 1) -> list[dict]:
     return rows
 
 
+def run_lean(case: str, n: int, *, seed: int = 0, rounds: int = 5) -> None:
+    """A sequential ``reach`` against a ``reach_many`` row on the same targets: CPU time, best of ``rounds``.
+
+    Each round times every target reached one by one, then all of them in one ``reach_many``; the
+    best round of each counts (CPU time: the neighbours of a shared machine slow both, unevenly).
+    """
+    robot, effectors, groups = CASES[case]
+    body = pmp.robots.example_robot(robot)
+    schema = pmp.BodySchema(body, effectors=effectors)
+    rng = np.random.default_rng(seed)
+    targets = [schema.forward(body.random_configuration(rng, joints=body.group_joints(groups))) for _ in range(n)]
+    targets = [{e: t[e] for e in effectors} for t in targets]
+    stacked = {e: np.array([t[e] for t in targets]) for e in effectors}
+    q0 = body.neutral()
+    first = schema.reach(targets[0], q0=q0)
+    _ = first.tau, first.force  # loads the compiled kernels of the lazy trajectories too
+    schema.reach_many({e: v[:2] for e, v in stacked.items()}, q0=q0)
+    seq, row, med = [], [], []
+    for _ in range(rounds):
+        times = []
+        cpu = time.process_time()
+        for tgt in targets:
+            t0 = time.perf_counter()
+            r = schema.reach(tgt, q0=q0)
+            times.append(time.perf_counter() - t0)
+        seq.append((time.process_time() - cpu) / n)
+        med.append(float(np.median(times)))
+        cpu = time.process_time()
+        batch = schema.reach_many(stacked, q0=q0)
+        row.append((time.process_time() - cpu) / n)
+    same = r.reached == batch.reached[-1] and np.array_equal(r.q_final, batch.q_final[-1])
+    print(f"\n{case} ({robot}, effectors {effectors}, {n} targets): a sequential reach against a reach_many row")
+    print(f"  sequential reach: {1e6 * min(seq):.1f} us CPU per reach (best of {rounds} rounds; median wall "
+          f"{1e6 * min(med):.1f} us)")
+    print(f"  reach_many row:   {1e6 * min(row):.1f} us CPU per row")
+    print(f"  ratio sequential / row: {min(seq) / min(row):.2f} (CPU); median wall / row CPU {min(med) / min(row):.2f};"
+          f" last target's verdict and q_final equal: {same}")
+
+
 def _print(title: str, rows: list[dict]) -> None:
     pmp_row = rows[0]
     print(f"\n{title}")
@@ -209,8 +249,13 @@ def main() -> None:
     parser.add_argument("--cases", default=",".join([*CASES, "icub_pose"]))
     parser.add_argument("--naive", type=int, default=200, help="targets for the slow naive baseline")
     parser.add_argument("--paper", type=int, default=50, help="targets for the slow paper mode (0: skip it)")
+    parser.add_argument("--lean", action="store_true", help="only the sequential reach / reach_many row ratio")
     args = parser.parse_args()
     for case in args.cases.split(","):
+        if args.lean:
+            if case != "icub_pose":
+                run_lean(case, args.n)
+            continue
         if case == "icub_pose":
             _print(f"icub_pose (r_hand position and rotation, {args.n} poses; success: 1 mm and 3 deg)",
                    run_pose_case(args.n))

@@ -15,7 +15,7 @@ import numpy as np
 from pmp_schema.checks import integer, names, real
 from pmp_schema.errors import InvalidParameterError, InvalidTypeError, LimitExceededError
 from pmp_schema.network import checks as network_checks
-from pmp_schema.network.checks import MAX_SAMPLES
+from pmp_schema.network.checks import MAX_DURATION, MAX_SAMPLES, MIN_DURATION
 from pmp_schema.robots import checks as body_checks
 from pmp_schema.robots.body import Body
 
@@ -53,23 +53,50 @@ def schema_arguments(
     return tuple(effs), adm, k
 
 
-def _inside(body: object, q: object) -> bool:
+#: Body id -> (body, lower - 1e-9, upper + 1e-9, the starts found inside): a body's limits computed once,
+#: and a start that a loop of reaches passes again and again checked once (by its bytes: a start
+#: changed in place is checked anew).
+_BOUNDS: dict[int, tuple[Body, np.ndarray, np.ndarray, set[bytes]]] = {}
+
+
+def _inside(body: Body, q: object) -> bool:
     """A fast yes for the common case: a float array of the right size, finite and inside the limits."""
-    if not (isinstance(q, np.ndarray) and q.dtype == float and q.shape == (body.nq,)):
+    found = _BOUNDS.get(id(body))
+    if found is None or found[0] is not body:
+        if len(_BOUNDS) > 64:
+            _BOUNDS.clear()
+        found = _BOUNDS[id(body)] = (body, body.lower - 1e-9, body.upper + 1e-9, set())
+    if not (isinstance(q, np.ndarray) and q.dtype == float and q.shape == found[1].shape):
         return False
-    return bool(((q >= body.lower - 1e-9) & (q <= body.upper + 1e-9)).all())  # NaN compares False
+    seen, key = found[3], q.tobytes()
+    if key in seen:
+        return True
+    inside = bool(((q >= found[1]) & (q <= found[2])).all())  # NaN compares False
+    if inside:
+        if len(seen) > 1024:
+            seen.clear()
+        seen.add(key)
+    return inside
 
 
 def relax_arguments(schema: object, *, q0: object, duration_s: object, fields: object, settings_: object,
                     retries: object = 0) -> None:
-    """Every argument a reach or a follow shares, checked against the schema's body and effectors."""
-    network_checks.duration(duration_s)
+    """Every argument a reach or a follow shares, checked against the schema's body and effectors.
+
+    The common values (a float duration in range, no fields, default settings, a retry count in
+    range) are accepted at a glance; any other value gets the full check, which names what is wrong.
+    """
+    if not (type(duration_s) is float and MIN_DURATION <= duration_s <= MAX_DURATION):
+        network_checks.duration(duration_s)
     body = schema.body
     if q0 is not None and not _inside(body, q0):  # the full check only to name what is wrong
         body_checks.configuration(body, q0, "q0")
-    network_checks.torque_fields(fields)
-    network_checks.settings(settings_)
-    integer(retries, "retries", low=0, high=MAX_RETRIES)
+    if not (type(fields) is tuple and not fields):
+        network_checks.torque_fields(fields)
+    if settings_ is not None:
+        network_checks.settings(settings_)
+    if not (type(retries) is int and 0 <= retries <= MAX_RETRIES):
+        integer(retries, "retries", low=0, high=MAX_RETRIES)
 
 
 def follow_samples(duration_s: float, settings_: object) -> None:

@@ -3,23 +3,26 @@
 One definition for a single reach (:meth:`BodySchema.reach`, :func:`relax_attempts`) and for the
 rows of a batch (:mod:`pmp_schema.batch`): the same fields and settings in each attempt
 (:func:`attempts`), the same choice of the closest (:func:`closer`) and the same verdict
-(:func:`reached`).
+(:func:`~pmp_schema.network.rollout.reached`).
 """
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Iterator, Sequence
-from dataclasses import replace
 from typing import NamedTuple
 
 import numpy as np
 
 from pmp_schema.modes import DEFAULT_RANGE, PAPER_RANGE, RETRIES
 from pmp_schema.network.assembly import Network
-from pmp_schema.network.contributions import Contribution, Posture
+from pmp_schema.network.contributions import Contribution, PointAttractor, Posture
 from pmp_schema.network.engine import relax
+from pmp_schema.network.engine.compiled import CompiledPlan
+from pmp_schema.network.engine.engine import prepare, relax_toward
+from pmp_schema.network.engine.plan import Plan
 from pmp_schema.network.engine.sampling import record
-from pmp_schema.network.rollout import Rollout
+from pmp_schema.network.rollout import Rollout, reached  # noqa: F401  (the verdict of a row of a batch too)
 from pmp_schema.network.settings import RelaxationSettings
 
 
@@ -64,28 +67,96 @@ def closer(residual: float | np.ndarray, best: float | np.ndarray) -> bool | np.
     return residual < best
 
 
-def reached(errors: np.ndarray, tolerances: np.ndarray) -> bool | np.ndarray:
-    """The verdict: every task's final error below its tolerance (the last axis runs over the tasks)."""
-    return np.all(np.asarray(errors) < tolerances, axis=-1)
+class Bound(NamedTuple):
+    """One attempt bound to the network: its plan, and the plan's compiled arrays when it has no Python part."""
+
+    changed: tuple[str, ...]
+    fields: list[Contribution]
+    settings: RelaxationSettings
+    plan: Plan
+    compiled: CompiledPlan | None
+    retarget: bool  # compiled, of position tasks only: point goals elsewhere move only its targets
+
+
+class PreparedReach:
+    """The attempts of the reaches that share a network, a start, fields, settings and a duration, bound once.
+
+    Each attempt's plan is bound when first needed and kept: a reach towards other fixed targets
+    runs the compiled relaxation of that plan towards them
+    (:func:`~pmp_schema.network.engine.engine.relax_toward`).
+    Attempts with Python parts (torque fields, contacts, moving attractors, orientations) are bound
+    again for every reach, as :func:`~pmp_schema.network.engine.relax` does.
+
+    Args:
+        network: the network of the reaches' effectors.
+        start: the start configuration (rad or m).
+        fields: the caller's fields (the mode's defaults are added to each attempt).
+        settings: the caller's settings (each retry changes only what it names).
+        duration: movement time (s).
+        retries: how many retries follow the first relaxation.
+        mode: the reach's mode ("covert", "overt", "paper" or "follow").
+        posture_stiffness: the schema's pull towards the start posture (N m/rad).
+        engine: "default", or "reference" (nothing is compiled then).
+
+    """
+
+    def __init__(self, network: Network, start: np.ndarray, fields: Sequence[Contribution],
+                 settings: RelaxationSettings, duration: float, *, retries: int, mode: str, posture_stiffness: float,
+                 engine: str = "default") -> None:
+        self.network, self.start, self.duration, self.engine = network, start, float(duration), engine
+        self._pending = attempts(start, fields, settings, retries=retries, mode=mode,
+                                 posture_stiffness=posture_stiffness)
+        self._bound: list[Bound] = []
+        self._lock = threading.Lock()
+
+    def bound(self, i: int, goals: Sequence[Contribution]) -> Bound | None:
+        """The i-th attempt (bound with ``goals`` the first time), or None when there are fewer attempts."""
+        if i < len(self._bound):
+            return self._bound[i]
+        with self._lock:  # the attempts are a generator: one thread at a time extends them
+            while len(self._bound) <= i:
+                attempt = next(self._pending, None)
+                if attempt is None:
+                    return None
+                plan, cp = prepare(self.network, [*goals, *attempt.fields], self.start, attempt.settings,
+                                   engine=self.engine)
+                self._bound.append(Bound(*attempt, plan, cp, cp is not None and plan.retargetable))
+        return self._bound[i]
+
+    def relax_one(self, b: Bound, goals: Sequence[Contribution]) -> Rollout:
+        """One attempt's relaxation towards the goals."""
+        if not (b.retarget and all([type(g) is PointAttractor for g in goals])):
+            return relax(self.network, goals, self.start, duration=self.duration, fields=b.fields,
+                         settings=b.settings, engine=self.engine)
+        if len(goals) == 1:  # one effector: the plan's one task is its
+            targets = [goals[0].target]
+        else:
+            points = {g.effector: g.target for g in goals}
+            targets = [points[t.effector] for t in b.plan.tasks]
+        return relax_toward(b.plan, b.compiled, targets, self.start, self.duration, b.settings)
+
+    def relax(self, goals: Sequence[Contribution]) -> Rollout:
+        """The attempts relaxed in turn: the first rollout that reaches, else the closest.
+
+        The network's nodes hold the returned rollout's final values, not the last one run.
+        """
+        best, count, bound = None, 0, self._bound
+        while (b := bound[count] if count < len(bound) else self.bound(count, goals)) is not None:
+            count += 1
+            r = self.relax_one(b, goals)
+            if best is None or closer(r.residual, best.residual):
+                best = r.updated(changed=b.changed) if b.changed else r
+            if best.reached:  # before the next retry is even built
+                break
+        if count > 1:
+            best = best.updated(attempts=count)
+            record(self.network, best)
+        return best
 
 
 def relax_attempts(network: Network, goals: Sequence[Contribution], start: np.ndarray, duration: float,
                    fields: Sequence[Contribution], settings: RelaxationSettings, *, retries: int, mode: str,
                    posture_stiffness: float, engine: str = "default") -> Rollout:
-    """The attempts of one reach, relaxed in turn: the first rollout that reaches, else the closest.
-
-    The network's nodes hold the returned rollout's final values, not the last one run.
-    """
-    best, count = None, 0
-    for changed, fl, st in attempts(start, fields, settings, retries=retries, mode=mode,
-                                    posture_stiffness=posture_stiffness):
-        count += 1
-        r = relax(network, goals, start, duration=duration, fields=fl, settings=st, engine=engine)
-        if best is None or closer(r.residual, best.residual):
-            best = replace(r, changed=changed) if changed else r
-        if best.reached:  # before the next retry is even built
-            break
-    if count > 1:
-        best = replace(best, attempts=count)
-        record(network, best)
-    return best
+    """The attempts of one reach, relaxed in turn (:meth:`PreparedReach.relax`, bound for this reach only)."""
+    return PreparedReach(network, start, fields, settings, duration, retries=retries, mode=mode,
+                         posture_stiffness=posture_stiffness, engine=engine).relax(goals)

@@ -10,14 +10,14 @@ from typing import Protocol
 import numpy as np
 
 from pmp_schema import arguments
-from pmp_schema.attempts import attempts, closer, reached, relax_attempts
+from pmp_schema.attempts import PreparedReach, closer, reached
 from pmp_schema.errors import InvalidConfigurationError, InvalidParameterError, InvalidTargetError, UnknownFrameError
 from pmp_schema.modes import MODES, RETRIES
-from pmp_schema.network.assembly import Network
 from pmp_schema.network.contributions.goals import PointAttractor
 from pmp_schema.network.engine import compiled
-from pmp_schema.network.engine.plan import MAX_PULL, Plan, pull_point
+from pmp_schema.network.engine.plan import MAX_PULL, pull_point
 from pmp_schema.network.rollout import Rollout
+from pmp_schema.network.settings import RelaxationSettings
 from pmp_schema.robots.body import Body
 
 
@@ -32,8 +32,9 @@ class SchemaParts(Protocol):
         """The effectors goals may couple to."""
         ...
 
-    def network_for(self, effectors: Sequence[str]) -> Network:
-        """The network coupling just these effectors."""
+    def prepared(self, effectors: tuple[str, ...], start: np.ndarray, fields: Sequence[object],
+                 settings: RelaxationSettings, duration: float, *, retries: int, mode: str) -> PreparedReach:
+        """The attempts of reaches by these effectors from ``start``, bound once."""
         ...
 
 
@@ -236,12 +237,10 @@ class _Run:
                      self.q_final, self.attempts, margin, tuple(kept) if kept is not None else None)
 
     def one_by_one(self, *, keep: bool) -> Batch:
-        """Each reach through :func:`~pmp_schema.attempts.relax_attempts`, as :meth:`BodySchema.reach` runs it."""
+        """Each reach as :meth:`BodySchema.reach` runs it."""
         kept: list[Rollout] = []
-        net = self.schema.network_for(self.effectors)
         for i in range(self.n):
-            r = relax_attempts(net, self._goals(i), self.starts[i], self.duration, self.fields, MODES[self.mode],
-                               retries=self.retries, mode=self.mode, posture_stiffness=self.schema.posture_stiffness)
+            r = self._prepared(self.starts[i]).relax(self._goals(i))
             self.reached[i], self.q_final[i], self.attempts[i] = r.reached, r.q_final, r.attempts
             self.q_min[i], self.q_max[i] = r.q.min(axis=0), r.q.max(axis=0)
             for e in self.effectors:
@@ -264,17 +263,17 @@ class _Run:
     def _group(self, start: np.ndarray, rows: np.ndarray) -> bool:
         """The relaxations of the rows that start at ``start``, each retry on the rows not reached yet."""
         pending = rows
-        net = self.schema.network_for(self.effectors)
-        for _, fields, st in attempts(start, self.fields, MODES[self.mode], retries=self.retries, mode=self.mode,
-                                      posture_stiffness=self.schema.posture_stiffness):
-            plan = Plan(net, [*self._goals(int(pending[0])), *fields], start)
-            cp = compiled.compile_plan(plan, st.tolerance)
+        prepared = self._prepared(start)
+        i = 0
+        while (b := prepared.bound(i, self._goals(int(pending[0])))) is not None:
+            i += 1
+            plan, cp = b.plan, b.compiled
             if cp is None:
                 return False
             order = [t.effector for t in plan.tasks]
             targets = np.concatenate([self.targets[e][pending] for e in order], axis=1)
             pulls = np.concatenate([_pulls(self.targets[e][pending]) for e in order], axis=1)
-            grid, fpar, ipar = compiled.settings_arrays(st, self.duration, plan.stops)
+            grid, fpar, ipar = compiled.settings_arrays(b.settings, self.duration, plan.stops)
             q_final, errors, q_min, q_max = compiled.relax_many(
                 cp.kin, cp.support, cp.frames, plan.joints, pulls, targets, cp.limits,
                 np.ascontiguousarray(np.broadcast_to(start, (pending.size, start.size))), grid, fpar, ipar)
@@ -283,6 +282,10 @@ class _Run:
             if pending.size == 0:  # before the next retry is even built
                 break
         return True
+
+    def _prepared(self, start: np.ndarray) -> PreparedReach:
+        return self.schema.prepared(self.effectors, start, self.fields, MODES[self.mode], self.duration,
+                                    retries=self.retries, mode=self.mode)
 
     def _keep(self, rows: np.ndarray, order: list[str], tolerances: np.ndarray, q_final: np.ndarray,
               errors: np.ndarray, q_min: np.ndarray, q_max: np.ndarray) -> None:

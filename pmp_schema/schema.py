@@ -9,7 +9,7 @@ import numpy as np
 import pinocchio as pin
 
 from pmp_schema import arguments, checks
-from pmp_schema.attempts import relax_attempts
+from pmp_schema.attempts import PreparedReach, relax_attempts
 from pmp_schema.batch import Batch, reach_many
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError, UnknownFrameError
 from pmp_schema.modes import (  # noqa: F401  (re-exported: the modes and retries are the schema's)
@@ -34,6 +34,10 @@ from pmp_schema.network.settings import RelaxationSettings
 from pmp_schema.robots import checks as body_checks
 from pmp_schema.robots.body import Body
 from pmp_schema.robots.tools import Tool, attach
+
+#: Prepared reaches a schema keeps (each holds a plan per attempt run): more distinct starts, fields
+#: or settings than this start the cache afresh.
+PREPARED_REACHES = 64
 
 
 class BodySchema:
@@ -76,6 +80,7 @@ class BodySchema:
             raise InvalidParameterError(f"posture_stiffness must be >= 0, got {posture_stiffness!r}")
         self.posture_stiffness = float(posture_stiffness)
         self._networks: dict[tuple[str, ...], Any] = {}
+        self._prepared: dict[tuple, PreparedReach] = {}
         self._bare: dict[str, Body] = {}
         self.network = self.network_for(self._effectors)
 
@@ -86,6 +91,9 @@ class BodySchema:
 
     def network_for(self, effectors: Sequence[str]) -> Network:
         """The network coupling just these effectors (assembled once, then cached)."""
+        found = self._networks.get(effectors) if type(effectors) is tuple else None
+        if found is not None:
+            return found
         key = checks.names(effectors, "effectors")
         for e in key:
             if e not in self._effectors:
@@ -126,7 +134,7 @@ class BodySchema:
     def _rebuild(self, body: Body, effectors: tuple[str, ...]) -> None:
         self.body = body
         self._effectors = effectors
-        self._networks = {}
+        self._networks, self._prepared = {}, {}
         self.network = self.network_for(self._effectors)
 
     def forward(self, q: object) -> dict[str, np.ndarray]:
@@ -194,8 +202,9 @@ class BodySchema:
         n = (0 if mode == "paper" else len(RETRIES)) if retries is None else retries
         arguments.relax_arguments(self, q0=q0, duration_s=duration, fields=fields, settings_=settings, retries=n)
         goals = [PointAttractor(e, p) for e, p in self._checked_targets(targets, "targets").items()]
-        return self._relax(goals, q0, duration, fields, settings or MODES[mode], retries=int(n), mode=mode,
-                           engine=engine)
+        prepared = self.prepared(tuple([g.effector for g in goals]), self._start(q0), fields, settings or MODES[mode],
+                                 float(duration), retries=int(n), mode=mode, engine=engine)
+        return prepared.relax(goals)
 
     def reach_many(self, targets: object, q0: object | None = None, duration: float = 1.0,
                    fields: Sequence[Contribution] = (), *, mode: str = "covert", rollouts: bool = False) -> Batch:
@@ -244,6 +253,31 @@ class BodySchema:
         net = self.network_for(tuple([g.effector for g in goals]))
         return relax_attempts(net, goals, self._start(q0), float(duration), fields, settings, retries=retries,
                               mode=mode, posture_stiffness=self.posture_stiffness, engine=engine)
+
+    def prepared(self, effectors: tuple[str, ...], start: np.ndarray, fields: Sequence[Contribution],
+                 settings: RelaxationSettings, duration: float, *, retries: int, mode: str,
+                 engine: str = "default") -> PreparedReach:
+        """The attempts of reaches by these effectors from ``start`` (arguments checked), bound once and kept.
+
+        Kept per network, start, fields, settings, duration, retries, mode and engine: everything that
+        changes a plan but its targets. Fields that are not hashable (a posture with its reference
+        array, an obstacle) could change in place, so their reaches are bound anew each time.
+        """
+        net = self.network_for(effectors)
+        fields = tuple(fields)
+        key = (effectors, start.tobytes(), fields, settings, duration, retries, mode, engine)
+        try:
+            found = self._prepared.get(key)
+        except TypeError:  # an unhashable field
+            key, found = None, None
+        if found is None or found.network is not net:
+            found = PreparedReach(net, start, fields, settings, duration, retries=retries, mode=mode,
+                                  posture_stiffness=self.posture_stiffness, engine=engine)
+            if key is not None:
+                if len(self._prepared) >= PREPARED_REACHES:
+                    self._prepared.clear()
+                self._prepared[key] = found
+        return found
 
     def __repr__(self) -> str:
         return f"BodySchema({self.body.name!r}, effectors={list(self._effectors)})"

@@ -74,7 +74,8 @@ class Network:
         self.lower = np.array(model.lowerPositionLimit, dtype=float)
         self.upper = np.array(model.upperPositionLimit, dtype=float)
         self.joint_names = tuple(model.names[1:])
-        self.frame_ids = np.array([u.frame_id for u in effector_units.values()], dtype=int)
+        self.units = (*effector_units.values(), *joint_units.values())
+        self._effectors = tuple(effector_units)
 
     @property
     def data(self) -> pin.Data:
@@ -84,7 +85,7 @@ class Network:
     @property
     def effectors(self) -> tuple[str, ...]:
         """Effector names, in the order of the stacked force vector."""
-        return tuple(self.effector_units)
+        return self._effectors
 
     def contributions(self, q: np.ndarray, forces: Mapping[str, np.ndarray]) -> list[LinkContribution]:
         """Each Jacobian link's J and J^T F at configuration q for the given effector forces (N)."""

@@ -2,9 +2,32 @@
 
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+
+#: The trajectories a rollout builds on first access (the verdict, the errors and q are built at once).
+LAZY = ("x", "tau", "tau_intrinsic", "force", "target", "moment", "gate")
+
+
+def reached(errors: Any, tolerances: Any) -> Any:
+    """The verdict: every task's final error (m or rad) below its tolerance.
+
+    Args:
+        errors: one relaxation's errors per task (a sequence of floats), or an array whose last axis
+            runs over the tasks (one row per relaxation of a batch).
+        tolerances: the tasks' tolerances, in the same order.
+
+    Returns:
+        A bool, or an array of bools for an array of errors.
+
+    """
+    if isinstance(errors, np.ndarray):
+        return np.all(errors < tolerances, axis=-1)
+    return all([e < tol for e, tol in zip(errors, tolerances, strict=True)])  # a few floats: no array
 
 
 @dataclass(frozen=True)
@@ -33,6 +56,10 @@ class Rollout:
         changed: what the returned relaxation changed against the caller's settings (empty for the
             first relaxation; e.g. a retry's finer grid, pull to mid-range or isotropic spring).
 
+    A relaxation's rollout builds ``x``, ``tau``, ``tau_intrinsic``, ``force``, ``target``,
+    ``moment`` and ``gate`` on first access (:meth:`lazy`): a covert reach whose caller reads only the
+    verdict and ``q_final`` does not pay for them. The values are the same either way.
+
     """
 
     t: np.ndarray
@@ -52,6 +79,38 @@ class Rollout:
     moment: dict[str, np.ndarray] = field(default_factory=dict)
     gate: np.ndarray = field(default_factory=lambda: np.zeros(0))
     changed: tuple[str, ...] = ()
+
+    @classmethod
+    def lazy(cls, parts: Callable[[], dict[str, Any]], **eager: Any) -> Rollout:
+        """A rollout of the ``eager`` fields whose :data:`LAZY` fields ``parts()`` returns on first access."""
+        r = object.__new__(cls)
+        r.__dict__.update(eager)  # frozen: the fields are set once, here
+        r.__dict__["_parts"] = parts
+        return r
+
+    def updated(self, **changes: Any) -> Rollout:
+        """A copy with ``changes`` to its eager fields (``attempts``, ``changed``...); lazy fields stay lazy."""
+        parts = self.__dict__.get("_parts")
+        if parts is None or any(name in LAZY for name in changes):
+            return dataclasses.replace(self, **changes)
+        return Rollout.lazy(parts, **{**{k: v for k, v in self.__dict__.items() if k != "_parts"}, **changes})
+
+    def __getattr__(self, name: str) -> Any:
+        # called only for an attribute not set yet: a lazy field before its first access
+        parts = self.__dict__.get("_parts")
+        if parts is None or name not in LAZY:
+            raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+        built = parts()
+        for key in LAZY:
+            object.__setattr__(self, key, built[key])
+        self.__dict__.pop("_parts", None)
+        return built[name]
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Every field, the lazy ones built (what builds them stays behind: it holds the relaxation's plan)."""
+        if "_parts" in self.__dict__:
+            getattr(self, LAZY[0])
+        return dict(self.__dict__)
 
     @property
     def duration(self) -> float:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass
 
@@ -85,6 +86,14 @@ class RelaxationSettings:
                                         f"{self.max_gain!r}")
         if not isinstance(self.stiffness, Stiffness):
             raise InvalidTypeError(f"stiffness must be a pmp.network.Stiffness, got {self.stiffness!r}")
+
+    def __hash__(self) -> int:
+        # settings key the prepared plans and the compiled settings arrays of every reach: hashed once
+        cached = self.__dict__.get("_hash")
+        if cached is None:
+            cached = hash(tuple([getattr(self, f.name) for f in dataclasses.fields(self)]))
+            object.__setattr__(self, "_hash", cached)
+        return cached
 
     def gate(self, duration: float) -> Gate:
         """The gate of the goals over a movement of ``duration`` (s)."""

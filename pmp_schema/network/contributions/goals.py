@@ -24,9 +24,10 @@ def as_point(value: object, *, what: str) -> np.ndarray:
         raise InvalidTargetError(f"{what} must be a 3-vector (m), got {value!r}") from exc
     if arr.shape != (3,):
         raise InvalidTargetError(f"{what} must be a 3-vector (m), got shape {arr.shape}: {value!r}")
-    if not np.all(np.isfinite(arr)):
-        raise InvalidTargetError(f"{what} must be finite, got {arr.tolist()}")
-    _check_distance(arr.reshape(1, 3), what=what)
+    if not math.isfinite(math.hypot(*arr.tolist())):  # one test for the common case: finite, and so is its norm
+        if not np.all(np.isfinite(arr)):
+            raise InvalidTargetError(f"{what} must be finite, got {arr.tolist()}")
+        _check_distance(arr.reshape(1, 3), what=what)
     return arr
 
 

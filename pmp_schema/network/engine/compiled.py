@@ -218,7 +218,12 @@ def settings_arrays(st: RelaxationSettings, duration: float, stops: bool) -> tup
 def integrate(plan: Plan, cp: CompiledPlan, q: np.ndarray, duration: float, st: RelaxationSettings) -> SampleArrays:
     """The relaxation's samples from the compiled loop (see :func:`relax_arrays`)."""
     grid, fpar, ipar = settings_arrays(st, duration, plan.stops)
-    n, ts, qs, xs, jacs, errs = relax_arrays(cp.kin, cp.support, cp.frames, plan.joints, plan.target, cp.limits,
-                                             q, grid, fpar, ipar)
+    return sample_arrays(*relax_arrays(cp.kin, cp.support, cp.frames, plan.joints, plan.target, cp.limits, q, grid,
+                                       fpar, ipar))
+
+
+def sample_arrays(n: int, ts: np.ndarray, qs: np.ndarray, xs: np.ndarray, jacs: np.ndarray,
+                  errs: np.ndarray) -> SampleArrays:
+    """The samples of what :func:`relax_arrays` returns."""
     first, last = Pose(xs[0], jacs[0], None), Pose(xs[n - 1], jacs[n - 1], None)
     return SampleArrays(ts[:n], qs[:n], xs[:n], jacs[:n], errs[:n], None, first, last)

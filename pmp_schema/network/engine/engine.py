@@ -18,6 +18,7 @@ step kernel. The tests run both on the same plans.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 
 import numpy as np
@@ -26,9 +27,9 @@ from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.assembly import Network
 from pmp_schema.network.contributions.base import Contribution
 from pmp_schema.network.engine import compiled, kernels
-from pmp_schema.network.engine.plan import Plan, Pose
+from pmp_schema.network.engine.plan import Plan, Pose, pull_point
 from pmp_schema.network.engine.reference import GraphSolver
-from pmp_schema.network.engine.sampling import Samples, build_rollout
+from pmp_schema.network.engine.sampling import Samples, build_rollout, record, trajectories, verdict
 from pmp_schema.network.engine.step import GN_DAMPING, CompiledSolver, Solver, coefficients, step
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.network.settings import RelaxationSettings
@@ -68,17 +69,62 @@ def relax(
 
     """
     st = settings or RelaxationSettings()
+    plan, cp = prepare(network, [*goals, *fields], q0, st, engine=engine)
+    if cp is not None:  # no Python part in the loop: it runs whole in compiled code
+        return relax_compiled(plan, cp, q0, duration, st)
+    solver = _COMPILED if engine == "default" else GraphSolver(network)
+    return build_rollout(plan, solver, _integrate(plan, solver, np.array(q0, dtype=float), float(duration),
+                                                  st).arrays(plan), st)
+
+
+def prepare(network: Network, contributions: Sequence[Contribution], q0: np.ndarray, settings: RelaxationSettings,
+            *, engine: str = "default") -> tuple[Plan, compiled.CompiledPlan | None]:
+    """The plan of a relaxation from q0, and its compiled arrays when every part of it is compiled (else None).
+
+    A plan of fixed position targets and its arrays serve every relaxation that differs only in
+    where the targets are (:meth:`Plan.retargeted`, :func:`relax_compiled`).
+    """
     if engine not in ENGINES:
         raise InvalidParameterError(f"engine must be one of {ENGINES}, got {engine!r}")
-    q = np.array(q0, dtype=float)
-    plan = Plan(network, [*goals, *fields], q)
-    solver = _COMPILED if engine == "default" else GraphSolver(network)
-    cp = compiled.compile_plan(plan, st.tolerance) if engine == "default" else None
-    if cp is not None:  # no Python part in the loop: it runs whole in compiled code
-        samples = compiled.integrate(plan, cp, q, float(duration), st)
-    else:
-        samples = _integrate(plan, solver, q, float(duration), st).arrays(plan)
-    return build_rollout(plan, solver, samples, st)
+    plan = Plan(network, contributions, np.array(q0, dtype=float))
+    return plan, compiled.compile_plan(plan, settings.tolerance) if engine == "default" else None
+
+
+def relax_compiled(plan: Plan, cp: compiled.CompiledPlan, q0: np.ndarray, duration: float,
+                   settings: RelaxationSettings) -> Rollout:
+    """The relaxation of a plan made of compiled parts only, its whole loop in one compiled call."""
+    if plan.retargetable:
+        return relax_toward(plan, cp, [t.target for t in plan.tasks], q0, duration, settings)
+    samples = compiled.integrate(plan, cp, np.ascontiguousarray(q0, dtype=float), float(duration), settings)
+    return build_rollout(plan, _COMPILED, samples, settings)
+
+
+def relax_toward(plan: Plan, cp: compiled.CompiledPlan, targets: Sequence[np.ndarray], q0: np.ndarray,
+                 duration: float, settings: RelaxationSettings) -> Rollout:
+    """The compiled relaxation of a plan of fixed position targets towards other ones (m, one per task, in order).
+
+    The rollout of :func:`relax_compiled` on ``plan.retargeted(targets)``, made at the cost of the
+    compiled call, the verdict and the rollout object: the plan is retargeted and the trajectories
+    built (:func:`~pmp_schema.network.engine.sampling.trajectories`) when the rollout's lazy fields
+    are first read.
+    """
+    grid, fpar, ipar = compiled.settings_arrays(settings, duration, plan.stops)
+    pulls = [pull_point(p) for p in targets]
+    out = compiled.relax_arrays(cp.kin, cp.support, cp.frames, plan.joints,
+                                pulls[0] if len(pulls) == 1 else np.concatenate(pulls), cp.limits,
+                                np.ascontiguousarray(q0, dtype=float), grid, fpar, ipar)
+    n, ts, qs, xs = out[0], out[1], out[2], out[3]
+    true = targets[0] if len(targets) == 1 else np.concatenate(targets)
+    error, angle, ok = verdict(plan, true - xs[n - 1], settings.tolerance)
+    rollout = Rollout.lazy(functools.partial(_toward_trajectories, plan, targets, out, settings), t=ts[:n], q=qs[:n],
+                           error=error, reached=ok, q_final=qs[n - 1].copy(), joint_names=plan.network.joint_names,
+                           tolerance=settings.tolerance, angle_error=angle)
+    record(plan.network, rollout)
+    return rollout
+
+
+def _toward_trajectories(plan: Plan, targets: Sequence[np.ndarray], out: tuple, settings: RelaxationSettings) -> dict:
+    return trajectories(plan.retargeted(targets), _COMPILED, compiled.sample_arrays(*out), settings)
 
 
 def _integrate(plan: Plan, solver: Solver, q: np.ndarray, duration: float, st: RelaxationSettings) -> Samples:
@@ -180,4 +226,4 @@ def _hold(plan: Plan, solver: Solver, out: Samples, duration: float, st: Relaxat
         out.q[-1], out.pose[-1], out.tau_extra[-1] = q, pose, plan.nonlinear(q, duration)
 
 
-__all__ = ["ENGINES", "relax"]
+__all__ = ["ENGINES", "prepare", "relax", "relax_compiled", "relax_toward"]

@@ -41,6 +41,14 @@ def pull_point(point: np.ndarray) -> np.ndarray:
     return point if norm * scale <= MAX_PULL else unit * (MAX_PULL / norm)
 
 
+def _moved(task: Task, target: np.ndarray) -> Task:
+    """The task with another fixed target: every other field kept (dataclasses.replace, without its checks)."""
+    out = object.__new__(Task)
+    out.__dict__.update(task.__dict__)
+    out.__dict__["target"] = target
+    return out
+
+
 class Pose(NamedTuple):
     """The displacement nodes of the task at one configuration: positions, stacked rows, rotations."""
 
@@ -126,15 +134,36 @@ class Plan:
         self.speed = np.min(speeds, axis=0) if speeds else None
         self.extra_frames = tuple(sorted(extra - {t.frame for t in self.tasks})) if extra else ()
         self.spec = tuple((t.frame, t.angular, t.weight) for t in self.tasks)
+        self._aim()
+        #: fixed position targets only: :meth:`retargeted` can move them
+        self.retargetable = self.target is not None and not any([t.angular for t in self.tasks])
+        self.reads_data = bool(self.torques or self.contacts)
+        self.zero = np.zeros(nq)
+        self.flat = nq == 1  # Pinocchio returns a one-joint model's Jacobian as a flat 6-vector
+
+    def _aim(self) -> None:
+        """Where the tasks pull from: their fixed targets, or the points MAX_PULL away for far ones."""
         self.pulls = tuple([None if t.target is None else pull_point(t.target) for t in self.tasks])
         targets = [p for p in self.pulls if p is not None]
         fixed = len(targets) == len(self.tasks)
         self.target = (targets[0] if len(targets) == 1 else np.concatenate(targets)) if fixed else None
         self.single = len(self.tasks) == 1 and fixed and not self.extra_frames
-        self.reads_data = bool(self.torques or self.contacts)
-        self.zero = np.zeros(nq)
-        self.flat = nq == 1  # Pinocchio returns a one-joint model's Jacobian as a flat 6-vector
         self.exact = fixed and all([p is t.target for p, t in zip(self.pulls, self.tasks, strict=True)])  # none far
+
+    def retargeted(self, targets: Sequence[np.ndarray]) -> Plan:
+        """This plan with new fixed targets (m), one per task, in the order of ``tasks``; the rest is shared.
+
+        Only for a plan whose tasks all pull towards fixed positions (``target`` is not None): the
+        fields, the rows and the compiled arrays do not depend on where the targets are.
+        """
+        if not self.retargetable or len(targets) != len(self.tasks):
+            raise InvalidTargetError(f"only a plan of fixed position targets can be retargeted, one target per task "
+                                     f"({len(self.tasks)}), got {len(targets)}")
+        out = object.__new__(Plan)  # a shallow copy, as copy.copy makes, at a third of its cost
+        out.__dict__.update(self.__dict__)
+        out.tasks = tuple([_moved(t, p) for t, p in zip(self.tasks, targets, strict=True)])
+        out._aim()
+        return out
 
     def pose(self, q: np.ndarray) -> Pose:
         """Kinematics at q: the task frames' positions and rows (and the placements fields read)."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -10,7 +11,7 @@ import numpy as np
 from pmp_schema.network.assembly import Network
 from pmp_schema.network.engine.forces import elastic_forces
 from pmp_schema.network.engine.plan import Plan, Pose
-from pmp_schema.network.rollout import Rollout
+from pmp_schema.network.rollout import Rollout, reached
 from pmp_schema.network.settings import RelaxationSettings
 from pmp_schema.network.tbg import Gate
 
@@ -68,8 +69,44 @@ class SampleArrays(NamedTuple):
     last: Pose
 
 
-def build_rollout(plan: Plan, solver: object, s: SampleArrays, st: RelaxationSettings) -> Rollout:
-    """The rollout of the samples; the work units' nodes hold its final values afterwards."""
+def build_rollout(plan: Plan, solver: object, s: SampleArrays, st: RelaxationSettings, *,
+                  lazy: bool = True) -> Rollout:
+    """The rollout of the samples; the work units' nodes hold its final values afterwards.
+
+    The verdict, the final errors and the joint trajectory are built at once; with ``lazy`` the
+    other trajectories (effector positions, forces, torques, attractors, the gate) when first read.
+    """
+    error, angle, ok = verdict(plan, plan.true_error(float(s.t[-1]), s.last), st.tolerance)
+    eager = {"t": s.t, "q": s.q, "error": error, "reached": ok, "q_final": s.q[-1].copy(),
+             "joint_names": plan.network.joint_names, "tolerance": st.tolerance, "angle_error": angle}
+    parts = functools.partial(trajectories, plan, solver, s, st)
+    rollout = Rollout.lazy(parts, **eager) if lazy else Rollout(**eager, **parts())
+    record(plan.network, rollout)
+    return rollout
+
+
+def verdict(plan: Plan, err: np.ndarray, tolerance: float) -> tuple[dict[str, float], dict[str, float], bool]:
+    """The final distances and angles of the tasks from the final task error ``err``, and whether all are reached.
+
+    Args:
+        plan: the relaxation's plan.
+        err: the stacked error towards the attractors themselves at the end (m; weighted rad).
+        tolerance: the relaxation's tolerance, for tasks without their own (m).
+
+    Returns:
+        effector -> distance (m), effector -> angle (rad), and the verdict.
+
+    """
+    error, angle, values, tolerances = {}, {}, [], []
+    for task, value, tol in plan.residuals(err, tolerance):
+        (angle if task.angular else error)[task.effector] = value
+        values.append(value)
+        tolerances.append(tol)
+    return error, angle, bool(reached(values, tolerances))
+
+
+def trajectories(plan: Plan, solver: object, s: SampleArrays, st: RelaxationSettings) -> dict[str, object]:
+    """The rollout's trajectories besides q: effector positions, force nodes, torques, attractors and the gate."""
     times, qs, xs, jacs = s.t, s.q, s.x, s.jac
     n_s = len(times)
     taus_i = plan.lin_b - plan.lin_k * qs
@@ -80,13 +117,10 @@ def build_rollout(plan: Plan, solver: object, s: SampleArrays, st: RelaxationSet
     stiff = st.stiffness
     forces = elastic_forces(jacs, plan.a, errs, qs, stiff.k, stiff.mu if stiff.normalised else -1.0)
     taus = solver.torques(plan, jacs, forces, taus_i)
-
-    x, force, target, error, angle, moment = {}, {}, {}, {}, {}, {}
-    residuals = plan.residuals(plan.true_error(float(times[-1]), s.last), st.tolerance)
-    for i, (task, value, _) in enumerate(residuals):
+    x, force, target, moment = {}, {}, {}, {}
+    for i, task in enumerate(plan.tasks):
         rows = slice(3 * i, 3 * i + 3)
         if task.angular:
-            angle[task.effector] = value
             moment[task.effector] = forces[:, rows] * task.weight
             continue
         x[task.effector] = xs[:, rows]
@@ -97,15 +131,8 @@ def build_rollout(plan: Plan, solver: object, s: SampleArrays, st: RelaxationSet
         else:
             target[task.effector] = np.empty((n_s, 3))
             target[task.effector][:] = task.target
-        error[task.effector] = value
-    reached = all(v < tol for _, v, tol in residuals)
-    rollout = Rollout(
-        t=times, q=qs, x=x, tau=taus, tau_intrinsic=taus_i, force=force, target=target, error=error,
-        reached=bool(reached), q_final=qs[-1].copy(), joint_names=plan.network.joint_names, tolerance=st.tolerance,
-        angle_error=angle, moment=moment, gate=_gate_values(st.gate(float(times[-1])), times),
-    )
-    record(plan.network, rollout)
-    return rollout
+    return {"x": x, "tau": taus, "tau_intrinsic": taus_i, "force": force, "target": target, "moment": moment,
+            "gate": _gate_values(st.gate(float(times[-1])), times)}
 
 
 def _gate_values(gate: Gate, times: np.ndarray) -> np.ndarray:
@@ -120,12 +147,9 @@ def _gate_values(gate: Gate, times: np.ndarray) -> np.ndarray:
 
 
 def record(net: Network, r: Rollout) -> None:
-    """The work units' displacement and force nodes take the rollout's final values (views of it)."""
-    for name, unit in net.effector_units.items():
-        unit.displacement, unit.force = r.x[name][-1], r.force[name][-1]
-    tau = r.tau[-1]
-    for unit in net.joint_units.values():
-        unit.displacement, unit.force = r.q_final[unit.indices], tau[unit.indices]
+    """The work units' displacement and force nodes take the rollout's final values (views of it, read when asked)."""
+    for unit in net.units:
+        unit.hold(r)
 
 
-__all__ = ["SampleArrays", "Samples", "build_rollout", "record"]
+__all__ = ["SampleArrays", "Samples", "build_rollout", "record", "trajectories", "verdict"]

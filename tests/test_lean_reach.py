@@ -1,0 +1,137 @@
+"""The lean single reach: lazy rollouts equal the eager construction; kept plans equal plans bound anew."""
+
+from __future__ import annotations
+
+import dataclasses
+import pickle
+
+import numpy as np
+import pytest
+
+import pmp_schema as pmp
+from pmp_schema.attempts import relax_attempts
+from pmp_schema.network.contributions import PointAttractor
+from pmp_schema.network.engine import compiled
+from pmp_schema.network.engine.engine import _COMPILED, prepare
+from pmp_schema.network.engine.sampling import build_rollout
+from pmp_schema.network.rollout import LAZY, Rollout
+from pmp_schema.schema import COVERT, DEFAULT_RANGE, OVERT
+
+
+def _fields_equal(a: Rollout, b: Rollout) -> None:
+    """Every field of the two rollouts bit-equal (arrays, and dicts of arrays or floats)."""
+    for f in dataclasses.fields(Rollout):
+        va, vb = getattr(a, f.name), getattr(b, f.name)
+        if isinstance(va, dict):
+            assert list(va) == list(vb), f.name
+            for k in va:
+                np.testing.assert_array_equal(va[k], vb[k], err_msg=f"{f.name}[{k}]")
+        elif isinstance(va, np.ndarray):
+            np.testing.assert_array_equal(va, vb, err_msg=f.name)
+        else:
+            assert va == vb, f.name
+
+
+@pytest.fixture(scope="module")
+def arm(icub) -> pmp.BodySchema:
+    return pmp.BodySchema(icub, effectors=["r_hand"])
+
+
+@pytest.fixture(scope="module")
+def both(icub) -> pmp.BodySchema:
+    return pmp.BodySchema(icub, effectors=["r_hand", "l_hand"])
+
+
+def _targets(schema: pmp.BodySchema, n: int, seed: int) -> list[dict[str, np.ndarray]]:
+    body = schema.body
+    rng = np.random.default_rng(seed)
+    out = [schema.forward(body.random_configuration(rng)) for _ in range(n)]
+    out.append({e: np.array([3.0, -2.0, 1.0]) for e in schema.effectors})  # out of reach
+    out.append({e: np.array([2e3, 1e3, -5e2]) for e in schema.effectors})  # beyond MAX_PULL: pulled from 1 km
+    return out
+
+
+@pytest.mark.parametrize("settings", [COVERT, OVERT], ids=["covert", "overt"])
+@pytest.mark.parametrize("which", ["arm", "both"])
+def test_a_lazy_rollout_equals_the_eager_construction(request, which: str, settings) -> None:
+    schema = request.getfixturevalue(which)
+    start = schema.body.neutral()
+    posture = pmp.fields.Posture(start, stiffness=schema.posture_stiffness)
+    for targets in _targets(schema, 4, seed=1):
+        goals = [PointAttractor(e, p) for e, p in targets.items()]
+        net = schema.network_for(tuple(targets))
+        lazy = pmp.network.relax(net, goals, start, fields=[DEFAULT_RANGE, posture], settings=settings)
+        assert "_parts" in lazy.__dict__  # nothing built yet
+        plan, cp = prepare(net, [*goals, DEFAULT_RANGE, posture], start, settings)
+        assert cp is not None
+        eager = build_rollout(plan, _COMPILED, compiled.integrate(plan, cp, start, 1.0, settings), settings,
+                              lazy=False)
+        _fields_equal(lazy, eager)
+        assert "_parts" not in lazy.__dict__ and set(LAZY) <= set(lazy.__dict__)
+
+
+def test_a_lazy_rollout_of_the_python_loop_equals_its_eager_construction(arm) -> None:
+    start = arm.body.neutral()
+    obstacle = pmp.fields.Obstacle.sphere([-0.27, 0.15, 0.0], 0.03, effectors=("r_hand",))
+    goals = [PointAttractor("r_hand", [-0.30, 0.12, -0.02])]
+    r = pmp.network.relax(arm.network, goals, start, fields=[obstacle, DEFAULT_RANGE], settings=COVERT)
+    rebuilt = Rollout(**{f.name: getattr(r, f.name) for f in dataclasses.fields(Rollout)})
+    _fields_equal(r, rebuilt)
+    assert r.force["r_hand"].shape == (len(r.t), 3)
+
+
+def test_a_lazy_rollout_pickles_and_updates_with_its_values(arm) -> None:
+    r = arm.reach({"r_hand": [-0.30, 0.12, -0.02]})
+    moved = r.updated(attempts=3, changed=("a retry",))
+    assert "_parts" in moved.__dict__ and moved.attempts == 3 and moved.changed == ("a retry",)
+    back = pickle.loads(pickle.dumps(r))
+    assert "_parts" not in back.__dict__
+    _fields_equal(back, r)
+    _fields_equal(dataclasses.replace(moved, attempts=1, changed=()), r)
+    with pytest.raises(AttributeError, match="no_such"):
+        r.no_such  # noqa: B018
+
+
+def test_kept_plans_give_what_plans_bound_anew_give(both) -> None:
+    """Reaches through the schema's kept plans equal the same attempts bound for each reach alone."""
+    start = both.body.neutral()
+    for targets in _targets(both, 12, seed=2):
+        r = both.reach(targets)
+        goals = [PointAttractor(e, p) for e, p in targets.items()]
+        fresh = relax_attempts(both.network_for(tuple(targets)), goals, start, 1.0, (), COVERT, retries=3,
+                               mode="covert", posture_stiffness=both.posture_stiffness)
+        np.testing.assert_array_equal(r.q_final, fresh.q_final)
+        assert r.error == fresh.error and r.reached == fresh.reached and r.attempts == fresh.attempts
+        assert r.changed == fresh.changed
+        _fields_equal(r, fresh)
+
+
+def test_a_start_changed_in_place_is_a_new_start(arm) -> None:
+    q0 = arm.body.neutral()
+    target = {"r_hand": [-0.28, 0.10, 0.05]}
+    a = arm.reach(target, q0=q0)
+    q0[arm.body.joint_indices(["r_elbow"])] += 0.3  # the same array, another posture
+    b = arm.reach(target, q0=q0)
+    np.testing.assert_array_equal(b.q[0], q0)
+    assert not np.array_equal(a.q[0], b.q[0])
+    fresh = pmp.BodySchema(arm.body, effectors=["r_hand"]).reach(target, q0=q0.copy())
+    _fields_equal(b, fresh)
+
+
+def test_a_tool_attached_drops_the_kept_plans(icub) -> None:
+    schema = pmp.BodySchema(icub, effectors=["r_hand"])
+    target = {"r_hand": [-0.28, 0.10, 0.05]}
+    before = schema.reach(target)
+    tip = schema.attach_tool("r_hand", pmp.robots.tool("stick"))
+    assert schema.reach({tip: [-0.40, 0.10, 0.05]}).q.shape[1] == schema.body.nq
+    schema.detach_tool(tip)
+    _fields_equal(schema.reach(target), before)
+
+
+def test_the_nodes_hold_the_last_rollout_when_read(arm) -> None:
+    r = arm.reach({"r_hand": [-0.30, 0.12, -0.02]})
+    unit = arm.network.effector_units["r_hand"]
+    np.testing.assert_array_equal(unit.displacement, r.x["r_hand"][-1])
+    np.testing.assert_array_equal(unit.force, r.force["r_hand"][-1])
+    for joints in arm.network.joint_units.values():
+        np.testing.assert_array_equal(joints.force, r.tau[-1, joints.indices])
