@@ -14,13 +14,14 @@ import numpy as np
 
 from pmp_schema.checks import integer, names, real
 from pmp_schema.errors import InvalidParameterError, InvalidTypeError, LimitExceededError
+from pmp_schema.modes import RETRIES
 from pmp_schema.network import checks as network_checks
 from pmp_schema.network.checks import MAX_DURATION, MAX_SAMPLES, MIN_DURATION
 from pmp_schema.robots import checks as body_checks
 from pmp_schema.robots.body import Body
 
 #: Fallback relaxations :meth:`BodySchema.reach` knows.
-MAX_RETRIES = 3
+MAX_RETRIES = len(RETRIES)
 
 def schema_arguments(
     body: object, effectors: object, admittance: object, posture_stiffness: object,

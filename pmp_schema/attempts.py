@@ -32,6 +32,7 @@ class Attempt(NamedTuple):
     changed: tuple[str, ...]
     fields: list[Contribution]
     settings: RelaxationSettings
+    within: float | None = None  # m: run only when the closest attempt so far ended this near (None: always)
 
 
 def mode_fields(fields: Sequence[Contribution], start: np.ndarray, mode: str,
@@ -48,7 +49,7 @@ def mode_fields(fields: Sequence[Contribution], start: np.ndarray, mode: str,
 
 
 def attempts(start: np.ndarray, fields: Sequence[Contribution], settings: RelaxationSettings, *, retries: int,
-             mode: str, posture_stiffness: float) -> Iterator[Attempt]:
+             mode: str, posture_stiffness: float, limits: tuple[np.ndarray, np.ndarray]) -> Iterator[Attempt]:
     """The relaxations a reach tries in turn until one reaches.
 
     The first is the caller's; each of the first ``retries`` of :data:`~pmp_schema.modes.RETRIES`
@@ -57,9 +58,16 @@ def attempts(start: np.ndarray, fields: Sequence[Contribution], settings: Relaxa
     all_fields = mode_fields(fields, start, mode, posture_stiffness)
     yield Attempt((), all_fields, settings)
     for retry in RETRIES[:retries]:
-        posture = Posture(None if retry.posture == "mid" else start, stiffness=retry.pull)
+        posture = Posture(retry.reference(start, *limits), stiffness=retry.pull)
         yield Attempt((retry.what,), [f for f in all_fields if type(f) is not Posture] + [posture],
-                      retry.settings(settings))
+                      retry.settings(settings), retry.within)
+
+
+def worth(attempt: Attempt | Bound, residual: float | np.ndarray) -> bool | np.ndarray:
+    """Whether an attempt runs after the closest so far ended ``residual`` (m; one or one per row) from its target."""
+    if attempt.within is None:
+        return np.full(np.shape(residual), True)[()]  # a bool, or one per row
+    return residual < attempt.within
 
 
 def closer(residual: float | np.ndarray, best: float | np.ndarray) -> bool | np.ndarray:
@@ -73,6 +81,7 @@ class Bound(NamedTuple):
     changed: tuple[str, ...]
     fields: list[Contribution]
     settings: RelaxationSettings
+    within: float | None
     plan: Plan
     compiled: CompiledPlan | None
     retarget: bool  # compiled, of position tasks only: point goals elsewhere move only its targets
@@ -105,7 +114,7 @@ class PreparedReach:
                  engine: str = "default") -> None:
         self.network, self.start, self.duration, self.engine = network, start, float(duration), engine
         self._pending = attempts(start, fields, settings, retries=retries, mode=mode,
-                                 posture_stiffness=posture_stiffness)
+                                 posture_stiffness=posture_stiffness, limits=(network.lower, network.upper))
         self._bound: list[Bound] = []
         self._lock = threading.Lock()
 
@@ -142,6 +151,8 @@ class PreparedReach:
         """
         best, count, bound = None, 0, self._bound
         while (b := bound[count] if count < len(bound) else self.bound(count, goals)) is not None:
+            if best is not None and not worth(b, best.residual):
+                break  # the attempts that remain are for near misses only
             count += 1
             r = self.relax_one(b, goals)
             if best is None or closer(r.residual, best.residual):

@@ -10,7 +10,7 @@ from typing import Protocol
 import numpy as np
 
 from pmp_schema import arguments
-from pmp_schema.attempts import PreparedReach, closer, reached
+from pmp_schema.attempts import PreparedReach, closer, reached, worth
 from pmp_schema.errors import InvalidConfigurationError, InvalidParameterError, InvalidTargetError, UnknownFrameError
 from pmp_schema.modes import MODES, RETRIES
 from pmp_schema.network.contributions.goals import PointAttractor
@@ -270,6 +270,9 @@ class _Run:
             plan, cp = b.plan, b.compiled
             if cp is None:
                 return False
+            pending = pending[worth(b, self.residual[pending])]
+            if pending.size == 0:  # the attempts that remain are for near misses only
+                break
             order = [t.effector for t in plan.tasks]
             targets = np.concatenate([self.targets[e][pending] for e in order], axis=1)
             pulls = np.concatenate([_pulls(self.targets[e][pending]) for e in order], axis=1)

@@ -5,6 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from typing import Any
 
+import numpy as np
+
 from pmp_schema.network.contributions import JointRange
 from pmp_schema.network.links import Stiffness
 from pmp_schema.network.settings import RelaxationSettings
@@ -29,12 +31,24 @@ class Retry:
 
     what: str
     steps: int
-    posture: str  # "mid" (pull to mid-range) or "start" (pull to the start posture)
+    posture: str  # "mid" (pull to mid-range), "start" (to the start posture) or "random" (to a posture drawn with seed)
     pull: float  # N m/rad
     stiffness: Stiffness | None = None
     fade_intrinsic: bool | None = None
     step_control: bool = True  # False: a fixed grid, the caller's step control off
     terminal_iterations: int | None = None  # Gauss-Newton relaxations at t = T, at most
+    seed: int = 0  # of the posture drawn uniformly inside the joint limits, for posture="random"
+    within: float | None = None  # m: tried only when the closest attempt so far ended this near its target
+
+    def reference(self, start: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray | None:
+        """The posture this retry pulls towards (rad or m; None: mid-range); a joint without limits keeps its start."""
+        if self.posture == "mid":
+            return None
+        if self.posture == "start":
+            return start
+        bounded = np.isfinite(lower) & np.isfinite(upper)
+        drawn = np.random.default_rng(self.seed).uniform(np.where(bounded, lower, 0.0), np.where(bounded, upper, 0.0))
+        return np.where(bounded, drawn, start)
 
     def settings(self, st: RelaxationSettings) -> RelaxationSettings:
         """The caller's settings with just this retry's changes."""
@@ -50,6 +64,13 @@ class Retry:
         return replace(st, **changes)
 
 
+#: Retries that pull towards postures drawn inside the limits: the random restarts of IK solvers, with
+#: the start kept (the movement still starts at q0; only the null-space pull leads elsewhere).
+RANDOM_RESTARTS = 6
+#: They run only for a reach whose closest attempt ended within this distance (m): the stalls they
+#: resolve ended 2-58 mm short (a joint pair pressed on its limits), while a target far outside the
+#: workspace, most of a reachability map's grid, is not brought within reach by a null-space pull.
+RESTART_WITHIN = 0.1
 #: Fallback relaxations when a covert one misses its target, each holding the terminal attractor on
 #: for longer (up to 50 Gauss-Newton relaxations at t = T instead of 6): a fixed finer grid with a
 #: pull to mid-range (away from the joint limits, where a far reach from the home posture stalls);
@@ -66,9 +87,14 @@ RETRIES = (
     Retry("a softer isotropic spring (k = 10 N/m, >= 100 steps), up to 50 Gauss-Newton relaxations at t = T, with "
           "a stiffer pull to mid-range (3 N m/rad)", 100, "mid", 3.0, stiffness=Stiffness(k=10.0, normalised=False),
           terminal_iterations=50),
+    *(Retry(f"the paper's isotropic spring (k = {PAPER_STIFFNESS:g} N/m, >= 100 steps), up to 50 Gauss-Newton "
+            f"relaxations at t = T, with a stiff pull (3 N m/rad) to a posture drawn inside the limits (seed {k})",
+            100, "random", 3.0, stiffness=Stiffness(k=PAPER_STIFFNESS, normalised=False), terminal_iterations=50,
+            seed=k, within=RESTART_WITHIN) for k in range(RANDOM_RESTARTS)),
 )
 
 MODES = {"covert": COVERT, "overt": OVERT, "paper": PAPER}
 DEFAULT_RANGE = JointRange()  # the default joint range: stops at the limits
 
-__all__ = ["COVERT", "DEFAULT_RANGE", "MODES", "OVERT", "PAPER", "PAPER_RANGE", "PAPER_STIFFNESS", "RETRIES", "Retry"]
+__all__ = ["COVERT", "DEFAULT_RANGE", "MODES", "OVERT", "PAPER", "PAPER_RANGE", "PAPER_STIFFNESS", "RANDOM_RESTARTS",
+           "RESTART_WITHIN", "RETRIES", "Retry"]

@@ -20,6 +20,8 @@ from pmp_schema.modes import (  # noqa: F401  (re-exported: the modes and retrie
     PAPER,
     PAPER_RANGE,
     PAPER_STIFFNESS,
+    RANDOM_RESTARTS,
+    RESTART_WITHIN,
     RETRIES,
     Retry,
 )
@@ -182,9 +184,10 @@ class BodySchema:
                 stiffness of ``PAPER_STIFFNESS`` N/m, 4000 TBG steps, the joint range as a barrier torque
                 and no posture pull (curved paths, an early speed peak; checked against an ODE solver).
             settings: integration settings, overriding the mode's.
-            retries: how many fallback relaxations (at most 3, :data:`RETRIES`) to run when a target is
+            retries: how many of the fallback relaxations (:data:`RETRIES`) to run when a target is
                 missed; each starts at q0, changes only what it names (``r.changed``), and the closest
-                rollout is returned. Default all 3, and 0 in paper mode (a retry is no longer Eq. 3).
+                rollout is returned. Default all, and 0 in paper mode (a retry is no longer Eq. 3). The
+                pulls to drawn postures run only for a miss within ``RESTART_WITHIN`` (0.1 m).
             engine: "default", or "reference" to walk the graph node by node (slow; for checking).
 
         Returns:

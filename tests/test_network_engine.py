@@ -336,8 +336,8 @@ def test_a_joint_that_stops_leaves_the_effector_step_unchanged(seed: int, gain: 
 def test_after_retries_the_network_holds_the_rollout_returned(schemas) -> None:
     """The work units' nodes hold the closest relaxation's final values, not the last one run."""
     _, schema = schemas["panda"]
-    r = schema.reach({"panda_hand_tcp": np.array([2.0, 0.0, 0.5])})  # out of reach: every retry runs
-    assert not r.reached and r.attempts == 1 + len(RETRIES)
+    r = schema.reach({"panda_hand_tcp": np.array([2.0, 0.0, 0.5])})  # out of reach: every retry for far misses runs
+    assert not r.reached and r.attempts == 1 + sum(retry.within is None for retry in RETRIES) > 1
     unit = schema.network.effector_units["panda_hand_tcp"]
     np.testing.assert_array_equal(unit.displacement, r.x["panda_hand_tcp"][-1])
     np.testing.assert_array_equal(unit.force, r.force["panda_hand_tcp"][-1])

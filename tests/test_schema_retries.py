@@ -105,3 +105,43 @@ def test_a_retry_holds_the_terminal_attractor_on_longer_and_changes_nothing_it_d
             for f in fields(RelaxationSettings):
                 if f.name not in named:
                     assert getattr(changed, f.name) == getattr(caller, f.name), f.name
+
+
+def _icub_arm_targets(n: int) -> tuple[pmp.BodySchema, list[dict[str, np.ndarray]]]:
+    """The first n targets of benchmarks/bench_reach.py's icub_arm case (seed 0)."""
+    body = pmp.robots.icub()
+    schema = pmp.BodySchema(body, effectors=["r_hand"])
+    rng = np.random.default_rng(0)
+    joints = body.group_joints(["waist", "right_arm"])
+    return schema, [schema.forward(body.random_configuration(rng, joints=joints)) for _ in range(n)]
+
+
+def test_a_near_miss_stalled_on_the_limits_is_reached_by_a_pull_to_a_drawn_posture() -> None:
+    """iCub target 491: the straight reach and the first three retries stall 52 mm short, three joints on limits."""
+    schema, targets = _icub_arm_targets(492)
+    body = schema.body
+    base = sum(retry.within is None for retry in RETRIES)
+    stalled = schema.reach(targets[491], retries=base)
+    assert not stalled.reached and 0.02 < stalled.residual < 0.1
+    r = schema.reach(targets[491])
+    assert r.reached and r.attempts > 1 + base and "drawn inside the limits" in r.changed[0]
+    assert _inside(body, r) and r.q[0].tolist() == body.neutral().tolist()  # it still starts at home
+    batch = schema.reach_many(targets[491]["r_hand"][None])
+    assert batch.reached[0] and batch.attempts[0] == r.attempts
+    np.testing.assert_array_equal(batch.q_final[0], r.q_final)
+
+
+def test_a_far_miss_runs_no_drawn_posture() -> None:
+    schema, _ = _icub_arm_targets(0)
+    r = schema.reach({"r_hand": [1.0, 0.0, 0.0]})  # a metre away: no null-space pull brings it within reach
+    assert not r.reached and r.attempts == 1 + sum(retry.within is None for retry in RETRIES)
+
+
+def test_drawn_postures_are_inside_the_limits_and_keep_unlimited_joints_at_the_start() -> None:
+    lower, upper, start = np.array([-1.0, -np.inf, 0.0]), np.array([1.0, np.inf, 2.0]), np.array([0.5, 7.0, 1.0])
+    drawn = [retry for retry in RETRIES if retry.posture == "random"]
+    assert len({retry.seed for retry in drawn}) == len(drawn) > 0
+    for retry in drawn:
+        ref = retry.reference(start, lower, upper)
+        assert lower[0] <= ref[0] <= upper[0] and ref[1] == 7.0 and lower[2] <= ref[2] <= upper[2]
+        np.testing.assert_array_equal(ref, retry.reference(start, lower, upper))  # seeded: the same every time
