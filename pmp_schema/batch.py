@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Protocol
@@ -15,7 +14,7 @@ from pmp_schema.errors import InvalidConfigurationError, InvalidParameterError, 
 from pmp_schema.modes import MODES, RETRIES
 from pmp_schema.network.contributions.goals import PointAttractor
 from pmp_schema.network.engine import compiled
-from pmp_schema.network.engine.plan import MAX_PULL, pull_point
+from pmp_schema.network.engine.plan import pull_points
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.network.settings import RelaxationSettings
 from pmp_schema.robots.body import Body
@@ -275,7 +274,7 @@ class _Run:
                 break
             order = [t.effector for t in plan.tasks]
             targets = np.concatenate([self.targets[e][pending] for e in order], axis=1)
-            pulls = np.concatenate([_pulls(self.targets[e][pending]) for e in order], axis=1)
+            pulls = np.concatenate([pull_points(self.targets[e][pending]) for e in order], axis=1)
             grid, fpar, ipar = compiled.settings_arrays(b.settings, self.duration, plan.stops)
             q_final, errors, q_min, q_max = compiled.relax_many(
                 cp.kin, cp.support, cp.frames, plan.joints, pulls, targets, cp.limits,
@@ -302,14 +301,3 @@ class _Run:
         self.reached[at] = reached(errors[new], tolerances)
         for k, e in enumerate(order):
             self.error[e][at] = errors[new, k]
-
-
-def _pulls(points: np.ndarray) -> np.ndarray:
-    """Where attractors at the points (N, 3) pull from (m): see :func:`pmp_schema.network.engine.plan.pull_point`."""
-    far = np.flatnonzero(np.max(np.abs(points), axis=1) > MAX_PULL / math.sqrt(3.0))
-    if far.size == 0:
-        return points
-    out = points.copy()
-    for i in far.tolist():
-        out[i] = pull_point(points[i])
-    return out

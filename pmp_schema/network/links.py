@@ -69,12 +69,6 @@ class Stiffness:
         if not np.isfinite(self.mu) or self.mu < 0:
             raise InvalidParameterError(f"stiffness mu must be >= 0, got {self.mu!r}")
 
-    def compliance(self, jaj: np.ndarray) -> np.ndarray:
-        """K^-1 for the stacked effector rows, given J A J^T."""
-        if self.normalised:
-            return (jaj + self.mu * np.eye(len(jaj))) / self.k
-        return np.eye(len(jaj)) / self.k
-
 
 @dataclass(frozen=True)
 class Admittance:

@@ -57,9 +57,8 @@ class TimeBaseGenerator:
 
     def gamma(self, t: np.ndarray | float) -> np.ndarray:
         """Gamma(t) (1/s); infinite at t = duration when alpha = 1."""
-        xi = self.xi(t)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return np.where(self.alpha - xi > 0, self.xi_dot(t) / np.maximum(self.alpha - xi, 0.0), np.inf)
+        times = np.asarray(t, dtype=float)
+        return gamma_values(times.ravel(), self.duration, self.alpha).reshape(times.shape)
 
     def grid(self, steps: int) -> np.ndarray:
         """Sample times 0 = t_0 < ... < t_steps = duration (s)."""
@@ -96,22 +95,27 @@ class TimeBaseGenerator:
         t[0], t[-1] = 0.0, self.duration
         return t
 
-    def gains_at(self, times: np.ndarray) -> np.ndarray:
-        """Step gains G_n = (xi_{n+1} - xi_n) / (alpha - xi_{n+1}) over the intervals of ``times``."""
-        xi = self.xi(times)
-        with np.errstate(divide="ignore"):
-            return np.where(self.alpha - xi[1:] > 0, np.diff(xi) / (self.alpha - xi[1:]), np.inf)
-
     def gains(self, steps: int) -> np.ndarray:
-        """Step gains G_n = (xi_{n+1} - xi_n) / (alpha - xi_{n+1}), n = 0 .. steps - 1.
+        """Step gains G_n = (xi_{n+1} - xi_n) / (alpha - xi_{n+1}), n = 0 .. steps - 1 (:func:`gate_gain`).
 
         ``G_n`` is what a linearly implicit Euler step multiplies the elastic flow by; with a
         normalised stiffness it moves the error exactly along the minimum-jerk profile,
         e_{n+1} = e_n (alpha - xi_{n+1}) / (alpha - xi_n).
         """
-        xi = self.xi(self.grid(steps))
-        with np.errstate(divide="ignore"):
-            return np.where(self.alpha - xi[1:] > 0, np.diff(xi) / (self.alpha - xi[1:]), np.inf)
+        times = self.grid(steps).tolist()
+        return np.array([gate_gain(t0, t1, self.duration, self.alpha, 0.0, False)
+                         for t0, t1 in zip(times[:-1], times[1:], strict=True)])
+
+
+@njit(cache=True)
+def gamma_values(times: np.ndarray, duration: float, alpha: float) -> np.ndarray:  # pragma: no cover
+    """Gamma(t) = xi_dot / (alpha - xi) at each time (s) of a 1-D array (1/s); infinite where xi reaches alpha."""
+    out = np.empty(times.shape[0])
+    for i in range(times.shape[0]):
+        s = min(max(times[i] / duration, 0.0), 1.0)
+        xi = _profile(s)
+        out[i] = _profile_rate(s) / duration / (alpha - xi) if alpha > xi else math.inf
+    return out
 
 
 @njit(cache=True)
@@ -178,9 +182,4 @@ class Gate:
         """Gamma at the given times (1/s); infinite at t = T for a terminal attractor."""
         if self.rate > 0:
             return np.full(len(times), self.rate)
-        out = []
-        for t in times.tolist():
-            s = min(max(t / self.duration, 0.0), 1.0)
-            xi = _profile(s)
-            out.append(_profile_rate(s) / self.duration / (self.alpha - xi) if self.alpha > xi else math.inf)
-        return np.array(out)
+        return gamma_values(np.asarray(times, dtype=float), self.duration, self.alpha)

@@ -129,6 +129,15 @@ class Supply:
     speed: np.ndarray | None = None
 
 
+def linear_torque(b: np.ndarray, k: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """The intrinsic torque b - k q (N m) of linear fields at q (one configuration, or one per row).
+
+    The compiled step computes it joint by joint in its loop
+    (:func:`~pmp_schema.network.engine.kernels.limited_step`); the tests compare the two steps.
+    """
+    return b - k * q
+
+
 class Contribution:
     """Base of every goal, force field and constraint of the body schema."""
 

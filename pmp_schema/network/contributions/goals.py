@@ -55,10 +55,6 @@ class PointAttractor(Contribution):
     def __post_init__(self) -> None:
         object.__setattr__(self, "target", as_point(self.target, what=f"target of {self.effector!r}"))
 
-    def position(self, t: float) -> np.ndarray:
-        """The attractor's position at time t (m): fixed."""
-        return self.target
-
     def bind(self, ctx: FieldContext) -> Supply:
         """Three position rows towards a fixed target."""
         return Supply(tasks=(Task(self.effector, ctx.frame_id(self.effector), target=self.target),))

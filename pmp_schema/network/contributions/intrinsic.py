@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pmp_schema.errors import InvalidParameterError
-from pmp_schema.network.contributions.base import FieldContext, Supply, TorqueField
+from pmp_schema.network.contributions.base import Contribution, FieldContext, Supply, TorqueField, linear_torque
 
 
 @dataclass(frozen=True)
@@ -42,8 +42,7 @@ class Posture(TorqueField):
 
     def torque(self, ctx: FieldContext) -> np.ndarray:
         """The pull stiffness (q_ref - q) (N m)."""
-        b, k = self.linear(ctx)
-        return b - k * ctx.q
+        return linear_torque(*self.linear(ctx), ctx.q)
 
     def linear(self, ctx: FieldContext) -> tuple[np.ndarray, np.ndarray]:
         """The posture pull is linear: b = stiffness q_ref, k = stiffness."""
@@ -100,7 +99,7 @@ class JointRange(TorqueField):
 
 
 @dataclass(frozen=True)
-class JointVelocity(TorqueField):
+class JointVelocity(Contribution):
     """Joint velocity bounds, as an admittance limit (the paper's "joint power" constraint).
 
     Adds no torque: in the relaxation, a step that would move some joint faster than its bound has
@@ -120,10 +119,6 @@ class JointVelocity(TorqueField):
         if lim.ndim > 1 or not np.all(np.isfinite(lim)) or np.any(lim <= 0):
             raise InvalidParameterError(f"joint velocity limit must be > 0 rad/s, got {self.limit!r}")
         object.__setattr__(self, "limit", lim)
-
-    def torque(self, ctx: FieldContext) -> np.ndarray:
-        """No torque: the bound acts on the admittance."""
-        return np.zeros_like(ctx.q)
 
     def bind(self, ctx: FieldContext) -> Supply:
         """An admittance limit only: no torque."""

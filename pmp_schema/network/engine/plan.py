@@ -31,10 +31,14 @@ _LWA = pin.LOCAL_WORLD_ALIGNED
 MAX_PULL = 1e3
 
 
+#: Half the side of the cube that the ball of MAX_PULL holds (m): a point inside pulls from itself.
+_NEAR = MAX_PULL / math.sqrt(3.0)
+
+
 def pull_point(point: np.ndarray) -> np.ndarray:
     """Where an attractor at ``point`` (m) pulls from: itself, or MAX_PULL away from the root in its direction."""
     scale = max(map(abs, point.tolist()))
-    if scale <= MAX_PULL / math.sqrt(3.0):  # inside the cube that the ball of MAX_PULL holds
+    if scale <= _NEAR:
         return point
     unit = point / scale  # scaled first: the norm of a huge point would overflow
     norm = math.hypot(*unit)
@@ -46,6 +50,17 @@ def _moved(task: Task, target: np.ndarray) -> Task:
     out = object.__new__(Task)
     out.__dict__.update(task.__dict__)
     out.__dict__["target"] = target
+    return out
+
+
+def pull_points(points: np.ndarray) -> np.ndarray:
+    """:func:`pull_point` of each row of ``points`` (N, 3) (m): the same array when none is far."""
+    far = np.flatnonzero(np.max(np.abs(points), axis=1) > _NEAR)
+    if far.size == 0:
+        return points
+    out = points.copy()
+    for i in far.tolist():
+        out[i] = pull_point(points[i])
     return out
 
 

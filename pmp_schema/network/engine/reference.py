@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from pmp_schema.network.assembly import Network
+from pmp_schema.network.contributions.base import linear_torque
 from pmp_schema.network.engine.plan import Plan, Pose
 
 Hard = tuple[np.ndarray, np.ndarray] | None
@@ -128,8 +129,8 @@ class GraphSolver:
              c2: float, hard: Hard, *, passes: int, stops: bool) -> np.ndarray:
         """See :class:`pmp_schema.network.engine.step.Solver`: the joint range stops in plain Python."""
         av = plan.a.copy()
-        shift = self._joint_vector(self._motion(self._per_unit(h * (plan.lin_b - plan.lin_k * q + tau)), av),
-                                   plan.model.nq)
+        tau_all = linear_torque(plan.lin_b, plan.lin_k, q) + tau
+        shift = self._joint_vector(self._motion(self._per_unit(h * tau_all), av), plan.model.nq)
         intrinsic = shift.copy()
         dq = self._solve(plan, av, c1, c2, err, shift, hard)
         new = q + dq

@@ -9,6 +9,7 @@ from typing import NamedTuple
 import numpy as np
 
 from pmp_schema.network.assembly import Network
+from pmp_schema.network.contributions.base import linear_torque
 from pmp_schema.network.engine.forces import elastic_forces
 from pmp_schema.network.engine.plan import Plan, Pose
 from pmp_schema.network.rollout import Rollout, reached
@@ -109,7 +110,7 @@ def trajectories(plan: Plan, solver: object, s: SampleArrays, st: RelaxationSett
     """The rollout's trajectories besides q: effector positions, force nodes, torques, attractors and the gate."""
     times, qs, xs, jacs = s.t, s.q, s.x, s.jac
     n_s = len(times)
-    taus_i = plan.lin_b - plan.lin_k * qs
+    taus_i = linear_torque(plan.lin_b, plan.lin_k, qs)
     if s.tau_extra is not None:
         taus_i += s.tau_extra
     errs = s.err.copy()
