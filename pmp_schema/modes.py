@@ -20,8 +20,10 @@ OVERT = RelaxationSettings(steps=100, fade_intrinsic=True)
 #: equilibrium that the diverging gate drives the flow to (the terminal hold).
 PAPER = RelaxationSettings(steps=4000, stiffness=Stiffness(k=PAPER_STIFFNESS, normalised=False),
                            gate_integral=True, max_gain=0.05, max_splits=1000)
-#: The joint range of paper mode: a barrier torque within 0.1 rad of the limits, as in the DARWIN code
-#: (the stops at the limits stay as a guard; the barrier keeps the joints off them).
+#: The joint range of paper mode: a barrier torque within 0.1 rad of the limits, as in the DARWIN code,
+#: with the stops at the limits kept: near t = T the gate diverges and the pull overpowers any finite
+#: barrier (without the stops 6 of 50 random iCub arm targets took a joint past its limit, by up to
+#: 1.39 rad). The stops are the flow projected onto the limits' box (tests/test_network_paper_mode.py).
 PAPER_RANGE = JointRange(margin=0.1, stiffness=20.0)
 
 

@@ -113,8 +113,9 @@ def gamma_values(times: np.ndarray, duration: float, alpha: float) -> np.ndarray
     out = np.empty(times.shape[0])
     for i in range(times.shape[0]):
         s = min(max(times[i] / duration, 0.0), 1.0)
-        xi = _profile(s)
-        out[i] = _profile_rate(s) / duration / (alpha - xi) if alpha > xi else math.inf
+        # alpha - xi written without the cancellation of 1 - xi near T: 1 - xi = (1 - s)^3 (1 + 3 s + 6 s^2)
+        rest = (alpha - 1.0) + (1.0 - s) ** 3 * (1.0 + 3.0 * s + 6.0 * s * s)
+        out[i] = _profile_rate(s) / duration / rest if rest > 0.0 else math.inf
     return out
 
 

@@ -61,7 +61,8 @@ class JointRange(TorqueField):
     (``hard``, on by default: no joint ever leaves its range); and a soft barrier torque that grows
     linearly as a joint enters the ``margin`` next to a limit (off by default). With ``hard=False``
     only the barrier acts, the smooth intrinsic field of the DARWIN code, which a joint can press
-    into (``mode="paper"``).
+    through. Paper mode uses the barrier with the stops kept (:data:`pmp_schema.modes.PAPER_RANGE`):
+    near t = T the TBG's gate diverges, so any finite barrier gives way to the pull.
 
     Attributes:
         margin: width of the barrier zone next to each limit (rad), >= 0.
