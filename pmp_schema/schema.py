@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from pmp_schema import arguments, checks
+from pmp_schema import arguments, checks, poses
 from pmp_schema.attempts import PreparedReach, relax_attempts
 from pmp_schema.batch import Batch, reach_many
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError, UnknownFrameError
@@ -28,7 +28,6 @@ from pmp_schema.modes import (  # noqa: F401  (re-exported: the modes and retrie
 from pmp_schema.network import Network, assemble
 from pmp_schema.network.contributions import (
     Contribution,
-    PointAttractor,
     VirtualTrajectory,
 )
 from pmp_schema.network.rollout import Rollout
@@ -170,10 +169,13 @@ class BodySchema:
         retries: int | None = None,
         engine: str = "default",
     ) -> Rollout:
-        """Reach point targets with one or several effectors at once.
+        """Reach point or pose targets with one or several effectors at once.
 
         Args:
-            targets: effector -> target position in the root frame (m).
+            targets: effector -> its target in the root frame: a position (m), or a full pose (a
+                ``pin.SE3``, a ``(position, rotation)`` pair or a 4 x 4 homogeneous matrix), which
+                adds a wrist goal on the rotation (``angle_error`` in the rollout, reached within the
+                settings' ``angle_tolerance``; :mod:`pmp_schema.poses`).
             q0: start configuration (default: the body's home posture).
             duration: movement time T (s); the rollout ends at T.
             fields: force fields superposed on the goals (the mode's joint range and posture pull are
@@ -194,7 +196,8 @@ class BodySchema:
             The rollout; ``reached=False`` with the residual when a target is out of reach.
 
         Raises:
-            InvalidTargetError: a target that is not a finite 3-vector; UnknownFrameError: an unknown
+            InvalidTargetError: a target that is not a finite 3-vector or pose (a rotation that is not
+                orthonormal, a 4x4 whose last row is not 0 0 0 1); UnknownFrameError: an unknown
                 effector or obstacle frame; InvalidConfigurationError: a bad q0; InvalidParameterError
                 (LimitExceededError, InvalidTypeError): a duration, field, setting or retry count out of
                 range or of the wrong type, sizes beyond :data:`~pmp_schema.network.checks.MAX_SAMPLES`.
@@ -204,14 +207,18 @@ class BodySchema:
             raise InvalidParameterError(f"mode must be one of {sorted(MODES)}, got {mode!r}")
         n = (0 if mode == "paper" else len(RETRIES)) if retries is None else retries
         arguments.relax_arguments(self, q0=q0, duration_s=duration, fields=fields, settings_=settings, retries=n)
-        goals = [PointAttractor(e, p) for e, p in self._checked_targets(targets, "targets").items()]
-        prepared = self.prepared(tuple([g.effector for g in goals]), self._start(q0), fields, settings or MODES[mode],
-                                 float(duration), retries=int(n), mode=mode, engine=engine)
+        goals = [g for e, v in self._checked_targets(targets, "targets").items() for g in poses.goals(e, v)]
+        effectors = tuple(dict.fromkeys([g.effector for g in goals]))  # a pose pulls its effector twice
+        prepared = self.prepared(effectors, self._start(q0), fields, settings or MODES[mode], float(duration),
+                                 retries=int(n), mode=mode, engine=engine, poses=len(goals) > len(effectors))
         return prepared.relax(goals)
 
     def reach_many(self, targets: object, q0: object | None = None, duration: float = 1.0,
                    fields: Sequence[Contribution] = (), *, mode: str = "covert", rollouts: bool = False) -> Batch:
-        """Reach N targets (an (N, 3) array, or effector -> (N, 3) arrays): see :func:`pmp_schema.batch.reach_many`."""
+        """Reach N targets or poses (an (N, 3) or (N, 4, 4) array, a list of SE3, or effector -> such).
+
+        See :func:`pmp_schema.batch.reach_many`.
+        """
         return reach_many(self, targets, q0, duration, fields, mode=mode, rollouts=rollouts)
 
     def follow(
@@ -236,8 +243,9 @@ class BodySchema:
             engine: "default", or "reference" to walk the graph node by node (slow; for checking).
 
         Raises:
-            As :meth:`reach`; LimitExceededError when the default grid would hold more than
-            :data:`~pmp_schema.network.checks.MAX_SAMPLES` samples (duration over 200 s).
+            PmpError: as :meth:`reach`.
+            LimitExceededError: the default grid would hold more than
+                :data:`~pmp_schema.network.checks.MAX_SAMPLES` samples (duration over 200 s).
 
         """
         arguments.relax_arguments(self, q0=q0, duration_s=duration, fields=fields, settings_=settings)
@@ -253,22 +261,23 @@ class BodySchema:
         self, goals: list[Any], q0: object | None, duration: float, fields: Sequence[Contribution],
         settings: RelaxationSettings, *, retries: int, mode: str, engine: str,
     ) -> Rollout:
-        net = self.network_for(tuple([g.effector for g in goals]))
+        net = self.network_for(tuple(dict.fromkeys([g.effector for g in goals])))  # a pose pulls its effector twice
         return relax_attempts(net, goals, self._start(q0), float(duration), fields, settings, retries=retries,
                               mode=mode, posture_stiffness=self.posture_stiffness, engine=engine)
 
     def prepared(self, effectors: tuple[str, ...], start: np.ndarray, fields: Sequence[Contribution],
                  settings: RelaxationSettings, duration: float, *, retries: int, mode: str,
-                 engine: str = "default") -> PreparedReach:
+                 engine: str = "default", poses: bool = False) -> PreparedReach:
         """The attempts of reaches by these effectors from ``start`` (arguments checked), bound once and kept.
 
-        Kept per network, start, fields, settings, duration, retries, mode and engine: everything that
-        changes a plan but its targets. Fields that are not hashable (a posture with its reference
-        array, an obstacle) could change in place, so their reaches are bound anew each time.
+        Kept per network, start, fields, settings, duration, retries, mode, engine and kind of goal
+        (points, or poses: ``poses``): everything that changes a plan but its targets. Fields that
+        are not hashable (a posture with its reference array, an obstacle) could change in place, so
+        their reaches are bound anew each time.
         """
         net = self.network_for(effectors)
         fields = tuple(fields)
-        key = (effectors, start.tobytes(), fields, settings, duration, retries, mode, engine)
+        key = (effectors, start.tobytes(), fields, settings, duration, retries, mode, engine, poses)
         try:
             found = self._prepared.get(key)
         except TypeError:  # an unhashable field

@@ -87,7 +87,9 @@ def prepare(network: Network, contributions: Sequence[Contribution], q0: np.ndar
     if engine not in ENGINES:
         raise InvalidParameterError(f"engine must be one of {ENGINES}, got {engine!r}")
     plan = Plan(network, contributions, np.array(q0, dtype=float))
-    return plan, compiled.compile_plan(plan, settings.tolerance) if engine == "default" else None
+    if engine != "default":
+        return plan, None
+    return plan, compiled.compile_plan(plan, settings.position_tolerance, settings.angle_tolerance)
 
 
 def relax_compiled(plan: Plan, cp: compiled.CompiledPlan, q0: np.ndarray, duration: float,
@@ -110,21 +112,22 @@ def relax_toward(plan: Plan, cp: compiled.CompiledPlan, targets: Sequence[np.nda
     """
     grid, fpar, ipar = compiled.settings_arrays(settings, duration, plan.stops)
     pulls = [pull_point(p) for p in targets]
-    out = compiled.relax_arrays(cp.kin, cp.support, cp.frames, plan.joints,
+    out = compiled.relax_arrays(cp.kin, cp.support, cp.frames, plan.joints, cp.goals,
                                 pulls[0] if len(pulls) == 1 else np.concatenate(pulls), cp.limits,
                                 np.ascontiguousarray(q0, dtype=float), grid, fpar, ipar)
     n, ts, qs, xs = out[0], out[1], out[2], out[3]
     true = targets[0] if len(targets) == 1 else np.concatenate(targets)
-    error, angle, ok = verdict(plan, true - xs[n - 1], settings.tolerance)
+    error, angle, ok = verdict(plan, true - xs[n - 1], settings)
     rollout = Rollout.lazy(functools.partial(_toward_trajectories, plan, targets, out, settings), t=ts[:n], q=qs[:n],
                            error=error, reached=ok, q_final=qs[n - 1].copy(), joint_names=plan.network.joint_names,
-                           tolerance=settings.tolerance, angle_error=angle)
+                           tolerance=settings.position_tolerance, angle_tolerance=settings.angle_tolerance,
+                           angle_error=angle)
     record(plan.network, rollout)
     return rollout
 
 
 def _toward_trajectories(plan: Plan, targets: Sequence[np.ndarray], out: tuple, settings: RelaxationSettings) -> dict:
-    return trajectories(plan.retargeted(targets), _COMPILED, compiled.sample_arrays(*out), settings)
+    return trajectories(plan.retargeted(targets), _COMPILED, compiled.sample_arrays(plan, *out), settings)
 
 
 def _integrate(plan: Plan, solver: Solver, q: np.ndarray, duration: float, st: RelaxationSettings) -> Samples:
@@ -213,7 +216,7 @@ def _hold(plan: Plan, solver: Solver, out: Samples, duration: float, st: Relaxat
     Gauss-Newton steps while the residual is above 0.9 of the tolerance (sub-millimetre motion).
     """
     q, pose = out.q[-1], out.pose[-1]
-    moved, limits = False, plan.hold_limits(st.tolerance)
+    moved, limits = False, plan.hold_limits(st.position_tolerance, st.angle_tolerance)
     for _ in range(st.terminal_iterations):
         err = plan.error(duration, pose)
         if kernels.settled(err, limits):

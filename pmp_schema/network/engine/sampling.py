@@ -77,29 +77,30 @@ def build_rollout(plan: Plan, solver: object, s: SampleArrays, st: RelaxationSet
     The verdict, the final errors and the joint trajectory are built at once; with ``lazy`` the
     other trajectories (effector positions, forces, torques, attractors, the gate) when first read.
     """
-    error, angle, ok = verdict(plan, plan.true_error(float(s.t[-1]), s.last), st.tolerance)
+    error, angle, ok = verdict(plan, plan.true_error(float(s.t[-1]), s.last), st)
     eager = {"t": s.t, "q": s.q, "error": error, "reached": ok, "q_final": s.q[-1].copy(),
-             "joint_names": plan.network.joint_names, "tolerance": st.tolerance, "angle_error": angle}
+             "joint_names": plan.network.joint_names, "tolerance": st.position_tolerance,
+             "angle_tolerance": st.angle_tolerance, "angle_error": angle}
     parts = functools.partial(trajectories, plan, solver, s, st)
     rollout = Rollout.lazy(parts, **eager) if lazy else Rollout(**eager, **parts())
     record(plan.network, rollout)
     return rollout
 
 
-def verdict(plan: Plan, err: np.ndarray, tolerance: float) -> tuple[dict[str, float], dict[str, float], bool]:
+def verdict(plan: Plan, err: np.ndarray, st: RelaxationSettings) -> tuple[dict[str, float], dict[str, float], bool]:
     """The final distances and angles of the tasks from the final task error ``err``, and whether all are reached.
 
     Args:
         plan: the relaxation's plan.
         err: the stacked error towards the attractors themselves at the end (m; weighted rad).
-        tolerance: the relaxation's tolerance, for tasks without their own (m).
+        st: the relaxation's settings: its position and angle tolerances, for tasks without their own.
 
     Returns:
         effector -> distance (m), effector -> angle (rad), and the verdict.
 
     """
     error, angle, values, tolerances = {}, {}, [], []
-    for task, value, tol in plan.residuals(err, tolerance):
+    for task, value, tol in plan.residuals(err, st.position_tolerance, st.angle_tolerance):
         (angle if task.angular else error)[task.effector] = value
         values.append(value)
         tolerances.append(tol)
