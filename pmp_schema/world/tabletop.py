@@ -38,7 +38,8 @@ class Tabletop(Embodied):
     Every position is in the robot's root frame (m): for the iCub, x points backward (in front of the
     robot is negative x), y to its right, z up. Floating effectors start parked above the table. With
     ``robot``, the body stands with its root frame at the world's origin, its effectors are its frames
-    and it moves by :meth:`execute` (see :mod:`pmp_schema.world.robot_model` for what is built).
+    and it moves by :meth:`~pmp_schema.world.embodied.Embodied.execute` (see
+    :mod:`pmp_schema.world.robot_model` for what is built).
 
     Args:
         objects: the objects (from :func:`catalog`); unique names, on the table, not overlapping.
@@ -223,7 +224,7 @@ class Tabletop(Embodied):
 
         Raises:
             UnknownEffectorError, InvalidTargetError, InvalidParameterError: a bad name, path or duration,
-                or a robot's effector (those move with :meth:`execute`).
+                or a robot's effector (those move with :meth:`~pmp_schema.world.embodied.Embodied.execute`).
 
         """
         return self._hands.move(self.model, self.data, self._floating(name), path, duration=duration, hold=hold,

@@ -87,8 +87,8 @@ class Task:
             the rollout's ``target``.
         tolerance: final error (m or rad) below which the task counts as done; None for the
             relaxation's (``position_tolerance`` or ``angle_tolerance``).
-        goal_kind: for an angular task with a fixed goal, :data:`~pmp_schema.network.rotations.ROTATION`
-            or :data:`~pmp_schema.network.rotations.AXIS` (its error is then computed without
+        goal_kind: for an angular task with a fixed goal, ``ROTATION``
+            or ``AXIS`` of :mod:`~pmp_schema.network.rotations` (its error is then computed without
             calling Python code, by :func:`~pmp_schema.network.rotations.goal_error_into`); else
             POSITION.
         goal: the (3, 3) goal of that kind: the target rotation, or rows (axis, direction, 0).
