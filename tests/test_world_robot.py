@@ -1,5 +1,6 @@
 """The robot's own body in the MuJoCo world: its model, servos, execution of rollouts, contacts, grasps."""
 
+import dataclasses
 import re
 
 import mujoco
@@ -134,6 +135,15 @@ def test_bad_rollouts_and_bad_use_raise(icub, icub_schema):
         world.execute(away)
     with pytest.raises(InvalidParameterError, match="Rollout"):
         world.execute("reach")
+    mine = reach(icub_schema, world, "r_hand", world.effector_position("r_hand") + [0.0, 0.0, 0.02])
+    beyond = mine.q.copy()
+    beyond[-1, 0] = icub.upper[0] + 0.1
+    with pytest.raises(InvalidConfigurationError, match="outside its limits"):
+        world.execute(dataclasses.replace(mine, q=beyond))
+    with pytest.raises(InvalidParameterError, match="non-finite"):
+        world.execute(dataclasses.replace(mine, q=np.where(beyond > 1e3, 0, np.nan * beyond)))
+    with pytest.raises(InvalidParameterError, match="at least 2 samples"):
+        world.execute(dataclasses.replace(mine, t=mine.t[:1], q=mine.q[:1]))
     with pytest.raises(InvalidParameterError, match="execute"):
         world.move_effector("r_hand", [-0.3, 0.1, 0.0], duration=1.0)
     with pytest.raises(InvalidTypeError, match="robot must be"):
@@ -195,9 +205,7 @@ def test_hand_depth_and_held_objects_leave_the_robots_links_alone(icub, icub_sch
     assert (world.model.geom_contype[geom], world.model.geom_conaffinity[geom]) == (1, 3)
 
 
-def test_an_execution_as_a_rollout_and_on_a_page(icub, icub_schema, tmp_path):
-    from pmp_schema.viz import animate
-
+def test_an_execution_as_a_rollout(icub, icub_schema):
     world = Tabletop([], robot=icub)
     r = reach(icub_schema, world, "r_hand", world.effector_position("r_hand") + [-0.04, 0.0, -0.04])
     ex = world.execute(r, hold=0.1)
@@ -206,8 +214,7 @@ def test_an_execution_as_a_rollout_and_on_a_page(icub, icub_schema, tmp_path):
     np.testing.assert_array_equal(executed.x["r_hand"], ex.hands["r_hand"])
     np.testing.assert_array_equal(executed.target["r_hand"], ex.imagined["r_hand"])
     assert executed.t.shape[0] == executed.q.shape[0] == executed.tau.shape[0]
-    html = animate(icub, [r, executed], path=tmp_path / "executed.html", ghost=[0], world=world)
-    assert (tmp_path / "executed.html").stat().st_size > 10_000 and "meshcat" in html.lower()
+    assert ex.rollout is r and executed.joint_names == r.joint_names
 
 
 @pytest.mark.slow
@@ -219,4 +226,5 @@ def test_the_agent_assembles_through_the_robots_body(tmp_path):
     assert "the robot's body executed the real actions" in text
     deviations = [float(m) for m in re.findall(r"within ([0-9.]+) mm of its imagined path", text)]
     assert len(deviations) >= 8 and max(deviations) < 10.0
+    # The page plays the executed body (from the world's states), the imagined paths beside it.
     assert (tmp_path / "assembly_near.html").stat().st_size > 10_000
