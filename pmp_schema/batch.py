@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
@@ -10,14 +9,14 @@ from typing import Protocol
 import numpy as np
 
 from pmp_schema import arguments, poses
-from pmp_schema.attempts import attempts, closer, reached, relax_attempts
+from pmp_schema.attempts import PreparedReach, closer, reached, worth
 from pmp_schema.errors import InvalidConfigurationError, InvalidParameterError, InvalidTargetError, UnknownFrameError
 from pmp_schema.modes import MODES, RETRIES
-from pmp_schema.network.assembly import Network
 from pmp_schema.network.contributions import Contribution, PointAttractor, Task
 from pmp_schema.network.engine import compiled
-from pmp_schema.network.engine.plan import MAX_PULL, Plan, pull_point
+from pmp_schema.network.engine.plan import pull_points
 from pmp_schema.network.rollout import Rollout
+from pmp_schema.network.settings import RelaxationSettings
 from pmp_schema.robots.body import Body
 
 
@@ -32,8 +31,10 @@ class SchemaParts(Protocol):
         """The effectors goals may couple to."""
         ...
 
-    def network_for(self, effectors: Sequence[str]) -> Network:
-        """The network coupling just these effectors."""
+    def prepared(self, effectors: tuple[str, ...], start: np.ndarray, fields: Sequence[object],
+                 settings: RelaxationSettings, duration: float, *, retries: int, mode: str,
+                 poses: bool = False) -> PreparedReach:
+        """The attempts of reaches by these effectors from ``start``, bound once."""
         ...
 
 
@@ -248,12 +249,10 @@ class _Run:
                      rotations=self.rotations, angle_error={e: v.copy() for e, v in self.angle_error.items()})
 
     def one_by_one(self, *, keep: bool) -> Batch:
-        """Each reach through :func:`~pmp_schema.attempts.relax_attempts`, as :meth:`BodySchema.reach` runs it."""
+        """Each reach as :meth:`BodySchema.reach` runs it."""
         kept: list[Rollout] = []
-        net = self.schema.network_for(self.effectors)
         for i in range(self.n):
-            r = relax_attempts(net, self._goals(i), self.starts[i], self.duration, self.fields, MODES[self.mode],
-                               retries=self.retries, mode=self.mode, posture_stiffness=self.schema.posture_stiffness)
+            r = self._prepared(self.starts[i]).relax(self._goals(i))
             self.reached[i], self.q_final[i], self.attempts[i] = r.reached, r.q_final, r.attempts
             self.q_min[i], self.q_max[i] = r.q.min(axis=0), r.q.max(axis=0)
             for e in self.effectors:
@@ -278,24 +277,27 @@ class _Run:
     def _group(self, start: np.ndarray, rows: np.ndarray) -> bool:
         """The relaxations of the rows that start at ``start``, each retry on the rows not reached yet."""
         pending = rows
-        net = self.schema.network_for(self.effectors)
-        for _, fields, st in attempts(start, self.fields, MODES[self.mode], retries=self.retries, mode=self.mode,
-                                      posture_stiffness=self.schema.posture_stiffness):
-            plan = Plan(net, [*self._goals(int(pending[0])), *fields], start)
-            cp = compiled.compile_plan(plan, st.position_tolerance, st.angle_tolerance)
+        prepared = self._prepared(start)
+        i = 0
+        while (b := prepared.bound(i, self._goals(int(pending[0])))) is not None:
+            i += 1
+            plan, cp = b.plan, b.compiled
             if cp is None:
                 return False
+            pending = pending[worth(b, self.residual[pending])]
+            if pending.size == 0:  # the attempts that remain are for near misses only
+                break
             tasks = plan.tasks
             zero = np.zeros((pending.size, 3))
             targets = np.concatenate([zero if t.angular else self.targets[t.effector][pending] for t in tasks],
                                      axis=1)
-            pulls = np.concatenate([zero if t.angular else _pulls(self.targets[t.effector][pending]) for t in tasks],
-                                   axis=1)
+            pulls = np.concatenate([zero if t.angular else pull_points(self.targets[t.effector][pending])
+                                    for t in tasks], axis=1)
             rotations = np.zeros((pending.size, len(tasks), 3, 3))
             for k, t in enumerate(tasks):
                 if t.angular:
                     rotations[:, k] = self.rotations[t.effector][pending]
-            grid, fpar, ipar = compiled.settings_arrays(st, self.duration, plan.stops)
+            grid, fpar, ipar = compiled.settings_arrays(b.settings, self.duration, plan.stops)
             q_final, errors, q_min, q_max = compiled.relax_many(
                 cp.kin, cp.support, cp.frames, plan.joints, (cp.goals[0], rotations, cp.goals[2]), pulls, targets,
                 cp.limits, np.ascontiguousarray(np.broadcast_to(start, (pending.size, start.size))), grid, fpar,
@@ -305,6 +307,10 @@ class _Run:
             if pending.size == 0:  # before the next retry is even built
                 break
         return True
+
+    def _prepared(self, start: np.ndarray) -> PreparedReach:
+        return self.schema.prepared(self.effectors, start, self.fields, MODES[self.mode], self.duration,
+                                    retries=self.retries, mode=self.mode, poses=bool(self.rotations))
 
     def _keep(self, rows: np.ndarray, tasks: Sequence[Task], tolerances: np.ndarray, q_final: np.ndarray,
               errors: np.ndarray, q_min: np.ndarray, q_max: np.ndarray) -> None:
@@ -319,14 +325,3 @@ class _Run:
         self.reached[at] = reached(errors[new], tolerances)
         for k, t in enumerate(tasks):
             (self.angle_error if t.angular else self.error)[t.effector][at] = errors[new, k]
-
-
-def _pulls(points: np.ndarray) -> np.ndarray:
-    """Where attractors at the points (N, 3) pull from (m): see :func:`pmp_schema.network.engine.plan.pull_point`."""
-    far = np.flatnonzero(np.max(np.abs(points), axis=1) > MAX_PULL / math.sqrt(3.0))
-    if far.size == 0:
-        return points
-    out = points.copy()
-    for i in far.tolist():
-        out[i] = pull_point(points[i])
-    return out
