@@ -218,7 +218,7 @@ class ConceptNetwork:
 
     def compare(self, expected: State, observed: State) -> Verdict:
         """Resonance or mismatch of an anticipation with an observation, per map (see saliency.compare)."""
-        return _saliency.compare(expected, observed, threshold=self.threshold)
+        return _saliency.compare(expected, observed, threshold=self.threshold, hub_members=self.provincial.members)
 
     # -- learning ------------------------------------------------------------------------------------
     def teach(self, percept: Percept, words: object) -> Taught:

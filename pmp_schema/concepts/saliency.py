@@ -8,16 +8,19 @@ salient where a neuron's relaxed activity departs from the drive its sensed inpu
 dual dyad of a seen sphere and a heard "container" is half driven bottom up, and fully active after the
 top-down loop), or when no hub neuron codes the input. Nothing here reads what a word names: only the
 relaxed activities and the binary connectivity the dynamics use. Between two inputs (:func:`compare`), a
-map is salient where their activities disagree on a neuron that is active in at least one of them.
+map is salient where their activities disagree on a neuron that either of them claims: its active
+winner in a property map (one object, one property), any active neuron in the word map and the hub.
 """
 
 from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 from numba import njit
 
 from pmp_schema.concepts.dynamics import Relaxed, Wiring
-from pmp_schema.concepts.state import ACTIVE, MAPS, State, Verdict
+from pmp_schema.concepts.state import ACTIVE, MAPS, PROPERTY_MAPS, State, Verdict
 
 
 @njit(cache=True)
@@ -130,11 +133,29 @@ def bifurcation(global_saliency: float, *, rest: float, scale: float = 2.4) -> f
     return float(rest * np.exp(-global_saliency / scale))
 
 
+def _winner(a: np.ndarray) -> np.ndarray:
+    """The map's winner, if it is active, as a mask."""
+    out = np.zeros(a.shape[0], dtype=np.bool_)
+    if a.size and a.max() >= ACTIVE:
+        out[int(np.argmax(a))] = True
+    return out
+
+
+def _claiming(n: int, members: Mapping[int, Sequence[tuple[str, int]]], winners: Mapping[str, set[int]]) -> np.ndarray:
+    """Provincial neurons with a claimed input: a word, or a winner of a property map."""
+    out = np.zeros(n, dtype=np.bool_)
+    for k, inputs in members.items():
+        if k < n and any(src not in winners or i in winners[src] for src, i in inputs):
+            out[k] = True
+    return out
+
+
 def _pad(a: np.ndarray, n: int) -> np.ndarray:
     return np.concatenate([a, np.zeros(n - a.shape[0])]) if a.shape[0] < n else a
 
 
-def compare(expected: State, observed: State, *, threshold: float) -> Verdict:
+def compare(expected: State, observed: State, *, threshold: float,
+            hub_members: Mapping[int, Sequence[tuple[str, int]]] | None = None) -> Verdict:
     """Check an anticipation (e.g. from :meth:`imagine`) against an observation (e.g. from :meth:`perceive`).
 
     A layer-1 map is compared only if the observation sensed it: a word the observer merely recalls is
@@ -145,12 +166,17 @@ def compare(expected: State, observed: State, *, threshold: float) -> Verdict:
         expected: the anticipated state.
         observed: the state driven by the senses.
         threshold: saliency at and above which a map is mismatched.
+        hub_members: provincial neuron -> its inputs (map, neuron); when given, a provincial neuron claims
+            only if one of its inputs is claimed (a word, or a property map's winner in either state),
+            so that the graded tail of a property map does not reach the hub as a claim.
 
     Returns:
         the :class:`Verdict`.
 
     """
     sal = dict.fromkeys(MAPS, 0.0)
+    winners = {m: {int(np.argmax(st.activity[m])) for st in (expected, observed)
+                   if st.activity[m].size and st.activity[m].max() >= ACTIVE} for m in PROPERTY_MAPS}
     for m in MAPS:
         if m != "hub" and m not in observed.sensed:
             continue
@@ -158,7 +184,11 @@ def compare(expected: State, observed: State, *, threshold: float) -> Verdict:
         n = max(a.shape[0], o.shape[0])
         a, o = _pad(a, n), _pad(o, n)
         # Only neurons active in either state count: the graded tails of similar stimuli are not a claim.
-        claimed = (a >= ACTIVE) | (o >= ACTIVE)
+        # A property map codes one object's property by its winner, so there only the winners claim: a
+        # real 7 cm torus also activates the 6 cm cone's size neuron (0.67), which is not a claim of size.
+        claimed = _winner(a) | _winner(o) if m in PROPERTY_MAPS else (a >= ACTIVE) | (o >= ACTIVE)
+        if m == "hub" and hub_members is not None:
+            claimed &= _claiming(n, hub_members, winners)
         if claimed.any():
             sal[m] = float(np.max(np.abs(a - o)[claimed]))
     mismatched = tuple(m for m in MAPS if sal[m] >= threshold)
