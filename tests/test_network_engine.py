@@ -200,7 +200,7 @@ def test_gate_is_recorded_and_the_tracking_rate_honoured(schemas) -> None:
 
 
 def test_retries_keep_the_callers_settings_and_say_what_they_changed(schemas) -> None:
-    caller = RelaxationSettings(steps=3, alpha=1.5, tolerance=2e-3, nonlinearity=0.3, limit_passes=2)
+    caller = RelaxationSettings(steps=3, alpha=1.5, position_tolerance=2e-3, nonlinearity=0.3, limit_passes=2)
     for retry in RETRIES:
         changed = retry.settings(caller)
         assert (changed.alpha, changed.tolerance, changed.limit_passes, changed.ratio) == (1.5, 2e-3, 2, 0.0)
@@ -300,7 +300,7 @@ def test_a_far_target_moves_the_body_as_its_pull_point_does(schemas) -> None:
 
 
 def test_the_retry_count_bound_is_the_number_of_retries() -> None:
-    from pmp_schema.validation import MAX_RETRIES
+    from pmp_schema.arguments import MAX_RETRIES
 
     assert MAX_RETRIES == len(RETRIES)
 

@@ -6,7 +6,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from pmp_schema import validation
+from pmp_schema import checks
 from pmp_schema.actions import directions
 from pmp_schema.actions.action_hub import ActionHub
 from pmp_schema.actions.identify import Identity, identify
@@ -61,7 +61,7 @@ class PushingNetwork:
                                         f"{contradiction!r}, {floor!r}")
         if eq4 not in EQ4:
             raise InvalidParameterError(f"eq4 must be one of {EQ4}, got {eq4!r}")
-        validation.real(stop_beyond, "stop_beyond", low=0.0, open_low=True)
+        checks.real(stop_beyond, "stop_beyond", low=0.0, open_low=True)
         self.eq4 = eq4
         self.stop_beyond = float(stop_beyond)
         self.concepts = concepts
@@ -156,7 +156,7 @@ class PushingNetwork:
         """
         percept = look_at(world, obj)
         check_effector(world, schema, effector)
-        validation.integer(pushes, "pushes", low=1, high=MAX_PUSHES)
+        checks.integer(pushes, "pushes", low=1, high=MAX_PUSHES)
         if self.concepts.object_neuron(percept) is None:
             self.concepts.learn_object(percept)
         hub = self.concepts.object_activity(percept)
@@ -259,9 +259,9 @@ class PushingNetwork:
         """
         percept = look_at(world, obj)
         check_effector(world, schema, effector)
-        validation.real(units_per_round, "units_per_round", low=0.0, open_low=True, high=MAX_PUSHES)
-        validation.integer(max_rounds, "max_rounds", low=1, high=MAX_ROUNDS)
-        validation.real(tolerance, "tolerance", low=0.0, open_low=True, unit="m")
+        checks.real(units_per_round, "units_per_round", low=0.0, open_low=True, high=MAX_PUSHES)
+        checks.integer(max_rounds, "max_rounds", low=1, high=MAX_ROUNDS)
+        checks.real(tolerance, "tolerance", low=0.0, open_low=True, unit="m")
         target = as_point(goal, z=percept.position[2], what="goal")
         if not _fits(world, percept, target):
             raise InvalidTargetError(f"goal {np.round(target[:2], 3).tolist()} is off the table for {obj!r}")
