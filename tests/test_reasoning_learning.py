@@ -7,6 +7,7 @@ from reasoning_scenarios import FIG10_BODY, FIG10_FACE, copies, world
 from pmp_schema.reasoning import Agent, Push
 from pmp_schema.reasoning.imagine import Simulator
 from pmp_schema.reasoning.simulate import Deliberation
+from pmp_schema.world import catalog
 
 #: The learnt body's look (blue, same shape and size) but 20 times its mass: the servos barely slide it.
 HEAVY = dict(mass=2.0)
@@ -51,3 +52,17 @@ def test_eq4_chosen_once_reaches_the_imagined_and_the_real_push(icub_schema, lea
     assert think.pushes._plan("body", start, np.array(GOAL)).eq4 == "paper"
     out = pushing.push(w, icub_schema, "body", GOAL, effector="l_hand")
     assert out.rounds and all(r.plan.eq4 == "paper" for r in out.rounds)
+
+
+def test_attention_orders_the_next_look_and_saliency_carries_over(icub_schema, fresh):
+    concepts, pushing = fresh
+    odd = catalog("ball", name="odd", color=(0.9, 0.2, 0.9), position=(-0.40, 0.05))  # never seen before
+    w = world(FIG10_FACE, FIG10_BODY, others=[odd])
+    agent = Agent(icub_schema, concepts, pushing, w)
+    first = agent.observe()
+    assert first.objects == ("face", "body", "odd")  # the first look follows the world
+    assert first["odd"].saliency == max(first[n].saliency for n in first.objects)
+    second = agent.observe()
+    assert second.objects[0] == first.attention[0]  # the next look starts where attention went
+    # the object seen right after the salient one is perceived from the low b it left, half way back to rest
+    assert second[second.objects[1]].b < concepts.b_rest - 0.1

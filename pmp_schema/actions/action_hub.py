@@ -36,8 +36,8 @@ class ActionHub:
         self.threshold = float(threshold)
         self.links: dict[int, dict[str, float]] = {}
 
-    def _active(self, percept: Percept) -> dict[int, float]:
-        act = self.concepts.object_activity(percept)
+    def _active(self, percept: Percept, b: float | None = None) -> dict[int, float]:
+        act = self.concepts.object_activity(percept, b=b)
         return {j: x for j, x in act.items() if x > self.threshold}
 
     @staticmethod
@@ -62,24 +62,25 @@ class ActionHub:
             # Hebbian with saturation: co-activity of object and action neuron pulls the link to 1 (or 0).
             w[action] = old + self.rate * x * ((1.0 if success else 0.0) - old)
 
-    def affordances(self, percept: Percept) -> dict[str, float]:
-        """Activity in [0, 1] of every action neuron when the object is perceived.
+    def affordances(self, percept: Percept, *, b: float | None = None) -> dict[str, float]:
+        """Activity in [0, 1] of every action neuron when the object is perceived at ``b`` (``b_rest`` if None).
 
-        An action neuron takes the strongest product of an active connector neuron and its link.
+        An action neuron takes the strongest product of an active connector neuron (of the relaxed
+        concept network) and its link.
         """
         out = dict.fromkeys(ACTIONS, 0.0)
-        for j, x in self._active(percept).items():
+        for j, x in self._active(percept, b).items():
             for a, w in self.links.get(j, {}).items():
                 out[a] = max(out[a], x * w)
         return out
 
-    def tried(self, percept: Percept) -> frozenset[str]:
+    def tried(self, percept: Percept, *, b: float | None = None) -> frozenset[str]:
         """The actions ever experienced on objects like this one (a link exists from an active neuron).
 
         An action whose neuron is silent but that was never tried is an open question, which an
         exploratory attempt can answer; one that was tried and failed is not afforded.
         """
-        return frozenset(a for j in self._active(percept) for a in self.links.get(j, {}))
+        return frozenset(a for j in self._active(percept, b) for a in self.links.get(j, {}))
 
     def affords(self, percept: Percept, action: str, *, level: float = 0.5) -> bool:
         """Whether perceiving the object activates an action neuron above ``level``."""

@@ -72,17 +72,21 @@ class PushingNetwork:
         self.strokes = strokes or StrokeSettings()
 
     # -- recall ----------------------------------------------------------------------------------------
-    def activation(self, percept: Percept) -> np.ndarray:
-        """A_i of every pushing neuron for a perceived object (sums to 1, or all zeros)."""
-        return self.som.activation(self.concepts.object_activity(percept))
+    def activation(self, percept: Percept, *, b: float | None = None) -> np.ndarray:
+        """A_i of every pushing neuron for a perceived object (sums to 1, or all zeros).
 
-    def neuron(self, percept: Percept) -> int | None:
+        The connector hub's activity is that of the relaxed concept network at the perception's ``b``
+        (``b_rest`` when None), as every readout of this network.
+        """
+        return self.som.activation(self.concepts.object_activity(percept, b=b))
+
+    def neuron(self, percept: Percept, *, b: float | None = None) -> int | None:
         """The pushing neuron that codes a perceived object, or None (never pushed, nor anything like it)."""
-        return self.som.winner(self.concepts.object_activity(percept))
+        return self.som.winner(self.concepts.object_activity(percept, b=b))
 
-    def mobility(self, percept: Percept) -> float | None:
+    def mobility(self, percept: Percept, *, b: float | None = None) -> float | None:
         """P = sum A_i P_i: the predicted displacement per unit force (m per unit push), or None."""
-        return self.som.mobility(self.concepts.object_activity(percept))
+        return self.som.mobility(self.concepts.object_activity(percept, b=b))
 
     def contradicts(self, predicted: float | None, observed: float) -> bool:
         """Whether an observed displacement (m) contradicts the predicted one (no prediction always does)."""
@@ -101,7 +105,7 @@ class PushingNetwork:
 
     def plan(self, percept: Percept, start: object, goal: object, *, step: float = 0.2,
              tolerance: float = 0.01, preferred: bool = False,
-             allowed: Sequence[int] | None = None, eq4: str | None = None) -> PushPlan:
+             allowed: Sequence[int] | None = None, eq4: str | None = None, b: float | None = None) -> PushPlan:
         """Plan a push by the loop of Eqs. 4-5 until the predicted object is within ``tolerance`` of the goal.
 
         Args:
@@ -113,13 +117,14 @@ class PushingNetwork:
             preferred: push along the 8 preferred directions only (see :func:`plan_push`).
             allowed: with ``preferred``, the direction neurons that may be used.
             eq4: the reading of Eq. 4 for this plan alone (to compare them); None: the network's :attr:`eq4`.
+            b: the bifurcation parameter the object was perceived at (see :meth:`mobility`).
 
         Raises:
             NoExperienceError: no pushing neuron is active for the object.
             InvalidTargetError: start or goal not 2 or 3 finite numbers.
 
         """
-        p = self.mobility(percept)
+        p = self.mobility(percept, b=b)
         if p is None:
             raise NoExperienceError(f"no pushing experience of an object like {percept!r}; explore it first")
         z = percept.position[2] if percept.position is not None else 0.0

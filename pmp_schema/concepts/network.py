@@ -54,11 +54,13 @@ class ConceptNetwork:
         seed: seed of the random draws (which free hub neuron a binding takes).
         dynamics: integration settings of Eqs. 1-2.
         threshold: saliency from which a map is salient: it learns and grows, and it is a mismatch.
-        b_rest: bifurcation parameter when nothing is salient (endogenous simulation); the default b
-            of :meth:`perceive`.
+        b_rest: bifurcation parameter when nothing is salient (endogenous simulation): the default b
+            of :meth:`perceive`, and where the b carried from one perception to the next returns to.
         b_imagine: bifurcation parameter of :meth:`imagine` (top-down).
         b_explore: a perception whose global saliency asks for a b below this switches to
             attention-driven exploration for the rest of the perception.
+        b_return: the fraction of the way back to ``b_rest`` the carried b goes between one
+            perception of a sequence and the next, in [0, 1] (see :meth:`next_b`).
 
     """
 
@@ -71,8 +73,10 @@ class ConceptNetwork:
         b_rest: float = 0.85,
         b_imagine: float = 0.9,
         b_explore: float = 0.5,
+        b_return: float = 0.5,
     ) -> None:
-        checked = (("threshold", threshold), ("b_rest", b_rest), ("b_imagine", b_imagine), ("b_explore", b_explore))
+        checked = (("threshold", threshold), ("b_rest", b_rest), ("b_imagine", b_imagine), ("b_explore", b_explore),
+                   ("b_return", b_return))
         for name, v in checked:
             if not (isinstance(v, int | float) and 0.0 <= v <= 1.0):
                 raise InvalidParameterError(f"{name} must be in [0, 1], got {v!r}")
@@ -82,8 +86,10 @@ class ConceptNetwork:
         self.b_rest = float(b_rest)
         self.b_imagine = float(b_imagine)
         self.b_explore = float(b_explore)
+        self.b_return = float(b_return)
         self.b = self.b_rest
         self._wiring: Wiring | None = None
+        self._activity: dict[tuple, dict[int, float]] = {}
         self.rng = np.random.default_rng(self.seed)
         grow = 1.0 - self.threshold
         self.maps = {
@@ -131,7 +137,7 @@ class ConceptNetwork:
             self._wiring = wire(sizes, self.provincial, self.connector, recognise=recognise)
         return self._wiring
 
-    def _run(self, sensory: dict[str, np.ndarray], *, b: float) -> State:
+    def _run(self, sensory: dict[str, np.ndarray], *, b: float, carry: bool = True) -> State:
         """Relax at b; if the global saliency felt asks for a b under ``b_explore``, go on at that b."""
         w = self.wiring()
         s = np.zeros(w.n_maps)
@@ -167,7 +173,8 @@ class ConceptNetwork:
             steps=steps,
             history=r.history,
         )
-        self.b = state.b
+        if carry:
+            self.b = state.b
         return state
 
     def perceive(
@@ -176,16 +183,21 @@ class ConceptNetwork:
         """Perception of a percept, with the teacher's words if any.
 
         A relaxation that meets a contradiction or a novelty lowers b for the rest of the same perception
-        (see :class:`State`); the next perception starts again from the ``b`` given.
+        (see :class:`State`); the b it ends with is kept as :attr:`b`. A sequence of perceptions (the
+        agent looking from object to object) starts each at :meth:`next_b`, the b the previous one ended
+        with on its way back to ``b_rest``; a single perception (teaching, probing) starts at ``b_rest``.
 
         Args:
             percept: what the sensory layer sees (a partial cue leaves properties ``None``).
             words: the teacher's phrase of one to three words, or None.
             b: bifurcation parameter the relaxation starts with; defaults to ``b_rest`` (0.85 unless the
-                network was built with another). With b = 0 the
+                network was built with another); :meth:`next_b` carries it over. With b = 0 the
                 senses alone drive the maps (nothing is completed cross-modally); with b near 1 unsensed
                 maps are completed top-down (a seen red evokes the word "red").
-            learn: when True, a map whose stimulus is novel (saliency over the threshold) grows a neuron.
+            learn: when True, a salient perception is learnt (:meth:`teach` with the words heard, or
+                :meth:`learn_object` without): a novel stimulus or word grows a neuron, bound to the hubs
+                at once (a relay, the dyads with the words, the object's connector neurons), and a
+                contradiction between the words and what is seen binds the new pairing.
 
         Returns:
             the :class:`State` before any growth it triggered.
@@ -193,16 +205,24 @@ class ConceptNetwork:
         """
         sensory = self._sensory(percept, words)
         state = self._run(sensory, b=self.b_rest if b is None else b)
-        if learn:
-            for m, v in self._stimuli(percept).items():
-                novelty = 1.0 - sensory[m].max(initial=0.0)
-                if state.saliency[m] >= self.threshold and novelty >= self.threshold:
-                    self.maps[m].learn(v)
-            if words is not None:
-                for w, v in zip(encode_phrase(words).words, encode_phrase(words).vectors, strict=True):
-                    if self.maps["word"].winner(v)[1] < self.maps["word"].grow_below:
-                        self.maps["word"].learn(v, label=w)
+        if learn and self._surprised(percept, words, sensory, state):
+            self._learn(percept, words)
         return state
+
+    def _surprised(self, percept: Percept, words: object, sensory: dict[str, np.ndarray], state: State) -> bool:
+        """Whether a perception asks to learn: a salient, novel stimulus or word, or a contradiction with words."""
+        salient = [m for m in MAPS if state.saliency[m] >= self.threshold]
+        novel = any(m in sensory and 1.0 - sensory[m].max(initial=0.0) >= self.threshold for m in salient)
+        if words is None:
+            return novel and any(m in self._stimuli(percept) for m in salient)
+        unheard = any(self.maps["word"].winner(v)[1] < self.maps["word"].grow_below
+                      for v in encode_phrase(words).vectors)  # type: ignore[arg-type]
+        # The teacher's words contradict what is seen (Fig. 4): a stepping stone to learn the new pairing.
+        return novel or unheard or bool(salient)
+
+    def next_b(self) -> float:
+        """The b the next perception starts with: the carried :attr:`b`, a ``b_return`` of the way back to rest."""
+        return float(self.b + self.b_return * (self.b_rest - self.b))
 
     def imagine(self, words: object, *, b: float | None = None) -> State:
         """Top-down simulation from words alone (no object in front of the robot).
@@ -236,6 +256,7 @@ class ConceptNetwork:
         return self._learn(percept, words).object
 
     def _learn(self, percept: Percept, words: object) -> Taught:
+        self._activity.clear()
         stimuli = self._stimuli(percept)
         if not stimuli:
             raise InvalidParameterError(f"a percept to learn needs colour, shape or size, got {percept!r}")
@@ -308,19 +329,31 @@ class ConceptNetwork:
         named = named_properties(self.provincial, "word")
         return frozenset(m for j in neurons for m in named.get(j, {}))
 
-    def object_activity(self, percept: Percept) -> dict[int, float]:
-        """Bottom-up activity in [0, 1] of every connector-hub neuron for a percept.
+    def object_activity(self, percept: Percept, *, b: float | None = None) -> dict[int, float]:
+        """Activity in [0, 1] of every connector-hub (object) neuron once Eqs. 1-2 relax on a percept.
 
-        A connector neuron's activity is the mean, over the property maps it binds, of the Gaussian match
-        of the percept's property with the neuron that coded it (a missing property counts 0). This is
-        the fixed point of Eqs. 1-2 for the relays at b = 0, computed directly because it is cheap.
+        This is what the action layer reads (affordances, the pushing SOM): the connector hub as the
+        relaxed network leaves it, at the b the perception runs with. A readout: nothing is learnt and
+        the network's carried b is left as it is.
+
+        Args:
+            percept: what is seen.
+            b: the bifurcation parameter of the perception; ``b_rest`` when None.
+
         """
-        sensory = {m: self.maps[m].activity(v) for m, v in self._stimuli(percept).items()}
-        h = self.provincial.bottom_up(sensory)
-        wc = self.connector.matrix(self.provincial.name, self.provincial.capacity)
-        deg = self.connector.degree
-        c = np.divide(wc @ h, deg, out=np.zeros(self.connector.capacity), where=deg > 0)
-        return {int(o): float(c[o]) for o in sorted(self.connector.members)}
+        b = self.b_rest if b is None else float(b)
+        # Only colour, shape and size reach the maps: one relaxation per seen kind of object and wiring.
+        memo = (percept.color, percept.shape, percept.size, b, self.wiring().key)
+        if memo not in self._activity:
+            if len(self._activity) > 1024:
+                self._activity.clear()
+            self._activity[memo] = self.connector_activity(self._run(self._sensory(percept, None), b=b, carry=False))
+        return dict(self._activity[memo])
+
+    def connector_activity(self, state: State) -> dict[int, float]:
+        """The bound connector-hub neurons' activity in a relaxed state (see :meth:`object_activity`)."""
+        c = state.connector
+        return {int(o): float(c[o]) if o < c.shape[0] else 0.0 for o in sorted(self.connector.members)}
 
     def object_neuron(self, percept: Percept) -> int | None:
         """Return the winning connector-hub neuron for a percept, or None below ``dynamics.recognise``.

@@ -87,6 +87,7 @@ def save(cn: ConceptNetwork, path: Path) -> None:
             "b_rest": cn.b_rest,
             "b_imagine": cn.b_imagine,
             "b_explore": cn.b_explore,
+            "b_return": cn.b_return,
             "b": cn.b,
             "dynamics": dataclasses.asdict(cn.dynamics),
         },
@@ -183,6 +184,7 @@ def _build(meta: dict, data: dict[str, np.ndarray]) -> ConceptNetwork:
         b_rest=st["b_rest"],
         b_imagine=st["b_imagine"],
         b_explore=st.get("b_explore", 0.5),  # files written before b_explore existed
+        b_return=st.get("b_return", 0.5),  # and before b_return
     )
     cn.b = float(st["b"])
     for m, s in cn.maps.items():

@@ -98,8 +98,9 @@ class Agent:
 
     def observe(self) -> WorkingMemory:
         """Look at the table and fill the working memory."""
+        attend = self.memory.attention if self.memory is not None else ()
         self.memory = perceive.observe(self.world, self.concepts, self.schema.effectors, actions=self.actions,
-                                       sites=self.sites, rng=self.rng)
+                                       sites=self.sites, rng=self.rng, attend=attend)
         return self.memory
 
     def resolve(self, goal: Goal) -> tuple[Goal | None, str]:

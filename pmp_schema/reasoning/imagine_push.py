@@ -66,8 +66,9 @@ class ImaginedPush:
         self.sim, self.memory, self.world, self.pushing = think.sim, think.memory, think.world, think.pushing
 
     def _plan(self, obj: str, start: np.ndarray, goal: np.ndarray) -> PushPlan:
-        return self.sim.predict(self.pushing.plan, self.memory[obj].percept, start, np.asarray(goal)[:2],
-                                preferred=True, allowed=face_directions(self.memory[obj].percept))
+        seen = self.memory[obj]
+        return self.sim.predict(self.pushing.plan, seen.percept, start, np.asarray(goal)[:2], preferred=True,
+                                allowed=face_directions(seen.percept), b=seen.b)
 
     def far_goal(self, obj: str, toward: np.ndarray, im: ImaginedWorld) -> np.ndarray:
         """The farthest point towards ``toward`` the object can be pushed: on the table, clear of the others."""

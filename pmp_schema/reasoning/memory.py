@@ -29,6 +29,8 @@ class ObjectMemory:
         affordances: action -> activity of the action-hub neuron ("what can be done with it").
         sites: fixing-site name -> position (m, (3,)).
         tried: the actions ever tried on objects like it (an untried one may be explored).
+        b: the bifurcation parameter its perception ran with (affordances and mobility are read there).
+        saliency: the global saliency of its perception: how much it draws attention.
 
     """
 
@@ -41,6 +43,8 @@ class ObjectMemory:
     affordances: Mapping[str, float]
     sites: Mapping[str, np.ndarray]
     tried: frozenset[str] = frozenset()
+    b: float | None = None
+    saliency: float = 0.0
 
     def affords(self, action: str, *, threshold: float = AFFORDED) -> bool:
         """Whether the action hub's neuron for ``action`` is active enough for this object."""
@@ -61,6 +65,11 @@ class WorkingMemory:
         self._coupled: dict[str, object | None] = {e: None for e in effectors}
 
     # -- objects -------------------------------------------------------------------------------------
+    @property
+    def attention(self) -> tuple[str, ...]:
+        """The objects most salient first: where the next look starts."""
+        return tuple(sorted(self._objects, key=lambda n: -self._objects[n].saliency))
+
     @property
     def objects(self) -> tuple[str, ...]:
         """Names of the objects in memory."""

@@ -31,6 +31,7 @@ def observe(
     sites: SiteKnowledge | None = None,
     rng: np.random.Generator | None = None,
     looks: int = LOOKS,
+    attend: Sequence[str] = (),
 ) -> WorkingMemory:
     """Look at the table: perceive every object, recognise it, ask what it affords, place its sites.
 
@@ -44,24 +45,35 @@ def observe(
         sites: what the agent knows of sites; a class it has never looked at is learnt here.
         rng: draws the noise of a demonstration's seen sites.
         looks: perceptions averaged per fixation.
+        attend: the objects to look at first, in order (the last look's attention, most salient
+            first); the others follow in the order the world shows them.
+
+    Each object is perceived by the concept network in turn, the b of one perception carried to the
+    next (:meth:`~pmp_schema.concepts.ConceptNetwork.next_b`): after a salient object the next is seen
+    more bottom up. Its affordances are read from the relaxed network at the b its perception ran with.
 
     """
     sites = sites if sites is not None else SiteKnowledge()
     rng = rng if rng is not None else np.random.default_rng(0)
+    seen = look(world, looks=looks)
+    order = [n for n in attend if n in seen] + [n for n in seen if n not in attend]
     memories = []
-    for name, p in look(world, looks=looks).items():
+    for name in order:
+        p = seen[name]
         if not sites.knows(p.shape):
             sites.learn(p, see_sites(world, name, rng, looks=looks))
         neuron = concepts.object_neuron(p)
         if neuron is None:
             neuron = concepts.learn_object(p)
-        words = tuple(concepts.recall_words(concepts.perceive(p, learn=False)))
-        aff = dict(actions.affordances(p)) if actions is not None else {}
-        tried = frozenset(actions.tried(p)) if actions is not None else frozenset()
+        state = concepts.perceive(p, learn=False, b=concepts.next_b())
+        words = tuple(concepts.recall_words(state))
+        b = state.b_used
+        aff = dict(actions.affordances(p, b=b)) if actions is not None else {}
+        tried = frozenset(actions.tried(p, b=b)) if actions is not None else frozenset()
         own = {f"{name}/{k}": v for k, v in sites.estimate(p).items()}
         memories.append(ObjectMemory(name=name, percept=p, neuron=neuron, words=words,
                                      position=np.asarray(p.position, dtype=float), extents=tuple(p.extents),
-                                     affordances=aff, sites=own, tried=tried))
+                                     affordances=aff, sites=own, tried=tried, b=b, saliency=state.global_saliency))
     return WorkingMemory(memories, effectors)
 
 
