@@ -6,6 +6,7 @@ from reasoning_scenarios import BODY_NEAR, FACE_NEAR, FIG10_BODY, FIG10_FACE, ki
 
 import pmp_schema as pmp
 from pmp_schema.actions import ActionHub
+from pmp_schema.actions.action_hub import AFFORDED
 from pmp_schema.reasoning import ASSEMBLED, Agent, Assemble, Grasp, Push, Reach, perceive
 
 
@@ -66,14 +67,14 @@ def test_fig10_executes_the_push_first_then_the_assembly(fig10):
 
 def test_fig10_grasp_is_learnt_by_an_exploratory_grasp(fig10):
     w, outcome, before, hub = fig10
-    assert before < 0.5  # the hub did not afford grasping the face ...
+    assert before < AFFORDED  # the hub did not afford grasping the face ...
     assert outcome.explorations and "exploratory grasp of face" in outcome.explorations[0]
     explore = [a for a in outcome.real_actions if a.kind == "explore"]
     assert len(explore) == 1 and explore[0].ok
     assert outcome.real_actions.index(explore[0]) < min(
         i for i, a in enumerate(outcome.real_actions) if a.kind == "push")
     percept = w.perceive()["face"]
-    assert hub.affordances(percept)["grasp"] >= 0.5  # ... until it tried
+    assert hub.affordances(percept)["grasp"] >= AFFORDED  # ... until it tried
 
 
 def test_the_outcome_explains_the_search(fig10):

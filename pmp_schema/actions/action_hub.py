@@ -10,6 +10,10 @@ from pmp_schema.errors import InvalidParameterError
 
 #: The action neurons.
 ACTIONS: tuple[str, ...] = ("reach", "grasp", "push", "tool_use")
+#: Activity of an action neuron from which its action counts as afforded: one successful attempt on
+#: an object whose connector neuron is (nearly) fully active links it at rate x activity = 0.5; the
+#: relaxed network leaves a fully matching neuron within 1e-4 of 1, so the bar sits a tenth under 0.5.
+AFFORDED = 0.45
 
 
 class ActionHub:
@@ -82,9 +86,9 @@ class ActionHub:
         """
         return frozenset(a for j in self._active(percept, b) for a in self.links.get(j, {}))
 
-    def affords(self, percept: Percept, action: str, *, level: float = 0.5) -> bool:
-        """Whether perceiving the object activates an action neuron above ``level``."""
-        return self.affordances(percept)[self._check(action)] > level
+    def affords(self, percept: Percept, action: str, *, level: float = AFFORDED) -> bool:
+        """Whether perceiving the object activates an action neuron to ``level`` or more."""
+        return self.affordances(percept)[self._check(action)] >= level
 
     def state(self) -> dict[str, object]:
         """A JSON-ready copy of the learnt links."""

@@ -4,10 +4,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from pmp_schema.errors import InvalidTargetError
+
+if TYPE_CHECKING:
+    from pmp_schema.concepts import Percept
 
 #: Number of direction neurons and their preferred directions in the table plane (rad, root frame).
 N_DIRECTIONS = 8
@@ -87,3 +91,15 @@ def _neighbour(i: int, r: np.ndarray, usable: Sequence[int]) -> int:
 def _shares(i: int, j: int, r: np.ndarray) -> np.ndarray:
     """Lengths (m) of ``r`` along preferred directions i and j."""
     return np.linalg.solve(np.stack([_UNITS[i], _UNITS[j]], axis=1), r)
+
+
+def faces(percept: Percept) -> list[int] | None:
+    """Direction neurons normal to a flat-sided object's faces (at its seen heading); None: any direction.
+
+    A point contact pushing a box obliquely or on a corner slides off it, so a box is pushed along these.
+    """
+    if percept.shape in ("sphere", "cylinder"):
+        return None
+    off = (PREFERRED - (percept.yaw or 0.0)) % (np.pi / 2)
+    normal = [k for k in range(N_DIRECTIONS) if min(off[k], np.pi / 2 - off[k]) < np.radians(1)]
+    return normal if len(normal) >= 3 else None

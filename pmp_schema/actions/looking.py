@@ -63,3 +63,11 @@ def look_at(world: Any, name: str, *, looks: int = LOOKS) -> Percept:
 def tallest(world: Any) -> float:
     """Height (m) of the tallest object seen, from its perceived extents (0 on an empty table)."""
     return max((p.extents[2] for p in world.perceive().values() if p.extents is not None), default=0.0)
+
+
+def on_table(table: Any, percept: Percept, centre: np.ndarray) -> bool:
+    """Whether an object centred at ``centre`` (m) lies wholly on the table (its footprint's circumcircle)."""
+    ext = percept.extents or (0.0, 0.0, 0.0)
+    half = 0.5 * float(np.hypot(ext[0], ext[1]))
+    (x0, x1), (y0, y1) = table.x_range, table.y_range
+    return bool(x0 + half <= centre[0] <= x1 - half and y0 + half <= centre[1] <= y1 - half)

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from pmp_schema import checks
-from pmp_schema.actions import directions
+from pmp_schema.actions import directions, looking
 from pmp_schema.actions.action_hub import ActionHub
 from pmp_schema.actions.identify import Identity, identify
 from pmp_schema.actions.looking import look_at
@@ -206,7 +206,7 @@ class PushingNetwork:
                 guess = self.som.mobility(hub)
                 seen[k].append(d)
                 count += 1
-                if n + 1 < pushes and not _fits(world, percept, s.after + u * d):
+                if n + 1 < pushes and not looking.on_table(world.table, percept, s.after + u * d):
                     recentre()
                     recentred += 1
         recentre()
@@ -268,7 +268,7 @@ class PushingNetwork:
         checks.integer(max_rounds, "max_rounds", low=1, high=MAX_ROUNDS)
         checks.real(tolerance, "tolerance", low=0.0, open_low=True, unit="m")
         target = as_point(goal, z=percept.position[2], what="goal")
-        if not _fits(world, percept, target):
+        if not looking.on_table(world.table, percept, target):
             raise InvalidTargetError(f"goal {np.round(target[:2], 3).tolist()} is off the table for {obj!r}")
         if self.mobility(percept) is None:
             raise NoExperienceError(f"no pushing experience of {obj!r} nor of anything like it; explore it first")
@@ -280,7 +280,7 @@ class PushingNetwork:
                 reason = "arrived"
                 break
             plan = self.plan(percept, here, target, tolerance=tolerance, preferred=True,
-                             allowed=face_directions(percept))
+                             allowed=directions.faces(percept))
             virtual, u = _first_stroke(plan, units_per_round)
             k = len(virtual)
             s = stroke(actor, obj, contact_path(actor, obj, virtual, u, self.strokes), self.strokes)
@@ -311,20 +311,3 @@ def _first_stroke(plan: PushPlan, units: float) -> tuple[np.ndarray, np.ndarray]
     end = int(same[0]) + 1 if same.size else len(vt)
     end = min(end, int(np.searchsorted(plan.units(), units + 1e-9)))
     return vt[:end], u
-
-
-def face_directions(percept: Percept) -> list[int] | None:
-    """Direction neurons normal to a flat-sided object's faces (at its seen heading); None: any direction."""
-    if percept.shape in ("sphere", "cylinder"):
-        return None
-    off = (directions.PREFERRED - (percept.yaw or 0.0)) % (np.pi / 2)
-    normal = [k for k in range(directions.N_DIRECTIONS) if min(off[k], np.pi / 2 - off[k]) < np.radians(1)]
-    return normal if len(normal) >= 3 else None
-
-
-def _fits(world: Tabletop, percept: Percept, centre: np.ndarray) -> bool:
-    """Whether an object centred at ``centre`` (m) lies wholly on the table (its footprint's circumcircle)."""
-    ext = percept.extents or (0.0, 0.0, 0.0)
-    half = 0.5 * float(np.hypot(ext[0], ext[1]))
-    (x0, x1), (y0, y1) = world.table.x_range, world.table.y_range
-    return bool(x0 + half <= centre[0] <= x1 - half and y0 + half <= centre[1] <= y1 - half)

@@ -41,7 +41,7 @@ from pmp_schema.concepts.hubs import Hub, preferential_attachment
 from pmp_schema.concepts.percept import Percept
 from pmp_schema.concepts.som import GrowingSOM
 from pmp_schema.concepts.state import ACTIVE, MAPS, SIZE_MAPS, State, Verdict
-from pmp_schema.concepts.teaching import Taught, named_properties, ordered_words, word_roles
+from pmp_schema.concepts.teaching import Taught, named_maps, object_words, ordered_words, word_roles
 from pmp_schema.errors import InvalidParameterError
 
 if TYPE_CHECKING:
@@ -295,11 +295,7 @@ class ConceptNetwork:
         return ordered_words(self.provincial, self.maps["word"].labels, state.active("word"))
 
     def object_words(self, neuron: int) -> list[str]:
-        """The words that name a connector-hub (object) neuron, in size-colour-shape order.
-
-        A word names the object when, in every map where both the word and the object have neurons,
-        one of the word's neurons is the object's ("cube" names a cube of any colour, not a ball of a
-        cube's size). A neuron no word was taught with gets [].
+        """The words that name a connector-hub (object) neuron, in size-colour-shape order (see teaching).
 
         Raises:
             InvalidParameterError: ``neuron`` is not a bound connector-hub neuron.
@@ -307,27 +303,11 @@ class ConceptNetwork:
         """
         if neuron not in self.connector.members:
             raise InvalidParameterError(f"{neuron!r} is not a bound connector-hub neuron")
-        own: dict[str, set[int]] = {}
-        for _, relay in self.connector.members[neuron]:
-            for m, i in self.provincial.members[relay]:
-                own.setdefault(m, set()).add(i)
-        naming = [
-            j for j, maps in named_properties(self.provincial, "word").items()
-            if (shared := [m for m in maps if m in own]) and all(own[m] & set(maps[m]) for m in shared)
-        ]
-        return ordered_words(self.provincial, self.maps["word"].labels, naming)
+        return object_words(self.provincial, self.connector, self.maps["word"].labels, neuron)
 
     def named_maps(self, words: object) -> frozenset[str]:
-        """The property maps that the words of a phrase name (colour for "red", shape and size for "cube").
-
-        A readout of what teaching bound, for judging a goal on what its words say: "cube" says nothing
-        about colour. Words never taught name nothing.
-        """
-        labels = self.maps["word"].labels
-        said = set(encode_phrase(words).words)  # type: ignore[arg-type]
-        neurons = {j for j, w in enumerate(labels) if w in said}
-        named = named_properties(self.provincial, "word")
-        return frozenset(m for j in neurons for m in named.get(j, {}))
+        """The property maps that the words of a phrase name (colour for "red", shape and size for "cube")."""
+        return named_maps(self.provincial, self.maps["word"].labels, encode_phrase(words).words)  # type: ignore[arg-type]
 
     def object_activity(self, percept: Percept, *, b: float | None = None) -> dict[int, float]:
         """Activity in [0, 1] of every connector-hub (object) neuron once Eqs. 1-2 relax on a percept.

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -73,3 +74,32 @@ def ordered_words(provincial: Hub, labels: list[str | None], neurons: list[int])
 
     usable = [j for j in neurons if j < len(labels) and labels[j] is not None]
     return [str(labels[j]) for j in sorted(usable, key=rank)]
+
+
+def object_words(provincial: Hub, connector: Hub, labels: list[str | None], neuron: int) -> list[str]:
+    """The words that name a bound connector-hub (object) neuron, in size-colour-shape order.
+
+    A word names the object when, in every map where both the word and the object have neurons, one of
+    the word's neurons is the object's ("cube" names a cube of any colour, not a ball of a cube's size).
+    A neuron no word was taught with gets [].
+    """
+    own: dict[str, set[int]] = {}
+    for _, relay in connector.members[neuron]:
+        for m, i in provincial.members[relay]:
+            own.setdefault(m, set()).add(i)
+    naming = [
+        j for j, maps in named_properties(provincial, "word").items()
+        if (shared := [m for m in maps if m in own]) and all(own[m] & set(maps[m]) for m in shared)
+    ]
+    return ordered_words(provincial, labels, naming)
+
+
+def named_maps(provincial: Hub, labels: list[str | None], words: Sequence[str]) -> frozenset[str]:
+    """The property maps some words name, as teaching bound them; words never taught name nothing.
+
+    A readout for judging a goal on what its words say: "cube" says nothing about colour.
+    """
+    said = set(words)
+    neurons = {j for j, w in enumerate(labels) if w in said}
+    named = named_properties(provincial, "word")
+    return frozenset(m for j in neurons for m in named.get(j, {}))

@@ -9,7 +9,7 @@ agent looks again and plans the rest from what it sees.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -24,7 +24,7 @@ from pmp_schema.reasoning.goals import Assemble, Goal, Grasp, Push, Reach
 from pmp_schema.reasoning.imagine import Simulator
 from pmp_schema.reasoning.imagine_push import MAX_PUSH_UNITS
 from pmp_schema.reasoning.memory import SiteKnowledge, WorkingMemory
-from pmp_schema.reasoning.outcome import Considered, Outcome, SearchResult, Step
+from pmp_schema.reasoning.outcome import Outcome, SearchResult, Step, Trace
 from pmp_schema.reasoning.search import Limits, PlanSearch
 from pmp_schema.reasoning.simulate import Deliberation
 from pmp_schema.robots.tools import Tool
@@ -105,21 +105,7 @@ class Agent:
 
     def resolve(self, goal: Goal) -> tuple[Goal | None, str]:
         """The goal with its words replaced by the perceived objects they resonate with; (None, why) if not one."""
-        percepts = {n: self.memory[n].percept for n in self.memory.objects} if self.memory else {}
-        fields = {"part": getattr(goal, "part", None), "into": getattr(goal, "into", None)}
-        if isinstance(goal, Reach) and isinstance(goal.target, str):
-            fields = {"target": goal.target}
-        named = {}
-        for f, words in fields.items():
-            if words is None:
-                continue
-            r = perceive.resolve(words, percepts, self.concepts)
-            if r.name is None:
-                return None, r.why
-            named[f] = r.name
-        if len(set(named.values())) < len(named):
-            return None, f"the words of {goal!r} resonate with one object twice: {named}"
-        return replace(goal, **named), ""
+        return perceive.resolve_goal(goal, self.memory, self.concepts)
 
     def achieve(self, goal: Goal) -> Outcome:
         """Search the imagined actions for the cheapest plan that realises a goal, then execute it.
@@ -173,7 +159,7 @@ class Agent:
         for name, site in ((goal.part, "screw"), (goal.into, "hole")):
             if f"{name}/{site}" not in wm[name].sites:
                 raise InvalidParameterError(f"cannot assemble {goal.part!r} into {goal.into!r}: {name!r} has no {site}")
-        trace = _Trace()
+        trace = Trace()
         replans, explored, relearnt, context = 0, False, 0, "default"
         while True:
             found = self._search(goal, think, context)
@@ -249,7 +235,7 @@ class Agent:
         return None
 
     def _finish(self, goal: Assemble, step: Step, think: Deliberation, sim: Simulator, run: Executor,
-                trace: _Trace) -> Outcome:
+                trace: Trace) -> Outcome:
         wm = self.memory
         assert wm is not None
         wm.couple(step.hand, goal)
@@ -265,7 +251,7 @@ class Agent:
     def _simple(self, goal: Reach | Grasp | Push, wm: WorkingMemory, sim: Simulator, think: Deliberation,
                 run: Executor) -> Outcome:
         eff = self._effector(goal.effector) if goal.effector else None
-        trace = _Trace()
+        trace = Trace()
         for attempt in range(REEXPLORES + 1):
             va = think.building_block(goal, eff, self.q)
             if not va.feasible:
@@ -292,9 +278,9 @@ class Agent:
 
     @staticmethod
     def _outcome(goal: Goal, success: bool, reason: str, think: Deliberation, sim: Simulator, run: Executor,
-                 trace: _Trace | None = None, *, plan: tuple[str, ...] = (),
+                 trace: Trace | None = None, *, plan: tuple[str, ...] = (),
                  distance: float = float("nan")) -> Outcome:
-        t = trace or _Trace()
+        t = trace or Trace()
         steps = tuple(t.steps)
         cost = sum(s.cost for s in steps) if steps and success else float("inf")
         return Outcome(goal=goal, success=success, reason=reason, virtual_actions=tuple(think.log),
@@ -303,19 +289,3 @@ class Agent:
                        distance=distance, steps=steps, cost=cost, considered=tuple(t.considered),
                        explorations=tuple(t.explorations), expanded=t.expanded, limit=t.limit,
                        world_time=run.world_seconds)
-
-
-@dataclass
-class _Trace:
-    """What the searches of one goal considered, and the steps executed so far."""
-
-    steps: list[Step] = field(default_factory=list)
-    considered: list[Considered] = field(default_factory=list)
-    explorations: list[str] = field(default_factory=list)
-    expanded: int = 0
-    limit: str = ""
-
-    def add(self, found: SearchResult) -> None:
-        self.considered += found.considered
-        self.expanded += found.expanded
-        self.limit = found.limit

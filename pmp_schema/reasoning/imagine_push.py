@@ -12,9 +12,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from pmp_schema.actions import directions
 from pmp_schema.actions.motor import contact_offset
 from pmp_schema.actions.planning import PushPlan
-from pmp_schema.actions.pushing import face_directions
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.reasoning.imagine import Chain, ImaginedWorld, tracking_error
 from pmp_schema.reasoning.outcome import VirtualAction
@@ -68,7 +68,7 @@ class ImaginedPush:
     def _plan(self, obj: str, start: np.ndarray, goal: np.ndarray) -> PushPlan:
         seen = self.memory[obj]
         return self.sim.predict(self.pushing.plan, seen.percept, start, np.asarray(goal)[:2], preferred=True,
-                                allowed=face_directions(seen.percept), b=seen.b)
+                                allowed=directions.faces(seen.percept), b=seen.b)
 
     def far_goal(self, obj: str, toward: np.ndarray, im: ImaginedWorld) -> np.ndarray:
         """The farthest point towards ``toward`` the object can be pushed: on the table, clear of the others."""

@@ -7,12 +7,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from pmp_schema.actions.action_hub import AFFORDED
 from pmp_schema.concepts import Percept
 from pmp_schema.errors import InvalidParameterError, UnknownEffectorError, UnknownObjectError
 from pmp_schema.reasoning.imagine import ImaginedWorld
-
-#: Activity of an action-hub neuron from which an action counts as afforded.
-AFFORDED = 0.5
 
 
 @dataclass(frozen=True)

@@ -272,3 +272,20 @@ class Outcome:
         lines += [f"{self.simulations} simulated actions in {1000 * self.simulation_time:.1f} ms; "
                   f"execution {1000 * self.execution_time:.1f} ms ({self.world_time:.1f} s of the robot's time)"]
         return lines
+
+
+@dataclass
+class Trace:
+    """What the searches of one goal considered, and the steps executed so far (the agent's record)."""
+
+    steps: list[Step] = field(default_factory=list)
+    considered: list[Considered] = field(default_factory=list)
+    explorations: list[str] = field(default_factory=list)
+    expanded: int = 0
+    limit: str = ""
+
+    def add(self, found: SearchResult) -> None:
+        """Fold one search's candidates and counts in."""
+        self.considered += found.considered
+        self.expanded += found.expanded
+        self.limit = found.limit

@@ -11,7 +11,7 @@ the goal's object (Fig. 3, right).
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -146,3 +146,24 @@ def resolve(words: str, percepts: Mapping[str, Percept], concepts: ConceptNetwor
     off = ", ".join(m for m in verdicts[closest].mismatched if m in maps)
     return Resolved(words, None, (), saliency, f"nothing on the table resonates with {words!r} (closest: "
                     f"{closest}, mismatched in {off})")
+
+
+def resolve_goal(goal: Any, memory: WorkingMemory | None, concepts: ConceptNetwork) -> tuple[Any, str]:
+    """A goal with the words of its objects replaced by the perceived objects they resonate with.
+
+    Returns:
+        (the goal naming perceived objects, ""), or (None, why) when some words resonate with no single
+        object, or two of them with the same one.
+
+    """
+    percepts = {n: memory[n].percept for n in memory.objects} if memory is not None else {}
+    fields = {f: getattr(goal, f) for f in ("part", "into", "target") if isinstance(getattr(goal, f, None), str)}
+    named = {}
+    for f, words in fields.items():
+        r = resolve(words, percepts, concepts)
+        if r.name is None:
+            return None, r.why
+        named[f] = r.name
+    if len(set(named.values())) < len(named):
+        return None, f"the words of {goal!r} resonate with one object twice: {named}"
+    return replace(goal, **named), ""
