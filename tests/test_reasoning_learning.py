@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from reasoning_scenarios import FIG10_BODY, FIG10_FACE, copies, world
 
-from pmp_schema.reasoning import Agent, Push
+from pmp_schema.reasoning import ASSEMBLED, Agent, Assemble, Push
 from pmp_schema.reasoning.imagine import Simulator
 from pmp_schema.reasoning.simulate import Deliberation
 from pmp_schema.world import catalog
@@ -66,3 +66,16 @@ def test_attention_orders_the_next_look_and_saliency_carries_over(icub_schema, f
     assert second.objects[0] == first.attention[0]  # the next look starts where attention went
     # the object seen right after the salient one is perceived from the low b it left, half way back to rest
     assert second[second.objects[1]].b < concepts.b_rest - 0.1
+
+
+@pytest.mark.slow
+def test_fig10_with_a_body_heavier_than_learnt_relearns_and_still_assembles(icub_schema, fresh):
+    """The push of Fig. 10 contradicts its prediction: explore the body again, push it on, assemble."""
+    concepts, pushing = fresh
+    w = world(FIG10_FACE, FIG10_BODY, **HEAVY)
+    out = Agent(icub_schema, concepts, pushing, w).achieve(Assemble("face", into="body"))
+    assert any("explored again" in e for e in out.explorations), out.summary()
+    kinds = [s.kind for s in out.steps]
+    assert kinds.count("push") >= 2 and kinds[-1] == "assemble"
+    d = np.linalg.norm(w.site_position("face/screw") - w.site_position("body/hole"))
+    assert out.success == (d <= ASSEMBLED), out.summary()
