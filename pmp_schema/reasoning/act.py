@@ -1,4 +1,10 @@
-"""Overt execution of a chosen plan in the world: the same body schema, now driving the world's effectors."""
+"""Overt execution of a chosen plan in the world: the same body schema, now driving the world's effectors.
+
+In a world with the robot's own body (``Tabletop(objects, robot=body)``) every movement starts where the
+robot stands (its servos' targets, not the posture the plan was imagined from) and a hand leaves what it
+pushed by lifting itself; the world keeps each execution (``world.execution_log``: imagined against
+executed hand paths, the contacts).
+"""
 
 from __future__ import annotations
 
@@ -12,6 +18,7 @@ import numpy as np
 from pmp_schema.actions import Actor
 from pmp_schema.actions.looking import look, look_at
 from pmp_schema.actions.results import PushOutcome
+from pmp_schema.network.contributions import Orientation
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.reasoning import insertion
 from pmp_schema.reasoning.memory import SiteKnowledge
@@ -42,6 +49,24 @@ class Executor:
         self.actions: list[RealAction] = []
         self.seconds = 0.0
         self.world_seconds = 0.0
+        self.embodied = getattr(world, "robot", None) is not None
+
+    def _start(self, q0: np.ndarray) -> np.ndarray:
+        """Where a movement starts: where the robot stands, in a world with the robot's body."""
+        return self.world.q_command if self.embodied else q0
+
+    def _hand(self, effector: str) -> float:
+        """The hand's reach below its frame (m): the floating effector's radius, or the robot's hand geometry."""
+        return self.world.hand_depth(effector) if self.embodied else insertion.HAND_RADIUS
+
+    def _lift(self, effector: str) -> None:
+        """Take a hand straight up from what it pushed: parking a floating effector, or the robot's own reach."""
+        if not self.embodied:
+            move = self.world.park_effector(effector)
+            self._log("retract", effector, "park", np.array([move.target]))
+            return
+        actor = Actor(self.world, self.schema, effector)
+        self._move(actor, "retract", "up", actor.hand + [0.0, 0.0, insertion.APPROACH])
 
     @contextmanager
     def _timed(self) -> Iterator[None]:
@@ -87,13 +112,13 @@ class Executor:
 
         """
         with self._timed():
-            out = pushing.push(self.world, self.schema, obj, goal_xy, effector=effector, q0=q0, max_rounds=max_rounds)
+            out = pushing.push(self.world, self.schema, obj, goal_xy, effector=effector, q0=self._start(q0),
+                               max_rounds=max_rounds)
             path = np.vstack([r.x[effector] for r in out.rollouts]) if out.rollouts else np.zeros((0, 3))
             self._log("push", effector, f"{obj} to ({goal_xy[0]:+.3f}, {goal_xy[1]:+.3f})", path, out.arrived,
                       tuple(out.rollouts))
             # Straight up first, so that the hand leaves the pushed object where it is.
-            move = self.world.park_effector(effector)
-            self._log("retract", effector, "park", np.array([move.target]))
+            self._lift(effector)
             return out
 
     def attach(self, hand: str, item: Tool) -> str:
@@ -120,9 +145,9 @@ class Executor:
         """
         with self._timed():
             w = self.world
-            actor = Actor(w, self.schema, effector, q0=q0)
+            actor = Actor(w, self.schema, effector, q0=self._start(q0))
             seen = look_at(w, part)
-            top = insertion.grasp_point(np.asarray(seen.position), seen.extents)
+            top = insertion.grasp_point(np.asarray(seen.position), seen.extents, hand_radius=self._hand(effector))
             ok = self._move(actor, "reach", f"above {part}", top + [0.0, 0.0, insertion.APPROACH])
             ok = ok and self._move(actor, "reach", part, top)
             held = ok and w.grasp(effector, part)
@@ -146,25 +171,40 @@ class Executor:
         """
         with self._timed():
             w = self.world
-            actor = Actor(w, self.schema, effector, q0=q0)
+            actor = Actor(w, self.schema, effector, q0=self._start(q0))
             seen = look(w)
             centre, ext = np.asarray(seen[part].position), seen[part].extents
             screw, hole = self.sites.estimate(seen[part])["screw"], self.sites.estimate(seen[into])["hole"]
-            plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=screw, hole=hole, tallest=tallest)
+            radius = self._hand(effector)
+            plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=screw, hole=hole, tallest=tallest,
+                                       hand_radius=radius)
             self._move(actor, "reach", f"above {part}", plan.above)
             self._move(actor, "reach", f"{part}", plan.grasp)
             held = w.grasp(effector, part)
             self._log("grasp", effector, part, np.array([w.effector_position(effector)]), held)
             if not held:
                 return float("inf")
-            hand = w.effector_position(effector)
-            plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=screw, hole=hole, tallest=tallest,
-                                       offset=screw - hand, grasp=hand)
-            self._move(actor, "carry", f"{part} up", plan.lift)
-            self._move(actor, "carry", f"{part} over {into}", plan.over)
-            self._move(actor, "carry", f"{part} down next to {into}", plan.pre)
-            self._move(actor, "insert", f"{part} into {into}", plan.insert, hold=INSERT_HOLD)
+            grasp = w.effector_position(effector)
+            offset = screw - grasp
+            if self.embodied:  # the wrist keeps its pose while carrying, so the part keeps its heading
+                rotation = self.schema.body.frame_placement(w.q, effector).rotation
+                actor.fields = [Orientation(effector=effector, rotation=rotation)]
+            moves = (("carry", f"{part} up", "lift"), ("carry", f"{part} over {into}", "over"),
+                     ("carry", f"{part} down next to {into}", "pre"), ("insert", f"{part} into {into}", "insert"))
+            for k, (kind, goal, where) in enumerate(moves):
+                # A floating effector carries the part without turning it: the offset seen at the grasp
+                # serves every move. The robot's wrist may still turn it a little: look again before each.
+                if k and self.embodied:
+                    seen = look(w)
+                    centre = np.asarray(seen[part].position)
+                    screw, hole = self.sites.estimate(seen[part])["screw"], self.sites.estimate(seen[into])["hole"]
+                    offset = screw - w.effector_position(effector)
+                if k == 0 or self.embodied:
+                    plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=screw, hole=hole,
+                                               tallest=tallest, offset=offset, grasp=grasp, hand_radius=radius)
+                self._move(actor, kind, goal, getattr(plan, where), hold=INSERT_HOLD if kind == "insert" else 0.0)
             w.release(effector)
+            actor.fields = []
             self._log("release", effector, part, np.array([w.effector_position(effector)]))
             self._move(actor, "retract", "up", actor.hand + [0.0, 0.0, insertion.APPROACH])
             w.settle(0.5)
@@ -173,7 +213,7 @@ class Executor:
     def reach_block(self, goal: object, va: Any, q0: np.ndarray, *, grasp: bool) -> bool:
         """Execute a simulated reach (or grasp) along the targets of its covert rollouts."""
         with self._timed():
-            actor = Actor(self.world, self.schema, va.effector, q0=q0)
+            actor = Actor(self.world, self.schema, va.effector, q0=self._start(q0))
             ok = True
             for r in va.rollouts:
                 ok = self._move(actor, "reach", va.goal, r.target[va.effector][-1]) and ok

@@ -5,7 +5,7 @@ targets under the joint range and the posture pull: nothing in their loop needs 
 rows then come from the compiled kinematics (:mod:`pmp_schema.network.kinematics`), the gains
 from the TBG's kernel (:func:`pmp_schema.network.tbg.gate_gain`), the step from
 :func:`~pmp_schema.network.engine.kernels.robust_step_into`, and :func:`relax_arrays` runs the engine's
-loop (:func:`pmp_schema.network.engine.engine._integrate`: the step control, the accuracy
+loop (``pmp_schema.network.engine.engine._integrate``: the step control, the accuracy
 control, the stops and the terminal hold, decision for decision) without returning to Python
 between steps. Fixed wrist goals (a target rotation, an axis along a direction) are compiled too:
 their rows are the frames' angular Jacobians, their error the kernel of
@@ -85,7 +85,7 @@ def relax_arrays(
     """One relaxation towards fixed goals; returns (samples, t, q, x, jac, err, rotations) of its samples.
 
     Args:
-        kin: the kinematic program's arrays (:attr:`KinematicProgram.arrays`).
+        kin: the kinematic program's arrays (:attr:`~pmp_schema.network.kinematics.KinematicProgram.arrays`).
         support: the joints carrying the task frames.
         frames: the task frames (Pinocchio ids), one per task.
         joints: (5, nq) the plan's admittance, linear torque b and k, lower and upper limits.
@@ -258,8 +258,13 @@ def settings_arrays(st: RelaxationSettings, duration: float, stops: bool) -> tup
 def integrate(plan: Plan, cp: CompiledPlan, q: np.ndarray, duration: float, st: RelaxationSettings) -> SampleArrays:
     """The relaxation's samples from the compiled loop (see :func:`relax_arrays`)."""
     grid, fpar, ipar = settings_arrays(st, duration, plan.stops)
-    n, ts, qs, xs, jacs, errs, rs = relax_arrays(cp.kin, cp.support, cp.frames, plan.joints, cp.goals, cp.target,
-                                                 cp.limits, q, grid, fpar, ipar)
+    return sample_arrays(plan, *relax_arrays(cp.kin, cp.support, cp.frames, plan.joints, cp.goals, cp.target,
+                                             cp.limits, q, grid, fpar, ipar))
+
+
+def sample_arrays(plan: Plan, n: int, ts: np.ndarray, qs: np.ndarray, xs: np.ndarray, jacs: np.ndarray,
+                  errs: np.ndarray, rs: np.ndarray) -> SampleArrays:
+    """The samples of what :func:`relax_arrays` returns for the plan."""
     first = Pose(xs[0], jacs[0], None if plan.target is not None else tuple(rs[0]))
     last = Pose(xs[n - 1], jacs[n - 1], None if plan.target is not None else tuple(rs[n - 1]))
     return SampleArrays(ts[:n], qs[:n], xs[:n], jacs[:n], errs[:n], None, first, last)
