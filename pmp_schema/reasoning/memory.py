@@ -7,12 +7,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from pmp_schema.actions.action_hub import AFFORDED
 from pmp_schema.concepts import Percept
 from pmp_schema.errors import InvalidParameterError, UnknownEffectorError, UnknownObjectError
 from pmp_schema.reasoning.imagine import ImaginedWorld
-
-#: Activity of an action-hub neuron from which an action counts as afforded.
-AFFORDED = 0.5
 
 
 @dataclass(frozen=True)
@@ -29,6 +27,8 @@ class ObjectMemory:
         affordances: action -> activity of the action-hub neuron ("what can be done with it").
         sites: fixing-site name -> position (m, (3,)).
         tried: the actions ever tried on objects like it (an untried one may be explored).
+        b: the bifurcation parameter its perception ran with (affordances and mobility are read there).
+        saliency: the global saliency of its perception: how much it draws attention.
 
     """
 
@@ -41,6 +41,8 @@ class ObjectMemory:
     affordances: Mapping[str, float]
     sites: Mapping[str, np.ndarray]
     tried: frozenset[str] = frozenset()
+    b: float | None = None
+    saliency: float = 0.0
 
     def affords(self, action: str, *, threshold: float = AFFORDED) -> bool:
         """Whether the action hub's neuron for ``action`` is active enough for this object."""
@@ -61,6 +63,11 @@ class WorkingMemory:
         self._coupled: dict[str, object | None] = {e: None for e in effectors}
 
     # -- objects -------------------------------------------------------------------------------------
+    @property
+    def attention(self) -> tuple[str, ...]:
+        """The objects most salient first: where the next look starts."""
+        return tuple(sorted(self._objects, key=lambda n: -self._objects[n].saliency))
+
     @property
     def objects(self) -> tuple[str, ...]:
         """Names of the objects in memory."""
