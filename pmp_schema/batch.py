@@ -3,22 +3,42 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from pmp_schema import validation
-from pmp_schema.errors import InvalidConfigurationError, InvalidParameterError, InvalidTargetError, UnknownFrameError
+from pmp_schema.errors import (
+    InvalidConfigurationError,
+    InvalidParameterError,
+    InvalidTargetError,
+    InvalidTypeError,
+    LimitExceededError,
+    UnknownFrameError,
+)
 from pmp_schema.modes import MODES, RETRIES
 from pmp_schema.network.contributions.goals import PointAttractor
 from pmp_schema.network.engine import compiled
 from pmp_schema.network.engine.plan import MAX_PULL, Plan, pull_point
 from pmp_schema.network.rollout import Rollout
+from pmp_schema.progress import progress_bar
 
 if TYPE_CHECKING:
     from pmp_schema.schema import BodySchema
+
+
+#: Most rows of one batch: each keeps its final configuration, extremes and errors (about 400 bytes for
+#: the 17-joint iCub) and takes some 0.2 ms of compiled relaxation (iCub, one hand).
+MAX_ROWS = 1_000_000
+#: Most samples of the rollouts one batch keeps (``rollouts=True``): about 1 GB at the iCub's 480 bytes
+#: a sample of one hand.
+MAX_KEPT_SAMPLES = 2_000_000
+#: Rows above which a batch shows a progress bar unless told not to (tens of seconds of reaches).
+LONG_BATCH = 20_000
+#: Rows per compiled call, so that a progress bar moves during a long batch.
+CHUNK_ROWS = 4096
 
 
 @dataclass(frozen=True)
@@ -66,8 +86,8 @@ def checked_targets(schema: BodySchema, targets: object) -> dict[str, np.ndarray
     """Targets as effector -> finite (N, 3) float arrays of one N, from an array or a mapping.
 
     Raises:
-        InvalidTargetError: wrong shape, not finite, empty, of unequal lengths, or a bare array
-            for a schema with several effectors.
+        InvalidTargetError: not real numbers (complex, strings), wrong shape, not finite, empty, of
+            unequal lengths, or a bare array for a schema with several effectors.
         UnknownFrameError: a key that is not an effector of the schema.
 
     """
@@ -85,9 +105,13 @@ def checked_targets(schema: BodySchema, targets: object) -> dict[str, np.ndarray
         if e not in schema.effectors:
             raise UnknownFrameError(str(e), schema.effectors)
         try:
-            arr = np.asarray(value, dtype=float)
+            raw_arr = np.asarray(value)
+            if raw_arr.dtype.kind not in "biuf":  # complex parts would be dropped, strings parsed
+                raise TypeError(f"of dtype {raw_arr.dtype}")
+            arr = np.asarray(raw_arr, dtype=float)
         except (TypeError, ValueError) as exc:
-            raise InvalidTargetError(f"targets of {e!r} must be an (N, 3) array of numbers, got {value!r}") from exc
+            raise InvalidTargetError(f"targets of {e!r} must be an (N, 3) array of real numbers, "
+                                     f"got {value!r}") from exc
         if arr.ndim != 2 or arr.shape[1] != 3 or arr.shape[0] == 0:
             raise InvalidTargetError(f"targets of {e!r} must have shape (N, 3) with N >= 1, got {arr.shape}")
         if not np.all(np.isfinite(arr)):
@@ -151,6 +175,7 @@ def reach_many(
     *,
     mode: str = "covert",
     rollouts: bool = False,
+    progress: bool | Callable[[int], None] | None = None,
 ) -> Batch:
     """Reach N targets, each from its own start, as N independent reaches of ``schema``.
 
@@ -170,29 +195,55 @@ def reach_many(
         fields: torque fields superposed on every reach.
         mode: "covert", "overt" or "paper", as for :meth:`BodySchema.reach`.
         rollouts: keep every full rollout in the result.
+        progress: show a progress bar (tqdm) of the reaches finished, or a function called with each
+            count finished; None (the default): a bar above :data:`LONG_BATCH` rows.
 
     Returns:
         The batch of verdicts, in the order of the targets.
 
     Raises:
-        As :meth:`BodySchema.reach`, and InvalidTargetError for targets of the wrong shape.
+        As :meth:`BodySchema.reach`, InvalidTargetError for targets of the wrong shape, and
+        LimitExceededError for more than :data:`MAX_ROWS` rows, or rollouts kept of more than
+        :data:`MAX_KEPT_SAMPLES` samples in all.
 
     """
     checked = checked_targets(schema, targets)
     n = next(iter(checked.values())).shape[0]
-    starts = _starts(schema, q0, n)
     if not isinstance(mode, str) or mode not in MODES:
         raise InvalidParameterError(f"mode must be one of {sorted(MODES)}, got {mode!r}")
     retries = 0 if mode == "paper" else len(RETRIES)  # reach()'s default for the mode
+    _check_size(n, mode, retries, rollouts)
+    starts = _starts(schema, q0, n)
     validation.relax_arguments(schema, q0=starts[0], duration_s=duration, fields=fields, settings_=None,
                                retries=retries)
     run = _Run(schema, checked, starts, float(duration), fields, mode, retries,
                shared=q0 is None or np.ndim(q0) == 1)
-    if not rollouts:
-        batch = run.compiled()
-        if batch is not None:
-            return batch
-    return run.one_by_one(keep=rollouts)
+    step, close = progress_bar(progress, n, unit="reach", desc="reach_many", auto_above=LONG_BATCH)
+    try:
+        if not rollouts:
+            batch = run.compiled(step)
+            if batch is not None:
+                return batch
+        return run.one_by_one(keep=rollouts, step=step)
+    finally:
+        close()
+
+
+def _check_size(n: int, mode: str, retries: int, rollouts: object) -> None:
+    """Refuse a batch beyond :data:`MAX_ROWS` rows, or kept rollouts beyond :data:`MAX_KEPT_SAMPLES` samples."""
+    if not isinstance(rollouts, bool):
+        raise InvalidTypeError(f"rollouts must be True or False, got {rollouts!r}")
+    if n > MAX_ROWS:
+        raise LimitExceededError(f"reach_many of {n} rows exceeds the limit MAX_ROWS = {MAX_ROWS}: "
+                                 "split the targets into batches")
+    if rollouts:
+        settings = [MODES[mode], *(r.settings(MODES[mode]) for r in RETRIES[:retries])]
+        per_row = max(st.steps + st.max_splits + 1 for st in settings)  # a rollout's most samples
+        if n * per_row > MAX_KEPT_SAMPLES:  # Python integers: exact
+            raise LimitExceededError(
+                f"reach_many of {n} rows with rollouts=True would keep up to {n} x {per_row} = {n * per_row} "
+                f"samples, over the limit MAX_KEPT_SAMPLES = {MAX_KEPT_SAMPLES}: keep the rollouts of fewer "
+                f"rows (at most {MAX_KEPT_SAMPLES // per_row} in {mode} mode), or none")
 
 
 class _Run:
@@ -219,7 +270,7 @@ class _Run:
         return Batch(self.effectors, self.targets, self.reached, {e: v.copy() for e, v in self.error.items()},
                      self.q_final, self.attempts, margin, tuple(kept) if kept is not None else None)
 
-    def one_by_one(self, *, keep: bool) -> Batch:
+    def one_by_one(self, *, keep: bool, step: Callable[[int], None]) -> Batch:
         """Each reach through :meth:`BodySchema._relax`, as :meth:`BodySchema.reach` runs it."""
         kept: list[Rollout] = []
         for i in range(self.n):
@@ -229,10 +280,12 @@ class _Run:
             self.q_min[i], self.q_max[i] = r.q.min(axis=0), r.q.max(axis=0)
             for e in self.effectors:
                 self.error[e][i] = r.error[e]
-            kept.append(r)
+            if keep:
+                kept.append(r)
+            step(1)
         return self.result(kept if keep else None)
 
-    def compiled(self) -> Batch | None:
+    def compiled(self, step: Callable[[int], None]) -> Batch | None:
         """The reaches in compiled calls, one per start and relaxation; None if some part needs Python."""
         if self.shared:
             groups = [(self.starts[0], np.arange(self.n))]
@@ -240,28 +293,31 @@ class _Run:
             unique, group = np.unique(self.starts, axis=0, return_inverse=True)
             groups = [(start, np.flatnonzero(group.ravel() == g)) for g, start in enumerate(unique)]
         for start, rows in groups:
-            if not self._group(start, rows):
+            if not self._group(start, rows, step):
                 return None
         return self.result()
 
-    def _group(self, start: np.ndarray, rows: np.ndarray) -> bool:
+    def _group(self, start: np.ndarray, rows: np.ndarray, step: Callable[[int], None]) -> bool:
         """The relaxations of the rows that start at ``start``, each retry on the rows not reached yet."""
         pending = rows
         net = self.schema.network_for(self.effectors)
-        for _, fields, st in self.schema.attempts(start, self.fields, MODES[self.mode], retries=self.retries,
-                                                  mode=self.mode):
+        for k, (_, fields, st) in enumerate(self.schema.attempts(start, self.fields, MODES[self.mode],
+                                                                 retries=self.retries, mode=self.mode)):
             plan = Plan(net, [*self._goals(int(pending[0])), *fields], start)
             cp = compiled.compile_plan(plan, st.tolerance)
             if cp is None:
                 return False
             order = [t.effector for t in plan.tasks]
-            targets = np.concatenate([self.targets[e][pending] for e in order], axis=1)
-            pulls = np.concatenate([_pulls(self.targets[e][pending]) for e in order], axis=1)
             grid, fpar, ipar = compiled.settings_arrays(st, self.duration, plan.stops)
-            q_final, errors, q_min, q_max = compiled.relax_many(
-                cp.kin, cp.support, cp.frames, plan.joints, pulls, targets, cp.limits,
-                np.ascontiguousarray(np.broadcast_to(start, (pending.size, start.size))), grid, fpar, ipar)
-            self._keep(pending, order, cp.tolerances, q_final, errors, q_min, q_max)
+            for part in np.array_split(pending, math.ceil(pending.size / CHUNK_ROWS)):
+                targets = np.concatenate([self.targets[e][part] for e in order], axis=1)
+                pulls = np.concatenate([_pulls(self.targets[e][part]) for e in order], axis=1)
+                q_final, errors, q_min, q_max = compiled.relax_many(
+                    cp.kin, cp.support, cp.frames, plan.joints, pulls, targets, cp.limits,
+                    np.ascontiguousarray(np.broadcast_to(start, (part.size, start.size))), grid, fpar, ipar)
+                self._keep(part, order, cp.tolerances, q_final, errors, q_min, q_max)
+                # a row is finished when it reached, or when this was its last relaxation
+                step(part.size if k == self.retries else int(self.reached[part].sum()))
             pending = pending[~self.reached[pending]]
             if pending.size == 0:  # before the next retry is even built
                 break

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 import pmp_schema as pmp
 from pmp_schema import maps
-from pmp_schema.errors import CorruptStateError, InvalidParameterError, UnknownFrameError
+from pmp_schema.errors import CorruptStateError, InvalidParameterError, MissingPathError, UnknownFrameError
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -117,17 +117,17 @@ def test_corrupt_files_are_refused(small_map, tmp_path) -> None:
     truncated.write_bytes(path.read_bytes()[:200])
     with pytest.raises(CorruptStateError, match="cut.npz"):
         maps.ReachabilityMap.load(truncated)
-    with pytest.raises(CorruptStateError, match="missing.npz"):
+    with pytest.raises(MissingPathError, match="missing.npz"):
         maps.ReachabilityMap.load(tmp_path / "missing.npz")
     with np.load(path) as f:
         arrays = {k: f[k] for k in f.files}
     np.savez(tmp_path / "short.npz", **{**arrays, "residual": arrays["residual"][:-1]})
-    with pytest.raises(CorruptStateError, match=r"residual \(26,\)"):
+    with pytest.raises(CorruptStateError, match="checksum mismatch"):
         maps.ReachabilityMap.load(tmp_path / "short.npz")
     np.savez(tmp_path / "other.npz", origin=arrays["origin"])
     with pytest.raises(CorruptStateError, match="lacks"):
         maps.ReachabilityMap.load(tmp_path / "other.npz")
-    np.savez(tmp_path / "format.npz", **{**arrays, "header": np.array(str(arrays["header"]).replace("/1", "/9"))})
+    np.savez(tmp_path / "format.npz", **{**arrays, "header": np.array(str(arrays["header"]).replace("/2", "/9"))})
     with pytest.raises(CorruptStateError, match="format"):
         maps.ReachabilityMap.load(tmp_path / "format.npz")
 

@@ -332,14 +332,14 @@ class ConceptNetwork:
         """Write the learnt state atomically (see persistence)."""
         from pmp_schema.concepts.persistence import save
 
-        save(self, Path(path))
+        save(self, path)  # type: ignore[arg-type] - checked there, a bad path named
 
     @classmethod
     def load(cls, path: str | Path) -> ConceptNetwork:
         """Read a state written by :meth:`save`; raises CorruptStateError on a damaged file."""
         from pmp_schema.concepts.persistence import load
 
-        return load(Path(path))
+        return load(path)  # type: ignore[arg-type] - checked there, a bad path named
 
     @property
     def neurons(self) -> dict[str, int]:

@@ -2,9 +2,8 @@
 
 The file holds the sensory weights of every map as arrays and everything else (settings, labels, map
 topology, hub bindings, the random generator's state) as one JSON document, plus a SHA-256 checksum
-over all of it. It is written to a temporary file in the same directory and moved over the target with
-``os.replace``, so a crash mid-write leaves the previous file intact; the target keeps its file mode,
-and the temporaries that a killed process left behind are removed by the next save.
+over all of it. It is written atomically (see :mod:`pmp_schema.files`): a crash mid-write leaves the
+previous file intact.
 
 Loading trusts nothing: any failure to read becomes :class:`CorruptStateError`, and the content is
 validated after the checksum (a file can be edited and its checksum recomputed): finite weights and
@@ -17,8 +16,6 @@ import dataclasses
 import hashlib
 import json
 import math
-import os
-import secrets
 import zipfile
 from pathlib import Path
 
@@ -26,7 +23,8 @@ import numpy as np
 
 from pmp_schema.concepts.dynamics import Dynamics
 from pmp_schema.concepts.network import ConceptNetwork
-from pmp_schema.errors import CorruptStateError, MissingPathError
+from pmp_schema.errors import CorruptStateError
+from pmp_schema.files import atomic_write, input_file, output_file
 
 FORMAT = "pmp_schema.concepts.ConceptNetwork"
 #: Version 2: size is two maps (magnitude, proportion); version-1 files had one size map.
@@ -47,25 +45,6 @@ def _checksum(meta: str, arrays: dict[str, np.ndarray]) -> str:
     return digest.hexdigest()
 
 
-def _temporary(path: Path) -> Path:
-    """A fresh temporary next to ``path``, named with this process's id so that a later save knows its owner."""
-    return path.parent / f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp"
-
-
-def _remove_stale(path: Path) -> None:
-    """Delete temporaries of ``path`` whose writing process no longer runs (it was killed mid-save)."""
-    for tmp in path.parent.glob(f".{path.name}.*.tmp"):
-        pid = tmp.name.removeprefix(f".{path.name}.").split(".")[0]
-        if not pid.isdigit() or int(pid) == os.getpid():
-            continue
-        try:
-            os.kill(int(pid), 0)
-        except ProcessLookupError:
-            tmp.unlink(missing_ok=True)
-        except (PermissionError, OverflowError):  # alive under another user, or no valid pid at all
-            continue
-
-
 def save(cn: ConceptNetwork, path: Path) -> None:
     """Write a network's learnt state to ``path`` atomically.
 
@@ -76,8 +55,10 @@ def save(cn: ConceptNetwork, path: Path) -> None:
 
     Raises:
         MissingPathError: the directory does not exist.
+        InvalidParameterError: ``path`` is a directory or cannot be written.
 
     """
+    path = output_file(path, "the concept state")
     meta = {
         "format": FORMAT,
         "version": VERSION,
@@ -107,24 +88,7 @@ def save(cn: ConceptNetwork, path: Path) -> None:
     text = json.dumps(meta, sort_keys=True)
     arrays = {f"weights_{m}": np.asarray(s.weights, dtype=float) for m, s in cn.maps.items()}
     payload = {**arrays, "meta": np.array(text), "checksum": np.array(_checksum(text, arrays))}
-    path = Path(path)
-    if not path.parent.is_dir():
-        raise MissingPathError(f"cannot save the concept state to {str(path)!r}: no directory {str(path.parent)!r}")
-    _remove_stale(path)
-    mode = path.stat().st_mode & 0o7777 if path.is_file() else None
-    tmp = _temporary(path)
-    try:
-        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)  # the umask applies, as to any new file
-        with os.fdopen(fd, "wb") as f:
-            np.savez(f, **payload)
-            f.flush()
-            os.fsync(f.fileno())
-        if mode is not None:
-            os.chmod(tmp, mode)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    atomic_write(path, lambda f: np.savez(f, **payload))
 
 
 def load(path: Path) -> ConceptNetwork:
@@ -136,9 +100,7 @@ def load(path: Path) -> ConceptNetwork:
             its checksum, or holds content no saved network has (indices out of range, NaN).
 
     """
-    path = Path(path)
-    if not path.exists():
-        raise MissingPathError(f"no saved concept network at {str(path)!r}")
+    path = input_file(path, "saved concept network")
     try:
         data, text, checksum, meta = _read(path)
     except CorruptStateError:

@@ -10,11 +10,13 @@ from __future__ import annotations
 import atexit
 import multiprocessing
 import multiprocessing.pool
+import os
+import sys
 from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from pmp_schema.errors import InvalidParameterError
+from pmp_schema.errors import InvalidParameterError, LimitExceededError
 from pmp_schema.maps.recipe import SchemaRecipe
 from pmp_schema.maps.work import ChunkResult, MapSpec, MapWorker, evaluate_chunk
 from pmp_schema.schema import BodySchema
@@ -85,12 +87,33 @@ def run_processes(recipe: SchemaRecipe, spec: MapSpec, parts: Sequence[np.ndarra
     return out  # type: ignore[return-value]
 
 
+def available_cpus() -> int:
+    """CPUs this process may run on (its affinity, where the platform has one)."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
 def check_backend(backend: str, workers: int | None, address: str | None = None) -> None:
-    """Raises InvalidParameterError for an unknown backend, a worker count below 1 or a misplaced address."""
+    """Refuse an unknown backend, a misplaced address, or a worker count below 1 or beyond the CPUs.
+
+    Local processes, and the actors of a local Ray instance, are at most the CPUs available here
+    (more would only wait for each other, each holding a schema); a cluster's CPUs are counted when
+    it is joined (:func:`pmp_schema.maps.ray_backend.connect`).
+
+    Raises:
+        InvalidParameterError: an unknown backend, a worker count below 1 or a misplaced address.
+        LimitExceededError: more local workers than CPUs available.
+
+    """
     if backend not in BACKENDS:
         raise InvalidParameterError(f"backend must be one of {BACKENDS}, got {backend!r}")
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise InvalidParameterError(f"workers must be a positive integer or None, got {workers!r}")
+    cpus = available_cpus()
+    ray = sys.modules.get("ray")
+    joined = backend == "ray" and (address is not None or (ray is not None and ray.is_initialized()))
+    if workers is not None and workers > cpus and not joined:
+        where = "local processes" if backend == "local" else "actors of a local Ray instance"
+        raise LimitExceededError(f"workers={workers} {where} exceed the {cpus} CPUs available (the limit)")
     if address is not None:
         if backend != "ray":
             raise InvalidParameterError(f"address={address!r} is a Ray cluster's: it needs backend='ray'")

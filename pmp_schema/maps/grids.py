@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from pmp_schema.errors import InvalidParameterError
+from pmp_schema.errors import InvalidParameterError, LimitExceededError
 from pmp_schema.schema import BodySchema
 
 #: Largest grid a map accepts: beyond it a typo in the resolution would run for days.
@@ -42,7 +43,8 @@ class Grid:
 
 def checked_resolution(resolution: object) -> float:
     """The grid spacing as a float, or InvalidParameterError if it is not a positive distance (m)."""
-    if not isinstance(resolution, int | float) or not np.isfinite(resolution) or resolution <= 0:
+    if isinstance(resolution, bool) or not isinstance(resolution, int | float) or not np.isfinite(resolution) \
+            or resolution <= 0:
         raise InvalidParameterError(f"resolution must be a positive distance (m), got {resolution!r}")
     return float(resolution)
 
@@ -64,12 +66,31 @@ def grid(bounds: object, resolution: float) -> Grid:
     if b.shape != (3, 2) or not np.all(np.isfinite(b)) or np.any(b[:, 1] < b[:, 0]):
         raise InvalidParameterError(f"bounds must be ((xmin, xmax), (ymin, ymax), (zmin, zmax)) in m with "
                                     f"min <= max, got {bounds!r}")
-    shape = tuple(int(np.floor((hi - lo) / resolution + 1e-9)) + 1 for lo, hi in b)
-    count = int(np.prod(shape))
-    if count > MAX_POINTS:
-        raise InvalidParameterError(f"a grid of {count} points ({shape}) at resolution {resolution} m exceeds "
-                                    f"{MAX_POINTS}: coarsen the resolution or shrink the bounds")
+    shape = point_counts(b, resolution)
     return Grid(b[:, 0].copy(), float(resolution), shape)  # type: ignore[arg-type]
+
+
+def point_counts(bounds: np.ndarray, resolution: float) -> tuple[int, int, int]:
+    """Points along x, y and z of a (3, 2) box at ``resolution`` (m), checked against :data:`MAX_POINTS`.
+
+    The count is taken in exact integer arithmetic: a product of numpy integers wraps around (a
+    resolution of 1 nm over a metre gave a negative count that passed the limit).
+
+    Raises:
+        LimitExceededError: more than :data:`MAX_POINTS` points.
+
+    """
+    spans = [(float(hi) - float(lo)) / resolution for lo, hi in bounds]
+    if any(not math.isfinite(s) or s >= MAX_POINTS for s in spans):  # before any count is made an integer
+        count_text = "more than " + str(MAX_POINTS)
+    else:
+        shape = tuple(math.floor(s + 1e-9) + 1 for s in spans)
+        count = math.prod(shape)
+        if count <= MAX_POINTS:
+            return shape  # type: ignore[return-value]
+        count_text = f"{count} ({shape})"
+    raise LimitExceededError(f"a grid of {count_text} points at resolution {resolution:g} m exceeds the limit "
+                             f"MAX_POINTS = {MAX_POINTS}: coarsen the resolution or shrink the bounds")
 
 
 def workspace_bounds(schema: BodySchema, effectors: Sequence[str], offsets: np.ndarray, *, samples: int = 2000,

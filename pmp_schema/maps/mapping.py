@@ -8,15 +8,21 @@ from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
+from pmp_schema import validation
 from pmp_schema.errors import InvalidParameterError, UnknownFrameError
 from pmp_schema.maps.backends import chunks, run_processes, run_serial
 from pmp_schema.maps.grids import checked_resolution, grid, workspace_bounds
 from pmp_schema.maps.reachability_map import ReachabilityMap
 from pmp_schema.maps.recipe import SchemaRecipe, recipe_of
 from pmp_schema.maps.work import MapSpec
+from pmp_schema.modes import MODES
+from pmp_schema.progress import progress_bar
 from pmp_schema.schema import BodySchema
 from pmp_schema.validation import finite_vector
 
+#: Grids above which a map shows a progress bar unless told not to, by mode: some 30 s of reaches on one
+#: core (about 1.5 ms a covert or overt reach of the iCub, 60 ms a paper one).
+LONG_MAP = {"covert": 20_000, "overt": 20_000, "paper": 500}
 #: Default separation of a pair of targets (m): hands 10 cm apart along the root's y axis.
 DEFAULT_SEPARATION = (0.0, 0.1, 0.0)
 
@@ -57,17 +63,6 @@ def _rotations(effectors: tuple[str, ...], orientation: object | None) -> np.nda
     return np.array(out)
 
 
-def _progress(progress: bool | Callable[[int], None], total: int) -> tuple[Callable[[int], None], Callable[[], None]]:
-    if callable(progress):
-        return progress, lambda: None
-    if not progress:
-        return lambda n: None, lambda: None
-    from tqdm import tqdm
-
-    bar = tqdm(total=total, unit="pt", desc="reachability", smoothing=0.1)
-    return bar.update, bar.close
-
-
 def reachability(
     schema: BodySchema,
     effector: str | Sequence[str],
@@ -84,7 +79,7 @@ def reachability(
     address: str | None = None,
     recipe: SchemaRecipe | None = None,
     chunk_size: int | None = None,
-    progress: bool | Callable[[int], None] = False,
+    progress: bool | Callable[[int], None] | None = None,
 ) -> ReachabilityMap:
     """Map where the body reaches: one reach per point of a grid, each from the same start.
 
@@ -111,7 +106,8 @@ def reachability(
             first with a timeout; default a local instance.
         recipe: how workers rebuild the schema; default inferred from the robot's name and tools.
         chunk_size: points per chunk sent to a worker.
-        progress: show a progress bar (tqdm), or a function called with each chunk's point count.
+        progress: show a progress bar (tqdm), or a function called with each chunk's point count;
+            None (the default): a bar when the grid has more than :data:`LONG_MAP` points of the mode.
 
     Returns:
         The map.
@@ -121,6 +117,9 @@ def reachability(
 
     t0 = time.perf_counter()
     check_backend(backend, workers, address)
+    if not isinstance(mode, str) or mode not in MODES:
+        raise InvalidParameterError(f"mode must be one of {sorted(MODES)}, got {mode!r}")
+    duration = validation.duration(duration)
     effectors = _effectors(schema, effector)
     offsets = _offsets(effectors, separation)
     rotations = _rotations(effectors, orientation)
@@ -141,7 +140,7 @@ def reachability(
     # several chunks per worker keep them all busy to the end; small chunks keep the bar moving
     size = chunk_size or (max(1, min(256, math.ceil(len(points) / (4 * (workers or 2))))) if parallel else 256)
     parts = chunks(points, size)
-    step, close = _progress(progress, len(points))
+    step, close = progress_bar(progress, len(points), unit="pt", desc="reachability", auto_above=LONG_MAP[mode])
     try:
         if backend == "ray":
             results = ray_backend.run_ray(rebuilt, spec, parts, int(workers), step)  # type: ignore[arg-type]

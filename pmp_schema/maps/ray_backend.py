@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 
 import pmp_schema
-from pmp_schema.errors import ClusterConnectionError, InvalidParameterError, MissingExtraError
-from pmp_schema.maps.backends import Progress
+from pmp_schema.errors import ClusterConnectionError, InvalidParameterError, LimitExceededError, MissingExtraError
+from pmp_schema.maps.backends import Progress, available_cpus
 from pmp_schema.maps.recipe import SchemaRecipe
 from pmp_schema.maps.work import ChunkResult, MapSpec, MapWorker
 
@@ -79,10 +79,6 @@ def check_reachable(address: str, *, timeout: float = CONNECT_TIMEOUT) -> None:
         raise ClusterConnectionError(f"no Ray cluster answers at {address!r} (joining failed: {last})") from None
 
 
-def _cpus() -> int:
-    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
-
-
 def _start_ray(ray, address: str | None, workers: int | None) -> None:  # noqa: ANN001
     if ray.is_initialized():
         return
@@ -98,7 +94,7 @@ def _start_ray(ray, address: str | None, workers: int | None) -> None:  # noqa: 
     path = os.pathsep.join(p for p in (package_root, os.environ.get("PYTHONPATH")) if p)
     # every CPU of the machine, and never fewer than asked for: a later map with more workers
     # would otherwise wait forever for actors that the instance has no CPU for
-    ray.init(num_cpus=None if workers is None else max(workers, _cpus()), include_dashboard=False,
+    ray.init(num_cpus=None if workers is None else max(workers, available_cpus()), include_dashboard=False,
              log_to_driver=False, runtime_env={"env_vars": {"PYTHONPATH": path}})
 
 
@@ -134,7 +130,7 @@ def connect(address: str | None, workers: int | None) -> int:
     Raises:
         MissingExtraError: Ray is not installed.
         ClusterConnectionError: nothing answers at ``address``.
-        InvalidParameterError: more workers than the cluster has CPUs.
+        LimitExceededError: more workers than the cluster has CPUs.
 
     """
     ray = _ray()
@@ -142,7 +138,8 @@ def connect(address: str | None, workers: int | None) -> int:
     cpus = int(ray.cluster_resources().get("CPU", 0))
     if workers is not None and workers > cpus:
         # an actor takes one CPU: the ones beyond the cluster's would wait forever, and their chunks too
-        raise InvalidParameterError(f"workers={workers} Ray actors need {workers} CPUs; the cluster has {cpus}")
+        raise LimitExceededError(f"workers={workers} Ray actors need {workers} CPUs; the cluster has {cpus} "
+                                 "(the limit)")
     return workers or max(1, cpus)
 
 

@@ -2,21 +2,18 @@
 
 from __future__ import annotations
 
-import json
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from pmp_schema.errors import CorruptStateError, InvalidParameterError
+from pmp_schema.errors import InvalidParameterError
 from pmp_schema.maps.grids import Grid
 
 if TYPE_CHECKING:
     from pmp_schema.robots.body import Body
 
-FORMAT = "pmp_schema.reachability_map/1"
 _ARRAYS = ("reached", "residual", "manipulability", "limit_margin")
 
 
@@ -120,54 +117,28 @@ class ReachabilityMap:
         return map_page(self, body, path, max_points=max_points)
 
     def save(self, path: str | Path) -> Path:
-        """Write the map to a .npz file (the suffix is added if missing); returns the path written."""
-        p = Path(path)
-        if p.suffix != ".npz":
-            p = p.with_name(p.name + ".npz")
-        header = {"format": FORMAT, "effectors": list(self.effectors), "shape": list(self.grid.shape),
-                  "resolution": self.grid.resolution, "meta": self.meta}
-        np.savez_compressed(p, header=np.array(json.dumps(header)), origin=self.grid.origin, offsets=self.offsets,
-                            **{a: getattr(self, a) for a in _ARRAYS})
-        return p
+        """Write the map to a .npz file atomically (the suffix is added if missing); returns the path written.
+
+        Raises:
+            MissingPathError: the directory does not exist.
+            InvalidParameterError: the path is a directory or not writable.
+
+        """
+        from pmp_schema.maps import map_file
+
+        return map_file.save(self, path)
 
     @classmethod
     def load(cls, path: str | Path) -> ReachabilityMap:
         """Read a map written by :meth:`save`.
 
         Raises:
-            CorruptStateError: missing, not a map file, of another format, or with arrays of the
-                wrong shape or type.
+            MissingPathError: no file at ``path``.
+            CorruptStateError: not a map file, of another format, failing its checksum, or with
+                content no map has (see :mod:`pmp_schema.maps.map_file`).
 
         """
-        p = Path(path)
-        try:
-            with np.load(p, allow_pickle=False) as f:
-                data = {k: f[k] for k in f.files}
-        except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
-            raise CorruptStateError(f"cannot read a reachability map from {str(p)!r}: {exc}") from exc
-        return cls._from_arrays(data, p)
+        from pmp_schema.maps import map_file
 
-    @classmethod
-    def _from_arrays(cls, data: dict[str, np.ndarray], p: Path) -> ReachabilityMap:
-        missing = [k for k in ("header", "origin", "offsets", *_ARRAYS) if k not in data]
-        if missing:
-            raise CorruptStateError(f"{str(p)!r} is not a reachability map: it lacks {missing}")
-        try:
-            header = json.loads(str(data["header"]))
-            fmt, effectors = header["format"], tuple(header["effectors"])
-            shape, resolution = tuple(int(s) for s in header["shape"]), float(header["resolution"])
-            meta = header["meta"]
-        except (ValueError, KeyError, TypeError) as exc:
-            raise CorruptStateError(f"{str(p)!r} has an unreadable map header: {exc}") from exc
-        if fmt != FORMAT:
-            raise CorruptStateError(f"{str(p)!r} is of format {fmt!r}, not {FORMAT!r}")
-        n = int(np.prod(shape))
-        bad = [f"{k} {data[k].shape}" for k in _ARRAYS if data[k].shape != (n,)]
-        bad += [] if data["origin"].shape == (3,) else [f"origin {data['origin'].shape}"]
-        bad += [] if data["offsets"].shape == (len(effectors), 3) else [f"offsets {data['offsets'].shape}"]
-        if bad or len(shape) != 3 or not resolution > 0 or data["reached"].dtype != bool:
-            raise CorruptStateError(f"{str(p)!r} has arrays that do not fit its grid {shape} of {n} points and "
-                                    f"{len(effectors)} effectors: {bad or 'reached is not boolean'}")
-        grid = Grid(np.asarray(data["origin"], dtype=float), resolution, shape)  # type: ignore[arg-type]
-        return cls(grid, effectors, np.asarray(data["offsets"], dtype=float),
-                   *(np.asarray(data[k]) for k in _ARRAYS), meta)
+        grid, effectors, offsets, arrays, meta = map_file.load(path)
+        return cls(grid, effectors, offsets, *(arrays[k] for k in _ARRAYS), meta)
