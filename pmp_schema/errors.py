@@ -104,7 +104,11 @@ class MissingExtraError(PmpError, ImportError):
                          f"(in a checkout: pip install '.[{extra}]')", name=module)
 
 
-class ClusterConnectionError(PmpError, ConnectionError):
+class ServerConnectionError(PmpError, ConnectionError):
+    """A server (a meshcat viewer's, a Ray head) that does not answer at the address given in time."""
+
+
+class ClusterConnectionError(ServerConnectionError):
     """A cluster (e.g. a Ray head) that cannot be reached at the address given."""
 
 

@@ -34,7 +34,7 @@ class Body:
             over a bounded range (see :mod:`pmp_schema.robots.continuous`); their limits are in
             :attr:`lower` and :attr:`upper` like any other joint's.
         locked: joint name -> why it is baked into the model at a fixed value ("finger", "head",
-            "wheel", "base", "no range", "requested").
+            "wheel", "base", "no range", "inverted limits", "requested").
         collision_loader: builds the collision geometry (the URDF's collision elements) on first use
             of :attr:`collision_model`; ``None`` for a body without a description to read them from.
 
@@ -67,7 +67,8 @@ class Body:
         self.joint_names: tuple[str, ...] = tuple(self.model.names[1:])
         self.lower = np.array(self.model.lowerPositionLimit, dtype=float)
         self.upper = np.array(self.model.upperPositionLimit, dtype=float)
-        unbounded = ~(np.isfinite(self.lower) & np.isfinite(self.upper)) | (self.upper <= self.lower)
+        with np.errstate(over="ignore", invalid="ignore"):  # a span that overflows is refused, not warned of
+            unbounded = ~np.isfinite(self.upper - self.lower) | (self.upper <= self.lower)
         if np.any(unbounded):
             names = [n for n, u in zip(self.joint_names, unbounded, strict=True) if u]
             raise InvalidConfigurationError(f"body {self.name!r}: joints {names} have no finite limits")

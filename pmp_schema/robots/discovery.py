@@ -8,6 +8,7 @@ the ends of the chains, preferring names such as tcp, tool, ee, gripper or hand 
 
 from __future__ import annotations
 
+import math
 import re
 
 import numpy as np
@@ -38,7 +39,8 @@ def joint_role(model: pin.Model, joint: int) -> str | None:
     """Why a joint of a full model is locked by default, or None for a joint that moves.
 
     Returns:
-        "base" (more than one coordinate: floating, planar), "no range" (no finite interval),
+        "base" (more than one coordinate: floating, planar), "inverted limits" (lower > upper),
+        "no range" (no interval of finite width),
         "finger", "wheel", "head" (by name), or None.
 
     """
@@ -49,8 +51,11 @@ def joint_role(model: pin.Model, joint: int) -> str | None:
     for role, vocabulary in (("finger", FINGER), ("wheel", WHEEL), ("head", HEAD)):
         if words & vocabulary:
             return role
-    lo, hi = model.lowerPositionLimit[jm.idx_q], model.upperPositionLimit[jm.idx_q]
-    if not (np.isfinite(lo) and np.isfinite(hi) and hi > lo):
+    lo, hi = float(model.lowerPositionLimit[jm.idx_q]), float(model.upperPositionLimit[jm.idx_q])
+    if math.isfinite(lo) and math.isfinite(hi) and hi < lo:
+        return "inverted limits"
+    # a span that overflows (limits of +-1e308) is no interval a joint can be sampled or normalised in
+    if not (math.isfinite(hi - lo) and hi > lo):
         return "no range"
     return None
 

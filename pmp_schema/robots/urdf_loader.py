@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Literal
@@ -106,6 +107,11 @@ def from_urdf(
                                 groups=None if groups == "auto" else groups)
     grouped = {j for js in groups.values() for j in js} if groups != "auto" else set()
     lock_values, why = _locks(full, locked, grouped)
+    inverted = [j for j, role in why.items() if role == "inverted limits"]
+    if inverted:
+        warnings.warn(f"{urdf.name}: joints {inverted} have a lower limit above the upper one; they are locked "
+                      "(see repr(body) and body.locked): fix their <limit> in the URDF to move them",
+                      UserWarning, stacklevel=2)
     q_ref = pin.neutral(full)
     lock_ids = []
     for joint, value in lock_values.items():

@@ -10,7 +10,9 @@ In Jupyter, a ``Viewer`` as a cell's last expression shows the view inline (mesh
 
 from __future__ import annotations
 
+import subprocess
 import warnings
+import weakref
 from collections.abc import Collection, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -23,7 +25,8 @@ import numpy as np
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.robots.body import Body
-from pmp_schema.viz import page_scene, rollout_scene
+from pmp_schema.validation import real
+from pmp_schema.viz import meshcat_connection, page_scene, rollout_scene
 from pmp_schema.viz.body_meshes import PartPoser, visual_parts
 from pmp_schema.viz.markers import Marker, world_markers
 from pmp_schema.viz.meshcat_page import animate
@@ -34,18 +37,43 @@ if TYPE_CHECKING:
     from pmp_schema.world import Tabletop
 
 
+#: How long a meshcat server at a given address may take to answer (s).
+CONNECT_TIMEOUT = 5.0
+
+
+def _stop_server(proc: subprocess.Popen | None) -> None:
+    """Stop a meshcat server this package started (at close, or when the interpreter exits)."""
+    if proc is not None and proc.poll() is None:
+        proc.kill()
+        proc.wait()
+
+
 class Viewer:
     """A meshcat visualizer on its own server (a subprocess; localhost, no network needed).
 
+    The server this starts stops with :meth:`close`, when the viewer is garbage-collected, or when
+    the interpreter exits, whichever comes first.
+
     Args:
-        zmq_url: connect to a meshcat server already running there instead of starting one.
+        zmq_url: connect to a meshcat server already running there (``tcp://host:port``) instead of
+            starting one.
+        timeout: how long that server may take to answer (s).
+
+    Raises:
+        ServerConnectionError: no meshcat server answers at ``zmq_url`` within ``timeout``.
+        InvalidParameterError: ``zmq_url`` is not a ``tcp://host:port`` address.
 
     """
 
-    def __init__(self, *, zmq_url: str | None = None) -> None:
+    def __init__(self, *, zmq_url: str | None = None, timeout: float = CONNECT_TIMEOUT) -> None:
+        timeout = real(timeout, "timeout", low=0.0, open_low=True, high=600.0, unit="s")
+        if zmq_url is not None:
+            meshcat_connection.check_answers(zmq_url, timeout=timeout)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", DeprecationWarning)
             self.visualizer = meshcat.Visualizer(zmq_url=zmq_url)
+        meshcat_connection.bound_replies(self.visualizer.window, timeout=timeout)
+        self._stop = weakref.finalize(self, _stop_server, getattr(self.visualizer.window, "server_proc", None))
         self._last: dict[str, Any] | None = None
         self._body: Body | None = None
 
@@ -155,10 +183,7 @@ class Viewer:
 
     def close(self) -> None:
         """Stop the server this viewer started (a viewer connected to another server leaves it running)."""
-        proc = getattr(self.visualizer.window, "server_proc", None)
-        if proc is not None and proc.poll() is None:
-            proc.kill()
-            proc.wait()
+        self._stop()
 
     def __enter__(self) -> Viewer:
         return self
