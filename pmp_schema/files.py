@@ -157,3 +157,15 @@ def atomic_write(path: str | os.PathLike, write: Callable[[BinaryIO], None]) -> 
         raise
     _sync_directory(path.parent)
     return path
+
+
+def figure_file(value: object) -> Path:
+    """:func:`output_file` for a figure: a name without a suffix gets ".png", as matplotlib would add."""
+    named = isinstance(value, str | os.PathLike) and bool(Path(value).suffix)
+    return output_file(value, "the figure", suffix=None if named else ".png")
+
+
+def write_figure(fig: object, path: str | os.PathLike, *, dpi: float) -> Path:
+    """Save a matplotlib figure atomically, in the format its suffix names (see :func:`figure_file`)."""
+    p = figure_file(path)
+    return atomic_write(p, lambda f: fig.savefig(f, format=p.suffix[1:], dpi=dpi))  # type: ignore[attr-defined]

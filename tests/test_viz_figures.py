@@ -34,7 +34,7 @@ def _entropy(path) -> float:
 
 
 def test_plot_rollout_writes_four_panels(tmp_path):
-    fig = pmp.viz.plot_rollout(_rollout(), tmp_path / "sub" / "rollout.png", title="a reach")
+    fig = pmp.viz.plot_rollout(_rollout(), tmp_path / "rollout.png", title="a reach")
     assert fig.path.is_file()
     assert fig.panels == ("joint angles", "effector positions", "joint torques", "effector forces")
     with Image.open(fig.path) as img:

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from pmp_schema.errors import InvalidParameterError
+from pmp_schema.files import write_figure
 
 if TYPE_CHECKING:
     from pmp_schema.maps.reachability_map import ReachabilityMap
@@ -78,7 +79,6 @@ def plot_map(m: ReachabilityMap, path: str | Path, *, heights: int = 4, quantity
         ax.set_aspect("equal")
     fig.colorbar(image, ax=axes[0].tolist(), label=label, shrink=0.85)
     fig.suptitle(m.summary(), fontsize=9)
-    out = Path(path)
-    fig.savefig(out, dpi=110)
+    out = write_figure(fig, path, dpi=110)
     plt.close(fig)
     return out

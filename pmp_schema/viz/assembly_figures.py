@@ -12,6 +12,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
+from pmp_schema.files import write_figure  # noqa: E402
+
 _EFFECTOR_COLOURS = {"r_hand": "tab:red", "l_hand": "tab:blue"}
 
 
@@ -79,8 +81,6 @@ def plot_assembly(outcome: Any, path: str | Path, *, start: dict[str, np.ndarray
     fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=8, frameon=False)
     fig.suptitle(title or "assembly through embodied simulation")
     fig.tight_layout(rect=(0, 0.08, 1, 1))
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
+    out = write_figure(fig, path, dpi=110)
     plt.close(fig)
     return out

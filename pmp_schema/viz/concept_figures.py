@@ -17,6 +17,7 @@ import numpy as np  # noqa: E402
 
 from pmp_schema.concepts.state import ACTIVE, MAPS, State  # noqa: E402
 from pmp_schema.errors import InvalidParameterError  # noqa: E402
+from pmp_schema.files import write_figure  # noqa: E402
 
 _TITLES = {
     "color": "colour", "shape": "shape", "magnitude": "size S1 (magnitude)", "proportion": "size S2 (proportion)",
@@ -60,8 +61,7 @@ def plot_map_activity(state: State, path: str | Path, *, title: str = "") -> Pat
         ax.set_yticks([])
     fig.colorbar(im, ax=axes, shrink=0.8, label="activity (0 to 1)")
     fig.suptitle(f"{title}  (global saliency {state.global_saliency:.2f}, b -> {state.b:.2f})", fontsize=10)
-    out = Path(path)
-    fig.savefig(out, dpi=110)
+    out = write_figure(fig, path, dpi=110)
     plt.close(fig)
     return out
 
@@ -98,7 +98,6 @@ def plot_retroactivation(state: State, path: str | Path, *, title: str = "") -> 
         ax.set_ylim(-0.02, 1.02)
     axes[0].set_ylabel("activity")
     fig.suptitle(title or "retro-activation", fontsize=10)
-    out = Path(path)
-    fig.savefig(out, dpi=110)
+    out = write_figure(fig, path, dpi=110)
     plt.close(fig)
     return out

@@ -13,7 +13,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Rectangle
 
-from pmp_schema.errors import InvalidParameterError
+from pmp_schema.errors import InvalidParameterError, InvalidTypeError
+from pmp_schema.files import figure_file, write_figure
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.viz.markers import Marker
 
@@ -38,11 +39,9 @@ class RolloutFigure:
 
 
 def _save(fig: Figure, path: str | Path, dpi: int) -> RolloutFigure:
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
     # Agg canvas on the figure itself: no pyplot state, whatever backend the caller chose.
     FigureCanvasAgg(fig)
-    fig.savefig(out, dpi=dpi)
+    out = write_figure(fig, path, dpi=dpi)
     w, h = fig.get_size_inches() * dpi
     panels = tuple(ax.get_title() for ax in fig.axes)
     return RolloutFigure(out, panels, (round(w), round(h)))
@@ -85,7 +84,14 @@ def plot_rollout(rollout: Rollout, path: str | Path, *, title: str | None = None
     Returns:
         The written figure.
 
+    Raises:
+        InvalidTypeError: ``rollout`` is not a Rollout, or ``path`` not a file name.
+        MissingPathError: the folder of ``path`` does not exist.
+
     """
+    if not isinstance(rollout, Rollout):
+        raise InvalidTypeError(f"rollout must be a pmp_schema.Rollout, got {rollout!r}")
+    figure_file(path)
     t = np.asarray(rollout.t)
     fig = Figure(figsize=(12, 8), layout="constrained")
     axes = fig.subplots(2, 2, sharex=True)

@@ -10,7 +10,8 @@ import meshcat
 import meshcat.geometry as mg
 import numpy as np
 
-from pmp_schema.errors import InvalidParameterError
+from pmp_schema.errors import InvalidParameterError, InvalidTypeError
+from pmp_schema.files import atomic_write, output_file
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.robots.body import Body
 from pmp_schema.validation import finite_vector
@@ -105,10 +106,14 @@ def animate(
 
     Raises:
         InvalidParameterError: no rollouts, a bad ghost index, fps, pause or close-up, or a malformed track.
+        InvalidTypeError: rollouts, markers or ghost indices of the wrong type.
+        LimitExceededError: more keyframes (fps x the page's duration) than ``MAX_FRAMES``.
+        MissingPathError: the folder of ``path`` does not exist (checked before any work).
         UnknownObjectError: a track names neither a world object nor a marker label.
 
     """
-    rollouts = [rollouts] if isinstance(rollouts, Rollout) else list(rollouts)
+    out = None if path is None else output_file(path, "the page")  # before any work
+    rollouts = [rollouts] if isinstance(rollouts, Rollout) else listed_rollouts(rollouts)
     window = StaticWindow(title or f"{body.name}: {len(rollouts)} rollout(s)")
     vis = meshcat.Visualizer(window=window)
     drawn = rollout_scene.draw(vis, body, rollouts, world=world, markers=markers, ghost=ghost or (),
@@ -125,6 +130,13 @@ def animate(
             np.asarray(points, dtype=np.float32).T, np.asarray(colors, dtype=np.float32).T, size=float(size)))
     vis.set_animation(drawn.animation, play=True, repetitions=1)
     html = vis.static_html()
-    if path is not None:
-        Path(path).write_text(html, encoding="utf-8")
+    if out is not None:
+        atomic_write(out, lambda f: f.write(html.encode("utf-8")))
     return html
+
+
+def listed_rollouts(rollouts: object) -> list[object]:
+    """Rollouts as a list (their types are checked by the drawing), or InvalidTypeError for a non-sequence."""
+    if isinstance(rollouts, str | bytes) or not isinstance(rollouts, Sequence):
+        raise InvalidTypeError(f"rollouts must be a Rollout or a list of them, got {rollouts!r}")
+    return list(rollouts)

@@ -15,6 +15,7 @@ from matplotlib.figure import Figure
 from pmp_schema.actions.directions import N_DIRECTIONS, PREFERRED
 from pmp_schema.actions.planning import PushPlan
 from pmp_schema.errors import InvalidParameterError
+from pmp_schema.files import write_figure
 
 
 def plot_push_plans(
@@ -77,7 +78,5 @@ def plot_push_plans(
         ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, frameon=False)
     if title:
         fig.suptitle(title)
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=dpi)
+    out = write_figure(fig, path, dpi=dpi)
     return out

@@ -14,7 +14,8 @@ import meshcat
 import meshcat.animation as ma
 import numpy as np
 
-from pmp_schema.errors import InvalidParameterError
+from pmp_schema import validation
+from pmp_schema.errors import InvalidParameterError, InvalidTypeError, LimitExceededError
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.robots.body import Body
 from pmp_schema.viz import page_scene as ps
@@ -145,6 +146,39 @@ def _draw_decorations(vis: meshcat.Visualizer, anim: ma.Animation, segs: Sequenc
             ps.key_visible(anim, node, steps, fps)
 
 
+#: Most keyframes a page holds (frames per second x the page's duration): about 50 MB of page at 30
+#: parts of a body, or 5.5 minutes at 30 frames per second.
+MAX_FRAMES = 10_000
+
+
+def _checked(body: object, rollouts: Sequence[object], markers: object, ghost: Collection[int], fps: object,
+             pause: object) -> list[timeline.Segment]:
+    """The page's segments, once every argument is of its type and the keyframes are within MAX_FRAMES."""
+    if not isinstance(body, Body):
+        raise InvalidTypeError(f"body must be a pmp_schema.robots.Body, got {body!r}")
+    if not rollouts:
+        raise InvalidParameterError("animate needs at least one rollout")
+    for i, r in enumerate(rollouts):
+        if not isinstance(r, Rollout):
+            raise InvalidTypeError(f"rollouts[{i}] must be a pmp_schema.Rollout, got {r!r}")
+    if isinstance(markers, str | Marker) or not isinstance(markers, Sequence):
+        raise InvalidTypeError(f"markers must be a list of pmp_schema.viz.Marker, got {markers!r}")
+    for i, m in enumerate(markers):
+        if not isinstance(m, Marker):
+            raise InvalidTypeError(f"markers[{i}] must be a pmp_schema.viz.Marker, got {m!r}")
+    if isinstance(ghost, str) or not isinstance(ghost, Collection) or \
+            not all(isinstance(i, int) and not isinstance(i, bool) for i in ghost):
+        raise InvalidTypeError(f"ghost must be indices of rollouts, got {ghost!r}")
+    fps = validation.real(fps, "fps", low=0.0, open_low=True, unit="frames/s")
+    pause = validation.real(pause, "pause", low=0.0, unit="s")
+    segs = timeline.segments(body, rollouts, ghost=set(ghost), pause=pause)
+    frames = segs[-1].end * fps  # a float: no integer to overflow
+    if frames > MAX_FRAMES:
+        raise LimitExceededError(f"a page of {segs[-1].end:.3g} s at fps={fps:g} would hold {frames:.3g} keyframes, "
+                                 f"over the limit MAX_FRAMES = {MAX_FRAMES}: lower fps")
+    return segs
+
+
 def draw(vis: meshcat.Visualizer, body: Body, rollouts: Sequence[Rollout], *, world: Tabletop | None = None,
          markers: Sequence[Marker] = (), ghost: Collection[int] = (),
          object_tracks: Mapping[str, tuple[Sequence[float], Sequence[Sequence[float]]]] | None = None,
@@ -168,11 +202,7 @@ def draw(vis: meshcat.Visualizer, body: Body, rollouts: Sequence[Rollout], *, wo
         UnknownObjectError: a track names neither a world object nor a marker label.
 
     """
-    if not rollouts:
-        raise InvalidParameterError("animate needs at least one rollout")
-    if not (np.isfinite(fps) and fps > 0) or not (np.isfinite(pause) and pause >= 0):
-        raise InvalidParameterError(f"fps must be > 0 and pause >= 0 (s), got {fps!r} and {pause!r}")
-    segs = timeline.segments(body, rollouts, ghost=set(ghost), pause=pause)
+    segs = _checked(body, rollouts, markers, ghost, fps, pause)
     anim = ma.Animation(default_framerate=fps)
     key = ps.SceneKey()
     parts = visual_parts(body)

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from pmp_schema.files import write_figure
 from pmp_schema.network.rollout import Rollout
 
 
@@ -57,6 +58,5 @@ def plot_stiffness_modes(rollouts: dict[str, Rollout], effector: str, path: str 
     a_path.legend(loc="upper right", fontsize=8)
     a_speed.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)
     fig.suptitle(title or "the same reach with the paper's constant stiffness and the normalised one")
-    out = Path(path)
-    fig.savefig(out, dpi=110)
+    out = write_figure(fig, path, dpi=110)
     return out

@@ -29,7 +29,7 @@ from pmp_schema.validation import real
 from pmp_schema.viz import meshcat_connection, page_scene, rollout_scene
 from pmp_schema.viz.body_meshes import PartPoser, visual_parts
 from pmp_schema.viz.markers import Marker, world_markers
-from pmp_schema.viz.meshcat_page import animate
+from pmp_schema.viz.meshcat_page import animate, listed_rollouts
 
 if TYPE_CHECKING:
     import matplotlib.colors
@@ -127,7 +127,7 @@ class Viewer:
         if body is None:
             raise InvalidParameterError("play needs a body: show(body) first or pass body=")
         self._body = body
-        rollouts = [rollouts] if isinstance(rollouts, Rollout) else list(rollouts)
+        rollouts = [rollouts] if isinstance(rollouts, Rollout) else listed_rollouts(rollouts)
         self.clear()
         vis = self.visualizer["pmp"]
         drawn = rollout_scene.draw(vis, body, rollouts, world=world, markers=markers, ghost=ghost or (),
