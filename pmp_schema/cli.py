@@ -10,9 +10,12 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from pmp_schema.errors import InvalidParameterError, PmpError
+from pmp_schema.files import output_directory
 from pmp_schema.maps import cli as map_cli
 
 DEMOS = ("reach", "bimanual", "naming", "push", "assembly")
+#: Set to 1 to see the traceback of an internal error instead of its one-line summary.
+TRACEBACK_VARIABLE = "PMP_SCHEMA_TRACEBACK"
 
 
 class _Parser(argparse.ArgumentParser):
@@ -22,11 +25,15 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
 
 
-def _directory(text: str) -> Path:
-    """An --out value: "" would silently mean the current directory."""
-    if not text.strip():
-        raise argparse.ArgumentTypeError("must name a directory, got ''")
-    return Path(text)
+def _seed(text: str) -> int:
+    """A --seed value: a non-negative integer (numpy's generators refuse negative seeds)."""
+    try:
+        n = int(text)
+    except ValueError:
+        n = -1
+    if n < 0:
+        raise argparse.ArgumentTypeError(f"must be a non-negative integer, got {text!r}")
+    return n
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -38,11 +45,11 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--target", type=float, nargs=3, required=True, metavar=("X", "Y", "Z"), help="target (m)")
     r.add_argument("--tool", choices=["stick"], default=None, help="hold a tool and reach with its tip")
     r.add_argument("--duration", type=float, default=1.0, help="movement time (s)")
-    r.add_argument("--out", type=_directory, default=Path("out"), help="output directory")
+    r.add_argument("--out", type=map_cli.directory, default=Path("out"), help="output directory")
     d = sub.add_parser("demo", help="run the paper's scenarios, write pages and figures")
     d.add_argument("which", nargs="?", default="all", choices=[*DEMOS, "all"])
-    d.add_argument("--out", type=_directory, default=Path("out"), help="output directory")
-    d.add_argument("--seed", type=int, default=0)
+    d.add_argument("--out", type=map_cli.directory, default=Path("out"), help="output directory")
+    d.add_argument("--seed", type=_seed, default=0, help="seed of the demos' random draws (>= 0)")
     c = sub.add_parser("check", help="check a URDF: kinematics (Pinocchio vs yourdfpy, Jacobians), limits, meshes")
     c.add_argument("urdf", type=Path, nargs="+", help="the URDF file(s)")
     c.add_argument("--package-dir", type=Path, action="append", default=[], dest="package_dirs",
@@ -53,20 +60,6 @@ def _parser() -> argparse.ArgumentParser:
                    help="report files that make no body (no moving joint, unparsable) without failing")
     map_cli.add_parser(sub)
     return p
-
-
-def _output_directory(out: Path) -> Path:
-    """Create ``--out`` (before anything is computed) or say why it cannot be written to."""
-    for parent in (out, *out.parents):
-        if parent.exists() and not parent.is_dir():
-            raise InvalidParameterError(f"--out {str(out)!r}: {str(parent)!r} is a file, not a directory")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InvalidParameterError(f"--out {str(out)!r} cannot be created: {exc.strerror}") from None
-    if not os.access(out, os.W_OK | os.X_OK):
-        raise InvalidParameterError(f"--out {str(out)!r} is not writable")
-    return out
 
 
 def _demo_runner(name: str, seed: int) -> Callable[[Path], list[str]]:
@@ -137,13 +130,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "check":
             return _check(args)
+        output_directory(args.out, "--out")  # before anything is computed
         if args.command == "map":
             return map_cli.run(args)
-        _output_directory(args.out)
         return _reach(args) if args.command == "reach" else _demo(args)
     except PmpError as exc:
         print(f"pmp-schema: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("pmp-schema: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # noqa: BLE001 - a user sees one line, never a traceback
+        print(f"pmp-schema: internal error: {type(exc).__name__}: {exc} (please report it; set "
+              f"{TRACEBACK_VARIABLE}=1 for the traceback)", file=sys.stderr)
+        if os.environ.get(TRACEBACK_VARIABLE):
+            raise
+        return 1
 
 
 if __name__ == "__main__":

@@ -16,7 +16,7 @@ from pmp_schema.actions.pushing_som import PushingSOM
 from pmp_schema.actions.results import Exploration, PushOutcome, PushRound
 from pmp_schema.actions.strokes import StrokeSettings, contact_path, stroke, unit_stroke
 from pmp_schema.concepts import ConceptNetwork, Percept
-from pmp_schema.errors import InvalidParameterError, InvalidTargetError, NoExperienceError
+from pmp_schema.errors import InvalidParameterError, InvalidTargetError, InvalidTypeError, NoExperienceError
 from pmp_schema.schema import BodySchema
 from pmp_schema.world import Tabletop
 
@@ -48,9 +48,12 @@ class PushingNetwork:
         floor: float = 0.005,
         strokes: StrokeSettings | None = None,
     ) -> None:
-        if not 0 < contradiction < 1 or not floor >= 0:
-            raise InvalidParameterError(f"contradiction must be in (0, 1) and floor >= 0, got "
-                                        f"{contradiction!r}, {floor!r}")
+        if not isinstance(concepts, ConceptNetwork):
+            raise InvalidTypeError(f"concepts must be a ConceptNetwork, got {concepts!r}")
+        contradiction = validation.real(contradiction, "contradiction", low=0.0, open_low=True)
+        if contradiction >= 1:
+            raise InvalidParameterError(f"contradiction must be in (0, 1), got {contradiction!r}")
+        floor = validation.real(floor, "floor", low=0.0, unit="m")
         self.concepts = concepts
         self.hub = hub if hub is not None else ActionHub(concepts)
         self.som = PushingSOM()

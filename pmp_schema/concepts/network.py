@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from pmp_schema import validation
 from pmp_schema.concepts import saliency as _saliency
 from pmp_schema.concepts.dynamics import Dynamics, Wiring, key, relax, wire
 from pmp_schema.concepts.encoders import (
@@ -42,7 +43,7 @@ from pmp_schema.concepts.percept import Percept
 from pmp_schema.concepts.som import GrowingSOM
 from pmp_schema.concepts.state import ACTIVE, MAPS, SIZE_MAPS, State, Verdict
 from pmp_schema.concepts.teaching import Taught, named_properties, ordered_words, word_roles
-from pmp_schema.errors import InvalidParameterError
+from pmp_schema.errors import InvalidParameterError, InvalidTypeError
 
 if TYPE_CHECKING:
     from pmp_schema.concepts.smallworld import SmallWorld
@@ -74,9 +75,10 @@ class ConceptNetwork:
     ) -> None:
         checked = (("threshold", threshold), ("b_rest", b_rest), ("b_imagine", b_imagine), ("b_explore", b_explore))
         for name, v in checked:
-            if not (isinstance(v, int | float) and 0.0 <= v <= 1.0):
-                raise InvalidParameterError(f"{name} must be in [0, 1], got {v!r}")
-        self.seed = int(seed)
+            validation.real(v, name, low=0.0, high=1.0)
+        if dynamics is not None and not isinstance(dynamics, Dynamics):
+            raise InvalidTypeError(f"dynamics must be a Dynamics, got {dynamics!r}")
+        self.seed = validation.integer(seed, "seed", low=0, high=2**63 - 1)
         self.dynamics = dynamics or Dynamics()
         self.threshold = float(threshold)
         self.b_rest = float(b_rest)
@@ -191,8 +193,13 @@ class ConceptNetwork:
             the :class:`State` before any growth it triggered.
 
         """
+        if not isinstance(percept, Percept):
+            raise InvalidTypeError(f"percept must be a Percept (for words alone, see imagine), got {percept!r}")
         sensory = self._sensory(percept, words)
-        state = self._run(sensory, b=self.b_rest if b is None else b)
+        if not sensory:
+            raise InvalidParameterError(f"perceive needs something to sense: a property of the percept or words, "
+                                        f"got {percept!r} and words={words!r}")
+        state = self._run(sensory, b=self.b_rest if b is None else validation.real(b, "b", low=0.0, high=1.0))
         if learn:
             for m, v in self._stimuli(percept).items():
                 novelty = 1.0 - sensory[m].max(initial=0.0)
@@ -214,10 +221,14 @@ class ConceptNetwork:
         """
         if words is None:
             raise InvalidParameterError("imagine needs words, got None")
-        return self._run(self._sensory(None, words), b=self.b_imagine if b is None else float(b))
+        b = self.b_imagine if b is None else validation.real(b, "b", low=0.0, high=1.0)
+        return self._run(self._sensory(None, words), b=b)
 
     def compare(self, expected: State, observed: State) -> Verdict:
         """Resonance or mismatch of an anticipation with an observation, per map (see saliency.compare)."""
+        for what, s in (("expected", expected), ("observed", observed)):
+            if not isinstance(s, State):
+                raise InvalidTypeError(f"{what} must be a State (of perceive or imagine), got {s!r}")
         return _saliency.compare(expected, observed, threshold=self.threshold)
 
     # -- learning ------------------------------------------------------------------------------------
@@ -303,6 +314,8 @@ class ConceptNetwork:
         of the percept's property with the neuron that coded it (a missing property counts 0). This is
         the fixed point of Eqs. 1-2 for the relays at b = 0, computed directly because it is cheap.
         """
+        if not isinstance(percept, Percept):
+            raise InvalidTypeError(f"percept must be a Percept, got {percept!r}")
         sensory = {m: self.maps[m].activity(v) for m, v in self._stimuli(percept).items()}
         h = self.provincial.bottom_up(sensory)
         wc = self.connector.matrix(self.provincial.name, self.provincial.capacity)

@@ -42,6 +42,9 @@ class Percept:
             s = np.asarray(self.size, dtype=float)
             if s.shape != (3,) or not np.all(np.isfinite(s)) or s[0] <= 0:
                 raise InvalidParameterError(f"size must be (S1 > 0, S2, S3), got {self.size!r}")
+            if not 0.0 <= s[2] <= np.pi / 2:
+                raise InvalidParameterError(f"size's orientation S3 must be an angle in [0, pi/2] rad, got "
+                                            f"{self.size!r}")
             object.__setattr__(self, "size", tuple(float(v) for v in s))
         if self.position is not None:
             p = np.asarray(self.position, dtype=float)

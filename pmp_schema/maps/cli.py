@@ -17,6 +17,13 @@ def _workers(text: str) -> int:
     return n
 
 
+def directory(text: str) -> Path:
+    """An --out value: "" would silently mean the current directory."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must name a directory, got ''")
+    return Path(text)
+
+
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """Add the ``map`` subcommand to the ``pmp-schema`` parser."""
     m = sub.add_parser("map", help="map where an effector (a pair, a tool's tip) reaches; write .npz, figure, page")
@@ -34,7 +41,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     m.add_argument("--ray", nargs="?", const="local", default=None, metavar="ADDRESS",
                    help="evaluate on Ray: a cluster address (host:port, ray://host:port, auto), or alone for "
                         "a local instance")
-    m.add_argument("--out", type=Path, default=Path("out"), help="output directory")
+    m.add_argument("--out", type=directory, default=Path("out"), help="output directory")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -57,7 +64,6 @@ def run(args: argparse.Namespace) -> int:
     m = reachability(schema, effector if len(effector) > 1 else effector[0], bounds=bounds,
                      resolution=args.resolution, backend=backend, workers=args.workers, address=address,
                      separation=args.separation, duration=args.duration, recipe=recipe, progress=True)
-    args.out.mkdir(parents=True, exist_ok=True)
     stem = f"{args.robot}_{'+'.join(effector)}_map"
     files = [m.save(args.out / f"{stem}.npz"), m.plot(args.out / f"{stem}.png"),
              m.page(schema.body, args.out / f"{stem}.html")]

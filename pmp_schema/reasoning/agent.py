@@ -12,6 +12,7 @@ from pmp_schema.actions.action_hub import ActionHub
 from pmp_schema.concepts import ConceptNetwork
 from pmp_schema.errors import InvalidParameterError, UnknownEffectorError
 from pmp_schema.reasoning import insertion
+from pmp_schema.reasoning.arguments import check_agent
 from pmp_schema.reasoning.deliberation import Deliberation
 from pmp_schema.reasoning.execution import Executor
 from pmp_schema.reasoning.goals import Assemble, Goal, Grasp, Push, Reach
@@ -49,7 +50,7 @@ class Agent:
 
     Raises:
         UnknownEffectorError: a schema effector the world does not have.
-        InvalidParameterError: a tool that is not a :class:`~pmp_schema.robots.tools.Tool`.
+        InvalidTypeError: a part of the wrong type (see :func:`~pmp_schema.reasoning.arguments.check_agent`).
 
     """
 
@@ -65,17 +66,15 @@ class Agent:
         q0: np.ndarray | None = None,
         limits: Limits | None = None,
     ) -> None:
+        self.tools, q = check_agent(schema, concepts, pushing, world, actions=actions, tools=tools, q0=q0,
+                                    limits=limits)
         self.schema, self.concepts, self.pushing, self.world = schema, concepts, pushing, world
         hub = actions if actions is not None else getattr(pushing, "hub", None)
         self.actions = hub if hub is not None else ActionHub(concepts)
-        self.q = schema.body.neutral() if q0 is None else np.array(q0, dtype=float)
+        self.q = schema.body.neutral() if q is None else q
         for e in schema.effectors:
             if e not in world.effectors:
                 raise UnknownEffectorError(e, world.effectors)
-        self.tools = dict(tools or {})
-        for name, item in self.tools.items():
-            if not isinstance(item, Tool):
-                raise InvalidParameterError(f"tool {name!r} must be a pmp.robots.Tool, got {item!r}")
         self.limits = limits if limits is not None else Limits()
         #: hand -> the tool it holds now, in the world.
         self.held: dict[str, str] = {}

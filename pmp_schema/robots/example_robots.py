@@ -6,7 +6,7 @@ import functools
 import importlib.metadata
 from pathlib import Path
 
-from pmp_schema.errors import RobotLoadError, UnknownRobotError
+from pmp_schema.errors import InvalidTypeError, RobotLoadError, UnknownRobotError
 from pmp_schema.robots.body import Body
 from pmp_schema.robots.specs import ICUB_ARM, ICUB_HOME, ICUB_LEG, SPECS, Spec
 from pmp_schema.robots.urdf_loader import from_urdf
@@ -57,6 +57,8 @@ def icub(upper_body: bool = True) -> Body:
         defines it: x backward, y to the robot's right, z up (in front of the robot is x < 0).
 
     """
+    if not isinstance(upper_body, bool):
+        raise InvalidTypeError(f"upper_body must be True or False, got {upper_body!r}")
     groups = {
         "waist": ("torso_pitch", "torso_roll", "torso_yaw"),
         "left_arm": tuple(f"l_{j}" for j in ICUB_ARM),

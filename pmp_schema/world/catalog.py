@@ -9,8 +9,12 @@ from typing import Any
 
 import numpy as np
 
-from pmp_schema.errors import InvalidParameterError
+from pmp_schema.errors import InvalidParameterError, LimitExceededError
 from pmp_schema.validation import finite_vector
+
+#: Heaviest object of a tabletop (kg). MuJoCo's contacts held a cube of 1e9 kg on the table, and let one of
+#: 1e30 kg fall through it; no object an arm pushes weighs a tonne.
+MAX_MASS = 1000.0
 
 #: Height of the body's hole and of the face's screw above the table (m): equal, so that the face,
 #: lying on the table, can be slid (pushed or carried) screw-first into the hole.
@@ -64,6 +68,8 @@ class ObjectSpec:
         if isinstance(self.mass, bool) or not (isinstance(self.mass, int | float) and math.isfinite(self.mass)
                                                 and self.mass > 0):
             raise InvalidParameterError(f"mass must be a positive number of kg, got {self.mass!r}")
+        if self.mass > MAX_MASS:
+            raise LimitExceededError(f"mass must be <= {MAX_MASS:g} kg (MAX_MASS, the limit), got {self.mass!r}")
         fr = finite_vector(self.friction, 3, "friction")
         if np.any(fr < 0):
             raise InvalidParameterError(f"friction coefficients must be >= 0, got {self.friction!r}")

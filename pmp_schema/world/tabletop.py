@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 
 from pmp_schema.concepts.percept import Percept
-from pmp_schema.errors import InvalidParameterError, UnknownEffectorError, UnknownObjectError
+from pmp_schema.errors import InvalidParameterError, LimitExceededError, UnknownEffectorError, UnknownObjectError
 from pmp_schema.validation import finite_vector
 from pmp_schema.world import grasp as _grasp
 from pmp_schema.world import state as _state
@@ -29,6 +29,9 @@ from pmp_schema.world.perception import percept_of
 from pmp_schema.world.scene import AXES, EFFECTOR_PREFIX, OBJECT_PREFIX, Table, build_mjcf, weld_name
 from pmp_schema.world.state import WorldSnapshot
 
+#: Largest standard deviation of the perceived positions (m): beyond it a percept may lie off the table.
+MAX_PERCEPTION_NOISE = 0.1
+
 
 class Tabletop:
     """A table with objects on it and one force-limited effector per schema effector, in MuJoCo.
@@ -46,7 +49,8 @@ class Tabletop:
         drive: the effectors' servo (force limit, stiffness, damping, mass).
         parks: effector name -> parking position (m); default: spread above the table's near edge.
         viewpoint: the observer's eye for the percepts' orientation (m).
-        perception_noise: standard deviation of the Gaussian noise on perceived positions (m).
+        perception_noise: standard deviation of the Gaussian noise on perceived positions (m), at most
+            ``MAX_PERCEPTION_NOISE``.
         timestep: physics step (s).
 
     Raises:
@@ -86,6 +90,9 @@ class Tabletop:
         self.viewpoint = finite_vector(viewpoint, 3, "viewpoint (m)")
         self.perception_noise = check_duration(perception_noise, what="perception_noise", allow_zero=True,
                                                unit="metres")
+        if self.perception_noise > MAX_PERCEPTION_NOISE:  # noise beyond the table would perceive objects off it
+            raise LimitExceededError(f"perception_noise must be <= {MAX_PERCEPTION_NOISE:g} m (the limit), got "
+                                     f"{perception_noise!r}")
         self.timestep = check_timestep(timestep)
         self._rng = np.random.default_rng(seed)
         self.xml = build_mjcf(specs, self._radii, table=self.table, drive=self.drive, timestep=self.timestep)
