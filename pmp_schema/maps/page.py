@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from pmp_schema.errors import InvalidParameterError
+from pmp_schema.files import output_file
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.robots.body import Body
 
@@ -35,12 +36,14 @@ def map_page(m: ReachabilityMap, body: Body, path: str | Path, *, max_points: in
 
     Raises:
         InvalidParameterError: the body lacks an effector of the map, or ``max_points`` < 1.
+        MissingPathError: the folder of ``path`` does not exist.
 
     """
     from matplotlib import colormaps
 
     from pmp_schema.viz import Marker, animate
 
+    out = output_file(path, "the page")  # before any work
     if not isinstance(max_points, int) or max_points < 1:
         raise InvalidParameterError(f"max_points must be a positive integer, got {max_points!r}")
     missing = [e for e in m.effectors if not body.model.existFrame(e)]
@@ -58,7 +61,6 @@ def map_page(m: ReachabilityMap, body: Body, path: str | Path, *, max_points: in
     corners = [Marker("sphere", c, radius=0.2 * m.grid.resolution, color=(0.5, 0.5, 0.5), label=f"map_corner_{i}")
                for i, c in enumerate((points.min(axis=0), points.max(axis=0)))]
     q = body.check_configuration(np.asarray(m.meta.get("q0", body.neutral()), dtype=float))
-    out = Path(path)
     animate(body, [_still(body, q, m.effectors)], path=out, markers=corners,
             title=f"{m.summary()} (colour: manipulability)",
             clouds={"reachability_map": (points[idx], colors, 0.4 * m.grid.resolution)})
