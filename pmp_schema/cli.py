@@ -130,7 +130,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "check":
             return _check(args)
-        output_directory(args.out, "--out")  # before anything is computed
+        # before anything is computed; a map creates it only once it has something to write
+        output_directory(args.out, "--out", create=args.command != "map")
         if args.command == "map":
             return map_cli.run(args)
         return _reach(args) if args.command == "reach" else _demo(args)

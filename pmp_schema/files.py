@@ -72,8 +72,14 @@ def input_file(value: object, what: str) -> Path:
     return p
 
 
-def output_directory(value: object, what: str) -> Path:
-    """A directory to write into, created if missing, checked before the work (the CLI's ``--out``).
+def output_directory(value: object, what: str, *, create: bool = True) -> Path:
+    """A directory to write into, checked before the work (the CLI's ``--out``), and created if missing.
+
+    Args:
+        value: the directory.
+        what: its name in messages ("--out").
+        create: False: only check that it exists and is writable, or could be created where the
+            nearest existing parent is a writable directory.
 
     Raises:
         InvalidTypeError: not a path, or empty ("" would silently mean the current directory).
@@ -86,6 +92,11 @@ def output_directory(value: object, what: str) -> Path:
     for parent in (out, *out.parents):
         if parent.exists() and not parent.is_dir():
             raise InvalidParameterError(f"{what} {str(out)!r}: {str(parent)!r} is a file, not a directory")
+    if not create:
+        nearest = next(p for p in (out, *out.parents, Path(".")) if p.exists())
+        if not os.access(nearest, os.W_OK | os.X_OK):
+            raise InvalidParameterError(f"{what} {str(out)!r} cannot be written: {str(nearest)!r} is not writable")
+        return out
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:

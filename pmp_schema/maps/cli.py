@@ -49,6 +49,7 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from pmp_schema import robots
+    from pmp_schema.files import output_directory
     from pmp_schema.maps.mapping import reachability
     from pmp_schema.maps.recipe import SchemaRecipe
 
@@ -64,6 +65,7 @@ def run(args: argparse.Namespace) -> int:
     m = reachability(schema, effector if len(effector) > 1 else effector[0], bounds=bounds,
                      resolution=args.resolution, backend=backend, workers=args.workers, address=address,
                      separation=args.separation, duration=args.duration, recipe=recipe, progress=True)
+    output_directory(args.out, "--out")
     stem = f"{args.robot}_{'+'.join(effector)}_map"
     files = [m.save(args.out / f"{stem}.npz"), m.plot(args.out / f"{stem}.png"),
              m.page(schema.body, args.out / f"{stem}.html")]

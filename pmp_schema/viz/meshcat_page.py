@@ -114,11 +114,12 @@ def animate(
     """
     out = None if path is None else output_file(path, "the page")  # before any work
     rollouts = [rollouts] if isinstance(rollouts, Rollout) else listed_rollouts(rollouts)
-    window = StaticWindow(title or f"{body.name}: {len(rollouts)} rollout(s)")
+    window = StaticWindow()
     vis = meshcat.Visualizer(window=window)
     drawn = rollout_scene.draw(vis, body, rollouts, world=world, markers=markers, ghost=ghost or (),
                                object_tracks=object_tracks, fps=fps, pause=pause,
                                ghost_drawer=_cloned_ghost(window, vis["robot"]))
+    window.title = title or f"{body.name}: {len(rollouts)} rollout(s)"  # once the body is known to be one
     window.legend = drawn.key.legend
     window.labels = list(drawn.key.labels.items())
     window.duration = drawn.duration
