@@ -39,6 +39,8 @@ if TYPE_CHECKING:
 
 #: How long a meshcat server at a given address may take to answer (s).
 CONNECT_TIMEOUT = 5.0
+#: How long a meshcat server this starts may take to say its address (s): a Python process starting.
+START_TIMEOUT = 60.0
 
 
 def _stop_server(proc: subprocess.Popen | None) -> None:
@@ -52,7 +54,7 @@ class Viewer:
     """A meshcat visualizer on its own server (a subprocess; localhost, no network needed).
 
     The server this starts stops with :meth:`close`, when the viewer is garbage-collected, or when
-    the interpreter exits, whichever comes first.
+    the interpreter exits or dies, whichever comes first (see :mod:`~pmp_schema.viz.meshcat_connection`).
 
     Args:
         zmq_url: connect to a meshcat server already running there (``tcp://host:port``) instead of
@@ -67,13 +69,21 @@ class Viewer:
 
     def __init__(self, *, zmq_url: str | None = None, timeout: float = CONNECT_TIMEOUT) -> None:
         timeout = real(timeout, "timeout", low=0.0, open_low=True, high=600.0, unit="s")
-        if zmq_url is not None:
+        server = None
+        if zmq_url is None:
+            server, zmq_url = meshcat_connection.start_server(timeout=START_TIMEOUT)
+        self._stop = weakref.finalize(self, _stop_server, server)
+        try:
             meshcat_connection.check_answers(zmq_url, timeout=timeout)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", DeprecationWarning)
-            self.visualizer = meshcat.Visualizer(zmq_url=zmq_url)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", DeprecationWarning)
+                self.visualizer = meshcat.Visualizer(zmq_url=zmq_url)
+        except BaseException:
+            self._stop()
+            raise
         meshcat_connection.bound_replies(self.visualizer.window, timeout=timeout)
-        self._stop = weakref.finalize(self, _stop_server, getattr(self.visualizer.window, "server_proc", None))
+        #: the meshcat server this viewer started, or None for one it joined
+        self.server: subprocess.Popen | None = server
         self._last: dict[str, Any] | None = None
         self._body: Body | None = None
 
