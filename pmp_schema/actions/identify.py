@@ -17,8 +17,9 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
+from pmp_schema import validation
 from pmp_schema.concepts import Percept
-from pmp_schema.errors import InvalidParameterError, NoExperienceError
+from pmp_schema.errors import InvalidParameterError, InvalidTypeError, NoExperienceError
 
 if TYPE_CHECKING:
     from pmp_schema.actions.pushing import PushingNetwork
@@ -50,14 +51,10 @@ def likelihoods(net: PushingNetwork, displacement: float) -> np.ndarray:
     return np.exp(-0.5 * ((displacement - p) / width) ** 2) / (width * math.sqrt(2 * math.pi))
 
 
-def _check(displacement: object) -> float:
-    try:
-        d = float(displacement)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise InvalidParameterError(f"displacement must be a distance (m), got {displacement!r}") from None
-    if not (math.isfinite(d) and d >= 0):
-        raise InvalidParameterError(f"displacement must be a finite distance >= 0 (m), got {displacement!r}")
-    return d
+def _check(displacement: object, among: object) -> float:
+    if among is not None and (isinstance(among, str | bytes | Percept) or not isinstance(among, Sequence)):
+        raise InvalidTypeError(f"among must be a list of Percepts or None, got {among!r}")
+    return validation.real(displacement, "displacement", low=0.0, unit="m")
 
 
 def identify(net: PushingNetwork, displacement: object, among: Sequence[Percept] | None = None) -> list[Identity]:
@@ -76,10 +73,11 @@ def identify(net: PushingNetwork, displacement: object, among: Sequence[Percept]
 
     Raises:
         InvalidParameterError: a negative or non-finite displacement, or a candidate that is not a Percept.
+        InvalidTypeError: a displacement that is not a number, or candidates that are not a list.
         NoExperienceError: nothing has been pushed yet, or no candidate explains the displacement at all.
 
     """
-    d = _check(displacement)
+    d = _check(displacement, among)
     if not len(net.som):
         raise NoExperienceError("the pushing SOM has no neuron yet: explore an object first")
     like = likelihoods(net, d)

@@ -28,7 +28,7 @@ DEFAULT_SEPARATION = (0.0, 0.1, 0.0)
 
 
 def _effectors(schema: BodySchema, effector: str | Sequence[str]) -> tuple[str, ...]:
-    names = (effector,) if isinstance(effector, str) else tuple(effector)
+    names = (effector,) if isinstance(effector, str) else validation.names(effector, "effector")
     if len(names) not in (1, 2) or len(set(names)) != len(names):
         raise InvalidParameterError(f"a map is of one effector or a pair of two, got {effector!r}")
     for e in names:
