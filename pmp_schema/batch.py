@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
-from pmp_schema import validation
+from pmp_schema import arguments, poses
+from pmp_schema.attempts import attempts, closer, reached, relax_attempts
 from pmp_schema.errors import (
     InvalidConfigurationError,
     InvalidParameterError,
@@ -19,14 +20,29 @@ from pmp_schema.errors import (
     UnknownFrameError,
 )
 from pmp_schema.modes import MODES, RETRIES
-from pmp_schema.network.contributions.goals import PointAttractor
+from pmp_schema.network.assembly import Network
+from pmp_schema.network.contributions import Contribution, PointAttractor, Task
 from pmp_schema.network.engine import compiled
 from pmp_schema.network.engine.plan import MAX_PULL, Plan, pull_point
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.progress import progress_bar
+from pmp_schema.robots.body import Body
 
-if TYPE_CHECKING:
-    from pmp_schema.schema import BodySchema
+
+class SchemaParts(Protocol):
+    """What a batch reads of a :class:`pmp_schema.BodySchema` (this module is below it: the schema calls it)."""
+
+    body: Body
+    posture_stiffness: float
+
+    @property
+    def effectors(self) -> tuple[str, ...]:
+        """The effectors goals may couple to."""
+        ...
+
+    def network_for(self, effectors: Sequence[str]) -> Network:
+        """The network coupling just these effectors."""
+        ...
 
 
 #: Most rows of one batch: each keeps its final configuration, extremes and errors (about 400 bytes for
@@ -48,7 +64,8 @@ class Batch:
     Attributes:
         effectors: the effectors that reached, in the order of ``targets``.
         targets: effector -> (N, 3) target positions in the root frame (m).
-        reached: (N,) every effector ended within the tolerance of its target.
+        reached: (N,) every effector ended within the tolerance of its target (and of its pose's
+            rotation).
         error: effector -> (N,) final distance to its target (m).
         q_final: (N, nq) last joint configuration of each movement (rad or m).
         attempts: (N,) relaxations each reach needed (1 when the first one reached).
@@ -56,6 +73,8 @@ class Batch:
             sample of the movement, as a fraction of that joint's range: 0 at a limit, 0.5 at
             mid-range, negative if a sample left the limits; NaN when no joint moved.
         rollouts: the full rollouts, only when asked for.
+        rotations: effector -> (N, 3, 3) target rotations, for the effectors given poses.
+        angle_error: effector -> (N,) final angle to its target rotation (rad), for those effectors.
 
     """
 
@@ -67,6 +86,8 @@ class Batch:
     attempts: np.ndarray
     limit_margin: np.ndarray
     rollouts: tuple[Rollout, ...] | None = None
+    rotations: dict[str, np.ndarray] = field(default_factory=dict)
+    angle_error: dict[str, np.ndarray] = field(default_factory=dict)
 
     def __len__(self) -> int:
         return int(self.reached.shape[0])
@@ -77,17 +98,23 @@ class Batch:
         return np.max(np.stack([self.error[e] for e in self.effectors]), axis=0)
 
     def summary(self) -> str:
-        """One line: how many reached, and the median residual."""
+        """One line: how many reached, and the median residual (and angle error, for poses)."""
+        angle = (f", median angle error {1000 * float(np.median(np.max(list(self.angle_error.values()), axis=0))):.3f}"
+                 " mrad" if self.angle_error else "")
         return (f"{int(self.reached.sum())}/{len(self)} reached ({100 * self.reached.mean():.1f} %), "
-                f"median residual {1000 * float(np.median(self.residual)):.3f} mm")
+                f"median residual {1000 * float(np.median(self.residual)):.3f} mm{angle}")
 
 
-def checked_targets(schema: BodySchema, targets: object) -> dict[str, np.ndarray]:
-    """Targets as effector -> finite (N, 3) float arrays of one N, from an array or a mapping.
+def checked_targets(schema: SchemaParts, targets: object) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """Targets as effector -> finite (N, 3) positions of one N, and effector -> (N, 3, 3) rotations for poses.
+
+    Each effector's targets are an (N, 3) array of points, an (N, 4, 4) array of poses or a list
+    of ``pin.SE3`` (:func:`pmp_schema.poses.arrays`); a bare one for a schema of one effector, else
+    a mapping effector -> such.
 
     Raises:
-        InvalidTargetError: not real numbers (complex, strings), wrong shape, not finite, empty, of
-            unequal lengths, or a bare array for a schema with several effectors.
+        InvalidTargetError: not real numbers (complex, text), wrong shape, not finite, not a rotation,
+            empty, of unequal lengths, or a bare array for a schema with several effectors.
         UnknownFrameError: a key that is not an effector of the schema.
 
     """
@@ -101,30 +128,20 @@ def checked_targets(schema: BodySchema, targets: object) -> dict[str, np.ndarray
                                      f"{list(schema.effectors)}: pass a dict effector -> (N, 3) array")
         raw = {schema.effectors[0]: targets}
     out: dict[str, np.ndarray] = {}
+    rotations: dict[str, np.ndarray] = {}
     for e, value in raw.items():
         if e not in schema.effectors:
             raise UnknownFrameError(str(e), schema.effectors)
-        try:
-            raw_arr = np.asarray(value)
-            if raw_arr.dtype.kind not in "biuf":  # complex parts would be dropped, strings parsed
-                raise TypeError(f"of dtype {raw_arr.dtype}")
-            arr = np.asarray(raw_arr, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise InvalidTargetError(f"targets of {e!r} must be an (N, 3) array of real numbers, "
-                                     f"got {value!r}") from exc
-        if arr.ndim != 2 or arr.shape[1] != 3 or arr.shape[0] == 0:
-            raise InvalidTargetError(f"targets of {e!r} must have shape (N, 3) with N >= 1, got {arr.shape}")
-        if not np.all(np.isfinite(arr)):
-            row = int(np.flatnonzero(~np.all(np.isfinite(arr), axis=1))[0])
-            raise InvalidTargetError(f"targets of {e!r} must be finite; row {row} is {arr[row]}")
-        out[e] = arr
+        out[e], rot = poses.arrays(e, value)
+        if rot is not None:
+            rotations[e] = rot
     lengths = {e: a.shape[0] for e, a in out.items()}
     if len(set(lengths.values())) > 1:
         raise InvalidTargetError(f"every effector needs as many targets; got {lengths}")
-    return out
+    return out, rotations
 
 
-def _starts(schema: BodySchema, q0: object | None, n: int) -> np.ndarray:
+def _starts(schema: SchemaParts, q0: object | None, n: int) -> np.ndarray:
     body = schema.body
     if q0 is None:
         return np.tile(body.neutral(), (n, 1))
@@ -167,7 +184,7 @@ def _margins(q_min: np.ndarray, q_max: np.ndarray, lower: np.ndarray, upper: np.
 
 
 def reach_many(
-    schema: BodySchema,
+    schema: SchemaParts,
     targets: object,
     q0: object | None = None,
     duration: float = 1.0,
@@ -188,8 +205,9 @@ def reach_many(
 
     Args:
         schema: the body schema.
-        targets: an (N, 3) array for a schema of one effector, or effector -> (N, 3) array, the
-            i-th rows reached together (m, root frame).
+        targets: for a schema of one effector an (N, 3) array of points (m, root frame), an
+            (N, 4, 4) array of poses or a list of N ``pin.SE3``; or effector -> such, the i-th rows
+            reached together. A pose adds a wrist goal on the rotation (``angle_error``).
         q0: start configuration, one (nq,) for every reach or (N, nq), one per reach (default: home).
         duration: movement time of each reach (s).
         fields: torque fields superposed on every reach.
@@ -207,16 +225,16 @@ def reach_many(
         :data:`MAX_KEPT_SAMPLES` samples in all.
 
     """
-    checked = checked_targets(schema, targets)
+    checked, rotations = checked_targets(schema, targets)
     n = next(iter(checked.values())).shape[0]
     if not isinstance(mode, str) or mode not in MODES:
         raise InvalidParameterError(f"mode must be one of {sorted(MODES)}, got {mode!r}")
     retries = 0 if mode == "paper" else len(RETRIES)  # reach()'s default for the mode
     _check_size(n, mode, retries, rollouts)
     starts = _starts(schema, q0, n)
-    validation.relax_arguments(schema, q0=starts[0], duration_s=duration, fields=fields, settings_=None,
+    arguments.relax_arguments(schema, q0=starts[0], duration_s=duration, fields=fields, settings_=None,
                                retries=retries)
-    run = _Run(schema, checked, starts, float(duration), fields, mode, retries,
+    run = _Run(schema, checked, rotations, starts, float(duration), fields, mode, retries,
                shared=q0 is None or np.ndim(q0) == 1)
     step, close = progress_bar(progress, n, unit="reach", desc="reach_many", auto_above=LONG_BATCH)
     try:
@@ -249,37 +267,45 @@ def _check_size(n: int, mode: str, retries: int, rollouts: object) -> None:
 class _Run:
     """The reaches of one call to :func:`reach_many`, their arguments checked."""
 
-    def __init__(self, schema: BodySchema, targets: dict[str, np.ndarray], starts: np.ndarray, duration: float,
-                 fields: Sequence[object], mode: str, retries: int, *, shared: bool) -> None:
+    def __init__(self, schema: SchemaParts, targets: dict[str, np.ndarray], rotations: dict[str, np.ndarray],
+                 starts: np.ndarray, duration: float, fields: Sequence[object], mode: str, retries: int, *,
+                 shared: bool) -> None:
         self.schema, self.targets, self.starts, self.duration = schema, targets, starts, duration
+        self.rotations = rotations
         self.fields, self.mode, self.retries = fields, mode, retries
         self.shared = shared  # every row starts from the same configuration
         self.effectors = tuple(targets)
         self.n, nq = starts.shape[0], schema.body.nq
         self.reached = np.zeros(self.n, dtype=bool)
         self.error = {e: np.full(self.n, np.inf) for e in self.effectors}
+        self.angle_error = {e: np.full(self.n, np.inf) for e in rotations}
         self.residual = np.full(self.n, np.inf)
         self.q_final, self.q_min, self.q_max = np.zeros((self.n, nq)), np.zeros((self.n, nq)), np.zeros((self.n, nq))
         self.attempts = np.zeros(self.n, dtype=np.int64)
 
-    def _goals(self, i: int) -> list[PointAttractor]:
-        return [PointAttractor(e, self.targets[e][i]) for e in self.effectors]
+    def _goals(self, i: int) -> list[Contribution]:
+        out: list[Contribution] = [PointAttractor(e, self.targets[e][i]) for e in self.effectors]
+        return out + [poses.pose_orientation(e, r[i]) for e, r in self.rotations.items()]
 
     def result(self, kept: list[Rollout] | None = None) -> Batch:
         margin = _margins(self.q_min, self.q_max, self.schema.body.lower, self.schema.body.upper)
         return Batch(self.effectors, self.targets, self.reached, {e: v.copy() for e, v in self.error.items()},
-                     self.q_final, self.attempts, margin, tuple(kept) if kept is not None else None)
+                     self.q_final, self.attempts, margin, tuple(kept) if kept is not None else None,
+                     rotations=self.rotations, angle_error={e: v.copy() for e, v in self.angle_error.items()})
 
     def one_by_one(self, *, keep: bool, step: Callable[[int], None]) -> Batch:
-        """Each reach through :meth:`BodySchema._relax`, as :meth:`BodySchema.reach` runs it."""
+        """Each reach through :func:`~pmp_schema.attempts.relax_attempts`, as :meth:`BodySchema.reach` runs it."""
         kept: list[Rollout] = []
+        net = self.schema.network_for(self.effectors)
         for i in range(self.n):
-            r = self.schema._relax(self._goals(i), self.starts[i], self.duration, self.fields, MODES[self.mode],
-                                   retries=self.retries, mode=self.mode, engine="default")
+            r = relax_attempts(net, self._goals(i), self.starts[i], self.duration, self.fields, MODES[self.mode],
+                               retries=self.retries, mode=self.mode, posture_stiffness=self.schema.posture_stiffness)
             self.reached[i], self.q_final[i], self.attempts[i] = r.reached, r.q_final, r.attempts
             self.q_min[i], self.q_max[i] = r.q.min(axis=0), r.q.max(axis=0)
             for e in self.effectors:
                 self.error[e][i] = r.error[e]
+            for e in self.rotations:
+                self.angle_error[e][i] = r.angle_error[e]
             if keep:
                 kept.append(r)
             step(1)
@@ -301,21 +327,17 @@ class _Run:
         """The relaxations of the rows that start at ``start``, each retry on the rows not reached yet."""
         pending = rows
         net = self.schema.network_for(self.effectors)
-        for k, (_, fields, st) in enumerate(self.schema.attempts(start, self.fields, MODES[self.mode],
-                                                                 retries=self.retries, mode=self.mode)):
+        for k, (_, fields, st) in enumerate(attempts(start, self.fields, MODES[self.mode], retries=self.retries,
+                                                     mode=self.mode, posture_stiffness=self.schema.posture_stiffness)):
             plan = Plan(net, [*self._goals(int(pending[0])), *fields], start)
-            cp = compiled.compile_plan(plan, st.tolerance)
+            cp = compiled.compile_plan(plan, st.position_tolerance, st.angle_tolerance)
             if cp is None:
                 return False
-            order = [t.effector for t in plan.tasks]
+            tasks = plan.tasks
             grid, fpar, ipar = compiled.settings_arrays(st, self.duration, plan.stops)
             for part in np.array_split(pending, math.ceil(pending.size / CHUNK_ROWS)):
-                targets = np.concatenate([self.targets[e][part] for e in order], axis=1)
-                pulls = np.concatenate([_pulls(self.targets[e][part]) for e in order], axis=1)
-                q_final, errors, q_min, q_max = compiled.relax_many(
-                    cp.kin, cp.support, cp.frames, plan.joints, pulls, targets, cp.limits,
-                    np.ascontiguousarray(np.broadcast_to(start, (part.size, start.size))), grid, fpar, ipar)
-                self._keep(part, order, cp.tolerances, q_final, errors, q_min, q_max)
+                q_final, errors, q_min, q_max = self._relax_part(cp, plan, tasks, start, part, (grid, fpar, ipar))
+                self._keep(part, tasks, cp.tolerances, q_final, errors, q_min, q_max)
                 # a row is finished when it reached, or when this was its last relaxation
                 step(part.size if k == self.retries else int(self.reached[part].sum()))
             pending = pending[~self.reached[pending]]
@@ -323,18 +345,34 @@ class _Run:
                 break
         return True
 
-    def _keep(self, rows: np.ndarray, order: list[str], tolerances: np.ndarray, q_final: np.ndarray,
+    def _relax_part(self, cp: compiled.CompiledPlan, plan: Plan, tasks: Sequence[Task], start: np.ndarray,
+                    part: np.ndarray, settings: tuple[np.ndarray, np.ndarray, np.ndarray]) -> tuple[np.ndarray, ...]:
+        """One compiled call for the rows ``part``: their final configurations, errors and joint extremes."""
+        zero = np.zeros((part.size, 3))
+        targets = np.concatenate([zero if t.angular else self.targets[t.effector][part] for t in tasks], axis=1)
+        pulls = np.concatenate([zero if t.angular else _pulls(self.targets[t.effector][part]) for t in tasks],
+                               axis=1)
+        rotations = np.zeros((part.size, len(tasks), 3, 3))
+        for k, t in enumerate(tasks):
+            if t.angular:
+                rotations[:, k] = self.rotations[t.effector][part]
+        return compiled.relax_many(
+            cp.kin, cp.support, cp.frames, plan.joints, (cp.goals[0], rotations, cp.goals[2]), pulls, targets,
+            cp.limits, np.ascontiguousarray(np.broadcast_to(start, (part.size, start.size))), *settings)
+
+    def _keep(self, rows: np.ndarray, tasks: Sequence[Task], tolerances: np.ndarray, q_final: np.ndarray,
               errors: np.ndarray, q_min: np.ndarray, q_max: np.ndarray) -> None:
-        """Each row's relaxation replaces its best so far if it ends closer (as :meth:`BodySchema._relax`)."""
+        """Each row's relaxation replaces its best so far if it ends closer (as a reach does)."""
         self.attempts[rows] += 1
-        residual = errors.max(axis=1)
-        better = residual < self.residual[rows]
+        positions = [k for k, t in enumerate(tasks) if not t.angular]
+        residual = errors[:, positions].max(axis=1)  # Rollout.residual: the distances
+        better = closer(residual, self.residual[rows])
         at, new = rows[better], better.nonzero()[0]
         self.residual[at], self.q_final[at], self.q_min[at], self.q_max[at] = (residual[new], q_final[new],
                                                                                q_min[new], q_max[new])
-        self.reached[at] = np.all(errors[new] < tolerances, axis=1)
-        for k, e in enumerate(order):
-            self.error[e][at] = errors[new, k]
+        self.reached[at] = reached(errors[new], tolerances)
+        for k, t in enumerate(tasks):
+            (self.angle_error if t.angular else self.error)[t.effector][at] = errors[new, k]
 
 
 def _pulls(points: np.ndarray) -> np.ndarray:

@@ -10,7 +10,7 @@ import pmp_schema as pmp
 from pmp_schema import batch, maps
 from pmp_schema.errors import LimitExceededError
 from pmp_schema.maps import backends, grids, mapping
-from pmp_schema.validation import MAX_JOINTS
+from pmp_schema.arguments import MAX_JOINTS
 
 
 @pytest.fixture(scope="module")

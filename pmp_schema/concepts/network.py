@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from pmp_schema import validation
+from pmp_schema import checks
 from pmp_schema.concepts import saliency as _saliency
 from pmp_schema.concepts.dynamics import Dynamics, Wiring, key, relax, wire
 from pmp_schema.concepts.encoders import (
@@ -75,10 +75,10 @@ class ConceptNetwork:
     ) -> None:
         checked = (("threshold", threshold), ("b_rest", b_rest), ("b_imagine", b_imagine), ("b_explore", b_explore))
         for name, v in checked:
-            validation.real(v, name, low=0.0, high=1.0)
+            checks.real(v, name, low=0.0, high=1.0)
         if dynamics is not None and not isinstance(dynamics, Dynamics):
             raise InvalidTypeError(f"dynamics must be a Dynamics, got {dynamics!r}")
-        self.seed = validation.integer(seed, "seed", low=0, high=2**63 - 1)
+        self.seed = checks.integer(seed, "seed", low=0, high=2**63 - 1)
         self.dynamics = dynamics or Dynamics()
         self.threshold = float(threshold)
         self.b_rest = float(b_rest)
@@ -199,7 +199,7 @@ class ConceptNetwork:
         if not sensory:
             raise InvalidParameterError(f"perceive needs something to sense: a property of the percept or words, "
                                         f"got {percept!r} and words={words!r}")
-        state = self._run(sensory, b=self.b_rest if b is None else validation.real(b, "b", low=0.0, high=1.0))
+        state = self._run(sensory, b=self.b_rest if b is None else checks.real(b, "b", low=0.0, high=1.0))
         if learn:
             for m, v in self._stimuli(percept).items():
                 novelty = 1.0 - sensory[m].max(initial=0.0)
@@ -221,7 +221,7 @@ class ConceptNetwork:
         """
         if words is None:
             raise InvalidParameterError("imagine needs words, got None")
-        b = self.b_imagine if b is None else validation.real(b, "b", low=0.0, high=1.0)
+        b = self.b_imagine if b is None else checks.real(b, "b", low=0.0, high=1.0)
         return self._run(self._sensory(None, words), b=b)
 
     def compare(self, expected: State, observed: State) -> Verdict:
@@ -306,6 +306,18 @@ class ConceptNetwork:
             if (shared := [m for m in maps if m in own]) and all(own[m] & set(maps[m]) for m in shared)
         ]
         return ordered_words(self.provincial, self.maps["word"].labels, naming)
+
+    def named_maps(self, words: object) -> frozenset[str]:
+        """The property maps that the words of a phrase name (colour for "red", shape and size for "cube").
+
+        A readout of what teaching bound, for judging a goal on what its words say: "cube" says nothing
+        about colour. Words never taught name nothing.
+        """
+        labels = self.maps["word"].labels
+        said = set(encode_phrase(words).words)  # type: ignore[arg-type]
+        neurons = {j for j, w in enumerate(labels) if w in said}
+        named = named_properties(self.provincial, "word")
+        return frozenset(m for j in neurons for m in named.get(j, {}))
 
     def object_activity(self, percept: Percept) -> dict[int, float]:
         """Bottom-up activity in [0, 1] of every connector-hub neuron for a percept.

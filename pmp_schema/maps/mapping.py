@@ -8,7 +8,8 @@ from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
-from pmp_schema import validation
+from pmp_schema import checks
+from pmp_schema.checks import finite_vector
 from pmp_schema.errors import InvalidParameterError, UnknownFrameError
 from pmp_schema.maps.backends import chunks, run_processes, run_serial
 from pmp_schema.maps.grids import checked_resolution, grid, workspace_bounds
@@ -16,9 +17,9 @@ from pmp_schema.maps.reachability_map import ReachabilityMap
 from pmp_schema.maps.recipe import SchemaRecipe, recipe_of
 from pmp_schema.maps.work import MapSpec
 from pmp_schema.modes import MODES
+from pmp_schema.network import checks as network_checks
 from pmp_schema.progress import progress_bar
 from pmp_schema.schema import BodySchema
-from pmp_schema.validation import finite_vector
 
 #: Grids above which a map shows a progress bar unless told not to, by mode: some 30 s of reaches on one
 #: core (about 1.5 ms a covert or overt reach of the iCub, 60 ms a paper one).
@@ -28,7 +29,7 @@ DEFAULT_SEPARATION = (0.0, 0.1, 0.0)
 
 
 def _effectors(schema: BodySchema, effector: str | Sequence[str]) -> tuple[str, ...]:
-    names = (effector,) if isinstance(effector, str) else validation.names(effector, "effector")
+    names = (effector,) if isinstance(effector, str) else checks.names(effector, "effector")
     if len(names) not in (1, 2) or len(set(names)) != len(names):
         raise InvalidParameterError(f"a map is of one effector or a pair of two, got {effector!r}")
     for e in names:
@@ -119,7 +120,7 @@ def reachability(
     check_backend(backend, workers, address)
     if not isinstance(mode, str) or mode not in MODES:
         raise InvalidParameterError(f"mode must be one of {sorted(MODES)}, got {mode!r}")
-    duration = validation.duration(duration)
+    duration = network_checks.duration(duration)
     effectors = _effectors(schema, effector)
     offsets = _offsets(effectors, separation)
     rotations = _rotations(effectors, orientation)

@@ -7,12 +7,12 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from pmp_schema import validation
 from pmp_schema.actions import PushingNetwork
 from pmp_schema.actions.action_hub import ActionHub
 from pmp_schema.concepts import ConceptNetwork
 from pmp_schema.errors import InvalidTypeError
 from pmp_schema.reasoning.search import Limits
+from pmp_schema.robots import checks as body_checks
 from pmp_schema.robots.tools import Tool
 from pmp_schema.schema import BodySchema
 from pmp_schema.world import Tabletop
@@ -51,5 +51,5 @@ def check_agent(schema: object, concepts: object, pushing: object, world: object
             raise InvalidTypeError(f"tools must be keyed by tool names (strings), got the key {name!r}")
         if not isinstance(item, Tool):
             raise InvalidTypeError(f"tool {name!r} must be a pmp.robots.Tool, got {item!r}")
-    q = None if q0 is None else validation.configuration(schema.body, q0, "q0")
+    q = None if q0 is None else body_checks.configuration(schema.body, q0, "q0")
     return dict(tools or {}), q

@@ -14,7 +14,7 @@ import meshcat
 import meshcat.animation as ma
 import numpy as np
 
-from pmp_schema import validation
+from pmp_schema import checks
 from pmp_schema.errors import InvalidParameterError, InvalidTypeError, LimitExceededError
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.robots.body import Body
@@ -169,8 +169,8 @@ def _checked(body: object, rollouts: Sequence[object], markers: object, ghost: C
     if isinstance(ghost, str) or not isinstance(ghost, Collection) or \
             not all(isinstance(i, int) and not isinstance(i, bool) for i in ghost):
         raise InvalidTypeError(f"ghost must be indices of rollouts, got {ghost!r}")
-    fps = validation.real(fps, "fps", low=0.0, open_low=True, unit="frames/s")
-    pause = validation.real(pause, "pause", low=0.0, unit="s")
+    fps = checks.real(fps, "fps", low=0.0, open_low=True, unit="frames/s")
+    pause = checks.real(pause, "pause", low=0.0, unit="s")
     segs = timeline.segments(body, rollouts, ghost=set(ghost), pause=pause)
     frames = segs[-1].end * fps  # a float: no integer to overflow
     if frames > MAX_FRAMES:

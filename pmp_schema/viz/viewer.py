@@ -22,10 +22,10 @@ import meshcat.animation as ma
 import meshcat.geometry as mg
 import numpy as np
 
+from pmp_schema.checks import real
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.robots.body import Body
-from pmp_schema.validation import real
 from pmp_schema.viz import meshcat_connection, page_scene, rollout_scene
 from pmp_schema.viz.body_meshes import PartPoser, visual_parts
 from pmp_schema.viz.markers import Marker, world_markers

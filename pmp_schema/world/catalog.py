@@ -9,8 +9,8 @@ from typing import Any
 
 import numpy as np
 
+from pmp_schema.checks import finite_vector
 from pmp_schema.errors import InvalidParameterError, LimitExceededError
-from pmp_schema.validation import finite_vector
 
 #: Heaviest object of a tabletop (kg). MuJoCo's contacts held a cube of 1e9 kg on the table, and let one of
 #: 1e30 kg fall through it; no object an arm pushes weighs a tonne.

@@ -1,4 +1,10 @@
-"""Overt execution of a chosen plan in the world: the same body schema, now driving the world's effectors."""
+"""Overt execution of a chosen plan in the world: the same body schema, now driving the world's effectors.
+
+In a world with the robot's own body (``Tabletop(objects, robot=body)``) every movement starts where the
+robot stands (its servos' targets, not the posture the plan was imagined from) and a hand leaves what it
+pushed by lifting itself; the world keeps each execution (``world.execution_log``: imagined against
+executed hand paths, the contacts).
+"""
 
 from __future__ import annotations
 
@@ -10,8 +16,12 @@ from typing import Any
 import numpy as np
 
 from pmp_schema.actions import Actor
+from pmp_schema.actions.looking import look, look_at
+from pmp_schema.actions.results import PushOutcome
+from pmp_schema.network.contributions import Orientation
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.reasoning import insertion
+from pmp_schema.reasoning.memory import SiteKnowledge
 from pmp_schema.reasoning.outcome import RealAction
 from pmp_schema.robots.tools import Tool
 from pmp_schema.schema import BodySchema
@@ -27,16 +37,36 @@ class Executor:
     """Executes real actions and keeps the log, the wall time they take and the physical time they last.
 
     Args:
-        world: the tabletop.
+        world: the tabletop; only its perception, its effectors and the robot's own hand positions are read.
         schema: the body schema.
+        sites: where the agent expects fixing sites on what it sees.
 
     """
 
-    def __init__(self, world: Any, schema: BodySchema) -> None:
+    def __init__(self, world: Any, schema: BodySchema, *, sites: SiteKnowledge | None = None) -> None:
         self.world, self.schema = world, schema
+        self.sites = sites if sites is not None else SiteKnowledge()
         self.actions: list[RealAction] = []
         self.seconds = 0.0
         self.world_seconds = 0.0
+        self.embodied = getattr(world, "robot", None) is not None
+
+    def _start(self, q0: np.ndarray) -> np.ndarray:
+        """Where a movement starts: where the robot stands, in a world with the robot's body."""
+        return self.world.q_command if self.embodied else q0
+
+    def _hand(self, effector: str) -> float:
+        """The hand's reach below its frame (m): the floating effector's radius, or the robot's hand geometry."""
+        return self.world.hand_depth(effector) if self.embodied else insertion.HAND_RADIUS
+
+    def _lift(self, effector: str) -> None:
+        """Take a hand straight up from what it pushed: parking a floating effector, or the robot's own reach."""
+        if not self.embodied:
+            move = self.world.park_effector(effector)
+            self._log("retract", effector, "park", np.array([move.target]))
+            return
+        actor = Actor(self.world, self.schema, effector)
+        self._move(actor, "retract", "up", actor.hand + [0.0, 0.0, insertion.APPROACH])
 
     @contextmanager
     def _timed(self) -> Iterator[None]:
@@ -50,7 +80,7 @@ class Executor:
 
     def _log(self, kind: str, effector: str, goal: str, commanded: np.ndarray, ok: bool = True,
              rollouts: tuple[Rollout, ...] = ()) -> None:
-        objects = {n: self.world.object_position(n) for n in self.world.objects}
+        objects = {n: np.asarray(p.position) for n, p in look(self.world).items()}
         self.actions.append(RealAction(kind=kind, effector=effector, goal=goal, commanded=np.asarray(commanded),
                                        final_position=self.world.effector_position(effector), ok=ok,
                                        rollouts=rollouts, objects=objects))
@@ -65,7 +95,7 @@ class Executor:
         return ok
 
     def push(self, pushing: Any, obj: str, goal_xy: np.ndarray, effector: str, q0: np.ndarray, *,
-             max_rounds: int = 40) -> bool:
+             max_rounds: int = 40) -> PushOutcome:
         """Push an object to a goal with the pushing network, then lift the hand clear of it.
 
         Args:
@@ -77,18 +107,19 @@ class Executor:
             max_rounds: bound on the rounds (one unit force each).
 
         Returns:
-            Whether the object arrived within the pushing network's tolerance.
+            The pushing network's report (``arrived``; ``reason`` "contradiction" when the object moved
+            unlike the prediction and the push stopped).
 
         """
         with self._timed():
-            out = pushing.push(self.world, self.schema, obj, goal_xy, effector=effector, q0=q0, max_rounds=max_rounds)
+            out = pushing.push(self.world, self.schema, obj, goal_xy, effector=effector, q0=self._start(q0),
+                               max_rounds=max_rounds)
             path = np.vstack([r.x[effector] for r in out.rollouts]) if out.rollouts else np.zeros((0, 3))
             self._log("push", effector, f"{obj} to ({goal_xy[0]:+.3f}, {goal_xy[1]:+.3f})", path, out.arrived,
                       tuple(out.rollouts))
             # Straight up first, so that the hand leaves the pushed object where it is.
-            move = self.world.park_effector(effector)
-            self._log("retract", effector, "park", np.array([move.target]))
-            return bool(out.arrived)
+            self._lift(effector)
+            return out
 
     def attach(self, hand: str, item: Tool) -> str:
         """Pick a tool up: the body schema is re-wired, the tool's tip becomes an effector; returns its name."""
@@ -114,8 +145,9 @@ class Executor:
         """
         with self._timed():
             w = self.world
-            actor = Actor(w, self.schema, effector, q0=q0)
-            top = insertion.grasp_point(np.asarray(w.perceive()[part].position), tuple(w.spec(part).extents))
+            actor = Actor(w, self.schema, effector, q0=self._start(q0))
+            seen = look_at(w, part)
+            top = insertion.grasp_point(np.asarray(seen.position), seen.extents, hand_radius=self._hand(effector))
             ok = self._move(actor, "reach", f"above {part}", top + [0.0, 0.0, insertion.APPROACH])
             ok = ok and self._move(actor, "reach", part, top)
             held = ok and w.grasp(effector, part)
@@ -128,35 +160,51 @@ class Executor:
     def assemble(self, part: str, into: str, effector: str, q0: np.ndarray, *, tallest: float) -> float:
         """Pick the part up, carry it over to the hole, slide its screw in, let go and lift the hand.
 
-        The targets are recomputed from what the world shows now (the perceived part, the fixing sites)
-        and, once the part is held, from the measured hand-to-screw offset.
+        The targets are recomputed from what the agent sees now (the part and the other object, and the
+        sites it expects on them) and, once the part is held, from the offset between the hand (which
+        the body feels) and where the screw was seen before the grasp.
 
         Returns:
-            The final distance between the screw's tip and the hole (m); inf if the grasp failed.
+            The final distance between the screw's tip and the hole (m) as the world measures it: the
+            experimenter's verdict on the outcome, never read by the reasoning; inf if the grasp failed.
 
         """
         with self._timed():
             w = self.world
-            actor = Actor(w, self.schema, effector, q0=q0)
-            centre = np.asarray(w.perceive()[part].position)
-            ext = tuple(w.spec(part).extents)
-            plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=w.site_position(f"{part}/screw"),
-                                       hole=w.site_position(f"{into}/hole"), tallest=tallest)
+            actor = Actor(w, self.schema, effector, q0=self._start(q0))
+            seen = look(w)
+            centre, ext = np.asarray(seen[part].position), seen[part].extents
+            screw, hole = self.sites.estimate(seen[part])["screw"], self.sites.estimate(seen[into])["hole"]
+            radius = self._hand(effector)
+            plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=screw, hole=hole, tallest=tallest,
+                                       hand_radius=radius)
             self._move(actor, "reach", f"above {part}", plan.above)
             self._move(actor, "reach", f"{part}", plan.grasp)
             held = w.grasp(effector, part)
             self._log("grasp", effector, part, np.array([w.effector_position(effector)]), held)
             if not held:
                 return float("inf")
-            offset = w.site_position(f"{part}/screw") - w.effector_position(effector)
-            plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=w.site_position(f"{part}/screw"),
-                                       hole=w.site_position(f"{into}/hole"), tallest=tallest, offset=offset,
-                                       grasp=w.effector_position(effector))
-            self._move(actor, "carry", f"{part} up", plan.lift)
-            self._move(actor, "carry", f"{part} over {into}", plan.over)
-            self._move(actor, "carry", f"{part} down next to {into}", plan.pre)
-            self._move(actor, "insert", f"{part} into {into}", plan.insert, hold=INSERT_HOLD)
+            grasp = w.effector_position(effector)
+            offset = screw - grasp
+            if self.embodied:  # the wrist keeps its pose while carrying, so the part keeps its heading
+                rotation = self.schema.body.frame_placement(w.q, effector).rotation
+                actor.fields = [Orientation(effector=effector, rotation=rotation)]
+            moves = (("carry", f"{part} up", "lift"), ("carry", f"{part} over {into}", "over"),
+                     ("carry", f"{part} down next to {into}", "pre"), ("insert", f"{part} into {into}", "insert"))
+            for k, (kind, goal, where) in enumerate(moves):
+                # A floating effector carries the part without turning it: the offset seen at the grasp
+                # serves every move. The robot's wrist may still turn it a little: look again before each.
+                if k and self.embodied:
+                    seen = look(w)
+                    centre = np.asarray(seen[part].position)
+                    screw, hole = self.sites.estimate(seen[part])["screw"], self.sites.estimate(seen[into])["hole"]
+                    offset = screw - w.effector_position(effector)
+                if k == 0 or self.embodied:
+                    plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=screw, hole=hole,
+                                               tallest=tallest, offset=offset, grasp=grasp, hand_radius=radius)
+                self._move(actor, kind, goal, getattr(plan, where), hold=INSERT_HOLD if kind == "insert" else 0.0)
             w.release(effector)
+            actor.fields = []
             self._log("release", effector, part, np.array([w.effector_position(effector)]))
             self._move(actor, "retract", "up", actor.hand + [0.0, 0.0, insertion.APPROACH])
             w.settle(0.5)
@@ -165,7 +213,7 @@ class Executor:
     def reach_block(self, goal: object, va: Any, q0: np.ndarray, *, grasp: bool) -> bool:
         """Execute a simulated reach (or grasp) along the targets of its covert rollouts."""
         with self._timed():
-            actor = Actor(self.world, self.schema, va.effector, q0=q0)
+            actor = Actor(self.world, self.schema, va.effector, q0=self._start(q0))
             ok = True
             for r in va.rollouts:
                 ok = self._move(actor, "reach", va.goal, r.target[va.effector][-1]) and ok
