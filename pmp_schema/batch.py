@@ -10,7 +10,7 @@ from typing import Protocol
 import numpy as np
 
 from pmp_schema import arguments, poses
-from pmp_schema.attempts import attempts, closer, reached, relax_attempts
+from pmp_schema.attempts import PreparedReach, closer, reached, worth
 from pmp_schema.errors import (
     InvalidConfigurationError,
     InvalidParameterError,
@@ -20,11 +20,11 @@ from pmp_schema.errors import (
     UnknownFrameError,
 )
 from pmp_schema.modes import MODES, RETRIES
-from pmp_schema.network.assembly import Network
 from pmp_schema.network.contributions import Contribution, PointAttractor, Task
 from pmp_schema.network.engine import compiled
-from pmp_schema.network.engine.plan import MAX_PULL, Plan, pull_point
+from pmp_schema.network.engine.plan import Plan, pull_points
 from pmp_schema.network.rollout import Rollout
+from pmp_schema.network.settings import RelaxationSettings
 from pmp_schema.progress import progress_bar
 from pmp_schema.robots.body import Body
 
@@ -40,8 +40,10 @@ class SchemaParts(Protocol):
         """The effectors goals may couple to."""
         ...
 
-    def network_for(self, effectors: Sequence[str]) -> Network:
-        """The network coupling just these effectors."""
+    def prepared(self, effectors: tuple[str, ...], start: np.ndarray, fields: Sequence[object],
+                 settings: RelaxationSettings, duration: float, *, retries: int, mode: str,
+                 poses: bool = False) -> PreparedReach:
+        """The attempts of reaches by these effectors from ``start``, bound once."""
         ...
 
 
@@ -220,9 +222,10 @@ def reach_many(
         The batch of verdicts, in the order of the targets.
 
     Raises:
-        As :meth:`BodySchema.reach`, InvalidTargetError for targets of the wrong shape, and
-        LimitExceededError for more than :data:`MAX_ROWS` rows, or rollouts kept of more than
-        :data:`MAX_KEPT_SAMPLES` samples in all.
+        PmpError: as :meth:`BodySchema.reach`.
+        InvalidTargetError: targets of the wrong shape.
+        LimitExceededError: more than :data:`MAX_ROWS` rows, or rollouts kept of more than
+            :data:`MAX_KEPT_SAMPLES` samples in all.
 
     """
     checked, rotations = checked_targets(schema, targets)
@@ -294,12 +297,10 @@ class _Run:
                      rotations=self.rotations, angle_error={e: v.copy() for e, v in self.angle_error.items()})
 
     def one_by_one(self, *, keep: bool, step: Callable[[int], None]) -> Batch:
-        """Each reach through :func:`~pmp_schema.attempts.relax_attempts`, as :meth:`BodySchema.reach` runs it."""
+        """Each reach as :meth:`BodySchema.reach` runs it."""
         kept: list[Rollout] = []
-        net = self.schema.network_for(self.effectors)
         for i in range(self.n):
-            r = relax_attempts(net, self._goals(i), self.starts[i], self.duration, self.fields, MODES[self.mode],
-                               retries=self.retries, mode=self.mode, posture_stiffness=self.schema.posture_stiffness)
+            r = self._prepared(self.starts[i]).relax(self._goals(i))
             self.reached[i], self.q_final[i], self.attempts[i] = r.reached, r.q_final, r.attempts
             self.q_min[i], self.q_max[i] = r.q.min(axis=0), r.q.max(axis=0)
             for e in self.effectors:
@@ -326,31 +327,40 @@ class _Run:
     def _group(self, start: np.ndarray, rows: np.ndarray, step: Callable[[int], None]) -> bool:
         """The relaxations of the rows that start at ``start``, each retry on the rows not reached yet."""
         pending = rows
-        net = self.schema.network_for(self.effectors)
-        for k, (_, fields, st) in enumerate(attempts(start, self.fields, MODES[self.mode], retries=self.retries,
-                                                     mode=self.mode, posture_stiffness=self.schema.posture_stiffness)):
-            plan = Plan(net, [*self._goals(int(pending[0])), *fields], start)
-            cp = compiled.compile_plan(plan, st.position_tolerance, st.angle_tolerance)
+        prepared = self._prepared(start)
+        i = 0
+        while (b := prepared.bound(i, self._goals(int(pending[0])))) is not None:
+            i += 1
+            plan, cp = b.plan, b.compiled
             if cp is None:
                 return False
+            kept = worth(b, self.residual[pending])
+            step(int(pending.size - kept.sum()))  # rows no attempt is left for are finished
+            pending = pending[kept]
+            if pending.size == 0:  # the attempts that remain are for near misses only
+                break
             tasks = plan.tasks
-            grid, fpar, ipar = compiled.settings_arrays(st, self.duration, plan.stops)
+            grid, fpar, ipar = compiled.settings_arrays(b.settings, self.duration, plan.stops)
             for part in np.array_split(pending, math.ceil(pending.size / CHUNK_ROWS)):
                 q_final, errors, q_min, q_max = self._relax_part(cp, plan, tasks, start, part, (grid, fpar, ipar))
                 self._keep(part, tasks, cp.tolerances, q_final, errors, q_min, q_max)
-                # a row is finished when it reached, or when this was its last relaxation
-                step(part.size if k == self.retries else int(self.reached[part].sum()))
+                step(int(self.reached[part].sum()))  # the rows this attempt reached are finished
             pending = pending[~self.reached[pending]]
             if pending.size == 0:  # before the next retry is even built
                 break
+        step(pending.size)  # the misses, after their last attempt
         return True
+
+    def _prepared(self, start: np.ndarray) -> PreparedReach:
+        return self.schema.prepared(self.effectors, start, self.fields, MODES[self.mode], self.duration,
+                                    retries=self.retries, mode=self.mode, poses=bool(self.rotations))
 
     def _relax_part(self, cp: compiled.CompiledPlan, plan: Plan, tasks: Sequence[Task], start: np.ndarray,
                     part: np.ndarray, settings: tuple[np.ndarray, np.ndarray, np.ndarray]) -> tuple[np.ndarray, ...]:
         """One compiled call for the rows ``part``: their final configurations, errors and joint extremes."""
         zero = np.zeros((part.size, 3))
         targets = np.concatenate([zero if t.angular else self.targets[t.effector][part] for t in tasks], axis=1)
-        pulls = np.concatenate([zero if t.angular else _pulls(self.targets[t.effector][part]) for t in tasks],
+        pulls = np.concatenate([zero if t.angular else pull_points(self.targets[t.effector][part]) for t in tasks],
                                axis=1)
         rotations = np.zeros((part.size, len(tasks), 3, 3))
         for k, t in enumerate(tasks):
@@ -373,14 +383,3 @@ class _Run:
         self.reached[at] = reached(errors[new], tolerances)
         for k, t in enumerate(tasks):
             (self.angle_error if t.angular else self.error)[t.effector][at] = errors[new, k]
-
-
-def _pulls(points: np.ndarray) -> np.ndarray:
-    """Where attractors at the points (N, 3) pull from (m): see :func:`pmp_schema.network.engine.plan.pull_point`."""
-    far = np.flatnonzero(np.max(np.abs(points), axis=1) > MAX_PULL / math.sqrt(3.0))
-    if far.size == 0:
-        return points
-    out = points.copy()
-    for i in far.tolist():
-        out[i] = pull_point(points[i])
-    return out

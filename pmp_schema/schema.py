@@ -9,7 +9,7 @@ import numpy as np
 import pinocchio as pin
 
 from pmp_schema import arguments, checks, poses
-from pmp_schema.attempts import relax_attempts
+from pmp_schema.attempts import PreparedReach, relax_attempts
 from pmp_schema.batch import Batch, reach_many
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError, UnknownFrameError
 from pmp_schema.modes import (  # noqa: F401  (re-exported: the modes and retries are the schema's)
@@ -20,6 +20,8 @@ from pmp_schema.modes import (  # noqa: F401  (re-exported: the modes and retrie
     PAPER,
     PAPER_RANGE,
     PAPER_STIFFNESS,
+    RANDOM_RESTARTS,
+    RESTART_WITHIN,
     RETRIES,
     Retry,
 )
@@ -33,6 +35,10 @@ from pmp_schema.network.settings import RelaxationSettings
 from pmp_schema.robots import checks as body_checks
 from pmp_schema.robots.body import Body
 from pmp_schema.robots.tools import Tool, attach
+
+#: Prepared reaches a schema keeps (each holds a plan per attempt run): more distinct starts, fields
+#: or settings than this start the cache afresh.
+PREPARED_REACHES = 64
 
 
 class BodySchema:
@@ -75,6 +81,7 @@ class BodySchema:
             raise InvalidParameterError(f"posture_stiffness must be >= 0, got {posture_stiffness!r}")
         self.posture_stiffness = float(posture_stiffness)
         self._networks: dict[tuple[str, ...], Any] = {}
+        self._prepared: dict[tuple, PreparedReach] = {}
         self._bare: dict[str, Body] = {}
         self.network = self.network_for(self._effectors)
 
@@ -85,6 +92,9 @@ class BodySchema:
 
     def network_for(self, effectors: Sequence[str]) -> Network:
         """The network coupling just these effectors (assembled once, then cached)."""
+        found = self._networks.get(effectors) if type(effectors) is tuple else None
+        if found is not None:
+            return found
         key = checks.names(effectors, "effectors")
         for e in key:
             if e not in self._effectors:
@@ -125,7 +135,7 @@ class BodySchema:
     def _rebuild(self, body: Body, effectors: tuple[str, ...]) -> None:
         self.body = body
         self._effectors = effectors
-        self._networks = {}
+        self._networks, self._prepared = {}, {}
         self.network = self.network_for(self._effectors)
 
     def forward(self, q: object) -> dict[str, np.ndarray]:
@@ -176,9 +186,10 @@ class BodySchema:
                 stiffness of ``PAPER_STIFFNESS`` N/m, 4000 TBG steps, the joint range as a barrier torque
                 and no posture pull (curved paths, an early speed peak; checked against an ODE solver).
             settings: integration settings, overriding the mode's.
-            retries: how many fallback relaxations (at most 3, :data:`RETRIES`) to run when a target is
+            retries: how many of the fallback relaxations (:data:`RETRIES`) to run when a target is
                 missed; each starts at q0, changes only what it names (``r.changed``), and the closest
-                rollout is returned. Default all 3, and 0 in paper mode (a retry is no longer Eq. 3).
+                rollout is returned. Default all, and 0 in paper mode (a retry is no longer Eq. 3). The
+                pulls to drawn postures run only for a miss within ``RESTART_WITHIN`` (0.1 m).
             engine: "default", or "reference" to walk the graph node by node (slow; for checking).
 
         Returns:
@@ -197,8 +208,10 @@ class BodySchema:
         n = (0 if mode == "paper" else len(RETRIES)) if retries is None else retries
         arguments.relax_arguments(self, q0=q0, duration_s=duration, fields=fields, settings_=settings, retries=n)
         goals = [g for e, v in self._checked_targets(targets, "targets").items() for g in poses.goals(e, v)]
-        return self._relax(goals, q0, duration, fields, settings or MODES[mode], retries=int(n), mode=mode,
-                           engine=engine)
+        effectors = tuple(dict.fromkeys([g.effector for g in goals]))  # a pose pulls its effector twice
+        prepared = self.prepared(effectors, self._start(q0), fields, settings or MODES[mode], float(duration),
+                                 retries=int(n), mode=mode, engine=engine, poses=len(goals) > len(effectors))
+        return prepared.relax(goals)
 
     def reach_many(self, targets: object, q0: object | None = None, duration: float = 1.0,
                    fields: Sequence[Contribution] = (), *, mode: str = "covert", rollouts: bool = False) -> Batch:
@@ -230,8 +243,9 @@ class BodySchema:
             engine: "default", or "reference" to walk the graph node by node (slow; for checking).
 
         Raises:
-            As :meth:`reach`; LimitExceededError when the default grid would hold more than
-            :data:`~pmp_schema.network.checks.MAX_SAMPLES` samples (duration over 200 s).
+            PmpError: as :meth:`reach`.
+            LimitExceededError: the default grid would hold more than
+                :data:`~pmp_schema.network.checks.MAX_SAMPLES` samples (duration over 200 s).
 
         """
         arguments.relax_arguments(self, q0=q0, duration_s=duration, fields=fields, settings_=settings)
@@ -250,6 +264,32 @@ class BodySchema:
         net = self.network_for(tuple(dict.fromkeys([g.effector for g in goals])))  # a pose pulls its effector twice
         return relax_attempts(net, goals, self._start(q0), float(duration), fields, settings, retries=retries,
                               mode=mode, posture_stiffness=self.posture_stiffness, engine=engine)
+
+    def prepared(self, effectors: tuple[str, ...], start: np.ndarray, fields: Sequence[Contribution],
+                 settings: RelaxationSettings, duration: float, *, retries: int, mode: str,
+                 engine: str = "default", poses: bool = False) -> PreparedReach:
+        """The attempts of reaches by these effectors from ``start`` (arguments checked), bound once and kept.
+
+        Kept per network, start, fields, settings, duration, retries, mode, engine and kind of goal
+        (points, or poses: ``poses``): everything that changes a plan but its targets. Fields that
+        are not hashable (a posture with its reference array, an obstacle) could change in place, so
+        their reaches are bound anew each time.
+        """
+        net = self.network_for(effectors)
+        fields = tuple(fields)
+        key = (effectors, start.tobytes(), fields, settings, duration, retries, mode, engine, poses)
+        try:
+            found = self._prepared.get(key)
+        except TypeError:  # an unhashable field
+            key, found = None, None
+        if found is None or found.network is not net:
+            found = PreparedReach(net, start, fields, settings, duration, retries=retries, mode=mode,
+                                  posture_stiffness=self.posture_stiffness, engine=engine)
+            if key is not None:
+                if len(self._prepared) >= PREPARED_REACHES:
+                    self._prepared.clear()
+                self._prepared[key] = found
+        return found
 
     def __repr__(self) -> str:
         return f"BodySchema({self.body.name!r}, effectors={list(self._effectors)})"

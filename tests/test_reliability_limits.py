@@ -8,9 +8,9 @@ import pytest
 
 import pmp_schema as pmp
 from pmp_schema import batch, maps
+from pmp_schema.arguments import MAX_JOINTS
 from pmp_schema.errors import LimitExceededError
 from pmp_schema.maps import backends, grids, mapping
-from pmp_schema.arguments import MAX_JOINTS
 
 
 @pytest.fixture(scope="module")

@@ -24,7 +24,12 @@ from pmp_schema.viz.static_window import StaticWindow
 if TYPE_CHECKING:
     from pmp_schema.world import Tabletop
 
-__all__ = ["GHOST_OPACITY", "animate"]
+__all__ = ["GHOST_OPACITY", "animate", "page_title"]
+
+
+def page_title(body: Body, rollouts: Sequence[Rollout], title: str | None = None) -> str:
+    """The title a page (and the live viewer playing the same rollouts) shows: ``title``, or the body's name."""
+    return title or f"{body.name}: {len(rollouts)} rollout(s)"
 
 
 def _cloned_ghost(window: StaticWindow, robot: meshcat.Visualizer) -> page_scene.GhostDrawer:
@@ -119,7 +124,7 @@ def animate(
     drawn = rollout_scene.draw(vis, body, rollouts, world=world, markers=markers, ghost=ghost or (),
                                object_tracks=object_tracks, fps=fps, pause=pause,
                                ghost_drawer=_cloned_ghost(window, vis["robot"]))
-    window.title = title or f"{body.name}: {len(rollouts)} rollout(s)"  # once the body is known to be one
+    window.title = page_title(body, rollouts, title)  # once the body is known to be one
     window.legend = drawn.key.legend
     window.labels = list(drawn.key.labels.items())
     window.duration = drawn.duration
