@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+import math
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -10,13 +11,21 @@ import numpy as np
 
 from pmp_schema import arguments, poses
 from pmp_schema.attempts import PreparedReach, closer, reached, worth
-from pmp_schema.errors import InvalidConfigurationError, InvalidParameterError, InvalidTargetError, UnknownFrameError
+from pmp_schema.errors import (
+    InvalidConfigurationError,
+    InvalidParameterError,
+    InvalidTargetError,
+    InvalidTypeError,
+    LimitExceededError,
+    UnknownFrameError,
+)
 from pmp_schema.modes import MODES, RETRIES
 from pmp_schema.network.contributions import Contribution, PointAttractor, Task
 from pmp_schema.network.engine import compiled
-from pmp_schema.network.engine.plan import pull_points
+from pmp_schema.network.engine.plan import Plan, pull_points
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.network.settings import RelaxationSettings
+from pmp_schema.progress import progress_bar
 from pmp_schema.robots.body import Body
 
 
@@ -36,6 +45,18 @@ class SchemaParts(Protocol):
                  poses: bool = False) -> PreparedReach:
         """The attempts of reaches by these effectors from ``start``, bound once."""
         ...
+
+
+#: Most rows of one batch: each keeps its final configuration, extremes and errors (about 400 bytes for
+#: the 17-joint iCub) and takes some 0.2 ms of compiled relaxation (iCub, one hand).
+MAX_ROWS = 1_000_000
+#: Most samples of the rollouts one batch keeps (``rollouts=True``): about 1 GB at the iCub's 480 bytes
+#: a sample of one hand.
+MAX_KEPT_SAMPLES = 2_000_000
+#: Rows above which a batch shows a progress bar unless told not to (tens of seconds of reaches).
+LONG_BATCH = 20_000
+#: Rows per compiled call, so that a progress bar moves during a long batch.
+CHUNK_ROWS = 4096
 
 
 @dataclass(frozen=True)
@@ -94,8 +115,8 @@ def checked_targets(schema: SchemaParts, targets: object) -> tuple[dict[str, np.
     a mapping effector -> such.
 
     Raises:
-        InvalidTargetError: wrong shape, not finite, not a rotation, empty, of unequal lengths, or a
-            bare array for a schema with several effectors.
+        InvalidTargetError: not real numbers (complex, text), wrong shape, not finite, not a rotation,
+            empty, of unequal lengths, or a bare array for a schema with several effectors.
         UnknownFrameError: a key that is not an effector of the schema.
 
     """
@@ -173,6 +194,7 @@ def reach_many(
     *,
     mode: str = "covert",
     rollouts: bool = False,
+    progress: bool | Callable[[int], None] | None = None,
 ) -> Batch:
     """Reach N targets, each from its own start, as N independent reaches of ``schema``.
 
@@ -193,6 +215,8 @@ def reach_many(
         fields: torque fields superposed on every reach.
         mode: "covert", "overt" or "paper", as for :meth:`BodySchema.reach`.
         rollouts: keep every full rollout in the result.
+        progress: show a progress bar (tqdm) of the reaches finished, or a function called with each
+            count finished; None (the default): a bar above :data:`LONG_BATCH` rows.
 
     Returns:
         The batch of verdicts, in the order of the targets.
@@ -200,23 +224,47 @@ def reach_many(
     Raises:
         PmpError: as :meth:`BodySchema.reach`.
         InvalidTargetError: targets of the wrong shape.
+        LimitExceededError: more than :data:`MAX_ROWS` rows, or rollouts kept of more than
+            :data:`MAX_KEPT_SAMPLES` samples in all.
 
     """
     checked, rotations = checked_targets(schema, targets)
     n = next(iter(checked.values())).shape[0]
-    starts = _starts(schema, q0, n)
     if not isinstance(mode, str) or mode not in MODES:
         raise InvalidParameterError(f"mode must be one of {sorted(MODES)}, got {mode!r}")
     retries = 0 if mode == "paper" else len(RETRIES)  # reach()'s default for the mode
+    _check_size(n, mode, retries, rollouts)
+    starts = _starts(schema, q0, n)
     arguments.relax_arguments(schema, q0=starts[0], duration_s=duration, fields=fields, settings_=None,
                                retries=retries)
     run = _Run(schema, checked, rotations, starts, float(duration), fields, mode, retries,
                shared=q0 is None or np.ndim(q0) == 1)
-    if not rollouts:
-        batch = run.compiled()
-        if batch is not None:
-            return batch
-    return run.one_by_one(keep=rollouts)
+    step, close = progress_bar(progress, n, unit="reach", desc="reach_many", auto_above=LONG_BATCH)
+    try:
+        if not rollouts:
+            batch = run.compiled(step)
+            if batch is not None:
+                return batch
+        return run.one_by_one(keep=rollouts, step=step)
+    finally:
+        close()
+
+
+def _check_size(n: int, mode: str, retries: int, rollouts: object) -> None:
+    """Refuse a batch beyond :data:`MAX_ROWS` rows, or kept rollouts beyond :data:`MAX_KEPT_SAMPLES` samples."""
+    if not isinstance(rollouts, bool):
+        raise InvalidTypeError(f"rollouts must be True or False, got {rollouts!r}")
+    if n > MAX_ROWS:
+        raise LimitExceededError(f"reach_many of {n} rows exceeds the limit MAX_ROWS = {MAX_ROWS}: "
+                                 "split the targets into batches")
+    if rollouts:
+        settings = [MODES[mode], *(r.settings(MODES[mode]) for r in RETRIES[:retries])]
+        per_row = max(st.steps + st.max_splits + 1 for st in settings)  # a rollout's most samples
+        if n * per_row > MAX_KEPT_SAMPLES:  # Python integers: exact
+            raise LimitExceededError(
+                f"reach_many of {n} rows with rollouts=True would keep up to {n} x {per_row} = {n * per_row} "
+                f"samples, over the limit MAX_KEPT_SAMPLES = {MAX_KEPT_SAMPLES}: keep the rollouts of fewer "
+                f"rows (at most {MAX_KEPT_SAMPLES // per_row} in {mode} mode), or none")
 
 
 class _Run:
@@ -248,7 +296,7 @@ class _Run:
                      self.q_final, self.attempts, margin, tuple(kept) if kept is not None else None,
                      rotations=self.rotations, angle_error={e: v.copy() for e, v in self.angle_error.items()})
 
-    def one_by_one(self, *, keep: bool) -> Batch:
+    def one_by_one(self, *, keep: bool, step: Callable[[int], None]) -> Batch:
         """Each reach as :meth:`BodySchema.reach` runs it."""
         kept: list[Rollout] = []
         for i in range(self.n):
@@ -259,10 +307,12 @@ class _Run:
                 self.error[e][i] = r.error[e]
             for e in self.rotations:
                 self.angle_error[e][i] = r.angle_error[e]
-            kept.append(r)
+            if keep:
+                kept.append(r)
+            step(1)
         return self.result(kept if keep else None)
 
-    def compiled(self) -> Batch | None:
+    def compiled(self, step: Callable[[int], None]) -> Batch | None:
         """The reaches in compiled calls, one per start and relaxation; None if some part needs Python."""
         if self.shared:
             groups = [(self.starts[0], np.arange(self.n))]
@@ -270,11 +320,11 @@ class _Run:
             unique, group = np.unique(self.starts, axis=0, return_inverse=True)
             groups = [(start, np.flatnonzero(group.ravel() == g)) for g, start in enumerate(unique)]
         for start, rows in groups:
-            if not self._group(start, rows):
+            if not self._group(start, rows, step):
                 return None
         return self.result()
 
-    def _group(self, start: np.ndarray, rows: np.ndarray) -> bool:
+    def _group(self, start: np.ndarray, rows: np.ndarray, step: Callable[[int], None]) -> bool:
         """The relaxations of the rows that start at ``start``, each retry on the rows not reached yet."""
         pending = rows
         prepared = self._prepared(start)
@@ -284,33 +334,41 @@ class _Run:
             plan, cp = b.plan, b.compiled
             if cp is None:
                 return False
-            pending = pending[worth(b, self.residual[pending])]
+            kept = worth(b, self.residual[pending])
+            step(int(pending.size - kept.sum()))  # rows no attempt is left for are finished
+            pending = pending[kept]
             if pending.size == 0:  # the attempts that remain are for near misses only
                 break
             tasks = plan.tasks
-            zero = np.zeros((pending.size, 3))
-            targets = np.concatenate([zero if t.angular else self.targets[t.effector][pending] for t in tasks],
-                                     axis=1)
-            pulls = np.concatenate([zero if t.angular else pull_points(self.targets[t.effector][pending])
-                                    for t in tasks], axis=1)
-            rotations = np.zeros((pending.size, len(tasks), 3, 3))
-            for k, t in enumerate(tasks):
-                if t.angular:
-                    rotations[:, k] = self.rotations[t.effector][pending]
             grid, fpar, ipar = compiled.settings_arrays(b.settings, self.duration, plan.stops)
-            q_final, errors, q_min, q_max = compiled.relax_many(
-                cp.kin, cp.support, cp.frames, plan.joints, (cp.goals[0], rotations, cp.goals[2]), pulls, targets,
-                cp.limits, np.ascontiguousarray(np.broadcast_to(start, (pending.size, start.size))), grid, fpar,
-                ipar)
-            self._keep(pending, tasks, cp.tolerances, q_final, errors, q_min, q_max)
+            for part in np.array_split(pending, math.ceil(pending.size / CHUNK_ROWS)):
+                q_final, errors, q_min, q_max = self._relax_part(cp, plan, tasks, start, part, (grid, fpar, ipar))
+                self._keep(part, tasks, cp.tolerances, q_final, errors, q_min, q_max)
+                step(int(self.reached[part].sum()))  # the rows this attempt reached are finished
             pending = pending[~self.reached[pending]]
             if pending.size == 0:  # before the next retry is even built
                 break
+        step(pending.size)  # the misses, after their last attempt
         return True
 
     def _prepared(self, start: np.ndarray) -> PreparedReach:
         return self.schema.prepared(self.effectors, start, self.fields, MODES[self.mode], self.duration,
                                     retries=self.retries, mode=self.mode, poses=bool(self.rotations))
+
+    def _relax_part(self, cp: compiled.CompiledPlan, plan: Plan, tasks: Sequence[Task], start: np.ndarray,
+                    part: np.ndarray, settings: tuple[np.ndarray, np.ndarray, np.ndarray]) -> tuple[np.ndarray, ...]:
+        """One compiled call for the rows ``part``: their final configurations, errors and joint extremes."""
+        zero = np.zeros((part.size, 3))
+        targets = np.concatenate([zero if t.angular else self.targets[t.effector][part] for t in tasks], axis=1)
+        pulls = np.concatenate([zero if t.angular else pull_points(self.targets[t.effector][part]) for t in tasks],
+                               axis=1)
+        rotations = np.zeros((part.size, len(tasks), 3, 3))
+        for k, t in enumerate(tasks):
+            if t.angular:
+                rotations[:, k] = self.rotations[t.effector][part]
+        return compiled.relax_many(
+            cp.kin, cp.support, cp.frames, plan.joints, (cp.goals[0], rotations, cp.goals[2]), pulls, targets,
+            cp.limits, np.ascontiguousarray(np.broadcast_to(start, (part.size, start.size))), *settings)
 
     def _keep(self, rows: np.ndarray, tasks: Sequence[Task], tolerances: np.ndarray, q_final: np.ndarray,
               errors: np.ndarray, q_min: np.ndarray, q_max: np.ndarray) -> None:

@@ -17,7 +17,7 @@ from pmp_schema.actions.pushing_som import PushingSOM
 from pmp_schema.actions.results import Exploration, PushOutcome, PushRound
 from pmp_schema.actions.strokes import StrokeSettings, contact_path, stroke, unit_stroke
 from pmp_schema.concepts import ConceptNetwork, Percept
-from pmp_schema.errors import InvalidParameterError, InvalidTargetError, NoExperienceError
+from pmp_schema.errors import InvalidParameterError, InvalidTargetError, InvalidTypeError, NoExperienceError
 from pmp_schema.schema import BodySchema
 from pmp_schema.world import Tabletop
 
@@ -56,9 +56,12 @@ class PushingNetwork:
         eq4: str = "linear",
         stop_beyond: float = 0.5,
     ) -> None:
-        if not 0 < contradiction < 1 or not floor >= 0:
-            raise InvalidParameterError(f"contradiction must be in (0, 1) and floor >= 0, got "
-                                        f"{contradiction!r}, {floor!r}")
+        if not isinstance(concepts, ConceptNetwork):
+            raise InvalidTypeError(f"concepts must be a ConceptNetwork, got {concepts!r}")
+        contradiction = checks.real(contradiction, "contradiction", low=0.0, open_low=True)
+        if contradiction >= 1:
+            raise InvalidParameterError(f"contradiction must be in (0, 1), got {contradiction!r}")
+        floor = checks.real(floor, "floor", low=0.0, unit="m")
         if eq4 not in EQ4:
             raise InvalidParameterError(f"eq4 must be one of {EQ4}, got {eq4!r}")
         checks.real(stop_beyond, "stop_beyond", low=0.0, open_low=True)

@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from pmp_schema import checks
 from pmp_schema.concepts import saliency as _saliency
 from pmp_schema.concepts.dynamics import Dynamics, Wiring, key, relax, wire
 from pmp_schema.concepts.encoders import (
@@ -42,7 +43,7 @@ from pmp_schema.concepts.percept import Percept
 from pmp_schema.concepts.som import GrowingSOM
 from pmp_schema.concepts.state import ACTIVE, MAPS, SIZE_MAPS, State, Verdict
 from pmp_schema.concepts.teaching import Taught, named_maps, object_words, ordered_words, word_roles
-from pmp_schema.errors import InvalidParameterError
+from pmp_schema.errors import InvalidParameterError, InvalidTypeError
 
 if TYPE_CHECKING:
     from pmp_schema.concepts.smallworld import SmallWorld
@@ -78,9 +79,10 @@ class ConceptNetwork:
         checked = (("threshold", threshold), ("b_rest", b_rest), ("b_imagine", b_imagine), ("b_explore", b_explore),
                    ("b_return", b_return))
         for name, v in checked:
-            if not (isinstance(v, int | float) and 0.0 <= v <= 1.0):
-                raise InvalidParameterError(f"{name} must be in [0, 1], got {v!r}")
-        self.seed = int(seed)
+            checks.real(v, name, low=0.0, high=1.0)
+        if dynamics is not None and not isinstance(dynamics, Dynamics):
+            raise InvalidTypeError(f"dynamics must be a Dynamics, got {dynamics!r}")
+        self.seed = checks.integer(seed, "seed", low=0, high=2**63 - 1)
         self.dynamics = dynamics or Dynamics()
         self.threshold = float(threshold)
         self.b_rest = float(b_rest)
@@ -203,8 +205,13 @@ class ConceptNetwork:
             the :class:`State` before any growth it triggered.
 
         """
+        if not isinstance(percept, Percept):
+            raise InvalidTypeError(f"percept must be a Percept (for words alone, see imagine), got {percept!r}")
         sensory = self._sensory(percept, words)
-        state = self._run(sensory, b=self.b_rest if b is None else b)
+        if not sensory:
+            raise InvalidParameterError(f"perceive needs something to sense: a property of the percept or words, "
+                                        f"got {percept!r} and words={words!r}")
+        state = self._run(sensory, b=self.b_rest if b is None else checks.real(b, "b", low=0.0, high=1.0))
         if learn and self._surprised(percept, words, sensory, state):
             self._learn(percept, words)
         return state
@@ -234,10 +241,14 @@ class ConceptNetwork:
         """
         if words is None:
             raise InvalidParameterError("imagine needs words, got None")
-        return self._run(self._sensory(None, words), b=self.b_imagine if b is None else float(b))
+        b = self.b_imagine if b is None else checks.real(b, "b", low=0.0, high=1.0)
+        return self._run(self._sensory(None, words), b=b)
 
     def compare(self, expected: State, observed: State) -> Verdict:
         """Resonance or mismatch of an anticipation with an observation, per map (see saliency.compare)."""
+        for what, s in (("expected", expected), ("observed", observed)):
+            if not isinstance(s, State):
+                raise InvalidTypeError(f"{what} must be a State (of perceive or imagine), got {s!r}")
         return _saliency.compare(expected, observed, threshold=self.threshold, hub_members=self.provincial.members)
 
     # -- learning ------------------------------------------------------------------------------------
@@ -321,7 +332,9 @@ class ConceptNetwork:
             b: the bifurcation parameter of the perception; ``b_rest`` when None.
 
         """
-        b = self.b_rest if b is None else float(b)
+        if not isinstance(percept, Percept):
+            raise InvalidTypeError(f"percept must be a Percept, got {percept!r}")
+        b = self.b_rest if b is None else checks.real(b, "b", low=0.0, high=1.0)
         # Only colour, shape and size reach the maps: one relaxation per seen kind of object and wiring.
         memo = (percept.color, percept.shape, percept.size, b, self.wiring().key)
         if memo not in self._activity:
@@ -357,14 +370,14 @@ class ConceptNetwork:
         """Write the learnt state atomically (see persistence)."""
         from pmp_schema.concepts.persistence import save
 
-        save(self, Path(path))
+        save(self, path)  # type: ignore[arg-type] - checked there, a bad path named
 
     @classmethod
     def load(cls, path: str | Path) -> ConceptNetwork:
         """Read a state written by :meth:`save`; raises CorruptStateError on a damaged file."""
         from pmp_schema.concepts.persistence import load
 
-        return load(Path(path))
+        return load(path)  # type: ignore[arg-type] - checked there, a bad path named
 
     @property
     def neurons(self) -> dict[str, int]:

@@ -10,7 +10,7 @@ import numpy as np
 
 from pmp_schema.checks import finite_vector
 from pmp_schema.concepts.percept import Percept
-from pmp_schema.errors import InvalidParameterError, UnknownEffectorError, UnknownObjectError
+from pmp_schema.errors import InvalidParameterError, LimitExceededError, UnknownEffectorError, UnknownObjectError
 from pmp_schema.robots.body import Body
 from pmp_schema.robots.tools import Tool
 from pmp_schema.world import grasp as _grasp
@@ -32,6 +32,9 @@ from pmp_schema.world.robot_model import JointServo, robot_mjcf
 from pmp_schema.world.scene import OBJECT_PREFIX, Table, build_mjcf, weld_name
 from pmp_schema.world.state import WorldSnapshot
 
+#: Largest standard deviation of the perceived positions (m): beyond it a percept may lie off the table.
+MAX_PERCEPTION_NOISE = 0.1
+
 
 class Tabletop(Embodied):
     """A table with objects on it, and the robot's body or one floating force-limited effector per hand, in MuJoCo.
@@ -52,7 +55,8 @@ class Tabletop(Embodied):
         drive: the effectors' servo (force limit, stiffness, damping, mass).
         parks: effector name -> parking position (m); default: spread above the table's near edge.
         viewpoint: the observer's eye for the percepts' orientation (m).
-        perception_noise: standard deviation of the Gaussian noise on perceived positions (m).
+        perception_noise: standard deviation of the Gaussian noise on perceived positions (m), at most
+            ``MAX_PERCEPTION_NOISE``.
         timestep: physics step (s).
         robot: the body that acts in the world (its Pinocchio model and collision geometry); ``None``
             (the default) for floating effectors. With a robot, ``effectors`` defaults to none.
@@ -107,6 +111,9 @@ class Tabletop(Embodied):
         self.viewpoint = finite_vector(viewpoint, 3, "viewpoint (m)")
         self.perception_noise = check_duration(perception_noise, what="perception_noise", allow_zero=True,
                                                unit="metres")
+        if self.perception_noise > MAX_PERCEPTION_NOISE:  # noise beyond the table would perceive objects off it
+            raise LimitExceededError(f"perception_noise must be <= {MAX_PERCEPTION_NOISE:g} m (the limit), got "
+                                     f"{perception_noise!r}")
         self.timestep = check_timestep(timestep)
         self._rng = np.random.default_rng(seed)
         self.servo = servo if servo is not None else JointServo()
