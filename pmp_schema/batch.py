@@ -260,7 +260,7 @@ class _Run:
             grid, fpar, ipar = compiled.settings_arrays(st, self.duration, plan.stops)
             q_final, errors, q_min, q_max = compiled.relax_many(
                 cp.kin, cp.support, cp.frames, plan.joints, pulls, targets, cp.limits,
-                np.ascontiguousarray(np.broadcast_to(start, (pending.size, start.size))), grid, fpar, ipar)
+                np.tile(start, (pending.size, 1)), grid, fpar, ipar)  # writable: one compiled signature
             self._keep(pending, order, cp.tolerances, q_final, errors, q_min, q_max)
             pending = pending[~self.reached[pending]]
             if pending.size == 0:  # before the next retry is even built

@@ -16,15 +16,16 @@ One explicit Euler step integrates every map at once from the previous activitie
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from pmp_schema.jit import kernel
 
 
-@njit(cache=True)
+@kernel
 def _clip01(v: float) -> float:
     return 0.0 if v < 0.0 else (1.0 if v > 1.0 else v)
 
 
-@njit(cache=True)
+@kernel
 def _top_down(map_live, down_ptr, down_idx, is_word, dyad, descending, h, td):
     """Top-down drive of every live map neuron: max over its hub neurons (the least of its dyads for words)."""
     for i in map_live:
@@ -46,7 +47,7 @@ def _top_down(map_live, down_ptr, down_idx, is_word, dyad, descending, h, td):
             td[i] = m
 
 
-@njit(cache=True)
+@kernel
 def _record(row, x, h, c, map_live, hub_live, conn_live, rec_x, rec_h, rec_c):
     """One history row of the stepped neurons (loops: no temporary arrays inside the relaxation)."""
     for n in range(map_live.shape[0]):
@@ -57,7 +58,7 @@ def _record(row, x, h, c, map_live, hub_live, conn_live, rec_x, rec_h, rec_c):
         rec_c[row, n] = c[conn_live[n]]
 
 
-@njit(cache=True)
+@kernel
 def relax_kernel(
     x, h, c, s, sensed, is_word, dyad, map_live, hub_live, conn_live,
     up_ptr, up_idx, deg_h, down_ptr, down_idx,
@@ -173,7 +174,7 @@ def relax_kernel(
     return steps, rows, td
 
 
-@njit(cache=True)
+@kernel
 def live_sets(s, eps, up_ptr, up_idx, down_ptr, down_idx, dyad, cup_ptr, cup_idx, pivot_ptr, pivot_idx, deg_c,
               recognise):
     """The neurons a relaxation must step; every other one stays exactly at rest (or nearly, see eps).
@@ -234,7 +235,7 @@ def live_sets(s, eps, up_ptr, up_idx, down_ptr, down_idx, dyad, cup_ptr, cup_idx
     return np.flatnonzero(map_on), hub_live, np.sort(conn[:n_conn])
 
 
-@njit(cache=True)
+@kernel
 def connector_rest(c, h, cdown_ptr, cdown_idx, deg_c, stepped):
     """Set every connector neuron that was not stepped to its fixed point, the mean of its inputs.
 
@@ -252,7 +253,7 @@ def connector_rest(c, h, cdown_ptr, cdown_idx, deg_c, stepped):
             c[j] = acc[j] / deg_c[j]
 
 
-@njit(cache=True)
+@kernel
 def pivots(cup_ptr, cup_idx, deg_c, fanout, recognise):
     """Index of the connectors under a few of their inputs, enough to find every recognisable one.
 

@@ -14,13 +14,13 @@ map is salient where their activities disagree on a neuron that is active in at 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from pmp_schema.concepts.dynamics import Relaxed, Wiring
 from pmp_schema.concepts.state import ACTIVE, MAPS, State, Verdict
+from pmp_schema.jit import kernel
 
 
-@njit(cache=True)
+@kernel
 def _terms(s, top_down, h, sensed, bounds, map_live, hub_live, up_ptr, up_idx, deg_h, active):
     """The mismatches that make local saliency, visiting only neurons that can claim activity.
 

@@ -11,9 +11,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from pmp_schema.errors import InvalidParameterError
+from pmp_schema.jit import kernel
 
 
 @dataclass(frozen=True)
@@ -213,7 +213,7 @@ class BinaryCodes:
         return hamming_kernel(self._bits, self._pack(s), self._table[1])
 
 
-@njit(cache=True)
+@kernel
 def _popcount(v):
     v = v - ((v >> np.uint64(1)) & np.uint64(0x5555555555555555))
     v = (v & np.uint64(0x3333333333333333)) + ((v >> np.uint64(2)) & np.uint64(0x3333333333333333))
@@ -221,7 +221,7 @@ def _popcount(v):
     return (v * np.uint64(0x0101010101010101)) >> np.uint64(56)
 
 
-@njit(cache=True)
+@kernel
 def hamming_kernel(bits, code, table):
     """table[number of bits in which each row of ``bits`` differs from ``code``]."""
     out = np.empty(bits.shape[0])

@@ -10,13 +10,14 @@ call them in its loop without returning to Python. The arrays are those of
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from pmp_schema.jit import kernel
 
 #: Joint type codes of the program: the root, a revolute joint about ``axes[j]``, a prismatic one along it.
 FIXED, REVOLUTE, PRISMATIC = 0, 1, 2
 
 
-@njit(cache=True, inline="always")
+@kernel(inline=True)
 def _mul33(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     # Explicit loops: for 3x3 blocks a BLAS call costs more than the product; inlined, as the call
     # with its three array views cost as much again (0.3 of a 1 us evaluation of the iCub's arm).
@@ -27,7 +28,7 @@ def _mul33(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
 
 # The three kernels are inlined into their callers (numba's IR inlining): a call that passes a dozen
 # arrays costs as much as placing the joints of an arm.
-@njit(cache=True, inline="always")
+@kernel(inline=True)
 def joint_forward_kinematics(
     parents: np.ndarray, types: np.ndarray, axes: np.ndarray, joint_rotation: np.ndarray,
     joint_translation: np.ndarray, idx_q: np.ndarray, joints: np.ndarray, q: np.ndarray, rotation: np.ndarray,
@@ -92,7 +93,7 @@ def joint_forward_kinematics(
                                           + rotation[j, i, 2] * axes[j, 2])
 
 
-@njit(cache=True, inline="always")
+@kernel(inline=True)
 def frame_forward_kinematics(
     frame_joint: np.ndarray, frame_rotation: np.ndarray, frame_translation: np.ndarray, frames: np.ndarray,
     joint_rotation_world: np.ndarray, joint_translation_world: np.ndarray, rotation: np.ndarray,
@@ -121,7 +122,7 @@ def frame_forward_kinematics(
             translation[k, i] = joint_translation_world[j, i] + jr[i, 0] * ft[0] + jr[i, 1] * ft[1] + jr[i, 2] * ft[2]
 
 
-@njit(cache=True, inline="always")
+@kernel(inline=True)
 def frame_jacobians(
     parents: np.ndarray, types: np.ndarray, axes: np.ndarray, idx_v: np.ndarray, frame_joint: np.ndarray,
     frames: np.ndarray, joint_rotation_world: np.ndarray, joint_translation_world: np.ndarray,
@@ -173,7 +174,7 @@ def frame_jacobians(
             j = parents[j]
 
 
-@njit(cache=True)
+@kernel
 def kinematics(
     parents: np.ndarray, types: np.ndarray, axes: np.ndarray, joint_rotation: np.ndarray,
     joint_translation: np.ndarray, idx_q: np.ndarray, idx_v: np.ndarray, frame_joint: np.ndarray,

@@ -6,18 +6,18 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from pmp_schema.errors import InvalidParameterError
+from pmp_schema.jit import kernel
 
 
-@njit(cache=True)
+@kernel
 def _profile(s: float | np.ndarray) -> float | np.ndarray:
     """The minimum-jerk profile xi(s) = 10 s^3 - 15 s^4 + 6 s^5 of the normalised time s in [0, 1]."""
     return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
 
 
-@njit(cache=True)
+@kernel
 def _profile_rate(s: float | np.ndarray) -> float | np.ndarray:
     """The rate of the profile, d xi / d s = 30 s^2 (1 - s)^2."""
     return 30.0 * s * s * (1.0 - s) ** 2
@@ -114,7 +114,7 @@ class TimeBaseGenerator:
             return np.where(self.alpha - xi[1:] > 0, np.diff(xi) / (self.alpha - xi[1:]), np.inf)
 
 
-@njit(cache=True)
+@kernel
 def gate_gain(t0: float, t1: float, duration: float, alpha: float, rate: float, integral: bool) -> float:
     """The gain of the implicit step over [t0, t1] (s): see :meth:`Gate.gain` (compiled: the loops call it too)."""
     if rate > 0:

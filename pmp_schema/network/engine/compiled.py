@@ -18,8 +18,8 @@ import functools
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
+from pmp_schema.jit import kernel
 from pmp_schema.network.engine import kernels
 from pmp_schema.network.engine.plan import Plan, Pose
 from pmp_schema.network.engine.sampling import SampleArrays
@@ -34,7 +34,7 @@ F_DURATION, F_ALPHA, F_RATE, F_K, F_MU, F_NONLINEARITY, F_MAX_GAIN = range(7)
 I_INTEGRAL, I_NORMALISED, I_FADE, I_PASSES, I_STOPS, I_MAX_SPLITS, I_TERMINAL = range(7)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline=True)
 def _pose(kin: tuple, support: np.ndarray, frames: np.ndarray, q: np.ndarray, ws: tuple, x: np.ndarray,
           jac: np.ndarray) -> None:  # pragma: no cover
     """The task frames' positions and position rows at q, into x (rows,) and jac (rows, nq)."""
@@ -48,7 +48,7 @@ def _pose(kin: tuple, support: np.ndarray, frames: np.ndarray, q: np.ndarray, ws
                 jac[3 * i + r, c] = fj[i, r, c]
 
 
-@njit(cache=True)
+@kernel
 def relax_arrays(
     kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarray, target: np.ndarray,
     limits: np.ndarray, q0: np.ndarray, grid: np.ndarray, fpar: np.ndarray, ipar: np.ndarray,
@@ -131,7 +131,7 @@ def relax_arrays(
     return n, ts, qs, xs, jacs, errs
 
 
-@njit(cache=True)
+@kernel
 def relax_many(
     kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarray, pulls: np.ndarray, targets: np.ndarray,
     limits: np.ndarray, starts: np.ndarray, grid: np.ndarray, fpar: np.ndarray, ipar: np.ndarray,

@@ -7,12 +7,12 @@ They run once per relaxation, over all its samples, when the rollout is built
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from pmp_schema.jit import kernel
 from pmp_schema.network.engine.kernels import cholesky_solve
 
 
-@njit(cache=True)
+@kernel
 def elastic_forces(jacs: np.ndarray, a: np.ndarray, errs: np.ndarray, qs: np.ndarray, k: float,
                    mu: float) -> np.ndarray:  # pragma: no cover
     """The force nodes of every sample of a rollout (N; weighted for angular rows).
@@ -54,7 +54,7 @@ def elastic_forces(jacs: np.ndarray, a: np.ndarray, errs: np.ndarray, qs: np.nda
     return out
 
 
-@njit(cache=True)
+@kernel
 def joint_torques(jacs: np.ndarray, forces: np.ndarray, intrinsic: np.ndarray, moving: np.ndarray) -> np.ndarray:
     """The joint force nodes of every sample: tau = J^T F + tau_int on the moving joints (N m)."""
     out = intrinsic.copy()  # pragma: no cover

@@ -11,12 +11,13 @@ the tests check that both give the same rollouts.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from pmp_schema.jit import kernel
 
 
 # The step's kernels are inlined into their callers (numba's IR inlining): passing the workspace's
 # dozen arrays from call to call cost as much as the step's arithmetic.
-@njit(cache=True, inline="always")
+@kernel(inline=True)
 def cholesky_solve(m: np.ndarray, rhs: np.ndarray, low: np.ndarray, y: np.ndarray,
                     x: np.ndarray) -> bool:  # pragma: no cover
     """Solve m x = rhs for a symmetric positive definite m, into x; False if m is not (``low``, ``y``: scratch)."""
@@ -45,7 +46,7 @@ def cholesky_solve(m: np.ndarray, rhs: np.ndarray, low: np.ndarray, y: np.ndarra
     return True
 
 
-@njit(cache=True)
+@kernel
 def workspace(rows: int, n: int) -> tuple:  # pragma: no cover
     """The scratch arrays of a step with ``rows`` rows on n joints (allocated once per relaxation).
 
@@ -57,7 +58,7 @@ def workspace(rows: int, n: int) -> tuple:  # pragma: no cover
             np.empty(rows), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(rows))
 
 
-@njit(cache=True, inline="always")
+@kernel(inline=True)
 def solve_step(
     jac: np.ndarray, av: np.ndarray, c1: float, c2: float, tasks: int, err: np.ndarray, shift: np.ndarray,
     hard_damping: float, ws: tuple,
@@ -105,7 +106,7 @@ def solve_step(
     return True
 
 
-@njit(cache=True, inline="always")
+@kernel(inline=True)
 def limited_step(
     jac: np.ndarray, joints: np.ndarray, c1: float, c2: float, tasks: int, err: np.ndarray, h: float,
     tau: np.ndarray, q: np.ndarray, passes: int, stops: bool, hard_damping: float, ws: tuple,
@@ -170,7 +171,7 @@ def limited_step(
     return True
 
 
-@njit(cache=True)
+@kernel
 def distance(e0: float, e1: float, e2: float) -> float:  # pragma: no cover
     """The length of the 3-vector (e0, e1, e2), scaled first so that no square overflows (as hypot)."""
     s = max(abs(e0), abs(e1), abs(e2))
@@ -180,7 +181,7 @@ def distance(e0: float, e1: float, e2: float) -> float:  # pragma: no cover
     return s * np.sqrt(a * a + b * b + c * c)
 
 
-@njit(cache=True)
+@kernel
 def settled(err: np.ndarray, limits: np.ndarray) -> bool:  # pragma: no cover
     """Every task's three rows of ``err`` shorter than its limit (m; the terminal hold stops there)."""
     for i in range(limits.shape[0]):
@@ -197,7 +198,7 @@ GN_DAMPING = 1e-6
 CONTACT_DAMPING = 1e-6
 
 
-@njit(cache=True)
+@kernel
 def coefficients(gain: float, k: float, mu: float, normalised: bool) -> tuple[float, float]:  # pragma: no cover
     """(c1, c2) of the step matrix c1 J A J^T + c2 I for the interval's gate integral G (``gain``).
 
@@ -212,7 +213,7 @@ def coefficients(gain: float, k: float, mu: float, normalised: bool) -> tuple[fl
     return 1.0, 1.0 / kg
 
 
-@njit(cache=True)
+@kernel
 def robust_step_into(
     jac: np.ndarray, joints: np.ndarray, c1: float, c2: float, tasks: int, err: np.ndarray, h: float,
     tau: np.ndarray, q: np.ndarray, passes: int, stops: bool, ws: tuple, out: np.ndarray,
@@ -234,7 +235,7 @@ def robust_step_into(
         out[i] = q[i]
 
 
-@njit(cache=True)
+@kernel
 def robust_step(
     jac: np.ndarray, joints: np.ndarray, c1: float, c2: float, tasks: int, err: np.ndarray, h: float,
     tau: np.ndarray, q: np.ndarray, passes: int, stops: bool,
@@ -246,7 +247,7 @@ def robust_step(
     return out
 
 
-@njit(cache=True)
+@kernel
 def misprediction(err0: np.ndarray, err1: np.ndarray, jac: np.ndarray, dq: np.ndarray) -> tuple[float, float]:
     """Squared miss of a step's own linear prediction, and the squared predicted motion (m^2).
 

@@ -1,0 +1,230 @@
+"""The background compiler: kernels compiled once into the cache by another process, loaded from it here.
+
+When a kernel is first called with a new kind of arguments in "auto" mode, it asks for that
+signature here: a request file goes into the cache folder's queue, and a compiler process
+(``python -m pmp_schema.jit``, one at a time per folder, under a file lock) compiles every request
+into numba's cache and marks it done. A watcher thread of this process waits for the marks and
+loads the compiled code from the cache (a few milliseconds per signature, after numba's own import)
+into a dispatcher that cannot compile, which the kernel then calls. Meanwhile the kernel answers in
+plain Python. A compiler that outlives its process keeps filling the cache for the next one; a
+request already marked done (a filled cache) is only loaded.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import socket
+import subprocess
+import sys
+import threading
+import time
+import traceback
+import warnings
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from pmp_schema.jit.cache import choose_folder
+from pmp_schema.jit.kernel import MODE_ENV
+from pmp_schema.jit.kinds import numba_types
+
+if TYPE_CHECKING:
+    from pmp_schema.jit.kernel import Kernel
+
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - Windows: no lock, compilers may overlap (numba's saves are atomic)
+    fcntl = None
+
+#: Times a compiler process is started again for requests it left unmarked (it died) before giving up.
+MAX_SPAWNS = 3
+_POLL = 0.05  # s between the watcher's looks at the queue
+
+_folder: Path | None = None
+_lock = threading.RLock()
+_pending: dict[str, tuple[Kernel, tuple]] = {}
+_loaded: dict[str, list[tuple]] = {}  # per kernel name, the kinds loaded into its fast dispatcher
+_state = {"thread": None, "child": None, "spawns": 0}
+
+
+def folder() -> Path:
+    """This process's cache folder (chosen, and checked writable, on first use)."""
+    global _folder  # noqa: PLW0603 - once per process
+    with _lock:
+        if _folder is None:
+            _folder = choose_folder()
+        return _folder
+
+
+def queue() -> Path:
+    """The folder of the compiler's requests and marks, inside the cache folder."""
+    path = folder() / "pmp_schema-requests"
+    path.mkdir(exist_ok=True)
+    return path
+
+
+def new_dispatcher(k: Kernel):  # noqa: ANN201 - a numba dispatcher
+    """A new numba dispatcher of the kernel's Python function, caching in this process's folder."""
+    folder()  # before numba is imported, or set in its config if it was
+    import numba
+
+    return numba.njit(**k.options)(k.py_func)
+
+
+def digest(k: Kernel, kinds: tuple) -> str:
+    """The request's name: the kernel, its argument kinds, its source's version, this machine and Python."""
+    source = Path(sys.modules[k.__module__].__file__ or "")
+    st = source.stat()
+    key = [k.name, kinds, str(source), st.st_mtime_ns, st.st_size, socket.gethostname(), sys.version,
+           sys.executable]
+    return hashlib.sha1(json.dumps(key).encode()).hexdigest()
+
+
+def _write(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)  # atomic: the compiler never reads half a request, the watcher half a mark
+
+
+def request(k: Kernel, kinds: tuple) -> None:
+    """Ask for the kernel compiled for arguments of these kinds; it is loaded here once compiled."""
+    name = digest(k, kinds)
+    q = queue()
+    if not (q / f"{name}.done").exists() and not (q / f"{name}.json").exists():
+        _write(q / f"{name}.json", json.dumps({"kernel": k.name, "kinds": kinds}))
+    with _lock:
+        _pending[name] = (k, kinds)
+        thread = _state["thread"]
+        if thread is None or not thread.is_alive():
+            thread = _state["thread"] = threading.Thread(target=_watch, name="pmp_schema-kernels", daemon=True)
+            thread.start()
+
+
+def pending() -> int:
+    """How many requested signatures are not loaded yet."""
+    with _lock:
+        return len(_pending)
+
+
+def wait(timeout: float | None = None) -> bool:
+    """Block until every requested kernel is compiled and loaded; False if ``timeout`` (s) ran out first."""
+    end = None if timeout is None else time.monotonic() + timeout
+    while pending():
+        if end is not None and time.monotonic() > end:
+            return False
+        time.sleep(_POLL)
+    return True
+
+
+def _watch() -> None:
+    while True:
+        with _lock:
+            items = dict(_pending)
+            if not items:
+                _state["thread"] = None
+                return
+        q = queue()
+        done = {n: v for n, v in items.items() if (q / f"{n}.done").exists()}
+        failed = {n: v for n, v in items.items() if (q / f"{n}.failed").exists()}
+        if done:
+            _load(done)
+        for n, (k, _) in failed.items():
+            reason = (q / f"{n}.failed").read_text(errors="replace").strip().splitlines()[-1:]
+            _give_up(n, f"compiling {k.name} failed ({' '.join(reason)}); it runs uncompiled")
+        with _lock:
+            waiting = [n for n in _pending if n not in done and n not in failed]
+        if waiting and not _compiler_busy():
+            if _state["spawns"] >= MAX_SPAWNS:
+                for n in waiting:
+                    _give_up(n, f"the kernel compiler stopped without compiling {_pending[n][0].name} "
+                                f"(see {q / 'compiler.log'}); it runs uncompiled")
+            else:
+                _spawn()
+        time.sleep(_POLL)
+
+
+def _give_up(name: str, message: str) -> None:
+    warnings.warn(f"pmp_schema: {message}", RuntimeWarning, stacklevel=2)
+    with _lock:
+        _pending.pop(name, None)
+
+
+def _load(done: dict[str, tuple[Kernel, tuple]]) -> None:
+    """Load the compiled signatures into a fresh dispatcher per kernel, which then serves its calls."""
+    by_kernel: dict[str, Kernel] = {}
+    for k, kinds in done.values():
+        _loaded.setdefault(k.name, []).append(kinds)
+        by_kernel[k.name] = k
+    for name, k in by_kernel.items():
+        try:
+            fast = new_dispatcher(k)
+            for kinds in _loaded[name]:
+                fast.compile(numba_types(kinds))  # from the cache; compiles here only if the cache lost it
+            fast.disable_compile()
+        except Exception as exc:  # noqa: BLE001 - any failure leaves the kernel uncompiled, and says so
+            warnings.warn(f"pmp_schema: loading the compiled {name} failed ({exc}); it runs uncompiled",
+                          RuntimeWarning, stacklevel=2)
+        else:
+            k.fast = fast
+    with _lock:
+        for n in done:
+            _pending.pop(n, None)
+
+
+def _compiler_busy() -> bool:
+    child = _state["child"]
+    if child is not None and child.poll() is None:
+        return True
+    if fcntl is None:  # pragma: no cover
+        return False
+    with open(queue() / "compiler.lock", "a") as fh:  # held by a compiler of any process
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            return True
+        fcntl.flock(fh, fcntl.LOCK_UN)
+    return False
+
+
+def _spawn() -> None:
+    """Start a compiler process on the queue, detached: it finishes its work if this process ends."""
+    q = queue()
+    root = str(Path(__file__).resolve().parents[2])  # the compiler imports this very copy of the package
+    env = dict(os.environ, **{MODE_ENV: "compiled"})
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH")) if p)
+    with open(q / "compiler.log", "ab") as log:
+        _state["child"] = subprocess.Popen(  # noqa: S603 - this interpreter, this package's module
+            [sys.executable, "-m", "pmp_schema.jit", str(q)], env=env, stdin=subprocess.DEVNULL,
+            stdout=log, stderr=log, start_new_session=True)
+    _state["spawns"] += 1
+
+
+def compile_queue(q: Path) -> int:
+    """The compiler process: compile every request of the queue not yet marked, oldest first; 0 when done."""
+    import importlib
+
+    from pmp_schema.jit.kinds import from_lists
+
+    with open(q / "compiler.lock", "a") as lock:
+        if fcntl is not None:
+            fcntl.flock(lock, fcntl.LOCK_EX)  # one compiler per folder; the next one finds the work done
+        tried: set[Path] = set()
+        while True:
+            todo = [p for p in q.glob("*.json") if p not in tried and not p.with_suffix(".done").exists()
+                    and not p.with_suffix(".failed").exists()]
+            if not todo:
+                return 0
+            for path in sorted(todo, key=lambda p: p.stat().st_mtime_ns):
+                tried.add(path)
+                try:
+                    req = json.loads(path.read_text())
+                    module, qualname = req["kernel"].split(":")
+                    obj = importlib.import_module(module)
+                    for part in qualname.split("."):
+                        obj = getattr(obj, part)
+                    obj.dispatcher.compile(numba_types(from_lists(req["kinds"])))
+                except Exception:  # noqa: BLE001 - recorded for the process that asked
+                    _write(path.with_suffix(".failed"), traceback.format_exc())
+                else:
+                    _write(path.with_suffix(".done"), req["kernel"])

@@ -1,0 +1,148 @@
+"""The ``kernel`` decorator: a numba function that answers at once, compiled or not.
+
+A :class:`Kernel` is called like the ``numba.njit`` function it wraps, and numba sees it as that
+function inside other kernels (it types it through ``_numba_type_`` and inlines it through
+``targetoptions`` and ``py_func``). Called from Python, it runs
+
+- ``"compiled"`` mode: the numba dispatcher, compiling in this process on first use (numba's way);
+- ``"python"`` mode: its plain Python function;
+- ``"auto"`` mode (the default): the compiled code once it is loaded, else the plain Python function,
+  while a background process compiles it into the cache (:mod:`~pmp_schema.jit.background`).
+
+A call that starts in Python stays in Python: the kernels it calls in turn (its ``py_func`` calls them
+through their module globals, which are Kernels) run their Python functions too, so that one answer
+never mixes the two paths. The Python functions are numba's own sources run by CPython and numpy:
+the same operations in the same order; the tests compare both paths on the same plans.
+"""
+
+from __future__ import annotations
+
+import functools
+import inspect
+import os
+import threading
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+
+from pmp_schema.errors import InvalidParameterError
+
+#: The environment variable that chooses the mode of every kernel: "auto", "compiled" or "python".
+MODE_ENV = "PMP_SCHEMA_KERNELS"
+MODES = ("auto", "compiled", "python")
+
+
+class _Local(threading.local):
+    python = False  # inside a call that runs in Python: every kernel it calls does too
+
+
+_LOCAL = _Local()
+
+
+def mode() -> str:
+    """The kernels' mode, from :data:`MODE_ENV` (default "auto")."""
+    value = os.environ.get(MODE_ENV, "auto") or "auto"
+    if value not in MODES:
+        raise InvalidParameterError(f"{MODE_ENV} must be one of {MODES}, got {value!r}")
+    return value
+
+
+@contextmanager
+def uncompiled() -> Iterator[None]:
+    """Every kernel called in this thread within the block runs its plain Python function."""
+    before, _LOCAL.python = _LOCAL.python, True
+    try:
+        yield
+    finally:
+        _LOCAL.python = before
+
+
+class Kernel:
+    """A numba function with a plain Python path (see the module docstring); made by :func:`kernel`."""
+
+    def __init__(self, py_func: Callable, options: dict) -> None:
+        functools.update_wrapper(self, py_func)
+        self.py_func = py_func
+        self.options = {"cache": True, **options}
+        self._dispatcher = None  # compiles on demand: typing inside other kernels, "compiled" mode
+        self.fast = None  # compiled, loaded from the cache, compilation disabled ("auto" mode)
+        self.kinds: set = set()  # the argument kinds already asked of the background compiler
+
+    @property
+    def dispatcher(self):  # noqa: ANN201 - a numba Dispatcher, whose import this module avoids
+        """The numba dispatcher (created on first use; numba is imported then)."""
+        if self._dispatcher is None:
+            from pmp_schema.jit.background import new_dispatcher
+
+            self._dispatcher = new_dispatcher(self)
+        return self._dispatcher
+
+    @property
+    def targetoptions(self) -> dict:
+        """Numba's options of the dispatcher (read by numba's inliner)."""
+        return self.dispatcher.targetoptions
+
+    @property
+    def _numba_type_(self):  # noqa: ANN202 - numba's typeof reads it: the kernel is its dispatcher there
+        from numba.core import types
+
+        return types.Dispatcher(self.dispatcher)
+
+    @property
+    def name(self) -> str:
+        """module:qualname, as the background compiler finds it."""
+        return f"{self.__module__}:{self.__qualname__}"
+
+    def __reduce__(self) -> str:
+        return self.__qualname__  # pickled by reference, as a function
+
+    def __repr__(self) -> str:
+        return f"<kernel {self.name}>"
+
+    def __call__(self, *args, **kwargs):  # noqa: ANN002, ANN003, ANN204 - whatever the kernel takes
+        """The kernel's answer: compiled when loaded (or in "compiled" mode), else from its Python function."""
+        fast = self.fast
+        if fast is not None and not _LOCAL.python:
+            try:
+                return fast(*args, **kwargs)
+            except TypeError as exc:  # a kind of argument not compiled yet: asked for below
+                if not str(exc).startswith("No matching definition"):
+                    raise
+        return self._slow(args, kwargs)
+
+    def _slow(self, args: tuple, kwargs: dict):  # noqa: ANN202
+        if _LOCAL.python:
+            return self.py_func(*args, **kwargs)
+        current = mode()
+        if current == "compiled":
+            self.fast = self.dispatcher  # numba's own dispatch from now on: it compiles what it lacks
+            return self.fast(*args, **kwargs)
+        if current == "auto":
+            from pmp_schema.jit.background import request
+            from pmp_schema.jit.kinds import kinds
+
+            bound = args if not kwargs else inspect.signature(self.py_func).bind(*args, **kwargs).args
+            found = kinds(bound)
+            if found is not None and found not in self.kinds:
+                self.kinds.add(found)
+                request(self, found)
+        _LOCAL.python = True
+        try:
+            return self.py_func(*args, **kwargs)
+        finally:
+            _LOCAL.python = False
+
+
+def kernel(func: Callable | None = None, /, *, inline: bool = False) -> Kernel | Callable[[Callable], Kernel]:
+    """Make ``func`` a :class:`Kernel`: ``numba.njit(cache=True)``, with a plain Python path.
+
+    Args:
+        func: the function (nopython-compatible).
+        inline: inline it into the kernels that call it (numba's ``inline="always"``).
+
+    """
+    options = {"inline": "always"} if inline else {}
+
+    def wrap(f: Callable) -> Kernel:
+        return Kernel(f, options)
+
+    return wrap if func is None else wrap(func)

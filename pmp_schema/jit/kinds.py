@@ -1,0 +1,72 @@
+"""The kinds of a kernel's arguments: what numba specialises on, found without importing numba.
+
+A kind is a small tuple of strings and numbers (kept in the background compiler's request files):
+an array's dtype, dimensions, layout and writability, a Python or numpy scalar's type, a tuple's
+items. :func:`numba_types` turns kinds into the numba types that ``numba.typeof`` gives the same
+arguments, so that the compiled signature is the one the call looks up.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+Kind = tuple
+
+
+def kind(value: object) -> Kind | None:
+    """The kind of one argument, or None for a value this module does not describe."""
+    if isinstance(value, np.ndarray):
+        flags = value.flags
+        layout = "C" if flags.c_contiguous else ("F" if flags.f_contiguous else "A")
+        return ("array", value.dtype.str, value.ndim, layout, bool(flags.writeable))
+    if isinstance(value, bool):
+        return ("bool",)
+    if isinstance(value, int):
+        return ("int",)
+    if isinstance(value, float):
+        return ("float",)
+    if isinstance(value, np.generic):
+        return ("scalar", value.dtype.str)
+    if isinstance(value, tuple):
+        items = kinds(value)
+        return None if items is None else ("tuple", items)
+    if value is None:
+        return ("none",)
+    return None
+
+
+def kinds(values: tuple) -> tuple[Kind, ...] | None:
+    """The kinds of the arguments, or None if one of them has none."""
+    out = []
+    for v in values:
+        k = kind(v)
+        if k is None:
+            return None
+        out.append(k)
+    return tuple(out)
+
+
+def from_lists(value: object) -> object:
+    """A kind read back from JSON (lists) as the tuples :func:`kind` makes."""
+    return tuple(from_lists(v) for v in value) if isinstance(value, list) else value
+
+
+def numba_type(k: Kind):  # noqa: ANN201 - a numba type
+    """The numba type of an argument of kind ``k`` (as ``numba.typeof`` types it)."""
+    from numba import from_dtype
+    from numba.core import types
+
+    tag = k[0]
+    if tag == "array":
+        _, dtype, ndim, layout, writeable = k
+        return types.Array(from_dtype(np.dtype(dtype)), ndim, layout, readonly=not writeable)
+    if tag == "tuple":
+        return types.BaseTuple.from_types([numba_type(i) for i in k[1]])
+    if tag == "scalar":
+        return from_dtype(np.dtype(k[1]))
+    return {"bool": types.boolean, "int": types.int64, "float": types.float64, "none": types.none}[tag]
+
+
+def numba_types(ks: tuple[Kind, ...]) -> tuple:
+    """The numba signature of arguments of kinds ``ks``."""
+    return tuple(numba_type(k) for k in ks)
