@@ -1,6 +1,12 @@
+import os
+
 import pytest
 
-import pmp_schema as pmp
+# The suite checks the compiled kernels: numba compiles them in the test process, as a user's
+# PMP_SCHEMA_KERNELS=compiled would; the tests of pmp_schema.jit run the other modes on purpose.
+os.environ.setdefault("PMP_SCHEMA_KERNELS", "compiled")
+
+import pmp_schema as pmp  # noqa: E402
 
 
 @pytest.fixture(scope="session")

@@ -228,3 +228,11 @@ def compile_queue(q: Path) -> int:
                     _write(path.with_suffix(".failed"), traceback.format_exc())
                 else:
                     _write(path.with_suffix(".done"), req["kernel"])
+
+
+def stop() -> None:
+    """Stop the compiler process this process started, if it runs (its finished work stays in the cache)."""
+    child = _state["child"]
+    if child is not None and child.poll() is None:
+        child.terminate()
+        child.wait()

@@ -24,6 +24,8 @@ import threading
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
+import numpy as np
+
 from pmp_schema.errors import InvalidParameterError
 
 #: The environment variable that chooses the mode of every kernel: "auto", "compiled" or "python".
@@ -51,7 +53,8 @@ def uncompiled() -> Iterator[None]:
     """Every kernel called in this thread within the block runs its plain Python function."""
     before, _LOCAL.python = _LOCAL.python, True
     try:
-        yield
+        with np.errstate(all="ignore"):
+            yield
     finally:
         _LOCAL.python = before
 
@@ -127,7 +130,8 @@ class Kernel:
                 request(self, found)
         _LOCAL.python = True
         try:
-            return self.py_func(*args, **kwargs)
+            with np.errstate(all="ignore"):  # as compiled: numba's arithmetic wraps and overflows silently
+                return self.py_func(*args, **kwargs)
         finally:
             _LOCAL.python = False
 

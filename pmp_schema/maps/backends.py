@@ -14,6 +14,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from pmp_schema import jit
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.maps.recipe import SchemaRecipe
 from pmp_schema.maps.work import ChunkResult, MapSpec, MapWorker, evaluate_chunk
@@ -57,7 +58,9 @@ _process_pools: dict[tuple[str, int], multiprocessing.pool.Pool] = {}
 def _process_pool(recipe: SchemaRecipe, workers: int) -> multiprocessing.pool.Pool:
     key = (repr(recipe), workers)
     if key not in _process_pools:
-        # spawned, so that nothing of this process (threads, Pinocchio objects) is shared
+        # spawned, so that nothing of this process (threads, Pinocchio objects) is shared; the
+        # processes inherit the cache folder of the compiled kernels (set in the environment)
+        jit.cache_folder()
         ctx = multiprocessing.get_context("spawn")
         _process_pools[key] = ctx.Pool(workers, initializer=_init_process, initargs=(recipe,))
     return _process_pools[key]

@@ -16,7 +16,9 @@ from pathlib import Path
 import numpy as np
 
 import pmp_schema
+from pmp_schema import jit
 from pmp_schema.errors import ClusterConnectionError, InvalidParameterError, MissingExtraError
+from pmp_schema.jit import CACHE_ENV
 from pmp_schema.maps.backends import Progress
 from pmp_schema.maps.recipe import SchemaRecipe
 from pmp_schema.maps.work import ChunkResult, MapSpec, MapWorker
@@ -93,13 +95,14 @@ def _start_ray(ray, address: str | None, workers: int | None) -> None:  # noqa: 
         except ConnectionError as exc:
             raise ClusterConnectionError(f"cannot join the Ray cluster at {address!r}: {exc}") from None
         return
-    # A local instance's workers import this very copy of pmp_schema, wherever it was imported from.
+    # A local instance's workers import this very copy of pmp_schema, wherever it was imported from,
+    # and load its compiled kernels from this process's cache folder.
     package_root = str(Path(pmp_schema.__file__).resolve().parent.parent)
     path = os.pathsep.join(p for p in (package_root, os.environ.get("PYTHONPATH")) if p)
     # every CPU of the machine, and never fewer than asked for: a later map with more workers
     # would otherwise wait forever for actors that the instance has no CPU for
     ray.init(num_cpus=None if workers is None else max(workers, _cpus()), include_dashboard=False,
-             log_to_driver=False, runtime_env={"env_vars": {"PYTHONPATH": path}})
+             log_to_driver=False, runtime_env={"env_vars": {"PYTHONPATH": path, CACHE_ENV: jit.cache_folder()}})
 
 
 #: Ray actors kept between maps, by recipe: each built its schema once.

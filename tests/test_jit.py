@@ -1,0 +1,227 @@
+"""The kernels' two paths and their cache: the plain Python path against the compiled one, the folder, the messages.
+
+The suite runs the compiled kernels (conftest: ``PMP_SCHEMA_KERNELS=compiled``); ``uncompiled()``
+runs the same plans through the kernels' Python functions, which serve the first calls on a fresh
+installation. The two agree to 1e-12 (bit for bit on the machines measured).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numba
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
+
+import pmp_schema as pmp
+from pmp_schema import jit
+from pmp_schema.jit import cache, kernel
+from pmp_schema.jit.kinds import kinds, numba_types
+
+ROOT = Path(__file__).resolve().parents[1]
+TOLERANCE = 1e-12  # m, rad, N m, N: the Python path's answers against the compiled path's
+
+
+def _assert_same(a: object, b: object, path: str = "") -> None:
+    """Recursive comparison of two answers: arrays and floats to TOLERANCE, everything else equal."""
+    if isinstance(a, np.ndarray) or isinstance(a, float):
+        np.testing.assert_allclose(a, b, rtol=0, atol=TOLERANCE, err_msg=path)
+    elif dataclasses.is_dataclass(a) and not isinstance(a, type):
+        for f in dataclasses.fields(a):
+            _assert_same(getattr(a, f.name), getattr(b, f.name), f"{path}.{f.name}")
+    elif isinstance(a, dict):
+        assert a.keys() == b.keys(), path
+        for k in a:
+            _assert_same(a[k], b[k], f"{path}[{k!r}]")
+    elif isinstance(a, list | tuple):
+        assert len(a) == len(b), path
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            _assert_same(x, y, f"{path}[{i}]")
+    else:
+        assert a == b, path
+
+
+def _rollout(r: pmp.Rollout) -> dict:
+    return {"t": r.t, "q": r.q, "x": dict(r.x), "tau": r.tau, "force": dict(r.force), "reached": r.reached,
+            "error": dict(r.error)}
+
+
+def _batch(b: object) -> dict:
+    return {"q": b.q_final, "reached": b.reached, "residual": b.residual, "margin": b.limit_margin}
+
+
+def _map(m: object) -> dict:
+    return {k: getattr(m, k) for k in ("reached", "residual", "manipulability", "limit_margin")}
+
+
+REACHABLE, FAR = [-0.30, 0.12, -0.02], [0.5, 0.5, 0.5]
+WALL = pmp.fields.Obstacle.sphere([-0.27, 0.15, 0.0], 0.03)
+CASES = {
+    "covert reach": (lambda s: _rollout(s.reach({"r_hand": REACHABLE}))),
+    "covert reach out of reach (retries)": (lambda s: _rollout(s.reach({"r_hand": FAR}))),
+    "bimanual reach": (lambda s: _rollout(s.reach({"r_hand": REACHABLE, "l_hand": [-0.28, -0.16, 0.05]}))),
+    "overt reach": (lambda s: _rollout(s.reach({"r_hand": REACHABLE}, mode="overt"))),
+    "overt reach round an obstacle (Python loop)": (
+        lambda s: _rollout(s.reach({"r_hand": REACHABLE}, mode="overt", fields=[WALL]))),
+    "batch": (lambda s: _batch(s.reach_many(
+        {"r_hand": np.array([REACHABLE, FAR, [-0.25, 0.15, 0.05]]),
+         "l_hand": np.array([[-0.28, -0.16, 0.05], [-0.3, -0.1, 0.0], FAR])}))),
+    "map chunk": (lambda s: _map(pmp.maps.reachability(s, "r_hand", bounds=((-0.36, -0.2), (0.04, 0.2), (-0.08, 0.08)),
+                                                       resolution=0.08))),
+}
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_the_python_path_answers_as_the_compiled_one(icub_schema, case) -> None:
+    compiled = CASES[case](icub_schema)
+    with jit.uncompiled():
+        python = CASES[case](icub_schema)
+    _assert_same(python, compiled, case)
+
+
+def test_a_perception_in_python_equals_the_compiled_one() -> None:
+    from pmp_schema.concepts import ConceptNetwork, Percept, size_from_extents
+
+    def perceive() -> object:
+        cn = ConceptNetwork(seed=0)
+        rng = np.random.default_rng(0)
+        for i in range(8):
+            cn.teach(Percept(color=tuple(rng.choice([0.0, 0.5, 1.0], 3)), shape=f"s{i % 3}",
+                             size=size_from_extents((0.03 * (1 + i % 3), 0.04, 0.05))), ["w" + "abcdefgh"[i]])
+        return cn.perceive(Percept(color=(0.5, 0.5, 0.0), shape="s1", size=size_from_extents((0.06, 0.04, 0.05))),
+                           learn=False)
+
+    compiled = perceive()
+    with jit.uncompiled():
+        python = perceive()
+    _assert_same(vars(python), vars(compiled))
+
+
+@kernel(inline=True)
+def _inner(x: float) -> float:  # pragma: no cover - compiled, or counted through a stand-in
+    return 2.0 * x
+
+
+@kernel
+def _outer(x: float) -> float:  # pragma: no cover
+    return _inner(x) + 1.0
+
+
+def test_a_kernel_called_in_python_runs_its_callees_in_python(monkeypatch) -> None:
+    assert _outer(1.5) == 4.0  # compiled: numba types and inlines the Kernel it calls
+    assert _outer.fast is not None
+    calls = []
+
+    def counted(x: float) -> float:
+        calls.append(x)
+        return 2.0 * x
+
+    monkeypatch.setattr(_inner, "py_func", counted)
+    assert _outer(1.5) == 4.0 and calls == []  # the compiled code does not come back to Python
+    with jit.uncompiled():
+        assert _outer(1.5) == 4.0
+    assert calls == [1.5]  # the whole chain ran in Python
+
+
+arrays = hnp.arrays(st.sampled_from([np.float64, np.int64, np.bool_, np.uint64]),
+                    hnp.array_shapes(min_dims=0, max_dims=3, min_side=1, max_side=3))
+
+
+@st.composite
+def arguments(draw: st.DrawFn) -> object:
+    a = draw(arrays)
+    if a.ndim >= 2 and draw(st.booleans()):
+        a = np.asfortranarray(a)
+    if a.ndim >= 1 and a.shape[-1] > 1 and draw(st.booleans()):
+        a = a[..., ::2]  # neither C nor F
+    if draw(st.booleans()):
+        a.setflags(write=False)
+    return a
+
+
+scalars = st.one_of(st.booleans(), st.integers(-5, 5), st.floats(allow_nan=False), st.just(np.float64(1.5)),
+                    st.just(np.int64(3)), st.just(None))
+values = st.recursive(st.one_of(arguments(), scalars), lambda inner: st.tuples(inner, inner), max_leaves=4)
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.lists(values, min_size=1, max_size=4))
+def test_the_kinds_give_the_types_numba_gives_the_arguments(args) -> None:
+    assert numba_types(kinds(tuple(args))) == tuple(numba.typeof(a) for a in args)
+
+
+def test_an_unwritable_cache_folder_is_named_and_replaced(tmp_path, monkeypatch) -> None:
+    monkeypatch.setattr(numba.config, "CACHE_DIR", numba.config.CACHE_DIR)  # restored after the test
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    monkeypatch.setenv(cache.CACHE_ENV, str(blocker / "kernels"))
+    with pytest.warns(cache.KernelCacheWarning, match="cannot write its compiled-kernel cache") as seen:
+        folder = cache.choose_folder()
+    message = str(seen[0].message)
+    assert str(blocker / "kernels") in message and cache.CACHE_ENV in message
+    assert folder != blocker / "kernels" and cache.writable(folder) is None
+    assert os.environ[cache.CACHE_ENV] == str(folder) == numba.config.CACHE_DIR  # numba and child processes
+    shutil.rmtree(folder)
+
+
+def test_an_unknown_mode_is_refused(monkeypatch) -> None:
+    monkeypatch.setenv(jit.MODE_ENV, "fast")
+    with pytest.raises(pmp.errors.InvalidParameterError, match="fast"):
+        jit.mode()
+
+
+FIRST_USE = textwrap.dedent("""
+    import sys
+    from pmp_schema import jit
+    from pmp_schema.network.engine import kernels
+    first = kernels.distance(3.0, 4.0, 12.0)  # the Python path: nothing is compiled yet
+    assert kernels.distance.fast is None
+    assert jit.wait(timeout=300), "the background compiler did not finish"
+    assert kernels.distance.fast is not None
+    print(jit.cache_folder(), first, kernels.distance(3.0, 4.0, 12.0))
+""")
+
+
+def _files(root: Path) -> set[Path]:
+    return {p.relative_to(root) for p in root.rglob("*")}
+
+
+def test_a_read_only_installation_compiles_into_the_user_cache_folder(tmp_path) -> None:
+    site = tmp_path / "site"
+    shutil.copytree(ROOT / "pmp_schema", site / "pmp_schema", ignore=shutil.ignore_patterns("__pycache__"))
+    for p in [site, *site.rglob("*")]:
+        p.chmod(p.stat().st_mode & ~0o222)  # read-only for anyone but root; the listing below checks root too
+    before = _files(site)
+    env = {k: v for k, v in os.environ.items() if k not in (cache.CACHE_ENV, jit.MODE_ENV)}
+    env.update(PYTHONPATH=str(site), XDG_CACHE_HOME=str(tmp_path / "xdg"), HOME=str(tmp_path / "home"),
+               PYTHONDONTWRITEBYTECODE="1")
+    try:
+        out = subprocess.run([sys.executable, "-c", FIRST_USE], env=env, capture_output=True, text=True, timeout=600,
+                             check=False)
+        assert out.returncode == 0, out.stderr
+        folder, first, later = out.stdout.split()
+        expected = Path(cache.user_folder().as_posix().replace(str(Path.home() / ".cache"), str(tmp_path / "xdg")))
+        assert Path(folder) == expected
+        assert float(first) == float(later) == 13.0
+        assert list(Path(folder).rglob("*.nbi")), "numba wrote no index into the user cache folder"
+        assert _files(site) == before  # nothing was written into the installation
+    finally:
+        for p in [site, *site.rglob("*")]:
+            p.chmod(p.stat().st_mode | 0o200)
+
+
+def test_the_local_map_processes_use_this_cache_folder(icub_schema) -> None:
+    from pmp_schema.maps.backends import _process_pool
+    from pmp_schema.maps.recipe import recipe_of
+
+    pool = _process_pool(recipe_of(icub_schema), 1)
+    assert pool.apply(jit.cache_folder) == jit.cache_folder()
