@@ -101,6 +101,30 @@ def request(k: Kernel, kinds: tuple) -> None:
             thread.start()
 
 
+_compiled_here: dict[str, list[tuple]] | None = None  # kernel name -> kinds the queue marks compiled
+
+
+def prefetch(kernels: list[Kernel]) -> None:
+    """Start loading what the cache holds for the kernels already (a filled cache), before they are called."""
+    global _compiled_here  # noqa: PLW0603 - the queue is read once per process
+    from pmp_schema.jit.kinds import from_lists
+
+    with _lock:
+        if _compiled_here is None:
+            _compiled_here = {}
+            for mark in queue().glob("*.done"):
+                try:
+                    req = json.loads(mark.with_suffix(".json").read_text())
+                except (OSError, ValueError):
+                    continue
+                _compiled_here.setdefault(req["kernel"], []).append(from_lists(req["kinds"]))
+    for k in list(kernels):
+        for kinds in _compiled_here.get(k.name, ()):
+            if kinds not in k.kinds and (queue() / f"{digest(k, kinds)}.done").exists():  # this version's
+                k.kinds.add(kinds)
+                request(k, kinds)
+
+
 def pending() -> int:
     """How many requested signatures are not loaded yet."""
     with _lock:

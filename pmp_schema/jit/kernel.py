@@ -38,6 +38,8 @@ class _Local(threading.local):
 
 
 _LOCAL = _Local()
+_CREATED: list[Kernel] = []  # every kernel of this process
+_STARTED: list[bool] = []  # non-empty once a kernel was called in "auto" mode
 
 
 def mode() -> str:
@@ -69,6 +71,11 @@ class Kernel:
         self._dispatcher = None  # compiles on demand: typing inside other kernels, "compiled" mode
         self.fast = None  # compiled, loaded from the cache, compilation disabled ("auto" mode)
         self.kinds: set = set()  # the argument kinds already asked of the background compiler
+        _CREATED.append(self)
+        if _STARTED:  # kernels imported after the first call: what the cache holds of them loads now
+            from pmp_schema.jit.background import prefetch
+
+            prefetch([self])
 
     @property
     def dispatcher(self):  # noqa: ANN201 - a numba Dispatcher, whose import this module avoids
@@ -120,7 +127,11 @@ class Kernel:
             self.fast = self.dispatcher  # numba's own dispatch from now on: it compiles what it lacks
             return self.fast(*args, **kwargs)
         if current == "auto":
-            from pmp_schema.jit.background import request
+            from pmp_schema.jit.background import prefetch, request
+
+            if not _STARTED:  # the first call: a filled cache loads in the background from now on,
+                _STARTED.append(True)  # (not at import: the loading would slow the imports down)
+                prefetch(_CREATED)
             from pmp_schema.jit.kinds import kinds
 
             bound = args if not kwargs else inspect.signature(self.py_func).bind(*args, **kwargs).args
