@@ -225,3 +225,37 @@ def test_the_local_map_processes_use_this_cache_folder(icub_schema) -> None:
 
     pool = _process_pool(recipe_of(icub_schema), 1)
     assert pool.apply(jit.cache_folder) == jit.cache_folder()
+
+
+MAP = textwrap.dedent("""
+    import sys
+    import pmp_schema as pmp
+    from pmp_schema import jit
+    from pmp_schema.jit import background
+    schema = pmp.BodySchema(pmp.robots.icub(), effectors=["r_hand"])
+    m = pmp.maps.reachability(schema, "r_hand", bounds=((-0.36, -0.2), (0.04, 0.2), (-0.08, 0.08)),
+                              resolution=0.08, workers=int(sys.argv[1]) or None)
+    assert jit.wait(timeout=900), "the compiled kernels were not loaded"
+    print(int(m.reached.sum()), background._state["spawns"])
+""")
+
+
+@pytest.mark.slow
+def test_a_filled_cache_serves_a_new_process_and_its_map_workers_without_compiling(tmp_path) -> None:
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), PMP_SCHEMA_KERNELS="auto",
+               PYTHONPATH=os.pathsep.join(p for p in (str(ROOT), os.environ.get("PYTHONPATH")) if p))
+
+    def run(workers: int) -> list[int]:
+        out = subprocess.run([sys.executable, "-c", MAP, str(workers)], env=env, capture_output=True, text=True,
+                             timeout=1800, check=False)
+        assert out.returncode == 0, out.stderr
+        return [int(v) for v in out.stdout.split()]
+
+    reached, spawns = run(0)  # an empty cache: compiled in the background, in one compiler process
+    assert spawns == 1
+    before = {p: p.stat().st_mtime_ns for p in (tmp_path / "cache").rglob("*") if p.is_file()}
+    assert any(p.suffix == ".nbc" for p in before)
+    again, spawns = run(2)  # two local worker processes evaluate the chunks
+    assert again == reached and spawns == 0
+    after = {p: p.stat().st_mtime_ns for p in (tmp_path / "cache").rglob("*") if p.is_file()}
+    assert after == before  # nobody compiled (numba saves what it compiles) nor asked for a compile

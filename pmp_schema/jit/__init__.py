@@ -5,6 +5,12 @@ kernels yet, the first calls run the kernels' plain Python functions while a bac
 compiles them into the user cache folder (:mod:`~pmp_schema.jit.cache`), once per installation and
 machine; later processes load them from there. ``PMP_SCHEMA_KERNELS=compiled`` compiles in the
 calling process instead (numba's way), ``=python`` never compiles.
+
+A new kernel is a module-level function of an importable module, decorated ``@kernel`` where numba
+would have ``@njit(cache=True)``, ``@kernel(inline=True)`` for ``inline="always"`` and
+``@kernel(waits=True)`` for a batch whose Python path runs long. Every numba function that a kernel
+calls must be a kernel too: a plain ``njit`` function called from a kernel's Python path would
+compile in the calling process.
 """
 
 from pmp_schema.jit.cache import CACHE_ENV, KernelCacheWarning

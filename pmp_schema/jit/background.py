@@ -125,6 +125,24 @@ def prefetch(kernels: list[Kernel]) -> None:
                 request(k, kinds)
 
 
+#: Longest wait for the load of a kernel the cache holds compiled (s); it runs in Python after that.
+LOAD_TIMEOUT = 60.0
+
+
+def loaded(k: Kernel, kinds: tuple) -> bool:
+    """Wait for the load of the kernel's compiled code for these kinds if the cache holds it; True once loaded."""
+    name = digest(k, kinds)
+    if not (queue() / f"{name}.done").exists():
+        return False  # to be compiled: the Python path serves meanwhile
+    end = time.monotonic() + LOAD_TIMEOUT
+    while time.monotonic() < end:
+        with _lock:
+            if name not in _pending:
+                return True
+        time.sleep(_POLL / 5)
+    return False
+
+
 def pending() -> int:
     """How many requested signatures are not loaded yet."""
     with _lock:

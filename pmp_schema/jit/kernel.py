@@ -4,7 +4,8 @@ A :class:`Kernel` is called like the ``numba.njit`` function it wraps, and numba
 function inside other kernels (it types it through ``_numba_type_`` and inlines it through
 ``targetoptions`` and ``py_func``). Called from Python, it runs
 
-- ``"compiled"`` mode: the numba dispatcher, compiling in this process on first use (numba's way);
+- ``"compiled"`` mode: the numba dispatcher, compiling in this process on first use (numba's way;
+  also the mode of kernels defined in a script or a notebook, which another process cannot import);
 - ``"python"`` mode: its plain Python function;
 - ``"auto"`` mode (the default): the compiled code once it is loaded, else the plain Python function,
   while a background process compiles it into the cache (:mod:`~pmp_schema.jit.background`).
@@ -20,6 +21,7 @@ from __future__ import annotations
 import functools
 import inspect
 import os
+import sys
 import threading
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -31,6 +33,10 @@ from pmp_schema.errors import InvalidParameterError
 #: The environment variable that chooses the mode of every kernel: "auto", "compiled" or "python".
 MODE_ENV = "PMP_SCHEMA_KERNELS"
 MODES = ("auto", "compiled", "python")
+
+
+class _NotLoaded(Exception):  # noqa: N818 - not an error: the compiled code for a call is not loaded
+    """No compiled code is loaded for these arguments (an exception of its own: the kernel's may be any)."""
 
 
 class _Local(threading.local):
@@ -64,10 +70,11 @@ def uncompiled() -> Iterator[None]:
 class Kernel:
     """A numba function with a plain Python path (see the module docstring); made by :func:`kernel`."""
 
-    def __init__(self, py_func: Callable, options: dict) -> None:
+    def __init__(self, py_func: Callable, options: dict, *, waits: bool = False) -> None:
         functools.update_wrapper(self, py_func)
         self.py_func = py_func
         self.options = {"cache": True, **options}
+        self.waits = waits  # called with arguments the cache holds compiled, it waits for their load
         self._dispatcher = None  # compiles on demand: typing inside other kernels, "compiled" mode
         self.fast = None  # compiled, loaded from the cache, compilation disabled ("auto" mode)
         self.kinds: set = set()  # the argument kinds already asked of the background compiler
@@ -98,6 +105,12 @@ class Kernel:
         return types.Dispatcher(self.dispatcher)
 
     @property
+    def importable(self) -> bool:
+        """The background compiler can import the kernel (not one of a script's or a notebook's own)."""
+        module = sys.modules.get(self.__module__)
+        return self.__module__ != "__main__" and getattr(module, "__file__", None) is not None
+
+    @property
     def name(self) -> str:
         """module:qualname, as the background compiler finds it."""
         return f"{self.__module__}:{self.__qualname__}"
@@ -110,24 +123,34 @@ class Kernel:
 
     def __call__(self, *args, **kwargs):  # noqa: ANN002, ANN003, ANN204 - whatever the kernel takes
         """The kernel's answer: compiled when loaded (or in "compiled" mode), else from its Python function."""
-        fast = self.fast
-        if fast is not None and not _LOCAL.python:
+        if not _LOCAL.python:
             try:
-                return fast(*args, **kwargs)
-            except TypeError as exc:  # a kind of argument not compiled yet: asked for below
-                if not str(exc).startswith("No matching definition"):
-                    raise
+                return self._fast(args, kwargs)
+            except _NotLoaded:  # a kind of argument not compiled yet: asked for in _slow
+                pass
         return self._slow(args, kwargs)
+
+    def _fast(self, args: tuple, kwargs: dict):  # noqa: ANN202
+        """The loaded compiled code's answer; _NotLoaded if it has none for these arguments."""
+        fast = self.fast
+        if fast is None:
+            raise _NotLoaded(self.name)
+        try:
+            return fast(*args, **kwargs)
+        except TypeError as exc:
+            if str(exc).startswith("No matching definition"):
+                raise _NotLoaded(self.name) from None
+            raise
 
     def _slow(self, args: tuple, kwargs: dict):  # noqa: ANN202
         if _LOCAL.python:
             return self.py_func(*args, **kwargs)
         current = mode()
-        if current == "compiled":
+        if current == "compiled" or not self.importable:
             self.fast = self.dispatcher  # numba's own dispatch from now on: it compiles what it lacks
             return self.fast(*args, **kwargs)
         if current == "auto":
-            from pmp_schema.jit.background import prefetch, request
+            from pmp_schema.jit.background import loaded, prefetch, request
 
             if not _STARTED:  # the first call: a filled cache loads in the background from now on,
                 _STARTED.append(True)  # (not at import: the loading would slow the imports down)
@@ -139,6 +162,11 @@ class Kernel:
             if found is not None and found not in self.kinds:
                 self.kinds.add(found)
                 request(self, found)
+            if found is not None and self.waits and loaded(self, found):
+                try:
+                    return self._fast(args, kwargs)
+                except _NotLoaded:  # its load failed (and said so): the Python path
+                    pass
         _LOCAL.python = True
         try:
             with np.errstate(all="ignore"):  # as compiled: numba's arithmetic wraps and overflows silently
@@ -147,17 +175,21 @@ class Kernel:
             _LOCAL.python = False
 
 
-def kernel(func: Callable | None = None, /, *, inline: bool = False) -> Kernel | Callable[[Callable], Kernel]:
+def kernel(func: Callable | None = None, /, *, inline: bool = False,
+           waits: bool = False) -> Kernel | Callable[[Callable], Kernel]:
     """Make ``func`` a :class:`Kernel`: ``numba.njit(cache=True)``, with a plain Python path.
 
     Args:
         func: the function (nopython-compatible).
         inline: inline it into the kernels that call it (numba's ``inline="always"``).
+        waits: for a kernel whose Python path can run long (a batch): when the cache holds it
+            compiled for the call's arguments, the call waits for the load (about a second, once per
+            process) instead of running in Python; it still runs in Python while it is being compiled.
 
     """
     options = {"inline": "always"} if inline else {}
 
     def wrap(f: Callable) -> Kernel:
-        return Kernel(f, options)
+        return Kernel(f, options, waits=waits)
 
     return wrap if func is None else wrap(func)

@@ -131,7 +131,7 @@ def relax_arrays(
     return n, ts, qs, xs, jacs, errs
 
 
-@kernel
+@kernel(waits=True)  # a batch: from a filled cache, its load is shorter than its Python path
 def relax_many(
     kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarray, pulls: np.ndarray, targets: np.ndarray,
     limits: np.ndarray, starts: np.ndarray, grid: np.ndarray, fpar: np.ndarray, ipar: np.ndarray,
