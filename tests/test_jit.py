@@ -173,6 +173,14 @@ def test_an_unwritable_cache_folder_is_named_and_replaced(tmp_path, monkeypatch)
     shutil.rmtree(folder)
 
 
+def test_a_kernel_pickles_as_the_function_it_is() -> None:
+    import pickle
+
+    from pmp_schema.network.engine import kernels
+
+    assert pickle.loads(pickle.dumps(kernels.distance)) is kernels.distance
+
+
 def test_an_unknown_mode_is_refused(monkeypatch) -> None:
     monkeypatch.setenv(jit.MODE_ENV, "fast")
     with pytest.raises(pmp.errors.InvalidParameterError, match="fast"):
@@ -236,7 +244,7 @@ MAP = textwrap.dedent("""
     m = pmp.maps.reachability(schema, "r_hand", bounds=((-0.36, -0.2), (0.04, 0.2), (-0.08, 0.08)),
                               resolution=0.08, workers=int(sys.argv[1]) or None)
     assert jit.wait(timeout=900), "the compiled kernels were not loaded"
-    print(int(m.reached.sum()), background._state["spawns"])
+    print(int(m.reached.sum()), background._state["started"])
 """)
 
 
@@ -251,11 +259,11 @@ def test_a_filled_cache_serves_a_new_process_and_its_map_workers_without_compili
         assert out.returncode == 0, out.stderr
         return [int(v) for v in out.stdout.split()]
 
-    reached, spawns = run(0)  # an empty cache: compiled in the background, in one compiler process
-    assert spawns == 1
+    reached, spawns = run(2)  # an empty cache: compiled in the background; two local workers evaluate the chunks
+    assert spawns >= 1  # one, unless a request came after it had finished
     before = {p: p.stat().st_mtime_ns for p in (tmp_path / "cache").rglob("*") if p.is_file()}
     assert any(p.suffix == ".nbc" for p in before)
-    again, spawns = run(2)  # two local worker processes evaluate the chunks
+    again, spawns = run(2)  # a filled cache: the new process and its new workers load it
     assert again == reached and spawns == 0
     after = {p: p.stat().st_mtime_ns for p in (tmp_path / "cache").rglob("*") if p.is_file()}
     assert after == before  # nobody compiled (numba saves what it compiles) nor asked for a compile

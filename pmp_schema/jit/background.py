@@ -37,7 +37,7 @@ try:
 except ImportError:  # pragma: no cover - Windows: no lock, compilers may overlap (numba's saves are atomic)
     fcntl = None
 
-#: Times a compiler process is started again for requests it left unmarked (it died) before giving up.
+#: Compiler processes started in a row without a request marked done (they died) before giving up.
 MAX_SPAWNS = 3
 _POLL = 0.05  # s between the watcher's looks at the queue
 
@@ -45,7 +45,7 @@ _folder: Path | None = None
 _lock = threading.RLock()
 _pending: dict[str, tuple[Kernel, tuple]] = {}
 _loaded: dict[str, list[tuple]] = {}  # per kernel name, the kinds loaded into its fast dispatcher
-_state = {"thread": None, "child": None, "spawns": 0}
+_state = {"thread": None, "child": None, "started": 0, "fruitless": 0}
 
 
 def folder() -> Path:
@@ -170,6 +170,7 @@ def _watch() -> None:
         done = {n: v for n, v in items.items() if (q / f"{n}.done").exists()}
         failed = {n: v for n, v in items.items() if (q / f"{n}.failed").exists()}
         if done:
+            _state["fruitless"] = 0
             _load(done)
         for n, (k, _) in failed.items():
             reason = (q / f"{n}.failed").read_text(errors="replace").strip().splitlines()[-1:]
@@ -177,7 +178,7 @@ def _watch() -> None:
         with _lock:
             waiting = [n for n in _pending if n not in done and n not in failed]
         if waiting and not _compiler_busy():
-            if _state["spawns"] >= MAX_SPAWNS:
+            if _state["fruitless"] >= MAX_SPAWNS:
                 for n in waiting:
                     _give_up(n, f"the kernel compiler stopped without compiling {_pending[n][0].name} "
                                 f"(see {q / 'compiler.log'}); it runs uncompiled")
@@ -239,7 +240,8 @@ def _spawn() -> None:
         _state["child"] = subprocess.Popen(  # noqa: S603 - this interpreter, this package's module
             [sys.executable, "-m", "pmp_schema.jit", str(q)], env=env, stdin=subprocess.DEVNULL,
             stdout=log, stderr=log, start_new_session=True)
-    _state["spawns"] += 1
+    _state["started"] += 1
+    _state["fruitless"] += 1
 
 
 def compile_queue(q: Path) -> int:
