@@ -160,6 +160,17 @@ def wait(timeout: float | None = None) -> bool:
 
 
 def _watch() -> None:
+    try:
+        _watch_queue()
+    except Exception as exc:  # noqa: BLE001 - the kernels go on in Python; nobody waits for a dead watcher
+        warnings.warn(f"pmp_schema: the compiled kernels cannot be loaded ({exc!r}); they run uncompiled",
+                      RuntimeWarning, stacklevel=2)
+        with _lock:
+            _pending.clear()
+            _state["thread"] = None
+
+
+def _watch_queue() -> None:
     while True:
         with _lock:
             items = dict(_pending)

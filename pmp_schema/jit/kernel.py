@@ -23,6 +23,7 @@ import inspect
 import os
 import sys
 import threading
+import warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
@@ -151,22 +152,24 @@ class Kernel:
             return self.fast(*args, **kwargs)
         if current == "auto":
             from pmp_schema.jit.background import loaded, prefetch, request
-
-            if not _STARTED:  # the first call: a filled cache loads in the background from now on,
-                _STARTED.append(True)  # (not at import: the loading would slow the imports down)
-                prefetch(_CREATED)
             from pmp_schema.jit.kinds import kinds
 
             bound = args if not kwargs else inspect.signature(self.py_func).bind(*args, **kwargs).args
             found = kinds(bound)
-            if found is not None and found not in self.kinds:
-                self.kinds.add(found)
-                request(self, found)
-            if found is not None and self.waits and loaded(self, found):
-                try:
+            try:
+                if not _STARTED:  # the first call: a filled cache loads in the background from now on,
+                    _STARTED.append(True)  # (not at import: the loading would slow the imports down)
+                    prefetch(_CREATED)
+                if found is not None and found not in self.kinds:
+                    self.kinds.add(found)
+                    request(self, found)
+                if found is not None and self.waits and loaded(self, found):
                     return self._fast(args, kwargs)
-                except _NotLoaded:  # its load failed (and said so): the Python path
-                    pass
+            except _NotLoaded:  # its load failed (and said so): the Python path
+                pass
+            except OSError as exc:  # the queue in the cache folder: the answer does not depend on it
+                warnings.warn(f"pmp_schema: cannot ask for {self.name} compiled ({exc}); it runs uncompiled",
+                              RuntimeWarning, stacklevel=3)
         _LOCAL.python = True
         try:
             with np.errstate(all="ignore"):  # as compiled: numba's arithmetic wraps and overflows silently
