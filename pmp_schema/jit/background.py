@@ -45,6 +45,7 @@ _folder: Path | None = None
 _lock = threading.RLock()
 _pending: dict[str, tuple[Kernel, tuple]] = {}
 _loaded: dict[str, list[tuple]] = {}  # per kernel name, the kinds loaded into its fast dispatcher
+_wanted: set[str] = set()  # requests a call waits for: loaded first
 _state = {"thread": None, "child": None, "started": 0, "fruitless": 0}
 
 
@@ -135,6 +136,9 @@ def loaded(k: Kernel, kinds: tuple) -> bool:
     if not (queue() / f"{name}.done").exists():
         return False  # to be compiled: the Python path serves meanwhile
     end = time.monotonic() + LOAD_TIMEOUT
+    with _lock:
+        if name in _pending:
+            _wanted.add(name)
     while time.monotonic() < end:
         with _lock:
             if name not in _pending:
@@ -205,25 +209,35 @@ def _give_up(name: str, message: str) -> None:
 
 
 def _load(done: dict[str, tuple[Kernel, tuple]]) -> None:
-    """Load the compiled signatures into a fresh dispatcher per kernel, which then serves its calls."""
-    by_kernel: dict[str, Kernel] = {}
-    for k, kinds in done.values():
-        _loaded.setdefault(k.name, []).append(kinds)
-        by_kernel[k.name] = k
-    for name, k in by_kernel.items():
+    """Load the compiled signatures into a fresh dispatcher per kernel, which then serves its calls.
+
+    A kernel that a call waits for (:func:`loaded`) goes first, even if the call came while the
+    others load: the rest stay pending for the watcher's next look.
+    """
+    by_kernel: dict[str, tuple[Kernel, dict[str, tuple]]] = {}
+    for n, (k, kinds) in done.items():
+        by_kernel.setdefault(k.name, (k, {}))[1][n] = kinds
+    while by_kernel:
+        with _lock:
+            name = next((m for m, (_, ns) in by_kernel.items() if _wanted.intersection(ns)), None)
+            if name is None and _wanted.intersection(_pending):
+                return  # a call waits for a kernel outside this batch
+        k, names = by_kernel.pop(name or next(iter(by_kernel)))
+        _loaded.setdefault(k.name, []).extend(names.values())
         try:
             fast = new_dispatcher(k)
-            for kinds in _loaded[name]:
+            for kinds in _loaded[k.name]:
                 fast.compile(numba_types(kinds))  # from the cache; compiles here only if the cache lost it
             fast.disable_compile()
         except Exception as exc:  # noqa: BLE001 - any failure leaves the kernel uncompiled, and says so
-            warnings.warn(f"pmp_schema: loading the compiled {name} failed ({exc}); it runs uncompiled",
+            warnings.warn(f"pmp_schema: loading the compiled {k.name} failed ({exc}); it runs uncompiled",
                           RuntimeWarning, stacklevel=2)
         else:
             k.fast = fast
-    with _lock:
-        for n in done:
-            _pending.pop(n, None)
+        with _lock:
+            for n in names:
+                _pending.pop(n, None)
+                _wanted.discard(n)
 
 
 def _compiler_busy() -> bool:

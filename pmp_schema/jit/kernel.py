@@ -71,7 +71,7 @@ def uncompiled() -> Iterator[None]:
 class Kernel:
     """A numba function with a plain Python path (see the module docstring); made by :func:`kernel`."""
 
-    def __init__(self, py_func: Callable, options: dict, *, waits: bool = False) -> None:
+    def __init__(self, py_func: Callable, options: dict, *, waits: bool | Callable[..., bool] = False) -> None:
         functools.update_wrapper(self, py_func)
         self.py_func = py_func
         self.options = {"cache": True, **options}
@@ -163,7 +163,8 @@ class Kernel:
                 if found is not None and found not in self.kinds:
                     self.kinds.add(found)
                     request(self, found)
-                if found is not None and self.waits and loaded(self, found):
+                waits = self.waits(*args, **kwargs) if callable(self.waits) else self.waits
+                if found is not None and waits and loaded(self, found):
                     return self._fast(args, kwargs)
             except _NotLoaded:  # its load failed (and said so): the Python path
                 pass
@@ -179,15 +180,16 @@ class Kernel:
 
 
 def kernel(func: Callable | None = None, /, *, inline: bool = False,
-           waits: bool = False) -> Kernel | Callable[[Callable], Kernel]:
+           waits: bool | Callable[..., bool] = False) -> Kernel | Callable[[Callable], Kernel]:
     """Make ``func`` a :class:`Kernel`: ``numba.njit(cache=True)``, with a plain Python path.
 
     Args:
         func: the function (nopython-compatible).
         inline: inline it into the kernels that call it (numba's ``inline="always"``).
-        waits: for a kernel whose Python path can run long (a batch): when the cache holds it
-            compiled for the call's arguments, the call waits for the load (about a second, once per
-            process) instead of running in Python; it still runs in Python while it is being compiled.
+        waits: for a kernel whose Python path can run long (a batch), True or a function of the
+            call's arguments that says when: then, if the cache holds it compiled for the call's
+            arguments, the call waits for the load (about a second, once per process) instead of
+            running in Python; it still runs in Python while it is being compiled.
 
     """
     options = {"inline": "always"} if inline else {}

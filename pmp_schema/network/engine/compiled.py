@@ -131,7 +131,13 @@ def relax_arrays(
     return n, ts, qs, xs, jacs, errs
 
 
-@kernel(waits=True)  # a batch: from a filled cache, its load is shorter than its Python path
+def _long(kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarray, pulls: np.ndarray,
+          *rest: object) -> bool:
+    """A batch whose Python path takes longer than loading the compiled code (~30 ms a reach, ~1 s)."""
+    return pulls.shape[0] >= 32
+
+
+@kernel(waits=_long)
 def relax_many(
     kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarray, pulls: np.ndarray, targets: np.ndarray,
     limits: np.ndarray, starts: np.ndarray, grid: np.ndarray, fpar: np.ndarray, ipar: np.ndarray,
