@@ -133,8 +133,8 @@ def relax_arrays(
 
 def _long(kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarray, pulls: np.ndarray,
           *rest: object) -> bool:
-    """A batch whose Python path takes longer than loading the compiled code (~30 ms a reach, ~1 s)."""
-    return pulls.shape[0] >= 32
+    """A batch whose Python path takes longer than loading the compiled code (measured: 16 ms a reach, 4.5 s)."""
+    return pulls.shape[0] >= 256
 
 
 @kernel(waits=_long)
