@@ -26,7 +26,10 @@ import time
 
 import numpy as np
 
+from pmp_schema import jit
 from pmp_schema.concepts import ConceptNetwork, Percept, size_from_extents
+
+jit.set_mode("compiled")  # steady-state speed: the kernels compiled in this process, not their first-use path
 
 
 def _percept(i: int) -> Percept:

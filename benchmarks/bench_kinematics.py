@@ -21,8 +21,11 @@ import pinocchio as pin
 from numba import njit
 
 import pmp_schema as pmp
+from pmp_schema import jit
 from pmp_schema.network.kinematics import compile_kinematics
 from pmp_schema.network.kinematics_kernels import frame_forward_kinematics, frame_jacobians, joint_forward_kinematics
+
+jit.set_mode("compiled")  # steady-state speed: the kernels compiled in this process, not their first-use path
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 

@@ -23,7 +23,10 @@ import numpy as np
 from baselines import DampedLeastSquares
 
 import pmp_schema as pmp
+from pmp_schema import jit
 from pmp_schema.maps.grids import workspace_bounds
+
+jit.set_mode("compiled")  # steady-state speed: the kernels compiled in this process, not their first-use path
 
 
 def _grid_for(schema: pmp.BodySchema, points: int) -> tuple[np.ndarray, float]:

@@ -26,9 +26,12 @@ import numpy as np
 from baselines import DampedLeastSquares
 
 import pmp_schema as pmp
+from pmp_schema import jit
 from pmp_schema.network.settings import RelaxationSettings
 from pmp_schema.network.shape import MovementShape, minimum_jerk_speed, movement_shape
 from pmp_schema.schema import OVERT
+
+jit.set_mode("compiled")  # steady-state speed: the kernels compiled in this process, not their first-use path
 
 CASES = {
     "icub_arm": ("icub", "r_hand", ["waist", "right_arm"]),

@@ -22,6 +22,9 @@ import pinocchio as pin
 from baselines import DampedLeastSquares, NaiveExplicitPmp, PinkPosition, ScipyLeastSquares
 
 import pmp_schema as pmp
+from pmp_schema import jit
+
+jit.set_mode("compiled")  # steady-state speed: the kernels compiled in this process, not their first-use path
 
 try:
     from pink.exceptions import NotWithinConfigurationLimits

@@ -15,11 +15,14 @@ import argparse
 import numpy as np
 
 import pmp_schema as pmp
+from pmp_schema import jit
 from pmp_schema.actions import PushingNetwork
 from pmp_schema.concepts import ConceptNetwork
 from pmp_schema.demos.assembly import SCENARIOS
 from pmp_schema.reasoning import Agent, Assemble
 from pmp_schema.world import Tabletop, catalog
+
+jit.set_mode("compiled")  # steady-state speed: the kernels compiled in this process, not their first-use path
 
 _WITH_STICK = {"r_hand": 0.02, "l_hand": 0.02, "r_hand_stick_tip": 0.02, "l_hand_stick_tip": 0.02}
 

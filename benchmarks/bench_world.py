@@ -8,6 +8,9 @@ from __future__ import annotations
 import time
 
 import pmp_schema as pmp
+from pmp_schema import jit
+
+jit.set_mode("compiled")  # steady-state speed: the kernels compiled in this process, not their first-use path
 
 
 def unit_push_time(kind: str, *, repeats: int = 5) -> tuple[float, float]:

@@ -14,7 +14,7 @@ compile in the calling process.
 """
 
 from pmp_schema.jit.cache import CACHE_ENV, KernelCacheWarning
-from pmp_schema.jit.kernel import MODE_ENV, MODES, Kernel, kernel, mode, uncompiled
+from pmp_schema.jit.kernel import MODE_ENV, MODES, Kernel, kernel, mode, set_mode, uncompiled
 
 
 def wait(timeout: float | None = None) -> bool:
@@ -35,4 +35,4 @@ def cache_folder() -> str:
 
 
 __all__ = ["CACHE_ENV", "MODES", "MODE_ENV", "Kernel", "KernelCacheWarning", "cache_folder", "kernel", "mode",
-           "uncompiled", "wait"]
+           "set_mode", "uncompiled", "wait"]

@@ -57,6 +57,13 @@ def mode() -> str:
     return value
 
 
+def set_mode(value: str) -> None:
+    """Set the kernels' mode for this process and the processes it starts (see :data:`MODE_ENV`)."""
+    if value not in MODES:
+        raise InvalidParameterError(f"the kernels' mode must be one of {MODES}, got {value!r}")
+    os.environ[MODE_ENV] = value
+
+
 @contextmanager
 def uncompiled() -> Iterator[None]:
     """Every kernel called in this thread within the block runs its plain Python function."""
