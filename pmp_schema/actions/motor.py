@@ -1,7 +1,8 @@
 """Overt action: one effector of the body schema driving the same-named effector of the world.
 
 Every movement is first relaxed in the body schema; the world's force-limited effector is then driven
-along the rollout's effector path, so what happens on the table is what the body schema planned.
+along the rollout's effector path, or, in a world with the robot's body, the body's joint servos track
+the rollout's q(t), so what happens on the table is what the body schema planned.
 """
 
 from __future__ import annotations
@@ -11,10 +12,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pmp_schema.errors import UnknownEffectorError
+from pmp_schema.actions import looking
+from pmp_schema.concepts import Percept
+from pmp_schema.errors import InvalidParameterError, UnknownEffectorError
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.schema import OVERT, BodySchema
-from pmp_schema.world import MoveResult, Tabletop
+from pmp_schema.world import Execution, MoveResult, Tabletop
 
 #: Speed of transit movements between pushes (m/s) and their shortest duration (s).
 TRANSIT_SPEED = 0.25
@@ -38,7 +41,8 @@ class Actor:
         world: the tabletop.
         schema: the body schema; ``effector`` must be one of its effectors.
         effector: the effector (a hand, or a tool tip) that acts.
-        q0: the body's configuration at the start (default: its home posture).
+        q0: the body's configuration at the start (default: its home posture, or where the world's
+            robot stands).
         clearance: height above the tallest object at which the effector travels between pushes (m).
 
     Raises:
@@ -57,12 +61,17 @@ class Actor:
     ) -> None:
         check_effector(world, schema, effector)
         self.world, self.schema, self.effector = world, schema, effector
-        self.q = schema.body.neutral() if q0 is None else np.array(q0, dtype=float)
+        self.embodied = world.robot is not None
+        if q0 is None:
+            q0 = world.q_command if self.embodied else schema.body.neutral()
+        self.q = np.array(q0, dtype=float)
         self._target = world.effector_position(effector)
-        self._synced = False
-        tallest = max((world.spec(n).extents[2] for n in world.objects), default=0.0)
-        self.transit_height = world.table.height + tallest + clearance
+        # The robot's hand is where its body is; a floating effector has to be brought there first.
+        self._synced = self.embodied
+        self.transit_height = world.table.height + looking.tallest(world) + clearance
         self.rollouts: list[Rollout] = []
+        #: Fields added to every movement of the actor (e.g. a wrist pose kept while carrying).
+        self.fields: list = []
         #: Direction of the last stroke (unit (3,)), or None after a transit.
         self.along: np.ndarray | None = None
 
@@ -100,9 +109,10 @@ class Actor:
         self._drive(r, duration=duration, hold=0.0)
         return True
 
-    def follow(self, path: np.ndarray, *, duration: float, hold: float = 0.0) -> MoveResult:
+    def follow(self, path: np.ndarray, *, duration: float, hold: float = 0.0) -> MoveResult | Execution:
         """Follow a path (N, 3) (m) as a moving attractor of the body schema, and do it in the world."""
-        r = self.schema.follow({self.effector: np.asarray(path, dtype=float)}, q0=self.q, duration=duration)
+        r = self.schema.follow({self.effector: np.asarray(path, dtype=float)}, q0=self.q, duration=duration,
+                               fields=self.fields)
         return self._drive(r, duration=duration, hold=hold)
 
     def approach(self, point: np.ndarray, *, along: np.ndarray | None = None) -> bool:
@@ -132,11 +142,14 @@ class Actor:
                 return False
         return self.reach(above) and self.reach(point)
 
-    def _drive(self, rollout: Rollout, *, duration: float, hold: float) -> MoveResult:
+    def _drive(self, rollout: Rollout, *, duration: float, hold: float) -> MoveResult | Execution:
         path = rollout.x[self.effector]
         if not self._synced:
             self._bring_to(path[0])
-        result = self.world.move_effector(self.effector, path, duration=duration, hold=hold)
+        if self.embodied:
+            result: MoveResult | Execution = self.world.execute(rollout, hold=hold)
+        else:
+            result = self.world.move_effector(self.effector, path, duration=duration, hold=hold)
         self._target = np.asarray(result.target)
         self.q = rollout.q_final
         self.rollouts.append(rollout)
@@ -159,18 +172,25 @@ def check_effector(world: Tabletop, schema: BodySchema, effector: str) -> None:
             raise UnknownEffectorError(str(effector), known)
 
 
-def contact_offset(world: Tabletop, name: str, u: np.ndarray, *, radius: float) -> float:
+def contact_offset(percept: Percept, u: np.ndarray, *, radius: float) -> float:
     """Distance from an object's centre at which an effector moving along ``u`` first touches it (m).
 
     A sphere or an upright cylinder offers its radius in every direction; a box offers the support
-    distance of its footprint (at its catalog yaw) along ``u``.
+    distance of its footprint (at its seen heading) along ``u``. All from what was perceived.
+
+    Raises:
+        InvalidParameterError: a percept without extents (nothing says how big the object is).
+
     """
-    spec = world.spec(name)
-    if spec.shape in ("sphere", "cylinder"):
-        return spec.extents[0] / 2 + radius
-    c, s = np.cos(spec.yaw), np.sin(spec.yaw)
+    if percept.extents is None:
+        raise InvalidParameterError(f"the percept of {percept.name!r} has no extents: its size was not seen")
+    ext = percept.extents
+    if percept.shape in ("sphere", "cylinder"):
+        return ext[0] / 2 + radius
+    yaw = percept.yaw or 0.0
+    c, s = np.cos(yaw), np.sin(yaw)
     local = np.array([c * u[0] + s * u[1], -s * u[0] + c * u[1]])
-    return float(abs(local[0]) * spec.extents[0] / 2 + abs(local[1]) * spec.extents[1] / 2) + radius
+    return float(abs(local[0]) * ext[0] / 2 + abs(local[1]) * ext[1] / 2) + radius
 
 
 def settle(world: Tabletop, *, speed: float = 0.002, step: float = 0.25, longest: float = 4.0) -> None:

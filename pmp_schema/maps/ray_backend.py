@@ -15,7 +15,6 @@ from pathlib import Path
 
 import numpy as np
 
-import pmp_schema
 from pmp_schema import jit
 from pmp_schema.errors import ClusterConnectionError, InvalidParameterError, MissingExtraError
 from pmp_schema.jit import CACHE_ENV
@@ -97,7 +96,7 @@ def _start_ray(ray, address: str | None, workers: int | None) -> None:  # noqa: 
         return
     # A local instance's workers import this very copy of pmp_schema, wherever it was imported from,
     # and load its compiled kernels from this process's cache folder.
-    package_root = str(Path(pmp_schema.__file__).resolve().parent.parent)
+    package_root = str(Path(__file__).resolve().parents[2])  # the directory that holds pmp_schema/
     path = os.pathsep.join(p for p in (package_root, os.environ.get("PYTHONPATH")) if p)
     # every CPU of the machine, and never fewer than asked for: a later map with more workers
     # would otherwise wait forever for actors that the instance has no CPU for

@@ -10,10 +10,10 @@ import meshcat
 import meshcat.geometry as mg
 import numpy as np
 
+from pmp_schema.checks import finite_vector
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.robots.body import Body
-from pmp_schema.validation import finite_vector
 from pmp_schema.viz import page_scene, rollout_scene
 from pmp_schema.viz.body_meshes import VisualPart
 from pmp_schema.viz.markers import Marker
@@ -23,7 +23,12 @@ from pmp_schema.viz.static_window import StaticWindow
 if TYPE_CHECKING:
     from pmp_schema.world import Tabletop
 
-__all__ = ["GHOST_OPACITY", "animate"]
+__all__ = ["GHOST_OPACITY", "animate", "page_title"]
+
+
+def page_title(body: Body, rollouts: Sequence[Rollout], title: str | None = None) -> str:
+    """The title a page (and the live viewer playing the same rollouts) shows: ``title``, or the body's name."""
+    return title or f"{body.name}: {len(rollouts)} rollout(s)"
 
 
 def _cloned_ghost(window: StaticWindow, robot: meshcat.Visualizer) -> page_scene.GhostDrawer:
@@ -109,7 +114,7 @@ def animate(
 
     """
     rollouts = [rollouts] if isinstance(rollouts, Rollout) else list(rollouts)
-    window = StaticWindow(title or f"{body.name}: {len(rollouts)} rollout(s)")
+    window = StaticWindow(page_title(body, rollouts, title))
     vis = meshcat.Visualizer(window=window)
     drawn = rollout_scene.draw(vis, body, rollouts, world=world, markers=markers, ghost=ghost or (),
                                object_tracks=object_tracks, fps=fps, pause=pause,

@@ -24,9 +24,10 @@ def as_point(value: object, *, what: str) -> np.ndarray:
         raise InvalidTargetError(f"{what} must be a 3-vector (m), got {value!r}") from exc
     if arr.shape != (3,):
         raise InvalidTargetError(f"{what} must be a 3-vector (m), got shape {arr.shape}: {value!r}")
-    if not np.all(np.isfinite(arr)):
-        raise InvalidTargetError(f"{what} must be finite, got {arr.tolist()}")
-    _check_distance(arr.reshape(1, 3), what=what)
+    if not math.isfinite(math.hypot(*arr.tolist())):  # one test for the common case: finite, and so is its norm
+        if not np.all(np.isfinite(arr)):
+            raise InvalidTargetError(f"{what} must be finite, got {arr.tolist()}")
+        _check_distance(arr.reshape(1, 3), what=what)
     return arr
 
 
@@ -53,10 +54,6 @@ class PointAttractor(Contribution):
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "target", as_point(self.target, what=f"target of {self.effector!r}"))
-
-    def position(self, t: float) -> np.ndarray:
-        """The attractor's position at time t (m): fixed."""
-        return self.target
 
     def bind(self, ctx: FieldContext) -> Supply:
         """Three position rows towards a fixed target."""

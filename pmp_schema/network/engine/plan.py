@@ -31,14 +31,37 @@ _LWA = pin.LOCAL_WORLD_ALIGNED
 MAX_PULL = 1e3
 
 
+#: Half the side of the cube that the ball of MAX_PULL holds (m): a point inside pulls from itself.
+_NEAR = MAX_PULL / math.sqrt(3.0)
+
+
 def pull_point(point: np.ndarray) -> np.ndarray:
     """Where an attractor at ``point`` (m) pulls from: itself, or MAX_PULL away from the root in its direction."""
     scale = max(map(abs, point.tolist()))
-    if scale <= MAX_PULL / math.sqrt(3.0):  # inside the cube that the ball of MAX_PULL holds
+    if scale <= _NEAR:
         return point
     unit = point / scale  # scaled first: the norm of a huge point would overflow
     norm = math.hypot(*unit)
     return point if norm * scale <= MAX_PULL else unit * (MAX_PULL / norm)
+
+
+def _moved(task: Task, target: np.ndarray) -> Task:
+    """The task with another fixed target: every other field kept (dataclasses.replace, without its checks)."""
+    out = object.__new__(Task)
+    out.__dict__.update(task.__dict__)
+    out.__dict__["target"] = target
+    return out
+
+
+def pull_points(points: np.ndarray) -> np.ndarray:
+    """:func:`pull_point` of each row of ``points`` (N, 3) (m): the same array when none is far."""
+    far = np.flatnonzero(np.max(np.abs(points), axis=1) > _NEAR)
+    if far.size == 0:
+        return points
+    out = points.copy()
+    for i in far.tolist():
+        out[i] = pull_point(points[i])
+    return out
 
 
 class Pose(NamedTuple):
@@ -59,6 +82,10 @@ class Plan:
         a: admittance of every body joint (rad/s per N m), 0 outside the network.
         moving: joints with a positive admittance.
         target: the stacked fixed targets (m) when every task has one, else None.
+        goals: when every task is a fixed position or a fixed wrist goal, the arrays of the
+            compiled loop: (kinds, goals, weights, target) with per task its goal kind
+            (:mod:`pmp_schema.network.rotations`), its (3, 3) wrist goal and its weight, and the
+            stacked pulls of the position tasks (m; zero on the angular rows); else None.
         lin_b, lin_k: the summed linear intrinsic torque tau = b - k q (N m).
         joints: (5, nq) rows a, lin_b, lin_k, lower, upper, for the compiled step.
         stops: joints stop at their limits.
@@ -126,15 +153,50 @@ class Plan:
         self.speed = np.min(speeds, axis=0) if speeds else None
         self.extra_frames = tuple(sorted(extra - {t.frame for t in self.tasks})) if extra else ()
         self.spec = tuple((t.frame, t.angular, t.weight) for t in self.tasks)
+        self._aim()
+        #: fixed position targets only: :meth:`retargeted` can move them
+        self.retargetable = self.target is not None and not any([t.angular for t in self.tasks])
+        self.reads_data = bool(self.torques or self.contacts)
+        self.zero = np.zeros(nq)
+        self.flat = nq == 1  # Pinocchio returns a one-joint model's Jacobian as a flat 6-vector
+
+    def _aim(self) -> None:
+        """Where the tasks pull from: their fixed targets, or the points MAX_PULL away for far ones."""
         self.pulls = tuple([None if t.target is None else pull_point(t.target) for t in self.tasks])
         targets = [p for p in self.pulls if p is not None]
         fixed = len(targets) == len(self.tasks)
         self.target = (targets[0] if len(targets) == 1 else np.concatenate(targets)) if fixed else None
         self.single = len(self.tasks) == 1 and fixed and not self.extra_frames
-        self.reads_data = bool(self.torques or self.contacts)
-        self.zero = np.zeros(nq)
-        self.flat = nq == 1  # Pinocchio returns a one-joint model's Jacobian as a flat 6-vector
         self.exact = fixed and all([p is t.target for p, t in zip(self.pulls, self.tasks, strict=True)])  # none far
+        self.goals = self._goal_arrays()
+
+    def _goal_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+        n = len(self.tasks)
+        kinds, goals, weights = np.zeros(n, dtype=np.int64), np.zeros((n, 3, 3)), np.ones(n)
+        target = np.zeros(self.rows)
+        for i, task in enumerate(self.tasks):
+            if task.angular and task.goal is not None:
+                kinds[i], goals[i], weights[i] = task.goal_kind, task.goal, task.weight
+            elif not task.angular and task.target is not None:
+                target[3 * i : 3 * i + 3] = self.pulls[i]
+            else:
+                return None
+        return kinds, goals, weights, target
+
+    def retargeted(self, targets: Sequence[np.ndarray]) -> Plan:
+        """This plan with new fixed targets (m), one per task, in the order of ``tasks``; the rest is shared.
+
+        Only for a plan whose tasks all pull towards fixed positions (``target`` is not None): the
+        fields, the rows and the compiled arrays do not depend on where the targets are.
+        """
+        if not self.retargetable or len(targets) != len(self.tasks):
+            raise InvalidTargetError(f"only a plan of fixed position targets can be retargeted, one target per task "
+                                     f"({len(self.tasks)}), got {len(targets)}")
+        out = object.__new__(Plan)  # a shallow copy, as copy.copy makes, at a third of its cost
+        out.__dict__.update(self.__dict__)
+        out.tasks = tuple([_moved(t, p) for t, p in zip(self.tasks, targets, strict=True)])
+        out._aim()
+        return out
 
     def pose(self, q: np.ndarray) -> Pose:
         """Kinematics at q: the task frames' positions and rows (and the placements fields read)."""
@@ -219,15 +281,20 @@ class Plan:
             return None
         return np.vstack([c for c, _ in found]), np.concatenate([d for _, d in found])
 
-    def residuals(self, err: np.ndarray, tolerance: float) -> list[tuple[Task, float, float]]:
-        """Per task: its final error (m or rad) and its tolerance."""
+    def tolerances(self, position: float, angle: float) -> list[float]:
+        """Per task, its own tolerance, else ``position`` (m) or ``angle`` (rad) for its kind."""
+        return [t.tolerance or (angle if t.angular else position) for t in self.tasks]
+
+    def residuals(self, err: np.ndarray, position: float, angle: float) -> list[tuple[Task, float, float]]:
+        """Per task: its final error (m or rad) and its tolerance (see :meth:`tolerances`)."""
         out = []
-        for i, task in enumerate(self.tasks):
+        for i, (task, tol) in enumerate(zip(self.tasks, self.tolerances(position, angle), strict=True)):
             e = err[3 * i : 3 * i + 3]
             value = kernels.distance(float(e[0]), float(e[1]), float(e[2])) / task.weight  # as the compiled loops
-            out.append((task, value, task.tolerance or tolerance))
+            out.append((task, value, tol))
         return out
 
-    def hold_limits(self, tolerance: float) -> np.ndarray:
+    def hold_limits(self, position: float, angle: float) -> np.ndarray:
         """Per task, the error below which the terminal hold stops: 0.9 of its tolerance (m; weighted rad)."""
-        return np.array([0.9 * (t.tolerance or tolerance) * t.weight for t in self.tasks])
+        return np.array([0.9 * tol * t.weight for t, tol in zip(self.tasks, self.tolerances(position, angle),
+                                                                strict=True)])
