@@ -68,6 +68,8 @@ WALL = pmp.fields.Obstacle.sphere([-0.27, 0.15, 0.0], 0.03)
 CASES = {
     "covert reach": (lambda s: _rollout(s.reach({"r_hand": REACHABLE}))),
     "covert reach out of reach (retries)": (lambda s: _rollout(s.reach({"r_hand": FAR}))),
+    "covert reach with a wrist pose (poses in the compiled loop)": (lambda s: _rollout(s.reach(
+        {"r_hand": REACHABLE}, fields=[pmp.fields.Orientation("r_hand", axis=[0, 0, 1], direction=[0, -1, 0])]))),
     "bimanual reach": (lambda s: _rollout(s.reach({"r_hand": REACHABLE, "l_hand": [-0.28, -0.16, 0.05]}))),
     "overt reach": (lambda s: _rollout(s.reach({"r_hand": REACHABLE}, mode="overt"))),
     "overt reach round an obstacle (Python loop)": (
