@@ -14,7 +14,10 @@ import mujoco
 import numpy as np
 
 import pmp_schema as pmp
+from pmp_schema import jit
 from pmp_schema.schema import OVERT
+
+jit.set_mode("compiled")  # steady-state speed: the kernels compiled in this process, not their first-use path
 
 
 def unit_push_time(kind: str, *, repeats: int = 5) -> tuple[float, float]:

@@ -368,7 +368,7 @@ class _Run:
                 rotations[:, k] = self.rotations[t.effector][part]
         return compiled.relax_many(
             cp.kin, cp.support, cp.frames, plan.joints, (cp.goals[0], rotations, cp.goals[2]), pulls, targets,
-            cp.limits, np.ascontiguousarray(np.broadcast_to(start, (part.size, start.size))), *settings)
+            cp.limits, np.tile(start, (part.size, 1)), *settings)  # writable: one compiled signature
 
     def _keep(self, rows: np.ndarray, tasks: Sequence[Task], tolerances: np.ndarray, q_final: np.ndarray,
               errors: np.ndarray, q_min: np.ndarray, q_max: np.ndarray) -> None:

@@ -17,13 +17,13 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 
 import numpy as np
-from numba import njit
 
 from pmp_schema.concepts.dynamics import Relaxed, Wiring
 from pmp_schema.concepts.state import ACTIVE, MAPS, PROPERTY_MAPS, State, Verdict
+from pmp_schema.jit import kernel
 
 
-@njit(cache=True)
+@kernel
 def _terms(s, top_down, h, sensed, bounds, map_live, hub_live, up_ptr, up_idx, deg_h, active):
     """The mismatches that make local saliency, visiting only neurons that can claim activity.
 

@@ -11,13 +11,14 @@ error is the shortest rotation that turns the axis onto the direction. The Pytho
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from pmp_schema.jit import kernel
 
 #: Goal kinds of a task: a position, a full rotation, an axis along a direction.
 POSITION, ROTATION, AXIS = 0, 1, 2
 
 
-@njit(cache=True, inline="always")
+@kernel(inline=True)
 def _log3(r00: float, r01: float, r02: float, r10: float, r11: float, r12: float, r20: float, r21: float,
           r22: float, out: np.ndarray) -> None:  # pragma: no cover
     """The rotation vector (rad) of the rotation matrix r (by entries), into out (3,): |out| in [0, pi].
@@ -49,7 +50,7 @@ def _log3(r00: float, r01: float, r02: float, r10: float, r11: float, r12: float
     out[0], out[1], out[2] = f * a0, f * a1, f * a2
 
 
-@njit(cache=True)
+@kernel
 def log3(r: np.ndarray) -> np.ndarray:  # pragma: no cover
     """The rotation vector (rad) of the rotation matrix r (3, 3): |log3(r)| in [0, pi]."""
     out = np.empty(3)
@@ -57,7 +58,7 @@ def log3(r: np.ndarray) -> np.ndarray:  # pragma: no cover
     return out
 
 
-@njit(cache=True, inline="always")
+@kernel(inline=True)
 def goal_error_into(kind: int, goal: np.ndarray, rotation: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover
     """The rotation (rad, root frame) that takes a frame at ``rotation`` to its wrist goal, into out (3,).
 
@@ -104,7 +105,7 @@ def goal_error_into(kind: int, goal: np.ndarray, rotation: np.ndarray, out: np.n
     out[0], out[1], out[2] = f * w0, f * w1, f * w2
 
 
-@njit(cache=True)
+@kernel
 def goal_error(kind: int, goal: np.ndarray, rotation: np.ndarray) -> np.ndarray:  # pragma: no cover
     """:func:`goal_error_into` a new array: the error as the Python loop takes it."""
     out = np.empty(3)
