@@ -5,13 +5,16 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
 from pmp_schema.errors import InvalidConfigurationError, UnknownFrameError, UnknownJointError
 from pmp_schema.pinocchio_data import thread_data
-from pmp_schema.robots import discovery
+from pmp_schema.robots import collision_pairs, discovery
+from pmp_schema.robots.collision_pairs import CollisionPairs
+from pmp_schema.robots.collisions import Clearance, Collider, Contact
 
 
 @dataclass
@@ -37,6 +40,7 @@ class Body:
             "wheel", "base", "no range", "requested").
         collision_loader: builds the collision geometry (the URDF's collision elements) on first use
             of :attr:`collision_model`; ``None`` for a body without a description to read them from.
+        source: the URDF the body was loaded from (its SRDF and content key the collision pairs), or None.
 
     """
 
@@ -50,6 +54,7 @@ class Body:
     continuous: tuple[str, ...] = ()
     locked: dict[str, str] = field(default_factory=dict)
     collision_loader: Callable[[], pin.GeometryModel] | None = field(default=None, repr=False)
+    source: Path | None = field(default=None, repr=False)
 
     @property
     def data(self) -> pin.Data:
@@ -64,6 +69,8 @@ class Body:
             )
         self._visual_model: pin.GeometryModel | None = None
         self._collision_model: pin.GeometryModel | None = None
+        self._collision_pairs: CollisionPairs | None = None
+        self._collider: Collider | None = None
         self.joint_names: tuple[str, ...] = tuple(self.model.names[1:])
         self.lower = np.array(self.model.lowerPositionLimit, dtype=float)
         self.upper = np.array(self.model.upperPositionLimit, dtype=float)
@@ -101,6 +108,33 @@ class Body:
         if self._collision_model is None and self.collision_loader is not None:
             self._collision_model = self.collision_loader()
         return self._collision_model
+
+    @property
+    def collision_pairs(self) -> CollisionPairs | None:
+        """The pairs checked for self-collision and those left out (SRDF, sampling); None without geometry.
+
+        Computed on first use (seeded sampling, cached on disk: see :mod:`pmp_schema.robots.collision_pairs`).
+        """
+        if self._collision_pairs is None and self.collision_model is not None:
+            self._collision_pairs = collision_pairs.compute(self, self.collision_model)
+        return self._collision_pairs
+
+    @property
+    def collider(self) -> Collider | None:
+        """Exact queries (coal) on the active collision pairs; None for a body without collision geometry."""
+        if self._collider is None and self.collision_pairs is not None:
+            self._collider = Collider(self.model, self.collision_model, self.collision_pairs.active)
+        return self._collider
+
+    def self_collisions(self, q: object) -> list[Contact]:
+        """The link pairs in collision at q, deepest first (empty for a body without collision geometry)."""
+        arr = self.check_configuration(q)
+        return [] if self.collider is None else self.collider.contacts(arr)
+
+    def distances(self, q: object) -> list[Clearance]:
+        """Signed distance (m) and witness points of every active pair at q, nearest first."""
+        arr = self.check_configuration(q)
+        return [] if self.collider is None else self.collider.clearances(arr)
 
     @property
     def nq(self) -> int:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -23,6 +24,7 @@ class Tool:
         urdf: its description.
         tip: placement of the tip frame in the grip frame.
         visuals: the tool's visual geometry, placed in the grip frame.
+        collisions: the tool's collision geometry, placed in the grip frame.
 
     """
 
@@ -30,6 +32,7 @@ class Tool:
     urdf: Path
     tip: pin.SE3
     visuals: tuple[pin.GeometryObject, ...]
+    collisions: tuple[pin.GeometryObject, ...] = ()
 
     @property
     def length(self) -> float:
@@ -76,14 +79,16 @@ def tool(name: str) -> Tool:
             raise RobotLoadError(f"tool {name!r} has no frame {frame!r}")
     grip = data.oMf[model.getFrameId(f"{name}_grip")]
     tip = grip.actInv(data.oMf[model.getFrameId(f"{name}_tip")])
-    geom = pin.buildGeomFromUrdf(model, str(path), pin.GeometryType.VISUAL)
-    visuals = []
-    for g in geom.geometryObjects:
-        placed = pin.GeometryObject(g)
-        placed.placement = grip.actInv(data.oMf[g.parentFrame] * g.placement) if g.parentFrame < model.nframes else \
-            grip.actInv(g.placement)
-        visuals.append(placed)
-    return Tool(name, path, tip, tuple(visuals))
+    parts = []
+    for kind in (pin.GeometryType.VISUAL, pin.GeometryType.COLLISION):
+        placed_parts = []
+        for g in pin.buildGeomFromUrdf(model, str(path), kind).geometryObjects:
+            placed = pin.GeometryObject(g)
+            placed.placement = grip.actInv(data.oMf[g.parentFrame] * g.placement) \
+                if g.parentFrame < model.nframes else grip.actInv(g.placement)
+            placed_parts.append(placed)
+        parts.append(tuple(placed_parts))
+    return Tool(name, path, tip, parts[0], parts[1])
 
 
 def attach(body: Body, effector: str, item: Tool, *, grip: pin.SE3 | None = None) -> tuple[Body, str]:
@@ -109,20 +114,29 @@ def attach(body: Body, effector: str, item: Tool, *, grip: pin.SE3 | None = None
     model = pin.Model(body.model)
     hand = model.frames[fid]
     placement = hand.placement * grip * item.tip
-    model.addFrame(pin.Frame(tip_name, hand.parentJoint, fid, placement, pin.FrameType.OP_FRAME))
-    loader = body.visual_loader
+    tip_id = model.addFrame(pin.Frame(tip_name, hand.parentJoint, fid, placement, pin.FrameType.OP_FRAME))
 
-    def load_visuals() -> pin.GeometryModel:
-        geom = pin.GeometryModel(loader()) if loader is not None else pin.GeometryModel()
-        for g in item.visuals:
-            placed = pin.GeometryObject(g)
-            placed.name = f"{effector}_{item.name}/{g.name}"
-            placed.parentJoint = hand.parentJoint
-            placed.parentFrame = fid
-            placed.placement = hand.placement * grip * g.placement
-            geom.addGeometryObject(placed)
-        return geom
+    def held(loader: Callable[[], pin.GeometryModel] | None,
+             parts: tuple[pin.GeometryObject, ...]) -> Callable[[], pin.GeometryModel] | None:
+        """The body's geometry with the tool's parts on the hand (None: neither has any)."""
+        if loader is None and not parts:
+            return None
 
-    new = dataclasses.replace(body, model=model, visual_loader=load_visuals, groups=dict(body.groups),
-                              effectors=(*body.effectors, tip_name), home=body.neutral(), grips=dict(body.grips))
+        def load() -> pin.GeometryModel:
+            geom = pin.GeometryModel(loader()) if loader is not None else pin.GeometryModel()
+            for g in parts:
+                placed = pin.GeometryObject(g)
+                placed.name = f"{effector}_{item.name}/{g.name}"
+                placed.parentJoint = hand.parentJoint
+                placed.parentFrame = tip_id  # named after the tool: the SRDF's pairs of the hand do not cover it
+                placed.placement = hand.placement * grip * g.placement
+                geom.addGeometryObject(placed)
+            return geom
+
+        return load
+
+    new = dataclasses.replace(body, model=model, visual_loader=held(body.visual_loader, item.visuals),
+                              collision_loader=held(body.collision_loader, item.collisions),
+                              groups=dict(body.groups), effectors=(*body.effectors, tip_name), home=body.neutral(),
+                              grips=dict(body.grips))
     return new, tip_name

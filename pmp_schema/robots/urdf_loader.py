@@ -145,7 +145,7 @@ def from_urdf(
     label = name or urdf.stem
     kept = tuple(j for j in continuous if j in moving)
     body = Body(label, model, load_visuals, group_map, tuple(effectors), continuous=kept, locked=why,
-                collision_loader=load_collisions)
+                collision_loader=load_collisions, source=urdf)
     if not home:
         return body
     home_q = body.neutral()
@@ -154,4 +154,4 @@ def from_urdf(
             raise UnknownJointError(joint, moving)
         home_q[moving.index(joint)] = float(value)
     return Body(label, model, load_visuals, group_map, tuple(effectors), home_q, continuous=kept, locked=why,
-                collision_loader=load_collisions)
+                collision_loader=load_collisions, source=urdf)

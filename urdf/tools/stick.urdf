@@ -9,6 +9,10 @@
       <geometry><cylinder radius="0.008" length="0.30"/></geometry>
       <material name="wood"><color rgba="0.55 0.35 0.15 1"/></material>
     </visual>
+    <collision>
+      <origin xyz="0.15 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.008" length="0.30"/></geometry>
+    </collision>
     <inertial>
       <origin xyz="0.15 0 0"/>
       <mass value="0.05"/>

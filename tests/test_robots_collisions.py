@@ -1,0 +1,163 @@
+"""Collision geometry of bodies: exact distances (against coal directly and trimesh), contacts, pairs, cache."""
+
+from __future__ import annotations
+
+import json
+
+import coal
+import numpy as np
+import pinocchio as pin
+import pytest
+import trimesh
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import pmp_schema as pmp
+from pmp_schema.robots import collision_pairs
+from pmp_schema.robots.collisions import Collider
+
+
+@pytest.fixture(scope="module")
+def panda() -> pmp.robots.Body:
+    return pmp.robots.example_robot("panda")
+
+
+def _coal_distance(body: pmp.robots.Body, q: np.ndarray, i: int, j: int) -> float:
+    """Signed distance of geometry objects i and j at q, asked of coal directly (no Pinocchio geometry data)."""
+    geom = body.collision_model
+    data = body.model.createData()
+    pin.forwardKinematics(body.model, data, q)
+    placed = []
+    for k in (i, j):
+        obj = geom.geometryObjects[k]
+        m = data.oMi[obj.parentJoint] * obj.placement
+        placed.append((obj.geometry, coal.Transform3s(m.rotation, m.translation)))
+    (g1, t1), (g2, t2) = placed
+    req, res = coal.CollisionRequest(), coal.CollisionResult()
+    req.enable_contact = True
+    if coal.collide(g1, t1, g2, t2, req, res):
+        return min(c.penetration_depth for c in res.getContacts())
+    dres = coal.DistanceResult()
+    return coal.distance(g1, t1, g2, t2, coal.DistanceRequest(), dres)
+
+
+def _trimesh(body: pmp.robots.Body, q: np.ndarray, k: int) -> trimesh.Trimesh:
+    """Geometry object k at q as a trimesh (its vertices and triangles, placed)."""
+    obj = body.collision_model.geometryObjects[k]
+    data = body.model.createData()
+    pin.forwardKinematics(body.model, data, q)
+    m = (data.oMi[obj.parentJoint] * obj.placement).homogeneous
+    shape = obj.geometry
+    faces = np.array([[t[0], t[1], t[2]] for t in (shape.tri_indices(n) for n in range(shape.num_tris))])
+    return trimesh.Trimesh(vertices=np.asarray(shape.vertices()), faces=faces, process=False).apply_transform(m)
+
+
+def test_distances_agree_with_coal_itself(panda: pmp.robots.Body) -> None:
+    rng = np.random.default_rng(3)
+    collider = panda.collider
+    for _ in range(5):
+        q = panda.random_configuration(rng)
+        ours = panda.distances(q)
+        assert len(ours) == len(collider.pairs)
+        theirs: dict[tuple[str, str], list[float]] = {}
+        for k, (i, j) in enumerate(collider.pairs.tolist()):
+            theirs.setdefault(collider.links(k), []).append(_coal_distance(panda, q, i, j))
+        for links, values in theirs.items():  # a link may carry several geometry objects
+            mine = sorted(c.distance for c in ours if c.links == links)
+            np.testing.assert_allclose(mine, sorted(values), atol=1e-9)
+
+
+def test_mesh_distance_agrees_with_trimesh() -> None:
+    """Separated mesh pairs: coal's distance against trimesh's closest points from dense surface samples."""
+    body = pmp.robots.example_robot("ur5")
+    collider = body.collider
+    meshes = [k for k, (i, j) in enumerate(collider.pairs.tolist())
+              if all(isinstance(body.collision_model.geometryObjects[n].geometry, coal.BVHModelOBBRSS)
+                     for n in (i, j))]
+    assert meshes
+    rng = np.random.default_rng(5)
+    checked = 0
+    for _ in range(2):
+        q = body.random_configuration(rng)
+        for k in meshes[-3:]:
+            i, j = collider.pairs[k].tolist()
+            ours = next(c for c in body.distances(q) if c.links == collider.links(k))  # one object per link
+            if ours.distance < 0.005:
+                continue
+            a, b = _trimesh(body, q, i), _trimesh(body, q, j)
+            _, gap, _ = trimesh.proximity.closest_point(b, a.sample(1500, seed=1))
+            # the samples' nearest point over-estimates the gap by at most about their spacing (< 1 cm)
+            assert ours.distance <= gap.min() + 1e-6
+            assert ours.distance >= gap.min() - 0.01
+            assert np.linalg.norm(ours.points[1] - ours.points[0]) == pytest.approx(ours.distance, abs=1e-9)
+            # the witness points lie on the two surfaces
+            assert trimesh.proximity.closest_point(a, ours.points[:1])[1][0] < 1e-5
+            assert trimesh.proximity.closest_point(b, ours.points[1:])[1][0] < 1e-5
+            checked += 1
+    assert checked >= 4
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_min_distance_is_the_minimum_over_every_pair(seed: int) -> None:
+    body = pmp.robots.example_robot("xarm")
+    q = body.random_configuration(np.random.default_rng(seed))
+    every = [c.distance for c in body.collider.clearances(q)]
+    assert body.collider.min_distance(q) == pytest.approx(min(every), abs=1e-12)
+
+
+def test_home_of_the_icub_collides_with_its_chest(icub: pmp.robots.Body) -> None:
+    """The iCub's home (elbows bent, arms in) puts a forearm in the chest: named, with coal's depth."""
+    contacts = icub.self_collisions(icub.neutral())
+    assert contacts and contacts[0].links == ("chest", "r_forearm")
+    collider = icub.collider
+    k = next(k for k in range(len(collider.pairs)) if collider.links(k) == ("chest", "r_forearm"))
+    i, j = collider.pairs[k].tolist()
+    assert contacts[0].depth == pytest.approx(-_coal_distance(icub, icub.neutral(), i, j), abs=1e-9)
+    assert contacts[0].depth > 0.01
+
+
+def test_srdf_pairs_are_read_and_sampling_adds_the_rest(panda: pmp.robots.Body, icub: pmp.robots.Body) -> None:
+    pairs = panda.collision_pairs
+    assert pairs.srdf.endswith("panda.srdf") and pairs.counts()["srdf"] > 20
+    assert ("panda_link0", "panda_link1") in pairs.disabled
+    # icub.srdf is a quadruped's: it names none of the iCub's links, and sampling finds the adjacent ones
+    assert icub.collision_pairs.counts()["srdf"] == 0
+    always = [p for p, why in icub.collision_pairs.disabled.items() if why == "always"]
+    assert always
+    collider = Collider(icub.model, icub.collision_model, collision_pairs.candidate_pairs(icub.collision_model))
+    rng = np.random.default_rng(11)
+    touching = [{collider.links(k) for k in collider.colliding(icub.random_configuration(rng))} for _ in range(20)]
+    for pair in always:
+        assert sum(pair in t for t in touching) >= 17
+
+
+def test_pairs_are_cached_by_content_and_a_bad_file_is_recomputed(tmp_path, monkeypatch) -> None:
+    monkeypatch.setenv("PMP_SCHEMA_CACHE", str(tmp_path))
+    body = pmp.robots.example_robot("z1")
+    first = collision_pairs.compute(body, body.collision_model, samples=50, seed=2)
+    files = list((tmp_path / "collision_pairs").glob("*.json"))
+    assert len(files) == 1
+    saved = json.loads(files[0].read_text())
+    saved["disabled"] = [[a, b, "never"] for a, b, _ in saved["disabled"]][:1]
+    files[0].write_text(json.dumps(saved))  # a changed file is what the cache returns: it is read, not recomputed
+    assert collision_pairs.compute(body, body.collision_model, samples=50, seed=2).disabled != first.disabled
+    files[0].write_text("{not json")
+    again = collision_pairs.compute(body, body.collision_model, samples=50, seed=2)
+    assert again.disabled == first.disabled and np.array_equal(again.active, first.active)
+    other = collision_pairs.compute(body, body.collision_model, samples=50, seed=3)
+    assert other.seed == 3 and len(list((tmp_path / "collision_pairs").glob("*.json"))) == 2
+
+
+def test_a_held_tool_has_geometry_checked_against_the_arm(panda: pmp.robots.Body) -> None:
+    body, tip = pmp.robots.attach(panda, "panda_hand", pmp.robots.tool("stick"))
+    assert body.collision_model.ngeoms == panda.collision_model.ngeoms + 1
+    names = {n for k in range(len(body.collider.pairs)) for n in body.collider.links(k)}
+    assert tip in names
+    # the stick's far end pushed back into the upper arm: the wrist folded fully
+    rng = np.random.default_rng(0)
+    hits = 0
+    for _ in range(300):
+        q = body.random_configuration(rng)
+        hits += any(tip in c.links for c in body.self_collisions(q))
+    assert hits > 0
