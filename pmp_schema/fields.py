@@ -2,7 +2,8 @@
 
 Goals: :class:`PointAttractor`, :class:`VirtualTrajectory`, :class:`Orientation`. Intrinsic fields:
 :class:`Posture`, :class:`JointRange`, :class:`JointVelocity`. Extrinsic constraints:
-:class:`Obstacle` (sphere, capsule, box).
+:class:`Obstacle` (sphere, capsule, box; on effectors, frames or every link's geometry) and
+:class:`SelfCollision` (the body's links kept out of each other).
 They superpose: pass any mix in ``fields=`` of :meth:`BodySchema.reach` and :meth:`BodySchema.follow`.
 A field of your own subclasses :class:`Contribution` (or :class:`TorqueField` for a joint torque) and
 says in ``bind`` what it supplies (:class:`Supply`): see ``examples/custom_field.py``.
@@ -17,6 +18,7 @@ from pmp_schema.network.contributions import (
     Orientation,
     PointAttractor,
     Posture,
+    SelfCollision,
     Supply,
     Task,
     TorqueField,
@@ -25,5 +27,5 @@ from pmp_schema.network.contributions import (
 
 __all__ = [
     "Contribution", "FieldContext", "JointRange", "JointVelocity", "Obstacle", "Orientation", "PointAttractor",
-    "Posture", "Supply", "Task", "TorqueField", "VirtualTrajectory",
+    "Posture", "SelfCollision", "Supply", "Task", "TorqueField", "VirtualTrajectory",
 ]

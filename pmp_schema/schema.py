@@ -36,6 +36,11 @@ from pmp_schema.robots.body import Body
 from pmp_schema.robots.tools import Tool, attach
 
 
+def _volume_of(body: Body) -> Callable[[], object] | None:
+    """What the collision fields of a body's networks read, built on their first use (None: no geometry)."""
+    return None if body.collision_loader is None else (lambda: body.volume)
+
+
 class BodySchema:
     """The body schema of a body: reach, follow and forward-simulate with the PMP network.
 
@@ -96,6 +101,7 @@ class BodySchema:
             adm = {u: a for u, a in self._admittance.items() if u in net.joint_units}
             self._networks[key] = assemble(self.body.model, key, groups=self.body.groups, admittance=adm) if adm \
                 else net
+            self._networks[key].volume = _volume_of(self.body)
         return self._networks[key]
 
     def attach_tool(self, effector: str, item: Tool, *, grip: pin.SE3 | None = None) -> str:

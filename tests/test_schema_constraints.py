@@ -78,17 +78,16 @@ def test_box_and_capsule_keep_their_clearance(icub, arm) -> None:
 
 
 def test_obstacle_guarding_a_link_bends_the_body(icub, arm) -> None:
+    """An obstacle on the forearm's path: without it the forearm's mesh goes through; with it the body bends round."""
     start = arm.forward(icub.neutral())["r_hand"]
     target = start + np.array([-0.1, 0.05, -0.1])
     elbow = icub.frame_position(icub.neutral(), "r_forearm")
-    ob = pmp.fields.Obstacle.sphere(elbow + np.array([-0.03, 0.0, -0.05]), 0.03, margin=0.005,
+    ob = pmp.fields.Obstacle.sphere(elbow + np.array([-0.092, 0.016, -0.074]), 0.03, margin=0.005,
                                     effectors=(), links=("r_forearm",))
+    plain = arm.reach({"r_hand": target}, mode="overt")
+    assert icub.volume.check(plain.q, (ob,), False).min() < -0.02
     r = arm.reach({"r_hand": target}, fields=[ob], mode="overt")
-    assert r.reached
-    data = icub.model.createData()
-    for q in r.q:
-        pin.framesForwardKinematics(icub.model, data, q)
-        assert ob.clearance(data.oMf[icub.frame_id("r_forearm")].translation)[0] >= -1e-4
+    assert r.reached and r.collision_free and r.min_distance > 0.0
 
 
 def test_full_wrist_pose_on_random_reachable_poses(icub, arm) -> None:

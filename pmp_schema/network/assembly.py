@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -75,6 +75,8 @@ class Network:
         self.upper = np.array(model.upperPositionLimit, dtype=float)
         self.joint_names = tuple(model.names[1:])
         self.frame_ids = np.array([u.frame_id for u in effector_units.values()], dtype=int)
+        #: builds the body's volume for the fields that keep its links apart and out of shapes (its schema sets it)
+        self.volume: Callable[[], object] | None = None
 
     @property
     def data(self) -> pin.Data:

@@ -32,6 +32,11 @@ class Rollout:
         gate: the TBG gate Gamma(t) at each sample (1/s); infinite at t = T for a terminal attractor.
         changed: what the returned relaxation changed against the caller's settings (empty for the
             first relaxation; e.g. a retry's finer grid, pull to mid-range or isotropic spring).
+        collision_free: with a collision field (``SelfCollision``, an ``Obstacle`` on links), whether
+            the exact geometry stayed out of itself and the obstacles at every sample; None unchecked.
+            A movement that is not collision free is not ``reached``.
+        min_distance: the smallest signed distance (m) of the exact geometry over the samples (to
+            itself and those obstacles; negative: penetration depth); None unchecked.
 
     """
 
@@ -52,6 +57,8 @@ class Rollout:
     moment: dict[str, np.ndarray] = field(default_factory=dict)
     gate: np.ndarray = field(default_factory=lambda: np.zeros(0))
     changed: tuple[str, ...] = ()
+    collision_free: bool | None = None
+    min_distance: float | None = None
 
     @property
     def duration(self) -> float:

@@ -11,8 +11,10 @@ import numpy as np
 import pinocchio as pin
 
 from pmp_schema.errors import InvalidConfigurationError, UnknownFrameError, UnknownJointError
+from pmp_schema.network.contributions.volume import Volume
 from pmp_schema.pinocchio_data import thread_data
-from pmp_schema.robots import collision_pairs, discovery
+from pmp_schema.robots import collision_pairs, collision_spheres, discovery
+from pmp_schema.robots.collision_check import movement_distances
 from pmp_schema.robots.collision_pairs import CollisionPairs
 from pmp_schema.robots.collisions import Clearance, Collider, Contact
 
@@ -71,6 +73,7 @@ class Body:
         self._collision_model: pin.GeometryModel | None = None
         self._collision_pairs: CollisionPairs | None = None
         self._collider: Collider | None = None
+        self._volume: Volume | None = None
         self.joint_names: tuple[str, ...] = tuple(self.model.names[1:])
         self.lower = np.array(self.model.lowerPositionLimit, dtype=float)
         self.upper = np.array(self.model.upperPositionLimit, dtype=float)
@@ -125,6 +128,22 @@ class Body:
         if self._collider is None and self.collision_pairs is not None:
             self._collider = Collider(self.model, self.collision_model, self.collision_pairs.active)
         return self._collider
+
+    @property
+    def volume(self) -> Volume | None:
+        """Spheres fitted to the collision geometry, with the exact check of a movement; None without geometry.
+
+        What the collision fields of its schema's networks read (:mod:`pmp_schema.robots.collision_spheres`).
+        """
+        if self._volume is None and self.collider is not None:
+            collider = self.collider
+
+            def check(qs: np.ndarray, obstacles: tuple, self_collision: bool = True) -> np.ndarray:
+                return movement_distances(collider, qs, obstacles, self_collision=self_collision)
+
+            self._volume = collision_spheres.volume(self.model, self.collision_model, self.collision_pairs.active,
+                                                    check)
+        return self._volume
 
     def self_collisions(self, q: object) -> list[Contact]:
         """The link pairs in collision at q, deepest first (empty for a body without collision geometry)."""

@@ -24,7 +24,7 @@ import tempfile
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -32,8 +32,18 @@ import pinocchio as pin
 from pmp_schema.errors import RobotLoadError
 from pmp_schema.robots.collisions import Collider, link_name
 
-if TYPE_CHECKING:
-    from pmp_schema.robots.body import Body
+
+class Body(Protocol):
+    """What the sampling reads of a body (:class:`pmp_schema.robots.Body` has it)."""
+
+    model: pin.Model
+    source: Path | None
+    joint_names: tuple[str, ...]
+    lower: np.ndarray
+    upper: np.ndarray
+
+    def random_configuration(self, rng: np.random.Generator) -> np.ndarray:
+        """A configuration uniform inside the joint limits."""
 
 #: Fraction of the samples in contact above which a pair counts as always in contact (MoveIt's default).
 ALWAYS = 0.95

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import coal
 import numpy as np
 import pinocchio as pin
 
@@ -92,12 +93,16 @@ class Collider:
         i, j = self.pairs[k]
         return self.names[i], self.names[j]
 
-    def _place(self, q: np.ndarray) -> np.ndarray:
-        """Geometry placements at q; returns the lower bound of every pair's distance (m) from the bounding spheres."""
+    def place(self, q: np.ndarray) -> np.ndarray:
+        """Places the geometry at q; returns the centres of the objects' bounding spheres (m, root frame)."""
         pin.forwardKinematics(self.model, self.data, q)
         pin.updateGeometryPlacements(self.model, self.data, self.geom, self.gdata)
         placed = self.gdata.oMg
-        centres = np.array([placed[i].act(c) for i, c in enumerate(self.local_centres)])
+        return np.array([placed[i].act(c) for i, c in enumerate(self.local_centres)])
+
+    def _place(self, q: np.ndarray) -> np.ndarray:
+        """Geometry placements at q; returns the lower bound of every pair's distance (m) from the bounding spheres."""
+        centres = self.place(q)
         if not len(self.pairs):
             return np.zeros(0)
         a, b = self.pairs[:, 0], self.pairs[:, 1]
@@ -149,3 +154,18 @@ class Collider:
         result = pin.computeDistance(self.geom, self.gdata, k)
         points = np.array([result.getNearestPoint1(), result.getNearestPoint2()], dtype=float)
         return Clearance(self.links(k), float(result.min_distance), points)
+
+    def object_distance(self, g: int, shape: object, placement: pin.SE3) -> float:
+        """Signed distance (m) of geometry object g, as last placed, to a coal shape at ``placement``."""
+        m = self.gdata.oMg[g]
+        return signed_distance(self.geom.geometryObjects[g].geometry, m, shape, placement)
+
+
+def signed_distance(a: object, pa: pin.SE3, b: object, pb: pin.SE3) -> float:
+    """Signed distance (m) of two coal shapes: the gap, or minus the deepest contact's penetration."""
+    ta, tb = coal.Transform3s(pa.rotation, pa.translation), coal.Transform3s(pb.rotation, pb.translation)
+    request, result = coal.CollisionRequest(), coal.CollisionResult()
+    request.enable_contact = True
+    if coal.collide(a, ta, b, tb, request, result):
+        return min([float(c.penetration_depth) for c in result.getContacts()], default=0.0)
+    return float(coal.distance(a, ta, b, tb, coal.DistanceRequest(), coal.DistanceResult()))

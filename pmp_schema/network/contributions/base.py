@@ -38,14 +38,23 @@ class FieldContext:
 
     """
 
-    __slots__ = ("columns", "data", "effectors", "lower", "model", "q", "t", "upper")
+    __slots__ = ("_volume", "columns", "data", "effectors", "lower", "model", "q", "t", "upper")
 
     def __init__(
         self, q: np.ndarray, t: float, model: pin.Model, data: pin.Data, lower: np.ndarray, upper: np.ndarray,
-        columns: np.ndarray, effectors: tuple[str, ...] = (),
+        columns: np.ndarray, effectors: tuple[str, ...] = (), volume: Callable[[], object] | None = None,
     ) -> None:
         self.q, self.t, self.model, self.data = q, t, model, data
         self.lower, self.upper, self.columns, self.effectors = lower, upper, columns, effectors
+        self._volume = volume
+
+    @property
+    def volume(self) -> object | None:
+        """The body's volume (:class:`~pmp_schema.network.contributions.volume.Volume`), built on first use.
+
+        None for a network without collision geometry. ``data`` holds the joint placements and Jacobians.
+        """
+        return None if self._volume is None else self._volume()
 
     def frame_id(self, name: str) -> int:
         """The Pinocchio index of a frame, or :class:`UnknownFrameError` naming the closest frames."""

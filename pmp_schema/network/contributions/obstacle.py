@@ -10,6 +10,7 @@ import numpy as np
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.contributions.base import FieldContext, Supply, TorqueField
 from pmp_schema.network.contributions.goals import as_point
+from pmp_schema.network.contributions.volume import LEVER, Volume, centres, moved, point_rows, point_torque, ramp
 
 
 def _positive(value: float, what: str, *, zero_ok: bool = False) -> float:
@@ -36,7 +37,9 @@ class Obstacle(TorqueField):
         end: the capsule's second end point (m), or None.
         half_extents: the box's half sizes (m), or None.
         effectors: the effector frames it repels; None means every effector of the network.
-        links: further frames it repels (their origins), so that the body bends round it.
+        links: links whose geometry it keeps out, "all" for the whole body: their spheres (the body's
+            :class:`~pmp_schema.network.contributions.volume.Volume`) when the network has them; a
+            name without spheres is a frame whose origin it keeps out.
         stiffness: repulsion at the clearance surface (N), falling linearly to 0 at ``influence``.
         influence: width of the repulsive zone outside the clearance surface (m).
 
@@ -48,7 +51,7 @@ class Obstacle(TorqueField):
     end: np.ndarray | None = None
     half_extents: np.ndarray | None = None
     effectors: tuple[str, ...] | None = None
-    links: tuple[str, ...] = ()
+    links: tuple[str, ...] | str = ()
     stiffness: float = 2.0
     influence: float = 0.05
 
@@ -67,7 +70,10 @@ class Obstacle(TorqueField):
         _positive(self.influence, "obstacle influence")
         if self.effectors is not None:
             object.__setattr__(self, "effectors", tuple(self.effectors))
-        object.__setattr__(self, "links", tuple(self.links))
+        if self.links != "all":
+            if isinstance(self.links, str):
+                raise InvalidParameterError(f"obstacle links must be 'all' or a tuple of names, got {self.links!r}")
+            object.__setattr__(self, "links", tuple(self.links))
 
     @classmethod
     def sphere(cls, centre: Sequence[float], radius: float, **kwargs: object) -> Obstacle:
@@ -92,46 +98,69 @@ class Obstacle(TorqueField):
 
     def clearance(self, point: np.ndarray) -> tuple[float, np.ndarray]:
         """Signed distance (m) from the clearance surface (shape + margin) and the outward normal."""
-        p = np.asarray(point, dtype=float)
+        d, n = self.clearances(np.asarray(point, dtype=float)[None])
+        return float(d[0]), n[0]
+
+    def clearances(self, points: np.ndarray, radii: np.ndarray | float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """Signed distances (m) of points, or of spheres of ``radii`` (m), from the clearance surface; the normals."""
+        p = np.asarray(points, dtype=float).reshape(-1, 3)
         if self.half_extents is not None:
             d = p - self.centre
             outside = np.abs(d) - self.half_extents
-            if np.all(outside <= 0):  # inside: push out through the nearest face
-                i = int(np.argmax(outside))
-                n = np.zeros(3)
-                n[i] = np.sign(d[i]) or 1.0
-                return float(outside[i]) - self.margin, n
             nearest = self.centre + np.clip(d, -self.half_extents, self.half_extents)
             v = p - nearest
-            dist = float(np.linalg.norm(v))
-            return dist - self.margin, v / dist
+            dist = np.linalg.norm(v, axis=1)
+            n = v / np.maximum(dist, 1e-300)[:, None]
+            inside = np.all(outside <= 0, axis=1)
+            if inside.any():  # inside: pushed out through the nearest face
+                face = np.argmax(outside[inside], axis=1)
+                n_in = np.zeros((int(inside.sum()), 3))
+                sign = np.sign(d[inside, face])
+                n_in[np.arange(len(face)), face] = np.where(sign == 0, 1.0, sign)
+                n[inside] = n_in
+                dist[inside] = outside[inside, face]
+            return dist - self.margin - radii, n
         if self.end is not None:
             ab = self.end - self.centre
-            s = float(np.clip((p - self.centre) @ ab / (ab @ ab), 0.0, 1.0))
-            v = p - (self.centre + s * ab)
+            s = np.clip((p - self.centre) @ ab / (ab @ ab), 0.0, 1.0)
+            v = p - (self.centre + s[:, None] * ab)
         else:
             v = p - self.centre
-        dist = float(np.linalg.norm(v))
-        n = v / dist if dist > 1e-12 else np.array([0.0, 0.0, 1.0])
-        return dist - self.radius - self.margin, n
+        dist = np.linalg.norm(v, axis=1)
+        n = np.where(dist[:, None] > 1e-12, v / np.maximum(dist, 1e-12)[:, None], np.array([0.0, 0.0, 1.0]))
+        return dist - self.radius - self.margin - radii, n
 
     def guarded(self, effectors: Sequence[str]) -> tuple[str, ...]:
-        """The frames this obstacle keeps out, given the network's effectors."""
-        return (*(effectors if self.effectors is None else self.effectors), *self.links)
+        """The frames whose origins this obstacle keeps out, given the network's effectors (links without spheres)."""
+        return (*(effectors if self.effectors is None else self.effectors),
+                *(() if self.links == "all" else self.links))
 
     def bind(self, ctx: FieldContext) -> Supply:
-        """The repulsion (a torque at every sample) and the hard contacts of the guarded frames."""
-        frames = tuple(ctx.frame_id(f) for f in self.guarded(ctx.effectors))
+        """The repulsion (a torque at every sample) and the hard contacts of the guarded frames and spheres."""
+        volume = getattr(ctx, "volume", None)
+        if self.links == "all" and volume is None:
+            raise InvalidParameterError("Obstacle links='all' needs the body's collision geometry, and this "
+                                        "network has none")
+        spheres = np.zeros(0, dtype=int) if volume is None or not self.links else volume.spheres_of(self.links)
+        if len(spheres):
+            moving = np.zeros(ctx.model.nq, dtype=bool)
+            moving[ctx.columns] = True
+            spheres = spheres[moved(ctx.model, volume.joint[spheres], moving)]
+        covered = set() if volume is None or self.links == "all" else {
+            volume.links[i] for i in np.unique(volume.link[volume.spheres_of(self.links)])}
+        names = [f for f in self.guarded(ctx.effectors) if f not in covered or f in ctx.effectors]
+        frames = tuple(ctx.frame_id(f) for f in names)
+        points = _Spheres(volume, spheres) if len(spheres) else None
 
         def torque(c: FieldContext) -> np.ndarray:
-            return self._repulsion(c, frames)
+            return self._repulsion(c, frames, points)
 
         def contacts(c: FieldContext, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-            return self._contacts(c, frames, dq)
+            return self._contacts(c, frames, points, dq)
 
         return Supply(torque=torque if self.stiffness > 0 else None, contacts=contacts, frames=frames)
 
-    def _repulsion(self, ctx: FieldContext, frames: tuple[int, ...]) -> np.ndarray:
+    def _repulsion(self, ctx: FieldContext, frames: tuple[int, ...], spheres: _Spheres | None) -> np.ndarray:
         """Repulsive torque J_p^T F_rep (N m) summed over the guarded points within the influence zone."""
         tau = np.zeros_like(ctx.q)
         for fid in frames:
@@ -139,9 +168,16 @@ class Obstacle(TorqueField):
             if d < self.influence:
                 force = self.stiffness * min(1.0, (self.influence - d) / self.influence) * n
                 tau += ctx.jacobian(fid)[:3].T @ force
+        if spheres is not None:
+            d, n, p = spheres.gaps(self, ctx)
+            near = d < self.influence
+            if near.any():
+                f = ramp(d[near], self.stiffness, self.influence)[:, None] * n[near]
+                tau += point_torque(ctx.model, ctx.data, spheres.joints[near], p[near], f)
         return tau
 
-    def _contacts(self, ctx: FieldContext, frames: tuple[int, ...], dq: np.ndarray) -> tuple | None:
+    def _contacts(self, ctx: FieldContext, frames: tuple[int, ...], spheres: _Spheres | None,
+                  dq: np.ndarray) -> tuple | None:
         """Rows n^T J_p for the guarded points that the step dq would bring inside the clearance surface."""
         rows, rhs = [], []
         for fid in frames:
@@ -151,4 +187,42 @@ class Obstacle(TorqueField):
                 d0, n0 = self.clearance(p)
                 rows.append(n0 @ jp)
                 rhs.append(max(-d0, 0.0))  # stop on the clearance surface (or push back onto it)
+        if spheres is not None:
+            found = spheres.rows(self, ctx, dq)
+            if found is not None:
+                rows.extend(found[0])
+                rhs.extend(found[1])
         return (np.array(rows), np.array(rhs)) if rows else None
+
+
+class _Spheres:
+    """The spheres of the guarded links, evaluated at the context's sample."""
+
+    def __init__(self, volume: Volume, spheres: np.ndarray) -> None:
+        self.volume, self.spheres = volume, spheres
+        self.joints, self.radii = volume.joint[spheres], volume.radius[spheres]
+        self.link = volume.link[spheres]
+
+    def gaps(self, obstacle: Obstacle, ctx: FieldContext) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per sphere: its gap to the clearance surface (m), the outward normal, its witness point (m)."""
+        c = centres(self.volume, ctx.data, self.spheres)
+        d, n = obstacle.clearances(c, self.radii)
+        return d, n, c - self.radii[:, None] * n
+
+    def rows(self, obstacle: Obstacle, ctx: FieldContext, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """One row per link: its sphere that the step dq would bring deepest inside the clearance surface."""
+        d, n, p = self.gaps(obstacle, ctx)
+        near = np.flatnonzero(d < LEVER * float(np.abs(dq).sum()) + 1e-9)
+        if not len(near):
+            return None
+        rows = point_rows(ctx.model, ctx.data, self.joints[near], p[near], n[near])
+        predicted = d[near] + rows @ dq
+        keep: dict[int, int] = {}
+        for k in np.flatnonzero(predicted < 0).tolist():
+            link = int(self.link[near[k]])
+            if link not in keep or predicted[k] < predicted[keep[link]]:
+                keep[link] = k
+        if not keep:
+            return None
+        at = np.array(sorted(keep.values()))
+        return rows[at], np.maximum(-d[near][at], 0.0)

@@ -19,12 +19,15 @@ step kernel. The tests run both on the same plans.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import replace
 
 import numpy as np
 
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.assembly import Network
 from pmp_schema.network.contributions.base import Contribution
+from pmp_schema.network.contributions.collision import SelfCollision
+from pmp_schema.network.contributions.obstacle import Obstacle
 from pmp_schema.network.engine import compiled, kernels
 from pmp_schema.network.engine.plan import Plan, Pose
 from pmp_schema.network.engine.reference import GraphSolver
@@ -78,7 +81,23 @@ def relax(
         samples = compiled.integrate(plan, cp, q, float(duration), st)
     else:
         samples = _integrate(plan, solver, q, float(duration), st).arrays(plan)
-    return build_rollout(plan, solver, samples, st)
+    return collision_verdict(network, [*goals, *fields], build_rollout(plan, solver, samples, st))
+
+
+def collision_verdict(network: Network, contributions: Sequence[Contribution], r: Rollout) -> Rollout:
+    """The rollout with its exact collision verdict when a collision field is among the contributions.
+
+    Every sample is checked on the body's exact geometry (the network's volume's ``check``): against
+    itself under :class:`SelfCollision`, against the shapes of the obstacles that guard links.
+    """
+    self_collision = any(isinstance(c, SelfCollision) for c in contributions)
+    obstacles = tuple(c for c in contributions if isinstance(c, Obstacle) and c.links)
+    volume = network.volume() if network.volume is not None and (self_collision or obstacles) else None
+    if volume is None or volume.check is None:
+        return r
+    distances = volume.check(r.q, obstacles, self_collision)
+    free = bool(np.all(distances >= 0.0))
+    return replace(r, collision_free=free, min_distance=float(np.min(distances)), reached=r.reached and free)
 
 
 def _integrate(plan: Plan, solver: Solver, q: np.ndarray, duration: float, st: RelaxationSettings) -> Samples:

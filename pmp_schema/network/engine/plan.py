@@ -74,7 +74,7 @@ class Plan:
         self.a, self.moving = network.admittance_full, network.moving
         self.lower, self.upper = network.lower, network.upper
         self.ctx = FieldContext(q0, 0.0, model, self.data, self.lower, self.upper, network.columns,
-                                network.effectors)
+                                network.effectors, network.volume)
         supplies = []
         for c in contributions:
             if not isinstance(c, Contribution):

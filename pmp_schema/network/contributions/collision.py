@@ -1,0 +1,120 @@
+"""Self-collision: an extrinsic field that keeps the body's links out of each other.
+
+The body's volume is spheres carried by its joints (:class:`~pmp_schema.network.contributions.volume.Volume`);
+two spheres on links that must not touch repel each other at their witness points, the points of
+each sphere nearest the other, through those points' Jacobians: the elastic field of an obstacle,
+with the other link as the obstacle. In the relaxation a step that would bring a pair closer than
+``margin`` gets a hard row that stops it there, one row per pair of links (its nearest spheres).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pmp_schema.errors import InvalidParameterError
+from pmp_schema.network.contributions.base import Contribution, FieldContext, Supply
+from pmp_schema.network.contributions.volume import LEVER, Volume, centres, moved, point_rows, point_torque, ramp
+
+
+def needs_volume(ctx: FieldContext, what: str) -> Volume:
+    """The context's volume, or a clear error for a body without collision geometry."""
+    volume = getattr(ctx, "volume", None)
+    if volume is None:
+        raise InvalidParameterError(f"{what} needs the body's collision geometry, and this network has none "
+                                    "(a body loaded from a URDF with collision elements has it)")
+    return volume
+
+
+@dataclass(frozen=True)
+class SelfCollision(Contribution):
+    """Keeps every link of the body at least ``margin`` from every link it could hit.
+
+    Attributes:
+        margin: clearance kept between the links' spheres (m).
+        stiffness: repulsion at the clearance (N), falling linearly to 0 at ``influence``.
+        influence: width of the repulsive zone outside the clearance (m).
+
+    """
+
+    margin: float = 0.01
+    stiffness: float = 2.0
+    influence: float = 0.03
+
+    def __post_init__(self) -> None:
+        for name in ("margin", "stiffness", "influence"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or not np.isfinite(value) or value < 0:
+                raise InvalidParameterError(f"SelfCollision {name} must be a number >= 0, got {value!r}")
+        if self.influence == 0:
+            raise InvalidParameterError("SelfCollision influence must be > 0 m")
+
+    def bind(self, ctx: FieldContext) -> Supply:
+        """The repulsion of the pairs near each other and their hard rows, on the pairs the network moves."""
+        volume = needs_volume(ctx, "SelfCollision")
+        moving = np.zeros(ctx.model.nq, dtype=bool)
+        moving[ctx.columns] = True
+        free = moved(ctx.model, volume.joint, moving)
+        pairs = volume.pairs[free[volume.pairs[:, 0]] | free[volume.pairs[:, 1]]]
+        used = np.unique(pairs)
+        index = np.full(len(volume.radius), -1)
+        index[used] = np.arange(len(used))
+        local = index[pairs]
+        link_pair = volume.link[pairs[:, 0]] * len(volume.links) + volume.link[pairs[:, 1]]
+        geometry = _Pairs(volume, used, local, link_pair, self.margin)
+
+        def torque(c: FieldContext) -> np.ndarray:
+            gap, n, pa, pb, ja, jb = geometry.at(c)
+            near = gap < self.influence
+            if not near.any():
+                return np.zeros(c.model.nv)
+            f = ramp(gap[near], self.stiffness, self.influence)[:, None] * n[near]
+            points = np.vstack([pa[near], pb[near]])
+            return point_torque(c.model, c.data, np.concatenate([ja[near], jb[near]]), points, np.vstack([f, -f]))
+
+        def contacts(c: FieldContext, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+            return geometry.rows(c, dq)
+
+        return Supply(torque=torque if self.stiffness > 0 else None, contacts=contacts)
+
+
+class _Pairs:
+    """The sphere pairs a self-collision field watches, evaluated at the context's sample."""
+
+    def __init__(self, volume: Volume, used: np.ndarray, local: np.ndarray, link_pair: np.ndarray,
+                 margin: float) -> None:
+        self.volume, self.used, self.local, self.link_pair = volume, used, local, link_pair
+        self.ra, self.rb = volume.radius[used][local[:, 0]], volume.radius[used][local[:, 1]]
+        self.ja, self.jb = volume.joint[used][local[:, 0]], volume.joint[used][local[:, 1]]
+        self.margin = margin
+
+    def at(self, ctx: FieldContext) -> tuple[np.ndarray, ...]:
+        """Per pair: the gap to the clearance (m), the normal from b to a, the witness points, their joints."""
+        c = centres(self.volume, ctx.data, self.used)
+        ca, cb = c[self.local[:, 0]], c[self.local[:, 1]]
+        v = ca - cb
+        dist = np.linalg.norm(v, axis=1)
+        n = np.where(dist[:, None] > 1e-12, v / np.maximum(dist, 1e-12)[:, None], np.array([0.0, 0.0, 1.0]))
+        gap = dist - self.ra - self.rb - self.margin
+        return gap, n, ca - self.ra[:, None] * n, cb + self.rb[:, None] * n, self.ja, self.jb
+
+    def rows(self, ctx: FieldContext, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """Rows n^T (J_a - J_b) of the link pairs that the step dq would bring inside the clearance."""
+        gap, n, pa, pb, ja, jb = self.at(ctx)
+        near = np.flatnonzero(gap < 2.0 * LEVER * float(np.abs(dq).sum()) + 1e-9)
+        if not len(near):
+            return None
+        rows = (point_rows(ctx.model, ctx.data, ja[near], pa[near], n[near])
+                - point_rows(ctx.model, ctx.data, jb[near], pb[near], n[near]))
+        predicted = gap[near] + rows @ dq
+        inside = predicted < 0
+        if not inside.any():
+            return None
+        keep: dict[int, int] = {}  # the deepest predicted sphere pair of each link pair
+        for k in np.flatnonzero(inside).tolist():
+            lp = int(self.link_pair[near[k]])
+            if lp not in keep or predicted[k] < predicted[keep[lp]]:
+                keep[lp] = k
+        at = np.array(sorted(keep.values()))
+        return rows[at], np.maximum(-gap[near][at], 0.0)

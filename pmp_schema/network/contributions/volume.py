@@ -1,0 +1,112 @@
+"""The body's volume as the network sees it: spheres carried by joints, and the forces and rows at their points.
+
+The network knows nothing of meshes or URDFs: whoever assembles it (the body schema) hands it a
+:class:`Volume`, arrays of spheres in their joints' frames that cover the body's collision geometry,
+the sphere pairs that must not touch, and a callable that checks a movement exactly. The fields that
+keep the body's volume out of itself or out of a shape (:class:`~pmp_schema.fields.SelfCollision`,
+:class:`~pmp_schema.fields.Obstacle` with ``links``) read it from their context at bind.
+
+A point p carried by joint j moves with v = v_j + w_j x (p - o_j), so a force F at p is the joint
+torque J_v^T F + J_w^T ((p - o_j) x F) and a row n^T v is n^T J_v + ((p - o_j) x n)^T J_w, with J
+the joint's LOCAL_WORLD_ALIGNED Jacobian (linear rows, then angular).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+_LWA = pin.LOCAL_WORLD_ALIGNED
+
+
+@dataclass(frozen=True)
+class Volume:
+    """Spheres that cover a body's collision geometry, carried by its joints.
+
+    Attributes:
+        joint: (S,) the Pinocchio joint that carries each sphere (0: the fixed root).
+        centre: (S, 3) each sphere's centre in its joint's frame (m).
+        radius: (S,) radii (m).
+        link: (S,) index in ``links`` of the link each sphere covers.
+        links: link names.
+        pairs: (K, 2) sphere pairs that must not touch (on link pairs checked for self-collision).
+        check: ``check(qs, obstacles)`` -> (samples,) the smallest signed distance (m) of the exact
+            geometry at each configuration, to itself and to the obstacles' shapes; None: not checked.
+
+    """
+
+    joint: np.ndarray
+    centre: np.ndarray
+    radius: np.ndarray
+    link: np.ndarray
+    links: tuple[str, ...]
+    pairs: np.ndarray
+    check: Callable[[np.ndarray, tuple], np.ndarray] | None = None
+
+    def spheres_of(self, names: tuple[str, ...] | str) -> np.ndarray:
+        """Indices of the spheres on the named links ("all": every sphere)."""
+        if names == "all":
+            return np.arange(len(self.radius))
+        wanted = [i for i, n in enumerate(self.links) if n in names]
+        return np.flatnonzero(np.isin(self.link, wanted))
+
+
+def moved(model: pin.Model, joints: np.ndarray, moving: np.ndarray) -> np.ndarray:
+    """Per joint index in ``joints``: whether a joint with ``moving`` set (by q index) carries it."""
+    out = np.zeros(len(joints), dtype=bool)
+    for n, j in enumerate(joints.tolist()):
+        while j > 0:
+            if moving[model.joints[j].idx_q]:
+                out[n] = True
+                break
+            j = model.parents[j]
+    return out
+
+
+def centres(volume: Volume, data: pin.Data, spheres: np.ndarray) -> np.ndarray:
+    """World positions of the chosen spheres' centres (m); ``data`` holds the joint placements."""
+    joints = volume.joint[spheres]
+    rot = np.array([data.oMi[j].rotation for j in range(int(joints.max()) + 1)])
+    pos = np.array([data.oMi[j].translation for j in range(int(joints.max()) + 1)])
+    return np.einsum("sij,sj->si", rot[joints], volume.centre[spheres]) + pos[joints]
+
+
+def point_torque(model: pin.Model, data: pin.Data, joints: np.ndarray, points: np.ndarray,
+                 forces: np.ndarray) -> np.ndarray:
+    """Joint torque (N m) of forces (N) at points (m) carried by joints; ``data`` holds the joint Jacobians."""
+    tau = np.zeros(model.nv)
+    for j in np.unique(joints).tolist():
+        if j == 0:
+            continue
+        at = joints == j
+        arm = points[at] - data.oMi[j].translation
+        jac = pin.getJointJacobian(model, data, j, _LWA).reshape(6, model.nv)
+        tau += jac[:3].T @ forces[at].sum(axis=0) + jac[3:].T @ np.cross(arm, forces[at]).sum(axis=0)
+    return tau
+
+
+def point_rows(model: pin.Model, data: pin.Data, joints: np.ndarray, points: np.ndarray,
+               normals: np.ndarray) -> np.ndarray:
+    """Rows n^T J_p (one per point, nv columns): a point's speed along its normal per joint speed."""
+    rows = np.zeros((len(points), model.nv))
+    for j in np.unique(joints).tolist():
+        if j == 0:
+            continue
+        at = joints == j
+        jac = pin.getJointJacobian(model, data, j, _LWA).reshape(6, model.nv)
+        arm = points[at] - data.oMi[j].translation
+        rows[at] = normals[at] @ jac[:3] + np.cross(arm, normals[at]) @ jac[3:]
+    return rows
+
+
+#: Largest lever (m) of a joint's motion at a point of the body: a step dq moves a point at most this
+#: times |dq|_1, so only the pairs that close enough are predicted (the step's end is checked anyway).
+LEVER = 1.0
+
+
+def ramp(gap: np.ndarray, stiffness: float, influence: float) -> np.ndarray:
+    """Repulsion (N) at a gap (m) from the clearance surface: ``stiffness`` on it and inside, 0 at ``influence``."""
+    return stiffness * np.clip((influence - gap) / influence, 0.0, 1.0)

@@ -1,0 +1,102 @@
+"""Spheres fitted to each link's collision geometry (cuRobo's idea): the body's volume for fast fields.
+
+Each geometry object's surface points (a mesh's vertices; points on a box's or cylinder's surface)
+are split into clusters by k-means; each cluster gets the sphere at its centroid that holds every
+one of its points, so the spheres cover every vertex (to round-off). More clusters make the spheres
+smaller: their number grows until no sphere is wider than :data:`SLACK` times the object's half
+thickness (its second principal half extent), or reaches :data:`MOST`. A sphere or capsule is its
+own sphere or chain of spheres. The field uses the spheres; the verdict checks the exact geometry.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+from scipy.cluster.vq import kmeans2
+
+from pmp_schema.network.contributions.volume import Volume
+from pmp_schema.robots.collisions import link_name
+
+MOST = 16  # spheres per geometry object at most
+SLACK = 1.3  # the widest sphere's radius, in half thicknesses of its object
+_CLUSTERED = 3000  # points the clustering sees (all of them are covered)
+
+
+def surface_points(shape: object) -> np.ndarray | None:
+    """Points on a shape's surface in its own frame (m), or None for a sphere or capsule (fitted exactly)."""
+    import coal
+
+    if isinstance(shape, coal.BVHModelBase):
+        return np.asarray(shape.vertices(), dtype=float)
+    if isinstance(shape, coal.Box):
+        h = np.asarray(shape.halfSide, dtype=float)
+        g = np.linspace(-1.0, 1.0, 7)
+        grid = np.array(np.meshgrid(g, g, g)).reshape(3, -1).T
+        return grid[np.max(np.abs(grid), axis=1) == 1.0] * h
+    if isinstance(shape, coal.Cylinder):
+        a = np.linspace(0.0, 2 * np.pi, 24, endpoint=False)
+        rim = np.stack([shape.radius * np.cos(a), shape.radius * np.sin(a)], axis=1)
+        zs = np.linspace(-shape.halfLength, shape.halfLength, 9)
+        return np.array([[x, y, z] for z in zs for x, y in rim] + [[0.0, 0.0, z] for z in zs[[0, -1]]])
+    if isinstance(shape, coal.ConvexBase):
+        return np.asarray(shape.points(), dtype=float)
+    if isinstance(shape, (coal.Sphere, coal.Capsule)):
+        return None
+    shape.computeLocalAABB()
+    lo, hi = np.asarray(shape.aabb_local.min_), np.asarray(shape.aabb_local.max_)
+    return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+
+
+def fit(points: np.ndarray, *, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Spheres (centres (k, 3), radii (k,), m) that hold every point, as few as :data:`SLACK` allows."""
+    centred = points - points.mean(axis=0)
+    axes = np.linalg.svd(centred[:: max(1, len(points) // _CLUSTERED)], full_matrices=False)[2]
+    spans = np.ptp(centred @ axes.T, axis=0)
+    limit = SLACK * max(0.5 * spans[1], 1e-3)
+    rng = np.random.default_rng(seed)
+    sample = points[rng.choice(len(points), _CLUSTERED, replace=False)] if len(points) > _CLUSTERED else points
+    best = None
+    for k in range(1, min(MOST, len(sample)) + 1):
+        seeds, _ = kmeans2(sample, k, seed=rng, minit="++", iter=20) if k > 1 else (sample.mean(axis=0)[None], 0)
+        label = np.argmin(((points[:, None, :] - seeds[None]) ** 2).sum(axis=2), axis=1)
+        kept = [c for c in range(k) if np.any(label == c)]
+        centres = np.array([points[label == c].mean(axis=0) for c in kept])
+        radii = np.array([np.linalg.norm(points[label == c] - centres[n], axis=1).max()
+                          for n, c in enumerate(kept)])
+        best = (centres, radii)
+        if radii.max() <= limit:
+            break
+    assert best is not None
+    return best
+
+
+def _exact(shape: object) -> tuple[np.ndarray, np.ndarray]:
+    """A sphere, or a capsule as overlapping spheres along its axis (their union is the capsule to < 3 % of r)."""
+    import coal
+
+    if isinstance(shape, coal.Sphere):
+        return np.zeros((1, 3)), np.array([shape.radius])
+    n = max(2, int(np.ceil(2 * shape.halfLength / (0.5 * shape.radius))) + 1)
+    zs = np.linspace(-shape.halfLength, shape.halfLength, n)
+    return np.stack([np.zeros(n), np.zeros(n), zs], axis=1), np.full(n, shape.radius * 1.03)
+
+
+def volume(model: pin.Model, geom: pin.GeometryModel, active: np.ndarray, check=None) -> Volume:
+    """The spheres of every geometry object, in its joint's frame, and the sphere pairs of the active pairs."""
+    joint, centre, radius, owner = [], [], [], []
+    for g, obj in enumerate(geom.geometryObjects):
+        points = surface_points(obj.geometry)
+        c, r = _exact(obj.geometry) if points is None else fit(points, seed=g)
+        joint += [obj.parentJoint] * len(r)
+        centre.append(np.array([obj.placement.act(p) for p in c]))
+        radius.append(r)
+        owner += [g] * len(r)
+    owner_arr = np.array(owner, dtype=int)
+    names = [link_name(model, o) for o in geom.geometryObjects]
+    links = tuple(dict.fromkeys(names))
+    link = np.array([links.index(names[g]) for g in owner], dtype=int)
+    by_object = [np.flatnonzero(owner_arr == g) for g in range(geom.ngeoms)]
+    pairs = [(a, b) for i, j in np.asarray(active, dtype=int).reshape(-1, 2).tolist()
+             for a in by_object[i] for b in by_object[j]]
+    return Volume(np.array(joint, dtype=int), np.vstack(centre), np.concatenate(radius), link, links,
+                  np.array(pairs, dtype=int).reshape(-1, 2), check)

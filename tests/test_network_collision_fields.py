@@ -1,0 +1,192 @@
+"""Fields on the body's volume: SelfCollision and obstacles on every link; their gradients, rows and verdict."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import pmp_schema as pmp
+from pmp_schema.errors import InvalidParameterError
+from pmp_schema.network.contributions import FieldContext
+from pmp_schema.network.engine.engine import collision_verdict
+from pmp_schema.robots.collision_spheres import fit, surface_points
+
+TABLE_TOP = -0.13
+
+
+def _table() -> pmp.fields.Obstacle:
+    return pmp.fields.Obstacle.box((-0.30, 0.0, TABLE_TOP - 0.05), (0.20, 0.40, 0.05), links="all", margin=0.0,
+                                   effectors=())
+
+
+@pytest.fixture(scope="module")
+def panda() -> pmp.robots.Body:
+    return pmp.robots.example_robot("panda")
+
+
+def _context(body: pmp.robots.Body, q: np.ndarray) -> FieldContext:
+    data = body.model.createData()
+    pin.computeJointJacobians(body.model, data, q)
+    return FieldContext(q, 0.0, body.model, data, body.lower, body.upper, np.arange(body.nq),
+                        volume=lambda: body.volume)
+
+
+def _world(body: pmp.robots.Body, q: np.ndarray) -> np.ndarray:
+    """Sphere centres at q from Pinocchio's forward kinematics (m)."""
+    data = body.model.createData()
+    pin.forwardKinematics(body.model, data, q)
+    v = body.volume
+    return np.array([data.oMi[int(j)].act(c) for j, c in zip(v.joint, v.centre, strict=True)])
+
+
+def _energy(gaps: np.ndarray, stiffness: float, influence: float) -> float:
+    """The potential whose negative gradient in the gap is the field's ramp (J)."""
+    g = np.minimum(gaps, influence)
+    inside = stiffness * (influence / 2 - g)  # the ramp is flat at ``stiffness`` inside the clearance
+    return float(np.sum(np.where(g < 0, inside, stiffness * (influence - g) ** 2 / (2 * influence))))
+
+
+def _self_energy(body: pmp.robots.Body, q: np.ndarray, f: pmp.fields.SelfCollision) -> float:
+    c, v = _world(body, q), body.volume
+    a, b = v.pairs[:, 0], v.pairs[:, 1]
+    gaps = np.linalg.norm(c[a] - c[b], axis=1) - v.radius[a] - v.radius[b] - f.margin
+    return _energy(gaps, f.stiffness, f.influence)
+
+
+def _box_energy(body: pmp.robots.Body, q: np.ndarray, box: pmp.fields.Obstacle) -> float:
+    c, v = _world(body, q), body.volume
+    moving = v.joint > 0
+    d = np.abs(c[moving] - box.centre) - box.half_extents
+    outside = np.linalg.norm(np.maximum(d, 0.0), axis=1)
+    gaps = np.where(np.all(d <= 0, axis=1), d.max(axis=1), outside) - v.radius[moving] - box.margin
+    return _energy(gaps, box.stiffness, box.influence)
+
+
+def _gradient(fun, q: np.ndarray, eps: float = 1e-6) -> np.ndarray:
+    out = np.empty_like(q)
+    for i in range(len(q)):
+        dq = np.zeros_like(q)
+        dq[i] = eps
+        out[i] = (fun(q + dq) - fun(q - dq)) / (2 * eps)
+    return out
+
+
+def _near_configuration(body: pmp.robots.Body, gap, rng: np.random.Generator) -> np.ndarray:
+    for _ in range(2000):
+        q = body.random_configuration(rng)
+        if gap(q):
+            return q
+    raise AssertionError("no configuration with spheres in the repulsive zone")
+
+
+def test_self_collision_torque_is_the_gradient_of_its_potential(panda: pmp.robots.Body) -> None:
+    field = pmp.fields.SelfCollision(margin=0.01, influence=0.05)
+    rng = np.random.default_rng(2)
+    q = _near_configuration(panda, lambda q: 0.0 < _self_energy(panda, q, field), rng)
+    ctx = _context(panda, q)
+    tau = field.bind(ctx).torque(ctx)
+    assert np.linalg.norm(tau) > 1e-3
+    np.testing.assert_allclose(tau, -_gradient(lambda x: _self_energy(panda, x, field), q), atol=1e-6)
+
+
+def test_box_on_every_link_torque_is_the_gradient_of_its_potential(panda: pmp.robots.Body) -> None:
+    box = pmp.fields.Obstacle.box((0.5, 0.0, 0.3), (0.15, 0.3, 0.1), links="all", effectors=(), influence=0.1)
+    rng = np.random.default_rng(4)
+    q = _near_configuration(panda, lambda q: 0.0 < _box_energy(panda, q, box), rng)
+    ctx = _context(panda, q)
+    tau = box.bind(ctx).torque(ctx)
+    assert np.linalg.norm(tau) > 1e-3
+    np.testing.assert_allclose(tau, -_gradient(lambda x: _box_energy(panda, x, box), q), atol=1e-6)
+
+
+def test_contact_rows_predict_how_the_gap_closes(panda: pmp.robots.Body) -> None:
+    """A step into the table: its rows times the step equal the change of the deepest sphere's gap, to first order."""
+    box = pmp.fields.Obstacle.box((0.5, 0.0, 0.3), (0.15, 0.3, 0.1), links="all", effectors=())
+    rng = np.random.default_rng(6)
+    q = _near_configuration(panda, lambda q: 0.0 < _box_energy(panda, q, box), rng)
+    ctx = _context(panda, q)
+    supply = box.bind(ctx)
+    for _ in range(50):
+        dq = rng.normal(0, 0.05, panda.nq)
+        found = supply.contacts(ctx, dq)
+        if found is not None:
+            break
+    assert found is not None
+    rows, _ = found
+    c0, c1 = _world(panda, q), _world(panda, q + 1e-4 * dq / np.linalg.norm(dq))
+    r = panda.volume.radius
+    gap0, _ = box.clearances(c0, r)
+    gap1, _ = box.clearances(c1, r)
+    change = (gap1 - gap0) / (1e-4 / np.linalg.norm(dq))
+    assert any(np.isclose(row @ dq, change, atol=1e-4).any() for row in rows)
+
+
+def test_spheres_cover_every_vertex_of_the_meshes() -> None:
+    body = pmp.robots.example_robot("ur5")
+    for obj in body.collision_model.geometryObjects:
+        points = surface_points(obj.geometry)
+        centres, radii = fit(points)
+        reach = np.min(np.linalg.norm(points[:, None] - centres[None], axis=2) - radii[None], axis=1)
+        assert reach.max() <= 1e-9  # every vertex inside a sphere: the tolerance is round-off
+        assert len(radii) <= 16
+
+
+def test_the_verdict_catches_a_colliding_sample(panda: pmp.robots.Body) -> None:
+    schema = pmp.BodySchema(panda)
+    rng = np.random.default_rng(7)
+    while not panda.self_collisions(q := panda.random_configuration(rng)):
+        pass
+    effector = panda.effectors[0]
+    r = schema.reach({effector: schema.forward(panda.neutral())[effector] + 0.05})
+    assert r.reached and r.collision_free is None  # no collision field: not checked
+    net = schema.network_for((effector,))
+    clean = collision_verdict(net, [pmp.fields.SelfCollision()], r)
+    assert clean.collision_free and clean.reached and clean.min_distance > 0
+    bad = collision_verdict(net, [pmp.fields.SelfCollision()], replace(r, q=np.vstack([r.q[:-1], q, r.q[-1:]])))
+    assert not bad.collision_free and not bad.reached
+    assert bad.min_distance == pytest.approx(-panda.self_collisions(q)[0].depth, abs=1e-9)
+
+
+def test_a_reach_near_the_table_keeps_the_hand_out_of_it_only_with_the_field(icub_schema: pmp.BodySchema) -> None:
+    table = _table()
+    check = icub_schema.body.volume.check
+    target = {"r_hand": np.array([-0.26, 0.14, TABLE_TOP + 0.045])}
+    plain = icub_schema.reach(target)
+    assert plain.reached and check(plain.q, (table,), False).min() < -0.02  # the hand's mesh 2 cm in the table
+    kept = icub_schema.reach(target, fields=[table])
+    assert kept.reached and kept.collision_free and kept.min_distance >= 0.0
+
+
+def test_self_collision_keeps_reached_postures_out_of_the_body(panda: pmp.robots.Body) -> None:
+    schema = pmp.BodySchema(panda)
+    effector = panda.effectors[0]
+    rng = np.random.default_rng(1)
+    found = 0
+    for _ in range(200):
+        q = panda.random_configuration(rng)
+        if panda.self_collisions(q):
+            continue
+        r = schema.reach({effector: panda.frame_position(q, effector)}, fields=[pmp.fields.SelfCollision()])
+        assert r.collision_free is not None
+        if r.reached:
+            assert all(not panda.self_collisions(x) for x in r.q)
+            found += 1
+        if found == 5:
+            break
+    assert found == 5
+
+
+def test_bad_collision_fields_are_refused() -> None:
+    with pytest.raises(InvalidParameterError):
+        pmp.fields.SelfCollision(margin=-0.01)
+    with pytest.raises(InvalidParameterError):
+        pmp.fields.Obstacle.box((0, 0, 0), (0.1, 0.1, 0.1), links="r_hand")
+    model = pin.buildSampleModelManipulator()
+    data = model.createData()
+    q = pin.neutral(model)
+    ctx = FieldContext(q, 0.0, model, data, model.lowerPositionLimit, model.upperPositionLimit, np.arange(model.nq))
+    with pytest.raises(InvalidParameterError, match="collision geometry"):
+        pmp.fields.SelfCollision().bind(ctx)
