@@ -52,6 +52,9 @@ class Batch:
             sample of the movement, as a fraction of that joint's range: 0 at a limit, 0.5 at
             mid-range, negative if a sample left the limits; NaN when no joint moved.
         rollouts: the full rollouts, only when asked for.
+        collision_free: (N,) with a collision field, each movement's exact verdict (as
+            :attr:`Rollout.collision_free`); None when no collision field was given.
+        min_distance: (N,) with a collision field, each movement's smallest signed distance (m); else None.
 
     """
 
@@ -63,6 +66,8 @@ class Batch:
     attempts: np.ndarray
     limit_margin: np.ndarray
     rollouts: tuple[Rollout, ...] | None = None
+    collision_free: np.ndarray | None = None
+    min_distance: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.reached.shape[0])
@@ -226,6 +231,8 @@ class _Run:
         self.residual = np.full(self.n, np.inf)
         self.q_final, self.q_min, self.q_max = np.zeros((self.n, nq)), np.zeros((self.n, nq)), np.zeros((self.n, nq))
         self.attempts = np.zeros(self.n, dtype=np.int64)
+        self.collision_free, self.min_distance = np.ones(self.n, dtype=bool), np.full(self.n, np.nan)
+        self.checked = False  # a collision field was given: its verdicts fill the two arrays
 
     def _goals(self, i: int) -> list[PointAttractor]:
         return [PointAttractor(e, self.targets[e][i]) for e in self.effectors]
@@ -233,7 +240,8 @@ class _Run:
     def result(self, kept: list[Rollout] | None = None) -> Batch:
         margin = _margins(self.q_min, self.q_max, self.schema.body.lower, self.schema.body.upper)
         return Batch(self.effectors, self.targets, self.reached, {e: v.copy() for e, v in self.error.items()},
-                     self.q_final, self.attempts, margin, tuple(kept) if kept is not None else None)
+                     self.q_final, self.attempts, margin, tuple(kept) if kept is not None else None,
+                     self.collision_free if self.checked else None, self.min_distance if self.checked else None)
 
     def one_by_one(self, *, keep: bool) -> Batch:
         """Each reach through :func:`~pmp_schema.attempts.relax_attempts`, as :meth:`BodySchema.reach` runs it."""
@@ -244,6 +252,8 @@ class _Run:
                                retries=self.retries, mode=self.mode, posture_stiffness=self.schema.posture_stiffness)
             self.reached[i], self.q_final[i], self.attempts[i] = r.reached, r.q_final, r.attempts
             self.q_min[i], self.q_max[i] = r.q.min(axis=0), r.q.max(axis=0)
+            if r.collision_free is not None:
+                self.checked, self.collision_free[i], self.min_distance[i] = True, r.collision_free, r.min_distance
             for e in self.effectors:
                 self.error[e][i] = r.error[e]
             kept.append(r)

@@ -190,3 +190,25 @@ def test_bad_collision_fields_are_refused() -> None:
     ctx = FieldContext(q, 0.0, model, data, model.lowerPositionLimit, model.upperPositionLimit, np.arange(model.nq))
     with pytest.raises(InvalidParameterError, match="collision geometry"):
         pmp.fields.SelfCollision().bind(ctx)
+
+
+@pytest.mark.slow
+def test_batches_and_maps_carry_the_collision_verdicts(panda: pmp.robots.Body) -> None:
+    """Targets by the panda's base: reached through its own links without the field, never with it."""
+    schema = pmp.BodySchema(panda)
+    effector = panda.effectors[0]
+    points = np.array([[0.05, 0.0, 0.15], [0.0, 0.08, 0.3], [0.4, 0.0, 0.4]])
+    plain = schema.reach_many({effector: points})
+    assert plain.collision_free is None and plain.reached.all()
+    inside = [bool(panda.self_collisions(q)) for q in plain.q_final]
+    assert inside[:2] == [True, True] and not inside[2]
+    kept = schema.reach_many({effector: points}, fields=[pmp.fields.SelfCollision()], rollouts=True)
+    np.testing.assert_array_equal(kept.collision_free, [r.collision_free for r in kept.rollouts])
+    np.testing.assert_array_equal(kept.min_distance, [r.min_distance for r in kept.rollouts])
+    assert kept.reached.tolist() == [False, False, True]
+    assert np.all(kept.min_distance[kept.reached] >= 0)
+    bounds = ((0.0, 0.05), (0.0, 0.08), (0.15, 0.3))
+    m = pmp.maps.reachability(schema, effector, bounds=bounds, resolution=0.2, self_collision=True)
+    assert not m.reached.any() and m.meta["self_collision"]
+    with pytest.raises(InvalidParameterError):
+        pmp.maps.reachability(schema, effector, bounds=bounds, resolution=0.2, obstacles=[object()])

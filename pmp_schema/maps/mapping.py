@@ -15,6 +15,7 @@ from pmp_schema.maps.grids import checked_resolution, grid, workspace_bounds
 from pmp_schema.maps.reachability_map import ReachabilityMap
 from pmp_schema.maps.recipe import SchemaRecipe, recipe_of
 from pmp_schema.maps.work import MapSpec
+from pmp_schema.network.contributions import Obstacle, SelfCollision
 from pmp_schema.schema import BodySchema
 
 #: Default separation of a pair of targets (m): hands 10 cm apart along the root's y axis.
@@ -68,6 +69,14 @@ def _progress(progress: bool | Callable[[int], None], total: int) -> tuple[Calla
     return bar.update, bar.close
 
 
+def _collision_fields(self_collision: object, obstacles: object) -> tuple:
+    if not isinstance(self_collision, bool):
+        raise InvalidParameterError(f"self_collision must be True or False, got {self_collision!r}")
+    if isinstance(obstacles, Obstacle) or not all(isinstance(o, Obstacle) for o in obstacles):
+        raise InvalidParameterError(f"obstacles must be a sequence of pmp.fields.Obstacle, got {obstacles!r}")
+    return (*([SelfCollision()] if self_collision else []), *obstacles)
+
+
 def reachability(
     schema: BodySchema,
     effector: str | Sequence[str],
@@ -85,6 +94,8 @@ def reachability(
     recipe: SchemaRecipe | None = None,
     chunk_size: int | None = None,
     progress: bool | Callable[[int], None] = False,
+    self_collision: bool = False,
+    obstacles: Sequence[Obstacle] = (),
 ) -> ReachabilityMap:
     """Map where the body reaches: one reach per point of a grid, each from the same start.
 
@@ -112,6 +123,11 @@ def reachability(
         recipe: how workers rebuild the schema; default inferred from the robot's name and tools.
         chunk_size: points per chunk sent to a worker.
         progress: show a progress bar (tqdm), or a function called with each chunk's point count.
+        self_collision: reach with :class:`~pmp_schema.fields.SelfCollision`; a point counts as
+            reached only if no sample of its movement puts the body's geometry inside itself.
+        obstacles: environment obstacles (:class:`~pmp_schema.fields.Obstacle`, e.g. the table as a
+            box with ``links="all"``) every reach keeps out of; with links, a point counts as reached
+            only if no sample puts those links' geometry inside them.
 
     Returns:
         The map.
@@ -128,7 +144,8 @@ def reachability(
     if bounds is None:
         bounds = workspace_bounds(schema, effectors, offsets, resolution=checked_resolution(resolution))
     g = grid(bounds, resolution)
-    spec = MapSpec(effectors, offsets, rotations, float(duration), mode, start)
+    fields = _collision_fields(self_collision, obstacles)
+    spec = MapSpec(effectors, offsets, rotations, float(duration), mode, start, fields)
     points = g.points()
     parallel = backend == "ray" or (workers or 1) > 1
     if chunk_size is not None and (not isinstance(chunk_size, int) or chunk_size < 1):
@@ -154,7 +171,8 @@ def reachability(
     meta = {"body": rebuilt.describe() if rebuilt is not None else schema.body.name, "duration": float(duration),
             "mode": mode, "orientation": None if rotations is None else rotations.tolist(), "backend": backend,
             "workers": workers, "q0": start.tolist(), "seconds": time.perf_counter() - t0,
-            "cpu_seconds": sum(r.cpu_seconds for r in results)}
+            "cpu_seconds": sum(r.cpu_seconds for r in results), "self_collision": bool(self_collision),
+            "obstacles": len(obstacles)}
     return ReachabilityMap(g, effectors, offsets, *(np.concatenate([getattr(r, a) for r in results])
                                                     for a in ("reached", "residual", "manipulability",
                                                               "limit_margin")), meta)

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pmp_schema.batch import reach_many
-from pmp_schema.network.contributions import Orientation
+from pmp_schema.network.contributions import Contribution, Orientation
 from pmp_schema.network.kinematics import compile_kinematics
 from pmp_schema.schema import BodySchema
 
@@ -27,6 +27,8 @@ class MapSpec:
         duration: movement time (s).
         mode: "covert" or "overt".
         q0: the start configuration of every reach (rad or m).
+        fields: collision fields of every reach (``SelfCollision``, obstacles on the links): a point
+            counts as reached only if the movement is collision free.
 
     """
 
@@ -36,6 +38,7 @@ class MapSpec:
     duration: float
     mode: str
     q0: np.ndarray
+    fields: tuple[Contribution, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -80,8 +83,8 @@ def evaluate_chunk(schema: BodySchema, spec: MapSpec, points: np.ndarray) -> Chu
     """Reach every point of a chunk from ``spec.q0``; joint limits must hold at every sample."""
     t0 = time.process_time()
     targets = {e: points + spec.offsets[i] for i, e in enumerate(spec.effectors)}
-    fields = [] if spec.rotations is None else [
-        Orientation(e, rotation=spec.rotations[i]) for i, e in enumerate(spec.effectors)]
+    fields = list(spec.fields) + ([] if spec.rotations is None else [
+        Orientation(e, rotation=spec.rotations[i]) for i, e in enumerate(spec.effectors)])
     batch = reach_many(schema, targets, q0=spec.q0, duration=spec.duration, fields=fields, mode=spec.mode)
     margin = batch.limit_margin
     inside = np.isnan(margin) | (margin >= -MARGIN_TOLERANCE)
