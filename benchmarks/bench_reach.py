@@ -4,7 +4,8 @@ The body schema runs one reach at a time (``reach``) and all the targets in one 
 call (batched: the same relaxations, each row's verdict equal to its reach's).
 
 Targets are reachable by construction (q uniform inside the limits, target = the effector's
-position there); every solve starts from the body's home posture. Success = final error < 1 mm with
+position there; q free of self-collision where the body has collision geometry, checked exactly);
+every solve starts from the body's home posture. Success = final error < 1 mm with
 every joint inside its limits at every sample (the baselines clip to the limits, so only the error
 decides for them). Run:
     python benchmarks/bench_reach.py [--n 1000] [--cases icub_arm,icub_bimanual,panda,ur5,...,icub_pose]
@@ -90,7 +91,8 @@ def run_case(case: str, n: int, *, seed: int = 0, naive_n: int = 200, paper_n: i
     rng = np.random.default_rng(seed)
     targets = []
     for _ in range(n):
-        x = schema.forward(body.random_configuration(rng, joints=body.group_joints(groups)))
+        x = schema.forward(body.random_configuration(rng, joints=body.group_joints(groups),
+                                                     collision_free=body.collision_loader is not None))
         targets.append(np.array([x[e] for e in effectors]))
     q0 = body.neutral()
     rows = []

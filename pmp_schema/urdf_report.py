@@ -2,7 +2,9 @@
 
 It loads the file with Pinocchio and with yourdfpy, compares their forward kinematics and checks
 the Jacobians at random configurations, and lists the joints (limits, locked, continuous), the
-meshes that cannot be found, the links without mass and the effector's workspace radius.
+meshes that cannot be found, the links without mass, the effector's workspace radius and the
+collision geometry: its objects, the pairs of links left out of self-collision checks and why, and
+the pairs in collision at the home posture.
 """
 
 from __future__ import annotations
@@ -37,6 +39,8 @@ class UrdfReport:
         effector: the effector frame.
         workspace_radius: largest distance (m) from the effector's first moving joint to the effector.
         fk: Pinocchio against yourdfpy; jacobian: Jacobians against finite differences.
+        collisions: lines on the collision geometry: objects, pairs checked and disabled (by reason),
+            the pairs in collision at home (reported, not failures: a body without geometry still reaches).
         loads: whether the file makes a body at all (parses, has a joint that moves, names are unique).
         failures: what makes the check fail (exit code 1); empty when it passes. Missing meshes and
             mass-less links are reported, not failures: kinematics needs neither.
@@ -55,6 +59,7 @@ class UrdfReport:
     jacobian: Comparison | None = None
     loads: bool = False
     failures: list[str] = field(default_factory=list)
+    collisions: list[str] = field(default_factory=list)
 
     @property
     def ok(self) -> bool:
@@ -76,6 +81,7 @@ class UrdfReport:
         if self.jacobian is not None:
             out.append(f"Jacobians vs finite differences ({self.jacobian.samples} configurations): max "
                        f"{self.jacobian.position_error:.2e} linear, {self.jacobian.rotation_error:.2e} angular")
+        out += self.collisions
         out += [f"FAIL: {f}" for f in self.failures] or ["OK"]
         return out
 
@@ -131,6 +137,31 @@ def _workspace_radius(body: object, effector: str, samples: int, seed: int) -> f
         base = data.oMi[chain[0]].translation
         radius = max(radius, float(np.linalg.norm(data.oMf[fid].translation - base)))
     return radius
+
+
+def _collisions(body: object, most: int = 8) -> list[str]:
+    """The collision geometry's lines: objects, disabled pairs by reason, the home posture's contacts."""
+    try:
+        geom = body.collision_model
+    except PmpError as exc:
+        return [f"collision geometry: cannot load ({exc})"]
+    if geom is None or geom.ngeoms == 0:
+        return ["collision geometry: none (no field can keep this body out of itself)"]
+    kinds: dict[str, int] = {}
+    for o in geom.geometryObjects:
+        kinds[type(o.geometry).__name__] = kinds.get(type(o.geometry).__name__, 0) + 1
+    pairs = body.collision_pairs
+    out = [f"collision geometry: {geom.ngeoms} objects ({', '.join(f'{n} {k}' for k, n in kinds.items())})",
+           f"  {pairs.summary()}"]
+    for reason in ("adjacent", "srdf", "always", "never"):
+        named = [f"{a}-{b}" for (a, b), why in pairs.disabled.items() if why == reason]
+        if named:
+            more = f", ... ({len(named)} pairs)" if len(named) > most else ""
+            out.append(f"  disabled ({reason}): {', '.join(named[:most])}{more}")
+    home = body.self_collisions(body.neutral())
+    shown = ", ".join(f"{c.links[0]}-{c.links[1]} {1e3 * c.depth:.1f} mm deep" for c in home)
+    out.append(f"  home posture in collision: {shown}" if home else "  home posture: collision free")
+    return out
 
 
 def check_urdf(
@@ -190,6 +221,7 @@ def check_urdf(
         report.failures.append(str(exc))
         return report
     report.workspace_radius = _workspace_radius(body, report.effector, 50 * samples, seed)
+    report.collisions = _collisions(body)
     report.fk = compare_with_urdf(body, path, samples=samples, seed=seed)
     if max(report.fk.position_error, report.fk.rotation_error) > FK_TOLERANCE:
         report.failures.append(f"Pinocchio and yourdfpy place {report.fk.frame} differently (by "

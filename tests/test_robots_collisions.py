@@ -119,17 +119,19 @@ def test_home_of_the_icub_collides_with_its_chest(icub: pmp.robots.Body) -> None
 
 def test_srdf_pairs_are_read_and_sampling_adds_the_rest(panda: pmp.robots.Body, icub: pmp.robots.Body) -> None:
     pairs = panda.collision_pairs
-    assert pairs.srdf.endswith("panda.srdf") and pairs.counts()["srdf"] > 20
-    assert ("panda_link0", "panda_link1") in pairs.disabled
-    # icub.srdf is a quadruped's: it names none of the iCub's links, and sampling finds the adjacent ones
+    assert pairs.srdf.endswith("panda.srdf") and pairs.counts()["srdf"] > 10
+    assert pairs.disabled[("panda_link0", "panda_link1")] == "adjacent"
+    assert pairs.disabled[("panda_link0", "panda_link3")] == "srdf"
+    # icub.srdf is a quadruped's: it names none of the iCub's links; adjacency and sampling find the
+    # pairs that touch in (almost) every configuration, and none of them is checked
     assert icub.collision_pairs.counts()["srdf"] == 0
-    always = [p for p, why in icub.collision_pairs.disabled.items() if why == "always"]
-    assert always
+    checked = {icub.collider.links(k) for k in range(len(icub.collider.pairs))}
     collider = Collider(icub.model, icub.collision_model, collision_pairs.candidate_pairs(icub.collision_model))
     rng = np.random.default_rng(11)
     touching = [{collider.links(k) for k in collider.colliding(icub.random_configuration(rng))} for _ in range(20)]
-    for pair in always:
-        assert sum(pair in t for t in touching) >= 17
+    always = {p for p in set().union(*touching) if sum(p in t for t in touching) >= 19}
+    assert always and not always & checked
+    assert all(icub.collision_pairs.disabled[p] in ("adjacent", "always") for p in always)
 
 
 def test_pairs_are_cached_by_content_and_a_bad_file_is_recomputed(tmp_path, monkeypatch) -> None:

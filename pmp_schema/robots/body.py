@@ -236,12 +236,24 @@ class Body:
         pin.framesForwardKinematics(self.model, self.data, arr)
         return pin.SE3(self.data.oMf[fid])
 
-    def random_configuration(self, rng: np.random.Generator, *, joints: Sequence[str] | None = None) -> np.ndarray:
-        """A configuration uniform inside the limits on ``joints`` (all if None), home elsewhere."""
-        q = self.neutral()
+    def random_configuration(self, rng: np.random.Generator, *, joints: Sequence[str] | None = None,
+                             collision_free: bool = False) -> np.ndarray:
+        """A configuration uniform inside the limits on ``joints`` (all if None), home elsewhere.
+
+        With ``collision_free``, drawn again until no checked pair of links is in collision (a body
+        without collision geometry takes the first draw).
+
+        Raises:
+            InvalidConfigurationError: no collision-free draw in 10000.
+
+        """
         idx = np.arange(self.nq) if joints is None else self.joint_indices(joints)
-        q[idx] = rng.uniform(self.lower[idx], self.upper[idx])
-        return q
+        for _ in range(10000):
+            q = self.neutral()
+            q[idx] = rng.uniform(self.lower[idx], self.upper[idx])
+            if not collision_free or self.collider is None or not len(self.collider.colliding(q)):
+                return q
+        raise InvalidConfigurationError(f"body {self.name!r}: no collision-free configuration in 10000 draws")
 
     def group_joints(self, groups: Sequence[str]) -> tuple[str, ...]:
         """Joint names of the given groups, in model order."""

@@ -1,8 +1,11 @@
 """Which pairs of a body's links are checked for self-collision: the SRDF's and sampling's disabled pairs.
 
 Geometry objects carried by the same joint never move against each other and are never paired.
-Of the other pairs, three kinds are left out, as MoveIt's setup assistant does:
+Of the other pairs, four kinds are left out, as MoveIt's setup assistant does:
 
+- "adjacent": objects on a joint and on the nearest joint above it that carries geometry, the links
+  that one joint (or a chain of joints between links without geometry) connects: their meshes meet
+  at the joint, and its limits, not a field, keep them apart;
 - "srdf": the ``disable_collisions`` entries of the SRDF that ships beside the URDF (example-robot-data's
   ``srdf/`` folders), where there is one;
 - "always": pairs in contact in at least :data:`ALWAYS` of the sampled configurations (adjacent links
@@ -49,7 +52,7 @@ class Body(Protocol):
 ALWAYS = 0.95
 SAMPLES = 1000
 SEED = 0
-_VERSION = 1
+_VERSION = 2
 
 
 @dataclass(frozen=True)
@@ -58,7 +61,7 @@ class CollisionPairs:
 
     Attributes:
         active: (P, 2) indices of the geometry objects checked against each other.
-        disabled: link pair -> why it is not checked ("srdf", "always" or "never").
+        disabled: link pair -> why it is not checked ("adjacent", "srdf", "always" or "never").
         samples: configurations sampled.
         seed: the sampling's seed.
         srdf: the SRDF read, or None.
@@ -73,7 +76,7 @@ class CollisionPairs:
 
     def counts(self) -> dict[str, int]:
         """Number of link pairs disabled for each reason."""
-        out = {"srdf": 0, "always": 0, "never": 0}
+        out = {"adjacent": 0, "srdf": 0, "always": 0, "never": 0}
         for why in self.disabled.values():
             out[why] += 1
         return out
@@ -82,7 +85,8 @@ class CollisionPairs:
         """One line: pairs checked, pairs disabled by reason, the sampling."""
         c = self.counts()
         src = Path(self.srdf).name if self.srdf else "no SRDF"
-        return (f"{len(self.active)} geometry pairs checked; disabled link pairs: {c['srdf']} from {src}, "
+        return (f"{len(self.active)} geometry pairs checked; disabled link pairs: {c['adjacent']} adjacent, "
+                f"{c['srdf']} from {src}, "
                 f"{c['always']} always and {c['never']} never in contact in {self.samples} samples (seed {self.seed})")
 
 
@@ -131,6 +135,17 @@ def contact_counts(body: Body, geom: pin.GeometryModel, pairs: np.ndarray, sampl
     for _ in range(samples):
         hits[collider.colliding(body.random_configuration(rng))] += 1
     return hits
+
+
+def _carrying_parents(model: pin.Model, carrying: set[int]) -> dict[int, int]:
+    """Joint -> the nearest joint above it that carries geometry (0, the root, if none)."""
+    out = {}
+    for j in carrying:
+        up = model.parents[j] if j > 0 else 0
+        while up > 0 and up not in carrying:
+            up = model.parents[up]
+        out[j] = up
+    return out
 
 
 def _key(body: Body, geom: pin.GeometryModel, srdf: Path | None, samples: int, seed: int) -> str:
@@ -191,8 +206,14 @@ def compute(body: Body, geom: pin.GeometryModel, *, samples: int = SAMPLES, seed
     names = [link_name(body.model, o) for o in geom.geometryObjects]
     listed = srdf_disabled(srdf) if srdf is not None else set()
     pairs = candidate_pairs(geom)
-    why: dict[int, str] = {k: "srdf" for k, (i, j) in enumerate(pairs.tolist())
-                           if frozenset((names[i], names[j])) in listed}
+    joints = [o.parentJoint for o in geom.geometryObjects]
+    above = _carrying_parents(body.model, set(joints))
+    why: dict[int, str] = {}
+    for k, (i, j) in enumerate(pairs.tolist()):
+        if above[joints[i]] == joints[j] or above[joints[j]] == joints[i]:
+            why[k] = "adjacent"
+        elif frozenset((names[i], names[j])) in listed:
+            why[k] = "srdf"
     rest = np.array([k for k in range(len(pairs)) if k not in why], dtype=int)
     hits = contact_counts(body, geom, pairs[rest], samples, seed) if samples > 0 else np.zeros(len(rest), int)
     for k, n in zip(rest.tolist(), hits.tolist(), strict=True):

@@ -1,0 +1,118 @@
+"""Collisions: reaches with SelfCollision against the plain reach of the same targets, and the iCub over its table.
+
+Targets are the effectors' positions in configurations drawn uniform inside the limits and free of
+self-collision (exact, coal). Each robot reaches them from a collision-free start twice: plainly,
+and with ``pmp.fields.SelfCollision(margin=0.01)``. Every sample of every movement is checked
+exactly on the URDF's collision geometry. Printed per robot: targets reached, final postures and
+samples in self-collision, and the cost of a reach (median ms) with the ratio to the plain reach.
+
+Then the iCub's hands reach points 1 cm above the table with the table as an obstacle on every
+link (``Obstacle.box(..., links="all")``): reached, and the deepest any link goes into the table.
+Run:
+    python benchmarks/bench_collisions.py [--n 100] [--cases panda,ur5,kinova,xarm,z1,icub_bimanual]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+import pmp_schema as pmp
+
+CASES = {
+    "panda": ("panda", ["panda_hand_tcp"], ["arm"]),
+    "ur5": ("ur5", ["tool0"], ["arm"]),
+    "kinova": ("kinova", ["j2s6s200_end_effector"], ["arm"]),
+    "xarm": ("xarm", ["link_eef"], ["arm"]),
+    "z1": ("z1", ["gripperMover"], ["arm"]),
+    "icub_bimanual": ("icub", ["r_hand", "l_hand"], ["waist", "left_arm", "right_arm"]),
+}
+#: The iCub's home has its forearms in its chest (22 mm on the right); arms further out are clear.
+ICUB_START = {"l_shoulder_roll": 0.8, "r_shoulder_roll": 0.8}
+TABLE_TOP = -0.13
+
+
+def start_of(body: pmp.robots.Body) -> np.ndarray:
+    """Home, with the iCub's arms out of its chest."""
+    q = body.neutral()
+    if body.name == "icub":
+        for joint, value in ICUB_START.items():
+            q[body.joint_names.index(joint)] = value
+    if body.self_collisions(q):
+        raise SystemExit(f"{body.name}: the start posture is in self-collision: {body.self_collisions(q)}")
+    return q
+
+
+def _run(schema: pmp.BodySchema, targets: list[dict], q0: np.ndarray, fields: list) -> dict:
+    body = schema.body
+    reached, finals, samples, times = [], 0, 0, []
+    for target in targets:
+        t0 = time.perf_counter()
+        r = schema.reach(target, q0=q0, fields=fields)
+        times.append(time.perf_counter() - t0)
+        distances = body.volume.check(r.q, (), True)  # exact, whatever the field saw
+        finals += int(distances[-1] < 0)
+        samples += int(np.sum(distances < 0))
+        reached.append(r.reached)
+    return {"reached": float(np.mean(reached)), "finals": finals, "samples": samples,
+            "median_ms": 1e3 * float(np.median(times)), "total_s": float(np.sum(times))}
+
+
+def run_case(case: str, n: int, *, seed: int = 0) -> tuple[dict, dict]:
+    """The plain and the self-collision-free reaches of n collision-free targets."""
+    robot, effectors, groups = CASES[case]
+    body = pmp.robots.example_robot(robot)
+    schema = pmp.BodySchema(body, effectors=effectors)
+    rng = np.random.default_rng(seed)
+    joints = body.group_joints(groups)
+    targets = [schema.forward(body.random_configuration(rng, joints=joints, collision_free=True)) for _ in range(n)]
+    q0 = start_of(body)
+    schema.reach(targets[0], q0=q0, fields=[pmp.fields.SelfCollision()])  # pairs, spheres and kernels loaded
+    plain = _run(schema, targets, q0, [])
+    kept = _run(schema, targets, q0, [pmp.fields.SelfCollision(margin=0.01)])
+    return plain, kept
+
+
+def table_case(n: int, *, seed: int = 0) -> dict:
+    """The iCub's hands to points 1 cm above the table top, the table kept out of every link."""
+    body = pmp.robots.icub()
+    schema = pmp.BodySchema(body, effectors=["r_hand", "l_hand"])
+    table = pmp.fields.Obstacle.box((-0.30, 0.0, TABLE_TOP - 0.05), (0.20, 0.40, 0.05), links="all", margin=0.0,
+                                    effectors=())
+    rng = np.random.default_rng(seed)
+    q0 = start_of(body)
+    reached, deepest = [], 0.0
+    for k in range(n):
+        hand = ("r_hand", "l_hand")[k % 2]
+        side = 1.0 if hand == "r_hand" else -1.0
+        point = np.array([rng.uniform(-0.34, -0.18), side * rng.uniform(0.0, 0.28), TABLE_TOP + 0.01])
+        r = schema.reach({hand: point}, q0=q0, fields=[table, pmp.fields.SelfCollision()])
+        deepest = min(deepest, float(body.volume.check(r.q, (table,), False).min()))
+        reached.append(r.reached)
+    return {"reached": float(np.mean(reached)), "deepest_mm": -1e3 * deepest}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=100)
+    parser.add_argument("--table", type=int, default=20, help="points above the table")
+    parser.add_argument("--cases", default=",".join(CASES))
+    args = parser.parse_args()
+    print(f"{'case':15s} {'field':15s} {'reached':>8s} {'finals in':>9s} {'samples in':>10s} "
+          f"{'median ms':>9s} {'cost ratio':>10s}")
+    for case in args.cases.split(","):
+        plain, kept = run_case(case, args.n)
+        for label, row in (("plain", plain), ("SelfCollision", kept)):
+            ratio = row["total_s"] / plain["total_s"]
+            print(f"{case:15s} {label:15s} {100 * row['reached']:7.1f}% {row['finals']:9d} {row['samples']:10d} "
+                  f"{row['median_ms']:9.1f} {ratio:9.1f}x")
+    if args.table:
+        t = table_case(args.table)
+        print(f"iCub hands 1 cm above the table ({args.table} points): {100 * t['reached']:.1f} % reached, "
+              f"deepest link {t['deepest_mm']:.1f} mm inside the table")
+
+
+if __name__ == "__main__":
+    main()
