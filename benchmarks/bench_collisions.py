@@ -52,9 +52,9 @@ def _run(schema: pmp.BodySchema, targets: list[dict], q0: np.ndarray, fields: li
         t0 = time.perf_counter()
         r = schema.reach(target, q0=q0, fields=fields)
         times.append(time.perf_counter() - t0)
-        distances = body.volume.check(r.q, (), True)  # exact, whatever the field saw
-        finals += int(distances[-1] < 0)
-        samples += int(np.sum(distances < 0))
+        inside = [len(body.collider.colliding(q)) > 0 for q in r.q]  # exact, whatever the field saw
+        finals += int(inside[-1])
+        samples += int(np.sum(inside))
         reached.append(r.reached)
     return {"reached": float(np.mean(reached)), "finals": finals, "samples": samples,
             "median_ms": 1e3 * float(np.median(times)), "total_s": float(np.sum(times))}
@@ -89,7 +89,7 @@ def table_case(n: int, *, seed: int = 0) -> dict:
         side = 1.0 if hand == "r_hand" else -1.0
         point = np.array([rng.uniform(-0.34, -0.18), side * rng.uniform(0.0, 0.28), TABLE_TOP + 0.01])
         r = schema.reach({hand: point}, q0=q0, fields=[table, pmp.fields.SelfCollision()])
-        deepest = min(deepest, float(body.volume.check(r.q, (table,), False).min()))
+        deepest = min(deepest, float(body.volume.check(r.q, (table,), False)))
         reached.append(r.reached)
     return {"reached": float(np.mean(reached)), "deepest_mm": -1e3 * deepest}
 

@@ -155,7 +155,7 @@ def test_a_reach_near_the_table_keeps_the_hand_out_of_it_only_with_the_field(icu
     check = icub_schema.body.volume.check
     target = {"r_hand": np.array([-0.26, 0.14, TABLE_TOP + 0.045])}
     plain = icub_schema.reach(target)
-    assert plain.reached and check(plain.q, (table,), False).min() < -0.02  # the hand's mesh 2 cm in the table
+    assert plain.reached and check(plain.q, (table,), False) < -0.02  # the hand's mesh 2 cm in the table
     kept = icub_schema.reach(target, fields=[table])
     assert kept.reached and kept.collision_free and kept.min_distance >= 0.0
 
@@ -212,3 +212,17 @@ def test_batches_and_maps_carry_the_collision_verdicts(panda: pmp.robots.Body) -
     assert not m.reached.any() and m.meta["self_collision"]
     with pytest.raises(InvalidParameterError):
         pmp.maps.reachability(schema, effector, bounds=bounds, resolution=0.2, obstacles=[object()])
+
+
+def test_silent_fields_leave_the_compiled_movement_as_the_python_loop_takes_it(panda: pmp.robots.Body) -> None:
+    """Far from any contact the fields add nothing: the compiled movement equals the Python loop's with them."""
+    schema = pmp.BodySchema(panda)
+    effector = panda.effectors[0]
+    target = {effector: schema.forward(panda.neutral())[effector] + np.array([0.05, 0.05, -0.05])}
+    fields = [pmp.fields.SelfCollision(), _table()]
+    fast = schema.reach(target, fields=fields)
+    loop = schema.reach(target, fields=fields, engine="reference")
+    plain = schema.reach(target)
+    np.testing.assert_array_equal(fast.q, plain.q)  # the silent path returned the compiled movement
+    np.testing.assert_allclose(fast.q, loop.q, rtol=0, atol=1e-8)
+    assert fast.collision_free and loop.collision_free and fast.min_distance == pytest.approx(loop.min_distance)

@@ -85,7 +85,7 @@ def test_obstacle_guarding_a_link_bends_the_body(icub, arm) -> None:
     ob = pmp.fields.Obstacle.sphere(elbow + np.array([-0.092, 0.016, -0.074]), 0.03, margin=0.005,
                                     effectors=(), links=("r_forearm",))
     plain = arm.reach({"r_hand": target}, mode="overt")
-    assert icub.volume.check(plain.q, (ob,), False).min() < -0.02
+    assert icub.volume.check(plain.q, (ob,), False) < -0.02
     r = arm.reach({"r_hand": target}, fields=[ob], mode="overt")
     assert r.reached and r.collision_free and r.min_distance > 0.0
 

@@ -14,7 +14,7 @@ from pmp_schema.errors import InvalidConfigurationError, UnknownFrameError, Unkn
 from pmp_schema.network.contributions.volume import Volume
 from pmp_schema.pinocchio_data import thread_data
 from pmp_schema.robots import collision_pairs, collision_spheres, discovery
-from pmp_schema.robots.collision_check import movement_distances
+from pmp_schema.robots.collision_check import movement_distance
 from pmp_schema.robots.collision_pairs import CollisionPairs
 from pmp_schema.robots.collisions import Clearance, Collider, Contact
 
@@ -138,8 +138,8 @@ class Body:
         if self._volume is None and self.collider is not None:
             collider = self.collider
 
-            def check(qs: np.ndarray, obstacles: tuple, self_collision: bool = True) -> np.ndarray:
-                return movement_distances(collider, qs, obstacles, self_collision=self_collision)
+            def check(qs: np.ndarray, obstacles: tuple, self_collision: bool = True) -> float:
+                return movement_distance(collider, qs, obstacles, self_collision=self_collision)
 
             self._volume = collision_spheres.volume(self.model, self.collision_model, self.collision_pairs.active,
                                                     check)

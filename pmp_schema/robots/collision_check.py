@@ -40,22 +40,37 @@ def _guarded_objects(collider: Collider, obstacle: Obstacle) -> np.ndarray:
     return np.flatnonzero(np.logical_and(moving, named))
 
 
-def movement_distances(collider: Collider, qs: np.ndarray, obstacles: Sequence[Obstacle] = (), *,
-                       self_collision: bool = True) -> np.ndarray:
-    """Per configuration, the smallest signed distance (m) of the geometry to itself and to the obstacles."""
+def movement_distance(collider: Collider, qs: np.ndarray, obstacles: Sequence[Obstacle] = (), *,
+                      self_collision: bool = True) -> float:
+    """The smallest signed distance (m) of the geometry to itself and to the obstacles over the configurations.
+
+    Every (sample, pair) gets a lower bound from the bounding spheres; in the order of those bounds
+    until the next exceeds the smallest distance found, a tighter bound from the convex hulls (fast
+    GJK), and the exact distance only where that bound is below the smallest found: the result is
+    the exact minimum at the cost of the few nearest pairs.
+    """
     shapes = [(obstacle_shape(o), _guarded_objects(collider, o)) for o in obstacles]
-    out = np.full(len(qs), np.inf)
+    entries = []  # (bound, sample, obstacle or -1, pair or object)
     for n, q in enumerate(np.asarray(qs, dtype=float)):
-        best = collider.min_distance(q) if self_collision else np.inf
+        if self_collision and len(collider.pairs):
+            bound = collider.bounds(q)
+            entries += [(b, n, -1, k) for k, b in enumerate(bound.tolist())]
         centres = collider.place(q)
-        for (shape, placement), objects in shapes:
+        for o, ((shape, placement), objects) in enumerate(shapes):
             bound = _bounding(shape, placement, centres[objects], collider.radii[objects])
-            for k in np.argsort(bound).tolist():
-                if bound[k] >= best:
-                    break
-                best = min(best, collider.object_distance(int(objects[k]), shape, placement))
-        out[n] = best
-    return out
+            entries += [(b, n, o, int(g)) for b, g in zip(bound.tolist(), objects.tolist(), strict=True)]
+    best, placed = np.inf, -1
+    for bound, n, o, k in sorted(entries):
+        if bound >= best:
+            break
+        if n != placed:
+            collider.place(qs[n])
+            placed = n
+        if o < 0 and collider.hull_distance(k) >= best:
+            continue
+        d = collider.pair_distance(k) if o < 0 else collider.object_distance(k, *shapes[o][0])
+        best = min(best, d)
+    return float(best)
 
 
 def _bounding(shape: object, placement: pin.SE3, centres: np.ndarray, radii: np.ndarray) -> np.ndarray:

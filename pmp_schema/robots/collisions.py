@@ -87,6 +87,7 @@ class Collider:
         self.data = model.createData()
         self.names = [link_name(model, o) for o in self.geom.geometryObjects]
         self.local_centres, self.radii = bounding_spheres(self.geom)
+        self.hulls = [_hull(o.geometry) for o in self.geom.geometryObjects]
 
     def links(self, k: int) -> tuple[str, str]:
         """The link names of pair k."""
@@ -100,8 +101,20 @@ class Collider:
         placed = self.gdata.oMg
         return np.array([placed[i].act(c) for i, c in enumerate(self.local_centres)])
 
+    def bounds(self, q: np.ndarray) -> np.ndarray:
+        """Places the geometry at q; returns a lower bound of every pair's distance (m) from the bounding spheres."""
+        return self._place(q)
+
+    def pair_distance(self, k: int) -> float:
+        """Signed distance (m) of pair k, as last placed."""
+        return self._clearance(k).distance
+
+    def hull_distance(self, k: int) -> float:
+        """Signed distance (m) of pair k's convex hulls, as last placed: never more than the pair's own."""
+        i, j = self.pairs[k].tolist()
+        return signed_distance(self.hulls[i], self.gdata.oMg[i], self.hulls[j], self.gdata.oMg[j])
+
     def _place(self, q: np.ndarray) -> np.ndarray:
-        """Geometry placements at q; returns the lower bound of every pair's distance (m) from the bounding spheres."""
         centres = self.place(q)
         if not len(self.pairs):
             return np.zeros(0)
@@ -159,6 +172,15 @@ class Collider:
         """Signed distance (m) of geometry object g, as last placed, to a coal shape at ``placement``."""
         m = self.gdata.oMg[g]
         return signed_distance(self.geom.geometryObjects[g].geometry, m, shape, placement)
+
+
+def _hull(shape: object) -> object:
+    """A mesh's convex hull (GJK on it is fast, and its distance bounds the mesh's from below); else the shape."""
+    if isinstance(shape, coal.BVHModelBase):
+        hull = shape.clone()
+        hull.buildConvexRepresentation(False)
+        return hull.convex
+    return shape
 
 
 def signed_distance(a: object, pa: pin.SE3, b: object, pb: pin.SE3) -> float:

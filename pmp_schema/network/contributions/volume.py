@@ -33,8 +33,9 @@ class Volume:
         link: (S,) index in ``links`` of the link each sphere covers.
         links: link names.
         pairs: (K, 2) sphere pairs that must not touch (on link pairs checked for self-collision).
-        check: ``check(qs, obstacles)`` -> (samples,) the smallest signed distance (m) of the exact
-            geometry at each configuration, to itself and to the obstacles' shapes; None: not checked.
+        check: ``check(qs, obstacles, self_collision)`` -> the smallest signed distance (m) of the
+            exact geometry over the configurations, to itself (if asked) and to the obstacles' shapes;
+            None: not checked.
 
     """
 
@@ -44,7 +45,7 @@ class Volume:
     link: np.ndarray
     links: tuple[str, ...]
     pairs: np.ndarray
-    check: Callable[[np.ndarray, tuple], np.ndarray] | None = None
+    check: Callable[[np.ndarray, tuple, bool], float] | None = None
 
     def spheres_of(self, names: tuple[str, ...] | str) -> np.ndarray:
         """Indices of the spheres on the named links ("all": every sphere)."""

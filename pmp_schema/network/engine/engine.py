@@ -77,11 +77,43 @@ def relax(
     plan = Plan(network, [*goals, *fields], q)
     solver = _COMPILED if engine == "default" else GraphSolver(network)
     cp = compiled.compile_plan(plan, st.tolerance) if engine == "default" else None
+    quiet = _silent(network, plan, goals, fields, q, float(duration), st) if engine == "default" and cp is None \
+        else None
+    if quiet is not None:  # the collision fields stay silent along the compiled movement: it is the movement
+        return collision_verdict(network, [*goals, *fields], quiet)
     if cp is not None:  # no Python part in the loop: it runs whole in compiled code
         samples = compiled.integrate(plan, cp, q, float(duration), st)
     else:
         samples = _integrate(plan, solver, q, float(duration), st).arrays(plan)
     return collision_verdict(network, [*goals, *fields], build_rollout(plan, solver, samples, st))
+
+
+def _silent(network: Network, plan: Plan, goals: Sequence[Contribution], fields: Sequence[Contribution],
+            q: np.ndarray, duration: float, st: RelaxationSettings) -> Rollout | None:
+    """The movement without the volume fields, if it runs compiled and those fields stay silent all along.
+
+    Silent: at every sample their torque is exactly zero (every sphere beyond their influence) and
+    the step to the next sample brings no sphere inside its clearance (no contact row). Then the
+    Python loop with the fields would take the same steps: the compiled movement is the movement
+    (to the round-off between the two loops' kinematics). None otherwise, or if no field is one.
+    """
+    volume = [f for f in fields if isinstance(f, SelfCollision) or (isinstance(f, Obstacle) and f.links)]
+    if not volume or network.volume is None:
+        return None
+    rest = [f for f in fields if not any(f is v for v in volume)]
+    free = Plan(network, [*goals, *rest], q)
+    cp = compiled.compile_plan(free, st.tolerance)
+    if cp is None:
+        return None
+    r = build_rollout(free, _COMPILED, compiled.integrate(free, cp, q, duration, st), st)
+    for n, (t, qn) in enumerate(zip(r.t.tolist(), r.q, strict=True)):
+        plan.pose(qn)
+        if np.any(plan.nonlinear(qn, t)):
+            return None
+        dq = r.q[n + 1] - qn if n + 1 < len(r.q) else plan.zero
+        if plan.hard_rows(qn, dq) is not None:
+            return None
+    return r
 
 
 def collision_verdict(network: Network, contributions: Sequence[Contribution], r: Rollout) -> Rollout:
@@ -95,9 +127,8 @@ def collision_verdict(network: Network, contributions: Sequence[Contribution], r
     volume = network.volume() if network.volume is not None and (self_collision or obstacles) else None
     if volume is None or volume.check is None:
         return r
-    distances = volume.check(r.q, obstacles, self_collision)
-    free = bool(np.all(distances >= 0.0))
-    return replace(r, collision_free=free, min_distance=float(np.min(distances)), reached=r.reached and free)
+    distance = float(volume.check(r.q, obstacles, self_collision))
+    return replace(r, collision_free=distance >= 0.0, min_distance=distance, reached=r.reached and distance >= 0.0)
 
 
 def _integrate(plan: Plan, solver: Solver, q: np.ndarray, duration: float, st: RelaxationSettings) -> Samples:
