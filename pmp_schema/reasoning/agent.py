@@ -19,7 +19,7 @@ from pmp_schema.reasoning.imagined_push import MAX_PUSH_UNITS
 from pmp_schema.reasoning.outcome import Outcome
 from pmp_schema.reasoning.plans import Considered, SearchResult, Step
 from pmp_schema.reasoning.search import Limits, PlanSearch
-from pmp_schema.reasoning.simulation import Simulator
+from pmp_schema.reasoning.simulation import Simulator, table_obstacle
 from pmp_schema.reasoning.working_memory import WorkingMemory
 from pmp_schema.robots.tools import Tool
 from pmp_schema.schema import BodySchema
@@ -46,6 +46,9 @@ class Agent:
             a hand can hold one when the world has an effector for its tip, ``"<hand>_<tool>_tip"``.
         q0: the body's configuration at the start (default: its home posture).
         limits: bounds on the search (depth, simulations, imagined states).
+        body_volume: imagined movements keep every link of the body out of the table top and out of
+            itself (the body's collision geometry; slower): a plan that needs the forearm through the
+            table is rejected in imagination, with that reason.
 
     Raises:
         UnknownEffectorError: a schema effector the world does not have.
@@ -64,6 +67,7 @@ class Agent:
         tools: Mapping[str, Tool] | None = None,
         q0: np.ndarray | None = None,
         limits: Limits | None = None,
+        body_volume: bool = False,
     ) -> None:
         self.schema, self.concepts, self.pushing, self.world = schema, concepts, pushing, world
         hub = actions if actions is not None else getattr(pushing, "hub", None)
@@ -77,6 +81,7 @@ class Agent:
             if not isinstance(item, Tool):
                 raise InvalidParameterError(f"tool {name!r} must be a pmp.robots.Tool, got {item!r}")
         self.limits = limits if limits is not None else Limits()
+        self.body_volume = bool(body_volume)
         #: hand -> the tool it holds now, in the world.
         self.held: dict[str, str] = {}
         self.memory: WorkingMemory | None = None
@@ -108,7 +113,8 @@ class Agent:
         if not isinstance(goal, Assemble | Reach | Grasp | Push):
             raise InvalidParameterError(f"not a goal: {goal!r}")
         wm = self.observe()
-        sim = Simulator(self.schema, self.tools)
+        keep_out = table_obstacle(self.world.table) if self.body_volume else None
+        sim = Simulator(self.schema, self.tools, keep_out=keep_out)
         think = Deliberation(sim, wm, self.world, self.pushing)
         run = Executor(self.world, self.schema)
         if isinstance(goal, Assemble):

@@ -58,6 +58,8 @@ class Deliberation:
         """For an infeasible chain of reaches, which target was missed and by how much."""
         if chain.feasible:
             return ""
+        if chain.collision:
+            return f"reaching {names[chain.failed_at]} takes the {chain.collision}"
         return f"the hand stays {1000 * chain.residual:.1f} mm from {names[chain.failed_at]}"
 
     # -- the assembly ---------------------------------------------------------------------------------

@@ -9,7 +9,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pmp_schema.network.contributions import Obstacle, SelfCollision
 from pmp_schema.network.rollout import Rollout
+from pmp_schema.robots.collision_check import deepest_contact
 from pmp_schema.robots.tools import Tool
 from pmp_schema.schema import BodySchema
 
@@ -24,6 +26,8 @@ class Chain:
         residual: the largest final error (m); for an infeasible chain, the missed target's error.
         q_final: the configuration at the end.
         failed_at: index of the missed target, or None.
+        collision: for a chain stopped by a collision, what went into what and how deep ("r_forearm
+            12.3 mm into the table"); empty otherwise.
 
     """
 
@@ -32,6 +36,7 @@ class Chain:
     residual: float
     q_final: np.ndarray
     failed_at: int | None
+    collision: str = ""
 
     def path(self, effector: str) -> np.ndarray:
         """The simulated effector path over the whole chain (m, (N, 3))."""
@@ -44,14 +49,44 @@ class Simulator:
     Args:
         schema: the body schema (the same network that executes overt actions).
         tools: tool name -> tool, the tools the body may hold in imagination.
+        keep_out: name -> obstacle whose shape every imagined movement keeps every link out of (the
+            table top, the objects not handled: ``Obstacle.box(..., links="all")``). This is the one
+            place where imagined movements get the body's volume.
+        self_collision: with ``keep_out``, keep the body out of itself too
+            (:class:`~pmp_schema.fields.SelfCollision`).
 
     """
 
-    def __init__(self, schema: BodySchema, tools: Mapping[str, Tool] | None = None) -> None:
+    def __init__(self, schema: BodySchema, tools: Mapping[str, Tool] | None = None, *,
+                 keep_out: Mapping[str, Obstacle] | None = None, self_collision: bool = True) -> None:
         self.schema = schema
         self.tools = dict(tools or {})
         self.count = 0
         self.seconds = 0.0
+        self.keep_out = dict(keep_out or {})
+        self.self_collision = bool(self_collision) and bool(self.keep_out)
+        self.fields = [*self.keep_out.values(), *([SelfCollision()] if self.self_collision else [])]
+
+    def _collision(self, r: Rollout, effector: str, target: np.ndarray, q0: np.ndarray) -> str:
+        """For a reach the body's volume stopped, what would go into what; empty if the volume did not stop it.
+
+        A reach that collides says so; one that the fields held back is simulated once more without
+        them: if that one reaches, the way there goes through what they kept the body out of.
+        """
+        if not self.fields:
+            return ""
+        if r.collision_free is not False:
+            self.count += 1
+            r = self.schema.reach({effector: target}, q0=q0, mode="covert")
+            if not r.reached:
+                return ""
+        body = self.schema.body
+        depth, what = min((deepest_contact(body.collider, q, self.keep_out, self_collision=self.self_collision)
+                           for q in r.q[1:]), key=lambda c: c[0])
+        if depth >= 0.0:
+            return ""
+        head, _, tail = what.partition(" into ")
+        return f"{head} {-1000 * depth:.1f} mm into {tail}"
 
     @contextmanager
     def wielding(self, held: Mapping[str, str]) -> Iterator[dict[str, str]]:
@@ -83,7 +118,8 @@ class Simulator:
     def reach_each(self, effector: str, targets: Sequence[np.ndarray], q0: np.ndarray) -> list[Rollout]:
         """Covert reaches of independent targets, each from ``q0``: the one place to batch them."""
         with self.timing():
-            out = [self.schema.reach({effector: np.asarray(t, dtype=float)}, q0=q0, mode="covert") for t in targets]
+            out = [self.schema.reach({effector: np.asarray(t, dtype=float)}, q0=q0, mode="covert", fields=self.fields)
+                   for t in targets]
             self.count += len(out)
             return out
 
@@ -102,11 +138,13 @@ class Simulator:
             q = np.asarray(q0, dtype=float)
             rollouts: list[Rollout] = []
             for i, target in enumerate(targets):
-                r = self.schema.reach({effector: np.asarray(target, dtype=float)}, q0=q, mode="covert")
+                r = self.schema.reach({effector: np.asarray(target, dtype=float)}, q0=q, mode="covert",
+                                      fields=self.fields)
                 self.count += 1
                 rollouts.append(r)
                 if not r.reached:
-                    return Chain(tuple(rollouts), False, r.residual, r.q_final, i)
+                    why = self._collision(r, effector, np.asarray(target, dtype=float), q)
+                    return Chain(tuple(rollouts), False, r.residual, r.q_final, i, why)
                 q = r.q_final
             residual = max((r.residual for r in rollouts), default=0.0)
             return Chain(tuple(rollouts), True, residual, q, None)
@@ -115,13 +153,22 @@ class Simulator:
         """Follow a path as a moving attractor, covertly; its residual is the largest tracking error."""
         with self.timing():
             self.count += 1
-            return self.schema.follow({effector: np.asarray(path, dtype=float)}, q0=q0, duration=duration)
+            return self.schema.follow({effector: np.asarray(path, dtype=float)}, q0=q0, duration=duration,
+                                      fields=self.fields)
 
     def predict(self, fn, *args, **kwargs):  # noqa: ANN001, ANN002, ANN003, ANN201 (any forward model)
         """Run one prediction of another learnt model (e.g. the pushing network's plan), counted and timed."""
         with self.timing():
             self.count += 1
             return fn(*args, **kwargs)
+
+
+def table_obstacle(table: object, thickness: float = 0.05) -> dict[str, Obstacle]:
+    """The table top as an obstacle that every link keeps out of: a box ``thickness`` (m) deep under its top."""
+    (x0, x1), (y0, y1) = table.x_range, table.y_range
+    centre = (0.5 * (x0 + x1), 0.5 * (y0 + y1), table.height - 0.5 * thickness)
+    half = (0.5 * (x1 - x0), 0.5 * (y1 - y0), 0.5 * thickness)
+    return {"the table": Obstacle.box(centre, half, links="all", margin=0.0, effectors=())}
 
 
 def tracking_error(rollout: Rollout, effector: str) -> float:

@@ -48,13 +48,25 @@ def movement_distance(collider: Collider, qs: np.ndarray, obstacles: Sequence[Ob
     until the next exceeds the smallest distance found, a tighter bound from the convex hulls (fast
     GJK), and the exact distance only where that bound is below the smallest found: the result is
     the exact minimum at the cost of the few nearest pairs.
+
+    What is in contact at the first configuration (the movement's start, the caller's) is left out:
+    no movement can undo it at its first sample, and the fields push it apart (MoveIt instead refuses
+    to plan from a start in collision).
     """
-    shapes = [(obstacle_shape(o), _guarded_objects(collider, o)) for o in obstacles]
+    qs = np.asarray(qs, dtype=float)
+    touching = set(collider.colliding(qs[0]).tolist()) if self_collision else set()
+    shapes = []
+    for o in obstacles:
+        shape, placement = obstacle_shape(o)
+        objects = _guarded_objects(collider, o)
+        collider.place(qs[0])
+        inside = [g for g in objects.tolist() if collider.object_distance(g, shape, placement) < 0]
+        shapes.append(((shape, placement), np.setdiff1d(objects, inside)))
     entries = []  # (bound, sample, obstacle or -1, pair or object)
-    for n, q in enumerate(np.asarray(qs, dtype=float)):
+    for n, q in enumerate(qs):
         if self_collision and len(collider.pairs):
             bound = collider.bounds(q)
-            entries += [(b, n, -1, k) for k, b in enumerate(bound.tolist())]
+            entries += [(b, n, -1, k) for k, b in enumerate(bound.tolist()) if k not in touching]
         centres = collider.place(q)
         for o, ((shape, placement), objects) in enumerate(shapes):
             bound = _bounding(shape, placement, centres[objects], collider.radii[objects])
@@ -78,3 +90,23 @@ def _bounding(shape: object, placement: pin.SE3, centres: np.ndarray, radii: np.
     shape.computeLocalAABB()
     middle = placement.act(np.asarray(shape.aabb_center, dtype=float))
     return np.linalg.norm(centres - middle, axis=1) - radii - float(shape.aabb_radius)
+
+
+def deepest_contact(collider: Collider, q: np.ndarray, obstacles: dict[str, Obstacle], *,
+                    self_collision: bool = True) -> tuple[float, str]:
+    """The deepest contact at q: its signed distance (m) and what touches what ("r_forearm into the table")."""
+    best, what = np.inf, ""
+    if self_collision:
+        contacts = collider.contacts(q)
+        if contacts:
+            best, what = -contacts[0].depth, f"{contacts[0].links[0]} into {contacts[0].links[1]}"
+    centres = collider.place(q)
+    for name, obstacle in obstacles.items():
+        shape, placement = obstacle_shape(obstacle)
+        objects = _guarded_objects(collider, obstacle)
+        bound = _bounding(shape, placement, centres[objects], collider.radii[objects])
+        for g in objects[bound < min(best, 0.0)].tolist():
+            d = collider.object_distance(g, shape, placement)
+            if d < best:
+                best, what = d, f"{collider.names[g]} into {name}"
+    return float(best), what

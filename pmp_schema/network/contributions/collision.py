@@ -5,6 +5,9 @@ two spheres on links that must not touch repel each other at their witness point
 each sphere nearest the other, through those points' Jacobians: the elastic field of an obstacle,
 with the other link as the obstacle. In the relaxation a step that would bring a pair closer than
 ``margin`` gets a hard row that stops it there, one row per pair of links (its nearest spheres).
+Pairs already closer at the movement's start (the iCub's home has its forearms in its chest) are
+repelled, and held no closer than they start: a row to the clearance would demand the whole way
+out in one step.
 """
 
 from __future__ import annotations
@@ -12,6 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.contributions.base import Contribution, FieldContext, Supply
@@ -63,6 +67,8 @@ class SelfCollision(Contribution):
         local = index[pairs]
         link_pair = volume.link[pairs[:, 0]] * len(volume.links) + volume.link[pairs[:, 1]]
         geometry = _Pairs(volume, used, local, link_pair, self.margin)
+        pin.forwardKinematics(ctx.model, ctx.data, ctx.q)
+        geometry.floor = np.minimum(geometry.at(ctx)[0], 0.0)  # closer at the start: held no closer
 
         def torque(c: FieldContext) -> np.ndarray:
             gap, n, pa, pb, ja, jb = geometry.at(c)
@@ -88,6 +94,7 @@ class _Pairs:
         self.ra, self.rb = volume.radius[used][local[:, 0]], volume.radius[used][local[:, 1]]
         self.ja, self.jb = volume.joint[used][local[:, 0]], volume.joint[used][local[:, 1]]
         self.margin = margin
+        self.floor = np.zeros(len(local))
 
     def at(self, ctx: FieldContext) -> tuple[np.ndarray, ...]:
         """Per pair: the gap to the clearance (m), the normal from b to a, the witness points, their joints."""
@@ -102,6 +109,7 @@ class _Pairs:
     def rows(self, ctx: FieldContext, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
         """Rows n^T (J_a - J_b) of the link pairs that the step dq would bring inside the clearance."""
         gap, n, pa, pb, ja, jb = self.at(ctx)
+        gap = gap - self.floor
         near = np.flatnonzero(gap < 2.0 * LEVER * float(np.abs(dq).sum()) + 1e-9)
         if not len(near):
             return None

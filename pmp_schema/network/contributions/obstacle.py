@@ -6,6 +6,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+import pinocchio as pin
 
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.contributions.base import FieldContext, Supply, TorqueField
@@ -151,6 +152,9 @@ class Obstacle(TorqueField):
         names = [f for f in self.guarded(ctx.effectors) if f not in covered or f in ctx.effectors]
         frames = tuple(ctx.frame_id(f) for f in names)
         points = _Spheres(volume, spheres) if len(spheres) else None
+        if points is not None:
+            pin.forwardKinematics(ctx.model, ctx.data, ctx.q)
+            points.floor = np.minimum(points.gaps(self, ctx)[0], 0.0)  # inside at the start: held no deeper
 
         def torque(c: FieldContext) -> np.ndarray:
             return self._repulsion(c, frames, points)
@@ -202,6 +206,7 @@ class _Spheres:
         self.volume, self.spheres = volume, spheres
         self.joints, self.radii = volume.joint[spheres], volume.radius[spheres]
         self.link = volume.link[spheres]
+        self.floor = np.zeros(len(spheres))
 
     def gaps(self, obstacle: Obstacle, ctx: FieldContext) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Per sphere: its gap to the clearance surface (m), the outward normal, its witness point (m)."""
@@ -212,6 +217,7 @@ class _Spheres:
     def rows(self, obstacle: Obstacle, ctx: FieldContext, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
         """One row per link: its sphere that the step dq would bring deepest inside the clearance surface."""
         d, n, p = self.gaps(obstacle, ctx)
+        d = d - self.floor
         near = np.flatnonzero(d < LEVER * float(np.abs(dq).sum()) + 1e-9)
         if not len(near):
             return None
