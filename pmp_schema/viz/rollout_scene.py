@@ -17,8 +17,8 @@ import numpy as np
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.robots.body import Body
+from pmp_schema.viz import collision_overlay, timeline
 from pmp_schema.viz import page_scene as ps
-from pmp_schema.viz import timeline
 from pmp_schema.viz.body_meshes import PartPoser, VisualPart, visual_parts
 from pmp_schema.viz.markers import Marker, world_markers
 
@@ -185,6 +185,7 @@ def draw(vis: meshcat.Visualizer, body: Body, rollouts: Sequence[Rollout], *, wo
     for name, pose in poser.poses(keys[0][1]).items():
         vis["robot"][ps.safe(name)].set_transform(pose)
     ps.key_body(anim, vis["robot"], poser, keys, fps)
+    collision_overlay.draw(vis["collisions"], anim, body, rollouts, keys, parts, poser, key, fps)
     if len(real) < len(segs):
         (ghost_drawer or (lambda v, p: ps.draw_body(v, p, opacity=ps.GHOST_OPACITY)))(vis["ghost"], parts)
         key.add(GHOST_LABEL, parts[0].color if parts else (0.8, 0.8, 0.8), "ghost")
