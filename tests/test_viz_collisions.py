@@ -21,8 +21,8 @@ def test_links_in_collision_are_drawn_red_only_where_they_collide(tmp_path) -> N
     r = schema.reach({effector: schema.forward(body.neutral())[effector] + 0.05})
     net = schema.network_for((effector,))
     clean = collision_verdict(net, [pmp.fields.SelfCollision()], r)
-    bad = collision_verdict(net, [pmp.fields.SelfCollision()], replace(r, q=np.vstack([r.q[:-1], q, r.q[-1:]]),
-                                                                        t=np.append(r.t[:-1], [r.t[-1], r.t[-1] + 0.5])))
+    through = replace(r, q=np.vstack([r.q[:-1], q, r.q[-1:]]), t=np.append(r.t[:-1], [r.t[-1], r.t[-1] + 0.5]))
+    bad = collision_verdict(net, [pmp.fields.SelfCollision()], through)
     assert not bad.collision_free
     hits = collision_overlay.colliding_links(body, [(0.0, r.q[0]), (1.0, q)])
     assert hits[0] == set() and hits[1] == {n for c in body.self_collisions(q) for n in c.links}
