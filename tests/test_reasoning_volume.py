@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from pmp_schema.reasoning.deliberation import Deliberation
-from pmp_schema.reasoning.simulation import Simulator, table_obstacle
+from pmp_schema.reasoning.imagine import Simulator, table_obstacle
+from pmp_schema.reasoning.simulate import Deliberation
 from pmp_schema.world.scene import Table
 
 

@@ -11,30 +11,34 @@ import numpy as np
 from pmp_schema.checks import finite_vector
 from pmp_schema.concepts.percept import Percept
 from pmp_schema.errors import InvalidParameterError, UnknownEffectorError, UnknownObjectError
+from pmp_schema.robots.body import Body
 from pmp_schema.world import grasp as _grasp
 from pmp_schema.world import state as _state
 from pmp_schema.world.catalog import ObjectSpec
 from pmp_schema.world.effector import (
     EffectorDrive,
     MoveResult,
-    as_path,
     check_duration,
     check_steps,
     check_timestep,
-    effector_contacts,
-    sample_path,
 )
-from pmp_schema.world.layout import check_arguments, check_layout, default_parks
+from pmp_schema.world.embodied import Embodied
+from pmp_schema.world.execution import RobotDrive
+from pmp_schema.world.floating import FloatingDrive
+from pmp_schema.world.layout import check_arguments, check_layout, check_robot, default_parks
 from pmp_schema.world.perception import percept_of
-from pmp_schema.world.scene import AXES, EFFECTOR_PREFIX, OBJECT_PREFIX, Table, build_mjcf, weld_name
+from pmp_schema.world.robot_model import JointServo, robot_mjcf
+from pmp_schema.world.scene import OBJECT_PREFIX, Table, build_mjcf, weld_name
 from pmp_schema.world.state import WorldSnapshot
 
 
-class Tabletop:
-    """A table with objects on it and one force-limited effector per schema effector, in MuJoCo.
+class Tabletop(Embodied):
+    """A table with objects on it, and the robot's body or one floating force-limited effector per hand, in MuJoCo.
 
     Every position is in the robot's root frame (m): for the iCub, x points backward (in front of the
-    robot is negative x), y to its right, z up. Effectors start parked above the table.
+    robot is negative x), y to its right, z up. Floating effectors start parked above the table. With
+    ``robot``, the body stands with its root frame at the world's origin, its effectors are its frames
+    and it moves by :meth:`execute` (see :mod:`pmp_schema.world.robot_model` for what is built).
 
     Args:
         objects: the objects (from :func:`catalog`); unique names, on the table, not overlapping.
@@ -48,10 +52,15 @@ class Tabletop:
         viewpoint: the observer's eye for the percepts' orientation (m).
         perception_noise: standard deviation of the Gaussian noise on perceived positions (m).
         timestep: physics step (s).
+        robot: the body that acts in the world (its Pinocchio model and collision geometry); ``None``
+            (the default) for floating effectors. With a robot, ``effectors`` defaults to none.
+        servo: the robot's joint servos (gains, force limits); see :class:`JointServo`.
+        q0: the robot's posture at the start (default its home posture).
 
     Raises:
         InvalidParameterError: a duplicate name, an object off the table or overlapping another,
             a non-positive radius, or any parameter out of range.
+        RobotLoadError: the robot has no collision geometry, or geometry MuJoCo cannot build.
 
     """
 
@@ -69,44 +78,48 @@ class Tabletop:
         viewpoint: Sequence[float] = (0.0, 0.0, 0.30),
         perception_noise: float = 0.0,
         timestep: float = 0.002,
+        robot: Body | None = None,
+        servo: JointServo | None = None,
+        q0: Sequence[float] | None = None,
     ) -> None:
         check_arguments(objects, seed, effectors, drive)
         self._init_args = dict(objects=tuple(objects), seed=seed, effectors=effectors,
                                table_height=table_height, table_x=table_x, table_y=table_y, drive=drive,
                                parks=parks, viewpoint=viewpoint, perception_noise=perception_noise,
-                               timestep=timestep)
+                               timestep=timestep, robot=robot, servo=servo, q0=q0)
         self.table = Table(height=table_height, x_range=table_x, y_range=table_y)
         self.drive = drive if drive is not None else EffectorDrive()
-        effectors = {"r_hand": 0.02, "l_hand": 0.02} if effectors is None else dict(effectors)
+        self.robot = check_robot(robot, servo, effectors)
+        if effectors is None:
+            effectors = {} if robot is not None else {"r_hand": 0.02, "l_hand": 0.02}
+        effectors = dict(effectors)
         specs = tuple(objects)
         check_layout(specs, effectors, self.table)
         self._specs = {s.name: s for s in specs}
         self._radii = {n: float(r) for n, r in effectors.items()}
-        self._parks = default_parks(self._radii, self.table, specs, parks)
+        parks = default_parks(self._radii, self.table, specs, parks)
         self.viewpoint = finite_vector(viewpoint, 3, "viewpoint (m)")
         self.perception_noise = check_duration(perception_noise, what="perception_noise", allow_zero=True,
                                                unit="metres")
         self.timestep = check_timestep(timestep)
         self._rng = np.random.default_rng(seed)
-        self.xml = build_mjcf(specs, self._radii, table=self.table, drive=self.drive, timestep=self.timestep)
+        self.servo = servo if servo is not None else JointServo()
+        parts = robot_mjcf(robot, self.servo) if robot is not None else None
+        self.xml = build_mjcf(specs, self._radii, table=self.table, drive=self.drive, timestep=self.timestep,
+                              robot=parts)
         self.model = mujoco.MjModel.from_xml_string(self.xml)
         self.data = mujoco.MjData(self.model)
         m = self.model
         self._body = {n: m.body(OBJECT_PREFIX + n).id for n in self._specs}
-        self._eff_body = {n: m.body(EFFECTOR_PREFIX + n).id for n in self._radii}
-        self._eff_geom = {n: m.geom(EFFECTOR_PREFIX + n).id for n in self._radii}
-        self._qadr = {n: np.array([m.jnt_qposadr[m.joint(f"{EFFECTOR_PREFIX}{n}/{a}").id] for a in AXES])
-                      for n in self._radii}
-        self._pos_act = {n: np.array([m.actuator(f"{EFFECTOR_PREFIX}{n}/{a}").id for a in AXES])
-                         for n in self._radii}
-        self._vel_act = {n: np.array([m.actuator(f"{EFFECTOR_PREFIX}{n}/{a}/velocity").id for a in AXES])
-                         for n in self._radii}
-        self._weld = {(e, o): m.equality(weld_name(e, o)).id for e in self._radii for o in self._specs}
+        self._hands = FloatingDrive(m, self._radii, parks)
+        self._arm = RobotDrive(m, robot, parts) if robot is not None and parts is not None else None
+        self._start_log()
+        self._weld = {(e, o): m.equality(weld_name(e, o)).id for e in self.effectors for o in self._specs}
         self._geom_object = {g: n for n, b in self._body.items()
                              for g in range(m.body_geomadr[b], m.body_geomadr[b] + m.body_geomnum[b])}
-        for n, park in self._parks.items():
-            self.data.qpos[self._qadr[n]] = park
-            self.data.ctrl[self._pos_act[n]] = park
+        self._hands.park_all(self.data)
+        if self._arm is not None:
+            self._arm.hold(self.data, self._arm.body.check_configuration(robot.neutral() if q0 is None else q0))
         mujoco.mj_forward(m, self.data)
         self.settle(0.2)
 
@@ -118,8 +131,8 @@ class Tabletop:
 
     @property
     def effectors(self) -> tuple[str, ...]:
-        """The effectors' names, in the order given."""
-        return tuple(self._radii)
+        """The effectors' names: the floating ones in the order given, then the robot's."""
+        return tuple(self._radii) + (tuple(self._arm.sites) if self._arm is not None else ())
 
     @property
     def time(self) -> float:
@@ -136,8 +149,13 @@ class Tabletop:
         return name
 
     def _effector(self, name: str) -> str:
-        if not isinstance(name, str) or name not in self._radii:
-            raise UnknownEffectorError(str(name), self._radii)
+        if not isinstance(name, str) or name not in self.effectors:
+            raise UnknownEffectorError(str(name), self.effectors)
+        return name
+
+    def _floating(self, name: str) -> str:
+        if self._effector(name) not in self._radii:
+            raise InvalidParameterError(f"effector {name!r} belongs to the robot: move it with execute(rollout)")
         return name
 
     # ------------------------------------------------------------------------------- sensing
@@ -153,8 +171,10 @@ class Tabletop:
         return vel[3:].copy()
 
     def effector_position(self, name: str) -> np.ndarray:
-        """Centre of an effector's contact sphere (m, (3,), root frame)."""
-        return self.data.qpos[self._qadr[self._effector(name)]].copy()
+        """Centre of an effector's contact sphere, or the robot's effector frame (m, (3,), root frame)."""
+        if self._effector(name) not in self._radii:
+            return self.data.site_xpos[self._robot().sites[name]].copy()
+        return self.data.qpos[self._hands.qadr[name]].copy()
 
     def site_position(self, name: str) -> np.ndarray:
         """Position of a named site (m, (3,)): ``"<face>/screw"`` (screw tip), ``"<body>/hole"`` (hole mouth).
@@ -202,58 +222,21 @@ class Tabletop:
             A :class:`MoveResult` (displacements measured over the move and the hold).
 
         Raises:
-            UnknownEffectorError, InvalidTargetError, InvalidParameterError: a bad name, path or duration.
+            UnknownEffectorError, InvalidTargetError, InvalidParameterError: a bad name, path or duration,
+                or a robot's effector (those move with :meth:`execute`).
 
         """
-        self._effector(name)
-        waypoints = as_path(path, start=self.data.ctrl[self._pos_act[name]])
-        duration = check_duration(duration)
-        hold = check_duration(hold, what="hold", allow_zero=True)
-        check_steps(duration + hold, self.timestep, what="duration + hold")
-        targets, velocities = sample_path(waypoints, duration=duration, timestep=self.timestep)
-        start = {n: self.object_position(n) for n in self._specs}
-        touched: set[str] = set()
-        peak = {"error": 0.0, "force": 0.0}
-        for k in range(targets.shape[0]):
-            self._drive(name, targets[k], velocities[k])
-            self._step(name, touched, peak)
-        self._drive(name, targets[-1], np.zeros(3))
-        for _ in range(round(hold / self.timestep)):
-            self._step(name, touched, peak)
-        # After mj_step the body poses lag the integrated state by one step; bring them up to date so
-        # that what is read here equals what a restored snapshot reports. Forward does not alter the state.
-        mujoco.mj_forward(self.model, self.data)
-        return MoveResult(
-            final_position=tuple(self.effector_position(name).tolist()),
-            target=tuple(targets[-1].tolist()),
-            max_tracking_error=peak["error"],
-            max_contact_force=peak["force"],
-            touched=tuple(n for n in self._specs if n in touched),
-            displacements={n: tuple((self.object_position(n) - p).tolist()) for n, p in start.items()},
-        )
-
-    def _drive(self, name: str, target: np.ndarray, velocity: np.ndarray) -> None:
-        self.data.ctrl[self._pos_act[name]] = target
-        self.data.ctrl[self._vel_act[name]] = velocity
-
-    def _step(self, name: str, touched: set[str], peak: dict[str, float]) -> None:
-        mujoco.mj_step(self.model, self.data)
-        err = self.data.qpos[self._qadr[name]] - self.data.ctrl[self._pos_act[name]]
-        peak["error"] = max(peak["error"], float(np.sqrt(err @ err)))
-        force = effector_contacts(self.model, self.data, self._eff_geom[name], self._geom_object, touched)
-        peak["force"] = max(peak["force"], force)
+        return self._hands.move(self.model, self.data, self._floating(name), path, duration=duration, hold=hold,
+                                geom_object=self._geom_object, bodies=self._body)
 
     def park_effector(self, name: str, *, duration: float = 1.0) -> MoveResult:
         """Lift an effector straight up to its parking height, then move it to its parking spot.
 
         Going up first keeps a hand that has just pushed something from dragging it sideways. A grasped
-        object is carried along; :meth:`release` it first to leave it on the table.
+        object is carried along; :meth:`release` it first to leave it on the table. Floating effectors only.
         """
-        self._effector(name)
-        here = self.data.ctrl[self._pos_act[name]].copy()
-        park = self._parks[name]
-        above = np.array([here[0], here[1], max(park[2], here[2])])
-        return self.move_effector(name, np.vstack([here, above, park]), duration=check_duration(duration))
+        path = self._hands.park_path(self.data, self._floating(name))
+        return self.move_effector(name, path, duration=check_duration(duration))
 
     def grasp(self, effector: str, obj: str, *, tolerance: float = _grasp.TOUCH_TOLERANCE) -> bool:
         """Weld an object to an effector in their current relative pose, if the effector touches it.
@@ -280,11 +263,13 @@ class Tabletop:
         if held == obj:
             return True
         mujoco.mj_forward(self.model, self.data)
-        if _grasp.gap(self.model, self.data, self._eff_geom[effector], self._body[obj]) > tolerance:
+        geoms = self._arm.hand_geoms[effector] if effector not in self._radii else [self._hands.geom[effector]]
+        if min(_grasp.gap(self.model, self.data, g, self._body[obj]) for g in geoms) > tolerance:
             return False
         eq = self._weld[(effector, obj)]
         _grasp.set_weld_pose(self.model, self.data, eq)
         self.data.eq_active[eq] = 1
+        self._sync_holds()
         return True
 
     def release(self, effector: str) -> str | None:
@@ -292,7 +277,15 @@ class Tabletop:
         held = self.holding(self._effector(effector))
         if held is not None:
             self.data.eq_active[self._weld[(effector, held)]] = 0
+            self._sync_holds()
         return held
+
+    def _sync_holds(self) -> None:
+        """Objects in a robot's hand stop colliding with its links (see :data:`grasp.HELD_BITS`)."""
+        active = self.data.eq_active
+        held = {o for (e, o), eq in self._weld.items() if active[eq] and e not in self._radii}
+        for name, body in self._body.items():
+            _grasp.mark_held(self.model, body, name in held)
 
     def holding(self, effector: str) -> str | None:
         """Return the object an effector holds, or ``None``."""
@@ -302,8 +295,9 @@ class Tabletop:
 
     def settle(self, seconds: float = 1.0) -> float:
         """Let the scene run with every effector holding still; returns the fastest object's speed (m/s)."""
-        for n in self._radii:
-            self.data.ctrl[self._vel_act[n]] = 0.0
+        self._hands.rest(self.data)
+        if self._arm is not None:
+            self.data.ctrl[self._arm.vel_act] = 0.0
         seconds = check_duration(seconds, what="seconds", allow_zero=True)
         check_steps(seconds, self.timestep, what="settle")
         for _ in range(round(seconds / self.timestep)):
@@ -319,6 +313,7 @@ class Tabletop:
     def restore(self, snap: WorldSnapshot) -> None:
         """Put the world back exactly in a snapshot's state (a snapshot of this world or of a copy of it)."""
         _state.put(self.model, self.data, self._rng, snap)
+        self._sync_holds()
 
     def copy(self) -> Tabletop:
         """Build an independent world in exactly this world's state (e.g. for imagining an action)."""

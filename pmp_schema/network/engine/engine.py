@@ -76,7 +76,7 @@ def relax(
     q = np.array(q0, dtype=float)
     plan = Plan(network, [*goals, *fields], q)
     solver = _COMPILED if engine == "default" else GraphSolver(network)
-    cp = compiled.compile_plan(plan, st.tolerance) if engine == "default" else None
+    cp = compiled.compile_plan(plan, st.position_tolerance, st.angle_tolerance) if engine == "default" else None
     quiet = _silent(network, plan, goals, fields, q, float(duration), st) if engine == "default" and cp is None \
         else None
     if quiet is not None:  # the collision fields stay silent along the compiled movement: it is the movement
@@ -102,7 +102,7 @@ def _silent(network: Network, plan: Plan, goals: Sequence[Contribution], fields:
         return None
     rest = [f for f in fields if not any(f is v for v in volume)]
     free = Plan(network, [*goals, *rest], q)
-    cp = compiled.compile_plan(free, st.tolerance)
+    cp = compiled.compile_plan(free, st.position_tolerance, st.angle_tolerance)
     if cp is None:
         return None
     r = build_rollout(free, _COMPILED, compiled.integrate(free, cp, q, duration, st), st)
@@ -217,7 +217,7 @@ def _hold(plan: Plan, solver: Solver, out: Samples, duration: float, st: Relaxat
     Gauss-Newton steps while the residual is above 0.9 of the tolerance (sub-millimetre motion).
     """
     q, pose = out.q[-1], out.pose[-1]
-    moved, limits = False, plan.hold_limits(st.tolerance)
+    moved, limits = False, plan.hold_limits(st.position_tolerance, st.angle_tolerance)
     for _ in range(st.terminal_iterations):
         err = plan.error(duration, pose)
         if kernels.settled(err, limits):
