@@ -6,8 +6,9 @@ and with ``pmp.fields.SelfCollision(margin=0.01)``. Every sample of every moveme
 exactly on the URDF's collision geometry. Printed per robot: targets reached, final postures and
 samples in self-collision, and the cost of a reach (median ms) with the ratio to the plain reach.
 
-Then the iCub's hands reach points 1 cm above the table with the table as an obstacle on every
-link (``Obstacle.box(..., links="all")``): reached, and the deepest any link goes into the table.
+Then the iCub's hands reach points 1, 3 and 5 cm above the table with the table as an obstacle on
+every link (``Obstacle.box(..., links="all")``, 5 mm margin): reached, and the deepest any link goes
+into the table (exact), against the plain reach of the same points.
 Run:
     python benchmarks/bench_collisions.py [--n 100] [--cases panda,ur5,kinova,xarm,z1,icub_bimanual]
 """
@@ -75,23 +76,25 @@ def run_case(case: str, n: int, *, seed: int = 0) -> tuple[dict, dict]:
     return plain, kept
 
 
-def table_case(n: int, *, seed: int = 0) -> dict:
-    """The iCub's hands to points 1 cm above the table top, the table kept out of every link."""
+def table_case(n: int, height: float, *, seed: int = 0) -> dict:
+    """The iCub's hands to points ``height`` (m) above the table top, the table kept out of every link."""
     body = pmp.robots.icub()
     schema = pmp.BodySchema(body, effectors=["r_hand", "l_hand"])
-    table = pmp.fields.Obstacle.box((-0.30, 0.0, TABLE_TOP - 0.05), (0.20, 0.40, 0.05), links="all", margin=0.0,
+    table = pmp.fields.Obstacle.box((-0.30, 0.0, TABLE_TOP - 0.025), (0.20, 0.40, 0.025), links="all", margin=0.005,
                                     effectors=())
     rng = np.random.default_rng(seed)
     q0 = start_of(body)
-    reached, deepest = [], 0.0
+    out = {"plain": [0, 0.0], "table": [0, 0.0]}
     for k in range(n):
         hand = ("r_hand", "l_hand")[k % 2]
         side = 1.0 if hand == "r_hand" else -1.0
-        point = np.array([rng.uniform(-0.34, -0.18), side * rng.uniform(0.0, 0.28), TABLE_TOP + 0.01])
-        r = schema.reach({hand: point}, q0=q0, fields=[table, pmp.fields.SelfCollision()])
-        deepest = min(deepest, float(body.volume.check(r.q, (table,), False)))
-        reached.append(r.reached)
-    return {"reached": float(np.mean(reached)), "deepest_mm": -1e3 * deepest}
+        point = np.array([rng.uniform(-0.34, -0.18), side * rng.uniform(0.0, 0.28), TABLE_TOP + height])
+        for label, fields in (("plain", []), ("table", [table])):
+            r = schema.reach({hand: point}, q0=q0, fields=fields)
+            deepest = min(0.0, float(body.volume.check(r.q, (table,), False)))
+            out[label][0] += int(r.reached and deepest >= 0.0)
+            out[label][1] = min(out[label][1], deepest)
+    return out
 
 
 def main() -> None:
@@ -102,16 +105,17 @@ def main() -> None:
     args = parser.parse_args()
     print(f"{'case':15s} {'field':15s} {'reached':>8s} {'finals in':>9s} {'samples in':>10s} "
           f"{'median ms':>9s} {'cost ratio':>10s}")
-    for case in args.cases.split(","):
+    for case in [c for c in args.cases.split(",") if c]:
         plain, kept = run_case(case, args.n)
         for label, row in (("plain", plain), ("SelfCollision", kept)):
             ratio = row["total_s"] / plain["total_s"]
             print(f"{case:15s} {label:15s} {100 * row['reached']:7.1f}% {row['finals']:9d} {row['samples']:10d} "
                   f"{row['median_ms']:9.1f} {ratio:9.1f}x")
-    if args.table:
-        t = table_case(args.table)
-        print(f"iCub hands 1 cm above the table ({args.table} points): {100 * t['reached']:.1f} % reached, "
-              f"deepest link {t['deepest_mm']:.1f} mm inside the table")
+    for height in (0.01, 0.03, 0.05) if args.table else ():
+        t = table_case(args.table, height)
+        for label, (ok, deepest) in t.items():
+            print(f"iCub hands {100 * height:.0f} cm above the table, {label:5s}: {ok}/{args.table} reached with no "
+                  f"link inside it; deepest link {-1e3 * deepest:.1f} mm inside")
 
 
 if __name__ == "__main__":

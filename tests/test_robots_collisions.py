@@ -163,3 +163,15 @@ def test_a_held_tool_has_geometry_checked_against_the_arm(panda: pmp.robots.Body
         q = body.random_configuration(rng)
         hits += any(tip in c.links for c in body.self_collisions(q))
     assert hits > 0
+
+
+def test_check_reports_the_collision_geometry_and_a_home_in_collision() -> None:
+    from pmp_schema.urdf_report import check_urdf
+
+    root = pmp.robots.robots_dir()
+    report = check_urdf(root / "icub_description/robots/icub.urdf", package_dirs=[root.parent.parent], samples=4)
+    text = "\n".join(report.lines())
+    assert "collision geometry: 28 objects" in text
+    assert "disabled (adjacent):" in text and "from icub.srdf" in text
+    home = next(line for line in report.collisions if "home posture" in line)
+    assert "in collision" in home and "chest-r_forearm" in home  # the URDF's zero posture: arms in the body

@@ -247,7 +247,7 @@ def table_obstacle(table: object, thickness: float = 0.05) -> dict[str, Obstacle
     (x0, x1), (y0, y1) = table.x_range, table.y_range
     centre = (0.5 * (x0 + x1), 0.5 * (y0 + y1), table.height - 0.5 * thickness)
     half = (0.5 * (x1 - x0), 0.5 * (y1 - y0), 0.5 * thickness)
-    return {"the table": Obstacle.box(centre, half, links="all", margin=0.0, effectors=())}
+    return {"the table": Obstacle.box(centre, half, links="all", margin=0.005, effectors=())}
 
 
 def tracking_error(rollout: Rollout, effector: str) -> float:
