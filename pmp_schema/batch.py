@@ -77,6 +77,9 @@ class Batch:
         rollouts: the full rollouts, only when asked for.
         rotations: effector -> (N, 3, 3) target rotations, for the effectors given poses.
         angle_error: effector -> (N,) final angle to its target rotation (rad), for those effectors.
+        collision_free: (N,) with a collision field, each movement's exact verdict (as
+            :attr:`Rollout.collision_free`); None when no collision field was given.
+        min_distance: (N,) with a collision field, each movement's smallest signed distance (m); else None.
 
     """
 
@@ -90,6 +93,8 @@ class Batch:
     rollouts: tuple[Rollout, ...] | None = None
     rotations: dict[str, np.ndarray] = field(default_factory=dict)
     angle_error: dict[str, np.ndarray] = field(default_factory=dict)
+    collision_free: np.ndarray | None = None
+    min_distance: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.reached.shape[0])
@@ -285,6 +290,8 @@ class _Run:
         self.residual = np.full(self.n, np.inf)
         self.q_final, self.q_min, self.q_max = np.zeros((self.n, nq)), np.zeros((self.n, nq)), np.zeros((self.n, nq))
         self.attempts = np.zeros(self.n, dtype=np.int64)
+        self.collision_free, self.min_distance = np.ones(self.n, dtype=bool), np.full(self.n, np.nan)
+        self.checked = False  # a collision field was given: its verdicts fill the two arrays
 
     def _goals(self, i: int) -> list[Contribution]:
         out: list[Contribution] = [PointAttractor(e, self.targets[e][i]) for e in self.effectors]
@@ -294,7 +301,9 @@ class _Run:
         margin = _margins(self.q_min, self.q_max, self.schema.body.lower, self.schema.body.upper)
         return Batch(self.effectors, self.targets, self.reached, {e: v.copy() for e, v in self.error.items()},
                      self.q_final, self.attempts, margin, tuple(kept) if kept is not None else None,
-                     rotations=self.rotations, angle_error={e: v.copy() for e, v in self.angle_error.items()})
+                     rotations=self.rotations, angle_error={e: v.copy() for e, v in self.angle_error.items()},
+                     collision_free=self.collision_free if self.checked else None,
+                     min_distance=self.min_distance if self.checked else None)
 
     def one_by_one(self, *, keep: bool, step: Callable[[int], None]) -> Batch:
         """Each reach as :meth:`BodySchema.reach` runs it."""
@@ -303,6 +312,8 @@ class _Run:
             r = self._prepared(self.starts[i]).relax(self._goals(i))
             self.reached[i], self.q_final[i], self.attempts[i] = r.reached, r.q_final, r.attempts
             self.q_min[i], self.q_max[i] = r.q.min(axis=0), r.q.max(axis=0)
+            if r.collision_free is not None:
+                self.checked, self.collision_free[i], self.min_distance[i] = True, r.collision_free, r.min_distance
             for e in self.effectors:
                 self.error[e][i] = r.error[e]
             for e in self.rotations:

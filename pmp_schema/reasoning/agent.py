@@ -22,7 +22,7 @@ from pmp_schema.reasoning import learn, perceive
 from pmp_schema.reasoning.act import Executor
 from pmp_schema.reasoning.arguments import check_agent
 from pmp_schema.reasoning.goals import Assemble, Goal, Grasp, Push, Reach
-from pmp_schema.reasoning.imagine import Simulator
+from pmp_schema.reasoning.imagine import Simulator, table_obstacle
 from pmp_schema.reasoning.imagine_push import MAX_PUSH_UNITS
 from pmp_schema.reasoning.memory import SiteKnowledge, WorkingMemory
 from pmp_schema.reasoning.outcome import Outcome, SearchResult, Step, Trace
@@ -58,6 +58,9 @@ class Agent:
         sites: what the agent knows of fixing sites (learnt from one seen example per shape class; a
             class it meets for the first time is learnt on the first look).
         seed: seeds the agent's own draws (the noise with which a demonstration's sites are seen).
+        body_volume: imagined movements keep every link of the body out of the table top and out of
+            itself (the body's collision geometry; slower): a plan that needs the forearm through the
+            table is rejected in imagination, with that reason.
 
     Raises:
         UnknownEffectorError: a schema effector the world does not have.
@@ -78,6 +81,7 @@ class Agent:
         limits: Limits | None = None,
         sites: SiteKnowledge | None = None,
         seed: int = 0,
+        body_volume: bool = False,
     ) -> None:
         self.tools, q = check_agent(schema, concepts, pushing, world, actions=actions, tools=tools, q0=q0,
                                     limits=limits)
@@ -89,6 +93,7 @@ class Agent:
             if e not in world.effectors:
                 raise UnknownEffectorError(e, world.effectors)
         self.limits = limits if limits is not None else Limits()
+        self.body_volume = bool(body_volume)
         #: hand -> the tool it holds now, in the world.
         self.held: dict[str, str] = {}
         self.memory: WorkingMemory | None = None
@@ -128,7 +133,8 @@ class Agent:
         if not isinstance(goal, Assemble | Reach | Grasp | Push):
             raise InvalidParameterError(f"not a goal: {goal!r}")
         wm = self.observe()
-        sim = Simulator(self.schema, self.tools)
+        keep_out = table_obstacle(self.world.table) if self.body_volume else None
+        sim = Simulator(self.schema, self.tools, keep_out=keep_out)
         think = Deliberation(sim, wm, self.world, self.pushing)
         run = Executor(self.world, self.schema, sites=self.sites)
         named, why = self.resolve(goal)

@@ -5,13 +5,18 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
 from pmp_schema.errors import InvalidConfigurationError, UnknownFrameError, UnknownJointError
+from pmp_schema.network.contributions.volume import Volume
 from pmp_schema.pinocchio_data import thread_data
-from pmp_schema.robots import discovery
+from pmp_schema.robots import collision_pairs, collision_spheres, discovery
+from pmp_schema.robots.collision_check import movement_distance
+from pmp_schema.robots.collision_pairs import CollisionPairs
+from pmp_schema.robots.collisions import Clearance, Collider, Contact
 
 
 @dataclass
@@ -37,6 +42,7 @@ class Body:
             "wheel", "base", "no range", "inverted limits", "requested").
         collision_loader: builds the collision geometry (the URDF's collision elements) on first use
             of :attr:`collision_model`; ``None`` for a body without a description to read them from.
+        source: the URDF the body was loaded from (its SRDF and content key the collision pairs), or None.
 
     """
 
@@ -50,6 +56,7 @@ class Body:
     continuous: tuple[str, ...] = ()
     locked: dict[str, str] = field(default_factory=dict)
     collision_loader: Callable[[], pin.GeometryModel] | None = field(default=None, repr=False)
+    source: Path | None = field(default=None, repr=False)
 
     @property
     def data(self) -> pin.Data:
@@ -64,6 +71,9 @@ class Body:
             )
         self._visual_model: pin.GeometryModel | None = None
         self._collision_model: pin.GeometryModel | None = None
+        self._collision_pairs: CollisionPairs | None = None
+        self._collider: Collider | None = None
+        self._volume: Volume | None = None
         self.joint_names: tuple[str, ...] = tuple(self.model.names[1:])
         self.lower = np.array(self.model.lowerPositionLimit, dtype=float)
         self.upper = np.array(self.model.upperPositionLimit, dtype=float)
@@ -102,6 +112,49 @@ class Body:
         if self._collision_model is None and self.collision_loader is not None:
             self._collision_model = self.collision_loader()
         return self._collision_model
+
+    @property
+    def collision_pairs(self) -> CollisionPairs | None:
+        """The pairs checked for self-collision and those left out (SRDF, sampling); None without geometry.
+
+        Computed on first use (seeded sampling, cached on disk: see :mod:`pmp_schema.robots.collision_pairs`).
+        """
+        if self._collision_pairs is None and self.collision_model is not None:
+            self._collision_pairs = collision_pairs.compute(self, self.collision_model)
+        return self._collision_pairs
+
+    @property
+    def collider(self) -> Collider | None:
+        """Exact queries (coal) on the active collision pairs; None for a body without collision geometry."""
+        if self._collider is None and self.collision_pairs is not None:
+            self._collider = Collider(self.model, self.collision_model, self.collision_pairs.active)
+        return self._collider
+
+    @property
+    def volume(self) -> Volume | None:
+        """Spheres fitted to the collision geometry, with the exact check of a movement; None without geometry.
+
+        What the collision fields of its schema's networks read (:mod:`pmp_schema.robots.collision_spheres`).
+        """
+        if self._volume is None and self.collider is not None:
+            collider = self.collider
+
+            def check(qs: np.ndarray, obstacles: tuple, self_collision: bool = True) -> float:
+                return movement_distance(collider, qs, obstacles, self_collision=self_collision)
+
+            self._volume = collision_spheres.volume(self.model, self.collision_model, self.collision_pairs.active,
+                                                    check)
+        return self._volume
+
+    def self_collisions(self, q: object) -> list[Contact]:
+        """The link pairs in collision at q, deepest first (empty for a body without collision geometry)."""
+        arr = self.check_configuration(q)
+        return [] if self.collider is None else self.collider.contacts(arr)
+
+    def distances(self, q: object) -> list[Clearance]:
+        """Signed distance (m) and witness points of every active pair at q, nearest first."""
+        arr = self.check_configuration(q)
+        return [] if self.collider is None else self.collider.clearances(arr)
 
     @property
     def nq(self) -> int:
@@ -184,12 +237,24 @@ class Body:
         pin.framesForwardKinematics(self.model, self.data, arr)
         return pin.SE3(self.data.oMf[fid])
 
-    def random_configuration(self, rng: np.random.Generator, *, joints: Sequence[str] | None = None) -> np.ndarray:
-        """A configuration uniform inside the limits on ``joints`` (all if None), home elsewhere."""
-        q = self.neutral()
+    def random_configuration(self, rng: np.random.Generator, *, joints: Sequence[str] | None = None,
+                             collision_free: bool = False) -> np.ndarray:
+        """A configuration uniform inside the limits on ``joints`` (all if None), home elsewhere.
+
+        With ``collision_free``, drawn again until no checked pair of links is in collision (a body
+        without collision geometry takes the first draw).
+
+        Raises:
+            InvalidConfigurationError: no collision-free draw in 10000.
+
+        """
         idx = np.arange(self.nq) if joints is None else self.joint_indices(joints)
-        q[idx] = rng.uniform(self.lower[idx], self.upper[idx])
-        return q
+        for _ in range(10000):
+            q = self.neutral()
+            q[idx] = rng.uniform(self.lower[idx], self.upper[idx])
+            if not collision_free or self.collider is None or not len(self.collider.colliding(q)):
+                return q
+        raise InvalidConfigurationError(f"body {self.name!r}: no collision-free configuration in 10000 draws")
 
     def group_joints(self, groups: Sequence[str]) -> tuple[str, ...]:
         """Joint names of the given groups, in model order."""
