@@ -16,6 +16,7 @@ from pmp_schema.network.contributions import Contribution, PointAttractor, Task
 from pmp_schema.network.engine import compiled
 from pmp_schema.network.engine.plan import MAX_PULL, Plan, pull_point
 from pmp_schema.network.rollout import Rollout
+from pmp_schema.network.settings import RelaxationSettings
 
 if TYPE_CHECKING:
     from pmp_schema.schema import BodySchema
@@ -156,6 +157,7 @@ def reach_many(
     *,
     mode: str = "covert",
     rollouts: bool = False,
+    settings: RelaxationSettings | None = None,
 ) -> Batch:
     """Reach N targets, each from its own start, as N independent reaches of ``schema``.
 
@@ -176,6 +178,7 @@ def reach_many(
         fields: torque fields superposed on every reach.
         mode: "covert", "overt" or "paper", as for :meth:`BodySchema.reach`.
         rollouts: keep every full rollout in the result.
+        settings: integration settings, overriding the mode's (e.g. finer tolerances).
 
     Returns:
         The batch of verdicts, in the order of the targets.
@@ -190,10 +193,10 @@ def reach_many(
     if not isinstance(mode, str) or mode not in MODES:
         raise InvalidParameterError(f"mode must be one of {sorted(MODES)}, got {mode!r}")
     retries = 0 if mode == "paper" else len(RETRIES)  # reach()'s default for the mode
-    validation.relax_arguments(schema, q0=starts[0], duration_s=duration, fields=fields, settings_=None,
+    validation.relax_arguments(schema, q0=starts[0], duration_s=duration, fields=fields, settings_=settings,
                                retries=retries)
     run = _Run(schema, checked, rotations, starts, float(duration), fields, mode, retries,
-               shared=q0 is None or np.ndim(q0) == 1)
+               shared=q0 is None or np.ndim(q0) == 1, settings=settings or MODES[mode])
     if not rollouts:
         batch = run.compiled()
         if batch is not None:
@@ -206,10 +209,10 @@ class _Run:
 
     def __init__(self, schema: BodySchema, targets: dict[str, np.ndarray], rotations: dict[str, np.ndarray],
                  starts: np.ndarray, duration: float, fields: Sequence[object], mode: str, retries: int, *,
-                 shared: bool) -> None:
+                 shared: bool, settings: RelaxationSettings) -> None:
         self.schema, self.targets, self.starts, self.duration = schema, targets, starts, duration
         self.rotations = rotations
-        self.fields, self.mode, self.retries = fields, mode, retries
+        self.fields, self.mode, self.retries, self.settings = fields, mode, retries, settings
         self.shared = shared  # every row starts from the same configuration
         self.effectors = tuple(targets)
         self.n, nq = starts.shape[0], schema.body.nq
@@ -234,7 +237,7 @@ class _Run:
         """Each reach through :meth:`BodySchema._relax`, as :meth:`BodySchema.reach` runs it."""
         kept: list[Rollout] = []
         for i in range(self.n):
-            r = self.schema._relax(self._goals(i), self.starts[i], self.duration, self.fields, MODES[self.mode],
+            r = self.schema._relax(self._goals(i), self.starts[i], self.duration, self.fields, self.settings,
                                    retries=self.retries, mode=self.mode, engine="default")
             self.reached[i], self.q_final[i], self.attempts[i] = r.reached, r.q_final, r.attempts
             self.q_min[i], self.q_max[i] = r.q.min(axis=0), r.q.max(axis=0)
@@ -260,10 +263,10 @@ class _Run:
     def _group(self, start: np.ndarray, rows: np.ndarray) -> bool:
         """The relaxations of the rows that start at ``start``, each retry on the rows not reached yet."""
         pending = rows
-        net = self.schema.network_for(self.effectors)
-        for _, fields, st in self.schema.attempts(start, self.fields, MODES[self.mode], retries=self.retries,
-                                                  mode=self.mode):
-            plan = Plan(net, [*self._goals(int(pending[0])), *fields], start)
+        net, goals = self.schema.network_for(self.effectors), self._goals(int(pending[0]))
+        for _, fields, st in self.schema.attempts(start, self.fields, self.settings, retries=self.retries,
+                                                  mode=self.mode, goals=goals):
+            plan = Plan(net, [*goals, *fields], start)
             cp = compiled.compile_plan(plan, st.position_tolerance, st.angle_tolerance)
             if cp is None:
                 return False

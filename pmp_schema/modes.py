@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
-from pmp_schema.network.contributions import JointRange
+from pmp_schema.network.contributions import JointRange, Orientation
 from pmp_schema.network.links import Stiffness
 from pmp_schema.network.settings import RelaxationSettings
 
@@ -35,6 +36,7 @@ class Retry:
     fade_intrinsic: bool | None = None
     step_control: bool = True  # False: a fixed grid, the caller's step control off
     terminal_iterations: int | None = None  # Gauss-Newton relaxations at t = T, at most
+    long_way: bool = False  # full target rotations turn the long way round (RelaxationSettings.long_way)
 
     def settings(self, st: RelaxationSettings) -> RelaxationSettings:
         """The caller's settings with just this retry's changes."""
@@ -45,6 +47,8 @@ class Retry:
             changes["stiffness"] = self.stiffness
         if self.fade_intrinsic is not None:
             changes["fade_intrinsic"] = self.fade_intrinsic
+        if self.long_way:
+            changes["long_way"] = True
         if self.terminal_iterations is not None:
             changes["terminal_iterations"] = max(st.terminal_iterations, self.terminal_iterations)
         return replace(st, **changes)
@@ -68,7 +72,26 @@ RETRIES = (
           terminal_iterations=50),
 )
 
+#: The retries of a reach with a full target rotation (a pose): first the long way round for the wrist
+#: (a fixed grid of 30 steps, up to 50 Gauss-Newton relaxations at t = T, a pull to mid-range), where
+#: the short way runs the wrist into its joint limits (panda 97.3 -> 99.3 % of 300 random poses at
+#: 1e-5 m and 1e-5 rad), then the first two of :data:`RETRIES`.
+POSE_RETRIES = (
+    Retry("the wrist turned the long way round, a fixed grid of >= 30 steps (no step control), up to 50 "
+          "Gauss-Newton relaxations at t = T, with a pull to mid-range (1 N m/rad)", 30, "mid", 1.0,
+          step_control=False, terminal_iterations=50, long_way=True),
+    *RETRIES[:2],
+)
+
+
+def retries_for(contributions: Sequence[object]) -> tuple[Retry, ...]:
+    """:data:`POSE_RETRIES` for a reach with a full target rotation among its goals and fields, else :data:`RETRIES`."""
+    pose = any(isinstance(c, Orientation) and c.rotation is not None for c in contributions)
+    return POSE_RETRIES if pose else RETRIES
+
+
 MODES = {"covert": COVERT, "overt": OVERT, "paper": PAPER}
 DEFAULT_RANGE = JointRange()  # the default joint range: stops at the limits
 
-__all__ = ["COVERT", "DEFAULT_RANGE", "MODES", "OVERT", "PAPER", "PAPER_RANGE", "PAPER_STIFFNESS", "RETRIES", "Retry"]
+__all__ = ["COVERT", "DEFAULT_RANGE", "MODES", "OVERT", "PAPER", "PAPER_RANGE", "PAPER_STIFFNESS", "POSE_RETRIES",
+           "RETRIES", "Retry", "retries_for"]

@@ -20,8 +20,10 @@ from pmp_schema.modes import (  # noqa: F401  (re-exported: the modes and retrie
     PAPER,
     PAPER_RANGE,
     PAPER_STIFFNESS,
+    POSE_RETRIES,
     RETRIES,
     Retry,
+    retries_for,
 )
 from pmp_schema.network import Network, assemble
 from pmp_schema.network.contributions import (
@@ -214,12 +216,13 @@ class BodySchema:
                            engine=engine)
 
     def reach_many(self, targets: object, q0: object | None = None, duration: float = 1.0,
-                   fields: Sequence[Contribution] = (), *, mode: str = "covert", rollouts: bool = False) -> Batch:
+                   fields: Sequence[Contribution] = (), *, mode: str = "covert", rollouts: bool = False,
+                   settings: RelaxationSettings | None = None) -> Batch:
         """Reach N targets or poses (an (N, 3) or (N, 4, 4) array, a list of SE3, or effector -> such).
 
         See :func:`pmp_schema.batch.reach_many`.
         """
-        return reach_many(self, targets, q0, duration, fields, mode=mode, rollouts=rollouts)
+        return reach_many(self, targets, q0, duration, fields, mode=mode, rollouts=rollouts, settings=settings)
 
     def follow(
         self,
@@ -265,7 +268,7 @@ class BodySchema:
         key = tuple(dict.fromkeys([g.effector for g in goals]))  # a pose goal pulls its effector twice
         best, attempts = None, 0
         net = self.network_for(key)
-        for changed, fl, st in self.attempts(start, fields, settings, retries=retries, mode=mode):
+        for changed, fl, st in self.attempts(start, fields, settings, retries=retries, mode=mode, goals=goals):
             attempts += 1
             r = relax(net, goals, start, duration=duration, fields=fl, settings=st, engine=engine)
             if best is None or r.residual < best.residual:
@@ -279,17 +282,18 @@ class BodySchema:
 
     def attempts(
         self, start: np.ndarray, fields: Sequence[Contribution], settings: RelaxationSettings, *, retries: int,
-        mode: str,
+        mode: str, goals: Sequence[Contribution] = (),
     ) -> Iterator[tuple[tuple[str, ...], list[Contribution], RelaxationSettings]]:
         """The relaxations a reach tries in turn until one reaches: what each changed, its fields and settings.
 
-        The first is the caller's; each of the first ``retries`` of :data:`RETRIES` then changes
-        only what it names. A reach stops at the first that reaches and keeps the closest. Lazy: a
+        The first is the caller's; each of the first ``retries`` of :data:`RETRIES` (of
+        :data:`POSE_RETRIES` when the goals or fields hold a full target rotation) then changes only
+        what it names. A reach stops at the first that reaches and keeps the closest. Lazy: a
         reach that the first relaxation settles builds no retry.
         """
         all_fields = self._fields(fields, start, mode)
         yield (), all_fields, settings
-        for retry in RETRIES[:retries]:
+        for retry in retries_for([*goals, *fields])[:retries]:
             posture = Posture(None if retry.posture == "mid" else start, stiffness=retry.pull)
             fl = [f for f in all_fields if type(f) is not Posture] + [posture]
             yield (retry.what,), fl, retry.settings(settings)

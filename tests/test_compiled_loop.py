@@ -1,5 +1,7 @@
 """The engine's compiled loop runs the same relaxation as its Python loop, decision for decision."""
 
+from dataclasses import replace
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -21,15 +23,16 @@ from pmp_schema.network.engine.engine import _integrate
 from pmp_schema.network.engine.plan import Plan, Pose
 from pmp_schema.network.engine.step import CompiledSolver
 from pmp_schema.network.kinematics import program_for
-from pmp_schema.schema import COVERT, OVERT, PAPER, PAPER_RANGE, RETRIES
+from pmp_schema.schema import COVERT, OVERT, PAPER, PAPER_RANGE, POSE_RETRIES, RETRIES
 
 ROBOTS = {
     "icub": (lambda: pmp.robots.icub(), ["r_hand", "l_hand"]),
     "talos": (lambda: pmp.robots.example_robot("talos"), ["gripper_left_base_link", "gripper_right_base_link"]),
     "ur5": (lambda: pmp.robots.example_robot("ur5"), ["tool0"]),
 }
-#: The covert and overt grids, every retry's settings, and the paper's gate and accuracy control.
-SETTINGS = [COVERT, OVERT, *(r.settings(COVERT) for r in RETRIES), PAPER.__class__(
+#: The covert and overt grids, every retry's settings (the long way round of a pose's), and the paper's gate and
+#: accuracy control.
+SETTINGS = [COVERT, OVERT, *(r.settings(COVERT) for r in (*RETRIES, POSE_RETRIES[0])), PAPER.__class__(
     steps=200, stiffness=PAPER.stiffness, gate_integral=True, max_gain=0.05, max_splits=200)]
 
 
@@ -188,3 +191,25 @@ def test_a_pose_reach_through_the_compiled_loop_equals_the_python_loop(schemas, 
         if a.reached:
             np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-8)
             assert abs(a.angle_error["tool0"] - b.angle_error["tool0"]) < 1e-8
+
+
+@pytest.mark.parametrize("robot", ["icub", "ur5"])
+def test_the_long_way_round_is_the_same_in_both_loops(schemas, robot: str) -> None:
+    """The pose retry's long way round: bit-equal samples, and a first step that turns the other way than the short."""
+    body, schema = schemas[robot]
+    long_way = POSE_RETRIES[0].settings(COVERT)
+    short = replace(long_way, long_way=False)
+    turned = 0
+    for seed in range(4):
+        plan, q0 = _plan(body, schema, seed, near_limits=False, wrist="rotation")
+        fast = compiled.integrate(plan, compiled.compile_plan(plan, 1e-3, 1e-2), q0.copy(), 1.0, long_way)
+        python_plan = _CompiledPosePlan(schema.network, _contributions(body, schema, seed, False, "rotation"), q0)
+        slow = _integrate(python_plan, CompiledSolver(), q0.copy(), 1.0, long_way).arrays(python_plan)
+        np.testing.assert_array_equal(fast.t, slow.t)
+        np.testing.assert_array_equal(fast.q, slow.q)
+        np.testing.assert_array_equal(fast.err[1:-1], slow.err[1:-1])
+        plain = compiled.integrate(plan, compiled.compile_plan(plan, 1e-3, 1e-2), q0.copy(), 1.0, short)
+        rows = slice(3 * len(schema.effectors), None)  # the wrist rows: opposite first pulls where the long way acts
+        turned += bool(np.any(np.sum(fast.err[1, rows].reshape(-1, 3) * plain.err[1, rows].reshape(-1, 3), axis=1)
+                              < 0))
+    assert turned >= 2

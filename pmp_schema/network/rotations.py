@@ -110,3 +110,28 @@ def goal_error(kind: int, goal: np.ndarray, rotation: np.ndarray) -> np.ndarray:
     out = np.empty(3)
     goal_error_into(kind, goal, rotation, out)
     return out
+
+
+@njit(cache=True, inline="always")
+def long_way_into(e: np.ndarray, reference: np.ndarray) -> None:  # pragma: no cover
+    """Turn the rotation error ``e`` (rad, 3,) the long way round, in place, while it is on the start's side.
+
+    ``reference`` is the error at the start of the movement. While the error is more than a
+    quarter turn and points the way it did at the start, the frame is pulled through the half
+    turn the other way: e - 2 pi e / |e|, of length 2 pi - |e|. Past the half turn the error
+    points the other way and is left as it is, and so it is once it is below a quarter turn, so
+    that a frame that overshoots its goal is not sent round a full turn. Only the sign of
+    e . reference is read: kinematics that differ by round-off give the same pull.
+    """
+    theta = np.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
+    if theta > 0.5 * np.pi and e[0] * reference[0] + e[1] * reference[1] + e[2] * reference[2] > 0.0:
+        f = 1.0 - 2.0 * np.pi / theta
+        e[0], e[1], e[2] = f * e[0], f * e[1], f * e[2]
+
+
+@njit(cache=True)
+def long_way(e: np.ndarray, reference: np.ndarray) -> np.ndarray:  # pragma: no cover
+    """:func:`long_way_into` on a copy: the long way as the Python loop takes it."""
+    out = e.copy()
+    long_way_into(out, reference)
+    return out

@@ -43,6 +43,9 @@ class RelaxationSettings:
         max_gain: accuracy control: an interval whose gate integral G exceeds this is halved (down to
             1e-4 of the duration), so that the flow, not the step, decides the path near t = T where
             the gate diverges; 0 disables it. The halvings count against ``max_splits``.
+        long_way: full target rotations that start more than a quarter turn away are turned the
+            long way round (:func:`pmp_schema.network.rotations.long_way_into`): where the short
+            way runs a wrist into its joint limits, the other way may not (a retry's change).
 
     """
 
@@ -60,6 +63,7 @@ class RelaxationSettings:
     max_splits: int = 12
     gate_integral: bool = False
     max_gain: float = 0.0
+    long_way: bool = False
 
     def __post_init__(self) -> None:
         for name in ("steps", "terminal_iterations", "limit_passes", "max_splits"):
@@ -90,6 +94,8 @@ class RelaxationSettings:
         if self.nonlinearity < 0 or self.max_gain < 0:
             raise InvalidParameterError(f"nonlinearity and max_gain must be >= 0, got {self.nonlinearity!r}, "
                                         f"{self.max_gain!r}")
+        if not isinstance(self.long_way, bool | np.bool_):
+            raise InvalidTypeError(f"long_way must be a bool, got {self.long_way!r}")
         if not isinstance(self.stiffness, Stiffness):
             raise InvalidTypeError(f"stiffness must be a pmp.network.Stiffness, got {self.stiffness!r}")
 

@@ -28,14 +28,14 @@ from pmp_schema.network.engine.plan import Plan, Pose
 from pmp_schema.network.engine.sampling import SampleArrays
 from pmp_schema.network.kinematics import program_for
 from pmp_schema.network.kinematics_kernels import kinematics
-from pmp_schema.network.rotations import POSITION, goal_error_into
+from pmp_schema.network.rotations import POSITION, ROTATION, goal_error_into, long_way_into
 from pmp_schema.network.settings import RelaxationSettings
 from pmp_schema.network.tbg import _profile, gate_gain
 
 #: Indices of the float settings in ``fpar``.
 F_DURATION, F_ALPHA, F_RATE, F_K, F_MU, F_NONLINEARITY, F_MAX_GAIN = range(7)
 #: Indices of the integer settings in ``ipar``.
-I_INTEGRAL, I_NORMALISED, I_FADE, I_PASSES, I_STOPS, I_MAX_SPLITS, I_TERMINAL = range(7)
+I_INTEGRAL, I_NORMALISED, I_FADE, I_PASSES, I_STOPS, I_MAX_SPLITS, I_TERMINAL, I_LONG_WAY = range(8)
 
 
 @njit(cache=True, inline="always")
@@ -65,14 +65,21 @@ def _pose(kin: tuple, support: np.ndarray, frames: np.ndarray, weights: np.ndarr
 
 @njit(cache=True, inline="always")
 def _error(kinds: np.ndarray, goals: np.ndarray, weights: np.ndarray, target: np.ndarray, x: np.ndarray,
-           rot: np.ndarray, e3: np.ndarray, err: np.ndarray) -> None:  # pragma: no cover
-    """The task error into err (rows,): target - x on position rows, weight times the rotation error on wrist rows."""
+           rot: np.ndarray, refs: np.ndarray, long_way: bool, e3: np.ndarray,
+           err: np.ndarray) -> None:  # pragma: no cover
+    """The task error into err (rows,): target - x on position rows, weight times the rotation error on wrist rows.
+
+    With ``long_way``, full target rotations turn the long way round from the start errors ``refs``
+    (:func:`~pmp_schema.network.rotations.long_way_into`).
+    """
     for i in range(kinds.shape[0]):
         if kinds[i] == POSITION:
             for r in range(3):
                 err[3 * i + r] = target[3 * i + r] - x[3 * i + r]
         else:
             goal_error_into(kinds[i], goals[i], rot[i], e3)
+            if long_way and kinds[i] == ROTATION:
+                long_way_into(e3, refs[i])
             for r in range(3):
                 err[3 * i + r] = weights[i] * e3[r]
 
@@ -120,6 +127,11 @@ def relax_arrays(
     new, dq, step_ws = np.empty(nq), np.empty(nq), kernels.workspace(rows, nq)
     q = q0.copy()
     _pose(kin, support, frames, weights, kinds, q, ws, xs[0], jacs[0], rs[0])
+    long_way, refs = ipar[I_LONG_WAY] != 0, np.zeros((nf, 3))
+    if long_way:  # the rotation errors at the start: which way is the long one
+        for i in range(nf):
+            if kinds[i] == ROTATION:
+                goal_error_into(ROTATION, rotations[i], rs[0, i], refs[i])
     ts[0], qs[0] = 0.0, q
     n, t, k, splits, t_next = 1, 0.0, 1, 0, grid[1]
     while True:
@@ -130,11 +142,11 @@ def relax_arrays(
             continue
         c1, c2 = kernels.coefficients(gain, fpar[F_K], fpar[F_MU], ipar[I_NORMALISED] != 0)
         h = (t_next - t) * ((1.0 - _profile(min(max(t / duration, 0.0), 1.0))) if ipar[I_FADE] != 0 else 1.0)
-        _error(kinds, rotations, weights, target, xs[n - 1], rs[n - 1], e3, err)
+        _error(kinds, rotations, weights, target, xs[n - 1], rs[n - 1], refs, long_way, e3, err)
         kernels.robust_step_into(jacs[n - 1], joints, c1, c2, rows, err, h, tau, q, passes, stops, step_ws, new)
         _pose(kin, support, frames, weights, kinds, new, ws, x_new, jac_new, r_new)
         if splittable and nl2 > 0:
-            _error(kinds, rotations, weights, target, x_new, r_new, e3, err_new)
+            _error(kinds, rotations, weights, target, x_new, r_new, refs, long_way, e3, err_new)
             for c in range(nq):
                 dq[c] = new[c] - q[c]
             miss2, pred2 = kernels.misprediction(err, err_new, jacs[n - 1], dq)
@@ -151,7 +163,7 @@ def relax_arrays(
             k += 1
         t_next = grid[k]
     for _ in range(ipar[I_TERMINAL]):  # the terminal attractor's hold, folded into the last sample
-        _error(kinds, rotations, weights, target, xs[n - 1], rs[n - 1], e3, err)
+        _error(kinds, rotations, weights, target, xs[n - 1], rs[n - 1], refs, long_way, e3, err)
         if kernels.settled(err, limits):
             break
         kernels.robust_step_into(jacs[n - 1], joints, 1.0, kernels.GN_DAMPING, rows, err, 0.0, tau, q, passes, stops,
@@ -183,12 +195,12 @@ def relax_many(
     m, nq, tasks = pulls.shape[0], starts.shape[1], limits.shape[0]
     q_final, errors = np.empty((m, nq)), np.empty((m, tasks))
     q_min, q_max = np.empty((m, nq)), np.empty((m, nq))
-    e3, err = np.empty(3), np.empty(pulls.shape[1])
+    e3, err, refs = np.empty(3), np.empty(pulls.shape[1]), np.zeros((tasks, 3))
     for i in range(m):
         n, _, qs, xs, _, _, rs = relax_arrays(kin, support, frames, joints, (kinds, rotations[i], weights), pulls[i],
                                               limits, starts[i], grid, fpar, ipar)
         q_final[i] = qs[n - 1]
-        _error(kinds, rotations[i], weights, targets[i], xs[n - 1], rs[n - 1], e3, err)
+        _error(kinds, rotations[i], weights, targets[i], xs[n - 1], rs[n - 1], refs, False, e3, err)  # the short way
         for k in range(tasks):  # as Plan.residuals
             errors[i, k] = kernels.distance(err[3 * k], err[3 * k + 1], err[3 * k + 2]) / weights[k]
         for c in range(nq):
@@ -249,7 +261,7 @@ def settings_arrays(st: RelaxationSettings, duration: float, stops: bool) -> tup
     k = st.stiffness
     fpar = np.array([duration, st.alpha, st.tracking_rate, k.k, k.mu, st.nonlinearity, st.max_gain])
     ipar = np.array([st.gate_integral, k.normalised, st.fade_intrinsic, st.limit_passes, stops, st.max_splits,
-                     st.terminal_iterations], dtype=np.int64)
+                     st.terminal_iterations, st.long_way], dtype=np.int64)
     fpar.setflags(write=False)
     ipar.setflags(write=False)
     return st.grid(duration), fpar, ipar
@@ -261,5 +273,7 @@ def integrate(plan: Plan, cp: CompiledPlan, q: np.ndarray, duration: float, st: 
     n, ts, qs, xs, jacs, errs, rs = relax_arrays(cp.kin, cp.support, cp.frames, plan.joints, cp.goals, cp.target,
                                                  cp.limits, q, grid, fpar, ipar)
     first = Pose(xs[0], jacs[0], None if plan.target is not None else tuple(rs[0]))
+    if st.long_way and first.rotations is not None:  # the rollout's first and last forces, as the loop's
+        plan.turn_long_way(first)
     last = Pose(xs[n - 1], jacs[n - 1], None if plan.target is not None else tuple(rs[n - 1]))
     return SampleArrays(ts[:n], qs[:n], xs[:n], jacs[:n], errs[:n], None, first, last)

@@ -85,6 +85,8 @@ def _integrate(plan: Plan, solver: Solver, q: np.ndarray, duration: float, st: R
     """The movement from q over the planned grid, with step control; then the terminal hold."""
     gate, planned = st.gate(duration), st.grid(duration).tolist()
     pose = plan.pose(q)
+    if st.long_way and pose.rotations is not None:
+        plan.turn_long_way(pose)
     out = Samples([0.0], [q], [pose], [None], [plan.nonlinear(q, 0.0)])
     contacts = bool(plan.contacts)
     t, k, splits = 0.0, 1, 0

@@ -18,9 +18,11 @@ import numpy as np
 import pinocchio as pin
 
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError
+from pmp_schema.network import rotations
 from pmp_schema.network.assembly import Network
 from pmp_schema.network.contributions.base import Contribution, FieldContext, Supply, Task
 from pmp_schema.network.engine import kernels
+from pmp_schema.network.rotations import ROTATION
 from pmp_schema.pinocchio_data import thread_data
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
@@ -139,6 +141,7 @@ class Plan:
         self.zero = np.zeros(nq)
         self.flat = nq == 1  # Pinocchio returns a one-joint model's Jacobian as a flat 6-vector
         self.goals = self._goal_arrays()
+        self.refs: list[np.ndarray | None] | None = None  # set by turn_long_way
         self.exact = fixed and all([p is t.target for p, t in zip(self.pulls, self.tasks, strict=True)])  # none far
 
     def _goal_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
@@ -153,6 +156,11 @@ class Plan:
             else:
                 return None
         return kinds, goals, weights, target
+
+    def turn_long_way(self, start: Pose) -> None:
+        """Full target rotations turn the long way round from their errors at ``start`` (see :meth:`error`)."""
+        self.refs = [rotations.goal_error(ROTATION, t.goal, r) if t.angular and t.goal_kind == ROTATION else None
+                     for t, r in zip(self.tasks, start.rotations, strict=True)]
 
     def pose(self, q: np.ndarray) -> Pose:
         """Kinematics at q: the task frames' positions and rows (and the placements fields read)."""
@@ -189,6 +197,8 @@ class Plan:
             s = slice(3 * i, 3 * i + 3)
             if task.target is not None:
                 err[s] = self.pulls[i] - pose.x[s]
+            elif self.refs is not None and self.refs[i] is not None:  # as the compiled loop's error
+                err[s] = task.weight * rotations.long_way(task.error(t, pose.x[s], pose.rotations[i]), self.refs[i])
             else:
                 err[s] = task.weight * np.asarray(task.error(t, pose.x[s], pose.rotations[i]), dtype=float)
                 if not task.angular and float(np.max(np.abs(err[s]))) > 0.5 * MAX_PULL:  # a far moving attractor
