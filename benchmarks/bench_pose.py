@@ -82,15 +82,22 @@ class TracIk:
     def __init__(self, body: pmp.Body, robot: str, effector: str) -> None:
         import pytracik
 
-        self.lib, self.body = pytracik, body
+        self.lib, self.body, self.verdicts = pytracik, body, []
         model = body.model
         text, root = _urdf(robot)
-        chain = [j for j in model.supports[model.frames[body.frame_id(effector)].parentJoint] if j > 0]
+        joint = model.frames[body.frame_id(effector)].parentJoint
+        chain = [j for j in model.supports[joint] if j > 0]
         self.columns = np.array([model.joints[j].idx_q for j in chain])
+        # the tip: the link that the effector's joint moves (beyond it, joints locked in the body are
+        # fixed: the effector is a constant offset from it)
+        parent = model.getFrameId(model.names[joint], pin.FrameType.JOINT)
+        tip = next(f.name for f in model.frames if f.type == pin.FrameType.BODY and f.parentFrame == parent)
+        q = body.neutral()
+        self.offset = body.frame_placement(q, tip).actInv(body.frame_placement(q, effector))
         fd, err = os.dup(2), os.open(os.devnull, os.O_WRONLY)
         os.dup2(err, 2)  # KDL complains on stderr about root links with an inertia
         try:
-            self.solver = pytracik.TRAC_IK(root, effector, text, 0.005, 1e-5, pytracik.Speed)
+            self.solver = pytracik.TRAC_IK(root, tip, text, 0.005, 1e-5, pytracik.Speed)
         finally:
             os.dup2(fd, 2)
             os.close(fd)
@@ -101,9 +108,11 @@ class TracIk:
 
     def solve(self, q0: np.ndarray, pose: pin.SE3) -> np.ndarray:
         """The configuration TRAC-IK returns (q0 where it fails)."""
-        x, y, z, w = pin.Quaternion(pose.rotation).coeffs()
-        out = self.lib.ik(self.solver, q0[self.columns], *pose.translation, x, y, z, w)
+        tip = pose * self.offset.inverse()
+        x, y, z, w = pin.Quaternion(tip.rotation).coeffs()
+        out = self.lib.ik(self.solver, q0[self.columns], *tip.translation, x, y, z, w)
         q = q0.copy()
+        self.verdicts.append(out[0] >= 0)
         if out[0] >= 0:
             q[self.columns] = out[1:]
         return q
@@ -127,7 +136,7 @@ class PinkPose:
 
     def solve(self, q0: np.ndarray, pose: pin.SE3) -> np.ndarray:
         """Integrate pink's velocity from q0 (1 s steps) until the pose is within the tolerances."""
-        from pink.exceptions import NotWithinConfigurationLimits
+        from pink.exceptions import NoSolutionFound, NotWithinConfigurationLimits
 
         conf = self.pink.Configuration(self.body.model, self.body.model.createData(), q0.copy())
         self.task.set_target(pose)
@@ -137,7 +146,7 @@ class PinkPose:
                 break
             try:
                 v = self.pink.solve_ik(conf, [self.task], 1.0, solver="daqp", limits=self.limits, damping=1e-12)
-            except NotWithinConfigurationLimits:
+            except (NotWithinConfigurationLimits, NoSolutionFound):  # pink stops: a miss unless already there
                 break
             v[~self.mask] = 0.0
             conf.integrate_inplace(v, 1.0)
@@ -192,6 +201,7 @@ def run_case(case: str, n: int, *, pink_n: int, seed: int = 0) -> list[dict]:
 
     tracik = TracIk(body, robot, effector)
     rows.append(_row(tracik.name, *_timed(lambda p: tracik.solve(q0, p), poses, check)))
+    rows[-1]["own"] = float(np.mean(tracik.verdicts))
     try:
         pink = PinkPose(body, effector, body.joint_indices(chain))
     except ImportError:
@@ -208,6 +218,7 @@ def _print(case: str, rows: list[dict]) -> dict:
           f"{'TRAC-IK/solver median':>22} {'TRAC-IK/solver CPU':>19}")
     for row in rows:
         extra = f"  (retried {100 * row['retried']:.1f} %)" if "retried" in row else ""
+        extra += f"  (its own verdict: {100 * row['own']:.1f} %)" if "own" in row else ""
         median = "" if row.get("batched") else f"{base['median'] / row['median']:>22.2f}"
         print(f"  {row['name']:<26} {100 * row['success']:>7.1f}% {row['median']:>10.3f} {row['p95']:>8.3f} "
               f"{row['cpu']:>8.3f} {median:>22} {base['cpu'] / row['cpu']:>19.2f}{extra}")

@@ -1,0 +1,196 @@
+"""Pose goals: reach and reach_many with full 6-D poses, checked against independent kinematics."""
+
+from dataclasses import replace
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import yourdfpy
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.spatial.transform import Rotation
+
+import pmp_schema as pmp
+from pmp_schema.errors import InvalidParameterError, InvalidTargetError
+from pmp_schema.modes import COVERT, POSE_RETRIES, RETRIES, retries_for
+from pmp_schema.network import Orientation, RelaxationSettings
+from pmp_schema.network.rotations import AXIS, ROTATION, goal_error, log3, long_way
+from pmp_schema.robots import example_robots
+
+FINE = replace(COVERT, position_tolerance=1e-5, angle_tolerance=1e-5)
+
+
+@pytest.fixture(scope="module")
+def panda():
+    body = pmp.robots.example_robot("panda")
+    urdf = yourdfpy.URDF.load(str(example_robots.robots_dir() / "panda_description/urdf/panda.urdf"),
+                              load_meshes=False, build_collision_scene_graph=False)
+    return body, pmp.BodySchema(body, effectors=["panda_hand_tcp"]), urdf
+
+
+def _poses(body, effector: str, n: int, seed: int) -> list[pin.SE3]:
+    rng = np.random.default_rng(seed)
+    return [body.frame_placement(body.random_configuration(rng), effector) for _ in range(n)]
+
+
+def _yourdfpy_pose(body, urdf, q: np.ndarray, frame: str) -> np.ndarray:
+    """The frame's 4x4 placement at q by yourdfpy (its own URDF parser and kinematics)."""
+    urdf.update_cfg({j: float(v) for j, v in zip(body.joint_names, q, strict=True)})
+    return urdf.get_transform(frame_to=frame, frame_from=urdf.base_link)
+
+
+def test_a_reached_pose_is_the_pose_by_independent_kinematics(panda) -> None:
+    """The final configuration puts the hand within 1e-5 m and 1e-5 rad of the pose by yourdfpy and scipy."""
+    body, schema, urdf = panda
+    reached = 0
+    for pose in _poses(body, "panda_hand_tcp", 12, seed=3):
+        r = schema.reach({"panda_hand_tcp": pose}, settings=FINE)
+        m = _yourdfpy_pose(body, urdf, r.q_final, "panda_hand_tcp")
+        dist = np.linalg.norm(m[:3, 3] - pose.translation)
+        angle = Rotation.from_matrix(pose.rotation @ m[:3, :3].T).magnitude()
+        assert abs(dist - r.error["panda_hand_tcp"]) < 1e-9
+        assert abs(angle - r.angle_error["panda_hand_tcp"]) < 1e-9
+        assert r.reached == (dist < 1e-5 and angle < 1e-5)
+        reached += r.reached
+    assert reached >= 11
+
+
+def test_the_forms_of_a_pose_are_the_same_goal(panda) -> None:
+    """An SE3, a (position, rotation) pair and a 4x4 give the same reach; a point alone gives no angle error."""
+    body, schema, _ = panda
+    pose = _poses(body, "panda_hand_tcp", 1, seed=5)[0]
+    runs = [schema.reach({"panda_hand_tcp": v}, settings=FINE)
+            for v in (pose, (pose.translation, pose.rotation), pose.homogeneous)]
+    for r in runs[1:]:
+        np.testing.assert_array_equal(r.q, runs[0].q)
+    assert runs[0].angle_error["panda_hand_tcp"] < 1e-5 and runs[0].moment["panda_hand_tcp"].shape == (
+        len(runs[0].t), 3)
+    point = schema.reach({"panda_hand_tcp": pose.translation})
+    assert point.angle_error == {}
+
+
+def test_reach_many_with_poses_equals_reach(panda) -> None:
+    """(N, 4, 4) arrays and lists of SE3: each row's verdict, angle error and configuration are its reach's."""
+    body, schema, _ = panda
+    poses = _poses(body, "panda_hand_tcp", 20, seed=9)
+    stacked = np.array([p.homogeneous for p in poses])
+    batch = schema.reach_many(stacked, settings=FINE)
+    listed = schema.reach_many(poses, settings=FINE)
+    np.testing.assert_array_equal(batch.q_final, listed.q_final)
+    for i, pose in enumerate(poses):
+        r = schema.reach({"panda_hand_tcp": pose}, settings=FINE)
+        assert batch.reached[i] == r.reached and batch.attempts[i] == r.attempts
+        np.testing.assert_allclose(batch.q_final[i], r.q_final, rtol=0, atol=1e-10)
+        assert abs(batch.angle_error["panda_hand_tcp"][i] - r.angle_error["panda_hand_tcp"]) < 1e-10
+    np.testing.assert_array_equal(batch.rotations["panda_hand_tcp"], stacked[:, :3, :3])
+    assert batch.attempts.max() > 1  # the pose retries ran
+    assert "mrad" in batch.summary()
+
+
+def test_pose_reaches_retry_the_long_way_round_and_points_keep_their_retries() -> None:
+    """A full target rotation among the goals or fields selects the pose retries; an axis goal does not."""
+    rotation = Orientation("tool0", rotation=np.eye(3))
+    axis = Orientation("tool0", axis=[0, 0, 1], direction=[0, 0, -1])
+    assert retries_for([rotation]) is POSE_RETRIES and POSE_RETRIES[0].settings(COVERT).long_way
+    assert retries_for([axis]) is RETRIES and retries_for([]) is RETRIES
+    assert not any(r.settings(COVERT).long_way for r in RETRIES)
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_icub_poses_reached_within_both_tolerances(icub_schema, seed: int) -> None:
+    """Random poses of the iCub's hand (arm and waist): the verdict is the two tolerances, met by Pinocchio's FK."""
+    body, schema = icub_schema
+    pose = _poses(body, "r_hand", 1, seed)[0]
+    st_ = replace(FINE, position_tolerance=1e-4, angle_tolerance=1e-4)
+    r = schema.reach({"r_hand": pose}, settings=st_)
+    final = body.frame_placement(r.q_final, "r_hand")
+    angle = Rotation.from_matrix(pose.rotation @ final.rotation.T).magnitude()
+    assert abs(angle - r.angle_error["r_hand"]) < 1e-9
+    assert r.reached == (np.linalg.norm(final.translation - pose.translation) < 1e-4 and angle < 1e-4)
+    assert r.reached or r.attempts == 1 + len(POSE_RETRIES)
+
+
+@pytest.fixture(scope="module")
+def icub_schema():
+    body = pmp.robots.icub()
+    return body, pmp.BodySchema(body, effectors=["r_hand"])
+
+
+@settings(max_examples=200, deadline=None)
+@given(axis=st.lists(st.floats(-1, 1), min_size=3, max_size=3), angle=st.floats(0, np.pi),
+       near=st.sampled_from([0.0, 1e-9, 1e-4, 0.3]))
+def test_log3_is_scipys_rotation_vector(axis: list[float], angle: float, near: float) -> None:
+    """The kernel's rotation vector against scipy's, near 0 and near a half turn too."""
+    a = np.array(axis)
+    if np.linalg.norm(a) < 1e-3:
+        return
+    a /= np.linalg.norm(a)
+    for theta in (angle, near, np.pi - near):
+        r = Rotation.from_rotvec(theta * a).as_matrix()
+        ref = Rotation.from_matrix(r).as_rotvec()
+        got = log3(r)
+        if np.linalg.norm(ref) > np.pi - 1e-6 and got @ ref < 0:  # a half turn: either sign is the rotation
+            ref = -ref
+        np.testing.assert_allclose(got, ref, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(goal_error(ROTATION, r, np.eye(3)), got, rtol=0, atol=0)
+
+
+@settings(max_examples=100, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_axis_error_turns_the_axis_onto_the_direction(seed: int) -> None:
+    """Turning a frame by the axis goal's error puts its axis on the direction (scipy's rotation)."""
+    rng = np.random.default_rng(seed)
+    rot = Rotation.random(random_state=rng.integers(2**31)).as_matrix()
+    axis, direction = (v / np.linalg.norm(v) for v in rng.normal(size=(2, 3)))
+    e = goal_error(AXIS, np.stack([axis, direction, np.zeros(3)]), rot)
+    turned = Rotation.from_rotvec(e).as_matrix() @ rot
+    np.testing.assert_allclose(turned @ axis, direction, atol=1e-9)
+    assert np.linalg.norm(e) <= np.pi + 1e-12
+
+
+def test_the_long_way_is_the_other_turn_until_the_half_turn() -> None:
+    """2 pi - theta the other way on the start's side beyond a quarter turn; the short way past the half turn."""
+    a = np.array([0.0, 0.6, 0.8])
+    e = 2.0 * a
+    np.testing.assert_allclose(long_way(e, a), -(2 * np.pi - 2.0) * a, atol=1e-15)
+    np.testing.assert_array_equal(long_way(-2.0 * a, a), -2.0 * a)  # past the half turn
+    np.testing.assert_array_equal(long_way(0.5 * a, a), 0.5 * a)  # near the goal: no full turn
+
+
+@pytest.mark.parametrize("value, match", [
+    ((np.zeros(3), np.ones((3, 3))), "not a rotation"),
+    ((np.zeros(3), np.diag([1.0, 1.0, -1.0])), "not a rotation"),
+    ((np.zeros(3), np.full((3, 3), np.nan)), "finite"),
+    ((np.zeros(3), np.eye(4)), "3x3"),
+    (np.eye(4) * 2, "homogeneous"),
+    (np.ones((3, 4)), "homogeneous"),
+    (pin.SE3(np.eye(3), np.array([np.nan, 0.0, 0.0])), "finite"),
+])
+def test_bad_poses_are_refused_naming_the_value(panda, value, match: str) -> None:
+    _, schema, _ = panda
+    with pytest.raises(InvalidTargetError, match=match):
+        schema.reach({"panda_hand_tcp": value})
+
+
+def test_bad_pose_arrays_are_refused_naming_the_row(panda) -> None:
+    body, schema, _ = panda
+    stacked = np.array([p.homogeneous for p in _poses(body, "panda_hand_tcp", 4, seed=1)])
+    bad = stacked.copy()
+    bad[2, :3, :3] *= 1.01
+    with pytest.raises(InvalidTargetError, match="row 2"):
+        schema.reach_many(bad)
+    bad = stacked.copy()
+    bad[3, 0, 3] = np.inf
+    with pytest.raises(InvalidTargetError, match="row 3"):
+        schema.reach_many(bad)
+    with pytest.raises(InvalidTargetError, match=r"\(N, 3\) or \(N, 4, 4\)"):
+        schema.reach_many(stacked[:, :3, :])
+
+
+def test_tolerances_are_checked_and_tolerance_reads_the_position_one() -> None:
+    st_ = RelaxationSettings(position_tolerance=2e-3, angle_tolerance=1e-3)
+    assert st_.tolerance == 2e-3
+    for bad in (dict(angle_tolerance=0.0), dict(position_tolerance=-1.0), dict(angle_tolerance=np.nan)):
+        with pytest.raises(InvalidParameterError):
+            RelaxationSettings(**bad)
