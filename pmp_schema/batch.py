@@ -276,10 +276,10 @@ class _Run:
                                      axis=1)
             pulls = np.concatenate([zero if t.angular else _pulls(self.targets[t.effector][pending]) for t in tasks],
                                    axis=1)
-            rotations = np.zeros((pending.size, len(tasks), 3, 3))
-            for k, t in enumerate(tasks):
-                if t.angular:
-                    rotations[:, k] = self.rotations[t.effector][pending]
+            rotations = np.empty((pending.size, len(tasks), 3, 3))
+            rotations[:] = cp.goals[1]  # the fields' wrist goals, the same in every row
+            for k, e in self._pose_tasks(tasks).items():
+                rotations[:, k] = self.rotations[e][pending]
             grid, fpar, ipar = compiled.settings_arrays(st, self.duration, plan.stops)
             q_final, errors, q_min, q_max = compiled.relax_many(
                 cp.kin, cp.support, cp.frames, plan.joints, (cp.goals[0], rotations, cp.goals[2]), pulls, targets,
@@ -290,6 +290,14 @@ class _Run:
             if pending.size == 0:  # before the next retry is even built
                 break
         return True
+
+    def _pose_tasks(self, tasks: Sequence[Task]) -> dict[int, str]:
+        """Task index -> effector of the poses' wrist tasks: each pose effector's first (goals precede fields)."""
+        out: dict[int, str] = {}
+        for k, t in enumerate(tasks):
+            if t.angular and t.effector in self.rotations and t.effector not in out.values():
+                out[k] = t.effector
+        return out
 
     def _keep(self, rows: np.ndarray, tasks: Sequence[Task], tolerances: np.ndarray, q_final: np.ndarray,
               errors: np.ndarray, q_min: np.ndarray, q_max: np.ndarray) -> None:
@@ -303,7 +311,10 @@ class _Run:
                                                                                q_min[new], q_max[new])
         self.reached[at] = np.all(errors[new] < tolerances, axis=1)
         for k, t in enumerate(tasks):
-            (self.angle_error if t.angular else self.error)[t.effector][at] = errors[new, k]
+            if not t.angular:
+                self.error[t.effector][at] = errors[new, k]
+        for k, e in self._pose_tasks(tasks).items():
+            self.angle_error[e][at] = errors[new, k]
 
 
 def _pulls(points: np.ndarray) -> np.ndarray:

@@ -194,3 +194,17 @@ def test_tolerances_are_checked_and_tolerance_reads_the_position_one() -> None:
     for bad in (dict(angle_tolerance=0.0), dict(position_tolerance=-1.0), dict(angle_tolerance=np.nan)):
         with pytest.raises(InvalidParameterError):
             RelaxationSettings(**bad)
+
+
+def test_reach_many_with_a_wrist_field_and_poses_equals_reach(panda) -> None:
+    """A palm-down axis goal among the fields, with points and with poses: compiled rows equal their reaches."""
+    body, schema, _ = panda
+    poses = _poses(body, "panda_hand_tcp", 6, seed=2)
+    down = Orientation("panda_hand_tcp", axis=[0, 0, 1], direction=[0, 0, -1], tolerance=0.1)
+    points = np.array([p.translation for p in poses])
+    for targets, form in ((points, lambda i: poses[i].translation), (poses, lambda i: poses[i])):
+        batch = schema.reach_many(targets, fields=[down])
+        for i in range(len(poses)):
+            r = schema.reach({"panda_hand_tcp": form(i)}, fields=[down])
+            assert batch.reached[i] == r.reached
+            np.testing.assert_allclose(batch.q_final[i], r.q_final, rtol=0, atol=1e-10)
