@@ -11,7 +11,7 @@ import numpy as np
 
 from pmp_schema import poses, validation
 from pmp_schema.errors import InvalidConfigurationError, InvalidParameterError, InvalidTargetError, UnknownFrameError
-from pmp_schema.modes import MODES, RETRIES
+from pmp_schema.modes import MODES, POSE_RETRIES, retries_for
 from pmp_schema.network.contributions import Contribution, PointAttractor, Task
 from pmp_schema.network.engine import compiled
 from pmp_schema.network.engine.plan import MAX_PULL, Plan, pull_point
@@ -192,7 +192,8 @@ def reach_many(
     starts = _starts(schema, q0, n)
     if not isinstance(mode, str) or mode not in MODES:
         raise InvalidParameterError(f"mode must be one of {sorted(MODES)}, got {mode!r}")
-    retries = 0 if mode == "paper" else len(RETRIES)  # reach()'s default for the mode
+    # reach()'s default for the mode and the goals
+    retries = 0 if mode == "paper" else len(POSE_RETRIES if rotations else retries_for(fields))
     validation.relax_arguments(schema, q0=starts[0], duration_s=duration, fields=fields, settings_=settings,
                                retries=retries)
     run = _Run(schema, checked, rotations, starts, float(duration), fields, mode, retries,

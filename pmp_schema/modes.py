@@ -74,13 +74,13 @@ RETRIES = (
 
 #: The retries of a reach with a full target rotation (a pose): first the long way round for the wrist
 #: (a fixed grid of 30 steps, up to 50 Gauss-Newton relaxations at t = T, a pull to mid-range), where
-#: the short way runs the wrist into its joint limits (panda 97.3 -> 99.3 % of 300 random poses at
-#: 1e-5 m and 1e-5 rad), then the first two of :data:`RETRIES`.
+#: the short way runs the wrist into its joint limits (panda 97.3 -> 99.7 % of 300 random poses at
+#: 1e-5 m and 1e-5 rad), then :data:`RETRIES`.
 POSE_RETRIES = (
     Retry("the wrist turned the long way round, a fixed grid of >= 30 steps (no step control), up to 50 "
           "Gauss-Newton relaxations at t = T, with a pull to mid-range (1 N m/rad)", 30, "mid", 1.0,
           step_control=False, terminal_iterations=50, long_way=True),
-    *RETRIES[:2],
+    *RETRIES,
 )
 
 

@@ -191,9 +191,11 @@ class BodySchema:
                 stiffness of ``PAPER_STIFFNESS`` N/m, 4000 TBG steps, the joint range as a barrier torque
                 and no posture pull (curved paths, an early speed peak; checked against an ODE solver).
             settings: integration settings, overriding the mode's.
-            retries: how many fallback relaxations (at most 3, :data:`RETRIES`) to run when a target is
-                missed; each starts at q0, changes only what it names (``r.changed``), and the closest
-                rollout is returned. Default all 3, and 0 in paper mode (a retry is no longer Eq. 3).
+            retries: how many fallback relaxations (:data:`RETRIES`, or :data:`POSE_RETRIES` for a
+                full target rotation; at most 4) to run when a target is missed; each starts at q0,
+                changes only what it names (``r.changed``), and the closest rollout is returned.
+                Default all of them (3 for points, 4 for poses), and 0 in paper mode (a retry is no
+                longer Eq. 3).
             engine: "default", or "reference" to walk the graph node by node (slow; for checking).
 
         Returns:
@@ -209,9 +211,10 @@ class BodySchema:
         """
         if not isinstance(mode, str) or mode not in MODES:
             raise InvalidParameterError(f"mode must be one of {sorted(MODES)}, got {mode!r}")
-        n = (0 if mode == "paper" else len(RETRIES)) if retries is None else retries
-        validation.relax_arguments(self, q0=q0, duration_s=duration, fields=fields, settings_=settings, retries=n)
+        validation.relax_arguments(self, q0=q0, duration_s=duration, fields=fields, settings_=settings,
+                                   retries=0 if retries is None else retries)
         goals = [g for e, v in self._checked_targets(targets, "targets").items() for g in poses.goals(e, v)]
+        n = (0 if mode == "paper" else len(retries_for([*goals, *fields]))) if retries is None else retries
         return self._relax(goals, q0, duration, fields, settings or MODES[mode], retries=int(n), mode=mode,
                            engine=engine)
 

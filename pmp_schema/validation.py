@@ -39,8 +39,8 @@ MAX_DURATION = 86_400.0
 MIN_DURATION = 1e-3
 #: Largest count of Gauss-Newton relaxations, limit passes or halvings per relaxation.
 MAX_ITERATIONS = 1_000
-#: Fallback relaxations :meth:`BodySchema.reach` knows.
-MAX_RETRIES = 3
+#: Fallback relaxations :meth:`BodySchema.reach` knows (a pose's: ``modes.POSE_RETRIES``).
+MAX_RETRIES = 4
 
 
 @functools.cache

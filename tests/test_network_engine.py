@@ -300,9 +300,10 @@ def test_a_far_target_moves_the_body_as_its_pull_point_does(schemas) -> None:
 
 
 def test_the_retry_count_bound_is_the_number_of_retries() -> None:
+    from pmp_schema.modes import POSE_RETRIES
     from pmp_schema.validation import MAX_RETRIES
 
-    assert MAX_RETRIES == len(RETRIES)
+    assert MAX_RETRIES == max(len(RETRIES), len(POSE_RETRIES))
 
 
 @settings(max_examples=30, deadline=None)

@@ -121,7 +121,7 @@ def test_a_valid_locked_value_is_baked_into_the_body(arm_path) -> None:
     (dict(retries=-1), InvalidParameterError),
     (dict(retries="3"), InvalidTypeError),
     (dict(retries=True), InvalidTypeError),
-    (dict(retries=4), LimitExceededError),
+    (dict(retries=5), LimitExceededError),
     (dict(q0="abc"), InvalidConfigurationError),
     (dict(q0=[0.0, 1.0]), InvalidConfigurationError),
     (dict(q0=np.full(17, np.nan)), InvalidConfigurationError),
