@@ -283,7 +283,7 @@ class _Run:
                 rotations[:, k] = self.rotations[e][pending]
             grid, fpar, ipar = compiled.settings_arrays(st, self.duration, plan.stops)
             q_final, errors, q_min, q_max = compiled.relax_many(
-                cp.kin, cp.support, cp.frames, plan.joints, (cp.goals[0], rotations, cp.goals[2]), pulls, targets,
+                cp.kin, cp.support, cp.frames, plan.joints, (cp.goals[0], rotations, *cp.goals[2:]), pulls, targets,
                 cp.limits, np.ascontiguousarray(np.broadcast_to(start, (pending.size, start.size))), grid, fpar,
                 ipar)
             self._keep(pending, tasks, cp.tolerances, q_final, errors, q_min, q_max)

@@ -16,6 +16,7 @@ from pmp_schema.network import (
     Orientation,
     PointAttractor,
     Posture,
+    RelaxationSettings,
     VirtualTrajectory,
 )
 from pmp_schema.network.engine import compiled
@@ -139,7 +140,10 @@ def test_the_comparison_halves_steps_and_stops_joints(schemas) -> None:
 
 
 def test_plans_with_python_parts_run_the_python_loop(schemas) -> None:
-    """Torque fields, contacts, speed bounds and moving attractors are not compiled; fixed wrist goals are."""
+    """Torque fields, contacts, speed bounds and attractors moved by functions are not compiled.
+
+    Fixed wrist goals and attractors moving along points are.
+    """
     body, schema = schemas["ur5"]
     q0 = body.neutral()
     x = schema.forward(q0)["tool0"]
@@ -150,7 +154,9 @@ def test_plans_with_python_parts_run_the_python_loop(schemas) -> None:
     others = [Obstacle.sphere(x + 0.05, 0.02), JointVelocity(1.0), PAPER_RANGE]
     for field in others:
         assert compiled.compile_plan(Plan(schema.network, [goal, field], q0), 1e-3) is None, field
-    moving = VirtualTrajectory("tool0", np.array([x, x + 0.1]), 1.0)
+    along = VirtualTrajectory("tool0", np.array([x, x + 0.1]), 1.0)
+    assert compiled.compile_plan(Plan(schema.network, [along], q0), 1e-3) is not None
+    moving = VirtualTrajectory("tool0", lambda t: x + 0.1 * t, 1.0)
     assert compiled.compile_plan(Plan(schema.network, [moving], q0), 1e-3) is None
 
 
@@ -213,3 +219,50 @@ def test_the_long_way_round_is_the_same_in_both_loops(schemas, robot: str) -> No
         turned += bool(np.any(np.sum(fast.err[1, rows].reshape(-1, 3) * plain.err[1, rows].reshape(-1, 3), axis=1)
                               < 0))
     assert turned >= 2
+
+
+def _along(start: dict, end: dict, q0: np.ndarray, wrist: str | None) -> list:
+    """Moving attractors along 7 points from start to end, a palm-down axis goal if asked, the default fields."""
+    out = [VirtualTrajectory(e, np.linspace(start[e], end[e], 7), 1.0) for e in start]
+    if wrist:
+        out += [Orientation(e, axis=[0, 0, 1], direction=[0, 0, -1], length=0.3) for e in start]
+    return [*out, JointRange(), Posture(q0, stiffness=0.5)]
+
+
+@pytest.mark.parametrize("robot", list(ROBOTS))
+@pytest.mark.parametrize("wrist", [None, "axis"])
+def test_moving_attractors_along_points_are_the_same_in_both_loops(schemas, robot: str, wrist: str | None) -> None:
+    """A followed path (the follow grid, a constant tracking gate), with or without a wrist goal: bit-equal."""
+    body, schema = schemas[robot]
+    follow = RelaxationSettings(steps=50, tracking_rate=500.0)
+    for seed in range(2):
+        rng = np.random.default_rng(seed)
+        q0 = body.random_configuration(rng)
+        start, end = schema.forward(q0), schema.forward(body.random_configuration(rng))
+
+        plan = Plan(schema.network, _along(start, end, q0, wrist), q0)
+        fast = compiled.integrate(plan, compiled.compile_plan(plan, 1e-3, 1e-2), q0.copy(), 1.0, follow)
+        python_plan = _CompiledPosePlan(schema.network, _along(start, end, q0, wrist), q0)
+        slow = _integrate(python_plan, CompiledSolver(), q0.copy(), 1.0, follow).arrays(python_plan)
+        np.testing.assert_array_equal(fast.t, slow.t)
+        np.testing.assert_array_equal(fast.q, slow.q)
+        np.testing.assert_array_equal(fast.err[1:-1], slow.err[1:-1])
+        assert len(fast.t) >= 51 and np.max(np.abs(np.diff(fast.q, axis=0))) > 0
+
+
+def test_follow_through_the_compiled_loop_equals_the_python_loop(schemas, monkeypatch) -> None:
+    """Whole follows along points: the same rollouts within round-off of the two kinematics."""
+    body, schema = schemas["icub"]
+    rng = np.random.default_rng(3)
+    q0 = body.neutral()
+    x = schema.forward(q0)
+    paths = {e: np.array([p, p + rng.normal(scale=0.05, size=3), p + rng.normal(scale=0.08, size=3)])
+             for e, p in x.items()}
+    fast = schema.follow(paths, q0=q0, duration=1.0)
+    monkeypatch.setattr(compiled, "compile_plan", lambda *args: None)
+    slow = schema.follow(paths, q0=q0, duration=1.0)
+    np.testing.assert_array_equal(fast.t, slow.t)
+    np.testing.assert_allclose(fast.q, slow.q, rtol=0, atol=1e-8)
+    for e in x:
+        np.testing.assert_array_equal(fast.target[e], slow.target[e])
+        assert abs(fast.error[e] - slow.error[e]) < 1e-8

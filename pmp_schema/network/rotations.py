@@ -13,8 +13,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-#: Goal kinds of a task: a position, a full rotation, an axis along a direction.
-POSITION, ROTATION, AXIS = 0, 1, 2
+#: Goal kinds of a task: a fixed position, a full rotation, an axis along a direction, a path of points.
+POSITION, ROTATION, AXIS, PATH = 0, 1, 2, 3
 
 
 @njit(cache=True, inline="always")

@@ -92,6 +92,10 @@ class Task:
             calling Python code, by :func:`~pmp_schema.network.rotations.goal_error_into`); else
             POSITION.
         goal: the (3, 3) goal of that kind: the target rotation, or rows (axis, direction, 0).
+        path: for a moving attractor along points, the (N, 3) points (m), traversed at uniform speed
+            over ``path_duration`` (s) (:func:`pmp_schema.network.paths.point_at_into`; its error
+            is then computed without calling Python code).
+        path_duration: see ``path``.
 
     """
 
@@ -105,6 +109,8 @@ class Task:
     tolerance: float | None = None
     goal_kind: int = POSITION
     goal: np.ndarray | None = None
+    path: np.ndarray | None = None
+    path_duration: float = 1.0
 
 
 Contacts = Callable[[FieldContext, np.ndarray], tuple[np.ndarray, np.ndarray] | None]

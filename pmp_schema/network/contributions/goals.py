@@ -14,6 +14,7 @@ import numpy as np
 
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError
 from pmp_schema.network.contributions.base import Contribution, FieldContext, Supply, Task
+from pmp_schema.network.paths import point_at
 
 
 def as_point(value: object, *, what: str) -> np.ndarray:
@@ -101,16 +102,16 @@ class VirtualTrajectory(Contribution):
         """The attractor's position at time t (m)."""
         if callable(self.path):
             return as_point(self.path(float(t)), what=f"path of {self.effector!r} at t={t:.4g}")
-        s = np.clip(t / self.duration, 0.0, 1.0) * (len(self._points) - 1)
-        i = min(int(s), len(self._points) - 2)
-        return self._points[i] + (s - i) * (self._points[i + 1] - self._points[i])
+        return point_at(self._points, self.duration, float(t))
 
     def bind(self, ctx: FieldContext) -> Supply:
         """Three position rows towards the attractor's position at each sample."""
         def error(t: float, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
             return self.position(t) - position
 
-        task = Task(self.effector, ctx.frame_id(self.effector), error=error, reference=self.position)
+        path = None if callable(self.path) else self._points  # an array path runs in the compiled loop too
+        task = Task(self.effector, ctx.frame_id(self.effector), error=error, reference=self.position, path=path,
+                    path_duration=self.duration)
         return Supply(tasks=(task,))
 
 

@@ -9,8 +9,9 @@ loop (:func:`pmp_schema.network.engine.engine._integrate`: the step control, the
 control, the stops and the terminal hold, decision for decision) without returning to Python
 between steps. Fixed wrist goals (a target rotation, an axis along a direction) are compiled too:
 their rows are the frames' angular Jacobians, their error the kernel of
-:mod:`pmp_schema.network.rotations` on the compiled frame rotations. Plans with Python parts
-(torque fields, contacts, moving attractors, speed bounds) or joints the compiled kinematics do
+:mod:`pmp_schema.network.rotations` on the compiled frame rotations; so are moving attractors along
+points (:mod:`pmp_schema.network.paths`). Plans with Python parts (torque fields, contacts, moving
+attractors given as functions, speed bounds) or joints the compiled kinematics do
 not cover run in the engine's Python loop, whose step is the same kernel; the tests run both loops
 on the same plans and compare them.
 """
@@ -28,7 +29,8 @@ from pmp_schema.network.engine.plan import Plan, Pose
 from pmp_schema.network.engine.sampling import SampleArrays
 from pmp_schema.network.kinematics import program_for
 from pmp_schema.network.kinematics_kernels import kinematics
-from pmp_schema.network.rotations import POSITION, ROTATION, goal_error_into, long_way_into
+from pmp_schema.network.paths import point_at_into
+from pmp_schema.network.rotations import AXIS, PATH, POSITION, ROTATION, goal_error_into, long_way_into
 from pmp_schema.network.settings import RelaxationSettings
 from pmp_schema.network.tbg import _profile, gate_gain
 
@@ -50,7 +52,7 @@ def _pose(kin: tuple, support: np.ndarray, frames: np.ndarray, weights: np.ndarr
     kinematics(kin[0], kin[1], kin[2], kin[3], kin[4], kin[5], kin[6], kin[7], kin[8], kin[9], support, frames, q,
                jr, jt, fr, ft, fj, True)
     for i in range(frames.shape[0]):
-        angular, w = kinds[i] != POSITION, weights[i]
+        angular, w = kinds[i] == ROTATION or kinds[i] == AXIS, weights[i]
         for r in range(3):
             x[3 * i + r] = ft[i, r]
             for c in range(3):
@@ -64,20 +66,25 @@ def _pose(kin: tuple, support: np.ndarray, frames: np.ndarray, weights: np.ndarr
 
 
 @njit(cache=True, inline="always")
-def _error(kinds: np.ndarray, goals: np.ndarray, weights: np.ndarray, target: np.ndarray, x: np.ndarray,
-           rot: np.ndarray, refs: np.ndarray, long_way: bool, e3: np.ndarray,
-           err: np.ndarray) -> None:  # pragma: no cover
-    """The task error into err (rows,): target - x on position rows, weight times the rotation error on wrist rows.
+def _error(goals: tuple, rotations: np.ndarray, target: np.ndarray, t: float, x: np.ndarray, rot: np.ndarray,
+           refs: np.ndarray, long_way: bool, e3: np.ndarray, err: np.ndarray) -> None:  # pragma: no cover
+    """The task error at time t (s) into err (rows,), as :meth:`Plan.error`.
 
-    With ``long_way``, full target rotations turn the long way round from the start errors ``refs``
-    (:func:`~pmp_schema.network.rotations.long_way_into`).
+    target - x on fixed position rows, the path's point at t - x on a moving attractor's, weight
+    times the rotation error on wrist rows; with ``long_way``, full target rotations turn the long
+    way round from the start errors ``refs`` (:func:`~pmp_schema.network.rotations.long_way_into`).
     """
+    kinds, weights, paths, lengths, durations = goals[0], goals[2], goals[3], goals[4], goals[5]
     for i in range(kinds.shape[0]):
         if kinds[i] == POSITION:
             for r in range(3):
                 err[3 * i + r] = target[3 * i + r] - x[3 * i + r]
+        elif kinds[i] == PATH:
+            point_at_into(paths[i], lengths[i], durations[i], t, e3)
+            for r in range(3):
+                err[3 * i + r] = e3[r] - x[3 * i + r]
         else:
-            goal_error_into(kinds[i], goals[i], rot[i], e3)
+            goal_error_into(kinds[i], rotations[i], rot[i], e3)
             if long_way and kinds[i] == ROTATION:
                 long_way_into(e3, refs[i])
             for r in range(3):
@@ -89,16 +96,17 @@ def relax_arrays(
     kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarray, goals: tuple, target: np.ndarray,
     limits: np.ndarray, q0: np.ndarray, grid: np.ndarray, fpar: np.ndarray, ipar: np.ndarray,
 ) -> tuple:  # pragma: no cover
-    """One relaxation towards fixed goals; returns (samples, t, q, x, jac, err, rotations) of its samples.
+    """One relaxation towards fixed goals and paths; returns (samples, t, q, x, jac, err, rotations) of its samples.
 
     Args:
         kin: the kinematic program's arrays (:attr:`KinematicProgram.arrays`).
         support: the joints carrying the task frames.
         frames: the task frames (Pinocchio ids), one per task.
         joints: (5, nq) the plan's admittance, linear torque b and k, lower and upper limits.
-        goals: (kinds, rotations, weights) per task: its goal kind (:mod:`pmp_schema.network.rotations`),
-            its (3, 3) wrist goal (unused for a position) and its weight (m/rad; 1 for a position).
-        target: (rows,) the stacked targets of the position tasks (m; the wrist rows unused).
+        goals: (kinds, rotations, weights, paths, lengths, durations) per task: its goal kind
+            (:mod:`pmp_schema.network.rotations`), its (3, 3) wrist goal, its weight (m/rad; 1 for a
+            position), and a moving attractor's points (m, padded), their count and duration (s).
+        target: (rows,) the stacked targets of the fixed position tasks (m; the other rows unused).
         limits: per task, the residual below which the terminal hold stops (m, weighted rad:
             :meth:`Plan.hold_limits`).
         q0: the start (rad or m).
@@ -111,7 +119,7 @@ def relax_arrays(
         configurations, task positions, task rows, the error each interval's step solved for (row 0
         unused) and the task frames' rotations. The terminal hold is folded into the last sample.
     """
-    kinds, rotations, weights = goals
+    kinds, rotations, weights = goals[0], goals[1], goals[2]
     nq, rows, nf = q0.shape[0], target.shape[0], frames.shape[0]
     duration, alpha, rate = fpar[F_DURATION], fpar[F_ALPHA], fpar[F_RATE]
     nl2, max_gain = fpar[F_NONLINEARITY] ** 2, fpar[F_MAX_GAIN]
@@ -142,11 +150,11 @@ def relax_arrays(
             continue
         c1, c2 = kernels.coefficients(gain, fpar[F_K], fpar[F_MU], ipar[I_NORMALISED] != 0)
         h = (t_next - t) * ((1.0 - _profile(min(max(t / duration, 0.0), 1.0))) if ipar[I_FADE] != 0 else 1.0)
-        _error(kinds, rotations, weights, target, xs[n - 1], rs[n - 1], refs, long_way, e3, err)
+        _error(goals, rotations, target, t_next, xs[n - 1], rs[n - 1], refs, long_way, e3, err)
         kernels.robust_step_into(jacs[n - 1], joints, c1, c2, rows, err, h, tau, q, passes, stops, step_ws, new)
         _pose(kin, support, frames, weights, kinds, new, ws, x_new, jac_new, r_new)
         if splittable and nl2 > 0:
-            _error(kinds, rotations, weights, target, x_new, r_new, refs, long_way, e3, err_new)
+            _error(goals, rotations, target, t_next, x_new, r_new, refs, long_way, e3, err_new)
             for c in range(nq):
                 dq[c] = new[c] - q[c]
             miss2, pred2 = kernels.misprediction(err, err_new, jacs[n - 1], dq)
@@ -163,7 +171,7 @@ def relax_arrays(
             k += 1
         t_next = grid[k]
     for _ in range(ipar[I_TERMINAL]):  # the terminal attractor's hold, folded into the last sample
-        _error(kinds, rotations, weights, target, xs[n - 1], rs[n - 1], refs, long_way, e3, err)
+        _error(goals, rotations, target, duration, xs[n - 1], rs[n - 1], refs, long_way, e3, err)
         if kernels.settled(err, limits):
             break
         kernels.robust_step_into(jacs[n - 1], joints, 1.0, kernels.GN_DAMPING, rows, err, 0.0, tau, q, passes, stops,
@@ -183,24 +191,24 @@ def relax_many(
     """:func:`relax_arrays` for each row of ``pulls`` (N, rows) from the start in the same row of ``starts``.
 
     ``pulls`` are where the attractors pull from, ``targets`` the attractors themselves (they differ
-    for targets beyond :data:`~pmp_schema.network.engine.plan.MAX_PULL`). ``goals`` is (kinds,
-    rotations, weights) as for :func:`relax_arrays`, but with rotations (N, tasks, 3, 3), one row per
-    relaxation.
+    for targets beyond :data:`~pmp_schema.network.engine.plan.MAX_PULL`). ``goals`` is as for
+    :func:`relax_arrays`, but with rotations (N, tasks, 3, 3), one row per relaxation.
 
     Returns:
         (N, nq) final configurations, (N, tasks) final errors (m for a position, rad for a wrist
         goal), and (N, nq) each joint's lowest and highest value over the samples of the movement.
     """
-    kinds, rotations, weights = goals
+    kinds, rotations, weights = goals[0], goals[1], goals[2]
     m, nq, tasks = pulls.shape[0], starts.shape[1], limits.shape[0]
     q_final, errors = np.empty((m, nq)), np.empty((m, tasks))
     q_min, q_max = np.empty((m, nq)), np.empty((m, nq))
     e3, err, refs = np.empty(3), np.empty(pulls.shape[1]), np.zeros((tasks, 3))
     for i in range(m):
-        n, _, qs, xs, _, _, rs = relax_arrays(kin, support, frames, joints, (kinds, rotations[i], weights), pulls[i],
-                                              limits, starts[i], grid, fpar, ipar)
+        row = (kinds, rotations[i], weights, goals[3], goals[4], goals[5])
+        n, ts, qs, xs, _, _, rs = relax_arrays(kin, support, frames, joints, row, pulls[i], limits, starts[i], grid,
+                                               fpar, ipar)
         q_final[i] = qs[n - 1]
-        _error(kinds, rotations[i], weights, targets[i], xs[n - 1], rs[n - 1], refs, False, e3, err)  # the short way
+        _error(row, rotations[i], targets[i], ts[n - 1], xs[n - 1], rs[n - 1], refs, False, e3, err)  # the short way
         for k in range(tasks):  # as Plan.residuals
             errors[i, k] = kernels.distance(err[3 * k], err[3 * k + 1], err[3 * k + 2]) / weights[k]
         for c in range(nq):
@@ -221,7 +229,7 @@ class CompiledPlan(NamedTuple):
     kin: tuple[np.ndarray, ...]
     support: np.ndarray
     frames: np.ndarray
-    goals: tuple[np.ndarray, np.ndarray, np.ndarray]  # per task: goal kind, (3, 3) wrist goal, weight
+    goals: tuple[np.ndarray, ...]  # per task: goal kind, (3, 3) wrist goal, weight, path, its length and duration
     target: np.ndarray  # the stacked pulls of the position tasks (m)
     tolerances: np.ndarray  # per task, the error below which it counts as reached (m or rad)
     limits: np.ndarray  # per task, the residual below which the terminal hold stops (m, weighted rad)
@@ -249,10 +257,10 @@ def compile_plan(plan: Plan, tolerance: float, angle_tolerance: float = 1e-2) ->
         found = _PARTS[key] = (plan.model, program.arrays, program.support(frames), frames, program.supported)
     if not found[4]:
         return None
-    kinds, rotations, weights, target = plan.goals
+    kinds, rotations, weights, target, paths, lengths, durations = plan.goals
     tolerances = np.array(plan.tolerances(tolerance, angle_tolerance))
-    return CompiledPlan(found[1], found[2], found[3], (kinds, rotations, weights), target, tolerances,
-                        plan.hold_limits(tolerance, angle_tolerance))
+    return CompiledPlan(found[1], found[2], found[3], (kinds, rotations, weights, paths, lengths, durations), target,
+                        tolerances, plan.hold_limits(tolerance, angle_tolerance))
 
 
 @functools.lru_cache(maxsize=256)

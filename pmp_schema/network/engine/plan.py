@@ -22,7 +22,7 @@ from pmp_schema.network import rotations
 from pmp_schema.network.assembly import Network
 from pmp_schema.network.contributions.base import Contribution, FieldContext, Supply, Task
 from pmp_schema.network.engine import kernels
-from pmp_schema.network.rotations import ROTATION
+from pmp_schema.network.rotations import PATH, ROTATION
 from pmp_schema.pinocchio_data import thread_data
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
@@ -61,10 +61,11 @@ class Plan:
         a: admittance of every body joint (rad/s per N m), 0 outside the network.
         moving: joints with a positive admittance.
         target: the stacked fixed targets (m) when every task has one, else None.
-        goals: when every task is a fixed position or a fixed wrist goal, the arrays of the
-            compiled loop: (kinds, goals, weights, target) with per task its goal kind
-            (:mod:`pmp_schema.network.rotations`), its (3, 3) wrist goal and its weight, and the
-            stacked pulls of the position tasks (m; zero on the angular rows); else None.
+        goals: when every task is a fixed position, a fixed wrist goal or a path of points, the
+            arrays of the compiled loop: (kinds, goals, weights, target, paths, lengths, durations)
+            with per task its goal kind (:mod:`pmp_schema.network.rotations`), its (3, 3) wrist goal
+            and its weight, the stacked pulls of the fixed position tasks (m; zero on the others'
+            rows), and per task its path's points (padded), their count and its duration (s); else None.
         lin_b, lin_k: the summed linear intrinsic torque tau = b - k q (N m).
         joints: (5, nq) rows a, lin_b, lin_k, lower, upper, for the compiled step.
         stops: joints stop at their limits.
@@ -144,18 +145,24 @@ class Plan:
         self.refs: list[np.ndarray | None] | None = None  # set by turn_long_way
         self.exact = fixed and all([p is t.target for p, t in zip(self.pulls, self.tasks, strict=True)])  # none far
 
-    def _goal_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+    def _goal_arrays(self) -> tuple[np.ndarray, ...] | None:
         n = len(self.tasks)
         kinds, goals, weights = np.zeros(n, dtype=np.int64), np.zeros((n, 3, 3)), np.ones(n)
         target = np.zeros(self.rows)
+        longest = max([2, *(len(t.path) for t in self.tasks if t.path is not None)])
+        paths, lengths, durations = np.zeros((n, longest, 3)), np.full(n, 2, dtype=np.int64), np.ones(n)
         for i, task in enumerate(self.tasks):
             if task.angular and task.goal is not None:
                 kinds[i], goals[i], weights[i] = task.goal_kind, task.goal, task.weight
             elif not task.angular and task.target is not None:
                 target[3 * i : 3 * i + 3] = self.pulls[i]
+            elif not task.angular and task.path is not None and float(np.max(np.abs(task.path))) < 0.25 * MAX_PULL:
+                # (nearer than MAX_PULL / 4 no pull is far: the error's far-pull check never acts)
+                kinds[i], lengths[i], durations[i] = PATH, len(task.path), task.path_duration
+                paths[i, : len(task.path)] = task.path
             else:
                 return None
-        return kinds, goals, weights, target
+        return kinds, goals, weights, target, paths, lengths, durations
 
     def turn_long_way(self, start: Pose) -> None:
         """Full target rotations turn the long way round from their errors at ``start`` (see :meth:`error`)."""
