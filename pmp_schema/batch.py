@@ -163,10 +163,10 @@ def reach_many(
 
     Each row gets exactly the relaxations that :meth:`BodySchema.reach` would run (the same retries,
     the same verdict, the same final configuration). When every relaxation is made of compiled
-    parts only (fixed targets under the joint range and the posture pull: no torque fields,
-    obstacles or speed bounds among ``fields``), the rows that share a start run in one compiled
-    call per retry, without returning to Python between reaches; otherwise, or when the rollouts
-    are asked for, the reaches run one by one.
+    parts only (fixed targets and poses under the joint range, the posture pull, wrist goals and
+    speed bounds: no torque fields or obstacles among ``fields``), the rows that share a start run
+    in one compiled call per retry, without returning to Python between reaches; otherwise, or when
+    the rollouts are asked for, the reaches run one by one.
 
     Args:
         schema: the body schema.
@@ -281,7 +281,7 @@ class _Run:
             rotations[:] = cp.goals[1]  # the fields' wrist goals, the same in every row
             for k, e in self._pose_tasks(tasks).items():
                 rotations[:, k] = self.rotations[e][pending]
-            grid, fpar, ipar = compiled.settings_arrays(st, self.duration, plan.stops)
+            grid, fpar, ipar = compiled.settings_arrays(st, self.duration, plan.stops, plan.speed is not None)
             q_final, errors, q_min, q_max = compiled.relax_many(
                 cp.kin, cp.support, cp.frames, plan.joints, (cp.goals[0], rotations, *cp.goals[2:]), pulls, targets,
                 cp.limits, np.ascontiguousarray(np.broadcast_to(start, (pending.size, start.size))), grid, fpar,

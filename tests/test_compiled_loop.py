@@ -140,18 +140,19 @@ def test_the_comparison_halves_steps_and_stops_joints(schemas) -> None:
 
 
 def test_plans_with_python_parts_run_the_python_loop(schemas) -> None:
-    """Torque fields, contacts, speed bounds and attractors moved by functions are not compiled.
+    """Torque fields, contacts and attractors moved by functions are not compiled.
 
-    Fixed wrist goals and attractors moving along points are.
+    Fixed wrist goals, speed bounds and attractors moving along points are.
     """
     body, schema = schemas["ur5"]
     q0 = body.neutral()
     x = schema.forward(q0)["tool0"]
     goal = PointAttractor("tool0", x + 0.1)
     assert compiled.compile_plan(Plan(schema.network, [goal, JointRange()], q0), 1e-3) is not None
-    for wrist in (Orientation("tool0", np.eye(3)), Orientation("tool0", axis=[0, 0, 1], direction=[0, 0, -1])):
-        assert compiled.compile_plan(Plan(schema.network, [goal, wrist, JointRange()], q0), 1e-3) is not None
-    others = [Obstacle.sphere(x + 0.05, 0.02), JointVelocity(1.0), PAPER_RANGE]
+    for part in (Orientation("tool0", np.eye(3)), Orientation("tool0", axis=[0, 0, 1], direction=[0, 0, -1]),
+                 JointVelocity(1.0)):
+        assert compiled.compile_plan(Plan(schema.network, [goal, part, JointRange()], q0), 1e-3) is not None
+    others = [Obstacle.sphere(x + 0.05, 0.02), PAPER_RANGE]
     for field in others:
         assert compiled.compile_plan(Plan(schema.network, [goal, field], q0), 1e-3) is None, field
     along = VirtualTrajectory("tool0", np.array([x, x + 0.1]), 1.0)
@@ -266,3 +267,31 @@ def test_follow_through_the_compiled_loop_equals_the_python_loop(schemas, monkey
     for e in x:
         np.testing.assert_array_equal(fast.target[e], slow.target[e])
         assert abs(fast.error[e] - slow.error[e]) < 1e-8
+
+
+@pytest.mark.parametrize("robot", list(ROBOTS))
+def test_speed_bounds_are_the_same_in_both_loops(schemas, robot: str) -> None:
+    """Joint speed bounds slow the steps that would be too fast, in both loops bit for bit (reaches and follows)."""
+    body, schema = schemas[robot]
+    slowed = 0
+    for seed, st_ in ((0, COVERT), (1, OVERT), (2, RelaxationSettings(steps=50, tracking_rate=500.0))):
+        rng = np.random.default_rng(seed)
+        q0 = body.random_configuration(rng)
+        start, end = schema.forward(q0), schema.forward(body.random_configuration(rng))
+        bound = JointVelocity(0.8)
+
+        def parts(bound=bound, start=start, end=end, q0=q0, st_=st_):
+            goals = (_along(start, end, q0, None)[:-2] if st_.tracking_rate else
+                     [PointAttractor(e, p) for e, p in end.items()])
+            return [*goals, bound, JointRange(), Posture(q0, stiffness=0.5)]
+
+        plan = Plan(schema.network, parts(), q0)
+        fast = compiled.integrate(plan, compiled.compile_plan(plan, 1e-3, 1e-2), q0.copy(), 1.0, st_)
+        python_plan = _CompiledPosePlan(schema.network, parts(), q0)
+        slow = _integrate(python_plan, CompiledSolver(), q0.copy(), 1.0, st_).arrays(python_plan)
+        np.testing.assert_array_equal(fast.t, slow.t)
+        np.testing.assert_array_equal(fast.q, slow.q)
+        speeds = np.abs(np.diff(fast.q, axis=0)) / np.diff(fast.t)[:, None]
+        assert np.all(speeds <= 0.8 * (1 + 1e-9))
+        slowed += bool(np.any(speeds > 0.8 * (1 - 1e-6)))
+    assert slowed >= 2

@@ -11,7 +11,7 @@ between steps. Fixed wrist goals (a target rotation, an axis along a direction) 
 their rows are the frames' angular Jacobians, their error the kernel of
 :mod:`pmp_schema.network.rotations` on the compiled frame rotations; so are moving attractors along
 points (:mod:`pmp_schema.network.paths`). Plans with Python parts (torque fields, contacts, moving
-attractors given as functions, speed bounds) or joints the compiled kinematics do
+attractors given as functions) or joints the compiled kinematics do
 not cover run in the engine's Python loop, whose step is the same kernel; the tests run both loops
 on the same plans and compare them.
 """
@@ -37,7 +37,7 @@ from pmp_schema.network.tbg import _profile, gate_gain
 #: Indices of the float settings in ``fpar``.
 F_DURATION, F_ALPHA, F_RATE, F_K, F_MU, F_NONLINEARITY, F_MAX_GAIN = range(7)
 #: Indices of the integer settings in ``ipar``.
-I_INTEGRAL, I_NORMALISED, I_FADE, I_PASSES, I_STOPS, I_MAX_SPLITS, I_TERMINAL, I_LONG_WAY = range(8)
+I_INTEGRAL, I_NORMALISED, I_FADE, I_PASSES, I_STOPS, I_MAX_SPLITS, I_TERMINAL, I_LONG_WAY, I_SPEED = range(9)
 
 
 @njit(cache=True, inline="always")
@@ -102,7 +102,9 @@ def relax_arrays(
         kin: the kinematic program's arrays (:attr:`KinematicProgram.arrays`).
         support: the joints carrying the task frames.
         frames: the task frames (Pinocchio ids), one per task.
-        joints: (5, nq) the plan's admittance, linear torque b and k, lower and upper limits.
+        joints: (6, nq) the plan's admittance, linear torque b and k, lower and upper limits, and
+            speed bounds (rad/s; read when ``ipar[I_SPEED]``: a step faster than them is scaled down
+            to them, and the terminal hold is off).
         goals: (kinds, rotations, weights, paths, lengths, durations) per task: its goal kind
             (:mod:`pmp_schema.network.rotations`), its (3, 3) wrist goal, its weight (m/rad; 1 for a
             position), and a moving attractor's points (m, padded), their count and duration (s).
@@ -124,6 +126,7 @@ def relax_arrays(
     duration, alpha, rate = fpar[F_DURATION], fpar[F_ALPHA], fpar[F_RATE]
     nl2, max_gain = fpar[F_NONLINEARITY] ** 2, fpar[F_MAX_GAIN]
     passes, stops, max_splits = ipar[I_PASSES], ipar[I_STOPS] != 0, ipar[I_MAX_SPLITS]
+    bounded = ipar[I_SPEED] != 0
     cap = grid.shape[0] + max_splits
     ts, qs, xs, rs = np.empty(cap), np.empty((cap, nq)), np.empty((cap, rows)), np.empty((cap, nf, 3, 3))
     jacs, errs = np.empty((cap, rows, nq)), np.zeros((cap, rows))
@@ -152,6 +155,13 @@ def relax_arrays(
         h = (t_next - t) * ((1.0 - _profile(min(max(t / duration, 0.0), 1.0))) if ipar[I_FADE] != 0 else 1.0)
         _error(goals, rotations, target, t_next, xs[n - 1], rs[n - 1], refs, long_way, e3, err)
         kernels.robust_step_into(jacs[n - 1], joints, c1, c2, rows, err, h, tau, q, passes, stops, step_ws, new)
+        if bounded:  # the admittance drops for a step that is too fast, as the Python loop's
+            ratio = -np.inf
+            for c in range(nq):
+                ratio = max(ratio, abs(new[c] - q[c]) / (joints[5, c] * (t_next - t)))
+            if ratio > 1.0:
+                for c in range(nq):
+                    new[c] = q[c] + (new[c] - q[c]) / ratio
         _pose(kin, support, frames, weights, kinds, new, ws, x_new, jac_new, r_new)
         if splittable and nl2 > 0:
             _error(goals, rotations, target, t_next, x_new, r_new, refs, long_way, e3, err_new)
@@ -170,7 +180,7 @@ def relax_arrays(
         while grid[k] <= t:
             k += 1
         t_next = grid[k]
-    for _ in range(ipar[I_TERMINAL]):  # the terminal attractor's hold, folded into the last sample
+    for _ in range(0 if bounded else ipar[I_TERMINAL]):  # the terminal hold (none under speed bounds)
         _error(goals, rotations, target, duration, xs[n - 1], rs[n - 1], refs, long_way, e3, err)
         if kernels.settled(err, limits):
             break
@@ -244,7 +254,7 @@ def compile_plan(plan: Plan, tolerance: float, angle_tolerance: float = 1e-2) ->
         angle_tolerance: its angle tolerance (rad), for wrist tasks without their own.
 
     """
-    if (plan.goals is None or plan.torques or plan.contacts or plan.speed is not None or plan.extra_frames
+    if (plan.goals is None or plan.torques or plan.contacts or plan.extra_frames
             or plan.model.nq != plan.model.nv):
         return None
     key = (id(plan.model), tuple([t.frame for t in plan.tasks]))
@@ -264,12 +274,16 @@ def compile_plan(plan: Plan, tolerance: float, angle_tolerance: float = 1e-2) ->
 
 
 @functools.lru_cache(maxsize=256)
-def settings_arrays(st: RelaxationSettings, duration: float, stops: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The planned grid and the ``fpar`` and ``ipar`` of :func:`relax_arrays` for the settings (read-only)."""
+def settings_arrays(st: RelaxationSettings, duration: float, stops: bool,
+                    bounded: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The planned grid and the ``fpar`` and ``ipar`` of :func:`relax_arrays` for the settings (read-only).
+
+    ``stops``: joints stop at their limits; ``bounded``: the plan has speed bounds (``joints[5]``).
+    """
     k = st.stiffness
     fpar = np.array([duration, st.alpha, st.tracking_rate, k.k, k.mu, st.nonlinearity, st.max_gain])
     ipar = np.array([st.gate_integral, k.normalised, st.fade_intrinsic, st.limit_passes, stops, st.max_splits,
-                     st.terminal_iterations, st.long_way], dtype=np.int64)
+                     st.terminal_iterations, st.long_way, bounded], dtype=np.int64)
     fpar.setflags(write=False)
     ipar.setflags(write=False)
     return st.grid(duration), fpar, ipar
@@ -277,7 +291,7 @@ def settings_arrays(st: RelaxationSettings, duration: float, stops: bool) -> tup
 
 def integrate(plan: Plan, cp: CompiledPlan, q: np.ndarray, duration: float, st: RelaxationSettings) -> SampleArrays:
     """The relaxation's samples from the compiled loop (see :func:`relax_arrays`)."""
-    grid, fpar, ipar = settings_arrays(st, duration, plan.stops)
+    grid, fpar, ipar = settings_arrays(st, duration, plan.stops, plan.speed is not None)
     n, ts, qs, xs, jacs, errs, rs = relax_arrays(cp.kin, cp.support, cp.frames, plan.joints, cp.goals, cp.target,
                                                  cp.limits, q, grid, fpar, ipar)
     first = Pose(xs[0], jacs[0], None if plan.target is not None else tuple(rs[0]))

@@ -10,10 +10,10 @@ range stops, the terminal hold, the sampling and the rollout. Each TBG interval 
 implicit Euler step; an interval whose outcome misses its own linear prediction by more than
 ``nonlinearity`` is halved; at t = T the terminal attractor holds on with Gauss-Newton steps.
 
-A plan made of compiled parts only (fixed targets under linear fields and the stops, on joints the
-compiled kinematics cover) runs this loop whole in compiled code
-(:mod:`~pmp_schema.network.engine.compiled`); the others run it here in Python, with the same
-step kernel. The tests run both on the same plans.
+A plan made of compiled parts only (fixed targets and wrist goals, moving attractors along points,
+linear fields, the stops and speed bounds, on joints the compiled kinematics cover) runs this loop
+whole in compiled code (:mod:`~pmp_schema.network.engine.compiled`); the others run it here in
+Python, with the same step kernel. The tests run both on the same plans.
 """
 
 from __future__ import annotations

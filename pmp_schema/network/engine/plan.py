@@ -67,7 +67,8 @@ class Plan:
             and its weight, the stacked pulls of the fixed position tasks (m; zero on the others'
             rows), and per task its path's points (padded), their count and its duration (s); else None.
         lin_b, lin_k: the summed linear intrinsic torque tau = b - k q (N m).
-        joints: (5, nq) rows a, lin_b, lin_k, lower, upper, for the compiled step.
+        joints: (6, nq) rows a, lin_b, lin_k, lower, upper and the speed bounds (rad/s; inf without),
+            for the compiled step and loop.
         stops: joints stop at their limits.
         speed: joint speed bounds (rad/s) or None.
         ctx: the field context of this relaxation (its data holds the last evaluated sample).
@@ -127,10 +128,11 @@ class Plan:
             stops = stops or s.stops
         self.lin_b = np.zeros(nq) if lin_b is None else lin_b
         self.lin_k = np.zeros(nq) if lin_k is None else lin_k
-        joints = self.joints = np.empty((5, nq))
-        joints[0], joints[1], joints[2], joints[3], joints[4] = self.a, self.lin_b, self.lin_k, self.lower, self.upper
         self.torques, self.contacts, self.stops = tuple(torques), tuple(contacts), stops
         self.speed = np.min(speeds, axis=0) if speeds else None
+        joints = self.joints = np.empty((6, nq))
+        joints[0], joints[1], joints[2], joints[3], joints[4] = self.a, self.lin_b, self.lin_k, self.lower, self.upper
+        joints[5] = np.inf if self.speed is None else self.speed
         self.extra_frames = tuple(sorted(extra - {t.frame for t in self.tasks})) if extra else ()
         self.spec = tuple((t.frame, t.angular, t.weight) for t in self.tasks)
         self.pulls = tuple([None if t.target is None else pull_point(t.target) for t in self.tasks])
