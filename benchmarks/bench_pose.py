@@ -13,6 +13,12 @@ limits. Baselines:
 Times are wall time per solve (median) and process CPU time per solve (mean; TRAC-IK runs two
 threads, so its CPU time is what one core spends per pose). Run:
     python benchmarks/bench_pose.py [--n 500] [--pink-n 50] [--cases panda,ur5,kinova,xarm,z1,icub_arm]
+
+Measured (300 poses each, one run on a loaded 2-core machine; success by the independent check,
+TRAC-IK's own verdict in brackets): PMP 99.7 / 97.0 / 93.3 / 99.7 / 93.3 / 100 % on panda, ur5,
+kinova, xarm, z1 and the iCub arm; TRAC-IK 84.0 (94.0) / 93.3 (97.3) / 97.0 (99.7) / 88.3 (97.7) /
+94.0 (99.0) / 81.7 (97.0) %; reach_many's throughput per core 7.7 / 6.2 / 2.7 / 9.5 / 4.4 / 30x
+TRAC-IK's; the sequential reach's median 0.14-1.6x TRAC-IK's (wall time, noisy under load).
 """
 
 from __future__ import annotations
