@@ -3,23 +3,60 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
-from pmp_schema import poses, validation
-from pmp_schema.errors import InvalidConfigurationError, InvalidParameterError, InvalidTargetError, UnknownFrameError
-from pmp_schema.modes import MODES, POSE_RETRIES, retries_for
+from pmp_schema import arguments, poses
+from pmp_schema.attempts import PreparedReach, closer, reached, worth
+from pmp_schema.errors import (
+    InvalidConfigurationError,
+    InvalidParameterError,
+    InvalidTargetError,
+    InvalidTypeError,
+    LimitExceededError,
+    UnknownFrameError,
+)
+from pmp_schema.modes import MODES, POSE_RETRIES, Retry, retries_for
 from pmp_schema.network.contributions import Contribution, PointAttractor, Task
 from pmp_schema.network.engine import compiled
-from pmp_schema.network.engine.plan import MAX_PULL, Plan, pull_point
+from pmp_schema.network.engine.plan import Plan, pull_points
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.network.settings import RelaxationSettings
+from pmp_schema.progress import progress_bar
+from pmp_schema.robots.body import Body
 
-if TYPE_CHECKING:
-    from pmp_schema.schema import BodySchema
+
+class SchemaParts(Protocol):
+    """What a batch reads of a :class:`pmp_schema.BodySchema` (this module is below it: the schema calls it)."""
+
+    body: Body
+    posture_stiffness: float
+
+    @property
+    def effectors(self) -> tuple[str, ...]:
+        """The effectors goals may couple to."""
+        ...
+
+    def prepared(self, effectors: tuple[str, ...], start: np.ndarray, fields: Sequence[object],
+                 settings: RelaxationSettings, duration: float, *, retries: int, mode: str,
+                 poses: bool = False) -> PreparedReach:
+        """The attempts of reaches by these effectors from ``start``, bound once."""
+        ...
+
+
+#: Most rows of one batch: each keeps its final configuration, extremes and errors (about 400 bytes for
+#: the 17-joint iCub) and takes some 0.2 ms of compiled relaxation (iCub, one hand).
+MAX_ROWS = 1_000_000
+#: Most samples of the rollouts one batch keeps (``rollouts=True``): about 1 GB at the iCub's 480 bytes
+#: a sample of one hand.
+MAX_KEPT_SAMPLES = 2_000_000
+#: Rows above which a batch shows a progress bar unless told not to (tens of seconds of reaches).
+LONG_BATCH = 20_000
+#: Rows per compiled call, so that a progress bar moves during a long batch.
+CHUNK_ROWS = 4096
 
 
 @dataclass(frozen=True)
@@ -70,7 +107,7 @@ class Batch:
                 f"median residual {1000 * float(np.median(self.residual)):.3f} mm{angle}")
 
 
-def checked_targets(schema: BodySchema, targets: object) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+def checked_targets(schema: SchemaParts, targets: object) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
     """Targets as effector -> finite (N, 3) positions of one N, and effector -> (N, 3, 3) rotations for poses.
 
     Each effector's targets are an (N, 3) array of points, an (N, 4, 4) array of poses or a list
@@ -78,8 +115,8 @@ def checked_targets(schema: BodySchema, targets: object) -> tuple[dict[str, np.n
     a mapping effector -> such.
 
     Raises:
-        InvalidTargetError: wrong shape, not finite, not a rotation, empty, of unequal lengths, or a
-            bare array for a schema with several effectors.
+        InvalidTargetError: not real numbers (complex, text), wrong shape, not finite, not a rotation,
+            empty, of unequal lengths, or a bare array for a schema with several effectors.
         UnknownFrameError: a key that is not an effector of the schema.
 
     """
@@ -106,7 +143,7 @@ def checked_targets(schema: BodySchema, targets: object) -> tuple[dict[str, np.n
     return out, rotations
 
 
-def _starts(schema: BodySchema, q0: object | None, n: int) -> np.ndarray:
+def _starts(schema: SchemaParts, q0: object | None, n: int) -> np.ndarray:
     body = schema.body
     if q0 is None:
         return np.tile(body.neutral(), (n, 1))
@@ -149,7 +186,7 @@ def _margins(q_min: np.ndarray, q_max: np.ndarray, lower: np.ndarray, upper: np.
 
 
 def reach_many(
-    schema: BodySchema,
+    schema: SchemaParts,
     targets: object,
     q0: object | None = None,
     duration: float = 1.0,
@@ -157,6 +194,7 @@ def reach_many(
     *,
     mode: str = "covert",
     rollouts: bool = False,
+    progress: bool | Callable[[int], None] | None = None,
     settings: RelaxationSettings | None = None,
 ) -> Batch:
     """Reach N targets, each from its own start, as N independent reaches of ``schema``.
@@ -178,37 +216,64 @@ def reach_many(
         fields: torque fields superposed on every reach.
         mode: "covert", "overt" or "paper", as for :meth:`BodySchema.reach`.
         rollouts: keep every full rollout in the result.
+        progress: show a progress bar (tqdm) of the reaches finished, or a function called with each
+            count finished; None (the default): a bar above :data:`LONG_BATCH` rows.
         settings: integration settings, overriding the mode's (e.g. finer tolerances).
 
     Returns:
         The batch of verdicts, in the order of the targets.
 
     Raises:
-        As :meth:`BodySchema.reach`, and InvalidTargetError for targets of the wrong shape.
+        PmpError: as :meth:`BodySchema.reach`.
+        InvalidTargetError: targets of the wrong shape.
+        LimitExceededError: more than :data:`MAX_ROWS` rows, or rollouts kept of more than
+            :data:`MAX_KEPT_SAMPLES` samples in all.
 
     """
     checked, rotations = checked_targets(schema, targets)
     n = next(iter(checked.values())).shape[0]
-    starts = _starts(schema, q0, n)
     if not isinstance(mode, str) or mode not in MODES:
         raise InvalidParameterError(f"mode must be one of {sorted(MODES)}, got {mode!r}")
-    # reach()'s default for the mode and the goals
-    retries = 0 if mode == "paper" else len(POSE_RETRIES if rotations else retries_for(fields))
-    validation.relax_arguments(schema, q0=starts[0], duration_s=duration, fields=fields, settings_=settings,
+    table = POSE_RETRIES if rotations else retries_for(fields)  # reach()'s retries for the goals
+    retries = 0 if mode == "paper" else len(table)  # reach()'s default for the mode
+    _check_size(n, settings or MODES[mode], table[:retries], rollouts)
+    starts = _starts(schema, q0, n)
+    arguments.relax_arguments(schema, q0=starts[0], duration_s=duration, fields=fields, settings_=settings,
                                retries=retries)
     run = _Run(schema, checked, rotations, starts, float(duration), fields, mode, retries,
                shared=q0 is None or np.ndim(q0) == 1, settings=settings or MODES[mode])
-    if not rollouts:
-        batch = run.compiled()
-        if batch is not None:
-            return batch
-    return run.one_by_one(keep=rollouts)
+    step, close = progress_bar(progress, n, unit="reach", desc="reach_many", auto_above=LONG_BATCH)
+    try:
+        if not rollouts:
+            batch = run.compiled(step)
+            if batch is not None:
+                return batch
+        return run.one_by_one(keep=rollouts, step=step)
+    finally:
+        close()
+
+
+def _check_size(n: int, first: RelaxationSettings, retries: Sequence[Retry], rollouts: object) -> None:
+    """Refuse a batch beyond :data:`MAX_ROWS` rows, or kept rollouts beyond :data:`MAX_KEPT_SAMPLES` samples."""
+    if not isinstance(rollouts, bool):
+        raise InvalidTypeError(f"rollouts must be True or False, got {rollouts!r}")
+    if n > MAX_ROWS:
+        raise LimitExceededError(f"reach_many of {n} rows exceeds the limit MAX_ROWS = {MAX_ROWS}: "
+                                 "split the targets into batches")
+    if rollouts:
+        settings = [first, *(r.settings(first) for r in retries)]
+        per_row = max(st.steps + st.max_splits + 1 for st in settings)  # a rollout's most samples
+        if n * per_row > MAX_KEPT_SAMPLES:  # Python integers: exact
+            raise LimitExceededError(
+                f"reach_many of {n} rows with rollouts=True would keep up to {n} x {per_row} = {n * per_row} "
+                f"samples, over the limit MAX_KEPT_SAMPLES = {MAX_KEPT_SAMPLES}: keep the rollouts of fewer "
+                f"rows (at most {MAX_KEPT_SAMPLES // per_row} with these settings), or none")
 
 
 class _Run:
     """The reaches of one call to :func:`reach_many`, their arguments checked."""
 
-    def __init__(self, schema: BodySchema, targets: dict[str, np.ndarray], rotations: dict[str, np.ndarray],
+    def __init__(self, schema: SchemaParts, targets: dict[str, np.ndarray], rotations: dict[str, np.ndarray],
                  starts: np.ndarray, duration: float, fields: Sequence[object], mode: str, retries: int, *,
                  shared: bool, settings: RelaxationSettings) -> None:
         self.schema, self.targets, self.starts, self.duration = schema, targets, starts, duration
@@ -234,22 +299,23 @@ class _Run:
                      self.q_final, self.attempts, margin, tuple(kept) if kept is not None else None,
                      rotations=self.rotations, angle_error={e: v.copy() for e, v in self.angle_error.items()})
 
-    def one_by_one(self, *, keep: bool) -> Batch:
-        """Each reach through :meth:`BodySchema._relax`, as :meth:`BodySchema.reach` runs it."""
+    def one_by_one(self, *, keep: bool, step: Callable[[int], None]) -> Batch:
+        """Each reach as :meth:`BodySchema.reach` runs it."""
         kept: list[Rollout] = []
         for i in range(self.n):
-            r = self.schema._relax(self._goals(i), self.starts[i], self.duration, self.fields, self.settings,
-                                   retries=self.retries, mode=self.mode, engine="default")
+            r = self._prepared(self.starts[i]).relax(self._goals(i))
             self.reached[i], self.q_final[i], self.attempts[i] = r.reached, r.q_final, r.attempts
             self.q_min[i], self.q_max[i] = r.q.min(axis=0), r.q.max(axis=0)
             for e in self.effectors:
                 self.error[e][i] = r.error[e]
             for e in self.rotations:
                 self.angle_error[e][i] = r.angle_error[e]
-            kept.append(r)
+            if keep:
+                kept.append(r)
+            step(1)
         return self.result(kept if keep else None)
 
-    def compiled(self) -> Batch | None:
+    def compiled(self, step: Callable[[int], None]) -> Batch | None:
         """The reaches in compiled calls, one per start and relaxation; None if some part needs Python."""
         if self.shared:
             groups = [(self.starts[0], np.arange(self.n))]
@@ -257,40 +323,55 @@ class _Run:
             unique, group = np.unique(self.starts, axis=0, return_inverse=True)
             groups = [(start, np.flatnonzero(group.ravel() == g)) for g, start in enumerate(unique)]
         for start, rows in groups:
-            if not self._group(start, rows):
+            if not self._group(start, rows, step):
                 return None
         return self.result()
 
-    def _group(self, start: np.ndarray, rows: np.ndarray) -> bool:
+    def _group(self, start: np.ndarray, rows: np.ndarray, step: Callable[[int], None]) -> bool:
         """The relaxations of the rows that start at ``start``, each retry on the rows not reached yet."""
         pending = rows
-        net, goals = self.schema.network_for(self.effectors), self._goals(int(pending[0]))
-        for _, fields, st in self.schema.attempts(start, self.fields, self.settings, retries=self.retries,
-                                                  mode=self.mode, goals=goals):
-            plan = Plan(net, [*goals, *fields], start)
-            cp = compiled.compile_plan(plan, st.position_tolerance, st.angle_tolerance)
+        prepared = self._prepared(start)
+        i = 0
+        while (b := prepared.bound(i, self._goals(int(pending[0])))) is not None:
+            i += 1
+            plan, cp = b.plan, b.compiled
             if cp is None:
                 return False
+            kept = worth(b, self.residual[pending])
+            step(int(pending.size - kept.sum()))  # rows no attempt is left for are finished
+            pending = pending[kept]
+            if pending.size == 0:  # the attempts that remain are for near misses only
+                break
             tasks = plan.tasks
-            zero = np.zeros((pending.size, 3))
-            targets = np.concatenate([zero if t.angular else self.targets[t.effector][pending] for t in tasks],
-                                     axis=1)
-            pulls = np.concatenate([zero if t.angular else _pulls(self.targets[t.effector][pending]) for t in tasks],
-                                   axis=1)
-            rotations = np.empty((pending.size, len(tasks), 3, 3))
-            rotations[:] = cp.goals[1]  # the fields' wrist goals, the same in every row
-            for k, e in self._pose_tasks(tasks).items():
-                rotations[:, k] = self.rotations[e][pending]
-            grid, fpar, ipar = compiled.settings_arrays(st, self.duration, plan.stops, plan.speed is not None)
-            q_final, errors, q_min, q_max = compiled.relax_many(
-                cp.kin, cp.support, cp.frames, plan.joints, (cp.goals[0], rotations, *cp.goals[2:]), pulls, targets,
-                cp.limits, np.ascontiguousarray(np.broadcast_to(start, (pending.size, start.size))), grid, fpar,
-                ipar)
-            self._keep(pending, tasks, cp.tolerances, q_final, errors, q_min, q_max)
+            grid, fpar, ipar = compiled.settings_arrays(b.settings, self.duration, plan.stops, plan.speed is not None)
+            for part in np.array_split(pending, math.ceil(pending.size / CHUNK_ROWS)):
+                q_final, errors, q_min, q_max = self._relax_part(cp, plan, tasks, start, part, (grid, fpar, ipar))
+                self._keep(part, tasks, cp.tolerances, q_final, errors, q_min, q_max)
+                step(int(self.reached[part].sum()))  # the rows this attempt reached are finished
             pending = pending[~self.reached[pending]]
             if pending.size == 0:  # before the next retry is even built
                 break
+        step(pending.size)  # the misses, after their last attempt
         return True
+
+    def _prepared(self, start: np.ndarray) -> PreparedReach:
+        return self.schema.prepared(self.effectors, start, self.fields, self.settings, self.duration,
+                                    retries=self.retries, mode=self.mode, poses=bool(self.rotations))
+
+    def _relax_part(self, cp: compiled.CompiledPlan, plan: Plan, tasks: Sequence[Task], start: np.ndarray,
+                    part: np.ndarray, settings: tuple[np.ndarray, np.ndarray, np.ndarray]) -> tuple[np.ndarray, ...]:
+        """One compiled call for the rows ``part``: their final configurations, errors and joint extremes."""
+        zero = np.zeros((part.size, 3))
+        targets = np.concatenate([zero if t.angular else self.targets[t.effector][part] for t in tasks], axis=1)
+        pulls = np.concatenate([zero if t.angular else pull_points(self.targets[t.effector][part]) for t in tasks],
+                               axis=1)
+        rotations = np.empty((part.size, len(tasks), 3, 3))
+        rotations[:] = cp.goals[1]  # the fields' wrist goals, the same in every row
+        for k, e in self._pose_tasks(tasks).items():
+            rotations[:, k] = self.rotations[e][part]
+        return compiled.relax_many(
+            cp.kin, cp.support, cp.frames, plan.joints, (cp.goals[0], rotations, *cp.goals[2:]), pulls, targets,
+            cp.limits, np.ascontiguousarray(np.broadcast_to(start, (part.size, start.size))), *settings)
 
     def _pose_tasks(self, tasks: Sequence[Task]) -> dict[int, str]:
         """Task index -> effector of the poses' wrist tasks: each pose effector's first (goals precede fields)."""
@@ -302,28 +383,17 @@ class _Run:
 
     def _keep(self, rows: np.ndarray, tasks: Sequence[Task], tolerances: np.ndarray, q_final: np.ndarray,
               errors: np.ndarray, q_min: np.ndarray, q_max: np.ndarray) -> None:
-        """Each row's relaxation replaces its best so far if it ends closer (as :meth:`BodySchema._relax`)."""
+        """Each row's relaxation replaces its best so far if it ends closer (as a reach does)."""
         self.attempts[rows] += 1
         positions = [k for k, t in enumerate(tasks) if not t.angular]
         residual = errors[:, positions].max(axis=1)  # Rollout.residual: the distances
-        better = residual < self.residual[rows]
+        better = closer(residual, self.residual[rows])
         at, new = rows[better], better.nonzero()[0]
         self.residual[at], self.q_final[at], self.q_min[at], self.q_max[at] = (residual[new], q_final[new],
                                                                                q_min[new], q_max[new])
-        self.reached[at] = np.all(errors[new] < tolerances, axis=1)
+        self.reached[at] = reached(errors[new], tolerances)
         for k, t in enumerate(tasks):
             if not t.angular:
                 self.error[t.effector][at] = errors[new, k]
         for k, e in self._pose_tasks(tasks).items():
             self.angle_error[e][at] = errors[new, k]
-
-
-def _pulls(points: np.ndarray) -> np.ndarray:
-    """Where attractors at the points (N, 3) pull from (m): see :func:`pmp_schema.network.engine.plan.pull_point`."""
-    far = np.flatnonzero(np.max(np.abs(points), axis=1) > MAX_PULL / math.sqrt(3.0))
-    if far.size == 0:
-        return points
-    out = points.copy()
-    for i in far.tolist():
-        out[i] = pull_point(points[i])
-    return out

@@ -60,16 +60,20 @@ def arrays(effector: str, value: object) -> tuple[np.ndarray, np.ndarray | None]
     ``pin.SE3``.
 
     Raises:
-        InvalidTargetError: another shape, non-finite values, a rotation that is not one.
+        InvalidTargetError: another shape, values that are not real numbers (complex, text) or not
+            finite, a rotation that is not one.
 
     """
     if isinstance(value, Sequence) and value and all(isinstance(v, pin.SE3) for v in value):
         value = np.array([v.homogeneous for v in value])
     try:
-        arr = np.asarray(value, dtype=float)
+        given = np.asarray(value)
+        if given.dtype.kind not in "biuf":  # complex parts would be dropped, text parsed as numbers
+            raise TypeError(f"of dtype {given.dtype}")
+        arr = np.asarray(given, dtype=float)
     except (TypeError, ValueError) as exc:
         raise InvalidTargetError(f"targets of {effector!r} must be an (N, 3) array of points, an (N, 4, 4) array "
-                                 f"of poses or a list of pin.SE3, got {value!r}") from exc
+                                 f"of poses or a list of pin.SE3, of real numbers, got {value!r}") from exc
     if arr.ndim == 3 and arr.shape[1:] == (4, 4) and arr.shape[0] > 0:
         arr = _homogeneous(arr, f"targets of {effector!r}")
         positions, rotations = np.ascontiguousarray(arr[:, :3, 3]), np.ascontiguousarray(arr[:, :3, :3])

@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from pmp_schema import checks
 from pmp_schema.concepts import saliency as _saliency
 from pmp_schema.concepts.dynamics import Dynamics, Wiring, key, relax, wire
 from pmp_schema.concepts.encoders import (
@@ -41,8 +42,8 @@ from pmp_schema.concepts.hubs import Hub, preferential_attachment
 from pmp_schema.concepts.percept import Percept
 from pmp_schema.concepts.som import GrowingSOM
 from pmp_schema.concepts.state import ACTIVE, MAPS, SIZE_MAPS, State, Verdict
-from pmp_schema.concepts.teaching import Taught, named_properties, ordered_words, word_roles
-from pmp_schema.errors import InvalidParameterError
+from pmp_schema.concepts.teaching import Taught, named_maps, object_words, ordered_words, word_roles
+from pmp_schema.errors import InvalidParameterError, InvalidTypeError
 
 if TYPE_CHECKING:
     from pmp_schema.concepts.smallworld import SmallWorld
@@ -54,11 +55,13 @@ class ConceptNetwork:
         seed: seed of the random draws (which free hub neuron a binding takes).
         dynamics: integration settings of Eqs. 1-2.
         threshold: saliency from which a map is salient: it learns and grows, and it is a mismatch.
-        b_rest: bifurcation parameter when nothing is salient (endogenous simulation); the default b
-            of :meth:`perceive`.
+        b_rest: bifurcation parameter when nothing is salient (endogenous simulation): the default b
+            of :meth:`perceive`, and where the b carried from one perception to the next returns to.
         b_imagine: bifurcation parameter of :meth:`imagine` (top-down).
         b_explore: a perception whose global saliency asks for a b below this switches to
             attention-driven exploration for the rest of the perception.
+        b_return: the fraction of the way back to ``b_rest`` the carried b goes between one
+            perception of a sequence and the next, in [0, 1] (see :meth:`next_b`).
 
     """
 
@@ -71,19 +74,24 @@ class ConceptNetwork:
         b_rest: float = 0.85,
         b_imagine: float = 0.9,
         b_explore: float = 0.5,
+        b_return: float = 0.5,
     ) -> None:
-        checked = (("threshold", threshold), ("b_rest", b_rest), ("b_imagine", b_imagine), ("b_explore", b_explore))
+        checked = (("threshold", threshold), ("b_rest", b_rest), ("b_imagine", b_imagine), ("b_explore", b_explore),
+                   ("b_return", b_return))
         for name, v in checked:
-            if not (isinstance(v, int | float) and 0.0 <= v <= 1.0):
-                raise InvalidParameterError(f"{name} must be in [0, 1], got {v!r}")
-        self.seed = int(seed)
+            checks.real(v, name, low=0.0, high=1.0)
+        if dynamics is not None and not isinstance(dynamics, Dynamics):
+            raise InvalidTypeError(f"dynamics must be a Dynamics, got {dynamics!r}")
+        self.seed = checks.integer(seed, "seed", low=0, high=2**63 - 1)
         self.dynamics = dynamics or Dynamics()
         self.threshold = float(threshold)
         self.b_rest = float(b_rest)
         self.b_imagine = float(b_imagine)
         self.b_explore = float(b_explore)
+        self.b_return = float(b_return)
         self.b = self.b_rest
         self._wiring: Wiring | None = None
+        self._activity: dict[tuple, dict[int, float]] = {}
         self.rng = np.random.default_rng(self.seed)
         grow = 1.0 - self.threshold
         self.maps = {
@@ -131,7 +139,7 @@ class ConceptNetwork:
             self._wiring = wire(sizes, self.provincial, self.connector, recognise=recognise)
         return self._wiring
 
-    def _run(self, sensory: dict[str, np.ndarray], *, b: float) -> State:
+    def _run(self, sensory: dict[str, np.ndarray], *, b: float, carry: bool = True) -> State:
         """Relax at b; if the global saliency felt asks for a b under ``b_explore``, go on at that b."""
         w = self.wiring()
         s = np.zeros(w.n_maps)
@@ -167,7 +175,8 @@ class ConceptNetwork:
             steps=steps,
             history=r.history,
         )
-        self.b = state.b
+        if carry:
+            self.b = state.b
         return state
 
     def perceive(
@@ -176,33 +185,51 @@ class ConceptNetwork:
         """Perception of a percept, with the teacher's words if any.
 
         A relaxation that meets a contradiction or a novelty lowers b for the rest of the same perception
-        (see :class:`State`); the next perception starts again from the ``b`` given.
+        (see :class:`State`); the b it ends with is kept as :attr:`b`. A sequence of perceptions (the
+        agent looking from object to object) starts each at :meth:`next_b`, the b the previous one ended
+        with on its way back to ``b_rest``; a single perception (teaching, probing) starts at ``b_rest``.
 
         Args:
             percept: what the sensory layer sees (a partial cue leaves properties ``None``).
             words: the teacher's phrase of one to three words, or None.
             b: bifurcation parameter the relaxation starts with; defaults to ``b_rest`` (0.85 unless the
-                network was built with another). With b = 0 the
+                network was built with another); :meth:`next_b` carries it over. With b = 0 the
                 senses alone drive the maps (nothing is completed cross-modally); with b near 1 unsensed
                 maps are completed top-down (a seen red evokes the word "red").
-            learn: when True, a map whose stimulus is novel (saliency over the threshold) grows a neuron.
+            learn: when True, a salient perception is learnt (:meth:`teach` with the words heard, or
+                :meth:`learn_object` without): a novel stimulus or word grows a neuron, bound to the hubs
+                at once (a relay, the dyads with the words, the object's connector neurons), and a
+                contradiction between the words and what is seen binds the new pairing.
 
         Returns:
             the :class:`State` before any growth it triggered.
 
         """
+        if not isinstance(percept, Percept):
+            raise InvalidTypeError(f"percept must be a Percept (for words alone, see imagine), got {percept!r}")
         sensory = self._sensory(percept, words)
-        state = self._run(sensory, b=self.b_rest if b is None else b)
-        if learn:
-            for m, v in self._stimuli(percept).items():
-                novelty = 1.0 - sensory[m].max(initial=0.0)
-                if state.saliency[m] >= self.threshold and novelty >= self.threshold:
-                    self.maps[m].learn(v)
-            if words is not None:
-                for w, v in zip(encode_phrase(words).words, encode_phrase(words).vectors, strict=True):
-                    if self.maps["word"].winner(v)[1] < self.maps["word"].grow_below:
-                        self.maps["word"].learn(v, label=w)
+        if not sensory:
+            raise InvalidParameterError(f"perceive needs something to sense: a property of the percept or words, "
+                                        f"got {percept!r} and words={words!r}")
+        state = self._run(sensory, b=self.b_rest if b is None else checks.real(b, "b", low=0.0, high=1.0))
+        if learn and self._surprised(percept, words, sensory, state):
+            self._learn(percept, words)
         return state
+
+    def _surprised(self, percept: Percept, words: object, sensory: dict[str, np.ndarray], state: State) -> bool:
+        """Whether a perception asks to learn: a salient, novel stimulus or word, or a contradiction with words."""
+        salient = [m for m in MAPS if state.saliency[m] >= self.threshold]
+        novel = any(m in sensory and 1.0 - sensory[m].max(initial=0.0) >= self.threshold for m in salient)
+        if words is None:
+            return novel and any(m in self._stimuli(percept) for m in salient)
+        unheard = any(self.maps["word"].winner(v)[1] < self.maps["word"].grow_below
+                      for v in encode_phrase(words).vectors)  # type: ignore[arg-type]
+        # The teacher's words contradict what is seen (Fig. 4): a stepping stone to learn the new pairing.
+        return novel or unheard or bool(salient)
+
+    def next_b(self) -> float:
+        """The b the next perception starts with: the carried :attr:`b`, a ``b_return`` of the way back to rest."""
+        return float(self.b + self.b_return * (self.b_rest - self.b))
 
     def imagine(self, words: object, *, b: float | None = None) -> State:
         """Top-down simulation from words alone (no object in front of the robot).
@@ -214,11 +241,15 @@ class ConceptNetwork:
         """
         if words is None:
             raise InvalidParameterError("imagine needs words, got None")
-        return self._run(self._sensory(None, words), b=self.b_imagine if b is None else float(b))
+        b = self.b_imagine if b is None else checks.real(b, "b", low=0.0, high=1.0)
+        return self._run(self._sensory(None, words), b=b)
 
     def compare(self, expected: State, observed: State) -> Verdict:
         """Resonance or mismatch of an anticipation with an observation, per map (see saliency.compare)."""
-        return _saliency.compare(expected, observed, threshold=self.threshold)
+        for what, s in (("expected", expected), ("observed", observed)):
+            if not isinstance(s, State):
+                raise InvalidTypeError(f"{what} must be a State (of perceive or imagine), got {s!r}")
+        return _saliency.compare(expected, observed, threshold=self.threshold, hub_members=self.provincial.members)
 
     # -- learning ------------------------------------------------------------------------------------
     def teach(self, percept: Percept, words: object) -> Taught:
@@ -236,6 +267,7 @@ class ConceptNetwork:
         return self._learn(percept, words).object
 
     def _learn(self, percept: Percept, words: object) -> Taught:
+        self._activity.clear()
         stimuli = self._stimuli(percept)
         if not stimuli:
             raise InvalidParameterError(f"a percept to learn needs colour, shape or size, got {percept!r}")
@@ -274,11 +306,7 @@ class ConceptNetwork:
         return ordered_words(self.provincial, self.maps["word"].labels, state.active("word"))
 
     def object_words(self, neuron: int) -> list[str]:
-        """The words that name a connector-hub (object) neuron, in size-colour-shape order.
-
-        A word names the object when, in every map where both the word and the object have neurons,
-        one of the word's neurons is the object's ("cube" names a cube of any colour, not a ball of a
-        cube's size). A neuron no word was taught with gets [].
+        """The words that name a connector-hub (object) neuron, in size-colour-shape order (see teaching).
 
         Raises:
             InvalidParameterError: ``neuron`` is not a bound connector-hub neuron.
@@ -286,29 +314,39 @@ class ConceptNetwork:
         """
         if neuron not in self.connector.members:
             raise InvalidParameterError(f"{neuron!r} is not a bound connector-hub neuron")
-        own: dict[str, set[int]] = {}
-        for _, relay in self.connector.members[neuron]:
-            for m, i in self.provincial.members[relay]:
-                own.setdefault(m, set()).add(i)
-        naming = [
-            j for j, maps in named_properties(self.provincial, "word").items()
-            if (shared := [m for m in maps if m in own]) and all(own[m] & set(maps[m]) for m in shared)
-        ]
-        return ordered_words(self.provincial, self.maps["word"].labels, naming)
+        return object_words(self.provincial, self.connector, self.maps["word"].labels, neuron)
 
-    def object_activity(self, percept: Percept) -> dict[int, float]:
-        """Bottom-up activity in [0, 1] of every connector-hub neuron for a percept.
+    def named_maps(self, words: object) -> frozenset[str]:
+        """The property maps that the words of a phrase name (colour for "red", shape and size for "cube")."""
+        return named_maps(self.provincial, self.maps["word"].labels, encode_phrase(words).words)  # type: ignore[arg-type]
 
-        A connector neuron's activity is the mean, over the property maps it binds, of the Gaussian match
-        of the percept's property with the neuron that coded it (a missing property counts 0). This is
-        the fixed point of Eqs. 1-2 for the relays at b = 0, computed directly because it is cheap.
+    def object_activity(self, percept: Percept, *, b: float | None = None) -> dict[int, float]:
+        """Activity in [0, 1] of every connector-hub (object) neuron once Eqs. 1-2 relax on a percept.
+
+        This is what the action layer reads (affordances, the pushing SOM): the connector hub as the
+        relaxed network leaves it, at the b the perception runs with. A readout: nothing is learnt and
+        the network's carried b is left as it is.
+
+        Args:
+            percept: what is seen.
+            b: the bifurcation parameter of the perception; ``b_rest`` when None.
+
         """
-        sensory = {m: self.maps[m].activity(v) for m, v in self._stimuli(percept).items()}
-        h = self.provincial.bottom_up(sensory)
-        wc = self.connector.matrix(self.provincial.name, self.provincial.capacity)
-        deg = self.connector.degree
-        c = np.divide(wc @ h, deg, out=np.zeros(self.connector.capacity), where=deg > 0)
-        return {int(o): float(c[o]) for o in sorted(self.connector.members)}
+        if not isinstance(percept, Percept):
+            raise InvalidTypeError(f"percept must be a Percept, got {percept!r}")
+        b = self.b_rest if b is None else checks.real(b, "b", low=0.0, high=1.0)
+        # Only colour, shape and size reach the maps: one relaxation per seen kind of object and wiring.
+        memo = (percept.color, percept.shape, percept.size, b, self.wiring().key)
+        if memo not in self._activity:
+            if len(self._activity) > 1024:
+                self._activity.clear()
+            self._activity[memo] = self.connector_activity(self._run(self._sensory(percept, None), b=b, carry=False))
+        return dict(self._activity[memo])
+
+    def connector_activity(self, state: State) -> dict[int, float]:
+        """The bound connector-hub neurons' activity in a relaxed state (see :meth:`object_activity`)."""
+        c = state.connector
+        return {int(o): float(c[o]) if o < c.shape[0] else 0.0 for o in sorted(self.connector.members)}
 
     def object_neuron(self, percept: Percept) -> int | None:
         """Return the winning connector-hub neuron for a percept, or None below ``dynamics.recognise``.
@@ -332,14 +370,14 @@ class ConceptNetwork:
         """Write the learnt state atomically (see persistence)."""
         from pmp_schema.concepts.persistence import save
 
-        save(self, Path(path))
+        save(self, path)  # type: ignore[arg-type] - checked there, a bad path named
 
     @classmethod
     def load(cls, path: str | Path) -> ConceptNetwork:
         """Read a state written by :meth:`save`; raises CorruptStateError on a damaged file."""
         from pmp_schema.concepts.persistence import load
 
-        return load(Path(path))
+        return load(path)  # type: ignore[arg-type] - checked there, a bad path named
 
     @property
     def neurons(self) -> dict[str, int]:

@@ -14,7 +14,8 @@ import meshcat
 import meshcat.animation as ma
 import numpy as np
 
-from pmp_schema.errors import InvalidParameterError
+from pmp_schema import checks
+from pmp_schema.errors import InvalidParameterError, InvalidTypeError, LimitExceededError
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.robots.body import Body
 from pmp_schema.viz import page_scene as ps
@@ -101,9 +102,12 @@ def place_camera(vis: meshcat.Visualizer, framing: Framing, *, floor: float) -> 
         "position", [float(offset[0]), float(offset[2]), float(-offset[1])])
 
 
-def _front(rollouts: Sequence[Rollout]) -> np.ndarray:
-    ends = np.array([np.asarray(r.target[e])[-1] for r in rollouts for e in r.target])
-    xy = ends[:, :2].mean(axis=0) if len(ends) else np.zeros(2)
+def front_of(points: np.ndarray) -> np.ndarray:
+    """The horizontal direction the camera looks from: towards the mean of ``points`` (N x 3, m) seen from the root.
+
+    Targets (or, with none, the effectors at rest) lie in front of a robot: the camera stands on their side.
+    """
+    xy = points[:, :2].mean(axis=0) if len(points) else np.zeros(2)
     if np.linalg.norm(xy) < 1e-6:
         xy = np.array([1.0, 0.0])
     return np.array([*(xy / np.linalg.norm(xy)), 0.0])
@@ -145,6 +149,58 @@ def _draw_decorations(vis: meshcat.Visualizer, anim: ma.Animation, segs: Sequenc
             ps.key_visible(anim, node, steps, fps)
 
 
+#: Most keyframes a page holds (frames per second x the page's duration): about 50 MB of page at 30
+#: parts of a body, or 5.5 minutes at 30 frames per second.
+MAX_FRAMES = 10_000
+
+
+def _checked(body: object, rollouts: Sequence[object], markers: object, ghost: Collection[int], fps: object,
+             pause: object) -> list[timeline.Segment]:
+    """The page's segments, once every argument is of its type and the keyframes are within MAX_FRAMES."""
+    if not isinstance(body, Body):
+        raise InvalidTypeError(f"body must be a pmp_schema.robots.Body, got {body!r}")
+    if not rollouts:
+        raise InvalidParameterError("animate needs at least one rollout")
+    for i, r in enumerate(rollouts):
+        if not isinstance(r, Rollout):
+            raise InvalidTypeError(f"rollouts[{i}] must be a pmp_schema.Rollout, got {r!r}")
+    if isinstance(markers, str | Marker) or not isinstance(markers, Sequence):
+        raise InvalidTypeError(f"markers must be a list of pmp_schema.viz.Marker, got {markers!r}")
+    for i, m in enumerate(markers):
+        if not isinstance(m, Marker):
+            raise InvalidTypeError(f"markers[{i}] must be a pmp_schema.viz.Marker, got {m!r}")
+    if isinstance(ghost, str) or not isinstance(ghost, Collection) or \
+            not all(isinstance(i, int) and not isinstance(i, bool) for i in ghost):
+        raise InvalidTypeError(f"ghost must be indices of rollouts, got {ghost!r}")
+    fps = checks.real(fps, "fps", low=0.0, open_low=True, unit="frames/s")
+    pause = checks.real(pause, "pause", low=0.0, unit="s")
+    segs = timeline.segments(body, rollouts, ghost=set(ghost), pause=pause)
+    frames = segs[-1].end * fps  # a float: no integer to overflow
+    if frames > MAX_FRAMES:
+        raise LimitExceededError(f"a page of {segs[-1].end:.3g} s at fps={fps:g} would hold {frames:.3g} keyframes, "
+                                 f"over the limit MAX_FRAMES = {MAX_FRAMES}: lower fps")
+    return segs
+
+
+def frame(vis: meshcat.Visualizer, parts: Sequence[VisualPart], poser: PartPoser, rest: np.ndarray, *,
+          points: Sequence[np.ndarray] = (), moved: Sequence[np.ndarray] = (), front: np.ndarray) -> Framing:
+    """Fit the camera to the body at rest (and at the ``moved`` configurations) and ``points`` (m), and place it.
+
+    The floor goes under the body's lowest mesh at rest (an iCub's soles, an arm's base). Pages and the
+    live viewer frame their scenes with this one function.
+
+    Returns:
+        The camera's framing, before the scene is re-centred on it.
+
+    """
+    resting = _body_points(parts, poser, [rest])
+    cloud = np.vstack([*points, resting, _body_points(parts, poser, list(moved))])
+    framing = fit_camera(cloud, front=front)
+    floor = float(resting[:, 2].min()) if len(resting) else float(cloud[:, 2].min())
+    place_camera(vis, framing, floor=floor - 0.002)
+    return framing
+
+
 def draw(vis: meshcat.Visualizer, body: Body, rollouts: Sequence[Rollout], *, world: Tabletop | None = None,
          markers: Sequence[Marker] = (), ghost: Collection[int] = (),
          object_tracks: Mapping[str, tuple[Sequence[float], Sequence[Sequence[float]]]] | None = None,
@@ -168,11 +224,7 @@ def draw(vis: meshcat.Visualizer, body: Body, rollouts: Sequence[Rollout], *, wo
         UnknownObjectError: a track names neither a world object nor a marker label.
 
     """
-    if not rollouts:
-        raise InvalidParameterError("animate needs at least one rollout")
-    if not (np.isfinite(fps) and fps > 0) or not (np.isfinite(pause) and pause >= 0):
-        raise InvalidParameterError(f"fps must be > 0 and pause >= 0 (s), got {fps!r} and {pause!r}")
-    segs = timeline.segments(body, rollouts, ghost=set(ghost), pause=pause)
+    segs = _checked(body, rollouts, markers, ghost, fps, pause)
     anim = ma.Animation(default_framerate=fps)
     key = ps.SceneKey()
     parts = visual_parts(body)
@@ -196,13 +248,9 @@ def draw(vis: meshcat.Visualizer, body: Body, rollouts: Sequence[Rollout], *, wo
     shapes |= {m.label or f"marker {i + 1}": m for i, m in enumerate(markers)}
     ps.draw_shapes(vis["scene"], anim, ps.distinct_colors(shapes), object_tracks or {}, fps, key)
     points = [np.asarray(r.x[e]) for r in rollouts for e in r.x]
-    points += [np.asarray(r.target[e])[-1:] for r in rollouts for e in r.target]
-    points += [np.array([m.centre]) for m in shapes.values()]
-    resting = _body_points(parts, poser, [rest])
-    points += [resting, _body_points(parts, poser, [s.q[-1] for s in segs])]
-    framing = fit_camera(np.vstack(points), front=_front(rollouts))
-    # The floor under the body's lowest mesh at rest (an iCub's soles, an arm's base).
-    floor = float(resting[:, 2].min()) if len(resting) else float(np.vstack(points)[:, 2].min())
-    place_camera(vis, framing, floor=floor - 0.002)
+    ends = [np.asarray(r.target[e])[-1:] for r in rollouts for e in r.target]
+    points += [*ends, *(np.array([m.centre]) for m in shapes.values())]
+    framing = frame(vis, parts, poser, rest, points=points, moved=[s.q[-1] for s in segs],
+                    front=front_of(np.vstack(ends) if ends else np.zeros((0, 3))))
     ps.extend_clips(anim, segs[-1].end * fps)
     return DrawnScene(anim, key, framing, segs[-1].end)

@@ -10,7 +10,9 @@ In Jupyter, a ``Viewer`` as a cell's last expression shows the view inline (mesh
 
 from __future__ import annotations
 
+import subprocess
 import warnings
+import weakref
 from collections.abc import Collection, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -20,13 +22,14 @@ import meshcat.animation as ma
 import meshcat.geometry as mg
 import numpy as np
 
+from pmp_schema.checks import real
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.robots.body import Body
-from pmp_schema.viz import page_scene, rollout_scene
+from pmp_schema.viz import hud, meshcat_connection, page_scene, rollout_scene
 from pmp_schema.viz.body_meshes import PartPoser, visual_parts
 from pmp_schema.viz.markers import Marker, world_markers
-from pmp_schema.viz.meshcat_page import animate
+from pmp_schema.viz.meshcat_page import animate, listed_rollouts, page_title
 
 if TYPE_CHECKING:
     import matplotlib.colors
@@ -34,18 +37,53 @@ if TYPE_CHECKING:
     from pmp_schema.world import Tabletop
 
 
+#: How long a meshcat server at a given address may take to answer (s).
+CONNECT_TIMEOUT = 5.0
+#: How long a meshcat server this starts may take to say its address (s): a Python process starting.
+START_TIMEOUT = 60.0
+
+
+def _stop_server(proc: subprocess.Popen | None) -> None:
+    """Stop a meshcat server this package started (at close, or when the interpreter exits)."""
+    if proc is not None and proc.poll() is None:
+        proc.kill()
+        proc.wait()
+
+
 class Viewer:
     """A meshcat visualizer on its own server (a subprocess; localhost, no network needed).
 
+    The server this starts stops with :meth:`close`, when the viewer is garbage-collected, or when
+    the interpreter exits or dies, whichever comes first (see :mod:`~pmp_schema.viz.meshcat_connection`).
+
     Args:
-        zmq_url: connect to a meshcat server already running there instead of starting one.
+        zmq_url: connect to a meshcat server already running there (``tcp://host:port``) instead of
+            starting one.
+        timeout: how long that server may take to answer (s).
+
+    Raises:
+        ServerConnectionError: no meshcat server answers at ``zmq_url`` within ``timeout``.
+        InvalidParameterError: ``zmq_url`` is not a ``tcp://host:port`` address.
 
     """
 
-    def __init__(self, *, zmq_url: str | None = None) -> None:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", DeprecationWarning)
-            self.visualizer = meshcat.Visualizer(zmq_url=zmq_url)
+    def __init__(self, *, zmq_url: str | None = None, timeout: float = CONNECT_TIMEOUT) -> None:
+        timeout = real(timeout, "timeout", low=0.0, open_low=True, high=600.0, unit="s")
+        server = None
+        if zmq_url is None:
+            server, zmq_url = meshcat_connection.start_server(timeout=START_TIMEOUT)
+        self._stop = weakref.finalize(self, _stop_server, server)
+        try:
+            meshcat_connection.check_answers(zmq_url, timeout=timeout)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", DeprecationWarning)
+                self.visualizer = meshcat.Visualizer(zmq_url=zmq_url)
+        except BaseException:
+            self._stop()
+            raise
+        meshcat_connection.bound_replies(self.visualizer.window, timeout=timeout)
+        #: the meshcat server this viewer started, or None for one it joined
+        self.server: subprocess.Popen | None = server
         self._last: dict[str, Any] | None = None
         self._body: Body | None = None
 
@@ -54,8 +92,9 @@ class Viewer:
         return self.visualizer.url()
 
     def clear(self) -> None:
-        """Remove everything drawn (the camera and the grid stay)."""
+        """Remove everything drawn, the title and the legend (the camera and the grid stay)."""
         self.visualizer["pmp"].delete()
+        hud.clear(self.visualizer)
 
     def show(self, body: Body, q: Sequence[float] | None = None) -> None:
         """Draw ``body`` alone at configuration ``q`` (rad or m; its default posture if ``None``).
@@ -67,9 +106,14 @@ class Viewer:
         vis = self.visualizer["pmp"]["robot"]
         parts = visual_parts(body)
         page_scene.draw_body(vis, parts, opacity=1.0)
-        poses = PartPoser(body, parts).poses(body.neutral() if q is None else np.asarray(q, dtype=float))
-        for name, pose in poses.items():
+        poser = PartPoser(body, parts)
+        rest = body.neutral() if q is None else body.check_configuration(q)
+        for name, pose in poser.poses(rest).items():
             vis[page_scene.safe(name)].set_transform(pose)
+        # Framed as a page frames it, from the side its effectors are on.
+        hands = np.array([body.frame_position(rest, e) for e in body.effectors]).reshape(-1, 3)
+        rollout_scene.frame(self.visualizer["pmp"], parts, poser, rest, points=[hands],
+                            front=rollout_scene.front_of(hands))
 
     def play(self, rollouts: Rollout | Sequence[Rollout], *, body: Body | None = None, world: Tabletop | None = None,
              markers: Sequence[Marker] = (), ghost: Collection[int] | None = None,
@@ -86,10 +130,10 @@ class Viewer:
             object_tracks: label -> (page times (s), positions (N x 3, m)).
             fps: keyframes per second.
             pause: still time between rollouts (s).
-            title: the title of the page :meth:`page` writes.
+            title: the title shown over the view and on the page :meth:`page` writes.
 
         Returns:
-            What is shown: the legend's entries and the labelled objects.
+            What is shown: the legend's entries (also shown over the view) and the labelled objects.
 
         Raises:
             InvalidParameterError: no body was given or shown, or as :func:`~pmp_schema.viz.animate`.
@@ -99,12 +143,13 @@ class Viewer:
         if body is None:
             raise InvalidParameterError("play needs a body: show(body) first or pass body=")
         self._body = body
-        rollouts = [rollouts] if isinstance(rollouts, Rollout) else list(rollouts)
+        rollouts = [rollouts] if isinstance(rollouts, Rollout) else listed_rollouts(rollouts)
         self.clear()
         vis = self.visualizer["pmp"]
         drawn = rollout_scene.draw(vis, body, rollouts, world=world, markers=markers, ghost=ghost or (),
                                    object_tracks=object_tracks, fps=fps, pause=pause)
         vis.set_animation(drawn.animation, play=True, repetitions=1)
+        hud.show(self.visualizer, title=page_title(body, rollouts, title), legend=drawn.key.legend)
         self._last = dict(body=body, rollouts=rollouts, world=world, markers=markers, ghost=ghost,
                           object_tracks=object_tracks, fps=fps, pause=pause, title=title)
         return drawn.key
@@ -155,10 +200,7 @@ class Viewer:
 
     def close(self) -> None:
         """Stop the server this viewer started (a viewer connected to another server leaves it running)."""
-        proc = getattr(self.visualizer.window, "server_proc", None)
-        if proc is not None and proc.poll() is None:
-            proc.kill()
-            proc.wait()
+        self._stop()
 
     def __enter__(self) -> Viewer:
         return self

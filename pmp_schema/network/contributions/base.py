@@ -87,8 +87,8 @@ class Task:
             the rollout's ``target``.
         tolerance: final error (m or rad) below which the task counts as done; None for the
             relaxation's (``position_tolerance`` or ``angle_tolerance``).
-        goal_kind: for an angular task with a fixed goal, :data:`~pmp_schema.network.rotations.ROTATION`
-            or :data:`~pmp_schema.network.rotations.AXIS` (its error is then computed without
+        goal_kind: for an angular task with a fixed goal, ``ROTATION``
+            or ``AXIS`` of :mod:`~pmp_schema.network.rotations` (its error is then computed without
             calling Python code, by :func:`~pmp_schema.network.rotations.goal_error_into`); else
             POSITION.
         goal: the (3, 3) goal of that kind: the target rotation, or rows (axis, direction, 0).
@@ -141,6 +141,15 @@ class Supply:
     frames: tuple[int, ...] = ()
     stops: bool = False
     speed: np.ndarray | None = None
+
+
+def linear_torque(b: np.ndarray, k: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """The intrinsic torque b - k q (N m) of linear fields at q (one configuration, or one per row).
+
+    The compiled step computes it joint by joint in its loop
+    (:func:`~pmp_schema.network.engine.kernels.limited_step`); the tests compare the two steps.
+    """
+    return b - k * q
 
 
 class Contribution:
