@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import pmp_schema as pmp
+from pmp_schema.arguments import MAX_RETRIES
 from pmp_schema.errors import (
     InvalidConfigurationError,
     InvalidParameterError,
@@ -121,7 +122,7 @@ def test_a_valid_locked_value_is_baked_into_the_body(arm_path) -> None:
     (dict(retries=-1), InvalidParameterError),
     (dict(retries="3"), InvalidTypeError),
     (dict(retries=True), InvalidTypeError),
-    (dict(retries=5), LimitExceededError),
+    (dict(retries=MAX_RETRIES + 1), LimitExceededError),
     (dict(q0="abc"), InvalidConfigurationError),
     (dict(q0=[0.0, 1.0]), InvalidConfigurationError),
     (dict(q0=np.full(17, np.nan)), InvalidConfigurationError),
