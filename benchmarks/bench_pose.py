@@ -14,11 +14,10 @@ Times are wall time per solve (median) and process CPU time per solve (mean; TRA
 threads, so its CPU time is what one core spends per pose). Run:
     python benchmarks/bench_pose.py [--n 500] [--pink-n 50] [--cases panda,ur5,kinova,xarm,z1,icub_arm]
 
-Measured (300 poses each, one run on a loaded 2-core machine; success by the independent check,
-TRAC-IK's own verdict in brackets): PMP 99.7 / 97.0 / 93.3 / 99.7 / 93.3 / 100 % on panda, ur5,
-kinova, xarm, z1 and the iCub arm; TRAC-IK 84.0 (94.0) / 93.3 (97.3) / 97.0 (99.7) / 88.3 (97.7) /
-94.0 (99.0) / 81.7 (97.0) %; reach_many's throughput per core 7.7 / 6.2 / 2.7 / 9.5 / 4.4 / 30x
-TRAC-IK's; the sequential reach's median 0.14-1.6x TRAC-IK's (wall time, noisy under load).
+Measured (200 poses each, one run on a loaded 2-core machine, with the random-restart retries of
+positions): PMP 100 / 98.5 / 99.0 / 100 / 98.0 / 100 % on panda, ur5, kinova, xarm, z1 and the iCub
+arm by the independent check; the sequential reach's median 2.3-10x faster than TRAC-IK's;
+reach_many's throughput per core 4.5 / 4.0 / 4.0 / 13.8 / 4.5 / 30.5x TRAC-IK's.
 """
 
 from __future__ import annotations
