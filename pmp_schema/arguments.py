@@ -14,14 +14,14 @@ import numpy as np
 
 from pmp_schema.checks import integer, names, real
 from pmp_schema.errors import InvalidParameterError, InvalidTypeError, LimitExceededError
-from pmp_schema.modes import RETRIES
+from pmp_schema.modes import POSE_RETRIES, RETRIES
 from pmp_schema.network import checks as network_checks
 from pmp_schema.network.checks import MAX_DURATION, MAX_SAMPLES, MIN_DURATION
 from pmp_schema.robots import checks as body_checks
 from pmp_schema.robots.body import Body
 
 #: Fallback relaxations :meth:`BodySchema.reach` knows.
-MAX_RETRIES = len(RETRIES)
+MAX_RETRIES = max(len(RETRIES), len(POSE_RETRIES))  # a pose's retries: the long way round first
 #: Most moving joints a body schema supports. Its memory grows with the cube of the joints: a chain of
 #: 100 joints took 0.22 GB, of 200 0.68 GB, of 300 1.9 GB, and of 1000 more than 3 GB (refused before any of it).
 MAX_JOINTS = 200

@@ -14,7 +14,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from pmp_schema.modes import DEFAULT_RANGE, PAPER_RANGE, RETRIES
+from pmp_schema.modes import DEFAULT_RANGE, PAPER_RANGE, POSE_RETRIES, retries_for
 from pmp_schema.network.assembly import Network
 from pmp_schema.network.contributions import Contribution, PointAttractor, Posture
 from pmp_schema.network.engine import relax
@@ -49,15 +49,18 @@ def mode_fields(fields: Sequence[Contribution], start: np.ndarray, mode: str,
 
 
 def attempts(start: np.ndarray, fields: Sequence[Contribution], settings: RelaxationSettings, *, retries: int,
-             mode: str, posture_stiffness: float, limits: tuple[np.ndarray, np.ndarray]) -> Iterator[Attempt]:
+             mode: str, posture_stiffness: float, limits: tuple[np.ndarray, np.ndarray],
+             poses: bool = False) -> Iterator[Attempt]:
     """The relaxations a reach tries in turn until one reaches.
 
     The first is the caller's; each of the first ``retries`` of :data:`~pmp_schema.modes.RETRIES`
-    then changes only what it names. Lazy: a reach that the first relaxation settles builds no retry.
+    (of :data:`~pmp_schema.modes.POSE_RETRIES` for pose goals, ``poses``, or a full target rotation
+    among the fields) then changes only what it names. Lazy: a reach that the first relaxation
+    settles builds no retry.
     """
     all_fields = mode_fields(fields, start, mode, posture_stiffness)
     yield Attempt((), all_fields, settings)
-    for retry in RETRIES[:retries]:
+    for retry in (POSE_RETRIES if poses else retries_for(fields))[:retries]:
         posture = Posture(retry.reference(start, *limits), stiffness=retry.pull)
         yield Attempt((retry.what,), [f for f in all_fields if type(f) is not Posture] + [posture],
                       retry.settings(settings), retry.within)
@@ -106,15 +109,17 @@ class PreparedReach:
         mode: the reach's mode ("covert", "overt", "paper" or "follow").
         posture_stiffness: the schema's pull towards the start posture (N m/rad).
         engine: "default", or "reference" (nothing is compiled then).
+        poses: the reaches' goals are poses (their retries are :data:`~pmp_schema.modes.POSE_RETRIES`).
 
     """
 
     def __init__(self, network: Network, start: np.ndarray, fields: Sequence[Contribution],
                  settings: RelaxationSettings, duration: float, *, retries: int, mode: str, posture_stiffness: float,
-                 engine: str = "default") -> None:
+                 engine: str = "default", poses: bool = False) -> None:
         self.network, self.start, self.duration, self.engine = network, start, float(duration), engine
         self._pending = attempts(start, fields, settings, retries=retries, mode=mode,
-                                 posture_stiffness=posture_stiffness, limits=(network.lower, network.upper))
+                                 posture_stiffness=posture_stiffness, limits=(network.lower, network.upper),
+                                 poses=poses)
         self._bound: list[Bound] = []
         self._lock = threading.Lock()
 
@@ -170,4 +175,5 @@ def relax_attempts(network: Network, goals: Sequence[Contribution], start: np.nd
                    posture_stiffness: float, engine: str = "default") -> Rollout:
     """The attempts of one reach, relaxed in turn (:meth:`PreparedReach.relax`, bound for this reach only)."""
     return PreparedReach(network, start, fields, settings, duration, retries=retries, mode=mode,
-                         posture_stiffness=posture_stiffness, engine=engine).relax(goals)
+                         posture_stiffness=posture_stiffness, engine=engine,
+                         poses=retries_for(goals) is POSE_RETRIES).relax(goals)

@@ -19,7 +19,7 @@ from pmp_schema.errors import (
     LimitExceededError,
     UnknownFrameError,
 )
-from pmp_schema.modes import MODES, RETRIES
+from pmp_schema.modes import MODES, POSE_RETRIES, Retry, retries_for
 from pmp_schema.network.contributions import Contribution, PointAttractor, Task
 from pmp_schema.network.engine import compiled
 from pmp_schema.network.engine.plan import Plan, pull_points
@@ -200,15 +200,16 @@ def reach_many(
     mode: str = "covert",
     rollouts: bool = False,
     progress: bool | Callable[[int], None] | None = None,
+    settings: RelaxationSettings | None = None,
 ) -> Batch:
     """Reach N targets, each from its own start, as N independent reaches of ``schema``.
 
     Each row gets exactly the relaxations that :meth:`BodySchema.reach` would run (the same retries,
     the same verdict, the same final configuration). When every relaxation is made of compiled
-    parts only (fixed targets under the joint range and the posture pull: no torque fields,
-    obstacles or speed bounds among ``fields``), the rows that share a start run in one compiled
-    call per retry, without returning to Python between reaches; otherwise, or when the rollouts
-    are asked for, the reaches run one by one.
+    parts only (fixed targets and poses under the joint range, the posture pull, wrist goals and
+    speed bounds: no torque fields or obstacles among ``fields``), the rows that share a start run
+    in one compiled call per retry, without returning to Python between reaches; otherwise, or when
+    the rollouts are asked for, the reaches run one by one.
 
     Args:
         schema: the body schema.
@@ -222,6 +223,7 @@ def reach_many(
         rollouts: keep every full rollout in the result.
         progress: show a progress bar (tqdm) of the reaches finished, or a function called with each
             count finished; None (the default): a bar above :data:`LONG_BATCH` rows.
+        settings: integration settings, overriding the mode's (e.g. finer tolerances).
 
     Returns:
         The batch of verdicts, in the order of the targets.
@@ -237,13 +239,14 @@ def reach_many(
     n = next(iter(checked.values())).shape[0]
     if not isinstance(mode, str) or mode not in MODES:
         raise InvalidParameterError(f"mode must be one of {sorted(MODES)}, got {mode!r}")
-    retries = 0 if mode == "paper" else len(RETRIES)  # reach()'s default for the mode
-    _check_size(n, mode, retries, rollouts)
+    table = POSE_RETRIES if rotations else retries_for(fields)  # reach()'s retries for the goals
+    retries = 0 if mode == "paper" else len(table)  # reach()'s default for the mode
+    _check_size(n, settings or MODES[mode], table[:retries], rollouts)
     starts = _starts(schema, q0, n)
-    arguments.relax_arguments(schema, q0=starts[0], duration_s=duration, fields=fields, settings_=None,
+    arguments.relax_arguments(schema, q0=starts[0], duration_s=duration, fields=fields, settings_=settings,
                                retries=retries)
     run = _Run(schema, checked, rotations, starts, float(duration), fields, mode, retries,
-               shared=q0 is None or np.ndim(q0) == 1)
+               shared=q0 is None or np.ndim(q0) == 1, settings=settings or MODES[mode])
     step, close = progress_bar(progress, n, unit="reach", desc="reach_many", auto_above=LONG_BATCH)
     try:
         if not rollouts:
@@ -255,7 +258,7 @@ def reach_many(
         close()
 
 
-def _check_size(n: int, mode: str, retries: int, rollouts: object) -> None:
+def _check_size(n: int, first: RelaxationSettings, retries: Sequence[Retry], rollouts: object) -> None:
     """Refuse a batch beyond :data:`MAX_ROWS` rows, or kept rollouts beyond :data:`MAX_KEPT_SAMPLES` samples."""
     if not isinstance(rollouts, bool):
         raise InvalidTypeError(f"rollouts must be True or False, got {rollouts!r}")
@@ -263,13 +266,13 @@ def _check_size(n: int, mode: str, retries: int, rollouts: object) -> None:
         raise LimitExceededError(f"reach_many of {n} rows exceeds the limit MAX_ROWS = {MAX_ROWS}: "
                                  "split the targets into batches")
     if rollouts:
-        settings = [MODES[mode], *(r.settings(MODES[mode]) for r in RETRIES[:retries])]
+        settings = [first, *(r.settings(first) for r in retries)]
         per_row = max(st.steps + st.max_splits + 1 for st in settings)  # a rollout's most samples
         if n * per_row > MAX_KEPT_SAMPLES:  # Python integers: exact
             raise LimitExceededError(
                 f"reach_many of {n} rows with rollouts=True would keep up to {n} x {per_row} = {n * per_row} "
                 f"samples, over the limit MAX_KEPT_SAMPLES = {MAX_KEPT_SAMPLES}: keep the rollouts of fewer "
-                f"rows (at most {MAX_KEPT_SAMPLES // per_row} in {mode} mode), or none")
+                f"rows (at most {MAX_KEPT_SAMPLES // per_row} with these settings), or none")
 
 
 class _Run:
@@ -277,10 +280,10 @@ class _Run:
 
     def __init__(self, schema: SchemaParts, targets: dict[str, np.ndarray], rotations: dict[str, np.ndarray],
                  starts: np.ndarray, duration: float, fields: Sequence[object], mode: str, retries: int, *,
-                 shared: bool) -> None:
+                 shared: bool, settings: RelaxationSettings) -> None:
         self.schema, self.targets, self.starts, self.duration = schema, targets, starts, duration
         self.rotations = rotations
-        self.fields, self.mode, self.retries = fields, mode, retries
+        self.fields, self.mode, self.retries, self.settings = fields, mode, retries, settings
         self.shared = shared  # every row starts from the same configuration
         self.effectors = tuple(targets)
         self.n, nq = starts.shape[0], schema.body.nq
@@ -351,7 +354,7 @@ class _Run:
             if pending.size == 0:  # the attempts that remain are for near misses only
                 break
             tasks = plan.tasks
-            grid, fpar, ipar = compiled.settings_arrays(b.settings, self.duration, plan.stops)
+            grid, fpar, ipar = compiled.settings_arrays(b.settings, self.duration, plan.stops, plan.speed is not None)
             for part in np.array_split(pending, math.ceil(pending.size / CHUNK_ROWS)):
                 q_final, errors, q_min, q_max = self._relax_part(cp, plan, tasks, start, part, (grid, fpar, ipar))
                 self._keep(part, tasks, cp.tolerances, q_final, errors, q_min, q_max)
@@ -363,7 +366,7 @@ class _Run:
         return True
 
     def _prepared(self, start: np.ndarray) -> PreparedReach:
-        return self.schema.prepared(self.effectors, start, self.fields, MODES[self.mode], self.duration,
+        return self.schema.prepared(self.effectors, start, self.fields, self.settings, self.duration,
                                     retries=self.retries, mode=self.mode, poses=bool(self.rotations))
 
     def _relax_part(self, cp: compiled.CompiledPlan, plan: Plan, tasks: Sequence[Task], start: np.ndarray,
@@ -373,13 +376,21 @@ class _Run:
         targets = np.concatenate([zero if t.angular else self.targets[t.effector][part] for t in tasks], axis=1)
         pulls = np.concatenate([zero if t.angular else pull_points(self.targets[t.effector][part]) for t in tasks],
                                axis=1)
-        rotations = np.zeros((part.size, len(tasks), 3, 3))
-        for k, t in enumerate(tasks):
-            if t.angular:
-                rotations[:, k] = self.rotations[t.effector][part]
+        rotations = np.empty((part.size, len(tasks), 3, 3))
+        rotations[:] = cp.goals[1]  # the fields' wrist goals, the same in every row
+        for k, e in self._pose_tasks(tasks).items():
+            rotations[:, k] = self.rotations[e][part]
         return compiled.relax_many(
-            cp.kin, cp.support, cp.frames, plan.joints, (cp.goals[0], rotations, cp.goals[2]), pulls, targets,
+            cp.kin, cp.support, cp.frames, plan.joints, (cp.goals[0], rotations, *cp.goals[2:]), pulls, targets,
             cp.limits, np.tile(start, (part.size, 1)), *settings)  # writable: one compiled signature
+
+    def _pose_tasks(self, tasks: Sequence[Task]) -> dict[int, str]:
+        """Task index -> effector of the poses' wrist tasks: each pose effector's first (goals precede fields)."""
+        out: dict[int, str] = {}
+        for k, t in enumerate(tasks):
+            if t.angular and t.effector in self.rotations and t.effector not in out.values():
+                out[k] = t.effector
+        return out
 
     def _keep(self, rows: np.ndarray, tasks: Sequence[Task], tolerances: np.ndarray, q_final: np.ndarray,
               errors: np.ndarray, q_min: np.ndarray, q_max: np.ndarray) -> None:
@@ -393,4 +404,7 @@ class _Run:
                                                                                q_min[new], q_max[new])
         self.reached[at] = reached(errors[new], tolerances)
         for k, t in enumerate(tasks):
-            (self.angle_error if t.angular else self.error)[t.effector][at] = errors[new, k]
+            if not t.angular:
+                self.error[t.effector][at] = errors[new, k]
+        for k, e in self._pose_tasks(tasks).items():
+            self.angle_error[e][at] = errors[new, k]

@@ -20,10 +20,12 @@ from pmp_schema.modes import (  # noqa: F401  (re-exported: the modes and retrie
     PAPER,
     PAPER_RANGE,
     PAPER_STIFFNESS,
+    POSE_RETRIES,
     RANDOM_RESTARTS,
     RESTART_WITHIN,
     RETRIES,
     Retry,
+    retries_for,
 )
 from pmp_schema.network import Network, assemble
 from pmp_schema.network.contributions import (
@@ -192,8 +194,9 @@ class BodySchema:
                 stiffness of ``PAPER_STIFFNESS`` N/m, 4000 TBG steps, the joint range as a barrier torque
                 and no posture pull (curved paths, an early speed peak; checked against an ODE solver).
             settings: integration settings, overriding the mode's.
-            retries: how many of the fallback relaxations (:data:`RETRIES`) to run when a target is
-                missed; each starts at q0, changes only what it names (``r.changed``), and the closest
+            retries: how many of the fallback relaxations (:data:`RETRIES`; :data:`POSE_RETRIES`, the
+                wrist turned the long way round first, for a full target rotation) to run when a target
+                is missed; each starts at q0, changes only what it names (``r.changed``), and the closest
                 rollout is returned. Default all, and 0 in paper mode (a retry is no longer Eq. 3). The
                 pulls to drawn postures run only for a miss within ``RESTART_WITHIN`` (0.1 m).
             engine: "default", or "reference" to walk the graph node by node (slow; for checking).
@@ -211,21 +214,23 @@ class BodySchema:
         """
         if not isinstance(mode, str) or mode not in MODES:
             raise InvalidParameterError(f"mode must be one of {sorted(MODES)}, got {mode!r}")
-        n = (0 if mode == "paper" else len(RETRIES)) if retries is None else retries
-        arguments.relax_arguments(self, q0=q0, duration_s=duration, fields=fields, settings_=settings, retries=n)
+        arguments.relax_arguments(self, q0=q0, duration_s=duration, fields=fields, settings_=settings,
+                                  retries=0 if retries is None else retries)
         goals = [g for e, v in self._checked_targets(targets, "targets").items() for g in poses.goals(e, v)]
+        n = (0 if mode == "paper" else len(retries_for([*goals, *fields]))) if retries is None else retries
         effectors = tuple(dict.fromkeys([g.effector for g in goals]))  # a pose pulls its effector twice
         prepared = self.prepared(effectors, self._start(q0), fields, settings or MODES[mode], float(duration),
                                  retries=int(n), mode=mode, engine=engine, poses=len(goals) > len(effectors))
         return prepared.relax(goals)
 
     def reach_many(self, targets: object, q0: object | None = None, duration: float = 1.0,
-                   fields: Sequence[Contribution] = (), *, mode: str = "covert", rollouts: bool = False) -> Batch:
+                   fields: Sequence[Contribution] = (), *, mode: str = "covert", rollouts: bool = False,
+                   settings: RelaxationSettings | None = None) -> Batch:
         """Reach N targets or poses (an (N, 3) or (N, 4, 4) array, a list of SE3, or effector -> such).
 
         See :func:`pmp_schema.batch.reach_many`.
         """
-        return reach_many(self, targets, q0, duration, fields, mode=mode, rollouts=rollouts)
+        return reach_many(self, targets, q0, duration, fields, mode=mode, rollouts=rollouts, settings=settings)
 
     def follow(
         self,
@@ -290,7 +295,7 @@ class BodySchema:
             key, found = None, None
         if found is None or found.network is not net:
             found = PreparedReach(net, start, fields, settings, duration, retries=retries, mode=mode,
-                                  posture_stiffness=self.posture_stiffness, engine=engine)
+                                  posture_stiffness=self.posture_stiffness, engine=engine, poses=poses)
             if key is not None:
                 if len(self._prepared) >= PREPARED_REACHES:
                     self._prepared.clear()

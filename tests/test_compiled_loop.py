@@ -1,5 +1,7 @@
 """The engine's compiled loop runs the same relaxation as its Python loop, decision for decision."""
 
+from dataclasses import replace
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -14,6 +16,7 @@ from pmp_schema.network import (
     Orientation,
     PointAttractor,
     Posture,
+    RelaxationSettings,
     VirtualTrajectory,
 )
 from pmp_schema.network.engine import compiled
@@ -21,15 +24,16 @@ from pmp_schema.network.engine.engine import _integrate
 from pmp_schema.network.engine.plan import Plan, Pose
 from pmp_schema.network.engine.step import CompiledSolver
 from pmp_schema.network.kinematics import program_for
-from pmp_schema.schema import COVERT, OVERT, PAPER, PAPER_RANGE, RETRIES
+from pmp_schema.schema import COVERT, OVERT, PAPER, PAPER_RANGE, POSE_RETRIES, RETRIES
 
 ROBOTS = {
     "icub": (lambda: pmp.robots.icub(), ["r_hand", "l_hand"]),
     "talos": (lambda: pmp.robots.example_robot("talos"), ["gripper_left_base_link", "gripper_right_base_link"]),
     "ur5": (lambda: pmp.robots.example_robot("ur5"), ["tool0"]),
 }
-#: The covert and overt grids, every retry's settings, and the paper's gate and accuracy control.
-SETTINGS = [COVERT, OVERT, *(r.settings(COVERT) for r in RETRIES), PAPER.__class__(
+#: The covert and overt grids, every retry's settings (the long way round of a pose's), and the paper's gate and
+#: accuracy control.
+SETTINGS = [COVERT, OVERT, *(r.settings(COVERT) for r in (*RETRIES, POSE_RETRIES[0])), PAPER.__class__(
     steps=200, stiffness=PAPER.stiffness, gate_integral=True, max_gain=0.05, max_splits=200)]
 
 
@@ -136,18 +140,24 @@ def test_the_comparison_halves_steps_and_stops_joints(schemas) -> None:
 
 
 def test_plans_with_python_parts_run_the_python_loop(schemas) -> None:
-    """Torque fields, contacts, speed bounds and moving attractors are not compiled; fixed wrist goals are."""
+    """Torque fields, contacts and attractors moved by functions are not compiled.
+
+    Fixed wrist goals, speed bounds and attractors moving along points are.
+    """
     body, schema = schemas["ur5"]
     q0 = body.neutral()
     x = schema.forward(q0)["tool0"]
     goal = PointAttractor("tool0", x + 0.1)
     assert compiled.compile_plan(Plan(schema.network, [goal, JointRange()], q0), 1e-3) is not None
-    for wrist in (Orientation("tool0", np.eye(3)), Orientation("tool0", axis=[0, 0, 1], direction=[0, 0, -1])):
-        assert compiled.compile_plan(Plan(schema.network, [goal, wrist, JointRange()], q0), 1e-3) is not None
-    others = [Obstacle.sphere(x + 0.05, 0.02), JointVelocity(1.0), PAPER_RANGE]
+    for part in (Orientation("tool0", np.eye(3)), Orientation("tool0", axis=[0, 0, 1], direction=[0, 0, -1]),
+                 JointVelocity(1.0)):
+        assert compiled.compile_plan(Plan(schema.network, [goal, part, JointRange()], q0), 1e-3) is not None
+    others = [Obstacle.sphere(x + 0.05, 0.02), PAPER_RANGE]
     for field in others:
         assert compiled.compile_plan(Plan(schema.network, [goal, field], q0), 1e-3) is None, field
-    moving = VirtualTrajectory("tool0", np.array([x, x + 0.1]), 1.0)
+    along = VirtualTrajectory("tool0", np.array([x, x + 0.1]), 1.0)
+    assert compiled.compile_plan(Plan(schema.network, [along], q0), 1e-3) is not None
+    moving = VirtualTrajectory("tool0", lambda t: x + 0.1 * t, 1.0)
     assert compiled.compile_plan(Plan(schema.network, [moving], q0), 1e-3) is None
 
 
@@ -188,3 +198,100 @@ def test_a_pose_reach_through_the_compiled_loop_equals_the_python_loop(schemas, 
         if a.reached:
             np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-8)
             assert abs(a.angle_error["tool0"] - b.angle_error["tool0"]) < 1e-8
+
+
+@pytest.mark.parametrize("robot", ["icub", "ur5"])
+def test_the_long_way_round_is_the_same_in_both_loops(schemas, robot: str) -> None:
+    """The pose retry's long way round: bit-equal samples, and a first step that turns the other way than the short."""
+    body, schema = schemas[robot]
+    long_way = POSE_RETRIES[0].settings(COVERT)
+    short = replace(long_way, long_way=False)
+    turned = 0
+    for seed in range(4):
+        plan, q0 = _plan(body, schema, seed, near_limits=False, wrist="rotation")
+        fast = compiled.integrate(plan, compiled.compile_plan(plan, 1e-3, 1e-2), q0.copy(), 1.0, long_way)
+        python_plan = _CompiledPosePlan(schema.network, _contributions(body, schema, seed, False, "rotation"), q0)
+        slow = _integrate(python_plan, CompiledSolver(), q0.copy(), 1.0, long_way).arrays(python_plan)
+        np.testing.assert_array_equal(fast.t, slow.t)
+        np.testing.assert_array_equal(fast.q, slow.q)
+        np.testing.assert_array_equal(fast.err[1:-1], slow.err[1:-1])
+        plain = compiled.integrate(plan, compiled.compile_plan(plan, 1e-3, 1e-2), q0.copy(), 1.0, short)
+        rows = slice(3 * len(schema.effectors), None)  # the wrist rows: opposite first pulls where the long way acts
+        turned += bool(np.any(np.sum(fast.err[1, rows].reshape(-1, 3) * plain.err[1, rows].reshape(-1, 3), axis=1)
+                              < 0))
+    assert turned >= 2
+
+
+def _along(start: dict, end: dict, q0: np.ndarray, wrist: str | None) -> list:
+    """Moving attractors along 7 points from start to end, a palm-down axis goal if asked, the default fields."""
+    out = [VirtualTrajectory(e, np.linspace(start[e], end[e], 7), 1.0) for e in start]
+    if wrist:
+        out += [Orientation(e, axis=[0, 0, 1], direction=[0, 0, -1], length=0.3) for e in start]
+    return [*out, JointRange(), Posture(q0, stiffness=0.5)]
+
+
+@pytest.mark.parametrize("robot", list(ROBOTS))
+@pytest.mark.parametrize("wrist", [None, "axis"])
+def test_moving_attractors_along_points_are_the_same_in_both_loops(schemas, robot: str, wrist: str | None) -> None:
+    """A followed path (the follow grid, a constant tracking gate), with or without a wrist goal: bit-equal."""
+    body, schema = schemas[robot]
+    follow = RelaxationSettings(steps=50, tracking_rate=500.0)
+    for seed in range(2):
+        rng = np.random.default_rng(seed)
+        q0 = body.random_configuration(rng)
+        start, end = schema.forward(q0), schema.forward(body.random_configuration(rng))
+
+        plan = Plan(schema.network, _along(start, end, q0, wrist), q0)
+        fast = compiled.integrate(plan, compiled.compile_plan(plan, 1e-3, 1e-2), q0.copy(), 1.0, follow)
+        python_plan = _CompiledPosePlan(schema.network, _along(start, end, q0, wrist), q0)
+        slow = _integrate(python_plan, CompiledSolver(), q0.copy(), 1.0, follow).arrays(python_plan)
+        np.testing.assert_array_equal(fast.t, slow.t)
+        np.testing.assert_array_equal(fast.q, slow.q)
+        np.testing.assert_array_equal(fast.err[1:-1], slow.err[1:-1])
+        assert len(fast.t) >= 51 and np.max(np.abs(np.diff(fast.q, axis=0))) > 0
+
+
+def test_follow_through_the_compiled_loop_equals_the_python_loop(schemas, monkeypatch) -> None:
+    """Whole follows along points: the same rollouts within round-off of the two kinematics."""
+    body, schema = schemas["icub"]
+    rng = np.random.default_rng(3)
+    q0 = body.neutral()
+    x = schema.forward(q0)
+    paths = {e: np.array([p, p + rng.normal(scale=0.05, size=3), p + rng.normal(scale=0.08, size=3)])
+             for e, p in x.items()}
+    fast = schema.follow(paths, q0=q0, duration=1.0)
+    monkeypatch.setattr(compiled, "compile_plan", lambda *args: None)
+    slow = schema.follow(paths, q0=q0, duration=1.0)
+    np.testing.assert_array_equal(fast.t, slow.t)
+    np.testing.assert_allclose(fast.q, slow.q, rtol=0, atol=1e-8)
+    for e in x:
+        np.testing.assert_array_equal(fast.target[e], slow.target[e])
+        assert abs(fast.error[e] - slow.error[e]) < 1e-8
+
+
+@pytest.mark.parametrize("robot", list(ROBOTS))
+def test_speed_bounds_are_the_same_in_both_loops(schemas, robot: str) -> None:
+    """Joint speed bounds slow the steps that would be too fast, in both loops bit for bit (reaches and follows)."""
+    body, schema = schemas[robot]
+    slowed = 0
+    for seed, st_ in ((0, COVERT), (1, OVERT), (2, RelaxationSettings(steps=50, tracking_rate=500.0))):
+        rng = np.random.default_rng(seed)
+        q0 = body.random_configuration(rng)
+        start, end = schema.forward(q0), schema.forward(body.random_configuration(rng))
+        bound = JointVelocity(0.8)
+
+        def parts(bound=bound, start=start, end=end, q0=q0, st_=st_):
+            goals = (_along(start, end, q0, None)[:-2] if st_.tracking_rate else
+                     [PointAttractor(e, p) for e, p in end.items()])
+            return [*goals, bound, JointRange(), Posture(q0, stiffness=0.5)]
+
+        plan = Plan(schema.network, parts(), q0)
+        fast = compiled.integrate(plan, compiled.compile_plan(plan, 1e-3, 1e-2), q0.copy(), 1.0, st_)
+        python_plan = _CompiledPosePlan(schema.network, parts(), q0)
+        slow = _integrate(python_plan, CompiledSolver(), q0.copy(), 1.0, st_).arrays(python_plan)
+        np.testing.assert_array_equal(fast.t, slow.t)
+        np.testing.assert_array_equal(fast.q, slow.q)
+        speeds = np.abs(np.diff(fast.q, axis=0)) / np.diff(fast.t)[:, None]
+        assert np.all(speeds <= 0.8 * (1 + 1e-9))
+        slowed += bool(np.any(speeds > 0.8 * (1 - 1e-6)))
+    assert slowed >= 2

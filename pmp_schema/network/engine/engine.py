@@ -10,10 +10,10 @@ range stops, the terminal hold, the sampling and the rollout. Each TBG interval 
 implicit Euler step; an interval whose outcome misses its own linear prediction by more than
 ``nonlinearity`` is halved; at t = T the terminal attractor holds on with Gauss-Newton steps.
 
-A plan made of compiled parts only (fixed targets under linear fields and the stops, on joints the
-compiled kinematics cover) runs this loop whole in compiled code
-(:mod:`~pmp_schema.network.engine.compiled`); the others run it here in Python, with the same
-step kernel. The tests run both on the same plans.
+A plan made of compiled parts only (fixed targets and wrist goals, moving attractors along points,
+linear fields, the stops and speed bounds, on joints the compiled kinematics cover) runs this loop
+whole in compiled code (:mod:`~pmp_schema.network.engine.compiled`); the others run it here in
+Python, with the same step kernel. The tests run both on the same plans.
 """
 
 from __future__ import annotations
@@ -118,7 +118,7 @@ def relax_toward(plan: Plan, cp: compiled.CompiledPlan, targets: Sequence[np.nda
     built (:func:`~pmp_schema.network.engine.sampling.trajectories`) when the rollout's lazy fields
     are first read.
     """
-    grid, fpar, ipar = compiled.settings_arrays(settings, duration, plan.stops)
+    grid, fpar, ipar = compiled.settings_arrays(settings, duration, plan.stops, plan.speed is not None)
     pulls = [pull_point(p) for p in targets]
     out = compiled.relax_arrays(cp.kin, cp.support, cp.frames, plan.joints, cp.goals,
                                 pulls[0] if len(pulls) == 1 else np.concatenate(pulls), cp.limits,
@@ -185,6 +185,8 @@ def _integrate(plan: Plan, solver: Solver, q: np.ndarray, duration: float, st: R
     """The movement from q over the planned grid, with step control; then the terminal hold."""
     gate, planned = st.gate(duration), st.grid(duration).tolist()
     pose = plan.pose(q)
+    if st.long_way and pose.rotations is not None:
+        plan.turn_long_way(pose)
     out = Samples([0.0], [q], [pose], [None], [plan.nonlinear(q, 0.0)])
     contacts = bool(plan.contacts)
     t, k, splits = 0.0, 1, 0
