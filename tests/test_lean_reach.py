@@ -135,3 +135,23 @@ def test_the_nodes_hold_the_last_rollout_when_read(arm) -> None:
     np.testing.assert_array_equal(unit.force, r.force["r_hand"][-1])
     for joints in arm.network.joint_units.values():
         np.testing.assert_array_equal(joints.force, r.tau[-1, joints.indices])
+
+
+def test_points_and_poses_of_one_effector_keep_plans_of_their_own(arm) -> None:
+    """A pose batch after a point batch (same effector, start and settings) is not run on the points' plan."""
+    import pinocchio as pin
+
+    body = arm.body
+    rng = np.random.default_rng(5)
+    qs = [body.random_configuration(rng, joints=body.group_joints(["waist", "right_arm"])) for _ in range(3)]
+    placements = [body.frame_placement(q, "r_hand") for q in qs]
+    points = np.array([p.translation for p in placements])
+    arm.reach_many(points)
+    poses = arm.reach_many([pin.SE3(p.rotation, p.translation) for p in placements])
+    fresh = pmp.BodySchema(body, effectors=["r_hand"]).reach_many([pin.SE3(p.rotation, p.translation)
+                                                                  for p in placements])
+    np.testing.assert_array_equal(poses.q_final, fresh.q_final)
+    np.testing.assert_array_equal(poses.angle_error["r_hand"], fresh.angle_error["r_hand"])
+    single = arm.reach({"r_hand": placements[0]})
+    assert "r_hand" in single.angle_error
+    np.testing.assert_array_equal(single.q_final, fresh.q_final[0])
