@@ -294,9 +294,13 @@ class _Run:
             pulls = np.concatenate([zero if t.angular else pull_points(self.targets[t.effector][pending])
                                     for t in tasks], axis=1)
             rotations = np.zeros((pending.size, len(tasks), 3, 3))
+            posed: set[str] = set()
             for k, t in enumerate(tasks):
-                if t.angular:
+                if t.angular and t.effector in self.rotations and t.effector not in posed:  # the row's pose
                     rotations[:, k] = self.rotations[t.effector][pending]
+                    posed.add(t.effector)
+                elif t.angular:  # a wrist goal among the fields: the same for every row
+                    rotations[:, k] = cp.goals[1][k]
             grid, fpar, ipar = compiled.settings_arrays(b.settings, self.duration, plan.stops)
             q_final, errors, q_min, q_max = compiled.relax_many(
                 cp.kin, cp.support, cp.frames, plan.joints, (cp.goals[0], rotations, cp.goals[2]), pulls, targets,
@@ -323,5 +327,10 @@ class _Run:
         self.residual[at], self.q_final[at], self.q_min[at], self.q_max[at] = (residual[new], q_final[new],
                                                                                q_min[new], q_max[new])
         self.reached[at] = reached(errors[new], tolerances)
+        posed: set[str] = set()
         for k, t in enumerate(tasks):
-            (self.angle_error if t.angular else self.error)[t.effector][at] = errors[new, k]
+            if not t.angular:
+                self.error[t.effector][at] = errors[new, k]
+            elif t.effector in self.angle_error and t.effector not in posed:  # the pose's, not a field's
+                self.angle_error[t.effector][at] = errors[new, k]
+                posed.add(t.effector)
