@@ -20,6 +20,7 @@ from pmp_schema.errors import (
     UnknownRobotError,
 )
 from pmp_schema.fields import JointVelocity, Obstacle, Orientation, Posture
+from pmp_schema.modes import RETRIES
 from pmp_schema.network.checks import MAX_SAMPLES
 from pmp_schema.network.settings import RelaxationSettings
 
@@ -121,7 +122,7 @@ def test_a_valid_locked_value_is_baked_into_the_body(arm_path) -> None:
     (dict(retries=-1), InvalidParameterError),
     (dict(retries="3"), InvalidTypeError),
     (dict(retries=True), InvalidTypeError),
-    (dict(retries=4), LimitExceededError),
+    (dict(retries=len(RETRIES) + 1), LimitExceededError),
     (dict(q0="abc"), InvalidConfigurationError),
     (dict(q0=[0.0, 1.0]), InvalidConfigurationError),
     (dict(q0=np.full(17, np.nan)), InvalidConfigurationError),
