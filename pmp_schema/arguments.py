@@ -22,6 +22,9 @@ from pmp_schema.robots.body import Body
 
 #: Fallback relaxations :meth:`BodySchema.reach` knows.
 MAX_RETRIES = len(RETRIES)
+#: Most moving joints a body schema supports. Its memory grows with the cube of the joints: a chain of
+#: 100 joints took 0.22 GB, of 200 0.68 GB, of 300 1.9 GB, and of 1000 more than 3 GB (refused before any of it).
+MAX_JOINTS = 200
 
 def schema_arguments(
     body: object, effectors: object, admittance: object, posture_stiffness: object,
@@ -33,10 +36,14 @@ def schema_arguments(
         UnknownFrameError: an effector is not a frame of the body.
         UndrivenEffectorError: an effector that no moving joint drives.
         InvalidParameterError: an admittance or stiffness out of range, or an unknown group.
+        LimitExceededError: a body of more than :data:`MAX_JOINTS` moving joints.
 
     """
     if not isinstance(body, Body):
         raise InvalidTypeError(f"body must be a pmp_schema.robots.Body, got {body!r}")
+    if body.nq > MAX_JOINTS:
+        raise LimitExceededError(f"body {body.name!r} moves {body.nq} joints; a body schema supports at most "
+                                 f"MAX_JOINTS = {MAX_JOINTS}: lock joints (from_urdf(locked=...)) or map a part")
     effs = body.effectors if effectors is None else names(effectors, "effectors")
     if len(set(effs)) != len(effs):
         raise InvalidParameterError(f"effectors must be distinct, got {effs!r}")

@@ -8,6 +8,7 @@ from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
+from pmp_schema import checks
 from pmp_schema.checks import finite_vector
 from pmp_schema.errors import InvalidParameterError, UnknownFrameError
 from pmp_schema.maps.backends import chunks, run_processes, run_serial
@@ -15,14 +16,21 @@ from pmp_schema.maps.grids import checked_resolution, grid, workspace_bounds
 from pmp_schema.maps.reachability_map import ReachabilityMap
 from pmp_schema.maps.recipe import SchemaRecipe, recipe_of
 from pmp_schema.maps.work import MapSpec
+from pmp_schema.modes import MODES
+from pmp_schema.network import checks as network_checks
+from pmp_schema.network.contributions import Obstacle, SelfCollision
+from pmp_schema.progress import progress_bar
 from pmp_schema.schema import BodySchema
 
+#: Grids above which a map shows a progress bar unless told not to, by mode: some 30 s of reaches on one
+#: core (about 1.5 ms a covert or overt reach of the iCub, 60 ms a paper one).
+LONG_MAP = {"covert": 20_000, "overt": 20_000, "paper": 500}
 #: Default separation of a pair of targets (m): hands 10 cm apart along the root's y axis.
 DEFAULT_SEPARATION = (0.0, 0.1, 0.0)
 
 
 def _effectors(schema: BodySchema, effector: str | Sequence[str]) -> tuple[str, ...]:
-    names = (effector,) if isinstance(effector, str) else tuple(effector)
+    names = (effector,) if isinstance(effector, str) else checks.names(effector, "effector")
     if len(names) not in (1, 2) or len(set(names)) != len(names):
         raise InvalidParameterError(f"a map is of one effector or a pair of two, got {effector!r}")
     for e in names:
@@ -57,15 +65,12 @@ def _rotations(effectors: tuple[str, ...], orientation: object | None) -> np.nda
     return np.array(out)
 
 
-def _progress(progress: bool | Callable[[int], None], total: int) -> tuple[Callable[[int], None], Callable[[], None]]:
-    if callable(progress):
-        return progress, lambda: None
-    if not progress:
-        return lambda n: None, lambda: None
-    from tqdm import tqdm
-
-    bar = tqdm(total=total, unit="pt", desc="reachability", smoothing=0.1)
-    return bar.update, bar.close
+def _collision_fields(self_collision: object, obstacles: object) -> tuple:
+    if not isinstance(self_collision, bool):
+        raise InvalidParameterError(f"self_collision must be True or False, got {self_collision!r}")
+    if isinstance(obstacles, Obstacle) or not all(isinstance(o, Obstacle) for o in obstacles):
+        raise InvalidParameterError(f"obstacles must be a sequence of pmp.fields.Obstacle, got {obstacles!r}")
+    return (*([SelfCollision()] if self_collision else []), *obstacles)
 
 
 def reachability(
@@ -84,7 +89,9 @@ def reachability(
     address: str | None = None,
     recipe: SchemaRecipe | None = None,
     chunk_size: int | None = None,
-    progress: bool | Callable[[int], None] = False,
+    progress: bool | Callable[[int], None] | None = None,
+    self_collision: bool = False,
+    obstacles: Sequence[Obstacle] = (),
 ) -> ReachabilityMap:
     """Map where the body reaches: one reach per point of a grid, each from the same start.
 
@@ -111,7 +118,13 @@ def reachability(
             first with a timeout; default a local instance.
         recipe: how workers rebuild the schema; default inferred from the robot's name and tools.
         chunk_size: points per chunk sent to a worker.
-        progress: show a progress bar (tqdm), or a function called with each chunk's point count.
+        progress: show a progress bar (tqdm), or a function called with each chunk's point count;
+            None (the default): a bar when the grid has more than :data:`LONG_MAP` points of the mode.
+        self_collision: reach with :class:`~pmp_schema.fields.SelfCollision`; a point counts as
+            reached only if no sample of its movement puts the body's geometry inside itself.
+        obstacles: environment obstacles (:class:`~pmp_schema.fields.Obstacle`, e.g. the table as a
+            box with ``links="all"``) every reach keeps out of; with links, a point counts as reached
+            only if no sample puts those links' geometry inside them.
 
     Returns:
         The map.
@@ -121,6 +134,9 @@ def reachability(
 
     t0 = time.perf_counter()
     check_backend(backend, workers, address)
+    if not isinstance(mode, str) or mode not in MODES:
+        raise InvalidParameterError(f"mode must be one of {sorted(MODES)}, got {mode!r}")
+    duration = network_checks.duration(duration)
     effectors = _effectors(schema, effector)
     offsets = _offsets(effectors, separation)
     rotations = _rotations(effectors, orientation)
@@ -128,7 +144,8 @@ def reachability(
     if bounds is None:
         bounds = workspace_bounds(schema, effectors, offsets, resolution=checked_resolution(resolution))
     g = grid(bounds, resolution)
-    spec = MapSpec(effectors, offsets, rotations, float(duration), mode, start)
+    fields = _collision_fields(self_collision, obstacles)
+    spec = MapSpec(effectors, offsets, rotations, float(duration), mode, start, fields)
     points = g.points()
     parallel = backend == "ray" or (workers or 1) > 1
     if chunk_size is not None and (not isinstance(chunk_size, int) or chunk_size < 1):
@@ -141,7 +158,7 @@ def reachability(
     # several chunks per worker keep them all busy to the end; small chunks keep the bar moving
     size = chunk_size or (max(1, min(256, math.ceil(len(points) / (4 * (workers or 2))))) if parallel else 256)
     parts = chunks(points, size)
-    step, close = _progress(progress, len(points))
+    step, close = progress_bar(progress, len(points), unit="pt", desc="reachability", auto_above=LONG_MAP[mode])
     try:
         if backend == "ray":
             results = ray_backend.run_ray(rebuilt, spec, parts, int(workers), step)  # type: ignore[arg-type]
@@ -154,7 +171,8 @@ def reachability(
     meta = {"body": rebuilt.describe() if rebuilt is not None else schema.body.name, "duration": float(duration),
             "mode": mode, "orientation": None if rotations is None else rotations.tolist(), "backend": backend,
             "workers": workers, "q0": start.tolist(), "seconds": time.perf_counter() - t0,
-            "cpu_seconds": sum(r.cpu_seconds for r in results)}
+            "cpu_seconds": sum(r.cpu_seconds for r in results), "self_collision": bool(self_collision),
+            "obstacles": len(obstacles)}
     return ReachabilityMap(g, effectors, offsets, *(np.concatenate([getattr(r, a) for r in results])
                                                     for a in ("reached", "residual", "manipulability",
                                                               "limit_margin")), meta)

@@ -99,11 +99,14 @@ def loader_arguments(model: object, *, locked: object, home: object, effectors: 
 
     """
     names(effectors, "effectors", allow_empty=True)
+    joints = list(model.names)[1:]
     if groups is not None:
         if not isinstance(groups, Mapping):
             raise InvalidTypeError(f"groups must be a mapping group -> joint names, got {groups!r}")
-        for g, joints in groups.items():
-            names(joints, f"joints of group {g!r}")
+        for g, members in groups.items():
+            for joint in names(members, f"joints of group {g!r}"):
+                if joint not in joints:
+                    raise UnknownJointError(joint, joints)
     if isinstance(locked, Mapping):
         values = dict(locked)
         names(list(values), "locked", allow_empty=True)
@@ -111,7 +114,6 @@ def loader_arguments(model: object, *, locked: object, home: object, effectors: 
         values = dict.fromkeys(names(locked, "locked", allow_empty=True))
     if home is not None and not isinstance(home, Mapping):
         raise InvalidTypeError(f"home must be a mapping joint -> value, got {home!r}")
-    joints = list(model.names)[1:]
     for what, mapping in (("locked", values), ("home", dict(home or {}))):
         for joint, value in mapping.items():
             if not isinstance(joint, str) or joint not in joints:

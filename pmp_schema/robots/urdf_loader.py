@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Literal
@@ -107,6 +108,11 @@ def from_urdf(
                                 groups=None if groups == "auto" else groups)
     grouped = {j for js in groups.values() for j in js} if groups != "auto" else set()
     lock_values, why = _locks(full, locked, grouped)
+    inverted = [j for j, role in why.items() if role == "inverted limits"]
+    if inverted:
+        warnings.warn(f"{urdf.name}: joints {inverted} have a lower limit above the upper one; they are locked "
+                      "(see repr(body) and body.locked): fix their <limit> in the URDF to move them",
+                      UserWarning, stacklevel=2)
     q_ref = pin.neutral(full)
     lock_ids = []
     for joint, value in lock_values.items():
@@ -146,7 +152,7 @@ def from_urdf(
     label = name or urdf.stem
     kept = tuple(j for j in continuous if j in moving)
     body = Body(label, model, load_visuals, group_map, tuple(effectors), continuous=kept, locked=why,
-                collision_loader=load_collisions)
+                collision_loader=load_collisions, source=urdf)
     if not home:
         return body
     home_q = body.neutral()
@@ -155,4 +161,4 @@ def from_urdf(
             raise UnknownJointError(joint, moving)
         home_q[moving.index(joint)] = float(value)
     return Body(label, model, load_visuals, group_map, tuple(effectors), home_q, continuous=kept, locked=why,
-                collision_loader=load_collisions)
+                collision_loader=load_collisions, source=urdf)

@@ -10,8 +10,9 @@ import numpy as np
 
 from pmp_schema.checks import finite_vector
 from pmp_schema.concepts.percept import Percept
-from pmp_schema.errors import InvalidParameterError, UnknownEffectorError, UnknownObjectError
+from pmp_schema.errors import InvalidParameterError, LimitExceededError, UnknownEffectorError, UnknownObjectError
 from pmp_schema.robots.body import Body
+from pmp_schema.robots.tools import Tool
 from pmp_schema.world import grasp as _grasp
 from pmp_schema.world import state as _state
 from pmp_schema.world.catalog import ObjectSpec
@@ -31,6 +32,9 @@ from pmp_schema.world.robot_model import JointServo, robot_mjcf
 from pmp_schema.world.scene import OBJECT_PREFIX, Table, build_mjcf, weld_name
 from pmp_schema.world.state import WorldSnapshot
 
+#: Largest standard deviation of the perceived positions (m): beyond it a percept may lie off the table.
+MAX_PERCEPTION_NOISE = 0.1
+
 
 class Tabletop(Embodied):
     """A table with objects on it, and the robot's body or one floating force-limited effector per hand, in MuJoCo.
@@ -38,7 +42,8 @@ class Tabletop(Embodied):
     Every position is in the robot's root frame (m): for the iCub, x points backward (in front of the
     robot is negative x), y to its right, z up. Floating effectors start parked above the table. With
     ``robot``, the body stands with its root frame at the world's origin, its effectors are its frames
-    and it moves by :meth:`execute` (see :mod:`pmp_schema.world.robot_model` for what is built).
+    and it moves by :meth:`~pmp_schema.world.embodied.Embodied.execute` (see
+    :mod:`pmp_schema.world.robot_model` for what is built).
 
     Args:
         objects: the objects (from :func:`catalog`); unique names, on the table, not overlapping.
@@ -50,12 +55,15 @@ class Tabletop(Embodied):
         drive: the effectors' servo (force limit, stiffness, damping, mass).
         parks: effector name -> parking position (m); default: spread above the table's near edge.
         viewpoint: the observer's eye for the percepts' orientation (m).
-        perception_noise: standard deviation of the Gaussian noise on perceived positions (m).
+        perception_noise: standard deviation of the Gaussian noise on perceived positions (m), at most
+            ``MAX_PERCEPTION_NOISE``.
         timestep: physics step (s).
         robot: the body that acts in the world (its Pinocchio model and collision geometry); ``None``
             (the default) for floating effectors. With a robot, ``effectors`` defaults to none.
         servo: the robot's joint servos (gains, force limits); see :class:`JointServo`.
         q0: the robot's posture at the start (default its home posture).
+        tools: tools the robot's hands may wield (:meth:`wield`); each gripping hand has each tool's
+            tip as an effector (``<hand>_<tool>_tip``) and its geometry, colliding only while wielded.
 
     Raises:
         InvalidParameterError: a duplicate name, an object off the table or overlapping another,
@@ -81,15 +89,17 @@ class Tabletop(Embodied):
         robot: Body | None = None,
         servo: JointServo | None = None,
         q0: Sequence[float] | None = None,
+        tools: Sequence[Tool] = (),
     ) -> None:
         check_arguments(objects, seed, effectors, drive)
         self._init_args = dict(objects=tuple(objects), seed=seed, effectors=effectors,
                                table_height=table_height, table_x=table_x, table_y=table_y, drive=drive,
                                parks=parks, viewpoint=viewpoint, perception_noise=perception_noise,
-                               timestep=timestep, robot=robot, servo=servo, q0=q0)
+                               timestep=timestep, robot=robot, servo=servo, q0=q0,
+                               tools=tuple(tools))
         self.table = Table(height=table_height, x_range=table_x, y_range=table_y)
         self.drive = drive if drive is not None else EffectorDrive()
-        self.robot = check_robot(robot, servo, effectors)
+        self.robot = check_robot(robot, servo, effectors, tools)
         if effectors is None:
             effectors = {} if robot is not None else {"r_hand": 0.02, "l_hand": 0.02}
         effectors = dict(effectors)
@@ -101,10 +111,13 @@ class Tabletop(Embodied):
         self.viewpoint = finite_vector(viewpoint, 3, "viewpoint (m)")
         self.perception_noise = check_duration(perception_noise, what="perception_noise", allow_zero=True,
                                                unit="metres")
+        if self.perception_noise > MAX_PERCEPTION_NOISE:  # noise beyond the table would perceive objects off it
+            raise LimitExceededError(f"perception_noise must be <= {MAX_PERCEPTION_NOISE:g} m (the limit), got "
+                                     f"{perception_noise!r}")
         self.timestep = check_timestep(timestep)
         self._rng = np.random.default_rng(seed)
         self.servo = servo if servo is not None else JointServo()
-        parts = robot_mjcf(robot, self.servo) if robot is not None else None
+        parts = robot_mjcf(robot, self.servo, tuple(tools)) if robot is not None else None
         self.xml = build_mjcf(specs, self._radii, table=self.table, drive=self.drive, timestep=self.timestep,
                               robot=parts)
         self.model = mujoco.MjModel.from_xml_string(self.xml)
@@ -223,7 +236,7 @@ class Tabletop(Embodied):
 
         Raises:
             UnknownEffectorError, InvalidTargetError, InvalidParameterError: a bad name, path or duration,
-                or a robot's effector (those move with :meth:`execute`).
+                or a robot's effector (those move with :meth:`~pmp_schema.world.embodied.Embodied.execute`).
 
         """
         return self._hands.move(self.model, self.data, self._floating(name), path, duration=duration, hold=hold,
@@ -319,4 +332,6 @@ class Tabletop(Embodied):
         """Build an independent world in exactly this world's state (e.g. for imagining an action)."""
         twin = Tabletop(**self._init_args)
         twin.restore(self.snapshot())
+        for hand, tool in self.wielded.items():
+            twin.wield(hand, tool)
         return twin

@@ -21,8 +21,8 @@ import functools
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
+from pmp_schema.jit import kernel
 from pmp_schema.network.engine import kernels
 from pmp_schema.network.engine.plan import Plan, Pose
 from pmp_schema.network.engine.sampling import SampleArrays
@@ -38,7 +38,7 @@ F_DURATION, F_ALPHA, F_RATE, F_K, F_MU, F_NONLINEARITY, F_MAX_GAIN = range(7)
 I_INTEGRAL, I_NORMALISED, I_FADE, I_PASSES, I_STOPS, I_MAX_SPLITS, I_TERMINAL = range(7)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline=True)
 def _pose(kin: tuple, support: np.ndarray, frames: np.ndarray, weights: np.ndarray, kinds: np.ndarray,
           q: np.ndarray, ws: tuple, x: np.ndarray, jac: np.ndarray, rot: np.ndarray) -> None:  # pragma: no cover
     """The task frames' positions, rotations and rows at q, into x (rows,), rot (tasks, 3, 3), jac (rows, nq).
@@ -63,7 +63,7 @@ def _pose(kin: tuple, support: np.ndarray, frames: np.ndarray, weights: np.ndarr
                     jac[3 * i + r, c] = fj[i, r, c]
 
 
-@njit(cache=True, inline="always")
+@kernel(inline=True)
 def _error(kinds: np.ndarray, goals: np.ndarray, weights: np.ndarray, target: np.ndarray, x: np.ndarray,
            rot: np.ndarray, e3: np.ndarray, err: np.ndarray) -> None:  # pragma: no cover
     """The task error into err (rows,): target - x on position rows, weight times the rotation error on wrist rows."""
@@ -77,7 +77,7 @@ def _error(kinds: np.ndarray, goals: np.ndarray, weights: np.ndarray, target: np
                 err[3 * i + r] = weights[i] * e3[r]
 
 
-@njit(cache=True)
+@kernel
 def relax_arrays(
     kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarray, goals: tuple, target: np.ndarray,
     limits: np.ndarray, q0: np.ndarray, grid: np.ndarray, fpar: np.ndarray, ipar: np.ndarray,
@@ -162,7 +162,13 @@ def relax_arrays(
     return n, ts, qs, xs, jacs, errs, rs
 
 
-@njit(cache=True)
+def _long(kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarray, goals: tuple, pulls: np.ndarray,
+          *rest: object) -> bool:
+    """A batch whose Python path takes longer than loading the compiled code (measured: 16 ms a reach, 4.5 s)."""
+    return pulls.shape[0] >= 256
+
+
+@kernel(waits=_long)
 def relax_many(
     kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarray, goals: tuple, pulls: np.ndarray,
     targets: np.ndarray, limits: np.ndarray, starts: np.ndarray, grid: np.ndarray, fpar: np.ndarray,
