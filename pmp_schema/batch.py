@@ -53,7 +53,8 @@ MAX_ROWS = 1_000_000
 #: Most samples of the rollouts one batch keeps (``rollouts=True``): about 1 GB at the iCub's 480 bytes
 #: a sample of one hand.
 MAX_KEPT_SAMPLES = 2_000_000
-#: Rows above which a batch shows a progress bar unless told not to (tens of seconds of reaches).
+#: Rows above which a batch shows a progress bar unless told not to: some seconds of compiled reaches
+#: (0.2 ms a row), more one by one (rollouts kept, or fields computed in Python).
 LONG_BATCH = 20_000
 #: Rows per compiled call, so that a progress bar moves during a long batch.
 CHUNK_ROWS = 4096

@@ -106,14 +106,17 @@ def output_directory(value: object, what: str, *, create: bool = True) -> Path:
     return out
 
 
-def _temporary(path: Path) -> Path:
-    """A fresh temporary next to ``path``, named with this process's id so that a later write knows its owner."""
-    return path.parent / f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp"
+def temporary_path(path: Path, *, suffix: str = "") -> Path:
+    """A fresh temporary next to ``path``, named with this process's id so that a later write knows its owner.
+
+    ``suffix`` ends the name, for writers that choose a format by it (Chromium's screenshots).
+    """
+    return path.parent / f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp{suffix}"
 
 
-def _remove_stale(path: Path) -> None:
+def remove_stale(path: Path) -> None:
     """Delete temporaries of ``path`` whose writing process no longer runs (it was killed mid-write)."""
-    for tmp in path.parent.glob(f".{path.name}.*.tmp"):
+    for tmp in path.parent.glob(f".{path.name}.*.tmp*"):
         pid = tmp.name.removeprefix(f".{path.name}.").split(".")[0]
         if not pid.isdigit() or int(pid) == os.getpid():
             continue
@@ -151,9 +154,9 @@ def atomic_write(path: str | os.PathLike, write: Callable[[BinaryIO], None]) -> 
 
     """
     path = Path(path)
-    _remove_stale(path)
+    remove_stale(path)
     mode = path.stat().st_mode & 0o7777 if path.is_file() else None
-    tmp = _temporary(path)
+    tmp = temporary_path(path)
     try:
         fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)  # the umask applies, as to any new file
         with os.fdopen(fd, "wb") as f:

@@ -313,3 +313,19 @@ def test_any_map_saved_loads_back_equal(tmp_path, reached, residual, margin, ori
     _same_map(back, m)
     np.testing.assert_array_equal(back.grid.origin, m.grid.origin)
     assert back.grid.resolution == m.grid.resolution
+
+
+def test_a_screenshot_that_fails_leaves_the_previous_image(small_map, arm, tmp_path) -> None:
+    from pmp_schema.errors import BrowserError
+
+    try:
+        pmp.viz.browser.find_chromium()
+    except BrowserError as exc:
+        pytest.skip(str(exc))
+    page = small_map.page(arm.body, tmp_path / "map.html")
+    shot = pmp.viz.browser.screenshot(page, tmp_path / "shot.png", size=(320, 240), virtual_time_ms=500)
+    before = shot.read_bytes()
+    with pytest.raises(BrowserError, match="within"):  # killed before it wrote anything whole
+        pmp.viz.browser.screenshot(page, shot, size=(320, 240), timeout=0.05)
+    assert shot.read_bytes() == before
+    assert sorted(os.listdir(tmp_path)) == ["map.html", "shot.png"]  # no temporary left

@@ -22,8 +22,9 @@ from pmp_schema.progress import progress_bar
 from pmp_schema.schema import BodySchema
 
 #: Grids above which a map shows a progress bar unless told not to, by mode: some 30 s of reaches on one
-#: core (about 1.5 ms a covert or overt reach of the iCub, 60 ms a paper one).
-LONG_MAP = {"covert": 20_000, "overt": 20_000, "paper": 500}
+#: core (measured on the iCub's arm, warm, 2 loaded cores: 0.6 ms a covert point, 0.8 ms an overt one,
+#: 109 ms a paper one).
+LONG_MAP = {"covert": 50_000, "overt": 40_000, "paper": 300}
 #: Default separation of a pair of targets (m): hands 10 cm apart along the root's y axis.
 DEFAULT_SEPARATION = (0.0, 0.1, 0.0)
 

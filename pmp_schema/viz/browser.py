@@ -9,6 +9,7 @@ import tempfile
 from pathlib import Path
 
 from pmp_schema.errors import BrowserError
+from pmp_schema.files import output_file, remove_stale, temporary_path
 
 _CANDIDATES = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
 
@@ -68,16 +69,24 @@ def screenshot(
     Raises:
         BrowserError: Chromium is missing, exits with an error, times out or writes no image.
         FileNotFoundError: the page does not exist.
+        MissingPathError: the folder of ``png_path`` does not exist (the previous image there is kept
+            until the new one is whole).
 
     """
-    out = Path(png_path).resolve()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.unlink(missing_ok=True)
-    done = _run(html_path, [f"--window-size={int(size[0])},{int(size[1])}", f"--screenshot={out}"],
-                virtual_time_ms=virtual_time_ms, fragment=fragment, timeout=timeout)
-    if done.returncode != 0 or not out.is_file() or out.stat().st_size == 0:
-        tail = "\n".join((done.stderr or "").strip().splitlines()[-5:])
-        raise BrowserError(f"chromium failed to screenshot {Path(html_path).name} (exit {done.returncode}): {tail}")
+    out = output_file(png_path, "the screenshot").resolve()
+    remove_stale(out)
+    # Chromium writes the image itself: to a temporary beside it, moved over the target once whole
+    tmp = temporary_path(out, suffix=out.suffix)
+    try:
+        done = _run(html_path, [f"--window-size={int(size[0])},{int(size[1])}", f"--screenshot={tmp}"],
+                    virtual_time_ms=virtual_time_ms, fragment=fragment, timeout=timeout)
+        if done.returncode != 0 or not tmp.is_file() or tmp.stat().st_size == 0:
+            tail = "\n".join((done.stderr or "").strip().splitlines()[-5:])
+            raise BrowserError(f"chromium failed to screenshot {Path(html_path).name} (exit {done.returncode}): "
+                               f"{tail}")
+        os.replace(tmp, out)
+    finally:
+        tmp.unlink(missing_ok=True)
     return out
 
 
