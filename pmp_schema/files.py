@@ -149,8 +149,9 @@ def atomic_write(path: str | os.PathLike, write: Callable[[BinaryIO], None]) -> 
         The path written.
 
     Raises:
-        Whatever ``write`` or the file system raises; the previous file at ``path`` is left intact
-        and the temporary removed.
+        OSError: the file system refused a step (a full disk, a file-size limit); so does any
+            exception of ``write`` pass through. Either way the previous file at ``path`` is left
+            intact and the temporary removed.
 
     """
     path = Path(path)
