@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -76,6 +76,8 @@ class Network:
         self.joint_names = tuple(model.names[1:])
         self.units = (*effector_units.values(), *joint_units.values())
         self._effectors = tuple(effector_units)
+        #: builds the body's volume for the fields that keep its links apart and out of shapes (its schema sets it)
+        self.volume: Callable[[], object] | None = None
 
     @property
     def data(self) -> pin.Data:

@@ -6,18 +6,18 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from pmp_schema.errors import InvalidParameterError
+from pmp_schema.jit import kernel
 
 
-@njit(cache=True)
+@kernel
 def _profile(s: float | np.ndarray) -> float | np.ndarray:
     """The minimum-jerk profile xi(s) = 10 s^3 - 15 s^4 + 6 s^5 of the normalised time s in [0, 1]."""
     return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
 
 
-@njit(cache=True)
+@kernel
 def _profile_rate(s: float | np.ndarray) -> float | np.ndarray:
     """The rate of the profile, d xi / d s = 30 s^2 (1 - s)^2."""
     return 30.0 * s * s * (1.0 - s) ** 2
@@ -107,7 +107,7 @@ class TimeBaseGenerator:
                          for t0, t1 in zip(times[:-1], times[1:], strict=True)])
 
 
-@njit(cache=True)
+@kernel
 def gamma_values(times: np.ndarray, duration: float, alpha: float) -> np.ndarray:  # pragma: no cover
     """Gamma(t) = xi_dot / (alpha - xi) at each time (s) of a 1-D array (1/s); infinite where xi reaches alpha."""
     out = np.empty(times.shape[0])
@@ -119,7 +119,7 @@ def gamma_values(times: np.ndarray, duration: float, alpha: float) -> np.ndarray
     return out
 
 
-@njit(cache=True)
+@kernel
 def gate_gain(t0: float, t1: float, duration: float, alpha: float, rate: float, integral: bool) -> float:
     """The gain of the implicit step over [t0, t1] (s): see :meth:`Gate.gain` (compiled: the loops call it too)."""
     if rate > 0:

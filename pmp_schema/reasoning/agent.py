@@ -9,7 +9,7 @@ agent looks again and plans the rest from what it sees.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -22,10 +22,10 @@ from pmp_schema.reasoning import learn, perceive
 from pmp_schema.reasoning.act import Executor
 from pmp_schema.reasoning.arguments import check_agent
 from pmp_schema.reasoning.goals import Assemble, Goal, Grasp, Push, Reach
-from pmp_schema.reasoning.imagine import Simulator
+from pmp_schema.reasoning.imagine import Simulator, table_obstacle
 from pmp_schema.reasoning.imagine_push import MAX_PUSH_UNITS
 from pmp_schema.reasoning.memory import SiteKnowledge, WorkingMemory
-from pmp_schema.reasoning.outcome import Considered, Outcome, SearchResult, Step
+from pmp_schema.reasoning.outcome import Outcome, SearchResult, Step, Trace
 from pmp_schema.reasoning.search import Limits, PlanSearch
 from pmp_schema.reasoning.simulate import Deliberation
 from pmp_schema.robots.tools import Tool
@@ -58,6 +58,9 @@ class Agent:
         sites: what the agent knows of fixing sites (learnt from one seen example per shape class; a
             class it meets for the first time is learnt on the first look).
         seed: seeds the agent's own draws (the noise with which a demonstration's sites are seen).
+        body_volume: imagined movements keep every link of the body out of the table top and out of
+            itself (the body's collision geometry; slower): a plan that needs the forearm through the
+            table is rejected in imagination, with that reason.
 
     Raises:
         UnknownEffectorError: a schema effector the world does not have.
@@ -78,6 +81,7 @@ class Agent:
         limits: Limits | None = None,
         sites: SiteKnowledge | None = None,
         seed: int = 0,
+        body_volume: bool = False,
     ) -> None:
         self.tools, q = check_agent(schema, concepts, pushing, world, actions=actions, tools=tools, q0=q0,
                                     limits=limits)
@@ -89,6 +93,7 @@ class Agent:
             if e not in world.effectors:
                 raise UnknownEffectorError(e, world.effectors)
         self.limits = limits if limits is not None else Limits()
+        self.body_volume = bool(body_volume)
         #: hand -> the tool it holds now, in the world.
         self.held: dict[str, str] = {}
         self.memory: WorkingMemory | None = None
@@ -97,27 +102,14 @@ class Agent:
 
     def observe(self) -> WorkingMemory:
         """Look at the table and fill the working memory."""
+        attend = self.memory.attention if self.memory is not None else ()
         self.memory = perceive.observe(self.world, self.concepts, self.schema.effectors, actions=self.actions,
-                                       sites=self.sites, rng=self.rng)
+                                       sites=self.sites, rng=self.rng, attend=attend)
         return self.memory
 
     def resolve(self, goal: Goal) -> tuple[Goal | None, str]:
         """The goal with its words replaced by the perceived objects they resonate with; (None, why) if not one."""
-        percepts = {n: self.memory[n].percept for n in self.memory.objects} if self.memory else {}
-        fields = {"part": getattr(goal, "part", None), "into": getattr(goal, "into", None)}
-        if isinstance(goal, Reach) and isinstance(goal.target, str):
-            fields = {"target": goal.target}
-        named = {}
-        for f, words in fields.items():
-            if words is None:
-                continue
-            r = perceive.resolve(words, percepts, self.concepts)
-            if r.name is None:
-                return None, r.why
-            named[f] = r.name
-        if len(set(named.values())) < len(named):
-            return None, f"the words of {goal!r} resonate with one object twice: {named}"
-        return replace(goal, **named), ""
+        return perceive.resolve_goal(goal, self.memory, self.concepts)
 
     def achieve(self, goal: Goal) -> Outcome:
         """Search the imagined actions for the cheapest plan that realises a goal, then execute it.
@@ -141,7 +133,8 @@ class Agent:
         if not isinstance(goal, Assemble | Reach | Grasp | Push):
             raise InvalidParameterError(f"not a goal: {goal!r}")
         wm = self.observe()
-        sim = Simulator(self.schema, self.tools)
+        keep_out = table_obstacle(self.world.table) if self.body_volume else None
+        sim = Simulator(self.schema, self.tools, keep_out=keep_out)
         think = Deliberation(sim, wm, self.world, self.pushing)
         run = Executor(self.world, self.schema, sites=self.sites)
         named, why = self.resolve(goal)
@@ -171,7 +164,7 @@ class Agent:
         for name, site in ((goal.part, "screw"), (goal.into, "hole")):
             if f"{name}/{site}" not in wm[name].sites:
                 raise InvalidParameterError(f"cannot assemble {goal.part!r} into {goal.into!r}: {name!r} has no {site}")
-        trace = _Trace()
+        trace = Trace()
         replans, explored, relearnt, context = 0, False, 0, "default"
         while True:
             found = self._search(goal, think, context)
@@ -247,7 +240,7 @@ class Agent:
         return None
 
     def _finish(self, goal: Assemble, step: Step, think: Deliberation, sim: Simulator, run: Executor,
-                trace: _Trace) -> Outcome:
+                trace: Trace) -> Outcome:
         wm = self.memory
         assert wm is not None
         wm.couple(step.hand, goal)
@@ -263,7 +256,7 @@ class Agent:
     def _simple(self, goal: Reach | Grasp | Push, wm: WorkingMemory, sim: Simulator, think: Deliberation,
                 run: Executor) -> Outcome:
         eff = self._effector(goal.effector) if goal.effector else None
-        trace = _Trace()
+        trace = Trace()
         for attempt in range(REEXPLORES + 1):
             va = think.building_block(goal, eff, self.q)
             if not va.feasible:
@@ -290,9 +283,9 @@ class Agent:
 
     @staticmethod
     def _outcome(goal: Goal, success: bool, reason: str, think: Deliberation, sim: Simulator, run: Executor,
-                 trace: _Trace | None = None, *, plan: tuple[str, ...] = (),
+                 trace: Trace | None = None, *, plan: tuple[str, ...] = (),
                  distance: float = float("nan")) -> Outcome:
-        t = trace or _Trace()
+        t = trace or Trace()
         steps = tuple(t.steps)
         cost = sum(s.cost for s in steps) if steps and success else float("inf")
         return Outcome(goal=goal, success=success, reason=reason, virtual_actions=tuple(think.log),
@@ -301,19 +294,3 @@ class Agent:
                        distance=distance, steps=steps, cost=cost, considered=tuple(t.considered),
                        explorations=tuple(t.explorations), expanded=t.expanded, limit=t.limit,
                        world_time=run.world_seconds)
-
-
-@dataclass
-class _Trace:
-    """What the searches of one goal considered, and the steps executed so far."""
-
-    steps: list[Step] = field(default_factory=list)
-    considered: list[Considered] = field(default_factory=list)
-    explorations: list[str] = field(default_factory=list)
-    expanded: int = 0
-    limit: str = ""
-
-    def add(self, found: SearchResult) -> None:
-        self.considered += found.considered
-        self.expanded += found.expanded
-        self.limit = found.limit

@@ -20,12 +20,15 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Sequence
+from dataclasses import replace
 
 import numpy as np
 
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.assembly import Network
 from pmp_schema.network.contributions.base import Contribution
+from pmp_schema.network.contributions.collision import SelfCollision
+from pmp_schema.network.contributions.obstacle import Obstacle
 from pmp_schema.network.engine import compiled, kernels
 from pmp_schema.network.engine.plan import Plan, Pose, pull_point
 from pmp_schema.network.engine.reference import GraphSolver
@@ -69,12 +72,17 @@ def relax(
 
     """
     st = settings or RelaxationSettings()
-    plan, cp = prepare(network, [*goals, *fields], q0, st, engine=engine)
+    contributions = [*goals, *fields]
+    plan, cp = prepare(network, contributions, q0, st, engine=engine)
     if cp is not None:  # no Python part in the loop: it runs whole in compiled code
         return relax_compiled(plan, cp, q0, duration, st)
+    q = np.array(q0, dtype=float)
+    quiet = _silent(network, plan, goals, fields, q, float(duration), st) if engine == "default" else None
+    if quiet is not None:  # the collision fields stay silent along the compiled movement: it is the movement
+        return collision_verdict(network, contributions, quiet)
     solver = _COMPILED if engine == "default" else GraphSolver(network)
-    return build_rollout(plan, solver, _integrate(plan, solver, np.array(q0, dtype=float), float(duration),
-                                                  st).arrays(plan), st)
+    r = build_rollout(plan, solver, _integrate(plan, solver, q, float(duration), st).arrays(plan), st)
+    return collision_verdict(network, contributions, r)
 
 
 def prepare(network: Network, contributions: Sequence[Contribution], q0: np.ndarray, settings: RelaxationSettings,
@@ -128,6 +136,49 @@ def relax_toward(plan: Plan, cp: compiled.CompiledPlan, targets: Sequence[np.nda
 
 def _toward_trajectories(plan: Plan, targets: Sequence[np.ndarray], out: tuple, settings: RelaxationSettings) -> dict:
     return trajectories(plan.retargeted(targets), _COMPILED, compiled.sample_arrays(plan, *out), settings)
+
+
+def _silent(network: Network, plan: Plan, goals: Sequence[Contribution], fields: Sequence[Contribution],
+            q: np.ndarray, duration: float, st: RelaxationSettings) -> Rollout | None:
+    """The movement without the volume fields, if it runs compiled and those fields stay silent all along.
+
+    Silent: at every sample their torque is exactly zero (every sphere beyond their influence) and
+    the step to the next sample brings no sphere inside its clearance (no contact row). Then the
+    Python loop with the fields would take the same steps: the compiled movement is the movement
+    (to the round-off between the two loops' kinematics). None otherwise, or if no field is one.
+    """
+    volume = [f for f in fields if isinstance(f, SelfCollision) or (isinstance(f, Obstacle) and f.links)]
+    if not volume or network.volume is None:
+        return None
+    rest = [f for f in fields if not any(f is v for v in volume)]
+    free = Plan(network, [*goals, *rest], q)
+    cp = compiled.compile_plan(free, st.position_tolerance, st.angle_tolerance)
+    if cp is None:
+        return None
+    r = relax_compiled(free, cp, q, duration, st)
+    for n, (t, qn) in enumerate(zip(r.t.tolist(), r.q, strict=True)):
+        plan.pose(qn)
+        if np.any(plan.nonlinear(qn, t)):
+            return None
+        dq = r.q[n + 1] - qn if n + 1 < len(r.q) else plan.zero
+        if plan.hard_rows(qn, dq) is not None:
+            return None
+    return r
+
+
+def collision_verdict(network: Network, contributions: Sequence[Contribution], r: Rollout) -> Rollout:
+    """The rollout with its exact collision verdict when a collision field is among the contributions.
+
+    Every sample is checked on the body's exact geometry (the network's volume's ``check``): against
+    itself under :class:`SelfCollision`, against the shapes of the obstacles that guard links.
+    """
+    self_collision = any(isinstance(c, SelfCollision) for c in contributions)
+    obstacles = tuple(c for c in contributions if isinstance(c, Obstacle) and c.links)
+    volume = network.volume() if network.volume is not None and (self_collision or obstacles) else None
+    if volume is None or volume.check is None:
+        return r
+    distance = float(volume.check(r.q, obstacles, self_collision))
+    return replace(r, collision_free=distance >= 0.0, min_distance=distance, reached=r.reached and distance >= 0.0)
 
 
 def _integrate(plan: Plan, solver: Solver, q: np.ndarray, duration: float, st: RelaxationSettings) -> Samples:
