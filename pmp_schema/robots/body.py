@@ -136,7 +136,7 @@ class Body:
 
         What the collision fields of its schema's networks read (:mod:`pmp_schema.robots.collision_spheres`).
         """
-        if self._volume is None and self.collider is not None:
+        if self._volume is None and self.collider is not None and self.collision_model.ngeoms > 0:
             collider = self.collider
 
             def check(qs: np.ndarray, obstacles: tuple, self_collision: bool = True) -> float:
