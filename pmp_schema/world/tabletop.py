@@ -63,7 +63,8 @@ class Tabletop(Embodied):
         servo: the robot's joint servos (gains, force limits); see :class:`JointServo`.
         q0: the robot's posture at the start (default its home posture).
         tools: tools the robot's hands may wield (:meth:`~pmp_schema.world.embodied.Embodied.wield`); each
-            gripping hand has each tool's tip as an effector (``<hand>_<tool>_tip``) and its geometry, colliding only while wielded.
+            gripping hand has each tool's tip as an effector (``<hand>_<tool>_tip``) and its geometry,
+            colliding only while wielded.
 
     Raises:
         InvalidParameterError: a duplicate name, an object off the table or overlapping another,
