@@ -19,7 +19,8 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from pmp_schema.errors import InvalidParameterError, RobotLoadError
+from pmp_schema import checks
+from pmp_schema.errors import RobotLoadError
 from pmp_schema.robots.body import Body
 from pmp_schema.robots.tools import Tool, attach
 from pmp_schema.world.scene import attr
@@ -63,9 +64,7 @@ class JointServo:
 
     def __post_init__(self) -> None:
         for label in ("frequency", "damping_ratio", "armature", "force_limit"):
-            v = getattr(self, label)
-            if not (isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) and v > 0):
-                raise InvalidParameterError(f"joint servo {label} must be a positive number, got {v!r}")
+            checks.real(getattr(self, label), f"joint servo {label}", low=0.0, open_low=True)
 
     def gains(self, body: Body) -> tuple[np.ndarray, np.ndarray]:
         """(kp, kv) per joint (N m/rad, N m s/rad) from the joint-space inertia at the home posture."""
