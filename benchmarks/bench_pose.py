@@ -34,9 +34,12 @@ import pinocchio as pin
 from scipy.spatial.transform import Rotation
 
 import pmp_schema as pmp
+from pmp_schema import jit
 from pmp_schema.modes import COVERT
 from pmp_schema.robots.example_robots import robots_dir
 from pmp_schema.robots.specs import SPECS
+
+jit.set_mode("compiled")  # steady-state speed: the kernels compiled in this process, not their first-use path
 
 #: case -> (robot, effector, groups of the effector's chain, URDF below example-robot-data's robots dir)
 CASES = {
