@@ -2,7 +2,8 @@
 
 One definition for a single reach (:meth:`BodySchema.reach`, :func:`relax_attempts`) and for the
 rows of a batch (:mod:`pmp_schema.batch`): the same fields and settings in each attempt
-(:func:`attempts`), the same choice of the closest (:func:`closer`) and the same verdict
+(:func:`attempts`), the same choice of the closest (:func:`closer`, by :func:`shortfall`: distance
+and angle in tolerances) and the same verdict
 (:func:`~pmp_schema.network.rollout.reached`).
 """
 
@@ -73,9 +74,25 @@ def worth(attempt: Attempt | Bound, residual: float | np.ndarray) -> bool | np.n
     return residual < attempt.within
 
 
-def closer(residual: float | np.ndarray, best: float | np.ndarray) -> bool | np.ndarray:
-    """Whether an attempt's residual (m; one or one per row) replaces the best so far: only if strictly smaller."""
-    return residual < best
+def shortfall(distance: float | np.ndarray, angle: float | np.ndarray, tolerance: float,
+              angle_tolerance: float) -> float | np.ndarray:
+    """How far an attempt ended from reaching, in tolerances (one or one per row): below 1 for a reach.
+
+    The larger of its largest distance (m) over the position tolerance and its largest angle to a
+    wrist goal (rad; 0 without one) over the angle tolerance: a pose missed by 1 mm and 1 rad is
+    further than one missed by 2 mm and 1 mrad, whichever distance is smaller.
+    """
+    return np.maximum(distance / tolerance, angle / angle_tolerance)[()]
+
+
+def rollout_shortfall(r: Rollout) -> float:
+    """:func:`shortfall` of a rollout: its residual and its largest angle error, over its tolerances."""
+    return float(shortfall(r.residual, max(r.angle_error.values(), default=0.0), r.tolerance, r.angle_tolerance))
+
+
+def closer(candidate: float | np.ndarray, best: float | np.ndarray) -> bool | np.ndarray:
+    """Whether an attempt replaces the best so far: only if its :func:`shortfall` (one or one per row) is smaller."""
+    return candidate < best
 
 
 class Bound(NamedTuple):
@@ -150,20 +167,22 @@ class PreparedReach:
         return relax_toward(b.plan, b.compiled, targets, self.start, self.duration, b.settings)
 
     def relax(self, goals: Sequence[Contribution]) -> Rollout:
-        """The attempts relaxed in turn: the first rollout that reaches, else the closest.
+        """The attempts relaxed in turn: the first rollout that reaches, else the closest (:func:`shortfall`).
 
         The network's nodes hold the returned rollout's final values, not the last one run.
         """
-        best, count, bound = None, 0, self._bound
+        best, far, count, bound = None, np.inf, 0, self._bound
         while (b := bound[count] if count < len(bound) else self.bound(count, goals)) is not None:
             if best is not None and not worth(b, best.residual):
                 break  # the attempts that remain are for near misses only
             count += 1
             r = self.relax_one(b, goals)
-            if best is None or closer(r.residual, best.residual):
+            if r.reached:  # the first that reaches ends the attempts, before the next retry is even built
                 best = r.updated(changed=b.changed) if b.changed else r
-            if best.reached:  # before the next retry is even built
                 break
+            s = rollout_shortfall(r)
+            if best is None or closer(s, far):
+                best, far = (r.updated(changed=b.changed) if b.changed else r), s
         if count > 1:
             best = best.updated(attempts=count)
             record(self.network, best)

@@ -10,7 +10,7 @@ from typing import Protocol
 import numpy as np
 
 from pmp_schema import arguments, poses
-from pmp_schema.attempts import PreparedReach, closer, reached, worth
+from pmp_schema.attempts import PreparedReach, closer, reached, shortfall, worth
 from pmp_schema.errors import (
     InvalidConfigurationError,
     InvalidParameterError,
@@ -291,7 +291,8 @@ class _Run:
         self.reached = np.zeros(self.n, dtype=bool)
         self.error = {e: np.full(self.n, np.inf) for e in self.effectors}
         self.angle_error = {e: np.full(self.n, np.inf) for e in rotations}
-        self.residual = np.full(self.n, np.inf)
+        self.residual = np.full(self.n, np.inf)  # m: the best attempt's, for the retries tried only near misses
+        self.shortfall = np.full(self.n, np.inf)  # the best attempt's, in tolerances (attempts.shortfall)
         self.q_final, self.q_min, self.q_max = np.zeros((self.n, nq)), np.zeros((self.n, nq)), np.zeros((self.n, nq))
         self.attempts = np.zeros(self.n, dtype=np.int64)
         self.collision_free, self.min_distance = np.ones(self.n, dtype=bool), np.full(self.n, np.nan)
@@ -399,11 +400,16 @@ class _Run:
         self.attempts[rows] += 1
         positions = [k for k, t in enumerate(tasks) if not t.angular]
         residual = errors[:, positions].max(axis=1)  # Rollout.residual: the distances
-        better = closer(residual, self.residual[rows])
+        last = {t.effector: k for k, t in enumerate(tasks) if t.angular}  # Rollout.angle_error: one per effector
+        angle = errors[:, list(last.values())].max(axis=1) if last else np.zeros(rows.size)
+        ok = reached(errors, tolerances)
+        far = shortfall(residual, angle, self.settings.position_tolerance, self.settings.angle_tolerance)
+        # a reach always replaces a miss, and a row's first attempt is its best so far (as PreparedReach.relax)
+        better = ok | closer(far, self.shortfall[rows]) | (self.attempts[rows] == 1)
         at, new = rows[better], better.nonzero()[0]
-        self.residual[at], self.q_final[at], self.q_min[at], self.q_max[at] = (residual[new], q_final[new],
-                                                                               q_min[new], q_max[new])
-        self.reached[at] = reached(errors[new], tolerances)
+        self.residual[at], self.shortfall[at] = residual[new], far[new]
+        self.q_final[at], self.q_min[at], self.q_max[at] = q_final[new], q_min[new], q_max[new]
+        self.reached[at] = ok[new]
         for k, t in enumerate(tasks):
             if not t.angular:
                 self.error[t.effector][at] = errors[new, k]
