@@ -33,7 +33,8 @@ ROBOTS = {
 }
 #: The covert and overt grids, every retry's settings (the long way round of a pose's), and the paper's gate and
 #: accuracy control.
-SETTINGS = [COVERT, OVERT, *(r.settings(COVERT) for r in (*RETRIES, POSE_RETRIES[0])), PAPER.__class__(
+LONG_WAY = next(r for r in POSE_RETRIES if r.long_way)  # the pose retry that turns the wrist the long way round
+SETTINGS = [COVERT, OVERT, *(r.settings(COVERT) for r in (*RETRIES, LONG_WAY)), PAPER.__class__(
     steps=200, stiffness=PAPER.stiffness, gate_integral=True, max_gain=0.05, max_splits=200)]
 
 
@@ -204,7 +205,7 @@ def test_a_pose_reach_through_the_compiled_loop_equals_the_python_loop(schemas, 
 def test_the_long_way_round_is_the_same_in_both_loops(schemas, robot: str) -> None:
     """The pose retry's long way round: bit-equal samples, and a first step that turns the other way than the short."""
     body, schema = schemas[robot]
-    long_way = POSE_RETRIES[0].settings(COVERT)
+    long_way = LONG_WAY.settings(COVERT)
     short = replace(long_way, long_way=False)
     turned = 0
     for seed in range(4):

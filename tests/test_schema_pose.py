@@ -91,7 +91,7 @@ def test_pose_reaches_retry_the_long_way_round_and_points_keep_their_retries() -
     """A full target rotation among the goals or fields selects the pose retries; an axis goal does not."""
     rotation = Orientation("tool0", rotation=np.eye(3))
     axis = Orientation("tool0", axis=[0, 0, 1], direction=[0, 0, -1])
-    assert retries_for([rotation]) is POSE_RETRIES and POSE_RETRIES[0].settings(COVERT).long_way
+    assert retries_for([rotation]) is POSE_RETRIES and any(r.settings(COVERT).long_way for r in POSE_RETRIES)
     assert retries_for([axis]) is RETRIES and retries_for([]) is RETRIES
     assert not any(r.settings(COVERT).long_way for r in RETRIES)
 
