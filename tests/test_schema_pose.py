@@ -11,6 +11,8 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 import pmp_schema as pmp
+from pmp_schema import poses as pmp_poses
+from pmp_schema.attempts import closer, rollout_shortfall, shortfall
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError
 from pmp_schema.modes import COVERT, POSE_RETRIES, RETRIES, retries_for
 from pmp_schema.network import Orientation, RelaxationSettings
@@ -208,3 +210,57 @@ def test_reach_many_with_a_wrist_field_and_poses_equals_reach(panda) -> None:
             r = schema.reach({"panda_hand_tcp": form(i)}, fields=[down])
             assert batch.reached[i] == r.reached
             np.testing.assert_allclose(batch.q_final[i], r.q_final, rtol=0, atol=1e-10)
+
+
+@pytest.fixture(scope="module")
+def ur5():
+    body = pmp.robots.example_robot("ur5")
+    return body, pmp.BodySchema(body, effectors=["tool0"])
+
+
+def test_a_pose_that_only_a_restart_reaches(ur5) -> None:
+    """A pose the three short retries miss is reached by a pull to a drawn posture, in reach and reach_many alike."""
+    body, schema = ur5
+    pose = _poses(body, "tool0", 43, seed=7)[42]
+    without = schema.reach({"tool0": pose}, settings=FINE, retries=3)
+    assert not without.reached and without.attempts == 4
+    r = schema.reach({"tool0": pose}, settings=FINE)
+    assert r.reached and r.attempts > 4 and "drawn inside the limits" in r.changed[0]
+    final = body.frame_placement(r.q_final, "tool0")  # Pinocchio's FK, not the rollout's own errors
+    assert np.linalg.norm(final.translation - pose.translation) < 1e-5
+    assert Rotation.from_matrix(pose.rotation @ final.rotation.T).magnitude() < 1e-5
+    batch = schema.reach_many([pose], settings=FINE)
+    assert batch.reached[0] and batch.attempts[0] == r.attempts
+    np.testing.assert_allclose(batch.q_final[0], r.q_final, rtol=0, atol=1e-10)
+
+
+def test_the_shortfall_weighs_distance_and_angle_in_tolerances() -> None:
+    """A pose missed by 1 mm and 1 rad is further than one missed by 2 mm and 1 mrad; below 1 is within both."""
+    assert shortfall(2e-3, 1e-3, 1e-3, 1e-2) < shortfall(1e-3, 1.0, 1e-3, 1e-2)
+    assert closer(shortfall(2e-3, 1e-3, 1e-3, 1e-2), shortfall(1e-3, 1.0, 1e-3, 1e-2))
+    assert shortfall(0.9e-3, 0.9e-2, 1e-3, 1e-2) < 1 <= shortfall(0.9e-3, 1.1e-2, 1e-3, 1e-2)
+    np.testing.assert_array_equal(shortfall(np.array([1.0, 3.0]), np.array([4.0, 0.0]), 1.0, 2.0), [2.0, 3.0])
+
+
+def test_a_missed_pose_returns_the_attempt_closest_in_distance_and_angle(ur5) -> None:
+    """Out of reach, every attempt misses: reach and reach_many return the least shortfall, not the least distance."""
+    body, schema = ur5
+    rng = np.random.default_rng(3)
+    far = [pin.SE3(pin.exp3(rng.normal(size=3)), np.array([1.5, 0.0, 0.3]) + 0.1 * rng.normal(size=3))
+           for _ in range(6)]
+    prepared = schema.prepared(("tool0",), body.neutral(), (), FINE, 1.0, retries=len(POSE_RETRIES), mode="covert",
+                               poses=True)
+    differs = 0
+    for pose in far:
+        goals = pmp_poses.goals("tool0", pose)
+        each = [prepared.relax_one(prepared.bound(k, goals), goals) for k in range(1 + len(POSE_RETRIES))]
+        assert not any(a.reached for a in each)
+        best = each[int(np.argmin([rollout_shortfall(a) for a in each]))]
+        differs += best is not each[int(np.argmin([a.residual for a in each]))]
+        r = schema.reach({"tool0": pose}, settings=FINE)
+        assert not r.reached and r.attempts == len(each)
+        np.testing.assert_allclose(r.q_final, best.q_final, rtol=0, atol=1e-12)
+        batch = schema.reach_many([pose], settings=FINE)
+        np.testing.assert_allclose(batch.q_final[0], r.q_final, rtol=0, atol=1e-10)
+        assert abs(batch.angle_error["tool0"][0] - r.angle_error["tool0"]) < 1e-10
+    assert differs >= 1  # the shortest distance alone would have chosen another attempt
