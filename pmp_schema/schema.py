@@ -194,11 +194,13 @@ class BodySchema:
                 stiffness of ``PAPER_STIFFNESS`` N/m, 4000 TBG steps, the joint range as a barrier torque
                 and no posture pull (curved paths, an early speed peak; checked against an ODE solver).
             settings: integration settings, overriding the mode's.
-            retries: how many of the fallback relaxations (:data:`RETRIES`; :data:`POSE_RETRIES`, the
-                wrist turned the long way round first, for a full target rotation) to run when a target
-                is missed; each starts at q0, changes only what it names (``r.changed``), and the closest
-                rollout is returned. Default all, and 0 in paper mode (a retry is no longer Eq. 3). The
-                pulls to drawn postures run only for a miss within ``RESTART_WITHIN`` (0.1 m).
+            retries: how many of the fallback relaxations (:data:`RETRIES`; :data:`POSE_RETRIES`, short
+                relaxations and restarts, for a full target rotation) to run when a target is missed;
+                each starts at q0, changes only what it names (``r.changed``), and the closest rollout
+                (the least distance and angle in tolerances: :func:`~pmp_schema.attempts.shortfall`) is
+                returned. Default all, and 0 in paper mode (a retry is no longer Eq. 3). The pulls to
+                drawn postures of a point goal run only for a miss within ``RESTART_WITHIN`` (0.1 m);
+                those of a pose for every miss.
             engine: "default", or "reference" to walk the graph node by node (slow; for checking).
 
         Returns:
