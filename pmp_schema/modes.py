@@ -99,35 +99,36 @@ RETRIES = (
             seed=k, within=RESTART_WITHIN) for k in range(RANDOM_RESTARTS)),
 )
 
-#: Random restarts of a pose: as many postures drawn inside the limits as for positions and two more.
-POSE_RESTARTS = RANDOM_RESTARTS + 2
-#: The retries of a reach with a full target rotation (a pose), each a short relaxation (a grid of 10
-#: steps with step control, up to 20 Gauss-Newton relaxations at t = T): the paper's isotropic spring
-#: (its curved path) with a pull to the start, then the same with the wrist turned the long way round
-#: (where the short way runs the wrist into its joint limits), then the softer spring under a stiffer
-#: pull to mid-range, then :data:`POSE_RESTARTS` pulls to postures drawn inside the limits. A pose
-#: drawn from the robot's configurations is reached from one of them whatever the distance of the
-#: closest attempt so far (it can end a metre off in another branch of the inverse kinematics), so
-#: the restarts of a pose run for every miss. Measured on the 200 poses of each robot of
-#: ``benchmarks/bench_pose.py`` (1e-5 m and 1e-5 rad): each of these short retries reaches about as
-#: many of the first relaxation's misses as the 100-step ones of :data:`RETRIES` did (iso spring:
-#: 52-77 % against 60-80 %) at a third of the cost; with the restarts, 99.5-100 % of every robot's
-#: poses are reached.
+#: Random restarts of a pose: twice as many postures drawn inside the limits as for positions.
+POSE_RESTARTS = 2 * RANDOM_RESTARTS
+#: The retries of a reach with a full target rotation (a pose), each a short relaxation (a fixed grid
+#: of 10 steps, no step control, up to 20 Gauss-Newton relaxations at t = T): the paper's isotropic
+#: spring (its curved path) with a pull to the start, then the same with the wrist turned the long way
+#: round (where the short way runs the wrist into its joint limits), then the softer spring under a
+#: stiffer pull to mid-range, then :data:`POSE_RESTARTS` pulls to postures drawn inside the limits. A
+#: pose drawn from the robot's configurations is reached from one of them whatever the distance of the
+#: closest attempt so far (it can end a metre off, in another branch of the inverse kinematics), so
+#: the restarts of a pose run for every miss. Measured on 200 random poses of each robot of
+#: ``benchmarks/bench_pose.py`` (1e-5 m and 1e-5 rad): each short retry reaches 50-70 % of the first
+#: relaxation's misses (the 100-step retries of :data:`RETRIES`: 60-80 %) at a fifth of their cost
+#: (the fixed grid: 10-20 % less than the same with step control, for as many reached); all of them
+#: reach 99.5-100 % of every robot's poses (kinova 99.0 % on poses of another seed).
 POSE_RETRIES = (
-    Retry(f"the paper's isotropic spring (k = {PAPER_STIFFNESS:g} N/m) on a grid of >= 10 steps, up to 20 "
-          "Gauss-Newton relaxations at t = T, with a pull to the start (1 N m/rad)", 10, "start", 1.0,
-          stiffness=Stiffness(k=PAPER_STIFFNESS, normalised=False), terminal_iterations=20),
+    Retry(f"the paper's isotropic spring (k = {PAPER_STIFFNESS:g} N/m) on a fixed grid of >= 10 steps (no step "
+          "control), up to 20 Gauss-Newton relaxations at t = T, with a pull to the start (1 N m/rad)", 10, "start",
+          1.0, stiffness=Stiffness(k=PAPER_STIFFNESS, normalised=False), step_control=False, terminal_iterations=20),
     Retry(f"the wrist turned the long way round, the paper's isotropic spring (k = {PAPER_STIFFNESS:g} N/m) on a "
-          "grid of >= 10 steps, up to 20 Gauss-Newton relaxations at t = T, with a pull to the start (1 N m/rad)",
-          10, "start", 1.0, stiffness=Stiffness(k=PAPER_STIFFNESS, normalised=False), terminal_iterations=20,
-          long_way=True),
-    Retry("a softer isotropic spring (k = 10 N/m) on a grid of >= 10 steps, up to 20 Gauss-Newton relaxations at "
-          "t = T, with a stiffer pull to mid-range (3 N m/rad)", 10, "mid", 3.0,
-          stiffness=Stiffness(k=10.0, normalised=False), terminal_iterations=20),
-    *(Retry(f"the paper's isotropic spring (k = {PAPER_STIFFNESS:g} N/m) on a grid of >= 10 steps, up to 20 "
-            f"Gauss-Newton relaxations at t = T, with a stiff pull (3 N m/rad) to a posture drawn inside the limits "
-            f"(seed {k})", 10, "random", 3.0, stiffness=Stiffness(k=PAPER_STIFFNESS, normalised=False),
-            terminal_iterations=20, seed=k) for k in range(POSE_RESTARTS)),
+          "fixed grid of >= 10 steps (no step control), up to 20 Gauss-Newton relaxations at t = T, with a pull to "
+          "the start (1 N m/rad)", 10, "start", 1.0, stiffness=Stiffness(k=PAPER_STIFFNESS, normalised=False),
+          step_control=False, terminal_iterations=20, long_way=True),
+    Retry("a softer isotropic spring (k = 10 N/m) on a fixed grid of >= 10 steps (no step control), up to 20 "
+          "Gauss-Newton relaxations at t = T, with a stiffer pull to mid-range (3 N m/rad)", 10, "mid", 3.0,
+          stiffness=Stiffness(k=10.0, normalised=False), step_control=False, terminal_iterations=20),
+    *(Retry(f"the paper's isotropic spring (k = {PAPER_STIFFNESS:g} N/m) on a fixed grid of >= 10 steps (no step "
+            f"control), up to 20 Gauss-Newton relaxations at t = T, with a stiff pull (3 N m/rad) to a posture "
+            f"drawn inside the limits (seed {k})", 10, "random", 3.0,
+            stiffness=Stiffness(k=PAPER_STIFFNESS, normalised=False), step_control=False, terminal_iterations=20,
+            seed=k) for k in range(POSE_RESTARTS)),
 )
 
 
