@@ -260,7 +260,7 @@ class Plan:
 
     def true_error(self, t: float, pose: Pose) -> np.ndarray:
         """The task error towards the attractors themselves, not the points far ones pull from (m; weighted rad)."""
-        if self.exact:  # no attractor is that far
+        if self.exact and self.refs is None:  # no attractor is that far, no rotation turns the long way round
             return self.error(t, pose)
         err = np.empty(self.rows)
         for i, task in enumerate(self.tasks):
