@@ -9,6 +9,7 @@ and angle in tolerances) and the same verdict
 
 from __future__ import annotations
 
+import functools
 import threading
 from collections.abc import Iterator, Sequence
 from typing import NamedTuple
@@ -17,13 +18,14 @@ import numpy as np
 
 from pmp_schema.modes import DEFAULT_RANGE, PAPER_RANGE, POSE_RETRIES, retries_for
 from pmp_schema.network.assembly import Network
-from pmp_schema.network.contributions import Contribution, PointAttractor, Posture
+from pmp_schema.network.contributions import Contribution, Orientation, PointAttractor, Posture
 from pmp_schema.network.engine import relax
 from pmp_schema.network.engine.compiled import CompiledPlan
-from pmp_schema.network.engine.engine import prepare, relax_toward
+from pmp_schema.network.engine.engine import prepare, relax_toward, relax_turned
 from pmp_schema.network.engine.plan import Plan
 from pmp_schema.network.engine.sampling import record
 from pmp_schema.network.rollout import Rollout, reached  # noqa: F401  (the verdict of a row of a batch too)
+from pmp_schema.network.rotations import ROTATION
 from pmp_schema.network.settings import RelaxationSettings
 
 
@@ -105,6 +107,8 @@ class Bound(NamedTuple):
     plan: Plan
     compiled: CompiledPlan | None
     retarget: bool  # compiled, of position tasks only: point goals elsewhere move only its targets
+    turnable: bool  # compiled, of fixed targets and wrist goals: pose goals elsewhere change only those
+    wrist_goals: int  # the wrist goals among the goals it was bound with (the fields' wrist tasks follow theirs)
 
 
 class PreparedReach:
@@ -151,12 +155,19 @@ class PreparedReach:
                     return None
                 plan, cp = prepare(self.network, [*goals, *attempt.fields], self.start, attempt.settings,
                                    engine=self.engine)
-                self._bound.append(Bound(*attempt, plan, cp, cp is not None and plan.retargetable))
+                turnable = cp is not None and all([t.goal is not None if t.angular else t.target is not None
+                                                   for t in plan.tasks])
+                self._bound.append(Bound(*attempt, plan, cp, cp is not None and plan.retargetable, turnable,
+                                         sum([type(g) is not PointAttractor for g in goals])))
         return self._bound[i]
 
     def relax_one(self, b: Bound, goals: Sequence[Contribution]) -> Rollout:
         """One attempt's relaxation towards the goals."""
         if not (b.retarget and all([type(g) is PointAttractor for g in goals])):
+            turned = _turned_goals(b, goals) if b.turnable else None
+            if turned is not None:
+                return relax_turned(b.plan, b.compiled, turned, self.start, self.duration, b.settings,
+                                    functools.partial(Plan, self.network, [*goals, *b.fields], self.start))
             return relax(self.network, goals, self.start, duration=self.duration, fields=b.fields,
                          settings=b.settings, engine=self.engine)
         if len(goals) == 1:  # one effector: the plan's one task is its
@@ -187,6 +198,34 @@ class PreparedReach:
             best = best.updated(attempts=count)
             record(self.network, best)
         return best
+
+
+def _turned_goals(b: Bound, goals: Sequence[Contribution]) -> list[np.ndarray | None] | None:
+    """Per task of a turnable attempt, the target or wrist goal ``goals`` give it (None: a field's own).
+
+    The plan holds the position tasks in the network's order of effectors, then the wrist tasks in
+    the order of the goals and fields. None unless the goals are a point goal per effector and target
+    rotations like those the attempt was bound with (the same effectors, weights and tolerances, in
+    the same order): then only the plan's targets and rotations differ.
+    """
+    points = {g.effector: g.target for g in goals if type(g) is PointAttractor}
+    wrists = [g for g in goals if type(g) is not PointAttractor]
+    if len(wrists) != b.wrist_goals or len(points) + len(wrists) != len(goals):
+        return None
+    out: list[np.ndarray | None] = []
+    for t in b.plan.tasks:
+        if not t.angular:
+            out.append(points.get(t.effector))
+            continue
+        if len(out) - len(points) >= len(wrists):  # the fields' wrist tasks keep their goals
+            out.append(None)
+            continue
+        g = wrists[len(out) - len(points)]
+        if not (type(g) is Orientation and g.rotation is not None and g.effector == t.effector
+                and t.goal_kind == ROTATION and t.weight == g.length and t.tolerance == g.tolerance):
+            return None
+        out.append(g.rotation)
+    return out if all([p is not None for p, t in zip(out, b.plan.tasks, strict=True) if not t.angular]) else None
 
 
 def relax_attempts(network: Network, goals: Sequence[Contribution], start: np.ndarray, duration: float,

@@ -16,6 +16,7 @@ from pmp_schema.attempts import closer, rollout_shortfall, shortfall
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError
 from pmp_schema.modes import COVERT, POSE_RETRIES, RETRIES, retries_for
 from pmp_schema.network import Orientation, RelaxationSettings
+from pmp_schema.network.engine import relax
 from pmp_schema.network.rotations import AXIS, ROTATION, goal_error, log3, long_way
 from pmp_schema.robots import example_robots
 
@@ -264,3 +265,25 @@ def test_a_missed_pose_returns_the_attempt_closest_in_distance_and_angle(ur5) ->
         np.testing.assert_allclose(batch.q_final[0], r.q_final, rtol=0, atol=1e-10)
         assert abs(batch.angle_error["tool0"][0] - r.angle_error["tool0"]) < 1e-10
     assert differs >= 1  # the shortest distance alone would have chosen another attempt
+
+
+def test_a_pose_reach_on_a_bound_plan_is_the_relaxation_bound_anew(panda) -> None:
+    """An attempt towards another pose turns the bound plan's goals: relax()'s rollout on a new plan, bit for bit."""
+    body, schema, _ = panda
+    prepared = schema.prepared(("panda_hand_tcp",), body.neutral(), (), FINE, 1.0, retries=len(POSE_RETRIES),
+                               mode="covert", poses=True)
+    first = pmp_poses.goals("panda_hand_tcp", _poses(body, "panda_hand_tcp", 1, seed=11)[0])
+    prepared.bound(len(POSE_RETRIES), first)  # every attempt bound with another pose
+    for k, pose in zip([0, 1, 2, 5], _poses(body, "panda_hand_tcp", 4, seed=12), strict=True):
+        goals = pmp_poses.goals("panda_hand_tcp", pose)
+        b = prepared.bound(k, goals)
+        fast = prepared.relax_one(b, goals)
+        slow = relax(schema.network_for(("panda_hand_tcp",)), goals, body.neutral(), duration=1.0, fields=b.fields,
+                     settings=b.settings)
+        assert "_parts" in fast.__dict__  # the trajectories are not built until read
+        assert (fast.reached, fast.error, fast.angle_error) == (slow.reached, slow.error, slow.angle_error)
+        for name in ("t", "q", "tau", "tau_intrinsic", "gate"):
+            np.testing.assert_array_equal(getattr(fast, name), getattr(slow, name))
+        for name in ("x", "force", "target", "moment"):
+            for e in getattr(slow, name):
+                np.testing.assert_array_equal(getattr(fast, name)[e], getattr(slow, name)[e])

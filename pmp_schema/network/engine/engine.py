@@ -19,7 +19,7 @@ Python, with the same step kernel. The tests run both on the same plans.
 from __future__ import annotations
 
 import functools
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 
 import numpy as np
@@ -35,6 +35,7 @@ from pmp_schema.network.engine.reference import GraphSolver
 from pmp_schema.network.engine.sampling import Samples, build_rollout, record, trajectories, verdict
 from pmp_schema.network.engine.step import GN_DAMPING, CompiledSolver, Solver, coefficients, step
 from pmp_schema.network.rollout import Rollout
+from pmp_schema.network.rotations import goal_error
 from pmp_schema.network.settings import RelaxationSettings
 
 _COMPILED = CompiledSolver()
@@ -136,6 +137,54 @@ def relax_toward(plan: Plan, cp: compiled.CompiledPlan, targets: Sequence[np.nda
 
 def _toward_trajectories(plan: Plan, targets: Sequence[np.ndarray], out: tuple, settings: RelaxationSettings) -> dict:
     return trajectories(plan.retargeted(targets), _COMPILED, compiled.sample_arrays(plan, *out), settings)
+
+
+def relax_turned(plan: Plan, cp: compiled.CompiledPlan, goals: Sequence[np.ndarray | None], q0: np.ndarray,
+                 duration: float, settings: RelaxationSettings, replan: Callable[[], Plan]) -> Rollout:
+    """The compiled relaxation of a plan of fixed targets and wrist goals towards other ones (pose goals elsewhere).
+
+    Args:
+        plan: the bound plan, every task a fixed position target or a fixed wrist goal.
+        cp: its compiled arrays.
+        goals: per task of ``plan``, in order: a position task's target (m), a wrist task's (3, 3)
+            goal of the same kind, or None to keep the plan's own.
+        q0: the start (rad or m).
+        duration: movement time (s).
+        settings: the relaxation's settings.
+        replan: builds the plan of these goals (the one :func:`relax` would bind): called only when
+            the rollout's lazy fields are first read.
+
+    Returns:
+        The rollout of :func:`relax_compiled` on ``replan()``, at the cost of the compiled call and
+        the verdict (the final errors the short way round, as :meth:`Plan.true_error`).
+    """
+    grid, fpar, ipar = compiled.settings_arrays(settings, duration, plan.stops, plan.speed is not None)
+    wrists, target, true = cp.goals[1].copy(), cp.target.copy(), np.zeros(plan.rows)
+    for i, (task, goal) in enumerate(zip(plan.tasks, goals, strict=True)):
+        if task.angular:
+            wrists[i] = task.goal if goal is None else goal
+        else:
+            true[3 * i : 3 * i + 3] = task.target if goal is None else goal
+            target[3 * i : 3 * i + 3] = pull_point(true[3 * i : 3 * i + 3])
+    out = compiled.relax_arrays(cp.kin, cp.support, cp.frames, plan.joints, (cp.goals[0], wrists, *cp.goals[2:]),
+                                target, cp.limits, np.ascontiguousarray(q0, dtype=float), grid, fpar, ipar)
+    n, ts, qs, xs, rs = out[0], out[1], out[2], out[3], out[6]
+    err = true - xs[n - 1]
+    for i, task in enumerate(plan.tasks):
+        if task.angular:
+            err[3 * i : 3 * i + 3] = task.weight * goal_error(task.goal_kind, wrists[i], rs[n - 1, i])
+    error, angle, ok = verdict(plan, err, settings)
+    rollout = Rollout.lazy(functools.partial(_turned_trajectories, replan, out, settings), t=ts[:n], q=qs[:n],
+                           error=error, reached=ok, q_final=qs[n - 1].copy(), joint_names=plan.network.joint_names,
+                           tolerance=settings.position_tolerance, angle_tolerance=settings.angle_tolerance,
+                           angle_error=angle)
+    record(plan.network, rollout)
+    return rollout
+
+
+def _turned_trajectories(replan: Callable[[], Plan], out: tuple, settings: RelaxationSettings) -> dict:
+    plan = replan()
+    return trajectories(plan, _COMPILED, compiled.sample_arrays(plan, *out, long_way=settings.long_way), settings)
 
 
 def _silent(network: Network, plan: Plan, goals: Sequence[Contribution], fields: Sequence[Contribution],
@@ -282,4 +331,4 @@ def _hold(plan: Plan, solver: Solver, out: Samples, duration: float, st: Relaxat
         out.q[-1], out.pose[-1], out.tau_extra[-1] = q, pose, plan.nonlinear(q, duration)
 
 
-__all__ = ["ENGINES", "prepare", "relax", "relax_compiled", "relax_toward"]
+__all__ = ["ENGINES", "prepare", "relax", "relax_compiled", "relax_toward", "relax_turned"]
