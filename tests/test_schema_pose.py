@@ -16,6 +16,7 @@ from pmp_schema.attempts import closer, rollout_shortfall, shortfall
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError
 from pmp_schema.modes import COVERT, POSE_RETRIES, RETRIES, retries_for
 from pmp_schema.network import Orientation, RelaxationSettings
+from pmp_schema.network.contributions.orientation import ORTHONORMAL, as_rotation
 from pmp_schema.network.engine import relax
 from pmp_schema.network.rotations import AXIS, ROTATION, goal_error, log3, long_way
 from pmp_schema.robots import example_robots
@@ -287,3 +288,22 @@ def test_a_pose_reach_on_a_bound_plan_is_the_relaxation_bound_anew(panda) -> Non
         for name in ("x", "force", "target", "moment"):
             for e in getattr(slow, name):
                 np.testing.assert_array_equal(getattr(fast, name)[e], getattr(slow, name)[e])
+
+
+@settings(max_examples=100, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), scale=st.sampled_from([1.0, 1.0 + 1e-7, 1.0 + 1e-5]),
+       flip=st.booleans(), bad=st.sampled_from([None, np.nan, np.inf]))
+def test_a_rotation_is_accepted_exactly_when_numpy_says_it_is_one(seed: int, scale: float, flip: bool, bad) -> None:
+    """Orthonormal within float32 round-off, det +1 and finite, by numpy's own det and Gram matrix."""
+    r = Rotation.random(random_state=seed).as_matrix() * scale
+    if flip:
+        r[:, 2] *= -1.0
+    if bad is not None:
+        r[1, 1] = bad
+    finite = bool(np.all(np.isfinite(r)))
+    ok = finite and np.max(np.abs(r.T @ r - np.eye(3))) <= ORTHONORMAL and np.linalg.det(r) > 0
+    if ok:
+        np.testing.assert_array_equal(as_rotation(r, what="rotation"), r)
+    else:
+        with pytest.raises(InvalidTargetError, match="not a rotation" if finite else "finite"):
+            as_rotation(r, what="rotation")

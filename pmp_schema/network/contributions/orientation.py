@@ -19,12 +19,16 @@ def as_rotation(value: object, *, what: str) -> np.ndarray:
         raise InvalidTargetError(f"{what} must be a 3x3 rotation matrix, got {value!r}") from exc
     if r.shape != (3, 3):
         raise InvalidTargetError(f"{what} must be a 3x3 rotation matrix, got shape {r.shape}: {value!r}")
-    if not np.all(np.isfinite(r)):
-        raise InvalidTargetError(f"{what} must be finite, got {r.tolist()}")
-    gap = float(np.max(np.abs(r.T @ r - np.eye(3))))
-    if gap > ORTHONORMAL or np.linalg.det(r) < 0:
+    gram = r.T @ r  # a reach checks its pose's rotation: numpy's few calls, not one per test, keep it cheap
+    gram.flat[::4] -= 1.0
+    gap = float(np.max(np.abs(gram)))  # NaN for a value that is not finite
+    (a, b, c), (d, e, f), (g, h, i) = r.tolist()
+    det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+    if not (gap <= ORTHONORMAL and det > 0):
+        if not np.all(np.isfinite(r)):
+            raise InvalidTargetError(f"{what} must be finite, got {r.tolist()}")
         raise InvalidTargetError(f"{what} is not a rotation matrix (R^T R - I up to {gap:.2g}, det "
-                                 f"{np.linalg.det(r):.6g}): {r.tolist()}")
+                                 f"{det:.6g}): {r.tolist()}")
     return r
 
 
