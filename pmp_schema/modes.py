@@ -112,7 +112,10 @@ POSE_RESTARTS = 2 * RANDOM_RESTARTS
 #: ``benchmarks/bench_pose.py`` (1e-5 m and 1e-5 rad): each short retry reaches 50-70 % of the first
 #: relaxation's misses (the 100-step retries of :data:`RETRIES`: 60-80 %) at a fifth of their cost
 #: (the fixed grid: 10-20 % less than the same with step control, for as many reached); all of them
-#: reach 99.5-100 % of every robot's poses (kinova 99.0 % on poses of another seed).
+#: reach 99.5-100 % of every robot's poses (kinova 99.0 % on poses of another seed). A failing retry
+#: is not cut short: the Gauss-Newton relaxations at t = T do not shrink the error monotonically (a
+#: stop at 0.9 of the error before cost 3.5 % of the first relaxation's reaches on panda), and a
+#: tenth of the retries' reaches come after the 8th, from up to 3 m or rad off.
 POSE_RETRIES = (
     Retry(f"the paper's isotropic spring (k = {PAPER_STIFFNESS:g} N/m) on a fixed grid of >= 10 steps (no step "
           "control), up to 20 Gauss-Newton relaxations at t = T, with a pull to the start (1 N m/rad)", 10, "start",
