@@ -29,27 +29,36 @@ def split(effector: str, value: object) -> tuple[np.ndarray, np.ndarray | None]:
         InvalidTargetError: anything else, a rotation that is not one, a value that is not finite.
 
     """
+    position, rotation = _parts(effector, value)
+    return position, None if rotation is None else as_rotation(rotation, what=f"rotation of {effector!r}")
+
+
+def _parts(effector: str, value: object) -> tuple[np.ndarray, object | None]:
+    """:func:`split` with the rotation as given (not checked yet)."""
     what = f"target of {effector!r}"
     if isinstance(value, pin.SE3):
-        return as_point(value.translation, what=what), as_rotation(value.rotation, what=f"rotation of {effector!r}")
+        return as_point(value.translation, what=what), value.rotation
     if isinstance(value, tuple | list) and len(value) == 2 and np.ndim(value[1]) == 2:
-        return as_point(value[0], what=what), as_rotation(value[1], what=f"rotation of {effector!r}")
+        return as_point(value[0], what=what), value[1]
     if np.ndim(value) == 2:
         m = _homogeneous(np.asarray(value, dtype=float)[None], what)[0]
-        return as_point(m[:3, 3], what=what), as_rotation(m[:3, :3], what=f"rotation of {effector!r}")
+        return as_point(m[:3, 3], what=what), m[:3, :3]
     return as_point(value, what=what), None
 
 
 def goals(effector: str, value: object) -> list[Contribution]:
-    """The goals of one effector's target: a point attractor, and a wrist goal for a full pose."""
-    position, rotation = split(effector, value)
+    """The goals of one effector's target: a point attractor, and a wrist goal for a full pose.
+
+    The wrist goal checks the rotation (as :func:`split` does: once, not twice per reach).
+    """
+    position, rotation = _parts(effector, value)
     if rotation is None:
         return [PointAttractor(effector, position)]
     return [PointAttractor(effector, position), pose_orientation(effector, rotation)]
 
 
-def pose_orientation(effector: str, rotation: np.ndarray) -> Orientation:
-    """The wrist goal of a pose: the target rotation, weighted by :data:`POSE_LENGTH`, the relaxation's tolerance."""
+def pose_orientation(effector: str, rotation: object) -> Orientation:
+    """A pose's wrist goal: the target rotation (checked), weighted by :data:`POSE_LENGTH`, the settings' tolerance."""
     return Orientation(effector, rotation=rotation, length=POSE_LENGTH, tolerance=None)
 
 
