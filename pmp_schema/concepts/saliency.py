@@ -141,11 +141,17 @@ def _winner(a: np.ndarray) -> np.ndarray:
     return out
 
 
-def _claiming(n: int, members: Mapping[int, Sequence[tuple[str, int]]], winners: Mapping[str, set[int]]) -> np.ndarray:
-    """Provincial neurons with a claimed input: a word, or a winner of a property map."""
+def _claiming(n: int, members: Mapping[int, Sequence[tuple[str, int]]], winners: Mapping[str, set[int]],
+              unsensed: frozenset[str]) -> np.ndarray:
+    """Provincial neurons with a claimed input (a word, or a winner of a property map) and none unsensed.
+
+    A neuron bound to a map the observation did not sense (a dyad of a word that was only recalled) is
+    driven there by recall alone, so it is no evidence either way, as the unsensed map itself is not.
+    """
     out = np.zeros(n, dtype=np.bool_)
     for k, inputs in members.items():
-        if k < n and any(src not in winners or i in winners[src] for src, i in inputs):
+        if k < n and not any(src in unsensed for src, _ in inputs) and any(
+                src not in winners or i in winners[src] for src, i in inputs):
             out[k] = True
     return out
 
@@ -171,13 +177,17 @@ def compare(expected: State, observed: State, *, threshold: float,
         threshold: saliency at and above which a map is mismatched.
         hub_members: provincial neuron -> its inputs (map, neuron); when given, a provincial neuron claims
             only if one of its inputs is claimed (a word, or a property map's winner in either state),
-            so that the graded tail of a property map does not reach the hub as a claim.
+            so that the graded tail of a property map does not reach the hub as a claim, and none of its
+            inputs is a map the observation did not sense: a seen object's dyads with the words it merely
+            recalls are half driven by recall (a novel composition recalls its words weakly, as no object
+            neuron completes them), which is no mismatch of what was seen.
 
     Returns:
         the :class:`Verdict`.
 
     """
     sal = dict.fromkeys(MAPS, 0.0)
+    unsensed = frozenset(m for m in MAPS if m != "hub" and m not in observed.sensed)
     winners = {m: {int(np.argmax(st.activity[m])) for st in (expected, observed)
                    if st.activity[m].size and st.activity[m].max() >= ACTIVE} for m in PROPERTY_MAPS}
     for m in MAPS:
@@ -191,7 +201,7 @@ def compare(expected: State, observed: State, *, threshold: float,
         # real 7 cm torus also activates the 6 cm cone's size neuron (0.67), which is not a claim of size.
         claimed = _winner(a) | _winner(o) if m in PROPERTY_MAPS else (a >= ACTIVE) | (o >= ACTIVE)
         if m == "hub" and hub_members is not None:
-            claimed &= _claiming(n, hub_members, winners)
+            claimed &= _claiming(n, hub_members, winners, unsensed)
         if claimed.any():
             sal[m] = float(np.max(np.abs(a - o)[claimed]))
     mismatched = tuple(m for m in MAPS if sal[m] >= threshold)
