@@ -14,6 +14,7 @@ from pmp_schema.errors import InvalidParameterError, LimitExceededError, Unknown
 from pmp_schema.robots.body import Body
 from pmp_schema.robots.tools import Tool
 from pmp_schema.world import grasp as _grasp
+from pmp_schema.world import rebuild as _rebuild
 from pmp_schema.world import state as _state
 from pmp_schema.world.catalog import ObjectSpec
 from pmp_schema.world.effector import (
@@ -328,6 +329,13 @@ class Tabletop(Embodied):
         """Put the world back exactly in a snapshot's state (a snapshot of this world or of a copy of it)."""
         _state.put(self.model, self.data, self._rng, snap)
         self._sync_holds()
+
+    def hold_tool(self, hand: str, tool: Tool) -> str:
+        """Make a tool's tip in a hand an effector of this world, rebuilt with it if need be; returns the tip.
+
+        See :func:`~pmp_schema.world.rebuild.add_tool_tip`.
+        """
+        return _rebuild.add_tool_tip(self, hand, tool)
 
     def copy(self) -> Tabletop:
         """Build an independent world in exactly this world's state (e.g. for imagining an action)."""
