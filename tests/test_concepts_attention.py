@@ -80,3 +80,40 @@ def test_a_contradiction_between_words_and_what_is_seen_grows_the_hub(cn):
     cube_word = cn.maps["word"].labels.index("cube")
     sphere_shape = cn.maps["shape"].winner(encode_shape("sphere"))[0]
     assert cn.provincial.find([("shape", sphere_shape), ("word", cube_word)]) is not None
+
+
+def _five():
+    from pmp_schema.demos.naming import FIVE
+
+    net = ConceptNetwork(seed=0)
+    for words, p in FIVE.items():
+        net.teach(p, words)
+    return net, FIVE
+
+
+def test_a_contradiction_grows_the_hub_with_the_pairing_it_contradicted():
+    """Fig. 4: a green sphere called "green container" is salient, and learnt: the hub grows the new dyads."""
+    net, five = _five()
+    seen = Percept(color=(0.0, 1.0, 0.0), shape="sphere", size=five["white sphere"].size)
+    before = dict(net.neurons)
+    state = net.perceive(seen, "green container", learn=True)
+    assert state.exploring and {"shape", "word", "hub"} <= set(state.attention)
+    assert net.neurons["hub"] > before["hub"] and net.neurons["color"] == before["color"]  # nothing new was seen
+    sphere = net.maps["shape"].winner(encode_shape("sphere"))[0]
+    container = net.maps["word"].labels.index("container")
+    assert (("shape", sphere), ("word", container)) in net.provincial.members.values()
+
+
+def test_a_grown_neuron_is_bound_to_the_hubs_at_once_and_recognised_next_time():
+    net, five = _five()
+    brown = Percept(color=(0.6, 0.3, 0.1), shape="cube", size=five["green cube"].size)  # a colour never seen
+    known = net.object_neuron(brown)  # the green cube's shape-level neuron: a cube of a new colour
+    colours = net.maps["color"].size
+    net.perceive(brown, learn=True)
+    assert net.maps["color"].size == colours + 1
+    grown = ("color", colours)
+    relay = [k for k, m in net.provincial.members.items() if m == (grown,)]
+    assert len(relay) == 1  # its relay in the provincial hub ...
+    objects = [k for k, m in net.connector.members.items() if ("hub", relay[0]) in m]
+    assert objects  # ... bound to an object neuron of the connector hub
+    assert net.object_neuron(brown) in objects and net.object_neuron(brown) != known

@@ -31,12 +31,9 @@ def test_the_stick_makes_a_body_beyond_both_hands_reachable(icub_schema, learnt)
     bare = world(FACE_NEAR, BODY_FAR)
     without = Agent(icub_schema, *learnt, bare).achieve(Assemble("face", into="body"))
     assert not without.success and without.real_actions == ()  # the hands alone cannot do it
-    # a stick on a table that has no effector for its tip: said, not silently ignored
-    unheld = Agent(icub_schema, *learnt, bare, tools={"stick": pmp.robots.tool("stick")}).achieve(
-        Assemble("face", into="body"))
-    assert not unheld.success and unheld.real_actions == ()
-    assert "cannot hold the stick" in unheld.reason and "'l_hand_stick_tip'" in unheld.reason
-    w = world(FACE_NEAR, BODY_FAR, effectors=WITH_STICK)
+    # a default table top, built with no effector for the stick's tip: picking the stick up adds it
+    w = world(FACE_NEAR, BODY_FAR)
+    assert not any(e.endswith("_stick_tip") for e in w.effectors)
     effectors = icub_schema.effectors
     outcome = Agent(icub_schema, *learnt, w, tools={"stick": pmp.robots.tool("stick")}).achieve(
         Assemble("face", into="body"))
@@ -47,6 +44,7 @@ def test_the_stick_makes_a_body_beyond_both_hands_reachable(icub_schema, learnt)
     real = [a.kind for a in outcome.real_actions]
     assert real.index("attach") < real.index("push") < real.index("detach") < real.index("insert")
     assert [a.effector for a in outcome.real_actions if a.kind == "push"] == [push.effector]
+    assert push.effector in w.effectors  # the world was rebuilt with the tip when the hand took the stick
     d = np.linalg.norm(w.site_position("face/screw") - w.site_position("body/hole"))
     assert d < ASSEMBLED
     assert icub_schema.effectors == effectors  # the stick was put down: the bare body schema again

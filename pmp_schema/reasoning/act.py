@@ -119,8 +119,13 @@ class Executor:
             return out
 
     def attach(self, hand: str, item: Tool) -> str:
-        """Pick a tool up: the body schema is re-wired, the tool's tip becomes an effector; returns its name."""
+        """Pick a tool up: the body schema is re-wired, the tool's tip becomes an effector; returns its name.
+
+        A world built without an effector for the tip is rebuilt with it first (the world's state carried
+        over: :meth:`~pmp_schema.world.Tabletop.hold_tool`).
+        """
         with self._timed():
+            self.world.hold_tool(hand, item)
             tip = self.schema.attach_tool(hand, item)
             if self.embodied:  # the robot's hand takes up the tool: its geometry acts in the world
                 self.world.wield(hand, item.name)

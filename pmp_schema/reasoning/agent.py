@@ -30,6 +30,7 @@ from pmp_schema.reasoning.search import Limits, PlanSearch
 from pmp_schema.reasoning.simulate import Deliberation
 from pmp_schema.robots.tools import Tool
 from pmp_schema.schema import BodySchema
+from pmp_schema.world import rebuild
 
 #: Largest screw-hole distance (m) that counts as assembled.
 ASSEMBLED = 0.01
@@ -52,7 +53,8 @@ class Agent:
         actions: the action hub whose neurons give the affordances; by default the pushing network's
             (a fresh one without a pushing network). Exploratory grasps are learnt into it.
         tools: tool name -> tool the agent may pick up (e.g. ``{"stick": pmp.robots.tool("stick")}``);
-            a hand can hold one when the world has an effector for its tip, ``"<hand>_<tool>_tip"``.
+            picking one up makes its tip, ``"<hand>_<tool>_tip"``, an effector of the world (a world
+            built without it is rebuilt with it, see :func:`~pmp_schema.world.rebuild.add_tool_tip`).
         q0: the body's configuration at the start (default: its home posture).
         limits: bounds on the search (depth, simulations, imagined states).
         sites: what the agent knows of fixing sites (learnt from one seen example per shape class; a
@@ -156,7 +158,7 @@ class Agent:
         assemblers = [self._effector(goal.effector)] if goal.effector else hands
         helpers = [self._effector(h) for h in goal.helpers] if goal.helpers is not None else hands
         search = PlanSearch(think, goal, hands=helpers, assemblers=assemblers, tools=list(self.tools),
-                            world_effectors=self.world.effectors, q=self.q, limits=self.limits, context=context)
+                            world_effectors=self._holdable(), q=self.q, limits=self.limits, context=context)
         return search.run(think.memory.imagined(tools=self.held))
 
     def _assemble(self, goal: Assemble, wm: WorkingMemory, sim: Simulator, think: Deliberation,
@@ -207,14 +209,17 @@ class Agent:
                     context = f"looking again after: {' -> '.join(s.describe() for s in trace.steps)}"
                     break
 
+    def _holdable(self) -> tuple[str, ...]:
+        """The world's effectors, and the tips of the tools it can put in a hand when the hand picks one up."""
+        tips = [f"{h}_{t}_tip" for h in self._hands() if rebuild.can_hold(self.world, h) for t in self.tools]
+        return tuple(dict.fromkeys((*self.world.effectors, *tips)))
+
     def _tools_note(self) -> str:
-        """What a failure owes to the world: tools whose tip it has no effector for, so no hand may hold them."""
-        missing = [t for t in self.tools if not any(f"{h}_{t}_tip" in self.world.effectors for h in self._hands())]
+        """What a failure owes to the world: tools no hand of it can hold (a robot hand without a grip)."""
+        missing = [t for t in self.tools if not any(f"{h}_{t}_tip" in self._holdable() for h in self._hands())]
         if not missing:
             return ""
-        tips = ", ".join(f"'{h}_{t}_tip': 0.02" for t in missing for h in self._hands())
-        return (f"; the world cannot hold the {', '.join(missing)}: it has no effector for a tip in any hand "
-                f"(build the Tabletop with effectors={{..., {tips}}})")
+        return f"; no hand of the world can hold the {', '.join(missing)} (no floating hand, no robot hand with a grip)"
 
     def _put_tools_down(self, run: Executor) -> None:
         """A plan given up half-way leaves no tool in a hand: the body schema is the bare body again."""

@@ -75,7 +75,8 @@ class PlanSearch:
         assemblers: the hands that may carry the part (``goal.effector`` if given, else ``hands``).
         tools: the tool names the agent may pick up; a hand may hold one when the world has an
             effector for its tip.
-        world_effectors: the world's effectors.
+        world_effectors: the world's effectors, and the tool tips it can make effectors when a hand picks
+            a tool up.
         q: the body's configuration at the start of every action.
         limits: the bounds.
         context: what the search starts from, in words ("default" for the first look, "after pushing", ...);
