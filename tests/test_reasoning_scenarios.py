@@ -92,3 +92,39 @@ def test_a_third_object_in_the_way_of_the_push_is_pushed_aside_first(icub_schema
     assert np.linalg.norm(moved) > 0.03
     rejected = [c for c in out.considered if not c.feasible and c.steps[-1].obj == "body"]
     assert rejected  # pushing the body alone was judged first, and found blocked
+
+
+#: A body a short push from where the right hand assembles, and a red crate right behind it: where the left
+#: hand must come down to push the body towards the face.
+BODY_CLOSE = (-0.28, -0.22)
+CRATE_BEHIND = (-0.28, -0.31)
+
+
+def test_a_third_object_where_the_pushing_hand_comes_down_is_pushed_away_first(icub_schema, learnt, tmp_path):
+    concepts, pushing = copies(learnt, tmp_path / "concepts.json")  # the crate is learnt on sight
+    crate = catalog("body", name="crate", color=(1.0, 0.0, 0.0), position=CRATE_BEHIND)
+    w = world(FIG10_FACE, BODY_CLOSE, others=[crate])
+    out = Agent(icub_schema, concepts, pushing, w).achieve(Assemble("face", into="body"))
+    assert out.success, out.summary()
+    assert [(s.kind, s.obj) for s in out.steps] == [("push", "crate"), ("push", "body"), ("assemble", "face")]
+    blocked = [c for c in out.considered if not c.feasible and c.steps[-1].obj == "body" and "taken by crate" in c.why]
+    assert blocked  # pushing the body first was judged, and its hand's place found taken
+    # the crate left the place behind the body where the hand came down: its footprint (6 cm square) is now
+    # farther from it than the hand's sphere
+    spot = np.array([BODY_CLOSE[0], BODY_CLOSE[1] - 0.08])
+    gap = np.linalg.norm(np.maximum(np.abs(w.object_position("crate")[:2] - spot) - 0.03, 0.0))
+    assert gap > 0.02 and np.linalg.norm(w.object_position("crate")[:2] - CRATE_BEHIND) > 0.03
+    d = np.linalg.norm(w.site_position("face/screw") - w.site_position("body/hole"))
+    assert d < ASSEMBLED
+
+
+def test_a_third_object_out_of_the_way_is_left_alone(icub_schema, learnt, tmp_path):
+    concepts, pushing = copies(learnt, tmp_path / "concepts.json")
+    aside = (-0.42, -0.30)
+    crate = catalog("body", name="crate", color=(1.0, 0.0, 0.0), position=aside)
+    w = world(FIG10_FACE, BODY_CLOSE, others=[crate])
+    out = Agent(icub_schema, concepts, pushing, w).achieve(Assemble("face", into="body"))
+    assert out.success, out.summary()
+    assert [(s.kind, s.obj) for s in out.steps] == [("push", "body"), ("assemble", "face")]
+    assert not any(c.steps[-1].obj == "crate" for c in out.considered)  # never even a candidate
+    assert np.linalg.norm(w.object_position("crate")[:2] - aside) < 0.002

@@ -1,8 +1,10 @@
 """Clearing a path: which other object stands in a push's way, and where pushing it aside clears the way.
 
 A push of one object towards another stops short of any third object (it must not collide with it, see
-:data:`~pmp_schema.reasoning.imagine_push.STANDOFF`). Such a third object can itself be pushed, in the
-directions of the direction neurons around it that take it out of the way soonest.
+:data:`~pmp_schema.reasoning.imagine_push.STANDOFF`), and a push whose hand would come down on a third
+object is not made (:meth:`~pmp_schema.reasoning.imagine_push.ImaginedPush.hand_blocker`). Such a
+third object can itself be pushed, in the directions of the direction neurons around it that take it
+out of the way soonest.
 """
 
 from __future__ import annotations
@@ -34,15 +36,17 @@ def blockers(obj: str, toward: np.ndarray, im: ImaginedWorld, keep: Sequence[str
     return [n for n in im.positions if n not in keep and _to_segment(im.position(n)[:2], a, b) < STANDOFF]
 
 
-def aside(blocker: str, obj: str, toward: np.ndarray, im: ImaginedWorld, table: object,
+def aside(blocker: str, way: tuple[np.ndarray, np.ndarray], im: ImaginedWorld, table: object,
           half: float) -> list[np.ndarray]:
-    """Goals (x, y) (m) that take a blocker out of the way, along the direction neurons around it.
+    """Goals (x, y) (m) that take a blocker out of a way, along the direction neurons around it.
 
     Each of the 8 preferred directions is tried at the distances :data:`ASIDE`; the first point clear of
-    the way (by :data:`STANDOFF`) and of every other object, on the table with ``half`` (m) to spare,
-    is its goal; the :data:`DIRECTIONS` directions that need the shortest push are kept.
+    the way (the segment ``way``, by :data:`STANDOFF`) and of every other object, on the table with
+    ``half`` (m) to spare, is its goal; the :data:`DIRECTIONS` directions that need the shortest push
+    are kept. The way is a pushed object's (its centre to where it goes) or a pushing hand's (where it
+    comes down behind the object to where the object goes).
     """
-    a, b = im.position(obj)[:2], np.asarray(toward, dtype=float)[:2]
+    a, b = (np.asarray(p, dtype=float)[:2] for p in way)
     start = im.position(blocker)[:2]
     (x0, x1), (y0, y1) = table.x_range, table.y_range  # type: ignore[attr-defined]
     found: list[tuple[float, np.ndarray]] = []

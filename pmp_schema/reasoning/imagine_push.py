@@ -35,7 +35,25 @@ PUSH_TRACKING = 0.01
 MAX_PUSH_UNITS = 20
 #: Clearance (m) above the tallest object of the pushing effector's transit.
 TRANSIT = 0.05
+#: Room (m) the pushing effector needs around its contact sphere where it comes down behind an object.
+HAND_ROOM = 0.005
 _CLEAR = 0.005
+
+
+@dataclass(frozen=True)
+class Blocked:
+    """A third object where a pushing effector must come down behind the object it pushes.
+
+    Attributes:
+        blocker: the object in the way.
+        spot: where the effector would come down (m, (3,)).
+        overlap: how far the effector's sphere, with :data:`HAND_ROOM`, reaches into its footprint (m).
+
+    """
+
+    blocker: str
+    spot: np.ndarray
+    overlap: float
 
 
 @dataclass(frozen=True)
@@ -64,11 +82,49 @@ class ImaginedPush:
     def __init__(self, think: Deliberation) -> None:
         self.think = think
         self.sim, self.memory, self.world, self.pushing = think.sim, think.memory, think.world, think.pushing
+        self._plans: dict[tuple, PushPlan] = {}
 
     def _plan(self, obj: str, start: np.ndarray, goal: np.ndarray) -> PushPlan:
+        key = (obj, *np.round(start, 6), *np.round(np.asarray(goal)[:2], 6))
+        if key not in self._plans:  # the same push is judged for its hand's place, then simulated
+            self._plans[key] = self._predict(obj, start, goal)
+        return self._plans[key]
+
+    def _predict(self, obj: str, start: np.ndarray, goal: np.ndarray) -> PushPlan:
         seen = self.memory[obj]
         return self.sim.predict(self.pushing.plan, seen.percept, start, np.asarray(goal)[:2], preferred=True,
                                 allowed=directions.faces(seen.percept), b=seen.b)
+
+    def hand_blocker(self, obj: str, target: np.ndarray, im: ImaginedWorld) -> Blocked | None:
+        """The first object that takes a place where the effector comes down behind ``obj`` to push it to ``target``.
+
+        The places are those of :meth:`simulate`: behind the object at the start of each leg of the
+        predicted push. An object is in the way when the effector's sphere (plus :data:`HAND_ROOM`)
+        reaches into its footprint (its seen extents, turned by its seen heading) below its top.
+        """
+        pp = self._plan(obj, im.position(obj), target)
+        return self._blocked(obj, pp, im) if pp.iterations else None
+
+    def _blocked(self, obj: str, pp: PushPlan, im: ImaginedWorld) -> Blocked | None:
+        steps = np.diff(pp.virtual_trajectory, axis=0)
+        spots = [self._behind(obj, pp.predicted_path[a], _unit(steps[a]))[0] for a, b in _legs(steps) if b > a]
+        radius = self.pushing.strokes.effector_radius + HAND_ROOM
+        held = set(im.held.values())
+        for spot in spots:
+            for other in im.positions:
+                if other == obj or other in held:
+                    continue
+                seen = self.memory[other]
+                centre, half = im.position(other), 0.5 * np.asarray(seen.extents, dtype=float)
+                if centre[2] + half[2] <= spot[2] - radius:
+                    continue  # the effector comes down above it
+                c, s = np.cos(seen.percept.yaw or 0.0), np.sin(seen.percept.yaw or 0.0)
+                d = spot[:2] - centre[:2]
+                local = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
+                gap = float(np.linalg.norm(np.maximum(np.abs(local) - half[:2], 0.0)))
+                if gap < radius:
+                    return Blocked(other, np.asarray(spot, dtype=float), radius - gap)
+        return None
 
     def far_goal(self, obj: str, toward: np.ndarray, im: ImaginedWorld) -> np.ndarray:
         """The farthest point towards ``toward`` the object can be pushed: on the table, clear of the others."""
@@ -84,7 +140,9 @@ class ImaginedPush:
         ok[:int(np.argmax(ok))] = True  # an object near the edge may still be pushed inwards
         for other in im.positions:
             if other != obj:
-                ok &= np.linalg.norm(pts - im.position(other)[:2], axis=1) >= STANDOFF
+                # No nearer than the standoff, or than it starts if it starts nearer: it may move away.
+                d = np.linalg.norm(pts - im.position(other)[:2], axis=1)
+                ok &= d >= min(STANDOFF, float(d[0]) - 1e-9)
         bad = np.flatnonzero(~ok)
         last = (int(bad[0]) - 1) if bad.size else len(ts) - 1
         return pts[max(last, 0)]
@@ -157,6 +215,13 @@ class ImaginedPush:
         legs = _legs(steps)
         u0 = _unit(steps[legs[0][0]]) if pp.iterations else np.zeros(3)
         first, above, _ = self._behind(obj, path[0], u0)
+        blocked = self._blocked(obj, pp, im) if pp.iterations else None
+        if blocked is not None:
+            at = blocked.spot
+            return self.think.record(VirtualAction(
+                "reach", effector, obj, blocked.overlap, False, im, plan, np.zeros((0, 3)),
+                why=f"the place behind {obj} where the hand comes down, ({at[0]:+.3f}, {at[1]:+.3f}), is taken by "
+                    f"{blocked.blocker}")), None
         reach = self.sim.chain(effector, (above, first), q)
         reach_va = self.think.record(VirtualAction(
             "reach", effector, obj, reach.residual, reach.feasible, im, plan, reach.path(effector),

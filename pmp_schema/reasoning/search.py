@@ -239,29 +239,42 @@ class PlanSearch:
                         if any(o == obj and e == eff and np.linalg.norm(t - pg.target) < 0.01 for o, e, t in tried):
                             continue
                         tried.append((obj, eff, pg.target))
-                        out += self._push(node, hand, eff, obj, pg.target)
+                        out += self._push(node, hand, eff, obj, pg.target, tips=tips, tried=tried)
         return out
+
+    def _kept(self, node: _Node) -> tuple[str, ...]:
+        """The objects never pushed aside: the goal's, and those the plan has pushed already."""
+        return (self.goal.part, self.goal.into, *(s.obj for s in node.steps if s.kind == "push"))
 
     def _clear(self, node: _Node, tips: dict[str, str], obj: str, toward: np.ndarray, tried: list) -> list[_Node]:
         """Pushes that take a third object out of the way of pushing ``obj`` towards ``toward``."""
         out = []
-        keep = (self.goal.part, self.goal.into, *(s.obj for s in node.steps if s.kind == "push"))
-        for blocker in clearing.blockers(obj, toward, node.world, keep):
+        for blocker in clearing.blockers(obj, toward, node.world, self._kept(node)):
             memory = self.think.memory[blocker]
             if not memory.affords("push"):
                 self._reject(node, Step("push", "", "", obj=blocker), f"{blocker} is in the way of pushing {obj} "
                              f"and does not afford push")
                 continue
-            half = 0.5 * float(np.hypot(*memory.extents[:2]))
-            for target in clearing.aside(blocker, obj, toward, node.world, self.think.world.table, half):
-                for hand, eff in self._pushers(node, tips):
-                    if any(o == blocker and e == eff and np.linalg.norm(t - target) < 0.01 for o, e, t in tried):
-                        continue
-                    tried.append((blocker, eff, target))
-                    out += self._push(node, hand, eff, blocker, target)
+            way = (node.world.position(obj), toward)
+            out += self._aside(node, tips, blocker, way, tried)
         return out
 
-    def _push(self, node: _Node, hand: str, eff: str, obj: str, target: np.ndarray) -> list[_Node]:
+    def _aside(self, node: _Node, tips: dict[str, str], blocker: str, way: tuple[np.ndarray, np.ndarray],
+               tried: list) -> list[_Node]:
+        """Pushes of a blocker out of a way, by every pusher, each (object, effector, goal) tried once."""
+        out = []
+        half = 0.5 * float(np.hypot(*self.think.memory[blocker].extents[:2]))
+        for target in clearing.aside(blocker, way, node.world, self.think.world.table, half):
+            for hand, eff in self._pushers(node, tips):
+                if any(o == blocker and e == eff and np.linalg.norm(t - target) < 0.01 for o, e, t in tried):
+                    continue
+                tried.append((blocker, eff, target))
+                out += self._push(node, hand, eff, blocker, target)
+        return out
+
+    def _push(self, node: _Node, hand: str, eff: str, obj: str, target: np.ndarray, *,
+              tips: dict[str, str] | None = None, tried: list | None = None) -> list[_Node]:
+        """A push simulated; one whose hand would come down on a third object, with ``tips``, clears it first."""
         assert self.think.pushes is not None
         reach, push = self.think.pushes.simulate(eff, obj, target, node.world, self.q, self._label(node))
         virtual = (reach,) if push is None else (reach, push)
@@ -271,7 +284,15 @@ class PlanSearch:
         if push is None or not push.feasible:
             failed = virtual[-1]
             self._reject(node, step, f"simulated {failed.summary()}", failed)
-            return []
+            blocked = self.think.pushes.hand_blocker(obj, target, node.world) if tips is not None else None
+            if blocked is None or blocked.blocker in self._kept(node):
+                return []
+            if not self.think.memory[blocked.blocker].affords("push"):
+                self._reject(node, Step("push", "", "", obj=blocked.blocker), f"{blocked.blocker} is where the "
+                             f"hand must come down to push {obj}, and does not afford push")
+                return []
+            # The hand's way: from where it comes down behind the object to where the object goes.
+            return self._aside(node, tips, blocked.blocker, (blocked.spot, target), [] if tried is None else tried)
         return [self._child(node, step, push.world)]
 
     def _attachments(self, node: _Node) -> list[_Node]:
