@@ -285,11 +285,13 @@ class PlanSearch:
             failed = virtual[-1]
             self._reject(node, step, f"simulated {failed.summary()}", failed)
             blocked = self.think.pushes.hand_blocker(obj, target, node.world) if tips is not None else None
-            if blocked is None or blocked.blocker in self._kept(node):
+            if blocked is None:
                 return []
-            if not self.think.memory[blocked.blocker].affords("push"):
+            why = ("is the goal's own or pushed already in this plan" if blocked.blocker in self._kept(node)
+                   else "does not afford push" if not self.think.memory[blocked.blocker].affords("push") else "")
+            if why:
                 self._reject(node, Step("push", "", "", obj=blocked.blocker), f"{blocked.blocker} is where the "
-                             f"hand must come down to push {obj}, and does not afford push")
+                             f"hand must come down to push {obj}, and {why}")
                 return []
             # The hand's way: from where it comes down behind the object to where the object goes.
             return self._aside(node, tips, blocked.blocker, (blocked.spot, target), [] if tried is None else tried)
