@@ -79,3 +79,19 @@ def test_fig10_with_a_body_heavier_than_learnt_relearns_and_still_assembles(icub
     assert kinds.count("push") >= 2 and kinds[-1] == "assemble"
     d = np.linalg.norm(w.site_position("face/screw") - w.site_position("body/hole"))
     assert out.success == (d <= ASSEMBLED), out.summary()
+
+
+def test_attention_chooses_what_is_explored_next(icub_schema, fresh):
+    """Two objects the pushing network cannot predict; the one attention went to, the novel ball, is explored."""
+    concepts, pushing = fresh
+    odd = catalog("ball", name="odd", color=(0.9, 0.2, 0.9), position=(-0.28, -0.10))  # never seen before
+    w = world(FIG10_FACE, FIG10_BODY, others=[odd])
+    agent = Agent(icub_schema, concepts, pushing, w)
+    before = w.snapshot()
+    note = agent.explore()
+    seen = w.perceive()
+    # the face comes first in the world's order and is not known to push either: attention passed it by
+    assert agent.memory.objects[0] == "face" and pushing.mobility(seen["face"]) is None
+    assert agent.memory.attention[0] == "odd" and note.startswith("attention went to odd"), note
+    assert 0.04 < pushing.mobility(seen["odd"]) < 0.09  # a ball rolls about 6.4 cm per unit push
+    np.testing.assert_array_equal(w.snapshot().state, before.state)  # put back as it was

@@ -109,6 +109,19 @@ class Agent:
                                        sites=self.sites, rng=self.rng, attend=attend)
         return self.memory
 
+    def explore(self) -> str | None:
+        """With no goal: look, and explore what attention picks, the most salient object not known to push.
+
+        Returns:
+            What was learnt, in words (:func:`~pmp_schema.reasoning.learn.explore_attended`); None when
+            every object in view is known, or there is no pushing network.
+
+        """
+        wm = self.observe()
+        if self.pushing is None:
+            return None
+        return learn.explore_attended(wm, self.pushing, self.world, self.schema, self._hands(), self.q)
+
     def resolve(self, goal: Goal) -> tuple[Goal | None, str]:
         """The goal with its words replaced by the perceived objects they resonate with; (None, why) if not one."""
         return perceive.resolve_goal(goal, self.memory, self.concepts)

@@ -10,6 +10,7 @@ import numpy as np
 from pmp_schema.actions.looking import look_at
 from pmp_schema.reasoning import insertion
 from pmp_schema.reasoning.act import Executor
+from pmp_schema.reasoning.memory import WorkingMemory
 from pmp_schema.reasoning.simulate import Deliberation
 
 
@@ -64,3 +65,36 @@ def explore_again(pushing: Any, world: Any, schema: Any, obj: str, effector: str
     return (f"pushing {obj} moved it {100 * last.stroke.displacement:.1f} cm where "
             f"{100 * last.predicted_displacement:.1f} cm was predicted: explored again with {effector} "
             f"({grew}; mobility {100 * (before or 0.0):.2f} -> {100 * exploration.mobility:.2f} cm per unit push)")
+
+
+def explore_attended(memory: WorkingMemory, pushing: Any, world: Any, schema: Any, hands: Sequence[str],
+                     q: np.ndarray) -> str | None:
+    """Attention-driven exploration (Fig. 4): push the most salient object whose mobility is not known yet.
+
+    Attention ranks what was seen, most salient first (a novel object draws it); the first object
+    there that no pushing neuron answers for (at the b it was seen with) is explored, 8 directions x 3
+    unit pushes, by the hand nearest to it; the world is put back as it was (see
+    :meth:`~pmp_schema.actions.PushingNetwork.explore`).
+
+    Args:
+        memory: the working memory of the last look.
+        pushing: the pushing network that learns.
+        world: the tabletop.
+        schema: the body schema.
+        hands: the hands that may push.
+        q: the body's configuration.
+
+    Returns:
+        What was learnt, in words; None if the pushing network knows every object seen.
+
+    """
+    home = schema.forward(q)
+    for name in memory.attention:
+        seen = memory[name]
+        if pushing.mobility(seen.percept, b=seen.b) is not None:
+            continue
+        hand = min(hands, key=lambda h: float(np.linalg.norm(home[h][:2] - seen.position[:2])))
+        exploration = pushing.explore(world, schema, name, effector=hand, q0=q)
+        return (f"attention went to {name} (saliency {seen.saliency:.2f}), whose mobility was not known: explored "
+                f"with {hand}, {100 * exploration.mobility:.2f} cm per unit push")
+    return None
