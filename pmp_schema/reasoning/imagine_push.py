@@ -207,6 +207,13 @@ class ImaginedPush:
         """
         start = im.position(obj)
         pp = self._plan(obj, start, target)
+        blocked = self._blocked(obj, pp, im) if pp.iterations else None
+        if blocked is not None:
+            at = blocked.spot
+            return self.think.record(VirtualAction(
+                "reach", effector, obj, blocked.overlap, False, im, plan, np.zeros((0, 3)),
+                why=f"the place behind {obj} where the hand comes down, ({at[0]:+.3f}, {at[1]:+.3f}), is taken by "
+                    f"{blocked.blocker}")), None
         vt, path = pp.virtual_trajectory, pp.predicted_path
         if pp.iterations == 0:
             vt, path = np.vstack([vt, vt]), np.vstack([path, path])
@@ -215,13 +222,6 @@ class ImaginedPush:
         legs = _legs(steps)
         u0 = _unit(steps[legs[0][0]]) if pp.iterations else np.zeros(3)
         first, above, _ = self._behind(obj, path[0], u0)
-        blocked = self._blocked(obj, pp, im) if pp.iterations else None
-        if blocked is not None:
-            at = blocked.spot
-            return self.think.record(VirtualAction(
-                "reach", effector, obj, blocked.overlap, False, im, plan, np.zeros((0, 3)),
-                why=f"the place behind {obj} where the hand comes down, ({at[0]:+.3f}, {at[1]:+.3f}), is taken by "
-                    f"{blocked.blocker}")), None
         reach = self.sim.chain(effector, (above, first), q)
         reach_va = self.think.record(VirtualAction(
             "reach", effector, obj, reach.residual, reach.feasible, im, plan, reach.path(effector),
