@@ -25,6 +25,7 @@ from baselines import DampedLeastSquares, NaiveExplicitPmp, PinkPosition, ScipyL
 
 import pmp_schema as pmp
 from pmp_schema import jit
+from pmp_schema.robots import sampling
 
 jit.set_mode("compiled")  # steady-state speed: the kernels compiled in this process, not their first-use path
 
@@ -86,18 +87,34 @@ def _paper_row(schema, body, effectors: list[str], targets: list[np.ndarray], q0
     return _stats(f"PMP paper mode ({len(targets)} targets)", ok, times)
 
 
+def _targets(body, schema, effectors: list[str], groups: list[str], n: int, seed: int) -> list[np.ndarray]:
+    """Effector positions at n configurations drawn in the groups' joints, free of self-collision with geometry.
+
+    Prints how many draws the collision-free ones took (the pairs checked are those the drawn joints move).
+    """
+    rng = np.random.default_rng(seed)
+    idx = body.joint_indices(body.group_joints(groups))
+    if body.collider is None:
+        qs = [body.random_configuration(rng, joints=body.group_joints(groups)) for _ in range(n)]
+        print(f"  targets: {n} draws (no collision geometry)")
+    else:
+        draws = [sampling.collision_free(body, body.collider, rng, idx) for _ in range(n)]
+        qs = [d.q for d in draws]
+        total = sum(d.draws for d in draws)
+        home = body.self_collisions(body.neutral())
+        print(f"  collision-free targets: {total} draws for {n} ({100 * n / total:.1f} % free; "
+              f"{draws[0].checked} of {len(body.collider.pairs)} pairs moved by the drawn joints; "
+              f"home posture contacts: {len(home)})")
+    return [np.array([schema.forward(q)[e] for e in effectors]) for q in qs]
+
+
 def run_case(case: str, n: int, *, seed: int = 0, naive_n: int = 200, paper_n: int = 50) -> list[dict]:
     """Solve n targets with the body schema and every baseline; return one stats row per solver."""
     robot, effectors, groups = CASES[case]
     body = pmp.robots.example_robot(robot)
     schema = pmp.BodySchema(body, effectors=effectors)
     joints = body.joint_indices(body.group_joints(groups))
-    rng = np.random.default_rng(seed)
-    targets = []
-    for _ in range(n):
-        x = schema.forward(body.random_configuration(rng, joints=body.group_joints(groups),
-                                                     collision_free=body.collision_loader is not None))
-        targets.append(np.array([x[e] for e in effectors]))
+    targets = _targets(body, schema, effectors, groups, n, seed)
     q0 = body.neutral()
     rows = []
 

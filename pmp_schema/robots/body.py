@@ -13,7 +13,7 @@ import pinocchio as pin
 from pmp_schema.errors import InvalidConfigurationError, UnknownFrameError, UnknownJointError
 from pmp_schema.network.contributions.volume import Volume
 from pmp_schema.pinocchio_data import thread_data
-from pmp_schema.robots import collision_pairs, collision_spheres, discovery
+from pmp_schema.robots import collision_pairs, collision_spheres, discovery, sampling
 from pmp_schema.robots.collision_check import movement_distance
 from pmp_schema.robots.collision_pairs import CollisionPairs
 from pmp_schema.robots.collisions import Clearance, Collider, Contact
@@ -241,20 +241,20 @@ class Body:
                              collision_free: bool = False) -> np.ndarray:
         """A configuration uniform inside the limits on ``joints`` (all if None), home elsewhere.
 
-        With ``collision_free``, drawn again until no checked pair of links is in collision (a body
-        without collision geometry takes the first draw).
+        With ``collision_free``, drawn again until no checked pair of links that the drawn joints move
+        against each other is in collision (:func:`~pmp_schema.robots.sampling.collision_free`, which
+        also counts the draws); a body without collision geometry takes the first draw.
 
         Raises:
             InvalidConfigurationError: no collision-free draw in 10000.
 
         """
         idx = np.arange(self.nq) if joints is None else self.joint_indices(joints)
-        for _ in range(10000):
-            q = self.neutral()
-            q[idx] = rng.uniform(self.lower[idx], self.upper[idx])
-            if not collision_free or self.collider is None or not len(self.collider.colliding(q)):
-                return q
-        raise InvalidConfigurationError(f"body {self.name!r}: no collision-free configuration in 10000 draws")
+        if collision_free and self.collider is not None:
+            return sampling.collision_free(self, self.collider, rng, idx).q
+        q = self.neutral()
+        q[idx] = rng.uniform(self.lower[idx], self.upper[idx])
+        return q
 
     def group_joints(self, groups: Sequence[str]) -> tuple[str, ...]:
         """Joint names of the given groups, in model order."""
