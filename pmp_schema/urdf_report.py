@@ -19,6 +19,7 @@ import pinocchio as pin
 from pmp_schema.errors import PmpError, UndrivenEffectorError
 from pmp_schema.kinematics_check import Comparison, compare_jacobians, compare_with_urdf, load_yourdfpy
 from pmp_schema.robots import checks as body_checks
+from pmp_schema.robots import collision_report
 
 #: Agreement required between Pinocchio and yourdfpy (m and rad), and of Jacobians with differences.
 FK_TOLERANCE = 1e-6
@@ -139,31 +140,6 @@ def _workspace_radius(body: object, effector: str, samples: int, seed: int) -> f
     return radius
 
 
-def _collisions(body: object, most: int = 8) -> list[str]:
-    """The collision geometry's lines: objects, disabled pairs by reason, the home posture's contacts."""
-    try:
-        geom = body.collision_model
-    except PmpError as exc:
-        return [f"collision geometry: cannot load ({exc})"]
-    if geom is None or geom.ngeoms == 0:
-        return ["collision geometry: none (no field can keep this body out of itself)"]
-    kinds: dict[str, int] = {}
-    for o in geom.geometryObjects:
-        kinds[type(o.geometry).__name__] = kinds.get(type(o.geometry).__name__, 0) + 1
-    pairs = body.collision_pairs
-    out = [f"collision geometry: {geom.ngeoms} objects ({', '.join(f'{n} {k}' for k, n in kinds.items())})",
-           f"  {pairs.summary()}"]
-    for reason in ("adjacent", "srdf", "always", "never"):
-        named = [f"{a}-{b}" for (a, b), why in pairs.disabled.items() if why == reason]
-        if named:
-            more = f", ... ({len(named)} pairs)" if len(named) > most else ""
-            out.append(f"  disabled ({reason}): {', '.join(named[:most])}{more}")
-    home = body.self_collisions(body.neutral())
-    shown = ", ".join(f"{c.links[0]}-{c.links[1]} {1e3 * c.depth:.1f} mm deep" for c in home)
-    out.append(f"  home posture in collision: {shown}" if home else "  home posture: collision free")
-    return out
-
-
 def check_urdf(
     urdf: str | Path, *, package_dirs: Sequence[str | Path] = (), effector: str | None = None,
     samples: int = 20, seed: int = 0,
@@ -221,7 +197,7 @@ def check_urdf(
         report.failures.append(str(exc))
         return report
     report.workspace_radius = _workspace_radius(body, report.effector, 50 * samples, seed)
-    report.collisions = _collisions(body)
+    report.collisions = collision_report.lines(body)
     report.fk = compare_with_urdf(body, path, samples=samples, seed=seed)
     if max(report.fk.position_error, report.fk.rotation_error) > FK_TOLERANCE:
         report.failures.append(f"Pinocchio and yourdfpy place {report.fk.frame} differently (by "

@@ -172,6 +172,68 @@ def test_check_reports_the_collision_geometry_and_a_home_in_collision() -> None:
     report = check_urdf(root / "icub_description/robots/icub.urdf", package_dirs=[root.parent.parent], samples=4)
     text = "\n".join(report.lines())
     assert "collision geometry: 28 objects" in text
-    assert "disabled (adjacent):" in text and "from icub.srdf" in text
-    home = next(line for line in report.collisions if "home posture" in line)
-    assert "in collision" in home and "chest-r_forearm" in home  # the URDF's zero posture: arms in the body
+    assert "disabled (adjacent, 33):" in text and "from icub.srdf" in text
+    home = report.collisions.index(next(line for line in report.collisions if "home posture in collision" in line))
+    contacts = report.collisions[home + 1:]
+    assert any(line.startswith("    chest-r_forearm") for line in contacts)  # the URDF's zero posture: arms in
+    assert "fitted spheres:" in text and "on 28 of 56 links" in text
+    assert "true contacts of the meshes" in text and "shortest shift that separates the meshes" in text
+
+
+def test_check_of_the_panda_names_the_srdf_pairs_that_touch_at_home() -> None:
+    from pmp_schema.urdf_report import check_urdf
+
+    root = pmp.robots.robots_dir()
+    report = check_urdf(root / "panda_description/urdf/panda.urdf", package_dirs=[root.parent.parent], samples=4)
+    left_out = next(line for line in report.collisions if "left out" in line)
+    assert "panda_link5-panda_hand (srdf)" in left_out
+    assert report.collisions[-1] == "  home posture: collision free (checked pairs)"
+
+
+def test_a_draw_checks_the_pairs_that_its_joints_move(icub: pmp.robots.Body) -> None:
+    """The resting left arm's contact with the chest at home does not reject draws of the right arm."""
+    from pmp_schema.robots import sampling
+
+    joints = icub.group_joints(["waist", "right_arm"])
+    idx = icub.joint_indices(joints)
+    collider = icub.collider
+    moved = set(sampling.moved_pairs(icub.model, collider.geom, collider.pairs, idx).tolist())
+    # independently: the pairs whose relative placement changes between two draws of those joints
+    rng = np.random.default_rng(3)
+    relative = []
+    for _ in range(2):
+        collider.place(icub.random_configuration(rng, joints=joints))
+        placed = collider.gdata.oMg
+        relative.append([(placed[i].inverse() * placed[j]).homogeneous for i, j in collider.pairs.tolist()])
+    changed = {k for k in range(len(collider.pairs)) if not np.allclose(relative[0][k], relative[1][k], atol=1e-9)}
+    assert moved == changed
+    assert {collider.links(k) for k in collider.colliding(icub.neutral())} - {collider.links(k) for k in moved}
+    draw = sampling.collision_free(icub, collider, np.random.default_rng(0), idx)
+    assert draw.draws >= 1 and not set(collider.colliding(draw.q).tolist()) & moved
+    rest = np.setdiff1d(np.arange(icub.nq), idx)
+    assert np.array_equal(draw.q[rest], icub.neutral()[rest])
+
+
+@settings(max_examples=10, deadline=None)
+@given(overlap=st.floats(0.001, 0.05), r1=st.floats(0.05, 0.2), r2=st.floats(0.05, 0.2))
+def test_separation_is_the_penetration_depth_of_spheres_and_boxes(overlap: float, r1: float, r2: float) -> None:
+    from pmp_schema.robots.penetration import separation
+
+    a, b = coal.Sphere(r1), coal.Sphere(r2)
+    pa, pb = pin.SE3.Identity(), pin.SE3(np.eye(3), np.array([0.0, r1 + r2 - overlap, 0.0]))
+    assert overlap - 1e-4 <= separation(a, pa, b, pb) <= 1.03 * overlap + 1e-4
+    box, wide = coal.Box(0.1, 0.1, 0.1), coal.Box(2 * r1, 2 * r1, 2 * r1)  # side lengths (m)
+    pb = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.05 + r1 - overlap]))
+    assert overlap - 1e-4 <= separation(box, pa, wide, pb) <= 1.03 * overlap + 1e-4
+    apart = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.05 + r1 + 0.01]))
+    assert separation(box, pa, wide, apart) == 0.0
+
+
+def test_the_icub_home_contact_is_shallower_than_coal_s_triangle_depth() -> None:
+    """The issue's "forearm 22 mm into the chest" is one pair of triangles: the meshes part after about 5 mm."""
+    from pmp_schema.robots.collision_report import home_contacts
+
+    body = pmp.robots.example_robot("icub")
+    contacts = {c.links: c for c in home_contacts(body)}
+    chest = contacts[("chest", "r_forearm")]
+    assert chest.coal_depth > 0.02 and 0.002 < chest.separation < 0.01 and 0.0 < chest.rate < 0.95
