@@ -2,19 +2,17 @@
 
 from __future__ import annotations
 
-import base64
 import json
 import re
-import zlib
 
 import numpy as np
 import pytest
-import umsgpack
 from PIL import Image
 
 import pmp_schema as pmp
 from pmp_schema.errors import BrowserError, InvalidParameterError, UnknownObjectError
 from pmp_schema.viz.page_scene import GHOST_OPACITY
+from pmp_schema.viz.static_window import read_commands
 
 MB = 1_000_000
 
@@ -46,14 +44,7 @@ def _data(html: str) -> dict:
 
 
 def _commands(html: str) -> list[dict]:
-    data = _data(html)
-    raw = zlib.decompress(base64.b64decode(data["commands"]))
-    out, offset = [], 0
-    for n in data["sizes"]:
-        out.append(umsgpack.unpackb(raw[offset:offset + n]))
-        offset += n
-    assert offset == len(raw)
-    return out
+    return read_commands(html)
 
 
 def _array(attribute: dict) -> np.ndarray:

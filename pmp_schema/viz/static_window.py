@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import base64
 import importlib.resources
+import json
+import re
 import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -17,6 +19,7 @@ from typing import Any
 
 import umsgpack
 
+from pmp_schema.errors import InvalidParameterError
 from pmp_schema.viz.page_scene import LegendEntry
 from pmp_schema.viz.page_template import page
 
@@ -112,3 +115,17 @@ class StaticWindow:
 
     def __repr__(self) -> str:
         return f"StaticWindow({self.title!r})"
+
+
+def read_commands(html: str) -> list[dict]:
+    """The meshcat commands a page written by :meth:`StaticWindow.get_scene` holds, in order (for checking pages)."""
+    found = re.search(r"^var pmp = (\{.*\});$", html, re.M)
+    if found is None:
+        raise InvalidParameterError("not a page written by pmp_schema.viz: no scene data")
+    data = json.loads(found.group(1).replace("<\\/", "</"))
+    raw = zlib.decompress(base64.b64decode(data["commands"]))
+    out, offset = [], 0
+    for n in data["sizes"]:
+        out.append(umsgpack.unpackb(raw[offset:offset + n]))
+        offset += n
+    return out
