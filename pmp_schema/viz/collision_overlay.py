@@ -2,7 +2,10 @@
 
 A movement that a collision verdict judged (``Rollout.collision_free`` set) gets red copies of its
 colliding links' meshes, posed with the body and shown only at the keyframes where those links are
-in collision with another link (coal, exact on the collision geometry).
+in collision with another link or inside an obstacle that the page draws and that guards links
+(coal, exact on the collision geometry). As in the verdict, the contacts of a movement's start
+posture (the iCub's forearms on its chest at home) are left out: no movement undoes them at its
+first sample, and ``pmp-schema check`` reports them.
 """
 
 from __future__ import annotations
@@ -13,8 +16,10 @@ import meshcat
 import meshcat.animation as ma
 import numpy as np
 
+from pmp_schema.network.contributions.obstacle import Obstacle
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.robots.body import Body
+from pmp_schema.robots.collision_check import obstacle_shape
 from pmp_schema.viz import page_scene as ps
 from pmp_schema.viz.body_meshes import PartPoser, Piece, VisualPart
 
@@ -22,14 +27,45 @@ RED = (0.9, 0.1, 0.1)
 LABEL = "links in collision (red)"
 
 
-def colliding_links(body: Body, keys: Sequence[tuple[float, np.ndarray]]) -> list[set[str]]:
-    """Per keyframe, the links in self-collision."""
-    return [{n for c in body.collider.contacts(np.asarray(q, dtype=float)) for n in c.links} for _, q in keys]
+def colliding_links(body: Body, keys: Sequence[tuple[float, np.ndarray]], *,
+                    starts: Sequence[tuple[float, np.ndarray]] = (),
+                    obstacles: Sequence[Obstacle] = ()) -> list[set[str]]:
+    """Per keyframe (page time (s), q), the links in collision: with another link, or inside an obstacle.
+
+    Args:
+        body: the body (with collision geometry).
+        keys: the keyframes.
+        starts: (page time (s), q) where each movement starts: the self-contacts of the latest start
+            at or before a keyframe are left out there.
+        obstacles: obstacles whose guarded links count when inside them.
+
+    """
+    collider = body.collider
+    shapes = [(obstacle_shape(o), o.links) for o in obstacles if o.links]
+
+    def touching(q: np.ndarray) -> set[tuple[int, int]]:  # (-1, pair) or (obstacle, geometry object)
+        found = {(-1, k) for k in collider.colliding(q).tolist()}
+        collider.place(q)
+        for o, ((shape, placement), links) in enumerate(shapes):
+            found |= {(o, g) for g, name in enumerate(collider.names) if (links == "all" or name in links)
+                      and collider.geom.geometryObjects[g].parentJoint > 0
+                      and collider.object_distance(g, shape, placement) < 0}
+        return found
+
+    begun = sorted(starts, key=lambda s: s[0])
+    at_start = [touching(np.asarray(q, dtype=float)) for _, q in begun]
+    out = []
+    for t, q in keys:
+        before = [k for k, (ts, _) in enumerate(begun) if ts <= t + 1e-9]
+        found = touching(np.asarray(q, dtype=float)) - (at_start[before[-1]] if before else set())
+        out.append({n for o, k in found for n in (collider.links(k) if o < 0 else (collider.names[k],))})
+    return out
 
 
 def draw(vis: meshcat.Visualizer, anim: ma.Animation, body: Body, rollouts: Sequence[Rollout],
          keys: Sequence[tuple[float, np.ndarray]], parts: Sequence[VisualPart], poser: PartPoser,
-         key: ps.SceneKey, fps: float) -> int:
+         key: ps.SceneKey, fps: float, *, starts: Sequence[tuple[float, np.ndarray]] = (),
+         obstacles: Sequence[Obstacle] = ()) -> int:
     """Red links at the keyframes where they collide, for movements that a collision verdict judged.
 
     Returns:
@@ -38,7 +74,7 @@ def draw(vis: meshcat.Visualizer, anim: ma.Animation, body: Body, rollouts: Sequ
     """
     if body.visual_model is None or not any(r.collision_free is not None for r in rollouts) or body.collider is None:
         return 0
-    hits = colliding_links(body, keys)
+    hits = colliding_links(body, keys, starts=starts, obstacles=obstacles)
     if not any(hits):
         return 0
     frames = body.model.frames

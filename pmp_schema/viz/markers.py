@@ -85,6 +85,22 @@ def obstacle_marker(obstacle: Obstacle, *, label: str = "obstacle", color: Seque
     return Marker("sphere", c, radius=obstacle.radius, **style)
 
 
+def cut_to(marker: Marker, lo: Sequence[float], hi: Sequence[float]) -> Marker:
+    """A box marker (upright, yaw 0) cut to the axis-aligned region [lo, hi] (m); other markers as they are.
+
+    Where a table or a wall is much wider than the reach of the body, the page draws the part where
+    the body works. A box that fits, or lies wholly outside the region, is returned as it is.
+    """
+    if marker.kind != "box" or marker.yaw != 0.0:
+        return marker
+    c, half = np.asarray(marker.centre), 0.5 * np.asarray(marker.extents)
+    a, b = np.maximum(c - half, lo), np.minimum(c + half, hi)
+    if np.any(b <= a) or (np.allclose(a, c - half) and np.allclose(b, c + half)):
+        return marker
+    return Marker("box", 0.5 * (a + b), extents=tuple(b - a), color=marker.color, opacity=marker.opacity,
+                  label=marker.label)
+
+
 def material(color: Sequence[float], opacity: float = 1.0) -> mg.MeshLambertMaterial:
     """A matte material of an RGB colour in [0, 1]."""
     r, g, b = (int(round(255 * float(c))) for c in color[:3])

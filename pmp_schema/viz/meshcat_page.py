@@ -13,6 +13,7 @@ import numpy as np
 from pmp_schema.checks import finite_vector
 from pmp_schema.errors import InvalidParameterError, InvalidTypeError
 from pmp_schema.files import atomic_write, output_file
+from pmp_schema.network.contributions.obstacle import Obstacle
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.robots.body import Body
 from pmp_schema.viz import page_scene, rollout_scene
@@ -68,6 +69,7 @@ def animate(
     path: str | Path | None = None,
     world: Tabletop | None = None,
     markers: Sequence[Marker] = (),
+    obstacles: Sequence[Obstacle] = (),
     ghost: Collection[int] | None = None,
     object_tracks: Mapping[str, tuple[Sequence[float], Sequence[Sequence[float]]]] | None = None,
     fps: float = 30.0,
@@ -95,6 +97,8 @@ def animate(
         path: where to write the page; nothing is written if ``None``.
         world: a tabletop whose table and objects are drawn at their current positions.
         markers: extra shapes (obstacles, goals); a marker's label names it for ``object_tracks``.
+        obstacles: obstacle fields the movements were given (:class:`~pmp_schema.fields.Obstacle`), drawn
+            as "obstacle 1", ...; a box wider than where the body works (a table) is drawn cut to it.
         ghost: indices into ``rollouts`` of the virtual actions.
         object_tracks: label of a world object or marker -> (times on the page's clock (s), positions
             (N x 3, m)) along which it moves.
@@ -121,7 +125,8 @@ def animate(
     rollouts = [rollouts] if isinstance(rollouts, Rollout) else listed_rollouts(rollouts)
     window = StaticWindow()
     vis = meshcat.Visualizer(window=window)
-    drawn = rollout_scene.draw(vis, body, rollouts, world=world, markers=markers, ghost=ghost or (),
+    drawn = rollout_scene.draw(vis, body, rollouts, world=world, markers=markers, obstacles=obstacles,
+                               ghost=ghost or (),
                                object_tracks=object_tracks, fps=fps, pause=pause,
                                ghost_drawer=_cloned_ghost(window, vis["robot"]))
     window.title = page_title(body, rollouts, title)  # once the body is known to be one

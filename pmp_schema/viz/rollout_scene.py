@@ -16,12 +16,13 @@ import numpy as np
 
 from pmp_schema import checks
 from pmp_schema.errors import InvalidParameterError, InvalidTypeError, LimitExceededError
+from pmp_schema.network.contributions.obstacle import Obstacle
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.robots.body import Body
 from pmp_schema.viz import collision_overlay, timeline
 from pmp_schema.viz import page_scene as ps
 from pmp_schema.viz.body_meshes import PartPoser, VisualPart, visual_parts
-from pmp_schema.viz.markers import Marker, world_markers
+from pmp_schema.viz.markers import Marker, cut_to, obstacle_marker, world_markers
 
 if TYPE_CHECKING:
     from pmp_schema.world import Tabletop
@@ -30,6 +31,14 @@ _CAMERA_FOV = np.radians(75.0)  # meshcat's default camera, vertical
 _ASPECT = 4.0 / 3.0  # the view the framing is fitted to (width / height)
 ROBOT_LABEL = "executed movement (solid body)"
 GHOST_LABEL = "virtual action: simulated, not executed (translucent body)"
+CUT_LABEL = "table or box drawn where the body works (it is wider)"
+#: How far beyond the body and its paths a wide box (a table) is drawn (m).
+WORK_MARGIN = 0.15
+
+
+def work_region(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Where the body works: the box of ``points`` (N x 3, m; the body's meshes, paths, targets) and WORK_MARGIN."""
+    return points.min(axis=0) - WORK_MARGIN, points.max(axis=0) + WORK_MARGIN
 
 
 @dataclass(frozen=True)
@@ -182,6 +191,12 @@ def _checked(body: object, rollouts: Sequence[object], markers: object, ghost: C
     return segs
 
 
+def _check_obstacles(obstacles: object) -> None:
+    if isinstance(obstacles, Obstacle) or not isinstance(obstacles, Sequence) or \
+            not all(isinstance(o, Obstacle) for o in obstacles):
+        raise InvalidTypeError(f"obstacles must be a list of pmp_schema.fields.Obstacle, got {obstacles!r}")
+
+
 def frame(vis: meshcat.Visualizer, parts: Sequence[VisualPart], poser: PartPoser, rest: np.ndarray, *,
           points: Sequence[np.ndarray] = (), moved: Sequence[np.ndarray] = (), front: np.ndarray) -> Framing:
     """Fit the camera to the body at rest (and at the ``moved`` configurations) and ``points`` (m), and place it.
@@ -202,7 +217,7 @@ def frame(vis: meshcat.Visualizer, parts: Sequence[VisualPart], poser: PartPoser
 
 
 def draw(vis: meshcat.Visualizer, body: Body, rollouts: Sequence[Rollout], *, world: Tabletop | None = None,
-         markers: Sequence[Marker] = (), ghost: Collection[int] = (),
+         markers: Sequence[Marker] = (), obstacles: Sequence[Obstacle] = (), ghost: Collection[int] = (),
          object_tracks: Mapping[str, tuple[Sequence[float], Sequence[Sequence[float]]]] | None = None,
          fps: float = 30.0, pause: float = 0.5, ghost_drawer: ps.GhostDrawer | None = None) -> DrawnScene:
     """Draw and keyframe rollouts played one after the other (see :func:`~pmp_schema.viz.animate`).
@@ -213,6 +228,8 @@ def draw(vis: meshcat.Visualizer, body: Body, rollouts: Sequence[Rollout], *, wo
         rollouts: in playing order.
         world: a tabletop whose table and objects are drawn at their current positions.
         markers: extra shapes.
+        obstacles: obstacle fields (:class:`~pmp_schema.fields.Obstacle`) drawn as "obstacle 1", ...; a
+            box wider than where the body works (a table) is drawn cut to it.
         ghost: indices of the virtual actions.
         object_tracks: label -> (page times (s), positions (N x 3, m)).
         fps: keyframes per second.
@@ -225,6 +242,7 @@ def draw(vis: meshcat.Visualizer, body: Body, rollouts: Sequence[Rollout], *, wo
 
     """
     segs = _checked(body, rollouts, markers, ghost, fps, pause)
+    _check_obstacles(obstacles)
     anim = ma.Animation(default_framerate=fps)
     key = ps.SceneKey()
     parts = visual_parts(body)
@@ -237,7 +255,8 @@ def draw(vis: meshcat.Visualizer, body: Body, rollouts: Sequence[Rollout], *, wo
     for name, pose in poser.poses(keys[0][1]).items():
         vis["robot"][ps.safe(name)].set_transform(pose)
     ps.key_body(anim, vis["robot"], poser, keys, fps)
-    collision_overlay.draw(vis["collisions"], anim, body, rollouts, keys, parts, poser, key, fps)
+    collision_overlay.draw(vis["collisions"], anim, body, rollouts, keys, parts, poser, key, fps,
+                           starts=[(s.start, s.q[0]) for s in real], obstacles=obstacles)
     if len(real) < len(segs):
         (ghost_drawer or (lambda v, p: ps.draw_body(v, p, opacity=ps.GHOST_OPACITY)))(vis["ghost"], parts)
         key.add(GHOST_LABEL, parts[0].color if parts else (0.8, 0.8, 0.8), "ghost")
@@ -245,11 +264,16 @@ def draw(vis: meshcat.Visualizer, body: Body, rollouts: Sequence[Rollout], *, wo
         ps.key_body(anim, vis["ghost"], poser, timeline.keyframes(segs, which="ghost", fps=fps, rest=rest), fps)
         ps.key_visible(anim, vis["ghost"], timeline.ghost_visibility(segs), fps)
     _draw_decorations(vis, anim, segs, rollouts, key, fps)
-    shapes = world_markers(world) if world is not None else {}
-    shapes |= {m.label or f"marker {i + 1}": m for i, m in enumerate(markers)}
-    ps.draw_shapes(vis["scene"], anim, ps.distinct_colors(shapes), object_tracks or {}, fps, key)
     points = [np.asarray(r.x[e]) for r in rollouts for e in r.x]
     ends = [np.asarray(r.target[e])[-1:] for r in rollouts for e in r.target]
+    shapes = world_markers(world) if world is not None else {}
+    shapes |= {m.label or f"marker {i + 1}": m for i, m in enumerate(markers)}
+    shapes |= {f"obstacle {i + 1}": obstacle_marker(o, label=f"obstacle {i + 1}") for i, o in enumerate(obstacles)}
+    lo, hi = work_region(np.vstack([*points, *ends, _body_points(parts, poser, [rest, *(s.q[-1] for s in segs)])]))
+    cut = {label: cut_to(m, lo, hi) for label, m in shapes.items()}
+    ps.draw_shapes(vis["scene"], anim, ps.distinct_colors(cut), object_tracks or {}, fps, key)
+    if any(cut[k] is not shapes[k] for k in shapes):
+        key.add(CUT_LABEL, next(cut[k].color for k in shapes if cut[k] is not shapes[k]), "solid")
     points += [*ends, *(np.array([m.centre]) for m in shapes.values())]
     framing = frame(vis, parts, poser, rest, points=points, moved=[s.q[-1] for s in segs],
                     front=front_of(np.vstack(ends) if ends else np.zeros((0, 3))))
