@@ -87,25 +87,22 @@ def _paper_row(schema, body, effectors: list[str], targets: list[np.ndarray], q0
     return _stats(f"PMP paper mode ({len(targets)} targets)", ok, times)
 
 
-def _targets(body, schema, effectors: list[str], groups: list[str], n: int, seed: int) -> list[np.ndarray]:
-    """Effector positions at n configurations drawn in the groups' joints, free of self-collision with geometry.
+def _configurations(body, groups: list[str], n: int, seed: int) -> tuple[list[np.ndarray], str]:
+    """n configurations drawn in the groups' joints (home elsewhere), free of self-collision with geometry.
 
-    Prints how many draws the collision-free ones took (the pairs checked are those the drawn joints move).
+    Returns them and a line saying how many draws the collision-free ones took (the pairs checked
+    are those the drawn joints move against each other).
     """
     rng = np.random.default_rng(seed)
-    idx = body.joint_indices(body.group_joints(groups))
     if body.collider is None:
-        qs = [body.random_configuration(rng, joints=body.group_joints(groups)) for _ in range(n)]
-        print(f"  targets: {n} draws (no collision geometry)")
-    else:
-        draws = [sampling.collision_free(body, body.collider, rng, idx) for _ in range(n)]
-        qs = [d.q for d in draws]
-        total = sum(d.draws for d in draws)
-        home = body.self_collisions(body.neutral())
-        print(f"  collision-free targets: {total} draws for {n} ({100 * n / total:.1f} % free; "
-              f"{draws[0].checked} of {len(body.collider.pairs)} pairs moved by the drawn joints; "
-              f"home posture contacts: {len(home)})")
-    return [np.array([schema.forward(q)[e] for e in effectors]) for q in qs]
+        return [body.random_configuration(rng, joints=body.group_joints(groups)) for _ in range(n)], \
+            f"targets: {n} draws (no collision geometry)"
+    idx = body.joint_indices(body.group_joints(groups))
+    draws = [sampling.collision_free(body, body.collider, rng, idx) for _ in range(n)]
+    total = sum(d.draws for d in draws)
+    note = (f"targets from collision-free configurations: {total} draws for {n} ({100 * n / total:.1f} % free; "
+            f"{draws[0].checked} of {len(body.collider.pairs)} checked pairs moved by the drawn joints)")
+    return [d.q for d in draws], note
 
 
 def run_case(case: str, n: int, *, seed: int = 0, naive_n: int = 200, paper_n: int = 50) -> list[dict]:
@@ -114,7 +111,8 @@ def run_case(case: str, n: int, *, seed: int = 0, naive_n: int = 200, paper_n: i
     body = pmp.robots.example_robot(robot)
     schema = pmp.BodySchema(body, effectors=effectors)
     joints = body.joint_indices(body.group_joints(groups))
-    targets = _targets(body, schema, effectors, groups, n, seed)
+    qs, note = _configurations(body, groups, n, seed)
+    targets = [np.array([schema.forward(q)[e] for e in effectors]) for q in qs]
     q0 = body.neutral()
     rows = []
 
@@ -130,6 +128,7 @@ def run_case(case: str, n: int, *, seed: int = 0, naive_n: int = 200, paper_n: i
         attempts.append(r.attempts)
     row = _stats("PMP body schema", ok, times, time.process_time() - cpu)
     row["retried"] = float(np.mean(np.array(attempts) > 1))
+    row["note"] = note
     rows.append(row)
     rows.append(_batch_row(schema, effectors, targets, q0))
     if paper_n:
@@ -173,9 +172,8 @@ def run_pose_case(n: int, *, seed: int = 1) -> list[dict]:
     schema = pmp.BodySchema(body, effectors=["r_hand"])
     groups = ["waist", "right_arm"]
     joints = body.joint_indices(body.group_joints(groups))
-    rng = np.random.default_rng(seed)
-    poses = [body.frame_placement(body.random_configuration(rng, joints=body.group_joints(groups)), "r_hand")
-             for _ in range(n)]
+    qs, note = _configurations(body, groups, n, seed)
+    poses = [body.frame_placement(q, "r_hand") for q in qs]
     q0 = body.neutral()
 
     def good(q: np.ndarray, pose: pin.SE3) -> bool:
@@ -193,6 +191,7 @@ def run_pose_case(n: int, *, seed: int = 1) -> list[dict]:
         inside = bool(np.all(r.q >= body.lower - 1e-12) and np.all(r.q <= body.upper + 1e-12))
         ok.append(good(r.q_final, pose) and inside)
     rows.append(_stats("PMP body schema", ok, times))
+    rows[0]["note"] = note
     try:
         solver = PinkPosition(body.model, ["r_hand"], joints, orientation_cost=0.1)
     except ImportError:
@@ -249,6 +248,8 @@ def run_lean(case: str, n: int, *, seed: int = 0, rounds: int = 5) -> None:
 def _print(title: str, rows: list[dict]) -> None:
     pmp_row = rows[0]
     print(f"\n{title}")
+    if "note" in pmp_row:
+        print(f"  {pmp_row['note']}")
     print(f"  {'solver':<28} {'success':>8} {'median ms':>10} {'p95 ms':>8} {'median ratio PMP/solver':>24}"
           f" {'CPU ms':>7} {'CPU ratio':>9}")
     for row in rows:
