@@ -24,7 +24,7 @@ from pmp_schema.viz import page_scene as ps
 from pmp_schema.viz.body_meshes import PartPoser, Piece, VisualPart
 
 RED = (0.9, 0.1, 0.1)
-LABEL = "links in collision (red)"
+LABEL = "links in collision with the body or an obstacle shown (red)"
 
 
 def colliding_links(body: Body, keys: Sequence[tuple[float, np.ndarray]], *,
@@ -45,9 +45,12 @@ def colliding_links(body: Body, keys: Sequence[tuple[float, np.ndarray]], *,
 
     def touching(q: np.ndarray) -> set[tuple[int, int]]:  # (-1, pair) or (obstacle, geometry object)
         found = {(-1, k) for k in collider.colliding(q).tolist()}
-        collider.place(q)
+        centres = collider.place(q)
         for o, ((shape, placement), links) in enumerate(shapes):
-            found |= {(o, g) for g, name in enumerate(collider.names) if (links == "all" or name in links)
+            shape.computeLocalAABB()  # bounding spheres apart: no contact, no exact query
+            gap = np.linalg.norm(centres - placement.act(np.asarray(shape.aabb_center, dtype=float)), axis=1)
+            near = gap - collider.radii - float(shape.aabb_radius) <= 0.0
+            found |= {(o, g) for g, name in enumerate(collider.names) if near[g] and (links == "all" or name in links)
                       and collider.geom.geometryObjects[g].parentJoint > 0
                       and collider.object_distance(g, shape, placement) < 0}
         return found
