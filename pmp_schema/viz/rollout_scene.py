@@ -269,7 +269,9 @@ def draw(vis: meshcat.Visualizer, body: Body, rollouts: Sequence[Rollout], *, wo
     shapes = world_markers(world) if world is not None else {}
     shapes |= {m.label or f"marker {i + 1}": m for i, m in enumerate(markers)}
     shapes |= {f"obstacle {i + 1}": obstacle_marker(o, label=f"obstacle {i + 1}") for i, o in enumerate(obstacles)}
-    lo, hi = work_region(np.vstack([*points, *ends, _body_points(parts, poser, [rest, *(s.q[-1] for s in segs)])]))
+    sampled = [q for _, q in keys[:: max(1, len(keys) // 50)]]  # the body along its movements, not only at ends
+    lo, hi = work_region(np.vstack([*points, *ends, _body_points(parts, poser, [rest, *(s.q[-1] for s in segs),
+                                                                               *sampled])]))
     cut = {label: cut_to(m, lo, hi) for label, m in shapes.items()}
     ps.draw_shapes(vis["scene"], anim, ps.distinct_colors(cut), object_tracks or {}, fps, key)
     if any(cut[k] is not shapes[k] for k in shapes):
