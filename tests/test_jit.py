@@ -194,9 +194,9 @@ FIRST_USE = textwrap.dedent("""
     from pmp_schema import jit
     from pmp_schema.network.engine import kernels
     first = kernels.distance(3.0, 4.0, 12.0)  # the Python path: nothing is compiled yet
-    assert kernels.distance.fast is None
+    assert kernels.distance.fast is None and not kernels.distance.aot
     assert jit.wait(timeout=300), "the background compiler did not finish"
-    assert kernels.distance.fast is not None
+    assert kernels.distance.aot and "numba" not in sys.modules  # its extension, loaded without numba
     print(jit.cache_folder(), first, kernels.distance(3.0, 4.0, 12.0))
 """)
 
@@ -223,6 +223,7 @@ def test_a_read_only_installation_compiles_into_the_user_cache_folder(tmp_path) 
         assert Path(folder) == expected
         assert float(first) == float(later) == 13.0
         assert list(Path(folder).rglob("*.nbi")), "numba wrote no index into the user cache folder"
+        assert list(Path(folder).rglob("*.so")), "no extension was built into the user cache folder"
         assert _files(site) == before  # nothing was written into the installation
     finally:
         for p in [site, *site.rglob("*")]:

@@ -4,10 +4,14 @@ When a kernel is first called with a new kind of arguments in "auto" mode, it as
 signature here: a request file goes into the cache folder's queue, and a compiler process
 (``python -m pmp_schema.jit``, one at a time per folder, under a file lock) compiles every request
 into numba's cache and marks it done. A watcher thread of this process waits for the marks and
-loads the compiled code from the cache (a few milliseconds per signature, after numba's own import)
-into a dispatcher that cannot compile, which the kernel then calls. Meanwhile the kernel answers in
-plain Python. A compiler that outlives its process keeps filling the cache for the next one; a
-request already marked done (a filled cache) is only loaded.
+loads the compiled code. Meanwhile the kernel answers in plain Python. The compiler builds each
+signature twice: into numba's cache (for the "compiled" mode, and for machines without a C compiler)
+and into an extension module of its own (:mod:`~pmp_schema.jit.aot`), which loads in about a
+millisecond without numba, in the calling thread: a request already marked done (a filled cache)
+is compiled from its first call on. Where the extension could not be built, the watcher loads the
+signature from numba's cache (numba's import and set-up, about a second, then a few milliseconds per
+signature) into a dispatcher that cannot compile. A compiler that outlives its process keeps
+filling the cache for the next one; it runs at a lower priority than the processes it serves.
 """
 
 from __future__ import annotations
@@ -26,6 +30,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any, Protocol
 
+from pmp_schema.jit import aot
 from pmp_schema.jit.cache import MODE_ENV, choose_folder
 from pmp_schema.jit.kinds import numba_types
 
@@ -37,6 +42,7 @@ class Kernel(Protocol):
     py_func: Callable[..., Any]
     options: dict[str, Any]
     fast: Any
+    aot: dict
     kinds: set
 
 try:
@@ -46,6 +52,9 @@ except ImportError:  # pragma: no cover - Windows: no lock, compilers may overla
 
 #: Compiler processes started in a row without a request marked done (they died) before giving up.
 MAX_SPAWNS = 3
+#: How much lower the compiler's priority is than its caller's (``os.nice``): the first calls it
+#: serves in Python meanwhile get the CPU first.
+NICENESS = 10
 _POLL = 0.05  # s between the watcher's looks at the queue
 
 _folder: Path | None = None
@@ -53,6 +62,7 @@ _lock = threading.RLock()
 _pending: dict[str, tuple[Kernel, tuple]] = {}
 _loaded: dict[str, list[tuple]] = {}  # per kernel name, the kinds loaded into its fast dispatcher
 _wanted: set[str] = set()  # requests a call waits for: loaded first
+_unbuilt: set[str] = set()  # requests whose extension would not load here: numba's cache serves them
 _state = {"thread": None, "child": None, "started": 0, "fruitless": 0}
 
 
@@ -95,11 +105,32 @@ def _write(path: Path, text: str) -> None:
     os.replace(tmp, path)  # atomic: the compiler never reads half a request, the watcher half a mark
 
 
+def load_built(name: str, k: Kernel, kinds: tuple) -> bool:
+    """Load the extension built for request ``name`` into the kernel, if there is one; True once loaded."""
+    path = queue() / f"{name}{aot.SUFFIX}"
+    if name in _unbuilt or not path.exists():
+        return False
+    try:
+        k.aot[kinds] = aot.load(name, path)
+    except (ImportError, OSError) as exc:
+        _unbuilt.add(name)
+        warnings.warn(f"pmp_schema: cannot load {path} ({exc}); {k.name} loads from numba's cache instead",
+                      RuntimeWarning, stacklevel=2)
+        return False
+    return True
+
+
 def request(k: Kernel, kinds: tuple) -> None:
-    """Ask for the kernel compiled for arguments of these kinds; it is loaded here once compiled."""
+    """Ask for the kernel compiled for arguments of these kinds; it is loaded here once compiled.
+
+    A filled cache's extension is loaded at once, in this thread; anything else in the watcher's.
+    """
     name = digest(k, kinds)
     q = queue()
-    if not (q / f"{name}.done").exists() and not (q / f"{name}.json").exists():
+    done = (q / f"{name}.done").exists()
+    if done and load_built(name, k, kinds):
+        return
+    if not done and not (q / f"{name}.json").exists():
         _write(q / f"{name}.json", json.dumps({"kernel": k.name, "kinds": kinds}))
     with _lock:
         _pending[name] = (k, kinds)
@@ -128,7 +159,9 @@ def prefetch(kernels: list[Kernel]) -> None:
                 _compiled_here.setdefault(req["kernel"], []).append(from_lists(req["kinds"]))
     for k in list(kernels):
         for kinds in _compiled_here.get(k.name, ()):
-            if kinds not in k.kinds and (queue() / f"{digest(k, kinds)}.done").exists():  # this version's
+            name = digest(k, kinds)
+            if (kinds not in k.kinds and (queue() / f"{name}.done").exists()  # this version's
+                    and not (queue() / f"{name}{aot.SUFFIX}").exists()):  # an extension loads on first use
                 k.kinds.add(kinds)
                 request(k, kinds)
 
@@ -142,6 +175,10 @@ def loaded(k: Kernel, kinds: tuple) -> bool:
     name = digest(k, kinds)
     if not (queue() / f"{name}.done").exists():
         return False  # to be compiled: the Python path serves meanwhile
+    if load_built(name, k, kinds):
+        with _lock:
+            _pending.pop(name, None)
+        return True
     end = time.monotonic() + LOAD_TIMEOUT
     with _lock:
         if name in _pending:
@@ -190,6 +227,12 @@ def _watch_queue() -> None:
                 return
         q = queue()
         done = {n: v for n, v in items.items() if (q / f"{n}.done").exists()}
+        for n, (k, kinds) in list(done.items()):
+            if load_built(n, k, kinds):
+                del done[n]
+                with _lock:
+                    _pending.pop(n, None)
+                    _wanted.discard(n)
         failed = {n: v for n, v in items.items() if (q / f"{n}.failed").exists()}
         if done:
             _state["fruitless"] = 0
@@ -282,6 +325,8 @@ def compile_queue(q: Path) -> int:
 
     from pmp_schema.jit.kinds import from_lists
 
+    if hasattr(os, "nice"):
+        os.nice(NICENESS)
     with open(q / "compiler.lock", "a") as lock:
         if fcntl is not None:
             fcntl.flock(lock, fcntl.LOCK_EX)  # one compiler per folder; the next one finds the work done
@@ -299,11 +344,16 @@ def compile_queue(q: Path) -> int:
                     obj = importlib.import_module(module)
                     for part in qualname.split("."):
                         obj = getattr(obj, part)
-                    obj.dispatcher.compile(numba_types(from_lists(req["kinds"])))
+                    argtypes = numba_types(from_lists(req["kinds"]))
+                    obj.dispatcher.compile(argtypes)
                 except Exception:  # noqa: BLE001 - recorded for the process that asked
                     _write(path.with_suffix(".failed"), traceback.format_exc())
-                else:
-                    _write(path.with_suffix(".done"), req["kernel"])
+                    continue
+                try:  # before the mark: a process that finds it done loads the extension
+                    aot.build(obj.dispatcher, argtypes, path.stem, path.with_suffix(aot.SUFFIX))
+                except Exception:  # noqa: BLE001 - numba's cache serves this signature instead
+                    _write(path.with_suffix(".unbuilt"), traceback.format_exc())
+                _write(path.with_suffix(".done"), req["kernel"])
 
 
 def stop() -> None:

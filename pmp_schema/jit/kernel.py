@@ -31,6 +31,7 @@ import numpy as np
 
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.jit.cache import MODE_ENV
+from pmp_schema.jit.kinds import kinds
 
 #: The modes of every kernel (see :data:`~pmp_schema.jit.cache.MODE_ENV`).
 MODES = ("auto", "compiled", "python")
@@ -85,6 +86,7 @@ class Kernel:
         self.waits = waits  # called with arguments the cache holds compiled, it waits for their load
         self._dispatcher = None  # compiles on demand: typing inside other kernels, "compiled" mode
         self.fast = None  # compiled, loaded from the cache, compilation disabled ("auto" mode)
+        self.aot: dict = {}  # argument kinds -> the function built ahead of time for them ("auto" mode)
         self.kinds: set = set()  # the argument kinds already asked of the background compiler
         _CREATED.append(self)
         if _STARTED:  # kernels imported after the first call: what the cache holds of them loads now
@@ -141,14 +143,18 @@ class Kernel:
     def _fast(self, args: tuple, kwargs: dict):  # noqa: ANN202
         """The loaded compiled code's answer; _NotLoaded if it has none for these arguments."""
         fast = self.fast
-        if fast is None:
-            raise _NotLoaded(self.name)
-        try:
-            return fast(*args, **kwargs)
-        except TypeError as exc:
-            if str(exc).startswith("No matching definition"):
-                raise _NotLoaded(self.name) from None
-            raise
+        if fast is not None:
+            try:
+                return fast(*args, **kwargs)
+            except TypeError as exc:
+                if not str(exc).startswith("No matching definition"):
+                    raise
+        if self.aot:
+            bound = args if not kwargs else inspect.signature(self.py_func).bind(*args, **kwargs).args
+            built = self.aot.get(kinds(bound))  # it checks no kinds itself: only ever called with its own
+            if built is not None:
+                return built(*bound)
+        raise _NotLoaded(self.name)
 
     def _slow(self, args: tuple, kwargs: dict):  # noqa: ANN202
         if _LOCAL.python:
@@ -159,7 +165,6 @@ class Kernel:
             return self.fast(*args, **kwargs)
         if current == "auto":
             from pmp_schema.jit.background import loaded, prefetch, request
-            from pmp_schema.jit.kinds import kinds
 
             bound = args if not kwargs else inspect.signature(self.py_func).bind(*args, **kwargs).args
             found = kinds(bound)
@@ -170,6 +175,8 @@ class Kernel:
                 if found is not None and found not in self.kinds:
                     self.kinds.add(found)
                     request(self, found)
+                    if found in self.aot:  # a filled cache's extension, loaded just now
+                        return self._fast(args, kwargs)
                 waits = self.waits(*args, **kwargs) if callable(self.waits) else self.waits
                 if found is not None and waits and loaded(self, found):
                     return self._fast(args, kwargs)

@@ -13,12 +13,25 @@ import numpy as np
 Kind = tuple
 
 
+_DTYPES: dict[np.dtype, str] = {}  # dtype -> its str: the kinds are looked up on every compiled call
+
+
+def _array(value: np.ndarray) -> Kind:
+    flags = value.flags
+    layout = "C" if flags.c_contiguous else ("F" if flags.f_contiguous else "A")
+    dtype = value.dtype
+    name = _DTYPES.get(dtype)
+    if name is None:
+        name = _DTYPES[dtype] = dtype.str
+    return ("array", name, value.ndim, layout, bool(flags.writeable))
+
+
 def kind(value: object) -> Kind | None:
     """The kind of one argument, or None for a value this module does not describe."""
+    if type(value) is np.ndarray:  # the common case first: a kernel's arguments are mostly arrays
+        return _array(value)
     if isinstance(value, np.ndarray):
-        flags = value.flags
-        layout = "C" if flags.c_contiguous else ("F" if flags.f_contiguous else "A")
-        return ("array", value.dtype.str, value.ndim, layout, bool(flags.writeable))
+        return _array(value)
     if isinstance(value, bool):
         return ("bool",)
     if isinstance(value, int):
@@ -37,13 +50,8 @@ def kind(value: object) -> Kind | None:
 
 def kinds(values: tuple) -> tuple[Kind, ...] | None:
     """The kinds of the arguments, or None if one of them has none."""
-    out = []
-    for v in values:
-        k = kind(v)
-        if k is None:
-            return None
-        out.append(k)
-    return tuple(out)
+    out = tuple(map(kind, values))
+    return None if None in out else out
 
 
 def from_lists(value: object) -> object:
