@@ -8,6 +8,7 @@ installation. The two agree to 1e-12 (bit for bit on the machines measured).
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
 import shutil
 import subprocess
@@ -161,6 +162,52 @@ def test_the_kinds_give_the_types_numba_gives_the_arguments(args) -> None:
     assert numba_types(kinds(tuple(args))) == tuple(numba.typeof(a) for a in args)
 
 
+@kernel
+def _wave(a: np.ndarray, w: float) -> np.ndarray:  # pragma: no cover - compiled, or built ahead of time
+    out = np.empty_like(a)
+    for i in range(a.shape[0]):
+        out[i] = np.sin(w * a[i]) * a[i] ** 3 - np.sqrt(abs(a[i])) / (1.0 + w * w)
+    return out
+
+
+@pytest.fixture(scope="module")
+def wave_built(tmp_path_factory) -> object:
+    """``_wave`` for a writable C-ordered float array and a float, built into an extension (about 5 s)."""
+    from pmp_schema.jit import aot
+
+    found = kinds((np.zeros(3), 1.0))
+    path = tmp_path_factory.mktemp("aot") / f"wave{aot.SUFFIX}"
+    aot.build(_wave.dispatcher, numba_types(found), "wave", path)
+    return found, aot.load("wave", path)
+
+
+@settings(max_examples=40, deadline=None)
+@given(hnp.arrays(np.float64, st.integers(0, 9), elements=st.floats(-1e3, 1e3)), st.floats(-10, 10))
+def test_an_extension_built_ahead_of_time_answers_as_the_dispatcher_bit_for_bit(wave_built, a, w) -> None:
+    _, built = wave_built
+    np.testing.assert_array_equal(built(a, w), _wave.dispatcher(a, w))
+
+
+def test_a_kernel_calls_its_extension_only_with_the_kinds_it_was_built_for(wave_built) -> None:
+    found, built = wave_built
+    calls = []
+
+    def counted(*args: object) -> np.ndarray:
+        calls.append(args)
+        return built(*args)
+
+    wave = jit.Kernel(_wave.py_func, {})
+    wave.aot[found] = counted
+    a = np.linspace(-2.0, 3.0, 8)
+    np.testing.assert_array_equal(wave(a, 0.7), _wave.dispatcher(a, 0.7))
+    assert len(calls) == 1 and wave.fast is None  # served by the extension, numba's dispatcher not loaded
+    for other in (a[::2], a.astype(np.float32), np.array(a, copy=True).reshape(2, 4)[:, 0]):
+        expected = _wave.py_func(other, 0.7)  # an extension would read a view's items at the wrong places
+        np.testing.assert_allclose(wave(other, 0.7), expected, rtol=1e-6)
+    assert len(calls) == 1  # other kinds went to numba's dispatcher (this suite's "compiled" mode)
+    assert wave(a, 1) is not None and len(calls) == 1  # an int for the float: another kind too
+
+
 def test_an_unwritable_cache_folder_is_named_and_replaced(tmp_path, monkeypatch) -> None:
     monkeypatch.setattr(numba.config, "CACHE_DIR", numba.config.CACHE_DIR)  # restored after the test
     blocker = tmp_path / "a-file"
@@ -238,35 +285,66 @@ def test_the_local_map_processes_use_this_cache_folder(icub_schema) -> None:
     assert pool.apply(jit.cache_folder) == jit.cache_folder()
 
 
-MAP = textwrap.dedent("""
-    import sys
+FIRST_CALLS = textwrap.dedent("""
+    import json, sys
+    import numpy as np
     import pmp_schema as pmp
     from pmp_schema import jit
     from pmp_schema.jit import background
+
+    def probe():  # in a Ray worker: a kernel, then what served it
+        from pmp_schema.network.engine import kernels
+        kernels.distance(3.0, 4.0, 12.0)
+        jit.wait(timeout=900)
+        return jit.status()
+
+    backend = sys.argv[1]
     schema = pmp.BodySchema(pmp.robots.icub(), effectors=["r_hand"])
     m = pmp.maps.reachability(schema, "r_hand", bounds=((-0.36, -0.2), (0.04, 0.2), (-0.08, 0.08)),
-                              resolution=0.08, workers=int(sys.argv[1]) or None)
+                              resolution=0.08, backend=backend, workers=1)
+    batch = schema.reach_many(np.array([[-0.30, 0.12, -0.02], [0.5, 0.5, 0.5], [-0.25, 0.15, 0.05]]))
     assert jit.wait(timeout=900), "the compiled kernels were not loaded"
-    print(int(m.reached.sum()), background._state["started"])
+    if backend == "ray":
+        import ray
+        worker = ray.get(ray.remote(probe).remote())
+        ray.shutdown()
+    else:
+        from pmp_schema.maps.backends import _process_pools
+        pool = next(iter(_process_pools.values()))
+        pool.apply(jit.wait, (900,))
+        worker = pool.apply(jit.status)
+    print(json.dumps({"map": m.residual.tolist(), "reached": m.reached.tolist(), "batch": batch.residual.tolist(),
+                      "spawns": background._state["started"], "here": jit.status(), "worker": worker}))
 """)
 
 
 @pytest.mark.slow
-def test_a_filled_cache_serves_a_new_process_and_its_map_workers_without_compiling(tmp_path) -> None:
+@pytest.mark.parametrize("backend", ["local", "ray"])
+def test_a_filled_cache_serves_a_new_process_and_its_map_workers_without_compiling(tmp_path, backend) -> None:
+    if backend == "ray":
+        pytest.importorskip("ray", reason="Ray is not installed: pip install 'pmp_schema[cluster]'")
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), PMP_SCHEMA_KERNELS="auto",
                PYTHONPATH=os.pathsep.join(p for p in (str(ROOT), os.environ.get("PYTHONPATH")) if p))
 
-    def run(workers: int) -> list[int]:
-        out = subprocess.run([sys.executable, "-c", MAP, str(workers)], env=env, capture_output=True, text=True,
-                             timeout=1800, check=False)
+    def run(mode: str = "auto") -> dict:
+        out = subprocess.run([sys.executable, "-c", FIRST_CALLS, backend], env=dict(env, PMP_SCHEMA_KERNELS=mode),
+                             capture_output=True, text=True, timeout=1800, check=False)
         assert out.returncode == 0, out.stderr
-        return [int(v) for v in out.stdout.split()]
+        return json.loads(out.stdout.splitlines()[-1])
 
-    reached, spawns = run(2)  # an empty cache: compiled in the background; two local workers evaluate the chunks
-    assert spawns >= 1  # one, unless a request came after it had finished
+    first = run()  # an empty cache: compiled in the background while the Python path answers
+    assert first["spawns"] >= 1  # one, unless a request came after it had finished
     before = {p: p.stat().st_mtime_ns for p in (tmp_path / "cache").rglob("*") if p.is_file()}
-    assert any(p.suffix == ".nbc" for p in before)
-    again, spawns = run(2)  # a filled cache: the new process and its new workers load it
-    assert again == reached and spawns == 0
+    assert any(p.suffix == ".nbc" for p in before) and any(p.suffix == ".so" for p in before)
+    again = run()  # a filled cache: the new process and its new workers load it
     after = {p: p.stat().st_mtime_ns for p in (tmp_path / "cache").rglob("*") if p.is_file()}
     assert after == before  # nobody compiled (numba saves what it compiles) nor asked for a compile
+    assert again["spawns"] == 0
+    for where in ("here", "worker"):  # the extensions served, from this folder, numba never imported
+        folder, built, loaded, pending, numba = again[where]
+        assert folder == str(tmp_path / "cache") and built >= 1 and loaded == pending == 0 and not numba, where
+    compiled = run("compiled")  # numba's dispatchers, loaded from its cache: the reference
+    for key in ("map", "batch"):
+        np.testing.assert_allclose(again[key], compiled[key], rtol=0, atol=TOLERANCE, err_msg=key)
+        np.testing.assert_allclose(first[key], compiled[key], rtol=0, atol=TOLERANCE, err_msg=key)
+    assert again["reached"] == first["reached"] == compiled["reached"]

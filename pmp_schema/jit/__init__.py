@@ -13,8 +13,31 @@ calls must be a kernel too: a plain ``njit`` function called from a kernel's Pyt
 compile in the calling process.
 """
 
+import sys
+from typing import NamedTuple
+
 from pmp_schema.jit.cache import CACHE_ENV, MODE_ENV, KernelCacheWarning
 from pmp_schema.jit.kernel import MODES, Kernel, kernel, mode, set_mode, uncompiled
+
+
+class Status(NamedTuple):
+    """What serves this process's kernels (see :func:`status`)."""
+
+    folder: str  #: the cache folder
+    built: int  #: signatures served by extensions built ahead of time (:mod:`~pmp_schema.jit.aot`)
+    loaded: int  #: signatures served by numba dispatchers (loaded from numba's cache, or compiled here)
+    pending: int  #: signatures asked for and not loaded yet: their kernels run in Python meanwhile
+    numba: bool  #: numba is imported in this process
+
+
+def status() -> Status:
+    """What serves this process's kernels: how many signatures are compiled, and how, and how many pending."""
+    from pmp_schema.jit.background import pending
+    from pmp_schema.jit.kernel import _CREATED
+
+    built = sum(len(k.aot) for k in _CREATED)
+    loaded = sum(len(k.fast.signatures) for k in _CREATED if k.fast is not None)
+    return Status(cache_folder(), built, loaded, pending(), "numba" in sys.modules)
 
 
 def wait(timeout: float | None = None) -> bool:
@@ -34,5 +57,5 @@ def cache_folder() -> str:
     return str(folder())
 
 
-__all__ = ["CACHE_ENV", "MODES", "MODE_ENV", "Kernel", "KernelCacheWarning", "cache_folder", "kernel", "mode",
-           "set_mode", "uncompiled", "wait"]
+__all__ = ["CACHE_ENV", "MODES", "MODE_ENV", "Kernel", "KernelCacheWarning", "Status", "cache_folder", "kernel",
+           "mode", "set_mode", "status", "uncompiled", "wait"]
