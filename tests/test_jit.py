@@ -301,7 +301,7 @@ FIRST_CALLS = textwrap.dedent("""
     backend = sys.argv[1]
     schema = pmp.BodySchema(pmp.robots.icub(), effectors=["r_hand"])
     m = pmp.maps.reachability(schema, "r_hand", bounds=((-0.36, -0.2), (0.04, 0.2), (-0.08, 0.08)),
-                              resolution=0.08, backend=backend, workers=1)
+                              resolution=0.08, backend=backend, workers=2 if backend == "local" else 1)
     batch = schema.reach_many(np.array([[-0.30, 0.12, -0.02], [0.5, 0.5, 0.5], [-0.25, 0.15, 0.05]]))
     assert jit.wait(timeout=900), "the compiled kernels were not loaded"
     if backend == "ray":
@@ -310,12 +310,36 @@ FIRST_CALLS = textwrap.dedent("""
         ray.shutdown()
     else:
         from pmp_schema.maps.backends import _process_pools
-        pool = next(iter(_process_pools.values()))
-        pool.apply(jit.wait, (900,))
-        worker = pool.apply(jit.status)
+        pool = next(iter(_process_pools.values()))  # the probe's steps, in one worker (no function of a script's)
+        p = "__import__('pmp_schema.network.engine.kernels')"
+        worker = pool.apply(eval, (f"[{p}.network.engine.kernels.distance(3.0, 4.0, 12.0), {p}.jit.wait(900), "
+                                   f"{p}.jit.status()][-1]",))
     print(json.dumps({"map": m.residual.tolist(), "reached": m.reached.tolist(), "batch": batch.residual.tolist(),
                       "spawns": background._state["started"], "here": jit.status(), "worker": worker}))
 """)
+
+
+def _until_compiled(folder: Path, timeout: float = 900.0) -> None:
+    """Wait until the background compiler marked every request of ``folder``'s queue and stopped."""
+    import fcntl
+    import time
+
+    queue, end = folder / "pmp_schema-requests", time.monotonic() + timeout
+    while time.monotonic() < end:
+        open_requests = [p for p in queue.glob("*.json") if not p.with_suffix(".done").exists()
+                         and not p.with_suffix(".failed").exists()]
+        with open(queue / "compiler.lock", "a") as fh:
+            try:
+                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                busy = True
+            else:
+                busy = False
+                fcntl.flock(fh, fcntl.LOCK_UN)
+        if not open_requests and not busy:
+            return
+        time.sleep(0.5)
+    raise AssertionError(f"the background compiler did not finish {folder} in {timeout} s")
 
 
 @pytest.mark.slow
@@ -334,6 +358,7 @@ def test_a_filled_cache_serves_a_new_process_and_its_map_workers_without_compili
 
     first = run()  # an empty cache: compiled in the background while the Python path answers
     assert first["spawns"] >= 1  # one, unless a request came after it had finished
+    _until_compiled(tmp_path / "cache")  # what the workers asked for too (they were not waited for)
     before = {p: p.stat().st_mtime_ns for p in (tmp_path / "cache").rglob("*") if p.is_file()}
     assert any(p.suffix == ".nbc" for p in before) and any(p.suffix == ".so" for p in before)
     again = run()  # a filled cache: the new process and its new workers load it
