@@ -3,7 +3,9 @@
 Every numba function of the package is a :func:`kernel`. On a machine whose cache holds no compiled
 kernels yet, the first calls run the kernels' plain Python functions while a background process
 compiles them into the user cache folder (:mod:`~pmp_schema.jit.cache`), once per installation and
-machine; later processes load them from there. ``PMP_SCHEMA_KERNELS=compiled`` compiles in the
+machine, both into numba's cache and into extension modules built ahead of time
+(:mod:`~pmp_schema.jit.aot`); later processes load the extensions from there in a millisecond,
+without numba (:func:`status` says what serves the kernels). ``PMP_SCHEMA_KERNELS=compiled`` compiles in the
 calling process instead (numba's way), ``=python`` never compiles.
 
 A new kernel is a module-level function of an importable module, decorated ``@kernel`` where numba

@@ -7,8 +7,10 @@ function inside other kernels (it types it through ``_numba_type_`` and inlines 
 - ``"compiled"`` mode: the numba dispatcher, compiling in this process on first use (numba's way;
   also the mode of kernels defined in a script or a notebook, which another process cannot import);
 - ``"python"`` mode: its plain Python function;
-- ``"auto"`` mode (the default): the compiled code once it is loaded, else the plain Python function,
-  while a background process compiles it into the cache (:mod:`~pmp_schema.jit.background`).
+- ``"auto"`` mode (the default): the compiled code once it is loaded (an extension built ahead of
+  time, :mod:`~pmp_schema.jit.aot`, looked up by the arguments' kinds; else numba's dispatcher from
+  its cache), else the plain Python function, while a background process compiles it into the cache
+  (:mod:`~pmp_schema.jit.background`).
 
 A call that starts in Python stays in Python: the kernels it calls in turn (its ``py_func`` calls them
 through their module globals, which are Kernels) run their Python functions too, so that one answer
