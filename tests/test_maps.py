@@ -172,6 +172,24 @@ def test_workers_give_the_same_map(arm, small_map, bounds) -> None:
         np.testing.assert_array_equal(getattr(m, a), getattr(small_map, a))
 
 
+def test_this_process_stands_in_for_workers_that_are_starting(arm, small_map, bounds, monkeypatch) -> None:
+    from pmp_schema.maps import backends
+
+    backends.close_process_pools()  # new processes: a second or more each before their schemas are built
+    here = []
+
+    def counted(schema: pmp.BodySchema, spec: object, points: np.ndarray) -> object:
+        here.append(len(points))
+        return evaluate(schema, spec, points)
+
+    evaluate = backends.evaluate_chunk
+    monkeypatch.setattr(backends, "evaluate_chunk", counted)
+    m = maps.reachability(arm, "r_hand", bounds=bounds, resolution=0.2, workers=2, chunk_size=2)
+    assert 0 < sum(here) <= len(m)  # some chunks (all, for a map this small) were evaluated here
+    for a in ("reached", "residual", "manipulability", "limit_margin"):
+        np.testing.assert_array_equal(getattr(m, a), getattr(small_map, a))
+
+
 def test_a_schema_that_cannot_be_rebuilt_is_refused_for_workers(icub) -> None:
     stiff = pmp.BodySchema(icub, effectors=["r_hand"], admittance={"waist": 0.1})
     with pytest.raises(InvalidParameterError, match="recipe"):

@@ -330,6 +330,7 @@ def compile_queue(q: Path) -> int:
     with open(q / "compiler.lock", "a") as lock:
         if fcntl is not None:
             fcntl.flock(lock, fcntl.LOCK_EX)  # one compiler per folder; the next one finds the work done
+        _write(q / "compiler.pid", str(os.getpid()))  # which process compiles (for a look, or to stop it)
         tried: set[Path] = set()
         while True:
             todo = [p for p in q.glob("*.json") if p not in tried and not p.with_suffix(".done").exists()

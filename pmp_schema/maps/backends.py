@@ -80,13 +80,39 @@ atexit.register(close_process_pools)
 
 
 def run_processes(recipe: SchemaRecipe, spec: MapSpec, parts: Sequence[np.ndarray], workers: int,
-                  progress: Progress) -> list[ChunkResult]:
-    """Chunks spread over ``workers`` local processes, kept for the next map of the same recipe."""
+                  progress: Progress, *, schema: BodySchema | None = None) -> list[ChunkResult]:
+    """Chunks spread over ``workers`` local processes, kept for the next map of the same recipe.
+
+    A new pool's processes take a second or more each to start and build their schemas: until all
+    of them are up, this process stands in for the missing ones with ``schema`` (if given),
+    evaluating chunks from the end of the grid, so that a small map is done before they are. The
+    chunks are the same and gathered in grid order: the map is the same.
+    """
     out: list[ChunkResult | None] = [None] * len(parts)
     pool = _process_pool(recipe, workers)
-    for i, res in pool.imap_unordered(_evaluate_in_process, [(i, spec, p) for i, p in enumerate(parts)]):
-        out[i] = res
-        progress(len(parts[i]))
+    todo = list(range(len(parts)))
+    running: dict[int, multiprocessing.pool.AsyncResult] = {}
+    up: set[int] = set()  # the processes that answered a probe: their initializer (the schema) is done
+    probes = [pool.apply_async(os.getpid) for _ in range(workers)]
+    probes[0].wait(0.05)  # a pool kept from an earlier map answers at once
+    while todo or running:
+        for probe in [p for p in probes if p.ready()]:
+            probes.remove(probe)
+            up.add(probe.get())
+            if len(up) < workers:
+                probes.append(pool.apply_async(os.getpid))  # one process may answer several probes
+        for i in [i for i, r in running.items() if r.ready()]:
+            _, out[i] = running.pop(i).get()
+            progress(len(parts[i]))
+        while todo and len(running) < 2 * len(up):  # two each: none waits for the next chunk
+            i = todo.pop(0)
+            running[i] = pool.apply_async(_evaluate_in_process, ((i, spec, parts[i]),))
+        if todo and schema is not None and len(up) < workers:
+            i = todo.pop()
+            out[i] = evaluate_chunk(schema, spec, parts[i])
+            progress(len(parts[i]))
+        elif running or probes:
+            next(iter(running.values()), probes[0] if probes else None).wait(0.01)
     return out  # type: ignore[return-value]
 
 

@@ -164,7 +164,8 @@ def reachability(
         if backend == "ray":
             results = ray_backend.run_ray(rebuilt, spec, parts, int(workers), step)  # type: ignore[arg-type]
         elif parallel:
-            results = run_processes(rebuilt, spec, parts, int(workers), step)  # type: ignore[arg-type]
+            results = run_processes(rebuilt, spec, parts, int(workers), step,  # type: ignore[arg-type]
+                                    schema=schema)
         else:
             results = run_serial(schema, spec, parts, step)
     finally:
