@@ -20,9 +20,11 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -65,12 +67,30 @@ print(json.dumps({"setup": setup, "first": first, "cpu": cpu, "waited": waited, 
 """
 
 
+def _settle(cache: Path, *, stop: bool) -> None:
+    """Wait for, or stop, a compiler still at work on ``cache`` (started by a case's map workers)."""
+    pid_file = cache / "pmp_schema-requests" / "compiler.pid"
+    while pid_file.exists():
+        pid = int(pid_file.read_text())
+        try:
+            alive = str(cache) in Path(f"/proc/{pid}/cmdline").read_text()
+        except OSError:
+            return
+        if not alive:
+            return
+        if stop:
+            os.kill(pid, signal.SIGTERM)
+            return
+        time.sleep(0.5)
+
+
 def run(case: str, cache: Path, *, wait: bool, mode: str = "auto") -> dict:
-    """One case in a fresh process with the kernel cache in ``cache``."""
+    """One case in a fresh process with the kernel cache in ``cache``; no compiler at work afterwards."""
     env = dict(os.environ, NUMBA_CACHE_DIR=str(cache), PMP_SCHEMA_KERNELS=mode,
                PYTHONPATH=os.pathsep.join(p for p in (str(ROOT), os.environ.get("PYTHONPATH")) if p))
     out = subprocess.run([sys.executable, "-c", CASE, case, "wait" if wait else "nowait"], env=env, check=True,
                          capture_output=True, text=True, timeout=3600)
+    _settle(cache, stop=not wait)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 

@@ -208,6 +208,17 @@ def test_a_kernel_calls_its_extension_only_with_the_kinds_it_was_built_for(wave_
     assert wave(a, 1) is not None and len(calls) == 1  # an int for the float: another kind too
 
 
+def test_an_extension_that_does_not_load_is_named_and_left_to_numbas_cache(tmp_path, monkeypatch) -> None:
+    from pmp_schema.jit import aot, background
+
+    monkeypatch.setattr(background, "_folder", tmp_path)
+    (background.queue() / f"broken{aot.SUFFIX}").write_bytes(b"not an extension")
+    wave = jit.Kernel(_wave.py_func, {})
+    with pytest.warns(RuntimeWarning, match=f"cannot load .*broken{aot.SUFFIX}.*numba's cache"):
+        assert not background.load_built("broken", wave, kinds((np.zeros(3), 1.0)))
+    assert wave.aot == {} and not background.load_built("broken", wave, kinds((np.zeros(3), 1.0)))  # once
+
+
 def test_an_unwritable_cache_folder_is_named_and_replaced(tmp_path, monkeypatch) -> None:
     monkeypatch.setattr(numba.config, "CACHE_DIR", numba.config.CACHE_DIR)  # restored after the test
     blocker = tmp_path / "a-file"
