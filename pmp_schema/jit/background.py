@@ -111,7 +111,8 @@ def load_built(name: str, k: Kernel, kinds: tuple) -> bool:
     if name in _unbuilt or not path.exists():
         return False
     try:
-        k.aot[kinds] = aot.load(name, path)
+        with _lock:  # the watcher and a call may load the same one
+            k.aot[kinds] = aot.load(name, path)
     except (ImportError, OSError) as exc:
         _unbuilt.add(name)
         warnings.warn(f"pmp_schema: cannot load {path} ({exc}); {k.name} loads from numba's cache instead",
