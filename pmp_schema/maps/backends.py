@@ -85,8 +85,8 @@ def run_processes(recipe: SchemaRecipe, spec: MapSpec, parts: Sequence[np.ndarra
 
     A new pool's processes take a second or more each to start and build their schemas: until all
     of them are up, this process stands in for the missing ones with ``schema`` (if given),
-    evaluating chunks from the end of the grid, so that a small map is done before they are. The
-    chunks are the same and gathered in grid order: the map is the same.
+    evaluating chunks from the end of the grid, then those handed out last, so that a small map is
+    done before they are. The chunks are the same and gathered in grid order: the map is the same.
     """
     out: list[ChunkResult | None] = [None] * len(parts)
     pool = _process_pool(recipe, workers)
@@ -107,8 +107,11 @@ def run_processes(recipe: SchemaRecipe, spec: MapSpec, parts: Sequence[np.ndarra
         while todo and len(running) < 2 * len(up):  # two each: none waits for the next chunk
             i = todo.pop(0)
             running[i] = pool.apply_async(_evaluate_in_process, ((i, spec, parts[i]),))
-        if todo and schema is not None and len(up) < workers:
-            i = todo.pop()
+        if schema is not None and len(up) < workers and (todo or running):
+            # the last chunk not handed out, else the last one handed out to a process that has just
+            # started (its answer, the same, is not waited for)
+            i = todo.pop() if todo else max(running)
+            running.pop(i, None)
             out[i] = evaluate_chunk(schema, spec, parts[i])
             progress(len(parts[i]))
         elif running or probes:
