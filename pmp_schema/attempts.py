@@ -19,9 +19,10 @@ from pmp_schema.network.assembly import Network
 from pmp_schema.network.contributions import Contribution, PointAttractor, Posture
 from pmp_schema.network.engine import relax
 from pmp_schema.network.engine.compiled import CompiledPlan
-from pmp_schema.network.engine.engine import prepare, relax_toward
+from pmp_schema.network.engine.engine import prepare
 from pmp_schema.network.engine.plan import Plan
 from pmp_schema.network.engine.sampling import record
+from pmp_schema.network.engine.toward import Toward
 from pmp_schema.network.rollout import Rollout, reached  # noqa: F401  (the verdict of a row of a batch too)
 from pmp_schema.network.settings import RelaxationSettings
 
@@ -87,7 +88,7 @@ class Bound(NamedTuple):
     within: float | None
     plan: Plan
     compiled: CompiledPlan | None
-    retarget: bool  # compiled, of position tasks only: point goals elsewhere move only its targets
+    toward: Toward | None  # compiled, of position tasks only: its relaxation towards point goals anywhere
 
 
 class PreparedReach:
@@ -134,32 +135,52 @@ class PreparedReach:
                     return None
                 plan, cp = prepare(self.network, [*goals, *attempt.fields], self.start, attempt.settings,
                                    engine=self.engine)
-                self._bound.append(Bound(*attempt, plan, cp, cp is not None and plan.retargetable))
+                toward = Toward(plan, cp, attempt.settings, self.duration) if cp is not None and plan.retargetable \
+                    else None
+                self._bound.append(Bound(*attempt, plan, cp, toward))
         return self._bound[i]
 
     def relax_one(self, b: Bound, goals: Sequence[Contribution]) -> Rollout:
         """One attempt's relaxation towards the goals."""
-        if not (b.retarget and all([type(g) is PointAttractor for g in goals])):
+        if b.toward is None or not all([type(g) is PointAttractor for g in goals]):
             return relax(self.network, goals, self.start, duration=self.duration, fields=b.fields,
                          settings=b.settings, engine=self.engine)
         if len(goals) == 1:  # one effector: the plan's one task is its
-            targets = [goals[0].target]
-        else:
-            points = {g.effector: g.target for g in goals}
-            targets = [points[t.effector] for t in b.plan.tasks]
-        return relax_toward(b.plan, b.compiled, targets, self.start, self.duration, b.settings)
+            return b.toward([goals[0].target], self.start)
+        points = {g.effector: g.target for g in goals}
+        return b.toward([points[t.effector] for t in b.plan.tasks], self.start)
 
-    def relax(self, goals: Sequence[Contribution]) -> Rollout:
+    def relax(self, goals: Sequence[Contribution] | None = None, *, points: Sequence[np.ndarray] | None = None,
+              ) -> Rollout:
         """The attempts relaxed in turn: the first rollout that reaches, else the closest.
+
+        Args:
+            goals: the goals of the reach.
+            points: instead of ``goals``, fixed targets (m, checked finite 3-vectors), one per
+                effector of the network in its order: the point attractors are made only for an
+                attempt that needs them (one bound for the first time, or not compiled).
 
         The network's nodes hold the returned rollout's final values, not the last one run.
         """
         best, count, bound = None, 0, self._bound
-        while (b := bound[count] if count < len(bound) else self.bound(count, goals)) is not None:
+        if points is not None and bound and bound[0].toward is not None:  # the common case: one compiled call
+            best, count = bound[0].toward(points, self.start), 1
+            if best.reached:
+                return best
+        while True:
+            if count < len(bound):
+                b = bound[count]
+            else:
+                goals = goals if goals is not None else self._goals(points)
+                if (b := self.bound(count, goals)) is None:
+                    break
             if best is not None and not worth(b, best.residual):
                 break  # the attempts that remain are for near misses only
             count += 1
-            r = self.relax_one(b, goals)
+            if points is not None and b.toward is not None:  # the plan's tasks are the network's effectors
+                r = b.toward(points, self.start)
+            else:
+                r = self.relax_one(b, goals if goals is not None else (goals := self._goals(points)))
             if best is None or closer(r.residual, best.residual):
                 best = r.updated(changed=b.changed) if b.changed else r
             if best.reached:  # before the next retry is even built
@@ -168,6 +189,9 @@ class PreparedReach:
             best = best.updated(attempts=count)
             record(self.network, best)
         return best
+
+    def _goals(self, points: Sequence[np.ndarray]) -> list[Contribution]:
+        return [PointAttractor(e, p) for e, p in zip(self.network.effectors, points, strict=True)]
 
 
 def relax_attempts(network: Network, goals: Sequence[Contribution], start: np.ndarray, duration: float,

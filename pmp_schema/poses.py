@@ -29,6 +29,8 @@ def split(effector: str, value: object) -> tuple[np.ndarray, np.ndarray | None]:
         InvalidTargetError: anything else, a rotation that is not one, a value that is not finite.
 
     """
+    if type(value) is np.ndarray and value.ndim == 1:  # the common case: a point, checked at once
+        return as_point(value, what=f"target of {effector!r}"), None
     what = f"target of {effector!r}"
     if isinstance(value, pin.SE3):
         return as_point(value.translation, what=what), as_rotation(value.rotation, what=f"rotation of {effector!r}")
@@ -42,7 +44,11 @@ def split(effector: str, value: object) -> tuple[np.ndarray, np.ndarray | None]:
 
 def goals(effector: str, value: object) -> list[Contribution]:
     """The goals of one effector's target: a point attractor, and a wrist goal for a full pose."""
-    position, rotation = split(effector, value)
+    return goals_of(effector, *split(effector, value))
+
+
+def goals_of(effector: str, position: np.ndarray, rotation: np.ndarray | None) -> list[Contribution]:
+    """The goals of one target as :func:`split` returns it: a point attractor, and a wrist goal for a pose."""
     if rotation is None:
         return [PointAttractor(effector, position)]
     return [PointAttractor(effector, position), pose_orientation(effector, rotation)]

@@ -154,16 +154,28 @@ class BodySchema:
         return {e: np.array(data.oMf[self.body.frame_id(e)].translation) for e in self._effectors}
 
     def _start(self, q0: object | None) -> np.ndarray:
-        """The start configuration; the public entry points have checked q0 already."""
-        return self.body.neutral() if q0 is None else np.array(q0, dtype=float)
+        """The start configuration; the public entry points have checked q0 already (the caller's array, not a copy)."""
+        return self.body.neutral() if q0 is None else np.asarray(q0, dtype=float)
 
     def _checked_targets(self, targets: Mapping[str, object], what: str) -> dict[str, object]:
-        if not isinstance(targets, Mapping) or not targets:
+        if not (type(targets) is dict or isinstance(targets, Mapping)) or not targets:
             raise InvalidTargetError(f"{what} must be a non-empty mapping effector -> goal, got {targets!r}")
         for e in targets:
             if not isinstance(e, str) or e not in self._effectors:
                 raise UnknownFrameError(str(e), [*self._effectors, *(f.name for f in self.body.model.frames)])
-        return dict(targets)
+        return targets if type(targets) is dict else dict(targets)
+
+    def _split_targets(self, targets: Mapping[str, object],
+                       ) -> tuple[tuple[str, ...], list[np.ndarray], list[np.ndarray | None] | None]:
+        """A reach's targets checked: the effectors, their positions (m), and their rotations (None: no pose at all)."""
+        positions, rotations = [], None
+        for i, (e, value) in enumerate(self._checked_targets(targets, "targets").items()):
+            position, rotation = poses.split(e, value)
+            positions.append(position)
+            if rotation is not None:
+                rotations = rotations or [None] * len(targets)
+                rotations[i] = rotation
+        return tuple(targets), positions, rotations  # a dict keeps its keys' order
 
     def reach(
         self,
@@ -216,11 +228,16 @@ class BodySchema:
             raise InvalidParameterError(f"mode must be one of {sorted(MODES)}, got {mode!r}")
         arguments.relax_arguments(self, q0=q0, duration_s=duration, fields=fields, settings_=settings,
                                   retries=0 if retries is None else retries)
-        goals = [g for e, v in self._checked_targets(targets, "targets").items() for g in poses.goals(e, v)]
+        effectors, positions, rotations = self._split_targets(targets)
+        if rotations is None:  # points: no goal objects unless an attempt needs them
+            n = (0 if mode == "paper" else len(retries_for(fields))) if retries is None else retries
+            prepared = self.prepared(effectors, self._start(q0), fields, settings or MODES[mode], float(duration),
+                                     retries=int(n), mode=mode, engine=engine)
+            return prepared.relax(points=positions)
+        goals = [g for e, p, r in zip(effectors, positions, rotations, strict=True) for g in poses.goals_of(e, p, r)]
         n = (0 if mode == "paper" else len(retries_for([*goals, *fields]))) if retries is None else retries
-        effectors = tuple(dict.fromkeys([g.effector for g in goals]))  # a pose pulls its effector twice
         prepared = self.prepared(effectors, self._start(q0), fields, settings or MODES[mode], float(duration),
-                                 retries=int(n), mode=mode, engine=engine, poses=len(goals) > len(effectors))
+                                 retries=int(n), mode=mode, engine=engine, poses=True)
         return prepared.relax(goals)
 
     def reach_many(self, targets: object, q0: object | None = None, duration: float = 1.0,
@@ -281,20 +298,22 @@ class BodySchema:
                  engine: str = "default", poses: bool = False) -> PreparedReach:
         """The attempts of reaches by these effectors from ``start`` (arguments checked), bound once and kept.
 
-        Kept per network, start, fields, settings, duration, retries, mode, engine and kind of goal
-        (points, or poses: ``poses``): everything that changes a plan but its targets. Fields that
-        are not hashable (a posture with its reference array, an obstacle) could change in place, so
-        their reaches are bound anew each time.
+        Kept per network, start, fields, settings, duration, retries, mode, engine, kind of goal
+        (points, or poses: ``poses``) and posture stiffness: everything that changes a plan but its
+        targets. Fields that are not hashable (a posture with its reference array, an obstacle)
+        could change in place, so their reaches are bound anew each time. The kept start is a copy:
+        a start changed in place is another start.
         """
         net = self.network_for(effectors)
         fields = tuple(fields)
-        key = (effectors, start.tobytes(), fields, settings, duration, retries, mode, engine, poses)
+        key = (effectors, start.tobytes(), fields, settings, duration, retries, mode, engine, poses,
+               self.posture_stiffness)
         try:
             found = self._prepared.get(key)
         except TypeError:  # an unhashable field
             key, found = None, None
         if found is None or found.network is not net:
-            found = PreparedReach(net, start, fields, settings, duration, retries=retries, mode=mode,
+            found = PreparedReach(net, start.copy(), fields, settings, duration, retries=retries, mode=mode,
                                   posture_stiffness=self.posture_stiffness, engine=engine, poses=poses)
             if key is not None:
                 if len(self._prepared) >= PREPARED_REACHES:

@@ -75,6 +75,9 @@ class Network:
         self.upper = np.array(model.upperPositionLimit, dtype=float)
         self.joint_names = tuple(model.names[1:])
         self.units = (*effector_units.values(), *joint_units.values())
+        self._held: list[object] = [None]  # the rollout whose final values the units' nodes hold
+        for unit in self.units:
+            unit.share(self._held)
         self._effectors = tuple(effector_units)
         #: builds the body's volume for the fields that keep its links apart and out of shapes (its schema sets it)
         self.volume: Callable[[], object] | None = None
@@ -83,6 +86,10 @@ class Network:
     def data(self) -> pin.Data:
         """This thread's Pinocchio data of the model."""
         return thread_data(self.model)
+
+    def hold(self, rollout: object) -> None:
+        """Every work unit's nodes take the rollout's final values (views of it, read when first asked for)."""
+        self._held[0] = rollout
 
     @property
     def effectors(self) -> tuple[str, ...]:

@@ -27,7 +27,7 @@ class WorkUnit:
         frame_id: for an effector unit, the Pinocchio frame index; -1 for a joint unit.
 
     The nodes' values are zero until a relaxation ends; then they are its final values
-    (:meth:`hold`), read from its rollout when first asked for.
+    (:meth:`~pmp_schema.network.assembly.Network.hold`), read from its rollout when first asked for.
 
     """
 
@@ -36,26 +36,29 @@ class WorkUnit:
     indices: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     frame_id: int = -1
     _nodes: tuple[np.ndarray, np.ndarray] | None = field(default=None, init=False, repr=False)
-    _source: Any = field(default=None, init=False, repr=False)
+    _read: Any = field(default=None, init=False, repr=False)  # the rollout ``_nodes`` were read from
+    #: the rollout the nodes hold, in a cell that the units of one network share (:meth:`share`)
+    _held: list[Any] = field(default_factory=lambda: [None], init=False, repr=False)
 
     @property
     def dim(self) -> int:
         """Dimension of the motor space (3 for an effector, the number of joints otherwise)."""
         return 3 if self.kind is UnitKind.EFFECTOR else len(self.indices)
 
-    def hold(self, rollout: Any) -> None:
-        """The nodes take the rollout's final values (views of it), read from it when first asked for."""
-        self._nodes, self._source = None, rollout
+    def share(self, held: list[Any]) -> None:
+        """Hold what ``held[0]`` holds: one rollout for all the units of a network, set once for them all."""
+        self._held = held
 
     def _values(self) -> tuple[np.ndarray, np.ndarray]:
-        if self._nodes is None:
-            r, self._source = self._source, None
+        r = self._held[0]
+        if self._nodes is None or self._read is not r:
             if r is None:
                 self._nodes = (np.zeros(self.dim), np.zeros(self.dim))
             elif self.kind is UnitKind.EFFECTOR:
                 self._nodes = (r.x[self.name][-1], r.force[self.name][-1])
             else:
                 self._nodes = (r.q_final[self.indices], r.tau[-1][self.indices])
+            self._read = r
         return self._nodes
 
     @property

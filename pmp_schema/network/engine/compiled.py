@@ -192,6 +192,44 @@ def relax_arrays(
     return n, ts, qs, xs, jacs, errs, rs
 
 
+@kernel(inline=True)
+def final_errors(goals: tuple, rotations: np.ndarray, targets: np.ndarray, t: float, x: np.ndarray, rot: np.ndarray,
+                 refs: np.ndarray, e3: np.ndarray, err: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover
+    """Each task's final error into ``out`` (tasks,): m towards the attractor itself, rad to a wrist goal.
+
+    As :meth:`Plan.residuals`: the distance of its three rows of the error at the last sample
+    (time t, task positions x, frame rotations rot), divided by its weight; wrist goals the short
+    way round. ``refs``, ``e3`` and ``err``: scratch of (tasks, 3), 3 and rows.
+    """
+    weights = goals[2]
+    _error(goals, rotations, targets, t, x, rot, refs, False, e3, err)
+    for k in range(out.shape[0]):
+        out[k] = kernels.distance(err[3 * k], err[3 * k + 1], err[3 * k + 2]) / weights[k]
+
+
+@kernel
+def relax_measured(
+    kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarray, goals: tuple, pulls: np.ndarray,
+    targets: np.ndarray, limits: np.ndarray, q0: np.ndarray, grid: np.ndarray, fpar: np.ndarray, ipar: np.ndarray,
+) -> tuple:  # pragma: no cover
+    """:func:`relax_arrays` towards ``pulls``, and its final errors towards ``targets``, as a row of :func:`relax_many`.
+
+    ``pulls`` are where the attractors pull from, ``targets`` the attractors themselves (they differ
+    for targets beyond :data:`~pmp_schema.network.engine.plan.MAX_PULL`).
+
+    Returns:
+        The number of samples n, the times and configurations of :func:`relax_arrays` (their first n
+        rows), and the (tasks,) final errors (:func:`final_errors`). Its other samples stay behind:
+        handing four more arrays to Python costs a fifth of a covert reach, and the same call of
+        :func:`relax_arrays` gives them again, bit for bit, when a rollout's trajectories are read.
+    """
+    n, ts, qs, xs, _, _, rs = relax_arrays(kin, support, frames, joints, goals, pulls, limits, q0, grid, fpar, ipar)
+    errors = np.empty(limits.shape[0])
+    final_errors(goals, goals[1], targets, ts[n - 1], xs[n - 1], rs[n - 1], np.zeros((limits.shape[0], 3)),
+                 np.empty(3), np.empty(pulls.shape[0]), errors)
+    return n, ts, qs, errors
+
+
 def _long(kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarray, goals: tuple, pulls: np.ndarray,
           *rest: object) -> bool:
     """A batch whose Python path takes longer than loading the compiled code (measured: 16 ms a reach, 4.5 s)."""
@@ -214,19 +252,17 @@ def relax_many(
         (N, nq) final configurations, (N, tasks) final errors (m for a position, rad for a wrist
         goal), and (N, nq) each joint's lowest and highest value over the samples of the movement.
     """
-    kinds, rotations, weights = goals[0], goals[1], goals[2]
+    kinds, rotations = goals[0], goals[1]
     m, nq, tasks = pulls.shape[0], starts.shape[1], limits.shape[0]
     q_final, errors = np.empty((m, nq)), np.empty((m, tasks))
     q_min, q_max = np.empty((m, nq)), np.empty((m, nq))
     e3, err, refs = np.empty(3), np.empty(pulls.shape[1]), np.zeros((tasks, 3))
     for i in range(m):
-        row = (kinds, rotations[i], weights, goals[3], goals[4], goals[5])
+        row = (kinds, rotations[i], goals[2], goals[3], goals[4], goals[5])
         n, ts, qs, xs, _, _, rs = relax_arrays(kin, support, frames, joints, row, pulls[i], limits, starts[i], grid,
                                                fpar, ipar)
         q_final[i] = qs[n - 1]
-        _error(row, rotations[i], targets[i], ts[n - 1], xs[n - 1], rs[n - 1], refs, False, e3, err)  # the short way
-        for k in range(tasks):  # as Plan.residuals
-            errors[i, k] = kernels.distance(err[3 * k], err[3 * k + 1], err[3 * k + 2]) / weights[k]
+        final_errors(row, rotations[i], targets[i], ts[n - 1], xs[n - 1], rs[n - 1], refs, e3, err, errors[i])
         for c in range(nq):
             lo = hi = qs[0, c]
             for s in range(1, n):

@@ -18,7 +18,6 @@ Python, with the same step kernel. The tests run both on the same plans.
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Sequence
 from dataclasses import replace
 
@@ -30,10 +29,11 @@ from pmp_schema.network.contributions.base import Contribution
 from pmp_schema.network.contributions.collision import SelfCollision
 from pmp_schema.network.contributions.obstacle import Obstacle
 from pmp_schema.network.engine import compiled, kernels
-from pmp_schema.network.engine.plan import Plan, Pose, pull_point
+from pmp_schema.network.engine.plan import Plan, Pose
 from pmp_schema.network.engine.reference import GraphSolver
-from pmp_schema.network.engine.sampling import Samples, build_rollout, record, trajectories, verdict
+from pmp_schema.network.engine.sampling import Samples, build_rollout
 from pmp_schema.network.engine.step import GN_DAMPING, CompiledSolver, Solver, coefficients, step
+from pmp_schema.network.engine.toward import relax_toward
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.network.settings import RelaxationSettings
 
@@ -107,35 +107,6 @@ def relax_compiled(plan: Plan, cp: compiled.CompiledPlan, q0: np.ndarray, durati
         return relax_toward(plan, cp, [t.target for t in plan.tasks], q0, duration, settings)
     samples = compiled.integrate(plan, cp, np.ascontiguousarray(q0, dtype=float), float(duration), settings)
     return build_rollout(plan, _COMPILED, samples, settings)
-
-
-def relax_toward(plan: Plan, cp: compiled.CompiledPlan, targets: Sequence[np.ndarray], q0: np.ndarray,
-                 duration: float, settings: RelaxationSettings) -> Rollout:
-    """The compiled relaxation of a plan of fixed position targets towards other ones (m, one per task, in order).
-
-    The rollout of :func:`relax_compiled` on ``plan.retargeted(targets)``, made at the cost of the
-    compiled call, the verdict and the rollout object: the plan is retargeted and the trajectories
-    built (:func:`~pmp_schema.network.engine.sampling.trajectories`) when the rollout's lazy fields
-    are first read.
-    """
-    grid, fpar, ipar = compiled.settings_arrays(settings, duration, plan.stops, plan.speed is not None)
-    pulls = [pull_point(p) for p in targets]
-    out = compiled.relax_arrays(cp.kin, cp.support, cp.frames, plan.joints, cp.goals,
-                                pulls[0] if len(pulls) == 1 else np.concatenate(pulls), cp.limits,
-                                np.ascontiguousarray(q0, dtype=float), grid, fpar, ipar)
-    n, ts, qs, xs = out[0], out[1], out[2], out[3]
-    true = targets[0] if len(targets) == 1 else np.concatenate(targets)
-    error, angle, ok = verdict(plan, true - xs[n - 1], settings)
-    rollout = Rollout.lazy(functools.partial(_toward_trajectories, plan, targets, out, settings), t=ts[:n], q=qs[:n],
-                           error=error, reached=ok, q_final=qs[n - 1].copy(), joint_names=plan.network.joint_names,
-                           tolerance=settings.position_tolerance, angle_tolerance=settings.angle_tolerance,
-                           angle_error=angle)
-    record(plan.network, rollout)
-    return rollout
-
-
-def _toward_trajectories(plan: Plan, targets: Sequence[np.ndarray], out: tuple, settings: RelaxationSettings) -> dict:
-    return trajectories(plan.retargeted(targets), _COMPILED, compiled.sample_arrays(plan, *out), settings)
 
 
 def _silent(network: Network, plan: Plan, goals: Sequence[Contribution], fields: Sequence[Contribution],
@@ -282,4 +253,4 @@ def _hold(plan: Plan, solver: Solver, out: Samples, duration: float, st: Relaxat
         out.q[-1], out.pose[-1], out.tau_extra[-1] = q, pose, plan.nonlinear(q, duration)
 
 
-__all__ = ["ENGINES", "prepare", "relax", "relax_compiled", "relax_toward"]
+__all__ = ["ENGINES", "prepare", "relax", "relax_compiled"]

@@ -150,8 +150,7 @@ def _gate_values(gate: Gate, times: np.ndarray) -> np.ndarray:
 
 def record(net: Network, r: Rollout) -> None:
     """The work units' displacement and force nodes take the rollout's final values (views of it, read when asked)."""
-    for unit in net.units:
-        unit.hold(r)
+    net.hold(r)
 
 
 __all__ = ["SampleArrays", "Samples", "build_rollout", "record", "trajectories", "verdict"]

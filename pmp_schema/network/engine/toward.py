@@ -1,0 +1,92 @@
+"""The compiled relaxation of a plan of fixed position targets towards targets elsewhere, at its arithmetic's cost.
+
+A plan of fixed position targets and its compiled arrays do not depend on where the targets are
+(:meth:`~pmp_schema.network.engine.plan.Plan.retargeted`). :class:`Toward` binds the compiled
+call's arguments and the verdict's parts once; each relaxation then costs the compiled call
+(:func:`~pmp_schema.network.engine.compiled.relax_measured`, which measures the final errors as a
+row of a batch does), the verdict on those errors and the rollout object. The rollout's other
+trajectories are built when first read (:meth:`~pmp_schema.network.rollout.Rollout.lazy`), from
+the same compiled call run again and the plan retargeted then.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Sequence
+
+import numpy as np
+
+from pmp_schema.network.engine import compiled
+from pmp_schema.network.engine.plan import Plan, pull_point
+from pmp_schema.network.engine.sampling import record, trajectories
+from pmp_schema.network.engine.step import CompiledSolver
+from pmp_schema.network.rollout import Rollout, reached
+from pmp_schema.network.settings import RelaxationSettings
+
+_SOLVER = CompiledSolver()
+
+
+class Toward:
+    """The compiled relaxation of ``plan`` (fixed position targets only) towards any fixed targets.
+
+    Args:
+        plan: a plan whose tasks all pull towards fixed positions (``plan.retargetable``).
+        cp: its compiled arrays (:func:`~pmp_schema.network.engine.compiled.compile_plan`, with the
+            settings' tolerances).
+        settings: the relaxation's settings.
+        duration: movement time (s).
+
+    """
+
+    def __init__(self, plan: Plan, cp: compiled.CompiledPlan, settings: RelaxationSettings, duration: float) -> None:
+        self.plan, self.settings = plan, settings
+        grid, fpar, ipar = compiled.settings_arrays(settings, float(duration), plan.stops, plan.speed is not None)
+        self._head = (cp.kin, cp.support, cp.frames, plan.joints, cp.goals)
+        self._limits, self._tail = cp.limits, (grid, fpar, ipar)
+        self._effectors = tuple([t.effector for t in plan.tasks])
+        self._tolerances = cp.tolerances.tolist()
+        self._names = plan.network.joint_names
+
+    def __call__(self, targets: Sequence[np.ndarray], q0: np.ndarray) -> Rollout:
+        """The rollout towards ``targets`` (m, finite 3-vectors, one per task in the order of ``plan.tasks``) from q0.
+
+        ``q0`` is a contiguous float array (rad or m), not changed afterwards. The rollout equals
+        :func:`relax_compiled`'s on ``plan.retargeted(targets)``; the work units' nodes hold its
+        final values afterwards.
+        """
+        if len(targets) == 1:  # a copy: the lazy trajectories read the targets later
+            true = targets[0].copy()
+            pulls = pull_point(true)
+        else:
+            true = np.concatenate(targets)
+            pulls = np.concatenate([pull_point(p) for p in targets])
+        n, ts, qs, errors = compiled.relax_measured(*self._head, pulls, true, self._limits, q0, *self._tail)
+        errors, st = errors.tolist(), self.settings
+        if len(errors) == 1:
+            error, ok = {self._effectors[0]: errors[0]}, errors[0] < self._tolerances[0]
+        else:
+            error, ok = dict(zip(self._effectors, errors, strict=True)), reached(errors, self._tolerances)
+        rollout = Rollout.lazy(functools.partial(self._trajectories, true, pulls, q0), t=ts[:n], q=qs[:n],
+                               error=error, reached=ok, q_final=qs[n - 1].copy(), joint_names=self._names,
+                               tolerance=st.position_tolerance, angle_tolerance=st.angle_tolerance, angle_error={})
+        record(self.plan.network, rollout)
+        return rollout
+
+    def _trajectories(self, true: np.ndarray, pulls: np.ndarray, q0: np.ndarray) -> dict:
+        """The rollout's other trajectories: the samples of the same compiled call again, on the retargeted plan."""
+        out = compiled.relax_arrays(*self._head, pulls, self._limits, q0, *self._tail)
+        plan = self.plan.retargeted([true[3 * i : 3 * i + 3] for i in range(len(self._effectors))])
+        return trajectories(plan, _SOLVER, compiled.sample_arrays(plan, *out), self.settings)
+
+
+def relax_toward(plan: Plan, cp: compiled.CompiledPlan, targets: Sequence[np.ndarray], q0: np.ndarray,
+                 duration: float, settings: RelaxationSettings) -> Rollout:
+    """The compiled relaxation of a plan of fixed position targets towards other ones (m, one per task, in order).
+
+    The rollout of :func:`~pmp_schema.network.engine.engine.relax_compiled` on
+    ``plan.retargeted(targets)`` (:class:`Toward`, bound for this relaxation only).
+    """
+    return Toward(plan, cp, settings, duration)(targets, np.array(q0, dtype=float))  # a copy: read lazily
+
+
+__all__ = ["Toward", "relax_toward"]
