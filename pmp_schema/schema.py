@@ -77,16 +77,9 @@ class BodySchema:
         effectors, admittance, posture_stiffness = arguments.schema_arguments(
             body, effectors, admittance, posture_stiffness)
         self.body = body
-        self._effectors = tuple(effectors if effectors is not None else body.effectors)
-        for e in self._effectors:
-            body.frame_id(e)
-        self._admittance = dict(admittance or {})
-        unknown = [g for g in self._admittance if g not in body.groups]
-        if unknown:
-            raise InvalidParameterError(f"admittance names unknown joint groups {unknown}; groups: {list(body.groups)}")
-        if not np.isfinite(posture_stiffness) or posture_stiffness < 0:
-            raise InvalidParameterError(f"posture_stiffness must be >= 0, got {posture_stiffness!r}")
-        self.posture_stiffness = float(posture_stiffness)
+        self._effectors = effectors  # checked: frames of the body, driven, distinct
+        self._admittance = admittance  # checked: known groups, positive
+        self._posture_stiffness = posture_stiffness
         self._networks: dict[tuple[str, ...], Any] = {}
         self._prepared: dict[tuple, PreparedReach] = {}
         self._bare: dict[str, Body] = {}
@@ -96,6 +89,15 @@ class BodySchema:
     def effectors(self) -> tuple[str, ...]:
         """The effectors goals may couple to."""
         return self._effectors
+
+    @property
+    def posture_stiffness(self) -> float:
+        """The null-space pull towards the posture a movement starts from (N m/rad; 0: none)."""
+        return self._posture_stiffness
+
+    @posture_stiffness.setter
+    def posture_stiffness(self, value: float) -> None:
+        self._posture_stiffness = checks.real(value, "posture_stiffness", low=0.0, unit="N m/rad")
 
     def network_for(self, effectors: Sequence[str]) -> Network:
         """The network coupling just these effectors (assembled once, then cached)."""
@@ -307,7 +309,7 @@ class BodySchema:
         net = self.network_for(effectors)
         fields = tuple(fields)
         key = (effectors, start.tobytes(), fields, settings, duration, retries, mode, engine, poses,
-               self.posture_stiffness)
+               self._posture_stiffness)
         try:
             found = self._prepared.get(key)
         except TypeError:  # an unhashable field

@@ -37,8 +37,8 @@ def test_equals_looping_reach_on_500_targets(arm) -> None:
     for i, t in enumerate(targets):
         r = arm.reach({"r_hand": t})
         assert batch.reached[i] == r.reached
-        np.testing.assert_allclose(batch.q_final[i], r.q_final, rtol=0, atol=1e-9)
-        assert batch.error["r_hand"][i] == pytest.approx(r.error["r_hand"], abs=1e-12)
+        np.testing.assert_array_equal(batch.q_final[i], r.q_final)  # the same compiled relaxations, bit for bit
+        assert batch.error["r_hand"][i] == r.error["r_hand"]
         assert batch.attempts[i] == r.attempts
     assert not batch.reached[:10].any() and batch.reached[10:].mean() > 0.95
 

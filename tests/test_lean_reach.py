@@ -106,7 +106,8 @@ def test_kept_plans_give_what_plans_bound_anew_give(both) -> None:
         _fields_equal(r, fresh)
 
 
-def test_a_start_changed_in_place_is_a_new_start(arm) -> None:
+def test_a_start_changed_in_place_is_a_new_start(icub) -> None:
+    arm = pmp.BodySchema(icub, effectors=["r_hand"])  # nothing kept yet: the first start is this array
     q0 = arm.body.neutral()
     target = {"r_hand": [-0.28, 0.10, 0.05]}
     a = arm.reach(target, q0=q0)
@@ -116,6 +117,9 @@ def test_a_start_changed_in_place_is_a_new_start(arm) -> None:
     assert not np.array_equal(a.q[0], b.q[0])
     fresh = pmp.BodySchema(arm.body, effectors=["r_hand"]).reach(target, q0=q0.copy())
     _fields_equal(b, fresh)
+    again = arm.reach(target, q0=arm.body.neutral())  # the first start again: its kept plans start there still
+    np.testing.assert_array_equal(again.q[0], arm.body.neutral())
+    _fields_equal(again, a)
 
 
 def test_a_tool_attached_drops_the_kept_plans(icub) -> None:
@@ -155,3 +159,64 @@ def test_points_and_poses_of_one_effector_keep_plans_of_their_own(arm) -> None:
     single = arm.reach({"r_hand": placements[0]})
     assert "r_hand" in single.angle_error
     np.testing.assert_array_equal(single.q_final, fresh.q_final[0])
+
+
+def _differs(a: Rollout, b: Rollout) -> bool:
+    """Two reaches that did not run the same relaxations (a stale kept plan would make them equal)."""
+    return (a.attempts != b.attempts or a.t.shape != b.t.shape or not np.array_equal(a.t, b.t)
+            or not np.array_equal(a.q_final, b.q_final))
+
+
+def test_a_kept_plan_serves_only_the_reaches_it_was_bound_for(icub) -> None:
+    """Each argument that changes a plan but not its targets gets its own: a stale kept plan would fail here.
+
+    Each reach of one schema, run right after the same reach with the defaults (which keeps its
+    plans), equals the reach of a schema that has kept nothing, and differs from the default one.
+    """
+    body = icub
+    schema = pmp.BodySchema(body, effectors=["r_hand"])
+    near = {"r_hand": np.array([-0.28, 0.10, 0.05])}
+    far = {"r_hand": np.array([-0.9, 0.3, 0.2])}  # out of reach: every retry runs
+    start = body.neutral()
+    start[body.joint_indices(["r_elbow"])] += 0.4
+    changes = {
+        "settings": (near, {"settings": dataclasses.replace(COVERT, steps=6)}),
+        "tolerance": (near, {"settings": dataclasses.replace(COVERT, position_tolerance=1e-7)}),
+        "fields": (near, {"fields": (pmp.fields.JointRange(margin=0.2, stiffness=5.0),)}),
+        "duration": (near, {"duration": 0.5}),
+        "mode": (near, {"mode": "overt"}),
+        "start": (near, {"q0": start}),
+        "retries": (far, {"retries": 1}),
+    }
+    for name, (target, change) in changes.items():
+        default = schema.reach(target)
+        changed = schema.reach(target, **change)
+        fresh = pmp.BodySchema(body, effectors=["r_hand"]).reach(target, **change)
+        _fields_equal(changed, fresh)
+        assert _differs(changed, default), name
+    default = schema.reach(near)
+    schema.posture_stiffness = 3.0
+    changed = schema.reach(near)
+    _fields_equal(changed, pmp.BodySchema(body, effectors=["r_hand"], posture_stiffness=3.0).reach(near))
+    assert _differs(changed, default)
+    with pytest.raises(pmp.errors.InvalidParameterError, match="posture_stiffness"):
+        schema.posture_stiffness = -1.0
+
+
+def test_a_lazy_rollout_keeps_the_targets_it_was_given(arm) -> None:
+    """A target array changed in place after the reach does not change the rollout's lazy trajectories."""
+    target = np.array([-0.30, 0.12, -0.02])
+    r = arm.reach({"r_hand": target})
+    target += 0.05
+    eager = pmp.BodySchema(arm.body, effectors=["r_hand"]).reach({"r_hand": [-0.30, 0.12, -0.02]})
+    _fields_equal(r, eager)
+
+
+def test_the_trajectories_read_late_are_those_of_the_reach(both) -> None:
+    """Reaches in between (same kept plans, other targets) leave an earlier rollout's lazy trajectories as they were."""
+    targets = _targets(both, 3, seed=7)
+    first = both.reach(targets[0])
+    for t in targets[1:]:
+        both.reach(t)
+    fresh = pmp.BodySchema(both.body, effectors=["r_hand", "l_hand"]).reach(targets[0])
+    _fields_equal(first, fresh)
