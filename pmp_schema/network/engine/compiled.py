@@ -230,6 +230,15 @@ def relax_measured(
     return n, ts, qs, errors
 
 
+def measure(goals: tuple, targets: np.ndarray, out: tuple) -> np.ndarray:
+    """The (tasks,) final errors of the samples ``out`` that :func:`relax_arrays` returned (:func:`final_errors`)."""
+    n, ts, xs, rs = out[0], out[1], out[3], out[6]
+    errors = np.empty(len(goals[0]))
+    final_errors(goals, goals[1], targets, ts[n - 1], xs[n - 1], rs[n - 1], np.zeros((errors.shape[0], 3)),
+                 np.empty(3), np.empty(targets.shape[0]), errors)
+    return errors
+
+
 def _long(kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarray, goals: tuple, pulls: np.ndarray,
           *rest: object) -> bool:
     """A batch whose Python path takes longer than loading the compiled code (measured: 16 ms a reach, 4.5 s)."""

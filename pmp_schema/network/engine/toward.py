@@ -24,6 +24,11 @@ from pmp_schema.network.rollout import Rollout, reached
 from pmp_schema.network.settings import RelaxationSettings
 
 _SOLVER = CompiledSolver()
+#: Planned samples above which a relaxation hands all its samples over at once (overt: 101): then its
+#: trajectories are built from them when read. Fewer (covert: 4) are run again when the trajectories
+#: are read: handing the four arrays over costs a fifth of a covert reach, which is mostly read for
+#: its verdict.
+KEEP_SAMPLES = 10
 
 
 class Toward:
@@ -46,6 +51,7 @@ class Toward:
         self._effectors = tuple([t.effector for t in plan.tasks])
         self._tolerances = cp.tolerances.tolist()
         self._names = plan.network.joint_names
+        self._keep = grid.shape[0] > KEEP_SAMPLES
 
     def __call__(self, targets: Sequence[np.ndarray], q0: np.ndarray) -> Rollout:
         """The rollout towards ``targets`` (m, finite 3-vectors, one per task in the order of ``plan.tasks``) from q0.
@@ -60,13 +66,20 @@ class Toward:
         else:
             true = np.concatenate(targets)
             pulls = np.concatenate([pull_point(p) for p in targets])
-        n, ts, qs, errors = compiled.relax_measured(*self._head, pulls, true, self._limits, q0, *self._tail)
+        if self._keep:
+            out = compiled.relax_arrays(*self._head, pulls, self._limits, q0, *self._tail)
+            n, ts, qs = out[0], out[1], out[2]
+            errors = compiled.measure(self._head[4], true, out)
+            parts = functools.partial(self._built, true, out)
+        else:
+            n, ts, qs, errors = compiled.relax_measured(*self._head, pulls, true, self._limits, q0, *self._tail)
+            parts = functools.partial(self._trajectories, true, pulls, q0)
         errors, st = errors.tolist(), self.settings
         if len(errors) == 1:
             error, ok = {self._effectors[0]: errors[0]}, errors[0] < self._tolerances[0]
         else:
             error, ok = dict(zip(self._effectors, errors, strict=True)), reached(errors, self._tolerances)
-        rollout = Rollout.lazy(functools.partial(self._trajectories, true, pulls, q0), t=ts[:n], q=qs[:n],
+        rollout = Rollout.lazy(parts, t=ts[:n], q=qs[:n],
                                error=error, reached=ok, q_final=qs[n - 1].copy(), joint_names=self._names,
                                tolerance=st.position_tolerance, angle_tolerance=st.angle_tolerance, angle_error={})
         record(self.plan.network, rollout)
@@ -74,7 +87,10 @@ class Toward:
 
     def _trajectories(self, true: np.ndarray, pulls: np.ndarray, q0: np.ndarray) -> dict:
         """The rollout's other trajectories: the samples of the same compiled call again, on the retargeted plan."""
-        out = compiled.relax_arrays(*self._head, pulls, self._limits, q0, *self._tail)
+        return self._built(true, compiled.relax_arrays(*self._head, pulls, self._limits, q0, *self._tail))
+
+    def _built(self, true: np.ndarray, out: tuple) -> dict:
+        """The rollout's other trajectories from the samples ``out`` of :func:`~compiled.relax_arrays`."""
         plan = self.plan.retargeted([true[3 * i : 3 * i + 3] for i in range(len(self._effectors))])
         return trajectories(plan, _SOLVER, compiled.sample_arrays(plan, *out), self.settings)
 
