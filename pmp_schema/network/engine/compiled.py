@@ -218,8 +218,8 @@ def relax_measured(
     for targets beyond :data:`~pmp_schema.network.engine.plan.MAX_PULL`).
 
     Returns:
-        The number of samples n, the times and configurations of :func:`relax_arrays` (their first n
-        rows), and the (tasks,) final errors (:func:`final_errors`). Its other samples stay behind:
+        The samples' times (s) and configurations of :func:`relax_arrays`, the last configuration (a
+        copy), and the (tasks,) final errors (:func:`final_errors`). Its other samples stay behind:
         handing four more arrays to Python costs a fifth of a covert reach, and the same call of
         :func:`relax_arrays` gives them again, bit for bit, when a rollout's trajectories are read.
     """
@@ -227,7 +227,7 @@ def relax_measured(
     errors = np.empty(limits.shape[0])
     final_errors(goals, goals[1], targets, ts[n - 1], xs[n - 1], rs[n - 1], np.zeros((limits.shape[0], 3)),
                  np.empty(3), np.empty(pulls.shape[0]), errors)
-    return n, ts, qs, errors
+    return ts[:n], qs[:n], qs[n - 1].copy(), errors
 
 
 def measure(goals: tuple, targets: np.ndarray, out: tuple) -> np.ndarray:

@@ -68,20 +68,18 @@ class Toward:
             pulls = np.concatenate([pull_point(p) for p in targets])
         if self._keep:
             out = compiled.relax_arrays(*self._head, pulls, self._limits, q0, *self._tail)
-            n, ts, qs = out[0], out[1], out[2]
+            n = out[0]
+            ts, qs, q_final = out[1][:n], out[2][:n], out[2][n - 1].copy()
             errors = compiled.measure(self._head[4], true, out)
             parts = functools.partial(self._built, true, out)
         else:
-            n, ts, qs, errors = compiled.relax_measured(*self._head, pulls, true, self._limits, q0, *self._tail)
+            ts, qs, q_final, errors = compiled.relax_measured(*self._head, pulls, true, self._limits, q0, *self._tail)
             parts = functools.partial(self._trajectories, true, pulls, q0)
         errors, st = errors.tolist(), self.settings
-        if len(errors) == 1:
-            error, ok = {self._effectors[0]: errors[0]}, errors[0] < self._tolerances[0]
-        else:
-            error, ok = dict(zip(self._effectors, errors, strict=True)), reached(errors, self._tolerances)
-        rollout = Rollout.lazy(parts, t=ts[:n], q=qs[:n],
-                               error=error, reached=ok, q_final=qs[n - 1].copy(), joint_names=self._names,
-                               tolerance=st.position_tolerance, angle_tolerance=st.angle_tolerance, angle_error={})
+        error = {self._effectors[0]: errors[0]} if len(errors) == 1 else dict(zip(self._effectors, errors, strict=True))
+        rollout = Rollout.lazy(parts, t=ts, q=qs, error=error, reached=reached(errors, self._tolerances),
+                               q_final=q_final, joint_names=self._names, tolerance=st.position_tolerance,
+                               angle_tolerance=st.angle_tolerance, angle_error={})
         record(self.plan.network, rollout)
         return rollout
 
