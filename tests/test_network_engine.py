@@ -342,3 +342,32 @@ def test_after_retries_the_network_holds_the_rollout_returned(schemas) -> None:
     unit = schema.network.effector_units["panda_hand_tcp"]
     np.testing.assert_array_equal(unit.displacement, r.x["panda_hand_tcp"][-1])
     np.testing.assert_array_equal(unit.force, r.force["panda_hand_tcp"][-1])
+
+
+@pytest.mark.parametrize("mode", ["covert", "paper"])
+def test_the_force_nodes_are_the_stiffness_times_the_error(schemas, mode: str) -> None:
+    """F = K (x_T - x) at the first and last samples, K written here from its definition with Pinocchio's J.
+
+    Normalised (covert): K = k (J A J^T + mu I)^-1; isotropic (paper): K = k I.
+    """
+    import pinocchio as pin
+
+    body, schema = schemas["icub"]
+    targets = {"r_hand": np.array([-0.27, 0.14, 0.02]), "l_hand": np.array([-0.26, -0.15, 0.05])}
+    r = schema.reach(targets, mode=mode, retries=0)
+    stiffness = pmp.schema.MODES[mode].stiffness
+    net = schema.network_for(tuple(targets))
+    data = body.model.createData()
+    for i in (0, -1):
+        pin.computeJointJacobians(body.model, data, r.q[i])
+        pin.updateFramePlacements(body.model, data)
+        jac = np.vstack([pin.getFrameJacobian(body.model, data, body.frame_id(e), pin.LOCAL_WORLD_ALIGNED)[:3]
+                         for e in targets])
+        err = np.concatenate([targets[e] - data.oMf[body.frame_id(e)].translation for e in targets])
+        if stiffness.normalised:
+            force = stiffness.k * np.linalg.solve(jac @ np.diag(net.admittance_full) @ jac.T
+                                                  + stiffness.mu * np.eye(6), err)
+        else:
+            force = stiffness.k * err
+        np.testing.assert_allclose(np.concatenate([r.force[e][i] for e in targets]), force, rtol=1e-7,
+                                   atol=1e-12)

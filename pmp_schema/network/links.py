@@ -52,6 +52,9 @@ class Stiffness:
         speed of the TBG whatever the posture, and the effectors are coupled through one inverse;
         near a singularity ``mu`` makes it a damped least-squares spring.
 
+    The engine reads both kinds from one definition of the compliance K^-1
+    (:func:`pmp_schema.network.engine.kernels.compliance`), in its step and in the force nodes.
+
     Attributes:
         k: gain (1/s-free for the normalised kind, N/m for the isotropic one), > 0.
         normalised: which kind.

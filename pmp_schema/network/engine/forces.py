@@ -9,21 +9,23 @@ from __future__ import annotations
 import numpy as np
 
 from pmp_schema.jit import kernel
-from pmp_schema.network.engine.kernels import cholesky_solve
+from pmp_schema.network.engine.kernels import cholesky_solve, compliance
 
 
 @kernel
-def elastic_forces(jacs: np.ndarray, a: np.ndarray, errs: np.ndarray, qs: np.ndarray, k: float,
-                   mu: float) -> np.ndarray:  # pragma: no cover
+def elastic_forces(jacs: np.ndarray, a: np.ndarray, errs: np.ndarray, qs: np.ndarray, k: float, mu: float,
+                   normalised: bool) -> np.ndarray:  # pragma: no cover
     """The force nodes of every sample of a rollout (N; weighted for angular rows).
 
     The first and last samples get F = K (x_T - x) from their own rows ``jacs[n]`` and errors
     ``errs[n]``; sample n in between gets the force at the end of the interval that led to it,
     K (e - J dq), with J the rows at its start, e = ``errs[n]`` the error that interval's step solved
-    for and dq = q_n - q_{n-1}. K is the normalised k (J A J^T + mu I)^-1, or k I when ``mu`` < 0.
+    for and dq = q_n - q_{n-1}. K is the effector units' stiffness: F solves K^-1 F = e with the
+    :func:`~pmp_schema.network.engine.kernels.compliance` K^-1 = (c J A J^T + d I) / k.
     """
     n_s, rows = errs.shape
     nq = qs.shape[1]
+    c, d = compliance(mu, normalised)
     out = np.empty((n_s, rows))
     m = np.empty((rows, rows))
     e, f, y, low = np.empty(rows), np.empty(rows), np.empty(rows), np.zeros((rows, rows))
@@ -33,19 +35,19 @@ def elastic_forces(jacs: np.ndarray, a: np.ndarray, errs: np.ndarray, qs: np.nda
         for i in range(rows):
             v = errs[n, i]
             if at != n:  # K (e - J dq) at the end of the interval that led to sample n
-                for c in range(nq):
-                    v -= jac[i, c] * (qs[n, c] - qs[n - 1, c])
+                for col in range(nq):
+                    v -= jac[i, col] * (qs[n, col] - qs[n - 1, col])
             e[i] = v
-        if mu < 0.0:
+        if c == 0.0:  # K = k I / d: no solve
             for i in range(rows):
-                out[n, i] = k * e[i]
+                out[n, i] = k * e[i] / d
             continue
         for i in range(rows):
             for j in range(i + 1):
                 v = 0.0
-                for c in range(nq):
-                    v += jac[i, c] * a[c] * jac[j, c]
-                m[i, j] = v + (mu if i == j else 0.0)
+                for col in range(nq):
+                    v += jac[i, col] * a[col] * jac[j, col]
+                m[i, j] = c * v + (d if i == j else 0.0)
                 m[j, i] = m[i, j]
         if not cholesky_solve(m, e, low, y, f):
             f[:] = e  # singular (mu = 0 at a singularity): the error itself

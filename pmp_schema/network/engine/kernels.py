@@ -198,19 +198,31 @@ GN_DAMPING = 1e-6
 CONTACT_DAMPING = 1e-6
 
 
+@kernel(inline=True)
+def compliance(mu: float, normalised: bool) -> tuple[float, float]:  # pragma: no cover
+    """(a, b) of an effector unit's compliance K^-1 = (a J A J^T + b I) / k: the one definition of its stiffness K.
+
+    The normalised stiffness (:class:`~pmp_schema.network.links.Stiffness`) K = k (J A J^T + mu I)^-1
+    has (1, mu); the isotropic spring K = k I has (0, 1). The step's matrix (:func:`coefficients`)
+    and the rollout's force nodes (:func:`~pmp_schema.network.engine.forces.elastic_forces`) read it.
+    """
+    if normalised:
+        return 1.0, mu
+    return 0.0, 1.0
+
+
 @kernel
 def coefficients(gain: float, k: float, mu: float, normalised: bool) -> tuple[float, float]:  # pragma: no cover
-    """(c1, c2) of the step matrix c1 J A J^T + c2 I for the interval's gate integral G (``gain``).
+    """(c1, c2) of the step matrix c1 J A J^T + c2 I = J A J^T + K^-1 / G for the interval's gate integral G (``gain``).
 
-    K^-1 = (J A J^T + mu I) / k for the normalised stiffness, I / k for the isotropic one; the
-    interval that ends at T (G infinite) is a Gauss-Newton step.
+    K^-1 is the effector units' :func:`compliance`; the interval that ends at T (G infinite) is a
+    Gauss-Newton step.
     """
     if not np.isfinite(gain):
         return 1.0, GN_DAMPING
     kg = max(k * gain, 1e-200)  # a gate that has not opened yet: a step of (almost) no pull
-    if normalised:
-        return 1.0 + 1.0 / kg, mu / kg
-    return 1.0, 1.0 / kg
+    a, b = compliance(mu, normalised)
+    return 1.0 + a / kg, b / kg
 
 
 @kernel

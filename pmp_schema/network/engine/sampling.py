@@ -117,7 +117,7 @@ def trajectories(plan: Plan, solver: object, s: SampleArrays, st: RelaxationSett
     errs = s.err.copy()
     errs[0], errs[-1] = plan.error(0.0, s.first), plan.error(float(times[-1]), s.last)
     stiff = st.stiffness
-    forces = elastic_forces(jacs, plan.a, errs, qs, stiff.k, stiff.mu if stiff.normalised else -1.0)
+    forces = elastic_forces(jacs, plan.a, errs, qs, stiff.k, stiff.mu, stiff.normalised)
     taus = solver.torques(plan, jacs, forces, taus_i)
     x, force, target, moment = {}, {}, {}, {}
     for i, task in enumerate(plan.tasks):
