@@ -63,6 +63,8 @@ class Network:
         shared = {u: tuple(es) for u, es in users.items() if len(es) > 1}
         self.sum_nodes = [SumNode(joint_units[u], es) for u, es in shared.items()]
         self.assignment_nodes = [AssignmentNode(joint_units[u], es) for u, es in shared.items()]
+        self._sum_of = {n.unit.name: n for n in self.sum_nodes}
+        self._assign_of = {n.unit.name: n for n in self.assignment_nodes}
         self.columns = np.array(sorted({int(i) for u in joint_units.values() for i in u.indices}), dtype=int)
         a = np.zeros(model.nq)
         for name, unit in joint_units.items():
@@ -113,24 +115,50 @@ class Network:
         by_unit: dict[str, dict[str, np.ndarray]] = {u: {} for u in self.joint_units}
         for c in self.contributions(q, forces):
             by_unit[c.unit][c.effector] = c.torque
+        return self.load(by_unit)
+
+    def load(self, torques: Mapping[str, Mapping[str, np.ndarray]]) -> dict[str, np.ndarray]:
+        """Each joint unit's torque from what its Jacobian links carry down (N m): the graph's sum nodes.
+
+        Args:
+            torques: joint unit -> effector -> the J^T F of that effector's link to the unit.
+
+        Returns:
+            joint unit -> torque: the sum node's total where chains share the unit, else its one
+            link's (zero without any).
+        """
         out = {}
-        for name, contribs in by_unit.items():
-            node = next((s for s in self.sum_nodes if s.unit.name == name), None)
-            out[name] = node.combine(contribs) if node else next(iter(contribs.values()))
+        for name, contribs in torques.items():
+            node = self._sum_of.get(name)
+            out[name] = node.combine(contribs) if node is not None else sum(contribs.values(),
+                                                                             np.zeros(self.joint_units[name].dim))
         return out
+
+    def assign(self, motion: Mapping[str, np.ndarray]) -> dict[str, dict[str, np.ndarray]]:
+        """Each chain's view of the joint units' motions (rad): the graph's assignment nodes.
+
+        Args:
+            motion: joint unit -> the motion of its joints.
+
+        Returns:
+            effector -> joint unit -> motion, for the units of the effector's chain: a shared unit
+            reaches every chain through its assignment node (a copy each).
+        """
+        views: dict[str, dict[str, np.ndarray]] = {e: {} for e in self.chains}
+        for name, dq in motion.items():
+            node = self._assign_of.get(name)
+            if node is not None:
+                for e, view in node.assign(dq).items():
+                    views[e][name] = view
+            else:
+                for e, units in self.chains.items():
+                    if name in units:
+                        views[e][name] = dq
+        return views
 
     def chain_motion(self, dq: np.ndarray) -> dict[str, dict[str, np.ndarray]]:
         """Each chain's view of a joint motion (rad): shared units reach every chain by assignment."""
-        views: dict[str, dict[str, np.ndarray]] = {e: {} for e in self.chains}
-        for name, unit in self.joint_units.items():
-            node = next((a for a in self.assignment_nodes if a.unit.name == name), None)
-            if node is None:
-                (owner,) = (e for e, us in self.chains.items() if name in us)
-                views[owner][name] = dq[unit.indices].copy()
-            else:
-                for e, motion in node.assign(dq[unit.indices]).items():
-                    views[e][name] = motion
-        return views
+        return self.assign({name: dq[unit.indices].copy() for name, unit in self.joint_units.items()})
 
     def __str__(self) -> str:
         lines = [f"PMP network: {len(self.effector_units)} effector units, {len(self.joint_units)} joint units"]

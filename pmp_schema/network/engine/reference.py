@@ -6,7 +6,15 @@ link evaluated by Pinocchio on its joint unit's columns), the sum node adds what
 load onto a shared joint unit, the joint unit's admittance turns torque into motion, the assignment
 node gives that motion to every chain through the unit, and the Jacobian links carry it up to each
 effector's displacement node. The step's compliance J A J^T is assembled column by column from such
-walks of unit forces; the tests check that the engine and this interpreter agree to 1e-9.
+walks of unit forces.
+
+It is a second definition of the step and of the torques J^T F + tau_int, on purpose: the engine's
+compiled kernels (:mod:`~pmp_schema.network.engine.kernels`, :func:`~pmp_schema.network.engine.forces.joint_torques`)
+multiply stacked arrays, this walks the graph, and the tests compare the two on the same plans, step
+by step and sample by sample (``tests/test_network_engine.py``, to 1e-9). The graph's sum and
+assignment nodes are walked by the network itself (:meth:`~pmp_schema.network.assembly.Network.load`,
+:meth:`~pmp_schema.network.assembly.Network.assign`), as :meth:`~pmp_schema.network.assembly.Network.joint_torques`
+walks them.
 """
 
 from __future__ import annotations
@@ -27,8 +35,7 @@ class GraphSolver:
 
     def __init__(self, network: Network) -> None:
         self.net = network
-        self.sum_of = {n.unit.name: n for n in network.sum_nodes}
-        self.assign_of = {n.unit.name: n for n in network.assignment_nodes}
+        self._links = {(link.effector.name, link.joints.name): link for link in network.links}
 
     # -- the walks -------------------------------------------------------------------------------
     def _blocks(self, plan: Plan, hard: Hard) -> list[tuple[str | None, dict[str, np.ndarray]]]:
@@ -58,13 +65,8 @@ class GraphSolver:
                 if effector is None:
                     direct[u] += jac.T @ f
                 else:
-                    by_unit[u][effector] = by_unit[u].get(effector, 0.0) + jac.T @ f
-        out = {}
-        for u, contribs in by_unit.items():
-            node = self.sum_of.get(u)
-            total = node.combine(contribs) if node is not None else sum(contribs.values(), np.zeros(len(direct[u])))
-            out[u] = total + direct[u]
-        return out
+                    by_unit[u][effector] = by_unit[u].get(effector, 0.0) + self._links[effector, u].torque(jac, f)
+        return {u: total + direct[u] for u, total in self.net.load(by_unit).items()}
 
     def _motion(self, torque: dict[str, np.ndarray], av: np.ndarray) -> dict[str, np.ndarray]:
         """Joint units' admittance links: torque -> joint motion (rad)."""
@@ -72,16 +74,7 @@ class GraphSolver:
 
     def _displacement(self, blocks: list, motion: dict[str, np.ndarray]) -> np.ndarray:
         """Assignment nodes -> J links -> displacement nodes: each row's motion (m)."""
-        views: dict[str | None, dict[str, np.ndarray]] = {}
-        for u, dq in motion.items():
-            node = self.assign_of.get(u)
-            if node is not None:
-                for e, view in node.assign(dq).items():
-                    views.setdefault(e, {})[u] = view
-            else:
-                for e in self.net.chains:
-                    if u in self.net.chains[e]:
-                        views.setdefault(e, {})[u] = dq
+        views = self.net.assign(motion)
         out = []
         for effector, links in blocks:
             mine = views.get(effector, {}) if effector is not None else motion
