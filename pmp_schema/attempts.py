@@ -2,12 +2,14 @@
 
 One definition for a single reach (:meth:`BodySchema.reach`, :func:`relax_attempts`) and for the
 rows of a batch (:mod:`pmp_schema.batch`): the same fields and settings in each attempt
-(:func:`attempts`), the same choice of the closest (:func:`closer`) and the same verdict
+(:func:`attempts`), the same choice of the closest (:func:`closer`, by :func:`shortfall`: distance
+and angle in tolerances) and the same verdict
 (:func:`~pmp_schema.network.rollout.reached`).
 """
 
 from __future__ import annotations
 
+import functools
 import threading
 from collections.abc import Iterator, Sequence
 from typing import NamedTuple
@@ -16,14 +18,15 @@ import numpy as np
 
 from pmp_schema.modes import DEFAULT_RANGE, PAPER_RANGE, POSE_RETRIES, retries_for
 from pmp_schema.network.assembly import Network
-from pmp_schema.network.contributions import Contribution, PointAttractor, Posture
+from pmp_schema.network.contributions import Contribution, Orientation, PointAttractor, Posture
 from pmp_schema.network.engine import relax
 from pmp_schema.network.engine.compiled import CompiledPlan
-from pmp_schema.network.engine.engine import prepare
+from pmp_schema.network.engine.engine import prepare, relax_turned
 from pmp_schema.network.engine.plan import Plan
 from pmp_schema.network.engine.sampling import record
 from pmp_schema.network.engine.toward import Toward
 from pmp_schema.network.rollout import Rollout, reached  # noqa: F401  (the verdict of a row of a batch too)
+from pmp_schema.network.rotations import ROTATION
 from pmp_schema.network.settings import RelaxationSettings
 
 
@@ -74,9 +77,25 @@ def worth(attempt: Attempt | Bound, residual: float | np.ndarray) -> bool | np.n
     return residual < attempt.within
 
 
-def closer(residual: float | np.ndarray, best: float | np.ndarray) -> bool | np.ndarray:
-    """Whether an attempt's residual (m; one or one per row) replaces the best so far: only if strictly smaller."""
-    return residual < best
+def shortfall(distance: float | np.ndarray, angle: float | np.ndarray, tolerance: float,
+              angle_tolerance: float) -> float | np.ndarray:
+    """How far an attempt ended from reaching, in tolerances (one or one per row): below 1 for a reach.
+
+    The larger of its largest distance (m) over the position tolerance and its largest angle to a
+    wrist goal (rad; 0 without one) over the angle tolerance: a pose missed by 1 mm and 1 rad is
+    further than one missed by 2 mm and 1 mrad, whichever distance is smaller.
+    """
+    return np.maximum(distance / tolerance, angle / angle_tolerance)[()]
+
+
+def rollout_shortfall(r: Rollout) -> float:
+    """:func:`shortfall` of a rollout: its residual and its largest angle error, over its tolerances."""
+    return float(shortfall(r.residual, max(r.angle_error.values(), default=0.0), r.tolerance, r.angle_tolerance))
+
+
+def closer(candidate: float | np.ndarray, best: float | np.ndarray) -> bool | np.ndarray:
+    """Whether an attempt replaces the best so far: only if its :func:`shortfall` (one or one per row) is smaller."""
+    return candidate < best
 
 
 class Bound(NamedTuple):
@@ -89,6 +108,8 @@ class Bound(NamedTuple):
     plan: Plan
     compiled: CompiledPlan | None
     toward: Toward | None  # compiled, of position tasks only: its relaxation towards point goals anywhere
+    turnable: bool  # compiled, of fixed targets and wrist goals: pose goals elsewhere change only those
+    wrist_goals: int  # the wrist goals among the goals it was bound with (the fields' wrist tasks follow theirs)
 
 
 class PreparedReach:
@@ -96,7 +117,7 @@ class PreparedReach:
 
     Each attempt's plan is bound when first needed and kept: a reach towards other fixed targets
     runs the compiled relaxation of that plan towards them
-    (:func:`~pmp_schema.network.engine.engine.relax_toward`).
+    (:class:`~pmp_schema.network.engine.toward.Toward`).
     Attempts with Python parts (torque fields, contacts, moving attractors, orientations) are bound
     again for every reach, as :func:`~pmp_schema.network.engine.relax` does.
 
@@ -135,14 +156,21 @@ class PreparedReach:
                     return None
                 plan, cp = prepare(self.network, [*goals, *attempt.fields], self.start, attempt.settings,
                                    engine=self.engine)
+                turnable = cp is not None and all([t.goal is not None if t.angular else t.target is not None
+                                                   for t in plan.tasks])
                 toward = Toward(plan, cp, attempt.settings, self.duration) if cp is not None and plan.retargetable \
                     else None
-                self._bound.append(Bound(*attempt, plan, cp, toward))
+                self._bound.append(Bound(*attempt, plan, cp, toward, turnable,
+                                         sum([type(g) is not PointAttractor for g in goals])))
         return self._bound[i]
 
     def relax_one(self, b: Bound, goals: Sequence[Contribution]) -> Rollout:
         """One attempt's relaxation towards the goals."""
         if b.toward is None or not all([type(g) is PointAttractor for g in goals]):
+            turned = _turned_goals(b, goals) if b.turnable else None
+            if turned is not None:
+                return relax_turned(b.plan, b.compiled, turned, self.start, self.duration, b.settings,
+                                    functools.partial(Plan, self.network, [*goals, *b.fields], self.start))
             return relax(self.network, goals, self.start, duration=self.duration, fields=b.fields,
                          settings=b.settings, engine=self.engine)
         if len(goals) == 1:  # one effector: the plan's one task is its
@@ -152,7 +180,7 @@ class PreparedReach:
 
     def relax(self, goals: Sequence[Contribution] | None = None, *, points: Sequence[np.ndarray] | None = None,
               ) -> Rollout:
-        """The attempts relaxed in turn: the first rollout that reaches, else the closest.
+        """The attempts relaxed in turn: the first rollout that reaches, else the closest (:func:`shortfall`).
 
         Args:
             goals: the goals of the reach.
@@ -162,11 +190,12 @@ class PreparedReach:
 
         The network's nodes hold the returned rollout's final values, not the last one run.
         """
-        best, count, bound = None, 0, self._bound
+        best, far, count, bound = None, np.inf, 0, self._bound
         if points is not None and bound and bound[0].toward is not None:  # the common case: one compiled call
             best, count = bound[0].toward(points, self.start), 1
             if best.reached:
                 return best
+            far = rollout_shortfall(best)
         while True:
             if count < len(bound):
                 b = bound[count]
@@ -181,10 +210,12 @@ class PreparedReach:
                 r = b.toward(points, self.start)
             else:
                 r = self.relax_one(b, goals if goals is not None else (goals := self._goals(points)))
-            if best is None or closer(r.residual, best.residual):
+            if r.reached:  # the first that reaches ends the attempts, before the next retry is even built
                 best = r.updated(changed=b.changed) if b.changed else r
-            if best.reached:  # before the next retry is even built
                 break
+            s = rollout_shortfall(r)
+            if best is None or closer(s, far):
+                best, far = (r.updated(changed=b.changed) if b.changed else r), s
         if count > 1:
             best = best.updated(attempts=count)
             record(self.network, best)
@@ -192,6 +223,34 @@ class PreparedReach:
 
     def _goals(self, points: Sequence[np.ndarray]) -> list[Contribution]:
         return [PointAttractor(e, p) for e, p in zip(self.network.effectors, points, strict=True)]
+
+
+def _turned_goals(b: Bound, goals: Sequence[Contribution]) -> list[np.ndarray | None] | None:
+    """Per task of a turnable attempt, the target or wrist goal ``goals`` give it (None: a field's own).
+
+    The plan holds the position tasks in the network's order of effectors, then the wrist tasks in
+    the order of the goals and fields. None unless the goals are a point goal per effector and target
+    rotations like those the attempt was bound with (the same effectors, weights and tolerances, in
+    the same order): then only the plan's targets and rotations differ.
+    """
+    points = {g.effector: g.target for g in goals if type(g) is PointAttractor}
+    wrists = [g for g in goals if type(g) is not PointAttractor]
+    if len(wrists) != b.wrist_goals or len(points) + len(wrists) != len(goals):
+        return None
+    out: list[np.ndarray | None] = []
+    for t in b.plan.tasks:
+        if not t.angular:
+            out.append(points.get(t.effector))
+            continue
+        if len(out) - len(points) >= len(wrists):  # the fields' wrist tasks keep their goals
+            out.append(None)
+            continue
+        g = wrists[len(out) - len(points)]
+        if not (type(g) is Orientation and g.rotation is not None and g.effector == t.effector
+                and t.goal_kind == ROTATION and t.weight == g.length and t.tolerance == g.tolerance):
+            return None
+        out.append(g.rotation)
+    return out if all([p is not None for p, t in zip(out, b.plan.tasks, strict=True) if not t.angular]) else None
 
 
 def relax_attempts(network: Network, goals: Sequence[Contribution], start: np.ndarray, duration: float,
