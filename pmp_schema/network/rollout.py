@@ -27,7 +27,10 @@ def reached(errors: Any, tolerances: Any) -> Any:
     """
     if isinstance(errors, np.ndarray):
         return np.all(errors < tolerances, axis=-1)
-    return all([e < tol for e, tol in zip(errors, tolerances, strict=True)])  # a few floats: no array
+    for e, tol in zip(errors, tolerances, strict=True):  # a few floats: no array
+        if not e < tol:  # NaN is no reach
+            return False
+    return True
 
 
 @dataclass(frozen=True)
@@ -93,9 +96,9 @@ class Rollout:
     @classmethod
     def lazy(cls, parts: Callable[[], dict[str, Any]], **eager: Any) -> Rollout:
         """A rollout of the ``eager`` fields whose :data:`LAZY` fields ``parts()`` returns on first access."""
+        eager["_parts"] = parts
         r = object.__new__(cls)
         r.__dict__.update(eager)  # frozen: the fields are set once, here
-        r.__dict__["_parts"] = parts
         return r
 
     def updated(self, **changes: Any) -> Rollout:
