@@ -23,7 +23,6 @@ from pmp_schema.network.engine import relax
 from pmp_schema.network.engine.compiled import CompiledPlan
 from pmp_schema.network.engine.engine import prepare, relax_turned
 from pmp_schema.network.engine.plan import Plan
-from pmp_schema.network.engine.sampling import record
 from pmp_schema.network.engine.toward import Toward
 from pmp_schema.network.rollout import Rollout, reached  # noqa: F401  (the verdict of a row of a batch too)
 from pmp_schema.network.rotations import ROTATION
@@ -218,7 +217,7 @@ class PreparedReach:
                 best, far = (r.updated(changed=b.changed) if b.changed else r), s
         if count > 1:
             best = best.updated(attempts=count)
-            record(self.network, best)
+            self.network.hold(best)
         return best
 
     def _goals(self, points: Sequence[np.ndarray]) -> list[Contribution]:

@@ -32,7 +32,7 @@ from pmp_schema.network.contributions.obstacle import Obstacle
 from pmp_schema.network.engine import compiled, kernels
 from pmp_schema.network.engine.plan import Plan, Pose, pull_point
 from pmp_schema.network.engine.reference import GraphSolver
-from pmp_schema.network.engine.sampling import Samples, build_rollout, record, trajectories, verdict
+from pmp_schema.network.engine.sampling import Samples, build_rollout, trajectories, verdict
 from pmp_schema.network.engine.step import GN_DAMPING, CompiledSolver, Solver, coefficients, step
 from pmp_schema.network.engine.toward import relax_toward
 from pmp_schema.network.rollout import Rollout
@@ -150,7 +150,7 @@ def relax_turned(plan: Plan, cp: compiled.CompiledPlan, goals: Sequence[np.ndarr
                            error=error, reached=ok, q_final=qs[n - 1].copy(), joint_names=plan.network.joint_names,
                            tolerance=settings.position_tolerance, angle_tolerance=settings.angle_tolerance,
                            angle_error=angle)
-    record(plan.network, rollout)
+    plan.network.hold(rollout)
     return rollout
 
 

@@ -8,7 +8,6 @@ from typing import NamedTuple
 
 import numpy as np
 
-from pmp_schema.network.assembly import Network
 from pmp_schema.network.contributions.base import linear_torque
 from pmp_schema.network.engine.forces import elastic_forces
 from pmp_schema.network.engine.plan import Plan, Pose
@@ -83,7 +82,7 @@ def build_rollout(plan: Plan, solver: object, s: SampleArrays, st: RelaxationSet
              "angle_tolerance": st.angle_tolerance, "angle_error": angle}
     parts = functools.partial(trajectories, plan, solver, s, st)
     rollout = Rollout.lazy(parts, **eager) if lazy else Rollout(**eager, **parts())
-    record(plan.network, rollout)
+    plan.network.hold(rollout)
     return rollout
 
 
@@ -148,9 +147,4 @@ def _gate_values(gate: Gate, times: np.ndarray) -> np.ndarray:
     return values.copy()
 
 
-def record(net: Network, r: Rollout) -> None:
-    """The work units' displacement and force nodes take the rollout's final values (views of it, read when asked)."""
-    net.hold(r)
-
-
-__all__ = ["SampleArrays", "Samples", "build_rollout", "record", "trajectories", "verdict"]
+__all__ = ["SampleArrays", "Samples", "build_rollout", "trajectories", "verdict"]

@@ -18,7 +18,7 @@ import numpy as np
 
 from pmp_schema.network.engine import compiled
 from pmp_schema.network.engine.plan import Plan, pull_point
-from pmp_schema.network.engine.sampling import record, trajectories
+from pmp_schema.network.engine.sampling import trajectories
 from pmp_schema.network.engine.step import CompiledSolver
 from pmp_schema.network.rollout import Rollout, reached
 from pmp_schema.network.settings import RelaxationSettings
@@ -52,6 +52,7 @@ class Toward:
         self._tolerances = cp.tolerances.tolist()
         self._names = plan.network.joint_names
         self._keep = grid.shape[0] > KEEP_SAMPLES
+        self._hold = plan.network.hold  # record: the work units' nodes hold the last rollout
 
     def __call__(self, targets: Sequence[np.ndarray], q0: np.ndarray) -> Rollout:
         """The rollout towards ``targets`` (m, finite 3-vectors, one per task in the order of ``plan.tasks``) from q0.
@@ -80,7 +81,7 @@ class Toward:
         rollout = Rollout.lazy(parts, t=ts, q=qs, error=error, reached=reached(errors, self._tolerances),
                                q_final=q_final, joint_names=self._names, tolerance=st.position_tolerance,
                                angle_tolerance=st.angle_tolerance, angle_error={})
-        record(self.plan.network, rollout)
+        self._hold(rollout)
         return rollout
 
     def _trajectories(self, true: np.ndarray, pulls: np.ndarray, q0: np.ndarray) -> dict:
