@@ -52,14 +52,14 @@ class Toward:
         self._tolerances = cp.tolerances.tolist()
         self._names = plan.network.joint_names
         self._keep = grid.shape[0] > KEEP_SAMPLES
-        self._hold = plan.network.hold  # record: the work units' nodes hold the last rollout
+        self._hold = plan.network.hold  # the work units' nodes hold the last rollout
 
     def __call__(self, targets: Sequence[np.ndarray], q0: np.ndarray) -> Rollout:
         """The rollout towards ``targets`` (m, finite 3-vectors, one per task in the order of ``plan.tasks``) from q0.
 
         ``q0`` is a contiguous float array (rad or m), not changed afterwards. The rollout equals
-        :func:`relax_compiled`'s on ``plan.retargeted(targets)``; the work units' nodes hold its
-        final values afterwards.
+        :func:`~pmp_schema.network.engine.engine.relax_compiled`'s on ``plan.retargeted(targets)``;
+        the work units' nodes hold its final values afterwards.
         """
         if len(targets) == 1:  # a copy: the lazy trajectories read the targets later
             true = targets[0].copy()
@@ -89,7 +89,7 @@ class Toward:
         return self._built(true, compiled.relax_arrays(*self._head, pulls, self._limits, q0, *self._tail))
 
     def _built(self, true: np.ndarray, out: tuple) -> dict:
-        """The rollout's other trajectories from the samples ``out`` of :func:`~compiled.relax_arrays`."""
+        """The rollout's other trajectories from the samples ``out`` of the compiled loop (``relax_arrays``)."""
         plan = self.plan.retargeted([true[3 * i : 3 * i + 3] for i in range(len(self._effectors))])
         return trajectories(plan, _SOLVER, compiled.sample_arrays(plan, *out), self.settings)
 
