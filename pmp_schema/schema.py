@@ -168,11 +168,11 @@ class BodySchema:
         return targets if type(targets) is dict else dict(targets)
 
     def _split_targets(self, targets: Mapping[str, object],
-                       ) -> tuple[tuple[str, ...], list[np.ndarray], list[np.ndarray | None] | None]:
-        """A reach's targets checked: the effectors, their positions (m), and their rotations (None: no pose at all)."""
+                       ) -> tuple[tuple[str, ...], list[np.ndarray], list[object | None] | None]:
+        """A reach's targets: the effectors, their positions (m, checked) and rotations (None: no pose at all)."""
         positions, rotations = [], None
         for i, (e, value) in enumerate(self._checked_targets(targets, "targets").items()):
-            position, rotation = poses.split(e, value)
+            position, rotation = poses.parts(e, value)  # a rotation is checked by its wrist goal
             positions.append(position)
             if rotation is not None:
                 rotations = rotations or [None] * len(targets)
