@@ -22,19 +22,16 @@ from pmp_schema.network.contributions.orientation import ORTHONORMAL, as_rotatio
 POSE_LENGTH = 0.1
 
 
-def split(effector: str, value: object) -> tuple[np.ndarray, np.ndarray | None]:
+def parts(effector: str, value: object) -> tuple[np.ndarray, object | None]:
     """(position (m), rotation or None) of one goal: a 3-vector, a ``pin.SE3``, a (position, rotation) pair or a 4x4.
 
+    The position is checked here, the rotation as given: the wrist goal of :func:`goals_of` checks it
+    (once per reach).
+
     Raises:
-        InvalidTargetError: anything else, a rotation that is not one, a value that is not finite.
+        InvalidTargetError: anything else, a value that is not finite.
 
     """
-    position, rotation = parts(effector, value)
-    return position, None if rotation is None else as_rotation(rotation, what=f"rotation of {effector!r}")
-
-
-def parts(effector: str, value: object) -> tuple[np.ndarray, object | None]:
-    """:func:`split` with the rotation as given (not checked yet: the wrist goal of :func:`goals_of` checks it)."""
     if type(value) is np.ndarray and value.ndim == 1:  # the common case: a point, checked at once
         return as_point(value, what=f"target of {effector!r}"), None
     what = f"target of {effector!r}"
@@ -51,7 +48,7 @@ def parts(effector: str, value: object) -> tuple[np.ndarray, object | None]:
 def goals(effector: str, value: object) -> list[Contribution]:
     """The goals of one effector's target: a point attractor, and a wrist goal for a full pose.
 
-    The wrist goal checks the rotation (as :func:`split` does: once, not twice per reach).
+    The wrist goal checks the rotation (once, not twice per reach).
     """
     return goals_of(effector, *parts(effector, value))
 
