@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -233,6 +234,36 @@ def test_an_unwritable_cache_folder_is_named_and_replaced(tmp_path, monkeypatch)
     shutil.rmtree(folder)
 
 
+def test_a_change_to_any_kernel_module_or_what_it_imports_starts_a_new_cache_folder(tmp_path, monkeypatch) -> None:
+    package = tmp_path / "pmp_schema"
+    shutil.copytree(ROOT / "pmp_schema", package, ignore=shutil.ignore_patterns("__pycache__"))
+
+    def version() -> str:
+        monkeypatch.setattr(cache, "PACKAGE", package)
+        monkeypatch.setattr(cache, "_version", [])
+        return cache.sources_version()
+
+    first = version()
+    assert re.fullmatch(r"src-[0-9a-f]{12}", first) and version() == first  # the same sources, the same folder
+    (package / "reasoning" / "agent.py").write_text("# no kernel reads this module\n", encoding="utf-8")
+    assert version() == first
+    settings = package / "network" / "settings.py"  # no kernel of its own; the compiled loop imports it
+    settings.write_text(settings.read_text(encoding="utf-8") + "\n# changed\n", encoding="utf-8")
+    second = version()
+    assert second != first
+    kernels = package / "network" / "engine" / "kernels.py"
+    kernels.write_text(kernels.read_text(encoding="utf-8").replace("1e-6", "2e-6"), encoding="utf-8")
+    assert version() not in (first, second)
+
+
+def test_a_started_process_keeps_the_folder_it_is_given(tmp_path, monkeypatch) -> None:
+    monkeypatch.setattr(numba.config, "CACHE_DIR", numba.config.CACHE_DIR)  # restored after the test
+    monkeypatch.setenv(cache.CACHE_ENV, str(tmp_path))
+    folder = cache.choose_folder()
+    assert folder == tmp_path / cache.sources_version()
+    assert cache.choose_folder() == folder  # a child process reads the folder its parent chose, and keeps it
+
+
 def test_a_kernel_pickles_as_the_function_it_is() -> None:
     import pickle
 
@@ -278,7 +309,7 @@ def test_a_read_only_installation_compiles_into_the_user_cache_folder(tmp_path) 
         assert out.returncode == 0, out.stderr
         folder, first, later = out.stdout.split()
         expected = Path(cache.user_folder().as_posix().replace(str(Path.home() / ".cache"), str(tmp_path / "xdg")))
-        assert Path(folder) == expected
+        assert Path(folder) == expected / cache.sources_version()
         assert float(first) == float(later) == 13.0
         assert list(Path(folder).rglob("*.nbi")), "numba wrote no index into the user cache folder"
         assert list(Path(folder).rglob("*.so")), "no extension was built into the user cache folder"

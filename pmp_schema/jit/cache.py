@@ -8,11 +8,20 @@ set in ``numba.config`` when numba is already loaded, and in the environment, so
 processes this one starts (the background compiler, local map workers, a local Ray instance) use
 the same folder. numba keys every entry by the source file and the machine's CPU, so one folder
 serves several installations and machines.
+
+numba keys an entry by its own file only: a kernel that calls or inlines a kernel of another
+module, or reads a constant imported from one, would be served stale after that module changed.
+The folder therefore has one subfolder per version of the kernels' sources
+(:func:`sources_version`: the modules that define kernels and the package modules they import),
+and a change to any of them starts a new one. Older subfolders are left for the installations that
+still use them.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
+import re
 import sys
 import tempfile
 import warnings
@@ -23,6 +32,31 @@ CACHE_ENV = "NUMBA_CACHE_DIR"
 #: The environment variable that sets the kernels' mode ("auto", "compiled" or "python"), read by
 #: :mod:`~pmp_schema.jit.kernel` and passed to the background compiler.
 MODE_ENV = "PMP_SCHEMA_KERNELS"
+
+
+#: The package's root folder, whose modules :func:`sources_version` reads.
+PACKAGE = Path(__file__).resolve().parents[1]
+_IMPORT = re.compile(r"^\s*from (pmp_schema(?:\.\w+)*) import", re.MULTILINE)
+_version: list[str] = []
+
+
+def sources_version() -> str:
+    """A digest of the kernels' sources: every module defining a kernel, and the package modules it imports.
+
+    Read once per process (about 2 ms); the name of the cache subfolder (``src-`` and 12 hex digits).
+    """
+    if not _version:
+        texts = {p: p.read_bytes() for p in sorted(PACKAGE.rglob("*.py"))}
+        used = {p for p, text in texts.items() if b"@kernel" in text}
+        for p in list(used):
+            for name in _IMPORT.findall(texts[p].decode("utf-8", "replace")):
+                module = PACKAGE.parent.joinpath(*name.split("."))
+                used.update(m for m in (module.with_suffix(".py"), module / "__init__.py") if m in texts)
+        digest = hashlib.sha1()
+        for p in sorted(used):
+            digest.update(str(p.relative_to(PACKAGE)).encode() + b"\0" + texts[p] + b"\0")
+        _version.append(f"src-{digest.hexdigest()[:12]}")
+    return _version[0]
 
 
 class KernelCacheWarning(UserWarning):
@@ -59,6 +93,8 @@ def choose_folder() -> Path:
     """
     given = os.environ.get(CACHE_ENV)
     folder = Path(given).expanduser() if given else user_folder()
+    if folder.name != sources_version():  # not set already by the process that started this one
+        folder = folder / sources_version()
     error = writable(folder)
     if error is not None:
         fallback = Path(tempfile.mkdtemp(prefix="pmp_schema-kernels-"))
