@@ -128,3 +128,16 @@ def test_a_third_object_out_of_the_way_is_left_alone(icub_schema, learnt, tmp_pa
     assert [(s.kind, s.obj) for s in out.steps] == [("push", "body"), ("assemble", "face")]
     assert not any(c.steps[-1].obj == "crate" for c in out.considered)  # never even a candidate
     assert np.linalg.norm(w.object_position("crate")[:2] - aside) < 0.002
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("crate_xy", [(-0.26, -0.31), (-0.30, -0.31), (-0.28, -0.325), (-0.25, -0.30)])
+def test_a_crate_anywhere_behind_the_body_is_pushed_out_of_the_hands_way(icub_schema, learnt, tmp_path, crate_xy):
+    """The crate behind the body, a little to either side: pushed towards or away from the robot, as it lies."""
+    concepts, pushing = copies(learnt, tmp_path / "concepts.json")
+    w = world(FIG10_FACE, BODY_CLOSE, others=[catalog("body", name="crate", color=(1.0, 0.0, 0.0),
+                                                      position=crate_xy)])
+    out = Agent(icub_schema, concepts, pushing, w).achieve(Assemble("face", into="body"))
+    assert out.success, out.summary()
+    assert [(s.kind, s.obj) for s in out.steps] == [("push", "crate"), ("push", "body"), ("assemble", "face")]
+    assert np.linalg.norm(w.site_position("face/screw") - w.site_position("body/hole")) < ASSEMBLED
