@@ -141,3 +141,21 @@ def test_a_crate_anywhere_behind_the_body_is_pushed_out_of_the_hands_way(icub_sc
     assert out.success, out.summary()
     assert [(s.kind, s.obj) for s in out.steps] == [("push", "crate"), ("push", "body"), ("assemble", "face")]
     assert np.linalg.norm(w.site_position("face/screw") - w.site_position("body/hole")) < ASSEMBLED
+
+
+def test_a_way_blocked_by_what_cannot_be_pushed_is_left_for_a_direction_sampled_around_the_body(icub_schema, learnt,
+                                                                                               tmp_path):
+    """A green plate (never pushed: it affords no push) in the body's way towards the face and the right hand."""
+    concepts, pushing = copies(learnt, tmp_path / "concepts.json")
+    plate_xy = (-0.31, -0.10)
+    plate = catalog("face", name="plate", color=(0.2, 0.8, 0.2), position=plate_xy)
+    w = world(FIG10_FACE, BODY_CLOSE, others=[plate])
+    out = Agent(icub_schema, concepts, pushing, w).achieve(Assemble("face", into="body"))
+    assert out.success, out.summary()
+    assert [(s.kind, s.obj) for s in out.steps] == [("push", "body"), ("assemble", "face")]
+    assert any("plate is in the way of pushing body and does not afford push" in c.why for c in out.considered)
+    # pushed along a direction neuron around it (towards the robot and the right), not towards the face
+    way = np.asarray(out.steps[0].target) - BODY_CLOSE
+    assert way[0] > 0.05 and way[1] > 0.03
+    assert np.linalg.norm(w.object_position("plate")[:2] - plate_xy) < 0.002
+    assert np.linalg.norm(w.site_position("face/screw") - w.site_position("body/hole")) < ASSEMBLED

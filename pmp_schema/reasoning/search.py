@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from pmp_schema.actions import directions
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.reasoning import clearing
 from pmp_schema.reasoning.goals import Assemble
@@ -209,9 +210,16 @@ class PlanSearch:
         return self._probes[key]
 
     def _pushes(self, node: _Node, tips: dict[str, str]) -> list[_Node]:
+        """Pushes of the goal's objects towards each other or the assembling hand; else in sampled directions.
+
+        Only when neither way gives a push goal are the direction neurons around the object tried
+        (:data:`~pmp_schema.actions.directions.PREFERRED`, those not already tried): each costs a probe
+        of covert assemblies along its predicted path.
+        """
         out, tried = [], []
         im = node.world
         home = self.think.sim.schema.forward(self.q)
+        needed: list[tuple[str, str, list[np.ndarray]]] = []
         for obj, other in ((self.goal.into, self.goal.part), (self.goal.part, self.goal.into)):
             if not self.think.memory[obj].affords("push"):
                 continue
@@ -224,22 +232,35 @@ class PlanSearch:
                 towards = [im.position(other)[:2]]
                 if np.linalg.norm(home[assembler][:2] - towards[0]) > 0.05:
                     towards.append(home[assembler][:2])
+                needed.append((obj, assembler, towards))
                 for toward in towards:
-                    pg = self._probe(obj, toward, assembler, im)
-                    if pg.target is None:
-                        out += self._clear(node, tips, obj, toward, tried)
-                        # Where the object would have to go does not depend on who pushes: judged once.
-                        where = f"towards ({toward[0]:+.2f}, {toward[1]:+.2f})"
-                        self._reject(node, Step("push", "", "", obj=obj),
-                                     f"no point of the predicted path of {obj} {where} makes the assembly with "
-                                     f"{assembler} feasible (best residual {1000 * pg.residual:.1f} mm over "
-                                     f"{pg.probes} probes)")
-                        continue
-                    for hand, eff in self._pushers(node, tips):
-                        if any(o == obj and e == eff and np.linalg.norm(t - pg.target) < 0.01 for o, e, t in tried):
-                            continue
-                        tried.append((obj, eff, pg.target))
-                        out += self._push(node, hand, eff, obj, pg.target, tips=tips, tried=tried)
+                    out += self._towards(node, tips, obj, toward, assembler, tried)
+        if out:
+            return out
+        for obj, assembler, towards in needed:
+            for toward in _sampled(im.position(obj)[:2], towards):
+                out += self._towards(node, tips, obj, toward, assembler, tried)
+        return out
+
+    def _towards(self, node: _Node, tips: dict[str, str], obj: str, toward: np.ndarray, assembler: str,
+                 tried: list) -> list[_Node]:
+        """Pushes of ``obj`` towards a point, to where the assembly with ``assembler`` becomes feasible."""
+        pg = self._probe(obj, toward, assembler, node.world)
+        if pg.target is None:
+            out = self._clear(node, tips, obj, toward, tried)
+            # Where the object would have to go does not depend on who pushes: judged once.
+            where = f"towards ({toward[0]:+.2f}, {toward[1]:+.2f})"
+            self._reject(node, Step("push", "", "", obj=obj),
+                         f"no point of the predicted path of {obj} {where} makes the assembly with "
+                         f"{assembler} feasible (best residual {1000 * pg.residual:.1f} mm over "
+                         f"{pg.probes} probes)")
+            return out
+        out = []
+        for hand, eff in self._pushers(node, tips):
+            if any(o == obj and e == eff and np.linalg.norm(t - pg.target) < 0.01 for o, e, t in tried):
+                continue
+            tried.append((obj, eff, pg.target))
+            out += self._push(node, hand, eff, obj, pg.target, tips=tips, tried=tried)
         return out
 
     def _kept(self, node: _Node) -> tuple[str, ...]:
@@ -310,3 +331,18 @@ class PlanSearch:
                 step = Step("attach", hand, hand, tool=tool, cost=ACTION_COST)
                 out.append(self._child(node, step, node.world.wielding(hand, tool)))
         return out
+
+
+#: How far (m) a sampled direction's point lies from the object (the push stops where the table or another
+#: object ends it, see :meth:`~pmp_schema.reasoning.imagine_push.ImaginedPush.far_goal`).
+SAMPLED_REACH = 0.5
+
+
+def _sampled(start: np.ndarray, towards: Sequence[np.ndarray]) -> list[np.ndarray]:
+    """Points along the direction neurons around ``start`` more than half their spacing from every way tried."""
+    tried = [np.arctan2(*(np.asarray(t) - start)[::-1]) for t in towards]
+    out = []
+    for angle in directions.PREFERRED:
+        if all(abs(np.angle(np.exp(1j * (float(angle) - t)))) > np.pi / 8 for t in tried):
+            out.append(start + SAMPLED_REACH * directions.unit(float(angle))[:2])
+    return out
