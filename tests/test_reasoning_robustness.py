@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from reasoning_scenarios import WITH_STICK, world
+from reasoning_scenarios import world
 
 import pmp_schema as pmp
 from pmp_schema.reasoning import ASSEMBLED, Agent, Assemble
@@ -30,7 +30,8 @@ def sample(rng, box):
 
 
 def attempt(schema, learnt, face, body, *, yaw=0.0, stick=False, noise=0.0, seed=0):
-    w = world(face, body, yaw=yaw, effectors=WITH_STICK if stick else None, noise=noise, seed=seed)
+    # a default table top: the stick's tip joins the world when a hand picks the stick up
+    w = world(face, body, yaw=yaw, noise=noise, seed=seed)
     tools = {"stick": pmp.robots.tool("stick")} if stick else None
     before = w.snapshot()
     out = Agent(schema, *learnt, w, tools=tools).achieve(Assemble("face", into="body"))
