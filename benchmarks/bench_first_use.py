@@ -3,14 +3,16 @@
 Each case runs in a fresh Python process, with an empty kernel cache (``NUMBA_CACHE_DIR`` pointed
 at a new temporary folder) and with a filled one; printed per case, all from this run:
   - setup: ``import pmp_schema``, ``BodySchema(icub(), effectors=["r_hand"])`` (s);
-  - first: the first call (s), whatever serves it: the kernels' Python path while the background
-    compiler works, or the compiled kernels;
+  - first: the first call (s, wall and this process's CPU), whatever serves it: the kernels' Python
+    path while the background compiler works, or the compiled kernels; and what served it (kernel
+    signatures served by extensions built ahead of time, by numba's dispatchers, still pending);
   - compiled: the same call again once the compiled kernels are loaded (``pmp_schema.jit.wait``);
   - the baseline, numba compiling in the calling process (``PMP_SCHEMA_KERNELS=compiled``, the
     behaviour before the background compiler), for the first reach, and the ratio.
 With an empty cache, the first case also prints how long the background compiler took until the
 compiled kernels were loaded. Run:
-    python benchmarks/bench_first_use.py [--cases reach,batch,overt,map] [--no-baseline]
+    python benchmarks/bench_first_use.py [--cases reach,batch,overt,map,pool] [--no-baseline]
+("pool" is the map of "map" on two local worker processes: their start and schemas included.)
 """
 
 from __future__ import annotations
@@ -18,9 +20,11 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -44,9 +48,12 @@ calls = {
     "overt": lambda: schema.reach(target, mode="overt"),
     "map": lambda: pmp.maps.reachability(schema, "r_hand", bounds=((-0.36, -0.2), (0.04, 0.2), (-0.08, 0.08)),
                                          resolution=0.04),
+    "pool": lambda: pmp.maps.reachability(schema, "r_hand", bounds=((-0.36, -0.2), (0.04, 0.2), (-0.08, 0.08)),
+                                          resolution=0.04, workers=2),
 }
 call = calls[sys.argv[1]]
-t = time.perf_counter(); call(); first = time.perf_counter() - t
+t, c = time.perf_counter(), time.process_time(); call(); first, cpu = time.perf_counter() - t, time.process_time() - c
+served = jit.status()  # what served the first call: extensions (built), numba's dispatchers (loaded), Python
 t = time.perf_counter(); ready = jit.wait(timeout=None if sys.argv[2] == "wait" else 0.0)
 waited = time.perf_counter() - t
 compiled = None
@@ -55,27 +62,48 @@ if ready:
     jit.wait()
     t = time.perf_counter(); call(); compiled = time.perf_counter() - t
 background.stop()
-print(json.dumps({"setup": setup, "first": first, "waited": waited, "compiled": compiled}))
+print(json.dumps({"setup": setup, "first": first, "cpu": cpu, "waited": waited, "compiled": compiled,
+                  "built": served.built, "loaded": served.loaded, "pending": served.pending, "numba": served.numba}))
 """
 
 
+def _settle(cache: Path, *, stop: bool) -> None:
+    """Wait for, or stop, a compiler still at work on ``cache`` (started by a case's map workers)."""
+    pid_file = cache / "pmp_schema-requests" / "compiler.pid"
+    while pid_file.exists():
+        pid = int(pid_file.read_text())
+        try:
+            alive = str(cache) in Path(f"/proc/{pid}/cmdline").read_text()
+        except OSError:
+            return
+        if not alive:
+            return
+        if stop:
+            os.kill(pid, signal.SIGTERM)
+            return
+        time.sleep(0.5)
+
+
 def run(case: str, cache: Path, *, wait: bool, mode: str = "auto") -> dict:
-    """One case in a fresh process with the kernel cache in ``cache``."""
+    """One case in a fresh process with the kernel cache in ``cache``; no compiler at work afterwards."""
     env = dict(os.environ, NUMBA_CACHE_DIR=str(cache), PMP_SCHEMA_KERNELS=mode,
                PYTHONPATH=os.pathsep.join(p for p in (str(ROOT), os.environ.get("PYTHONPATH")) if p))
     out = subprocess.run([sys.executable, "-c", CASE, case, "wait" if wait else "nowait"], env=env, check=True,
                          capture_output=True, text=True, timeout=3600)
+    _settle(cache, stop=not wait)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 def _row(label: str, r: dict) -> str:
-    compiled = "-" if r["compiled"] is None else f"{r['compiled'] * 1e3:9.1f} ms"
-    return f"{label:<28} setup {r['setup']:5.2f} s   first {r['first']:7.3f} s   compiled {compiled}"
+    compiled = "        -" if r["compiled"] is None else f"{r['compiled'] * 1e3:9.1f} ms"
+    served = f"{r['built']} built, {r['loaded']} loaded, {r['pending']} pending{', numba' if r['numba'] else ''}"
+    return (f"{label:<28} setup {r['setup']:5.2f} s   first {r['first']:7.3f} s (CPU {r['cpu']:6.3f} s)   "
+            f"compiled {compiled}   [{served}]")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--cases", default="reach,batch,overt,map")
+    parser.add_argument("--cases", default="reach,batch,overt,map,pool")
     parser.add_argument("--no-baseline", action="store_true")
     args = parser.parse_args()
     cases = args.cases.split(",")

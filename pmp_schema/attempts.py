@@ -21,9 +21,9 @@ from pmp_schema.network.assembly import Network
 from pmp_schema.network.contributions import Contribution, Orientation, PointAttractor, Posture
 from pmp_schema.network.engine import relax
 from pmp_schema.network.engine.compiled import CompiledPlan
-from pmp_schema.network.engine.engine import prepare, relax_toward, relax_turned
+from pmp_schema.network.engine.engine import prepare, relax_turned
 from pmp_schema.network.engine.plan import Plan
-from pmp_schema.network.engine.sampling import record
+from pmp_schema.network.engine.toward import Toward
 from pmp_schema.network.rollout import Rollout, reached  # noqa: F401  (the verdict of a row of a batch too)
 from pmp_schema.network.rotations import ROTATION
 from pmp_schema.network.settings import RelaxationSettings
@@ -106,7 +106,7 @@ class Bound(NamedTuple):
     within: float | None
     plan: Plan
     compiled: CompiledPlan | None
-    retarget: bool  # compiled, of position tasks only: point goals elsewhere move only its targets
+    toward: Toward | None  # compiled, of position tasks only: its relaxation towards point goals anywhere
     turnable: bool  # compiled, of fixed targets and wrist goals: pose goals elsewhere change only those
     wrist_goals: int  # the wrist goals among the goals it was bound with (the fields' wrist tasks follow theirs)
 
@@ -116,7 +116,7 @@ class PreparedReach:
 
     Each attempt's plan is bound when first needed and kept: a reach towards other fixed targets
     runs the compiled relaxation of that plan towards them
-    (:func:`~pmp_schema.network.engine.engine.relax_toward`).
+    (:class:`~pmp_schema.network.engine.toward.Toward`).
     Attempts with Python parts (torque fields, contacts, moving attractors, orientations) are bound
     again for every reach, as :func:`~pmp_schema.network.engine.relax` does.
 
@@ -157,13 +157,15 @@ class PreparedReach:
                                    engine=self.engine)
                 turnable = cp is not None and all([t.goal is not None if t.angular else t.target is not None
                                                    for t in plan.tasks])
-                self._bound.append(Bound(*attempt, plan, cp, cp is not None and plan.retargetable, turnable,
+                toward = Toward(plan, cp, attempt.settings, self.duration) if cp is not None and plan.retargetable \
+                    else None
+                self._bound.append(Bound(*attempt, plan, cp, toward, turnable,
                                          sum([type(g) is not PointAttractor for g in goals])))
         return self._bound[i]
 
     def relax_one(self, b: Bound, goals: Sequence[Contribution]) -> Rollout:
         """One attempt's relaxation towards the goals."""
-        if not (b.retarget and all([type(g) is PointAttractor for g in goals])):
+        if b.toward is None or not all([type(g) is PointAttractor for g in goals]):
             turned = _turned_goals(b, goals) if b.turnable else None
             if turned is not None:
                 return relax_turned(b.plan, b.compiled, turned, self.start, self.duration, b.settings,
@@ -171,23 +173,42 @@ class PreparedReach:
             return relax(self.network, goals, self.start, duration=self.duration, fields=b.fields,
                          settings=b.settings, engine=self.engine)
         if len(goals) == 1:  # one effector: the plan's one task is its
-            targets = [goals[0].target]
-        else:
-            points = {g.effector: g.target for g in goals}
-            targets = [points[t.effector] for t in b.plan.tasks]
-        return relax_toward(b.plan, b.compiled, targets, self.start, self.duration, b.settings)
+            return b.toward([goals[0].target], self.start)
+        points = {g.effector: g.target for g in goals}
+        return b.toward([points[t.effector] for t in b.plan.tasks], self.start)
 
-    def relax(self, goals: Sequence[Contribution]) -> Rollout:
+    def relax(self, goals: Sequence[Contribution] | None = None, *, points: Sequence[np.ndarray] | None = None,
+              ) -> Rollout:
         """The attempts relaxed in turn: the first rollout that reaches, else the closest (:func:`shortfall`).
+
+        Args:
+            goals: the goals of the reach.
+            points: instead of ``goals``, fixed targets (m, checked finite 3-vectors), one per
+                effector of the network in its order: the point attractors are made only for an
+                attempt that needs them (one bound for the first time, or not compiled).
 
         The network's nodes hold the returned rollout's final values, not the last one run.
         """
         best, far, count, bound = None, np.inf, 0, self._bound
-        while (b := bound[count] if count < len(bound) else self.bound(count, goals)) is not None:
+        if points is not None and bound and bound[0].toward is not None:  # the common case: one compiled call
+            best, count = bound[0].toward(points, self.start), 1
+            if best.reached:
+                return best
+            far = rollout_shortfall(best)
+        while True:
+            if count < len(bound):
+                b = bound[count]
+            else:
+                goals = goals if goals is not None else self._goals(points)
+                if (b := self.bound(count, goals)) is None:
+                    break
             if best is not None and not worth(b, best.residual):
                 break  # the attempts that remain are for near misses only
             count += 1
-            r = self.relax_one(b, goals)
+            if points is not None and b.toward is not None:  # the plan's tasks are the network's effectors
+                r = b.toward(points, self.start)
+            else:
+                r = self.relax_one(b, goals if goals is not None else (goals := self._goals(points)))
             if r.reached:  # the first that reaches ends the attempts, before the next retry is even built
                 best = r.updated(changed=b.changed) if b.changed else r
                 break
@@ -196,8 +217,11 @@ class PreparedReach:
                 best, far = (r.updated(changed=b.changed) if b.changed else r), s
         if count > 1:
             best = best.updated(attempts=count)
-            record(self.network, best)
+            self.network.hold(best)
         return best
+
+    def _goals(self, points: Sequence[np.ndarray]) -> list[Contribution]:
+        return [PointAttractor(e, p) for e, p in zip(self.network.effectors, points, strict=True)]
 
 
 def _turned_goals(b: Bound, goals: Sequence[Contribution]) -> list[np.ndarray | None] | None:

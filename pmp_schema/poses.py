@@ -22,19 +22,18 @@ from pmp_schema.network.contributions.orientation import ORTHONORMAL, as_rotatio
 POSE_LENGTH = 0.1
 
 
-def split(effector: str, value: object) -> tuple[np.ndarray, np.ndarray | None]:
+def parts(effector: str, value: object) -> tuple[np.ndarray, object | None]:
     """(position (m), rotation or None) of one goal: a 3-vector, a ``pin.SE3``, a (position, rotation) pair or a 4x4.
 
+    The position is checked here, the rotation as given: the wrist goal of :func:`goals_of` checks it
+    (once per reach).
+
     Raises:
-        InvalidTargetError: anything else, a rotation that is not one, a value that is not finite.
+        InvalidTargetError: anything else, a value that is not finite.
 
     """
-    position, rotation = _parts(effector, value)
-    return position, None if rotation is None else as_rotation(rotation, what=f"rotation of {effector!r}")
-
-
-def _parts(effector: str, value: object) -> tuple[np.ndarray, object | None]:
-    """:func:`split` with the rotation as given (not checked yet)."""
+    if type(value) is np.ndarray and value.ndim == 1:  # the common case: a point, checked at once
+        return as_point(value, what=f"target of {effector!r}"), None
     what = f"target of {effector!r}"
     if isinstance(value, pin.SE3):
         return as_point(value.translation, what=what), value.rotation
@@ -49,9 +48,13 @@ def _parts(effector: str, value: object) -> tuple[np.ndarray, object | None]:
 def goals(effector: str, value: object) -> list[Contribution]:
     """The goals of one effector's target: a point attractor, and a wrist goal for a full pose.
 
-    The wrist goal checks the rotation (as :func:`split` does: once, not twice per reach).
+    The wrist goal checks the rotation (once, not twice per reach).
     """
-    position, rotation = _parts(effector, value)
+    return goals_of(effector, *parts(effector, value))
+
+
+def goals_of(effector: str, position: np.ndarray, rotation: object | None) -> list[Contribution]:
+    """The goals of one target as :func:`parts` returns it: a point attractor, and a wrist goal for a pose."""
     if rotation is None:
         return [PointAttractor(effector, position)]
     return [PointAttractor(effector, position), pose_orientation(effector, rotation)]
