@@ -286,7 +286,12 @@ FIRST_USE = textwrap.dedent("""
     assert kernels.distance.fast is None and not kernels.distance.aot
     assert jit.wait(timeout=300), "the background compiler did not finish"
     assert kernels.distance.aot and "numba" not in sys.modules  # its extension, loaded without numba
-    print(jit.cache_folder(), first, kernels.distance(3.0, 4.0, 12.0))
+    later = kernels.distance(3.0, 4.0, 12.0)
+    from pmp_schema.jit import handover
+    assert handover._scheduled and kernels.distance.fast is None  # numba's dispatch comes later
+    assert handover.hand_over([kernels.distance]) == 1 and kernels.distance.fast is not None
+    assert kernels.distance(3.0, 4.0, 12.0) == later and "numba" in sys.modules
+    print(jit.cache_folder(), first, later)
 """)
 
 

@@ -50,6 +50,7 @@ class _Local(threading.local):
 _LOCAL = _Local()
 _CREATED: list[Kernel] = []  # every kernel of this process
 _STARTED: list[bool] = []  # non-empty once a kernel was called in "auto" mode
+_HANDING_OVER: list[bool] = []  # non-empty once an extension served a call (see pmp_schema.jit.handover)
 
 
 def mode() -> str:
@@ -155,6 +156,11 @@ class Kernel:
             bound = args if not kwargs else inspect.signature(self.py_func).bind(*args, **kwargs).args
             built = self.aot.get(kinds(bound))  # it checks no kinds itself: only ever called with its own
             if built is not None:
+                if not _HANDING_OVER:  # a process that runs on gets numba's faster dispatch later
+                    _HANDING_OVER.append(True)
+                    from pmp_schema.jit.handover import schedule
+
+                    schedule(_CREATED)
                 return built(*bound)
         raise _NotLoaded(self.name)
 

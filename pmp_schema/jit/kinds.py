@@ -14,6 +14,13 @@ Kind = tuple
 
 
 _DTYPES: dict[np.dtype, str] = {}  # dtype -> its str: the kinds are looked up on every compiled call
+#: id -> (tuple, its kind) of small tuples seen lately. A kernel's call mostly passes the same
+#: prepared tuples (a kinematic program's arrays, a plan's goals) again and again, and an array's
+#: dtype, dimensions and layout never change; the tuple is kept, so its id is not reused meanwhile.
+_TUPLES: dict[int, tuple[tuple, Kind | None]] = {}
+#: The most a remembered tuple's arrays may hold (bytes), and how many tuples are remembered:
+#: what the memory keeps alive is bounded (16 MiB).
+_SMALL, _REMEMBERED = 64 * 1024, 256
 
 
 def _array(value: np.ndarray) -> Kind:
@@ -41,11 +48,24 @@ def kind(value: object) -> Kind | None:
     if isinstance(value, np.generic):
         return ("scalar", value.dtype.str)
     if isinstance(value, tuple):
-        items = kinds(value)
-        return None if items is None else ("tuple", items)
+        return _tuple(value)
     if value is None:
         return ("none",)
     return None
+
+
+def _tuple(value: tuple) -> Kind | None:
+    """A tuple's kind, remembered for small tuples (see ``_TUPLES``)."""
+    seen = _TUPLES.get(id(value))
+    if seen is not None and seen[0] is value:
+        return seen[1]
+    items = kinds(value)
+    found = None if items is None else ("tuple", items)
+    if sum(v.nbytes for v in value if isinstance(v, np.ndarray)) <= _SMALL:
+        if len(_TUPLES) >= _REMEMBERED:
+            _TUPLES.clear()
+        _TUPLES[id(value)] = (value, found)
+    return found
 
 
 def kinds(values: tuple) -> tuple[Kind, ...] | None:
