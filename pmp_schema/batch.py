@@ -347,7 +347,7 @@ class _Run:
         while (b := prepared.bound(i, self._goals(int(pending[0])))) is not None:
             i += 1
             plan, cp = b.plan, b.compiled
-            if cp is None:
+            if cp is None or plan.torques or plan.contacts:  # the volume fields' verdicts read every sample
                 return False
             kept = worth(b, self.residual[pending])
             step(int(pending.size - kept.sum()))  # rows no attempt is left for are finished
@@ -383,7 +383,7 @@ class _Run:
             rotations[:, k] = self.rotations[e][part]
         return compiled.relax_many(
             cp.kin, cp.support, cp.frames, plan.joints, (cp.goals[0], rotations, *cp.goals[2:]), pulls, targets,
-            cp.limits, np.tile(start, (part.size, 1)), *settings)  # writable: one compiled signature
+            cp.limits, np.tile(start, (part.size, 1)), *settings, cp.volume)  # writable: one compiled signature
 
     def _pose_tasks(self, tasks: Sequence[Task]) -> dict[int, str]:
         """Task index -> effector of the poses' wrist tasks: each pose effector's first (goals precede fields)."""

@@ -12,12 +12,16 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
 
 from pmp_schema.errors import UnknownFrameError
 from pmp_schema.network.rotations import POSITION
+
+if TYPE_CHECKING:
+    from pmp_schema.network.contributions.volume import Items
 
 #: Frame name -> index per model: a name lookup walks every frame, and every relaxation binds its goals by name.
 _FRAME_IDS: dict[tuple[int, str], tuple[pin.Model, int]] = {}
@@ -140,6 +144,9 @@ class Supply:
         speed: the largest joint speeds (rad/s, one per joint): a step that is faster has the
             network's admittance lowered uniformly; it also turns off the terminal hold, which
             moves in no time.
+        volume: the same ``torque`` and ``contacts`` as arrays of spheres and items
+            (:class:`~pmp_schema.network.contributions.volume.Items`), which the compiled loop
+            evaluates without calling Python; None for a field that is Python only.
 
     """
 
@@ -150,6 +157,7 @@ class Supply:
     frames: tuple[int, ...] = ()
     stops: bool = False
     speed: np.ndarray | None = None
+    volume: Items | None = None
 
 
 def linear_torque(b: np.ndarray, k: np.ndarray, q: np.ndarray) -> np.ndarray:

@@ -19,7 +19,17 @@ import pinocchio as pin
 
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.contributions.base import Contribution, FieldContext, Supply
-from pmp_schema.network.contributions.volume import LEVER, Volume, centres, moved, point_rows, point_torque, ramp
+from pmp_schema.network.contributions.volume import (
+    LEVER,
+    Items,
+    Volume,
+    centres,
+    deepest_rows,
+    moved,
+    point_rows,
+    point_torque,
+    ramp,
+)
 
 
 def needs_volume(ctx: FieldContext, what: str) -> Volume:
@@ -66,7 +76,7 @@ class SelfCollision(Contribution):
         index[used] = np.arange(len(used))
         local = index[pairs]
         link_pair = volume.link[pairs[:, 0]] * len(volume.links) + volume.link[pairs[:, 1]]
-        geometry = _Pairs(volume, used, local, link_pair, self.margin)
+        geometry = _Pairs(volume, used, local, np.unique(link_pair, return_inverse=True)[1], self.margin)
         pin.forwardKinematics(ctx.model, ctx.data, ctx.q)
         geometry.floor = np.minimum(geometry.at(ctx)[0], 0.0)  # closer at the start: held no closer
 
@@ -82,7 +92,7 @@ class SelfCollision(Contribution):
         def contacts(c: FieldContext, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
             return geometry.rows(c, dq)
 
-        return Supply(torque=torque if self.stiffness > 0 else None, contacts=contacts)
+        return Supply(torque=torque if self.stiffness > 0 else None, contacts=contacts, volume=geometry.items(self))
 
 
 class _Pairs:
@@ -106,6 +116,15 @@ class _Pairs:
         gap = dist - self.ra - self.rb - self.margin
         return gap, n, ca - self.ra[:, None] * n, cb + self.rb[:, None] * n, self.ja, self.jb
 
+    def items(self, field: SelfCollision) -> Items:
+        """The pairs as the compiled loop reads them (a pair's two spheres may both move: the lever is doubled)."""
+        k = len(self.local)
+        items = np.stack([self.local[:, 0], self.local[:, 1], np.full(k, -1), self.link_pair], axis=1)
+        params = np.stack([np.full(k, field.margin), np.full(k, field.stiffness), np.full(k, field.influence),
+                           self.floor, np.full(k, 2.0 * LEVER)], axis=1)
+        v = self.volume
+        return Items(v.joint[self.used], v.centre[self.used], v.radius[self.used], items, params, np.zeros((0, 8)))
+
     def rows(self, ctx: FieldContext, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
         """Rows n^T (J_a - J_b) of the link pairs that the step dq would bring inside the clearance."""
         gap, n, pa, pb, ja, jb = self.at(ctx)
@@ -115,14 +134,4 @@ class _Pairs:
             return None
         rows = (point_rows(ctx.model, ctx.data, ja[near], pa[near], n[near])
                 - point_rows(ctx.model, ctx.data, jb[near], pb[near], n[near]))
-        predicted = gap[near] + rows @ dq
-        inside = predicted < 0
-        if not inside.any():
-            return None
-        keep: dict[int, int] = {}  # the deepest predicted sphere pair of each link pair
-        for k in np.flatnonzero(inside).tolist():
-            lp = int(self.link_pair[near[k]])
-            if lp not in keep or predicted[k] < predicted[keep[lp]]:
-                keep[lp] = k
-        at = np.array(sorted(keep.values()))
-        return rows[at], np.maximum(-gap[near][at], 0.0)
+        return deepest_rows(rows, gap[near], gap[near] + rows @ dq, self.link_pair[near])

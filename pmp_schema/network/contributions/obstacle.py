@@ -11,7 +11,20 @@ import pinocchio as pin
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.contributions.base import FieldContext, Supply, TorqueField
 from pmp_schema.network.contributions.goals import as_point
-from pmp_schema.network.contributions.volume import LEVER, Volume, centres, moved, point_rows, point_torque, ramp
+from pmp_schema.network.contributions.volume import (
+    BOX,
+    CAPSULE,
+    LEVER,
+    SPHERE,
+    Items,
+    deepest_rows,
+    frame_spheres,
+    moved,
+    place_points,
+    point_rows,
+    point_torque,
+    ramp,
+)
 
 
 def _positive(value: float, what: str, *, zero_ok: bool = False) -> float:
@@ -137,98 +150,86 @@ class Obstacle(TorqueField):
                 *(() if self.links == "all" else self.links))
 
     def bind(self, ctx: FieldContext) -> Supply:
-        """The repulsion (a torque at every sample) and the hard contacts of the guarded frames and spheres."""
+        """The repulsion (a torque at every sample) and the hard contacts of the guarded points and spheres.
+
+        A guarded frame is a sphere of radius 0 at its origin; each frame, and each link's spheres,
+        is one group: the step gets at most one row per group, its deepest predicted sphere.
+        """
         volume = getattr(ctx, "volume", None)
         if self.links == "all" and volume is None:
             raise InvalidParameterError("Obstacle links='all' needs the body's collision geometry, and this "
                                         "network has none")
         spheres = np.zeros(0, dtype=int) if volume is None or not self.links else volume.spheres_of(self.links)
-        if len(spheres):
-            moving = np.zeros(ctx.model.nq, dtype=bool)
-            moving[ctx.columns] = True
-            spheres = spheres[moved(ctx.model, volume.joint[spheres], moving)]
         covered = set() if volume is None or self.links == "all" else {
             volume.links[i] for i in np.unique(volume.link[volume.spheres_of(self.links)])}
         names = [f for f in self.guarded(ctx.effectors) if f not in covered or f in ctx.effectors]
-        frames = tuple(ctx.frame_id(f) for f in names)
-        points = _Spheres(volume, spheres) if len(spheres) else None
-        if points is not None:
-            pin.forwardKinematics(ctx.model, ctx.data, ctx.q)
-            points.floor = np.minimum(points.gaps(self, ctx)[0], 0.0)  # inside at the start: held no deeper
+        joint, centre, radius = frame_spheres(ctx.model, tuple(ctx.frame_id(f) for f in names))
+        first = 0 if volume is None else len(volume.links)
+        group = np.arange(first, first + len(names))
+        if len(spheres):
+            joint, centre = np.concatenate([joint, volume.joint[spheres]]), np.vstack([centre, volume.centre[spheres]])
+            radius, group = np.concatenate([radius, volume.radius[spheres]]), np.concatenate([group,
+                                                                                             volume.link[spheres]])
+        moving = np.zeros(ctx.model.nq, dtype=bool)
+        moving[ctx.columns] = True
+        free = moved(ctx.model, joint, moving)  # what no joint of the network moves, it cannot keep out
+        points = _Spheres(joint[free], centre[free], radius[free], np.unique(group[free], return_inverse=True)[1])
+        if not len(points.joints):
+            return Supply()
+        pin.forwardKinematics(ctx.model, ctx.data, ctx.q)
+        points.floor = np.minimum(points.gaps(self, ctx)[0], 0.0)  # inside at the start: held no deeper
 
         def torque(c: FieldContext) -> np.ndarray:
-            return self._repulsion(c, frames, points)
+            return self._repulsion(c, points)
 
         def contacts(c: FieldContext, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-            return self._contacts(c, frames, points, dq)
+            return points.rows(self, c, dq)
 
-        return Supply(torque=torque if self.stiffness > 0 else None, contacts=contacts, frames=frames)
+        return Supply(torque=torque if self.stiffness > 0 else None, contacts=contacts, volume=points.items(self))
 
-    def _repulsion(self, ctx: FieldContext, frames: tuple[int, ...], spheres: _Spheres | None) -> np.ndarray:
+    def shape_row(self) -> np.ndarray:
+        """The shape as the compiled loop reads it: kind, centre, end or half extents, radius (m)."""
+        kind = {"sphere": SPHERE, "capsule": CAPSULE, "box": BOX}[self.kind]
+        other = self.half_extents if self.half_extents is not None else self.centre if self.end is None else self.end
+        return np.array([kind, *self.centre, *other, self.radius], dtype=float)
+
+    def _repulsion(self, ctx: FieldContext, spheres: _Spheres) -> np.ndarray:
         """Repulsive torque J_p^T F_rep (N m) summed over the guarded points within the influence zone."""
-        tau = np.zeros_like(ctx.q)
-        for fid in frames:
-            d, n = self.clearance(ctx.position(fid))
-            if d < self.influence:
-                force = self.stiffness * min(1.0, (self.influence - d) / self.influence) * n
-                tau += ctx.jacobian(fid)[:3].T @ force
-        if spheres is not None:
-            d, n, p = spheres.gaps(self, ctx)
-            near = d < self.influence
-            if near.any():
-                f = ramp(d[near], self.stiffness, self.influence)[:, None] * n[near]
-                tau += point_torque(ctx.model, ctx.data, spheres.joints[near], p[near], f)
-        return tau
-
-    def _contacts(self, ctx: FieldContext, frames: tuple[int, ...], spheres: _Spheres | None,
-                  dq: np.ndarray) -> tuple | None:
-        """Rows n^T J_p for the guarded points that the step dq would bring inside the clearance surface."""
-        rows, rhs = [], []
-        for fid in frames:
-            jp = ctx.jacobian(fid)[:3]
-            p = ctx.position(fid)
-            if self.clearance(p + jp @ dq)[0] < 0:
-                d0, n0 = self.clearance(p)
-                rows.append(n0 @ jp)
-                rhs.append(max(-d0, 0.0))  # stop on the clearance surface (or push back onto it)
-        if spheres is not None:
-            found = spheres.rows(self, ctx, dq)
-            if found is not None:
-                rows.extend(found[0])
-                rhs.extend(found[1])
-        return (np.array(rows), np.array(rhs)) if rows else None
+        d, n, p = spheres.gaps(self, ctx)
+        near = d < self.influence
+        if not near.any():
+            return np.zeros_like(ctx.q)
+        f = ramp(d[near], self.stiffness, self.influence)[:, None] * n[near]
+        return point_torque(ctx.model, ctx.data, spheres.joints[near], p[near], f)
 
 
 class _Spheres:
-    """The spheres of the guarded links, evaluated at the context's sample."""
+    """The guarded spheres (frames: radius 0) of an obstacle, each in a group, evaluated at the context's sample."""
 
-    def __init__(self, volume: Volume, spheres: np.ndarray) -> None:
-        self.volume, self.spheres = volume, spheres
-        self.joints, self.radii = volume.joint[spheres], volume.radius[spheres]
-        self.link = volume.link[spheres]
-        self.floor = np.zeros(len(spheres))
+    def __init__(self, joints: np.ndarray, centre: np.ndarray, radii: np.ndarray, group: np.ndarray) -> None:
+        self.joints, self.centre, self.radii, self.group = joints, centre, radii, group
+        self.floor = np.zeros(len(joints))
+
+    def items(self, obstacle: Obstacle) -> Items:
+        """These spheres against the obstacle's shape, for the compiled loop."""
+        s = len(self.joints)
+        items = np.stack([np.arange(s), np.full(s, -1), np.zeros(s, dtype=int), self.group], axis=1)
+        params = np.stack([np.full(s, obstacle.margin), np.full(s, obstacle.stiffness), np.full(s, obstacle.influence),
+                           self.floor, np.full(s, LEVER)], axis=1)
+        return Items(self.joints, self.centre, self.radii, items, params, obstacle.shape_row()[None])
 
     def gaps(self, obstacle: Obstacle, ctx: FieldContext) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Per sphere: its gap to the clearance surface (m), the outward normal, its witness point (m)."""
-        c = centres(self.volume, ctx.data, self.spheres)
+        c = place_points(ctx.data, self.joints, self.centre)
         d, n = obstacle.clearances(c, self.radii)
         return d, n, c - self.radii[:, None] * n
 
     def rows(self, obstacle: Obstacle, ctx: FieldContext, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-        """One row per link: its sphere that the step dq would bring deepest inside the clearance surface."""
+        """One row per group: its sphere that the step dq would bring deepest inside the clearance surface."""
         d, n, p = self.gaps(obstacle, ctx)
         d = d - self.floor
         near = np.flatnonzero(d < LEVER * float(np.abs(dq).sum()) + 1e-9)
         if not len(near):
             return None
         rows = point_rows(ctx.model, ctx.data, self.joints[near], p[near], n[near])
-        predicted = d[near] + rows @ dq
-        keep: dict[int, int] = {}
-        for k in np.flatnonzero(predicted < 0).tolist():
-            link = int(self.link[near[k]])
-            if link not in keep or predicted[k] < predicted[keep[link]]:
-                keep[link] = k
-        if not keep:
-            return None
-        at = np.array(sorted(keep.values()))
-        return rows[at], np.maximum(-d[near][at], 0.0)
+        return deepest_rows(rows, d[near], rows @ dq + d[near], self.group[near])

@@ -20,6 +20,8 @@ import numpy as np
 import pinocchio as pin
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
+#: Shape kinds of an :class:`Items`' ``shapes[:, 0]``.
+SPHERE, CAPSULE, BOX = 0, 1, 2
 
 
 @dataclass(frozen=True)
@@ -67,12 +69,44 @@ def moved(model: pin.Model, joints: np.ndarray, moving: np.ndarray) -> np.ndarra
     return out
 
 
+@dataclass(frozen=True)
+class Items:
+    """A volume field's part of the relaxation as arrays: its spheres and its items, for the compiled loop.
+
+    The layout of :mod:`pmp_schema.network.engine.volume_kernels` for one field: its spheres (local
+    indices), its items (a, b or -1, shape or -1, group), their parameters (margin m, stiffness N,
+    influence m, floor m, lever m/rad) and its shapes; the Python loop evaluates the same items
+    with Pinocchio (the field's own ``torque`` and ``contacts``), the tests compare the two.
+    """
+
+    joint: np.ndarray
+    centre: np.ndarray
+    radius: np.ndarray
+    items: np.ndarray
+    params: np.ndarray
+    shapes: np.ndarray
+
+
+def frame_spheres(model: pin.Model, frames: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Frames' origins as spheres of radius 0: the joint carrying each, its place in the joint's frame (m), radii."""
+    joint = np.array([model.frames[f].parentJoint for f in frames], dtype=int)
+    centre = np.array([model.frames[f].placement.translation for f in frames]).reshape(-1, 3)
+    return joint, centre, np.zeros(len(frames))
+
+
+def place_points(data: pin.Data, joints: np.ndarray, local: np.ndarray) -> np.ndarray:
+    """World positions (m) of points fixed in their joints' frames (``local``, m); ``data`` holds the placements."""
+    if not len(joints):
+        return np.zeros((0, 3))
+    top = int(joints.max()) + 1
+    rot = np.array([data.oMi[j].rotation for j in range(top)])
+    pos = np.array([data.oMi[j].translation for j in range(top)])
+    return np.einsum("sij,sj->si", rot[joints], local) + pos[joints]
+
+
 def centres(volume: Volume, data: pin.Data, spheres: np.ndarray) -> np.ndarray:
     """World positions of the chosen spheres' centres (m); ``data`` holds the joint placements."""
-    joints = volume.joint[spheres]
-    rot = np.array([data.oMi[j].rotation for j in range(int(joints.max()) + 1)])
-    pos = np.array([data.oMi[j].translation for j in range(int(joints.max()) + 1)])
-    return np.einsum("sij,sj->si", rot[joints], volume.centre[spheres]) + pos[joints]
+    return place_points(data, volume.joint[spheres], volume.centre[spheres])
 
 
 def point_torque(model: pin.Model, data: pin.Data, joints: np.ndarray, points: np.ndarray,
@@ -111,3 +145,28 @@ LEVER = 1.0
 def ramp(gap: np.ndarray, stiffness: float, influence: float) -> np.ndarray:
     """Repulsion (N) at a gap (m) from the clearance surface: ``stiffness`` on it and inside, 0 at ``influence``."""
     return stiffness * np.clip((influence - gap) / influence, 0.0, 1.0)
+
+
+def deepest_rows(rows: np.ndarray, gap: np.ndarray, predicted: np.ndarray,
+                 group: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """The hard rows of the items predicted inside their clearance: per group its deepest, in the items' order.
+
+    Args:
+        rows: (K, nv) each item's row n^T (J_a - J_b).
+        gap: (K,) each item's gap to its floor (m).
+        predicted: (K,) that gap after the step, to first order (m).
+        group: (K,) each item's group (a link pair, a link, a frame).
+
+    Returns:
+        The rows and their right-hand sides, the gaps to the floor (m): the step ends on it. None
+        when no item is predicted inside.
+    """
+    keep: dict[int, int] = {}
+    for k in np.flatnonzero(predicted < 0).tolist():
+        g = int(group[k])
+        if g not in keep or predicted[k] < predicted[keep[g]]:
+            keep[g] = k
+    if not keep:
+        return None
+    at = np.array(sorted(keep.values()))
+    return rows[at], -gap[at]

@@ -25,8 +25,17 @@ import numpy as np
 
 from pmp_schema.jit import kernel
 from pmp_schema.network.engine import kernels
+from pmp_schema.network.engine.contact_steps import hard_step_into, volume_step_into
 from pmp_schema.network.engine.plan import Plan, Pose
 from pmp_schema.network.engine.sampling import SampleArrays
+from pmp_schema.network.engine.volume_kernels import (
+    CONTACT_TOLERANCE,
+    compile_volume,
+    deepest_into,
+    rows_into,
+    torque_into,
+    volume_workspace,
+)
 from pmp_schema.network.kinematics import program_for
 from pmp_schema.network.kinematics_kernels import kinematics
 from pmp_schema.network.paths import point_at_into
@@ -94,9 +103,9 @@ def _error(goals: tuple, rotations: np.ndarray, target: np.ndarray, t: float, x:
 @kernel
 def relax_arrays(
     kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarray, goals: tuple, target: np.ndarray,
-    limits: np.ndarray, q0: np.ndarray, grid: np.ndarray, fpar: np.ndarray, ipar: np.ndarray,
+    limits: np.ndarray, q0: np.ndarray, grid: np.ndarray, fpar: np.ndarray, ipar: np.ndarray, volume: tuple,
 ) -> tuple:  # pragma: no cover
-    """One relaxation towards fixed goals and paths; returns (samples, t, q, x, jac, err, rotations) of its samples.
+    """One relaxation towards fixed goals and paths; returns (n, t, q, x, jac, err, rotations, tau) of its samples.
 
     Args:
         kin: the kinematic program's arrays (:attr:`~pmp_schema.network.kinematics.KinematicProgram.arrays`).
@@ -115,11 +124,15 @@ def relax_arrays(
         grid: the planned sample times (s).
         fpar: the float settings, indexed by the ``F_*`` constants.
         ipar: the integer settings, indexed by the ``I_*`` constants.
+        volume: the volume fields' spheres and items (:mod:`~pmp_schema.network.engine.volume_kernels`;
+            :func:`~pmp_schema.network.engine.volume_kernels.empty_volume` for none): their
+            repulsion and their hard rows, as the Python loop's torque fields and contacts.
 
     Returns:
         The number of samples n, then arrays whose first n rows hold the samples: times (s),
         configurations, task positions, task rows, the error each interval's step solved for (row 0
-        unused) and the task frames' rotations. The terminal hold is folded into the last sample.
+        unused), the task frames' rotations and the volume's torque (N m). The terminal hold is
+        folded into the last sample.
     """
     kinds, rotations, weights = goals[0], goals[1], goals[2]
     nq, rows, nf = q0.shape[0], target.shape[0], frames.shape[0]
@@ -135,9 +148,13 @@ def relax_arrays(
     tau, e3 = np.zeros(nq), np.empty(3)
     x_new, jac_new, r_new = np.empty(rows), np.empty((rows, nq)), np.empty((nf, 3, 3))
     err_new, err = np.empty(rows), np.empty(rows)
-    new, dq, step_ws = np.empty(nq), np.empty(nq), kernels.workspace(rows, nq)
+    new, dq = np.empty(nq), np.empty(nq)
+    items = volume[3].shape[0]
+    step_ws, taus = kernels.workspace(rows + items, nq), np.zeros((cap, nq))
+    vw, hjac, herr = volume_workspace(volume, kin[0].shape[0], nq), np.empty((rows + items, nq)), np.empty(rows + items)
     q = q0.copy()
     _pose(kin, support, frames, weights, kinds, q, ws, xs[0], jacs[0], rs[0])
+    torque_into(kin, volume, q, vw, taus[0])
     long_way, refs = ipar[I_LONG_WAY] != 0, np.zeros((nf, 3))
     if long_way:  # the rotation errors at the start: which way is the long one
         for i in range(nf):
@@ -154,7 +171,8 @@ def relax_arrays(
         c1, c2 = kernels.coefficients(gain, fpar[F_K], fpar[F_MU], ipar[I_NORMALISED] != 0)
         h = (t_next - t) * ((1.0 - _profile(min(max(t / duration, 0.0), 1.0))) if ipar[I_FADE] != 0 else 1.0)
         _error(goals, rotations, target, t_next, xs[n - 1], rs[n - 1], refs, long_way, e3, err)
-        kernels.robust_step_into(jacs[n - 1], joints, c1, c2, rows, err, h, tau, q, passes, stops, step_ws, new)
+        volume_step_into(kin, volume, vw, jacs[n - 1], joints, c1, c2, err, h, taus[n - 1], q, passes, stops, step_ws,
+                         hjac, herr, new)
         if bounded:  # the admittance drops for a step that is too fast, as the Python loop's
             ratio = -np.inf
             for c in range(nq):
@@ -171,25 +189,65 @@ def relax_arrays(
             if miss2 > nl2 * pred2 + 1e-8:  # too curved for one step: half the interval
                 t_next, splits = 0.5 * (t + t_next), splits + 1
                 continue
+        if items and deepest_into(kin, volume, new, vw) > CONTACT_TOLERANCE:
+            if splittable:  # through a contact: half the interval
+                t_next, splits = 0.5 * (t + t_next), splits + 1
+                continue
+            _onto_contacts(kin, support, frames, weights, kinds, joints, volume, vw, passes, stops, step_ws, hjac,
+                           herr, ws, new, x_new, jac_new, r_new)
         t = t_next
         q[:] = new
         ts[n], qs[n], xs[n], jacs[n], errs[n], rs[n] = t, q, x_new, jac_new, err, r_new
+        torque_into(kin, volume, q, vw, taus[n])
         n += 1
         if t >= duration:
             break
         while grid[k] <= t:
             k += 1
         t_next = grid[k]
+    moved = False
     for _ in range(0 if bounded else ipar[I_TERMINAL]):  # the terminal hold (none under speed bounds)
         _error(goals, rotations, target, duration, xs[n - 1], rs[n - 1], refs, long_way, e3, err)
         if kernels.settled(err, limits):
             break
-        kernels.robust_step_into(jacs[n - 1], joints, 1.0, kernels.GN_DAMPING, rows, err, 0.0, tau, q, passes, stops,
-                                 step_ws, new)
+        volume_step_into(kin, volume, vw, jacs[n - 1], joints, 1.0, kernels.GN_DAMPING, err, 0.0, tau, q, passes,
+                         stops, step_ws, hjac, herr, new)
         q[:] = new
         qs[n - 1] = q
         _pose(kin, support, frames, weights, kinds, q, ws, xs[n - 1], jacs[n - 1], rs[n - 1])
-    return n, ts, qs, xs, jacs, errs, rs
+        if items and deepest_into(kin, volume, q, vw) > CONTACT_TOLERANCE:
+            _onto_contacts(kin, support, frames, weights, kinds, joints, volume, vw, passes, stops, step_ws, hjac,
+                           herr, ws, q, xs[n - 1], jacs[n - 1], rs[n - 1])
+            qs[n - 1] = q
+        moved = True
+    if moved:
+        torque_into(kin, volume, q, vw, taus[n - 1])
+    return n, ts, qs, xs, jacs, errs, rs, taus
+
+
+@kernel(inline=True)
+def _onto_contacts(kin: tuple, support: np.ndarray, frames: np.ndarray, weights: np.ndarray, kinds: np.ndarray,
+                   joints: np.ndarray, volume: tuple, vw: tuple, passes: int, stops: bool, step_ws: tuple,
+                   hjac: np.ndarray, herr: np.ndarray, ws: tuple, q: np.ndarray, x: np.ndarray, jac: np.ndarray,
+                   rot: np.ndarray) -> None:  # pragma: no cover
+    """Gauss-Newton steps whose hard rows move the items back onto their clearance, q and its pose in place.
+
+    The task rows hold still meanwhile (zero error), as the Python loop's ``_onto_contacts``.
+    """
+    rows, nq = jac.shape[0], q.shape[0]
+    zero, new = np.zeros(nq), np.empty(nq)
+    for _ in range(3):
+        if not deepest_into(kin, volume, q, vw) > CONTACT_TOLERANCE:
+            break
+        for i in range(rows):
+            herr[i] = 0.0
+            for c in range(nq):
+                hjac[i, c] = jac[i, c]
+        hard = rows_into(kin, volume, q, zero, vw, hjac, herr, rows)
+        hard_step_into(hjac, joints, 1.0, kernels.GN_DAMPING, rows, herr, rows + hard, 0.0, zero, q, passes, stops,
+                       step_ws, new)
+        q[:] = new
+        _pose(kin, support, frames, weights, kinds, q, ws, x, jac, rot)
 
 
 def _long(kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarray, goals: tuple, pulls: np.ndarray,
@@ -202,13 +260,13 @@ def _long(kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarra
 def relax_many(
     kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarray, goals: tuple, pulls: np.ndarray,
     targets: np.ndarray, limits: np.ndarray, starts: np.ndarray, grid: np.ndarray, fpar: np.ndarray,
-    ipar: np.ndarray,
+    ipar: np.ndarray, volume: tuple,
 ) -> tuple:  # pragma: no cover
     """:func:`relax_arrays` for each row of ``pulls`` (N, rows) from the start in the same row of ``starts``.
 
     ``pulls`` are where the attractors pull from, ``targets`` the attractors themselves (they differ
     for targets beyond :data:`~pmp_schema.network.engine.plan.MAX_PULL`). ``goals`` is as for
-    :func:`relax_arrays`, but with rotations (N, tasks, 3, 3), one row per relaxation.
+    :func:`relax_arrays`, but with rotations (N, tasks, 3, 3), one row per relaxation; ``volume`` as there.
 
     Returns:
         (N, nq) final configurations, (N, tasks) final errors (m for a position, rad for a wrist
@@ -221,8 +279,8 @@ def relax_many(
     e3, err, refs = np.empty(3), np.empty(pulls.shape[1]), np.zeros((tasks, 3))
     for i in range(m):
         row = (kinds, rotations[i], weights, goals[3], goals[4], goals[5])
-        n, ts, qs, xs, _, _, rs = relax_arrays(kin, support, frames, joints, row, pulls[i], limits, starts[i], grid,
-                                               fpar, ipar)
+        n, ts, qs, xs, _, _, rs, _ = relax_arrays(kin, support, frames, joints, row, pulls[i], limits, starts[i],
+                                                  grid, fpar, ipar, volume)
         q_final[i] = qs[n - 1]
         _error(row, rotations[i], targets[i], ts[n - 1], xs[n - 1], rs[n - 1], refs, False, e3, err)  # the short way
         for k in range(tasks):  # as Plan.residuals
@@ -249,6 +307,7 @@ class CompiledPlan(NamedTuple):
     target: np.ndarray  # the stacked pulls of the position tasks (m)
     tolerances: np.ndarray  # per task, the error below which it counts as reached (m or rad)
     limits: np.ndarray  # per task, the residual below which the terminal hold stops (m, weighted rad)
+    volume: tuple  # the volume fields' spheres and items (volume_kernels), empty without them
 
 
 def compile_plan(plan: Plan, tolerance: float, angle_tolerance: float = 1e-2) -> CompiledPlan | None:
@@ -260,8 +319,7 @@ def compile_plan(plan: Plan, tolerance: float, angle_tolerance: float = 1e-2) ->
         angle_tolerance: its angle tolerance (rad), for wrist tasks without their own.
 
     """
-    if (plan.goals is None or plan.torques or plan.contacts or plan.extra_frames
-            or plan.model.nq != plan.model.nv):
+    if plan.goals is None or plan.volume is None or plan.extra_frames or plan.model.nq != plan.model.nv:
         return None
     key = (id(plan.model), tuple([t.frame for t in plan.tasks]))
     found = _PARTS.get(key)
@@ -276,7 +334,8 @@ def compile_plan(plan: Plan, tolerance: float, angle_tolerance: float = 1e-2) ->
     kinds, rotations, weights, target, paths, lengths, durations = plan.goals
     tolerances = np.array(plan.tolerances(tolerance, angle_tolerance))
     return CompiledPlan(found[1], found[2], found[3], (kinds, rotations, weights, paths, lengths, durations), target,
-                        tolerances, plan.hold_limits(tolerance, angle_tolerance))
+                        tolerances, plan.hold_limits(tolerance, angle_tolerance),
+                        compile_volume(plan.volume, found[1][0]))
 
 
 @functools.lru_cache(maxsize=256)
@@ -299,14 +358,14 @@ def integrate(plan: Plan, cp: CompiledPlan, q: np.ndarray, duration: float, st: 
     """The relaxation's samples from the compiled loop (see :func:`relax_arrays`)."""
     grid, fpar, ipar = settings_arrays(st, duration, plan.stops, plan.speed is not None)
     return sample_arrays(plan, *relax_arrays(cp.kin, cp.support, cp.frames, plan.joints, cp.goals, cp.target,
-                                             cp.limits, q, grid, fpar, ipar), long_way=st.long_way)
+                                             cp.limits, q, grid, fpar, ipar, cp.volume), long_way=st.long_way)
 
 
 def sample_arrays(plan: Plan, n: int, ts: np.ndarray, qs: np.ndarray, xs: np.ndarray, jacs: np.ndarray,
-                  errs: np.ndarray, rs: np.ndarray, *, long_way: bool = False) -> SampleArrays:
+                  errs: np.ndarray, rs: np.ndarray, taus: np.ndarray, *, long_way: bool = False) -> SampleArrays:
     """The samples of what :func:`relax_arrays` returns for the plan (``long_way``: the settings' of that run)."""
     first = Pose(xs[0], jacs[0], None if plan.target is not None else tuple(rs[0]))
     if long_way and first.rotations is not None:  # the rollout's first and last forces, as the loop's
         plan.turn_long_way(first)
     last = Pose(xs[n - 1], jacs[n - 1], None if plan.target is not None else tuple(rs[n - 1]))
-    return SampleArrays(ts[:n], qs[:n], xs[:n], jacs[:n], errs[:n], None, first, last)
+    return SampleArrays(ts[:n], qs[:n], xs[:n], jacs[:n], errs[:n], taus[:n] if plan.torques else None, first, last)

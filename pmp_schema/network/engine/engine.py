@@ -11,7 +11,7 @@ implicit Euler step; an interval whose outcome misses its own linear prediction 
 ``nonlinearity`` is halved; at t = T the terminal attractor holds on with Gauss-Newton steps.
 
 A plan made of compiled parts only (fixed targets and wrist goals, moving attractors along points,
-linear fields, the stops and speed bounds, on joints the compiled kinematics cover) runs this loop
+linear fields, the stops and speed bounds, the volume fields, on joints the compiled kinematics cover) runs this loop
 whole in compiled code (:mod:`~pmp_schema.network.engine.compiled`); the others run it here in
 Python, with the same step kernel. The tests run both on the same plans.
 """
@@ -34,11 +34,11 @@ from pmp_schema.network.engine.plan import Plan, Pose, pull_point
 from pmp_schema.network.engine.reference import GraphSolver
 from pmp_schema.network.engine.sampling import Samples, build_rollout, record, trajectories, verdict
 from pmp_schema.network.engine.step import GN_DAMPING, CompiledSolver, Solver, coefficients, step
+from pmp_schema.network.engine.volume_kernels import CONTACT_TOLERANCE
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.network.settings import RelaxationSettings
 
 _COMPILED = CompiledSolver()
-CONTACT_TOLERANCE = 1e-6  # m: a step that ends deeper inside a contact than this is halved
 ENGINES = ("default", "reference")
 
 
@@ -75,11 +75,8 @@ def relax(
     contributions = [*goals, *fields]
     plan, cp = prepare(network, contributions, q0, st, engine=engine)
     if cp is not None:  # no Python part in the loop: it runs whole in compiled code
-        return relax_compiled(plan, cp, q0, duration, st)
+        return collision_verdict(network, contributions, relax_compiled(plan, cp, q0, duration, st))
     q = np.array(q0, dtype=float)
-    quiet = _silent(network, plan, goals, fields, q, float(duration), st) if engine == "default" else None
-    if quiet is not None:  # the collision fields stay silent along the compiled movement: it is the movement
-        return collision_verdict(network, contributions, quiet)
     solver = _COMPILED if engine == "default" else GraphSolver(network)
     r = build_rollout(plan, solver, _integrate(plan, solver, q, float(duration), st).arrays(plan), st)
     return collision_verdict(network, contributions, r)
@@ -122,7 +119,7 @@ def relax_toward(plan: Plan, cp: compiled.CompiledPlan, targets: Sequence[np.nda
     pulls = [pull_point(p) for p in targets]
     out = compiled.relax_arrays(cp.kin, cp.support, cp.frames, plan.joints, cp.goals,
                                 pulls[0] if len(pulls) == 1 else np.concatenate(pulls), cp.limits,
-                                np.ascontiguousarray(q0, dtype=float), grid, fpar, ipar)
+                                np.ascontiguousarray(q0, dtype=float), grid, fpar, ipar, cp.volume)
     n, ts, qs, xs = out[0], out[1], out[2], out[3]
     true = targets[0] if len(targets) == 1 else np.concatenate(targets)
     error, angle, ok = verdict(plan, true - xs[n - 1], settings)
@@ -136,34 +133,6 @@ def relax_toward(plan: Plan, cp: compiled.CompiledPlan, targets: Sequence[np.nda
 
 def _toward_trajectories(plan: Plan, targets: Sequence[np.ndarray], out: tuple, settings: RelaxationSettings) -> dict:
     return trajectories(plan.retargeted(targets), _COMPILED, compiled.sample_arrays(plan, *out), settings)
-
-
-def _silent(network: Network, plan: Plan, goals: Sequence[Contribution], fields: Sequence[Contribution],
-            q: np.ndarray, duration: float, st: RelaxationSettings) -> Rollout | None:
-    """The movement without the volume fields, if it runs compiled and those fields stay silent all along.
-
-    Silent: at every sample their torque is exactly zero (every sphere beyond their influence) and
-    the step to the next sample brings no sphere inside its clearance (no contact row). Then the
-    Python loop with the fields would take the same steps: the compiled movement is the movement
-    (to the round-off between the two loops' kinematics). None otherwise, or if no field is one.
-    """
-    volume = [f for f in fields if isinstance(f, SelfCollision) or (isinstance(f, Obstacle) and f.links)]
-    if not volume or network.volume is None:
-        return None
-    rest = [f for f in fields if not any(f is v for v in volume)]
-    free = Plan(network, [*goals, *rest], q)
-    cp = compiled.compile_plan(free, st.position_tolerance, st.angle_tolerance)
-    if cp is None:
-        return None
-    r = relax_compiled(free, cp, q, duration, st)
-    for n, (t, qn) in enumerate(zip(r.t.tolist(), r.q, strict=True)):
-        plan.pose(qn)
-        if np.any(plan.nonlinear(qn, t)):
-            return None
-        dq = r.q[n + 1] - qn if n + 1 < len(r.q) else plan.zero
-        if plan.hard_rows(qn, dq) is not None:
-            return None
-    return r
 
 
 def collision_verdict(network: Network, contributions: Sequence[Contribution], r: Rollout) -> Rollout:

@@ -94,6 +94,8 @@ class Plan:
             for the compiled step and loop.
         stops: joints stop at their limits.
         speed: joint speed bounds (rad/s) or None.
+        volume: the volume fields' items (:class:`~pmp_schema.network.contributions.volume.Items`)
+            when every torque field and contact is one of them, else None.
         ctx: the field context of this relaxation (its data holds the last evaluated sample).
 
     """
@@ -134,9 +136,13 @@ class Plan:
         # one pass over the supplies: this runs once per relaxation, a covert one is a few steps
         nq = self.model.nq
         lin_b = lin_k = None
-        torques, contacts, speeds, extra = [], [], [], set()
-        stops = False
+        torques, contacts, speeds, extra, volume = [], [], [], set(), []
+        stops, python = False, False
         for s in supplies:
+            if s.volume is not None:
+                volume.append(s.volume)
+            elif s.torque is not None or s.contacts is not None:
+                python = True
             if s.linear is not None:  # summed in the supplies' order
                 lin_b, lin_k = (s.linear[0], s.linear[1]) if lin_b is None else (lin_b + s.linear[0],
                                                                                     lin_k + s.linear[1])
@@ -152,6 +158,7 @@ class Plan:
         self.lin_b = np.zeros(nq) if lin_b is None else lin_b
         self.lin_k = np.zeros(nq) if lin_k is None else lin_k
         self.torques, self.contacts, self.stops = tuple(torques), tuple(contacts), stops
+        self.volume = None if python else tuple(volume)  # the torque fields and contacts as compiled items
         self.speed = np.min(speeds, axis=0) if speeds else None
         joints = self.joints = np.empty((6, nq))
         joints[0], joints[1], joints[2], joints[3], joints[4] = self.a, self.lin_b, self.lin_k, self.lower, self.upper

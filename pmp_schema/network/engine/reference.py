@@ -122,12 +122,30 @@ class GraphSolver:
         rhs = rhs - self._displacement(blocks, self._per_unit(shift))
         if owed is not None:  # the stopped joints' pulled motion is part of the task rows' step
             rhs[:t] -= self._displacement(blocks, self._per_unit(owed))[:t]
-        force_g = np.linalg.solve(compliance, rhs)
+        force_g = self.force_g = np.linalg.solve(compliance, rhs)
         return self._joint_vector(self._motion(self._torque(blocks, force_g), av), plan.model.nq) + shift
 
     def step(self, plan: Plan, pose: Pose, q: np.ndarray, err: np.ndarray, h: float, tau: np.ndarray, c1: float,
              c2: float, hard: Hard, *, passes: int, stops: bool) -> np.ndarray:
-        """See :class:`pmp_schema.network.engine.step.Solver`: the joint range stops in plain Python."""
+        """See :class:`pmp_schema.network.engine.step.Solver`: the joint range stops in plain Python.
+
+        Hard rows are inequalities, as in :func:`~pmp_schema.network.engine.contact_steps.hard_step_into`:
+        the rows whose multiplier pulls their pair together are dropped and the step taken again.
+        """
+        from pmp_schema.network.engine.contact_steps import DROPS
+
+        for _ in range(DROPS):
+            new = self._step(plan, q, err, h, tau, c1, c2, hard, passes=passes, stops=stops)
+            if hard is None:
+                return new
+            pushing = self.force_g[plan.rows:] >= 0.0
+            if pushing.all():
+                return new
+            hard = (hard[0][pushing], hard[1][pushing]) if pushing.any() else None
+        return self._step(plan, q, err, h, tau, c1, c2, hard, passes=passes, stops=stops)
+
+    def _step(self, plan: Plan, q: np.ndarray, err: np.ndarray, h: float, tau: np.ndarray, c1: float, c2: float,
+              hard: Hard, *, passes: int, stops: bool) -> np.ndarray:
         av = plan.a.copy()
         tau_all = linear_torque(plan.lin_b, plan.lin_k, q) + tau
         shift = self._joint_vector(self._motion(self._per_unit(h * tau_all), av), plan.model.nq)

@@ -18,6 +18,7 @@ from typing import Protocol
 import numpy as np
 
 from pmp_schema.network.engine import kernels
+from pmp_schema.network.engine.contact_steps import hard_step
 from pmp_schema.network.engine.forces import joint_torques
 from pmp_schema.network.engine.kernels import CONTACT_DAMPING, GN_DAMPING
 from pmp_schema.network.engine.plan import Plan, Pose
@@ -64,8 +65,10 @@ class CompiledSolver:
     def step(self, plan: Plan, pose: Pose, q: np.ndarray, err: np.ndarray, h: float, tau: np.ndarray, c1: float,
              c2: float, hard: Hard, *, passes: int, stops: bool) -> np.ndarray:
         """See :class:`Solver`."""
-        jac, e = (pose.jac, err) if hard is None else (np.vstack([pose.jac, hard[0]]), np.concatenate([err, hard[1]]))
-        return kernels.robust_step(jac, plan.joints, c1, c2, plan.rows, e, h, tau, q, passes, stops)
+        if hard is None:
+            return kernels.robust_step(pose.jac, plan.joints, c1, c2, plan.rows, err, h, tau, q, passes, stops)
+        return hard_step(np.vstack([pose.jac, hard[0]]), plan.joints, c1, c2, plan.rows, np.concatenate([err, hard[1]]),
+                         h, tau, q, passes, stops)
 
     def torques(self, plan: Plan, jacs: np.ndarray, forces: np.ndarray, intrinsic: np.ndarray) -> np.ndarray:
         """See :class:`Solver`."""

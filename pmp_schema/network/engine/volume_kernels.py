@@ -1,0 +1,264 @@
+"""Compiled kernels of the body's volume in the relaxation: sphere gaps, their repulsion and their contact rows.
+
+The volume fields (:class:`~pmp_schema.fields.SelfCollision`, :class:`~pmp_schema.fields.Obstacle`)
+compile into *items*: a pair of spheres that must stay ``margin`` apart, or a sphere that must stay
+``margin`` out of a shape (a sphere, a capsule or a box); an effector point is a sphere of radius 0 at
+its frame. A sphere is carried by a joint (its centre fixed in the joint's frame), so its centre
+comes from the compiled kinematics' joint placements and the Jacobian of any point it carries from
+the joints between it and the root. Per item, the gap to the clearance (m) and its normal give
+
+* the repulsion: a force ``stiffness * clip((influence - gap) / influence, 0, 1)`` (N) along the
+  normal at the witness points, as the torque J^T F (N m);
+* a hard row n^T (J_a - J_b) when the step dq would bring the item inside its clearance (its gap
+  minus its ``floor``, the start's depth of an item that starts inside, predicted to first order),
+  one per ``group`` (a link pair, a link), the deepest predicted; its right-hand side is the gap to
+  the floor, so that the step ends on the clearance, or on the start's depth.
+
+The arrays (``volume``): ``joint`` (S,), ``centre`` (S, 3) and ``radius`` (S,) of the spheres;
+``items`` (I, 4) int: sphere a, sphere b (-1 for a shape), shape, group; ``params`` (I, 5): margin
+(m), stiffness (N), influence (m), floor (m) and lever (how far a step may bring the item closer per
+unit of |dq|_1, m/rad); ``shapes`` (O, 8): kind, centre (m), end or half extents (m), radius (m);
+``places``: the joints to place (those carrying the spheres, ascending).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pmp_schema.jit import kernel
+from pmp_schema.network.contributions.volume import BOX, CAPSULE, Items
+from pmp_schema.network.kinematics_kernels import FIXED, REVOLUTE, joint_forward_kinematics
+
+#: m: a step that ends deeper inside an item's clearance (beyond its floor) than this is halved.
+CONTACT_TOLERANCE = 1e-6
+
+
+@kernel
+def empty_volume() -> tuple:  # pragma: no cover
+    """The volume of a plan without volume fields: no spheres, no items (one compiled signature for all)."""
+    return (np.zeros(0, dtype=np.int64), np.zeros((0, 3)), np.zeros(0), np.zeros((0, 4), dtype=np.int64),
+            np.zeros((0, 5)), np.zeros((0, 8)), np.zeros(0, dtype=np.int64))
+
+
+@kernel
+def volume_workspace(volume: tuple, njoints: int, nv: int) -> tuple:  # pragma: no cover
+    """Scratch of the volume's kernels: joint placements, sphere centres, per item its gap, normal, points, row."""
+    items = volume[3].shape[0]
+    groups = 1 + (np.max(volume[3][:, 3]) if items else 0)
+    return (np.zeros((njoints, 3, 3)), np.zeros((njoints, 3)), np.zeros((volume[0].shape[0], 3)), np.zeros(items),
+            np.zeros((items, 3)), np.zeros((items, 3)), np.zeros((items, 3)), np.zeros((items, nv)),
+            np.zeros(items), np.full(groups, -1, dtype=np.int64), np.zeros(groups))
+
+
+@kernel(inline=True)
+def _clearance(shape: np.ndarray, p: np.ndarray, n: np.ndarray) -> float:  # pragma: no cover
+    """Signed distance (m) of point p from the shape's surface, and the outward normal into n (as Obstacle's)."""
+    kind = int(shape[0])
+    v0, v1, v2 = p[0] - shape[1], p[1] - shape[2], p[2] - shape[3]
+    if kind == BOX:
+        inside, face, deepest = True, 0, -np.inf
+        w = np.empty(3)
+        for r in range(3):
+            d = p[r] - shape[1 + r]
+            out = abs(d) - shape[4 + r]
+            inside = inside and out <= 0.0
+            if out > deepest:
+                deepest, face = out, r
+            w[r] = d - min(max(d, -shape[4 + r]), shape[4 + r])
+        if inside:  # pushed out through the nearest face
+            n[0] = n[1] = n[2] = 0.0
+            s = np.sign(p[face] - shape[1 + face])
+            n[face] = 1.0 if s == 0.0 else s
+            return deepest
+        dist = np.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
+        for r in range(3):
+            n[r] = w[r] / max(dist, 1e-300)
+        return dist
+    if kind == CAPSULE:
+        a0, a1, a2 = shape[4] - shape[1], shape[5] - shape[2], shape[6] - shape[3]
+        s = min(max((v0 * a0 + v1 * a1 + v2 * a2) / (a0 * a0 + a1 * a1 + a2 * a2), 0.0), 1.0)
+        v0, v1, v2 = v0 - s * a0, v1 - s * a1, v2 - s * a2
+    dist = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+    if dist > 1e-12:
+        n[0], n[1], n[2] = v0 / dist, v1 / dist, v2 / dist
+    else:
+        n[0], n[1], n[2] = 0.0, 0.0, 1.0
+    return dist - shape[7]
+
+
+@kernel(inline=True)
+def place(kin: tuple, volume: tuple, q: np.ndarray, vw: tuple) -> None:  # pragma: no cover
+    """The joints carrying the spheres, and the spheres' centres (m), at q into the workspace."""
+    joint, centre, jr, jt, c = volume[0], volume[1], vw[0], vw[1], vw[2]
+    joint_forward_kinematics(kin[0], kin[1], kin[2], kin[3], kin[4], kin[5], volume[6], q, jr, jt)
+    for s in range(joint.shape[0]):
+        j = joint[s]
+        for r in range(3):
+            c[s, r] = jt[j, r] + jr[j, r, 0] * centre[s, 0] + jr[j, r, 1] * centre[s, 1] + jr[j, r, 2] * centre[s, 2]
+
+
+@kernel(inline=True)
+def gaps(volume: tuple, vw: tuple) -> None:  # pragma: no cover
+    """Per item (spheres placed): its gap to the clearance (m), the normal (from b, or out of the shape), witnesses."""
+    radius, items, params, shapes = volume[2], volume[3], volume[4], volume[5]
+    c, gap, normal, pa, pb = vw[2], vw[3], vw[4], vw[5], vw[6]
+    for i in range(items.shape[0]):
+        a, b = items[i, 0], items[i, 1]
+        n = normal[i]
+        if b >= 0:
+            v0, v1, v2 = c[a, 0] - c[b, 0], c[a, 1] - c[b, 1], c[a, 2] - c[b, 2]
+            dist = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+            if dist > 1e-12:
+                n[0], n[1], n[2] = v0 / dist, v1 / dist, v2 / dist
+            else:
+                n[0], n[1], n[2] = 0.0, 0.0, 1.0
+            gap[i] = dist - radius[a] - radius[b] - params[i, 0]
+            for r in range(3):
+                pb[i, r] = c[b, r] + radius[b] * n[r]
+        else:
+            gap[i] = _clearance(shapes[items[i, 2]], c[a], n) - params[i, 0] - radius[a]
+        for r in range(3):
+            pa[i, r] = c[a, r] - radius[a] * n[r]
+
+
+@kernel(inline=True)
+def _along(kin: tuple, vw: tuple, joint: int, p: np.ndarray, f: np.ndarray, sign: float,
+           out: np.ndarray) -> None:  # pragma: no cover
+    """Adds sign * J_p^T f to out: the joint torque (N m) of force f (N) at point p (m) carried by ``joint``.
+
+    The same as n^T J_p for a unit f: a point's speed along f per joint speed (m/rad).
+    """
+    parents, types, axes, idx_v = kin[0], kin[1], kin[2], kin[6]
+    jr, jt = vw[0], vw[1]
+    j = joint
+    while j > 0:
+        t = types[j]
+        if t != FIXED:
+            w0 = jr[j, 0, 0] * axes[j, 0] + jr[j, 0, 1] * axes[j, 1] + jr[j, 0, 2] * axes[j, 2]
+            w1 = jr[j, 1, 0] * axes[j, 0] + jr[j, 1, 1] * axes[j, 1] + jr[j, 1, 2] * axes[j, 2]
+            w2 = jr[j, 2, 0] * axes[j, 0] + jr[j, 2, 1] * axes[j, 1] + jr[j, 2, 2] * axes[j, 2]
+            if t == REVOLUTE:  # f . (w x (p - o))
+                d0, d1, d2 = p[0] - jt[j, 0], p[1] - jt[j, 1], p[2] - jt[j, 2]
+                v = f[0] * (w1 * d2 - w2 * d1) + f[1] * (w2 * d0 - w0 * d2) + f[2] * (w0 * d1 - w1 * d0)
+            else:
+                v = f[0] * w0 + f[1] * w1 + f[2] * w2
+            out[idx_v[j]] += sign * v
+        j = parents[j]
+
+
+@kernel(inline=True)
+def torque_into(kin: tuple, volume: tuple, q: np.ndarray, vw: tuple, tau: np.ndarray) -> None:  # pragma: no cover
+    """The volume fields' repulsion at q as joint torque (N m) into tau (overwritten)."""
+    items, params, joint = volume[3], volume[4], volume[0]
+    tau[:] = 0.0
+    if items.shape[0] == 0:
+        return
+    place(kin, volume, q, vw)
+    gaps(volume, vw)
+    gap, normal, pa, pb = vw[3], vw[4], vw[5], vw[6]
+    f = np.empty(3)
+    for i in range(items.shape[0]):
+        stiffness, influence = params[i, 1], params[i, 2]
+        if stiffness > 0.0 and gap[i] < influence:
+            size = stiffness * min(max((influence - gap[i]) / influence, 0.0), 1.0)
+            for r in range(3):
+                f[r] = size * normal[i, r]
+            _along(kin, vw, joint[items[i, 0]], pa[i], f, 1.0, tau)
+            if items[i, 1] >= 0:
+                _along(kin, vw, joint[items[i, 1]], pb[i], f, -1.0, tau)
+
+
+@kernel(inline=True)
+def rows_into(kin: tuple, volume: tuple, q: np.ndarray, dq: np.ndarray, vw: tuple, jac: np.ndarray,
+              rhs: np.ndarray, at: int) -> int:  # pragma: no cover
+    """Hard rows of the items that the step dq from q would bring inside their clearance, from row ``at`` on.
+
+    One row per group, its deepest predicted item, in the items' order: n^T (J_a - J_b) into
+    ``jac[at + k]`` and the gap to the floor (m) into ``rhs[at + k]``. Returns the number of rows.
+    """
+    items, params, joint = volume[3], volume[4], volume[0]
+    if items.shape[0] == 0:
+        return 0
+    place(kin, volume, q, vw)
+    gaps(volume, vw)
+    gap, normal, pa, pb, row, predicted, best, deepest = vw[3], vw[4], vw[5], vw[6], vw[7], vw[8], vw[9], vw[10]
+    step = 0.0
+    for c in range(dq.shape[0]):
+        step += abs(dq[c])
+    best[:] = -1
+    for i in range(items.shape[0]):
+        g = gap[i] - params[i, 3]
+        predicted[i] = np.inf
+        if not g < params[i, 4] * step + 1e-9:  # too far for the step to close (the lever bounds its reach)
+            continue
+        row[i, :] = 0.0
+        _along(kin, vw, joint[items[i, 0]], pa[i], normal[i], 1.0, row[i])
+        if items[i, 1] >= 0:
+            _along(kin, vw, joint[items[i, 1]], pb[i], normal[i], -1.0, row[i])
+        p = g
+        for c in range(dq.shape[0]):
+            p += row[i, c] * dq[c]
+        predicted[i] = p
+        k = items[i, 3]
+        if p < 0.0 and (best[k] < 0 or p < deepest[k]):
+            best[k], deepest[k] = i, p
+    n = 0
+    for i in range(items.shape[0]):
+        if predicted[i] < 0.0 and best[items[i, 3]] == i:
+            jac[at + n, :] = row[i]
+            rhs[at + n] = params[i, 3] - gap[i]
+            n += 1
+    return n
+
+
+@kernel(inline=True)
+def deepest_into(kin: tuple, volume: tuple, q: np.ndarray, vw: tuple) -> float:  # pragma: no cover
+    """How far (m) the deepest item is inside its floor at q (<= 0 when none is)."""
+    items, params = volume[3], volume[4]
+    if items.shape[0] == 0:
+        return -np.inf
+    place(kin, volume, q, vw)
+    gaps(volume, vw)
+    out = -np.inf
+    for i in range(items.shape[0]):
+        out = max(out, params[i, 3] - vw[3][i])
+    return out
+
+
+_EMPTY: tuple | None = None
+
+
+def compile_volume(parts: tuple[Items, ...], parents: np.ndarray) -> tuple:
+    """The fields' items as one volume for the kernels: spheres, shapes and groups renumbered, the joints to place.
+
+    Args:
+        parts: each volume field's :class:`~pmp_schema.network.contributions.volume.Items`, in the plan's order.
+        parents: the kinematic program's parent of each joint.
+
+    """
+    global _EMPTY
+    if not parts:
+        if _EMPTY is None:
+            _EMPTY = empty_volume()
+        return _EMPTY
+    items, spheres, shapes, groups = [], 0, 0, 0
+    for p in parts:
+        own = p.items.astype(np.int64)  # a copy: the part's own arrays stay as the field made them
+        own[:, 0] += spheres
+        own[:, 1] = np.where(own[:, 1] >= 0, own[:, 1] + spheres, -1)
+        own[:, 2] = np.where(own[:, 2] >= 0, own[:, 2] + shapes, -1)
+        own[:, 3] += groups
+        items.append(own)
+        spheres, shapes = spheres + len(p.radius), shapes + len(p.shapes)
+        groups += int(p.items[:, 3].max()) + 1 if len(p.items) else 0
+    joint = np.concatenate([p.joint for p in parts]).astype(np.int64)
+    places: set[int] = set()
+    for j in np.unique(joint).tolist():
+        while j > 0 and j not in places:
+            places.add(j)
+            j = int(parents[j])
+    return (joint, np.ascontiguousarray(np.vstack([p.centre for p in parts]), dtype=float),
+            np.concatenate([p.radius for p in parts]).astype(float), np.vstack(items),
+            np.ascontiguousarray(np.vstack([p.params for p in parts]), dtype=float),
+            np.ascontiguousarray(np.vstack([p.shapes for p in parts]).reshape(-1, 8), dtype=float),
+            np.array(sorted(places), dtype=np.int64))
