@@ -14,7 +14,7 @@ from pmp_schema.errors import InvalidConfigurationError, UnknownFrameError, Unkn
 from pmp_schema.network.contributions.volume import Volume
 from pmp_schema.pinocchio_data import thread_data
 from pmp_schema.robots import collision_pairs, collision_spheres, discovery
-from pmp_schema.robots.collision_check import movement_distance
+from pmp_schema.robots.collision_check import SphereBounds, movement_distance
 from pmp_schema.robots.collision_pairs import CollisionPairs
 from pmp_schema.robots.collisions import Clearance, Collider, Contact
 
@@ -137,13 +137,15 @@ class Body:
         What the collision fields of its schema's networks read (:mod:`pmp_schema.robots.collision_spheres`).
         """
         if self._volume is None and self.collider is not None and self.collision_model.ngeoms > 0:
-            collider = self.collider
+            collider, bounds = self.collider, []
 
-            def check(qs: np.ndarray, obstacles: tuple, self_collision: bool = True) -> float:
-                return movement_distance(collider, qs, obstacles, self_collision=self_collision)
+            def check(qs: np.ndarray, obstacles: tuple, self_collision: bool = True, within: float = 0.0) -> float:
+                return movement_distance(collider, qs, obstacles, self_collision=self_collision, bounds=bounds[0],
+                                         within=within)
 
             self._volume = collision_spheres.volume(self.model, self.collision_model, self.collision_pairs.active,
                                                     check)
+            bounds.append(SphereBounds(self.model, self._volume, collider))
         return self._volume
 
     def self_collisions(self, q: object) -> list[Contact]:

@@ -13,6 +13,9 @@ import numpy as np
 import pinocchio as pin
 
 from pmp_schema.network.contributions import Obstacle
+from pmp_schema.network.contributions.volume import Volume
+from pmp_schema.network.engine.volume_kernels import centres_over
+from pmp_schema.network.kinematics import program_for
 from pmp_schema.robots.collisions import Collider
 
 
@@ -40,37 +43,104 @@ def _guarded_objects(collider: Collider, obstacle: Obstacle) -> np.ndarray:
     return np.flatnonzero(np.logical_and(moving, named))
 
 
+class SphereBounds:
+    """Lower bounds of the geometry's distances at many configurations, from the fitted spheres (compiled).
+
+    The spheres hold every object's surface to within its ``pad`` (measured when they were fitted),
+    so the gap between two objects' spheres, less their pads, never exceeds the objects' distance.
+
+    Args:
+        model: the body's Pinocchio model (its compiled kinematics place the spheres).
+        volume: its :class:`~pmp_schema.network.contributions.volume.Volume` (with ``owner`` and ``pad``).
+        collider: the exact collider whose pairs the bounds are of.
+
+    """
+
+    def __init__(self, model: pin.Model, volume: Volume, collider: Collider) -> None:
+        program = program_for(model)
+        self.kin, self.volume = program.arrays, volume
+        self.joint, self.centre = volume.joint.astype(np.int64), np.ascontiguousarray(volume.centre, dtype=float)
+        places: set[int] = set()
+        for j in np.unique(self.joint).tolist():
+            while j > 0 and j not in places:
+                places.add(j)
+                j = int(program.parents[j])
+        self.places = np.array(sorted(places), dtype=np.int64)
+        index = {(int(i), int(j)): k for k, (i, j) in enumerate(collider.pairs.tolist())}
+        owners = volume.owner[volume.pairs]
+        ks = np.array([index[(int(a), int(b))] for a, b in owners.tolist()], dtype=int)
+        order = np.argsort(ks, kind="stable")
+        self.pairs, ks = volume.pairs[order], ks[order]
+        self.pair_starts = np.flatnonzero(np.r_[True, ks[1:] != ks[:-1]]) if len(ks) else np.zeros(0, dtype=int)
+        self.pair_ids, self.n_pairs = ks[self.pair_starts], len(collider.pairs)
+        self.pad = volume.pad
+
+    def centres(self, qs: np.ndarray) -> np.ndarray:
+        """(N, S, 3) sphere centres (m) at the configurations."""
+        return centres_over(self.kin, self.joint, self.centre, self.places, np.ascontiguousarray(qs, dtype=float))
+
+    def self_bounds(self, c: np.ndarray) -> np.ndarray:
+        """(N, pairs) lower bounds (m) of the collider's pairs' distances at each configuration."""
+        out = np.full((len(c), self.n_pairs), np.inf)
+        if not len(self.pairs):
+            return out
+        a, b, v = self.pairs[:, 0], self.pairs[:, 1], self.volume
+        gap = (np.linalg.norm(c[:, a] - c[:, b], axis=2) - v.radius[a] - v.radius[b]
+               - self.pad[v.owner[a]] - self.pad[v.owner[b]])
+        out[:, self.pair_ids] = np.minimum.reduceat(gap, self.pair_starts, axis=1)
+        return out
+
+    def object_bounds(self, c: np.ndarray, obstacle: Obstacle, objects: np.ndarray) -> np.ndarray:
+        """(N, objects) lower bounds (m) of the objects' distances to the obstacle's shape (not its margin)."""
+        v = self.volume
+        spheres = np.flatnonzero(np.isin(v.owner, objects))
+        d, _ = obstacle.clearances(c[:, spheres].reshape(-1, 3), np.tile(v.radius[spheres], len(c)))
+        d = d.reshape(len(c), -1) + obstacle.margin - self.pad[v.owner[spheres]]
+        out = np.full((len(c), len(objects)), np.inf)
+        column = np.searchsorted(objects, v.owner[spheres])
+        for k in range(len(objects)):
+            mine = column == k
+            if mine.any():
+                out[:, k] = d[:, mine].min(axis=1)
+        return out
+
+
 def movement_distance(collider: Collider, qs: np.ndarray, obstacles: Sequence[Obstacle] = (), *,
-                      self_collision: bool = True) -> float:
+                      self_collision: bool = True, bounds: SphereBounds, within: float = 0.0) -> float:
     """The smallest signed distance (m) of the geometry to itself and to the obstacles over the configurations.
 
-    Every (sample, pair) gets a lower bound from the bounding spheres; in the order of those bounds
-    until the next exceeds the smallest distance found, a tighter bound from the convex hulls (fast
-    GJK), and the exact distance only where that bound is below the smallest found: the result is
-    the exact minimum at the cost of the few nearest pairs.
+    Exact (coal) when below ``within`` (m), else a lower bound of it that is >= ``within``: every
+    (sample, pair) gets a lower bound from the fitted spheres (one compiled pass over the samples);
+    only those below ``within`` are measured, in the order of their bounds until the next exceeds
+    the smallest distance found, through the convex hulls (fast GJK) first and the exact geometry
+    where the hulls' distance is below the smallest found. ``collision_free`` (>= 0) is exact.
 
     What is in contact at the first configuration (the movement's start, the caller's) is left out:
     no movement can undo it at its first sample, and the fields push it apart (MoveIt instead refuses
     to plan from a start in collision).
     """
     qs = np.asarray(qs, dtype=float)
-    touching = set(collider.colliding(qs[0]).tolist()) if self_collision else set()
-    shapes = []
-    for o in obstacles:
-        shape, placement = obstacle_shape(o)
-        objects = _guarded_objects(collider, o)
-        collider.place(qs[0])
-        inside = [g for g in objects.tolist() if collider.object_distance(g, shape, placement) < 0]
-        shapes.append(((shape, placement), np.setdiff1d(objects, inside)))
-    entries = []  # (bound, sample, obstacle or -1, pair or object)
-    for n, q in enumerate(qs):
-        if self_collision and len(collider.pairs):
-            bound = collider.bounds(q)
-            entries += [(b, n, -1, k) for k, b in enumerate(bound.tolist()) if k not in touching]
-        centres = collider.place(q)
-        for o, ((shape, placement), objects) in enumerate(shapes):
-            bound = _bounding(shape, placement, centres[objects], collider.radii[objects])
-            entries += [(b, n, o, int(g)) for b, g in zip(bound.tolist(), objects.tolist(), strict=True)]
+    c = bounds.centres(qs)
+    entries, lowest, shapes = [], np.inf, []  # entries: (bound, sample, obstacle or -1, pair or object)
+    if self_collision and len(collider.pairs):
+        b = bounds.self_bounds(c)
+        close = np.flatnonzero(b[0] <= 0.0)
+        if len(close):  # what touches at the start stays out
+            collider.place(qs[0])
+            b[:, [k for k in close.tolist() if pin.computeCollision(collider.geom, collider.gdata, k)]] = np.inf
+        lowest = min(lowest, float(b.min()))
+        entries += [(float(b[n, k]), int(n), -1, int(k)) for n, k in np.argwhere(b < within).tolist()]
+    for o, obstacle in enumerate(obstacles):
+        shape, placement = obstacle_shape(obstacle)
+        objects = _guarded_objects(collider, obstacle)
+        b = bounds.object_bounds(c, obstacle, objects)
+        close = np.flatnonzero(b[0] < 0.0)
+        if len(close):  # inside at the start: left out
+            collider.place(qs[0])
+            b[:, [k for k in close.tolist() if collider.object_distance(int(objects[k]), shape, placement) < 0]] = np.inf
+        lowest = min(lowest, float(b.min()) if b.size else np.inf)
+        entries += [(float(b[n, k]), int(n), o, int(objects[k])) for n, k in np.argwhere(b < within).tolist()]
+        shapes.append((shape, placement))
     best, placed = np.inf, -1
     for bound, n, o, k in sorted(entries):
         if bound >= best:
@@ -80,9 +150,9 @@ def movement_distance(collider: Collider, qs: np.ndarray, obstacles: Sequence[Ob
             placed = n
         if o < 0 and collider.hull_distance(k) >= best:
             continue
-        d = collider.pair_distance(k) if o < 0 else collider.object_distance(k, *shapes[o][0])
+        d = collider.pair_distance(k) if o < 0 else collider.object_distance(k, *shapes[o])
         best = min(best, d)
-    return float(best)
+    return float(best) if best < within else float(min(best, lowest))
 
 
 def _bounding(shape: object, placement: pin.SE3, centres: np.ndarray, radii: np.ndarray) -> np.ndarray:

@@ -18,6 +18,7 @@ from pmp_schema.network.contributions.volume import Volume
 from pmp_schema.robots.collisions import link_name
 
 MOST = 16  # spheres per geometry object at most
+SPACING = 0.015  # m: faces are sampled this finely before the spheres are fitted
 SLACK = 1.3  # the widest sphere's radius, in half thicknesses of its object
 _CLUSTERED = 3000  # points the clustering sees (all of them are covered)
 
@@ -27,7 +28,8 @@ def surface_points(shape: object) -> np.ndarray | None:
     import coal
 
     if isinstance(shape, coal.BVHModelBase):
-        return np.asarray(shape.vertices(), dtype=float)
+        vertices = np.asarray(shape.vertices(), dtype=float)
+        return np.vstack([vertices, face_points(vertices, _faces(shape), SPACING)])
     if isinstance(shape, coal.Box):
         h = np.asarray(shape.halfSide, dtype=float)
         g = np.linspace(-1.0, 1.0, 7)
@@ -45,6 +47,50 @@ def surface_points(shape: object) -> np.ndarray | None:
     shape.computeLocalAABB()
     lo, hi = np.asarray(shape.aabb_local.min_), np.asarray(shape.aabb_local.max_)
     return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+
+
+def _faces(shape: object) -> np.ndarray:
+    tris = [shape.tri_indices(k) for k in range(shape.num_tris)]
+    return np.array([[t[0], t[1], t[2]] for t in tris], dtype=np.int64).reshape(-1, 3)
+
+
+def face_points(vertices: np.ndarray, faces: np.ndarray, spacing: float) -> np.ndarray:
+    """Points on the triangles wider than ``spacing`` (m), on a barycentric grid of about that spacing (m).
+
+    The spheres must hold the faces, not only their corners: a long triangle of a coarse mesh
+    (the panda's links have 10 cm ones) bulges far out of spheres fitted to its vertices alone.
+    """
+    if not len(faces):
+        return np.zeros((0, 3))
+    tri = vertices[faces]
+    longest = np.max(np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2), axis=1)
+    out = []
+    for k in np.flatnonzero(longest > spacing).tolist():
+        m = int(np.ceil(longest[k] / spacing))
+        i, j = np.meshgrid(np.arange(m + 1), np.arange(m + 1), indexing="ij")
+        keep = i + j <= m
+        w = np.stack([i[keep], j[keep], m - i[keep] - j[keep]], axis=1) / m
+        out.append(w @ tri[k])
+    return np.vstack(out) if out else np.zeros((0, 3))
+
+
+def cover_pad(shape: object, centres: np.ndarray, radii: np.ndarray, *, seed: int = 0) -> float:
+    """How far (m) the shape's surface reaches out of its spheres, measured on random points of every face.
+
+    The exact verdict adds it to the spheres' lower bound of a distance (0 for shapes fitted exactly).
+    """
+    import coal
+
+    if not isinstance(shape, coal.BVHModelBase):
+        return 0.0
+    vertices, faces = np.asarray(shape.vertices(), dtype=float), _faces(shape)
+    w = np.random.default_rng(seed).dirichlet([1.0, 1.0, 1.0], size=(len(faces), 8))
+    points = np.vstack([vertices, np.einsum("tkj,tjd->tkd", w, vertices[faces]).reshape(-1, 3)])
+    outside = -np.inf
+    for chunk in np.array_split(points, max(1, len(points) // 4096)):
+        outside = max(outside, float(np.max(np.min(np.linalg.norm(chunk[:, None] - centres[None], axis=2)
+                                                   - radii[None], axis=1))))
+    return max(outside, 0.0) + 1e-6
 
 
 def fit(points: np.ndarray, *, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
@@ -83,10 +129,11 @@ def _exact(shape: object) -> tuple[np.ndarray, np.ndarray]:
 
 def volume(model: pin.Model, geom: pin.GeometryModel, active: np.ndarray, check=None) -> Volume:
     """The spheres of every geometry object, in its joint's frame, and the sphere pairs of the active pairs."""
-    joint, centre, radius, owner = [], [], [], []
+    joint, centre, radius, owner, pad = [], [], [], [], []
     for g, obj in enumerate(geom.geometryObjects):
         points = surface_points(obj.geometry)
         c, r = _exact(obj.geometry) if points is None else fit(points, seed=g)
+        pad.append(cover_pad(obj.geometry, c, r, seed=g))
         joint += [obj.parentJoint] * len(r)
         centre.append(np.array([obj.placement.act(p) for p in c]))
         radius.append(r)
@@ -99,4 +146,4 @@ def volume(model: pin.Model, geom: pin.GeometryModel, active: np.ndarray, check=
     pairs = [(a, b) for i, j in np.asarray(active, dtype=int).reshape(-1, 2).tolist()
              for a in by_object[i] for b in by_object[j]]
     return Volume(np.array(joint, dtype=int), np.vstack(centre), np.concatenate(radius), link, links,
-                  np.array(pairs, dtype=int).reshape(-1, 2), check)
+                  np.array(pairs, dtype=int).reshape(-1, 2), check, owner_arr, np.array(pad))

@@ -35,9 +35,11 @@ class Volume:
         link: (S,) index in ``links`` of the link each sphere covers.
         links: link names.
         pairs: (K, 2) sphere pairs that must not touch (on link pairs checked for self-collision).
-        check: ``check(qs, obstacles, self_collision)`` -> the smallest signed distance (m) of the
-            exact geometry over the configurations, to itself (if asked) and to the obstacles' shapes;
-            None: not checked.
+        check: ``check(qs, obstacles, self_collision, within)`` -> the smallest signed distance (m) of
+            the exact geometry over the configurations, to itself (if asked) and to the obstacles'
+            shapes, exact below ``within`` (m), else a lower bound of it (>= ``within``); None: not checked.
+        owner: (S,) the geometry object each sphere covers (its index in the collision model).
+        pad: per geometry object, how far (m) its surface may reach out of its spheres (measured).
 
     """
 
@@ -47,7 +49,9 @@ class Volume:
     link: np.ndarray
     links: tuple[str, ...]
     pairs: np.ndarray
-    check: Callable[[np.ndarray, tuple, bool], float] | None = None
+    check: Callable[..., float] | None = None
+    owner: np.ndarray | None = None
+    pad: np.ndarray | None = None
 
     def spheres_of(self, names: tuple[str, ...] | str) -> np.ndarray:
         """Indices of the spheres on the named links ("all": every sphere)."""

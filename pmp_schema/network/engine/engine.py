@@ -139,14 +139,17 @@ def collision_verdict(network: Network, contributions: Sequence[Contribution], r
     """The rollout with its exact collision verdict when a collision field is among the contributions.
 
     Every sample is checked on the body's exact geometry (the network's volume's ``check``): against
-    itself under :class:`SelfCollision`, against the shapes of the obstacles that guard links.
+    itself under :class:`SelfCollision`, against the shapes of the obstacles that guard links. Coal
+    measures only where the fitted spheres come within the fields' largest margin: ``min_distance``
+    is exact below that margin, a lower bound (at least the margin) above it.
     """
     self_collision = any(isinstance(c, SelfCollision) for c in contributions)
     obstacles = tuple(c for c in contributions if isinstance(c, Obstacle) and c.links)
     volume = network.volume() if network.volume is not None and (self_collision or obstacles) else None
     if volume is None or volume.check is None:
         return r
-    distance = float(volume.check(r.q, obstacles, self_collision))
+    within = max([c.margin for c in contributions if isinstance(c, SelfCollision)] + [o.margin for o in obstacles])
+    distance = float(volume.check(r.q, obstacles, self_collision, within))
     return replace(r, collision_free=distance >= 0.0, min_distance=distance, reached=r.reached and distance >= 0.0)
 
 

@@ -262,3 +262,20 @@ def compile_volume(parts: tuple[Items, ...], parents: np.ndarray) -> tuple:
             np.ascontiguousarray(np.vstack([p.params for p in parts]), dtype=float),
             np.ascontiguousarray(np.vstack([p.shapes for p in parts]).reshape(-1, 8), dtype=float),
             np.array(sorted(places), dtype=np.int64))
+
+
+@kernel
+def centres_over(kin: tuple, joint: np.ndarray, centre: np.ndarray, places: np.ndarray,
+                 qs: np.ndarray) -> np.ndarray:  # pragma: no cover
+    """(N, S, 3) the spheres' centres (m) at each of the configurations ``qs`` (N, nq): a movement's samples."""
+    n_j = kin[0].shape[0]
+    jr, jt = np.zeros((n_j, 3, 3)), np.zeros((n_j, 3))
+    out = np.empty((qs.shape[0], joint.shape[0], 3))
+    for n in range(qs.shape[0]):
+        joint_forward_kinematics(kin[0], kin[1], kin[2], kin[3], kin[4], kin[5], places, qs[n], jr, jt)
+        for s in range(joint.shape[0]):
+            j = joint[s]
+            for r in range(3):
+                out[n, s, r] = (jt[j, r] + jr[j, r, 0] * centre[s, 0] + jr[j, r, 1] * centre[s, 1]
+                                + jr[j, r, 2] * centre[s, 2])
+    return out
