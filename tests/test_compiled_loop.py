@@ -152,8 +152,13 @@ def test_plans_with_python_parts_run_the_python_loop(schemas) -> None:
     for part in (Orientation("tool0", np.eye(3)), Orientation("tool0", axis=[0, 0, 1], direction=[0, 0, -1]),
                  JointVelocity(1.0)):
         assert compiled.compile_plan(Plan(schema.network, [goal, part, JointRange()], q0), 1e-3) is not None
-    others = [Obstacle.sphere(x + 0.05, 0.02), PAPER_RANGE]
-    for field in others:
+    assert compiled.compile_plan(Plan(schema.network, [goal, Obstacle.sphere(x + 0.05, 0.02)], q0), 1e-3) is not None
+
+    class Own(pmp.network.TorqueField):  # a user's own field: Python only
+        def torque(self, ctx):
+            return np.zeros(len(ctx.q))
+
+    for field in (Own(), PAPER_RANGE):
         assert compiled.compile_plan(Plan(schema.network, [goal, field], q0), 1e-3) is None, field
     along = VirtualTrajectory("tool0", np.array([x, x + 0.1]), 1.0)
     assert compiled.compile_plan(Plan(schema.network, [along], q0), 1e-3) is not None
@@ -295,3 +300,39 @@ def test_speed_bounds_are_the_same_in_both_loops(schemas, robot: str) -> None:
         assert np.all(speeds <= 0.8 * (1 + 1e-9))
         slowed += bool(np.any(speeds > 0.8 * (1 - 1e-6)))
     assert slowed >= 2
+
+
+def _volume_fields(x: np.ndarray) -> dict:
+    """The volume fields: self-collision, a table under every link, a sphere and a capsule by the effector."""
+    return {"self": [pmp.fields.SelfCollision()],
+            "table": [Obstacle.box((0.4, 0.0, x[2] - 0.12), (0.3, 0.4, 0.05), links="all", effectors=())],
+            "sphere": [Obstacle.sphere(x + np.array([0.06, 0.0, 0.0]), 0.03)],
+            "capsule": [Obstacle.capsule(x + np.array([0.05, -0.1, 0.0]), x + np.array([0.05, 0.1, 0.0]), 0.02),
+                        pmp.fields.SelfCollision()]}
+
+
+@pytest.mark.parametrize("which", ["self", "table", "sphere", "capsule"])
+def test_volume_fields_run_compiled_as_the_python_loop_runs_them(which: str, monkeypatch) -> None:
+    """Reaches with the volume fields: the compiled loop's samples equal the Python loop's, verdicts included."""
+    body = pmp.robots.example_robot("panda")
+    schema = pmp.BodySchema(body, effectors=["panda_hand_tcp"])
+    rng = np.random.default_rng(3)
+    q0 = body.neutral()
+    x = schema.forward(q0)["panda_hand_tcp"]
+    fields = _volume_fields(x)[which]
+    targets = [schema.forward(body.random_configuration(rng, collision_free=True)) for _ in range(6)]
+    targets += [{"panda_hand_tcp": x + rng.normal(scale=0.12, size=3)} for _ in range(3)]
+    plan = Plan(schema.network, [PointAttractor("panda_hand_tcp", targets[0]["panda_hand_tcp"]), *fields], q0)
+    assert compiled.compile_plan(plan, 1e-3) is not None
+    fast = [schema.reach(t, q0=q0, fields=fields) for t in targets]
+    monkeypatch.setattr(compiled, "compile_plan", lambda *args: None)
+    slow = [schema.reach(t, q0=q0, fields=fields) for t in targets]
+    plain = [schema.reach(t, q0=q0) for t in targets]
+    acted = 0
+    for a, b, p in zip(fast, slow, plain, strict=True):
+        assert a.reached == b.reached and a.collision_free == b.collision_free
+        np.testing.assert_array_equal(a.t, b.t)
+        np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-7)
+        np.testing.assert_allclose(a.tau, b.tau, rtol=0, atol=1e-5)
+        acted += a.q.shape != p.q.shape or float(np.max(np.abs(a.q - p.q))) > 1e-6
+    assert acted  # the fields did act (else the comparison would be of plain reaches)
