@@ -12,7 +12,7 @@ import pmp_schema as pmp
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.contributions import FieldContext
 from pmp_schema.network.engine.engine import collision_verdict
-from pmp_schema.robots.collision_spheres import fit, surface_points
+from pmp_schema.robots.collision_spheres import fit, random_surface, surface_points
 
 TABLE_TOP = -0.13
 
@@ -226,3 +226,58 @@ def test_silent_fields_leave_the_compiled_movement_as_the_python_loop_takes_it(p
     np.testing.assert_array_equal(fast.q, plain.q)  # the silent path returned the compiled movement
     np.testing.assert_allclose(fast.q, loop.q, rtol=0, atol=1e-8)
     assert fast.collision_free and loop.collision_free and fast.min_distance == pytest.approx(loop.min_distance)
+
+
+def _every_sample(body: pmp.robots.Body, qs: np.ndarray, table: pmp.fields.Obstacle) -> float:
+    """The smallest signed distance over every sample with coal on every pair and object (the start's contacts out)."""
+    from pmp_schema.robots.collision_check import _guarded_objects, obstacle_shape
+
+    collider = body.collider
+    touching = set(collider.colliding(qs[0]).tolist())
+    shape, placement = obstacle_shape(table)
+    objects = _guarded_objects(collider, table)
+    collider.place(qs[0])
+    objects = [g for g in objects.tolist() if collider.object_distance(g, shape, placement) >= 0]
+    best = np.inf
+    for q in qs:
+        collider.place(q)
+        best = min([best, *(collider.pair_distance(k) for k in range(len(collider.pairs)) if k not in touching),
+                    *(collider.object_distance(g, shape, placement) for g in objects)])
+    return best
+
+
+@pytest.mark.parametrize("robot", ["panda", "z1"])
+def test_the_sphere_shortcut_gives_the_verdict_of_coal_on_every_sample(robot: str) -> None:
+    """Movements through random postures, some in collision: the same verdict, and the same distance below the margin."""
+    body = pmp.robots.example_robot(robot)
+    rng = np.random.default_rng(5)
+    table = pmp.fields.Obstacle.box((0.45, 0.0, 0.05), (0.15, 0.3, 0.05), links="all", effectors=())
+    checked = colliding = 0
+    for _ in range(8):
+        start = body.random_configuration(rng)
+        qs = np.linspace(start, body.random_configuration(rng), 6)
+        exact = _every_sample(body, qs, table)
+        fast = body.volume.check(qs, (table,), True, 0.02)
+        assert (fast >= 0) == (exact >= 0)
+        if exact < 0.02:
+            assert fast == pytest.approx(exact, abs=1e-6)  # (coal's penetration depths are iterative)
+            checked += 1
+        else:
+            assert 0.02 <= fast <= exact + 1e-9
+        colliding += exact < 0
+    assert checked >= 2 and colliding >= 1
+
+
+@pytest.mark.parametrize("robot", ["panda", "z1"])
+def test_the_fitted_spheres_and_their_pad_hold_every_face(robot: str) -> None:
+    """Random points on every surface (not the points the pad was measured on) are covered, to 1 mm."""
+    body = pmp.robots.example_robot(robot)
+    v = body.volume
+    for g, obj in enumerate(body.collision_model.geometryObjects):
+        local = random_surface(obj.geometry, np.random.default_rng(100 + g))
+        if local is None:
+            continue
+        points = local @ obj.placement.rotation.T + obj.placement.translation
+        mine = v.owner == g
+        outside = np.min(np.linalg.norm(points[:, None] - v.centre[mine][None], axis=2) - v.radius[mine], axis=1)
+        assert outside.max() <= v.pad[g] + 1e-3

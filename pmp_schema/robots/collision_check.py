@@ -128,7 +128,7 @@ def movement_distance(collider: Collider, qs: np.ndarray, obstacles: Sequence[Ob
         if len(close):  # what touches at the start stays out
             collider.place(qs[0])
             b[:, [k for k in close.tolist() if pin.computeCollision(collider.geom, collider.gdata, k)]] = np.inf
-        lowest = min(lowest, float(b.min()))
+        lowest = min(lowest, _unmeasured(b, within))
         entries += [(float(b[n, k]), int(n), -1, int(k)) for n, k in np.argwhere(b < within).tolist()]
     for o, obstacle in enumerate(obstacles):
         shape, placement = obstacle_shape(obstacle)
@@ -137,8 +137,9 @@ def movement_distance(collider: Collider, qs: np.ndarray, obstacles: Sequence[Ob
         close = np.flatnonzero(b[0] < 0.0)
         if len(close):  # inside at the start: left out
             collider.place(qs[0])
-            b[:, [k for k in close.tolist() if collider.object_distance(int(objects[k]), shape, placement) < 0]] = np.inf
-        lowest = min(lowest, float(b.min()) if b.size else np.inf)
+            inside = [k for k in close.tolist() if collider.object_distance(int(objects[k]), shape, placement) < 0]
+            b[:, inside] = np.inf
+        lowest = min(lowest, _unmeasured(b, within))
         entries += [(float(b[n, k]), int(n), o, int(objects[k])) for n, k in np.argwhere(b < within).tolist()]
         shapes.append((shape, placement))
     best, placed = np.inf, -1
@@ -153,6 +154,12 @@ def movement_distance(collider: Collider, qs: np.ndarray, obstacles: Sequence[Ob
         d = collider.pair_distance(k) if o < 0 else collider.object_distance(k, *shapes[o])
         best = min(best, d)
     return float(best) if best < within else float(min(best, lowest))
+
+
+def _unmeasured(bounds: np.ndarray, within: float) -> float:
+    """The lowest of the bounds that coal will not measure (those >= within, m): what the result may not exceed."""
+    far = bounds[bounds >= within]
+    return float(far.min()) if far.size else np.inf
 
 
 def _bounding(shape: object, placement: pin.SE3, centres: np.ndarray, radii: np.ndarray) -> np.ndarray:

@@ -19,6 +19,7 @@ from pmp_schema.robots.collisions import link_name
 
 MOST = 16  # spheres per geometry object at most
 SPACING = 0.015  # m: faces are sampled this finely before the spheres are fitted
+PAD_SCALE, PAD_SLACK = 1.5, 0.002  # the measured pad times this, plus this (m): other samples reach < 1.3 mm further
 SLACK = 1.3  # the widest sphere's radius, in half thicknesses of its object
 _CLUSTERED = 3000  # points the clustering sees (all of them are covered)
 
@@ -74,23 +75,48 @@ def face_points(vertices: np.ndarray, faces: np.ndarray, spacing: float) -> np.n
     return np.vstack(out) if out else np.zeros((0, 3))
 
 
-def cover_pad(shape: object, centres: np.ndarray, radii: np.ndarray, *, seed: int = 0) -> float:
-    """How far (m) the shape's surface reaches out of its spheres, measured on random points of every face.
+def random_surface(shape: object, rng: np.random.Generator, per_face: int = 8) -> np.ndarray | None:
+    """Random points on a shape's surface in its own frame (m): every face of a mesh, a box's faces, a cylinder's.
 
-    The exact verdict adds it to the spheres' lower bound of a distance (0 for shapes fitted exactly).
+    None for a sphere or capsule (fitted exactly); a convex or other shape gives its own points.
     """
     import coal
 
-    if not isinstance(shape, coal.BVHModelBase):
+    if isinstance(shape, coal.BVHModelBase):
+        vertices, faces = np.asarray(shape.vertices(), dtype=float), _faces(shape)
+        w = rng.dirichlet([1.0, 1.0, 1.0], size=(len(faces), per_face))
+        return np.vstack([vertices, np.einsum("tkj,tjd->tkd", w, vertices[faces]).reshape(-1, 3)])
+    if isinstance(shape, coal.Box):
+        h = np.asarray(shape.halfSide, dtype=float)
+        p = rng.uniform(-1.0, 1.0, size=(4000, 3))
+        axis = rng.integers(0, 3, size=len(p))
+        p[np.arange(len(p)), axis] = np.sign(p[np.arange(len(p)), axis])
+        return p * h
+    if isinstance(shape, coal.Cylinder):
+        a = rng.uniform(0.0, 2 * np.pi, 4000)
+        z = rng.uniform(-shape.halfLength, shape.halfLength, 4000)
+        rim = np.stack([shape.radius * np.cos(a), shape.radius * np.sin(a), z], axis=1)
+        r = shape.radius * np.sqrt(rng.uniform(0.0, 1.0, 2000))
+        caps = np.stack([r * np.cos(a[:2000]), r * np.sin(a[:2000]),
+                         np.where(rng.random(2000) < 0.5, -1.0, 1.0) * shape.halfLength], axis=1)
+        return np.vstack([rim, caps])
+    return surface_points(shape)
+
+
+def cover_pad(shape: object, centres: np.ndarray, radii: np.ndarray, *, seed: int = 0) -> float:
+    """How far (m) the shape's surface reaches out of its spheres, measured on random points of its surface.
+
+    The exact verdict adds it to the spheres' lower bound of a distance (0 for shapes fitted exactly),
+    with the slack of :data:`PAD_SCALE` and :data:`PAD_SLACK` for what the samples miss.
+    """
+    points = random_surface(shape, np.random.default_rng(seed))
+    if points is None:
         return 0.0
-    vertices, faces = np.asarray(shape.vertices(), dtype=float), _faces(shape)
-    w = np.random.default_rng(seed).dirichlet([1.0, 1.0, 1.0], size=(len(faces), 8))
-    points = np.vstack([vertices, np.einsum("tkj,tjd->tkd", w, vertices[faces]).reshape(-1, 3)])
     outside = -np.inf
     for chunk in np.array_split(points, max(1, len(points) // 4096)):
         outside = max(outside, float(np.max(np.min(np.linalg.norm(chunk[:, None] - centres[None], axis=2)
                                                    - radii[None], axis=1))))
-    return max(outside, 0.0) + 1e-6
+    return PAD_SCALE * max(outside, 0.0) + PAD_SLACK  # sampled, not proven: what the samples missed is covered
 
 
 def fit(points: np.ndarray, *, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
