@@ -134,9 +134,7 @@ class PreparedReach:
                     return None
                 plan, cp = prepare(self.network, [*goals, *attempt.fields], self.start, attempt.settings,
                                    engine=self.engine)
-                # (a plan with volume fields is bound for each reach: their verdict reads the contributions)
-                retarget = cp is not None and plan.retargetable and not plan.contacts
-                self._bound.append(Bound(*attempt, plan, cp, retarget))
+                self._bound.append(Bound(*attempt, plan, cp, cp is not None and plan.retargetable))
         return self._bound[i]
 
     def relax_one(self, b: Bound, goals: Sequence[Contribution]) -> Rollout:

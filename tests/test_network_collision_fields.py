@@ -248,7 +248,7 @@ def _every_sample(body: pmp.robots.Body, qs: np.ndarray, table: pmp.fields.Obsta
 
 @pytest.mark.parametrize("robot", ["panda", "z1"])
 def test_the_sphere_shortcut_gives_the_verdict_of_coal_on_every_sample(robot: str) -> None:
-    """Movements through random postures, some in collision: the same verdict, and the same distance below the margin."""
+    """Movements through random postures, some in collision: the verdict of coal, its distance below the margin."""
     body = pmp.robots.example_robot(robot)
     rng = np.random.default_rng(5)
     table = pmp.fields.Obstacle.box((0.45, 0.0, 0.05), (0.15, 0.3, 0.05), links="all", effectors=())

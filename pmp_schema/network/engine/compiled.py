@@ -225,7 +225,7 @@ def relax_arrays(
     return n, ts, qs, xs, jacs, errs, rs, taus
 
 
-@kernel(inline=True)
+@kernel
 def _onto_contacts(kin: tuple, support: np.ndarray, frames: np.ndarray, weights: np.ndarray, kinds: np.ndarray,
                    joints: np.ndarray, volume: tuple, vw: tuple, passes: int, stops: bool, step_ws: tuple,
                    hjac: np.ndarray, herr: np.ndarray, ws: tuple, q: np.ndarray, x: np.ndarray, jac: np.ndarray,
@@ -235,7 +235,7 @@ def _onto_contacts(kin: tuple, support: np.ndarray, frames: np.ndarray, weights:
     The task rows hold still meanwhile (zero error), as the Python loop's ``_onto_contacts``.
     """
     rows, nq = jac.shape[0], q.shape[0]
-    zero, new = np.zeros(nq), np.empty(nq)
+    zero, new = np.zeros(nq), np.empty(nq)  # (zero: the task rows' error and the intrinsic torque)
     for _ in range(3):
         if not deepest_into(kin, volume, q, vw) > CONTACT_TOLERANCE:
             break

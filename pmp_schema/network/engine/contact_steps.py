@@ -28,7 +28,7 @@ def _view(ws: tuple, r: int) -> tuple:  # pragma: no cover
             ws[10], ws[11][:r])
 
 
-@kernel(inline=True)
+@kernel
 def hard_step_into(jac: np.ndarray, joints: np.ndarray, c1: float, c2: float, tasks: int, err: np.ndarray,
                    r: int, h: float, tau: np.ndarray, q: np.ndarray, passes: int, stops: bool, ws: tuple,
                    out: np.ndarray) -> None:  # pragma: no cover
@@ -53,14 +53,14 @@ def hard_step_into(jac: np.ndarray, joints: np.ndarray, c1: float, c2: float, ta
     robust_step_into(jac[:r], joints, c1, c2, tasks, err[:r], h, tau, q, passes, stops, _view(ws, r), out)
 
 
-@kernel(inline=True)
+@kernel
 def volume_step_into(kin: tuple, volume: tuple, vw: tuple, jac: np.ndarray, joints: np.ndarray, c1: float,
                      c2: float, err: np.ndarray, h: float, tau: np.ndarray, q: np.ndarray, passes: int, stops: bool,
                      ws: tuple, hjac: np.ndarray, herr: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover
     """One step: the pairs the free step would bring inside their clearance get hard rows, then the step with them.
 
     ``jac`` and ``err`` are the task rows; ``hjac``, ``herr`` and ``ws`` hold room for them and a
-    row per volume item.
+    row per volume item; ``vw`` is a volume workspace.
     """
     rows = jac.shape[0]
     if volume[3].shape[0] == 0:

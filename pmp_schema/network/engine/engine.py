@@ -75,7 +75,7 @@ def relax(
     contributions = [*goals, *fields]
     plan, cp = prepare(network, contributions, q0, st, engine=engine)
     if cp is not None:  # no Python part in the loop: it runs whole in compiled code
-        return collision_verdict(network, contributions, relax_compiled(plan, cp, q0, duration, st))
+        return relax_compiled(plan, cp, q0, duration, st)
     q = np.array(q0, dtype=float)
     solver = _COMPILED if engine == "default" else GraphSolver(network)
     r = build_rollout(plan, solver, _integrate(plan, solver, q, float(duration), st).arrays(plan), st)
@@ -103,7 +103,7 @@ def relax_compiled(plan: Plan, cp: compiled.CompiledPlan, q0: np.ndarray, durati
     if plan.retargetable:
         return relax_toward(plan, cp, [t.target for t in plan.tasks], q0, duration, settings)
     samples = compiled.integrate(plan, cp, np.ascontiguousarray(q0, dtype=float), float(duration), settings)
-    return build_rollout(plan, _COMPILED, samples, settings)
+    return collision_verdict(plan.network, plan.contributions, build_rollout(plan, _COMPILED, samples, settings))
 
 
 def relax_toward(plan: Plan, cp: compiled.CompiledPlan, targets: Sequence[np.ndarray], q0: np.ndarray,
@@ -128,7 +128,7 @@ def relax_toward(plan: Plan, cp: compiled.CompiledPlan, targets: Sequence[np.nda
                            tolerance=settings.position_tolerance, angle_tolerance=settings.angle_tolerance,
                            angle_error=angle)
     record(plan.network, rollout)
-    return rollout
+    return collision_verdict(plan.network, plan.contributions, rollout) if plan.contacts else rollout
 
 
 def _toward_trajectories(plan: Plan, targets: Sequence[np.ndarray], out: tuple, settings: RelaxationSettings) -> dict:

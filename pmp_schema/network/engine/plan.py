@@ -103,6 +103,7 @@ class Plan:
     def __init__(self, network: Network, contributions: Sequence[Contribution], q0: np.ndarray) -> None:
         model = network.model
         self.network, self.model = network, model
+        self.contributions = tuple(contributions)  # what the exact verdict of the volume fields reads
         self.data = thread_data(model)
         self.a, self.moving = network.admittance_full, network.moving
         self.lower, self.upper = network.lower, network.upper

@@ -9,10 +9,11 @@ the joints between it and the root. Per item, the gap to the clearance (m) and i
 
 * the repulsion: a force ``stiffness * clip((influence - gap) / influence, 0, 1)`` (N) along the
   normal at the witness points, as the torque J^T F (N m);
-* a hard row n^T (J_a - J_b) when the step dq would bring the item inside its clearance (its gap
-  minus its ``floor``, the start's depth of an item that starts inside, predicted to first order),
-  one per ``group`` (a link pair, a link), the deepest predicted; its right-hand side is the gap to
-  the floor, so that the step ends on the clearance, or on the start's depth.
+* a hard row n^T (J_a - J_b) when the free step dq (without hard rows) would bring the item inside
+  its clearance (its gap minus its ``floor``, the start's depth of an item that starts inside,
+  predicted to first order), one per ``group`` (a link pair, a link), the deepest predicted; its
+  right-hand side is the gap to the floor, so that the step ends on the clearance, or on the
+  start's depth.
 
 The arrays (``volume``): ``joint`` (S,), ``centre`` (S, 3) and ``radius`` (S,) of the spheres;
 ``items`` (I, 4) int: sphere a, sphere b (-1 for a shape), shape, group; ``params`` (I, 5): margin
@@ -47,7 +48,23 @@ def volume_workspace(volume: tuple, njoints: int, nv: int) -> tuple:  # pragma: 
     groups = 1 + (np.max(volume[3][:, 3]) if items else 0)
     return (np.zeros((njoints, 3, 3)), np.zeros((njoints, 3)), np.zeros((volume[0].shape[0], 3)), np.zeros(items),
             np.zeros((items, 3)), np.zeros((items, 3)), np.zeros((items, 3)), np.zeros((items, nv)),
-            np.zeros(items), np.full(groups, -1, dtype=np.int64), np.zeros(groups))
+            np.zeros(items), np.full(groups, -1, dtype=np.int64), np.zeros(groups), np.zeros(nv + 1))
+
+
+@kernel
+def evaluate(kin: tuple, volume: tuple, q: np.ndarray, vw: tuple) -> None:  # pragma: no cover
+    """The spheres placed and the items' gaps at q into the workspace, unless it holds them already."""
+    held = vw[11]
+    same = held[0] == 1.0
+    for c in range(q.shape[0]):
+        same = same and held[1 + c] == q[c]
+    if same:
+        return
+    place(kin, volume, q, vw)
+    gaps(volume, vw)
+    held[0] = 1.0
+    for c in range(q.shape[0]):
+        held[1 + c] = q[c]
 
 
 @kernel(inline=True)
@@ -146,15 +163,14 @@ def _along(kin: tuple, vw: tuple, joint: int, p: np.ndarray, f: np.ndarray, sign
         j = parents[j]
 
 
-@kernel(inline=True)
+@kernel
 def torque_into(kin: tuple, volume: tuple, q: np.ndarray, vw: tuple, tau: np.ndarray) -> None:  # pragma: no cover
     """The volume fields' repulsion at q as joint torque (N m) into tau (overwritten)."""
     items, params, joint = volume[3], volume[4], volume[0]
     tau[:] = 0.0
     if items.shape[0] == 0:
         return
-    place(kin, volume, q, vw)
-    gaps(volume, vw)
+    evaluate(kin, volume, q, vw)
     gap, normal, pa, pb = vw[3], vw[4], vw[5], vw[6]
     f = np.empty(3)
     for i in range(items.shape[0]):
@@ -168,7 +184,7 @@ def torque_into(kin: tuple, volume: tuple, q: np.ndarray, vw: tuple, tau: np.nda
                 _along(kin, vw, joint[items[i, 1]], pb[i], f, -1.0, tau)
 
 
-@kernel(inline=True)
+@kernel
 def rows_into(kin: tuple, volume: tuple, q: np.ndarray, dq: np.ndarray, vw: tuple, jac: np.ndarray,
               rhs: np.ndarray, at: int) -> int:  # pragma: no cover
     """Hard rows of the items that the step dq from q would bring inside their clearance, from row ``at`` on.
@@ -179,8 +195,7 @@ def rows_into(kin: tuple, volume: tuple, q: np.ndarray, dq: np.ndarray, vw: tupl
     items, params, joint = volume[3], volume[4], volume[0]
     if items.shape[0] == 0:
         return 0
-    place(kin, volume, q, vw)
-    gaps(volume, vw)
+    evaluate(kin, volume, q, vw)
     gap, normal, pa, pb, row, predicted, best, deepest = vw[3], vw[4], vw[5], vw[6], vw[7], vw[8], vw[9], vw[10]
     step = 0.0
     for c in range(dq.shape[0]):
@@ -211,14 +226,13 @@ def rows_into(kin: tuple, volume: tuple, q: np.ndarray, dq: np.ndarray, vw: tupl
     return n
 
 
-@kernel(inline=True)
+@kernel
 def deepest_into(kin: tuple, volume: tuple, q: np.ndarray, vw: tuple) -> float:  # pragma: no cover
     """How far (m) the deepest item is inside its floor at q (<= 0 when none is)."""
     items, params = volume[3], volume[4]
     if items.shape[0] == 0:
         return -np.inf
-    place(kin, volume, q, vw)
-    gaps(volume, vw)
+    evaluate(kin, volume, q, vw)
     out = -np.inf
     for i in range(items.shape[0]):
         out = max(out, params[i, 3] - vw[3][i])
