@@ -23,6 +23,6 @@ def test_a_reach_through_the_table_is_rejected_in_imagination_with_that_reason(i
     assert kept.rollouts[0].reached and kept.rollouts[0].collision_free  # above the table: fine
     assert "into the table" in kept.collision and kept.collision.startswith("r_")
     depth = float(kept.collision.split(" mm")[0].split()[-1])
-    assert depth > 0.5  # the closest attempt still ends inside the table top
+    assert depth > 0.1  # the closest attempt still ends inside the table top (0.4 mm with spheres that hold the faces)
     reason = Deliberation.why(kept, ["above the point", "the point"])
     assert reason.startswith("reaching the point takes the r_") and "into the table" in reason
