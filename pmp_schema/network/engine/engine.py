@@ -11,7 +11,7 @@ implicit Euler step; an interval whose outcome misses its own linear prediction 
 ``nonlinearity`` is halved; at t = T the terminal attractor holds on with Gauss-Newton steps.
 
 A plan made of compiled parts only (fixed targets and wrist goals, moving attractors along points,
-linear fields, the stops and speed bounds, on joints the compiled kinematics cover) runs this loop
+linear fields, the stops and speed bounds, the volume fields, on joints the compiled kinematics cover) runs this loop
 whole in compiled code (:mod:`~pmp_schema.network.engine.compiled`); the others run it here in
 Python, with the same step kernel. The tests run both on the same plans.
 """
@@ -35,12 +35,12 @@ from pmp_schema.network.engine.reference import GraphSolver
 from pmp_schema.network.engine.sampling import Samples, build_rollout, trajectories, verdict
 from pmp_schema.network.engine.step import GN_DAMPING, CompiledSolver, Solver, coefficients, step
 from pmp_schema.network.engine.toward import relax_toward
+from pmp_schema.network.engine.volume_kernels import CONTACT_TOLERANCE
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.network.rotations import goal_error
 from pmp_schema.network.settings import RelaxationSettings
 
 _COMPILED = CompiledSolver()
-CONTACT_TOLERANCE = 1e-6  # m: a step that ends deeper inside a contact than this is halved
 ENGINES = ("default", "reference")
 
 
@@ -79,9 +79,6 @@ def relax(
     if cp is not None:  # no Python part in the loop: it runs whole in compiled code
         return relax_compiled(plan, cp, q0, duration, st)
     q = np.array(q0, dtype=float)
-    quiet = _silent(network, plan, goals, fields, q, float(duration), st) if engine == "default" else None
-    if quiet is not None:  # the collision fields stay silent along the compiled movement: it is the movement
-        return collision_verdict(network, contributions, quiet)
     solver = _COMPILED if engine == "default" else GraphSolver(network)
     r = build_rollout(plan, solver, _integrate(plan, solver, q, float(duration), st).arrays(plan), st)
     return collision_verdict(network, contributions, r)
@@ -106,9 +103,11 @@ def relax_compiled(plan: Plan, cp: compiled.CompiledPlan, q0: np.ndarray, durati
                    settings: RelaxationSettings) -> Rollout:
     """The relaxation of a plan made of compiled parts only, its whole loop in one compiled call."""
     if plan.retargetable:
-        return relax_toward(plan, cp, [t.target for t in plan.tasks], q0, duration, settings)
-    samples = compiled.integrate(plan, cp, np.ascontiguousarray(q0, dtype=float), float(duration), settings)
-    return build_rollout(plan, _COMPILED, samples, settings)
+        r = relax_toward(plan, cp, [t.target for t in plan.tasks], q0, duration, settings)
+    else:
+        samples = compiled.integrate(plan, cp, np.ascontiguousarray(q0, dtype=float), float(duration), settings)
+        r = build_rollout(plan, _COMPILED, samples, settings)
+    return collision_verdict(plan.network, plan.contributions, r) if plan.contacts else r
 
 
 def relax_turned(plan: Plan, cp: compiled.CompiledPlan, goals: Sequence[np.ndarray | None], q0: np.ndarray,
@@ -139,7 +138,7 @@ def relax_turned(plan: Plan, cp: compiled.CompiledPlan, goals: Sequence[np.ndarr
             true[3 * i : 3 * i + 3] = task.target if goal is None else goal
             target[3 * i : 3 * i + 3] = pull_point(true[3 * i : 3 * i + 3])
     out = compiled.relax_arrays(cp.kin, cp.support, cp.frames, plan.joints, (cp.goals[0], wrists, *cp.goals[2:]),
-                                target, cp.limits, np.ascontiguousarray(q0, dtype=float), grid, fpar, ipar)
+                                target, cp.limits, np.ascontiguousarray(q0, dtype=float), grid, fpar, ipar, cp.volume)
     n, ts, qs, xs, rs = out[0], out[1], out[2], out[3], out[6]
     err = true - xs[n - 1]
     for i, task in enumerate(plan.tasks):
@@ -151,7 +150,7 @@ def relax_turned(plan: Plan, cp: compiled.CompiledPlan, goals: Sequence[np.ndarr
                            tolerance=settings.position_tolerance, angle_tolerance=settings.angle_tolerance,
                            angle_error=angle)
     plan.network.hold(rollout)
-    return rollout
+    return collision_verdict(plan.network, plan.contributions, rollout) if plan.contacts else rollout
 
 
 def _turned_trajectories(replan: Callable[[], Plan], out: tuple, settings: RelaxationSettings) -> dict:
@@ -159,46 +158,21 @@ def _turned_trajectories(replan: Callable[[], Plan], out: tuple, settings: Relax
     return trajectories(plan, _COMPILED, compiled.sample_arrays(plan, *out, long_way=settings.long_way), settings)
 
 
-def _silent(network: Network, plan: Plan, goals: Sequence[Contribution], fields: Sequence[Contribution],
-            q: np.ndarray, duration: float, st: RelaxationSettings) -> Rollout | None:
-    """The movement without the volume fields, if it runs compiled and those fields stay silent all along.
-
-    Silent: at every sample their torque is exactly zero (every sphere beyond their influence) and
-    the step to the next sample brings no sphere inside its clearance (no contact row). Then the
-    Python loop with the fields would take the same steps: the compiled movement is the movement
-    (to the round-off between the two loops' kinematics). None otherwise, or if no field is one.
-    """
-    volume = [f for f in fields if isinstance(f, SelfCollision) or (isinstance(f, Obstacle) and f.links)]
-    if not volume or network.volume is None:
-        return None
-    rest = [f for f in fields if not any(f is v for v in volume)]
-    free = Plan(network, [*goals, *rest], q)
-    cp = compiled.compile_plan(free, st.position_tolerance, st.angle_tolerance)
-    if cp is None:
-        return None
-    r = relax_compiled(free, cp, q, duration, st)
-    for n, (t, qn) in enumerate(zip(r.t.tolist(), r.q, strict=True)):
-        plan.pose(qn)
-        if np.any(plan.nonlinear(qn, t)):
-            return None
-        dq = r.q[n + 1] - qn if n + 1 < len(r.q) else plan.zero
-        if plan.hard_rows(qn, dq) is not None:
-            return None
-    return r
-
-
 def collision_verdict(network: Network, contributions: Sequence[Contribution], r: Rollout) -> Rollout:
     """The rollout with its exact collision verdict when a collision field is among the contributions.
 
     Every sample is checked on the body's exact geometry (the network's volume's ``check``): against
-    itself under :class:`SelfCollision`, against the shapes of the obstacles that guard links.
+    itself under :class:`SelfCollision`, against the shapes of the obstacles that guard links. Coal
+    measures only where the fitted spheres come within the fields' largest margin: ``min_distance``
+    is exact below that margin, a lower bound (at least the margin) above it.
     """
     self_collision = any(isinstance(c, SelfCollision) for c in contributions)
     obstacles = tuple(c for c in contributions if isinstance(c, Obstacle) and c.links)
     volume = network.volume() if network.volume is not None and (self_collision or obstacles) else None
     if volume is None or volume.check is None:
         return r
-    distance = float(volume.check(r.q, obstacles, self_collision))
+    within = max([c.margin for c in contributions if isinstance(c, SelfCollision)] + [o.margin for o in obstacles])
+    distance = float(volume.check(r.q, obstacles, self_collision, within))
     return replace(r, collision_free=distance >= 0.0, min_distance=distance, reached=r.reached and distance >= 0.0)
 
 

@@ -47,7 +47,7 @@ class Toward:
         self.plan, self.settings = plan, settings
         grid, fpar, ipar = compiled.settings_arrays(settings, float(duration), plan.stops, plan.speed is not None)
         self._head = (cp.kin, cp.support, cp.frames, plan.joints, cp.goals)
-        self._limits, self._tail = cp.limits, (grid, fpar, ipar)
+        self._limits, self._tail = cp.limits, (grid, fpar, ipar, cp.volume)
         self._effectors = tuple([t.effector for t in plan.tasks])
         self._tolerances = cp.tolerances.tolist()
         self._names = plan.network.joint_names
