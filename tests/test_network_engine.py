@@ -115,7 +115,10 @@ def test_engine_equals_the_graph_walk_at_every_sample(schemas, robot: str, seed:
     outweighs the task rows by 1e6 (CONTACT_DAMPING), which multiplies the round-off of the two
     summation orders as much. Over the 100 steps of an overt movement that slides along a sphere the
     path itself is that sensitive; there the step is compared from the same state at every sample
-    (above), to 1e-9.
+    (above), to 1e-9. And a contact row is an inequality (dropped when its multiplier would pull the
+    point into the obstacle): a decision at a threshold that round-off can take one step apart in the
+    two engines, measured up to 1.02e-5 rad on 2 of 153 values of one iCub rollout, which meet again
+    at the next samples; hence 3e-5 with an obstacle.
     """
     body, schema = schemas[robot]
     rng = np.random.default_rng(seed)
@@ -123,7 +126,7 @@ def test_engine_equals_the_graph_walk_at_every_sample(schemas, robot: str, seed:
     target = schema.forward(body.random_configuration(rng))
     e = schema.effectors[0]
     sphere = Obstacle.sphere(0.5 * (schema.forward(q0)[e] + target[e]), 0.03)
-    for fields, tol in (((), 1e-8), ((sphere,), 1e-6)):
+    for fields, tol in (((), 1e-8), ((sphere,), 3e-5)):
         # the covert grid alone: a retry's 100-step overt grid is the sensitive path described above
         fast = schema.reach(target, q0=q0, fields=fields, retries=0)
         slow = schema.reach(target, q0=q0, fields=fields, retries=0, engine="reference")
@@ -153,7 +156,7 @@ def test_the_comparison_covers_joint_stops_and_contacts(schemas, monkeypatch) ->
     for _ in range(12):
         q0, target, sphere = _hard_case(body, schema, rng)
         contacts.clear()
-        r = schema.reach(target, q0=q0, fields=[sphere])
+        r = schema.reach(target, q0=q0, fields=[sphere], engine="reference")  # the Python loop: its rows counted
         moved = np.abs(r.q - r.q[0]).max(axis=0) > 1e-6
         at_limit += bool(np.any(moved & np.any((r.q <= body.lower + 1e-9) | (r.q >= body.upper - 1e-9), axis=0)))
         with_contact += any(contacts)
