@@ -80,7 +80,8 @@ class Batch:
         angle_error: effector -> (N,) final angle to its target rotation (rad), for those effectors.
         collision_free: (N,) with a collision field, each movement's exact verdict (as
             :attr:`Rollout.collision_free`); None when no collision field was given.
-        min_distance: (N,) with a collision field, each movement's smallest signed distance (m); else None.
+        min_distance: (N,) with a collision field, each movement's smallest signed distance (m; NaN where
+            nothing was left to measure, as :attr:`Rollout.min_distance` None); else None.
 
     """
 

@@ -64,7 +64,8 @@ class Rollout:
             the exact geometry stayed out of itself and the obstacles at every sample; None unchecked.
             A movement that is not collision free is not ``reached``.
         min_distance: the smallest signed distance (m) of the exact geometry over the samples (to
-            itself and those obstacles; negative: penetration depth); None unchecked.
+            itself and those obstacles; negative: penetration depth); None unchecked, or with nothing
+            left to measure (every guarded pair in contact at the start, left out).
 
     A relaxation's rollout builds ``x``, ``tau``, ``tau_intrinsic``, ``force``, ``target``,
     ``moment`` and ``gate`` on first access (:meth:`lazy`): a covert reach whose caller reads only the

@@ -164,7 +164,8 @@ def collision_verdict(network: Network, contributions: Sequence[Contribution], r
     Every sample is checked on the body's exact geometry (the network's volume's ``check``): against
     itself under :class:`SelfCollision`, against the shapes of the obstacles that guard links. Coal
     measures only where the fitted spheres come within the fields' largest margin: ``min_distance``
-    is exact below that margin, a lower bound (at least the margin) above it.
+    is exact below that margin, a lower bound (at least the margin) above it, and None where nothing
+    is left to measure (every guarded pair in contact at the start, which the check leaves out).
     """
     self_collision = any(isinstance(c, SelfCollision) for c in contributions)
     obstacles = tuple(c for c in contributions if isinstance(c, Obstacle) and c.links)
@@ -173,7 +174,8 @@ def collision_verdict(network: Network, contributions: Sequence[Contribution], r
         return r
     within = max([c.margin for c in contributions if isinstance(c, SelfCollision)] + [o.margin for o in obstacles])
     distance = float(volume.check(r.q, obstacles, self_collision, within))
-    return replace(r, collision_free=distance >= 0.0, min_distance=distance, reached=r.reached and distance >= 0.0)
+    return replace(r, collision_free=distance >= 0.0, min_distance=distance if np.isfinite(distance) else None,
+                   reached=r.reached and distance >= 0.0)
 
 
 def _integrate(plan: Plan, solver: Solver, q: np.ndarray, duration: float, st: RelaxationSettings) -> Samples:
