@@ -94,11 +94,14 @@ class Rollout:
     min_distance: float | None = None
 
     @classmethod
-    def lazy(cls, parts: Callable[[], dict[str, Any]], **eager: Any) -> Rollout:
-        """A rollout of the ``eager`` fields whose :data:`LAZY` fields ``parts()`` returns on first access."""
+    def lazy(cls, parts: Callable[[], dict[str, Any]], eager: dict[str, Any]) -> Rollout:
+        """A rollout of the ``eager`` fields (name -> value) whose :data:`LAZY` fields ``parts()`` builds on first read.
+
+        The rollout takes ``eager`` as its own: the caller passes a new dict and keeps no reference to it.
+        """
         eager["_parts"] = parts
         r = object.__new__(cls)
-        r.__dict__.update(eager)  # frozen: the fields are set once, here
+        object.__setattr__(r, "__dict__", eager)  # frozen: the fields are set once, here (the dict taken, not copied)
         return r
 
     def updated(self, **changes: Any) -> Rollout:
@@ -106,7 +109,7 @@ class Rollout:
         parts = self.__dict__.get("_parts")
         if parts is None or any(name in LAZY for name in changes):
             return dataclasses.replace(self, **changes)
-        return Rollout.lazy(parts, **{**{k: v for k, v in self.__dict__.items() if k != "_parts"}, **changes})
+        return Rollout.lazy(parts, {**{k: v for k, v in self.__dict__.items() if k != "_parts"}, **changes})
 
     def __getattr__(self, name: str) -> Any:
         # called only for an attribute not set yet: a lazy field before its first access

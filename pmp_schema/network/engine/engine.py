@@ -146,10 +146,10 @@ def relax_turned(plan: Plan, cp: compiled.CompiledPlan, goals: Sequence[np.ndarr
         if task.angular:
             err[3 * i : 3 * i + 3] = task.weight * goal_error(task.goal_kind, wrists[i], rs[n - 1, i])
     error, angle, ok = verdict(plan, err, settings)
-    rollout = Rollout.lazy(functools.partial(_turned_trajectories, replan, out, settings), t=ts[:n], q=qs[:n],
-                           error=error, reached=ok, q_final=qs[n - 1].copy(), joint_names=plan.network.joint_names,
-                           tolerance=settings.position_tolerance, angle_tolerance=settings.angle_tolerance,
-                           angle_error=angle)
+    rollout = Rollout.lazy(functools.partial(_turned_trajectories, replan, out, settings), {
+        "t": ts[:n], "q": qs[:n], "error": error, "reached": ok, "q_final": qs[n - 1].copy(),
+        "joint_names": plan.network.joint_names, "tolerance": settings.position_tolerance,
+        "angle_tolerance": settings.angle_tolerance, "angle_error": angle})
     plan.network.hold(rollout)
     return rollout
 

@@ -81,7 +81,7 @@ def build_rollout(plan: Plan, solver: object, s: SampleArrays, st: RelaxationSet
              "joint_names": plan.network.joint_names, "tolerance": st.position_tolerance,
              "angle_tolerance": st.angle_tolerance, "angle_error": angle}
     parts = functools.partial(trajectories, plan, solver, s, st)
-    rollout = Rollout.lazy(parts, **eager) if lazy else Rollout(**eager, **parts())
+    rollout = Rollout.lazy(parts, eager) if lazy else Rollout(**eager, **parts())
     plan.network.hold(rollout)
     return rollout
 

@@ -49,8 +49,10 @@ class Toward:
         self._head = (cp.kin, cp.support, cp.frames, plan.joints, cp.goals)
         self._limits, self._tail = cp.limits, (grid, fpar, ipar)
         self._effectors = tuple([t.effector for t in plan.tasks])
+        self._one = self._effectors[0] if len(self._effectors) == 1 else None  # one task: its effector
         self._tolerances = cp.tolerances.tolist()
-        self._names = plan.network.joint_names
+        self._fixed = {"joint_names": plan.network.joint_names, "tolerance": settings.position_tolerance,
+                       "angle_tolerance": settings.angle_tolerance}  # what every rollout of these reaches shares
         self._keep = grid.shape[0] > KEEP_SAMPLES
         self._hold = plan.network.hold  # the work units' nodes hold the last rollout
 
@@ -76,11 +78,10 @@ class Toward:
         else:
             ts, qs, q_final, errors = compiled.relax_measured(*self._head, pulls, true, self._limits, q0, *self._tail)
             parts = functools.partial(self._trajectories, true, pulls, q0)
-        errors, st = errors.tolist(), self.settings
-        error = {self._effectors[0]: errors[0]} if len(errors) == 1 else dict(zip(self._effectors, errors, strict=True))
-        rollout = Rollout.lazy(parts, t=ts, q=qs, error=error, reached=reached(errors, self._tolerances),
-                               q_final=q_final, joint_names=self._names, tolerance=st.position_tolerance,
-                               angle_tolerance=st.angle_tolerance, angle_error={})
+        errors = errors.tolist()
+        error = {self._one: errors[0]} if self._one is not None else dict(zip(self._effectors, errors, strict=True))
+        rollout = Rollout.lazy(parts, {"t": ts, "q": qs, "error": error, "reached": reached(errors, self._tolerances),
+                                       "q_final": q_final, "angle_error": {}, **self._fixed})
         self._hold(rollout)
         return rollout
 
