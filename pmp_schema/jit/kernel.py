@@ -131,12 +131,14 @@ class Kernel:
 
     def __call__(self, *args, **kwargs):  # noqa: ANN002, ANN003, ANN204 - whatever the kernel takes
         """The kernel's answer: compiled when loaded (or in "compiled" mode), else from its Python function."""
-        if not _LOCAL.python:
+        fast = self.fast
+        if fast is not None and not _LOCAL.python:  # as _fast, without its frame: a covert reach pays it per call
             try:
-                return self._fast(args, kwargs)
-            except _NotLoaded:  # a kind of argument not compiled yet: asked for in _slow
-                pass
-        return self._slow(args, kwargs)
+                return fast(*args, **kwargs)
+            except TypeError as exc:
+                if not str(exc).startswith("No matching definition"):
+                    raise
+        return self._slow(args, kwargs)  # a kind of argument not compiled yet: asked for there
 
     def _fast(self, args: tuple, kwargs: dict):  # noqa: ANN202
         """The loaded compiled code's answer; _NotLoaded if it has none for these arguments."""
