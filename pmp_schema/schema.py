@@ -41,6 +41,7 @@ from pmp_schema.robots.tools import Tool, attach
 #: Prepared reaches a schema keeps (each holds a plan per attempt run): more distinct starts, fields
 #: or settings than this start the cache afresh.
 PREPARED_REACHES = 64
+_FLOAT = np.dtype(float)
 
 
 def _volume_of(body: Body) -> Callable[[], object] | None:
@@ -82,6 +83,7 @@ class BodySchema:
         self._posture_stiffness = posture_stiffness
         self._networks: dict[tuple[str, ...], Any] = {}
         self._prepared: dict[tuple, PreparedReach] = {}
+        self._by_arguments: dict[tuple, tuple[PreparedReach, tuple, object]] = {}
         self._bare: dict[str, Body] = {}
         self.network = self.network_for(self._effectors)
 
@@ -145,7 +147,7 @@ class BodySchema:
     def _rebuild(self, body: Body, effectors: tuple[str, ...]) -> None:
         self.body = body
         self._effectors = effectors
-        self._networks, self._prepared = {}, {}
+        self._networks, self._prepared, self._by_arguments = {}, {}, {}
         self.network = self.network_for(self._effectors)
 
     def forward(self, q: object) -> dict[str, np.ndarray]:
@@ -228,6 +230,10 @@ class BodySchema:
                 range or of the wrong type, sizes beyond :data:`~pmp_schema.network.checks.MAX_SAMPLES`.
 
         """
+        key = self._arguments_key(targets, q0, duration, fields, mode, settings, retries, engine)
+        kept = self._by_arguments.get(key) if key is not None else None
+        if kept is not None and (points := self._points(targets)) is not None:  # these arguments checked before
+            return kept[0].relax(points=points)
         if not isinstance(mode, str) or mode not in MODES:
             raise InvalidParameterError(f"mode must be one of {sorted(MODES)}, got {mode!r}")
         arguments.relax_arguments(self, q0=q0, duration_s=duration, fields=fields, settings_=settings,
@@ -237,12 +243,55 @@ class BodySchema:
             n = (0 if mode == "paper" else len(retries_for(fields))) if retries is None else retries
             prepared = self.prepared(effectors, self._start(q0), fields, settings or MODES[mode], float(duration),
                                      retries=int(n), mode=mode, engine=engine)
+            if key is not None:
+                self._keep_arguments(key, prepared, fields, settings)
             return prepared.relax(points=positions)
         goals = [g for e, p, r in zip(effectors, positions, rotations, strict=True) for g in poses.goals_of(e, p, r)]
         n = (0 if mode == "paper" else len(retries_for([*goals, *fields]))) if retries is None else retries
         prepared = self.prepared(effectors, self._start(q0), fields, settings or MODES[mode], float(duration),
                                  retries=int(n), mode=mode, engine=engine, poses=True)
         return prepared.relax(goals)
+
+    def _arguments_key(self, targets: object, q0: object, duration: object, fields: object, mode: object,
+                       settings: object, retries: object, engine: object) -> tuple | None:
+        """A reach's arguments but its targets' values, as given: the key of a reach whose arguments were checked.
+
+        None unless each has a type whose equal values check alike (a dict of targets, a float
+        duration, a tuple of fields, a float start array or None, an int or None for the retries):
+        the start by its bytes, the fields and settings by identity (:meth:`_keep_arguments` keeps
+        them alive, so their ids name them), the effectors in the targets' order.
+        """
+        if not (type(targets) is dict and type(duration) is float and type(fields) is tuple and type(mode) is str
+                and type(engine) is str and (retries is None or type(retries) is int)):
+            return None
+        if q0 is None:
+            start = None
+        elif type(q0) is np.ndarray and q0.dtype is _FLOAT and q0.ndim == 1:
+            start = q0.tobytes()
+        else:
+            return None
+        return (tuple(targets), start, duration, tuple(map(id, fields)), mode, id(settings), retries, engine,
+                self._posture_stiffness)
+
+    def _keep_arguments(self, key: tuple, prepared: PreparedReach, fields: tuple, settings: object) -> None:
+        """Keep the prepared reach of checked arguments under their :meth:`_arguments_key` (hashable fields only)."""
+        try:
+            hash(fields)  # as :meth:`prepared`: a field that is not hashable could change in place
+        except TypeError:
+            return
+        if len(self._by_arguments) >= PREPARED_REACHES:
+            self._by_arguments.clear()
+        self._by_arguments[key] = (prepared, fields, settings)  # the fields and settings alive: their ids stay theirs
+
+    def _points(self, targets: dict) -> list[np.ndarray] | None:
+        """The checked positions (m) of targets that are all points (None if one is a pose), effectors known."""
+        out = []
+        for e, value in targets.items():
+            position, rotation = poses.parts(e, value)
+            if rotation is not None:
+                return None
+            out.append(position)
+        return out
 
     def reach_many(self, targets: object, q0: object | None = None, duration: float = 1.0,
                    fields: Sequence[Contribution] = (), *, mode: str = "covert", rollouts: bool = False,

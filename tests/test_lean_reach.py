@@ -220,3 +220,27 @@ def test_the_trajectories_read_late_are_those_of_the_reach(both) -> None:
         both.reach(t)
     fresh = pmp.BodySchema(both.body, effectors=["r_hand", "l_hand"]).reach(targets[0])
     _fields_equal(first, fresh)
+
+
+def test_a_reach_with_checked_arguments_still_checks_its_targets(icub) -> None:
+    """Arguments kept from an earlier reach skip their checks; the targets, new each time, do not."""
+    schema = pmp.BodySchema(icub, effectors=["r_hand"])
+    q0 = schema.body.neutral()
+    first = schema.reach({"r_hand": np.array([-0.28, 0.10, 0.05])}, q0=q0)
+    with pytest.raises(pmp.errors.InvalidTargetError, match="finite"):
+        schema.reach({"r_hand": np.array([np.nan, 0.10, 0.05])}, q0=q0)
+    with pytest.raises(pmp.errors.InvalidTargetError, match="3-vector"):
+        schema.reach({"r_hand": np.array([-0.28, 0.10])}, q0=q0)
+    with pytest.raises(pmp.errors.UnknownFrameError):
+        schema.reach({"l_hand": np.array([-0.28, 0.10, 0.05])}, q0=q0)
+    pose = schema.body.frame_placement(q0, "r_hand")
+    turned = schema.reach({"r_hand": pose.homogeneous}, q0=q0)  # a pose of the same effector: its own plans
+    assert "r_hand" in turned.angle_error and "r_hand" not in first.angle_error
+    bad = q0.copy()
+    bad[0] = 1e3  # the same kind of start, out of its limits: checked, being another start
+    with pytest.raises(pmp.errors.InvalidConfigurationError):
+        schema.reach({"r_hand": np.array([-0.28, 0.10, 0.05])}, q0=bad)
+    with pytest.raises(pmp.errors.PmpError):
+        schema.reach({"r_hand": np.array([-0.28, 0.10, 0.05])}, q0=q0, duration=True)  # equal to 1.0, not a float
+    again = schema.reach({"r_hand": np.array([-0.28, 0.10, 0.05])}, q0=q0.tolist())  # no key: checked, equal
+    np.testing.assert_array_equal(again.q_final, first.q_final)
