@@ -75,6 +75,11 @@ def uncompiled() -> Iterator[None]:
         _LOCAL.python = before
 
 
+def _unmatched(exc: TypeError) -> bool:
+    """The loaded compiled code has no version for the call's kinds of argument (numba's error)."""
+    return str(exc).startswith("No matching definition")
+
+
 class Kernel:
     """A numba function with a plain Python path (see the module docstring); made by :func:`kernel`."""
 
@@ -136,7 +141,7 @@ class Kernel:
             try:
                 return fast(*args, **kwargs)
             except TypeError as exc:
-                if not str(exc).startswith("No matching definition"):
+                if not _unmatched(exc):
                     raise
         return self._slow(args, kwargs)  # a kind of argument not compiled yet: asked for there
 
@@ -148,7 +153,7 @@ class Kernel:
         try:
             return fast(*args, **kwargs)
         except TypeError as exc:
-            if str(exc).startswith("No matching definition"):
+            if _unmatched(exc):
                 raise _NotLoaded(self.name) from None
             raise
 
