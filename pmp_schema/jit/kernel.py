@@ -79,6 +79,11 @@ def uncompiled() -> Iterator[None]:
         _LOCAL.python = before
 
 
+def _unmatched(exc: TypeError) -> bool:
+    """The loaded compiled code has no version for the call's kinds of argument (numba's error)."""
+    return str(exc).startswith("No matching definition")
+
+
 class Kernel:
     """A numba function with a plain Python path (see the module docstring); made by :func:`kernel`."""
 
@@ -137,20 +142,30 @@ class Kernel:
     def __call__(self, *args, **kwargs):  # noqa: ANN002, ANN003, ANN204 - whatever the kernel takes
         """The kernel's answer: compiled when loaded (or in "compiled" mode), else from its Python function."""
         if not _LOCAL.python:
+            fast = self.fast
+            if fast is not None:  # as _fast, without its frame: a covert reach pays it per call
+                try:
+                    return fast(*args, **kwargs)
+                except TypeError as exc:
+                    if not _unmatched(exc):
+                        raise
             try:
-                return self._fast(args, kwargs)
+                return self._fast(args, kwargs, dispatched=fast is not None)
             except _NotLoaded:  # a kind of argument not compiled yet: asked for in _slow
                 pass
         return self._slow(args, kwargs)
 
-    def _fast(self, args: tuple, kwargs: dict):  # noqa: ANN202
-        """The loaded compiled code's answer; _NotLoaded if it has none for these arguments."""
+    def _fast(self, args: tuple, kwargs: dict, *, dispatched: bool = False):  # noqa: ANN202
+        """The loaded compiled code's answer; _NotLoaded if it has none for these arguments.
+
+        ``dispatched``: numba's dispatcher was tried already and had none.
+        """
         fast = self.fast
-        if fast is not None:
+        if fast is not None and not dispatched:
             try:
                 return fast(*args, **kwargs)
             except TypeError as exc:
-                if not str(exc).startswith("No matching definition"):
+                if not _unmatched(exc):
                     raise
         if self.aot:
             bound = args if not kwargs else inspect.signature(self.py_func).bind(*args, **kwargs).args
