@@ -16,6 +16,7 @@ from pmp_schema.actions import looking
 from pmp_schema.concepts import Percept
 from pmp_schema.errors import InvalidParameterError, UnknownEffectorError
 from pmp_schema.network.rollout import Rollout
+from pmp_schema.robots.hand_depth import sparing
 from pmp_schema.schema import OVERT, BodySchema
 from pmp_schema.world import Execution, MoveResult, Tabletop
 
@@ -75,6 +76,9 @@ class Actor:
         self.rollouts: list[Rollout] = []
         #: Fields added to every movement of the actor (e.g. a wrist pose kept while carrying).
         self.fields: list = []
+        #: What every movement of the robot's own body keeps its links out of: the table top, every link
+        #: but the acting hand's (the floating effectors have no links).
+        self.keep_out: list = [sparing(world.table.obstacle(), schema.body, effector)] if self.embodied else []
         #: Direction of the last stroke (unit (3,)), or None after a transit.
         self.along: np.ndarray | None = None
 
@@ -94,7 +98,8 @@ class Actor:
 
     def can_reach(self, point: np.ndarray) -> bool:
         """Whether the body schema reaches a point from the current posture (covert, nothing moves)."""
-        return bool(self.schema.reach({self.effector: np.asarray(point, float)}, q0=self.q).reached)
+        return bool(self.schema.reach({self.effector: np.asarray(point, float)}, q0=self.q,
+                                      fields=self.keep_out).reached)
 
     def reach(self, point: np.ndarray, *, duration: float | None = None) -> bool:
         """Reach a point overtly: relax the body schema, then drive the world's effector along its path.
@@ -106,7 +111,8 @@ class Actor:
         point = np.asarray(point, dtype=float)
         if duration is None:
             duration = max(MIN_DURATION, float(np.linalg.norm(point - self.hand)) / TRANSIT_SPEED)
-        r = self.schema.reach({self.effector: point}, q0=self.q, duration=duration, settings=OVERT)
+        r = self.schema.reach({self.effector: point}, q0=self.q, duration=duration, settings=OVERT,
+                              fields=self.keep_out)
         if not r.reached:
             return False
         self._drive(r, duration=duration, hold=0.0)
@@ -115,7 +121,7 @@ class Actor:
     def follow(self, path: np.ndarray, *, duration: float, hold: float = 0.0) -> MoveResult | Execution:
         """Follow a path (N, 3) (m) as a moving attractor of the body schema, and do it in the world."""
         r = self.schema.follow({self.effector: np.asarray(path, dtype=float)}, q0=self.q, duration=duration,
-                               fields=self.fields)
+                               fields=[*self.keep_out, *self.fields])
         return self._drive(r, duration=duration, hold=hold)
 
     def approach(self, point: np.ndarray, *, along: np.ndarray | None = None) -> bool:

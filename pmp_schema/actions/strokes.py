@@ -9,7 +9,12 @@ import numpy as np
 from pmp_schema.actions.looking import look_at
 from pmp_schema.actions.motor import Actor, contact_offset, path_length, settle
 from pmp_schema.actions.planning import UNIT_PUSH
+from pmp_schema.robots.body import Body
+from pmp_schema.robots.hand_depth import hand_depth
 from pmp_schema.world import MoveResult
+
+#: Clearance (m) of a robot's pushing hand over the table: its geometry's lowest point this high above the top.
+TABLE_CLEARANCE = 0.01
 
 
 @dataclass(frozen=True)
@@ -61,6 +66,22 @@ def stroke_start(actor: Actor, name: str, centre: np.ndarray, u: np.ndarray, set
     return np.asarray(centre, dtype=float) - u * (offset + settings.gap)
 
 
+def pushing_height(body: Body, effector: str, q: np.ndarray, table_height: float) -> float:
+    """The lowest height (m) of a robot's pushing frame: its hand's geometry, in posture ``q``, clear of the top.
+
+    A floating effector pushes at the object's centre height; a robot's hand reaches below its frame
+    (:func:`~pmp_schema.robots.hand_depth.hand_depth`), so it pushes from at least this high.
+    """
+    return float(table_height + hand_depth(body, effector, q) + TABLE_CLEARANCE)
+
+
+def raised(path: np.ndarray, floor: float) -> np.ndarray:
+    """A path (N, 3) (m) with every point at least at height ``floor`` (m)."""
+    out = np.array(path, dtype=float)
+    out[:, 2] = np.maximum(out[:, 2], floor)
+    return out
+
+
 def contact_path(actor: Actor, name: str, virtual: np.ndarray, u: np.ndarray,
                  settings: StrokeSettings) -> np.ndarray:
     """The effector's path for a virtual trajectory of the point of contact: the approach point, then VT.
@@ -84,6 +105,10 @@ def stroke(actor: Actor, name: str, path: np.ndarray, settings: StrokeSettings) 
     before = np.asarray(look_at(world, name).position)
     u = path[-1] - path[0]
     u = u / max(float(np.linalg.norm(u)), 1e-12)
+    if actor.embodied:  # the hand's geometry clears the table, in the posture it comes down in
+        above = np.array([*path[0][:2], max(path[0][2], actor.transit_height)])
+        r = actor.schema.reach({actor.effector: above}, q0=actor.q, fields=actor.keep_out)
+        path = raised(path, pushing_height(actor.schema.body, actor.effector, r.q_final, world.table.height))
     if not actor.approach(path[0], along=u):
         return None
     length = path_length(path)

@@ -82,11 +82,11 @@ def _explored(schema: BodySchema, seed: int, body_fields: dict,
                                f"push ({time.perf_counter() - t0:.1f} s)")
 
 
-def _executed(world: Tabletop, real: list[Rollout], since: int) -> tuple[list[Rollout], list[str]]:
-    """The real rollouts as the robot's body executed them (where the world still has them), and a report."""
-    log = list(world.execution_log)[max(0, len(world.execution_log) - (world.execution_count - since)):]
-    done = {id(ex.rollout): ex for ex in log}
-    lines = [f"  {i + 1}. {done[id(r)].summary(world.hand_links)}" for i, r in enumerate(real) if id(r) in done]
+def _executed(outcome: Outcome) -> tuple[list[Rollout], list[str]]:
+    """The real rollouts as the robot's body executed them, and a report of each real action's execution."""
+    real = [r for a in outcome.real_actions for r in a.rollouts]
+    done = {id(ex.rollout): ex for ex in outcome.executions}
+    lines = [f"  {i + 1}. {a.report()}" for i, a in enumerate(outcome.real_actions) if a.executions]
     return [done[id(r)].as_rollout() if id(r) in done else r for r in real], [
         "the robot's body executed the real actions (imagined against executed hand paths, contacts):", *lines]
 
@@ -128,7 +128,6 @@ def run(out_dir: Path, *, seed: int = 0, scenario: str = "fig10", robot: bool = 
     start = {n: world.object_position(n) for n in world.objects}
     agent = Agent(schema, concepts, pushing, world, tools={"stick": tool("stick")} if sc.stick else None)
     lines += ["working memory (first look):", *(f"  {s}" for s in agent.observe().describe())]
-    since = world.execution_count if robot else 0
     outcome = agent.achieve(Assemble("face", into="body"))
     lines += outcome.summary()
     if outcome.execution_time > 0:
@@ -146,7 +145,7 @@ def run(out_dir: Path, *, seed: int = 0, scenario: str = "fig10", robot: bool = 
     virtual = [r for va in chosen for r in va.rollouts]
     real = [r for a in outcome.real_actions for r in a.rollouts]
     if robot:
-        real, report = _executed(world, real, since)
+        real, report = _executed(outcome)
         lines += report
     page = out / f"{stem}.html"
     animate(body, virtual + real, path=page, world=world, ghost=range(len(virtual)),

@@ -26,6 +26,7 @@ from pmp_schema.reasoning.memory import SiteKnowledge
 from pmp_schema.reasoning.outcome import RealAction
 from pmp_schema.robots.tools import Tool
 from pmp_schema.schema import BodySchema
+from pmp_schema.world.execution import Contact, Execution
 
 #: Speed of the carrying hand (m/s) and the shortest movement (s).
 SPEED = 0.15
@@ -51,6 +52,7 @@ class Executor:
         self.seconds = 0.0
         self.world_seconds = 0.0
         self.embodied = getattr(world, "robot", None) is not None
+        self._executed = world.execution_count if self.embodied else 0
 
     def _hand(self, effector: str) -> float:
         """The hand's reach below its frame (m): the floating effector's radius, or the robot's hand geometry."""
@@ -78,9 +80,26 @@ class Executor:
     def _log(self, kind: str, effector: str, goal: str, commanded: np.ndarray, ok: bool = True,
              rollouts: tuple[Rollout, ...] = ()) -> None:
         objects = {n: np.asarray(p.position) for n, p in look(self.world).items()}
+        executions, unpredicted = self._executions(effector)
         self.actions.append(RealAction(kind=kind, effector=effector, goal=goal, commanded=np.asarray(commanded),
                                        final_position=self.world.effector_position(effector), ok=ok,
-                                       rollouts=rollouts, objects=objects))
+                                       rollouts=rollouts, objects=objects, executions=executions,
+                                       unpredicted=unpredicted))
+
+    def _executions(self, effector: str) -> tuple[tuple[Execution, ...], tuple[Contact, ...]]:
+        """The robot's executions since the last logged action, and their contacts imagination did not predict.
+
+        Imagination keeps every link out of the table and lets only the acting hand (or the tool it
+        wields) touch an object: any other contact is unpredicted.
+        """
+        if not self.embodied:
+            return (), ()
+        new, log = self.world.execution_count - self._executed, list(self.world.execution_log)
+        self._executed = self.world.execution_count
+        executions = tuple(log[len(log) - min(new, len(log)):]) if new > 0 else ()
+        hand = self.world.hand_links.get(effector, set())
+        return executions, tuple(c for ex in executions for c in ex.contacts
+                                 if c.other == "table" or c.link not in hand)
 
     def _move(self, actor: Actor, kind: str, goal: str, target: np.ndarray, *, hold: float = 0.0) -> bool:
         here = actor.hand

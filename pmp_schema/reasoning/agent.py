@@ -58,9 +58,10 @@ class Agent:
         sites: what the agent knows of fixing sites (learnt from one seen example per shape class; a
             class it meets for the first time is learnt on the first look).
         seed: seeds the agent's own draws (the noise with which a demonstration's sites are seen).
-        body_volume: imagined movements keep every link of the body out of the table top and out of
-            itself (the body's collision geometry; slower): a plan that needs the forearm through the
-            table is rejected in imagination, with that reason.
+        body_volume: imagined movements keep every link of the body out of the table top (the body's
+            collision geometry; slower): a plan that needs the forearm through the table is rejected in
+            imagination, with that reason. Default: when the world has the robot's own body, which then
+            keeps every link out of the table top when it acts too.
 
     Raises:
         UnknownEffectorError: a schema effector the world does not have.
@@ -81,7 +82,7 @@ class Agent:
         limits: Limits | None = None,
         sites: SiteKnowledge | None = None,
         seed: int = 0,
-        body_volume: bool = False,
+        body_volume: bool | None = None,
     ) -> None:
         self.tools, q = check_agent(schema, concepts, pushing, world, actions=actions, tools=tools, q0=q0,
                                     limits=limits)
@@ -93,7 +94,8 @@ class Agent:
             if e not in world.effectors:
                 raise UnknownEffectorError(e, world.effectors)
         self.limits = limits if limits is not None else Limits()
-        self.body_volume = bool(body_volume)
+        embodied = getattr(world, "robot", None) is not None
+        self.body_volume = embodied if body_volume is None else bool(body_volume)
         #: hand -> the tool it holds now, in the world.
         self.held: dict[str, str] = {}
         self.memory: WorkingMemory | None = None
@@ -134,7 +136,8 @@ class Agent:
             raise InvalidParameterError(f"not a goal: {goal!r}")
         wm = self.observe()
         keep_out = table_obstacle(self.world.table) if self.body_volume else None
-        sim = Simulator(self.schema, self.tools, keep_out=keep_out)
+        # Not out of itself: the iCub's self-collision field holds its waist, at some 20 s a reach.
+        sim = Simulator(self.schema, self.tools, keep_out=keep_out, self_collision=False)
         think = Deliberation(sim, wm, self.world, self.pushing)
         run = Executor(self.world, self.schema, sites=self.sites)
         named, why = self.resolve(goal)

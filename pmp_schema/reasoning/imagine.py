@@ -18,8 +18,10 @@ from pmp_schema.errors import UnknownObjectError
 from pmp_schema.network.contributions import Obstacle, SelfCollision
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.robots.collision_check import deepest_contact
+from pmp_schema.robots.hand_depth import sparing
 from pmp_schema.robots.tools import Tool
 from pmp_schema.schema import BodySchema
+from pmp_schema.world.scene import Table
 
 
 @dataclass(frozen=True)
@@ -129,7 +131,8 @@ class Simulator:
         schema: the body schema (the same network that executes overt actions).
         tools: tool name -> tool, the tools the body may hold in imagination.
         keep_out: name -> obstacle whose shape every imagined movement keeps every link out of (the
-            table top, the objects not handled: ``Obstacle.box(..., links="all")``). This is the one
+            table top, the objects not handled: ``Obstacle.box(..., links="all")``), the acting
+            hand's links excepted (:func:`~pmp_schema.robots.hand_depth.sparing`). This is the one
             place where imagined movements get the body's volume.
         self_collision: with ``keep_out``, keep the body out of itself too
             (:class:`~pmp_schema.fields.SelfCollision`).
@@ -144,7 +147,14 @@ class Simulator:
         self.seconds = 0.0
         self.keep_out = dict(keep_out or {})
         self.self_collision = bool(self_collision) and bool(self.keep_out)
-        self.fields = [*self.keep_out.values(), *([SelfCollision()] if self.self_collision else [])]
+
+    def kept_out(self, effector: str) -> dict[str, Obstacle]:
+        """The keep-out obstacles of a movement of ``effector``: on every link but the acting hand's."""
+        return {n: sparing(o, self.schema.body, effector) for n, o in self.keep_out.items()}
+
+    def fields(self, effector: str) -> list:
+        """The fields every imagined movement of ``effector`` gets: the body's volume kept out (none without)."""
+        return [*self.kept_out(effector).values(), *([SelfCollision()] if self.self_collision else [])]
 
     def _collision(self, r: Rollout, effector: str, target: np.ndarray, q0: np.ndarray) -> str:
         """For a reach the body's volume stopped, what would go into what; empty if the volume did not stop it.
@@ -152,7 +162,7 @@ class Simulator:
         A reach that collides says so; one that the fields held back is simulated once more without
         them: if that one reaches, the way there goes through what they kept the body out of.
         """
-        if not self.fields:
+        if not self.keep_out:
             return ""
         if r.collision_free is not False:
             self.count += 1
@@ -160,7 +170,8 @@ class Simulator:
             if not r.reached:
                 return ""
         body = self.schema.body
-        depth, what = min((deepest_contact(body.collider, q, self.keep_out, self_collision=self.self_collision)
+        kept = self.kept_out(effector)
+        depth, what = min((deepest_contact(body.collider, q, kept, self_collision=self.self_collision)
                            for q in r.q[1:]), key=lambda c: c[0])
         if depth >= 0.0:
             return ""
@@ -197,8 +208,8 @@ class Simulator:
     def reach_each(self, effector: str, targets: Sequence[np.ndarray], q0: np.ndarray) -> list[Rollout]:
         """Covert reaches of independent targets, each from ``q0``: the one place to batch them."""
         with self.timing():
-            out = [self.schema.reach({effector: np.asarray(t, dtype=float)}, q0=q0, mode="covert", fields=self.fields)
-                   for t in targets]
+            out = [self.schema.reach({effector: np.asarray(t, dtype=float)}, q0=q0, mode="covert",
+                                     fields=self.fields(effector)) for t in targets]
             self.count += len(out)
             return out
 
@@ -218,7 +229,7 @@ class Simulator:
             rollouts: list[Rollout] = []
             for i, target in enumerate(targets):
                 r = self.schema.reach({effector: np.asarray(target, dtype=float)}, q0=q, mode="covert",
-                                      fields=self.fields)
+                                      fields=self.fields(effector))
                 self.count += 1
                 rollouts.append(r)
                 if not r.reached:
@@ -233,7 +244,7 @@ class Simulator:
         with self.timing():
             self.count += 1
             return self.schema.follow({effector: np.asarray(path, dtype=float)}, q0=q0, duration=duration,
-                                      fields=self.fields)
+                                      fields=self.fields(effector))
 
     def predict(self, fn, *args, **kwargs):  # noqa: ANN001, ANN002, ANN003, ANN201 (any forward model)
         """Run one prediction of another learnt model (e.g. the pushing network's plan), counted and timed."""
@@ -242,12 +253,9 @@ class Simulator:
             return fn(*args, **kwargs)
 
 
-def table_obstacle(table: object, thickness: float = 0.05) -> dict[str, Obstacle]:
-    """The table top as an obstacle that every link keeps out of: a box ``thickness`` (m) deep under its top."""
-    (x0, x1), (y0, y1) = table.x_range, table.y_range
-    centre = (0.5 * (x0 + x1), 0.5 * (y0 + y1), table.height - 0.5 * thickness)
-    half = (0.5 * (x1 - x0), 0.5 * (y1 - y0), 0.5 * thickness)
-    return {"the table": Obstacle.box(centre, half, links="all", margin=0.005, effectors=())}
+def table_obstacle(table: Table) -> dict[str, Obstacle]:
+    """The table top as the one obstacle every imagined movement keeps every link out of (:meth:`Table.obstacle`)."""
+    return {"the table": table.obstacle()}
 
 
 def tracking_error(rollout: Rollout, effector: str) -> float:

@@ -15,6 +15,7 @@ import numpy as np
 from pmp_schema.actions import directions
 from pmp_schema.actions.motor import contact_offset
 from pmp_schema.actions.planning import PushPlan
+from pmp_schema.actions.strokes import pushing_height, raised
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.reasoning.imagine import Chain, ImaginedWorld, tracking_error
 from pmp_schema.reasoning.outcome import VirtualAction
@@ -125,12 +126,20 @@ class ImaginedPush:
         return PushGoal(path[k][:2].copy(), 0.0, path, probes)
 
     # -- the push itself ----------------------------------------------------------------------------------
-    def _behind(self, obj: str, centre: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    def _behind(self, obj: str, centre: np.ndarray, u: np.ndarray,
+                floor: float = -np.inf) -> tuple[np.ndarray, np.ndarray, float]:
         radius, gap = self.pushing.strokes.effector_radius, self.pushing.strokes.gap
         offset = contact_offset(self.memory[obj].percept, u, radius=radius)
-        start = np.asarray(centre, dtype=float) - u * (offset + gap)
+        start = raised((np.asarray(centre, dtype=float) - u * (offset + gap))[None], floor)[0]
         above = np.array([start[0], start[1], max(start[2], self.think.tallest + TRANSIT)])
         return start, above, offset
+
+    def _floor(self, effector: str, above: np.ndarray, q: np.ndarray) -> float:
+        """With the body's volume, the lowest height of the pushing frame (:func:`pushing_height`), as the world's."""
+        if not self.sim.keep_out:
+            return -np.inf
+        r = self.sim.reach_each(effector, [above], q)[0]
+        return pushing_height(self.sim.schema.body, effector, r.q_final, self.world.table.height)
 
     def simulate(self, effector: str, obj: str, target: np.ndarray, im: ImaginedWorld, q: np.ndarray,
                  plan: str) -> tuple[VirtualAction, VirtualAction | None]:
@@ -157,6 +166,8 @@ class ImaginedPush:
         legs = _legs(steps)
         u0 = _unit(steps[legs[0][0]]) if pp.iterations else np.zeros(3)
         first, above, _ = self._behind(obj, path[0], u0)
+        floor = self._floor(effector, above, q)
+        first, above, _ = self._behind(obj, path[0], u0, floor)
         reach = self.sim.chain(effector, (above, first), q)
         reach_va = self.think.record(VirtualAction(
             "reach", effector, obj, reach.residual, reach.feasible, im, plan, reach.path(effector),
@@ -164,7 +175,8 @@ class ImaginedPush:
         if not reach.feasible:
             return reach_va, None
         limit = int(np.searchsorted(units, MAX_PUSH_UNITS + 1e-9, side="right"))
-        rolls, err, why = self._strokes(effector, obj, vt, path, _rounds(steps, units, legs, limit), q, reach.q_final)
+        rolls, err, why = self._strokes(effector, obj, vt, path, _rounds(steps, units, legs, limit), q, reach.q_final,
+                                        floor)
         hand = [r.x[effector] for r in rolls]
         end = path[min(limit, len(path)) - 1]
         moved = float(np.linalg.norm((end - start)[:2]))
@@ -186,9 +198,9 @@ class ImaginedPush:
 
     def _strokes(self, effector: str, obj: str, vt: np.ndarray, path: np.ndarray,
                  rounds: list[tuple[int, int, np.ndarray, bool]], q: np.ndarray,
-                 q_first: np.ndarray) -> tuple[list[Rollout], float, str]:
+                 q_first: np.ndarray, floor: float) -> tuple[list[Rollout], float, str]:
         """Follow each simulated stroke behind the predicted object; (rollouts, worst tracking error, why not)."""
-        places = [self._behind(obj, path[c], u) for c, _, u, _ in rounds]
+        places = [self._behind(obj, path[c], u, floor) for c, _, u, _ in rounds]
         # A later stroke along the same line starts from its approach point, reached from the body's start
         # posture: independent covert reaches, run as one batch.
         same = [i for i, r in enumerate(rounds) if i > 0 and not r[3]]
@@ -204,7 +216,7 @@ class ImaginedPush:
                 q_round = again.q_final if again is not None else batch[i].q_final
             # Each round re-plans from where the object is: the stroke follows one unit of the virtual
             # trajectory, restarted at the object's predicted centre.
-            stroke = np.vstack([begin, path[c] + (vt[c:d + 1] - vt[c]) - u * offset])
+            stroke = raised(np.vstack([begin, path[c] + (vt[c:d + 1] - vt[c]) - u * offset]), floor)
             length = float(np.linalg.norm(np.diff(stroke, axis=0), axis=1).sum())
             roll = self.sim.follow(effector, stroke, q_round, duration=max(length / self.pushing.strokes.speed, 0.5))
             rolls.append(roll)

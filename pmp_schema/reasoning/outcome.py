@@ -8,6 +8,7 @@ import numpy as np
 
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.reasoning.imagine import ImaginedWorld
+from pmp_schema.world.execution import Contact, Execution
 
 #: Cost of one real action (the unit of plan cost).
 ACTION_COST = 1.0
@@ -191,6 +192,10 @@ class RealAction:
         ok: whether the world did what was intended (a grasp engaged, a push moved the object, ...).
         rollouts: the overt body-schema rollouts that drove it (for animation).
         objects: every object's perceived position once the action was done (m, (3,)).
+        executions: in a world with the robot's own body, how its joints tracked each rollout (the
+            executed q(t) and hand paths beside the imagined ones, the contacts); empty otherwise.
+        unpredicted: the contacts of those executions that imagination did not predict: any link on
+            the table, or a link other than the acting hand's on an object.
 
     """
 
@@ -202,6 +207,20 @@ class RealAction:
     ok: bool = True
     rollouts: tuple[Rollout, ...] = ()
     objects: dict[str, np.ndarray] = field(default_factory=dict)
+    executions: tuple[Execution, ...] = ()
+    unpredicted: tuple[Contact, ...] = ()
+
+    @property
+    def deviation(self) -> float:
+        """Largest distance between the executed and the imagined path of the acting effector (m); nan if none."""
+        moved = [ex.hand_deviation(self.effector) for ex in self.executions if self.effector in ex.imagined]
+        return max(moved, default=float("nan"))
+
+    def report(self) -> str:
+        """One line: the executed against the imagined path (mm) and the contacts imagination did not predict."""
+        odd = ", ".join(f"{c.link} on {c.other} ({c.peak_force:.1f} N)" for c in self.unpredicted)
+        return (f"{self.kind} ({self.effector}): executed within {1000 * self.deviation:.1f} mm of the imagined path"
+                + (f"; contacts imagination did not predict: {odd}" if odd else ""))
 
 
 @dataclass(frozen=True)
@@ -250,6 +269,21 @@ class Outcome:
     world_time: float = 0.0
 
     @property
+    def executions(self) -> tuple[Execution, ...]:
+        """Every execution by the robot's own body, in order (empty with floating effectors)."""
+        return tuple(ex for a in self.real_actions for ex in a.executions)
+
+    @property
+    def deviation(self) -> float:
+        """Largest distance between an executed and an imagined hand path over the real actions (m); nan if none."""
+        return max((a.deviation for a in self.real_actions if a.executions), default=float("nan"))
+
+    @property
+    def unpredicted(self) -> tuple[Contact, ...]:
+        """The contacts during the real actions that imagination did not predict, in order."""
+        return tuple(c for a in self.real_actions for c in a.unpredicted)
+
+    @property
     def pushed(self) -> bool:
         """Whether any push was simulated."""
         return any(v.kind == "push" for v in self.virtual_actions)
@@ -265,6 +299,11 @@ class Outcome:
         lines += [f"executed: {', '.join(f'{a.kind} ({a.effector})' for a in self.real_actions) or 'nothing'}"]
         verdict = "SUCCESS" if self.success else f"FAILURE: {self.reason}"
         lines += [verdict]
+        if self.executions:
+            odd = self.unpredicted
+            lines += [f"the robot's body: hands within {1000 * self.deviation:.1f} mm of the imagined paths over "
+                      f"{len(self.executions)} executions; {len(odd)} contacts imagination did not predict"
+                      + (f" ({', '.join(sorted({f'{c.link} on {c.other}' for c in odd}))})" if odd else "")]
         if np.isfinite(self.distance):
             lines += [f"screw-hole distance {1000 * self.distance:.1f} mm"]
         stop = f", stopped by its {self.limit} limit" if self.limit else ""

@@ -11,6 +11,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from pmp_schema.errors import InvalidParameterError
+from pmp_schema.network.contributions import Obstacle
 from pmp_schema.world.catalog import FIXING_HEIGHT, SCREW_LENGTH, SCREW_RADIUS, ObjectSpec
 from pmp_schema.world.effector import EffectorDrive
 
@@ -56,6 +57,19 @@ class Table:
         x, y = float(xy[0]), float(xy[1])
         return (self.x_range[0] + margin <= x <= self.x_range[1] - margin
                 and self.y_range[0] + margin <= y <= self.y_range[1] - margin)
+
+    def obstacle(self, *, depth: float = 0.05, margin: float = 0.005) -> Obstacle:
+        """The top as an obstacle that every link of a body keeps out of (``Obstacle.box(..., links="all")``).
+
+        Args:
+            depth: how deep under the top the box goes (m); deeper than any step of a relaxation.
+            margin: clearance every link keeps from the top (m).
+
+        """
+        (x0, x1), (y0, y1) = self.x_range, self.y_range
+        centre = (0.5 * (x0 + x1), 0.5 * (y0 + y1), self.height - 0.5 * depth)
+        half = (0.5 * (x1 - x0), 0.5 * (y1 - y0), 0.5 * depth)
+        return Obstacle.box(centre, half, links="all", margin=margin, effectors=())
 
 
 #: Name prefixes that keep the objects', effectors' and grasps' MuJoCo names apart.
