@@ -123,6 +123,13 @@ class Chain:
         """The simulated effector path over the whole chain (m, (N, 3))."""
         return np.vstack([r.x[effector] for r in self.rollouts])
 
+    def then(self, other: Chain) -> Chain:
+        """This chain followed by another that starts where it ended (one chain of both's reaches)."""
+        failed = None if other.failed_at is None else len(self.rollouts) + other.failed_at
+        residual = max(self.residual, other.residual) if other.feasible else other.residual
+        return Chain(self.rollouts + other.rollouts, self.feasible and other.feasible, residual, other.q_final,
+                     failed, other.collision)
+
 
 class Simulator:
     """Runs covert actions on the body schema and keeps count of them and of the time they take.

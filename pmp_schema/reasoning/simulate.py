@@ -15,6 +15,7 @@ from pmp_schema.reasoning.imagine import Chain, ImaginedWorld, Simulator
 from pmp_schema.reasoning.imagine_push import ImaginedPush
 from pmp_schema.reasoning.memory import WorkingMemory
 from pmp_schema.reasoning.outcome import VirtualAction
+from pmp_schema.robots.hand_depth import hand_depth
 
 _PICK = ("above the part", "the grasp point")
 _CARRY = ("the lift", "above the hole's side", "the pre-insertion pose", "the insertion pose")
@@ -62,10 +63,27 @@ class Deliberation:
         return f"the hand stays {1000 * chain.residual:.1f} mm from {names[chain.failed_at]}"
 
     # -- the assembly ---------------------------------------------------------------------------------
-    def _waypoints(self, goal: Assemble, im: ImaginedWorld) -> insertion.InsertionWaypoints:
+    def _waypoints(self, goal: Assemble, im: ImaginedWorld,
+                   hand_radius: float = insertion.HAND_RADIUS) -> insertion.InsertionWaypoints:
         return insertion.waypoints(part_centre=im.position(goal.part), part_extents=self.memory[goal.part].extents,
                                    screw=im.site(f"{goal.part}/screw"), hole=im.site(f"{goal.into}/hole"),
-                                   tallest=self.tallest)
+                                   tallest=self.tallest, hand_radius=hand_radius)
+
+    def _pick(self, goal: Assemble, hand: str, im: ImaginedWorld,
+              q: np.ndarray) -> tuple[insertion.InsertionWaypoints, Chain]:
+        """The waypoints and the picking reaches; with the body's volume, the grasp height is the hand's own.
+
+        As the world's robot does, the hand comes down from above the part to where its geometry, in
+        the posture it has above the part (:func:`~pmp_schema.robots.hand_depth.hand_depth`), touches the top.
+        """
+        wp = self._waypoints(goal, im)
+        if not self.sim.keep_out:
+            return wp, self.sim.chain(hand, wp.pick, q)
+        above = self.sim.chain(hand, (wp.above,), q)
+        if not above.feasible:
+            return wp, above
+        wp = self._waypoints(goal, im, hand_radius=hand_depth(self.sim.schema.body, hand, above.q_final))
+        return wp, above.then(self.sim.chain(hand, (wp.grasp,), above.q_final))
 
     def assembly(self, goal: Assemble, hand: str, im: ImaginedWorld, q: np.ndarray,
                  plan: str) -> tuple[VirtualAction, ...]:
@@ -75,8 +93,7 @@ class Deliberation:
             The grasp, and the insertion unless the grasp failed; the last one's world is the result.
 
         """
-        wp = self._waypoints(goal, im)
-        pick = self.sim.chain(hand, wp.pick, q)
+        wp, pick = self._pick(goal, hand, im, q)
         held = im.holding(hand, goal.part) if pick.feasible else im
         grasp = self.record(VirtualAction("grasp", hand, goal.part, pick.residual, pick.feasible, held, plan,
                                           pick.path(hand), rollouts=pick.rollouts, why=self.why(pick, _PICK)))

@@ -1,0 +1,48 @@
+"""The robot's body keeps its links off the table top when it acts, and knows how far its hand reaches below its frame."""
+
+import numpy as np
+import pytest
+
+from pmp_schema.actions import Actor
+from pmp_schema.robots.hand_depth import hand_depth, hand_links, sparing
+from pmp_schema.world import Tabletop
+
+#: Far out on the left, low: the plain overt reach bends the torso and lays the chest on the table.
+FAR_LEFT = (-0.28, -0.355, -0.075)
+
+
+def test_the_hand_depth_of_the_body_is_the_worlds(icub) -> None:
+    """The body's collision meshes (Pinocchio) and the world's (MuJoCo) agree on the hand's reach below its frame."""
+    rng = np.random.default_rng(3)
+    depths = []
+    for q in [icub.neutral(), *(icub.random_configuration(rng) for _ in range(3))]:
+        world = Tabletop([], robot=icub, q0=q)
+        for hand in ("r_hand", "l_hand"):
+            depths.append(hand_depth(icub, hand, world.q))
+            assert depths[-1] == pytest.approx(world.hand_depth(hand), abs=1e-6)
+    assert max(depths) > 0.05 and min(depths) < max(depths) - 0.02  # it depends on the posture
+    assert hand_depth(icub, "r_hand", icub.neutral()) > 0.05  # at home the fingers point down
+
+
+def test_the_table_spares_only_the_acting_hand(icub) -> None:
+    table = Tabletop([]).table.obstacle()
+    assert table.links == "all"
+    kept = sparing(table, icub, "l_hand")
+    assert hand_links(icub, "l_hand") == ("l_hand",)
+    assert "l_hand" not in kept.links and {"l_forearm", "chest", "r_hand"} <= set(kept.links)
+    assert sparing(kept, icub, "r_hand") is kept  # an obstacle on named links stays as it is
+
+
+def test_the_robots_body_keeps_chest_and_forearm_off_the_table(icub, icub_schema) -> None:
+    """Without the table on its links the reach lays the body on the table; with it, no link but the hand touches."""
+    touched = {}
+    for kept in (False, True):
+        world = Tabletop([], robot=icub)
+        actor = Actor(world, icub_schema, "l_hand")
+        if not kept:
+            actor.keep_out = []
+        assert actor.reach(np.array(FAR_LEFT), duration=1.5)
+        ex = world.execution_log[-1]
+        touched[kept] = {c.link for c in ex.contacts if c.other == "table"}
+    assert touched[False] - {"l_hand"}  # the chest or the forearm on the table
+    assert not touched[True] - {"l_hand"}
