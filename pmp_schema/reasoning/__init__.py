@@ -18,7 +18,8 @@ from pmp_schema.reasoning.goals import Assemble, Goal, Grasp, Push, Reach
 from pmp_schema.reasoning.imagine import ImaginedWorld
 from pmp_schema.reasoning.insertion import InsertionWaypoints
 from pmp_schema.reasoning.memory import ObjectMemory, WorkingMemory
-from pmp_schema.reasoning.outcome import Considered, Outcome, RealAction, SearchResult, Step, VirtualAction
+from pmp_schema.reasoning.outcome import Considered, Outcome, SearchResult, Step, VirtualAction
+from pmp_schema.reasoning.real import RealAction
 from pmp_schema.reasoning.search import Limits, PlanSearch
 
 __all__ = [

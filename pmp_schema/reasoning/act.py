@@ -23,7 +23,7 @@ from pmp_schema.network.contributions import Orientation
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.reasoning import insertion
 from pmp_schema.reasoning.memory import SiteKnowledge
-from pmp_schema.reasoning.outcome import RealAction
+from pmp_schema.reasoning.real import RealAction
 from pmp_schema.robots.tools import Tool
 from pmp_schema.schema import BodySchema
 from pmp_schema.world.execution import Contact, Execution
