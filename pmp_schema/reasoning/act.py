@@ -19,13 +19,14 @@ import numpy as np
 from pmp_schema.actions import Actor
 from pmp_schema.actions.looking import look, look_at
 from pmp_schema.actions.results import PushOutcome
-from pmp_schema.network.contributions import Orientation
+from pmp_schema.network.contributions import Orientation, Posture
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.reasoning import insertion
 from pmp_schema.reasoning.memory import SiteKnowledge
 from pmp_schema.reasoning.real import RealAction
+from pmp_schema.robots.hand_depth import sparing
 from pmp_schema.robots.tools import Tool
-from pmp_schema.schema import BodySchema
+from pmp_schema.schema import OVERT, BodySchema
 from pmp_schema.world.execution import Contact, Execution
 
 #: Speed of the carrying hand (m/s) and the shortest movement (s).
@@ -33,6 +34,8 @@ SPEED = 0.15
 MIN_DURATION = 0.5
 #: Time the inserting hand keeps pressing the screw home (s).
 INSERT_HOLD = 0.2
+#: Stiffness of the pull to the home posture when the robot's body goes back there (N m/rad).
+HOME_PULL = 10.0
 
 
 class Executor:
@@ -110,6 +113,26 @@ class Executor:
         self._log(kind, actor.effector, goal, r.x[actor.effector], ok, (r,))
         return ok
 
+    def home(self, q_home: np.ndarray) -> None:
+        """Bring the robot's body back to the posture imagination starts from (nothing to do for floating hands).
+
+        Every hand goes to where it is at ``q_home`` while the posture is pulled there, every link but
+        the hands kept off the table: the next plan, imagined from ``q_home``, starts where the body is.
+        """
+        if not self.embodied:
+            return
+        start = self.world.q_command
+        home, here = self.schema.forward(q_home), self.schema.forward(start)
+        far = max(float(np.linalg.norm(home[e] - here[e])) for e in home)
+        if far < 1e-3 and float(np.max(np.abs(start - q_home))) < 1e-2:
+            return
+        table = sparing(self.world.table.obstacle(), self.schema.body, list(home))
+        r = self.schema.reach(dict(home), q0=start, duration=max(MIN_DURATION, far / SPEED), settings=OVERT,
+                              fields=[table, Posture(q_ref=np.asarray(q_home, dtype=float), stiffness=HOME_PULL)])
+        self.world.execute(r)
+        first = next(iter(home))
+        self._log("retract", first, "home", r.x[first], bool(r.reached), (r,))
+
     def push(self, pushing: Any, obj: str, goal_xy: np.ndarray, effector: str, q0: np.ndarray, *,
              max_rounds: int = 40) -> PushOutcome:
         """Push an object to a goal with the pushing network, then lift the hand clear of it.
@@ -135,6 +158,7 @@ class Executor:
                       tuple(out.rollouts))
             # Straight up first, so that the hand leaves the pushed object where it is.
             self._lift(effector)
+            self.home(q0)
             return out
 
     def attach(self, hand: str, item: Tool) -> str:
@@ -177,6 +201,7 @@ class Executor:
             self._log("explore", effector, f"grasp {part}", np.array([w.effector_position(effector)]), held)
             w.release(effector)
             self._move(actor, "retract", "up", actor.hand + [0.0, 0.0, insertion.APPROACH])
+            self.home(q0)
             w.settle(0.3)
             return bool(held)
 

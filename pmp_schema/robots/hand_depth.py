@@ -8,6 +8,7 @@ is the same geometry the world's hand collides with (``Tabletop.hand_depth`` mea
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import replace
 
 import numpy as np
@@ -71,8 +72,8 @@ def hand_links(body: Body, frame: str) -> tuple[str, ...]:
     return tuple(dict.fromkeys(link_name(body.model, o) for o in objects if o.parentJoint == joint))
 
 
-def sparing(obstacle: Obstacle, body: Body, frame: str) -> Obstacle:
-    """An obstacle on every link (``links="all"``) with the acting hand left out; any other as it is.
+def sparing(obstacle: Obstacle, body: Body, frame: str | Sequence[str]) -> Obstacle:
+    """An obstacle on every link (``links="all"``) with the acting hand (or hands) left out; any other as it is.
 
     The acting hand touches what it handles, and its height over a top is set by its targets
     (:func:`hand_depth`); every other link keeps out. The fitted spheres of a hand bulge beyond its
@@ -81,5 +82,5 @@ def sparing(obstacle: Obstacle, body: Body, frame: str) -> Obstacle:
     volume = body.volume
     if obstacle.links != "all" or volume is None:
         return obstacle
-    hand = set(hand_links(body, frame))
+    hand = {n for f in ([frame] if isinstance(frame, str) else frame) for n in hand_links(body, f)}
     return replace(obstacle, links=tuple(n for n in volume.links if n not in hand))

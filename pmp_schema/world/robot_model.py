@@ -23,7 +23,7 @@ from pmp_schema import checks
 from pmp_schema.errors import RobotLoadError
 from pmp_schema.robots.body import Body
 from pmp_schema.robots.tools import Tool, attach
-from pmp_schema.world.scene import attr
+from pmp_schema.world.scene import Table, attr
 
 #: Name prefixes of the robot's MuJoCo bodies, joints, geoms, sites and actuators.
 ROBOT_PREFIX = "robot/"
@@ -90,6 +90,8 @@ class RobotMjcf:
         hand_bodies: effector -> MuJoCo body that carries its frame (what a grasp welds to).
         tools: tool tip effector (``<hand>_<tool>_tip``) -> the MuJoCo geoms of that tool in that hand,
             built without collisions until the hand wields it.
+        through_table: links whose geometry, on the fixed root (locked joints only), crosses the table
+            top: built colliding with nothing (no table stands through a robot's thigh).
 
     """
 
@@ -99,6 +101,19 @@ class RobotMjcf:
     links: dict[str, str]
     hand_bodies: dict[str, str]
     tools: dict[str, list[str]] = field(default_factory=dict)
+    through_table: tuple[str, ...] = ()
+
+
+def _crosses(obj: pin.GeometryObject, table: Table) -> bool:
+    """Whether a collision object on the fixed root crosses the table top (its footprint on the top)."""
+    g = obj.geometry
+    if not isinstance(g, coal.BVHModelBase | coal.ConvexBase):
+        return False
+    local = np.asarray(g.vertices() if isinstance(g, coal.BVHModelBase) else g.points(), dtype=float)
+    p = local @ obj.placement.rotation.T + obj.placement.translation
+    (x0, x1), (y0, y1) = table.x_range, table.y_range
+    on = (p[:, 0] >= x0) & (p[:, 0] <= x1) & (p[:, 1] >= y0) & (p[:, 1] <= y1)
+    return bool(on.any() and p[on, 2].max() > table.height and p[:, 2].min() < table.height)
 
 
 def body_name(joint: str) -> str:
@@ -175,11 +190,13 @@ def _tool_parts(body: Body, tools: Sequence[Tool]) -> list[tuple[str, pin.Frame,
     return out
 
 
-def robot_mjcf(body: Body, servo: JointServo, tools: Sequence[Tool] = ()) -> RobotMjcf:
+def robot_mjcf(body: Body, servo: JointServo, tools: Sequence[Tool] = (), *, table: Table | None = None) -> RobotMjcf:
     """The MJCF of a body, its collision geometry (:attr:`Body.collision_model`) and its joint servos.
 
     Every hand with a grip (:attr:`Body.grips`) gets each tool's shapes (from its description) and a
-    site at its tip, the tool's geoms colliding with nothing until the hand wields it.
+    site at its tip, the tool's geoms colliding with nothing until the hand wields it. Geometry that
+    no joint moves and that crosses the ``table`` top (example-robot-data's iCub has its left thigh's
+    mesh turned up through it, in front of the waist) collides with nothing: see ``through_table``.
 
     Raises:
         RobotLoadError: the body has no collision geometry, or a joint or shape MuJoCo cannot build.
@@ -191,10 +208,14 @@ def robot_mjcf(body: Body, servo: JointServo, tools: Sequence[Tool] = ()) -> Rob
     assets: list[str] = []
     geoms: dict[int, list[str]] = {}
     links: dict[str, str] = {}
+    through: list[str] = []
     for k, obj in enumerate(collision.geometryObjects):
         link = model.frames[obj.parentFrame].name if obj.parentFrame < len(model.frames) else obj.name
         name = f"{ROBOT_PREFIX}{link}/{k}"
-        asset, geom = _geom(obj, name, f"{ROBOT_PREFIX}mesh/{k}")
+        crosses = table is not None and obj.parentJoint == 0 and _crosses(obj, table)
+        through += [link] if crosses else []
+        asset, geom = _geom(obj, name, f"{ROBOT_PREFIX}mesh/{k}",
+                            bits=UNWIELDED_BITS if crosses else (ROBOT_CONTYPE, ROBOT_CONAFFINITY))
         assets += [asset] if asset else []
         geoms.setdefault(int(obj.parentJoint), []).append(geom)
         links[name] = link
@@ -252,4 +273,4 @@ def robot_mjcf(body: Body, servo: JointServo, tools: Sequence[Tool] = ()) -> Rob
         f'kv={attr(kv[i])}/>'
         for i, n in enumerate(body.joint_names))
     return RobotMjcf(assets="\n".join(f"    {a}" for a in assets), bodies=bodies, actuators=actuators,
-                     links=links, hand_bodies=hands, tools=held)
+                     links=links, hand_bodies=hands, tools=held, through_table=tuple(dict.fromkeys(through)))

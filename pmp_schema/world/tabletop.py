@@ -118,7 +118,7 @@ class Tabletop(Embodied):
         self.timestep = check_timestep(timestep)
         self._rng = np.random.default_rng(seed)
         self.servo = servo if servo is not None else JointServo()
-        parts = robot_mjcf(robot, self.servo, tuple(tools)) if robot is not None else None
+        parts = robot_mjcf(robot, self.servo, tuple(tools), table=self.table) if robot is not None else None
         self.xml = build_mjcf(specs, self._radii, table=self.table, drive=self.drive, timestep=self.timestep,
                               robot=parts)
         self.model = mujoco.MjModel.from_xml_string(self.xml)
