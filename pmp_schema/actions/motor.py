@@ -19,6 +19,7 @@ from pmp_schema.network.rollout import Rollout
 from pmp_schema.robots.hand_depth import sparing
 from pmp_schema.schema import OVERT, BodySchema
 from pmp_schema.world import Execution, MoveResult, Tabletop
+from pmp_schema.world.scene import object_obstacle
 
 #: Speed of transit movements between pushes (m/s) and their shortest duration (s).
 TRANSIT_SPEED = 0.25
@@ -46,6 +47,8 @@ class Actor:
             robot's own body the actor starts where the robot stands (its servos' targets), whatever
             ``q0`` says: a body cannot start anywhere else.
         clearance: height above the tallest object at which the effector travels between pushes (m).
+        handling: the objects this actor acts on; in a world with the robot's own body, every other
+            object (where it is seen at each movement) is kept out of every link, as the table is.
 
     Raises:
         UnknownEffectorError: the effector is not in the schema or not in the world.
@@ -60,6 +63,7 @@ class Actor:
         *,
         q0: np.ndarray | None = None,
         clearance: float = 0.05,
+        handling: Sequence[str] = (),
     ) -> None:
         check_effector(world, schema, effector)
         self.world, self.schema, self.effector = world, schema, effector
@@ -76,9 +80,10 @@ class Actor:
         self.rollouts: list[Rollout] = []
         #: Fields added to every movement of the actor (e.g. a wrist pose kept while carrying).
         self.fields: list = []
-        #: What every movement of the robot's own body keeps its links out of: the table top, every link
-        #: but the acting hand's (the floating effectors have no links).
+        #: What every movement of the robot's own body keeps its links out of besides the objects not
+        #: handled: the table top, every link but the acting hand's (the floating effectors have no links).
         self.keep_out: list = [sparing(world.table.obstacle(), schema.body, effector)] if self.embodied else []
+        self.handling = tuple(handling)
         #: Direction of the last stroke (unit (3,)), or None after a transit.
         self.along: np.ndarray | None = None
 
@@ -96,10 +101,18 @@ class Actor:
         self.q, self._target, self._synced = state.q.copy(), state.target.copy(), state.synced
         self.along = state.along
 
+    def kept_out(self) -> list:
+        """What the next movement keeps every link out of: :attr:`keep_out` and the objects not handled, as seen now."""
+        if not self.embodied or not self.keep_out:
+            return list(self.keep_out)
+        seen = looking.look(self.world)
+        return [*self.keep_out, *(object_obstacle(p.position, p.extents, yaw=p.yaw or 0.0)
+                                  for n, p in seen.items() if n not in self.handling and p.extents is not None)]
+
     def can_reach(self, point: np.ndarray) -> bool:
         """Whether the body schema reaches a point from the current posture (covert, nothing moves)."""
         return bool(self.schema.reach({self.effector: np.asarray(point, float)}, q0=self.q,
-                                      fields=self.keep_out).reached)
+                                      fields=self.kept_out()).reached)
 
     def reach(self, point: np.ndarray, *, duration: float | None = None) -> bool:
         """Reach a point overtly: relax the body schema, then drive the world's effector along its path.
@@ -112,7 +125,7 @@ class Actor:
         if duration is None:
             duration = max(MIN_DURATION, float(np.linalg.norm(point - self.hand)) / TRANSIT_SPEED)
         r = self.schema.reach({self.effector: point}, q0=self.q, duration=duration, settings=OVERT,
-                              fields=self.keep_out)
+                              fields=self.kept_out())
         if not r.reached:
             return False
         self._drive(r, duration=duration, hold=0.0)
@@ -121,7 +134,7 @@ class Actor:
     def follow(self, path: np.ndarray, *, duration: float, hold: float = 0.0) -> MoveResult | Execution:
         """Follow a path (N, 3) (m) as a moving attractor of the body schema, and do it in the world."""
         r = self.schema.follow({self.effector: np.asarray(path, dtype=float)}, q0=self.q, duration=duration,
-                               fields=[*self.keep_out, *self.fields])
+                               fields=[*self.kept_out(), *self.fields])
         return self._drive(r, duration=duration, hold=hold)
 
     def approach(self, point: np.ndarray, *, along: np.ndarray | None = None) -> bool:

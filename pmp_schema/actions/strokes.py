@@ -107,7 +107,7 @@ def stroke(actor: Actor, name: str, path: np.ndarray, settings: StrokeSettings) 
     u = u / max(float(np.linalg.norm(u)), 1e-12)
     if actor.embodied:  # the hand's geometry clears the table, in the posture it comes down in
         above = np.array([*path[0][:2], max(path[0][2], actor.transit_height)])
-        r = actor.schema.reach({actor.effector: above}, q0=actor.q, fields=actor.keep_out)
+        r = actor.schema.reach({actor.effector: above}, q0=actor.q, fields=actor.kept_out())
         path = raised(path, pushing_height(actor.schema.body, actor.effector, r.q_final, world.table.height))
     if not actor.approach(path[0], along=u):
         return None

@@ -42,6 +42,8 @@ SCENARIOS: dict[str, Scenario] = {
     "near": Scenario((-0.25, 0.15), (-0.27, -0.02), "everything in reach: no push"),
     "mirror": Scenario((-0.27, -0.31), (-0.28, 0.28), "the mirror image of Fig. 10", yaw=np.pi),
     "stick": Scenario((-0.25, 0.15), (-0.45, -0.25), "the body within reach of the stick only", stick=True),
+    "crossed": Scenario((-0.27, -0.31), (-0.42, 0.30), "the part beyond the right hand, the body beyond both bare "
+                        "hands: the stick in the right hand, the left assembles", stick=True),
     "heavy": Scenario((-0.27, 0.31), (-0.28, -0.28), "a body too heavy to push far enough",
                       body_fields={"mass": 2.0, "color": (1.0, 0.0, 0.0)}),
     "unreachable": Scenario((-0.47, 0.36), (-0.47, -0.36), "both objects beyond every hand"),

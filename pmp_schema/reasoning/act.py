@@ -28,6 +28,7 @@ from pmp_schema.robots.hand_depth import sparing
 from pmp_schema.robots.tools import Tool
 from pmp_schema.schema import OVERT, BodySchema
 from pmp_schema.world.execution import Contact, Execution
+from pmp_schema.world.scene import object_obstacle
 
 #: Speed of the carrying hand (m/s) and the shortest movement (s).
 SPEED = 0.15
@@ -61,13 +62,13 @@ class Executor:
         """The hand's reach below its frame (m): the floating effector's radius, or the robot's hand geometry."""
         return self.world.hand_depth(effector) if self.embodied else insertion.HAND_RADIUS
 
-    def _lift(self, effector: str) -> None:
+    def _lift(self, effector: str, handled: str) -> None:
         """Take a hand straight up from what it pushed: parking a floating effector, or the robot's own reach."""
         if not self.embodied:
             move = self.world.park_effector(effector)
             self._log("retract", effector, "park", np.array([move.target]))
             return
-        actor = Actor(self.world, self.schema, effector)
+        actor = Actor(self.world, self.schema, effector, handling=(handled,))
         self._move(actor, "retract", "up", actor.hand + [0.0, 0.0, insertion.APPROACH])
 
     @contextmanager
@@ -127,8 +128,11 @@ class Executor:
         if far < 1e-3 and float(np.max(np.abs(start - q_home))) < 1e-2:
             return
         table = sparing(self.world.table.obstacle(), self.schema.body, list(home))
+        objects = [object_obstacle(p.position, p.extents, yaw=p.yaw or 0.0) for p in look(self.world).values()
+                   if p.extents is not None]
         r = self.schema.reach(dict(home), q0=start, duration=max(MIN_DURATION, far / SPEED), settings=OVERT,
-                              fields=[table, Posture(q_ref=np.asarray(q_home, dtype=float), stiffness=HOME_PULL)])
+                              fields=[table, *objects, Posture(q_ref=np.asarray(q_home, dtype=float),
+                                                               stiffness=HOME_PULL)])
         self.world.execute(r)
         first = next(iter(home))
         self._log("retract", first, "home", r.x[first], bool(r.reached), (r,))
@@ -157,7 +161,7 @@ class Executor:
             self._log("push", effector, f"{obj} to ({goal_xy[0]:+.3f}, {goal_xy[1]:+.3f})", path, out.arrived,
                       tuple(out.rollouts))
             # Straight up first, so that the hand leaves the pushed object where it is.
-            self._lift(effector)
+            self._lift(effector, obj)
             self.home(q0)
             return out
 
@@ -190,7 +194,7 @@ class Executor:
         """
         with self._timed():
             w = self.world
-            actor = Actor(w, self.schema, effector, q0=q0)
+            actor = Actor(w, self.schema, effector, q0=q0, handling=(part,))
             seen = look_at(w, part)
             top = insertion.grasp_point(np.asarray(seen.position), seen.extents, hand_radius=self._hand(effector))
             ok = self._move(actor, "reach", f"above {part}", top + [0.0, 0.0, insertion.APPROACH])
@@ -219,7 +223,7 @@ class Executor:
         """
         with self._timed():
             w = self.world
-            actor = Actor(w, self.schema, effector, q0=q0)
+            actor = Actor(w, self.schema, effector, q0=q0, handling=(part, into))
             seen = look(w)
             centre, ext = np.asarray(seen[part].position), seen[part].extents
             screw, hole = self.sites.estimate(seen[part])["screw"], self.sites.estimate(seen[into])["hole"]
@@ -264,7 +268,7 @@ class Executor:
     def reach_block(self, goal: object, va: Any, q0: np.ndarray, *, grasp: bool) -> bool:
         """Execute a simulated reach (or grasp) along the targets of its covert rollouts."""
         with self._timed():
-            actor = Actor(self.world, self.schema, va.effector, q0=q0)
+            actor = Actor(self.world, self.schema, va.effector, q0=q0, handling=(va.goal,))
             ok = True
             for r in va.rollouts:
                 ok = self._move(actor, "reach", va.goal, r.target[va.effector][-1]) and ok

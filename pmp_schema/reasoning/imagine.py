@@ -10,7 +10,7 @@ from __future__ import annotations
 import time
 from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -18,10 +18,13 @@ from pmp_schema.errors import UnknownObjectError
 from pmp_schema.network.contributions import Obstacle, SelfCollision
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.robots.collision_check import deepest_contact
-from pmp_schema.robots.hand_depth import sparing
+from pmp_schema.robots.hand_depth import hand_links, sparing
 from pmp_schema.robots.tools import Tool
 from pmp_schema.schema import BodySchema
 from pmp_schema.world.scene import Table
+
+#: How far (m) the acting hand's exact geometry may go into a keep-out shape: round-off, not a contact.
+HAND_TOLERANCE = 1e-3
 
 
 @dataclass(frozen=True)
@@ -154,10 +157,22 @@ class Simulator:
         self.seconds = 0.0
         self.keep_out = dict(keep_out or {})
         self.self_collision = bool(self_collision) and bool(self.keep_out)
+        #: The objects not handled by the movements being imagined, where imagined (see :meth:`among`).
+        self.objects: dict[str, Obstacle] = {}
+
+    @contextmanager
+    def among(self, objects: Mapping[str, Obstacle]) -> Iterator[None]:
+        """Keep the enclosed block's movements out of these objects too (those not handled, where imagined)."""
+        before, self.objects = self.objects, dict(objects)
+        try:
+            yield
+        finally:
+            self.objects = before
 
     def kept_out(self, effector: str) -> dict[str, Obstacle]:
         """The keep-out obstacles of a movement of ``effector``: on every link but the acting hand's."""
-        return {n: sparing(o, self.schema.body, effector) for n, o in self.keep_out.items()}
+        kept = {n: sparing(o, self.schema.body, effector) for n, o in self.keep_out.items()}
+        return {**kept, **self.objects} if kept else kept
 
     def fields(self, effector: str) -> list:
         """The fields every imagined movement of ``effector`` gets: the body's volume kept out (none without)."""
@@ -180,10 +195,33 @@ class Simulator:
         kept = self.kept_out(effector)
         depth, what = min((deepest_contact(body.collider, q, kept, self_collision=self.self_collision)
                            for q in r.q[1:]), key=lambda c: c[0])
+        depth, what = min((depth, what), self._hand_into(r, effector), key=lambda c: c[0])
         if depth >= 0.0:
             return ""
         head, _, tail = what.partition(" into ")
         return f"{head} {-1000 * depth:.1f} mm into {tail}"
+
+    def _hand_into(self, r: Rollout, effector: str) -> tuple[float, str]:
+        """How deep the acting hand's exact geometry goes into the keep-out shapes over a rollout, and where.
+
+        The fields spare the acting hand (its height over a top is set by its targets); its exact
+        geometry is checked here instead, at every sample.
+        """
+        hand = hand_links(self.schema.body, effector)
+        if not hand or not self.keep_out:
+            return float("inf"), ""
+        shapes = {n: replace(o, links=hand) for n, o in self.keep_out.items()}
+        return min((deepest_contact(self.schema.body.collider, q, shapes, self_collision=False) for q in r.q[1:]),
+                   key=lambda c: c[0])
+
+    def _checked(self, r: Rollout, effector: str) -> Rollout:
+        """A reached rollout whose acting hand goes into a keep-out shape (past :data:`HAND_TOLERANCE`): not reached."""
+        if not r.reached or not self.keep_out:
+            return r
+        depth, _ = self._hand_into(r, effector)
+        if depth >= -HAND_TOLERANCE:
+            return r
+        return replace(r, reached=False, collision_free=False, min_distance=depth)
 
     @contextmanager
     def wielding(self, held: Mapping[str, str]) -> Iterator[dict[str, str]]:
@@ -215,8 +253,8 @@ class Simulator:
     def reach_each(self, effector: str, targets: Sequence[np.ndarray], q0: np.ndarray) -> list[Rollout]:
         """Covert reaches of independent targets, each from ``q0``: the one place to batch them."""
         with self.timing():
-            out = [self.schema.reach({effector: np.asarray(t, dtype=float)}, q0=q0, mode="covert",
-                                     fields=self.fields(effector)) for t in targets]
+            out = [self._checked(self.schema.reach({effector: np.asarray(t, dtype=float)}, q0=q0, mode="covert",
+                                                   fields=self.fields(effector)), effector) for t in targets]
             self.count += len(out)
             return out
 
@@ -235,8 +273,8 @@ class Simulator:
             q = np.asarray(q0, dtype=float)
             rollouts: list[Rollout] = []
             for i, target in enumerate(targets):
-                r = self.schema.reach({effector: np.asarray(target, dtype=float)}, q0=q, mode="covert",
-                                      fields=self.fields(effector))
+                r = self._checked(self.schema.reach({effector: np.asarray(target, dtype=float)}, q0=q, mode="covert",
+                                                    fields=self.fields(effector)), effector)
                 self.count += 1
                 rollouts.append(r)
                 if not r.reached:
@@ -250,8 +288,8 @@ class Simulator:
         """Follow a path as a moving attractor, covertly; its residual is the largest tracking error."""
         with self.timing():
             self.count += 1
-            return self.schema.follow({effector: np.asarray(path, dtype=float)}, q0=q0, duration=duration,
-                                      fields=self.fields(effector))
+            return self._checked(self.schema.follow({effector: np.asarray(path, dtype=float)}, q0=q0,
+                                                    duration=duration, fields=self.fields(effector)), effector)
 
     def predict(self, fn, *args, **kwargs):  # noqa: ANN001, ANN002, ANN003, ANN201 (any forward model)
         """Run one prediction of another learnt model (e.g. the pushing network's plan), counted and timed."""

@@ -156,6 +156,11 @@ class ImaginedPush:
             The reach (logged) and the push (logged), or None for the push when the reach failed.
 
         """
+        with self.sim.among(self.think.others(im, {obj})):
+            return self._simulate(effector, obj, target, im, q, plan)
+
+    def _simulate(self, effector: str, obj: str, target: np.ndarray, im: ImaginedWorld, q: np.ndarray,
+                  plan: str) -> tuple[VirtualAction, VirtualAction | None]:
         start = im.position(obj)
         pp = self._plan(obj, start, target)
         vt, path = pp.virtual_trajectory, pp.predicted_path

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from pmp_schema.errors import InvalidParameterError
+from pmp_schema.network.contributions import Obstacle
 from pmp_schema.reasoning import insertion
 from pmp_schema.reasoning.goals import Assemble, Grasp, Push, Reach
 from pmp_schema.reasoning.imagine import Chain, ImaginedWorld, Simulator
@@ -16,6 +17,7 @@ from pmp_schema.reasoning.imagine_push import ImaginedPush
 from pmp_schema.reasoning.memory import WorkingMemory
 from pmp_schema.reasoning.outcome import VirtualAction
 from pmp_schema.robots.hand_depth import hand_depth
+from pmp_schema.world.scene import object_obstacle
 
 _PICK = ("above the part", "the grasp point")
 _CARRY = ("the lift", "above the hole's side", "the pre-insertion pose", "the insertion pose")
@@ -47,6 +49,14 @@ class Deliberation:
     def tallest(self) -> float:
         """Height (z, m) of the highest top on the table."""
         return self.world.table.height + max(self.memory[n].extents[2] for n in self.memory.objects)
+
+    def others(self, im: ImaginedWorld, handled: set[str]) -> dict[str, Obstacle]:
+        """With the body's volume, the objects not handled as obstacles, where imagined (none without)."""
+        if not self.sim.keep_out:
+            return {}
+        seen = {n: self.memory[n] for n in im.positions if n not in handled}
+        return {f"the {n}": object_obstacle(im.position(n), m.extents, yaw=m.percept.yaw or 0.0)
+                for n, m in seen.items() if m.extents is not None}
 
     def record(self, va: VirtualAction) -> VirtualAction:
         """Append a virtual action to the log and return it."""
@@ -93,6 +103,11 @@ class Deliberation:
             The grasp, and the insertion unless the grasp failed; the last one's world is the result.
 
         """
+        with self.sim.among(self.others(im, {goal.part, goal.into})):
+            return self._assembly(goal, hand, im, q, plan)
+
+    def _assembly(self, goal: Assemble, hand: str, im: ImaginedWorld, q: np.ndarray,
+                  plan: str) -> tuple[VirtualAction, ...]:
         wp, pick = self._pick(goal, hand, im, q)
         held = im.holding(hand, goal.part) if pick.feasible else im
         grasp = self.record(VirtualAction("grasp", hand, goal.part, pick.residual, pick.feasible, held, plan,
@@ -112,7 +127,8 @@ class Deliberation:
     def assembly_probe(self, goal: Assemble, hand: str, im: ImaginedWorld, q: np.ndarray) -> Chain:
         """The assembly's chain of reaches in an imagined world, not logged (a probe inside a push)."""
         wp = self._waypoints(goal, im)
-        return self.sim.chain(hand, (*wp.pick, *wp.carry), q)
+        with self.sim.among(self.others(im, {goal.part, goal.into})):
+            return self.sim.chain(hand, (*wp.pick, *wp.carry), q)
 
     # -- building blocks ------------------------------------------------------------------------------
     def building_block(self, goal: Reach | Grasp | Push, effector: str | None, q: np.ndarray) -> VirtualAction:
@@ -133,7 +149,8 @@ class Deliberation:
                     targets = (top + [0, 0, insertion.APPROACH], top)
                 else:
                     name, targets = "point", (np.asarray(goal.target),)
-                chain = self.sim.chain(eff, targets, q)
+                with self.sim.among(self.others(im, {name})):
+                    chain = self.sim.chain(eff, targets, q)
                 kind = "grasp" if isinstance(goal, Grasp) else "reach"
                 va = self.record(VirtualAction(kind, eff, name, chain.residual, chain.feasible, im, kind,
                                                chain.path(eff), rollouts=chain.rollouts))

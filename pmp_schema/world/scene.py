@@ -72,6 +72,22 @@ class Table:
         return Obstacle.box(centre, half, links="all", margin=margin, effectors=())
 
 
+def object_obstacle(centre: Sequence[float], extents: Sequence[float], *, yaw: float = 0.0,
+                    margin: float = 0.005) -> Obstacle:
+    """An object as a box every link of a body keeps out of: its footprint's axis-aligned bounds at ``yaw``.
+
+    Args:
+        centre: the object's centre (m).
+        extents: its full extents along its own axes (m).
+        yaw: its heading about the vertical (rad).
+        margin: clearance every link keeps from it (m).
+
+    """
+    ex, ey, ez = (0.5 * float(e) for e in extents)
+    c, s = abs(math.cos(yaw)), abs(math.sin(yaw))
+    return Obstacle.box(centre, (c * ex + s * ey, s * ex + c * ey, ez), links="all", margin=margin, effectors=())
+
+
 #: Name prefixes that keep the objects', effectors' and grasps' MuJoCo names apart.
 OBJECT_PREFIX = "object/"
 EFFECTOR_PREFIX = "effector/"
