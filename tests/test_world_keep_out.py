@@ -1,4 +1,4 @@
-"""The robot's body keeps its links off the table top when it acts, and knows how far its hand reaches below its frame."""
+"""The robot's body keeps its links off the table when it acts, and knows how far its hand reaches below its frame."""
 
 import numpy as np
 import pytest
