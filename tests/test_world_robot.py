@@ -224,7 +224,7 @@ def test_the_agent_assembles_through_the_robots_body(tmp_path):
     text = "\n".join(run(tmp_path, scenario="near", robot=True))
     assert "SUCCESS" in text
     assert "the robot's body executed the real actions" in text
-    deviations = [float(m) for m in re.findall(r"within ([0-9.]+) mm of its imagined path", text)]
+    deviations = [float(m) for m in re.findall(r"executed within ([0-9.]+) mm of the imagined path", text)]
     assert len(deviations) >= 8 and max(deviations) < 10.0
     # The page plays the executed body (from the world's states), the imagined paths beside it.
     assert (tmp_path / "assembly_near.html").stat().st_size > 10_000

@@ -8,7 +8,6 @@ from typing import Any
 import numpy as np
 
 from pmp_schema.actions.looking import look_at
-from pmp_schema.reasoning import insertion
 from pmp_schema.reasoning.act import Executor
 from pmp_schema.reasoning.simulate import Deliberation
 
@@ -30,9 +29,11 @@ def explore_grasp(part: str, hands: Sequence[str], think: Deliberation, run: Exe
 
     """
     obj = think.memory[part]
-    top = insertion.grasp_point(obj.position, obj.extents)
+    im = think.memory.imagined()
     for hand in hands:
-        if think.sim.chain(hand, (top + [0, 0, insertion.APPROACH], top), q).feasible:
+        with think.sim.among(think.others(im, {part})):
+            feasible = think.come_down(part, hand, im, q)[0].feasible
+        if feasible:
             ok = run.explore_grasp(part, hand, q)
             actions.experience(obj.percept, "grasp", ok)
             verdict = "it engaged: grasp learnt" if ok else "it did not engage: grasp not afforded"

@@ -81,19 +81,27 @@ class Deliberation:
 
     def _pick(self, goal: Assemble, hand: str, im: ImaginedWorld,
               q: np.ndarray) -> tuple[insertion.InsertionWaypoints, Chain]:
-        """The waypoints and the picking reaches; with the body's volume, the grasp height is the hand's own.
+        """The waypoints and the picking reaches, the grasp height the hand's own (:meth:`come_down`)."""
+        pick, radius = self.come_down(goal.part, hand, im, q)
+        return self._waypoints(goal, im, hand_radius=radius), pick
 
-        As the world's robot does, the hand comes down from above the part to where its geometry, in
-        the posture it has above the part (:func:`~pmp_schema.robots.hand_depth.hand_depth`), touches the top.
+    def come_down(self, name: str, hand: str, im: ImaginedWorld, q: np.ndarray) -> tuple[Chain, float]:
+        """Reach above an object's top, then down onto it, as the hand would; (the reaches, the hand's radius).
+
+        With the body's volume the hand comes down, as the world's robot does, to where its geometry
+        in the posture it has above the part (:func:`~pmp_schema.robots.hand_depth.hand_depth`) touches
+        the top; otherwise to where the floating hand's sphere does.
         """
-        wp = self._waypoints(goal, im)
+        centre, extents = im.position(name), self.memory[name].extents
+        top = insertion.grasp_point(centre, extents)
         if not self.sim.keep_out:
-            return wp, self.sim.chain(hand, wp.pick, q)
-        above = self.sim.chain(hand, (wp.above,), q)
+            return self.sim.chain(hand, (top + [0, 0, insertion.APPROACH], top), q), insertion.HAND_RADIUS
+        above = self.sim.chain(hand, (top + [0, 0, insertion.APPROACH],), q)
         if not above.feasible:
-            return wp, above
-        wp = self._waypoints(goal, im, hand_radius=hand_depth(self.sim.schema.body, hand, above.q_final))
-        return wp, above.then(self.sim.chain(hand, (wp.grasp,), above.q_final))
+            return above, insertion.HAND_RADIUS
+        radius = hand_depth(self.sim.schema.body, hand, above.q_final)
+        top = insertion.grasp_point(centre, extents, hand_radius=radius)
+        return above.then(self.sim.chain(hand, (top,), above.q_final)), radius
 
     def assembly(self, goal: Assemble, hand: str, im: ImaginedWorld, q: np.ndarray,
                  plan: str) -> tuple[VirtualAction, ...]:
@@ -126,9 +134,9 @@ class Deliberation:
 
     def assembly_probe(self, goal: Assemble, hand: str, im: ImaginedWorld, q: np.ndarray) -> Chain:
         """The assembly's chain of reaches in an imagined world, not logged (a probe inside a push)."""
-        wp = self._waypoints(goal, im)
         with self.sim.among(self.others(im, {goal.part, goal.into})):
-            return self.sim.chain(hand, (*wp.pick, *wp.carry), q)
+            wp, pick = self._pick(goal, hand, im, q)
+            return pick.then(self.sim.chain(hand, wp.carry, pick.q_final)) if pick.feasible else pick
 
     # -- building blocks ------------------------------------------------------------------------------
     def building_block(self, goal: Reach | Grasp | Push, effector: str | None, q: np.ndarray) -> VirtualAction:
@@ -145,12 +153,12 @@ class Deliberation:
             else:
                 if isinstance(goal.target if isinstance(goal, Reach) else goal.part, str):
                     name = goal.target if isinstance(goal, Reach) else goal.part
-                    top = insertion.grasp_point(im.position(name), self.memory[name].extents)
-                    targets = (top + [0, 0, insertion.APPROACH], top)
+                    with self.sim.among(self.others(im, {name})):
+                        chain, _ = self.come_down(name, eff, im, q)
                 else:
-                    name, targets = "point", (np.asarray(goal.target),)
-                with self.sim.among(self.others(im, {name})):
-                    chain = self.sim.chain(eff, targets, q)
+                    name = "point"
+                    with self.sim.among(self.others(im, set())):
+                        chain = self.sim.chain(eff, (np.asarray(goal.target),), q)
                 kind = "grasp" if isinstance(goal, Grasp) else "reach"
                 va = self.record(VirtualAction(kind, eff, name, chain.residual, chain.feasible, im, kind,
                                                chain.path(eff), rollouts=chain.rollouts))
