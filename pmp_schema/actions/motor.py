@@ -174,6 +174,9 @@ class Actor:
             result = self.world.move_effector(self.effector, path, duration=duration, hold=hold)
         self._target = np.asarray(result.target)
         self.q = rollout.q_final
+        if self.embodied:  # the body schema goes on from where the body is (a contact may have held it back)
+            self.world.stand()
+            self.q = self.world.q_command
         self.rollouts.append(rollout)
         return result
 

@@ -207,9 +207,12 @@ class ImaginedPush:
         """Follow each simulated stroke behind the predicted object; (rollouts, worst tracking error, why not)."""
         places = [self._behind(obj, path[c], u, floor) for c, _, u, _ in rounds]
         # A later stroke along the same line starts from its approach point, reached from the body's start
-        # posture: independent covert reaches, run as one batch.
+        # posture: independent covert reaches, run as one batch. A body with its volume goes on from
+        # behind the object, low, as the world's robot does (a straight reach from the start posture
+        # would sweep its links through the table).
         same = [i for i, r in enumerate(rounds) if i > 0 and not r[3]]
-        batch = dict(zip(same, self.sim.reach_each(effector, [places[i][0] for i in same], q), strict=True))
+        start = q_first if self.sim.keep_out else q
+        batch = dict(zip(same, self.sim.reach_each(effector, [places[i][0] for i in same], start), strict=True))
         rolls, err = [], 0.0
         for i, ((c, d, u, new_leg), (begin, top, offset)) in enumerate(zip(rounds, places, strict=True)):
             q_round = q_first

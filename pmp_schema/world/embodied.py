@@ -46,6 +46,17 @@ class Embodied:
         """The robot's servo targets now (rad or m): where the next rollout starts."""
         return self.data.ctrl[self._robot().pos_act].copy()
 
+    def stand(self) -> None:
+        """Let the servos take the posture the body is in as their targets: the next rollout starts where it is.
+
+        A body held back by a contact is not where its last rollout ended; planning on from there would
+        have the servos jump back at full force.
+        """
+        arm = self._robot()
+        # within the joint limits, which MuJoCo's soft limits let the body pass by a hair
+        self.data.ctrl[arm.pos_act] = np.clip(self.data.qpos[arm.qadr], arm.body.lower, arm.body.upper)
+        self.data.ctrl[arm.vel_act] = 0.0
+
     @property
     def hand_links(self) -> dict[str, set[str]]:
         """Robot effector -> the links (URDF frames) whose collision geometry moves with it."""
