@@ -46,3 +46,16 @@ def test_the_robots_body_keeps_chest_and_forearm_off_the_table(icub, icub_schema
         touched[kept] = {c.link for c in ex.contacts if c.other == "table"}
     assert touched[False] - {"l_hand"}  # the chest or the forearm on the table
     assert not touched[True] - {"l_hand"}
+
+
+def test_a_static_link_through_the_table_collides_with_nothing(icub) -> None:
+    from pmp_schema.world import JointServo, Table
+    from pmp_schema.world.robot_model import UNWIELDED_BITS, robot_mjcf
+
+    assert robot_mjcf(icub, JointServo()).through_table == ()
+    assert robot_mjcf(icub, JointServo(), table=Table()).through_table == ("l_upper_leg",)
+    assert robot_mjcf(icub, JointServo(), table=Table(height=-0.25)).through_table == ()  # below the thigh
+    world = Tabletop([], robot=icub)
+    thigh = [g for g, link in world._arm.geom_link.items() if link == "l_upper_leg"]
+    assert thigh and all((world.model.geom_contype[g], world.model.geom_conaffinity[g]) == UNWIELDED_BITS
+                         for g in thigh)
