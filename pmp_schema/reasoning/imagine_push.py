@@ -205,14 +205,15 @@ class ImaginedPush:
                  rounds: list[tuple[int, int, np.ndarray, bool]], q: np.ndarray,
                  q_first: np.ndarray, floor: float) -> tuple[list[Rollout], float, str]:
         """Follow each simulated stroke behind the predicted object; (rollouts, worst tracking error, why not)."""
+        floors = [floor] * len(rounds)
         places = [self._behind(obj, path[c], u, floor) for c, _, u, _ in rounds]
+        if self.sim.keep_out:  # each stroke from its own height, the hand's depth above its start (as the world's)
+            floors[1:] = [self._floor(effector, top, q) for _, top, _ in places[1:]]
+            places = [self._behind(obj, path[c], u, f) for (c, _, u, _), f in zip(rounds, floors, strict=True)]
         # A later stroke along the same line starts from its approach point, reached from the body's start
-        # posture: independent covert reaches, run as one batch. A body with its volume goes on from
-        # behind the object, low, as the world's robot does (a straight reach from the start posture
-        # would sweep its links through the table).
+        # posture: independent covert reaches, run as one batch.
         same = [i for i, r in enumerate(rounds) if i > 0 and not r[3]]
-        start = q_first if self.sim.keep_out else q
-        batch = dict(zip(same, self.sim.reach_each(effector, [places[i][0] for i in same], start), strict=True))
+        batch = dict(zip(same, self.sim.reach_each(effector, [places[i][0] for i in same], q), strict=True))
         rolls, err = [], 0.0
         for i, ((c, d, u, new_leg), (begin, top, offset)) in enumerate(zip(rounds, places, strict=True)):
             q_round = q_first
@@ -224,7 +225,7 @@ class ImaginedPush:
                 q_round = again.q_final if again is not None else batch[i].q_final
             # Each round re-plans from where the object is: the stroke follows one unit of the virtual
             # trajectory, restarted at the object's predicted centre.
-            stroke = raised(np.vstack([begin, path[c] + (vt[c:d + 1] - vt[c]) - u * offset]), floor)
+            stroke = raised(np.vstack([begin, path[c] + (vt[c:d + 1] - vt[c]) - u * offset]), floors[i])
             length = float(np.linalg.norm(np.diff(stroke, axis=0), axis=1).sum())
             roll = self.sim.follow(effector, stroke, q_round, duration=max(length / self.pushing.strokes.speed, 0.5))
             rolls.append(roll)
