@@ -22,34 +22,46 @@ from pmp_schema.network.contributions.orientation import ORTHONORMAL, as_rotatio
 POSE_LENGTH = 0.1
 
 
-def split(effector: str, value: object) -> tuple[np.ndarray, np.ndarray | None]:
+def parts(effector: str, value: object) -> tuple[np.ndarray, object | None]:
     """(position (m), rotation or None) of one goal: a 3-vector, a ``pin.SE3``, a (position, rotation) pair or a 4x4.
 
+    The position is checked here, the rotation as given: the wrist goal of :func:`goals_of` checks it
+    (once per reach).
+
     Raises:
-        InvalidTargetError: anything else, a rotation that is not one, a value that is not finite.
+        InvalidTargetError: anything else, a value that is not finite.
 
     """
+    if type(value) is np.ndarray and value.ndim == 1:  # the common case: a point, checked at once
+        return as_point(value, what=f"target of {effector!r}"), None
     what = f"target of {effector!r}"
     if isinstance(value, pin.SE3):
-        return as_point(value.translation, what=what), as_rotation(value.rotation, what=f"rotation of {effector!r}")
+        return as_point(value.translation, what=what), value.rotation
     if isinstance(value, tuple | list) and len(value) == 2 and np.ndim(value[1]) == 2:
-        return as_point(value[0], what=what), as_rotation(value[1], what=f"rotation of {effector!r}")
+        return as_point(value[0], what=what), value[1]
     if np.ndim(value) == 2:
         m = _homogeneous(np.asarray(value, dtype=float)[None], what)[0]
-        return as_point(m[:3, 3], what=what), as_rotation(m[:3, :3], what=f"rotation of {effector!r}")
+        return as_point(m[:3, 3], what=what), m[:3, :3]
     return as_point(value, what=what), None
 
 
 def goals(effector: str, value: object) -> list[Contribution]:
-    """The goals of one effector's target: a point attractor, and a wrist goal for a full pose."""
-    position, rotation = split(effector, value)
+    """The goals of one effector's target: a point attractor, and a wrist goal for a full pose.
+
+    The wrist goal checks the rotation (once, not twice per reach).
+    """
+    return goals_of(effector, *parts(effector, value))
+
+
+def goals_of(effector: str, position: np.ndarray, rotation: object | None) -> list[Contribution]:
+    """The goals of one target as :func:`parts` returns it: a point attractor, and a wrist goal for a pose."""
     if rotation is None:
         return [PointAttractor(effector, position)]
     return [PointAttractor(effector, position), pose_orientation(effector, rotation)]
 
 
-def pose_orientation(effector: str, rotation: np.ndarray) -> Orientation:
-    """The wrist goal of a pose: the target rotation, weighted by :data:`POSE_LENGTH`, the relaxation's tolerance."""
+def pose_orientation(effector: str, rotation: object) -> Orientation:
+    """A pose's wrist goal: the target rotation (checked), weighted by :data:`POSE_LENGTH`, the settings' tolerance."""
     return Orientation(effector, rotation=rotation, length=POSE_LENGTH, tolerance=None)
 
 

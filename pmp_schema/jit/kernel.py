@@ -7,8 +7,10 @@ function inside other kernels (it types it through ``_numba_type_`` and inlines 
 - ``"compiled"`` mode: the numba dispatcher, compiling in this process on first use (numba's way;
   also the mode of kernels defined in a script or a notebook, which another process cannot import);
 - ``"python"`` mode: its plain Python function;
-- ``"auto"`` mode (the default): the compiled code once it is loaded, else the plain Python function,
-  while a background process compiles it into the cache (:mod:`~pmp_schema.jit.background`).
+- ``"auto"`` mode (the default): the compiled code once it is loaded (an extension built ahead of
+  time, :mod:`~pmp_schema.jit.aot`, looked up by the arguments' kinds; else numba's dispatcher from
+  its cache), else the plain Python function, while a background process compiles it into the cache
+  (:mod:`~pmp_schema.jit.background`).
 
 A call that starts in Python stays in Python: the kernels it calls in turn (its ``py_func`` calls them
 through their module globals, which are Kernels) run their Python functions too, so that one answer
@@ -31,6 +33,7 @@ import numpy as np
 
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.jit.cache import MODE_ENV
+from pmp_schema.jit.kinds import kinds
 
 #: The modes of every kernel (see :data:`~pmp_schema.jit.cache.MODE_ENV`).
 MODES = ("auto", "compiled", "python")
@@ -47,6 +50,7 @@ class _Local(threading.local):
 _LOCAL = _Local()
 _CREATED: list[Kernel] = []  # every kernel of this process
 _STARTED: list[bool] = []  # non-empty once a kernel was called in "auto" mode
+_HANDING_OVER: list[bool] = []  # non-empty once an extension served a call (see pmp_schema.jit.handover)
 
 
 def mode() -> str:
@@ -85,6 +89,7 @@ class Kernel:
         self.waits = waits  # called with arguments the cache holds compiled, it waits for their load
         self._dispatcher = None  # compiles on demand: typing inside other kernels, "compiled" mode
         self.fast = None  # compiled, loaded from the cache, compilation disabled ("auto" mode)
+        self.aot: dict = {}  # argument kinds -> the function built ahead of time for them ("auto" mode)
         self.kinds: set = set()  # the argument kinds already asked of the background compiler
         _CREATED.append(self)
         if _STARTED:  # kernels imported after the first call: what the cache holds of them loads now
@@ -141,14 +146,23 @@ class Kernel:
     def _fast(self, args: tuple, kwargs: dict):  # noqa: ANN202
         """The loaded compiled code's answer; _NotLoaded if it has none for these arguments."""
         fast = self.fast
-        if fast is None:
-            raise _NotLoaded(self.name)
-        try:
-            return fast(*args, **kwargs)
-        except TypeError as exc:
-            if str(exc).startswith("No matching definition"):
-                raise _NotLoaded(self.name) from None
-            raise
+        if fast is not None:
+            try:
+                return fast(*args, **kwargs)
+            except TypeError as exc:
+                if not str(exc).startswith("No matching definition"):
+                    raise
+        if self.aot:
+            bound = args if not kwargs else inspect.signature(self.py_func).bind(*args, **kwargs).args
+            built = self.aot.get(kinds(bound))  # it checks no kinds itself: only ever called with its own
+            if built is not None:
+                if not _HANDING_OVER:  # a process that runs on gets numba's faster dispatch later
+                    _HANDING_OVER.append(True)
+                    from pmp_schema.jit.handover import schedule
+
+                    schedule(_CREATED)
+                return built(*bound)
+        raise _NotLoaded(self.name)
 
     def _slow(self, args: tuple, kwargs: dict):  # noqa: ANN202
         if _LOCAL.python:
@@ -159,7 +173,6 @@ class Kernel:
             return self.fast(*args, **kwargs)
         if current == "auto":
             from pmp_schema.jit.background import loaded, prefetch, request
-            from pmp_schema.jit.kinds import kinds
 
             bound = args if not kwargs else inspect.signature(self.py_func).bind(*args, **kwargs).args
             found = kinds(bound)
@@ -170,6 +183,8 @@ class Kernel:
                 if found is not None and found not in self.kinds:
                     self.kinds.add(found)
                     request(self, found)
+                    if found in self.aot:  # a filled cache's extension, loaded just now
+                        return self._fast(args, kwargs)
                 waits = self.waits(*args, **kwargs) if callable(self.waits) else self.waits
                 if found is not None and waits and loaded(self, found):
                     return self._fast(args, kwargs)

@@ -13,12 +13,32 @@ import numpy as np
 Kind = tuple
 
 
+_DTYPES: dict[np.dtype, str] = {}  # dtype -> its str: the kinds are looked up on every compiled call
+#: id -> (tuple, its kind) of small tuples seen lately. A kernel's call mostly passes the same
+#: prepared tuples (a kinematic program's arrays, a plan's goals) again and again, and an array's
+#: dtype, dimensions and layout never change; the tuple is kept, so its id is not reused meanwhile.
+_TUPLES: dict[int, tuple[tuple, Kind | None]] = {}
+#: The most a remembered tuple's arrays may hold (bytes), and how many tuples are remembered:
+#: what the memory keeps alive is bounded (16 MiB).
+_SMALL, _REMEMBERED = 64 * 1024, 256
+
+
+def _array(value: np.ndarray) -> Kind:
+    flags = value.flags
+    layout = "C" if flags.c_contiguous else ("F" if flags.f_contiguous else "A")
+    dtype = value.dtype
+    name = _DTYPES.get(dtype)
+    if name is None:
+        name = _DTYPES[dtype] = dtype.str
+    return ("array", name, value.ndim, layout, bool(flags.writeable))
+
+
 def kind(value: object) -> Kind | None:
     """The kind of one argument, or None for a value this module does not describe."""
+    if type(value) is np.ndarray:  # the common case first: a kernel's arguments are mostly arrays
+        return _array(value)
     if isinstance(value, np.ndarray):
-        flags = value.flags
-        layout = "C" if flags.c_contiguous else ("F" if flags.f_contiguous else "A")
-        return ("array", value.dtype.str, value.ndim, layout, bool(flags.writeable))
+        return _array(value)
     if isinstance(value, bool):
         return ("bool",)
     if isinstance(value, int):
@@ -28,22 +48,30 @@ def kind(value: object) -> Kind | None:
     if isinstance(value, np.generic):
         return ("scalar", value.dtype.str)
     if isinstance(value, tuple):
-        items = kinds(value)
-        return None if items is None else ("tuple", items)
+        return _tuple(value)
     if value is None:
         return ("none",)
     return None
 
 
+def _tuple(value: tuple) -> Kind | None:
+    """A tuple's kind, remembered for small tuples (see ``_TUPLES``)."""
+    seen = _TUPLES.get(id(value))
+    if seen is not None and seen[0] is value:
+        return seen[1]
+    items = kinds(value)
+    found = None if items is None else ("tuple", items)
+    if sum(v.nbytes for v in value if isinstance(v, np.ndarray)) <= _SMALL:
+        if len(_TUPLES) >= _REMEMBERED:
+            _TUPLES.clear()
+        _TUPLES[id(value)] = (value, found)
+    return found
+
+
 def kinds(values: tuple) -> tuple[Kind, ...] | None:
     """The kinds of the arguments, or None if one of them has none."""
-    out = []
-    for v in values:
-        k = kind(v)
-        if k is None:
-            return None
-        out.append(k)
-    return tuple(out)
+    out = tuple(map(kind, values))
+    return None if None in out else out
 
 
 def from_lists(value: object) -> object:

@@ -13,8 +13,8 @@ import pinocchio as pin
 from pmp_schema.errors import InvalidConfigurationError, UnknownFrameError, UnknownJointError
 from pmp_schema.network.contributions.volume import Volume
 from pmp_schema.pinocchio_data import thread_data
-from pmp_schema.robots import collision_pairs, collision_spheres, discovery
-from pmp_schema.robots.collision_check import movement_distance
+from pmp_schema.robots import collision_pairs, collision_spheres, discovery, sampling
+from pmp_schema.robots.collision_check import SphereBounds, movement_distance
 from pmp_schema.robots.collision_pairs import CollisionPairs
 from pmp_schema.robots.collisions import Clearance, Collider, Contact
 
@@ -137,13 +137,15 @@ class Body:
         What the collision fields of its schema's networks read (:mod:`pmp_schema.robots.collision_spheres`).
         """
         if self._volume is None and self.collider is not None and self.collision_model.ngeoms > 0:
-            collider = self.collider
+            collider, bounds = self.collider, []
 
-            def check(qs: np.ndarray, obstacles: tuple, self_collision: bool = True) -> float:
-                return movement_distance(collider, qs, obstacles, self_collision=self_collision)
+            def check(qs: np.ndarray, obstacles: tuple, self_collision: bool = True, within: float = 0.0) -> float:
+                return movement_distance(collider, qs, obstacles, self_collision=self_collision, bounds=bounds[0],
+                                         within=within)
 
             self._volume = collision_spheres.volume(self.model, self.collision_model, self.collision_pairs.active,
                                                     check)
+            bounds.append(SphereBounds(self.model, self._volume, collider))
         return self._volume
 
     def self_collisions(self, q: object) -> list[Contact]:
@@ -241,20 +243,20 @@ class Body:
                              collision_free: bool = False) -> np.ndarray:
         """A configuration uniform inside the limits on ``joints`` (all if None), home elsewhere.
 
-        With ``collision_free``, drawn again until no checked pair of links is in collision (a body
-        without collision geometry takes the first draw).
+        With ``collision_free``, drawn again until no checked pair of links that the drawn joints move
+        against each other is in collision (:func:`~pmp_schema.robots.sampling.collision_free`, which
+        also counts the draws); a body without collision geometry takes the first draw.
 
         Raises:
             InvalidConfigurationError: no collision-free draw in 10000.
 
         """
         idx = np.arange(self.nq) if joints is None else self.joint_indices(joints)
-        for _ in range(10000):
-            q = self.neutral()
-            q[idx] = rng.uniform(self.lower[idx], self.upper[idx])
-            if not collision_free or self.collider is None or not len(self.collider.colliding(q)):
-                return q
-        raise InvalidConfigurationError(f"body {self.name!r}: no collision-free configuration in 10000 draws")
+        if collision_free and self.collider is not None:
+            return sampling.collision_free(self, self.collider, rng, idx).q
+        q = self.neutral()
+        q[idx] = rng.uniform(self.lower[idx], self.upper[idx])
+        return q
 
     def group_joints(self, groups: Sequence[str]) -> tuple[str, ...]:
         """Joint names of the given groups, in model order."""
