@@ -19,19 +19,24 @@ import numpy as np
 from pmp_schema.actions import Actor
 from pmp_schema.actions.looking import look, look_at
 from pmp_schema.actions.results import PushOutcome
-from pmp_schema.network.contributions import Orientation
+from pmp_schema.network.contributions import Orientation, Posture
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.reasoning import insertion
 from pmp_schema.reasoning.memory import SiteKnowledge
-from pmp_schema.reasoning.outcome import RealAction
+from pmp_schema.reasoning.real import RealAction
+from pmp_schema.robots.hand_depth import sparing
 from pmp_schema.robots.tools import Tool
-from pmp_schema.schema import BodySchema
+from pmp_schema.schema import OVERT, BodySchema
+from pmp_schema.world.execution import Contact, Execution
+from pmp_schema.world.scene import object_obstacle
 
 #: Speed of the carrying hand (m/s) and the shortest movement (s).
 SPEED = 0.15
 MIN_DURATION = 0.5
 #: Time the inserting hand keeps pressing the screw home (s).
 INSERT_HOLD = 0.2
+#: Stiffness of the pull to the home posture when the robot's body goes back there (N m/rad).
+HOME_PULL = 10.0
 
 
 class Executor:
@@ -51,18 +56,19 @@ class Executor:
         self.seconds = 0.0
         self.world_seconds = 0.0
         self.embodied = getattr(world, "robot", None) is not None
+        self._executed = world.execution_count if self.embodied else 0
 
     def _hand(self, effector: str) -> float:
         """The hand's reach below its frame (m): the floating effector's radius, or the robot's hand geometry."""
         return self.world.hand_depth(effector) if self.embodied else insertion.HAND_RADIUS
 
-    def _lift(self, effector: str) -> None:
+    def _lift(self, effector: str, handled: str) -> None:
         """Take a hand straight up from what it pushed: parking a floating effector, or the robot's own reach."""
         if not self.embodied:
             move = self.world.park_effector(effector)
             self._log("retract", effector, "park", np.array([move.target]))
             return
-        actor = Actor(self.world, self.schema, effector)
+        actor = Actor(self.world, self.schema, effector, handling=(handled,))
         self._move(actor, "retract", "up", actor.hand + [0.0, 0.0, insertion.APPROACH])
 
     @contextmanager
@@ -78,9 +84,26 @@ class Executor:
     def _log(self, kind: str, effector: str, goal: str, commanded: np.ndarray, ok: bool = True,
              rollouts: tuple[Rollout, ...] = ()) -> None:
         objects = {n: np.asarray(p.position) for n, p in look(self.world).items()}
+        executions, unpredicted = self._executions(effector)
         self.actions.append(RealAction(kind=kind, effector=effector, goal=goal, commanded=np.asarray(commanded),
                                        final_position=self.world.effector_position(effector), ok=ok,
-                                       rollouts=rollouts, objects=objects))
+                                       rollouts=rollouts, objects=objects, executions=executions,
+                                       unpredicted=unpredicted))
+
+    def _executions(self, effector: str) -> tuple[tuple[Execution, ...], tuple[Contact, ...]]:
+        """The robot's executions since the last logged action, and their contacts imagination did not predict.
+
+        Imagination keeps every link out of the table and lets only the acting hand (or the tool it
+        wields) touch an object: any other contact is unpredicted.
+        """
+        if not self.embodied:
+            return (), ()
+        new, log = self.world.execution_count - self._executed, list(self.world.execution_log)
+        self._executed = self.world.execution_count
+        executions = tuple(log[len(log) - min(new, len(log)):]) if new > 0 else ()
+        hand = self.world.hand_links.get(effector, set())
+        return executions, tuple(c for ex in executions for c in ex.contacts
+                                 if c.other == "table" or c.link not in hand)
 
     def _move(self, actor: Actor, kind: str, goal: str, target: np.ndarray, *, hold: float = 0.0) -> bool:
         here = actor.hand
@@ -90,6 +113,29 @@ class Executor:
         ok = bool(r.reached)
         self._log(kind, actor.effector, goal, r.x[actor.effector], ok, (r,))
         return ok
+
+    def home(self, q_home: np.ndarray) -> None:
+        """Bring the robot's body back to the posture imagination starts from (nothing to do for floating hands).
+
+        Every hand goes to where it is at ``q_home`` while the posture is pulled there, every link but
+        the hands kept off the table: the next plan, imagined from ``q_home``, starts where the body is.
+        """
+        if not self.embodied:
+            return
+        start = self.world.q_command
+        home, here = self.schema.forward(q_home), self.schema.forward(start)
+        far = max(float(np.linalg.norm(home[e] - here[e])) for e in home)
+        if far < 1e-3 and float(np.max(np.abs(start - q_home))) < 1e-2:
+            return
+        table = sparing(self.world.table.obstacle(), self.schema.body, list(home))
+        objects = [object_obstacle(p.position, p.extents, yaw=p.yaw or 0.0) for p in look(self.world).values()
+                   if p.extents is not None]
+        r = self.schema.reach(dict(home), q0=start, duration=max(MIN_DURATION, far / SPEED), settings=OVERT,
+                              fields=[table, *objects, Posture(q_ref=np.asarray(q_home, dtype=float),
+                                                               stiffness=HOME_PULL)])
+        self.world.execute(r)
+        first = next(iter(home))
+        self._log("retract", first, "home", r.x[first], bool(r.reached), (r,))
 
     def push(self, pushing: Any, obj: str, goal_xy: np.ndarray, effector: str, q0: np.ndarray, *,
              max_rounds: int = 40) -> PushOutcome:
@@ -115,7 +161,8 @@ class Executor:
             self._log("push", effector, f"{obj} to ({goal_xy[0]:+.3f}, {goal_xy[1]:+.3f})", path, out.arrived,
                       tuple(out.rollouts))
             # Straight up first, so that the hand leaves the pushed object where it is.
-            self._lift(effector)
+            self._lift(effector, obj)
+            self.home(q0)
             return out
 
     def attach(self, hand: str, item: Tool) -> str:
@@ -152,7 +199,7 @@ class Executor:
         """
         with self._timed():
             w = self.world
-            actor = Actor(w, self.schema, effector, q0=q0)
+            actor = Actor(w, self.schema, effector, q0=q0, handling=(part,))
             seen = look_at(w, part)
             top = insertion.grasp_point(np.asarray(seen.position), seen.extents, hand_radius=self._hand(effector))
             ok = self._move(actor, "reach", f"above {part}", top + [0.0, 0.0, insertion.APPROACH])
@@ -163,6 +210,7 @@ class Executor:
             self._log("explore", effector, f"grasp {part}", np.array([w.effector_position(effector)]), held)
             w.release(effector)
             self._move(actor, "retract", "up", actor.hand + [0.0, 0.0, insertion.APPROACH])
+            self.home(q0)
             w.settle(0.3)
             return bool(held)
 
@@ -180,7 +228,7 @@ class Executor:
         """
         with self._timed():
             w = self.world
-            actor = Actor(w, self.schema, effector, q0=q0)
+            actor = Actor(w, self.schema, effector, q0=q0, handling=(part, into))
             seen = look(w)
             centre, ext = np.asarray(seen[part].position), seen[part].extents
             screw, hole = self.sites.estimate(seen[part])["screw"], self.sites.estimate(seen[into])["hole"]
@@ -225,7 +273,7 @@ class Executor:
     def reach_block(self, goal: object, va: Any, q0: np.ndarray, *, grasp: bool) -> bool:
         """Execute a simulated reach (or grasp) along the targets of its covert rollouts."""
         with self._timed():
-            actor = Actor(self.world, self.schema, va.effector, q0=q0)
+            actor = Actor(self.world, self.schema, va.effector, q0=q0, handling=(va.goal,))
             ok = True
             for r in va.rollouts:
                 ok = self._move(actor, "reach", va.goal, r.target[va.effector][-1]) and ok

@@ -10,7 +10,7 @@ from __future__ import annotations
 import time
 from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -18,8 +18,13 @@ from pmp_schema.errors import UnknownObjectError
 from pmp_schema.network.contributions import Obstacle, SelfCollision
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.robots.collision_check import deepest_contact
+from pmp_schema.robots.hand_depth import hand_links, sparing
 from pmp_schema.robots.tools import Tool
 from pmp_schema.schema import BodySchema
+from pmp_schema.world.scene import Table
+
+#: How far (m) the acting hand's exact geometry may go into a keep-out shape: round-off, not a contact.
+HAND_TOLERANCE = 1e-3
 
 
 @dataclass(frozen=True)
@@ -121,6 +126,13 @@ class Chain:
         """The simulated effector path over the whole chain (m, (N, 3))."""
         return np.vstack([r.x[effector] for r in self.rollouts])
 
+    def then(self, other: Chain) -> Chain:
+        """This chain followed by another that starts where it ended (one chain of both's reaches)."""
+        failed = None if other.failed_at is None else len(self.rollouts) + other.failed_at
+        residual = max(self.residual, other.residual) if other.feasible else other.residual
+        return Chain(self.rollouts + other.rollouts, self.feasible and other.feasible, residual, other.q_final,
+                     failed, other.collision)
+
 
 class Simulator:
     """Runs covert actions on the body schema and keeps count of them and of the time they take.
@@ -129,7 +141,8 @@ class Simulator:
         schema: the body schema (the same network that executes overt actions).
         tools: tool name -> tool, the tools the body may hold in imagination.
         keep_out: name -> obstacle whose shape every imagined movement keeps every link out of (the
-            table top, the objects not handled: ``Obstacle.box(..., links="all")``). This is the one
+            table top, the objects not handled: ``Obstacle.box(..., links="all")``), the acting
+            hand's links excepted (:func:`~pmp_schema.robots.hand_depth.sparing`). This is the one
             place where imagined movements get the body's volume.
         self_collision: with ``keep_out``, keep the body out of itself too
             (:class:`~pmp_schema.fields.SelfCollision`).
@@ -144,7 +157,26 @@ class Simulator:
         self.seconds = 0.0
         self.keep_out = dict(keep_out or {})
         self.self_collision = bool(self_collision) and bool(self.keep_out)
-        self.fields = [*self.keep_out.values(), *([SelfCollision()] if self.self_collision else [])]
+        #: The objects not handled by the movements being imagined, where imagined (see :meth:`among`).
+        self.objects: dict[str, Obstacle] = {}
+
+    @contextmanager
+    def among(self, objects: Mapping[str, Obstacle]) -> Iterator[None]:
+        """Keep the enclosed block's movements out of these objects too (those not handled, where imagined)."""
+        before, self.objects = self.objects, dict(objects)
+        try:
+            yield
+        finally:
+            self.objects = before
+
+    def kept_out(self, effector: str) -> dict[str, Obstacle]:
+        """The keep-out obstacles of a movement of ``effector``: on every link but the acting hand's."""
+        kept = {n: sparing(o, self.schema.body, effector) for n, o in self.keep_out.items()}
+        return {**kept, **self.objects} if kept else kept
+
+    def fields(self, effector: str) -> list:
+        """The fields every imagined movement of ``effector`` gets: the body's volume kept out (none without)."""
+        return [*self.kept_out(effector).values(), *([SelfCollision()] if self.self_collision else [])]
 
     def _collision(self, r: Rollout, effector: str, target: np.ndarray, q0: np.ndarray) -> str:
         """For a reach the body's volume stopped, what would go into what; empty if the volume did not stop it.
@@ -152,7 +184,7 @@ class Simulator:
         A reach that collides says so; one that the fields held back is simulated once more without
         them: if that one reaches, the way there goes through what they kept the body out of.
         """
-        if not self.fields:
+        if not self.keep_out:
             return ""
         if r.collision_free is not False:
             self.count += 1
@@ -160,12 +192,36 @@ class Simulator:
             if not r.reached:
                 return ""
         body = self.schema.body
-        depth, what = min((deepest_contact(body.collider, q, self.keep_out, self_collision=self.self_collision)
+        kept = self.kept_out(effector)
+        depth, what = min((deepest_contact(body.collider, q, kept, self_collision=self.self_collision)
                            for q in r.q[1:]), key=lambda c: c[0])
+        depth, what = min((depth, what), self._hand_into(r, effector), key=lambda c: c[0])
         if depth >= 0.0:
             return ""
         head, _, tail = what.partition(" into ")
         return f"{head} {-1000 * depth:.1f} mm into {tail}"
+
+    def _hand_into(self, r: Rollout, effector: str) -> tuple[float, str]:
+        """How deep the acting hand's exact geometry goes into the keep-out shapes over a rollout, and where.
+
+        The fields spare the acting hand (its height over a top is set by its targets); its exact
+        geometry is checked here instead, at every sample.
+        """
+        hand = hand_links(self.schema.body, effector)
+        if not hand or not self.keep_out:
+            return float("inf"), ""
+        shapes = {n: replace(o, links=hand) for n, o in self.keep_out.items()}
+        return min((deepest_contact(self.schema.body.collider, q, shapes, self_collision=False) for q in r.q[1:]),
+                   key=lambda c: c[0])
+
+    def _checked(self, r: Rollout, effector: str) -> Rollout:
+        """A reached rollout whose acting hand goes into a keep-out shape (past :data:`HAND_TOLERANCE`): not reached."""
+        if not r.reached or not self.keep_out:
+            return r
+        depth, _ = self._hand_into(r, effector)
+        if depth >= -HAND_TOLERANCE:
+            return r
+        return replace(r, reached=False, collision_free=False, min_distance=depth)
 
     @contextmanager
     def wielding(self, held: Mapping[str, str]) -> Iterator[dict[str, str]]:
@@ -197,8 +253,8 @@ class Simulator:
     def reach_each(self, effector: str, targets: Sequence[np.ndarray], q0: np.ndarray) -> list[Rollout]:
         """Covert reaches of independent targets, each from ``q0``: the one place to batch them."""
         with self.timing():
-            out = [self.schema.reach({effector: np.asarray(t, dtype=float)}, q0=q0, mode="covert", fields=self.fields)
-                   for t in targets]
+            out = [self._checked(self.schema.reach({effector: np.asarray(t, dtype=float)}, q0=q0, mode="covert",
+                                                   fields=self.fields(effector)), effector) for t in targets]
             self.count += len(out)
             return out
 
@@ -217,8 +273,8 @@ class Simulator:
             q = np.asarray(q0, dtype=float)
             rollouts: list[Rollout] = []
             for i, target in enumerate(targets):
-                r = self.schema.reach({effector: np.asarray(target, dtype=float)}, q0=q, mode="covert",
-                                      fields=self.fields)
+                r = self._checked(self.schema.reach({effector: np.asarray(target, dtype=float)}, q0=q, mode="covert",
+                                                    fields=self.fields(effector)), effector)
                 self.count += 1
                 rollouts.append(r)
                 if not r.reached:
@@ -232,8 +288,8 @@ class Simulator:
         """Follow a path as a moving attractor, covertly; its residual is the largest tracking error."""
         with self.timing():
             self.count += 1
-            return self.schema.follow({effector: np.asarray(path, dtype=float)}, q0=q0, duration=duration,
-                                      fields=self.fields)
+            return self._checked(self.schema.follow({effector: np.asarray(path, dtype=float)}, q0=q0,
+                                                    duration=duration, fields=self.fields(effector)), effector)
 
     def predict(self, fn, *args, **kwargs):  # noqa: ANN001, ANN002, ANN003, ANN201 (any forward model)
         """Run one prediction of another learnt model (e.g. the pushing network's plan), counted and timed."""
@@ -242,12 +298,9 @@ class Simulator:
             return fn(*args, **kwargs)
 
 
-def table_obstacle(table: object, thickness: float = 0.05) -> dict[str, Obstacle]:
-    """The table top as an obstacle that every link keeps out of: a box ``thickness`` (m) deep under its top."""
-    (x0, x1), (y0, y1) = table.x_range, table.y_range
-    centre = (0.5 * (x0 + x1), 0.5 * (y0 + y1), table.height - 0.5 * thickness)
-    half = (0.5 * (x1 - x0), 0.5 * (y1 - y0), 0.5 * thickness)
-    return {"the table": Obstacle.box(centre, half, links="all", margin=0.005, effectors=())}
+def table_obstacle(table: Table) -> dict[str, Obstacle]:
+    """The table top as the one obstacle every imagined movement keeps every link out of (:meth:`Table.obstacle`)."""
+    return {"the table": table.obstacle()}
 
 
 def tracking_error(rollout: Rollout, effector: str) -> float:

@@ -8,6 +8,8 @@ import numpy as np
 
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.reasoning.imagine import ImaginedWorld
+from pmp_schema.reasoning.real import RealAction
+from pmp_schema.world.execution import Contact, Execution
 
 #: Cost of one real action (the unit of plan cost).
 ACTION_COST = 1.0
@@ -178,33 +180,6 @@ class SearchResult:
 
 
 @dataclass(frozen=True)
-class RealAction:
-    """One action executed in the world.
-
-    Attributes:
-        kind: "reach", "grasp", "carry", "insert", "release", "push", "retract", "attach", "detach" or
-            "explore" (an exploratory grasp, to learn whether the object affords grasping).
-        effector: the effector that acted.
-        goal: what it aimed at, in words.
-        commanded: the path sent to the effector (m, (N, 3)).
-        final_position: where the effector ended (m, (3,)).
-        ok: whether the world did what was intended (a grasp engaged, a push moved the object, ...).
-        rollouts: the overt body-schema rollouts that drove it (for animation).
-        objects: every object's perceived position once the action was done (m, (3,)).
-
-    """
-
-    kind: str
-    effector: str
-    goal: str
-    commanded: np.ndarray
-    final_position: np.ndarray
-    ok: bool = True
-    rollouts: tuple[Rollout, ...] = ()
-    objects: dict[str, np.ndarray] = field(default_factory=dict)
-
-
-@dataclass(frozen=True)
 class Outcome:
     """What :meth:`Agent.achieve` did.
 
@@ -250,6 +225,21 @@ class Outcome:
     world_time: float = 0.0
 
     @property
+    def executions(self) -> tuple[Execution, ...]:
+        """Every execution by the robot's own body, in order (empty with floating effectors)."""
+        return tuple(ex for a in self.real_actions for ex in a.executions)
+
+    @property
+    def deviation(self) -> float:
+        """Largest distance between an executed and an imagined hand path over the real actions (m); nan if none."""
+        return max((a.deviation for a in self.real_actions if a.executions), default=float("nan"))
+
+    @property
+    def unpredicted(self) -> tuple[Contact, ...]:
+        """The contacts during the real actions that imagination did not predict, in order."""
+        return tuple(c for a in self.real_actions for c in a.unpredicted)
+
+    @property
     def pushed(self) -> bool:
         """Whether any push was simulated."""
         return any(v.kind == "push" for v in self.virtual_actions)
@@ -265,6 +255,11 @@ class Outcome:
         lines += [f"executed: {', '.join(f'{a.kind} ({a.effector})' for a in self.real_actions) or 'nothing'}"]
         verdict = "SUCCESS" if self.success else f"FAILURE: {self.reason}"
         lines += [verdict]
+        if self.executions:
+            odd = self.unpredicted
+            lines += [f"the robot's body: hands within {1000 * self.deviation:.1f} mm of the imagined paths over "
+                      f"{len(self.executions)} executions; {len(odd)} contacts imagination did not predict"
+                      + (f" ({', '.join(sorted({f'{c.link} on {c.other}' for c in odd}))})" if odd else "")]
         if np.isfinite(self.distance):
             lines += [f"screw-hole distance {1000 * self.distance:.1f} mm"]
         stop = f", stopped by its {self.limit} limit" if self.limit else ""

@@ -9,12 +9,15 @@ from typing import Any
 import numpy as np
 
 from pmp_schema.errors import InvalidParameterError
+from pmp_schema.network.contributions import Obstacle
 from pmp_schema.reasoning import insertion
 from pmp_schema.reasoning.goals import Assemble, Grasp, Push, Reach
 from pmp_schema.reasoning.imagine import Chain, ImaginedWorld, Simulator
 from pmp_schema.reasoning.imagine_push import ImaginedPush
 from pmp_schema.reasoning.memory import WorkingMemory
 from pmp_schema.reasoning.outcome import VirtualAction
+from pmp_schema.robots.hand_depth import hand_depth
+from pmp_schema.world.scene import object_obstacle
 
 _PICK = ("above the part", "the grasp point")
 _CARRY = ("the lift", "above the hole's side", "the pre-insertion pose", "the insertion pose")
@@ -47,6 +50,14 @@ class Deliberation:
         """Height (z, m) of the highest top on the table."""
         return self.world.table.height + max(self.memory[n].extents[2] for n in self.memory.objects)
 
+    def others(self, im: ImaginedWorld, handled: set[str]) -> dict[str, Obstacle]:
+        """With the body's volume, the objects not handled as obstacles, where imagined (none without)."""
+        if not self.sim.keep_out:
+            return {}
+        seen = {n: self.memory[n] for n in im.positions if n not in handled}
+        return {f"the {n}": object_obstacle(im.position(n), m.extents, yaw=m.percept.yaw or 0.0)
+                for n, m in seen.items() if m.extents is not None}
+
     def record(self, va: VirtualAction) -> VirtualAction:
         """Append a virtual action to the log and return it."""
         self.log.append(va)
@@ -62,10 +73,35 @@ class Deliberation:
         return f"the hand stays {1000 * chain.residual:.1f} mm from {names[chain.failed_at]}"
 
     # -- the assembly ---------------------------------------------------------------------------------
-    def _waypoints(self, goal: Assemble, im: ImaginedWorld) -> insertion.InsertionWaypoints:
+    def _waypoints(self, goal: Assemble, im: ImaginedWorld,
+                   hand_radius: float = insertion.HAND_RADIUS) -> insertion.InsertionWaypoints:
         return insertion.waypoints(part_centre=im.position(goal.part), part_extents=self.memory[goal.part].extents,
                                    screw=im.site(f"{goal.part}/screw"), hole=im.site(f"{goal.into}/hole"),
-                                   tallest=self.tallest)
+                                   tallest=self.tallest, hand_radius=hand_radius)
+
+    def _pick(self, goal: Assemble, hand: str, im: ImaginedWorld,
+              q: np.ndarray) -> tuple[insertion.InsertionWaypoints, Chain]:
+        """The waypoints and the picking reaches, the grasp height the hand's own (:meth:`come_down`)."""
+        pick, radius = self.come_down(goal.part, hand, im, q)
+        return self._waypoints(goal, im, hand_radius=radius), pick
+
+    def come_down(self, name: str, hand: str, im: ImaginedWorld, q: np.ndarray) -> tuple[Chain, float]:
+        """Reach above an object's top, then down onto it, as the hand would; (the reaches, the hand's radius).
+
+        With the body's volume the hand comes down, as the world's robot does, to where its geometry
+        in the posture it has above the part (:func:`~pmp_schema.robots.hand_depth.hand_depth`) touches
+        the top; otherwise to where the floating hand's sphere does.
+        """
+        centre, extents = im.position(name), self.memory[name].extents
+        top = insertion.grasp_point(centre, extents)
+        if not self.sim.keep_out:
+            return self.sim.chain(hand, (top + [0, 0, insertion.APPROACH], top), q), insertion.HAND_RADIUS
+        above = self.sim.chain(hand, (top + [0, 0, insertion.APPROACH],), q)
+        if not above.feasible:
+            return above, insertion.HAND_RADIUS
+        radius = hand_depth(self.sim.schema.body, hand, above.q_final)
+        top = insertion.grasp_point(centre, extents, hand_radius=radius)
+        return above.then(self.sim.chain(hand, (top,), above.q_final)), radius
 
     def assembly(self, goal: Assemble, hand: str, im: ImaginedWorld, q: np.ndarray,
                  plan: str) -> tuple[VirtualAction, ...]:
@@ -75,8 +111,12 @@ class Deliberation:
             The grasp, and the insertion unless the grasp failed; the last one's world is the result.
 
         """
-        wp = self._waypoints(goal, im)
-        pick = self.sim.chain(hand, wp.pick, q)
+        with self.sim.among(self.others(im, {goal.part, goal.into})):
+            return self._assembly(goal, hand, im, q, plan)
+
+    def _assembly(self, goal: Assemble, hand: str, im: ImaginedWorld, q: np.ndarray,
+                  plan: str) -> tuple[VirtualAction, ...]:
+        wp, pick = self._pick(goal, hand, im, q)
         held = im.holding(hand, goal.part) if pick.feasible else im
         grasp = self.record(VirtualAction("grasp", hand, goal.part, pick.residual, pick.feasible, held, plan,
                                           pick.path(hand), rollouts=pick.rollouts, why=self.why(pick, _PICK)))
@@ -94,8 +134,9 @@ class Deliberation:
 
     def assembly_probe(self, goal: Assemble, hand: str, im: ImaginedWorld, q: np.ndarray) -> Chain:
         """The assembly's chain of reaches in an imagined world, not logged (a probe inside a push)."""
-        wp = self._waypoints(goal, im)
-        return self.sim.chain(hand, (*wp.pick, *wp.carry), q)
+        with self.sim.among(self.others(im, {goal.part, goal.into})):
+            wp, pick = self._pick(goal, hand, im, q)
+            return pick.then(self.sim.chain(hand, wp.carry, pick.q_final)) if pick.feasible else pick
 
     # -- building blocks ------------------------------------------------------------------------------
     def building_block(self, goal: Reach | Grasp | Push, effector: str | None, q: np.ndarray) -> VirtualAction:
@@ -112,11 +153,12 @@ class Deliberation:
             else:
                 if isinstance(goal.target if isinstance(goal, Reach) else goal.part, str):
                     name = goal.target if isinstance(goal, Reach) else goal.part
-                    top = insertion.grasp_point(im.position(name), self.memory[name].extents)
-                    targets = (top + [0, 0, insertion.APPROACH], top)
+                    with self.sim.among(self.others(im, {name})):
+                        chain, _ = self.come_down(name, eff, im, q)
                 else:
-                    name, targets = "point", (np.asarray(goal.target),)
-                chain = self.sim.chain(eff, targets, q)
+                    name = "point"
+                    with self.sim.among(self.others(im, set())):
+                        chain = self.sim.chain(eff, (np.asarray(goal.target),), q)
                 kind = "grasp" if isinstance(goal, Grasp) else "reach"
                 va = self.record(VirtualAction(kind, eff, name, chain.residual, chain.feasible, im, kind,
                                                chain.path(eff), rollouts=chain.rollouts))
