@@ -118,13 +118,19 @@ def test_a_third_object_where_the_pushing_hand_comes_down_is_pushed_away_first(i
     assert d < ASSEMBLED
 
 
-def test_a_third_object_out_of_the_way_is_left_alone(icub_schema, learnt, tmp_path):
+def _assembled_among(icub_schema, learnt, tmp_path, other):
+    """The Fig. 10 face and the close body with a third object: the world and the agent's outcome, a success."""
     concepts, pushing = copies(learnt, tmp_path / "concepts.json")
-    aside = (-0.42, -0.30)
-    crate = catalog("body", name="crate", color=(1.0, 0.0, 0.0), position=aside)
-    w = world(FIG10_FACE, BODY_CLOSE, others=[crate])
+    w = world(FIG10_FACE, BODY_CLOSE, others=[other])
     out = Agent(icub_schema, concepts, pushing, w).achieve(Assemble("face", into="body"))
     assert out.success, out.summary()
+    return w, out
+
+
+def test_a_third_object_out_of_the_way_is_left_alone(icub_schema, learnt, tmp_path):
+    aside = (-0.42, -0.30)
+    crate = catalog("body", name="crate", color=(1.0, 0.0, 0.0), position=aside)
+    w, out = _assembled_among(icub_schema, learnt, tmp_path, crate)
     assert [(s.kind, s.obj) for s in out.steps] == [("push", "body"), ("assemble", "face")]
     assert not any(c.steps[-1].obj == "crate" for c in out.considered)  # never even a candidate
     assert np.linalg.norm(w.object_position("crate")[:2] - aside) < 0.002
@@ -134,11 +140,8 @@ def test_a_third_object_out_of_the_way_is_left_alone(icub_schema, learnt, tmp_pa
 @pytest.mark.parametrize("crate_xy", [(-0.26, -0.31), (-0.30, -0.31), (-0.28, -0.325), (-0.25, -0.30)])
 def test_a_crate_anywhere_behind_the_body_is_pushed_out_of_the_hands_way(icub_schema, learnt, tmp_path, crate_xy):
     """The crate behind the body, a little to either side: pushed towards or away from the robot, as it lies."""
-    concepts, pushing = copies(learnt, tmp_path / "concepts.json")
-    w = world(FIG10_FACE, BODY_CLOSE, others=[catalog("body", name="crate", color=(1.0, 0.0, 0.0),
-                                                      position=crate_xy)])
-    out = Agent(icub_schema, concepts, pushing, w).achieve(Assemble("face", into="body"))
-    assert out.success, out.summary()
+    crate = catalog("body", name="crate", color=(1.0, 0.0, 0.0), position=crate_xy)
+    w, out = _assembled_among(icub_schema, learnt, tmp_path, crate)
     assert [(s.kind, s.obj) for s in out.steps] == [("push", "crate"), ("push", "body"), ("assemble", "face")]
     assert np.linalg.norm(w.site_position("face/screw") - w.site_position("body/hole")) < ASSEMBLED
 
@@ -146,12 +149,9 @@ def test_a_crate_anywhere_behind_the_body_is_pushed_out_of_the_hands_way(icub_sc
 def test_a_way_blocked_by_what_cannot_be_pushed_is_left_for_a_direction_sampled_around_the_body(icub_schema, learnt,
                                                                                                tmp_path):
     """A green plate (never pushed: it affords no push) in the body's way towards the face and the right hand."""
-    concepts, pushing = copies(learnt, tmp_path / "concepts.json")
     plate_xy = (-0.31, -0.10)
     plate = catalog("face", name="plate", color=(0.2, 0.8, 0.2), position=plate_xy)
-    w = world(FIG10_FACE, BODY_CLOSE, others=[plate])
-    out = Agent(icub_schema, concepts, pushing, w).achieve(Assemble("face", into="body"))
-    assert out.success, out.summary()
+    w, out = _assembled_among(icub_schema, learnt, tmp_path, plate)
     assert [(s.kind, s.obj) for s in out.steps] == [("push", "body"), ("assemble", "face")]
     assert any("plate is in the way of pushing body and does not afford push" in c.why for c in out.considered)
     # pushed along a direction neuron around it (towards the robot and the right), not towards the face
