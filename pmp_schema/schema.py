@@ -99,6 +99,7 @@ class BodySchema:
 
     @posture_stiffness.setter
     def posture_stiffness(self, value: float) -> None:
+        """Set the pull (N m/rad, >= 0, checked); reaches bind plans with the new value from then on."""
         self._posture_stiffness = checks.real(value, "posture_stiffness", low=0.0, unit="N m/rad")
 
     def network_for(self, effectors: Sequence[str]) -> Network:

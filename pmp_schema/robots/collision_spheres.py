@@ -19,7 +19,10 @@ from pmp_schema.robots.collisions import link_name
 
 MOST = 16  # spheres per geometry object at most
 SPACING = 0.015  # m: faces are sampled this finely before the spheres are fitted
-PAD_SCALE, PAD_SLACK = 1.5, 0.002  # the measured pad times this, plus this (m): other samples reach < 1.3 mm further
+#: The measured pad is scaled by this (other samples reach < 1.3 mm further than the measured ones).
+PAD_SCALE = 1.5
+#: And this is added to it (m).
+PAD_SLACK = 0.002
 SLACK = 1.3  # the widest sphere's radius, in half thicknesses of its object
 _CLUSTERED = 3000  # points the clustering sees (all of them are covered)
 
@@ -107,7 +110,8 @@ def cover_pad(shape: object, centres: np.ndarray, radii: np.ndarray, *, seed: in
     """How far (m) the shape's surface reaches out of its spheres, measured on random points of its surface.
 
     The exact verdict adds it to the spheres' lower bound of a distance (0 for shapes fitted exactly),
-    with the slack of :data:`PAD_SCALE` and :data:`PAD_SLACK` for what the samples miss.
+    with the slack of :data:`~pmp_schema.robots.collision_spheres.PAD_SCALE` and
+    :data:`~pmp_schema.robots.collision_spheres.PAD_SLACK` for what the samples miss.
     """
     points = random_surface(shape, np.random.default_rng(seed))
     if points is None:
