@@ -405,7 +405,7 @@ def test_a_filled_cache_serves_a_new_process_and_its_map_workers_without_compili
 
     first = run()  # an empty cache: compiled in the background while the Python path answers
     assert first["spawns"] >= 1  # one, unless a request came after it had finished
-    _until_compiled(tmp_path / "cache")  # what the workers asked for too (they were not waited for)
+    _until_compiled(tmp_path / "cache" / cache.sources_version())  # what the workers asked for too (not waited for)
     before = {p: p.stat().st_mtime_ns for p in (tmp_path / "cache").rglob("*") if p.is_file()}
     assert any(p.suffix == ".nbc" for p in before) and any(p.suffix == ".so" for p in before)
     again = run()  # a filled cache: the new process and its new workers load it
@@ -414,7 +414,8 @@ def test_a_filled_cache_serves_a_new_process_and_its_map_workers_without_compili
     assert again["spawns"] == 0
     for where in ("here", "worker"):  # the extensions served, from this folder, numba never imported
         folder, built, loaded, pending, numba = again[where]
-        assert folder == str(tmp_path / "cache") and built >= 1 and loaded == pending == 0 and not numba, where
+        assert folder == str(tmp_path / "cache" / cache.sources_version())  # this version's subfolder
+        assert built >= 1 and loaded == pending == 0 and not numba, where
     compiled = run("compiled")  # numba's dispatchers, loaded from its cache: the reference
     for key in ("map", "batch"):
         np.testing.assert_allclose(again[key], compiled[key], rtol=0, atol=TOLERANCE, err_msg=key)
