@@ -82,24 +82,19 @@ def _near_configuration(body: pmp.robots.Body, gap, rng: np.random.Generator) ->
     raise AssertionError("no configuration with spheres in the repulsive zone")
 
 
-def test_self_collision_torque_is_the_gradient_of_its_potential(panda: pmp.robots.Body) -> None:
-    field = pmp.fields.SelfCollision(margin=0.01, influence=0.05)
-    rng = np.random.default_rng(2)
-    q = _near_configuration(panda, lambda q: 0.0 < _self_energy(panda, q, field), rng)
+@pytest.mark.parametrize(("field", "energy", "seed"), [
+    (pmp.fields.SelfCollision(margin=0.01, influence=0.05), lambda body, q, f: _self_energy(body, q, f), 2),
+    (pmp.fields.Obstacle.box((0.5, 0.0, 0.3), (0.15, 0.3, 0.1), links="all", effectors=(), influence=0.1),
+     lambda body, q, f: _box_energy(body, q, f), 4),
+], ids=["self_collision", "box_on_every_link"])
+def test_a_volume_field_torque_is_the_gradient_of_its_potential(panda: pmp.robots.Body, field, energy,
+                                                                seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    q = _near_configuration(panda, lambda q: 0.0 < energy(panda, q, field), rng)
     ctx = _context(panda, q)
     tau = field.bind(ctx).torque(ctx)
     assert np.linalg.norm(tau) > 1e-3
-    np.testing.assert_allclose(tau, -_gradient(lambda x: _self_energy(panda, x, field), q), atol=1e-6)
-
-
-def test_box_on_every_link_torque_is_the_gradient_of_its_potential(panda: pmp.robots.Body) -> None:
-    box = pmp.fields.Obstacle.box((0.5, 0.0, 0.3), (0.15, 0.3, 0.1), links="all", effectors=(), influence=0.1)
-    rng = np.random.default_rng(4)
-    q = _near_configuration(panda, lambda q: 0.0 < _box_energy(panda, q, box), rng)
-    ctx = _context(panda, q)
-    tau = box.bind(ctx).torque(ctx)
-    assert np.linalg.norm(tau) > 1e-3
-    np.testing.assert_allclose(tau, -_gradient(lambda x: _box_energy(panda, x, box), q), atol=1e-6)
+    np.testing.assert_allclose(tau, -_gradient(lambda x: energy(panda, x, field), q), atol=1e-6)
 
 
 def test_contact_rows_predict_how_the_gap_closes(panda: pmp.robots.Body) -> None:
