@@ -1,7 +1,7 @@
 """A force field of your own: keep the hands above a table top, with reach and follow.
 
 A field is one class with a ``bind`` method that says what it supplies to a relaxation
-(``pmp.fields.Supply``): here a repulsive joint torque (J^T F of an upward force that grows as a hand
+(``pmp.fields.BoundContribution``): here a repulsive joint torque (J^T F of an upward force that grows as a hand
 nears the plane) and a hard contact (a step that would take a hand below the plane stops on it).
 Nothing in the package changes. Run: ``python examples/custom_field.py``.
 """
@@ -31,7 +31,7 @@ class AboveTable(pmp.fields.Contribution):
         self.floor = float(height) + float(margin)
         self.effectors, self.stiffness, self.influence = effectors, float(stiffness), float(influence)
 
-    def bind(self, ctx: pmp.fields.FieldContext) -> pmp.fields.Supply:
+    def bind(self, ctx: pmp.fields.FieldContext) -> pmp.fields.BoundContribution:
         """A torque at every sample and hard rows for the guarded frames."""
         frames = tuple(ctx.frame_id(e) for e in (self.effectors or ctx.effectors))
 
@@ -53,7 +53,7 @@ class AboveTable(pmp.fields.Contribution):
                     rhs.append(self.floor - z)
             return (np.array(rows), np.array(rhs)) if rows else None
 
-        return pmp.fields.Supply(torque=torque, contacts=contacts, frames=frames)
+        return pmp.fields.BoundContribution(torque=torque, contacts=contacts, frames=frames)
 
 
 def main() -> None:

@@ -20,9 +20,9 @@ from pmp_schema.modes import DEFAULT_RANGE, PAPER_RANGE, POSE_RETRIES, retries_f
 from pmp_schema.network.assembly import Network
 from pmp_schema.network.contributions import Contribution, Orientation, PointAttractor, Posture
 from pmp_schema.network.engine import relax
-from pmp_schema.network.engine.compiled import CompiledPlan
-from pmp_schema.network.engine.engine import prepare, relax_turned
-from pmp_schema.network.engine.plan import Plan
+from pmp_schema.network.engine.bound import BoundNetwork
+from pmp_schema.network.engine.compiled import LoopArrays
+from pmp_schema.network.engine.relaxation import prepare, relax_turned
 from pmp_schema.network.engine.toward import Toward
 from pmp_schema.network.rollout import Rollout, reached  # noqa: F401  (the verdict of a row of a batch too)
 from pmp_schema.network.rotations import ROTATION
@@ -104,8 +104,8 @@ class Bound(NamedTuple):
     fields: list[Contribution]
     settings: RelaxationSettings
     within: float | None
-    plan: Plan
-    compiled: CompiledPlan | None
+    plan: BoundNetwork
+    compiled: LoopArrays | None
     toward: Toward | None  # compiled, of position tasks only: its relaxation towards point goals anywhere
     turnable: bool  # compiled, of fixed targets and wrist goals: pose goals elsewhere change only those
     wrist_goals: int  # the wrist goals among the goals it was bound with (the fields' wrist tasks follow theirs)
@@ -169,7 +169,7 @@ class PreparedReach:
             turned = _turned_goals(b, goals) if b.turnable else None
             if turned is not None:
                 return relax_turned(b.plan, b.compiled, turned, self.start, self.duration, b.settings,
-                                    functools.partial(Plan, self.network, [*goals, *b.fields], self.start))
+                                    functools.partial(BoundNetwork, self.network, [*goals, *b.fields], self.start))
             return relax(self.network, goals, self.start, duration=self.duration, fields=b.fields,
                          settings=b.settings, engine=self.engine)
         if len(goals) == 1:  # one effector: the plan's one task is its

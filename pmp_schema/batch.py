@@ -22,7 +22,7 @@ from pmp_schema.errors import (
 from pmp_schema.modes import MODES, POSE_RETRIES, Retry, retries_for
 from pmp_schema.network.contributions import Contribution, PointAttractor, Task
 from pmp_schema.network.engine import compiled
-from pmp_schema.network.engine.plan import Plan, pull_points
+from pmp_schema.network.engine.bound import BoundNetwork, pull_points
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.network.settings import RelaxationSettings
 from pmp_schema.progress import progress_bar
@@ -357,9 +357,11 @@ class _Run:
             if pending.size == 0:  # the attempts that remain are for near misses only
                 break
             tasks = plan.tasks
-            grid, fpar, ipar = compiled.settings_arrays(b.settings, self.duration, plan.stops, plan.speed is not None)
+            grid, float_settings, int_settings = compiled.settings_arrays(b.settings, self.duration, plan.stops,
+                                                                          plan.speed is not None)
             for part in np.array_split(pending, math.ceil(pending.size / CHUNK_ROWS)):
-                q_final, errors, q_min, q_max = self._relax_part(cp, plan, tasks, start, part, (grid, fpar, ipar))
+                q_final, errors, q_min, q_max = self._relax_part(cp, plan, tasks, start, part, (grid, float_settings,
+                                                                                                int_settings))
                 self._keep(part, tasks, cp.tolerances, q_final, errors, q_min, q_max)
                 step(int(self.reached[part].sum()))  # the rows this attempt reached are finished
             pending = pending[~self.reached[pending]]
@@ -372,7 +374,7 @@ class _Run:
         return self.schema.prepared(self.effectors, start, self.fields, self.settings, self.duration,
                                     retries=self.retries, mode=self.mode, poses=bool(self.rotations))
 
-    def _relax_part(self, cp: compiled.CompiledPlan, plan: Plan, tasks: Sequence[Task], start: np.ndarray,
+    def _relax_part(self, cp: compiled.LoopArrays, plan: BoundNetwork, tasks: Sequence[Task], start: np.ndarray,
                     part: np.ndarray, settings: tuple[np.ndarray, np.ndarray, np.ndarray]) -> tuple[np.ndarray, ...]:
         """One compiled call for the rows ``part``: their final configurations, errors and joint extremes."""
         zero = np.zeros((part.size, 3))

@@ -6,10 +6,11 @@ Goals: :class:`PointAttractor`, :class:`VirtualTrajectory`, :class:`Orientation`
 :class:`SelfCollision` (the body's links kept out of each other).
 They superpose: pass any mix in ``fields=`` of :meth:`BodySchema.reach` and :meth:`BodySchema.follow`.
 A field of your own subclasses :class:`Contribution` (or :class:`TorqueField` for a joint torque) and
-says in ``bind`` what it supplies (:class:`Supply`): see ``examples/custom_field.py``.
+says in ``bind`` what it supplies (:class:`BoundContribution`): see ``examples/custom_field.py``.
 """
 
 from pmp_schema.network.contributions import (
+    BoundContribution,
     Contribution,
     FieldContext,
     JointRange,
@@ -19,7 +20,6 @@ from pmp_schema.network.contributions import (
     PointAttractor,
     Posture,
     SelfCollision,
-    Supply,
     Task,
     TorqueField,
     VirtualTrajectory,
@@ -27,5 +27,5 @@ from pmp_schema.network.contributions import (
 
 __all__ = [
     "Contribution", "FieldContext", "JointRange", "JointVelocity", "Obstacle", "Orientation", "PointAttractor",
-    "Posture", "SelfCollision", "Supply", "Task", "TorqueField", "VirtualTrajectory",
+    "Posture", "SelfCollision", "BoundContribution", "Task", "TorqueField", "VirtualTrajectory",
 ]

@@ -20,9 +20,9 @@ from pmp_schema.network import (
     VirtualTrajectory,
 )
 from pmp_schema.network.engine import compiled
-from pmp_schema.network.engine.engine import _integrate
-from pmp_schema.network.engine.plan import Plan, Pose
-from pmp_schema.network.engine.step import CompiledSolver
+from pmp_schema.network.engine.bound import BoundNetwork, Pose
+from pmp_schema.network.engine.relaxation import _integrate
+from pmp_schema.network.engine.step import KernelSolver
 from pmp_schema.network.kinematics import program_for
 from pmp_schema.schema import COVERT, OVERT, PAPER, PAPER_RANGE, POSE_RETRIES, RETRIES
 
@@ -71,10 +71,10 @@ def _contributions(body, schema, seed: int, near_limits: bool, wrist: str | None
 def _plan(body, schema, seed: int, near_limits: bool, wrist: str | None = None):
     contributions = _contributions(body, schema, seed, near_limits, wrist)
     q0 = contributions[-1].q_ref
-    return Plan(schema.network, contributions, q0), q0
+    return BoundNetwork(schema.network, contributions, q0), q0
 
 
-class _CompiledPosePlan(Plan):
+class _CompiledPosePlan(BoundNetwork):
     """The Python loop's plan with the compiled loop's kinematics (the compiled program's, not Pinocchio's)."""
 
     def pose(self, q: np.ndarray) -> Pose:
@@ -101,12 +101,12 @@ def test_compiled_loop_equals_the_python_loop(schemas, robot: str, seed: int, ne
     body, schema = schemas[robot]
     st_ = SETTINGS[which]
     plan, q0 = _plan(body, schema, seed, near_limits, wrist)
-    cp = compiled.compile_plan(plan, st_.position_tolerance, st_.angle_tolerance)
+    cp = compiled.loop_arrays(plan, st_.position_tolerance, st_.angle_tolerance)
     assert cp is not None
     fast = compiled.integrate(plan, cp, q0.copy(), 1.0, st_)
     goals_fields = _contributions(body, schema, seed, near_limits, wrist)
     python_plan = _CompiledPosePlan(schema.network, goals_fields, q0)
-    slow = _integrate(python_plan, CompiledSolver(), q0.copy(), 1.0, st_).arrays(python_plan)
+    slow = _integrate(python_plan, KernelSolver(), q0.copy(), 1.0, st_).arrays(python_plan)
     if wrist is not None:  # the rollouts' verdicts read the last rotations of either loop
         np.testing.assert_array_equal(np.array(fast.last.rotations), np.array(slow.last.rotations))
     np.testing.assert_array_equal(fast.t, slow.t)
@@ -122,8 +122,8 @@ def test_with_pinocchio_the_python_loop_stays_close_on_the_covert_grid(schemas) 
         body, schema = schemas[robot]
         for seed in range(5):
             plan, q0 = _plan(body, schema, seed, near_limits=False)
-            fast = compiled.integrate(plan, compiled.compile_plan(plan, 1e-3), q0.copy(), 1.0, COVERT)
-            slow = _integrate(plan, CompiledSolver(), q0.copy(), 1.0, COVERT).arrays(plan)
+            fast = compiled.integrate(plan, compiled.loop_arrays(plan, 1e-3), q0.copy(), 1.0, COVERT)
+            slow = _integrate(plan, KernelSolver(), q0.copy(), 1.0, COVERT).arrays(plan)
             np.testing.assert_array_equal(fast.t, slow.t)
             np.testing.assert_allclose(fast.q, slow.q, rtol=0, atol=1e-8)
 
@@ -134,7 +134,7 @@ def test_the_comparison_halves_steps_and_stops_joints(schemas) -> None:
     halved = stopped = 0
     for seed in range(20):
         plan, q0 = _plan(body, schema, seed, near_limits=True)
-        s = compiled.integrate(plan, compiled.compile_plan(plan, 1e-3), q0.copy(), 1.0, COVERT)
+        s = compiled.integrate(plan, compiled.loop_arrays(plan, 1e-3), q0.copy(), 1.0, COVERT)
         halved += len(s.t) > COVERT.steps + 1
         stopped += bool(np.any(np.isclose(s.q[1:], body.lower) & ~np.isclose(s.q[:1], body.lower)))
     assert halved >= 3 and stopped >= 1
@@ -149,22 +149,23 @@ def test_plans_with_python_parts_run_the_python_loop(schemas) -> None:
     q0 = body.neutral()
     x = schema.forward(q0)["tool0"]
     goal = PointAttractor("tool0", x + 0.1)
-    assert compiled.compile_plan(Plan(schema.network, [goal, JointRange()], q0), 1e-3) is not None
+    assert compiled.loop_arrays(BoundNetwork(schema.network, [goal, JointRange()], q0), 1e-3) is not None
     for part in (Orientation("tool0", np.eye(3)), Orientation("tool0", axis=[0, 0, 1], direction=[0, 0, -1]),
                  JointVelocity(1.0)):
-        assert compiled.compile_plan(Plan(schema.network, [goal, part, JointRange()], q0), 1e-3) is not None
-    assert compiled.compile_plan(Plan(schema.network, [goal, Obstacle.sphere(x + 0.05, 0.02)], q0), 1e-3) is not None
+        assert compiled.loop_arrays(BoundNetwork(schema.network, [goal, part, JointRange()], q0), 1e-3) is not None
+    assert compiled.loop_arrays(BoundNetwork(schema.network, [goal, Obstacle.sphere(x + 0.05, 0.02)], q0),
+                                1e-3) is not None
 
     class Own(pmp.network.TorqueField):  # a user's own field: Python only
         def torque(self, ctx):
             return np.zeros(len(ctx.q))
 
     for field in (Own(), PAPER_RANGE):
-        assert compiled.compile_plan(Plan(schema.network, [goal, field], q0), 1e-3) is None, field
+        assert compiled.loop_arrays(BoundNetwork(schema.network, [goal, field], q0), 1e-3) is None, field
     along = VirtualTrajectory("tool0", np.array([x, x + 0.1]), 1.0)
-    assert compiled.compile_plan(Plan(schema.network, [along], q0), 1e-3) is not None
+    assert compiled.loop_arrays(BoundNetwork(schema.network, [along], q0), 1e-3) is not None
     moving = VirtualTrajectory("tool0", lambda t: x + 0.1 * t, 1.0)
-    assert compiled.compile_plan(Plan(schema.network, [moving], q0), 1e-3) is None
+    assert compiled.loop_arrays(BoundNetwork(schema.network, [moving], q0), 1e-3) is None
 
 
 def test_a_reach_through_the_compiled_loop_equals_the_python_loop(schemas, monkeypatch) -> None:
@@ -174,7 +175,7 @@ def test_a_reach_through_the_compiled_loop_equals_the_python_loop(schemas, monke
     targets = [schema.forward(body.random_configuration(rng)) for _ in range(30)]
     targets += [{e: p + 0.3 for e, p in t.items()} for t in targets[:5]]  # some out of reach: retries run
     fast = [schema.reach(t) for t in targets]
-    monkeypatch.setattr(compiled, "compile_plan", lambda *args: None)
+    monkeypatch.setattr(compiled, "loop_arrays", lambda *args: None)
     slow = [schema.reach(t) for t in targets]
     assert [r.reached for r in fast] == [r.reached for r in slow]
     assert [r.attempts for r in fast] == [r.attempts for r in slow]
@@ -195,7 +196,7 @@ def test_a_pose_reach_through_the_compiled_loop_equals_the_python_loop(schemas, 
         goals.append({"tool0": body.data.oMf[fid].copy()})
     one = pmp.BodySchema(body, effectors=["tool0"])
     fast = [one.reach(g) for g in goals]
-    monkeypatch.setattr(compiled, "compile_plan", lambda *args: None)
+    monkeypatch.setattr(compiled, "loop_arrays", lambda *args: None)
     slow = [one.reach(g) for g in goals]
     assert [r.reached for r in fast] == [r.reached for r in slow]
     assert [r.attempts for r in fast] == [r.attempts for r in slow]
@@ -215,13 +216,13 @@ def test_the_long_way_round_is_the_same_in_both_loops(schemas, robot: str) -> No
     turned = 0
     for seed in range(4):
         plan, q0 = _plan(body, schema, seed, near_limits=False, wrist="rotation")
-        fast = compiled.integrate(plan, compiled.compile_plan(plan, 1e-3, 1e-2), q0.copy(), 1.0, long_way)
+        fast = compiled.integrate(plan, compiled.loop_arrays(plan, 1e-3, 1e-2), q0.copy(), 1.0, long_way)
         python_plan = _CompiledPosePlan(schema.network, _contributions(body, schema, seed, False, "rotation"), q0)
-        slow = _integrate(python_plan, CompiledSolver(), q0.copy(), 1.0, long_way).arrays(python_plan)
+        slow = _integrate(python_plan, KernelSolver(), q0.copy(), 1.0, long_way).arrays(python_plan)
         np.testing.assert_array_equal(fast.t, slow.t)
         np.testing.assert_array_equal(fast.q, slow.q)
         np.testing.assert_array_equal(fast.err[1:-1], slow.err[1:-1])
-        plain = compiled.integrate(plan, compiled.compile_plan(plan, 1e-3, 1e-2), q0.copy(), 1.0, short)
+        plain = compiled.integrate(plan, compiled.loop_arrays(plan, 1e-3, 1e-2), q0.copy(), 1.0, short)
         rows = slice(3 * len(schema.effectors), None)  # the wrist rows: opposite first pulls where the long way acts
         turned += bool(np.any(np.sum(fast.err[1, rows].reshape(-1, 3) * plain.err[1, rows].reshape(-1, 3), axis=1)
                               < 0))
@@ -247,10 +248,10 @@ def test_moving_attractors_along_points_are_the_same_in_both_loops(schemas, robo
         q0 = body.random_configuration(rng)
         start, end = schema.forward(q0), schema.forward(body.random_configuration(rng))
 
-        plan = Plan(schema.network, _along(start, end, q0, wrist), q0)
-        fast = compiled.integrate(plan, compiled.compile_plan(plan, 1e-3, 1e-2), q0.copy(), 1.0, follow)
+        plan = BoundNetwork(schema.network, _along(start, end, q0, wrist), q0)
+        fast = compiled.integrate(plan, compiled.loop_arrays(plan, 1e-3, 1e-2), q0.copy(), 1.0, follow)
         python_plan = _CompiledPosePlan(schema.network, _along(start, end, q0, wrist), q0)
-        slow = _integrate(python_plan, CompiledSolver(), q0.copy(), 1.0, follow).arrays(python_plan)
+        slow = _integrate(python_plan, KernelSolver(), q0.copy(), 1.0, follow).arrays(python_plan)
         np.testing.assert_array_equal(fast.t, slow.t)
         np.testing.assert_array_equal(fast.q, slow.q)
         np.testing.assert_array_equal(fast.err[1:-1], slow.err[1:-1])
@@ -266,7 +267,7 @@ def test_follow_through_the_compiled_loop_equals_the_python_loop(schemas, monkey
     paths = {e: np.array([p, p + rng.normal(scale=0.05, size=3), p + rng.normal(scale=0.08, size=3)])
              for e, p in x.items()}
     fast = schema.follow(paths, q0=q0, duration=1.0)
-    monkeypatch.setattr(compiled, "compile_plan", lambda *args: None)
+    monkeypatch.setattr(compiled, "loop_arrays", lambda *args: None)
     slow = schema.follow(paths, q0=q0, duration=1.0)
     np.testing.assert_array_equal(fast.t, slow.t)
     np.testing.assert_allclose(fast.q, slow.q, rtol=0, atol=1e-8)
@@ -291,10 +292,10 @@ def test_speed_bounds_are_the_same_in_both_loops(schemas, robot: str) -> None:
                      [PointAttractor(e, p) for e, p in end.items()])
             return [*goals, bound, JointRange(), Posture(q0, stiffness=0.5)]
 
-        plan = Plan(schema.network, parts(), q0)
-        fast = compiled.integrate(plan, compiled.compile_plan(plan, 1e-3, 1e-2), q0.copy(), 1.0, st_)
+        plan = BoundNetwork(schema.network, parts(), q0)
+        fast = compiled.integrate(plan, compiled.loop_arrays(plan, 1e-3, 1e-2), q0.copy(), 1.0, st_)
         python_plan = _CompiledPosePlan(schema.network, parts(), q0)
-        slow = _integrate(python_plan, CompiledSolver(), q0.copy(), 1.0, st_).arrays(python_plan)
+        slow = _integrate(python_plan, KernelSolver(), q0.copy(), 1.0, st_).arrays(python_plan)
         np.testing.assert_array_equal(fast.t, slow.t)
         np.testing.assert_array_equal(fast.q, slow.q)
         speeds = np.abs(np.diff(fast.q, axis=0)) / np.diff(fast.t)[:, None]
@@ -323,10 +324,10 @@ def test_volume_fields_run_compiled_as_the_python_loop_runs_them(which: str, mon
     fields = _volume_fields(x)[which]
     targets = [schema.forward(body.random_configuration(rng, collision_free=True)) for _ in range(6)]
     targets += [{"panda_hand_tcp": x + rng.normal(scale=0.12, size=3)} for _ in range(3)]
-    plan = Plan(schema.network, [PointAttractor("panda_hand_tcp", targets[0]["panda_hand_tcp"]), *fields], q0)
-    assert compiled.compile_plan(plan, 1e-3) is not None
+    plan = BoundNetwork(schema.network, [PointAttractor("panda_hand_tcp", targets[0]["panda_hand_tcp"]), *fields], q0)
+    assert compiled.loop_arrays(plan, 1e-3) is not None
     fast = [schema.reach(t, q0=q0, fields=fields) for t in targets]
-    monkeypatch.setattr(compiled, "compile_plan", lambda *args: None)
+    monkeypatch.setattr(compiled, "loop_arrays", lambda *args: None)
     slow = [schema.reach(t, q0=q0, fields=fields) for t in targets]
     plain = [schema.reach(t, q0=q0) for t in targets]
     acted = 0

@@ -191,4 +191,4 @@ def test_layer_rule_catches_an_upward_import(tmp_path: Path) -> None:
     imported = _imports(bad)
     assert imported == {"pmp_schema.robots.body", "pmp_schema", "pmp_schema.viz"}
     assert _imports(bad, every=False) == {"pmp_schema.robots.body", "pmp_schema"}
-    assert _layer("pmp_schema.robots.body") not in LAYERS[_layer("pmp_schema.network.engine.plan")]
+    assert _layer("pmp_schema.robots.body") not in LAYERS[_layer("pmp_schema.network.engine.bound")]

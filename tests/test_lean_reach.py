@@ -12,7 +12,7 @@ import pmp_schema as pmp
 from pmp_schema.attempts import relax_attempts
 from pmp_schema.network.contributions import PointAttractor
 from pmp_schema.network.engine import compiled
-from pmp_schema.network.engine.engine import _COMPILED, prepare
+from pmp_schema.network.engine.relaxation import _COMPILED, prepare
 from pmp_schema.network.engine.sampling import build_rollout
 from pmp_schema.network.rollout import LAZY, Rollout
 from pmp_schema.schema import COVERT, DEFAULT_RANGE, OVERT

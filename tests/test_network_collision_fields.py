@@ -11,7 +11,7 @@ import pytest
 import pmp_schema as pmp
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.contributions import FieldContext
-from pmp_schema.network.engine.engine import collision_verdict
+from pmp_schema.network.engine.relaxation import collision_verdict
 from pmp_schema.robots.collision_spheres import fit, random_surface, surface_points
 
 TABLE_TOP = -0.13

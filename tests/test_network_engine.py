@@ -18,11 +18,11 @@ from pmp_schema.network import (
     TimeBaseGenerator,
     relax,
 )
-from pmp_schema.network.engine.engine import _integrate as integrate
-from pmp_schema.network.engine.plan import MAX_PULL, Plan, pull_point
+from pmp_schema.network.engine.bound import MAX_PULL, BoundNetwork, pull_point
 from pmp_schema.network.engine.reference import GraphSolver
+from pmp_schema.network.engine.relaxation import _integrate as integrate
 from pmp_schema.network.engine.sampling import build_rollout
-from pmp_schema.network.engine.step import CompiledSolver
+from pmp_schema.network.engine.step import KernelSolver
 from pmp_schema.schema import COVERT, OVERT, RETRIES
 
 ROBOTS = {
@@ -58,7 +58,7 @@ class _Shadow:
     reads_data = True
 
     def __init__(self, network) -> None:
-        self.compiled, self.reference = CompiledSolver(), GraphSolver(network)
+        self.compiled, self.reference = KernelSolver(), GraphSolver(network)
         self.steps, self.worst_q, self.worst_force = 0, 0.0, 0.0
 
     def step(self, *args, **kwargs):
@@ -94,7 +94,7 @@ def test_every_step_of_the_engine_equals_the_graph_walk(schemas, robot: str, see
     fields = [sphere, repelling, JointRange(), Posture(q0, stiffness=0.5)]
     for st_ in (COVERT, OVERT):
         shadow = _Shadow(net)
-        plan = Plan(net, [*goals, *fields], q0)
+        plan = BoundNetwork(net, [*goals, *fields], q0)
         build_rollout(plan, shadow, integrate(plan, shadow, q0.copy(), 1.0, st_).arrays(plan), st_, lazy=False)
         assert shadow.steps >= st_.steps
         assert shadow.worst_q < 3e-9 and shadow.worst_force < 1e-9  # rad; N or N m relative to the largest
@@ -143,14 +143,14 @@ def test_the_comparison_covers_joint_stops_and_contacts(schemas, monkeypatch) ->
     """The hard cases above do press joints on their limits and put contact rows into the steps."""
     body, schema = schemas["icub"]
     contacts = []
-    original = Plan.hard_rows
+    original = BoundNetwork.hard_rows
 
     def counted(self, q, dq):
         rows = original(self, q, dq)
         contacts.append(rows is not None)
         return rows
 
-    monkeypatch.setattr(Plan, "hard_rows", counted)
+    monkeypatch.setattr(BoundNetwork, "hard_rows", counted)
     rng = np.random.default_rng(0)
     at_limit = with_contact = 0
     for _ in range(12):

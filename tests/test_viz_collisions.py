@@ -10,7 +10,7 @@ import pinocchio as pin
 import pytest
 
 import pmp_schema as pmp
-from pmp_schema.network.engine.engine import collision_verdict
+from pmp_schema.network.engine.relaxation import collision_verdict
 from pmp_schema.viz import collision_overlay, rollout_scene, timeline
 from pmp_schema.viz.static_window import read_commands
 

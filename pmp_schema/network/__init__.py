@@ -7,6 +7,7 @@ kernels of the engine) only.
 from pmp_schema.network.assembly import LinkContribution, Network, assemble
 from pmp_schema.network.branching import AssignmentNode, SumNode
 from pmp_schema.network.contributions import (
+    BoundContribution,
     Contribution,
     FieldContext,
     JointRange,
@@ -15,7 +16,6 @@ from pmp_schema.network.contributions import (
     Orientation,
     PointAttractor,
     Posture,
-    Supply,
     Task,
     TorqueField,
     VirtualTrajectory,
@@ -31,6 +31,7 @@ from pmp_schema.network.work_unit import UnitKind, WorkUnit
 __all__ = [
     "Admittance", "AssignmentNode", "Contribution", "FieldContext", "Gate", "JacobianLink", "JointRange",
     "JointVelocity", "LinkContribution", "MovementShape", "Network", "Obstacle", "Orientation", "PointAttractor",
-    "Posture", "RelaxationSettings", "Rollout", "Stiffness", "SumNode", "Supply", "Task", "TimeBaseGenerator",
+    "Posture", "RelaxationSettings", "Rollout", "Stiffness", "SumNode",
+    "BoundContribution", "Task", "TimeBaseGenerator",
     "TorqueField", "UnitKind", "VirtualTrajectory", "WorkUnit", "assemble", "movement_shape", "relax", "shape_of",
 ]

@@ -2,7 +2,7 @@
 
 Every goal, force field and constraint of the body schema is a :class:`Contribution`. Before a
 relaxation the engine binds each one to the network (:meth:`Contribution.bind`) and gets back a
-:class:`Supply`: some task rows (an elastic pull on an effector frame, timed by the TBG), a joint
+:class:`BoundContribution`: some task rows (an elastic pull on an effector frame, timed by the TBG), a joint
 torque (linear in q, or called at every sample), hard rows (obstacle contacts), and admittance limits
 (joint range stops, joint speed). The engine folds the supplies; it never asks what class a
 contribution is, so a new field is one new class anywhere, with a ``bind`` method.
@@ -130,7 +130,7 @@ Contacts = Callable[[FieldContext, np.ndarray], tuple[np.ndarray, np.ndarray] | 
 
 
 @dataclass(frozen=True)
-class Supply:
+class BoundContribution:
     """What one contribution supplies to a relaxation (all parts optional).
 
     Attributes:
@@ -172,7 +172,7 @@ def linear_torque(b: np.ndarray, k: np.ndarray, q: np.ndarray) -> np.ndarray:
 class Contribution:
     """Base of every goal, force field and constraint of the body schema."""
 
-    def bind(self, ctx: FieldContext) -> Supply:
+    def bind(self, ctx: FieldContext) -> BoundContribution:
         """What this contribution supplies to a relaxation of the network that ``ctx`` describes.
 
         Called once per relaxation, with ``ctx.q`` the start configuration. Names (frames, joints)
@@ -201,9 +201,9 @@ class TorqueField(Contribution):
         """Torque on every body joint (N m), shape (nq,)."""
         raise NotImplementedError(f"{type(self).__name__} must define torque()")
 
-    def bind(self, ctx: FieldContext) -> Supply:
+    def bind(self, ctx: FieldContext) -> BoundContribution:
         """A linear torque if the field declares one, else a torque called at every sample."""
         if self.is_null:
-            return Supply()
+            return BoundContribution()
         lin = self.linear(ctx)
-        return Supply(linear=lin) if lin is not None else Supply(torque=self.torque)
+        return BoundContribution(linear=lin) if lin is not None else BoundContribution(torque=self.torque)

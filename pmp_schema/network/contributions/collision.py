@@ -18,7 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from pmp_schema.errors import InvalidParameterError
-from pmp_schema.network.contributions.base import Contribution, FieldContext, Supply
+from pmp_schema.network.contributions.base import BoundContribution, Contribution, FieldContext
 from pmp_schema.network.contributions.volume import (
     LEVER,
     Items,
@@ -64,7 +64,7 @@ class SelfCollision(Contribution):
         if self.influence == 0:
             raise InvalidParameterError("SelfCollision influence must be > 0 m")
 
-    def bind(self, ctx: FieldContext) -> Supply:
+    def bind(self, ctx: FieldContext) -> BoundContribution:
         """The repulsion of the pairs near each other and their hard rows, on the pairs the network moves."""
         volume = needs_volume(ctx, "SelfCollision")
         moving = np.zeros(ctx.model.nq, dtype=bool)
@@ -92,7 +92,8 @@ class SelfCollision(Contribution):
         def contacts(c: FieldContext, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
             return geometry.rows(c, dq)
 
-        return Supply(torque=torque if self.stiffness > 0 else None, contacts=contacts, volume=geometry.items(self))
+        return BoundContribution(torque=torque if self.stiffness > 0 else None, contacts=contacts,
+                                 volume=geometry.items(self))
 
 
 class _Pairs:

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError
-from pmp_schema.network.contributions.base import Contribution, FieldContext, Supply, Task
+from pmp_schema.network.contributions.base import BoundContribution, Contribution, FieldContext, Task
 from pmp_schema.network.paths import point_at
 
 
@@ -56,9 +56,9 @@ class PointAttractor(Contribution):
     def __post_init__(self) -> None:
         object.__setattr__(self, "target", as_point(self.target, what=f"target of {self.effector!r}"))
 
-    def bind(self, ctx: FieldContext) -> Supply:
+    def bind(self, ctx: FieldContext) -> BoundContribution:
         """Three position rows towards a fixed target."""
-        return Supply(tasks=(Task(self.effector, ctx.frame_id(self.effector), target=self.target),))
+        return BoundContribution(tasks=(Task(self.effector, ctx.frame_id(self.effector), target=self.target),))
 
 
 @dataclass(frozen=True)
@@ -101,7 +101,7 @@ class VirtualTrajectory(Contribution):
             return as_point(self.path(float(t)), what=f"path of {self.effector!r} at t={t:.4g}")
         return point_at(self._points, self.duration, float(t))
 
-    def bind(self, ctx: FieldContext) -> Supply:
+    def bind(self, ctx: FieldContext) -> BoundContribution:
         """Three position rows towards the attractor's position at each sample."""
         def error(t: float, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
             return self.position(t) - position
@@ -109,7 +109,7 @@ class VirtualTrajectory(Contribution):
         path = None if callable(self.path) else self._points  # an array path runs in the compiled loop too
         task = Task(self.effector, ctx.frame_id(self.effector), error=error, reference=self.position, path=path,
                     path_duration=self.duration)
-        return Supply(tasks=(task,))
+        return BoundContribution(tasks=(task,))
 
 
 Goal = PointAttractor | VirtualTrajectory

@@ -7,7 +7,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from pmp_schema.errors import InvalidParameterError
-from pmp_schema.network.contributions.base import Contribution, FieldContext, Supply, TorqueField, linear_torque
+from pmp_schema.network.contributions.base import (
+    BoundContribution,
+    Contribution,
+    FieldContext,
+    TorqueField,
+    linear_torque,
+)
 
 
 @dataclass(frozen=True)
@@ -94,9 +100,9 @@ class JointRange(TorqueField):
         high = np.maximum(ctx.q - (ctx.upper - self.margin), 0.0)
         return self.stiffness * (low - high)
 
-    def bind(self, ctx: FieldContext) -> Supply:
+    def bind(self, ctx: FieldContext) -> BoundContribution:
         """The stops at the limits (if hard) and the barrier torque (if any)."""
-        return Supply(stops=bool(self.hard), torque=None if self.is_null else self.torque)
+        return BoundContribution(stops=bool(self.hard), torque=None if self.is_null else self.torque)
 
 
 @dataclass(frozen=True)
@@ -121,9 +127,9 @@ class JointVelocity(Contribution):
             raise InvalidParameterError(f"joint velocity limit must be > 0 rad/s, got {self.limit!r}")
         object.__setattr__(self, "limit", lim)
 
-    def bind(self, ctx: FieldContext) -> Supply:
+    def bind(self, ctx: FieldContext) -> BoundContribution:
         """An admittance limit only: no torque."""
-        return Supply(speed=self.bound(ctx.q.size))
+        return BoundContribution(speed=self.bound(ctx.q.size))
 
     def bound(self, nq: int) -> np.ndarray:
         """The bound of every body joint (rad/s)."""

@@ -9,7 +9,7 @@ import numpy as np
 import pinocchio as pin
 
 from pmp_schema.errors import InvalidParameterError
-from pmp_schema.network.contributions.base import FieldContext, Supply, TorqueField
+from pmp_schema.network.contributions.base import BoundContribution, FieldContext, TorqueField
 from pmp_schema.network.contributions.goals import as_point
 from pmp_schema.network.contributions.volume import (
     BOX,
@@ -149,7 +149,7 @@ class Obstacle(TorqueField):
         return (*(effectors if self.effectors is None else self.effectors),
                 *(() if self.links == "all" else self.links))
 
-    def bind(self, ctx: FieldContext) -> Supply:
+    def bind(self, ctx: FieldContext) -> BoundContribution:
         """The repulsion (a torque at every sample) and the hard contacts of the guarded points and spheres.
 
         A guarded frame is a sphere of radius 0 at its origin; each frame, and each link's spheres,
@@ -175,7 +175,7 @@ class Obstacle(TorqueField):
         free = moved(ctx.model, joint, moving)  # what no joint of the network moves, it cannot keep out
         points = _Spheres(joint[free], centre[free], radius[free], np.unique(group[free], return_inverse=True)[1])
         if not len(points.joints):
-            return Supply()
+            return BoundContribution()
         pin.forwardKinematics(ctx.model, ctx.data, ctx.q)
         points.floor = np.minimum(points.gaps(self, ctx)[0], 0.0)  # inside at the start: held no deeper
 
@@ -185,7 +185,8 @@ class Obstacle(TorqueField):
         def contacts(c: FieldContext, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
             return points.rows(self, c, dq)
 
-        return Supply(torque=torque if self.stiffness > 0 else None, contacts=contacts, volume=points.items(self))
+        return BoundContribution(torque=torque if self.stiffness > 0 else None, contacts=contacts,
+                                 volume=points.items(self))
 
     def shape_row(self) -> np.ndarray:
         """The shape as the compiled loop reads it: kind, centre, end or half extents, radius (m)."""

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError, UnknownFrameError
-from pmp_schema.network.contributions.base import Contribution, FieldContext, Supply, Task
+from pmp_schema.network.contributions.base import BoundContribution, Contribution, FieldContext, Task
 from pmp_schema.network.rotations import AXIS, ROTATION, goal_error
 
 
@@ -89,7 +89,7 @@ class Orientation(Contribution):
         """ROTATION for a full target rotation, AXIS for an axis goal (:mod:`pmp_schema.network.rotations`)."""
         return ROTATION if self.rotation is not None else AXIS
 
-    def bind(self, ctx: FieldContext) -> Supply:
+    def bind(self, ctx: FieldContext) -> BoundContribution:
         """Three angular rows of the effector's Jacobian, weighted by ``length``."""
         if ctx.effectors and self.effector not in ctx.effectors:
             raise UnknownFrameError(self.effector, ctx.effectors)
@@ -99,7 +99,7 @@ class Orientation(Contribution):
 
         task = Task(self.effector, ctx.frame_id(self.effector), angular=True, weight=self.length, error=error,
                     tolerance=self.tolerance, goal_kind=self.kind, goal=self._goal)
-        return Supply(tasks=(task,))
+        return BoundContribution(tasks=(task,))
 
     def error(self, rotation: np.ndarray) -> np.ndarray:
         """Rotation error (rad) in the root frame: the rotation vector that takes the frame to the goal."""

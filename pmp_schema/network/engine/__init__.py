@@ -1,5 +1,5 @@
 """The relaxation engine: a network compiled into a plan, stepped; and its reference interpreter."""
 
-from pmp_schema.network.engine.engine import ENGINES, relax
+from pmp_schema.network.engine.relaxation import ENGINES, relax
 
 __all__ = ["ENGINES", "relax"]

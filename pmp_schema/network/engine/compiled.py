@@ -5,7 +5,7 @@ targets under the joint range and the posture pull: nothing in their loop needs 
 rows then come from the compiled kinematics (:mod:`pmp_schema.network.kinematics`), the gains
 from the TBG's kernel (:func:`pmp_schema.network.tbg.gate_gain`), the step from
 :func:`~pmp_schema.network.engine.kernels.robust_step_into`, and :func:`relax_arrays` runs the engine's
-loop (``pmp_schema.network.engine.engine._integrate``: the step control, the accuracy
+loop (``pmp_schema.network.engine.relaxation._integrate``: the step control, the accuracy
 control, the stops and the terminal hold, decision for decision) without returning to Python
 between steps. Fixed wrist goals (a target rotation, an axis along a direction) are compiled too:
 their rows are the frames' angular Jacobians, their error the kernel of
@@ -25,8 +25,8 @@ import numpy as np
 
 from pmp_schema.jit import kernel
 from pmp_schema.network.engine import kernels
+from pmp_schema.network.engine.bound import BoundNetwork, Pose
 from pmp_schema.network.engine.contact_steps import hard_step_into, volume_step_into
-from pmp_schema.network.engine.plan import Plan, Pose
 from pmp_schema.network.engine.sampling import SampleArrays
 from pmp_schema.network.engine.volume_kernels import (
     CONTACT_TOLERANCE,
@@ -43,9 +43,9 @@ from pmp_schema.network.rotations import AXIS, PATH, POSITION, ROTATION, goal_er
 from pmp_schema.network.settings import RelaxationSettings
 from pmp_schema.network.tbg import _profile, gate_gain
 
-#: Indices of the float settings in ``fpar``.
+#: Indices of the float settings in ``float_settings``.
 F_DURATION, F_ALPHA, F_RATE, F_K, F_MU, F_NONLINEARITY, F_MAX_GAIN = range(7)
-#: Indices of the integer settings in ``ipar``.
+#: Indices of the integer settings in ``int_settings``.
 I_INTEGRAL, I_NORMALISED, I_FADE, I_PASSES, I_STOPS, I_MAX_SPLITS, I_TERMINAL, I_LONG_WAY, I_SPEED = range(9)
 
 
@@ -55,7 +55,7 @@ def _pose(kin: tuple, support: np.ndarray, frames: np.ndarray, weights: np.ndarr
     """The task frames' positions, rotations and rows at q, into x (rows,), rot (tasks, 3, 3), jac (rows, nq).
 
     A position task's rows are its frame's position Jacobian, a wrist task's the angular one times
-    its weight (m/rad), as :meth:`Plan.pose` stacks them.
+    its weight (m/rad), as :meth:`BoundNetwork.pose` stacks them.
     """
     jr, jt, fr, ft, fj = ws
     kinematics(kin[0], kin[1], kin[2], kin[3], kin[4], kin[5], kin[6], kin[7], kin[8], kin[9], support, frames, q,
@@ -77,7 +77,7 @@ def _pose(kin: tuple, support: np.ndarray, frames: np.ndarray, weights: np.ndarr
 @kernel(inline=True)
 def _error(goals: tuple, rotations: np.ndarray, target: np.ndarray, t: float, x: np.ndarray, rot: np.ndarray,
            refs: np.ndarray, long_way: bool, e3: np.ndarray, err: np.ndarray) -> None:  # pragma: no cover
-    """The task error at time t (s) into err (rows,), as :meth:`Plan.error`.
+    """The task error at time t (s) into err (rows,), as :meth:`BoundNetwork.error`.
 
     target - x on fixed position rows, the path's point at t - x on a moving attractor's, weight
     times the rotation error on wrist rows; with ``long_way``, full target rotations turn the long
@@ -103,7 +103,8 @@ def _error(goals: tuple, rotations: np.ndarray, target: np.ndarray, t: float, x:
 @kernel
 def relax_arrays(
     kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarray, goals: tuple, target: np.ndarray,
-    limits: np.ndarray, q0: np.ndarray, grid: np.ndarray, fpar: np.ndarray, ipar: np.ndarray, volume: tuple,
+    limits: np.ndarray, q0: np.ndarray, grid: np.ndarray, float_settings: np.ndarray, int_settings: np.ndarray,
+    volume: tuple,
 ) -> tuple:  # pragma: no cover
     """One relaxation towards fixed goals and paths; returns (n, t, q, x, jac, err, rotations, tau) of its samples.
 
@@ -112,18 +113,18 @@ def relax_arrays(
         support: the joints carrying the task frames.
         frames: the task frames (Pinocchio ids), one per task.
         joints: (6, nq) the plan's admittance, linear torque b and k, lower and upper limits, and
-            speed bounds (rad/s; read when ``ipar[I_SPEED]``: a step faster than them is scaled down
+            speed bounds (rad/s; read when ``int_settings[I_SPEED]``: a step faster than them is scaled down
             to them, and the terminal hold is off).
         goals: (kinds, rotations, weights, paths, lengths, durations) per task: its goal kind
             (:mod:`pmp_schema.network.rotations`), its (3, 3) wrist goal, its weight (m/rad; 1 for a
             position), and a moving attractor's points (m, padded), their count and duration (s).
         target: (rows,) the stacked targets of the fixed position tasks (m; the other rows unused).
         limits: per task, the residual below which the terminal hold stops (m, weighted rad:
-            :meth:`Plan.hold_limits`).
+            :meth:`BoundNetwork.hold_limits`).
         q0: the start (rad or m).
         grid: the planned sample times (s).
-        fpar: the float settings, indexed by the ``F_*`` constants.
-        ipar: the integer settings, indexed by the ``I_*`` constants.
+        float_settings: the float settings, indexed by the ``F_*`` constants.
+        int_settings: the integer settings, indexed by the ``I_*`` constants.
         volume: the volume fields' spheres and items (:mod:`~pmp_schema.network.engine.volume_kernels`;
             :func:`~pmp_schema.network.engine.volume_kernels.empty_volume` for none): their
             repulsion and their hard rows, as the Python loop's torque fields and contacts.
@@ -136,10 +137,10 @@ def relax_arrays(
     """
     kinds, rotations, weights = goals[0], goals[1], goals[2]
     nq, rows, nf = q0.shape[0], target.shape[0], frames.shape[0]
-    duration, alpha, rate = fpar[F_DURATION], fpar[F_ALPHA], fpar[F_RATE]
-    nl2, max_gain = fpar[F_NONLINEARITY] ** 2, fpar[F_MAX_GAIN]
-    passes, stops, max_splits = ipar[I_PASSES], ipar[I_STOPS] != 0, ipar[I_MAX_SPLITS]
-    bounded = ipar[I_SPEED] != 0
+    duration, alpha, rate = float_settings[F_DURATION], float_settings[F_ALPHA], float_settings[F_RATE]
+    nl2, max_gain = float_settings[F_NONLINEARITY] ** 2, float_settings[F_MAX_GAIN]
+    passes, stops, max_splits = int_settings[I_PASSES], int_settings[I_STOPS] != 0, int_settings[I_MAX_SPLITS]
+    bounded = int_settings[I_SPEED] != 0
     cap = grid.shape[0] + max_splits
     ts, qs, xs, rs = np.empty(cap), np.empty((cap, nq)), np.empty((cap, rows)), np.empty((cap, nf, 3, 3))
     jacs, errs = np.empty((cap, rows, nq)), np.zeros((cap, rows))
@@ -155,7 +156,7 @@ def relax_arrays(
     q = q0.copy()
     _pose(kin, support, frames, weights, kinds, q, ws, xs[0], jacs[0], rs[0])
     torque_into(kin, volume, q, vw, taus[0])
-    long_way, refs = ipar[I_LONG_WAY] != 0, np.zeros((nf, 3))
+    long_way, refs = int_settings[I_LONG_WAY] != 0, np.zeros((nf, 3))
     if long_way:  # the rotation errors at the start: which way is the long one
         for i in range(nf):
             if kinds[i] == ROTATION:
@@ -163,15 +164,17 @@ def relax_arrays(
     ts[0], qs[0] = 0.0, q
     n, t, k, splits, t_next = 1, 0.0, 1, 0, grid[1]
     while True:
-        gain = gate_gain(t, t_next, duration, alpha, rate, ipar[I_INTEGRAL] != 0)
+        gain = gate_gain(t, t_next, duration, alpha, rate, int_settings[I_INTEGRAL] != 0)
         splittable = splits < max_splits and t_next - t > 1e-4 * duration
         if max_gain > 0 and gain > max_gain and splittable:
             t_next, splits = 0.5 * (t + t_next), splits + 1
             continue
-        c1, c2 = kernels.coefficients(gain, fpar[F_K], fpar[F_MU], ipar[I_NORMALISED] != 0)
-        h = (t_next - t) * ((1.0 - _profile(min(max(t / duration, 0.0), 1.0))) if ipar[I_FADE] != 0 else 1.0)
+        scale, damping = kernels.coefficients(gain, float_settings[F_K], float_settings[F_MU],
+                                              int_settings[I_NORMALISED] != 0)
+        h = (t_next - t) * ((1.0 - _profile(min(max(t / duration, 0.0), 1.0))) if int_settings[I_FADE] != 0 else 1.0)
         _error(goals, rotations, target, t_next, xs[n - 1], rs[n - 1], refs, long_way, e3, err)
-        volume_step_into(kin, volume, vw, jacs[n - 1], joints, c1, c2, err, h, taus[n - 1], q, passes, stops, step_ws,
+        volume_step_into(kin, volume, vw, jacs[n - 1], joints, scale, damping, err, h, taus[n - 1], q, passes, stops,
+                         step_ws,
                          hjac, herr, new)
         if bounded:  # the admittance drops for a step that is too fast, as the Python loop's
             ratio = -np.inf
@@ -206,7 +209,7 @@ def relax_arrays(
             k += 1
         t_next = grid[k]
     moved = False
-    for _ in range(0 if bounded else ipar[I_TERMINAL]):  # the terminal hold (none under speed bounds)
+    for _ in range(0 if bounded else int_settings[I_TERMINAL]):  # the terminal hold (none under speed bounds)
         _error(goals, rotations, target, duration, xs[n - 1], rs[n - 1], refs, long_way, e3, err)
         if kernels.settled(err, limits):
             break
@@ -255,7 +258,7 @@ def final_errors(goals: tuple, rotations: np.ndarray, targets: np.ndarray, t: fl
                  refs: np.ndarray, e3: np.ndarray, err: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover
     """Each task's final error into ``out`` (tasks,): m towards the attractor itself, rad to a wrist goal.
 
-    As :meth:`Plan.residuals`: the distance of its three rows of the error at the last sample
+    As :meth:`BoundNetwork.residuals`: the distance of its three rows of the error at the last sample
     (time t, task positions x, frame rotations rot), divided by its weight; wrist goals the short
     way round. ``refs``, ``e3`` and ``err``: scratch of (tasks, 3), 3 and rows.
     """
@@ -268,13 +271,14 @@ def final_errors(goals: tuple, rotations: np.ndarray, targets: np.ndarray, t: fl
 @kernel
 def relax_measured(
     kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarray, goals: tuple, pulls: np.ndarray,
-    targets: np.ndarray, limits: np.ndarray, q0: np.ndarray, grid: np.ndarray, fpar: np.ndarray, ipar: np.ndarray,
+    targets: np.ndarray, limits: np.ndarray, q0: np.ndarray, grid: np.ndarray, float_settings: np.ndarray,
+    int_settings: np.ndarray,
     volume: tuple,
 ) -> tuple:  # pragma: no cover
     """:func:`relax_arrays` towards ``pulls``, and its final errors towards ``targets``, as a row of :func:`relax_many`.
 
     ``pulls`` are where the attractors pull from, ``targets`` the attractors themselves (they differ
-    for targets beyond :data:`~pmp_schema.network.engine.plan.MAX_PULL`).
+    for targets beyond :data:`~pmp_schema.network.engine.bound.MAX_PULL`).
 
     Returns:
         The samples' times (s) and configurations of :func:`relax_arrays`, the last configuration (a
@@ -282,8 +286,9 @@ def relax_measured(
         handing four more arrays to Python costs a fifth of a covert reach, and the same call of
         :func:`relax_arrays` gives them again, bit for bit, when a rollout's trajectories are read.
     """
-    n, ts, qs, xs, _, _, rs, _ = relax_arrays(kin, support, frames, joints, goals, pulls, limits, q0, grid, fpar,
-                                              ipar, volume)
+    n, ts, qs, xs, _, _, rs, _ = relax_arrays(kin, support, frames, joints, goals, pulls, limits, q0, grid,
+                                              float_settings,
+                                              int_settings, volume)
     errors = np.empty(limits.shape[0])
     final_errors(goals, goals[1], targets, ts[n - 1], xs[n - 1], rs[n - 1], np.zeros((limits.shape[0], 3)),
                  np.empty(3), np.empty(pulls.shape[0]), errors)
@@ -308,13 +313,13 @@ def _long(kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarra
 @kernel(waits=_long)
 def relax_many(
     kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarray, goals: tuple, pulls: np.ndarray,
-    targets: np.ndarray, limits: np.ndarray, starts: np.ndarray, grid: np.ndarray, fpar: np.ndarray,
-    ipar: np.ndarray, volume: tuple,
+    targets: np.ndarray, limits: np.ndarray, starts: np.ndarray, grid: np.ndarray, float_settings: np.ndarray,
+    int_settings: np.ndarray, volume: tuple,
 ) -> tuple:  # pragma: no cover
     """:func:`relax_arrays` for each row of ``pulls`` (N, rows) from the start in the same row of ``starts``.
 
     ``pulls`` are where the attractors pull from, ``targets`` the attractors themselves (they differ
-    for targets beyond :data:`~pmp_schema.network.engine.plan.MAX_PULL`). ``goals`` is as for
+    for targets beyond :data:`~pmp_schema.network.engine.bound.MAX_PULL`). ``goals`` is as for
     :func:`relax_arrays`, but with rotations (N, tasks, 3, 3), one row per relaxation; ``volume`` as there.
 
     Returns:
@@ -329,7 +334,7 @@ def relax_many(
     for i in range(m):
         row = (kinds, rotations[i], goals[2], goals[3], goals[4], goals[5])
         n, ts, qs, xs, _, _, rs, _ = relax_arrays(kin, support, frames, joints, row, pulls[i], limits, starts[i],
-                                                  grid, fpar, ipar, volume)
+                                                  grid, float_settings, int_settings, volume)
         q_final[i] = qs[n - 1]
         final_errors(row, rotations[i], targets[i], ts[n - 1], xs[n - 1], rs[n - 1], refs, e3, err, errors[i])
         for c in range(nq):
@@ -344,7 +349,7 @@ def relax_many(
 _PARTS: dict[tuple[int, tuple[int, ...]], tuple] = {}
 
 
-class CompiledPlan(NamedTuple):
+class LoopArrays(NamedTuple):
     """What :func:`relax_arrays` takes of a plan besides its ``joints``."""
 
     kin: tuple[np.ndarray, ...]
@@ -357,7 +362,7 @@ class CompiledPlan(NamedTuple):
     volume: tuple  # the volume fields' spheres and items (volume_kernels), empty without them
 
 
-def compile_plan(plan: Plan, tolerance: float, angle_tolerance: float = 1e-2) -> CompiledPlan | None:
+def loop_arrays(plan: BoundNetwork, tolerance: float, angle_tolerance: float = 1e-2) -> LoopArrays | None:
     """The plan's arrays for the compiled loop, or None if some part of it needs Python.
 
     Args:
@@ -380,7 +385,7 @@ def compile_plan(plan: Plan, tolerance: float, angle_tolerance: float = 1e-2) ->
         return None
     kinds, rotations, weights, target, paths, lengths, durations = plan.goals
     tolerances = np.array(plan.tolerances(tolerance, angle_tolerance))
-    return CompiledPlan(found[1], found[2], found[3], (kinds, rotations, weights, paths, lengths, durations), target,
+    return LoopArrays(found[1], found[2], found[3], (kinds, rotations, weights, paths, lengths, durations), target,
                         tolerances, plan.hold_limits(tolerance, angle_tolerance),
                         compile_volume(plan.volume, found[1][0]))
 
@@ -388,27 +393,29 @@ def compile_plan(plan: Plan, tolerance: float, angle_tolerance: float = 1e-2) ->
 @functools.lru_cache(maxsize=256)
 def settings_arrays(st: RelaxationSettings, duration: float, stops: bool,
                     bounded: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The planned grid and the ``fpar`` and ``ipar`` of :func:`relax_arrays` for the settings (read-only).
+    """The planned grid and the ``float_settings`` and ``int_settings`` of :func:`relax_arrays` (read-only).
 
     ``stops``: joints stop at their limits; ``bounded``: the plan has speed bounds (``joints[5]``).
     """
     k = st.stiffness
-    fpar = np.array([duration, st.alpha, st.tracking_rate, k.k, k.mu, st.nonlinearity, st.max_gain])
-    ipar = np.array([st.gate_integral, k.normalised, st.fade_intrinsic, st.limit_passes, stops, st.max_splits,
+    float_settings = np.array([duration, st.alpha, st.tracking_rate, k.k, k.mu, st.nonlinearity, st.max_gain])
+    int_settings = np.array([st.gate_integral, k.normalised, st.fade_intrinsic, st.limit_passes, stops, st.max_splits,
                      st.terminal_iterations, st.long_way, bounded], dtype=np.int64)
-    fpar.setflags(write=False)
-    ipar.setflags(write=False)
-    return st.grid(duration), fpar, ipar
+    float_settings.setflags(write=False)
+    int_settings.setflags(write=False)
+    return st.grid(duration), float_settings, int_settings
 
 
-def integrate(plan: Plan, cp: CompiledPlan, q: np.ndarray, duration: float, st: RelaxationSettings) -> SampleArrays:
+def integrate(plan: BoundNetwork, cp: LoopArrays, q: np.ndarray, duration: float,
+              st: RelaxationSettings) -> SampleArrays:
     """The relaxation's samples from the compiled loop (see :func:`relax_arrays`)."""
-    grid, fpar, ipar = settings_arrays(st, duration, plan.stops, plan.speed is not None)
+    grid, float_settings, int_settings = settings_arrays(st, duration, plan.stops, plan.speed is not None)
     return sample_arrays(plan, *relax_arrays(cp.kin, cp.support, cp.frames, plan.joints, cp.goals, cp.target,
-                                             cp.limits, q, grid, fpar, ipar, cp.volume), long_way=st.long_way)
+                                             cp.limits, q, grid, float_settings, int_settings, cp.volume),
+                        long_way=st.long_way)
 
 
-def sample_arrays(plan: Plan, n: int, ts: np.ndarray, qs: np.ndarray, xs: np.ndarray, jacs: np.ndarray,
+def sample_arrays(plan: BoundNetwork, n: int, ts: np.ndarray, qs: np.ndarray, xs: np.ndarray, jacs: np.ndarray,
                   errs: np.ndarray, rs: np.ndarray, taus: np.ndarray, *, long_way: bool = False) -> SampleArrays:
     """The samples of what :func:`relax_arrays` returns for the plan (``long_way``: the settings' of that run)."""
     first = Pose(xs[0], jacs[0], None if plan.target is not None else tuple(rs[0]))

@@ -3,7 +3,7 @@
 A covert reach is a handful of steps on 3 x n matrices, where numpy's per-call overhead, not the
 arithmetic, sets the cost: the step's small dense algebra is compiled (numba, cached on disk after
 the first use), and both loops of the engine call it (:mod:`~pmp_schema.network.engine.compiled`
-and :mod:`~pmp_schema.network.engine.engine`). The reference interpreter
+and :mod:`~pmp_schema.network.engine.relaxation`). The reference interpreter
 (:mod:`pmp_schema.network.engine.reference`) computes the same step by walking the network's graph;
 the tests check that both give the same rollouts.
 """
@@ -52,7 +52,7 @@ def workspace(rows: int, n: int) -> tuple:  # pragma: no cover
 
     ja (rows, n), the step matrix (rows, rows), its right-hand side, Cholesky factor and solution
     (rows), then dq, the admittance, the shift and the new configuration (n), the intrinsic share of
-    the motion (n) and the error owed by the joints that are still free (rows).
+    the motion (n) and the error remaining by the joints that are still free (rows).
     """
     return (np.empty((rows, n)), np.empty((rows, rows)), np.empty(rows), np.zeros((rows, rows)), np.empty(rows),
             np.empty(rows), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(rows))
@@ -60,13 +60,13 @@ def workspace(rows: int, n: int) -> tuple:  # pragma: no cover
 
 @kernel(inline=True)
 def solve_step(
-    jac: np.ndarray, av: np.ndarray, c1: float, c2: float, tasks: int, err: np.ndarray, shift: np.ndarray,
+    jac: np.ndarray, av: np.ndarray, scale: float, damping: float, tasks: int, err: np.ndarray, shift: np.ndarray,
     hard_damping: float, ws: tuple,
 ) -> bool:  # pragma: no cover
     """One linear solve of the implicit step: dq = A J^T (G F) + shift, into ``ws``'s dq.
 
     The first ``tasks`` rows of ``jac`` are task rows, whose block of the step matrix is
-    c1 J A J^T + c2 I; the others are hard rows (contacts) with a tiny ``hard_damping``.
+    scale J A J^T + damping I; the others are hard rows (contacts) with a tiny ``hard_damping``.
 
     Returns:
         False if the step matrix was not positive definite (dq is then the shift alone).
@@ -91,8 +91,8 @@ def solve_step(
         rhs[i] = s
     for i in range(tasks):
         for j in range(tasks):
-            m[i, j] *= c1
-        m[i, i] += c2
+            m[i, j] *= scale
+        m[i, i] += damping
     for i in range(tasks, r):
         m[i, i] += hard_damping
     for c in range(n):
@@ -108,7 +108,7 @@ def solve_step(
 
 @kernel(inline=True)
 def limited_step(
-    jac: np.ndarray, joints: np.ndarray, c1: float, c2: float, tasks: int, err: np.ndarray, h: float,
+    jac: np.ndarray, joints: np.ndarray, scale: float, damping: float, tasks: int, err: np.ndarray, h: float,
     tau: np.ndarray, q: np.ndarray, passes: int, stops: bool, hard_damping: float, ws: tuple,
 ) -> bool:  # pragma: no cover
     """The implicit step from q, with joints that stop at their limits (see ``step.py``), into ``ws``'s new q.
@@ -120,19 +120,19 @@ def limited_step(
     A joint that would leave its range stops at the limit with admittance 0 for the rest of the
     step, and the step is solved again for the others, up to ``passes`` times. The motion d that
     the pull gave a stopped joint is part of the interval's step, not added to it: the task rows ask
-    the others for e - J shift - (c1 - 1) J d, so that the effector moves as far along the TBG's
-    profile as without the stop (else it overshoots by (1 - 1/c1) J d: a jump in its speed).
+    the others for e - J shift - (scale - 1) J d, so that the effector moves as far along the TBG's
+    profile as without the stop (else it overshoots by (1 - 1/scale) J d: a jump in its speed).
 
     Returns:
         False if a step matrix was not positive definite.
     """
     n = q.shape[0]
-    dq, av, shift, new, intrinsic, owed = ws[6], ws[7], ws[8], ws[9], ws[10], ws[11]
+    dq, av, shift, new, intrinsic, remaining = ws[6], ws[7], ws[8], ws[9], ws[10], ws[11]
     for i in range(n):
         av[i] = joints[0, i]
         shift[i] = (h * joints[0, i]) * ((joints[1, i] - joints[2, i] * q[i]) + tau[i])
         intrinsic[i] = shift[i]
-    if not solve_step(jac, av, c1, c2, tasks, err, shift, hard_damping, ws):
+    if not solve_step(jac, av, scale, damping, tasks, err, shift, hard_damping, ws):
         return False
     for i in range(n):
         new[i] = q[i] + dq[i]
@@ -155,14 +155,14 @@ def limited_step(
                 new[i] = q[i] + shift[i]
             return True
         for j in range(err.shape[0]):
-            owed[j] = err[j]
+            remaining[j] = err[j]
         for j in range(tasks):
             s = 0.0
             for i in range(n):
                 if av[i] == 0.0 and joints[0, i] > 0.0:  # stopped in this step
                     s += jac[j, i] * (shift[i] - intrinsic[i])
-            owed[j] -= (c1 - 1.0) * s
-        if not solve_step(jac, av, c1, c2, tasks, owed, shift, hard_damping, ws):
+            remaining[j] -= (scale - 1.0) * s
+        if not solve_step(jac, av, scale, damping, tasks, remaining, shift, hard_damping, ws):
             return False
         for i in range(n):
             new[i] = q[i] + dq[i]
@@ -192,9 +192,9 @@ def settled(err: np.ndarray, limits: np.ndarray) -> bool:  # pragma: no cover
 
 #: m^2 per unit admittance: keeps a Gauss-Newton step (the interval that ends at T) well posed at singularities.
 GN_DAMPING = 1e-6
-#: Damping of contact rows relative to the task rows' c2: a contact that duplicates a task direction
+#: Damping of contact rows relative to the task rows' damping: a contact that duplicates a task direction
 #: (an effector pulled into the plane it rests on) wins over the pull by this ratio, and the system
-#: stays well posed (its Schur complement is of the order of c2).
+#: stays well posed (its Schur complement is of the order of damping).
 CONTACT_DAMPING = 1e-6
 
 
@@ -213,7 +213,9 @@ def compliance(mu: float, normalised: bool) -> tuple[float, float]:  # pragma: n
 
 @kernel
 def coefficients(gain: float, k: float, mu: float, normalised: bool) -> tuple[float, float]:  # pragma: no cover
-    """(c1, c2) of the step matrix c1 J A J^T + c2 I = J A J^T + K^-1 / G for the interval's gate integral G (``gain``).
+    """(scale, damping) of the step matrix scale J A J^T + damping I = J A J^T + K^-1 / G.
+
+    G is the interval's gate integral (``gain``).
 
     K^-1 is the effector units' :func:`compliance`; the interval that ends at T (G infinite) is a
     Gauss-Newton step.
@@ -227,34 +229,35 @@ def coefficients(gain: float, k: float, mu: float, normalised: bool) -> tuple[fl
 
 @kernel
 def robust_step_into(
-    jac: np.ndarray, joints: np.ndarray, c1: float, c2: float, tasks: int, err: np.ndarray, h: float,
+    jac: np.ndarray, joints: np.ndarray, scale: float, damping: float, tasks: int, err: np.ndarray, h: float,
     tau: np.ndarray, q: np.ndarray, passes: int, stops: bool, ws: tuple, out: np.ndarray,
 ) -> None:  # pragma: no cover
     """:func:`limited_step` into ``out``, made more damped (a shorter step in the same direction) while singular.
 
-    Hard rows beyond the first ``tasks`` get ``CONTACT_DAMPING`` times the task rows' c2; ``ws`` is
+    Hard rows beyond the first ``tasks`` get ``CONTACT_DAMPING`` times the task rows' damping; ``ws`` is
     a :func:`workspace` for ``jac``'s shape. A step that stays singular leaves q where it was.
     """
-    damping = CONTACT_DAMPING * c2
+    contact_damping = CONTACT_DAMPING * damping
     for _ in range(4):
-        if limited_step(jac, joints, c1, c2, tasks, err, h, tau, q, passes, stops, damping, ws):
+        if limited_step(jac, joints, scale, damping, tasks, err, h, tau, q, passes, stops, contact_damping, ws):
             new = ws[9]
             for i in range(q.shape[0]):
                 out[i] = new[i]
             return
-        c2, damping = max(c2, GN_DAMPING) * 1e3, damping * 1e3
+        damping, contact_damping = max(damping, GN_DAMPING) * 1e3, contact_damping * 1e3
     for i in range(q.shape[0]):
         out[i] = q[i]
 
 
 @kernel
 def robust_step(
-    jac: np.ndarray, joints: np.ndarray, c1: float, c2: float, tasks: int, err: np.ndarray, h: float,
+    jac: np.ndarray, joints: np.ndarray, scale: float, damping: float, tasks: int, err: np.ndarray, h: float,
     tau: np.ndarray, q: np.ndarray, passes: int, stops: bool,
 ) -> np.ndarray:  # pragma: no cover
     """:func:`robust_step_into` a new array, with its own scratch: the step as the Python loop takes it."""
     out = np.empty(q.shape[0])
-    robust_step_into(jac, joints, c1, c2, tasks, err, h, tau, q, passes, stops, workspace(jac.shape[0], q.shape[0]),
+    robust_step_into(jac, joints, scale, damping, tasks, err, h, tau, q, passes, stops, workspace(jac.shape[0],
+                                                                                                  q.shape[0]),
                      out)
     return out
 

@@ -23,7 +23,7 @@ import numpy as np
 
 from pmp_schema.network.assembly import Network
 from pmp_schema.network.contributions.base import linear_torque
-from pmp_schema.network.engine.plan import Plan, Pose
+from pmp_schema.network.engine.bound import BoundNetwork, Pose
 
 Hard = tuple[np.ndarray, np.ndarray] | None
 
@@ -38,7 +38,7 @@ class GraphSolver:
         self._links = {(link.effector.name, link.joints.name): link for link in network.links}
 
     # -- the walks -------------------------------------------------------------------------------
-    def _blocks(self, plan: Plan, hard: Hard) -> list[tuple[str | None, dict[str, np.ndarray]]]:
+    def _blocks(self, plan: BoundNetwork, hard: Hard) -> list[tuple[str | None, dict[str, np.ndarray]]]:
         """Per group of 3 task rows (and per hard row): its effector and the J of each of its links."""
         net, model, data = self.net, plan.model, plan.data
         blocks = []
@@ -92,11 +92,12 @@ class GraphSolver:
         return {u: vector[unit.indices].copy() for u, unit in self.net.joint_units.items()}
 
     # -- the solver protocol ----------------------------------------------------------------------
-    def _solve(self, plan: Plan, av: np.ndarray, c1: float, c2: float, err: np.ndarray, shift: np.ndarray,
-               hard: Hard, owed: np.ndarray | None = None) -> np.ndarray:
+    def _solve(self, plan: BoundNetwork, av: np.ndarray, scale: float, damping: float, err: np.ndarray,
+               shift: np.ndarray,
+               hard: Hard, remaining: np.ndarray | None = None) -> np.ndarray:
         """One linear solve of the implicit step: dq = A J^T (G F) + shift.
 
-        ``owed``: the stopped joints' (c1 - 1) d, whose displacement the task rows take off their error.
+        ``remaining``: the stopped joints' (scale - 1) d, whose displacement the task rows take off their error.
         """
         from pmp_schema.network.engine.step import CONTACT_DAMPING
 
@@ -108,18 +109,19 @@ class GraphSolver:
             unit_force[i] = 1.0
             compliance[:, i] = self._displacement(blocks, self._motion(self._torque(blocks, unit_force), av))
         t = plan.rows
-        compliance[:t, :t] *= c1
-        compliance[np.arange(t), np.arange(t)] += c2
-        compliance[np.arange(t, r), np.arange(t, r)] += CONTACT_DAMPING * c2
+        compliance[:t, :t] *= scale
+        compliance[np.arange(t), np.arange(t)] += damping
+        compliance[np.arange(t, r), np.arange(t, r)] += CONTACT_DAMPING * damping
         rhs = err if hard is None else np.concatenate([err, hard[1]])
         rhs = rhs - self._displacement(blocks, self._per_unit(shift))
-        if owed is not None:  # the stopped joints' pulled motion is part of the task rows' step
-            rhs[:t] -= self._displacement(blocks, self._per_unit(owed))[:t]
+        if remaining is not None:  # the stopped joints' pulled motion is part of the task rows' step
+            rhs[:t] -= self._displacement(blocks, self._per_unit(remaining))[:t]
         force_g = self.force_g = np.linalg.solve(compliance, rhs)
         return self._joint_vector(self._motion(self._torque(blocks, force_g), av), plan.model.nq) + shift
 
-    def step(self, plan: Plan, pose: Pose, q: np.ndarray, err: np.ndarray, h: float, tau: np.ndarray, c1: float,
-             c2: float, hard: Hard, *, passes: int, stops: bool) -> np.ndarray:
+    def step(self, plan: BoundNetwork, pose: Pose, q: np.ndarray, err: np.ndarray, h: float, tau: np.ndarray,
+             scale: float,
+             damping: float, hard: Hard, *, passes: int, stops: bool) -> np.ndarray:
         """See :class:`pmp_schema.network.engine.step.Solver`: the joint range stops in plain Python.
 
         Hard rows are inequalities, as in :func:`~pmp_schema.network.engine.contact_steps.hard_step_into`:
@@ -128,22 +130,23 @@ class GraphSolver:
         from pmp_schema.network.engine.contact_steps import DROPS
 
         for _ in range(DROPS):
-            new = self._step(plan, q, err, h, tau, c1, c2, hard, passes=passes, stops=stops)
+            new = self._step(plan, q, err, h, tau, scale, damping, hard, passes=passes, stops=stops)
             if hard is None:
                 return new
             pushing = self.force_g[plan.rows:] >= 0.0
             if pushing.all():
                 return new
             hard = (hard[0][pushing], hard[1][pushing]) if pushing.any() else None
-        return self._step(plan, q, err, h, tau, c1, c2, hard, passes=passes, stops=stops)
+        return self._step(plan, q, err, h, tau, scale, damping, hard, passes=passes, stops=stops)
 
-    def _step(self, plan: Plan, q: np.ndarray, err: np.ndarray, h: float, tau: np.ndarray, c1: float, c2: float,
+    def _step(self, plan: BoundNetwork, q: np.ndarray, err: np.ndarray, h: float, tau: np.ndarray, scale: float,
+              damping: float,
               hard: Hard, *, passes: int, stops: bool) -> np.ndarray:
         av = plan.a.copy()
         tau_all = linear_torque(plan.lin_b, plan.lin_k, q) + tau
         shift = self._joint_vector(self._motion(self._per_unit(h * tau_all), av), plan.model.nq)
         intrinsic = shift.copy()
-        dq = self._solve(plan, av, c1, c2, err, shift, hard)
+        dq = self._solve(plan, av, scale, damping, err, shift, hard)
         new = q + dq
         if not stops:
             return new
@@ -156,12 +159,12 @@ class GraphSolver:
             if not (av > 0).any():
                 return q + shift
             stopped = (plan.a > 0) & (av == 0)
-            owed = np.where(stopped, (c1 - 1.0) * (shift - intrinsic), 0.0)
-            dq = self._solve(plan, av, c1, c2, err, shift, hard, owed)
+            remaining = np.where(stopped, (scale - 1.0) * (shift - intrinsic), 0.0)
+            dq = self._solve(plan, av, scale, damping, err, shift, hard, remaining)
             new = q + dq
         return np.clip(new, plan.lower, plan.upper)
 
-    def torques(self, plan: Plan, jacs: np.ndarray, forces: np.ndarray, intrinsic: np.ndarray) -> np.ndarray:
+    def torques(self, plan: BoundNetwork, jacs: np.ndarray, forces: np.ndarray, intrinsic: np.ndarray) -> np.ndarray:
         """Every sample's joint force nodes, walked down the links from the effector forces (N m)."""
         out = intrinsic.copy()
         for n in range(len(jacs)):

@@ -9,8 +9,8 @@ from typing import NamedTuple
 import numpy as np
 
 from pmp_schema.network.contributions.base import linear_torque
+from pmp_schema.network.engine.bound import BoundNetwork, Pose
 from pmp_schema.network.engine.forces import elastic_forces
-from pmp_schema.network.engine.plan import Plan, Pose
 from pmp_schema.network.rollout import Rollout, reached
 from pmp_schema.network.settings import RelaxationSettings
 from pmp_schema.network.tbg import Gate
@@ -43,7 +43,7 @@ class Samples:
         self.err.append(err)
         self.tau_extra.append(tau_extra)
 
-    def arrays(self, plan: Plan) -> SampleArrays:
+    def arrays(self, plan: BoundNetwork) -> SampleArrays:
         """The samples stacked into arrays."""
         mid = np.array(self.err[1:-1]).reshape(-1, plan.rows)
         errs = np.concatenate([np.zeros((1, plan.rows)), mid, np.zeros((1, plan.rows))])
@@ -69,7 +69,7 @@ class SampleArrays(NamedTuple):
     last: Pose
 
 
-def build_rollout(plan: Plan, solver: object, s: SampleArrays, st: RelaxationSettings, *,
+def build_rollout(plan: BoundNetwork, solver: object, s: SampleArrays, st: RelaxationSettings, *,
                   lazy: bool = True) -> Rollout:
     """The rollout of the samples; the work units' nodes hold its final values afterwards.
 
@@ -86,7 +86,8 @@ def build_rollout(plan: Plan, solver: object, s: SampleArrays, st: RelaxationSet
     return rollout
 
 
-def verdict(plan: Plan, err: np.ndarray, st: RelaxationSettings) -> tuple[dict[str, float], dict[str, float], bool]:
+def verdict(plan: BoundNetwork, err: np.ndarray, st: RelaxationSettings) -> tuple[dict[str, float], dict[str, float],
+                                                                                  bool]:
     """The final distances and angles of the tasks from the final task error ``err``, and whether all are reached.
 
     Args:
@@ -106,7 +107,7 @@ def verdict(plan: Plan, err: np.ndarray, st: RelaxationSettings) -> tuple[dict[s
     return error, angle, bool(reached(values, tolerances))
 
 
-def trajectories(plan: Plan, solver: object, s: SampleArrays, st: RelaxationSettings) -> dict[str, object]:
+def trajectories(plan: BoundNetwork, solver: object, s: SampleArrays, st: RelaxationSettings) -> dict[str, object]:
     """The rollout's trajectories besides q: effector positions, force nodes, torques, attractors and the gate."""
     times, qs, xs, jacs = s.t, s.q, s.x, s.jac
     n_s = len(times)

@@ -18,13 +18,13 @@ from typing import Protocol
 import numpy as np
 
 from pmp_schema.network.engine import kernels
+from pmp_schema.network.engine.bound import BoundNetwork, Pose
 from pmp_schema.network.engine.contact_steps import hard_step
 from pmp_schema.network.engine.forces import joint_torques
 from pmp_schema.network.engine.kernels import CONTACT_DAMPING, GN_DAMPING
-from pmp_schema.network.engine.plan import Plan, Pose
 from pmp_schema.network.links import Stiffness
 
-__all__ = ["CONTACT_DAMPING", "GN_DAMPING", "CompiledSolver", "Solver", "coefficients", "step"]
+__all__ = ["CONTACT_DAMPING", "GN_DAMPING", "KernelSolver", "Solver", "coefficients", "step"]
 
 Hard = tuple[np.ndarray, np.ndarray] | None
 
@@ -34,8 +34,9 @@ class Solver(Protocol):
 
     reads_data: bool  # the step reads the kinematics at q from the plan's data
 
-    def step(self, plan: Plan, pose: Pose, q: np.ndarray, err: np.ndarray, h: float, tau: np.ndarray, c1: float,
-             c2: float, hard: Hard, *, passes: int, stops: bool) -> np.ndarray:
+    def step(self, plan: BoundNetwork, pose: Pose, q: np.ndarray, err: np.ndarray, h: float, tau: np.ndarray,
+             scale: float,
+             damping: float, hard: Hard, *, passes: int, stops: bool) -> np.ndarray:
         """The new configuration (rad).
 
         The intrinsic share of the motion is v = h A (b - k q + tau), with the plan's linear fields
@@ -47,39 +48,41 @@ class Solver(Protocol):
         """
         ...
 
-    def torques(self, plan: Plan, jacs: np.ndarray, forces: np.ndarray, intrinsic: np.ndarray) -> np.ndarray:
+    def torques(self, plan: BoundNetwork, jacs: np.ndarray, forces: np.ndarray, intrinsic: np.ndarray) -> np.ndarray:
         """The joint force nodes of every sample: J^T F + tau_int on the moving joints (N m)."""
         ...
 
 
 def coefficients(gain: float, stiffness: Stiffness) -> tuple[float, float]:
-    """(c1, c2) of the step matrix c1 J A J^T + c2 I for the interval's gate integral G."""
+    """(scale, damping) of the step matrix scale J A J^T + damping I for the interval's gate integral G."""
     return kernels.coefficients(gain, stiffness.k, stiffness.mu, stiffness.normalised)
 
 
-class CompiledSolver:
+class KernelSolver:
     """The step on the plan's arrays, in compiled kernels."""
 
     reads_data = False
 
-    def step(self, plan: Plan, pose: Pose, q: np.ndarray, err: np.ndarray, h: float, tau: np.ndarray, c1: float,
-             c2: float, hard: Hard, *, passes: int, stops: bool) -> np.ndarray:
+    def step(self, plan: BoundNetwork, pose: Pose, q: np.ndarray, err: np.ndarray, h: float, tau: np.ndarray,
+             scale: float,
+             damping: float, hard: Hard, *, passes: int, stops: bool) -> np.ndarray:
         """See :class:`Solver`."""
         if hard is None:
-            return kernels.robust_step(pose.jac, plan.joints, c1, c2, plan.rows, err, h, tau, q, passes, stops)
-        return hard_step(np.vstack([pose.jac, hard[0]]), plan.joints, c1, c2, plan.rows, np.concatenate([err, hard[1]]),
+            return kernels.robust_step(pose.jac, plan.joints, scale, damping, plan.rows, err, h, tau, q, passes, stops)
+        return hard_step(np.vstack([pose.jac, hard[0]]), plan.joints, scale, damping, plan.rows, np.concatenate([err,
+                                                                                                                 hard[1]]),
                          h, tau, q, passes, stops)
 
-    def torques(self, plan: Plan, jacs: np.ndarray, forces: np.ndarray, intrinsic: np.ndarray) -> np.ndarray:
+    def torques(self, plan: BoundNetwork, jacs: np.ndarray, forces: np.ndarray, intrinsic: np.ndarray) -> np.ndarray:
         """See :class:`Solver`."""
         return joint_torques(jacs, forces, intrinsic, plan.moving)
 
 
-def step(plan: Plan, solver: Solver, q: np.ndarray, pose: Pose, err: np.ndarray, h: float, tau: np.ndarray,
-         c1: float, c2: float, *, passes: int) -> np.ndarray:
+def step(plan: BoundNetwork, solver: Solver, q: np.ndarray, pose: Pose, err: np.ndarray, h: float, tau: np.ndarray,
+         scale: float, damping: float, *, passes: int) -> np.ndarray:
     """One step: contacts that the free step would break become hard rows, then the step with stops."""
     hard = None
     if plan.contacts:
-        free = solver.step(plan, pose, q, err, h, tau, c1, c2, None, passes=0, stops=False)
+        free = solver.step(plan, pose, q, err, h, tau, scale, damping, None, passes=0, stops=False)
         hard = plan.hard_rows(q, free - q)
-    return solver.step(plan, pose, q, err, h, tau, c1, c2, hard, passes=passes, stops=plan.stops)
+    return solver.step(plan, pose, q, err, h, tau, scale, damping, hard, passes=passes, stops=plan.stops)

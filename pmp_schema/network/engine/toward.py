@@ -1,7 +1,7 @@
 """The compiled relaxation of a plan of fixed position targets towards targets elsewhere, at its arithmetic's cost.
 
 A plan of fixed position targets and its compiled arrays do not depend on where the targets are
-(:meth:`~pmp_schema.network.engine.plan.Plan.retargeted`). :class:`Toward` binds the compiled
+(:meth:`~pmp_schema.network.engine.bound.BoundNetwork.retargeted`). :class:`Toward` binds the compiled
 call's arguments and the verdict's parts once; each relaxation then costs the compiled call
 (:func:`~pmp_schema.network.engine.compiled.relax_measured`, which measures the final errors as a
 row of a batch does), the verdict on those errors and the rollout object. The rollout's other
@@ -17,13 +17,13 @@ from collections.abc import Sequence
 import numpy as np
 
 from pmp_schema.network.engine import compiled
-from pmp_schema.network.engine.plan import Plan, pull_point
+from pmp_schema.network.engine.bound import BoundNetwork, pull_point
 from pmp_schema.network.engine.sampling import trajectories
-from pmp_schema.network.engine.step import CompiledSolver
+from pmp_schema.network.engine.step import KernelSolver
 from pmp_schema.network.rollout import Rollout, reached
 from pmp_schema.network.settings import RelaxationSettings
 
-_SOLVER = CompiledSolver()
+_SOLVER = KernelSolver()
 #: Planned samples above which a relaxation hands all its samples over at once (overt: 101): then its
 #: trajectories are built from them when read. Fewer (covert: 4) are run again when the trajectories
 #: are read: handing the four arrays over costs a fifth of a covert reach, which is mostly read for
@@ -36,18 +36,20 @@ class Toward:
 
     Args:
         plan: a plan whose tasks all pull towards fixed positions (``plan.retargetable``).
-        cp: its compiled arrays (:func:`~pmp_schema.network.engine.compiled.compile_plan`, with the
+        cp: its compiled arrays (:func:`~pmp_schema.network.engine.compiled.loop_arrays`, with the
             settings' tolerances).
         settings: the relaxation's settings.
         duration: movement time (s).
 
     """
 
-    def __init__(self, plan: Plan, cp: compiled.CompiledPlan, settings: RelaxationSettings, duration: float) -> None:
+    def __init__(self, plan: BoundNetwork, cp: compiled.LoopArrays, settings: RelaxationSettings,
+                 duration: float) -> None:
         self.plan, self.settings = plan, settings
-        grid, fpar, ipar = compiled.settings_arrays(settings, float(duration), plan.stops, plan.speed is not None)
+        grid, float_settings, int_settings = compiled.settings_arrays(settings, float(duration), plan.stops,
+                                                                      plan.speed is not None)
         self._head = (cp.kin, cp.support, cp.frames, plan.joints, cp.goals)
-        self._limits, self._tail = cp.limits, (grid, fpar, ipar, cp.volume)
+        self._limits, self._tail = cp.limits, (grid, float_settings, int_settings, cp.volume)
         self._effectors = tuple([t.effector for t in plan.tasks])
         self._one = self._effectors[0] if len(self._effectors) == 1 else None  # one task: its effector
         self._tolerances = cp.tolerances.tolist()
@@ -60,7 +62,7 @@ class Toward:
         """The rollout towards ``targets`` (m, finite 3-vectors, one per task in the order of ``plan.tasks``) from q0.
 
         ``q0`` is a contiguous float array (rad or m), not changed afterwards. The rollout equals
-        :func:`~pmp_schema.network.engine.engine.relax_compiled`'s on ``plan.retargeted(targets)``;
+        :func:`~pmp_schema.network.engine.relaxation.relax_compiled`'s on ``plan.retargeted(targets)``;
         the work units' nodes hold its final values afterwards.
         """
         if len(targets) == 1:  # a copy: the lazy trajectories read the targets later
@@ -95,11 +97,11 @@ class Toward:
         return trajectories(plan, _SOLVER, compiled.sample_arrays(plan, *out), self.settings)
 
 
-def relax_toward(plan: Plan, cp: compiled.CompiledPlan, targets: Sequence[np.ndarray], q0: np.ndarray,
+def relax_toward(plan: BoundNetwork, cp: compiled.LoopArrays, targets: Sequence[np.ndarray], q0: np.ndarray,
                  duration: float, settings: RelaxationSettings) -> Rollout:
     """The compiled relaxation of a plan of fixed position targets towards other ones (m, one per task, in order).
 
-    The rollout of :func:`~pmp_schema.network.engine.engine.relax_compiled` on
+    The rollout of :func:`~pmp_schema.network.engine.relaxation.relax_compiled` on
     ``plan.retargeted(targets)`` (:class:`Toward`, bound for this relaxation only).
     """
     return Toward(plan, cp, settings, duration)(targets, np.array(q0, dtype=float))  # a copy: read lazily

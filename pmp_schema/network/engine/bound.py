@@ -20,7 +20,7 @@ import pinocchio as pin
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError
 from pmp_schema.network import rotations
 from pmp_schema.network.assembly import Network
-from pmp_schema.network.contributions.base import Contribution, FieldContext, Supply, Task
+from pmp_schema.network.contributions.base import BoundContribution, Contribution, FieldContext, Task
 from pmp_schema.network.engine import kernels
 from pmp_schema.network.rotations import PATH, ROTATION
 from pmp_schema.pinocchio_data import thread_data
@@ -74,7 +74,7 @@ class Pose(NamedTuple):
     rotations: tuple[np.ndarray, ...] | None  # per task, only when some task reads it
 
 
-class Plan:
+class BoundNetwork:
     """What the engine steps: the network's arrays and the contributions' folded supplies.
 
     Attributes:
@@ -133,7 +133,7 @@ class Plan:
         positions.sort(key=lambda t: effs.index(t.effector))
         return (*positions, *angular)
 
-    def _fold(self, supplies: list[Supply]) -> None:
+    def _fold(self, supplies: list[BoundContribution]) -> None:
         # one pass over the supplies: this runs once per relaxation, a covert one is a few steps
         nq = self.model.nq
         lin_b = lin_k = None
@@ -208,7 +208,7 @@ class Plan:
         self.refs = [rotations.goal_error(ROTATION, t.goal, r) if t.angular and t.goal_kind == ROTATION else None
                      for t, r in zip(self.tasks, start.rotations, strict=True)]
 
-    def retargeted(self, targets: Sequence[np.ndarray]) -> Plan:
+    def retargeted(self, targets: Sequence[np.ndarray]) -> BoundNetwork:
         """This plan with new fixed targets (m), one per task, in the order of ``tasks``; the rest is shared.
 
         Only for a plan whose tasks all pull towards fixed positions (``target`` is not None): the
@@ -217,7 +217,7 @@ class Plan:
         if not self.retargetable or len(targets) != len(self.tasks):
             raise InvalidTargetError(f"only a plan of fixed position targets can be retargeted, one target per task "
                                      f"({len(self.tasks)}), got {len(targets)}")
-        out = object.__new__(Plan)  # a shallow copy, as copy.copy makes, at a third of its cost
+        out = object.__new__(BoundNetwork)  # a shallow copy, as copy.copy makes, at a third of its cost
         out.__dict__.update(self.__dict__)
         out.tasks = tuple([_moved(t, p) for t, p in zip(self.tasks, targets, strict=True)])
         out._aim()

@@ -30,17 +30,17 @@ from pmp_schema.network.contributions.base import Contribution
 from pmp_schema.network.contributions.collision import SelfCollision
 from pmp_schema.network.contributions.obstacle import Obstacle
 from pmp_schema.network.engine import compiled, kernels
-from pmp_schema.network.engine.plan import Plan, Pose, pull_point
+from pmp_schema.network.engine.bound import BoundNetwork, Pose, pull_point
 from pmp_schema.network.engine.reference import GraphSolver
 from pmp_schema.network.engine.sampling import Samples, build_rollout, trajectories, verdict
-from pmp_schema.network.engine.step import GN_DAMPING, CompiledSolver, Solver, coefficients, step
+from pmp_schema.network.engine.step import GN_DAMPING, KernelSolver, Solver, coefficients, step
 from pmp_schema.network.engine.toward import relax_toward
 from pmp_schema.network.engine.volume_kernels import CONTACT_TOLERANCE
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.network.rotations import goal_error
 from pmp_schema.network.settings import RelaxationSettings
 
-_COMPILED = CompiledSolver()
+_COMPILED = KernelSolver()
 ENGINES = ("default", "reference")
 
 
@@ -85,21 +85,21 @@ def relax(
 
 
 def prepare(network: Network, contributions: Sequence[Contribution], q0: np.ndarray, settings: RelaxationSettings,
-            *, engine: str = "default") -> tuple[Plan, compiled.CompiledPlan | None]:
+            *, engine: str = "default") -> tuple[BoundNetwork, compiled.LoopArrays | None]:
     """The plan of a relaxation from q0, and its compiled arrays when every part of it is compiled (else None).
 
     A plan of fixed position targets and its arrays serve every relaxation that differs only in
-    where the targets are (:meth:`Plan.retargeted`, :func:`relax_compiled`).
+    where the targets are (:meth:`BoundNetwork.retargeted`, :func:`relax_compiled`).
     """
     if engine not in ENGINES:
         raise InvalidParameterError(f"engine must be one of {ENGINES}, got {engine!r}")
-    plan = Plan(network, contributions, np.array(q0, dtype=float))
+    plan = BoundNetwork(network, contributions, np.array(q0, dtype=float))
     if engine != "default":
         return plan, None
-    return plan, compiled.compile_plan(plan, settings.position_tolerance, settings.angle_tolerance)
+    return plan, compiled.loop_arrays(plan, settings.position_tolerance, settings.angle_tolerance)
 
 
-def relax_compiled(plan: Plan, cp: compiled.CompiledPlan, q0: np.ndarray, duration: float,
+def relax_compiled(plan: BoundNetwork, cp: compiled.LoopArrays, q0: np.ndarray, duration: float,
                    settings: RelaxationSettings) -> Rollout:
     """The relaxation of a plan made of compiled parts only, its whole loop in one compiled call."""
     if plan.retargetable:
@@ -110,8 +110,8 @@ def relax_compiled(plan: Plan, cp: compiled.CompiledPlan, q0: np.ndarray, durati
     return collision_verdict(plan.network, plan.contributions, r) if plan.contacts else r
 
 
-def relax_turned(plan: Plan, cp: compiled.CompiledPlan, goals: Sequence[np.ndarray | None], q0: np.ndarray,
-                 duration: float, settings: RelaxationSettings, replan: Callable[[], Plan]) -> Rollout:
+def relax_turned(plan: BoundNetwork, cp: compiled.LoopArrays, goals: Sequence[np.ndarray | None], q0: np.ndarray,
+                 duration: float, settings: RelaxationSettings, replan: Callable[[], BoundNetwork]) -> Rollout:
     """The compiled relaxation of a plan of fixed targets and wrist goals towards other ones (pose goals elsewhere).
 
     Args:
@@ -127,9 +127,10 @@ def relax_turned(plan: Plan, cp: compiled.CompiledPlan, goals: Sequence[np.ndarr
 
     Returns:
         The rollout of :func:`relax_compiled` on ``replan()``, at the cost of the compiled call and
-        the verdict (the final errors the short way round, as :meth:`Plan.true_error`).
+        the verdict (the final errors the short way round, as :meth:`BoundNetwork.true_error`).
     """
-    grid, fpar, ipar = compiled.settings_arrays(settings, duration, plan.stops, plan.speed is not None)
+    grid, float_settings, int_settings = compiled.settings_arrays(settings, duration, plan.stops,
+                                                                  plan.speed is not None)
     wrists, target, true = cp.goals[1].copy(), cp.target.copy(), np.zeros(plan.rows)
     for i, (task, goal) in enumerate(zip(plan.tasks, goals, strict=True)):
         if task.angular:
@@ -138,7 +139,8 @@ def relax_turned(plan: Plan, cp: compiled.CompiledPlan, goals: Sequence[np.ndarr
             true[3 * i : 3 * i + 3] = task.target if goal is None else goal
             target[3 * i : 3 * i + 3] = pull_point(true[3 * i : 3 * i + 3])
     out = compiled.relax_arrays(cp.kin, cp.support, cp.frames, plan.joints, (cp.goals[0], wrists, *cp.goals[2:]),
-                                target, cp.limits, np.ascontiguousarray(q0, dtype=float), grid, fpar, ipar, cp.volume)
+                                target, cp.limits, np.ascontiguousarray(q0, dtype=float), grid, float_settings,
+                                int_settings, cp.volume)
     n, ts, qs, xs, rs = out[0], out[1], out[2], out[3], out[6]
     err = true - xs[n - 1]
     for i, task in enumerate(plan.tasks):
@@ -153,7 +155,7 @@ def relax_turned(plan: Plan, cp: compiled.CompiledPlan, goals: Sequence[np.ndarr
     return collision_verdict(plan.network, plan.contributions, rollout) if plan.contacts else rollout
 
 
-def _turned_trajectories(replan: Callable[[], Plan], out: tuple, settings: RelaxationSettings) -> dict:
+def _turned_trajectories(replan: Callable[[], BoundNetwork], out: tuple, settings: RelaxationSettings) -> dict:
     plan = replan()
     return trajectories(plan, _COMPILED, compiled.sample_arrays(plan, *out, long_way=settings.long_way), settings)
 
@@ -178,7 +180,7 @@ def collision_verdict(network: Network, contributions: Sequence[Contribution], r
                    reached=r.reached and distance >= 0.0)
 
 
-def _integrate(plan: Plan, solver: Solver, q: np.ndarray, duration: float, st: RelaxationSettings) -> Samples:
+def _integrate(plan: BoundNetwork, solver: Solver, q: np.ndarray, duration: float, st: RelaxationSettings) -> Samples:
     """The movement from q over the planned grid, with step control; then the terminal hold."""
     gate, planned = st.gate(duration), st.grid(duration).tolist()
     pose = plan.pose(q)
@@ -197,10 +199,10 @@ def _integrate(plan: Plan, solver: Solver, q: np.ndarray, duration: float, st: R
             t_next = 0.5 * (t + t_next)  # the gate grows fast here: a shorter step follows the flow
             splits += 1
             continue
-        c1, c2 = coefficients(gain, st.stiffness)
+        scale, damping = coefficients(gain, st.stiffness)
         h = (t_next - t) * ((1.0 - gate.xi(t)) if st.fade_intrinsic else 1.0)
         err = plan.error(t_next, pose)
-        new = step(plan, solver, q, pose, err, h, out.tau_extra[-1], c1, c2, passes=st.limit_passes)
+        new = step(plan, solver, q, pose, err, h, out.tau_extra[-1], scale, damping, passes=st.limit_passes)
         if plan.speed is not None:  # the admittance drops for a step that is too fast
             ratio = float(np.max(np.abs(new - q) / (plan.speed * (t_next - t))))
             if ratio > 1.0:
@@ -227,13 +229,14 @@ def _integrate(plan: Plan, solver: Solver, q: np.ndarray, duration: float, st: R
     return out
 
 
-def _curved(plan: Plan, err: np.ndarray, pose: Pose, pose_new: Pose, dq: np.ndarray, t: float, nl2: float) -> bool:
+def _curved(plan: BoundNetwork, err: np.ndarray, pose: Pose, pose_new: Pose, dq: np.ndarray, t: float,
+            nl2: float) -> bool:
     """The step's outcome misses its own linear prediction by more than the nonlinearity allows."""
     miss2, pred2 = kernels.misprediction(err, plan.error(t, pose_new), pose.jac, dq)
     return miss2 > nl2 * pred2 + 1e-8
 
 
-def _breaks_contact(plan: Plan, q: np.ndarray) -> bool:
+def _breaks_contact(plan: BoundNetwork, q: np.ndarray) -> bool:
     """A guarded point ended more than 1 um inside what it must keep out of (contacts are linear predictions)."""
     if not plan.contacts:
         return False
@@ -241,7 +244,7 @@ def _breaks_contact(plan: Plan, q: np.ndarray) -> bool:
     return rows is not None and float(np.max(rows[1])) > CONTACT_TOLERANCE
 
 
-def _onto_contacts(plan: Plan, solver: Solver, q: np.ndarray, pose: Pose,
+def _onto_contacts(plan: BoundNetwork, solver: Solver, q: np.ndarray, pose: Pose,
                    st: RelaxationSettings) -> tuple[np.ndarray, Pose]:
     """Gauss-Newton steps whose contact rows move the guarded points back onto their surfaces.
 
@@ -260,7 +263,7 @@ def _onto_contacts(plan: Plan, solver: Solver, q: np.ndarray, pose: Pose,
     return q, pose
 
 
-def _hold(plan: Plan, solver: Solver, out: Samples, duration: float, st: RelaxationSettings) -> None:
+def _hold(plan: BoundNetwork, solver: Solver, out: Samples, duration: float, st: RelaxationSettings) -> None:
     """The terminal attractor's hold at t = T, folded into the last sample.
 
     Gauss-Newton steps while the residual is above 0.9 of the tolerance (sub-millimetre motion).
