@@ -138,12 +138,15 @@ def _sync_directory(folder: Path) -> None:
             os.close(fd)
 
 
-def atomic_write(path: str | os.PathLike, write: Callable[[BinaryIO], None]) -> Path:
+def atomic_write(path: str | os.PathLike, write: Callable[[BinaryIO], None], *, durable: bool = True) -> Path:
     """Write a file by ``write(binary file object)``, all or nothing.
 
     Args:
         path: the target; check it first with :func:`output_file`.
         write: writes the whole content into the file object it is given.
+        durable: flush the file and its directory entry to the disk before returning. Without it the
+            write is still atomic for every reader, but may be lost if the machine (not the process)
+            dies: for marks that are cheap to make again, such as the compiler's queue.
 
     Returns:
         The path written.
@@ -162,15 +165,17 @@ def atomic_write(path: str | os.PathLike, write: Callable[[BinaryIO], None]) -> 
         fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)  # the umask applies, as to any new file
         with os.fdopen(fd, "wb") as f:
             write(f)
-            f.flush()
-            os.fsync(f.fileno())
+            if durable:
+                f.flush()
+                os.fsync(f.fileno())
         if mode is not None:
             os.chmod(tmp, mode)
         os.replace(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
-    _sync_directory(path.parent)
+    if durable:
+        _sync_directory(path.parent)
     return path
 
 

@@ -101,7 +101,8 @@ def test_a_save_cut_by_the_file_size_limit_leaves_the_previous_file_loadable(kin
         assert ConceptNetwork.load(target).seed == 9
 
 
-def test_a_writer_that_raises_part_way_leaves_the_previous_file(tmp_path, small_map) -> None:
+@pytest.mark.parametrize("durable", [True, False])
+def test_a_writer_that_raises_part_way_leaves_the_previous_file(tmp_path, small_map, durable) -> None:
     target = small_map.save(tmp_path / "m.npz")
     before = target.read_bytes()
 
@@ -110,7 +111,7 @@ def test_a_writer_that_raises_part_way_leaves_the_previous_file(tmp_path, small_
         raise RuntimeError("the disk went away")
 
     with pytest.raises(RuntimeError, match="disk went away"):
-        atomic_write(target, half_then_fail)
+        atomic_write(target, half_then_fail, durable=durable)
     assert target.read_bytes() == before and os.listdir(tmp_path) == ["m.npz"]
     _same_map(maps.ReachabilityMap.load(target), small_map)
 

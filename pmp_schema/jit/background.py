@@ -24,12 +24,12 @@ import subprocess
 import sys
 import threading
 import time
-import traceback
 import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, Protocol
 
+from pmp_schema.files import atomic_write
 from pmp_schema.jit import aot
 from pmp_schema.jit.cache import MODE_ENV, choose_folder
 from pmp_schema.jit.kinds import numba_types
@@ -52,9 +52,6 @@ except ImportError:  # pragma: no cover - Windows: no lock, compilers may overla
 
 #: Compiler processes started in a row without a request marked done (they died) before giving up.
 MAX_SPAWNS = 3
-#: How much lower the compiler's priority is than its caller's (``os.nice``): the first calls it
-#: serves in Python meanwhile get the CPU first.
-NICENESS = 10
 _POLL = 0.05  # s between the watcher's looks at the queue
 
 _folder: Path | None = None
@@ -99,10 +96,13 @@ def digest(k: Kernel, kinds: tuple) -> str:
     return hashlib.sha1(json.dumps(key).encode()).hexdigest()
 
 
-def _write(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)  # atomic: the compiler never reads half a request, the watcher half a mark
+def write_mark(path: Path, text: str) -> None:
+    """Write a request or a mark of the queue, atomically but not flushed to the disk.
+
+    Atomic: the compiler never reads half a request, nor the watcher half a mark. Not flushed: a mark
+    lost with the machine costs one compilation again.
+    """
+    atomic_write(path, lambda f: f.write(text.encode("utf-8")), durable=False)
 
 
 def load_built(name: str, k: Kernel, kinds: tuple) -> bool:
@@ -132,7 +132,7 @@ def request(k: Kernel, kinds: tuple) -> None:
     if done and load_built(name, k, kinds):
         return
     if not done and not (q / f"{name}.json").exists():
-        _write(q / f"{name}.json", json.dumps({"kernel": k.name, "kinds": kinds}))
+        write_mark(q / f"{name}.json", json.dumps({"kernel": k.name, "kinds": kinds}))
     with _lock:
         _pending[name] = (k, kinds)
         thread = _state["thread"]
@@ -318,44 +318,6 @@ def _spawn() -> None:
             stdout=log, stderr=log, start_new_session=True)
     _state["started"] += 1
     _state["fruitless"] += 1
-
-
-def compile_queue(q: Path) -> int:
-    """The compiler process: compile every request of the queue not yet marked, oldest first; 0 when done."""
-    import importlib
-
-    from pmp_schema.jit.kinds import from_lists
-
-    if hasattr(os, "nice"):
-        os.nice(NICENESS)
-    with open(q / "compiler.lock", "a") as lock:
-        if fcntl is not None:
-            fcntl.flock(lock, fcntl.LOCK_EX)  # one compiler per folder; the next one finds the work done
-        _write(q / "compiler.pid", str(os.getpid()))  # which process compiles (for a look, or to stop it)
-        tried: set[Path] = set()
-        while True:
-            todo = [p for p in q.glob("*.json") if p not in tried and not p.with_suffix(".done").exists()
-                    and not p.with_suffix(".failed").exists()]
-            if not todo:
-                return 0
-            for path in sorted(todo, key=lambda p: p.stat().st_mtime_ns):
-                tried.add(path)
-                try:
-                    req = json.loads(path.read_text())
-                    module, qualname = req["kernel"].split(":")
-                    obj = importlib.import_module(module)
-                    for part in qualname.split("."):
-                        obj = getattr(obj, part)
-                    argtypes = numba_types(from_lists(req["kinds"]))
-                    obj.dispatcher.compile(argtypes)
-                except Exception:  # noqa: BLE001 - recorded for the process that asked
-                    _write(path.with_suffix(".failed"), traceback.format_exc())
-                    continue
-                try:  # before the mark: a process that finds it done loads the extension
-                    aot.build(obj.dispatcher, argtypes, path.stem, path.with_suffix(aot.SUFFIX))
-                except Exception:  # noqa: BLE001 - numba's cache serves this signature instead
-                    _write(path.with_suffix(".unbuilt"), traceback.format_exc())
-                _write(path.with_suffix(".done"), req["kernel"])
 
 
 def stop() -> None:
