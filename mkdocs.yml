@@ -37,6 +37,7 @@ nav:
   - The paper and the code:
       - Paper to code: paper-to-code.md
       - Fidelity to the paper: fidelity.md
+  - Contributing: contributing.md
   - API reference: api/index.md
   - Changelog: changelog.md
 
