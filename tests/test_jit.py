@@ -289,7 +289,9 @@ FIRST_USE = textwrap.dedent("""
     later = kernels.distance(3.0, 4.0, 12.0)
     from pmp_schema.jit import handover
     assert handover._scheduled and kernels.distance.fast is None  # numba's dispatch comes later
+    assert not jit.status().handed_over
     assert handover.hand_over([kernels.distance]) == 1 and kernels.distance.fast is not None
+    assert jit.status().handed_over
     assert kernels.distance(3.0, 4.0, 12.0) == later and "numba" in sys.modules
     print(jit.cache_folder(), first, later)
 """)
@@ -413,9 +415,12 @@ def test_a_filled_cache_serves_a_new_process_and_its_map_workers_without_compili
     assert after == before  # nobody compiled (numba saves what it compiles) nor asked for a compile
     assert again["spawns"] == 0
     for where in ("here", "worker"):  # the extensions served, from this folder, numba never imported
-        folder, built, loaded, pending, numba = again[where]
+        folder, built, loaded, pending, numba, handed = again[where]
         assert folder == str(tmp_path / "cache" / cache.sources_version())  # this version's subfolder
-        assert built >= 1 and loaded == pending == 0 and not numba, where
+        assert built >= 1 and pending == 0, where
+        # numba's dispatchers load only when a process has run for handover.DELAY s (a loaded machine, Ray's
+        # start): then from the cache, which nobody wrote to (after == before above)
+        assert handed or (loaded == 0 and not numba), where
     compiled = run("compiled")  # numba's dispatchers, loaded from its cache: the reference
     for key in ("map", "batch"):
         np.testing.assert_allclose(again[key], compiled[key], rtol=0, atol=TOLERANCE, err_msg=key)

@@ -30,16 +30,18 @@ class Status(NamedTuple):
     loaded: int  #: signatures served by numba dispatchers (loaded from numba's cache, or compiled here)
     pending: int  #: signatures asked for and not loaded yet: their kernels run in Python meanwhile
     numba: bool  #: numba is imported in this process
+    handed_over: bool  #: numba's dispatchers took over from the extensions (:mod:`~pmp_schema.jit.handover`)
 
 
 def status() -> Status:
     """What serves this process's kernels: how many signatures are compiled, and how, and how many pending."""
     from pmp_schema.jit.background import pending
+    from pmp_schema.jit.handover import handed_over
     from pmp_schema.jit.kernel import _CREATED
 
     built = sum(len(k.aot) for k in _CREATED)
     loaded = sum(len(k.fast.signatures) for k in _CREATED if k.fast is not None)
-    return Status(cache_folder(), built, loaded, pending(), "numba" in sys.modules)
+    return Status(cache_folder(), built, loaded, pending(), "numba" in sys.modules, handed_over())
 
 
 def wait(timeout: float | None = None) -> bool:

@@ -24,6 +24,12 @@ from pmp_schema.jit.kinds import numba_types
 #: Seconds after a process's first extension call at which numba's dispatchers are loaded.
 DELAY = 10.0
 _scheduled: list[threading.Timer] = []
+_handed: list[int] = []  # kernels handed over, per hand-over
+
+
+def handed_over() -> bool:
+    """Whether numba's dispatchers have taken over from the extensions in this process."""
+    return any(_handed)
 
 
 def schedule(kernels: Iterable[Kernel]) -> None:
@@ -57,4 +63,5 @@ def hand_over(kernels: Iterable[Kernel]) -> int:
             continue
         k.fast = fast
         count += 1
+    _handed.append(count)
     return count
