@@ -213,6 +213,8 @@ def run_case(case: str, n: int, *, pink_n: int, seed: int = 0) -> list[dict]:
     tracik = TracIk(body, robot, effector)
     rows.append(_row(tracik.name, *_timed(lambda p: tracik.solve(q0, p), poses, check)))
     rows[-1]["own"] = float(np.mean(tracik.verdicts))
+    if pink_n <= 0:  # pink left out (--pink-n 0)
+        return rows
     try:
         pink = PinkPose(body, effector, body.joint_indices(chain))
     except ImportError:

@@ -155,7 +155,8 @@ def relax_arrays(
     vw, hjac, herr = volume_workspace(volume, kin[0].shape[0], nq), np.empty((rows + items, nq)), np.empty(rows + items)
     q = q0.copy()
     _pose(kin, support, frames, weights, kinds, q, ws, xs[0], jacs[0], rs[0])
-    torque_into(kin, volume, q, vw, taus[0])
+    if items:  # (without volume fields their calls are skipped: passing their tuples costs more than a step)
+        torque_into(kin, volume, q, vw, taus[0])
     long_way, refs = int_settings[I_LONG_WAY] != 0, np.zeros((nf, 3))
     if long_way:  # the rotation errors at the start: which way is the long one
         for i in range(nf):
@@ -173,9 +174,12 @@ def relax_arrays(
                                               int_settings[I_NORMALISED] != 0)
         h = (t_next - t) * ((1.0 - _profile(min(max(t / duration, 0.0), 1.0))) if int_settings[I_FADE] != 0 else 1.0)
         _error(goals, rotations, target, t_next, xs[n - 1], rs[n - 1], refs, long_way, e3, err)
-        volume_step_into(kin, volume, vw, jacs[n - 1], joints, scale, damping, err, h, taus[n - 1], q, passes, stops,
-                         step_ws,
-                         hjac, herr, new)
+        if items:
+            volume_step_into(kin, volume, vw, jacs[n - 1], joints, scale, damping, err, h, taus[n - 1], q, passes,
+                             stops, step_ws, hjac, herr, new)
+        else:
+            kernels.robust_step_into(jacs[n - 1], joints, scale, damping, rows, err, h, taus[n - 1], q, passes, stops,
+                                     step_ws, new)
         if bounded:  # the admittance drops for a step that is too fast, as the Python loop's
             ratio = -np.inf
             for c in range(nq):
@@ -201,7 +205,8 @@ def relax_arrays(
         t = t_next
         q[:] = new
         ts[n], qs[n], xs[n], jacs[n], errs[n], rs[n] = t, q, x_new, jac_new, err, r_new
-        torque_into(kin, volume, q, vw, taus[n])
+        if items:
+            torque_into(kin, volume, q, vw, taus[n])
         n += 1
         if t >= duration:
             break
@@ -213,8 +218,12 @@ def relax_arrays(
         _error(goals, rotations, target, duration, xs[n - 1], rs[n - 1], refs, long_way, e3, err)
         if kernels.settled(err, limits):
             break
-        volume_step_into(kin, volume, vw, jacs[n - 1], joints, 1.0, kernels.GN_DAMPING, err, 0.0, tau, q, passes,
-                         stops, step_ws, hjac, herr, new)
+        if items:
+            volume_step_into(kin, volume, vw, jacs[n - 1], joints, 1.0, kernels.GN_DAMPING, err, 0.0, tau, q, passes,
+                             stops, step_ws, hjac, herr, new)
+        else:
+            kernels.robust_step_into(jacs[n - 1], joints, 1.0, kernels.GN_DAMPING, rows, err, 0.0, tau, q, passes,
+                                     stops, step_ws, new)
         q[:] = new
         qs[n - 1] = q
         _pose(kin, support, frames, weights, kinds, q, ws, xs[n - 1], jacs[n - 1], rs[n - 1])
@@ -223,7 +232,7 @@ def relax_arrays(
                            herr, ws, q, xs[n - 1], jacs[n - 1], rs[n - 1])
             qs[n - 1] = q
         moved = True
-    if moved:
+    if moved and items:
         torque_into(kin, volume, q, vw, taus[n - 1])
     return n, ts, qs, xs, jacs, errs, rs, taus
 
