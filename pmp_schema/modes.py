@@ -43,6 +43,7 @@ class Retry:
     long_way: bool = False  # full target rotations turn the long way round (RelaxationSettings.long_way)
     seed: int = 0  # of the posture drawn uniformly inside the joint limits, for posture="random"
     within: float | None = None  # m: tried only when the closest attempt so far ended this near its target
+    levenberg: float | None = None  # the Gauss-Newton steps damped by the error (RelaxationSettings.levenberg)
 
     def reference(self, start: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray | None:
         """The posture this retry pulls towards (rad or m; None: mid-range); a joint without limits keeps its start."""
@@ -67,6 +68,8 @@ class Retry:
             changes["long_way"] = True
         if self.terminal_iterations is not None:
             changes["terminal_iterations"] = max(st.terminal_iterations, self.terminal_iterations)
+        if self.levenberg is not None:
+            changes["levenberg"] = self.levenberg
         return replace(st, **changes)
 
 
@@ -101,37 +104,44 @@ RETRIES = (
 
 #: Random restarts of a pose: twice as many postures drawn inside the limits as for positions.
 POSE_RESTARTS = 2 * RANDOM_RESTARTS
+#: The Levenberg-Marquardt damping of a pose retry's Gauss-Newton steps (RelaxationSettings.levenberg):
+#: measured on the 200 poses of each robot of ``benchmarks/bench_pose.py``, it raised the share of
+#: poses each retry reaches from 50-74 % to 63-86 % (kinova, ur5, panda, xarm; iCub arm unchanged
+#: at 93 %), where plain Gauss-Newton from a metre or a radian off ran 97 % of the misses into a
+#: joint limit.
+POSE_LEVENBERG = 0.01
+_SHORT = (" on a fixed grid of >= 10 steps (no step control), up to 20 Gauss-Newton relaxations at t = T damped "
+          f"by the error (Levenberg-Marquardt, {POSE_LEVENBERG:g} |e|^2)")
+_SHORT_SETTINGS = {"step_control": False, "terminal_iterations": 20, "levenberg": POSE_LEVENBERG}
 #: The retries of a reach with a full target rotation (a pose), each a short relaxation (a fixed grid
-#: of 10 steps, no step control, up to 20 Gauss-Newton relaxations at t = T): the paper's isotropic
-#: spring (its curved path) with a pull to the start, then the same with the wrist turned the long way
-#: round (where the short way runs the wrist into its joint limits), then the softer spring under a
-#: stiffer pull to mid-range, then :data:`POSE_RESTARTS` pulls to postures drawn inside the limits. A
-#: pose drawn from the robot's configurations is reached from one of them whatever the distance of the
-#: closest attempt so far (it can end a metre off, in another branch of the inverse kinematics), so
-#: the restarts of a pose run for every miss. Measured on 200 random poses of each robot of
-#: ``benchmarks/bench_pose.py`` (1e-5 m and 1e-5 rad): each short retry reaches 50-70 % of the first
-#: relaxation's misses (the 100-step retries of :data:`RETRIES`: 60-80 %) at a fifth of their cost
-#: (the fixed grid: 10-20 % less than the same with step control, for as many reached); all of them
-#: reach 99.5-100 % of every robot's poses (kinova 99.0 % on poses of another seed). A failing retry
-#: is not cut short: the Gauss-Newton relaxations at t = T do not shrink the error monotonically (a
-#: stop at 0.9 of the error before cost 3.5 % of the first relaxation's reaches on panda), and a
-#: tenth of the retries' reaches come after the 8th, from up to 3 m or rad off.
+#: of 10 steps, no step control, up to 20 Gauss-Newton relaxations at t = T damped by the error): the
+#: paper's isotropic spring (its curved path) with a pull to the start, then the same with the wrist
+#: turned the long way round (where the short way runs the wrist into its joint limits), then the
+#: softer spring under a stiffer pull to mid-range, then :data:`POSE_RESTARTS` pulls to postures drawn
+#: inside the limits. A pose drawn from the robot's configurations is reached from one of them whatever
+#: the distance of the closest attempt so far (it can end a metre off, in another branch of the inverse
+#: kinematics), so the restarts of a pose run for every miss. Measured on 200 random poses of each
+#: robot of ``benchmarks/bench_pose.py`` (1e-5 m and 1e-5 rad): each short retry reaches 50-70 % of the
+#: first relaxation's misses (the 100-step retries of :data:`RETRIES`: 60-80 %; that was before the
+#: error damping of :data:`POSE_LEVENBERG`, which raised them further) at a fifth of their cost (the
+#: fixed grid: 10-20 % less than the same with step control, for as many reached); all of them reach
+#: 99.5-100 % of every robot's poses (kinova 99.0 % on poses of another seed). A failing retry is not
+#: cut short: the Gauss-Newton relaxations at t = T do not shrink the error monotonically (a stop at
+#: 0.9 of the error before cost 3.5 % of the first relaxation's reaches on panda), and a tenth of the
+#: retries' reaches come after the 8th, from up to 3 m or rad off.
 POSE_RETRIES = (
-    Retry(f"the paper's isotropic spring (k = {PAPER_STIFFNESS:g} N/m) on a fixed grid of >= 10 steps (no step "
-          "control), up to 20 Gauss-Newton relaxations at t = T, with a pull to the start (1 N m/rad)", 10, "start",
-          1.0, stiffness=Stiffness(k=PAPER_STIFFNESS, normalised=False), step_control=False, terminal_iterations=20),
-    Retry(f"the wrist turned the long way round, the paper's isotropic spring (k = {PAPER_STIFFNESS:g} N/m) on a "
-          "fixed grid of >= 10 steps (no step control), up to 20 Gauss-Newton relaxations at t = T, with a pull to "
-          "the start (1 N m/rad)", 10, "start", 1.0, stiffness=Stiffness(k=PAPER_STIFFNESS, normalised=False),
-          step_control=False, terminal_iterations=20, long_way=True),
-    Retry("a softer isotropic spring (k = 10 N/m) on a fixed grid of >= 10 steps (no step control), up to 20 "
-          "Gauss-Newton relaxations at t = T, with a stiffer pull to mid-range (3 N m/rad)", 10, "mid", 3.0,
-          stiffness=Stiffness(k=10.0, normalised=False), step_control=False, terminal_iterations=20),
-    *(Retry(f"the paper's isotropic spring (k = {PAPER_STIFFNESS:g} N/m) on a fixed grid of >= 10 steps (no step "
-            f"control), up to 20 Gauss-Newton relaxations at t = T, with a stiff pull (3 N m/rad) to a posture "
-            f"drawn inside the limits (seed {k})", 10, "random", 3.0,
-            stiffness=Stiffness(k=PAPER_STIFFNESS, normalised=False), step_control=False, terminal_iterations=20,
-            seed=k) for k in range(POSE_RESTARTS)),
+    Retry(f"the paper's isotropic spring (k = {PAPER_STIFFNESS:g} N/m){_SHORT}, with a pull to the start "
+          "(1 N m/rad)", 10, "start", 1.0, stiffness=Stiffness(k=PAPER_STIFFNESS, normalised=False),
+          **_SHORT_SETTINGS),
+    Retry(f"the wrist turned the long way round, the paper's isotropic spring (k = {PAPER_STIFFNESS:g} N/m)"
+          f"{_SHORT}, with a pull to the start (1 N m/rad)", 10, "start", 1.0,
+          stiffness=Stiffness(k=PAPER_STIFFNESS, normalised=False), long_way=True, **_SHORT_SETTINGS),
+    Retry(f"a softer isotropic spring (k = 10 N/m){_SHORT}, with a stiffer pull to mid-range (3 N m/rad)", 10,
+          "mid", 3.0, stiffness=Stiffness(k=10.0, normalised=False), **_SHORT_SETTINGS),
+    *(Retry(f"the paper's isotropic spring (k = {PAPER_STIFFNESS:g} N/m){_SHORT}, with a stiff pull (3 N m/rad) "
+            f"to a posture drawn inside the limits (seed {k})", 10, "random", 3.0,
+            stiffness=Stiffness(k=PAPER_STIFFNESS, normalised=False), seed=k, **_SHORT_SETTINGS)
+      for k in range(POSE_RESTARTS)),
 )
 
 
@@ -145,4 +155,4 @@ MODES = {"covert": COVERT, "overt": OVERT, "paper": PAPER}
 DEFAULT_RANGE = JointRange()  # the default joint range: stops at the limits
 
 __all__ = ["COVERT", "DEFAULT_RANGE", "MODES", "OVERT", "PAPER", "PAPER_RANGE", "PAPER_STIFFNESS", "POSE_RESTARTS",
-           "POSE_RETRIES", "RANDOM_RESTARTS", "RESTART_WITHIN", "RETRIES", "Retry", "retries_for"]
+           "POSE_LEVENBERG", "POSE_RETRIES", "RANDOM_RESTARTS", "RESTART_WITHIN", "RETRIES", "Retry", "retries_for"]

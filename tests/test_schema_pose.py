@@ -17,7 +17,7 @@ from pmp_schema.errors import InvalidParameterError, InvalidTargetError
 from pmp_schema.modes import COVERT, POSE_RETRIES, RETRIES, retries_for
 from pmp_schema.network import Orientation, RelaxationSettings
 from pmp_schema.network.contributions.orientation import ORTHONORMAL, as_rotation
-from pmp_schema.network.engine import relax
+from pmp_schema.network.engine import kernels, relax
 from pmp_schema.network.rotations import AXIS, ROTATION, goal_error, log3, long_way
 from pmp_schema.robots import example_robots
 
@@ -223,7 +223,7 @@ def ur5():
 def test_a_pose_that_only_a_restart_reaches(ur5) -> None:
     """A pose the three short retries miss is reached by a pull to a drawn posture, in reach and reach_many alike."""
     body, schema = ur5
-    pose = _poses(body, "tool0", 43, seed=7)[42]
+    pose = _poses(body, "tool0", 9, seed=8)[8]
     without = schema.reach({"tool0": pose}, settings=FINE, retries=3)
     assert not without.reached and without.attempts == 4
     r = schema.reach({"tool0": pose}, settings=FINE)
@@ -307,3 +307,27 @@ def test_a_rotation_is_accepted_exactly_when_numpy_says_it_is_one(seed: int, sca
     else:
         with pytest.raises(InvalidTargetError, match="not a rotation" if finite else "finite"):
             as_rotation(r, what="rotation")
+
+
+@settings(max_examples=20, deadline=None)
+@given(e=st.lists(st.floats(-10.0, 10.0), min_size=3, max_size=12), factor=st.floats(0.0, 1.0))
+def test_the_levenberg_damping_grows_with_the_squared_error(e: list[float], factor: float) -> None:
+    """GN_DAMPING + levenberg |e|^2 (numpy's dot as the reference), and plain Gauss-Newton's without it."""
+    err = np.array(e)
+    expected = kernels.GN_DAMPING + (factor * float(np.dot(err, err)) if factor > 0 else 0.0)
+    assert kernels.gauss_newton_damping(err, factor) == pytest.approx(expected, rel=1e-12, abs=0)
+    assert kernels.gauss_newton_damping(err, 0.0) == kernels.GN_DAMPING
+    with pytest.raises(InvalidParameterError, match="levenberg"):
+        RelaxationSettings(levenberg=-factor - 1e-3)
+
+
+def test_levenberg_damped_retries_reach_more_poses_than_plain_gauss_newton(ur5) -> None:
+    """The first pose retry alone, with and without its error-damped Gauss-Newton steps, on the same 30 poses."""
+    body, schema = ur5
+    retry = POSE_RETRIES[0].settings(FINE)
+    assert retry.levenberg > 0
+    plain = replace(retry, levenberg=0.0)
+    poses = _poses(body, "tool0", 30, seed=5)
+    damped = sum(schema.reach({"tool0": p}, settings=retry, retries=0).reached for p in poses)
+    undamped = sum(schema.reach({"tool0": p}, settings=plain, retries=0).reached for p in poses)
+    assert damped >= undamped + 3, (damped, undamped)

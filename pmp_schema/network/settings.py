@@ -47,6 +47,12 @@ class RelaxationSettings:
         long_way: full target rotations that start more than a quarter turn away are turned the
             long way round (:func:`pmp_schema.network.rotations.long_way_into`): where the short
             way runs a wrist into its joint limits, the other way may not (a retry's change).
+        levenberg: damping of the Gauss-Newton steps (the interval that ends at T and the terminal
+            hold) that grows with the error, as in Levenberg-Marquardt (Sugihara's damping): their
+            step matrix is J A J^T + (GN_DAMPING + levenberg |e|^2) I, with e the stacked task error
+            (m, weighted rad), so that a step from far (a metre or a radian off) is a short one
+            instead of a jump that runs the joints into their limits; near the goal it is
+            Gauss-Newton's. 0: plain Gauss-Newton (a pose retry's change).
 
     """
 
@@ -65,6 +71,7 @@ class RelaxationSettings:
     gate_integral: bool = False
     max_gain: float = 0.0
     long_way: bool = False
+    levenberg: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("steps", "terminal_iterations", "limit_passes", "max_splits"):
@@ -76,7 +83,7 @@ class RelaxationSettings:
         if self.steps > 1_000_000:
             raise InvalidParameterError(f"steps must be at most 1000000, got {self.steps!r}")
         for name in ("ratio", "tracking_rate", "alpha", "position_tolerance", "angle_tolerance", "nonlinearity",
-                     "max_gain"):
+                     "max_gain", "levenberg"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
                 raise InvalidTypeError(f"{name} must be a number, got {value!r}")
@@ -95,6 +102,8 @@ class RelaxationSettings:
         if self.nonlinearity < 0 or self.max_gain < 0:
             raise InvalidParameterError(f"nonlinearity and max_gain must be >= 0, got {self.nonlinearity!r}, "
                                         f"{self.max_gain!r}")
+        if self.levenberg < 0:
+            raise InvalidParameterError(f"levenberg must be >= 0, got {self.levenberg!r}")
         if not isinstance(self.long_way, bool | np.bool_):
             raise InvalidTypeError(f"long_way must be a bool, got {self.long_way!r}")
         if not isinstance(self.stiffness, Stiffness):

@@ -44,7 +44,7 @@ from pmp_schema.network.settings import RelaxationSettings
 from pmp_schema.network.tbg import _profile, gate_gain
 
 #: Indices of the float settings in ``float_settings``.
-F_DURATION, F_ALPHA, F_RATE, F_K, F_MU, F_NONLINEARITY, F_MAX_GAIN = range(7)
+F_DURATION, F_ALPHA, F_RATE, F_K, F_MU, F_NONLINEARITY, F_MAX_GAIN, F_LEVENBERG = range(8)
 #: Indices of the integer settings in ``int_settings``.
 I_INTEGRAL, I_NORMALISED, I_FADE, I_PASSES, I_STOPS, I_MAX_SPLITS, I_TERMINAL, I_LONG_WAY, I_SPEED = range(9)
 
@@ -139,6 +139,7 @@ def relax_arrays(
     nq, rows, nf = q0.shape[0], target.shape[0], frames.shape[0]
     duration, alpha, rate = float_settings[F_DURATION], float_settings[F_ALPHA], float_settings[F_RATE]
     nl2, max_gain = float_settings[F_NONLINEARITY] ** 2, float_settings[F_MAX_GAIN]
+    levenberg = float_settings[F_LEVENBERG]
     passes, stops, max_splits = int_settings[I_PASSES], int_settings[I_STOPS] != 0, int_settings[I_MAX_SPLITS]
     bounded = int_settings[I_SPEED] != 0
     cap = grid.shape[0] + max_splits
@@ -174,6 +175,8 @@ def relax_arrays(
                                               int_settings[I_NORMALISED] != 0)
         h = (t_next - t) * ((1.0 - _profile(min(max(t / duration, 0.0), 1.0))) if int_settings[I_FADE] != 0 else 1.0)
         _error(goals, rotations, target, t_next, xs[n - 1], rs[n - 1], refs, long_way, e3, err)
+        if not np.isfinite(gain):  # the interval that ends at T: a Gauss-Newton step
+            damping = kernels.gauss_newton_damping(err, levenberg)
         if items:
             volume_step_into(kin, volume, vw, jacs[n - 1], joints, scale, damping, err, h, taus[n - 1], q, passes,
                              stops, step_ws, hjac, herr, new)
@@ -218,12 +221,13 @@ def relax_arrays(
         _error(goals, rotations, target, duration, xs[n - 1], rs[n - 1], refs, long_way, e3, err)
         if kernels.settled(err, limits):
             break
+        damping = kernels.gauss_newton_damping(err, levenberg)
         if items:
-            volume_step_into(kin, volume, vw, jacs[n - 1], joints, 1.0, kernels.GN_DAMPING, err, 0.0, tau, q, passes,
-                             stops, step_ws, hjac, herr, new)
+            volume_step_into(kin, volume, vw, jacs[n - 1], joints, 1.0, damping, err, 0.0, tau, q, passes, stops,
+                             step_ws, hjac, herr, new)
         else:
-            kernels.robust_step_into(jacs[n - 1], joints, 1.0, kernels.GN_DAMPING, rows, err, 0.0, tau, q, passes,
-                                     stops, step_ws, new)
+            kernels.robust_step_into(jacs[n - 1], joints, 1.0, damping, rows, err, 0.0, tau, q, passes, stops,
+                                     step_ws, new)
         q[:] = new
         qs[n - 1] = q
         _pose(kin, support, frames, weights, kinds, q, ws, xs[n - 1], jacs[n - 1], rs[n - 1])
@@ -407,7 +411,8 @@ def settings_arrays(st: RelaxationSettings, duration: float, stops: bool,
     ``stops``: joints stop at their limits; ``bounded``: the plan has speed bounds (``joints[5]``).
     """
     k = st.stiffness
-    float_settings = np.array([duration, st.alpha, st.tracking_rate, k.k, k.mu, st.nonlinearity, st.max_gain])
+    float_settings = np.array([duration, st.alpha, st.tracking_rate, k.k, k.mu, st.nonlinearity, st.max_gain,
+                               st.levenberg])
     int_settings = np.array([st.gate_integral, k.normalised, st.fade_intrinsic, st.limit_passes, stops, st.max_splits,
                      st.terminal_iterations, st.long_way, bounded], dtype=np.int64)
     float_settings.setflags(write=False)

@@ -198,6 +198,22 @@ GN_DAMPING = 1e-6
 CONTACT_DAMPING = 1e-6
 
 
+@kernel
+def gauss_newton_damping(err: np.ndarray, levenberg: float) -> float:  # pragma: no cover
+    """The damping of a Gauss-Newton step (the gate infinite) at the task error ``err``: the one definition.
+
+    ``GN_DAMPING``, plus ``levenberg`` times the squared error (m^2) when that is positive
+    (:attr:`~pmp_schema.network.settings.RelaxationSettings.levenberg`): both loops call it, so
+    that they agree bit for bit.
+    """
+    if levenberg <= 0.0:
+        return GN_DAMPING
+    s = 0.0
+    for i in range(err.shape[0]):
+        s += err[i] * err[i]
+    return GN_DAMPING + levenberg * s
+
+
 @kernel(inline=True)
 def compliance(mu: float, normalised: bool) -> tuple[float, float]:  # pragma: no cover
     """(a, b) of an effector unit's compliance K^-1 = (a J A J^T + b I) / k: the one definition of its stiffness K.

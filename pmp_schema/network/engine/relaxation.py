@@ -202,6 +202,8 @@ def _integrate(plan: BoundNetwork, solver: Solver, q: np.ndarray, duration: floa
         scale, damping = coefficients(gain, st.stiffness)
         h = (t_next - t) * ((1.0 - gate.xi(t)) if st.fade_intrinsic else 1.0)
         err = plan.error(t_next, pose)
+        if not np.isfinite(gain):  # the interval that ends at T: a Gauss-Newton step
+            damping = kernels.gauss_newton_damping(err, st.levenberg)
         new = step(plan, solver, q, pose, err, h, out.tau_extra[-1], scale, damping, passes=st.limit_passes)
         if plan.speed is not None:  # the admittance drops for a step that is too fast
             ratio = float(np.max(np.abs(new - q) / (plan.speed * (t_next - t))))
@@ -274,7 +276,8 @@ def _hold(plan: BoundNetwork, solver: Solver, out: Samples, duration: float, st:
         err = plan.error(duration, pose)
         if kernels.settled(err, limits):
             break
-        q = step(plan, solver, q, pose, err, 0.0, plan.zero, 1.0, GN_DAMPING, passes=st.limit_passes)
+        q = step(plan, solver, q, pose, err, 0.0, plan.zero, 1.0, kernels.gauss_newton_damping(err, st.levenberg),
+                 passes=st.limit_passes)
         pose, moved = plan.pose(q), True
         if _breaks_contact(plan, q):
             q, pose = _onto_contacts(plan, solver, q, pose, st)
