@@ -17,10 +17,14 @@ built before its timing. Run:
     python benchmarks/bench_pose.py [--n 500] [--pink-n 50] [--cases panda,ur5,kinova,xarm,z1,icub_arm]
 
 Measured (200 poses each, one run on a loaded 2-core machine, the pose retries of
-``modes.POSE_RETRIES``): PMP 99.5 / 99.5 / 100 / 100 / 100 / 100 % on panda, ur5, kinova, xarm, z1
-and the iCub arm by the independent check (TRAC-IK 84.0 / 92.5 / 95.0 / 90.5 / 95.5 / 85.0 %);
-the sequential reach's median 2.26 / 1.37 / 0.93 / 3.02 / 1.94 / 3.35x faster than TRAC-IK's;
-reach_many's throughput per core 9.8 / 7.5 / 4.6 / 12.7 / 7.6 / 16.5x TRAC-IK's.
+``modes.POSE_RETRIES`` with their Gauss-Newton steps damped by the error, ``modes.POSE_LEVENBERG``):
+PMP 99.5 / 99.5 / 100 / 100 / 99.5 / 100 % on panda, ur5, kinova, xarm, z1 and the iCub arm by the
+independent check (TRAC-IK 83.0 / 91.5 / 97.0 / 91.0 / 94.5 / 83.0 %); the sequential reach's median
+3.33 / 1.48 / 1.06 / 2.07 / 1.40 / 4.30x faster than TRAC-IK's; reach_many's throughput per core
+10.1 / 7.8 / 5.6 / 12.7 / 8.5 / 19.0x TRAC-IK's (its CPU per pose 0.109 / 0.130 / 0.127 / 0.089 /
+0.132 / 0.068 ms, against 0.162 / 0.235 / 0.229 / 0.135 / 0.182 / 0.070 ms with plain Gauss-Newton
+retries and the volume fields' calls in every step, in a run before; TRAC-IK's own CPU per pose
+varies from run to run with the load, 0.7-1.3 ms).
 """
 
 from __future__ import annotations
