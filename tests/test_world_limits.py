@@ -16,7 +16,7 @@ from pmp_schema.errors import (
     UnknownObjectError,
 )
 from pmp_schema.world import Tabletop, catalog
-from pmp_schema.world.effector import MAX_STEPS, WORKSPACE
+from pmp_schema.world.effector import MAX_STEPS, WORKSPACE, EffectorDrive
 
 
 @pytest.fixture(scope="module")
@@ -82,6 +82,18 @@ def test_an_object_overhanging_the_edge_is_refused_and_one_just_inside_stays_put
 def test_bad_world_arguments_raise(make, error) -> None:
     with pytest.raises(error):
         make()
+
+
+@pytest.mark.parametrize("label", ["force_limit", "stiffness", "damping", "mass"])
+def test_the_effector_drive_takes_positive_numbers_only(label) -> None:
+    """A bool is no servo gain: True would pass as 1 N/m (or 1 kg) and give a limp effector."""
+    with pytest.raises(InvalidTypeError, match=f"effector {label}.*True"):
+        EffectorDrive(**{label: True})
+    for bad in (0.0, -1.0, float("nan"), float("inf")):
+        with pytest.raises(InvalidParameterError, match=f"effector {label}"):
+            EffectorDrive(**{label: bad})
+    kept = getattr(EffectorDrive(**{label: 3}), label)
+    assert type(kept) is float and kept == 3.0
 
 
 def test_names_of_any_type_give_unknown_name_errors(world) -> None:

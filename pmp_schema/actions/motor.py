@@ -15,7 +15,9 @@ import numpy as np
 from pmp_schema.actions import looking
 from pmp_schema.concepts import Percept
 from pmp_schema.errors import InvalidParameterError, UnknownEffectorError
+from pmp_schema.network.contributions import Posture
 from pmp_schema.network.rollout import Rollout
+from pmp_schema.robots import checks as body_checks
 from pmp_schema.robots.hand_depth import sparing
 from pmp_schema.schema import OVERT, BodySchema
 from pmp_schema.world import Execution, MoveResult, Tabletop
@@ -45,7 +47,11 @@ class Actor:
         effector: the effector (a hand, or a tool tip) that acts.
         q0: the body's configuration at the start (default: its home posture). In a world with the
             robot's own body the actor starts where the robot stands (its servos' targets), whatever
-            ``q0`` says: a body cannot start anywhere else.
+            ``q0`` says: a body cannot start anywhere else; ``q0`` (default: where it stands) is then
+            the rest posture that every reach of the actor is pulled towards, as imagination's reaches
+            start from it. Pulled towards wherever each movement started, the body drifts approach
+            after approach (measured on the iCub in a push of five strokes: its torso's roll and yaw
+            and the left elbow at their limits, and the next stroke no longer followed).
         clearance: height above the tallest object at which the effector travels between pushes (m).
         handling: the objects this actor acts on; in a world with the robot's own body, every other
             object (where it is seen at each movement) is kept out of every link, as the table is.
@@ -68,11 +74,16 @@ class Actor:
         check_effector(world, schema, effector)
         self.world, self.schema, self.effector = world, schema, effector
         self.embodied = world.robot is not None
+        given = q0
         if self.embodied:
             q0 = world.q_command
         elif q0 is None:
             q0 = schema.body.neutral()
         self.q = np.array(q0, dtype=float)
+        #: The posture reaches of the robot's body are pulled towards (None: each reach's own start).
+        self.rest = None
+        if self.embodied:
+            self.rest = self.q.copy() if given is None else body_checks.configuration(schema.body, given)
         self._target = world.effector_position(effector)
         # The robot's hand is where its body is; a floating effector has to be brought there first.
         self._synced = self.embodied
@@ -125,17 +136,26 @@ class Actor:
         if duration is None:
             duration = max(MIN_DURATION, float(np.linalg.norm(point - self.hand)) / TRANSIT_SPEED)
         r = self.schema.reach({self.effector: point}, q0=self.q, duration=duration, settings=OVERT,
-                              fields=self.kept_out())
+                              fields=[*self.kept_out(), *self._at_rest()])
         if not r.reached:
             return False
-        self._drive(r, duration=duration, hold=0.0)
+        self.drive(r, duration=duration, hold=0.0)
         return True
+
+    def _at_rest(self) -> list:
+        """The pull of a reach towards :attr:`rest` (the schema's posture stiffness), for the robot's body."""
+        if self.rest is None or self.schema.posture_stiffness == 0:
+            return []
+        return [Posture(q_ref=self.rest, stiffness=self.schema.posture_stiffness)]
 
     def follow(self, path: np.ndarray, *, duration: float, hold: float = 0.0) -> MoveResult | Execution:
         """Follow a path (N, 3) (m) as a moving attractor of the body schema, and do it in the world."""
-        r = self.schema.follow({self.effector: np.asarray(path, dtype=float)}, q0=self.q, duration=duration,
-                               fields=[*self.kept_out(), *self.fields])
-        return self._drive(r, duration=duration, hold=hold)
+        return self.drive(self.relaxed(path, duration=duration), duration=duration, hold=hold)
+
+    def relaxed(self, path: np.ndarray, *, duration: float) -> Rollout:
+        """The body schema's covert movement along a path (N, 3) (m) from the actor's posture: :meth:`follow`'s."""
+        return self.schema.follow({self.effector: np.asarray(path, dtype=float)}, q0=self.q, duration=duration,
+                                  fields=[*self.kept_out(), *self.fields])
 
     def approach(self, point: np.ndarray, *, along: np.ndarray | None = None) -> bool:
         """Go to a point next to the table by way of the transit height: up, across, down.
@@ -164,7 +184,8 @@ class Actor:
                 return False
         return self.reach(above) and self.reach(point)
 
-    def _drive(self, rollout: Rollout, *, duration: float, hold: float) -> MoveResult | Execution:
+    def drive(self, rollout: Rollout, *, duration: float, hold: float = 0.0) -> MoveResult | Execution:
+        """Do a movement of the body schema from the actor's posture (:meth:`relaxed`) in the world."""
         path = rollout.x[self.effector]
         if not self._synced:
             self._bring_to(path[0])

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -9,12 +10,15 @@ import numpy as np
 from pmp_schema.actions.looking import look_at
 from pmp_schema.actions.motor import Actor, contact_offset, path_length, settle
 from pmp_schema.actions.planning import UNIT_PUSH
+from pmp_schema.network.rollout import Rollout
 from pmp_schema.robots.body import Body
-from pmp_schema.robots.hand_depth import hand_depth
+from pmp_schema.robots.hand_depth import hand_bottoms, hand_depth
 from pmp_schema.world import MoveResult
 
 #: Clearance (m) of a robot's pushing hand over the table: its geometry's lowest point this high above the top.
 TABLE_CLEARANCE = 0.01
+#: Relaxations of a stroke at most, each raised by how far its hand's geometry came below the clearance.
+CLEARING_TRIES = 3
 
 
 @dataclass(frozen=True)
@@ -75,6 +79,41 @@ def pushing_height(body: Body, effector: str, q: np.ndarray, table_height: float
     return float(table_height + hand_depth(body, effector, q) + TABLE_CLEARANCE)
 
 
+def cleared(follow: Callable[[np.ndarray], Rollout], body: Body, effector: str, path: np.ndarray,
+            table_height: float) -> tuple[np.ndarray, Rollout]:
+    """A stroke raised until its hand's geometry stays :data:`TABLE_CLEARANCE` above the top over the whole movement.
+
+    The height a stroke starts from (:func:`pushing_height`) holds for the posture it comes down in;
+    along the stroke the wrist turns and the hand reaches deeper (measured on the iCub: 53 to 75 mm
+    below its frame over a 30 cm push across the body), so the stroke is relaxed, lifted by the
+    largest shortfall, and relaxed again, up to :data:`CLEARING_TRIES` times. The raised stroke starts
+    where the original did, straight below its raised start: the hand comes down where it was planned
+    to, then rises to the stroke's height (a path that started above the hand would count the lift
+    as a tracking error).
+
+    Args:
+        follow: relaxes the body schema along a path (N, 3) (m), covertly, and returns the rollout
+            (its duration for the path's length).
+        body: the body.
+        effector: the pushing frame.
+        path: the stroke (m, (N, 3)).
+        table_height: z of the top (m).
+
+    Returns:
+        The stroke as raised and its rollout (the last one relaxed).
+    """
+    path = np.array(path, dtype=float)
+    n = len(path)
+    r = follow(path)
+    for _ in range(CLEARING_TRIES - 1):
+        short = float(table_height + TABLE_CLEARANCE - np.min(hand_bottoms(body, effector, r.q)[1]))
+        if not short > 1e-4:
+            break
+        path = np.vstack([path[:1], path + [0.0, 0.0, short]]) if len(path) == n else path + [0.0, 0.0, short]
+        r = follow(path)
+    return path, r
+
+
 def raised(path: np.ndarray, floor: float) -> np.ndarray:
     """A path (N, 3) (m) with every point at least at height ``floor`` (m)."""
     out = np.array(path, dtype=float)
@@ -112,7 +151,13 @@ def stroke(actor: Actor, name: str, path: np.ndarray, settings: StrokeSettings) 
     if not actor.approach(path[0], along=u):
         return None
     length = path_length(path)
-    move = actor.follow(path, duration=max(length / settings.speed, 0.1), hold=settings.hold)
+    duration = max(length / settings.speed, 0.1)
+    if actor.embodied:  # along the whole stroke, not only where it comes down
+        path, r = cleared(lambda p: actor.relaxed(p, duration=max(path_length(p) / settings.speed, 0.1)),
+                          actor.schema.body, actor.effector, path, world.table.height)
+        move = actor.drive(r, duration=r.duration, hold=settings.hold)
+    else:
+        move = actor.follow(path, duration=duration, hold=settings.hold)
     back = np.array([path[-1], path[0]])
     actor.follow(back, duration=settings.back_off)
     actor.along = u

@@ -13,9 +13,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from pmp_schema.actions import directions
-from pmp_schema.actions.motor import contact_offset
+from pmp_schema.actions.motor import contact_offset, path_length
 from pmp_schema.actions.planning import PushPlan
-from pmp_schema.actions.strokes import pushing_height, raised
+from pmp_schema.actions.strokes import cleared, pushing_height, raised
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.reasoning.imagine import Chain, ImaginedWorld, tracking_error
 from pmp_schema.reasoning.outcome import VirtualAction
@@ -291,8 +291,13 @@ class ImaginedPush:
             # Each round re-plans from where the object is: the stroke follows one unit of the virtual
             # trajectory, restarted at the object's predicted centre.
             stroke = raised(np.vstack([begin, path[c] + (vt[c:d + 1] - vt[c]) - u * offset]), floors[i])
-            length = float(np.linalg.norm(np.diff(stroke, axis=0), axis=1).sum())
-            roll = self.sim.follow(effector, stroke, q_round, duration=max(length / self.pushing.strokes.speed, 0.5))
+            def follow(p: np.ndarray, q0: np.ndarray = q_round) -> Rollout:
+                return self.sim.follow(effector, p, q0, duration=max(path_length(p) / self.pushing.strokes.speed, 0.5))
+
+            if self.sim.keep_out:  # the hand clears the top along the whole stroke, as the world's
+                _, roll = cleared(follow, self.sim.schema.body, effector, stroke, self.world.table.height)
+            else:
+                roll = follow(stroke)
             rolls.append(roll)
             err = max(err, tracking_error(roll, effector))
         return rolls, err, ""

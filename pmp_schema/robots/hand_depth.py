@@ -45,23 +45,40 @@ def hand_depth(body: Body, frame: str, q: np.ndarray) -> float:
         InvalidParameterError: a configuration of the wrong size.
 
     """
-    fid = body.frame_id(frame)
     q = np.asarray(q, dtype=float)
     if q.shape != (body.nq,):
         raise InvalidParameterError(f"q must have {body.nq} values, got shape {q.shape}")
+    frames, bottom = hand_bottoms(body, frame, q[None])
+    return max(float(frames[0] - bottom[0]), 0.0) if np.isfinite(bottom[0]) else 0.0
+
+
+def hand_bottoms(body: Body, frame: str, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per configuration of ``qs`` (N, nq): the frame's height and the lowest point of its joint's geometry (m).
+
+    The lowest point is +inf for a body without collision geometry on that joint.
+
+    Raises:
+        UnknownFrameError: no such frame.
+        InvalidParameterError: configurations of the wrong size.
+
+    """
+    fid = body.frame_id(frame)
+    qs = np.asarray(qs, dtype=float)
+    if qs.ndim != 2 or qs.shape[1] != body.nq:
+        raise InvalidParameterError(f"configurations must be (N, {body.nq}), got shape {qs.shape}")
     geom = body.collision_model
     joint = body.model.frames[fid].parentJoint
     objects = [o for o in (geom.geometryObjects if geom is not None else ()) if o.parentJoint == joint]
-    if not objects:
-        return 0.0
+    points = [(o.placement, _points(o.geometry)) for o in objects]
     data = body.model.createData()
-    pin.framesForwardKinematics(body.model, data, q)
-    placed = data.oMi[joint]
-    low = np.inf
-    for o in objects:
-        m = placed * o.placement
-        low = min(low, float(np.min(_points(o.geometry) @ m.rotation[2] + m.translation[2])))
-    return max(float(data.oMf[fid].translation[2]) - low, 0.0)
+    frames, bottom = np.empty(len(qs)), np.full(len(qs), np.inf)
+    for i, q in enumerate(qs):
+        pin.framesForwardKinematics(body.model, data, q)
+        frames[i] = data.oMf[fid].translation[2]
+        for placement, local in points:
+            m = data.oMi[joint] * placement
+            bottom[i] = min(bottom[i], float(np.min(local @ m.rotation[2] + m.translation[2])))
+    return frames, bottom
 
 
 def hand_links(body: Body, frame: str) -> tuple[str, ...]:

@@ -10,6 +10,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from pmp_schema import checks
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError, LimitExceededError
 
 #: Largest coordinate of a servo target (m): MuJoCo integrates a target at 1e11 m into NaN.
@@ -44,10 +45,10 @@ class EffectorDrive:
     mass: float = 0.1
 
     def __post_init__(self) -> None:
-        for label in ("force_limit", "stiffness", "damping", "mass"):
-            v = getattr(self, label)
-            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
-                raise InvalidParameterError(f"effector {label} must be a positive number, got {v!r}")
+        units = {"force_limit": "N", "stiffness": "N/m", "damping": "N s/m", "mass": "kg"}
+        for label, unit in units.items():  # a bool is no number here: True would pass as 1
+            object.__setattr__(self, label, checks.real(getattr(self, label), f"effector {label}", low=0.0,
+                                                        open_low=True, unit=unit))
 
 
 @dataclass(frozen=True)
