@@ -4,8 +4,10 @@ import numpy as np
 import pytest
 
 from pmp_schema.actions import Actor
-from pmp_schema.robots.hand_depth import hand_depth, hand_links, sparing
-from pmp_schema.world import Tabletop
+from pmp_schema.actions.motor import path_length
+from pmp_schema.actions.strokes import TABLE_CLEARANCE, cleared, evenly, pushing_height
+from pmp_schema.robots.hand_depth import hand_bottoms, hand_depth, hand_links, sparing
+from pmp_schema.world import Table, Tabletop
 
 #: Far out on the left, low: the plain overt reach bends the torso and lays the chest on the table.
 FAR_LEFT = (-0.28, -0.355, -0.075)
@@ -59,3 +61,48 @@ def test_a_static_link_through_the_table_collides_with_nothing(icub) -> None:
     thigh = [g for g, link in world._arm.geom_link.items() if link == "l_upper_leg"]
     assert thigh and all((world.model.geom_contype[g], world.model.geom_conaffinity[g]) == UNWIELDED_BITS
                          for g in thigh)
+
+
+def test_a_push_stroke_across_the_body_keeps_the_hand_clear_of_the_top(icub, icub_schema) -> None:
+    """The wrist turns along a stroke across the body: from the height where it comes down the hand would dig
+    into the table; cleared, it stays the clearance above it past the lift at the start."""
+    table, speed = Table(), 0.08
+    fields = [sparing(table.obstacle(), icub, "l_hand")]
+    above = icub_schema.reach({"l_hand": np.array([-0.284, -0.336, 0.0])}, fields=fields)
+    floor = pushing_height(icub, "l_hand", above.q_final, table.height)
+    begin = np.array([-0.284, -0.336, floor])
+    down = icub_schema.reach({"l_hand": begin}, q0=above.q_final, fields=fields)
+    assert above.reached and down.reached
+
+    def follow(path):
+        return icub_schema.follow({"l_hand": path}, q0=down.q_final, duration=max(path_length(path) / speed, 0.5),
+                                  fields=fields)
+
+    stroke = np.array([begin, [-0.284, -0.1, floor]])
+    plain = follow(stroke)
+    assert float(np.min(hand_bottoms(icub, "l_hand", plain.q)[1])) < table.height  # into the top (10.8 mm)
+    path, r = cleared(follow, icub, "l_hand", stroke, table.height)
+    np.testing.assert_array_equal(path[0], begin)  # it comes down where it was planned to, then rises
+    lift = float(path[-1, 2] - begin[2])
+    assert lift > 0.01 and np.allclose(path[-1], stroke[-1] + [0.0, 0.0, lift])
+    past = r.t >= r.t[-1] * lift / path_length(path)
+    assert float(np.min(hand_bottoms(icub, "l_hand", r.q[past])[1])) >= table.height + TABLE_CLEARANCE - 1e-3
+    assert r.reached
+
+
+def test_the_hand_bottoms_are_the_hand_depths(icub) -> None:
+    rng = np.random.default_rng(5)
+    qs = np.array([icub.random_configuration(rng) for _ in range(4)])
+    frames, bottoms = hand_bottoms(icub, "r_hand", qs)
+    np.testing.assert_allclose(frames - bottoms, [hand_depth(icub, "r_hand", q) for q in qs], atol=1e-12)
+    assert np.all(frames - bottoms > 0.0)
+
+
+def test_a_resampled_stroke_is_evenly_spaced_along_the_same_line() -> None:
+    path = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.02], [0.0, 0.1, 0.02]])
+    even = evenly(path)
+    steps = np.linalg.norm(np.diff(even, axis=0), axis=1)
+    np.testing.assert_allclose(steps, steps[0], rtol=1e-9)
+    assert steps[0] <= 0.02 + 1e-12 and path_length(even) == pytest.approx(path_length(path), rel=1e-12)
+    np.testing.assert_array_equal(even[[0, -1]], path[[0, -1]])
+    assert any(np.allclose(p, path[1]) for p in even)  # the corner is kept (its arc length is a multiple)

@@ -19,6 +19,8 @@ from pmp_schema.world import MoveResult
 TABLE_CLEARANCE = 0.01
 #: Relaxations of a stroke at most, each raised by how far its hand's geometry came below the clearance.
 CLEARING_TRIES = 3
+#: Points at most of a stroke resampled by :func:`evenly`.
+MAX_POINTS = 200
 
 
 @dataclass(frozen=True)
@@ -87,9 +89,10 @@ def cleared(follow: Callable[[np.ndarray], Rollout], body: Body, effector: str, 
     along the stroke the wrist turns and the hand reaches deeper (measured on the iCub: 53 to 75 mm
     below its frame over a 30 cm push across the body), so the stroke is relaxed, lifted by the
     largest shortfall, and relaxed again, up to :data:`CLEARING_TRIES` times. The raised stroke starts
-    where the original did, straight below its raised start: the hand comes down where it was planned
-    to, then rises to the stroke's height (a path that started above the hand would count the lift
-    as a tracking error).
+    where the original did, straight below its raised start, at the stroke's speed (:func:`evenly`):
+    the hand comes down where it was planned to, then rises to the stroke's height (a path that
+    started above the hand would count the lift as a tracking error). The samples of the lift are the
+    approach's: only those past it are measured again.
 
     Args:
         follow: relaxes the body schema along a path (N, 3) (m), covertly, and returns the rollout
@@ -102,16 +105,32 @@ def cleared(follow: Callable[[np.ndarray], Rollout], body: Body, effector: str, 
     Returns:
         The stroke as raised and its rollout (the last one relaxed).
     """
-    path = np.array(path, dtype=float)
-    n = len(path)
-    r = follow(path)
+    stroke, lift = np.array(path, dtype=float), 0.0
+    path, r = stroke, follow(stroke)
     for _ in range(CLEARING_TRIES - 1):
-        short = float(table_height + TABLE_CLEARANCE - np.min(hand_bottoms(body, effector, r.q)[1]))
+        after = r.t >= r.t[-1] * lift / max(path_length(path), 1e-12)  # the samples past the lift
+        short = float(table_height + TABLE_CLEARANCE - np.min(hand_bottoms(body, effector, r.q[after])[1]))
         if not short > 1e-4:
             break
-        path = np.vstack([path[:1], path + [0.0, 0.0, short]]) if len(path) == n else path + [0.0, 0.0, short]
+        lift += short
+        path = evenly(np.vstack([stroke[:1], stroke + [0.0, 0.0, lift]]))
         r = follow(path)
     return path, r
+
+
+def evenly(path: np.ndarray) -> np.ndarray:
+    """A polyline (N, 3) (m) resampled at equal arc lengths, no longer apart than its shortest segment.
+
+    A moving attractor passes its points at equal times (:mod:`pmp_schema.network.paths`): evenly
+    spaced, it moves at one speed along them.
+    """
+    path = np.asarray(path, dtype=float)
+    steps = np.linalg.norm(np.diff(path, axis=0), axis=1)
+    arc = np.concatenate([[0.0], np.cumsum(steps)])
+    shortest = float(np.min(steps[steps > 1e-9])) if np.any(steps > 1e-9) else 1.0
+    count = int(min(max(len(path), np.ceil(arc[-1] / shortest) + 1), MAX_POINTS))
+    at = np.linspace(0.0, arc[-1], count)
+    return np.stack([np.interp(at, arc, path[:, k]) for k in range(3)], axis=1)
 
 
 def raised(path: np.ndarray, floor: float) -> np.ndarray:

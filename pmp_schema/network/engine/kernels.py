@@ -192,6 +192,28 @@ def settled(err: np.ndarray, limits: np.ndarray) -> bool:  # pragma: no cover
 
 #: m^2 per unit admittance: keeps a Gauss-Newton step (the interval that ends at T) well posed at singularities.
 GN_DAMPING = 1e-6
+#: rad (m for a prismatic joint): the most any joint moves in one Gauss-Newton step of a plan with contact rows:
+#: a step back onto the contacts is shortened to it, a terminal hold that would move further ends (it is
+#: there for sub-millimetre residuals). Their damping is tiny, and a contact row nearly parallel to the task
+#: rows turns a residual of centimetres into a step of radians (measured on the iCub: 2.6 rad of the torso
+#: and arm, the hand flung 0.3 m, in the hold of a push stroke 77 mm behind its path).
+GN_STEP = 0.2
+
+
+@kernel
+def bounded_into(q: np.ndarray, new: np.ndarray, limit: float) -> bool:  # pragma: no cover
+    """``new`` moved back along the step from ``q`` so that no joint moves more than ``limit``; whether it was."""
+    big = 0.0
+    for c in range(q.shape[0]):
+        big = max(big, abs(new[c] - q[c]))
+    if not big > limit:
+        return False
+    s = limit / big
+    for c in range(q.shape[0]):
+        new[c] = q[c] + s * (new[c] - q[c])
+    return True
+
+
 #: Damping of contact rows relative to the task rows' damping: a contact that duplicates a task direction
 #: (an effector pulled into the plane it rests on) wins over the pull by this ratio, and the system
 #: stays well posed (its Schur complement is of the order of damping).

@@ -257,16 +257,19 @@ def _onto_contacts(plan: BoundNetwork, solver: Solver, q: np.ndarray, pose: Pose
         hard = plan.hard_rows(q, plan.zero)
         if hard is None or float(np.max(hard[1])) <= CONTACT_TOLERANCE:
             break
-        q = solver.step(plan, pose, q, still, 0.0, plan.zero, 1.0, GN_DAMPING, hard,
-                           passes=st.limit_passes, stops=plan.stops)
-        pose = plan.pose(q)
+        new = solver.step(plan, pose, q, still, 0.0, plan.zero, 1.0, GN_DAMPING, hard,
+                          passes=st.limit_passes, stops=plan.stops)
+        kernels.bounded_into(q, new, kernels.GN_STEP)
+        q, pose = new, plan.pose(new)
     return q, pose
 
 
 def _hold(plan: BoundNetwork, solver: Solver, out: Samples, duration: float, st: RelaxationSettings) -> None:
     """The terminal attractor's hold at t = T, folded into the last sample.
 
-    Gauss-Newton steps while the residual is above 0.9 of the tolerance (sub-millimetre motion).
+    Gauss-Newton steps while the residual is above 0.9 of the tolerance (sub-millimetre motion);
+    with contacts, it ends before a step that would move a joint further than
+    :data:`~pmp_schema.network.engine.kernels.GN_STEP`.
     """
     q, pose = out.q[-1], out.pose[-1]
     moved, limits = False, plan.hold_limits(st.position_tolerance, st.angle_tolerance)
@@ -274,8 +277,10 @@ def _hold(plan: BoundNetwork, solver: Solver, out: Samples, duration: float, st:
         err = plan.error(duration, pose)
         if kernels.settled(err, limits):
             break
-        q = step(plan, solver, q, pose, err, 0.0, plan.zero, 1.0, GN_DAMPING, passes=st.limit_passes)
-        pose, moved = plan.pose(q), True
+        new = step(plan, solver, q, pose, err, 0.0, plan.zero, 1.0, GN_DAMPING, passes=st.limit_passes)
+        if plan.contacts and kernels.bounded_into(q, new, kernels.GN_STEP):
+            break  # a contact row nearly along a task row: a leap, not a settling (kernels.GN_STEP)
+        q, pose, moved = new, plan.pose(new), True
         if _breaks_contact(plan, q):
             q, pose = _onto_contacts(plan, solver, q, pose, st)
     if moved:
