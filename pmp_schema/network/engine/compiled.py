@@ -215,8 +215,12 @@ def relax_arrays(
             break
         volume_step_into(kin, volume, vw, jacs[n - 1], joints, 1.0, kernels.GN_DAMPING, err, 0.0, tau, q, passes,
                          stops, step_ws, hjac, herr, new)
-        if items and kernels.bounded_into(q, new, kernels.GN_STEP):
-            break  # as the Python loop's hold: a leap along a contact row, not a settling
+        if items and kernels.bounded_into(q, new, kernels.GN_STEP):  # as the Python loop's hold: a leap along
+            if deepest_into(kin, volume, q, vw) > CONTACT_TOLERANCE:  # a contact row, not a settling
+                _onto_contacts(kin, support, frames, weights, kinds, joints, volume, vw, passes, stops, step_ws, hjac,
+                               herr, ws, q, xs[n - 1], jacs[n - 1], rs[n - 1])
+                qs[n - 1], moved = q, True
+            break
         q[:] = new
         qs[n - 1] = q
         _pose(kin, support, frames, weights, kinds, q, ws, xs[n - 1], jacs[n - 1], rs[n - 1])
@@ -251,7 +255,6 @@ def _onto_contacts(kin: tuple, support: np.ndarray, frames: np.ndarray, weights:
         hard = rows_into(kin, volume, q, zero, vw, hjac, herr, rows)
         hard_step_into(hjac, joints, 1.0, kernels.GN_DAMPING, rows, herr, rows + hard, 0.0, zero, q, passes, stops,
                        step_ws, new)
-        kernels.bounded_into(q, new, kernels.GN_STEP)
         q[:] = new
         _pose(kin, support, frames, weights, kinds, q, ws, x, jac, rot)
 

@@ -192,11 +192,11 @@ def settled(err: np.ndarray, limits: np.ndarray) -> bool:  # pragma: no cover
 
 #: m^2 per unit admittance: keeps a Gauss-Newton step (the interval that ends at T) well posed at singularities.
 GN_DAMPING = 1e-6
-#: rad (m for a prismatic joint): the most any joint moves in one Gauss-Newton step of a plan with contact rows:
-#: a step back onto the contacts is shortened to it, a terminal hold that would move further ends (it is
-#: there for sub-millimetre residuals). Their damping is tiny, and a contact row nearly parallel to the task
-#: rows turns a residual of centimetres into a step of radians (measured on the iCub: 2.6 rad of the torso
-#: and arm, the hand flung 0.3 m, in the hold of a push stroke 77 mm behind its path).
+#: rad (m for a prismatic joint): the most any joint moves in one step of the terminal hold of a plan with
+#: contact rows; a hold that would move further ends, its contacts pressed back (the hold is there for
+#: sub-millimetre residuals). Its damping is tiny, and a contact row nearly parallel to the task rows turns
+#: a residual of centimetres into a step of radians (measured on the iCub: 2.6 rad of the torso and arm,
+#: the hand flung 0.3 m, in the hold of a push stroke 77 mm behind its path).
 GN_STEP = 0.2
 
 

@@ -257,10 +257,9 @@ def _onto_contacts(plan: BoundNetwork, solver: Solver, q: np.ndarray, pose: Pose
         hard = plan.hard_rows(q, plan.zero)
         if hard is None or float(np.max(hard[1])) <= CONTACT_TOLERANCE:
             break
-        new = solver.step(plan, pose, q, still, 0.0, plan.zero, 1.0, GN_DAMPING, hard,
-                          passes=st.limit_passes, stops=plan.stops)
-        kernels.bounded_into(q, new, kernels.GN_STEP)
-        q, pose = new, plan.pose(new)
+        q = solver.step(plan, pose, q, still, 0.0, plan.zero, 1.0, GN_DAMPING, hard,
+                        passes=st.limit_passes, stops=plan.stops)
+        pose = plan.pose(q)
     return q, pose
 
 
@@ -279,7 +278,10 @@ def _hold(plan: BoundNetwork, solver: Solver, out: Samples, duration: float, st:
             break
         new = step(plan, solver, q, pose, err, 0.0, plan.zero, 1.0, GN_DAMPING, passes=st.limit_passes)
         if plan.contacts and kernels.bounded_into(q, new, kernels.GN_STEP):
-            break  # a contact row nearly along a task row: a leap, not a settling (kernels.GN_STEP)
+            if _breaks_contact(plan, q):  # a contact row nearly along a task row: a leap, not a settling
+                q, pose = _onto_contacts(plan, solver, q, pose, st)
+                moved = True
+            break
         q, pose, moved = new, plan.pose(new), True
         if _breaks_contact(plan, q):
             q, pose = _onto_contacts(plan, solver, q, pose, st)
