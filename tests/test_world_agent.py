@@ -12,17 +12,20 @@ DEVIATION = 30.0
 
 @pytest.mark.slow
 @pytest.mark.parametrize("scenario", [
-    pytest.param("fig10", marks=pytest.mark.xfail(reason="measured: succeeds with the volume fields in the Python "
-                                                         "loop (screw 3.1 mm from the hole); with main's compiled "
-                                                         "ones the last grasp of the face does not engage")),
-    pytest.param("mirror", marks=pytest.mark.xfail(reason="measured: the imagined right-hand push falls 34.7 mm "
-                                                          "behind its virtual trajectory (the tolerance is 10 mm)")),
+    pytest.param("fig10", marks=pytest.mark.xfail(reason="measured: the carry of the face from a posture with the "
+                                                         "torso rolled -0.54 rad does not follow its path: near T "
+                                                         "the steps with the table's contact rows leap 1.4-2.8 rad, "
+                                                         "and the world executes the failed rollout (hands 490 mm "
+                                                         "off, screw 309 mm from the hole)")),
+    pytest.param("mirror", marks=pytest.mark.xfail(reason="measured: SUCCESS, screw 9.3 mm from the hole, but the "
+                                                          "insertion with the left hand executed 55.3 mm off its "
+                                                          "imagined path")),
     pytest.param("stick", marks=pytest.mark.xfail(reason="measured: the exploratory grasp of the face with the "
-                                                        "left hand, across the body, does not engage; the face is "
-                                                        "then judged not graspable and no plan is found")),
-    pytest.param("crossed", marks=pytest.mark.xfail(reason="measured: succeeds with the volume fields in the Python "
-                                                           "loop (screw 1.4 mm); with main's compiled ones the "
-                                                           "left-hand grasp is rejected after exploring")),
+                                                        "right hand does not engage; the face is then judged not "
+                                                        "graspable and no plan is found")),
+    pytest.param("crossed", marks=pytest.mark.xfail(reason="measured: SUCCESS, screw 0.9 mm from the hole, no "
+                                                           "contact imagination did not predict, but the push with "
+                                                           "the stick's tip executed 34.8 mm off its imagined path")),
 ])
 def test_the_layouts_succeed_through_the_icubs_body(tmp_path, scenario):
     text = "\n".join(run(tmp_path, scenario=scenario, robot=True))
