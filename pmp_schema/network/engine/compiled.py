@@ -225,6 +225,12 @@ def relax_arrays(
         if items:
             volume_step_into(kin, volume, vw, jacs[n - 1], joints, 1.0, damping, err, 0.0, tau, q, passes, stops,
                              step_ws, hjac, herr, new)
+            if kernels.bounded_into(q, new, kernels.GN_STEP):  # as the Python loop's hold: a leap along
+                if deepest_into(kin, volume, q, vw) > CONTACT_TOLERANCE:  # a contact row, not a settling
+                    _onto_contacts(kin, support, frames, weights, kinds, joints, volume, vw, passes, stops, step_ws,
+                                   hjac, herr, ws, q, xs[n - 1], jacs[n - 1], rs[n - 1])
+                    qs[n - 1], moved = q, True
+                break
         else:
             kernels.robust_step_into(jacs[n - 1], joints, 1.0, damping, rows, err, 0.0, tau, q, passes, stops,
                                      step_ws, new)
