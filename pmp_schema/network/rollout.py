@@ -64,8 +64,10 @@ class Rollout:
             the exact geometry stayed out of itself and the obstacles at every sample; None unchecked.
             A movement that is not collision free is not ``reached``.
         min_distance: the smallest signed distance (m) of the exact geometry over the samples (to
-            itself and those obstacles; negative: penetration depth); None unchecked, or with nothing
-            left to measure (every guarded pair in contact at the start, left out).
+            itself and those obstacles): exact when negative (the deepest penetration); for a
+            collision-free movement a lower bound >= 0 from the fitted spheres (exact clearances:
+            ``body.distances(q)``); None unchecked, or with nothing left to measure (every guarded
+            pair in contact at the start, left out).
 
     A relaxation's rollout builds ``x``, ``tau``, ``tau_intrinsic``, ``force``, ``target``,
     ``moment`` and ``gate`` on first access (:meth:`lazy`): a covert reach whose caller reads only the

@@ -113,7 +113,8 @@ def movement_distance(collider: Collider, qs: np.ndarray, obstacles: Sequence[Ob
     (sample, pair) gets a lower bound from the fitted spheres (one compiled pass over the samples);
     only those below ``within`` are measured, in the order of their bounds until the next exceeds
     the smallest distance found, through the convex hulls (fast GJK) first and the exact geometry
-    where the hulls' distance is below the smallest found. ``collision_free`` (>= 0) is exact.
+    where the hulls' distance is below ``within`` and the smallest found. ``collision_free`` (>= 0)
+    is exact.
 
     What is in contact at the first configuration (the movement's start, the caller's) is left out:
     no movement can undo it at its first sample, and the fields push it apart (MoveIt instead refuses
@@ -149,8 +150,13 @@ def movement_distance(collider: Collider, qs: np.ndarray, obstacles: Sequence[Ob
         if n != placed:
             collider.place(qs[n])
             placed = n
-        if o < 0 and collider.hull_distance(k) >= best:
-            continue
+        if o < 0:
+            hull = collider.hull_distance(k)
+            if hull >= within:  # the hulls' distance bounds the meshes' from below: no exact value needed
+                lowest = min(lowest, hull)
+                continue
+            if hull >= best:
+                continue
         d = collider.pair_distance(k) if o < 0 else collider.object_distance(k, *shapes[o])
         best = min(best, d)
     return float(best) if best < within else float(min(best, lowest))

@@ -151,8 +151,10 @@ def relax_arrays(
     err_new, err = np.empty(rows), np.empty(rows)
     new, dq = np.empty(nq), np.empty(nq)
     items = volume[3].shape[0]
-    step_ws, taus = kernels.workspace(rows + items, nq), np.zeros((cap, nq))
-    vw, hjac, herr = volume_workspace(volume, kin[0].shape[0], nq), np.empty((rows + items, nq)), np.empty(rows + items)
+    vw = volume_workspace(volume, kin[0].shape[0], nq)
+    hard = vw[9].shape[0] if items else 0  # at most one hard row per group (a link pair, a link)
+    step_ws, taus = kernels.workspace(rows + hard, nq), np.zeros((cap, nq))
+    hjac, herr = np.empty((rows + hard, nq)), np.empty(rows + hard)
     q = q0.copy()
     _pose(kin, support, frames, weights, kinds, q, ws, xs[0], jacs[0], rs[0])
     torque_into(kin, volume, q, vw, taus[0])

@@ -60,7 +60,7 @@ def volume_step_into(kin: tuple, volume: tuple, vw: tuple, jac: np.ndarray, join
     """One step: the pairs the free step would bring inside their clearance get hard rows, then the step with them.
 
     ``jac`` and ``err`` are the task rows; ``hjac``, ``herr`` and ``ws`` hold room for them and a
-    row per volume item; ``vw`` is a volume workspace.
+    row per group of volume items (a link pair, a link: one hard row each at most); ``vw`` is a volume workspace.
     """
     rows = jac.shape[0]
     if volume[3].shape[0] == 0:

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Callable, Sequence
-from dataclasses import replace
 
 import numpy as np
 
@@ -165,19 +164,22 @@ def collision_verdict(network: Network, contributions: Sequence[Contribution], r
 
     Every sample is checked on the body's exact geometry (the network's volume's ``check``): against
     itself under :class:`SelfCollision`, against the shapes of the obstacles that guard links. Coal
-    measures only where the fitted spheres come within the fields' largest margin: ``min_distance``
-    is exact below that margin, a lower bound (at least the margin) above it, and None where nothing
-    is left to measure (every guarded pair in contact at the start, which the check leaves out).
+    measures only where the fitted spheres (less their pads) may touch: ``collision_free`` is exact,
+    ``min_distance`` is the exact deepest penetration (negative) of a movement that collides and a
+    lower bound (>= 0, from the spheres) of the clearance of one that does not (exact clearances:
+    ``body.distances(q)``), None where nothing is left to measure (every guarded pair in contact at
+    the start, which the check leaves out). The fields hold the spheres apart by their margins, so
+    coal is rarely called (measuring every pair within the margins, a kinova's reach took 11 times
+    its relaxation).
     """
     self_collision = any(isinstance(c, SelfCollision) for c in contributions)
     obstacles = tuple(c for c in contributions if isinstance(c, Obstacle) and c.links)
     volume = network.volume() if network.volume is not None and (self_collision or obstacles) else None
     if volume is None or volume.check is None:
         return r
-    within = max([c.margin for c in contributions if isinstance(c, SelfCollision)] + [o.margin for o in obstacles])
-    distance = float(volume.check(r.q, obstacles, self_collision, within))
-    return replace(r, collision_free=distance >= 0.0, min_distance=distance if np.isfinite(distance) else None,
-                   reached=r.reached and distance >= 0.0)
+    distance = float(volume.check(r.q, obstacles, self_collision, 0.0))
+    return r.updated(collision_free=distance >= 0.0, min_distance=distance if np.isfinite(distance) else None,
+                     reached=r.reached and distance >= 0.0)
 
 
 def _integrate(plan: BoundNetwork, solver: Solver, q: np.ndarray, duration: float, st: RelaxationSettings) -> Samples:
