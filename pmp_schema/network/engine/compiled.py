@@ -28,9 +28,9 @@ from pmp_schema.network.engine import kernels
 from pmp_schema.network.engine.bound import BoundNetwork, Pose
 from pmp_schema.network.engine.contact_steps import hard_step_into, volume_step_into
 from pmp_schema.network.engine.sampling import SampleArrays
+from pmp_schema.network.engine.volume_arrays import compile_volume
 from pmp_schema.network.engine.volume_kernels import (
     CONTACT_TOLERANCE,
-    compile_volume,
     deepest_into,
     rows_into,
     torque_into,
@@ -389,7 +389,7 @@ def loop_arrays(plan: BoundNetwork, tolerance: float, angle_tolerance: float = 1
     tolerances = np.array(plan.tolerances(tolerance, angle_tolerance))
     return LoopArrays(found[1], found[2], found[3], (kinds, rotations, weights, paths, lengths, durations), target,
                         tolerances, plan.hold_limits(tolerance, angle_tolerance),
-                        compile_volume(plan.volume, found[1][0]))
+                        compile_volume(plan.volume, found[1], plan.model.nv))
 
 
 @functools.lru_cache(maxsize=256)

@@ -19,7 +19,11 @@ The arrays (``volume``): ``joint`` (S,), ``centre`` (S, 3) and ``radius`` (S,) o
 ``items`` (I, 4) int: sphere a, sphere b (-1 for a shape), shape, group; ``params`` (I, 5): margin
 (m), stiffness (N), influence (m), floor (m) and lever (how far a step may bring the item closer per
 unit of |dq|_1, m/rad); ``shapes`` (O, 8): kind, centre (m), end or half extents (m), radius (m);
-``places``: the joints to place (those carrying the spheres, ascending).
+``places``: the joints to place (those carrying the spheres, ascending); then the groups' broad
+phase (:mod:`~pmp_schema.network.engine.volume_arrays`): a group whose bounding spheres are farther
+apart than its items' influence is skipped whole (its items' gaps left at infinity), and one whose
+items a step cannot bring inside (its levers times the step) gets no rows. Neither changes what the
+kernels compute: only items that could contribute are evaluated.
 """
 
 from __future__ import annotations
@@ -27,7 +31,7 @@ from __future__ import annotations
 import numpy as np
 
 from pmp_schema.jit import kernel
-from pmp_schema.network.contributions.volume import BOX, CAPSULE, Items
+from pmp_schema.network.contributions.volume import BOX, CAPSULE
 from pmp_schema.network.kinematics_kernels import FIXED, REVOLUTE, joint_forward_kinematics
 
 #: m: a step that ends deeper inside an item's clearance (beyond its floor) than this is halved.
@@ -38,17 +42,23 @@ CONTACT_TOLERANCE = 1e-6
 def empty_volume() -> tuple:  # pragma: no cover
     """The volume of a plan without volume fields: no spheres, no items (one compiled signature for all)."""
     return (np.zeros(0, dtype=np.int64), np.zeros((0, 3)), np.zeros(0), np.zeros((0, 4), dtype=np.int64),
-            np.zeros((0, 5)), np.zeros((0, 8)), np.zeros(0, dtype=np.int64))
+            np.zeros((0, 5)), np.zeros((0, 8)), np.zeros(0, dtype=np.int64), np.zeros((0, 3), dtype=np.int64),
+            np.zeros((0, 12)), np.zeros((0, 0)))
 
 
 @kernel
 def volume_workspace(volume: tuple, njoints: int, nv: int) -> tuple:  # pragma: no cover
-    """Scratch of the volume's kernels: joint placements, sphere centres, per item its gap, normal, points, row."""
+    """Scratch of the volume's kernels: joint placements, sphere centres, per item its gap, normal, points, row.
+
+    Then per group: the best item and its depth of a step's rows, the bound of its gap (m) and
+    what a step may close of it (m).
+    """
     items = volume[3].shape[0]
     groups = 1 + (np.max(volume[3][:, 3]) if items else 0)
     return (np.zeros((njoints, 3, 3)), np.zeros((njoints, 3)), np.zeros((volume[0].shape[0], 3)), np.zeros(items),
             np.zeros((items, 3)), np.zeros((items, 3)), np.zeros((items, 3)), np.zeros((items, nv)),
-            np.zeros(items), np.full(groups, -1, dtype=np.int64), np.zeros(groups), np.zeros(nv + 1))
+            np.zeros(items), np.full(groups, -1, dtype=np.int64), np.zeros(groups), np.zeros(nv + 1),
+            np.zeros(groups), np.zeros(groups))
 
 
 @kernel
@@ -115,27 +125,61 @@ def place(kin: tuple, volume: tuple, q: np.ndarray, vw: tuple) -> None:  # pragm
 
 
 @kernel(inline=True)
-def gaps(volume: tuple, vw: tuple) -> None:  # pragma: no cover
-    """Per item (spheres placed): its gap to the clearance (m), the normal (from b, or out of the shape), witnesses."""
+def _item_gap(volume: tuple, vw: tuple, i: int) -> None:  # pragma: no cover
+    """Item i's gap to its clearance (m), its normal (from b, or out of the shape) and its witnesses, spheres placed."""
     radius, items, params, shapes = volume[2], volume[3], volume[4], volume[5]
     c, gap, normal, pa, pb = vw[2], vw[3], vw[4], vw[5], vw[6]
-    for i in range(items.shape[0]):
-        a, b = items[i, 0], items[i, 1]
-        n = normal[i]
-        if b >= 0:
-            v0, v1, v2 = c[a, 0] - c[b, 0], c[a, 1] - c[b, 1], c[a, 2] - c[b, 2]
-            dist = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
-            if dist > 1e-12:
-                n[0], n[1], n[2] = v0 / dist, v1 / dist, v2 / dist
-            else:
-                n[0], n[1], n[2] = 0.0, 0.0, 1.0
-            gap[i] = dist - radius[a] - radius[b] - params[i, 0]
-            for r in range(3):
-                pb[i, r] = c[b, r] + radius[b] * n[r]
+    a, b = items[i, 0], items[i, 1]
+    n = normal[i]
+    if b >= 0:
+        v0, v1, v2 = c[a, 0] - c[b, 0], c[a, 1] - c[b, 1], c[a, 2] - c[b, 2]
+        dist = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+        if dist > 1e-12:
+            n[0], n[1], n[2] = v0 / dist, v1 / dist, v2 / dist
         else:
-            gap[i] = _clearance(shapes[items[i, 2]], c[a], n) - params[i, 0] - radius[a]
+            n[0], n[1], n[2] = 0.0, 0.0, 1.0
+        gap[i] = dist - radius[a] - radius[b] - params[i, 0]
         for r in range(3):
-            pa[i, r] = c[a, r] - radius[a] * n[r]
+            pb[i, r] = c[b, r] + radius[b] * n[r]
+    else:
+        gap[i] = _clearance(shapes[items[i, 2]], c[a], n) - params[i, 0] - radius[a]
+    for r in range(3):
+        pa[i, r] = c[a, r] - radius[a] * n[r]
+
+
+@kernel(inline=True)
+def _group_bounds(volume: tuple, vw: tuple) -> None:  # pragma: no cover
+    """Per group (joints placed): a lower bound (m) of its items' gaps, from its sides' bounding spheres."""
+    gint, gfloat, shapes, jr, jt, bound = volume[7], volume[8], volume[5], vw[0], vw[1], vw[12]
+    ca, cb, n = np.empty(3), np.empty(3), np.empty(3)
+    for g in range(gint.shape[0]):
+        ja, jb = gint[g, 0], gint[g, 1]
+        if ja < 0:  # no bounding sphere: always evaluated
+            bound[g] = -np.inf
+            continue
+        for r in range(3):
+            ca[r] = jt[ja, r] + jr[ja, r, 0] * gfloat[g, 0] + jr[ja, r, 1] * gfloat[g, 1] + jr[ja, r, 2] * gfloat[g, 2]
+        if jb >= 0:
+            for r in range(3):
+                cb[r] = (jt[jb, r] + jr[jb, r, 0] * gfloat[g, 4] + jr[jb, r, 1] * gfloat[g, 5]
+                         + jr[jb, r, 2] * gfloat[g, 6])
+            d = np.sqrt((ca[0] - cb[0]) ** 2 + (ca[1] - cb[1]) ** 2 + (ca[2] - cb[2]) ** 2)
+        else:
+            d = _clearance(shapes[gint[g, 2]], ca, n)
+        bound[g] = d - gfloat[g, 3] - gfloat[g, 7] - gfloat[g, 8]
+
+
+@kernel(inline=True)
+def gaps(volume: tuple, vw: tuple) -> None:  # pragma: no cover
+    """Per item (spheres placed): its gap, normal and witnesses; infinity for the items of a group out of influence."""
+    items, gfloat, gap, bound = volume[3], volume[8], vw[3], vw[12]
+    _group_bounds(volume, vw)
+    for i in range(items.shape[0]):
+        k = items[i, 3]
+        if bound[k] >= gfloat[k, 9] and bound[k] > gfloat[k, 10]:  # its items exert no force, none inside
+            gap[i] = np.inf
+        else:
+            _item_gap(volume, vw, i)
 
 
 @kernel(inline=True)
@@ -192,19 +236,30 @@ def rows_into(kin: tuple, volume: tuple, q: np.ndarray, dq: np.ndarray, vw: tupl
     One row per group, its deepest predicted item, in the items' order: n^T (J_a - J_b) into
     ``jac[at + k]`` and the gap to the floor (m) into ``rhs[at + k]``. Returns the number of rows.
     """
-    items, params, joint = volume[3], volume[4], volume[0]
+    items, params, joint, glever, gfloat = volume[3], volume[4], volume[0], volume[9], volume[8]
     if items.shape[0] == 0:
         return 0
     evaluate(kin, volume, q, vw)
     gap, normal, pa, pb, row, predicted, best, deepest = vw[3], vw[4], vw[5], vw[6], vw[7], vw[8], vw[9], vw[10]
+    bound, reach = vw[12], vw[13]
     step = 0.0
     for c in range(dq.shape[0]):
         step += abs(dq[c])
+    for k in range(glever.shape[0]):  # how far the step may close each group's gaps (m), to first order
+        s = 0.0
+        for c in range(dq.shape[0]):
+            s += glever[k, c] * abs(dq[c])
+        reach[k] = min(s, gfloat[k, 11] * step)
     best[:] = -1
     for i in range(items.shape[0]):
-        g = gap[i] - params[i, 3]
         predicted[i] = np.inf
-        if not g < params[i, 4] * step + 1e-9:  # too far for the step to close (the lever bounds its reach)
+        k = items[i, 3]
+        if not bound[k] - gfloat[k, 10] < reach[k] + 1e-9:  # the whole group too far for the step to close
+            continue
+        if gap[i] == np.inf:  # skipped by the broad phase: evaluated now
+            _item_gap(volume, vw, i)
+        g = gap[i] - params[i, 3]
+        if not g < min(params[i, 4] * step, reach[k]) + 1e-9:  # too far for the step to close (the levers bound it)
             continue
         row[i, :] = 0.0
         _along(kin, vw, joint[items[i, 0]], pa[i], normal[i], 1.0, row[i])
@@ -214,7 +269,6 @@ def rows_into(kin: tuple, volume: tuple, q: np.ndarray, dq: np.ndarray, vw: tupl
         for c in range(dq.shape[0]):
             p += row[i, c] * dq[c]
         predicted[i] = p
-        k = items[i, 3]
         if p < 0.0 and (best[k] < 0 or p < deepest[k]):
             best[k], deepest[k] = i, p
     n = 0
@@ -237,45 +291,6 @@ def deepest_into(kin: tuple, volume: tuple, q: np.ndarray, vw: tuple) -> float: 
     for i in range(items.shape[0]):
         out = max(out, params[i, 3] - vw[3][i])
     return out
-
-
-_EMPTY: tuple | None = None
-
-
-def compile_volume(parts: tuple[Items, ...], parents: np.ndarray) -> tuple:
-    """The fields' items as one volume for the kernels: spheres, shapes and groups renumbered, the joints to place.
-
-    Args:
-        parts: each volume field's :class:`~pmp_schema.network.contributions.volume.Items`, in the plan's order.
-        parents: the kinematic program's parent of each joint.
-
-    """
-    global _EMPTY
-    if not parts:
-        if _EMPTY is None:
-            _EMPTY = empty_volume()
-        return _EMPTY
-    items, spheres, shapes, groups = [], 0, 0, 0
-    for p in parts:
-        own = p.items.astype(np.int64)  # a copy: the part's own arrays stay as the field made them
-        own[:, 0] += spheres
-        own[:, 1] = np.where(own[:, 1] >= 0, own[:, 1] + spheres, -1)
-        own[:, 2] = np.where(own[:, 2] >= 0, own[:, 2] + shapes, -1)
-        own[:, 3] += groups
-        items.append(own)
-        spheres, shapes = spheres + len(p.radius), shapes + len(p.shapes)
-        groups += int(p.items[:, 3].max()) + 1 if len(p.items) else 0
-    joint = np.concatenate([p.joint for p in parts]).astype(np.int64)
-    places: set[int] = set()
-    for j in np.unique(joint).tolist():
-        while j > 0 and j not in places:
-            places.add(j)
-            j = int(parents[j])
-    return (joint, np.ascontiguousarray(np.vstack([p.centre for p in parts]), dtype=float),
-            np.concatenate([p.radius for p in parts]).astype(float), np.vstack(items),
-            np.ascontiguousarray(np.vstack([p.params for p in parts]), dtype=float),
-            np.ascontiguousarray(np.vstack([p.shapes for p in parts]).reshape(-1, 8), dtype=float),
-            np.array(sorted(places), dtype=np.int64))
 
 
 @kernel
