@@ -70,7 +70,8 @@ def run_case(case: str, n: int, *, seed: int = 0) -> tuple[dict, dict]:
     joints = body.group_joints(groups)
     targets = [schema.forward(body.random_configuration(rng, joints=joints, collision_free=True)) for _ in range(n)]
     q0 = start_of(body)
-    schema.reach(targets[0], q0=q0, fields=[pmp.fields.SelfCollision()])  # pairs, spheres and kernels loaded
+    for fields in ([], [pmp.fields.SelfCollision()]):  # pairs, spheres and kernels loaded for both
+        schema.reach(targets[0], q0=q0, fields=fields)
     plain = _run(schema, targets, q0, [])
     kept = _run(schema, targets, q0, [pmp.fields.SelfCollision(margin=0.01)])
     return plain, kept
@@ -104,13 +105,13 @@ def main() -> None:
     parser.add_argument("--cases", default=",".join(CASES))
     args = parser.parse_args()
     print(f"{'case':15s} {'field':15s} {'reached':>8s} {'finals in':>9s} {'samples in':>10s} "
-          f"{'median ms':>9s} {'cost ratio':>10s}")
+          f"{'median ms':>9s} {'cost ratio':>10s} {'median ratio':>12s}")
     for case in [c for c in args.cases.split(",") if c]:
         plain, kept = run_case(case, args.n)
         for label, row in (("plain", plain), ("SelfCollision", kept)):
-            ratio = row["total_s"] / plain["total_s"]
+            ratio, median = row["total_s"] / plain["total_s"], row["median_ms"] / plain["median_ms"]
             print(f"{case:15s} {label:15s} {100 * row['reached']:7.1f}% {row['finals']:9d} {row['samples']:10d} "
-                  f"{row['median_ms']:9.1f} {ratio:9.1f}x")
+                  f"{row['median_ms']:9.2f} {ratio:9.1f}x {median:11.1f}x")
     for height in (0.01, 0.03, 0.05) if args.table else ():
         t = table_case(args.table, height)
         for label, (ok, deepest) in t.items():
