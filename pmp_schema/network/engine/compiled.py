@@ -44,7 +44,7 @@ from pmp_schema.network.settings import RelaxationSettings
 from pmp_schema.network.tbg import _profile, gate_gain
 
 #: Indices of the float settings in ``float_settings``.
-F_DURATION, F_ALPHA, F_RATE, F_K, F_MU, F_NONLINEARITY, F_MAX_GAIN = range(7)
+F_DURATION, F_ALPHA, F_RATE, F_K, F_MU, F_NONLINEARITY, F_MAX_GAIN, F_LEVENBERG = range(8)
 #: Indices of the integer settings in ``int_settings``.
 I_INTEGRAL, I_NORMALISED, I_FADE, I_PASSES, I_STOPS, I_MAX_SPLITS, I_TERMINAL, I_LONG_WAY, I_SPEED = range(9)
 
@@ -139,6 +139,7 @@ def relax_arrays(
     nq, rows, nf = q0.shape[0], target.shape[0], frames.shape[0]
     duration, alpha, rate = float_settings[F_DURATION], float_settings[F_ALPHA], float_settings[F_RATE]
     nl2, max_gain = float_settings[F_NONLINEARITY] ** 2, float_settings[F_MAX_GAIN]
+    levenberg = float_settings[F_LEVENBERG]
     passes, stops, max_splits = int_settings[I_PASSES], int_settings[I_STOPS] != 0, int_settings[I_MAX_SPLITS]
     bounded = int_settings[I_SPEED] != 0
     cap = grid.shape[0] + max_splits
@@ -157,7 +158,8 @@ def relax_arrays(
     hjac, herr = np.empty((rows + hard, nq)), np.empty(rows + hard)
     q = q0.copy()
     _pose(kin, support, frames, weights, kinds, q, ws, xs[0], jacs[0], rs[0])
-    torque_into(kin, volume, q, vw, taus[0])
+    if items:  # (without volume fields their calls are skipped: passing their tuples costs more than a step)
+        torque_into(kin, volume, q, vw, taus[0])
     long_way, refs = int_settings[I_LONG_WAY] != 0, np.zeros((nf, 3))
     if long_way:  # the rotation errors at the start: which way is the long one
         for i in range(nf):
@@ -175,9 +177,14 @@ def relax_arrays(
                                               int_settings[I_NORMALISED] != 0)
         h = (t_next - t) * ((1.0 - _profile(min(max(t / duration, 0.0), 1.0))) if int_settings[I_FADE] != 0 else 1.0)
         _error(goals, rotations, target, t_next, xs[n - 1], rs[n - 1], refs, long_way, e3, err)
-        volume_step_into(kin, volume, vw, jacs[n - 1], joints, scale, damping, err, h, taus[n - 1], q, passes, stops,
-                         step_ws,
-                         hjac, herr, new)
+        if not np.isfinite(gain):  # the interval that ends at T: a Gauss-Newton step
+            damping = kernels.gauss_newton_damping(err, levenberg)
+        if items:
+            volume_step_into(kin, volume, vw, jacs[n - 1], joints, scale, damping, err, h, taus[n - 1], q, passes,
+                             stops, step_ws, hjac, herr, new)
+        else:
+            kernels.robust_step_into(jacs[n - 1], joints, scale, damping, rows, err, h, taus[n - 1], q, passes, stops,
+                                     step_ws, new)
         if bounded:  # the admittance drops for a step that is too fast, as the Python loop's
             ratio = -np.inf
             for c in range(nq):
@@ -203,7 +210,8 @@ def relax_arrays(
         t = t_next
         q[:] = new
         ts[n], qs[n], xs[n], jacs[n], errs[n], rs[n] = t, q, x_new, jac_new, err, r_new
-        torque_into(kin, volume, q, vw, taus[n])
+        if items:
+            torque_into(kin, volume, q, vw, taus[n])
         n += 1
         if t >= duration:
             break
@@ -215,8 +223,13 @@ def relax_arrays(
         _error(goals, rotations, target, duration, xs[n - 1], rs[n - 1], refs, long_way, e3, err)
         if kernels.settled(err, limits):
             break
-        volume_step_into(kin, volume, vw, jacs[n - 1], joints, 1.0, kernels.GN_DAMPING, err, 0.0, tau, q, passes,
-                         stops, step_ws, hjac, herr, new)
+        damping = kernels.gauss_newton_damping(err, levenberg)
+        if items:
+            volume_step_into(kin, volume, vw, jacs[n - 1], joints, 1.0, damping, err, 0.0, tau, q, passes, stops,
+                             step_ws, hjac, herr, new)
+        else:
+            kernels.robust_step_into(jacs[n - 1], joints, 1.0, damping, rows, err, 0.0, tau, q, passes, stops,
+                                     step_ws, new)
         q[:] = new
         qs[n - 1] = q
         _pose(kin, support, frames, weights, kinds, q, ws, xs[n - 1], jacs[n - 1], rs[n - 1])
@@ -225,7 +238,7 @@ def relax_arrays(
                            herr, ws, q, xs[n - 1], jacs[n - 1], rs[n - 1])
             qs[n - 1] = q
         moved = True
-    if moved:
+    if moved and items:
         torque_into(kin, volume, q, vw, taus[n - 1])
     return n, ts, qs, xs, jacs, errs, rs, taus
 
@@ -400,7 +413,8 @@ def settings_arrays(st: RelaxationSettings, duration: float, stops: bool,
     ``stops``: joints stop at their limits; ``bounded``: the plan has speed bounds (``joints[5]``).
     """
     k = st.stiffness
-    float_settings = np.array([duration, st.alpha, st.tracking_rate, k.k, k.mu, st.nonlinearity, st.max_gain])
+    float_settings = np.array([duration, st.alpha, st.tracking_rate, k.k, k.mu, st.nonlinearity, st.max_gain,
+                               st.levenberg])
     int_settings = np.array([st.gate_integral, k.normalised, st.fade_intrinsic, st.limit_passes, stops, st.max_splits,
                      st.terminal_iterations, st.long_way, bounded], dtype=np.int64)
     float_settings.setflags(write=False)
