@@ -10,7 +10,24 @@ Then the iCub's hands reach points 1, 3 and 5 cm above the table with the table 
 every link (``Obstacle.box(..., links="all")``, 5 mm margin): reached, and the deepest any link goes
 into the table (exact), against the plain reach of the same points.
 Run:
-    python benchmarks/bench_collisions.py [--n 100] [--cases panda,ur5,kinova,xarm,z1,icub_bimanual]
+    python benchmarks/bench_collisions.py [--n 100] [--cases panda,ur5,kinova,xarm,z1,icub_bimanual] [--table 0]
+
+Measured (100 targets, one run each, compiled kernels, a loaded 2-core machine): SelfCollision
+against the plain reach of the same targets; cost ratio of the totals (mean) and of the medians.
+
+    case           plain: reached finals/samples in | SelfCollision: reached finals/samples in  mean  median
+    panda                  100 %      1 /  29       |                 99 %      0 / 0            13.3x   7.6x
+    ur5                    100 %      3 /  58       |                 99 %      1 / 1            13.2x   6.5x
+    kinova                 100 %      8 /  80       |                 98 %      0 / 0            64.3x  25.9x
+    xarm                   100 %      1 / 147       |                 99 %      1 / 1            10.8x   6.1x
+    z1                     100 %      2 / 158       |                100 %      0 / 0             6.3x   5.7x
+    iCub bimanual          100 %     77 / 428       |                 39 %     50 / 160         608x   591x
+
+Before the verdict measured only what may collide and the volume kernels' broad phase (same run of
+the same script on the previous code): median ratios 104x, 59x, 662x, 114x, 15x and 1317x. The
+iCub's misses: its relaxations with the field end 0.3-0.8 m from the targets, the arms thrown
+through the head and chest by hard steps on nearly dependent contact rows and by the terminal
+hold's Gauss-Newton steps from far away (the Python loop does the same).
 """
 
 from __future__ import annotations
