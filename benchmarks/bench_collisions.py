@@ -10,7 +10,24 @@ Then the iCub's hands reach points 1, 3 and 5 cm above the table with the table 
 every link (``Obstacle.box(..., links="all")``, 5 mm margin): reached, and the deepest any link goes
 into the table (exact), against the plain reach of the same points.
 Run:
-    python benchmarks/bench_collisions.py [--n 100] [--cases panda,ur5,kinova,xarm,z1,icub_bimanual]
+    python benchmarks/bench_collisions.py [--n 100] [--cases panda,ur5,kinova,xarm,z1,icub_bimanual] [--table 0]
+
+Measured (100 targets, one run each, compiled kernels, a loaded 2-core machine): SelfCollision
+against the plain reach of the same targets; cost ratio of the totals (mean) and of the medians.
+
+    case           plain: reached finals/samples in | SelfCollision: reached finals/samples in  mean  median
+    panda                  100 %      1 /  29       |                 99 %      0 / 0            13.3x   7.6x
+    ur5                    100 %      3 /  58       |                 99 %      1 / 1            13.2x   6.5x
+    kinova                 100 %      8 /  80       |                 98 %      0 / 0            64.3x  25.9x
+    xarm                   100 %      1 / 147       |                 99 %      1 / 1            10.8x   6.1x
+    z1                     100 %      2 / 158       |                100 %      0 / 0             6.3x   5.7x
+    iCub bimanual          100 %     77 / 428       |                 39 %     50 / 160         608x   591x
+
+Before the verdict measured only what may collide and the volume kernels' broad phase (same run of
+the same script on the previous code): median ratios 104x, 59x, 662x, 114x, 15x and 1317x. The
+iCub's misses: its relaxations with the field end 0.3-0.8 m from the targets, the arms thrown
+through the head and chest by hard steps on nearly dependent contact rows and by the terminal
+hold's Gauss-Newton steps from far away (the Python loop does the same).
 """
 
 from __future__ import annotations
@@ -70,7 +87,8 @@ def run_case(case: str, n: int, *, seed: int = 0) -> tuple[dict, dict]:
     joints = body.group_joints(groups)
     targets = [schema.forward(body.random_configuration(rng, joints=joints, collision_free=True)) for _ in range(n)]
     q0 = start_of(body)
-    schema.reach(targets[0], q0=q0, fields=[pmp.fields.SelfCollision()])  # pairs, spheres and kernels loaded
+    for fields in ([], [pmp.fields.SelfCollision()]):  # pairs, spheres and kernels loaded for both
+        schema.reach(targets[0], q0=q0, fields=fields)
     plain = _run(schema, targets, q0, [])
     kept = _run(schema, targets, q0, [pmp.fields.SelfCollision(margin=0.01)])
     return plain, kept
@@ -104,13 +122,13 @@ def main() -> None:
     parser.add_argument("--cases", default=",".join(CASES))
     args = parser.parse_args()
     print(f"{'case':15s} {'field':15s} {'reached':>8s} {'finals in':>9s} {'samples in':>10s} "
-          f"{'median ms':>9s} {'cost ratio':>10s}")
+          f"{'median ms':>9s} {'cost ratio':>10s} {'median ratio':>12s}")
     for case in [c for c in args.cases.split(",") if c]:
         plain, kept = run_case(case, args.n)
         for label, row in (("plain", plain), ("SelfCollision", kept)):
-            ratio = row["total_s"] / plain["total_s"]
+            ratio, median = row["total_s"] / plain["total_s"], row["median_ms"] / plain["median_ms"]
             print(f"{case:15s} {label:15s} {100 * row['reached']:7.1f}% {row['finals']:9d} {row['samples']:10d} "
-                  f"{row['median_ms']:9.1f} {ratio:9.1f}x")
+                  f"{row['median_ms']:9.2f} {ratio:9.1f}x {median:11.1f}x")
     for height in (0.01, 0.03, 0.05) if args.table else ():
         t = table_case(args.table, height)
         for label, (ok, deepest) in t.items():

@@ -28,9 +28,9 @@ from pmp_schema.network.engine import kernels
 from pmp_schema.network.engine.bound import BoundNetwork, Pose
 from pmp_schema.network.engine.contact_steps import hard_step_into, volume_step_into
 from pmp_schema.network.engine.sampling import SampleArrays
+from pmp_schema.network.engine.volume_arrays import compile_volume
 from pmp_schema.network.engine.volume_kernels import (
     CONTACT_TOLERANCE,
-    compile_volume,
     deepest_into,
     rows_into,
     torque_into,
@@ -152,8 +152,10 @@ def relax_arrays(
     err_new, err = np.empty(rows), np.empty(rows)
     new, dq = np.empty(nq), np.empty(nq)
     items = volume[3].shape[0]
-    step_ws, taus = kernels.workspace(rows + items, nq), np.zeros((cap, nq))
-    vw, hjac, herr = volume_workspace(volume, kin[0].shape[0], nq), np.empty((rows + items, nq)), np.empty(rows + items)
+    vw = volume_workspace(volume, kin[0].shape[0], nq)
+    hard = vw[9].shape[0] if items else 0  # at most one hard row per group (a link pair, a link)
+    step_ws, taus = kernels.workspace(rows + hard, nq), np.zeros((cap, nq))
+    hjac, herr = np.empty((rows + hard, nq)), np.empty(rows + hard)
     q = q0.copy()
     _pose(kin, support, frames, weights, kinds, q, ws, xs[0], jacs[0], rs[0])
     if items:  # (without volume fields their calls are skipped: passing their tuples costs more than a step)
@@ -406,7 +408,7 @@ def loop_arrays(plan: BoundNetwork, tolerance: float, angle_tolerance: float = 1
     tolerances = np.array(plan.tolerances(tolerance, angle_tolerance))
     return LoopArrays(found[1], found[2], found[3], (kinds, rotations, weights, paths, lengths, durations), target,
                         tolerances, plan.hold_limits(tolerance, angle_tolerance),
-                        compile_volume(plan.volume, found[1][0]))
+                        compile_volume(plan.volume, found[1], plan.model.nv))
 
 
 @functools.lru_cache(maxsize=256)
