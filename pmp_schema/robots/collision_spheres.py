@@ -4,8 +4,15 @@ Each geometry object's surface points (a mesh's vertices; points on a box's or c
 are split into clusters by k-means; each cluster gets the sphere at its centroid that holds every
 one of its points, so the spheres cover every vertex (to round-off). More clusters make the spheres
 smaller: their number grows until no sphere is wider than :data:`SLACK` times the object's half
-thickness (its second principal half extent), or reaches :data:`MOST`. A sphere or capsule is its
+width (its second principal half extent), or reaches :data:`MOST`. A sphere or capsule is its
 own sphere or chain of spheres. The field uses the spheres; the verdict checks the exact geometry.
+
+A plate (a hand, a foot) gets a second, finer set, its spheres no wider than :data:`SLACK` times
+its half thickness (its smallest principal half extent): the obstacles' fields keep those out of
+their shapes. Spheres as wide as a plate make it a ball (the iCub's 24 mm thick hand was two
+40 mm spheres), whose clearance no turn of the wrist changes; a top is cleared by turning the
+plate flat, and the finer spheres give the field the moment that turns it. Self-collision keeps
+the coarser set, whose pairs grow with the square of the count.
 """
 
 from __future__ import annotations
@@ -123,12 +130,23 @@ def cover_pad(shape: object, centres: np.ndarray, radii: np.ndarray, *, seed: in
     return PAD_SCALE * max(outside, 0.0) + PAD_SLACK  # sampled, not proven: what the samples missed is covered
 
 
-def fit(points: np.ndarray, *, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """Spheres (centres (k, 3), radii (k,), m) that hold every point, as few as :data:`SLACK` allows."""
+def spans(points: np.ndarray) -> np.ndarray:
+    """The points' extents (m) along their principal axes, widest first."""
     centred = points - points.mean(axis=0)
     axes = np.linalg.svd(centred[:: max(1, len(points) // _CLUSTERED)], full_matrices=False)[2]
-    spans = np.ptp(centred @ axes.T, axis=0)
-    limit = SLACK * max(0.5 * spans[1], 1e-3)
+    return np.ptp(centred @ axes.T, axis=0)
+
+
+def fit(points: np.ndarray, *, seed: int = 0, across: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """Spheres (centres (k, 3), radii (k,), m) that hold every point, as few as :data:`SLACK` allows.
+
+    Args:
+        points: (n, 3) the points (m).
+        seed: the clustering's seed.
+        across: the principal extent (1: the width, 2: the thickness) whose half, times
+            :data:`SLACK`, no sphere's radius may exceed (unless :data:`MOST` spheres are reached).
+    """
+    limit = SLACK * max(0.5 * spans(points)[across], 1e-3)
     rng = np.random.default_rng(seed)
     sample = points[rng.choice(len(points), _CLUSTERED, replace=False)] if len(points) > _CLUSTERED else points
     best = None
@@ -157,23 +175,40 @@ def _exact(shape: object) -> tuple[np.ndarray, np.ndarray]:
     return np.stack([np.zeros(n), np.zeros(n), zs], axis=1), np.full(n, shape.radius * 1.03)
 
 
-def volume(model: pin.Model, geom: pin.GeometryModel, active: np.ndarray, check=None) -> Volume:
-    """The spheres of every geometry object, in its joint's frame, and the sphere pairs of the active pairs."""
-    joint, centre, radius, owner, pad = [], [], [], [], []
-    for g, obj in enumerate(geom.geometryObjects):
-        points = surface_points(obj.geometry)
-        c, r = _exact(obj.geometry) if points is None else fit(points, seed=g)
-        pad.append(cover_pad(obj.geometry, c, r, seed=g))
-        joint += [obj.parentJoint] * len(r)
-        centre.append(np.array([obj.placement.act(p) for p in c]))
-        radius.append(r)
-        owner += [g] * len(r)
-    owner_arr = np.array(owner, dtype=int)
+#: An object thinner than this fraction of its width is a plate, and gets the finer spheres.
+PLATE = 0.5
+
+
+def _object_spheres(obj: pin.GeometryObject, g: int) -> tuple[tuple, tuple]:
+    """An object's spheres, coarse and fine (the same but for a plate): centres in its joint's frame, radii, pad."""
+    points = surface_points(obj.geometry)
+    out = []
+    for across in (1, 2):
+        if across == 2 and (points is None or spans(points)[2] >= PLATE * spans(points)[1]):
+            return out[0], out[0]
+        c, r = _exact(obj.geometry) if points is None else fit(points, seed=g, across=across)
+        out.append((np.array([obj.placement.act(p) for p in c]), r, cover_pad(obj.geometry, c, r, seed=g)))
+    return out[0], out[1]
+
+
+def _volume(model: pin.Model, geom: pin.GeometryModel, spheres: list[tuple], active: np.ndarray,
+            check=None, fine: Volume | None = None) -> Volume:
+    """The volume of the objects' spheres (centres, radii, pad per object), the sphere pairs of the active pairs."""
     names = [link_name(model, o) for o in geom.geometryObjects]
     links = tuple(dict.fromkeys(names))
-    link = np.array([links.index(names[g]) for g in owner], dtype=int)
-    by_object = [np.flatnonzero(owner_arr == g) for g in range(geom.ngeoms)]
+    owner = np.concatenate([np.full(len(r), g, dtype=int) for g, (_, r, _) in enumerate(spheres)])
+    joint = np.array([geom.geometryObjects[g].parentJoint for g in owner.tolist()], dtype=int)
+    link = np.array([links.index(names[g]) for g in owner.tolist()], dtype=int)
+    by_object = [np.flatnonzero(owner == g) for g in range(geom.ngeoms)]
     pairs = [(a, b) for i, j in np.asarray(active, dtype=int).reshape(-1, 2).tolist()
              for a in by_object[i] for b in by_object[j]]
-    return Volume(np.array(joint, dtype=int), np.vstack(centre), np.concatenate(radius), link, links,
-                  np.array(pairs, dtype=int).reshape(-1, 2), check, owner_arr, np.array(pad))
+    return Volume(joint, np.vstack([c for c, _, _ in spheres]), np.concatenate([r for _, r, _ in spheres]), link,
+                  links, np.array(pairs, dtype=int).reshape(-1, 2), check, owner,
+                  np.array([p for _, _, p in spheres]), fine)
+
+
+def volume(model: pin.Model, geom: pin.GeometryModel, active: np.ndarray, check=None) -> Volume:
+    """The spheres of every geometry object in its joint's frame, the sphere pairs of the active pairs, the finer."""
+    both = [_object_spheres(obj, g) for g, obj in enumerate(geom.geometryObjects)]
+    fine = _volume(model, geom, [f for _, f in both], np.zeros((0, 2), dtype=int))
+    return _volume(model, geom, [c for c, _ in both], active, check, fine)

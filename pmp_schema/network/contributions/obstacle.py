@@ -159,6 +159,7 @@ class Obstacle(TorqueField):
         if self.links == "all" and volume is None:
             raise InvalidParameterError("Obstacle links='all' needs the body's collision geometry, and this "
                                         "network has none")
+        volume = None if volume is None else volume.shapes
         spheres = np.zeros(0, dtype=int) if volume is None or not self.links else volume.spheres_of(self.links)
         covered = set() if volume is None or self.links == "all" else {
             volume.links[i] for i in np.unique(volume.link[volume.spheres_of(self.links)])}

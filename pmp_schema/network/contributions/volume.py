@@ -40,6 +40,8 @@ class Volume:
             shapes, exact below ``within`` (m), else a lower bound of it (>= ``within``); None: not checked.
         owner: (S,) the geometry object each sphere covers (its index in the collision model).
         pad: per geometry object, how far (m) its surface may reach out of its spheres (measured).
+        fine: the same geometry with a plate's spheres no wider than its thickness (no pairs, no
+            check): what the obstacles' fields keep out of their shapes; None: these spheres.
 
     """
 
@@ -52,6 +54,12 @@ class Volume:
     check: Callable[..., float] | None = None
     owner: np.ndarray | None = None
     pad: np.ndarray | None = None
+    fine: Volume | None = None
+
+    @property
+    def shapes(self) -> Volume:
+        """The spheres kept out of obstacles' shapes: the finer set where there is one."""
+        return self if self.fine is None else self.fine
 
     def spheres_of(self, names: tuple[str, ...] | str) -> np.ndarray:
         """Indices of the spheres on the named links ("all": every sphere)."""
