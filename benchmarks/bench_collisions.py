@@ -8,9 +8,11 @@ samples in self-collision, and the cost of a reach (median ms) with the ratio to
 
 Then the iCub's hands reach points 1, 3 and 5 cm above the table with the table as an obstacle on
 every link (``Obstacle.box(..., links="all")``, 5 mm margin): reached, and the deepest any link goes
-into the table (exact), against the plain reach of the same points.
+into the table (exact), against the plain reach of the same points. A point that neither reach gets
+to clear of the table is searched independently (``clearance_search.py``: SLSQP over the arm and
+waist, checked exactly) and counted unreachable, not missed, when no posture is found.
 Run:
-    python benchmarks/bench_collisions.py [--n 100] [--cases panda,ur5,kinova,xarm,z1,icub_bimanual]
+    python benchmarks/bench_collisions.py [--n 100] [--cases panda,ur5,kinova,xarm,z1,icub_bimanual] [--table 20]
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import argparse
 import time
 
 import numpy as np
+from clearance_search import ClearanceSearch
 
 import pmp_schema as pmp
 
@@ -77,23 +80,38 @@ def run_case(case: str, n: int, *, seed: int = 0) -> tuple[dict, dict]:
 
 
 def table_case(n: int, height: float, *, seed: int = 0) -> dict:
-    """The iCub's hands to points ``height`` (m) above the table top, the table kept out of every link."""
+    """The iCub's hands to points ``height`` (m) above the table top, the table kept out of every link.
+
+    A point that neither reach gets to with no link inside the table is searched for a posture that
+    does (:class:`~clearance_search.ClearanceSearch`, independent of the body schema): where none is
+    found it is counted unreachable, not a miss. Returns per reach its count reached with no link
+    inside and its deepest link (m, <= 0), and the unreachable points with the best clearance found.
+    """
     body = pmp.robots.icub()
     schema = pmp.BodySchema(body, effectors=["r_hand", "l_hand"])
     table = pmp.fields.Obstacle.box((-0.30, 0.0, TABLE_TOP - 0.025), (0.20, 0.40, 0.025), links="all", margin=0.005,
                                     effectors=())
-    rng = np.random.default_rng(seed)
+    rng, search_rng = np.random.default_rng(seed), np.random.default_rng(seed + 1)
     q0 = start_of(body)
-    out = {"plain": [0, 0.0], "table": [0, 0.0]}
+    searches = {side: ClearanceSearch(body, table, body.group_joints(["waist", f"{side}_arm"]))
+                for side in ("right", "left")}
+    out = {"plain": [0, 0.0], "table": [0, 0.0], "unreachable": [0, -np.inf]}
     for k in range(n):
         hand = ("r_hand", "l_hand")[k % 2]
         side = 1.0 if hand == "r_hand" else -1.0
         point = np.array([rng.uniform(-0.34, -0.18), side * rng.uniform(0.0, 0.28), TABLE_TOP + height])
+        clear, finals = False, [q0]
         for label, fields in (("plain", []), ("table", [table])):
             r = schema.reach({hand: point}, q0=q0, fields=fields)
             deepest = min(0.0, float(body.volume.check(r.q, (table,), False)))
             out[label][0] += int(r.reached and deepest >= 0.0)
             out[label][1] = min(out[label][1], deepest)
+            clear, finals = clear or (r.reached and deepest >= 0.0), [q0, r.q[-1], *finals[1:]]
+        if not clear:
+            best = searches["right" if side > 0 else "left"].best(hand, point, finals, search_rng)
+            if best.clearance < 0.0:
+                out["unreachable"][0] += 1
+                out["unreachable"][1] = max(out["unreachable"][1], best.clearance)
     return out
 
 
@@ -103,9 +121,11 @@ def main() -> None:
     parser.add_argument("--table", type=int, default=20, help="points above the table")
     parser.add_argument("--cases", default=",".join(CASES))
     args = parser.parse_args()
-    print(f"{'case':15s} {'field':15s} {'reached':>8s} {'finals in':>9s} {'samples in':>10s} "
-          f"{'median ms':>9s} {'cost ratio':>10s}")
-    for case in [c for c in args.cases.split(",") if c]:
+    cases = [c for c in args.cases.split(",") if c]
+    if cases:
+        print(f"{'case':15s} {'field':15s} {'reached':>8s} {'finals in':>9s} {'samples in':>10s} "
+              f"{'median ms':>9s} {'cost ratio':>10s}")
+    for case in cases:
         plain, kept = run_case(case, args.n)
         for label, row in (("plain", plain), ("SelfCollision", kept)):
             ratio = row["total_s"] / plain["total_s"]
@@ -113,10 +133,15 @@ def main() -> None:
                   f"{row['median_ms']:9.1f} {ratio:9.1f}x")
     for height in (0.01, 0.03, 0.05) if args.table else ():
         t = table_case(args.table, height)
+        unreachable, best = t.pop("unreachable")
+        possible = args.table - unreachable
         for label, (ok, deepest) in t.items():
-            print(f"iCub hands {100 * height:.0f} cm above the table, {label:5s}: {ok}/{args.table} reached with no "
-                  f"link inside it; deepest link {-1e3 * deepest:.1f} mm inside")
-
+            print(f"iCub hands {100 * height:.0f} cm above the table, {label:5s}: {ok}/{possible} reachable points "
+                  f"reached with no link inside it; deepest link {-1e3 * deepest:.1f} mm inside")
+        if unreachable:
+            print(f"iCub hands {100 * height:.0f} cm above the table: {unreachable}/{args.table} unreachable, no "
+                  f"posture found with the hand on the point and no link in the table (best found: "
+                  f"{-1e3 * best:.1f} mm inside)")
 
 if __name__ == "__main__":
     main()

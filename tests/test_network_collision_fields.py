@@ -34,11 +34,11 @@ def _context(body: pmp.robots.Body, q: np.ndarray) -> FieldContext:
                         volume=lambda: body.volume)
 
 
-def _world(body: pmp.robots.Body, q: np.ndarray) -> np.ndarray:
-    """Sphere centres at q from Pinocchio's forward kinematics (m)."""
+def _world(body: pmp.robots.Body, q: np.ndarray, *, shapes: bool = False) -> np.ndarray:
+    """Sphere centres at q from Pinocchio's forward kinematics (m); ``shapes``: the set obstacles keep out."""
     data = body.model.createData()
     pin.forwardKinematics(body.model, data, q)
-    v = body.volume
+    v = body.volume.shapes if shapes else body.volume
     return np.array([data.oMi[int(j)].act(c) for j, c in zip(v.joint, v.centre, strict=True)])
 
 
@@ -57,7 +57,7 @@ def _self_energy(body: pmp.robots.Body, q: np.ndarray, f: pmp.fields.SelfCollisi
 
 
 def _box_energy(body: pmp.robots.Body, q: np.ndarray, box: pmp.fields.Obstacle) -> float:
-    c, v = _world(body, q), body.volume
+    c, v = _world(body, q, shapes=True), body.volume.shapes
     moving = v.joint > 0
     d = np.abs(c[moving] - box.centre) - box.half_extents
     outside = np.linalg.norm(np.maximum(d, 0.0), axis=1)
@@ -111,8 +111,8 @@ def test_contact_rows_predict_how_the_gap_closes(panda: pmp.robots.Body) -> None
             break
     assert found is not None
     rows, _ = found
-    c0, c1 = _world(panda, q), _world(panda, q + 1e-4 * dq / np.linalg.norm(dq))
-    r = panda.volume.radius
+    c0, c1 = _world(panda, q, shapes=True), _world(panda, q + 1e-4 * dq / np.linalg.norm(dq), shapes=True)
+    r = panda.volume.shapes.radius
     gap0, _ = box.clearances(c0, r)
     gap1, _ = box.clearances(c1, r)
     change = (gap1 - gap0) / (1e-4 / np.linalg.norm(dq))

@@ -179,7 +179,7 @@ def _exact(shape: object) -> tuple[np.ndarray, np.ndarray]:
 PLATE = 0.5
 
 
-def _object_spheres(obj: pin.GeometryObject, g: int) -> tuple[tuple, tuple]:
+def object_spheres(obj: pin.GeometryObject, g: int) -> tuple[tuple, tuple]:
     """An object's spheres, coarse and fine (the same but for a plate): centres in its joint's frame, radii, pad."""
     points = surface_points(obj.geometry)
     out = []
@@ -209,6 +209,6 @@ def _volume(model: pin.Model, geom: pin.GeometryModel, spheres: list[tuple], act
 
 def volume(model: pin.Model, geom: pin.GeometryModel, active: np.ndarray, check=None) -> Volume:
     """The spheres of every geometry object in its joint's frame, the sphere pairs of the active pairs, the finer."""
-    both = [_object_spheres(obj, g) for g, obj in enumerate(geom.geometryObjects)]
+    both = [object_spheres(obj, g) for g, obj in enumerate(geom.geometryObjects)]
     fine = _volume(model, geom, [f for _, f in both], np.zeros((0, 2), dtype=int))
     return _volume(model, geom, [c for c, _ in both], active, check, fine)
