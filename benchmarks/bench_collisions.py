@@ -91,24 +91,24 @@ def table_case(n: int, height: float, *, seed: int = 0) -> dict:
     schema = pmp.BodySchema(body, effectors=["r_hand", "l_hand"])
     table = pmp.fields.Obstacle.box((-0.30, 0.0, TABLE_TOP - 0.025), (0.20, 0.40, 0.025), links="all", margin=0.005,
                                     effectors=())
-    rng, search_rng = np.random.default_rng(seed), np.random.default_rng(seed + 1)
+    rng = np.random.default_rng(seed)
     q0 = start_of(body)
-    searches = {side: ClearanceSearch(body, table, body.group_joints(["waist", f"{side}_arm"]))
+    searches = {side: ClearanceSearch(body, table, body.group_joints(["waist", f"{side}_arm"]), restarts=12)
                 for side in ("right", "left")}
     out = {"plain": [0, 0.0], "table": [0, 0.0], "unreachable": [0, -np.inf]}
     for k in range(n):
         hand = ("r_hand", "l_hand")[k % 2]
         side = 1.0 if hand == "r_hand" else -1.0
         point = np.array([rng.uniform(-0.34, -0.18), side * rng.uniform(0.0, 0.28), TABLE_TOP + height])
-        clear, finals = False, [q0]
+        clear = False
         for label, fields in (("plain", []), ("table", [table])):
             r = schema.reach({hand: point}, q0=q0, fields=fields)
             deepest = min(0.0, float(body.volume.check(r.q, (table,), False)))
             out[label][0] += int(r.reached and deepest >= 0.0)
             out[label][1] = min(out[label][1], deepest)
-            clear, finals = clear or (r.reached and deepest >= 0.0), [q0, r.q[-1], *finals[1:]]
-        if not clear:
-            best = searches["right" if side > 0 else "left"].best(hand, point, finals, search_rng)
+            clear = clear or (r.reached and deepest >= 0.0)
+        if not clear:  # from the start and random postures, not from the reaches': the same whatever they did
+            best = searches["right" if side > 0 else "left"].best(hand, point, [q0], np.random.default_rng(k))
             if best.clearance < 0.0:
                 out["unreachable"][0] += 1
                 out["unreachable"][1] = max(out["unreachable"][1], best.clearance)
