@@ -137,7 +137,7 @@ def main() -> None:
         possible = args.table - unreachable
         for label, (ok, deepest) in t.items():
             print(f"iCub hands {100 * height:.0f} cm above the table, {label:5s}: {ok}/{possible} reachable points "
-                  f"reached with no link inside it; deepest link {-1e3 * deepest:.1f} mm inside")
+                  f"reached with no link inside it; deepest link {abs(1e3 * deepest):.1f} mm inside")
         if unreachable:
             print(f"iCub hands {100 * height:.0f} cm above the table: {unreachable}/{args.table} unreachable, no "
                   f"posture found with the hand on the point and no link in the table (best found: "
