@@ -174,9 +174,14 @@ def test_self_collision_keeps_reached_postures_out_of_the_body(panda: pmp.robots
     assert found == 5
 
 
+@pytest.mark.parametrize("bad", [{"margin": -0.01}, {"margin": True}, {"stiffness": float("nan")},
+                                 {"influence": 0.0}, {"influence": "3 cm"}])
+def test_bad_self_collision_settings_are_refused_by_name(bad) -> None:
+    with pytest.raises(InvalidParameterError, match=f"SelfCollision {next(iter(bad))}"):
+        pmp.fields.SelfCollision(**bad)
+
+
 def test_bad_collision_fields_are_refused() -> None:
-    with pytest.raises(InvalidParameterError):
-        pmp.fields.SelfCollision(margin=-0.01)
     with pytest.raises(InvalidParameterError):
         pmp.fields.Obstacle.box((0, 0, 0), (0.1, 0.1, 0.1), links="r_hand")
     model = pin.buildSampleModelManipulator()

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from pmp_schema import checks
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.contributions.base import BoundContribution, Contribution, FieldContext
 from pmp_schema.network.contributions.volume import (
@@ -57,12 +58,8 @@ class SelfCollision(Contribution):
     influence: float = 0.03
 
     def __post_init__(self) -> None:
-        for name in ("margin", "stiffness", "influence"):
-            value = getattr(self, name)
-            if not isinstance(value, (int, float)) or not np.isfinite(value) or value < 0:
-                raise InvalidParameterError(f"SelfCollision {name} must be a number >= 0, got {value!r}")
-        if self.influence == 0:
-            raise InvalidParameterError("SelfCollision influence must be > 0 m")
+        for name, unit in (("margin", "m"), ("stiffness", "N"), ("influence", "m")):
+            checks.real(getattr(self, name), f"SelfCollision {name}", low=0.0, open_low=name == "influence", unit=unit)
 
     def bind(self, ctx: FieldContext) -> BoundContribution:
         """The repulsion of the pairs near each other and their hard rows, on the pairs the network moves."""
