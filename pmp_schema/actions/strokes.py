@@ -170,13 +170,16 @@ def stroke(actor: Actor, name: str, path: np.ndarray, settings: StrokeSettings) 
     if not actor.approach(path[0], along=u):
         return None
     length = path_length(path)
-    duration = max(length / settings.speed, 0.1)
+
+    def duration_of(p: np.ndarray) -> float:  # s, at the stroke's speed
+        return max(path_length(p) / settings.speed, 0.1)
+
     if actor.embodied:  # along the whole stroke, not only where it comes down
-        path, r = cleared(lambda p: actor.relaxed(p, duration=max(path_length(p) / settings.speed, 0.1)),
-                          actor.schema.body, actor.effector, path, world.table.height)
+        path, r = cleared(lambda p: actor.relaxed(p, duration=duration_of(p)), actor.schema.body, actor.effector,
+                          path, world.table.height)
         move = actor.drive(r, duration=r.duration, hold=settings.hold)
     else:
-        move = actor.follow(path, duration=duration, hold=settings.hold)
+        move = actor.follow(path, duration=duration_of(path), hold=settings.hold)
     back = np.array([path[-1], path[0]])
     actor.follow(back, duration=settings.back_off)
     actor.along = u

@@ -52,7 +52,7 @@ def workspace(rows: int, n: int) -> tuple:  # pragma: no cover
 
     ja (rows, n), the step matrix (rows, rows), its right-hand side, Cholesky factor and solution
     (rows), then dq, the admittance, the shift and the new configuration (n), the intrinsic share of
-    the motion (n) and the error remaining by the joints that are still free (rows).
+    the motion (n) and the error left to the joints that are still free (rows).
     """
     return (np.empty((rows, n)), np.empty((rows, rows)), np.empty(rows), np.zeros((rows, rows)), np.empty(rows),
             np.empty(rows), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(rows))
