@@ -29,13 +29,8 @@ from pmp_schema.network.engine.bound import BoundNetwork, Pose
 from pmp_schema.network.engine.contact_steps import hard_step_into, volume_step_into
 from pmp_schema.network.engine.sampling import SampleArrays
 from pmp_schema.network.engine.volume_arrays import compile_volume
-from pmp_schema.network.engine.volume_kernels import (
-    CONTACT_TOLERANCE,
-    deepest_into,
-    rows_into,
-    torque_into,
-    volume_workspace,
-)
+from pmp_schema.network.engine.volume_forces import rows_into, torque_into
+from pmp_schema.network.engine.volume_kernels import CONTACT_TOLERANCE, deepest_into, volume_workspace
 from pmp_schema.network.kinematics import program_for
 from pmp_schema.network.kinematics_kernels import kinematics
 from pmp_schema.network.paths import point_at_into

@@ -6,7 +6,7 @@ pushes: a row whose multiplier pulls the pair together (the rest of the step wou
 anyway) is dropped, and the step solved again without it, so that pairs on their clearance at the
 start are free to leave it (held as equalities, the iCub's forearms at its chest locked the arms).
 Rows come only for the pairs the free step (without them) would bring inside their clearance
-(:func:`~pmp_schema.network.engine.volume_kernels.rows_into`).
+(:func:`~pmp_schema.network.engine.volume_forces.rows_into`).
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from pmp_schema.jit import kernel
-from pmp_schema.network.engine import volume_kernels
+from pmp_schema.network.engine import volume_forces
 from pmp_schema.network.engine.kernels import robust_step_into, workspace
 
 #: Solves at most per step while rows pulling the pair together are dropped.
@@ -53,6 +53,21 @@ def hard_step_into(jac: np.ndarray, joints: np.ndarray, c1: float, c2: float, ta
     robust_step_into(jac[:r], joints, c1, c2, tasks, err[:r], h, tau, q, passes, stops, _view(ws, r), out)
 
 
+@kernel(inline=True)
+def _leaves_range(joints: np.ndarray, new: np.ndarray, passes: int, stops: bool) -> bool:  # pragma: no cover
+    """Whether the stops would act on the step to ``new``: a joint out of its range (``joints``' rows 3, 4).
+
+    As :func:`~pmp_schema.network.engine.kernels.limited_step` reads them: the moving joints, and
+    every joint when it has no passes (it clamps them all).
+    """
+    if not stops:
+        return False
+    for i in range(new.shape[0]):
+        if (passes == 0 or joints[0, i] > 0.0) and (new[i] < joints[3, i] or new[i] > joints[4, i]):
+            return True
+    return False
+
+
 @kernel
 def volume_step_into(kin: tuple, volume: tuple, vw: tuple, jac: np.ndarray, joints: np.ndarray, c1: float,
                      c2: float, err: np.ndarray, h: float, tau: np.ndarray, q: np.ndarray, passes: int, stops: bool,
@@ -74,7 +89,9 @@ def volume_step_into(kin: tuple, volume: tuple, vw: tuple, jac: np.ndarray, join
         herr[i] = err[i]
         for c in range(q.shape[0]):
             hjac[i, c] = jac[i, c]
-    hard = volume_kernels.rows_into(kin, volume, q, dq, vw, hjac, herr, rows)
+    hard = volume_forces.rows_into(kin, volume, q, dq, vw, hjac, herr, rows)
+    if hard == 0 and not _leaves_range(joints, out, passes, stops):  # the step with stops: this one, bit for bit
+        return
     hard_step_into(hjac, joints, c1, c2, rows, herr, rows + hard, h, tau, q, passes, stops, ws, out)
 
 

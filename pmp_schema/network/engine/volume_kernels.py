@@ -1,4 +1,4 @@
-"""Compiled kernels of the body's volume in the relaxation: sphere gaps, their repulsion and their contact rows.
+"""Compiled kernels of the body's volume in the relaxation: the spheres placed, the items' gaps and normals.
 
 The volume fields (:class:`~pmp_schema.fields.SelfCollision`, :class:`~pmp_schema.fields.Obstacle`)
 compile into *items*: a pair of spheres that must stay ``margin`` apart, or a sphere that must stay
@@ -15,11 +15,13 @@ the joints between it and the root. Per item, the gap to the clearance (m) and i
   right-hand side is the gap to the floor, so that the step ends on the clearance, or on the
   start's depth.
 
+Both are computed per joint in :mod:`~pmp_schema.network.engine.volume_forces`.
+
 The arrays (``volume``): ``joint`` (S,), ``centre`` (S, 3) and ``radius`` (S,) of the spheres;
 ``items`` (I, 4) int: sphere a, sphere b (-1 for a shape), shape, group; ``params`` (I, 5): margin
 (m), stiffness (N), influence (m), floor (m) and lever (how far a step may bring the item closer per
 unit of |dq|_1, m/rad); ``shapes`` (O, 8): kind, centre (m), end or half extents (m), radius (m);
-``places``: the joints to place (those carrying the spheres, ascending); then the groups' broad
+``places``: the joints to place (those carrying the spheres and their ancestors, ascending); then the groups' broad
 phase (:mod:`~pmp_schema.network.engine.volume_arrays`): a group whose bounding spheres are farther
 apart than its items' influence is skipped whole (its items' gaps left at infinity), and one whose
 items a step cannot bring inside (its levers times the step) gets no rows. Neither changes what the
@@ -32,7 +34,7 @@ import numpy as np
 
 from pmp_schema.jit import kernel
 from pmp_schema.network.contributions.volume import BOX, CAPSULE
-from pmp_schema.network.kinematics_kernels import FIXED, REVOLUTE, joint_forward_kinematics
+from pmp_schema.network.kinematics_kernels import joint_forward_kinematics
 
 #: m: a step that ends deeper inside an item's clearance (beyond its floor) than this is halved.
 CONTACT_TOLERANCE = 1e-6
@@ -48,17 +50,18 @@ def empty_volume() -> tuple:  # pragma: no cover
 
 @kernel
 def volume_workspace(volume: tuple, njoints: int, nv: int) -> tuple:  # pragma: no cover
-    """Scratch of the volume's kernels: joint placements, sphere centres, per item its gap, normal, points, row.
+    """Scratch of the volume's kernels: joint placements, sphere centres, per item its gap, normal, points.
 
-    Then per group: the best item and its depth of a step's rows, the bound of its gap (m) and
-    what a step may close of it (m).
+    Then the spheres' motions under a step (m), per item its predicted gap, per group the best item
+    and its depth of a step's rows, the configuration the workspace holds, per group the bound of its
+    gap (m) and what a step may close of it (m), and six numbers per joint (a twist or a wrench).
     """
-    items = volume[3].shape[0]
+    items, spheres = volume[3].shape[0], volume[0].shape[0]
     groups = 1 + (np.max(volume[3][:, 3]) if items else 0)
-    return (np.zeros((njoints, 3, 3)), np.zeros((njoints, 3)), np.zeros((volume[0].shape[0], 3)), np.zeros(items),
-            np.zeros((items, 3)), np.zeros((items, 3)), np.zeros((items, 3)), np.zeros((items, nv)),
+    return (np.zeros((njoints, 3, 3)), np.zeros((njoints, 3)), np.zeros((spheres, 3)), np.zeros(items),
+            np.zeros((items, 3)), np.zeros((items, 3)), np.zeros((items, 3)), np.zeros((spheres, 3)),
             np.zeros(items), np.full(groups, -1, dtype=np.int64), np.zeros(groups), np.zeros(nv + 1),
-            np.zeros(groups), np.zeros(groups))
+            np.zeros(groups), np.zeros(groups), np.zeros((njoints, 6)))
 
 
 @kernel
@@ -125,26 +128,31 @@ def place(kin: tuple, volume: tuple, q: np.ndarray, vw: tuple) -> None:  # pragm
 
 
 @kernel(inline=True)
-def _item_gap(volume: tuple, vw: tuple, i: int) -> None:  # pragma: no cover
-    """Item i's gap to its clearance (m), its normal (from b, or out of the shape) and its witnesses, spheres placed."""
-    radius, items, params, shapes = volume[2], volume[3], volume[4], volume[5]
-    c, gap, normal, pa, pb = vw[2], vw[3], vw[4], vw[5], vw[6]
+def item_gap(radius: np.ndarray, items: np.ndarray, params: np.ndarray, shapes: np.ndarray, c: np.ndarray,
+                 gap: np.ndarray, normal: np.ndarray, pa: np.ndarray, pb: np.ndarray,
+                 i: int) -> None:  # pragma: no cover
+    """Item i's gap to its clearance (m), its normal (from b, or out of the shape) and its witnesses, spheres placed.
+
+    The arrays are the volume's and the workspace's, passed one by one: reading them out of their
+    tuples per item (a reference count each) had cost more than the item's arithmetic.
+    """
     a, b = items[i, 0], items[i, 1]
-    n = normal[i]
     if b >= 0:
         v0, v1, v2 = c[a, 0] - c[b, 0], c[a, 1] - c[b, 1], c[a, 2] - c[b, 2]
         dist = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
         if dist > 1e-12:
-            n[0], n[1], n[2] = v0 / dist, v1 / dist, v2 / dist
+            n0, n1, n2 = v0 / dist, v1 / dist, v2 / dist
         else:
-            n[0], n[1], n[2] = 0.0, 0.0, 1.0
+            n0, n1, n2 = 0.0, 0.0, 1.0
+        normal[i, 0], normal[i, 1], normal[i, 2] = n0, n1, n2
         gap[i] = dist - radius[a] - radius[b] - params[i, 0]
-        for r in range(3):
-            pb[i, r] = c[b, r] + radius[b] * n[r]
+        rb = radius[b]
+        pb[i, 0], pb[i, 1], pb[i, 2] = c[b, 0] + rb * n0, c[b, 1] + rb * n1, c[b, 2] + rb * n2
     else:
-        gap[i] = _clearance(shapes[items[i, 2]], c[a], n) - params[i, 0] - radius[a]
+        gap[i] = _clearance(shapes[items[i, 2]], c[a], normal[i]) - params[i, 0] - radius[a]
+    ra = radius[a]
     for r in range(3):
-        pa[i, r] = c[a, r] - radius[a] * n[r]
+        pa[i, r] = c[a, r] - ra * normal[i, r]
 
 
 @kernel(inline=True)
@@ -170,114 +178,32 @@ def _group_bounds(volume: tuple, vw: tuple) -> None:  # pragma: no cover
 
 
 @kernel(inline=True)
+def _out_of_influence(c: np.ndarray, radius: np.ndarray, params: np.ndarray, a: int, b: int,
+                      i: int) -> bool:  # pragma: no cover
+    """Pair item i (spheres a, b) at least its influence from its clearance: no force, not inside (no root taken)."""
+    reach = radius[a] + radius[b] + params[i, 0] + params[i, 2]
+    d0, d1, d2 = c[a, 0] - c[b, 0], c[a, 1] - c[b, 1], c[a, 2] - c[b, 2]
+    return d0 * d0 + d1 * d1 + d2 * d2 >= reach * reach and params[i, 2] > params[i, 3]
+
+
+@kernel(inline=True)
 def gaps(volume: tuple, vw: tuple) -> None:  # pragma: no cover
-    """Per item (spheres placed): its gap, normal and witnesses; infinity for the items of a group out of influence."""
-    items, gfloat, gap, bound = volume[3], volume[8], vw[3], vw[12]
+    """Per item (spheres placed): its gap, normal and witnesses; infinity for the items out of influence.
+
+    A group whose bounding balls are out of influence is skipped whole, and then each pair whose
+    spheres are.
+    """
+    radius, items, params, shapes, gfloat = volume[2], volume[3], volume[4], volume[5], volume[8]
+    c, gap, normal, pa, pb, bound = vw[2], vw[3], vw[4], vw[5], vw[6], vw[12]
     _group_bounds(volume, vw)
     for i in range(items.shape[0]):
         k = items[i, 3]
         if bound[k] >= gfloat[k, 9] and bound[k] > gfloat[k, 10]:  # its items exert no force, none inside
             gap[i] = np.inf
+        elif items[i, 1] >= 0 and _out_of_influence(c, radius, params, items[i, 0], items[i, 1], i):
+            gap[i] = np.inf
         else:
-            _item_gap(volume, vw, i)
-
-
-@kernel(inline=True)
-def _along(kin: tuple, vw: tuple, joint: int, p: np.ndarray, f: np.ndarray, sign: float,
-           out: np.ndarray) -> None:  # pragma: no cover
-    """Adds sign * J_p^T f to out: the joint torque (N m) of force f (N) at point p (m) carried by ``joint``.
-
-    The same as n^T J_p for a unit f: a point's speed along f per joint speed (m/rad).
-    """
-    parents, types, axes, idx_v = kin[0], kin[1], kin[2], kin[6]
-    jr, jt = vw[0], vw[1]
-    j = joint
-    while j > 0:
-        t = types[j]
-        if t != FIXED:
-            w0 = jr[j, 0, 0] * axes[j, 0] + jr[j, 0, 1] * axes[j, 1] + jr[j, 0, 2] * axes[j, 2]
-            w1 = jr[j, 1, 0] * axes[j, 0] + jr[j, 1, 1] * axes[j, 1] + jr[j, 1, 2] * axes[j, 2]
-            w2 = jr[j, 2, 0] * axes[j, 0] + jr[j, 2, 1] * axes[j, 1] + jr[j, 2, 2] * axes[j, 2]
-            if t == REVOLUTE:  # f . (w x (p - o))
-                d0, d1, d2 = p[0] - jt[j, 0], p[1] - jt[j, 1], p[2] - jt[j, 2]
-                v = f[0] * (w1 * d2 - w2 * d1) + f[1] * (w2 * d0 - w0 * d2) + f[2] * (w0 * d1 - w1 * d0)
-            else:
-                v = f[0] * w0 + f[1] * w1 + f[2] * w2
-            out[idx_v[j]] += sign * v
-        j = parents[j]
-
-
-@kernel
-def torque_into(kin: tuple, volume: tuple, q: np.ndarray, vw: tuple, tau: np.ndarray) -> None:  # pragma: no cover
-    """The volume fields' repulsion at q as joint torque (N m) into tau (overwritten)."""
-    items, params, joint = volume[3], volume[4], volume[0]
-    tau[:] = 0.0
-    if items.shape[0] == 0:
-        return
-    evaluate(kin, volume, q, vw)
-    gap, normal, pa, pb = vw[3], vw[4], vw[5], vw[6]
-    f = np.empty(3)
-    for i in range(items.shape[0]):
-        stiffness, influence = params[i, 1], params[i, 2]
-        if stiffness > 0.0 and gap[i] < influence:
-            size = stiffness * min(max((influence - gap[i]) / influence, 0.0), 1.0)
-            for r in range(3):
-                f[r] = size * normal[i, r]
-            _along(kin, vw, joint[items[i, 0]], pa[i], f, 1.0, tau)
-            if items[i, 1] >= 0:
-                _along(kin, vw, joint[items[i, 1]], pb[i], f, -1.0, tau)
-
-
-@kernel
-def rows_into(kin: tuple, volume: tuple, q: np.ndarray, dq: np.ndarray, vw: tuple, jac: np.ndarray,
-              rhs: np.ndarray, at: int) -> int:  # pragma: no cover
-    """Hard rows of the items that the step dq from q would bring inside their clearance, from row ``at`` on.
-
-    One row per group, its deepest predicted item, in the items' order: n^T (J_a - J_b) into
-    ``jac[at + k]`` and the gap to the floor (m) into ``rhs[at + k]``. Returns the number of rows.
-    """
-    items, params, joint, glever, gfloat = volume[3], volume[4], volume[0], volume[9], volume[8]
-    if items.shape[0] == 0:
-        return 0
-    evaluate(kin, volume, q, vw)
-    gap, normal, pa, pb, row, predicted, best, deepest = vw[3], vw[4], vw[5], vw[6], vw[7], vw[8], vw[9], vw[10]
-    bound, reach = vw[12], vw[13]
-    step = 0.0
-    for c in range(dq.shape[0]):
-        step += abs(dq[c])
-    for k in range(glever.shape[0]):  # how far the step may close each group's gaps (m), to first order
-        s = 0.0
-        for c in range(dq.shape[0]):
-            s += glever[k, c] * abs(dq[c])
-        reach[k] = min(s, gfloat[k, 11] * step)
-    best[:] = -1
-    for i in range(items.shape[0]):
-        predicted[i] = np.inf
-        k = items[i, 3]
-        if not bound[k] - gfloat[k, 10] < reach[k] + 1e-9:  # the whole group too far for the step to close
-            continue
-        if gap[i] == np.inf:  # skipped by the broad phase: evaluated now
-            _item_gap(volume, vw, i)
-        g = gap[i] - params[i, 3]
-        if not g < min(params[i, 4] * step, reach[k]) + 1e-9:  # too far for the step to close (the levers bound it)
-            continue
-        row[i, :] = 0.0
-        _along(kin, vw, joint[items[i, 0]], pa[i], normal[i], 1.0, row[i])
-        if items[i, 1] >= 0:
-            _along(kin, vw, joint[items[i, 1]], pb[i], normal[i], -1.0, row[i])
-        p = g
-        for c in range(dq.shape[0]):
-            p += row[i, c] * dq[c]
-        predicted[i] = p
-        if p < 0.0 and (best[k] < 0 or p < deepest[k]):
-            best[k], deepest[k] = i, p
-    n = 0
-    for i in range(items.shape[0]):
-        if predicted[i] < 0.0 and best[items[i, 3]] == i:
-            jac[at + n, :] = row[i]
-            rhs[at + n] = params[i, 3] - gap[i]
-            n += 1
-    return n
+            item_gap(radius, items, params, shapes, c, gap, normal, pa, pb, i)
 
 
 @kernel
