@@ -92,6 +92,7 @@ def run_case(case: str, n: int, *, seed: int = 0) -> tuple[dict, dict]:
     q0 = start_of(body)
     for fields in ([], [pmp.fields.SelfCollision()]):  # pairs, spheres and kernels loaded for both
         schema.reach(targets[0], q0=q0, fields=fields)
+    pmp.jit.wait()  # the compiled kernels are measured, not their first use
     plain = _run(schema, targets, q0, [])
     kept = _run(schema, targets, q0, [pmp.fields.SelfCollision(margin=0.01)])
     return plain, kept

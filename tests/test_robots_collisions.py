@@ -237,3 +237,23 @@ def test_the_icub_home_contact_is_shallower_than_coal_s_triangle_depth() -> None
     contacts = {c.links: c for c in home_contacts(body)}
     chest = contacts[("chest", "r_forearm")]
     assert chest.coal_depth > 0.02 and 0.002 < chest.separation < 0.01 and 0.0 < chest.rate < 0.95
+
+
+@settings(max_examples=10, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_sphere_bounds_are_each_pairs_least_sphere_gap(icub: pmp.robots.Body, seed: int) -> None:
+    """The compiled bounds (roots skipped where no nearer) equal the least gap over each pair's spheres, less pads."""
+    from pmp_schema.robots.collision_check import SphereBounds
+
+    bounds = SphereBounds(icub.model, icub.volume, icub.collider)
+    rng = np.random.default_rng(seed)
+    qs = np.array([icub.random_configuration(rng) for _ in range(3)])
+    c = bounds.centres(qs)
+    v, a, b = icub.volume, bounds.pairs[:, 0], bounds.pairs[:, 1]
+    gap = (np.linalg.norm(c[:, a] - c[:, b], axis=2) - v.radius[a] - v.radius[b] - v.pad[v.owner[a]]
+           - v.pad[v.owner[b]])
+    pair = np.searchsorted(bounds.pair_starts, np.arange(len(a)), side="right") - 1
+    expected = np.full((len(qs), bounds.n_pairs), np.inf)
+    for k in range(len(bounds.pair_starts)):
+        expected[:, bounds.pair_ids[k]] = gap[:, pair == k].min(axis=1)
+    np.testing.assert_allclose(bounds.self_bounds(c), expected, rtol=0, atol=1e-12)

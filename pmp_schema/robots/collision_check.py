@@ -12,6 +12,7 @@ from collections.abc import Sequence
 import numpy as np
 import pinocchio as pin
 
+from pmp_schema.jit import kernel
 from pmp_schema.network.contributions import Obstacle
 from pmp_schema.network.contributions.volume import Volume
 from pmp_schema.network.engine.volume_kernels import centres_over
@@ -41,6 +42,29 @@ def _guarded_objects(collider: Collider, obstacle: Obstacle) -> np.ndarray:
     moving = [o.parentJoint > 0 for o in collider.geom.geometryObjects]
     named = [obstacle.links == "all" or n in obstacle.links for n in collider.names]
     return np.flatnonzero(np.logical_and(moving, named))
+
+
+@kernel
+def pair_bounds_into(c: np.ndarray, pairs: np.ndarray, reach: np.ndarray, starts: np.ndarray, ids: np.ndarray,
+                     out: np.ndarray) -> None:  # pragma: no cover
+    """Per configuration n and pair k of the collider, the least gap of its sphere pairs into ``out[n, ids[k]]`` (m).
+
+    ``c`` (N, S, 3) the spheres' centres, ``pairs`` (P, 2) the sphere pairs sorted by the collider's
+    pair, ``starts`` the first of each, ``reach`` (P,) the radii and pads each pair's distance loses.
+    """
+    for n in range(c.shape[0]):
+        for k in range(starts.shape[0]):
+            end = starts[k + 1] if k + 1 < starts.shape[0] else pairs.shape[0]
+            best = np.inf
+            for p in range(starts[k], end):
+                a, b = pairs[p, 0], pairs[p, 1]
+                d0, d1, d2 = c[n, a, 0] - c[n, b, 0], c[n, a, 1] - c[n, b, 1], c[n, a, 2] - c[n, b, 2]
+                bound = d0 * d0 + d1 * d1 + d2 * d2
+                limit = best + reach[p]
+                if limit <= 0.0 or bound >= limit * limit:  # no nearer than the best so far: no root taken
+                    continue
+                best = min(best, np.sqrt(bound) - reach[p])
+            out[n, ids[k]] = best
 
 
 class SphereBounds:
@@ -74,6 +98,8 @@ class SphereBounds:
         self.pair_starts = np.flatnonzero(np.r_[True, ks[1:] != ks[:-1]]) if len(ks) else np.zeros(0, dtype=int)
         self.pair_ids, self.n_pairs = ks[self.pair_starts], len(collider.pairs)
         self.pad = volume.pad
+        a, b = self.pairs[:, 0], self.pairs[:, 1]  # per sphere pair: its radii and its objects' pads (m)
+        self.reach = volume.radius[a] + volume.radius[b] + self.pad[volume.owner[a]] + self.pad[volume.owner[b]]
 
     def centres(self, qs: np.ndarray) -> np.ndarray:
         """(N, S, 3) sphere centres (m) at the configurations."""
@@ -82,12 +108,8 @@ class SphereBounds:
     def self_bounds(self, c: np.ndarray) -> np.ndarray:
         """(N, pairs) lower bounds (m) of the collider's pairs' distances at each configuration."""
         out = np.full((len(c), self.n_pairs), np.inf)
-        if not len(self.pairs):
-            return out
-        a, b, v = self.pairs[:, 0], self.pairs[:, 1], self.volume
-        gap = (np.linalg.norm(c[:, a] - c[:, b], axis=2) - v.radius[a] - v.radius[b]
-               - self.pad[v.owner[a]] - self.pad[v.owner[b]])
-        out[:, self.pair_ids] = np.minimum.reduceat(gap, self.pair_starts, axis=1)
+        if len(self.pairs):
+            pair_bounds_into(c, self.pairs, self.reach, self.pair_starts, self.pair_ids, out)
         return out
 
     def object_bounds(self, c: np.ndarray, obstacle: Obstacle, objects: np.ndarray) -> np.ndarray:
