@@ -30,7 +30,7 @@ from pmp_schema.network.engine.contact_steps import hard_step_into, volume_step_
 from pmp_schema.network.engine.sampling import SampleArrays
 from pmp_schema.network.engine.volume_arrays import compile_volume
 from pmp_schema.network.engine.volume_forces import rows_into, torque_into
-from pmp_schema.network.engine.volume_kernels import CONTACT_TOLERANCE, deepest_into, volume_workspace
+from pmp_schema.network.engine.volume_kernels import CONTACT_TOLERANCE, deepest_into, through_contact, volume_workspace
 from pmp_schema.network.kinematics import program_for
 from pmp_schema.network.kinematics_kernels import kinematics
 from pmp_schema.network.paths import point_at_into
@@ -153,8 +153,10 @@ def relax_arrays(
     hjac, herr = np.empty((rows + hard, nq)), np.empty(rows + hard)
     q = q0.copy()
     _pose(kin, support, frames, weights, kinds, q, ws, xs[0], jacs[0], rs[0])
+    depth = -np.inf  # how deep the items are inside their floors at q (m)
     if items:  # (without volume fields their calls are skipped: passing their tuples costs more than a step)
         torque_into(kin, volume, q, vw, taus[0])
+        depth = deepest_into(kin, volume, q, vw)
     long_way, refs = int_settings[I_LONG_WAY] != 0, np.zeros((nf, 3))
     if long_way:  # the rotation errors at the start: which way is the long one
         for i in range(nf):
@@ -196,17 +198,20 @@ def relax_arrays(
             if miss2 > nl2 * pred2 + 1e-8:  # too curved for one step: half the interval
                 t_next, splits = 0.5 * (t + t_next), splits + 1
                 continue
-        if items and deepest_into(kin, volume, new, vw) > CONTACT_TOLERANCE:
-            if splittable:  # through a contact: half the interval
+        if items:
+            depth_new = deepest_into(kin, volume, new, vw)
+            if splittable and through_contact(depth, depth_new):  # through a contact: half the interval
                 t_next, splits = 0.5 * (t + t_next), splits + 1
                 continue
-            _onto_contacts(kin, support, frames, weights, kinds, joints, volume, vw, passes, stops, step_ws, hjac,
-                           herr, ws, new, x_new, jac_new, r_new)
+            if depth_new > CONTACT_TOLERANCE:
+                _onto_contacts(kin, support, frames, weights, kinds, joints, volume, vw, passes, stops, step_ws, hjac,
+                               herr, ws, new, x_new, jac_new, r_new)
         t = t_next
         q[:] = new
         ts[n], qs[n], xs[n], jacs[n], errs[n], rs[n] = t, q, x_new, jac_new, err, r_new
         if items:
             torque_into(kin, volume, q, vw, taus[n])
+            depth = deepest_into(kin, volume, q, vw)
         n += 1
         if t >= duration:
             break

@@ -34,7 +34,7 @@ from pmp_schema.network.engine.reference import GraphSolver
 from pmp_schema.network.engine.sampling import Samples, build_rollout, trajectories, verdict
 from pmp_schema.network.engine.step import GN_DAMPING, KernelSolver, Solver, coefficients, step
 from pmp_schema.network.engine.toward import relax_toward
-from pmp_schema.network.engine.volume_kernels import CONTACT_TOLERANCE
+from pmp_schema.network.engine.volume_kernels import CONTACT_TOLERANCE, through_contact
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.network.rotations import goal_error
 from pmp_schema.network.settings import RelaxationSettings
@@ -194,6 +194,7 @@ def _integrate(plan: BoundNetwork, solver: Solver, q: np.ndarray, duration: floa
     t_next = planned[1]
     check, nl2 = st.nonlinearity > 0, st.nonlinearity**2
     restore = plan.reads_data or solver.reads_data
+    depth = _depth(plan, q)  # how deep the guarded items are inside their floors at q (m; <= 0: none)
     while True:
         gain = gate.gain(t, t_next)
         splittable = splits < st.max_splits and t_next - t > 1e-4 * duration
@@ -212,16 +213,18 @@ def _integrate(plan: BoundNetwork, solver: Solver, q: np.ndarray, duration: floa
             if ratio > 1.0:
                 new = q + (new - q) / ratio
         pose_new = plan.pose(new)
+        depth_new = _depth(plan, new)
         if splittable and ((check and _curved(plan, err, pose, pose_new, new - q, t_next, nl2))
-                           or (contacts and _breaks_contact(plan, new))):
+                           or (contacts and through_contact(depth, depth_new))):
             t_next = 0.5 * (t + t_next)  # too curved for one step, or through a contact: half the interval
             splits += 1
             if restore:  # the fields read the data at q again
                 plan.pose(q)
             continue
-        if contacts and _breaks_contact(plan, new):  # no more halving: press the points back onto their surfaces
+        if depth_new > CONTACT_TOLERANCE:  # no more halving, or no deeper: press the points back onto their surfaces
             new, pose_new = _onto_contacts(plan, solver, new, pose_new, st)
-        q, pose, t = new, pose_new, t_next
+            depth_new = _depth(plan, new)
+        q, pose, t, depth = new, pose_new, t_next, depth_new
         out.append(t, q, pose, err, plan.nonlinear(q, t) if plan.torques else plan.zero)
         if t >= duration:
             break
@@ -240,12 +243,17 @@ def _curved(plan: BoundNetwork, err: np.ndarray, pose: Pose, pose_new: Pose, dq:
     return miss2 > nl2 * pred2 + 1e-8
 
 
+def _depth(plan: BoundNetwork, q: np.ndarray) -> float:
+    """How deep (m) the deepest guarded item is inside its floor at q, -inf when none is; the data hold q."""
+    if not plan.contacts:
+        return -np.inf
+    rows = plan.hard_rows(q, plan.zero)
+    return -np.inf if rows is None else float(np.max(rows[1]))
+
+
 def _breaks_contact(plan: BoundNetwork, q: np.ndarray) -> bool:
     """A guarded point ended more than 1 um inside what it must keep out of (contacts are linear predictions)."""
-    if not plan.contacts:
-        return False
-    rows = plan.hard_rows(q, plan.zero)
-    return rows is not None and float(np.max(rows[1])) > CONTACT_TOLERANCE
+    return _depth(plan, q) > CONTACT_TOLERANCE
 
 
 def _onto_contacts(plan: BoundNetwork, solver: Solver, q: np.ndarray, pose: Pose,

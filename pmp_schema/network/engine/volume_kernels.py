@@ -40,6 +40,24 @@ from pmp_schema.network.kinematics_kernels import joint_forward_kinematics
 CONTACT_TOLERANCE = 1e-6
 
 
+#: m: a step that ends deeper than this inside an item's floor (and deeper than it started) is halved; a
+#: shallower one is pressed back onto the clearance. The hard rows are linear: a step of a radian ends
+#: tens of micrometres inside to second order, and halving that down to 1 um spent every split of the
+#: iCub's intervals with SelfCollision. Well under the fields' margins (5-10 mm).
+SPLIT_DEPTH = 1e-3
+
+
+@kernel
+def through_contact(depth: float, depth_new: float) -> bool:  # pragma: no cover
+    """Whether a step from a sample ``depth`` (m) inside the items' floors to ``depth_new`` is to be halved.
+
+    It is when it ends more than :data:`SPLIT_DEPTH` deeper than it started (or than the surface): it
+    went through a contact. Both loops decide here; a step that is not halved and ends more than
+    :data:`CONTACT_TOLERANCE` inside is pressed back onto the clearance.
+    """
+    return depth_new > max(depth, 0.0) + SPLIT_DEPTH
+
+
 @kernel
 def empty_volume() -> tuple:  # pragma: no cover
     """The volume of a plan without volume fields: no spheres, no items (one compiled signature for all)."""
