@@ -426,3 +426,37 @@ def test_a_filled_cache_serves_a_new_process_and_its_map_workers_without_compili
         np.testing.assert_allclose(again[key], compiled[key], rtol=0, atol=TOLERANCE, err_msg=key)
         np.testing.assert_allclose(first[key], compiled[key], rtol=0, atol=TOLERANCE, err_msg=key)
     assert again["reached"] == first["reached"] == compiled["reached"]
+
+
+def test_a_direct_call_enters_the_compiled_code_and_answers_as_the_kernel(monkeypatch) -> None:
+    call = jit.DirectCall(_outer)
+    assert call(1.5) == _outer(1.5) == 4.0 and call.direct  # entered directly after its first compiled call
+    assert call(2.5) == _outer.dispatcher(2.5) == 6.0
+    calls = []
+
+    def counted(x: float) -> float:
+        calls.append(x)
+        return 2.0 * x
+
+    monkeypatch.setattr(_inner, "py_func", counted)
+    assert call(1.5) == 4.0 and calls == []  # the compiled code, inlined callee and all
+    with jit.uncompiled():
+        assert call(1.5) == 4.0
+    assert calls == [1.5]  # inside uncompiled(): the Python path, as the kernel's own call
+
+
+def test_a_direct_call_enters_an_extension_built_ahead_of_time(wave_built) -> None:
+    found, built = wave_built
+    calls = []
+
+    def counted(*args: object) -> np.ndarray:
+        calls.append(args)
+        return built(*args)
+
+    wave = jit.Kernel(_wave.py_func, {})
+    wave.aot[found] = counted
+    call, a = jit.DirectCall(wave), np.linspace(-2.0, 3.0, 8)
+    for w in (0.7, 1.3, -2.0):
+        np.testing.assert_array_equal(call(a, w), _wave.dispatcher(a, w))
+    assert call.direct and len(calls) == 3 and wave.fast is None  # the extension's own function, no dispatcher
+    assert wave.entry((a[::2], 0.7)) is None  # no entry for kinds it was not built for

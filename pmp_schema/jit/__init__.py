@@ -19,6 +19,7 @@ import sys
 from typing import NamedTuple
 
 from pmp_schema.jit.cache import CACHE_ENV, MODE_ENV, KernelCacheWarning
+from pmp_schema.jit.direct import DirectCall
 from pmp_schema.jit.kernel import MODES, Kernel, kernel, mode, set_mode, uncompiled
 
 
@@ -61,5 +62,5 @@ def cache_folder() -> str:
     return str(folder())
 
 
-__all__ = ["CACHE_ENV", "MODES", "MODE_ENV", "Kernel", "KernelCacheWarning", "Status", "cache_folder", "kernel",
-           "mode", "set_mode", "status", "uncompiled", "wait"]
+__all__ = ["CACHE_ENV", "MODES", "MODE_ENV", "DirectCall", "Kernel", "KernelCacheWarning", "Status", "cache_folder",
+           "kernel", "mode", "set_mode", "status", "uncompiled", "wait"]

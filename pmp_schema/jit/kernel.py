@@ -79,6 +79,11 @@ def uncompiled() -> Iterator[None]:
         _LOCAL.python = before
 
 
+def in_python() -> bool:
+    """Whether this thread is inside a call that runs in Python (:func:`uncompiled`, or a kernel's Python path)."""
+    return _LOCAL.python
+
+
 def _unmatched(exc: TypeError) -> bool:
     """The loaded compiled code has no version for the call's kinds of argument (numba's error)."""
     return str(exc).startswith("No matching definition")
@@ -132,6 +137,29 @@ class Kernel:
     def name(self) -> str:
         """module:qualname, as the background compiler finds it."""
         return f"{self.__module__}:{self.__qualname__}"
+
+    @property
+    def loaded(self) -> bool:
+        """Some compiled code of the kernel is loaded in this process (for some kinds of arguments)."""
+        return self.fast is not None or bool(self.aot)
+
+    def entry(self, args: tuple) -> Callable | None:
+        """The compiled function that serves arguments of exactly the kinds of ``args``, entered without dispatch.
+
+        numba's entry point of the version compiled for their types, else the extension built for
+        their kinds; None when neither is loaded. It checks nothing of what it is given beyond the
+        item sizes: call it only with arguments of these kinds (:class:`~pmp_schema.jit.direct.DirectCall`).
+        """
+        found = kinds(args)
+        if found is None:
+            return None
+        if self.fast is not None:
+            from pmp_schema.jit.kinds import numba_types
+
+            compiled = self.fast.overloads.get(numba_types(found))
+            if compiled is not None:
+                return compiled.entry_point
+        return self.aot.get(found)
 
     def __reduce__(self) -> str:
         return self.__qualname__  # pickled by reference, as a function

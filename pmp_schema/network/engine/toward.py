@@ -16,6 +16,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from pmp_schema.jit import DirectCall
 from pmp_schema.network.engine import compiled
 from pmp_schema.network.engine.bound import BoundNetwork, pull_point
 from pmp_schema.network.engine.sampling import trajectories
@@ -57,6 +58,10 @@ class Toward:
                        "angle_tolerance": settings.angle_tolerance}  # what every rollout of these reaches shares
         self._keep = grid.shape[0] > KEEP_SAMPLES
         self._hold = plan.network.hold  # the work units' nodes hold the last rollout
+        # the arguments' kinds are the same on every call (the plan's arrays; targets, pulls and q0 contiguous
+        # float vectors): the compiled code is entered without numba's dispatch
+        self._relax_arrays = DirectCall(compiled.relax_arrays)
+        self._relax_measured = DirectCall(compiled.relax_measured)
 
     def __call__(self, targets: Sequence[np.ndarray], q0: np.ndarray) -> Rollout:
         """The rollout towards ``targets`` (m, finite 3-vectors, one per task in the order of ``plan.tasks``) from q0.
@@ -72,13 +77,13 @@ class Toward:
             true = np.concatenate(targets)
             pulls = np.concatenate([pull_point(p) for p in targets])
         if self._keep:
-            out = compiled.relax_arrays(*self._head, pulls, self._limits, q0, *self._tail)
+            out = self._relax_arrays(*self._head, pulls, self._limits, q0, *self._tail)
             n = out[0]
             ts, qs, q_final = out[1][:n], out[2][:n], out[2][n - 1].copy()
             errors = compiled.measure(self._head[4], true, out)
             parts = functools.partial(self._built, true, out)
         else:
-            ts, qs, q_final, errors = compiled.relax_measured(*self._head, pulls, true, self._limits, q0, *self._tail)
+            ts, qs, q_final, errors = self._relax_measured(*self._head, pulls, true, self._limits, q0, *self._tail)
             parts = functools.partial(self._trajectories, true, pulls, q0)
         errors = errors.tolist()
         error = {self._one: errors[0]} if self._one is not None else dict(zip(self._effectors, errors, strict=True))
