@@ -16,7 +16,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from pmp_schema.modes import DEFAULT_RANGE, PAPER_RANGE, POSE_RETRIES, retries_for
+from pmp_schema.modes import DEFAULT_RANGE, PAPER_RANGE, POSE_FIRST, POSE_RETRIES, Retry, retries_for
 from pmp_schema.network.assembly import Network
 from pmp_schema.network.contributions import Contribution, Orientation, PointAttractor, Posture
 from pmp_schema.network.engine import relax
@@ -56,17 +56,28 @@ def attempts(start: np.ndarray, fields: Sequence[Contribution], settings: Relaxa
              poses: bool = False) -> Iterator[Attempt]:
     """The relaxations a reach tries in turn until one reaches.
 
-    The first is the caller's; each of the first ``retries`` of :data:`~pmp_schema.modes.RETRIES`
-    (of :data:`~pmp_schema.modes.POSE_RETRIES` for pose goals, ``poses``, or a full target rotation
-    among the fields) then changes only what it names. Lazy: a reach that the first relaxation
-    settles builds no retry.
+    The first is the caller's (:data:`~pmp_schema.modes.POSE_FIRST` instead for a covert reach with
+    a full target rotation and retries); each of the first ``retries`` of
+    :data:`~pmp_schema.modes.RETRIES` (of :data:`~pmp_schema.modes.POSE_RETRIES` for pose goals,
+    ``poses``, or a full target rotation among the fields) then changes only what it names. Lazy: a
+    reach that the first relaxation settles builds no retry.
     """
     all_fields = mode_fields(fields, start, mode, posture_stiffness)
-    yield Attempt((), all_fields, settings)
-    for retry in (POSE_RETRIES if poses else retries_for(fields))[:retries]:
-        posture = Posture(retry.reference(start, *limits), stiffness=retry.pull)
-        yield Attempt((retry.what,), [f for f in all_fields if type(f) is not Posture] + [posture],
-                      retry.settings(settings), retry.within)
+    table = POSE_RETRIES if poses else retries_for(fields)
+    if mode == "covert" and table is POSE_RETRIES and retries > 0:
+        yield _changed(POSE_FIRST, all_fields, start, settings, limits)
+    else:
+        yield Attempt((), all_fields, settings)
+    for retry in table[:retries]:
+        yield _changed(retry, all_fields, start, settings, limits)
+
+
+def _changed(retry: Retry, fields: list[Contribution], start: np.ndarray, settings: RelaxationSettings,
+             limits: tuple[np.ndarray, np.ndarray]) -> Attempt:
+    """The attempt of a retry: the fields with the retry's posture pull instead of theirs, the settings it changes."""
+    posture = Posture(retry.reference(start, *limits), stiffness=retry.pull)
+    return Attempt((retry.what,), [f for f in fields if type(f) is not Posture] + [posture], retry.settings(settings),
+                   retry.within)
 
 
 def worth(attempt: Attempt | Bound, residual: float | np.ndarray) -> bool | np.ndarray:

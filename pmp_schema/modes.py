@@ -144,6 +144,19 @@ POSE_RETRIES = (
       for k in range(POSE_RESTARTS)),
 )
 
+#: The first relaxation of a covert reach with a full target rotation and retries, in place of the
+#: caller's: the first pose retry on the caller's grid (3 steps in covert mode). The caller's
+#: normalised spring, undamped, ran 35-55 % of the arm poses of ``benchmarks/bench_pose.py`` into
+#: another branch of the inverse kinematics, and cost 30-50 % of a batch's compiled time before the
+#: retries began. Measured on the same 200 poses of each robot (1e-5 m, 1e-5 rad), ``reach_many``'s
+#: CPU per pose fell from 0.099 / 0.097 / 0.088 / 0.107 / 0.072 / 0.048 ms to 0.077 / 0.069 / 0.059 /
+#: 0.080 / 0.046 / 0.042 ms (kinova, ur5, panda, z1, xarm, iCub arm), as many poses reached (100 / 99.5
+#: / 99.5 / 99.5 / 100 / 100 %). ``retries=0`` and the overt mode run the caller's relaxation.
+POSE_FIRST = Retry(f"the paper's isotropic spring (k = {PAPER_STIFFNESS:g} N/m) on the caller's grid without "
+                   "step control, up to 20 Gauss-Newton relaxations at t = T damped by the error "
+                   f"(Levenberg-Marquardt, {POSE_LEVENBERG:g} |e|^2), with a pull to the start (1 N m/rad)", 1,
+                   "start", 1.0, stiffness=Stiffness(k=PAPER_STIFFNESS, normalised=False), **_SHORT_SETTINGS)
+
 
 def retries_for(contributions: Sequence[object]) -> tuple[Retry, ...]:
     """:data:`POSE_RETRIES` for a reach with a full target rotation among its goals and fields, else :data:`RETRIES`."""
@@ -154,5 +167,6 @@ def retries_for(contributions: Sequence[object]) -> tuple[Retry, ...]:
 MODES = {"covert": COVERT, "overt": OVERT, "paper": PAPER}
 DEFAULT_RANGE = JointRange()  # the default joint range: stops at the limits
 
-__all__ = ["COVERT", "DEFAULT_RANGE", "MODES", "OVERT", "PAPER", "PAPER_RANGE", "PAPER_STIFFNESS", "POSE_RESTARTS",
-           "POSE_LEVENBERG", "POSE_RETRIES", "RANDOM_RESTARTS", "RESTART_WITHIN", "RETRIES", "Retry", "retries_for"]
+__all__ = ["COVERT", "DEFAULT_RANGE", "MODES", "OVERT", "PAPER", "PAPER_RANGE", "PAPER_STIFFNESS", "POSE_FIRST",
+           "POSE_RESTARTS", "POSE_LEVENBERG", "POSE_RETRIES", "RANDOM_RESTARTS", "RESTART_WITHIN", "RETRIES", "Retry",
+           "retries_for"]

@@ -217,7 +217,8 @@ class BodySchema:
                 (the least distance and angle in tolerances: :func:`~pmp_schema.attempts.shortfall`) is
                 returned. Default all, and 0 in paper mode (a retry is no longer Eq. 3). The pulls to
                 drawn postures of a point goal run only for a miss within ``RESTART_WITHIN`` (0.1 m);
-                those of a pose for every miss.
+                those of a pose for every miss. A covert pose reach with retries starts with
+                :data:`~pmp_schema.modes.POSE_FIRST` instead of the caller's relaxation.
             engine: "default", or "reference" to walk the graph node by node (slow; for checking).
 
         Returns:

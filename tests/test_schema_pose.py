@@ -14,7 +14,7 @@ import pmp_schema as pmp
 from pmp_schema import poses as pmp_poses
 from pmp_schema.attempts import closer, rollout_shortfall, shortfall
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError
-from pmp_schema.modes import COVERT, POSE_RETRIES, RETRIES, retries_for
+from pmp_schema.modes import COVERT, POSE_FIRST, POSE_RETRIES, RETRIES, retries_for
 from pmp_schema.network import Orientation, RelaxationSettings
 from pmp_schema.network.contributions.orientation import ORTHONORMAL, as_rotation
 from pmp_schema.network.engine import kernels, relax
@@ -331,3 +331,20 @@ def test_levenberg_damped_retries_reach_more_poses_than_plain_gauss_newton(ur5) 
     damped = sum(schema.reach({"tool0": p}, settings=retry, retries=0).reached for p in poses)
     undamped = sum(schema.reach({"tool0": p}, settings=plain, retries=0).reached for p in poses)
     assert damped >= undamped + 3, (damped, undamped)
+
+
+def test_a_covert_pose_reach_starts_with_the_damped_isotropic_relaxation(ur5) -> None:
+    """POSE_FIRST replaces the caller's covert relaxation when retries follow, and reaches more poses than it."""
+    body, schema = ur5
+    poses = _poses(body, "tool0", 30, seed=5)
+    first = [schema.reach({"tool0": p}, settings=FINE, retries=1) for p in poses]
+    caller = [schema.reach({"tool0": p}, settings=FINE, retries=0) for p in poses]  # the caller's relaxation alone
+    assert all(r.changed == (POSE_FIRST.what,) for r in first if r.reached and r.attempts == 1)
+    assert all(r.changed == () and r.attempts == 1 for r in caller)
+    goals = pmp_poses.goals("tool0", poses[0])
+    for mode, changed in (("covert", (POSE_FIRST.what,)), ("overt", ())):  # overt: the caller's movement first
+        prepared = schema.prepared(("tool0",), body.neutral(), (), FINE, 1.0, retries=1, mode=mode, poses=True)
+        assert prepared.bound(0, goals).changed == changed
+    by_first = sum(r.reached and r.attempts == 1 for r in first)
+    assert by_first >= sum(r.reached for r in caller) + 5, (by_first, sum(r.reached for r in caller))
+    assert POSE_FIRST.settings(FINE).steps == FINE.steps  # on the caller's grid
