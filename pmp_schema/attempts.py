@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import functools
 import threading
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -173,6 +173,10 @@ class PreparedReach:
                 self._bound.append(Bound(*attempt, plan, cp, toward, turnable,
                                          sum([type(g) is not PointAttractor for g in goals])))
         return self._bound[i]
+
+    def attempt(self, i: int, goals: Callable[[], Sequence[Contribution]]) -> Bound | None:
+        """The i-th attempt as :meth:`bound`, the goals made (``goals()``) only when it is bound for the first time."""
+        return self._bound[i] if i < len(self._bound) else self.bound(i, goals())
 
     def relax_one(self, b: Bound, goals: Sequence[Contribution]) -> Rollout:
         """One attempt's relaxation towards the goals."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -346,7 +347,7 @@ class _Run:
         pending = rows
         prepared = self._prepared(start)
         i = 0
-        while (b := prepared.bound(i, self._goals(int(pending[0])))) is not None:
+        while (b := prepared.attempt(i, functools.partial(self._goals, int(pending[0])))) is not None:
             i += 1
             plan, cp = b.plan, b.compiled
             if cp is None or plan.torques or plan.contacts:  # the volume fields' verdicts read every sample
