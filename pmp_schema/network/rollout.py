@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import operator
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -27,10 +28,9 @@ def reached(errors: Any, tolerances: Any) -> Any:
     """
     if isinstance(errors, np.ndarray):
         return np.all(errors < tolerances, axis=-1)
-    for e, tol in zip(errors, tolerances, strict=True):  # a few floats: no array
-        if not e < tol:  # NaN is no reach
-            return False
-    return True
+    if len(errors) != len(tolerances):
+        raise ValueError(f"{len(errors)} errors for {len(tolerances)} tolerances")
+    return all(map(operator.lt, errors, tolerances))  # a few floats: no array (NaN < tol is False: no reach)
 
 
 @dataclass(frozen=True)

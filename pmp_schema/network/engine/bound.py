@@ -39,9 +39,10 @@ _NEAR = MAX_PULL / math.sqrt(3.0)
 
 def pull_point(point: np.ndarray) -> np.ndarray:
     """Where an attractor at ``point`` (m) pulls from: itself, or MAX_PULL away from the root in its direction."""
-    scale = max(map(abs, point.tolist()))
-    if scale <= _NEAR:
+    x, y, z = point.tolist()
+    if -_NEAR <= x <= _NEAR and -_NEAR <= y <= _NEAR and -_NEAR <= z <= _NEAR:  # (NaN is not: it goes on)
         return point
+    scale = max(abs(x), abs(y), abs(z))
     unit = point / scale  # scaled first: the norm of a huge point would overflow
     norm = math.hypot(*unit)
     return point if norm * scale <= MAX_PULL else unit * (MAX_PULL / norm)
