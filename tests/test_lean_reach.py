@@ -104,6 +104,8 @@ def test_kept_plans_give_what_plans_bound_anew_give(both) -> None:
         assert r.error == fresh.error and r.reached == fresh.reached and r.attempts == fresh.attempts
         assert r.changed == fresh.changed
         _fields_equal(r, fresh)
+    toward = next(iter(both._by_arguments.values()))[0].bound(0, ()).toward
+    assert toward._relax_measured.direct  # the kept plan's relaxation entered its compiled code without dispatch
 
 
 def test_a_start_changed_in_place_is_a_new_start(icub) -> None:

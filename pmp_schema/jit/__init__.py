@@ -12,7 +12,9 @@ A new kernel is a module-level function of an importable module, decorated ``@ke
 would have ``@njit(cache=True)``, ``@kernel(inline=True)`` for ``inline="always"`` and
 ``@kernel(waits=True)`` for a batch whose Python path runs long. Every numba function that a kernel
 calls must be a kernel too: a plain ``njit`` function called from a kernel's Python path would
-compile in the calling process.
+compile in the calling process. A caller that calls one kernel again and again with arguments of the
+same kinds (a prepared plan's relaxation) wraps it in a :class:`DirectCall`, which enters the
+compiled code without numba's dispatch.
 """
 
 import sys
