@@ -15,7 +15,7 @@ from pmp_schema.network.engine import compiled
 from pmp_schema.network.engine.relaxation import _COMPILED, prepare
 from pmp_schema.network.engine.sampling import build_rollout
 from pmp_schema.network.rollout import LAZY, Rollout
-from pmp_schema.schema import COVERT, DEFAULT_RANGE, OVERT
+from pmp_schema.schema import COVERT, DEFAULT_RANGE, OVERT, RETRIES
 
 
 def _fields_equal(a: Rollout, b: Rollout) -> None:
@@ -51,7 +51,7 @@ def _targets(schema: pmp.BodySchema, n: int, seed: int) -> list[dict[str, np.nda
     return out
 
 
-@pytest.mark.parametrize("settings", [COVERT, OVERT], ids=["covert", "overt"])
+@pytest.mark.parametrize("settings", [COVERT, RETRIES[0].settings(COVERT), OVERT], ids=["covert", "retry", "overt"])
 @pytest.mark.parametrize("which", ["arm", "both"])
 def test_a_lazy_rollout_equals_the_eager_construction(request, which: str, settings) -> None:
     schema = request.getfixturevalue(which)

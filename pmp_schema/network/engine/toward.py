@@ -26,10 +26,12 @@ from pmp_schema.network.settings import RelaxationSettings
 
 _SOLVER = KernelSolver()
 #: Planned samples above which a relaxation hands all its samples over at once (overt: 101): then its
-#: trajectories are built from them when read. Fewer (covert: 4) are run again when the trajectories
-#: are read: handing the four arrays over costs a fifth of a covert reach, which is mostly read for
-#: its verdict.
-KEEP_SAMPLES = 10
+#: trajectories are built from them when read. Fewer (covert: 4; the 10-step retries: 11) are run
+#: again when the trajectories are read: handing the four arrays over and measuring the errors in
+#: Python costs a fifth of a covert reach, which is mostly read for its verdict (ur5, 300 targets, 47
+#: retried: a sequential reach 1.96x a reach_many row with the retries' samples handed over, 1.71x
+#: without).
+KEEP_SAMPLES = 20
 
 
 class Toward:
