@@ -16,15 +16,16 @@ over the poses: the first binds each attempt's plan (kept by the schema), as TRA
 built before its timing. Run:
     python benchmarks/bench_pose.py [--n 500] [--pink-n 50] [--cases panda,ur5,kinova,xarm,z1,icub_arm]
 
-Measured (200 poses each, one run on a loaded 2-core machine, the pose retries of
-``modes.POSE_RETRIES`` with their Gauss-Newton steps damped by the error, ``modes.POSE_LEVENBERG``):
-PMP 99.5 / 99.5 / 100 / 100 / 99.5 / 100 % on panda, ur5, kinova, xarm, z1 and the iCub arm by the
-independent check (TRAC-IK 83.0 / 91.5 / 97.0 / 91.0 / 94.5 / 83.0 %); the sequential reach's median
-3.33 / 1.48 / 1.06 / 2.07 / 1.40 / 4.30x faster than TRAC-IK's; reach_many's throughput per core
-10.1 / 7.8 / 5.6 / 12.7 / 8.5 / 19.0x TRAC-IK's (its CPU per pose 0.109 / 0.130 / 0.127 / 0.089 /
-0.132 / 0.068 ms, against 0.162 / 0.235 / 0.229 / 0.135 / 0.182 / 0.070 ms with plain Gauss-Newton
-retries and the volume fields' calls in every step, in a run before; TRAC-IK's own CPU per pose
-varies from run to run with the load, 0.7-1.3 ms).
+Measured (200 poses each, one run on a loaded 2-core machine; covert pose reaches start with
+``modes.POSE_FIRST``, then the pose retries of ``modes.POSE_RETRIES`` with their Gauss-Newton steps
+damped by the error, ``modes.POSE_LEVENBERG``): PMP 99.5 / 99.5 / 100 / 100 / 99.5 / 100 % on panda,
+ur5, kinova, xarm, z1 and the iCub arm by the independent check (TRAC-IK 83.5 / 93.0 / 98.0 / 91.5 /
+96.5 / 83.0 %); the sequential reach's median 1.62 / 2.48 / 1.67 / 4.00 / 1.85 / 2.61x faster than
+TRAC-IK's; reach_many's throughput per core 13.4 / 17.2 / 8.1 / 22.8 / 9.4 / 19.7x TRAC-IK's (its CPU
+per pose 0.106 / 0.074 / 0.097 / 0.070 / 0.142 / 0.080 ms in that run; on a quieter machine 0.059 /
+0.069 / 0.077 / 0.046 / 0.080 / 0.042 ms, against 0.088 / 0.097 / 0.099 / 0.072 / 0.107 / 0.048 ms when
+the caller's undamped covert relaxation came first; TRAC-IK's own CPU per pose varies from run to run
+with the load, 0.6-1.6 ms).
 """
 
 from __future__ import annotations
