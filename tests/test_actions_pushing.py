@@ -57,7 +57,7 @@ def test_learnt_mobility_orders_ball_cube_box_and_matches_the_world(learnt):
 def test_learnt_mobility_predicts_fresh_pushes_elsewhere_on_the_table(learnt, schema):
     """Held out: pushes the network never saw, from another place, in directions between its neurons'."""
     from pmp_schema.actions.motor import Actor
-    from pmp_schema.actions.strokes import StrokeSettings, unit_stroke
+    from pmp_schema.actions.strokes import Stroke, StrokeSettings, unit_stroke
 
     net, _ = learnt
     for kind in ("ball", "cube"):
@@ -68,7 +68,7 @@ def test_learnt_mobility_predicts_fresh_pushes_elsewhere_on_the_table(learnt, sc
         for angle in (0.4, 2.0, 3.6):
             start = world.snapshot(), actor.state()
             s = unit_stroke(actor, kind, np.array([np.cos(angle), np.sin(angle), 0.0]), StrokeSettings())
-            if s is not None:
+            if isinstance(s, Stroke):
                 observed.append(float(np.linalg.norm((s.after - s.before)[:2])))
             world.restore(start[0])
             actor.restore(start[1])

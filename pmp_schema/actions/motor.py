@@ -29,6 +29,39 @@ MIN_DURATION = 0.4
 
 
 @dataclass(frozen=True)
+class Refusal:
+    """A movement the world was not asked to do: imagination judged it failed (no overt action for a covert one).
+
+    Attributes:
+        why: what the covert movement did, in words (which effector missed its target and by how much,
+            or what its geometry went into).
+        rollout: the covert rollout that was judged, or None when no movement was relaxed (a point
+            the body schema cannot reach, checked before anything moved).
+
+    """
+
+    why: str
+    rollout: Rollout | None = None
+
+
+def judged_failed(rollout: Rollout) -> str:
+    """Why imagination judges a covert movement failed, in words; empty when it reached (then it may be done).
+
+    The verdict is the rollout's own (:attr:`Rollout.reached`: every effector within its tolerance,
+    and, with a collision field, its geometry out of what the field keeps it from).
+    """
+    if rollout.reached:
+        return ""
+    missed = [f"{e} ended {1000 * err:.1f} mm from its target" for e, err in rollout.error.items()
+              if err > rollout.tolerance]
+    missed += [f"{e} ended {angle:.3f} rad off its wrist goal" for e, angle in rollout.angle_error.items()
+               if angle > rollout.angle_tolerance]
+    if rollout.collision_free is False and rollout.min_distance is not None:
+        missed.append(f"its geometry went {-1000 * rollout.min_distance:.1f} mm into what it was kept out of")
+    return "imagination judged the movement failed: " + ("; ".join(missed) or rollout.summary())
+
+
+@dataclass(frozen=True)
 class ActorState:
     """Where an actor's body and the world's servo target were, to go back to with the world's snapshot."""
 
@@ -148,8 +181,14 @@ class Actor:
             return []
         return [Posture(q_ref=self.rest, stiffness=self.schema.posture_stiffness)]
 
-    def follow(self, path: np.ndarray, *, duration: float, hold: float = 0.0) -> MoveResult | Execution:
-        """Follow a path (N, 3) (m) as a moving attractor of the body schema, and do it in the world."""
+    def follow(self, path: np.ndarray, *, duration: float,
+               hold: float = 0.0) -> MoveResult | Execution | Refusal:
+        """Follow a path (N, 3) (m) as a moving attractor of the body schema, and do it in the world.
+
+        Returns:
+            What the world did, or the :class:`Refusal` when imagination judged the movement failed
+            (nothing moved: :meth:`drive`).
+        """
         return self.drive(self.relaxed(path, duration=duration), duration=duration, hold=hold)
 
     def relaxed(self, path: np.ndarray, *, duration: float) -> Rollout:
@@ -184,8 +223,16 @@ class Actor:
                 return False
         return self.reach(above) and self.reach(point)
 
-    def drive(self, rollout: Rollout, *, duration: float, hold: float = 0.0) -> MoveResult | Execution:
-        """Do a movement of the body schema from the actor's posture (:meth:`relaxed`) in the world."""
+    def drive(self, rollout: Rollout, *, duration: float, hold: float = 0.0) -> MoveResult | Execution | Refusal:
+        """Do a movement of the body schema from the actor's posture (:meth:`relaxed`) in the world.
+
+        A movement that imagination judged failed (:func:`judged_failed`) is not done: the world is not
+        touched, the actor stays where it is, and the :class:`Refusal` says why. The body would
+        otherwise be driven along a path that the body schema itself could not follow.
+        """
+        why = judged_failed(rollout)
+        if why:
+            return Refusal(why=why, rollout=rollout)
         path = rollout.x[self.effector]
         if not self._synced:
             self._bring_to(path[0])

@@ -11,11 +11,11 @@ from pmp_schema.actions import directions, looking
 from pmp_schema.actions.action_hub import ActionHub
 from pmp_schema.actions.identify import Identity, identify
 from pmp_schema.actions.looking import look_at
-from pmp_schema.actions.motor import Actor, check_effector
+from pmp_schema.actions.motor import Actor, Refusal, check_effector
 from pmp_schema.actions.planning import EQ4, PushPlan, as_point, plan_push
 from pmp_schema.actions.pushing_som import PushingSOM
 from pmp_schema.actions.results import Exploration, PushOutcome, PushRound
-from pmp_schema.actions.strokes import StrokeSettings, contact_path, stroke, unit_stroke
+from pmp_schema.actions.strokes import Stroke, StrokeSettings, contact_path, stroke, unit_stroke
 from pmp_schema.concepts import ConceptNetwork, Percept
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError, InvalidTypeError, NoExperienceError
 from pmp_schema.schema import BodySchema
@@ -189,12 +189,12 @@ class PushingNetwork:
             seen[k] = []
             for n in range(pushes):
                 s = unit_stroke(actor, obj, u, self.strokes)
-                if s is None and n > 0:
+                if isinstance(s, Refusal) and n > 0:
                     recentre()
                     recentred += 1
                     s = unit_stroke(actor, obj, u, self.strokes)
-                self.hub.experience(percept, "reach", success=s is not None)
-                if s is None:
+                self.hub.experience(percept, "reach", success=isinstance(s, Stroke))
+                if isinstance(s, Refusal):
                     skipped.extend((k, m) for m in range(n, pushes))
                     break
                 d = s.displacement
@@ -277,7 +277,7 @@ class PushingNetwork:
             raise NoExperienceError(f"no pushing experience of {obj!r} nor of anything like it; explore it first")
         actor = Actor(world, schema, effector, q0=q0, handling=(obj,))
         here = np.asarray(percept.position)
-        positions, rounds, reason, ends = [here], [], "rounds", []
+        positions, rounds, reason, ends, refusal = [here], [], "rounds", [], ""
         for _ in range(max_rounds):
             if np.linalg.norm((target - here)[:2]) <= tolerance:
                 reason = "arrived"
@@ -287,8 +287,8 @@ class PushingNetwork:
             virtual, u = _first_stroke(plan, units_per_round)
             k = len(virtual)
             s = stroke(actor, obj, contact_path(actor, obj, virtual, u, self.strokes), self.strokes)
-            if s is None:
-                reason = "unreachable"
+            if isinstance(s, Refusal):
+                reason, refusal = "refused", s.why
                 break
             rounds.append(PushRound(plan=plan, executed=k, stroke=s, predicted=plan.predicted_path[k - 1]))
             here = s.after
@@ -301,7 +301,7 @@ class PushingNetwork:
             if np.linalg.norm((target - here)[:2]) <= tolerance:
                 reason = "arrived"
         return PushOutcome(object=obj, effector=effector, goal=target, positions=np.array(positions),
-                           rounds=tuple(rounds), tolerance=float(tolerance), reason=reason,
+                           rounds=tuple(rounds), tolerance=float(tolerance), reason=reason, refused=refusal,
                            rollouts=tuple(actor.rollouts), round_ends=tuple(ends))
 
 

@@ -95,11 +95,13 @@ class PushOutcome:
         positions: (rounds + 1, 3) perceived object positions, before the first round and after each (m).
         rounds: the rounds, in order.
         tolerance: the distance to the goal that counts as arrived (m).
-        reason: "arrived", "rounds" (the bound on rounds was used up), "unreachable" (the body schema
-            could not reach the next approach point) or "contradiction" (the object moved unlike the
+        reason: "arrived", "rounds" (the bound on rounds was used up), "refused" (the next stroke was
+            not done: the body schema could not reach its approach point, or imagination judged the
+            stroke failed; :attr:`refused` says which) or "contradiction" (the object moved unlike the
             prediction, beyond the network's stopping bound: the push stopped, to explore it again).
         rollouts: every body-schema rollout driven in the world, in order (for animation).
         round_ends: for each round, how many of ``rollouts`` had been driven when it ended.
+        refused: for a push that ended "refused", why the stroke was not done, in words; else "".
 
     """
 
@@ -112,6 +114,7 @@ class PushOutcome:
     reason: str
     rollouts: tuple[Rollout, ...] = field(repr=False, default=())
     round_ends: tuple[int, ...] = ()
+    refused: str = ""
 
     @property
     def final_error(self) -> float:

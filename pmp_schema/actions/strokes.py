@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pmp_schema.actions.looking import look_at
-from pmp_schema.actions.motor import Actor, contact_offset, path_length, settle
+from pmp_schema.actions.motor import Actor, Refusal, contact_offset, path_length, settle
 from pmp_schema.actions.planning import UNIT_PUSH
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.robots.body import Body
@@ -152,11 +152,13 @@ def contact_path(actor: Actor, name: str, virtual: np.ndarray, u: np.ndarray,
     return np.vstack([start, np.asarray(virtual, dtype=float) - u * offset])
 
 
-def stroke(actor: Actor, name: str, path: np.ndarray, settings: StrokeSettings) -> Stroke | None:
+def stroke(actor: Actor, name: str, path: np.ndarray, settings: StrokeSettings) -> Stroke | Refusal:
     """Push an object with the effector along ``path`` (its first point: the approach point), then back off.
 
     Returns:
-        The stroke, or None if the body schema cannot reach the approach point (nothing moved).
+        The stroke, or the :class:`~pmp_schema.actions.motor.Refusal` when the body schema cannot reach
+        the approach point or imagination judged the stroke itself failed: the stroke is then not
+        done (the hand stays at the approach point, the object untouched).
 
     """
     world = actor.world
@@ -168,7 +170,8 @@ def stroke(actor: Actor, name: str, path: np.ndarray, settings: StrokeSettings) 
         r = actor.schema.reach({actor.effector: above}, q0=actor.q, fields=actor.kept_out())
         path = raised(path, pushing_height(actor.schema.body, actor.effector, r.q_final, world.table.height))
     if not actor.approach(path[0], along=u):
-        return None
+        return Refusal(why=f"the body schema cannot reach the approach point {np.round(path[0], 3).tolist()} "
+                           f"behind {name}")
     length = path_length(path)
 
     def duration_of(p: np.ndarray) -> float:  # s, at the stroke's speed
@@ -180,7 +183,10 @@ def stroke(actor: Actor, name: str, path: np.ndarray, settings: StrokeSettings) 
         move = actor.drive(r, duration=r.duration, hold=settings.hold)
     else:
         move = actor.follow(path, duration=duration_of(path), hold=settings.hold)
+    if isinstance(move, Refusal):
+        return move
     back = np.array([path[-1], path[0]])
+    # A back-off imagination judges failed is not done either; the next approach starts from the stroke's end.
     actor.follow(back, duration=settings.back_off)
     actor.along = u
     settle(world)
@@ -188,7 +194,7 @@ def stroke(actor: Actor, name: str, path: np.ndarray, settings: StrokeSettings) 
     return Stroke(before=before, after=after, move=move, units=max(0.0, length - settings.gap) / UNIT_PUSH)
 
 
-def unit_stroke(actor: Actor, name: str, u: np.ndarray, settings: StrokeSettings) -> Stroke | None:
+def unit_stroke(actor: Actor, name: str, u: np.ndarray, settings: StrokeSettings) -> Stroke | Refusal:
     """One unit force along ``u``: from the approach point, ``gap`` to the contact and 5 cm past it."""
     centre = np.asarray(look_at(actor.world, name).position)
     start = stroke_start(actor, name, centre, u, settings)

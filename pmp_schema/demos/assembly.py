@@ -88,7 +88,7 @@ def _executed(outcome: Outcome) -> tuple[list[Rollout], list[str]]:
     """The real rollouts as the robot's body executed them, and a report of each real action's execution."""
     real = [r for a in outcome.real_actions for r in a.rollouts]
     done = {id(ex.rollout): ex for ex in outcome.executions}
-    lines = [f"  {i + 1}. {a.report()}" for i, a in enumerate(outcome.real_actions) if a.executions]
+    lines = [f"  {i + 1}. {a.report()}" for i, a in enumerate(outcome.real_actions) if a.executions or a.refused]
     return [done[id(r)].as_rollout() if id(r) in done else r for r in real], [
         "the robot's body executed the real actions (imagined against executed hand paths, contacts):", *lines]
 

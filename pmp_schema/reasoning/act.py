@@ -18,6 +18,7 @@ import numpy as np
 
 from pmp_schema.actions import Actor
 from pmp_schema.actions.looking import look, look_at
+from pmp_schema.actions.motor import Refusal, judged_failed
 from pmp_schema.actions.results import PushOutcome
 from pmp_schema.network.contributions import Orientation, Posture
 from pmp_schema.network.rollout import Rollout
@@ -57,6 +58,8 @@ class Executor:
         self.world_seconds = 0.0
         self.embodied = getattr(world, "robot", None) is not None
         self._executed = world.execution_count if self.embodied else 0
+        #: The refused action that ended the last assembly, if one did.
+        self.stopped_by: RealAction | None = None
 
     def _hand(self, effector: str) -> float:
         """The hand's reach below its frame (m): the floating effector's radius, or the robot's hand geometry."""
@@ -82,13 +85,18 @@ class Executor:
             self.world_seconds += self.world.time - w0
 
     def _log(self, kind: str, effector: str, goal: str, commanded: np.ndarray, ok: bool = True,
-             rollouts: tuple[Rollout, ...] = ()) -> None:
+             rollouts: tuple[Rollout, ...] = (), refused: str = "") -> None:
         objects = {n: np.asarray(p.position) for n, p in look(self.world).items()}
         executions, unpredicted = self._executions(effector)
         self.actions.append(RealAction(kind=kind, effector=effector, goal=goal, commanded=np.asarray(commanded),
                                        final_position=self.world.effector_position(effector), ok=ok,
                                        rollouts=rollouts, objects=objects, executions=executions,
-                                       unpredicted=unpredicted))
+                                       unpredicted=unpredicted, refused=refused))
+
+    @property
+    def refusal(self) -> RealAction | None:
+        """The last action not done because imagination judged its movement failed, if any."""
+        return next((a for a in reversed(self.actions) if a.refused), None)
 
     def _executions(self, effector: str) -> tuple[tuple[Execution, ...], tuple[Contact, ...]]:
         """The robot's executions since the last logged action, and their contacts imagination did not predict.
@@ -106,13 +114,20 @@ class Executor:
                                  if c.other == "table" or c.link not in hand)
 
     def _move(self, actor: Actor, kind: str, goal: str, target: np.ndarray, *, hold: float = 0.0) -> bool:
+        """Move the hand to a target along a minimum-jerk path; a movement imagination judged failed is refused.
+
+        Returns:
+            Whether the movement was done (refused: nothing moved, and the log says why).
+        """
         here = actor.hand
         duration = max(MIN_DURATION, float(np.linalg.norm(target - here)) / SPEED)
-        actor.follow(insertion.min_jerk(here, target), duration=duration, hold=hold)
+        done = actor.follow(insertion.min_jerk(here, target), duration=duration, hold=hold)
+        if isinstance(done, Refusal):
+            self._log(kind, actor.effector, goal, np.array([target]), False, refused=done.why)
+            return False
         r = actor.rollouts[-1]
-        ok = bool(r.reached)
-        self._log(kind, actor.effector, goal, r.x[actor.effector], ok, (r,))
-        return ok
+        self._log(kind, actor.effector, goal, r.x[actor.effector], True, (r,))
+        return True
 
     def home(self, q_home: np.ndarray) -> None:
         """Bring the robot's body back to the posture imagination starts from (nothing to do for floating hands).
@@ -133,9 +148,13 @@ class Executor:
         r = self.schema.reach(dict(home), q0=start, duration=max(MIN_DURATION, far / SPEED), settings=OVERT,
                               fields=[table, *objects, Posture(q_ref=np.asarray(q_home, dtype=float),
                                                                stiffness=HOME_PULL)])
-        self.world.execute(r)
         first = next(iter(home))
-        self._log("retract", first, "home", r.x[first], bool(r.reached), (r,))
+        why = judged_failed(r)
+        if why:  # the body stays where it is; the next movement starts from there (the actor's rule)
+            self._log("retract", first, "home", np.array([home[first]]), False, refused=why)
+            return
+        self.world.execute(r)
+        self._log("retract", first, "home", r.x[first], True, (r,))
 
     def push(self, pushing: Any, obj: str, goal_xy: np.ndarray, effector: str, q0: np.ndarray, *,
              max_rounds: int = 40) -> PushOutcome:
@@ -190,11 +209,12 @@ class Executor:
             self.schema.detach_tool(tip)
             self._log("detach", hand, tool, np.array([self.world.effector_position(hand)]))
 
-    def explore_grasp(self, part: str, effector: str, q0: np.ndarray) -> bool:
+    def explore_grasp(self, part: str, effector: str, q0: np.ndarray) -> bool | None:
         """An exploratory grasp: come down on the part, close the hand, open it again and lift the hand.
 
         Returns:
-            Whether the grasp engaged (what the action hub then learns).
+            Whether the grasp engaged (what the action hub then learns); None when a movement to the part
+            was refused (:attr:`stopped_by` says why): the grasp was not tried, so nothing is learnt.
 
         """
         with self._timed():
@@ -203,29 +223,33 @@ class Executor:
             seen = look_at(w, part)
             top = insertion.grasp_point(np.asarray(seen.position), seen.extents, hand_radius=self._hand(effector))
             ok = self._move(actor, "reach", f"above {part}", top + [0.0, 0.0, insertion.APPROACH])
-            if self.embodied:  # the hand's reach below its frame, in the posture it comes down in
+            if ok and self.embodied:  # the hand's reach below its frame, in the posture it comes down in
                 top = insertion.grasp_point(np.asarray(seen.position), seen.extents, hand_radius=self._hand(effector))
             ok = ok and self._move(actor, "reach", part, top)
             held = ok and w.grasp(effector, part)
-            self._log("explore", effector, f"grasp {part}", np.array([w.effector_position(effector)]), held)
+            if ok:
+                self._log("explore", effector, f"grasp {part}", np.array([w.effector_position(effector)]), held)
             w.release(effector)
             self._move(actor, "retract", "up", actor.hand + [0.0, 0.0, insertion.APPROACH])
             self.home(q0)
             w.settle(0.3)
-            return bool(held)
+            return bool(held) if ok else None
 
     def assemble(self, part: str, into: str, effector: str, q0: np.ndarray, *, tallest: float) -> float:
         """Pick the part up, carry it over to the hole, slide its screw in, let go and lift the hand.
 
         The targets are recomputed from what the agent sees now (the part and the other object, and the
         sites it expects on them) and, once the part is held, from the offset between the hand (which
-        the body feels) and where the screw was seen before the grasp.
+        the body feels) and where the screw was seen before the grasp. A movement that imagination
+        judges failed is refused and ends the assembly there (:attr:`stopped_by`): a held part is let go.
 
         Returns:
             The final distance between the screw's tip and the hole (m) as the world measures it: the
-            experimenter's verdict on the outcome, never read by the reasoning; inf if the grasp failed.
+            experimenter's verdict on the outcome, never read by the reasoning; inf if the grasp failed
+            or a movement before the release was refused.
 
         """
+        self.stopped_by = None
         with self._timed():
             w = self.world
             actor = Actor(w, self.schema, effector, q0=q0, handling=(part, into))
@@ -235,12 +259,14 @@ class Executor:
             radius = self._hand(effector)
             plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=screw, hole=hole, tallest=tallest,
                                        hand_radius=radius)
-            self._move(actor, "reach", f"above {part}", plan.above)
+            if not self._move(actor, "reach", f"above {part}", plan.above):
+                return self._stop()
             if self.embodied:  # the hand's reach below its frame, in the posture it comes down in
                 radius = self._hand(effector)
                 plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=screw, hole=hole,
                                            tallest=tallest, hand_radius=radius)
-            self._move(actor, "reach", f"{part}", plan.grasp)
+            if not self._move(actor, "reach", f"{part}", plan.grasp):
+                return self._stop()
             held = w.grasp(effector, part)
             self._log("grasp", effector, part, np.array([w.effector_position(effector)]), held)
             if not held:
@@ -252,6 +278,7 @@ class Executor:
                 actor.fields = [Orientation(effector=effector, rotation=rotation)]
             moves = (("carry", f"{part} up", "lift"), ("carry", f"{part} over {into}", "over"),
                      ("carry", f"{part} down next to {into}", "pre"), ("insert", f"{part} into {into}", "insert"))
+            stopped = None
             for k, (kind, goal, where) in enumerate(moves):
                 # A floating effector carries the part without turning it: the offset seen at the grasp
                 # serves every move. The robot's wrist may still turn it a little: look again before each.
@@ -262,21 +289,33 @@ class Executor:
                 if k == 0 or self.embodied:
                     plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=screw, hole=hole,
                                                tallest=tallest, offset=offset, grasp=grasp, hand_radius=radius)
-                self._move(actor, kind, goal, getattr(plan, where), hold=INSERT_HOLD if kind == "insert" else 0.0)
+                if not self._move(actor, kind, goal, getattr(plan, where),
+                                  hold=INSERT_HOLD if kind == "insert" else 0.0):
+                    stopped = self.refusal
+                    break
             w.release(effector)
             actor.fields = []
             self._log("release", effector, part, np.array([w.effector_position(effector)]))
             self._move(actor, "retract", "up", actor.hand + [0.0, 0.0, insertion.APPROACH])
             w.settle(0.5)
+            if stopped is not None:
+                self.stopped_by = stopped
+                return float("inf")
             return float(np.linalg.norm(w.site_position(f"{part}/screw") - w.site_position(f"{into}/hole")))
+
+    def _stop(self) -> float:
+        """End an assembly at the refusal just logged: :attr:`stopped_by` names it; no distance to report (inf)."""
+        self.stopped_by = self.refusal
+        return float("inf")
 
     def reach_block(self, goal: object, va: Any, q0: np.ndarray, *, grasp: bool) -> bool:
         """Execute a simulated reach (or grasp) along the targets of its covert rollouts."""
         with self._timed():
             actor = Actor(self.world, self.schema, va.effector, q0=q0, handling=(va.goal,))
+            for r in va.rollouts:  # a refused reach ends the block: the rest would start where it did not go
+                if not self._move(actor, "reach", va.goal, r.target[va.effector][-1]):
+                    return False
             ok = True
-            for r in va.rollouts:
-                ok = self._move(actor, "reach", va.goal, r.target[va.effector][-1]) and ok
             if grasp:
                 held = self.world.grasp(va.effector, va.goal)
                 self._log("grasp", va.effector, va.goal, np.array([self.world.effector_position(va.effector)]), held)

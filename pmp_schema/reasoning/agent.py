@@ -269,8 +269,12 @@ class Agent:
         distance = run.assemble(goal.part, goal.into, step.hand, self.q, tallest=tallest)
         wm.release(step.hand)
         ok = distance <= ASSEMBLED
-        reason = "" if ok else (f"the screw ended {1000 * distance:.1f} mm from the hole" if np.isfinite(distance)
-                                else f"the grasp of {goal.part} did not engage")
+        stopped = run.stopped_by
+        if stopped is not None:
+            reason = f"the real {stopped.kind} ({stopped.goal}) with {stopped.effector} was refused: {stopped.refused}"
+        else:
+            reason = "" if ok else (f"the screw ended {1000 * distance:.1f} mm from the hole" if np.isfinite(distance)
+                                    else f"the grasp of {goal.part} did not engage")
         return self._outcome(goal, ok, reason, think, sim, run, trace, distance=distance)
 
     # -- building blocks ----------------------------------------------------------------------------
@@ -285,12 +289,15 @@ class Agent:
             plan = (f"{va.kind} {va.goal} with {va.effector}",)
             if not isinstance(goal, Push):
                 ok = run.reach_block(goal, va, self.q, grasp=isinstance(goal, Grasp))
-                reason = "" if ok else f"the real {va.kind} with {va.effector} did not succeed"
+                refused = run.refusal
+                reason = "" if ok else (f"the real {va.kind} with {va.effector} was refused: {refused.refused}"
+                                        if refused is not None else f"the real {va.kind} with {va.effector} did "
+                                                                    f"not succeed")
                 return self._outcome(goal, ok, reason, think, sim, run, trace, plan=plan)
             pushed = run.push(self.pushing, goal.part, np.asarray(goal.to), va.effector, self.q)
             if pushed.reason != "contradiction" or attempt == REEXPLORES:
                 reason = "" if pushed.arrived else f"{goal.part} did not arrive within the pushing tolerance " \
-                                                   f"({pushed.reason})"
+                                                   f"({pushed.reason}{': ' + pushed.refused if pushed.refused else ''})"
                 return self._outcome(goal, pushed.arrived, reason, think, sim, run, trace, plan=plan)
             trace.explorations.append(learn.explore_again(self.pushing, self.world, self.schema, goal.part,
                                                           va.effector, pushed, self.q))

@@ -26,7 +26,8 @@ def explore_grasp(part: str, hands: Sequence[str], think: Deliberation, run: Exe
         q: the body's configuration.
 
     Returns:
-        What was learnt, in words; None if no hand can reach the part to try.
+        What was learnt, in words; None if no hand can reach the part to try (imagined, or a real
+        movement to it refused: nothing is learnt from a grasp that was not tried).
 
     """
     obj = think.memory[part]
@@ -36,6 +37,8 @@ def explore_grasp(part: str, hands: Sequence[str], think: Deliberation, run: Exe
             feasible = think.come_down(part, hand, im, q)[0].feasible
         if feasible:
             ok = run.explore_grasp(part, hand, q)
+            if ok is None:
+                continue
             actions.experience(obj.percept, "grasp", ok)
             verdict = "it engaged: grasp learnt" if ok else "it did not engage: grasp not afforded"
             return f"an exploratory grasp of {part} with {hand}: {verdict}"

@@ -28,6 +28,8 @@ class RealAction:
             executed q(t) and hand paths beside the imagined ones, the contacts); empty otherwise.
         unpredicted: the contacts of those executions that imagination did not predict: any link on
             the table, or a link other than the acting hand's on an object.
+        refused: why the action was not done, in words, when imagination judged its movement failed
+            (no overt action for a covert failure: nothing moved); "" when it was done.
 
     """
 
@@ -41,6 +43,7 @@ class RealAction:
     objects: dict[str, np.ndarray] = field(default_factory=dict)
     executions: tuple[Execution, ...] = ()
     unpredicted: tuple[Contact, ...] = ()
+    refused: str = ""
 
     @property
     def deviation(self) -> float:
@@ -50,6 +53,8 @@ class RealAction:
 
     def report(self) -> str:
         """One line: the executed against the imagined path (mm) and the contacts imagination did not predict."""
+        if self.refused:
+            return f"{self.kind} ({self.effector}) {self.goal}: refused, {self.refused}"
         odd = ", ".join(f"{c.link} on {c.other} ({c.peak_force:.1f} N)" for c in self.unpredicted)
         return (f"{self.kind} ({self.effector}): executed within {1000 * self.deviation:.1f} mm of the imagined path"
                 + (f"; contacts imagination did not predict: {odd}" if odd else ""))
