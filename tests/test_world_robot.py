@@ -260,3 +260,25 @@ def test_a_wielded_stick_pushes_and_an_unwielded_one_passes_through(icub):
     assert world.unwield("l_hand") == "stick" and world.unwield("l_hand") is None
     with pytest.raises(InvalidParameterError, match="robot=body"):
         Tabletop([], tools=[stick])
+
+
+def test_a_stick_lying_unwielded_in_the_hand_is_no_part_of_its_depth_or_grasp(icub, icub_schema):
+    """Above the face the unwielded stick hangs 39.8 mm below the iCub's right hand (measured): the hand's depth
+    and its grasp are its own geometry's until it wields the stick, then the stick's too."""
+    depth, grasped = {}, {}
+    for tools in ((), (pmp.robots.tool("stick"),)):
+        world = Tabletop([catalog("face", position=(-0.25, 0.15))], robot=icub, tools=tools)
+        top = world.object_position("face") + [0.0, 0.0, 0.10]
+        world.execute(reach(icub_schema, world, "r_hand", top), hold=0.1)
+        depth[bool(tools)] = world.hand_depth("r_hand")
+        if tools:
+            world.wield("r_hand", "stick")
+            wielded = world.hand_depth("r_hand")
+            world.unwield("r_hand")
+        half = world.perceive()["face"].extents[2] / 2
+        down = world.object_position("face") + [0.0, 0.0, half + depth[bool(tools)]]
+        world.execute(reach(icub_schema, world, "r_hand", down), hold=0.2)
+        grasped[bool(tools)] = world.grasp("r_hand", "face")
+    assert depth[True] == pytest.approx(depth[False], abs=1e-9)
+    assert wielded > depth[True] + 0.005
+    assert grasped == {False: True, True: True}

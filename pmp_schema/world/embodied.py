@@ -72,7 +72,7 @@ class Embodied:
         if effector not in arm.sites:
             raise InvalidParameterError(f"{effector!r} is not an effector of the robot; it has {list(arm.sites)}")
         m, d = self.model, self.data
-        low = [_lowest(m, d, g) for g in arm.hand_geoms[effector]]
+        low = [_lowest(m, d, g) for g in arm.touching(effector, self.wielded)]
         return float(d.site_xpos[arm.sites[effector]][2] - min(low)) if low else 0.0
 
     def wield(self, hand: str, tool: str) -> str:

@@ -150,13 +150,22 @@ class RobotDrive:
         self.pairs = list(dict.fromkeys(pairs))
         self.pair_of = np.array([self.pairs.index(p) for p in pairs], dtype=int)
         self.hand_body = {e: model.body(b).id for e, b in mjcf.hand_bodies.items()}
-        #: effector -> the collision geoms of the link that carries it (what touches, grasps and pushes).
-        self.hand_geoms = {e: [g for g in self.geom_link if model.geom_bodyid[g] == b]
-                           for e, b in self.hand_body.items()}
+        carried = {e: [g for g in self.geom_link if model.geom_bodyid[g] == b] for e, b in self.hand_body.items()}
         #: tool tip effector -> the geoms of that tool in that hand (colliding only while it is wielded).
         self.tool_geoms = {tip: [model.geom(g).id for g in gs] for tip, gs in mjcf.tools.items()}
-        #: effector -> the links (URDF frames) whose geometry moves with it.
-        self.hand_links = {e: {self.geom_link[g] for g in gs} for e, gs in self.hand_geoms.items()}
+        #: effector -> the collision geoms of the link that carries it (what touches, grasps and pushes):
+        #: a hand's own, not those of the tools lying in it unwielded (:meth:`touching` adds a wielded
+        #: one); a tool tip's, its tool's and its hand's.
+        tools = {g for gs in self.tool_geoms.values() for g in gs}
+        self.hand_geoms = {e: [g for g in gs if g not in tools or g in self.tool_geoms.get(e, ())]
+                           for e, gs in carried.items()}
+        #: effector -> the links (URDF frames) whose geometry moves with it, the tools in its hand too.
+        self.hand_links = {e: {self.geom_link[g] for g in gs} for e, gs in carried.items()}
+
+    def touching(self, effector: str, wielded: Mapping[str, str]) -> list[int]:
+        """The geoms of an effector that touch things now: :attr:`hand_geoms`, and the tool its hand wields."""
+        tool = wielded.get(effector)
+        return self.hand_geoms[effector] + (self.tool_geoms[f"{effector}_{tool}_tip"] if tool is not None else [])
 
     def hold(self, data: mujoco.MjData, q: np.ndarray) -> None:
         """Put the robot at rest at ``q`` with its servos holding it there."""

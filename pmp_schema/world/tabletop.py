@@ -278,7 +278,8 @@ class Tabletop(Embodied):
         if held == obj:
             return True
         mujoco.mj_forward(self.model, self.data)
-        geoms = self._arm.hand_geoms[effector] if effector not in self._radii else [self._hands.geom[effector]]
+        geoms = (self._arm.touching(effector, self.wielded) if effector not in self._radii
+                 else [self._hands.geom[effector]])
         if min(_grasp.gap(self.model, self.data, g, self._body[obj]) for g in geoms) > tolerance:
             return False
         eq = self._weld[(effector, obj)]
