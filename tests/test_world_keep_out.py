@@ -106,3 +106,25 @@ def test_a_resampled_stroke_is_evenly_spaced_along_the_same_line() -> None:
     assert steps[0] <= 0.02 + 1e-12 and path_length(even) == pytest.approx(path_length(path), rel=1e-12)
     np.testing.assert_array_equal(even[[0, -1]], path[[0, -1]])
     assert any(np.allclose(p, path[1]) for p in even)  # the corner is kept (its arc length is a multiple)
+
+
+def test_a_stroke_raised_over_an_objects_top_runs_over_it_with_a_tool_not_with_a_hand(icub) -> None:
+    """The stick's own end pushes, the hand holding it may reach lower; a hand pushes with its fingers, below it."""
+    import pmp_schema as pmp
+    from pmp_schema.actions.strokes import PUSH_BELOW_TOP, over_the_top
+    from pmp_schema.schema import BodySchema
+
+    schema = BodySchema(icub, effectors=["r_hand", "l_hand"])
+    tip = schema.attach_tool("r_hand", pmp.robots.tool("stick"))
+    top = -0.08  # the catalog body's top on the table at -0.13
+    for z, over in ((top + 0.01, True), (top - 0.02, False)):
+        r = schema.reach({tip: [-0.38, 0.15, z]}, settings=pmp.schema.OVERT)
+        assert r.reached
+        tool_bottom = z - 0.01  # nothing of the stick hangs more than its radius below its tip
+        assert (over_the_top(schema.body, tip, r, top) > 0) is over
+        assert over_the_top(schema.body, tip, r, top) > tool_bottom - (top - PUSH_BELOW_TOP) - 0.005
+    # The bare hand with its frame above the top pushes with the fingers that reach below it.
+    bare = BodySchema(icub, effectors=["r_hand"])
+    r = bare.reach({"r_hand": [-0.30, 0.15, top + 0.02]}, settings=pmp.schema.OVERT)
+    assert r.reached and hand_depth(icub, "r_hand", r.q[-1]) > 0.03
+    assert over_the_top(icub, "r_hand", r, top) < 0

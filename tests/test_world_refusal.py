@@ -103,3 +103,17 @@ def test_a_push_whose_stroke_is_refused_ends_refused_with_the_reason(icub_schema
     out = pushing.push(world, icub_schema, "cube", (-1.0, 0.15), effector="r_hand", max_rounds=40)
     assert not out.arrived and out.reason == "refused"
     assert out.refused.startswith("the body schema cannot reach") or "r_hand ended" in out.refused
+
+
+def test_a_movement_is_judged_with_the_residual_its_action_needs(icub_schema):
+    """A hand that must only come within touching distance is not refused for a miss inside it; a wider one is."""
+    from pmp_schema.actions.motor import judged_failed
+
+    r = icub_schema.reach({"r_hand": [-0.30, 0.15, 0.40]}, settings=pmp.schema.OVERT)  # above the arm's reach
+    miss = float(r.error["r_hand"])
+    assert not r.reached and miss > 0.01
+    assert judged_failed(r).startswith("imagination judged the movement failed")
+    assert judged_failed(r, tolerance=miss + 1e-4) == ""
+    assert f"{1000 * miss:.1f} mm" in judged_failed(r, tolerance=miss - 1e-4)
+    near = icub_schema.reach({"r_hand": [-0.30, 0.15, 0.0]}, settings=pmp.schema.OVERT)
+    assert near.reached and judged_failed(near) == "" and judged_failed(near, tolerance=0.0) == ""

@@ -21,6 +21,9 @@ TABLE_CLEARANCE = 0.01
 CLEARING_TRIES = 3
 #: Points at most of a stroke resampled by :func:`evenly`.
 MAX_POINTS = 200
+#: Depth (m) below an object's top at which a stroke must run to push it rather than graze it (measured with
+#: the iCub's stick on the 5 cm body: 13 mm below the top moved it 2.6 cm a unit push; 3 mm above, 0.0 cm).
+PUSH_BELOW_TOP = 0.005
 
 
 @dataclass(frozen=True)
@@ -118,6 +121,27 @@ def cleared(follow: Callable[[np.ndarray], Rollout], body: Body, effector: str, 
     return path, r
 
 
+def over_the_top(body: Body, effector: str, r: Rollout, top: float) -> float:
+    """How far (m) a raised stroke's pushing geometry runs above the highest line that still pushes an object.
+
+    A stroke that clears the table is raised (:func:`cleared`); a tool whose hand reaches below it may be
+    raised until the tool runs over the object instead of pushing it. The pushing geometry is the
+    tool's own for a tool tip, the hand's for a hand (:func:`~pmp_schema.robots.hand_depth.hand_bottoms`
+    with ``own``); it pushes while its lowest point at the stroke's end runs :data:`PUSH_BELOW_TOP` below
+    the object's top. Positive: it runs over it.
+
+    Args:
+        body: the body.
+        effector: the pushing frame.
+        r: the stroke's rollout.
+        top: z of the object's top (m).
+    """
+    bottom = float(hand_bottoms(body, effector, r.q[-1:], own=True)[1][0])
+    if not np.isfinite(bottom):  # no geometry: the frame pushes
+        bottom = float(r.x[effector][-1, 2])
+    return bottom - (top - PUSH_BELOW_TOP)
+
+
 def evenly(path: np.ndarray) -> np.ndarray:
     """A polyline (N, 3) (m) resampled at equal arc lengths, no longer apart than its shortest segment.
 
@@ -180,6 +204,11 @@ def stroke(actor: Actor, name: str, path: np.ndarray, settings: StrokeSettings) 
     if actor.embodied:  # along the whole stroke, not only where it comes down
         path, r = cleared(lambda p: actor.relaxed(p, duration=duration_of(p)), actor.schema.body, actor.effector,
                           path, world.table.height)
+        seen = look_at(world, name)
+        over = over_the_top(actor.schema.body, actor.effector, r, seen.position[2] + seen.extents[2] / 2)
+        if over > 0:  # the hand's geometry lifted the stroke over the object: it would not push it
+            return Refusal(why=f"clearing the table lifts the stroke {1000 * over:.1f} mm over the highest line that "
+                               f"pushes {name}", rollout=r)
         move = actor.drive(r, duration=r.duration, hold=settings.hold)
     else:
         move = actor.follow(path, duration=duration_of(path), hold=settings.hold)

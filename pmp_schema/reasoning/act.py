@@ -29,6 +29,7 @@ from pmp_schema.robots.hand_depth import sparing
 from pmp_schema.robots.tools import Tool
 from pmp_schema.schema import OVERT, BodySchema
 from pmp_schema.world.execution import Contact, Execution
+from pmp_schema.world.grasp import TOUCH_TOLERANCE
 from pmp_schema.world.scene import object_obstacle
 
 #: Speed of the carrying hand (m/s) and the shortest movement (s).
@@ -113,16 +114,22 @@ class Executor:
         return executions, tuple(c for ex in executions for c in ex.contacts
                                  if c.other == "table" or c.link not in hand)
 
-    def _move(self, actor: Actor, kind: str, goal: str, target: np.ndarray, *, hold: float = 0.0) -> bool:
+    def _move(self, actor: Actor, kind: str, goal: str, target: np.ndarray, *, hold: float = 0.0,
+              tolerance: float | None = None) -> bool:
         """Move the hand to a target along a minimum-jerk path; a movement imagination judged failed is refused.
+
+        A path the body schema cannot follow to its end is tried as a reach of its end (a point
+        attractor, as imagination judged the plan's targets with; retried as reaches are); only a
+        movement judged failed both ways is refused. ``tolerance``: the residual the action needs (m;
+        :func:`~pmp_schema.actions.motor.judged_failed`).
 
         Returns:
             Whether the movement was done (refused: nothing moved, and the log says why).
         """
         here = actor.hand
         duration = max(MIN_DURATION, float(np.linalg.norm(target - here)) / SPEED)
-        done = actor.follow(insertion.min_jerk(here, target), duration=duration, hold=hold)
-        if isinstance(done, Refusal):
+        done = actor.follow(insertion.min_jerk(here, target), duration=duration, hold=hold, tolerance=tolerance)
+        if isinstance(done, Refusal) and not actor.reach(target, duration=duration, hold=hold, tolerance=tolerance):
             self._log(kind, actor.effector, goal, np.array([target]), False, refused=done.why)
             return False
         r = actor.rollouts[-1]
@@ -225,7 +232,7 @@ class Executor:
             ok = self._move(actor, "reach", f"above {part}", top + [0.0, 0.0, insertion.APPROACH])
             if ok and self.embodied:  # the hand's reach below its frame, in the posture it comes down in
                 top = insertion.grasp_point(np.asarray(seen.position), seen.extents, hand_radius=self._hand(effector))
-            ok = ok and self._move(actor, "reach", part, top)
+            ok = ok and self._move(actor, "reach", part, top, tolerance=TOUCH_TOLERANCE)
             held = ok and w.grasp(effector, part)
             if ok:
                 self._log("explore", effector, f"grasp {part}", np.array([w.effector_position(effector)]), held)
@@ -265,7 +272,7 @@ class Executor:
                 radius = self._hand(effector)
                 plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=screw, hole=hole,
                                            tallest=tallest, hand_radius=radius)
-            if not self._move(actor, "reach", f"{part}", plan.grasp):
+            if not self._move(actor, "reach", f"{part}", plan.grasp, tolerance=TOUCH_TOLERANCE):
                 return self._stop()
             held = w.grasp(effector, part)
             self._log("grasp", effector, part, np.array([w.effector_position(effector)]), held)

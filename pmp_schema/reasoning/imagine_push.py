@@ -15,7 +15,7 @@ import numpy as np
 from pmp_schema.actions import directions
 from pmp_schema.actions.motor import contact_offset, path_length
 from pmp_schema.actions.planning import PushPlan
-from pmp_schema.actions.strokes import cleared, pushing_height, raised
+from pmp_schema.actions.strokes import cleared, over_the_top, pushing_height, raised
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.reasoning.imagine import Chain, ImaginedWorld, tracking_error
 from pmp_schema.reasoning.outcome import VirtualAction
@@ -296,6 +296,10 @@ class ImaginedPush:
 
             if self.sim.keep_out:  # the hand clears the top along the whole stroke, as the world's
                 _, roll = cleared(follow, self.sim.schema.body, effector, stroke, self.world.table.height)
+                over = over_the_top(self.sim.schema.body, effector, roll, path[c][2] + self.memory[obj].extents[2] / 2)
+                if over > 0:
+                    return rolls, err, (f"clearing the table lifts a stroke {1000 * over:.1f} mm over the highest "
+                                        f"line that pushes {obj}")
             else:
                 roll = follow(stroke)
             rolls.append(roll)

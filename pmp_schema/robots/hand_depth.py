@@ -52,10 +52,12 @@ def hand_depth(body: Body, frame: str, q: np.ndarray) -> float:
     return max(float(frames[0] - bottom[0]), 0.0) if np.isfinite(bottom[0]) else 0.0
 
 
-def hand_bottoms(body: Body, frame: str, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def hand_bottoms(body: Body, frame: str, qs: np.ndarray, *, own: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Per configuration of ``qs`` (N, nq): the frame's height and the lowest point of its joint's geometry (m).
 
-    The lowest point is +inf for a body without collision geometry on that joint.
+    The lowest point is +inf for a body without collision geometry on that joint. With ``own``, only
+    the geometry hung on the frame itself counts when there is any: a tool's shapes hang on its tip
+    (:func:`~pmp_schema.robots.tools.attach`), and the tool, not the hand holding it, is what pushes.
 
     Raises:
         UnknownFrameError: no such frame.
@@ -69,6 +71,8 @@ def hand_bottoms(body: Body, frame: str, qs: np.ndarray) -> tuple[np.ndarray, np
     geom = body.collision_model
     joint = body.model.frames[fid].parentJoint
     objects = [o for o in (geom.geometryObjects if geom is not None else ()) if o.parentJoint == joint]
+    if own and any(o.parentFrame == fid for o in objects):
+        objects = [o for o in objects if o.parentFrame == fid]
     points = [(o.placement, _points(o.geometry)) for o in objects]
     data = body.model.createData()
     frames, bottom = np.empty(len(qs)), np.full(len(qs), np.inf)
