@@ -117,3 +117,19 @@ def test_a_movement_is_judged_with_the_residual_its_action_needs(icub_schema):
     assert f"{1000 * miss:.1f} mm" in judged_failed(r, tolerance=miss - 1e-4)
     near = icub_schema.reach({"r_hand": [-0.30, 0.15, 0.0]}, settings=pmp.schema.OVERT)
     assert near.reached and judged_failed(near) == "" and judged_failed(near, tolerance=0.0) == ""
+
+
+def test_a_wrist_goal_is_judged_with_its_own_angle(icub_schema):
+    """A carry's wrist goal allows its own turn: the movement is refused past it, not for less."""
+    from pmp_schema.actions.motor import judged_failed
+
+    q = icub_schema.body.neutral()
+    flipped = icub_schema.body.frame_placement(q, "r_hand").rotation @ np.diag([1.0, -1.0, -1.0])  # palm turned over
+    wrist = pmp.fields.Orientation(effector="r_hand", rotation=flipped, tolerance=None)
+    r = icub_schema.reach({"r_hand": [-0.30, 0.15, 0.0]}, q0=q, settings=pmp.schema.OVERT, fields=[wrist])
+    turn = float(r.angle_error["r_hand"])
+    assert turn > 0.02 and not r.reached  # the forearm cannot turn the palm all the way over
+    wide = max(float(r.error["r_hand"]), r.tolerance) + 1e-4
+    assert judged_failed(r, tolerance=wide, angle_tolerance=turn + 1e-3) == ""
+    assert f"r_hand ended {turn:.3f} rad off its wrist goal" in judged_failed(r, tolerance=wide,
+                                                                                angle_tolerance=turn - 1e-3)

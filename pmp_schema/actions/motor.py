@@ -15,7 +15,7 @@ import numpy as np
 from pmp_schema.actions import looking
 from pmp_schema.concepts import Percept
 from pmp_schema.errors import InvalidParameterError, UnknownEffectorError
-from pmp_schema.network.contributions import Posture
+from pmp_schema.network.contributions import Orientation, Posture
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.robots import checks as body_checks
 from pmp_schema.robots.hand_depth import sparing
@@ -44,18 +44,20 @@ class Refusal:
     rollout: Rollout | None = None
 
 
-def judged_failed(rollout: Rollout, *, tolerance: float | None = None) -> str:
+def judged_failed(rollout: Rollout, *, tolerance: float | None = None, angle_tolerance: float | None = None) -> str:
     """Why imagination judges a covert movement failed, in words; empty when it succeeded (then it may be done).
 
     The verdict is the rollout's own (:attr:`Rollout.reached`: every effector within its tolerance,
     and, with a collision field, its geometry out of what the field keeps it from), or, with
     ``tolerance``, the same with the residual the action needs (m; a hand coming down to touch a
-    part need only come within the grasp's touching distance).
+    part need only come within the grasp's touching distance); ``angle_tolerance``: the wrist goal's
+    own (rad; default the rollout's).
     """
+    turn = rollout.angle_tolerance if angle_tolerance is None else float(angle_tolerance)
     tol = rollout.tolerance if tolerance is None else max(float(tolerance), rollout.tolerance)
     missed = [f"{e} ended {1000 * err:.1f} mm from its target" for e, err in rollout.error.items() if err > tol]
     missed += [f"{e} ended {angle:.3f} rad off its wrist goal" for e, angle in rollout.angle_error.items()
-               if angle > rollout.angle_tolerance]
+               if angle > turn]
     if rollout.collision_free is False and rollout.min_distance is not None:
         missed.append(f"its geometry went {-1000 * rollout.min_distance:.1f} mm into what it was kept out of")
     if rollout.reached or (tolerance is not None and not missed and rollout.collision_free is not False):
@@ -161,8 +163,11 @@ class Actor:
                                       fields=self.kept_out()).reached)
 
     def reach(self, point: np.ndarray, *, duration: float | None = None, hold: float = 0.0,
-              tolerance: float | None = None) -> bool:
+              tolerance: float | None = None, at_rest: bool = True) -> bool:
         """Reach a point overtly: relax the body schema, then drive the world's effector along its path.
+
+        ``at_rest``: pull the posture towards :attr:`rest` (transit between pushes); without it the reach
+        is the body schema's plain point attractor, as imagination reaches (the movement of a held part).
 
         Returns:
             Whether the body schema reached the point; if not, nothing moved (:meth:`drive`).
@@ -172,7 +177,7 @@ class Actor:
         if duration is None:
             duration = max(MIN_DURATION, float(np.linalg.norm(point - self.hand)) / TRANSIT_SPEED)
         r = self.schema.reach({self.effector: point}, q0=self.q, duration=duration, settings=OVERT,
-                              fields=[*self.kept_out(), *self.fields, *self._at_rest()])
+                              fields=[*self.kept_out(), *self.fields, *(self._at_rest() if at_rest else [])])
         return not isinstance(self.drive(r, duration=duration, hold=hold, tolerance=tolerance), Refusal)
 
     def _at_rest(self) -> list:
@@ -232,7 +237,8 @@ class Actor:
         otherwise be driven along a path that the body schema itself could not follow. ``tolerance``:
         the residual the movement's action needs (m; default the rollout's own).
         """
-        why = judged_failed(rollout, tolerance=tolerance)
+        turns = [f.tolerance for f in self.fields if isinstance(f, Orientation) and f.tolerance is not None]
+        why = judged_failed(rollout, tolerance=tolerance, angle_tolerance=max(turns, default=None))
         if why:
             return Refusal(why=why, rollout=rollout)
         path = rollout.x[self.effector]

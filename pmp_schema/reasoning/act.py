@@ -20,9 +20,9 @@ from pmp_schema.actions import Actor
 from pmp_schema.actions.looking import look, look_at
 from pmp_schema.actions.motor import Refusal, judged_failed
 from pmp_schema.actions.results import PushOutcome
-from pmp_schema.network.contributions import Orientation, Posture
+from pmp_schema.network.contributions import Posture
 from pmp_schema.network.rollout import Rollout
-from pmp_schema.reasoning import insertion
+from pmp_schema.reasoning import insertion, wrist
 from pmp_schema.reasoning.memory import SiteKnowledge
 from pmp_schema.reasoning.real import RealAction
 from pmp_schema.robots.hand_depth import sparing
@@ -39,6 +39,13 @@ MIN_DURATION = 0.5
 INSERT_HOLD = 0.2
 #: Stiffness of the pull to the home posture when the robot's body goes back there (N m/rad).
 HOME_PULL = 10.0
+#: Residual (m) within which a carry's via points (up, then over the hole at the carry height) count as
+#: reached: the next move starts from where the hand is, to waypoints recomputed from what is seen.
+VIA_TOLERANCE = insertion.APPROACH
+#: Residual (m) within which the hands' return home counts as done: every movement starts from where the
+#: body stands (the actor's rule), so home need only bring the hands near where imagination starts them
+#: (measured in Fig. 10 and its mirror: the pull to the home posture leaves them 6.6-6.7 mm short).
+HOME_TOLERANCE = 0.02
 
 
 class Executor:
@@ -129,7 +136,8 @@ class Executor:
         here = actor.hand
         duration = max(MIN_DURATION, float(np.linalg.norm(target - here)) / SPEED)
         done = actor.follow(insertion.min_jerk(here, target), duration=duration, hold=hold, tolerance=tolerance)
-        if isinstance(done, Refusal) and not actor.reach(target, duration=duration, hold=hold, tolerance=tolerance):
+        if isinstance(done, Refusal) and not actor.reach(target, duration=duration, hold=hold, tolerance=tolerance,
+                                                         at_rest=False):
             self._log(kind, actor.effector, goal, np.array([target]), False, refused=done.why)
             return False
         r = actor.rollouts[-1]
@@ -156,7 +164,7 @@ class Executor:
                               fields=[table, *objects, Posture(q_ref=np.asarray(q_home, dtype=float),
                                                                stiffness=HOME_PULL)])
         first = next(iter(home))
-        why = judged_failed(r)
+        why = judged_failed(r, tolerance=HOME_TOLERANCE)
         if why:  # the body stays where it is; the next movement starts from there (the actor's rule)
             self._log("retract", first, "home", np.array([home[first]]), False, refused=why)
             return
@@ -280,9 +288,8 @@ class Executor:
                 return float("inf")
             grasp = w.effector_position(effector)
             offset = screw - grasp
-            if self.embodied:  # the wrist keeps its pose while carrying, so the part keeps its heading
-                rotation = self.schema.body.frame_placement(w.q, effector).rotation
-                actor.fields = [Orientation(effector=effector, rotation=rotation)]
+            if self.embodied:  # the wrist keeps its pose while carrying (:mod:`wrist`), so the part keeps its heading
+                actor.fields = [wrist.grasp_wrist(self.schema, w.q_command, effector)]
             moves = (("carry", f"{part} up", "lift"), ("carry", f"{part} over {into}", "over"),
                      ("carry", f"{part} down next to {into}", "pre"), ("insert", f"{part} into {into}", "insert"))
             stopped = None
@@ -296,8 +303,9 @@ class Executor:
                 if k == 0 or self.embodied:
                     plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=screw, hole=hole,
                                                tallest=tallest, offset=offset, grasp=grasp, hand_radius=radius)
-                if not self._move(actor, kind, goal, getattr(plan, where),
-                                  hold=INSERT_HOLD if kind == "insert" else 0.0):
+                hold = INSERT_HOLD if kind == "insert" else 0.0
+                if not self._move(actor, kind, goal, getattr(plan, where), hold=hold,
+                                  tolerance=VIA_TOLERANCE if where in ("lift", "over") else None):
                     stopped = self.refusal
                     break
             w.release(effector)
