@@ -12,20 +12,22 @@ DEVIATION = 30.0
 
 @pytest.mark.slow
 @pytest.mark.parametrize("scenario", [
-    pytest.param("fig10", marks=pytest.mark.xfail(reason="measured: the carry of the face from a posture with the "
-                                                         "torso rolled -0.54 rad does not follow its path: near T "
-                                                         "the steps with the table's contact rows leap 1.4-2.8 rad, "
-                                                         "and the world executes the failed rollout (hands 490 mm "
-                                                         "off, screw 309 mm from the hole)")),
-    pytest.param("mirror", marks=pytest.mark.xfail(reason="measured: SUCCESS, screw 9.3 mm from the hole, but the "
-                                                          "insertion with the left hand executed 55.3 mm off its "
-                                                          "imagined path")),
-    pytest.param("stick", marks=pytest.mark.xfail(reason="measured: the exploratory grasp of the face with the "
-                                                        "right hand does not engage; the face is then judged not "
-                                                        "graspable and no plan is found")),
-    pytest.param("crossed", marks=pytest.mark.xfail(reason="measured: SUCCESS, screw 0.9 mm from the hole, no "
-                                                           "contact imagination did not predict, but the push with "
-                                                           "the stick's tip executed 34.8 mm off its imagined path")),
+    pytest.param("fig10", marks=pytest.mark.xfail(reason="measured: the world refuses the carry of the face down "
+                                                         "beside the body (imagination: the right hand 84.4 mm "
+                                                         "short and 0.54 rad off the wrist pose, torso roll at its "
+                                                         "limit); the assembly stops there (hands within 29.3 mm)")),
+    pytest.param("mirror", marks=pytest.mark.xfail(reason="measured: the carry and insertion with the left hand "
+                                                          "execute 33.0-43.7 mm off their imagined paths; the screw "
+                                                          "ends 28.6 mm from the hole (9.8 mm, SUCCESS, in a run "
+                                                          "with the wrist judged at 0.01 rad)")),
+    pytest.param("stick", marks=pytest.mark.xfail(reason="measured: the grasps of the face engage (the unwielded "
+                                                        "stick no longer counts as the hand); the stick pushes the "
+                                                        "body, but the left hand reaching across to the face (torso "
+                                                        "yaw at its limit) comes down 11.2 mm short: refused")),
+    pytest.param("crossed", marks=pytest.mark.xfail(reason="measured: the world refuses the left hand's carry of "
+                                                           "the face over the body (imagination: 46.7 mm short with "
+                                                           "the wrist pose kept); 34.8 mm off the imagined path, "
+                                                           "SUCCESS, when failed movements were executed")),
 ])
 def test_the_layouts_succeed_through_the_icubs_body(tmp_path, scenario):
     text = "\n".join(run(tmp_path, scenario=scenario, robot=True))

@@ -39,9 +39,6 @@ MIN_DURATION = 0.5
 INSERT_HOLD = 0.2
 #: Stiffness of the pull to the home posture when the robot's body goes back there (N m/rad).
 HOME_PULL = 10.0
-#: Residual (m) within which a carry's via points (up, then over the hole at the carry height) count as
-#: reached: the next move starts from where the hand is, to waypoints recomputed from what is seen.
-VIA_TOLERANCE = insertion.APPROACH
 #: Residual (m) within which the hands' return home counts as done: every movement starts from where the
 #: body stands (the actor's rule), so home need only bring the hands near where imagination starts them
 #: (measured in Fig. 10 and its mirror: the pull to the home posture leaves them 6.6-6.7 mm short).
@@ -304,8 +301,7 @@ class Executor:
                     plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=screw, hole=hole,
                                                tallest=tallest, offset=offset, grasp=grasp, hand_radius=radius)
                 hold = INSERT_HOLD if kind == "insert" else 0.0
-                if not self._move(actor, kind, goal, getattr(plan, where), hold=hold,
-                                  tolerance=VIA_TOLERANCE if where in ("lift", "over") else None):
+                if not self._move(actor, kind, goal, getattr(plan, where), hold=hold):
                     stopped = self.refusal
                     break
             w.release(effector)

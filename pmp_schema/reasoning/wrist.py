@@ -6,7 +6,9 @@ and 3 degrees), that pose leaves a carry across the body no posture within the j
 in Fig. 10, the face grasped far out on the right: torso yaw and the right shoulder and wrist at their
 limits, the hand 90.7 mm from the spot over the hole and 0.79 rad off the pose; in the mirror the left
 hand 4.6 mm and 62 mrad off, short of the spot beside the hole). Weighed less and allowed a few degrees
-more, the part still goes in (the mirror: screw 9.8 mm from the hole) and the arm can follow.
+more, the arm follows further (Fig. 10: the carry over the body is done, the one down beside it is still
+refused, 84.4 mm short) and the part can still go in (the mirror: screw 9.8 mm from the hole in one run,
+28.6 mm in another, its carry executed 33-44 mm off the imagined path).
 """
 
 from __future__ import annotations
