@@ -15,7 +15,7 @@ import numpy as np
 from pmp_schema.actions import looking
 from pmp_schema.concepts import Percept
 from pmp_schema.errors import InvalidParameterError, UnknownEffectorError
-from pmp_schema.network.contributions import Posture
+from pmp_schema.network.contributions import Orientation, Posture
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.robots import checks as body_checks
 from pmp_schema.robots.hand_depth import sparing
@@ -26,6 +26,43 @@ from pmp_schema.world.scene import object_obstacle
 #: Speed of transit movements between pushes (m/s) and their shortest duration (s).
 TRANSIT_SPEED = 0.25
 MIN_DURATION = 0.4
+
+
+@dataclass(frozen=True)
+class Refusal:
+    """A movement the world was not asked to do: imagination judged it failed (no overt action for a covert one).
+
+    Attributes:
+        why: what the covert movement did, in words (which effector missed its target and by how much,
+            or what its geometry went into).
+        rollout: the covert rollout that was judged, or None when no movement was relaxed (a point
+            the body schema cannot reach, checked before anything moved).
+
+    """
+
+    why: str
+    rollout: Rollout | None = None
+
+
+def judged_failed(rollout: Rollout, *, tolerance: float | None = None, angle_tolerance: float | None = None) -> str:
+    """Why imagination judges a covert movement failed, in words; empty when it succeeded (then it may be done).
+
+    The verdict is the rollout's own (:attr:`Rollout.reached`: every effector within its tolerance,
+    and, with a collision field, its geometry out of what the field keeps it from), or, with
+    ``tolerance``, the same with the residual the action needs (m; a hand coming down to touch a
+    part need only come within the grasp's touching distance); ``angle_tolerance``: the wrist goal's
+    own (rad; default the rollout's).
+    """
+    turn = rollout.angle_tolerance if angle_tolerance is None else float(angle_tolerance)
+    tol = rollout.tolerance if tolerance is None else max(float(tolerance), rollout.tolerance)
+    missed = [f"{e} ended {1000 * err:.1f} mm from its target" for e, err in rollout.error.items() if err > tol]
+    missed += [f"{e} ended {angle:.3f} rad off its wrist goal" for e, angle in rollout.angle_error.items()
+               if angle > turn]
+    if rollout.collision_free is False and rollout.min_distance is not None:
+        missed.append(f"its geometry went {-1000 * rollout.min_distance:.1f} mm into what it was kept out of")
+    if rollout.reached or (tolerance is not None and not missed and rollout.collision_free is not False):
+        return ""
+    return "imagination judged the movement failed: " + ("; ".join(missed) or rollout.summary())
 
 
 @dataclass(frozen=True)
@@ -125,22 +162,23 @@ class Actor:
         return bool(self.schema.reach({self.effector: np.asarray(point, float)}, q0=self.q,
                                       fields=self.kept_out()).reached)
 
-    def reach(self, point: np.ndarray, *, duration: float | None = None) -> bool:
+    def reach(self, point: np.ndarray, *, duration: float | None = None, hold: float = 0.0,
+              tolerance: float | None = None, at_rest: bool = True) -> bool:
         """Reach a point overtly: relax the body schema, then drive the world's effector along its path.
 
+        ``at_rest``: pull the posture towards :attr:`rest` (transit between pushes); without it the reach
+        is the body schema's plain point attractor, as imagination reaches (the movement of a held part).
+
         Returns:
-            Whether the body schema reached the point; if not, nothing moved.
+            Whether the body schema reached the point; if not, nothing moved (:meth:`drive`).
 
         """
         point = np.asarray(point, dtype=float)
         if duration is None:
             duration = max(MIN_DURATION, float(np.linalg.norm(point - self.hand)) / TRANSIT_SPEED)
         r = self.schema.reach({self.effector: point}, q0=self.q, duration=duration, settings=OVERT,
-                              fields=[*self.kept_out(), *self._at_rest()])
-        if not r.reached:
-            return False
-        self.drive(r, duration=duration, hold=0.0)
-        return True
+                              fields=[*self.kept_out(), *self.fields, *(self._at_rest() if at_rest else [])])
+        return not isinstance(self.drive(r, duration=duration, hold=hold, tolerance=tolerance), Refusal)
 
     def _at_rest(self) -> list:
         """The pull of a reach towards :attr:`rest` (the schema's posture stiffness), for the robot's body."""
@@ -148,9 +186,15 @@ class Actor:
             return []
         return [Posture(q_ref=self.rest, stiffness=self.schema.posture_stiffness)]
 
-    def follow(self, path: np.ndarray, *, duration: float, hold: float = 0.0) -> MoveResult | Execution:
-        """Follow a path (N, 3) (m) as a moving attractor of the body schema, and do it in the world."""
-        return self.drive(self.relaxed(path, duration=duration), duration=duration, hold=hold)
+    def follow(self, path: np.ndarray, *, duration: float, hold: float = 0.0,
+               tolerance: float | None = None) -> MoveResult | Execution | Refusal:
+        """Follow a path (N, 3) (m) as a moving attractor of the body schema, and do it in the world.
+
+        Returns:
+            What the world did, or the :class:`Refusal` when imagination judged the movement failed
+            (nothing moved: :meth:`drive`).
+        """
+        return self.drive(self.relaxed(path, duration=duration), duration=duration, hold=hold, tolerance=tolerance)
 
     def relaxed(self, path: np.ndarray, *, duration: float) -> Rollout:
         """The body schema's covert movement along a path (N, 3) (m) from the actor's posture: :meth:`follow`'s."""
@@ -184,8 +228,19 @@ class Actor:
                 return False
         return self.reach(above) and self.reach(point)
 
-    def drive(self, rollout: Rollout, *, duration: float, hold: float = 0.0) -> MoveResult | Execution:
-        """Do a movement of the body schema from the actor's posture (:meth:`relaxed`) in the world."""
+    def drive(self, rollout: Rollout, *, duration: float, hold: float = 0.0,
+              tolerance: float | None = None) -> MoveResult | Execution | Refusal:
+        """Do a movement of the body schema from the actor's posture (:meth:`relaxed`) in the world.
+
+        A movement that imagination judged failed (:func:`judged_failed`) is not done: the world is not
+        touched, the actor stays where it is, and the :class:`Refusal` says why. The body would
+        otherwise be driven along a path that the body schema itself could not follow. ``tolerance``:
+        the residual the movement's action needs (m; default the rollout's own).
+        """
+        turns = [f.tolerance for f in self.fields if isinstance(f, Orientation) and f.tolerance is not None]
+        why = judged_failed(rollout, tolerance=tolerance, angle_tolerance=max(turns, default=None))
+        if why:
+            return Refusal(why=why, rollout=rollout)
         path = rollout.x[self.effector]
         if not self._synced:
             self._bring_to(path[0])
