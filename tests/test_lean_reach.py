@@ -15,7 +15,7 @@ from pmp_schema.network.engine import compiled
 from pmp_schema.network.engine.relaxation import _COMPILED, prepare
 from pmp_schema.network.engine.sampling import build_rollout
 from pmp_schema.network.rollout import LAZY, Rollout
-from pmp_schema.schema import COVERT, DEFAULT_RANGE, OVERT
+from pmp_schema.schema import COVERT, DEFAULT_RANGE, OVERT, RETRIES
 
 
 def _fields_equal(a: Rollout, b: Rollout) -> None:
@@ -51,7 +51,7 @@ def _targets(schema: pmp.BodySchema, n: int, seed: int) -> list[dict[str, np.nda
     return out
 
 
-@pytest.mark.parametrize("settings", [COVERT, OVERT], ids=["covert", "overt"])
+@pytest.mark.parametrize("settings", [COVERT, RETRIES[0].settings(COVERT), OVERT], ids=["covert", "retry", "overt"])
 @pytest.mark.parametrize("which", ["arm", "both"])
 def test_a_lazy_rollout_equals_the_eager_construction(request, which: str, settings) -> None:
     schema = request.getfixturevalue(which)
@@ -104,6 +104,8 @@ def test_kept_plans_give_what_plans_bound_anew_give(both) -> None:
         assert r.error == fresh.error and r.reached == fresh.reached and r.attempts == fresh.attempts
         assert r.changed == fresh.changed
         _fields_equal(r, fresh)
+    toward = next(iter(both._by_arguments.values()))[0].bound(0, ()).toward
+    assert toward._relax_measured.direct  # the kept plan's relaxation entered its compiled code without dispatch
 
 
 def test_a_start_changed_in_place_is_a_new_start(icub) -> None:

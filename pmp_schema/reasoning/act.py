@@ -18,16 +18,18 @@ import numpy as np
 
 from pmp_schema.actions import Actor
 from pmp_schema.actions.looking import look, look_at
+from pmp_schema.actions.motor import Refusal, judged_failed
 from pmp_schema.actions.results import PushOutcome
-from pmp_schema.network.contributions import Orientation, Posture
+from pmp_schema.network.contributions import Posture
 from pmp_schema.network.rollout import Rollout
-from pmp_schema.reasoning import insertion
+from pmp_schema.reasoning import insertion, wrist
 from pmp_schema.reasoning.memory import SiteKnowledge
 from pmp_schema.reasoning.real import RealAction
 from pmp_schema.robots.hand_depth import sparing
 from pmp_schema.robots.tools import Tool
 from pmp_schema.schema import OVERT, BodySchema
 from pmp_schema.world.execution import Contact, Execution
+from pmp_schema.world.grasp import TOUCH_TOLERANCE
 from pmp_schema.world.scene import object_obstacle
 
 #: Speed of the carrying hand (m/s) and the shortest movement (s).
@@ -37,6 +39,10 @@ MIN_DURATION = 0.5
 INSERT_HOLD = 0.2
 #: Stiffness of the pull to the home posture when the robot's body goes back there (N m/rad).
 HOME_PULL = 10.0
+#: Residual (m) within which the hands' return home counts as done: every movement starts from where the
+#: body stands (the actor's rule), so home need only bring the hands near where imagination starts them
+#: (measured in Fig. 10 and its mirror: the pull to the home posture leaves them 6.6-6.7 mm short).
+HOME_TOLERANCE = 0.02
 
 
 class Executor:
@@ -57,6 +63,8 @@ class Executor:
         self.world_seconds = 0.0
         self.embodied = getattr(world, "robot", None) is not None
         self._executed = world.execution_count if self.embodied else 0
+        #: The refused action that ended the last assembly, if one did.
+        self.stopped_by: RealAction | None = None
 
     def _hand(self, effector: str) -> float:
         """The hand's reach below its frame (m): the floating effector's radius, or the robot's hand geometry."""
@@ -82,13 +90,18 @@ class Executor:
             self.world_seconds += self.world.time - w0
 
     def _log(self, kind: str, effector: str, goal: str, commanded: np.ndarray, ok: bool = True,
-             rollouts: tuple[Rollout, ...] = ()) -> None:
+             rollouts: tuple[Rollout, ...] = (), refused: str = "") -> None:
         objects = {n: np.asarray(p.position) for n, p in look(self.world).items()}
         executions, unpredicted = self._executions(effector)
         self.actions.append(RealAction(kind=kind, effector=effector, goal=goal, commanded=np.asarray(commanded),
                                        final_position=self.world.effector_position(effector), ok=ok,
                                        rollouts=rollouts, objects=objects, executions=executions,
-                                       unpredicted=unpredicted))
+                                       unpredicted=unpredicted, refused=refused))
+
+    @property
+    def refusal(self) -> RealAction | None:
+        """The last action not done because imagination judged its movement failed, if any."""
+        return next((a for a in reversed(self.actions) if a.refused), None)
 
     def _executions(self, effector: str) -> tuple[tuple[Execution, ...], tuple[Contact, ...]]:
         """The robot's executions since the last logged action, and their contacts imagination did not predict.
@@ -105,14 +118,28 @@ class Executor:
         return executions, tuple(c for ex in executions for c in ex.contacts
                                  if c.other == "table" or c.link not in hand)
 
-    def _move(self, actor: Actor, kind: str, goal: str, target: np.ndarray, *, hold: float = 0.0) -> bool:
+    def _move(self, actor: Actor, kind: str, goal: str, target: np.ndarray, *, hold: float = 0.0,
+              tolerance: float | None = None) -> bool:
+        """Move the hand to a target along a minimum-jerk path; a movement imagination judged failed is refused.
+
+        A path the body schema cannot follow to its end is tried as a reach of its end (a point
+        attractor, as imagination judged the plan's targets with; retried as reaches are); only a
+        movement judged failed both ways is refused. ``tolerance``: the residual the action needs (m;
+        :func:`~pmp_schema.actions.motor.judged_failed`).
+
+        Returns:
+            Whether the movement was done (refused: nothing moved, and the log says why).
+        """
         here = actor.hand
         duration = max(MIN_DURATION, float(np.linalg.norm(target - here)) / SPEED)
-        actor.follow(insertion.min_jerk(here, target), duration=duration, hold=hold)
+        done = actor.follow(insertion.min_jerk(here, target), duration=duration, hold=hold, tolerance=tolerance)
+        if isinstance(done, Refusal) and not actor.reach(target, duration=duration, hold=hold, tolerance=tolerance,
+                                                         at_rest=False):
+            self._log(kind, actor.effector, goal, np.array([target]), False, refused=done.why)
+            return False
         r = actor.rollouts[-1]
-        ok = bool(r.reached)
-        self._log(kind, actor.effector, goal, r.x[actor.effector], ok, (r,))
-        return ok
+        self._log(kind, actor.effector, goal, r.x[actor.effector], True, (r,))
+        return True
 
     def home(self, q_home: np.ndarray) -> None:
         """Bring the robot's body back to the posture imagination starts from (nothing to do for floating hands).
@@ -133,9 +160,13 @@ class Executor:
         r = self.schema.reach(dict(home), q0=start, duration=max(MIN_DURATION, far / SPEED), settings=OVERT,
                               fields=[table, *objects, Posture(q_ref=np.asarray(q_home, dtype=float),
                                                                stiffness=HOME_PULL)])
-        self.world.execute(r)
         first = next(iter(home))
-        self._log("retract", first, "home", r.x[first], bool(r.reached), (r,))
+        why = judged_failed(r, tolerance=HOME_TOLERANCE)
+        if why:  # the body stays where it is; the next movement starts from there (the actor's rule)
+            self._log("retract", first, "home", np.array([home[first]]), False, refused=why)
+            return
+        self.world.execute(r)
+        self._log("retract", first, "home", r.x[first], True, (r,))
 
     def push(self, pushing: Any, obj: str, goal_xy: np.ndarray, effector: str, q0: np.ndarray, *,
              max_rounds: int = 40) -> PushOutcome:
@@ -190,11 +221,12 @@ class Executor:
             self.schema.detach_tool(tip)
             self._log("detach", hand, tool, np.array([self.world.effector_position(hand)]))
 
-    def explore_grasp(self, part: str, effector: str, q0: np.ndarray) -> bool:
+    def explore_grasp(self, part: str, effector: str, q0: np.ndarray) -> bool | None:
         """An exploratory grasp: come down on the part, close the hand, open it again and lift the hand.
 
         Returns:
-            Whether the grasp engaged (what the action hub then learns).
+            Whether the grasp engaged (what the action hub then learns); None when a movement to the part
+            was refused (:attr:`stopped_by` says why): the grasp was not tried, so nothing is learnt.
 
         """
         with self._timed():
@@ -203,29 +235,33 @@ class Executor:
             seen = look_at(w, part)
             top = insertion.grasp_point(np.asarray(seen.position), seen.extents, hand_radius=self._hand(effector))
             ok = self._move(actor, "reach", f"above {part}", top + [0.0, 0.0, insertion.APPROACH])
-            if self.embodied:  # the hand's reach below its frame, in the posture it comes down in
+            if ok and self.embodied:  # the hand's reach below its frame, in the posture it comes down in
                 top = insertion.grasp_point(np.asarray(seen.position), seen.extents, hand_radius=self._hand(effector))
-            ok = ok and self._move(actor, "reach", part, top)
+            ok = ok and self._move(actor, "reach", part, top, tolerance=TOUCH_TOLERANCE)
             held = ok and w.grasp(effector, part)
-            self._log("explore", effector, f"grasp {part}", np.array([w.effector_position(effector)]), held)
+            if ok:
+                self._log("explore", effector, f"grasp {part}", np.array([w.effector_position(effector)]), held)
             w.release(effector)
             self._move(actor, "retract", "up", actor.hand + [0.0, 0.0, insertion.APPROACH])
             self.home(q0)
             w.settle(0.3)
-            return bool(held)
+            return bool(held) if ok else None
 
     def assemble(self, part: str, into: str, effector: str, q0: np.ndarray, *, tallest: float) -> float:
         """Pick the part up, carry it over to the hole, slide its screw in, let go and lift the hand.
 
         The targets are recomputed from what the agent sees now (the part and the other object, and the
         sites it expects on them) and, once the part is held, from the offset between the hand (which
-        the body feels) and where the screw was seen before the grasp.
+        the body feels) and where the screw was seen before the grasp. A movement that imagination
+        judges failed is refused and ends the assembly there (:attr:`stopped_by`): a held part is let go.
 
         Returns:
             The final distance between the screw's tip and the hole (m) as the world measures it: the
-            experimenter's verdict on the outcome, never read by the reasoning; inf if the grasp failed.
+            experimenter's verdict on the outcome, never read by the reasoning; inf if the grasp failed
+            or a movement before the release was refused.
 
         """
+        self.stopped_by = None
         with self._timed():
             w = self.world
             actor = Actor(w, self.schema, effector, q0=q0, handling=(part, into))
@@ -235,23 +271,25 @@ class Executor:
             radius = self._hand(effector)
             plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=screw, hole=hole, tallest=tallest,
                                        hand_radius=radius)
-            self._move(actor, "reach", f"above {part}", plan.above)
+            if not self._move(actor, "reach", f"above {part}", plan.above):
+                return self._stop()
             if self.embodied:  # the hand's reach below its frame, in the posture it comes down in
                 radius = self._hand(effector)
                 plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=screw, hole=hole,
                                            tallest=tallest, hand_radius=radius)
-            self._move(actor, "reach", f"{part}", plan.grasp)
+            if not self._move(actor, "reach", f"{part}", plan.grasp, tolerance=TOUCH_TOLERANCE):
+                return self._stop()
             held = w.grasp(effector, part)
             self._log("grasp", effector, part, np.array([w.effector_position(effector)]), held)
             if not held:
                 return float("inf")
             grasp = w.effector_position(effector)
             offset = screw - grasp
-            if self.embodied:  # the wrist keeps its pose while carrying, so the part keeps its heading
-                rotation = self.schema.body.frame_placement(w.q, effector).rotation
-                actor.fields = [Orientation(effector=effector, rotation=rotation)]
+            if self.embodied:  # the wrist keeps its pose while carrying (:mod:`wrist`), so the part keeps its heading
+                actor.fields = [wrist.grasp_wrist(self.schema, w.q_command, effector)]
             moves = (("carry", f"{part} up", "lift"), ("carry", f"{part} over {into}", "over"),
                      ("carry", f"{part} down next to {into}", "pre"), ("insert", f"{part} into {into}", "insert"))
+            stopped = None
             for k, (kind, goal, where) in enumerate(moves):
                 # A floating effector carries the part without turning it: the offset seen at the grasp
                 # serves every move. The robot's wrist may still turn it a little: look again before each.
@@ -262,21 +300,33 @@ class Executor:
                 if k == 0 or self.embodied:
                     plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=screw, hole=hole,
                                                tallest=tallest, offset=offset, grasp=grasp, hand_radius=radius)
-                self._move(actor, kind, goal, getattr(plan, where), hold=INSERT_HOLD if kind == "insert" else 0.0)
+                hold = INSERT_HOLD if kind == "insert" else 0.0
+                if not self._move(actor, kind, goal, getattr(plan, where), hold=hold):
+                    stopped = self.refusal
+                    break
             w.release(effector)
             actor.fields = []
             self._log("release", effector, part, np.array([w.effector_position(effector)]))
             self._move(actor, "retract", "up", actor.hand + [0.0, 0.0, insertion.APPROACH])
             w.settle(0.5)
+            if stopped is not None:
+                self.stopped_by = stopped
+                return float("inf")
             return float(np.linalg.norm(w.site_position(f"{part}/screw") - w.site_position(f"{into}/hole")))
+
+    def _stop(self) -> float:
+        """End an assembly at the refusal just logged: :attr:`stopped_by` names it; no distance to report (inf)."""
+        self.stopped_by = self.refusal
+        return float("inf")
 
     def reach_block(self, goal: object, va: Any, q0: np.ndarray, *, grasp: bool) -> bool:
         """Execute a simulated reach (or grasp) along the targets of its covert rollouts."""
         with self._timed():
             actor = Actor(self.world, self.schema, va.effector, q0=q0, handling=(va.goal,))
+            for r in va.rollouts:  # a refused reach ends the block: the rest would start where it did not go
+                if not self._move(actor, "reach", va.goal, r.target[va.effector][-1]):
+                    return False
             ok = True
-            for r in va.rollouts:
-                ok = self._move(actor, "reach", va.goal, r.target[va.effector][-1]) and ok
             if grasp:
                 held = self.world.grasp(va.effector, va.goal)
                 self._log("grasp", va.effector, va.goal, np.array([self.world.effector_position(va.effector)]), held)
