@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import pmp_schema as pmp
@@ -52,19 +52,46 @@ def _hard_case(body, schema, rng):
     return q0, target, Obstacle.sphere(centre, 0.05, stiffness=0.0)  # contacts only: the hand slides on it
 
 
+#: rad: the two engines' steps from the same state differ by round-off amplified by the contact rows
+#: (seeds 835308 and 4706 on iCub: 1.13e-9 and 2.40e-9 rad in one covert step).
+STEP_TOLERANCE = 3e-9
+
+
+def _rounding_floor(jac: np.ndarray, force_g: np.ndarray) -> float:
+    """How finely float64 resolves the step dq = A J^T (G F) of the rows ``jac`` (rad; A <= 1).
+
+    Each joint's motion is a sum of terms J_ij (G F)_i as large as sum_i |J_ij| |G F_i|: rounded to
+    eps times that, whatever the summation order, however small their sum.
+    """
+    return float(np.finfo(float).eps * np.max(np.abs(force_g)) * np.max(np.sum(np.abs(jac), axis=0)))
+
+
 class _Shadow:
-    """Takes every step with both solvers from the same state and records how far they differ."""
+    """Takes every step with both solvers from the same state and records how far they differ.
+
+    ``worst_step`` is the largest difference (rad) over the bound :data:`STEP_TOLERANCE` plus the
+    step's :func:`_rounding_floor` with the reference's multipliers. A step whose two contact rows
+    hold against the task rows on the last free joints (15 of talos's 16 stopped, seed 100085; 5 of
+    panda's 7, seed 44417) has multipliers G F of 9e10 and 6e11, whose terms cancel to a step of
+    about 1 rad: there the engines differ by 2.6e-7 and 3.4e-6 rad, and a 60-digit solve of the
+    same step puts both within 3.1e-6 rad of the exact one, under its floor of 4.5e-5 and 1.4e-4 rad
+    (the other steps' floors stay under 6e-9 rad, so the bound stays 3e-9 rad to a factor 3).
+    """
 
     reads_data = True
 
     def __init__(self, network) -> None:
         self.compiled, self.reference = KernelSolver(), GraphSolver(network)
-        self.steps, self.worst_q, self.worst_force = 0, 0.0, 0.0
+        self.steps, self.worst_step, self.worst_force = 0, 0.0, 0.0
 
-    def step(self, *args, **kwargs):
-        new, new_r = self.compiled.step(*args, **kwargs), self.reference.step(*args, **kwargs)
+    def step(self, plan, pose, q, err, h, tau, scale, damping, hard, *, passes, stops):
+        args = (plan, pose, q, err, h, tau, scale, damping, hard)
+        new = self.compiled.step(*args, passes=passes, stops=stops)
+        new_r = self.reference.step(*args, passes=passes, stops=stops)
         self.steps += 1
-        self.worst_q = max(self.worst_q, float(np.max(np.abs(new - new_r))))
+        rows = pose.jac if hard is None else np.vstack([pose.jac, hard[0]])  # those kept are among them
+        bound = STEP_TOLERANCE + _rounding_floor(rows, self.reference.force_g)
+        self.worst_step = max(self.worst_step, float(np.max(np.abs(new - new_r))) / bound)
         return new
 
     def _force(self, f, ref) -> None:
@@ -80,11 +107,13 @@ class _Shadow:
 @pytest.mark.parametrize("robot", list(ROBOTS))
 @settings(max_examples=4, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1))
+@example(seed=44417)  # panda: a step of 5 stopped joints and 2 contact rows, multipliers of 6e11 N
+@example(seed=100085)  # talos: 15 of 16 joints stopped, 2 contact rows, multipliers of 9e10 N
 def test_every_step_of_the_engine_equals_the_graph_walk(schemas, robot: str, seed: int) -> None:
     """From the same state, the compiled step and the plain-Python graph walk agree to 3e-9 rad.
 
-    (A contact row outweighs the task rows by 1e6, and multiplies the round-off of the two summation
-    orders as much: seeds 835308 and 4706 on iCub differ by 1.13e-9 and 2.40e-9 rad in one covert step.)
+    Plus the step's rounding floor (:class:`_Shadow`): a contact row outweighs the task rows by 1e6
+    and multiplies the round-off of the two summation orders as much.
     """
     body, schema = schemas[robot]
     q0, target, sphere = _hard_case(body, schema, np.random.default_rng(seed))
@@ -97,7 +126,7 @@ def test_every_step_of_the_engine_equals_the_graph_walk(schemas, robot: str, see
         plan = BoundNetwork(net, [*goals, *fields], q0)
         build_rollout(plan, shadow, integrate(plan, shadow, q0.copy(), 1.0, st_).arrays(plan), st_, lazy=False)
         assert shadow.steps >= st_.steps
-        assert shadow.worst_q < 3e-9 and shadow.worst_force < 1e-9  # rad; N or N m relative to the largest
+        assert shadow.worst_step < 1.0 and shadow.worst_force < 1e-9  # of the bound; N or N m relative to the largest
 
 
 @pytest.mark.parametrize("robot", ["icub", "panda"])
