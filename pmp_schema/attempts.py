@@ -16,7 +16,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from pmp_schema.modes import DEFAULT_RANGE, PAPER_RANGE, POSE_FIRST, POSE_RETRIES, Retry, retries_for
+from pmp_schema.modes import DEFAULT_RANGE, PAPER_RANGE, POSE_RETRIES, Retry, reach_attempts, retries_for
 from pmp_schema.network.assembly import Network
 from pmp_schema.network.contributions import Contribution, Orientation, PointAttractor, Posture
 from pmp_schema.network.engine import relax
@@ -56,18 +56,16 @@ def attempts(start: np.ndarray, fields: Sequence[Contribution], settings: Relaxa
              poses: bool = False) -> Iterator[Attempt]:
     """The relaxations a reach tries in turn until one reaches.
 
-    The first is the caller's (:data:`~pmp_schema.modes.POSE_FIRST` instead for a covert reach with
-    a full target rotation and retries); each of the first ``retries`` of
-    :data:`~pmp_schema.modes.RETRIES` (of :data:`~pmp_schema.modes.POSE_RETRIES` for pose goals,
-    ``poses``, or a full target rotation among the fields) then changes only what it names. Lazy: a
-    reach that the first relaxation settles builds no retry.
+    With ``retries=0`` the caller's alone. Otherwise those of
+    :func:`~pmp_schema.modes.reach_attempts` (``poses``: pose goals, else a full target rotation
+    among the fields makes a pose reach): its first (the caller's, or
+    :data:`~pmp_schema.modes.POSE_FIRST` for a covert pose reach), then the first ``retries`` of its
+    retries, each changing only what it names. Lazy: a reach that the first relaxation settles builds
+    no retry.
     """
     all_fields = mode_fields(fields, start, mode, posture_stiffness)
-    table = POSE_RETRIES if poses else retries_for(fields)
-    if mode == "covert" and table is POSE_RETRIES and retries > 0:
-        yield _changed(POSE_FIRST, all_fields, start, settings, limits)
-    else:
-        yield Attempt((), all_fields, settings)
+    first, table = reach_attempts(fields, mode=mode, poses=poses) if retries > 0 else (None, ())
+    yield Attempt((), all_fields, settings) if first is None else _changed(first, all_fields, start, settings, limits)
     for retry in table[:retries]:
         yield _changed(retry, all_fields, start, settings, limits)
 
@@ -137,7 +135,7 @@ class PreparedReach:
         fields: the caller's fields (the mode's defaults are added to each attempt).
         settings: the caller's settings (each retry changes only what it names).
         duration: movement time (s).
-        retries: how many retries follow the first relaxation.
+        retries: how many retries follow the first relaxation (:func:`attempts`).
         mode: the reach's mode ("covert", "overt", "paper" or "follow").
         posture_stiffness: the schema's pull towards the start posture (N m/rad).
         engine: "default", or "reference" (nothing is compiled then).

@@ -20,7 +20,7 @@ from pmp_schema.errors import (
     LimitExceededError,
     UnknownFrameError,
 )
-from pmp_schema.modes import MODES, POSE_RETRIES, Retry, retries_for
+from pmp_schema.modes import MODES, Retry, default_retries, reach_attempts
 from pmp_schema.network.contributions import Contribution, PointAttractor, Task
 from pmp_schema.network.engine import compiled
 from pmp_schema.network.engine.bound import BoundNetwork, pull_points
@@ -242,9 +242,9 @@ def reach_many(
     n = next(iter(checked.values())).shape[0]
     if not isinstance(mode, str) or mode not in MODES:
         raise InvalidParameterError(f"mode must be one of {sorted(MODES)}, got {mode!r}")
-    table = POSE_RETRIES if rotations else retries_for(fields)  # reach()'s retries for the goals
-    retries = 0 if mode == "paper" else len(table)  # reach()'s default for the mode
-    _check_size(n, settings or MODES[mode], table[:retries], rollouts)
+    retries = default_retries(fields, mode=mode, poses=bool(rotations))  # reach()'s default for the goals and mode
+    first, table = reach_attempts(fields, mode=mode, poses=bool(rotations))
+    _check_size(n, settings or MODES[mode], ([first] if first and retries else []) + list(table[:retries]), rollouts)
     starts = _starts(schema, q0, n)
     arguments.relax_arguments(schema, q0=starts[0], duration_s=duration, fields=fields, settings_=settings,
                                retries=retries)

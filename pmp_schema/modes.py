@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -151,7 +151,8 @@ POSE_RETRIES = (
 #: retries began. Measured on the same 200 poses of each robot (1e-5 m, 1e-5 rad), ``reach_many``'s
 #: CPU per pose fell from 0.099 / 0.097 / 0.088 / 0.107 / 0.072 / 0.048 ms to 0.077 / 0.069 / 0.059 /
 #: 0.080 / 0.046 / 0.042 ms (kinova, ur5, panda, z1, xarm, iCub arm), as many poses reached (100 / 99.5
-#: / 99.5 / 99.5 / 100 / 100 %). ``retries=0`` and the overt mode run the caller's relaxation.
+#: / 99.5 / 99.5 / 100 / 100 %). ``retries=0`` and the overt mode run the caller's relaxation. Its
+#: retries are those of :data:`POSE_RETRIES` after the first (:func:`reach_attempts`).
 POSE_FIRST = Retry(f"the paper's isotropic spring (k = {PAPER_STIFFNESS:g} N/m) on the caller's grid without "
                    "step control, up to 20 Gauss-Newton relaxations at t = T damped by the error "
                    f"(Levenberg-Marquardt, {POSE_LEVENBERG:g} |e|^2), with a pull to the start (1 N m/rad)", 1,
@@ -164,9 +165,36 @@ def retries_for(contributions: Sequence[object]) -> tuple[Retry, ...]:
     return POSE_RETRIES if pose else RETRIES
 
 
+class ReachAttempts(NamedTuple):
+    """The relaxations of a reach with retries: the one it runs first, and the retries that may follow it."""
+
+    first: Retry | None  # None: the caller's relaxation
+    retries: tuple[Retry, ...]  # a reach's ``retries=N`` runs the first N of them after ``first``
+
+
+def reach_attempts(contributions: Sequence[object], *, mode: str, poses: bool = False) -> ReachAttempts:
+    """The relaxations of a reach with retries, towards the goals and fields ``contributions`` (``poses``: pose goals).
+
+    A covert reach with a full target rotation runs :data:`POSE_FIRST` first and then the retries of
+    :data:`POSE_RETRIES` after its first: POSE_FIRST is that retry on the caller's grid, and its
+    10-step copy ran nearly the same relaxation again (the same one when the caller's grid has 10 steps
+    or more). Every other reach runs the caller's relaxation first, then all of
+    :func:`retries_for`'s. A reach with ``retries=0`` runs the caller's relaxation alone.
+    """
+    table = POSE_RETRIES if poses else retries_for(contributions)
+    if mode == "covert" and table is POSE_RETRIES:
+        return ReachAttempts(POSE_FIRST, POSE_RETRIES[1:])
+    return ReachAttempts(None, table)
+
+
+def default_retries(contributions: Sequence[object], *, mode: str, poses: bool = False) -> int:
+    """A reach's ``retries`` when the caller gives none: all of :func:`reach_attempts`' retries, none in paper mode."""
+    return 0 if mode == "paper" else len(reach_attempts(contributions, mode=mode, poses=poses).retries)
+
+
 MODES = {"covert": COVERT, "overt": OVERT, "paper": PAPER}
 DEFAULT_RANGE = JointRange()  # the default joint range: stops at the limits
 
 __all__ = ["COVERT", "DEFAULT_RANGE", "MODES", "OVERT", "PAPER", "PAPER_RANGE", "PAPER_STIFFNESS", "POSE_FIRST",
-           "POSE_RESTARTS", "POSE_LEVENBERG", "POSE_RETRIES", "RANDOM_RESTARTS", "RESTART_WITHIN", "RETRIES", "Retry",
-           "retries_for"]
+           "POSE_RESTARTS", "POSE_LEVENBERG", "POSE_RETRIES", "RANDOM_RESTARTS", "RESTART_WITHIN", "RETRIES",
+           "ReachAttempts", "Retry", "default_retries", "reach_attempts", "retries_for"]

@@ -25,6 +25,8 @@ from pmp_schema.modes import (  # noqa: F401  (re-exported: the modes and retrie
     RESTART_WITHIN,
     RETRIES,
     Retry,
+    default_retries,
+    reach_attempts,
     retries_for,
 )
 from pmp_schema.network import Network, assemble
@@ -211,14 +213,18 @@ class BodySchema:
                 stiffness of ``PAPER_STIFFNESS`` N/m, 4000 TBG steps, the joint range as a barrier torque
                 and no posture pull (curved paths, an early speed peak; checked against an ODE solver).
             settings: integration settings, overriding the mode's.
-            retries: how many of the fallback relaxations (:data:`RETRIES`; :data:`POSE_RETRIES`, short
-                relaxations and restarts, for a full target rotation) to run when a target is missed;
-                each starts at q0, changes only what it names (``r.changed``), and the closest rollout
-                (the least distance and angle in tolerances: :func:`~pmp_schema.attempts.shortfall`) is
-                returned. Default all, and 0 in paper mode (a retry is no longer Eq. 3). The pulls to
-                drawn postures of a point goal run only for a miss within ``RESTART_WITHIN`` (0.1 m);
-                those of a pose for every miss. A covert pose reach with retries starts with
-                :data:`~pmp_schema.modes.POSE_FIRST` instead of the caller's relaxation.
+            retries: how many fallback relaxations to run after the first when a target is missed
+                (:func:`~pmp_schema.modes.reach_attempts`): the first N of :data:`RETRIES` (of
+                :data:`POSE_RETRIES`, short relaxations and restarts, for a full target rotation). A
+                covert pose reach with retries runs :data:`~pmp_schema.modes.POSE_FIRST` first, the
+                first pose retry on the caller's grid, instead of the caller's relaxation; its
+                fallbacks are then the pose retries after the first (up to ``len(POSE_RETRIES) - 1``),
+                so ``retries=N`` runs POSE_FIRST and ``POSE_RETRIES[1:N + 1]``. Each starts at q0,
+                changes only what it names (``r.changed``), and the closest rollout (the least
+                distance and angle in tolerances: :func:`~pmp_schema.attempts.shortfall`) is returned;
+                ``r.attempts`` counts the first and the retries run. Default all, and 0 in paper mode
+                (a retry is no longer Eq. 3). The pulls to drawn postures of a point goal run only for
+                a miss within ``RESTART_WITHIN`` (0.1 m); those of a pose for every miss.
             engine: "default", or "reference" to walk the graph node by node (slow; for checking).
 
         Returns:
@@ -242,14 +248,14 @@ class BodySchema:
                                   retries=0 if retries is None else retries)
         effectors, positions, rotations = self._split_targets(targets)
         if rotations is None:  # points: no goal objects unless an attempt needs them
-            n = (0 if mode == "paper" else len(retries_for(fields))) if retries is None else retries
+            n = default_retries(fields, mode=mode) if retries is None else retries
             prepared = self.prepared(effectors, self._start(q0), fields, settings or MODES[mode], float(duration),
                                      retries=int(n), mode=mode, engine=engine)
             if key is not None:
                 self._keep_arguments(key, prepared, fields, settings)
             return prepared.relax(points=positions)
         goals = [g for e, p, r in zip(effectors, positions, rotations, strict=True) for g in poses.goals_of(e, p, r)]
-        n = (0 if mode == "paper" else len(retries_for([*goals, *fields]))) if retries is None else retries
+        n = default_retries(fields, mode=mode, poses=True) if retries is None else retries
         prepared = self.prepared(effectors, self._start(q0), fields, settings or MODES[mode], float(duration),
                                  retries=int(n), mode=mode, engine=engine, poses=True)
         return prepared.relax(goals)

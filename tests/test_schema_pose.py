@@ -14,7 +14,7 @@ import pmp_schema as pmp
 from pmp_schema import poses as pmp_poses
 from pmp_schema.attempts import closer, rollout_shortfall, shortfall
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError
-from pmp_schema.modes import COVERT, POSE_FIRST, POSE_RETRIES, RETRIES, retries_for
+from pmp_schema.modes import COVERT, POSE_FIRST, POSE_RETRIES, RETRIES, reach_attempts, retries_for
 from pmp_schema.network import Orientation, RelaxationSettings
 from pmp_schema.network.contributions.orientation import ORTHONORMAL, as_rotation
 from pmp_schema.network.engine import kernels, relax
@@ -112,7 +112,7 @@ def test_icub_poses_reached_within_both_tolerances(icub_schema, seed: int) -> No
     angle = Rotation.from_matrix(pose.rotation @ final.rotation.T).magnitude()
     assert abs(angle - r.angle_error["r_hand"]) < 1e-9
     assert r.reached == (np.linalg.norm(final.translation - pose.translation) < 1e-4 and angle < 1e-4)
-    assert r.reached or r.attempts == 1 + len(POSE_RETRIES)
+    assert r.reached or r.attempts == len(POSE_RETRIES)  # POSE_FIRST, then the pose retries after the first
 
 
 @pytest.fixture(scope="module")
@@ -221,13 +221,13 @@ def ur5():
 
 
 def test_a_pose_that_only_a_restart_reaches(ur5) -> None:
-    """A pose the three short retries miss is reached by a pull to a drawn posture, in reach and reach_many alike."""
+    """A pose the three short relaxations miss is reached by a pull to a drawn posture, in reach and reach_many too."""
     body, schema = ur5
     pose = _poses(body, "tool0", 9, seed=8)[8]
-    without = schema.reach({"tool0": pose}, settings=FINE, retries=3)
-    assert not without.reached and without.attempts == 4
+    without = schema.reach({"tool0": pose}, settings=FINE, retries=2)  # POSE_FIRST, the long way round, the softer
+    assert not without.reached and without.attempts == 3
     r = schema.reach({"tool0": pose}, settings=FINE)
-    assert r.reached and r.attempts > 4 and "drawn inside the limits" in r.changed[0]
+    assert r.reached and r.attempts > 3 and "drawn inside the limits" in r.changed[0]
     final = body.frame_placement(r.q_final, "tool0")  # Pinocchio's FK, not the rollout's own errors
     assert np.linalg.norm(final.translation - pose.translation) < 1e-5
     assert Rotation.from_matrix(pose.rotation @ final.rotation.T).magnitude() < 1e-5
@@ -250,12 +250,12 @@ def test_a_missed_pose_returns_the_attempt_closest_in_distance_and_angle(ur5) ->
     rng = np.random.default_rng(3)
     far = [pin.SE3(pin.exp3(rng.normal(size=3)), np.array([1.5, 0.0, 0.3]) + 0.1 * rng.normal(size=3))
            for _ in range(6)]
-    prepared = schema.prepared(("tool0",), body.neutral(), (), FINE, 1.0, retries=len(POSE_RETRIES), mode="covert",
-                               poses=True)
+    every = len(POSE_RETRIES) - 1  # all the retries of a covert pose reach: those after the first
+    prepared = schema.prepared(("tool0",), body.neutral(), (), FINE, 1.0, retries=every, mode="covert", poses=True)
     differs = 0
     for pose in far:
         goals = pmp_poses.goals("tool0", pose)
-        each = [prepared.relax_one(prepared.bound(k, goals), goals) for k in range(1 + len(POSE_RETRIES))]
+        each = [prepared.relax_one(prepared.bound(k, goals), goals) for k in range(1 + every)]
         assert not any(a.reached for a in each)
         best = each[int(np.argmin([rollout_shortfall(a) for a in each]))]
         differs += best is not each[int(np.argmin([a.residual for a in each]))]
@@ -271,10 +271,11 @@ def test_a_missed_pose_returns_the_attempt_closest_in_distance_and_angle(ur5) ->
 def test_a_pose_reach_on_a_bound_plan_is_the_relaxation_bound_anew(panda) -> None:
     """An attempt towards another pose turns the bound plan's goals: relax()'s rollout on a new plan, bit for bit."""
     body, schema, _ = panda
-    prepared = schema.prepared(("panda_hand_tcp",), body.neutral(), (), FINE, 1.0, retries=len(POSE_RETRIES),
-                               mode="covert", poses=True)
+    every = len(POSE_RETRIES) - 1  # all the retries of a covert pose reach: those after the first
+    prepared = schema.prepared(("panda_hand_tcp",), body.neutral(), (), FINE, 1.0, retries=every, mode="covert",
+                               poses=True)
     first = pmp_poses.goals("panda_hand_tcp", _poses(body, "panda_hand_tcp", 1, seed=11)[0])
-    prepared.bound(len(POSE_RETRIES), first)  # every attempt bound with another pose
+    assert prepared.bound(every, first) is not None and prepared.bound(every + 1, first) is None  # every attempt bound
     for k, pose in zip([0, 1, 2, 5], _poses(body, "panda_hand_tcp", 4, seed=12), strict=True):
         goals = pmp_poses.goals("panda_hand_tcp", pose)
         b = prepared.bound(k, goals)
@@ -348,3 +349,30 @@ def test_a_covert_pose_reach_starts_with_the_damped_isotropic_relaxation(ur5) ->
     by_first = sum(r.reached and r.attempts == 1 for r in first)
     assert by_first >= sum(r.reached for r in caller) + 5, (by_first, sum(r.reached for r in caller))
     assert POSE_FIRST.settings(FINE).steps == FINE.steps  # on the caller's grid
+
+
+def test_a_covert_pose_reach_does_not_run_the_first_pose_retry_again(ur5) -> None:
+    """Covert: POSE_FIRST, then POSE_RETRIES[1:N + 1] for retries=N; overt: the caller's, then POSE_RETRIES[:N]."""
+    body, schema = ur5
+    goals = pmp_poses.goals("tool0", _poses(body, "tool0", 1, seed=2)[0])
+
+    def changed(mode: str, retries: int) -> list[tuple[str, ...]]:
+        prepared = schema.prepared(("tool0",), body.neutral(), (), FINE, 1.0, retries=retries, mode=mode, poses=True)
+        out, k = [], 0
+        while (b := prepared.bound(k, goals)) is not None:
+            out.append(b.changed)
+            k += 1
+        return out
+
+    pose_retries = [(r.what,) for r in POSE_RETRIES]
+    assert changed("covert", 3) == [(POSE_FIRST.what,), *pose_retries[1:4]]
+    assert changed("covert", 99) == [(POSE_FIRST.what,), *pose_retries[1:]]  # len(POSE_RETRIES) attempts in all
+    assert changed("overt", 3) == [(), *pose_retries[:3]]
+    assert changed("covert", 0) == [()]  # the caller's relaxation alone
+    assert reach_attempts([], mode="covert", poses=True).retries == POSE_RETRIES[1:]
+    assert reach_attempts([Orientation("tool0", rotation=np.eye(3))], mode="covert").first is POSE_FIRST
+    assert reach_attempts([], mode="covert") == (None, RETRIES)  # points keep the caller's relaxation and RETRIES
+    missed = schema.reach({"tool0": pin.SE3(np.eye(3), np.array([2.0, 0.0, 0.3]))}, settings=FINE)  # out of reach
+    assert not missed.reached and missed.attempts == len(POSE_RETRIES)
+    assert schema.reach_many([pin.SE3(np.eye(3), np.array([2.0, 0.0, 0.3]))], settings=FINE).attempts[0] == len(
+        POSE_RETRIES)
