@@ -17,15 +17,15 @@ built before its timing. Run:
     python benchmarks/bench_pose.py [--n 500] [--pink-n 50] [--cases panda,ur5,kinova,xarm,z1,icub_arm]
 
 Measured (200 poses each, one run on a loaded 2-core machine; covert pose reaches start with
-``modes.POSE_FIRST``, then the pose retries of ``modes.POSE_RETRIES`` with their Gauss-Newton steps
-damped by the error, ``modes.POSE_LEVENBERG``): PMP 99.5 / 99.5 / 100 / 100 / 99.5 / 100 % on panda,
-ur5, kinova, xarm, z1 and the iCub arm by the independent check (TRAC-IK 83.5 / 93.0 / 98.0 / 91.5 /
-96.5 / 83.0 %); the sequential reach's median 1.62 / 2.48 / 1.67 / 4.00 / 1.85 / 2.61x faster than
-TRAC-IK's; reach_many's throughput per core 13.4 / 17.2 / 8.1 / 22.8 / 9.4 / 19.7x TRAC-IK's (its CPU
-per pose 0.106 / 0.074 / 0.097 / 0.070 / 0.142 / 0.080 ms in that run; on a quieter machine 0.059 /
-0.069 / 0.077 / 0.046 / 0.080 / 0.042 ms, against 0.088 / 0.097 / 0.099 / 0.072 / 0.107 / 0.048 ms when
-the caller's undamped covert relaxation came first; TRAC-IK's own CPU per pose varies from run to run
-with the load, 0.6-1.6 ms).
+``modes.POSE_FIRST``, then the pose retries of ``modes.POSE_RETRIES`` after the first, with their
+Gauss-Newton steps damped by the error, ``modes.POSE_LEVENBERG``): PMP 99.5 / 99.5 / 100 / 100 / 99.5 /
+100 % on panda, ur5, kinova, xarm, z1 and the iCub arm by the independent check (TRAC-IK 85.0 / 95.0 /
+97.0 / 89.0 / 94.0 / 83.0 %); the sequential reach's median 2.10 / 1.98 / 2.86 / 2.64 / 1.86 / 3.28x
+faster than TRAC-IK's; reach_many's throughput per core 14.1 / 16.0 / 15.9 / 23.9 / 8.2 / 30.1x TRAC-IK's
+(its CPU per pose 0.107 / 0.069 / 0.079 / 0.075 / 0.146 / 0.043 ms in that run). Leaving out the first
+pose retry after POSE_FIRST, its 10-step copy, cut reach_many's CPU per pose by 0 / 8 / 14 / 10 / 4 /
+20 % (the least of 4 interleaved runs in one process, as many reached); TRAC-IK's own CPU per pose
+varies from run to run with the load, 0.6-1.8 ms.
 """
 
 from __future__ import annotations

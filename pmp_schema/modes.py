@@ -152,7 +152,9 @@ POSE_RETRIES = (
 #: CPU per pose fell from 0.099 / 0.097 / 0.088 / 0.107 / 0.072 / 0.048 ms to 0.077 / 0.069 / 0.059 /
 #: 0.080 / 0.046 / 0.042 ms (kinova, ur5, panda, z1, xarm, iCub arm), as many poses reached (100 / 99.5
 #: / 99.5 / 99.5 / 100 / 100 %). ``retries=0`` and the overt mode run the caller's relaxation. Its
-#: retries are those of :data:`POSE_RETRIES` after the first (:func:`reach_attempts`).
+#: retries are those of :data:`POSE_RETRIES` after the first (:func:`reach_attempts`): leaving out that
+#: 10-step copy cut ``reach_many``'s CPU per pose by 0 / 8 / 14 / 10 / 4 / 20 % (panda, ur5, kinova,
+#: xarm, z1, iCub arm; the least of 4 interleaved runs), as many poses reached.
 POSE_FIRST = Retry(f"the paper's isotropic spring (k = {PAPER_STIFFNESS:g} N/m) on the caller's grid without "
                    "step control, up to 20 Gauss-Newton relaxations at t = T damped by the error "
                    f"(Levenberg-Marquardt, {POSE_LEVENBERG:g} |e|^2), with a pull to the start (1 N m/rad)", 1,
