@@ -18,18 +18,18 @@ Measured (100 targets, one run each, compiled kernels, a loaded 2-core machine):
 against the plain reach of the same targets; cost ratio of the totals (mean) and of the medians.
 
     case           plain: reached finals/samples in | SelfCollision: reached finals/samples in  mean  median
-    panda                  100 %      1 /  29       |                 99 %      0 / 0            13.3x   7.6x
-    ur5                    100 %      3 /  58       |                 99 %      1 / 1            13.2x   6.5x
-    kinova                 100 %      8 /  80       |                 98 %      0 / 0            64.3x  25.9x
-    xarm                   100 %      1 / 147       |                 99 %      1 / 1            10.8x   6.1x
-    z1                     100 %      2 / 158       |                100 %      0 / 0             6.3x   5.7x
-    iCub bimanual          100 %     77 / 428       |                 39 %     50 / 160         608x   591x
+    panda                  100 %      1 /  29       |                 99 %      0 / 0            11.3x   6.3x
+    ur5                    100 %      3 /  58       |                 99 %      0 / 0            10.0x   7.9x
+    kinova                 100 %      8 /  80       |                 91 %      0 / 0            19.9x  14.8x
+    xarm                   100 %      1 / 147       |                 99 %      0 / 0             6.9x   5.7x
+    z1                     100 %      2 / 158       |                100 %      0 / 0             6.0x   5.6x
+    iCub bimanual          100 %     77 / 428       |                 40 %     29 / 161        1182x   998x
 
-Before the verdict measured only what may collide and the volume kernels' broad phase (same run of
-the same script on the previous code): median ratios 104x, 59x, 662x, 114x, 15x and 1317x. The
-iCub's misses: its relaxations with the field end 0.3-0.8 m from the targets, the arms thrown
-through the head and chest by hard steps on nearly dependent contact rows and by the terminal
-hold's Gauss-Newton steps from far away (the Python loop does the same).
+The volume kernels work per joint and the verdict's sphere bounds are compiled: kinova's median reach
+with the field 2.83 -> 1.50 ms against the previous kernels in back-to-back runs (91 % reached by
+both). The iCub's misses: its relaxations with the field end 0.3-0.8 m from the targets, the arms
+jammed against the head and chest; 77 of the plain reaches' final postures self-collide, so the
+field must find another solution, which a local relaxation from the start does not.
 """
 
 from __future__ import annotations
