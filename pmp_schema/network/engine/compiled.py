@@ -206,12 +206,13 @@ def relax_arrays(
             if depth_new > CONTACT_TOLERANCE:
                 _onto_contacts(kin, support, frames, weights, kinds, joints, volume, vw, passes, stops, step_ws, hjac,
                                herr, ws, new, x_new, jac_new, r_new)
+                depth_new = deepest_into(kin, volume, new, vw)
+            depth = depth_new
         t = t_next
         q[:] = new
         ts[n], qs[n], xs[n], jacs[n], errs[n], rs[n] = t, q, x_new, jac_new, err, r_new
         if items:
             torque_into(kin, volume, q, vw, taus[n])
-            depth = deepest_into(kin, volume, q, vw)
         n += 1
         if t >= duration:
             break

@@ -189,7 +189,6 @@ def _integrate(plan: BoundNetwork, solver: Solver, q: np.ndarray, duration: floa
     if st.long_way and pose.rotations is not None:
         plan.turn_long_way(pose)
     out = Samples([0.0], [q], [pose], [None], [plan.nonlinear(q, 0.0)])
-    contacts = bool(plan.contacts)
     t, k, splits = 0.0, 1, 0
     t_next = planned[1]
     check, nl2 = st.nonlinearity > 0, st.nonlinearity**2
@@ -213,9 +212,9 @@ def _integrate(plan: BoundNetwork, solver: Solver, q: np.ndarray, duration: floa
             if ratio > 1.0:
                 new = q + (new - q) / ratio
         pose_new = plan.pose(new)
-        depth_new = _depth(plan, new)
-        if splittable and ((check and _curved(plan, err, pose, pose_new, new - q, t_next, nl2))
-                           or (contacts and through_contact(depth, depth_new))):
+        curved = splittable and check and _curved(plan, err, pose, pose_new, new - q, t_next, nl2)
+        depth_new = -np.inf if curved else _depth(plan, new)  # (a curved step is halved whatever its depth)
+        if curved or (splittable and through_contact(depth, depth_new)):
             t_next = 0.5 * (t + t_next)  # too curved for one step, or through a contact: half the interval
             splits += 1
             if restore:  # the fields read the data at q again
