@@ -189,7 +189,8 @@ def test_an_extension_built_ahead_of_time_answers_as_the_dispatcher_bit_for_bit(
     np.testing.assert_array_equal(built(a, w), _wave.dispatcher(a, w))
 
 
-def test_a_kernel_calls_its_extension_only_with_the_kinds_it_was_built_for(wave_built) -> None:
+def _counted_wave(wave_built) -> tuple[jit.Kernel, list]:
+    """A new kernel of ``_wave`` served by the built extension, and the list of the extension's calls."""
     found, built = wave_built
     calls = []
 
@@ -199,6 +200,11 @@ def test_a_kernel_calls_its_extension_only_with_the_kinds_it_was_built_for(wave_
 
     wave = jit.Kernel(_wave.py_func, {})
     wave.aot[found] = counted
+    return wave, calls
+
+
+def test_a_kernel_calls_its_extension_only_with_the_kinds_it_was_built_for(wave_built) -> None:
+    wave, calls = _counted_wave(wave_built)
     a = np.linspace(-2.0, 3.0, 8)
     np.testing.assert_array_equal(wave(a, 0.7), _wave.dispatcher(a, 0.7))
     assert len(calls) == 1 and wave.fast is None  # served by the extension, numba's dispatcher not loaded
@@ -446,15 +452,7 @@ def test_a_direct_call_enters_the_compiled_code_and_answers_as_the_kernel(monkey
 
 
 def test_a_direct_call_enters_an_extension_built_ahead_of_time(wave_built) -> None:
-    found, built = wave_built
-    calls = []
-
-    def counted(*args: object) -> np.ndarray:
-        calls.append(args)
-        return built(*args)
-
-    wave = jit.Kernel(_wave.py_func, {})
-    wave.aot[found] = counted
+    wave, calls = _counted_wave(wave_built)
     call, a = jit.DirectCall(wave), np.linspace(-2.0, 3.0, 8)
     for w in (0.7, 1.3, -2.0):
         np.testing.assert_array_equal(call(a, w), _wave.dispatcher(a, w))
