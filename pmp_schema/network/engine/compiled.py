@@ -30,7 +30,14 @@ from pmp_schema.network.engine.contact_steps import hard_step_into, volume_step_
 from pmp_schema.network.engine.sampling import SampleArrays
 from pmp_schema.network.engine.volume_arrays import compile_volume
 from pmp_schema.network.engine.volume_forces import rows_into, torque_into
-from pmp_schema.network.engine.volume_kernels import CONTACT_TOLERANCE, deepest_into, through_contact, volume_workspace
+from pmp_schema.network.engine.volume_kernels import (
+    CONTACT_TOLERANCE,
+    SHORTENINGS,
+    deepest_into,
+    shorten_into,
+    through_contact,
+    volume_workspace,
+)
 from pmp_schema.network.kinematics import program_for
 from pmp_schema.network.kinematics_kernels import kinematics
 from pmp_schema.network.paths import point_at_into
@@ -200,9 +207,12 @@ def relax_arrays(
                 continue
         if items:
             depth_new = deepest_into(kin, volume, new, vw)
-            if splittable and through_contact(depth, depth_new):  # through a contact: half the interval
-                t_next, splits = 0.5 * (t + t_next), splits + 1
-                continue
+            if through_contact(depth, depth_new):
+                if splittable:  # through a contact: half the interval
+                    t_next, splits = 0.5 * (t + t_next), splits + 1
+                    continue
+                depth_new = _shortened(kin, volume, vw, depth, q, new)  # the splits spent: a shorter step
+                _pose(kin, support, frames, weights, kinds, new, ws, x_new, jac_new, r_new)
             if depth_new > CONTACT_TOLERANCE:
                 _onto_contacts(kin, support, frames, weights, kinds, joints, volume, vw, passes, stops, step_ws, hjac,
                                herr, ws, new, x_new, jac_new, r_new)
@@ -248,6 +258,23 @@ def relax_arrays(
     if moved and items:
         torque_into(kin, volume, q, vw, taus[n - 1])
     return n, ts, qs, xs, jacs, errs, rs, taus
+
+
+@kernel
+def _shortened(kin: tuple, volume: tuple, vw: tuple, depth: float, q: np.ndarray,
+               new: np.ndarray) -> float:  # pragma: no cover
+    """The step to ``new`` halved in length until it no longer goes through a contact (in place), its depth (m).
+
+    At most :data:`~pmp_schema.network.engine.volume_kernels.SHORTENINGS` halvings; a step still through
+    a contact after them is not taken (``new`` = q), as the Python loop's ``_shortened``.
+    """
+    for _ in range(SHORTENINGS):
+        shorten_into(q, new)
+        depth_new = deepest_into(kin, volume, new, vw)
+        if not through_contact(depth, depth_new):
+            return depth_new
+    new[:] = q
+    return deepest_into(kin, volume, q, vw)
 
 
 @kernel

@@ -34,7 +34,7 @@ from pmp_schema.network.engine.reference import GraphSolver
 from pmp_schema.network.engine.sampling import Samples, build_rollout, trajectories, verdict
 from pmp_schema.network.engine.step import GN_DAMPING, KernelSolver, Solver, coefficients, step
 from pmp_schema.network.engine.toward import relax_toward
-from pmp_schema.network.engine.volume_kernels import CONTACT_TOLERANCE, through_contact
+from pmp_schema.network.engine.volume_kernels import CONTACT_TOLERANCE, SHORTENINGS, shorten_into, through_contact
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.network.rotations import goal_error
 from pmp_schema.network.settings import RelaxationSettings
@@ -220,6 +220,9 @@ def _integrate(plan: BoundNetwork, solver: Solver, q: np.ndarray, duration: floa
             if restore:  # the fields read the data at q again
                 plan.pose(q)
             continue
+        if through_contact(depth, depth_new):  # the splits spent: a shorter step
+            new, depth_new = _shortened(plan, depth, q, new)
+            pose_new = plan.pose(new)
         if depth_new > CONTACT_TOLERANCE:  # no more halving, or no deeper: press the points back onto their surfaces
             new, pose_new = _onto_contacts(plan, solver, new, pose_new, st)
             depth_new = _depth(plan, new)
@@ -233,6 +236,21 @@ def _integrate(plan: BoundNetwork, solver: Solver, q: np.ndarray, duration: floa
     if plan.speed is None:
         _hold(plan, solver, out, duration, st)
     return out
+
+
+def _shortened(plan: BoundNetwork, depth: float, q: np.ndarray, new: np.ndarray) -> tuple[np.ndarray, float]:
+    """The step to ``new`` halved in length until it no longer goes through a contact, and its depth (m).
+
+    At most :data:`~pmp_schema.network.engine.volume_kernels.SHORTENINGS` halvings; a step still through
+    a contact after them is not taken (q), as the compiled loop's.
+    """
+    new = new.copy()
+    for _ in range(SHORTENINGS):
+        shorten_into(q, new)
+        depth_new = _depth(plan, new)
+        if not through_contact(depth, depth_new):
+            return new, depth_new
+    return q.copy(), _depth(plan, q)
 
 
 def _curved(plan: BoundNetwork, err: np.ndarray, pose: Pose, pose_new: Pose, dq: np.ndarray, t: float,

@@ -58,6 +58,21 @@ def through_contact(depth: float, depth_new: float) -> bool:  # pragma: no cover
     return depth_new > max(depth, 0.0) + SPLIT_DEPTH
 
 
+#: Halvings of a step's length (not its interval) when it went through a contact and its interval can
+#: no longer be halved (the relaxation's splits spent): 2^-8 of a step. With the splits spent, the
+#: steps of the iCub's covert reaches with SelfCollision had leapt 1.9-2.8 rad, through the head and
+#: chest, and the contact rows, linear, could not press the arms back out. A step still through a
+#: contact after these is not taken: the sample holds the posture it started from.
+SHORTENINGS = 8
+
+
+@kernel
+def shorten_into(q: np.ndarray, new: np.ndarray) -> None:  # pragma: no cover
+    """``new`` moved back to the middle of the step from ``q``: the step's length halved, in place."""
+    for c in range(q.shape[0]):
+        new[c] = q[c] + 0.5 * (new[c] - q[c])
+
+
 @kernel
 def empty_volume() -> tuple:  # pragma: no cover
     """The volume of a plan without volume fields: no spheres, no items (one compiled signature for all)."""
