@@ -35,6 +35,19 @@ def test_a_plate_gets_spheres_no_wider_than_its_thickness_that_cover_it(sides: t
         np.testing.assert_array_equal(fine[1], coarse[1])
 
 
+@settings(max_examples=12, deadline=None)
+@given(st.tuples(st.floats(0.03, 0.25), st.floats(0.03, 0.12), st.floats(0.03, 0.12)))
+def test_the_spheres_of_a_link_are_centred_deep_inside_it(sides: tuple[float, float, float]) -> None:
+    """A sphere reaches out of its object by its radius less its centre's depth: centred on the surface, by all of it.
+
+    (Clusters of the surface points, the fit before, put centres on a box's faces: depth 0.)
+    """
+    half = 0.5 * np.asarray(sides)
+    for centres, _, _ in object_spheres(_box_object(sides), 0):
+        depth = np.min(half[None] - np.abs(centres), axis=1)
+        assert depth.min() >= 0.25 * half.min()
+
+
 @pytest.fixture(scope="module")
 def icub() -> pmp.robots.Body:
     return pmp.robots.icub()

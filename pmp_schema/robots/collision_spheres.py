@@ -1,8 +1,10 @@
 """Spheres fitted to each link's collision geometry (cuRobo's idea): the body's volume for fast fields.
 
-Each geometry object's surface points (a mesh's vertices; points on a box's or cylinder's surface)
-are split into clusters by k-means; each cluster gets the sphere at its centroid that holds every
-one of its points, so the spheres cover every vertex (to round-off). More clusters make the spheres
+Each geometry object's inside (a grid in the convex hull of its surface points: a mesh's vertices and
+points on its faces; points on a box's or cylinder's surface) is split into clusters by k-means; each
+surface point goes to its nearest cluster centre, and each centre gets the sphere that holds its surface
+points, so the spheres cover every surface point (to round-off). Centres inside the object sit deep in
+it: a sphere reaches out of its object by its radius less its centre's depth. More clusters make the spheres
 smaller: their number grows until no sphere is wider than :data:`SLACK` times the object's half
 width (its second principal half extent), or reaches :data:`MOST`. A sphere or capsule is its
 own sphere or chain of spheres. The field uses the spheres; the verdict checks the exact geometry.
@@ -20,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 from scipy.cluster.vq import kmeans2
+from scipy.spatial import Delaunay, QhullError, cKDTree
 
 from pmp_schema.network.contributions.volume import Volume
 from pmp_schema.robots.collisions import link_name
@@ -32,6 +35,7 @@ PAD_SCALE = 1.5
 PAD_SLACK = 0.002
 SLACK = 1.3  # the widest sphere's radius, in half thicknesses of its object
 _CLUSTERED = 3000  # points the clustering sees (all of them are covered)
+_INSIDE = 4000  # points of the grid inside an object's hull
 
 
 def surface_points(shape: object) -> np.ndarray | None:
@@ -137,8 +141,30 @@ def spans(points: np.ndarray) -> np.ndarray:
     return np.ptp(centred @ axes.T, axis=0)
 
 
+def interior(points: np.ndarray) -> np.ndarray:
+    """Points of a grid inside the points' convex hull (m); the points themselves when the hull is flat."""
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    try:
+        hull = Delaunay(points[:: max(1, len(points) // _CLUSTERED)])
+    except QhullError:  # a flat or degenerate object: its surface is all there is
+        return points
+    step = max(float(np.prod(hi - lo)) / _INSIDE, 1e-12) ** (1.0 / 3.0)
+    axes = [np.arange(a + 0.5 * step, b, step) if b - a > step else np.array([0.5 * (a + b)])
+            for a, b in zip(lo, hi, strict=True)]
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    inside = grid[hull.find_simplex(grid) >= 0]
+    return inside if len(inside) >= 8 else points
+
+
 def fit(points: np.ndarray, *, seed: int = 0, across: int = 1) -> tuple[np.ndarray, np.ndarray]:
     """Spheres (centres (k, 3), radii (k,), m) that hold every point, as few as :data:`SLACK` allows.
+
+    The centres are k-means clusters of the points' inside (:func:`interior`), each point held by the
+    sphere of its nearest centre. Clusters of the surface points themselves, centred on the surface,
+    had reached out of the iCub's arms, chest and head and the kinova's links by 30-80 mm (their
+    whole radius): 31 of 40 of the kinova's collision-free configurations had a pair of spheres
+    closer than the field's 10 mm margin (1 of 40 with centres inside), and 91 % of the targets
+    taken from them were reached with SelfCollision (100 %).
 
     Args:
         points: (n, 3) the points (m).
@@ -148,15 +174,15 @@ def fit(points: np.ndarray, *, seed: int = 0, across: int = 1) -> tuple[np.ndarr
     """
     limit = SLACK * max(0.5 * spans(points)[across], 1e-3)
     rng = np.random.default_rng(seed)
-    sample = points[rng.choice(len(points), _CLUSTERED, replace=False)] if len(points) > _CLUSTERED else points
+    inside = interior(points)
+    sample = inside[rng.choice(len(inside), _CLUSTERED, replace=False)] if len(inside) > _CLUSTERED else inside
     best = None
     for k in range(1, min(MOST, len(sample)) + 1):
-        seeds, _ = kmeans2(sample, k, seed=rng, minit="++", iter=20) if k > 1 else (sample.mean(axis=0)[None], 0)
-        label = np.argmin(((points[:, None, :] - seeds[None]) ** 2).sum(axis=2), axis=1)
-        kept = [c for c in range(k) if np.any(label == c)]
-        centres = np.array([points[label == c].mean(axis=0) for c in kept])
-        radii = np.array([np.linalg.norm(points[label == c] - centres[n], axis=1).max()
-                          for n, c in enumerate(kept)])
+        seeds = kmeans2(sample, k, seed=rng, minit="++", iter=20)[0] if k > 1 else sample.mean(axis=0)[None]
+        label = cKDTree(seeds).query(points)[1]
+        kept = np.unique(label)
+        centres = seeds[kept]
+        radii = np.array([np.linalg.norm(points[label == c] - seeds[c], axis=1).max() for c in kept])
         best = (centres, radii)
         if radii.max() <= limit:
             break
