@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 from scipy.cluster.vq import kmeans2
-from scipy.spatial import Delaunay, QhullError, cKDTree
+from scipy.spatial import ConvexHull, QhullError, cKDTree
 
 from pmp_schema.network.contributions.volume import Volume
 from pmp_schema.robots.collisions import link_name
@@ -145,14 +145,14 @@ def interior(points: np.ndarray) -> np.ndarray:
     """Points of a grid inside the points' convex hull (m); the points themselves when the hull is flat."""
     lo, hi = points.min(axis=0), points.max(axis=0)
     try:
-        hull = Delaunay(points[:: max(1, len(points) // _CLUSTERED)])
+        faces = ConvexHull(points).equations  # outward normals n and offsets b: inside where n.p + b <= 0
     except QhullError:  # a flat or degenerate object: its surface is all there is
         return points
     step = max(float(np.prod(hi - lo)) / _INSIDE, 1e-12) ** (1.0 / 3.0)
     axes = [np.arange(a + 0.5 * step, b, step) if b - a > step else np.array([0.5 * (a + b)])
             for a, b in zip(lo, hi, strict=True)]
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-    inside = grid[hull.find_simplex(grid) >= 0]
+    inside = grid[np.all(grid @ faces[:, :3].T + faces[:, 3] <= 0.0, axis=1)]
     return inside if len(inside) >= 8 else points
 
 
