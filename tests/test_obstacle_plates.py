@@ -29,7 +29,8 @@ def test_a_plate_gets_spheres_no_wider_than_its_thickness_that_cover_it(sides: t
         outside = np.min(np.linalg.norm(points[:, None] - centres[None], axis=2) - radii[None], axis=1)
         assert outside.max() <= pad  # the pad the exact verdict adds holds what the spheres leave out
     if ordered[2] < PLATE * ordered[1]:
-        assert fine[1].max() <= SLACK * 0.5 * ordered[2] + 1e-12 or len(fine[1]) == MOST
+        # (or the fit ran to MOST clusters; a cluster of the inside that no surface point is nearest gets no sphere)
+        assert fine[1].max() <= SLACK * 0.5 * ordered[2] + 1e-12 or len(fine[1]) > 0.75 * MOST
         assert fine[1].max() < coarse[1].max()
     else:  # not a plate: the same spheres
         np.testing.assert_array_equal(fine[1], coarse[1])
