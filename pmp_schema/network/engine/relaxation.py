@@ -221,8 +221,7 @@ def _integrate(plan: BoundNetwork, solver: Solver, q: np.ndarray, duration: floa
                 plan.pose(q)
             continue
         if through_contact(depth, depth_new):  # the splits spent: a shorter step
-            new, depth_new = _shortened(plan, depth, q, new)
-            pose_new = plan.pose(new)
+            new, pose_new, depth_new = _shortened(plan, depth, q, new)
         if depth_new > CONTACT_TOLERANCE:  # no more halving, or no deeper: press the points back onto their surfaces
             new, pose_new = _onto_contacts(plan, solver, new, pose_new, st)
             depth_new = _depth(plan, new)
@@ -238,8 +237,8 @@ def _integrate(plan: BoundNetwork, solver: Solver, q: np.ndarray, duration: floa
     return out
 
 
-def _shortened(plan: BoundNetwork, depth: float, q: np.ndarray, new: np.ndarray) -> tuple[np.ndarray, float]:
-    """The step to ``new`` halved in length until it no longer goes through a contact, and its depth (m).
+def _shortened(plan: BoundNetwork, depth: float, q: np.ndarray, new: np.ndarray) -> tuple[np.ndarray, Pose, float]:
+    """The step to ``new`` halved in length until it no longer goes through a contact: its end, pose and depth (m).
 
     At most :data:`~pmp_schema.network.engine.volume_kernels.SHORTENINGS` halvings; a step still through
     a contact after them is not taken (q), as the compiled loop's.
@@ -247,10 +246,12 @@ def _shortened(plan: BoundNetwork, depth: float, q: np.ndarray, new: np.ndarray)
     new = new.copy()
     for _ in range(SHORTENINGS):
         shorten_into(q, new)
+        pose = plan.pose(new)  # (the depth reads the data at new)
         depth_new = _depth(plan, new)
         if not through_contact(depth, depth_new):
-            return new, depth_new
-    return q.copy(), _depth(plan, q)
+            return new, pose, depth_new
+    pose = plan.pose(q)
+    return q.copy(), pose, _depth(plan, q)
 
 
 def _curved(plan: BoundNetwork, err: np.ndarray, pose: Pose, pose_new: Pose, dq: np.ndarray, t: float,
