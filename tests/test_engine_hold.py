@@ -1,9 +1,14 @@
-"""The terminal hold settles residuals; with contact rows it never leaps (both loops of the engine alike)."""
+"""The terminal hold settles residuals, stops where the joints leave no way down the error, and with contact rows
+never leaps (both loops of the engine alike)."""
+
+from dataclasses import replace
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import pmp_schema as pmp
+from pmp_schema.modes import COVERT
 from pmp_schema.network import Obstacle
 from pmp_schema.network.engine import compiled, kernels
 from pmp_schema.robots.hand_depth import sparing
@@ -51,3 +56,31 @@ def test_a_step_is_bounded_along_its_own_direction() -> None:
     short = np.array([0.1, 0.0, -0.2])
     assert not kernels.bounded_into(q, short, 0.2)
     np.testing.assert_array_equal(short, [0.1, 0.0, -0.2])
+
+
+def _pressed_on_a_limit(schema, terminal_iterations: int) -> np.ndarray:
+    """z1's hand towards the pose of its home posture with joint4 0.6 rad past its upper limit, no retries."""
+    body = schema.body
+    q = body.neutral()
+    q[3] = body.upper[3] + 0.6
+    data = body.model.createData()
+    pin.framesForwardKinematics(body.model, data, q)
+    settings = replace(COVERT, position_tolerance=1e-5, angle_tolerance=1e-5, terminal_iterations=terminal_iterations)
+    r = schema.reach({"gripperMover": data.oMf[body.frame_id("gripperMover")].copy()}, settings=settings, retries=0)
+    assert not r.reached and r.q_final[3] == body.upper[3]  # pressed on the limit, 2 cm and 0.48 rad short
+    return r.q_final
+
+
+def test_a_hold_that_no_longer_moves_down_the_error_stops_in_both_loops(monkeypatch) -> None:
+    schema = pmp.BodySchema(pmp.robots.example_robot("z1"), effectors=["gripperMover"])
+    fast = _pressed_on_a_limit(schema, 20)
+    np.testing.assert_array_equal(fast, _pressed_on_a_limit(schema, 400))  # stopped by the stall, not the count
+    monkeypatch.setattr(compiled, "loop_arrays", lambda *args: None)
+    schema._prepared.clear()
+    slow = _pressed_on_a_limit(schema, 20)  # the Python loop (Pinocchio's kinematics: round-off apart) stops too
+    np.testing.assert_array_equal(slow, _pressed_on_a_limit(schema, 400))
+    np.testing.assert_allclose(slow, fast, rtol=0, atol=1e-9)
+    monkeypatch.setattr(kernels, "stalled", lambda *args: False)  # without the rule the hold creeps on
+    creeping = [_pressed_on_a_limit(schema, t) for t in (20, 400)]
+    assert not np.array_equal(creeping[0], creeping[1])
+    assert float(np.max(np.abs(creeping[1] - fast))) < 1e-4  # by micro-radians: the verdict cannot change

@@ -29,7 +29,9 @@ class RelaxationSettings:
         stiffness: the effectors' stiffness (normalised: straight, bell-shaped movements).
         alpha: TBG alpha (1: terminal attractor).
         terminal_iterations: extra Gauss-Newton relaxations at t = T, folded into the last sample,
-            while a residual is above 0.9 of its tolerance (the terminal attractor holding on).
+            while a residual is above 0.9 of its tolerance (the terminal attractor holding on), up to
+            one that moves no joint by more than ``kernels.STALL`` of the error (the joints on their
+            limits leave no way down it).
         position_tolerance: distance (m) below which a position target counts as reached (read
             also as ``tolerance``).
         angle_tolerance: angle (rad) below which a wrist goal (a target rotation, or an axis

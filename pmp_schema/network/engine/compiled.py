@@ -237,6 +237,7 @@ def relax_arrays(
         else:
             kernels.robust_step_into(jacs[n - 1], joints, 1.0, damping, rows, err, 0.0, tau, q, passes, stops,
                                      step_ws, new)
+        still = kernels.stalled(q, new, err)
         q[:] = new
         qs[n - 1] = q
         _pose(kin, support, frames, weights, kinds, q, ws, xs[n - 1], jacs[n - 1], rs[n - 1])
@@ -245,6 +246,8 @@ def relax_arrays(
                            herr, ws, q, xs[n - 1], jacs[n - 1], rs[n - 1])
             qs[n - 1] = q
         moved = True
+        if still:  # the joints left no way down the error (kernels.STALL)
+            break
     if moved and items:
         torque_into(kin, volume, q, vw, taus[n - 1])
     return n, ts, qs, xs, jacs, errs, rs, taus

@@ -190,6 +190,26 @@ def settled(err: np.ndarray, limits: np.ndarray) -> bool:  # pragma: no cover
     return True
 
 
+#: The terminal hold ends after a step that moves no joint by more than this times the largest task
+#: error (rad or m per m; a wrist goal's error weighted to m): at a thousandth of the error per step the
+#: hold's few dozen steps cannot close it. Such holds sit at a configuration where the joints pressed on
+#: their limits leave no way down the error (measured on the 200 poses of each robot of
+#: ``benchmarks/bench_pose.py``: 19 % of z1's relaxation steps, 12 % of panda's, all of them in holds
+#: that missed; none of the holds that reached had a step this short before settling).
+STALL = 1e-3
+
+
+@kernel
+def stalled(q: np.ndarray, new: np.ndarray, err: np.ndarray) -> bool:  # pragma: no cover
+    """Whether the hold's step from q to ``new`` at the task error ``err`` is shorter than :data:`STALL` of it."""
+    big, far = 0.0, 0.0
+    for c in range(q.shape[0]):
+        big = max(big, abs(new[c] - q[c]))
+    for i in range(err.shape[0] // 3):
+        far = max(far, distance(err[3 * i], err[3 * i + 1], err[3 * i + 2]))
+    return big < STALL * far
+
+
 #: m^2 per unit admittance: keeps a Gauss-Newton step (the interval that ends at T) well posed at singularities.
 GN_DAMPING = 1e-6
 #: rad (m for a prismatic joint): the most any joint moves in one step of the terminal hold of a plan with

@@ -277,8 +277,9 @@ def _onto_contacts(plan: BoundNetwork, solver: Solver, q: np.ndarray, pose: Pose
 def _hold(plan: BoundNetwork, solver: Solver, out: Samples, duration: float, st: RelaxationSettings) -> None:
     """The terminal attractor's hold at t = T, folded into the last sample.
 
-    Gauss-Newton steps while the residual is above 0.9 of the tolerance (sub-millimetre motion);
-    with contacts, it ends before a step that would move a joint further than
+    Gauss-Newton steps while the residual is above 0.9 of the tolerance (sub-millimetre motion),
+    up to a step shorter than :data:`~pmp_schema.network.engine.kernels.STALL` of the error; with
+    contacts, it ends before a step that would move a joint further than
     :data:`~pmp_schema.network.engine.kernels.GN_STEP`.
     """
     q, pose = out.q[-1], out.pose[-1]
@@ -294,9 +295,12 @@ def _hold(plan: BoundNetwork, solver: Solver, out: Samples, duration: float, st:
                 q, pose = _onto_contacts(plan, solver, q, pose, st)
                 moved = True
             break
+        still = kernels.stalled(q, new, err)
         q, pose, moved = new, plan.pose(new), True
         if _breaks_contact(plan, q):
             q, pose = _onto_contacts(plan, solver, q, pose, st)
+        if still:  # the joints left no way down the error (kernels.STALL)
+            break
     if moved:
         out.q[-1], out.pose[-1], out.tau_extra[-1] = q, pose, plan.nonlinear(q, duration)
 
