@@ -6,7 +6,7 @@ import functools
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import numpy as np
 
@@ -299,6 +299,7 @@ class _Run:
         self.attempts = np.zeros(self.n, dtype=np.int64)
         self.collision_free, self.min_distance = np.ones(self.n, dtype=bool), np.full(self.n, np.nan)
         self.checked = False  # a collision field was given: its verdicts fill the two arrays
+        self._layouts: dict[tuple[tuple[str, bool], ...], _Layout] = {}
 
     def _goals(self, i: int) -> list[Contribution]:
         out: list[Contribution] = [PointAttractor(e, self.targets[e][i]) for e in self.effectors]
@@ -346,24 +347,24 @@ class _Run:
         """The relaxations of the rows that start at ``start``, each retry on the rows not reached yet."""
         pending = rows
         prepared = self._prepared(start)
+        starts = np.tile(start, (min(rows.size, CHUNK_ROWS), 1))  # writable: one compiled signature
         i = 0
         while (b := prepared.attempt(i, functools.partial(self._goals, int(pending[0])))) is not None:
             i += 1
             plan, cp = b.plan, b.compiled
             if cp is None or plan.torques or plan.contacts:  # the volume fields' verdicts read every sample
                 return False
-            kept = worth(b, self.residual[pending])
-            step(int(pending.size - kept.sum()))  # rows no attempt is left for are finished
-            pending = pending[kept]
-            if pending.size == 0:  # the attempts that remain are for near misses only
-                break
-            tasks = plan.tasks
-            grid, float_settings, int_settings = compiled.settings_arrays(b.settings, self.duration, plan.stops,
-                                                                          plan.speed is not None)
+            if b.within is not None:  # the attempts that remain are for near misses only
+                kept = worth(b, self.residual[pending])
+                step(int(pending.size - kept.sum()))  # rows no attempt is left for are finished
+                pending = pending[kept]
+                if pending.size == 0:
+                    break
+            layout = self._layout(plan.tasks)
+            settings = compiled.settings_arrays(b.settings, self.duration, plan.stops, plan.speed is not None)
             for part in np.array_split(pending, math.ceil(pending.size / CHUNK_ROWS)):
-                q_final, errors, q_min, q_max = self._relax_part(cp, plan, tasks, start, part, (grid, float_settings,
-                                                                                                int_settings))
-                self._keep(part, tasks, cp.tolerances, q_final, errors, q_min, q_max)
+                out = self._relax_part(cp, plan, layout, starts[:part.size], part, settings)
+                self._keep(part, layout, cp.tolerances, *out)
                 step(int(self.reached[part].sum()))  # the rows this attempt reached are finished
             pending = pending[~self.reached[pending]]
             if pending.size == 0:  # before the next retry is even built
@@ -375,47 +376,65 @@ class _Run:
         return self.schema.prepared(self.effectors, start, self.fields, self.settings, self.duration,
                                     retries=self.retries, mode=self.mode, poses=bool(self.rotations))
 
-    def _relax_part(self, cp: compiled.LoopArrays, plan: BoundNetwork, tasks: Sequence[Task], start: np.ndarray,
+    def _layout(self, tasks: Sequence[Task]) -> _Layout:
+        """The rows' arrays for plans of these tasks, made once per call for every attempt that has them."""
+        key = tuple([(t.effector, t.angular) for t in tasks])
+        found = self._layouts.get(key)
+        if found is None:
+            zero = np.zeros((self.n, 3))
+            targets = [zero if t.angular else self.targets[t.effector] for t in tasks]
+            pulls = [zero if t.angular else pull_points(self.targets[t.effector]) for t in tasks]
+            poses: dict[int, str] = {}  # each pose effector's first wrist task (goals precede fields)
+            for k, t in enumerate(tasks):
+                if t.angular and t.effector in self.rotations and t.effector not in poses.values():
+                    poses[k] = t.effector
+            last = {t.effector: k for k, t in enumerate(tasks) if t.angular}  # Rollout.angle_error: one per effector
+            found = self._layouts[key] = _Layout(
+                np.concatenate(targets, axis=1), np.concatenate(pulls, axis=1), poses,
+                [k for k, t in enumerate(tasks) if not t.angular], list(last.values()),
+                [(k, t.effector) for k, t in enumerate(tasks) if not t.angular])
+        return found
+
+    def _relax_part(self, cp: compiled.LoopArrays, plan: BoundNetwork, layout: _Layout, starts: np.ndarray,
                     part: np.ndarray, settings: tuple[np.ndarray, np.ndarray, np.ndarray]) -> tuple[np.ndarray, ...]:
         """One compiled call for the rows ``part``: their final configurations, errors and joint extremes."""
-        zero = np.zeros((part.size, 3))
-        targets = np.concatenate([zero if t.angular else self.targets[t.effector][part] for t in tasks], axis=1)
-        pulls = np.concatenate([zero if t.angular else pull_points(self.targets[t.effector][part]) for t in tasks],
-                               axis=1)
-        rotations = np.empty((part.size, len(tasks), 3, 3))
+        rotations = np.empty((part.size, *cp.goals[1].shape))
         rotations[:] = cp.goals[1]  # the fields' wrist goals, the same in every row
-        for k, e in self._pose_tasks(tasks).items():
+        for k, e in layout.poses.items():
             rotations[:, k] = self.rotations[e][part]
         return compiled.relax_many(
-            cp.kin, cp.support, cp.frames, plan.joints, (cp.goals[0], rotations, *cp.goals[2:]), pulls, targets,
-            cp.limits, np.tile(start, (part.size, 1)), *settings, cp.volume)  # writable: one compiled signature
+            cp.kin, cp.support, cp.frames, plan.joints, (cp.goals[0], rotations, *cp.goals[2:]), layout.pulls[part],
+            layout.targets[part], cp.limits, starts, *settings, cp.volume)
 
-    def _pose_tasks(self, tasks: Sequence[Task]) -> dict[int, str]:
-        """Task index -> effector of the poses' wrist tasks: each pose effector's first (goals precede fields)."""
-        out: dict[int, str] = {}
-        for k, t in enumerate(tasks):
-            if t.angular and t.effector in self.rotations and t.effector not in out.values():
-                out[k] = t.effector
-        return out
-
-    def _keep(self, rows: np.ndarray, tasks: Sequence[Task], tolerances: np.ndarray, q_final: np.ndarray,
+    def _keep(self, rows: np.ndarray, layout: _Layout, tolerances: np.ndarray, q_final: np.ndarray,
               errors: np.ndarray, q_min: np.ndarray, q_max: np.ndarray) -> None:
         """Each row's relaxation replaces its best so far if it ends closer (as a reach does)."""
         self.attempts[rows] += 1
-        positions = [k for k, t in enumerate(tasks) if not t.angular]
-        residual = errors[:, positions].max(axis=1)  # Rollout.residual: the distances
-        last = {t.effector: k for k, t in enumerate(tasks) if t.angular}  # Rollout.angle_error: one per effector
-        angle = errors[:, list(last.values())].max(axis=1) if last else np.zeros(rows.size)
+        residual = errors[:, layout.positions].max(axis=1)  # Rollout.residual: the distances
+        angle = errors[:, layout.angles].max(axis=1) if layout.angles else 0.0
         ok = reached(errors, tolerances)
         far = shortfall(residual, angle, self.settings.position_tolerance, self.settings.angle_tolerance)
         # a reach always replaces a miss, and a row's first attempt is its best so far (as PreparedReach.relax)
         better = ok | closer(far, self.shortfall[rows]) | (self.attempts[rows] == 1)
-        at, new = rows[better], better.nonzero()[0]
-        self.residual[at], self.shortfall[at] = residual[new], far[new]
-        self.q_final[at], self.q_min[at], self.q_max[at] = q_final[new], q_min[new], q_max[new]
-        self.reached[at] = ok[new]
-        for k, t in enumerate(tasks):
-            if not t.angular:
-                self.error[t.effector][at] = errors[new, k]
-        for k, e in self._pose_tasks(tasks).items():
-            self.angle_error[e][at] = errors[new, k]
+        if not better.all():
+            rows, new = rows[better], better.nonzero()[0]
+            residual, far, ok, errors = residual[new], far[new], ok[new], errors[new]
+            q_final, q_min, q_max = q_final[new], q_min[new], q_max[new]
+        self.residual[rows], self.shortfall[rows] = residual, far
+        self.q_final[rows], self.q_min[rows], self.q_max[rows] = q_final, q_min, q_max
+        self.reached[rows] = ok
+        for k, e in layout.distances:
+            self.error[e][rows] = errors[:, k]
+        for k, e in layout.poses.items():
+            self.angle_error[e][rows] = errors[:, k]
+
+
+class _Layout(NamedTuple):
+    """A batch's arrays for the plans of one list of tasks (a position or a wrist task per effector)."""
+
+    targets: np.ndarray  # (N, rows) every row's stacked targets (m; zero on wrist rows)
+    pulls: np.ndarray  # (N, rows) where their attractors pull from (bound.pull_points)
+    poses: dict[int, str]  # task index -> effector of the poses' wrist tasks
+    positions: list[int]  # the position tasks
+    angles: list[int]  # each effector's last wrist task (Rollout.angle_error)
+    distances: list[tuple[int, str]]  # (task index, effector) of the position tasks
