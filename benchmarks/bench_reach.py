@@ -155,6 +155,8 @@ def run_case(case: str, n: int, *, seed: int = 0, naive_n: int = 200, paper_n: i
             times.append(time.perf_counter() - t0)
             ok.append(res < 1e-3)
         rows.append(_stats(solver.name, ok, times, time.process_time() - cpu))
+    if naive_n <= 0:  # the naive baseline left out (--naive 0)
+        return rows
     naive = NaiveExplicitPmp(body.model, effectors, joints)
     ok, times = [], []
     for tgt in targets[:naive_n]:
