@@ -96,6 +96,30 @@ def _error(goals: tuple, rotations: np.ndarray, target: np.ndarray, t: float, x:
 
 
 @kernel
+def loop_workspace(kin: tuple, frames: np.ndarray, target: np.ndarray, q0: np.ndarray, grid: np.ndarray,
+                   int_settings: np.ndarray, volume: tuple) -> tuple:  # pragma: no cover
+    """The arrays :func:`relax_into` fills: its samples and its scratch, for relaxations of these shapes.
+
+    A workspace serves one relaxation at a time: :func:`relax_many` passes one to each of its rows
+    in turn (some 45 arrays, whose allocation cost about 2-3 us a row, a tenth of a covert pose's
+    first relaxation).
+    """
+    nq, rows, nf = q0.shape[0], target.shape[0], frames.shape[0]
+    cap = grid.shape[0] + int_settings[I_MAX_SPLITS]
+    items = volume[3].shape[0]
+    vw = volume_workspace(volume, kin[0].shape[0], nq)
+    hard = vw[9].shape[0] if items else 0  # at most one hard row per group (a link pair, a link)
+    samples = (np.empty(cap), np.empty((cap, nq)), np.empty((cap, rows)), np.empty((cap, rows, nq)),
+               np.zeros((cap, rows)), np.empty((cap, nf, 3, 3)), np.zeros((cap, nq)))
+    ws = (np.zeros((kin[0].shape[0], 3, 3)), np.zeros((kin[0].shape[0], 3)), np.zeros((nf, 3, 3)), np.zeros((nf, 3)),
+          np.zeros((nf, 6, nq)))
+    scratch = (np.zeros(nq), np.empty(3), np.empty(rows), np.empty((rows, nq)), np.empty((nf, 3, 3)), np.empty(rows),
+               np.empty(rows), np.empty(nq), np.empty(nq), np.empty((rows + hard, nq)), np.empty(rows + hard),
+               np.zeros((nf, 3)), np.empty(nq))
+    return samples, ws, vw, kernels.workspace(rows + hard, nq), scratch
+
+
+@kernel
 def relax_arrays(
     kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarray, goals: tuple, target: np.ndarray,
     limits: np.ndarray, q0: np.ndarray, grid: np.ndarray, float_settings: np.ndarray, int_settings: np.ndarray,
@@ -130,6 +154,21 @@ def relax_arrays(
         unused), the task frames' rotations and the volume's torque (N m). The terminal hold is
         folded into the last sample.
     """
+    work = loop_workspace(kin, frames, target, q0, grid, int_settings, volume)
+    return relax_into(work, kin, support, frames, joints, goals, target, limits, q0, grid, float_settings,
+                      int_settings, volume)
+
+
+@kernel
+def relax_into(
+    work: tuple, kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarray, goals: tuple,
+    target: np.ndarray, limits: np.ndarray, q0: np.ndarray, grid: np.ndarray, float_settings: np.ndarray,
+    int_settings: np.ndarray, volume: tuple,
+) -> tuple:  # pragma: no cover
+    """:func:`relax_arrays` into the arrays of ``work`` (:func:`loop_workspace`), which it returns its samples in.
+
+    The samples' arrays are those of ``work``: the next relaxation in the same workspace overwrites them.
+    """
     kinds, rotations, weights = goals[0], goals[1], goals[2]
     nq, rows, nf = q0.shape[0], target.shape[0], frames.shape[0]
     duration, alpha, rate = float_settings[F_DURATION], float_settings[F_ALPHA], float_settings[F_RATE]
@@ -137,27 +176,16 @@ def relax_arrays(
     levenberg = float_settings[F_LEVENBERG]
     passes, stops, max_splits = int_settings[I_PASSES], int_settings[I_STOPS] != 0, int_settings[I_MAX_SPLITS]
     bounded = int_settings[I_SPEED] != 0
-    cap = grid.shape[0] + max_splits
-    ts, qs, xs, rs = np.empty(cap), np.empty((cap, nq)), np.empty((cap, rows)), np.empty((cap, nf, 3, 3))
-    jacs, errs = np.empty((cap, rows, nq)), np.zeros((cap, rows))
-    ws = (np.zeros((kin[0].shape[0], 3, 3)), np.zeros((kin[0].shape[0], 3)), np.zeros((nf, 3, 3)), np.zeros((nf, 3)),
-          np.zeros((nf, 6, nq)))
-    tau, e3 = np.zeros(nq), np.empty(3)
-    x_new, jac_new, r_new = np.empty(rows), np.empty((rows, nq)), np.empty((nf, 3, 3))
-    err_new, err = np.empty(rows), np.empty(rows)
-    new, dq = np.empty(nq), np.empty(nq)
+    (ts, qs, xs, jacs, errs, rs, taus), ws, vw, step_ws = work[0], work[1], work[2], work[3]
+    tau, e3, x_new, jac_new, r_new, err_new, err, new, dq, hjac, herr, refs, q = work[4]
     items = volume[3].shape[0]
-    vw = volume_workspace(volume, kin[0].shape[0], nq)
-    hard = vw[9].shape[0] if items else 0  # at most one hard row per group (a link pair, a link)
-    step_ws, taus = kernels.workspace(rows + hard, nq), np.zeros((cap, nq))
-    hjac, herr = np.empty((rows + hard, nq)), np.empty(rows + hard)
-    q = q0.copy()
+    q[:] = q0
     _pose(kin, support, frames, weights, kinds, q, ws, xs[0], jacs[0], rs[0])
     depth = -np.inf  # how deep the items are inside their floors at q (m)
     if items:  # (without volume fields their calls are skipped: passing their tuples costs more than a step)
         torque_into(kin, volume, q, vw, taus[0])
         depth = deepest_into(kin, volume, q, vw)
-    long_way, refs = int_settings[I_LONG_WAY] != 0, np.zeros((nf, 3))
+    long_way = int_settings[I_LONG_WAY] != 0
     if long_way:  # the rotation errors at the start: which way is the long one
         for i in range(nf):
             if kinds[i] == ROTATION:
@@ -346,6 +374,7 @@ def relax_many(
     ``pulls`` are where the attractors pull from, ``targets`` the attractors themselves (they differ
     for targets beyond :data:`~pmp_schema.network.engine.bound.MAX_PULL`). ``goals`` is as for
     :func:`relax_arrays`, but with rotations (N, tasks, 3, 3), one row per relaxation; ``volume`` as there.
+    The rows share one :func:`loop_workspace` (without volume fields; with them each row has its own).
 
     Returns:
         (N, nq) final configurations, (N, tasks) final errors (m for a position, rad for a wrist
@@ -356,10 +385,16 @@ def relax_many(
     q_final, errors = np.empty((m, nq)), np.empty((m, tasks))
     q_min, q_max = np.empty((m, nq)), np.empty((m, nq))
     e3, err, refs = np.empty(3), np.empty(pulls.shape[1]), np.zeros((tasks, 3))
+    if m == 0:
+        return q_final, errors, q_min, q_max
+    fresh = volume[3].shape[0] > 0  # the volume's scratch holds a relaxation's contacts: one workspace per row
+    work = loop_workspace(kin, frames, pulls[0], starts[0], grid, int_settings, volume)
     for i in range(m):
+        if fresh and i:
+            work = loop_workspace(kin, frames, pulls[i], starts[i], grid, int_settings, volume)
         row = (kinds, rotations[i], goals[2], goals[3], goals[4], goals[5])
-        n, ts, qs, xs, _, _, rs, _ = relax_arrays(kin, support, frames, joints, row, pulls[i], limits, starts[i],
-                                                  grid, float_settings, int_settings, volume)
+        n, ts, qs, xs, _, _, rs, _ = relax_into(work, kin, support, frames, joints, row, pulls[i], limits, starts[i],
+                                                grid, float_settings, int_settings, volume)
         q_final[i] = qs[n - 1]
         final_errors(row, rotations[i], targets[i], ts[n - 1], xs[n - 1], rs[n - 1], refs, e3, err, errors[i])
         for c in range(nq):
