@@ -362,7 +362,8 @@ class _Run:
                     break
             layout = self._layout(plan.tasks)
             settings = compiled.settings_arrays(b.settings, self.duration, plan.stops, plan.speed is not None)
-            for part in np.array_split(pending, math.ceil(pending.size / CHUNK_ROWS)):
+            chunks = math.ceil(pending.size / CHUNK_ROWS)  # (array_split alone costs 5-10 us an attempt)
+            for part in [pending] if chunks == 1 else np.array_split(pending, chunks):
                 out = self._relax_part(cp, plan, layout, starts[:part.size], part, settings)
                 self._keep(part, layout, cp.tolerances, *out)
                 step(int(self.reached[part].sum()))  # the rows this attempt reached are finished
