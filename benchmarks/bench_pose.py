@@ -18,14 +18,15 @@ built before its timing. Run:
 
 Measured (200 poses each, one run on a loaded 2-core machine; covert pose reaches start with
 ``modes.POSE_FIRST``, then the pose retries of ``modes.POSE_RETRIES`` after the first, with their
-Gauss-Newton steps damped by the error, ``modes.POSE_LEVENBERG``): PMP 99.5 / 99.5 / 100 / 100 / 99.5 /
-100 % on panda, ur5, kinova, xarm, z1 and the iCub arm by the independent check (TRAC-IK 85.0 / 95.0 /
-97.0 / 89.0 / 94.0 / 83.0 %); the sequential reach's median 2.10 / 1.98 / 2.86 / 2.64 / 1.86 / 3.28x
-faster than TRAC-IK's; reach_many's throughput per core 14.1 / 16.0 / 15.9 / 23.9 / 8.2 / 30.1x TRAC-IK's
-(its CPU per pose 0.107 / 0.069 / 0.079 / 0.075 / 0.146 / 0.043 ms in that run). Leaving out the first
-pose retry after POSE_FIRST, its 10-step copy, cut reach_many's CPU per pose by 0 / 8 / 14 / 10 / 4 /
-20 % (the least of 4 interleaved runs in one process, as many reached); TRAC-IK's own CPU per pose
-varies from run to run with the load, 0.6-1.8 ms.
+Gauss-Newton steps damped by the error, ``modes.POSE_LEVENBERG``; the terminal hold ends where the
+joints on their limits leave it no way down the error, ``kernels.STALL``; reach_many's rows share one
+compiled workspace): PMP 99.5 / 99.5 / 100 / 100 / 99.5 / 100 % on panda, ur5, kinova, xarm, z1 and
+the iCub arm by the independent check (TRAC-IK 87.0 / 95.0 / 96.5 / 91.5 / 95.5 / 83.0 %, pink on the
+first 50: 92 / 90 / 76 / 88 / 76 / 90 %); the sequential reach's median 1.62 / 1.99 / 1.72 / 3.15 /
+2.43 / 5.61x faster than TRAC-IK's; reach_many's throughput per core 12.0 / 15.2 / 11.9 / 29.6 / 15.3 /
+33.1x TRAC-IK's (its CPU per pose 0.089 / 0.063 / 0.056 / 0.035 / 0.059 / 0.034 ms in that run, where
+the previous run had measured z1's at 0.146 ms, 8.2x). TRAC-IK's own CPU per pose varies from run to
+run with the load, 0.6-1.8 ms (0.67-1.12 ms in that run).
 """
 
 from __future__ import annotations
