@@ -193,8 +193,8 @@ def settled(err: np.ndarray, limits: np.ndarray) -> bool:  # pragma: no cover
 #: The terminal hold ends after a step that moves no joint by more than this times the largest task
 #: error (rad or m per m; a wrist goal's error weighted to m): at a thousandth of the error per step the
 #: hold's few dozen steps cannot close it. Such holds sit at a configuration where the joints pressed on
-#: their limits leave no way down the error (measured on the 200 poses of each robot of
-#: ``benchmarks/bench_pose.py``: 19 % of z1's relaxation steps, 12 % of panda's, all of them in holds
+#: their limits leave no way down the error (measured on the 200 z1 and panda poses of
+#: ``benchmarks/bench_pose.py``: 19 % of z1's relaxation steps, 8 % of panda's, all of them in holds
 #: that missed; none of the holds that reached had a step this short before settling).
 STALL = 1e-3
 
