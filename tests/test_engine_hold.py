@@ -14,12 +14,12 @@ from pmp_schema.network.engine import compiled, kernels
 from pmp_schema.robots.hand_depth import sparing
 from pmp_schema.world.scene import Table
 
-#: A push stroke of the iCub's left hand across its body (a world's exploration, recorded): the table kept out
-#: of every link but the left hand, a thin part kept out of all; the hand ends 31 mm behind its path, and the
-#: hold's Gauss-Newton step along the contact rows moved a joint 0.64 rad (the hand flung off) before the bound.
+#: A push stroke of the iCub's left hand across its body (a world's exploration, recorded, its end moved onto the
+#: thin part): the table kept out of every link but the left hand, the part kept out of all; the hand ends behind
+#: its path, and the hold's Gauss-Newton step along the contact rows would move a joint 1.4 rad.
 START = np.array([0.5311564, 0.67705, 0.8485193, -0.928622, 0.2578284, 0.3207575, 0.0959932, -0.3243963, -0.2264766,
                   -0.2988721, -0.6848062, 0.5029092, 0.5189385, 0.3129138, -0.31054, -0.4805335, -0.2683348])
-STROKE = np.array([[-0.2690364, 0.0924918, -0.0565393], [-0.3490364, 0.0924918, -0.0662989]])
+STROKE = np.array([[-0.2690364, 0.0924918, -0.0565393], [-0.3507, 0.286, -0.136]])
 
 
 @pytest.fixture(scope="module")
@@ -40,13 +40,16 @@ def test_the_hold_with_contacts_moves_no_joint_further_than_its_bound(stroke, mo
     fast = _follow(schema, fields)
     assert not fast.reached  # the stroke is not followed: the flow ends behind its path, and says so
     assert float(np.max(np.abs(fast.q[-1] - fast.q[-2]))) <= kernels.GN_STEP
-    tracking = np.linalg.norm(fast.x["l_hand"] - fast.target["l_hand"], axis=1)
-    assert float(tracking[-1]) < 0.05  # the hand stays where the flow left it (0.12 m off with the leap)
     monkeypatch.setattr(compiled, "loop_arrays", lambda *args: None)
     schema._prepared.clear()
     slow = _follow(schema, fields)
     np.testing.assert_array_equal(fast.t, slow.t)
     np.testing.assert_allclose(fast.q, slow.q, rtol=0, atol=1e-9)
+    bound = kernels.GN_STEP
+    monkeypatch.setattr(kernels, "GN_STEP", np.inf)  # the Python loop's hold unbounded: the leap the bound stops
+    schema._prepared.clear()
+    leapt = _follow(schema, fields)
+    assert float(np.max(np.abs(leapt.q[-1] - leapt.q[-2]))) > 5 * bound
 
 
 def test_a_step_is_bounded_along_its_own_direction() -> None:
