@@ -166,7 +166,7 @@ class PreparedReach:
                                    engine=self.engine)
                 turnable = cp is not None and all([t.goal is not None if t.angular else t.target is not None
                                                    for t in plan.tasks])
-                kept = cp is not None and plan.retargetable and not plan.contacts  # a volume field's verdict: relax()
+                kept = cp is not None and plan.retargetable  # (a volume field's verdict: Toward's)
                 toward = Toward(plan, cp, attempt.settings, self.duration) if kept else None
                 self._bound.append(Bound(*attempt, plan, cp, toward, turnable,
                                          sum([type(g) is not PointAttractor for g in goals])))

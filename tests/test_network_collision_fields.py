@@ -145,6 +145,19 @@ def test_the_verdict_catches_a_colliding_sample(panda: pmp.robots.Body) -> None:
     assert bad.min_distance == pytest.approx(-panda.self_collisions(q)[0].depth, abs=1e-9)
 
 
+def test_prepared_reaches_with_the_field_carry_their_samples_verdict(panda: pmp.robots.Body) -> None:
+    """The compiled reaches of a prepared plan (retargeted, not rebound) check every movement exactly."""
+    schema, field = pmp.BodySchema(panda), pmp.fields.SelfCollision()
+    effector, rng = panda.effectors[0], np.random.default_rng(3)
+    for _ in range(4):
+        target = schema.forward(panda.random_configuration(rng, collision_free=True))[effector]
+        r = schema.reach({effector: target}, fields=[field])
+        distance = panda.volume.check(r.q, (), True, 0.0)
+        assert r.min_distance == pytest.approx(distance, abs=1e-12)
+        assert r.collision_free == (distance >= 0.0) == (not any(len(panda.collider.colliding(q)) for q in r.q[1:]))
+        assert r.reached == (r.error[effector] <= r.tolerance and r.collision_free)
+
+
 def test_a_reach_near_the_table_keeps_the_hand_out_of_it_only_with_the_field(icub_schema: pmp.BodySchema) -> None:
     table = _table()
     check = icub_schema.body.volume.check

@@ -242,7 +242,10 @@ def test_the_icub_home_contact_is_shallower_than_coal_s_triangle_depth() -> None
 @settings(max_examples=10, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1))
 def test_sphere_bounds_are_each_pairs_least_sphere_gap(icub: pmp.robots.Body, seed: int) -> None:
-    """The compiled bounds (roots skipped where no nearer) equal the least gap over each pair's spheres, less pads."""
+    """The compiled bounds (roots skipped where no nearer) equal the least gap over each pair's spheres, less pads.
+
+    So do a movement's, its spheres placed in the same call, and their least.
+    """
     from pmp_schema.robots.collision_check import SphereBounds
 
     bounds = SphereBounds(icub.model, icub.volume, icub.collider)
@@ -257,3 +260,6 @@ def test_sphere_bounds_are_each_pairs_least_sphere_gap(icub: pmp.robots.Body, se
     for k in range(len(bounds.pair_starts)):
         expected[:, bounds.pair_ids[k]] = gap[:, pair == k].min(axis=1)
     np.testing.assert_allclose(bounds.self_bounds(c), expected, rtol=0, atol=1e-12)
+    over, least = bounds.movement(qs)
+    np.testing.assert_allclose(over, expected, rtol=0, atol=1e-12)
+    assert least == pytest.approx(expected.min(), abs=1e-12)

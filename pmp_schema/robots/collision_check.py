@@ -12,7 +12,7 @@ from collections.abc import Sequence
 import numpy as np
 import pinocchio as pin
 
-from pmp_schema.jit import kernel
+from pmp_schema.jit import DirectCall, kernel
 from pmp_schema.network.contributions import Obstacle
 from pmp_schema.network.contributions.volume import Volume
 from pmp_schema.network.engine.volume_kernels import centres_over
@@ -67,6 +67,24 @@ def pair_bounds_into(c: np.ndarray, pairs: np.ndarray, reach: np.ndarray, starts
             out[n, ids[k]] = best
 
 
+@kernel
+def movement_bounds(kin: tuple, joint: np.ndarray, centre: np.ndarray, places: np.ndarray, qs: np.ndarray,
+                    pairs: np.ndarray, reach: np.ndarray, starts: np.ndarray, ids: np.ndarray,
+                    n_pairs: int) -> tuple:  # pragma: no cover
+    """(N, n_pairs) the bounds of :func:`pair_bounds_into` at the configurations ``qs`` (N, nq), and their least (m).
+
+    The spheres placed (:func:`~pmp_schema.network.engine.volume_kernels.centres_over`) and bounded in
+    one call: a movement's verdict enters compiled code once.
+    """
+    out = np.full((qs.shape[0], n_pairs), np.inf)
+    pair_bounds_into(centres_over(kin, joint, centre, places, qs), pairs, reach, starts, ids, out)
+    lowest = np.inf
+    for n in range(out.shape[0]):
+        for k in range(n_pairs):
+            lowest = min(lowest, out[n, k])
+    return out, lowest
+
+
 class SphereBounds:
     """Lower bounds of the geometry's distances at many configurations, from the fitted spheres (compiled).
 
@@ -100,6 +118,10 @@ class SphereBounds:
         self.pad = volume.pad
         a, b = self.pairs[:, 0], self.pairs[:, 1]  # per sphere pair: its radii and its objects' pads (m)
         self.reach = volume.radius[a] + volume.radius[b] + self.pad[volume.owner[a]] + self.pad[volume.owner[b]]
+        self._args = (self.kin, self.joint, self.centre, self.places)
+        self._pair_args = (self.pairs.astype(np.int64), self.reach, self.pair_starts.astype(np.int64),
+                           self.pair_ids.astype(np.int64), int(self.n_pairs))
+        self._movement = DirectCall(movement_bounds)  # the same kinds on every call: its arrays, contiguous qs
 
     def centres(self, qs: np.ndarray) -> np.ndarray:
         """(N, S, 3) sphere centres (m) at the configurations."""
@@ -111,6 +133,12 @@ class SphereBounds:
         if len(self.pairs):
             pair_bounds_into(c, self.pairs, self.reach, self.pair_starts, self.pair_ids, out)
         return out
+
+    def movement(self, qs: np.ndarray) -> tuple[np.ndarray, float]:
+        """(N, pairs) the bounds of :meth:`self_bounds` at the configurations (N, nq), and the least of them (m)."""
+        if not len(self.pairs):
+            return np.full((len(qs), self.n_pairs), np.inf), np.inf
+        return self._movement(*self._args, np.ascontiguousarray(qs, dtype=float), *self._pair_args)
 
     def object_bounds(self, c: np.ndarray, obstacle: Obstacle, objects: np.ndarray) -> np.ndarray:
         """(N, objects) lower bounds (m) of the objects' distances to the obstacle's shape (not its margin)."""
@@ -143,16 +171,18 @@ def movement_distance(collider: Collider, qs: np.ndarray, obstacles: Sequence[Ob
     to plan from a start in collision).
     """
     qs = np.asarray(qs, dtype=float)
-    c = bounds.centres(qs)
     entries, lowest, shapes = [], np.inf, []  # entries: (bound, sample, obstacle or -1, pair or object)
     if self_collision and len(collider.pairs):
-        b = bounds.self_bounds(c)
+        b, least = bounds.movement(qs)
+        if least > max(within, 0.0) and not obstacles:  # nothing touches at the start, nothing to measure
+            return float(least)
         close = np.flatnonzero(b[0] <= 0.0)
         if len(close):  # what touches at the start stays out
             collider.place(qs[0])
             b[:, [k for k in close.tolist() if pin.computeCollision(collider.geom, collider.gdata, k)]] = np.inf
         lowest = min(lowest, _unmeasured(b, within))
         entries += [(float(b[n, k]), int(n), -1, int(k)) for n, k in np.argwhere(b < within).tolist()]
+    c = bounds.centres(qs) if obstacles else None
     for o, obstacle in enumerate(obstacles):
         shape, placement = obstacle_shape(obstacle)
         objects = _guarded_objects(collider, obstacle)

@@ -26,10 +26,9 @@ import numpy as np
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.assembly import Network
 from pmp_schema.network.contributions.base import Contribution
-from pmp_schema.network.contributions.collision import SelfCollision
-from pmp_schema.network.contributions.obstacle import Obstacle
 from pmp_schema.network.engine import compiled, kernels
 from pmp_schema.network.engine.bound import BoundNetwork, Pose, pull_point
+from pmp_schema.network.engine.collision_verdicts import collision_verdict
 from pmp_schema.network.engine.reference import GraphSolver
 from pmp_schema.network.engine.sampling import Samples, build_rollout, trajectories, verdict
 from pmp_schema.network.engine.step import GN_DAMPING, KernelSolver, Solver, coefficients, step
@@ -102,10 +101,9 @@ def relax_compiled(plan: BoundNetwork, cp: compiled.LoopArrays, q0: np.ndarray, 
                    settings: RelaxationSettings) -> Rollout:
     """The relaxation of a plan made of compiled parts only, its whole loop in one compiled call."""
     if plan.retargetable:
-        r = relax_toward(plan, cp, [t.target for t in plan.tasks], q0, duration, settings)
-    else:
-        samples = compiled.integrate(plan, cp, np.ascontiguousarray(q0, dtype=float), float(duration), settings)
-        r = build_rollout(plan, _COMPILED, samples, settings)
+        return relax_toward(plan, cp, [t.target for t in plan.tasks], q0, duration, settings)  # its verdict with it
+    samples = compiled.integrate(plan, cp, np.ascontiguousarray(q0, dtype=float), float(duration), settings)
+    r = build_rollout(plan, _COMPILED, samples, settings)
     return collision_verdict(plan.network, plan.contributions, r) if plan.contacts else r
 
 
@@ -157,29 +155,6 @@ def relax_turned(plan: BoundNetwork, cp: compiled.LoopArrays, goals: Sequence[np
 def _turned_trajectories(replan: Callable[[], BoundNetwork], out: tuple, settings: RelaxationSettings) -> dict:
     plan = replan()
     return trajectories(plan, _COMPILED, compiled.sample_arrays(plan, *out, long_way=settings.long_way), settings)
-
-
-def collision_verdict(network: Network, contributions: Sequence[Contribution], r: Rollout) -> Rollout:
-    """The rollout with its exact collision verdict when a collision field is among the contributions.
-
-    Every sample is checked on the body's exact geometry (the network's volume's ``check``): against
-    itself under :class:`SelfCollision`, against the shapes of the obstacles that guard links. Coal
-    measures only where the fitted spheres (less their pads) may touch: ``collision_free`` is exact,
-    ``min_distance`` is the exact deepest penetration (negative) of a movement that collides and a
-    lower bound (>= 0, from the spheres) of the clearance of one that does not (exact clearances:
-    ``body.distances(q)``), None where nothing is left to measure (every guarded pair in contact at
-    the start, which the check leaves out). The fields hold the spheres apart by their margins, so
-    coal is rarely called (measuring every pair within the margins, a kinova's reach took 11 times
-    its relaxation).
-    """
-    self_collision = any(isinstance(c, SelfCollision) for c in contributions)
-    obstacles = tuple(c for c in contributions if isinstance(c, Obstacle) and c.links)
-    volume = network.volume() if network.volume is not None and (self_collision or obstacles) else None
-    if volume is None or volume.check is None:
-        return r
-    distance = float(volume.check(r.q, obstacles, self_collision, 0.0))
-    return r.updated(collision_free=distance >= 0.0, min_distance=distance if np.isfinite(distance) else None,
-                     reached=r.reached and distance >= 0.0)
 
 
 def _integrate(plan: BoundNetwork, solver: Solver, q: np.ndarray, duration: float, st: RelaxationSettings) -> Samples:

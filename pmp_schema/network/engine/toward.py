@@ -6,7 +6,9 @@ call's arguments and the verdict's parts once; each relaxation then costs the co
 (:func:`~pmp_schema.network.engine.compiled.relax_measured`, which measures the final errors as a
 row of a batch does), the verdict on those errors and the rollout object. The rollout's other
 trajectories are built when first read (:meth:`~pmp_schema.network.rollout.Rollout.lazy`), from
-the same compiled call run again and the plan retargeted then.
+the same compiled call run again and the plan retargeted then. A plan with volume fields gets its
+exact collision verdict on every movement (:mod:`~pmp_schema.network.engine.collision_verdicts`),
+its check bound once with the plan.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import numpy as np
 from pmp_schema.jit import DirectCall
 from pmp_schema.network.engine import compiled
 from pmp_schema.network.engine.bound import BoundNetwork, pull_point
+from pmp_schema.network.engine.collision_verdicts import collision_check, collision_fields
 from pmp_schema.network.engine.sampling import trajectories
 from pmp_schema.network.engine.step import KernelSolver
 from pmp_schema.network.rollout import Rollout, reached
@@ -60,6 +63,7 @@ class Toward:
                        "angle_tolerance": settings.angle_tolerance}  # what every rollout of these reaches shares
         self._keep = grid.shape[0] > KEEP_SAMPLES
         self._hold = plan.network.hold  # the work units' nodes hold the last rollout
+        self._check = collision_check(plan.network, plan.contributions) if plan.contacts else None
         # the arguments' kinds are the same on every call (the plan's arrays; targets, pulls and q0 contiguous
         # float vectors): the compiled code is entered without numba's dispatch
         self._relax_arrays = DirectCall(compiled.relax_arrays)
@@ -89,8 +93,11 @@ class Toward:
             parts = functools.partial(self._trajectories, true, pulls, q0)
         errors = errors.tolist()
         error = {self._one: errors[0]} if self._one is not None else dict(zip(self._effectors, errors, strict=True))
-        rollout = Rollout.lazy(parts, {"t": ts, "q": qs, "error": error, "reached": reached(errors, self._tolerances),
-                                       "q_final": q_final, "angle_error": {}, **self._fixed})
+        eager = {"t": ts, "q": qs, "error": error, "reached": reached(errors, self._tolerances), "q_final": q_final,
+                 "angle_error": {}, **self._fixed}
+        if self._check is not None:
+            eager.update(collision_fields(self._check(qs), eager["reached"]))
+        rollout = Rollout.lazy(parts, eager)
         self._hold(rollout)
         return rollout
 
