@@ -107,7 +107,8 @@ def compile_volume(parts: tuple[Items, ...], kin: tuple, nv: int) -> tuple:
 
     Returns:
         The layout of :mod:`~pmp_schema.network.engine.volume_kernels`: ``joint``, ``centre``,
-        ``radius``, ``items``, ``params``, ``shapes``, ``places``, then per group its sides' joints
+        ``radius``, ``items`` and ``params`` (in the order of the items' groups, each field's in its
+        own order within a group), ``shapes``, ``places``, then per group its sides' joints
         and shape (G, 3; a joint -1: no bounding sphere), bounding spheres (centre m, radius m, for
         each side), largest margin, influence, floor and item lever (G, 12), and levers (G, nv).
     """
@@ -138,9 +139,11 @@ def compile_volume(parts: tuple[Items, ...], kin: tuple, nv: int) -> tuple:
         while j > 0 and j not in places:
             places.add(j)
             j = int(kin[0][j])
+    items = np.vstack(items)
+    order = np.argsort(items[:, 3], kind="stable")  # each group's items in one run: a far group is skipped whole
     return (joint, np.ascontiguousarray(np.vstack([p.centre for p in parts]), dtype=float),
-            np.concatenate([p.radius for p in parts]).astype(float), np.vstack(items),
-            np.ascontiguousarray(np.vstack([p.params for p in parts]), dtype=float),
+            np.concatenate([p.radius for p in parts]).astype(float), np.ascontiguousarray(items[order]),
+            np.ascontiguousarray(np.vstack([p.params for p in parts])[order], dtype=float),
             np.ascontiguousarray(np.vstack([p.shapes for p in parts]).reshape(-1, 8), dtype=float),
             np.array(sorted(places), dtype=np.int64),
             np.vstack(gint).astype(np.int64) if gint else np.zeros((0, 3), dtype=np.int64),

@@ -18,10 +18,11 @@ the joints between it and the root. Per item, the gap to the clearance (m) and i
 Both are computed per joint in :mod:`~pmp_schema.network.engine.volume_forces`.
 
 The arrays (``volume``): ``joint`` (S,), ``centre`` (S, 3) and ``radius`` (S,) of the spheres;
-``items`` (I, 4) int: sphere a, sphere b (-1 for a shape), shape, group; ``params`` (I, 5): margin
-(m), stiffness (N), influence (m), floor (m) and lever (how far a step may bring the item closer per
-unit of |dq|_1, m/rad); ``shapes`` (O, 8): kind, centre (m), end or half extents (m), radius (m);
-``places``: the joints to place (those carrying the spheres and their ancestors, ascending); then the groups' broad
+``items`` (I, 4) int, in the order of their groups: sphere a, sphere b (-1 for a shape), shape,
+group; ``params`` (I, 5): margin (m), stiffness (N), influence (m), floor (m) and lever (how far a
+step may bring the item closer per unit of |dq|_1, m/rad); ``shapes`` (O, 8): kind, centre (m), end
+or half extents (m), radius (m); ``places``: the joints to place (those carrying the spheres and
+their ancestors, ascending); then the groups' broad
 phase (:mod:`~pmp_schema.network.engine.volume_arrays`): a group whose bounding spheres are farther
 apart than its items' influence is skipped whole (its items' gaps left at infinity), and one whose
 items a step cannot bring inside (its levers times the step) gets no rows. Neither changes what the
@@ -70,15 +71,22 @@ def empty_volume() -> tuple:  # pragma: no cover
 def volume_workspace(volume: tuple, njoints: int, nv: int) -> tuple:  # pragma: no cover
     """Scratch of the volume's kernels: joint placements, sphere centres, per item its gap, normal, points.
 
-    Then the spheres' motions under a step (m), per item its predicted gap, per group the best item
-    and its depth of a step's rows, the configuration the workspace holds, per group the bound of its
-    gap (m) and what a step may close of it (m), and six numbers per joint (a twist or a wrench).
+    Then the spheres' motions under a step (m), per group its first item (the items are in the order
+    of their groups, :func:`~pmp_schema.network.engine.volume_arrays.compile_volume`; one more entry:
+    the end), per group the best item and its depth of a step's rows, the configuration the workspace
+    holds, per group the bound of its gap (m) and what a step may close of it (m), and six numbers
+    per joint (a twist or a wrench).
     """
     items, spheres = volume[3].shape[0], volume[0].shape[0]
     groups = 1 + (np.max(volume[3][:, 3]) if items else 0)
+    first = np.zeros(groups + 1, dtype=np.int64)
+    for i in range(items):  # counted, then summed: each group's first item
+        first[volume[3][i, 3] + 1] += 1
+    for g in range(groups):
+        first[g + 1] += first[g]
     return (np.zeros((njoints, 3, 3)), np.zeros((njoints, 3)), np.zeros((spheres, 3)), np.zeros(items),
             np.zeros((items, 3)), np.zeros((items, 3)), np.zeros((items, 3)), np.zeros((spheres, 3)),
-            np.zeros(items), np.full(groups, -1, dtype=np.int64), np.zeros(groups), np.zeros(nv + 1),
+            first, np.full(groups, -1, dtype=np.int64), np.zeros(groups), np.zeros(nv + 1),
             np.zeros(groups), np.zeros(groups), np.zeros((njoints, 6)))
 
 
@@ -146,28 +154,32 @@ def place(kin: tuple, volume: tuple, q: np.ndarray, vw: tuple) -> None:  # pragm
 
 
 @kernel(inline=True)
-def item_gap(radius: np.ndarray, items: np.ndarray, params: np.ndarray, shapes: np.ndarray, c: np.ndarray,
-                 gap: np.ndarray, normal: np.ndarray, pa: np.ndarray, pb: np.ndarray,
-                 i: int) -> None:  # pragma: no cover
-    """Item i's gap to its clearance (m), its normal (from b, or out of the shape) and its witnesses, spheres placed.
+def pair_gap(radius: np.ndarray, params: np.ndarray, c: np.ndarray, gap: np.ndarray, normal: np.ndarray,
+             pa: np.ndarray, pb: np.ndarray, i: int, a: int, b: int) -> None:  # pragma: no cover
+    """Pair item i's (spheres a, b placed) gap to its clearance (m), its normal from b to a, and its witnesses.
 
-    The arrays are the volume's and the workspace's, passed one by one: reading them out of their
-    tuples per item (a reference count each) had cost more than the item's arithmetic.
+    The arrays are the volume's and the workspace's, passed one by one, and the body has no branch
+    (coincident centres select the normal +z arithmetically): reading arrays out of tuples per item,
+    or passing them to an inlined helper with branches, costs a reference count each, which had
+    cost more than the item's arithmetic.
     """
-    a, b = items[i, 0], items[i, 1]
-    if b >= 0:
-        v0, v1, v2 = c[a, 0] - c[b, 0], c[a, 1] - c[b, 1], c[a, 2] - c[b, 2]
-        dist = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
-        if dist > 1e-12:
-            n0, n1, n2 = v0 / dist, v1 / dist, v2 / dist
-        else:
-            n0, n1, n2 = 0.0, 0.0, 1.0
-        normal[i, 0], normal[i, 1], normal[i, 2] = n0, n1, n2
-        gap[i] = dist - radius[a] - radius[b] - params[i, 0]
-        rb = radius[b]
-        pb[i, 0], pb[i, 1], pb[i, 2] = c[b, 0] + rb * n0, c[b, 1] + rb * n1, c[b, 2] + rb * n2
-    else:
-        gap[i] = _clearance(shapes[items[i, 2]], c[a], normal[i]) - params[i, 0] - radius[a]
+    v0, v1, v2 = c[a, 0] - c[b, 0], c[a, 1] - c[b, 1], c[a, 2] - c[b, 2]
+    dist = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+    apart = (dist > 1e-12) * 1.0
+    d = max(dist, 1e-12)
+    n0, n1, n2 = v0 / d * apart, v1 / d * apart, v2 / d * apart + (1.0 - apart)
+    normal[i, 0], normal[i, 1], normal[i, 2] = n0, n1, n2
+    ra, rb = radius[a], radius[b]
+    gap[i] = dist - ra - rb - params[i, 0]
+    pa[i, 0], pa[i, 1], pa[i, 2] = c[a, 0] - ra * n0, c[a, 1] - ra * n1, c[a, 2] - ra * n2
+    pb[i, 0], pb[i, 1], pb[i, 2] = c[b, 0] + rb * n0, c[b, 1] + rb * n1, c[b, 2] + rb * n2
+
+
+@kernel(inline=True)
+def shape_gap(radius: np.ndarray, params: np.ndarray, shapes: np.ndarray, c: np.ndarray, gap: np.ndarray,
+              normal: np.ndarray, pa: np.ndarray, i: int, a: int, shape: int) -> None:  # pragma: no cover
+    """Shape item i's (sphere a placed) gap to its clearance (m), its normal out of the shape, and its witness."""
+    gap[i] = _clearance(shapes[shape], c[a], normal[i]) - params[i, 0] - radius[a]
     ra = radius[a]
     for r in range(3):
         pa[i, r] = c[a, r] - ra * normal[i, r]
@@ -201,27 +213,38 @@ def _out_of_influence(c: np.ndarray, radius: np.ndarray, params: np.ndarray, a: 
     """Pair item i (spheres a, b) at least its influence from its clearance: no force, not inside (no root taken)."""
     reach = radius[a] + radius[b] + params[i, 0] + params[i, 2]
     d0, d1, d2 = c[a, 0] - c[b, 0], c[a, 1] - c[b, 1], c[a, 2] - c[b, 2]
-    return d0 * d0 + d1 * d1 + d2 * d2 >= reach * reach and params[i, 2] > params[i, 3]
+    return (d0 * d0 + d1 * d1 + d2 * d2 >= reach * reach) & (params[i, 2] > params[i, 3])  # (no branch)
+
+
+@kernel(inline=True)
+def far_group(gfloat: np.ndarray, bound: np.ndarray, k: int) -> bool:  # pragma: no cover
+    """Whether group k's bound (m) puts all its items out of their influence and their floors: no force, none inside."""
+    return (bound[k] >= gfloat[k, 9]) & (bound[k] > gfloat[k, 10])  # (no branch: see pair_gap)
 
 
 @kernel(inline=True)
 def gaps(volume: tuple, vw: tuple) -> None:  # pragma: no cover
     """Per item (spheres placed): its gap, normal and witnesses; infinity for the items out of influence.
 
-    A group whose bounding balls are out of influence is skipped whole, and then each pair whose
-    spheres are.
+    A group whose bounding balls are out of influence is skipped whole (its items in one run: they
+    are in the order of their groups), and then each pair whose spheres are.
     """
     radius, items, params, shapes, gfloat = volume[2], volume[3], volume[4], volume[5], volume[8]
-    c, gap, normal, pa, pb, bound = vw[2], vw[3], vw[4], vw[5], vw[6], vw[12]
+    c, gap, normal, pa, pb, first, bound = vw[2], vw[3], vw[4], vw[5], vw[6], vw[8], vw[12]
     _group_bounds(volume, vw)
-    for i in range(items.shape[0]):
-        k = items[i, 3]
-        if bound[k] >= gfloat[k, 9] and bound[k] > gfloat[k, 10]:  # its items exert no force, none inside
-            gap[i] = np.inf
-        elif items[i, 1] >= 0 and _out_of_influence(c, radius, params, items[i, 0], items[i, 1], i):
-            gap[i] = np.inf
-        else:
-            item_gap(radius, items, params, shapes, c, gap, normal, pa, pb, i)
+    for k in range(first.shape[0] - 1):
+        if far_group(gfloat, bound, k):
+            for i in range(first[k], first[k + 1]):
+                gap[i] = np.inf
+            continue
+        for i in range(first[k], first[k + 1]):
+            a, b = items[i, 0], items[i, 1]
+            if b < 0:
+                shape_gap(radius, params, shapes, c, gap, normal, pa, i, a, items[i, 2])
+            elif _out_of_influence(c, radius, params, a, b, i):
+                gap[i] = np.inf
+            else:
+                pair_gap(radius, params, c, gap, normal, pa, pb, i, a, b)
 
 
 @kernel
@@ -231,9 +254,12 @@ def deepest_into(kin: tuple, volume: tuple, q: np.ndarray, vw: tuple) -> float: 
     if items.shape[0] == 0:
         return -np.inf
     evaluate(kin, volume, q, vw)
+    gap, first, bound, gfloat = vw[3], vw[8], vw[12], volume[8]
     out = -np.inf
-    for i in range(items.shape[0]):
-        out = max(out, params[i, 3] - vw[3][i])
+    for k in range(first.shape[0] - 1):
+        if not far_group(gfloat, bound, k):  # (a far group's items are out of their floors)
+            for i in range(first[k], first[k + 1]):
+                out = max(out, params[i, 3] - gap[i])
     return out
 
 
