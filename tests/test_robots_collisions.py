@@ -263,3 +263,26 @@ def test_sphere_bounds_are_each_pairs_least_sphere_gap(icub: pmp.robots.Body, se
     over, least = bounds.movement(qs)
     np.testing.assert_allclose(over, expected, rtol=0, atol=1e-12)
     assert least == pytest.approx(expected.min(), abs=1e-12)
+
+
+@settings(max_examples=8, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_signed_distances_are_coals_pair_distances_and_hulls_bound_them(panda: pmp.robots.Body, seed: int) -> None:
+    """signed_distance (distance first, penetration only where it is not positive) is Pinocchio's pair query.
+
+    And the convex hulls' distance never exceeds the meshes' where they are apart: what lets the verdict
+    skip the exact meshes where the hulls are (their penetration depths are not each other's bound).
+    """
+    from pmp_schema.robots.collisions import signed_distance
+
+    collider = panda.collider
+    rng = np.random.default_rng(seed)
+    objects = collider.geom.geometryObjects
+    for _ in range(3):
+        collider.pose(panda.random_configuration(rng))
+        for k, (i, j) in enumerate(collider.pairs.tolist()):
+            exact = collider.pair_distance(k)
+            mine = signed_distance(objects[i].geometry, collider.gdata.oMg[i], objects[j].geometry,
+                                   collider.gdata.oMg[j])
+            assert mine == pytest.approx(exact, abs=1e-6)
+            assert collider.hull_distance(k) <= max(exact, 0.0) + 1e-6

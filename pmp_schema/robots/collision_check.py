@@ -178,7 +178,7 @@ def movement_distance(collider: Collider, qs: np.ndarray, obstacles: Sequence[Ob
             return float(least)
         close = np.flatnonzero(b[0] <= 0.0)
         if len(close):  # what touches at the start stays out
-            collider.place(qs[0])
+            collider.pose(qs[0])
             b[:, [k for k in close.tolist() if pin.computeCollision(collider.geom, collider.gdata, k)]] = np.inf
         lowest = min(lowest, _unmeasured(b, within))
         entries += [(float(b[n, k]), int(n), -1, int(k)) for n, k in np.argwhere(b < within).tolist()]
@@ -189,7 +189,7 @@ def movement_distance(collider: Collider, qs: np.ndarray, obstacles: Sequence[Ob
         b = bounds.object_bounds(c, obstacle, objects)
         close = np.flatnonzero(b[0] < 0.0)
         if len(close):  # inside at the start: left out
-            collider.place(qs[0])
+            collider.pose(qs[0])
             inside = [k for k in close.tolist() if collider.object_distance(int(objects[k]), shape, placement) < 0]
             b[:, inside] = np.inf
         lowest = min(lowest, _unmeasured(b, within))
@@ -200,7 +200,7 @@ def movement_distance(collider: Collider, qs: np.ndarray, obstacles: Sequence[Ob
         if bound >= best:
             break
         if n != placed:
-            collider.place(qs[n])
+            collider.pose(qs[n])
             placed = n
         if o < 0:
             hull = collider.hull_distance(k)

@@ -96,10 +96,14 @@ class Collider:
 
     def place(self, q: np.ndarray) -> np.ndarray:
         """Places the geometry at q; returns the centres of the objects' bounding spheres (m, root frame)."""
-        pin.forwardKinematics(self.model, self.data, q)
-        pin.updateGeometryPlacements(self.model, self.data, self.geom, self.gdata)
+        self.pose(q)
         placed = self.gdata.oMg
         return np.array([placed[i].act(c) for i, c in enumerate(self.local_centres)])
+
+    def pose(self, q: np.ndarray) -> None:
+        """Places the geometry at q for the pair and object queries (without the bounding spheres' centres)."""
+        pin.forwardKinematics(self.model, self.data, q)
+        pin.updateGeometryPlacements(self.model, self.data, self.geom, self.gdata)
 
     def bounds(self, q: np.ndarray) -> np.ndarray:
         """Places the geometry at q; returns a lower bound of every pair's distance (m) from the bounding spheres."""
@@ -186,8 +190,11 @@ def _hull(shape: object) -> object:
 def signed_distance(a: object, pa: pin.SE3, b: object, pb: pin.SE3) -> float:
     """Signed distance (m) of two coal shapes: the gap, or minus the deepest contact's penetration."""
     ta, tb = coal.Transform3s(pa.rotation, pa.translation), coal.Transform3s(pb.rotation, pb.translation)
+    gap = float(coal.distance(a, ta, b, tb, coal.DistanceRequest(), coal.DistanceResult()))
+    if gap > 0.0:  # apart (the common case where the spheres could not tell): no collision query
+        return gap
     request, result = coal.CollisionRequest(), coal.CollisionResult()
     request.enable_contact = True
     if coal.collide(a, ta, b, tb, request, result):
         return min([float(c.penetration_depth) for c in result.getContacts()], default=0.0)
-    return float(coal.distance(a, ta, b, tb, coal.DistanceRequest(), coal.DistanceResult()))
+    return gap
