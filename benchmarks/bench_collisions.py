@@ -18,18 +18,24 @@ Measured (100 targets, one run each, compiled kernels, a loaded 2-core machine):
 against the plain reach of the same targets; cost ratio of the totals (mean) and of the medians.
 
     case           plain: reached finals/samples in | SelfCollision: reached finals/samples in  mean  median
-    panda                  100 %      1 /  29       |                 99 %      0 / 0            11.3x   6.3x
-    ur5                    100 %      3 /  58       |                 99 %      0 / 0            10.0x   7.9x
-    kinova                 100 %      8 /  80       |                 91 %      0 / 0            19.9x  14.8x
-    xarm                   100 %      1 / 147       |                 99 %      0 / 0             6.9x   5.7x
-    z1                     100 %      2 / 158       |                100 %      0 / 0             6.0x   5.6x
+    panda                  100 %      1 /  29       |                 99 %      0 / 0             7.8x   2.6x
+    ur5                    100 %      3 /  58       |                 99 %      0 / 0             5.4x   3.7x
+    kinova                 100 %      8 /  80       |                 91 %      0 / 0            10.6x   8.6x
+    xarm                   100 %      1 / 147       |                 99 %      0 / 0             4.2x   3.0x
+    z1                     100 %      2 / 158       |                100 %      0 / 0             5.1x   2.9x
     iCub bimanual          100 %     77 / 428       |                 40 %     29 / 161        1182x   998x
 
-The volume kernels work per joint and the verdict's sphere bounds are compiled: kinova's median reach
-with the field 2.83 -> 1.50 ms against the previous kernels in back-to-back runs (91 % reached by
-both). The iCub's misses: its relaxations with the field end 0.3-0.8 m from the targets, the arms
-jammed against the head and chest; 77 of the plain reaches' final postures self-collide, so the
-field must find another solution, which a local relaxation from the start does not.
+(iCub bimanual: the earlier run, before the changes below.) A reach with the field runs through the
+prepared plan's one compiled call (as the plain reach does) with its verdict's sphere bounds in one
+more; the volume kernels skip far link pairs whole and count no references in their item loops; the
+verdict asks coal's distance before its collision query. Median reach with the field in the earlier
+run (a different run, the table this one replaces) and in this one: panda 0.35 -> 0.20 ms, ur5 0.83
+-> 0.41, kinova 1.50 -> 0.75, xarm 0.49 -> 0.28, z1 0.56 -> 0.24; the same targets reached (99, 99,
+91, 99, 100 %). Kinova's verdict still calls coal: one pair's spheres, less their pads, overlap at
+9.6 samples a movement (mean; median 6), each measured on the convex hulls (0.27 ms a movement).
+The iCub's misses: its relaxations with the field end 0.3-0.8 m from the targets, the arms jammed
+against the head and chest; 77 of the plain reaches' final postures self-collide, so the field must
+find another solution, which a local relaxation from the start does not.
 """
 
 from __future__ import annotations
