@@ -18,21 +18,24 @@ Measured (100 targets, one run each, compiled kernels, a loaded 2-core machine):
 against the plain reach of the same targets; cost ratio of the totals (mean) and of the medians.
 
     case           plain: reached finals/samples in | SelfCollision: reached finals/samples in  mean  median
-    panda                  100 %      1 /  29       |                 99 %      0 / 0             7.8x   2.6x
-    ur5                    100 %      3 /  58       |                 99 %      0 / 0             5.4x   3.7x
-    kinova                 100 %      8 /  80       |                 91 %      0 / 0            10.6x   8.6x
-    xarm                   100 %      1 / 147       |                 99 %      0 / 0             4.2x   3.0x
-    z1                     100 %      2 / 158       |                100 %      0 / 0             5.1x   2.9x
+    panda                  100 %      1 /  29       |                 99 %      0 / 0             4.9x   2.5x
+    ur5                    100 %      3 /  58       |                 99 %      0 / 0             5.8x   3.9x
+    kinova                 100 %      8 /  80       |                 91 %      0 / 0            12.2x   8.5x
+    xarm                   100 %      1 / 147       |                 99 %      0 / 0             4.9x   3.3x
+    z1                     100 %      2 / 158       |                100 %      0 / 0             4.2x   2.8x
     iCub bimanual          100 %     77 / 428       |                 40 %     29 / 161        1182x   998x
 
 (iCub bimanual: the earlier run, before the changes below.) A reach with the field runs through the
 prepared plan's one compiled call (as the plain reach does) with its verdict's sphere bounds in one
 more; the volume kernels skip far link pairs whole and count no references in their item loops; the
 verdict asks coal's distance before its collision query. Median reach with the field in the earlier
-run (a different run, the table this one replaces) and in this one: panda 0.35 -> 0.20 ms, ur5 0.83
--> 0.41, kinova 1.50 -> 0.75, xarm 0.49 -> 0.28, z1 0.56 -> 0.24; the same targets reached (99, 99,
-91, 99, 100 %). Kinova's verdict still calls coal: one pair's spheres, less their pads, overlap at
-9.6 samples a movement (mean; median 6), each measured on the convex hulls (0.27 ms a movement).
+run (a different run, the table this one replaces) and in this one: panda 0.35 -> 0.19 ms, ur5 0.83
+-> 0.32, kinova 1.50 -> 0.74, xarm 0.49 -> 0.28, z1 0.56 -> 0.21; the same targets reached (99, 99,
+91, 99, 100 %). Kinova's verdict still calls coal: the spheres of link_4 and link_6 (two of 63 mm)
+overlap at home, 0.8 mm, where the meshes are 69 mm apart, so the field holds that pair at its start
+depth and the verdict measures its hulls at 9.6 samples a movement (mean; median 6; 0.27 ms a
+movement). Spheres no wider than 1.0 half width (collision_spheres.SLACK 1.3) reached 100 % of
+kinova's targets at 8.9x (141 spheres, another run), and cost panda, ur5, xarm, z1 5.4, 4.6, 3.3, 3.5x.
 The iCub's misses: its relaxations with the field end 0.3-0.8 m from the targets, the arms jammed
 against the head and chest; 77 of the plain reaches' final postures self-collide, so the field must
 find another solution, which a local relaxation from the start does not.
