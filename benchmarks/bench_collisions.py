@@ -34,8 +34,9 @@ run (a different run, the table this one replaces) and in this one: panda 0.35 -
 91, 99, 100 %). Kinova's verdict still calls coal: the spheres of link_4 and link_6 (two of 63 mm)
 overlap at home, 0.8 mm, where the meshes are 69 mm apart, so the field holds that pair at its start
 depth and the verdict measures its hulls at 9.6 samples a movement (mean; median 6; 0.27 ms a
-movement). Spheres no wider than 1.0 half width (collision_spheres.SLACK 1.3) reached 100 % of
-kinova's targets at 8.9x (141 spheres, another run), and cost panda, ur5, xarm, z1 5.4, 4.6, 3.3, 3.5x.
+movement). With spheres no wider than 1.0 half width (collision_spheres.SLACK 1.0 for 1.3; other
+runs) kinova reached 100 % at 8.9x (141 spheres), panda, ur5, xarm, z1 100, 99, 99, 99 % at 5.4,
+4.6, 3.3, 3.5x.
 The iCub's misses: its relaxations with the field end 0.3-0.8 m from the targets, the arms jammed
 against the head and chest; 77 of the plain reaches' final postures self-collide, so the field must
 find another solution, which a local relaxation from the start does not.
