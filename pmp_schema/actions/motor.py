@@ -92,6 +92,8 @@ class Actor:
         clearance: height above the tallest object at which the effector travels between pushes (m).
         handling: the objects this actor acts on; in a world with the robot's own body, every other
             object (where it is seen at each movement) is kept out of every link, as the table is.
+        beside: objects the acting hand works beside without touching them with any other link (the
+            one a carried part goes into): kept out of every link but the acting hand's, as the table is.
 
     Raises:
         UnknownEffectorError: the effector is not in the schema or not in the world.
@@ -107,6 +109,7 @@ class Actor:
         q0: np.ndarray | None = None,
         clearance: float = 0.05,
         handling: Sequence[str] = (),
+        beside: Sequence[str] = (),
     ) -> None:
         check_effector(world, schema, effector)
         self.world, self.schema, self.effector = world, schema, effector
@@ -132,6 +135,7 @@ class Actor:
         #: handled: the table top, every link but the acting hand's (the floating effectors have no links).
         self.keep_out: list = [sparing(world.table.obstacle(), schema.body, effector)] if self.embodied else []
         self.handling = tuple(handling)
+        self.beside = tuple(beside)
         #: Direction of the last stroke (unit (3,)), or None after a transit.
         self.along: np.ndarray | None = None
 
@@ -154,8 +158,10 @@ class Actor:
         if not self.embodied or not self.keep_out:
             return list(self.keep_out)
         seen = looking.look(self.world)
-        return [*self.keep_out, *(object_obstacle(p.position, p.extents, yaw=p.yaw or 0.0)
-                                  for n, p in seen.items() if n not in self.handling and p.extents is not None)]
+        shapes = {n: object_obstacle(p.position, p.extents, yaw=p.yaw or 0.0) for n, p in seen.items()
+                  if n not in self.handling and p.extents is not None}
+        return [*self.keep_out, *(sparing(o, self.schema.body, self.effector) if n in self.beside else o
+                                  for n, o in shapes.items())]
 
     def can_reach(self, point: np.ndarray) -> bool:
         """Whether the body schema reaches a point from the current posture (covert, nothing moves)."""

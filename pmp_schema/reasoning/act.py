@@ -264,7 +264,7 @@ class Executor:
         self.stopped_by = None
         with self._timed():
             w = self.world
-            actor = Actor(w, self.schema, effector, q0=q0, handling=(part, into))
+            actor = Actor(w, self.schema, effector, q0=q0, handling=(part,), beside=(into,))
             seen = look(w)
             centre, ext = np.asarray(seen[part].position), seen[part].extents
             screw, hole = self.sites.estimate(seen[part])["screw"], self.sites.estimate(seen[into])["hole"]
@@ -285,8 +285,9 @@ class Executor:
                 return float("inf")
             grasp = w.effector_position(effector)
             offset = screw - grasp
-            if self.embodied:  # the wrist keeps its pose while carrying (:mod:`wrist`), so the part keeps its heading
-                actor.fields = [wrist.grasp_wrist(self.schema, w.q_command, effector)]
+            # The robot's wrist turns the part into the hole's own axis and keeps that pose while carrying
+            # (:mod:`wrist`); a floating effector carries the part as it lies.
+            axis = insertion.hole_axis(hole, seen[into].position) if self.embodied else None
             moves = (("carry", f"{part} up", "lift"), ("carry", f"{part} over {into}", "over"),
                      ("carry", f"{part} down next to {into}", "pre"), ("insert", f"{part} into {into}", "insert"))
             stopped = None
@@ -299,7 +300,10 @@ class Executor:
                     offset = screw - w.effector_position(effector)
                 if k == 0 or self.embodied:
                     plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=screw, hole=hole,
-                                               tallest=tallest, offset=offset, grasp=grasp, hand_radius=radius)
+                                               tallest=tallest, offset=offset, grasp=grasp, hand_radius=radius,
+                                               into=axis)
+                if k == 0 and self.embodied:  # the wrist's goal: the grasp pose, turned as the hole needs
+                    actor.fields = [wrist.grasp_wrist(self.schema, w.q_command, effector, turn=plan.turn)]
                 hold = INSERT_HOLD if kind == "insert" else 0.0
                 if not self._move(actor, kind, goal, getattr(plan, where), hold=hold):
                     stopped = self.refusal

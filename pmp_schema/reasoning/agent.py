@@ -152,7 +152,8 @@ class Agent:
         wm = self.observe()
         keep_out = table_obstacle(self.world.table) if self.body_volume else None
         # Not out of itself: the iCub's self-collision field holds its waist, at some 20 s a reach.
-        sim = Simulator(self.schema, self.tools, keep_out=keep_out, self_collision=False)
+        embodied = getattr(self.world, "robot", None) is not None  # the robot's hand carries with its wrist kept
+        sim = Simulator(self.schema, self.tools, keep_out=keep_out, self_collision=False, wrist=embodied)
         think = Deliberation(sim, wm, self.world, self.pushing)
         run = Executor(self.world, self.schema, sites=self.sites)
         named, why = self.resolve(goal)

@@ -17,6 +17,7 @@ import numpy as np
 from pmp_schema.errors import UnknownObjectError
 from pmp_schema.network.contributions import Obstacle, SelfCollision
 from pmp_schema.network.rollout import Rollout
+from pmp_schema.reasoning import wrist
 from pmp_schema.robots.collision_check import deepest_contact
 from pmp_schema.robots.hand_depth import hand_links, sparing
 from pmp_schema.robots.tools import Tool
@@ -146,39 +147,50 @@ class Simulator:
             place where imagined movements get the body's volume.
         self_collision: with ``keep_out``, keep the body out of itself too
             (:class:`~pmp_schema.fields.SelfCollision`).
+        wrist: a hand carrying a part keeps its grasp's wrist pose (:mod:`~pmp_schema.reasoning.wrist`),
+            as the robot's own hand does in the world (floating hands carry without turning).
 
     """
 
     def __init__(self, schema: BodySchema, tools: Mapping[str, Tool] | None = None, *,
-                 keep_out: Mapping[str, Obstacle] | None = None, self_collision: bool = True) -> None:
+                 keep_out: Mapping[str, Obstacle] | None = None, self_collision: bool = True,
+                 wrist: bool = False) -> None:
         self.schema = schema
         self.tools = dict(tools or {})
         self.count = 0
         self.seconds = 0.0
         self.keep_out = dict(keep_out or {})
         self.self_collision = bool(self_collision) and bool(self.keep_out)
+        self.wrist = bool(wrist)
         #: The objects not handled by the movements being imagined, where imagined (see :meth:`among`).
         self.objects: dict[str, Obstacle] = {}
+        #: The objects the acting hand works beside, kept out of every other link (see :meth:`among`).
+        self.beside: dict[str, Obstacle] = {}
 
     @contextmanager
-    def among(self, objects: Mapping[str, Obstacle]) -> Iterator[None]:
-        """Keep the enclosed block's movements out of these objects too (those not handled, where imagined)."""
-        before, self.objects = self.objects, dict(objects)
+    def among(self, objects: Mapping[str, Obstacle], *, beside: Mapping[str, Obstacle] | None = None) -> Iterator[None]:
+        """Keep the enclosed block's movements out of these objects too (those not handled, where imagined).
+
+        ``beside``: objects the acting hand works beside (the one a part goes into), kept out of every
+        link but the acting hand's, as the table is: the forearm must not knock the body over.
+        """
+        before, self.objects = (self.objects, self.beside), dict(objects)
+        self.beside = dict(beside or {})
         try:
             yield
         finally:
-            self.objects = before
+            self.objects, self.beside = before
 
     def kept_out(self, effector: str) -> dict[str, Obstacle]:
         """The keep-out obstacles of a movement of ``effector``: on every link but the acting hand's."""
-        kept = {n: sparing(o, self.schema.body, effector) for n, o in self.keep_out.items()}
-        return {**kept, **self.objects} if kept else kept
+        kept = {n: sparing(o, self.schema.body, effector) for n, o in {**self.keep_out, **self.beside}.items()}
+        return {**kept, **self.objects} if self.keep_out else {}
 
     def fields(self, effector: str) -> list:
         """The fields every imagined movement of ``effector`` gets: the body's volume kept out (none without)."""
         return [*self.kept_out(effector).values(), *([SelfCollision()] if self.self_collision else [])]
 
-    def _collision(self, r: Rollout, effector: str, target: np.ndarray, q0: np.ndarray) -> str:
+    def _collision(self, r: Rollout, effector: str, target: np.ndarray, q0: np.ndarray, fields: Sequence = ()) -> str:
         """For a reach the body's volume stopped, what would go into what; empty if the volume did not stop it.
 
         A reach that collides says so; one that the fields held back is simulated once more without
@@ -188,7 +200,7 @@ class Simulator:
             return ""
         if r.collision_free is not False:
             self.count += 1
-            r = self.schema.reach({effector: target}, q0=q0, mode="covert")
+            r = self.schema.reach({effector: target}, q0=q0, mode="covert", fields=list(fields))
             if not r.reached:
                 return ""
         body = self.schema.body
@@ -267,18 +279,29 @@ class Simulator:
         finally:
             self.seconds += time.perf_counter() - t0
 
-    def chain(self, effector: str, targets: Sequence[np.ndarray], q0: np.ndarray) -> Chain:
-        """Reach the targets one after another, covertly; stop at the first one missed."""
+    def carrying(self, effector: str, q: np.ndarray, *, turn: float = 0.0) -> tuple:
+        """The fields of a carry by ``effector`` that grasped at ``q``: its wrist pose kept (with :attr:`wrist`).
+
+        ``turn``: the turn about the vertical (rad) the part must make to point into the hole.
+        """
+        return (wrist.grasp_wrist(self.schema, q, effector, turn=turn),) if self.wrist else ()
+
+    def chain(self, effector: str, targets: Sequence[np.ndarray], q0: np.ndarray, *,
+              fields: Sequence = ()) -> Chain:
+        """Reach the targets one after another, covertly; stop at the first one missed.
+
+        ``fields``: added to every reach of the chain (e.g. :meth:`carrying`'s wrist pose).
+        """
         with self.timing():
             q = np.asarray(q0, dtype=float)
             rollouts: list[Rollout] = []
             for i, target in enumerate(targets):
                 r = self._checked(self.schema.reach({effector: np.asarray(target, dtype=float)}, q0=q, mode="covert",
-                                                    fields=self.fields(effector)), effector)
+                                                    fields=[*self.fields(effector), *fields]), effector)
                 self.count += 1
                 rollouts.append(r)
                 if not r.reached:
-                    why = self._collision(r, effector, np.asarray(target, dtype=float), q)
+                    why = self._collision(r, effector, np.asarray(target, dtype=float), q, fields)
                     return Chain(tuple(rollouts), False, r.residual, r.q_final, i, why)
                 q = r.q_final
             residual = max((r.residual for r in rollouts), default=0.0)

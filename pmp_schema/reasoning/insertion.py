@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pmp_schema.errors import InvalidParameterError
+
 #: Radius of the hand's contact sphere (m): the hand grasps the face touching its top.
 HAND_RADIUS = 0.02
 #: Clearance (m) of a carried part over the other objects.
@@ -29,7 +31,9 @@ class InsertionWaypoints:
         over: above the pre-insertion point, at the carrying height.
         pre: the part resting at table height, its screw ``RUN_UP`` short of the hole.
         insert: the screw's tip at the hole's mouth.
-        offset: screw tip minus hand centre while the part is held (m).
+        offset: screw tip minus hand centre while the part is held (m), the part turned by ``turn``.
+        turn: how far (rad, about the vertical, counter-clockwise seen from above) the hand must turn
+            the part so that its screw points into the hole; 0 when the part is slid as it lies.
 
     """
 
@@ -40,6 +44,7 @@ class InsertionWaypoints:
     pre: np.ndarray
     insert: np.ndarray
     offset: np.ndarray
+    turn: float = 0.0
 
     @property
     def pick(self) -> tuple[np.ndarray, np.ndarray]:
@@ -58,6 +63,26 @@ def grasp_point(centre: np.ndarray, extents: tuple[float, float, float], *,
     return np.asarray(centre, dtype=float) + [0.0, 0.0, extents[2] / 2 + hand_radius]
 
 
+def hole_axis(hole: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    """The horizontal direction (unit (3,), z = 0) into a hole in an object's side: from its mouth to the centre.
+
+    Raises:
+        InvalidParameterError: a hole that is not beside the centre (a mouth over or under it).
+    """
+    d = np.asarray(centre, dtype=float)[:2] - np.asarray(hole, dtype=float)[:2]
+    n = float(np.linalg.norm(d))
+    if not n > 1e-6:
+        raise InvalidParameterError(f"a hole at {np.round(hole, 4).tolist()} is not in the side of an object "
+                                    f"centred at {np.round(centre, 4).tolist()}")
+    return np.array([d[0] / n, d[1] / n, 0.0])
+
+
+def _turned(v: np.ndarray, angle: float) -> np.ndarray:
+    """``v`` turned by ``angle`` (rad) about the vertical."""
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]])
+
+
 def waypoints(
     *,
     part_centre: np.ndarray,
@@ -68,12 +93,16 @@ def waypoints(
     offset: np.ndarray | None = None,
     grasp: np.ndarray | None = None,
     hand_radius: float = HAND_RADIUS,
+    into: np.ndarray | None = None,
 ) -> InsertionWaypoints:
     """The hand's waypoints for grasping a part and inserting its screw into a hole.
 
     The part is put down beside the hole, its screw pointing at it, and slid along the screw's axis
     (the horizontal direction from the part's centre to the screw's tip; the catalog's face has it
-    along +y, or along -y when turned by 180 degrees).
+    along +y, or along -y when turned by 180 degrees). With ``into`` the hand turns the part about the
+    vertical (:attr:`InsertionWaypoints.turn`) until its screw points along ``into`` and slides it
+    along that: a hole whose object was turned (a push turns what it pushes) is entered along its own
+    axis, not across it.
 
     Args:
         part_centre: the part's centre (m).
@@ -85,13 +114,20 @@ def waypoints(
             geometry when ``None``.
         grasp: where the hand grasps (m); the top's centre when ``None``.
         hand_radius: the hand's contact-sphere radius (m).
+        into: the direction into the hole (:func:`hole_axis`), for a hand that can turn the part;
+            ``None``: the part keeps its heading (a floating hand).
 
     """
     g = grasp_point(part_centre, part_extents, hand_radius=hand_radius) if grasp is None else np.asarray(grasp)
     off = np.asarray(screw, dtype=float) - g if offset is None else np.asarray(offset, dtype=float)
-    insert = np.asarray(hole, dtype=float) - off + [0.0, 0.0, SKIM]
     axis = np.asarray(screw, dtype=float)[:2] - np.asarray(part_centre, dtype=float)[:2]
     axis = axis / max(float(np.linalg.norm(axis)), 1e-9)
+    turn = 0.0
+    if into is not None:
+        d = np.asarray(into, dtype=float)[:2]
+        turn = float(np.arctan2(axis[0] * d[1] - axis[1] * d[0], axis @ d))
+        off, axis = _turned(off, turn), d / float(np.linalg.norm(d))
+    insert = np.asarray(hole, dtype=float) - off + [0.0, 0.0, SKIM]
     pre = insert - RUN_UP * np.array([axis[0], axis[1], 0.0])
     # The held part's bottom hangs below the hand by its height plus the hand's radius.
     carry_z = max(tallest + CLEARANCE + part_extents[2] + hand_radius, g[2] + APPROACH)
@@ -103,6 +139,7 @@ def waypoints(
         pre=pre,
         insert=insert,
         offset=off,
+        turn=turn,
     )
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from contextlib import AbstractContextManager
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -52,9 +53,13 @@ class Deliberation:
 
     def others(self, im: ImaginedWorld, handled: set[str]) -> dict[str, Obstacle]:
         """With the body's volume, the objects not handled as obstacles, where imagined (none without)."""
+        return self.obstacles(im, [n for n in im.positions if n not in handled])
+
+    def obstacles(self, im: ImaginedWorld, names: Sequence[str]) -> dict[str, Obstacle]:
+        """With the body's volume, these objects as obstacles, where imagined (none without)."""
         if not self.sim.keep_out:
             return {}
-        seen = {n: self.memory[n] for n in im.positions if n not in handled}
+        seen = {n: self.memory[n] for n in names}
         return {f"the {n}": object_obstacle(im.position(n), m.extents, yaw=m.percept.yaw or 0.0)
                 for n, m in seen.items() if m.extents is not None}
 
@@ -75,9 +80,12 @@ class Deliberation:
     # -- the assembly ---------------------------------------------------------------------------------
     def _waypoints(self, goal: Assemble, im: ImaginedWorld,
                    hand_radius: float = insertion.HAND_RADIUS) -> insertion.InsertionWaypoints:
+        hole = im.site(f"{goal.into}/hole")
+        # A hand with a wrist turns the part into the hole's own axis (floating hands slide it as it lies).
+        into = insertion.hole_axis(hole, im.position(goal.into)) if self.sim.wrist else None
         return insertion.waypoints(part_centre=im.position(goal.part), part_extents=self.memory[goal.part].extents,
-                                   screw=im.site(f"{goal.part}/screw"), hole=im.site(f"{goal.into}/hole"),
-                                   tallest=self.tallest, hand_radius=hand_radius)
+                                   screw=im.site(f"{goal.part}/screw"), hole=hole, tallest=self.tallest,
+                                   hand_radius=hand_radius, into=into)
 
     def _pick(self, goal: Assemble, hand: str, im: ImaginedWorld,
               q: np.ndarray) -> tuple[insertion.InsertionWaypoints, Chain]:
@@ -103,6 +111,10 @@ class Deliberation:
         top = insertion.grasp_point(centre, extents, hand_radius=radius)
         return above.then(self.sim.chain(hand, (top,), above.q_final)), radius
 
+    def _beside(self, goal: Assemble, im: ImaginedWorld) -> AbstractContextManager:
+        """An assembly's keep-outs: every object but the part, the one it goes into kept off all but the hand."""
+        return self.sim.among(self.others(im, {goal.part, goal.into}), beside=self.obstacles(im, [goal.into]))
+
     def assembly(self, goal: Assemble, hand: str, im: ImaginedWorld, q: np.ndarray,
                  plan: str) -> tuple[VirtualAction, ...]:
         """Simulate picking the part up (one virtual action) and inserting it (another); log both.
@@ -111,7 +123,7 @@ class Deliberation:
             The grasp, and the insertion unless the grasp failed; the last one's world is the result.
 
         """
-        with self.sim.among(self.others(im, {goal.part, goal.into})):
+        with self._beside(goal, im):
             return self._assembly(goal, hand, im, q, plan)
 
     def _assembly(self, goal: Assemble, hand: str, im: ImaginedWorld, q: np.ndarray,
@@ -122,7 +134,8 @@ class Deliberation:
                                           pick.path(hand), rollouts=pick.rollouts, why=self.why(pick, _PICK)))
         if not pick.feasible:
             return (grasp,)
-        carry = self.sim.chain(hand, wp.carry, pick.q_final)
+        carry = self.sim.chain(hand, wp.carry, pick.q_final,
+                               fields=self.sim.carrying(hand, pick.q_final, turn=wp.turn))
         after = held
         if carry.feasible:
             moved = im.position(goal.part) + (wp.insert - wp.grasp)
@@ -134,9 +147,12 @@ class Deliberation:
 
     def assembly_probe(self, goal: Assemble, hand: str, im: ImaginedWorld, q: np.ndarray) -> Chain:
         """The assembly's chain of reaches in an imagined world, not logged (a probe inside a push)."""
-        with self.sim.among(self.others(im, {goal.part, goal.into})):
+        with self._beside(goal, im):
             wp, pick = self._pick(goal, hand, im, q)
-            return pick.then(self.sim.chain(hand, wp.carry, pick.q_final)) if pick.feasible else pick
+            if not pick.feasible:
+                return pick
+            carrying = self.sim.carrying(hand, pick.q_final, turn=wp.turn)
+            return pick.then(self.sim.chain(hand, wp.carry, pick.q_final, fields=carrying))
 
     # -- building blocks ------------------------------------------------------------------------------
     def building_block(self, goal: Reach | Grasp | Push, effector: str | None, q: np.ndarray) -> VirtualAction:

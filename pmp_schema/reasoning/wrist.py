@@ -24,7 +24,13 @@ CARRY_LENGTH = 0.03
 CARRY_TOLERANCE = float(np.deg2rad(10.0))
 
 
-def grasp_wrist(schema: BodySchema, q: np.ndarray, effector: str) -> Orientation:
-    """The wrist goal that keeps the pose the hand has at ``q`` (where it grasped the part)."""
-    return Orientation(effector=effector, rotation=schema.body.frame_placement(q, effector).rotation,
+def grasp_wrist(schema: BodySchema, q: np.ndarray, effector: str, *, turn: float = 0.0) -> Orientation:
+    """The wrist goal that keeps the pose the hand has at ``q`` (where it grasped the part), turned by ``turn``.
+
+    ``turn`` (rad): about the vertical, counter-clockwise seen from above, so that the part's screw
+    points into the hole (:attr:`~pmp_schema.reasoning.insertion.InsertionWaypoints.turn`).
+    """
+    c, s = np.cos(turn), np.sin(turn)
+    vertical = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return Orientation(effector=effector, rotation=vertical @ schema.body.frame_placement(q, effector).rotation,
                        length=CARRY_LENGTH, tolerance=CARRY_TOLERANCE)
