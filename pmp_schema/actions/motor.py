@@ -92,8 +92,9 @@ class Actor:
         clearance: height above the tallest object at which the effector travels between pushes (m).
         handling: the objects this actor acts on; in a world with the robot's own body, every other
             object (where it is seen at each movement) is kept out of every link, as the table is.
-        beside: objects the acting hand works beside without touching them with any other link (the
-            one a carried part goes into): kept out of every link but the acting hand's, as the table is.
+        beside: objects that no link but the acting hand (or the tool it holds) may touch, handled or
+            not (the object pushed, the one a carried part goes into): kept out of every other link, as
+            the table is.
 
     Raises:
         UnknownEffectorError: the effector is not in the schema or not in the world.
@@ -159,7 +160,7 @@ class Actor:
             return list(self.keep_out)
         seen = looking.look(self.world)
         shapes = {n: object_obstacle(p.position, p.extents, yaw=p.yaw or 0.0) for n, p in seen.items()
-                  if n not in self.handling and p.extents is not None}
+                  if (n not in self.handling or n in self.beside) and p.extents is not None}
         return [*self.keep_out, *(sparing(o, self.schema.body, self.effector) if n in self.beside else o
                                   for n, o in shapes.items())]
 

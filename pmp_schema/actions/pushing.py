@@ -170,7 +170,7 @@ class PushingNetwork:
         hub = self.concepts.object_activity(percept)
         predicted = self.som.mobility(hub)
         neuron = self.som.winner(hub)
-        actor = Actor(world, schema, effector, q0=q0, handling=(obj,))
+        actor = Actor(world, schema, effector, q0=q0, handling=(obj,), beside=(obj,))
         home = (world.snapshot(), actor.state())
 
         def recentre() -> None:
@@ -275,7 +275,7 @@ class PushingNetwork:
             raise InvalidTargetError(f"goal {np.round(target[:2], 3).tolist()} is off the table for {obj!r}")
         if self.mobility(percept) is None:
             raise NoExperienceError(f"no pushing experience of {obj!r} nor of anything like it; explore it first")
-        actor = Actor(world, schema, effector, q0=q0, handling=(obj,))
+        actor = Actor(world, schema, effector, q0=q0, handling=(obj,), beside=(obj,))
         here = np.asarray(percept.position)
         positions, rounds, reason, ends, refusal = [here], [], "rounds", [], ""
         for _ in range(max_rounds):

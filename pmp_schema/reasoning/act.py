@@ -273,10 +273,13 @@ class Executor:
                                        hand_radius=radius)
             if not self._move(actor, "reach", f"above {part}", plan.above):
                 return self._stop()
-            if self.embodied:  # the hand's reach below its frame, in the posture it comes down in
+            shift = None
+            if self.embodied:  # the hand's reach below its frame and towards the screw, in the posture it comes down in
                 radius = self._hand(effector)
+                shift = insertion.clear_grasp(self.schema.body, effector, w.q_command, centre=centre, extents=ext,
+                                              screw=screw)
                 plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=screw, hole=hole,
-                                           tallest=tallest, hand_radius=radius)
+                                           tallest=tallest, hand_radius=radius, shift=shift)
             if not self._move(actor, "reach", f"{part}", plan.grasp, tolerance=TOUCH_TOLERANCE):
                 return self._stop()
             held = w.grasp(effector, part)

@@ -214,7 +214,8 @@ class ImaginedPush:
             The reach (logged) and the push (logged), or None for the push when the reach failed.
 
         """
-        with self.sim.among(self.think.others(im, {obj})):
+        # Only the pushing hand (or the tool it holds) touches the object: every other link keeps off it.
+        with self.sim.among(self.think.others(im, {obj}), beside=self.think.obstacles(im, [obj])):
             return self._simulate(effector, obj, target, im, q, plan)
 
     def _simulate(self, effector: str, obj: str, target: np.ndarray, im: ImaginedWorld, q: np.ndarray,

@@ -7,6 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from pmp_schema.errors import InvalidParameterError
+from pmp_schema.robots.body import Body
+from pmp_schema.robots.hand_depth import hand_reach
 
 #: Radius of the hand's contact sphere (m): the hand grasps the face touching its top.
 HAND_RADIUS = 0.02
@@ -57,10 +59,43 @@ class InsertionWaypoints:
         return self.lift, self.over, self.pre, self.insert
 
 
+#: Room (m) left between a robot hand's geometry and the object the part goes into, when the screw is in.
+HAND_CLEARANCE = 0.01
+#: How far (m) inside the part's top edge the hand's frame stays when it grasps off the centre.
+EDGE = 0.01
+
+
 def grasp_point(centre: np.ndarray, extents: tuple[float, float, float], *,
-                hand_radius: float = HAND_RADIUS) -> np.ndarray:
-    """Hand centre that touches a resting part's top at its centre (m, (3,))."""
-    return np.asarray(centre, dtype=float) + [0.0, 0.0, extents[2] / 2 + hand_radius]
+                hand_radius: float = HAND_RADIUS, shift: np.ndarray | None = None) -> np.ndarray:
+    """Hand centre that touches a resting part's top at its centre, or ``shift`` (m, (2,)) off it (m, (3,))."""
+    g = np.asarray(centre, dtype=float) + [0.0, 0.0, extents[2] / 2 + hand_radius]
+    if shift is not None:
+        g[:2] += np.asarray(shift, dtype=float)[:2]
+    return g
+
+
+def grasp_shift(reach: float, *, centre: np.ndarray, extents: tuple[float, float, float],
+                screw: np.ndarray) -> np.ndarray:
+    """Where (m, (2,), from the top's centre) a robot hand grasps a part so that it stays clear of the hole's object.
+
+    When the screw is in, the object the part goes into begins at the screw's tip: a hand that reaches
+    ``reach`` (m, :func:`~pmp_schema.robots.hand_depth.hand_reach`) from its frame towards the screw
+    would touch it (and push it away) unless it grasps that much further back, :data:`HAND_CLEARANCE`
+    to spare; never further than :data:`EDGE` inside the top's edge.
+    """
+    axis = np.asarray(screw, dtype=float)[:2] - np.asarray(centre, dtype=float)[:2]
+    tip = float(np.linalg.norm(axis))
+    axis = axis / max(tip, 1e-9)
+    back = min(max(reach + HAND_CLEARANCE - tip, 0.0), max(min(extents[:2]) / 2 - EDGE, 0.0))
+    return -back * axis
+
+
+def clear_grasp(body: Body, hand: str, q: np.ndarray, *, centre: np.ndarray, extents: tuple[float, float, float],
+                screw: np.ndarray) -> np.ndarray:
+    """:func:`grasp_shift` for a robot's hand in the posture ``q`` it has above the part (m, (2,))."""
+    axis = np.asarray(screw, dtype=float)[:2] - np.asarray(centre, dtype=float)[:2]
+    reach = hand_reach(body, hand, q, np.array([axis[0], axis[1], 0.0]))
+    return grasp_shift(reach, centre=centre, extents=extents, screw=screw)
 
 
 def hole_axis(hole: np.ndarray, centre: np.ndarray) -> np.ndarray:
@@ -94,6 +129,7 @@ def waypoints(
     grasp: np.ndarray | None = None,
     hand_radius: float = HAND_RADIUS,
     into: np.ndarray | None = None,
+    shift: np.ndarray | None = None,
 ) -> InsertionWaypoints:
     """The hand's waypoints for grasping a part and inserting its screw into a hole.
 
@@ -116,9 +152,12 @@ def waypoints(
         hand_radius: the hand's contact-sphere radius (m).
         into: the direction into the hole (:func:`hole_axis`), for a hand that can turn the part;
             ``None``: the part keeps its heading (a floating hand).
+        shift: where the hand grasps, from the top's centre (m, (2,); :func:`grasp_shift`); at the
+            centre when ``None``.
 
     """
-    g = grasp_point(part_centre, part_extents, hand_radius=hand_radius) if grasp is None else np.asarray(grasp)
+    g = grasp_point(part_centre, part_extents, hand_radius=hand_radius, shift=shift) if grasp is None \
+        else np.asarray(grasp)
     off = np.asarray(screw, dtype=float) - g if offset is None else np.asarray(offset, dtype=float)
     axis = np.asarray(screw, dtype=float)[:2] - np.asarray(part_centre, dtype=float)[:2]
     axis = axis / max(float(np.linalg.norm(axis)), 1e-9)

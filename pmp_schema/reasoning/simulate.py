@@ -78,38 +78,43 @@ class Deliberation:
         return f"the hand stays {1000 * chain.residual:.1f} mm from {names[chain.failed_at]}"
 
     # -- the assembly ---------------------------------------------------------------------------------
-    def _waypoints(self, goal: Assemble, im: ImaginedWorld,
-                   hand_radius: float = insertion.HAND_RADIUS) -> insertion.InsertionWaypoints:
+    def _waypoints(self, goal: Assemble, im: ImaginedWorld, hand_radius: float = insertion.HAND_RADIUS,
+                   shift: np.ndarray | None = None) -> insertion.InsertionWaypoints:
         hole = im.site(f"{goal.into}/hole")
         # A hand with a wrist turns the part into the hole's own axis (floating hands slide it as it lies).
         into = insertion.hole_axis(hole, im.position(goal.into)) if self.sim.wrist else None
         return insertion.waypoints(part_centre=im.position(goal.part), part_extents=self.memory[goal.part].extents,
                                    screw=im.site(f"{goal.part}/screw"), hole=hole, tallest=self.tallest,
-                                   hand_radius=hand_radius, into=into)
+                                   hand_radius=hand_radius, into=into, shift=shift)
 
     def _pick(self, goal: Assemble, hand: str, im: ImaginedWorld,
               q: np.ndarray) -> tuple[insertion.InsertionWaypoints, Chain]:
         """The waypoints and the picking reaches, the grasp height the hand's own (:meth:`come_down`)."""
-        pick, radius = self.come_down(goal.part, hand, im, q)
-        return self._waypoints(goal, im, hand_radius=radius), pick
+        pick, radius, shift = self.come_down(goal.part, hand, im, q, screw=im.site(f"{goal.part}/screw"))
+        return self._waypoints(goal, im, hand_radius=radius, shift=shift), pick
 
-    def come_down(self, name: str, hand: str, im: ImaginedWorld, q: np.ndarray) -> tuple[Chain, float]:
-        """Reach above an object's top, then down onto it, as the hand would; (the reaches, the hand's radius).
+    def come_down(self, name: str, hand: str, im: ImaginedWorld, q: np.ndarray, *,
+                  screw: np.ndarray | None = None) -> tuple[Chain, float, np.ndarray | None]:
+        """Reach above an object's top, then down onto it, as the hand would; (the reaches, the hand's radius, shift).
 
         With the body's volume the hand comes down, as the world's robot does, to where its geometry
         in the posture it has above the part (:func:`~pmp_schema.robots.hand_depth.hand_depth`) touches
-        the top; otherwise to where the floating hand's sphere does.
+        the top; otherwise to where the floating hand's sphere does. With a ``screw`` (a part to insert)
+        a robot's hand grasps behind the centre as far as its geometry in that posture reaches towards
+        the screw (:func:`~pmp_schema.reasoning.insertion.grasp_shift`; the returned shift, else None).
         """
         centre, extents = im.position(name), self.memory[name].extents
         top = insertion.grasp_point(centre, extents)
         if not self.sim.keep_out:
-            return self.sim.chain(hand, (top + [0, 0, insertion.APPROACH], top), q), insertion.HAND_RADIUS
+            return self.sim.chain(hand, (top + [0, 0, insertion.APPROACH], top), q), insertion.HAND_RADIUS, None
         above = self.sim.chain(hand, (top + [0, 0, insertion.APPROACH],), q)
         if not above.feasible:
-            return above, insertion.HAND_RADIUS
+            return above, insertion.HAND_RADIUS, None
         radius = hand_depth(self.sim.schema.body, hand, above.q_final)
-        top = insertion.grasp_point(centre, extents, hand_radius=radius)
-        return above.then(self.sim.chain(hand, (top,), above.q_final)), radius
+        shift = None if screw is None else insertion.clear_grasp(self.sim.schema.body, hand, above.q_final,
+                                                                    centre=centre, extents=extents, screw=screw)
+        top = insertion.grasp_point(centre, extents, hand_radius=radius, shift=shift)
+        return above.then(self.sim.chain(hand, (top,), above.q_final)), radius, shift
 
     def _beside(self, goal: Assemble, im: ImaginedWorld) -> AbstractContextManager:
         """An assembly's keep-outs: every object but the part, the one it goes into kept off all but the hand."""
@@ -170,7 +175,7 @@ class Deliberation:
                 if isinstance(goal.target if isinstance(goal, Reach) else goal.part, str):
                     name = goal.target if isinstance(goal, Reach) else goal.part
                     with self.sim.among(self.others(im, {name})):
-                        chain, _ = self.come_down(name, eff, im, q)
+                        chain = self.come_down(name, eff, im, q)[0]
                 else:
                     name = "point"
                     with self.sim.among(self.others(im, set())):

@@ -85,6 +85,44 @@ def hand_bottoms(body: Body, frame: str, qs: np.ndarray, *, own: bool = False) -
     return frames, bottom
 
 
+def hand_reach(body: Body, frame: str, q: np.ndarray, direction: np.ndarray) -> float:
+    """How far the collision geometry carried by a frame's joint reaches from the frame along a direction at ``q``.
+
+    Args:
+        body: the body.
+        frame: an effector frame (a hand).
+        q: the configuration (rad or m).
+        direction: the direction (3-vector, root frame; normalised here).
+
+    Returns:
+        The largest projection (m) of the geometry's vertices, relative to the frame's origin, on the
+        direction; 0 for a body without collision geometry on that joint.
+
+    Raises:
+        UnknownFrameError: no such frame.
+        InvalidParameterError: a configuration of the wrong size, or a zero direction.
+
+    """
+    q = np.asarray(q, dtype=float)
+    if q.shape != (body.nq,):
+        raise InvalidParameterError(f"q must have {body.nq} values, got shape {q.shape}")
+    d = np.asarray(direction, dtype=float)
+    if d.shape != (3,) or not float(np.linalg.norm(d)) > 0:
+        raise InvalidParameterError(f"direction must be a non-zero 3-vector, got {direction!r}")
+    d = d / float(np.linalg.norm(d))
+    fid = body.frame_id(frame)
+    joint = body.model.frames[fid].parentJoint
+    geom = body.collision_model
+    data = body.model.createData()
+    pin.framesForwardKinematics(body.model, data, q)
+    origin, reach = data.oMf[fid].translation, 0.0
+    for o in (geom.geometryObjects if geom is not None else ()):
+        if o.parentJoint == joint:
+            m = data.oMi[joint] * o.placement
+            reach = max(reach, float(np.max((_points(o.geometry) @ m.rotation.T + m.translation - origin) @ d)))
+    return reach
+
+
 def hand_links(body: Body, frame: str) -> tuple[str, ...]:
     """The links whose collision geometry a frame's joint carries: the hand that acts when the frame does."""
     joint = body.model.frames[body.frame_id(frame)].parentJoint
