@@ -1,4 +1,4 @@
-"""A carry by a hand with a wrist: the part turned into the hole's own axis, the grasp's pose kept in imagination."""
+"""A robot hand's carry: the part turned into the hole's axis, the grasp's pose kept, the hand clear of the hole."""
 
 import numpy as np
 import pinocchio as pin
@@ -9,8 +9,10 @@ from scipy.spatial.transform import Rotation
 
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.reasoning.imagine import Simulator
-from pmp_schema.reasoning.insertion import RUN_UP, SKIM, hole_axis, waypoints
+from pmp_schema.reasoning.insertion import EDGE, HAND_CLEARANCE, RUN_UP, SKIM, grasp_shift, hole_axis, waypoints
 from pmp_schema.reasoning.wrist import CARRY_TOLERANCE
+from pmp_schema.robots.hand_depth import hand_depth, hand_reach
+from pmp_schema.world import Tabletop
 
 #: The catalog's face (screw out of its +y side) and body (hole in its -y side), half widths (m).
 FACE_HALF, BODY_HALF = 0.03, 0.03
@@ -95,3 +97,78 @@ def test_an_imagined_carry_turns_the_part_by_the_turn_the_hole_needs(icub_schema
         want = Rotation.from_euler("z", turn).as_matrix()
         assert np.linalg.norm(pin.log3(rot @ want.T)) < CARRY_TOLERANCE
         assert abs(Rotation.from_matrix(rot).as_euler("zyx")[0] - turn) < CARRY_TOLERANCE
+
+
+def _mujoco_reach(world, hand, direction):
+    """How far the world's (MuJoCo's) geoms of a hand reach from its site along a direction: the reference."""
+    m, d = world.model, world.data
+    arm = world._robot()
+    origin, out = d.site_xpos[arm.sites[hand]], -np.inf
+    for g in arm.hand_geoms[hand]:
+        rot, pos = d.geom_xmat[g].reshape(3, 3), d.geom_xpos[g]
+        mesh = int(m.geom_dataid[g])
+        first, count = int(m.mesh_vertadr[mesh]), int(m.mesh_vertnum[mesh])
+        out = max(out, float(np.max((m.mesh_vert[first:first + count] @ rot.T + pos - origin) @ direction)))
+    return out
+
+
+def test_the_hands_reach_along_a_direction_is_the_worlds(icub):
+    rng = np.random.default_rng(5)
+    for q in [icub.neutral(), *(icub.random_configuration(rng) for _ in range(2))]:
+        world = Tabletop([], robot=icub, q0=q)
+        for hand in ("r_hand", "l_hand"):
+            for angle in rng.uniform(-np.pi, np.pi, 3):
+                d = np.array([np.cos(angle), np.sin(angle), 0.0])
+                assert hand_reach(icub, hand, world.q, d) == pytest.approx(_mujoco_reach(world, hand, d), abs=1e-6)
+            # straight down it is the hand's depth below its frame
+            assert hand_reach(icub, hand, world.q, np.array([0.0, 0.0, -2.0])) == pytest.approx(
+                hand_depth(icub, hand, world.q), abs=1e-9)
+    with pytest.raises(InvalidParameterError, match="direction"):
+        hand_reach(icub, "r_hand", icub.neutral(), np.zeros(3))
+
+
+@settings(max_examples=60, deadline=None)
+@given(reach=st.floats(0.0, 0.12), yaw=st.floats(-np.pi, np.pi), half=st.floats(0.015, 0.06))
+def test_a_hand_grasps_far_enough_behind_to_clear_the_hole_s_object_or_at_the_edge(reach, yaw, half):
+    centre = np.array([-0.25, 0.2, -0.1225])
+    screw = _sides(centre, yaw, half + 0.02, 1)  # a 2 cm screw out of the +y side
+    shift = grasp_shift(reach, centre=centre, extents=(2 * half, 2 * half, 0.015), screw=screw)
+    axis = (screw - centre)[:2] / np.linalg.norm((screw - centre)[:2])
+    back = -float(shift @ axis)
+    np.testing.assert_allclose(shift, -back * axis, atol=1e-12)  # straight back, away from the screw
+    assert -1e-12 <= back <= half - EDGE + 1e-12  # the frame stays over the top, EDGE inside its edge
+    # From where it grasps, the hand reaches HAND_CLEARANCE short of the screw's tip (where the hole's
+    # object begins), unless it grasps at the centre already clear, or at the edge.
+    room = (half + 0.02 + back) - reach
+    if 1e-12 < back < half - EDGE - 1e-12:
+        assert room == pytest.approx(HAND_CLEARANCE, abs=1e-9)
+    elif back <= 1e-12:
+        assert room >= HAND_CLEARANCE - 1e-9
+
+
+def test_a_robot_hand_comes_down_behind_the_part_in_imagination(icub_schema):
+    from reasoning_scenarios import FIG10_FACE, world
+
+    from pmp_schema.concepts import ConceptNetwork
+    from pmp_schema.reasoning import perceive
+    from pmp_schema.reasoning.imagine import table_obstacle
+    from pmp_schema.reasoning.simulate import Deliberation
+
+    w = world(FIG10_FACE, (-0.25, 0.0))
+    wm = perceive.observe(w, ConceptNetwork(seed=0), icub_schema.effectors)
+    sim = Simulator(icub_schema, keep_out=table_obstacle(w.table), self_collision=False, wrist=True)
+    think = Deliberation(sim, wm, w, None)
+    im = wm.imagined()
+    centre, screw = im.position("face"), im.site("face/screw")
+    chain, radius, shift = think.come_down("face", "r_hand", im, icub_schema.body.neutral(), screw=screw)
+    assert chain.feasible and radius > 0.03
+    axis = (screw - centre)[:2] / np.linalg.norm((screw - centre)[:2])
+    assert float(shift @ axis) < -0.005  # behind the centre: this hand reaches far towards the screw
+    hand = icub_schema.forward(chain.q_final)["r_hand"]
+    np.testing.assert_allclose(hand[:2], centre[:2] + shift, atol=1.5e-3)
+    # At the grasp the hand stays clear of where the hole's object will be, within the posture's change.
+    tip = float((screw - centre)[:2] @ axis) - float(shift @ axis)
+    reach = hand_reach(icub_schema.body, "r_hand", chain.q_final, np.array([*axis, 0.0]))
+    assert reach < tip
+    plain = think.come_down("face", "r_hand", im, icub_schema.body.neutral())
+    assert plain[2] is None
