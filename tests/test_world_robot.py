@@ -217,6 +217,43 @@ def test_an_execution_as_a_rollout(icub, icub_schema):
     assert ex.rollout is r and executed.joint_names == r.joint_names
 
 
+@settings(max_examples=30, deadline=None)
+@given(dt=st.lists(st.floats(1e-3, 0.05), min_size=1, max_size=6), dq=st.lists(st.floats(-0.5, 0.5), min_size=6,
+                                                                             max_size=6))
+def test_retiming_stretches_only_the_intervals_faster_than_the_servos_follow(dt, dq):
+    from pmp_schema.world.execution import MAX_JOINT_SPEED, retimed
+
+    t = np.concatenate([[0.0], np.cumsum(dt)])
+    q = np.zeros((len(t), 2))
+    q[1:, 0] = np.cumsum(dq[:len(dt)])
+    out = retimed(t, q)
+    spans, moves = np.diff(out), np.abs(np.diff(q[:, 0]))
+    assert out[0] == 0.0 and np.all(spans >= np.diff(t) - 1e-15)
+    assert np.all(moves <= MAX_JOINT_SPEED * spans * (1 + 1e-12))  # no joint faster than the bound
+    slow = moves <= MAX_JOINT_SPEED * np.diff(t)
+    np.testing.assert_allclose(spans[slow], np.diff(t)[slow], rtol=1e-12)  # the others keep their time
+
+
+def test_a_jump_in_a_rollout_is_followed_along_its_path_not_lagged(icub, icub_schema):
+    """A rollout that moves the hand 4 cm in its last 10 ms: the body follows the path, slower there."""
+    world = Tabletop([], robot=icub)
+    r = reach(icub_schema, world, "r_hand", world.effector_position("r_hand") + [-0.03, 0.0, 0.0], duration=0.5)
+    shoulder = icub.joint_names.index("r_shoulder_pitch")
+    last = r.q[-1].copy()
+    last[shoulder] += 0.3
+    q = np.vstack([r.q, last])
+    t = np.concatenate([r.t, [r.t[-1] + 0.01]])
+    x = {e: np.vstack([r.x[e], icub.frame_position(last, e)]) for e in r.x}
+    jumped = dataclasses.replace(r, t=t, q=q, x=x, target={e: np.vstack([p, p[-1:]]) for e, p in r.target.items()},
+                                 q_final=last)
+    assert np.linalg.norm(x["r_hand"][-1] - x["r_hand"][-2]) > 0.03
+    ex = world.execute(jumped, hold=0.1)
+    # Commanded in its 10 ms, the servos lagged the jump by 45.3 mm (measured); stretched, 8.8 mm.
+    assert ex.hand_deviation("r_hand") < 0.012
+    assert len(ex.t) * world.timestep > t[-1] + 0.1 + 0.05  # the last interval took about 0.1 s, not 10 ms
+    assert np.abs(ex.q[-1] - last).max() < 2e-2
+
+
 @pytest.mark.slow
 def test_the_agent_assembles_through_the_robots_body(tmp_path):
     from pmp_schema.demos.assembly import run

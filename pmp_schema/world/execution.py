@@ -18,6 +18,22 @@ from pmp_schema.world.scene import OBJECT_PREFIX
 
 #: Largest jump (rad or m, any joint) between the servos' current target and a rollout's first sample.
 START_TOLERANCE = 0.02
+#: Fastest (rad/s, or m/s) the servos are commanded to move a joint: a rollout's interval that moves one
+#: faster is stretched in time to this speed, its path kept (:func:`retimed`).
+MAX_JOINT_SPEED = 3.0
+
+
+def retimed(t: np.ndarray, q: np.ndarray, *, speed: float = MAX_JOINT_SPEED) -> np.ndarray:
+    """A rollout's sample times (s), each interval stretched so that no joint moves faster than ``speed``.
+
+    A relaxation may move the body a long way in one sample: a contact row that presses a start inside a
+    keep-out's clearance out onto it in its first step, the terminal hold's Gauss-Newton steps folded
+    into its last (measured on the iCub: the hands 20-60 mm in 10-18 ms, a joint 0.33 rad). No servo
+    follows that; the body would lag the path by as much. Intervals within ``speed`` keep their time.
+    """
+    t, q = np.asarray(t, dtype=float), np.asarray(q, dtype=float)
+    need = np.max(np.abs(np.diff(q, axis=0)), axis=1) / float(speed)
+    return np.concatenate([t[:1], t[0] + np.cumsum(np.maximum(np.diff(t), need))])
 
 
 @dataclass(frozen=True)
@@ -216,13 +232,19 @@ class RobotDrive:
 
     def execute(self, model: mujoco.MjModel, data: mujoco.MjData, rollout: Rollout, *, hold: float,
                 bodies: Mapping[str, int]) -> Execution:
-        """Track a rollout's q(t) with the servos, then hold its last sample for ``hold`` seconds."""
+        """Track a rollout's q(t) with the servos, then hold its last sample for ``hold`` seconds.
+
+        The rollout is followed along its path, in its time where no joint moves faster than
+        :data:`MAX_JOINT_SPEED`, stretched where one would (:func:`retimed`); the imagined paths of the
+        execution are on the same clock.
+        """
         self.check(rollout, data)
         hold = check_duration(hold, what="hold", allow_zero=True)
         dt = float(model.opt.timestep)
-        check_steps(rollout.duration + hold, dt, what="rollout duration + hold")
-        targets, velocities = sample_trajectory(rollout.t, rollout.q, timestep=dt)
-        xs = {e: sample_trajectory(rollout.t, rollout.x[e], timestep=dt)[0] for e in rollout.x}
+        t = retimed(rollout.t, rollout.q)
+        check_steps(float(t[-1] - t[0]) + hold, dt, what="rollout duration + hold")
+        targets, velocities = sample_trajectory(t, rollout.q, timestep=dt)
+        xs = {e: sample_trajectory(t, rollout.x[e], timestep=dt)[0] for e in rollout.x}
         n_hold = round(hold / dt)
         targets = np.vstack([targets, np.repeat(targets[-1:], n_hold, axis=0)])
         velocities = np.vstack([velocities, np.zeros((n_hold, velocities.shape[1]))])
