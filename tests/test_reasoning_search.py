@@ -92,6 +92,29 @@ def test_tools_are_attached_in_imagination_and_always_detached(icub_schema):
     assert icub_schema.effectors == before
 
 
+def test_a_tool_held_for_real_is_put_down_in_imagination_and_taken_up_again(icub_schema):
+    from pmp_schema.robots.hand_depth import hand_reach
+
+    stick = pmp.robots.tool("stick")
+    sim = Simulator(icub_schema, {"stick": stick})
+    tip = icub_schema.attach_tool("l_hand", stick)  # held for real
+    try:
+        q = icub_schema.body.neutral()
+        at = icub_schema.forward(q)
+        along = at[tip] - at["l_hand"]
+        held = hand_reach(icub_schema.body, "l_hand", q, along)
+        assert held > 0.3  # the stick's geometry is the hand's
+        with sim.wielding({}) as tips:  # a plan that puts it down first imagines the bare hand
+            assert tips == {} and tip not in icub_schema.effectors
+            assert hand_reach(icub_schema.body, "l_hand", q, along) < held - 0.25
+        assert tip in icub_schema.effectors
+        with sim.wielding({"l_hand": "stick"}) as tips:
+            assert tips == {"l_hand": tip}
+        assert hand_reach(icub_schema.body, "l_hand", q, along) == pytest.approx(held)
+    finally:
+        icub_schema.detach_tool(tip)
+
+
 def test_reach_each_is_the_covert_reach_of_each_target(icub_schema):
     sim = Simulator(icub_schema)
     q = icub_schema.body.neutral()

@@ -237,10 +237,11 @@ class Simulator:
 
     @contextmanager
     def wielding(self, held: Mapping[str, str]) -> Iterator[dict[str, str]]:
-        """Re-wire the body schema for the enclosed block: each hand in ``held`` holds its tool.
+        """Re-wire the body schema for the enclosed block: each hand in ``held`` holds its tool, no other does.
 
-        A tool the body already holds (attached for real) stays; the others are attached with
-        :meth:`BodySchema.attach_tool` and detached again on leaving the block.
+        A tool the body already holds (attached for real) stays when ``held`` has it; one that ``held``
+        puts down is detached for the block (imagination does not count its geometry) and attached
+        again on leaving; the others are attached with :meth:`BodySchema.attach_tool` and detached again.
 
         Yields:
             hand -> the tool tip's effector name.
@@ -248,8 +249,12 @@ class Simulator:
         """
         tips: dict[str, str] = {}
         added: list[str] = []
+        put_down = [(hand, name) for hand in self.schema.effectors for name in self.tools
+                    if f"{hand}_{name}_tip" in self.schema.effectors and held.get(hand) != name]
         try:
             with self.timing():
+                for hand, name in put_down:
+                    self.schema.detach_tool(f"{hand}_{name}_tip")
                 for hand, name in held.items():
                     tip = f"{hand}_{name}_tip"
                     if tip not in self.schema.effectors:
@@ -261,6 +266,8 @@ class Simulator:
             with self.timing():
                 for tip in reversed(added):
                     self.schema.detach_tool(tip)
+                for hand, name in put_down:
+                    self.schema.attach_tool(hand, self.tools[name])
 
     def reach_each(self, effector: str, targets: Sequence[np.ndarray], q0: np.ndarray) -> list[Rollout]:
         """Covert reaches of independent targets, each from ``q0``: the one place to batch them."""
