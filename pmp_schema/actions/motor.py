@@ -170,11 +170,13 @@ class Actor:
                                       fields=self.kept_out()).reached)
 
     def reach(self, point: np.ndarray, *, duration: float | None = None, hold: float = 0.0,
-              tolerance: float | None = None, at_rest: bool = True) -> bool:
+              tolerance: float | None = None, at_rest: bool = True, retries: int | None = None) -> bool:
         """Reach a point overtly: relax the body schema, then drive the world's effector along its path.
 
         ``at_rest``: pull the posture towards :attr:`rest` (transit between pushes); without it the reach
         is the body schema's plain point attractor, as imagination reaches (the movement of a held part).
+        ``retries``: the body schema's (:meth:`~pmp_schema.schema.BodySchema.reach`); 0 relaxes with
+        the actor's fields as they are (a wrist goal's retries begin with a relaxation of their own).
 
         Returns:
             Whether the body schema reached the point; if not, nothing moved (:meth:`drive`).
@@ -184,7 +186,8 @@ class Actor:
         if duration is None:
             duration = max(MIN_DURATION, float(np.linalg.norm(point - self.hand)) / TRANSIT_SPEED)
         r = self.schema.reach({self.effector: point}, q0=self.q, duration=duration, settings=OVERT,
-                              fields=[*self.kept_out(), *self.fields, *(self._at_rest() if at_rest else [])])
+                              fields=[*self.kept_out(), *self.fields, *(self._at_rest() if at_rest else [])],
+                              retries=retries)
         return not isinstance(self.drive(r, duration=duration, hold=hold, tolerance=tolerance), Refusal)
 
     def _at_rest(self) -> list:

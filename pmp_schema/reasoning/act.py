@@ -10,7 +10,7 @@ paths, the contacts).
 from __future__ import annotations
 
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from typing import Any
 
@@ -39,6 +39,9 @@ MIN_DURATION = 0.5
 INSERT_HOLD = 0.2
 #: Stiffness of the pull to the home posture when the robot's body goes back there (N m/rad).
 HOME_PULL = 10.0
+#: Stiffness (N m/rad) of the pull towards the posture imagination reached a target with, for a movement
+#: that the body cannot make from where it stands otherwise (:meth:`Executor._move`).
+IMAGINED_PULL = 3.0
 #: Residual (m) within which the hands' return home counts as done: every movement starts from where the
 #: body stands (the actor's rule), so home need only bring the hands near where imagination starts them
 #: (measured in Fig. 10 and its mirror: the pull to the home posture leaves them 6.6-6.7 mm short).
@@ -119,12 +122,17 @@ class Executor:
                                  if c.other == "table" or c.link not in hand)
 
     def _move(self, actor: Actor, kind: str, goal: str, target: np.ndarray, *, hold: float = 0.0,
-              tolerance: float | None = None) -> bool:
+              tolerance: float | None = None, imagined: np.ndarray | None = None) -> bool:
         """Move the hand to a target along a minimum-jerk path; a movement imagination judged failed is refused.
 
         A path the body schema cannot follow to its end is tried as a reach of its end (a point
-        attractor, as imagination judged the plan's targets with; retried as reaches are); only a
-        movement judged failed both ways is refused. ``tolerance``: the residual the action needs (m;
+        attractor, as imagination judged the plan's targets with; retried as reaches are), and then,
+        given the posture ``imagined`` with which the plan's imagination reached the same target, as
+        that reach pulled towards it (:data:`IMAGINED_PULL`, no retries): near the joint limits the
+        body may stand where no relaxation from it finds the posture imagination found (measured in
+        the mirror layout, the left elbow at its limit: the carry over the body 38.0 mm short and
+        0.35 rad off the wrist goal after 15 relaxations, 0.8 mm and 0.157 rad pulled). Only a movement judged failed
+        every way is refused. ``tolerance``: the residual the action needs (m;
         :func:`~pmp_schema.actions.motor.judged_failed`).
 
         Returns:
@@ -133,13 +141,28 @@ class Executor:
         here = actor.hand
         duration = max(MIN_DURATION, float(np.linalg.norm(target - here)) / SPEED)
         done = actor.follow(insertion.min_jerk(here, target), duration=duration, hold=hold, tolerance=tolerance)
-        if isinstance(done, Refusal) and not actor.reach(target, duration=duration, hold=hold, tolerance=tolerance,
-                                                         at_rest=False):
+        if isinstance(done, Refusal) and not self._reach(actor, target, duration=duration, hold=hold,
+                                                         tolerance=tolerance, imagined=imagined):
             self._log(kind, actor.effector, goal, np.array([target]), False, refused=done.why)
             return False
         r = actor.rollouts[-1]
         self._log(kind, actor.effector, goal, r.x[actor.effector], True, (r,))
         return True
+
+    @staticmethod
+    def _reach(actor: Actor, target: np.ndarray, *, duration: float, hold: float, tolerance: float | None,
+               imagined: np.ndarray | None) -> bool:
+        """:meth:`_move`'s reaches of a target: the point attractor, then pulled towards the imagined posture."""
+        if actor.reach(target, duration=duration, hold=hold, tolerance=tolerance, at_rest=False):
+            return True
+        if imagined is None:
+            return False
+        fields = actor.fields
+        actor.fields = [*fields, Posture(q_ref=np.asarray(imagined, dtype=float), stiffness=IMAGINED_PULL)]
+        try:  # the pull as given: a wrist goal's retries would begin with their own pull to the start
+            return actor.reach(target, duration=duration, hold=hold, tolerance=tolerance, at_rest=False, retries=0)
+        finally:
+            actor.fields = fields
 
     def home(self, q_home: np.ndarray) -> None:
         """Bring the robot's body back to the posture imagination starts from (nothing to do for floating hands).
@@ -247,13 +270,17 @@ class Executor:
             w.settle(0.3)
             return bool(held) if ok else None
 
-    def assemble(self, part: str, into: str, effector: str, q0: np.ndarray, *, tallest: float) -> float:
+    def assemble(self, part: str, into: str, effector: str, q0: np.ndarray, *, tallest: float,
+                 imagined: Sequence[np.ndarray] = ()) -> float:
         """Pick the part up, carry it over to the hole, slide its screw in, let go and lift the hand.
 
         The targets are recomputed from what the agent sees now (the part and the other object, and the
         sites it expects on them) and, once the part is held, from the offset between the hand (which
         the body feels) and where the screw was seen before the grasp. A movement that imagination
         judges failed is refused and ends the assembly there (:attr:`stopped_by`): a held part is let go.
+        ``imagined``: the postures (rad) with which the plan's imagination reached the assembly's six
+        targets in order (above the part, the grasp, the lift, over, beside and into the hole); a
+        movement the body cannot make otherwise is pulled towards its own (:meth:`_move`).
 
         Returns:
             The final distance between the screw's tip and the hole (m) as the world measures it: the
@@ -271,7 +298,8 @@ class Executor:
             radius = self._hand(effector)
             plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=screw, hole=hole, tallest=tallest,
                                        hand_radius=radius)
-            if not self._move(actor, "reach", f"above {part}", plan.above):
+            hints = [*imagined, *([None] * 6)][:6]
+            if not self._move(actor, "reach", f"above {part}", plan.above, imagined=hints[0]):
                 return self._stop()
             shift = None
             if self.embodied:  # the hand's reach below its frame and towards the screw, in the posture it comes down in
@@ -280,7 +308,7 @@ class Executor:
                                               screw=screw)
                 plan = insertion.waypoints(part_centre=centre, part_extents=ext, screw=screw, hole=hole,
                                            tallest=tallest, hand_radius=radius, shift=shift)
-            if not self._move(actor, "reach", f"{part}", plan.grasp, tolerance=TOUCH_TOLERANCE):
+            if not self._move(actor, "reach", f"{part}", plan.grasp, tolerance=TOUCH_TOLERANCE, imagined=hints[1]):
                 return self._stop()
             held = w.grasp(effector, part)
             self._log("grasp", effector, part, np.array([w.effector_position(effector)]), held)
@@ -308,7 +336,7 @@ class Executor:
                 if k == 0 and self.embodied:  # the wrist's goal: the grasp pose, turned as the hole needs
                     actor.fields = [wrist.grasp_wrist(self.schema, w.q_command, effector, turn=plan.turn)]
                 hold = INSERT_HOLD if kind == "insert" else 0.0
-                if not self._move(actor, kind, goal, getattr(plan, where), hold=hold):
+                if not self._move(actor, kind, goal, getattr(plan, where), hold=hold, imagined=hints[2 + k]):
                     stopped = self.refusal
                     break
             w.release(effector)

@@ -267,7 +267,8 @@ class Agent:
         assert wm is not None
         wm.couple(step.hand, goal)
         tallest = self.world.table.height + max(wm[n].extents[2] for n in wm.objects)
-        distance = run.assemble(goal.part, goal.into, step.hand, self.q, tallest=tallest)
+        imagined = [r.q_final for va in step.virtual for r in va.rollouts]  # the plan's postures, target by target
+        distance = run.assemble(goal.part, goal.into, step.hand, self.q, tallest=tallest, imagined=imagined)
         wm.release(step.hand)
         ok = distance <= ASSEMBLED
         stopped = run.stopped_by
