@@ -12,22 +12,17 @@ DEVIATION = 30.0
 
 @pytest.mark.slow
 @pytest.mark.parametrize("scenario", [
-    pytest.param("fig10", marks=pytest.mark.xfail(reason="measured: the world refuses the carry of the face down "
-                                                         "beside the body (imagination: the right hand 84.4 mm "
-                                                         "short and 0.54 rad off the wrist pose, torso roll at its "
-                                                         "limit); the assembly stops there (hands within 29.3 mm)")),
-    pytest.param("mirror", marks=pytest.mark.xfail(reason="measured: the carry and insertion with the left hand "
-                                                          "execute 33.0-43.7 mm off their imagined paths; the screw "
-                                                          "ends 28.6 mm from the hole (9.8 mm, SUCCESS, in a run "
-                                                          "with the wrist judged at 0.01 rad)")),
-    pytest.param("stick", marks=pytest.mark.xfail(reason="measured: the grasps of the face engage (the unwielded "
-                                                        "stick no longer counts as the hand); the stick pushes the "
-                                                        "body, but the left hand reaching across to the face (torso "
-                                                        "yaw at its limit) comes down 11.2 mm short: refused")),
-    pytest.param("crossed", marks=pytest.mark.xfail(reason="measured: the world refuses the left hand's carry of "
-                                                           "the face over the body (imagination: 46.7 mm short with "
-                                                           "the wrist pose kept); 34.8 mm off the imagined path, "
-                                                           "SUCCESS, when failed movements were executed")),
+    "fig10",
+    "mirror",
+    "stick",
+    pytest.param("crossed", marks=pytest.mark.xfail(reason="measured: the stick in the left hand pushes the body "
+                                                           "6 cm beyond its goal and turns it 21 degrees; explored "
+                                                           "again with the stick, the body affords push only 0.25 "
+                                                           "(the stick's strokes that did not move it count "
+                                                           "against the body), so no push is tried again and "
+                                                           "neither hand reaches to assemble there (the left hand "
+                                                           "79.5 mm short of the spot above the hole's side): no "
+                                                           "plan; hands within 9.4 mm")),
 ])
 def test_the_layouts_succeed_through_the_icubs_body(tmp_path, scenario):
     text = "\n".join(run(tmp_path, scenario=scenario, robot=True))

@@ -119,6 +119,31 @@ def test_a_movement_is_judged_with_the_residual_its_action_needs(icub_schema):
     assert near.reached and judged_failed(near) == "" and judged_failed(near, tolerance=0.0) == ""
 
 
+def test_a_movement_that_leaps_is_judged_failed_whatever_its_end(icub, icub_schema):
+    """A relaxation that reaches its target after a leap between two samples is refused, and nothing moves."""
+    import dataclasses
+
+    from pmp_schema.actions.motor import LEAP, judged_failed
+
+    world = Tabletop([], robot=icub)
+    r = icub_schema.reach({"r_hand": world.effector_position("r_hand") + [-0.05, 0.0, 0.0]}, q0=world.q_command,
+                          settings=pmp.schema.OVERT)
+    assert r.reached and judged_failed(r) == ""
+    q = r.q.copy()
+    k = len(q) // 2
+    q[k:k + 3, icub.joint_names.index("r_shoulder_pitch")] -= 0.6  # three samples far off the path, then back
+    x = {e: np.array([icub.frame_position(qq, e) for qq in q]) for e in r.x}
+    leapt = dataclasses.replace(r, q=q, x=x)
+    far = float(np.max(np.linalg.norm(np.diff(x["r_hand"], axis=0), axis=1)))
+    assert far > LEAP and leapt.reached
+    why = judged_failed(leapt, tolerance=0.01)
+    assert f"r_hand leapt {1000 * far:.1f} mm between two samples" in why
+    actor = Actor(world, icub_schema, "r_hand")
+    before = world.q_command
+    assert isinstance(actor.drive(leapt, duration=r.duration), Refusal)
+    np.testing.assert_array_equal(world.q_command, before)
+
+
 def test_a_wrist_goal_is_judged_with_its_own_angle(icub_schema):
     """A carry's wrist goal allows its own turn: the movement is refused past it, not for less."""
     from pmp_schema.actions.motor import judged_failed

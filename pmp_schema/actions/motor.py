@@ -44,11 +44,27 @@ class Refusal:
     rollout: Rollout | None = None
 
 
+#: Largest move (m) of an effector between two samples of a movement that may be done: a relaxation that
+#: leaps further has jumped (measured on the iCub: a carry's moving attractor ended on its target after
+#: its hand leapt 426.7 mm in one sample, the joints 1.75 rad; the servos then swept the hand and the
+#: part it held through the table, 434 N). Sound movements step at most 60 mm (a contact row pressing a
+#: start out of a keep-out's clearance); the servos follow those along their path, slower.
+LEAP = 0.1
+
+
+def leap(rollout: Rollout) -> tuple[str, float]:
+    """The effector that moves furthest between two samples of a rollout, and how far (m)."""
+    steps = {e: float(np.max(np.linalg.norm(np.diff(x, axis=0), axis=1))) if len(x) > 1 else 0.0
+             for e, x in rollout.x.items()}
+    return max(steps.items(), key=lambda kv: kv[1], default=("", 0.0))
+
+
 def judged_failed(rollout: Rollout, *, tolerance: float | None = None, angle_tolerance: float | None = None) -> str:
     """Why imagination judges a covert movement failed, in words; empty when it succeeded (then it may be done).
 
-    The verdict is the rollout's own (:attr:`Rollout.reached`: every effector within its tolerance,
-    and, with a collision field, its geometry out of what the field keeps it from), or, with
+    A rollout whose effector leaps more than :data:`LEAP` between two samples has failed whatever its
+    end. Otherwise the verdict is the rollout's own (:attr:`Rollout.reached`: every effector within its
+    tolerance, and, with a collision field, its geometry out of what the field keeps it from), or, with
     ``tolerance``, the same with the residual the action needs (m; a hand coming down to touch a
     part need only come within the grasp's touching distance); ``angle_tolerance``: the wrist goal's
     own (rad; default the rollout's).
@@ -60,6 +76,9 @@ def judged_failed(rollout: Rollout, *, tolerance: float | None = None, angle_tol
                if angle > turn]
     if rollout.collision_free is False and rollout.min_distance is not None:
         missed.append(f"its geometry went {-1000 * rollout.min_distance:.1f} mm into what it was kept out of")
+    who, far = leap(rollout)
+    if far > LEAP:
+        return f"imagination judged the movement failed: {who} leapt {1000 * far:.1f} mm between two samples"
     if rollout.reached or (tolerance is not None and not missed and rollout.collision_free is not False):
         return ""
     return "imagination judged the movement failed: " + ("; ".join(missed) or rollout.summary())
