@@ -1,14 +1,13 @@
 """The wrist of a robot hand that carries a part to a hole: the pose it keeps from the grasp to the insertion.
 
-A part welded to the hand turns with the wrist, and the screw must arrive pointing at the hole, so the
-hand keeps the wrist pose it grasped with. Held exactly (the orientation field's own weight, 0.1 m/rad,
-and 3 degrees), that pose leaves a carry across the body no posture within the joint limits (measured
-in Fig. 10, the face grasped far out on the right: torso yaw and the right shoulder and wrist at their
-limits, the hand 90.7 mm from the spot over the hole and 0.79 rad off the pose; in the mirror the left
-hand 4.6 mm and 62 mrad off, short of the spot beside the hole). Weighed less and allowed a few degrees
-more, the arm follows further (Fig. 10: the carry over the body is done, the one down beside it is still
-refused, 84.4 mm short) and the part can still go in (the mirror: screw 9.8 mm from the hole in one run,
-28.6 mm in another, its carry executed 33-44 mm off the imagined path).
+A part welded to the hand turns with the wrist, and the screw must arrive pointing into the hole, so the
+hand keeps the wrist pose it grasped with, turned about the vertical by what the hole's axis needs
+(:attr:`~pmp_schema.reasoning.insertion.InsertionWaypoints.turn`). Held exactly (the orientation
+field's own weight, 0.1 m/rad, and 3 degrees), that pose left Fig. 10's carry across the body no
+posture within the joint limits (the hand 90.7 mm and 0.79 rad off); weighed 0.03 m/rad and allowed 10
+degrees, the arm follows. Imagination carries with the same goal
+(:meth:`~pmp_schema.reasoning.imagine.Simulator.carrying`): the bare body schema turned the wrist 24-73
+degrees on that carry, which the hand does not.
 """
 
 from __future__ import annotations
