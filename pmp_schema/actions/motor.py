@@ -77,9 +77,10 @@ def judged_failed(rollout: Rollout, *, tolerance: float | None = None, angle_tol
     if rollout.collision_free is False and rollout.min_distance is not None:
         missed.append(f"its geometry went {-1000 * rollout.min_distance:.1f} mm into what it was kept out of")
     who, far = leap(rollout)
-    if far > LEAP:
-        return f"imagination judged the movement failed: {who} leapt {1000 * far:.1f} mm between two samples"
-    if rollout.reached or (tolerance is not None and not missed and rollout.collision_free is not False):
+    leapt = far > LEAP
+    if leapt:
+        missed.append(f"{who} leapt {1000 * far:.1f} mm between two samples")
+    elif rollout.reached or (tolerance is not None and not missed and rollout.collision_free is not False):
         return ""
     return "imagination judged the movement failed: " + ("; ".join(missed) or rollout.summary())
 
