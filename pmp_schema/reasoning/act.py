@@ -280,7 +280,7 @@ class Executor:
         judges failed is refused and ends the assembly there (:attr:`stopped_by`): a held part is let go.
         ``imagined``: the postures (rad) with which the plan's imagination reached the assembly's six
         targets in order (above the part, the grasp, the lift, over, beside and into the hole); a
-        movement the body cannot make otherwise is pulled towards its own (:meth:`_move`).
+        movement the body cannot make otherwise is pulled towards its own (:data:`IMAGINED_PULL`).
 
         Returns:
             The final distance between the screw's tip and the hole (m) as the world measures it: the
