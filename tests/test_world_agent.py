@@ -16,13 +16,13 @@ DEVIATION = 30.0
     "mirror",
     "stick",
     pytest.param("crossed", marks=pytest.mark.xfail(reason="measured: the stick in the left hand pushes the body "
-                                                           "6 cm beyond its goal and turns it 21 degrees; explored "
-                                                           "again with the stick, the body affords push only 0.25 "
-                                                           "(the stick's strokes that did not move it count "
-                                                           "against the body), so no push is tried again and "
-                                                           "neither hand reaches to assemble there (the left hand "
-                                                           "79.5 mm short of the spot above the hole's side): no "
-                                                           "plan; hands within 9.4 mm")),
+                                                           "to (-0.454, +0.070), 5.6 cm past its goal; a second "
+                                                           "push with the stick moves it 0.3 cm where 3.2 cm was "
+                                                           "predicted, and after exploring it again with the stick "
+                                                           "(its strokes that did not move the body count against "
+                                                           "it) the body affords push 0.25: no push is tried, and "
+                                                           "neither hand assembles there: no plan; hands within "
+                                                           "20.6 mm over 195 executions")),
 ])
 def test_the_layouts_succeed_through_the_icubs_body(tmp_path, scenario):
     text = "\n".join(run(tmp_path, scenario=scenario, robot=True))
