@@ -19,8 +19,8 @@ DEVIATION = 30.0
                                                            "to (-0.454, +0.070), 5.6 cm past its goal; a second "
                                                            "push with the stick moves it 0.3 cm where 3.2 cm was "
                                                            "predicted, and after exploring it again with the stick "
-                                                           "(its strokes that did not move the body count against "
-                                                           "it) the body affords push 0.25: no push is tried, and "
+                                                           "(strokes that touch the body there without moving it) "
+                                                           "the body affords push 0.25: no push is tried, and "
                                                            "neither hand assembles there: no plan; hands within "
                                                            "20.6 mm over 195 executions")),
 ])
