@@ -44,11 +44,27 @@ class Refusal:
     rollout: Rollout | None = None
 
 
+#: Largest move (m) of an effector between two samples of a movement that may be done: a relaxation that
+#: leaps further has jumped (measured on the iCub: a carry's moving attractor ended on its target after
+#: its hand leapt 426.7 mm in one sample, the joints 1.75 rad; the servos then swept the hand and the
+#: part it held through the table, 434 N). Sound movements step at most 60 mm (a contact row pressing a
+#: start out of a keep-out's clearance); the servos follow those along their path, slower.
+LEAP = 0.1
+
+
+def leap(rollout: Rollout) -> tuple[str, float]:
+    """The effector that moves furthest between two samples of a rollout, and how far (m)."""
+    steps = {e: float(np.max(np.linalg.norm(np.diff(x, axis=0), axis=1))) if len(x) > 1 else 0.0
+             for e, x in rollout.x.items()}
+    return max(steps.items(), key=lambda kv: kv[1], default=("", 0.0))
+
+
 def judged_failed(rollout: Rollout, *, tolerance: float | None = None, angle_tolerance: float | None = None) -> str:
     """Why imagination judges a covert movement failed, in words; empty when it succeeded (then it may be done).
 
-    The verdict is the rollout's own (:attr:`Rollout.reached`: every effector within its tolerance,
-    and, with a collision field, its geometry out of what the field keeps it from), or, with
+    A rollout whose effector leaps more than :data:`LEAP` between two samples has failed whatever its
+    end. Otherwise the verdict is the rollout's own (:attr:`Rollout.reached`: every effector within its
+    tolerance, and, with a collision field, its geometry out of what the field keeps it from), or, with
     ``tolerance``, the same with the residual the action needs (m; a hand coming down to touch a
     part need only come within the grasp's touching distance); ``angle_tolerance``: the wrist goal's
     own (rad; default the rollout's).
@@ -60,7 +76,11 @@ def judged_failed(rollout: Rollout, *, tolerance: float | None = None, angle_tol
                if angle > turn]
     if rollout.collision_free is False and rollout.min_distance is not None:
         missed.append(f"its geometry went {-1000 * rollout.min_distance:.1f} mm into what it was kept out of")
-    if rollout.reached or (tolerance is not None and not missed and rollout.collision_free is not False):
+    who, far = leap(rollout)
+    leapt = far > LEAP
+    if leapt:
+        missed.append(f"{who} leapt {1000 * far:.1f} mm between two samples")
+    elif rollout.reached or (tolerance is not None and not missed and rollout.collision_free is not False):
         return ""
     return "imagination judged the movement failed: " + ("; ".join(missed) or rollout.summary())
 
@@ -92,6 +112,9 @@ class Actor:
         clearance: height above the tallest object at which the effector travels between pushes (m).
         handling: the objects this actor acts on; in a world with the robot's own body, every other
             object (where it is seen at each movement) is kept out of every link, as the table is.
+        beside: objects that no link but the acting hand (or the tool it holds) may touch, handled or
+            not (the object pushed, the one a carried part goes into): kept out of every other link, as
+            the table is.
 
     Raises:
         UnknownEffectorError: the effector is not in the schema or not in the world.
@@ -107,6 +130,7 @@ class Actor:
         q0: np.ndarray | None = None,
         clearance: float = 0.05,
         handling: Sequence[str] = (),
+        beside: Sequence[str] = (),
     ) -> None:
         check_effector(world, schema, effector)
         self.world, self.schema, self.effector = world, schema, effector
@@ -132,6 +156,7 @@ class Actor:
         #: handled: the table top, every link but the acting hand's (the floating effectors have no links).
         self.keep_out: list = [sparing(world.table.obstacle(), schema.body, effector)] if self.embodied else []
         self.handling = tuple(handling)
+        self.beside = tuple(beside)
         #: Direction of the last stroke (unit (3,)), or None after a transit.
         self.along: np.ndarray | None = None
 
@@ -154,8 +179,10 @@ class Actor:
         if not self.embodied or not self.keep_out:
             return list(self.keep_out)
         seen = looking.look(self.world)
-        return [*self.keep_out, *(object_obstacle(p.position, p.extents, yaw=p.yaw or 0.0)
-                                  for n, p in seen.items() if n not in self.handling and p.extents is not None)]
+        shapes = {n: object_obstacle(p.position, p.extents, yaw=p.yaw or 0.0) for n, p in seen.items()
+                  if (n not in self.handling or n in self.beside) and p.extents is not None}
+        return [*self.keep_out, *(sparing(o, self.schema.body, self.effector) if n in self.beside else o
+                                  for n, o in shapes.items())]
 
     def can_reach(self, point: np.ndarray) -> bool:
         """Whether the body schema reaches a point from the current posture (covert, nothing moves)."""
@@ -163,11 +190,13 @@ class Actor:
                                       fields=self.kept_out()).reached)
 
     def reach(self, point: np.ndarray, *, duration: float | None = None, hold: float = 0.0,
-              tolerance: float | None = None, at_rest: bool = True) -> bool:
+              tolerance: float | None = None, at_rest: bool = True, retries: int | None = None) -> bool:
         """Reach a point overtly: relax the body schema, then drive the world's effector along its path.
 
         ``at_rest``: pull the posture towards :attr:`rest` (transit between pushes); without it the reach
         is the body schema's plain point attractor, as imagination reaches (the movement of a held part).
+        ``retries``: the body schema's (:meth:`~pmp_schema.schema.BodySchema.reach`); 0 relaxes with
+        the actor's fields as they are (a wrist goal's retries begin with a relaxation of their own).
 
         Returns:
             Whether the body schema reached the point; if not, nothing moved (:meth:`drive`).
@@ -177,7 +206,8 @@ class Actor:
         if duration is None:
             duration = max(MIN_DURATION, float(np.linalg.norm(point - self.hand)) / TRANSIT_SPEED)
         r = self.schema.reach({self.effector: point}, q0=self.q, duration=duration, settings=OVERT,
-                              fields=[*self.kept_out(), *self.fields, *(self._at_rest() if at_rest else [])])
+                              fields=[*self.kept_out(), *self.fields, *(self._at_rest() if at_rest else [])],
+                              retries=retries)
         return not isinstance(self.drive(r, duration=duration, hold=hold, tolerance=tolerance), Refusal)
 
     def _at_rest(self) -> list:
