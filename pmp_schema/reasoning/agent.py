@@ -152,7 +152,8 @@ class Agent:
         wm = self.observe()
         keep_out = table_obstacle(self.world.table) if self.body_volume else None
         # Not out of itself: the iCub's self-collision field holds its waist, at some 20 s a reach.
-        sim = Simulator(self.schema, self.tools, keep_out=keep_out, self_collision=False)
+        embodied = getattr(self.world, "robot", None) is not None  # the robot's hand carries with its wrist kept
+        sim = Simulator(self.schema, self.tools, keep_out=keep_out, self_collision=False, wrist=embodied)
         think = Deliberation(sim, wm, self.world, self.pushing)
         run = Executor(self.world, self.schema, sites=self.sites)
         named, why = self.resolve(goal)
@@ -266,7 +267,8 @@ class Agent:
         assert wm is not None
         wm.couple(step.hand, goal)
         tallest = self.world.table.height + max(wm[n].extents[2] for n in wm.objects)
-        distance = run.assemble(goal.part, goal.into, step.hand, self.q, tallest=tallest)
+        imagined = [r.q_final for va in step.virtual for r in va.rollouts]  # the plan's postures, target by target
+        distance = run.assemble(goal.part, goal.into, step.hand, self.q, tallest=tallest, imagined=imagined)
         wm.release(step.hand)
         ok = distance <= ASSEMBLED
         stopped = run.stopped_by
