@@ -18,28 +18,28 @@ Measured (100 targets, one run each, compiled kernels, a loaded 2-core machine):
 against the plain reach of the same targets; cost ratio of the totals (mean) and of the medians.
 
     case           plain: reached finals/samples in | SelfCollision: reached finals/samples in  mean  median
-    panda                  100 %      1 /  29       |                 99 %      0 / 0             4.9x   2.5x
-    ur5                    100 %      3 /  58       |                 99 %      0 / 0             5.8x   3.9x
-    kinova                 100 %      8 /  80       |                 91 %      0 / 0            12.2x   8.5x
-    xarm                   100 %      1 / 147       |                 99 %      0 / 0             4.9x   3.3x
-    z1                     100 %      2 / 158       |                100 %      0 / 0             4.2x   2.8x
-    iCub bimanual          100 %     77 / 428       |                 40 %     29 / 161        1182x   998x
+    panda                  100 %      1 /  29       |                100 %      0 / 0            60.5x   1.8x
+    ur5                    100 %      3 /  58       |                100 %      0 / 0             4.0x   3.3x
+    kinova                 100 %      8 /  80       |                100 %      0 / 0             4.1x   2.5x
+    xarm                   100 %      1 / 147       |                 99 %      0 / 0             6.5x   3.9x
+    z1                     100 %      2 / 158       |                100 %      0 / 0             4.0x   3.0x
+    iCub bimanual          100 %     26 /  78       |                 43 %      4 / 64           2413x  11506x
 
-(iCub bimanual: the earlier run, before the changes below.) A reach with the field runs through the
+(iCub bimanual: 30 targets, before the compiled prepared reach; panda's mean: one reach of the 100
+took 0.7 s, kernels compiled in the background.) The spheres are centred inside their links (k-means
+clusters of a grid in each object's hull): centred on the surface they had reached 30-80 mm out of
+the kinova's and the iCub's links, and the field held pairs at their start depth that the meshes
+kept 69 mm apart (kinova's link_4 and link_6); kinova then reached 91 % at 8.5x (median), panda,
+ur5, xarm and z1 99, 99, 99, 100 % at 2.5, 3.9, 3.3 and 2.8x. A reach with the field runs through the
 prepared plan's one compiled call (as the plain reach does) with its verdict's sphere bounds in one
 more; the volume kernels skip far link pairs whole and count no references in their item loops; the
-verdict asks coal's distance before its collision query. Median reach with the field in the earlier
-run (a different run, the table this one replaces) and in this one: panda 0.35 -> 0.19 ms, ur5 0.83
--> 0.32, kinova 1.50 -> 0.74, xarm 0.49 -> 0.28, z1 0.56 -> 0.21; the same targets reached (99, 99,
-91, 99, 100 %). Kinova's verdict still calls coal: the spheres of link_4 and link_6 (two of 63 mm)
-overlap at home, 0.8 mm, where the meshes are 69 mm apart, so the field holds that pair at its start
-depth and the verdict measures its hulls at 9.6 samples a movement (mean; median 6; 0.27 ms a
-movement). With spheres no wider than 1.0 half width (collision_spheres.SLACK 1.0 for 1.3; other
-runs) kinova reached 100 % at 8.9x (141 spheres), panda, ur5, xarm, z1 100, 99, 99, 99 % at 5.4,
-4.6, 3.3, 3.5x.
-The iCub's misses: its relaxations with the field end 0.3-0.8 m from the targets, the arms jammed
-against the head and chest; 77 of the plain reaches' final postures self-collide, so the field must
-find another solution, which a local relaxation from the start does not.
+verdict asks coal's distance before its collision query. A step through a contact whose interval
+can no longer be halved is halved in length (``volume_kernels.SHORTENINGS``): the iCub's covert
+reaches had leapt 1.9-2.8 rad through its head and chest with the splits spent.
+The iCub's misses: its relaxations with the field end 10-140 mm from the targets, the arms jammed
+against the chest and head: spheres are a poor cover of its box-like chest, head and thighs (reaching
+60-106 mm out of them), so in 28 of 40 of its collision-free configurations the thigh's and chest's
+spheres are inside the field's margin.
 """
 
 from __future__ import annotations
