@@ -96,9 +96,19 @@ def shortfall(distance: float | np.ndarray, angle: float | np.ndarray, tolerance
     return np.maximum(distance / tolerance, angle / angle_tolerance)[()]
 
 
+#: In tolerances, added to the shortfall of a movement that a collision verdict found colliding: a miss is
+#: the closest collision-free attempt where one is (of 30 iCub bimanual reaches with SelfCollision, 4 had
+#: returned a colliding attempt closer to the target than a collision-free one).
+COLLIDING = 1e12
+
+
 def rollout_shortfall(r: Rollout) -> float:
-    """:func:`shortfall` of a rollout: its residual and its largest angle error, over its tolerances."""
-    return float(shortfall(r.residual, max(r.angle_error.values(), default=0.0), r.tolerance, r.angle_tolerance))
+    """:func:`shortfall` of a rollout, plus :data:`COLLIDING` for one that a collision verdict found colliding.
+
+    The shortfall: its residual and its largest angle error, over its tolerances.
+    """
+    far = float(shortfall(r.residual, max(r.angle_error.values(), default=0.0), r.tolerance, r.angle_tolerance))
+    return far + COLLIDING if r.collision_free is False else far
 
 
 def closer(candidate: float | np.ndarray, best: float | np.ndarray) -> bool | np.ndarray:

@@ -9,6 +9,7 @@ import pinocchio as pin
 import pytest
 
 import pmp_schema as pmp
+from pmp_schema.attempts import closer, rollout_shortfall
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.contributions import FieldContext
 from pmp_schema.network.engine.relaxation import collision_verdict
@@ -143,6 +144,24 @@ def test_the_verdict_catches_a_colliding_sample(panda: pmp.robots.Body) -> None:
     bad = collision_verdict(net, [pmp.fields.SelfCollision()], replace(r, q=np.vstack([r.q[:-1], q, r.q[-1:]])))
     assert not bad.collision_free and not bad.reached
     assert bad.min_distance == pytest.approx(-panda.self_collisions(q)[0].depth, abs=1e-9)
+
+
+def test_a_miss_is_the_closest_collision_free_attempt_before_any_colliding_one(panda: pmp.robots.Body) -> None:
+    """Attempts are ranked by their shortfall, and one that a collision verdict found colliding after all others."""
+    schema = pmp.BodySchema(panda)
+    rng = np.random.default_rng(7)
+    while not panda.self_collisions(q := panda.random_configuration(rng)):
+        pass
+    effector = panda.effectors[0]
+    x = schema.forward(panda.neutral())[effector]
+    near, far = (schema.reach({effector: x + np.array([d, 0.0, 0.0])}, retries=0) for d in (0.9, 1.2))
+    assert not near.reached and not far.reached and near.residual < far.residual
+    net, field = schema.network_for((effector,)), [pmp.fields.SelfCollision()]
+    colliding = collision_verdict(net, field, replace(near, q=np.vstack([near.q[:-1], q, near.q[-1:]])))
+    free = collision_verdict(net, field, far)
+    assert colliding.collision_free is False and free.collision_free
+    assert closer(rollout_shortfall(free), rollout_shortfall(colliding))
+    assert closer(rollout_shortfall(near), rollout_shortfall(far))  # unchecked (no verdict): the nearer
 
 
 def test_prepared_reaches_with_the_field_carry_their_samples_verdict(panda: pmp.robots.Body) -> None:
