@@ -286,3 +286,21 @@ def test_signed_distances_are_coals_pair_distances_and_hulls_bound_them(panda: p
                                    collider.gdata.oMg[j])
             assert mine == pytest.approx(exact, abs=1e-6)
             assert collider.hull_distance(k) <= max(exact, 0.0) + 1e-6
+
+
+def test_the_hulls_of_concave_links_bound_their_meshes(icub: pmp.robots.Body) -> None:
+    """The iCub's chest and root link are concave: their hulls' distance is still no more than their meshes'.
+
+    (Their triangles taken as a convex shape, GJK's support search stopped short: 59 mm apart where the
+    meshes were 2.5 mm into each other, and the verdict called that movement collision-free.)
+    """
+    collider, rng = icub.collider, np.random.default_rng(5)
+    waist = [icub.joint_names.index(j) for j in icub.group_joints(["waist"])]
+    pairs = [k for k in range(len(collider.pairs)) if collider.links(k) == ("root_link", "chest")]
+    assert pairs
+    for _ in range(40):
+        q = icub.neutral()
+        q[waist] = rng.uniform(icub.lower[waist], icub.upper[waist])
+        collider.pose(q)
+        for k in pairs:
+            assert collider.hull_distance(k) <= max(collider.pair_distance(k), 0.0) + 1e-6

@@ -179,10 +179,16 @@ class Collider:
 
 
 def _hull(shape: object) -> object:
-    """A mesh's convex hull (GJK on it is fast, and its distance bounds the mesh's from below); else the shape."""
+    """A mesh's convex hull (GJK on it is fast, and its distance bounds the mesh's from below); else the shape.
+
+    The hull itself (qhull), not the mesh's triangles taken as a convex shape (``buildConvexRepresentation``):
+    GJK's support search climbs a convex shape's vertex neighbours, which on a concave mesh stops short of
+    its extreme points, and the iCub's root link and chest "hulls" had measured 59 mm where their meshes
+    were 2.5 mm into each other.
+    """
     if isinstance(shape, coal.BVHModelBase):
         hull = shape.clone()
-        hull.buildConvexRepresentation(False)
+        hull.buildConvexHull(False, "Qt")
         return hull.convex
     return shape
 
