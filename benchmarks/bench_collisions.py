@@ -23,10 +23,12 @@ against the plain reach of the same targets; cost ratio of the totals (mean) and
     kinova                 100 %      8 /  80       |                100 %      0 / 0             4.1x   2.5x
     xarm                   100 %      1 / 147       |                 99 %      0 / 0             6.5x   3.9x
     z1                     100 %      2 / 158       |                100 %      0 / 0             4.0x   3.0x
-    iCub bimanual          100 %     26 /  78       |                 43 %      4 / 64           2413x  11506x
+    iCub bimanual          100 %     26 /  78       |                 40 %      1 / 62            628x   2240x
 
-(iCub bimanual: 30 targets, before the compiled prepared reach; panda's mean: one reach of the 100
-took 0.7 s, kernels compiled in the background.) The spheres are centred inside their links (k-means
+(iCub bimanual: 30 targets, another run; panda's mean: one reach of the 100 took 0.7 s, kernels
+compiled in the background.) The verdict's hulls are the meshes' convex hulls: the meshes' triangles
+taken as a convex shape had let 4 of those 30 iCub reaches end collision-free by the verdict and in
+collision by coal (43 %, 4 finals in collision, before). The spheres are centred inside their links (k-means
 clusters of a grid in each object's hull): centred on the surface they had reached 30-80 mm out of
 the kinova's and the iCub's links, and the field held pairs at their start depth that the meshes
 kept 69 mm apart (kinova's link_4 and link_6); kinova then reached 91 % at 8.5x (median), panda,
