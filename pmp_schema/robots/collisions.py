@@ -188,7 +188,10 @@ def _hull(shape: object) -> object:
     """
     if isinstance(shape, coal.BVHModelBase):
         hull = shape.clone()
-        hull.buildConvexHull(False, "Qt")
+        try:
+            hull.buildConvexHull(False, "Qt")
+        except RuntimeError:  # coal keeps at most 255 neighbours a hull vertex ("Too many neighbors"):
+            return shape  # the mesh itself, its own bound (measured exactly, without the fast first pass)
         return hull.convex
     return shape
 
