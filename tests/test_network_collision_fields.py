@@ -13,6 +13,7 @@ from pmp_schema.attempts import closer, rollout_shortfall
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.contributions import FieldContext
 from pmp_schema.network.engine.relaxation import collision_verdict
+from pmp_schema.network.rollout import Rollout
 from pmp_schema.robots.collision_spheres import fit, random_surface, surface_points
 
 TABLE_TOP = -0.13
@@ -130,34 +131,41 @@ def test_spheres_cover_every_vertex_of_the_meshes() -> None:
         assert len(radii) <= 16
 
 
-def test_the_verdict_catches_a_colliding_sample(panda: pmp.robots.Body) -> None:
-    schema = pmp.BodySchema(panda)
+def _colliding(panda: pmp.robots.Body) -> np.ndarray:
+    """A configuration of the panda in self-collision (seeded)."""
     rng = np.random.default_rng(7)
     while not panda.self_collisions(q := panda.random_configuration(rng)):
         pass
+    return q
+
+
+def _through(r: Rollout, q: np.ndarray) -> Rollout:
+    """The rollout with q among its samples, before its last."""
+    return replace(r, q=np.vstack([r.q[:-1], q, r.q[-1:]]))
+
+
+def test_the_verdict_catches_a_colliding_sample(panda: pmp.robots.Body) -> None:
+    schema, q = pmp.BodySchema(panda), _colliding(panda)
     effector = panda.effectors[0]
     r = schema.reach({effector: schema.forward(panda.neutral())[effector] + 0.05})
     assert r.reached and r.collision_free is None  # no collision field: not checked
     net = schema.network_for((effector,))
     clean = collision_verdict(net, [pmp.fields.SelfCollision()], r)
     assert clean.collision_free and clean.reached and clean.min_distance > 0
-    bad = collision_verdict(net, [pmp.fields.SelfCollision()], replace(r, q=np.vstack([r.q[:-1], q, r.q[-1:]])))
+    bad = collision_verdict(net, [pmp.fields.SelfCollision()], _through(r, q))
     assert not bad.collision_free and not bad.reached
     assert bad.min_distance == pytest.approx(-panda.self_collisions(q)[0].depth, abs=1e-9)
 
 
 def test_a_miss_is_the_closest_collision_free_attempt_before_any_colliding_one(panda: pmp.robots.Body) -> None:
     """Attempts are ranked by their shortfall, and one that a collision verdict found colliding after all others."""
-    schema = pmp.BodySchema(panda)
-    rng = np.random.default_rng(7)
-    while not panda.self_collisions(q := panda.random_configuration(rng)):
-        pass
+    schema, q = pmp.BodySchema(panda), _colliding(panda)
     effector = panda.effectors[0]
     x = schema.forward(panda.neutral())[effector]
     near, far = (schema.reach({effector: x + np.array([d, 0.0, 0.0])}, retries=0) for d in (0.9, 1.2))
     assert not near.reached and not far.reached and near.residual < far.residual
     net, field = schema.network_for((effector,)), [pmp.fields.SelfCollision()]
-    colliding = collision_verdict(net, field, replace(near, q=np.vstack([near.q[:-1], q, near.q[-1:]])))
+    colliding = collision_verdict(net, field, _through(near, q))
     free = collision_verdict(net, field, far)
     assert colliding.collision_free is False and free.collision_free
     assert closer(rollout_shortfall(free), rollout_shortfall(colliding))
