@@ -13,13 +13,7 @@ DEVIATION = 30.0
 @pytest.mark.slow
 @pytest.mark.parametrize("scenario", [
     "fig10",
-    pytest.param("mirror", marks=pytest.mark.xfail(reason="measured, with the spheres centred inside the links: "
-                                                          "the right hand's reach to the spot behind the body "
-                                                          "takes its mesh 2.3 mm into the table (1 mm allowed), "
-                                                          "the left hand's insertion stays 169.5 mm off and no "
-                                                          "push makes the assembly feasible (best 63.7 mm): no "
-                                                          "plan. It succeeded with the surface-centred spheres "
-                                                          "(screw 1.6 mm from the hole)")),
+    "mirror",
     "stick",
     pytest.param("crossed", marks=pytest.mark.xfail(reason="measured: the stick in the left hand pushes the body "
                                                            "to (-0.454, +0.070), 5.6 cm past its goal; a second "

@@ -5,7 +5,7 @@ import pytest
 
 from pmp_schema.actions import Actor
 from pmp_schema.actions.motor import path_length
-from pmp_schema.actions.strokes import TABLE_CLEARANCE, cleared, evenly, pushing_height
+from pmp_schema.actions.strokes import TABLE_CLEARANCE, cleared, descent_height, evenly, pushing_height
 from pmp_schema.robots.hand_depth import hand_bottoms, hand_depth, hand_links, sparing
 from pmp_schema.world import Table, Tabletop
 
@@ -88,6 +88,29 @@ def test_a_push_stroke_across_the_body_keeps_the_hand_clear_of_the_top(icub, icu
     past = r.t >= r.t[-1] * lift / path_length(path)
     assert float(np.min(hand_bottoms(icub, "l_hand", r.q[past])[1])) >= table.height + TABLE_CLEARANCE - 1e-3
     assert r.reached
+
+
+def test_a_hand_coming_down_behind_an_object_keeps_its_geometry_clear_of_the_top(icub, icub_schema) -> None:
+    """The right hand comes down behind a spot beyond its left side: the wrist turns on the way down and the hand
+    reaches deeper than it did above the spot. From the height its posture above says, it comes below the
+    clearance; from the descent's height it stays the clearance above it, and no higher than the clearance needs."""
+    table = Table()
+    fields = [sparing(table.obstacle(), icub, "r_hand")]
+
+    def reach(p, q0):
+        return icub_schema.reach({"r_hand": np.asarray(p, dtype=float)}, q0=q0, fields=fields, mode="covert")
+
+    above, spot = np.array([-0.28, 0.36, -0.03]), np.array([-0.28, 0.36, -0.105])
+    over = reach(above, icub.neutral())
+    naive = pushing_height(icub, "r_hand", over.q_final, table.height)
+    lowest = {}
+    for name, height in (("naive", naive), ("descent", descent_height(reach, icub, "r_hand", above, spot,
+                                                                      icub.neutral(), table.height))):
+        down = reach([*spot[:2], max(spot[2], height)], over.q_final)
+        assert down.reached
+        lowest[name] = float(np.min(hand_bottoms(icub, "r_hand", down.q)[1]))
+    assert lowest["naive"] < table.height + TABLE_CLEARANCE - 1e-3  # 6.2 mm short of it
+    assert table.height + TABLE_CLEARANCE - 1e-3 <= lowest["descent"] < table.height + 2 * TABLE_CLEARANCE
 
 
 def test_the_hand_bottoms_are_the_hand_depths(icub) -> None:

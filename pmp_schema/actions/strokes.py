@@ -84,6 +84,42 @@ def pushing_height(body: Body, effector: str, q: np.ndarray, table_height: float
     return float(table_height + hand_depth(body, effector, q) + TABLE_CLEARANCE)
 
 
+def descent_height(reach: Callable[[np.ndarray, np.ndarray], Rollout], body: Body, effector: str,
+                   above: np.ndarray, spot: np.ndarray, q: np.ndarray, table_height: float) -> float:
+    """The lowest height (m) of a robot's pushing frame where it comes down from ``above`` onto ``spot``.
+
+    :func:`pushing_height` in the posture the hand has above the spot is where the descent starts:
+    coming down the wrist turns and the hand may reach deeper (measured on the iCub's right hand,
+    coming down behind an object beyond its left side: 59.6 mm below its frame above the spot,
+    71.9 mm at it, 2.3 mm into the top). So the descent is relaxed to that height, raised by how far
+    its hand's geometry came below :data:`TABLE_CLEARANCE` over the movement, and relaxed again, up to
+    :data:`CLEARING_TRIES` times (as :func:`cleared` does along a stroke). The spot's own height is
+    kept when it is higher.
+
+    Args:
+        reach: relaxes the body schema to a point (3,) (m) from a posture, and returns the rollout.
+        body: the body.
+        effector: the pushing frame.
+        above: the point above the spot the hand comes down from (m, (3,)).
+        spot: where it comes down (m, (3,)).
+        q: the posture the reach above starts from.
+        table_height: z of the top (m).
+
+    Returns:
+        The height; for a body without collision geometry on the hand, :func:`pushing_height`'s.
+    """
+    over = reach(np.asarray(above, dtype=float), q)
+    floor = pushing_height(body, effector, over.q_final, table_height)
+    for _ in range(CLEARING_TRIES - 1):
+        height = max(float(spot[2]), floor)
+        down = reach(np.array([spot[0], spot[1], height]), over.q_final)
+        short = float(table_height + TABLE_CLEARANCE - np.min(hand_bottoms(body, effector, down.q)[1]))
+        if not short > 1e-4:
+            break
+        floor = height + short
+    return floor
+
+
 def cleared(follow: Callable[[np.ndarray], Rollout], body: Body, effector: str, path: np.ndarray,
             table_height: float) -> tuple[np.ndarray, Rollout]:
     """A stroke raised until its hand's geometry stays :data:`TABLE_CLEARANCE` above the top over the whole movement.
@@ -191,8 +227,13 @@ def stroke(actor: Actor, name: str, path: np.ndarray, settings: StrokeSettings) 
     u = u / max(float(np.linalg.norm(u)), 1e-12)
     if actor.embodied:  # the hand's geometry clears the table, in the posture it comes down in
         above = np.array([*path[0][:2], max(path[0][2], actor.transit_height)])
-        r = actor.schema.reach({actor.effector: above}, q0=actor.q, fields=actor.kept_out())
-        path = raised(path, pushing_height(actor.schema.body, actor.effector, r.q_final, world.table.height))
+        fields = actor.kept_out()
+
+        def reach(p: np.ndarray, q0: np.ndarray) -> Rollout:
+            return actor.schema.reach({actor.effector: p}, q0=q0, fields=fields)
+
+        path = raised(path, descent_height(reach, actor.schema.body, actor.effector, above, path[0], actor.q,
+                                           world.table.height))
     if not actor.approach(path[0], along=u):
         return Refusal(why=f"the body schema cannot reach the approach point {np.round(path[0], 3).tolist()} "
                            f"behind {name}")

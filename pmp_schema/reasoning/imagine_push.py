@@ -15,7 +15,7 @@ import numpy as np
 from pmp_schema.actions import directions
 from pmp_schema.actions.motor import contact_offset, path_length
 from pmp_schema.actions.planning import PushPlan
-from pmp_schema.actions.strokes import cleared, over_the_top, pushing_height, raised
+from pmp_schema.actions.strokes import cleared, descent_height, over_the_top, raised
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.reasoning.imagine import Chain, ImaginedWorld, tracking_error
 from pmp_schema.reasoning.outcome import VirtualAction
@@ -192,12 +192,19 @@ class ImaginedPush:
         above = np.array([start[0], start[1], max(start[2], self.think.tallest + TRANSIT)])
         return start, above, offset
 
-    def _floor(self, effector: str, above: np.ndarray, q: np.ndarray) -> float:
-        """With the body's volume, the lowest height of the pushing frame (:func:`pushing_height`), as the world's."""
+    def _floor(self, effector: str, above: np.ndarray, spot: np.ndarray, q: np.ndarray) -> float:
+        """With the body's volume, the lowest height of the pushing frame coming down onto a spot, as the world's.
+
+        :func:`~pmp_schema.actions.strokes.descent_height`: the hand's geometry clear of the top in the
+        postures it comes down in from ``above``, reached from ``q``.
+        """
         if not self.sim.keep_out:
             return -np.inf
-        r = self.sim.reach_each(effector, [above], q)[0]
-        return pushing_height(self.sim.schema.body, effector, r.q_final, self.world.table.height)
+
+        def reach(p: np.ndarray, q0: np.ndarray) -> Rollout:
+            return self.sim.reach_each(effector, [p], q0)[0]
+
+        return descent_height(reach, self.sim.schema.body, effector, above, spot, q, self.world.table.height)
 
     def simulate(self, effector: str, obj: str, target: np.ndarray, im: ImaginedWorld, q: np.ndarray,
                  plan: str) -> tuple[VirtualAction, VirtualAction | None]:
@@ -237,7 +244,7 @@ class ImaginedPush:
         legs = _legs(steps)
         u0 = _unit(steps[legs[0][0]]) if pp.iterations else np.zeros(3)
         first, above, _ = self._behind(obj, path[0], u0)
-        floor = self._floor(effector, above, q)
+        floor = self._floor(effector, above, first, q)
         first, above, _ = self._behind(obj, path[0], u0, floor)
         reach = self.sim.chain(effector, (above, first), q)
         reach_va = self.think.record(VirtualAction(
@@ -274,7 +281,7 @@ class ImaginedPush:
         floors = [floor] * len(rounds)
         places = [self._behind(obj, path[c], u, floor) for c, _, u, _ in rounds]
         if self.sim.keep_out:  # each stroke from its own height, the hand's depth above its start (as the world's)
-            floors[1:] = [self._floor(effector, top, q) for _, top, _ in places[1:]]
+            floors[1:] = [self._floor(effector, top, begin, q) for begin, top, _ in places[1:]]
             places = [self._behind(obj, path[c], u, f) for (c, _, u, _), f in zip(rounds, floors, strict=True)]
         # A later stroke along the same line starts from its approach point, reached from the body's start
         # posture: independent covert reaches, run as one batch.
