@@ -10,7 +10,7 @@ import pmp_schema as pmp
 from pmp_schema.actions import ActionHub
 from pmp_schema.concepts import ConceptNetwork
 from pmp_schema.reasoning import Agent, Assemble, ImaginedWorld
-from pmp_schema.reasoning.imagine import Simulator
+from pmp_schema.reasoning.imagine import Chain, Simulator
 from pmp_schema.reasoning.imagine_push import MARGIN, PROBE_STEP, STANDOFF
 from pmp_schema.reasoning.insertion import RUN_UP, waypoints
 from pmp_schema.reasoning.search import Limits
@@ -43,6 +43,38 @@ def test_push_goal_is_the_first_point_of_the_predicted_path_where_the_assembly_b
     assert not feasible(im.moved("body", pg.path[early])).feasible
     # The goal lies on the pushing network's predicted path, not at an offset from the face.
     assert np.min(np.linalg.norm(pg.path[:, :2] - pg.target, axis=1)) < 1e-9
+
+
+def test_a_push_goal_lies_a_margin_into_where_the_next_action_stays_feasible(fig10_mind):
+    """An action feasible at an island of the path (around the probe step's second point), then not, then again
+    from before the island's margin ends: the goal is a margin into where it holds throughout (the push stops
+    short of its goal by up to its tolerance), not the island plus the margin."""
+    agent, think = fig10_mind
+    im = think.memory.imagined()
+    start = im.position("body")[:2]
+    island, solid = (PROBE_STEP * 1.8, PROBE_STEP * 2.2), PROBE_STEP * 2.4
+    assert solid < island[0] + MARGIN
+
+    def pushed(w: ImaginedWorld) -> float:
+        return float(np.linalg.norm(w.position("body")[:2] - start))
+
+    def holds(d: float) -> bool:
+        return island[0] <= d <= island[1] or d >= solid
+
+    def feasible(w: ImaginedWorld) -> Chain:
+        d = pushed(w)
+        return Chain((), holds(d), 0.0 if holds(d) else min(abs(d - solid), abs(d - island[0])), agent.q,
+                     None if holds(d) else 0)
+
+    pg = think.pushes.goal_for("body", im.position("face")[:2], im, feasible)
+    assert pg.target is not None
+    goal = pushed(im.moved("body", pg.target))
+    along = np.linalg.norm(pg.path[:, :2] - start, axis=1)
+    assert all(holds(d) for d in along[(along >= goal - MARGIN + 1e-3) & (along <= goal)])
+    # Feasible nowhere but on the island: no goal, and the residual of the best infeasible probe.
+    only = think.pushes.goal_for("body", im.position("face")[:2], im,
+                                 lambda w: Chain((), island[0] <= pushed(w) <= island[1], 0.05, agent.q, None))
+    assert only.target is None and only.residual == pytest.approx(0.05)
 
 
 def test_a_push_toward_nowhere_useful_is_rejected_with_the_best_residual(fig10_mind):

@@ -30,6 +30,10 @@ STANDOFF = 0.10
 MARGIN = 0.03
 #: Spacing (m) of the points probed along a predicted push path.
 PROBE_STEP = 0.05
+#: Spacing (m) of the points probed over the :data:`MARGIN` past the first feasible point: the pushes' own
+#: tolerance (an imagined or a real push stops within 1 cm of its goal), so that wherever a push stops
+#: short of its goal, the next action was found feasible within that much of it.
+MARGIN_STEP = 0.01
 #: Largest tracking error (m) of a simulated push for the push to count as feasible.
 PUSH_TRACKING = 0.01
 #: Bound on one push's effort, in unit forces (the world pushes one per round).
@@ -153,7 +157,12 @@ class ImaginedPush:
         """Where must ``obj`` be for ``feasible`` (the next action, simulated) to succeed, pushing it ``toward``.
 
         The pushing network predicts the path to the farthest clear point; points along it are probed
-        (every :data:`PROBE_STEP`, then bisected) and the first feasible one plus :data:`MARGIN` is the goal.
+        (every :data:`PROBE_STEP`, then bisected) and the first feasible one plus :data:`MARGIN` is the
+        goal when the next action is feasible over the margin too (probed every :data:`MARGIN_STEP`).
+        Feasibility need not hold on along the path (the iCub's left hand inserting into a body pushed
+        along y: feasible at +0.170 m, not from +0.165 to +0.155, again from +0.150; a push to +0.149
+        stopped in the gap): a point of the margin where it does not counts as a point before the
+        first feasible one, and the probing goes on from there.
         """
         start = im.position(obj)
         pp = self._plan(obj, start, self.far_goal(obj, toward, im))
@@ -163,25 +172,37 @@ class ImaginedPush:
             return PushGoal(None, float("inf"), path, 0)
         marks = np.unique(np.minimum(np.searchsorted(arc, np.arange(PROBE_STEP, arc[-1] + PROBE_STEP, PROBE_STEP)),
                                      len(path) - 1))
-        best, probes, lo, first = float("inf"), 0, 0, None
-        for k in marks:
-            c = feasible(im.moved(obj, path[k]))
-            probes += 1
-            if c.feasible:
-                first = int(k)
-                break
-            best, lo = min(best, c.residual), int(k)
-        if first is None:
-            return PushGoal(None, best, path, probes)
-        while first - lo > 1:
-            mid = (lo + first) // 2
-            probes += 1
-            if feasible(im.moved(obj, path[mid])).feasible:
-                first = mid
-            else:
-                lo = mid
-        k = min(int(np.searchsorted(arc, arc[first] + MARGIN)), len(path) - 1)
-        return PushGoal(path[k][:2].copy(), 0.0, path, probes)
+        best, probes, lo = float("inf"), 0, 0
+        while True:
+            first = None
+            for k in marks[marks > lo]:
+                c = feasible(im.moved(obj, path[k]))
+                probes += 1
+                if c.feasible:
+                    first = int(k)
+                    break
+                best, lo = min(best, c.residual), int(k)
+            if first is None:
+                return PushGoal(None, best, path, probes)
+            while first - lo > 1:
+                mid = (lo + first) // 2
+                probes += 1
+                if feasible(im.moved(obj, path[mid])).feasible:
+                    first = mid
+                else:
+                    lo = mid
+            over = np.minimum(np.searchsorted(arc, arc[first] + np.arange(MARGIN_STEP, MARGIN + 1e-9, MARGIN_STEP)),
+                              len(path) - 1)
+            broken = None
+            for k in np.unique(over[over > first]):
+                c = feasible(im.moved(obj, path[k]))
+                probes += 1
+                if not c.feasible:
+                    best, broken = min(best, c.residual), int(k)
+                    break
+            if broken is None:
+                return PushGoal(path[int(over[-1])][:2].copy(), 0.0, path, probes)
+            lo = broken
 
     # -- the push itself ----------------------------------------------------------------------------------
     def _behind(self, obj: str, centre: np.ndarray, u: np.ndarray,
