@@ -11,20 +11,7 @@ DEVIATION = 30.0
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("scenario", [
-    "fig10",
-    "mirror",
-    "stick",
-    pytest.param("crossed", marks=pytest.mark.xfail(reason="measured: the stick in the left hand pushes the body "
-                                                           "to (-0.454, +0.070), 5.6 cm past its goal; a second "
-                                                           "push with the stick moves it 0.3 cm where 3.2 cm was "
-                                                           "predicted, and after exploring it again with the stick "
-                                                           "(strokes that touch the body there without moving it) "
-                                                           "the body affords push 0.25: no push is tried, and "
-                                                           "neither hand assembles there: no plan; hands within "
-                                                           "20.6 mm over 195 executions (it succeeded in the one "
-                                                           "run with the spheres centred inside the links)")),
-])
+@pytest.mark.parametrize("scenario", ["fig10", "mirror", "stick", "crossed"])
 def test_the_layouts_succeed_through_the_icubs_body(tmp_path, scenario):
     text = "\n".join(run(tmp_path, scenario=scenario, robot=True))
     assert "SUCCESS" in text, text
