@@ -14,34 +14,36 @@ waist, checked exactly) and counted unreachable, not missed, when no posture is 
 Run:
     python benchmarks/bench_collisions.py [--n 100] [--cases panda,ur5,kinova,xarm,z1,icub_bimanual] [--table 20]
 
-Measured (100 targets, one run each, compiled kernels, a loaded 2-core machine): SelfCollision
-against the plain reach of the same targets; cost ratio of the totals (mean) and of the medians.
+Measured (100 targets, one run, compiled kernels, a loaded 2-core machine): SelfCollision against
+the plain reach of the same targets; cost ratio of the totals (mean) and of the medians.
 
     case           plain: reached finals/samples in | SelfCollision: reached finals/samples in  mean  median
-    panda                  100 %      1 /  29       |                100 %      0 / 0            60.5x   1.8x
-    ur5                    100 %      3 /  58       |                100 %      0 / 0             4.0x   3.3x
-    kinova                 100 %      8 /  80       |                100 %      0 / 0             4.1x   2.5x
-    xarm                   100 %      1 / 147       |                 99 %      0 / 0             6.5x   3.9x
-    z1                     100 %      2 / 158       |                100 %      0 / 0             4.0x   3.0x
-    iCub bimanual          100 %     26 /  78       |                 40 %      1 / 62            628x   2240x
+    panda                  100 %      1 /  29       |                100 %      0 / 0             8.2x   2.6x
+    ur5                    100 %      3 /  58       |                100 %      0 / 0             1.9x   3.4x
+    kinova                 100 %      8 /  80       |                100 %      0 / 0             3.9x   2.5x
+    xarm                   100 %      1 / 147       |                 99 %      0 / 0            28.5x   4.1x
+    z1                     100 %      2 / 158       |                100 %      0 / 0             6.2x   3.0x
+    iCub bimanual          100 %     77 / 428       |                 83 %      1 / 60          745x   124x
 
-(iCub bimanual: 30 targets, another run; panda's mean: one reach of the 100 took 0.7 s, kernels
-compiled in the background.) The verdict's hulls are the meshes' convex hulls: the meshes' triangles
-taken as a convex shape had let 4 of those 30 iCub reaches end collision-free by the verdict and in
-collision by coal (43 %, 4 finals in collision, before). The spheres are centred inside their links (k-means
-clusters of a grid in each object's hull): centred on the surface they had reached 30-80 mm out of
-the kinova's and the iCub's links, and the field held pairs at their start depth that the meshes
-kept 69 mm apart (kinova's link_4 and link_6); kinova then reached 91 % at 8.5x (median), panda,
-ur5, xarm and z1 99, 99, 99, 100 % at 2.5, 3.9, 3.3 and 2.8x. A reach with the field runs through the
-prepared plan's one compiled call (as the plain reach does) with its verdict's sphere bounds in one
-more; the volume kernels skip far link pairs whole and count no references in their item loops; the
+(The means: a few reaches of the 100 take most of the time, a miss with its retries.) The iCub
+bimanual reaches with the field reached 40 % of 30 targets (1 final posture, 62 samples in
+collision) before each link pair's spheres had their measured slack
+(:mod:`pmp_schema.robots.sphere_slack`): its spheres measured its arms and hips 30-50 mm closer to
+its chest than coal did, and the field with a 10 mm margin held them 40-60 mm off. With the slack, 60
+% of those 30; with the recalibrated retries (:mod:`pmp_schema.recalibration`), 83 % of 100, 0.5 s
+per reach on average. Its misses: 13 of the 17 end 1-62 mm short after the recalibrated rounds, with
+the right shoulder's link and upper arm inside the field's margin (their clearance, set by the
+shoulder's joints, is under 10 mm in 76 % of the arm's configurations and 1.4 mm at the start); 3
+end 117-257 mm short (not recalibrated: beyond 10 cm); 1 reaches its target through a collision
+that every attempt had (its best is the closest of colliding attempts: its 60 samples in
+collision). The verdict's hulls are the meshes' convex hulls: the meshes' triangles taken as a
+convex shape had let 4 of 30 iCub reaches end collision-free by the verdict and in collision by
+coal. The spheres are centred inside their links (k-means clusters of a grid in each object's
+hull): centred on the surface they had reached 30-80 mm out of the kinova's and the iCub's links.
+A reach with the field runs through the prepared plan's one compiled call (as the plain reach does)
+with its verdict's sphere bounds in one more; the volume kernels skip far link pairs whole; the
 verdict asks coal's distance before its collision query. A step through a contact whose interval
-can no longer be halved is halved in length (``volume_kernels.SHORTENINGS``): the iCub's covert
-reaches had leapt 1.9-2.8 rad through its head and chest with the splits spent.
-The iCub's misses: its relaxations with the field end 10-140 mm from the targets, the arms jammed
-against the chest and head: spheres are a poor cover of its box-like chest, head and thighs (reaching
-60-106 mm out of them), so in 28 of 40 of its collision-free configurations the thigh's and chest's
-spheres are inside the field's margin.
+can no longer be halved is halved in length (``volume_kernels.SHORTENINGS``).
 """
 
 from __future__ import annotations

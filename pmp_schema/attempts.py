@@ -27,6 +27,7 @@ from pmp_schema.network.engine.toward import Toward
 from pmp_schema.network.rollout import Rollout, reached  # noqa: F401  (the verdict of a row of a batch too)
 from pmp_schema.network.rotations import ROTATION
 from pmp_schema.network.settings import RelaxationSettings
+from pmp_schema.recalibration import RECALIBRATE_WITHIN, RECALIBRATIONS, WHAT, changes, recalibrated
 
 
 class Attempt(NamedTuple):
@@ -172,15 +173,17 @@ class PreparedReach:
                 attempt = next(self._pending, None)
                 if attempt is None:
                     return None
-                plan, cp = prepare(self.network, [*goals, *attempt.fields], self.start, attempt.settings,
-                                   engine=self.engine)
-                turnable = cp is not None and all([t.goal is not None if t.angular else t.target is not None
-                                                   for t in plan.tasks])
-                kept = cp is not None and plan.retargetable  # (a volume field's verdict: Toward's)
-                toward = Toward(plan, cp, attempt.settings, self.duration) if kept else None
-                self._bound.append(Bound(*attempt, plan, cp, toward, turnable,
-                                         sum([type(g) is not PointAttractor for g in goals])))
+                self._bound.append(self._bind(attempt, goals))
         return self._bound[i]
+
+    def _bind(self, attempt: Attempt, goals: Sequence[Contribution]) -> Bound:
+        """An attempt bound to the network with the goals: its plan, compiled arrays and compiled relaxation."""
+        plan, cp = prepare(self.network, [*goals, *attempt.fields], self.start, attempt.settings, engine=self.engine)
+        turnable = cp is not None and all([t.goal is not None if t.angular else t.target is not None
+                                           for t in plan.tasks])
+        kept = cp is not None and plan.retargetable  # (a volume field's verdict: Toward's)
+        toward = Toward(plan, cp, attempt.settings, self.duration) if kept else None
+        return Bound(*attempt, plan, cp, toward, turnable, sum([type(g) is not PointAttractor for g in goals]))
 
     def attempt(self, i: int, goals: Callable[[], Sequence[Contribution]]) -> Bound | None:
         """The i-th attempt as :meth:`bound`, the goals made (``goals()``) only when it is bound for the first time."""
@@ -238,10 +241,42 @@ class PreparedReach:
             s = rollout_shortfall(r)
             if best is None or closer(s, far):
                 best, far = (r.updated(changed=b.changed) if b.changed else r), s
+        if not best.reached and bound and best.residual < RECALIBRATE_WITHIN:
+            best, far, count = self._recalibrated(best, far, count, goals, points)
         if count > 1:
             best = best.updated(attempts=count)
             self.network.hold(best)
         return best
+
+    def _recalibrated(self, best: Rollout, far: float, count: int, goals: Sequence[Contribution] | None,
+                      points: Sequence[np.ndarray] | None) -> tuple[Rollout, float, int]:
+        """The attempts again with their self-collision fields recalibrated where the closest stopped.
+
+        Up to :data:`~pmp_schema.recalibration.RECALIBRATIONS` rounds (none without such a field),
+        each adding the posture where the closest attempt so far stopped to the postures of the
+        rounds before: the first attempt that reaches ends them, else the closest of all is kept.
+        """
+        postures: list[np.ndarray] = []
+        volume = None if self.network.volume is None else self.network.volume()
+        for _ in range(RECALIBRATIONS):
+            postures.append(best.q[-1])
+            if not changes(self._bound[0].fields, postures, volume, self.network.model.nq):
+                break  # nothing changes where the closest stopped: the relaxations would be the same
+            for kept in list(self._bound):
+                if not worth(kept, best.residual):
+                    continue
+                goals = goals if goals is not None else self._goals(points)
+                attempt = Attempt((*kept.changed, WHAT), recalibrated(kept.fields, postures), kept.settings)
+                b = self._bind(attempt, goals)
+                compiled = points is not None and b.toward is not None
+                r = b.toward(points, self.start) if compiled else self.relax_one(b, goals)
+                count += 1
+                if r.reached:
+                    return r.updated(changed=b.changed), far, count
+                s = rollout_shortfall(r)
+                if closer(s, far):
+                    best, far = r.updated(changed=b.changed), s
+        return best, far, count
 
     def _goals(self, points: Sequence[np.ndarray]) -> list[Contribution]:
         return [PointAttractor(e, p) for e, p in zip(self.network.effectors, points, strict=True)]

@@ -13,7 +13,7 @@ import pinocchio as pin
 from pmp_schema.errors import InvalidConfigurationError, UnknownFrameError, UnknownJointError
 from pmp_schema.network.contributions.volume import Volume
 from pmp_schema.pinocchio_data import thread_data
-from pmp_schema.robots import collision_pairs, collision_spheres, discovery, sampling
+from pmp_schema.robots import collision_pairs, collision_spheres, discovery, sampling, sphere_slack
 from pmp_schema.robots.collision_check import SphereBounds, movement_distance
 from pmp_schema.robots.collision_pairs import CollisionPairs
 from pmp_schema.robots.collisions import Clearance, Collider, Contact
@@ -134,7 +134,8 @@ class Body:
     def volume(self) -> Volume | None:
         """Spheres fitted to the collision geometry, with the exact check of a movement; None without geometry.
 
-        What the collision fields of its schema's networks read (:mod:`pmp_schema.robots.collision_spheres`).
+        What the collision fields of its schema's networks read (:mod:`pmp_schema.robots.collision_spheres`),
+        with each pair's measured slack (:mod:`pmp_schema.robots.sphere_slack`).
         """
         if self._volume is None and self.collider is not None and self.collision_model.ngeoms > 0:
             collider, bounds = self.collider, []
@@ -143,8 +144,9 @@ class Body:
                 return movement_distance(collider, qs, obstacles, self_collision=self_collision, bounds=bounds[0],
                                          within=within)
 
-            self._volume = collision_spheres.volume(self.model, self.collision_model, self.collision_pairs.active,
-                                                    check)
+            volume = collision_spheres.volume(self.model, self.collision_model, self.collision_pairs.active, check)
+            calibration = sphere_slack.Calibration(self, volume, collider)
+            self._volume = dataclasses.replace(volume, slack=calibration.table(), slack_at=calibration.at)
             bounds.append(SphereBounds(self.model, self._volume, collider))
         return self._volume
 

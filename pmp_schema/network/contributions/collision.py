@@ -33,6 +33,15 @@ from pmp_schema.network.contributions.volume import (
 )
 
 
+def _numbers(value: object) -> bool:
+    """Whether ``value`` reads as an array of floats."""
+    try:
+        np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        return False
+    return True
+
+
 def needs_volume(ctx: FieldContext, what: str) -> Volume:
     """The context's volume, or a clear error for a body without collision geometry."""
     volume = getattr(ctx, "volume", None)
@@ -47,19 +56,36 @@ class SelfCollision(Contribution):
     """Keeps every link of the body at least ``margin`` from every link it could hit.
 
     Attributes:
-        margin: clearance kept between the links' spheres (m).
+        margin: clearance kept between the links (m): between their spheres, whose gap each pair's
+            measured slack corrects (:attr:`~pmp_schema.network.contributions.volume.Volume.slack`).
         stiffness: repulsion at the clearance (N), falling linearly to 0 at ``influence``.
         influence: width of the repulsive zone outside the clearance (m).
+        calibrated_at: configurations (each nq values, rad or m) at which each pair's slack is
+            measured again (exact, :attr:`~pmp_schema.network.contributions.volume.Volume.slack_at`),
+            the largest kept: where an earlier reach stopped against a pair that its spheres measure
+            closer than its links are (the retry of :mod:`pmp_schema.recalibration`).
 
     """
 
     margin: float = 0.01
     stiffness: float = 2.0
     influence: float = 0.03
+    calibrated_at: tuple[tuple[float, ...], ...] = ()
 
     def __post_init__(self) -> None:
         for name, unit in (("margin", "m"), ("stiffness", "N"), ("influence", "m")):
             checks.real(getattr(self, name), f"SelfCollision {name}", low=0.0, open_low=name == "influence", unit=unit)
+        if not isinstance(self.calibrated_at, (tuple, list)):
+            raise InvalidParameterError(f"SelfCollision calibrated_at must be a sequence of configurations, got "
+                                        f"{type(self.calibrated_at).__name__}")
+        postures = []
+        for k, q in enumerate(self.calibrated_at):
+            arr = np.asarray(q, dtype=float) if _numbers(q) else None
+            if arr is None or arr.ndim != 1 or not arr.size or not np.all(np.isfinite(arr)):
+                raise InvalidParameterError(f"SelfCollision calibrated_at[{k}] must be a configuration of finite "
+                                            f"numbers, got {q!r}")
+            postures.append(tuple(arr.tolist()))
+        object.__setattr__(self, "calibrated_at", tuple(postures))  # hashable: its plans are kept like any field's
 
     def bind(self, ctx: FieldContext) -> BoundContribution:
         """The repulsion of the pairs near each other and their hard rows, on the pairs the network moves."""
@@ -67,13 +93,15 @@ class SelfCollision(Contribution):
         moving = np.zeros(ctx.model.nq, dtype=bool)
         moving[ctx.columns] = True
         free = moved(ctx.model, volume.joint, moving)
-        pairs = volume.pairs[free[volume.pairs[:, 0]] | free[volume.pairs[:, 1]]]
+        watched = free[volume.pairs[:, 0]] | free[volume.pairs[:, 1]]
+        pairs = volume.pairs[watched]
+        slack = self.slack(volume, ctx.model.nq)[watched]
         used = np.unique(pairs)
         index = np.full(len(volume.radius), -1)
         index[used] = np.arange(len(used))
         local = index[pairs]
         link_pair = volume.link[pairs[:, 0]] * len(volume.links) + volume.link[pairs[:, 1]]
-        geometry = _Pairs(volume, used, local, np.unique(link_pair, return_inverse=True)[1], self.margin)
+        geometry = _Pairs(volume, used, local, np.unique(link_pair, return_inverse=True)[1], self.margin - slack)
         pin.forwardKinematics(ctx.model, ctx.data, ctx.q)
         geometry.floor = np.minimum(geometry.at(ctx)[0], 0.0)  # closer at the start: held no closer
 
@@ -93,11 +121,32 @@ class SelfCollision(Contribution):
                                  volume=geometry.items(self))
 
 
+    def slack(self, volume: Volume, nq: int) -> np.ndarray:
+        """Per sphere pair of the volume: its slack (m), the largest of the table's and those at ``calibrated_at``.
+
+        Args:
+            volume: the body's volume (its pairs, their slack, and how to measure it at a posture).
+            nq: the body's number of joint positions (each of ``calibrated_at`` has as many).
+        """
+        slack = np.zeros(len(volume.pairs)) if volume.slack is None else volume.slack
+        if self.calibrated_at and volume.slack_at is None:
+            raise InvalidParameterError("SelfCollision calibrated_at needs a body whose pairs' slack can be "
+                                        "measured (its exact collision geometry)")
+        for k, q in enumerate(self.calibrated_at):
+            q = checks.finite_vector(q, nq, f"SelfCollision calibrated_at[{k}]")
+            slack = np.maximum(slack, volume.slack_at(q))
+        return slack
+
+
 class _Pairs:
-    """The sphere pairs a self-collision field watches, evaluated at the context's sample."""
+    """The sphere pairs a self-collision field watches, evaluated at the context's sample.
+
+    ``margin`` (m) per pair: the field's, less the pair's measured slack (the spheres' gap plus the
+    slack is what the pair's geometry measures at least).
+    """
 
     def __init__(self, volume: Volume, used: np.ndarray, local: np.ndarray, link_pair: np.ndarray,
-                 margin: float) -> None:
+                 margin: np.ndarray) -> None:
         self.volume, self.used, self.local, self.link_pair = volume, used, local, link_pair
         self.ra, self.rb = volume.radius[used][local[:, 0]], volume.radius[used][local[:, 1]]
         self.ja, self.jb = volume.joint[used][local[:, 0]], volume.joint[used][local[:, 1]]
@@ -118,7 +167,7 @@ class _Pairs:
         """The pairs as the compiled loop reads them (a pair's two spheres may both move: the lever is doubled)."""
         k = len(self.local)
         items = np.stack([self.local[:, 0], self.local[:, 1], np.full(k, -1), self.link_pair], axis=1)
-        params = np.stack([np.full(k, field.margin), np.full(k, field.stiffness), np.full(k, field.influence),
+        params = np.stack([self.margin, np.full(k, field.stiffness), np.full(k, field.influence),
                            self.floor, np.full(k, 2.0 * LEVER)], axis=1)
         v = self.volume
         return Items(v.joint[self.used], v.centre[self.used], v.radius[self.used], items, params, np.zeros((0, 8)))

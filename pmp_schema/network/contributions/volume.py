@@ -42,6 +42,12 @@ class Volume:
         pad: per geometry object, how far (m) its surface may reach out of its spheres (measured).
         fine: the same geometry with a plate's spheres no wider than its thickness (no pairs, no
             check): what the obstacles' fields keep out of their shapes; None: these spheres.
+        slack: (K,) per pair, how much less than the geometry's its spheres' gap is at least (m,
+            measured where the links come close; :mod:`pmp_schema.robots.sphere_slack`): the
+            self-collision field adds it to the pair's gap. None: 0.
+        slack_at: ``slack_at(q)`` -> (K,) each pair's slack measured at the one configuration q (m;
+            0 where the pair's links are not near): what a reach that stopped at q recalibrates
+            its field with. None: not measurable.
 
     """
 
@@ -55,6 +61,8 @@ class Volume:
     owner: np.ndarray | None = None
     pad: np.ndarray | None = None
     fine: Volume | None = None
+    slack: np.ndarray | None = None
+    slack_at: Callable[[np.ndarray], np.ndarray] | None = None
 
     @property
     def shapes(self) -> Volume:
