@@ -89,12 +89,12 @@ def descent_height(reach: Callable[[np.ndarray, np.ndarray], Rollout], body: Bod
     """The lowest height (m) of a robot's pushing frame where it comes down from ``above`` onto ``spot``.
 
     :func:`pushing_height` in the posture the hand has above the spot is where the descent starts:
-    coming down the wrist turns and the hand may reach deeper (measured on the iCub's right hand,
-    coming down behind an object beyond its left side: 59.6 mm below its frame above the spot,
-    71.9 mm at it, 2.3 mm into the top). So the descent is relaxed to that height, raised by how far
-    its hand's geometry came below :data:`TABLE_CLEARANCE` over the movement, and relaxed again, up to
-    :data:`CLEARING_TRIES` times (as :func:`cleared` does along a stroke). The spot's own height is
-    kept when it is higher.
+    coming down the wrist turns and the hand may reach deeper (measured on the iCub's right hand
+    coming down behind the body it pushes across the table in the mirror layout: 59.6 mm below its
+    frame above the spot, 71.9 mm at it, 2.3 mm into the top). So the descent is relaxed to that
+    height, raised by how far its hand's geometry came below :data:`TABLE_CLEARANCE` over the movement,
+    and relaxed again, up to :data:`CLEARING_TRIES` times (as :func:`cleared` does along a stroke). The
+    spot's own height is kept when it is higher.
 
     Args:
         reach: relaxes the body schema to a point (3,) (m) from a posture, and returns the rollout.
