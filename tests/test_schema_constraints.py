@@ -66,6 +66,17 @@ def test_the_last_step_does_not_press_the_hand_into_an_obstacle(icub, arm) -> No
     assert not r.reached and _deepest(ob, r) >= -1e-5
 
 
+def test_the_hold_does_not_end_inside_a_contact_it_cannot_press_out_of(icub, arm) -> None:
+    # found at random: a random restart's Gauss-Newton hold at t = T ended 6 mm inside the clearance of a
+    # sphere around a point 2.7 cm from the target, after three steps that did not press it back out
+    target = arm.forward(icub.random_configuration(np.random.default_rng(2570729),
+                                                   joints=icub.group_joints(["waist", "right_arm"])))["r_hand"]
+    ob = pmp.fields.Obstacle.sphere(target + np.array([0.0, -0.00259033203125, 0.0]), 0.015625, margin=0.01953125,
+                                    stiffness=0.0)
+    r = arm.reach({"r_hand": target}, fields=[ob])
+    assert not r.reached and _deepest(ob, r) >= -1e-5
+
+
 def test_box_and_capsule_keep_their_clearance(icub, arm) -> None:
     start = arm.forward(icub.neutral())["r_hand"]
     target = start + np.array([-0.12, 0.0, -0.12])

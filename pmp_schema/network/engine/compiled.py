@@ -276,13 +276,15 @@ def relax_into(
             kernels.robust_step_into(jacs[n - 1], joints, 1.0, damping, rows, err, 0.0, tau, q, passes, stops,
                                      step_ws, new)
         still = kernels.stalled(q, new, err)
+        _pose(kin, support, frames, weights, kinds, new, ws, xs[n - 1], jacs[n - 1], rs[n - 1])
+        if items and deepest_into(kin, volume, new, vw) > CONTACT_TOLERANCE:
+            _onto_contacts(kin, support, frames, weights, kinds, joints, volume, vw, passes, stops, step_ws, hjac,
+                           herr, ws, new, xs[n - 1], jacs[n - 1], rs[n - 1])
+            if deepest_into(kin, volume, new, vw) > CONTACT_TOLERANCE:  # not pressed back out: not taken
+                _pose(kin, support, frames, weights, kinds, q, ws, xs[n - 1], jacs[n - 1], rs[n - 1])
+                break
         q[:] = new
         qs[n - 1] = q
-        _pose(kin, support, frames, weights, kinds, q, ws, xs[n - 1], jacs[n - 1], rs[n - 1])
-        if items and deepest_into(kin, volume, q, vw) > CONTACT_TOLERANCE:
-            _onto_contacts(kin, support, frames, weights, kinds, joints, volume, vw, passes, stops, step_ws, hjac,
-                           herr, ws, q, xs[n - 1], jacs[n - 1], rs[n - 1])
-            qs[n - 1] = q
         moved = True
         if still:  # the joints left no way down the error (kernels.STALL)
             break

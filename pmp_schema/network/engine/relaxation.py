@@ -274,7 +274,9 @@ def _hold(plan: BoundNetwork, solver: Solver, out: Samples, duration: float, st:
     Gauss-Newton steps while the residual is above 0.9 of the tolerance (sub-millimetre motion),
     up to a step shorter than :data:`~pmp_schema.network.engine.kernels.STALL` of the error; with
     contacts, it ends before a step that would move a joint further than
-    :data:`~pmp_schema.network.engine.kernels.GN_STEP`.
+    :data:`~pmp_schema.network.engine.kernels.GN_STEP`, and before one that ends inside a contact
+    that three Gauss-Newton steps cannot press it back out of (a random restart of an iCub arm had
+    ended 6 mm inside a sphere's clearance at t = T).
     """
     q, pose = out.q[-1], out.pose[-1]
     moved, limits = False, plan.hold_limits(st.position_tolerance, st.angle_tolerance)
@@ -290,9 +292,13 @@ def _hold(plan: BoundNetwork, solver: Solver, out: Samples, duration: float, st:
                 moved = True
             break
         still = kernels.stalled(q, new, err)
-        q, pose, moved = new, plan.pose(new), True
-        if _breaks_contact(plan, q):
-            q, pose = _onto_contacts(plan, solver, q, pose, st)
+        pressed, pressed_pose = new, plan.pose(new)
+        if _breaks_contact(plan, pressed):
+            pressed, pressed_pose = _onto_contacts(plan, solver, pressed, pressed_pose, st)
+            if _breaks_contact(plan, pressed):  # not pressed back out: the step is not taken, the hold ends
+                plan.pose(q)
+                break
+        q, pose, moved = pressed, pressed_pose, True
         if still:  # the joints left no way down the error (kernels.STALL)
             break
     if moved:
