@@ -278,8 +278,8 @@ class BodySchema:
             start = q0.tobytes()
         else:
             return None
-        return (tuple(targets), start, duration, tuple(map(id, fields)), mode, id(settings), retries, engine,
-                self._posture_stiffness)
+        return (tuple(targets), start, duration, tuple([id(f) for f in fields]) if fields else (), mode, id(settings),
+                retries, engine, self._posture_stiffness)
 
     def _keep_arguments(self, key: tuple, prepared: PreparedReach, fields: tuple, settings: object) -> None:
         """Keep the prepared reach of checked arguments under their :meth:`_arguments_key` (hashable fields only)."""

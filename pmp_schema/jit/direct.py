@@ -20,7 +20,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from pmp_schema.jit.kernel import Kernel, in_python
+from pmp_schema.jit.kernel import _LOCAL, Kernel, in_python
 
 #: Compiled calls after which a DirectCall that found no entry stops looking (then it calls the
 #: kernel, dispatched, as before): numba chose a version of other types (a conversion), or the
@@ -46,7 +46,7 @@ class DirectCall:
     def __call__(self, *args: Any) -> Any:  # noqa: ANN401 - whatever the kernel returns
         """The kernel's answer for ``args`` (positional: the entry points take no keywords)."""
         entry = self._entry
-        if entry is not None and not in_python():
+        if entry is not None and not _LOCAL.python:  # (in_python(), without its frame: a covert reach pays it)
             return entry(*args)
         out = self.kernel(*args)
         if entry is None and self._lookups < MAX_LOOKUPS and self.kernel.loaded and not in_python():

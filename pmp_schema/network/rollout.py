@@ -10,8 +10,11 @@ from typing import Any
 
 import numpy as np
 
-#: The trajectories a rollout builds on first access (the verdict, the errors and q are built at once).
+#: The trajectories a rollout builds on first access (the verdict is built at once).
 LAZY = ("x", "tau", "tau_intrinsic", "force", "target", "moment", "gate")
+#: What a rollout may take on first access from the relaxation's own arrays (views of them, no relaxation
+#: run again): a compiled reach hands over its samples, its last configuration and its errors in one array.
+VIEWS = ("t", "q", "q_final", "error")
 
 
 def reached(errors: Any, tolerances: Any) -> Any:
@@ -71,7 +74,9 @@ class Rollout:
 
     A relaxation's rollout builds ``x``, ``tau``, ``tau_intrinsic``, ``force``, ``target``,
     ``moment`` and ``gate`` on first access (:meth:`lazy`): a covert reach whose caller reads only the
-    verdict and ``q_final`` does not pay for them. The values are the same either way.
+    verdict and ``q_final`` does not pay for them; a compiled reach's ``t``, ``q``, ``q_final`` and
+    ``error`` too, as views of the one array its relaxation returned (:data:`VIEWS`). The values
+    are the same either way.
 
     """
 
@@ -97,10 +102,12 @@ class Rollout:
     min_distance: float | None = None
 
     @classmethod
-    def lazy(cls, parts: Callable[[], dict[str, Any]], eager: dict[str, Any]) -> Rollout:
+    def lazy(cls, parts: Callable[..., dict[str, Any]], eager: dict[str, Any]) -> Rollout:
         """A rollout of the ``eager`` fields (name -> value) whose :data:`LAZY` fields ``parts()`` builds on first read.
 
-        The rollout takes ``eager`` as its own: the caller passes a new dict and keeps no reference to it.
+        ``eager`` may leave out the :data:`VIEWS` fields too: ``parts(views=True)`` builds those, on
+        the first read of one of them. The rollout takes ``eager`` as its own: the caller passes a new
+        dict and keeps no reference to it.
         """
         eager["_parts"] = parts
         r = object.__new__(cls)
@@ -110,19 +117,25 @@ class Rollout:
     def updated(self, **changes: Any) -> Rollout:
         """A copy with ``changes`` to its eager fields (``attempts``, ``changed``...); lazy fields stay lazy."""
         parts = self.__dict__.get("_parts")
-        if parts is None or any(name in LAZY for name in changes):
+        if parts is None or any(name in LAZY or name in VIEWS for name in changes):
             return dataclasses.replace(self, **changes)
         return Rollout.lazy(parts, {**{k: v for k, v in self.__dict__.items() if k != "_parts"}, **changes})
 
     def __getattr__(self, name: str) -> Any:
         # called only for an attribute not set yet: a lazy field before its first access
-        parts = self.__dict__.get("_parts")
-        if parts is None or name not in LAZY:
+        state = self.__dict__
+        parts = state.get("_parts")
+        if parts is None or (name not in LAZY and name not in VIEWS):
             raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+        if VIEWS[0] not in state:
+            for key, value in parts(views=True).items():
+                object.__setattr__(self, key, value)
+            if name in VIEWS:
+                return state[name]
         built = parts()
         for key in LAZY:
             object.__setattr__(self, key, built[key])
-        self.__dict__.pop("_parts", None)
+        state.pop("_parts", None)
         return built[name]
 
     def __getstate__(self) -> dict[str, Any]:

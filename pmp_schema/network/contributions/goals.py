@@ -16,13 +16,18 @@ from pmp_schema.errors import InvalidParameterError, InvalidTargetError
 from pmp_schema.network.contributions.base import BoundContribution, Contribution, FieldContext, Task
 from pmp_schema.network.paths import point_at
 
+_FLOAT = np.dtype(float)
+
 
 def as_point(value: object, *, what: str) -> np.ndarray:
     """A finite 3-vector, or :class:`InvalidTargetError` naming ``what`` and the bad value."""
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidTargetError(f"{what} must be a 3-vector (m), got {value!r}") from exc
+    if type(value) is np.ndarray and value.dtype is _FLOAT:  # the common case: np.asarray would return it
+        arr = value
+    else:
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise InvalidTargetError(f"{what} must be a 3-vector (m), got {value!r}") from exc
     if arr.shape != (3,):
         raise InvalidTargetError(f"{what} must be a 3-vector (m), got shape {arr.shape}: {value!r}")
     if not math.isfinite(math.hypot(*arr.tolist())):  # one test for the common case: finite, and so is its norm

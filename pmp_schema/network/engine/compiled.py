@@ -24,7 +24,7 @@ from typing import NamedTuple
 import numpy as np
 
 from pmp_schema.jit import kernel
-from pmp_schema.network.engine import kernels
+from pmp_schema.network.engine import carving, kernels
 from pmp_schema.network.engine.bound import BoundNetwork, Pose
 from pmp_schema.network.engine.contact_steps import hard_step_into, volume_step_into
 from pmp_schema.network.engine.sampling import SampleArrays
@@ -108,22 +108,47 @@ def loop_workspace(kin: tuple, frames: np.ndarray, target: np.ndarray, q0: np.nd
     """The arrays :func:`relax_into` fills: its samples and its scratch, for relaxations of these shapes.
 
     A workspace serves one relaxation at a time: :func:`relax_many` passes one to each of its rows
-    in turn (some 45 arrays, whose allocation cost about 2-3 us a row, a tenth of a covert pose's
-    first relaxation).
+    in turn. Its samples and scratch are views of one zeroed buffer
+    (:mod:`~pmp_schema.network.engine.carving`): some 40 arrays, whose allocation one by one cost
+    2-3 us a row, a tenth of a covert pose's first relaxation.
     """
-    nq, rows, nf = q0.shape[0], target.shape[0], frames.shape[0]
+    nq, rows, nf, nj = q0.shape[0], target.shape[0], frames.shape[0], kin[0].shape[0]
     cap = grid.shape[0] + int_settings[I_MAX_SPLITS]
     items = volume[3].shape[0]
-    vw = volume_workspace(volume, kin[0].shape[0], nq)
+    vw = volume_workspace(volume, nj, nq)
     hard = vw[9].shape[0] if items else 0  # at most one hard row per group (a link pair, a link)
-    samples = (np.empty(cap), np.empty((cap, nq)), np.empty((cap, rows)), np.empty((cap, rows, nq)),
-               np.zeros((cap, rows)), np.empty((cap, nf, 3, 3)), np.zeros((cap, nq)))
-    ws = (np.zeros((kin[0].shape[0], 3, 3)), np.zeros((kin[0].shape[0], 3)), np.zeros((nf, 3, 3)), np.zeros((nf, 3)),
-          np.zeros((nf, 6, nq)))
-    scratch = (np.zeros(nq), np.empty(3), np.empty(rows), np.empty((rows, nq)), np.empty((nf, 3, 3)), np.empty(rows),
-               np.empty(rows), np.empty(nq), np.empty(nq), np.empty((rows + hard, nq)), np.empty(rows + hard),
-               np.zeros((nf, 3)), np.empty(nq))
-    return samples, ws, vw, kernels.workspace(rows + hard, nq), scratch
+    wide = rows + hard
+    buf = np.zeros(cap * (1 + 2 * nq + 2 * rows + rows * nq + 9 * nf) + 12 * nj + nf * (12 + 6 * nq)
+                   + 4 * nq + 3 + 3 * rows + rows * nq + 12 * nf + wide * (nq + 1))
+    ts, at = carving.vector(buf, 0, cap)
+    qs, at = carving.matrix(buf, at, cap, nq)
+    xs, at = carving.matrix(buf, at, cap, rows)
+    jacs, at = carving.block(buf, at, cap, rows, nq)
+    errs, at = carving.matrix(buf, at, cap, rows)
+    rs, at = carving.block4(buf, at, cap, nf, 3, 3)
+    taus, at = carving.matrix(buf, at, cap, nq)
+    joint_rotations, at = carving.block(buf, at, nj, 3, 3)
+    joint_positions, at = carving.matrix(buf, at, nj, 3)
+    frame_rotations, at = carving.block(buf, at, nf, 3, 3)
+    frame_positions, at = carving.matrix(buf, at, nf, 3)
+    frame_jacobians, at = carving.block(buf, at, nf, 6, nq)
+    tau, at = carving.vector(buf, at, nq)
+    e3, at = carving.vector(buf, at, 3)
+    x_new, at = carving.vector(buf, at, rows)
+    jac_new, at = carving.matrix(buf, at, rows, nq)
+    r_new, at = carving.block(buf, at, nf, 3, 3)
+    err_new, at = carving.vector(buf, at, rows)
+    err, at = carving.vector(buf, at, rows)
+    new, at = carving.vector(buf, at, nq)
+    dq, at = carving.vector(buf, at, nq)
+    hjac, at = carving.matrix(buf, at, wide, nq)
+    herr, at = carving.vector(buf, at, wide)
+    refs, at = carving.matrix(buf, at, nf, 3)
+    q, at = carving.vector(buf, at, nq)
+    samples = (ts, qs, xs, jacs, errs, rs, taus)
+    ws = (joint_rotations, joint_positions, frame_rotations, frame_positions, frame_jacobians)
+    scratch = (tau, e3, x_new, jac_new, r_new, err_new, err, new, dq, hjac, herr, refs, q)
+    return samples, ws, vw, kernels.workspace(wide, nq), scratch
 
 
 @kernel
@@ -348,31 +373,50 @@ def final_errors(goals: tuple, rotations: np.ndarray, targets: np.ndarray, t: fl
         out[k] = kernels.distance(err[3 * k], err[3 * k + 1], err[3 * k + 2]) / weights[k]
 
 
+@kernel(inline=True)
+def below(errors: np.ndarray, tolerances: np.ndarray) -> bool:  # pragma: no cover
+    """The verdict of :func:`~pmp_schema.network.rollout.reached`: every error below its tolerance (NaN: not)."""
+    for k in range(errors.shape[0]):
+        if not errors[k] < tolerances[k]:
+            return False
+    return True
+
+
 @kernel
 def relax_measured(
     kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarray, goals: tuple, pulls: np.ndarray,
-    targets: np.ndarray, limits: np.ndarray, q0: np.ndarray, grid: np.ndarray, float_settings: np.ndarray,
-    int_settings: np.ndarray,
-    volume: tuple,
+    targets: np.ndarray, limits: np.ndarray, tolerances: np.ndarray, q0: np.ndarray, grid: np.ndarray,
+    float_settings: np.ndarray, int_settings: np.ndarray, volume: tuple,
 ) -> tuple:  # pragma: no cover
-    """:func:`relax_arrays` towards ``pulls``, and its final errors towards ``targets``, as a row of :func:`relax_many`.
+    """:func:`relax_arrays` towards ``pulls``, its final errors and verdict towards ``targets``, as :func:`relax_many`.
 
     ``pulls`` are where the attractors pull from, ``targets`` the attractors themselves (they differ
-    for targets beyond :data:`~pmp_schema.network.engine.bound.MAX_PULL`).
+    for targets beyond :data:`~pmp_schema.network.engine.bound.MAX_PULL`); ``tolerances`` per task
+    (m or rad).
 
     Returns:
-        The samples' times (s) and configurations of :func:`relax_arrays`, the last configuration (a
-        copy), and the (tasks,) final errors (:func:`final_errors`). Its other samples stay behind:
-        handing four more arrays to Python costs a fifth of a covert reach, and the same call of
+        The number of samples n; one array holding in turn the samples' times (s, n) and
+        configurations (n x nq) of :func:`relax_arrays`, the last configuration (nq) and the
+        (tasks,) final errors (:func:`final_errors`); and whether every error is below its
+        tolerance (:func:`below`). One array handed to Python instead of four, and the verdict,
+        save a covert reach 3 us of Python; its other samples stay behind, and the same call of
         :func:`relax_arrays` gives them again, bit for bit, when a rollout's trajectories are read.
     """
-    n, ts, qs, xs, _, _, rs, _ = relax_arrays(kin, support, frames, joints, goals, pulls, limits, q0, grid,
-                                              float_settings,
-                                              int_settings, volume)
-    errors = np.empty(limits.shape[0])
-    final_errors(goals, goals[1], targets, ts[n - 1], xs[n - 1], rs[n - 1], np.zeros((limits.shape[0], 3)),
-                 np.empty(3), np.empty(pulls.shape[0]), errors)
-    return ts[:n], qs[:n], qs[n - 1].copy(), errors
+    work = loop_workspace(kin, frames, pulls, q0, grid, int_settings, volume)
+    n, ts, qs, xs, _, _, rs, _ = relax_into(work, kin, support, frames, joints, goals, pulls, limits, q0, grid,
+                                            float_settings, int_settings, volume)
+    nq, end = q0.shape[0], n * (1 + q0.shape[0])
+    out = np.empty(end + nq + limits.shape[0])
+    out[:n] = ts[:n]
+    for k in range(n):
+        for c in range(nq):
+            out[n + k * nq + c] = qs[k, c]
+    out[end : end + nq] = qs[n - 1]
+    scratch = work[4]  # its e3, err and refs (unread: not the long way) are free once the relaxation ended
+    errors = out[end + nq :]
+    final_errors(goals, goals[1], targets, ts[n - 1], xs[n - 1], rs[n - 1], scratch[11], scratch[1], scratch[6],
+                 errors)
+    return n, out, below(errors, tolerances)
 
 
 def measure(goals: tuple, targets: np.ndarray, out: tuple) -> np.ndarray:

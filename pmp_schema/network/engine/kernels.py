@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from pmp_schema.jit import kernel
+from pmp_schema.network.engine.carving import matrix, vector
 
 
 # The step's kernels are inlined into their callers (numba's IR inlining): passing the workspace's
@@ -52,10 +53,23 @@ def workspace(rows: int, n: int) -> tuple:  # pragma: no cover
 
     ja (rows, n), the step matrix (rows, rows), its right-hand side, Cholesky factor and solution
     (rows), then dq, the admittance, the shift and the new configuration (n), the intrinsic share of
-    the motion (n) and the error left to the joints that are still free (rows).
+    the motion (n) and the error left to the joints that are still free (rows): views of one zeroed
+    buffer (:mod:`~pmp_schema.network.engine.carving`).
     """
-    return (np.empty((rows, n)), np.empty((rows, rows)), np.empty(rows), np.zeros((rows, rows)), np.empty(rows),
-            np.empty(rows), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(rows))
+    buf = np.zeros(rows * n + 2 * rows * rows + 4 * rows + 5 * n)
+    ja, at = matrix(buf, 0, rows, n)
+    m, at = matrix(buf, at, rows, rows)
+    rhs, at = vector(buf, at, rows)
+    low, at = matrix(buf, at, rows, rows)
+    y, at = vector(buf, at, rows)
+    force_g, at = vector(buf, at, rows)
+    dq, at = vector(buf, at, n)
+    av, at = vector(buf, at, n)
+    shift, at = vector(buf, at, n)
+    new, at = vector(buf, at, n)
+    intrinsic, at = vector(buf, at, n)
+    remaining, at = vector(buf, at, rows)
+    return ja, m, rhs, low, y, force_g, dq, av, shift, new, intrinsic, remaining
 
 
 @kernel(inline=True)

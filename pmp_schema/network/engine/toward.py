@@ -58,10 +58,13 @@ class Toward:
         self._limits, self._tail = cp.limits, (grid, float_settings, int_settings, cp.volume)
         self._effectors = tuple([t.effector for t in plan.tasks])
         self._one = self._effectors[0] if len(self._effectors) == 1 else None  # one task: its effector
-        self._tolerances = cp.tolerances.tolist()
+        self._tolerances, self._tolerance_array = cp.tolerances.tolist(), cp.tolerances
         self._fixed = {"joint_names": plan.network.joint_names, "tolerance": settings.position_tolerance,
                        "angle_tolerance": settings.angle_tolerance}  # what every rollout of these reaches shares
         self._keep = grid.shape[0] > KEEP_SAMPLES
+        self._nq = plan.model.nq  # relax_measured's one array holds t, q, q_final, then the errors
+        self._nq1 = 1 + self._nq
+        self._last = -len(self._effectors)
         self._hold = plan.network.hold  # the work units' nodes hold the last rollout
         self._check = collision_check(plan.network, plan.contributions) if plan.contacts else None
         # the arguments' kinds are the same on every call (the plan's arrays; targets, pulls and q0 contiguous
@@ -82,24 +85,41 @@ class Toward:
         else:
             true = np.concatenate(targets)
             pulls = np.concatenate([pull_point(p) for p in targets])
+        eager = self._fixed.copy()  # a new dict, the rollout's own
+        eager["angle_error"] = {}
         if self._keep:
             out = self._relax_arrays(*self._head, pulls, self._limits, q0, *self._tail)
             n = out[0]
-            ts, qs, q_final = out[1][:n], out[2][:n], out[2][n - 1].copy()
-            errors = compiled.measure(self._head[4], true, out)
+            eager["t"], eager["q"], eager["q_final"] = out[1][:n], out[2][:n], out[2][n - 1].copy()
+            errors = compiled.measure(self._head[4], true, out).tolist()
+            eager["error"], eager["reached"] = self._errors(errors), reached(errors, self._tolerances)
             parts = functools.partial(self._built, true, out)
-        else:
-            ts, qs, q_final, errors = self._relax_measured(*self._head, pulls, true, self._limits, q0, *self._tail)
-            parts = functools.partial(self._trajectories, true, pulls, q0)
-        errors = errors.tolist()
-        error = {self._one: errors[0]} if self._one is not None else dict(zip(self._effectors, errors, strict=True))
-        eager = {"t": ts, "q": qs, "error": error, "reached": reached(errors, self._tolerances), "q_final": q_final,
-                 "angle_error": {}, **self._fixed}
+        else:  # t, q, q_final and the errors stay in the call's one array until read (Rollout.VIEWS)
+            n, out, eager["reached"] = self._relax_measured(*self._head, pulls, true, self._limits,
+                                                            self._tolerance_array, q0, *self._tail)
+            parts = functools.partial(self._parts, true, pulls, q0, n, out)
         if self._check is not None:
-            eager.update(collision_fields(self._check(qs), eager["reached"]))
+            if not self._keep:
+                eager.update(self._views(n, out))
+            eager.update(collision_fields(self._check(eager["q"]), eager["reached"]))
         rollout = Rollout.lazy(parts, eager)
         self._hold(rollout)
         return rollout
+
+    def _errors(self, errors: list[float]) -> dict[str, float]:
+        """Effector -> its final error (m), from the tasks' in the order of ``plan.tasks``."""
+        return {self._one: errors[0]} if self._one is not None else dict(zip(self._effectors, errors, strict=True))
+
+    def _views(self, n: int, out: np.ndarray) -> dict:
+        """t, q, q_final and error of a rollout: views of the one array of ``compiled.relax_measured``."""
+        end = n * self._nq1
+        return {"t": out[:n], "q": out[n:end].reshape(n, self._nq), "q_final": out[end:self._last],
+                "error": self._errors(out[self._last:].tolist())}
+
+    def _parts(self, true: np.ndarray, pulls: np.ndarray, q0: np.ndarray, n: int, out: np.ndarray, *,
+               views: bool = False) -> dict:
+        """A rollout's lazy fields: its :data:`~pmp_schema.network.rollout.VIEWS`, or its other trajectories."""
+        return self._views(n, out) if views else self._trajectories(true, pulls, q0)
 
     def _trajectories(self, true: np.ndarray, pulls: np.ndarray, q0: np.ndarray) -> dict:
         """The rollout's other trajectories: the samples of the same compiled call again, on the retargeted plan."""
