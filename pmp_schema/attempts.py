@@ -81,7 +81,7 @@ def _changed(retry: Retry, fields: list[Contribution], start: np.ndarray, settin
 def worth(attempt: Attempt | Bound, residual: float | np.ndarray) -> bool | np.ndarray:
     """Whether an attempt runs after the closest so far ended ``residual`` (m; one or one per row) from its target."""
     if attempt.within is None:
-        return np.full(np.shape(residual), True)[()]  # a bool, or one per row
+        return True if type(residual) is float else np.full(np.shape(residual), True)[()]  # a bool, or one per row
     return residual < attempt.within
 
 
@@ -93,6 +93,9 @@ def shortfall(distance: float | np.ndarray, angle: float | np.ndarray, tolerance
     wrist goal (rad; 0 without one) over the angle tolerance: a pose missed by 1 mm and 1 rad is
     further than one missed by 2 mm and 1 mrad, whichever distance is smaller.
     """
+    if type(distance) is float and type(angle) is float:  # one reach: numpy's maximum without its call
+        far, turned = distance / tolerance, angle / angle_tolerance
+        return far if far >= turned or far != far else turned  # (NaN if either is, as np.maximum)
     return np.maximum(distance / tolerance, angle / angle_tolerance)[()]
 
 

@@ -33,7 +33,7 @@ def parts(effector: str, value: object) -> tuple[np.ndarray, object | None]:
 
     """
     if type(value) is np.ndarray and value.ndim == 1:  # the common case: a point, checked at once
-        return as_point(value, what=f"target of {effector!r}"), None
+        return as_point(value, what="target of", of=effector), None
     what = f"target of {effector!r}"
     if isinstance(value, pin.SE3):
         return as_point(value.translation, what=what), value.rotation

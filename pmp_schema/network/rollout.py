@@ -102,40 +102,41 @@ class Rollout:
     min_distance: float | None = None
 
     @classmethod
-    def lazy(cls, parts: Callable[..., dict[str, Any]], eager: dict[str, Any]) -> Rollout:
-        """A rollout of the ``eager`` fields (name -> value) whose :data:`LAZY` fields ``parts()`` builds on first read.
+    def lazy(cls, parts: Callable[..., dict[str, Any]], eager: dict[str, Any], *args: Any) -> Rollout:
+        """A rollout of the ``eager`` fields (name -> value) whose :data:`LAZY` fields ``parts(*args)`` builds if read.
 
-        ``eager`` may leave out the :data:`VIEWS` fields too: ``parts(views=True)`` builds those, on
-        the first read of one of them. The rollout takes ``eager`` as its own: the caller passes a new
-        dict and keeps no reference to it.
+        ``eager`` may leave out the :data:`VIEWS` fields too: ``parts(*args, views=True)`` builds
+        those, on the first read of one of them. The rollout takes ``eager`` as its own: the caller
+        passes a new dict and keeps no reference to it.
         """
-        eager["_parts"] = parts
+        eager["_parts"] = (parts, args)  # (no functools.partial: a covert reach makes one rollout in 25 us)
         r = object.__new__(cls)
         object.__setattr__(r, "__dict__", eager)  # frozen: the fields are set once, here (the dict taken, not copied)
         return r
 
     def updated(self, **changes: Any) -> Rollout:
         """A copy with ``changes`` to its eager fields (``attempts``, ``changed``...); lazy fields stay lazy."""
-        parts = self.__dict__.get("_parts")
-        if parts is None or any(name in LAZY or name in VIEWS for name in changes):
+        if "_parts" not in self.__dict__ or any(name in LAZY or name in VIEWS for name in changes):
             return dataclasses.replace(self, **changes)
-        return Rollout.lazy(parts, {**{k: v for k, v in self.__dict__.items() if k != "_parts"}, **changes})
+        r = object.__new__(Rollout)
+        object.__setattr__(r, "__dict__", {**self.__dict__, **changes})  # what builds the lazy fields shared
+        return r
 
     def __getattr__(self, name: str) -> Any:
         # called only for an attribute not set yet: a lazy field before its first access
         state = self.__dict__
-        parts = state.get("_parts")
-        if parts is None or (name not in LAZY and name not in VIEWS):
+        if "_parts" not in state or (name not in LAZY and name not in VIEWS):
             raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+        parts, args = state["_parts"]
         if VIEWS[0] not in state:
-            for key, value in parts(views=True).items():
+            for key, value in parts(*args, views=True).items():
                 object.__setattr__(self, key, value)
             if name in VIEWS:
                 return state[name]
-        built = parts()
+        built = parts(*args)
         for key in LAZY:
             object.__setattr__(self, key, built[key])
-        state.pop("_parts", None)
+        del state["_parts"]
         return built[name]
 
     def __getstate__(self) -> dict[str, Any]:

@@ -19,22 +19,29 @@ from pmp_schema.network.paths import point_at
 _FLOAT = np.dtype(float)
 
 
-def as_point(value: object, *, what: str) -> np.ndarray:
-    """A finite 3-vector, or :class:`InvalidTargetError` naming ``what`` and the bad value."""
+def as_point(value: object, *, what: str, of: str | None = None) -> np.ndarray:
+    """A finite 3-vector, or :class:`InvalidTargetError` naming ``what`` and the bad value.
+
+    ``of``: a name whose repr follows ``what`` in the message (put together only for an error).
+    """
     if type(value) is np.ndarray and value.dtype is _FLOAT:  # the common case: np.asarray would return it
         arr = value
     else:
         try:
             arr = np.asarray(value, dtype=float)
         except (TypeError, ValueError) as exc:
-            raise InvalidTargetError(f"{what} must be a 3-vector (m), got {value!r}") from exc
+            raise InvalidTargetError(f"{_named(what, of)} must be a 3-vector (m), got {value!r}") from exc
     if arr.shape != (3,):
-        raise InvalidTargetError(f"{what} must be a 3-vector (m), got shape {arr.shape}: {value!r}")
+        raise InvalidTargetError(f"{_named(what, of)} must be a 3-vector (m), got shape {arr.shape}: {value!r}")
     if not math.isfinite(math.hypot(*arr.tolist())):  # one test for the common case: finite, and so is its norm
         if not np.all(np.isfinite(arr)):
-            raise InvalidTargetError(f"{what} must be finite, got {arr.tolist()}")
-        _check_distance(arr.reshape(1, 3), what=what)
+            raise InvalidTargetError(f"{_named(what, of)} must be finite, got {arr.tolist()}")
+        _check_distance(arr.reshape(1, 3), what=_named(what, of))
     return arr
+
+
+def _named(what: str, of: str | None) -> str:
+    return what if of is None else f"{what} {of!r}"
 
 
 def _check_distance(points: np.ndarray, *, what: str) -> None:

@@ -13,7 +13,6 @@ its check bound once with the plan.
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Sequence
 
 import numpy as np
@@ -93,16 +92,16 @@ class Toward:
             eager["t"], eager["q"], eager["q_final"] = out[1][:n], out[2][:n], out[2][n - 1].copy()
             errors = compiled.measure(self._head[4], true, out).tolist()
             eager["error"], eager["reached"] = self._errors(errors), reached(errors, self._tolerances)
-            parts = functools.partial(self._built, true, out)
+            parts, args = self._built, (true, out)
         else:  # t, q, q_final and the errors stay in the call's one array until read (Rollout.VIEWS)
             n, out, eager["reached"] = self._relax_measured(*self._head, pulls, true, self._limits,
                                                             self._tolerance_array, q0, *self._tail)
-            parts = functools.partial(self._parts, true, pulls, q0, n, out)
-        if self._check is not None:
-            if not self._keep:
+            parts, args = self._parts, (true, pulls, q0, n, out)
+            if self._check is not None:
                 eager.update(self._views(n, out))
+        if self._check is not None:
             eager.update(collision_fields(self._check(eager["q"]), eager["reached"]))
-        rollout = Rollout.lazy(parts, eager)
+        rollout = Rollout.lazy(parts, eager, *args)
         self._hold(rollout)
         return rollout
 
