@@ -208,7 +208,7 @@ def run_pose_case(n: int, *, seed: int = 1) -> list[dict]:
     return rows
 
 
-def run_lean(case: str, n: int, *, seed: int = 0, rounds: int = 5) -> None:
+def run_lean(case: str, n: int, *, seed: int = 0, rounds: int = 20) -> None:
     """A sequential ``reach`` against a ``reach_many`` row on the same targets: CPU time, best of ``rounds``.
 
     Each round times every target reached one by one, then all of them in one ``reach_many``; the

@@ -7,6 +7,8 @@ import pickle
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import pmp_schema as pmp
 from pmp_schema.attempts import relax_attempts
@@ -14,7 +16,7 @@ from pmp_schema.network.contributions import PointAttractor
 from pmp_schema.network.engine import compiled
 from pmp_schema.network.engine.relaxation import _COMPILED, prepare
 from pmp_schema.network.engine.sampling import build_rollout
-from pmp_schema.network.rollout import LAZY, Rollout
+from pmp_schema.network.rollout import LAZY, VIEWS, Rollout, reached
 from pmp_schema.schema import COVERT, DEFAULT_RANGE, OVERT, RETRIES
 
 
@@ -62,12 +64,35 @@ def test_a_lazy_rollout_equals_the_eager_construction(request, which: str, setti
         net = schema.network_for(tuple(targets))
         lazy = pmp.network.relax(net, goals, start, fields=[DEFAULT_RANGE, posture], settings=settings)
         assert "_parts" in lazy.__dict__  # nothing built yet
+        assert ("q" in lazy.__dict__) == (settings is OVERT)  # a short relaxation's samples: views made when read
         plan, cp = prepare(net, [*goals, DEFAULT_RANGE, posture], start, settings)
         assert cp is not None
         eager = build_rollout(plan, _COMPILED, compiled.integrate(plan, cp, start, 1.0, settings), settings,
                               lazy=False)
         _fields_equal(lazy, eager)
-        assert "_parts" not in lazy.__dict__ and set(LAZY) <= set(lazy.__dict__)
+        assert "_parts" not in lazy.__dict__ and set(LAZY) | set(VIEWS) <= set(lazy.__dict__)
+
+
+def test_a_rollouts_trajectories_read_before_its_samples_equal_the_eager_construction(both) -> None:
+    """Reading a trajectory first builds the samples' views too: the same rollout, read in either order."""
+    unread = 0
+    for targets in _targets(both, 4, seed=4):
+        first = both.reach(targets)
+        unread += "q" not in first.__dict__  # (a retry's residual was read: its samples' views are made)
+        force = first.force  # the trajectories first
+        again = pmp.BodySchema(both.body, effectors=["r_hand", "l_hand"]).reach(targets)
+        _fields_equal(again, first)  # the samples first (the fields in their order)
+        assert force is first.force and "_parts" not in first.__dict__
+    assert unread >= 2
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(st.sampled_from([0.0, 1e-3, 2e-3, 0.5, np.inf, np.nan]),
+                          st.sampled_from([1e-3, 1e-2, np.inf])), min_size=1, max_size=4))
+def test_the_compiled_verdict_is_the_rollouts(pairs: list[tuple[float, float]]) -> None:
+    """compiled.below, the verdict of a compiled covert reach, is Rollout.reached: an error at its tolerance misses."""
+    errors, tolerances = np.array([e for e, _ in pairs]), np.array([t for _, t in pairs])
+    assert compiled.below(errors, tolerances) == reached(errors.tolist(), tolerances.tolist())
 
 
 def test_a_lazy_rollout_of_the_python_loop_equals_its_eager_construction(arm) -> None:
@@ -84,6 +109,7 @@ def test_a_lazy_rollout_pickles_and_updates_with_its_values(arm) -> None:
     r = arm.reach({"r_hand": [-0.30, 0.12, -0.02]})
     moved = r.updated(attempts=3, changed=("a retry",))
     assert "_parts" in moved.__dict__ and moved.attempts == 3 and moved.changed == ("a retry",)
+    assert "q" not in moved.__dict__  # its samples' views not made yet either
     back = pickle.loads(pickle.dumps(r))
     assert "_parts" not in back.__dict__
     _fields_equal(back, r)

@@ -2,8 +2,8 @@
 
 A covert reach's compiled relaxation needs some 40 small arrays (its samples, the kinematics' and
 the step's scratch); allocating each on its own cost 1.7 us of a 16 us relaxation on the panda,
-carving them out of one zeroed buffer a fifth of that. Each view is C-contiguous, as the array it
-replaces, and starts zeroed (where an array was left uninitialised, nothing read it before writing).
+carving them out of one buffer a fifth of that. Each view is C-contiguous, as the array it
+replaces; the callers zero those that were made with ``np.zeros``.
 """
 
 from __future__ import annotations

@@ -102,30 +102,31 @@ def _error(goals: tuple, rotations: np.ndarray, target: np.ndarray, t: float, x:
                 err[3 * i + r] = weights[i] * e3[r]
 
 
+@kernel(inline=True)
+def capacity(grid: np.ndarray, int_settings: np.ndarray) -> int:  # pragma: no cover
+    """The most samples a relaxation on this grid can take: the planned ones and every split allowed."""
+    return grid.shape[0] + int_settings[I_MAX_SPLITS]
+
+
 @kernel
 def loop_workspace(kin: tuple, frames: np.ndarray, target: np.ndarray, q0: np.ndarray, grid: np.ndarray,
                    int_settings: np.ndarray, volume: tuple) -> tuple:  # pragma: no cover
     """The arrays :func:`relax_into` fills: its samples and its scratch, for relaxations of these shapes.
 
     A workspace serves one relaxation at a time: :func:`relax_many` passes one to each of its rows
-    in turn. Its samples and scratch are views of one zeroed buffer
-    (:mod:`~pmp_schema.network.engine.carving`): some 40 arrays, whose allocation one by one cost
+    in turn. Its samples and scratch are views of one buffer (:mod:`~pmp_schema.network.engine.carving`;
+    those read before they are written zeroed): some 40 arrays, whose allocation one by one cost
     2-3 us a row, a tenth of a covert pose's first relaxation.
     """
     nq, rows, nf, nj = q0.shape[0], target.shape[0], frames.shape[0], kin[0].shape[0]
-    cap = grid.shape[0] + int_settings[I_MAX_SPLITS]
+    cap = capacity(grid, int_settings)
     items = volume[3].shape[0]
     vw = volume_workspace(volume, nj, nq)
     hard = vw[9].shape[0] if items else 0  # at most one hard row per group (a link pair, a link)
     wide = rows + hard
-    buf = np.zeros(cap * (1 + 2 * nq + 2 * rows + rows * nq + 9 * nf) + 12 * nj + nf * (12 + 6 * nq)
+    buf = np.empty(cap * (1 + 2 * nq + 2 * rows + rows * nq + 9 * nf) + 12 * nj + nf * (12 + 6 * nq)
                    + 4 * nq + 3 + 3 * rows + rows * nq + 12 * nf + wide * (nq + 1))
-    ts, at = carving.vector(buf, 0, cap)
-    qs, at = carving.matrix(buf, at, cap, nq)
-    xs, at = carving.matrix(buf, at, cap, rows)
-    jacs, at = carving.block(buf, at, cap, rows, nq)
-    errs, at = carving.matrix(buf, at, cap, rows)
-    rs, at = carving.block4(buf, at, cap, nf, 3, 3)
+    errs, at = carving.matrix(buf, 0, cap, rows)  # first the arrays read before written: zeroed
     taus, at = carving.matrix(buf, at, cap, nq)
     joint_rotations, at = carving.block(buf, at, nj, 3, 3)
     joint_positions, at = carving.matrix(buf, at, nj, 3)
@@ -133,6 +134,13 @@ def loop_workspace(kin: tuple, frames: np.ndarray, target: np.ndarray, q0: np.nd
     frame_positions, at = carving.matrix(buf, at, nf, 3)
     frame_jacobians, at = carving.block(buf, at, nf, 6, nq)
     tau, at = carving.vector(buf, at, nq)
+    refs, at = carving.matrix(buf, at, nf, 3)
+    buf[:at] = 0.0
+    ts, at = carving.vector(buf, at, cap)
+    qs, at = carving.matrix(buf, at, cap, nq)
+    xs, at = carving.matrix(buf, at, cap, rows)
+    jacs, at = carving.block(buf, at, cap, rows, nq)
+    rs, at = carving.block4(buf, at, cap, nf, 3, 3)
     e3, at = carving.vector(buf, at, 3)
     x_new, at = carving.vector(buf, at, rows)
     jac_new, at = carving.matrix(buf, at, rows, nq)
@@ -143,7 +151,6 @@ def loop_workspace(kin: tuple, frames: np.ndarray, target: np.ndarray, q0: np.nd
     dq, at = carving.vector(buf, at, nq)
     hjac, at = carving.matrix(buf, at, wide, nq)
     herr, at = carving.vector(buf, at, wide)
-    refs, at = carving.matrix(buf, at, nf, 3)
     q, at = carving.vector(buf, at, nq)
     samples = (ts, qs, xs, jacs, errs, rs, taus)
     ws = (joint_rotations, joint_positions, frame_rotations, frame_positions, frame_jacobians)
@@ -384,39 +391,45 @@ def below(errors: np.ndarray, tolerances: np.ndarray) -> bool:  # pragma: no cov
 
 @kernel
 def relax_measured(
-    kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarray, goals: tuple, pulls: np.ndarray,
-    targets: np.ndarray, limits: np.ndarray, tolerances: np.ndarray, q0: np.ndarray, grid: np.ndarray,
-    float_settings: np.ndarray, int_settings: np.ndarray, volume: tuple,
+    kin: tuple, support: np.ndarray, frames: np.ndarray, joints: np.ndarray, goals: tuple, limits: np.ndarray,
+    tolerances: np.ndarray, grid: np.ndarray, float_settings: np.ndarray, int_settings: np.ndarray, volume: tuple,
+    pulls: np.ndarray, targets: np.ndarray, q0: np.ndarray, out: np.ndarray,
 ) -> tuple:  # pragma: no cover
     """:func:`relax_arrays` towards ``pulls``, its final errors and verdict towards ``targets``, as :func:`relax_many`.
 
-    ``pulls`` are where the attractors pull from, ``targets`` the attractors themselves (they differ
-    for targets beyond :data:`~pmp_schema.network.engine.bound.MAX_PULL`); ``tolerances`` per task
-    (m or rad).
+    The plan's arrays first (as :func:`relax_arrays`; ``tolerances`` per task, m or rad), then what
+    changes from call to call: ``pulls`` are where the attractors pull from, ``targets`` the
+    attractors themselves (they differ for targets beyond
+    :data:`~pmp_schema.network.engine.bound.MAX_PULL`), q0 the start.
+
+    ``out`` (tasks + nq + cap (1 + nq) items, ``cap`` the :func:`capacity`) receives the (tasks,)
+    final errors (:func:`final_errors`), the last configuration (nq), the samples' times (s, cap)
+    and configurations (cap x nq), of which the first n are the relaxation's. The caller's array,
+    not one made here: handing an array made in compiled code to Python costs more than making it
+    there, and this call is the covert reach's. Its other samples stay behind; the same call of
+    :func:`relax_arrays` gives them again, bit for bit, when a rollout's trajectories are read.
 
     Returns:
-        The number of samples n; one array holding in turn the samples' times (s, n) and
-        configurations (n x nq) of :func:`relax_arrays`, the last configuration (nq) and the
-        (tasks,) final errors (:func:`final_errors`); and whether every error is below its
-        tolerance (:func:`below`). One array handed to Python instead of four, and the verdict,
-        save a covert reach 3 us of Python; its other samples stay behind, and the same call of
-        :func:`relax_arrays` gives them again, bit for bit, when a rollout's trajectories are read.
+        The number of samples n, and whether every error is below its tolerance (:func:`below`).
     """
     work = loop_workspace(kin, frames, pulls, q0, grid, int_settings, volume)
     n, ts, qs, xs, _, _, rs, _ = relax_into(work, kin, support, frames, joints, goals, pulls, limits, q0, grid,
                                             float_settings, int_settings, volume)
-    nq, end = q0.shape[0], n * (1 + q0.shape[0])
-    out = np.empty(end + nq + limits.shape[0])
-    out[:n] = ts[:n]
+    nq, tasks, cap = q0.shape[0], limits.shape[0], ts.shape[0]
+    if out.shape[0] != tasks + nq + cap * (1 + nq):
+        raise ValueError("relax_measured: out must hold tasks + nq + capacity * (1 + nq) items")
+    out[tasks : tasks + nq] = qs[n - 1]
+    at = tasks + nq
+    out[at : at + n] = ts[:n]
+    at += cap
     for k in range(n):
         for c in range(nq):
-            out[n + k * nq + c] = qs[k, c]
-    out[end : end + nq] = qs[n - 1]
+            out[at + k * nq + c] = qs[k, c]
     scratch = work[4]  # its e3, err and refs (unread: not the long way) are free once the relaxation ended
-    errors = out[end + nq :]
+    errors = out[:tasks]
     final_errors(goals, goals[1], targets, ts[n - 1], xs[n - 1], rs[n - 1], scratch[11], scratch[1], scratch[6],
                  errors)
-    return n, out, below(errors, tolerances)
+    return n, below(errors, tolerances)
 
 
 def measure(goals: tuple, targets: np.ndarray, out: tuple) -> np.ndarray:

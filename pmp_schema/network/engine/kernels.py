@@ -53,14 +53,15 @@ def workspace(rows: int, n: int) -> tuple:  # pragma: no cover
 
     ja (rows, n), the step matrix (rows, rows), its right-hand side, Cholesky factor and solution
     (rows), then dq, the admittance, the shift and the new configuration (n), the intrinsic share of
-    the motion (n) and the error left to the joints that are still free (rows): views of one zeroed
-    buffer (:mod:`~pmp_schema.network.engine.carving`).
+    the motion (n) and the error left to the joints that are still free (rows): views of one
+    buffer (:mod:`~pmp_schema.network.engine.carving`), the Cholesky factor zeroed.
     """
-    buf = np.zeros(rows * n + 2 * rows * rows + 4 * rows + 5 * n)
-    ja, at = matrix(buf, 0, rows, n)
+    buf = np.empty(rows * n + 2 * rows * rows + 4 * rows + 5 * n)
+    low, at = matrix(buf, 0, rows, rows)
+    low[:] = 0.0
+    ja, at = matrix(buf, at, rows, n)
     m, at = matrix(buf, at, rows, rows)
     rhs, at = vector(buf, at, rows)
-    low, at = matrix(buf, at, rows, rows)
     y, at = vector(buf, at, rows)
     force_g, at = vector(buf, at, rows)
     dq, at = vector(buf, at, n)

@@ -54,16 +54,19 @@ class Toward:
         grid, float_settings, int_settings = compiled.settings_arrays(settings, float(duration), plan.stops,
                                                                       plan.speed is not None)
         self._head = (cp.kin, cp.support, cp.frames, plan.joints, cp.goals)
+        self._plan_arrays = (*self._head, cp.limits, cp.tolerances, grid, float_settings, int_settings, cp.volume)
         self._limits, self._tail = cp.limits, (grid, float_settings, int_settings, cp.volume)
         self._effectors = tuple([t.effector for t in plan.tasks])
         self._one = self._effectors[0] if len(self._effectors) == 1 else None  # one task: its effector
-        self._tolerances, self._tolerance_array = cp.tolerances.tolist(), cp.tolerances
+        self._tolerances = cp.tolerances.tolist()
         self._fixed = {"joint_names": plan.network.joint_names, "tolerance": settings.position_tolerance,
                        "angle_tolerance": settings.angle_tolerance}  # what every rollout of these reaches shares
         self._keep = grid.shape[0] > KEEP_SAMPLES
-        self._nq = plan.model.nq  # relax_measured's one array holds t, q, q_final, then the errors
-        self._nq1 = 1 + self._nq
-        self._last = -len(self._effectors)
+        # relax_measured's one array: the errors, q_final, then room for every sample's t and q
+        self._tasks, self._nq = len(self._effectors), plan.model.nq
+        cap = int(compiled.capacity(grid, int_settings))
+        self._samples = self._tasks + self._nq + cap  # where the configurations start
+        self._size = self._samples + cap * self._nq
         self._hold = plan.network.hold  # the work units' nodes hold the last rollout
         self._check = collision_check(plan.network, plan.contributions) if plan.contacts else None
         # the arguments' kinds are the same on every call (the plan's arrays; targets, pulls and q0 contiguous
@@ -94,8 +97,8 @@ class Toward:
             eager["error"], eager["reached"] = self._errors(errors), reached(errors, self._tolerances)
             parts, args = self._built, (true, out)
         else:  # t, q, q_final and the errors stay in the call's one array until read (Rollout.VIEWS)
-            n, out, eager["reached"] = self._relax_measured(*self._head, pulls, true, self._limits,
-                                                            self._tolerance_array, q0, *self._tail)
+            out = np.empty(self._size)
+            n, eager["reached"] = self._relax_measured(*self._plan_arrays, pulls, true, q0, out)
             parts, args = self._parts, (true, pulls, q0, n, out)
             if self._check is not None:
                 eager.update(self._views(n, out))
@@ -110,10 +113,10 @@ class Toward:
         return {self._one: errors[0]} if self._one is not None else dict(zip(self._effectors, errors, strict=True))
 
     def _views(self, n: int, out: np.ndarray) -> dict:
-        """t, q, q_final and error of a rollout: views of the one array of ``compiled.relax_measured``."""
-        end = n * self._nq1
-        return {"t": out[:n], "q": out[n:end].reshape(n, self._nq), "q_final": out[end:self._last],
-                "error": self._errors(out[self._last:].tolist())}
+        """t, q, q_final and error of a rollout: views of the array ``compiled.relax_measured`` filled."""
+        tasks, nq, at = self._tasks, self._nq, self._samples
+        return {"t": out[tasks + nq : tasks + nq + n], "q": out[at : at + n * nq].reshape(n, nq),
+                "q_final": out[tasks : tasks + nq], "error": self._errors(out[:tasks].tolist())}
 
     def _parts(self, true: np.ndarray, pulls: np.ndarray, q0: np.ndarray, n: int, out: np.ndarray, *,
                views: bool = False) -> dict:
