@@ -34,6 +34,7 @@ from pmp_schema.network.contributions import (
     Contribution,
     VirtualTrajectory,
 )
+from pmp_schema.network.contributions.goals import is_point
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.network.settings import RelaxationSettings
 from pmp_schema.robots import checks as body_checks
@@ -295,6 +296,9 @@ class BodySchema:
         """The checked positions (m) of targets that are all points (None if one is a pose), effectors known."""
         out = []
         for e, value in targets.items():
+            if is_point(value):  # the common case, without the calls of poses.parts
+                out.append(value)
+                continue
             position, rotation = poses.parts(e, value)
             if rotation is not None:
                 return None

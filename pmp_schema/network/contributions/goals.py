@@ -24,7 +24,9 @@ def as_point(value: object, *, what: str, of: str | None = None) -> np.ndarray:
 
     ``of``: a name whose repr follows ``what`` in the message (put together only for an error).
     """
-    if type(value) is np.ndarray and value.dtype is _FLOAT:  # the common case: np.asarray would return it
+    if is_point(value):
+        return value
+    if type(value) is np.ndarray and value.dtype is _FLOAT:  # np.asarray would return it
         arr = value
     else:
         try:
@@ -38,6 +40,12 @@ def as_point(value: object, *, what: str, of: str | None = None) -> np.ndarray:
             raise InvalidTargetError(f"{_named(what, of)} must be finite, got {arr.tolist()}")
         _check_distance(arr.reshape(1, 3), what=_named(what, of))
     return arr
+
+
+def is_point(value: object) -> bool:
+    """Whether ``value`` is what :func:`as_point` returns unchanged: a float ndarray of shape (3,), finite in norm."""
+    return (type(value) is np.ndarray and value.dtype is _FLOAT and value.shape == (3,)
+            and math.isfinite(math.hypot(*value.tolist())))
 
 
 def _named(what: str, of: str | None) -> str:
