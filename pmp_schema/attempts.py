@@ -165,6 +165,8 @@ class PreparedReach:
                                  poses=poses)
         self._bound: list[Bound] = []
         self._lock = threading.Lock()
+        #: the first attempt's compiled relaxation towards fixed targets, once bound (None: not, or not compiled)
+        self.first: Toward | None = None
 
     def bound(self, i: int, goals: Sequence[Contribution]) -> Bound | None:
         """The i-th attempt (bound with ``goals`` the first time), or None when there are fewer attempts."""
@@ -183,6 +185,8 @@ class PreparedReach:
                 toward = Toward(plan, cp, attempt.settings, self.duration) if kept else None
                 self._bound.append(Bound(*attempt, plan, cp, toward, turnable,
                                          sum([type(g) is not PointAttractor for g in goals])))
+                if len(self._bound) == 1:
+                    self.first = toward
         return self._bound[i]
 
     def attempt(self, i: int, goals: Callable[[], Sequence[Contribution]]) -> Bound | None:
@@ -204,7 +208,7 @@ class PreparedReach:
         return b.toward([points[t.effector] for t in b.plan.tasks], self.start)
 
     def relax(self, goals: Sequence[Contribution] | None = None, *, points: Sequence[np.ndarray] | None = None,
-              ) -> Rollout:
+              tried: Rollout | None = None) -> Rollout:
         """The attempts relaxed in turn: the first rollout that reaches, else the closest (:func:`shortfall`).
 
         Args:
@@ -212,12 +216,14 @@ class PreparedReach:
             points: instead of ``goals``, fixed targets (m, checked finite 3-vectors), one per
                 effector of the network in its order: the point attractors are made only for an
                 attempt that needs them (one bound for the first time, or not compiled).
+            tried: the rollout of ``first`` towards ``points``, run already (a miss): the attempts
+                go on from the second.
 
         The network's nodes hold the returned rollout's final values, not the last one run.
         """
         best, far, count, bound = None, np.inf, 0, self._bound
         if points is not None and bound and bound[0].toward is not None:  # the common case: one compiled call
-            best, count = bound[0].toward(points, self.start), 1
+            best, count = tried if tried is not None else bound[0].toward(points, self.start), 1
             if best.reached:
                 return best
             far = rollout_shortfall(best)

@@ -242,7 +242,12 @@ class BodySchema:
         key = self._arguments_key(targets, q0, duration, fields, mode, settings, retries, engine)
         kept = self._by_arguments.get(key) if key is not None else None
         if kept is not None and (points := self._points(targets)) is not None:  # these arguments checked before
-            return kept[0].relax(points=points)
+            prepared = kept[0]
+            first = prepared.first
+            if first is None:
+                return prepared.relax(points=points)
+            r = first(points, prepared.start)  # the common case: one compiled call (PreparedReach.relax's first)
+            return r if r.reached else prepared.relax(points=points, tried=r)
         if not isinstance(mode, str) or mode not in MODES:
             raise InvalidParameterError(f"mode must be one of {sorted(MODES)}, got {mode!r}")
         arguments.relax_arguments(self, q0=q0, duration_s=duration, fields=fields, settings_=settings,
