@@ -3,12 +3,13 @@
 A plan of fixed position targets and its compiled arrays do not depend on where the targets are
 (:meth:`~pmp_schema.network.engine.bound.BoundNetwork.retargeted`). :class:`Toward` binds the compiled
 call's arguments and the verdict's parts once; each relaxation then costs the compiled call
-(:func:`~pmp_schema.network.engine.compiled.relax_measured`, which measures the final errors as a
-row of a batch does), the verdict on those errors and the rollout object. The rollout's other
-trajectories are built when first read (:meth:`~pmp_schema.network.rollout.Rollout.lazy`), from
-the same compiled call run again and the plan retargeted then. A plan with volume fields gets its
-exact collision verdict on every movement (:mod:`~pmp_schema.network.engine.collision_verdicts`),
-its check bound once with the plan.
+(:func:`~pmp_schema.network.engine.compiled.relax_measured`, which measures the final errors and
+gives the verdict as a row of a batch does, into one array) and the rollout object. The rollout's
+``t``, ``q``, ``q_final`` and ``error`` are views of that array made when first read
+(:data:`~pmp_schema.network.rollout.VIEWS`); its other trajectories are built when first read
+(:meth:`~pmp_schema.network.rollout.Rollout.lazy`), from the same compiled call run again and the
+plan retargeted then. A plan with volume fields gets its exact collision verdict on every movement
+(:mod:`~pmp_schema.network.engine.collision_verdicts`), its check bound once with the plan.
 """
 
 from __future__ import annotations
