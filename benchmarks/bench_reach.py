@@ -11,8 +11,8 @@ decides for them). Run:
     python benchmarks/bench_reach.py [--n 1000] [--cases icub_arm,icub_bimanual,panda,ur5,...,icub_pose]
     python benchmarks/bench_reach.py --lean --n 300 --cases icub_arm,icub_bimanual,panda,ur5   (reach / a row)
 The --lean mode times a sequential reach against a reach_many row on the same targets (CPU, best of
-20 rounds); measured on a loaded machine, four runs: iCub arm 1.77-1.97x, both arms 1.45-1.47x,
-panda 1.97-1.99x, ur5 1.69-1.75x (2.21x, 1.71x, 2.35x, 1.95x before the compiled call handed over
+20 rounds); measured on a loaded machine, six runs: iCub arm 1.77-1.97x, both arms 1.45-1.47x,
+panda 1.93-1.99x, ur5 1.65-1.75x (2.21x, 1.71x, 2.35x, 1.95x before the compiled call handed over
 one array and its verdict, the rollout's samples became views and the workspaces one buffer each).
 Cases: the iCub (one arm, both arms, wrist pose), panda, ur5 and every other curated arm of
 example-robot-data (kinova, z1, xarm, so_arm, tiago, g1, baxter and pr2, one arm and both arms).
