@@ -82,7 +82,7 @@ def _changed(retry: Retry, fields: list[Contribution], start: np.ndarray, settin
 def worth(attempt: Attempt | Bound, residual: float | np.ndarray) -> bool | np.ndarray:
     """Whether an attempt runs after the closest so far ended ``residual`` (m; one or one per row) from its target."""
     if attempt.within is None:
-        return np.full(np.shape(residual), True)[()]  # a bool, or one per row
+        return True if type(residual) is float else np.full(np.shape(residual), True)[()]  # a bool, or one per row
     return residual < attempt.within
 
 
@@ -94,6 +94,9 @@ def shortfall(distance: float | np.ndarray, angle: float | np.ndarray, tolerance
     wrist goal (rad; 0 without one) over the angle tolerance: a pose missed by 1 mm and 1 rad is
     further than one missed by 2 mm and 1 mrad, whichever distance is smaller.
     """
+    if type(distance) is float and type(angle) is float:  # one reach: numpy's maximum without its call
+        far, turned = distance / tolerance, angle / angle_tolerance
+        return far if far >= turned or far != far else turned  # (NaN if either is, as np.maximum)
     return np.maximum(distance / tolerance, angle / angle_tolerance)[()]
 
 
@@ -163,6 +166,8 @@ class PreparedReach:
                                  poses=poses)
         self._bound: list[Bound] = []
         self._lock = threading.Lock()
+        #: the first attempt's compiled relaxation towards fixed targets, once bound (None: not, or not compiled)
+        self.first: Toward | None = None
 
     def bound(self, i: int, goals: Sequence[Contribution]) -> Bound | None:
         """The i-th attempt (bound with ``goals`` the first time), or None when there are fewer attempts."""
@@ -174,6 +179,8 @@ class PreparedReach:
                 if attempt is None:
                     return None
                 self._bound.append(self._bind(attempt, goals))
+                if len(self._bound) == 1:
+                    self.first = self._bound[0].toward
         return self._bound[i]
 
     def _bind(self, attempt: Attempt, goals: Sequence[Contribution]) -> Bound:
@@ -204,7 +211,7 @@ class PreparedReach:
         return b.toward([points[t.effector] for t in b.plan.tasks], self.start)
 
     def relax(self, goals: Sequence[Contribution] | None = None, *, points: Sequence[np.ndarray] | None = None,
-              ) -> Rollout:
+              tried: Rollout | None = None) -> Rollout:
         """The attempts relaxed in turn: the first rollout that reaches, else the closest (:func:`shortfall`).
 
         Args:
@@ -212,12 +219,14 @@ class PreparedReach:
             points: instead of ``goals``, fixed targets (m, checked finite 3-vectors), one per
                 effector of the network in its order: the point attractors are made only for an
                 attempt that needs them (one bound for the first time, or not compiled).
+            tried: the rollout of ``first`` towards ``points``, run already (a miss): the attempts
+                go on from the second.
 
         The network's nodes hold the returned rollout's final values, not the last one run.
         """
         best, far, count, bound = None, np.inf, 0, self._bound
         if points is not None and bound and bound[0].toward is not None:  # the common case: one compiled call
-            best, count = bound[0].toward(points, self.start), 1
+            best, count = tried if tried is not None else bound[0].toward(points, self.start), 1
             if best.reached:
                 return best
             far = rollout_shortfall(best)

@@ -34,6 +34,7 @@ from pmp_schema.network.contributions import (
     Contribution,
     VirtualTrajectory,
 )
+from pmp_schema.network.contributions.goals import is_point
 from pmp_schema.network.rollout import Rollout
 from pmp_schema.network.settings import RelaxationSettings
 from pmp_schema.robots import checks as body_checks
@@ -241,7 +242,12 @@ class BodySchema:
         key = self._arguments_key(targets, q0, duration, fields, mode, settings, retries, engine)
         kept = self._by_arguments.get(key) if key is not None else None
         if kept is not None and (points := self._points(targets)) is not None:  # these arguments checked before
-            return kept[0].relax(points=points)
+            prepared = kept[0]
+            first = prepared.first
+            if first is None:
+                return prepared.relax(points=points)
+            r = first(points, prepared.start)  # the common case: one compiled call (PreparedReach.relax's first)
+            return r if r.reached else prepared.relax(points=points, tried=r)
         if not isinstance(mode, str) or mode not in MODES:
             raise InvalidParameterError(f"mode must be one of {sorted(MODES)}, got {mode!r}")
         arguments.relax_arguments(self, q0=q0, duration_s=duration, fields=fields, settings_=settings,
@@ -278,8 +284,8 @@ class BodySchema:
             start = q0.tobytes()
         else:
             return None
-        return (tuple(targets), start, duration, tuple(map(id, fields)), mode, id(settings), retries, engine,
-                self._posture_stiffness)
+        return (tuple(targets), start, duration, tuple([id(f) for f in fields]) if fields else (), mode, id(settings),
+                retries, engine, self._posture_stiffness)
 
     def _keep_arguments(self, key: tuple, prepared: PreparedReach, fields: tuple, settings: object) -> None:
         """Keep the prepared reach of checked arguments under their :meth:`_arguments_key` (hashable fields only)."""
@@ -295,6 +301,9 @@ class BodySchema:
         """The checked positions (m) of targets that are all points (None if one is a pose), effectors known."""
         out = []
         for e, value in targets.items():
+            if is_point(value):  # the common case, without the calls of poses.parts
+                out.append(value)
+                continue
             position, rotation = poses.parts(e, value)
             if rotation is not None:
                 return None

@@ -16,20 +16,40 @@ from pmp_schema.errors import InvalidParameterError, InvalidTargetError
 from pmp_schema.network.contributions.base import BoundContribution, Contribution, FieldContext, Task
 from pmp_schema.network.paths import point_at
 
+_FLOAT = np.dtype(float)
 
-def as_point(value: object, *, what: str) -> np.ndarray:
-    """A finite 3-vector, or :class:`InvalidTargetError` naming ``what`` and the bad value."""
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidTargetError(f"{what} must be a 3-vector (m), got {value!r}") from exc
+
+def as_point(value: object, *, what: str, of: str | None = None) -> np.ndarray:
+    """A finite 3-vector, or :class:`InvalidTargetError` naming ``what`` and the bad value.
+
+    ``of``: a name whose repr follows ``what`` in the message (put together only for an error).
+    """
+    if is_point(value):
+        return value
+    if type(value) is np.ndarray and value.dtype is _FLOAT:  # np.asarray would return it
+        arr = value
+    else:
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise InvalidTargetError(f"{_named(what, of)} must be a 3-vector (m), got {value!r}") from exc
     if arr.shape != (3,):
-        raise InvalidTargetError(f"{what} must be a 3-vector (m), got shape {arr.shape}: {value!r}")
+        raise InvalidTargetError(f"{_named(what, of)} must be a 3-vector (m), got shape {arr.shape}: {value!r}")
     if not math.isfinite(math.hypot(*arr.tolist())):  # one test for the common case: finite, and so is its norm
         if not np.all(np.isfinite(arr)):
-            raise InvalidTargetError(f"{what} must be finite, got {arr.tolist()}")
-        _check_distance(arr.reshape(1, 3), what=what)
+            raise InvalidTargetError(f"{_named(what, of)} must be finite, got {arr.tolist()}")
+        _check_distance(arr.reshape(1, 3), what=_named(what, of))
     return arr
+
+
+def is_point(value: object) -> bool:
+    """Whether ``value`` is what :func:`as_point` returns unchanged: a float ndarray of shape (3,), finite in norm."""
+    return (type(value) is np.ndarray and value.dtype is _FLOAT and value.shape == (3,)
+            and math.isfinite(math.hypot(*value.tolist())))
+
+
+def _named(what: str, of: str | None) -> str:
+    return what if of is None else f"{what} {of!r}"
 
 
 def _check_distance(points: np.ndarray, *, what: str) -> None:

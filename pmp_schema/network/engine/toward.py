@@ -3,17 +3,17 @@
 A plan of fixed position targets and its compiled arrays do not depend on where the targets are
 (:meth:`~pmp_schema.network.engine.bound.BoundNetwork.retargeted`). :class:`Toward` binds the compiled
 call's arguments and the verdict's parts once; each relaxation then costs the compiled call
-(:func:`~pmp_schema.network.engine.compiled.relax_measured`, which measures the final errors as a
-row of a batch does), the verdict on those errors and the rollout object. The rollout's other
-trajectories are built when first read (:meth:`~pmp_schema.network.rollout.Rollout.lazy`), from
-the same compiled call run again and the plan retargeted then. A plan with volume fields gets its
-exact collision verdict on every movement (:mod:`~pmp_schema.network.engine.collision_verdicts`),
-its check bound once with the plan.
+(:func:`~pmp_schema.network.engine.compiled.relax_measured`, which measures the final errors and
+gives the verdict as a row of a batch does, into one array) and the rollout object. The rollout's
+``t``, ``q``, ``q_final`` and ``error`` are views of that array made when first read
+(:data:`~pmp_schema.network.rollout.VIEWS`); its other trajectories are built when first read
+(:meth:`~pmp_schema.network.rollout.Rollout.lazy`), from the same compiled call run again and the
+plan retargeted then. A plan with volume fields gets its exact collision verdict on every movement
+(:mod:`~pmp_schema.network.engine.collision_verdicts`), its check bound once with the plan.
 """
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Sequence
 
 import numpy as np
@@ -55,6 +55,7 @@ class Toward:
         grid, float_settings, int_settings = compiled.settings_arrays(settings, float(duration), plan.stops,
                                                                       plan.speed is not None)
         self._head = (cp.kin, cp.support, cp.frames, plan.joints, cp.goals)
+        self._plan_arrays = (*self._head, cp.limits, cp.tolerances, grid, float_settings, int_settings, cp.volume)
         self._limits, self._tail = cp.limits, (grid, float_settings, int_settings, cp.volume)
         self._effectors = tuple([t.effector for t in plan.tasks])
         self._one = self._effectors[0] if len(self._effectors) == 1 else None  # one task: its effector
@@ -62,6 +63,11 @@ class Toward:
         self._fixed = {"joint_names": plan.network.joint_names, "tolerance": settings.position_tolerance,
                        "angle_tolerance": settings.angle_tolerance}  # what every rollout of these reaches shares
         self._keep = grid.shape[0] > KEEP_SAMPLES
+        # relax_measured's one array: the errors, q_final, then room for every sample's t and q
+        self._tasks, self._nq = len(self._effectors), plan.model.nq
+        cap = int(compiled.capacity(grid, int_settings))
+        self._samples = self._tasks + self._nq + cap  # where the configurations start
+        self._size = self._samples + cap * self._nq
         self._hold = plan.network.hold  # the work units' nodes hold the last rollout
         self._check = collision_check(plan.network, plan.contributions) if plan.contacts else None
         # the arguments' kinds are the same on every call (the plan's arrays; targets, pulls and q0 contiguous
@@ -82,24 +88,41 @@ class Toward:
         else:
             true = np.concatenate(targets)
             pulls = np.concatenate([pull_point(p) for p in targets])
+        eager = self._fixed.copy()  # a new dict, the rollout's own
+        eager["angle_error"] = {}
         if self._keep:
             out = self._relax_arrays(*self._head, pulls, self._limits, q0, *self._tail)
             n = out[0]
-            ts, qs, q_final = out[1][:n], out[2][:n], out[2][n - 1].copy()
-            errors = compiled.measure(self._head[4], true, out)
-            parts = functools.partial(self._built, true, out)
-        else:
-            ts, qs, q_final, errors = self._relax_measured(*self._head, pulls, true, self._limits, q0, *self._tail)
-            parts = functools.partial(self._trajectories, true, pulls, q0)
-        errors = errors.tolist()
-        error = {self._one: errors[0]} if self._one is not None else dict(zip(self._effectors, errors, strict=True))
-        eager = {"t": ts, "q": qs, "error": error, "reached": reached(errors, self._tolerances), "q_final": q_final,
-                 "angle_error": {}, **self._fixed}
+            eager["t"], eager["q"], eager["q_final"] = out[1][:n], out[2][:n], out[2][n - 1].copy()
+            errors = compiled.measure(self._head[4], true, out).tolist()
+            eager["error"], eager["reached"] = self._errors(errors), reached(errors, self._tolerances)
+            parts, args = self._built, (true, out)
+        else:  # t, q, q_final and the errors stay in the call's one array until read (Rollout.VIEWS)
+            out = np.empty(self._size)
+            n, eager["reached"] = self._relax_measured(*self._plan_arrays, pulls, true, q0, out)
+            parts, args = self._parts, (true, pulls, q0, n, out)
+            if self._check is not None:
+                eager.update(self._views(n, out))
         if self._check is not None:
-            eager.update(collision_fields(self._check(qs), eager["reached"]))
-        rollout = Rollout.lazy(parts, eager)
+            eager.update(collision_fields(self._check(eager["q"]), eager["reached"]))
+        rollout = Rollout.lazy(parts, eager, *args)
         self._hold(rollout)
         return rollout
+
+    def _errors(self, errors: list[float]) -> dict[str, float]:
+        """Effector -> its final error (m), from the tasks' in the order of ``plan.tasks``."""
+        return {self._one: errors[0]} if self._one is not None else dict(zip(self._effectors, errors, strict=True))
+
+    def _views(self, n: int, out: np.ndarray) -> dict:
+        """t, q, q_final and error of a rollout: views of the array ``compiled.relax_measured`` filled."""
+        tasks, nq, at = self._tasks, self._nq, self._samples
+        return {"t": out[tasks + nq : tasks + nq + n], "q": out[at : at + n * nq].reshape(n, nq),
+                "q_final": out[tasks : tasks + nq], "error": self._errors(out[:tasks].tolist())}
+
+    def _parts(self, true: np.ndarray, pulls: np.ndarray, q0: np.ndarray, n: int, out: np.ndarray, *,
+               views: bool = False) -> dict:
+        """A rollout's lazy fields: its :data:`~pmp_schema.network.rollout.VIEWS`, or its other trajectories."""
+        return self._views(n, out) if views else self._trajectories(true, pulls, q0)
 
     def _trajectories(self, true: np.ndarray, pulls: np.ndarray, q0: np.ndarray) -> dict:
         """The rollout's other trajectories: the samples of the same compiled call again, on the retargeted plan."""
