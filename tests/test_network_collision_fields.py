@@ -14,6 +14,7 @@ from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.contributions import FieldContext
 from pmp_schema.network.engine.relaxation import collision_verdict
 from pmp_schema.network.rollout import Rollout
+from pmp_schema.recalibration import WHAT
 from pmp_schema.robots.collision_spheres import fit, random_surface, surface_points
 
 TABLE_TOP = -0.13
@@ -234,7 +235,8 @@ def test_bad_collision_fields_are_refused() -> None:
 
 @pytest.mark.slow
 def test_batches_and_maps_carry_the_collision_verdicts(panda: pmp.robots.Body) -> None:
-    """Targets by the panda's base: reached through its own links without the field, never with it."""
+    """Targets by the panda's base: reached through its own links without the field; with it, the one inside
+    the base column not at all, the one beside it only when its spheres are recalibrated there, collision-free."""
     schema = pmp.BodySchema(panda)
     effector = panda.effectors[0]
     points = np.array([[0.05, 0.0, 0.15], [0.0, 0.08, 0.3], [0.4, 0.0, 0.4]])
@@ -245,7 +247,10 @@ def test_batches_and_maps_carry_the_collision_verdicts(panda: pmp.robots.Body) -
     kept = schema.reach_many({effector: points}, fields=[pmp.fields.SelfCollision()], rollouts=True)
     np.testing.assert_array_equal(kept.collision_free, [r.collision_free for r in kept.rollouts])
     np.testing.assert_array_equal(kept.min_distance, [r.min_distance for r in kept.rollouts])
-    assert kept.reached.tolist() == [False, False, True]
+    assert kept.reached.tolist()[0::2] == [False, True]
+    for r in kept.rollouts:  # reached: every sample clear of every pair by coal, whatever the field saw
+        assert not r.reached or not any([panda.self_collisions(q) for q in r.q])
+    assert not kept.reached[1] or WHAT in kept.rollouts[1].changed
     assert np.all(kept.min_distance[kept.reached] >= 0)
     bounds = ((0.0, 0.05), (0.0, 0.08), (0.15, 0.3))
     m = pmp.maps.reachability(schema, effector, bounds=bounds, resolution=0.2, self_collision=True)
