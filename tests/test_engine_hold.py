@@ -1,5 +1,5 @@
 """The terminal hold settles residuals, stops where the joints leave no way down the error, and with contact rows
-never leaps (both loops of the engine alike)."""
+never leaps and never goes up the error (both loops of the engine alike)."""
 
 from dataclasses import replace
 
@@ -31,21 +31,37 @@ def stroke():
     return schema, fields
 
 
-def _follow(schema, fields):
-    return schema.follow({"l_hand": STROKE}, q0=START, duration=0.5, fields=fields)
+def _follow(schema, fields, **settings):
+    st = pmp.network.RelaxationSettings(steps=50, tracking_rate=500.0, **settings) if settings else None
+    return schema.follow({"l_hand": STROKE}, q0=START, duration=0.5, fields=fields, settings=st)  # follow's own
 
 
 def test_the_hold_with_contacts_moves_no_joint_further_than_its_bound(stroke, monkeypatch) -> None:
     schema, fields = stroke
     fast = _follow(schema, fields)
     assert not fast.reached  # the stroke is not followed: the flow ends behind its path, and says so
-    assert float(np.max(np.abs(fast.q[-1] - fast.q[-2]))) <= kernels.GN_STEP
+    at_t = float(_follow(schema, fields, terminal_iterations=0).error["l_hand"])  # where the hold began
+    assert float(fast.error["l_hand"]) <= at_t  # the hold goes down the error or stays
+    steps, bounded_into = [], kernels.bounded_into
+
+    def recorded(q, new, limit):  # each of the Python loop's hold steps, as long as it is taken
+        out = bounded_into(q, new, limit)
+        steps.append((out, float(np.max(np.abs(new - q)))))
+        return out
+
+    monkeypatch.setattr(kernels, "bounded_into", recorded)
     monkeypatch.setattr(compiled, "loop_arrays", lambda *args: None)
     schema._prepared.clear()
     slow = _follow(schema, fields)
     np.testing.assert_array_equal(fast.t, slow.t)
     np.testing.assert_allclose(fast.q, slow.q, rtol=0, atol=1e-9)
     bound = kernels.GN_STEP
+    assert any(long for long, _ in steps)  # the hold had a step to shorten
+    assert max(size for _, size in steps) <= bound + 1e-12
+    monkeypatch.setattr(kernels, "bounded_into", bounded_into)
+    monkeypatch.setattr(kernels, "descends", lambda err, err_new: True)  # every shortened step taken
+    schema._prepared.clear()
+    assert float(_follow(schema, fields).error["l_hand"]) > at_t + 1e-3  # the shortened step leads off the path
     monkeypatch.setattr(kernels, "GN_STEP", np.inf)  # the Python loop's hold unbounded: the leap the bound stops
     schema._prepared.clear()
     leapt = _follow(schema, fields)

@@ -295,14 +295,17 @@ def relax_into(
         if kernels.settled(err, limits):
             break
         damping = kernels.gauss_newton_damping(err, levenberg)
+        shortened = False
         if items:
             volume_step_into(kin, volume, vw, jacs[n - 1], joints, 1.0, damping, err, 0.0, tau, q, passes, stops,
                              step_ws, hjac, herr, new)
-            if kernels.bounded_into(q, new, kernels.GN_STEP):  # as the Python loop's hold: a leap along
-                if deepest_into(kin, volume, q, vw) > CONTACT_TOLERANCE:  # a contact row, not a settling
-                    _onto_contacts(kin, support, frames, weights, kinds, joints, volume, vw, passes, stops, step_ws,
-                                   hjac, herr, ws, q, xs[n - 1], jacs[n - 1], rs[n - 1])
-                    qs[n - 1], moved = q, True
+            # as the Python loop's hold: a step beyond the bound is shortened to it; from inside a contact
+            # it is a leap along a contact row, not a settling: the hold ends pressed back onto the contact
+            shortened = kernels.bounded_into(q, new, kernels.GN_STEP)
+            if shortened and deepest_into(kin, volume, q, vw) > CONTACT_TOLERANCE:
+                _onto_contacts(kin, support, frames, weights, kinds, joints, volume, vw, passes, stops, step_ws,
+                               hjac, herr, ws, q, xs[n - 1], jacs[n - 1], rs[n - 1])
+                qs[n - 1], moved = q, True
                 break
         else:
             kernels.robust_step_into(jacs[n - 1], joints, 1.0, damping, rows, err, 0.0, tau, q, passes, stops,
@@ -313,6 +316,11 @@ def relax_into(
             _onto_contacts(kin, support, frames, weights, kinds, joints, volume, vw, passes, stops, step_ws, hjac,
                            herr, ws, new, xs[n - 1], jacs[n - 1], rs[n - 1])
             if deepest_into(kin, volume, new, vw) > CONTACT_TOLERANCE:  # not pressed back out: not taken
+                _pose(kin, support, frames, weights, kinds, q, ws, xs[n - 1], jacs[n - 1], rs[n - 1])
+                break
+        if shortened:  # no longer Gauss-Newton's step: taken only where it goes down the error
+            _error(goals, rotations, target, duration, xs[n - 1], rs[n - 1], refs, long_way, e3, err_new)
+            if not kernels.descends(err, err_new):
                 _pose(kin, support, frames, weights, kinds, q, ws, xs[n - 1], jacs[n - 1], rs[n - 1])
                 break
         q[:] = new

@@ -228,11 +228,21 @@ def stalled(q: np.ndarray, new: np.ndarray, err: np.ndarray) -> bool:  # pragma:
 #: m^2 per unit admittance: keeps a Gauss-Newton step (the interval that ends at T) well posed at singularities.
 GN_DAMPING = 1e-6
 #: rad (m for a prismatic joint): the most any joint moves in one step of the terminal hold of a plan with
-#: contact rows; a hold that would move further ends, its contacts pressed back (the hold is there for
-#: sub-millimetre residuals). Its damping is tiny, and a contact row nearly parallel to the task rows turns
+#: contact rows; a longer step is shortened to it and taken only where it goes down the error
+#: (:func:`descends`). Its damping is tiny, and a contact row nearly parallel to the task rows turns
 #: a residual of centimetres into a step of radians (measured on the iCub: 2.6 rad of the torso and arm,
 #: the hand flung 0.3 m, in the hold of a push stroke 77 mm behind its path).
 GN_STEP = 0.2
+
+
+@kernel
+def descends(err: np.ndarray, err_new: np.ndarray) -> bool:  # pragma: no cover
+    """Whether the task error ``err_new`` (m, weighted rad) is smaller than ``err`` (sum of squares)."""
+    before, after = 0.0, 0.0
+    for i in range(err.shape[0]):
+        before += err[i] * err[i]
+        after += err_new[i] * err_new[i]
+    return after < before
 
 
 @kernel

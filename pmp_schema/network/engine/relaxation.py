@@ -273,10 +273,15 @@ def _hold(plan: BoundNetwork, solver: Solver, out: Samples, duration: float, st:
 
     Gauss-Newton steps while the residual is above 0.9 of the tolerance (sub-millimetre motion),
     up to a step shorter than :data:`~pmp_schema.network.engine.kernels.STALL` of the error; with
-    contacts, it ends before a step that would move a joint further than
-    :data:`~pmp_schema.network.engine.kernels.GN_STEP`, and before one that ends inside a contact
-    that three Gauss-Newton steps cannot press it back out of (a random restart of an iCub arm had
-    ended 6 mm inside a sphere's clearance at t = T).
+    contacts, no step moves a joint further than :data:`~pmp_schema.network.engine.kernels.GN_STEP`:
+    a longer one is shortened to it and taken only where it goes down the error, each checked against
+    the contacts where it ends as the relaxation's own steps are (from inside a contact the hold ends
+    instead, pressed back onto it),
+    and the hold ends before a step that ends inside a contact that three Gauss-Newton steps cannot
+    press it back out of (a random restart of an iCub arm had ended 6 mm inside a sphere's clearance
+    at t = T). A hold that ended at its first long step had left 27 of 100 xarm reaches with
+    SelfCollision 5-90 cm short at T, no pair near, for a retry (9 after; 39 with the whole hold
+    bounded by GN_STEP instead of each step).
     """
     q, pose = out.q[-1], out.pose[-1]
     moved, limits = False, plan.hold_limits(st.position_tolerance, st.angle_tolerance)
@@ -286,10 +291,12 @@ def _hold(plan: BoundNetwork, solver: Solver, out: Samples, duration: float, st:
             break
         new = step(plan, solver, q, pose, err, 0.0, plan.zero, 1.0, kernels.gauss_newton_damping(err, st.levenberg),
                    passes=st.limit_passes)
-        if plan.contacts and kernels.bounded_into(q, new, kernels.GN_STEP):
-            if _breaks_contact(plan, q):  # a contact row nearly along a task row: a leap, not a settling
-                q, pose = _onto_contacts(plan, solver, q, pose, st)
-                moved = True
+        # a step beyond the bound is shortened to it; from inside a contact it is a leap along a contact
+        # row, not a settling: the hold ends pressed back onto the contact
+        shortened = bool(plan.contacts) and kernels.bounded_into(q, new, kernels.GN_STEP)
+        if shortened and _breaks_contact(plan, q):
+            q, pose = _onto_contacts(plan, solver, q, pose, st)
+            moved = True
             break
         still = kernels.stalled(q, new, err)
         pressed, pressed_pose = new, plan.pose(new)
@@ -298,6 +305,9 @@ def _hold(plan: BoundNetwork, solver: Solver, out: Samples, duration: float, st:
             if _breaks_contact(plan, pressed):  # not pressed back out: the step is not taken, the hold ends
                 plan.pose(q)
                 break
+        if shortened and not kernels.descends(err, plan.error(duration, pressed_pose)):  # not Gauss-Newton's step
+            plan.pose(q)  # taken only where it goes down the error
+            break
         q, pose, moved = pressed, pressed_pose, True
         if still:  # the joints left no way down the error (kernels.STALL)
             break
