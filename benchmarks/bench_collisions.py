@@ -18,20 +18,26 @@ Measured (100 targets, one run, compiled kernels, a loaded 2-core machine): Self
 the plain reach of the same targets; cost ratio of the totals (mean) and of the medians.
 
     case           plain: reached finals/samples in | SelfCollision: reached finals/samples in  mean  median
-    panda                  100 %      1 /  29       |                100 %      0 / 0             8.2x   2.6x
-    ur5                    100 %      3 /  58       |                100 %      0 / 0             1.9x   3.4x
-    kinova                 100 %      8 /  80       |                100 %      0 / 0             3.9x   2.5x
-    xarm                   100 %      1 / 147       |                 99 %      0 / 0            28.5x   4.1x
-    z1                     100 %      2 / 158       |                100 %      0 / 0             6.2x   3.0x
-    iCub bimanual          100 %     77 / 428       |                 83 %      1 / 60          745x   124x
+    panda                  100 %      1 /  29       |                100 %      0 / 0             4.0x   2.6x
+    ur5                    100 %      3 /  58       |                100 %      0 / 0             3.9x   3.1x
+    kinova                 100 %      8 /  80       |                100 %      0 / 0             7.6x   3.2x
+    xarm                   100 %      1 / 147       |                 99 %      0 / 0            11.2x   3.7x
+    z1                     100 %      2 / 158       |                100 %      0 / 0             3.2x   2.5x
+    iCub bimanual          100 %     77 / 428       |                 88 %      1 / 60         1408x   435x
 
+Another run of the same arms: medians 2.7, 2.8, 3.2, 4.5 and 1.5x (the medians move by some 0.5x
+between runs on this machine). Before the terminal hold with contacts shortened its long steps
+instead of ending at them (``network/engine/relaxation.py:_hold``), 35 of the xarm's
+100 reaches with the field had needed a retry (10 of the plain reaches; 9 after) and the medians
+were 2.6, 3.4, 2.5, 4.1 and 3.0x, the means 8.2, 1.9, 3.9, 28.5 and 6.2x; the iCub reached 82-83 %.
 (The means: a few reaches of the 100 take most of the time, a miss with its retries.) The iCub
 bimanual reaches with the field reached 40 % of 30 targets (1 final posture, 62 samples in
 collision) before each link pair's spheres had their measured slack
 (:mod:`pmp_schema.robots.sphere_slack`): its spheres measured its arms and hips 30-50 mm closer to
 its chest than coal did, and the field with a 10 mm margin held them 40-60 mm off. With the slack, 60
 % of those 30; with the recalibrated retries (:mod:`pmp_schema.recalibration`), 83 % of 100, 0.5 s
-per reach on average. Its misses: 13 of the 17 end 1-62 mm short after the recalibrated rounds, with
+per reach on average; with the hold's shortened steps, 88 %. Its misses (at 83 %): 13 of the 17 end
+1-62 mm short after the recalibrated rounds, with
 the right shoulder's link and upper arm inside the field's margin (their clearance, set by the
 shoulder's joints, is under 10 mm in 76 % of the arm's configurations and 1.4 mm at the start); 3
 end 117-257 mm short (not recalibrated: beyond 10 cm); 1 reaches its target through a collision
