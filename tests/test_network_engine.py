@@ -132,6 +132,7 @@ def test_every_step_of_the_engine_equals_the_graph_walk(schemas, robot: str, see
 @pytest.mark.parametrize("robot", ["icub", "panda"])
 @settings(max_examples=8, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1))
+@example(seed=476)  # iCub: the joints apart by 3.2e-5 rad along the arms' null space at T
 def test_engine_equals_the_graph_walk_at_every_sample(schemas, robot: str, seed: int) -> None:
     """Whole covert rollouts from random starts: the two engines agree at every sample.
 
@@ -147,7 +148,9 @@ def test_engine_equals_the_graph_walk_at_every_sample(schemas, robot: str, seed:
     (above), to 1e-9. And a contact row is an inequality (dropped when its multiplier would pull the
     point into the obstacle): a decision at a threshold that round-off can take one step apart in the
     two engines, measured up to 1.02e-5 rad on 2 of 153 values of one iCub rollout, which meet again
-    at the next samples; hence 3e-5 with an obstacle.
+    at the next samples; hence 3e-5 with an obstacle. In the joints, 1e-4: the Gauss-Newton step at
+    T amplifies that round-off along the arms' null space (seed 476: 3.2e-5 rad in one joint at the
+    last two samples, the hands equal to 1e-12).
     """
     body, schema = schemas[robot]
     rng = np.random.default_rng(seed)
@@ -155,12 +158,12 @@ def test_engine_equals_the_graph_walk_at_every_sample(schemas, robot: str, seed:
     target = schema.forward(body.random_configuration(rng))
     e = schema.effectors[0]
     sphere = Obstacle.sphere(0.5 * (schema.forward(q0)[e] + target[e]), 0.03)
-    for fields, tol in (((), 1e-8), ((sphere,), 3e-5)):
+    for fields, tol, joint_tol in (((), 1e-8, 1e-8), ((sphere,), 3e-5, 1e-4)):
         # the covert grid alone: a retry's 100-step overt grid is the sensitive path described above
         fast = schema.reach(target, q0=q0, fields=fields, retries=0)
         slow = schema.reach(target, q0=q0, fields=fields, retries=0, engine="reference")
         np.testing.assert_allclose(fast.t, slow.t, atol=1e-12)
-        np.testing.assert_allclose(fast.q, slow.q, rtol=0, atol=tol)
+        np.testing.assert_allclose(fast.q, slow.q, rtol=0, atol=joint_tol)
         np.testing.assert_allclose(fast.tau, slow.tau, rtol=1e-7, atol=1e3 * tol)
         for eff in schema.effectors:
             np.testing.assert_allclose(fast.x[eff], slow.x[eff], rtol=0, atol=tol)
