@@ -20,14 +20,17 @@ import numpy as np
 from pmp_schema.errors import InvalidParameterError, InvalidTypeError, LimitExceededError, PmpError
 
 
-def finite_vector(value: object, n: int, what: str, *, error: type[PmpError] = InvalidParameterError) -> np.ndarray:
-    """``value`` as a float array of shape (n,), or ``error`` naming ``what`` and the bad value."""
+def finite_vector(value: object, n: int | None, what: str, *,
+                  error: type[PmpError] = InvalidParameterError) -> np.ndarray:
+    """``value`` as a float array of shape (n,) (n None: any length but 0), or ``error`` naming ``what`` and it."""
+    count = "one or more" if n is None else str(n)
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise error(f"{what} must be {n} finite numbers, got {value!r}") from None
-    if arr.shape != (n,) or not np.all(np.isfinite(arr)):
-        raise error(f"{what} must be {n} finite numbers, got {value!r}")
+        raise error(f"{what} must be {count} finite numbers, got {value!r}") from None
+    shaped = arr.ndim == 1 and arr.size > 0 if n is None else arr.shape == (n,)
+    if not shaped or not np.all(np.isfinite(arr)):
+        raise error(f"{what} must be {count} finite numbers, got {value!r}")
     return arr
 
 

@@ -23,7 +23,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import tempfile
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,6 +32,7 @@ import numpy as np
 import pinocchio as pin
 
 from pmp_schema.errors import RobotLoadError
+from pmp_schema.files import atomic_write
 from pmp_schema.robots.collisions import Collider, link_name
 
 
@@ -160,16 +160,18 @@ def _key(body: Body, geom: pin.GeometryModel, srdf: Path | None, samples: int, s
     return h.hexdigest()[:32]
 
 
-def _write_atomic(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+def write_cache(path: Path, text: str) -> None:
+    """Keeps ``text`` at ``path`` in the cache, atomically; a cache that cannot be written is left as it is.
+
+    What is cached can be computed again (a read-only home only costs the computing): the file is
+    written all or nothing, not flushed to the disk.
+    """
+    data = text.encode()
     try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+        path.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write(path, lambda f: f.write(data), durable=False)
+    except OSError:
+        pass
 
 
 def _from_json(text: str, n_geoms: int, srdf: Path | None) -> CollisionPairs | None:
@@ -230,8 +232,5 @@ def compute(body: Body, geom: pin.GeometryModel, *, samples: int = SAMPLES, seed
     if cache:
         text = json.dumps({"active": active.tolist(), "samples": samples, "seed": seed,
                            "disabled": [[a, b, r] for (a, b), r in disabled.items()]})
-        try:
-            _write_atomic(path, text)
-        except OSError:  # a read-only home: the pairs are still right, only not kept
-            pass
+        write_cache(path, text)
     return out

@@ -29,10 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
-from pmp_schema.files import atomic_write
 from pmp_schema.network.contributions.volume import Volume
 from pmp_schema.robots.collision_check import SphereBounds
-from pmp_schema.robots.collision_pairs import Body, cache_dir
+from pmp_schema.robots.collision_pairs import Body, cache_dir, write_cache
 from pmp_schema.robots.collisions import Collider
 
 #: m: a sample measures a pair whose exact distance is below this (and not negative).
@@ -140,7 +139,7 @@ class Calibration:
         if slack is None:
             slack = self.measure(samples=samples, seed=seed)
             if cache:
-                _write(path, slack)
+                write_cache(path, json.dumps({"slack": slack.tolist()}))
         return slack[self.owners]
 
 
@@ -162,11 +161,3 @@ def _read(path: Path, n_pairs: int) -> np.ndarray | None:
         return None
     return slack if slack.shape == (n_pairs,) and np.all(np.isfinite(slack)) and np.all(slack >= 0) else None
 
-
-def _write(path: Path, slack: np.ndarray) -> None:
-    text = json.dumps({"slack": slack.tolist()}).encode()
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        atomic_write(path, lambda f: f.write(text), durable=False)
-    except OSError:  # a read-only home: the slacks are still right, only not kept
-        pass

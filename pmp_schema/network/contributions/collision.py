@@ -33,15 +33,6 @@ from pmp_schema.network.contributions.volume import (
 )
 
 
-def _numbers(value: object) -> bool:
-    """Whether ``value`` reads as an array of floats."""
-    try:
-        np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        return False
-    return True
-
-
 def needs_volume(ctx: FieldContext, what: str) -> Volume:
     """The context's volume, or a clear error for a body without collision geometry."""
     volume = getattr(ctx, "volume", None)
@@ -78,14 +69,9 @@ class SelfCollision(Contribution):
         if not isinstance(self.calibrated_at, (tuple, list)):
             raise InvalidParameterError(f"SelfCollision calibrated_at must be a sequence of configurations, got "
                                         f"{type(self.calibrated_at).__name__}")
-        postures = []
-        for k, q in enumerate(self.calibrated_at):
-            arr = np.asarray(q, dtype=float) if _numbers(q) else None
-            if arr is None or arr.ndim != 1 or not arr.size or not np.all(np.isfinite(arr)):
-                raise InvalidParameterError(f"SelfCollision calibrated_at[{k}] must be a configuration of finite "
-                                            f"numbers, got {q!r}")
-            postures.append(tuple(arr.tolist()))
-        object.__setattr__(self, "calibrated_at", tuple(postures))  # hashable: its plans are kept like any field's
+        postures = tuple(tuple(checks.finite_vector(q, None, f"SelfCollision calibrated_at[{k}]").tolist())
+                         for k, q in enumerate(self.calibrated_at))
+        object.__setattr__(self, "calibrated_at", postures)  # hashable: its plans are kept like any field's
 
     def bind(self, ctx: FieldContext) -> BoundContribution:
         """The repulsion of the pairs near each other and their hard rows, on the pairs the network moves."""
@@ -119,7 +105,6 @@ class SelfCollision(Contribution):
 
         return BoundContribution(torque=torque if self.stiffness > 0 else None, contacts=contacts,
                                  volume=geometry.items(self))
-
 
     def slack(self, volume: Volume, nq: int) -> np.ndarray:
         """Per sphere pair of the volume: its slack (m), the largest of the table's and those at ``calibrated_at``.
