@@ -68,7 +68,7 @@ class Rollout:
             A movement that is not collision free is not ``reached``.
         min_distance: the smallest signed distance (m) of the exact geometry over the samples (to
             itself and those obstacles): exact when negative (the deepest penetration); for a
-            collision-free movement a lower bound >= 0 from the fitted spheres (exact clearances:
+            collision-free movement a lower bound >= 0 from the fitted spheres and the hulls (exact clearances:
             ``body.distances(q)``); None unchecked, or with nothing left to measure (every guarded
             pair in contact at the start, left out).
 

@@ -15,9 +15,10 @@ import pinocchio as pin
 from pmp_schema.jit import DirectCall, kernel
 from pmp_schema.network.contributions import Obstacle
 from pmp_schema.network.contributions.volume import Volume
-from pmp_schema.network.engine.volume_kernels import centres_over
+from pmp_schema.network.engine.volume_kernels import centres_into, centres_over
 from pmp_schema.network.kinematics import program_for
 from pmp_schema.robots.collisions import Collider
+from pmp_schema.robots.hull_support import separation, supports
 
 
 def obstacle_shape(obstacle: Obstacle) -> tuple[object, pin.SE3]:
@@ -46,16 +47,17 @@ def _guarded_objects(collider: Collider, obstacle: Obstacle) -> np.ndarray:
 
 @kernel
 def pair_bounds_into(c: np.ndarray, pairs: np.ndarray, reach: np.ndarray, starts: np.ndarray, ids: np.ndarray,
-                     out: np.ndarray) -> None:  # pragma: no cover
+                     out: np.ndarray, nearest: np.ndarray) -> None:  # pragma: no cover
     """Per configuration n and pair k of the collider, the least gap of its sphere pairs into ``out[n, ids[k]]`` (m).
 
     ``c`` (N, S, 3) the spheres' centres, ``pairs`` (P, 2) the sphere pairs sorted by the collider's
-    pair, ``starts`` the first of each, ``reach`` (P,) the radii and pads each pair's distance loses.
+    pair, ``starts`` the first of each, ``reach`` (P,) the radii and pads each pair's distance loses;
+    ``nearest[n, k]`` the sphere pair with that gap (-1: none).
     """
     for n in range(c.shape[0]):
         for k in range(starts.shape[0]):
             end = starts[k + 1] if k + 1 < starts.shape[0] else pairs.shape[0]
-            best = np.inf
+            best, which = np.inf, -1
             for p in range(starts[k], end):
                 a, b = pairs[p, 0], pairs[p, 1]
                 d0, d1, d2 = c[n, a, 0] - c[n, b, 0], c[n, a, 1] - c[n, b, 1], c[n, a, 2] - c[n, b, 2]
@@ -63,25 +65,43 @@ def pair_bounds_into(c: np.ndarray, pairs: np.ndarray, reach: np.ndarray, starts
                 limit = best + reach[p]
                 if limit <= 0.0 or bound >= limit * limit:  # no nearer than the best so far: no root taken
                     continue
-                best = min(best, np.sqrt(bound) - reach[p])
+                gap = np.sqrt(bound) - reach[p]
+                if gap < best:
+                    best, which = gap, p
             out[n, ids[k]] = best
+            nearest[n, k] = which
 
 
 @kernel
 def movement_bounds(kin: tuple, joint: np.ndarray, centre: np.ndarray, places: np.ndarray, qs: np.ndarray,
-                    pairs: np.ndarray, reach: np.ndarray, starts: np.ndarray, ids: np.ndarray,
-                    n_pairs: int) -> tuple:  # pragma: no cover
+                    pairs: np.ndarray, reach: np.ndarray, starts: np.ndarray, ids: np.ndarray, n_pairs: int,
+                    objects: np.ndarray, supports: tuple, within: float) -> tuple:  # pragma: no cover
     """(N, n_pairs) the bounds of :func:`pair_bounds_into` at the configurations ``qs`` (N, nq), and their least (m).
 
-    The spheres placed (:func:`~pmp_schema.network.engine.volume_kernels.centres_over`) and bounded in
-    one call: a movement's verdict enters compiled code once.
+    A bound below ``within`` (m) is raised to the pair's objects' separation along the axis of its
+    nearest spheres (:func:`~pmp_schema.robots.hull_support.separation`) where that is higher:
+    ``objects`` (n_pairs, 4) each pair's two objects and the joints that carry them;
+    ``supports`` their :class:`~pmp_schema.robots.hull_support.Supports`. The spheres placed and
+    bounded in one call: a movement's verdict enters compiled code once.
     """
-    out = np.full((qs.shape[0], n_pairs), np.inf)
-    pair_bounds_into(centres_over(kin, joint, centre, places, qs), pairs, reach, starts, ids, out)
+    n_j, points, point_starts, pads = kin[0].shape[0], supports[0], supports[1], supports[2]
+    jr, jt, c = np.zeros((n_j, 3, 3)), np.zeros((n_j, 3)), np.empty((1, joint.shape[0], 3))
+    out, nearest = np.full((qs.shape[0], n_pairs), np.inf), np.full((1, starts.shape[0]), -1, dtype=np.int64)
     lowest = np.inf
-    for n in range(out.shape[0]):
-        for k in range(n_pairs):
-            lowest = min(lowest, out[n, k])
+    for n in range(qs.shape[0]):
+        centres_into(kin, joint, centre, places, qs[n], jr, jt, c[0])
+        pair_bounds_into(c, pairs, reach, starts, ids, out[n:n + 1], nearest)
+        for k in range(starts.shape[0]):
+            i, p = ids[k], nearest[0, k]
+            if out[n, i] < within and p >= 0:
+                a, b = pairs[p, 0], pairs[p, 1]
+                v0, v1, v2 = c[0, a, 0] - c[0, b, 0], c[0, a, 1] - c[0, b, 1], c[0, a, 2] - c[0, b, 2]
+                d = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+                if d > 1e-9:
+                    out[n, i] = max(out[n, i], separation(jr, jt, points, point_starts, pads, objects[i, 0],
+                                                          objects[i, 2], objects[i, 1], objects[i, 3],
+                                                          v0 / d, v1 / d, v2 / d))
+            lowest = min(lowest, out[n, i])
     return out, lowest
 
 
@@ -90,6 +110,8 @@ class SphereBounds:
 
     The spheres hold every object's surface to within its ``pad`` (measured when they were fitted),
     so the gap between two objects' spheres, less their pads, never exceeds the objects' distance.
+    A movement's bounds below what its check measures are raised to the objects' hulls' separation
+    along their nearest spheres' axis (:mod:`~pmp_schema.robots.hull_support`), also a lower bound.
 
     Args:
         model: the body's Pinocchio model (its compiled kinematics place the spheres).
@@ -119,8 +141,12 @@ class SphereBounds:
         a, b = self.pairs[:, 0], self.pairs[:, 1]  # per sphere pair: its radii and its objects' pads (m)
         self.reach = volume.radius[a] + volume.radius[b] + self.pad[volume.owner[a]] + self.pad[volume.owner[b]]
         self._args = (self.kin, self.joint, self.centre, self.places)
+        objects = collider.pairs.astype(np.int64)
+        carriers = np.array([o.parentJoint for o in collider.geom.geometryObjects], dtype=np.int64)
+        hulls = supports(collider.hulls, [o.placement for o in collider.geom.geometryObjects])
         self._pair_args = (self.pairs.astype(np.int64), self.reach, self.pair_starts.astype(np.int64),
-                           self.pair_ids.astype(np.int64), int(self.n_pairs))
+                           self.pair_ids.astype(np.int64), int(self.n_pairs),
+                           np.ascontiguousarray(np.hstack([objects, carriers[objects]])), tuple(hulls))
         self._movement = DirectCall(movement_bounds)  # the same kinds on every call: its arrays, contiguous qs
 
     def centres(self, qs: np.ndarray) -> np.ndarray:
@@ -131,14 +157,19 @@ class SphereBounds:
         """(N, pairs) lower bounds (m) of the collider's pairs' distances at each configuration."""
         out = np.full((len(c), self.n_pairs), np.inf)
         if len(self.pairs):
-            pair_bounds_into(c, self.pairs, self.reach, self.pair_starts, self.pair_ids, out)
+            nearest = np.empty((len(c), len(self.pair_starts)), dtype=np.int64)
+            pair_bounds_into(c, self.pairs, self.reach, self.pair_starts, self.pair_ids, out, nearest)
         return out
 
-    def movement(self, qs: np.ndarray) -> tuple[np.ndarray, float]:
-        """(N, pairs) the bounds of :meth:`self_bounds` at the configurations (N, nq), and the least of them (m)."""
+    def movement(self, qs: np.ndarray, *, within: float = -np.inf) -> tuple[np.ndarray, float]:
+        """(N, pairs) lower bounds (m) of the collider's pairs' distances at configurations (N, nq), and their least.
+
+        Those of :meth:`self_bounds`, each below ``within`` (m) raised to its objects' separation
+        along the axis of their nearest spheres where that is higher.
+        """
         if not len(self.pairs):
             return np.full((len(qs), self.n_pairs), np.inf), np.inf
-        return self._movement(*self._args, np.ascontiguousarray(qs, dtype=float), *self._pair_args)
+        return self._movement(*self._args, np.ascontiguousarray(qs, dtype=float), *self._pair_args, float(within))
 
     def object_bounds(self, c: np.ndarray, obstacle: Obstacle, objects: np.ndarray) -> np.ndarray:
         """(N, objects) lower bounds (m) of the objects' distances to the obstacle's shape (not its margin)."""
@@ -160,8 +191,9 @@ def movement_distance(collider: Collider, qs: np.ndarray, obstacles: Sequence[Ob
     """The smallest signed distance (m) of the geometry to itself and to the obstacles over the configurations.
 
     Exact (coal) when below ``within`` (m), else a lower bound of it that is >= ``within``: every
-    (sample, pair) gets a lower bound from the fitted spheres (one compiled pass over the samples);
-    only those below ``within`` are measured, in the order of their bounds until the next exceeds
+    (sample, pair) gets a lower bound from the fitted spheres, raised below ``within`` to the
+    objects' hulls' separation along their nearest spheres' axis (one compiled pass over the
+    samples); only those still below ``within`` are measured, in the order of their bounds until the next exceeds
     the smallest distance found, through the convex hulls (fast GJK) first and the exact geometry
     where the hulls' distance is below ``within`` and the smallest found. ``collision_free`` (>= 0)
     is exact.
@@ -173,7 +205,7 @@ def movement_distance(collider: Collider, qs: np.ndarray, obstacles: Sequence[Ob
     qs = np.asarray(qs, dtype=float)
     entries, lowest, shapes = [], np.inf, []  # entries: (bound, sample, obstacle or -1, pair or object)
     if self_collision and len(collider.pairs):
-        b, least = bounds.movement(qs)
+        b, least = bounds.movement(qs, within=within)
         if least > max(within, 0.0) and not obstacles:  # nothing touches at the start, nothing to measure
             return float(least)
         close = np.flatnonzero(b[0] <= 0.0)

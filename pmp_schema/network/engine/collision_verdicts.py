@@ -4,11 +4,11 @@ Every sample is checked on the body's exact geometry (the network's volume's ``c
 itself under :class:`~pmp_schema.fields.SelfCollision`, against the shapes of the obstacles that
 guard links. Coal measures only where the fitted spheres (less their pads) may touch: the verdict's
 ``collision_free`` is exact, ``min_distance`` is the exact deepest penetration (negative) of a
-movement that collides and a lower bound (>= 0, from the spheres) of the clearance of one that does
-not (exact clearances: ``body.distances(q)``), None where nothing is left to measure (every guarded
-pair in contact at the start, which the check leaves out). The fields hold the spheres apart by
-their margins, so coal is rarely called (measuring every pair within the margins, a kinova's reach
-took 11 times its relaxation).
+movement that collides and a lower bound (>= 0, from the spheres and the hulls' vertices) of the
+clearance of one that does not (exact clearances: ``body.distances(q)``), None where nothing is
+left to measure (every guarded pair in contact at the start, which the check leaves out). The
+fields hold the spheres apart by their margins, so coal is rarely called (measuring every pair
+within the margins, a kinova's reach took 11 times its relaxation).
 """
 
 from __future__ import annotations

@@ -278,9 +278,9 @@ def _hold(plan: BoundNetwork, solver: Solver, out: Samples, duration: float, st:
     the contacts where it ends as the relaxation's own steps are (from inside a contact the hold ends
     instead, pressed back onto it), and the hold ends before a step that ends inside a contact that
     three Gauss-Newton steps cannot press it back out of (a random restart of an iCub arm had ended
-    6 mm inside a sphere's clearance at t = T). A hold that ended at its first long step had left 27 of 100 xarm reaches with
-    SelfCollision 5-90 cm short at T, no pair near, for a retry (9 after; 39 with the whole hold
-    bounded by GN_STEP instead of each step).
+    6 mm inside a sphere's clearance at t = T). A hold that ended at its first long step had left
+    27 of 100 xarm reaches with SelfCollision 5-90 cm short at T, no pair near, for a retry (9
+    after; 39 with the whole hold bounded by GN_STEP instead of each step).
     """
     q, pose = out.q[-1], out.pose[-1]
     moved, limits = False, plan.hold_limits(st.position_tolerance, st.angle_tolerance)

@@ -158,14 +158,21 @@ def _clearance(shape: np.ndarray, p: np.ndarray, n: np.ndarray) -> float:  # pra
 
 
 @kernel(inline=True)
-def place(kin: tuple, volume: tuple, q: np.ndarray, vw: tuple) -> None:  # pragma: no cover
-    """The joints carrying the spheres, and the spheres' centres (m), at q into the workspace."""
-    joint, centre, jr, jt, c = volume[0], volume[1], vw[0], vw[1], vw[2]
-    joint_forward_kinematics(kin[0], kin[1], kin[2], kin[3], kin[4], kin[5], volume[6], q, jr, jt)
+def centres_into(kin: tuple, joint: np.ndarray, centre: np.ndarray, places: np.ndarray, q: np.ndarray,
+                 jr: np.ndarray, jt: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover
+    """The ``places`` joints' placements at q into ``jr``, ``jt``, and the spheres' centres (m) into ``out`` (S, 3)."""
+    joint_forward_kinematics(kin[0], kin[1], kin[2], kin[3], kin[4], kin[5], places, q, jr, jt)
     for s in range(joint.shape[0]):
         j = joint[s]
         for r in range(3):
-            c[s, r] = jt[j, r] + jr[j, r, 0] * centre[s, 0] + jr[j, r, 1] * centre[s, 1] + jr[j, r, 2] * centre[s, 2]
+            out[s, r] = (jt[j, r] + jr[j, r, 0] * centre[s, 0] + jr[j, r, 1] * centre[s, 1]
+                         + jr[j, r, 2] * centre[s, 2])
+
+
+@kernel(inline=True)
+def place(kin: tuple, volume: tuple, q: np.ndarray, vw: tuple) -> None:  # pragma: no cover
+    """The joints carrying the spheres, and the spheres' centres (m), at q into the workspace."""
+    centres_into(kin, volume[0], volume[1], volume[6], q, vw[0], vw[1], vw[2])
 
 
 @kernel(inline=True)
@@ -286,10 +293,5 @@ def centres_over(kin: tuple, joint: np.ndarray, centre: np.ndarray, places: np.n
     jr, jt = np.zeros((n_j, 3, 3)), np.zeros((n_j, 3))
     out = np.empty((qs.shape[0], joint.shape[0], 3))
     for n in range(qs.shape[0]):
-        joint_forward_kinematics(kin[0], kin[1], kin[2], kin[3], kin[4], kin[5], places, qs[n], jr, jt)
-        for s in range(joint.shape[0]):
-            j = joint[s]
-            for r in range(3):
-                out[n, s, r] = (jt[j, r] + jr[j, r, 0] * centre[s, 0] + jr[j, r, 1] * centre[s, 1]
-                                + jr[j, r, 2] * centre[s, 2])
+        centres_into(kin, joint, centre, places, qs[n], jr, jt, out[n])
     return out
