@@ -211,20 +211,22 @@ def shape_gap(radius: np.ndarray, params: np.ndarray, shapes: np.ndarray, c: np.
 def _group_bounds(volume: tuple, vw: tuple) -> None:  # pragma: no cover
     """Per group (joints placed): a lower bound (m) of its items' gaps, from its sides' bounding spheres."""
     gint, gfloat, shapes, jr, jt, bound = volume[7], volume[8], volume[5], vw[0], vw[1], vw[12]
-    ca, cb, n = np.empty(3), np.empty(3), np.empty(3)
     for g in range(gint.shape[0]):
         ja, jb = gint[g, 0], gint[g, 1]
         if ja < 0:  # no bounding sphere: always evaluated
             bound[g] = -np.inf
             continue
-        for r in range(3):
-            ca[r] = jt[ja, r] + jr[ja, r, 0] * gfloat[g, 0] + jr[ja, r, 1] * gfloat[g, 1] + jr[ja, r, 2] * gfloat[g, 2]
-        if jb >= 0:
-            for r in range(3):
-                cb[r] = (jt[jb, r] + jr[jb, r, 0] * gfloat[g, 4] + jr[jb, r, 1] * gfloat[g, 5]
-                         + jr[jb, r, 2] * gfloat[g, 6])
-            d = np.sqrt((ca[0] - cb[0]) ** 2 + (ca[1] - cb[1]) ** 2 + (ca[2] - cb[2]) ** 2)
+        a0 = jt[ja, 0] + jr[ja, 0, 0] * gfloat[g, 0] + jr[ja, 0, 1] * gfloat[g, 1] + jr[ja, 0, 2] * gfloat[g, 2]
+        a1 = jt[ja, 1] + jr[ja, 1, 0] * gfloat[g, 0] + jr[ja, 1, 1] * gfloat[g, 1] + jr[ja, 1, 2] * gfloat[g, 2]
+        a2 = jt[ja, 2] + jr[ja, 2, 0] * gfloat[g, 0] + jr[ja, 2, 1] * gfloat[g, 1] + jr[ja, 2, 2] * gfloat[g, 2]
+        if jb >= 0:  # (scalars, not arrays: three allocations a group had cost more than its arithmetic)
+            b0 = jt[jb, 0] + jr[jb, 0, 0] * gfloat[g, 4] + jr[jb, 0, 1] * gfloat[g, 5] + jr[jb, 0, 2] * gfloat[g, 6]
+            b1 = jt[jb, 1] + jr[jb, 1, 0] * gfloat[g, 4] + jr[jb, 1, 1] * gfloat[g, 5] + jr[jb, 1, 2] * gfloat[g, 6]
+            b2 = jt[jb, 2] + jr[jb, 2, 0] * gfloat[g, 4] + jr[jb, 2, 1] * gfloat[g, 5] + jr[jb, 2, 2] * gfloat[g, 6]
+            d = np.sqrt((a0 - b0) ** 2 + (a1 - b1) ** 2 + (a2 - b2) ** 2)
         else:
+            ca, n = np.empty(3), np.empty(3)
+            ca[0], ca[1], ca[2] = a0, a1, a2
             d = _clearance(shapes[gint[g, 2]], ca, n)
         bound[g] = d - gfloat[g, 3] - gfloat[g, 7] - gfloat[g, 8]
 
