@@ -18,19 +18,24 @@ Measured (100 targets, one run, compiled kernels, a loaded 2-core machine): Self
 the plain reach of the same targets; cost ratio of the totals (mean) and of the medians.
 
     case           plain: reached finals/samples in | SelfCollision: reached finals/samples in  mean  median
-    panda                  100 %      1 /  29       |                100 %      0 / 0             4.0x   2.6x
-    ur5                    100 %      3 /  58       |                100 %      0 / 0             3.9x   3.1x
-    kinova                 100 %      8 /  80       |                100 %      0 / 0             7.6x   3.2x
-    xarm                   100 %      1 / 147       |                 99 %      0 / 0            11.2x   3.7x
-    z1                     100 %      2 / 158       |                100 %      0 / 0             3.2x   2.5x
-    iCub bimanual          100 %     77 / 428       |                 88 %      1 / 60         1408x   435x
+    panda                  100 %      1 /  29       |                100 %      0 / 0             4.0x   2.2x
+    ur5                    100 %      3 /  58       |                100 %      0 / 0             3.8x   3.1x
+    kinova                 100 %      8 /  80       |                100 %      0 / 0             6.8x   2.9x
+    xarm                   100 %      1 / 147       |                 99 %      0 / 0             7.0x   2.4x
+    z1                     100 %      2 / 158       |                100 %      0 / 0             2.7x   2.6x
+    iCub bimanual          100 %     77 / 428       |                 88 %      1 / 60         1088x   302x
 
-Another run of the same arms: medians 2.7, 2.8, 3.2, 4.5 and 1.5x (the medians move by some 0.5x
-between runs on this machine). Before the terminal hold with contacts shortened its long steps
+Another run of the same arms: medians 2.6, 3.0, 2.8, 2.5 and 2.5x (the medians move by some 0.3-0.5x
+between runs on this machine). Before the verdict's bounds were raised to the hulls' separation
+along the nearest spheres' axis (:mod:`pmp_schema.robots.hull_support`), the medians were 2.6,
+3.1, 3.2, 3.7 and 2.5x (2.7, 2.8, 3.2, 4.5 and 1.5x in another run): the xarm's verdict had asked
+coal for 24 hull distances a reach (2411 in 100 reaches, 16-58 mm apart, 30 us each), 97 % of which
+the separation resolves before coal. The means are dominated by the few reaches that retry: a
+retry of 100 steps with the field costs 0.7-1 ms against some 0.1 ms plain (kinova: 26 of 100
+reaches retried, 53 of their 66 ms). Before the terminal hold with contacts shortened its long steps
 instead of ending at them (``network/engine/relaxation.py:_hold``), 35 of the xarm's
-100 reaches with the field had needed a retry (10 of the plain reaches; 9 after) and the medians
-were 2.6, 3.4, 2.5, 4.1 and 3.0x, the means 8.2, 1.9, 3.9, 28.5 and 6.2x; the iCub reached 82-83 %.
-(The means: a few reaches of the 100 take most of the time, a miss with its retries.) The iCub
+100 reaches with the field had needed a retry (10 of the plain reaches; 9 after); the iCub reached 82-83 %.
+The iCub
 bimanual reaches with the field reached 40 % of 30 targets (1 final posture, 62 samples in
 collision) before each link pair's spheres had their measured slack
 (:mod:`pmp_schema.robots.sphere_slack`): its spheres measured its arms and hips 30-50 mm closer to

@@ -50,3 +50,40 @@ def test_a_reach_through_the_table_is_rejected_in_imagination_with_that_reason(i
     assert depth > 0.5  # the hand checked exactly: well inside the top
     reason = Deliberation.why(kept, ["above the point", "the point"])
     assert reason.startswith("reaching the point takes the r_") and "into the table" in reason
+
+
+def test_imagination_out_of_itself_rejects_the_chest_into_the_hips_and_keeps_what_is_clear(icub_schema) -> None:
+    """With SelfCollision an imagined reach that needs the waist bent into the hips is rejected, with the pair."""
+    body, table = icub_schema.body, Table()
+    q0 = body.neutral()
+    for joint in ("l_shoulder_roll", "r_shoulder_roll"):  # the arms out of the chest: a start out of itself
+        q0[body.joint_names.index(joint)] = 0.8
+    assert not body.self_collisions(q0)
+    plain = Simulator(icub_schema, keep_out=table_obstacle(table), self_collision=False)
+    itself = Simulator(icub_schema, keep_out=table_obstacle(table), self_collision=True)
+    for offset in ((-0.168, 0.204, 0.154), (-0.352, 0.135, 0.146)):  # near, and far forward on the right
+        low = np.array(offset) + [0.0, 0.0, table.height]
+        without = plain.chain("r_hand", (low + [0.0, 0.0, 0.1], low), q0)
+        assert without.feasible  # imagined without the body's own volume: a plan that goes into itself
+        assert body.volume.check(np.vstack([r.q for r in without.rollouts]), (), True, 0.0) < -0.005
+        kept = itself.chain("r_hand", (low + [0.0, 0.0, 0.1], low), q0)
+        if offset[0] > -0.2:  # near: a posture out of itself gets there
+            assert kept.feasible and kept.residual < 1e-3
+            assert body.volume.check(np.vstack([r.q for r in kept.rollouts]), (), True, 0.0) >= 0.0
+        else:  # far: only with the chest in the hips (150 restarts found no posture clear of both)
+            assert not kept.feasible
+            assert kept.collision.startswith("root_link") and kept.collision.endswith("into chest"), kept.collision
+
+
+def test_a_rejection_out_of_itself_names_a_new_contact_not_the_starts(icub_schema) -> None:
+    """From the iCub's home (its forearms in its chest) the reason is the pair the reach would go into."""
+    body, table = icub_schema.body, Table()
+    q0 = body.neutral()
+    at_home = {c.links for c in body.self_collisions(q0)}
+    assert ("chest", "r_forearm") in at_home
+    low = np.array([-0.258, 0.304, 0.132 + table.height])  # the home's left forearm in the torso is deepest
+    kept = Simulator(icub_schema, keep_out=table_obstacle(table), self_collision=True).chain(
+        "r_hand", (low + [0.0, 0.0, 0.1], low), q0)
+    assert not kept.feasible
+    pair = tuple(kept.collision.split(" mm into ")[0].split()[:1] + kept.collision.split(" mm into ")[1:])
+    assert pair not in at_home and pair[::-1] not in at_home, kept.collision

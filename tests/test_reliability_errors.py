@@ -171,6 +171,8 @@ def test_the_heaviest_object_stays_on_the_table() -> None:
     (dict(tools={"stick": "a stick"}), "tool 'stick' must be a pmp.robots.Tool"),
     (dict(tools="stick"), "tools must be a mapping"),
     (dict(q0="home"), "q0 must be"),
+    (dict(self_collision="yes"), "self_collision must be True or False"),
+    (dict(self_collision=True, body_volume=False), "needs the body's volume in imagination"),
 ])
 def test_agent_parts_of_the_wrong_type_are_named(schema, concepts, world, change, message) -> None:
     parts = dict(schema=schema, concepts=concepts, pushing=PushingNetwork(concepts), world=world) | change

@@ -64,10 +64,18 @@ class Agent:
             collision geometry; slower): a plan that needs the forearm through the table is rejected in
             imagination, with that reason. Default: when the world has the robot's own body, which then
             keeps every link out of the table top when it acts too.
+        self_collision: imagined movements keep the body out of itself too
+            (:class:`~pmp_schema.fields.SelfCollision`, with ``body_volume``): a plan that needs the
+            chest into the hips is rejected in imagination, with that reason. Off by default: from a
+            start out of itself, 19 of 20 of the iCub's imagined table reaches put the chest into its
+            hips or a forearm into its torso without it, 8 of 20 are feasible with it (none into
+            itself), at 10-400 ms an imagined reach that is feasible and 0.6-1.8 s one that is not,
+            against 10 ms without.
 
     Raises:
         UnknownEffectorError: a schema effector the world does not have.
         InvalidTypeError: a part of the wrong type (see :func:`~pmp_schema.reasoning.arguments.check_agent`).
+        InvalidParameterError: ``self_collision`` not a bool, or True without ``body_volume``.
 
     """
 
@@ -85,6 +93,7 @@ class Agent:
         sites: SiteKnowledge | None = None,
         seed: int = 0,
         body_volume: bool | None = None,
+        self_collision: bool = False,
     ) -> None:
         self.tools, q = check_agent(schema, concepts, pushing, world, actions=actions, tools=tools, q0=q0,
                                     limits=limits)
@@ -98,6 +107,12 @@ class Agent:
         self.limits = limits if limits is not None else Limits()
         embodied = getattr(world, "robot", None) is not None
         self.body_volume = embodied if body_volume is None else bool(body_volume)
+        if not isinstance(self_collision, bool):
+            raise InvalidParameterError(f"self_collision must be True or False, got {self_collision!r}")
+        if self_collision and not self.body_volume:
+            raise InvalidParameterError("self_collision=True keeps imagined movements out of the body itself, "
+                                        "which needs the body's volume in imagination: pass body_volume=True")
+        self.self_collision = self_collision
         #: hand -> the tool it holds now, in the world.
         self.held: dict[str, str] = {}
         self.memory: WorkingMemory | None = None
@@ -151,9 +166,9 @@ class Agent:
             raise InvalidParameterError(f"not a goal: {goal!r}")
         wm = self.observe()
         keep_out = table_obstacle(self.world.table) if self.body_volume else None
-        # Not out of itself: the iCub's self-collision field holds its waist, at some 20 s a reach.
         embodied = getattr(self.world, "robot", None) is not None  # the robot's hand carries with its wrist kept
-        sim = Simulator(self.schema, self.tools, keep_out=keep_out, self_collision=False, wrist=embodied)
+        sim = Simulator(self.schema, self.tools, keep_out=keep_out, self_collision=self.self_collision,
+                        wrist=embodied)
         think = Deliberation(sim, wm, self.world, self.pushing)
         run = Executor(self.world, self.schema, sites=self.sites)
         named, why = self.resolve(goal)

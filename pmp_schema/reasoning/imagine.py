@@ -194,7 +194,9 @@ class Simulator:
         """For a reach the body's volume stopped, what would go into what; empty if the volume did not stop it.
 
         A reach that collides says so; one that the fields held back is simulated once more without
-        them: if that one reaches, the way there goes through what they kept the body out of.
+        them: if that one reaches, the way there goes through what they kept the body out of. Links
+        in contact at the reach's start are left out of it (the iCub's home has its forearms in its
+        chest), as the verdict leaves them out.
         """
         if not self.keep_out:
             return ""
@@ -205,7 +207,8 @@ class Simulator:
                 return ""
         body = self.schema.body
         kept = self.kept_out(effector)
-        depth, what = min((deepest_contact(body.collider, q, kept, self_collision=self.self_collision)
+        start = frozenset(c.links for c in body.collider.contacts(r.q[0])) if self.self_collision else frozenset()
+        depth, what = min((deepest_contact(body.collider, q, kept, self_collision=self.self_collision, besides=start)
                            for q in r.q[1:]), key=lambda c: c[0])
         depth, what = min((depth, what), self._hand_into(r, effector), key=lambda c: c[0])
         if depth >= 0.0:

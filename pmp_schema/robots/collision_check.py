@@ -260,11 +260,15 @@ def _bounding(shape: object, placement: pin.SE3, centres: np.ndarray, radii: np.
 
 
 def deepest_contact(collider: Collider, q: np.ndarray, obstacles: dict[str, Obstacle], *,
-                    self_collision: bool = True) -> tuple[float, str]:
-    """The deepest contact at q: its signed distance (m) and what touches what ("r_forearm into the table")."""
+                    self_collision: bool = True, besides: frozenset = frozenset()) -> tuple[float, str]:
+    """The deepest contact at q: its signed distance (m) and what touches what ("r_forearm into the table").
+
+    ``besides``: link pairs (name tuples, as :attr:`Contact.links`) whose contact is left out, those
+    in contact at a movement's start (as the verdict leaves them out).
+    """
     best, what = np.inf, ""
     if self_collision:
-        contacts = collider.contacts(q)
+        contacts = [c for c in collider.contacts(q) if c.links not in besides]
         if contacts:
             best, what = -contacts[0].depth, f"{contacts[0].links[0]} into {contacts[0].links[1]}"
     centres = collider.place(q)
