@@ -304,3 +304,15 @@ def test_the_hulls_of_concave_links_bound_their_meshes(icub: pmp.robots.Body) ->
         collider.pose(q)
         for k in pairs:
             assert collider.hull_distance(k) <= max(collider.pair_distance(k), 0.0) + 1e-6
+
+
+@settings(max_examples=8, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_a_pairs_depth_is_coals_penetration_or_zero_apart(icub: pmp.robots.Body, seed: int) -> None:
+    """The collision query alone: minus coal's penetration depth for a pair in collision, 0 for one apart."""
+    rng = np.random.default_rng(seed)
+    q = icub.random_configuration(rng)
+    collider = icub.collider
+    collider.pose(q)
+    for k, (i, j) in enumerate(collider.pairs.tolist()):
+        assert collider.pair_depth(k) == pytest.approx(min(_coal_distance(icub, q, i, j), 0.0), abs=1e-12)

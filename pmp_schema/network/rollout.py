@@ -68,9 +68,10 @@ class Rollout:
             A movement that is not collision free is not ``reached``.
         min_distance: the smallest signed distance (m) of the exact geometry over the samples (to
             itself and those obstacles): exact when negative (the deepest penetration); for a
-            collision-free movement a lower bound >= 0 from the fitted spheres and the hulls (exact clearances:
-            ``body.distances(q)``); None unchecked, or with nothing left to measure (every guarded
-            pair in contact at the start, left out).
+            collision-free movement a lower bound >= 0 from the fitted spheres and the hulls, 0
+            where a pair's meshes had to be asked (exact clearances: ``body.distances(q)``); None
+            unchecked, or with nothing left to measure (every guarded pair in contact at the start,
+            left out).
 
     A relaxation's rollout builds ``x``, ``tau``, ``tau_intrinsic``, ``force``, ``target``,
     ``moment`` and ``gate`` on first access (:meth:`lazy`): a covert reach whose caller reads only the

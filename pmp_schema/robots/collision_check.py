@@ -193,10 +193,13 @@ def movement_distance(collider: Collider, qs: np.ndarray, obstacles: Sequence[Ob
     Exact (coal) when below ``within`` (m), else a lower bound of it that is >= ``within``: every
     (sample, pair) gets a lower bound from the fitted spheres, raised below ``within`` to the
     objects' hulls' separation along their nearest spheres' axis (one compiled pass over the
-    samples); only those still below ``within`` are measured, in the order of their bounds until the next exceeds
-    the smallest distance found, through the convex hulls (fast GJK) first and the exact geometry
-    where the hulls' distance is below ``within`` and the smallest found. ``collision_free`` (>= 0)
-    is exact.
+    samples); only those still below ``within`` are measured, in the order of their bounds until the
+    next exceeds the smallest distance found, through the convex hulls (fast GJK) first and the
+    exact geometry where the hulls' distance is below ``within`` and the smallest found. With
+    ``within`` <= 0 (the verdict's) a pair's geometry is asked only whether it collides (its depth if
+    so, else the lower bound 0): the iCub's adjacent links' hulls overlap where their meshes do not,
+    and the distance of two meshes that do not collide, a second query, had cost half its verdict.
+    ``collision_free`` (>= 0) is exact.
 
     What is in contact at the first configuration (the movement's start, the caller's) is left out:
     no movement can undo it at its first sample, and the fields push it apart (MoveIt instead refuses
@@ -241,7 +244,10 @@ def movement_distance(collider: Collider, qs: np.ndarray, obstacles: Sequence[Ob
                 continue
             if hull >= best:
                 continue
-        d = collider.pair_distance(k) if o < 0 else collider.object_distance(k, *shapes[o])
+        if o < 0:  # only whether it collides, below 0 (the verdict's): the collision query alone
+            d = collider.pair_depth(k) if within <= 0.0 else collider.pair_distance(k)
+        else:
+            d = collider.object_distance(k, *shapes[o])
         best = min(best, d)
     return float(best) if best < within else float(min(best, lowest))
 

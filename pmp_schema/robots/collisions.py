@@ -113,6 +113,18 @@ class Collider:
         """Signed distance (m) of pair k, as last placed."""
         return self._clearance(k).distance
 
+    def pair_depth(self, k: int) -> float:
+        """Minus pair k's penetration depth (m) when it is in collision, as last placed, else 0.
+
+        A lower bound of its signed distance from the collision query alone: for a verdict that only
+        asks whether a pair collides, the mesh distance of a pair apart (a second, slower query of
+        meshes whose hulls overlap) adds nothing.
+        """
+        if not pin.computeCollision(self.geom, self.gdata, k):
+            return 0.0
+        found = self.gdata.collisionResults[k].getContacts()
+        return -max(max([-float(c.penetration_depth) for c in found], default=0.0), 0.0)
+
     def hull_distance(self, k: int) -> float:
         """Signed distance (m) of pair k's convex hulls, as last placed: never more than the pair's own."""
         i, j = self.pairs[k].tolist()
@@ -163,11 +175,11 @@ class Collider:
         return float(best)
 
     def _clearance(self, k: int) -> Clearance:
-        if pin.computeCollision(self.geom, self.gdata, k):  # coal's distance of meshes in collision is 0
+        depth = self.pair_depth(k)
+        if depth < 0.0 or self.gdata.collisionResults[k].isCollision():  # coal's distance of meshes in collision is 0
             found = self.gdata.collisionResults[k].getContacts()
-            depth = max([-float(c.penetration_depth) for c in found], default=0.0)
             point = np.array(found[0].pos, dtype=float) if found else np.full(3, np.nan)
-            return Clearance(self.links(k), -max(depth, 0.0), np.array([point, point]))
+            return Clearance(self.links(k), depth, np.array([point, point]))
         result = pin.computeDistance(self.geom, self.gdata, k)
         points = np.array([result.getNearestPoint1(), result.getNearestPoint2()], dtype=float)
         return Clearance(self.links(k), float(result.min_distance), points)
