@@ -269,7 +269,7 @@ def deepest_contact(collider: Collider, q: np.ndarray, obstacles: dict[str, Obst
                     self_collision: bool = True, besides: frozenset = frozenset()) -> tuple[float, str]:
     """The deepest contact at q: its signed distance (m) and what touches what ("r_forearm into the table").
 
-    ``besides``: link pairs (name tuples, as :attr:`Contact.links`) whose contact is left out, those
+    ``besides``: link pairs (name tuples, as a contact's ``links``) whose contact is left out, those
     in contact at a movement's start (as the verdict leaves them out).
     """
     best, what = np.inf, ""
