@@ -122,8 +122,8 @@ class Collider:
         """
         if not pin.computeCollision(self.geom, self.gdata, k):
             return 0.0
-        found = self.gdata.collisionResults[k].getContacts()
-        return -max(max([-float(c.penetration_depth) for c in found], default=0.0), 0.0)
+        found = self.gdata.collisionResults[k].getContacts()  # coal's penetration depths are signed (<= 0)
+        return min([0.0, *(float(c.penetration_depth) for c in found)])
 
     def hull_distance(self, k: int) -> float:
         """Signed distance (m) of pair k's convex hulls, as last placed: never more than the pair's own."""
@@ -176,7 +176,7 @@ class Collider:
 
     def _clearance(self, k: int) -> Clearance:
         depth = self.pair_depth(k)
-        if depth < 0.0 or self.gdata.collisionResults[k].isCollision():  # coal's distance of meshes in collision is 0
+        if self.gdata.collisionResults[k].isCollision():  # coal's distance of meshes in collision is 0
             found = self.gdata.collisionResults[k].getContacts()
             point = np.array(found[0].pos, dtype=float) if found else np.full(3, np.nan)
             return Clearance(self.links(k), depth, np.array([point, point]))
