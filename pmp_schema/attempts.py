@@ -16,6 +16,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from pmp_schema import recalibration
 from pmp_schema.modes import DEFAULT_RANGE, PAPER_RANGE, POSE_RETRIES, Retry, reach_attempts, retries_for
 from pmp_schema.network.assembly import Network
 from pmp_schema.network.contributions import Contribution, Orientation, PointAttractor, Posture
@@ -263,28 +264,43 @@ class PreparedReach:
 
         Up to :data:`~pmp_schema.recalibration.RECALIBRATIONS` rounds (none without such a field),
         each adding the posture where the closest attempt so far stopped to the postures of the
-        rounds before: the first attempt that reaches ends them, else the closest of all is kept.
+        rounds before, then one round with the fields' margin 0 as well
+        (:func:`~pmp_schema.recalibration.without_margin`): the first attempt that reaches ends
+        them, else the closest of all is kept.
         """
         postures: list[np.ndarray] = []
         volume = None if self.network.volume is None else self.network.volume()
         for _ in range(RECALIBRATIONS):
             postures.append(best.q[-1])
             if not changes(self._bound[0].fields, postures, volume, self.network.model.nq):
-                break  # nothing changes where the closest stopped: the relaxations would be the same
-            for kept in list(self._bound):
-                if not worth(kept, best.residual):
-                    continue
-                goals = goals if goals is not None else self._goals(points)
-                attempt = Attempt((*kept.changed, WHAT), recalibrated(kept.fields, postures), kept.settings)
-                b = self._bind(attempt, goals)
-                compiled = points is not None and b.toward is not None
-                r = b.toward(points, self.start) if compiled else self.relax_one(b, goals)
-                count += 1
-                if r.reached:
-                    return r.updated(changed=b.changed), far, count
-                s = rollout_shortfall(r)
-                if closer(s, far):
-                    best, far = r.updated(changed=b.changed), s
+                postures.pop()  # nothing changes where the closest stopped: the relaxations would be the same
+                break
+            best, far, count = self._round(best, far, count, goals, points, WHAT,
+                                           lambda fields: recalibrated(fields, postures))
+            if best.reached:
+                return best, far, count
+        if recalibration.lowers(self._bound[0].fields):
+            best, far, count = self._round(best, far, count, goals, points, recalibration.LOWERED,
+                                           lambda fields: recalibration.without_margin(recalibrated(fields, postures)))
+        return best, far, count
+
+    def _round(self, best: Rollout, far: float, count: int, goals: Sequence[Contribution] | None,
+               points: Sequence[np.ndarray] | None, what: str,
+               changed: Callable[[list[Contribution]], list[Contribution]]) -> tuple[Rollout, float, int]:
+        """The bound attempts worth running again, fields ``changed``: the first that reaches, else the closest."""
+        for kept in list(self._bound):
+            if not worth(kept, best.residual):
+                continue
+            goals = goals if goals is not None else self._goals(points)
+            b = self._bind(Attempt((*kept.changed, what), changed(kept.fields), kept.settings), goals)
+            compiled = points is not None and b.toward is not None
+            r = b.toward(points, self.start) if compiled else self.relax_one(b, goals)
+            count += 1
+            if r.reached:
+                return r.updated(changed=b.changed), far, count
+            s = rollout_shortfall(r)
+            if closer(s, far):
+                best, far = r.updated(changed=b.changed), s
         return best, far, count
 
     def _goals(self, points: Sequence[np.ndarray]) -> list[Contribution]:

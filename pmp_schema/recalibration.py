@@ -16,6 +16,14 @@ held. Up to :data:`RECALIBRATIONS` times, each at where the closest so far stopp
 bimanual iCub targets from collision-free configurations (``benchmarks/bench_collisions.py``): 10
 of the 12 that the calibrated spheres missed reached in one or two rounds. The verdict stays exact:
 an offset that let a link into another, elsewhere on the path, is a colliding attempt.
+
+A reach that the recalibrated rounds still miss is relaxed once more with its self-collision fields'
+margin at 0 (:func:`without_margin`): the margin is the clearance the field aims at, while a reach is
+judged only on contact (exact). Some of the iCub's link pairs are closer than 10 mm in most of
+their configurations (its shoulder's first link and upper arm, in 76 % of the arm's), and a reach
+whose target needs them closer stopped short, the pair held at the clearance it started with.
+Measured on 100 bimanual iCub targets from collision-free configurations
+(``benchmarks/bench_collisions.py``): see :data:`LOWERED`.
 """
 
 from __future__ import annotations
@@ -36,6 +44,21 @@ RECALIBRATIONS = 3
 RECALIBRATE_WITHIN = 0.1
 #: What a recalibrated attempt changes (the rollout's ``changed``).
 WHAT = "its self-collision field's slack measured again (exact) at where the closest attempt stopped"
+
+
+#: What the last round changes (the rollout's ``changed``): of the 12 of 100 bimanual iCub targets that the
+#: recalibrated rounds missed, it reached 4 (88 -> 92 %), every sample collision-free by coal.
+LOWERED = "its self-collision field's margin lowered to 0 (a reach is judged on contact alone, exact)"
+
+
+def without_margin(fields: Sequence[Contribution]) -> list[Contribution]:
+    """The fields with each self-collision field's margin 0 (m)."""
+    return [dataclasses.replace(f, margin=0.0) if type(f) is SelfCollision else f for f in fields]
+
+
+def lowers(fields: Sequence[Contribution]) -> bool:
+    """Whether :func:`without_margin` changes the fields: a self-collision field among them with a margin."""
+    return any([type(f) is SelfCollision and f.margin > 0 for f in fields])
 
 
 def recalibrated(fields: Sequence[Contribution], postures: Sequence[np.ndarray]) -> list[Contribution]:

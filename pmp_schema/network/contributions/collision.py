@@ -49,6 +49,8 @@ class SelfCollision(Contribution):
     Attributes:
         margin: clearance kept between the links (m): between their spheres, whose gap each pair's
             measured slack corrects (:attr:`~pmp_schema.network.contributions.volume.Volume.slack`).
+            What the field aims at, not what a reach is judged on (no contact, exact): a reach
+            that misses with it is tried at last with margin 0 (:mod:`pmp_schema.recalibration`).
         stiffness: repulsion at the clearance (N), falling linearly to 0 at ``influence``.
         influence: width of the repulsive zone outside the clearance (m).
         calibrated_at: configurations (each nq values, rad or m) at which each pair's slack is
