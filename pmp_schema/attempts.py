@@ -16,7 +16,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from pmp_schema import recalibration
+from pmp_schema import continuation, recalibration
 from pmp_schema.modes import DEFAULT_RANGE, PAPER_RANGE, POSE_RETRIES, Retry, reach_attempts, retries_for
 from pmp_schema.network.assembly import Network
 from pmp_schema.network.contributions import Contribution, Orientation, PointAttractor, Posture
@@ -155,13 +155,17 @@ class PreparedReach:
         posture_stiffness: the schema's pull towards the start posture (N m/rad).
         engine: "default", or "reference" (nothing is compiled then).
         poses: the reaches' goals are poses (their retries are :data:`~pmp_schema.modes.POSE_RETRIES`).
+        second: the reaches are continuations (:mod:`pmp_schema.continuation`), not continued again.
 
     """
 
     def __init__(self, network: Network, start: np.ndarray, fields: Sequence[Contribution],
                  settings: RelaxationSettings, duration: float, *, retries: int, mode: str, posture_stiffness: float,
-                 engine: str = "default", poses: bool = False) -> None:
+                 engine: str = "default", poses: bool = False, second: bool = False) -> None:
         self.network, self.start, self.duration, self.engine = network, start, float(duration), engine
+        self._fields, self._settings, self._second = tuple(fields), settings, second
+        self._options = {"retries": retries, "mode": mode, "posture_stiffness": posture_stiffness, "engine": engine,
+                         "poses": poses}
         self._pending = attempts(start, fields, settings, retries=retries, mode=mode,
                                  posture_stiffness=posture_stiffness, limits=(network.lower, network.upper),
                                  poses=poses)
@@ -255,8 +259,19 @@ class PreparedReach:
             best, far, count = self._recalibrated(best, far, count, goals, points)
         if count > 1:
             best = best.updated(attempts=count)
+        if not self._second and continuation.continues(self._fields, best, RECALIBRATE_WITHIN):
+            best = self._continued(best, goals, points)
+        if best.attempts > 1:
             self.network.hold(best)
         return best
+
+    def _continued(self, best: Rollout, goals: Sequence[Contribution] | None,
+                   points: Sequence[np.ndarray] | None) -> Rollout:
+        """The reach relaxed again from where its closest attempt stopped, joined to it if it reaches there."""
+        second = PreparedReach(self.network, best.q_final.copy(), recalibration.without_margin(self._fields),
+                               self._settings, self.duration, **self._options, second=True)
+        r = second.relax(goals, points=points)
+        return continuation.joined(best, r) if r.reached else best.updated(attempts=best.attempts + r.attempts)
 
     def _recalibrated(self, best: Rollout, far: float, count: int, goals: Sequence[Contribution] | None,
                       points: Sequence[np.ndarray] | None) -> tuple[Rollout, float, int]:

@@ -1,0 +1,62 @@
+"""A missed reach with SelfCollision continued from where its closest collision-free attempt stopped."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import pmp_schema as pmp
+from pmp_schema import continuation
+from pmp_schema.continuation import CONTINUED
+
+#: A collision-free posture of the iCub's waist and arms whose hands' positions every attempt from the start
+#: misses, the margin 0 as well (the closest stops 10 mm short with the root link by the chest).
+POSTURE = {"torso_pitch": -0.2837, "torso_roll": 0.3798, "torso_yaw": -0.5215, "l_shoulder_pitch": -0.6498,
+           "l_shoulder_roll": 2.5438, "l_shoulder_yaw": 0.2248, "l_elbow": 0.783, "l_wrist_prosup": 0.6279,
+           "l_wrist_pitch": -0.5352, "l_wrist_yaw": -0.1657, "r_shoulder_pitch": -0.6405, "r_shoulder_roll": 0.8832,
+           "r_shoulder_yaw": 0.5221, "r_elbow": 0.1789, "r_wrist_prosup": -0.8261, "r_wrist_pitch": -0.8448,
+           "r_wrist_yaw": -0.2145}
+
+
+def _posture(body: pmp.robots.Body, values: dict[str, float]) -> np.ndarray:
+    q = body.neutral()
+    for name, value in values.items():
+        q[body.joint_names.index(name)] = value
+    return q
+
+
+def test_a_reach_stopped_short_is_continued_from_where_it_stopped(icub: pmp.robots.Body, monkeypatch) -> None:
+    schema = pmp.BodySchema(icub, effectors=["r_hand", "l_hand"])
+    target = _posture(icub, POSTURE)
+    assert icub.self_collisions(target) == []
+    start = _posture(icub, {"l_shoulder_roll": 0.8, "r_shoulder_roll": 0.8})
+    goals = schema.forward(target)
+    field = pmp.fields.SelfCollision(margin=0.01)
+    with monkeypatch.context() as m:
+        m.setattr(continuation, "continues", lambda *args: False)
+        stopped = schema.reach(goals, q0=start, fields=[field])
+    assert not stopped.reached and stopped.collision_free and CONTINUED not in stopped.changed
+    r = schema.reach(goals, q0=start, fields=[field])
+    assert r.reached and r.collision_free and CONTINUED in r.changed and r.attempts > stopped.attempts
+    assert r.duration == pytest.approx(2 * stopped.duration) and np.all(np.diff(r.t) > 0)
+    np.testing.assert_array_equal(r.q[0], start)
+    assert min([c.distance for q in r.q for c in icub.distances(q)]) >= 0.0  # every sample and pair, exact (coal)
+    assert all([r.error[e] <= 1e-3 for e in goals])
+    for k in range(len(r.t)):  # both movements' effectors where their postures put them, the join's too
+        for e, x in schema.forward(r.q[k]).items():
+            np.testing.assert_allclose(r.x[e][k], x, atol=1e-9)
+    assert r.tau.shape == r.q.shape and all([len(r.force[e]) == len(r.t) for e in goals])
+
+
+def test_only_movements_that_follow_on_are_joined(icub: pmp.robots.Body) -> None:
+    schema = pmp.BodySchema(icub, effectors=["r_hand"])
+    start = icub.neutral()
+    goal = {"r_hand": schema.forward(start)["r_hand"] + np.array([0.0, 0.0, 0.03])}
+    first = schema.reach(goal, q0=start)
+    with pytest.raises(ValueError, match="does not start where"):
+        continuation.joined(first, first)
+    then = schema.reach(goal, q0=first.q_final)
+    both = continuation.joined(first, then)
+    assert len(both.t) == len(first.t) + len(then.t) - 1 and both.collision_free is None
+    np.testing.assert_array_equal(both.q[len(first.t) - 1], first.q_final)
+    assert both.error == then.error and both.attempts == first.attempts + then.attempts
