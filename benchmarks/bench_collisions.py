@@ -23,8 +23,12 @@ the plain reach of the same targets; cost ratio of the totals (mean) and of the 
     kinova                 100 %      8 /  80       |                100 %      0 / 0             6.8x   2.9x
     xarm                   100 %      1 / 147       |                 99 %      0 / 0             7.0x   2.4x
     z1                     100 %      2 / 158       |                100 %      0 / 0             2.7x   2.6x
-    iCub bimanual          100 %     77 / 428       |                 88 %      1 / 60         1088x   302x
+    iCub bimanual          100 %     77 / 428       |                 95 %      1 / 60          600x   184x
 
+The iCub's row is after the round with margin 0 (:func:`pmp_schema.recalibration.without_margin`)
+and the continuation from where the closest attempt stopped (:mod:`pmp_schema.continuation`): 88 %
+before them; the xarm 99 -> 100 % with them (its one miss continued; medians 2.6, 2.8, 2.6, 2.3, 2.7x, means
+2.9-9.8x in that run), the other arms as they were.
 Another run of the same arms: medians 2.6, 3.0, 2.8, 2.5 and 2.5x (the medians move by some 0.3-0.5x
 between runs on this machine). Before the verdict's bounds were raised to the hulls' separation
 along the nearest spheres' axis (:mod:`pmp_schema.robots.hull_support`), the medians were 2.6,

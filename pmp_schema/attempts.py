@@ -155,15 +155,22 @@ class PreparedReach:
         posture_stiffness: the schema's pull towards the start posture (N m/rad).
         engine: "default", or "reference" (nothing is compiled then).
         poses: the reaches' goals are poses (their retries are :data:`~pmp_schema.modes.POSE_RETRIES`).
-        second: the reaches are continuations (:mod:`pmp_schema.continuation`), not continued again.
+        continuations: how many times a reach that misses may be continued from where it stopped
+            (:mod:`pmp_schema.continuation`; each continuation one fewer; None: its ``CONTINUATIONS``,
+            none with ``retries=0``).
+        continued_from: the residual (m) of the miss these reaches continue (infinite: none).
 
     """
 
     def __init__(self, network: Network, start: np.ndarray, fields: Sequence[Contribution],
                  settings: RelaxationSettings, duration: float, *, retries: int, mode: str, posture_stiffness: float,
-                 engine: str = "default", poses: bool = False, second: bool = False) -> None:
+                 engine: str = "default", poses: bool = False,
+                 continuations: int | None = None, continued_from: float = np.inf) -> None:
         self.network, self.start, self.duration, self.engine = network, start, float(duration), engine
-        self._fields, self._settings, self._second = tuple(fields), settings, second
+        self._fields, self._settings = tuple(fields), settings
+        self._continuations = ((continuation.CONTINUATIONS if retries > 0 else 0) if continuations is None
+                               else continuations)  # retries=0: the caller's relaxation alone
+        self._continued_from = continued_from
         self._options = {"retries": retries, "mode": mode, "posture_stiffness": posture_stiffness, "engine": engine,
                          "poses": poses}
         self._pending = attempts(start, fields, settings, retries=retries, mode=mode,
@@ -259,7 +266,7 @@ class PreparedReach:
             best, far, count = self._recalibrated(best, far, count, goals, points)
         if count > 1:
             best = best.updated(attempts=count)
-        if not self._second and continuation.continues(self._fields, best, RECALIBRATE_WITHIN):
+        if self._continuations > 0 and continuation.continues(self._fields, best, self._continued_from):
             best = self._continued(best, goals, points)
         if best.attempts > 1:
             self.network.hold(best)
@@ -269,7 +276,8 @@ class PreparedReach:
                    points: Sequence[np.ndarray] | None) -> Rollout:
         """The reach relaxed again from where its closest attempt stopped, joined to it if it reaches there."""
         second = PreparedReach(self.network, best.q_final.copy(), recalibration.without_margin(self._fields),
-                               self._settings, self.duration, **self._options, second=True)
+                               self._settings, self.duration, **{**self._options, "retries": continuation.RETRIES},
+                               continuations=self._continuations - 1, continued_from=best.residual)
         r = second.relax(goals, points=points)
         return continuation.joined(best, r) if r.reached else best.updated(attempts=best.attempts + r.attempts)
 

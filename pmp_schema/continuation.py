@@ -5,10 +5,13 @@ pair of links that its spheres measure closer than they are, or in a posture fro
 way on leads into the body. From the start, every attempt of such a reach may meet the same pair.
 From where the closest collision-free attempt stopped the links are already past it: a second
 movement from there, its field's margin 0 (the reach is judged on contact alone), is relaxed with
-the reach's attempts, and where it reaches, the reach's movement is the two, one after the other
-(:func:`joined`: twice the duration, every sample checked exactly by each movement's verdict).
-Measured on 100 bimanual iCub targets from collision-free configurations
-(``benchmarks/bench_collisions.py``): see :data:`CONTINUED`.
+the reach's first attempt, and where it reaches, the reach's movement is the two, one after the
+other (:func:`joined`: each movement's duration, every sample checked exactly by its verdict).
+A continuation that misses is continued in turn, up to :data:`CONTINUATIONS` times, while each gets
+closer than the one before (:data:`PROGRESS`). Measured on 100 bimanual iCub targets from
+collision-free configurations (``benchmarks/bench_collisions.py``): of the 8 that the rounds of
+:mod:`pmp_schema.recalibration` missed, 3 reached (92 -> 95 %), 1 of them after two continuations;
+the xarm's one miss of 100 too.
 """
 
 from __future__ import annotations
@@ -20,18 +23,29 @@ import numpy as np
 from pmp_schema.network.contributions import Contribution, SelfCollision
 from pmp_schema.network.rollout import Rollout
 
+#: How many times a reach may be continued, each from where the one before stopped.
+CONTINUATIONS = 3
+#: A continuation that misses is continued again only if it ended closer than this fraction of the miss it continued.
+PROGRESS = 0.9
+#: m: and the reach is continued only when its closest collision-free attempt ended this near its targets.
+WITHIN = 0.1
+#: Retries of a continuation: its first attempt alone (with its recalibrated rounds). The whole ladder
+#: again had cost a panda's reachability map with self-collision (1859 points) 64 % more and reached
+#: nothing more on it; its first attempt, 4 % more.
+RETRIES = 0
 #: What a continued reach changes (the rollout's ``changed``, before the second movement's own changes).
 CONTINUED = ("continued from where the closest collision-free attempt stopped (a second movement, its "
              "self-collision fields' margin 0)")
 
 
-def continues(fields: Sequence[Contribution], best: Rollout, within: float) -> bool:
+def continues(fields: Sequence[Contribution], best: Rollout, continued_from: float) -> bool:
     """Whether a missed reach is continued: a self-collision field among its fields, its closest collision-free.
 
-    And that closest attempt ended within ``within`` (m) of its targets.
+    A continuation (of a miss ``continued_from`` m short; infinite for the reach itself) only if it
+    got closer by :data:`PROGRESS`.
     """
     return (any([type(f) is SelfCollision for f in fields]) and not best.reached and best.collision_free is True
-            and best.residual < within)
+            and best.residual < min(WITHIN, PROGRESS * continued_from))
 
 
 def _samples(first: np.ndarray, then: np.ndarray) -> np.ndarray:

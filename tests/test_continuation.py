@@ -60,3 +60,48 @@ def test_only_movements_that_follow_on_are_joined(icub: pmp.robots.Body) -> None
     assert len(both.t) == len(first.t) + len(then.t) - 1 and both.collision_free is None
     np.testing.assert_array_equal(both.q[len(first.t) - 1], first.q_final)
     assert both.error == then.error and both.attempts == first.attempts + then.attempts
+
+
+def test_a_miss_is_continued_only_near_with_a_self_collision_field_and_while_each_gets_closer(
+        icub: pmp.robots.Body) -> None:
+    schema = pmp.BodySchema(icub, effectors=["r_hand"])
+    start = icub.neutral()
+    far = schema.reach({"r_hand": schema.forward(start)["r_hand"] + np.array([0.0, 0.0, 0.05])}, q0=start, retries=0)
+    assert far.reached
+    field = [pmp.fields.SelfCollision()]
+
+    def miss(residual: float, collision_free: bool | None = True):
+        return far.updated(error={"r_hand": residual}, reached=False, collision_free=collision_free)
+
+    assert continuation.continues(field, miss(0.05), np.inf)
+    assert not continuation.continues([], miss(0.05), np.inf)  # no self-collision field: nothing holds it
+    assert not continuation.continues(field, miss(0.05, False), np.inf)  # its closest collided: not from there
+    assert not continuation.continues(field, miss(0.05, None), np.inf)
+    assert not continuation.continues(field, miss(continuation.WITHIN), np.inf)
+    assert continuation.continues(field, miss(0.05), 0.05 / continuation.PROGRESS + 1e-9)
+    assert not continuation.continues(field, miss(0.05), 0.05)  # a continuation that got no closer
+    assert not continuation.continues(field, far.updated(collision_free=True), np.inf)  # reached
+
+
+#: A posture whose hands' positions the first continuation misses too, closer than the reach it continued.
+TWICE = {"torso_pitch": 0.4207, "torso_roll": -0.0905, "torso_yaw": 0.6268, "l_shoulder_pitch": -0.0857,
+         "l_shoulder_roll": 2.7527, "l_shoulder_yaw": -0.6148, "l_elbow": 0.3631, "l_wrist_prosup": -0.1535,
+         "l_wrist_pitch": -0.09, "l_wrist_yaw": -0.3597, "r_shoulder_pitch": -1.2171, "r_shoulder_roll": 1.0393,
+         "r_shoulder_yaw": 1.3353, "r_elbow": 1.3816, "r_wrist_prosup": -0.3566, "r_wrist_pitch": -0.7563,
+         "r_wrist_yaw": -0.3504}
+
+
+def test_a_continuation_that_got_closer_is_continued_in_turn(icub: pmp.robots.Body, monkeypatch) -> None:
+    schema = pmp.BodySchema(icub, effectors=["r_hand", "l_hand"])
+    start = _posture(icub, {"l_shoulder_roll": 0.8, "r_shoulder_roll": 0.8})
+    goals = schema.forward(_posture(icub, TWICE))
+    field = pmp.fields.SelfCollision(margin=0.01)
+    with monkeypatch.context() as m:
+        m.setattr(continuation, "CONTINUATIONS", 1)
+        once = pmp.BodySchema(icub, effectors=["r_hand", "l_hand"]).reach(goals, q0=start, fields=[field])
+    assert not once.reached and CONTINUED not in once.changed
+    r = schema.reach(goals, q0=start, fields=[field])
+    assert r.reached and r.collision_free and r.changed.count(CONTINUED) == 2
+    assert r.duration == pytest.approx(3 * once.duration)  # three movements of the reach's duration each
+    assert min([c.distance for q in r.q for c in icub.distances(q)]) >= 0.0
+    assert schema.reach(goals, q0=start, fields=[field], retries=0).changed == ()  # the caller's relaxation alone
