@@ -274,12 +274,19 @@ class PreparedReach:
 
     def _continued(self, best: Rollout, goals: Sequence[Contribution] | None,
                    points: Sequence[np.ndarray] | None) -> Rollout:
-        """The reach relaxed again from where its closest attempt stopped, joined to it if it reaches there."""
-        second = PreparedReach(self.network, best.q_final.copy(), recalibration.without_margin(self._fields),
+        """The reach relaxed again from where its closest attempt stopped (or last was clear), joined if it reaches."""
+        samples, distance = continuation.resumed(self.network, self._fields, best)
+        if samples is not None and samples < 2:
+            return best  # it collided at once: from its start again, the round with margin 0 was that
+        start = best.q_final if samples is None else best.q[samples - 1]
+        second = PreparedReach(self.network, start.copy(), recalibration.without_margin(self._fields),
                                self._settings, self.duration, **{**self._options, "retries": continuation.RETRIES},
-                               continuations=self._continuations - 1, continued_from=best.residual)
+                               continuations=self._continuations - 1,
+                               continued_from=best.residual if samples is None else np.inf)
         r = second.relax(goals, points=points)
-        return continuation.joined(best, r) if r.reached else best.updated(attempts=best.attempts + r.attempts)
+        if not r.reached:
+            return best.updated(attempts=best.attempts + r.attempts)
+        return continuation.joined(best, r, samples=samples, distance=distance)
 
     def _recalibrated(self, best: Rollout, far: float, count: int, goals: Sequence[Contribution] | None,
                       points: Sequence[np.ndarray] | None) -> tuple[Rollout, float, int]:

@@ -3,10 +3,12 @@
 A relaxation held by the self-collision field stops where the field balances the goal: against a
 pair of links that its spheres measure closer than they are, or in a posture from which the straight
 way on leads into the body. From the start, every attempt of such a reach may meet the same pair.
-From where the closest collision-free attempt stopped the links are already past it: a second
-movement from there, its field's margin 0 (the reach is judged on contact alone), is relaxed with
-the reach's first attempt, and where it reaches, the reach's movement is the two, one after the
-other (:func:`joined`: each movement's duration, every sample checked exactly by its verdict).
+From where the closest attempt stopped the links are already past it: a second movement from
+there, its field's margin 0 (the reach is judged on contact alone), is relaxed with the reach's
+first attempt, and where it reaches, the reach's movement is the two, one after the other
+(:func:`joined`: each movement's duration, every sample checked exactly by its verdict). A closest
+attempt that collided is continued from its last sample clear of collision (:func:`clear_samples`),
+the samples after it left out: the field had let it through a pair it measured apart.
 A continuation that misses is continued in turn, up to :data:`CONTINUATIONS` times, while each gets
 closer than the one before (:data:`PROGRESS`). Measured on 100 bimanual iCub targets from
 collision-free configurations (``benchmarks/bench_collisions.py``): of the 8 that the rounds of
@@ -16,11 +18,13 @@ the xarm's one miss of 100 too.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from pmp_schema.network.assembly import Network
 from pmp_schema.network.contributions import Contribution, SelfCollision
+from pmp_schema.network.engine.collision_verdicts import collision_check
 from pmp_schema.network.rollout import Rollout
 
 #: How many times a reach may be continued, each from where the one before stopped.
@@ -34,47 +38,81 @@ WITHIN = 0.1
 #: nothing more on it; its first attempt, 4 % more.
 RETRIES = 0
 #: What a continued reach changes (the rollout's ``changed``, before the second movement's own changes).
-CONTINUED = ("continued from where the closest collision-free attempt stopped (a second movement, its "
-             "self-collision fields' margin 0)")
+CONTINUED = ("continued from where the closest attempt stopped, or from its last sample clear of collision (a "
+             "second movement, its self-collision fields' margin 0)")
 
 
 def continues(fields: Sequence[Contribution], best: Rollout, continued_from: float) -> bool:
-    """Whether a missed reach is continued: a self-collision field among its fields, its closest collision-free.
+    """Whether a missed reach is continued: a self-collision field among its fields, its closest checked.
 
-    A continuation (of a miss ``continued_from`` m short; infinite for the reach itself) only if it
-    got closer by :data:`PROGRESS`.
+    Its closest attempt ended within :data:`WITHIN` (m) of its targets; a continuation (of a miss
+    ``continued_from`` m short; infinite for the reach itself) only if it got closer by
+    :data:`PROGRESS`.
     """
-    return (any([type(f) is SelfCollision for f in fields]) and not best.reached and best.collision_free is True
+    return (any([type(f) is SelfCollision for f in fields]) and not best.reached and best.collision_free is not None
             and best.residual < min(WITHIN, PROGRESS * continued_from))
+
+
+def clear_samples(check: Callable[[np.ndarray], float], q: np.ndarray) -> tuple[int, float]:
+    """How many of a movement's first samples (N, nq) are clear of collision, and their least distance (m).
+
+    ``check`` is the movement's collision check (the smallest signed distance of samples, what is in
+    contact at the first left out): the least distance of the first n samples falls with n, so the
+    first collision is found by halving, each half one compiled check.
+    """
+    low, high, distance = 1, len(q), np.inf  # the first sample is clear (its contacts left out)
+    while low < high:
+        mid = (low + high + 1) // 2
+        d = check(q[:mid])
+        if d >= 0.0:
+            low, distance = mid, d
+        else:
+            high = mid - 1
+    return low, distance
+
+
+def resumed(network: Network, fields: Sequence[Contribution], best: Rollout) -> tuple[int | None, float | None]:
+    """Where a miss is continued from: its end if it is collision free (None, None), else its clear samples.
+
+    For a movement that collides, the number of its first samples clear of collision and their least
+    distance (m), as :func:`clear_samples` measures them with its verdict's check.
+    """
+    if best.collision_free:
+        return None, None
+    check = collision_check(network, fields)
+    assert check is not None  # a verdict was given: the same fields check the movement
+    return clear_samples(check, best.q)
 
 
 def _samples(first: np.ndarray, then: np.ndarray) -> np.ndarray:
     return np.concatenate([first, then[1:]])  # the second starts where the first ended: its first sample is that
 
 
-def _each(first: dict[str, np.ndarray], then: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-    return {k: _samples(first[k], then[k]) for k in first if k in then}
+def _each(first: dict[str, np.ndarray], then: dict[str, np.ndarray], n: int) -> dict[str, np.ndarray]:
+    return {k: _samples(first[k][:n], then[k]) for k in first if k in then}
 
 
-def joined(first: Rollout, then: Rollout) -> Rollout:
-    """One movement: ``first``'s samples, then those of ``then`` (which starts at ``first``'s last posture).
+def joined(first: Rollout, then: Rollout, *, samples: int | None = None, distance: float | None = None) -> Rollout:
+    """One movement: ``first``'s samples (its first ``samples``), then those of ``then``, which starts at the last.
 
-    ``then``'s times follow ``first``'s duration; its verdict, errors and final posture are the
-    movement's; it is collision free when both are, and its least distance the lesser of theirs.
+    ``then``'s times follow; its verdict, errors and final posture are the movement's; it is collision
+    free when both parts are, and its least distance the lesser of theirs (``distance``, m: that of
+    ``first``'s first ``samples``, clear of collision, as :func:`clear_samples` measured them).
     """
-    if not np.array_equal(first.q_final, then.q[0]):
+    n = len(first.t) if samples is None else samples
+    if not np.array_equal(first.q[n - 1], then.q[0]):
         raise ValueError("the second movement does not start where the first ended")
-    gate = (_samples(first.gate, then.gate) if len(first.gate) == len(first.t) and len(then.gate) == len(then.t)
+    free, own = (first.collision_free, first.min_distance) if samples is None else (True, distance)
+    parts = [d for d in (own, then.min_distance) if d is not None and np.isfinite(d)]
+    gate = (_samples(first.gate[:n], then.gate) if len(first.gate) == len(first.t) and len(then.gate) == len(then.t)
             else np.zeros(0))
-    distances = [d for d in (first.min_distance, then.min_distance) if d is not None]
     return Rollout(
-        t=_samples(first.t, first.t[-1] + then.t), q=_samples(first.q, then.q), x=_each(first.x, then.x),
-        tau=_samples(first.tau, then.tau), tau_intrinsic=_samples(first.tau_intrinsic, then.tau_intrinsic),
-        force=_each(first.force, then.force), target=_each(first.target, then.target), error=dict(then.error),
-        reached=then.reached, q_final=then.q_final, joint_names=then.joint_names,
-        attempts=first.attempts + then.attempts, tolerance=then.tolerance, angle_tolerance=then.angle_tolerance,
-        angle_error=dict(then.angle_error), moment=_each(first.moment, then.moment), gate=gate,
-        changed=(*first.changed, CONTINUED, *then.changed),
-        collision_free=None if first.collision_free is None or then.collision_free is None
-        else first.collision_free and then.collision_free,
-        min_distance=min(distances) if len(distances) == 2 else None)
+        t=_samples(first.t[:n], first.t[n - 1] + then.t), q=_samples(first.q[:n], then.q),
+        x=_each(first.x, then.x, n), tau=_samples(first.tau[:n], then.tau),
+        tau_intrinsic=_samples(first.tau_intrinsic[:n], then.tau_intrinsic), force=_each(first.force, then.force, n),
+        target=_each(first.target, then.target, n), error=dict(then.error), reached=then.reached,
+        q_final=then.q_final, joint_names=then.joint_names, attempts=first.attempts + then.attempts,
+        tolerance=then.tolerance, angle_tolerance=then.angle_tolerance, angle_error=dict(then.angle_error),
+        moment=_each(first.moment, then.moment, n), gate=gate, changed=(*first.changed, CONTINUED, *then.changed),
+        collision_free=None if free is None or then.collision_free is None else free and then.collision_free,
+        min_distance=min(parts) if parts else None)

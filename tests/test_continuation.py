@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import pmp_schema as pmp
 from pmp_schema import continuation
@@ -75,7 +77,7 @@ def test_a_miss_is_continued_only_near_with_a_self_collision_field_and_while_eac
 
     assert continuation.continues(field, miss(0.05), np.inf)
     assert not continuation.continues([], miss(0.05), np.inf)  # no self-collision field: nothing holds it
-    assert not continuation.continues(field, miss(0.05, False), np.inf)  # its closest collided: not from there
+    assert continuation.continues(field, miss(0.05, False), np.inf)  # its closest collided: from its last clear sample
     assert not continuation.continues(field, miss(0.05, None), np.inf)
     assert not continuation.continues(field, miss(continuation.WITHIN), np.inf)
     assert continuation.continues(field, miss(0.05), 0.05 / continuation.PROGRESS + 1e-9)
@@ -105,3 +107,49 @@ def test_a_continuation_that_got_closer_is_continued_in_turn(icub: pmp.robots.Bo
     assert r.duration == pytest.approx(3 * once.duration)  # three movements of the reach's duration each
     assert min([c.distance for q in r.q for c in icub.distances(q)]) >= 0.0
     assert schema.reach(goals, q0=start, fields=[field], retries=0).changed == ()  # the caller's relaxation alone
+
+
+#: A posture whose hands' positions every attempt reaches through the root link in the chest (its root link
+#: 0.4 mm from the chest: to full precision).
+THROUGH = {"torso_pitch": 0.08894953283714907, "torso_roll": -0.14111507953829971, "torso_yaw": 0.03737130734755545,
+           "l_shoulder_pitch": -1.397053384719102, "l_shoulder_roll": 0.24313901681516775,
+           "l_shoulder_yaw": 0.3331488933277711, "l_elbow": 1.1912420589884678, "l_wrist_prosup": 0.7519599906335812,
+           "l_wrist_pitch": -1.1064120127569776, "l_wrist_yaw": 0.38966611430630677,
+           "r_shoulder_pitch": -0.8684361789207904, "r_shoulder_roll": 0.8022634239344036,
+           "r_shoulder_yaw": 1.4407993345856869, "r_elbow": 0.39396663602214554, "r_wrist_prosup": 0.6126726614828084,
+           "r_wrist_pitch": -0.5256882643827575, "r_wrist_yaw": 0.3225645564046829}
+
+
+def test_a_reach_through_the_body_is_continued_from_its_last_sample_clear_of_it(icub: pmp.robots.Body,
+                                                                                monkeypatch) -> None:
+    schema = pmp.BodySchema(icub, effectors=["r_hand", "l_hand"])
+    start = _posture(icub, {"l_shoulder_roll": 0.8, "r_shoulder_roll": 0.8})
+    goals = schema.forward(_posture(icub, THROUGH))
+    field = pmp.fields.SelfCollision(margin=0.01)
+    with monkeypatch.context() as m:
+        m.setattr(continuation, "continues", lambda *args: False)
+        through = schema.reach(goals, q0=start, fields=[field])
+    assert not through.reached and through.collision_free is False
+    inside = [bool(icub.self_collisions(q)) for q in through.q]
+    first = inside.index(True)  # exact, sample by sample
+    r = schema.reach(goals, q0=start, fields=[field])
+    assert r.reached and r.collision_free and CONTINUED in r.changed
+    np.testing.assert_array_equal(r.q[:first], through.q[:first])  # the colliding attempt up to its last clear sample
+    assert not np.array_equal(r.q[first], through.q[first])
+    assert not any([icub.self_collisions(q) for q in r.q])
+    assert r.duration == pytest.approx(through.t[first - 1] + through.duration)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.floats(-0.05, 0.05, allow_nan=False), min_size=1, max_size=40))
+def test_the_clear_samples_are_those_before_the_first_collision(distances: list[float]) -> None:
+    d = np.array([np.inf, *distances])  # per sample; the first one's contacts are left out
+    q = np.arange(len(d), dtype=float)[:, None]
+
+    def check(qs: np.ndarray) -> float:  # as the verdict's: the least distance over the samples
+        return float(np.min(d[: len(qs)]))
+
+    n, distance = continuation.clear_samples(check, q)
+    colliding = np.flatnonzero(d < 0.0)
+    expected = int(colliding[0]) if len(colliding) else len(d)
+    assert n == expected and distance == np.min(d[:expected])
