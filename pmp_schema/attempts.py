@@ -2,7 +2,8 @@
 
 One definition for a single reach (:meth:`BodySchema.reach`, :func:`relax_attempts`) and for the
 rows of a batch (:mod:`pmp_schema.batch`): the same fields and settings in each attempt
-(:func:`attempts`), the same choice of the closest (:func:`closer`, by :func:`shortfall`: distance
+(:func:`attempts`), the same choice of the closest (:func:`~pmp_schema.closest.closer`, by
+:func:`~pmp_schema.closest.shortfall`: distance
 and angle in tolerances) and the same verdict
 (:func:`~pmp_schema.network.rollout.reached`).
 """
@@ -16,17 +17,17 @@ from typing import NamedTuple
 
 import numpy as np
 
-from pmp_schema import continuation, recalibration
+from pmp_schema import continuation, poses, recalibration
+from pmp_schema.closest import closer, rollout_shortfall
 from pmp_schema.modes import DEFAULT_RANGE, PAPER_RANGE, POSE_RETRIES, Retry, reach_attempts, retries_for
 from pmp_schema.network.assembly import Network
-from pmp_schema.network.contributions import Contribution, Orientation, PointAttractor, Posture
+from pmp_schema.network.contributions import Contribution, PointAttractor, Posture
 from pmp_schema.network.engine import relax
 from pmp_schema.network.engine.bound import BoundNetwork
 from pmp_schema.network.engine.compiled import LoopArrays
 from pmp_schema.network.engine.relaxation import prepare, relax_turned
 from pmp_schema.network.engine.toward import Toward
 from pmp_schema.network.rollout import Rollout, reached  # noqa: F401  (the verdict of a row of a batch too)
-from pmp_schema.network.rotations import ROTATION
 from pmp_schema.network.settings import RelaxationSettings
 from pmp_schema.recalibration import RECALIBRATE_WITHIN, RECALIBRATIONS, WHAT, changes, recalibrated
 
@@ -85,40 +86,6 @@ def worth(attempt: Attempt | Bound, residual: float | np.ndarray) -> bool | np.n
     if attempt.within is None:
         return True if type(residual) is float else np.full(np.shape(residual), True)[()]  # a bool, or one per row
     return residual < attempt.within
-
-
-def shortfall(distance: float | np.ndarray, angle: float | np.ndarray, tolerance: float,
-              angle_tolerance: float) -> float | np.ndarray:
-    """How far an attempt ended from reaching, in tolerances (one or one per row): below 1 for a reach.
-
-    The larger of its largest distance (m) over the position tolerance and its largest angle to a
-    wrist goal (rad; 0 without one) over the angle tolerance: a pose missed by 1 mm and 1 rad is
-    further than one missed by 2 mm and 1 mrad, whichever distance is smaller.
-    """
-    if type(distance) is float and type(angle) is float:  # one reach: numpy's maximum without its call
-        far, turned = distance / tolerance, angle / angle_tolerance
-        return far if far >= turned or far != far else turned  # (NaN if either is, as np.maximum)
-    return np.maximum(distance / tolerance, angle / angle_tolerance)[()]
-
-
-#: In tolerances, added to the shortfall of a movement that a collision verdict found colliding: a miss is
-#: the closest collision-free attempt where one is (of 30 iCub bimanual reaches with SelfCollision, 4 had
-#: returned a colliding attempt closer to the target than a collision-free one).
-COLLIDING = 1e12
-
-
-def rollout_shortfall(r: Rollout) -> float:
-    """:func:`shortfall` of a rollout, plus :data:`COLLIDING` for one that a collision verdict found colliding.
-
-    The shortfall: its residual and its largest angle error, over its tolerances.
-    """
-    far = float(shortfall(r.residual, max(r.angle_error.values(), default=0.0), r.tolerance, r.angle_tolerance))
-    return far + COLLIDING if r.collision_free is False else far
-
-
-def closer(candidate: float | np.ndarray, best: float | np.ndarray) -> bool | np.ndarray:
-    """Whether an attempt replaces the best so far: only if its :func:`shortfall` (one or one per row) is smaller."""
-    return candidate < best
 
 
 class Bound(NamedTuple):
@@ -211,7 +178,7 @@ class PreparedReach:
     def relax_one(self, b: Bound, goals: Sequence[Contribution]) -> Rollout:
         """One attempt's relaxation towards the goals."""
         if b.toward is None or not all([type(g) is PointAttractor for g in goals]):
-            turned = _turned_goals(b, goals) if b.turnable else None
+            turned = poses.turned_goals(b.plan.tasks, b.wrist_goals, goals) if b.turnable else None
             if turned is not None:
                 return relax_turned(b.plan, b.compiled, turned, self.start, self.duration, b.settings,
                                     functools.partial(BoundNetwork, self.network, [*goals, *b.fields], self.start))
@@ -224,7 +191,7 @@ class PreparedReach:
 
     def relax(self, goals: Sequence[Contribution] | None = None, *, points: Sequence[np.ndarray] | None = None,
               tried: Rollout | None = None) -> Rollout:
-        """The attempts relaxed in turn: the first rollout that reaches, else the closest (:func:`shortfall`).
+        """The attempts relaxed in turn: the first rollout that reaches, else the closest (by its shortfall).
 
         Args:
             goals: the goals of the reach.
@@ -335,34 +302,6 @@ class PreparedReach:
 
     def _goals(self, points: Sequence[np.ndarray]) -> list[Contribution]:
         return [PointAttractor(e, p) for e, p in zip(self.network.effectors, points, strict=True)]
-
-
-def _turned_goals(b: Bound, goals: Sequence[Contribution]) -> list[np.ndarray | None] | None:
-    """Per task of a turnable attempt, the target or wrist goal ``goals`` give it (None: a field's own).
-
-    The plan holds the position tasks in the network's order of effectors, then the wrist tasks in
-    the order of the goals and fields. None unless the goals are a point goal per effector and target
-    rotations like those the attempt was bound with (the same effectors, weights and tolerances, in
-    the same order): then only the plan's targets and rotations differ.
-    """
-    points = {g.effector: g.target for g in goals if type(g) is PointAttractor}
-    wrists = [g for g in goals if type(g) is not PointAttractor]
-    if len(wrists) != b.wrist_goals or len(points) + len(wrists) != len(goals):
-        return None
-    out: list[np.ndarray | None] = []
-    for t in b.plan.tasks:
-        if not t.angular:
-            out.append(points.get(t.effector))
-            continue
-        if len(out) - len(points) >= len(wrists):  # the fields' wrist tasks keep their goals
-            out.append(None)
-            continue
-        g = wrists[len(out) - len(points)]
-        if not (type(g) is Orientation and g.rotation is not None and g.effector == t.effector
-                and t.goal_kind == ROTATION and t.weight == g.length and t.tolerance == g.tolerance):
-            return None
-        out.append(g.rotation)
-    return out if all([p is not None for p, t in zip(out, b.plan.tasks, strict=True) if not t.angular]) else None
 
 
 def relax_attempts(network: Network, goals: Sequence[Contribution], start: np.ndarray, duration: float,

@@ -11,7 +11,8 @@ from typing import NamedTuple, Protocol
 import numpy as np
 
 from pmp_schema import arguments, poses
-from pmp_schema.attempts import PreparedReach, closer, reached, shortfall, worth
+from pmp_schema.attempts import PreparedReach, reached, worth
+from pmp_schema.closest import closer, shortfall
 from pmp_schema.errors import (
     InvalidConfigurationError,
     InvalidParameterError,
@@ -294,7 +295,7 @@ class _Run:
         self.error = {e: np.full(self.n, np.inf) for e in self.effectors}
         self.angle_error = {e: np.full(self.n, np.inf) for e in rotations}
         self.residual = np.full(self.n, np.inf)  # m: the best attempt's, for the retries tried only near misses
-        self.shortfall = np.full(self.n, np.inf)  # the best attempt's, in tolerances (attempts.shortfall)
+        self.shortfall = np.full(self.n, np.inf)  # the best attempt's, in tolerances (closest.shortfall)
         self.q_final, self.q_min, self.q_max = np.zeros((self.n, nq)), np.zeros((self.n, nq)), np.zeros((self.n, nq))
         self.attempts = np.zeros(self.n, dtype=np.int64)
         self.collision_free, self.min_distance = np.ones(self.n, dtype=bool), np.full(self.n, np.nan)

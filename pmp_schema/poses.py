@@ -9,6 +9,7 @@ effector's work unit carries a force and a moment through its 6-row Jacobian lin
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -17,6 +18,7 @@ from pmp_schema.errors import InvalidTargetError
 from pmp_schema.network.contributions import Contribution, Orientation, PointAttractor
 from pmp_schema.network.contributions.goals import as_point
 from pmp_schema.network.contributions.orientation import ORTHONORMAL, as_rotation
+from pmp_schema.network.rotations import ROTATION
 
 #: Weight of a pose goal's rotation error (m/rad): a radian of it pulls as hard as this many metres.
 POSE_LENGTH = 0.1
@@ -120,3 +122,32 @@ def _rotations(rotations: np.ndarray, what: str) -> None:
     if bad.any():
         row = int(np.flatnonzero(bad)[0])
         as_rotation(rotations[row], what=f"{what}, row {row}")
+
+
+def turned_goals(tasks: Sequence[Any], wrist_goals: int,
+                 goals: Sequence[Contribution]) -> list[np.ndarray | None] | None:
+    """Per task of a turnable plan (``tasks``), the target or wrist goal ``goals`` give it (None: a field's own).
+
+    The plan holds the position tasks in the network's order of effectors, then the wrist tasks in
+    the order of the goals and fields. None unless the goals are a point goal per effector and target
+    rotations like those the attempt was bound with (the same effectors, weights and tolerances, in
+    the same order; ``wrist_goals`` of them): then only the plan's targets and rotations differ.
+    """
+    points = {g.effector: g.target for g in goals if type(g) is PointAttractor}
+    wrists = [g for g in goals if type(g) is not PointAttractor]
+    if len(wrists) != wrist_goals or len(points) + len(wrists) != len(goals):
+        return None
+    out: list[np.ndarray | None] = []
+    for t in tasks:
+        if not t.angular:
+            out.append(points.get(t.effector))
+            continue
+        if len(out) - len(points) >= len(wrists):  # the fields' wrist tasks keep their goals
+            out.append(None)
+            continue
+        g = wrists[len(out) - len(points)]
+        if not (type(g) is Orientation and g.rotation is not None and g.effector == t.effector
+                and t.goal_kind == ROTATION and t.weight == g.length and t.tolerance == g.tolerance):
+            return None
+        out.append(g.rotation)
+    return out if all([p is not None for p, t in zip(out, tasks, strict=True) if not t.angular]) else None

@@ -222,7 +222,7 @@ class BodySchema:
                 fallbacks are then the pose retries after the first (up to ``len(POSE_RETRIES) - 1``),
                 so ``retries=N`` runs POSE_FIRST and ``POSE_RETRIES[1:N + 1]``. Each starts at q0,
                 changes only what it names (``r.changed``), and the closest rollout (the least
-                distance and angle in tolerances: :func:`~pmp_schema.attempts.shortfall`) is returned;
+                distance and angle in tolerances: :func:`~pmp_schema.closest.shortfall`) is returned;
                 ``r.attempts`` counts the first and the retries run. Default all, and 0 in paper mode
                 (a retry is no longer Eq. 3). The pulls to drawn postures of a point goal run only for
                 a miss within ``RESTART_WITHIN`` (0.1 m); those of a pose for every miss.

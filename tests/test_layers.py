@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[1] / "pmp_schema"
 #: ``network`` knows nothing of robots; the body schema's modules (``schema``) sit on both.
 BASE = {"errors", "checks", "files", "jit", "pinocchio_data", "progress"}
 SCHEMA = {"schema", "batch", "attempts", "arguments", "modes", "poses", "fields", "kinematics_check", "urdf_report",
-          "testing", "recalibration", "continuation"}
+          "testing", "recalibration", "continuation", "closest"}
 LAYERS: dict[str, set[str]] = {
     "base": set(),
     "network": {"base"},

@@ -9,7 +9,7 @@ import pinocchio as pin
 import pytest
 
 import pmp_schema as pmp
-from pmp_schema.attempts import closer, rollout_shortfall
+from pmp_schema.closest import closer, rollout_shortfall
 from pmp_schema.errors import InvalidParameterError
 from pmp_schema.network.contributions import FieldContext
 from pmp_schema.network.engine.relaxation import collision_verdict

@@ -12,7 +12,7 @@ from scipy.spatial.transform import Rotation
 
 import pmp_schema as pmp
 from pmp_schema import poses as pmp_poses
-from pmp_schema.attempts import closer, rollout_shortfall, shortfall
+from pmp_schema.closest import closer, rollout_shortfall, shortfall
 from pmp_schema.errors import InvalidParameterError, InvalidTargetError
 from pmp_schema.modes import COVERT, POSE_FIRST, POSE_RETRIES, RETRIES, reach_attempts, retries_for
 from pmp_schema.network import Orientation, RelaxationSettings
