@@ -24,6 +24,7 @@ from pmp_schema.network.assembly import Network
 from pmp_schema.network.contributions import Contribution, PointAttractor, Posture
 from pmp_schema.network.engine import relax
 from pmp_schema.network.engine.bound import BoundNetwork
+from pmp_schema.network.engine.collision_verdicts import collision_field
 from pmp_schema.network.engine.compiled import LoopArrays
 from pmp_schema.network.engine.relaxation import prepare, relax_turned
 from pmp_schema.network.engine.toward import Toward
@@ -135,9 +136,13 @@ class PreparedReach:
                  continuations: int | None = None, continued_from: float = np.inf) -> None:
         self.network, self.start, self.duration, self.engine = network, start, float(duration), engine
         self._fields, self._settings = tuple(fields), settings
-        self._continuations = ((continuation.CONTINUATIONS if retries > 0 else 0) if continuations is None
-                               else continuations)  # retries=0: the caller's relaxation alone
+        #: the recalibrated rounds, the continuations: not with retries=0 (the caller's relaxation alone), but
+        #: in a continuation (its own retries 0, its continuations given)
+        self._fallbacks = retries > 0 or continuations is not None
+        self._continuations = (continuation.CONTINUATIONS if self._fallbacks else 0) if continuations is None \
+            else continuations
         self._continued_from = continued_from
+        self._plain: PreparedReach | bool | None = None  # the reaches without collision fields (False: none given)
         self._options = {"retries": retries, "mode": mode, "posture_stiffness": posture_stiffness, "engine": engine,
                          "poses": poses}
         self._pending = attempts(start, fields, settings, retries=retries, mode=mode,
@@ -203,7 +208,7 @@ class PreparedReach:
 
         The network's nodes hold the returned rollout's final values, not the last one run.
         """
-        best, far, count, bound = None, np.inf, 0, self._bound
+        best, far, count, bound, held = None, np.inf, 0, self._bound, {}
         if points is not None and bound and bound[0].toward is not None:  # the common case: one compiled call
             best, count = tried if tried is not None else bound[0].toward(points, self.start), 1
             if best.reached:
@@ -216,8 +221,8 @@ class PreparedReach:
                 goals = goals if goals is not None else self._goals(points)
                 if (b := self.bound(count, goals)) is None:
                     break
-            if best is not None and not worth(b, best.residual):
-                break  # the attempts that remain are for near misses only
+            if best is not None and not worth(b, best.residual) and not self._held(goals, points, held):
+                break  # the attempts that remain are for near misses only, or for reaches their body holds
             count += 1
             if points is not None and b.toward is not None:  # the plan's tasks are the network's effectors
                 r = b.toward(points, self.start)
@@ -229,15 +234,34 @@ class PreparedReach:
             s = rollout_shortfall(r)
             if best is None or closer(s, far):
                 best, far = (r.updated(changed=b.changed) if b.changed else r), s
-        if not best.reached and bound and best.residual < RECALIBRATE_WITHIN:
-            best, far, count = self._recalibrated(best, far, count, goals, points)
+        if not best.reached and self._fallbacks and (best.residual < RECALIBRATE_WITHIN
+                                                     or self._held(goals, points, held)):
+            best, far, count = self._recalibrated(best, far, count, goals, points, bool(held.get("held")))
         if count > 1:
             best = best.updated(attempts=count)
-        if self._continuations > 0 and continuation.continues(self._fields, best, self._continued_from):
+        if not best.reached and self._continuations > 0 and continuation.continues(
+                self._fields, best, self._continued_from,
+                held=best.residual >= continuation.WITHIN and self._held(goals, points, held)):
             best = self._continued(best, goals, points)
         if best.attempts > 1:
             self.network.hold(best)
         return best
+
+    def _held(self, goals: Sequence[Contribution] | None, points: Sequence[np.ndarray] | None, memo: dict) -> bool:
+        """Whether the reach is held by its collision fields: without them, its attempts reach (asked once).
+
+        The attempts for near misses (the random restarts, the recalibrated rounds, the continuation)
+        are then worth running whatever the distance: the target is within the body's reach, and
+        what stops the reach is its own volume or an obstacle on its links, not the workspace's edge.
+        """
+        if "held" not in memo:
+            if self._plain is None:
+                fields = [f for f in self._fields if not collision_field(f)]
+                self._plain = False if len(fields) == len(self._fields) else PreparedReach(
+                    self.network, self.start, fields, self._settings, self.duration, **self._options,
+                    continuations=0)
+            memo["held"] = bool(self._plain) and self._plain.relax(goals, points=points).reached
+        return memo["held"]
 
     def _continued(self, best: Rollout, goals: Sequence[Contribution] | None,
                    points: Sequence[np.ndarray] | None) -> Rollout:
@@ -251,19 +275,20 @@ class PreparedReach:
                                continuations=self._continuations - 1,
                                continued_from=best.residual if samples is None else np.inf)
         r = second.relax(goals, points=points)
-        if not r.reached:
-            return best.updated(attempts=best.attempts + r.attempts)
-        return continuation.joined(best, r, samples=samples, distance=distance)
+        if r.reached or (samples is not None and r.collision_free):  # a miss clear of collision beats one through it
+            return continuation.joined(best, r, samples=samples, distance=distance)
+        return best.updated(attempts=best.attempts + r.attempts)
 
     def _recalibrated(self, best: Rollout, far: float, count: int, goals: Sequence[Contribution] | None,
-                      points: Sequence[np.ndarray] | None) -> tuple[Rollout, float, int]:
+                      points: Sequence[np.ndarray] | None, held: bool) -> tuple[Rollout, float, int]:
         """The attempts again with their self-collision fields recalibrated where the closest stopped.
 
         Up to :data:`~pmp_schema.recalibration.RECALIBRATIONS` rounds (none without such a field),
         each adding the posture where the closest attempt so far stopped to the postures of the
         rounds before, then one round with the fields' margin 0 as well
         (:func:`~pmp_schema.recalibration.without_margin`): the first attempt that reaches ends
-        them, else the closest of all is kept.
+        them, else the closest of all is kept. ``held``: the reach is held by its collision fields
+        (:meth:`_held`), and every attempt is worth running again.
         """
         postures: list[np.ndarray] = []
         volume = None if self.network.volume is None else self.network.volume()
@@ -273,20 +298,22 @@ class PreparedReach:
                 postures.pop()  # nothing changes where the closest stopped: the relaxations would be the same
                 break
             best, far, count = self._round(best, far, count, goals, points, WHAT,
-                                           lambda fields: recalibrated(fields, postures))
+                                           lambda fields: recalibrated(fields, postures), held)
             if best.reached:
                 return best, far, count
         if recalibration.lowers(self._bound[0].fields):
             best, far, count = self._round(best, far, count, goals, points, recalibration.LOWERED,
-                                           lambda fields: recalibration.without_margin(recalibrated(fields, postures)))
+                                           lambda fields: recalibration.without_margin(recalibrated(fields, postures)),
+                                           held)
         return best, far, count
 
     def _round(self, best: Rollout, far: float, count: int, goals: Sequence[Contribution] | None,
                points: Sequence[np.ndarray] | None, what: str,
-               changed: Callable[[list[Contribution]], list[Contribution]]) -> tuple[Rollout, float, int]:
+               changed: Callable[[list[Contribution]], list[Contribution]],
+               held: bool) -> tuple[Rollout, float, int]:
         """The bound attempts worth running again, fields ``changed``: the first that reaches, else the closest."""
         for kept in list(self._bound):
-            if not worth(kept, best.residual):
+            if not (held or worth(kept, best.residual)):
                 continue
             goals = goals if goals is not None else self._goals(points)
             b = self._bind(Attempt((*kept.changed, what), changed(kept.fields), kept.settings), goals)

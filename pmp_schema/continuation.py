@@ -8,12 +8,16 @@ there, its field's margin 0 (the reach is judged on contact alone), is relaxed w
 first attempt, and where it reaches, the reach's movement is the two, one after the other
 (:func:`joined`: each movement's duration, every sample checked exactly by its verdict). A closest
 attempt that collided is continued from its last sample clear of collision (:func:`clear_samples`),
-the samples after it left out: the field had let it through a pair it measured apart.
+the samples after it left out: the field had let it through a pair it measured apart; where that
+continuation misses but stays clear, the miss returned is the two (one clear of collision rather
+than one through it).
 A continuation that misses is continued in turn, up to :data:`CONTINUATIONS` times, while each gets
-closer than the one before (:data:`PROGRESS`). Measured on 100 bimanual iCub targets from
-collision-free configurations (``benchmarks/bench_collisions.py``): of the 8 that the rounds of
-:mod:`pmp_schema.recalibration` missed, 3 reached (92 -> 95 %), 1 of them after two continuations;
-the xarm's one miss of 100 too.
+closer than the one before (:data:`PROGRESS`). A miss farther than :data:`WITHIN` is continued
+when its body holds it (the reach without its collision fields gets there). Measured on 100
+bimanual iCub targets from collision-free configurations (``benchmarks/bench_collisions.py``): of
+the 8 that the rounds of :mod:`pmp_schema.recalibration` missed, 4 reached (92 -> 96 %), 1 of them
+after two continuations, 1 from the last clear sample of a reach through the chest; the xarm's one
+miss of 100 too.
 """
 
 from __future__ import annotations
@@ -42,15 +46,16 @@ CONTINUED = ("continued from where the closest attempt stopped, or from its last
              "second movement, its self-collision fields' margin 0)")
 
 
-def continues(fields: Sequence[Contribution], best: Rollout, continued_from: float) -> bool:
+def continues(fields: Sequence[Contribution], best: Rollout, continued_from: float, *, held: bool = False) -> bool:
     """Whether a missed reach is continued: a self-collision field among its fields, its closest checked.
 
-    Its closest attempt ended within :data:`WITHIN` (m) of its targets; a continuation (of a miss
+    Its closest attempt ended within :data:`WITHIN` (m) of its targets, or farther from a target
+    that the reach without its collision fields reaches (``held``); a continuation (of a miss
     ``continued_from`` m short; infinite for the reach itself) only if it got closer by
     :data:`PROGRESS`.
     """
     return (any([type(f) is SelfCollision for f in fields]) and not best.reached and best.collision_free is not None
-            and best.residual < min(WITHIN, PROGRESS * continued_from))
+            and (held or best.residual < WITHIN) and best.residual < PROGRESS * continued_from)
 
 
 def clear_samples(check: Callable[[np.ndarray], float], q: np.ndarray) -> tuple[int, float]:

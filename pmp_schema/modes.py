@@ -79,6 +79,8 @@ RANDOM_RESTARTS = 6
 #: They run only for a reach whose closest attempt ended within this distance (m): the stalls they
 #: resolve ended 2-58 mm short (a joint pair pressed on its limits), while a target far outside the
 #: workspace, most of a reachability map's grid, is not brought within reach by a null-space pull.
+#: A reach with collision fields whose target the reach without them gets to runs them from farther
+#: too (its body, not the workspace, holds it: :meth:`~pmp_schema.attempts.PreparedReach.relax`).
 RESTART_WITHIN = 0.1
 #: Fallback relaxations when a covert one misses its target, each holding the terminal attractor on
 #: for longer (up to 50 Gauss-Newton relaxations at t = T instead of 6): a fixed finer grid with a

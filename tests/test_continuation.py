@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import pmp_schema as pmp
-from pmp_schema import continuation
+from pmp_schema import attempts, continuation
 from pmp_schema.continuation import CONTINUED
 
 #: A collision-free posture of the iCub's waist and arms whose hands' positions every attempt from the start
@@ -35,7 +35,7 @@ def test_a_reach_stopped_short_is_continued_from_where_it_stopped(icub: pmp.robo
     goals = schema.forward(target)
     field = pmp.fields.SelfCollision(margin=0.01)
     with monkeypatch.context() as m:
-        m.setattr(continuation, "continues", lambda *args: False)
+        m.setattr(continuation, "continues", lambda *args, **kwargs: False)
         stopped = schema.reach(goals, q0=start, fields=[field])
     assert not stopped.reached and stopped.collision_free and CONTINUED not in stopped.changed
     r = schema.reach(goals, q0=start, fields=[field])
@@ -127,7 +127,7 @@ def test_a_reach_through_the_body_is_continued_from_its_last_sample_clear_of_it(
     goals = schema.forward(_posture(icub, THROUGH))
     field = pmp.fields.SelfCollision(margin=0.01)
     with monkeypatch.context() as m:
-        m.setattr(continuation, "continues", lambda *args: False)
+        m.setattr(continuation, "continues", lambda *args, **kwargs: False)
         through = schema.reach(goals, q0=start, fields=[field])
     assert not through.reached and through.collision_free is False
     inside = [bool(icub.self_collisions(q)) for q in through.q]
@@ -153,3 +153,33 @@ def test_the_clear_samples_are_those_before_the_first_collision(distances: list[
     colliding = np.flatnonzero(d < 0.0)
     expected = int(colliding[0]) if len(colliding) else len(d)
     assert n == expected and distance == np.min(d[:expected])
+
+
+#: A posture whose hands' positions the first attempts miss by 12 cm, beyond the near misses' 10 cm.
+FAR = {"torso_pitch": -0.3511944515107666, "torso_roll": -0.5932328735282446, "torso_yaw": 0.7172591335877605,
+       "l_shoulder_pitch": -1.6553272205290634, "l_shoulder_roll": 1.1182380424659684,
+       "l_shoulder_yaw": 1.1792491019538542, "l_elbow": 0.3577626703418738, "l_wrist_prosup": 0.3002154525015337,
+       "l_wrist_pitch": -0.7813095635575765, "l_wrist_yaw": 0.3889649957263353,
+       "r_shoulder_pitch": -0.10427474023477301, "r_shoulder_roll": 1.278327685636822,
+       "r_shoulder_yaw": 1.6502013260949302, "r_elbow": 1.5726442903664921, "r_wrist_prosup": -0.43744354427618654,
+       "r_wrist_pitch": -0.5482105193247865, "r_wrist_yaw": 0.36651147006171186}
+
+
+def test_a_far_miss_its_body_holds_gets_every_attempt_and_one_out_of_reach_does_not(icub: pmp.robots.Body,
+                                                                                   monkeypatch) -> None:
+    schema = pmp.BodySchema(icub, effectors=["r_hand", "l_hand"])
+    start = _posture(icub, {"l_shoulder_roll": 0.8, "r_shoulder_roll": 0.8})
+    goals = schema.forward(_posture(icub, FAR))
+    field = pmp.fields.SelfCollision(margin=0.01)
+    with monkeypatch.context() as m:
+        m.setattr(attempts.PreparedReach, "_held", lambda *args: False)
+        gated = pmp.BodySchema(icub, effectors=["r_hand", "l_hand"]).reach(goals, q0=start, fields=[field])
+    assert not gated.reached and gated.residual > 0.1 and gated.attempts == 4  # the first and the three retries
+    plain = schema.reach(goals, q0=start)
+    assert plain.reached  # without the field: the target is within the body's reach
+    r = schema.reach(goals, q0=start, fields=[field])
+    assert r.reached and r.collision_free and r.attempts > gated.attempts
+    assert not any([icub.self_collisions(q) for q in r.q])
+    beyond = {e: p + np.array([1.0, 0.0, 0.0]) for e, p in goals.items()}  # a metre on: out of every posture's reach
+    out = schema.reach(beyond, q0=start, fields=[field])
+    assert not out.reached and out.attempts == 4 and out.residual > 0.5

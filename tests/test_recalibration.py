@@ -36,7 +36,7 @@ def test_a_reach_held_by_conservative_spheres_is_recalibrated_and_reaches(icub: 
     with monkeypatch.context() as m:
         m.setattr(attempts, "RECALIBRATIONS", 0)
         m.setattr(recalibration, "lowers", lambda fields: False)  # nor the round with margin 0
-        m.setattr(continuation, "continues", lambda *args: False)  # nor the continuation
+        m.setattr(continuation, "continues", lambda *args, **kwargs: False)  # nor the continuation
         plain = schema.reach(goals, q0=start, fields=[field])
     assert not plain.reached and plain.residual > 0.005
     r = schema.reach(goals, q0=start, fields=[field])
@@ -76,7 +76,7 @@ def test_a_reach_the_margin_holds_off_is_tried_with_margin_zero_and_judged_on_co
     field = pmp.fields.SelfCollision(margin=0.01)
     with monkeypatch.context() as m:
         m.setattr(recalibration, "lowers", lambda fields: False)
-        m.setattr(continuation, "continues", lambda *args: False)
+        m.setattr(continuation, "continues", lambda *args, **kwargs: False)
         held = schema.reach(goals, q0=start, fields=[field])
     assert not held.reached and held.collision_free and LOWERED not in held.changed
     r = schema.reach(goals, q0=start, fields=[field])

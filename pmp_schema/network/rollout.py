@@ -62,7 +62,9 @@ class Rollout:
         moment: effector -> virtual moment of its orientation goal (samples x 3, N m).
         gate: the TBG gate Gamma(t) at each sample (1/s); infinite at t = T for a terminal attractor.
         changed: what the returned relaxation changed against the caller's settings (empty for the
-            first relaxation; e.g. a retry's finer grid, pull to mid-range or isotropic spring).
+            first relaxation; e.g. a retry's finer grid, pull to mid-range or isotropic spring). A
+            reach continued from where an attempt stopped (:mod:`pmp_schema.continuation`) is two or
+            more relaxations one after the other: its samples run over their durations.
         collision_free: with a collision field (``SelfCollision``, an ``Obstacle`` on links), whether
             the exact geometry stayed out of itself and the obstacles at every sample; None unchecked.
             A movement that is not collision free is not ``reached``.

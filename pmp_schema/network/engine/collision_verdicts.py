@@ -25,6 +25,11 @@ from pmp_schema.network.contributions.obstacle import Obstacle
 from pmp_schema.network.rollout import Rollout
 
 
+def collision_field(c: Contribution) -> bool:
+    """Whether a contribution is a collision field: one whose movements the exact verdict checks."""
+    return isinstance(c, SelfCollision) or (isinstance(c, Obstacle) and bool(c.links))
+
+
 def collision_check(network: Network, contributions: Sequence[Contribution]) -> Callable[[np.ndarray], float] | None:
     """The smallest signed distance (m) of a movement's samples (N, nq) under the contributions' collision fields.
 
@@ -32,7 +37,7 @@ def collision_check(network: Network, contributions: Sequence[Contribution]) -> 
     Bound once per plan: the relaxations of a prepared reach call it on each of their movements.
     """
     self_collision = any(isinstance(c, SelfCollision) for c in contributions)
-    obstacles = tuple(c for c in contributions if isinstance(c, Obstacle) and c.links)
+    obstacles = tuple(c for c in contributions if isinstance(c, Obstacle) and collision_field(c))
     volume = network.volume() if network.volume is not None and (self_collision or obstacles) else None
     if volume is None or volume.check is None:
         return None
