@@ -10,7 +10,7 @@ from typing import NamedTuple, Protocol
 
 import numpy as np
 
-from pmp_schema import arguments, poses
+from pmp_schema import arguments, continuation, poses
 from pmp_schema.attempts import PreparedReach, reached, worth
 from pmp_schema.closest import closer, shortfall
 from pmp_schema.errors import (
@@ -245,7 +245,8 @@ def reach_many(
         raise InvalidParameterError(f"mode must be one of {sorted(MODES)}, got {mode!r}")
     retries = default_retries(fields, mode=mode, poses=bool(rotations))  # reach()'s default for the goals and mode
     first, table = reach_attempts(fields, mode=mode, poses=bool(rotations))
-    _check_size(n, settings or MODES[mode], ([first] if first and retries else []) + list(table[:retries]), rollouts)
+    _check_size(n, settings or MODES[mode], ([first] if first and retries else []) + list(table[:retries]), rollouts,
+                movements=continuation.movements(fields) if retries else 1)
     starts = _starts(schema, q0, n)
     arguments.relax_arguments(schema, q0=starts[0], duration_s=duration, fields=fields, settings_=settings,
                                retries=retries)
@@ -262,8 +263,13 @@ def reach_many(
         close()
 
 
-def _check_size(n: int, first: RelaxationSettings, retries: Sequence[Retry], rollouts: object) -> None:
-    """Refuse a batch beyond :data:`MAX_ROWS` rows, or kept rollouts beyond :data:`MAX_KEPT_SAMPLES` samples."""
+def _check_size(n: int, first: RelaxationSettings, retries: Sequence[Retry], rollouts: object, *,
+                movements: int = 1) -> None:
+    """Refuse a batch beyond :data:`MAX_ROWS` rows, or kept rollouts beyond :data:`MAX_KEPT_SAMPLES` samples.
+
+    ``movements``: the most relaxations one after the other that a row's rollout may hold
+    (:func:`~pmp_schema.continuation.movements`).
+    """
     if not isinstance(rollouts, bool):
         raise InvalidTypeError(f"rollouts must be True or False, got {rollouts!r}")
     if n > MAX_ROWS:
@@ -271,7 +277,7 @@ def _check_size(n: int, first: RelaxationSettings, retries: Sequence[Retry], rol
                                  "split the targets into batches")
     if rollouts:
         settings = [first, *(r.settings(first) for r in retries)]
-        per_row = max(st.steps + st.max_splits + 1 for st in settings)  # a rollout's most samples
+        per_row = movements * max(st.steps + st.max_splits + 1 for st in settings)  # a rollout's most samples
         if n * per_row > MAX_KEPT_SAMPLES:  # Python integers: exact
             raise LimitExceededError(
                 f"reach_many of {n} rows with rollouts=True would keep up to {n} x {per_row} = {n * per_row} "

@@ -46,6 +46,11 @@ CONTINUED = ("continued from where the closest attempt stopped, or from its last
              "second movement, its self-collision fields' margin 0)")
 
 
+def movements(fields: Sequence[Contribution]) -> int:
+    """The most relaxations one after the other that a reach with these fields returns (a continued one)."""
+    return 1 + CONTINUATIONS if any([type(f) is SelfCollision for f in fields]) else 1
+
+
 def continues(fields: Sequence[Contribution], best: Rollout, continued_from: float, *, held: bool = False) -> bool:
     """Whether a missed reach is continued: a self-collision field among its fields, its closest checked.
 

@@ -183,3 +183,17 @@ def test_a_far_miss_its_body_holds_gets_every_attempt_and_one_out_of_reach_does_
     beyond = {e: p + np.array([1.0, 0.0, 0.0]) for e, p in goals.items()}  # a metre on: out of every posture's reach
     out = schema.reach(beyond, q0=start, fields=[field])
     assert not out.reached and out.attempts == 4 and out.residual > 0.5
+
+
+def test_a_batch_keeping_continued_rollouts_counts_their_movements(icub: pmp.robots.Body) -> None:
+    schema = pmp.BodySchema(icub, effectors=["r_hand"])
+    hand = schema.forward(icub.neutral())["r_hand"]
+    per_row = {}
+    for fields in ([], [pmp.fields.SelfCollision()]):
+        with pytest.raises(pmp.errors.LimitExceededError, match=r"x (\d+) =") as info:
+            pmp.batch.reach_many(schema, {"r_hand": np.broadcast_to(hand, (10**6, 3))}, fields=fields,
+                                 rollouts=True)
+        per_row[len(fields)] = int(info.value.args[0].split(" x ")[1].split(" ")[0])
+    assert per_row[1] == continuation.movements([pmp.fields.SelfCollision()]) * per_row[0]
+    assert continuation.movements([pmp.fields.SelfCollision()]) == 1 + continuation.CONTINUATIONS
+    assert continuation.movements([]) == 1
