@@ -23,14 +23,15 @@ the plain reach of the same targets; cost ratio of the totals (mean) and of the 
     kinova                 100 %      8 /  80       |                100 %      0 / 0             6.8x   2.9x
     xarm                   100 %      1 / 147       |                 99 %      0 / 0             7.0x   2.4x
     z1                     100 %      2 / 158       |                100 %      0 / 0             2.7x   2.6x
-    iCub bimanual          100 %     77 / 428       |                 97 %      0 / 0           880x   203x
+    iCub bimanual          100 %     77 / 428       |                 98 %      0 / 0          1019x   211x
 
 The iCub's row is after the round with margin 0 (:func:`pmp_schema.recalibration.without_margin`)
 and the continuation from where the closest attempt stopped (:mod:`pmp_schema.continuation`): 88 %
 before them; the xarm 99 -> 100 % with them (its one miss continued; medians 2.6, 2.9, 2.9, 2.3, 2.5x, means
 2.7-11x in that run), the other arms as they were. The iCub's one colliding reach (every attempt through
-the root link in the chest, 60 samples) is continued from its last sample clear of it and reaches; 3
-misses of 12-26 cm, which the reach without the field gets to, get every attempt (held by the body).
+the root link in the chest, 60 samples) is continued from its last sample clear of it and reaches; a
+miss that the reach without the field gets to gets every attempt, its continuations' too (held by the
+body): 97 -> 98 %.
 Another run of the same arms: medians 2.6, 3.0, 2.8, 2.5 and 2.5x (the medians move by some 0.3-0.5x
 between runs on this machine). Before the verdict's bounds were raised to the hulls' separation
 along the nearest spheres' axis (:mod:`pmp_schema.robots.hull_support`), the medians were 2.6,

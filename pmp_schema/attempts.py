@@ -240,9 +240,8 @@ class PreparedReach:
         if count > 1:
             best = best.updated(attempts=count)
         if not best.reached and self._continuations > 0 and continuation.continues(
-                self._fields, best, self._continued_from,
-                held=best.residual >= continuation.WITHIN and self._held(goals, points, held)):
-            best = self._continued(best, goals, points)
+                self._fields, best, self._continued_from, held=lambda: self._held(goals, points, held)):
+            best = self._continued(best, goals, points, self._held(goals, points, held))
         if best.attempts > 1:
             self.network.hold(best)
         return best
@@ -263,15 +262,20 @@ class PreparedReach:
             memo["held"] = bool(self._plain) and self._plain.relax(goals, points=points).reached
         return memo["held"]
 
-    def _continued(self, best: Rollout, goals: Sequence[Contribution] | None,
-                   points: Sequence[np.ndarray] | None) -> Rollout:
-        """The reach relaxed again from where its closest attempt stopped (or last was clear), joined if it reaches."""
+    def _continued(self, best: Rollout, goals: Sequence[Contribution] | None, points: Sequence[np.ndarray] | None,
+                   held: bool) -> Rollout:
+        """The reach relaxed again from where its closest attempt stopped (or last was clear), joined if it reaches.
+
+        With the continuation's first attempt alone (:data:`~pmp_schema.continuation.RETRIES`), or
+        all of them for a reach its body holds (``held``, :meth:`_held`).
+        """
         samples, distance = continuation.resumed(self.network, self._fields, best)
         if samples is not None and samples < 2:
             return best  # it collided at once: from its start again, the round with margin 0 was that
         start = best.q_final if samples is None else best.q[samples - 1]
+        retries = self._options["retries"] if held else continuation.RETRIES
         second = PreparedReach(self.network, start.copy(), recalibration.without_margin(self._fields),
-                               self._settings, self.duration, **{**self._options, "retries": continuation.RETRIES},
+                               self._settings, self.duration, **{**self._options, "retries": retries},
                                continuations=self._continuations - 1,
                                continued_from=best.residual if samples is None else np.inf)
         r = second.relax(goals, points=points)

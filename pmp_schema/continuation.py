@@ -5,19 +5,19 @@ pair of links that its spheres measure closer than they are, or in a posture fro
 way on leads into the body. From the start, every attempt of such a reach may meet the same pair.
 From where the closest attempt stopped the links are already past it: a second movement from
 there, its field's margin 0 (the reach is judged on contact alone), is relaxed with the reach's
-first attempt, and where it reaches, the reach's movement is the two, one after the other
-(:func:`joined`: each movement's duration, every sample checked exactly by its verdict). A closest
-attempt that collided is continued from its last sample clear of collision (:func:`clear_samples`),
-the samples after it left out: the field had let it through a pair it measured apart; where that
-continuation misses but stays clear, the miss returned is the two (one clear of collision rather
-than one through it).
-A continuation that misses is continued in turn, up to :data:`CONTINUATIONS` times, while each gets
-closer than the one before (:data:`PROGRESS`). A miss farther than :data:`WITHIN` is continued
-when its body holds it (the reach without its collision fields gets there). Measured on 100
-bimanual iCub targets from collision-free configurations (``benchmarks/bench_collisions.py``): of
-the 8 that the rounds of :mod:`pmp_schema.recalibration` missed, 4 reached (92 -> 96 %), 1 of them
-after two continuations, 1 from the last clear sample of a reach through the chest; the xarm's one
-miss of 100 too.
+first attempt (all of them where its body holds it: :data:`RETRIES`), and where it reaches, the
+reach's movement is the two, one after the other (:func:`joined`: each movement's duration, every
+sample checked exactly by its verdict). A closest attempt that collided is continued from its last
+sample clear of collision (:func:`clear_samples`), the samples after it left out: the field had let
+it through a pair it measured apart; where that continuation misses but stays clear, the miss
+returned is the two (one clear of collision rather than one through it). A continuation that
+misses is continued in turn, up to :data:`CONTINUATIONS` times, while each gets closer than the one
+before (:data:`PROGRESS`). A miss farther than :data:`WITHIN` is continued when its body holds it
+(the reach without its collision fields gets there). Measured on 100 bimanual iCub targets from
+collision-free configurations (``benchmarks/bench_collisions.py``): of the 8 that the rounds of
+:mod:`pmp_schema.recalibration` missed, 6 reached (92 -> 98 %; 5 continued, 2 of them twice and 1
+from the last clear sample of a reach through the chest, and 1 by the far miss's attempts); the
+xarm's one miss of 100 too.
 """
 
 from __future__ import annotations
@@ -37,9 +37,11 @@ CONTINUATIONS = 3
 PROGRESS = 0.9
 #: m: and the reach is continued only when its closest collision-free attempt ended this near its targets.
 WITHIN = 0.1
-#: Retries of a continuation: its first attempt alone (with its recalibrated rounds). The whole ladder
-#: again had cost a panda's reachability map with self-collision (1859 points) 64 % more and reached
-#: nothing more on it; its first attempt, 4 % more.
+#: Retries of a continuation: its first attempt alone (with its recalibrated rounds), unless its body
+#: holds the reach (the reach without its collision fields gets there): then all of them. The whole
+#: ladder in every continuation had cost a panda's reachability map with self-collision (1859
+#: points) 64 % more and reached nothing more on it; its first attempt alone, 4 % more; the ladder
+#: for the reaches the body holds, 22 % more (with the far misses' attempts of the same reaches).
 RETRIES = 0
 #: What a continued reach changes (the rollout's ``changed``, before the second movement's own changes).
 CONTINUED = ("continued from where the closest attempt stopped, or from its last sample clear of collision (a "
@@ -51,16 +53,17 @@ def movements(fields: Sequence[Contribution]) -> int:
     return 1 + CONTINUATIONS if any([type(f) is SelfCollision for f in fields]) else 1
 
 
-def continues(fields: Sequence[Contribution], best: Rollout, continued_from: float, *, held: bool = False) -> bool:
+def continues(fields: Sequence[Contribution], best: Rollout, continued_from: float, *,
+              held: Callable[[], bool] = lambda: False) -> bool:
     """Whether a missed reach is continued: a self-collision field among its fields, its closest checked.
 
     Its closest attempt ended within :data:`WITHIN` (m) of its targets, or farther from a target
-    that the reach without its collision fields reaches (``held``); a continuation (of a miss
-    ``continued_from`` m short; infinite for the reach itself) only if it got closer by
+    that the reach without its collision fields reaches (``held()``, asked last); a continuation (of
+    a miss ``continued_from`` m short; infinite for the reach itself) only if it got closer by
     :data:`PROGRESS`.
     """
     return (any([type(f) is SelfCollision for f in fields]) and not best.reached and best.collision_free is not None
-            and (held or best.residual < WITHIN) and best.residual < PROGRESS * continued_from)
+            and best.residual < PROGRESS * continued_from and (best.residual < WITHIN or held()))
 
 
 def clear_samples(check: Callable[[np.ndarray], float], q: np.ndarray) -> tuple[int, float]:

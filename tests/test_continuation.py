@@ -197,3 +197,27 @@ def test_a_batch_keeping_continued_rollouts_counts_their_movements(icub: pmp.rob
     assert per_row[1] == continuation.movements([pmp.fields.SelfCollision()]) * per_row[0]
     assert continuation.movements([pmp.fields.SelfCollision()]) == 1 + continuation.CONTINUATIONS
     assert continuation.movements([]) == 1
+
+
+#: A posture whose hands' positions a continuation reaches only with every attempt (52 mm short with its first).
+HELD = {"torso_pitch": 0.8142666643325647, "torso_roll": 0.3637897854663096, "torso_yaw": 0.9547344753393463,
+        "l_shoulder_pitch": -1.062160729825803, "l_shoulder_roll": 1.9849155873860487,
+        "l_shoulder_yaw": -0.14508016260818235, "l_elbow": 1.1494791144247831, "l_wrist_prosup": 0.45277637231798185,
+        "l_wrist_pitch": -0.5807140082889777, "l_wrist_yaw": -0.11494857525277014,
+        "r_shoulder_pitch": -0.5242447932534777, "r_shoulder_roll": 2.5582909530169986,
+        "r_shoulder_yaw": -0.46514707442867953, "r_elbow": 1.1311528921871377, "r_wrist_prosup": 0.4586153617248421,
+        "r_wrist_pitch": -0.05145968108833254, "r_wrist_yaw": -0.2247504043012575}
+
+
+def test_a_continuation_of_a_reach_its_body_holds_gets_every_attempt(icub: pmp.robots.Body, monkeypatch) -> None:
+    start = _posture(icub, {"l_shoulder_roll": 0.8, "r_shoulder_roll": 0.8})
+    field = pmp.fields.SelfCollision(margin=0.01)
+    schema = pmp.BodySchema(icub, effectors=["r_hand", "l_hand"])
+    goals = schema.forward(_posture(icub, HELD))
+    with monkeypatch.context() as m:
+        m.setattr(attempts.PreparedReach, "_held", lambda *args: False)  # every continuation its first attempt alone
+        first_only = pmp.BodySchema(icub, effectors=["r_hand", "l_hand"]).reach(goals, q0=start, fields=[field])
+    assert not first_only.reached and first_only.collision_free
+    r = schema.reach(goals, q0=start, fields=[field])
+    assert r.reached and r.collision_free and CONTINUED in r.changed
+    assert not any([icub.self_collisions(q) for q in r.q])
