@@ -30,13 +30,15 @@ from pmp_schema.network.assembly import Network
 from pmp_schema.network.contributions import Contribution, SelfCollision
 from pmp_schema.network.engine.collision_verdicts import collision_check
 from pmp_schema.network.rollout import Rollout
+from pmp_schema.recalibration import RECALIBRATE_WITHIN
 
 #: How many times a reach may be continued, each from where the one before stopped.
 CONTINUATIONS = 3
 #: A continuation that misses is continued again only if it ended closer than this fraction of the miss it continued.
 PROGRESS = 0.9
-#: m: and the reach is continued only when its closest collision-free attempt ended this near its targets.
-WITHIN = 0.1
+#: m: and the reach is continued only when its closest attempt ended this near its targets (or its body
+#: holds it): the near misses' distance, the recalibrated rounds' own.
+WITHIN = RECALIBRATE_WITHIN
 #: Retries of a continuation: its first attempt alone (with its recalibrated rounds), unless its body
 #: holds the reach (the reach without its collision fields gets there): then all of them. The whole
 #: ladder in every continuation had cost a panda's reachability map with self-collision (1859
@@ -48,9 +50,13 @@ CONTINUED = ("continued from where the closest attempt stopped, or from its last
              "second movement, its self-collision fields' margin 0)")
 
 
+def _guards_itself(fields: Sequence[Contribution]) -> bool:
+    return any([type(f) is SelfCollision for f in fields])  # what a continuation is for
+
+
 def movements(fields: Sequence[Contribution]) -> int:
     """The most relaxations one after the other that a reach with these fields returns (a continued one)."""
-    return 1 + CONTINUATIONS if any([type(f) is SelfCollision for f in fields]) else 1
+    return 1 + CONTINUATIONS if _guards_itself(fields) else 1
 
 
 def continues(fields: Sequence[Contribution], best: Rollout, continued_from: float, *,
@@ -62,7 +68,7 @@ def continues(fields: Sequence[Contribution], best: Rollout, continued_from: flo
     a miss ``continued_from`` m short; infinite for the reach itself) only if it got closer by
     :data:`PROGRESS`.
     """
-    return (any([type(f) is SelfCollision for f in fields]) and not best.reached and best.collision_free is not None
+    return (_guards_itself(fields) and not best.reached and best.collision_free is not None
             and best.residual < PROGRESS * continued_from and (best.residual < WITHIN or held()))
 
 

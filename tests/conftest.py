@@ -1,5 +1,6 @@
 import os
 
+import numpy as np
 import pytest
 
 # The suite checks the compiled kernels: numba compiles them in the test process, as a user's
@@ -53,3 +54,15 @@ def assert_links_match_finite_differences(body: pmp.robots.Body, net, rng, *, sa
                 dq[i] = eps
                 fd[:, c] = (body.frame_position(q + dq, frame) - body.frame_position(q - dq, frame)) / (2 * eps)
             np.testing.assert_allclose(jac, fd, atol=1e-6)
+
+
+#: The iCub's home with its arms out of its chest (at home its forearms are in it).
+ICUB_ARMS_OUT = {"l_shoulder_roll": 0.8, "r_shoulder_roll": 0.8}
+
+
+def posture(body: pmp.robots.Body, values: dict[str, float]) -> np.ndarray:
+    """The body's home with the named joints at the given values (rad or m)."""
+    q = body.neutral()
+    for name, value in values.items():
+        q[body.joint_names.index(name)] = value
+    return q

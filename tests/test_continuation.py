@@ -1,9 +1,10 @@
-"""A missed reach with SelfCollision continued from where its closest collision-free attempt stopped."""
+"""A missed reach with SelfCollision continued from where its closest attempt stopped, or last was clear."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import ICUB_ARMS_OUT, posture
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -20,18 +21,11 @@ POSTURE = {"torso_pitch": -0.2837, "torso_roll": 0.3798, "torso_yaw": -0.5215, "
            "r_wrist_yaw": -0.2145}
 
 
-def _posture(body: pmp.robots.Body, values: dict[str, float]) -> np.ndarray:
-    q = body.neutral()
-    for name, value in values.items():
-        q[body.joint_names.index(name)] = value
-    return q
-
-
 def test_a_reach_stopped_short_is_continued_from_where_it_stopped(icub: pmp.robots.Body, monkeypatch) -> None:
     schema = pmp.BodySchema(icub, effectors=["r_hand", "l_hand"])
-    target = _posture(icub, POSTURE)
+    target = posture(icub, POSTURE)
     assert icub.self_collisions(target) == []
-    start = _posture(icub, {"l_shoulder_roll": 0.8, "r_shoulder_roll": 0.8})
+    start = posture(icub, ICUB_ARMS_OUT)
     goals = schema.forward(target)
     field = pmp.fields.SelfCollision(margin=0.01)
     with monkeypatch.context() as m:
@@ -95,8 +89,8 @@ TWICE = {"torso_pitch": 0.4207, "torso_roll": -0.0905, "torso_yaw": 0.6268, "l_s
 
 def test_a_continuation_that_got_closer_is_continued_in_turn(icub: pmp.robots.Body, monkeypatch) -> None:
     schema = pmp.BodySchema(icub, effectors=["r_hand", "l_hand"])
-    start = _posture(icub, {"l_shoulder_roll": 0.8, "r_shoulder_roll": 0.8})
-    goals = schema.forward(_posture(icub, TWICE))
+    start = posture(icub, ICUB_ARMS_OUT)
+    goals = schema.forward(posture(icub, TWICE))
     field = pmp.fields.SelfCollision(margin=0.01)
     with monkeypatch.context() as m:
         m.setattr(continuation, "CONTINUATIONS", 1)
@@ -123,8 +117,8 @@ THROUGH = {"torso_pitch": 0.08894953283714907, "torso_roll": -0.1411150795382997
 def test_a_reach_through_the_body_is_continued_from_its_last_sample_clear_of_it(icub: pmp.robots.Body,
                                                                                 monkeypatch) -> None:
     schema = pmp.BodySchema(icub, effectors=["r_hand", "l_hand"])
-    start = _posture(icub, {"l_shoulder_roll": 0.8, "r_shoulder_roll": 0.8})
-    goals = schema.forward(_posture(icub, THROUGH))
+    start = posture(icub, ICUB_ARMS_OUT)
+    goals = schema.forward(posture(icub, THROUGH))
     field = pmp.fields.SelfCollision(margin=0.01)
     with monkeypatch.context() as m:
         m.setattr(continuation, "continues", lambda *args, **kwargs: False)
@@ -168,8 +162,8 @@ FAR = {"torso_pitch": -0.3511944515107666, "torso_roll": -0.5932328735282446, "t
 def test_a_far_miss_its_body_holds_gets_every_attempt_and_one_out_of_reach_does_not(icub: pmp.robots.Body,
                                                                                    monkeypatch) -> None:
     schema = pmp.BodySchema(icub, effectors=["r_hand", "l_hand"])
-    start = _posture(icub, {"l_shoulder_roll": 0.8, "r_shoulder_roll": 0.8})
-    goals = schema.forward(_posture(icub, FAR))
+    start = posture(icub, ICUB_ARMS_OUT)
+    goals = schema.forward(posture(icub, FAR))
     field = pmp.fields.SelfCollision(margin=0.01)
     with monkeypatch.context() as m:
         m.setattr(attempts.PreparedReach, "_held", lambda *args: False)
@@ -210,10 +204,10 @@ HELD = {"torso_pitch": 0.8142666643325647, "torso_roll": 0.3637897854663096, "to
 
 
 def test_a_continuation_of_a_reach_its_body_holds_gets_every_attempt(icub: pmp.robots.Body, monkeypatch) -> None:
-    start = _posture(icub, {"l_shoulder_roll": 0.8, "r_shoulder_roll": 0.8})
+    start = posture(icub, ICUB_ARMS_OUT)
     field = pmp.fields.SelfCollision(margin=0.01)
     schema = pmp.BodySchema(icub, effectors=["r_hand", "l_hand"])
-    goals = schema.forward(_posture(icub, HELD))
+    goals = schema.forward(posture(icub, HELD))
     with monkeypatch.context() as m:
         m.setattr(attempts.PreparedReach, "_held", lambda *args: False)  # every continuation its first attempt alone
         first_only = pmp.BodySchema(icub, effectors=["r_hand", "l_hand"]).reach(goals, q0=start, fields=[field])

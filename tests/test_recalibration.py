@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import ICUB_ARMS_OUT, posture
 
 import pmp_schema as pmp
 from pmp_schema import attempts, continuation, recalibration
@@ -18,19 +19,12 @@ POSTURE = {"torso_pitch": -0.0891, "torso_roll": -0.1928, "torso_yaw": 0.969, "l
            "r_wrist_yaw": 0.2778}
 
 
-def _posture(body: pmp.robots.Body, values: dict[str, float]) -> np.ndarray:
-    q = body.neutral()
-    for name, value in values.items():
-        q[body.joint_names.index(name)] = value
-    return q
-
-
 def test_a_reach_held_by_conservative_spheres_is_recalibrated_and_reaches(icub: pmp.robots.Body,
                                                                           monkeypatch) -> None:
     schema = pmp.BodySchema(icub, effectors=["r_hand", "l_hand"])
-    target = _posture(icub, POSTURE)
+    target = posture(icub, POSTURE)
     assert icub.self_collisions(target) == []
-    start = _posture(icub, {"l_shoulder_roll": 0.8, "r_shoulder_roll": 0.8})  # the arms out of the chest
+    start = posture(icub, ICUB_ARMS_OUT)  # the arms out of the chest
     goals = schema.forward(target)
     field = pmp.fields.SelfCollision(margin=0.01)
     with monkeypatch.context() as m:
@@ -69,9 +63,9 @@ CLOSE_POSTURE = {"torso_pitch": 0.6071, "torso_roll": 0.1153, "torso_yaw": 0.847
 def test_a_reach_the_margin_holds_off_is_tried_with_margin_zero_and_judged_on_contact(icub: pmp.robots.Body,
                                                                                       monkeypatch) -> None:
     schema = pmp.BodySchema(icub, effectors=["r_hand", "l_hand"])
-    target = _posture(icub, CLOSE_POSTURE)
+    target = posture(icub, CLOSE_POSTURE)
     assert icub.self_collisions(target) == []
-    start = _posture(icub, {"l_shoulder_roll": 0.8, "r_shoulder_roll": 0.8})
+    start = posture(icub, ICUB_ARMS_OUT)
     goals = schema.forward(target)
     field = pmp.fields.SelfCollision(margin=0.01)
     with monkeypatch.context() as m:
